@@ -53,7 +53,10 @@ std::vector<double> niceTicks(double lo, double hi, int count) {
     return ticks;
 }
 
-void writeSvgPlot(const std::string& path, const Plot& plot) {
+namespace {
+
+/// Appends one 800 x 450 chart, its top at y = `offset`, wrapped in a translated group.
+void appendPanel(std::string& svg, const Plot& plot, double offset) {
     for (const PlotSeries& s : plot.series)
         if (s.y.size() != plot.x.size())
             throw std::invalid_argument("plot series \"" + s.name + "\" has " +
@@ -75,11 +78,7 @@ void writeSvgPlot(const std::string& path, const Plot& plot) {
     auto px = [&](double x) { return left + (x - xlo) / (xhi - xlo) * pw; };
     auto py = [&](double y) { return top + (1.0 - (y - ylo) / (yhi - ylo)) * ph; };
 
-    std::string svg = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-    svg += "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + fmt(W) +
-           "\" height=\"" + fmt(H) + "\" viewBox=\"0 0 " + fmt(W) + " " + fmt(H) +
-           "\" font-family=\"sans-serif\" font-size=\"12\">\n";
-    svg += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+    svg += "<g transform=\"translate(0," + fmt(offset) + ")\">\n";
     svg += "<text x=\"" + fmt(W / 2) + "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" +
            escapeXml(plot.title) + "</text>\n";
     for (double t : niceTicks(xlo, xhi, 8)) {
@@ -115,6 +114,22 @@ void writeSvgPlot(const std::string& path, const Plot& plot) {
         svg += "<text x=\"" + fmt(left + pw + 38) + "\" y=\"" + fmt(ly + 4) + "\">" +
                escapeXml(s.name) + "</text>\n";
     }
+    svg += "</g>\n";
+}
+
+}  // namespace
+
+void writeSvgPlot(const std::string& path, const Plot& plot) { writeSvgPlots(path, {plot}); }
+
+void writeSvgPlots(const std::string& path, const std::vector<Plot>& plots) {
+    if (plots.empty()) throw std::invalid_argument("writeSvgPlots: no charts to draw");
+    const double W = 800, H = 450 * double(plots.size());
+    std::string svg = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+    svg += "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + fmt(W) +
+           "\" height=\"" + fmt(H) + "\" viewBox=\"0 0 " + fmt(W) + " " + fmt(H) +
+           "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+    svg += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+    for (size_t i = 0; i < plots.size(); ++i) appendPanel(svg, plots[i], 450.0 * double(i));
     svg += "</svg>\n";
     writeFileAtomically(path, svg);
 }

@@ -25,6 +25,11 @@ struct Plot {
 /// @throw std::invalid_argument if a series' length differs from x's; IoError on failure.
 void writeSvgPlot(const std::string& path, const Plot& plot);
 
+/// Writes several charts stacked top to bottom in one SVG 1.1 file (800 x 450 each), atomically.
+/// @throw std::invalid_argument for no charts or a series whose length differs from its x's;
+///        IoError on failure.
+void writeSvgPlots(const std::string& path, const std::vector<Plot>& plots);
+
 /// Round tick values covering [lo, hi], about `count` of them (1, 2 or 5 times a power of ten).
 std::vector<double> niceTicks(double lo, double hi, int count);
 

@@ -251,25 +251,37 @@ void writeMesh(UsdaText& text, const std::vector<const UsdFrame*>& frames,
     text.close();
 }
 
+/// One OpenVDBAsset of the Volume: a grid name in every frame's file.
+struct VolumeField {
+    std::string prim;       ///< prim name and field:NAME relationship (a USD identifier)
+    std::string gridName;   ///< fieldName: the grid's name in the .vdb
+    std::string fieldClass; ///< empty: not written
+    std::string dataType;   ///< empty: not written
+};
+
 void writeVolume(UsdaText& text, const std::vector<const UsdFrame*>& frames,
                  const std::vector<int>& frameNumbers, const std::string& volumePath,
                  const UsdStageSettings& settings) {
-    const std::string field = sanitizeIdentifier(settings.vdbGridName, "surface");
-    text.line("");
-    text.open("def Volume \"volume\"");
-    text.line("rel field:" + field + " = <" + volumePath + "/" + field + ">");
-    text.line("");
-    text.open("def OpenVDBAsset " + quoted(field));
-    if (!settings.vdbFieldClass.empty())
-        text.line("token fieldClass = " + quoted(settings.vdbFieldClass));
-    if (!settings.vdbFieldDataType.empty())
-        text.line("token fieldDataType = " + quoted(settings.vdbFieldDataType));
-    text.line("token fieldName = " + quoted(settings.vdbGridName));
+    std::vector<VolumeField> fields = {{sanitizeIdentifier(settings.vdbGridName, "surface"),
+                                        settings.vdbGridName, settings.vdbFieldClass,
+                                        settings.vdbFieldDataType}};
+    if (settings.vdbDensity) fields.push_back({"density", "density", "fogVolume", "float"});
     std::vector<std::string> assets;  // built first: a bad path throws before anything is kept
     for (const UsdFrame* f : frames) assets.push_back(assetPath(f->vdbPath));
-    text.timeSamples("asset filePath", frameNumbers,
-                     [&](std::string& out, size_t i) { out += assets[i]; });
-    text.close();
+    text.line("");
+    text.open("def Volume \"volume\"");
+    for (const VolumeField& f : fields)
+        text.line("rel field:" + f.prim + " = <" + volumePath + "/" + f.prim + ">");
+    for (const VolumeField& f : fields) {
+        text.line("");
+        text.open("def OpenVDBAsset " + quoted(f.prim));
+        if (!f.fieldClass.empty()) text.line("token fieldClass = " + quoted(f.fieldClass));
+        if (!f.dataType.empty()) text.line("token fieldDataType = " + quoted(f.dataType));
+        text.line("token fieldName = " + quoted(f.gridName));
+        text.timeSamples("asset filePath", frameNumbers,
+                         [&](std::string& out, size_t i) { out += assets[i]; });
+        text.close();
+    }
     text.close();
 }
 

@@ -25,6 +25,10 @@ struct UsdStageSettings {
     std::string vdbFieldClass = "levelSet";  ///< OpenVDBAsset fieldClass (levelSet, fogVolume,
                                              ///< staggered, unknown); empty: not written
     std::string vdbFieldDataType = "float";  ///< OpenVDBAsset fieldDataType; empty: not written
+    /// The VDB files also hold a fog volume "density": a second OpenVDBAsset "density"
+    /// (fieldName "density", fieldClass fogVolume, float) on the same files, related from the
+    /// Volume as field:density.
+    bool vdbDensity = false;
 };
 
 /// Writes the stage to path atomically. Frames may come in any order; they are written sorted by

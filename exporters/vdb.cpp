@@ -3,6 +3,10 @@
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 
+#include <openvdb/tools/LevelSetUtil.h>
+
+#include <stdexcept>
+
 namespace blobflow {
 
 namespace {
@@ -17,7 +21,7 @@ constexpr const char* kHash = "blobflow:scene_hash";
 
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color,
-                   const openvdb::Vec3SGrid* uv) {
+                   const openvdb::Vec3SGrid* uv, const openvdb::FloatGrid* density) {
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
     openvdb::FloatGrid::Ptr grid = openvdb::ConstPtrCast<openvdb::FloatGrid>(surface.copy());
@@ -31,12 +35,30 @@ void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
         openvdb::GridPtrVec grids{grid};
         if (color) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(color->copy()));
         if (uv) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(uv->copy()));
+        if (density) {
+            openvdb::FloatGrid::Ptr fog = openvdb::ConstPtrCast<openvdb::FloatGrid>(density->copy());
+            fog->setName("density");
+            grids.push_back(fog);
+        }
         out.write(grids);
         out.close();
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());
     }
     file.commit();
+}
+
+openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet) {
+    if (levelSet.getGridClass() != openvdb::GRID_LEVEL_SET)
+        throw std::invalid_argument("fogVolumeOf: grid \"" + levelSet.getName() +
+                                    "\" is not a level set");
+    openvdb::FloatGrid::Ptr fog = levelSet.deepCopy();
+    // Metadata of the level set (frame, scene) stays on "surface"; the fog grid starts clean.
+    fog->clearMetadata();
+    fog->setTransform(levelSet.transform().copy());
+    openvdb::tools::sdfToFogVolume(*fog);  // also sets the class to fog volume
+    fog->setName("density");
+    return fog;
 }
 
 VdbFrame readVdbFrame(const std::string& path) {
@@ -51,6 +73,10 @@ VdbFrame readVdbFrame(const std::string& path) {
             if (!in.hasGrid(name)) continue;
             *grid = openvdb::gridPtrCast<openvdb::Vec3SGrid>(in.readGrid(name));
             if (!*grid) throw IoError(path + ": grid \"" + name + "\" is not a Vec3SGrid");
+        }
+        if (in.hasGrid("density")) {
+            frame.density = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("density"));
+            if (!frame.density) throw IoError(path + ": grid \"density\" is not a FloatGrid");
         }
         in.close();
         frame.surface = openvdb::gridPtrCast<openvdb::FloatGrid>(base);

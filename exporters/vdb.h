@@ -1,4 +1,5 @@
-// OpenVDB files: one NAME.####.vdb per frame with the level set "surface" and its metadata.
+// OpenVDB files: one NAME.####.vdb per frame with the level set "surface" and its metadata, and
+// optionally a fog volume "density" for volume renderers.
 #pragma once
 
 #include <openvdb/openvdb.h>
@@ -16,23 +17,32 @@ struct VdbFrameInfo {
 };
 
 /// Writes the level set (its name must be "surface"), the optional colour grid "Cd", the optional
-/// texture-coordinate grid "uv" and the metadata, atomically. @throw IoError if the file cannot
-/// be written.
+/// texture-coordinate grid "uv", the optional fog volume (written as "density", see
+/// fogVolumeOf) and the metadata, atomically. @throw IoError if the file cannot be written.
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color = nullptr,
-                   const openvdb::Vec3SGrid* uv = nullptr);
+                   const openvdb::Vec3SGrid* uv = nullptr,
+                   const openvdb::FloatGrid* density = nullptr);
+
+/// A fog volume of a level set, for renderers that draw volumes (Blender, Houdini's Karma):
+/// openvdb::tools::sdfToFogVolume on a deep copy: 0 (inactive) outside and on the surface, rising
+/// linearly across the inner half of the narrow band to 1, and 1 (active, sparse tiles) deeper
+/// inside. Named "density", class fog volume, the level set's transform; the level set is untouched.
+/// @throw std::invalid_argument unless levelSet is of class level set.
+openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet);
 
 /// One frame read back.
 struct VdbFrame {
     openvdb::FloatGrid::Ptr surface;
     openvdb::Vec3SGrid::Ptr color;  ///< null when the file has no "Cd" grid
     openvdb::Vec3SGrid::Ptr uv;     ///< null when the file has no "uv" grid
+    openvdb::FloatGrid::Ptr density;  ///< null when the file has no "density" grid
     VdbFrameInfo info;
 };
 
-/// Reads the "surface" grid, its metadata, and the "Cd" and "uv" grids where present.
-/// @throw IoError if unreadable, without "surface", or with a "Cd" or "uv" grid that is not a
-/// Vec3SGrid.
+/// Reads the "surface" grid, its metadata, and the "Cd", "uv" and "density" grids where present.
+/// @throw IoError if unreadable, without "surface", with a "Cd" or "uv" grid that is not a
+/// Vec3SGrid, or with a "density" grid that is not a FloatGrid.
 VdbFrame readVdbFrame(const std::string& path);
 
 }  // namespace blobflow

@@ -11,11 +11,15 @@ add_library(blobflow_nodes STATIC
   contact.cpp
   bumps.cpp
   phyllotaxis.cpp
+  anemone.cpp
+  starfish.cpp
+  escape_response.cpp
   track.cpp
   curve_track.cpp
   noise_track.cpp
   node_registry.cpp
   node_template.cpp
+  flat_tree.cpp
 )
 target_include_directories(blobflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(blobflow_nodes PUBLIC glm::glm PRIVATE blobflow_warnings)

@@ -133,8 +133,11 @@ void registerBumpNodes(NodeRegistry& registry) {
     t.name = "bumps";
     t.summary = "bump detail of real geometry: a seeded distribution of small spheres tangent to "
                 "the child's surface (the starfish's skin)";
-    t.params = {ParamSpec::scalar("seed", 1, -1.0, "", "random seed (an integer >= 0)"),
-                ParamSpec::scalar("count", 100, 0.0, "", "number of spheres (an integer >= 1)"),
+    // Seeds up to 2^53: every such integer is exact in a double.
+    t.params = {ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0,
+                                   "random seed (an integer >= 0)"),
+                ParamSpec::integer("count", 100, 0.0, 1000000.0,
+                                   "number of spheres (an integer, 1 to 1000000)"),
                 ParamSpec::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"),
                 ParamSpec::choice("op", {"union", "blend"},
                                   "how the spheres join the surface: union keeps them round, "

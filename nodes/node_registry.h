@@ -25,6 +25,8 @@ struct ParamSpec {
     Vec3 defaultVec3{0.0};          ///< used when kind == Vec3 and not required
     Mat4 defaultMatrix{1.0};        ///< used when kind == Matrix and not required
     std::optional<double> minimum;  ///< scalars only: value must be > minimum (exclusive)
+    bool integral = false;          ///< scalars only: every value must be a whole number ...
+    double maximum = 0.0;           ///< ... <= maximum (inclusive); used when integral
     std::vector<std::string> choices;  ///< kind == Choice: the accepted names
     std::string defaultChoice;         ///< kind == Choice and not required
     std::string unit;               ///< "m", "deg", "" for unitless
@@ -33,6 +35,9 @@ struct ParamSpec {
     /// A scalar with a default; `minimum` is exclusive.
     static ParamSpec scalar(std::string name, double def, std::optional<double> minimum,
                             std::string unit, std::string doc);
+    /// A scalar that must stay a whole number in (exclusiveMin, inclusiveMax] (a count, a seed).
+    static ParamSpec integer(std::string name, double def, double exclusiveMin,
+                             double inclusiveMax, std::string doc);
     /// A vector; `def` is ignored when required.
     static ParamSpec vec3(std::string name, bool required, Vec3 def, std::string unit,
                           std::string doc);

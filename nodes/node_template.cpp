@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include <cmath>
+#include <mutex>
 #include <sstream>
 
 namespace blobflow {
@@ -19,6 +20,18 @@ std::string atTime(double t) {
 }
 
 }  // namespace
+
+/// What the previous pose of a template was built from, and what it built.
+struct NodeTemplate::PoseCache {
+    std::mutex mutex;
+    bool valid = false;
+    const NodeType* type = nullptr;
+    ParamValues values;
+    std::vector<NodePtr> children;
+    Vec3 color{0.0};
+    double roughness = 0.0;
+    NodePtr node;
+};
 
 NodePtr NodeTemplate::pose(double t) const {
     ParamValues values;
@@ -56,6 +69,36 @@ NodePtr NodeTemplate::pose(double t) const {
     std::vector<NodePtr> posedChildren;
     posedChildren.reserve(children.size());
     for (const NodeTemplate& c : children) posedChildren.push_back(c.pose(t));
+    const Vec3 color = materialColor ? materialColor->at(t) : Vec3(0.0);
+    const double roughness = materialColor ? materialRoughness->at(t) : 0.0;
+    std::shared_ptr<PoseCache> cache = std::atomic_load(&poseCache);
+    if (!cache) {  // the first pose makes it, once, whichever thread gets there first
+        auto fresh = std::make_shared<PoseCache>();
+        if (std::atomic_compare_exchange_strong(&poseCache, &cache, fresh)) cache = fresh;
+    }
+    {
+        std::lock_guard<std::mutex> lock(cache->mutex);
+        const PoseCache& c = *cache;
+        if (c.valid && c.type == type && c.children == posedChildren && c.color == color &&
+            c.roughness == roughness && c.values.scalars == values.scalars &&
+            c.values.vectors == values.vectors && c.values.matrices == values.matrices &&
+            c.values.choices == values.choices && c.values.links == values.links)
+            return c.node;
+    }
+    NodePtr node = build(values, posedChildren, color, roughness, t);  // copies: kept for the key
+    std::lock_guard<std::mutex> lock(cache->mutex);
+    cache->valid = true;
+    cache->type = type;
+    cache->values = std::move(values);
+    cache->children = std::move(posedChildren);
+    cache->color = color;
+    cache->roughness = roughness;
+    cache->node = node;
+    return node;
+}
+
+NodePtr NodeTemplate::build(const ParamValues& values, std::vector<NodePtr> posedChildren,
+                            const Vec3& color, double roughness, double t) const {
     NodePtr node;
     try {
         node = type->build(values, std::move(posedChildren));
@@ -64,8 +107,8 @@ NodePtr NodeTemplate::pose(double t) const {
     }
     if (!materialColor) return node;
     Material m;
-    m.baseColor = glm::clamp(materialColor->at(t), Vec3(0.0), Vec3(1.0));
-    m.roughness = std::clamp(materialRoughness->at(t), 0.0, 1.0);
+    m.baseColor = glm::clamp(color, Vec3(0.0), Vec3(1.0));
+    m.roughness = std::clamp(roughness, 0.0, 1.0);
     return std::make_shared<MaterialNode>(node, m);
 }
 

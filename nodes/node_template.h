@@ -5,6 +5,7 @@
 #include "nodes/track.h"
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,9 +32,19 @@ struct NodeTemplate {
     Vec3Track materialColor;
     ScalarTrack materialRoughness;
 
-    /// Evaluates every track at time t (seconds) and builds the immutable posed tree.
+    /// Evaluates every track at time t (seconds) and builds the immutable posed tree. A node
+    /// whose parameter values, material and posed children are those of its previous pose is
+    /// not rebuilt: the previous node is returned, so a subtree whose tracks hold still over a
+    /// run of frames is posed once for the run and is the same object in every frame.
     /// @throw ValueError naming the node's path, the parameter and t when a value is refused.
     NodePtr pose(double timeSeconds) const;
+
+    struct PoseCache;  ///< the previous pose (node_template.cpp); shared by copies, thread-safe
+    mutable std::shared_ptr<PoseCache> poseCache;  ///< made at the first pose
+
+private:
+    NodePtr build(const ParamValues& values, std::vector<NodePtr> posedChildren, const Vec3& color,
+                  double roughness, double timeSeconds) const;
 };
 
 }  // namespace blobflow

@@ -5,6 +5,7 @@ add_library(blobflow_pipeline STATIC
   track_reader.cpp
   track_table.cpp
   scene.cpp
+  creature_scene.cpp
   frames.cpp
   levelset.cpp
   mesh.cpp
@@ -12,7 +13,11 @@ add_library(blobflow_pipeline STATIC
   check.cpp
   cache.cpp
   stages.cpp
+  bench.cpp
   progress.cpp
+  memory_estimate.cpp
+  interrupt.cpp
+  resume.cpp
 )
 target_include_directories(blobflow_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(blobflow_pipeline SYSTEM PRIVATE ${OSD_INCLUDE_DIR})

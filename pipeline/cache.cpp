@@ -57,7 +57,9 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
                {{"gltf", m.outputs.gltf},
                 {"draco", m.outputs.draco},
                 {"usd", m.outputs.usd},
-                {"uv", m.outputs.uv}}},
+                {"uv", m.outputs.uv},
+                {"density", m.outputs.density},
+                {"gltf_per_frame", m.outputs.gltfPerFrame}}},
               {"scene_file", m.sceneFile},
               {"scene_hash", m.sceneHash}};
     writeFileAtomically(CacheDir(dir, m.name).manifestPath(), j.dump(2) + "\n");
@@ -97,6 +99,9 @@ CacheManifest readManifest(const std::string& dir) {
         if (auto b = orr.boolean("usd", true)) m.outputs.usd = *b;
         // Optional: caches written before texture coordinates existed have none.
         if (auto b = orr.boolean("uv", false)) m.outputs.uv = *b;
+        // Optional likewise: caches from before these outputs existed.
+        if (auto b = orr.boolean("density", false)) m.outputs.density = *b;
+        if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
         orr.finish();
     }
     if (auto v = r.string("scene_file", true)) m.sceneFile = *v;

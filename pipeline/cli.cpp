@@ -3,8 +3,10 @@
 #include "exporters/io_error.h"
 #include "nodes/errors.h"
 #include "nodes/node_registry.h"
+#include "pipeline/bench.h"
 #include "pipeline/check.h"
 #include "pipeline/config_error.h"
+#include "pipeline/interrupt.h"
 #include "pipeline/stages.h"
 #include "pipeline/track_table.h"
 
@@ -140,7 +142,7 @@ int runCli(int argc, char** argv) {
     app.set_version_flag("--version", "blobflow 0.1.0");
 
     CommonOptions common;
-    std::string scenePath, outDir = "out", dir, quality = "final", expect;
+    std::string scenePath, outDir = "out", dir, quality, expect;
     double adaptivity = -1.0;
     int levels = -1;
     bool json = false;
@@ -148,16 +150,21 @@ int runCli(int argc, char** argv) {
     CLI::App* run = app.add_subcommand("run", "all stages in one process: DIR/NAME.####.vdb, meshes, NAME.glb, NAME.usda");
     run->add_option("scene", scenePath, "scene file (JSON)")->required();
     run->add_option("--out", outDir, "output folder (default: out)");
-    run->add_option("--quality", quality, "preview (2x voxel size, no subdivision) or final")
+    run->add_option("--quality", quality, "preview (the scene's preview settings, else 2x voxel size, no subdivision) or final; default: the scene's default_quality, else final")
         ->check(CLI::IsMember({"preview", "final"}));
     common.addTo(run, true);
 
     CLI::App* levelset = app.add_subcommand("levelset", "level sets only: DIR/NAME.####.vdb");
     levelset->add_option("scene", scenePath, "scene file (JSON)")->required();
     levelset->add_option("--out", outDir, "output folder")->required();
-    levelset->add_option("--quality", quality, "preview or final")
+    levelset->add_option("--quality", quality, "preview or final (default: the scene's default_quality)")
         ->check(CLI::IsMember({"preview", "final"}));
     common.addTo(levelset, true);
+    bool force = false, fresh = false;  // run and levelset
+    for (CLI::App* cmd : {run, levelset}) {
+        cmd->add_flag("--force", force, "run even when the level-set memory estimate exceeds the memory available");
+        cmd->add_flag("--fresh", fresh, "recompute every frame, also those complete from an earlier run");
+    }
 
     CLI::App* mesh = app.add_subcommand("mesh", "mesh each frame's level set: DIR/NAME_mesh.####.obj");
     mesh->add_option("dir", dir, "cache folder written by `levelset`")->required();
@@ -191,6 +198,18 @@ int runCli(int argc, char** argv) {
     tracks->add_option("--plot", plotFile, "also draw the curves into FILE (.svg)");
     tracks->add_option("--frames", common.frames, "frame range A-B (default: the scene's)");
 
+    BenchSettings bench;
+    int benchFrame = 0;
+    CLI::App* benchCmd = app.add_subcommand("bench", "level-set benchmark: hardest frame, whole animation, voxel-size halvings, later stages");
+    benchCmd->add_option("scene", scenePath, "scene file (JSON)")->required();
+    benchCmd->add_option("--frame", benchFrame, "the frame to measure (default: the hardest)");
+    benchCmd->add_option("--halvings", bench.halvings, "voxel-size halvings in the series (default 3)")
+        ->check(CLI::Range(0, 6));
+    benchCmd->add_option("--quality", bench.quality, "voxel size of the frame: preview or final (default)")
+        ->check(CLI::IsMember({"preview", "final"}));
+    benchCmd->add_option("--threads", common.threads, "worker threads (default: all cores)")
+        ->check(CLI::NonNegativeNumber);
+
     CLI::App* nodes = app.add_subcommand("nodes", "list node types and their parameters");
     nodes->add_flag("--json", json, "as JSON");
 
@@ -207,6 +226,11 @@ int runCli(int argc, char** argv) {
             tbb::global_control::max_allowed_parallelism, static_cast<size_t>(common.threads));
     Progress progress(common.showProgress());
 
+    if (*benchCmd) {
+        if (benchCmd->count("--frame")) bench.frame = benchFrame;
+        runBench(loadScene(scenePath), bench, std::cout);
+        return kExitOk;
+    }
     if (*nodes) {
         printNodes(json);
         return kExitOk;
@@ -234,15 +258,32 @@ int runCli(int argc, char** argv) {
     }
     if (*run || *levelset) {
         Scene scene = loadScene(scenePath);
-        applyQuality(scene, quality);
+        applyQuality(scene, quality.empty() ? scene.defaultQuality : quality);
         StageOptions o = common.stageOptions(progress);
+        o.force = force;
+        o.resume = !fresh;
+        const Interrupter& stop = installSignalInterrupter();  // SIGINT: finish the frame, exit 130
+        o.interrupter = &stop;
         if (*levelset) {
             const auto frames = runLevelsetStage(scene, outDir, o);
+            const FrameRange range{scene.frameStart, scene.frameEnd};
+            const size_t total = selectFrames(range, o.frames ? &*o.frames : nullptr,
+                                              o.shard ? &*o.shard : nullptr).size();
+            if (frames.size() < total) {  // stopped by a signal
+                std::cerr << interruptionMessage("levelset", stop.signal(), frames.size(), total,
+                                                 frames.empty() ? 0 : frames.back()) << "\n";
+                return interruptedExitCode(stop.signal());
+            }
             if (!common.quiet)
                 std::cerr << "levelset: " << frames.size() << " frames in " << outDir << "\n";
             return kExitOk;
         }
         const RunSummary s = runAll(scene, outDir, o);
+        if (s.interrupted) {
+            std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
+                                             s.frames.empty() ? 0 : s.frames.back()) << "\n";
+            return interruptedExitCode(stop.signal());
+        }
         if (!common.quiet) {
             std::cerr << "run: " << s.frames.size() << " frames in " << s.seconds << " s ("
                       << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size())

@@ -1,7 +1,10 @@
 #include "pipeline/json_reader.h"
 
 #include <cmath>
+#include <iterator>
+#include <memory>
 #include <sstream>
+#include <unordered_map>
 
 namespace blobflow {
 
@@ -150,19 +153,64 @@ void JsonObjectReader::finish() {
 
 namespace {
 
+/// A character iterator over the text that records how far the parser has read, so that parser
+/// callbacks can tell where they are (nlohmann's callbacks get no position).
+class TrackedIterator {
+public:
+    using iterator_category = std::input_iterator_tag;
+    using value_type = char;
+    using difference_type = std::ptrdiff_t;
+    using pointer = const char*;
+    using reference = const char&;
+
+    TrackedIterator(const char* p, const char** readUpTo) : mP(p), mReadUpTo(readUpTo) {}
+    reference operator*() const { return *mP; }
+    TrackedIterator& operator++() {
+        *mReadUpTo = ++mP;
+        return *this;
+    }
+    bool operator==(const TrackedIterator& o) const { return mP == o.mP; }
+    bool operator!=(const TrackedIterator& o) const { return mP != o.mP; }
+
+private:
+    const char* mP;
+    const char** mReadUpTo;
+};
+
+/// Byte offset of the opening quote of the string whose closing quote is at `close`.
+size_t openingQuote(const std::string& text, size_t close) {
+    for (size_t j = close; j-- > 0;) {
+        if (text[j] != '"') continue;
+        size_t backslashes = 0;
+        while (backslashes < j && text[j - 1 - backslashes] == '\\') ++backslashes;
+        if (backslashes % 2 == 0) return j;
+    }
+    return 0;
+}
+
+void lineAndColumn(const std::string& text, size_t offset, int& line, int& column);
+
 /// Follows the parser through the document, so that an error can name the JSON pointer of the
-/// value being read when it happened.
+/// value being read when it happened, and records every key repeated within one object (nlohmann
+/// would silently keep the last).
 class PointerTracker {
 public:
+    /// @param readUpTo how far the parser has read into text (see TrackedIterator).
+    PointerTracker(const std::string& text, const std::string& fileName, const char** readUpTo)
+        : mText(text), mFile(fileName), mReadUpTo(readUpTo) {}
+
     bool operator()(int depth, Json::parse_event_t event, Json& parsed) {
         (void)depth;
         switch (event) {
             case Json::parse_event_t::object_start:
             case Json::parse_event_t::array_start:
-                mFrames.push_back({event == Json::parse_event_t::array_start, "", 0});
+                mFrames.push_back({event == Json::parse_event_t::array_start, "", 0, {}});
                 break;
             case Json::parse_event_t::key:
-                if (!mFrames.empty()) mFrames.back().key = parsed.get<std::string>();
+                if (!mFrames.empty()) {
+                    mFrames.back().key = parsed.get<std::string>();
+                    noteKey();
+                }
                 break;
             case Json::parse_event_t::object_end:
             case Json::parse_event_t::array_end:
@@ -186,16 +234,42 @@ public:
         return p;
     }
 
+    /// One diagnostic per repeated key, in document order.
+    const std::vector<Diagnostic>& duplicates() const { return mDuplicates; }
+
 private:
     void completeElement() {
         if (!mFrames.empty() && mFrames.back().isArray) ++mFrames.back().completed;
+    }
+    /// The parser stands just past the key's closing quote.
+    void noteKey() {
+        Frame& f = mFrames.back();
+        const size_t readTo = size_t(*mReadUpTo - mText.data());
+        const size_t start = openingQuote(mText, readTo == 0 ? 0 : readTo - 1);
+        const auto [first, fresh] = f.keyOffsets.emplace(f.key, start);
+        if (fresh) return;
+        Diagnostic d;
+        d.file = mFile;
+        lineAndColumn(mText, start, d.line, d.column);
+        int firstLine = 0, firstColumn = 0;
+        lineAndColumn(mText, first->second, firstLine, firstColumn);
+        d.pointer = pointer();
+        d.message = "duplicate key \"" + f.key + "\" in one object (first at line " +
+                    std::to_string(firstLine) + ":" + std::to_string(firstColumn) +
+                    "): expected each key once";
+        mDuplicates.push_back(std::move(d));
     }
     struct Frame {
         bool isArray;
         std::string key;
         int completed;
+        std::unordered_map<std::string, size_t> keyOffsets;  ///< objects: key -> byte offset
     };
+    const std::string& mText;
+    const std::string& mFile;
+    const char** mReadUpTo;
     std::vector<Frame> mFrames;
+    std::vector<Diagnostic> mDuplicates;
 };
 
 /// 1-based line and column of a byte offset, clamped to the last character of the text.
@@ -218,16 +292,20 @@ void lineAndColumn(const std::string& text, size_t offset, int& line, int& colum
 }  // namespace
 
 Json parseJsonWithComments(const std::string& text, const std::string& fileName) {
-    auto tracker = std::make_shared<PointerTracker>();
+    const char* readUpTo = text.data();
+    auto tracker = std::make_shared<PointerTracker>(text, fileName, &readUpTo);
     Diagnostic d;
     d.file = fileName;
     try {
-        return Json::parse(
-            text,
+        Json doc = Json::parse(
+            TrackedIterator(text.data(), &readUpTo),
+            TrackedIterator(text.data() + text.size(), &readUpTo),
             [tracker](int depth, Json::parse_event_t event, Json& parsed) {
                 return (*tracker)(depth, event, parsed);
             },
             /*allow_exceptions*/ true, /*ignore_comments*/ true);
+        if (!tracker->duplicates().empty()) throw ConfigError(tracker->duplicates());
+        return doc;
     } catch (const Json::parse_error& e) {
         // e.byte is the 1-based offset just past the failing token.
         lineAndColumn(text, e.byte == 0 ? 0 : e.byte - 1, d.line, d.column);
@@ -240,7 +318,9 @@ Json parseJsonWithComments(const std::string& text, const std::string& fileName)
         d.message = "expected a finite number (" + std::string(e.what()).substr(std::string(e.what()).find(']') + 2) + ")";
     }
     d.pointer = tracker->pointer();
-    throw ConfigError({d});
+    std::vector<Diagnostic> all = tracker->duplicates();  // found before the syntax error
+    all.push_back(d);
+    throw ConfigError(all);
 }
 
 }  // namespace blobflow

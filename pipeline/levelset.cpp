@@ -1,5 +1,6 @@
 #include "pipeline/levelset.h"
 
+#include "nodes/flat_tree.h"
 #include "nodes/material.h"
 
 #include <openvdb/tools/ChangeBackground.h>
@@ -9,10 +10,13 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <array>
 #include <atomic>
+#include <chrono>
+#include <limits>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -24,39 +28,53 @@ namespace {
 using openvdb::Coord;
 using LeafT = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafDim = static_cast<int>(LeafT::DIM);  // 8
+constexpr int kSubDim = 4;                               // sub-block edge, voxels
+using Clock = std::chrono::steady_clock;
 
-/// Finds the 8^3 blocks to sample: recursive octree subdivision of an index-space cube of
-/// blocks, keeping only cells whose field interval over the cell widened by `margin` metres
-/// contains the threshold.
-class BlockFinder {
+double secondsSince(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+int floorDiv(int v) { return v >= 0 ? v / kLeafDim : -((-v + kLeafDim - 1) / kLeafDim); }
+
+/// World box of the voxel centres of the cube of `size` voxels from index o.
+Box3 voxelBox(const Coord& o, int size, double dx) {
+    const Vec3 lo = Vec3(o.x(), o.y(), o.z()) * dx;
+    return {lo, lo + Vec3(size - 1) * dx};
+}
+
+/// The index-space cube of 2^k blocks covering [lo, hi] (voxel indices): first block, size.
+std::pair<Coord, int> blockCube(const Coord& lo, const Coord& hi) {
+    const Coord blo(floorDiv(lo.x()), floorDiv(lo.y()), floorDiv(lo.z()));
+    const Coord bhi(floorDiv(hi.x()), floorDiv(hi.y()), floorDiv(hi.z()));
+    const int extent = std::max({bhi.x() - blo.x(), bhi.y() - blo.y(), bhi.z() - blo.z()}) + 1;
+    int size = 1;
+    while (size < extent) size *= 2;
+    return {blo, size};
+}
+
+/// The reference search for the blocks to sample: recursive octree subdivision of a cube of
+/// blocks, keeping cells whose root interval over the cell widened by `margin` metres contains
+/// the threshold.
+class ReferenceBlockFinder {
 public:
-    BlockFinder(const Node& root, double voxelSize, double margin)
+    ReferenceBlockFinder(const Node& root, double voxelSize, double margin)
         : mRoot(root), mDx(voxelSize), mMargin(margin) {}
 
-    /// Blocks (origins in voxel index space) covering [lo, hi] (voxel indices), in Morton order.
+    /// Block origins (voxel index space) covering [lo, hi] (voxel indices), in Morton order.
     std::vector<Coord> find(const Coord& lo, const Coord& hi) {
-        // A cube of 2^k blocks that covers the range.
-        const Coord blo(floorDiv(lo.x()), floorDiv(lo.y()), floorDiv(lo.z()));
-        const Coord bhi(floorDiv(hi.x()), floorDiv(hi.y()), floorDiv(hi.z()));
-        int extent = std::max({bhi.x() - blo.x(), bhi.y() - blo.y(), bhi.z() - blo.z()}) + 1;
-        int size = 1;
-        while (size < extent) size *= 2;
-        mBlocks.clear();
-        visit(blo, size);
+        const auto [b, size] = blockCube(lo, hi);
+        visit(b, size);
         return mBlocks;
     }
 
 private:
-    static int floorDiv(int v) { return v >= 0 ? v / kLeafDim : -((-v + kLeafDim - 1) / kLeafDim); }
-
-    /// The cell of `size`^3 blocks whose first block index is b.
     void visit(const Coord& b, int size) {
-        const Vec3 lo = Vec3(b.x(), b.y(), b.z()) * double(kLeafDim) * mDx;
-        const Vec3 hi = lo + Vec3(size * kLeafDim - 1) * mDx;  // last voxel centre
-        const Box3 box{lo - Vec3(mMargin), hi + Vec3(mMargin)};
-        if (!mRoot.interval(box).contains(kThreshold)) return;
+        const Coord o(b.x() * kLeafDim, b.y() * kLeafDim, b.z() * kLeafDim);
+        if (!mRoot.interval(voxelBox(o, size * kLeafDim, mDx).expanded(mMargin)).contains(kThreshold))
+            return;
         if (size == 1) {
-            mBlocks.push_back(Coord(b.x() * kLeafDim, b.y() * kLeafDim, b.z() * kLeafDim));
+            mBlocks.push_back(o);
             return;
         }
         const int h = size / 2;
@@ -70,79 +88,88 @@ private:
     std::vector<Coord> mBlocks;
 };
 
-}  // namespace
+/// A block to sample and the program pruned to it (widened by the margin).
+struct Block {
+    Coord origin;
+    FlatProgram program;
+};
 
-openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& settings,
-                                      LevelSetStats* stats) {
-    if (!(settings.voxelSize > 0.0)) throw std::invalid_argument("voxel size must be > 0");
-    if (settings.halfWidthVoxels < 3) throw std::invalid_argument("half width must be >= 3 voxels");
-    openvdb::initialize();
-    const double dx = settings.voxelSize;
-    const float background = static_cast<float>(settings.halfWidthVoxels * dx);
-    const auto transform = openvdb::math::Transform::createLinearTransform(dx);
+/// The same search on the flat tree: each cell prunes its parent's program to itself before its
+/// interval, so deep cells evaluate only the primitives near them. The top levels run in
+/// parallel; the blocks come out in Morton order whatever the thread count.
+class FlatBlockFinder {
+public:
+    FlatBlockFinder(const FlatTree& tree, double voxelSize, double margin)
+        : mTree(tree), mDx(voxelSize), mMargin(margin) {}
 
-    auto makeEmpty = [&] {
-        auto grid = openvdb::FloatGrid::create(background);
-        grid->setTransform(transform);
-        grid->setGridClass(openvdb::GRID_LEVEL_SET);
-        grid->setName("surface");
-        return grid;
-    };
+    std::vector<Block> find(const Coord& lo, const Coord& hi) const {
+        const auto [b, size] = blockCube(lo, hi);
+        std::vector<Block> out;
+        visit(b, size, mTree.program(), out);
+        return out;
+    }
 
-    const Box3 bounds = root.bounds();
-    if (bounds.empty()) return makeEmpty();
+private:
+    void visit(const Coord& b, int size, const FlatProgram& parent, std::vector<Block>& out) const {
+        const Coord o(b.x() * kLeafDim, b.y() * kLeafDim, b.z() * kLeafDim);
+        const Box3 box = voxelBox(o, size * kLeafDim, mDx).expanded(mMargin);
+        FlatProgram program = mTree.prune(parent, box);
+        if (program.empty() || !mTree.interval(program, box).contains(kThreshold)) return;
+        if (size == 1) {
+            out.push_back({o, std::move(program)});
+            return;
+        }
+        const int h = size / 2;
+        auto child = [&](int i) { return b.offsetBy((i & 1) ? h : 0, (i & 2) ? h : 0, (i & 4) ? h : 0); };
+        if (size < 8) {
+            for (int i = 0; i < 8; ++i) visit(child(i), h, program, out);
+            return;
+        }
+        std::array<std::vector<Block>, 8> parts;
+        tbb::parallel_for(0, 8, [&](int i) { visit(child(i), h, program, parts[i]); });
+        for (auto& p : parts)
+            for (Block& blk : p) out.push_back(std::move(blk));
+    }
 
-    // Sample a band one voxel wider than the output band, so that every output voxel has
-    // neighbours for the distance computation.
-    const double margin = (settings.halfWidthVoxels + 1) * dx;
-    const Box3 region = bounds.expanded(margin);
-    const Coord lo(int(std::floor(region.lo.x / dx)), int(std::floor(region.lo.y / dx)),
-                   int(std::floor(region.lo.z / dx)));
-    const Coord hi(int(std::ceil(region.hi.x / dx)), int(std::ceil(region.hi.y / dx)),
-                   int(std::ceil(region.hi.z / dx)));
-    const std::vector<Coord> blocks = BlockFinder(root, dx, margin).find(lo, hi);
+    const FlatTree& mTree;
+    double mDx;
+    double mMargin;
+};
 
-    // Sample the field at every voxel centre of every block, in parallel.
-    std::vector<std::array<float, LeafT::SIZE>> values(blocks.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t b = r.begin(); b != r.end(); ++b) {
-                              const Coord& o = blocks[b];
-                              for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) {
-                                  const Coord c = o + LeafT::offsetToLocalCoord(n);
-                                  values[b][n] = static_cast<float>(
-                                      root.value(Vec3(c.x(), c.y(), c.z()) * dx));
-                              }
-                          }
-                      });
+/// What the sampling of blocks gives the conversion: T - f at each voxel of each block (or, away
+/// from the surface, a value of the right sign), and whether the field crosses the threshold.
+struct SampledBlocks {
+    std::vector<Coord> origins;
+    std::vector<std::array<float, LeafT::SIZE>> values;  // T - f, as float
+    std::vector<LeafT::NodeMaskType> active;  // per block; empty: every voxel active
+    bool crossesThreshold = false;
+};
 
+/// The sampled blocks to a narrow-band level set: fast sweeping from the iso-crossing on the
+/// blocks' topology, then voxels beyond the half width made inactive.
+openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background,
+                                   const openvdb::math::Transform::Ptr& transform,
+                                   size_t* peakBytes) {
     // An approximate signed field T - f on the sampled blocks: negative inside, like a level set.
     // Fast sweeping reads neighbours across the blocks' edges, so the unsampled interior must
     // read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
     const float outside = float(kThreshold);  // T - f far from every primitive
     auto approx = openvdb::FloatGrid::create(outside);
     approx->setTransform(transform);
-    bool crossesThreshold = false;
-    for (size_t b = 0; b < blocks.size(); ++b) {
-        auto* leaf = new LeafT(blocks[b], outside, true);
-        float vmin = values[b][0], vmax = values[b][0];
-        for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) {
-            leaf->setValueOnly(n, float(kThreshold) - values[b][n]);
-            vmin = std::min(vmin, values[b][n]);
-            vmax = std::max(vmax, values[b][n]);
-        }
-        crossesThreshold = crossesThreshold || (vmin <= kThreshold && vmax >= kThreshold);
+    for (size_t b = 0; b < s.origins.size(); ++b) {
+        auto* leaf = new LeafT(s.origins[b], outside, true);
+        std::copy(s.values[b].begin(), s.values[b].end(), leaf->buffer().data());
+        if (!s.active.empty()) leaf->setValueMask(s.active[b]);  // far sub-blocks: not swept
         approx->tree().addLeaf(leaf);
     }
-    if (stats) {
-        stats->leavesSampled = blocks.size();
-        stats->fieldEvaluations = blocks.size() * LeafT::SIZE;
-    }
-    if (!crossesThreshold) return makeEmpty();
     openvdb::tools::signedFloodFill(approx->tree());
 
-    // Signed distance on the same topology (fast sweeping from the iso-crossing).
+    // Signed distance on the same topology (fast sweeping from the iso-crossing). It reads the
+    // values of voxels next to a crossing only; elsewhere only their sign.
     openvdb::FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(*approx, 0.0f);
+    if (peakBytes)
+        *peakBytes = std::max(*peakBytes, size_t(approx->memUsage() + sdf->memUsage()));
+    approx.reset();
 
     // Keep the narrow band: voxels farther than the half width become inactive.
     for (auto leaf = sdf->tree().beginLeaf(); leaf; ++leaf) {
@@ -156,11 +183,249 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
     openvdb::tools::changeLevelSetBackground(sdf->tree(), background);
     openvdb::tools::signedFloodFill(sdf->tree());
     openvdb::tools::pruneLevelSet(sdf->tree());
-    sdf->setTransform(transform);
-    sdf->setGridClass(openvdb::GRID_LEVEL_SET);
-    sdf->setName("surface");
-    if (stats) stats->activeVoxels = sdf->activeVoxelCount();
     return sdf;
+}
+
+/// Checks the settings; the sampling region (voxel indices) of a tree with these bounds.
+struct Setup {
+    double dx;
+    float background;
+    double margin;  // metres: the sampled band is one voxel wider than the output band
+    openvdb::math::Transform::Ptr transform;
+    Coord lo, hi;
+};
+
+Setup setUp(const Box3& bounds, const LevelSetSettings& settings) {
+    if (!(settings.voxelSize > 0.0)) throw std::invalid_argument("voxel size must be > 0");
+    if (settings.halfWidthVoxels < 3) throw std::invalid_argument("half width must be >= 3 voxels");
+    openvdb::initialize();
+    Setup s;
+    s.dx = settings.voxelSize;
+    s.background = static_cast<float>(settings.halfWidthVoxels * s.dx);
+    s.margin = (settings.halfWidthVoxels + 1) * s.dx;
+    s.transform = openvdb::math::Transform::createLinearTransform(s.dx);
+    if (!bounds.empty()) {
+        const Box3 region = bounds.expanded(s.margin);
+        s.lo = Coord(int(std::floor(region.lo.x / s.dx)), int(std::floor(region.lo.y / s.dx)),
+                     int(std::floor(region.lo.z / s.dx)));
+        s.hi = Coord(int(std::ceil(region.hi.x / s.dx)), int(std::ceil(region.hi.y / s.dx)),
+                     int(std::ceil(region.hi.z / s.dx)));
+    }
+    return s;
+}
+
+openvdb::FloatGrid::Ptr finish(openvdb::FloatGrid::Ptr grid, const Setup& s) {
+    if (!grid) grid = openvdb::FloatGrid::create(s.background);
+    grid->setTransform(s.transform);
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    grid->setName("surface");
+    return grid;
+}
+
+/// Per-thread scratch of the block sampler.
+struct Scratch {
+    std::vector<double> stack, values;
+    std::vector<Vec3> points;
+    std::vector<Coord> coords;
+};
+
+/// Counters of the block sampler, summed over blocks.
+struct SampleCounts {
+    std::atomic<uint64_t> primitives{0}, voxels{0}, evaluated{0}, signedOnly{0}, zero{0};
+};
+
+/// Samples one block: per 4^3 sub-block, 0 where no primitive reaches it, the sign alone where
+/// its interval over the sub-block widened by a voxel excludes the threshold (no voxel of it is
+/// next to a crossing), else the same per 2^3 cell, and T - f at the voxels of the cells left,
+/// from the sub-block's pruned program.
+void sampleBlock(const FlatTree& tree, const Block& block, double dx, double margin,
+                 Scratch& scratch, std::array<float, LeafT::SIZE>& out,
+                 LeafT::NodeMaskType& active, float& fmin, float& fmax, SampleCounts& counts) {
+    active.setOn();
+    const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
+    const FlatProgram program =
+        tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen));
+    constexpr int kSub = kSubDim * kSubDim * kSubDim;
+    scratch.stack.resize(std::max<size_t>(1, tree.maxStack()) * kSub);
+    scratch.values.resize(kSub);
+    scratch.points.resize(kSub);
+    scratch.coords.resize(kSub);
+    const float T = float(kThreshold);
+    uint64_t primitives = 0, voxels = 0, evaluated = 0, signedOnly = 0, zero = 0;
+    for (int s = 0; s < 8; ++s) {
+        const Coord so = block.origin.offsetBy((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0,
+                                               (s & 4) ? kSubDim : 0);
+        const Box3 box = voxelBox(so, kSubDim, dx);
+        const FlatProgram wide = tree.prune(program, box.expanded(widen));
+        float fill = 0.0f;  // the field value the whole sub-block gets, when not evaluated
+        bool evaluate = false;
+        if (wide.empty()) {
+            ++zero;
+        } else {
+            const Interval iv = tree.interval(wide, box.expanded(widen));
+            if (iv.contains(kThreshold)) evaluate = true;
+            else {
+                ++signedOnly;
+                fill = float(iv.lo > kThreshold ? iv.lo : iv.hi);  // a bound, on the right side
+            }
+        }
+        const Coord local = so - block.origin;
+        if (!evaluate) {
+            // Farther than the margin from the surface: beyond the output band, so left out of
+            // the distance computation (its sign is kept).
+            const Box3 far = box.expanded(margin);
+            const FlatProgram farProgram = tree.prune(block.program, far);  // reaches the margin
+            const bool beyond = farProgram.empty() || !tree.interval(farProgram, far).contains(kThreshold);
+            for (int n = 0; n < kSub; ++n) {
+                const Coord c = local.offsetBy(n & 3, (n >> 2) & 3, n >> 4);
+                out[LeafT::coordToOffset(c)] = T - fill;
+                if (beyond) active.setOff(LeafT::coordToOffset(c));
+            }
+            fmin = std::min(fmin, fill);
+            fmax = std::max(fmax, fill);
+            continue;
+        }
+        ++evaluated;
+        // Within the sub-block, 2^3 cells get the same test: only those near a crossing are
+        // evaluated, the others take their sign.
+        const FlatProgram program4 = tree.prune(wide, box, true);
+        size_t n = 0;
+        for (int q = 0; q < 8; ++q) {
+            const Coord co = so.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
+            const Box3 cell = voxelBox(co, 2, dx);
+            const Interval iv = tree.interval(wide, cell.expanded(widen));  // wide: n may be outside box
+            if (!iv.contains(kThreshold)) {
+                const float f = float(iv.lo > kThreshold ? iv.lo : iv.hi);
+                for (int m = 0; m < 8; ++m)
+                    out[LeafT::coordToOffset(co.offsetBy(m & 1, (m >> 1) & 1, m >> 2) - block.origin)] = T - f;
+                fmin = std::min(fmin, f);
+                fmax = std::max(fmax, f);
+                continue;
+            }
+            for (int m = 0; m < 8; ++m) {
+                const Coord c = co.offsetBy(m & 1, (m >> 1) & 1, m >> 2);
+                scratch.coords[n] = c;
+                scratch.points[n++] = Vec3(c.x(), c.y(), c.z()) * dx;
+            }
+        }
+        if (n == 0) continue;
+        primitives += tree.evaluate(program4, scratch.points.data(), n, scratch.values.data(),
+                                    scratch.stack.data());
+        voxels += n;
+        for (size_t i = 0; i < n; ++i) {
+            const float f = float(scratch.values[i]);
+            out[LeafT::coordToOffset(scratch.coords[i] - block.origin)] = T - f;
+            fmin = std::min(fmin, f);
+            fmax = std::max(fmax, f);
+        }
+    }
+    counts.primitives += primitives;
+    counts.voxels += voxels;
+    counts.evaluated += evaluated;
+    counts.signedOnly += signedOnly;
+    counts.zero += zero;
+}
+
+}  // namespace
+
+openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& settings,
+                                      LevelSetStats* stats) {
+    const Box3 bounds = root.bounds();
+    const Setup setup = setUp(bounds, settings);
+    LevelSetStats local;
+    LevelSetStats& st = stats ? *stats : local;
+    st = LevelSetStats{};
+    if (bounds.empty()) return finish(nullptr, setup);
+
+    auto t = Clock::now();
+    const FlatTree tree(root);
+    const std::vector<Block> blocks = FlatBlockFinder(tree, setup.dx, setup.margin).find(setup.lo, setup.hi);
+    st.findSeconds = secondsSince(t);
+    size_t programBytes = 0;
+    for (const Block& b : blocks) programBytes += sizeof(Block) + b.program.capacity() * sizeof(FlatOp);
+
+    t = Clock::now();
+    SampledBlocks sampled;
+    sampled.origins.resize(blocks.size());
+    sampled.values.resize(blocks.size());
+    sampled.active.resize(blocks.size());
+    std::vector<std::pair<float, float>> ranges(blocks.size());
+    SampleCounts counts;
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          Scratch& s = scratch.local();
+                          for (size_t b = r.begin(); b != r.end(); ++b) {
+                              sampled.origins[b] = blocks[b].origin;
+                              float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
+                              sampleBlock(tree, blocks[b], setup.dx, setup.margin, s,
+                                          sampled.values[b], sampled.active[b], fmin, fmax, counts);
+                              ranges[b] = {fmin, fmax};
+                          }
+                      });
+    for (const auto& [fmin, fmax] : ranges)
+        sampled.crossesThreshold =
+            sampled.crossesThreshold || (fmin <= kThreshold && fmax >= kThreshold);
+    st.sampleSeconds = secondsSince(t);
+    st.leavesSampled = blocks.size();
+    st.fieldEvaluations = counts.voxels;
+    st.primitiveEvaluations = counts.primitives;
+    st.subBlocksEvaluated = counts.evaluated;
+    st.subBlocksSigned = counts.signedOnly;
+    st.subBlocksZero = counts.zero;
+    st.peakBytes = programBytes + blocks.size() * sizeof(sampled.values[0]);
+    if (!sampled.crossesThreshold) return finish(nullptr, setup);
+
+    t = Clock::now();
+    openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, setup.transform, &st.peakBytes);
+    st.peakBytes += programBytes;
+    st.distanceSeconds = secondsSince(t);
+    st.activeVoxels = sdf->activeVoxelCount();
+
+    if (settings.countLeastEvaluations) {
+        t = Clock::now();
+        std::atomic<uint64_t> least{0};
+        openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(sdf->tree());
+        leaves.foreach([&](const LeafT& leaf, size_t) {
+            const FlatProgram program =
+                tree.prune(tree.program(), voxelBox(leaf.origin(), kLeafDim, setup.dx));
+            uint64_t n = 0;
+            for (auto v = leaf.cbeginValueOn(); v; ++v) {
+                const Coord c = v.getCoord();
+                n += tree.leavesReaching(program, Vec3(c.x(), c.y(), c.z()) * setup.dx);
+            }
+            least += n;
+        });
+        st.leastPrimitiveEvaluations = least;
+        st.countSeconds = secondsSince(t);
+    }
+    return finish(sdf, setup);
+}
+
+openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetSettings& settings) {
+    const Box3 bounds = root.bounds();
+    const Setup setup = setUp(bounds, settings);
+    if (bounds.empty()) return finish(nullptr, setup);
+    SampledBlocks sampled;
+    sampled.origins = ReferenceBlockFinder(root, setup.dx, setup.margin).find(setup.lo, setup.hi);
+    sampled.values.resize(sampled.origins.size());
+    std::vector<std::pair<float, float>> ranges(sampled.origins.size());
+    tbb::parallel_for(size_t(0), sampled.origins.size(), [&](size_t b) {
+        float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
+        for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) {
+            const Coord c = sampled.origins[b] + LeafT::offsetToLocalCoord(n);
+            const float f = static_cast<float>(root.value(Vec3(c.x(), c.y(), c.z()) * setup.dx));
+            sampled.values[b][n] = float(kThreshold) - f;
+            fmin = std::min(fmin, f);
+            fmax = std::max(fmax, f);
+        }
+        ranges[b] = {fmin, fmax};
+    });
+    for (const auto& [fmin, fmax] : ranges)
+        sampled.crossesThreshold =
+            sampled.crossesThreshold || (fmin <= kThreshold && fmax >= kThreshold);
+    if (!sampled.crossesThreshold) return finish(nullptr, setup);
+    return finish(toLevelSet(sampled, setup.background, setup.transform, nullptr), setup);
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstddef>
+#include <cstdint>
 
 namespace blobflow {
 
@@ -13,23 +14,50 @@ namespace blobflow {
 struct LevelSetSettings {
     double voxelSize = 0.05;  ///< metres, > 0
     int halfWidthVoxels = 3;  ///< narrow band half width in voxels, >= 3 (volumeToMesh needs it)
+    /// Also count LevelSetStats::leastPrimitiveEvaluations (an extra pass over the band that
+    /// evaluates every primitive reaching each band voxel; for benchmarks). Default off.
+    bool countLeastEvaluations = false;
 };
 
 /// What the stage did, for progress lines and benchmarks.
 struct LevelSetStats {
-    size_t leavesSampled = 0;     ///< 8^3 blocks whose field was sampled
-    size_t fieldEvaluations = 0;  ///< calls of the root's value()
+    size_t leavesSampled = 0;     ///< 8^3 blocks in the sampled topology
+    size_t fieldEvaluations = 0;  ///< voxels whose field was computed (others: sign only, or 0)
     size_t activeVoxels = 0;      ///< of the output grid
+    /// Primitive evaluations done: calls of a leaf's value() (nodes/flat_tree.h; a node the flat
+    /// form cannot look into counts as the number of primitives under it).
+    uint64_t primitiveEvaluations = 0;
+    /// The least number needed: over the output's active voxels, the primitives whose field is
+    /// not 0 there. Counted only with LevelSetSettings::countLeastEvaluations.
+    uint64_t leastPrimitiveEvaluations = 0;
+    size_t subBlocksEvaluated = 0;  ///< 4^3 sub-blocks whose voxels were evaluated
+    size_t subBlocksSigned = 0;     ///< 4^3 sub-blocks given their sign from an interval alone
+    size_t subBlocksZero = 0;       ///< 4^3 sub-blocks no primitive reaches (field 0)
+    double findSeconds = 0.0;       ///< coarse-to-fine search for the blocks
+    double sampleSeconds = 0.0;     ///< field sampling of the blocks
+    double distanceSeconds = 0.0;   ///< fast sweeping to distances and band trimming
+    double countSeconds = 0.0;      ///< the least-evaluations pass (0 unless asked)
+    /// Bytes held at the stage's widest point (block programs, sampled grid, distance grid):
+    /// its own peak, apart from the process.
+    size_t peakBytes = 0;
 };
 
 /// Builds the level set of {p : root.value(p) = kThreshold}: negative inside, class
-/// GRID_LEVEL_SET, named "surface", background halfWidth * voxelSize. Only 8^3 blocks whose
-/// field interval (over the block widened by the band) contains the threshold are sampled, found
-/// coarse to fine from the root's bounds: never a dense grid of the bounding box. Blocks are
-/// sampled in parallel (TBB); the result does not depend on the thread count.
+/// GRID_LEVEL_SET, named "surface", background halfWidth * voxelSize. The tree is flattened
+/// (nodes/flat_tree.h); 8^3 blocks whose field interval (over the block widened by the band)
+/// contains the threshold are found coarse to fine, each region with a program pruned to the
+/// primitives that reach it: never a dense grid of the bounding box. In each block, 4^3
+/// sub-blocks whose interval (widened by a voxel) excludes the threshold get only their sign,
+/// which is all the distance computation reads of voxels away from the surface; the others are
+/// evaluated a sub-block at a time. Blocks are sampled in parallel (TBB); the result does not
+/// depend on the thread count, and equals buildLevelSetReference to 1e-5 at every active voxel.
 /// @throw std::invalid_argument for a voxel size <= 0 or a half width < 3.
 openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& settings,
                                       LevelSetStats* stats = nullptr);
+
+/// The straightforward evaluation, for tests and benchmarks: the same blocks found with
+/// root.interval, root.value at every voxel of every block, then the same conversion.
+openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetSettings& settings);
 
 /// The material colour (linear RGB) of root at every active voxel of the level set, on the same
 /// topology: the grid "Cd" (Houdini's name for colour), sampled at vertices by the mesh stage.

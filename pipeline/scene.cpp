@@ -2,6 +2,8 @@
 
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
+#include "nodes/operators.h"
+#include "pipeline/creature_scene.h"
 #include "pipeline/json_reader.h"
 #include "pipeline/track_reader.h"
 
@@ -155,6 +157,8 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
             }
         } else if (spec.kind == ParamKind::Scalar) {
             binding.scalar = tracks.scalar(*pv, pp, spec.minimum);
+            if (binding.scalar && spec.integral && !tracks.checkInteger(binding.scalar, pp, spec.maximum))
+                binding.scalar = nullptr;
             ok = ok && binding.scalar;
         } else if (spec.kind == ParamKind::Vec3) {
             binding.vec3 = tracks.vec3(*pv, pp);
@@ -254,12 +258,25 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         if (auto l = r.integer("levels", false, 0, 6)) scene.subdivideLevels = static_cast<int>(*l);
         r.finish();
     }
+    if (auto q = root.string("default_quality", false)) {
+        if (*q == "preview" || *q == "final") scene.defaultQuality = *q;
+        else sink.error("/default_quality", "expected \"preview\" or \"final\", got \"" + *q + "\"");
+    }
+    if (const Json* pv = root.object("preview", false)) {
+        JsonObjectReader r(*pv, "/preview", sink);
+        if (auto v = r.number("voxel_size", false, 0.0)) scene.preview.voxelSize = *v;
+        if (auto f = r.number("fps", false, 0.0, 1000.0)) scene.preview.fps = *f;
+        if (auto l = r.integer("subdivide_levels", false, 0, 6)) scene.preview.subdivideLevels = int(*l);
+        r.finish();
+    }
     if (const Json* o = root.object("outputs", false)) {
         JsonObjectReader r(*o, "/outputs", sink);
         if (auto b = r.boolean("gltf", false)) scene.outputs.gltf = *b;
         if (auto b = r.boolean("draco", false)) scene.outputs.draco = *b;
         if (auto b = r.boolean("usd", false)) scene.outputs.usd = *b;
         if (auto b = r.boolean("uv", false)) scene.outputs.uv = *b;
+        if (auto b = r.boolean("density", false)) scene.outputs.density = *b;
+        if (auto b = r.boolean("gltf_per_frame", false)) scene.outputs.gltfPerFrame = *b;
         r.finish();
     }
     // Tracks are checked where the scene samples them: every frame and three points between.
@@ -268,10 +285,16 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         for (int sub = 0; sub < 4 && (sub == 0 || f < scene.frameEnd); ++sub)
             checkTimes.push_back(scene.timeOfFrame(f) + sub / (4.0 * scene.fps));
     TrackReader tracks(root.get("tracks"), sink, std::move(checkTimes));
+    const bool hasCreatures = root.has("anemone") || root.has("starfish");
     if (const Json* tree = root.get("tree"))
         readNode(*tree, "/tree", registry, tracks, sink, scene.root);
-    else
-        sink.error("/tree", "required field is missing");
+    else if (!hasCreatures)
+        sink.error("/tree", "required field is missing (or give an \"anemone\" or a \"starfish\")");
+    if (hasCreatures) {
+        for (const char* key : {"anemone", "starfish", "response"}) root.get(key);
+        scene.creatures = readCreatures(doc, fileName, tracks, sink, scene.timeOfFrame(scene.frameStart),
+                                        scene.timeOfFrame(scene.frameEnd), scene.fps);
+    }
     tracks.readUnreferenced();
     std::function<bool(const NodeTemplate&)> anyMaterial = [&](const NodeTemplate& n) {
         if (n.materialColor) return true;
@@ -279,11 +302,18 @@ Scene parseScene(const std::string& text, const std::string& fileName,
             if (anyMaterial(c)) return true;
         return false;
     };
-    scene.hasMaterials = anyMaterial(scene.root);
+    scene.hasMaterials = scene.creatures || (scene.root.type && anyMaterial(scene.root));
     scene.tracks = tracks.byPointer();
     root.finish();
     sink.throwIfAny();
     return scene;
+}
+
+NodePtr Scene::pose(double timeSeconds) const {
+    if (!creatures) return root.pose(timeSeconds);
+    NodePtr c = creatures->pose(timeSeconds);
+    if (!root.type) return c;
+    return std::make_shared<Union>(std::vector<NodePtr>{c, root.pose(timeSeconds)});
 }
 
 Scene loadScene(const std::string& path, const NodeRegistry& registry) {

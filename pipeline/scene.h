@@ -5,9 +5,13 @@
 #include "nodes/node_template.h"
 
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 
 namespace blobflow {
+
+class CreatureScene;
 
 /// Which files a run writes besides the per-frame level sets.
 struct OutputSettings {
@@ -17,6 +21,19 @@ struct OutputSettings {
     /// Texture coordinates: a "uv" grid in every .vdb, vt in the mesh caches, TEXCOORD_0 in the
     /// .glb and primvars:st in the .usda. Off by default (it costs a grid per frame).
     bool uv = false;
+    /// A fog volume grid "density" (sdfToFogVolume of the level set) in every .vdb, and a
+    /// field:density OpenVDBAsset in the .usda, for volume renderers. Off by default.
+    bool density = false;
+    /// Also one static NAME.####.glb per frame, for tools that load sequences. Off by default.
+    bool gltfPerFrame = false;
+};
+
+/// What `--quality preview` changes; unset members fall back to 2x voxel size, no subdivision,
+/// the scene's frame rate.
+struct PreviewSettings {
+    std::optional<double> voxelSize;
+    std::optional<double> fps;
+    std::optional<int> subdivideLevels;
 };
 
 /// A loaded scene. Frame f (1-based) is at time (f - 1) / fps seconds.
@@ -32,13 +49,20 @@ struct Scene {
     double adaptivity = 0.0;   ///< mesh adaptivity in [0, 1]
     int subdivideLevels = 1;   ///< Catmull-Clark levels, >= 0
     OutputSettings outputs;
-    NodeTemplate root;
+    std::string defaultQuality = "final";  ///< what `run` and `levelset` use without --quality
+    PreviewSettings preview;
+    NodeTemplate root;  ///< the "tree"; type is null when the scene has only creatures
+    /// The anemone, the star and the escape response, when the scene has them.
+    std::shared_ptr<const CreatureScene> creatures;
     bool hasMaterials = false;  ///< some node sets a material: the level sets carry colour
     /// Every track of the scene by JSON pointer: each parameter of each node (/tree/...), and the
     /// named tracks (/tracks/NAME). What `blobflow tracks --param` looks up.
     std::map<std::string, AnyTrack> tracks;
 
     double timeOfFrame(int frame) const { return (frame - 1) / fps; }
+    /// Everything in the scene at time t: the tree's pose united with the creatures'.
+    /// @throw ValueError when a track drives a parameter out of range.
+    NodePtr pose(double timeSeconds) const;
 };
 
 /// Reads and validates a scene file (JSON, comments allowed).

@@ -8,10 +8,13 @@
 #include "pipeline/cache.h"
 #include "pipeline/config_error.h"
 #include "pipeline/levelset.h"
+#include "pipeline/memory_estimate.h"
 #include "pipeline/mesh.h"
+#include "pipeline/resume.h"
 #include "pipeline/subdivide.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 namespace blobflow {
@@ -23,6 +26,8 @@ std::vector<int> framesOf(const CacheManifest& m, const StageOptions& o) {
     return selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr);
 }
 
+bool stopRequested(const StageOptions& o) { return o.interrupter && o.interrupter->requested(); }
+
 void report(const StageOptions& o, const char* stage, size_t done, size_t total, int frame) {
     if (o.progress) o.progress->update(stage, done, total, "frame " + paddedFrame(frame));
 }
@@ -31,7 +36,7 @@ void report(const StageOptions& o, const char* stage, size_t done, size_t total,
 /// bad input, not an internal error.
 NodePtr poseFrame(const Scene& scene, int frame) {
     try {
-        return scene.root.pose(scene.timeOfFrame(frame));
+        return scene.pose(scene.timeOfFrame(frame));
     } catch (const ValueError& e) {
         Diagnostic d;
         d.file = scene.sourcePath;
@@ -69,7 +74,8 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
 void writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const LevelsetFrame& f) {
     writeVdbFrame(cache.vdbPath(frame), *f.surface,
                   VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
-                  f.color.get(), f.uv.get());
+                  f.color.get(), f.uv.get(),
+                  scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr);
 }
 
 Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings) {
@@ -107,6 +113,7 @@ void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vect
         UsdStageSettings settings;
         settings.sceneName = m.name;
         settings.framesPerSecond = m.fps;
+        settings.vdbDensity = m.outputs.density;
         writeUsdStage(cache.usdPath(), usd, settings);
     }
     if (m.outputs.gltf) {
@@ -126,8 +133,15 @@ void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vect
 void applyQuality(Scene& scene, const std::string& quality) {
     if (quality == "final") return;
     if (quality == "preview") {
-        scene.voxelSize *= 2.0;
-        scene.subdivideLevels = 0;
+        const PreviewSettings& p = scene.preview;
+        scene.voxelSize = p.voxelSize ? *p.voxelSize : 2.0 * scene.voxelSize;
+        scene.subdivideLevels = p.subdivideLevels ? *p.subdivideLevels : 0;
+        if (p.fps && *p.fps != scene.fps) {
+            // The same seconds at the preview's frame rate: fewer frames, numbered from the start.
+            const double seconds = (scene.frameEnd - scene.frameStart) / scene.fps;
+            scene.frameEnd = scene.frameStart + int(std::floor(seconds * *p.fps + 1e-9));
+            scene.fps = *p.fps;
+        }
         return;
     }
     Diagnostic d;
@@ -141,14 +155,22 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
     const CacheManifest manifest = CacheManifest::fromScene(scene);
     const std::vector<int> frames = framesOf(manifest, options);
     validatePoses(scene, frames);
+    if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const CacheDir cache(dir, scene.name);
-    for (size_t i = 0; i < frames.size(); ++i) {
+    const FrameRecords records(cache, scene.name);
+    std::vector<int> done;
+    for (size_t i = 0; i < frames.size() && !stopRequested(options); ++i) {
         report(options, "levelset", i, frames.size(), frames[i]);
-        writeLevelset(scene, cache, frames[i], levelsetFrame(scene, frames[i]));
+        const FrameKey key = frameKey(scene, manifest, "levelset", frames[i]);
+        if (!options.resume || !records.isComplete(frames[i], key)) {
+            writeLevelset(scene, cache, frames[i], levelsetFrame(scene, frames[i]));
+            records.markComplete(frames[i], key, {cache.vdbPath(frames[i])});
+        }
+        done.push_back(frames[i]);
     }
     if (options.progress) options.progress->finish();
-    return frames;
+    return done;
 }
 
 std::vector<int> runMeshStage(const std::string& dir, const StageOptions& options) {
@@ -233,8 +255,11 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     const CacheDir cache(dir, scene.name);
     RunSummary summary;
     summary.frames = framesOf(manifest, options);
+    summary.framesSelected = summary.frames.size();
     validatePoses(scene, summary.frames);
+    if (!options.force) checkLevelSetMemory(scene, summary.frames);
     writeManifest(dir, manifest);
+    const FrameRecords records(cache, scene.name);
     MeshSettings meshSettings;
     meshSettings.adaptivity = manifest.adaptivity;
     SubdivideSettings subdSettings;
@@ -242,7 +267,22 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     std::vector<Mesh> meshes;
     for (size_t i = 0; i < summary.frames.size(); ++i) {
         const int frame = summary.frames[i];
+        if (stopRequested(options)) {
+            summary.interrupted = true;
+            summary.frames.resize(i);  // the frames complete
+            break;
+        }
         report(options, "run", i, summary.frames.size(), frame);
+        const FrameKey key = frameKey(scene, manifest, "run", frame);
+        if (options.resume && records.isComplete(frame, key)) {
+            // Complete from an earlier run: its files, as an uninterrupted run would have them.
+            Mesh mesh = finalMesh(cache, frame);
+            summary.checks.push_back(
+                checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get()));
+            meshes.push_back(std::move(mesh));
+            ++summary.framesResumed;
+            continue;
+        }
         const LevelsetFrame levelset = levelsetFrame(scene, frame);
         writeLevelset(scene, cache, frame, levelset);
         Mesh mesh = meshFrame(levelset, meshSettings);
@@ -255,6 +295,16 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
         }
         summary.checks.push_back(checkFrame(frame, mesh, levelset.surface.get()));
         meshes.push_back(std::move(mesh));
+        std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
+        if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
+        records.markComplete(frame, key, written);
+    }
+    if (summary.interrupted) {
+        // A .glb or .usda of part of the frames would be half-done: the re-run exports them all.
+        if (options.progress) options.progress->finish();
+        summary.seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        return summary;
     }
     if (options.progress) options.progress->update("export", 0, 1, cache.glbPath());
     if (!summary.frames.empty()) exportFrames(manifest, cache, summary.frames, std::move(meshes));

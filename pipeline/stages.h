@@ -4,6 +4,7 @@
 
 #include "pipeline/check.h"
 #include "pipeline/frames.h"
+#include "pipeline/interrupt.h"
 #include "pipeline/progress.h"
 #include "pipeline/scene.h"
 
@@ -20,6 +21,14 @@ struct StageOptions {
     std::optional<double> adaptivity;   ///< mesh stage
     std::optional<int> subdivideLevels; ///< subdivide stage
     Progress* progress = nullptr;       ///< may be null
+    /// `run` and `levelset`: asked to stop (SIGINT), they finish the frame they are on, write
+    /// nothing more (no partial .glb or .usda) and return the frames complete so far. May be null.
+    const Interrupter* interrupter = nullptr;
+    /// `run` and `levelset`: skip frames whose record (pipeline/resume.h) shows them complete.
+    bool resume = true;
+    /// `run` and `levelset`: run even when the level-set stage's memory estimate exceeds the
+    /// memory available (pipeline/memory_estimate.h); otherwise that is refused as bad input.
+    bool force = false;
 };
 
 /// Quality presets of `run` and `levelset`: "final" is the scene as written, "preview" doubles
@@ -27,7 +36,8 @@ struct StageOptions {
 void applyQuality(Scene& scene, const std::string& quality);
 
 /// Poses the tree at each selected frame, builds its level set and writes DIR/NAME.####.vdb;
-/// writes the manifest DIR/blobflow.json. Returns the frames written.
+/// writes the manifest DIR/blobflow.json. Returns the frames complete (written, or skipped as
+/// complete already): fewer than selected when interrupted.
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
                                   const StageOptions& options);
 
@@ -46,7 +56,10 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
 
 /// What `blobflow run` did.
 struct RunSummary {
-    std::vector<int> frames;
+    std::vector<int> frames;  ///< frames complete: all those selected unless interrupted
+    size_t framesSelected = 0;  ///< frames the options selected
+    size_t framesResumed = 0;   ///< of `frames`, those complete from an earlier run (skipped)
+    bool interrupted = false;   ///< stopped by options.interrupter: nothing exported
     std::vector<FrameCheck> checks;
     double seconds = 0.0;
 };

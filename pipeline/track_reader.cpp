@@ -163,6 +163,20 @@ ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, std::option
     return t;
 }
 
+bool TrackReader::checkInteger(const ScalarTrack& t, const std::string& p, double max) {
+    for (double time : mCheckTimes) {
+        const double x = t->at(time);
+        if (x != std::floor(x) || x > max) {
+            char limit[32];
+            std::snprintf(limit, sizeof limit, "%.0f", max);
+            mSink.error(p, "expected an integer <= " + std::string(limit) + ", got " + num(x) +
+                               (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+            return false;
+        }
+    }
+    return true;
+}
+
 Vec3Track TrackReader::vec3(const Json& v, const std::string& p) {
     Vec3Track t = read<Vec3>(v, p, std::nullopt);
     if (t) mByPointer[p].vec3 = t;
@@ -177,6 +191,16 @@ MatrixTrack TrackReader::matrix(const Json& v, const std::string& p) {
 
 template <typename T>
 TrackPtr<T> TrackReader::read(const Json& v, const std::string& p, std::optional<double> min) {
+    if (mDepth >= kMaxDepth) {
+        mSink.error(p, "tracks are nested deeper than " + std::to_string(kMaxDepth) +
+                           " levels (inline tracks and {\"ref\"} chains count together)");
+        return nullptr;
+    }
+    struct DepthGuard {
+        int& depth;
+        explicit DepthGuard(int& d) : depth(++d) {}
+        ~DepthGuard() { --depth; }
+    } guard(mDepth);
     if (v.is_object() && v.contains("ref")) return readReference<T>(v, p);
     if (v.is_object()) return readInline<T>(v, p, min);
     const auto value = readValue<T>(v, p, mSink);
@@ -195,13 +219,13 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
         mSink.error(p + "/ref", "no track named \"" + *name + "\" in /tracks");
         return nullptr;
     }
-    for (size_t i = 0; i < mResolving.size(); ++i) {
-        if (mResolving[i] != *name) continue;
+    if (const auto open = mResolvingIndex.find(*name); open != mResolvingIndex.end()) {
         std::string cycle;
-        for (size_t j = i; j < mResolving.size(); ++j) cycle += mResolving[j] + " -> ";
+        for (size_t j = open->second; j < mResolving.size(); ++j) cycle += mResolving[j] + " -> ";
         mSink.error(p + "/ref", "cycle of track references: " + cycle + *name);
         return nullptr;
     }
+    if (mFailed.count({np, typeOf<T>()})) return nullptr;  // its errors are reported already
     // A named track is read once per type and shared by every parameter that refers to it.
     auto cached = mByPointer.find(np);
     if (cached != mByPointer.end()) {
@@ -209,9 +233,12 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
         else if constexpr (std::is_same_v<T, Vec3>) { if (cached->second.vec3) return cached->second.vec3; }
         else { if (cached->second.matrix) return cached->second.matrix; }
     }
+    mResolvingIndex.emplace(*name, mResolving.size());
     mResolving.push_back(*name);
     TrackPtr<T> t = read<T>((*mNamed)[*name], np, std::nullopt);
     mResolving.pop_back();
+    mResolvingIndex.erase(*name);
+    if (!t) mFailed.insert({np, typeOf<T>()});
     if (t) {
         if constexpr (std::is_same_v<T, double>) mByPointer[np].scalar = t;
         else if constexpr (std::is_same_v<T, Vec3>) mByPointer[np].vec3 = t;
@@ -326,7 +353,7 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
                 if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
                 if (auto a = r.number("amplitude", false)) s.amplitude = *a;
                 if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
-                if (auto o = r.integer("octaves", false, 1)) s.octaves = int(std::min<long long>(*o, 16));
+                if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
                 T offset = T(0.0);
                 if (const Json* o = r.get("offset"))
                     if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
@@ -429,10 +456,15 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind)
     const size_t n = points->size();
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
     if (kind != "bezier") {
-        const auto d = r.integer("degree", kind == "nurbs", 1);
+        const auto d = r.integer("degree", kind == "nurbs", 1, kMaxCurveDegree);
         if (kind == "bspline" && !r.has("degree")) degree = 3;
-        else if (!d) return nullptr;
-        else degree = int(*d);
+        else if (!d) {
+            if (kind == "nurbs") r.get("weights");  // not "unknown" on top of the degree's error
+            r.get("knots");
+            return nullptr;
+        } else {
+            degree = int(*d);
+        }
     }
     if (degree < 1 || n < size_t(degree) + 1) {
         mSink.error(r.pointerOf("points"), "a curve of degree " + std::to_string(std::max(degree, 1)) +
@@ -562,7 +594,7 @@ TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, const std::string&
 }
 
 std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const {
-    if (depth > 64) return std::nullopt;  // a cycle: reported when it is read
+    if (depth > kMaxDepth) return std::nullopt;  // a cycle or too deep: reported when read
     if (v.is_number()) return TrackType::Scalar;
     if (v.is_array()) {
         if (v.size() == 4 && v[0].is_array()) return TrackType::Matrix;

@@ -8,7 +8,9 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace blobflow {
@@ -24,6 +26,13 @@ enum class TrackType { Scalar, Vec3, Matrix };
 ///                                            follow_path, add, subtract, multiply, divide, remap
 class TrackReader {
 public:
+    /// Deepest nesting of tracks accepted: inline tracks inside tracks and links of {"ref"} chains
+    /// count together. Reading and evaluating recurse once per level, so deeper definitions (a
+    /// generated file gone wrong) are refused rather than overflowing the stack.
+    static constexpr int kMaxDepth = 64;
+    /// Highest B-spline / NURBS degree accepted (the basis table is (degree + 1)^2 per sample).
+    static constexpr int kMaxCurveDegree = 16;
+
     /// @param named the scene's "tracks" object, or null.
     /// @param checkTimes times (seconds) at which divisors are checked for zero and scalar
     ///        parameters against their minimum: every frame of the scene and points between.
@@ -32,6 +41,9 @@ public:
     /// A scalar parameter; values must stay > exclusiveMin when given. Null after an error.
     ScalarTrack scalar(const Json& v, const std::string& pointer,
                        std::optional<double> exclusiveMin = std::nullopt);
+    /// Checks that a scalar parameter's track is a whole number <= inclusiveMax wherever the scene
+    /// samples it (counts and seeds are rounded when posed). Reports and returns false otherwise.
+    bool checkInteger(const ScalarTrack& track, const std::string& pointer, double inclusiveMax);
     Vec3Track vec3(const Json& v, const std::string& pointer);
     MatrixTrack matrix(const Json& v, const std::string& pointer);
 
@@ -62,7 +74,12 @@ private:
     DiagnosticSink& mSink;
     std::vector<double> mCheckTimes;
     std::map<std::string, AnyTrack> mByPointer;
-    std::vector<std::string> mResolving;  ///< named tracks being read, for cycle detection
+    std::vector<std::string> mResolving;  ///< named tracks being read, in order, for messages
+    /// Position of each name in mResolving: cycle detection in O(1) per reference.
+    std::unordered_map<std::string, size_t> mResolvingIndex;
+    /// Named tracks (pointer and type) already refused: read once, reported once.
+    std::set<std::pair<std::string, TrackType>> mFailed;
+    int mDepth = 0;  ///< nesting of read() calls, see kMaxDepth
 };
 
 }  // namespace blobflow

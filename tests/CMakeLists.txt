@@ -38,9 +38,11 @@ blobflow_test(contact_test nodes contact_test.cpp)
 blobflow_test(controlled_blend_test nodes controlled_blend_test.cpp)
 blobflow_test(bumps_test nodes bumps_test.cpp)
 blobflow_test(phyllotaxis_test nodes phyllotaxis_test.cpp)
+blobflow_test(creatures_test creatures creatures_test.cpp)
 blobflow_test(scene_test scene scene_test.cpp)
 blobflow_test(track_reader_test scene track_reader_test.cpp)
 blobflow_test(levelset_test levelset levelset_test.cpp)
+blobflow_test(flat_tree_test nodes flat_tree_test.cpp)
 blobflow_test(mesh_test mesh mesh_test.cpp)
 blobflow_test(subdivide_test subdivide subdivide_test.cpp)
 blobflow_test(check_test check check_test.cpp)
@@ -53,6 +55,9 @@ target_compile_definitions(gltf_validator_test PRIVATE
   BLOBFLOW_NODE_MODULES="${PROJECT_BINARY_DIR}/node/node_modules")
 blobflow_test(cli_test end_to_end cli_test.cpp)
 add_dependencies(cli_test blobflow)
+# Optional outputs, check reports, creature state and previews, through the executable.
+blobflow_test(outputs_test end_to_end outputs_test.cpp)
+add_dependencies(outputs_test blobflow)
 
 # The bad-scene corpus: one CTest entry per tests/bad_scenes/*.json file, run through the
 # executable. Adding or changing a file rebuilds the test, so that its cases are discovered again.

@@ -1,8 +1,11 @@
 // Level-set stage: a point primitive's level set against the analytic sphere; sparse sampling;
 // sign agreement with the field; the same grid at any thread count.
+#include "nodes/blends.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
+#include "nodes/transform.h"
 #include "pipeline/levelset.h"
+#include "pipeline/scene.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -102,6 +105,101 @@ TEST(LevelSet, EmptyFieldGivesAnEmptyLevelSet) {
     EXPECT_EQ(levelSetInsideVolume(*grid), 0.0);
     EXPECT_THROW(buildLevelSet(weak, LevelSetSettings{0.0, 3}), std::invalid_argument);
     EXPECT_THROW(buildLevelSet(weak, LevelSetSettings{0.1, 2}), std::invalid_argument);
+}
+
+/// Same active voxels as the reference, and values within 1e-5 at each.
+void expectEqualsReference(const Node& root, const LevelSetSettings& s, const std::string& what) {
+    LevelSetStats stats;
+    const auto fast = buildLevelSet(root, s, &stats);
+    const auto ref = buildLevelSetReference(root, s);
+    ASSERT_EQ(fast->activeVoxelCount(), ref->activeVoxelCount()) << what;
+    auto acc = fast->getConstAccessor();
+    for (auto it = ref->cbeginValueOn(); it; ++it) {
+        ASSERT_TRUE(acc.isValueOn(it.getCoord())) << what << " " << it.getCoord();
+        ASSERT_NEAR(acc.getValue(it.getCoord()), *it, 1e-5) << what << " " << it.getCoord();
+    }
+    // Inactive values (signs) agree too, where either grid has a leaf.
+    auto racc = ref->getConstAccessor();
+    for (auto it = fast->cbeginValueAll(); it; ++it)
+        ASSERT_EQ(*it < 0.0f, racc.getValue(it.getCoord()) < 0.0f) << what << " " << it.getCoord();
+}
+
+NodePtr randomScene(std::mt19937& rng) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0), r(0.25, 0.7);
+    auto prim = [&]() -> NodePtr {
+        if (rng() % 2)
+            return std::make_shared<PointPrimitive>(Vec3(u(rng), u(rng), u(rng)), WyvillSoft{r(rng), 1.0});
+        return std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
+                                                  WyvillSoft{r(rng), 1.0});
+    };
+    std::vector<NodePtr> blend, parts;
+    for (int i = 0; i < 6; ++i) blend.push_back(prim());
+    parts.push_back(std::make_shared<SumBlend>(blend));
+    parts.push_back(std::make_shared<Difference>(prim(), prim()));
+    parts.push_back(std::make_shared<AffineTransform>(
+        std::make_shared<SuperBlend>(std::vector<NodePtr>{prim(), prim(), prim()}, 3.0),
+        AffineTransform::compose(Vec3(u(rng), 0, 0), Vec3(0, 0, 1), 40 * u(rng), Vec3(1.2, 0.8, 1))));
+    parts.push_back(std::make_shared<Intersection>(std::vector<NodePtr>{prim(), prim()}));
+    return std::make_shared<Union>(parts);
+}
+
+TEST(LevelSet, EqualsTheReferenceOnRandomScenes) {
+    std::mt19937 rng(5);
+    for (int scene = 0; scene < 10; ++scene) {
+        const NodePtr root = randomScene(rng);
+        LevelSetSettings s;
+        s.voxelSize = scene % 2 ? 0.03 : 0.045;
+        expectEqualsReference(*root, s, "scene " + std::to_string(scene));
+    }
+}
+
+TEST(LevelSet, EqualsTheReferenceOnTheDemoScene) {
+    const Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/merge_demo.json");
+    LevelSetSettings s;
+    s.voxelSize = scene.voxelSize;
+    s.halfWidthVoxels = scene.halfWidthVoxels;
+    for (int frame : {scene.frameStart, (scene.frameStart + scene.frameEnd) / 2, scene.frameEnd})
+        expectEqualsReference(*scene.root.pose(scene.timeOfFrame(frame)), s,
+                              "frame " + std::to_string(frame));
+}
+
+TEST(LevelSet, StillSubtreesArePosedOncePerRun) {
+    const Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/merge_demo.json");
+    // Frames 21 and 22 (0.83 s, 0.875 s): the blobs hold still while the turntable turns.
+    const NodePtr a = scene.root.pose(scene.timeOfFrame(21));
+    const NodePtr b = scene.root.pose(scene.timeOfFrame(22));
+    ASSERT_NE(a, b);
+    const auto ka = a->children(), kb = b->children();
+    EXPECT_EQ(ka[1], kb[1]);  // the split bar never moves
+    EXPECT_NE(ka[0], kb[0]);  // the turntable turns...
+    EXPECT_EQ(ka[0]->children()[0], kb[0]->children()[0]);  // ...the blobs under it hold still
+    // A moving subtree is rebuilt, and posing the same time again gives the same tree.
+    const NodePtr c = scene.root.pose(scene.timeOfFrame(5));
+    EXPECT_NE(c->children()[0]->children()[0], ka[0]->children()[0]);
+    EXPECT_EQ(scene.root.pose(scene.timeOfFrame(5)), c);
+    EXPECT_EQ(c->children()[1], ka[1]);
+}
+
+TEST(LevelSet, CountsPrimitiveEvaluationsAgainstTheLeastNeeded) {
+    std::mt19937 rng(9);
+    const NodePtr root = randomScene(rng);
+    LevelSetSettings s;
+    s.voxelSize = 0.02;
+    s.countLeastEvaluations = true;
+    LevelSetStats stats;
+    buildLevelSet(*root, s, &stats);
+    EXPECT_GT(stats.leastPrimitiveEvaluations, stats.activeVoxels / 2);
+    EXPECT_GT(stats.primitiveEvaluations, 0u);
+    // Far fewer than every primitive at every sampled voxel (13 primitives here).
+    EXPECT_LT(stats.primitiveEvaluations, 13 * stats.leavesSampled * 512 / 4);
+    EXPECT_LE(double(stats.primitiveEvaluations), 1.5 * double(stats.leastPrimitiveEvaluations));
+    EXPECT_GT(stats.subBlocksSigned, 0u);
+    // Counting does not change the grid, and is not done unless asked.
+    LevelSetStats plain;
+    s.countLeastEvaluations = false;
+    buildLevelSet(*root, s, &plain);
+    EXPECT_EQ(plain.leastPrimitiveEvaluations, 0u);
+    EXPECT_EQ(plain.primitiveEvaluations, stats.primitiveEvaluations);
 }
 
 }  // namespace

@@ -213,6 +213,35 @@ TEST_F(UsdStage, VolumeFieldAndVdbSequence) {
     EXPECT_EQ(filePath.sample(3).asAssetPath(), "./escape.0003.vdb");
 }
 
+TEST(UsdExport, DensityIsASecondOpenVdbAssetOnTheSameFiles) {
+    const ScratchDir scratch;
+    const std::string path = scratch / "fog.usda";
+    UsdStageSettings s = settings();
+    s.vdbDensity = true;
+    writeUsdStage(path, threeFrames(), s);
+    const UsdaLayer layer = test::parseUsdaFile(path);
+    const UsdaPrim& volume = layer.prim("/escape_response/volume");
+    EXPECT_EQ(volume.relationship("field:surface").targets,
+              (std::vector<std::string>{"/escape_response/volume/surface"}));
+    EXPECT_EQ(volume.relationship("field:density").targets,
+              (std::vector<std::string>{"/escape_response/volume/density"}));
+    const UsdaPrim& density = layer.prim("/escape_response/volume/density");
+    EXPECT_EQ(density.typeName, "OpenVDBAsset");
+    EXPECT_EQ(density.attribute("fieldName").defaultValue->asString(), "density");
+    EXPECT_EQ(density.attribute("fieldClass").defaultValue->asString(), "fogVolume");
+    EXPECT_EQ(density.attribute("fieldDataType").defaultValue->asString(), "float");
+    const UsdaAttribute& filePath = density.attribute("filePath");
+    ASSERT_EQ(sampleTimes(filePath), (std::vector<double>{1, 2, 3}));
+    for (int f = 1; f <= 3; ++f)
+        EXPECT_EQ(filePath.sample(f).asAssetPath(), "./escape.000" + std::to_string(f) + ".vdb");
+    EXPECT_EQ(layer.prim("/escape_response/volume/surface").attribute("fieldClass")
+                  .defaultValue->asString(), "levelSet");
+}
+
+TEST_F(UsdStage, NoDensityFieldUnlessAsked) {
+    EXPECT_EQ(layer.findPrim("/escape_response/volume/density"), nullptr);
+}
+
 TEST_F(UsdStage, OutputIsDeterministicAndOrderFree) {
     const std::string again = (dir / "again.usda").string();
     writeUsdStage(again, frames, settings());

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -58,6 +59,55 @@ TEST(Vdb, UnwritableFolderIsAnIoErrorAndLeavesNothing) {
     EXPECT_THROW(writeVdbFrame("/nonexistent-folder/x.0001.vdb", *sphere(), VdbFrameInfo{}),
                  IoError);
     EXPECT_THROW(readVdbFrame("/nonexistent-folder/x.0001.vdb"), IoError);
+}
+
+TEST(Vdb, DensityIsAFogVolumeOfTheLevelSetReadBackByOpenVdb) {
+    const test::ScratchDir scratch;
+    const std::string path = scratch / "s.0002.vdb";
+    const auto grid = sphere();  // surface at radius 0.5 m
+    const openvdb::FloatGrid::Ptr fog = fogVolumeOf(*grid);
+    // The level set is untouched by the conversion.
+    EXPECT_EQ(grid->getGridClass(), openvdb::GRID_LEVEL_SET);
+    EXPECT_EQ(fog->getName(), "density");
+    writeVdbFrame(path, *grid, VdbFrameInfo{2, 0.5, "s", "h"}, nullptr, nullptr, fog.get());
+
+    openvdb::io::File file(path);
+    file.open();
+    EXPECT_EQ(file.getGrids()->size(), 2u);
+    EXPECT_TRUE(file.hasGrid("surface"));
+    // getGrids() lists grids by name, not in write order: read it by name.
+    const auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("density"));
+    ASSERT_TRUE(density);
+    EXPECT_EQ(density->getName(), "density");
+    EXPECT_EQ(density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    EXPECT_DOUBLE_EQ(density->voxelSize().x(), 0.05);
+    EXPECT_EQ(density->background(), 0.0f);
+    // 1 deep inside, 0 outside, a ramp in the inner half of the band (3 voxels = 0.15 m).
+    const auto acc = density->getConstAccessor();
+    const auto& xf = density->transform();
+    auto at = [&](double x) { return acc.getValue(xf.worldToIndexCellCentered({x, 0, 0})); };
+    EXPECT_FLOAT_EQ(at(0.0), 1.0f);
+    EXPECT_FLOAT_EQ(at(0.2), 1.0f);
+    EXPECT_FLOAT_EQ(at(0.7), 0.0f);
+    EXPECT_GT(at(0.45), 0.0f);
+    EXPECT_LT(at(0.45), 1.0f);
+    float lo = 1.0f, hi = 0.0f;
+    for (auto it = density->cbeginValueOn(); it; ++it) {
+        lo = std::min(lo, *it);
+        hi = std::max(hi, *it);
+    }
+    EXPECT_GE(lo, 0.0f);
+    EXPECT_EQ(hi, 1.0f);
+    // Its ramp agrees with the level set: density = -phi / (band), clamped, for inside voxels.
+    const float band = 3.0f * 0.05f;
+    for (auto it = grid->cbeginValueOn(); it; ++it) {
+        const float phi = *it;
+        if (phi >= 0.0f) ASSERT_EQ(acc.getValue(it.getCoord()), 0.0f);
+        else ASSERT_NEAR(acc.getValue(it.getCoord()), std::min(1.0f, -phi / band), 1e-5f);
+    }
+    EXPECT_TRUE(readVdbFrame(path).density);
+    EXPECT_FALSE(readVdbFrame(path).color);
+    EXPECT_THROW(fogVolumeOf(*density), std::invalid_argument);
 }
 
 TEST(Obj, RoundTripKeepsEveryFloat) {

@@ -1,0 +1,208 @@
+#include "nodes/anemone.h"
+
+#include "nodes/blends.h"
+#include "nodes/errors.h"
+#include "nodes/operators.h"
+#include "nodes/primitives.h"
+#include "nodes/refinement.h"
+#include "nodes/transform.h"
+#include "nodes/warps.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace blobflow {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+/// A field kernel whose lone surface lies at `surfaceRadius` from its skeleton (Wyvill's
+/// polynomial at strength 1 crosses the threshold 1/2 at half its radius of influence).
+FieldKernel surfaceAt(double surfaceRadius) { return WyvillSoft{2.0 * surfaceRadius, 1.0}; }
+
+NodePtr withMaterial(NodePtr n, const Material& m) {
+    return std::make_shared<MaterialNode>(std::move(n), m);
+}
+
+void require(bool ok, const std::string& what) {
+    if (!ok) throw ValueError("anemone: " + what);
+}
+
+}  // namespace
+
+std::vector<TentacleLayer> AnemoneSpecies::paperLayers() {
+    using D = TentacleLayer::Direction;
+    return {{D::Inward, 0.0, 120.0}, {D::Either, 0.0, 90.0}, {D::Outward, 60.0, 150.0},
+            {D::Outward, 60.0, 270.0}};
+}
+
+Anemone::Anemone(AnemoneSpecies s) : mSpecies(std::move(s)) {
+    const double t = mSpecies.discThickness / 2.0;
+    require(mSpecies.bodyRadius > 0.0 && mSpecies.bodyLength > 0.0 && t > 0.0,
+            "body length, body radius and disc thickness must be > 0");
+    require(mSpecies.bodyLength > mSpecies.bodyRadius + 2.0 * t,
+            "the body length must exceed the body radius plus twice the disc thickness");
+    require(mSpecies.pedalDiscRadius > 2.0 * t && mSpecies.oralDiscRadius > 2.0 * t,
+            "the disc radii must exceed the disc thickness");
+    require(mSpecies.mouthRadius > 0.0 && mSpecies.mouthRadius < mSpecies.oralDiscRadius,
+            "the mouth radius must be in (0, oral disc radius)");
+    require(mSpecies.tentacleLength > 0.0 && mSpecies.tentacleTipRadius > 0.0,
+            "tentacle length and tip radius must be > 0");
+    require(!mSpecies.layers.empty(), "at least one tentacle layer is needed");
+    for (const TentacleLayer& l : mSpecies.layers)
+        require(l.minDegrees <= l.maxDegrees && l.minDegrees >= 0.0 && l.maxDegrees <= 300.0,
+                "layer bend ranges must satisfy 0 <= min <= max <= 300 degrees");
+    PhyllotaxisSettings p = mSpecies.tentacles;
+    p.discRadius = mSpecies.oralDiscRadius;
+    p.mouthRadius = mSpecies.mouthRadius;
+    mBases = placeTentacles(p);
+    std::mt19937_64 rng(mSpecies.seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (size_t i = 0; i < mBases.size(); ++i) {
+        mDraw.push_back(u(rng));
+        mSide.push_back(u(rng) < 0.5 ? -1.0 : 1.0);
+    }
+}
+
+double Anemone::bendInLayer(size_t i, int layer) const {
+    const auto& layers = mSpecies.layers;
+    const TentacleLayer& l = layers[std::clamp<size_t>(size_t(std::max(layer, 0)), 0, layers.size() - 1)];
+    const double magnitude = l.minDegrees + mDraw[i] * (l.maxDegrees - l.minDegrees);
+    switch (l.direction) {
+        case TentacleLayer::Direction::Inward: return -magnitude;
+        case TentacleLayer::Direction::Outward: return magnitude;
+        case TentacleLayer::Direction::Either: return mSide[i] * magnitude;
+    }
+    return magnitude;
+}
+
+AnemonePose Anemone::restPose(const Vec3& position) const {
+    AnemonePose pose;
+    pose.position = position;
+    for (const TentacleBase& b : mBases) pose.layerOf.push_back(b.cycle);
+    return pose;
+}
+
+AnemoneModel Anemone::model(const AnemonePose& pose) const {
+    const AnemoneSpecies& s = mSpecies;
+    const double t = s.discThickness / 2.0;
+    require(pose.stretch > 0.0 && pose.radialScale > 0.0 && pose.pedalScale > 0.0,
+            "pose scales must be > 0");
+
+    // Level 1, the column: a solid cylinder skeleton whose caps reach the foot and the oral disc.
+    const double halfKernel = s.bodyRadius / 2.0;
+    const double y0 = halfKernel;
+    const double y1 = std::max(y0, s.bodyLength - t - halfKernel);
+    NodePtr column = withMaterial(
+        std::make_shared<CylinderPrimitive>(Vec3(0, y0, 0), Vec3(0, y1, 0), s.bodyRadius / 2.0,
+                                            WyvillSoft{s.bodyRadius, 1.0}),
+        s.column);
+    column = std::make_shared<AffineTransform>(
+        column, AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), 0.0,
+                                         Vec3(pose.radialScale, pose.stretch, pose.radialScale)));
+    const double columnLength = s.bodyLength * pose.stretch;
+    if (std::abs(pose.bendDegrees) > 1e-6) {
+        BendSettings bend;
+        bend.axis = Axis::Y;
+        bend.direction = Vec3(std::cos(pose.bendDirectionDegrees * kDeg), 0.0,
+                              std::sin(pose.bendDirectionDegrees * kDeg));
+        bend.curvature = pose.bendDegrees * kDeg / columnLength;
+        bend.start = 0.0;
+        bend.end = columnLength;
+        column = std::make_shared<Bend>(column, bend);
+    }
+    // Placement: spin about the body's own axis, fall about Z through the foot, then position.
+    const Mat4 placement = AffineTransform::compose(pose.position, Vec3(0, 0, 1), pose.fallDegrees,
+                                                    Vec3(1.0)) *
+                           AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), pose.spinDegrees,
+                                                    Vec3(1.0));
+    column = std::make_shared<AffineTransform>(column, placement);
+    const auto deformation = levelDeformation(column);
+
+    // Levels 0 and 2, the discs, ride the column rigidly from their anchors.
+    const Vec3 foot(0.0), oralCentre(0, s.bodyLength - t, 0);
+    const double pedalRing = s.pedalDiscRadius * pose.pedalScale - t;
+    require(pedalRing > 0.0, "the pedal disc shrank below its thickness");
+    NodePtr pedal = std::make_shared<AnchorNode>(
+        withMaterial(std::make_shared<CirclePrimitive>(Vec3(0, t, 0), Vec3(0, 1, 0), pedalRing,
+                                                       surfaceAt(t)),
+                     s.discs),
+        foot);
+    const double closure = std::clamp(pose.closure, 0.0, 1.0);
+    const double oralRing = (s.oralDiscRadius - t) * (1.0 - 0.5 * closure);
+    NodePtr oral = std::make_shared<AnchorNode>(
+        withMaterial(std::make_shared<CirclePrimitive>(oralCentre, Vec3(0, 1, 0), oralRing,
+                                                       surfaceAt(t)),
+                     s.discs),
+        oralCentre);
+    NodePtr body = buildRefinementLevel(column, {pedal, oral}, RefinementOp::Blend);
+    const Mat4 oralMotion = rigidMotionAt(deformation, oralCentre);
+    if (closure < 0.999) {
+        // The mouth: a ball sunk into the oral disc's centre, closing with the sphincter.
+        const double r = s.mouthRadius * (1.0 - closure);
+        NodePtr mouth = std::make_shared<PointPrimitive>(Vec3(0, s.bodyLength + 0.3 * r, 0),
+                                                         surfaceAt(r));
+        body = std::make_shared<Difference>(body, std::make_shared<AffineTransform>(mouth, oralMotion));
+    }
+
+    AnemoneModel out;
+    out.body = body;
+    out.top = Vec3(oralMotion * glm::dvec4(oralCentre, 1.0));
+    const Vec3 footScene = deformation(foot);
+    out.axis = glm::normalize(out.top - footScene);
+    out.pedalDiscDiameter = 2.0 * s.pedalDiscRadius * pose.pedalScale;
+
+    // Level 3, the tentacles, ride the oral disc.
+    const double withdrawal = std::clamp(pose.withdrawal, 0.0, 1.0);
+    std::vector<NodePtr> parts{body};
+    std::vector<BlendLink> links;
+    for (size_t i = 0; i < mBases.size() && withdrawal < 0.999; ++i) {
+        const TentacleBase& base = mBases[i];
+        const double length = s.tentacleLength * pose.tentacleLength * (1.0 - withdrawal);
+        const double rb = base.radius, rt = std::min(s.tentacleTipRadius, base.radius);
+        // Withdrawing, a tentacle shortens and sinks into the disc along its base.
+        const double y = s.bodyLength - 0.5 * rb - withdrawal * (2.0 * rb + t);
+        const glm::dvec2 at = base.position * (1.0 - 0.5 * closure);
+        const double phi = glm::length(at) > 1e-12 ? std::atan2(at.y, at.x) : base.angleDegrees * kDeg;
+        const double layer = i < pose.layerOf.size() ? pose.layerOf[i] : double(base.cycle);
+        const int lo = int(std::floor(layer));
+        const double frac = layer - lo;
+        const double bend = (1.0 - frac) * bendInLayer(i, lo) + frac * bendInLayer(i, lo + 1);
+        NodePtr tentacle = std::make_shared<TaperedSegmentPrimitive>(
+            Vec3(0.0), Vec3(0, length, 0), 2.0 * rb, 2.0 * rt);
+        Vec3 tip(0, length, 0);
+        if (std::abs(bend) > 1e-6 && length > 1e-9) {
+            BendSettings b;
+            b.axis = Axis::Y;
+            b.direction = Vec3(1, 0, 0);  // local +X is radially outward: + bends outward
+            b.curvature = bend * kDeg / length;
+            b.start = 0.0;
+            b.end = length;
+            auto bent = std::make_shared<Bend>(tentacle, b);
+            tip = bent->forward(tip);
+            tentacle = bent;
+        }
+        const Vec3 outward(std::cos(phi), 0.0, std::sin(phi));
+        Mat4 local(1.0);
+        local[0] = glm::dvec4(outward, 0.0);
+        local[1] = glm::dvec4(0, 1, 0, 0);
+        local[2] = glm::dvec4(glm::cross(outward, Vec3(0, 1, 0)), 0.0);
+        local[3] = glm::dvec4(at.x, y, at.y, 1.0);
+        tentacle = std::make_shared<AffineTransform>(withMaterial(tentacle, s.tentacleMaterial),
+                                                     oralMotion * local);
+        out.tentacles.push_back(tentacle);
+        out.tentacleIndex.push_back(int(i));
+        out.tentacleTips.push_back(Vec3(oralMotion * local * glm::dvec4(tip, 1.0)));
+        parts.push_back(tentacle);
+        links.emplace_back(0, parts.size() - 1);
+    }
+    out.node = parts.size() == 1 ? body : std::make_shared<ControlledBlend>(parts, links);
+    return out;
+}
+
+}  // namespace blobflow

@@ -1,0 +1,110 @@
+// The sea anemone generator (the paper's sections 2.4 and 4.1): a refinement hierarchy of four
+// layers built from skeletal primitives.
+//
+//   level 1  column (cylinder), the global surface; its deformation (elongation scale, swimming
+//            bend, placement) carries every level above it rigidly (refinement.h)
+//   level 0  pedal disc (torus), a detail anchored at the column's foot
+//   level 2  oral disc (torus), a detail anchored at the column's top, the mouth cut from the
+//            body by a difference
+//   level 3  tentacles (tapered lines bent by Barr's bend), anchored at their bases on the oral
+//            disc, placed by collision-based phyllotaxis; controlled blending joins each to the
+//            body but never to another tentacle
+//
+// Local frame: the centre of the pedal disc's underside at the origin, the column along +Y.
+#pragma once
+
+#include "nodes/material.h"
+#include "nodes/node.h"
+#include "nodes/phyllotaxis.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace blobflow {
+
+/// How the tentacles of one layer (cycle) bend at rest: an angle in [minDegrees, maxDegrees]
+/// drawn per tentacle from the seed, toward the mouth (inward), away from it (outward) or either.
+struct TentacleLayer {
+    enum class Direction { Inward, Outward, Either };
+    Direction direction = Direction::Outward;
+    double minDegrees = 0.0;
+    double maxDegrees = 90.0;
+};
+
+/// The parameters of a species (everything a preset sets). Lengths in metres.
+struct AnemoneSpecies {
+    double bodyLength = 0.04;        ///< pedal disc underside to oral disc top
+    double bodyRadius = 0.018;       ///< column surface radius
+    double pedalDiscRadius = 0.024;  ///< outer radius of the pedal disc (lower disc)
+    double oralDiscRadius = 0.022;   ///< outer radius of the oral disc (upper disc)
+    double discThickness = 0.008;    ///< both discs' tube diameter
+    double mouthRadius = 0.005;
+    PhyllotaxisSettings tentacles;   ///< pattern, divergence, base radius (disc/mouth radius set
+                                     ///< from the discs)
+    double tentacleLength = 0.02;
+    double tentacleTipRadius = 0.0008;  ///< surface radius at the tip (base radius: phyllotaxis)
+    std::vector<TentacleLayer> layers;  ///< innermost first; the last one serves outer cycles
+    uint64_t seed = 1;                  ///< draws each tentacle's place in its layer's range
+    Material column{{0.78, 0.12, 0.08}, 0.45};
+    Material discs{{0.85, 0.35, 0.25}, 0.45};
+    Material tentacleMaterial{{0.95, 0.85, 0.8}, 0.35};
+
+    /// The paper's four layers: inward 0-120, either 0-90, outward 60-150, outward 60-270.
+    static std::vector<TentacleLayer> paperLayers();
+};
+
+/// Where the anemone is and what shape it is in, at one time. Every member is a plain number so
+/// that the behaviour can interpolate between poses.
+struct AnemonePose {
+    Vec3 position{0.0};             ///< where the pedal disc's centre sits, scene metres
+    double spinDegrees = 0.0;       ///< about the body's own axis (detachment's whirl)
+    double fallDegrees = 0.0;       ///< about the scene's Z axis through the foot (recovery)
+    double stretch = 1.0;           ///< column length factor (elongation)
+    double radialScale = 1.0;       ///< column radius factor (elongation, solved for volume)
+    double pedalScale = 1.0;        ///< pedal disc diameter factor (detachment)
+    double bendDegrees = 0.0;       ///< total bend of the column (swimming)
+    double bendDirectionDegrees = 0.0;  ///< the side it bends toward, about +Y from +X
+    double closure = 0.0;           ///< 0 open .. 1 oral disc closed (sphincter)
+    double withdrawal = 0.0;        ///< 0 out .. 1 tentacles inside the oral disc (then removed)
+    double tentacleLength = 1.0;    ///< factor on the species' tentacle length
+    /// Each tentacle's layer, continuous: 0 innermost. At rest, its cycle; the initial response
+    /// moves every tentacle inward layer by layer. Empty means "at rest".
+    std::vector<double> layerOf;
+};
+
+/// The posed anemone, with the parts the behaviour and the checks look at.
+struct AnemoneModel {
+    NodePtr node;                   ///< body and tentacles, controlled blend
+    NodePtr body;                   ///< column, discs and mouth, without tentacles
+    std::vector<NodePtr> tentacles; ///< the visible tentacles, in scene space
+    std::vector<int> tentacleIndex; ///< which base each of them grows from
+    std::vector<Vec3> tentacleTips; ///< the tip of each one's skeleton, scene space
+    Vec3 axis{0, 1, 0};             ///< the body's axis: foot to top of the deformed column
+    Vec3 top{0.0};                  ///< centre of the oral disc, scene space
+    double pedalDiscDiameter = 0.0; ///< outer diameter of the pedal disc, metres
+};
+
+/// The generator: the species' tentacle bases (phyllotaxis) and every tentacle's draw from the
+/// seed are made once; model() builds the BlobTree of any pose.
+class Anemone {
+public:
+    /// @throw ValueError for sizes that do not fit (tentacles that do not fit the disc, a mouth
+    /// wider than the disc, non-positive lengths).
+    explicit Anemone(AnemoneSpecies species);
+
+    const AnemoneSpecies& species() const { return mSpecies; }
+    const std::vector<TentacleBase>& bases() const { return mBases; }
+    /// Signed rest bend (degrees, + outward) of tentacle i if it were in layer `layer`.
+    double bendInLayer(size_t tentacle, int layer) const;
+    /// The rest pose at a position: every tentacle in its own cycle.
+    AnemonePose restPose(const Vec3& position) const;
+    AnemoneModel model(const AnemonePose& pose) const;
+
+private:
+    AnemoneSpecies mSpecies;
+    std::vector<TentacleBase> mBases;
+    std::vector<double> mDraw;   ///< per tentacle, in [0, 1): its place in a layer's range
+    std::vector<double> mSide;   ///< per tentacle, +1 or -1: the side for Either layers
+};
+
+}  // namespace blobflow

@@ -1,0 +1,90 @@
+// A posed BlobTree compiled into a flat form for fast sampling: a post-order program over the
+// tree's leaves (primitives, or nodes it cannot look into), pruned per region so that a region
+// evaluates only the leaves whose support reaches it (as libfive shortens its tape).
+//
+// Flattened: blend (sum), super_blend, union, intersection, difference, transform (folded into
+// each leaf's matrix), material and anchor (the child's field, unchanged). Every other node with
+// children (warps, contact, bumps, controlled_blend, ...) is an opaque leaf evaluated through
+// Node::value at the point its ancestors' transforms map to. A leaf's value is exactly what the
+// tree computes, up to the rounding of composed transform matrices.
+#pragma once
+
+#include "nodes/node.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace blobflow {
+
+/// One instruction of a flat program (post-order: a node's children come before it).
+struct FlatOp {
+    enum Kind : uint8_t {
+        Leaf,          ///< push leaf `index`'s field
+        Sum,           ///< pop `arity`, push their sum
+        SuperBlend,    ///< pop `arity`, push SuperBlend::combine with exponent `index` of exponents
+        Union,         ///< pop `arity`, push their max; max with 0 too when `clampAtZero`
+        Intersection,  ///< pop `arity`, push max(0, min)
+        Difference,    ///< pop 2 (A, B), push max(0, min(A, 2T - B)), 0 where A <= 0
+        DifferenceNoB, ///< pop 1 (A; B is 0 in the region), push max(0, min(A, 2T))
+    };
+    Kind kind = Leaf;
+    bool clampAtZero = false;
+    uint16_t arity = 0;
+    uint32_t index = 0;  ///< leaf index (Leaf) or exponent index (SuperBlend)
+};
+
+/// A program: the instructions of a (pruned) tree. Empty means the field is 0 in its region.
+using FlatProgram = std::vector<FlatOp>;
+
+/// A leaf of the flat tree: a node evaluated at localFromWorld * p.
+struct FlatLeaf {
+    const Node* node = nullptr;
+    glm::dmat4 localFromWorld{1.0};
+    bool identity = true;     ///< localFromWorld is the identity
+    Box3 worldBounds;         ///< conservative box of the leaf's support, scene space
+    bool nonNegative = true;  ///< its field is >= 0 everywhere (from its interval over its bounds)
+    uint32_t primitives = 1;  ///< childless nodes under it (1 for a primitive): its cost weight
+};
+
+/// A posed tree in flat form. Holds raw pointers into the tree: keep the tree alive.
+class FlatTree {
+public:
+    /// Compiles the tree (recursion over children(); unknown node types become opaque leaves).
+    explicit FlatTree(const Node& root);
+
+    const FlatProgram& program() const { return mProgram; }
+    const std::vector<FlatLeaf>& leaves() const { return mLeaves; }
+    /// Largest stack depth any program pruned from program() needs.
+    size_t maxStack() const { return mMaxStack; }
+
+    /// `program` restricted to the box (metres): leaves whose support misses it are dropped and
+    /// operators simplified (a sum of one is that child; an intersection with a dropped child
+    /// is 0; a difference without A is 0, without B is DifferenceNoB; a union that lost children
+    /// is clamped at 0 unless its other children are non-negative). The result equals `program`
+    /// at every point of the box. With `byInterval` a leaf is also dropped where its interval
+    /// over the box is exactly [0, 0] (tighter than its bounds, at the cost of an interval).
+    FlatProgram prune(const FlatProgram& program, const Box3& box, bool byInterval = false) const;
+
+    /// Conservative range of the program's field over the box (metres).
+    Interval interval(const FlatProgram& program, const Box3& box) const;
+
+    /// Field of the program at n points (scene space), into out[0..n). `stack` is scratch of at
+    /// least maxStack() * n doubles. Returns the number of leaf evaluations, each weighted by
+    /// its `primitives` (a leaf is skipped, as 0, at points outside its worldBounds).
+    uint64_t evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* out,
+                      double* stack) const;
+
+    /// Weighted number of leaves of `program` whose field is not 0 at p: the least number of
+    /// primitive evaluations p needs.
+    uint64_t leavesReaching(const FlatProgram& program, const Vec3& p) const;
+
+private:
+    int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+
+    FlatProgram mProgram;
+    std::vector<FlatLeaf> mLeaves;
+    std::vector<double> mExponents;
+    size_t mMaxStack = 1;
+};
+
+}  // namespace blobflow

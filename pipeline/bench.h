@@ -1,0 +1,31 @@
+// `blobflow bench`: how fast the level-set stage is, measured against dense sampling of the
+// bounding box and against the least work possible, with the later stages' times beside it.
+#pragma once
+
+#include "pipeline/scene.h"
+
+#include <optional>
+#include <ostream>
+#include <string>
+
+namespace blobflow {
+
+/// What the benchmark runs.
+struct BenchSettings {
+    std::optional<int> frame;        ///< the frame to measure; default the hardest (most work)
+    int halvings = 3;                ///< voxel-size halvings in the series, >= 0
+    std::string quality = "final";   ///< "final" or "preview": the voxel size of the frame
+    /// Dense sampling is timed on at most this many voxels of the bounding box and scaled by
+    /// volume (the report says so when it is).
+    size_t denseSampleVoxels = 2'000'000;
+};
+
+/// Runs the benchmark on a loaded scene and prints its figures to `out`: the whole animation at
+/// preview quality, the hardest frame at the chosen quality's voxel size (level set, dense
+/// sampling, mesh, subdivide, export, memory), the series halving the voxel size, and each of
+/// the targets met or missed. Writes temporary export files under the system's
+/// temporary folder and removes them. @throw ConfigError for a frame outside the scene's range
+/// or a bad quality name.
+void runBench(const Scene& scene, const BenchSettings& settings, std::ostream& out);
+
+}  // namespace blobflow

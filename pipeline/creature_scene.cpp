@@ -1,0 +1,423 @@
+#include "pipeline/creature_scene.h"
+
+#include "exporters/atomic_file.h"
+#include "exporters/io_error.h"
+#include "nodes/blends.h"
+#include "nodes/errors.h"
+#include "nodes/noise_track.h"
+#include "pipeline/config_error.h"
+#include "pipeline/track_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <glm/geometric.hpp>
+
+namespace blobflow {
+
+namespace {
+
+/// A section of the scene, laid over the species preset it names ("preset": PATH, relative to
+/// the scene file): the scene's own keys win, objects merge key by key (JSON merge patch).
+Json withPreset(const Json& section, const std::string& pointer, const std::string& sceneFile,
+                DiagnosticSink& sink) {
+    if (!section.is_object() || !section.contains("preset")) return section;
+    const Json& name = section["preset"];
+    if (!name.is_string()) {
+        sink.error(pointer + "/preset", "expected the path of a preset file, got " + describeJsonType(name));
+        return section;
+    }
+    const std::filesystem::path path =
+        std::filesystem::path(sceneFile).parent_path() / name.get<std::string>();
+    std::string text;
+    try {
+        text = readFile(path.string());
+    } catch (const IoError& e) {
+        sink.error(pointer + "/preset", std::string("cannot read the preset: ") + e.what());
+        return section;
+    }
+    Json merged = parseJsonWithComments(text, path.string());  // its errors name the preset file
+    if (!merged.is_object()) {
+        sink.error(pointer + "/preset", "the preset " + path.string() + " is not a JSON object");
+        return section;
+    }
+    Json own = section;
+    own.erase("preset");
+    merged.merge_patch(own);
+    return merged;
+}
+
+std::optional<Vec3> readVec3(JsonObjectReader& r, const std::string& key) {
+    const Json* v = r.get(key);
+    if (!v) return std::nullopt;
+    if (!v->is_array() || v->size() != 3 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
+        !(*v)[2].is_number()) {
+        r.sink().error(r.pointerOf(key), "expected [x, y, z], got " + describeJsonType(*v));
+        return std::nullopt;
+    }
+    return Vec3((*v)[0].get<double>(), (*v)[1].get<double>(), (*v)[2].get<double>());
+}
+
+/// An array of numbers each within [lo, hi]; integers only when `integers`.
+std::optional<std::vector<double>> readNumbers(JsonObjectReader& r, const std::string& key,
+                                               double lo, double hi, bool integers) {
+    const Json* v = r.get(key);
+    if (!v) return std::nullopt;
+    const std::string what = std::string(integers ? "integers" : "numbers") + " in [" +
+                             std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (!v->is_array() || v->empty()) {
+        r.sink().error(r.pointerOf(key), "expected a non-empty array of " + what + ", got " +
+                                             describeJsonType(*v));
+        return std::nullopt;
+    }
+    std::vector<double> out;
+    for (size_t i = 0; i < v->size(); ++i) {
+        const Json& x = (*v)[i];
+        const bool ok = (integers ? x.is_number_integer() : x.is_number()) &&
+                        x.get<double>() >= lo && x.get<double>() <= hi;
+        if (!ok) {
+            r.sink().error(r.pointerOf(key) + "/" + std::to_string(i),
+                           "expected one of " + what + ", got " + describeJsonType(x));
+            return std::nullopt;
+        }
+        out.push_back(x.get<double>());
+    }
+    return out;
+}
+
+void readMaterial(JsonObjectReader& parent, const std::string& key, Material& m) {
+    const Json* v = parent.object(key, false);
+    if (!v) return;
+    JsonObjectReader r(*v, parent.pointerOf(key), parent.sink());
+    if (auto c = readNumbers(r, "color", 0.0, 1.0, false)) {
+        if (c->size() == 3) m.baseColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
+        else r.sink().error(r.pointerOf("color"), "expected [r, g, b] in [0, 1]");
+    }
+    if (auto x = r.number("roughness", false, std::nullopt, 1.0)) {
+        if (*x >= 0.0) m.roughness = *x;
+        else r.sink().error(r.pointerOf("roughness"), "expected a number in [0, 1]");
+    }
+    r.finish();
+}
+
+/// A positive length (metres) into `out` if present.
+void length(JsonObjectReader& r, const std::string& key, double& out) {
+    if (auto x = r.number(key, false, 0.0)) out = *x;
+}
+
+void readAnemone(const Json& v, DiagnosticSink& sink, CreatureScene& c) {
+    const std::string p = "/anemone";
+    JsonObjectReader r(v, p, sink);
+    if (!v.is_object()) return;
+    AnemoneSpecies s;
+    s.layers = AnemoneSpecies::paperLayers();
+    if (auto name = r.string("species", false)) c.anemoneSpecies = *name;
+    if (auto pos = readVec3(r, "position")) c.anemonePosition = *pos;
+    if (const Json* b = r.object("body", false)) {
+        JsonObjectReader br(*b, r.pointerOf("body"), sink);
+        length(br, "length", s.bodyLength);
+        length(br, "radius", s.bodyRadius);
+        br.finish();
+    }
+    if (const Json* d = r.object("pedal_disc", false)) {
+        JsonObjectReader dr(*d, r.pointerOf("pedal_disc"), sink);
+        length(dr, "radius", s.pedalDiscRadius);
+        dr.finish();
+    }
+    if (const Json* d = r.object("oral_disc", false)) {
+        JsonObjectReader dr(*d, r.pointerOf("oral_disc"), sink);
+        length(dr, "radius", s.oralDiscRadius);
+        length(dr, "mouth_radius", s.mouthRadius);
+        dr.finish();
+    }
+    length(r, "disc_thickness", s.discThickness);
+    if (const Json* t = r.object("tentacles", false)) {
+        JsonObjectReader tr(*t, r.pointerOf("tentacles"), sink);
+        if (auto pattern = readNumbers(tr, "pattern", 1, 1000, true)) {
+            s.tentacles.pattern.clear();
+            for (double n : *pattern) s.tentacles.pattern.push_back(int(n));
+        }
+        if (auto d = tr.number("divergence_degrees", false, 0.0, 360.0)) s.tentacles.divergenceDegrees = *d;
+        if (tr.has("base_radius")) {
+            if (tr.get("base_radius")->is_number()) {
+                if (auto x = tr.number("base_radius", false, 0.0)) s.tentacles.baseRadius = {*x};
+            } else if (auto radii = readNumbers(tr, "base_radius", 1e-9, 1.0, false)) {
+                s.tentacles.baseRadius = *radii;
+            }
+        }
+        length(tr, "length", s.tentacleLength);
+        length(tr, "tip_radius", s.tentacleTipRadius);
+        if (auto seed = tr.integer("seed", false, 0, 1LL << 53)) s.seed = uint64_t(*seed);
+        if (const Json* layers = tr.get("layers")) {
+            const std::string lp = tr.pointerOf("layers");
+            if (!layers->is_array() || layers->empty()) {
+                sink.error(lp, "expected a non-empty array of layers, got " + describeJsonType(*layers));
+            } else {
+                s.layers.clear();
+                for (size_t i = 0; i < layers->size(); ++i) {
+                    JsonObjectReader lr((*layers)[i], lp + "/" + std::to_string(i), sink);
+                    TentacleLayer layer;
+                    if (auto dir = lr.string("direction", true)) {
+                        if (*dir == "inward") layer.direction = TentacleLayer::Direction::Inward;
+                        else if (*dir == "outward") layer.direction = TentacleLayer::Direction::Outward;
+                        else if (*dir == "either") layer.direction = TentacleLayer::Direction::Either;
+                        else sink.error(lr.pointerOf("direction"),
+                                        "expected \"inward\", \"outward\" or \"either\", got \"" + *dir + "\"");
+                    }
+                    if (auto lo = lr.number("min_degrees", true)) layer.minDegrees = *lo;
+                    if (auto hi = lr.number("max_degrees", true)) layer.maxDegrees = *hi;
+                    if (!(layer.minDegrees >= 0.0 && layer.minDegrees <= layer.maxDegrees &&
+                          layer.maxDegrees <= 300.0))
+                        sink.error(lr.pointer(), "expected 0 <= min_degrees <= max_degrees <= 300");
+                    lr.finish();
+                    s.layers.push_back(layer);
+                }
+            }
+        }
+        tr.finish();
+    }
+    if (const Json* m = r.object("materials", false)) {
+        JsonObjectReader mr(*m, r.pointerOf("materials"), sink);
+        readMaterial(mr, "column", s.column);
+        readMaterial(mr, "discs", s.discs);
+        readMaterial(mr, "tentacles", s.tentacleMaterial);
+        mr.finish();
+    }
+    r.finish();
+    if (!sink.empty()) return;
+    try {
+        c.anemone.emplace(s);
+    } catch (const ValueError& e) {
+        sink.error(p, e.what());
+    }
+}
+
+void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
+    const std::string p = "/starfish";
+    JsonObjectReader r(v, p, sink);
+    if (!v.is_object()) return;
+    StarfishSpecies s;
+    if (auto name = r.string("species", false)) c.starfishSpecies = *name;
+    if (auto n = r.integer("arms", false, 1, 50)) s.arms = int(*n);
+    length(r, "arm_length", s.armLength);
+    length(r, "arm_base_radius", s.armBaseRadius);
+    length(r, "arm_tip_radius", s.armTipRadius);
+    length(r, "disc_radius", s.discRadius);
+    length(r, "thickness", s.thickness);
+    if (auto a = readNumbers(r, "arm_angles_degrees", -360.0, 720.0, false)) s.armAnglesDegrees = *a;
+    if (const Json* b = r.object("bumps", false)) {
+        JsonObjectReader br(*b, r.pointerOf("bumps"), sink);
+        if (auto n = br.integer("per_arm", false, 0, 10000)) s.bumpsPerArm = int(*n);
+        length(br, "radius", s.bumpRadius);
+        if (auto seed = br.integer("seed", false, 0, 1LL << 53)) s.seed = uint64_t(*seed);
+        br.finish();
+    }
+    readMaterial(r, "material", s.skin);
+    if (const Json* path = r.get("path")) c.starfishPath = tracks.vec3(*path, r.pointerOf("path"));
+    else sink.error(r.pointerOf("path"), "required: the star's path (a vector track)");
+    if (const Json* h = r.get("heading_degrees")) {
+        if (ScalarTrack heading = tracks.scalar(*h, r.pointerOf("heading_degrees")))
+            c.starfishOrientation = std::make_shared<RotateTrack>(
+                std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 1, 0)), heading);
+    } else if (c.starfishPath) {
+        c.starfishOrientation = std::make_shared<FollowPathTrack>(c.starfishPath, Vec3(0, 1, 0), 0);
+    }
+    // Each arm bends a little with its own noise; the reaching arm adds its track.
+    NoiseSettings noise;
+    noise.amplitude = 4.0;
+    noise.frequency = 0.3;
+    noise.seed = 11;
+    if (const Json* b = r.object("arm_bend_noise", false)) {
+        JsonObjectReader nr(*b, r.pointerOf("arm_bend_noise"), sink);
+        if (auto a = nr.number("amplitude_degrees", false, std::nullopt, 90.0)) noise.amplitude = std::max(0.0, *a);
+        if (auto f = nr.number("frequency", false, 0.0)) noise.frequency = *f;
+        if (auto seed = nr.integer("seed", false, 0, 1LL << 53)) noise.seed = uint64_t(*seed);
+        nr.finish();
+    }
+    int reachArm = -1;
+    ScalarTrack reach;
+    if (const Json* re = r.object("reach", false)) {
+        JsonObjectReader rr(*re, r.pointerOf("reach"), sink);
+        if (auto arm = rr.integer("arm", true, 0, s.arms - 1)) reachArm = int(*arm);
+        if (const Json* d = rr.get("degrees")) reach = tracks.scalar(*d, rr.pointerOf("degrees"));
+        else sink.error(rr.pointerOf("degrees"), "required: the reaching arm's bend (a scalar track)");
+        rr.finish();
+    }
+    r.finish();
+    if (!sink.empty()) return;
+    for (int i = 0; i < s.arms; ++i) {
+        NoiseSettings armNoise = noise;
+        armNoise.seed = noise.seed * 31 + uint64_t(i);
+        ScalarTrack bend = std::make_shared<NoiseTrack<double>>(armNoise, 0.0);
+        if (i == reachArm && reach) bend = std::make_shared<CombineTrack<double, double, double>>(CombineOp::Add, bend, reach);
+        c.armBends.push_back(bend);
+    }
+    try {
+        c.starfish.emplace(s);
+    } catch (const ValueError& e) {
+        sink.error(p, e.what());
+    }
+}
+
+const std::pair<const char*, Phase> kPhaseNames[] = {
+    {"initial_response", Phase::InitialResponse}, {"elongation", Phase::Elongation},
+    {"detachment", Phase::Detachment},             {"swimming", Phase::Swimming},
+    {"recovery", Phase::Recovery}};
+
+ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold, double& step) {
+    ResponseSettings out;
+    out.phases = ResponseSettings::paperPhases();
+    if (!v) return out;
+    JsonObjectReader r(*v, "/response", sink);
+    if (auto l = r.number("latency", false, std::nullopt, 3600.0)) {
+        if (*l >= 0.0) out.latency = *l;
+        else sink.error("/response/latency", "expected seconds >= 0");
+    }
+    if (auto t = r.number("contact_threshold", false, 0.0, 1.0)) threshold = *t;
+    if (auto s = r.number("contact_step", false, 0.0, 10.0)) step = *s;
+    if (const Json* phases = r.get("phases")) {
+        const std::string pp = "/response/phases";
+        if (!phases->is_array()) {
+            sink.error(pp, "expected an array of phases, got " + describeJsonType(*phases));
+        } else {
+            out.phases.clear();
+            for (size_t i = 0; i < phases->size(); ++i) {
+                JsonObjectReader fr((*phases)[i], pp + "/" + std::to_string(i), sink);
+                PhaseSettings ph;
+                if (auto name = fr.string("phase", true)) {
+                    bool known = false;
+                    for (const auto& [n, phase] : kPhaseNames)
+                        if (*name == n) ph.phase = phase, known = true;
+                    if (!known)
+                        sink.error(fr.pointerOf("phase"), "expected one of initial_response, elongation, "
+                                                          "detachment, swimming, recovery, got \"" + *name + "\"");
+                }
+                if (auto d = fr.number("duration", true, 0.0, 3600.0)) ph.duration = *d;
+                if (auto x = fr.number("intensity", false, 0.0, 10.0)) ph.intensity = *x;
+                switch (ph.phase) {
+                    case Phase::Elongation:
+                        if (auto x = fr.number("volume_gain", false, -0.9, 2.0)) ph.volumeGain = *x;
+                        if (auto x = fr.number("stretch", false, 0.2, 5.0)) ph.stretch = *x;
+                        if (auto x = fr.number("tentacle_growth", false, 0.1, 5.0)) ph.tentacleGrowth = *x;
+                        break;
+                    case Phase::Detachment:
+                        if (auto x = fr.number("pedal_shrink", false, 0.2, 1.0)) ph.pedalShrink = *x;
+                        if (auto x = fr.number("jerk_height", false, std::nullopt, 10.0)) ph.jerkHeight = *x;
+                        if (auto x = fr.number("spins", false, std::nullopt, 100.0)) ph.spins = *x;
+                        break;
+                    case Phase::Swimming:
+                        if (auto x = fr.integer("bends", false, 0, 1000)) ph.bends = int(*x);
+                        if (auto x = fr.number("bend_degrees", false, std::nullopt, 180.0)) ph.bendDegrees = *x;
+                        if (auto x = readVec3(fr, "drift")) ph.drift = *x;
+                        break;
+                    case Phase::Recovery:
+                        if (auto x = fr.number("fall_degrees", false, std::nullopt, 180.0)) ph.fallDegrees = *x;
+                        break;
+                    default: break;
+                }
+                fr.finish();
+                out.phases.push_back(ph);
+            }
+        }
+    }
+    r.finish();
+    return out;
+}
+
+}  // namespace
+
+StarfishPose CreatureScene::starfishPose(double t) const {
+    StarfishPose pose;
+    Mat4 m = starfishOrientation ? starfishOrientation->at(t) : Mat4(1.0);
+    m[3] = glm::dvec4(starfishPath->at(t), 1.0);
+    pose.placement = m;
+    for (const ScalarTrack& b : armBends) pose.armBendDegrees.push_back(b->at(t));
+    return pose;
+}
+
+AnemonePose CreatureScene::anemonePose(double t) const {
+    return response ? response->poseAt(t) : anemone->restPose(anemonePosition);
+}
+
+NodePtr CreatureScene::pose(double t) const {
+    if (!anemone) return starfish->model(starfishPose(t)).node;
+    const AnemoneModel a = anemone->model(anemonePose(t));
+    if (!starfish) return a.node;
+    std::vector<NodePtr> parts{a.body};
+    parts.insert(parts.end(), a.tentacles.begin(), a.tentacles.end());
+    parts.push_back(starfish->model(starfishPose(t)).node);
+    const size_t star = parts.size() - 1;
+    std::vector<BlendLink> links;
+    for (size_t i = 1; i < star; ++i) {
+        links.emplace_back(0, i);
+        links.emplace_back(i, star);
+    }
+    return std::make_shared<ControlledBlend>(parts, links);
+}
+
+bool CreatureScene::touching(double t, const AnemonePose& pose) const {
+    if (!anemone || !starfish) return false;
+    // Far apart, nothing can touch: the star's reach against the anemone's largest extent.
+    const AnemoneSpecies& sp = anemone->species();
+    const double anemoneReach = sp.bodyLength * 3.0 + sp.tentacleLength * 3.0 + sp.oralDiscRadius;
+    if (glm::length(starfishPath->at(t) - pose.position) > starfish->reach() + anemoneReach) return false;
+    const AnemoneModel a = anemone->model(pose);
+    const StarfishModel s = starfish->model(starfishPose(t), false);
+    const Box3 starBox = s.node->bounds();
+    for (const NodePtr& tentacle : a.tentacles) {
+        const Box3 b = tentacle->bounds().intersection(starBox);
+        if (b.empty()) continue;
+        // Sample the overlap of the supports finely enough to see a tip touch.
+        const Vec3 size = b.size();
+        const double h = std::max(anemone->species().tentacleTipRadius,
+                                  std::max({size.x, size.y, size.z}) / 16.0);
+        for (double x = b.lo.x; x <= b.hi.x; x += h)
+            for (double y = b.lo.y; y <= b.hi.y; y += h)
+                for (double z = b.lo.z; z <= b.hi.z; z += h) {
+                    const Vec3 q(x, y, z);
+                    if (tentacle->value(q) >= contactThreshold && s.upperField(q) >= contactThreshold)
+                        return true;
+                }
+    }
+    return false;
+}
+
+CreatureFrameState CreatureScene::state(double t) const {
+    CreatureFrameState out;
+    out.phase = phaseName(response ? response->phaseAt(t) : Phase::Rest);
+    if (!anemone) return out;
+    const AnemoneModel a = anemone->model(anemonePose(t));
+    for (const Vec3& tip : a.tentacleTips)
+        if (a.body->value(tip) < 0.5) ++out.tentaclesVisible;
+    out.pedalDiscDiameter = a.pedalDiscDiameter;
+    out.bodyAxis = a.axis;
+    return out;
+}
+
+std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string& sceneFile,
+                                             TrackReader& tracks, DiagnosticSink& sink,
+                                             double t0, double t1, double fps) {
+    auto c = std::make_shared<CreatureScene>();
+    const bool hadErrors = !sink.empty();
+    if (root.contains("anemone")) readAnemone(withPreset(root["anemone"], "/anemone", sceneFile, sink), sink, *c);
+    if (root.contains("starfish")) readStarfish(withPreset(root["starfish"], "/starfish", sceneFile, sink), tracks, sink, *c);
+    double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64
+    const Json* response = root.contains("response") ? &root["response"] : nullptr;
+    ResponseSettings settings = readResponse(response, sink, c->contactThreshold, step);
+    if (!sink.empty() || hadErrors) return nullptr;
+    if (c->anemone) {
+        try {
+            c->response = std::make_unique<EscapeResponse>(*c->anemone, settings, c->anemonePosition);
+            const CreatureScene& scene = *c;
+            c->response->simulate([&scene](double t, const AnemonePose& p) { return scene.touching(t, p); },
+                                  t0, t1, step);
+        } catch (const ValueError& e) {
+            sink.error(response ? "/response" : "/anemone", e.what());
+            return nullptr;
+        }
+    }
+    return c;
+}
+
+}  // namespace blobflow

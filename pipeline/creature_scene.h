@@ -1,0 +1,59 @@
+// The creature part of a scene: the anemone and the sea star, made by their generators from the
+// scene's "anemone" and "starfish" sections (each may start from a species preset file), and the
+// anemone's escape response ("response"), simulated once over the scene's time range.
+#pragma once
+
+#include "nodes/escape_response.h"
+#include "nodes/starfish.h"
+#include "nodes/track.h"
+#include "pipeline/json_reader.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace blobflow {
+
+class DiagnosticSink;
+class TrackReader;
+
+/// What the checks report of the creatures at one time.
+struct CreatureFrameState {
+    std::string phase;             ///< phaseName()
+    int tentaclesVisible = 0;      ///< tentacles with a tip outside the body
+    double pedalDiscDiameter = 0.0;
+    Vec3 bodyAxis{0, 1, 0};
+};
+
+class CreatureScene {
+public:
+    std::optional<Anemone> anemone;
+    std::string anemoneSpecies;     ///< the preset's "species", for people
+    Vec3 anemonePosition{0.0};
+    std::optional<Starfish> starfish;
+    std::string starfishSpecies;
+    Vec3Track starfishPath;         ///< where the star's centre is
+    MatrixTrack starfishOrientation;  ///< follows the path (arm 0 leading)
+    std::vector<ScalarTrack> armBends;  ///< per arm, degrees (noise, plus the reaching arm's track)
+    std::unique_ptr<EscapeResponse> response;
+    /// Both fields reach this value at a common point: the surfaces touch (0.5: they overlap).
+    double contactThreshold = 0.5;
+
+    StarfishPose starfishPose(double t) const;
+    AnemonePose anemonePose(double t) const;
+    /// The creatures at time t: body, tentacles and star under one controlled blend in which
+    /// each tentacle blends with the body and with the star, and nothing else blends.
+    NodePtr pose(double t) const;
+    CreatureFrameState state(double t) const;
+    /// Does the star's upper surface touch a tentacle of the anemone in this pose at t?
+    bool touching(double t, const AnemonePose& pose) const;
+};
+
+/// Reads "anemone", "starfish" and "response" from the scene's root object (relative preset
+/// paths resolve against the scene file's folder) and simulates the response over [t0, t1].
+/// Problems go to the sink with their pointers; returns null if there were any.
+std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string& sceneFile,
+                                             TrackReader& tracks, DiagnosticSink& sink,
+                                             double t0, double t1, double fps);
+
+}  // namespace blobflow

@@ -1,0 +1,43 @@
+// Stopping a long run cleanly: SIGINT (Ctrl-C) or SIGTERM (a farm's scancel) asks the stages to
+// stop after the frame they are on, so that nothing is left half-written.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <string>
+
+namespace blobflow {
+
+/// A request to stop, checked by the stages between frames. Thread-safe; set from a signal
+/// handler (a lock-free atomic store is async-signal-safe) or directly, e.g. by a test.
+class Interrupter {
+public:
+    /// Asks to stop; `signal` is the signal number that asked (0 when none did).
+    void request(int signal = 0) { mSignal.store(signal == 0 ? -1 : signal); }
+    bool requested() const { return mSignal.load() != 0; }
+    /// The signal that asked, 0 when none did (or a request without one).
+    int signal() const { return mSignal.load() > 0 ? mSignal.load() : 0; }
+
+private:
+    std::atomic<int> mSignal{0};  ///< 0: not requested; -1: requested without a signal
+};
+
+/// Installs handlers for SIGINT and SIGTERM that request the returned process-wide interrupter.
+/// Each handler fires once: a second signal of the same kind ends the process at once, as if
+/// no handler were installed (atomic writes leave no corrupt file even then).
+Interrupter& installSignalInterrupter();
+
+/// "SIGINT", "SIGTERM", "signal N".
+const char* signalName(int signal);
+
+/// What a command stopped by a signal says: "blobflow run: stopped by SIGINT after 3 of 10
+/// frames (the last complete: 0003); nothing is half-written: run the same command again to go on".
+/// @param lastFrame the last frame complete; ignored when done == 0.
+std::string interruptionMessage(const std::string& command, int signal, size_t done, size_t total,
+                                int lastFrame);
+
+/// The exit code of a command stopped by `signal`: 128 + signal, as a shell reports a process
+/// the signal ended (130 for SIGINT, 143 for SIGTERM); 130 when no signal asked.
+int interruptedExitCode(int signal);
+
+}  // namespace blobflow

@@ -1,0 +1,69 @@
+// Memory estimate of the level-set stage, so that a job too large for the machine is refused
+// before it starts (and before anything is written) rather than dying of bad_alloc mid-run.
+#pragma once
+
+#include "nodes/node.h"
+
+#include <string>
+#include <vector>
+
+namespace blobflow {
+
+struct Scene;
+
+/// What the estimate needs to know about the stage (see LevelSetSettings).
+struct LevelSetMemorySettings {
+    double voxelSize = 0.05;    ///< metres, > 0
+    int halfWidthVoxels = 3;    ///< narrow band half width in voxels, >= 3
+    bool colorGrid = false;     ///< the frame also gets a colour grid "Cd" (Vec3s)
+    bool uvGrid = false;        ///< the frame also gets a texture-coordinate grid "uv" (Vec3s)
+    bool densityGrid = false;   ///< the frame also gets a fog volume "density" (float)
+    size_t cellBudget = 1 << 15;  ///< most cells kept per refinement level (bounds the cost)
+};
+
+/// An upper bound on one frame's level-set stage.
+struct LevelSetMemoryEstimate {
+    double blocks = 0.0;          ///< 8^3 blocks the stage may sample (upper bound)
+    double voxels = 0.0;          ///< blocks * 512: narrow-band voxels before the band is trimmed
+    double bytes = 0.0;           ///< peak bytes of the stage for this frame
+    double cellSizeMetres = 0.0;  ///< edge of the finest cells the count was refined to
+};
+
+/// Bytes per sampled voxel at the stage's peak (fast sweeping): the sampled values (4), the
+/// approximate signed field (4), fast sweeping's copy of it (4), its per-leaf sweep slices in
+/// four parallel sweeps (about 16) and tree and allocator overhead (12).
+inline constexpr double kLevelSetPeakBytesPerVoxel = 40.0;
+/// Bytes per voxel once the attribute grids are built: surface (4) + Cd (12) + uv (12) +
+/// density (4) + overhead (8), for those the frame has.
+double levelSetAttributeBytesPerVoxel(const LevelSetMemorySettings& settings);
+
+/// A conservative (never smaller than the stage's) count of the blocks the level-set stage
+/// samples, and the peak memory that follows. Starts from the dense count of blocks over the
+/// root's bounds widened by the band; while that exceeds `enoughBelowBytes`, refines it with the
+/// same interval test the stage uses (octree cells whose field interval, over the cell widened by
+/// the band, contains the iso value), until the estimate drops below it, cells reach one block,
+/// or `cellBudget` cells would be exceeded. Pass 0 to refine as far as the budget allows.
+LevelSetMemoryEstimate estimateLevelSetMemory(const Node& root,
+                                              const LevelSetMemorySettings& settings,
+                                              double enoughBelowBytes = 0.0);
+
+/// Memory this process may use now, in bytes, and where the figure comes from.
+struct AvailableMemory {
+    double bytes = 0.0;
+    std::string source;  ///< "MemAvailable", "cgroup memory.max", "BLOBFLOW_MEMORY_LIMIT", ...
+};
+
+/// The least of /proc/meminfo's MemAvailable (else sysconf's available pages), the cgroup's
+/// memory limit minus its usage (a farm job's limit), and the environment variable
+/// BLOBFLOW_MEMORY_LIMIT (bytes, or with a suffix K, M, G, T: a cap a farm may set).
+AvailableMemory availableMemory();
+
+/// Refuses a job whose level-set stage would need more memory than is available: poses each
+/// frame, estimates it, and throws for the first frame over the limit.
+/// @throw ConfigError naming the scene file, /voxel_size, the estimate and the available memory.
+void checkLevelSetMemory(const Scene& scene, const std::vector<int>& frames);
+
+/// "1.5 GiB", "320 MiB": a byte count for messages.
+std::string formatBytes(double bytes);
+
+}  // namespace blobflow

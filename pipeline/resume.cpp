@@ -1,0 +1,129 @@
+#include "pipeline/resume.h"
+
+#include "exporters/atomic_file.h"
+#include "exporters/io_error.h"
+#include "pipeline/frames.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace blobflow {
+
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr const char* kSchema = "blobflow.frame";
+constexpr int kVersion = 1;
+
+/// Exact text of a double: 17 significant digits round-trip.
+std::string exact(double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+}
+
+std::string exact(const Vec3& v) { return exact(v.x) + " " + exact(v.y) + " " + exact(v.z); }
+
+Json keyJson(const FrameKey& k) {
+    return {{"stage", k.stage},
+            {"program", k.program},
+            {"scene_hash", k.sceneHash},
+            {"settings", k.settings},
+            {"posed_hash", k.posedHash}};
+}
+
+/// File name inside the cache folder of a path given as DIR/FILE.
+std::string fileNameOf(const std::string& path) {
+    return std::filesystem::path(path).filename().string();
+}
+
+}  // namespace
+
+bool FrameKey::operator==(const FrameKey& o) const {
+    return stage == o.stage && program == o.program && sceneHash == o.sceneHash &&
+           settings == o.settings && posedHash == o.posedHash;
+}
+
+const std::string& programHash() {
+    static const std::string hash = [] {
+        try {
+            return contentHash(readFile("/proc/self/exe"));
+        } catch (const IoError&) {
+            return std::string("unknown");
+        }
+    }();
+    return hash;
+}
+
+FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage,
+                  int frame) {
+    FrameKey k;
+    k.stage = stage;
+    k.program = programHash();
+    k.sceneHash = scene.sourceHash;
+    // Everything a command-line option can change after the scene file is read.
+    k.settings = "voxel_size=" + exact(scene.voxelSize) +
+                 " half_width=" + std::to_string(scene.halfWidthVoxels) +
+                 " fps=" + exact(scene.fps) + " adaptivity=" + exact(m.adaptivity) +
+                 " subdivide_levels=" + std::to_string(m.subdivideLevels) +
+                 " uv=" + std::to_string(m.outputs.uv) +
+                 " density=" + std::to_string(m.outputs.density);
+    const double t = scene.timeOfFrame(frame);
+    std::string posed = "t=" + exact(t) + "\n";
+    for (const auto& [pointer, track] : scene.tracks) {
+        posed += pointer + "=";
+        if (track.scalar) posed += exact(track.scalar->at(t));
+        if (track.vec3) posed += exact(track.vec3->at(t));
+        if (track.matrix)
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) posed += exact(track.matrix->at(t)[c][r]) + " ";
+        posed += "\n";
+    }
+    k.posedHash = contentHash(posed);
+    return k;
+}
+
+FrameRecords::FrameRecords(const CacheDir& cache, std::string name)
+    : mCache(cache), mName(std::move(name)) {}
+
+std::string FrameRecords::recordPath(int frame) const {
+    return mCache.dir() + "/records/" + mName + "." + paddedFrame(frame) + ".json";
+}
+
+bool FrameRecords::isComplete(int frame, const FrameKey& key) const {
+    const std::string path = recordPath(frame);
+    if (!fileExists(path)) return false;
+    try {
+        const Json j = Json::parse(readFile(path));
+        if (j.value("schema", "") != kSchema || j.value("version", 0) != kVersion) return false;
+        if (j.at("key") != keyJson(key)) return false;
+        const Json& files = j.at("files");
+        if (!files.is_object() || files.empty()) return false;
+        for (auto it = files.begin(); it != files.end(); ++it) {
+            const std::string file = mCache.dir() + "/" + it.key();
+            if (!fileExists(file) || contentHash(readFile(file)) != it->get<std::string>())
+                return false;
+        }
+        return true;
+    } catch (const std::exception&) {
+        return false;  // torn, foreign or hand-edited: the frame is simply redone
+    }
+}
+
+void FrameRecords::markComplete(int frame, const FrameKey& key,
+                                const std::vector<std::string>& files) const {
+    Json hashes = Json::object();
+    for (const std::string& f : files) hashes[fileNameOf(f)] = contentHash(readFile(f));
+    const Json j = {{"schema", kSchema},
+                    {"version", kVersion},
+                    {"frame", frame},
+                    {"key", keyJson(key)},
+                    {"files", hashes}};
+    makeDirectories(mCache.dir() + "/records");
+    writeFileAtomically(recordPath(frame), j.dump(2) + "\n");
+}
+
+}  // namespace blobflow

@@ -1,0 +1,149 @@
+// The flat form of a posed tree: the same field as the tree, pruned programs equal to the tree
+// in their region, operator simplification rules, intervals that contain the samples.
+#include "nodes/blends.h"
+#include "nodes/flat_tree.h"
+#include "nodes/material.h"
+#include "nodes/operators.h"
+#include "nodes/primitives.h"
+#include "nodes/transform.h"
+#include "nodes/warps.h"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+namespace blobflow {
+namespace {
+
+using Rng = std::mt19937;
+
+double uniform(Rng& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+Vec3 randomPoint(Rng& rng, double r) { return {uniform(rng, -r, r), uniform(rng, -r, r), uniform(rng, -r, r)}; }
+
+/// A random posed tree of depth <= depth over every flattened node kind, with an opaque warp.
+NodePtr randomTree(Rng& rng, int depth) {
+    const int pick = depth <= 0 ? int(rng() % 3) : int(rng() % 11);
+    const double strength = (rng() % 7 == 0) ? -0.4 : uniform(rng, 0.6, 1.4);  // some negative
+    switch (pick) {
+        case 0: return std::make_shared<PointPrimitive>(randomPoint(rng, 1.0), WyvillSoft{uniform(rng, 0.3, 0.9), strength});
+        case 1: return std::make_shared<SegmentPrimitive>(randomPoint(rng, 1.0), randomPoint(rng, 1.0), WyvillSoft{uniform(rng, 0.2, 0.6), strength});
+        case 2: return std::make_shared<TaperedSegmentPrimitive>(randomPoint(rng, 1.0), randomPoint(rng, 1.0), uniform(rng, 0.2, 0.6), uniform(rng, 0.1, 0.4));
+        default: break;
+    }
+    std::vector<NodePtr> kids;
+    const int n = 1 + int(rng() % 4);
+    for (int i = 0; i < n; ++i) kids.push_back(randomTree(rng, depth - 1));
+    switch (pick) {
+        case 3: case 4: return std::make_shared<SumBlend>(kids);
+        case 5: return std::make_shared<Union>(kids);
+        case 6: return std::make_shared<Intersection>(kids);
+        case 7: return std::make_shared<Difference>(kids[0], randomTree(rng, depth - 1));
+        case 8: return std::make_shared<SuperBlend>(kids, uniform(rng, 1.0, 6.0));
+        case 9:
+            return std::make_shared<AffineTransform>(
+                kids[0], AffineTransform::compose(randomPoint(rng, 0.5), randomPoint(rng, 1.0) + Vec3(0.01),
+                                                  uniform(rng, -90, 90), Vec3(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5), 1.0)));
+        default:
+            if (rng() % 2) return std::make_shared<MaterialNode>(kids[0], Material{});
+            return std::make_shared<Twist>(kids[0], TwistSettings{Axis::Y, Vec3(0.0), uniform(rng, -90, 90)});
+    }
+}
+
+double evalAt(const FlatTree& t, const FlatProgram& p, const Vec3& x) {
+    std::vector<double> stack(t.maxStack());
+    double v = 0.0;
+    t.evaluate(p, &x, 1, &v, stack.data());
+    return v;
+}
+
+TEST(FlatTree, EqualsTheTreeOnRandomScenes) {
+    Rng rng(7);
+    for (int scene = 0; scene < 200; ++scene) {
+        const NodePtr root = randomTree(rng, 4);
+        const FlatTree flat(*root);
+        for (int i = 0; i < 200; ++i) {
+            const Vec3 p = randomPoint(rng, 1.6);
+            ASSERT_NEAR(evalAt(flat, flat.program(), p), root->value(p), 1e-12) << "scene " << scene;
+        }
+    }
+}
+
+TEST(FlatTree, PrunedProgramsEqualTheTreeInTheirRegion) {
+    Rng rng(8);
+    size_t shorter = 0;
+    for (int scene = 0; scene < 200; ++scene) {
+        const NodePtr root = randomTree(rng, 4);
+        const FlatTree flat(*root);
+        for (int r = 0; r < 20; ++r) {
+            const Vec3 c = randomPoint(rng, 1.4);
+            const Box3 box = Box3::around(c, uniform(rng, 0.02, 0.5));
+            const FlatProgram pruned = flat.prune(flat.program(), box);
+            shorter += pruned.size() < flat.program().size();
+            const Interval iv = flat.interval(pruned, box);
+            for (int i = 0; i < 30; ++i) {
+                const Vec3 p = box.lo + (box.hi - box.lo) * Vec3(uniform(rng, 0, 1), uniform(rng, 0, 1), uniform(rng, 0, 1));
+                const double f = root->value(p);
+                ASSERT_NEAR(evalAt(flat, pruned, p), f, 1e-12) << "scene " << scene;
+                ASSERT_LE(iv.lo, f + 1e-9);
+                ASSERT_GE(iv.hi, f - 1e-9);
+            }
+        }
+    }
+    EXPECT_GT(shorter, 1000u);  // pruning does prune
+}
+
+TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
+    auto point = [](double x) { return std::make_shared<PointPrimitive>(Vec3(x, 0, 0), WyvillSoft{1.0, 1.0}); };
+    const Box3 nearA = Box3::around(Vec3(0, 0, 0), 0.1);  // reaches point(0) only, not point(5)
+    {
+        const FlatTree t(SumBlend({point(0), point(5)}));
+        const FlatProgram p = t.prune(t.program(), nearA);
+        ASSERT_EQ(p.size(), 1u);  // a sum with one child left is that child
+        EXPECT_EQ(p[0].kind, FlatOp::Leaf);
+    }
+    {
+        const FlatTree t(Intersection({point(0), point(5)}));
+        EXPECT_TRUE(t.prune(t.program(), nearA).empty());  // min with a 0 is 0
+        EXPECT_EQ(t.program().size(), 3u);
+    }
+    {
+        const FlatTree t(Difference(point(0), point(5)));
+        const FlatProgram p = t.prune(t.program(), nearA);
+        ASSERT_EQ(p.size(), 2u);
+        EXPECT_EQ(p[1].kind, FlatOp::DifferenceNoB);
+        const FlatTree u(Difference(point(5), point(0)));
+        EXPECT_TRUE(u.prune(u.program(), nearA).empty());  // nothing to cut from
+    }
+    {
+        const FlatTree t(Union({point(0), point(5)}));
+        EXPECT_EQ(t.prune(t.program(), nearA).size(), 1u);  // non-negative: max with 0 is a no-op
+        const FlatTree u(Union({std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, -1.0}), point(5)}));
+        const FlatProgram p = u.prune(u.program(), nearA);
+        ASSERT_EQ(p.size(), 2u);
+        EXPECT_TRUE(p[1].clampAtZero);  // the dropped child's 0 beats a negative field
+        EXPECT_EQ(evalAt(u, p, Vec3(0.0)), 0.0);
+    }
+    {
+        // Transforms fold into the leaves; the leaf's bounds are in scene space.
+        const FlatTree t(AffineTransform(point(0), AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1))));
+        ASSERT_EQ(t.leaves().size(), 1u);
+        EXPECT_NEAR(t.leaves()[0].worldBounds.center().x, 5.0, 1e-12);
+        EXPECT_TRUE(t.prune(t.program(), nearA).empty());
+    }
+}
+
+TEST(FlatTree, CountsEvaluationsOnlyInsideSupports) {
+    const SumBlend blend({std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0}),
+                          std::make_shared<PointPrimitive>(Vec3(3, 0, 0), WyvillSoft{1.0, 1.0})});
+    const FlatTree t(blend);
+    const std::vector<Vec3> pts = {Vec3(0.0), Vec3(0.5, 0, 0), Vec3(3, 0, 0), Vec3(10, 0, 0)};
+    std::vector<double> out(pts.size()), stack(t.maxStack() * pts.size());
+    EXPECT_EQ(t.evaluate(t.program(), pts.data(), pts.size(), out.data(), stack.data()), 3u);
+    for (size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(out[i], blend.value(pts[i]));
+    EXPECT_EQ(t.leavesReaching(t.program(), Vec3(0.0)), 1u);
+    EXPECT_EQ(t.leavesReaching(t.program(), Vec3(1.5, 0, 0)), 0u);  // in both boxes' gap
+}
+
+}  // namespace
+}  // namespace blobflow

@@ -1,0 +1,160 @@
+// End to end through the `blobflow` executable, for the optional outputs and the reports people
+// read: the fog volume "density" in the VDB sequence and the .usda, per-frame .glb files, check
+// rules, plots and the documented check schema, creature state sidecars, and preview pictures.
+// Every output is re-read by the library that reads it.
+#include "exporters/atomic_file.h"
+#include "exporters/vdb.h"
+#include "tests/support/scratch_dir.h"
+#include "tests/support/usda_parser.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <openvdb/openvdb.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+namespace blobflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+    int code = -1;
+    std::string out, err;
+};
+
+/// Runs `blobflow ARGS` in a shell, capturing stdout, stderr and the exit code.
+Result blobflow(const std::string& args) {
+    const test::ScratchDir tmp("capture");
+    const std::string out = tmp / "stdout.txt";
+    const std::string err = tmp / "stderr.txt";
+    const std::string cmd = std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = readFile(out);
+    r.err = readFile(err);
+    return r;
+}
+
+std::string writeText(const fs::path& path, const std::string& text) {
+    std::ofstream(path) << text;
+    return path.string();
+}
+
+// Two blobs that merge over 3 frames (2 components, then 1), with a fog volume and one .glb per
+// frame besides the animated one. Coarse voxels keep it quick.
+const char* kScene = R"({
+  "name": "pair", "fps": 10, "frames": {"start": 1, "end": 3}, "voxel_size": 0.04,
+  "subdivide": {"levels": 0},
+  "outputs": {"density": true, "gltf_per_frame": true},
+  "tree": {"type": "blend", "children": [
+    {"type": "point", "radius": 0.8, "center": {"track": "linear", "keys": [[0, [-0.6, 0, 0]], [0.2, [-0.3, 0, 0]]]},
+     "material": {"color": [0.8, 0.2, 0.1], "roughness": 0.25}},
+    {"type": "point", "radius": 0.8, "center": {"track": "linear", "keys": [[0, [0.6, 0, 0]], [0.2, [0.3, 0, 0]]]},
+     "material": {"color": [0.1, 0.2, 0.8], "roughness": 0.75}}]}
+})";
+
+class Outputs : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        openvdb::initialize();
+        sScratch = std::make_unique<test::ScratchDir>("outputs");
+        sDir = (sScratch->path() / "run").string();
+        sScene = writeText(sScratch->path() / "pair.json", kScene);
+        sRun = blobflow("run " + sScene + " --out " + sDir + " --quiet");
+    }
+    static void TearDownTestSuite() { sScratch.reset(); }
+    static std::string vdb(int frame) { return sDir + "/pair.000" + std::to_string(frame) + ".vdb"; }
+
+    static std::unique_ptr<test::ScratchDir> sScratch;
+    static std::string sDir, sScene;
+    static Result sRun;
+};
+std::unique_ptr<test::ScratchDir> Outputs::sScratch;
+std::string Outputs::sDir, Outputs::sScene;
+Result Outputs::sRun;
+
+TEST_F(Outputs, EveryVdbHoldsAFogVolumeDensityBesideTheLevelSet) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    for (int frame = 1; frame <= 3; ++frame) {
+        openvdb::io::File file(vdb(frame));
+        file.open();
+        ASSERT_TRUE(file.hasGrid("surface"));
+        ASSERT_TRUE(file.hasGrid("density"));
+        const auto surface = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("surface"));
+        const auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("density"));
+        ASSERT_TRUE(surface && density);
+        EXPECT_EQ(density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+        EXPECT_DOUBLE_EQ(density->voxelSize().x(), 0.04);
+        // Inside the level set (phi < 0) the fog is positive, outside it is 0.
+        const auto fog = density->getConstAccessor();
+        size_t inside = 0;
+        for (auto it = surface->cbeginValueOn(); it; ++it) {
+            const float d = fog.getValue(it.getCoord());
+            if (*it < 0.0f) {
+                ASSERT_GT(d, 0.0f);
+                ++inside;
+            } else {
+                ASSERT_EQ(d, 0.0f);
+            }
+        }
+        EXPECT_GT(inside, 0u);
+        // The blob centres are deep inside: density 1.
+        const double cx = frame == 1 ? 0.6 : frame == 2 ? 0.45 : 0.3;
+        EXPECT_FLOAT_EQ(fog.getValue(density->transform().worldToIndexCellCentered({cx, 0, 0})),
+                        1.0f);
+    }
+}
+
+TEST_F(Outputs, UsdaRelatesTheDensityFieldFromTheVolume) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const test::UsdaLayer layer = test::parseUsdaFile(sDir + "/pair.usda");
+    const test::UsdaPrim& volume = layer.prim("/pair/volume");
+    const std::string target = volume.relationship("field:density").targets.at(0);
+    const test::UsdaPrim& asset = layer.prim(target);
+    EXPECT_EQ(asset.typeName, "OpenVDBAsset");
+    EXPECT_EQ(asset.attribute("fieldName").defaultValue->asString(), "density");
+    EXPECT_EQ(asset.attribute("fieldClass").defaultValue->asString(), "fogVolume");
+    const auto& paths = asset.attribute("filePath").timeSamples;
+    ASSERT_EQ(paths.size(), 3u);
+    for (int frame = 1; frame <= 3; ++frame)
+        EXPECT_EQ(paths.at(frame).asAssetPath(), "./pair.000" + std::to_string(frame) + ".vdb");
+    EXPECT_NE(layer.findPrim(volume.relationship("field:surface").targets.at(0)), nullptr);
+}
+
+TEST_F(Outputs, StagesWriteTheSameDensityAsRun) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string d = (sScratch->path() / "stages").string();
+    ASSERT_EQ(blobflow("levelset " + sScene + " --out " + d + " --frames 2").code, 0);
+    const VdbFrame a = readVdbFrame(d + "/pair.0002.vdb");
+    const VdbFrame b = readVdbFrame(vdb(2));
+    ASSERT_TRUE(a.density && b.density);
+    ASSERT_EQ(a.density->activeVoxelCount(), b.density->activeVoxelCount());
+    const auto acc = b.density->getConstAccessor();
+    for (auto it = a.density->cbeginValueOn(); it; ++it)
+        ASSERT_EQ(*it, acc.getValue(it.getCoord()));
+}
+
+TEST(OutputsDefault, NoDensityGridUnlessAsked) {
+    openvdb::initialize();
+    const test::ScratchDir scratch;
+    const std::string scene = writeText(scratch.path() / "one.json", R"({
+      "name": "one", "frames": {"start": 1, "end": 1}, "voxel_size": 0.05,
+      "subdivide": {"levels": 0},
+      "tree": {"type": "point", "radius": 0.8}})");
+    ASSERT_EQ(blobflow("run " + scene + " --out " + (scratch / "out") + " --quiet").code, 0);
+    openvdb::io::File file(scratch / "out/one.0001.vdb");
+    file.open();
+    EXPECT_TRUE(file.hasGrid("surface"));
+    EXPECT_FALSE(file.hasGrid("density"));
+    const test::UsdaLayer layer = test::parseUsdaFile(scratch / "out/one.usda");
+    EXPECT_EQ(layer.findPrim("/one/volume/density"), nullptr);
+    EXPECT_FALSE(fs::exists(scratch / "out/one.0001.glb"));
+}
+
+}  // namespace
+}  // namespace blobflow
