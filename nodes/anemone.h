@@ -31,18 +31,19 @@ struct TentacleLayer {
     double maxDegrees = 90.0;
 };
 
-/// The parameters of a species (everything a preset sets). Lengths in metres.
+/// The parameters of a species (everything a preset sets). Lengths in metres; the defaults are
+/// S. coccinea's (configs/presets/stomphia_coccinea.json).
 struct AnemoneSpecies {
     double bodyLength = 0.04;        ///< pedal disc underside to oral disc top
-    double bodyRadius = 0.018;       ///< column surface radius
-    double pedalDiscRadius = 0.024;  ///< outer radius of the pedal disc (lower disc)
+    double bodyRadius = 0.016;       ///< column surface radius
+    double pedalDiscRadius = 0.022;  ///< outer radius of the pedal disc (lower disc)
     double oralDiscRadius = 0.022;   ///< outer radius of the oral disc (upper disc)
-    double discThickness = 0.008;    ///< both discs' tube diameter
-    double mouthRadius = 0.005;
-    PhyllotaxisSettings tentacles;   ///< pattern, divergence, base radius (disc/mouth radius set
-                                     ///< from the discs)
+    double discThickness = 0.007;    ///< both discs' tube diameter
+    double mouthRadius = 0.0035;
+    /// Pattern, divergence and base radii (the disc and mouth radii are set from the discs).
+    PhyllotaxisSettings tentacles{1.0, 0.0, {4, 4, 8, 16}, {0.0014, 0.0017, 0.002, 0.0023}, 137.5};
     double tentacleLength = 0.02;
-    double tentacleTipRadius = 0.0008;  ///< surface radius at the tip (base radius: phyllotaxis)
+    double tentacleTipRadius = 0.0011;  ///< surface radius at the tip (base radius: phyllotaxis)
     std::vector<TentacleLayer> layers;  ///< innermost first; the last one serves outer cycles
     uint64_t seed = 1;                  ///< draws each tentacle's place in its layer's range
     Material column{{0.78, 0.12, 0.08}, 0.45};

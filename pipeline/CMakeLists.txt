@@ -6,6 +6,7 @@ add_library(blobflow_pipeline STATIC
   track_table.cpp
   scene.cpp
   creature_scene.cpp
+  creature_state.cpp
   frames.cpp
   levelset.cpp
   mesh.cpp

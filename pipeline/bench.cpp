@@ -52,7 +52,7 @@ std::string fmt(const char* f, double a) {
 
 NodePtr poseAt(const Scene& scene, int frame) {
     try {
-        return scene.root.pose(scene.timeOfFrame(frame));
+        return scene.pose(scene.timeOfFrame(frame));
     } catch (const ValueError& e) {
         Diagnostic d;
         d.file = scene.sourcePath;
@@ -153,14 +153,15 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
            "  their primitives); least = over the output's active voxels, the primitives not 0 there.\n\n";
 
     // 1. The whole animation at preview quality; the hardest frame is the one with the most work.
-    out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m) ==\n";
+    out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
+        << preview.fps << " fps) ==\n";
     uint64_t evals = 0, least = 0, active = 0;
     double seconds = 0.0, poseSeconds = 0.0;
-    int hardest = scene.frameStart;
+    int hardest = preview.frameStart;  // a preview frame (the preview may have its own fps)
     uint64_t hardestWork = 0;
-    for (int f = scene.frameStart; f <= scene.frameEnd; ++f) {
+    for (int f = preview.frameStart; f <= preview.frameEnd; ++f) {
         const auto t = Clock::now();
-        const NodePtr posed = poseAt(scene, f);
+        const NodePtr posed = poseAt(preview, f);
         poseSeconds += secondsSince(t);
         const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
         seconds += r.seconds;
@@ -172,17 +173,18 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
             hardest = f;
         }
     }
-    const int frames = scene.frameEnd - scene.frameStart + 1;
+    const int frames = preview.frameEnd - preview.frameStart + 1;
     std::snprintf(line, sizeof line,
                   "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
                   "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
                   frames, (unsigned long long)active, seconds, seconds / frames,
                   seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
                   (unsigned long long)least, ratio(evals, least).c_str());
-    out << line;
+    out << line << std::flush;
 
     // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
-    const int frame = settings.frame.value_or(hardest);
+    const int frame = settings.frame.value_or(
+        int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
     const NodePtr posed = poseAt(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most primitive evaluations)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n";
@@ -252,6 +254,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
                   "process peak RSS %.1f MiB (%.1f MiB at start)\n\n",
                   mib(st.peakBytes), mib(gridMemory), mib(meshMemory), mib(peakRss()), mib(rssStart));
     out << line;
+    out << std::flush;
     const double frameSpeedup = r.seconds > 0 ? dense.seconds / r.seconds : 0.0;
     const double frameRatio = st.leastPrimitiveEvaluations
                                   ? double(st.primitiveEvaluations) / st.leastPrimitiveEvaluations
@@ -276,7 +279,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
                       ratio(h.stats.primitiveEvaluations, h.stats.leastPrimitiveEvaluations).c_str(),
                       dd.seconds, h.seconds > 0 ? dd.seconds / h.seconds : 0.0,
                       k ? fmt("%.2f", step).c_str() : "-", mib(h.stats.peakBytes));
-        out << line;
+        out << line << std::flush;
         prev = h.seconds;
     }
     out << "(dense_s: root.value over the bounding box widened by the band, timed on at most "

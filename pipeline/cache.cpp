@@ -31,6 +31,9 @@ std::string CacheDir::meshPath(int frame) const {
 std::string CacheDir::subdPath(int frame) const {
     return mDir + "/" + mName + "_subd." + paddedFrame(frame) + ".obj";
 }
+std::string CacheDir::statePath(int frame) const {
+    return mDir + "/" + mName + "_state." + paddedFrame(frame) + ".json";
+}
 
 void makeDirectories(const std::string& dir) {
     std::error_code ec;

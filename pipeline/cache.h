@@ -41,6 +41,7 @@ public:
     std::string vdbPath(int frame) const { return mDir + "/" + vdbFile(frame); }
     std::string meshPath(int frame) const;  ///< DIR/NAME_mesh.0001.obj
     std::string subdPath(int frame) const;  ///< DIR/NAME_subd.0001.obj
+    std::string statePath(int frame) const; ///< DIR/NAME_state.0001.json (creature scenes)
     std::string glbPath() const { return mDir + "/" + mName + ".glb"; }
     std::string usdPath() const { return mDir + "/" + mName + ".usda"; }
 

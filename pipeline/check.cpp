@@ -12,7 +12,10 @@
 // - `volume` is the divergence theorem over each face's triangle fan (0, i, i+1): positive for
 //   a closed mesh wound counter-clockwise seen from outside, negative when every face is flipped.
 //   For an open mesh it is the signed volume of the cone from the bounds' centre to the surface.
+// - `genus` (meshGenus) is the total genus, (2 C - chi) / 2: the sum of the components' genera.
 #include "pipeline/check.h"
+
+#include "exporters/svg_plot.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -20,6 +23,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -90,8 +94,51 @@ std::optional<double> parseBound(const std::string& text, const std::string& rul
     return value;
 }
 
-/// Genus of a closed manifold mesh from its Euler characteristic, summed over components.
-std::optional<long long> genusOf(const MeshTopology& t) {
+/// Parses a count of components=N / genus=N: an integer >= 0; empty means unset.
+std::optional<long long> parseCount(const std::string& text, const std::string& rule) {
+    const std::string s = trim(text);
+    if (s.empty()) return std::nullopt;
+    errno = 0;
+    char* end = nullptr;
+    const long long value = std::strtoll(s.c_str(), &end, 10);
+    if (end != s.c_str() + s.size() || errno == ERANGE || value < 0)
+        throw std::invalid_argument("check rules: rule '" + rule + "': '" + s +
+                                    "' is not an integer >= 0 (expected N or MIN:MAX)");
+    return value;
+}
+
+/// components=N, components=MIN:MAX (either side may be empty, not both).
+CountRange parseCountRange(const std::string& text, const std::string& rule) {
+    CountRange r;
+    const auto colon = text.find(':');
+    if (colon == std::string::npos) {
+        r.min = r.max = parseCount(text, rule);
+    } else {
+        r.min = parseCount(text.substr(0, colon), rule);
+        r.max = parseCount(text.substr(colon + 1), rule);
+    }
+    if (!r.min && !r.max)
+        throw std::invalid_argument("check rules: rule '" + rule +
+                                    "': expected N or MIN:MAX (integers >= 0)");
+    if (r.min && r.max && *r.min > *r.max)
+        throw std::invalid_argument("check rules: rule '" + rule + "': MIN is greater than MAX");
+    return r;
+}
+
+std::string rangeText(const CountRange& r) {
+    if (r.min && r.max && *r.min == *r.max) return std::to_string(*r.min);
+    if (r.min && r.max) return std::to_string(*r.min) + " to " + std::to_string(*r.max);
+    if (r.min) return "at least " + std::to_string(*r.min);
+    return "at most " + std::to_string(*r.max);
+}
+
+nlohmann::json numberOrNull(std::optional<double> v) {
+    return v && std::isfinite(*v) ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
+std::optional<long long> meshGenus(const MeshTopology& t) {
     if (!t.closed() || !t.manifold()) return std::nullopt;
     const long long twiceGenus = 2 * static_cast<long long>(t.components) - t.euler;
     // A closed orientable surface has an even, non-negative 2 - chi per component; anything
@@ -100,7 +147,16 @@ std::optional<long long> genusOf(const MeshTopology& t) {
     return twiceGenus / 2;
 }
 
-}  // namespace
+std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& frames) {
+    std::vector<std::optional<double>> out(frames.size());
+    for (size_t i = 1; i < frames.size(); ++i) {
+        const double before = frames[i - 1].mesh.volume, after = frames[i].mesh.volume;
+        const double delta = std::abs(after - before);
+        if (before == 0.0) out[i] = delta == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+        else out[i] = delta / std::abs(before);  // NaN stays NaN
+    }
+    return out;
+}
 
 MeshTopology analyzeMesh(const Mesh& mesh) {
     validateMesh(mesh);
@@ -192,9 +248,22 @@ CheckRules parseCheckRules(const std::string& text) {
             if (rules.volumeMin && rules.volumeMax && *rules.volumeMin > *rules.volumeMax)
                 throw std::invalid_argument("check rules: rule '" + rule +
                                             "': MIN is greater than MAX");
+        } else if (rule.rfind("components=", 0) == 0) {
+            rules.components = parseCountRange(rule.substr(11), rule);
+        } else if (rule.rfind("genus=", 0) == 0) {
+            rules.genus = parseCountRange(rule.substr(6), rule);
+        } else if (rule.rfind("max_volume_change=", 0) == 0) {
+            const std::optional<double> v = parseBound(rule.substr(18), rule);
+            if (!v || *v < 0.0)
+                throw std::invalid_argument("check rules: rule '" + rule +
+                                            "': expected max_volume_change=FRACTION, a number "
+                                            ">= 0 (0.05: 5 % between consecutive frames)");
+            rules.maxVolumeChange = v;
         } else {
-            throw std::invalid_argument("check rules: unknown rule '" + rule +
-                                        "' (expected closed, manifold or volume=MIN:MAX)");
+            throw std::invalid_argument(
+                "check rules: unknown rule '" + rule +
+                "' (expected closed, manifold, volume=MIN:MAX, components=N|MIN:MAX, "
+                "genus=N|MIN:MAX or max_volume_change=FRACTION)");
         }
     }
     return rules;
@@ -203,10 +272,11 @@ CheckRules parseCheckRules(const std::string& text) {
 std::vector<std::string> evaluateRules(const CheckRules& rules,
                                        const std::vector<FrameCheck>& frames) {
     std::vector<std::string> failures;
-    const bool anyRule = rules.closed || rules.manifold || rules.volumeMin || rules.volumeMax;
     // A CI gate over nothing must not pass silently.
-    if (anyRule && frames.empty()) failures.push_back("no frames to check");
-    for (const FrameCheck& f : frames) {
+    if (rules.any() && frames.empty()) failures.push_back("no frames to check");
+    const std::vector<std::optional<double>> changes = volumeChanges(frames);
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const FrameCheck& f = frames[i];
         const std::string where = "frame " + std::to_string(f.frame) + ": ";
         const MeshTopology& m = f.mesh;
         if (rules.closed) {
@@ -233,6 +303,23 @@ std::vector<std::string> evaluateRules(const CheckRules& rules,
             failures.push_back(where + "mesh volume " + formatNumber(m.volume) +
                                " m^3 is above the maximum " + formatNumber(*rules.volumeMax) +
                                " m^3");
+        if (rules.components && !rules.components->contains(static_cast<long long>(m.components)))
+            failures.push_back(where + "mesh has " + countOf(m.components, "component") +
+                               " (expected " + rangeText(*rules.components) + ")");
+        if (rules.genus) {
+            const std::optional<long long> g = meshGenus(m);
+            if (!g)
+                failures.push_back(where + "mesh has no genus (not a closed orientable manifold; "
+                                   "expected genus " + rangeText(*rules.genus) + ")");
+            else if (!rules.genus->contains(*g))
+                failures.push_back(where + "mesh has genus " + std::to_string(*g) +
+                                   " (expected " + rangeText(*rules.genus) + ")");
+        }
+        // As above, !(c <= max) so that NaN fails.
+        if (rules.maxVolumeChange && changes[i] && !(*changes[i] <= *rules.maxVolumeChange))
+            failures.push_back(where + "mesh volume changed by " + formatNumber(*changes[i]) +
+                               " (fraction) since frame " + std::to_string(frames[i - 1].frame) +
+                               ", more than the maximum " + formatNumber(*rules.maxVolumeChange));
     }
     return failures;
 }
@@ -241,9 +328,11 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
                                const std::vector<std::string>& failures) {
     nlohmann::json report;
     report["schema"] = "blobflow.check";
-    report["version"] = 1;
+    report["version"] = kCheckSchemaVersion;
+    const std::vector<std::optional<double>> changes = volumeChanges(frames);
     nlohmann::json list = nlohmann::json::array();
-    for (const FrameCheck& f : frames) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const FrameCheck& f = frames[i];
         const MeshTopology& m = f.mesh;
         nlohmann::json j;
         j["frame"] = f.frame;
@@ -254,7 +343,7 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
         j["non_manifold_edges"] = m.nonManifoldEdges;
         j["components"] = m.components;
         j["euler"] = m.euler;
-        const std::optional<long long> genus = genusOf(m);
+        const std::optional<long long> genus = meshGenus(m);
         j["genus"] = genus ? nlohmann::json(*genus) : nlohmann::json(nullptr);
         j["closed"] = m.closed();
         j["manifold"] = m.manifold();
@@ -262,6 +351,17 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
         j["levelset_volume"] = f.levelSetVolume && std::isfinite(*f.levelSetVolume)
                                    ? nlohmann::json(*f.levelSetVolume)
                                    : nlohmann::json(nullptr);
+        j["volume_change"] = numberOrNull(changes[i]);
+        if (f.creature) {
+            const CreatureState& c = *f.creature;
+            j["creature"] = {{"time", c.timeSeconds},
+                             {"phase", c.phase},
+                             {"tentacles_visible", c.tentaclesVisible},
+                             {"pedal_disc_diameter", c.pedalDiscDiameter},
+                             {"body_axis", {c.bodyAxis.x, c.bodyAxis.y, c.bodyAxis.z}}};
+        } else {
+            j["creature"] = nullptr;
+        }
         list.push_back(std::move(j));
     }
     report["frames"] = std::move(list);
@@ -271,21 +371,39 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
 }
 
 std::string checkReportTable(const std::vector<FrameCheck>& frames) {
-    const std::vector<std::string> header = {
+    std::vector<std::string> header = {
         "frame", "vertices", "faces",  "edges",    "boundary",  "nonmanifold", "components",
-        "euler", "genus",    "closed", "manifold", "volume_m3", "levelset_m3"};
+        "euler", "genus",    "closed", "manifold", "volume_m3", "levelset_m3", "dvolume"};
+    const bool creatures = std::any_of(frames.begin(), frames.end(),
+                                       [](const FrameCheck& f) { return bool(f.creature); });
+    if (creatures)
+        for (const char* h : {"phase", "tentacles", "pedal_m", "body_axis"}) header.push_back(h);
+    const std::vector<std::optional<double>> changes = volumeChanges(frames);
     std::vector<std::vector<std::string>> rows;
     rows.push_back(header);
-    for (const FrameCheck& f : frames) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const FrameCheck& f = frames[i];
         const MeshTopology& m = f.mesh;
-        const std::optional<long long> genus = genusOf(m);
+        const std::optional<long long> genus = meshGenus(m);
         rows.push_back({std::to_string(f.frame), std::to_string(m.vertices),
                         std::to_string(m.faces), std::to_string(m.edges),
                         std::to_string(m.boundaryEdges), std::to_string(m.nonManifoldEdges),
                         std::to_string(m.components), std::to_string(m.euler),
                         genus ? std::to_string(*genus) : "-", m.closed() ? "yes" : "no",
                         m.manifold() ? "yes" : "no", formatNumber(m.volume),
-                        f.levelSetVolume ? formatNumber(*f.levelSetVolume) : "-"});
+                        f.levelSetVolume ? formatNumber(*f.levelSetVolume) : "-",
+                        changes[i] ? formatNumber(*changes[i]) : "-"});
+        if (!creatures) continue;
+        if (!f.creature) {
+            rows.back().insert(rows.back().end(), {"-", "-", "-", "-"});
+            continue;
+        }
+        const CreatureState& c = *f.creature;
+        char axis[96];
+        std::snprintf(axis, sizeof axis, "%.3f,%.3f,%.3f", c.bodyAxis.x, c.bodyAxis.y,
+                      c.bodyAxis.z);
+        rows.back().insert(rows.back().end(), {c.phase, std::to_string(c.tentaclesVisible),
+                                               formatNumber(c.pedalDiscDiameter), axis});
     }
     std::vector<size_t> width(header.size(), 0);
     for (const auto& row : rows)
@@ -304,6 +422,33 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
         out += '\n';
     }
     return out;
+}
+
+void writeCheckPlot(const std::string& path, const std::vector<FrameCheck>& frames) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();  // gaps in a line
+    Plot volume, topology;
+    volume.title = "Volume per frame";
+    volume.yLabel = "volume (m^3)";
+    topology.title = "Topology per frame";
+    topology.yLabel = "count";
+    volume.xLabel = topology.xLabel = "frame";
+    PlotSeries meshVolume{"mesh", {}}, levelSetVolume{"level set", {}};
+    PlotSeries components{"components", {}}, genus{"genus", {}};
+    for (const FrameCheck& f : frames) {
+        volume.x.push_back(f.frame);
+        meshVolume.y.push_back(f.mesh.volume);
+        levelSetVolume.y.push_back(f.levelSetVolume.value_or(nan));
+        components.y.push_back(static_cast<double>(f.mesh.components));
+        const std::optional<long long> g = meshGenus(f.mesh);
+        genus.y.push_back(g ? static_cast<double>(*g) : nan);
+    }
+    topology.x = volume.x;
+    volume.series = {meshVolume};
+    if (std::any_of(frames.begin(), frames.end(),
+                    [](const FrameCheck& f) { return bool(f.levelSetVolume); }))
+        volume.series.push_back(levelSetVolume);
+    topology.series = {components, genus};
+    writeSvgPlots(path, {volume, topology});
 }
 
 }  // namespace blobflow

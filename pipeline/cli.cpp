@@ -184,8 +184,13 @@ int runCli(int argc, char** argv) {
 
     CLI::App* check = app.add_subcommand("check", "topology and volume of every frame; exit 1 if an --expect rule fails");
     check->add_option("dir", dir, "cache folder with meshes")->required();
-    check->add_flag("--json", json, "print the report as JSON (schema blobflow.check, version 1)");
-    check->add_option("--expect", expect, "rules, comma-separated: closed, manifold, volume=MIN:MAX (m^3)");
+    std::string checkPlot;
+    check->add_flag("--json", json, "print the report as JSON (schema blobflow.check, version " +
+                                        std::to_string(kCheckSchemaVersion) + ", docs/check-schema.md)");
+    check->add_option("--expect", expect,
+                      "rules, comma-separated: closed, manifold, volume=MIN:MAX (m^3), "
+                      "components=N|MIN:MAX, genus=N|MIN:MAX, max_volume_change=FRACTION");
+    check->add_option("--plot", checkPlot, "also draw volume, components and genus per frame into FILE (.svg)");
     common.addTo(check, false);
 
     std::string param, plotFile;
@@ -287,7 +292,11 @@ int runCli(int argc, char** argv) {
         if (!common.quiet) {
             std::cerr << "run: " << s.frames.size() << " frames in " << s.seconds << " s ("
                       << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size())
-                      << " s per frame) into " << outDir << "\n";
+                      << " s per frame) into " << outDir
+                      << (s.framesResumed ? ", " + std::to_string(s.framesResumed) +
+                                                " complete from an earlier run"
+                                          : std::string())
+                      << "\n";
             std::cout << checkReportTable(s.checks);
         }
         return kExitOk;
@@ -312,6 +321,13 @@ int runCli(int argc, char** argv) {
                 throw ConfigError({d});
             }
         }();
+        if (!checkPlot.empty() &&
+            (checkPlot.size() < 5 || checkPlot.substr(checkPlot.size() - 4) != ".svg")) {
+            Diagnostic d;
+            d.file = "--plot";
+            d.message = "expected a file name ending in .svg, got \"" + checkPlot + "\"";
+            throw ConfigError({d});
+        }
         const std::vector<FrameCheck> checks = runCheckStage(dir, o);
         if (checks.empty()) {
             Diagnostic d;
@@ -320,6 +336,7 @@ int runCli(int argc, char** argv) {
             throw ConfigError({d});
         }
         const std::vector<std::string> failures = evaluateRules(rules, checks);
+        if (!checkPlot.empty()) writeCheckPlot(checkPlot, checks);
         if (json) std::cout << checkReportJson(checks, failures).dump(2) << "\n";
         else {
             std::cout << checkReportTable(checks);

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <glm/geometric.hpp>
@@ -24,9 +25,11 @@ Json withPreset(const Json& section, const std::string& pointer, const std::stri
                 DiagnosticSink& sink) {
     if (!section.is_object() || !section.contains("preset")) return section;
     const Json& name = section["preset"];
+    Json own = section;
+    own.erase("preset");
     if (!name.is_string()) {
         sink.error(pointer + "/preset", "expected the path of a preset file, got " + describeJsonType(name));
-        return section;
+        return own;
     }
     const std::filesystem::path path =
         std::filesystem::path(sceneFile).parent_path() / name.get<std::string>();
@@ -35,15 +38,13 @@ Json withPreset(const Json& section, const std::string& pointer, const std::stri
         text = readFile(path.string());
     } catch (const IoError& e) {
         sink.error(pointer + "/preset", std::string("cannot read the preset: ") + e.what());
-        return section;
+        return own;
     }
     Json merged = parseJsonWithComments(text, path.string());  // its errors name the preset file
     if (!merged.is_object()) {
         sink.error(pointer + "/preset", "the preset " + path.string() + " is not a JSON object");
-        return section;
+        return own;
     }
-    Json own = section;
-    own.erase("preset");
     merged.merge_patch(own);
     return merged;
 }
@@ -64,8 +65,9 @@ std::optional<std::vector<double>> readNumbers(JsonObjectReader& r, const std::s
                                                double lo, double hi, bool integers) {
     const Json* v = r.get(key);
     if (!v) return std::nullopt;
-    const std::string what = std::string(integers ? "integers" : "numbers") + " in [" +
-                             std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    char range[96];
+    std::snprintf(range, sizeof range, " in [%g, %g]", lo, hi);
+    const std::string what = std::string(integers ? "integers" : "numbers") + range;
     if (!v->is_array() || v->empty()) {
         r.sink().error(r.pointerOf(key), "expected a non-empty array of " + what + ", got " +
                                              describeJsonType(*v));
@@ -189,7 +191,8 @@ void readAnemone(const Json& v, DiagnosticSink& sink, CreatureScene& c) {
     try {
         c.anemone.emplace(s);
     } catch (const ValueError& e) {
-        sink.error(p, e.what());
+        const bool placement = std::string(e.what()).rfind("phyllotaxis", 0) == 0;
+        sink.error(placement ? p + "/tentacles" : p, e.what());
     }
 }
 

@@ -18,7 +18,9 @@ struct LevelSetMemorySettings {
     bool colorGrid = false;     ///< the frame also gets a colour grid "Cd" (Vec3s)
     bool uvGrid = false;        ///< the frame also gets a texture-coordinate grid "uv" (Vec3s)
     bool densityGrid = false;   ///< the frame also gets a fog volume "density" (float)
-    size_t cellBudget = 1 << 15;  ///< most cells kept per refinement level (bounds the cost)
+    /// Most cells per refinement level: bounds the cost (about as many interval evaluations as
+    /// the stage itself makes to find the blocks of a scene that fits 20 GiB).
+    size_t cellBudget = size_t(1) << 20;
 };
 
 /// An upper bound on one frame's level-set stage.

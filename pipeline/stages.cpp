@@ -7,6 +7,8 @@
 #include "nodes/errors.h"
 #include "pipeline/cache.h"
 #include "pipeline/config_error.h"
+#include "pipeline/creature_scene.h"
+#include "pipeline/creature_state.h"
 #include "pipeline/levelset.h"
 #include "pipeline/memory_estimate.h"
 #include "pipeline/mesh.h"
@@ -76,6 +78,18 @@ void writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const L
                   VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
                   f.color.get(), f.uv.get(),
                   scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr);
+    if (scene.creatures) {
+        // What the check stage reports of the creatures: phase, tentacles, pedal disc, axis.
+        const CreatureFrameState s = scene.creatures->state(scene.timeOfFrame(frame));
+        CreatureState state;
+        state.frame = frame;
+        state.timeSeconds = scene.timeOfFrame(frame);
+        state.phase = s.phase;
+        state.tentaclesVisible = s.tentaclesVisible;
+        state.pedalDiscDiameter = s.pedalDiscDiameter;
+        state.bodyAxis = s.bodyAxis;
+        writeCreatureState(cache.statePath(frame), state);
+    }
 }
 
 Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings) {
@@ -91,11 +105,15 @@ Mesh finalMesh(const CacheDir& cache, int frame) {
     return readObj(fileExists(subd) ? subd : cache.meshPath(frame));
 }
 
-FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* grid) {
+/// A frame's check; the creature state sidecar is read when the frame has one (scenes without
+/// creatures have none: skipped silently).
+FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* grid,
+                      const std::string& statePath) {
     FrameCheck c;
     c.frame = frame;
     c.mesh = analyzeMesh(mesh);
     if (grid) c.levelSetVolume = levelSetInsideVolume(*grid);
+    if (fileExists(statePath)) c.creature = readCreatureState(statePath);
     return c;
 }
 
@@ -165,7 +183,9 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
         const FrameKey key = frameKey(scene, manifest, "levelset", frames[i]);
         if (!options.resume || !records.isComplete(frames[i], key)) {
             writeLevelset(scene, cache, frames[i], levelsetFrame(scene, frames[i]));
-            records.markComplete(frames[i], key, {cache.vdbPath(frames[i])});
+            std::vector<std::string> written = {cache.vdbPath(frames[i])};
+            if (fileExists(cache.statePath(frames[i]))) written.push_back(cache.statePath(frames[i]));
+            records.markComplete(frames[i], key, written);
         }
         done.push_back(frames[i]);
     }
@@ -241,7 +261,8 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
         report(options, "check", i, frames.size(), frames[i]);
         openvdb::FloatGrid::Ptr grid;
         if (fileExists(cache.vdbPath(frames[i]))) grid = readVdbFrame(cache.vdbPath(frames[i])).surface;
-        checks.push_back(checkFrame(frames[i], finalMesh(cache, frames[i]), grid.get()));
+        checks.push_back(checkFrame(frames[i], finalMesh(cache, frames[i]), grid.get(),
+                                    cache.statePath(frames[i])));
     }
     if (options.progress) options.progress->finish();
     return checks;
@@ -278,7 +299,8 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
             // Complete from an earlier run: its files, as an uninterrupted run would have them.
             Mesh mesh = finalMesh(cache, frame);
             summary.checks.push_back(
-                checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get()));
+                checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get(),
+                           cache.statePath(frame)));
             meshes.push_back(std::move(mesh));
             ++summary.framesResumed;
             continue;
@@ -293,10 +315,12 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
         } else {
             std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
         }
-        summary.checks.push_back(checkFrame(frame, mesh, levelset.surface.get()));
+        summary.checks.push_back(
+            checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame)));
         meshes.push_back(std::move(mesh));
         std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
         if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
+        if (fileExists(cache.statePath(frame))) written.push_back(cache.statePath(frame));
         records.markComplete(frame, key, written);
     }
     if (summary.interrupted) {

@@ -7,6 +7,7 @@ include(GoogleTest)
 add_library(blobflow_test_support STATIC
   support/glb_reader.cpp
   support/usda_parser.cpp
+  support/json_schema.cpp
 )
 target_include_directories(blobflow_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(blobflow_test_support
@@ -46,6 +47,7 @@ blobflow_test(flat_tree_test nodes flat_tree_test.cpp)
 blobflow_test(mesh_test mesh mesh_test.cpp)
 blobflow_test(subdivide_test subdivide subdivide_test.cpp)
 blobflow_test(check_test check check_test.cpp)
+blobflow_test(creature_state_test check creature_state_test.cpp)
 blobflow_test(vdb_test export vdb_test.cpp)
 blobflow_test(gltf_test export gltf_test.cpp)
 blobflow_test(usd_test export usd_test.cpp)
@@ -71,3 +73,8 @@ option(BLOBFLOW_FUZZ "build tests/fuzz/scene_fuzz (libFuzzer; needs clang)" OFF)
 if(BLOBFLOW_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# Robustness at scale (issue 8): memory estimate, interruption and resume.
+blobflow_test(memory_estimate_test levelset memory_estimate_test.cpp)
+blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
+add_dependencies(interrupt_resume_test blobflow)

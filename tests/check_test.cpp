@@ -1,6 +1,10 @@
 // Check stage: exact topology counts of hand-built meshes, volumes, rules and the reports.
 #include "pipeline/check.h"
 
+#include "exporters/atomic_file.h"
+#include "tests/support/json_schema.h"
+#include "tests/support/scratch_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -325,7 +329,7 @@ TEST(CheckReport, JsonHasTheSchemaAndEveryField) {
     const std::vector<FrameCheck> frames = {frameOf(1, unitCube(), 1.02), frameOf(2, torus(8, 8))};
     const nlohmann::json j = checkReportJson(frames, {});
     EXPECT_EQ(j.at("schema"), "blobflow.check");
-    EXPECT_EQ(j.at("version"), 1);
+    EXPECT_EQ(j.at("version"), 2);
     EXPECT_EQ(j.at("passed"), true);
     EXPECT_TRUE(j.at("failures").is_array());
     EXPECT_TRUE(j.at("failures").empty());
@@ -390,6 +394,227 @@ TEST(CheckReport, TableHasAHeaderAndAlignedRows) {
     EXPECT_EQ(lines[2].substr(eulerEnd - 1, 1), "0");
     EXPECT_NE(lines[1].find("0.98"), std::string::npos);
     EXPECT_NE(lines[2].find("120"), std::string::npos);
+}
+
+// ---- rules on components, genus and volume change -----------------------------------------
+
+/// The unit cube scaled by s about the origin: volume s^3.
+Mesh scaledCube(float s) {
+    Mesh m = unitCube();
+    for (glm::vec3& p : m.positions) p *= s;
+    return m;
+}
+
+TEST(CheckRules, ParsesCountsRangesAndVolumeChange) {
+    const CheckRules r = parseCheckRules("components=3,genus=1:2,max_volume_change=0.05");
+    ASSERT_TRUE(r.components && r.genus && r.maxVolumeChange);
+    EXPECT_EQ(r.components->min, std::optional<long long>(3));
+    EXPECT_EQ(r.components->max, std::optional<long long>(3));
+    EXPECT_EQ(r.genus->min, std::optional<long long>(1));
+    EXPECT_EQ(r.genus->max, std::optional<long long>(2));
+    EXPECT_EQ(*r.maxVolumeChange, 0.05);
+    const CheckRules open = parseCheckRules("components=2:,genus=:0");
+    EXPECT_EQ(open.components->min, std::optional<long long>(2));
+    EXPECT_FALSE(open.components->max);
+    EXPECT_FALSE(open.genus->min);
+    EXPECT_EQ(open.genus->max, std::optional<long long>(0));
+    EXPECT_TRUE(open.any());
+    EXPECT_FALSE(CheckRules{}.any());
+}
+
+TEST(CheckRules, CountAndChangeErrorsNameTheRule) {
+    EXPECT_NE(parseError("components=two").find("components=two"), std::string::npos);
+    EXPECT_NE(parseError("components=two").find("not an integer >= 0"), std::string::npos);
+    EXPECT_NE(parseError("components=-1").find("not an integer >= 0"), std::string::npos);
+    EXPECT_NE(parseError("components=1.5").find("'1.5'"), std::string::npos);
+    EXPECT_NE(parseError("genus=3:1").find("MIN is greater than MAX"), std::string::npos);
+    EXPECT_NE(parseError("genus=:").find("expected N or MIN:MAX"), std::string::npos);
+    EXPECT_NE(parseError("genus=").find("expected N or MIN:MAX"), std::string::npos);
+    EXPECT_NE(parseError("max_volume_change=").find("FRACTION"), std::string::npos);
+    EXPECT_NE(parseError("max_volume_change=-0.1").find("FRACTION"), std::string::npos);
+    EXPECT_NE(parseError("max_volume_change=lots").find("'lots'"), std::string::npos);
+    EXPECT_NE(parseError("holes=1").find("components=N|MIN:MAX"), std::string::npos);
+}
+
+TEST(EvaluateRules, ComponentsOnEveryFrame) {
+    const std::vector<FrameCheck> frames = {
+        frameOf(1, unitCube()), frameOf(2, merged(unitCube(), unitCube({5, 0, 0})))};
+    EXPECT_TRUE(evaluateRules(parseCheckRules("components=1:2"), frames).empty());
+    const auto one = evaluateRules(parseCheckRules("components=1"), frames);
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(one[0], "frame 2: mesh has 2 components (expected 1)");
+    const auto many = evaluateRules(parseCheckRules("components=2:"), frames);
+    ASSERT_EQ(many.size(), 1u);
+    EXPECT_EQ(many[0], "frame 1: mesh has 1 component (expected at least 2)");
+}
+
+TEST(EvaluateRules, GenusOnEveryFrameAndAnOpenMeshFails) {
+    Mesh open = unitCube();
+    open.faceVertexCounts.pop_back();
+    open.faceVertexIndices.resize(open.faceVertexIndices.size() - 4);
+    const std::vector<FrameCheck> frames = {frameOf(1, unitCube()), frameOf(2, torus(8, 8)),
+                                            frameOf(3, merged(torus(8, 8), torus(6, 6))),
+                                            frameOf(4, open)};
+    const auto failures = evaluateRules(parseCheckRules("genus=0:1"), frames);
+    ASSERT_EQ(failures.size(), 2u);
+    EXPECT_EQ(failures[0], "frame 3: mesh has genus 2 (expected 0 to 1)");
+    EXPECT_NE(failures[1].find("frame 4: mesh has no genus"), std::string::npos) << failures[1];
+    EXPECT_EQ(meshGenus(frames[2].mesh), std::optional<long long>(2));
+    EXPECT_FALSE(meshGenus(frames[3].mesh));
+}
+
+TEST(VolumeChanges, RelativeToThePreviousFrame) {
+    const std::vector<FrameCheck> frames = {frameOf(1, scaledCube(1.0f)),
+                                            frameOf(2, scaledCube(2.0f)),   // 1 -> 8: 7
+                                            frameOf(3, scaledCube(2.0f)),   // 8 -> 8: 0
+                                            frameOf(5, scaledCube(1.0f))};  // 8 -> 1: 0.875
+    const auto c = volumeChanges(frames);
+    ASSERT_EQ(c.size(), 4u);
+    EXPECT_FALSE(c[0]);
+    EXPECT_NEAR(*c[1], 7.0, 1e-9);
+    EXPECT_NEAR(*c[2], 0.0, 1e-12);
+    EXPECT_NEAR(*c[3], 0.875, 1e-9);
+    // From nothing to something is an infinite change; nothing to nothing none.
+    const auto z = volumeChanges({frameOf(1, Mesh{}), frameOf(2, Mesh{}), frameOf(3, unitCube())});
+    EXPECT_EQ(*z[1], 0.0);
+    EXPECT_TRUE(std::isinf(*z[2]));
+}
+
+TEST(EvaluateRules, MaxVolumeChangeNamesBothFrames) {
+    const std::vector<FrameCheck> frames = {frameOf(1, scaledCube(1.0f)),
+                                            frameOf(2, scaledCube(1.01f)),
+                                            frameOf(4, scaledCube(1.5f))};
+    EXPECT_TRUE(evaluateRules(parseCheckRules("max_volume_change=3"), frames).empty());
+    const auto failures = evaluateRules(parseCheckRules("max_volume_change=0.05"), frames);
+    ASSERT_EQ(failures.size(), 1u);
+    EXPECT_NE(failures[0].find("frame 4: mesh volume changed by 2.2"), std::string::npos)
+        << failures[0];
+    EXPECT_NE(failures[0].find("since frame 2"), std::string::npos);
+    // One frame has no change to judge: it passes.
+    EXPECT_TRUE(evaluateRules(parseCheckRules("max_volume_change=0"), {frames[0]}).empty());
+}
+
+// ---- report: version 2 fields, creature state, schema, plot ----------------------------------
+
+CreatureState creatureAt(int frame) {
+    CreatureState c;
+    c.frame = frame;
+    c.timeSeconds = (frame - 1) / 24.0;
+    c.phase = "elongation";
+    c.tentaclesVisible = 17;
+    c.pedalDiscDiameter = 0.031;
+    c.bodyAxis = {0.0, 0.6, 0.8};
+    return c;
+}
+
+std::vector<FrameCheck> reportFrames() {
+    std::vector<FrameCheck> frames = {frameOf(1, unitCube(), 1.02), frameOf(2, scaledCube(1.1f)),
+                                      frameOf(3, torus(8, 8))};
+    frames[1].creature = creatureAt(2);
+    return frames;
+}
+
+TEST(CheckReport, JsonHasVolumeChangeAndCreature) {
+    const nlohmann::json j = checkReportJson(reportFrames(), {});
+    EXPECT_EQ(j.at("version"), kCheckSchemaVersion);
+    const nlohmann::json& f = j.at("frames");
+    EXPECT_TRUE(f[0].at("volume_change").is_null());
+    EXPECT_NEAR(f[1].at("volume_change").get<double>(), 1.1 * 1.1 * 1.1 - 1.0, 1e-6);
+    EXPECT_TRUE(f[0].at("creature").is_null());
+    const nlohmann::json& c = f[1].at("creature");
+    EXPECT_EQ(c.at("phase"), "elongation");
+    EXPECT_EQ(c.at("tentacles_visible"), 17);
+    EXPECT_DOUBLE_EQ(c.at("pedal_disc_diameter").get<double>(), 0.031);
+    EXPECT_DOUBLE_EQ(c.at("time").get<double>(), 1.0 / 24.0);
+    EXPECT_EQ(c.at("body_axis"), nlohmann::json({0.0, 0.6, 0.8}));
+}
+
+nlohmann::json documentedSchema() {
+    return nlohmann::json::parse(
+        readFile(std::string(BLOBFLOW_SOURCE_DIR) + "/docs/check.schema.json"));
+}
+
+TEST(CheckSchema, ReportsValidateAgainstTheDocumentedSchema) {
+    const nlohmann::json schema = documentedSchema();
+    EXPECT_EQ(schema.at("properties").at("version").at("const"), kCheckSchemaVersion);
+    const std::vector<FrameCheck> frames = reportFrames();
+    const nlohmann::json passing = checkReportJson(frames, {});
+    EXPECT_EQ(test::validateJsonSchema(schema, passing), std::vector<std::string>{});
+    const nlohmann::json failing = checkReportJson(
+        frames, evaluateRules(parseCheckRules("components=2,genus=0"), frames));
+    EXPECT_EQ(failing.at("passed"), false);
+    EXPECT_EQ(test::validateJsonSchema(schema, failing), std::vector<std::string>{});
+}
+
+TEST(CheckSchema, TheValidatorCatchesUndocumentedAndMissingFields) {
+    const nlohmann::json schema = documentedSchema();
+    nlohmann::json report = checkReportJson(reportFrames(), {});
+    report["frames"][0]["surprise"] = 1;
+    report["frames"][1].erase("genus");
+    report["frames"][1]["creature"]["phase"] = "";
+    report["version"] = 1;
+    const std::vector<std::string> errors = test::validateJsonSchema(schema, report);
+    auto has = [&](const std::string& text) {
+        return std::any_of(errors.begin(), errors.end(),
+                           [&](const std::string& e) { return e.find(text) != std::string::npos; });
+    };
+    EXPECT_TRUE(has("/frames/0/surprise: field is not in the schema"));
+    EXPECT_TRUE(has("/frames/1: required field \"genus\" is missing"));
+    EXPECT_TRUE(has("/frames/1/creature: matches 0 of oneOf"));
+    EXPECT_TRUE(has("/version: expected 2"));
+}
+
+TEST(CheckSchema, MarkdownDocumentsEveryFieldOfTheSchema) {
+    const std::string doc = readFile(std::string(BLOBFLOW_SOURCE_DIR) + "/docs/check-schema.md");
+    const nlohmann::json schema = documentedSchema();
+    EXPECT_NE(doc.find("**version " + std::to_string(kCheckSchemaVersion) + "**"),
+              std::string::npos);
+    const nlohmann::json& frame = schema.at("$defs").at("frame").at("properties");
+    for (const auto& [key, value] : frame.items())
+        EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key;
+    for (const auto& [key, value] : frame.at("creature").at("oneOf")[1].at("properties").items())
+        EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key;
+}
+
+TEST(CheckReport, TableShowsCreatureColumnsOnlyWhenSomeFrameHasAState) {
+    const std::string plain = checkReportTable({frameOf(1, unitCube())});
+    EXPECT_EQ(plain.find("phase"), std::string::npos);
+    EXPECT_NE(plain.find("dvolume"), std::string::npos);
+    const std::string table = checkReportTable(reportFrames());
+    std::istringstream in(table);
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    ASSERT_EQ(lines.size(), 4u);
+    for (const char* column : {"phase", "tentacles", "pedal_m", "body_axis"})
+        EXPECT_NE(lines[0].find(column), std::string::npos) << column;
+    EXPECT_NE(lines[2].find("elongation"), std::string::npos);
+    EXPECT_NE(lines[2].find("0.000,0.600,0.800"), std::string::npos);
+    EXPECT_NE(lines[2].find("0.031"), std::string::npos);
+    EXPECT_EQ(lines[1].size(), lines[0].size());
+    EXPECT_EQ(lines[2].size(), lines[0].size());
+    EXPECT_EQ(lines[3].size(), lines[0].size());
+}
+
+TEST(CheckPlot, TwoChartsWithAPointPerFrame) {
+    const test::ScratchDir scratch;
+    const std::string path = scratch / "check.svg";
+    writeCheckPlot(path, reportFrames());
+    const std::string svg = readFile(path);
+    EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+    EXPECT_NE(svg.find("height=\"900\""), std::string::npos);
+    for (const char* text : {"Volume per frame", "Topology per frame", ">mesh<", ">level set<",
+                             ">components<", ">genus<"})
+        EXPECT_NE(svg.find(text), std::string::npos) << text;
+    // Polylines: mesh volume and components have a point per frame; the level-set volume only
+    // frame 1's; genus every frame (all three are closed manifolds).
+    std::vector<int> points;
+    for (size_t at = svg.find("points=\""); at != std::string::npos;
+         at = svg.find("points=\"", at + 1)) {
+        const size_t end = svg.find('"', at + 8);
+        const std::string list = svg.substr(at + 8, end - at - 8);
+        points.push_back(static_cast<int>(std::count(list.begin(), list.end(), ',')));
+    }
+    EXPECT_EQ(points, (std::vector<int>{3, 1, 3, 3}));
 }
 
 }  // namespace
