@@ -96,6 +96,53 @@ TEST(EscapeScene, RespondsToContactAfterTheLatency) {
     EXPECT_EQ(std::string(phaseName(c.response->phaseAt(e.start - 0.01))), "latency");
 }
 
+TEST(EscapeScene, TentaclesBlendWithTheStarButNotWithEachOther) {
+    const Scene& s = escapeScene();
+    const CreatureScene& c = *s.creatures;
+    const double t = c.response->episodes().at(0).contact + 0.05;
+    const AnemoneModel a = c.anemone->model(c.anemonePose(t));
+    const StarfishModel star = c.starfish->model(c.starfishPose(t));
+    const NodePtr scene = s.pose(t);
+    // Where a tentacle and the star overlap (and the body is absent), the fields add up.
+    int blended = 0;
+    for (const NodePtr& tentacle : a.tentacles) {
+        const Box3 b = tentacle->bounds().intersection(star.node->bounds());
+        if (b.empty()) continue;
+        for (int i = 0; i < 4096 && blended < 50; ++i) {
+            const Vec3 u((i % 16) / 15.0, ((i / 16) % 16) / 15.0, (i / 256) / 15.0);
+            const Vec3 p = b.lo + u * b.size();
+            const double ft = tentacle->value(p), fs = star.node->value(p);
+            if (ft <= 0.05 || fs <= 0.05 || a.body->value(p) > 0.0) continue;
+            double others = 0.0;
+            for (const NodePtr& o : a.tentacles) others += o == tentacle ? 0.0 : o->value(p);
+            if (others > 0.0) continue;
+            EXPECT_NEAR(scene->value(p), ft + fs, 1e-9);
+            ++blended;
+        }
+    }
+    EXPECT_GT(blended, 0) << "no point where a tentacle meets the star";
+    // Where two tentacles overlap away from the body and the star, the field is the largest one.
+    int apart = 0;
+    for (size_t i = 0; i < a.tentacles.size() && apart < 50; ++i)
+        for (size_t j = i + 1; j < a.tentacles.size() && apart < 50; ++j) {
+            const Box3 b = a.tentacles[i]->bounds().intersection(a.tentacles[j]->bounds());
+            if (b.empty()) continue;
+            for (int k = 0; k < 512; ++k) {
+                const Vec3 u((k % 8) / 7.0, ((k / 8) % 8) / 7.0, (k / 64) / 7.0);
+                const Vec3 p = b.lo + u * b.size();
+                const double fi = a.tentacles[i]->value(p), fj = a.tentacles[j]->value(p);
+                if (fi <= 0.05 || fj <= 0.05 || a.body->value(p) > 0.0 || star.node->value(p) > 0.0)
+                    continue;
+                double strongest = 0.0;  // the largest tentacle field there, never a sum
+                for (const NodePtr& o : a.tentacles) strongest = std::max(strongest, o->value(p));
+                EXPECT_NEAR(a.node->value(p), strongest, 1e-9);
+                EXPECT_LT(a.node->value(p), fi + fj - 1e-3);
+                ++apart;
+            }
+        }
+    EXPECT_GT(apart, 0);
+}
+
 TEST(EscapeScene, RunsThePhasesInOrder) {
     const Scene& s = escapeScene();
     const CreatureScene& c = *s.creatures;

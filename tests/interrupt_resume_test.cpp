@@ -76,13 +76,17 @@ public:
         int status = 0;
         waitpid(mPid, &status, 0);
         mReaped = true;
+        mExited = WIFEXITED(status);
         return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     }
     std::string err() const { return readFile(mErrPath); }
+    /// After wait(): it exited by itself (rather than being ended by a signal).
+    bool exited() const { return mExited; }
 
 private:
     pid_t mPid = -1;
     bool mReaped = false;
+    bool mExited = false;
     std::string mErrPath;
 };
 
@@ -168,6 +172,7 @@ TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
     ASSERT_TRUE(waitForRecords(out, 2, child)) << "the run ended before frame 2 was complete";
     child.signal(SIGINT);
     ASSERT_EQ(child.wait(), 130) << child.err();
+    EXPECT_TRUE(child.exited()) << "ended by SIGINT instead of stopping cleanly";
     const size_t done = recordsIn(out);
     EXPECT_GE(done, 2u);
     EXPECT_LT(done, size_t(kFrames)) << "SIGINT did not stop the run";
@@ -204,6 +209,7 @@ TEST_F(InterruptResume, SigintStopsTheLevelsetStageToo) {
     ASSERT_TRUE(waitForRecords(out, 1, child)) << "the stage ended before frame 1 was complete";
     child.signal(SIGINT);
     ASSERT_EQ(child.wait(), 130) << child.err();
+    EXPECT_TRUE(child.exited()) << "ended by SIGINT instead of stopping cleanly";
     const size_t done = recordsIn(out);
     EXPECT_LT(done, size_t(kFrames));
     EXPECT_NE(child.err().find("blobflow levelset: stopped by SIGINT after " +

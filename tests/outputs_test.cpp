@@ -4,6 +4,9 @@
 // Every output is re-read by the library that reads it.
 #include "exporters/atomic_file.h"
 #include "exporters/vdb.h"
+#include "pipeline/check.h"
+#include "pipeline/creature_state.h"
+#include "tests/support/json_schema.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
 
@@ -12,6 +15,7 @@
 #include <openvdb/openvdb.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -154,6 +158,103 @@ TEST(OutputsDefault, NoDensityGridUnlessAsked) {
     const test::UsdaLayer layer = test::parseUsdaFile(scratch / "out/one.usda");
     EXPECT_EQ(layer.findPrim("/one/volume/density"), nullptr);
     EXPECT_FALSE(fs::exists(scratch / "out/one.0001.glb"));
+}
+
+// ---- check: rules, plot, schema, creature state ----------------------------------------------
+
+TEST_F(Outputs, CheckRulesOnComponentsGenusAndVolumeChangeGateTheExitCode) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    Result r = blobflow("check " + sDir + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.at("frames").size(), 3u);
+    // Two blobs, then one once they merge; each a sphere.
+    EXPECT_EQ(j["frames"][0]["components"], 2);
+    EXPECT_EQ(j["frames"][1]["components"], 1);
+    EXPECT_EQ(j["frames"][2]["components"], 1);
+    for (const auto& f : j["frames"]) EXPECT_EQ(f["genus"], 0);
+    const double change = j["frames"][1]["volume_change"].get<double>();
+    const double v0 = j["frames"][0]["mesh_volume"], v1 = j["frames"][1]["mesh_volume"];
+    EXPECT_NEAR(change, std::abs(v1 - v0) / v0, 1e-12);
+    EXPECT_GT(change, 0.01);
+
+    EXPECT_EQ(blobflow("check " + sDir + " --expect closed,manifold,components=1:2,genus=0").code, 0);
+    r = blobflow("check " + sDir + " --expect components=1");
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.out.find("FAILED: frame 1: mesh has 2 components (expected 1)"), std::string::npos)
+        << r.out;
+    r = blobflow("check " + sDir + " --expect genus=1: --json");
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(nlohmann::json::parse(r.out).at("failures").size(), 3u);
+    EXPECT_EQ(blobflow("check " + sDir + " --expect max_volume_change=" +
+                       std::to_string(change * 0.5)).code, 1);
+    EXPECT_EQ(blobflow("check " + sDir + " --expect max_volume_change=10").code, 0);
+    r = blobflow("check " + sDir + " --expect components=one");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("components=one"), std::string::npos) << r.err;
+}
+
+TEST_F(Outputs, CheckReportOfARealRunValidatesAgainstTheDocumentedSchema) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const nlohmann::json schema = nlohmann::json::parse(
+        readFile(std::string(BLOBFLOW_SOURCE_DIR) + "/docs/check.schema.json"));
+    for (const char* rules : {"closed", "components=1"}) {
+        const Result r = blobflow("check " + sDir + " --json --expect " + rules);
+        ASSERT_NE(r.code, 2) << r.err;
+        const nlohmann::json report = nlohmann::json::parse(r.out);
+        EXPECT_EQ(test::validateJsonSchema(schema, report), std::vector<std::string>{}) << rules;
+    }
+}
+
+TEST_F(Outputs, CheckPlotDrawsVolumeAndTopology) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string svg = sScratch->path().string() + "/check.svg";
+    const Result r = blobflow("check " + sDir + " --plot " + svg);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string text = readFile(svg);
+    EXPECT_EQ(text.rfind("<?xml", 0), 0u);
+    EXPECT_NE(text.find("Volume per frame"), std::string::npos);
+    EXPECT_NE(text.find(">components<"), std::string::npos);
+    EXPECT_NE(text.find(">genus<"), std::string::npos);
+    const Result bad = blobflow("check " + sDir + " --plot " + sScratch->path().string() + "/c.png");
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.err.find(".svg"), std::string::npos) << bad.err;
+}
+
+TEST_F(Outputs, CheckReadsCreatureStateSidecarsWhereTheyExist) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    // A copy of the cache, with a state for frame 2 only, as a creature scene writes them.
+    const fs::path d = sScratch->path() / "creature";
+    fs::create_directories(d);
+    for (const auto& e : fs::directory_iterator(sDir)) fs::copy_file(e.path(), d / e.path().filename());
+    CreatureState s;
+    s.frame = 2;
+    s.timeSeconds = 0.1;
+    s.phase = "initial_response";
+    s.tentaclesVisible = 9;
+    s.pedalDiscDiameter = 0.025;
+    s.bodyAxis = {1.0, 0.0, 0.0};
+    writeCreatureState((d / "pair_state.0002.json").string(), s);
+    Result r = blobflow("check " + d.string() + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_TRUE(j["frames"][0]["creature"].is_null());
+    EXPECT_TRUE(j["frames"][2]["creature"].is_null());
+    const nlohmann::json& c = j["frames"][1]["creature"];
+    EXPECT_EQ(c["phase"], "initial_response");
+    EXPECT_EQ(c["tentacles_visible"], 9);
+    EXPECT_EQ(c["pedal_disc_diameter"].get<double>(), 0.025);
+    EXPECT_EQ(c["body_axis"], nlohmann::json({1.0, 0.0, 0.0}));
+    r = blobflow("check " + d.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("initial_response"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("1.000,0.000,0.000"), std::string::npos) << r.out;
+    // A broken sidecar is bad input, named with its field.
+    writeText(d / "pair_state.0003.json", R"({"frame": 3, "phase": "rest"})");
+    r = blobflow("check " + d.string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("pair_state.0003.json"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("/body_axis"), std::string::npos) << r.err;
 }
 
 }  // namespace
