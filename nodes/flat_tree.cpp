@@ -9,6 +9,7 @@
 #include <glm/matrix.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 namespace blobflow {
@@ -43,7 +44,11 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
                        glm::inverse(t->worldFromLocal()) * localFromWorld, false);
 
     FlatOp op;
-    if (dynamic_cast<const SumBlend*>(&node)) op.kind = FlatOp::Sum;
+    const auto* cb = dynamic_cast<const ControlledBlend*>(&node);
+    if (cb) {
+        op.kind = FlatOp::ControlledBlend;
+        op.index = uint32_t(cb->cliques().size());
+    } else if (dynamic_cast<const SumBlend*>(&node)) op.kind = FlatOp::Sum;
     else if (dynamic_cast<const Union*>(&node)) op.kind = FlatOp::Union;
     else if (dynamic_cast<const Intersection*>(&node)) op.kind = FlatOp::Intersection;
     else if (dynamic_cast<const Difference*>(&node)) op.kind = FlatOp::Difference;
@@ -68,26 +73,35 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
         return 1;
     }
     const auto kids = node.children();
+    if (kids.size() > 0xffff) throw std::length_error("flat tree: an operator with over 65535 children");
     int depth = 1;
     for (size_t i = 0; i < kids.size(); ++i)
         depth = std::max(depth, int(i) + compile(*kids[i], localFromWorld, identity));
     op.arity = uint16_t(kids.size());
     mProgram.push_back(op);
+    if (cb) {
+        for (const std::vector<size_t>& clique : cb->cliques()) {
+            mProgram.push_back({FlatOp::Clique, false, uint16_t(clique.size()), 0});
+            for (size_t i : clique) mProgram.push_back({FlatOp::Member, false, 0, uint32_t(i)});
+        }
+        depth = std::max(depth, int(kids.size()) + 2);  // two scratch rows above the children
+    }
     return depth;
 }
 
 FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool byInterval) const {
-    // One pass with a stack of the children's code: where each starts in `out`, and whether it
-    // is identically 0 in the box (then it emitted nothing), and whether it is non-negative.
-    struct Entry {
-        size_t start;
-        bool zero;
-        bool nonNegative;
-    };
+    // One pass with a stack of the children's code (PruneEntry: where each starts in `out`,
+    // whether it is identically 0 in the box, then it emitted nothing, whether non-negative).
+    using Entry = PruneEntry;
     FlatProgram out;
     out.reserve(program.size());
     std::vector<Entry> stack;
-    for (const FlatOp& op : program) {
+    for (size_t pc = 0; pc < program.size(); ++pc) {
+        const FlatOp& op = program[pc];
+        if (op.kind == FlatOp::ControlledBlend) {
+            pc = pruneControlledBlend(program, pc, out, stack);
+            continue;
+        }
         if (op.kind == FlatOp::Leaf) {
             const FlatLeaf& leaf = mLeaves[op.index];
             bool reaches = overlaps(leaf.worldBounds, box);
@@ -156,11 +170,92 @@ FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool by
                 if (firstZero) zero();
                 else keep(o, true);
                 break;
-            case FlatOp::Leaf: break;
+            default: break;
         }
     }
     if (!stack.empty() && stack.back().zero) out.clear();
     return out;
+}
+
+size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, FlatProgram& out,
+                                      std::vector<PruneEntry>& stack) const {
+    const FlatOp& op = program[pc];
+    const size_t k = op.arity;
+    const size_t first = stack.size() - k;
+    const size_t start = stack[first].start;
+    // The live children's new positions (the pruned code keeps their order), -1 if dropped.
+    std::vector<int> position(k, -1);
+    std::vector<char> liveNonNegative;
+    bool allNonNegative = true;
+    for (size_t j = 0; j < k; ++j) {
+        const PruneEntry& e = stack[first + j];
+        if (e.zero) continue;
+        position[j] = int(liveNonNegative.size());
+        liveNonNegative.push_back(e.nonNegative);
+        allNonNegative = allNonNegative && e.nonNegative;
+    }
+    const size_t live = liveNonNegative.size();
+    // Each clique without its dropped members (sorted, as the positions keep the order).
+    std::vector<std::vector<uint32_t>> cliques;
+    bool lostClique = false;  // a clique with no member left: its sum 0 takes part in the max
+    size_t q = pc + 1;
+    for (uint32_t c = 0; c < op.index; ++c) {
+        const FlatOp& head = program[q++];
+        std::vector<uint32_t> members;
+        for (uint16_t m = 0; m < head.arity; ++m) {
+            const int at = position[program[q++].index];
+            if (at >= 0) members.push_back(uint32_t(at));
+        }
+        if (members.empty()) lostClique = true;
+        else cliques.push_back(std::move(members));
+    }
+    const size_t last = q - 1;
+    stack.resize(first);
+    if (live == 0) {
+        out.resize(start);
+        stack.push_back({start, true, true});
+        return last;
+    }
+    // A clique inside another whose extra members are non-negative never has the larger sum;
+    // of equal ones the first is kept. (The relation is a strict order, so every dropped clique
+    // is dominated by a kept one.)
+    std::vector<char> keep(cliques.size(), 1);
+    for (size_t a = 0; a < cliques.size(); ++a) {
+        for (size_t b = 0; b < cliques.size() && keep[a]; ++b) {
+            if (a == b || cliques[b].size() < cliques[a].size()) continue;
+            if (cliques[b].size() == cliques[a].size()) {
+                if (b < a && cliques[b] == cliques[a]) keep[a] = 0;
+                continue;
+            }
+            if (!std::includes(cliques[b].begin(), cliques[b].end(), cliques[a].begin(),
+                               cliques[a].end()))
+                continue;
+            bool extrasNonNegative = true;
+            for (uint32_t m : cliques[b])
+                if (!std::binary_search(cliques[a].begin(), cliques[a].end(), m))
+                    extrasNonNegative = extrasNonNegative && liveNonNegative[m];
+            if (extrasNonNegative) keep[a] = 0;
+        }
+    }
+    size_t kept = 0;
+    for (char c : keep) kept += c;
+    const bool clamp = op.clampAtZero || (lostClique && !allNonNegative);
+    const bool nonNegative = clamp || allNonNegative;
+    if (kept == 1 && !clamp) {
+        // One clique left: it holds every live child (each child's clique, or one that
+        // dominates it, is kept), so the blend is their sum.
+        if (live > 1) out.push_back({FlatOp::Sum, false, uint16_t(live), 0});
+        stack.push_back({start, false, nonNegative});
+        return last;
+    }
+    out.push_back({FlatOp::ControlledBlend, clamp, uint16_t(live), uint32_t(kept)});
+    for (size_t a = 0; a < cliques.size(); ++a) {
+        if (!keep[a]) continue;
+        out.push_back({FlatOp::Clique, false, uint16_t(cliques[a].size()), 0});
+        for (uint32_t m : cliques[a]) out.push_back({FlatOp::Member, false, 0, m});
+    }
+    stack.push_back({start, false, nonNegative});
+    return last;
 }
 
 Interval FlatTree::interval(const FlatProgram& program, const Box3& box) const {
@@ -168,7 +263,8 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box) const {
     std::vector<Interval> stack;
     stack.reserve(mMaxStack);
     std::vector<double> lo, hi;
-    for (const FlatOp& op : program) {
+    for (size_t pc = 0; pc < program.size(); ++pc) {
+        const FlatOp& op = program[pc];
         if (op.kind == FlatOp::Leaf) {
             const FlatLeaf& leaf = mLeaves[op.index];
             stack.push_back(
@@ -206,7 +302,22 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box) const {
                 r = {std::max(0.0, std::min(c[0].lo, 2.0 * kThreshold)),
                      std::max(0.0, std::min(c[0].hi, 2.0 * kThreshold))};
                 break;
-            case FlatOp::Leaf: break;
+            case FlatOp::ControlledBlend: {
+                const double inf = std::numeric_limits<double>::infinity();
+                r = {-inf, -inf};
+                for (uint32_t q = 0; q < op.index; ++q) {
+                    const uint16_t size = program[++pc].arity;
+                    Interval sum{0.0, 0.0};
+                    for (uint16_t m = 0; m < size; ++m) {
+                        const Interval& ci = c[program[++pc].index];
+                        sum = {sum.lo + ci.lo, sum.hi + ci.hi};
+                    }
+                    r = {std::max(r.lo, sum.lo), std::max(r.hi, sum.hi)};
+                }
+                if (op.clampAtZero) r = {std::max(0.0, r.lo), std::max(0.0, r.hi)};
+                break;
+            }
+            default: break;
         }
         stack.resize(stack.size() - k);
         stack.push_back(r);
@@ -223,7 +334,8 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
     uint64_t evaluations = 0;
     size_t top = 0;  // number of n-value rows on the stack
     std::vector<double> f;
-    for (const FlatOp& op : program) {
+    for (size_t pc = 0; pc < program.size(); ++pc) {
+        const FlatOp& op = program[pc];
         if (op.kind == FlatOp::Leaf) {
             const FlatLeaf& leaf = mLeaves[op.index];
             double* r = stack + top * n;
@@ -275,7 +387,26 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                 for (size_t i = 0; i < n; ++i)
                     c[i] = c[i] <= 0.0 ? 0.0 : std::max(0.0, std::min(c[i], 2.0 * kThreshold));
                 break;
-            case FlatOp::Leaf: break;
+            case FlatOp::ControlledBlend: {
+                double* best = stack + top * n;  // the two scratch rows above the children
+                double* sum = best + n;
+                for (uint32_t q = 0; q < op.index; ++q) {
+                    const uint16_t size = program[++pc].arity;
+                    double* acc = q == 0 ? best : sum;
+                    std::copy(c + program[++pc].index * n, c + program[pc].index * n + n, acc);
+                    for (uint16_t m = 1; m < size; ++m) {
+                        const double* child = c + program[++pc].index * n;
+                        for (size_t i = 0; i < n; ++i) acc[i] += child[i];
+                    }
+                    if (q > 0)
+                        for (size_t i = 0; i < n; ++i) best[i] = std::max(best[i], sum[i]);
+                }
+                if (op.clampAtZero)
+                    for (size_t i = 0; i < n; ++i) best[i] = std::max(0.0, best[i]);
+                std::copy(best, best + n, c);
+                break;
+            }
+            default: break;
         }
         top -= k - 1;
     }

@@ -2,9 +2,10 @@
 // tree's leaves (primitives, or nodes it cannot look into), pruned per region so that a region
 // evaluates only the leaves whose support reaches it (as libfive shortens its tape).
 //
-// Flattened: blend (sum), super_blend, union, intersection, difference, transform (folded into
-// each leaf's matrix), material and anchor (the child's field, unchanged). Every other node with
-// children (warps, contact, bumps, controlled_blend, ...) is an opaque leaf evaluated through
+// Flattened: blend (sum), super_blend, union, intersection, difference, controlled_blend (max
+// over its maximal cliques of the clique sums), transform (folded into each leaf's matrix),
+// material and anchor (the child's field, unchanged). Every other node with children (warps,
+// contact, bumps, ...) is an opaque leaf evaluated through
 // Node::value at the point its ancestors' transforms map to. A leaf's value is exactly what the
 // tree computes, up to the rounding of composed transform matrices.
 #pragma once
@@ -26,6 +27,12 @@ struct FlatOp {
         Intersection,  ///< pop `arity`, push max(0, min)
         Difference,    ///< pop 2 (A, B), push max(0, min(A, 2T - B)), 0 where A <= 0
         DifferenceNoB, ///< pop 1 (A; B is 0 in the region), push max(0, min(A, 2T))
+        /// pop `arity`, push the max over `index` cliques of the sum of their members (max with 0
+        /// too when `clampAtZero`). The cliques follow it inline: each a Clique op, then its
+        /// members as Member ops; they are data, skipped by the stack machine.
+        ControlledBlend,
+        Clique,  ///< one clique of the ControlledBlend before it: `arity` Member ops follow
+        Member,  ///< a clique member: `index` is the child's position among the blend's children
     };
     Kind kind = Leaf;
     bool clampAtZero = false;
@@ -60,7 +67,10 @@ public:
     /// `program` restricted to the box (metres): leaves whose support misses it are dropped and
     /// operators simplified (a sum of one is that child; an intersection with a dropped child
     /// is 0; a difference without A is 0, without B is DifferenceNoB; a union that lost children
-    /// is clamped at 0 unless its other children are non-negative). The result equals `program`
+    /// is clamped at 0 unless its other children are non-negative; a controlled blend keeps the
+    /// cliques with a member left, each without its dropped members, drops repeated ones and
+    /// those inside another whose extra members are non-negative, and becomes a sum when one
+    /// clique is left, clamped at 0 where a dropped clique's 0 could win). The result equals `program`
     /// at every point of the box. With `byInterval` a leaf is also dropped where its interval
     /// over the box is exactly [0, 0] (tighter than its bounds, at the cost of an interval).
     FlatProgram prune(const FlatProgram& program, const Box3& box, bool byInterval = false) const;
@@ -79,7 +89,19 @@ public:
     uint64_t leavesReaching(const FlatProgram& program, const Vec3& p) const;
 
 private:
+    /// Where a pruned child's code starts in the output, whether it is 0 in the region (no
+    /// code), whether it is non-negative.
+    struct PruneEntry {
+        size_t start;
+        bool zero;
+        bool nonNegative;
+    };
+
     int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+    /// prune's step for the ControlledBlend at program[pc]: its children's entries are on top of
+    /// `stack`. Returns the index of its last clique op.
+    size_t pruneControlledBlend(const FlatProgram& program, size_t pc, FlatProgram& out,
+                                std::vector<PruneEntry>& stack) const;
 
     FlatProgram mProgram;
     std::vector<FlatLeaf> mLeaves;

@@ -380,5 +380,31 @@ TEST(Cli, UsageAndHelp) {
     EXPECT_NE(notCache.err.find("not a blobflow cache"), std::string::npos) << notCache.err;
 }
 
+// The README's first command on the default scene, for four frames around the first contact:
+// the creature state is written beside each level set and reported by check.
+TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
+    const test::ScratchDir dir;
+    const std::string scene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
+    // Preview (the scene's default quality): 8 fps, the contact at about 3.45 s is in frame 28.
+    const std::string out = dir.path().string();
+    const Result run = blobflow("run " + scene + " --out " + out + " --frames 27-30 --quiet");
+    ASSERT_EQ(run.code, 0) << run.err;
+    for (int f = 27; f <= 30; ++f)
+        EXPECT_TRUE(fs::exists(dir / ("stomphia_escape_state.00" + std::to_string(f) + ".json")));
+    const Result check = blobflow("check " + out + " --json --expect closed,manifold");
+    ASSERT_EQ(check.code, 0) << check.err << check.out;
+    const nlohmann::json report = nlohmann::json::parse(check.out);
+    ASSERT_EQ(report["frames"].size(), 4u);
+    EXPECT_EQ(report["frames"][0]["creature"]["phase"], "rest");
+    EXPECT_EQ(report["frames"][3]["creature"]["phase"], "latency");
+    for (const auto& frame : report["frames"]) {
+        EXPECT_EQ(frame["creature"]["tentacles_visible"], 32);
+        EXPECT_NEAR(frame["creature"]["pedal_disc_diameter"].get<double>(), 0.044, 1e-9);
+        EXPECT_NEAR(frame["creature"]["body_axis"][1].get<double>(), 1.0, 1e-9);
+        // The anemone and the star, each closed: at least two components.
+        EXPECT_GE(frame["components"].get<int>(), 2);
+    }
+}
+
 }  // namespace
 }  // namespace blobflow

@@ -225,8 +225,7 @@ TEST_F(Outputs, CheckReadsCreatureStateSidecarsWhereTheyExist) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     // A copy of the cache, with a state for frame 2 only, as a creature scene writes them.
     const fs::path d = sScratch->path() / "creature";
-    fs::create_directories(d);
-    for (const auto& e : fs::directory_iterator(sDir)) fs::copy_file(e.path(), d / e.path().filename());
+    fs::copy(sDir, d, fs::copy_options::recursive);
     CreatureState s;
     s.frame = 2;
     s.timeSeconds = 0.1;
