@@ -24,6 +24,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(draco REQUIRED)
+find_package(PNG REQUIRED)  # libpng-dev: preview pictures
 # OpenSubdiv's CMake config names a static library the Debian package does not ship: find the
 # shared CPU library and the headers directly.
 find_library(OSD_CPU_LIBRARY NAMES osdCPU REQUIRED)

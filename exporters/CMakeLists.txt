@@ -7,10 +7,11 @@ add_library(blobflow_exporters STATIC
   gltf.cpp
   usd.cpp
   svg_plot.cpp
+  png.cpp
 )
 target_include_directories(blobflow_exporters PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(blobflow_exporters PRIVATE
   TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
 target_link_libraries(blobflow_exporters
   PUBLIC glm::glm OpenVDB::openvdb
-  PRIVATE TinyGLTF::TinyGLTF draco::draco nlohmann_json::nlohmann_json blobflow_warnings)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco nlohmann_json::nlohmann_json PNG::PNG blobflow_warnings)

@@ -13,8 +13,21 @@
 
 namespace blobflow {
 
+namespace {
+
+/// host.pid: farm tasks on several machines may share a folder, and pids repeat across hosts.
+std::string uniqueSuffix() {
+    char host[256] = {0};
+    if (::gethostname(host, sizeof host - 1) != 0 || host[0] == 0) std::snprintf(host, sizeof host, "host");
+    for (char* c = host; *c; ++c)
+        if (*c == '/' || *c == ' ') *c = '_';
+    return std::string(host) + "." + std::to_string(::getpid());
+}
+
+}  // namespace
+
 AtomicFile::AtomicFile(std::string targetPath)
-    : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + std::to_string(::getpid())) {}
+    : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + uniqueSuffix()) {}
 
 AtomicFile::~AtomicFile() {
     if (!mCommitted) std::remove(mTemp.c_str());

@@ -28,6 +28,7 @@
 #include <cstdio>
 #include <cstring>
 #include <glm/common.hpp>
+#include <glm/vector_relational.hpp>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -370,6 +371,28 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
                       const GltfSettings& settings) {
     validateSettings(settings);
     const std::vector<float> times = validateFrames(frames, settings);  // frames.size() + 1 keys
+    if (!settings.animate && frames.size() != 1)
+        throw std::invalid_argument("gltf: a still (animate = false) holds exactly one frame, got " +
+                                    std::to_string(frames.size()));
+    // Roughness: the mean over every vertex, when every non-empty mesh carries it.
+    bool withRoughness = false;
+    double roughnessSum = 0.0;
+    size_t roughnessCount = 0;
+    for (const GltfFrame& f : frames) {
+        if (f.mesh.empty()) continue;
+        if (f.mesh.roughness.size() != f.mesh.positions.size()) {
+            withRoughness = false;
+            break;
+        }
+        withRoughness = true;
+        for (float r : f.mesh.roughness) {
+            if (!std::isfinite(r) || r < 0.f || r > 1.f)
+                throw std::invalid_argument("gltf: frame " + frameName(settings.sceneName, f.frame) +
+                                            ": roughness must be in [0, 1]");
+            roughnessSum += r;
+        }
+        roughnessCount += f.mesh.roughness.size();
+    }
 
     // Attributes are written only when every non-empty mesh has them; shared quantization boxes.
     Attributes with;
@@ -399,6 +422,15 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
         for (const glm::vec2& t : tri.uvs) texCoordBox.add(t);
         triangles[i] = std::move(tri);
     }
+    if (settings.positionBox) {
+        const MeshBounds& b = *settings.positionBox;
+        if (!positionBox.empty() &&
+            (glm::any(glm::lessThan(positionBox.lo, b.lo)) ||
+             glm::any(glm::greaterThan(positionBox.hi, b.hi))))
+            throw std::invalid_argument("gltf: positionBox does not contain every position");
+        positionBox.lo = b.lo;
+        positionBox.hi = b.hi;
+    }
     DracoOptions dracoOptions;
     dracoOptions.positions = quantizationFor(positionBox);
     dracoOptions.colors = quantizationFor(colorBox);
@@ -416,7 +448,8 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
     const double base = withColors ? 1.0 : 0.8;
     material.pbrMetallicRoughness.baseColorFactor = {base, base, base, 1.0};
     material.pbrMetallicRoughness.metallicFactor = 0.0;
-    material.pbrMetallicRoughness.roughnessFactor = 0.5;
+    material.pbrMetallicRoughness.roughnessFactor =
+        withRoughness && roughnessCount > 0 ? roughnessSum / double(roughnessCount) : 0.5;
     model.materials.push_back(material);
 
     tinygltf::Node root;
@@ -506,7 +539,8 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
         animation.channels.push_back(std::move(channel));
     }
     model.nodes.push_back(std::move(root));
-    model.animations.push_back(std::move(animation));
+    // A still shows its one node (never scaled to 0) and has nothing to animate.
+    if (settings.animate) model.animations.push_back(std::move(animation));
 
     tinygltf::Scene scene;
     scene.name = settings.sceneName;

@@ -5,6 +5,7 @@
 
 #include "exporters/mesh.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,9 +28,17 @@ struct GltfSettings {
     int colorBits = 8;        ///< Draco quantization bits for COLOR_0, in [1, 30]
     int texCoordBits = 12;    ///< Draco quantization bits for TEXCOORD_0, in [1, 30]
     int dracoSpeed = 5;       ///< Draco encoder speed 0 (best compression) .. 10 (fastest)
+    /// false: a still of exactly one frame (NAME.####.glb), without animation, its node shown.
+    bool animate = true;
+    /// Draco POSITION quantization box (metres); unset: the union of the frames' bounds. Give
+    /// the whole sequence's box to the per-frame files so that their vertices do not jitter from
+    /// file to file. Must contain every position.
+    std::optional<MeshBounds> positionBox;
 };
 
 /// Writes frames (in the given order, times increasing) to path, atomically.
+/// The material is PBR metallic-roughness, metallic 0, with roughnessFactor the mean of
+/// Mesh::roughness over every vertex of every frame when every non-empty mesh has it, else 0.5.
 /// Normals are written when every mesh has them, vertex colours when every mesh has them, and
 /// texture coordinates (TEXCOORD_0) when every mesh has them: vertices are split on uv seams
 /// (withSplitUvSeams) and v is flipped to glTF's convention, (u, 1 - v).

@@ -25,6 +25,7 @@ Mesh triangulated(const Mesh& mesh) {
     out.normals = mesh.normals;
     out.colors = mesh.colors;
     out.uvs = mesh.uvs;
+    out.roughness = mesh.roughness;
     size_t offset = 0;
     for (int n : mesh.faceVertexCounts) {
         for (int i = 1; i + 1 < n; ++i) {
@@ -91,6 +92,8 @@ Mesh withSplitUvSeams(const Mesh& mesh) {
         for (int v : split.sourceVertex) out.normals.push_back(mesh.normals[v]);
     if (!mesh.colors.empty())
         for (int v : split.sourceVertex) out.colors.push_back(mesh.colors[v]);
+    if (!mesh.roughness.empty())
+        for (int v : split.sourceVertex) out.roughness.push_back(mesh.roughness[v]);
     return out;
 }
 
@@ -121,6 +124,8 @@ void validateMesh(const Mesh& mesh) {
         throw std::invalid_argument("mesh: normals must be empty or one per position");
     if (!mesh.colors.empty() && mesh.colors.size() != nv)
         throw std::invalid_argument("mesh: colors must be empty or one per position");
+    if (!mesh.roughness.empty() && mesh.roughness.size() != nv)
+        throw std::invalid_argument("mesh: roughness must be empty or one per position");
     if (!mesh.uvs.empty() && mesh.uvs.size() != nv)
         throw std::invalid_argument("mesh: uvs must be empty or one per position");
     size_t total = 0;

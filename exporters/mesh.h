@@ -21,6 +21,9 @@ struct Mesh {
     /// position. Angles wrap from 1 to 0, so a face across such a seam has corners near 0 and
     /// near 1: splitUvSeams() gives the per-corner values a renderer needs there.
     std::vector<glm::vec2> uvs;
+    /// Per vertex material roughness in [0, 1]; empty or one per position. Not kept in the OBJ
+    /// caches: the export stage samples it from the level set's "roughness" grid.
+    std::vector<float> roughness;
     std::vector<int> faceVertexCounts;   ///< vertices of each face, >= 3
     std::vector<int> faceVertexIndices;  ///< sum(faceVertexCounts) indices into positions
 

@@ -21,7 +21,8 @@ constexpr const char* kHash = "blobflow:scene_hash";
 
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color,
-                   const openvdb::Vec3SGrid* uv, const openvdb::FloatGrid* density) {
+                   const openvdb::Vec3SGrid* uv, const openvdb::FloatGrid* density,
+                   const openvdb::FloatGrid* roughness) {
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
     openvdb::FloatGrid::Ptr grid = openvdb::ConstPtrCast<openvdb::FloatGrid>(surface.copy());
@@ -39,6 +40,11 @@ void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
             openvdb::FloatGrid::Ptr fog = openvdb::ConstPtrCast<openvdb::FloatGrid>(density->copy());
             fog->setName("density");
             grids.push_back(fog);
+        }
+        if (roughness) {
+            openvdb::FloatGrid::Ptr r = openvdb::ConstPtrCast<openvdb::FloatGrid>(roughness->copy());
+            r->setName("roughness");
+            grids.push_back(r);
         }
         out.write(grids);
         out.close();
@@ -59,6 +65,22 @@ openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet) {
     openvdb::tools::sdfToFogVolume(*fog);  // also sets the class to fog volume
     fog->setName("density");
     return fog;
+}
+
+openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::string& name) {
+    openvdb::initialize();
+    openvdb::FloatGrid::Ptr grid;
+    try {
+        openvdb::io::File in(path);
+        in.open();
+        if (!in.hasGrid(name)) return nullptr;
+        grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid(name));
+        in.close();
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path + ": cannot read VDB grid \"" + name + "\": " + e.what());
+    }
+    if (!grid) throw IoError(path + ": grid \"" + name + "\" is not a FloatGrid");
+    return grid;
 }
 
 VdbFrame readVdbFrame(const std::string& path) {

@@ -18,11 +18,17 @@ struct VdbFrameInfo {
 
 /// Writes the level set (its name must be "surface"), the optional colour grid "Cd", the optional
 /// texture-coordinate grid "uv", the optional fog volume (written as "density", see
-/// fogVolumeOf) and the metadata, atomically. @throw IoError if the file cannot be written.
+/// fogVolumeOf), the optional material roughness grid (written as "roughness") and the metadata,
+/// atomically. @throw IoError if the file cannot be written.
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color = nullptr,
                    const openvdb::Vec3SGrid* uv = nullptr,
-                   const openvdb::FloatGrid* density = nullptr);
+                   const openvdb::FloatGrid* density = nullptr,
+                   const openvdb::FloatGrid* roughness = nullptr);
+
+/// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
+/// @throw IoError if the file is unreadable or the grid is not a FloatGrid.
+openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::string& name);
 
 /// A fog volume of a level set, for renderers that draw volumes (Blender, Houdini's Karma):
 /// openvdb::tools::sdfToFogVolume on a deep copy: 0 (inactive) outside and on the surface, rising

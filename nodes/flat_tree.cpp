@@ -393,7 +393,8 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                 for (uint32_t q = 0; q < op.index; ++q) {
                     const uint16_t size = program[++pc].arity;
                     double* acc = q == 0 ? best : sum;
-                    std::copy(c + program[++pc].index * n, c + program[pc].index * n + n, acc);
+                    const double* firstMember = c + program[++pc].index * n;
+                    std::copy(firstMember, firstMember + n, acc);
                     for (uint16_t m = 1; m < size; ++m) {
                         const double* child = c + program[++pc].index * n;
                         for (size_t i = 0; i < n; ++i) acc[i] += child[i];

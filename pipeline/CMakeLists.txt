@@ -7,6 +7,8 @@ add_library(blobflow_pipeline STATIC
   scene.cpp
   creature_scene.cpp
   creature_state.cpp
+  preview.cpp
+  roughness.cpp
   frames.cpp
   levelset.cpp
   mesh.cpp

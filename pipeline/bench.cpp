@@ -138,6 +138,15 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
                     std::to_string(sceneIn.frameStart) + "-" + std::to_string(sceneIn.frameEnd);
         throw ConfigError({d});
     }
+    if (settings.animationFrames && (*settings.animationFrames < 0 ||
+                                     (*settings.animationFrames == 0 && !settings.frame))) {
+        Diagnostic d;
+        d.file = "--animation-frames";
+        d.message = *settings.animationFrames < 0
+                        ? "expected a number of frames >= 0"
+                        : "0 skips the whole animation, which picks the hardest frame: give --frame";
+        throw ConfigError({d});
+    }
     Scene preview = sceneIn;
     applyQuality(preview, "preview");
     Scene scene = sceneIn;
@@ -152,14 +161,22 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     out << "primitive evaluations: calls of a primitive's field (nodes the flat form cannot look into count\n"
            "  their primitives); least = over the output's active voxels, the primitives not 0 there.\n\n";
 
-    // 1. The whole animation at preview quality; the hardest frame is the one with the most work.
+    // 1. The whole animation at preview quality (or evenly spaced frames of it); the hardest
+    // frame is the one with the most active voxels.
+    const int previewFrames = preview.frameEnd - preview.frameStart + 1;
+    std::vector<int> animation;
+    const int wanted = std::min(settings.animationFrames.value_or(previewFrames), previewFrames);
+    for (int i = 0; i < wanted; ++i)
+        animation.push_back(wanted == 1 ? preview.frameStart
+                                        : preview.frameStart + int(std::lround(double(i) * (previewFrames - 1) / (wanted - 1))));
+    int hardest = preview.frameStart;  // a preview frame (the preview may have its own fps)
+    if (!animation.empty()) {
     out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
-        << preview.fps << " fps) ==\n";
+        << preview.fps << " fps" << (wanted < previewFrames ? ", " + std::to_string(wanted) + " of " + std::to_string(previewFrames) + " frames evenly spaced" : std::string()) << ") ==\n";
     uint64_t evals = 0, least = 0, active = 0;
     double seconds = 0.0, poseSeconds = 0.0;
-    int hardest = preview.frameStart;  // a preview frame (the preview may have its own fps)
-    uint64_t hardestWork = 0;
-    for (int f = preview.frameStart; f <= preview.frameEnd; ++f) {
+    size_t hardestActive = 0;
+    for (int f : animation) {
         const auto t = Clock::now();
         const NodePtr posed = poseAt(preview, f);
         poseSeconds += secondsSince(t);
@@ -168,12 +185,12 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         evals += r.stats.primitiveEvaluations;
         least += r.stats.leastPrimitiveEvaluations;
         active += r.stats.activeVoxels;
-        if (r.stats.primitiveEvaluations > hardestWork) {
-            hardestWork = r.stats.primitiveEvaluations;
+        if (r.stats.activeVoxels > hardestActive) {
+            hardestActive = r.stats.activeVoxels;
             hardest = f;
         }
     }
-    const int frames = preview.frameEnd - preview.frameStart + 1;
+    const int frames = int(animation.size());
     std::snprintf(line, sizeof line,
                   "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
                   "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
@@ -181,12 +198,13 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
                   seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
                   (unsigned long long)least, ratio(evals, least).c_str());
     out << line << std::flush;
+    }
 
     // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
     const int frame = settings.frame.value_or(
         int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
     const NodePtr posed = poseAt(scene, frame);
-    out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most primitive evaluations)")
+    out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n";
     const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw);
     const DenseRun dense = timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels);

@@ -12,7 +12,12 @@ namespace blobflow {
 
 /// What the benchmark runs.
 struct BenchSettings {
-    std::optional<int> frame;        ///< the frame to measure; default the hardest (most work)
+    /// The frame to measure (the scene's frame rate); default the hardest: the frame at the time
+    /// of the preview frame with the most active voxels in the animation pass.
+    std::optional<int> frame;
+    /// Preview frames in the whole-animation pass: all when unset; else this many, evenly spaced
+    /// (first and last included); 0 skips the pass (then `frame` is required).
+    std::optional<int> animationFrames;
     int halvings = 3;                ///< voxel-size halvings in the series, >= 0
     std::string quality = "final";   ///< "final" or "preview": the voxel size of the frame
     /// Dense sampling is timed on at most this many voxels of the bounding box and scaled by
@@ -24,8 +29,8 @@ struct BenchSettings {
 /// preview quality, the hardest frame at the chosen quality's voxel size (level set, dense
 /// sampling, mesh, subdivide, export, memory), the series halving the voxel size, and each of
 /// the targets met or missed. Writes temporary export files under the system's
-/// temporary folder and removes them. @throw ConfigError for a frame outside the scene's range
-/// or a bad quality name.
+/// temporary folder and removes them. @throw ConfigError for a frame outside the scene's range,
+/// a bad quality name, a negative animationFrames, or animationFrames 0 without a frame.
 void runBench(const Scene& scene, const BenchSettings& settings, std::ostream& out);
 
 }  // namespace blobflow

@@ -28,6 +28,9 @@ std::string CacheDir::vdbFile(int frame) const { return mName + "." + paddedFram
 std::string CacheDir::meshPath(int frame) const {
     return mDir + "/" + mName + "_mesh." + paddedFrame(frame) + ".obj";
 }
+std::string CacheDir::frameGlbPath(int frame) const {
+    return mDir + "/" + mName + "." + paddedFrame(frame) + ".glb";
+}
 std::string CacheDir::subdPath(int frame) const {
     return mDir + "/" + mName + "_subd." + paddedFrame(frame) + ".obj";
 }

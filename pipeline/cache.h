@@ -43,6 +43,7 @@ public:
     std::string subdPath(int frame) const;  ///< DIR/NAME_subd.0001.obj
     std::string statePath(int frame) const; ///< DIR/NAME_state.0001.json (creature scenes)
     std::string glbPath() const { return mDir + "/" + mName + ".glb"; }
+    std::string frameGlbPath(int frame) const;  ///< DIR/NAME.0001.glb (outputs.gltf_per_frame)
     std::string usdPath() const { return mDir + "/" + mName + ".usda"; }
 
 private:

@@ -7,6 +7,7 @@
 #include "pipeline/check.h"
 #include "pipeline/config_error.h"
 #include "pipeline/interrupt.h"
+#include "pipeline/preview.h"
 #include "pipeline/stages.h"
 #include "pipeline/track_table.h"
 
@@ -208,12 +209,36 @@ int runCli(int argc, char** argv) {
     CLI::App* benchCmd = app.add_subcommand("bench", "level-set benchmark: hardest frame, whole animation, voxel-size halvings, later stages");
     benchCmd->add_option("scene", scenePath, "scene file (JSON)")->required();
     benchCmd->add_option("--frame", benchFrame, "the frame to measure (default: the hardest)");
+    int benchAnimationFrames = 0;
+    benchCmd->add_option("--animation-frames", benchAnimationFrames,
+                         "preview frames of the whole-animation pass, evenly spaced (default: all; 0 skips it, then give --frame)")
+        ->check(CLI::NonNegativeNumber);
     benchCmd->add_option("--halvings", bench.halvings, "voxel-size halvings in the series (default 3)")
         ->check(CLI::Range(0, 6));
     benchCmd->add_option("--quality", bench.quality, "voxel size of the frame: preview or final (default)")
         ->check(CLI::IsMember({"preview", "final"}));
     benchCmd->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
+
+    PreviewRequest previewRequest;
+    int previewFrame = 0;
+    CLI::App* preview = app.add_subcommand(
+        "preview", "ray-trace a frame's level set (or a contact sheet of frames) into a PNG");
+    preview->add_option("dir", dir, "cache folder with level sets")->required();
+    preview->add_option("--png", previewRequest.pngPath, "output picture (.png)")->required();
+    CLI::Option* previewFrameOpt = preview->add_option("--frame", previewFrame, "the frame to render");
+    preview->add_option("--frames", common.frames, "frames of the contact sheet, A-B (default: all)");
+    CLI::Option* sheetOpt = preview->add_flag("--sheet", previewRequest.sheet, "a contact sheet of --frames");
+    sheetOpt->excludes(previewFrameOpt);
+    preview->add_option("--width", previewRequest.settings.width, "pixels (of each tile of a sheet), default 640")
+        ->check(CLI::Range(16, 8192));
+    preview->add_option("--height", previewRequest.settings.height, "pixels (of each tile), default 480")
+        ->check(CLI::Range(16, 8192));
+    preview->add_option("--samples", previewRequest.settings.samples, "rays per pixel, default 4")
+        ->check(CLI::Range(1, 64));
+    preview->add_option("--threads", common.threads, "worker threads (default: all cores)")
+        ->check(CLI::NonNegativeNumber);
+    preview->add_flag("--quiet", common.quiet, "no summary");
 
     CLI::App* nodes = app.add_subcommand("nodes", "list node types and their parameters");
     nodes->add_flag("--json", json, "as JSON");
@@ -233,11 +258,36 @@ int runCli(int argc, char** argv) {
 
     if (*benchCmd) {
         if (benchCmd->count("--frame")) bench.frame = benchFrame;
+        if (benchCmd->count("--animation-frames")) bench.animationFrames = benchAnimationFrames;
         runBench(loadScene(scenePath), bench, std::cout);
         return kExitOk;
     }
     if (*nodes) {
         printNodes(json);
+        return kExitOk;
+    }
+    if (*preview) {
+        const std::string& png = previewRequest.pngPath;
+        if (png.size() < 5 || png.substr(png.size() - 4) != ".png") {
+            Diagnostic d;
+            d.file = "--png";
+            d.message = "expected a file name ending in .png, got \"" + png + "\"";
+            throw ConfigError({d});
+        }
+        if (previewRequest.sheet) {
+            if (!common.frames.empty()) previewRequest.frames = parseFrameRange(common.frames);
+        } else if (*previewFrameOpt) {
+            previewRequest.frames = FrameRange{previewFrame, previewFrame};
+        } else {
+            Diagnostic d;
+            d.file = "preview";
+            d.message = "expected --frame N, or --sheet [--frames A-B] for a contact sheet";
+            throw ConfigError({d});
+        }
+        const std::vector<int> frames = runPreview(dir, previewRequest);
+        if (!common.quiet)
+            std::cerr << "preview: " << frames.size() << (frames.size() == 1 ? " frame" : " frames")
+                      << " into " << png << "\n";
         return kExitOk;
     }
     if (*tracks) {

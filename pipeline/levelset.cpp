@@ -5,6 +5,7 @@
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
@@ -145,15 +146,55 @@ struct SampledBlocks {
     bool crossesThreshold = false;
 };
 
+/// Deactivates the active voxels of `grid` (T - f, signed) more than `steps` voxel steps
+/// (26-neighbourhood) from a crossing voxel (one whose face neighbour has the other sign): the
+/// sweep's domain. A voxel less than h voxels from the surface is less than h + 1 steps from a
+/// crossing voxel (the surface point's cell has a crossing edge), so with steps = h the domain
+/// keeps the output band and, as distances fall toward the surface, every upwind neighbour.
+void keepNearTheCrossing(openvdb::FloatGrid& grid, int steps) {
+    openvdb::MaskTree crossing(grid.tree(), false, openvdb::TopologyCopy());
+    openvdb::tree::LeafManager<openvdb::MaskTree> leaves(crossing);
+    const openvdb::FloatTree& values = grid.tree();
+    leaves.foreach([&](openvdb::MaskTree::LeafNodeType& mask, size_t) {
+        const LeafT* leaf = values.probeConstLeaf(mask.origin());
+        openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(values);
+        std::vector<openvdb::Index> off;
+        for (auto v = mask.beginValueOn(); v; ++v) {
+            const Coord c = v.getCoord();
+            const Coord l = c - mask.origin();
+            const bool inside = leaf->getValue(v.pos()) < 0.0f;
+            bool crosses = false;
+            for (int axis = 0; axis < 3 && !crosses; ++axis)
+                for (int d = -1; d <= 1 && !crosses; d += 2) {
+                    Coord n = l;
+                    n[axis] += d;
+                    const bool in = n[axis] >= 0 && n[axis] < kLeafDim;  // within the leaf
+                    const float f = in ? leaf->getValue(LeafT::coordToOffset(n))
+                                       : acc.getValue(c.offsetBy(axis == 0 ? d : 0, axis == 1 ? d : 0, axis == 2 ? d : 0));
+                    crosses = (f < 0.0f) != inside;
+                }
+            if (!crosses) off.push_back(v.pos());
+        }
+        for (openvdb::Index i : off) mask.setValueOff(i);
+        off.clear();
+    });
+    auto d0 = Clock::now();
+    openvdb::tools::dilateActiveValues(crossing, steps, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    fprintf(stderr, "DBG dilate %.4f\n", secondsSince(d0));
+    grid.tree().topologyIntersection(crossing);
+}
+
 /// The sampled blocks to a narrow-band level set: fast sweeping from the iso-crossing on the
-/// blocks' topology, then voxels beyond the half width made inactive.
-openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background,
+/// blocks' topology near the crossing, then voxels beyond the half width made inactive.
+openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background, int halfWidthVoxels,
                                    const openvdb::math::Transform::Ptr& transform,
                                    size_t* peakBytes) {
     // An approximate signed field T - f on the sampled blocks: negative inside, like a level set.
     // Fast sweeping reads neighbours across the blocks' edges, so the unsampled interior must
     // read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
     const float outside = float(kThreshold);  // T - f far from every primitive
+    auto dbg0 = Clock::now();
     auto approx = openvdb::FloatGrid::create(outside);
     approx->setTransform(transform);
     for (size_t b = 0; b < s.origins.size(); ++b) {
@@ -163,6 +204,9 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background,
         approx->tree().addLeaf(leaf);
     }
     openvdb::tools::signedFloodFill(approx->tree());
+    fprintf(stderr, "DBG fill %.4f\n", secondsSince(dbg0));
+    keepNearTheCrossing(*approx, halfWidthVoxels);
+    fprintf(stderr, "DBG build %.4f active %llu leaves %zu\n", secondsSince(dbg0), (unsigned long long)approx->activeVoxelCount(), size_t(approx->tree().leafCount())); dbg0 = Clock::now();
 
     // Signed distance on the same topology (fast sweeping from the iso-crossing). It reads the
     // values of voxels next to a crossing only; elsewhere only their sign.
@@ -170,6 +214,7 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background,
     if (peakBytes)
         *peakBytes = std::max(*peakBytes, size_t(approx->memUsage() + sdf->memUsage()));
     approx.reset();
+    fprintf(stderr, "DBG sweep %.4f\n", secondsSince(dbg0)); dbg0 = Clock::now();
 
     // Keep the narrow band: voxels farther than the half width become inactive.
     for (auto leaf = sdf->tree().beginLeaf(); leaf; ++leaf) {
@@ -183,6 +228,7 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background,
     openvdb::tools::changeLevelSetBackground(sdf->tree(), background);
     openvdb::tools::signedFloodFill(sdf->tree());
     openvdb::tools::pruneLevelSet(sdf->tree());
+    fprintf(stderr, "DBG trim %.4f\n", secondsSince(dbg0));
     return sdf;
 }
 
@@ -377,7 +423,7 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
     if (!sampled.crossesThreshold) return finish(nullptr, setup);
 
     t = Clock::now();
-    openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, setup.transform, &st.peakBytes);
+    openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, &st.peakBytes);
     st.peakBytes += programBytes;
     st.distanceSeconds = secondsSince(t);
     st.activeVoxels = sdf->activeVoxelCount();
@@ -425,7 +471,7 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
         sampled.crossesThreshold =
             sampled.crossesThreshold || (fmin <= kThreshold && fmax >= kThreshold);
     if (!sampled.crossesThreshold) return finish(nullptr, setup);
-    return finish(toLevelSet(sampled, setup.background, setup.transform, nullptr), setup);
+    return finish(toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, nullptr), setup);
 }
 
 namespace {

@@ -90,7 +90,8 @@ FrameRecords::FrameRecords(const CacheDir& cache, std::string name)
     : mCache(cache), mName(std::move(name)) {}
 
 std::string FrameRecords::recordPath(int frame) const {
-    return mCache.dir() + "/records/" + mName + "." + paddedFrame(frame) + ".json";
+    // Beside the frame's files, not in a subfolder: `cp shard/* gathered/` keeps them.
+    return mCache.dir() + "/" + mName + "." + paddedFrame(frame) + ".record.json";
 }
 
 bool FrameRecords::isComplete(int frame, const FrameKey& key) const {
@@ -122,7 +123,6 @@ void FrameRecords::markComplete(int frame, const FrameKey& key,
                     {"frame", frame},
                     {"key", keyJson(key)},
                     {"files", hashes}};
-    makeDirectories(mCache.dir() + "/records");
     writeFileAtomically(recordPath(frame), j.dump(2) + "\n");
 }
 

@@ -4,7 +4,7 @@
 // file still has its recorded hash; a file's mere existence proves nothing (a killed run may
 // leave older outputs of another scene behind).
 //
-//   DIR/records/NAME.0001.json   {"schema": "blobflow.frame", "version": 1, "stage": "run",
+//   DIR/NAME.0001.record.json    {"schema": "blobflow.frame", "version": 1, "stage": "run",
 //                                 "key": {...}, "files": {"NAME.0001.vdb": "<hash>", ...}}
 #pragma once
 
@@ -41,7 +41,7 @@ class FrameRecords {
 public:
     explicit FrameRecords(const CacheDir& cache, std::string name);
 
-    /// DIR/records/NAME.####.json
+    /// DIR/NAME.####.record.json
     std::string recordPath(int frame) const;
     /// True when the frame's record exists, its key equals `key` and every file it lists exists
     /// with its recorded content hash. Any unreadable or malformed record counts as incomplete.

@@ -13,11 +13,13 @@
 #include "pipeline/memory_estimate.h"
 #include "pipeline/mesh.h"
 #include "pipeline/resume.h"
+#include "pipeline/roughness.h"
 #include "pipeline/subdivide.h"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace blobflow {
 
@@ -25,6 +27,15 @@ namespace {
 
 std::vector<int> framesOf(const CacheManifest& m, const StageOptions& o) {
     const FrameRange range{m.frameStart, m.frameEnd};
+    if (o.frames && (o.frames->last < range.first || o.frames->first > range.last)) {
+        // A range that misses the scene is a mistake, not an empty job (an empty shard is not).
+        Diagnostic d;
+        d.file = "--frames";
+        d.message = "frames " + std::to_string(o.frames->first) + "-" + std::to_string(o.frames->last) +
+                    " are outside the scene's frames " + std::to_string(range.first) + "-" +
+                    std::to_string(range.last);
+        throw ConfigError({d});
+    }
     return selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr);
 }
 
@@ -59,6 +70,7 @@ struct LevelsetFrame {
     openvdb::FloatGrid::Ptr surface;
     openvdb::Vec3SGrid::Ptr color;
     openvdb::Vec3SGrid::Ptr uv;
+    openvdb::FloatGrid::Ptr roughness;  ///< with materials: sampled by the export stage
 };
 
 LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
@@ -69,6 +81,7 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
     LevelsetFrame out;
     out.surface = buildLevelSet(*posed, settings);
     if (scene.hasMaterials) out.color = buildColorGrid(*posed, *out.surface);
+    if (scene.hasMaterials) out.roughness = buildRoughnessGrid(*posed, *out.surface);
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface);
     return out;
 }
@@ -77,7 +90,8 @@ void writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const L
     writeVdbFrame(cache.vdbPath(frame), *f.surface,
                   VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
                   f.color.get(), f.uv.get(),
-                  scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr);
+                  scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr,
+                  f.roughness.get());
     if (scene.creatures) {
         // What the check stage reports of the creatures: phase, tentacles, pedal disc, axis.
         const CreatureFrameState s = scene.creatures->state(scene.timeOfFrame(frame));
@@ -134,14 +148,38 @@ void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vect
         settings.vdbDensity = m.outputs.density;
         writeUsdStage(cache.usdPath(), usd, settings);
     }
+    if (!m.outputs.gltf && !m.outputs.gltfPerFrame) return;
+    // Roughness from each frame's level set file, in `run` too, so that `run` and the stages agree.
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const std::string vdb = cache.vdbPath(frames[i]);
+        if (!fileExists(vdb)) continue;
+        if (const openvdb::FloatGrid::Ptr r = readVdbFloatGrid(vdb, "roughness"))
+            roughnessMesh(meshes[i], *r);
+    }
+    GltfSettings settings;
+    settings.sceneName = m.name;
+    settings.frameDurationSeconds = 1.0 / m.fps;
+    settings.draco = m.outputs.draco;
+    if (m.outputs.gltfPerFrame) {
+        // One still per frame, all quantized in the sequence's box: no jitter from file to file.
+        GltfSettings still = settings;
+        still.animate = false;
+        MeshBounds all{glm::vec3(std::numeric_limits<float>::infinity()),
+                       glm::vec3(-std::numeric_limits<float>::infinity())};
+        for (const Mesh& mesh : meshes) {
+            if (mesh.empty()) continue;
+            const MeshBounds b = meshBounds(mesh);
+            all = {glm::min(all.lo, b.lo), glm::max(all.hi, b.hi)};
+        }
+        if (all.lo.x <= all.hi.x) still.positionBox = all;
+        for (size_t i = 0; i < frames.size(); ++i)
+            writeAnimatedGlb(cache.frameGlbPath(frames[i]),
+                             {GltfFrame{frames[i], m.timeOfFrame(frames[i]), meshes[i]}}, still);
+    }
     if (m.outputs.gltf) {
         std::vector<GltfFrame> gltf;
         for (size_t i = 0; i < frames.size(); ++i)
             gltf.push_back(GltfFrame{frames[i], m.timeOfFrame(frames[i]), std::move(meshes[i])});
-        GltfSettings settings;
-        settings.sceneName = m.name;
-        settings.frameDurationSeconds = 1.0 / m.fps;
-        settings.draco = m.outputs.draco;
         writeAnimatedGlb(cache.glbPath(), gltf, settings);
     }
 }

@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 
 packages=(cmake ninja-build g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libosd-dev libtinygltf-dev
-          libdraco-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev)
+          libdraco-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
+          libpng-dev
+          slurmctld slurmd slurm-client munge)  # the one-node Slurm test (tests/slurm)
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
 missing=()

@@ -51,6 +51,7 @@ blobflow_test(creature_state_test check creature_state_test.cpp)
 blobflow_test(vdb_test export vdb_test.cpp)
 blobflow_test(gltf_test export gltf_test.cpp)
 blobflow_test(usd_test export usd_test.cpp)
+blobflow_test(preview_test preview preview_test.cpp)
 blobflow_test(gltf_validator_test export gltf_validator_test.cpp)
 add_dependencies(gltf_validator_test blobflow)
 target_compile_definitions(gltf_validator_test PRIVATE
@@ -78,3 +79,6 @@ endif()
 blobflow_test(memory_estimate_test levelset memory_estimate_test.cpp)
 blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
 add_dependencies(interrupt_resume_test blobflow)
+
+# Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
+add_subdirectory(slurm)

@@ -380,6 +380,16 @@ TEST(Cli, UsageAndHelp) {
     EXPECT_NE(notCache.err.find("not a blobflow cache"), std::string::npos) << notCache.err;
 }
 
+TEST(Cli, FramesOutsideTheSceneAreBadInputAndWriteNothing) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string out = (dir.path() / "out").string();
+    const Result r = blobflow("levelset " + scene + " --out " + out + " --frames 900-901");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("outside the scene's frames 1-3"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out + "/blobflow.json"));
+}
+
 // The README's first command on the default scene, for four frames around the first contact:
 // the creature state is written beside each level set and reported by check.
 TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {

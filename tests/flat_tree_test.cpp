@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <random>
 
@@ -23,7 +24,7 @@ Vec3 randomPoint(Rng& rng, double r) { return {uniform(rng, -r, r), uniform(rng,
 
 /// A random posed tree of depth <= depth over every flattened node kind, with an opaque warp.
 NodePtr randomTree(Rng& rng, int depth) {
-    const int pick = depth <= 0 ? int(rng() % 3) : int(rng() % 11);
+    const int pick = depth <= 0 ? int(rng() % 3) : int(rng() % 12);
     const double strength = (rng() % 7 == 0) ? -0.4 : uniform(rng, 0.6, 1.4);  // some negative
     switch (pick) {
         case 0: return std::make_shared<PointPrimitive>(randomPoint(rng, 1.0), WyvillSoft{uniform(rng, 0.3, 0.9), strength});
@@ -40,6 +41,15 @@ NodePtr randomTree(Rng& rng, int depth) {
         case 6: return std::make_shared<Intersection>(kids);
         case 7: return std::make_shared<Difference>(kids[0], randomTree(rng, depth - 1));
         case 8: return std::make_shared<SuperBlend>(kids, uniform(rng, 1.0, 6.0));
+        case 11: {
+            // A random blend graph over 1 to 6 groups (some unlinked, some chains and triangles).
+            while (kids.size() < 2 + rng() % 5) kids.push_back(randomTree(rng, depth - 1));
+            std::vector<BlendLink> links;
+            for (size_t a = 0; a < kids.size(); ++a)
+                for (size_t b = a + 1; b < kids.size(); ++b)
+                    if (rng() % 2) links.emplace_back(a, b);
+            return std::make_shared<ControlledBlend>(kids, links);
+        }
         case 9:
             return std::make_shared<AffineTransform>(
                 kids[0], AffineTransform::compose(randomPoint(rng, 0.5), randomPoint(rng, 1.0) + Vec3(0.01),
@@ -130,6 +140,66 @@ TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
         ASSERT_EQ(t.leaves().size(), 1u);
         EXPECT_NEAR(t.leaves()[0].worldBounds.center().x, 5.0, 1e-12);
         EXPECT_TRUE(t.prune(t.program(), nearA).empty());
+    }
+}
+
+TEST(FlatTree, FlattensControlledBlendsAndPrunesTheirCliques) {
+    auto point = [](double x, double strength = 1.0) {
+        return std::make_shared<PointPrimitive>(Vec3(x, 0, 0), WyvillSoft{1.0, strength});
+    };
+    auto count = [](const FlatProgram& p, FlatOp::Kind kind) {
+        return std::count_if(p.begin(), p.end(), [&](const FlatOp& o) { return o.kind == kind; });
+    };
+    // The creature scene's graph: a body (0) and a star (4) each linked to every arm (1..3),
+    // not to each other, so the cliques are {0, i} and {i, 4} for each arm i.
+    const std::vector<NodePtr> parts{point(0), point(10), point(20), point(30), point(40)};
+    std::vector<BlendLink> links;
+    for (size_t i = 1; i <= 3; ++i) links.emplace_back(0, i), links.emplace_back(i, 4);
+    const ControlledBlend blend(parts, links);
+    ASSERT_EQ(blend.cliques().size(), 6u);
+    const FlatTree t(blend);
+    EXPECT_EQ(t.leaves().size(), 5u);  // the children are leaves, not one opaque node
+    EXPECT_EQ(count(t.program(), FlatOp::Clique), 6);
+    for (double x : {0.0, 0.3, 5.0, 10.0, 10.4, 25.0, 40.0})
+        EXPECT_EQ(evalAt(t, t.program(), Vec3(x, 0, 0)), blend.value(Vec3(x, 0, 0)));
+    {
+        // Near arm 1 only: its cliques {0, 1} and {1, 4} both reduce to {1}: the leaf alone.
+        const FlatProgram p = t.prune(t.program(), Box3::around(Vec3(10, 0, 0), 0.1));
+        ASSERT_EQ(p.size(), 1u);
+        EXPECT_EQ(p[0].kind, FlatOp::Leaf);
+    }
+    {
+        // Between the body and arm 1: {0, 1} dominates {1, 4} reduced to {1}: a sum of two.
+        const FlatProgram p = t.prune(t.program(), Box3{Vec3(0.5, -0.1, -0.1), Vec3(9.5, 0.1, 0.1)});
+        ASSERT_EQ(p.size(), 3u);
+        EXPECT_EQ(p[2].kind, FlatOp::Sum);
+        EXPECT_EQ(p[2].arity, 2);
+    }
+    {
+        // Reaching the body, arm 1 and arm 2: cliques {0, 1}, {0, 2}, {1}, {2} -> {0, 1}, {0, 2}.
+        const Box3 box{Vec3(0.0, -0.1, -0.1), Vec3(20.0, 0.1, 0.1)};
+        const FlatProgram p = t.prune(t.program(), box);
+        EXPECT_EQ(count(p, FlatOp::Leaf), 3);
+        EXPECT_EQ(count(p, FlatOp::Clique), 2);
+        EXPECT_FALSE(p[3].clampAtZero);
+        for (double x : {0.2, 0.6, 9.5, 10.0, 10.7, 19.5})
+            EXPECT_EQ(evalAt(t, p, Vec3(x, 0, 0)), blend.value(Vec3(x, 0, 0))) << x;
+    }
+    {
+        // A negative group: where a clique loses every member its 0 can win, so the max is
+        // clamped at 0.
+        const ControlledBlend neg({point(0, -1.0), point(0.5), point(10)}, {{0, 1}});
+        const FlatTree u(neg);
+        const FlatProgram p = u.prune(u.program(), Box3::around(Vec3(0, 0, 0), 0.1));
+        ASSERT_FALSE(p.empty());
+        EXPECT_EQ(p.back().kind, FlatOp::Member);
+        const FlatOp& head = *std::find_if(p.begin(), p.end(), [](const FlatOp& o) {
+            return o.kind == FlatOp::ControlledBlend;
+        });
+        EXPECT_TRUE(head.clampAtZero);  // clique {2} lost its member: 0 takes part
+        for (double x : {-0.9, -0.2, 0.0, 0.05})
+            EXPECT_EQ(evalAt(u, p, Vec3(x, 0, 0)), neg.value(Vec3(x, 0, 0))) << x;
+        EXPECT_EQ(evalAt(u, p, Vec3(-0.9, 0, 0)), 0.0);  // the negative group alone
     }
 }
 

@@ -3,10 +3,12 @@
 #include "exporters/gltf.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <glm/geometric.hpp>
 #include <set>
@@ -17,6 +19,7 @@
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 #include "tests/support/glb_reader.h"
+#include "tests/support/scratch_dir.h"
 
 namespace blobflow {
 namespace {
@@ -388,6 +391,93 @@ TEST(Gltf, UnwritablePathThrowsIoErrorAndLeavesNoFile) {
     }
     EXPECT_EQ(entries, 1u);
     EXPECT_TRUE(fs::is_empty(dir / "taken.glb"));
+}
+
+// ---- roughness and stills ------------------------------------------------------------------
+
+/// The JSON chunk of a .glb (the first chunk, after the 12-byte header), parsed.
+nlohmann::json glbJson(const std::string& path) {
+    const std::string bytes = readFile(path);
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);
+    EXPECT_EQ(bytes.substr(16, 4), "JSON");
+    return nlohmann::json::parse(bytes.substr(20, length));
+}
+
+TEST(Gltf, RoughnessFactorIsTheMeanVertexRoughness) {
+    const test::ScratchDir scratch;
+    std::vector<GltfFrame> frames = threeFrames();
+    // 6 + 8 + 6 vertices: frame 0 at 0.2, frame 1 at 0.8, frame 2 half 0.1, half 0.3.
+    frames[0].mesh.roughness.assign(frames[0].mesh.positions.size(), 0.2f);
+    frames[1].mesh.roughness.assign(frames[1].mesh.positions.size(), 0.8f);
+    frames[2].mesh.roughness = {0.1f, 0.1f, 0.1f, 0.3f, 0.3f, 0.3f};
+    const double expected = (6 * 0.2 + 8 * 0.8 + 3 * 0.1 + 3 * 0.3) / 20.0;
+    for (bool draco : {false, true}) {
+        const std::string path = scratch / (draco ? "d.glb" : "u.glb");
+        writeAnimatedGlb(path, frames, settings(draco));
+        const nlohmann::json j = glbJson(path);
+        ASSERT_EQ(j.at("materials").size(), 1u);
+        const auto& pbr = j["materials"][0].at("pbrMetallicRoughness");
+        EXPECT_NEAR(pbr.at("roughnessFactor").get<double>(), expected, 1e-6);
+        EXPECT_EQ(pbr.at("metallicFactor").get<double>(), 0.0);
+    }
+    // A frame without roughness: the default 0.5.
+    frames[1].mesh.roughness.clear();
+    writeAnimatedGlb(scratch / "half.glb", frames, settings(false));
+    const nlohmann::json j = glbJson(scratch / "half.glb");
+    EXPECT_EQ(j["materials"][0]["pbrMetallicRoughness"].value("roughnessFactor", 1.0), 0.5);
+    frames[0].mesh.roughness[0] = 1.5f;
+    frames[1].mesh.roughness.assign(frames[1].mesh.positions.size(), 0.8f);
+    EXPECT_THROW(writeAnimatedGlb(scratch / "bad.glb", frames, settings(false)),
+                 std::invalid_argument);
+}
+
+TEST(Gltf, StillHasOneVisibleFrameAndNoAnimation) {
+    const test::ScratchDir scratch;
+    std::vector<GltfFrame> frames = threeFrames();
+    GltfSettings s = settings(true);
+    s.animate = false;
+    const std::string path = scratch / "anim.0002.glb";
+    writeAnimatedGlb(path, {frames[1]}, s);
+    const test::GlbFile glb = test::readGlb(path);
+    EXPECT_EQ(glb.animationCount, 0u);
+    ASSERT_EQ(glb.frames.size(), 1u);
+    EXPECT_EQ(glb.frames[0].nodeName, "anim.0002");
+    EXPECT_EQ(glb.frames[0].restScale, glm::vec3(1.f));
+    EXPECT_TRUE(glb.frames[0].scaleTimes.empty());
+    EXPECT_EQ(glb.frames[0].mesh.faceCount(), 12u);
+    EXPECT_THROW(writeAnimatedGlb(scratch / "two.glb", {frames[0], frames[1]}, s),
+                 std::invalid_argument);
+}
+
+TEST(Gltf, StillsInTheSequenceBoxDecodeLikeTheAnimatedFrames) {
+    const test::ScratchDir scratch;
+    const std::vector<GltfFrame> frames = threeFrames();
+    writeAnimatedGlb(scratch / "anim.glb", frames, settings(true));
+    const test::GlbFile animated = test::readGlb(scratch / "anim.glb");
+    MeshBounds all = meshBounds(frames[0].mesh);
+    for (const GltfFrame& f : frames) {
+        const MeshBounds b = meshBounds(f.mesh);
+        all = {glm::min(all.lo, b.lo), glm::max(all.hi, b.hi)};
+    }
+    GltfSettings s = settings(true);
+    s.animate = false;
+    s.positionBox = all;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const std::string path = scratch / ("still." + std::to_string(i) + ".glb");
+        writeAnimatedGlb(path, {frames[i]}, s);
+        // The same quantization grid: bit-identical decoded positions, no jitter between files.
+        EXPECT_EQ(test::readGlb(path).frames.at(0).mesh.positions,
+                  animated.frames[i].mesh.positions) << i;
+    }
+    // Without the shared box, the first frame's own (smaller) box quantizes differently.
+    GltfSettings own = settings(true);
+    own.animate = false;
+    writeAnimatedGlb(scratch / "own.glb", {frames[0]}, own);
+    EXPECT_NE(test::readGlb(scratch / "own.glb").frames.at(0).mesh.positions,
+              animated.frames[0].mesh.positions);
+    s.positionBox = MeshBounds{glm::vec3(0.f), glm::vec3(0.1f)};
+    EXPECT_THROW(writeAnimatedGlb(scratch / "small.glb", {frames[1]}, s), std::invalid_argument);
 }
 
 }  // namespace

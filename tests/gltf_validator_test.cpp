@@ -2,12 +2,14 @@
 // and without (the validator cannot look inside Draco data, so the uncompressed form is checked
 // too). scripts/setup.sh installs the validator (npm) into build/node.
 #include "exporters/atomic_file.h"
+#include "tests/support/glb_reader.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -31,12 +33,13 @@ nlohmann::json validate(const std::string& glb, const test::ScratchDir& dir) {
     return nlohmann::json::parse(readFile(out));
 }
 
-void runScene(const test::ScratchDir& dir, bool draco) {
+void runScene(const test::ScratchDir& dir, bool draco, bool perFrame = false) {
     const std::string scene = dir / "s.json";
     std::ofstream(scene) << R"({"name": "s", "fps": 12, "frames": {"start": 1, "end": 4}, "voxel_size": 0.04,
-      "outputs": {"draco": )" << (draco ? "true" : "false") << R"(},
+      "outputs": {"draco": )" << (draco ? "true" : "false")
+                         << R"(, "gltf_per_frame": )" << (perFrame ? "true" : "false") << R"(},
       "tree": {"type": "blend", "children": [
-        {"type": "point", "material": {"color": [1, 0.2, 0.1]},
+        {"type": "point", "material": {"color": [1, 0.2, 0.1], "roughness": 0.3},
          "center": {"track": "linear", "keys": [[0, [-0.8, 0, 0]], [0.25, [-0.2, 0, 0]]]}},
         {"type": "point", "center": [0.5, 0, 0]}]}})";
     ASSERT_EQ(shell(std::string(BLOBFLOW_EXE) + " run " + scene + " --out " + (dir / "out") + " --quiet > /dev/null"), 0);
@@ -57,6 +60,43 @@ TEST(GltfValidator, UncompressedGlbHasNoErrorsOrWarnings) {
     EXPECT_EQ(report["errors"], 0) << report.dump(2);
     EXPECT_EQ(report["warnings"], 0) << report.dump(2);
     EXPECT_EQ(report["infos"], 0) << report.dump(2);  // nothing unused, nothing unsupported
+}
+
+TEST(GltfValidator, PerFrameGlbsHaveNoErrorsOrWarningsAndMatchTheAnimatedFrames) {
+    for (bool draco : {true, false}) {
+        const test::ScratchDir dir(draco ? "draco" : "plain");
+        runScene(dir, draco, true);
+        const test::GlbFile animated = test::readGlb(dir / "out/s.glb");
+        ASSERT_EQ(animated.frames.size(), 4u);
+        for (int frame = 1; frame <= 4; ++frame) {
+            const std::string path = dir / ("out/s.000" + std::to_string(frame) + ".glb");
+            const auto report = validate(path, dir);
+            EXPECT_EQ(report["errors"], 0) << path << report.dump(2);
+            EXPECT_EQ(report["warnings"], 0) << path << report.dump(2);
+            const test::GlbFile still = test::readGlb(path);
+            EXPECT_EQ(still.animationCount, 0u);
+            ASSERT_EQ(still.frames.size(), 1u);
+            EXPECT_EQ(still.frames[0].nodeName, "s.000" + std::to_string(frame));
+            // One quantization box for the sequence: the still decodes to the animated frame.
+            EXPECT_EQ(still.frames[0].mesh.positions, animated.frames[frame - 1].mesh.positions);
+            EXPECT_EQ(still.frames[0].mesh.faceVertexIndices,
+                      animated.frames[frame - 1].mesh.faceVertexIndices);
+        }
+    }
+}
+
+TEST(GltfValidator, RoughnessFactorComesFromTheMaterialsOnTheSurface) {
+    const test::ScratchDir dir;
+    runScene(dir, false);
+    // The JSON chunk of the .glb, after the 12-byte header and the chunk's length and type.
+    const std::string bytes = readFile(dir / "out/s.glb");
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);
+    const nlohmann::json j = nlohmann::json::parse(bytes.substr(20, length));
+    const double r = j["materials"][0]["pbrMetallicRoughness"]["roughnessFactor"].get<double>();
+    // The red blob is 0.3, the other the default 0.5: the mean over the surface lies between.
+    EXPECT_GT(r, 0.3);
+    EXPECT_LT(r, 0.5);
 }
 
 }  // namespace

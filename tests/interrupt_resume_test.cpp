@@ -96,11 +96,15 @@ int runToEnd(const std::vector<std::string>& args, const fs::path& log) {
     return c.wait();
 }
 
+bool isRecord(const std::string& name) {
+    return name.size() > 12 && name.compare(name.size() - 12, 12, ".record.json") == 0;
+}
+
 size_t recordsIn(const fs::path& out) {
     std::error_code ec;
     size_t n = 0;
-    for (const auto& e : fs::directory_iterator(out / "records", ec))
-        if (e.path().extension() == ".json") ++n;
+    for (const auto& e : fs::directory_iterator(out, ec))
+        if (isRecord(e.path().filename().string())) ++n;
     return n;
 }
 
@@ -115,11 +119,15 @@ bool waitForRecords(const fs::path& out, size_t n, const Child& child) {
     return false;
 }
 
-/// The finished outputs of a folder: file names, without records and temporary files.
+/// The outputs of a folder: file names, without the frame records (they hold the level sets'
+/// hashes, and OpenVDB gives every file a random UUID: voxel-identical grids, other bytes).
 std::set<std::string> outputFiles(const fs::path& dir) {
     std::set<std::string> names;
     for (const auto& e : fs::directory_iterator(dir))
-        if (e.is_regular_file()) names.insert(e.path().filename().string());
+        if (e.is_regular_file() && !isRecord(e.path().filename().string()) &&
+            // A SIGKILL mid-write leaves the writer's FILE.tmp.PID (never the target): ignored.
+            e.path().filename().string().find(".tmp.") == std::string::npos)
+            names.insert(e.path().filename().string());
     return names;
 }
 
@@ -187,7 +195,7 @@ TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
     for (int f = 1; f <= kFrames; ++f) {
         const std::string n = "000" + std::to_string(f);
         const std::string frame = n.substr(n.size() - 4);
-        const bool recorded = fs::exists(out / "records" / ("blobs." + frame + ".json"));
+        const bool recorded = fs::exists(out / ("blobs." + frame + ".record.json"));
         EXPECT_EQ(recorded, f <= int(done)) << "frame " << f;
         EXPECT_EQ(fs::exists(out / ("blobs." + frame + ".vdb")), recorded) << "frame " << f;
         EXPECT_EQ(fs::exists(out / ("blobs_subd." + frame + ".obj")), recorded) << "frame " << f;

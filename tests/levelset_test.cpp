@@ -163,6 +163,21 @@ TEST(LevelSet, EqualsTheReferenceOnTheDemoScene) {
                               "frame " + std::to_string(frame));
 }
 
+TEST(LevelSet, EqualsTheReferenceOnTheCreatureScene) {
+    // The default scene: the anemone and the star under one controlled blend, flattened.
+    const Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    LevelSetSettings s;
+    s.voxelSize = 0.003;  // coarse, so that the reference stays quick
+    s.halfWidthVoxels = scene.halfWidthVoxels;
+    for (double t : {3.5, 12.0}) {  // the star touching the tentacles; elongated, bending
+        LevelSetStats stats;
+        const NodePtr root = scene.pose(t);
+        buildLevelSet(*root, s, &stats);
+        EXPECT_GT(stats.activeVoxels, 1000u);
+        expectEqualsReference(*root, s, "t = " + std::to_string(t) + " s");
+    }
+}
+
 TEST(LevelSet, StillSubtreesArePosedOncePerRun) {
     const Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/merge_demo.json");
     // Frames 21 and 22 (0.83 s, 0.875 s): the blobs hold still while the turntable turns.

@@ -3,9 +3,11 @@
 // rules, plots and the documented check schema, creature state sidecars, and preview pictures.
 // Every output is re-read by the library that reads it.
 #include "exporters/atomic_file.h"
+#include "exporters/png.h"
 #include "exporters/vdb.h"
 #include "pipeline/check.h"
 #include "pipeline/creature_state.h"
+#include "pipeline/preview.h"
 #include "tests/support/json_schema.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
@@ -254,6 +256,75 @@ TEST_F(Outputs, CheckReadsCreatureStateSidecarsWhereTheyExist) {
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("pair_state.0003.json"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("/body_axis"), std::string::npos) << r.err;
+}
+
+// ---- preview ---------------------------------------------------------------------------------
+
+bool isBackground(const uint8_t* p) {
+    return p[0] == kPreviewBackground[0] && p[1] == kPreviewBackground[1] &&
+           p[2] == kPreviewBackground[2];
+}
+
+TEST_F(Outputs, PreviewRendersAFrameToAPngOfTheAskedSize) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string png = sScratch->path().string() + "/frame2.png";
+    const Result r = blobflow("preview " + sDir + " --frame 2 --png " + png +
+                              " --width 200 --height 120 --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const RgbImage image = readPng(png);
+    ASSERT_EQ(image.width, 200);
+    ASSERT_EQ(image.height, 120);
+    EXPECT_FALSE(isBackground(image.at(100, 60)));  // the merged blobs fill the middle
+    EXPECT_TRUE(isBackground(image.at(0, 0)));
+    EXPECT_TRUE(isBackground(image.at(199, 119)));
+    // The blobs are red (left, -x) and blue (+x): the picture holds both.
+    bool red = false, blue = false;
+    for (int x = 0; x < 200; ++x) {
+        const uint8_t* p = image.at(x, 60);
+        red = red || (p[0] > p[2] + 40);
+        blue = blue || (p[2] > p[0] + 40);
+    }
+    EXPECT_TRUE(red && blue);
+}
+
+TEST_F(Outputs, PreviewContactSheetTilesTheFrames) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string png = sScratch->path().string() + "/sheet.png";
+    const Result r = blobflow("preview " + sDir + " --sheet --frames 1-3 --png " + png +
+                              " --width 64 --height 48 --samples 1 --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const RgbImage sheet = readPng(png);
+    EXPECT_EQ(sheet.width, 2 * (64 + 4) + 4);  // 3 tiles: 2 columns, 2 rows
+    EXPECT_EQ(sheet.height, 2 * (48 + 4) + 4);
+    // Each of the three tiles shows surface; the fourth place is empty.
+    auto tileHasSurface = [&](int col, int row) {
+        for (int y = 0; y < 48; ++y)
+            for (int x = 0; x < 64; ++x)
+                if (!isBackground(sheet.at(4 + col * 68 + x, 4 + row * 52 + y))) return true;
+        return false;
+    };
+    EXPECT_TRUE(tileHasSurface(0, 0));
+    EXPECT_TRUE(tileHasSurface(1, 0));
+    EXPECT_TRUE(tileHasSurface(0, 1));
+    EXPECT_FALSE(tileHasSurface(1, 1));
+}
+
+TEST_F(Outputs, PreviewBadInputIsExitTwoWithAMessage) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string png = sScratch->path().string() + "/bad.png";
+    Result r = blobflow("preview " + sDir + " --frame 9 --png " + png);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("frame 9 is outside"), std::string::npos) << r.err;
+    r = blobflow("preview " + sDir + " --png " + png);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--frame N"), std::string::npos) << r.err;
+    r = blobflow("preview " + sDir + " --frame 1 --png " + sScratch->path().string() + "/x.jpg");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(".png"), std::string::npos) << r.err;
+    EXPECT_EQ(blobflow("preview " + sDir + " --frame 1 --sheet --png " + png).code, 2);
+    EXPECT_EQ(blobflow("preview " + sDir + " --frame 1 --width 4 --png " + png).code, 2);
+    EXPECT_EQ(blobflow("preview /nonexistent-cache --frame 1 --png " + png).code, 2);
+    EXPECT_FALSE(fs::exists(png));
 }
 
 }  // namespace

@@ -129,5 +129,86 @@ TEST(TrackTable, SamplesEveryFrame) {
     EXPECT_THROW(sampleTrack(s, "/tree/children/0/centre", {1}), ConfigError);
 }
 
+// ---- depth limit, linear cycle detection, duplicate keys (issue 8) -----------------------------
+
+/// A chain of n named scalar tracks, t0 -> t1 -> ... -> t(n-1) = 0.5.
+std::string refChain(int n) {
+    std::string tracks = "{";
+    for (int i = 0; i + 1 < n; ++i)
+        tracks += "\"t" + std::to_string(i) + "\": {\"ref\": \"t" + std::to_string(i + 1) + "\"}, ";
+    return tracks + "\"t" + std::to_string(n - 1) + "\": 0.5}";
+}
+
+TEST(TrackDepth, ChainsWithinTheLimitAreRead) {
+    // The parameter's own {"ref"} is a level too: 63 named tracks make 64 levels, one more is refused.
+    const Scene s = parseScene(sceneWith(refChain(63), "[0, 0, 0]", R"({"ref": "t0"})"), "ok.json");
+    EXPECT_EQ(s.tracks.at("/tree/children/0/radius").scalar->at(0.3), 0.5);
+    EXPECT_EQ(s.tracks.at("/tracks/t62").scalar->at(0.0), 0.5);
+    EXPECT_TRUE(has(refuse(sceneWith(refChain(64), "[0, 0, 0]", R"({"ref": "t0"})")), "/tracks/t63",
+                    "tracks are nested deeper than 64 levels"));
+}
+
+TEST(TrackDepth, LongChainsAreRefusedAtTheLimitNotByTheStack) {
+    const auto ds = refuse(sceneWith(refChain(5000), "[0, 0, 0]", R"({"ref": "t0"})"));
+    EXPECT_TRUE(has(ds, "/tracks/t63", "tracks are nested deeper than 64 levels"));
+    // Every named track is read once: a bounded number of messages, not one per reference.
+    EXPECT_LE(ds.size(), size_t(5000 / 60 + 2));
+}
+
+TEST(TrackDepth, DeeplyNestedInlineTracksAreRefused) {
+    std::string t = "0.5";
+    for (int i = 0; i < 3000; ++i) t = R"({"track": "multiply", "a": )" + t + R"(, "b": 1})";
+    const auto ds = refuse(sceneWith("{}", "[0, 0, 0]", t));
+    std::string deep = "/tree/children/0/radius";
+    for (int i = 0; i < 64; ++i) deep += "/a";
+    EXPECT_TRUE(has(ds, deep, "tracks are nested deeper than 64 levels"));
+}
+
+TEST(TrackDepth, CyclesAreStillNamedInFull) {
+    const auto ds = refuse(sceneWith(R"({"a": {"ref": "b"}, "b": {"ref": "c"}, "c": {"ref": "a"}})",
+                                     "[0, 0, 0]", R"({"ref": "a"})"));
+    EXPECT_TRUE(has(ds, "/tracks/c/ref", "cycle of track references: a -> b -> c -> a"));
+}
+
+TEST(DuplicateKeys, RefusedWithLineColumnAndPointerOfTheSecond) {
+    const auto ds = refuse("{\"name\": \"t\", \"frames\": {\"start\": 1, \"end\": 2, \"end\": 3},\n"
+                           " \"voxel_size\": 0.1, \"tree\": {\"type\": \"point\"}}");
+    ASSERT_EQ(ds.size(), 1u);
+    EXPECT_EQ(ds[0].pointer, "/frames/end");
+    EXPECT_EQ(ds[0].line, 1);
+    EXPECT_EQ(ds[0].column, 48);
+    EXPECT_NE(ds[0].message.find("duplicate key \"end\" in one object (first at line 1:38)"),
+              std::string::npos)
+        << ds[0].message;
+}
+
+TEST(DuplicateKeys, EscapedQuotesInKeysAndTheSameKeyInOtherObjectsAreFine) {
+    // The same key in sibling objects, and keys with escaped quotes, are no duplicates.
+    const Scene s = parseScene(R"({"name": "t", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+        "tracks": {"a\"b": 0.4, "a\\": 0.3},
+        "tree": {"type": "blend", "children": [{"type": "point", "radius": {"ref": "a\"b"}},
+                                               {"type": "point", "radius": {"ref": "a\\"}}]}})",
+                               "ok.json");
+    EXPECT_EQ(s.tracks.at("/tree/children/0/radius").scalar->at(0.0), 0.4);
+    const auto ds = refuse(R"({"name": "t", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+        "tracks": {"a\"b": 0.4, "a\"b": 0.3}, "tree": {"type": "point"}})");
+    ASSERT_EQ(ds.size(), 1u);
+    EXPECT_EQ(ds[0].pointer, "/tracks/a\"b");
+    EXPECT_EQ(ds[0].line, 2);
+    EXPECT_EQ(ds[0].column, 33);
+}
+
+TEST(IntegerParameters, BumpCountsAndSeedsMustBeWholeNumbersInRange) {
+    auto bumps = [](const std::string& count) {
+        return R"({"name": "t", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+                   "tree": {"type": "bumps", "count": )" + count + R"(, "bump_radius": 0.05,
+                            "children": [{"type": "point", "radius": 1}]}})";
+    };
+    EXPECT_NO_THROW(parseScene(bumps("40"), "ok.json"));
+    EXPECT_TRUE(has(refuse(bumps("40.5")), "/tree/count", "expected an integer <= 1000000, got 40.5"));
+    EXPECT_TRUE(has(refuse(bumps("3e9")), "/tree/count", "expected an integer <= 1000000, got 3e+09"));
+    EXPECT_TRUE(has(refuse(bumps("0")), "/tree/count", "expected a number > 0"));
+}
+
 }  // namespace
 }  // namespace blobflow
