@@ -178,10 +178,8 @@ void keepNearTheCrossing(openvdb::FloatGrid& grid, int steps) {
         for (openvdb::Index i : off) mask.setValueOff(i);
         off.clear();
     });
-    auto d0 = Clock::now();
     openvdb::tools::dilateActiveValues(crossing, steps, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                        openvdb::tools::IGNORE_TILES);
-    fprintf(stderr, "DBG dilate %.4f\n", secondsSince(d0));
     grid.tree().topologyIntersection(crossing);
 }
 
@@ -194,7 +192,6 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background, int
     // Fast sweeping reads neighbours across the blocks' edges, so the unsampled interior must
     // read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
     const float outside = float(kThreshold);  // T - f far from every primitive
-    auto dbg0 = Clock::now();
     auto approx = openvdb::FloatGrid::create(outside);
     approx->setTransform(transform);
     for (size_t b = 0; b < s.origins.size(); ++b) {
@@ -204,17 +201,16 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background, int
         approx->tree().addLeaf(leaf);
     }
     openvdb::tools::signedFloodFill(approx->tree());
-    fprintf(stderr, "DBG fill %.4f\n", secondsSince(dbg0));
+    // The sweep costs per active voxel: sweep only the band around the crossing, not whole
+    // blocks (at the escape scene's contact frame, 193k voxels instead of 364k).
     keepNearTheCrossing(*approx, halfWidthVoxels);
-    fprintf(stderr, "DBG build %.4f active %llu leaves %zu\n", secondsSince(dbg0), (unsigned long long)approx->activeVoxelCount(), size_t(approx->tree().leafCount())); dbg0 = Clock::now();
 
-    // Signed distance on the same topology (fast sweeping from the iso-crossing). It reads the
-    // values of voxels next to a crossing only; elsewhere only their sign.
+    // Signed distance on that domain (fast sweeping from the iso-crossing). It reads the values
+    // of voxels next to a crossing only; elsewhere only their sign.
     openvdb::FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(*approx, 0.0f);
     if (peakBytes)
         *peakBytes = std::max(*peakBytes, size_t(approx->memUsage() + sdf->memUsage()));
     approx.reset();
-    fprintf(stderr, "DBG sweep %.4f\n", secondsSince(dbg0)); dbg0 = Clock::now();
 
     // Keep the narrow band: voxels farther than the half width become inactive.
     for (auto leaf = sdf->tree().beginLeaf(); leaf; ++leaf) {
@@ -228,7 +224,6 @@ openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background, int
     openvdb::tools::changeLevelSetBackground(sdf->tree(), background);
     openvdb::tools::signedFloodFill(sdf->tree());
     openvdb::tools::pruneLevelSet(sdf->tree());
-    fprintf(stderr, "DBG trim %.4f\n", secondsSince(dbg0));
     return sdf;
 }
 

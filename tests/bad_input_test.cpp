@@ -7,6 +7,7 @@
 //   // pointer: <the JSON pointer it names; empty when the problem has no pointer, e.g. a syntax error>
 //   // line: <the line it names, optional: for syntax errors>
 // One test case (one CTest entry) per file: BadScenes/BadScene.Refused/<file stem>.
+#include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -77,26 +78,11 @@ std::vector<fs::path> corpusFiles() {
     return files;
 }
 
-struct Result {
-    int code = -1;         ///< exit code; -1 when the shell did not exit normally
-    std::string out, err;  ///< stdout, stderr
-};
+using test::Result;
 
-/// Runs `blobflow ARGS` in a shell (bounded to 60 s: a hang fails as exit code 124), capturing
-/// stdout, stderr and the exit code. A crash shows as 128 + the signal number (139: SIGSEGV).
-Result blobflow(const std::string& args) {
-    const test::ScratchDir tmp("capture");
-    const std::string out = tmp / "stdout.txt";
-    const std::string err = tmp / "stderr.txt";
-    const std::string cmd = "timeout -k 5 60 " + std::string(BLOBFLOW_EXE) + " " + args + " >" +
-                            out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-}
+/// Runs `blobflow ARGS` (bounded to 60 s: a hang fails as exit code 124; a crash shows as 128 +
+/// the signal number).
+Result blobflow(const std::string& args) { return test::blobflow(args, 60); }
 
 /// The first line of text holding every one of the fragments, if any.
 std::optional<std::string> lineWithAll(const std::string& text,

@@ -7,6 +7,7 @@
 #include "pipeline/check.h"
 #include "pipeline/levelset.h"
 #include "tests/support/glb_reader.h"
+#include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
 
@@ -26,24 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kPi = 3.14159265358979323846;
 
-struct Result {
-    int code = -1;
-    std::string out, err;
-};
-
-/// Runs `blobflow ARGS` in a shell, capturing stdout, stderr and the exit code.
-Result blobflow(const std::string& args) {
-    const test::ScratchDir tmp("capture");
-    const std::string out = tmp / "stdout.txt";
-    const std::string err = tmp / "stderr.txt";
-    const std::string cmd = std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = readFile(out);
-    r.err = readFile(err);
-    return r;
-}
+using test::blobflow;
+using test::Result;
 
 std::string writeScene(const fs::path& dir, const std::string& file, const std::string& text) {
     const std::string path = (dir / file).string();

@@ -9,6 +9,7 @@
 #include "pipeline/creature_state.h"
 #include "pipeline/preview.h"
 #include "tests/support/json_schema.h"
+#include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
 
@@ -27,24 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-    int code = -1;
-    std::string out, err;
-};
-
-/// Runs `blobflow ARGS` in a shell, capturing stdout, stderr and the exit code.
-Result blobflow(const std::string& args) {
-    const test::ScratchDir tmp("capture");
-    const std::string out = tmp / "stdout.txt";
-    const std::string err = tmp / "stderr.txt";
-    const std::string cmd = std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = readFile(out);
-    r.err = readFile(err);
-    return r;
-}
+using test::blobflow;
+using test::Result;
 
 std::string writeText(const fs::path& path, const std::string& text) {
     std::ofstream(path) << text;
