@@ -3,8 +3,10 @@
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 
+#include <openvdb/io/Stream.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <sstream>
 #include <stdexcept>
 
 namespace blobflow {
@@ -30,9 +32,7 @@ void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
     grid->insertMeta(kTime, openvdb::DoubleMetadata(info.timeSeconds));
     grid->insertMeta(kScene, openvdb::StringMetadata(info.sceneName));
     grid->insertMeta(kHash, openvdb::StringMetadata(info.sceneHash));
-    AtomicFile file(path);
     try {
-        openvdb::io::File out(file.tempPath());
         openvdb::GridPtrVec grids{grid};
         if (color) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(color->copy()));
         if (uv) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(uv->copy()));
@@ -46,12 +46,14 @@ void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
             r->setName("roughness");
             grids.push_back(r);
         }
-        out.write(grids);
-        out.close();
+        // Through a stream into memory, then one checked write: io::File does not report a
+        // failed write (a full disk), which would leave a truncated grid behind the rename.
+        std::ostringstream bytes(std::ios::binary);
+        openvdb::io::Stream(bytes).write(grids);
+        writeFileAtomically(path, bytes.str());
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());
     }
-    file.commit();
 }
 
 openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet) {

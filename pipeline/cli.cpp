@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -400,6 +401,9 @@ int runCli(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // A file-size limit (a quota, `ulimit -f`) must fail the write as an I/O error with a message,
+    // not kill the process with SIGXFSZ halfway through a frame.
+    std::signal(SIGXFSZ, SIG_IGN);
     try {
         return runCli(argc, argv);
     } catch (const ConfigError& e) {

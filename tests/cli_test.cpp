@@ -19,6 +19,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 
 namespace blobflow {
@@ -363,6 +364,62 @@ TEST(Cli, UsageAndHelp) {
     const Result notCache = blobflow("mesh " + empty.path().string());
     EXPECT_EQ(notCache.code, 2);
     EXPECT_NE(notCache.err.find("not a blobflow cache"), std::string::npos) << notCache.err;
+}
+
+/// Every output file of a cache folder but the per-frame records (they name the command) and
+/// the .vdb files (OpenVDB writes a random id into each), with its bytes.
+std::map<std::string, std::string> outputsOf(const fs::path& dir) {
+    std::map<std::string, std::string> files;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        const std::string name = e.path().filename().string();
+        if (name.find(".record.") != std::string::npos || e.path().extension() == ".vdb" ||
+            name == "blobflow.json")
+            continue;
+        files[name] = readFile(e.path().string());
+    }
+    return files;
+}
+
+TEST(Cli, OutputsAreTheSameAtAnyThreadCountAndFrameOrder) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    std::map<std::string, std::string> first;
+    for (int threads : {1, 2, 8}) {
+        const std::string out = (dir.path() / ("t" + std::to_string(threads))).string();
+        const Result r = blobflow("run " + scene + " --out " + out + " --quiet --threads " +
+                                  std::to_string(threads));
+        ASSERT_EQ(r.code, 0) << r.err;
+        const auto files = outputsOf(out);
+        ASSERT_GE(files.size(), 8u);  // meshes, subdivided meshes, .glb, .usda
+        if (first.empty()) first = files;
+        else EXPECT_TRUE(files == first) << threads << " threads";
+    }
+    // Frames in another order: the last shard first, then the stages on the gathered folder.
+    const std::string out = (dir.path() / "shuffled").string();
+    for (const char* shard : {"3/3", "1/3", "2/3"})
+        ASSERT_EQ(blobflow("levelset " + scene + " --out " + out + " --quiet --shard " + shard).code, 0);
+    for (const char* stage : {"mesh", "subdivide", "export"})
+        ASSERT_EQ(blobflow(std::string(stage) + " " + out + " --quiet").code, 0) << stage;
+    EXPECT_TRUE(outputsOf(out) == first);
+}
+
+TEST(Cli, AFullDiskIsAnIoErrorAndLeavesNoCorruptFile) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string out = (dir.path() / "out").string();
+    // A file-size limit of 64 KiB stands for a full disk: the first .vdb cannot be written.
+    const std::string cmd = "ulimit -f 64 && " + std::string(BLOBFLOW_EXE) + " run " + scene +
+                            " --out " + out + " --quiet 2>" + (dir / "err.txt");
+    const int status = std::system(("bash -c '" + cmd + "'").c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 3);
+    const std::string err = readFile(dir / "err.txt");
+    EXPECT_NE(err.find("I/O error"), std::string::npos) << err;
+    // Whatever exists is whole: no temporary left, every .vdb that is there reads back.
+    for (const auto& e : fs::directory_iterator(out)) {
+        EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+        if (e.path().extension() == ".vdb") EXPECT_NO_THROW(readVdbFrame(e.path().string())) << e.path();
+    }
 }
 
 TEST(Cli, FramesOutsideTheSceneAreBadInputAndWriteNothing) {
