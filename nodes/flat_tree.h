@@ -57,6 +57,7 @@ struct FlatLeaf {
 class FlatTree {
 public:
     /// Compiles the tree (recursion over children(); unknown node types become opaque leaves).
+    /// The leaves point into the tree: it must outlive this flat form.
     explicit FlatTree(const Node& root);
 
     const FlatProgram& program() const { return mProgram; }

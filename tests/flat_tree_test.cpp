@@ -107,28 +107,34 @@ TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
     auto point = [](double x) { return std::make_shared<PointPrimitive>(Vec3(x, 0, 0), WyvillSoft{1.0, 1.0}); };
     const Box3 nearA = Box3::around(Vec3(0, 0, 0), 0.1);  // reaches point(0) only, not point(5)
     {
-        const FlatTree t(SumBlend({point(0), point(5)}));
+        const SumBlend root({point(0), point(5)});  // the tree must outlive its flat form
+        const FlatTree t(root);
         const FlatProgram p = t.prune(t.program(), nearA);
         ASSERT_EQ(p.size(), 1u);  // a sum with one child left is that child
         EXPECT_EQ(p[0].kind, FlatOp::Leaf);
     }
     {
-        const FlatTree t(Intersection({point(0), point(5)}));
+        const Intersection root({point(0), point(5)});
+        const FlatTree t(root);
         EXPECT_TRUE(t.prune(t.program(), nearA).empty());  // min with a 0 is 0
         EXPECT_EQ(t.program().size(), 3u);
     }
     {
-        const FlatTree t(Difference(point(0), point(5)));
+        const Difference root(point(0), point(5));
+        const FlatTree t(root);
         const FlatProgram p = t.prune(t.program(), nearA);
         ASSERT_EQ(p.size(), 2u);
         EXPECT_EQ(p[1].kind, FlatOp::DifferenceNoB);
-        const FlatTree u(Difference(point(5), point(0)));
+        const Difference other(point(5), point(0));
+        const FlatTree u(other);
         EXPECT_TRUE(u.prune(u.program(), nearA).empty());  // nothing to cut from
     }
     {
-        const FlatTree t(Union({point(0), point(5)}));
+        const Union root({point(0), point(5)});
+        const FlatTree t(root);
         EXPECT_EQ(t.prune(t.program(), nearA).size(), 1u);  // non-negative: max with 0 is a no-op
-        const FlatTree u(Union({std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, -1.0}), point(5)}));
+        const Union negative({std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, -1.0}), point(5)});
+        const FlatTree u(negative);
         const FlatProgram p = u.prune(u.program(), nearA);
         ASSERT_EQ(p.size(), 2u);
         EXPECT_TRUE(p[1].clampAtZero);  // the dropped child's 0 beats a negative field
@@ -136,7 +142,8 @@ TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
     }
     {
         // Transforms fold into the leaves; the leaf's bounds are in scene space.
-        const FlatTree t(AffineTransform(point(0), AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1))));
+        const AffineTransform root(point(0), AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1)));
+        const FlatTree t(root);
         ASSERT_EQ(t.leaves().size(), 1u);
         EXPECT_NEAR(t.leaves()[0].worldBounds.center().x, 5.0, 1e-12);
         EXPECT_TRUE(t.prune(t.program(), nearA).empty());
