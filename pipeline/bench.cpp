@@ -50,17 +50,6 @@ std::string fmt(const char* f, double a) {
     return buf;
 }
 
-NodePtr poseAt(const Scene& scene, int frame) {
-    try {
-        return scene.pose(scene.timeOfFrame(frame));
-    } catch (const ValueError& e) {
-        Diagnostic d;
-        d.file = scene.sourcePath;
-        d.message = std::string(e.what()) + " (frame " + std::to_string(frame) + ")";
-        throw ConfigError({d});
-    }
-}
-
 /// One timed level set: wall seconds without the least-evaluations pass, and its stats.
 struct LevelSetRun {
     openvdb::FloatGrid::Ptr grid;
@@ -178,7 +167,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     size_t hardestActive = 0;
     for (int f : animation) {
         const auto t = Clock::now();
-        const NodePtr posed = poseAt(preview, f);
+        const NodePtr posed = poseFrame(preview, f);
         poseSeconds += secondsSince(t);
         const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
         seconds += r.seconds;
@@ -203,7 +192,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
     const int frame = settings.frame.value_or(
         int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
-    const NodePtr posed = poseAt(scene, frame);
+    const NodePtr posed = poseFrame(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n";
     const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw);

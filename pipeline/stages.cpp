@@ -45,18 +45,6 @@ void report(const StageOptions& o, const char* stage, size_t done, size_t total,
     if (o.progress) o.progress->update(stage, done, total, "frame " + paddedFrame(frame));
 }
 
-/// The tree posed at a frame. A track that drives a parameter out of range is the scene's fault:
-/// bad input, not an internal error.
-NodePtr poseFrame(const Scene& scene, int frame) {
-    try {
-        return scene.pose(scene.timeOfFrame(frame));
-    } catch (const ValueError& e) {
-        Diagnostic d;
-        d.file = scene.sourcePath;
-        d.message = std::string(e.what()) + " (frame " + std::to_string(frame) + ")";
-        throw ConfigError({d});
-    }
-}
 
 /// Poses every frame once before anything is written (posing is cheap next to sampling), so that
 /// a bad scene is refused without a half-written cache.
@@ -185,6 +173,17 @@ void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vect
 }
 
 }  // namespace
+
+NodePtr poseFrame(const Scene& scene, int frame) {
+    try {
+        return scene.pose(scene.timeOfFrame(frame));
+    } catch (const ValueError& e) {
+        Diagnostic d;
+        d.file = scene.sourcePath;
+        d.message = std::string(e.what()) + " (frame " + std::to_string(frame) + ")";
+        throw ConfigError({d});
+    }
+}
 
 void applyQuality(Scene& scene, const std::string& quality) {
     if (quality == "final") return;

@@ -35,6 +35,10 @@ struct StageOptions {
 /// the voxel size and skips subdivision. @throw ConfigError for another name.
 void applyQuality(Scene& scene, const std::string& quality);
 
+/// The scene posed at a frame. A track that drives a parameter out of range is the scene's
+/// fault: @throw ConfigError (bad input, not an internal error).
+NodePtr poseFrame(const Scene& scene, int frame);
+
 /// Poses the tree at each selected frame, builds its level set and writes DIR/NAME.####.vdb;
 /// writes the manifest DIR/blobflow.json. Returns the frames complete (written, or skipped as
 /// complete already): fewer than selected when interrupted.
