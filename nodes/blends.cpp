@@ -126,79 +126,73 @@ Interval SuperBlend::interval(const Box3& b) const {
 
 namespace {
 
-// Bron-Kerbosch with pivoting: appends every maximal clique containing r, extended by vertices
-// of p and none of x, to out. Deterministic: vertices are visited in index order.
-void maximalCliques(std::vector<std::size_t>& r, std::vector<std::size_t> p,
-                    std::vector<std::size_t> x, const std::vector<std::vector<char>>& adj,
-                    std::vector<std::vector<std::size_t>>& out) {
-    if (p.empty() && x.empty()) {
-        if (out.size() >= ControlledBlend::kMaxCliques) {
-            std::ostringstream s;
-            s << "the blend graph has more than " << ControlledBlend::kMaxCliques
-              << " maximal cliques; link fewer groups or group children first";
-            throw ValueError(s.str());
-        }
-        std::vector<std::size_t> c = r;
-        std::sort(c.begin(), c.end());
-        out.push_back(std::move(c));
-        return;
-    }
-    // Pivot: the vertex of p and x with the most neighbours in p.
-    std::size_t pivot = p.empty() ? x.front() : p.front();
-    std::size_t best = 0;
-    for (const auto* set : {&p, &x})
-        for (std::size_t u : *set) {
-            std::size_t n = 0;
-            for (std::size_t v : p) n += adj[u][v];
-            if (n > best) {
-                best = n;
-                pivot = u;
+/// The groups on the forest's path from `from` to `to` (both included), or empty if unconnected.
+std::vector<std::size_t> pathInForest(const std::vector<std::vector<std::size_t>>& adjacent,
+                                      std::size_t from, std::size_t to) {
+    std::vector<std::size_t> parent(adjacent.size(), adjacent.size());
+    std::vector<std::size_t> queue{from};
+    parent[from] = from;
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::size_t v : adjacent[queue[q]])
+            if (parent[v] == adjacent.size()) {
+                parent[v] = queue[q];
+                queue.push_back(v);
             }
-        }
-    const std::vector<std::size_t> candidates = p;
-    for (std::size_t v : candidates) {
-        if (adj[pivot][v]) continue;
-        std::vector<std::size_t> p2, x2;
-        for (std::size_t u : p)
-            if (adj[v][u]) p2.push_back(u);
-        for (std::size_t u : x)
-            if (adj[v][u]) x2.push_back(u);
-        r.push_back(v);
-        maximalCliques(r, std::move(p2), std::move(x2), adj, out);
-        r.pop_back();
-        p.erase(std::find(p.begin(), p.end(), v));
-        x.push_back(v);
-    }
+    if (parent[to] == adjacent.size()) return {};
+    std::vector<std::size_t> path{to};
+    while (path.back() != from) path.push_back(parent[path.back()]);
+    std::reverse(path.begin(), path.end());
+    return path;
 }
 
 }  // namespace
 
-ControlledBlend::ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links)
-    : Operator(std::move(children)), mLinks(std::move(links)) {
-    const std::size_t n = mChildren.size();
-    std::vector<std::vector<char>> adj(n, std::vector<char>(n, 0));
-    for (std::size_t l = 0; l < mLinks.size(); ++l) {
-        const auto [a, b] = mLinks[l];
+std::optional<BlendGraphError> blendGraphError(std::size_t groups,
+                                               const std::vector<BlendLink>& links) {
+    std::vector<std::vector<std::size_t>> adjacent(groups);
+    for (std::size_t l = 0; l < links.size(); ++l) {
+        const auto [a, b] = links[l];
         std::ostringstream s;
         s << "blend graph link " << l << " (" << a << ", " << b << ")";
-        if (a >= n || b >= n) {
-            s << " names group " << std::max(a, b) << ", but there are " << n << " groups (0 to "
-              << n - 1 << ")";
-            throw ValueError(s.str());
+        if (a >= groups || b >= groups) {
+            s << " names group " << std::max(a, b) << ", but there are " << groups
+              << " groups (0 to " << groups - 1 << ")";
+            return BlendGraphError{l, s.str()};
         }
         if (a == b) {
             s << " links group " << a << " to itself";
-            throw ValueError(s.str());
+            return BlendGraphError{l, s.str()};
         }
-        if (adj[a][b]) {
+        if (std::find(adjacent[a].begin(), adjacent[a].end(), b) != adjacent[a].end()) {
             s << " repeats an earlier link";
-            throw ValueError(s.str());
+            return BlendGraphError{l, s.str()};
         }
-        adj[a][b] = adj[b][a] = 1;
+        // A cycle would make "linked groups blend" ambiguous (in A-B-C-A, does A blend with B
+        // and C at once?): the graph must be a forest, and mutual blending is a `blend` child.
+        const std::vector<std::size_t> path = pathInForest(adjacent, b, a);
+        if (!path.empty()) {
+            s << " closes a cycle (";
+            for (std::size_t g : path) s << g << " - ";
+            s << b << "); a blend graph must have no cycle: make groups that all blend with one "
+                 "another one `blend` child, and groups that never blend one `union` child";
+            return BlendGraphError{l, s.str()};
+        }
+        adjacent[a].push_back(b);
+        adjacent[b].push_back(a);
     }
-    std::vector<std::size_t> r, p;
-    for (std::size_t i = 0; i < n; ++i) p.push_back(i);
-    maximalCliques(r, std::move(p), {}, adj, mCliques);
+    return std::nullopt;
+}
+
+ControlledBlend::ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links)
+    : Operator(std::move(children)), mLinks(std::move(links)) {
+    const std::size_t n = mChildren.size();
+    if (auto e = blendGraphError(n, mLinks)) throw ValueError(e->message);
+    std::vector<char> linked(n, 0);
+    for (const auto& [a, b] : mLinks) linked[a] = linked[b] = 1;
+    // The maximal cliques of a forest: its links, and its groups without a link.
+    for (const auto& [a, b] : mLinks) mCliques.push_back({std::min(a, b), std::max(a, b)});
+    for (std::size_t i = 0; i < n; ++i)
+        if (!linked[i]) mCliques.push_back({i});
     std::sort(mCliques.begin(), mCliques.end());
 }
 
@@ -301,7 +295,8 @@ void registerBlendNodes(NodeRegistry& registry) {
         "(sum), unlinked ones meet without blending and without a bulge where they touch";
     cb.params = {ParamSpec::links("links", "the blend graph: pairs of children that blend, by "
                                            "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
-                                           "none: the union")};
+                                           "none: the union; no cycle (groups that all blend "
+                                           "with one another are one `blend` child)")};
     cb.minChildren = 1;
     cb.maxChildren = -1;
     cb.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

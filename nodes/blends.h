@@ -5,6 +5,8 @@
 #include "nodes/operators.h"
 
 #include <cstddef>
+#include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -42,21 +44,27 @@ private:
 /// A link of a blend graph: the indices of two children (groups) that blend with each other.
 using BlendLink = std::pair<std::size_t, std::size_t>;
 
+/// What is wrong with a blend graph over `groups` groups: the first link that names a missing
+/// group, links a group to itself, repeats a link or closes a cycle, and why.
+struct BlendGraphError {
+    std::size_t link;
+    std::string message;
+};
+std::optional<BlendGraphError> blendGraphError(std::size_t groups,
+                                               const std::vector<BlendLink>& links);
+
 /// Controlled blending over a blend graph (after Guy & Wyvill 1995): the children are groups,
 /// the links say which groups blend. Linked groups are summed; unlinked ones meet as a union
-/// (maximum), with no bulge where they touch:
-///   f = max over the maximal cliques C of the graph of (sum of fi for i in C).
+/// (maximum), with no bulge where they touch. The graph has no cycle (a forest), so its maximal
+/// cliques are its links and its unlinked groups:
+///   f = max(max over links (a, b) of fa + fb, max over unlinked groups g of fg).
 /// So two unlinked groups are never added together, even through a group linked to both (a chain
-/// A-B-C blends A with B and B with C but not A with C). No links gives the union, all links
-/// the sum; a graph of disjoint complete subgraphs gives Wyvill's blend groups (the maximum of
-/// each group's sum). The cliques are found once, at construction.
+/// A-B-C blends A with B and B with C but not A with C). Groups that all blend with one another
+/// are one `blend` child; groups that never blend (the anemone's tentacles) one `union` child.
 class ControlledBlend final : public Operator {
 public:
-    /// At most this many maximal cliques (the graph is refused beyond).
-    static constexpr std::size_t kMaxCliques = 4096;
-
     /// @throw ValueError for a link naming a missing group, a group linked to itself, a repeated
-    /// link or a graph with more than kMaxCliques maximal cliques.
+    /// link or a link that closes a cycle.
     ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links);
 
     double value(const Vec3& p) const override;
@@ -73,7 +81,8 @@ public:
     const char* typeName() const override { return "controlled_blend"; }
 
     const std::vector<BlendLink>& links() const { return mLinks; }
-    /// The maximal cliques of the blend graph, each as sorted child indices, in a fixed order.
+    /// The maximal cliques of the blend graph (its links, and its unlinked groups alone), each
+    /// as sorted child indices, sorted.
     const std::vector<std::vector<std::size_t>>& cliques() const { return mCliques; }
 
 private:

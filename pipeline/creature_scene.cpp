@@ -347,16 +347,14 @@ NodePtr CreatureScene::pose(double t) const {
     if (!anemone) return starfish->model(starfishPose(t)).node;
     const AnemoneModel a = anemone->model(anemonePose(t));
     if (!starfish) return a.node;
-    std::vector<NodePtr> parts{a.body};
-    parts.insert(parts.end(), a.tentacles.begin(), a.tentacles.end());
-    parts.push_back(starfish->model(starfishPose(t)).node);
-    const size_t star = parts.size() - 1;
-    std::vector<BlendLink> links;
-    for (size_t i = 1; i < star; ++i) {
-        links.emplace_back(0, i);
-        links.emplace_back(i, star);
-    }
-    return std::make_shared<ControlledBlend>(parts, links);
+    // body - tentacles - star, a path: each tentacle blends with the body and with the star and
+    // never with another tentacle (their union), and the body never with the star.
+    const NodePtr star = starfish->model(starfishPose(t)).node;
+    if (a.tentacles.empty())  // all retracted: the body and the star meet without blending
+        return std::make_shared<ControlledBlend>(std::vector<NodePtr>{a.body, star},
+                                                 std::vector<BlendLink>{});
+    const std::vector<NodePtr> parts{a.body, std::make_shared<Union>(a.tentacles), star};
+    return std::make_shared<ControlledBlend>(parts, std::vector<BlendLink>{{0, 1}, {1, 2}});
 }
 
 bool CreatureScene::touching(double t, const AnemonePose& pose) const {

@@ -41,8 +41,9 @@ public:
 
     StarfishPose starfishPose(double t) const;
     AnemonePose anemonePose(double t) const;
-    /// The creatures at time t: body, tentacles and star under one controlled blend in which
-    /// each tentacle blends with the body and with the star, and nothing else blends.
+    /// The creatures at time t: body, tentacles (their union) and star under one controlled
+    /// blend over the path body - tentacles - star: each tentacle blends with the body and with
+    /// the star, and nothing else blends.
     NodePtr pose(double t) const;
     CreatureFrameState state(double t) const;
     /// Does the star's upper surface touch a tentacle of the anemone in this pose at t?

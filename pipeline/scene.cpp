@@ -2,6 +2,7 @@
 
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
+#include "nodes/blends.h"
 #include "nodes/operators.h"
 #include "pipeline/creature_scene.h"
 #include "pipeline/json_reader.h"
@@ -77,6 +78,12 @@ bool readLinks(const Json& v, const std::string& pointer, const Json* children,
         }
         out.emplace_back(ends[0], ends[1]);
     }
+    // Repeated links and cycles (every link read, so out's indices are the file's).
+    if (ok)
+        if (auto e = blendGraphError(count, out)) {
+            sink.error(pointer + "/" + std::to_string(e->link), e->message);
+            ok = false;
+        }
     return ok;
 }
 

@@ -60,10 +60,9 @@ NodePtr randomSuperBlend(std::mt19937& rng) {
 
 NodePtr randomControlledBlend(std::mt19937& rng) {
     const int count = 1 + rng() % 5;
-    std::vector<BlendLink> links;
-    for (int a = 0; a < count; ++a)
-        for (int b = a + 1; b < count; ++b)
-            if (rng() % 2) links.emplace_back(a, b);
+    std::vector<BlendLink> links;  // a random forest: each group linked to at most one before it
+    for (int b = 1; b < count; ++b)
+        if (rng() % 3) links.emplace_back(rng() % b, b);
     return std::make_shared<ControlledBlend>(randomChildren(rng, count), links);
 }
 
@@ -214,18 +213,19 @@ TEST(ControlledBlendProperties, IntervalContainsSamples) {
                                         kIntervalRegion);
 }
 
-TEST(ControlledBlend, NoLinksIsTheUnionAndAllLinksTheSum) {
+TEST(ControlledBlend, NoLinksIsTheUnionAndOneLinkTheSum) {
     std::mt19937 rng(31);
     for (int tree = 0; tree < 10; ++tree) {
         const std::vector<NodePtr> c = randomChildren(rng, 3);
+        const std::vector<NodePtr> pair{c[0], c[1]};
         const ControlledBlend none(c, {});
-        const ControlledBlend all(c, {{0, 1}, {1, 2}, {2, 0}});
+        const ControlledBlend linked(pair, {{1, 0}});
         const Union u(c);
-        const SumBlend sum(c);
+        const SumBlend sum(pair);
         for (int i = 0; i < 200; ++i) {
             const Vec3 p = randomVec(rng, -2.0, 2.0);
             EXPECT_EQ(none.value(p), u.value(p));
-            EXPECT_NEAR(all.value(p), sum.value(p), 1e-12);
+            EXPECT_NEAR(linked.value(p), sum.value(p), 1e-12);
         }
     }
 }
@@ -269,9 +269,9 @@ TEST(ControlledBlend, CliquesOfTheBlendGraph) {
     // A star (the sea star linked to every tentacle, tentacles unlinked).
     EXPECT_EQ(ControlledBlend(c, {{0, 1}, {0, 2}, {3, 0}, {0, 4}}).cliques(),
               (Cliques{{0, 1}, {0, 2}, {0, 3}, {0, 4}}));
-    // A triangle with a pendant and an isolated group.
-    EXPECT_EQ(ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}, {2, 3}}).cliques(),
-              (Cliques{{0, 1, 2}, {2, 3}, {4}}));
+    // A chain with a pendant and an isolated group.
+    EXPECT_EQ(ControlledBlend(c, {{0, 1}, {1, 2}, {3, 2}}).cliques(),
+              (Cliques{{0, 1}, {1, 2}, {2, 3}, {4}}));
     EXPECT_EQ(ControlledBlend(c, {}).cliques(), (Cliques{{0}, {1}, {2}, {3}, {4}}));
 }
 
@@ -337,15 +337,51 @@ TEST(ControlledBlend, RefusesBadGraphs) {
     expectValueError([&] { ControlledBlend({}, {}); }, "at least one child");
 }
 
-TEST(ControlledBlend, RefusesGraphsWithTooManyCliques) {
-    // The Moon-Moser graph K(3, 3, ..., 3) with 8 parts has 3^8 = 6561 maximal cliques.
+TEST(ControlledBlend, RefusesCycles) {
     std::vector<NodePtr> c;
-    std::vector<BlendLink> links;
-    for (int i = 0; i < 24; ++i) c.push_back(blob(Vec3(i, 0, 0)));
-    for (int a = 0; a < 24; ++a)
-        for (int b = a + 1; b < 24; ++b)
-            if (a / 3 != b / 3) links.emplace_back(a, b);
-    expectValueError([&] { ControlledBlend(c, links); }, "maximal cliques");
+    for (int i = 0; i < 5; ++i) c.push_back(blob(Vec3(i, 0, 0)));
+    // A triangle: "blend with each other" is a `blend` child, not a cycle.
+    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}}); },
+                     "blend graph link 2 (2, 0) closes a cycle (0 - 1 - 2 - 0)");
+    // A longer cycle, closed by the last link, after a pendant.
+    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 4}, {4, 3}, {2, 3}, {3, 0}}); },
+                     "blend graph link 4 (3, 0) closes a cycle (0 - 1 - 4 - 3 - 0)");
+    // The creature scene's old graph: body and star each linked to two tentacles.
+    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 4}, {0, 2}, {2, 4}}); },
+                     "closes a cycle (4 - 1 - 0 - 2 - 4)");
+    // Every random forest is accepted, and its cliques are its links and lone groups.
+    std::mt19937 rng(17);
+    for (int trial = 0; trial < 200; ++trial) {
+        std::vector<BlendLink> links;
+        for (size_t b = 1; b < c.size(); ++b)
+            if (rng() % 3) links.emplace_back(b, rng() % b);
+        const ControlledBlend forest(c, links);
+        size_t alone = 0;
+        for (size_t g = 0; g < c.size(); ++g)
+            alone += std::none_of(links.begin(), links.end(), [&](const BlendLink& l) {
+                return l.first == g || l.second == g;
+            });
+        EXPECT_EQ(forest.cliques().size(), links.size() + alone);
+        // One more link closes a cycle exactly when its groups are already connected.
+        std::vector<size_t> root(c.size());
+        for (size_t g = 0; g < c.size(); ++g) root[g] = g;
+        auto find = [&](size_t g) {
+            while (root[g] != g) g = root[g];
+            return g;
+        };
+        for (const BlendLink& l : links) root[find(l.first)] = find(l.second);
+        for (size_t a = 0; a < c.size(); ++a)
+            for (size_t b = a + 1; b < c.size(); ++b) {
+                if (std::count(links.begin(), links.end(), BlendLink{a, b}) ||
+                    std::count(links.begin(), links.end(), BlendLink{b, a}))
+                    continue;  // a repeated link, refused as such
+                std::vector<BlendLink> more = links;
+                more.emplace_back(a, b);
+                const auto e = blendGraphError(c.size(), more);
+                EXPECT_EQ(bool(e), find(a) == find(b)) << a << " " << b;
+                if (e) EXPECT_NE(e->message.find("closes a cycle"), std::string::npos);
+            }
+    }
 }
 
 }  // namespace

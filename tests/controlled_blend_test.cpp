@@ -67,6 +67,15 @@ TEST(ControlledBlend, RefusedGraphsNameTheJsonPath) {
     EXPECT_NE(ds[0].message.find("itself"), std::string::npos);
     ds = refuse(graph("controlled_blend", R"("links": [[0, 1, 2]],)"));
     EXPECT_EQ(ds.at(0).pointer, "/tree/links/0");
+    // A cycle: left - top - right - left. The link that closes it is named.
+    ds = refuse(graph("controlled_blend",
+                      R"("links": [["left", "top"], ["top", "right"], ["right", "left"]],)"));
+    EXPECT_EQ(ds.at(0).pointer, "/tree/links/2");
+    EXPECT_NE(ds[0].message.find("closes a cycle (0 - 2 - 1 - 0)"), std::string::npos)
+        << ds[0].message;
+    ds = refuse(graph("controlled_blend", R"("links": [["left", "top"], [2, 0]],)"));
+    EXPECT_EQ(ds.at(0).pointer, "/tree/links/1");
+    EXPECT_NE(ds[0].message.find("repeats an earlier link"), std::string::npos) << ds[0].message;
     ds = refuse(graph("blendd", ""));
     EXPECT_EQ(ds.at(0).pointer, "/tree/type");
     EXPECT_NE(ds[0].message.find("unknown node type \"blendd\""), std::string::npos);

@@ -42,12 +42,11 @@ NodePtr randomTree(Rng& rng, int depth) {
         case 7: return std::make_shared<Difference>(kids[0], randomTree(rng, depth - 1));
         case 8: return std::make_shared<SuperBlend>(kids, uniform(rng, 1.0, 6.0));
         case 11: {
-            // A random blend graph over 1 to 6 groups (some unlinked, some chains and triangles).
+            // A random blend forest over 2 to 6 groups (some unlinked, chains, stars).
             while (kids.size() < 2 + rng() % 5) kids.push_back(randomTree(rng, depth - 1));
             std::vector<BlendLink> links;
-            for (size_t a = 0; a < kids.size(); ++a)
-                for (size_t b = a + 1; b < kids.size(); ++b)
-                    if (rng() % 2) links.emplace_back(a, b);
+            for (size_t b = 1; b < kids.size(); ++b)
+                if (rng() % 3) links.emplace_back(rng() % b, b);
             return std::make_shared<ControlledBlend>(kids, links);
         }
         case 9:
@@ -157,33 +156,32 @@ TEST(FlatTree, FlattensControlledBlendsAndPrunesTheirCliques) {
     auto count = [](const FlatProgram& p, FlatOp::Kind kind) {
         return std::count_if(p.begin(), p.end(), [&](const FlatOp& o) { return o.kind == kind; });
     };
-    // The creature scene's graph: a body (0) and a star (4) each linked to every arm (1..3),
-    // not to each other, so the cliques are {0, i} and {i, 4} for each arm i.
+    // A tree: a body (0) linked to every arm (1..3) and a star (4) linked to arm 3, so the
+    // cliques are {0, i} for each arm i and {3, 4}.
     const std::vector<NodePtr> parts{point(0), point(10), point(20), point(30), point(40)};
-    std::vector<BlendLink> links;
-    for (size_t i = 1; i <= 3; ++i) links.emplace_back(0, i), links.emplace_back(i, 4);
+    const std::vector<BlendLink> links{{0, 1}, {0, 2}, {0, 3}, {3, 4}};
     const ControlledBlend blend(parts, links);
-    ASSERT_EQ(blend.cliques().size(), 6u);
+    ASSERT_EQ(blend.cliques().size(), 4u);
     const FlatTree t(blend);
     EXPECT_EQ(t.leaves().size(), 5u);  // the children are leaves, not one opaque node
-    EXPECT_EQ(count(t.program(), FlatOp::Clique), 6);
+    EXPECT_EQ(count(t.program(), FlatOp::Clique), 4);
     for (double x : {0.0, 0.3, 5.0, 10.0, 10.4, 25.0, 40.0})
         EXPECT_EQ(evalAt(t, t.program(), Vec3(x, 0, 0)), blend.value(Vec3(x, 0, 0)));
     {
-        // Near arm 1 only: its cliques {0, 1} and {1, 4} both reduce to {1}: the leaf alone.
+        // Near arm 1 only: its clique {0, 1} reduces to {1}, the others to nothing: the leaf.
         const FlatProgram p = t.prune(t.program(), Box3::around(Vec3(10, 0, 0), 0.1));
         ASSERT_EQ(p.size(), 1u);
         EXPECT_EQ(p[0].kind, FlatOp::Leaf);
     }
     {
-        // Between the body and arm 1: {0, 1} dominates {1, 4} reduced to {1}: a sum of two.
+        // Between the body and arm 1: {0, 1} dominates {0, 2} and {0, 3} reduced to {0}: a sum.
         const FlatProgram p = t.prune(t.program(), Box3{Vec3(0.5, -0.1, -0.1), Vec3(9.5, 0.1, 0.1)});
         ASSERT_EQ(p.size(), 3u);
         EXPECT_EQ(p[2].kind, FlatOp::Sum);
         EXPECT_EQ(p[2].arity, 2);
     }
     {
-        // Reaching the body, arm 1 and arm 2: cliques {0, 1}, {0, 2}, {1}, {2} -> {0, 1}, {0, 2}.
+        // Reaching the body, arm 1 and arm 2: cliques {0, 1}, {0, 2}, {0}, {} -> {0, 1}, {0, 2}.
         const Box3 box{Vec3(0.0, -0.1, -0.1), Vec3(20.0, 0.1, 0.1)};
         const FlatProgram p = t.prune(t.program(), box);
         EXPECT_EQ(count(p, FlatOp::Leaf), 3);
