@@ -151,8 +151,11 @@ void expectSameOutputs(const fs::path& reference, const fs::path& out) {
     const std::set<std::string> want = outputFiles(reference);
     EXPECT_EQ(outputFiles(out), want) << "files differ (leftover temporary files?)";
     for (const std::string& f : want) {
-        if (fs::path(f).extension() == ".vdb") expectSameVdb(reference / f, out / f);
-        else EXPECT_EQ(readFile((out / f).string()), readFile((reference / f).string())) << f;
+        if (fs::path(f).extension() == ".vdb") {
+            expectSameVdb(reference / f, out / f);
+        } else {
+            EXPECT_EQ(readFile((out / f).string()), readFile((reference / f).string())) << f;
+        }
     }
 }
 
