@@ -17,6 +17,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -28,6 +29,17 @@ constexpr int kExitOk = 0;
 constexpr int kExitCheckFailed = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
+
+/// An output file option must name a file with this extension ("x.svg", not ".svg" or "x.sv").
+void requireFileExtension(const std::string& option, const std::string& file,
+                          const std::string& extension) {
+    const std::filesystem::path p(file);
+    if (p.extension() == extension && !p.stem().empty()) return;
+    Diagnostic d;
+    d.file = option;
+    d.message = "expected a file name ending in " + extension + ", got \"" + file + "\"";
+    throw ConfigError({d});
+}
 
 /// Options every stage command shares.
 struct CommonOptions {
@@ -269,12 +281,7 @@ int runCli(int argc, char** argv) {
     }
     if (*preview) {
         const std::string& png = previewRequest.pngPath;
-        if (png.size() < 5 || png.substr(png.size() - 4) != ".png") {
-            Diagnostic d;
-            d.file = "--png";
-            d.message = "expected a file name ending in .png, got \"" + png + "\"";
-            throw ConfigError({d});
-        }
+        requireFileExtension("--png", png, ".png");
         if (previewRequest.sheet) {
             if (!common.frames.empty()) previewRequest.frames = parseFrameRange(common.frames);
         } else if (*previewFrameOpt) {
@@ -299,12 +306,7 @@ int runCli(int argc, char** argv) {
                 (list ? std::cout : std::cerr) << pointer << "\n";
             return list ? kExitOk : kExitBadInput;
         }
-        if (!plotFile.empty() && plotFile.size() >= 4 && plotFile.substr(plotFile.size() - 4) != ".svg") {
-            Diagnostic d;
-            d.file = "--plot";
-            d.message = "expected a file name ending in .svg, got \"" + plotFile + "\"";
-            throw ConfigError({d});
-        }
+        if (!plotFile.empty()) requireFileExtension("--plot", plotFile, ".svg");
         const FrameRange sceneRange{scene.frameStart, scene.frameEnd};
         const FrameRange range = common.frames.empty() ? sceneRange : parseFrameRange(common.frames);
         const TrackTable table = sampleTrack(scene, param, selectFrames(sceneRange, &range, nullptr));
@@ -372,13 +374,7 @@ int runCli(int argc, char** argv) {
                 throw ConfigError({d});
             }
         }();
-        if (!checkPlot.empty() &&
-            (checkPlot.size() < 5 || checkPlot.substr(checkPlot.size() - 4) != ".svg")) {
-            Diagnostic d;
-            d.file = "--plot";
-            d.message = "expected a file name ending in .svg, got \"" + checkPlot + "\"";
-            throw ConfigError({d});
-        }
+        if (!checkPlot.empty()) requireFileExtension("--plot", checkPlot, ".svg");
         const std::vector<FrameCheck> checks = runCheckStage(dir, o);
         if (checks.empty()) {
             Diagnostic d;

@@ -46,11 +46,13 @@ blobflow_test(levelset_test levelset levelset_test.cpp)
 blobflow_test(flat_tree_test nodes flat_tree_test.cpp)
 blobflow_test(mesh_test mesh mesh_test.cpp)
 blobflow_test(subdivide_test subdivide subdivide_test.cpp)
+blobflow_test(creature_labels_test mesh creature_labels_test.cpp)
 blobflow_test(check_test check check_test.cpp)
 blobflow_test(creature_state_test check creature_state_test.cpp)
 blobflow_test(vdb_test export vdb_test.cpp)
 blobflow_test(gltf_test export gltf_test.cpp)
 blobflow_test(usd_test export usd_test.cpp)
+add_dependencies(usd_test blobflow)  # the default scene's stage, through the executable
 blobflow_test(preview_test preview preview_test.cpp)
 blobflow_test(gltf_validator_test export gltf_validator_test.cpp)
 add_dependencies(gltf_validator_test blobflow)
@@ -69,7 +71,7 @@ add_dependencies(bad_input_test blobflow)
 file(GLOB bad_scene_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bad_scenes/*.json)
 set_source_files_properties(bad_input_test.cpp PROPERTIES OBJECT_DEPENDS "${bad_scene_files}")
 
-# libFuzzer target for the scene loader (clang only): `cmake --preset fuzz`, scripts/ci_extra.sh.
+# libFuzzer target for the scene loader (clang only): `cmake --preset sanitize` builds it, scripts/ci_extra.sh runs it.
 option(BLOBFLOW_FUZZ "build tests/fuzz/scene_fuzz (libFuzzer; needs clang)" OFF)
 if(BLOBFLOW_FUZZ)
   add_subdirectory(fuzz)

@@ -343,6 +343,12 @@ TEST(Cli, TracksPrintsCsvAndPlots) {
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("/tree/center"), std::string::npos) << r.err;  // the closest pointer
     EXPECT_EQ(blobflow("tracks " + scene + " --param /tree/radius --plot x.png").code, 2);
+    for (const char* name : {"x.sv", "sv", ".svg", "x.svgz"}) {  // short names too
+        r = blobflow("tracks " + scene + " --param /tree/radius --plot " + (dir / name));
+        EXPECT_EQ(r.code, 2) << name;
+        EXPECT_NE(r.err.find("expected a file name ending in .svg"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(dir / name)) << name;
+    }
     r = blobflow("tracks " + scene + " --list");
     EXPECT_EQ(r.code, 0);
     EXPECT_NE(r.out.find("/tree/radius\n"), std::string::npos);

@@ -2,7 +2,7 @@
 # instruments the libraries with -fsanitize=fuzzer-no-link; this target links libFuzzer's main.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "BLOBFLOW_FUZZ needs clang (libFuzzer); the compiler is ${CMAKE_CXX_COMPILER_ID}: "
-                      "configure with `cmake --preset fuzz` or -DCMAKE_CXX_COMPILER=clang++")
+                      "configure with `cmake --preset sanitize` or -DCMAKE_CXX_COMPILER=clang++")
 endif()
 add_executable(scene_fuzz scene_fuzz.cpp)
 target_link_libraries(scene_fuzz PRIVATE blobflow_pipeline blobflow_warnings)
