@@ -26,13 +26,53 @@ Mesh triangulated(const Mesh& mesh) {
     out.colors = mesh.colors;
     out.uvs = mesh.uvs;
     out.roughness = mesh.roughness;
+    out.groupNames = mesh.groupNames;
     size_t offset = 0;
-    for (int n : mesh.faceVertexCounts) {
+    for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        const int n = mesh.faceVertexCounts[f];
         for (int i = 1; i + 1 < n; ++i) {
+            if (!mesh.faceGroups.empty()) out.faceGroups.push_back(mesh.faceGroups[f]);
             out.faceVertexCounts.push_back(3);
             out.faceVertexIndices.push_back(mesh.faceVertexIndices[offset]);
             out.faceVertexIndices.push_back(mesh.faceVertexIndices[offset + i]);
             out.faceVertexIndices.push_back(mesh.faceVertexIndices[offset + i + 1]);
+        }
+        offset += static_cast<size_t>(n);
+    }
+    return out;
+}
+
+Mesh groupSubmesh(const Mesh& mesh, int group) {
+    if (group < 0 || static_cast<size_t>(group) >= mesh.groupNames.size())
+        throw std::invalid_argument("groupSubmesh: no group " + std::to_string(group));
+    if (mesh.faceGroups.size() != mesh.faceVertexCounts.size())
+        throw std::invalid_argument("groupSubmesh: the mesh needs one group per face");
+    // Mark the vertices the group's faces use, then number them in their original order.
+    std::vector<int> newIndex(mesh.positions.size(), -1);
+    size_t offset = 0;
+    for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        const int n = mesh.faceVertexCounts[f];
+        if (mesh.faceGroups[f] == group)
+            for (int i = 0; i < n; ++i) newIndex[mesh.faceVertexIndices[offset + i]] = 0;
+        offset += static_cast<size_t>(n);
+    }
+    Mesh out;
+    for (size_t v = 0; v < newIndex.size(); ++v) {
+        if (newIndex[v] < 0) continue;
+        newIndex[v] = static_cast<int>(out.positions.size());
+        out.positions.push_back(mesh.positions[v]);
+        if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
+        if (!mesh.colors.empty()) out.colors.push_back(mesh.colors[v]);
+        if (!mesh.uvs.empty()) out.uvs.push_back(mesh.uvs[v]);
+        if (!mesh.roughness.empty()) out.roughness.push_back(mesh.roughness[v]);
+    }
+    offset = 0;
+    for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        const int n = mesh.faceVertexCounts[f];
+        if (mesh.faceGroups[f] == group) {
+            out.faceVertexCounts.push_back(n);
+            for (int i = 0; i < n; ++i)
+                out.faceVertexIndices.push_back(newIndex[mesh.faceVertexIndices[offset + i]]);
         }
         offset += static_cast<size_t>(n);
     }
@@ -84,6 +124,8 @@ Mesh withSplitUvSeams(const Mesh& mesh) {
     Mesh out;
     out.faceVertexCounts = mesh.faceVertexCounts;
     out.faceVertexIndices = split.cornerIndices;
+    out.faceGroups = mesh.faceGroups;
+    out.groupNames = mesh.groupNames;
     out.uvs = split.uvs;
     const size_t n = split.sourceVertex.size();
     out.positions.reserve(n);
@@ -139,6 +181,20 @@ void validateMesh(const Mesh& mesh) {
         if (i < 0 || static_cast<size_t>(i) >= nv)
             throw std::invalid_argument("mesh: face vertex index " + std::to_string(i) +
                                         " out of range");
+    if (!mesh.faceGroups.empty() && mesh.faceGroups.size() != mesh.faceVertexCounts.size())
+        throw std::invalid_argument("mesh: faceGroups must be empty or one per face");
+    for (int g : mesh.faceGroups)
+        if (g < 0 || static_cast<size_t>(g) >= mesh.groupNames.size())
+            throw std::invalid_argument("mesh: face group " + std::to_string(g) + " out of range");
+    for (size_t i = 0; i < mesh.groupNames.size(); ++i) {
+        const std::string& name = mesh.groupNames[i];
+        if (name.empty() || name.find_first_of(" \t\r\n") != std::string::npos)
+            throw std::invalid_argument("mesh: group name \"" + name +
+                                        "\" is empty or holds whitespace");
+        for (size_t j = 0; j < i; ++j)
+            if (mesh.groupNames[j] == name)
+                throw std::invalid_argument("mesh: group name \"" + name + "\" is given twice");
+    }
 }
 
 }  // namespace blobflow

@@ -6,6 +6,7 @@
 #include <glm/vec3.hpp>
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 namespace blobflow {
@@ -26,6 +27,11 @@ struct Mesh {
     std::vector<float> roughness;
     std::vector<int> faceVertexCounts;   ///< vertices of each face, >= 3
     std::vector<int> faceVertexIndices;  ///< sum(faceVertexCounts) indices into positions
+    /// Per face, an index into groupNames: the scene part (creature) the face belongs to; empty
+    /// (no groups) or one per face. The OBJ caches keep them as `g NAME` groups, subdivision
+    /// hands them to the child faces, the .usda writes one Mesh per group.
+    std::vector<int> faceGroups;
+    std::vector<std::string> groupNames;  ///< distinct, non-empty, without whitespace
 
     size_t vertexCount() const { return positions.size(); }
     size_t faceCount() const { return faceVertexCounts.size(); }
@@ -38,8 +44,15 @@ struct MeshBounds {
 };
 MeshBounds meshBounds(const Mesh& mesh);
 
-/// The mesh with every face split into a triangle fan (0, i, i+1); attributes are kept.
+/// The mesh with every face split into a triangle fan (0, i, i+1); attributes (face groups too)
+/// are kept.
 Mesh triangulated(const Mesh& mesh);
+
+/// The faces of one group (an index into mesh.groupNames) as a mesh of their own: only the
+/// vertices they use, in their original order, with their normals, colours, uvs and roughness;
+/// no groups. Where two groups share an edge, each part has a boundary there.
+/// @throw std::invalid_argument for a group outside groupNames.
+Mesh groupSubmesh(const Mesh& mesh, int group);
 
 /// Texture coordinates per face corner, with the vertices on uv seams split.
 struct UvSeamSplit {

@@ -3,6 +3,7 @@
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -37,7 +38,13 @@ void writeObj(const std::string& path, const Mesh& mesh) {
     const bool normals = !mesh.normals.empty();
     const bool uvs = !mesh.uvs.empty();
     size_t offset = 0;
-    for (int count : mesh.faceVertexCounts) {
+    int group = -1;
+    for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        const int count = mesh.faceVertexCounts[f];
+        if (!mesh.faceGroups.empty() && mesh.faceGroups[f] != group) {
+            group = mesh.faceGroups[f];
+            out += "g " + mesh.groupNames.at(static_cast<size_t>(group)) + "\n";
+        }
         out += 'f';
         for (int i = 0; i < count; ++i) {
             const int v = mesh.faceVertexIndices[offset + i] + 1;
@@ -61,6 +68,7 @@ Mesh readObj(const std::string& path) {
     std::vector<glm::vec2> texCoords;
     std::vector<int> faceNormals;    // normal index per face corner, -1 when absent
     std::vector<int> faceTexCoords;  // texture coordinate index per face corner, -1 when absent
+    int group = -1;  // the current `g` group; -1 before any
     std::string line;
     int lineNo = 0;
     auto fail = [&](const std::string& what) {
@@ -84,6 +92,12 @@ Mesh readObj(const std::string& path) {
             glm::vec3 n;
             if (!(ls >> n.x >> n.y >> n.z)) fail("malformed normal");
             normals.push_back(n);
+        } else if (tag == "g") {
+            std::string name;
+            if (!(ls >> name)) name = "default";
+            const auto it = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), name);
+            group = static_cast<int>(it - mesh.groupNames.begin());
+            if (it == mesh.groupNames.end()) mesh.groupNames.push_back(name);
         } else if (tag == "f") {
             std::string corner;
             int count = 0;
@@ -113,7 +127,18 @@ Mesh readObj(const std::string& path) {
             }
             if (count < 3) fail("a face needs at least 3 vertices");
             mesh.faceVertexCounts.push_back(count);
+            mesh.faceGroups.push_back(group);
         }
+    }
+    if (mesh.groupNames.empty()) {
+        mesh.faceGroups.clear();
+    } else if (std::find(mesh.faceGroups.begin(), mesh.faceGroups.end(), -1) !=
+               mesh.faceGroups.end()) {
+        // Faces before the first `g` line: OBJ's default group.
+        const auto it = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), "default");
+        const int fallback = static_cast<int>(it - mesh.groupNames.begin());
+        if (it == mesh.groupNames.end()) mesh.groupNames.push_back("default");
+        std::replace(mesh.faceGroups.begin(), mesh.faceGroups.end(), -1, fallback);
     }
     if (!mesh.colors.empty() && mesh.colors.size() != mesh.positions.size())
         throw IoError(path + ": some vertices have colours and some do not");

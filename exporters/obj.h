@@ -10,14 +10,18 @@ namespace blobflow {
 
 /// Writes positions, texture coordinates (vt, one per vertex, not split at seams: the cache keeps
 /// Mesh::uvs as they are), normals (vn, one per vertex), colours and faces ("v/vt/vn"), atomically.
-/// Numbers are written with 9 significant digits, so floats round-trip exactly.
+/// Face groups become `g NAME` lines, one wherever the group changes from the face before (so a
+/// group without faces is not written). Numbers are written with 9 significant digits, so floats
+/// round-trip exactly.
 /// @throw IoError if the file cannot be written.
 void writeObj(const std::string& path, const Mesh& mesh);
 
 /// Reads what writeObj writes (and plain OBJ files with v, vt, vn, f lines; faces "a", "a/b",
 /// "a//c", "a/b/c", negative indices). Texture coordinates become per-vertex uvs (each vertex
-/// takes the vt of its first corner that names one; vertices without get (0, 0)). Groups are
-/// ignored.
+/// takes the vt of its first corner that names one; vertices without get (0, 0)). `g NAME`
+/// lines become face groups, named in order of first appearance (a face takes the first name of
+/// its `g` line; faces before any, or after a bare `g`, are in "default"); a file without `g`
+/// lines has no groups.
 /// @throw IoError if unreadable or malformed (with the line number).
 Mesh readObj(const std::string& path);
 

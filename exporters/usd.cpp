@@ -183,14 +183,15 @@ std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
     return sorted;
 }
 
-void writeMesh(UsdaText& text, const std::vector<const UsdFrame*>& frames,
+/// One Mesh prim, a mesh per time sample (frameNumbers[i] is meshes[i]'s).
+void writeMesh(UsdaText& text, const std::string& primName, const std::vector<const Mesh*>& meshes,
                const std::vector<int>& frameNumbers) {
     const auto any = [&](auto member) {
-        return std::any_of(frames.begin(), frames.end(),
-                           [&](const UsdFrame* f) { return !(f->mesh.*member).empty(); });
+        return std::any_of(meshes.begin(), meshes.end(),
+                           [&](const Mesh* m) { return !(m->*member).empty(); });
     };
     // An empty mesh keeps its (unused) positions out of the file: every array is empty.
-    const auto mesh = [&](size_t i) -> const Mesh& { return frames[i]->mesh; };
+    const auto mesh = [&](size_t i) -> const Mesh& { return *meshes[i]; };
     const auto vec3Samples = [&](std::vector<glm::vec3> Mesh::*member) {
         return [&, member](std::string& out, size_t i) {
             if (mesh(i).empty()) out += "[]";
@@ -198,7 +199,7 @@ void writeMesh(UsdaText& text, const std::vector<const UsdFrame*>& frames,
         };
     };
 
-    text.open("def Mesh \"surface_mesh\"");
+    text.open("def Mesh " + quoted(primName));
     text.line("uniform token orientation = \"rightHanded\"");
     text.line("uniform token subdivisionScheme = \"none\"");
     text.timeSamples("float3[] extent", frameNumbers, [&](std::string& out, size_t i) {
@@ -236,8 +237,8 @@ void writeMesh(UsdaText& text, const std::vector<const UsdFrame*>& frames,
     if (any(&Mesh::uvs)) {
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
-        std::vector<UvSeamSplit> splits(frames.size());
-        for (size_t i = 0; i < frames.size(); ++i)
+        std::vector<UvSeamSplit> splits(meshes.size());
+        for (size_t i = 0; i < meshes.size(); ++i)
             if (!mesh(i).empty() && !mesh(i).uvs.empty()) splits[i] = splitUvSeams(mesh(i));
         text.line("texCoord2f[] primvars:st (");
         text.line("    interpolation = \"faceVarying\"");
@@ -249,6 +250,69 @@ void writeMesh(UsdaText& text, const std::vector<const UsdFrame*>& frames,
             [&](std::string& out, size_t i) { appendArray(out, splits[i].cornerIndices); });
     }
     text.close();
+}
+
+/// The group names of all frames' meshes, sorted, so that the prims' order depends neither on
+/// the frames given nor on the order of faces. Empty when no mesh has groups.
+/// @throw std::invalid_argument when some frames' meshes have groups and another, with faces,
+/// has none (caches meshed by different versions).
+std::vector<std::string> groupNamesOf(const std::vector<const UsdFrame*>& frames) {
+    std::vector<std::string> names;
+    const UsdFrame* grouped = nullptr;
+    for (const UsdFrame* f : frames) {
+        if (!f->mesh.groupNames.empty()) grouped = f;
+        for (const std::string& n : f->mesh.groupNames)
+            if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    }
+    for (const UsdFrame* f : frames)
+        if (grouped && !f->mesh.empty() && f->mesh.faceGroups.empty())
+            throw std::invalid_argument("usd: frame " + std::to_string(f->frame) +
+                                        " has no face groups but frame " +
+                                        std::to_string(grouped->frame) +
+                                        " has: mesh every frame with the same version");
+    std::sort(names.begin(), names.end());
+    return names;
+}
+
+/// A distinct USD identifier for each group's Mesh prim, none of them "volume".
+std::vector<std::string> groupPrimNames(const std::vector<std::string>& groups) {
+    std::vector<std::string> taken = {"volume"}, out;
+    for (const std::string& g : groups) {
+        const std::string base = sanitizeIdentifier(g, "part");
+        std::string name = base;
+        for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k)
+            name = base + "_" + std::to_string(k);
+        taken.push_back(name);
+        out.push_back(name);
+    }
+    return out;
+}
+
+/// The meshes: one Mesh prim "surface_mesh" of the whole surface, or one per face group (per
+/// creature) with the faces of that group in each frame (an empty mesh where it has none).
+void writeMeshes(UsdaText& text, const std::vector<const UsdFrame*>& frames,
+                 const std::vector<int>& frameNumbers) {
+    const std::vector<std::string> groups = groupNamesOf(frames);
+    if (groups.empty()) {
+        std::vector<const Mesh*> meshes;
+        for (const UsdFrame* f : frames) meshes.push_back(&f->mesh);
+        writeMesh(text, "surface_mesh", meshes, frameNumbers);
+        return;
+    }
+    const std::vector<std::string> prims = groupPrimNames(groups);
+    for (size_t g = 0; g < groups.size(); ++g) {
+        std::vector<Mesh> parts(frames.size());
+        std::vector<const Mesh*> meshes;
+        for (size_t i = 0; i < frames.size(); ++i) {
+            const Mesh& m = frames[i]->mesh;
+            const auto it = std::find(m.groupNames.begin(), m.groupNames.end(), groups[g]);
+            if (it != m.groupNames.end())
+                parts[i] = groupSubmesh(m, static_cast<int>(it - m.groupNames.begin()));
+            meshes.push_back(&parts[i]);
+        }
+        if (g > 0) text.line("");
+        writeMesh(text, prims[g], meshes, frameNumbers);
+    }
 }
 
 /// One OpenVDBAsset of the Volume: a grid name in every frame's file.
@@ -318,7 +382,7 @@ void writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
     text.line("    kind = \"component\"");
     text.line(")");
     text.enter();
-    writeMesh(text, sorted, frameNumbers);
+    writeMeshes(text, sorted, frameNumbers);
     const bool anyVdb = std::any_of(sorted.begin(), sorted.end(),
                                     [](const UsdFrame* f) { return !f->vdbPath.empty(); });
     if (anyVdb) writeVolume(text, sorted, frameNumbers, "/" + root + "/volume", settings);

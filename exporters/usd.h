@@ -1,5 +1,5 @@
-// USD stage in the text format (.usda): a time-sampled Mesh and a Volume prim whose OpenVDBAsset
-// field points at the VDB sequence.
+// USD stage in the text format (.usda): time-sampled Meshes (the whole surface, or one per
+// creature) and a Volume prim whose OpenVDBAsset field points at the VDB sequence.
 #pragma once
 
 #include "exporters/mesh.h"
@@ -32,8 +32,12 @@ struct UsdStageSettings {
 };
 
 /// Writes the stage to path atomically. Frames may come in any order; they are written sorted by
-/// frame number, the time range is the first to the last. Normals (colours) are written when any
-/// frame has them; a frame without them, or with an empty mesh, gets an empty array at its time.
+/// frame number, the time range is the first to the last. Meshes without face groups make one
+/// Mesh prim "surface_mesh"; meshes with groups (Mesh::faceGroups: the creatures) make one Mesh
+/// prim per group name, named after it (a USD identifier; sorted by name), each with that group's
+/// faces and the vertices they use at every frame (empty arrays where a frame has none of them).
+/// Normals (colours) are written when any frame has them; a frame without them, or with an empty
+/// mesh, gets an empty array at its time.
 /// Texture coordinates likewise, as the indexed face-varying primvar `texCoord2f[] primvars:st`
 /// with `int[] primvars:st:indices` (one index per face corner), split on uv seams
 /// (splitUvSeams): USD's way to give a seam two uvs without splitting the points.
@@ -41,7 +45,8 @@ struct UsdStageSettings {
 /// The output is deterministic: the same input gives the same bytes.
 /// @throw IoError if it cannot be written (the target is then left as it was);
 ///        std::invalid_argument for no frames, a repeated frame number, framesPerSecond <= 0,
-///        a mesh that fails validateMesh or holds NaN/Inf, or a vdbPath that contains "@@@".
+///        a mesh that fails validateMesh or holds NaN/Inf, a mesh with faces but no groups
+///        beside meshes with groups, or a vdbPath that contains "@@@".
 void writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
                    const UsdStageSettings& settings);
 

@@ -24,7 +24,7 @@ constexpr const char* kHash = "blobflow:scene_hash";
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color,
                    const openvdb::Vec3SGrid* uv, const openvdb::FloatGrid* density,
-                   const openvdb::FloatGrid* roughness) {
+                   const openvdb::FloatGrid* roughness, const openvdb::Int32Grid* creature) {
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
     openvdb::FloatGrid::Ptr grid = openvdb::ConstPtrCast<openvdb::FloatGrid>(surface.copy());
@@ -45,6 +45,11 @@ void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
             openvdb::FloatGrid::Ptr r = openvdb::ConstPtrCast<openvdb::FloatGrid>(roughness->copy());
             r->setName("roughness");
             grids.push_back(r);
+        }
+        if (creature) {
+            openvdb::Int32Grid::Ptr c = openvdb::ConstPtrCast<openvdb::Int32Grid>(creature->copy());
+            c->setName("creature");
+            grids.push_back(c);
         }
         // Through a stream into memory, then one checked write: io::File does not report a
         // failed write (a full disk), which would leave a truncated grid behind the rename.
@@ -101,6 +106,10 @@ VdbFrame readVdbFrame(const std::string& path) {
         if (in.hasGrid("density")) {
             frame.density = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("density"));
             if (!frame.density) throw IoError(path + ": grid \"density\" is not a FloatGrid");
+        }
+        if (in.hasGrid("creature")) {
+            frame.creature = openvdb::gridPtrCast<openvdb::Int32Grid>(in.readGrid("creature"));
+            if (!frame.creature) throw IoError(path + ": grid \"creature\" is not an Int32Grid");
         }
         in.close();
         frame.surface = openvdb::gridPtrCast<openvdb::FloatGrid>(base);

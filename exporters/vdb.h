@@ -18,13 +18,15 @@ struct VdbFrameInfo {
 
 /// Writes the level set (its name must be "surface"), the optional colour grid "Cd", the optional
 /// texture-coordinate grid "uv", the optional fog volume (written as "density", see
-/// fogVolumeOf), the optional material roughness grid (written as "roughness") and the metadata,
-/// atomically. @throw IoError if the file cannot be written.
+/// fogVolumeOf), the optional material roughness grid (written as "roughness"), the optional
+/// creature label grid (written as "creature", with its metadata) and the metadata, atomically.
+/// @throw IoError if the file cannot be written.
 void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
                    const VdbFrameInfo& info, const openvdb::Vec3SGrid* color = nullptr,
                    const openvdb::Vec3SGrid* uv = nullptr,
                    const openvdb::FloatGrid* density = nullptr,
-                   const openvdb::FloatGrid* roughness = nullptr);
+                   const openvdb::FloatGrid* roughness = nullptr,
+                   const openvdb::Int32Grid* creature = nullptr);
 
 /// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
 /// @throw IoError if the file is unreadable or the grid is not a FloatGrid.
@@ -43,12 +45,15 @@ struct VdbFrame {
     openvdb::Vec3SGrid::Ptr color;  ///< null when the file has no "Cd" grid
     openvdb::Vec3SGrid::Ptr uv;     ///< null when the file has no "uv" grid
     openvdb::FloatGrid::Ptr density;  ///< null when the file has no "density" grid
+    openvdb::Int32Grid::Ptr creature;  ///< null when the file has no "creature" grid
     VdbFrameInfo info;
 };
 
-/// Reads the "surface" grid, its metadata, and the "Cd", "uv" and "density" grids where present.
+/// Reads the "surface" grid, its metadata, and the "Cd", "uv", "density" and "creature" grids
+/// where present.
 /// @throw IoError if unreadable, without "surface", with a "Cd" or "uv" grid that is not a
-/// Vec3SGrid, or with a "density" grid that is not a FloatGrid.
+/// Vec3SGrid, a "density" grid that is not a FloatGrid or a "creature" grid that is not an
+/// Int32Grid.
 VdbFrame readVdbFrame(const std::string& path);
 
 }  // namespace blobflow

@@ -9,6 +9,7 @@ add_library(blobflow_pipeline STATIC
   creature_state.cpp
   preview.cpp
   roughness.cpp
+  creature_labels.cpp
   frames.cpp
   levelset.cpp
   mesh.cpp

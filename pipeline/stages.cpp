@@ -7,6 +7,7 @@
 #include "nodes/errors.h"
 #include "pipeline/cache.h"
 #include "pipeline/config_error.h"
+#include "pipeline/creature_labels.h"
 #include "pipeline/creature_scene.h"
 #include "pipeline/creature_state.h"
 #include "pipeline/levelset.h"
@@ -59,6 +60,7 @@ struct LevelsetFrame {
     openvdb::Vec3SGrid::Ptr color;
     openvdb::Vec3SGrid::Ptr uv;
     openvdb::FloatGrid::Ptr roughness;  ///< with materials: sampled by the export stage
+    openvdb::Int32Grid::Ptr creature;   ///< with creatures: labels the mesh's faces
 };
 
 LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
@@ -71,6 +73,8 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
     if (scene.hasMaterials) out.color = buildColorGrid(*posed, *out.surface);
     if (scene.hasMaterials) out.roughness = buildRoughnessGrid(*posed, *out.surface);
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface);
+    if (scene.creatures)
+        out.creature = buildCreatureGrid(posedParts(scene, scene.timeOfFrame(frame)), *out.surface);
     return out;
 }
 
@@ -79,7 +83,7 @@ void writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const L
                   VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
                   f.color.get(), f.uv.get(),
                   scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr,
-                  f.roughness.get());
+                  f.roughness.get(), f.creature.get());
     if (scene.creatures) {
         // What the check stage reports of the creatures: phase, tentacles, pedal disc, axis.
         const CreatureFrameState s = scene.creatures->state(scene.timeOfFrame(frame));
@@ -99,6 +103,7 @@ Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings) {
     if (f.color) colorMesh(mesh, *f.color);
     // From the grid in `run` too, not from the posed tree: `run` and the stages stay identical.
     if (f.uv) uvMesh(mesh, *f.uv);
+    if (f.creature) labelMeshByCreature(mesh, *f.creature);
     return mesh;
 }
 
@@ -241,7 +246,8 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
         if (!fileExists(cache.vdbPath(frames[i]))) continue;
         report(options, "mesh", i, frames.size(), frames[i]);
         const VdbFrame vdb = readVdbFrame(cache.vdbPath(frames[i]));
-        writeObj(cache.meshPath(frames[i]), meshFrame({vdb.surface, vdb.color, vdb.uv}, settings));
+        const LevelsetFrame levelset{vdb.surface, vdb.color, vdb.uv, nullptr, vdb.creature};
+        writeObj(cache.meshPath(frames[i]), meshFrame(levelset, settings));
         done.push_back(frames[i]);
     }
     if (options.progress) options.progress->finish();

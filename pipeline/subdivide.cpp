@@ -4,9 +4,10 @@
 // refined uniformly, and every vertex primvar (positions, colours) is interpolated level by level
 // with Far::PrimvarRefiner. Texture coordinates go in as a face-varying channel, split on their
 // seams (splitUvSeams), so that a face across a seam interpolates the short way round; each
-// refined vertex then takes its corner's value folded back into [0, 1]. The faces of the last
-// level, all quads, become the result; OpenSubdiv keeps each child face's orientation, so the
-// winding (and hence the normals) stays outward.
+// refined vertex then takes its corner's value folded back into [0, 1]. Face groups are a
+// uniform primvar: each child face takes its parent's (InterpolateFaceUniform). The faces of
+// the last level, all quads, become the result; OpenSubdiv keeps each child face's orientation,
+// so the winding (and hence the normals) stays outward.
 #include "pipeline/subdivide.h"
 
 #include <opensubdiv/far/primvarRefiner.h>
@@ -91,6 +92,19 @@ std::vector<glm::vec3> refinePrimvar(const Far::TopologyRefiner& refiner,
     return toVec3(src);
 }
 
+/// A per-face value handed from each face to its child faces, level by level.
+std::vector<int> refineFaceUniform(const Far::TopologyRefiner& refiner,
+                                   const std::vector<int>& base) {
+    const Far::PrimvarRefiner primvarRefiner(refiner);
+    std::vector<int> src = base;
+    for (int level = 1; level <= refiner.GetMaxLevel(); ++level) {
+        std::vector<int> dst(static_cast<size_t>(refiner.GetLevel(level).GetNumFaces()));
+        primvarRefiner.InterpolateFaceUniform(level, src, dst);
+        src.swap(dst);
+    }
+    return src;
+}
+
 }  // namespace
 
 Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
@@ -170,6 +184,10 @@ Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
         const Far::ConstIndexArray verts = last.GetFaceVertices(f);
         out.faceVertexCounts.push_back(verts.size());
         for (int i = 0; i < verts.size(); ++i) out.faceVertexIndices.push_back(verts[i]);
+    }
+    if (!mesh.faceGroups.empty()) {
+        out.faceGroups = refineFaceUniform(*refiner, mesh.faceGroups);
+        out.groupNames = mesh.groupNames;
     }
     computeVertexNormals(out);
     return out;

@@ -14,7 +14,8 @@ struct SubdivideSettings {
 /// quads (any n-gon is accepted). Positions and colours are interpolated as vertex primvars,
 /// texture coordinates as a face-varying primvar split on its seams (so faces across a seam
 /// interpolate the short way round; every refined vertex gets one uv in [0, 1]); normals are
-/// recomputed on the result. After one level every face is a quad.
+/// recomputed on the result; face groups go to each face's child faces. After one level every
+/// face is a quad.
 /// @throw std::invalid_argument for a negative level count or an invalid mesh.
 Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings);
 

@@ -409,6 +409,48 @@ TEST(Cli, OutputsAreTheSameAtAnyThreadCountAndFrameOrder) {
     EXPECT_TRUE(outputsOf(out) == first);
 }
 
+// The two creatures at a coarse voxel size, subdivided: one Mesh per creature in the .usda, the
+// same files at any thread count, in any frame order and through the stages one by one.
+TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
+    const test::ScratchDir dir;
+    const std::string presets = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/presets/";
+    const std::string scene = writeScene(dir.path(), "pair.json", R"({
+      "name": "pair", "fps": 8, "frames": {"start": 1, "end": 2}, "voxel_size": 0.0025,
+      "mesh": {"adaptivity": 0.1}, "subdivide": {"levels": 1},
+      "anemone": {"preset": ")" + presets + R"(stomphia_coccinea.json"},
+      "starfish": {"preset": ")" + presets + R"(dermasterias_imbricata.json",
+                   "path": {"track": "linear", "keys": [[0, [0.14, 0, 0]], [0.125, [0.128, 0, 0]]]},
+                   "reach": {"arm": 0, "degrees": 50}}
+    })");
+    std::map<std::string, std::string> first;
+    for (int threads : {1, 8}) {
+        const std::string out = (dir.path() / ("t" + std::to_string(threads))).string();
+        const Result r = blobflow("run " + scene + " --out " + out + " --quiet --threads " +
+                                  std::to_string(threads));
+        ASSERT_EQ(r.code, 0) << r.err;
+        const auto files = outputsOf(out);
+        if (first.empty()) first = files;
+        else EXPECT_TRUE(files == first) << threads << " threads";
+    }
+    const std::string subd = first.at("pair_subd.0002.obj");
+    EXPECT_NE(subd.find("\ng anemone\n"), std::string::npos);
+    EXPECT_NE(subd.find("\ng starfish\n"), std::string::npos);
+    const test::UsdaLayer layer = test::parseUsda(first.at("pair.usda"));
+    EXPECT_EQ(layer.prim("/pair/anemone").typeName, "Mesh");
+    EXPECT_EQ(layer.prim("/pair/starfish").typeName, "Mesh");
+    EXPECT_EQ(layer.findPrim("/pair/surface_mesh"), nullptr);
+    // The check still sees the whole surface, closed and manifold where the creatures touch.
+    const Result check = blobflow("check " + (dir.path() / "t1").string() + " --expect closed,manifold");
+    EXPECT_EQ(check.code, 0) << check.err << check.out;
+    // The last frame first, then the stages on the gathered folder.
+    const std::string out = (dir.path() / "shuffled").string();
+    for (const char* shard : {"2/2", "1/2"})
+        ASSERT_EQ(blobflow("levelset " + scene + " --out " + out + " --quiet --shard " + shard).code, 0);
+    for (const char* stage : {"mesh", "subdivide", "export"})
+        ASSERT_EQ(blobflow(std::string(stage) + " " + out + " --quiet").code, 0) << stage;
+    EXPECT_TRUE(outputsOf(out) == first);
+}
+
 TEST(Cli, AFullDiskIsAnIoErrorAndLeavesNoCorruptFile) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
@@ -424,7 +466,9 @@ TEST(Cli, AFullDiskIsAnIoErrorAndLeavesNoCorruptFile) {
     // Whatever exists is whole: no temporary left, every .vdb that is there reads back.
     for (const auto& e : fs::directory_iterator(out)) {
         EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
-        if (e.path().extension() == ".vdb") EXPECT_NO_THROW(readVdbFrame(e.path().string())) << e.path();
+        if (e.path().extension() == ".vdb") {
+            EXPECT_NO_THROW(readVdbFrame(e.path().string())) << e.path();
+        }
     }
 }
 

@@ -173,6 +173,36 @@ TEST(Subdivide, ColoursFollowThePositionWeights) {
 
 TEST(Subdivide, NoColoursInNoColoursOut) { EXPECT_TRUE(subdivided(unitCube(), 1).colors.empty()); }
 
+TEST(Subdivide, FaceGroupsGoToEachFacesChildren) {
+    // The cube's faces in three groups: every child face keeps its parent's, so each group's
+    // faces stay on the sides of the cube it started on.
+    Mesh cube = unitCube();
+    cube.groupNames = {"bottom_top", "front_back", "sides"};
+    cube.faceGroups = {0, 0, 1, 1, 2, 2};  // z = 0, z = 1, y = 0, y = 1, x = 0, x = 1
+    for (int levels : {1, 2}) {
+        const Mesh s = subdivided(cube, levels);
+        ASSERT_EQ(s.faceGroups.size(), s.faceCount());
+        EXPECT_EQ(s.groupNames, cube.groupNames);
+        EXPECT_NO_THROW(validateMesh(s));
+        std::map<int, int> count;
+        size_t offset = 0;
+        for (size_t f = 0; f < s.faceCount(); ++f) {
+            const int g = s.faceGroups[f];
+            ++count[g];
+            glm::vec3 c(0.0f);
+            for (int i = 0; i < 4; ++i) c += s.positions[s.faceVertexIndices[offset + i]];
+            offset += 4;
+            c /= 4.0f;
+            // The child lies on its parent's side: off-centre most along that side's axis.
+            const glm::vec3 d = glm::abs(c - glm::vec3(0.5f));
+            const int axis = d.x > d.y && d.x > d.z ? 0 : d.y > d.z ? 1 : 2;
+            EXPECT_EQ(axis, 2 - g) << "face " << f;
+        }
+        const int perFace = levels == 1 ? 4 : 16;
+        EXPECT_EQ(count, (std::map<int, int>{{0, 2 * perFace}, {1, 2 * perFace}, {2, 2 * perFace}}));
+    }
+}
+
 TEST(Subdivide, ZeroLevelsReturnsTheSameMesh) {
     Mesh m = octahedron();
     m.colors.assign(m.positions.size(), glm::vec3(1.0f, 0.5f, 0.0f));

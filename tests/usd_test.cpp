@@ -1,9 +1,15 @@
 // The .usda exporter, re-read with the test support parser: layer metadata, prims and types,
-// every time sample of the mesh, the Volume's field relationship and the VDB sequence; plus the
-// parser's own error reporting.
+// every time sample of the mesh (or of each creature's mesh), the Volume's field relationship and
+// the VDB sequence; the default scene's stage through the executable; plus the parser's own error
+// reporting.
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
+#include "exporters/obj.h"
 #include "exporters/usd.h"
+#include "pipeline/creature_labels.h"
+#include "pipeline/scene.h"
+#include "pipeline/stages.h"
+#include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
 
@@ -11,9 +17,15 @@
 
 #include <unistd.h>
 
+#include <glm/vector_relational.hpp>
+
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace blobflow {
@@ -306,6 +318,110 @@ TEST(UsdExport, UnwritablePathThrowsIoErrorAndLeavesNothing) {
     EXPECT_EQ(left, (std::vector<fs::path>{occupied}));
 }
 
+// ---- one Mesh per face group (per creature) ----
+
+/// b appended to a: one mesh, the faces of a in group "a_name" and those of b in "b_name".
+Mesh grouped(const Mesh& a, const Mesh& b, const std::string& aName, const std::string& bName) {
+    Mesh m = a;
+    const int base = static_cast<int>(a.positions.size());
+    m.positions.insert(m.positions.end(), b.positions.begin(), b.positions.end());
+    m.normals.insert(m.normals.end(), b.normals.begin(), b.normals.end());
+    m.colors.insert(m.colors.end(), b.colors.begin(), b.colors.end());
+    m.faceVertexCounts.insert(m.faceVertexCounts.end(), b.faceVertexCounts.begin(),
+                              b.faceVertexCounts.end());
+    for (int i : b.faceVertexIndices) m.faceVertexIndices.push_back(base + i);
+    // Listed b first: the prims come sorted by name, whatever the order here.
+    m.groupNames = {bName, aName};
+    m.faceGroups.assign(a.faceCount(), 1);
+    m.faceGroups.resize(m.faceCount(), 0);
+    return m;
+}
+
+/// Frame 1 holds both groups, frame 2 only the cube's, frame 3 nothing.
+std::vector<UsdFrame> groupedFrames() {
+    std::vector<UsdFrame> frames = threeFrames();
+    const Mesh cubeMesh = frames[2].mesh;
+    frames[0].mesh = grouped(tetrahedron(), cubeMesh, "anemone", "starfish");
+    frames[1].mesh = cubeMesh;
+    frames[1].mesh.groupNames = {"starfish"};
+    frames[1].mesh.faceGroups.assign(cubeMesh.faceCount(), 0);
+    frames[2].mesh = Mesh{};
+    return frames;
+}
+
+TEST(UsdExport, OneMeshPerGroupWithEverySampleOfItsOwnFaces) {
+    const ScratchDir scratch;
+    const std::string path = (scratch.path() / "groups.usda").string();
+    const std::vector<UsdFrame> frames = groupedFrames();
+    writeUsdStage(path, frames, settings());
+    const UsdaLayer layer = test::parseUsdaFile(path);
+    EXPECT_EQ(layer.findPrim("/escape_response/surface_mesh"), nullptr);
+    const UsdaPrim& root = layer.prim("/escape_response");
+    ASSERT_EQ(root.children.size(), 3u);  // sorted by name, then the volume
+    EXPECT_EQ(root.children[0].name, "anemone");
+    EXPECT_EQ(root.children[1].name, "starfish");
+    EXPECT_EQ(root.children[2].name, "volume");
+    const std::map<std::string, Mesh> expected1 = {{"anemone", tetrahedron()},
+                                                   {"starfish", frames[1].mesh}};
+    for (const auto& [name, want] : expected1) {
+        const UsdaPrim& mesh = layer.prim("/escape_response/" + name);
+        EXPECT_EQ(mesh.typeName, "Mesh");
+        for (const char* a : {"points", "faceVertexCounts", "faceVertexIndices", "normals",
+                              "primvars:displayColor", "extent"})
+            EXPECT_EQ(sampleTimes(mesh.attribute(a)), (std::vector<double>{1, 2, 3})) << name << a;
+        // Frame 1: the group's faces and only the vertices they use, renumbered.
+        EXPECT_EQ(vec3s(mesh.attribute("points").sample(1)), want.positions) << name;
+        EXPECT_EQ(ints(mesh.attribute("faceVertexCounts").sample(1)), want.faceVertexCounts);
+        EXPECT_EQ(ints(mesh.attribute("faceVertexIndices").sample(1)), want.faceVertexIndices);
+        EXPECT_EQ(vec3s(mesh.attribute("normals").sample(1)), want.normals);
+        EXPECT_EQ(vec3s(mesh.attribute("primvars:displayColor").sample(1)), want.colors);
+        const std::vector<glm::vec3> extent = vec3s(mesh.attribute("extent").sample(1));
+        ASSERT_EQ(extent.size(), 2u);
+        for (const glm::vec3& p : want.positions)
+            EXPECT_TRUE(glm::all(glm::lessThanEqual(extent[0], p)) &&
+                        glm::all(glm::lessThanEqual(p, extent[1])));
+        // Frame 3 is empty for both.
+        EXPECT_TRUE(mesh.attribute("points").sample(3).asArray().empty());
+    }
+    // Frame 2 has no anemone faces: empty arrays; the starfish's are the cube.
+    const UsdaPrim& anemone = layer.prim("/escape_response/anemone");
+    for (const char* a : {"points", "faceVertexCounts", "faceVertexIndices", "extent"})
+        EXPECT_TRUE(anemone.attribute(a).sample(2).asArray().empty()) << a;
+    EXPECT_EQ(ints(layer.prim("/escape_response/starfish").attribute("faceVertexCounts").sample(2)),
+              frames[1].mesh.faceVertexCounts);
+}
+
+TEST(UsdExport, GroupPrimNamesAreDistinctIdentifiers) {
+    const ScratchDir scratch;
+    const std::string path = (scratch.path() / "names.usda").string();
+    std::vector<UsdFrame> frames(1);
+    // "volume" is the Volume prim's name; "a-b" and "a_b" sanitise alike.
+    frames[0].mesh = grouped(tetrahedron(), cube({3, 0, 0}), "a-b", "volume");
+    frames[0].mesh.groupNames.push_back("a_b");
+    frames[0].mesh.faceGroups[0] = 2;  // one face of the tetrahedron
+    frames[0].vdbPath = "./x.0001.vdb";
+    writeUsdStage(path, frames, settings());
+    const UsdaLayer layer = test::parseUsdaFile(path);
+    const UsdaPrim& root = layer.prim("/escape_response");
+    std::vector<std::string> names;
+    for (const UsdaPrim& c : root.children) names.push_back(c.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"a_b", "a_b_2", "volume_2", "volume"}));
+    EXPECT_EQ(layer.prim("/escape_response/volume").typeName, "Volume");
+}
+
+TEST(UsdExport, RefusesFramesWithAndWithoutGroups) {
+    const ScratchDir scratch;
+    const std::string path = (scratch.path() / "mixed.usda").string();
+    std::vector<UsdFrame> frames = groupedFrames();
+    frames[1].mesh.faceGroups.clear();  // faces but no groups, beside frames with them
+    frames[1].mesh.groupNames.clear();
+    EXPECT_THROW(writeUsdStage(path, frames, settings()), std::invalid_argument);
+    std::vector<UsdFrame> badGroup = groupedFrames();
+    badGroup[0].mesh.faceGroups[0] = 7;
+    EXPECT_THROW(writeUsdStage(path, badGroup, settings()), std::invalid_argument);
+    EXPECT_FALSE(fs::exists(path));
+}
+
 TEST_F(UsdStage, EveryTruncationIsASyntaxErrorOrAPrimlessLayer) {
     // Stands in for a fuzzer: a cut anywhere must be reported, never crash or parse as a stage.
     const size_t end = text.find_last_not_of(" \n") + 1;
@@ -314,6 +430,131 @@ TEST_F(UsdStage, EveryTruncationIsASyntaxErrorOrAPrimlessLayer) {
             const UsdaLayer partial = parseUsda(text.substr(0, cut));
             EXPECT_TRUE(partial.rootPrims.empty()) << "cut at " << cut;
         } catch (const UsdaSyntaxError&) {
+        }
+    }
+}
+
+// ---- the default scene, through the executable ----
+
+/// Each face as the positions of its corners, in order: faces compare by where they are.
+std::vector<std::vector<glm::vec3>> facesOf(const std::vector<glm::vec3>& points,
+                                            const std::vector<int>& counts,
+                                            const std::vector<int>& indices) {
+    std::vector<std::vector<glm::vec3>> faces;
+    size_t offset = 0;
+    for (int n : counts) {
+        std::vector<glm::vec3> face;
+        for (int i = 0; i < n; ++i)
+            face.push_back(points.at(static_cast<size_t>(indices.at(offset + i))));
+        offset += static_cast<size_t>(n);
+        faces.push_back(face);
+    }
+    return faces;
+}
+
+bool lessFace(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b) {
+    const auto key = [](const glm::vec3& v) { return std::tuple(v.x, v.y, v.z); };
+    return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(),
+                                        [&](const glm::vec3& p, const glm::vec3& q) {
+                                            return key(p) < key(q);
+                                        });
+}
+
+// The README's command on the default scene, two frames around the first contact (preview, as
+// EscapeSceneEndToEnd): one Mesh per creature, together exactly the whole surface's faces.
+class EscapeSceneUsd : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        sScratch = std::make_unique<ScratchDir>("usd_escape");
+        sScene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
+        sRun = test::blobflow("run " + sScene + " --out " + sScratch->path().string() +
+                              " --frames 28-29 --quiet");
+        if (sRun.code == 0)
+            sLayer = test::parseUsdaFile((sScratch->path() / "stomphia_escape.usda").string());
+    }
+    static void TearDownTestSuite() { sScratch.reset(); }
+    static std::string cacheFile(const std::string& name) {
+        return (sScratch->path() / name).string();
+    }
+    static std::unique_ptr<ScratchDir> sScratch;
+    static std::string sScene;
+    static test::Result sRun;
+    static UsdaLayer sLayer;
+};
+std::unique_ptr<ScratchDir> EscapeSceneUsd::sScratch;
+std::string EscapeSceneUsd::sScene;
+test::Result EscapeSceneUsd::sRun;
+UsdaLayer EscapeSceneUsd::sLayer;
+
+TEST_F(EscapeSceneUsd, EachCreatureIsAMeshWithEveryTimeSample) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    EXPECT_EQ(sLayer.findPrim("/stomphia_escape/surface_mesh"), nullptr);
+    for (const char* name : {"anemone", "starfish"}) {
+        const UsdaPrim& mesh = sLayer.prim(std::string("/stomphia_escape/") + name);
+        EXPECT_EQ(mesh.typeName, "Mesh");
+        for (const char* a : {"points", "faceVertexCounts", "faceVertexIndices", "normals",
+                              "primvars:displayColor", "extent"}) {
+            const UsdaAttribute& attribute = mesh.attribute(a);
+            EXPECT_EQ(sampleTimes(attribute), (std::vector<double>{28, 29})) << name << " " << a;
+        }
+        for (double t : {28.0, 29.0}) {
+            const std::vector<glm::vec3> points = vec3s(mesh.attribute("points").sample(t));
+            EXPECT_GT(points.size(), 1000u) << name;
+            EXPECT_EQ(vec3s(mesh.attribute("normals").sample(t)).size(), points.size());
+            EXPECT_EQ(vec3s(mesh.attribute("primvars:displayColor").sample(t)).size(),
+                      points.size());
+            const std::vector<glm::vec3> extent = vec3s(mesh.attribute("extent").sample(t));
+            ASSERT_EQ(extent.size(), 2u);
+            for (const glm::vec3& p : points)
+                ASSERT_TRUE(glm::all(glm::lessThanEqual(extent[0], p)) &&
+                            glm::all(glm::lessThanEqual(p, extent[1])))
+                    << name << " frame " << t;
+        }
+    }
+}
+
+TEST_F(EscapeSceneUsd, CreatureMeshesTogetherAreExactlyTheWholeSurface) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    for (int frame : {28, 29}) {
+        // Preview quality does not subdivide: the mesh cache is the final mesh.
+        const Mesh whole =
+            readObj(cacheFile("stomphia_escape_mesh.00" + std::to_string(frame) + ".obj"));
+        auto wholeFaces = facesOf(whole.positions, whole.faceVertexCounts, whole.faceVertexIndices);
+        std::vector<std::vector<glm::vec3>> parts;
+        for (const char* name : {"anemone", "starfish"}) {
+            const UsdaPrim& mesh = sLayer.prim(std::string("/stomphia_escape/") + name);
+            const auto faces = facesOf(vec3s(mesh.attribute("points").sample(frame)),
+                                       ints(mesh.attribute("faceVertexCounts").sample(frame)),
+                                       ints(mesh.attribute("faceVertexIndices").sample(frame)));
+            EXPECT_GT(faces.size(), 1000u) << name;
+            parts.insert(parts.end(), faces.begin(), faces.end());
+        }
+        ASSERT_EQ(parts.size(), whole.faceCount()) << "frame " << frame;
+        std::sort(parts.begin(), parts.end(), lessFace);
+        std::sort(wholeFaces.begin(), wholeFaces.end(), lessFace);
+        EXPECT_TRUE(parts == wholeFaces) << "frame " << frame;
+    }
+}
+
+TEST_F(EscapeSceneUsd, EachCreatureMeshLiesWhereThatCreatureIs) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    Scene scene = loadScene(sScene);
+    applyQuality(scene, scene.defaultQuality);
+    for (int frame : {28, 29}) {
+        const std::vector<ScenePart> parts = posedParts(scene, scene.timeOfFrame(frame));
+        ASSERT_EQ(parts.size(), 2u);
+        for (size_t own = 0; own < 2; ++own) {
+            const UsdaPrim& mesh = sLayer.prim("/stomphia_escape/" + parts[own].name);
+            const std::vector<glm::vec3> points = vec3s(mesh.attribute("points").sample(frame));
+            // Points where the other creature's field is the stronger: a few, at the contact
+            // (0.2% here; 2% when the faces where both reach are all given to the anemone).
+            size_t stronger = 0;
+            for (const glm::vec3& p : points)
+                if (parts[1 - own].node->value(Vec3(p)) > parts[own].node->value(Vec3(p)))
+                    ++stronger;
+            EXPECT_LT(double(stronger), 0.005 * double(points.size()))
+                << parts[own].name << " frame " << frame << ": " << stronger << " of "
+                << points.size();
         }
     }
 }

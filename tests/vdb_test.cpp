@@ -1,4 +1,5 @@
 // VDB and OBJ caches: written atomically, re-read by openvdb::io::File, metadata and values kept.
+#include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 #include "exporters/obj.h"
 #include "exporters/vdb.h"
@@ -123,6 +124,41 @@ TEST(Obj, RoundTripKeepsEveryFloat) {
     EXPECT_EQ(back.colors, mesh.colors);
     EXPECT_EQ(back.faceVertexCounts, mesh.faceVertexCounts);
     EXPECT_EQ(back.faceVertexIndices, mesh.faceVertexIndices);
+}
+
+TEST(Obj, FaceGroupsRoundTripAsGLines) {
+    const test::ScratchDir scratch;
+    const fs::path dir = scratch.path();
+    Mesh mesh = meshLevelSet(*sphere(), MeshSettings{});
+    // Faces in runs of three groups, one group unused: only those with faces come back.
+    mesh.groupNames = {"starfish", "unused", "anemone"};
+    for (size_t f = 0; f < mesh.faceCount(); ++f) mesh.faceGroups.push_back((f / 50) % 2 ? 0 : 2);
+    const std::string path = (dir / "g.0001.obj").string();
+    writeObj(path, mesh);
+    const std::string text = readFile(path);
+    EXPECT_EQ(text.find("g unused"), std::string::npos);
+    EXPECT_NE(text.find("\ng anemone\nf "), std::string::npos);
+    const Mesh back = readObj(path);
+    EXPECT_EQ(back.groupNames, (std::vector<std::string>{"anemone", "starfish"}));  // first use
+    ASSERT_EQ(back.faceGroups.size(), mesh.faceCount());
+    for (size_t f = 0; f < mesh.faceCount(); ++f)
+        ASSERT_EQ(back.groupNames[back.faceGroups[f]], mesh.groupNames[mesh.faceGroups[f]]) << f;
+    EXPECT_EQ(back.faceVertexIndices, mesh.faceVertexIndices);
+    EXPECT_NO_THROW(validateMesh(back));
+    // Without groups, none come back.
+    mesh.faceGroups.clear();
+    mesh.groupNames.clear();
+    writeObj(path, mesh);
+    EXPECT_TRUE(readObj(path).faceGroups.empty());
+}
+
+TEST(Obj, FacesBeforeAnyGroupAreInTheDefaultGroup) {
+    const test::ScratchDir scratch;
+    const std::string path = (scratch.path() / "d.obj").string();
+    std::ofstream(path) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\ng star arm\nf 1 3 2\ng\nf 2 1 3\n";
+    const Mesh back = readObj(path);
+    EXPECT_EQ(back.groupNames, (std::vector<std::string>{"star", "default"}));
+    EXPECT_EQ(back.faceGroups, (std::vector<int>{1, 0, 1}));
 }
 
 TEST(Obj, MalformedFileNamesTheLine) {
