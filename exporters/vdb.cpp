@@ -21,36 +21,35 @@ constexpr const char* kHash = "blobflow:scene_hash";
 
 }  // namespace
 
-void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
-                   const VdbFrameInfo& info, const openvdb::Vec3SGrid* color,
-                   const openvdb::Vec3SGrid* uv, const openvdb::FloatGrid* density,
-                   const openvdb::FloatGrid* roughness, const openvdb::Int32Grid* creature) {
+namespace {
+
+/// Appends a shallow copy of `grid` (it shares the tree) named `name`, when there is one.
+template <typename GridT>
+void addNamed(openvdb::GridPtrVec& out, const GridT* grid, const char* name) {
+    if (!grid) return;
+    typename GridT::Ptr g = openvdb::ConstPtrCast<GridT>(grid->copy());
+    g->setName(name);
+    out.push_back(g);
+}
+
+}  // namespace
+
+void writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFrameInfo& info) {
+    if (!in.surface) throw std::invalid_argument("writeVdbFrame: no surface grid for " + path);
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
-    openvdb::FloatGrid::Ptr grid = openvdb::ConstPtrCast<openvdb::FloatGrid>(surface.copy());
+    openvdb::FloatGrid::Ptr grid = openvdb::ConstPtrCast<openvdb::FloatGrid>(in.surface->copy());
     grid->insertMeta(kFrame, openvdb::Int32Metadata(info.frame));
     grid->insertMeta(kTime, openvdb::DoubleMetadata(info.timeSeconds));
     grid->insertMeta(kScene, openvdb::StringMetadata(info.sceneName));
     grid->insertMeta(kHash, openvdb::StringMetadata(info.sceneHash));
     try {
         openvdb::GridPtrVec grids{grid};
-        if (color) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(color->copy()));
-        if (uv) grids.push_back(openvdb::ConstPtrCast<openvdb::Vec3SGrid>(uv->copy()));
-        if (density) {
-            openvdb::FloatGrid::Ptr fog = openvdb::ConstPtrCast<openvdb::FloatGrid>(density->copy());
-            fog->setName("density");
-            grids.push_back(fog);
-        }
-        if (roughness) {
-            openvdb::FloatGrid::Ptr r = openvdb::ConstPtrCast<openvdb::FloatGrid>(roughness->copy());
-            r->setName("roughness");
-            grids.push_back(r);
-        }
-        if (creature) {
-            openvdb::Int32Grid::Ptr c = openvdb::ConstPtrCast<openvdb::Int32Grid>(creature->copy());
-            c->setName("creature");
-            grids.push_back(c);
-        }
+        addNamed(grids, in.color, "Cd");
+        addNamed(grids, in.uv, "uv");
+        addNamed(grids, in.density, "density");
+        addNamed(grids, in.roughness, "roughness");
+        addNamed(grids, in.creature, "creature");
         // Through a stream into memory, then one checked write: io::File does not report a
         // failed write (a full disk), which would leave a truncated grid behind the rename.
         std::ostringstream bytes(std::ios::binary);

@@ -16,17 +16,19 @@ struct VdbFrameInfo {
     std::string sceneHash;  ///< hash of the scene file that produced the frame
 };
 
-/// Writes the level set (its name must be "surface"), the optional colour grid "Cd", the optional
-/// texture-coordinate grid "uv", the optional fog volume (written as "density", see
-/// fogVolumeOf), the optional material roughness grid (written as "roughness"), the optional
-/// creature label grid (written as "creature", with its metadata) and the metadata, atomically.
-/// @throw IoError if the file cannot be written.
-void writeVdbFrame(const std::string& path, const openvdb::FloatGrid& surface,
-                   const VdbFrameInfo& info, const openvdb::Vec3SGrid* color = nullptr,
-                   const openvdb::Vec3SGrid* uv = nullptr,
-                   const openvdb::FloatGrid* density = nullptr,
-                   const openvdb::FloatGrid* roughness = nullptr,
-                   const openvdb::Int32Grid* creature = nullptr);
+/// The grids of one frame file: the level set and the optional others (null when absent).
+struct VdbFrameGrids {
+    const openvdb::FloatGrid* surface = nullptr;    ///< the level set, named "surface"
+    const openvdb::Vec3SGrid* color = nullptr;      ///< written as "Cd"
+    const openvdb::Vec3SGrid* uv = nullptr;         ///< texture coordinates, written as "uv"
+    const openvdb::FloatGrid* density = nullptr;    ///< a fog volume (fogVolumeOf), as "density"
+    const openvdb::FloatGrid* roughness = nullptr;  ///< material roughness, as "roughness"
+    const openvdb::Int32Grid* creature = nullptr;   ///< creature labels with their metadata
+};
+
+/// Writes the grids (the level set first) and the metadata on the level set, atomically.
+/// @throw IoError if the file cannot be written; std::invalid_argument without a surface.
+void writeVdbFrame(const std::string& path, const VdbFrameGrids& grids, const VdbFrameInfo& info);
 
 /// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
 /// @throw IoError if the file is unreadable or the grid is not a FloatGrid.

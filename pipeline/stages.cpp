@@ -79,11 +79,16 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
 }
 
 void writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const LevelsetFrame& f) {
-    writeVdbFrame(cache.vdbPath(frame), *f.surface,
-                  VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
-                  f.color.get(), f.uv.get(),
-                  scene.outputs.density ? fogVolumeOf(*f.surface).get() : nullptr,
-                  f.roughness.get(), f.creature.get());
+    const openvdb::FloatGrid::Ptr fog = scene.outputs.density ? fogVolumeOf(*f.surface) : nullptr;
+    VdbFrameGrids grids;
+    grids.surface = f.surface.get();
+    grids.color = f.color.get();
+    grids.uv = f.uv.get();
+    grids.density = fog.get();
+    grids.roughness = f.roughness.get();
+    grids.creature = f.creature.get();
+    writeVdbFrame(cache.vdbPath(frame), grids,
+                  VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash});
     if (scene.creatures) {
         // What the check stage reports of the creatures: phase, tentacles, pedal disc, axis.
         const CreatureFrameState s = scene.creatures->state(scene.timeOfFrame(frame));

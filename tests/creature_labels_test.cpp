@@ -66,8 +66,10 @@ TEST(CreatureGrid, RoundTripsThroughTheVdbFileWithItsNames) {
     const TwoBlobs blobs(0.3);
     const openvdb::Int32Grid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
     const std::string path = (scratch.path() / "c.0001.vdb").string();
-    writeVdbFrame(path, *blobs.surface, VdbFrameInfo{}, nullptr, nullptr, nullptr, nullptr,
-                  grid.get());
+    VdbFrameGrids grids;
+    grids.surface = blobs.surface.get();
+    grids.creature = grid.get();
+    writeVdbFrame(path, grids, VdbFrameInfo{});
     const VdbFrame back = readVdbFrame(path);
     ASSERT_TRUE(back.creature);
     EXPECT_EQ(back.creature->metaValue<std::string>(kCreatureNamesKey), "left right");

@@ -258,8 +258,8 @@ TEST(Uv, GridRoundTripsThroughTheVdbFile) {
     const auto surface = buildLevelSet(*root, s);
     const auto color = buildColorGrid(*root, *surface);
     const auto uv = buildUvGrid(*root, *surface);
-    writeVdbFrame(dir / "t.0001.vdb", *surface, VdbFrameInfo{1, 0.0, "t", "h"}, color.get(),
-                  uv.get());
+    writeVdbFrame(dir / "t.0001.vdb", {surface.get(), color.get(), uv.get()},
+                  VdbFrameInfo{1, 0.0, "t", "h"});
     const VdbFrame back = readVdbFrame(dir / "t.0001.vdb");
     ASSERT_TRUE(back.uv);
     ASSERT_TRUE(back.color);
@@ -271,7 +271,7 @@ TEST(Uv, GridRoundTripsThroughTheVdbFile) {
         ASSERT_EQ(acc.getValue(it.getCoord()), *it);
     }
     // A file without one reads back without one.
-    writeVdbFrame(dir / "t.0002.vdb", *surface, VdbFrameInfo{2, 0.0, "t", "h"}, color.get());
+    writeVdbFrame(dir / "t.0002.vdb", {surface.get(), color.get()}, VdbFrameInfo{2, 0.0, "t", "h"});
     EXPECT_FALSE(readVdbFrame(dir / "t.0002.vdb").uv);
 }
 

@@ -32,7 +32,7 @@ TEST(Vdb, RoundTripThroughOpenVdbFile) {
     const fs::path dir = scratch.path();
     const std::string path = (dir / "s.0007.vdb").string();
     const auto grid = sphere();
-    writeVdbFrame(path, *grid, VdbFrameInfo{7, 0.25, "s", "abc123"});
+    writeVdbFrame(path, {grid.get()}, VdbFrameInfo{7, 0.25, "s", "abc123"});
     // Read it the way any OpenVDB tool does.
     openvdb::io::File file(path);
     file.open();
@@ -57,7 +57,7 @@ TEST(Vdb, RoundTripThroughOpenVdbFile) {
 }
 
 TEST(Vdb, UnwritableFolderIsAnIoErrorAndLeavesNothing) {
-    EXPECT_THROW(writeVdbFrame("/nonexistent-folder/x.0001.vdb", *sphere(), VdbFrameInfo{}),
+    EXPECT_THROW(writeVdbFrame("/nonexistent-folder/x.0001.vdb", {sphere().get()}, VdbFrameInfo{}),
                  IoError);
     EXPECT_THROW(readVdbFrame("/nonexistent-folder/x.0001.vdb"), IoError);
 }
@@ -70,7 +70,10 @@ TEST(Vdb, DensityIsAFogVolumeOfTheLevelSetReadBackByOpenVdb) {
     // The level set is untouched by the conversion.
     EXPECT_EQ(grid->getGridClass(), openvdb::GRID_LEVEL_SET);
     EXPECT_EQ(fog->getName(), "density");
-    writeVdbFrame(path, *grid, VdbFrameInfo{2, 0.5, "s", "h"}, nullptr, nullptr, fog.get());
+    VdbFrameGrids grids;
+    grids.surface = grid.get();
+    grids.density = fog.get();
+    writeVdbFrame(path, grids, VdbFrameInfo{2, 0.5, "s", "h"});
 
     openvdb::io::File file(path);
     file.open();
