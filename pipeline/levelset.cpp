@@ -5,6 +5,7 @@
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -18,6 +19,7 @@
 #include <atomic>
 #include <chrono>
 #include <limits>
+#include <memory>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -117,6 +119,7 @@ private:
         FlatProgram program = mTree.prune(parent, box);
         if (program.empty() || !mTree.interval(program, box).contains(kThreshold)) return;
         if (size == 1) {
+            program.shrink_to_fit();  // prune reserves its input's size; thousands are kept
             out.push_back({o, std::move(program)});
             return;
         }
@@ -137,21 +140,18 @@ private:
     double mMargin;
 };
 
-/// What the sampling of blocks gives the conversion: T - f at each voxel of each block (or, away
-/// from the surface, a value of the right sign), and whether the field crosses the threshold.
+/// What the sampling of blocks gives the conversion: leaves holding T - f at each voxel (or,
+/// away from the surface, a value of the right sign), every voxel active, and whether the field
+/// crosses the threshold. The leaves are owned here until the conversion takes them.
 struct SampledBlocks {
-    std::vector<Coord> origins;
-    std::vector<std::array<float, LeafT::SIZE>> values;  // T - f, as float
-    std::vector<LeafT::NodeMaskType> active;  // per block; empty: every voxel active
+    std::vector<std::unique_ptr<LeafT>> leaves;
     bool crossesThreshold = false;
 };
 
-/// Deactivates the active voxels of `grid` (T - f, signed) more than `steps` voxel steps
-/// (26-neighbourhood) from a crossing voxel (one whose face neighbour has the other sign): the
-/// sweep's domain. A voxel less than h voxels from the surface is less than h + 1 steps from a
-/// crossing voxel (the surface point's cell has a crossing edge), so with steps = h the domain
-/// keeps the output band and, as distances fall toward the surface, every upwind neighbour.
-void keepNearTheCrossing(openvdb::FloatGrid& grid, int steps) {
+/// Deactivates the active voxels of `grid` (T - f, signed) that are not crossing voxels (a face
+/// neighbour has the other sign), then replaces leaves left with no active voxel by inactive
+/// tiles of their sign (such a leaf has one sign throughout).
+void keepTheCrossing(openvdb::FloatGrid& grid) {
     openvdb::MaskTree crossing(grid.tree(), false, openvdb::TopologyCopy());
     openvdb::tree::LeafManager<openvdb::MaskTree> leaves(crossing);
     const openvdb::FloatTree& values = grid.tree();
@@ -176,43 +176,79 @@ void keepNearTheCrossing(openvdb::FloatGrid& grid, int steps) {
             if (!crosses) off.push_back(v.pos());
         }
         for (openvdb::Index i : off) mask.setValueOff(i);
-        off.clear();
     });
-    openvdb::tools::dilateActiveValues(crossing, steps, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
     grid.tree().topologyIntersection(crossing);
+    openvdb::tools::pruneLevelSet(grid.tree());
 }
 
-/// The sampled blocks to a narrow-band level set: fast sweeping from the iso-crossing on the
-/// blocks' topology near the crossing, then voxels beyond the half width made inactive.
-openvdb::FloatGrid::Ptr toLevelSet(const SampledBlocks& s, float background, int halfWidthVoxels,
+/// Bytes of the leaves' value buffers: what LevelSetTracker's auxiliary buffer adds.
+size_t leafBufferBytes(const openvdb::FloatGrid& grid) {
+    return size_t(grid.tree().leafCount()) * LeafT::SIZE * sizeof(float);
+}
+
+/// The sampled blocks to a narrow-band level set, in two OpenVDB steps:
+/// 1. the distance at each crossing voxel (FastSweeping::initSdf: from the crossing along each
+///    axis, linearly interpolated between the voxel's T - f and its neighbour's), the other
+///    voxels dropped, so a band of one voxel;
+/// 2. the band grown a layer at a time (26-neighbourhood), each new layer relaxed to a distance
+///    by LevelSetTracker's renormalisation (first-order upwind, TVD-RK2, 3 steps) with the
+///    layers inside it held fixed, the crossing voxels never moved.
+/// Then voxels at the half width or beyond become inactive. This replaces fast sweeping over
+/// the whole band (sdfToSdf), which cost about 8 times as much; it agrees with it to a tenth
+/// of a voxel near the surface and about a quarter of a voxel at the band's edge.
+openvdb::FloatGrid::Ptr toLevelSet(SampledBlocks& s, float background, int halfWidthVoxels,
                                    const openvdb::math::Transform::Ptr& transform,
                                    size_t* peakBytes) {
     // An approximate signed field T - f on the sampled blocks: negative inside, like a level set.
-    // Fast sweeping reads neighbours across the blocks' edges, so the unsampled interior must
-    // read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
+    // The crossing test reads neighbours across the blocks' edges, so the unsampled interior
+    // must read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
     const float outside = float(kThreshold);  // T - f far from every primitive
     auto approx = openvdb::FloatGrid::create(outside);
     approx->setTransform(transform);
-    for (size_t b = 0; b < s.origins.size(); ++b) {
-        auto* leaf = new LeafT(s.origins[b], outside, true);
-        std::copy(s.values[b].begin(), s.values[b].end(), leaf->buffer().data());
-        if (!s.active.empty()) leaf->setValueMask(s.active[b]);  // far sub-blocks: not swept
-        approx->tree().addLeaf(leaf);
-    }
+    for (auto& leaf : s.leaves) approx->tree().addLeaf(leaf.release());
+    s.leaves.clear();
     openvdb::tools::signedFloodFill(approx->tree());
-    // The sweep costs per active voxel: sweep only the band around the crossing, not whole
-    // blocks (at the escape scene's contact frame, 193k voxels instead of 364k).
-    keepNearTheCrossing(*approx, halfWidthVoxels);
+    keepTheCrossing(*approx);
+    if (approx->activeVoxelCount() == 0) return nullptr;
 
-    // Signed distance on that domain (fast sweeping from the iso-crossing). It reads the values
-    // of voxels next to a crossing only; elsewhere only their sign.
-    openvdb::FloatGrid::Ptr sdf = openvdb::tools::sdfToSdf(*approx, 0.0f);
+    openvdb::FloatGrid::Ptr sdf;
+    {
+        openvdb::tools::FastSweeping<openvdb::FloatGrid> init;
+        init.initSdf(*approx, 0.0f, /*isInputSdf=*/true);  // a copy of approx, with distances
+        sdf = init.sdfGrid();
+    }
     if (peakBytes)
         *peakBytes = std::max(*peakBytes, size_t(approx->memUsage() + sdf->memUsage()));
     approx.reset();
+    const float dx = float(transform->voxelSize()[0]);
+    openvdb::tools::changeLevelSetBackground(sdf->tree(), dx);  // initSdf left +-FLT_MAX there
+    sdf->setGridClass(openvdb::GRID_LEVEL_SET);
 
-    // Keep the narrow band: voxels farther than the half width become inactive.
+    openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*sdf);
+    tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+    tracker.setTemporalScheme(openvdb::math::TVD_RK2);
+    tracker.setNormCount(3);
+    // h layers: every voxel less than h voxels from the surface is at most h steps (26-
+    // neighbourhood) from a crossing voxel, since the surface's cell has a crossing corner.
+    for (int layer = 1; layer <= halfWidthVoxels; ++layer) {
+        openvdb::MaskTree added;  // the new layer
+        {
+            const openvdb::MaskTree before(sdf->tree(), false, openvdb::TopologyCopy());
+            openvdb::tools::dilateActiveValues(tracker.leafs(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                               openvdb::tools::IGNORE_TILES);
+            // New voxels start at the old band's edge value; inactive ones move one voxel out.
+            openvdb::tools::changeLevelSetBackground(tracker.leafs(), float(layer + 1) * dx);
+            added.topologyUnion(sdf->tree());
+            added.topologyDifference(before);
+            if (peakBytes)
+                *peakBytes = std::max(*peakBytes, size_t(sdf->memUsage() + before.memUsage() + added.memUsage()));
+        }
+        tracker.normalize(&added);  // with one auxiliary buffer per leaf
+        if (peakBytes)
+            *peakBytes = std::max(*peakBytes, size_t(sdf->memUsage() + leafBufferBytes(*sdf) + added.memUsage()));
+    }
+
+    // Keep the narrow band: voxels at the half width or farther become inactive.
     for (auto leaf = sdf->tree().beginLeaf(); leaf; ++leaf) {
         for (auto v = leaf->beginValueOn(); v; ++v) {
             const float d = *v;
@@ -278,11 +314,9 @@ struct SampleCounts {
 /// Samples one block: per 4^3 sub-block, 0 where no primitive reaches it, the sign alone where
 /// its interval over the sub-block widened by a voxel excludes the threshold (no voxel of it is
 /// next to a crossing), else the same per 2^3 cell, and T - f at the voxels of the cells left,
-/// from the sub-block's pruned program.
-void sampleBlock(const FlatTree& tree, const Block& block, double dx, double margin,
-                 Scratch& scratch, std::array<float, LeafT::SIZE>& out,
-                 LeafT::NodeMaskType& active, float& fmin, float& fmax, SampleCounts& counts) {
-    active.setOn();
+/// from the sub-block's pruned program. `out`: the block's leaf buffer (LeafT::SIZE values).
+void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& scratch,
+                 float* out, float& fmin, float& fmax, SampleCounts& counts) {
     const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
     const FlatProgram program =
         tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen));
@@ -312,16 +346,9 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, double mar
         }
         const Coord local = so - block.origin;
         if (!evaluate) {
-            // Farther than the margin from the surface: beyond the output band, so left out of
-            // the distance computation (its sign is kept).
-            const Box3 far = box.expanded(margin);
-            const FlatProgram farProgram = tree.prune(block.program, far);  // reaches the margin
-            const bool beyond = farProgram.empty() || !tree.interval(farProgram, far).contains(kThreshold);
-            for (int n = 0; n < kSub; ++n) {
-                const Coord c = local.offsetBy(n & 3, (n >> 2) & 3, n >> 4);
-                out[LeafT::coordToOffset(c)] = T - fill;
-                if (beyond) active.setOff(LeafT::coordToOffset(c));
-            }
+            // No crossing voxel here: the conversion reads only its sign.
+            for (int n = 0; n < kSub; ++n)
+                out[LeafT::coordToOffset(local.offsetBy(n & 3, (n >> 2) & 3, n >> 4))] = T - fill;
             fmin = std::min(fmin, fill);
             fmax = std::max(fmax, fill);
             continue;
@@ -329,12 +356,15 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, double mar
         ++evaluated;
         // Within the sub-block, 2^3 cells get the same test: only those near a crossing are
         // evaluated, the others take their sign.
-        const FlatProgram program4 = tree.prune(wide, box, true);
+        // The cells' tests see the sub-block widened by a voxel; leaves whose field is 0 over
+        // all of it are dropped once here rather than in each of the 8 cell intervals.
+        const FlatProgram tests = tree.prune(wide, box.expanded(widen), true);
+        const FlatProgram program4 = tree.prune(tests, box);
         size_t n = 0;
         for (int q = 0; q < 8; ++q) {
             const Coord co = so.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
             const Box3 cell = voxelBox(co, 2, dx);
-            const Interval iv = tree.interval(wide, cell.expanded(widen));  // wide: n may be outside box
+            const Interval iv = tree.interval(tests, cell.expanded(widen));  // may reach outside box
             if (!iv.contains(kThreshold)) {
                 const float f = float(iv.lo > kThreshold ? iv.lo : iv.hi);
                 for (int m = 0; m < 8; ++m)
@@ -380,16 +410,14 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
 
     auto t = Clock::now();
     const FlatTree tree(root);
-    const std::vector<Block> blocks = FlatBlockFinder(tree, setup.dx, setup.margin).find(setup.lo, setup.hi);
+    std::vector<Block> blocks = FlatBlockFinder(tree, setup.dx, setup.margin).find(setup.lo, setup.hi);
     st.findSeconds = secondsSince(t);
     size_t programBytes = 0;
     for (const Block& b : blocks) programBytes += sizeof(Block) + b.program.capacity() * sizeof(FlatOp);
 
     t = Clock::now();
     SampledBlocks sampled;
-    sampled.origins.resize(blocks.size());
-    sampled.values.resize(blocks.size());
-    sampled.active.resize(blocks.size());
+    sampled.leaves.resize(blocks.size());
     std::vector<std::pair<float, float>> ranges(blocks.size());
     SampleCounts counts;
     tbb::enumerable_thread_specific<Scratch> scratch;
@@ -397,10 +425,10 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
                       [&](const tbb::blocked_range<size_t>& r) {
                           Scratch& s = scratch.local();
                           for (size_t b = r.begin(); b != r.end(); ++b) {
-                              sampled.origins[b] = blocks[b].origin;
+                              sampled.leaves[b] = std::make_unique<LeafT>(blocks[b].origin, 0.0f, true);
                               float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
-                              sampleBlock(tree, blocks[b], setup.dx, setup.margin, s,
-                                          sampled.values[b], sampled.active[b], fmin, fmax, counts);
+                              sampleBlock(tree, blocks[b], setup.dx, s,
+                                          sampled.leaves[b]->buffer().data(), fmin, fmax, counts);
                               ranges[b] = {fmin, fmax};
                           }
                       });
@@ -414,13 +442,14 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
     st.subBlocksEvaluated = counts.evaluated;
     st.subBlocksSigned = counts.signedOnly;
     st.subBlocksZero = counts.zero;
-    st.peakBytes = programBytes + blocks.size() * sizeof(sampled.values[0]);
+    st.peakBytes = programBytes + blocks.size() * sizeof(LeafT);
+    std::vector<Block>().swap(blocks);  // the programs are not needed past sampling
     if (!sampled.crossesThreshold) return finish(nullptr, setup);
 
     t = Clock::now();
     openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, &st.peakBytes);
-    st.peakBytes += programBytes;
     st.distanceSeconds = secondsSince(t);
+    if (!sdf) return finish(nullptr, setup);
     st.activeVoxels = sdf->activeVoxelCount();
 
     if (settings.countLeastEvaluations) {
@@ -447,16 +476,17 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
     const Box3 bounds = root.bounds();
     const Setup setup = setUp(bounds, settings);
     if (bounds.empty()) return finish(nullptr, setup);
+    const std::vector<Coord> origins = ReferenceBlockFinder(root, setup.dx, setup.margin).find(setup.lo, setup.hi);
     SampledBlocks sampled;
-    sampled.origins = ReferenceBlockFinder(root, setup.dx, setup.margin).find(setup.lo, setup.hi);
-    sampled.values.resize(sampled.origins.size());
-    std::vector<std::pair<float, float>> ranges(sampled.origins.size());
-    tbb::parallel_for(size_t(0), sampled.origins.size(), [&](size_t b) {
+    sampled.leaves.resize(origins.size());
+    std::vector<std::pair<float, float>> ranges(origins.size());
+    tbb::parallel_for(size_t(0), origins.size(), [&](size_t b) {
+        sampled.leaves[b] = std::make_unique<LeafT>(origins[b], 0.0f, true);
         float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
         for (openvdb::Index n = 0; n < LeafT::SIZE; ++n) {
-            const Coord c = sampled.origins[b] + LeafT::offsetToLocalCoord(n);
+            const Coord c = origins[b] + LeafT::offsetToLocalCoord(n);
             const float f = static_cast<float>(root.value(Vec3(c.x(), c.y(), c.z()) * setup.dx));
-            sampled.values[b][n] = float(kThreshold) - f;
+            sampled.leaves[b]->setValueOnly(n, float(kThreshold) - f);
             fmin = std::min(fmin, f);
             fmax = std::max(fmax, f);
         }

@@ -35,10 +35,11 @@ struct LevelSetStats {
     size_t subBlocksZero = 0;       ///< 4^3 sub-blocks no primitive reaches (field 0)
     double findSeconds = 0.0;       ///< coarse-to-fine search for the blocks
     double sampleSeconds = 0.0;     ///< field sampling of the blocks
-    double distanceSeconds = 0.0;   ///< fast sweeping to distances and band trimming
+    double distanceSeconds = 0.0;   ///< distances (crossing voxels, then the band's layers), trimming
     double countSeconds = 0.0;      ///< the least-evaluations pass (0 unless asked)
-    /// Bytes held at the stage's widest point (block programs, sampled grid, distance grid):
-    /// its own peak, apart from the process.
+    /// Bytes held at the stage's widest point: the block programs and sampled leaves, or the
+    /// sampled grid and its distance copy, or the distance grid while a layer is relaxed (with
+    /// the tracker's auxiliary buffer and the layer's mask). Its own peak, apart from the process.
     size_t peakBytes = 0;
 };
 
@@ -49,14 +50,17 @@ struct LevelSetStats {
 /// primitives that reach it: never a dense grid of the bounding box. In each block, 4^3
 /// sub-blocks whose interval (widened by a voxel) excludes the threshold get only their sign,
 /// which is all the distance computation reads of voxels away from the surface; the others are
-/// evaluated a sub-block at a time. Blocks are sampled in parallel (TBB); the result does not
+/// evaluated a sub-block at a time. Blocks are sampled in parallel (TBB). Distances: at the
+/// voxels next to the crossing from T - f (FastSweeping::initSdf), then the band grown a layer
+/// at a time, each layer relaxed by LevelSetTracker's renormalisation. The result does not
 /// depend on the thread count, and equals buildLevelSetReference to 1e-5 at every active voxel.
 /// @throw std::invalid_argument for a voxel size <= 0 or a half width < 3.
 openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& settings,
                                       LevelSetStats* stats = nullptr);
 
 /// The straightforward evaluation, for tests and benchmarks: the same blocks found with
-/// root.interval, root.value at every voxel of every block, then the same conversion.
+/// root.interval, root.value at every voxel of every block (nothing culled), then the same
+/// conversion to distances.
 openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetSettings& settings);
 
 /// The material colour (linear RGB) of root at every active voxel of the level set, on the same

@@ -25,7 +25,9 @@ TEST(PreciseContact, TheObjectsMeetWithoutOverlapOnTheContactSurface) {
             const double fa = a->value(p), fb = b->value(p);
             const double ga = contact.deformed(fa, fb), gb = contact.deformed(fb, fa);
             EXPECT_FALSE(ga > kThreshold && gb > kThreshold) << "the deformed objects overlap";
-            if (fa > kThreshold && fb > kThreshold) EXPECT_EQ(ga > kThreshold, fa > fb);
+            if (fa > kThreshold && fb > kThreshold) {
+                EXPECT_EQ(ga > kThreshold, fa > fb);
+            }
         }
     }
     // Two equal balls: the contact surface is the plane between them.

@@ -7,9 +7,11 @@
 #include "pipeline/levelset.h"
 #include "pipeline/scene.h"
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -38,6 +40,45 @@ TEST(LevelSet, PointPrimitiveIsTheAnalyticSphere) {
         EXPECT_NEAR(*it, exact, 0.5 * s.voxelSize);
         EXPECT_LT(std::abs(*it), grid->background());
     }
+}
+
+TEST(LevelSet, SegmentPrimitiveBandIsCompleteAndCloseToTheExactDistance) {
+    // A segment's Wyvill field depends on the distance to the segment alone: the surface is the
+    // capsule of radius R/2, and the signed distance to it is known everywhere.
+    const double R = 0.6;
+    const Vec3 a(-0.3, 0.1, 0.05), b(0.35, -0.2, 0.15);
+    const SegmentPrimitive segment(a, b, WyvillSoft{R, 1.0});
+    LevelSetSettings s;
+    s.voxelSize = 0.01;
+    const auto grid = buildLevelSet(segment, s);
+    ASSERT_EQ(grid->getGridClass(), openvdb::GRID_LEVEL_SET);
+    const double dx = s.voxelSize;
+    auto exact = [&](const openvdb::Coord& c) {
+        const Vec3 p = Vec3(c.x(), c.y(), c.z()) * dx;
+        const double t = std::clamp(glm::dot(p - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
+        return glm::length(p - (a + t * (b - a))) - R / 2;
+    };
+    double worst = 0.0, sum = 0.0;  // voxels
+    for (auto it = grid->cbeginValueOn(); it; ++it) {
+        const double err = std::abs(*it - exact(it.getCoord())) / dx;
+        worst = std::max(worst, err);
+        sum += err;
+    }
+    EXPECT_LT(worst, 0.4);                                    // anywhere in the band
+    EXPECT_LT(sum / double(grid->activeVoxelCount()), 0.1);   // on average
+    // Every voxel well inside the band is active, with the sign of the exact distance.
+    auto acc = grid->getConstAccessor();
+    const openvdb::CoordBBox box(openvdb::Coord(-70, -60, -45), openvdb::Coord(75, 45, 50));
+    size_t inBand = 0;
+    for (auto c = box.begin(); c; ++c) {
+        const double e = exact(*c);
+        if (std::abs(e) < 2.5 * dx) {
+            ++inBand;
+            EXPECT_TRUE(acc.isValueOn(*c)) << *c;
+        }
+        if (std::abs(e) > 0.5 * dx) EXPECT_EQ(acc.getValue(*c) < 0.0f, e < 0.0) << *c;
+    }
+    EXPECT_GT(inBand, 10000u);
 }
 
 TEST(LevelSet, SamplesOnlyNearTheSurface) {
