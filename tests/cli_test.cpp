@@ -386,6 +386,19 @@ std::map<std::string, std::string> outputsOf(const fs::path& dir) {
     return files;
 }
 
+/// The outputs of `levelset --shard` for each shard in turn into `out`, then mesh, subdivide
+/// and export there: the frames in another order, through the stages one by one.
+std::map<std::string, std::string> outputsThroughShards(const std::string& scene,
+                                                        const fs::path& out,
+                                                        std::initializer_list<const char*> shards) {
+    for (const char* shard : shards)
+        EXPECT_EQ(blobflow("levelset " + scene + " --out " + out.string() + " --quiet --shard " +
+                           shard).code, 0) << shard;
+    for (const char* stage : {"mesh", "subdivide", "export"})
+        EXPECT_EQ(blobflow(std::string(stage) + " " + out.string() + " --quiet").code, 0) << stage;
+    return outputsOf(out);
+}
+
 TEST(Cli, OutputsAreTheSameAtAnyThreadCountAndFrameOrder) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
@@ -401,12 +414,7 @@ TEST(Cli, OutputsAreTheSameAtAnyThreadCountAndFrameOrder) {
         else EXPECT_TRUE(files == first) << threads << " threads";
     }
     // Frames in another order: the last shard first, then the stages on the gathered folder.
-    const std::string out = (dir.path() / "shuffled").string();
-    for (const char* shard : {"3/3", "1/3", "2/3"})
-        ASSERT_EQ(blobflow("levelset " + scene + " --out " + out + " --quiet --shard " + shard).code, 0);
-    for (const char* stage : {"mesh", "subdivide", "export"})
-        ASSERT_EQ(blobflow(std::string(stage) + " " + out + " --quiet").code, 0) << stage;
-    EXPECT_TRUE(outputsOf(out) == first);
+    EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"3/3", "1/3", "2/3"}) == first);
 }
 
 // The two creatures at a coarse voxel size, subdivided: one Mesh per creature in the .usda, the
@@ -443,12 +451,7 @@ TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
     const Result check = blobflow("check " + (dir.path() / "t1").string() + " --expect closed,manifold");
     EXPECT_EQ(check.code, 0) << check.err << check.out;
     // The last frame first, then the stages on the gathered folder.
-    const std::string out = (dir.path() / "shuffled").string();
-    for (const char* shard : {"2/2", "1/2"})
-        ASSERT_EQ(blobflow("levelset " + scene + " --out " + out + " --quiet --shard " + shard).code, 0);
-    for (const char* stage : {"mesh", "subdivide", "export"})
-        ASSERT_EQ(blobflow(std::string(stage) + " " + out + " --quiet").code, 0) << stage;
-    EXPECT_TRUE(outputsOf(out) == first);
+    EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"2/2", "1/2"}) == first);
 }
 
 TEST(Cli, AFullDiskIsAnIoErrorAndLeavesNoCorruptFile) {
