@@ -12,6 +12,7 @@ add_library(blobflow_pipeline STATIC
   creature_labels.cpp
   frames.cpp
   levelset.cpp
+  levelset_distance.cpp
   mesh.cpp
   subdivide.cpp
   check.cpp

@@ -2,12 +2,8 @@
 
 #include "nodes/flat_tree.h"
 #include "nodes/material.h"
+#include "pipeline/levelset_distance.h"
 
-#include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/FastSweeping.h>
-#include <openvdb/tools/LevelSetTracker.h>
-#include <openvdb/tools/Morphology.h>
-#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -148,119 +144,19 @@ struct SampledBlocks {
     bool crossesThreshold = false;
 };
 
-/// Deactivates the active voxels of `grid` (T - f, signed) that are not crossing voxels (a face
-/// neighbour has the other sign), then replaces leaves left with no active voxel by inactive
-/// tiles of their sign (such a leaf has one sign throughout).
-void keepTheCrossing(openvdb::FloatGrid& grid) {
-    openvdb::MaskTree crossing(grid.tree(), false, openvdb::TopologyCopy());
-    openvdb::tree::LeafManager<openvdb::MaskTree> leaves(crossing);
-    const openvdb::FloatTree& values = grid.tree();
-    leaves.foreach([&](openvdb::MaskTree::LeafNodeType& mask, size_t) {
-        const LeafT* leaf = values.probeConstLeaf(mask.origin());
-        openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(values);
-        std::vector<openvdb::Index> off;
-        for (auto v = mask.beginValueOn(); v; ++v) {
-            const Coord c = v.getCoord();
-            const Coord l = c - mask.origin();
-            const bool inside = leaf->getValue(v.pos()) < 0.0f;
-            bool crosses = false;
-            for (int axis = 0; axis < 3 && !crosses; ++axis)
-                for (int d = -1; d <= 1 && !crosses; d += 2) {
-                    Coord n = l;
-                    n[axis] += d;
-                    const bool in = n[axis] >= 0 && n[axis] < kLeafDim;  // within the leaf
-                    const float f = in ? leaf->getValue(LeafT::coordToOffset(n))
-                                       : acc.getValue(c.offsetBy(axis == 0 ? d : 0, axis == 1 ? d : 0, axis == 2 ? d : 0));
-                    crosses = (f < 0.0f) != inside;
-                }
-            if (!crosses) off.push_back(v.pos());
-        }
-        for (openvdb::Index i : off) mask.setValueOff(i);
-    });
-    grid.tree().topologyIntersection(crossing);
-    openvdb::tools::pruneLevelSet(grid.tree());
-}
-
-/// Bytes of the leaves' value buffers: what LevelSetTracker's auxiliary buffer adds.
-size_t leafBufferBytes(const openvdb::FloatGrid& grid) {
-    return size_t(grid.tree().leafCount()) * LeafT::SIZE * sizeof(float);
-}
-
-/// The sampled blocks to a narrow-band level set, in two OpenVDB steps:
-/// 1. the distance at each crossing voxel (FastSweeping::initSdf: from the crossing along each
-///    axis, linearly interpolated between the voxel's T - f and its neighbour's), the other
-///    voxels dropped, so a band of one voxel;
-/// 2. the band grown a layer at a time (26-neighbourhood), each new layer relaxed to a distance
-///    by LevelSetTracker's renormalisation (first-order upwind, TVD-RK2, 3 steps) with the
-///    layers inside it held fixed, the crossing voxels never moved.
-/// Then voxels at the half width or beyond become inactive. This replaces fast sweeping over
-/// the whole band (sdfToSdf), which cost about 8 times as much; it agrees with it to a tenth
-/// of a voxel near the surface and about a quarter of a voxel at the band's edge.
+/// The sampled blocks to a narrow-band level set (pipeline/levelset_distance.h). The sampled
+/// leaves become a grid of T - f, negative inside like a level set; the distance step reads
+/// neighbours across the blocks' edges, so the unsampled regions get the sign of their
+/// neighbours (signedFloodFill).
 openvdb::FloatGrid::Ptr toLevelSet(SampledBlocks& s, float background, int halfWidthVoxels,
                                    const openvdb::math::Transform::Ptr& transform,
                                    size_t* peakBytes) {
-    // An approximate signed field T - f on the sampled blocks: negative inside, like a level set.
-    // The crossing test reads neighbours across the blocks' edges, so the unsampled interior
-    // must read as inside too: signedFloodFill gives inactive regions the sign of their neighbours.
-    const float outside = float(kThreshold);  // T - f far from every primitive
-    auto approx = openvdb::FloatGrid::create(outside);
+    auto approx = openvdb::FloatGrid::create(float(kThreshold));  // T - f far from every primitive
     approx->setTransform(transform);
     for (auto& leaf : s.leaves) approx->tree().addLeaf(leaf.release());
     s.leaves.clear();
     openvdb::tools::signedFloodFill(approx->tree());
-    keepTheCrossing(*approx);
-    if (approx->activeVoxelCount() == 0) return nullptr;
-
-    openvdb::FloatGrid::Ptr sdf;
-    {
-        openvdb::tools::FastSweeping<openvdb::FloatGrid> init;
-        init.initSdf(*approx, 0.0f, /*isInputSdf=*/true);  // a copy of approx, with distances
-        sdf = init.sdfGrid();
-    }
-    if (peakBytes)
-        *peakBytes = std::max(*peakBytes, size_t(approx->memUsage() + sdf->memUsage()));
-    approx.reset();
-    const float dx = float(transform->voxelSize()[0]);
-    openvdb::tools::changeLevelSetBackground(sdf->tree(), dx);  // initSdf left +-FLT_MAX there
-    sdf->setGridClass(openvdb::GRID_LEVEL_SET);
-
-    openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*sdf);
-    tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
-    tracker.setTemporalScheme(openvdb::math::TVD_RK2);
-    tracker.setNormCount(3);
-    // h layers: every voxel less than h voxels from the surface is at most h steps (26-
-    // neighbourhood) from a crossing voxel, since the surface's cell has a crossing corner.
-    for (int layer = 1; layer <= halfWidthVoxels; ++layer) {
-        openvdb::MaskTree added;  // the new layer
-        {
-            const openvdb::MaskTree before(sdf->tree(), false, openvdb::TopologyCopy());
-            openvdb::tools::dilateActiveValues(tracker.leafs(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                               openvdb::tools::IGNORE_TILES);
-            // New voxels start at the old band's edge value; inactive ones move one voxel out.
-            openvdb::tools::changeLevelSetBackground(tracker.leafs(), float(layer + 1) * dx);
-            added.topologyUnion(sdf->tree());
-            added.topologyDifference(before);
-            if (peakBytes)
-                *peakBytes = std::max(*peakBytes, size_t(sdf->memUsage() + before.memUsage() + added.memUsage()));
-        }
-        tracker.normalize(&added);  // with one auxiliary buffer per leaf
-        if (peakBytes)
-            *peakBytes = std::max(*peakBytes, size_t(sdf->memUsage() + leafBufferBytes(*sdf) + added.memUsage()));
-    }
-
-    // Keep the narrow band: voxels at the half width or farther become inactive.
-    for (auto leaf = sdf->tree().beginLeaf(); leaf; ++leaf) {
-        for (auto v = leaf->beginValueOn(); v; ++v) {
-            const float d = *v;
-            if (std::abs(d) < background) continue;
-            v.setValue(d < 0.0f ? -background : background);
-            v.setValueOff();
-        }
-    }
-    openvdb::tools::changeLevelSetBackground(sdf->tree(), background);
-    openvdb::tools::signedFloodFill(sdf->tree());
-    openvdb::tools::pruneLevelSet(sdf->tree());
-    return sdf;
+    return distancesFromSamples(approx, background, halfWidthVoxels, peakBytes);
 }
 
 /// Checks the settings; the sampling region (voxel indices) of a tree with these bounds.

@@ -50,10 +50,10 @@ struct LevelSetStats {
 /// primitives that reach it: never a dense grid of the bounding box. In each block, 4^3
 /// sub-blocks whose interval (widened by a voxel) excludes the threshold get only their sign,
 /// which is all the distance computation reads of voxels away from the surface; the others are
-/// evaluated a sub-block at a time. Blocks are sampled in parallel (TBB). Distances: at the
-/// voxels next to the crossing from T - f (FastSweeping::initSdf), then the band grown a layer
-/// at a time, each layer relaxed by LevelSetTracker's renormalisation. The result does not
-/// depend on the thread count, and equals buildLevelSetReference to 1e-5 at every active voxel.
+/// evaluated a sub-block at a time. Blocks are sampled in parallel (TBB). Distances: the
+/// nearest surface point of each voxel next to the crossing, from T - f, then carried out a layer
+/// at a time (pipeline/levelset_distance.h). The result does not depend on the thread count,
+/// and equals buildLevelSetReference to 1e-5 at every active voxel.
 /// @throw std::invalid_argument for a voxel size <= 0 or a half width < 3.
 openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& settings,
                                       LevelSetStats* stats = nullptr);

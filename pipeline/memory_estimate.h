@@ -31,11 +31,10 @@ struct LevelSetMemoryEstimate {
     double cellSizeMetres = 0.0;  ///< edge of the finest cells the count was refined to
 };
 
-/// Bytes per sampled voxel at the stage's peak, an upper bound: the approximate signed field
-/// (4) and FastSweeping::initSdf's copy of it (4), or the distance grid grown by the band's
-/// layers (4, more leaves than were sampled) with LevelSetTracker's auxiliary buffer (4) and the
-/// layer mask, and tree and allocator overhead. Kept at the figure of the fast sweeping the
-/// stage used before (its per-leaf sweep slices too), which is above all of these.
+/// Bytes per sampled voxel at the stage's peak, an upper bound: the sampled field (4), which the
+/// distance step turns into distances in place, its masks and the layer mask, and tree and
+/// allocator overhead; the creature label grid (4) after it. Kept at the figure of the fast
+/// sweeping the stage used before (its per-leaf sweep slices too), which is above all of these.
 inline constexpr double kLevelSetPeakBytesPerVoxel = 40.0;
 /// Bytes per voxel once the attribute grids are built: surface (4) + Cd (12) + uv (12) +
 /// density (4) + overhead (8), for those the frame has.

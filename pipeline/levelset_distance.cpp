@@ -1,0 +1,354 @@
+#include "pipeline/levelset_distance.h"
+
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace blobflow {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::Index;
+using LeafT = openvdb::FloatTree::LeafNodeType;
+using Mask = LeafT::NodeMaskType;
+constexpr int kDim = static_cast<int>(LeafT::DIM);  // 8
+
+// A band voxel's surface point, relative to the voxel, is kept in the voxel's own value slot
+// while the band grows (so the step needs no second grid): each component in 1/128 voxel, 10
+// bits, two's complement, which holds -4 to +3.99 voxels.
+constexpr float kSteps = 128.0f;
+constexpr int kMaxStep = 511;
+
+struct Offset {
+    float x, y, z;
+};
+
+bool pack(const Offset& o, uint32_t& word) {
+    const long qx = std::lround(o.x * kSteps), qy = std::lround(o.y * kSteps), qz = std::lround(o.z * kSteps);
+    if (std::max({std::labs(qx), std::labs(qy), std::labs(qz)}) > kMaxStep) return false;
+    word = uint32_t(qx & 1023) | uint32_t(qy & 1023) << 10 | uint32_t(qz & 1023) << 20;
+    return true;
+}
+
+/// A packed component, in 1/128 voxel.
+int stepsOf(uint32_t bits) {
+    const int v = int(bits & 1023);
+    return v >= 512 ? v - 1024 : v;
+}
+
+uint32_t wordAt(const float* buffer, Index n) {
+    uint32_t w;
+    std::memcpy(&w, buffer + n, sizeof w);
+    return w;
+}
+
+void setWord(float* buffer, Index n, uint32_t w) { std::memcpy(buffer + n, &w, sizeof w); }
+
+/// The leaves of the grid with, for each, the index of each of its 27 neighbours (itself at 13,
+/// -1 where the grid has no leaf), so that a voxel's neighbours are read without tree lookups.
+struct LeafTable {
+    std::vector<LeafT*> leaves;
+    std::vector<float*> buffers;
+    std::vector<std::array<int32_t, 27>> neighbours;
+
+    explicit LeafTable(openvdb::FloatTree& tree) {
+        openvdb::tree::LeafManager<openvdb::FloatTree> manager(tree);
+        leaves.resize(manager.leafCount());
+        buffers.resize(leaves.size());
+        std::unordered_map<const LeafT*, int32_t> index;
+        index.reserve(leaves.size());
+        for (size_t i = 0; i < leaves.size(); ++i) {
+            leaves[i] = &manager.leaf(i);
+            buffers[i] = leaves[i]->buffer().data();
+            index.emplace(leaves[i], int32_t(i));
+        }
+        neighbours.resize(leaves.size());
+        tbb::parallel_for(size_t(0), leaves.size(), [&](size_t i) {
+            openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
+            for (int k = 0; k < 27; ++k) {
+                const Coord o = leaves[i]->origin().offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim,
+                                                             (k % 3 - 1) * kDim);
+                const LeafT* leaf = acc.probeConstLeaf(o);
+                neighbours[i][k] = leaf ? index.at(leaf) : -1;
+            }
+        });
+    }
+
+    /// The leaf and offset of local coordinates (x, y, z) of leaf i, each in [-1, 8]; false
+    /// where that leaf is absent.
+    bool locate(size_t i, int x, int y, int z, int32_t& leaf, Index& offset) const {
+        // x >> 3 is -1, 0 or 1 for x in [-1, 8]; x & 7 wraps into the neighbour.
+        leaf = neighbours[i][((x >> 3) + 1) * 9 + ((y >> 3) + 1) * 3 + ((z >> 3) + 1)];
+        offset = Index((x & 7) << 6 | (y & 7) << 3 | (z & 7));
+        return leaf >= 0;
+    }
+};
+
+void localCoord(Index n, int& x, int& y, int& z) {
+    x = int(n >> 6);
+    y = int((n >> 3) & 7);
+    z = int(n & 7);
+}
+
+/// Per leaf: the inside voxels (value < 0), then the crossing voxels (a face neighbour of the
+/// other sign) with their surface points, packed. Reads values only.
+struct Crossings {
+    std::vector<Mask> inside, crossing;
+    std::vector<std::vector<std::pair<Index, uint32_t>>> words;
+};
+
+/// A leaf's crossing voxels from its inside mask and its neighbours' (13: its own), by whole mask words (word x holds the voxels (x, y, z), bit
+/// 8 y + z): a voxel crosses where its inside bit differs from a face neighbour's.
+Mask crossingMask(const Mask* const tileInside[27]) {
+    auto word = [&](int k, int x) { return tileInside[k]->getWord<uint64_t>(Index(x)); };
+    constexpr uint64_t kLowZ = 0x0101010101010101ull, kHighZ = 0x8080808080808080ull;
+    Mask out;
+    for (int x = 0; x < kDim; ++x) {
+        const uint64_t w = word(13, x);
+        // The inside bits of the neighbours +z, -z, +y, -y, +x, -x of every voxel of the word.
+        const uint64_t n[6] = {
+            ((w >> 1) & ~kHighZ) | ((word(14, x) & kLowZ) << 7),
+            ((w << 1) & ~kLowZ) | ((word(12, x) & kHighZ) >> 7),
+            (w >> 8) | (word(16, x) << 56),
+            (w << 8) | (word(10, x) >> 56),
+            x < kDim - 1 ? word(13, x + 1) : word(22, 0),
+            x > 0 ? word(13, x - 1) : word(4, kDim - 1),
+        };
+        uint64_t c = 0;
+        for (uint64_t m : n) c |= w ^ m;
+        out.getWord<uint64_t>(Index(x)) = c;
+    }
+    return out;
+}
+
+Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
+    const size_t count = t.leaves.size();
+    Crossings c;
+    c.inside.resize(count);
+    c.crossing.resize(count);
+    c.words.resize(count);
+    tbb::parallel_for(size_t(0), count, [&](size_t i) {
+        const float* v = t.buffers[i];
+        for (Index n = 0; n < LeafT::SIZE; ++n)
+            if (v[n] < 0.0f) c.inside[i].setOn(n);
+    });
+    static const Mask allInside(true), allOutside(false);
+    tbb::parallel_for(size_t(0), count, [&](size_t i) {
+        openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
+        const Coord origin = t.leaves[i]->origin();
+        // The neighbours' inside masks; where the grid has a tile, all of its sign.
+        const Mask* tileInside[27];
+        for (int k = 0; k < 27; ++k) {
+            const int32_t j = t.neighbours[i][k];
+            tileInside[k] = j >= 0 ? &c.inside[j]
+                                   : acc.getValue(origin.offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim,
+                                                                  (k % 3 - 1) * kDim)) < 0.0f
+                                         ? &allInside
+                                         : &allOutside;
+        }
+        c.crossing[i] = crossingMask(tileInside);
+        // The value at local (x, y, z) in [-1, 8]^3; an absent leaf's from its tile (sign only).
+        auto valueAt = [&](int x, int y, int z) {
+            int32_t leaf;
+            Index off;
+            if (t.locate(i, x, y, z, leaf, off)) return t.buffers[leaf][off];
+            return acc.getValue(origin.offsetBy(x, y, z));
+        };
+        const float* v = t.buffers[i];
+        for (auto it = c.crossing[i].beginOn(); it; ++it) {
+            const Index n = it.pos();
+            int x, y, z;
+            localCoord(n, x, y, z);
+            const float phi = v[n];
+            const bool in = phi < 0.0f;
+            // Per axis, the nearer crossing toward a neighbour of the other sign: its fraction t of
+            // the way there (linear interpolation of T - f) and its direction.
+            float frac[3] = {0.0f, 0.0f, 0.0f};
+            int dir[3] = {0, 0, 0};
+            for (int a = 0; a < 3; ++a)
+                for (int d = -1; d <= 1; d += 2) {
+                    const float other = valueAt(x + (a == 0 ? d : 0), y + (a == 1 ? d : 0), z + (a == 2 ? d : 0));
+                    if ((other < 0.0f) == in) continue;
+                    const float f = phi / (phi - other);  // in [0, 1]: the signs differ
+                    if (dir[a] == 0 || f < frac[a]) {
+                        frac[a] = f;
+                        dir[a] = d;
+                    }
+                }
+            // The plane through the crossings on the axes: its point nearest the voxel is
+            // d^2 (dir_a / frac_a) along each axis, with 1 / d^2 = sum of 1 / frac_a^2.
+            Offset o{0.0f, 0.0f, 0.0f};
+            if (!(frac[0] == 0.0f && dir[0]) && !(frac[1] == 0.0f && dir[1]) && !(frac[2] == 0.0f && dir[2])) {
+                float inv = 0.0f;
+                for (int a = 0; a < 3; ++a)
+                    if (dir[a]) inv += 1.0f / (frac[a] * frac[a]);
+                const float d2 = 1.0f / inv;
+                o = {dir[0] ? d2 * dir[0] / frac[0] : 0.0f, dir[1] ? d2 * dir[1] / frac[1] : 0.0f,
+                     dir[2] ? d2 * dir[2] / frac[2] : 0.0f};
+            }
+            uint32_t w = 0;
+            pack(o, w);  // |o| <= 1 voxel: always fits
+            c.words[i].emplace_back(n, w);
+        }
+    });
+    return c;
+}
+
+/// The 27 neighbour offsets (itself included) of a 3^3 neighbourhood, as (dx, dy, dz) and as
+/// the offset step within a leaf.
+struct Neighbourhood {
+    int d[27][3];
+    int step[27];
+    Neighbourhood() {
+        for (int k = 0; k < 27; ++k) {
+            d[k][0] = k / 9 - 1;
+            d[k][1] = k / 3 % 3 - 1;
+            d[k][2] = k % 3 - 1;
+            step[k] = d[k][0] * 64 + d[k][1] * 8 + d[k][2];
+        }
+    }
+};
+
+/// One layer: each voxel of a leaf next to the frontier (in the dilated mask `next`) and not
+/// yet in the band takes, of its band neighbours' surface points (26-neighbourhood), the one
+/// nearest it (moved along the chord to the second nearest), and joins `added`; voxels whose
+/// point is 4 voxels or more away along an axis are left out. Only voxels of `band` are read, and this pass does not write them, so
+/// the result is the same at any thread count.
+void growLayer(const LeafTable& t, const std::vector<Mask>& band, const openvdb::MaskTree& next,
+               std::vector<Mask>& added) {
+    static const Neighbourhood nb;
+    const int unit = int(kSteps);
+    tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
+        added[i].setOff();
+        const auto* candidates = next.probeConstLeaf(t.leaves[i]->origin());
+        if (!candidates) return;
+        Mask todo = candidates->getValueMask();
+        todo -= band[i];
+        for (auto it = todo.beginOn(); it; ++it) {
+            const Index n = it.pos();
+            int x, y, z;
+            localCoord(n, x, y, z);
+            // Inside the leaf's shell every neighbour is in the leaf itself.
+            const bool interior = unsigned(x - 1) < 6u && unsigned(y - 1) < 6u && unsigned(z - 1) < 6u;
+            float best = std::numeric_limits<float>::infinity(), bx = 0.0f, by = 0.0f, bz = 0.0f;
+            float second = best, sx = 0.0f, sy = 0.0f, sz = 0.0f;
+            for (int k = 0; k < 27; ++k) {
+                int32_t leaf = int32_t(i);
+                Index off = Index(int(n) + nb.step[k]);
+                if (!interior && !t.locate(i, x + nb.d[k][0], y + nb.d[k][1], z + nb.d[k][2], leaf, off)) continue;
+                if (!band[leaf].isOn(off)) continue;
+                // The neighbour's surface point c seen from this voxel, in voxels.
+                const uint32_t w = wordAt(t.buffers[leaf], off);
+                const float ox = float(stepsOf(w)), oy = float(stepsOf(w >> 10)), oz = float(stepsOf(w >> 20));
+                float rx = (ox + float(nb.d[k][0] * unit)) / kSteps, ry = (oy + float(nb.d[k][1] * unit)) / kSteps,
+                      rz = (oz + float(nb.d[k][2] * unit)) / kSteps;
+                const float d2 = rx * rx + ry * ry + rz * rz;
+                if (d2 < best) {
+                    second = best, sx = bx, sy = by, sz = bz;
+                    best = d2;
+                    bx = rx;
+                    by = ry;
+                    bz = rz;
+                } else if (d2 < second) {
+                    second = d2, sx = rx, sy = ry, sz = rz;
+                }
+            }
+            // The points are about a voxel apart on the surface, so the nearest can be half a
+            // voxel off to the side: the chord to the second nearest, when it is a neighbouring
+            // point (under 1.5 voxels away), follows the surface between them.
+            if (second < std::numeric_limits<float>::infinity()) {
+                const float ex = sx - bx, ey = sy - by, ez = sz - bz, e2 = ex * ex + ey * ey + ez * ez;
+                if (e2 > 0.0f && e2 < 2.25f) {
+                    const float u = std::clamp(-(bx * ex + by * ey + bz * ez) / e2, 0.0f, 1.0f);
+                    bx += u * ex, by += u * ey, bz += u * ez;
+                }
+            }
+            uint32_t packed;
+            if (best < std::numeric_limits<float>::infinity() && pack({bx, by, bz}, packed)) {
+                setWord(t.buffers[i], n, packed);
+                added[i].setOn(n);
+            }
+        }
+    });
+}
+
+size_t maskBytes(size_t leaves) { return leaves * sizeof(Mask); }
+
+}  // namespace
+
+openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float background,
+                                             int halfWidthVoxels, size_t* peakBytes) {
+    openvdb::FloatTree& tree = grid->tree();
+    const LeafTable table(tree);
+    const size_t count = table.leaves.size();
+    Crossings c = findCrossings(table, tree);
+    size_t crossings = 0;
+    for (const Mask& m : c.crossing) crossings += m.countOn();
+    if (crossings == 0) return nullptr;
+    auto raisePeak = [&](size_t extra) {
+        if (peakBytes)
+            *peakBytes = std::max(*peakBytes, size_t(grid->memUsage()) + maskBytes(3 * count) + extra);
+    };
+    raisePeak(crossings * sizeof(std::pair<Index, uint32_t>));
+
+    // From here on the crossing voxels' slots hold their surface points; the other values are
+    // not read again (their signs are in c.inside).
+    for (size_t i = 0; i < count; ++i) {
+        for (const auto& [n, w] : c.words[i]) setWord(table.buffers[i], n, w);
+        std::vector<std::pair<Index, uint32_t>>().swap(c.words[i]);
+    }
+    std::vector<Mask> band = c.crossing, frontier = std::move(c.crossing), added(count);
+
+    // h layers: every voxel less than h voxels from the surface is at most h steps (26-
+    // neighbourhood) from a crossing voxel, since the surface's cell has a crossing corner.
+    for (int layer = 1; layer <= halfWidthVoxels; ++layer) {
+        openvdb::MaskTree next;
+        for (size_t i = 0; i < count; ++i)
+            if (!frontier[i].isOff()) next.touchLeaf(table.leaves[i]->origin())->setValueMask(frontier[i]);
+        openvdb::tools::dilateActiveValues(next, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        raisePeak(next.memUsage());
+        growLayer(table, band, next, added);
+        for (size_t i = 0; i < count; ++i) band[i] |= added[i];
+        std::swap(frontier, added);
+    }
+
+    // Distances, signs and the band's topology; voxels at the half width or farther inactive.
+    const float dx = float(grid->transform().voxelSize()[0]);
+    tbb::parallel_for(size_t(0), count, [&](size_t i) {
+        float* v = table.buffers[i];
+        Mask active;
+        for (Index n = 0; n < LeafT::SIZE; ++n) {
+            const bool inside = c.inside[i].isOn(n);
+            float d = background;
+            if (band[i].isOn(n)) {
+                const uint32_t w = wordAt(v, n);
+                const float sx = float(stepsOf(w)), sy = float(stepsOf(w >> 10)), sz = float(stepsOf(w >> 20));
+                d = std::min(background, dx / kSteps * std::sqrt(sx * sx + sy * sy + sz * sz));
+                if (d < background) active.setOn(n);
+            }
+            // An inside voxel on the surface itself stays below 0: -0 would read as outside.
+            v[n] = inside ? -std::max(d, std::numeric_limits<float>::min()) : d;
+        }
+        table.leaves[i]->setValueMask(active);
+    });
+    openvdb::tools::changeLevelSetBackground(tree, background);  // the tiles, +-T until now
+    openvdb::tools::pruneLevelSet(tree);
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    return grid;
+}
+
+}  // namespace blobflow
