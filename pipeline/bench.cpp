@@ -57,10 +57,13 @@ struct LevelSetRun {
     double seconds = 0.0;
 };
 
-LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth) {
+/// The level set of root, timed; `warmUp` runs it once untimed first (the first run of a process
+/// also pays for fresh pages, which a run of many frames pays once).
+LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false) {
     LevelSetSettings s;
     s.voxelSize = voxelSize;
     s.halfWidthVoxels = halfWidth;
+    if (warmUp) buildLevelSet(root, s);
     s.countLeastEvaluations = true;
     LevelSetRun r;
     const auto t = Clock::now();
@@ -195,7 +198,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     const NodePtr posed = poseFrame(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n";
-    const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw);
+    const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw, /*warmUp=*/true);
     const DenseRun dense = timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels);
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;

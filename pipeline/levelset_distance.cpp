@@ -1,7 +1,6 @@
 #include "pipeline/levelset_distance.h"
 
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -110,25 +109,60 @@ struct Crossings {
     std::vector<std::vector<std::pair<Index, uint32_t>>> words;
 };
 
-/// A leaf's crossing voxels from its inside mask and its neighbours' (13: its own), by whole mask words (word x holds the voxels (x, y, z), bit
-/// 8 y + z): a voxel crosses where its inside bit differs from a face neighbour's.
-Mask crossingMask(const Mask* const tileInside[27]) {
-    auto word = [&](int k, int x) { return tileInside[k]->getWord<uint64_t>(Index(x)); };
-    constexpr uint64_t kLowZ = 0x0101010101010101ull, kHighZ = 0x8080808080808080ull;
+// Masks by whole words: word x of a leaf's mask holds its voxels (x, y, z), bit 8 y + z.
+constexpr uint64_t kLowZ = 0x0101010101010101ull, kHighZ = 0x8080808080808080ull;
+
+/// Word w's bits moved so that bit (y, z) holds the voxel (y, z + dz), for dz in {-1, 0, 1};
+/// `next` is the same word of the leaf beyond in z (toward dz).
+uint64_t zShift(uint64_t w, uint64_t next, int dz) {
+    if (dz > 0) return ((w >> 1) & ~kHighZ) | ((next & kLowZ) << 7);
+    if (dz < 0) return ((w << 1) & ~kLowZ) | ((next & kHighZ) >> 7);
+    return w;
+}
+
+/// The same in y: bit (y, z) holds the voxel (y + dy, z).
+uint64_t yShift(uint64_t w, uint64_t next, int dy) {
+    if (dy > 0) return (w >> 8) | (next << 56);
+    if (dy < 0) return (w << 8) | (next >> 56);
+    return w;
+}
+
+/// Word x of a leaf's masks moved by (dx, dy, dz), each in {-1, 0, 1}: bit (y, z) is the voxel
+/// (x + dx, y + dy, z + dz), read across into the neighbour leaves. maskOf(k) is the mask of
+/// neighbour k of the 3^3 leaves around (13: the leaf itself).
+template <class MaskOf>
+uint64_t shifted(MaskOf maskOf, int x, int dx, int dy, int dz) {
+    const int sx = x + dx, kx = sx < 0 ? -1 : sx >= kDim ? 1 : 0;
+    auto word = [&](int ky, int kz) { return maskOf((kx + 1) * 9 + (ky + 1) * 3 + (kz + 1)).template getWord<uint64_t>(Index(sx & 7)); };
+    const uint64_t here = zShift(word(0, 0), dz ? word(0, dz) : 0, dz);
+    if (dy == 0) return here;
+    return yShift(here, zShift(word(dy, 0), dz ? word(dy, dz) : 0, dz), dy);
+}
+
+/// A leaf's crossing voxels: its inside bits differ from a face neighbour's.
+template <class MaskOf>
+Mask crossingMask(MaskOf insideOf) {
     Mask out;
     for (int x = 0; x < kDim; ++x) {
-        const uint64_t w = word(13, x);
-        // The inside bits of the neighbours +z, -z, +y, -y, +x, -x of every voxel of the word.
-        const uint64_t n[6] = {
-            ((w >> 1) & ~kHighZ) | ((word(14, x) & kLowZ) << 7),
-            ((w << 1) & ~kLowZ) | ((word(12, x) & kHighZ) >> 7),
-            (w >> 8) | (word(16, x) << 56),
-            (w << 8) | (word(10, x) >> 56),
-            x < kDim - 1 ? word(13, x + 1) : word(22, 0),
-            x > 0 ? word(13, x - 1) : word(4, kDim - 1),
-        };
+        const uint64_t w = insideOf(13).template getWord<uint64_t>(Index(x));
         uint64_t c = 0;
-        for (uint64_t m : n) c |= w ^ m;
+        for (int d = -1; d <= 1; d += 2)
+            c |= (w ^ shifted(insideOf, x, d, 0, 0)) | (w ^ shifted(insideOf, x, 0, d, 0)) |
+                 (w ^ shifted(insideOf, x, 0, 0, d));
+        out.getWord<uint64_t>(Index(x)) = c;
+    }
+    return out;
+}
+
+/// A leaf's voxels with a 26-neighbour (or itself) in `masksOf`: one layer of dilation, done on
+/// the leaf's own masks (OpenVDB's dilateActiveValues would build a new mask tree per layer,
+/// about as long as the layer's own work).
+template <class MaskOf>
+Mask dilatedMask(MaskOf maskOf) {
+    Mask out;
+    for (int x = 0; x < kDim; ++x) {
+        uint64_t c = 0;
+        for (int k = 0; k < 27; ++k) c |= shifted(maskOf, x, k / 9 - 1, k / 3 % 3 - 1, k % 3 - 1);
         out.getWord<uint64_t>(Index(x)) = c;
     }
     return out;
@@ -159,7 +193,7 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
                                          ? &allInside
                                          : &allOutside;
         }
-        c.crossing[i] = crossingMask(tileInside);
+        c.crossing[i] = crossingMask([&](int k) -> const Mask& { return *tileInside[k]; });
         // The value at local (x, y, z) in [-1, 8]^3; an absent leaf's from its tile (sign only).
         auto valueAt = [&](int x, int y, int z) {
             int32_t leaf;
@@ -222,20 +256,22 @@ struct Neighbourhood {
     }
 };
 
-/// One layer: each voxel of a leaf next to the frontier (in the dilated mask `next`) and not
+/// One layer: each voxel of a leaf next to the frontier (26-neighbourhood) and not
 /// yet in the band takes, of its band neighbours' surface points (26-neighbourhood), the one
 /// nearest it (moved along the chord to the second nearest), and joins `added`; voxels whose
 /// point is 4 voxels or more away along an axis are left out. Only voxels of `band` are read, and this pass does not write them, so
 /// the result is the same at any thread count.
-void growLayer(const LeafTable& t, const std::vector<Mask>& band, const openvdb::MaskTree& next,
+void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vector<Mask>& frontier,
                std::vector<Mask>& added) {
     static const Neighbourhood nb;
+    static const Mask none(false);
     const int unit = int(kSteps);
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
-        const auto* candidates = next.probeConstLeaf(t.leaves[i]->origin());
-        if (!candidates) return;
-        Mask todo = candidates->getValueMask();
+        Mask todo = dilatedMask([&](int k) -> const Mask& {
+            const int32_t j = t.neighbours[i][k];
+            return j >= 0 ? frontier[j] : none;
+        });
         todo -= band[i];
         for (auto it = todo.beginOn(); it; ++it) {
             const Index n = it.pos();
@@ -315,13 +351,7 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
     // h layers: every voxel less than h voxels from the surface is at most h steps (26-
     // neighbourhood) from a crossing voxel, since the surface's cell has a crossing corner.
     for (int layer = 1; layer <= halfWidthVoxels; ++layer) {
-        openvdb::MaskTree next;
-        for (size_t i = 0; i < count; ++i)
-            if (!frontier[i].isOff()) next.touchLeaf(table.leaves[i]->origin())->setValueMask(frontier[i]);
-        openvdb::tools::dilateActiveValues(next, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                           openvdb::tools::IGNORE_TILES);
-        raisePeak(next.memUsage());
-        growLayer(table, band, next, added);
+        growLayer(table, band, frontier, added);
         for (size_t i = 0; i < count; ++i) band[i] |= added[i];
         std::swap(frontier, added);
     }

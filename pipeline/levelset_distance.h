@@ -17,15 +17,14 @@ namespace blobflow {
 ///
 /// 1. Each crossing voxel gets the point nearest it on the plane through the crossings on its
 ///    axes, linearly interpolated (the estimate of OpenVDB's FastSweeping::initSdf).
-/// 2. A layer at a time (`halfWidthVoxels` layers, 26-neighbourhood, layers from OpenVDB's mask
-///    dilation), each voxel next to the band takes, of its band neighbours' surface points, the
+/// 2. A layer at a time (`halfWidthVoxels` layers, 26-neighbourhood), each voxel next to the band takes, of its band neighbours' surface points, the
 ///    one nearest it, moved along the chord to the second nearest when that is a neighbouring
 ///    point (the points are a voxel apart): its distance is the distance to that point.
 ///    OpenVDB's initSdf and LevelSetTracker layers did the same in about 3 times the time.
 /// 3. Voxels at `background` (metres) or farther become inactive with value +-background.
 ///
 /// The result depends only on those values, not on the thread count. `peakBytes`, if given, is
-/// raised to the bytes this step holds at its widest (the grid, the layers' masks).
+/// raised to the bytes this step holds at its widest (the grid and its masks).
 openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr approx, float background,
                                              int halfWidthVoxels, size_t* peakBytes);
 

@@ -76,7 +76,9 @@ TEST(LevelSet, SegmentPrimitiveBandIsCompleteAndCloseToTheExactDistance) {
             ++inBand;
             EXPECT_TRUE(acc.isValueOn(*c)) << *c;
         }
-        if (std::abs(e) > 0.5 * dx) EXPECT_EQ(acc.getValue(*c) < 0.0f, e < 0.0) << *c;
+        if (std::abs(e) > 0.5 * dx) {
+            EXPECT_EQ(acc.getValue(*c) < 0.0f, e < 0.0) << *c;
+        }
     }
     EXPECT_GT(inBand, 10000u);
 }
