@@ -241,31 +241,25 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
     return c;
 }
 
-/// The 27 neighbour offsets (itself included) of a 3^3 neighbourhood, as (dx, dy, dz) and as
-/// the offset step within a leaf.
-struct Neighbourhood {
-    int d[27][3];
-    int step[27];
-    Neighbourhood() {
-        for (int k = 0; k < 27; ++k) {
-            d[k][0] = k / 9 - 1;
-            d[k][1] = k / 3 % 3 - 1;
-            d[k][2] = k % 3 - 1;
-            step[k] = d[k][0] * 64 + d[k][1] * 8 + d[k][2];
-        }
-    }
-};
-
-/// One layer: each voxel of a leaf next to the frontier (26-neighbourhood) and not
-/// yet in the band takes, of its band neighbours' surface points (26-neighbourhood), the one
-/// nearest it (moved along the chord to the second nearest), and joins `added`; voxels whose
-/// point is 4 voxels or more away along an axis are left out. Only voxels of `band` are read, and this pass does not write them, so
-/// the result is the same at any thread count.
+/// One layer: each voxel of a leaf next to the frontier (26-neighbourhood) and not yet in the
+/// band takes, of its band neighbours' surface points, the one nearest it (moved along the
+/// chord to the second nearest), and joins `added`; voxels whose point is 4 voxels or more away
+/// along an axis are left out. Only voxels of `band` are read, and this pass does not write
+/// them, so the result is the same at any thread count.
 void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vector<Mask>& frontier,
                std::vector<Mask>& added) {
-    static const Neighbourhood nb;
     static const Mask none(false);
-    const int unit = int(kSteps);
+    // The leaf and a shell of one voxel, as a 10^3 block of surface points relative to each
+    // voxel (x = NaN where the voxel is not in the band), so the 26 neighbours are fixed steps.
+    constexpr int kPad = kDim + 2;
+    int step[27];
+    float delta[27][3];
+    for (int k = 0; k < 27; ++k) {
+        const int dx = k / 9 - 1, dy = k / 3 % 3 - 1, dz = k % 3 - 1;
+        step[k] = (dx * kPad + dy) * kPad + dz;
+        delta[k][0] = float(dx), delta[k][1] = float(dy), delta[k][2] = float(dz);
+    }
+    const float nan = std::numeric_limits<float>::quiet_NaN();
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
         Mask todo = dilatedMask([&](int k) -> const Mask& {
@@ -273,31 +267,37 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
             return j >= 0 ? frontier[j] : none;
         });
         todo -= band[i];
+        if (todo.isOff()) return;
+        std::array<Offset, kPad * kPad * kPad> block;
+        for (int px = 0; px < kPad; ++px)
+            for (int py = 0; py < kPad; ++py)
+                for (int pz = 0; pz < kPad; ++pz) {
+                    Offset& o = block[(px * kPad + py) * kPad + pz];
+                    int32_t leaf;
+                    Index off;
+                    if (!t.locate(i, px - 1, py - 1, pz - 1, leaf, off) || !band[leaf].isOn(off)) {
+                        o.x = nan;
+                        continue;
+                    }
+                    const uint32_t w = wordAt(t.buffers[leaf], off);
+                    o = {float(stepsOf(w)) / kSteps, float(stepsOf(w >> 10)) / kSteps, float(stepsOf(w >> 20)) / kSteps};
+                }
         for (auto it = todo.beginOn(); it; ++it) {
             const Index n = it.pos();
             int x, y, z;
             localCoord(n, x, y, z);
-            // Inside the leaf's shell every neighbour is in the leaf itself.
-            const bool interior = unsigned(x - 1) < 6u && unsigned(y - 1) < 6u && unsigned(z - 1) < 6u;
+            const int centre = ((x + 1) * kPad + (y + 1)) * kPad + (z + 1);
             float best = std::numeric_limits<float>::infinity(), bx = 0.0f, by = 0.0f, bz = 0.0f;
             float second = best, sx = 0.0f, sy = 0.0f, sz = 0.0f;
             for (int k = 0; k < 27; ++k) {
-                int32_t leaf = int32_t(i);
-                Index off = Index(int(n) + nb.step[k]);
-                if (!interior && !t.locate(i, x + nb.d[k][0], y + nb.d[k][1], z + nb.d[k][2], leaf, off)) continue;
-                if (!band[leaf].isOn(off)) continue;
-                // The neighbour's surface point c seen from this voxel, in voxels.
-                const uint32_t w = wordAt(t.buffers[leaf], off);
-                const float ox = float(stepsOf(w)), oy = float(stepsOf(w >> 10)), oz = float(stepsOf(w >> 20));
-                float rx = (ox + float(nb.d[k][0] * unit)) / kSteps, ry = (oy + float(nb.d[k][1] * unit)) / kSteps,
-                      rz = (oz + float(nb.d[k][2] * unit)) / kSteps;
+                const Offset& o = block[centre + step[k]];
+                if (std::isnan(o.x)) continue;
+                // The neighbour's surface point seen from this voxel, in voxels.
+                const float rx = o.x + delta[k][0], ry = o.y + delta[k][1], rz = o.z + delta[k][2];
                 const float d2 = rx * rx + ry * ry + rz * rz;
                 if (d2 < best) {
                     second = best, sx = bx, sy = by, sz = bz;
-                    best = d2;
-                    bx = rx;
-                    by = ry;
-                    bz = rz;
+                    best = d2, bx = rx, by = ry, bz = rz;
                 } else if (d2 < second) {
                     second = d2, sx = rx, sy = ry, sz = rz;
                 }
