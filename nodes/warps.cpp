@@ -324,6 +324,14 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
     mUm = 0.5 * (mU0 + mU1);
     mThetaM = mK * mUm;
     mHalf = 0.5 * mK * (mU1 - mU0);
+    if (!mIdentity) {
+        mCosM = std::cos(mThetaM);
+        mSinM = std::sin(mThetaM);
+        for (int end = 0; end < 2; ++end) {
+            const double theta = mK * (end == 0 ? mU0 : mU1);
+            mEnds[end] = {std::sin(theta), std::cos(theta), sinOverK(theta, mK), versineOverK(theta, mK)};
+        }
+    }
 }
 
 Bend::Frame3 Bend::toFrame(const Vec3& p) const {
@@ -394,17 +402,6 @@ Vec3 Bend::gradient(const Vec3& p) const {
     return dU * mAxis + gv * mSide + dW * mDir;
 }
 
-void Bend::frameBox(const Box3& b, Frame3& lo, Frame3& hi) const {
-    const double inf = std::numeric_limits<double>::infinity();
-    lo = {inf, inf, inf};
-    hi = {-inf, -inf, -inf};
-    for (int c = 0; c < 8; ++c) {
-        const Frame3 f = toFrame(b.corner(c));
-        lo = {std::min(lo.u, f.u), std::min(lo.v, f.v), std::min(lo.w, f.w)};
-        hi = {std::max(hi.u, f.u), std::max(hi.v, f.v), std::max(hi.w, f.w)};
-    }
-}
-
 Box3 Bend::worldBox(const Frame3& lo, const Frame3& hi) const {
     Box3 r;
     for (int c = 0; c < 8; ++c)
@@ -466,8 +463,15 @@ Box3 Bend::bounds() const {
 
 Interval Bend::interval(const Box3& b) const {
     if (mIdentity) return mChild->interval(b);
-    Frame3 lo, hi;
-    frameBox(b, lo, hi);
+    // The box's corners in the frame, once: every piece below reads them.
+    Frame3 corners[8];
+    const double inf = std::numeric_limits<double>::infinity();
+    Frame3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+    for (int c = 0; c < 8; ++c) {
+        const Frame3 f = corners[c] = toFrame(b.corner(c));
+        lo = {std::min(lo.u, f.u), std::min(lo.v, f.v), std::min(lo.w, f.w)};
+        hi = {std::max(hi.u, f.u), std::max(hi.v, f.v), std::max(hi.w, f.w)};
+    }
     const double k = mK;
     // The box in the scaled polar frame about the centre of curvature: (x, y) = (kU, 1 - kW).
     const double x0 = k * lo.u, x1 = k * hi.u, y0 = 1.0 - k * hi.w, y1 = 1.0 - k * lo.w;
@@ -482,7 +486,7 @@ Interval Bend::interval(const Box3& b) const {
         spans[nSpans++] = {-kPi, kPi};
     } else {
         const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
-        const double cm = std::cos(mThetaM), sm = std::sin(mThetaM);
+        const double cm = mCosM, sm = mSinM;
         const double psiC = std::atan2(cx * cm - cy * sm, cy * cm + cx * sm);
         double relLo = 0.0, relHi = 0.0;
         for (double x : {x0, x1})
@@ -514,13 +518,13 @@ Interval Bend::interval(const Box3& b) const {
     // (u, v, w) of the pieces taken back to the scene, tight when the direction lies along a
     // coordinate axis; and `direct`, the pieces' preimages bounded in scene coordinates, tight
     // for small boxes in any direction.
-    const double inf = std::numeric_limits<double>::infinity();
     double u0 = inf, u1 = -inf, w0 = inf, w1 = -inf;
     Box3 direct;
     const int ka = static_cast<int>(mSettings.axis);
     const int perp[2] = {firstPerp(mSettings.axis), secondPerp(mSettings.axis)};
     auto depth = [&](double U, double W) {  // w = 1/k - rho, without cancellation
-        return (2.0 * W - k * (U * U + W * W)) / (1.0 + std::hypot(k * U, 1.0 - k * W));
+        const double x = k * U, y = 1.0 - k * W;  // O(1): no overflow for hypot to guard
+        return (2.0 * W - k * (U * U + W * W)) / (1.0 + std::sqrt(x * x + y * y));
     };
     double pLo, pHi;
     if (overlaps(-mHalf, mHalf, pLo, pHi)) {
@@ -544,14 +548,15 @@ Interval Bend::interval(const Box3& b) const {
         const Vec3 mid = b.center(), half = 0.5 * b.size();
         const Frame3 fm = toFrame(mid);
         const double wMid = depth(fm.u, fm.w);
-        const double gx = k * fm.u, gy = 1.0 - k * fm.w, gr = std::hypot(gx, gy);
+        const double gx = k * fm.u, gy = 1.0 - k * fm.w, gr = std::sqrt(gx * gx + gy * gy);
         // grad w = -sin(phi) a + cos(phi) d, (sin, cos)(phi) = (gx, gy) / gr.
         const Vec3 gradW = gr > 0.0 ? (-gx / gr) * mAxis + (gy / gr) * mDir : Vec3(0.0);
+        double cornerDepth[8];
+        for (int c = 0; c < 8; ++c) cornerDepth[c] = depth(corners[c].u, corners[c].w);
         for (int m : perp) {
             double cLo = inf, cHi = -inf;
             for (int c = 0; c < 8; ++c) {
-                const Frame3 f = toFrame(b.corner(c));
-                const double x = mSettings.center[m] + f.v * mSide[m] + depth(f.u, f.w) * mDir[m];
+                const double x = mSettings.center[m] + corners[c].v * mSide[m] + cornerDepth[c] * mDir[m];
                 cLo = std::min(cLo, x);
                 cHi = std::max(cHi, x);
             }
@@ -577,11 +582,12 @@ Interval Bend::interval(const Box3& b) const {
         const bool lower = end == 0;
         if (!(lower ? overlaps(-kPi, -mHalf, pLo, pHi) : overlaps(mHalf, kPi, pLo, pHi))) continue;
         // A rigid end: affine, so the corners span the preimage exactly.
-        const double uEnd = lower ? mU0 : mU1, theta = k * uEnd;
-        const double s = std::sin(theta), c = std::cos(theta);
+        const double uEnd = lower ? mU0 : mU1;
+        const End& e = mEnds[end];
+        const double s = e.sin, c = e.cos;
         auto rigid = [&](double U, double W, double& u, double& w) {
-            u = uEnd + c * U + s * W - sinOverK(theta, k);
-            w = -s * U + c * W + versineOverK(theta, k);
+            u = uEnd + c * U + s * W - e.sinOverK;
+            w = -s * U + c * W + e.versineOverK;
         };
         double ra = inf, rb = -inf;
         for (double U : {lo.u, hi.u})
@@ -594,8 +600,7 @@ Interval Bend::interval(const Box3& b) const {
                 w1 = std::max(w1, w);
             }
         Box3 piece;
-        for (int corner = 0; corner < 8; ++corner) {
-            const Frame3 f = toFrame(b.corner(corner));
+        for (const Frame3& f : corners) {
             double u, w;
             rigid(f.u, f.w, u, w);
             piece.extend(fromFrame({u, f.v, w}));

@@ -154,8 +154,7 @@ private:
     struct Inverse;
     Frame3 toFrame(const Vec3& p) const;
     Vec3 fromFrame(const Frame3& f) const;
-    /// Frame-coordinate box (u, v, w) around the world box b, and back.
-    void frameBox(const Box3& b, Frame3& lo, Frame3& hi) const;
+    /// The world box around a frame-coordinate box (u, v, w).
     Box3 worldBox(const Frame3& lo, const Frame3& hi) const;
     Inverse inverseInFrame(double U, double W) const;
     void forwardInFrame(double u, double w, double& U, double& W) const;
@@ -165,6 +164,12 @@ private:
     Vec3 mAxis{0.0}, mDir{0.0}, mSide{0.0};  ///< a, d, e = a x d: the frame's u, w, v axes
     double mK = 0.0;  ///< curvature > 0 toward mDir (the sign is folded into mDir)
     double mU0 = 0.0, mU1 = 0.0, mUm = 0.0, mThetaM = 0.0, mHalf = 0.0;
+    // For interval(): cos and sin of mThetaM, and each end's rotation (start, end).
+    struct End {
+        double sin, cos, sinOverK, versineOverK;
+    };
+    double mCosM = 1.0, mSinM = 0.0;
+    End mEnds[2] = {};
 };
 
 }  // namespace blobflow
