@@ -284,6 +284,11 @@ Box3 TaperedSegmentPrimitive::bounds() const {
 }
 
 Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
+    // rho is Lipschitz with constant 1 / min(R) around the box centre: where that alone puts the
+    // box beyond the support (rho >= 1), the field is 0 there, and the bounds below would agree.
+    const double lipschitz =
+        normalizedDistance(b.center()) - halfDiagonal(b) / std::min(mRadiusA, mRadiusB);
+    if (lipschitz >= 1.0) return mProfile.interval(lipschitz, lipschitz);
     // rho has convex sublevel sets (round cones), so its maximum over a box is at a corner.
     const double rhoMax = maxOverCorners(b, [&](const Vec3& c) { return normalizedDistance(c); });
     // Lower bounds: per quarter of the segment, distance to the box over the largest radius on
@@ -295,8 +300,6 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
         const double d = segmentBoxDistance(mA + t0 * (mB - mA), mA + t1 * (mB - mA), b);
         rhoMin = std::min(rhoMin, d / std::max(radiusAt(t0), radiusAt(t1)));
     }
-    const double lipschitz =
-        normalizedDistance(b.center()) - halfDiagonal(b) / std::min(mRadiusA, mRadiusB);
     rhoMin = std::clamp(std::max(rhoMin, lipschitz), 0.0, rhoMax);
     return mProfile.interval(rhoMin, rhoMax);
 }

@@ -154,18 +154,37 @@ Mask crossingMask(MaskOf insideOf) {
     return out;
 }
 
-/// A leaf's voxels with a 26-neighbour (or itself) in `masksOf`: one layer of dilation, done on
-/// the leaf's own masks (OpenVDB's dilateActiveValues would build a new mask tree per layer,
-/// about as long as the layer's own work).
-template <class MaskOf>
-Mask dilatedMask(MaskOf maskOf) {
-    Mask out;
-    for (int x = 0; x < kDim; ++x) {
-        uint64_t c = 0;
-        for (int k = 0; k < 27; ++k) c |= shifted(maskOf, x, k / 9 - 1, k / 3 % 3 - 1, k % 3 - 1);
-        out.getWord<uint64_t>(Index(x)) = c;
-    }
-    return out;
+/// Every leaf's mask dilated by one voxel (26-neighbourhood), separably: in z, then y, then x,
+/// each pass reading the previous one's masks of the neighbour leaves. A leaf the sampling did
+/// not keep reads as empty: it is more than 4 voxels from the surface, so only voxels beyond the
+/// band lose a neighbour through it. (OpenVDB's dilateActiveValues would build a new mask tree
+/// for each layer, which took as long as the layer's own work.)
+std::vector<Mask> dilated(const LeafTable& t, const std::vector<Mask>& masks) {
+    static const Mask none(false);
+    auto pass = [&](const std::vector<Mask>& in, int axis) {
+        std::vector<Mask> out(in.size());
+        tbb::parallel_for(size_t(0), in.size(), [&](size_t i) {
+            auto side = [&](int d) -> const Mask& {  // the neighbour leaf d along the axis
+                const int32_t j = t.neighbours[i][13 + d * (axis == 0 ? 9 : axis == 1 ? 3 : 1)];
+                return j >= 0 ? in[j] : none;
+            };
+            const Mask &here = in[i], &up = side(1), &down = side(-1);
+            for (int x = 0; x < kDim; ++x) {
+                const uint64_t w = here.getWord<uint64_t>(Index(x));
+                uint64_t r = w;
+                if (axis == 2)
+                    r |= zShift(w, up.getWord<uint64_t>(Index(x)), 1) | zShift(w, down.getWord<uint64_t>(Index(x)), -1);
+                else if (axis == 1)
+                    r |= yShift(w, up.getWord<uint64_t>(Index(x)), 1) | yShift(w, down.getWord<uint64_t>(Index(x)), -1);
+                else
+                    r |= (x < kDim - 1 ? here.getWord<uint64_t>(Index(x + 1)) : up.getWord<uint64_t>(0)) |
+                         (x > 0 ? here.getWord<uint64_t>(Index(x - 1)) : down.getWord<uint64_t>(Index(kDim - 1)));
+                out[i].getWord<uint64_t>(Index(x)) = r;
+            }
+        });
+        return out;
+    };
+    return pass(pass(pass(masks, 2), 1), 0);
 }
 
 Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
@@ -248,7 +267,7 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
 /// them, so the result is the same at any thread count.
 void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vector<Mask>& frontier,
                std::vector<Mask>& added) {
-    static const Mask none(false);
+    const std::vector<Mask> next = dilated(t, frontier);
     // The leaf and a shell of one voxel, as a 10^3 block of surface points relative to each
     // voxel (x = NaN where the voxel is not in the band), so the 26 neighbours are fixed steps.
     constexpr int kPad = kDim + 2;
@@ -262,10 +281,7 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
     const float nan = std::numeric_limits<float>::quiet_NaN();
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
-        Mask todo = dilatedMask([&](int k) -> const Mask& {
-            const int32_t j = t.neighbours[i][k];
-            return j >= 0 ? frontier[j] : none;
-        });
+        Mask todo = next[i];
         todo -= band[i];
         if (todo.isOff()) return;
         std::array<Offset, kPad * kPad * kPad> block;
@@ -273,9 +289,11 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
             for (int py = 0; py < kPad; ++py)
                 for (int pz = 0; pz < kPad; ++pz) {
                     Offset& o = block[(px * kPad + py) * kPad + pz];
-                    int32_t leaf;
-                    Index off;
-                    if (!t.locate(i, px - 1, py - 1, pz - 1, leaf, off) || !band[leaf].isOn(off)) {
+                    int32_t leaf = int32_t(i);
+                    Index off = 0;
+                    const bool inLeaf = unsigned(px - 1) < 8u && unsigned(py - 1) < 8u && unsigned(pz - 1) < 8u;
+                    if (inLeaf) off = Index((px - 1) << 6 | (py - 1) << 3 | (pz - 1));
+                    if ((!inLeaf && !t.locate(i, px - 1, py - 1, pz - 1, leaf, off)) || !band[leaf].isOn(off)) {
                         o.x = nan;
                         continue;
                     }
