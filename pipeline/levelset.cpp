@@ -215,7 +215,7 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
                  float* out, float& fmin, float& fmax, SampleCounts& counts) {
     const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
     const FlatProgram program =
-        tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen));
+        tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen), /*byInterval=*/true);
     constexpr int kSub = kSubDim * kSubDim * kSubDim;
     scratch.stack.resize(std::max<size_t>(1, tree.maxStack()) * kSub);
     scratch.values.resize(kSub);
@@ -254,7 +254,7 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         // evaluated, the others take their sign.
         // The cells' tests see the sub-block widened by a voxel; leaves whose field is 0 over
         // all of it are dropped once here rather than in each of the 8 cell intervals.
-        const FlatProgram tests = tree.prune(wide, box.expanded(widen), true);
+        const FlatProgram tests = getenv("NOTESTPRUNE") ? wide : tree.prune(wide, box.expanded(widen), true);
         const FlatProgram program4 = tree.prune(tests, box);
         size_t n = 0;
         for (int q = 0; q < 8; ++q) {

@@ -269,32 +269,38 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                std::vector<Mask>& added) {
     const std::vector<Mask> next = dilated(t, frontier);
     // The leaf and a shell of one voxel, as a 10^3 block of surface points relative to each
-    // voxel (x = NaN where the voxel is not in the band), so the 26 neighbours are fixed steps.
+    // voxel, so the 26 neighbours are fixed steps. A voxel not in the band holds a point kFar
+    // voxels away, which no comparison below lets through (no branch on membership).
     constexpr int kPad = kDim + 2;
-    int step[27];
-    float delta[27][3];
-    for (int k = 0; k < 27; ++k) {
-        const int dx = k / 9 - 1, dy = k / 3 % 3 - 1, dz = k % 3 - 1;
-        step[k] = (dx * kPad + dy) * kPad + dz;
-        delta[k][0] = float(dx), delta[k][1] = float(dy), delta[k][2] = float(dz);
-    }
-    const float nan = std::numeric_limits<float>::quiet_NaN();
+    constexpr float kFar = 1000.0f, kNear2 = 100.0f;  // band points are within 8 voxels
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
         Mask todo = next[i];
         todo -= band[i];
         if (todo.isOff()) return;
+        // Only the part of the block around the candidates is read: their range in x, y and z.
+        int lo[3] = {kDim, kDim, kDim}, hi[3] = {-1, -1, -1};
+        uint64_t any = 0;
+        for (int x = 0; x < kDim; ++x)
+            if (const uint64_t w = todo.getWord<uint64_t>(Index(x))) {
+                lo[0] = std::min(lo[0], x), hi[0] = x;
+                any |= w;
+            }
+        for (int b = 0; b < kDim; ++b) {
+            if ((any >> (8 * b)) & 0xFF) lo[1] = std::min(lo[1], b), hi[1] = b;  // byte b: y = b
+            if (any & (kLowZ << b)) lo[2] = std::min(lo[2], b), hi[2] = b;       // bit b of each byte: z = b
+        }
         std::array<Offset, kPad * kPad * kPad> block;
-        for (int px = 0; px < kPad; ++px)
-            for (int py = 0; py < kPad; ++py)
-                for (int pz = 0; pz < kPad; ++pz) {
+        for (int px = lo[0]; px <= hi[0] + 2; ++px)
+            for (int py = lo[1]; py <= hi[1] + 2; ++py)
+                for (int pz = lo[2]; pz <= hi[2] + 2; ++pz) {
                     Offset& o = block[(px * kPad + py) * kPad + pz];
                     int32_t leaf = int32_t(i);
                     Index off = 0;
                     const bool inLeaf = unsigned(px - 1) < 8u && unsigned(py - 1) < 8u && unsigned(pz - 1) < 8u;
                     if (inLeaf) off = Index((px - 1) << 6 | (py - 1) << 3 | (pz - 1));
                     if ((!inLeaf && !t.locate(i, px - 1, py - 1, pz - 1, leaf, off)) || !band[leaf].isOn(off)) {
-                        o.x = nan;
+                        o = {kFar, kFar, kFar};
                         continue;
                     }
                     const uint32_t w = wordAt(t.buffers[leaf], off);
@@ -307,23 +313,24 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
             const int centre = ((x + 1) * kPad + (y + 1)) * kPad + (z + 1);
             float best = std::numeric_limits<float>::infinity(), bx = 0.0f, by = 0.0f, bz = 0.0f;
             float second = best, sx = 0.0f, sy = 0.0f, sz = 0.0f;
-            for (int k = 0; k < 27; ++k) {
-                const Offset& o = block[centre + step[k]];
-                if (std::isnan(o.x)) continue;
-                // The neighbour's surface point seen from this voxel, in voxels.
-                const float rx = o.x + delta[k][0], ry = o.y + delta[k][1], rz = o.z + delta[k][2];
-                const float d2 = rx * rx + ry * ry + rz * rz;
-                if (d2 < best) {
-                    second = best, sx = bx, sy = by, sz = bz;
-                    best = d2, bx = rx, by = ry, bz = rz;
-                } else if (d2 < second) {
-                    second = d2, sx = rx, sy = ry, sz = rz;
-                }
-            }
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        const Offset& o = block[centre + (dx * kPad + dy) * kPad + dz];
+                        // The neighbour's surface point seen from this voxel, in voxels.
+                        const float rx = o.x + float(dx), ry = o.y + float(dy), rz = o.z + float(dz);
+                        const float d2 = rx * rx + ry * ry + rz * rz;
+                        if (d2 < best) {
+                            second = best, sx = bx, sy = by, sz = bz;
+                            best = d2, bx = rx, by = ry, bz = rz;
+                        } else if (d2 < second) {
+                            second = d2, sx = rx, sy = ry, sz = rz;
+                        }
+                    }
             // The points are about a voxel apart on the surface, so the nearest can be half a
             // voxel off to the side: the chord to the second nearest, when it is a neighbouring
             // point (under 1.5 voxels away), follows the surface between them.
-            if (second < std::numeric_limits<float>::infinity()) {
+            if (second < kNear2) {
                 const float ex = sx - bx, ey = sy - by, ez = sz - bz, e2 = ex * ex + ey * ey + ez * ez;
                 if (e2 > 0.0f && e2 < 2.25f) {
                     const float u = std::clamp(-(bx * ex + by * ey + bz * ez) / e2, 0.0f, 1.0f);
@@ -331,7 +338,7 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                 }
             }
             uint32_t packed;
-            if (best < std::numeric_limits<float>::infinity() && pack({bx, by, bz}, packed)) {
+            if (best < kNear2 && pack({bx, by, bz}, packed)) {
                 setWord(t.buffers[i], n, packed);
                 added[i].setOn(n);
             }
