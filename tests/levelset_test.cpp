@@ -120,6 +120,36 @@ TEST(LevelSet, SignAgreesWithTheFieldAtRandomPoints) {
     EXPECT_GT(checked, 15000);
 }
 
+// Right at the surface too: every active voxel is inside (value < 0) exactly where its field is
+// above the threshold. Voxels within 1/256 voxel of the surface have distance 0; stored as -0
+// they read as outside, and the mesher made holes or bridges there.
+TEST(LevelSet, EveryActiveVoxelHasTheSignOfItsField) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    size_t checked = 0, atTheSurface = 0;
+    for (int scene = 0; scene < 4; ++scene) {
+        std::vector<NodePtr> kids;
+        for (int i = 0; i < 6; ++i)
+            kids.push_back(std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)),
+                                                              Vec3(u(rng), u(rng), u(rng)),
+                                                              WyvillSoft{0.5, 1.0}));
+        const SumBlend blend(kids);
+        LevelSetSettings s;
+        s.voxelSize = 0.015;
+        const auto grid = buildLevelSet(blend, s);
+        for (auto it = grid->cbeginValueOn(); it; ++it) {
+            const openvdb::Coord c = it.getCoord();
+            const double f = blend.value(Vec3(c.x(), c.y(), c.z()) * s.voxelSize);
+            if (float(kThreshold) - float(f) == 0.0f) continue;  // on the surface in float: either
+            ASSERT_EQ(*it < 0.0f, f > kThreshold) << c << " value " << *it << " field " << f;
+            if (std::abs(*it) < 1e-6f * float(s.voxelSize)) ++atTheSurface;
+            ++checked;
+        }
+    }
+    EXPECT_GT(checked, 100000u);
+    EXPECT_GT(atTheSurface, 0u);  // the case this test is for does occur
+}
+
 TEST(LevelSet, SameGridAtAnyThreadCount) {
     const SumBlend blend({std::make_shared<PointPrimitive>(Vec3(-0.3, 0, 0), WyvillSoft{0.8, 1.0}),
                           std::make_shared<PointPrimitive>(Vec3(0.3, 0.1, 0), WyvillSoft{0.8, 1.0})});
