@@ -38,8 +38,8 @@ struct LevelSetStats {
     double distanceSeconds = 0.0;   ///< distances (crossing voxels, then the band's layers), trimming
     double countSeconds = 0.0;      ///< the least-evaluations pass (0 unless asked)
     /// Bytes held at the stage's widest point: the block programs and sampled leaves, or the
-    /// sampled grid and its distance copy, or the distance grid while a layer is relaxed (with
-    /// the tracker's auxiliary buffer and the layer's mask). Its own peak, apart from the process.
+    /// sampled grid (turned into distances in place) with its masks and the crossing voxels'
+    /// points. Its own peak, apart from the process.
     size_t peakBytes = 0;
 };
 

@@ -6,6 +6,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -31,6 +32,7 @@ constexpr int kDim = static_cast<int>(LeafT::DIM);  // 8
 constexpr float kSteps = 128.0f;
 constexpr int kMaxStep = 511;
 
+/// A surface point relative to a voxel, in voxels.
 struct Offset {
     float x, y, z;
 };
@@ -187,6 +189,7 @@ std::vector<Mask> dilated(const LeafTable& t, const std::vector<Mask>& masks) {
     return pass(pass(pass(masks, 2), 1), 0);
 }
 
+/// The inside and crossing masks of every leaf, and each crossing voxel's surface point.
 Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
     const size_t count = t.leaves.size();
     Crossings c;
