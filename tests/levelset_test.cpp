@@ -95,15 +95,21 @@ TEST(LevelSet, SamplesOnlyNearTheSurface) {
     EXPECT_GT(stats.activeVoxels, 0u);
 }
 
+/// A blend of `count` segments with random ends in [-1, 1]^3, each of field radius R.
+SumBlend randomSegments(std::mt19937& rng, int count, double R) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<NodePtr> kids;
+    for (int i = 0; i < count; ++i)
+        kids.push_back(std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)),
+                                                          Vec3(u(rng), u(rng), u(rng)),
+                                                          WyvillSoft{R, 1.0}));
+    return SumBlend(kids);
+}
+
 TEST(LevelSet, SignAgreesWithTheFieldAtRandomPoints) {
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    std::vector<NodePtr> kids;
-    for (int i = 0; i < 5; ++i)
-        kids.push_back(std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)),
-                                                          Vec3(u(rng), u(rng), u(rng)),
-                                                          WyvillSoft{0.6, 1.0}));
-    const SumBlend blend(kids);
+    const SumBlend blend = randomSegments(rng, 5, 0.6);
     LevelSetSettings s;
     s.voxelSize = 0.03;
     const auto grid = buildLevelSet(blend, s);
@@ -125,15 +131,9 @@ TEST(LevelSet, SignAgreesWithTheFieldAtRandomPoints) {
 // they read as outside, and the mesher made holes or bridges there.
 TEST(LevelSet, EveryActiveVoxelHasTheSignOfItsField) {
     std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
     size_t checked = 0, atTheSurface = 0;
     for (int scene = 0; scene < 4; ++scene) {
-        std::vector<NodePtr> kids;
-        for (int i = 0; i < 6; ++i)
-            kids.push_back(std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)),
-                                                              Vec3(u(rng), u(rng), u(rng)),
-                                                              WyvillSoft{0.5, 1.0}));
-        const SumBlend blend(kids);
+        const SumBlend blend = randomSegments(rng, 6, 0.5);
         LevelSetSettings s;
         s.voxelSize = 0.015;
         const auto grid = buildLevelSet(blend, s);
