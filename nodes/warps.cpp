@@ -354,14 +354,16 @@ Bend::Inverse Bend::inverseInFrame(double U, double W) const {
     // Vector from the centre of curvature (U, W) = (0, 1/k) to the point, scaled by k, as
     // (x, y) = k rho (sin phi, cos phi); psi = phi - thetaM in (-pi, pi] picks the wedge.
     const double x = mK * U, y = 1.0 - mK * W;
-    const double cm = std::cos(mThetaM), sm = std::sin(mThetaM);
+    const double cm = mCosM, sm = mSinM;
     const double psi = std::atan2(x * cm - y * sm, y * cm + x * sm);
     if (psi < -mHalf || psi > mHalf) {
         // A rigid end: the inverse of the rotation by theta about the centre of curvature.
-        const double ub = psi < -mHalf ? mU0 : mU1, theta = mK * ub;
-        const double s = std::sin(theta), c = std::cos(theta);
-        return {ub + c * U + s * W - sinOverK(theta, mK),
-                -s * U + c * W + versineOverK(theta, mK),
+        const bool lower = psi < -mHalf;
+        const double ub = lower ? mU0 : mU1;
+        const End& e = mEnds[lower ? 0 : 1];
+        const double s = e.sin, c = e.cos;
+        return {ub + c * U + s * W - e.sinOverK,
+                -s * U + c * W + e.versineOverK,
                 c,
                 s,
                 -s,

@@ -164,7 +164,7 @@ private:
     Vec3 mAxis{0.0}, mDir{0.0}, mSide{0.0};  ///< a, d, e = a x d: the frame's u, w, v axes
     double mK = 0.0;  ///< curvature > 0 toward mDir (the sign is folded into mDir)
     double mU0 = 0.0, mU1 = 0.0, mUm = 0.0, mThetaM = 0.0, mHalf = 0.0;
-    // For interval(): cos and sin of mThetaM, and each end's rotation (start, end).
+    // Set at construction: cos and sin of mThetaM, and each end's rotation (start, end).
     struct End {
         double sin, cos, sinOverK, versineOverK;
     };
