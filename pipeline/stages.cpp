@@ -269,7 +269,10 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
     for (size_t i = 0; i < frames.size(); ++i) {
         if (!fileExists(cache.meshPath(frames[i]))) continue;
         report(options, "subdivide", i, frames.size(), frames[i]);
-        writeObj(cache.subdPath(frames[i]), subdivide(readObj(cache.meshPath(frames[i])), settings));
+        if (settings.levels > 0)
+            writeObj(cache.subdPath(frames[i]), subdivide(readObj(cache.meshPath(frames[i])), settings));
+        else  // as `run`: the mesh is the final one; a stale subdivision would shadow it
+            std::remove(cache.subdPath(frames[i]).c_str());
         done.push_back(frames[i]);
     }
     if (options.progress) options.progress->finish();

@@ -147,6 +147,22 @@ TEST_F(EndToEnd, UsdaReadBackHasFrameRangePrimsAndSamples) {
     EXPECT_EQ(paths.at(2).asAssetPath(), "./ball.0002.vdb");
 }
 
+// Subdividing with 0 levels leaves the mesh as the final one, as `run` does: no NAME_subd file,
+// and one from an earlier subdivision is removed (the export would read it instead).
+TEST_F(EndToEnd, SubdivideAtZeroLevelsWritesNoSubdivisionAndRemovesAStaleOne) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string d = (sRoot / "levels0").string();
+    ASSERT_EQ(blobflow("levelset " + sScene + " --out " + d + " --frames 1-2").code, 0);
+    ASSERT_EQ(blobflow("mesh " + d).code, 0);
+    ASSERT_EQ(blobflow("subdivide " + d + " --levels 1 --frames 1").code, 0);
+    ASSERT_TRUE(fs::exists(d + "/ball_subd.0001.obj"));
+    const Result r = blobflow("subdivide " + d + " --levels 0");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(fs::exists(d + "/ball_subd.0001.obj"));
+    EXPECT_FALSE(fs::exists(d + "/ball_subd.0002.obj"));
+    EXPECT_TRUE(fs::exists(d + "/ball_mesh.0002.obj"));
+}
+
 TEST_F(EndToEnd, StagesOneByOneGiveTheSameOutputsAsRun) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const std::string d = (sRoot / "stages").string();
