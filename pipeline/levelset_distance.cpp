@@ -50,6 +50,10 @@ int stepsOf(uint32_t bits) {
     return v >= 512 ? v - 1024 : v;
 }
 
+Offset unpack(uint32_t w) {
+    return {float(stepsOf(w)) / kSteps, float(stepsOf(w >> 10)) / kSteps, float(stepsOf(w >> 20)) / kSteps};
+}
+
 uint32_t wordAt(const float* buffer, Index n) {
     uint32_t w;
     std::memcpy(&w, buffer + n, sizeof w);
@@ -57,6 +61,11 @@ uint32_t wordAt(const float* buffer, Index n) {
 }
 
 void setWord(float* buffer, Index n, uint32_t w) { std::memcpy(buffer + n, &w, sizeof w); }
+
+/// The origin of neighbour k (0..26, 13 itself) of the 3^3 leaves around a leaf at `origin`.
+Coord neighbourOrigin(const Coord& origin, int k) {
+    return origin.offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim, (k % 3 - 1) * kDim);
+}
 
 /// The leaves of the grid with, for each, the index of each of its 27 neighbours (itself at 13,
 /// -1 where the grid has no leaf), so that a voxel's neighbours are read without tree lookups.
@@ -80,9 +89,7 @@ struct LeafTable {
         tbb::parallel_for(size_t(0), leaves.size(), [&](size_t i) {
             openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
             for (int k = 0; k < 27; ++k) {
-                const Coord o = leaves[i]->origin().offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim,
-                                                             (k % 3 - 1) * kDim);
-                const LeafT* leaf = acc.probeConstLeaf(o);
+                const LeafT* leaf = acc.probeConstLeaf(neighbourOrigin(leaves[i]->origin(), k));
                 neighbours[i][k] = leaf ? index.at(leaf) : -1;
             }
         });
@@ -129,28 +136,22 @@ uint64_t yShift(uint64_t w, uint64_t next, int dy) {
     return w;
 }
 
-/// Word x of a leaf's masks moved by (dx, dy, dz), each in {-1, 0, 1}: bit (y, z) is the voxel
-/// (x + dx, y + dy, z + dz), read across into the neighbour leaves. maskOf(k) is the mask of
-/// neighbour k of the 3^3 leaves around (13: the leaf itself).
-template <class MaskOf>
-uint64_t shifted(MaskOf maskOf, int x, int dx, int dy, int dz) {
-    const int sx = x + dx, kx = sx < 0 ? -1 : sx >= kDim ? 1 : 0;
-    auto word = [&](int ky, int kz) { return maskOf((kx + 1) * 9 + (ky + 1) * 3 + (kz + 1)).template getWord<uint64_t>(Index(sx & 7)); };
-    const uint64_t here = zShift(word(0, 0), dz ? word(0, dz) : 0, dz);
-    if (dy == 0) return here;
-    return yShift(here, zShift(word(dy, 0), dz ? word(dy, dz) : 0, dz), dy);
-}
-
-/// A leaf's crossing voxels: its inside bits differ from a face neighbour's.
+/// A leaf's crossing voxels: its inside bits differ from a face neighbour's. insideOf(k) is the
+/// inside mask of neighbour k of the 3^3 leaves around (13: the leaf itself).
 template <class MaskOf>
 Mask crossingMask(MaskOf insideOf) {
+    auto word = [&](int k, int x) { return insideOf(k).template getWord<uint64_t>(Index(x)); };
     Mask out;
     for (int x = 0; x < kDim; ++x) {
-        const uint64_t w = insideOf(13).template getWord<uint64_t>(Index(x));
+        const uint64_t w = word(13, x);
+        const uint64_t neighbours[6] = {
+            zShift(w, word(14, x), 1), zShift(w, word(12, x), -1),  // +z, -z
+            yShift(w, word(16, x), 1), yShift(w, word(10, x), -1),  // +y, -y
+            x < kDim - 1 ? word(13, x + 1) : word(22, 0),           // +x
+            x > 0 ? word(13, x - 1) : word(4, kDim - 1),            // -x
+        };
         uint64_t c = 0;
-        for (int d = -1; d <= 1; d += 2)
-            c |= (w ^ shifted(insideOf, x, d, 0, 0)) | (w ^ shifted(insideOf, x, 0, d, 0)) |
-                 (w ^ shifted(insideOf, x, 0, 0, d));
+        for (uint64_t n : neighbours) c |= w ^ n;
         out.getWord<uint64_t>(Index(x)) = c;
     }
     return out;
@@ -210,8 +211,7 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
         for (int k = 0; k < 27; ++k) {
             const int32_t j = t.neighbours[i][k];
             tileInside[k] = j >= 0 ? &c.inside[j]
-                                   : acc.getValue(origin.offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim,
-                                                                  (k % 3 - 1) * kDim)) < 0.0f
+                                   : acc.getValue(neighbourOrigin(origin, k)) < 0.0f
                                          ? &allInside
                                          : &allOutside;
         }
@@ -246,8 +246,11 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
                 }
             // The plane through the crossings on the axes: its point nearest the voxel is
             // d^2 (dir_a / frac_a) along each axis, with 1 / d^2 = sum of 1 / frac_a^2.
+            // A crossing at the voxel itself (fraction 0) puts the point there.
+            bool onSurface = false;
+            for (int a = 0; a < 3; ++a) onSurface = onSurface || (dir[a] && frac[a] == 0.0f);
             Offset o{0.0f, 0.0f, 0.0f};
-            if (!(frac[0] == 0.0f && dir[0]) && !(frac[1] == 0.0f && dir[1]) && !(frac[2] == 0.0f && dir[2])) {
+            if (!onSurface) {
                 float inv = 0.0f;
                 for (int a = 0; a < 3; ++a)
                     if (dir[a]) inv += 1.0f / (frac[a] * frac[a]);
@@ -278,14 +281,14 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
     constexpr float kFar = 1000.0f, kNear2 = 100.0f;  // band points are within 8 voxels
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
-        Mask todo = next[i];
-        todo -= band[i];
-        if (todo.isOff()) return;
+        Mask candidates = next[i];
+        candidates -= band[i];
+        if (candidates.isOff()) return;
         // Only the part of the block around the candidates is read: their range in x, y and z.
         int lo[3] = {kDim, kDim, kDim}, hi[3] = {-1, -1, -1};
         uint64_t any = 0;
         for (int x = 0; x < kDim; ++x)
-            if (const uint64_t w = todo.getWord<uint64_t>(Index(x))) {
+            if (const uint64_t w = candidates.getWord<uint64_t>(Index(x))) {
                 lo[0] = std::min(lo[0], x), hi[0] = x;
                 any |= w;
             }
@@ -306,10 +309,9 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                         o = {kFar, kFar, kFar};
                         continue;
                     }
-                    const uint32_t w = wordAt(t.buffers[leaf], off);
-                    o = {float(stepsOf(w)) / kSteps, float(stepsOf(w >> 10)) / kSteps, float(stepsOf(w >> 20)) / kSteps};
+                    o = unpack(wordAt(t.buffers[leaf], off));
                 }
-        for (auto it = todo.beginOn(); it; ++it) {
+        for (auto it = candidates.beginOn(); it; ++it) {
             const Index n = it.pos();
             int x, y, z;
             localCoord(n, x, y, z);
@@ -393,9 +395,8 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
             const bool inside = c.inside[i].isOn(n);
             float d = background;
             if (band[i].isOn(n)) {
-                const uint32_t w = wordAt(v, n);
-                const float sx = float(stepsOf(w)), sy = float(stepsOf(w >> 10)), sz = float(stepsOf(w >> 20));
-                d = std::min(background, dx / kSteps * std::sqrt(sx * sx + sy * sy + sz * sz));
+                const Offset o = unpack(wordAt(v, n));
+                d = std::min(background, dx * std::sqrt(o.x * o.x + o.y * o.y + o.z * o.z));
                 if (d < background) active.setOn(n);
             }
             // An inside voxel on the surface itself stays below 0: -0 would read as outside.
