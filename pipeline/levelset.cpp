@@ -25,6 +25,7 @@ namespace blobflow {
 namespace {
 
 using openvdb::Coord;
+using openvdb::Index;
 using LeafT = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafDim = static_cast<int>(LeafT::DIM);  // 8
 constexpr int kSubDim = 4;                               // sub-block edge, voxels
@@ -199,7 +200,6 @@ openvdb::FloatGrid::Ptr finish(openvdb::FloatGrid::Ptr grid, const Setup& s) {
 struct Scratch {
     std::vector<double> stack, values;
     std::vector<Vec3> points;
-    std::vector<Coord> coords;
 };
 
 /// Counters of the block sampler, summed over blocks.
@@ -207,83 +207,116 @@ struct SampleCounts {
     std::atomic<uint64_t> primitives{0}, voxels{0}, evaluated{0}, signedOnly{0}, zero{0};
 };
 
+/// The voxels of a block evaluated so far, by the side of the threshold their field is on. A
+/// box holding a voxel of each side contains a crossing (the field is continuous), so its
+/// interval test would pass: it is not needed.
+class EvaluatedSides {
+public:
+    void add(const Coord& local, double f) {
+        const Index n = LeafT::coordToOffset(local);
+        if (f >= kThreshold) mAbove.setOn(n);
+        if (f <= kThreshold) mBelow.setOn(n);
+    }
+
+    /// Whether the voxels [lo, hi] (block coordinates, clipped to the block) hold both sides.
+    bool straddle(Coord lo, Coord hi) const {
+        lo.maxComponent(Coord(0));
+        hi.minComponent(Coord(kLeafDim - 1));
+        // Word x of a leaf mask holds the voxels (x, y, z) at bit 8 y + z.
+        const uint64_t z = (uint64_t(2) << hi.z()) - (uint64_t(1) << lo.z());
+        uint64_t yz = 0;
+        for (int y = lo.y(); y <= hi.y(); ++y) yz |= z << (8 * y);
+        uint64_t above = 0, below = 0;
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+            above |= mAbove.getWord<uint64_t>(Index(x)) & yz;
+            below |= mBelow.getWord<uint64_t>(Index(x)) & yz;
+        }
+        return above && below;
+    }
+
+private:
+    LeafT::NodeMaskType mAbove, mBelow;
+};
+
 /// Samples one block: per 4^3 sub-block, 0 where no primitive reaches it, the sign alone where
 /// its interval over the sub-block widened by a voxel excludes the threshold (no voxel of it is
 /// next to a crossing), else the same per 2^3 cell, and T - f at the voxels of the cells left,
-/// from the sub-block's pruned program. `out`: the block's leaf buffer (LeafT::SIZE values).
+/// from the sub-block's pruned program. A test is skipped where voxels evaluated before show
+/// that it would pass. `out`: the block's leaf buffer (LeafT::SIZE values).
 void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& scratch,
                  float* out, float& fmin, float& fmax, SampleCounts& counts) {
     const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
     const FlatProgram program =
         tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen), /*byInterval=*/true);
-    constexpr int kSub = kSubDim * kSubDim * kSubDim;
-    scratch.stack.resize(std::max<size_t>(1, tree.maxStack()) * kSub);
-    scratch.values.resize(kSub);
-    scratch.points.resize(kSub);
-    scratch.coords.resize(kSub);
+    constexpr int kCell = 8;
+    scratch.stack.resize(std::max<size_t>(1, tree.maxStack()) * kCell);
+    scratch.values.resize(kCell);
+    scratch.points.resize(kCell);
     const float T = float(kThreshold);
     uint64_t primitives = 0, voxels = 0, evaluated = 0, signedOnly = 0, zero = 0;
+    EvaluatedSides sides;
+    // The same field value at the voxels [lo, lo + size)^3 (block coordinates), not evaluated.
+    auto fill = [&](const Coord& lo, int size, double value) {
+        const float f = float(value);
+        for (int x = 0; x < size; ++x)
+            for (int y = 0; y < size; ++y)
+                for (int z = 0; z < size; ++z) out[LeafT::coordToOffset(lo.offsetBy(x, y, z))] = T - f;
+        fmin = std::min(fmin, f);
+        fmax = std::max(fmax, f);
+    };
+    // A bound of the interval on the side it lies on: it gives the voxels their sign.
+    auto side = [](const Interval& iv) { return iv.lo > kThreshold ? iv.lo : iv.hi; };
     for (int s = 0; s < 8; ++s) {
-        const Coord so = block.origin.offsetBy((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0,
-                                               (s & 4) ? kSubDim : 0);
+        const Coord local = Coord((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0, (s & 4) ? kSubDim : 0);
+        const Coord so = block.origin + local;
         const Box3 box = voxelBox(so, kSubDim, dx);
         const FlatProgram wide = tree.prune(program, box.expanded(widen));
-        float fill = 0.0f;  // the field value the whole sub-block gets, when not evaluated
-        bool evaluate = false;
         if (wide.empty()) {
             ++zero;
-        } else {
-            const Interval iv = tree.interval(wide, box.expanded(widen));
-            if (iv.contains(kThreshold)) evaluate = true;
-            else {
-                ++signedOnly;
-                fill = float(iv.lo > kThreshold ? iv.lo : iv.hi);  // a bound, on the right side
-            }
-        }
-        const Coord local = so - block.origin;
-        if (!evaluate) {
-            // No crossing voxel here: the conversion reads only its sign.
-            for (int n = 0; n < kSub; ++n)
-                out[LeafT::coordToOffset(local.offsetBy(n & 3, (n >> 2) & 3, n >> 4))] = T - fill;
-            fmin = std::min(fmin, fill);
-            fmax = std::max(fmax, fill);
+            fill(local, kSubDim, 0.0);
             continue;
+        }
+        const Coord around(1);  // the box widened by a voxel, in voxels
+        if (!sides.straddle(local - around, local.offsetBy(kSubDim))) {
+            const Interval iv = tree.interval(wide, box.expanded(widen));
+            if (!iv.contains(kThreshold)) {
+                ++signedOnly;
+                fill(local, kSubDim, side(iv));
+                continue;
+            }
         }
         ++evaluated;
         // Within the sub-block, 2^3 cells get the same test: only those near a crossing are
         // evaluated, the others take their sign.
         // The cells' tests see the sub-block widened by a voxel; leaves whose field is 0 over
-        // all of it are dropped once here rather than in each of the 8 cell intervals.
-        const FlatProgram tests = getenv("NOTESTPRUNE") ? wide : tree.prune(wide, box.expanded(widen), true);
+        // all of it are dropped once here rather than in each cell's interval.
+        const FlatProgram tests = tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
         const FlatProgram program4 = tree.prune(tests, box);
-        size_t n = 0;
         for (int q = 0; q < 8; ++q) {
-            const Coord co = so.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
-            const Box3 cell = voxelBox(co, 2, dx);
-            const Interval iv = tree.interval(tests, cell.expanded(widen));  // may reach outside box
-            if (!iv.contains(kThreshold)) {
-                const float f = float(iv.lo > kThreshold ? iv.lo : iv.hi);
-                for (int m = 0; m < 8; ++m)
-                    out[LeafT::coordToOffset(co.offsetBy(m & 1, (m >> 1) & 1, m >> 2) - block.origin)] = T - f;
-                fmin = std::min(fmin, f);
-                fmax = std::max(fmax, f);
-                continue;
+            const Coord cl = local.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
+            const Coord co = block.origin + cl;
+            if (!sides.straddle(cl - around, cl.offsetBy(2))) {
+                const Interval iv = tree.interval(tests, voxelBox(co, 2, dx).expanded(widen));  // may reach outside box
+                if (!iv.contains(kThreshold)) {
+                    fill(cl, 2, side(iv));
+                    continue;
+                }
             }
-            for (int m = 0; m < 8; ++m) {
+            for (int m = 0; m < kCell; ++m) {
                 const Coord c = co.offsetBy(m & 1, (m >> 1) & 1, m >> 2);
-                scratch.coords[n] = c;
-                scratch.points[n++] = Vec3(c.x(), c.y(), c.z()) * dx;
+                scratch.points[m] = Vec3(c.x(), c.y(), c.z()) * dx;
             }
-        }
-        if (n == 0) continue;
-        primitives += tree.evaluate(program4, scratch.points.data(), n, scratch.values.data(),
-                                    scratch.stack.data());
-        voxels += n;
-        for (size_t i = 0; i < n; ++i) {
-            const float f = float(scratch.values[i]);
-            out[LeafT::coordToOffset(scratch.coords[i] - block.origin)] = T - f;
-            fmin = std::min(fmin, f);
-            fmax = std::max(fmax, f);
+            primitives += tree.evaluate(program4, scratch.points.data(), kCell, scratch.values.data(),
+                                        scratch.stack.data());
+            voxels += kCell;
+            for (int m = 0; m < kCell; ++m) {
+                const Coord c = cl.offsetBy(m & 1, (m >> 1) & 1, m >> 2);
+                const double f = scratch.values[m];
+                out[LeafT::coordToOffset(c)] = T - float(f);
+                sides.add(c, f);
+                fmin = std::min(fmin, float(f));
+                fmax = std::max(fmax, float(f));
+            }
         }
     }
     counts.primitives += primitives;
