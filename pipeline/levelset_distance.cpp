@@ -44,14 +44,15 @@ bool pack(const Offset& o, uint32_t& word) {
     return true;
 }
 
-/// A packed component, in 1/128 voxel.
-int stepsOf(uint32_t bits) {
-    const int v = int(bits & 1023);
-    return v >= 512 ? v - 1024 : v;
+/// The packed component at bit `shift`, in 1/128 voxel: its 10 bits moved to the top of the
+/// word, then sign-extended back down.
+template <int shift>
+int stepsOf(uint32_t w) {
+    return int32_t(w << (22 - shift)) >> 22;
 }
 
 Offset unpack(uint32_t w) {
-    return {float(stepsOf(w)) / kSteps, float(stepsOf(w >> 10)) / kSteps, float(stepsOf(w >> 20)) / kSteps};
+    return {float(stepsOf<0>(w)) / kSteps, float(stepsOf<10>(w)) / kSteps, float(stepsOf<20>(w)) / kSteps};
 }
 
 uint32_t wordAt(const float* buffer, Index n) {
@@ -61,6 +62,18 @@ uint32_t wordAt(const float* buffer, Index n) {
 }
 
 void setWord(float* buffer, Index n, uint32_t w) { std::memcpy(buffer + n, &w, sizeof w); }
+
+/// Four floats operated on together (GCC's and Clang's vector extension: SIMD where the target
+/// has it, SSE2 on every x86-64), one per voxel of half a row of a leaf.
+constexpr int kLanes = 4;
+typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
+constexpr int kPad = kDim + 2;  // a leaf and a shell of one voxel
+
+Lanes lanesAt(const float* p) {
+    Lanes v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
 
 /// The origin of neighbour k (0..26, 13 itself) of the 3^3 leaves around a leaf at `origin`.
 Coord neighbourOrigin(const Coord& origin, int k) {
@@ -266,6 +279,43 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
     return c;
 }
 
+/// For kLanes consecutive voxels of a row of the padded block (block index `at`, of the first):
+/// of each one's 27 neighbours' surface points (seen from the voxel, in voxels), the nearest
+/// and the second nearest, in the neighbours' order, the first of equals (as a scalar loop with
+/// strict comparisons would). Selects, not branches, which mispredict here.
+struct Nearest {
+    Lanes best, bx, by, bz, second, sx, sy, sz;
+};
+
+Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
+    Nearest r;
+    r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
+    r.bx = r.by = r.bz = r.sx = r.sy = r.sz = Lanes{};
+    for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dz = -1; dz <= 1; ++dz) {
+                const int n = at + (dx * kPad + dy) * kPad + dz;
+                const Lanes rx = lanesAt(xs + n) + float(dx), ry = lanesAt(ys + n) + float(dy),
+                            rz = lanesAt(zs + n) + float(dz);
+                const Lanes d2 = rx * rx + ry * ry + rz * rz;
+                const auto nearer = d2 < r.best, nextNearer = d2 < r.second;
+                // second: d2 where nearer than second, then the old best where d2 is nearer still.
+                r.second = nextNearer ? d2 : r.second;
+                r.sx = nextNearer ? rx : r.sx;
+                r.sy = nextNearer ? ry : r.sy;
+                r.sz = nextNearer ? rz : r.sz;
+                r.second = nearer ? r.best : r.second;
+                r.sx = nearer ? r.bx : r.sx;
+                r.sy = nearer ? r.by : r.sy;
+                r.sz = nearer ? r.bz : r.sz;
+                r.best = nearer ? d2 : r.best;
+                r.bx = nearer ? rx : r.bx;
+                r.by = nearer ? ry : r.by;
+                r.bz = nearer ? rz : r.bz;
+            }
+    return r;
+}
+
 /// One layer: each voxel of a leaf next to the frontier (26-neighbourhood) and not yet in the
 /// band takes, of its band neighbours' surface points, the one nearest it (moved along the
 /// chord to the second nearest), and joins `added`; voxels whose point is 4 voxels or more away
@@ -277,7 +327,6 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
     // The leaf and a shell of one voxel, as a 10^3 block of surface points relative to each
     // voxel, so the 26 neighbours are fixed steps. A voxel not in the band holds a point kFar
     // voxels away, which no comparison below lets through (no branch on membership).
-    constexpr int kPad = kDim + 2;
     constexpr float kFar = 1000.0f, kNear2 = 100.0f;  // band points are within 8 voxels
     tbb::parallel_for(size_t(0), t.leaves.size(), [&](size_t i) {
         added[i].setOff();
@@ -296,58 +345,68 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
             if ((any >> (8 * b)) & 0xFF) lo[1] = std::min(lo[1], b), hi[1] = b;  // byte b: y = b
             if (any & (kLowZ << b)) lo[2] = std::min(lo[2], b), hi[2] = b;       // bit b of each byte: z = b
         }
-        std::array<Offset, kPad * kPad * kPad> block;
+        // The block in three arrays (x, y and z of the points), so that a row's 8 voxels are
+        // searched together below.
+        constexpr int kSize = kPad * kPad * kPad;
+        alignas(32) float bxs[kSize], bys[kSize], bzs[kSize];
+        auto put = [&](int at, const Offset& o) { bxs[at] = o.x, bys[at] = o.y, bzs[at] = o.z; };
+        const Offset far{kFar, kFar, kFar};
+        // One row of the block at a time: (x, y) fixed, z from -1 to 8. Its middle (z 0 to 7) is
+        // one byte of a band mask, in one leaf; its ends are in the leaves beyond in z.
+        auto point = [&](int32_t leaf, Index off) {
+            return band[size_t(leaf)].isOn(off) ? unpack(wordAt(t.buffers[size_t(leaf)], off)) : far;
+        };
         for (int px = lo[0]; px <= hi[0] + 2; ++px)
-            for (int py = lo[1]; py <= hi[1] + 2; ++py)
-                for (int pz = lo[2]; pz <= hi[2] + 2; ++pz) {
-                    Offset& o = block[(px * kPad + py) * kPad + pz];
-                    int32_t leaf = int32_t(i);
-                    Index off = 0;
-                    const bool inLeaf = unsigned(px - 1) < 8u && unsigned(py - 1) < 8u && unsigned(pz - 1) < 8u;
-                    if (inLeaf) off = Index((px - 1) << 6 | (py - 1) << 3 | (pz - 1));
-                    if ((!inLeaf && !t.locate(i, px - 1, py - 1, pz - 1, leaf, off)) || !band[leaf].isOn(off)) {
-                        o = {kFar, kFar, kFar};
-                        continue;
-                    }
-                    o = unpack(wordAt(t.buffers[leaf], off));
+            for (int py = lo[1]; py <= hi[1] + 2; ++py) {
+                const int row = (px * kPad + py) * kPad;
+                int32_t leaf;
+                Index off;
+                if (t.locate(i, px - 1, py - 1, 0, leaf, off)) {
+                    const uint64_t bits = band[size_t(leaf)].getWord<uint64_t>(off >> 6) >> (off & 63);
+                    for (int z = 0; z < kDim; ++z)
+                        put(row + z + 1, (bits >> z) & 1 ? unpack(wordAt(t.buffers[size_t(leaf)], off + Index(z))) : far);
+                } else {
+                    for (int z = 0; z < kDim; ++z) put(row + z + 1, far);
                 }
-        for (auto it = candidates.beginOn(); it; ++it) {
-            const Index n = it.pos();
-            int x, y, z;
-            localCoord(n, x, y, z);
-            const int centre = ((x + 1) * kPad + (y + 1)) * kPad + (z + 1);
-            float best = std::numeric_limits<float>::infinity(), bx = 0.0f, by = 0.0f, bz = 0.0f;
-            float second = best, sx = 0.0f, sy = 0.0f, sz = 0.0f;
-            for (int dx = -1; dx <= 1; ++dx)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) {
-                        const Offset& o = block[centre + (dx * kPad + dy) * kPad + dz];
-                        // The neighbour's surface point seen from this voxel, in voxels.
-                        const float rx = o.x + float(dx), ry = o.y + float(dy), rz = o.z + float(dz);
-                        const float d2 = rx * rx + ry * ry + rz * rz;
-                        if (d2 < best) {
-                            second = best, sx = bx, sy = by, sz = bz;
-                            best = d2, bx = rx, by = ry, bz = rz;
-                        } else if (d2 < second) {
-                            second = d2, sx = rx, sy = ry, sz = rz;
+                put(row, lo[2] == 0 && t.locate(i, px - 1, py - 1, -1, leaf, off) ? point(leaf, off) : far);
+                put(row + kPad - 1,
+                    hi[2] == kDim - 1 && t.locate(i, px - 1, py - 1, kDim, leaf, off) ? point(leaf, off) : far);
+            }
+        // Each row of candidates, half a row at a time, a lane per z: every voxel takes the
+        // nearest and second nearest of its 26 neighbours' points, in the neighbours' order, the
+        // first of equals (as a scalar loop with strict comparisons would).
+        for (int x = lo[0]; x <= hi[0]; ++x)
+            for (int y = lo[1]; y <= hi[1]; ++y) {
+                const unsigned lanes = unsigned(candidates.getWord<uint64_t>(Index(x)) >> (8 * y)) & 0xFFu;
+                if (!lanes) continue;
+                Nearest rows[kDim / kLanes];
+                for (int h = 0; h < kDim / kLanes; ++h)
+                    if ((lanes >> (h * kLanes)) & ((1u << kLanes) - 1))
+                        rows[h] = nearestTwo(bxs, bys, bzs, ((x + 1) * kPad + (y + 1)) * kPad + 1 + h * kLanes);
+                for (int z = 0; z < kDim; ++z) {
+                    if (!((lanes >> z) & 1)) continue;
+                    const Nearest& r = rows[z / kLanes];
+                    const int l = z % kLanes;
+                    // The points are about a voxel apart on the surface, so the nearest can be half
+                    // a voxel off to the side: the chord to the second nearest, when it is a
+                    // neighbouring point (under 1.5 voxels away), follows the surface between them.
+                    float px = r.bx[l], py = r.by[l], pz = r.bz[l];
+                    if (r.second[l] < kNear2) {
+                        const float ex = r.sx[l] - px, ey = r.sy[l] - py, ez = r.sz[l] - pz,
+                                    e2 = ex * ex + ey * ey + ez * ez;
+                        if (e2 > 0.0f && e2 < 2.25f) {
+                            const float u = std::clamp(-(px * ex + py * ey + pz * ez) / e2, 0.0f, 1.0f);
+                            px += u * ex, py += u * ey, pz += u * ez;
                         }
                     }
-            // The points are about a voxel apart on the surface, so the nearest can be half a
-            // voxel off to the side: the chord to the second nearest, when it is a neighbouring
-            // point (under 1.5 voxels away), follows the surface between them.
-            if (second < kNear2) {
-                const float ex = sx - bx, ey = sy - by, ez = sz - bz, e2 = ex * ex + ey * ey + ez * ez;
-                if (e2 > 0.0f && e2 < 2.25f) {
-                    const float u = std::clamp(-(bx * ex + by * ey + bz * ez) / e2, 0.0f, 1.0f);
-                    bx += u * ex, by += u * ey, bz += u * ez;
+                    uint32_t packed;
+                    const Index n = Index(x << 6 | y << 3 | z);
+                    if (r.best[l] < kNear2 && pack({px, py, pz}, packed)) {
+                        setWord(t.buffers[i], n, packed);
+                        added[i].setOn(n);
+                    }
                 }
             }
-            uint32_t packed;
-            if (best < kNear2 && pack({bx, by, bz}, packed)) {
-                setWord(t.buffers[i], n, packed);
-                added[i].setOn(n);
-            }
-        }
     });
 }
 
