@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -181,11 +182,21 @@ Interval SegmentPrimitive::distanceRange(const Box3& b) const {
 }
 
 double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
+    double d;
+    segmentBoxDistances(a, b, box, 1, &d);
+    return d;
+}
+
+void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int pieces, double* out) {
     // d^2(t) from a + t (b - a) to the box is convex and piecewise quadratic in t; the pieces
-    // change where the point crosses a slab plane. Minimise each piece in closed form.
+    // change where the point crosses a slab plane (and, here, at the parts' ends). Minimise each
+    // piece in closed form, into its part's minimum.
+    constexpr int kMaxPieces = 8;
+    if (pieces < 1 || pieces > kMaxPieces) throw std::invalid_argument("segmentBoxDistances: 1 to 8 pieces");
     const Vec3 dir = b - a;
-    std::array<double, 8> ts{0.0, 1.0};
-    size_t n = 2;
+    std::array<double, 6 + kMaxPieces + 1> ts;
+    size_t n = 0;
+    for (int k = 0; k <= pieces; ++k) ts[n++] = double(k) / pieces;
     for (int i = 0; i < 3; ++i) {
         if (dir[i] == 0.0) continue;
         for (double plane : {box.lo[i], box.hi[i]}) {
@@ -194,7 +205,7 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
         }
     }
     std::sort(ts.begin(), ts.begin() + n);
-    double best2 = std::numeric_limits<double>::infinity();
+    std::fill(out, out + pieces, std::numeric_limits<double>::infinity());
     auto dist2 = [&](double t) {
         const Vec3 p = a + t * dir;
         const Vec3 d = glm::max(glm::max(box.lo - p, p - box.hi), Vec3(0.0));
@@ -202,6 +213,8 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
     };
     for (size_t k = 0; k + 1 < n; ++k) {
         const double t0 = ts[k], t1 = ts[k + 1];
+        // The part this piece lies in (its ends are breakpoints, so no piece spans two).
+        double& best2 = out[std::min(pieces - 1, int(0.5 * (t0 + t1) * pieces))];
         best2 = std::min({best2, dist2(t0), dist2(t1)});
         // Inside the piece each axis is either clamped to a fixed plane or free (distance 0).
         const Vec3 mid = a + 0.5 * (t0 + t1) * dir;
@@ -219,7 +232,7 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
             best2 = std::min(best2, dist2(t));
         }
     }
-    return std::sqrt(best2);
+    for (int k = 0; k < pieces; ++k) out[k] = std::sqrt(out[k]);
 }
 
 // ---- tapered segment --------------------------------------------------------------------------
@@ -233,14 +246,16 @@ TaperedSegmentPrimitive::TaperedSegmentPrimitive(const Vec3& a, const Vec3& b, d
     requirePositive(radiusA, type, "radius_a");
     requirePositive(radiusB, type, "radius_b");
     if (!std::isfinite(strength)) throw ValueError("tapered_segment: strength must be finite");
+    mAB = mB - mA;
+    mL2 = glm::dot(mAB, mAB);
+    mL = std::sqrt(mL2);
+    mDR = mRadiusB - mRadiusA;
 }
 
 double TaperedSegmentPrimitive::closestParameter(const Vec3& p) const {
-    const Vec3 ab = mB - mA;
-    const double L2 = glm::dot(ab, ab);
-    const double dR = mRadiusB - mRadiusA;
-    if (L2 <= 0.0) return dR >= 0.0 ? 1.0 : 0.0;  // a == b: the larger ball
-    const double L = std::sqrt(L2);
+    const Vec3& ab = mAB;
+    const double L = mL, dR = mDR;
+    if (mL2 <= 0.0) return dR >= 0.0 ? 1.0 : 0.0;  // a == b: the larger ball
     const Vec3 v = p - mA;
     const double h = glm::dot(v, ab) / L;                     // axial coordinate, metres
     const double q2 = std::max(glm::dot(v, v) - h * h, 0.0);  // squared distance to the axis
@@ -257,12 +272,12 @@ double TaperedSegmentPrimitive::closestParameter(const Vec3& p) const {
 
 double TaperedSegmentPrimitive::normalizedDistance(const Vec3& p) const {
     const double t = closestParameter(p);
-    return glm::length(p - (mA + t * (mB - mA))) / radiusAt(t);
+    return glm::length(p - (mA + t * mAB)) / radiusAt(t);
 }
 
 double TaperedSegmentPrimitive::value(const Vec3& p) const {
     const double t = closestParameter(p);
-    const Vec3 d = p - (mA + t * (mB - mA));
+    const Vec3 d = p - (mA + t * mAB);
     const double R = radiusAt(t);
     return mProfile.value(glm::dot(d, d) / (R * R));
 }
@@ -271,7 +286,7 @@ Vec3 TaperedSegmentPrimitive::gradient(const Vec3& p) const {
     // grad f = s k'(rho) grad rho, grad rho = d / (|d| R): with derivativeOverR(rho^2) =
     // s k'(rho) / rho this is derivativeOverR(rho^2) d / R^2.
     const double t = closestParameter(p);
-    const Vec3 d = p - (mA + t * (mB - mA));
+    const Vec3 d = p - (mA + t * mAB);
     const double R2 = radiusAt(t) * radiusAt(t);
     return mProfile.derivativeOverR(glm::dot(d, d) / R2) * d / R2;
 }
@@ -295,10 +310,11 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
     // it; and rho is Lipschitz with constant 1 / min(R) around the box centre.
     double rhoMin = std::numeric_limits<double>::infinity();
     constexpr int kPieces = 4;
+    double d[kPieces];
+    segmentBoxDistances(mA, mB, b, kPieces, d);
     for (int i = 0; i < kPieces; ++i) {
         const double t0 = double(i) / kPieces, t1 = double(i + 1) / kPieces;
-        const double d = segmentBoxDistance(mA + t0 * (mB - mA), mA + t1 * (mB - mA), b);
-        rhoMin = std::min(rhoMin, d / std::max(radiusAt(t0), radiusAt(t1)));
+        rhoMin = std::min(rhoMin, d[i] / std::max(radiusAt(t0), radiusAt(t1)));
     }
     rhoMin = std::clamp(std::max(rhoMin, lipschitz), 0.0, rhoMax);
     return mProfile.interval(rhoMin, rhoMax);

@@ -493,7 +493,11 @@ Interval Bend::interval(const Box3& b) const {
         double relLo = 0.0, relHi = 0.0;
         for (double x : {x0, x1})
             for (double y : {y0, y1}) {
-                const double rel = std::atan2(cy * x - cx * y, cx * x + cy * y);
+                // The corner's angle from the middle direction. Within a quarter turn of it the
+                // tangent u = cross / dot is used instead: atan(u) lies between 0 and u, and the
+                // range starts at 0, so u widens it slightly and saves an atan2 per corner.
+                const double cross = cy * x - cx * y, dot = cx * x + cy * y;
+                const double rel = dot > 0.0 ? cross / dot : std::atan2(cross, dot);
                 relLo = std::min(relLo, rel);
                 relHi = std::max(relHi, rel);
             }

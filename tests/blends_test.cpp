@@ -379,7 +379,9 @@ TEST(ControlledBlend, RefusesCycles) {
                 more.emplace_back(a, b);
                 const auto e = blendGraphError(c.size(), more);
                 EXPECT_EQ(bool(e), find(a) == find(b)) << a << " " << b;
-                if (e) EXPECT_NE(e->message.find("closes a cycle"), std::string::npos);
+                if (e) {
+                    EXPECT_NE(e->message.find("closes a cycle"), std::string::npos);
+                }
             }
     }
 }
