@@ -369,11 +369,13 @@ Bend::Inverse Bend::inverseInFrame(double U, double W) const {
                 -s,
                 c};
     }
-    const double phi = mThetaM + psi, s = std::sin(phi), c = std::cos(phi);
     // w = 1/k - rho, written without cancellation: (1/k^2 - rho^2) / (1/k + rho), times k/k.
-    const double w = (2.0 * W - mK * (U * U + W * W)) / (1.0 + std::hypot(x, y));
+    const double r = std::sqrt(x * x + y * y);  // k rho, O(1) here: no overflow for hypot to guard
+    const double w = (2.0 * W - mK * (U * U + W * W)) / (1.0 + r);
     const double stretch = 1.0 - mK * w;  // k rho: the arc-length factor at depth w
-    if (stretch < 1e-12) return {mUm + psi / mK, w, 0.0, 0.0, 0.0, 0.0};  // the centre itself
+    if (stretch < 1e-12 || !(r > 0.0)) return {mUm + psi / mK, w, 0.0, 0.0, 0.0, 0.0};  // the centre itself
+    // (sin, cos) of phi = thetaM + psi straight from (x, y) = r (sin phi, cos phi).
+    const double s = x / r, c = y / r;
     return {mUm + psi / mK, w, c / stretch, s / stretch, -s, c};
 }
 

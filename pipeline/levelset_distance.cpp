@@ -37,8 +37,15 @@ struct Offset {
     float x, y, z;
 };
 
+/// std::lround(v * kSteps) without the library call: in double, v * 128 and the added half are
+/// exact, so truncation rounds halves away from zero as lround does.
+long toSteps(float v) {
+    const double s = double(v) * double(kSteps);
+    return long(s + (s >= 0.0 ? 0.5 : -0.5));
+}
+
 bool pack(const Offset& o, uint32_t& word) {
-    const long qx = std::lround(o.x * kSteps), qy = std::lround(o.y * kSteps), qz = std::lround(o.z * kSteps);
+    const long qx = toSteps(o.x), qy = toSteps(o.y), qz = toSteps(o.z);
     if (std::max({std::labs(qx), std::labs(qy), std::labs(qz)}) > kMaxStep) return false;
     word = uint32_t(qx & 1023) | uint32_t(qy & 1023) << 10 | uint32_t(qz & 1023) << 20;
     return true;
@@ -67,12 +74,32 @@ void setWord(float* buffer, Index n, uint32_t w) { std::memcpy(buffer + n, &w, s
 /// has it, SSE2 on every x86-64), one per voxel of half a row of a leaf.
 constexpr int kLanes = 4;
 typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
+typedef int32_t Steps __attribute__((vector_size(kLanes * sizeof(int32_t))));  // same lanes, ints
+typedef uint32_t Words __attribute__((vector_size(kLanes * sizeof(uint32_t))));
 constexpr int kPad = kDim + 2;  // a leaf and a shell of one voxel
 
 Lanes lanesAt(const float* p) {
     Lanes v;
     std::memcpy(&v, p, sizeof v);
     return v;
+}
+
+/// unpack() of kLanes consecutive voxels' words at once, into x, y and z arrays; `far` for the
+/// voxels whose bit of `inBand` (bit l for voxel l) is off.
+void unpackLanes(const float* words, unsigned inBand, float far, float* xs, float* ys, float* zs) {
+    Words w;
+    std::memcpy(&w, words, sizeof w);
+    const Steps lane = {0, 1, 2, 3};
+    const auto on = ((Steps{} + int32_t(inBand)) >> lane & 1) != 0;
+    // Each component's 10 bits to the top of the word, then sign-extended back down.
+    auto component = [&](int shift) {
+        const Lanes v = __builtin_convertvector(Steps(w << (22 - shift)) >> 22, Lanes) / kSteps;
+        return on ? v : Lanes{} + far;
+    };
+    const Lanes x = component(0), y = component(10), z = component(20);
+    std::memcpy(xs, &x, sizeof x);
+    std::memcpy(ys, &y, sizeof y);
+    std::memcpy(zs, &z, sizeof z);
 }
 
 /// The origin of neighbour k (0..26, 13 itself) of the 3^3 leaves around a leaf at `origin`.
@@ -284,35 +311,32 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
 /// and the second nearest, in the neighbours' order, the first of equals (as a scalar loop with
 /// strict comparisons would). Selects, not branches, which mispredict here.
 struct Nearest {
-    Lanes best, bx, by, bz, second, sx, sy, sz;
+    Lanes best, second;  ///< squared distances, voxels^2
+    Steps bestK, secondK;  ///< which neighbour: k = 9 (dx + 1) + 3 (dy + 1) + dz + 1
 };
+
+/// Neighbour k's step in the padded block.
+int neighbourStep(int k) { return ((k / 9 - 1) * kPad + (k / 3 % 3 - 1)) * kPad + (k % 3 - 1); }
 
 Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
     Nearest r;
     r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
-    r.bx = r.by = r.bz = r.sx = r.sy = r.sz = Lanes{};
-    for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz) {
-                const int n = at + (dx * kPad + dy) * kPad + dz;
-                const Lanes rx = lanesAt(xs + n) + float(dx), ry = lanesAt(ys + n) + float(dy),
-                            rz = lanesAt(zs + n) + float(dz);
-                const Lanes d2 = rx * rx + ry * ry + rz * rz;
-                const auto nearer = d2 < r.best, nextNearer = d2 < r.second;
-                // second: d2 where nearer than second, then the old best where d2 is nearer still.
-                r.second = nextNearer ? d2 : r.second;
-                r.sx = nextNearer ? rx : r.sx;
-                r.sy = nextNearer ? ry : r.sy;
-                r.sz = nextNearer ? rz : r.sz;
-                r.second = nearer ? r.best : r.second;
-                r.sx = nearer ? r.bx : r.sx;
-                r.sy = nearer ? r.by : r.sy;
-                r.sz = nearer ? r.bz : r.sz;
-                r.best = nearer ? d2 : r.best;
-                r.bx = nearer ? rx : r.bx;
-                r.by = nearer ? ry : r.by;
-                r.bz = nearer ? rz : r.bz;
-            }
+    r.bestK = r.secondK = Steps{};
+    for (int k = 0; k < 27; ++k) {
+        const int dx = k / 9 - 1, dy = k / 3 % 3 - 1, dz = k % 3 - 1, n = at + neighbourStep(k);
+        const Lanes rx = lanesAt(xs + n) + float(dx), ry = lanesAt(ys + n) + float(dy),
+                    rz = lanesAt(zs + n) + float(dz);
+        const Lanes d2 = rx * rx + ry * ry + rz * rz;
+        const auto nearer = d2 < r.best, nextNearer = d2 < r.second;
+        const Steps kk = Steps{} + k;
+        // second: d2 where nearer than second, then the old best where d2 is nearer still.
+        r.second = nextNearer ? d2 : r.second;
+        r.secondK = nextNearer ? kk : r.secondK;
+        r.second = nearer ? r.best : r.second;
+        r.secondK = nearer ? r.bestK : r.secondK;
+        r.best = nearer ? d2 : r.best;
+        r.bestK = nearer ? kk : r.bestK;
+    }
     return r;
 }
 
@@ -362,9 +386,10 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                 int32_t leaf;
                 Index off;
                 if (t.locate(i, px - 1, py - 1, 0, leaf, off)) {
-                    const uint64_t bits = band[size_t(leaf)].getWord<uint64_t>(off >> 6) >> (off & 63);
-                    for (int z = 0; z < kDim; ++z)
-                        put(row + z + 1, (bits >> z) & 1 ? unpack(wordAt(t.buffers[size_t(leaf)], off + Index(z))) : far);
+                    const unsigned bits = unsigned(band[size_t(leaf)].getWord<uint64_t>(off >> 6) >> (off & 63)) & 0xFFu;
+                    const float* words = t.buffers[size_t(leaf)] + off;
+                    for (int h = 0; h < kDim; h += kLanes)
+                        unpackLanes(words + h, bits >> h, kFar, bxs + row + 1 + h, bys + row + 1 + h, bzs + row + 1 + h);
                 } else {
                     for (int z = 0; z < kDim; ++z) put(row + z + 1, far);
                 }
@@ -386,14 +411,21 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                 for (int z = 0; z < kDim; ++z) {
                     if (!((lanes >> z) & 1)) continue;
                     const Nearest& r = rows[z / kLanes];
-                    const int l = z % kLanes;
+                    const int l = z % kLanes, centre = ((x + 1) * kPad + (y + 1)) * kPad + 1 + z;
+                    // Neighbour k's point seen from this voxel, as nearestTwo computed it.
+                    auto seen = [&](int k, float& px, float& py, float& pz) {
+                        const int n = centre + neighbourStep(k);
+                        px = bxs[n] + float(k / 9 - 1), py = bys[n] + float(k / 3 % 3 - 1), pz = bzs[n] + float(k % 3 - 1);
+                    };
                     // The points are about a voxel apart on the surface, so the nearest can be half
                     // a voxel off to the side: the chord to the second nearest, when it is a
                     // neighbouring point (under 1.5 voxels away), follows the surface between them.
-                    float px = r.bx[l], py = r.by[l], pz = r.bz[l];
+                    float px, py, pz;
+                    seen(r.bestK[l], px, py, pz);
                     if (r.second[l] < kNear2) {
-                        const float ex = r.sx[l] - px, ey = r.sy[l] - py, ez = r.sz[l] - pz,
-                                    e2 = ex * ex + ey * ey + ez * ez;
+                        float sx, sy, sz;
+                        seen(r.secondK[l], sx, sy, sz);
+                        const float ex = sx - px, ey = sy - py, ez = sz - pz, e2 = ex * ex + ey * ey + ez * ez;
                         if (e2 > 0.0f && e2 < 2.25f) {
                             const float u = std::clamp(-(px * ex + py * ey + pz * ez) / e2, 0.0f, 1.0f);
                             px += u * ex, py += u * ey, pz += u * ez;
