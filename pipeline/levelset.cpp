@@ -152,11 +152,12 @@ struct SampledBlocks {
 openvdb::FloatGrid::Ptr toLevelSet(SampledBlocks& s, float background, int halfWidthVoxels,
                                    const openvdb::math::Transform::Ptr& transform,
                                    size_t* peakBytes) {
-    auto approx = openvdb::FloatGrid::create(float(kThreshold));  // T - f far from every primitive
+    auto approx = openvdb::FloatGrid::create(background);  // outside, far from every primitive
     approx->setTransform(transform);
     for (auto& leaf : s.leaves) approx->tree().addLeaf(leaf.release());
     s.leaves.clear();
-    openvdb::tools::signedFloodFill(approx->tree());
+    // The tiles get the band's outside and inside values now: the distance step keeps them.
+    openvdb::tools::signedFloodFillWithValues(approx->tree(), background, -background);
     return distancesFromSamples(approx, background, halfWidthVoxels, peakBytes);
 }
 

@@ -1,6 +1,5 @@
 #include "pipeline/levelset_distance.h"
 
-#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -495,7 +494,6 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
         }
         table.leaves[i]->setValueMask(active);
     });
-    openvdb::tools::changeLevelSetBackground(tree, background);  // the tiles, +-T until now
     openvdb::tools::pruneLevelSet(tree);
     grid->setGridClass(openvdb::GRID_LEVEL_SET);
     return grid;

@@ -11,7 +11,8 @@ namespace blobflow {
 /// no face-neighbouring voxels have opposite signs (nothing crosses the threshold).
 ///
 /// `approx` holds T - f (negative inside) at the voxels of its leaves, every voxel of a leaf
-/// active, with inactive tiles of the right sign elsewhere (signedFloodFill). Only the signs are
+/// active, with inactive tiles of +-background elsewhere, of the right sign (and background as
+/// the tree's background: signedFloodFillWithValues), which it keeps. Only the signs are
 /// read, except at the crossing voxels (a face neighbour has the other sign) and at those
 /// opposite neighbours, whose values must be the field's.
 ///
