@@ -115,11 +115,11 @@ Interval BumpSpheres::interval(const Box3& box) const {
     // Every sphere whose support meets the box, each bounded by its distance range to the box.
     for (size_t i = 0; i < mCentres.size(); ++i) {
         const Vec3& c = mCentres[i];
-        const Vec3 nearest = glm::clamp(c, box.lo, box.hi);
-        const double dMin = glm::length(nearest - c);
-        if (dMin >= mCell) continue;
+        const Vec3 toNearest = glm::clamp(c, box.lo, box.hi) - c;
+        const double dMin2 = glm::dot(toNearest, toNearest);
+        if (dMin2 >= mCell * mCell) continue;  // most spheres: no square root for them
         const Vec3 far = glm::max(glm::abs(c - box.lo), glm::abs(c - box.hi));
-        const Interval s = k.interval(dMin, glm::length(far));
+        const Interval s = k.interval(std::sqrt(dMin2), glm::length(far));
         if (mSettings.blend) r = {r.lo + s.lo, r.hi + s.hi};
         else r = {std::max(r.lo, s.lo), std::max(r.hi, s.hi)};
     }

@@ -304,8 +304,13 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
     const double lipschitz =
         normalizedDistance(b.center()) - halfDiagonal(b) / std::min(mRadiusA, mRadiusB);
     if (lipschitz >= 1.0) return mProfile.interval(lipschitz, lipschitz);
-    // rho has convex sublevel sets (round cones), so its maximum over a box is at a corner.
-    const double rhoMax = maxOverCorners(b, [&](const Vec3& c) { return normalizedDistance(c); });
+    // rho has convex sublevel sets (round cones), so its maximum over a box is at a corner
+    // (taken of rho^2: one square root, not eight).
+    const double rhoMax = std::sqrt(maxOverCorners(b, [&](const Vec3& c) {
+        const double t = closestParameter(c), R = radiusAt(t);
+        const Vec3 d = c - (mA + t * mAB);
+        return glm::dot(d, d) / (R * R);
+    }));
     // Lower bounds: per quarter of the segment, distance to the box over the largest radius on
     // it; and rho is Lipschitz with constant 1 / min(R) around the box centre.
     double rhoMin = std::numeric_limits<double>::infinity();

@@ -307,34 +307,39 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
 
 /// For kLanes consecutive voxels of a row of the padded block (block index `at`, of the first):
 /// of each one's 27 neighbours' surface points (seen from the voxel, in voxels), the nearest
-/// and the second nearest, in the neighbours' order, the first of equals (as a scalar loop with
-/// strict comparisons would). Selects, not branches, which mispredict here.
+/// and the second nearest. Each is a key: the squared distance with its 5 lowest mantissa bits
+/// replaced by the neighbour's index k = 9 (dx + 1) + 3 (dy + 1) + dz + 1. Keys of non-negative
+/// floats order as the distances do (to 2^-18 relative) and break ties by k, so plain min and
+/// max keep the two nearest, without branches.
 struct Nearest {
-    Lanes best, second;  ///< squared distances, voxels^2
-    Steps bestK, secondK;  ///< which neighbour: k = 9 (dx + 1) + 3 (dy + 1) + dz + 1
+    Lanes best, second;
 };
+
+constexpr uint32_t kIndexBits = 31;  // the key's low bits holding k (0 to 26)
+
+int neighbourOf(float key) {
+    uint32_t bits;
+    std::memcpy(&bits, &key, sizeof bits);
+    return int(bits & kIndexBits);
+}
 
 /// Neighbour k's step in the padded block.
 int neighbourStep(int k) { return ((k / 9 - 1) * kPad + (k / 3 % 3 - 1)) * kPad + (k % 3 - 1); }
 
 Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
+    auto min = [](Lanes a, Lanes b) { return a < b ? a : b; };  // minps
+    auto max = [](Lanes a, Lanes b) { return a > b ? a : b; };  // maxps
     Nearest r;
     r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
-    r.bestK = r.secondK = Steps{};
     for (int k = 0; k < 27; ++k) {
         const int dx = k / 9 - 1, dy = k / 3 % 3 - 1, dz = k % 3 - 1, n = at + neighbourStep(k);
         const Lanes rx = lanesAt(xs + n) + float(dx), ry = lanesAt(ys + n) + float(dy),
                     rz = lanesAt(zs + n) + float(dz);
         const Lanes d2 = rx * rx + ry * ry + rz * rz;
-        const auto nearer = d2 < r.best, nextNearer = d2 < r.second;
-        const Steps kk = Steps{} + k;
-        // second: d2 where nearer than second, then the old best where d2 is nearer still.
-        r.second = nextNearer ? d2 : r.second;
-        r.secondK = nextNearer ? kk : r.secondK;
-        r.second = nearer ? r.best : r.second;
-        r.secondK = nearer ? r.bestK : r.secondK;
-        r.best = nearer ? d2 : r.best;
-        r.bestK = nearer ? kk : r.bestK;
+        const Lanes key = Lanes((Words(d2) & ~kIndexBits) | uint32_t(k));  // bit casts
+        // The second nearest of (best, second, key) is min(second, max(best, key)).
+        r.second = min(r.second, max(r.best, key));
+        r.best = min(r.best, key);
     }
     return r;
 }
@@ -420,10 +425,10 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                     // a voxel off to the side: the chord to the second nearest, when it is a
                     // neighbouring point (under 1.5 voxels away), follows the surface between them.
                     float px, py, pz;
-                    seen(r.bestK[l], px, py, pz);
+                    seen(neighbourOf(r.best[l]), px, py, pz);
                     if (r.second[l] < kNear2) {
                         float sx, sy, sz;
-                        seen(r.secondK[l], sx, sy, sz);
+                        seen(neighbourOf(r.second[l]), sx, sy, sz);
                         const float ex = sx - px, ey = sy - py, ez = sz - pz, e2 = ex * ex + ey * ey + ez * ez;
                         if (e2 > 0.0f && e2 < 2.25f) {
                             const float u = std::clamp(-(px * ex + py * ey + pz * ez) / e2, 0.0f, 1.0f);
