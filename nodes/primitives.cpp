@@ -11,7 +11,6 @@
 #include <functional>
 #include <limits>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -182,21 +181,11 @@ Interval SegmentPrimitive::distanceRange(const Box3& b) const {
 }
 
 double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
-    double d;
-    segmentBoxDistances(a, b, box, 1, &d);
-    return d;
-}
-
-void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int pieces, double* out) {
     // d^2(t) from a + t (b - a) to the box is convex and piecewise quadratic in t; the pieces
-    // change where the point crosses a slab plane (and, here, at the parts' ends). Minimise each
-    // piece in closed form, into its part's minimum.
-    constexpr int kMaxPieces = 8;
-    if (pieces < 1 || pieces > kMaxPieces) throw std::invalid_argument("segmentBoxDistances: 1 to 8 pieces");
+    // change where the point crosses a slab plane. Minimise each piece in closed form.
     const Vec3 dir = b - a;
-    std::array<double, 6 + kMaxPieces + 1> ts;
-    size_t n = 0;
-    for (int k = 0; k <= pieces; ++k) ts[n++] = double(k) / pieces;
+    std::array<double, 8> ts{0.0, 1.0};
+    size_t n = 2;
     for (int i = 0; i < 3; ++i) {
         if (dir[i] == 0.0) continue;
         for (double plane : {box.lo[i], box.hi[i]}) {
@@ -205,7 +194,7 @@ void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int piec
         }
     }
     std::sort(ts.begin(), ts.begin() + n);
-    std::fill(out, out + pieces, std::numeric_limits<double>::infinity());
+    double best2 = std::numeric_limits<double>::infinity();
     auto dist2 = [&](double t) {
         const Vec3 p = a + t * dir;
         const Vec3 d = glm::max(glm::max(box.lo - p, p - box.hi), Vec3(0.0));
@@ -213,8 +202,6 @@ void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int piec
     };
     for (size_t k = 0; k + 1 < n; ++k) {
         const double t0 = ts[k], t1 = ts[k + 1];
-        // The part this piece lies in (its ends are breakpoints, so no piece spans two).
-        double& best2 = out[std::min(pieces - 1, int(0.5 * (t0 + t1) * pieces))];
         best2 = std::min({best2, dist2(t0), dist2(t1)});
         // Inside the piece each axis is either clamped to a fixed plane or free (distance 0).
         const Vec3 mid = a + 0.5 * (t0 + t1) * dir;
@@ -232,7 +219,7 @@ void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int piec
             best2 = std::min(best2, dist2(t));
         }
     }
-    for (int k = 0; k < pieces; ++k) out[k] = std::sqrt(out[k]);
+    return std::sqrt(best2);
 }
 
 // ---- tapered segment --------------------------------------------------------------------------
@@ -249,6 +236,7 @@ TaperedSegmentPrimitive::TaperedSegmentPrimitive(const Vec3& a, const Vec3& b, d
     mAB = mB - mA;
     mL2 = glm::dot(mAB, mAB);
     mL = std::sqrt(mL2);
+    mInvL = mL > 0.0 ? 1.0 / mL : 0.0;
     mDR = mRadiusB - mRadiusA;
 }
 
@@ -257,13 +245,13 @@ double TaperedSegmentPrimitive::closestParameter(const Vec3& p) const {
     const double L = mL, dR = mDR;
     if (mL2 <= 0.0) return dR >= 0.0 ? 1.0 : 0.0;  // a == b: the larger ball
     const Vec3 v = p - mA;
-    const double h = glm::dot(v, ab) / L;                     // axial coordinate, metres
+    const double h = glm::dot(v, ab) * mInvL;                 // axial coordinate, metres
     const double q2 = std::max(glm::dot(v, v) - h * h, 0.0);  // squared distance to the axis
     // F(t) = |p - x(t)|^2 / R(t)^2 has dF/dt of the sign of -(h - t L) D - dR q2, with
     // D = L R(h / L). For D > 0 that is increasing in t: one minimum, where h - t L =
     // -dR q2 / D. Otherwise F has no interior minimum on [0, 1] and the best end wins.
     const double D = L * mRadiusA + dR * h;
-    if (D > 0.0) return std::clamp((h + dR * q2 / D) / L, 0.0, 1.0);
+    if (D > 0.0) return std::clamp((h + dR * q2 / D) * mInvL, 0.0, 1.0);
     const double f0 = glm::dot(v, v) / (mRadiusA * mRadiusA);
     const Vec3 w = p - mB;
     const double f1 = glm::dot(w, w) / (mRadiusB * mRadiusB);
@@ -313,13 +301,17 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
     }));
     // Lower bounds: per quarter of the segment, distance to the box over the largest radius on
     // it; and rho is Lipschitz with constant 1 / min(R) around the box centre.
+    // A quarter whose box is already rhoMax radii from the box is skipped: the clamp below
+    // would lift its bound to rhoMax anyway.
     double rhoMin = std::numeric_limits<double>::infinity();
     constexpr int kPieces = 4;
-    double d[kPieces];
-    segmentBoxDistances(mA, mB, b, kPieces, d);
     for (int i = 0; i < kPieces; ++i) {
         const double t0 = double(i) / kPieces, t1 = double(i + 1) / kPieces;
-        rhoMin = std::min(rhoMin, d[i] / std::max(radiusAt(t0), radiusAt(t1)));
+        const Vec3 p0 = mA + t0 * mAB, p1 = mA + t1 * mAB;
+        const double R = std::max(radiusAt(t0), radiusAt(t1));
+        const Vec3 gap = glm::max(glm::max(glm::min(p0, p1) - b.hi, b.lo - glm::max(p0, p1)), Vec3(0.0));
+        if (glm::dot(gap, gap) >= rhoMax * rhoMax * R * R) continue;
+        rhoMin = std::min(rhoMin, segmentBoxDistance(p0, p1, b) / R);
     }
     rhoMin = std::clamp(std::max(rhoMin, lipschitz), 0.0, rhoMax);
     return mProfile.interval(rhoMin, rhoMax);

@@ -131,7 +131,7 @@ private:
     FieldKernel mProfile;  ///< radius 1: evaluated at rho
     // From the constructor, for closestParameter (called 9 times per interval).
     Vec3 mAB;           ///< b - a
-    double mL2, mL;     ///< |b - a|^2, |b - a|
+    double mL2, mL, mInvL;  ///< |b - a|^2, |b - a|, 1 / |b - a| (0 for a == b)
     double mDR;         ///< radius_b - radius_a
 };
 
@@ -217,9 +217,5 @@ Vec3 referenceDirection(const Vec3& axis);
 
 /// Exact distance from the segment [a, b] to the box (0 if they meet), metres.
 double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box);
-
-/// The same for each of `pieces` equal parts of the segment, into out[0..pieces): one pass over
-/// the segment's crossings of the box's slabs.
-void segmentBoxDistances(const Vec3& a, const Vec3& b, const Box3& box, int pieces, double* out);
 
 }  // namespace blobflow

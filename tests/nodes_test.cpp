@@ -139,25 +139,6 @@ TEST(SegmentBoxDistance, MatchesBruteForceOnRandomCases) {
     }
 }
 
-TEST(SegmentBoxDistance, EachPartEqualsTheDistanceOfThatPartAlone) {
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<double> size(0.05, 1.0);
-    for (int c = 0; c < 300; ++c) {
-        const Vec3 a = randomVec(rng, -2, 2), b = randomVec(rng, -2, 2);
-        const Vec3 lo = randomVec(rng, -1, 1);
-        const Box3 box{lo, lo + Vec3(size(rng), size(rng), size(rng))};
-        const int pieces = 1 + c % 8;
-        double d[8];
-        segmentBoxDistances(a, b, box, pieces, d);
-        for (int k = 0; k < pieces; ++k) {
-            const Vec3 p0 = a + (b - a) * (double(k) / pieces), p1 = a + (b - a) * (double(k + 1) / pieces);
-            EXPECT_NEAR(d[k], segmentBoxDistance(p0, p1, box), 1e-12) << c << " part " << k;
-        }
-    }
-    double d[9];
-    EXPECT_THROW(segmentBoxDistances(Vec3(0), Vec3(1), Box3{Vec3(0), Vec3(1)}, 9, d), std::invalid_argument);
-}
-
 TEST(Transform, TranslatedPointMovesItsSurface) {
     const auto point = std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0});
     const AffineTransform t(point, AffineTransform::compose(Vec3(1, 2, 3), Vec3(0, 1, 0), 0, Vec3(1)));
