@@ -57,19 +57,25 @@ struct LevelSetRun {
     double seconds = 0.0;
 };
 
-/// The level set of root, timed; `warmUp` runs it once untimed first (the first run of a process
-/// also pays for fresh pages, which a run of many frames pays once).
-LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false) {
+/// The level set of root, timed: the fastest of `runs` runs (this machine is shared: the
+/// fastest is the one least disturbed), its stats with it; `warmUp` runs it once untimed first
+/// (the first run of a process also pays for fresh pages, which a run of many frames pays once).
+LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false,
+                          int runs = 1) {
     LevelSetSettings s;
     s.voxelSize = voxelSize;
     s.halfWidthVoxels = halfWidth;
     if (warmUp) buildLevelSet(root, s);
     s.countLeastEvaluations = true;
-    LevelSetRun r;
-    const auto t = Clock::now();
-    r.grid = buildLevelSet(root, s, &r.stats);
-    r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
-    return r;
+    LevelSetRun best;
+    for (int i = 0; i < std::max(1, runs); ++i) {
+        LevelSetRun r;
+        const auto t = Clock::now();
+        r.grid = buildLevelSet(root, s, &r.stats);
+        r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
+        if (i == 0 || r.seconds < best.seconds) best = std::move(r);
+    }
+    return best;
 }
 
 /// Dense sampling of the bounding box (widened by the band, as the stage's region) at the voxel
@@ -81,7 +87,7 @@ struct DenseRun {
     double seconds = 0.0;    ///< for the whole box (estimated when sampled < voxels)
 };
 
-DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
+DenseRun timeDenseOnce(const Node& root, double dx, int halfWidth, size_t limit) {
     DenseRun d;
     const Box3 box = root.bounds().expanded((halfWidth + 1) * dx);
     if (box.empty()) return d;
@@ -108,6 +114,16 @@ DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
     if (std::isnan(sum)) d.seconds = -1.0;  // keeps the sum observable to the optimiser
     d.seconds = seconds * d.voxels / d.sampled;
     return d;
+}
+
+/// The fastest of `runs` dense timings, as for the level set.
+DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit, int runs) {
+    DenseRun best;
+    for (int i = 0; i < std::max(1, runs); ++i) {
+        const DenseRun d = timeDenseOnce(root, dx, halfWidth, limit);
+        if (i == 0 || d.seconds < best.seconds) best = d;
+    }
+    return best;
 }
 
 size_t meshBytes(const Mesh& m) {
@@ -197,9 +213,11 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
     const NodePtr posed = poseFrame(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
-        << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n";
-    const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw, /*warmUp=*/true);
-    const DenseRun dense = timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels);
+        << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
+        << "(level set and dense sampling: each the fastest of " << std::max(1, settings.runs)
+        << (settings.runs > 1 ? " runs" : " run") << ", here and in the series)\n";
+    const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw, /*warmUp=*/true, settings.runs);
+    const DenseRun dense = timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels, settings.runs);
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
@@ -277,8 +295,8 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     double prev = 0.0, worstStep = 0.0;
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = scene.voxelSize / std::pow(2.0, k);
-        const LevelSetRun h = timedLevelSet(*posed, dx, hw);
-        const DenseRun dd = timeDense(*posed, dx, hw, settings.denseSampleVoxels);
+        const LevelSetRun h = timedLevelSet(*posed, dx, hw, /*warmUp=*/false, settings.runs);
+        const DenseRun dd = timeDense(*posed, dx, hw, settings.denseSampleVoxels, settings.runs);
         const double step = prev > 0 ? h.seconds / prev : 0.0;
         worstStep = std::max(worstStep, step);
         std::snprintf(line, sizeof line,

@@ -23,6 +23,9 @@ struct BenchSettings {
     /// Dense sampling is timed on at most this many voxels of the bounding box and scaled by
     /// volume (the report says so when it is).
     size_t denseSampleVoxels = 2'000'000;
+    /// The frame's and the series' level sets and dense samplings are each timed this many
+    /// times, the fastest kept (the machine may be shared; the animation pass runs once).
+    int runs = 3;
 };
 
 /// Runs the benchmark on a loaded scene and prints its figures to `out`: the whole animation at

@@ -228,6 +228,9 @@ int runCli(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     benchCmd->add_option("--halvings", bench.halvings, "voxel-size halvings in the series (default 3)")
         ->check(CLI::Range(0, 6));
+    benchCmd->add_option("--runs", bench.runs,
+                         "time the frame's and the series' level sets and dense samplings this many times each, keep the fastest (default 3)")
+        ->check(CLI::Range(1, 100));
     benchCmd->add_option("--quality", bench.quality, "voxel size of the frame: preview or final (default)")
         ->check(CLI::IsMember({"preview", "final"}));
     benchCmd->add_option("--threads", common.threads, "worker threads (default: all cores)")
