@@ -290,8 +290,9 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         // Within the sub-block, 2^3 cells get the same test: only those near a crossing are
         // evaluated, the others take their sign.
         // The cells' tests see the sub-block widened by a voxel; leaves whose field is 0 over
-        // all of it are dropped once here rather than in each cell's interval.
-        const FlatProgram tests = tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
+        // all of it are dropped once here rather than in each cell's interval. A lone leaf is
+        // not 0 there: the field reaches the threshold in the widened box.
+        const FlatProgram tests = wide.size() == 1 ? wide : tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
         const FlatProgram program4 = tree.prune(tests, box);
         for (int q = 0; q < 8; ++q) {
             const Coord cl = local.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
