@@ -260,15 +260,18 @@ size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, Fla
 
 Interval FlatTree::interval(const FlatProgram& program, const Box3& box) const {
     if (program.empty()) return {0.0, 0.0};
+    auto leafInterval = [&](const FlatOp& op) {
+        const FlatLeaf& leaf = mLeaves[op.index];
+        return leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+    };
+    if (program.size() == 1) return leafInterval(program[0]);  // most small regions: no stack
     std::vector<Interval> stack;
     stack.reserve(mMaxStack);
     std::vector<double> lo, hi;
     for (size_t pc = 0; pc < program.size(); ++pc) {
         const FlatOp& op = program[pc];
         if (op.kind == FlatOp::Leaf) {
-            const FlatLeaf& leaf = mLeaves[op.index];
-            stack.push_back(
-                leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box)));
+            stack.push_back(leafInterval(op));
             continue;
         }
         const size_t k = op.kind == FlatOp::DifferenceNoB ? 1 : op.arity;
