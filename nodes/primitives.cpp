@@ -234,8 +234,7 @@ TaperedSegmentPrimitive::TaperedSegmentPrimitive(const Vec3& a, const Vec3& b, d
     requirePositive(radiusB, type, "radius_b");
     if (!std::isfinite(strength)) throw ValueError("tapered_segment: strength must be finite");
     mAB = mB - mA;
-    mL2 = glm::dot(mAB, mAB);
-    mL = std::sqrt(mL2);
+    mL = glm::length(mAB);
     mInvL = mL > 0.0 ? 1.0 / mL : 0.0;
     mDR = mRadiusB - mRadiusA;
 }
@@ -243,7 +242,7 @@ TaperedSegmentPrimitive::TaperedSegmentPrimitive(const Vec3& a, const Vec3& b, d
 double TaperedSegmentPrimitive::closestParameter(const Vec3& p) const {
     const Vec3& ab = mAB;
     const double L = mL, dR = mDR;
-    if (mL2 <= 0.0) return dR >= 0.0 ? 1.0 : 0.0;  // a == b: the larger ball
+    if (L <= 0.0) return dR >= 0.0 ? 1.0 : 0.0;  // a == b: the larger ball
     const Vec3 v = p - mA;
     const double h = glm::dot(v, ab) * mInvL;                 // axial coordinate, metres
     const double q2 = std::max(glm::dot(v, v) - h * h, 0.0);  // squared distance to the axis
@@ -263,12 +262,14 @@ double TaperedSegmentPrimitive::normalizedDistance(const Vec3& p) const {
     return glm::length(p - (mA + t * mAB)) / radiusAt(t);
 }
 
-double TaperedSegmentPrimitive::value(const Vec3& p) const {
+double TaperedSegmentPrimitive::normalizedDistance2(const Vec3& p) const {
     const double t = closestParameter(p);
     const Vec3 d = p - (mA + t * mAB);
     const double R = radiusAt(t);
-    return mProfile.value(glm::dot(d, d) / (R * R));
+    return glm::dot(d, d) / (R * R);
 }
+
+double TaperedSegmentPrimitive::value(const Vec3& p) const { return mProfile.value(normalizedDistance2(p)); }
 
 Vec3 TaperedSegmentPrimitive::gradient(const Vec3& p) const {
     // grad f = s k'(rho) grad rho, grad rho = d / (|d| R): with derivativeOverR(rho^2) =
@@ -294,11 +295,7 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
     if (lipschitz >= 1.0) return mProfile.interval(lipschitz, lipschitz);
     // rho has convex sublevel sets (round cones), so its maximum over a box is at a corner
     // (taken of rho^2: one square root, not eight).
-    const double rhoMax = std::sqrt(maxOverCorners(b, [&](const Vec3& c) {
-        const double t = closestParameter(c), R = radiusAt(t);
-        const Vec3 d = c - (mA + t * mAB);
-        return glm::dot(d, d) / (R * R);
-    }));
+    const double rhoMax = std::sqrt(maxOverCorners(b, [&](const Vec3& c) { return normalizedDistance2(c); }));
     // Lower bounds: per quarter of the segment, distance to the box over the largest radius on
     // it; and rho is Lipschitz with constant 1 / min(R) around the box centre.
     // A quarter whose box is already rhoMax radii from the box is skipped: the clamp below

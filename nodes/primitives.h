@@ -125,13 +125,15 @@ public:
 private:
     /// The parameter t* in [0, 1] of the minimiser of |p - x(t)| / R(t).
     double closestParameter(const Vec3& p) const;
+    /// rho(p)^2, without the square root: what the kernel takes.
+    double normalizedDistance2(const Vec3& p) const;
 
     Vec3 mA, mB;
     double mRadiusA, mRadiusB;
     FieldKernel mProfile;  ///< radius 1: evaluated at rho
     // From the constructor, for closestParameter (called 9 times per interval).
     Vec3 mAB;           ///< b - a
-    double mL2, mL, mInvL;  ///< |b - a|^2, |b - a|, 1 / |b - a| (0 for a == b)
+    double mL, mInvL;   ///< |b - a|, 1 / |b - a| (0 for a == b)
     double mDR;         ///< radius_b - radius_a
 };
 

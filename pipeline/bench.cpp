@@ -57,9 +57,21 @@ struct LevelSetRun {
     double seconds = 0.0;
 };
 
-/// The level set of root, timed: the fastest of `runs` runs (this machine is shared: the
-/// fastest is the one least disturbed), its stats with it; `warmUp` runs it once untimed first
-/// (the first run of a process also pays for fresh pages, which a run of many frames pays once).
+/// The fastest of `runs` (at least one) results of `once()`, by their `seconds`: this machine is
+/// shared, and the fastest run is the one least disturbed.
+template <class F>
+auto fastestOf(int runs, F once) {
+    auto best = once();
+    for (int i = 1; i < runs; ++i) {
+        auto r = once();
+        if (r.seconds < best.seconds) best = std::move(r);
+    }
+    return best;
+}
+
+/// The level set of root, timed: the fastest of `runs` runs, its stats with it; `warmUp` runs it
+/// once untimed first (the first run of a process also pays for fresh pages, which a run of many
+/// frames pays once).
 LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false,
                           int runs = 1) {
     LevelSetSettings s;
@@ -67,15 +79,13 @@ LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, boo
     s.halfWidthVoxels = halfWidth;
     if (warmUp) buildLevelSet(root, s);
     s.countLeastEvaluations = true;
-    LevelSetRun best;
-    for (int i = 0; i < std::max(1, runs); ++i) {
+    return fastestOf(runs, [&] {
         LevelSetRun r;
         const auto t = Clock::now();
         r.grid = buildLevelSet(root, s, &r.stats);
         r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
-        if (i == 0 || r.seconds < best.seconds) best = std::move(r);
-    }
-    return best;
+        return r;
+    });
 }
 
 /// Dense sampling of the bounding box (widened by the band, as the stage's region) at the voxel
@@ -87,7 +97,7 @@ struct DenseRun {
     double seconds = 0.0;    ///< for the whole box (estimated when sampled < voxels)
 };
 
-DenseRun timeDenseOnce(const Node& root, double dx, int halfWidth, size_t limit) {
+DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
     DenseRun d;
     const Box3 box = root.bounds().expanded((halfWidth + 1) * dx);
     if (box.empty()) return d;
@@ -114,16 +124,6 @@ DenseRun timeDenseOnce(const Node& root, double dx, int halfWidth, size_t limit)
     if (std::isnan(sum)) d.seconds = -1.0;  // keeps the sum observable to the optimiser
     d.seconds = seconds * d.voxels / d.sampled;
     return d;
-}
-
-/// The fastest of `runs` dense timings, as for the level set.
-DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit, int runs) {
-    DenseRun best;
-    for (int i = 0; i < std::max(1, runs); ++i) {
-        const DenseRun d = timeDenseOnce(root, dx, halfWidth, limit);
-        if (i == 0 || d.seconds < best.seconds) best = d;
-    }
-    return best;
 }
 
 size_t meshBytes(const Mesh& m) {
@@ -153,6 +153,12 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         d.message = *settings.animationFrames < 0
                         ? "expected a number of frames >= 0"
                         : "0 skips the whole animation, which picks the hardest frame: give --frame";
+        throw ConfigError({d});
+    }
+    if (settings.runs < 1) {
+        Diagnostic d;
+        d.file = "--runs";
+        d.message = "expected a number of runs >= 1, got " + std::to_string(settings.runs);
         throw ConfigError({d});
     }
     Scene preview = sceneIn;
@@ -214,10 +220,11 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     const NodePtr posed = poseFrame(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
-        << "(level set and dense sampling: each the fastest of " << std::max(1, settings.runs)
+        << "(level set and dense sampling: each the fastest of " << settings.runs
         << (settings.runs > 1 ? " runs" : " run") << ", here and in the series)\n";
     const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw, /*warmUp=*/true, settings.runs);
-    const DenseRun dense = timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels, settings.runs);
+    const DenseRun dense =
+        fastestOf(settings.runs, [&] { return timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels); });
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
@@ -296,7 +303,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = scene.voxelSize / std::pow(2.0, k);
         const LevelSetRun h = timedLevelSet(*posed, dx, hw, /*warmUp=*/false, settings.runs);
-        const DenseRun dd = timeDense(*posed, dx, hw, settings.denseSampleVoxels, settings.runs);
+        const DenseRun dd = fastestOf(settings.runs, [&] { return timeDense(*posed, dx, hw, settings.denseSampleVoxels); });
         const double step = prev > 0 ? h.seconds / prev : 0.0;
         worstStep = std::max(worstStep, step);
         std::snprintf(line, sizeof line,

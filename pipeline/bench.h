@@ -33,7 +33,7 @@ struct BenchSettings {
 /// sampling, mesh, subdivide, export, memory), the series halving the voxel size, and each of
 /// the targets met or missed. Writes temporary export files under the system's
 /// temporary folder and removes them. @throw ConfigError for a frame outside the scene's range,
-/// a bad quality name, a negative animationFrames, or animationFrames 0 without a frame.
+/// a bad quality name, a negative animationFrames, animationFrames 0 without a frame, or runs < 1.
 void runBench(const Scene& scene, const BenchSettings& settings, std::ostream& out);
 
 }  // namespace blobflow

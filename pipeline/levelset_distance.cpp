@@ -101,9 +101,14 @@ void unpackLanes(const float* words, unsigned inBand, float far, float* xs, floa
     std::memcpy(zs, &z, sizeof z);
 }
 
-/// The origin of neighbour k (0..26, 13 itself) of the 3^3 leaves around a leaf at `origin`.
+/// Neighbour k (0..26, 13 itself) of a 3^3 neighbourhood, as a step (dx, dy, dz) in {-1, 0, 1}^3:
+/// k = 9 (dx + 1) + 3 (dy + 1) + dz + 1. Used for leaves and for voxels.
+Coord neighbourDelta(int k) { return Coord(k / 9 - 1, k / 3 % 3 - 1, k % 3 - 1); }
+
+/// The origin of neighbour k of the 3^3 leaves around a leaf at `origin`.
 Coord neighbourOrigin(const Coord& origin, int k) {
-    return origin.offsetBy((k / 9 - 1) * kDim, (k / 3 % 3 - 1) * kDim, (k % 3 - 1) * kDim);
+    const Coord d = neighbourDelta(k);
+    return origin.offsetBy(d.x() * kDim, d.y() * kDim, d.z() * kDim);
 }
 
 /// The leaves of the grid with, for each, the index of each of its 27 neighbours (itself at 13,
@@ -308,7 +313,7 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
 /// For kLanes consecutive voxels of a row of the padded block (block index `at`, of the first):
 /// of each one's 27 neighbours' surface points (seen from the voxel, in voxels), the nearest
 /// and the second nearest. Each is a key: the squared distance with its 5 lowest mantissa bits
-/// replaced by the neighbour's index k = 9 (dx + 1) + 3 (dy + 1) + dz + 1. Keys of non-negative
+/// replaced by the neighbour's index k (neighbourDelta). Keys of non-negative
 /// floats order as the distances do (to 2^-18 relative) and break ties by k, so plain min and
 /// max keep the two nearest, without branches.
 struct Nearest {
@@ -324,7 +329,10 @@ int neighbourOf(float key) {
 }
 
 /// Neighbour k's step in the padded block.
-int neighbourStep(int k) { return ((k / 9 - 1) * kPad + (k / 3 % 3 - 1)) * kPad + (k % 3 - 1); }
+int neighbourStep(int k) {
+    const Coord d = neighbourDelta(k);
+    return (d.x() * kPad + d.y()) * kPad + d.z();
+}
 
 Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
     auto min = [](Lanes a, Lanes b) { return a < b ? a : b; };  // minps
@@ -332,9 +340,10 @@ Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
     Nearest r;
     r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
     for (int k = 0; k < 27; ++k) {
-        const int dx = k / 9 - 1, dy = k / 3 % 3 - 1, dz = k % 3 - 1, n = at + neighbourStep(k);
-        const Lanes rx = lanesAt(xs + n) + float(dx), ry = lanesAt(ys + n) + float(dy),
-                    rz = lanesAt(zs + n) + float(dz);
+        const Coord d = neighbourDelta(k);
+        const int n = at + neighbourStep(k);
+        const Lanes rx = lanesAt(xs + n) + float(d.x()), ry = lanesAt(ys + n) + float(d.y()),
+                    rz = lanesAt(zs + n) + float(d.z());
         const Lanes d2 = rx * rx + ry * ry + rz * rz;
         const Lanes key = Lanes((Words(d2) & ~kIndexBits) | uint32_t(k));  // bit casts
         // The second nearest of (best, second, key) is min(second, max(best, key)).
@@ -419,7 +428,8 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                     // Neighbour k's point seen from this voxel, as nearestTwo computed it.
                     auto seen = [&](int k, float& px, float& py, float& pz) {
                         const int n = centre + neighbourStep(k);
-                        px = bxs[n] + float(k / 9 - 1), py = bys[n] + float(k / 3 % 3 - 1), pz = bzs[n] + float(k % 3 - 1);
+                        const Coord d = neighbourDelta(k);
+                        px = bxs[n] + float(d.x()), py = bys[n] + float(d.y()), pz = bzs[n] + float(d.z());
                     };
                     // The points are about a voxel apart on the surface, so the nearest can be half
                     // a voxel off to the side: the chord to the second nearest, when it is a

@@ -375,6 +375,9 @@ TEST(Cli, UsageAndHelp) {
     EXPECT_EQ(blobflow("").code, 2);
     EXPECT_EQ(blobflow("frobnicate").code, 2);
     EXPECT_EQ(blobflow("run").code, 2);
+    const Result noRuns = blobflow("bench /nonexistent/scene.json --runs 0");  // at least one run
+    EXPECT_EQ(noRuns.code, 2);
+    EXPECT_NE(noRuns.err.find("--runs"), std::string::npos) << noRuns.err;
     const Result r = blobflow("nodes");
     EXPECT_EQ(r.code, 0);
     for (const char* t : {"point", "segment", "blend", "union", "intersection", "difference", "transform"})
