@@ -319,6 +319,8 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
     }
     mSide = glm::cross(mAxis, mDir);
     mIdentity = mK == 0.0;
+    auto alongAxis = [](const Vec3& v) { return (v.x != 0.0) + (v.y != 0.0) + (v.z != 0.0) == 1; };
+    mFrameAlongAxes = alongAxis(mDir) && alongAxis(mSide);
     mU0 = settings.start;
     mU1 = settings.end;
     mUm = 0.5 * (mU0 + mU1);
@@ -525,7 +527,10 @@ Interval Bend::interval(const Box3& b) const {
     // Two boxes around the preimage, each conservative, then intersected: `frame`, the frame box
     // (u, v, w) of the pieces taken back to the scene, tight when the direction lies along a
     // coordinate axis; and `direct`, the pieces' preimages bounded in scene coordinates, tight
-    // for small boxes in any direction.
+    // for small boxes in any direction. With the frame along the axes (every tentacle), the box
+    // corners are the frame box's: `frame` is exact there, holds no more than `direct`, and
+    // `direct` is not built.
+    const bool withDirect = !mFrameAlongAxes;
     double u0 = inf, u1 = -inf, w0 = inf, w1 = -inf;
     Box3 direct;
     const int ka = static_cast<int>(mSettings.axis);
@@ -546,45 +551,47 @@ Interval Bend::interval(const Box3& b) const {
         const double wb = depth(std::clamp(0.0, lo.u, hi.u), std::clamp(1.0 / k, lo.w, hi.w));
         w0 = std::min(w0, wa);
         w1 = std::max(w1, wb);
-        // In the scene, a perpendicular coordinate of the preimage is f(p) = c + v e_m + w d_m:
-        // w is concave in p (1/k minus a distance), so f is concave for d_m > 0 and convex for
-        // d_m < 0. One side of its range is at the corners, the other below the tangent plane
-        // at the box's middle (unless that is the centre of curvature: then the frame box's).
-        Box3 piece;
-        piece.lo[ka] = mSettings.center[ka] + ua;
-        piece.hi[ka] = mSettings.center[ka] + ub;
-        const Vec3 mid = b.center(), half = 0.5 * b.size();
-        const Frame3 fm = toFrame(mid);
-        const double wMid = depth(fm.u, fm.w);
-        const double gx = k * fm.u, gy = 1.0 - k * fm.w, gr = std::sqrt(gx * gx + gy * gy);
-        // grad w = -sin(phi) a + cos(phi) d, (sin, cos)(phi) = (gx, gy) / gr.
-        const Vec3 gradW = gr > 0.0 ? (-gx / gr) * mAxis + (gy / gr) * mDir : Vec3(0.0);
-        double cornerDepth[8];
-        for (int c = 0; c < 8; ++c) cornerDepth[c] = depth(corners[c].u, corners[c].w);
-        for (int m : perp) {
-            double cLo = inf, cHi = -inf;
-            for (int c = 0; c < 8; ++c) {
-                const double x = mSettings.center[m] + corners[c].v * mSide[m] + cornerDepth[c] * mDir[m];
-                cLo = std::min(cLo, x);
-                cHi = std::max(cHi, x);
+        if (withDirect) {
+            // In the scene, a perpendicular coordinate of the preimage is f(p) = c + v e_m + w d_m:
+            // w is concave in p (1/k minus a distance), so f is concave for d_m > 0 and convex for
+            // d_m < 0. One side of its range is at the corners, the other below the tangent plane
+            // at the box's middle (unless that is the centre of curvature: then the frame box's).
+            Box3 piece;
+            piece.lo[ka] = mSettings.center[ka] + ua;
+            piece.hi[ka] = mSettings.center[ka] + ub;
+            const Vec3 mid = b.center(), half = 0.5 * b.size();
+            const Frame3 fm = toFrame(mid);
+            const double wMid = depth(fm.u, fm.w);
+            const double gx = k * fm.u, gy = 1.0 - k * fm.w, gr = std::sqrt(gx * gx + gy * gy);
+            // grad w = -sin(phi) a + cos(phi) d, (sin, cos)(phi) = (gx, gy) / gr.
+            const Vec3 gradW = gr > 0.0 ? (-gx / gr) * mAxis + (gy / gr) * mDir : Vec3(0.0);
+            double cornerDepth[8];
+            for (int c = 0; c < 8; ++c) cornerDepth[c] = depth(corners[c].u, corners[c].w);
+            for (int m : perp) {
+                double cLo = inf, cHi = -inf;
+                for (int c = 0; c < 8; ++c) {
+                    const double x = mSettings.center[m] + corners[c].v * mSide[m] + cornerDepth[c] * mDir[m];
+                    cLo = std::min(cLo, x);
+                    cHi = std::max(cHi, x);
+                }
+                const Vec3 grad = mSide[m] * mSide + mDir[m] * gradW;
+                const double reach =
+                    std::abs(grad.x) * half.x + std::abs(grad.y) * half.y + std::abs(grad.z) * half.z;
+                const double atMid = mSettings.center[m] + fm.v * mSide[m] + wMid * mDir[m];
+                piece.lo[m] = cLo;
+                piece.hi[m] = cHi;
+                if (mDir[m] == 0.0) continue;  // f is linear: the corners are exact
+                if (!(gr > 0.0)) {             // the centre of curvature: left to the frame box
+                    piece.lo[m] = -inf;
+                    piece.hi[m] = inf;
+                } else if (mDir[m] > 0.0) {
+                    piece.hi[m] = atMid + reach;
+                } else {
+                    piece.lo[m] = atMid - reach;
+                }
             }
-            const Vec3 grad = mSide[m] * mSide + mDir[m] * gradW;
-            const double reach =
-                std::abs(grad.x) * half.x + std::abs(grad.y) * half.y + std::abs(grad.z) * half.z;
-            const double atMid = mSettings.center[m] + fm.v * mSide[m] + wMid * mDir[m];
-            piece.lo[m] = cLo;
-            piece.hi[m] = cHi;
-            if (mDir[m] == 0.0) continue;  // f is linear: the corners are exact
-            if (!(gr > 0.0)) {             // the centre of curvature: left to the frame box
-                piece.lo[m] = -inf;
-                piece.hi[m] = inf;
-            } else if (mDir[m] > 0.0) {
-                piece.hi[m] = atMid + reach;
-            } else {
-                piece.lo[m] = atMid - reach;
-            }
+            direct.extend(piece);
         }
-        direct.extend(piece);
     }
     for (int end = 0; end < 2; ++end) {
         const bool lower = end == 0;
@@ -607,26 +614,24 @@ Interval Bend::interval(const Box3& b) const {
                 w0 = std::min(w0, w);
                 w1 = std::max(w1, w);
             }
+        if (lower) rb = std::min(rb, uEnd);  // the lower end only yields u <= start, the upper one u >= end
+        else ra = std::max(ra, uEnd);
+        u0 = std::min(u0, std::min(ra, rb));
+        u1 = std::max(u1, std::max(ra, rb));
+        if (!withDirect) continue;
         Box3 piece;
         for (const Frame3& f : corners) {
             double u, w;
             rigid(f.u, f.w, u, w);
             piece.extend(fromFrame({u, f.v, w}));
         }
-        // The lower end only yields u <= start, the upper one u >= end.
-        if (lower) {
-            rb = std::min(rb, uEnd);
-            piece.hi[ka] = std::min(piece.hi[ka], mSettings.center[ka] + uEnd);
-        } else {
-            ra = std::max(ra, uEnd);
-            piece.lo[ka] = std::max(piece.lo[ka], mSettings.center[ka] + uEnd);
-        }
+        if (lower) piece.hi[ka] = std::min(piece.hi[ka], mSettings.center[ka] + uEnd);
+        else piece.lo[ka] = std::max(piece.lo[ka], mSettings.center[ka] + uEnd);
         piece.lo[ka] = std::min(piece.lo[ka], piece.hi[ka]);
-        u0 = std::min(u0, std::min(ra, rb));
-        u1 = std::max(u1, std::max(ra, rb));
         direct.extend(piece);
     }
     Box3 r = worldBox({u0, lo.v, w0}, {u1, hi.v, w1});
+    if (!withDirect) return mChild->interval(r);
     direct = direct.expanded(kWarpPad);
     for (int m = 0; m < 3; ++m) {
         r.lo[m] = std::max(r.lo[m], direct.lo[m]);

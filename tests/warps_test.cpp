@@ -87,6 +87,21 @@ NodePtr randomBend(std::mt19937& rng) {
     return std::make_shared<Bend>(randomChild(rng), s);
 }
 
+// A bend toward a coordinate axis, as every tentacle's: its interval takes the frame box alone.
+NodePtr randomAxisAlignedBend(std::mt19937& rng) {
+    std::uniform_real_distribution<double> curvature(-1.5, 1.5), start(-1.0, 0.5), length(0.0, 2.0);
+    std::uniform_int_distribution<int> coin(0, 1);
+    BendSettings s;
+    s.axis = randomAxis(rng);
+    s.center = randomVec(rng, -0.5, 0.5);
+    s.direction = Vec3(0.0);
+    s.direction[(static_cast<int>(s.axis) + 1 + coin(rng)) % 3] = coin(rng) ? 1.0 : -1.0;
+    s.curvature = curvature(rng);
+    s.start = start(rng);
+    s.end = s.start + length(rng);
+    return std::make_shared<Bend>(randomChild(rng), s);
+}
+
 const Box3 kGradientRegion{Vec3(-2.5), Vec3(2.5)};
 const Box3 kBoundsRegion{Vec3(-6.0), Vec3(6.0)};
 const Box3 kIntervalRegion{Vec3(-3.0), Vec3(3.0)};
@@ -117,6 +132,9 @@ TEST(BendProperties, ZeroOutsideBounds) {
 }
 TEST(BendProperties, IntervalContainsSamples) {
     test::expectIntervalContainsSamples("bend", randomBend, 303, kIntervalRegion);
+}
+TEST(BendProperties, AxisAlignedIntervalContainsSamples) {
+    test::expectIntervalContainsSamples("axis-aligned bend", randomAxisAlignedBend, 304, kIntervalRegion);
 }
 
 // Every warp: forward(inverse(p)) == p everywhere (what bounds() relies on).
