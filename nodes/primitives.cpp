@@ -184,6 +184,15 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
     // d^2(t) from a + t (b - a) to the box is convex and piecewise quadratic in t; the pieces
     // change where the point crosses a slab plane. Minimise each piece in closed form.
     const Vec3 dir = b - a;
+    // Along a coordinate axis (every tentacle, in its own frame): the gaps to the box across
+    // the axis are constant, the one along it is that of two intervals.
+    const int moving = (dir.x != 0.0) + (dir.y != 0.0) + (dir.z != 0.0);
+    if (moving == 1) {
+        const int i = dir.x != 0.0 ? 0 : dir.y != 0.0 ? 1 : 2;
+        Vec3 gap = glm::max(glm::max(box.lo - a, a - box.hi), Vec3(0.0));
+        gap[i] = std::max({0.0, box.lo[i] - std::max(a[i], b[i]), std::min(a[i], b[i]) - box.hi[i]});
+        return glm::length(gap);
+    }
     std::array<double, 8> ts{0.0, 1.0};
     size_t n = 2;
     for (int i = 0; i < 3; ++i) {

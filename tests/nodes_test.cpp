@@ -123,8 +123,14 @@ TEST(Csg, OperatorsObeyTheirDefinitions) {
 TEST(SegmentBoxDistance, MatchesBruteForceOnRandomCases) {
     std::mt19937 rng(42);
     std::uniform_real_distribution<double> size(0.05, 1.0);
-    for (int c = 0; c < 300; ++c) {
-        const Vec3 a = randomVec(rng, -2, 2), b = randomVec(rng, -2, 2);
+    for (int c = 0; c < 600; ++c) {
+        const Vec3 a = randomVec(rng, -2, 2);
+        Vec3 b = randomVec(rng, -2, 2);
+        if (c % 2) {  // along a coordinate axis, as the tentacles in their own frames
+            const int axis = c / 2 % 3;
+            for (int i = 0; i < 3; ++i)
+                if (i != axis) b[i] = a[i];
+        }
         const Vec3 lo = randomVec(rng, -1, 1);
         const Box3 box{lo, lo + Vec3(size(rng), size(rng), size(rng))};
         const double d = segmentBoxDistance(a, b, box);
