@@ -474,7 +474,12 @@ Interval Bend::interval(const Box3& b) const {
     const double inf = std::numeric_limits<double>::infinity();
     Frame3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
     for (int c = 0; c < 8; ++c) {
-        const Frame3 f = corners[c] = toFrame(b.corner(c));
+        const Frame3 f = toFrame(b.corner(c));
+        // Stored a coordinate at a time: a whole copy was read back across two stores (a
+        // stalled store-to-load forward, a third of the call's time).
+        corners[c].u = f.u;
+        corners[c].v = f.v;
+        corners[c].w = f.w;
         lo = {std::min(lo.u, f.u), std::min(lo.v, f.v), std::min(lo.w, f.w)};
         hi = {std::max(hi.u, f.u), std::max(hi.v, f.v), std::max(hi.w, f.w)};
     }
