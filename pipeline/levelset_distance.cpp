@@ -339,6 +339,7 @@ Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
     auto max = [](Lanes a, Lanes b) { return a > b ? a : b; };  // maxps
     Nearest r;
     r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
+#pragma GCC unroll 27  // every neighbour's step and delta a constant
     for (int k = 0; k < 27; ++k) {
         const Coord d = neighbourDelta(k);
         const int n = at + neighbourStep(k);
