@@ -9,6 +9,7 @@
 #include <glm/matrix.hpp>
 
 #include <cmath>
+#include <limits>
 
 namespace blobflow {
 
@@ -20,9 +21,15 @@ Vec3 applyPoint(const glm::dmat4& m, const Vec3& p) { return Vec3(m * glm::dvec4
 
 Box3 transformBox(const glm::dmat4& m, const Box3& b) {
     if (b.empty()) return b;
-    Box3 r;
-    for (int i = 0; i < 8; ++i) r.extend(applyPoint(m, b.corner(i)));
-    return r;
+    // The image of the centre, plus the half sizes through |m|: the corners' box, without
+    // transforming eight corners (this runs for every leaf of every interval test).
+    const Vec3 centre = applyPoint(m, b.center()), half = 0.5 * (b.hi - b.lo);
+    const glm::dmat3 linear(m);
+    Vec3 reach(0.0);
+    for (int j = 0; j < 3; ++j) reach += glm::abs(linear[j]) * half[j];  // column j: axis j's image
+    // A few units in the last place more, for the rounding of the centre and the half sizes.
+    reach += 8.0 * std::numeric_limits<double>::epsilon() * (glm::abs(centre) + reach);
+    return {centre - reach, centre + reach};
 }
 
 AffineTransform::AffineTransform(NodePtr child, const glm::dmat4& worldFromLocal)

@@ -409,10 +409,12 @@ Vec3 Bend::gradient(const Vec3& p) const {
 }
 
 Box3 Bend::worldBox(const Frame3& lo, const Frame3& hi) const {
-    Box3 r;
-    for (int c = 0; c < 8; ++c)
-        r.extend(fromFrame({(c & 1) ? hi.u : lo.u, (c & 2) ? hi.v : lo.v, (c & 4) ? hi.w : lo.w}));
-    return r.expanded(kWarpPad);
+    // The frame is a rigid motion: the centre's image plus the half sizes along |a|, |e|, |d|
+    // (the corners' box; the pad covers the rounding).
+    const Vec3 centre = fromFrame({0.5 * (lo.u + hi.u), 0.5 * (lo.v + hi.v), 0.5 * (lo.w + hi.w)});
+    const Vec3 reach = glm::abs(mAxis) * (0.5 * (hi.u - lo.u)) + glm::abs(mSide) * (0.5 * (hi.v - lo.v)) +
+                       glm::abs(mDir) * (0.5 * (hi.w - lo.w));
+    return Box3{centre - reach, centre + reach}.expanded(kWarpPad);
 }
 
 Box3 Bend::bounds() const {

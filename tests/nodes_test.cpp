@@ -145,6 +145,36 @@ TEST(SegmentBoxDistance, MatchesBruteForceOnRandomCases) {
     }
 }
 
+// The box around a transformed box holds the image of every point of it, and each of its faces
+// is reached by a corner's image (it is the corners' box, not a looser one).
+TEST(TransformBox, IsTheBoxOfTheCornersImages) {
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<double> angle(-180.0, 180.0), scale(0.2, 3.0), size(0.0, 2.0),
+        unit(0.0, 1.0);
+    for (int c = 0; c < 300; ++c) {
+        const Vec3 axis = glm::normalize(randomVec(rng, -1, 1) + Vec3(0.0, 1e-3, 0.0));
+        const glm::dmat4 m = AffineTransform::compose(randomVec(rng, -5, 5), axis, angle(rng),
+                                                      Vec3(scale(rng), scale(rng), scale(rng)));
+        const Vec3 lo = randomVec(rng, -3, 3);
+        const Box3 b{lo, lo + Vec3(size(rng), size(rng), size(rng))};
+        const Box3 r = transformBox(m, b);
+        auto image = [&](const Vec3& p) { return Vec3(m * glm::dvec4(p, 1.0)); };
+        Box3 corners;
+        for (int i = 0; i < 8; ++i) corners.extend(image(b.corner(i)));
+        const double tol = 1e-12 * (1.0 + glm::length(corners.hi - corners.lo) + glm::length(corners.lo));
+        for (int a = 0; a < 3; ++a) {
+            EXPECT_LE(r.lo[a], corners.lo[a]);
+            EXPECT_GE(r.hi[a], corners.hi[a]);
+            EXPECT_NEAR(r.lo[a], corners.lo[a], tol);
+            EXPECT_NEAR(r.hi[a], corners.hi[a], tol);
+        }
+        for (int i = 0; i < 50; ++i) {
+            const Vec3 p = b.lo + Vec3(unit(rng), unit(rng), unit(rng)) * (b.hi - b.lo);
+            EXPECT_TRUE(r.contains(image(p))) << "case " << c;
+        }
+    }
+}
+
 TEST(Transform, TranslatedPointMovesItsSurface) {
     const auto point = std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0});
     const AffineTransform t(point, AffineTransform::compose(Vec3(1, 2, 3), Vec3(0, 1, 0), 0, Vec3(1)));
