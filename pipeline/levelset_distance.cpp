@@ -36,16 +36,17 @@ struct Offset {
     float x, y, z;
 };
 
-/// std::lround(v * kSteps) without the library call: in double, v * 128 and the added half are
-/// exact, so truncation rounds halves away from zero as lround does.
-long toSteps(float v) {
-    const double s = double(v) * double(kSteps);
-    return long(s + (s >= 0.0 ? 0.5 : -0.5));
+/// std::lround(v * kSteps) without the library call, for |v| < 2^15 voxels: v * 128 and the
+/// added half are exact in float there, so truncation rounds halves away from zero as lround
+/// does.
+inline int toSteps(float v) {
+    const float s = v * kSteps;
+    return int(s + (s >= 0.0f ? 0.5f : -0.5f));
 }
 
-bool pack(const Offset& o, uint32_t& word) {
-    const long qx = toSteps(o.x), qy = toSteps(o.y), qz = toSteps(o.z);
-    if (std::max({std::labs(qx), std::labs(qy), std::labs(qz)}) > kMaxStep) return false;
+inline bool pack(const Offset& o, uint32_t& word) {
+    const int qx = toSteps(o.x), qy = toSteps(o.y), qz = toSteps(o.z);
+    if (std::max({std::abs(qx), std::abs(qy), std::abs(qz)}) > kMaxStep) return false;
     word = uint32_t(qx & 1023) | uint32_t(qy & 1023) << 10 | uint32_t(qz & 1023) << 20;
     return true;
 }
