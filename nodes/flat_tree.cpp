@@ -90,12 +90,32 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
 }
 
 FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool byInterval) const {
+    return pruneWith(program, [&](const FlatOp& op, size_t) {
+        const FlatLeaf& leaf = mLeaves[op.index];
+        if (!overlaps(leaf.worldBounds, box)) return false;
+        if (!byInterval) return true;
+        const Interval iv = leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+        return !(iv.lo == 0.0 && iv.hi == 0.0);
+    });
+}
+
+FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box,
+                            const std::vector<Interval>& leafIntervals) const {
+    return pruneWith(program, [&](const FlatOp& op, size_t n) {
+        const Interval& iv = leafIntervals.at(n);
+        return overlaps(mLeaves[op.index].worldBounds, box) && !(iv.lo == 0.0 && iv.hi == 0.0);
+    });
+}
+
+template <class Reaches>
+FlatProgram FlatTree::pruneWith(const FlatProgram& program, Reaches reachesLeaf) const {
     // One pass with a stack of the children's code (PruneEntry: where each starts in `out`,
     // whether it is identically 0 in the box, then it emitted nothing, whether non-negative).
     using Entry = PruneEntry;
     FlatProgram out;
     out.reserve(program.size());
     std::vector<Entry> stack;
+    size_t leafCount = 0;
     for (size_t pc = 0; pc < program.size(); ++pc) {
         const FlatOp& op = program[pc];
         if (op.kind == FlatOp::ControlledBlend) {
@@ -103,14 +123,8 @@ FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool by
             continue;
         }
         if (op.kind == FlatOp::Leaf) {
-            const FlatLeaf& leaf = mLeaves[op.index];
-            bool reaches = overlaps(leaf.worldBounds, box);
-            if (reaches && byInterval) {
-                const Interval iv = leaf.node->interval(
-                    leaf.identity ? box : transformBox(leaf.localFromWorld, box));
-                reaches = !(iv.lo == 0.0 && iv.hi == 0.0);
-            }
-            stack.push_back({out.size(), !reaches, leaf.nonNegative});
+            const bool reaches = reachesLeaf(op, leafCount++);
+            stack.push_back({out.size(), !reaches, mLeaves[op.index].nonNegative});
             if (reaches) out.push_back(op);
             continue;
         }
@@ -258,11 +272,15 @@ size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, Fla
     return last;
 }
 
-Interval FlatTree::interval(const FlatProgram& program, const Box3& box) const {
+Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
+                            std::vector<Interval>* leafIntervals) const {
+    if (leafIntervals) leafIntervals->clear();
     if (program.empty()) return {0.0, 0.0};
     auto leafInterval = [&](const FlatOp& op) {
         const FlatLeaf& leaf = mLeaves[op.index];
-        return leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+        const Interval iv = leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+        if (leafIntervals) leafIntervals->push_back(iv);
+        return iv;
     };
     if (program.size() == 1) return leafInterval(program[0]);  // most small regions: no stack
     std::vector<Interval> stack;

@@ -75,9 +75,15 @@ public:
     /// at every point of the box. With `byInterval` a leaf is also dropped where its interval
     /// over the box is exactly [0, 0] (tighter than its bounds, at the cost of an interval).
     FlatProgram prune(const FlatProgram& program, const Box3& box, bool byInterval = false) const;
+    /// prune(program, box, true) with the leaves' intervals over `box` already known: those that
+    /// interval(program, box, &leafIntervals) gave, one per leaf of `program` in order.
+    FlatProgram prune(const FlatProgram& program, const Box3& box,
+                      const std::vector<Interval>& leafIntervals) const;
 
-    /// Conservative range of the program's field over the box (metres).
-    Interval interval(const FlatProgram& program, const Box3& box) const;
+    /// Conservative range of the program's field over the box (metres). With `leafIntervals`,
+    /// each leaf's interval too, in program order (for prune).
+    Interval interval(const FlatProgram& program, const Box3& box,
+                      std::vector<Interval>* leafIntervals = nullptr) const;
 
     /// Field of the program at n points (scene space), into out[0..n). `stack` is scratch of at
     /// least maxStack() * n doubles. Returns the number of leaf evaluations, each weighted by
@@ -99,6 +105,10 @@ private:
     };
 
     int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+    /// prune's pass; `reaches(op, n)` decides whether leaf op, the n-th leaf of the program,
+    /// stays.
+    template <class Reaches>
+    FlatProgram pruneWith(const FlatProgram& program, Reaches reaches) const;
     /// prune's step for the ControlledBlend at program[pc]: its children's entries are on top of
     /// `stack`. Returns the index of its last clique op.
     size_t pruneControlledBlend(const FlatProgram& program, size_t pc, FlatProgram& out,

@@ -201,6 +201,7 @@ openvdb::FloatGrid::Ptr finish(openvdb::FloatGrid::Ptr grid, const Setup& s) {
 struct Scratch {
     std::vector<double> stack, values;
     std::vector<Vec3> points;
+    std::vector<Interval> leafIntervals;
 };
 
 /// Counters of the block sampler, summed over blocks.
@@ -278,8 +279,10 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
             continue;
         }
         const Coord around(1);  // the box widened by a voxel, in voxels
+        bool tested = false;    // then scratch.leafIntervals holds wide's leaves' intervals
         if (!sides.straddle(local - around, local.offsetBy(kSubDim))) {
-            const Interval iv = tree.interval(wide, box.expanded(widen));
+            const Interval iv = tree.interval(wide, box.expanded(widen), &scratch.leafIntervals);
+            tested = true;
             if (!iv.contains(kThreshold)) {
                 ++signedOnly;
                 fill(local, kSubDim, side(iv));
@@ -290,9 +293,12 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         // Within the sub-block, 2^3 cells get the same test: only those near a crossing are
         // evaluated, the others take their sign.
         // The cells' tests see the sub-block widened by a voxel; leaves whose field is 0 over
-        // all of it are dropped once here rather than in each cell's interval. A lone leaf is
-        // not 0 there: the field reaches the threshold in the widened box.
-        const FlatProgram tests = wide.size() == 1 ? wide : tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
+        // all of it are dropped once here rather than in each cell's interval, from the leaf
+        // intervals of the test just done where there was one. A lone leaf is not 0 there: the
+        // field reaches the threshold in the widened box.
+        const FlatProgram tests = wide.size() == 1 ? wide
+                                  : tested         ? tree.prune(wide, box.expanded(widen), scratch.leafIntervals)
+                                                   : tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
         const FlatProgram program4 = tree.prune(tests, box);
         for (int q = 0; q < 8; ++q) {
             const Coord cl = local.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);

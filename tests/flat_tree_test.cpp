@@ -89,11 +89,26 @@ TEST(FlatTree, PrunedProgramsEqualTheTreeInTheirRegion) {
             const Box3 box = Box3::around(c, uniform(rng, 0.02, 0.5));
             const FlatProgram pruned = flat.prune(flat.program(), box);
             shorter += pruned.size() < flat.program().size();
-            const Interval iv = flat.interval(pruned, box);
+            std::vector<Interval> leafIntervals;
+            const Interval iv = flat.interval(pruned, box, &leafIntervals);
+            EXPECT_EQ(leafIntervals.size(), size_t(std::count_if(pruned.begin(), pruned.end(), [](const FlatOp& op) {
+                          return op.kind == FlatOp::Leaf;
+                      })));
+            // Pruning by interval from the leaf intervals already known is pruning by interval.
+            const FlatProgram byInterval = flat.prune(pruned, box, true);
+            const FlatProgram known = flat.prune(pruned, box, leafIntervals);
+            ASSERT_EQ(known.size(), byInterval.size()) << "scene " << scene;
+            for (size_t k = 0; k < known.size(); ++k) {
+                EXPECT_EQ(known[k].kind, byInterval[k].kind);
+                EXPECT_EQ(known[k].index, byInterval[k].index);
+                EXPECT_EQ(known[k].arity, byInterval[k].arity);
+                EXPECT_EQ(known[k].clampAtZero, byInterval[k].clampAtZero);
+            }
             for (int i = 0; i < 30; ++i) {
                 const Vec3 p = box.lo + (box.hi - box.lo) * Vec3(uniform(rng, 0, 1), uniform(rng, 0, 1), uniform(rng, 0, 1));
                 const double f = root->value(p);
                 ASSERT_NEAR(evalAt(flat, pruned, p), f, 1e-12) << "scene " << scene;
+                ASSERT_NEAR(evalAt(flat, known, p), f, 1e-12) << "scene " << scene;
                 ASSERT_LE(iv.lo, f + 1e-9);
                 ASSERT_GE(iv.hi, f - 1e-9);
             }
