@@ -262,13 +262,14 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
         }
         c.crossing[i] = crossingMask([&](int k) -> const Mask& { return *tileInside[k]; });
         // The value at local (x, y, z) in [-1, 8]^3; an absent leaf's from its tile (sign only).
+        const float* v = t.buffers[i];
         auto valueAt = [&](int x, int y, int z) {
+            if (unsigned(x | y | z) < unsigned(kDim)) return v[x << 6 | y << 3 | z];  // this leaf: most
             int32_t leaf;
             Index off;
             if (t.locate(i, x, y, z, leaf, off)) return t.buffers[leaf][off];
             return acc.getValue(origin.offsetBy(x, y, z));
         };
-        const float* v = t.buffers[i];
         for (auto it = c.crossing[i].beginOn(); it; ++it) {
             const Index n = it.pos();
             int x, y, z;
@@ -496,18 +497,26 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
     // Distances, signs and the band's topology; voxels at the half width or farther inactive.
     const float dx = float(grid->transform().voxelSize()[0]);
     tbb::parallel_for(size_t(0), count, [&](size_t i) {
-        float* v = table.buffers[i];
         Mask active;
-        for (Index n = 0; n < LeafT::SIZE; ++n) {
-            const bool inside = c.inside[i].isOn(n);
-            float d = background;
-            if (band[i].isOn(n)) {
-                const Offset o = unpack(wordAt(v, n));
-                d = std::min(background, dx * std::sqrt(o.x * o.x + o.y * o.y + o.z * o.z));
-                if (d < background) active.setOn(n);
+        // A mask word (64 voxels) at a time: the band's distances from their surface points
+        // first, as writing the signed values overwrites those.
+        for (Index x = 0; x < Index(kDim); ++x) {
+            float* v = table.buffers[i] + 64 * x;
+            const uint64_t inside = c.inside[i].getWord<uint64_t>(x);
+            float d[64];
+            std::fill(d, d + 64, background);
+            for (uint64_t on = band[i].getWord<uint64_t>(x); on; on &= on - 1) {
+                const int b = __builtin_ctzll(on);  // the lowest voxel left
+                const Offset o = unpack(wordAt(v, Index(b)));
+                d[b] = std::min(background, dx * std::sqrt(o.x * o.x + o.y * o.y + o.z * o.z));
             }
-            // An inside voxel on the surface itself stays below 0: -0 would read as outside.
-            v[n] = inside ? -std::max(d, std::numeric_limits<float>::min()) : d;
+            uint64_t on = 0;
+            for (int b = 0; b < 64; ++b) {
+                on |= uint64_t(d[b] < background) << b;
+                // An inside voxel on the surface itself stays below 0: -0 would read as outside.
+                v[b] = (inside >> b & 1) ? -std::max(d[b], std::numeric_limits<float>::min()) : d[b];
+            }
+            active.getWord<uint64_t>(x) = on;
         }
         table.leaves[i]->setValueMask(active);
     });
