@@ -243,9 +243,12 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
     c.crossing.resize(count);
     c.words.resize(count);
     tbb::parallel_for(size_t(0), count, [&](size_t i) {
-        const float* v = t.buffers[i];
-        for (Index n = 0; n < LeafT::SIZE; ++n)
-            if (v[n] < 0.0f) c.inside[i].setOn(n);
+        for (Index x = 0; x < Index(kDim); ++x) {  // a mask word (64 voxels) at a time
+            const float* v = t.buffers[i] + 64 * x;
+            uint64_t inside = 0;
+            for (int b = 0; b < 64; ++b) inside |= uint64_t(v[b] < 0.0f) << b;
+            c.inside[i].getWord<uint64_t>(x) = inside;
+        }
     });
     static const Mask allInside(true), allOutside(false);
     tbb::parallel_for(size_t(0), count, [&](size_t i) {
@@ -261,6 +264,7 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree) {
                                          : &allOutside;
         }
         c.crossing[i] = crossingMask([&](int k) -> const Mask& { return *tileInside[k]; });
+        c.words[i].reserve(c.crossing[i].countOn());
         // The value at local (x, y, z) in [-1, 8]^3; an absent leaf's from its tile (sign only).
         const float* v = t.buffers[i];
         auto valueAt = [&](int x, int y, int z) {
