@@ -7,6 +7,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -47,6 +48,12 @@ BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
         mCentres.push_back(q + s.radius * outward);
     }
     if (mCentres.empty()) throw ValueError("bumps: found no point of the child's surface");
+    Box3 spread;
+    for (const Vec3& c : mCentres) spread.extend(c);
+    const Vec3 extent = spread.hi - spread.lo;
+    mSortAxis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+    for (uint32_t i = 0; i < mCentres.size(); ++i) mSorted.emplace_back(mCentres[i][mSortAxis], i);
+    std::sort(mSorted.begin(), mSorted.end());
     for (uint32_t i = 0; i < mCentres.size(); ++i) {
         const Box3 support = Box3::around(mCentres[i], mCell);
         mBumpBounds.extend(support);
@@ -112,9 +119,12 @@ Box3 BumpSpheres::bounds() const {
 Interval BumpSpheres::interval(const Box3& box) const {
     Interval r = mChild->interval(box);
     const WyvillSoft k{mCell, 1.0};
-    // Every sphere whose support meets the box, each bounded by its distance range to the box.
-    for (size_t i = 0; i < mCentres.size(); ++i) {
-        const Vec3& c = mCentres[i];
+    // Every sphere whose support meets the box, each bounded by its distance range to the box:
+    // of those along the sort axis within a support radius of the box.
+    const double from = box.lo[mSortAxis] - mCell, to = box.hi[mSortAxis] + mCell;
+    auto it = std::lower_bound(mSorted.begin(), mSorted.end(), std::make_pair(from, uint32_t(0)));
+    for (; it != mSorted.end() && it->first <= to; ++it) {
+        const Vec3& c = mCentres[it->second];
         const Vec3 toNearest = glm::clamp(c, box.lo, box.hi) - c;
         const double dMin2 = glm::dot(toNearest, toNearest);
         if (dMin2 >= mCell * mCell) continue;  // most spheres: no square root for them

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace blobflow {
@@ -55,6 +56,10 @@ private:
     double mCell;  ///< grid cell size, metres: the spheres' support radius
     std::unordered_map<int64_t, std::vector<uint32_t>> mGrid;
     Box3 mBumpBounds;
+    /// For interval(): the spheres ordered along the axis their centres spread most on
+    /// (mSortAxis), as (coordinate, index), so a box finds the few near it by bisection.
+    int mSortAxis = 0;
+    std::vector<std::pair<double, uint32_t>> mSorted;
 };
 
 }  // namespace blobflow
