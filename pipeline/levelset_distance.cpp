@@ -347,6 +347,7 @@ Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
     r.best = r.second = Lanes{} + std::numeric_limits<float>::infinity();
 #pragma GCC unroll 27  // every neighbour's step and delta a constant
     for (int k = 0; k < 27; ++k) {
+        if (k == 13) continue;  // the voxel itself: a candidate, never in the band
         const Coord d = neighbourDelta(k);
         const int n = at + neighbourStep(k);
         const Lanes rx = lanesAt(xs + n) + float(d.x()), ry = lanesAt(ys + n) + float(d.y()),
