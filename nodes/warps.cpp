@@ -352,7 +352,9 @@ void Bend::forwardInFrame(double u, double w, double& U, double& W) const {
     W = versineOverK(theta, mK) + c * w + s * t;
 }
 
-Bend::Inverse Bend::inverseInFrame(double U, double W) const {
+// Inlined into its two callers: returned through memory, its six results were read back across
+// separate stores (a stalled store-to-load forward on every field evaluation).
+[[gnu::always_inline]] inline Bend::Inverse Bend::inverseInFrame(double U, double W) const {
     // Vector from the centre of curvature (U, W) = (0, 1/k) to the point, scaled by k, as
     // (x, y) = k rho (sin phi, cos phi); psi = phi - thetaM in (-pi, pi] picks the wedge.
     const double x = mK * U, y = 1.0 - mK * W;
