@@ -14,4 +14,4 @@ target_compile_definitions(blobflow_exporters PRIVATE
   TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
 target_link_libraries(blobflow_exporters
   PUBLIC glm::glm OpenVDB::openvdb
-  PRIVATE TinyGLTF::TinyGLTF draco::draco nlohmann_json::nlohmann_json PNG::PNG blobflow_warnings)
+  PRIVATE TinyGLTF::TinyGLTF draco::draco TBB::tbb nlohmann_json::nlohmann_json PNG::PNG blobflow_warnings)

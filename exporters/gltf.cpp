@@ -20,6 +20,7 @@
 #include <draco/core/decoder_buffer.h>
 #include <draco/core/encoder_buffer.h>
 #include <draco/mesh/mesh.h>
+#include <tbb/parallel_for.h>
 #include <tiny_gltf.h>
 
 #include <algorithm>
@@ -458,9 +459,22 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
     animation.name = settings.sceneName;
 
     bool anyDraco = false;
+    // Draco encodes a batch of frames at a time in parallel (each frame on its own); a batch,
+    // not all, so that only a few decoded copies of the meshes are held at once.
+    constexpr size_t kEncodeBatch = 8;
+    std::vector<DracoPrimitive> encoded;
     for (size_t i = 0; i < frames.size(); ++i) {
         const GltfFrame& frame = frames[i];
         const std::string name = frameName(settings.sceneName, frame.frame);
+        if (settings.draco && i % kEncodeBatch == 0) {
+            const size_t end = std::min(frames.size(), i + kEncodeBatch);
+            encoded.assign(end - i, DracoPrimitive{});
+            tbb::parallel_for(i, end, [&](size_t j) {
+                if (!frames[j].mesh.empty())
+                    encoded[j - i] = encodeDraco(triangles[j], with, dracoOptions,
+                                                 frameName(settings.sceneName, frames[j].frame));
+            });
+        }
         tinygltf::Node node;
         node.name = name;
         if (i > 0) node.scale = {0.0, 0.0, 0.0};
@@ -472,7 +486,7 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
             prim.material = 0;
             if (settings.draco) {
                 anyDraco = true;
-                const DracoPrimitive dp = encodeDraco(tri, with, dracoOptions, name);
+                const DracoPrimitive dp = std::move(encoded[i % kEncodeBatch]);
                 const int view = builder.addView(dp.bytes.data(), dp.bytes.size(), 0);
                 tinygltf::Value::Object attributes;
                 prim.attributes["POSITION"] = builder.addVec3(dp.decoded.positions, true, false);

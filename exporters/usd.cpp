@@ -142,6 +142,7 @@ public:
         close();
     }
     std::string take() { return std::move(mOut); }
+    void reserve(size_t bytes) { mOut.reserve(bytes); }
 
 private:
     std::string mOut;
@@ -365,6 +366,13 @@ void writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
     const std::string last = std::to_string(frameNumbers.back());
 
     UsdaText text;
+    // The arrays' text at a generous size per number, so that the text is not copied as it grows
+    // (for a final-quality frame, 15 MB).
+    size_t numbers = 0;
+    for (const UsdFrame* f : sorted)
+        numbers += 3 * (f->mesh.positions.size() + f->mesh.normals.size() + f->mesh.colors.size()) +
+                   2 * f->mesh.uvs.size() + f->mesh.faceVertexIndices.size() + f->mesh.faceVertexCounts.size();
+    text.reserve(4096 + 14 * numbers);
     text.line("#usda 1.0");
     text.line("(");
     text.line("    doc = " + quoted("blobflow stage of scene '" + settings.sceneName +

@@ -10,6 +10,7 @@
 #include "pipeline/subdivide.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
 
 #include <sys/resource.h>
@@ -244,19 +245,23 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         std::filesystem::temp_directory_path() / ("blobflow_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
     t = Clock::now();
-    {
-        GltfSettings gs;
-        gs.sceneName = scene.name;
-        gs.draco = scene.outputs.draco;
-        writeAnimatedGlb((tmp / "bench.glb").string(), {GltfFrame{frame, scene.timeOfFrame(frame), finalMesh}}, gs);
-        UsdFrame uf;
-        uf.frame = frame;
-        uf.mesh = finalMesh;
-        UsdStageSettings us;
-        us.sceneName = scene.name;
-        us.framesPerSecond = scene.fps;
-        writeUsdStage((tmp / "bench.usda").string(), {uf}, us);
-    }
+    // Both files at once, as the export stage writes them.
+    tbb::parallel_invoke(
+        [&] {
+            GltfSettings gs;
+            gs.sceneName = scene.name;
+            gs.draco = scene.outputs.draco;
+            writeAnimatedGlb((tmp / "bench.glb").string(), {GltfFrame{frame, scene.timeOfFrame(frame), finalMesh}}, gs);
+        },
+        [&] {
+            UsdFrame uf;
+            uf.frame = frame;
+            uf.mesh = finalMesh;
+            UsdStageSettings us;
+            us.sceneName = scene.name;
+            us.framesPerSecond = scene.fps;
+            writeUsdStage((tmp / "bench.usda").string(), {uf}, us);
+        });
     const double exportSeconds = secondsSince(t);
     std::filesystem::remove_all(tmp);
     const size_t gridMemory = size_t(r.grid->memUsage());

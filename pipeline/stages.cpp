@@ -17,7 +17,10 @@
 #include "pipeline/roughness.h"
 #include "pipeline/subdivide.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -129,23 +132,28 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
     return c;
 }
 
-void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& frames,
-                  std::vector<Mesh> meshes) {
-    if (m.outputs.usd) {
-        std::vector<UsdFrame> usd;
-        for (size_t i = 0; i < frames.size(); ++i) {
-            UsdFrame f;
-            f.frame = frames[i];
-            f.mesh = meshes[i];
-            if (fileExists(cache.vdbPath(frames[i]))) f.vdbPath = "./" + cache.vdbFile(frames[i]);
-            usd.push_back(std::move(f));
-        }
-        UsdStageSettings settings;
-        settings.sceneName = m.name;
-        settings.framesPerSecond = m.fps;
-        settings.vdbDensity = m.outputs.density;
-        writeUsdStage(cache.usdPath(), usd, settings);
+/// The stage's USD stage of the frames (a copy of the meshes: the glTF side changes them).
+std::function<void()> usdWriter(const CacheManifest& m, const CacheDir& cache,
+                                const std::vector<int>& frames, const std::vector<Mesh>& meshes) {
+    if (!m.outputs.usd) return [] {};
+    std::vector<UsdFrame> usd;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        UsdFrame f;
+        f.frame = frames[i];
+        f.mesh = meshes[i];
+        if (fileExists(cache.vdbPath(frames[i]))) f.vdbPath = "./" + cache.vdbFile(frames[i]);
+        usd.push_back(std::move(f));
     }
+    UsdStageSettings settings;
+    settings.sceneName = m.name;
+    settings.framesPerSecond = m.fps;
+    settings.vdbDensity = m.outputs.density;
+    const std::string path = cache.usdPath();
+    return [path, usd = std::move(usd), settings] { writeUsdStage(path, usd, settings); };
+}
+
+void writeGltf(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& frames,
+               std::vector<Mesh> meshes) {
     if (!m.outputs.gltf && !m.outputs.gltfPerFrame) return;
     // Roughness from each frame's level set file, in `run` too, so that `run` and the stages agree.
     for (size_t i = 0; i < frames.size(); ++i) {
@@ -180,6 +188,13 @@ void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vect
             gltf.push_back(GltfFrame{frames[i], m.timeOfFrame(frames[i]), std::move(meshes[i])});
         writeAnimatedGlb(cache.glbPath(), gltf, settings);
     }
+}
+
+void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& frames,
+                  std::vector<Mesh> meshes) {
+    // The two files at once: neither reads the other, and each is mostly one thread's work.
+    const std::function<void()> writeUsd = usdWriter(m, cache, frames, meshes);
+    tbb::parallel_invoke(writeUsd, [&] { writeGltf(m, cache, frames, std::move(meshes)); });
 }
 
 }  // namespace
