@@ -27,8 +27,8 @@ namespace {
 // Child values at p in a small stack buffer (heap beyond kStack children); calls f(values).
 constexpr std::size_t kStack = 32;
 
-template <class F>
-auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
+template <class ValueOf, class F>
+auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, ValueOf valueOf, F f) {
     double stack[kStack];
     std::vector<double> heap;
     double* v = stack;
@@ -36,8 +36,13 @@ auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
         heap.resize(children.size());
         v = heap.data();
     }
-    for (std::size_t i = 0; i < children.size(); ++i) v[i] = children[i]->value(p);
+    for (std::size_t i = 0; i < children.size(); ++i) v[i] = valueOf(i);
     return f(v);
+}
+
+template <class F>
+auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
+    return withChildValues(children, p, [&](std::size_t i) { return children[i]->value(p); }, f);
 }
 
 Box3 unionOfBounds(const std::vector<NodePtr>& children) {
@@ -227,7 +232,7 @@ Vec3 ControlledBlend::gradient(const Vec3& p) const {
 }
 
 Material ControlledBlend::material(const Vec3& p) const {
-    return withChildValues(mChildren, p, [&](const double* f) {
+    return withChildValues(mChildren, p, [&](size_t i) { return reachingValue(i, p); }, [&](const double* f) {
         const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
         std::vector<Material> materials;
         std::vector<double> weights;

@@ -19,20 +19,27 @@ Material weightedMaterial(const std::vector<Material>& materials,
     return m;
 }
 
-Material Node::material(const Vec3& p) const {
-    const std::vector<NodePtr> kids = children();
-    if (kids.empty()) return kDefaultMaterial;
+Material weightedChildMaterial(const std::vector<NodePtr>& children, const std::vector<double>& values,
+                               const Vec3& p) {
     std::vector<Material> materials;
     std::vector<double> weights;
-    for (const NodePtr& c : kids) {
-        const double w = std::max(0.0, c->value(p));
+    for (size_t i = 0; i < children.size(); ++i) {
+        const double w = std::max(0.0, values[i]);
         if (w <= 0.0) continue;
-        materials.push_back(c->material(p));
+        materials.push_back(children[i]->material(p));
         weights.push_back(w);
     }
     // Outside every child's support: the nearest thing is still the first child.
-    if (materials.empty()) return kids[0]->material(p);
+    if (materials.empty()) return children[0]->material(p);
     return weightedMaterial(materials, weights);
+}
+
+Material Node::material(const Vec3& p) const {
+    const std::vector<NodePtr> kids = children();
+    if (kids.empty()) return kDefaultMaterial;
+    std::vector<double> values(kids.size());
+    for (size_t i = 0; i < kids.size(); ++i) values[i] = kids[i]->value(p);
+    return weightedChildMaterial(kids, values, p);
 }
 
 std::optional<Vec2> extremeChildUv(const std::vector<NodePtr>& children, const Vec3& p,

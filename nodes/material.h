@@ -17,6 +17,10 @@ inline const Material kDefaultMaterial{};
 
 /// Weighted mean of materials; weights >= 0, and at least one > 0.
 Material weightedMaterial(const std::vector<Material>& materials, const std::vector<double>& weights);
+/// The children's materials at p weighted by their fields there (`values`, one per child); the
+/// first child's where none is above 0.
+Material weightedChildMaterial(const std::vector<NodePtr>& children, const std::vector<double>& values,
+                               const Vec3& p);
 
 /// The uv of the child whose field at p is the largest (largest = true) or the smallest, among
 /// the children that have a mapping; ties go to the first. nullopt if none has one.

@@ -10,6 +10,7 @@ namespace blobflow {
 
 Operator::Operator(std::vector<NodePtr> children) : mChildren(std::move(children)) {
     if (mChildren.empty()) throw ValueError("an operator needs at least one child");
+    for (const NodePtr& c : mChildren) mChildBounds.push_back(c->bounds());
 }
 
 // ---- summation -------------------------------------------------------------------------------
@@ -24,6 +25,12 @@ Vec3 SumBlend::gradient(const Vec3& p) const {
     Vec3 g(0.0);
     for (const NodePtr& c : mChildren) g += c->gradient(p);
     return g;
+}
+
+Material SumBlend::material(const Vec3& p) const {
+    std::vector<double> values(mChildren.size());
+    for (size_t i = 0; i < mChildren.size(); ++i) values[i] = reachingValue(i, p);
+    return weightedChildMaterial(mChildren, values, p);
 }
 
 Box3 SumBlend::bounds() const {

@@ -14,7 +14,16 @@ public:
     std::vector<NodePtr> children() const override { return mChildren; }
 
 protected:
+    /// Child i's field at p, 0 without evaluating it where p is outside the child's bounds
+    /// (where its field is 0). For material() and uv(), which weigh every child by its field at
+    /// every sampled voxel; value() stays the plain sum over the tree, the reference that the
+    /// flat form and the benchmark's dense sampling are measured against.
+    double reachingValue(size_t i, const Vec3& p) const {
+        return mChildBounds[i].contains(p) ? mChildren[i]->value(p) : 0.0;
+    }
+
     std::vector<NodePtr> mChildren;
+    std::vector<Box3> mChildBounds;  ///< each child's bounds(), from the constructor
 };
 
 /// Summation blend: f = sum of the children's fields (smooth, bulging blend).
@@ -25,6 +34,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
+    Material material(const Vec3& p) const override;  ///< the children's, weighted by field
     const char* typeName() const override { return "blend"; }
 };
 

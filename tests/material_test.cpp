@@ -1,5 +1,6 @@
 // Materials: blended by each child's contribution, carried through the level set's colour grid
 // onto mesh vertices, and out through the scene file.
+#include "nodes/blends.h"
 #include "nodes/material.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
@@ -11,6 +12,8 @@
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace blobflow {
 namespace {
@@ -34,6 +37,53 @@ TEST(Material, BlendWeighsChildrenByTheirFields) {
     // A node without a material of its own gives the default.
     const PointPrimitive plain(Vec3(0.0), WyvillSoft{1.0, 1.0});
     EXPECT_EQ(plain.material(Vec3(0.1)).baseColor, kDefaultMaterial.baseColor);
+}
+
+// Blends weigh only the children whose bounds hold the point (the others' fields are 0 there):
+// over random blobs and points, the material is still every child's weighted by its field.
+TEST(Material, BlendsWeighEveryReachingChildByItsField) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> coord(-2.0, 2.0), radius(0.3, 1.2), unit(0.0, 1.0);
+    for (int scene = 0; scene < 40; ++scene) {
+        std::vector<NodePtr> children;
+        std::vector<Vec3> colours;
+        std::vector<BlendLink> links;  // a star: child 0 blends with each other child
+        for (int i = 0; i < 6; ++i) {
+            colours.emplace_back(unit(rng), unit(rng), unit(rng));
+            children.push_back(std::make_shared<MaterialNode>(
+                std::make_shared<PointPrimitive>(Vec3(coord(rng), coord(rng), coord(rng)),
+                                                 WyvillSoft{radius(rng), 1.0}),
+                Material{colours.back(), 0.1 * i}));
+            if (i > 0) links.emplace_back(0, i);
+        }
+        const SumBlend sum(children);
+        const ControlledBlend controlled(children, links);
+        for (int k = 0; k < 200; ++k) {
+            const Vec3 p(coord(rng), coord(rng), coord(rng));
+            std::vector<double> f;
+            for (const NodePtr& c : children) f.push_back(std::max(0.0, c->value(p)));
+            // The weighted material of the children `members`; false where none reaches p.
+            auto expect = [&](const Node& blend, const std::vector<size_t>& members) {
+                Vec3 colour(0.0);
+                double roughness = 0.0, total = 0.0;
+                for (size_t i : members) {
+                    colour += f[i] * colours[i];
+                    roughness += f[i] * 0.1 * double(i);
+                    total += f[i];
+                }
+                if (!(total > 0.0)) return;  // outside every blob: the first child's, by rule
+                const Material m = blend.material(p);
+                EXPECT_NEAR(glm::length(m.baseColor - colour / total), 0.0, 1e-12) << "scene " << scene;
+                EXPECT_NEAR(m.roughness, roughness / total, 1e-12) << "scene " << scene;
+            };
+            expect(sum, {0, 1, 2, 3, 4, 5});
+            // The controlled blend's material is its strongest clique's, {0, i}.
+            size_t best = 1;
+            for (size_t i = 2; i < f.size(); ++i)
+                if (f[0] + f[i] > f[0] + f[best]) best = i;
+            expect(controlled, {0, best});
+        }
+    }
 }
 
 TEST(Material, CsgAndTransformsPickTheRightChild) {
