@@ -58,35 +58,19 @@ struct LevelSetRun {
     double seconds = 0.0;
 };
 
-/// The fastest of `runs` (at least one) results of `once()`, by their `seconds`: this machine is
-/// shared, and the fastest run is the one least disturbed.
-template <class F>
-auto fastestOf(int runs, F once) {
-    auto best = once();
-    for (int i = 1; i < runs; ++i) {
-        auto r = once();
-        if (r.seconds < best.seconds) best = std::move(r);
-    }
-    return best;
-}
-
-/// The level set of root, timed: the fastest of `runs` runs, its stats with it; `warmUp` runs it
-/// once untimed first (the first run of a process also pays for fresh pages, which a run of many
-/// frames pays once).
-LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false,
-                          int runs = 1) {
+/// The level set of root, timed, its stats with it; `warmUp` runs it once untimed first (the
+/// first run of a process also pays for fresh pages, which a run of many frames pays once).
+LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false) {
     LevelSetSettings s;
     s.voxelSize = voxelSize;
     s.halfWidthVoxels = halfWidth;
     if (warmUp) buildLevelSet(root, s);
     s.countLeastEvaluations = true;
-    return fastestOf(runs, [&] {
-        LevelSetRun r;
-        const auto t = Clock::now();
-        r.grid = buildLevelSet(root, s, &r.stats);
-        r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
-        return r;
-    });
+    LevelSetRun r;
+    const auto t = Clock::now();
+    r.grid = buildLevelSet(root, s, &r.stats);
+    r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
+    return r;
 }
 
 /// Dense sampling of the bounding box (widened by the band, as the stage's region) at the voxel
@@ -125,6 +109,35 @@ DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
     if (std::isnan(sum)) d.seconds = -1.0;  // keeps the sum observable to the optimiser
     d.seconds = seconds * d.voxels / d.sampled;
     return d;
+}
+
+/// A voxel size's level set and dense sampling, each the fastest of its runs.
+struct SizeTiming {
+    LevelSetRun levelSet;
+    DenseRun dense;
+};
+
+/// Each voxel size's level set and dense sampling, timed in `runs` rounds (at least one) that
+/// each run every size's level set, then every size's dense sampling, once; the fastest of each
+/// kept. This machine is shared: taking turns puts a slow spell on both sides of a ratio alike
+/// rather than on one, and the level sets of a round, back to back, see the same machine.
+/// `keepGrids`: the level sets' grids too (else only their figures).
+std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& voxelSizes, int halfWidth,
+                                  int runs, size_t denseLimit, bool keepGrids) {
+    std::vector<SizeTiming> best(voxelSizes.size());
+    if (!voxelSizes.empty()) timedLevelSet(root, voxelSizes.front(), halfWidth, /*warmUp=*/true);
+    for (int round = 0; round < runs; ++round) {
+        for (size_t k = 0; k < voxelSizes.size(); ++k) {
+            LevelSetRun ls = timedLevelSet(root, voxelSizes[k], halfWidth);
+            if (!keepGrids) ls.grid.reset();
+            if (round == 0 || ls.seconds < best[k].levelSet.seconds) best[k].levelSet = std::move(ls);
+        }
+        for (size_t k = 0; k < voxelSizes.size(); ++k) {
+            const DenseRun d = timeDense(root, voxelSizes[k], halfWidth, denseLimit);
+            if (round == 0 || d.seconds < best[k].dense.seconds) best[k].dense = d;
+        }
+    }
+    return best;
 }
 
 size_t meshBytes(const Mesh& m) {
@@ -222,10 +235,12 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
         << "(level set and dense sampling: each the fastest of " << settings.runs
-        << (settings.runs > 1 ? " runs" : " run") << ", here and in the series)\n";
-    const LevelSetRun r = timedLevelSet(*posed, scene.voxelSize, hw, /*warmUp=*/true, settings.runs);
-    const DenseRun dense =
-        fastestOf(settings.runs, [&] { return timeDense(*posed, scene.voxelSize, hw, settings.denseSampleVoxels); });
+        << (settings.runs > 1 ? " runs, taken in turns" : " run")
+        << "; in the series, in turns with the other voxel sizes too)\n";
+    std::vector<SizeTiming> frameTiming =
+        timeSizes(*posed, {scene.voxelSize}, hw, settings.runs, settings.denseSampleVoxels, /*keepGrids=*/true);
+    const LevelSetRun r = std::move(frameTiming.front().levelSet);
+    const DenseRun dense = frameTiming.front().dense;
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
@@ -303,12 +318,18 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
 
     // 3. Halving the voxel size.
     out << "== frame " << frame << ", voxel size halved " << settings.halvings << " times ==\n";
-    out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s     speedup  x_prev  peak_MiB\n";
     double prev = 0.0, worstStep = 0.0;
+    std::vector<double> sizes;
+    for (int k = 0; k <= settings.halvings; ++k) sizes.push_back(scene.voxelSize / std::pow(2.0, k));
+    out << "(timing " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
+        << sizes.size() << " voxel sizes)\n" << std::flush;
+    const std::vector<SizeTiming> series =
+        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels, /*keepGrids=*/false);
+    out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s     speedup  x_prev  peak_MiB\n";
     for (int k = 0; k <= settings.halvings; ++k) {
-        const double dx = scene.voxelSize / std::pow(2.0, k);
-        const LevelSetRun h = timedLevelSet(*posed, dx, hw, /*warmUp=*/false, settings.runs);
-        const DenseRun dd = fastestOf(settings.runs, [&] { return timeDense(*posed, dx, hw, settings.denseSampleVoxels); });
+        const double dx = sizes[size_t(k)];
+        const LevelSetRun& h = series[size_t(k)].levelSet;
+        const DenseRun& dd = series[size_t(k)].dense;
         const double step = prev > 0 ? h.seconds / prev : 0.0;
         worstStep = std::max(worstStep, step);
         std::snprintf(line, sizeof line,

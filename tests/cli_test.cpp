@@ -21,6 +21,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <sstream>
 
 namespace blobflow {
 namespace {
@@ -368,6 +369,39 @@ TEST(Cli, TracksPrintsCsvAndPlots) {
     r = blobflow("tracks " + scene + " --list");
     EXPECT_EQ(r.code, 0);
     EXPECT_NE(r.out.find("/tree/radius\n"), std::string::npos);
+}
+
+// The benchmark a user reads its figures from: every section, the series timed in turns, the
+// frame's level set the same as the series' first line, a verdict on each target.
+TEST(Cli, BenchReportsEveryFigureAndTarget) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const Result r = blobflow("bench " + scene + " --animation-frames 2 --halvings 1 --runs 2");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* s : {"== whole animation", "fastest of 2 runs, taken in turns", "dense sampling of the box",
+                          "mesh ", "export glb+usda", "(timing 2 rounds of 2 voxel sizes)", "== targets =="})
+        EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+    std::istringstream lines(r.out);
+    std::string line;
+    size_t verdicts = 0, frameActive = 0;
+    std::vector<std::pair<double, size_t>> series;  // voxel size, active voxels
+    while (std::getline(lines, line)) {
+        if (line.rfind("met    ", 0) == 0 || line.rfind("MISSED ", 0) == 0) ++verdicts;
+        if (line.rfind("level set: ", 0) == 0) frameActive = std::stoul(line.substr(11));
+        if (line.rfind("0.0", 0) == 0) {
+            std::istringstream fields(line);
+            double dx;
+            size_t active;
+            fields >> dx >> active;
+            series.emplace_back(dx, active);
+        }
+    }
+    EXPECT_EQ(verdicts, 4u) << r.out;
+    ASSERT_EQ(series.size(), 2u) << r.out;
+    EXPECT_DOUBLE_EQ(series[0].first, 0.02);
+    EXPECT_DOUBLE_EQ(series[1].first, 0.01);
+    EXPECT_EQ(series[0].second, frameActive);  // the same level set, timed apart
+    EXPECT_GT(series[1].second, 3 * series[0].second);  // a band: about 4x the voxels at half the size
 }
 
 TEST(Cli, UsageAndHelp) {
