@@ -121,15 +121,16 @@ struct SizeTiming {
 /// each run every size's level set, then every size's dense sampling, once; the fastest of each
 /// kept. This machine is shared: taking turns puts a slow spell on both sides of a ratio alike
 /// rather than on one, and the level sets of a round, back to back, see the same machine.
-/// `keepGrids`: the level sets' grids too (else only their figures).
+/// Only the figures are kept: a grid held from one run would make the next one take fresh
+/// pages, which the others do not (the grids are the same every run).
 std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& voxelSizes, int halfWidth,
-                                  int runs, size_t denseLimit, bool keepGrids) {
+                                  int runs, size_t denseLimit) {
     std::vector<SizeTiming> best(voxelSizes.size());
     if (!voxelSizes.empty()) timedLevelSet(root, voxelSizes.front(), halfWidth, /*warmUp=*/true);
     for (int round = 0; round < runs; ++round) {
         for (size_t k = 0; k < voxelSizes.size(); ++k) {
             LevelSetRun ls = timedLevelSet(root, voxelSizes[k], halfWidth);
-            if (!keepGrids) ls.grid.reset();
+            ls.grid.reset();
             if (round == 0 || ls.seconds < best[k].levelSet.seconds) best[k].levelSet = std::move(ls);
         }
         for (size_t k = 0; k < voxelSizes.size(); ++k) {
@@ -237,10 +238,11 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         << "(level set and dense sampling: each the fastest of " << settings.runs
         << (settings.runs > 1 ? " runs, taken in turns" : " run")
         << "; in the series, in turns with the other voxel sizes too)\n";
-    std::vector<SizeTiming> frameTiming =
-        timeSizes(*posed, {scene.voxelSize}, hw, settings.runs, settings.denseSampleVoxels, /*keepGrids=*/true);
-    const LevelSetRun r = std::move(frameTiming.front().levelSet);
+    const std::vector<SizeTiming> frameTiming =
+        timeSizes(*posed, {scene.voxelSize}, hw, settings.runs, settings.denseSampleVoxels);
+    LevelSetRun r = frameTiming.front().levelSet;
     const DenseRun dense = frameTiming.front().dense;
+    r.grid = timedLevelSet(*posed, scene.voxelSize, hw).grid;  // once more, untimed, for the later stages
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
@@ -324,7 +326,7 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     out << "(timing " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
         << sizes.size() << " voxel sizes)\n" << std::flush;
     const std::vector<SizeTiming> series =
-        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels, /*keepGrids=*/false);
+        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
     out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s     speedup  x_prev  peak_MiB\n";
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = sizes[size_t(k)];
