@@ -20,9 +20,9 @@
 #include <tbb/parallel_invoke.h>
 
 #include <chrono>
-#include <functional>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
 namespace blobflow {
@@ -132,7 +132,8 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
     return c;
 }
 
-/// The stage's USD stage of the frames (a copy of the meshes: the glTF side changes them).
+/// The writer of the frames' USD stage, holding its own copy of the meshes (the glTF side
+/// changes them).
 std::function<void()> usdWriter(const CacheManifest& m, const CacheDir& cache,
                                 const std::vector<int>& frames, const std::vector<Mesh>& meshes) {
     if (!m.outputs.usd) return [] {};
