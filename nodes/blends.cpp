@@ -28,7 +28,7 @@ namespace {
 constexpr std::size_t kStack = 32;
 
 template <class ValueOf, class F>
-auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, ValueOf valueOf, F f) {
+auto withChildValues(const std::vector<NodePtr>& children, ValueOf valueOf, F f) {
     double stack[kStack];
     std::vector<double> heap;
     double* v = stack;
@@ -42,7 +42,7 @@ auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, ValueO
 
 template <class F>
 auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
-    return withChildValues(children, p, [&](std::size_t i) { return children[i]->value(p); }, f);
+    return withChildValues(children, [&](std::size_t i) { return children[i]->value(p); }, f);
 }
 
 Box3 unionOfBounds(const std::vector<NodePtr>& children) {
@@ -232,7 +232,7 @@ Vec3 ControlledBlend::gradient(const Vec3& p) const {
 }
 
 Material ControlledBlend::material(const Vec3& p) const {
-    return withChildValues(mChildren, p, [&](size_t i) { return reachingValue(i, p); }, [&](const double* f) {
+    return withChildValues(mChildren, [&](size_t i) { return reachingValue(i, p); }, [&](const double* f) {
         const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
         std::vector<Material> materials;
         std::vector<double> weights;

@@ -20,6 +20,9 @@ using Vec2 = glm::dvec2;
 /// A 4x4 affine matrix (column-major, as GLM and glTF store it).
 using Mat4 = glm::dmat4;
 
+/// How many of v's components are not 0 (1: v lies along a coordinate axis).
+inline int nonZeroComponents(const Vec3& v) { return (v.x != 0.0) + (v.y != 0.0) + (v.z != 0.0); }
+
 /// Closed interval [lo, hi] of field values. Empty intervals are not represented.
 struct Interval {
     double lo = 0.0;

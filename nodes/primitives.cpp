@@ -186,8 +186,7 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
     const Vec3 dir = b - a;
     // Along a coordinate axis (every tentacle, in its own frame): the gaps to the box across
     // the axis are constant, the one along it is that of two intervals.
-    const int moving = (dir.x != 0.0) + (dir.y != 0.0) + (dir.z != 0.0);
-    if (moving == 1) {
+    if (nonZeroComponents(dir) == 1) {
         const int i = dir.x != 0.0 ? 0 : dir.y != 0.0 ? 1 : 2;
         Vec3 gap = glm::max(glm::max(box.lo - a, a - box.hi), Vec3(0.0));
         gap[i] = std::max({0.0, box.lo[i] - std::max(a[i], b[i]), std::min(a[i], b[i]) - box.hi[i]});

@@ -22,6 +22,7 @@
 #include "nodes/errors.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
+#include "nodes/transform.h"
 
 #include <glm/geometric.hpp>
 
@@ -319,8 +320,9 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
     }
     mSide = glm::cross(mAxis, mDir);
     mIdentity = mK == 0.0;
-    auto alongAxis = [](const Vec3& v) { return (v.x != 0.0) + (v.y != 0.0) + (v.z != 0.0) == 1; };
-    mFrameAlongAxes = alongAxis(mDir) && alongAxis(mSide);
+    mFrameAlongAxes = nonZeroComponents(mDir) == 1 && nonZeroComponents(mSide) == 1;
+    mWorldFromFrame = Mat4(glm::dvec4(mAxis, 0.0), glm::dvec4(mSide, 0.0), glm::dvec4(mDir, 0.0),
+                           glm::dvec4(mSettings.center, 1.0));
     mU0 = settings.start;
     mU1 = settings.end;
     mUm = 0.5 * (mU0 + mU1);
@@ -411,12 +413,10 @@ Vec3 Bend::gradient(const Vec3& p) const {
 }
 
 Box3 Bend::worldBox(const Frame3& lo, const Frame3& hi) const {
-    // The frame is a rigid motion: the centre's image plus the half sizes along |a|, |e|, |d|
-    // (the corners' box; the pad covers the rounding).
-    const Vec3 centre = fromFrame({0.5 * (lo.u + hi.u), 0.5 * (lo.v + hi.v), 0.5 * (lo.w + hi.w)});
-    const Vec3 reach = glm::abs(mAxis) * (0.5 * (hi.u - lo.u)) + glm::abs(mSide) * (0.5 * (hi.v - lo.v)) +
-                       glm::abs(mDir) * (0.5 * (hi.w - lo.w));
-    return Box3{centre - reach, centre + reach}.expanded(kWarpPad);
+    Box3 frame;  // extended, not built, so that bounds an ulp out of order still make a box
+    frame.extend(Vec3(lo.u, lo.v, lo.w));
+    frame.extend(Vec3(hi.u, hi.v, hi.w));
+    return transformBox(mWorldFromFrame, frame).expanded(kWarpPad);
 }
 
 Box3 Bend::bounds() const {

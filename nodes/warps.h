@@ -163,6 +163,7 @@ private:
     bool mIdentity = false;
     Vec3 mAxis{0.0}, mDir{0.0}, mSide{0.0};  ///< a, d, e = a x d: the frame's u, w, v axes
     bool mFrameAlongAxes = false;            ///< d and e along coordinate axes (as a is)
+    Mat4 mWorldFromFrame{1.0};               ///< (u, v, w) to the scene: columns a, e, d, centre
     double mK = 0.0;  ///< curvature > 0 toward mDir (the sign is folded into mDir)
     double mU0 = 0.0, mU1 = 0.0, mUm = 0.0, mThetaM = 0.0, mHalf = 0.0;
     // Set at construction: cos and sin of mThetaM, and each end's rotation (start, end).

@@ -58,13 +58,11 @@ struct LevelSetRun {
     double seconds = 0.0;
 };
 
-/// The level set of root, timed, its stats with it; `warmUp` runs it once untimed first (the
-/// first run of a process also pays for fresh pages, which a run of many frames pays once).
-LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth, bool warmUp = false) {
+/// The level set of root, timed, its stats with it.
+LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth) {
     LevelSetSettings s;
     s.voxelSize = voxelSize;
     s.halfWidthVoxels = halfWidth;
-    if (warmUp) buildLevelSet(root, s);
     s.countLeastEvaluations = true;
     LevelSetRun r;
     const auto t = Clock::now();
@@ -126,7 +124,9 @@ struct SizeTiming {
 std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& voxelSizes, int halfWidth,
                                   int runs, size_t denseLimit) {
     std::vector<SizeTiming> best(voxelSizes.size());
-    if (!voxelSizes.empty()) timedLevelSet(root, voxelSizes.front(), halfWidth, /*warmUp=*/true);
+    // Once untimed first: the first run of a process also pays for fresh pages, which a run of
+    // many frames pays once.
+    if (!voxelSizes.empty()) timedLevelSet(root, voxelSizes.front(), halfWidth);
     for (int round = 0; round < runs; ++round) {
         for (size_t k = 0; k < voxelSizes.size(); ++k) {
             LevelSetRun ls = timedLevelSet(root, voxelSizes[k], halfWidth);
@@ -235,13 +235,16 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     const NodePtr posed = poseFrame(scene, frame);
     out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
-        << "(level set and dense sampling: each the fastest of " << settings.runs
-        << (settings.runs > 1 ? " runs, taken in turns" : " run")
-        << "; in the series, in turns with the other voxel sizes too)\n";
-    const std::vector<SizeTiming> frameTiming =
-        timeSizes(*posed, {scene.voxelSize}, hw, settings.runs, settings.denseSampleVoxels);
-    LevelSetRun r = frameTiming.front().levelSet;
-    const DenseRun dense = frameTiming.front().dense;
+        << "(level set and dense sampling: the series' first line below, each the fastest of "
+        << settings.runs << (settings.runs > 1 ? " runs, taken in turns" : " run")
+        << " with the other voxel sizes')\n" << std::flush;
+    // The series is timed first: its first voxel size is the frame's.
+    std::vector<double> sizes;
+    for (int k = 0; k <= settings.halvings; ++k) sizes.push_back(scene.voxelSize / std::pow(2.0, k));
+    const std::vector<SizeTiming> series =
+        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
+    LevelSetRun r = series.front().levelSet;
+    const DenseRun dense = series.front().dense;
     r.grid = timedLevelSet(*posed, scene.voxelSize, hw).grid;  // once more, untimed, for the later stages
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
@@ -321,12 +324,8 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     // 3. Halving the voxel size.
     out << "== frame " << frame << ", voxel size halved " << settings.halvings << " times ==\n";
     double prev = 0.0, worstStep = 0.0;
-    std::vector<double> sizes;
-    for (int k = 0; k <= settings.halvings; ++k) sizes.push_back(scene.voxelSize / std::pow(2.0, k));
-    out << "(timing " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
-        << sizes.size() << " voxel sizes)\n" << std::flush;
-    const std::vector<SizeTiming> series =
-        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
+    out << "(timed in " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
+        << sizes.size() << " voxel sizes)\n";
     out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s     speedup  x_prev  peak_MiB\n";
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = sizes[size_t(k)];

@@ -271,8 +271,8 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
     for (int s = 0; s < 8; ++s) {
         const Coord local = Coord((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0, (s & 4) ? kSubDim : 0);
         const Coord so = block.origin + local;
-        const Box3 box = voxelBox(so, kSubDim, dx);
-        const FlatProgram wide = tree.prune(program, box.expanded(widen));
+        const Box3 box = voxelBox(so, kSubDim, dx), widened = box.expanded(widen);
+        const FlatProgram wide = tree.prune(program, widened);
         if (wide.empty()) {
             ++zero;
             fill(local, kSubDim, 0.0);
@@ -281,7 +281,7 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         const Coord around(1);  // the box widened by a voxel, in voxels
         bool tested = false;    // then scratch.leafIntervals holds wide's leaves' intervals
         if (!sides.straddle(local - around, local.offsetBy(kSubDim))) {
-            const Interval iv = tree.interval(wide, box.expanded(widen), &scratch.leafIntervals);
+            const Interval iv = tree.interval(wide, widened, &scratch.leafIntervals);
             tested = true;
             if (!iv.contains(kThreshold)) {
                 ++signedOnly;
@@ -297,8 +297,8 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         // intervals of the test just done where there was one. A lone leaf is not 0 there: the
         // field reaches the threshold in the widened box.
         const FlatProgram tests = wide.size() == 1 ? wide
-                                  : tested         ? tree.prune(wide, box.expanded(widen), scratch.leafIntervals)
-                                                   : tree.prune(wide, box.expanded(widen), /*byInterval=*/true);
+                                  : tested         ? tree.prune(wide, widened, scratch.leafIntervals)
+                                                   : tree.prune(wide, widened, /*byInterval=*/true);
         const FlatProgram program4 = tree.prune(tests, box);
         for (int q = 0; q < 8; ++q) {
             const Coord cl = local.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);

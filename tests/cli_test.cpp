@@ -379,7 +379,7 @@ TEST(Cli, BenchReportsEveryFigureAndTarget) {
     const Result r = blobflow("bench " + scene + " --animation-frames 2 --halvings 1 --runs 2");
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* s : {"== whole animation", "fastest of 2 runs, taken in turns", "dense sampling of the box",
-                          "mesh ", "export glb+usda", "(timing 2 rounds of 2 voxel sizes)", "== targets =="})
+                          "mesh ", "export glb+usda", "(timed in 2 rounds of 2 voxel sizes)", "== targets =="})
         EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
     std::istringstream lines(r.out);
     std::string line;
