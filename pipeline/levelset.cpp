@@ -439,7 +439,8 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
 namespace {
 
 /// A Vec3SGrid on the active topology of `surface`, named `name`, with value(p) at the world
-/// position p of every active voxel (in parallel over leaves; each voxel independent).
+/// position p of every active voxel, value(coord, p) (in parallel over leaves; each voxel
+/// independent).
 template <class F>
 openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const char* name,
                                       F value) {
@@ -450,7 +451,7 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const c
     leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
         for (auto v = leaf.beginValueOn(); v; ++v) {
             const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
-            v.setValue(value(Vec3(p.x(), p.y(), p.z())));
+            v.setValue(value(v.getCoord(), Vec3(p.x(), p.y(), p.z())));
         }
     });
     auto grid = openvdb::Vec3SGrid::create(tree);
@@ -463,15 +464,29 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const c
 
 }  // namespace
 
-openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface) {
-    return attributeGrid(surface, "Cd", [&](const Vec3& p) {
-        const Vec3 c = root.material(p).baseColor;
-        return openvdb::Vec3s(float(c.x), float(c.y), float(c.z));
+MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface) {
+    MaterialGrids out;
+    out.roughness = openvdb::FloatGrid::create(static_cast<float>(kDefaultMaterial.roughness));
+    out.roughness->setName("roughness");
+    out.roughness->setTransform(surface.transform().copy());
+    out.roughness->tree().topologyUnion(surface.tree());
+    out.roughness->tree().voxelizeActiveTiles();  // every active value its own voxel
+    openvdb::FloatTree& roughness = out.roughness->tree();
+    // One material() a voxel for both grids: it evaluates the whole blended tree at the point.
+    out.color = attributeGrid(surface, "Cd", [&](const openvdb::Coord& c, const Vec3& p) {
+        const Material m = root.material(p);
+        roughness.setValueOnly(c, static_cast<float>(m.roughness));
+        return openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y), float(m.baseColor.z));
     });
+    return out;
+}
+
+openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface) {
+    return buildMaterialGrids(root, surface).color;
 }
 
 openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface) {
-    return attributeGrid(surface, "uv", [&](const Vec3& p) {
+    return attributeGrid(surface, "uv", [&](const openvdb::Coord&, const Vec3& p) {
         const std::optional<Vec2> uv = root.uv(p);
         return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f) : openvdb::Vec3s(0.0f);
     });

@@ -63,6 +63,14 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
 /// conversion to distances.
 openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetSettings& settings);
 
+/// The material grids of a level set, on its active topology: "Cd", the colour (linear RGB), and
+/// "roughness" (in [0, 1], background 0.5, kDefaultMaterial's), from one Node::material a voxel.
+struct MaterialGrids {
+    openvdb::Vec3SGrid::Ptr color;
+    openvdb::FloatGrid::Ptr roughness;
+};
+MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface);
+
 /// The material colour (linear RGB) of root at every active voxel of the level set, on the same
 /// topology: the grid "Cd" (Houdini's name for colour), sampled at vertices by the mesh stage.
 openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface);

@@ -1,5 +1,5 @@
 // Material roughness through the caches: a "roughness" grid beside the level set (from the
-// posed tree's materials), sampled at the final mesh's vertices by the export stage, averaged
+// posed tree's materials: buildMaterialGrids in levelset.h), sampled at the final mesh's vertices by the export stage, averaged
 // into the glTF material's roughnessFactor.
 #pragma once
 
@@ -9,10 +9,6 @@
 #include <openvdb/openvdb.h>
 
 namespace blobflow {
-
-/// The material roughness (in [0, 1]) of root at every active voxel of the level set, on the same
-/// topology and transform: the grid "roughness", background 0.5 (kDefaultMaterial's).
-openvdb::FloatGrid::Ptr buildRoughnessGrid(const Node& root, const openvdb::FloatGrid& surface);
 
 /// Sets mesh.roughness by trilinear sampling of a roughness grid at each vertex, clamped to
 /// [0, 1].

@@ -73,8 +73,11 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
     settings.halfWidthVoxels = scene.halfWidthVoxels;
     LevelsetFrame out;
     out.surface = buildLevelSet(*posed, settings);
-    if (scene.hasMaterials) out.color = buildColorGrid(*posed, *out.surface);
-    if (scene.hasMaterials) out.roughness = buildRoughnessGrid(*posed, *out.surface);
+    if (scene.hasMaterials) {
+        MaterialGrids materials = buildMaterialGrids(*posed, *out.surface);
+        out.color = std::move(materials.color);
+        out.roughness = std::move(materials.roughness);
+    }
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface);
     if (scene.creatures)
         out.creature = buildCreatureGrid(posedParts(scene, scene.timeOfFrame(frame)), *out.surface);
