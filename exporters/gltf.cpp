@@ -9,9 +9,11 @@
 // With Draco, each primitive's geometry lives only in its KHR_draco_mesh_compression bufferView;
 // its accessors have no bufferView and describe the *decoded* data (Draco reorders and may split
 // vertices), so every encoded mesh is decoded again here to fill them. All frames share one
-// position quantization box (the union of their bounds), so a vertex that does not move between
-// frames decodes to the same point in every frame; colours and texture coordinates share one box
-// each too. TEXCOORD_0 comes from Mesh::uvs with the vertices split on uv seams (a glTF vertex has
+// position quantization box (given before the first frame: the writer streams), so a vertex that
+// does not move between frames decodes to the same point in every frame; colours and texture
+// coordinates share one box each too. The buffers go to a temporary file as frames come; the
+// JSON (tinygltf's, without buffers, then the one buffer added) is written at the end, followed
+// by the binary chunk copied from the temporary file. TEXCOORD_0 comes from Mesh::uvs with the vertices split on uv seams (a glTF vertex has
 // one uv) and v flipped, since glTF's v axis points down.
 #include "exporters/gltf.h"
 
@@ -21,6 +23,7 @@
 #include <draco/core/encoder_buffer.h>
 #include <draco/mesh/mesh.h>
 #include <tbb/parallel_for.h>
+#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
 #include <algorithm>
@@ -33,6 +36,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <utility>
 #include <stdexcept>
 
 #include "exporters/atomic_file.h"
@@ -79,45 +83,6 @@ void checkFinite(const std::vector<V>& values, const char* what, const std::stri
             if (!std::isfinite(v[k]))
                 throw std::invalid_argument("gltf: frame " + name + ": " + what +
                                             " contain NaN or Inf");
-}
-
-// Checks frames and returns the times (as the float keys the file will hold) and the end time.
-std::vector<float> validateFrames(const std::vector<GltfFrame>& frames, const GltfSettings& s) {
-    if (frames.empty()) throw std::invalid_argument("gltf: no frames to write");
-    std::vector<float> times;
-    std::set<int> numbers;
-    for (const GltfFrame& f : frames) {
-        const std::string name = frameName(s.sceneName, f.frame);
-        if (!numbers.insert(f.frame).second)
-            throw std::invalid_argument("gltf: frame number " + std::to_string(f.frame) +
-                                        " appears twice");
-        if (!std::isfinite(f.timeSeconds) || f.timeSeconds < 0.0)
-            throw std::invalid_argument("gltf: frame " + name +
-                                        ": timeSeconds must be finite and >= 0 (glTF "
-                                        "animation times start at 0), got " +
-                                        std::to_string(f.timeSeconds));
-        const float t = static_cast<float>(f.timeSeconds);
-        if (!times.empty() && !(t > times.back()))
-            throw std::invalid_argument("gltf: frame " + name +
-                                        ": times must increase strictly from frame to frame");
-        times.push_back(t);
-        try {
-            validateMesh(f.mesh);
-        } catch (const std::invalid_argument& e) {
-            throw std::invalid_argument("gltf: frame " + name + ": " + e.what());
-        }
-        checkFinite(f.mesh.positions, "positions", name);
-        checkFinite(f.mesh.normals, "normals", name);
-        checkFinite(f.mesh.colors, "colors", name);
-        checkFinite(f.mesh.uvs, "uvs", name);
-    }
-    const float end = static_cast<float>(frames.back().timeSeconds + s.frameDurationSeconds);
-    if (!(end > times.back()))
-        throw std::invalid_argument(
-            "gltf: frameDurationSeconds is too small to be represented "
-            "after the last frame's time");
-    times.push_back(end);
-    return times;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -201,12 +166,7 @@ struct DracoOptions {
     const GltfSettings* settings = nullptr;
 };
 
-// Which vertex attributes every primitive of the file carries.
-struct Attributes {
-    bool normals = true, colors = true, texCoords = true;
-};
-
-DracoPrimitive encodeDraco(const Mesh& tri, const Attributes& with, const DracoOptions& opt,
+DracoPrimitive encodeDraco(const Mesh& tri, const GltfAttributes& with, const DracoOptions& opt,
                            const std::string& name) {
     const bool withNormals = with.normals, withColors = with.colors;
     draco::Mesh mesh;
@@ -273,251 +233,337 @@ DracoPrimitive encodeDraco(const Mesh& tri, const Attributes& with, const DracoO
     return out;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Building the tinygltf model
+Box boxOf(const MeshBounds& b) {
+    Box box;
+    box.lo = b.lo;
+    box.hi = b.hi;
+    return box;
+}
 
-class ModelBuilder {
-  public:
-    explicit ModelBuilder(tinygltf::Model& model) : mModel(model) { mModel.buffers.resize(1); }
+bool inside(const Box& inner, const Box& outer) {
+    return inner.empty() || (!glm::any(glm::lessThan(inner.lo, outer.lo)) &&
+                             !glm::any(glm::greaterThan(inner.hi, outer.hi)));
+}
 
-    /// Appends bytes as a new bufferView (4-byte aligned); returns its index.
-    int addView(const void* data, size_t bytes, int target) {
-        std::vector<unsigned char>& buf = mModel.buffers[0].data;
-        while (buf.size() % 4 != 0) buf.push_back(0);
-        tinygltf::BufferView view;
-        view.buffer = 0;
-        view.byteOffset = buf.size();
-        view.byteLength = bytes;
-        view.target = target;
-        const auto* p = static_cast<const unsigned char*>(data);
-        buf.insert(buf.end(), p, p + bytes);
-        mModel.bufferViews.push_back(view);
-        return static_cast<int>(mModel.bufferViews.size() - 1);
+template <class V>
+Box boxOfValues(const std::vector<V>& values) {
+    Box box;
+    for (const V& v : values) box.add(v);
+    return box;
+}
+
+/// A float (glm::vec2/vec3) or index array as the bytes of a bufferView.
+template <class T>
+GltfEncodedFrame::View viewOf(const std::vector<T>& values, int target) {
+    GltfEncodedFrame::View view;
+    const auto* p = reinterpret_cast<const unsigned char*>(values.data());
+    view.bytes.assign(p, p + values.size() * sizeof(T));
+    view.target = target;
+    return view;
+}
+
+/// Adds an accessor of count values, with its data in views[view] (-1: none), to the frame.
+int addAccessor(GltfEncodedFrame& f, int componentType, int type, size_t count, int view,
+                const Box* bounds = nullptr) {
+    GltfEncodedFrame::Accessor acc;
+    acc.componentType = componentType;
+    acc.type = type;
+    acc.count = count;
+    acc.view = view;
+    if (bounds) {
+        acc.min = {bounds->lo.x, bounds->lo.y, bounds->lo.z};
+        acc.max = {bounds->hi.x, bounds->hi.y, bounds->hi.z};
     }
+    f.accessors.push_back(std::move(acc));
+    return static_cast<int>(f.accessors.size() - 1);
+}
 
-    /// Adds a VEC3 float accessor; its data goes in a new bufferView unless view is false.
-    int addVec3(const std::vector<glm::vec3>& values, bool withBounds, bool view) {
-        tinygltf::Accessor acc;
-        acc.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        acc.type = TINYGLTF_TYPE_VEC3;
-        acc.count = values.size();
-        if (view)
-            acc.bufferView = addView(values.data(), values.size() * sizeof(glm::vec3),
-                                     TINYGLTF_TARGET_ARRAY_BUFFER);
-        if (withBounds) {
-            Box box;
-            for (const glm::vec3& v : values) box.add(v);
-            acc.minValues = {box.lo.x, box.lo.y, box.lo.z};
-            acc.maxValues = {box.hi.x, box.hi.y, box.hi.z};
-        }
-        return push(std::move(acc));
-    }
+int addView(GltfEncodedFrame& f, GltfEncodedFrame::View view) {
+    f.views.push_back(std::move(view));
+    return static_cast<int>(f.views.size() - 1);
+}
 
-    /// Adds a VEC2 float accessor; its data goes in a new bufferView unless view is false.
-    int addVec2(const std::vector<glm::vec2>& values, bool view) {
-        tinygltf::Accessor acc;
-        acc.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        acc.type = TINYGLTF_TYPE_VEC2;
-        acc.count = values.size();
-        if (view)
-            acc.bufferView = addView(values.data(), values.size() * sizeof(glm::vec2),
-                                     TINYGLTF_TARGET_ARRAY_BUFFER);
-        return push(std::move(acc));
-    }
+/// The file's primitive attributes of a triangle set (input or decoded), as accessors of f; with
+/// `views`, each with its data in a view of its own (uncompressed), else none (Draco).
+void describePrimitive(GltfEncodedFrame& f, const Primitive& p, const GltfAttributes& with,
+                       bool views) {
+    constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
+    constexpr int kArray = TINYGLTF_TARGET_ARRAY_BUFFER;
+    const auto view = [&](const auto& values, int target) {
+        return views ? addView(f, viewOf(values, target)) : -1;
+    };
+    const Box bounds = boxOfValues(p.positions);
+    f.attributes.emplace_back("POSITION", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
+                                                      p.positions.size(),
+                                                      view(p.positions, kArray), &bounds));
+    if (with.normals)
+        f.attributes.emplace_back("NORMAL", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
+                                                        p.normals.size(), view(p.normals, kArray)));
+    if (with.colors)
+        f.attributes.emplace_back("COLOR_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
+                                                         p.colors.size(), view(p.colors, kArray)));
+    if (with.texCoords)
+        f.attributes.emplace_back("TEXCOORD_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC2,
+                                                            p.uvs.size(), view(p.uvs, kArray)));
+    f.indices = addAccessor(f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                            p.indices.size(),
+                            view(p.indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER));
+}
 
-    int addIndices(const std::vector<uint32_t>& indices, bool view) {
-        tinygltf::Accessor acc;
-        acc.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-        acc.type = TINYGLTF_TYPE_SCALAR;
-        acc.count = indices.size();
-        if (view)
-            acc.bufferView = addView(indices.data(), indices.size() * sizeof(uint32_t),
-                                     TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-        return push(std::move(acc));
-    }
-
-    /// Animation data: a SCALAR float accessor with min/max (required for sampler inputs).
-    int addTimes(const std::vector<float>& times) {
-        tinygltf::Accessor acc;
-        acc.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        acc.type = TINYGLTF_TYPE_SCALAR;
-        acc.count = times.size();
-        acc.bufferView = addView(times.data(), times.size() * sizeof(float), 0);
-        acc.minValues = {*std::min_element(times.begin(), times.end())};
-        acc.maxValues = {*std::max_element(times.begin(), times.end())};
-        return push(std::move(acc));
-    }
-
-    int addScales(const std::vector<glm::vec3>& scales) {
-        tinygltf::Accessor acc;
-        acc.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        acc.type = TINYGLTF_TYPE_VEC3;
-        acc.count = scales.size();
-        acc.bufferView = addView(scales.data(), scales.size() * sizeof(glm::vec3), 0);
-        return push(std::move(acc));
-    }
-
-  private:
-    int push(tinygltf::Accessor&& acc) {
-        mModel.accessors.push_back(std::move(acc));
-        return static_cast<int>(mModel.accessors.size() - 1);
-    }
-
-    tinygltf::Model& mModel;
+/// Where an appended frame's views and accessors went in the file.
+struct WrittenFrame {
+    int frame = 1;
+    float time = 0.f;
+    bool empty = true;
+    std::vector<int> viewIndex;  ///< per GltfEncodedFrame::views, the file's bufferView
+    GltfEncodedFrame description;  ///< without its bytes
 };
+
+void writeAll(std::FILE* file, const void* data, size_t bytes, const std::string& path) {
+    if (bytes > 0 && std::fwrite(data, 1, bytes, file) != bytes)
+        throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
+}
 
 }  // namespace
 
-void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& frames,
-                      const GltfSettings& settings) {
-    validateSettings(settings);
-    const std::vector<float> times = validateFrames(frames, settings);  // frames.size() + 1 keys
-    if (!settings.animate && frames.size() != 1)
-        throw std::invalid_argument("gltf: a still (animate = false) holds exactly one frame, got " +
-                                    std::to_string(frames.size()));
-    // Roughness: the mean over every vertex, when every non-empty mesh carries it.
-    bool withRoughness = false;
+struct AnimatedGlbWriter::Impl {
+    std::string path;
+    GltfSettings settings;
+    GltfAttributes with;
+    Quantization positions, colors, texCoords;
+    Box positionBox, colorBox, texCoordBox;
+    std::string spoolPath;  ///< the binary chunk so far
+    std::FILE* spool = nullptr;
+    size_t spoolBytes = 0;
+    std::vector<WrittenFrame> frames;
+    std::set<int> numbers;
+    std::vector<std::pair<size_t, size_t>> views;  ///< the file's bufferViews: offset, length
+    std::vector<int> viewTargets;
+    bool withRoughness = true;  ///< every non-empty mesh so far has roughness
     double roughnessSum = 0.0;
     size_t roughnessCount = 0;
-    for (const GltfFrame& f : frames) {
-        if (f.mesh.empty()) continue;
-        if (f.mesh.roughness.size() != f.mesh.positions.size()) {
-            withRoughness = false;
-            break;
-        }
-        withRoughness = true;
-        for (float r : f.mesh.roughness) {
+
+    /// Appends bytes to the binary chunk as a new bufferView (4-byte aligned); returns its index.
+    int spoolView(const void* data, size_t bytes, int target) {
+        static const unsigned char zeros[4] = {0, 0, 0, 0};
+        const size_t pad = (4 - spoolBytes % 4) % 4;
+        writeAll(spool, zeros, pad, spoolPath);
+        spoolBytes += pad;
+        views.emplace_back(spoolBytes, bytes);
+        viewTargets.push_back(target);
+        writeAll(spool, data, bytes, spoolPath);
+        spoolBytes += bytes;
+        return static_cast<int>(views.size() - 1);
+    }
+};
+
+AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
+                                     GltfQuantization quantization)
+    : mImpl(std::make_unique<Impl>()) {
+    validateSettings(settings);
+    Impl& m = *mImpl;
+    m.path = std::move(path);
+    m.settings = std::move(settings);
+    m.with = with;
+    m.positionBox = boxOf(quantization.positions);
+    m.colorBox = boxOf(quantization.colors);
+    m.texCoordBox = boxOf(quantization.texCoords);
+    m.positions = quantizationFor(m.positionBox);
+    m.colors = quantizationFor(m.colorBox);
+    m.texCoords = quantizationFor(m.texCoordBox);
+    m.spoolPath = m.path + ".bin.tmp";
+    m.spool = std::fopen(m.spoolPath.c_str(), "wb");
+    if (!m.spool)
+        throw IoError(m.spoolPath + ": cannot open for writing: " + std::strerror(errno));
+}
+
+AnimatedGlbWriter::~AnimatedGlbWriter() {
+    if (mImpl->spool) std::fclose(mImpl->spool);
+    std::remove(mImpl->spoolPath.c_str());
+}
+
+GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
+    const Impl& m = *mImpl;
+    const std::string name = frameName(m.settings.sceneName, frame.frame);
+    GltfEncodedFrame out;
+    out.frame = frame.frame;
+    out.timeSeconds = frame.timeSeconds;
+    const Mesh& mesh = frame.mesh;
+    try {
+        validateMesh(mesh);
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("gltf: frame " + name + ": " + e.what());
+    }
+    checkFinite(mesh.positions, "positions", name);
+    checkFinite(mesh.normals, "normals", name);
+    checkFinite(mesh.colors, "colors", name);
+    checkFinite(mesh.uvs, "uvs", name);
+    if (mesh.empty()) return out;
+    out.empty = false;
+    const auto require = [&](bool wanted, bool has, const char* what) {
+        if (wanted && !has)
+            throw std::invalid_argument("gltf: frame " + name + ": the file has " + what +
+                                        " but this mesh has none");
+    };
+    require(m.with.normals, !mesh.normals.empty(), "normals");
+    require(m.with.colors, !mesh.colors.empty(), "colours");
+    require(m.with.texCoords, !mesh.uvs.empty(), "texture coordinates");
+    if (mesh.roughness.size() == mesh.positions.size()) {
+        for (float r : mesh.roughness) {
             if (!std::isfinite(r) || r < 0.f || r > 1.f)
-                throw std::invalid_argument("gltf: frame " + frameName(settings.sceneName, f.frame) +
+                throw std::invalid_argument("gltf: frame " + name +
                                             ": roughness must be in [0, 1]");
-            roughnessSum += r;
+            out.roughnessSum += r;
         }
-        roughnessCount += f.mesh.roughness.size();
+        out.hasRoughness = true;
+        out.roughnessCount = mesh.roughness.size();
     }
 
-    // Attributes are written only when every non-empty mesh has them; shared quantization boxes.
-    Attributes with;
-    for (const GltfFrame& f : frames) {
-        if (f.mesh.empty()) continue;
-        with.normals = with.normals && !f.mesh.normals.empty();
-        with.colors = with.colors && !f.mesh.colors.empty();
-        with.texCoords = with.texCoords && !f.mesh.uvs.empty();
+    // The triangles as written: split on uv seams, v flipped (glTF's v points down).
+    Mesh tri = triangulated(mesh);
+    if (!m.with.normals) tri.normals.clear();
+    if (!m.with.colors) tri.colors.clear();
+    if (m.with.texCoords) {
+        tri = withSplitUvSeams(tri);
+        for (glm::vec2& t : tri.uvs) t.y = 1.f - t.y;
+    } else {
+        tri.uvs.clear();
     }
-    const bool withNormals = with.normals, withColors = with.colors;
-    // Every frame's triangles as written: split on uv seams, v flipped (glTF's v points down).
-    std::vector<Mesh> triangles(frames.size());
-    Box positionBox, colorBox, texCoordBox;
-    for (size_t i = 0; i < frames.size(); ++i) {
-        if (frames[i].mesh.empty()) continue;
-        Mesh tri = triangulated(frames[i].mesh);
-        if (!withNormals) tri.normals.clear();
-        if (!withColors) tri.colors.clear();
-        if (with.texCoords) {
-            tri = withSplitUvSeams(tri);
-            for (glm::vec2& t : tri.uvs) t.y = 1.f - t.y;
-        } else {
-            tri.uvs.clear();
-        }
-        for (const glm::vec3& p : tri.positions) positionBox.add(p);
-        for (const glm::vec3& c : tri.colors) colorBox.add(c);
-        for (const glm::vec2& t : tri.uvs) texCoordBox.add(t);
-        triangles[i] = std::move(tri);
+    if (!inside(boxOfValues(tri.positions), m.positionBox))
+        throw std::invalid_argument("gltf: frame " + name +
+                                    ": positionBox does not contain every position");
+    if (!inside(boxOfValues(tri.colors), m.colorBox))
+        throw std::invalid_argument("gltf: frame " + name + ": a colour is outside its box");
+    if (!inside(boxOfValues(tri.uvs), m.texCoordBox))
+        throw std::invalid_argument("gltf: frame " + name +
+                                    ": a texture coordinate is outside its box");
+    if (m.settings.draco) {
+        DracoOptions options;
+        options.positions = m.positions;
+        options.colors = m.colors;
+        options.texCoords = m.texCoords;
+        options.settings = &m.settings;
+        DracoPrimitive dp = encodeDraco(tri, m.with, options, name);
+        GltfEncodedFrame::View view;
+        view.bytes = std::move(dp.bytes);
+        out.dracoView = addView(out, std::move(view));
+        describePrimitive(out, dp.decoded, m.with, false);
+        out.dracoIds.emplace_back("POSITION", static_cast<int>(dp.positionId));
+        if (m.with.normals) out.dracoIds.emplace_back("NORMAL", static_cast<int>(dp.normalId));
+        if (m.with.colors) out.dracoIds.emplace_back("COLOR_0", static_cast<int>(dp.colorId));
+        if (m.with.texCoords)
+            out.dracoIds.emplace_back("TEXCOORD_0", static_cast<int>(dp.texCoordId));
+    } else {
+        Primitive p;
+        p.positions = std::move(tri.positions);
+        p.normals = std::move(tri.normals);
+        p.colors = std::move(tri.colors);
+        p.uvs = std::move(tri.uvs);
+        p.indices.assign(tri.faceVertexIndices.begin(), tri.faceVertexIndices.end());
+        describePrimitive(out, p, m.with, true);
     }
-    if (settings.positionBox) {
-        const MeshBounds& b = *settings.positionBox;
-        if (!positionBox.empty() &&
-            (glm::any(glm::lessThan(positionBox.lo, b.lo)) ||
-             glm::any(glm::greaterThan(positionBox.hi, b.hi))))
-            throw std::invalid_argument("gltf: positionBox does not contain every position");
-        positionBox.lo = b.lo;
-        positionBox.hi = b.hi;
+    return out;
+}
+
+void AnimatedGlbWriter::append(GltfEncodedFrame frame) {
+    Impl& m = *mImpl;
+    const std::string name = frameName(m.settings.sceneName, frame.frame);
+    if (!m.numbers.insert(frame.frame).second)
+        throw std::invalid_argument("gltf: frame number " + std::to_string(frame.frame) +
+                                    " appears twice");
+    if (!std::isfinite(frame.timeSeconds) || frame.timeSeconds < 0.0)
+        throw std::invalid_argument("gltf: frame " + name +
+                                    ": timeSeconds must be finite and >= 0 (glTF animation "
+                                    "times start at 0), got " +
+                                    std::to_string(frame.timeSeconds));
+    const float t = static_cast<float>(frame.timeSeconds);
+    if (!m.frames.empty() && !(t > m.frames.back().time))
+        throw std::invalid_argument("gltf: frame " + name +
+                                    ": times must increase strictly from frame to frame");
+    WrittenFrame w;
+    w.frame = frame.frame;
+    w.time = t;
+    w.empty = frame.empty;
+    for (GltfEncodedFrame::View& v : frame.views) {
+        w.viewIndex.push_back(m.spoolView(v.bytes.data(), v.bytes.size(), v.target));
+        std::vector<unsigned char>().swap(v.bytes);  // only the description is kept
     }
-    DracoOptions dracoOptions;
-    dracoOptions.positions = quantizationFor(positionBox);
-    dracoOptions.colors = quantizationFor(colorBox);
-    dracoOptions.texCoords = quantizationFor(texCoordBox);
-    dracoOptions.settings = &settings;
+    if (!frame.empty) {
+        m.withRoughness = m.withRoughness && frame.hasRoughness;
+        m.roughnessSum += frame.roughnessSum;
+        m.roughnessCount += frame.roughnessCount;
+    }
+    w.description = std::move(frame);
+    m.frames.push_back(std::move(w));
+}
+
+void AnimatedGlbWriter::finish() {
+    Impl& m = *mImpl;
+    const GltfSettings& s = m.settings;
+    if (m.frames.empty()) throw std::invalid_argument("gltf: no frames to write");
+    if (!s.animate && m.frames.size() != 1)
+        throw std::invalid_argument("gltf: a still (animate = false) holds exactly one frame, got " +
+                                    std::to_string(m.frames.size()));
+    const float end = static_cast<float>(m.frames.back().description.timeSeconds +
+                                         s.frameDurationSeconds);
+    if (!(end > m.frames.back().time))
+        throw std::invalid_argument(
+            "gltf: frameDurationSeconds is too small to be represented after the last frame's "
+            "time");
 
     tinygltf::Model model;
     model.asset.version = "2.0";
     model.asset.generator = "blobflow";
-    ModelBuilder builder(model);
-
     tinygltf::Material material;
     material.name = "blobflow_default";
     // Vertex colours multiply the base colour: keep it white when they are present.
-    const double base = withColors ? 1.0 : 0.8;
+    const double base = m.with.colors ? 1.0 : 0.8;
     material.pbrMetallicRoughness.baseColorFactor = {base, base, base, 1.0};
     material.pbrMetallicRoughness.metallicFactor = 0.0;
     material.pbrMetallicRoughness.roughnessFactor =
-        withRoughness && roughnessCount > 0 ? roughnessSum / double(roughnessCount) : 0.5;
+        m.withRoughness && m.roughnessCount > 0 ? m.roughnessSum / double(m.roughnessCount) : 0.5;
     model.materials.push_back(material);
 
     tinygltf::Node root;
-    root.name = settings.sceneName;
+    root.name = s.sceneName;
     tinygltf::Animation animation;
-    animation.name = settings.sceneName;
-
+    animation.name = s.sceneName;
     bool anyDraco = false;
-    // Draco encodes a batch of frames at a time in parallel (each frame on its own); a batch,
-    // not all, so that only a few decoded copies of the meshes are held at once.
-    constexpr size_t kEncodeBatch = 8;
-    std::vector<DracoPrimitive> encoded;
-    for (size_t i = 0; i < frames.size(); ++i) {
-        const GltfFrame& frame = frames[i];
-        const std::string name = frameName(settings.sceneName, frame.frame);
-        if (settings.draco && i % kEncodeBatch == 0) {
-            const size_t end = std::min(frames.size(), i + kEncodeBatch);
-            encoded.assign(end - i, DracoPrimitive{});
-            tbb::parallel_for(i, end, [&](size_t j) {
-                if (!frames[j].mesh.empty())
-                    encoded[j - i] = encodeDraco(triangles[j], with, dracoOptions,
-                                                 frameName(settings.sceneName, frames[j].frame));
-            });
-        }
+    std::vector<std::vector<float>> keyTimes(m.frames.size());
+    std::vector<std::vector<glm::vec3>> keyScales(m.frames.size());
+    for (size_t i = 0; i < m.frames.size(); ++i) {
+        const WrittenFrame& w = m.frames[i];
+        const GltfEncodedFrame& d = w.description;
+        const std::string name = frameName(s.sceneName, w.frame);
         tinygltf::Node node;
         node.name = name;
         if (i > 0) node.scale = {0.0, 0.0, 0.0};
-
-        if (!frame.mesh.empty()) {
-            const Mesh& tri = triangles[i];
+        if (!w.empty) {
+            const int firstAccessor = static_cast<int>(model.accessors.size());
+            for (const GltfEncodedFrame::Accessor& a : d.accessors) {
+                tinygltf::Accessor acc;
+                acc.componentType = a.componentType;
+                acc.type = a.type;
+                acc.count = a.count;
+                if (a.view >= 0) acc.bufferView = w.viewIndex[static_cast<size_t>(a.view)];
+                acc.minValues = a.min;
+                acc.maxValues = a.max;
+                model.accessors.push_back(std::move(acc));
+            }
             tinygltf::Primitive prim;
             prim.mode = TINYGLTF_MODE_TRIANGLES;
             prim.material = 0;
-            if (settings.draco) {
+            for (const auto& [attribute, index] : d.attributes)
+                prim.attributes[attribute] = firstAccessor + index;
+            prim.indices = firstAccessor + d.indices;
+            if (d.dracoView >= 0) {
                 anyDraco = true;
-                const DracoPrimitive dp = std::move(encoded[i % kEncodeBatch]);
-                const int view = builder.addView(dp.bytes.data(), dp.bytes.size(), 0);
-                tinygltf::Value::Object attributes;
-                prim.attributes["POSITION"] = builder.addVec3(dp.decoded.positions, true, false);
-                attributes["POSITION"] = tinygltf::Value(static_cast<int>(dp.positionId));
-                if (withNormals) {
-                    prim.attributes["NORMAL"] = builder.addVec3(dp.decoded.normals, false, false);
-                    attributes["NORMAL"] = tinygltf::Value(static_cast<int>(dp.normalId));
-                }
-                if (withColors) {
-                    prim.attributes["COLOR_0"] = builder.addVec3(dp.decoded.colors, false, false);
-                    attributes["COLOR_0"] = tinygltf::Value(static_cast<int>(dp.colorId));
-                }
-                if (with.texCoords) {
-                    prim.attributes["TEXCOORD_0"] = builder.addVec2(dp.decoded.uvs, false);
-                    attributes["TEXCOORD_0"] = tinygltf::Value(static_cast<int>(dp.texCoordId));
-                }
-                prim.indices = builder.addIndices(dp.decoded.indices, false);
+                tinygltf::Value::Object ids;
+                for (const auto& [attribute, id] : d.dracoIds) ids[attribute] = tinygltf::Value(id);
                 tinygltf::Value::Object ext;
-                ext["bufferView"] = tinygltf::Value(view);
-                ext["attributes"] = tinygltf::Value(std::move(attributes));
+                ext["bufferView"] = tinygltf::Value(w.viewIndex[static_cast<size_t>(d.dracoView)]);
+                ext["attributes"] = tinygltf::Value(std::move(ids));
                 prim.extensions[kDracoExtension] = tinygltf::Value(std::move(ext));
-            } else {
-                std::vector<uint32_t> indices(tri.faceVertexIndices.begin(),
-                                              tri.faceVertexIndices.end());
-                prim.attributes["POSITION"] = builder.addVec3(tri.positions, true, true);
-                if (withNormals)
-                    prim.attributes["NORMAL"] = builder.addVec3(tri.normals, false, true);
-                if (withColors)
-                    prim.attributes["COLOR_0"] = builder.addVec3(tri.colors, false, true);
-                if (with.texCoords) prim.attributes["TEXCOORD_0"] = builder.addVec2(tri.uvs, true);
-                prim.indices = builder.addIndices(indices, true);
             }
             tinygltf::Mesh mesh;
             mesh.name = name;
@@ -526,38 +572,61 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
             node.mesh = static_cast<int>(model.meshes.size() - 1);
         }
         model.nodes.push_back(std::move(node));
-        const int nodeIndex = static_cast<int>(model.nodes.size() - 1);
-        root.children.push_back(nodeIndex);
+        root.children.push_back(static_cast<int>(model.nodes.size() - 1));
 
         // Visible (scale 1) on [t_i, t_{i+1}), hidden (0) before and after.
-        std::vector<float> keyTimes;
-        std::vector<glm::vec3> keyScales;
+        const float next = i + 1 < m.frames.size() ? m.frames[i + 1].time : end;
         if (i > 0) {
-            keyTimes.push_back(times[0]);
-            keyScales.emplace_back(0.f);
+            keyTimes[i].push_back(m.frames[0].time);
+            keyScales[i].emplace_back(0.f);
         }
-        keyTimes.push_back(times[i]);
-        keyScales.emplace_back(1.f);
-        keyTimes.push_back(times[i + 1]);
-        keyScales.emplace_back(0.f);
-
+        keyTimes[i].push_back(w.time);
+        keyScales[i].emplace_back(1.f);
+        keyTimes[i].push_back(next);
+        keyScales[i].emplace_back(0.f);
+    }
+    // The animation's keys after the meshes' data in the binary chunk.
+    for (size_t i = 0; i < m.frames.size(); ++i) {
+        const std::vector<float>& times = keyTimes[i];
+        tinygltf::Accessor in;
+        in.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        in.type = TINYGLTF_TYPE_SCALAR;
+        in.count = times.size();
+        in.bufferView = m.spoolView(times.data(), times.size() * sizeof(float), 0);
+        in.minValues = {*std::min_element(times.begin(), times.end())};
+        in.maxValues = {*std::max_element(times.begin(), times.end())};
+        model.accessors.push_back(std::move(in));
+        tinygltf::Accessor out;
+        out.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        out.type = TINYGLTF_TYPE_VEC3;
+        out.count = keyScales[i].size();
+        out.bufferView =
+            m.spoolView(keyScales[i].data(), keyScales[i].size() * sizeof(glm::vec3), 0);
+        model.accessors.push_back(std::move(out));
         tinygltf::AnimationSampler sampler;
-        sampler.input = builder.addTimes(keyTimes);
-        sampler.output = builder.addScales(keyScales);
+        sampler.input = static_cast<int>(model.accessors.size() - 2);
+        sampler.output = static_cast<int>(model.accessors.size() - 1);
         sampler.interpolation = "STEP";
         animation.samplers.push_back(std::move(sampler));
         tinygltf::AnimationChannel channel;
         channel.sampler = static_cast<int>(animation.samplers.size() - 1);
-        channel.target_node = nodeIndex;
+        channel.target_node = static_cast<int>(i);
         channel.target_path = "scale";
         animation.channels.push_back(std::move(channel));
     }
+    for (size_t v = 0; v < m.views.size(); ++v) {
+        tinygltf::BufferView view;
+        view.buffer = 0;
+        view.byteOffset = m.views[v].first;
+        view.byteLength = m.views[v].second;
+        view.target = m.viewTargets[v];
+        model.bufferViews.push_back(view);
+    }
     model.nodes.push_back(std::move(root));
     // A still shows its one node (never scaled to 0) and has nothing to animate.
-    if (settings.animate) model.animations.push_back(std::move(animation));
-
+    if (s.animate) model.animations.push_back(std::move(animation));
     tinygltf::Scene scene;
-    scene.name = settings.sceneName;
+    scene.name = s.sceneName;
     scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
     model.scenes.push_back(std::move(scene));
     model.defaultScene = 0;
@@ -566,11 +635,102 @@ void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& fra
         model.extensionsRequired.push_back(kDracoExtension);
     }
 
-    std::ostringstream bytes;
+    // tinygltf writes the JSON of everything but the buffer, whose bytes are in the spool file.
+    std::ostringstream text;
     tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToStream(&model, bytes, /*prettyPrint=*/false, /*writeBinary=*/true))
-        throw IoError(path + ": tinygltf could not serialize the glTF model");
-    writeFileAtomically(path, bytes.str());
+    if (!writer.WriteGltfSceneToStream(&model, text, /*prettyPrint=*/false, /*writeBinary=*/false))
+        throw IoError(m.path + ": tinygltf could not serialize the glTF model");
+    nlohmann::json json = nlohmann::json::parse(text.str());
+    json["buffers"] = nlohmann::json::array({{{"byteLength", m.spoolBytes}}});
+    std::string chunk = json.dump();
+    while (chunk.size() % 4 != 0) chunk += ' ';  // the JSON chunk is padded with spaces
+    if (std::fflush(m.spool) != 0 || std::ferror(m.spool))
+        throw IoError(m.spoolPath + ": write failed (disk full?)");
+    const size_t binBytes = (m.spoolBytes + 3) / 4 * 4;
+
+    // GLB: header, JSON chunk, BIN chunk (glTF 2.0, section "Binary glTF Layout").
+    AtomicFile file(m.path);
+    std::FILE* out = std::fopen(file.tempPath().c_str(), "wb");
+    if (!out) throw IoError(m.path + ": cannot open for writing: " + std::strerror(errno));
+    try {
+        const auto u32 = [&](uint32_t v) { writeAll(out, &v, 4, m.path); };
+        u32(0x46546C67);  // "glTF"
+        u32(2);
+        u32(static_cast<uint32_t>(12 + 8 + chunk.size() + 8 + binBytes));
+        u32(static_cast<uint32_t>(chunk.size()));
+        u32(0x4E4F534A);  // "JSON"
+        writeAll(out, chunk.data(), chunk.size(), m.path);
+        u32(static_cast<uint32_t>(binBytes));
+        u32(0x004E4942);  // "BIN\0"
+        std::FILE* in = std::fopen(m.spoolPath.c_str(), "rb");
+        if (!in) throw IoError(m.spoolPath + ": cannot open for reading: " + std::strerror(errno));
+        std::vector<char> buffer(1 << 20);
+        size_t n = 0;
+        while ((n = std::fread(buffer.data(), 1, buffer.size(), in)) > 0) writeAll(out, buffer.data(), n, m.path);
+        const bool readFailed = std::ferror(in) != 0;
+        std::fclose(in);
+        if (readFailed) throw IoError(m.spoolPath + ": read failed");
+        static const unsigned char zeros[4] = {0, 0, 0, 0};
+        writeAll(out, zeros, binBytes - m.spoolBytes, m.path);
+        if (std::fflush(out) != 0 || std::ferror(out))
+            throw IoError(m.path + ": write failed (disk full?)");
+    } catch (...) {
+        std::fclose(out);
+        throw;
+    }
+    if (std::fclose(out) != 0) throw IoError(m.path + ": write failed (disk full?)");
+    file.commit();
+}
+
+void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& frames,
+                      const GltfSettings& settings) {
+    validateSettings(settings);
+    if (frames.empty()) throw std::invalid_argument("gltf: no frames to write");
+    // Attributes are written only when every non-empty mesh has them; the boxes are the frames'.
+    GltfAttributes with{true, true, true};
+    Box positions, colors, texCoords;
+    for (const GltfFrame& f : frames) {
+        if (f.mesh.empty()) continue;
+        with.normals = with.normals && !f.mesh.normals.empty();
+        with.colors = with.colors && !f.mesh.colors.empty();
+        with.texCoords = with.texCoords && !f.mesh.uvs.empty();
+    }
+    for (const GltfFrame& f : frames) {
+        if (f.mesh.empty()) continue;
+        for (const glm::vec3& p : f.mesh.positions) positions.add(p);
+        if (with.colors)
+            for (const glm::vec3& c : f.mesh.colors) colors.add(c);
+        if (with.texCoords) {
+            try {
+                for (glm::vec2 t : withSplitUvSeams(triangulated(f.mesh)).uvs)
+                    texCoords.add(glm::vec2(t.x, 1.f - t.y));
+            } catch (const std::invalid_argument&) {
+                // A bad mesh: encode() says which frame and why.
+            }
+        }
+    }
+    GltfQuantization q;
+    const auto bounds = [](const Box& b) { return MeshBounds{b.lo, b.hi}; };
+    if (!positions.empty()) q.positions = bounds(positions);
+    if (settings.positionBox) {
+        const MeshBounds& b = *settings.positionBox;
+        if (!inside(positions, boxOf(b)))
+            throw std::invalid_argument("gltf: positionBox does not contain every position");
+        q.positions = b;
+    }
+    if (!colors.empty()) q.colors = bounds(colors);
+    if (!texCoords.empty()) q.texCoords = bounds(texCoords);
+    AnimatedGlbWriter writer(path, settings, with, q);
+    // Draco encodes a batch of frames at a time in parallel (each frame on its own); a batch,
+    // not all, so that only a few encoded frames are held at once.
+    constexpr size_t kEncodeBatch = 8;
+    for (size_t i = 0; i < frames.size(); i += kEncodeBatch) {
+        const size_t end = std::min(frames.size(), i + kEncodeBatch);
+        std::vector<GltfEncodedFrame> encoded(end - i);
+        tbb::parallel_for(i, end, [&](size_t j) { encoded[j - i] = writer.encode(frames[j]); });
+        for (GltfEncodedFrame& e : encoded) writer.append(std::move(e));
+    }
+    writer.finish();
 }
 
 }  // namespace blobflow
