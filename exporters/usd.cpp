@@ -5,10 +5,16 @@
 #include "exporters/usd.h"
 
 #include "exporters/atomic_file.h"
+#include "exporters/io_error.h"
 
 #include <glm/vec3.hpp>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <memory>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -158,7 +164,20 @@ void checkFinite(const std::vector<V>& values, int frame, const char* what) {
                                             " hold NaN or Inf");
 }
 
-/// The frames sorted by frame number, each checked.
+/// A frame's mesh checked. @throw std::invalid_argument naming the frame.
+void checkFrame(const UsdFrame& f) {
+    try {
+        validateMesh(f.mesh);
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("usd: frame " + std::to_string(f.frame) + ": " + e.what());
+    }
+    checkFinite(f.mesh.positions, f.frame, "positions");
+    checkFinite(f.mesh.normals, f.frame, "normals");
+    checkFinite(f.mesh.colors, f.frame, "colors");
+    checkFinite(f.mesh.uvs, f.frame, "uvs");
+}
+
+/// The frames sorted by frame number, each checked (before anything is written).
 std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
     if (frames.empty()) throw std::invalid_argument("usd: no frames to write");
     std::vector<const UsdFrame*> sorted;
@@ -166,114 +185,137 @@ std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
     std::stable_sort(sorted.begin(), sorted.end(),
                      [](const UsdFrame* a, const UsdFrame* b) { return a->frame < b->frame; });
     for (size_t i = 0; i < sorted.size(); ++i) {
-        const UsdFrame& f = *sorted[i];
-        if (i > 0 && sorted[i - 1]->frame == f.frame)
-            throw std::invalid_argument("usd: frame " + std::to_string(f.frame) +
+        if (i > 0 && sorted[i - 1]->frame == sorted[i]->frame)
+            throw std::invalid_argument("usd: frame " + std::to_string(sorted[i]->frame) +
                                         " is given twice");
-        try {
-            validateMesh(f.mesh);
-        } catch (const std::invalid_argument& e) {
-            throw std::invalid_argument("usd: frame " + std::to_string(f.frame) + ": " +
-                                        e.what());
-        }
-        checkFinite(f.mesh.positions, f.frame, "positions");
-        checkFinite(f.mesh.normals, f.frame, "normals");
-        checkFinite(f.mesh.colors, f.frame, "colors");
-        checkFinite(f.mesh.uvs, f.frame, "uvs");
+        checkFrame(*sorted[i]);
     }
     return sorted;
 }
 
-/// One Mesh prim, a mesh per time sample (frameNumbers[i] is meshes[i]'s).
-void writeMesh(UsdaText& text, const std::string& primName, const std::vector<const Mesh*>& meshes,
-               const std::vector<int>& frameNumbers) {
-    const auto any = [&](auto member) {
-        return std::any_of(meshes.begin(), meshes.end(),
-                           [&](const Mesh* m) { return !(m->*member).empty(); });
-    };
-    // An empty mesh keeps its (unused) positions out of the file: every array is empty.
-    const auto mesh = [&](size_t i) -> const Mesh& { return *meshes[i]; };
-    const auto vec3Samples = [&](std::vector<glm::vec3> Mesh::*member) {
-        return [&, member](std::string& out, size_t i) {
-            if (mesh(i).empty()) out += "[]";
-            else appendArray(out, mesh(i).*member);
-        };
-    };
+/// One Mesh prim's time samples, spooled a frame at a time into temporary files (one per
+/// attribute, unlinked as soon as opened: nothing is left behind) and copied into the stage at the
+/// end, so that the stage's writer holds one frame, not the shot.
+class MeshSpool {
+public:
+    enum Attribute { kExtent, kCounts, kIndices, kNormals, kPoints, kColors, kSt, kStIndices, kCount };
 
-    text.open("def Mesh " + quoted(primName));
-    text.line("uniform token orientation = \"rightHanded\"");
-    text.line("uniform token subdivisionScheme = \"none\"");
-    text.timeSamples("float3[] extent", frameNumbers, [&](std::string& out, size_t i) {
-        if (mesh(i).empty()) {
-            out += "[]";
-            return;
+    explicit MeshSpool(const std::string& stem) {
+        for (int a = 0; a < kCount; ++a) {
+            const std::string path = stem + "." + std::to_string(a) + ".tmp";
+            mFiles[a] = std::fopen(path.c_str(), "w+b");
+            if (!mFiles[a]) throw IoError(path + ": cannot open for writing: " + std::strerror(errno));
+            std::remove(path.c_str());
         }
-        const MeshBounds b = meshBounds(mesh(i));
-        out += '[';
-        appendVec3(out, b.lo);
-        out += ", ";
-        appendVec3(out, b.hi);
-        out += ']';
-    });
-    text.timeSamples("int[] faceVertexCounts", frameNumbers, [&](std::string& out, size_t i) {
-        appendArray(out, mesh(i).faceVertexCounts);
-    });
-    text.timeSamples("int[] faceVertexIndices", frameNumbers, [&](std::string& out, size_t i) {
-        appendArray(out, mesh(i).faceVertexIndices);
-    });
-    if (any(&Mesh::normals)) {
-        text.line("normal3f[] normals (");
-        text.line("    interpolation = \"vertex\"");
-        text.line(")");
-        text.timeSamples("normal3f[] normals", frameNumbers, vec3Samples(&Mesh::normals));
     }
-    text.timeSamples("point3f[] points", frameNumbers, vec3Samples(&Mesh::positions));
-    if (any(&Mesh::colors)) {
-        text.line("color3f[] primvars:displayColor (");
-        text.line("    interpolation = \"vertex\"");
-        text.line(")");
-        text.timeSamples("color3f[] primvars:displayColor", frameNumbers,
-                         vec3Samples(&Mesh::colors));
+    ~MeshSpool() {
+        for (std::FILE* f : mFiles)
+            if (f) std::fclose(f);
     }
-    if (any(&Mesh::uvs)) {
+    MeshSpool(const MeshSpool&) = delete;
+    MeshSpool& operator=(const MeshSpool&) = delete;
+
+    /// The samples of one frame's mesh (an empty mesh writes empty arrays).
+    void add(int frame, const Mesh& mesh) {
+        mHas[kNormals] = mHas[kNormals] || !mesh.normals.empty();
+        mHas[kColors] = mHas[kColors] || !mesh.colors.empty();
+        mHas[kSt] = mHas[kSt] || !mesh.uvs.empty();
+        const bool empty = mesh.empty();
+        sample(kExtent, frame, [&](std::string& out) {
+            if (empty) {
+                out += "[]";
+                return;
+            }
+            const MeshBounds b = meshBounds(mesh);
+            out += '[';
+            appendVec3(out, b.lo);
+            out += ", ";
+            appendVec3(out, b.hi);
+            out += ']';
+        });
+        sample(kCounts, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexCounts); });
+        sample(kIndices, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexIndices); });
+        // An empty mesh keeps its (unused) positions out of the file: every array is empty.
+        const auto vec3 = [&](const std::vector<glm::vec3>& values) {
+            return [&](std::string& out) {
+                if (empty) out += "[]";
+                else appendArray(out, values);
+            };
+        };
+        sample(kNormals, frame, vec3(mesh.normals));
+        sample(kPoints, frame, vec3(mesh.positions));
+        sample(kColors, frame, vec3(mesh.colors));
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
-        std::vector<UvSeamSplit> splits(meshes.size());
-        for (size_t i = 0; i < meshes.size(); ++i)
-            if (!mesh(i).empty() && !mesh(i).uvs.empty()) splits[i] = splitUvSeams(mesh(i));
-        text.line("texCoord2f[] primvars:st (");
-        text.line("    interpolation = \"faceVarying\"");
-        text.line(")");
-        text.timeSamples("texCoord2f[] primvars:st", frameNumbers,
-                         [&](std::string& out, size_t i) { appendArray(out, splits[i].uvs); });
-        text.timeSamples(
-            "int[] primvars:st:indices", frameNumbers,
-            [&](std::string& out, size_t i) { appendArray(out, splits[i].cornerIndices); });
+        const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
+        sample(kSt, frame, [&](std::string& out) { appendArray(out, split.uvs); });
+        sample(kStIndices, frame, [&](std::string& out) { appendArray(out, split.cornerIndices); });
     }
-    text.close();
-}
 
-/// The group names of all frames' meshes, sorted, so that the prims' order depends neither on
-/// the frames given nor on the order of faces. Empty when no mesh has groups.
-/// @throw std::invalid_argument when some frames' meshes have groups and another, with faces,
-/// has none (caches meshed by different versions).
-std::vector<std::string> groupNamesOf(const std::vector<const UsdFrame*>& frames) {
-    std::vector<std::string> names;
-    const UsdFrame* grouped = nullptr;
-    for (const UsdFrame* f : frames) {
-        if (!f->mesh.groupNames.empty()) grouped = f;
-        for (const std::string& n : f->mesh.groupNames)
-            if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
+    void write(std::FILE* out, const std::string& primName, const std::string& path) {
+        std::string head = "    def Mesh " + quoted(primName) + "\n    {\n" +
+                           "        uniform token orientation = \"rightHanded\"\n" +
+                           "        uniform token subdivisionScheme = \"none\"\n";
+        put(out, head, path);
+        copy(out, kExtent, "        float3[] extent", path);
+        copy(out, kCounts, "        int[] faceVertexCounts", path);
+        copy(out, kIndices, "        int[] faceVertexIndices", path);
+        if (mHas[kNormals]) {
+            put(out, "        normal3f[] normals (\n            interpolation = \"vertex\"\n        )\n", path);
+            copy(out, kNormals, "        normal3f[] normals", path);
+        }
+        copy(out, kPoints, "        point3f[] points", path);
+        if (mHas[kColors]) {
+            put(out, "        color3f[] primvars:displayColor (\n            interpolation = \"vertex\"\n        )\n", path);
+            copy(out, kColors, "        color3f[] primvars:displayColor", path);
+        }
+        if (mHas[kSt]) {
+            put(out, "        texCoord2f[] primvars:st (\n            interpolation = \"faceVarying\"\n        )\n", path);
+            copy(out, kSt, "        texCoord2f[] primvars:st", path);
+            copy(out, kStIndices, "        int[] primvars:st:indices", path);
+        }
+        put(out, "    }\n", path);
     }
-    for (const UsdFrame* f : frames)
-        if (grouped && !f->mesh.empty() && f->mesh.faceGroups.empty())
-            throw std::invalid_argument("usd: frame " + std::to_string(f->frame) +
-                                        " has no face groups but frame " +
-                                        std::to_string(grouped->frame) +
-                                        " has: mesh every frame with the same version");
-    std::sort(names.begin(), names.end());
-    return names;
-}
+
+    static void put(std::FILE* out, const std::string& text, const std::string& path) {
+        if (std::fwrite(text.data(), 1, text.size(), out) != text.size())
+            throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
+    }
+
+private:
+    /// `        FRAME: VALUE,` (three levels deep, as Sdf writes a time sample).
+    template <class AppendValue>
+    void sample(Attribute a, int frame, AppendValue append) {
+        mLine.assign(12, ' ');
+        appendNumber(mLine, frame);
+        mLine += ": ";
+        append(mLine);
+        mLine += ",\n";
+        if (std::fwrite(mLine.data(), 1, mLine.size(), mFiles[a]) != mLine.size())
+            throw IoError("usd: cannot write a temporary file (disk full?): " +
+                          std::string(std::strerror(errno)));
+    }
+
+    /// `DECLARATION.timeSamples = { ...samples... }`.
+    void copy(std::FILE* out, Attribute a, const std::string& declaration, const std::string& path) {
+        put(out, declaration + ".timeSamples = {\n", path);
+        std::FILE* in = mFiles[a];
+        if (std::fflush(in) != 0 || std::ferror(in) || std::fseek(in, 0, SEEK_SET) != 0)
+            throw IoError(path + ": cannot read back a temporary file: " + std::strerror(errno));
+        std::vector<char> buffer(1 << 20);
+        size_t n = 0;
+        while ((n = std::fread(buffer.data(), 1, buffer.size(), in)) > 0)
+            if (std::fwrite(buffer.data(), 1, n, out) != n)
+                throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
+        if (std::ferror(in)) throw IoError(path + ": cannot read back a temporary file");
+        put(out, "        }\n", path);
+    }
+
+    std::FILE* mFiles[kCount] = {};
+    bool mHas[kCount] = {};
+    std::string mLine;
+};
 
 /// A distinct USD identifier for each group's Mesh prim, none of them "volume".
 std::vector<std::string> groupPrimNames(const std::vector<std::string>& groups) {
@@ -289,33 +331,6 @@ std::vector<std::string> groupPrimNames(const std::vector<std::string>& groups) 
     return out;
 }
 
-/// The meshes: one Mesh prim "surface_mesh" of the whole surface, or one per face group (per
-/// creature) with the faces of that group in each frame (an empty mesh where it has none).
-void writeMeshes(UsdaText& text, const std::vector<const UsdFrame*>& frames,
-                 const std::vector<int>& frameNumbers) {
-    const std::vector<std::string> groups = groupNamesOf(frames);
-    if (groups.empty()) {
-        std::vector<const Mesh*> meshes;
-        for (const UsdFrame* f : frames) meshes.push_back(&f->mesh);
-        writeMesh(text, "surface_mesh", meshes, frameNumbers);
-        return;
-    }
-    const std::vector<std::string> prims = groupPrimNames(groups);
-    for (size_t g = 0; g < groups.size(); ++g) {
-        std::vector<Mesh> parts(frames.size());
-        std::vector<const Mesh*> meshes;
-        for (size_t i = 0; i < frames.size(); ++i) {
-            const Mesh& m = frames[i]->mesh;
-            const auto it = std::find(m.groupNames.begin(), m.groupNames.end(), groups[g]);
-            if (it != m.groupNames.end())
-                parts[i] = groupSubmesh(m, static_cast<int>(it - m.groupNames.begin()));
-            meshes.push_back(&parts[i]);
-        }
-        if (g > 0) text.line("");
-        writeMesh(text, prims[g], meshes, frameNumbers);
-    }
-}
-
 /// One OpenVDBAsset of the Volume: a grid name in every frame's file.
 struct VolumeField {
     std::string prim;       ///< prim name and field:NAME relationship (a USD identifier)
@@ -324,15 +339,13 @@ struct VolumeField {
     std::string dataType;   ///< empty: not written
 };
 
-void writeVolume(UsdaText& text, const std::vector<const UsdFrame*>& frames,
+void writeVolume(UsdaText& text, const std::vector<std::string>& assets,
                  const std::vector<int>& frameNumbers, const std::string& volumePath,
                  const UsdStageSettings& settings) {
     std::vector<VolumeField> fields = {{sanitizeIdentifier(settings.vdbGridName, "surface"),
                                         settings.vdbGridName, settings.vdbFieldClass,
                                         settings.vdbFieldDataType}};
     if (settings.vdbDensity) fields.push_back({"density", "density", "fogVolume", "float"});
-    std::vector<std::string> assets;  // built first: a bad path throws before anything is kept
-    for (const UsdFrame* f : frames) assets.push_back(assetPath(f->vdbPath));
     text.line("");
     text.open("def Volume \"volume\"");
     for (const VolumeField& f : fields)
@@ -352,51 +365,154 @@ void writeVolume(UsdaText& text, const std::vector<const UsdFrame*>& frames,
 
 }  // namespace
 
+struct UsdStageWriter::Impl {
+    std::string path;
+    UsdStageSettings settings;
+    std::vector<int> frames;
+    std::vector<std::string> assets;  ///< per frame, the .vdb's asset literal (@@ for none)
+    bool anyVdb = false;
+    /// Meshes without groups make one prim "surface_mesh"; with groups, one per group. Which, is
+    /// known at the first frame with faces; frames before it (no faces) are backfilled.
+    enum class Mode { kUnknown, kWhole, kGroups } mode = Mode::kUnknown;
+    int groupedFrame = 0, ungroupedFrame = 0;  ///< the first frame of each kind, for the error
+    std::unique_ptr<MeshSpool> whole;
+    std::map<std::string, std::unique_ptr<MeshSpool>> groups;  ///< sorted by name
+
+    std::unique_ptr<MeshSpool> newSpool(size_t index) {
+        auto spool = std::make_unique<MeshSpool>(path + ".spool" + std::to_string(index));
+        for (int f : frames) spool->add(f, Mesh{});  // the frames before it had none of it
+        return spool;
+    }
+    MeshSpool& group(const std::string& name) {
+        std::unique_ptr<MeshSpool>& spool = groups[name];
+        if (!spool) spool = newSpool(groups.size());
+        return *spool;
+    }
+};
+
+UsdStageWriter::UsdStageWriter(std::string path, UsdStageSettings settings)
+    : mImpl(std::make_unique<Impl>()) {
+    if (!(settings.framesPerSecond > 0.0) || !std::isfinite(settings.framesPerSecond))
+        throw std::invalid_argument("usd: framesPerSecond must be > 0, got " +
+                                    numberText(settings.framesPerSecond));
+    mImpl->path = std::move(path);
+    mImpl->settings = std::move(settings);
+}
+
+UsdStageWriter::~UsdStageWriter() = default;
+
+void UsdStageWriter::add(const UsdFrame& f) {
+    Impl& m = *mImpl;
+    if (!m.frames.empty() && f.frame <= m.frames.back())
+        throw std::invalid_argument(f.frame == m.frames.back()
+                                        ? "usd: frame " + std::to_string(f.frame) + " is given twice"
+                                        : "usd: frame " + std::to_string(f.frame) +
+                                              " comes after frame " + std::to_string(m.frames.back()));
+    checkFrame(f);
+    const std::string asset = assetPath(f.vdbPath);
+    const Mesh& mesh = f.mesh;
+    const bool grouped = !mesh.groupNames.empty();
+    if (grouped && !m.groupedFrame) m.groupedFrame = f.frame;
+    if (!grouped && !mesh.empty() && !m.ungroupedFrame) m.ungroupedFrame = f.frame;
+    if (m.groupedFrame && m.ungroupedFrame)
+        throw std::invalid_argument("usd: frame " + std::to_string(m.ungroupedFrame) +
+                                    " has no face groups but frame " +
+                                    std::to_string(m.groupedFrame) +
+                                    " has: mesh every frame with the same version");
+    if (m.mode == Impl::Mode::kUnknown && !mesh.empty())
+        m.mode = grouped ? Impl::Mode::kGroups : Impl::Mode::kWhole;
+    if (m.mode == Impl::Mode::kWhole) {
+        if (!m.whole) m.whole = m.newSpool(0);
+        m.whole->add(f.frame, mesh);
+    } else {
+        // Every group so far gets this frame's faces of it (none: empty arrays).
+        for (const std::string& name : mesh.groupNames) m.group(name);
+        for (auto& [name, spool] : m.groups) {
+            const auto it = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), name);
+            if (it == mesh.groupNames.end()) spool->add(f.frame, Mesh{});
+            else spool->add(f.frame, groupSubmesh(mesh, static_cast<int>(it - mesh.groupNames.begin())));
+        }
+    }
+    m.frames.push_back(f.frame);
+    m.assets.push_back(asset);
+    m.anyVdb = m.anyVdb || !f.vdbPath.empty();
+}
+
+void UsdStageWriter::finish() {
+    Impl& m = *mImpl;
+    if (m.frames.empty()) throw std::invalid_argument("usd: no frames to write");
+    if (m.mode != Impl::Mode::kGroups && m.groups.empty() && !m.whole) m.whole = m.newSpool(0);
+    const UsdStageSettings& settings = m.settings;
+    const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
+    const std::string fps = numberText(settings.framesPerSecond);
+    const std::string first = std::to_string(m.frames.front());
+    const std::string last = std::to_string(m.frames.back());
+
+    UsdaText head;
+    head.line("#usda 1.0");
+    head.line("(");
+    head.line("    doc = " + quoted("blobflow stage of scene '" + settings.sceneName +
+                                    "', frames " + first + "-" + last));
+    head.line("    defaultPrim = " + quoted(root));
+    head.line("    endTimeCode = " + last);
+    head.line("    framesPerSecond = " + fps);
+    head.line("    metersPerUnit = 1");
+    head.line("    startTimeCode = " + first);
+    head.line("    timeCodesPerSecond = " + fps);
+    head.line("    upAxis = \"Y\"");
+    head.line(")");
+    head.line("");
+    head.line("def Xform " + quoted(root) + " (");
+    head.line("    kind = \"component\"");
+    head.line(")");
+    head.line("{");
+    UsdaText tail;
+    tail.enter();  // one level deep, inside the root
+    tail.close();
+    UsdaText volume;
+    volume.enter();
+    if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
+    volume.close();
+    std::string volumeText = volume.take();  // "{\n" ... "}\n": the volume between the braces
+    volumeText = volumeText.substr(2, volumeText.size() - 4);
+
+    AtomicFile file(m.path);
+    std::FILE* out = std::fopen(file.tempPath().c_str(), "wb");
+    if (!out) throw IoError(m.path + ": cannot open for writing: " + std::strerror(errno));
+    try {
+        MeshSpool::put(out, head.take(), m.path);
+        if (m.whole) {
+            m.whole->write(out, "surface_mesh", m.path);
+        } else {
+            std::vector<std::string> names;
+            for (const auto& [name, spool] : m.groups) names.push_back(name);
+            const std::vector<std::string> prims = groupPrimNames(names);
+            size_t g = 0;
+            for (auto& [name, spool] : m.groups) {
+                if (g > 0) MeshSpool::put(out, "\n", m.path);
+                spool->write(out, prims[g++], m.path);
+            }
+        }
+        MeshSpool::put(out, volumeText + "}\n", m.path);
+        if (std::fflush(out) != 0 || std::ferror(out))
+            throw IoError(m.path + ": write failed (disk full?)");
+    } catch (...) {
+        std::fclose(out);
+        throw;
+    }
+    if (std::fclose(out) != 0) throw IoError(m.path + ": write failed (disk full?)");
+    file.commit();
+}
+
 void writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
                    const UsdStageSettings& settings) {
     if (!(settings.framesPerSecond > 0.0) || !std::isfinite(settings.framesPerSecond))
         throw std::invalid_argument("usd: framesPerSecond must be > 0, got " +
                                     numberText(settings.framesPerSecond));
     const std::vector<const UsdFrame*> sorted = sortedFrames(frames);
-    std::vector<int> frameNumbers;
-    for (const UsdFrame* f : sorted) frameNumbers.push_back(f->frame);
-    const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
-    const std::string fps = numberText(settings.framesPerSecond);
-    const std::string first = std::to_string(frameNumbers.front());
-    const std::string last = std::to_string(frameNumbers.back());
-
-    UsdaText text;
-    // The arrays' text at a generous size per number, so that the text is not copied as it grows
-    // (for a final-quality frame, 15 MB).
-    size_t numbers = 0;
-    for (const UsdFrame* f : sorted)
-        numbers += 3 * (f->mesh.positions.size() + f->mesh.normals.size() + f->mesh.colors.size()) +
-                   2 * f->mesh.uvs.size() + f->mesh.faceVertexIndices.size() + f->mesh.faceVertexCounts.size();
-    text.reserve(4096 + 14 * numbers);
-    text.line("#usda 1.0");
-    text.line("(");
-    text.line("    doc = " + quoted("blobflow stage of scene '" + settings.sceneName +
-                                    "', frames " + first + "-" + last));
-    text.line("    defaultPrim = " + quoted(root));
-    text.line("    endTimeCode = " + last);
-    text.line("    framesPerSecond = " + fps);
-    text.line("    metersPerUnit = 1");
-    text.line("    startTimeCode = " + first);
-    text.line("    timeCodesPerSecond = " + fps);
-    text.line("    upAxis = \"Y\"");
-    text.line(")");
-    text.line("");
-    text.line("def Xform " + quoted(root) + " (");
-    text.line("    kind = \"component\"");
-    text.line(")");
-    text.enter();
-    writeMeshes(text, sorted, frameNumbers);
-    const bool anyVdb = std::any_of(sorted.begin(), sorted.end(),
-                                    [](const UsdFrame* f) { return !f->vdbPath.empty(); });
-    if (anyVdb) writeVolume(text, sorted, frameNumbers, "/" + root + "/volume", settings);
-    text.close();
-    const std::string out = text.take();
-    writeFileAtomically(path, out);
+    UsdStageWriter writer(path, settings);
+    for (const UsdFrame* f : sorted) writer.add(*f);
+    writer.finish();
 }
 
 }  // namespace blobflow

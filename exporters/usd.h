@@ -4,6 +4,7 @@
 
 #include "exporters/mesh.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,28 @@ struct UsdStageSettings {
     /// (fieldName "density", fieldClass fogVolume, float) on the same files, related from the
     /// Volume as field:density.
     bool vdbDensity = false;
+};
+
+/// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples
+/// are spooled to temporary files beside `path` (unlinked at once) and copied into the stage by
+/// finish(), so the stage of a whole shot is written in bounded memory. The same bytes as
+/// writeUsdStage of the same frames.
+class UsdStageWriter {
+public:
+    /// @throw std::invalid_argument for framesPerSecond <= 0.
+    UsdStageWriter(std::string path, UsdStageSettings settings);
+    ~UsdStageWriter();
+    UsdStageWriter(const UsdStageWriter&) = delete;
+    UsdStageWriter& operator=(const UsdStageWriter&) = delete;
+    /// Frames come with increasing numbers. @throw std::invalid_argument as writeUsdStage (and
+    /// for a frame number not above the last); IoError if a temporary file cannot be written.
+    void add(const UsdFrame& frame);
+    /// Writes the stage atomically. @throw std::invalid_argument without frames; IoError.
+    void finish();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
 };
 
 /// Writes the stage to path atomically. Frames may come in any order; they are written sorted by
