@@ -6,6 +6,7 @@
 #include "pipeline/json_reader.h"
 
 #include <filesystem>
+#include <glm/vector_relational.hpp>
 
 namespace blobflow {
 
@@ -21,6 +22,7 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.outputs = scene.outputs;
     m.sceneFile = scene.sourcePath;
     m.sceneHash = scene.sourceHash;
+    m.colors = scene.hasMaterials;
     return m;
 }
 
@@ -67,7 +69,11 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
                 {"density", m.outputs.density},
                 {"gltf_per_frame", m.outputs.gltfPerFrame}}},
               {"scene_file", m.sceneFile},
-              {"scene_hash", m.sceneHash}};
+              {"scene_hash", m.sceneHash},
+              {"colors", m.colors}};
+    if (m.bounds)
+        j["bounds"] = {{"lo", {m.bounds->lo.x, m.bounds->lo.y, m.bounds->lo.z}},
+                       {"hi", {m.bounds->hi.x, m.bounds->hi.y, m.bounds->hi.z}}};
     writeFileAtomically(CacheDir(dir, m.name).manifestPath(), j.dump(2) + "\n");
 }
 
@@ -112,6 +118,23 @@ CacheManifest readManifest(const std::string& dir) {
     }
     if (auto v = r.string("scene_file", true)) m.sceneFile = *v;
     if (auto v = r.string("scene_hash", true)) m.sceneHash = *v;
+    if (auto v = r.boolean("colors", false)) m.colors = *v;  // optional: older caches
+    if (const Json* b = r.get("bounds")) {  // optional: caches of older versions have none
+        const auto corner = [&](const char* key) -> std::optional<glm::vec3> {
+            const auto it = b->find(key);
+            if (it == b->end() || !it->is_array() || it->size() != 3) return std::nullopt;
+            glm::vec3 v;
+            for (int k = 0; k < 3; ++k) {
+                if (!(*it)[k].is_number()) return std::nullopt;
+                v[k] = (*it)[k].get<float>();
+            }
+            return v;
+        };
+        const auto lo = b->is_object() ? corner("lo") : std::nullopt;
+        const auto hi = b->is_object() ? corner("hi") : std::nullopt;
+        if (lo && hi && glm::all(glm::lessThanEqual(*lo, *hi))) m.bounds = MeshBounds{*lo, *hi};
+        else sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
+    }
     r.finish();
     sink.throwIfAny();
     return m;

@@ -7,7 +7,10 @@
 //   DIR/NAME.glb, NAME.usda    every frame, animated                     (export)
 #pragma once
 
+#include "exporters/mesh.h"
 #include "pipeline/scene.h"
+
+#include <optional>
 
 #include <string>
 
@@ -25,6 +28,11 @@ struct CacheManifest {
     OutputSettings outputs;
     std::string sceneFile;
     std::string sceneHash;
+    /// A box holding every frame's surface over the scene's whole frame range (the posed tree's
+    /// bounds, a voxel and a half wider): the animated .glb's one quantization box, known before
+    /// the first frame is encoded, the same for every shard. Unset in caches of older versions.
+    std::optional<MeshBounds> bounds;
+    bool colors = false;  ///< the meshes carry vertex colours (the scene has materials)
 
     static CacheManifest fromScene(const Scene& scene);
     double timeOfFrame(int frame) const { return (frame - 1) / fps; }

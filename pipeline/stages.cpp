@@ -17,13 +17,16 @@
 #include "pipeline/roughness.h"
 #include "pipeline/subdivide.h"
 
-#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <optional>
 
 namespace blobflow {
 
@@ -135,70 +138,122 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
     return c;
 }
 
-/// The writer of the frames' USD stage, holding its own copy of the meshes (the glTF side
-/// changes them).
-std::function<void()> usdWriter(const CacheManifest& m, const CacheDir& cache,
-                                const std::vector<int>& frames, const std::vector<Mesh>& meshes) {
-    if (!m.outputs.usd) return [] {};
-    std::vector<UsdFrame> usd;
-    for (size_t i = 0; i < frames.size(); ++i) {
-        UsdFrame f;
-        f.frame = frames[i];
-        f.mesh = meshes[i];
-        if (fileExists(cache.vdbPath(frames[i]))) f.vdbPath = "./" + cache.vdbFile(frames[i]);
-        usd.push_back(std::move(f));
+/// The union of the posed tree's bounds at every frame of the scene (its whole range, so that
+/// every shard finds the same box), a voxel and a half wider: mesh vertices lie within a voxel of
+/// the surface, and subdivision keeps them inside their cage. Unset when unbounded or empty.
+std::optional<MeshBounds> shotBounds(const Scene& scene) {
+    Box3 all;
+    for (int frame = scene.frameStart; frame <= scene.frameEnd; ++frame) {
+        const Box3 b = poseFrame(scene, frame)->bounds();
+        if (b.empty()) continue;
+        all.extend(b.lo);
+        all.extend(b.hi);
     }
-    UsdStageSettings settings;
-    settings.sceneName = m.name;
-    settings.framesPerSecond = m.fps;
-    settings.vdbDensity = m.outputs.density;
-    const std::string path = cache.usdPath();
-    return [path, usd = std::move(usd), settings] { writeUsdStage(path, usd, settings); };
+    const Vec3 pad(1.5 * scene.voxelSize);
+    const Vec3 lo = all.lo - pad, hi = all.hi + pad;
+    for (int k = 0; k < 3; ++k)
+        if (!(std::isfinite(lo[k]) && std::isfinite(hi[k]) && lo[k] <= hi[k])) return std::nullopt;
+    return MeshBounds{glm::vec3(lo), glm::vec3(hi)};
 }
 
-void writeGltf(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& frames,
-               std::vector<Mesh> meshes) {
-    if (!m.outputs.gltf && !m.outputs.gltfPerFrame) return;
-    // Roughness from each frame's level set file, in `run` too, so that `run` and the stages agree.
-    for (size_t i = 0; i < frames.size(); ++i) {
-        const std::string vdb = cache.vdbPath(frames[i]);
-        if (!fileExists(vdb)) continue;
-        if (const openvdb::FloatGrid::Ptr r = readVdbFloatGrid(vdb, "roughness"))
-            roughnessMesh(meshes[i], *r);
-    }
-    GltfSettings settings;
-    settings.sceneName = m.name;
-    settings.frameDurationSeconds = 1.0 / m.fps;
-    settings.draco = m.outputs.draco;
-    if (m.outputs.gltfPerFrame) {
-        // One still per frame, all quantized in the sequence's box: no jitter from file to file.
-        GltfSettings still = settings;
-        still.animate = false;
-        MeshBounds all{glm::vec3(std::numeric_limits<float>::infinity()),
-                       glm::vec3(-std::numeric_limits<float>::infinity())};
-        for (const Mesh& mesh : meshes) {
-            if (mesh.empty()) continue;
-            const MeshBounds b = meshBounds(mesh);
-            all = {glm::min(all.lo, b.lo), glm::max(all.hi, b.hi)};
+/// The export stage's files, written a frame at a time in frame order, each streamed: the
+/// animated .glb, the per-frame stills and the USD stage. Memory does not grow with the shot.
+class ShotExporter {
+public:
+    /// One frame ready to be added: its glTF encoding and its USD mesh.
+    struct Frame {
+        int frame = 1;
+        std::optional<GltfEncodedFrame> glb;
+        std::optional<UsdFrame> usd;
+    };
+
+    /// @param box the glTF quantization box of every frame (CacheManifest::bounds).
+    ShotExporter(const CacheManifest& m, const CacheDir& cache, const MeshBounds& box)
+        : mManifest(m), mCache(cache) {
+        mGltf.sceneName = m.name;
+        mGltf.frameDurationSeconds = 1.0 / m.fps;
+        mGltf.draco = m.outputs.draco;
+        mWith.colors = m.colors;
+        mWith.texCoords = m.outputs.uv;
+        mQuantization.positions = box;
+        if (m.outputs.gltf)
+            mGlb = std::make_unique<AnimatedGlbWriter>(cache.glbPath(), mGltf, mWith, mQuantization);
+        if (m.outputs.usd) {
+            UsdStageSettings settings;
+            settings.sceneName = m.name;
+            settings.framesPerSecond = m.fps;
+            settings.vdbDensity = m.outputs.density;
+            mUsd = std::make_unique<UsdStageWriter>(cache.usdPath(), settings);
         }
-        if (all.lo.x <= all.hi.x) still.positionBox = all;
-        for (size_t i = 0; i < frames.size(); ++i)
-            writeAnimatedGlb(cache.frameGlbPath(frames[i]),
-                             {GltfFrame{frames[i], m.timeOfFrame(frames[i]), meshes[i]}}, still);
     }
-    if (m.outputs.gltf) {
-        std::vector<GltfFrame> gltf;
-        for (size_t i = 0; i < frames.size(); ++i)
-            gltf.push_back(GltfFrame{frames[i], m.timeOfFrame(frames[i]), std::move(meshes[i])});
-        writeAnimatedGlb(cache.glbPath(), gltf, settings);
-    }
-}
 
-void exportFrames(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& frames,
-                  std::vector<Mesh> meshes) {
-    // The two files at once: neither reads the other, and each is mostly one thread's work.
-    const std::function<void()> writeUsd = usdWriter(m, cache, frames, meshes);
-    tbb::parallel_invoke(writeUsd, [&] { writeGltf(m, cache, frames, std::move(meshes)); });
+    /// Everything of a frame that is independent of the others (roughness, Draco, the still);
+    /// safe from several threads at once. roughness: the frame's grid, else read from its .vdb.
+    Frame prepare(int frame, Mesh mesh, const openvdb::FloatGrid* roughness = nullptr) const {
+        Frame out;
+        out.frame = frame;
+        const std::string vdb = mCache.vdbPath(frame);
+        const bool hasVdb = fileExists(vdb);
+        if (mManifest.outputs.gltf || mManifest.outputs.gltfPerFrame) {
+            GltfFrame g{frame, mManifest.timeOfFrame(frame), mesh};
+            // Roughness from the level set, in `run` too, so that `run` and the stages agree.
+            openvdb::FloatGrid::Ptr read;
+            if (!roughness && hasVdb) read = readVdbFloatGrid(vdb, "roughness");
+            if (const openvdb::FloatGrid* r = roughness ? roughness : read.get())
+                roughnessMesh(g.mesh, *r);
+            // Both files quantize in the same box with the same settings: one encoding serves both.
+            GltfEncodedFrame encoded;
+            if (mGlb) encoded = mGlb->encode(g);
+            if (mManifest.outputs.gltfPerFrame) {
+                // One still per frame, in the sequence's box: no jitter from file to file.
+                AnimatedGlbWriter still = stillWriter(frame);
+                if (!mGlb) encoded = still.encode(g);
+                still.append(encoded);
+                still.finish();
+            }
+            if (mGlb) out.glb = std::move(encoded);
+        }
+        if (mUsd) {
+            UsdFrame u;
+            u.frame = frame;
+            u.mesh = std::move(mesh);
+            if (hasVdb) u.vdbPath = "./" + mCache.vdbFile(frame);
+            out.usd = std::move(u);
+        }
+        return out;
+    }
+
+    /// Frames in increasing frame order.
+    void add(Frame f) {
+        if (mGlb && f.glb) mGlb->append(std::move(*f.glb));
+        if (mUsd && f.usd) mUsd->add(*f.usd);
+    }
+
+    void finish() {
+        if (mGlb) mGlb->finish();
+        if (mUsd) mUsd->finish();
+    }
+
+private:
+    AnimatedGlbWriter stillWriter(int frame) const {
+        GltfSettings still = mGltf;
+        still.animate = false;
+        return AnimatedGlbWriter(mCache.frameGlbPath(frame), still, mWith, mQuantization);
+    }
+
+    const CacheManifest& mManifest;
+    const CacheDir& mCache;
+    GltfSettings mGltf;
+    GltfAttributes mWith;
+    GltfQuantization mQuantization;
+    std::unique_ptr<AnimatedGlbWriter> mGlb;
+    std::unique_ptr<UsdStageWriter> mUsd;
+};
+
+/// Frames a stage holds at once while streaming (each in a step of its own): enough to keep both
+/// cores busy, few enough that memory does not depend on the shot's length.
+size_t framesInFlight() {
+    return std::max<size_t>(2, tbb::this_task_arena::max_concurrency() + 1);
 }
 
 }  // namespace
@@ -236,9 +291,10 @@ void applyQuality(Scene& scene, const std::string& quality) {
 
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
                                   const StageOptions& options) {
-    const CacheManifest manifest = CacheManifest::fromScene(scene);
+    CacheManifest manifest = CacheManifest::fromScene(scene);
     const std::vector<int> frames = framesOf(manifest, options);
     validatePoses(scene, frames);
+    manifest.bounds = shotBounds(scene);
     if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const CacheDir cache(dir, scene.name);
@@ -302,21 +358,51 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
     const CacheManifest m = readManifest(dir);
     const CacheDir cache(dir, m.name);
     std::vector<int> frames;
-    std::vector<Mesh> meshes;
-    const std::vector<int> selected = framesOf(m, options);
-    for (size_t i = 0; i < selected.size(); ++i) {
-        if (!fileExists(cache.meshPath(selected[i]))) continue;
-        report(options, "export", i, selected.size(), selected[i]);
-        frames.push_back(selected[i]);
-        meshes.push_back(finalMesh(cache, selected[i]));
-    }
+    for (int frame : framesOf(m, options))
+        if (fileExists(cache.meshPath(frame))) frames.push_back(frame);
     if (frames.empty()) {
         Diagnostic d;
         d.file = dir;
         d.message = "no meshed frames to export: run `blobflow mesh " + dir + "` first";
         throw ConfigError({d});
     }
-    exportFrames(m, cache, frames, std::move(meshes));
+    MeshBounds box;
+    if (m.bounds) {
+        box = *m.bounds;
+    } else {
+        // A cache of an older version: the meshes' own box, from a first pass over them.
+        box = {glm::vec3(std::numeric_limits<float>::infinity()),
+               glm::vec3(-std::numeric_limits<float>::infinity())};
+        for (int frame : frames) {
+            const Mesh mesh = finalMesh(cache, frame);
+            if (mesh.empty()) continue;
+            const MeshBounds b = meshBounds(mesh);
+            box = {glm::min(box.lo, b.lo), glm::max(box.hi, b.hi)};
+        }
+        if (box.lo.x > box.hi.x) box = {glm::vec3(0.f), glm::vec3(1.f)};
+    }
+    ShotExporter exporter(m, cache, box);
+    // Read and encoded a few frames at a time in parallel, added in frame order.
+    size_t next = 0, done = 0;
+    tbb::parallel_pipeline(
+        framesInFlight(),
+        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
+                                    [&](tbb::flow_control& fc) {
+                                        if (next == frames.size()) {
+                                            fc.stop();
+                                            return 0;
+                                        }
+                                        return frames[next++];
+                                    }) &
+            tbb::make_filter<int, ShotExporter::Frame>(
+                tbb::filter_mode::parallel,
+                [&](int frame) { return exporter.prepare(frame, finalMesh(cache, frame)); }) &
+            tbb::make_filter<ShotExporter::Frame, void>(
+                tbb::filter_mode::serial_in_order, [&](ShotExporter::Frame f) {
+                    report(options, "export", done++, frames.size(), f.frame);
+                    exporter.add(std::move(f));
+                }));
+    exporter.finish();
     if (options.progress) options.progress->finish();
     return frames;
 }
@@ -338,6 +424,56 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
     return checks;
 }
 
+namespace {
+
+/// One frame of `run` through every stage, its files written, and made ready for the export.
+struct RunFrame {
+    FrameCheck check;
+    ShotExporter::Frame exported;
+    bool resumed = false;
+};
+
+RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const CacheDir& cache,
+                  const FrameRecords& records, const ShotExporter& exporter, bool resume,
+                  int frame) {
+    RunFrame out;
+    const FrameKey key = frameKey(scene, manifest, "run", frame);
+    if (resume && records.isComplete(frame, key)) {
+        // Complete from an earlier run: its files, as an uninterrupted run would have them.
+        Mesh mesh = finalMesh(cache, frame);
+        out.check = checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get(),
+                               cache.statePath(frame));
+        out.exported = exporter.prepare(frame, std::move(mesh));
+        out.resumed = true;
+        return out;
+    }
+    MeshSettings meshSettings;
+    meshSettings.adaptivity = manifest.adaptivity;
+    SubdivideSettings subdSettings;
+    subdSettings.levels = manifest.subdivideLevels;
+    LevelsetFrame levelset = levelsetFrame(scene, frame);
+    writeLevelset(scene, cache, frame, levelset);
+    Mesh mesh = meshFrame(levelset, meshSettings);
+    writeObj(cache.meshPath(frame), mesh);
+    if (subdSettings.levels > 0) {
+        mesh = subdivide(mesh, subdSettings);
+        writeObj(cache.subdPath(frame), mesh);
+    } else {
+        std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
+    }
+    out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame));
+    std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
+    if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
+    if (fileExists(cache.statePath(frame))) written.push_back(cache.statePath(frame));
+    records.markComplete(frame, key, written);
+    const openvdb::FloatGrid::Ptr roughness = std::move(levelset.roughness);
+    levelset = LevelsetFrame{};  // the grids are written: free them before the export's copy
+    out.exported = exporter.prepare(frame, std::move(mesh), roughness.get());
+    return out;
+}
+
+}  // namespace
+
 RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     CacheManifest manifest = CacheManifest::fromScene(scene);
@@ -345,63 +481,50 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     if (options.subdivideLevels) manifest.subdivideLevels = *options.subdivideLevels;
     const CacheDir cache(dir, scene.name);
     RunSummary summary;
-    summary.frames = framesOf(manifest, options);
-    summary.framesSelected = summary.frames.size();
-    validatePoses(scene, summary.frames);
-    if (!options.force) checkLevelSetMemory(scene, summary.frames);
+    const std::vector<int> frames = framesOf(manifest, options);
+    summary.framesSelected = frames.size();
+    validatePoses(scene, frames);
+    manifest.bounds = shotBounds(scene);
+    if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const FrameRecords records(cache, scene.name);
-    MeshSettings meshSettings;
-    meshSettings.adaptivity = manifest.adaptivity;
-    SubdivideSettings subdSettings;
-    subdSettings.levels = manifest.subdivideLevels;
-    std::vector<Mesh> meshes;
-    for (size_t i = 0; i < summary.frames.size(); ++i) {
-        const int frame = summary.frames[i];
-        if (stopRequested(options)) {
-            summary.interrupted = true;
-            summary.frames.resize(i);  // the frames complete
-            break;
-        }
-        report(options, "run", i, summary.frames.size(), frame);
-        const FrameKey key = frameKey(scene, manifest, "run", frame);
-        if (options.resume && records.isComplete(frame, key)) {
-            // Complete from an earlier run: its files, as an uninterrupted run would have them.
-            Mesh mesh = finalMesh(cache, frame);
-            summary.checks.push_back(
-                checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get(),
-                           cache.statePath(frame)));
-            meshes.push_back(std::move(mesh));
-            ++summary.framesResumed;
-            continue;
-        }
-        const LevelsetFrame levelset = levelsetFrame(scene, frame);
-        writeLevelset(scene, cache, frame, levelset);
-        Mesh mesh = meshFrame(levelset, meshSettings);
-        writeObj(cache.meshPath(frame), mesh);
-        if (subdSettings.levels > 0) {
-            mesh = subdivide(mesh, subdSettings);
-            writeObj(cache.subdPath(frame), mesh);
-        } else {
-            std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
-        }
-        summary.checks.push_back(
-            checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame)));
-        meshes.push_back(std::move(mesh));
-        std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
-        if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
-        if (fileExists(cache.statePath(frame))) written.push_back(cache.statePath(frame));
-        records.markComplete(frame, key, written);
+    const MeshBounds box = manifest.bounds ? *manifest.bounds
+                                           : MeshBounds{glm::vec3(0.f), glm::vec3(1.f)};
+    ShotExporter exporter(manifest, cache, box);
+    // Frames in flight: the level set of one while earlier ones mesh, subdivide and encode; each
+    // frame's work is its own, so the files do not depend on the overlap or the thread count.
+    size_t next = 0;
+    tbb::parallel_pipeline(
+        framesInFlight(),
+        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
+                                    [&](tbb::flow_control& fc) {
+                                        // Asked to stop: the frames in flight finish, no more start.
+                                        if (next == frames.size() || stopRequested(options)) {
+                                            summary.interrupted = next < frames.size();
+                                            fc.stop();
+                                            return 0;
+                                        }
+                                        return frames[next++];
+                                    }) &
+            tbb::make_filter<int, RunFrame>(tbb::filter_mode::parallel,
+                                            [&](int frame) {
+                                                return runFrame(scene, manifest, cache, records,
+                                                                exporter, options.resume, frame);
+                                            }) &
+            tbb::make_filter<RunFrame, void>(
+                tbb::filter_mode::serial_in_order, [&](RunFrame f) {
+                    report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
+                    summary.frames.push_back(f.check.frame);
+                    if (f.resumed) ++summary.framesResumed;
+                    summary.checks.push_back(std::move(f.check));
+                    exporter.add(std::move(f.exported));
+                }));
+    // Interrupted, a .glb or .usda of part of the frames would be half-done: the re-run exports
+    // them all (the writers' temporary files go with them).
+    if (!summary.interrupted && !summary.frames.empty()) {
+        if (options.progress) options.progress->update("export", 0, 1, cache.glbPath());
+        exporter.finish();
     }
-    if (summary.interrupted) {
-        // A .glb or .usda of part of the frames would be half-done: the re-run exports them all.
-        if (options.progress) options.progress->finish();
-        summary.seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        return summary;
-    }
-    if (options.progress) options.progress->update("export", 0, 1, cache.glbPath());
-    if (!summary.frames.empty()) exportFrames(manifest, cache, summary.frames, std::move(meshes));
     if (options.progress) options.progress->finish();
     summary.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
