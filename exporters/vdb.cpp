@@ -3,6 +3,7 @@
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
 
+#include <openvdb/io/Archive.h>
 #include <openvdb/io/Stream.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
@@ -32,6 +33,16 @@ void addNamed(openvdb::GridPtrVec& out, const GridT* grid, const char* name) {
     out.push_back(g);
 }
 
+/// io::File's layout (grid offsets: a reader can load one grid, and delayed loading works)
+/// written into a stream of ours: io::File opens its own std::ofstream and does not report a
+/// failed write (a full disk), which would leave a truncated grid behind the rename.
+class SeekableArchive : public openvdb::io::Archive {
+public:
+    void writeTo(std::ostream& os, const openvdb::GridPtrVec& grids) const {
+        write(os, grids, /*seekable=*/true);
+    }
+};
+
 }  // namespace
 
 void writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFrameInfo& info) {
@@ -50,10 +61,9 @@ void writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFr
         addNamed(grids, in.density, "density");
         addNamed(grids, in.roughness, "roughness");
         addNamed(grids, in.creature, "creature");
-        // Through a stream into memory, then one checked write: io::File does not report a
-        // failed write (a full disk), which would leave a truncated grid behind the rename.
+        // Into memory (a seekable stream, so the grid offsets are written), then one checked write.
         std::ostringstream bytes(std::ios::binary);
-        openvdb::io::Stream(bytes).write(grids);
+        SeekableArchive().writeTo(bytes, grids);
         writeFileAtomically(path, bytes.str());
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());

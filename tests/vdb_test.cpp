@@ -56,6 +56,34 @@ TEST(Vdb, RoundTripThroughOpenVdbFile) {
     EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
 
+// The layout io::File writes: grid offsets in the header (the flag byte after the library
+// version), so that a reader loads one grid without the others, and delayed loading works.
+TEST(Vdb, FilesCarryGridOffsetsSoOneGridLoadsAlone) {
+    const test::ScratchDir scratch;
+    const std::string path = (scratch.path() / "g.0001.vdb").string();
+    const auto grid = sphere();
+    openvdb::FloatGrid::Ptr fog = fogVolumeOf(*grid);
+    VdbFrameGrids grids;
+    grids.surface = grid.get();
+    grids.density = fog.get();
+    writeVdbFrame(path, grids, VdbFrameInfo{1, 0.0, "g", "h"});
+    const std::string bytes = readFile(path);
+    ASSERT_GT(bytes.size(), 21u);
+    EXPECT_EQ(bytes[20], 1) << "no grid offsets: the file was written as a stream";
+    openvdb::io::File file(path);
+    file.open(/*delayLoad=*/true);
+    // Metadata alone, then the second grid alone: only possible with offsets.
+    const openvdb::GridBase::Ptr meta = file.readGridMetadata("density");
+    ASSERT_TRUE(meta);
+    EXPECT_EQ(meta->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    const auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("density"));
+    ASSERT_TRUE(density);
+    EXPECT_EQ(density->activeVoxelCount(), fog->activeVoxelCount());
+    const auto surface = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("surface"));
+    ASSERT_TRUE(surface);
+    EXPECT_EQ(surface->activeVoxelCount(), grid->activeVoxelCount());
+}
+
 TEST(Vdb, UnwritableFolderIsAnIoErrorAndLeavesNothing) {
     EXPECT_THROW(writeVdbFrame("/nonexistent-folder/x.0001.vdb", {sphere().get()}, VdbFrameInfo{}),
                  IoError);
