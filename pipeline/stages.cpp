@@ -23,6 +23,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -382,26 +383,40 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
         if (box.lo.x > box.hi.x) box = {glm::vec3(0.f), glm::vec3(1.f)};
     }
     ShotExporter exporter(m, cache, box);
-    // Read and encoded a few frames at a time in parallel, added in frame order.
+    // Read and encoded a few frames at a time in parallel, added in frame order; a failure is
+    // rethrown once the frames in flight drain (as in runAll).
     size_t next = 0, done = 0;
+    std::exception_ptr failure;
     tbb::parallel_pipeline(
         framesInFlight(),
         tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
                                     [&](tbb::flow_control& fc) {
-                                        if (next == frames.size()) {
+                                        if (next == frames.size() || failure) {
                                             fc.stop();
                                             return 0;
                                         }
                                         return frames[next++];
                                     }) &
-            tbb::make_filter<int, ShotExporter::Frame>(
+            tbb::make_filter<int, std::pair<ShotExporter::Frame, std::exception_ptr>>(
                 tbb::filter_mode::parallel,
-                [&](int frame) { return exporter.prepare(frame, finalMesh(cache, frame)); }) &
-            tbb::make_filter<ShotExporter::Frame, void>(
-                tbb::filter_mode::serial_in_order, [&](ShotExporter::Frame f) {
-                    report(options, "export", done++, frames.size(), f.frame);
-                    exporter.add(std::move(f));
+                [&](int frame) -> std::pair<ShotExporter::Frame, std::exception_ptr> {
+                    try {
+                        return {exporter.prepare(frame, finalMesh(cache, frame)), nullptr};
+                    } catch (...) {
+                        return {ShotExporter::Frame{}, std::current_exception()};
+                    }
+                }) &
+            tbb::make_filter<std::pair<ShotExporter::Frame, std::exception_ptr>, void>(
+                tbb::filter_mode::serial_in_order,
+                [&](std::pair<ShotExporter::Frame, std::exception_ptr> f) {
+                    if (failure || f.second) {
+                        if (!failure) failure = f.second;
+                        return;
+                    }
+                    report(options, "export", done++, frames.size(), f.first.frame);
+                    exporter.add(std::move(f.first));
                 }));
+    if (failure) std::rethrow_exception(failure);
     exporter.finish();
     if (options.progress) options.progress->finish();
     return frames;
@@ -428,6 +443,7 @@ namespace {
 
 /// One frame of `run` through every stage, its files written, and made ready for the export.
 struct RunFrame {
+    std::exception_ptr failure;  ///< the frame failed: rethrown once the frames in flight drain
     FrameCheck check;
     ShotExporter::Frame exported;
     bool resumed = false;
@@ -493,13 +509,17 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     ShotExporter exporter(manifest, cache, box);
     // Frames in flight: the level set of one while earlier ones mesh, subdivide and encode; each
     // frame's work is its own, so the files do not depend on the overlap or the thread count.
+    // A failure stops the input and is rethrown after the frames in flight drain: a pipeline
+    // cancelled by an exception leaks the frames between its filters.
     size_t next = 0;
+    std::exception_ptr failure;
     tbb::parallel_pipeline(
         framesInFlight(),
         tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
                                     [&](tbb::flow_control& fc) {
                                         // Asked to stop: the frames in flight finish, no more start.
-                                        if (next == frames.size() || stopRequested(options)) {
+                                        if (next == frames.size() || stopRequested(options) ||
+                                            failure) {
                                             summary.interrupted = next < frames.size();
                                             fc.stop();
                                             return 0;
@@ -508,17 +528,28 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
                                     }) &
             tbb::make_filter<int, RunFrame>(tbb::filter_mode::parallel,
                                             [&](int frame) {
-                                                return runFrame(scene, manifest, cache, records,
-                                                                exporter, options.resume, frame);
+                                                try {
+                                                    return runFrame(scene, manifest, cache, records,
+                                                                    exporter, options.resume, frame);
+                                                } catch (...) {
+                                                    RunFrame failed;
+                                                    failed.failure = std::current_exception();
+                                                    return failed;
+                                                }
                                             }) &
             tbb::make_filter<RunFrame, void>(
                 tbb::filter_mode::serial_in_order, [&](RunFrame f) {
+                    if (failure || f.failure) {
+                        if (!failure) failure = f.failure;
+                        return;
+                    }
                     report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
                     summary.frames.push_back(f.check.frame);
                     if (f.resumed) ++summary.framesResumed;
                     summary.checks.push_back(std::move(f.check));
                     exporter.add(std::move(f.exported));
                 }));
+    if (failure) std::rethrow_exception(failure);
     // Interrupted, a .glb or .usda of part of the frames would be half-done: the re-run exports
     // them all (the writers' temporary files go with them).
     if (!summary.interrupted && !summary.frames.empty()) {
