@@ -5,10 +5,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <vector>
 #include <sstream>
 
 namespace blobflow {
@@ -46,16 +48,61 @@ void AtomicFile::commit() {
     mCommitted = true;
 }
 
+AtomicWriter::AtomicWriter(std::string targetPath) : mFile(std::move(targetPath)) {
+    mOut = std::fopen(mFile.tempPath().c_str(), "wb");
+    if (!mOut)
+        throw IoError(mFile.targetPath() + ": cannot open for writing: " + std::strerror(errno));
+}
+
+AtomicWriter::~AtomicWriter() {
+    if (mOut) std::fclose(mOut);
+}
+
+void AtomicWriter::write(const void* data, size_t bytes) {
+    if (bytes > 0 && std::fwrite(data, 1, bytes, mOut) != bytes)
+        throw IoError(mFile.targetPath() + ": write failed (disk full?): " + std::strerror(errno));
+}
+
+void AtomicWriter::append(SpoolFile& spool) {
+    if (std::fflush(spool.mFile) != 0 || std::fseek(spool.mFile, 0, SEEK_SET) != 0)
+        throw IoError(spool.mPath + ": cannot read back: " + std::strerror(errno));
+    std::vector<char> buffer(1 << 20);
+    size_t n = 0;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), spool.mFile)) > 0) write(buffer.data(), n);
+    if (std::ferror(spool.mFile)) throw IoError(spool.mPath + ": read failed");
+    std::fseek(spool.mFile, 0, SEEK_END);  // further writes append
+}
+
+void AtomicWriter::commit() {
+    const bool failed = std::fflush(mOut) != 0 || std::ferror(mOut) != 0;
+    const bool closeFailed = std::fclose(mOut) != 0;
+    mOut = nullptr;
+    if (failed || closeFailed) throw IoError(mFile.targetPath() + ": write failed (disk full?)");
+    mFile.commit();
+}
+
+SpoolFile::SpoolFile(const std::string& besidePath) {
+    static std::atomic<unsigned> count{0};  // distinct names for spools made at once
+    mPath = besidePath + ".spool." + uniqueSuffix() + "." + std::to_string(count++);
+    mFile = std::fopen(mPath.c_str(), "w+b");
+    if (!mFile) throw IoError(mPath + ": cannot open for writing: " + std::strerror(errno));
+    std::remove(mPath.c_str());  // open, it lives on until closed; nothing to clean up after
+}
+
+SpoolFile::~SpoolFile() {
+    if (mFile) std::fclose(mFile);
+}
+
+void SpoolFile::write(const void* data, size_t bytes) {
+    if (bytes > 0 && std::fwrite(data, 1, bytes, mFile) != bytes)
+        throw IoError(mPath + ": write failed (disk full?): " + std::strerror(errno));
+    mSize += bytes;
+}
+
 void writeFileAtomically(const std::string& path, const std::string& bytes) {
-    AtomicFile file(path);
-    {
-        std::ofstream out(file.tempPath(), std::ios::binary | std::ios::trunc);
-        if (!out) throw IoError(path + ": cannot open for writing: " + std::strerror(errno));
-        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-        out.flush();
-        if (!out) throw IoError(path + ": write failed (disk full?)");
-    }
-    file.commit();
+    AtomicWriter out(path);
+    out.write(bytes);
+    out.commit();
 }
 
 std::string readFile(const std::string& path) {

@@ -1,6 +1,8 @@
 // Atomic writes: every output is written to a temporary file beside it, then renamed.
 #pragma once
 
+#include <cstddef>
+#include <cstdio>
 #include <string>
 
 namespace blobflow {
@@ -24,6 +26,55 @@ private:
     std::string mTarget;
     std::string mTemp;
     bool mCommitted = false;
+};
+
+class SpoolFile;
+
+/// A file written atomically a piece at a time (an AtomicFile through a FILE*): write() and
+/// append(), then commit(), which checks that every byte reached the file (a full disk is an
+/// IoError) before the rename. Without commit() the target is left as it was.
+class AtomicWriter {
+public:
+    /// @throw IoError if the temporary file cannot be made (a missing folder, say).
+    explicit AtomicWriter(std::string targetPath);
+    ~AtomicWriter();
+    AtomicWriter(const AtomicWriter&) = delete;
+    AtomicWriter& operator=(const AtomicWriter&) = delete;
+
+    /// @throw IoError if the bytes cannot be written.
+    void write(const void* data, size_t bytes);
+    void write(const std::string& text) { write(text.data(), text.size()); }
+    /// Everything written to the spool so far. @throw IoError.
+    void append(SpoolFile& spool);
+    /// @throw IoError if a write failed or the rename fails.
+    void commit();
+
+private:
+    AtomicFile mFile;
+    std::FILE* mOut = nullptr;
+};
+
+/// A temporary file beside an output, unlinked as soon as it is opened, so that nothing is left
+/// behind even after a SIGKILL: the bulk of a file that is assembled at the end (the .glb's
+/// binary chunk, the .usda's time samples) is spooled here as the frames come.
+class SpoolFile {
+public:
+    /// @throw IoError if it cannot be made beside `besidePath`.
+    explicit SpoolFile(const std::string& besidePath);
+    ~SpoolFile();
+    SpoolFile(const SpoolFile&) = delete;
+    SpoolFile& operator=(const SpoolFile&) = delete;
+
+    /// @throw IoError if the bytes cannot be written (disk full?).
+    void write(const void* data, size_t bytes);
+    void write(const std::string& text) { write(text.data(), text.size()); }
+    size_t size() const { return mSize; }
+
+private:
+    friend class AtomicWriter;
+    std::FILE* mFile = nullptr;
+    std::string mPath;  ///< for messages: the file is unlinked
+    size_t mSize = 0;
 };
 
 /// Writes bytes to path atomically. @throw IoError on failure (the target is left as it was).

@@ -319,11 +319,6 @@ struct WrittenFrame {
     GltfEncodedFrame description;  ///< without its bytes
 };
 
-void writeAll(std::FILE* file, const void* data, size_t bytes, const std::string& path) {
-    if (bytes > 0 && std::fwrite(data, 1, bytes, file) != bytes)
-        throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
-}
-
 }  // namespace
 
 struct AnimatedGlbWriter::Impl {
@@ -332,9 +327,7 @@ struct AnimatedGlbWriter::Impl {
     GltfAttributes with;
     Quantization positions, colors, texCoords;
     Box positionBox, colorBox, texCoordBox;
-    std::string spoolPath;  ///< the binary chunk so far
-    std::FILE* spool = nullptr;
-    size_t spoolBytes = 0;
+    std::unique_ptr<SpoolFile> spool;  ///< the binary chunk so far
     std::vector<WrittenFrame> frames;
     std::set<int> numbers;
     std::vector<std::pair<size_t, size_t>> views;  ///< the file's bufferViews: offset, length
@@ -343,16 +336,97 @@ struct AnimatedGlbWriter::Impl {
     double roughnessSum = 0.0;
     size_t roughnessCount = 0;
 
+    /// Frame i's node, with its mesh (accessors and Draco extension) added to the model.
+    tinygltf::Node frameNode(tinygltf::Model& model, size_t i) const {
+        const WrittenFrame& w = frames[i];
+        const GltfEncodedFrame& d = w.description;
+        const std::string name = frameName(settings.sceneName, w.frame);
+        tinygltf::Node node;
+        node.name = name;
+        if (i > 0) node.scale = {0.0, 0.0, 0.0};
+        if (!w.empty) {
+            const int firstAccessor = static_cast<int>(model.accessors.size());
+            for (const GltfEncodedFrame::Accessor& a : d.accessors) {
+                tinygltf::Accessor acc;
+                acc.componentType = a.componentType;
+                acc.type = a.type;
+                acc.count = a.count;
+                if (a.view >= 0) acc.bufferView = w.viewIndex[static_cast<size_t>(a.view)];
+                acc.minValues = a.min;
+                acc.maxValues = a.max;
+                model.accessors.push_back(std::move(acc));
+            }
+            tinygltf::Primitive prim;
+            prim.mode = TINYGLTF_MODE_TRIANGLES;
+            prim.material = 0;
+            for (const auto& [attribute, index] : d.attributes)
+                prim.attributes[attribute] = firstAccessor + index;
+            prim.indices = firstAccessor + d.indices;
+            if (d.dracoView >= 0) {
+                tinygltf::Value::Object ids;
+                for (const auto& [attribute, id] : d.dracoIds) ids[attribute] = tinygltf::Value(id);
+                tinygltf::Value::Object ext;
+                ext["bufferView"] = tinygltf::Value(w.viewIndex[static_cast<size_t>(d.dracoView)]);
+                ext["attributes"] = tinygltf::Value(std::move(ids));
+                prim.extensions[kDracoExtension] = tinygltf::Value(std::move(ext));
+            }
+            tinygltf::Mesh mesh;
+            mesh.name = name;
+            mesh.primitives.push_back(std::move(prim));
+            model.meshes.push_back(std::move(mesh));
+            node.mesh = static_cast<int>(model.meshes.size() - 1);
+        }
+        return node;
+    }
+
+    /// Frame i's STEP scale keys: visible (1) on [t_i, t_{i+1}) (the last until `end`), hidden
+    /// (0) before and after; their data appended to the binary chunk.
+    void addVisibility(tinygltf::Model& model, tinygltf::Animation& animation, size_t i,
+                       float end) {
+        const float next = i + 1 < frames.size() ? frames[i + 1].time : end;
+        std::vector<float> times;
+        std::vector<glm::vec3> scales;
+        if (i > 0) {
+            times.push_back(frames[0].time);
+            scales.emplace_back(0.f);
+        }
+        times.push_back(frames[i].time);
+        scales.emplace_back(1.f);
+        times.push_back(next);
+        scales.emplace_back(0.f);
+        tinygltf::Accessor in;
+        in.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        in.type = TINYGLTF_TYPE_SCALAR;
+        in.count = times.size();
+        in.bufferView = spoolView(times.data(), times.size() * sizeof(float), 0);
+        in.minValues = {*std::min_element(times.begin(), times.end())};
+        in.maxValues = {*std::max_element(times.begin(), times.end())};
+        model.accessors.push_back(std::move(in));
+        tinygltf::Accessor out;
+        out.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        out.type = TINYGLTF_TYPE_VEC3;
+        out.count = scales.size();
+        out.bufferView = spoolView(scales.data(), scales.size() * sizeof(glm::vec3), 0);
+        model.accessors.push_back(std::move(out));
+        tinygltf::AnimationSampler sampler;
+        sampler.input = static_cast<int>(model.accessors.size() - 2);
+        sampler.output = static_cast<int>(model.accessors.size() - 1);
+        sampler.interpolation = "STEP";
+        animation.samplers.push_back(std::move(sampler));
+        tinygltf::AnimationChannel channel;
+        channel.sampler = static_cast<int>(animation.samplers.size() - 1);
+        channel.target_node = static_cast<int>(i);
+        channel.target_path = "scale";
+        animation.channels.push_back(std::move(channel));
+    }
+
     /// Appends bytes to the binary chunk as a new bufferView (4-byte aligned); returns its index.
     int spoolView(const void* data, size_t bytes, int target) {
         static const unsigned char zeros[4] = {0, 0, 0, 0};
-        const size_t pad = (4 - spoolBytes % 4) % 4;
-        writeAll(spool, zeros, pad, spoolPath);
-        spoolBytes += pad;
-        views.emplace_back(spoolBytes, bytes);
+        spool->write(zeros, (4 - spool->size() % 4) % 4);
+        views.emplace_back(spool->size(), bytes);
         viewTargets.push_back(target);
-        writeAll(spool, data, bytes, spoolPath);
-        spoolBytes += bytes;
+        spool->write(data, bytes);
         return static_cast<int>(views.size() - 1);
     }
 };
@@ -371,16 +445,10 @@ AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, Gl
     m.positions = quantizationFor(m.positionBox);
     m.colors = quantizationFor(m.colorBox);
     m.texCoords = quantizationFor(m.texCoordBox);
-    m.spoolPath = m.path + ".bin.tmp";
-    m.spool = std::fopen(m.spoolPath.c_str(), "wb");
-    if (!m.spool)
-        throw IoError(m.spoolPath + ": cannot open for writing: " + std::strerror(errno));
+    m.spool = std::make_unique<SpoolFile>(m.path);
 }
 
-AnimatedGlbWriter::~AnimatedGlbWriter() {
-    if (mImpl->spool) std::fclose(mImpl->spool);
-    std::remove(mImpl->spoolPath.c_str());
-}
+AnimatedGlbWriter::~AnimatedGlbWriter() = default;
 
 GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
     const Impl& m = *mImpl;
@@ -528,92 +596,12 @@ void AnimatedGlbWriter::finish() {
     root.name = s.sceneName;
     tinygltf::Animation animation;
     animation.name = s.sceneName;
-    bool anyDraco = false;
-    std::vector<std::vector<float>> keyTimes(m.frames.size());
-    std::vector<std::vector<glm::vec3>> keyScales(m.frames.size());
     for (size_t i = 0; i < m.frames.size(); ++i) {
-        const WrittenFrame& w = m.frames[i];
-        const GltfEncodedFrame& d = w.description;
-        const std::string name = frameName(s.sceneName, w.frame);
-        tinygltf::Node node;
-        node.name = name;
-        if (i > 0) node.scale = {0.0, 0.0, 0.0};
-        if (!w.empty) {
-            const int firstAccessor = static_cast<int>(model.accessors.size());
-            for (const GltfEncodedFrame::Accessor& a : d.accessors) {
-                tinygltf::Accessor acc;
-                acc.componentType = a.componentType;
-                acc.type = a.type;
-                acc.count = a.count;
-                if (a.view >= 0) acc.bufferView = w.viewIndex[static_cast<size_t>(a.view)];
-                acc.minValues = a.min;
-                acc.maxValues = a.max;
-                model.accessors.push_back(std::move(acc));
-            }
-            tinygltf::Primitive prim;
-            prim.mode = TINYGLTF_MODE_TRIANGLES;
-            prim.material = 0;
-            for (const auto& [attribute, index] : d.attributes)
-                prim.attributes[attribute] = firstAccessor + index;
-            prim.indices = firstAccessor + d.indices;
-            if (d.dracoView >= 0) {
-                anyDraco = true;
-                tinygltf::Value::Object ids;
-                for (const auto& [attribute, id] : d.dracoIds) ids[attribute] = tinygltf::Value(id);
-                tinygltf::Value::Object ext;
-                ext["bufferView"] = tinygltf::Value(w.viewIndex[static_cast<size_t>(d.dracoView)]);
-                ext["attributes"] = tinygltf::Value(std::move(ids));
-                prim.extensions[kDracoExtension] = tinygltf::Value(std::move(ext));
-            }
-            tinygltf::Mesh mesh;
-            mesh.name = name;
-            mesh.primitives.push_back(std::move(prim));
-            model.meshes.push_back(std::move(mesh));
-            node.mesh = static_cast<int>(model.meshes.size() - 1);
-        }
-        model.nodes.push_back(std::move(node));
+        model.nodes.push_back(m.frameNode(model, i));
         root.children.push_back(static_cast<int>(model.nodes.size() - 1));
-
-        // Visible (scale 1) on [t_i, t_{i+1}), hidden (0) before and after.
-        const float next = i + 1 < m.frames.size() ? m.frames[i + 1].time : end;
-        if (i > 0) {
-            keyTimes[i].push_back(m.frames[0].time);
-            keyScales[i].emplace_back(0.f);
-        }
-        keyTimes[i].push_back(w.time);
-        keyScales[i].emplace_back(1.f);
-        keyTimes[i].push_back(next);
-        keyScales[i].emplace_back(0.f);
     }
     // The animation's keys after the meshes' data in the binary chunk.
-    for (size_t i = 0; i < m.frames.size(); ++i) {
-        const std::vector<float>& times = keyTimes[i];
-        tinygltf::Accessor in;
-        in.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        in.type = TINYGLTF_TYPE_SCALAR;
-        in.count = times.size();
-        in.bufferView = m.spoolView(times.data(), times.size() * sizeof(float), 0);
-        in.minValues = {*std::min_element(times.begin(), times.end())};
-        in.maxValues = {*std::max_element(times.begin(), times.end())};
-        model.accessors.push_back(std::move(in));
-        tinygltf::Accessor out;
-        out.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        out.type = TINYGLTF_TYPE_VEC3;
-        out.count = keyScales[i].size();
-        out.bufferView =
-            m.spoolView(keyScales[i].data(), keyScales[i].size() * sizeof(glm::vec3), 0);
-        model.accessors.push_back(std::move(out));
-        tinygltf::AnimationSampler sampler;
-        sampler.input = static_cast<int>(model.accessors.size() - 2);
-        sampler.output = static_cast<int>(model.accessors.size() - 1);
-        sampler.interpolation = "STEP";
-        animation.samplers.push_back(std::move(sampler));
-        tinygltf::AnimationChannel channel;
-        channel.sampler = static_cast<int>(animation.samplers.size() - 1);
-        channel.target_node = static_cast<int>(i);
-        channel.target_path = "scale";
-        animation.channels.push_back(std::move(channel));
-    }
+    for (size_t i = 0; i < m.frames.size(); ++i) m.addVisibility(model, animation, i, end);
     for (size_t v = 0; v < m.views.size(); ++v) {
         tinygltf::BufferView view;
         view.buffer = 0;
@@ -630,6 +618,9 @@ void AnimatedGlbWriter::finish() {
     scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
     model.scenes.push_back(std::move(scene));
     model.defaultScene = 0;
+    const bool anyDraco = std::any_of(m.frames.begin(), m.frames.end(), [](const WrittenFrame& w) {
+        return w.description.dracoView >= 0;
+    });
     if (anyDraco) {
         model.extensionsUsed.push_back(kDracoExtension);
         model.extensionsRequired.push_back(kDracoExtension);
@@ -641,45 +632,27 @@ void AnimatedGlbWriter::finish() {
     if (!writer.WriteGltfSceneToStream(&model, text, /*prettyPrint=*/false, /*writeBinary=*/false))
         throw IoError(m.path + ": tinygltf could not serialize the glTF model");
     nlohmann::json json = nlohmann::json::parse(text.str());
-    json["buffers"] = nlohmann::json::array({{{"byteLength", m.spoolBytes}}});
+    const size_t binLength = m.spool->size();
+    json["buffers"] = nlohmann::json::array({{{"byteLength", binLength}}});
     std::string chunk = json.dump();
     while (chunk.size() % 4 != 0) chunk += ' ';  // the JSON chunk is padded with spaces
-    if (std::fflush(m.spool) != 0 || std::ferror(m.spool))
-        throw IoError(m.spoolPath + ": write failed (disk full?)");
-    const size_t binBytes = (m.spoolBytes + 3) / 4 * 4;
+    const size_t binBytes = (binLength + 3) / 4 * 4;
 
     // GLB: header, JSON chunk, BIN chunk (glTF 2.0, section "Binary glTF Layout").
-    AtomicFile file(m.path);
-    std::FILE* out = std::fopen(file.tempPath().c_str(), "wb");
-    if (!out) throw IoError(m.path + ": cannot open for writing: " + std::strerror(errno));
-    try {
-        const auto u32 = [&](uint32_t v) { writeAll(out, &v, 4, m.path); };
-        u32(0x46546C67);  // "glTF"
-        u32(2);
-        u32(static_cast<uint32_t>(12 + 8 + chunk.size() + 8 + binBytes));
-        u32(static_cast<uint32_t>(chunk.size()));
-        u32(0x4E4F534A);  // "JSON"
-        writeAll(out, chunk.data(), chunk.size(), m.path);
-        u32(static_cast<uint32_t>(binBytes));
-        u32(0x004E4942);  // "BIN\0"
-        std::FILE* in = std::fopen(m.spoolPath.c_str(), "rb");
-        if (!in) throw IoError(m.spoolPath + ": cannot open for reading: " + std::strerror(errno));
-        std::vector<char> buffer(1 << 20);
-        size_t n = 0;
-        while ((n = std::fread(buffer.data(), 1, buffer.size(), in)) > 0) writeAll(out, buffer.data(), n, m.path);
-        const bool readFailed = std::ferror(in) != 0;
-        std::fclose(in);
-        if (readFailed) throw IoError(m.spoolPath + ": read failed");
-        static const unsigned char zeros[4] = {0, 0, 0, 0};
-        writeAll(out, zeros, binBytes - m.spoolBytes, m.path);
-        if (std::fflush(out) != 0 || std::ferror(out))
-            throw IoError(m.path + ": write failed (disk full?)");
-    } catch (...) {
-        std::fclose(out);
-        throw;
-    }
-    if (std::fclose(out) != 0) throw IoError(m.path + ": write failed (disk full?)");
-    file.commit();
+    AtomicWriter out(m.path);
+    const auto u32 = [&](uint32_t v) { out.write(&v, 4); };
+    u32(0x46546C67);  // "glTF"
+    u32(2);
+    u32(static_cast<uint32_t>(12 + 8 + chunk.size() + 8 + binBytes));
+    u32(static_cast<uint32_t>(chunk.size()));
+    u32(0x4E4F534A);  // "JSON"
+    out.write(chunk);
+    u32(static_cast<uint32_t>(binBytes));
+    u32(0x004E4942);  // "BIN\0"
+    out.append(*m.spool);
+    static const unsigned char zeros[4] = {0, 0, 0, 0};
+    out.write(zeros, binBytes - binLength);
+    out.commit();
 }
 
 void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& frames,

@@ -5,14 +5,10 @@
 #include "exporters/usd.h"
 
 #include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
 
 #include <glm/vec3.hpp>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <map>
 #include <memory>
 #include <charconv>
@@ -115,6 +111,7 @@ void appendArray(std::string& out, const std::vector<int>& values) {
 /// Builds the text with indentation, four spaces a level as Sdf writes it.
 class UsdaText {
 public:
+    explicit UsdaText(int depth = 0) : mDepth(depth) {}
     void line(const std::string& text) {
         if (!text.empty()) mOut.append(4 * static_cast<size_t>(mDepth), ' ');
         mOut += text;
@@ -200,20 +197,9 @@ class MeshSpool {
 public:
     enum Attribute { kExtent, kCounts, kIndices, kNormals, kPoints, kColors, kSt, kStIndices, kCount };
 
-    explicit MeshSpool(const std::string& stem) {
-        for (int a = 0; a < kCount; ++a) {
-            const std::string path = stem + "." + std::to_string(a) + ".tmp";
-            mFiles[a] = std::fopen(path.c_str(), "w+b");
-            if (!mFiles[a]) throw IoError(path + ": cannot open for writing: " + std::strerror(errno));
-            std::remove(path.c_str());
-        }
+    explicit MeshSpool(const std::string& besidePath) {
+        for (auto& file : mFiles) file = std::make_unique<SpoolFile>(besidePath);
     }
-    ~MeshSpool() {
-        for (std::FILE* f : mFiles)
-            if (f) std::fclose(f);
-    }
-    MeshSpool(const MeshSpool&) = delete;
-    MeshSpool& operator=(const MeshSpool&) = delete;
 
     /// The samples of one frame's mesh (an empty mesh writes empty arrays).
     void add(int frame, const Mesh& mesh) {
@@ -253,34 +239,29 @@ public:
     }
 
     /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
-    void write(std::FILE* out, const std::string& primName, const std::string& path) {
+    void write(AtomicWriter& out, const std::string& primName) {
         std::string head = "    def Mesh " + quoted(primName) + "\n    {\n" +
                            "        uniform token orientation = \"rightHanded\"\n" +
                            "        uniform token subdivisionScheme = \"none\"\n";
-        put(out, head, path);
-        copy(out, kExtent, "        float3[] extent", path);
-        copy(out, kCounts, "        int[] faceVertexCounts", path);
-        copy(out, kIndices, "        int[] faceVertexIndices", path);
+        out.write(head);
+        copy(out, kExtent, "        float3[] extent");
+        copy(out, kCounts, "        int[] faceVertexCounts");
+        copy(out, kIndices, "        int[] faceVertexIndices");
         if (mHas[kNormals]) {
-            put(out, "        normal3f[] normals (\n            interpolation = \"vertex\"\n        )\n", path);
-            copy(out, kNormals, "        normal3f[] normals", path);
+            out.write("        normal3f[] normals (\n            interpolation = \"vertex\"\n        )\n");
+            copy(out, kNormals, "        normal3f[] normals");
         }
-        copy(out, kPoints, "        point3f[] points", path);
+        copy(out, kPoints, "        point3f[] points");
         if (mHas[kColors]) {
-            put(out, "        color3f[] primvars:displayColor (\n            interpolation = \"vertex\"\n        )\n", path);
-            copy(out, kColors, "        color3f[] primvars:displayColor", path);
+            out.write("        color3f[] primvars:displayColor (\n            interpolation = \"vertex\"\n        )\n");
+            copy(out, kColors, "        color3f[] primvars:displayColor");
         }
         if (mHas[kSt]) {
-            put(out, "        texCoord2f[] primvars:st (\n            interpolation = \"faceVarying\"\n        )\n", path);
-            copy(out, kSt, "        texCoord2f[] primvars:st", path);
-            copy(out, kStIndices, "        int[] primvars:st:indices", path);
+            out.write("        texCoord2f[] primvars:st (\n            interpolation = \"faceVarying\"\n        )\n");
+            copy(out, kSt, "        texCoord2f[] primvars:st");
+            copy(out, kStIndices, "        int[] primvars:st:indices");
         }
-        put(out, "    }\n", path);
-    }
-
-    static void put(std::FILE* out, const std::string& text, const std::string& path) {
-        if (std::fwrite(text.data(), 1, text.size(), out) != text.size())
-            throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
+        out.write("    }\n");
     }
 
 private:
@@ -292,27 +273,17 @@ private:
         mLine += ": ";
         append(mLine);
         mLine += ",\n";
-        if (std::fwrite(mLine.data(), 1, mLine.size(), mFiles[a]) != mLine.size())
-            throw IoError("usd: cannot write a temporary file (disk full?): " +
-                          std::string(std::strerror(errno)));
+        mFiles[a]->write(mLine);
     }
 
     /// `DECLARATION.timeSamples = { ...samples... }`.
-    void copy(std::FILE* out, Attribute a, const std::string& declaration, const std::string& path) {
-        put(out, declaration + ".timeSamples = {\n", path);
-        std::FILE* in = mFiles[a];
-        if (std::fflush(in) != 0 || std::ferror(in) || std::fseek(in, 0, SEEK_SET) != 0)
-            throw IoError(path + ": cannot read back a temporary file: " + std::strerror(errno));
-        std::vector<char> buffer(1 << 20);
-        size_t n = 0;
-        while ((n = std::fread(buffer.data(), 1, buffer.size(), in)) > 0)
-            if (std::fwrite(buffer.data(), 1, n, out) != n)
-                throw IoError(path + ": write failed (disk full?): " + std::strerror(errno));
-        if (std::ferror(in)) throw IoError(path + ": cannot read back a temporary file");
-        put(out, "        }\n", path);
+    void copy(AtomicWriter& out, Attribute a, const std::string& declaration) {
+        out.write(declaration + ".timeSamples = {\n");
+        out.append(*mFiles[a]);
+        out.write("        }\n");
     }
 
-    std::FILE* mFiles[kCount] = {};
+    std::unique_ptr<SpoolFile> mFiles[kCount];
     bool mHas[kCount] = {};
     std::string mLine;
 };
@@ -378,14 +349,14 @@ struct UsdStageWriter::Impl {
     std::unique_ptr<MeshSpool> whole;
     std::map<std::string, std::unique_ptr<MeshSpool>> groups;  ///< sorted by name
 
-    std::unique_ptr<MeshSpool> newSpool(size_t index) {
-        auto spool = std::make_unique<MeshSpool>(path + ".spool" + std::to_string(index));
+    std::unique_ptr<MeshSpool> newSpool() {
+        auto spool = std::make_unique<MeshSpool>(path);
         for (int f : frames) spool->add(f, Mesh{});  // the frames before it had none of it
         return spool;
     }
     MeshSpool& group(const std::string& name) {
         std::unique_ptr<MeshSpool>& spool = groups[name];
-        if (!spool) spool = newSpool(groups.size());
+        if (!spool) spool = newSpool();
         return *spool;
     }
 };
@@ -422,7 +393,7 @@ void UsdStageWriter::add(const UsdFrame& f) {
     if (m.mode == Impl::Mode::kUnknown && !mesh.empty())
         m.mode = grouped ? Impl::Mode::kGroups : Impl::Mode::kWhole;
     if (m.mode == Impl::Mode::kWhole) {
-        if (!m.whole) m.whole = m.newSpool(0);
+        if (!m.whole) m.whole = m.newSpool();
         m.whole->add(f.frame, mesh);
     } else {
         // Every group so far gets this frame's faces of it (none: empty arrays).
@@ -441,7 +412,7 @@ void UsdStageWriter::add(const UsdFrame& f) {
 void UsdStageWriter::finish() {
     Impl& m = *mImpl;
     if (m.frames.empty()) throw std::invalid_argument("usd: no frames to write");
-    if (m.mode != Impl::Mode::kGroups && m.groups.empty() && !m.whole) m.whole = m.newSpool(0);
+    if (m.mode != Impl::Mode::kGroups && m.groups.empty() && !m.whole) m.whole = m.newSpool();
     const UsdStageSettings& settings = m.settings;
     const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
     const std::string fps = numberText(settings.framesPerSecond);
@@ -466,42 +437,25 @@ void UsdStageWriter::finish() {
     head.line("    kind = \"component\"");
     head.line(")");
     head.line("{");
-    UsdaText tail;
-    tail.enter();  // one level deep, inside the root
-    tail.close();
-    UsdaText volume;
-    volume.enter();
+    UsdaText volume(1);  // one level deep, inside the root
     if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
-    volume.close();
-    std::string volumeText = volume.take();  // "{\n" ... "}\n": the volume between the braces
-    volumeText = volumeText.substr(2, volumeText.size() - 4);
 
-    AtomicFile file(m.path);
-    std::FILE* out = std::fopen(file.tempPath().c_str(), "wb");
-    if (!out) throw IoError(m.path + ": cannot open for writing: " + std::strerror(errno));
-    try {
-        MeshSpool::put(out, head.take(), m.path);
-        if (m.whole) {
-            m.whole->write(out, "surface_mesh", m.path);
-        } else {
-            std::vector<std::string> names;
-            for (const auto& [name, spool] : m.groups) names.push_back(name);
-            const std::vector<std::string> prims = groupPrimNames(names);
-            size_t g = 0;
-            for (auto& [name, spool] : m.groups) {
-                if (g > 0) MeshSpool::put(out, "\n", m.path);
-                spool->write(out, prims[g++], m.path);
-            }
+    AtomicWriter out(m.path);
+    out.write(head.take());
+    if (m.whole) {
+        m.whole->write(out, "surface_mesh");
+    } else {
+        std::vector<std::string> names;
+        for (const auto& [name, spool] : m.groups) names.push_back(name);
+        const std::vector<std::string> prims = groupPrimNames(names);
+        size_t g = 0;
+        for (auto& [name, spool] : m.groups) {
+            if (g > 0) out.write("\n");
+            spool->write(out, prims[g++]);
         }
-        MeshSpool::put(out, volumeText + "}\n", m.path);
-        if (std::fflush(out) != 0 || std::ferror(out))
-            throw IoError(m.path + ": write failed (disk full?)");
-    } catch (...) {
-        std::fclose(out);
-        throw;
     }
-    if (std::fclose(out) != 0) throw IoError(m.path + ": write failed (disk full?)");
-    file.commit();
+    out.write(volume.take() + "}\n");
+    out.commit();
 }
 
 void writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,

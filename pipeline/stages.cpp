@@ -54,12 +54,6 @@ void report(const StageOptions& o, const char* stage, size_t done, size_t total,
 }
 
 
-/// Poses every frame once before anything is written (posing is cheap next to sampling), so that
-/// a bad scene is refused without a half-written cache.
-void validatePoses(const Scene& scene, const std::vector<int>& frames) {
-    for (int frame : frames) poseFrame(scene, frame);
-}
-
 /// One frame through the level-set stage: the level set, its colours when the scene has
 /// materials, and its texture coordinates when the scene asks for them (outputs.uv).
 struct LevelsetFrame {
@@ -140,8 +134,10 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
 }
 
 /// The union of the posed tree's bounds at every frame of the scene (its whole range, so that
-/// every shard finds the same box), a voxel and a half wider: mesh vertices lie within a voxel of
-/// the surface, and subdivision keeps them inside their cage. Unset when unbounded or empty.
+/// every shard finds the same box), a voxel and a half wider. Posing every frame before anything
+/// is written (posing is cheap next to sampling) also refuses a bad scene (poseFrame's
+/// ConfigError) without a half-written cache. Mesh vertices lie within a voxel of the surface,
+/// and subdivision keeps them inside their cage. Unset when unbounded or empty.
 std::optional<MeshBounds> shotBounds(const Scene& scene) {
     Box3 all;
     for (int frame = scene.frameStart; frame <= scene.frameEnd; ++frame) {
@@ -196,7 +192,8 @@ public:
         const std::string vdb = mCache.vdbPath(frame);
         const bool hasVdb = fileExists(vdb);
         if (mManifest.outputs.gltf || mManifest.outputs.gltfPerFrame) {
-            GltfFrame g{frame, mManifest.timeOfFrame(frame), mesh};
+            // The USD stage takes the mesh as it is; the glTF side adds roughness to its own.
+            GltfFrame g{frame, mManifest.timeOfFrame(frame), mUsd ? mesh : std::move(mesh)};
             // Roughness from the level set, in `run` too, so that `run` and the stages agree.
             openvdb::FloatGrid::Ptr read;
             if (!roughness && hasVdb) read = readVdbFloatGrid(vdb, "roughness");
@@ -257,6 +254,43 @@ size_t framesInFlight() {
     return std::max<size_t>(2, tbb::this_task_arena::max_concurrency() + 1);
 }
 
+/// Streams frames through a few at a time (framesInFlight): make(frame) in parallel, then
+/// take(made) in frame order; stop() is asked before each frame starts. A failure of make stops
+/// the input and is rethrown once the frames in flight drain (an exception that cancels a
+/// tbb::parallel_pipeline leaks the items between its filters).
+template <class Made, class Stop, class Make, class Take>
+void streamFrames(const std::vector<int>& frames, Stop stop, Make make, Take take) {
+    using Item = std::pair<Made, std::exception_ptr>;
+    size_t next = 0;
+    std::exception_ptr failure;
+    tbb::parallel_pipeline(
+        framesInFlight(),
+        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
+                                    [&](tbb::flow_control& fc) {
+                                        if (next == frames.size() || failure || stop()) {
+                                            fc.stop();
+                                            return 0;
+                                        }
+                                        return frames[next++];
+                                    }) &
+            tbb::make_filter<int, Item>(tbb::filter_mode::parallel,
+                                        [&](int frame) -> Item {
+                                            try {
+                                                return {make(frame), nullptr};
+                                            } catch (...) {
+                                                return {Made{}, std::current_exception()};
+                                            }
+                                        }) &
+            tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](Item item) {
+                if (failure || item.second) {
+                    if (!failure) failure = item.second;
+                    return;
+                }
+                take(std::move(item.first));
+            }));
+    if (failure) std::rethrow_exception(failure);
+}
+
 }  // namespace
 
 NodePtr poseFrame(const Scene& scene, int frame) {
@@ -294,8 +328,7 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
                                   const StageOptions& options) {
     CacheManifest manifest = CacheManifest::fromScene(scene);
     const std::vector<int> frames = framesOf(manifest, options);
-    validatePoses(scene, frames);
-    manifest.bounds = shotBounds(scene);
+    manifest.bounds = shotBounds(scene);  // poses every frame: a bad scene writes nothing
     if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const CacheDir cache(dir, scene.name);
@@ -383,40 +416,15 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
         if (box.lo.x > box.hi.x) box = {glm::vec3(0.f), glm::vec3(1.f)};
     }
     ShotExporter exporter(m, cache, box);
-    // Read and encoded a few frames at a time in parallel, added in frame order; a failure is
-    // rethrown once the frames in flight drain (as in runAll).
-    size_t next = 0, done = 0;
-    std::exception_ptr failure;
-    tbb::parallel_pipeline(
-        framesInFlight(),
-        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
-                                    [&](tbb::flow_control& fc) {
-                                        if (next == frames.size() || failure) {
-                                            fc.stop();
-                                            return 0;
-                                        }
-                                        return frames[next++];
-                                    }) &
-            tbb::make_filter<int, std::pair<ShotExporter::Frame, std::exception_ptr>>(
-                tbb::filter_mode::parallel,
-                [&](int frame) -> std::pair<ShotExporter::Frame, std::exception_ptr> {
-                    try {
-                        return {exporter.prepare(frame, finalMesh(cache, frame)), nullptr};
-                    } catch (...) {
-                        return {ShotExporter::Frame{}, std::current_exception()};
-                    }
-                }) &
-            tbb::make_filter<std::pair<ShotExporter::Frame, std::exception_ptr>, void>(
-                tbb::filter_mode::serial_in_order,
-                [&](std::pair<ShotExporter::Frame, std::exception_ptr> f) {
-                    if (failure || f.second) {
-                        if (!failure) failure = f.second;
-                        return;
-                    }
-                    report(options, "export", done++, frames.size(), f.first.frame);
-                    exporter.add(std::move(f.first));
-                }));
-    if (failure) std::rethrow_exception(failure);
+    // Read and encoded a few frames at a time in parallel, added in frame order.
+    size_t done = 0;
+    streamFrames<ShotExporter::Frame>(
+        frames, [] { return false; },
+        [&](int frame) { return exporter.prepare(frame, finalMesh(cache, frame)); },
+        [&](ShotExporter::Frame f) {
+            report(options, "export", done++, frames.size(), f.frame);
+            exporter.add(std::move(f));
+        });
     exporter.finish();
     if (options.progress) options.progress->finish();
     return frames;
@@ -443,7 +451,6 @@ namespace {
 
 /// One frame of `run` through every stage, its files written, and made ready for the export.
 struct RunFrame {
-    std::exception_ptr failure;  ///< the frame failed: rethrown once the frames in flight drain
     FrameCheck check;
     ShotExporter::Frame exported;
     bool resumed = false;
@@ -499,8 +506,7 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     RunSummary summary;
     const std::vector<int> frames = framesOf(manifest, options);
     summary.framesSelected = frames.size();
-    validatePoses(scene, frames);
-    manifest.bounds = shotBounds(scene);
+    manifest.bounds = shotBounds(scene);  // poses every frame: a bad scene writes nothing
     if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const FrameRecords records(cache, scene.name);
@@ -509,47 +515,20 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     ShotExporter exporter(manifest, cache, box);
     // Frames in flight: the level set of one while earlier ones mesh, subdivide and encode; each
     // frame's work is its own, so the files do not depend on the overlap or the thread count.
-    // A failure stops the input and is rethrown after the frames in flight drain: a pipeline
-    // cancelled by an exception leaks the frames between its filters.
-    size_t next = 0;
-    std::exception_ptr failure;
-    tbb::parallel_pipeline(
-        framesInFlight(),
-        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
-                                    [&](tbb::flow_control& fc) {
-                                        // Asked to stop: the frames in flight finish, no more start.
-                                        if (next == frames.size() || stopRequested(options) ||
-                                            failure) {
-                                            summary.interrupted = next < frames.size();
-                                            fc.stop();
-                                            return 0;
-                                        }
-                                        return frames[next++];
-                                    }) &
-            tbb::make_filter<int, RunFrame>(tbb::filter_mode::parallel,
-                                            [&](int frame) {
-                                                try {
-                                                    return runFrame(scene, manifest, cache, records,
-                                                                    exporter, options.resume, frame);
-                                                } catch (...) {
-                                                    RunFrame failed;
-                                                    failed.failure = std::current_exception();
-                                                    return failed;
-                                                }
-                                            }) &
-            tbb::make_filter<RunFrame, void>(
-                tbb::filter_mode::serial_in_order, [&](RunFrame f) {
-                    if (failure || f.failure) {
-                        if (!failure) failure = f.failure;
-                        return;
-                    }
-                    report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
-                    summary.frames.push_back(f.check.frame);
-                    if (f.resumed) ++summary.framesResumed;
-                    summary.checks.push_back(std::move(f.check));
-                    exporter.add(std::move(f.exported));
-                }));
-    if (failure) std::rethrow_exception(failure);
+    // Asked to stop, the frames in flight finish and no more start.
+    streamFrames<RunFrame>(
+        frames, [&] { return stopRequested(options); },
+        [&](int frame) {
+            return runFrame(scene, manifest, cache, records, exporter, options.resume, frame);
+        },
+        [&](RunFrame f) {
+            report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
+            summary.frames.push_back(f.check.frame);
+            if (f.resumed) ++summary.framesResumed;
+            summary.checks.push_back(std::move(f.check));
+            exporter.add(std::move(f.exported));
+        });
+    summary.interrupted = summary.frames.size() < frames.size();
     // Interrupted, a .glb or .usda of part of the frames would be half-done: the re-run exports
     // them all (the writers' temporary files go with them).
     if (!summary.interrupted && !summary.frames.empty()) {
