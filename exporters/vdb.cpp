@@ -117,8 +117,8 @@ VdbFrame readVdbFrame(const std::string& path) {
             if (!frame.density) throw IoError(path + ": grid \"density\" is not a FloatGrid");
         }
         if (in.hasGrid("creature")) {
-            frame.creature = openvdb::gridPtrCast<openvdb::Int32Grid>(in.readGrid("creature"));
-            if (!frame.creature) throw IoError(path + ": grid \"creature\" is not an Int32Grid");
+            frame.creature = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("creature"));
+            if (!frame.creature) throw IoError(path + ": grid \"creature\" is not a FloatGrid");
         }
         in.close();
         frame.surface = openvdb::gridPtrCast<openvdb::FloatGrid>(base);

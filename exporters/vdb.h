@@ -23,7 +23,7 @@ struct VdbFrameGrids {
     const openvdb::Vec3SGrid* uv = nullptr;         ///< texture coordinates, written as "uv"
     const openvdb::FloatGrid* density = nullptr;    ///< a fog volume (fogVolumeOf), as "density"
     const openvdb::FloatGrid* roughness = nullptr;  ///< material roughness, as "roughness"
-    const openvdb::Int32Grid* creature = nullptr;   ///< creature labels with their metadata
+    const openvdb::FloatGrid* creature = nullptr;   ///< creature labels with their metadata
 };
 
 /// Writes the grids (the level set first) and the metadata on the level set, atomically.
@@ -47,15 +47,14 @@ struct VdbFrame {
     openvdb::Vec3SGrid::Ptr color;  ///< null when the file has no "Cd" grid
     openvdb::Vec3SGrid::Ptr uv;     ///< null when the file has no "uv" grid
     openvdb::FloatGrid::Ptr density;  ///< null when the file has no "density" grid
-    openvdb::Int32Grid::Ptr creature;  ///< null when the file has no "creature" grid
+    openvdb::FloatGrid::Ptr creature;  ///< null when the file has no "creature" grid
     VdbFrameInfo info;
 };
 
 /// Reads the "surface" grid, its metadata, and the "Cd", "uv", "density" and "creature" grids
 /// where present.
 /// @throw IoError if unreadable, without "surface", with a "Cd" or "uv" grid that is not a
-/// Vec3SGrid, a "density" grid that is not a FloatGrid or a "creature" grid that is not an
-/// Int32Grid.
+/// Vec3SGrid, or a "density" or "creature" grid that is not a FloatGrid.
 VdbFrame readVdbFrame(const std::string& path);
 
 }  // namespace blobflow

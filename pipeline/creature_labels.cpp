@@ -22,10 +22,10 @@ std::vector<ScenePart> posedParts(const Scene& scene, double timeSeconds) {
     return parts;
 }
 
-openvdb::Int32Grid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
+openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
                                           const openvdb::FloatGrid& surface) {
     if (parts.empty()) throw std::invalid_argument("buildCreatureGrid: no parts");
-    openvdb::Int32Grid::Ptr grid = openvdb::Int32Grid::create(0);
+    openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(0.0f);
     grid->setName("creature");
     grid->setTransform(surface.transform().copy());
     std::string names;
@@ -39,8 +39,8 @@ openvdb::Int32Grid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
         return Vec3(p.x(), p.y(), p.z());
     };
     // Leaf by leaf in parallel, each voxel on its own: the same labels at any thread count.
-    openvdb::tree::LeafManager<openvdb::Int32Tree> leaves(grid->tree());
-    leaves.foreach([&](openvdb::Int32Tree::LeafNodeType& leaf, size_t) {
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
         const openvdb::CoordBBox index = leaf.getNodeBoundingBox();
         Box3 box;
         box.extend(world(index.min()));
@@ -59,13 +59,13 @@ openvdb::Int32Grid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
                     if (v > strongest) strongest = v, best = i;
                 }
             }
-            it.setValue(best);
+            it.setValue(static_cast<float>(best));
         }
     });
     return grid;
 }
 
-void labelMeshByCreature(Mesh& mesh, const openvdb::Int32Grid& creature) {
+void labelMeshByCreature(Mesh& mesh, const openvdb::FloatGrid& creature) {
     const auto names = creature.getMetadata<openvdb::StringMetadata>(kCreatureNamesKey);
     if (!names) throw IoError("grid \"creature\" has no " + std::string(kCreatureNamesKey));
     std::vector<std::string> all;
@@ -84,10 +84,12 @@ void labelMeshByCreature(Mesh& mesh, const openvdb::Int32Grid& creature) {
         offset += static_cast<size_t>(n);
         const glm::dvec3 c = sum / double(n);
         const openvdb::Vec3d x = xf.worldToIndex(openvdb::Vec3d(c.x, c.y, c.z));
-        const int label = accessor.getValue(openvdb::Coord::round(x));
-        if (label < 0 || static_cast<size_t>(label) >= all.size())
-            throw IoError("grid \"creature\": label " + std::to_string(label) + " outside its " +
-                          std::to_string(all.size()) + " names");
+        const float value = accessor.getValue(openvdb::Coord::round(x));
+        const int label = static_cast<int>(value);
+        if (!(value >= 0.0f) || float(label) != value || static_cast<size_t>(label) >= all.size())
+            throw IoError("grid \"creature\": label " + std::to_string(value) +
+                          " is not the index of one of its " + std::to_string(all.size()) +
+                          " names");
         int& group = groupOf[static_cast<size_t>(label)];
         if (group < 0) {
             group = static_cast<int>(mesh.groupNames.size());

@@ -37,14 +37,17 @@ inline constexpr const char* kCreatureNamesKey = "blobflow:creatures";
 /// the index into parts of the part whose field is strongest there (the first of equals; where
 /// only one part's field can reach the voxel's 8^3 leaf, by its interval, that part without
 /// evaluating; 0 where none reaches). The names go in the metadata kCreatureNamesKey.
+/// The labels are whole numbers in a FloatGrid (exact up to 2^24): the grid types that every
+/// reader has, OpenVDB's Python binding among them (it reads float, bool and vec3s grids only).
 /// Deterministic at any thread count. @throw std::invalid_argument for no parts.
-openvdb::Int32Grid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
+openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
                                           const openvdb::FloatGrid& surface);
 
 /// Sets mesh.faceGroups and mesh.groupNames from a creature grid: each face takes the label of
 /// the voxel nearest its centroid (the background, 0, where that voxel is inactive). Only the
 /// groups that have faces are kept, named in order of first use, as the OBJ caches give them
-/// back. @throw IoError when the grid has no names or a label outside them (a corrupt cache).
-void labelMeshByCreature(Mesh& mesh, const openvdb::Int32Grid& creature);
+/// back. @throw IoError when the grid has no names or a label that is not the index of one of
+/// them (a corrupt cache).
+void labelMeshByCreature(Mesh& mesh, const openvdb::FloatGrid& creature);
 
 }  // namespace blobflow

@@ -61,7 +61,7 @@ struct LevelsetFrame {
     openvdb::Vec3SGrid::Ptr color;
     openvdb::Vec3SGrid::Ptr uv;
     openvdb::FloatGrid::Ptr roughness;  ///< with materials: sampled by the export stage
-    openvdb::Int32Grid::Ptr creature;   ///< with creatures: labels the mesh's faces
+    openvdb::FloatGrid::Ptr creature;   ///< with creatures: labels the mesh's faces
 };
 
 LevelsetFrame levelsetFrame(const Scene& scene, int frame) {

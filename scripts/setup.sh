@@ -9,6 +9,7 @@ packages=(cmake ninja-build g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libosd-dev libtinygltf-dev
           libdraco-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
           libpng-dev
+          python3-openvdb  # the Python binding reads every .vdb in the suite (tests/python)
           slurmctld slurmd slurm-client munge)  # the one-node Slurm test (tests/slurm)
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"

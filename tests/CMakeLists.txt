@@ -84,3 +84,10 @@ add_dependencies(interrupt_resume_test blobflow)
 
 # Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
 add_subdirectory(slurm)
+
+# Every .vdb blobflow writes opens in OpenVDB's Python binding (Debian's python3-openvdb:
+# readAllGridMetadata, then each grid read by name), as pipeline scripts would read them.
+add_test(NAME python.PyOpenVdbReadsEveryGridBlobflowWrites
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pyopenvdb_test.sh
+                 $<TARGET_FILE:blobflow> ${PROJECT_SOURCE_DIR})
+set_tests_properties(python.PyOpenVdbReadsEveryGridBlobflowWrites PROPERTIES LABELS levelset TIMEOUT 120)

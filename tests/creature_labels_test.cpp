@@ -40,7 +40,7 @@ struct TwoBlobs {
 TEST(CreatureGrid, EachVoxelTakesTheStrongerPartAndTheNamesGoInTheMetadata) {
     for (double d : {0.3, 0.8}) {  // touching and blended, then apart (one part per leaf)
         const TwoBlobs blobs(d);
-        const openvdb::Int32Grid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+        const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
         EXPECT_EQ(grid->getName(), "creature");
         EXPECT_EQ(grid->activeVoxelCount(), blobs.surface->activeVoxelCount());
         EXPECT_EQ(grid->metaValue<std::string>(kCreatureNamesKey), "left right");
@@ -49,7 +49,7 @@ TEST(CreatureGrid, EachVoxelTakesTheStrongerPartAndTheNamesGoInTheMetadata) {
             const double x = grid->indexToWorld(it.getCoord()).x();
             if (std::abs(x) < 1e-9) continue;  // equal fields: the first part
             ASSERT_EQ(*it, x < 0 ? 0 : 1) << "x = " << x << ", d = " << d;
-            ++counts[*it];
+            ++counts[static_cast<int>(*it)];
         }
         EXPECT_GT(counts[0], 1000u);
         EXPECT_NEAR(double(counts[0]), double(counts[1]), 0.01 * double(counts[0]));  // mirrored
@@ -64,7 +64,7 @@ TEST(CreatureGrid, RefusesNoParts) {
 TEST(CreatureGrid, RoundTripsThroughTheVdbFileWithItsNames) {
     const test::ScratchDir scratch;
     const TwoBlobs blobs(0.3);
-    const openvdb::Int32Grid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
     const std::string path = (scratch.path() / "c.0001.vdb").string();
     VdbFrameGrids grids;
     grids.surface = blobs.surface.get();
@@ -81,7 +81,7 @@ TEST(CreatureGrid, RoundTripsThroughTheVdbFileWithItsNames) {
 
 TEST(LabelMesh, FacesTakeTheLabelAtTheirCentroid) {
     const TwoBlobs blobs(0.3);
-    const openvdb::Int32Grid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
     labelMeshByCreature(mesh, *grid);
     EXPECT_NO_THROW(validateMesh(mesh));
@@ -109,7 +109,7 @@ TEST(LabelMesh, KeepsOnlyTheGroupsWithFacesInOrderOfFirstUse) {
     std::vector<ScenePart> parts = blobs.parts;
     parts.insert(parts.begin(), ScenePart{"nowhere", std::make_shared<PointPrimitive>(
                                                          Vec3(9, 9, 9), WyvillSoft{1.0, 1.0})});
-    const openvdb::Int32Grid::Ptr grid = buildCreatureGrid(parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(parts, *blobs.surface);
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
     labelMeshByCreature(mesh, *grid);
     const std::string first = mesh.groupNames.at(0);
@@ -121,11 +121,13 @@ TEST(LabelMesh, KeepsOnlyTheGroupsWithFacesInOrderOfFirstUse) {
 TEST(LabelMesh, ACorruptGridIsAnIoError) {
     const TwoBlobs blobs(0.3);
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
-    openvdb::Int32Grid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
     grid->removeMeta(kCreatureNamesKey);
     EXPECT_THROW(labelMeshByCreature(mesh, *grid), IoError);
     grid = buildCreatureGrid(blobs.parts, *blobs.surface);
     for (auto it = grid->beginValueOn(); it; ++it) it.setValue(5);  // only two names
+    EXPECT_THROW(labelMeshByCreature(mesh, *grid), IoError);
+    for (auto it = grid->beginValueOn(); it; ++it) it.setValue(0.5f);  // not an index
     EXPECT_THROW(labelMeshByCreature(mesh, *grid), IoError);
 }
 
