@@ -19,6 +19,7 @@ add_library(blobflow_pipeline STATIC
   cache.cpp
   stages.cpp
   bench.cpp
+  bench_pipeline.cpp
   progress.cpp
   memory_estimate.cpp
   interrupt.cpp

@@ -4,6 +4,7 @@
 #include "nodes/errors.h"
 #include "nodes/node_registry.h"
 #include "pipeline/bench.h"
+#include "pipeline/bench_pipeline.h"
 #include "pipeline/check.h"
 #include "pipeline/config_error.h"
 #include "pipeline/interrupt.h"
@@ -235,6 +236,11 @@ int runCli(int argc, char** argv) {
         ->check(CLI::IsMember({"preview", "final"}));
     benchCmd->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
+    bool benchPipeline = false;
+    benchCmd->add_flag("--pipeline", benchPipeline,
+                       "the whole pipeline instead: each step's time a frame, then `run` on a quarter, half and all of --frames (wall, CPU, peak RSS, bytes by kind)");
+    benchCmd->add_option("--frames", common.frames,
+                         "with --pipeline: the longest span, A-B (default: the scene's frames)");
 
     PreviewRequest previewRequest;
     int previewFrame = 0;
@@ -272,6 +278,13 @@ int runCli(int argc, char** argv) {
             tbb::global_control::max_allowed_parallelism, static_cast<size_t>(common.threads));
     Progress progress(common.showProgress());
 
+    if (*benchCmd && benchPipeline) {
+        PipelineBenchSettings settings;
+        settings.quality = bench.quality;
+        if (!common.frames.empty()) settings.frames = parseFrameRange(common.frames);
+        runPipelineBench(scenePath, settings, std::cout);
+        return kExitOk;
+    }
     if (*benchCmd) {
         if (benchCmd->count("--frame")) bench.frame = benchFrame;
         if (benchCmd->count("--animation-frames")) bench.animationFrames = benchAnimationFrames;

@@ -31,7 +31,36 @@
 
 namespace blobflow {
 
+const char* StepTimes::name(Step step) {
+    static const char* const names[kCount] = {"pose", "level set", "attribute grids",
+                                              "vdb write", "mesh", "subdivide", "mesh caches",
+                                              "check", "export"};
+    return names[step];
+}
+
+void StepTimes::add(Step step, std::chrono::steady_clock::time_point since) {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::steady_clock::now() - since);
+    nanoseconds[step] += static_cast<uint64_t>(ns.count());
+}
+
 namespace {
+
+/// Adds the time from its making to its end to a step of `timings`, when there are timings.
+class StepTimer {
+public:
+    StepTimer(StepTimes* timings, StepTimes::Step step) : mTimings(timings), mStep(step) {}
+    ~StepTimer() {
+        if (mTimings) mTimings->add(mStep, mStart);
+    }
+    StepTimer(const StepTimer&) = delete;
+    StepTimer& operator=(const StepTimer&) = delete;
+
+private:
+    StepTimes* mTimings;
+    StepTimes::Step mStep;
+    std::chrono::steady_clock::time_point mStart = std::chrono::steady_clock::now();
+};
 
 std::vector<int> framesOf(const CacheManifest& m, const StageOptions& o) {
     const FrameRange range{m.frameStart, m.frameEnd};
@@ -64,13 +93,21 @@ struct LevelsetFrame {
     openvdb::FloatGrid::Ptr creature;   ///< with creatures: labels the mesh's faces
 };
 
-LevelsetFrame levelsetFrame(const Scene& scene, int frame) {
-    const NodePtr posed = poseFrame(scene, frame);
+LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings = nullptr) {
+    NodePtr posed;
+    {
+        StepTimer timer(timings, StepTimes::kPose);
+        posed = poseFrame(scene, frame);
+    }
     LevelSetSettings settings;
     settings.voxelSize = scene.voxelSize;
     settings.halfWidthVoxels = scene.halfWidthVoxels;
     LevelsetFrame out;
-    out.surface = buildLevelSet(*posed, settings);
+    {
+        StepTimer timer(timings, StepTimes::kLevelSet);
+        out.surface = buildLevelSet(*posed, settings);
+    }
+    StepTimer timer(timings, StepTimes::kAttributes);
     if (scene.hasMaterials) {
         MaterialGrids materials = buildMaterialGrids(*posed, *out.surface);
         out.color = std::move(materials.color);
@@ -457,11 +494,12 @@ struct RunFrame {
 };
 
 RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const CacheDir& cache,
-                  const FrameRecords& records, const ShotExporter& exporter, bool resume,
-                  int frame) {
+                  const FrameRecords& records, const ShotExporter& exporter,
+                  const StageOptions& options, int frame) {
+    StepTimes* const timings = options.timings;
     RunFrame out;
     const FrameKey key = frameKey(scene, manifest, "run", frame);
-    if (resume && records.isComplete(frame, key)) {
+    if (options.resume && records.isComplete(frame, key)) {
         // Complete from an earlier run: its files, as an uninterrupted run would have them.
         Mesh mesh = finalMesh(cache, frame);
         out.check = checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get(),
@@ -474,23 +512,45 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     meshSettings.adaptivity = manifest.adaptivity;
     SubdivideSettings subdSettings;
     subdSettings.levels = manifest.subdivideLevels;
-    LevelsetFrame levelset = levelsetFrame(scene, frame);
-    writeLevelset(scene, cache, frame, levelset);
-    Mesh mesh = meshFrame(levelset, meshSettings);
-    writeObj(cache.meshPath(frame), mesh);
-    if (subdSettings.levels > 0) {
-        mesh = subdivide(mesh, subdSettings);
-        writeObj(cache.subdPath(frame), mesh);
-    } else {
-        std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
+    LevelsetFrame levelset = levelsetFrame(scene, frame, timings);
+    {
+        StepTimer timer(timings, StepTimes::kVdbWrite);
+        writeLevelset(scene, cache, frame, levelset);
     }
-    out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame));
-    std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
-    if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
-    if (fileExists(cache.statePath(frame))) written.push_back(cache.statePath(frame));
-    records.markComplete(frame, key, written);
+    Mesh mesh;
+    {
+        StepTimer timer(timings, StepTimes::kMesh);
+        mesh = meshFrame(levelset, meshSettings);
+    }
+    Mesh subdivided;
+    if (subdSettings.levels > 0) {
+        StepTimer timer(timings, StepTimes::kSubdivide);
+        subdivided = subdivide(mesh, subdSettings);
+    }
+    {
+        StepTimer timer(timings, StepTimes::kMeshCaches);
+        writeObj(cache.meshPath(frame), mesh);
+        if (subdSettings.levels > 0) {
+            writeObj(cache.subdPath(frame), subdivided);
+            mesh = std::move(subdivided);
+        } else {
+            std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
+        }
+    }
+    {
+        StepTimer timer(timings, StepTimes::kCheck);
+        out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame));
+    }
+    {
+        StepTimer timer(timings, StepTimes::kMeshCaches);
+        std::vector<std::string> written = {cache.vdbPath(frame), cache.meshPath(frame)};
+        if (subdSettings.levels > 0) written.push_back(cache.subdPath(frame));
+        if (fileExists(cache.statePath(frame))) written.push_back(cache.statePath(frame));
+        records.markComplete(frame, key, written);
+    }
     const openvdb::FloatGrid::Ptr roughness = std::move(levelset.roughness);
     levelset = LevelsetFrame{};  // the grids are written: free them before the export's copy
+    StepTimer timer(timings, StepTimes::kExport);
     out.exported = exporter.prepare(frame, std::move(mesh), roughness.get());
     return out;
 }
@@ -519,13 +579,14 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     streamFrames<RunFrame>(
         frames, [&] { return stopRequested(options); },
         [&](int frame) {
-            return runFrame(scene, manifest, cache, records, exporter, options.resume, frame);
+            return runFrame(scene, manifest, cache, records, exporter, options, frame);
         },
         [&](RunFrame f) {
             report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
             summary.frames.push_back(f.check.frame);
             if (f.resumed) ++summary.framesResumed;
             summary.checks.push_back(std::move(f.check));
+            StepTimer timer(options.timings, StepTimes::kExport);
             exporter.add(std::move(f.exported));
         });
     summary.interrupted = summary.frames.size() < frames.size();

@@ -8,11 +8,38 @@
 #include "pipeline/progress.h"
 #include "pipeline/scene.h"
 
+#include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace blobflow {
+
+/// Seconds spent in each step of `run`, summed over its frames (and over the threads that run
+/// frames at once, so they add up to about the CPU time, not the wall time): `blobflow bench
+/// --pipeline` prints them per frame. Safe to add to from several threads.
+struct StepTimes {
+    enum Step {
+        kPose,        ///< the posed tree at the frame's time
+        kLevelSet,    ///< buildLevelSet
+        kAttributes,  ///< the colour, roughness, uv and creature grids
+        kVdbWrite,    ///< the .vdb (and the creature state sidecar)
+        kMesh,        ///< volumeToMesh, with colours, uvs and creature groups
+        kSubdivide,   ///< OpenSubdiv
+        kMeshCaches,  ///< the mesh files and the frame's record
+        kCheck,       ///< topology and volume
+        kExport,      ///< the frame's glTF encoding (roughness, Draco) and USD samples
+        kCount
+    };
+    static const char* name(Step step);
+    void add(Step step, std::chrono::steady_clock::time_point since);
+    double seconds(Step step) const { return 1e-9 * double(nanoseconds[step].load()); }
+
+private:
+    std::atomic<uint64_t> nanoseconds[kCount] = {};
+};
 
 /// Options shared by the stage runners. Unset overrides take the manifest's (scene's) value.
 struct StageOptions {
@@ -29,6 +56,8 @@ struct StageOptions {
     /// `run` and `levelset`: run even when the level-set stage's memory estimate exceeds the
     /// memory available (pipeline/memory_estimate.h); otherwise that is refused as bad input.
     bool force = false;
+    /// `run`: where to add each step's time; may be null (nothing is timed).
+    StepTimes* timings = nullptr;
 };
 
 /// Quality presets of `run` and `levelset`: "final" is the scene as written, "preview" doubles

@@ -373,6 +373,40 @@ TEST(Cli, TracksPrintsCsvAndPlots) {
 
 // The benchmark a user reads its figures from: every section, the series timed in turns, the
 // frame's level set the same as the series' first line, a verdict on each target.
+// The pipeline section: every step's time, then `run` in child processes on a quarter, half and
+// all of the span (here 3 frames: 1, then 3), each with its peak RSS and bytes by kind.
+TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const Result r = blobflow("bench " + scene + " --pipeline --frames 1-3");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* s : {"pose", "level set", "attribute grids", "vdb write", "mesh", "subdivide",
+                          "mesh caches", "check", "export", "all steps", "== targets (issue 16) =="})
+        EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+    std::istringstream lines(r.out);
+    std::string line;
+    std::vector<int> runs;
+    size_t verdicts = 0;
+    while (std::getline(lines, line)) {
+        if (line.rfind("met    ", 0) == 0 || line.rfind("MISSED ", 0) == 0) ++verdicts;
+        std::istringstream fields(line);
+        double frames, wall, perFrame, cpu, use, rss, written;
+        std::string percent;
+        char colon;
+        if (!(fields >> frames >> wall >> perFrame >> cpu >> use >> percent >> rss >> written >> colon))
+            continue;
+        runs.push_back(int(frames));
+        EXPECT_GT(wall, 0.0) << line;
+        EXPECT_GT(rss, 10.0) << line;  // MiB: the child's own peak, not nothing
+        EXPECT_GT(written, 0.0) << line;
+        for (const char* kind : {" vdb ", " mesh ", " subd ", " glb ", " usda ", " record "})
+            EXPECT_NE(line.find(kind), std::string::npos) << kind << " in " << line;
+    }
+    EXPECT_EQ(runs, (std::vector<int>{1, 3})) << r.out;
+    EXPECT_EQ(verdicts, 3u) << r.out;
+    EXPECT_EQ(blobflow("bench " + scene + " --pipeline --frames 2-9").code, 2);
+}
+
 TEST(Cli, BenchReportsEveryFigureAndTarget) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
