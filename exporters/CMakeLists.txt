@@ -3,6 +3,7 @@ add_library(blobflow_exporters STATIC
   atomic_file.cpp
   mesh.cpp
   obj.cpp
+  ply.cpp
   vdb.cpp
   gltf.cpp
   usd.cpp

@@ -2,6 +2,8 @@
 
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
+#include "exporters/obj.h"
+#include "exporters/ply.h"
 #include "pipeline/frames.h"
 #include "pipeline/json_reader.h"
 
@@ -9,6 +11,14 @@
 #include <glm/vector_relational.hpp>
 
 namespace blobflow {
+namespace {
+
+bool hasExtension(const std::string& path, const std::string& extension) {
+    return path.size() >= extension.size() &&
+           path.compare(path.size() - extension.size(), extension.size(), extension) == 0;
+}
+
+}  // namespace
 
 CacheManifest CacheManifest::fromScene(const Scene& scene) {
     CacheManifest m;
@@ -28,16 +38,25 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
 
 std::string CacheDir::vdbFile(int frame) const { return mName + "." + paddedFrame(frame) + ".vdb"; }
 std::string CacheDir::meshPath(int frame) const {
-    return mDir + "/" + mName + "_mesh." + paddedFrame(frame) + ".obj";
+    return mDir + "/" + mName + "_mesh." + paddedFrame(frame) + "." + mMeshFormat;
 }
 std::string CacheDir::frameGlbPath(int frame) const {
     return mDir + "/" + mName + "." + paddedFrame(frame) + ".glb";
 }
 std::string CacheDir::subdPath(int frame) const {
-    return mDir + "/" + mName + "_subd." + paddedFrame(frame) + ".obj";
+    return mDir + "/" + mName + "_subd." + paddedFrame(frame) + "." + mMeshFormat;
 }
 std::string CacheDir::statePath(int frame) const {
     return mDir + "/" + mName + "_state." + paddedFrame(frame) + ".json";
+}
+
+void writeMeshCache(const std::string& path, const Mesh& mesh) {
+    if (hasExtension(path, ".obj")) writeObj(path, mesh);
+    else writePly(path, mesh);
+}
+
+Mesh readMeshCache(const std::string& path) {
+    return hasExtension(path, ".obj") ? readObj(path) : readPly(path);
 }
 
 void makeDirectories(const std::string& dir) {
@@ -67,7 +86,8 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
                 {"usd", m.outputs.usd},
                 {"uv", m.outputs.uv},
                 {"density", m.outputs.density},
-                {"gltf_per_frame", m.outputs.gltfPerFrame}}},
+                {"gltf_per_frame", m.outputs.gltfPerFrame},
+                {"mesh_format", m.outputs.meshFormat}}},
               {"scene_file", m.sceneFile},
               {"scene_hash", m.sceneHash},
               {"colors", m.colors}};
@@ -114,6 +134,12 @@ CacheManifest readManifest(const std::string& dir) {
         // Optional likewise: caches from before these outputs existed.
         if (auto b = orr.boolean("density", false)) m.outputs.density = *b;
         if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
+        // Caches of versions before PLY have OBJ meshes.
+        m.outputs.meshFormat = "obj";
+        if (auto f = orr.string("mesh_format", false)) {
+            if (*f == "ply" || *f == "obj") m.outputs.meshFormat = *f;
+            else sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
+        }
         orr.finish();
     }
     if (auto v = r.string("scene_file", true)) m.sceneFile = *v;

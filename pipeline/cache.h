@@ -2,8 +2,8 @@
 //
 //   DIR/blobflow.json          manifest: scene name, fps, frame range and stage settings
 //   DIR/NAME.0001.vdb          level set "surface" per frame             (levelset)
-//   DIR/NAME_mesh.0001.obj     mesh per frame                            (mesh)
-//   DIR/NAME_subd.0001.obj     subdivided mesh per frame                 (subdivide)
+//   DIR/NAME_mesh.0001.ply     mesh per frame (.obj with outputs.mesh_format)                            (mesh)
+//   DIR/NAME_subd.0001.ply     subdivided mesh per frame                 (subdivide)
 //   DIR/NAME.glb, NAME.usda    every frame, animated                     (export)
 #pragma once
 
@@ -41,14 +41,16 @@ struct CacheManifest {
 /// File names inside one cache folder.
 class CacheDir {
 public:
-    CacheDir(std::string dir, std::string name) : mDir(std::move(dir)), mName(std::move(name)) {}
+    /// meshFormat: the mesh caches' extension, "ply" or "obj" (OutputSettings::meshFormat).
+    CacheDir(std::string dir, std::string name, std::string meshFormat = "ply")
+        : mDir(std::move(dir)), mName(std::move(name)), mMeshFormat(std::move(meshFormat)) {}
 
     const std::string& dir() const { return mDir; }
     std::string manifestPath() const { return mDir + "/blobflow.json"; }
     std::string vdbFile(int frame) const;   ///< "NAME.0001.vdb", relative to dir()
     std::string vdbPath(int frame) const { return mDir + "/" + vdbFile(frame); }
-    std::string meshPath(int frame) const;  ///< DIR/NAME_mesh.0001.obj
-    std::string subdPath(int frame) const;  ///< DIR/NAME_subd.0001.obj
+    std::string meshPath(int frame) const;  ///< DIR/NAME_mesh.0001.ply (or .obj)
+    std::string subdPath(int frame) const;  ///< DIR/NAME_subd.0001.ply (or .obj)
     std::string statePath(int frame) const; ///< DIR/NAME_state.0001.json (creature scenes)
     std::string glbPath() const { return mDir + "/" + mName + ".glb"; }
     std::string frameGlbPath(int frame) const;  ///< DIR/NAME.0001.glb (outputs.gltf_per_frame)
@@ -57,7 +59,13 @@ public:
 private:
     std::string mDir;
     std::string mName;
+    std::string mMeshFormat;
 };
+
+/// A mesh cache by its extension: binary PLY (exporters/ply.h), or OBJ for ".obj".
+/// @throw IoError.
+void writeMeshCache(const std::string& path, const Mesh& mesh);
+Mesh readMeshCache(const std::string& path);
 
 /// Writes DIR/blobflow.json atomically (creating DIR). @throw IoError.
 void writeManifest(const std::string& dir, const CacheManifest& manifest);

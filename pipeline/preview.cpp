@@ -171,7 +171,7 @@ std::vector<int> runPreview(const std::string& dir, const PreviewRequest& reques
         throw badInput("--width/--height", e.what());
     }
     const CacheManifest m = readManifest(dir);
-    const CacheDir cache(dir, m.name);
+    const CacheDir cache(dir, m.name, m.outputs.meshFormat);
     std::vector<int> selected;
     if (!request.sheet) {
         if (!request.frames || request.frames->first != request.frames->last)

@@ -284,6 +284,10 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         if (auto b = r.boolean("uv", false)) scene.outputs.uv = *b;
         if (auto b = r.boolean("density", false)) scene.outputs.density = *b;
         if (auto b = r.boolean("gltf_per_frame", false)) scene.outputs.gltfPerFrame = *b;
+        if (auto f = r.string("mesh_format", false)) {
+            if (*f == "ply" || *f == "obj") scene.outputs.meshFormat = *f;
+            else sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
+        }
         r.finish();
     }
     // Tracks are checked where the scene samples them: every frame and three points between.

@@ -26,6 +26,8 @@ struct OutputSettings {
     bool density = false;
     /// Also one static NAME.####.glb per frame, for tools that load sequences. Off by default.
     bool gltfPerFrame = false;
+    /// The mesh caches' format: "ply" (binary, default) or "obj" (text, for tools without PLY).
+    std::string meshFormat = "ply";
 };
 
 /// What `--quality preview` changes; unset members fall back to 2x voxel size, no subdivision,

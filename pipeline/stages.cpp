@@ -1,7 +1,6 @@
 #include "pipeline/stages.h"
 
 #include "exporters/gltf.h"
-#include "exporters/obj.h"
 #include "exporters/usd.h"
 #include "exporters/vdb.h"
 #include "nodes/errors.h"
@@ -155,7 +154,7 @@ Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings) {
 
 Mesh finalMesh(const CacheDir& cache, int frame) {
     const std::string subd = cache.subdPath(frame);
-    return readObj(fileExists(subd) ? subd : cache.meshPath(frame));
+    return readMeshCache(fileExists(subd) ? subd : cache.meshPath(frame));
 }
 
 /// A frame's check; the creature state sidecar is read when the frame has one (scenes without
@@ -368,7 +367,7 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
     manifest.bounds = shotBounds(scene);  // poses every frame: a bad scene writes nothing
     if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
-    const CacheDir cache(dir, scene.name);
+    const CacheDir cache(dir, scene.name, scene.outputs.meshFormat);
     const FrameRecords records(cache, scene.name);
     std::vector<int> done;
     for (size_t i = 0; i < frames.size() && !stopRequested(options); ++i) {
@@ -388,7 +387,7 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
 
 std::vector<int> runMeshStage(const std::string& dir, const StageOptions& options) {
     const CacheManifest m = readManifest(dir);
-    const CacheDir cache(dir, m.name);
+    const CacheDir cache(dir, m.name, m.outputs.meshFormat);
     MeshSettings settings;
     settings.adaptivity = options.adaptivity.value_or(m.adaptivity);
     std::vector<int> done;
@@ -398,7 +397,7 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
         report(options, "mesh", i, frames.size(), frames[i]);
         const VdbFrame vdb = readVdbFrame(cache.vdbPath(frames[i]));
         const LevelsetFrame levelset{vdb.surface, vdb.color, vdb.uv, nullptr, vdb.creature};
-        writeObj(cache.meshPath(frames[i]), meshFrame(levelset, settings));
+        writeMeshCache(cache.meshPath(frames[i]), meshFrame(levelset, settings));
         done.push_back(frames[i]);
     }
     if (options.progress) options.progress->finish();
@@ -407,7 +406,7 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
 
 std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& options) {
     const CacheManifest m = readManifest(dir);
-    const CacheDir cache(dir, m.name);
+    const CacheDir cache(dir, m.name, m.outputs.meshFormat);
     SubdivideSettings settings;
     settings.levels = options.subdivideLevels.value_or(m.subdivideLevels);
     std::vector<int> done;
@@ -416,7 +415,7 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
         if (!fileExists(cache.meshPath(frames[i]))) continue;
         report(options, "subdivide", i, frames.size(), frames[i]);
         if (settings.levels > 0)
-            writeObj(cache.subdPath(frames[i]), subdivide(readObj(cache.meshPath(frames[i])), settings));
+            writeMeshCache(cache.subdPath(frames[i]), subdivide(readMeshCache(cache.meshPath(frames[i])), settings));
         else  // as `run`: the mesh is the final one; a stale subdivision would shadow it
             std::remove(cache.subdPath(frames[i]).c_str());
         done.push_back(frames[i]);
@@ -427,7 +426,7 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
 
 std::vector<int> runExportStage(const std::string& dir, const StageOptions& options) {
     const CacheManifest m = readManifest(dir);
-    const CacheDir cache(dir, m.name);
+    const CacheDir cache(dir, m.name, m.outputs.meshFormat);
     std::vector<int> frames;
     for (int frame : framesOf(m, options))
         if (fileExists(cache.meshPath(frame))) frames.push_back(frame);
@@ -469,7 +468,7 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
 
 std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions& options) {
     const CacheManifest m = readManifest(dir);
-    const CacheDir cache(dir, m.name);
+    const CacheDir cache(dir, m.name, m.outputs.meshFormat);
     std::vector<FrameCheck> checks;
     const std::vector<int> frames = framesOf(m, options);
     for (size_t i = 0; i < frames.size(); ++i) {
@@ -529,9 +528,9 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     }
     {
         StepTimer timer(timings, StepTimes::kMeshCaches);
-        writeObj(cache.meshPath(frame), mesh);
+        writeMeshCache(cache.meshPath(frame), mesh);
         if (subdSettings.levels > 0) {
-            writeObj(cache.subdPath(frame), subdivided);
+            writeMeshCache(cache.subdPath(frame), subdivided);
             mesh = std::move(subdivided);
         } else {
             std::remove(cache.subdPath(frame).c_str());  // a stale one would shadow the mesh
@@ -562,7 +561,7 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     CacheManifest manifest = CacheManifest::fromScene(scene);
     if (options.adaptivity) manifest.adaptivity = *options.adaptivity;
     if (options.subdivideLevels) manifest.subdivideLevels = *options.subdivideLevels;
-    const CacheDir cache(dir, scene.name);
+    const CacheDir cache(dir, scene.name, scene.outputs.meshFormat);
     RunSummary summary;
     const std::vector<int> frames = framesOf(manifest, options);
     summary.framesSelected = frames.size();

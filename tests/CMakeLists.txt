@@ -50,6 +50,7 @@ blobflow_test(creature_labels_test mesh creature_labels_test.cpp)
 blobflow_test(check_test check check_test.cpp)
 blobflow_test(creature_state_test check creature_state_test.cpp)
 blobflow_test(vdb_test export vdb_test.cpp)
+blobflow_test(ply_test export ply_test.cpp)
 blobflow_test(gltf_test export gltf_test.cpp)
 blobflow_test(usd_test export usd_test.cpp)
 add_dependencies(usd_test blobflow)  # the default scene's stage, through the executable

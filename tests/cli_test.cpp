@@ -2,7 +2,7 @@
 // stage, its outputs re-read by the libraries that read them (openvdb::io::File, a GLB reader with
 // Draco's decoder, a USD text parser); exit codes and messages for bad input.
 #include "exporters/atomic_file.h"
-#include "exporters/obj.h"
+#include "pipeline/cache.h"
 #include "exporters/vdb.h"
 #include "pipeline/check.h"
 #include "pipeline/levelset.h"
@@ -70,8 +70,8 @@ Result EndToEnd::sRun;
 TEST_F(EndToEnd, RunWritesEveryOutput) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const fs::path d = sRoot / "run";
-    for (const char* f : {"blobflow.json", "ball.0001.vdb", "ball.0003.vdb", "ball_mesh.0001.obj",
-                          "ball_subd.0003.obj", "ball.glb", "ball.usda"})
+    for (const char* f : {"blobflow.json", "ball.0001.vdb", "ball.0003.vdb", "ball_mesh.0001.ply",
+                          "ball_subd.0003.ply", "ball.glb", "ball.usda"})
         EXPECT_TRUE(fs::is_regular_file(d / f)) << f;
     for (const auto& e : fs::directory_iterator(d))
         EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
@@ -93,8 +93,8 @@ TEST_F(EndToEnd, LevelSetsReadBackWithOpenVdbAreTheSphere) {
 
 TEST_F(EndToEnd, MeshesAreClosedManifoldSpheres) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
-    for (const char* f : {"ball_mesh.0001.obj", "ball_subd.0001.obj", "ball_subd.0003.obj"}) {
-        const MeshTopology t = analyzeMesh(readObj((sRoot / "run" / f).string()));
+    for (const char* f : {"ball_mesh.0001.ply", "ball_subd.0001.ply", "ball_subd.0003.ply"}) {
+        const MeshTopology t = analyzeMesh(readMeshCache((sRoot / "run" / f).string()));
         EXPECT_TRUE(t.closed()) << f;
         EXPECT_TRUE(t.manifold()) << f;
         EXPECT_EQ(t.euler, 2) << f;
@@ -109,7 +109,7 @@ TEST_F(EndToEnd, GlbReadBackWithDracoHoldsEveryFrame) {
     EXPECT_NE(std::find(glb.extensionsRequired.begin(), glb.extensionsRequired.end(),
                         "KHR_draco_mesh_compression"),
               glb.extensionsRequired.end());
-    const Mesh subd = readObj((sRoot / "run" / "ball_subd.0002.obj").string());
+    const Mesh subd = readMeshCache((sRoot / "run" / "ball_subd.0002.ply").string());
     for (size_t i = 0; i < 3; ++i) {
         const test::GlbFrame& f = glb.frames[i];
         EXPECT_TRUE(f.draco);
@@ -133,7 +133,7 @@ TEST_F(EndToEnd, UsdaReadBackHasFrameRangePrimsAndSamples) {
     const auto& points = mesh.attribute("points");
     ASSERT_EQ(points.timeSamples.size(), 3u);
     for (int frame = 1; frame <= 3; ++frame) {
-        const Mesh subd = readObj((sRoot / "run" / ("ball_subd.000" + std::to_string(frame) + ".obj")).string());
+        const Mesh subd = readMeshCache((sRoot / "run" / ("ball_subd.000" + std::to_string(frame) + ".ply")).string());
         EXPECT_EQ(points.sample(frame).asArray().size(), subd.vertexCount());
         EXPECT_EQ(mesh.attribute("faceVertexCounts").sample(frame).asArray().size(), subd.faceCount());
     }
@@ -156,12 +156,33 @@ TEST_F(EndToEnd, SubdivideAtZeroLevelsWritesNoSubdivisionAndRemovesAStaleOne) {
     ASSERT_EQ(blobflow("levelset " + sScene + " --out " + d + " --frames 1-2").code, 0);
     ASSERT_EQ(blobflow("mesh " + d).code, 0);
     ASSERT_EQ(blobflow("subdivide " + d + " --levels 1 --frames 1").code, 0);
-    ASSERT_TRUE(fs::exists(d + "/ball_subd.0001.obj"));
+    ASSERT_TRUE(fs::exists(d + "/ball_subd.0001.ply"));
     const Result r = blobflow("subdivide " + d + " --levels 0");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(fs::exists(d + "/ball_subd.0001.obj"));
-    EXPECT_FALSE(fs::exists(d + "/ball_subd.0002.obj"));
-    EXPECT_TRUE(fs::exists(d + "/ball_mesh.0002.obj"));
+    EXPECT_FALSE(fs::exists(d + "/ball_subd.0001.ply"));
+    EXPECT_FALSE(fs::exists(d + "/ball_subd.0002.ply"));
+    EXPECT_TRUE(fs::exists(d + "/ball_mesh.0002.ply"));
+}
+
+// OBJ mesh caches on request (outputs.mesh_format), for tools without PLY: the same meshes as
+// the PLY caches of the same scene, and the later stages read them.
+TEST_F(EndToEnd, ObjMeshCachesOnRequestHoldTheSameMeshes) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    std::string text = kSphereScene;
+    text.replace(text.find("\"mesh\":"), 0, "\"outputs\": {\"mesh_format\": \"obj\"}, ");
+    const std::string scene = writeScene(sRoot, "ball_obj.json", text);
+    const std::string d = (sRoot / "obj").string();
+    const Result r = blobflow("run " + scene + " --out " + d + " --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"ball_mesh.0001", "ball_subd.0003"}) {
+        EXPECT_FALSE(fs::exists(d + "/" + f + ".ply")) << f;
+        const Mesh obj = readMeshCache(d + "/" + f + ".obj");
+        const Mesh ply = readMeshCache((sRoot / "run" / (std::string(f) + ".ply")).string());
+        EXPECT_EQ(obj.positions, ply.positions) << f;
+        EXPECT_EQ(obj.faceVertexIndices, ply.faceVertexIndices) << f;
+    }
+    EXPECT_EQ(blobflow("check " + d + " --expect closed,manifold").code, 0);
+    EXPECT_EQ(blobflow("export " + d).code, 0);
 }
 
 TEST_F(EndToEnd, StagesOneByOneGiveTheSameOutputsAsRun) {
@@ -171,7 +192,7 @@ TEST_F(EndToEnd, StagesOneByOneGiveTheSameOutputsAsRun) {
     ASSERT_EQ(blobflow("mesh " + d).code, 0);
     ASSERT_EQ(blobflow("subdivide " + d).code, 0);
     ASSERT_EQ(blobflow("export " + d).code, 0);
-    for (const char* f : {"ball_mesh.0002.obj", "ball_subd.0003.obj", "ball.glb", "ball.usda", "blobflow.json"})
+    for (const char* f : {"ball_mesh.0002.ply", "ball_subd.0003.ply", "ball.glb", "ball.usda", "blobflow.json"})
         EXPECT_EQ(readFile(d + "/" + f), readFile((sRoot / "run" / f).string())) << f;
     // VDB files hold a random UUID: compare the grids instead.
     openvdb::io::File a(d + "/ball.0002.vdb"), b((sRoot / "run" / "ball.0002.vdb").string());
@@ -241,8 +262,8 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
     const VdbFrame vdb = readVdbFrame(run + "/col.0002.vdb");
     ASSERT_TRUE(vdb.uv);
     EXPECT_EQ(vdb.uv->activeVoxelCount(), vdb.surface->activeVoxelCount());
-    for (const char* f : {"col_mesh.0001.obj", "col_subd.0002.obj"}) {
-        const Mesh m = readObj(run + "/" + f);
+    for (const char* f : {"col_mesh.0001.ply", "col_subd.0002.ply"}) {
+        const Mesh m = readMeshCache(run + "/" + f);
         EXPECT_EQ(m.uvs.size(), m.positions.size()) << f;
     }
 
@@ -269,7 +290,7 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
         ASSERT_FALSE(f.mesh.uvs.empty()) << f.nodeName;
         EXPECT_TRUE(f.draco);
         const Mesh unsplit =
-            triangulated(readObj(run + "/col_subd.000" + std::to_string(i + 1) + ".obj"));
+            triangulated(readMeshCache(run + "/col_subd.000" + std::to_string(i + 1) + ".ply"));
         EXPECT_EQ(f.mesh.faceCount(), unsplit.faceCount());
         EXPECT_GT(wideTriangles(unsplit), 50u) << f.nodeName;
         EXPECT_LT(wideTriangles(f.mesh), 20u) << f.nodeName;
@@ -280,7 +301,7 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
     const test::UsdaPrim& mesh = layer.prim("/col/surface_mesh");
     EXPECT_EQ(mesh.attribute("primvars:st").metadata.at("interpolation").asString(), "faceVarying");
     for (int frame = 1; frame <= 2; ++frame) {
-        const Mesh subd = readObj(run + "/col_subd.000" + std::to_string(frame) + ".obj");
+        const Mesh subd = readMeshCache(run + "/col_subd.000" + std::to_string(frame) + ".ply");
         EXPECT_EQ(mesh.attribute("primvars:st:indices").sample(frame).asArray().size(),
                   subd.faceVertexIndices.size());
         EXPECT_GE(mesh.attribute("primvars:st").sample(frame).asArray().size(), subd.vertexCount());
@@ -292,7 +313,7 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
     ASSERT_EQ(blobflow("mesh " + stages).code, 0);
     ASSERT_EQ(blobflow("subdivide " + stages).code, 0);
     ASSERT_EQ(blobflow("export " + stages).code, 0);
-    for (const char* f : {"col_mesh.0002.obj", "col_subd.0001.obj", "col.glb", "col.usda",
+    for (const char* f : {"col_mesh.0002.ply", "col_subd.0001.ply", "col.glb", "col.usda",
                           "blobflow.json"})
         EXPECT_EQ(readFile(stages + "/" + f), readFile(run + "/" + f)) << f;
     const VdbFrame other = readVdbFrame(stages + "/col.0002.vdb");
@@ -527,9 +548,9 @@ TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
         if (first.empty()) first = files;
         else EXPECT_TRUE(files == first) << threads << " threads";
     }
-    const std::string subd = first.at("pair_subd.0002.obj");
-    EXPECT_NE(subd.find("\ng anemone\n"), std::string::npos);
-    EXPECT_NE(subd.find("\ng starfish\n"), std::string::npos);
+    const std::string subd = first.at("pair_subd.0002.ply");
+    EXPECT_NE(subd.find("\ncomment group anemone\n"), std::string::npos);
+    EXPECT_NE(subd.find("\ncomment group starfish\n"), std::string::npos);
     const test::UsdaLayer layer = test::parseUsda(first.at("pair.usda"));
     EXPECT_EQ(layer.prim("/pair/anemone").typeName, "Mesh");
     EXPECT_EQ(layer.prim("/pair/starfish").typeName, "Mesh");

@@ -201,7 +201,7 @@ TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
         const bool recorded = fs::exists(out / ("blobs." + frame + ".record.json"));
         EXPECT_EQ(recorded, f <= int(done)) << "frame " << f;
         EXPECT_EQ(fs::exists(out / ("blobs." + frame + ".vdb")), recorded) << "frame " << f;
-        EXPECT_EQ(fs::exists(out / ("blobs_subd." + frame + ".obj")), recorded) << "frame " << f;
+        EXPECT_EQ(fs::exists(out / ("blobs_subd." + frame + ".ply")), recorded) << "frame " << f;
     }
     const auto firstWritten = fs::last_write_time(out / "blobs.0001.vdb");
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0)
@@ -271,7 +271,7 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
     const fs::path out = scratch.path() / "out";
     fs::copy(reference, out, fs::copy_options::recursive);
     // A mesh that changed after its frame was recorded: that frame is redone, the others not.
-    { std::ofstream(out / "blobs_mesh.0004.obj", std::ios::app) << "# edited\n"; }
+    { std::ofstream(out / "blobs_mesh.0004.ply", std::ios::app) << "# edited\n"; }
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "edited"), 0);
     EXPECT_NE(readFile((scratch.path() / "edited.err").string())
                   .find(std::to_string(kFrames - 1) + " complete from an earlier run"),

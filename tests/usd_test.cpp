@@ -4,7 +4,7 @@
 // reporting.
 #include "exporters/atomic_file.h"
 #include "exporters/io_error.h"
-#include "exporters/obj.h"
+#include "pipeline/cache.h"
 #include "exporters/usd.h"
 #include "pipeline/creature_labels.h"
 #include "pipeline/scene.h"
@@ -518,7 +518,7 @@ TEST_F(EscapeSceneUsd, CreatureMeshesTogetherAreExactlyTheWholeSurface) {
     for (int frame : {28, 29}) {
         // Preview quality does not subdivide: the mesh cache is the final mesh.
         const Mesh whole =
-            readObj(cacheFile("stomphia_escape_mesh.00" + std::to_string(frame) + ".obj"));
+            readMeshCache(cacheFile("stomphia_escape_mesh.00" + std::to_string(frame) + ".ply"));
         auto wholeFaces = facesOf(whole.positions, whole.faceVertexCounts, whole.faceVertexIndices);
         std::vector<std::vector<glm::vec3>> parts;
         for (const char* name : {"anemone", "starfish"}) {

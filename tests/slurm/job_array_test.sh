@@ -205,12 +205,12 @@ first=${frames%-*} last=${frames#*-}
 checked=0
 for ((f = first; f <= last; f++)); do
   n=$(printf %04d "$f")
-  for file in "$name.$n.vdb" "${name}_mesh.$n.obj" "${name}_state.$n.json"; do
+  for file in "$name.$n.vdb" "${name}_mesh.$n.ply" "${name}_state.$n.json"; do
     [ -f "$array_dir/$file" ] || fail "the array wrote no $file"
     [ -f "$one_dir/$file" ] || fail "the single run wrote no $file"
   done
   "$vdb_equal" "$array_dir/$name.$n.vdb" "$one_dir/$name.$n.vdb" || fail "frame $f: grids differ"
-  cmp "$array_dir/${name}_mesh.$n.obj" "$one_dir/${name}_mesh.$n.obj" || fail "frame $f: meshes differ"
+  cmp "$array_dir/${name}_mesh.$n.ply" "$one_dir/${name}_mesh.$n.ply" || fail "frame $f: meshes differ"
   cmp "$array_dir/${name}_state.$n.json" "$one_dir/${name}_state.$n.json" ||
     fail "frame $f: creature states differ"
   checked=$((checked + 1))
