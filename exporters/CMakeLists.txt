@@ -7,6 +7,7 @@ add_library(blobflow_exporters STATIC
   vdb.cpp
   vdb_structure.cpp
   gltf.cpp
+  gltf_part.cpp
   usd.cpp
   svg_plot.cpp
   png.cpp

@@ -433,6 +433,17 @@ struct AnimatedGlbWriter::Impl {
 
 AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
                                      GltfQuantization quantization)
+    : AnimatedGlbWriter(std::move(path), std::move(settings), with, quantization, true) {}
+
+AnimatedGlbWriter AnimatedGlbWriter::encoderOnly(GltfSettings settings, GltfAttributes with,
+                                                 GltfQuantization quantization) {
+    return AnimatedGlbWriter("", std::move(settings), with, quantization, false);
+}
+
+AnimatedGlbWriter::AnimatedGlbWriter(AnimatedGlbWriter&&) noexcept = default;
+
+AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
+                                     GltfQuantization quantization, bool withFile)
     : mImpl(std::make_unique<Impl>()) {
     validateSettings(settings);
     Impl& m = *mImpl;
@@ -445,7 +456,7 @@ AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, Gl
     m.positions = quantizationFor(m.positionBox);
     m.colors = quantizationFor(m.colorBox);
     m.texCoords = quantizationFor(m.texCoordBox);
-    m.spool = std::make_unique<SpoolFile>(m.path);
+    if (withFile) m.spool = std::make_unique<SpoolFile>(m.path);
 }
 
 AnimatedGlbWriter::~AnimatedGlbWriter() = default;
@@ -535,6 +546,7 @@ GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
 
 void AnimatedGlbWriter::append(GltfEncodedFrame frame) {
     Impl& m = *mImpl;
+    if (!m.spool) throw std::logic_error("gltf: an encoder-only writer has no file to append to");
     const std::string name = frameName(m.settings.sceneName, frame.frame);
     if (!m.numbers.insert(frame.frame).second)
         throw std::invalid_argument("gltf: frame number " + std::to_string(frame.frame) +
@@ -567,6 +579,7 @@ void AnimatedGlbWriter::append(GltfEncodedFrame frame) {
 
 void AnimatedGlbWriter::finish() {
     Impl& m = *mImpl;
+    if (!m.spool) throw std::logic_error("gltf: an encoder-only writer has no file to finish");
     const GltfSettings& s = m.settings;
     if (m.frames.empty()) throw std::invalid_argument("gltf: no frames to write");
     if (!s.animate && m.frames.size() != 1)

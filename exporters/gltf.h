@@ -92,7 +92,12 @@ public:
     /// @throw std::invalid_argument for bad settings; IoError if the temporary file cannot be made.
     AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
                       GltfQuantization quantization);
+    /// A writer that only encodes, with no file: what a farm task needs for its frames' parts
+    /// (exporters/gltf_part.h). append() and finish() then throw std::logic_error.
+    static AnimatedGlbWriter encoderOnly(GltfSettings settings, GltfAttributes with,
+                                         GltfQuantization quantization);
     ~AnimatedGlbWriter();
+    AnimatedGlbWriter(AnimatedGlbWriter&&) noexcept;
     AnimatedGlbWriter(const AnimatedGlbWriter&) = delete;
     AnimatedGlbWriter& operator=(const AnimatedGlbWriter&) = delete;
 
@@ -109,6 +114,8 @@ public:
 
 private:
     struct Impl;
+    AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
+                      GltfQuantization quantization, bool withFile);
     std::unique_ptr<Impl> mImpl;
 };
 

@@ -50,6 +50,9 @@ std::string CacheDir::meshPath(int frame) const {
 std::string CacheDir::frameGlbPath(int frame) const {
     return mDir + "/" + mName + "." + paddedFrame(frame) + ".glb";
 }
+std::string CacheDir::gltfPartPath(int frame) const {
+    return mDir + "/" + mName + "_glb." + paddedFrame(frame) + ".part";
+}
 std::string CacheDir::subdPath(int frame) const {
     return mDir + "/" + mName + "_subd." + paddedFrame(frame) + "." + mMeshFormat;
 }

@@ -63,6 +63,8 @@ public:
     std::string statePath(int frame) const; ///< DIR/NAME_state.0001.json (creature scenes)
     std::string glbPath() const { return mDir + "/" + mName + ".glb"; }
     std::string frameGlbPath(int frame) const;  ///< DIR/NAME.0001.glb (outputs.gltf_per_frame)
+    /// DIR/NAME_glb.0001.part: a farm task's glTF encoding of the frame, for the gather
+    std::string gltfPartPath(int frame) const;
     std::string usdPath() const { return mDir + "/" + mName + ".usda"; }
     std::string clipFile(int frame) const;  ///< "NAME_clip.0001.usda": one frame's value clip
     std::string clipPath(int frame) const { return mDir + "/" + clipFile(frame); }

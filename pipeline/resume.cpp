@@ -158,14 +158,21 @@ std::string FrameRecords::recordPath(int frame) const {
 }
 
 bool FrameRecords::isComplete(int frame, const FrameKey& key) const {
-    return intact(frame, &key, "");
+    return intact(frame, &key, {});
 }
 
 bool FrameRecords::holdsIntact(int frame, const std::string& file) const {
-    return intact(frame, nullptr, fileNameOf(file));
+    return intact(frame, nullptr, {fileNameOf(file)});
 }
 
-bool FrameRecords::intact(int frame, const FrameKey* key, const std::string& listed) const {
+bool FrameRecords::holdsIntact(int frame, const std::vector<std::string>& files) const {
+    std::vector<std::string> names;
+    for (const std::string& f : files) names.push_back(fileNameOf(f));
+    return intact(frame, nullptr, names);
+}
+
+bool FrameRecords::intact(int frame, const FrameKey* key,
+                          const std::vector<std::string>& listed) const {
     const std::string path = recordPath(frame);
     if (!fileExists(path)) return false;
     try {
@@ -174,7 +181,8 @@ bool FrameRecords::intact(int frame, const FrameKey* key, const std::string& lis
         // Without its key, a later stage rewrote one of the frame's files (addLater).
         if (!j.contains("key") || (key && j.at("key") != keyJson(*key))) return false;
         const Json& files = j.at("files");
-        if (!listed.empty() && !files.contains(listed)) return false;
+        for (const std::string& name : listed)
+            if (!files.contains(name)) return false;
         if (!files.is_object() || files.empty()) return false;
         for (auto it = files.begin(); it != files.end(); ++it) {
             const std::string file = mCache.dir() + "/" + it.key();

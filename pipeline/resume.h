@@ -77,6 +77,8 @@ public:
     /// True when the frame's record lists `file` and every file it lists still has its recorded
     /// content hash (whatever made them): `file` was made from the frame's files as they are.
     bool holdsIntact(int frame, const std::string& file) const;
+    /// The same for several files at once (one pass over the frame's files).
+    bool holdsIntact(int frame, const std::vector<std::string>& files) const;
     /// Records the frame as complete: hashes each file (paths inside the cache folder) as it is
     /// on disk and writes the record atomically. Call after every file of the frame is written.
     /// @throw IoError.
@@ -99,9 +101,9 @@ public:
     void forget(int frame, const std::string& file) const;
 
 private:
-    /// The record is whole, its key `key` (unless null), it lists `listed` (unless empty), and
+    /// The record is whole, its key `key` (unless null), it lists each of `listed`, and
     /// every file it lists has its hash.
-    bool intact(int frame, const FrameKey* key, const std::string& listed) const;
+    bool intact(int frame, const FrameKey* key, const std::vector<std::string>& listed) const;
 
     const CacheDir& mCache;
     std::string mName;

@@ -1,6 +1,8 @@
 #include "pipeline/stages.h"
 
 #include "exporters/gltf.h"
+#include "exporters/atomic_file.h"
+#include "exporters/gltf_part.h"
 #include "exporters/io_error.h"
 #include "exporters/usd.h"
 #include "exporters/vdb.h"
@@ -251,6 +253,7 @@ public:
         std::optional<GltfEncodedFrame> glb;
         std::optional<UsdFrame> usd;
         std::optional<std::string> clipHash;  ///< the clip written, its content hash
+        std::optional<std::string> partHash;  ///< a farm task's glTF part written, its hash
     };
 
     /// @param box the glTF quantization box of every frame (CacheManifest::bounds).
@@ -268,6 +271,9 @@ public:
         mQuantization.positions = box;
         if (m.outputs.gltf && shotFiles)
             mGlb = std::make_unique<AnimatedGlbWriter>(cache.glbPath(), mGltf, mWith, mQuantization);
+        // A farm task encodes its frames for the gather, which then only appends them.
+        if (m.outputs.gltf && !shotFiles)
+            mPartEncoder.emplace(AnimatedGlbWriter::encoderOnly(mGltf, mWith, mQuantization));
         if (m.outputs.usd) {
             mUsdSettings.sceneName = m.name;
             mUsdSettings.framesPerSecond = m.fps;
@@ -287,10 +293,10 @@ public:
 
     /// Everything of a frame that is independent of the others (roughness, Draco, the still,
     /// the USD clip); safe from several threads at once. roughness: the frame's grid, else read
-    /// from its .vdb. keepClip: the frame's clip is made from its files as they are (its record
-    /// says so): not written again.
+    /// from its .vdb. keepClip, keepPart: the frame's clip, its glTF part, is made from its files
+    /// as they are (its record says so): not written again.
     Frame prepare(int frame, Mesh mesh, const openvdb::FloatGrid* roughness = nullptr,
-                  bool keepClip = false) const {
+                  bool keepClip = false, bool keepPart = false) const {
         Frame out;
         out.frame = frame;
         const std::string vdb = mCache.vdbPath(frame);
@@ -298,7 +304,8 @@ public:
         // The USD side takes the frame's mesh: into the flattened stage, or into a clip that is
         // not kept from an earlier run.
         const bool usd = mUsd || (mClips && !keepClip);
-        if (mGlb || mManifest.outputs.gltfPerFrame) {
+        const bool part = mPartEncoder && !keepPart;
+        if (mGlb || mManifest.outputs.gltfPerFrame || part) {
             // The USD stage takes the mesh as it is; the glTF side adds roughness to its own.
             GltfFrame g{frame, mManifest.timeOfFrame(frame), usd ? mesh : std::move(mesh)};
             // Roughness from the level set, in `run` too, so that `run` and the stages agree.
@@ -309,10 +316,14 @@ public:
             // Both files quantize in the same box with the same settings: one encoding serves both.
             GltfEncodedFrame encoded;
             if (mGlb) encoded = mGlb->encode(g);
+            if (part) {
+                encoded = mPartEncoder->encode(g);
+                out.partHash = writeGltfPart(mCache.gltfPartPath(frame), encoded);
+            }
             if (mManifest.outputs.gltfPerFrame) {
                 // One still per frame, in the sequence's box: no jitter from file to file.
                 AnimatedGlbWriter still = stillWriter(frame);
-                if (!mGlb) encoded = still.encode(g);
+                if (!mGlb && !part) encoded = still.encode(g);
                 still.append(encoded);
                 still.finish();
             }
@@ -329,6 +340,24 @@ public:
         return out;
     }
 
+    /// Whether a frame can come from a farm task's glTF part (fromPart): the .glb is written and
+    /// the USD side needs no mesh (clips, each kept from the task, or no USD).
+    bool takesParts() const { return mGlb && !mUsd; }
+
+    /// A frame from the glTF part a farm task encoded (its clip, if any, kept): appended as it
+    /// is, the frame's still written from it. Safe from several threads at once.
+    Frame fromPart(int frame, GltfEncodedFrame encoded) const {
+        Frame out;
+        out.frame = frame;
+        if (mManifest.outputs.gltfPerFrame) {
+            AnimatedGlbWriter still = stillWriter(frame);
+            still.append(encoded);
+            still.finish();
+        }
+        out.glb = std::move(encoded);
+        return out;
+    }
+
     /// Frames in increasing frame order.
     void add(Frame f) {
         if (mGlb && f.glb) mGlb->append(std::move(*f.glb));
@@ -339,6 +368,11 @@ public:
     /// The frame's clip, when the stage has clips: a file of the frame's own.
     std::optional<std::string> clipPath(int frame) const {
         return mClips ? std::optional(mCache.clipPath(frame)) : std::nullopt;
+    }
+
+    /// The frame's glTF part, when this exporter makes them (a farm task's).
+    std::optional<std::string> partPath(int frame) const {
+        return mPartEncoder ? std::optional(mCache.gltfPartPath(frame)) : std::nullopt;
     }
 
     void finish() {
@@ -362,6 +396,7 @@ private:
     GltfAttributes mWith;
     GltfQuantization mQuantization;
     std::unique_ptr<AnimatedGlbWriter> mGlb;
+    std::optional<AnimatedGlbWriter> mPartEncoder;  ///< a farm task's: encodes its frames' parts
     UsdStageSettings mUsdSettings;
     bool mClips = false;  ///< outputs.usd_layout "clips": a clip a frame, not mUsd
     bool mTopStage = false;  ///< with clips, the top stage and the clip manifest at finish()
@@ -585,6 +620,13 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
             std::remove(cache.subdPath(frames[i]).c_str());
             reader.records().forget(frames[i], cache.subdPath(frames[i]));
         }
+        if (settings.levels != m.subdivideLevels) {
+            // The final mesh changed: a farm task's glTF part and clip of the old one are stale.
+            for (const std::string& stale : {cache.gltfPartPath(frames[i]), cache.clipPath(frames[i])}) {
+                std::remove(stale.c_str());
+                reader.records().forget(frames[i], stale);
+            }
+        }
         done.push_back(frames[i]);
     }
     if (options.progress) options.progress->finish();
@@ -633,6 +675,15 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
         frames, [&] { return stopRequested(options); },
         [&](int frame) {
             const auto clip = exporter.clipPath(frame);
+            // A farm task's encoding of the frame (and its clip), intact by its record: appended
+            // as it is, without reading, subdividing or encoding the mesh again.
+            const std::string part = cache.gltfPartPath(frame);
+            if (exporter.takesParts() && fileExists(part)) {
+                std::vector<std::string> kept{part};
+                if (clip) kept.push_back(*clip);
+                if (records.holdsIntact(frame, kept))
+                    return exporter.fromPart(frame, parseGltfPart(readFile(part), part));
+            }
             // The .vdb too where the glTF side reads its roughness (prepare).
             if (readsVdb && fileExists(cache.vdbPath(frame)))
                 reader.verify(frame, cache.vdbPath(frame));
@@ -692,8 +743,10 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
         out.check = checkFrame(frame, mesh, readVdbFrame(cache.vdbPath(frame)).surface.get(),
                                cache.statePath(frame));
         const auto clip = exporter.clipPath(frame);
+        const auto part = exporter.partPath(frame);
         out.exported = exporter.prepare(frame, std::move(mesh), nullptr,
-                                        clip && records.holdsIntact(frame, *clip));
+                                        clip && records.holdsIntact(frame, *clip),
+                                        part && records.holdsIntact(frame, *part));
         out.resumed = true;
         return out;
     }
@@ -753,6 +806,7 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     // The record last, once every file of the frame is written (its clip too).
     StepTimer timer(timings, StepTimes::kMeshCaches);
     if (out.exported.clipHash) written.emplace_back(*exporter.clipPath(frame), *out.exported.clipHash);
+    if (out.exported.partHash) written.emplace_back(*exporter.partPath(frame), *out.exported.partHash);
     records.markComplete(frame, key, written);
     return out;
 }
