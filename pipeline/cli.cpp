@@ -310,7 +310,8 @@ int runCli(int argc, char** argv) {
         ->check(CLI::Range(1, 64));
     preview->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
-    preview->add_flag("--quiet", common.quiet, "no summary");
+    preview->add_flag("--progress", common.progress, "show progress even when stderr is not a terminal");
+    preview->add_flag("--quiet", common.quiet, "no progress and no summary");
     common.addAllowMissing(preview);
 
     ViewRequest viewRequest;
@@ -322,7 +323,8 @@ int runCli(int argc, char** argv) {
     view->add_option("--azimuth", viewRequest.azimuthDegrees, "degrees, default 35");
     view->add_option("--elevation", viewRequest.elevationDegrees, "degrees, default 25")
         ->check(CLI::Range(-89.0, 89.0));
-    view->add_flag("--quiet", common.quiet, "no summary");
+    view->add_flag("--progress", common.progress, "show progress even when stderr is not a terminal");
+    view->add_flag("--quiet", common.quiet, "no progress and no summary");
 
     CLI::App* nodes = app.add_subcommand("nodes", "list node types and their parameters");
     nodes->add_flag("--json", json, "as JSON");
@@ -382,6 +384,9 @@ int runCli(int argc, char** argv) {
         previewRequest.progress = [&](size_t done, size_t total) {
             progress.update("preview picture", done, total);
         };
+        previewRequest.framingProgress = [&](size_t done, size_t total) {
+            progress.update("preview framing", done, total);
+        };
         const PreviewResult result = runPreview(dir, previewRequest);
         progress.finish();
         common.warnMissing("preview");
@@ -395,10 +400,12 @@ int runCli(int argc, char** argv) {
         return kExitOk;
     }
     if (*view) {
+        viewRequest.progress = common.showProgress();
         const ViewResult r = writeViewer(dir, viewRequest);
         if (!common.quiet)
             std::cerr << "view: " << r.frames << " frames (" << r.states << " with creature state), "
-                      << r.bytes / 1024 << " KiB, into " << r.indexPath << "\n";
+                      << r.bytes / 1024 << " KiB (largest file " << r.largestFile / 1024
+                      << " KiB), into " << r.indexPath << "\n";
         return kExitOk;
     }
     if (*tracks) {

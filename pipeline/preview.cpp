@@ -7,12 +7,14 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
 #include "exporters/io_error.h"
 #include "exporters/movie.h"
 #include "exporters/vdb.h"
+#include "nodes/transform.h"
 #include "pipeline/cache.h"
 #include "pipeline/config_error.h"
 #include "pipeline/creature_labels.h"
@@ -280,17 +282,28 @@ Subject parseSubject(const CacheManifest& m, const std::string& lookAt) {
     return namedSubject(m, lookAt, "--look-at");
 }
 
-/// The template at `pointer` and whether every ancestor is an operator (no parameters, so it
-/// leaves its children where they are); null when there is none.
+/// The template at `pointer`, with its ancestors (outermost first) in `above`; null when there
+/// is none.
 const NodeTemplate* findNode(const NodeTemplate& n, const std::string& pointer,
-                             bool& onlyOperators) {
+                             std::vector<const NodeTemplate*>& above) {
     if (n.path == pointer) return &n;
+    above.push_back(&n);
     for (const NodeTemplate& c : n.children)
-        if (const NodeTemplate* found = findNode(c, pointer, onlyOperators)) {
-            if (!n.type->params.empty()) onlyOperators = false;
-            return found;
-        }
+        if (const NodeTemplate* found = findNode(c, pointer, above)) return found;
+    above.pop_back();
     return nullptr;
+}
+
+/// The matrix of a posed `transform` node (under the material wrapper a node's own material
+/// adds, if any). @throw std::logic_error if there is no AffineTransform on its single-child
+/// spine (a transform template always builds one).
+const glm::dmat4& matrixOfPosedTransform(const Node& posed) {
+    for (const Node* n = &posed; n;) {
+        if (const auto* t = dynamic_cast<const AffineTransform*>(n)) return t->worldFromLocal();
+        const auto children = n->children();
+        n = children.size() == 1 ? children[0].get() : nullptr;
+    }
+    throw std::logic_error("preview: a posed transform node without its affine transform");
 }
 
 /// Box of the surface voxels (within a voxel of the zero crossing) labelled by one of `parts`.
@@ -321,7 +334,9 @@ openvdb::BBoxd partBounds(const VdbFrame& frame, const std::vector<std::string>&
 /// Runs body(i) for every i in [begin, end) in parallel; then rethrows the exception of the lowest
 /// i that threw, if any: the same error at any thread count, and no task is cancelled midway (a
 /// damaged frame must not leave the frames read beside it half released).
-void forEachIndex(size_t begin, size_t end, const std::function<void(size_t)>& body) {
+/// `after`, if given, runs after each body, whether it threw or not.
+void forEachIndex(size_t begin, size_t end, const std::function<void(size_t)>& body,
+                  const std::function<void()>& after = {}) {
     std::vector<std::exception_ptr> errors(end - begin);
     tbb::parallel_for(begin, end, [&](size_t i) {
         try {
@@ -329,6 +344,7 @@ void forEachIndex(size_t begin, size_t end, const std::function<void(size_t)>& b
         } catch (...) {
             errors[i - begin] = std::current_exception();
         }
+        if (after) after();
     });
     for (const std::exception_ptr& e : errors)
         if (e) std::rethrow_exception(e);
@@ -349,13 +365,15 @@ void inOrderedBatches(size_t n, const std::function<void(size_t)>& body,
 }  // namespace
 
 SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
-                              const std::vector<int>& frames) {
+                              const std::vector<int>& frames,
+                              const std::function<void(size_t, size_t)>& progress) {
     const CacheManifest m = readManifest(dir);
     const CacheReader reader(dir, m);
     const CacheDir& cache = reader.cache();
     const Subject subject = parseSubject(m, lookAt);
     std::optional<Scene> scene;
     const NodeTemplate* node = nullptr;
+    std::vector<const NodeTemplate*> transforms;  // above the node, outermost first
     if (subject.kind == Subject::kNode) {
         if (m.sceneFile.empty() || !fileExists(m.sceneFile))
             throw badInput("--look-at", "\"" + subject.pointer +
@@ -363,21 +381,39 @@ SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
                                             "scene file the cache names (\"" +
                                             m.sceneFile + "\"), which cannot be read from here");
         scene = loadScene(m.sceneFile);
-        bool onlyOperators = true;
-        node = scene->root.type ? findNode(scene->root, subject.pointer, onlyOperators) : nullptr;
+        std::vector<const NodeTemplate*> above;
+        node = scene->root.type ? findNode(scene->root, subject.pointer, above) : nullptr;
         if (!node)
             throw badInput("--look-at", "\"" + subject.pointer + "\": no node at this pointer in " +
                                             m.sceneFile);
-        if (!onlyOperators)
-            throw badInput("--look-at", "\"" + subject.pointer +
-                                            "\": a node above it moves it "
-                                            "(it is not a plain operator); look at that node, a "
-                                            "part or a point instead");
+        // Operators leave their children where they are; transforms move the subject's box
+        // with them; a warp would bend it, so is refused.
+        for (const NodeTemplate* a : above) {
+            if (a->type->name == "transform")
+                transforms.push_back(a);
+            else if (!a->type->params.empty())
+                throw badInput("--look-at", "\"" + subject.pointer + "\": the " + a->type->name +
+                                                " node above it (" + a->path +
+                                                ") moves it in ways a box cannot follow; look "
+                                                "at that node, a part or a point instead");
+        }
     }
     std::vector<openvdb::BBoxd> boxes(frames.size());
+    std::mutex progressMutex;
+    size_t done = 0;
+    const auto advance = [&]() {
+        if (!progress) return;
+        std::lock_guard<std::mutex> lock(progressMutex);
+        progress(++done, frames.size());
+    };
     forEachIndex(0, frames.size(), [&](size_t i) {
         if (node) {
-            const Box3 b = node->pose(m.timeOfFrame(frames[i]))->bounds();
+            const double t = m.timeOfFrame(frames[i]);
+            glm::dmat4 worldFromNode(1.0);
+            for (const NodeTemplate* a : transforms)
+                worldFromNode = worldFromNode * matrixOfPosedTransform(*a->pose(t));
+            Box3 b = node->pose(t)->bounds();
+            if (!transforms.empty() && !b.empty()) b = transformBox(worldFromNode, b);
             if (!b.empty())
                 boxes[i] =
                     openvdb::BBoxd(Vec3R(b.lo.x, b.lo.y, b.lo.z), Vec3R(b.hi.x, b.hi.y, b.hi.z));
@@ -388,7 +424,7 @@ SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
         const VdbFrame f = readCacheVdb(reader, frames[i]);  // verified, a level set
         boxes[i] = subject.kind == Subject::kParts ? partBounds(f, subject.parts, path)
                                                    : worldBounds(*f.surface);
-    });
+    }, advance);
     SubjectView view;
     for (const openvdb::BBoxd& b : boxes)
         if (!b.empty()) view.box.expand(b);
@@ -442,7 +478,8 @@ PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) 
     const std::vector<int>& frames = result.frames;
 
     // The subject's box over every frame: one camera for all of them, so the motion shows.
-    const SubjectView subject = subjectOverFrames(dir, request.lookAt, frames);
+    const SubjectView subject =
+        subjectOverFrames(dir, request.lookAt, frames, request.framingProgress);
     result.subjectBox = subject.box;
 
     PreviewRenderSettings settings = request.settings;

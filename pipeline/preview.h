@@ -81,7 +81,8 @@ struct PreviewRequest {
     ///   "anemone"    a part of the scene by name (manifest "parts"; the creature grid's labels);
     ///   "/anemone"   a JSON pointer of the scene file: a part ("/anemone", "/starfish",
     ///                "/tree"), or a node under "/tree" (posed from the scene file the manifest
-    ///                names, so it must be readable; no ancestor may move it: operators only);
+    ///                names, so it must be readable; `transform` nodes above it move its box
+    ///                with them; any other ancestor with parameters, a warp, is refused);
     ///   "x,y,z"      a point (metres): the target, the default subject framed around it.
     std::string lookAt;
     PreviewRenderSettings settings;  ///< per tile for a sheet; target and box are set here
@@ -91,6 +92,10 @@ struct PreviewRequest {
     int turntable = 0;
     /// Called after each frame rendered (done, total), from the calling thread; may be empty.
     std::function<void(size_t, size_t)> progress;
+    /// Called after each frame read to frame the subject (done, total), before any is rendered
+    /// (a pass over every frame: a minute or more over a whole final shot), from any thread, one
+    /// call at a time; may be empty.
+    std::function<void(size_t, size_t)> framingProgress;
 };
 
 /// What a preview rendered.
@@ -111,9 +116,11 @@ struct SubjectView {
 /// The subject `lookAt` (as PreviewRequest::lookAt) over DIR's frames (those without a .vdb
 /// are passed over; the others are verified, readCacheVdb). @throw ConfigError for an unknown
 /// subject or one in none of the frames; CacheFileError for a damaged .vdb; IoError for an
-/// unreadable file.
+/// unreadable file. progress (done, total), if given, follows the frames read, as
+/// PreviewRequest::framingProgress.
 SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
-                              const std::vector<int>& frames);
+                              const std::vector<int>& frames,
+                              const std::function<void(size_t, size_t)>& progress = {});
 
 /// Renders the request from DIR's level sets (NAME.####.vdb), frames in parallel (TBB), and
 /// writes the PNG and/or the movie.

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <stdexcept>
 
 #include "exporters/io_error.h"
@@ -300,6 +301,37 @@ TEST(PreviewCamera, TheScenesSubjectIsTheDefaultAndAPointIsTheTarget) {
         share(readPng(c.scratch / "n.png"), isRed) / share(readPng(c.scratch / "f.png"), isRed);
     EXPECT_GT(ratio, 7.0);
     EXPECT_LT(ratio, 11.0);
+}
+
+// A node of the scene under a transform: its box is where the transform puts it, as the
+// transform's own box (the same matrix, applied the same way), at the analytic place.
+TEST(PreviewCamera, ANodeUnderATransformIsFramedWhereTheTransformPutsIt) {
+    openvdb::initialize();
+    const TwoSphereCache c;
+    const std::string scene = c.scratch / "moved.json";
+    std::ofstream(scene) << R"({"name": "moved", "fps": 12, "frames": {"start": 1, "end": 3},
+      "voxel_size": 0.02,
+      "tree": {"type": "union", "children": [
+        {"type": "transform", "translate": [1, 0, 0], "rotate_axis": [0, 1, 0],
+         "rotate_degrees": 90,
+         "children": [{"type": "union", "children": [
+           {"type": "point", "radius": 0.1, "strength": 1.0, "center": [0.5, 0, 0]}]}]},
+        {"type": "point", "radius": 0.1, "strength": 1.0, "center": [2, 0, 0]}]}})";
+    CacheManifest m = readManifest(c.dir);
+    m.sceneFile = scene;
+    writeManifest(c.dir, m);
+    const PreviewResult node =
+        runPreview(c.dir, sheetRequest(c.scratch / "n.png", "/tree/children/0/children/0/children/0"));
+    const PreviewResult transform =
+        runPreview(c.dir, sheetRequest(c.scratch / "t.png", "/tree/children/0"));
+    EXPECT_EQ(node.subjectBox, transform.subjectBox);
+    // (0.5, 0, 0) turned 90 degrees about +Y is (0, 0, -0.5); moved by +X, (1, 0, -0.5).
+    const openvdb::Vec3d centre = node.subjectBox.getCenter();
+    EXPECT_NEAR(centre.x(), 1.0, 1e-9);
+    EXPECT_NEAR(centre.y(), 0.0, 1e-9);
+    EXPECT_NEAR(centre.z(), -0.5, 1e-9);
+    EXPECT_LT(node.subjectBox.extents().x(), 0.5);  // the blob's box, not the scene's
+    EXPECT_GT(node.subjectBox.extents().x(), 0.1);
 }
 
 TEST(PreviewCamera, BadSubjectsAndAnglesAreRefused) {

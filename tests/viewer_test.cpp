@@ -14,6 +14,7 @@
 #include "exporters/atomic_file.h"
 #include "exporters/png.h"
 #include "pipeline/preview.h"
+#include "tests/support/glb_reader.h"
 #include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 
@@ -83,26 +84,113 @@ nlohmann::json scriptValue(const std::string& path, const std::string& name) {
     return nlohmann::json::parse(text.substr(head.size(), text.rfind(';') - head.size()));
 }
 
-TEST_F(Viewer, TheFolderEmbedsTheGlbTheStatesAndTheDecoder) {
+/// The still .glb in a frame's script `blobflowFrame(F, "BASE64");`, decoded by coreutils'
+/// base64 (a decoder that is not ours) into `glb`.
+void decodeFrameScript(const std::string& script, int frame, const std::string& glb) {
+    const std::string text = readFile(script);
+    const std::string head = "blobflowFrame(" + std::to_string(frame) + ", \"";
+    ASSERT_EQ(text.rfind(head, 0), 0u) << script;
+    ASSERT_EQ(text.substr(text.size() - 4), "\");\n") << script;
+    const std::string b64 = glb + ".b64";
+    std::ofstream(b64) << text.substr(head.size(), text.size() - head.size() - 4);
+    ASSERT_EQ(std::system(("base64 -d " + b64 + " > " + glb).c_str()), 0);
+}
+
+TEST_F(Viewer, TheFolderHoldsEachFrameAsAStillGlbBesideTheStatesAndTheDecoder) {
     const std::string v = sDir + "/view/";
     for (const char* f : {"index.html", "viewer.js", "data.js", "draco.js"})
         EXPECT_TRUE(fs::is_regular_file(v + f)) << f;
     const nlohmann::json data = scriptValue(v + "data.js", "BLOBFLOW_DATA");
     EXPECT_EQ(data["name"], "pair");
     EXPECT_EQ(data["fps"], 4);
+    EXPECT_EQ(data["frames"]["list"], nlohmann::json::array({1, 2, 3}));
     EXPECT_EQ(data["states"].size(), 3u);
     EXPECT_EQ(data["states"]["2"]["time"], 0.25);
-    // The .glb's bytes, through base64 and back (a decoder that is not ours: coreutils').
-    std::ofstream(sScratch->path() / "glb.b64") << data["glb"].get<std::string>();
-    const std::string back = (sScratch->path() / "back.glb").string();
-    ASSERT_EQ(std::system(
-                  ("base64 -d " + (sScratch->path() / "glb.b64").string() + " > " + back).c_str()),
-              0);
-    EXPECT_EQ(readFile(back), readFile(sDir + "/pair.glb"));
+    EXPECT_FALSE(data.contains("glb"));  // the frames are in files of their own
+
+    // Each frame's still, re-read as a loader reads it, holds that frame of the animated .glb:
+    // the same Draco bytes, so the same decoded mesh, its node shown, nothing animated.
+    const test::GlbFile whole = test::readGlb(sDir + "/pair.glb");
+    ASSERT_EQ(whole.frames.size(), 3u);
+    const size_t glbBytes = fs::file_size(sDir + "/pair.glb");
+    std::set<std::string> scripts;
+    for (const auto& e : fs::directory_iterator(v + "frames"))
+        scripts.insert(e.path().filename().string());
+    EXPECT_EQ(scripts, (std::set<std::string>{"1.js", "2.js", "3.js"}));
+    for (int f : kFrames) {
+        SCOPED_TRACE("frame " + std::to_string(f));
+        const std::string glb = (sScratch->path() / ("still." + std::to_string(f) + ".glb")).string();
+        decodeFrameScript(v + "frames/" + std::to_string(f) + ".js", f, glb);
+        const test::GlbFile still = test::readGlb(glb);
+        EXPECT_EQ(still.rootName, "pair");
+        EXPECT_EQ(still.animationCount, 0u);
+        EXPECT_EQ(still.extensionsRequired, whole.extensionsRequired);
+        ASSERT_EQ(still.frames.size(), 1u);
+        const test::GlbFrame& a = still.frames[0];
+        const test::GlbFrame& b = whole.frames[size_t(f - 1)];
+        EXPECT_EQ(a.nodeName, b.nodeName);
+        EXPECT_TRUE(a.draco);
+        EXPECT_EQ(a.restScale, glm::vec3(1.f));
+        EXPECT_TRUE(a.scaleTimes.empty());
+        EXPECT_EQ(a.mesh.positions, b.mesh.positions);
+        EXPECT_EQ(a.mesh.faceVertexIndices, b.mesh.faceVertexIndices);
+        EXPECT_EQ(a.mesh.normals, b.mesh.normals);
+        EXPECT_EQ(a.mesh.colors, b.mesh.colors);
+        EXPECT_GT(a.mesh.positions.size(), 100u);
+        // A frame's file holds one frame: a third of the shot's, give or take the JSON.
+        EXPECT_LT(fs::file_size(v + "frames/" + std::to_string(f) + ".js"), glbBytes * 4 / 3 * 2 / 3);
+    }
     // The camera frames the anemone (the scene's subject): a box a few centimetres wide.
     const auto& box = data["view"]["box"];
     EXPECT_LT(box[1][0].get<double>() - box[0][0].get<double>(), 0.15);
     EXPECT_GT(box[1][0].get<double>() - box[0][0].get<double>(), 0.01);
+}
+
+// A folder of `run --frames A-B` holds only those frames: the viewer plays them, not the scene's.
+TEST_F(Viewer, ViewsTheFramesTheGlbHolds) {
+    const fs::path d = sScratch->path();
+    const std::string part = (d / "part").string();
+    ASSERT_EQ(blobflow("run " + (d / "pair.json").string() + " --frames 2-3 --out " + part +
+                       " --quiet")
+                  .code,
+              0);
+    const Result r = blobflow("view " + part + " --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json data = scriptValue(part + "/view/data.js", "BLOBFLOW_DATA");
+    EXPECT_EQ(data["frames"]["list"], nlohmann::json::array({2, 3}));
+    EXPECT_EQ(data["frames"]["start"], 2);
+    EXPECT_EQ(data["states"].size(), 2u);
+    EXPECT_TRUE(fs::is_regular_file(part + "/view/frames/3.js"));
+    EXPECT_FALSE(fs::exists(part + "/view/frames/1.js"));
+}
+
+// A damaged .glb is bad input: exit 2, the file named, no viewer written.
+TEST_F(Viewer, ADamagedGlbIsRefused) {
+    const std::string bad = (sScratch->path() / "damaged").string();
+    fs::create_directories(bad);
+    fs::copy(sDir, bad, fs::copy_options::recursive);
+    fs::remove_all(bad + "/view");
+    const std::string glb = readFile(sDir + "/pair.glb");
+    for (const size_t keep : {size_t(10), glb.size() / 2, glb.size() - 1}) {
+        SCOPED_TRACE("kept " + std::to_string(keep) + " bytes");
+        std::ofstream(bad + "/pair.glb", std::ios::binary | std::ios::trunc) << glb.substr(0, keep);
+        const Result r = blobflow("view " + bad);
+        EXPECT_EQ(r.code, 2) << r.err;
+        EXPECT_NE(r.err.find("pair.glb"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(bad + "/view/index.html"));
+    }
+    // Its JSON edited (the same length): the bufferViews in a buffer the file does not have.
+    std::string edited = glb;
+    size_t views = 0;
+    for (size_t at = edited.find("\"buffer\":0"); at != std::string::npos;
+         at = edited.find("\"buffer\":0", at), ++views)
+        edited[at + 9] = '7';
+    ASSERT_GT(views, 3u);
+    std::ofstream(bad + "/pair.glb", std::ios::binary | std::ios::trunc) << edited;
+    const Result r = blobflow("view " + bad);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("pair.glb"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(bad + "/view/index.html"));
 }
 
 TEST_F(Viewer, AFolderWithoutAGlbIsRefused) {
@@ -134,7 +222,7 @@ TEST_F(Viewer, InHeadlessChromium) {
     // No request but the folder's files (and the page's own data:/blob: URLs).
     EXPECT_TRUE(r["requests"].empty()) << r["requests"].dump();
     const std::set<std::string> loaded(r["loaded"].begin(), r["loaded"].end());
-    for (const char* f : {"index.html", "data.js", "draco.js", "viewer.js"})
+    for (const char* f : {"index.html", "data.js", "draco.js", "viewer.js", "1.js", "2.js", "3.js"})
         EXPECT_TRUE(loaded.count(f)) << f;
 
     // Each frame's number, phase and state, as the sidecars give them.

@@ -1,9 +1,12 @@
-// The offline viewer of a cache (`blobflow view`): plays the animated NAME.glb with three.js
+// The offline viewer of a cache (`blobflow view`): plays the frames of NAME.glb with three.js
 // (GLTFLoader, DRACOLoader, OrbitControls), bundled by esbuild into one classic script, since a
 // page opened from file:// may neither import ES modules nor fetch files beside it. Its data
-// come in classic scripts as well: data.js sets window.BLOBFLOW_DATA (the .glb in base64, the
-// frames, their creature states, the camera) and draco.js window.BLOBFLOW_DRACO (the decoder).
-// The page loads nothing else. window.blobflowViewer reports its state to tests.
+// come in classic scripts as well: data.js sets window.BLOBFLOW_DATA (the frames, their creature
+// states, the camera), draco.js window.BLOBFLOW_DRACO (the decoder), and frames/FRAME.js calls
+// blobflowFrame(FRAME, base64) with that frame's still .glb. Frame scripts are added to the page
+// as frames are shown (and a few ahead while playing), and only the last kKeptFrames decoded
+// frames are kept, so a shot of any length plays in bounded memory. The page loads nothing but
+// these files. window.blobflowViewer reports its state to tests.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { DRACOLoader } from 'three/examples/jsm/loaders/DRACOLoader.js';
@@ -11,7 +14,7 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
 const data = window.BLOBFLOW_DATA;
 const draco = window.BLOBFLOW_DRACO;
-const status = { ready: false, error: null, frame: data.frames.start, rendered: 0 };
+const status = { ready: false, error: null, frame: data.frames.start, rendered: 0, shown: 0 };
 window.blobflowViewer = status;
 
 function bytesOf(base64) {
@@ -81,11 +84,13 @@ const play = document.getElementById('play');
 const table = document.getElementById('state');
 slider.min = data.frames.start;
 slider.max = data.frames.end;
-let mixer = null, playing = false, last = performance.now();
+const inCache = new Set(data.frames.list);
+let playing = false, last = performance.now();
 
 function showState(frame) {
   const state = data.states[String(frame)];
-  label.textContent = 'frame ' + frame + (state ? ' \u00b7 ' + state.phase : '');
+  label.textContent = 'frame ' + frame + (state ? ' \u00b7 ' + state.phase : '') +
+                      (inCache.has(frame) ? '' : ' \u00b7 not in the cache');
   table.replaceChildren();
   if (!state) return;
   for (const [k, value] of Object.entries(state)) {
@@ -97,17 +102,91 @@ function showState(frame) {
   }
 }
 
-// Frame f is shown from (f - 1) / fps to the next frame's time (STEP keys): seek to its middle.
-function setFrame(frame) {
+// Decoded frames: frame -> Promise of its scene (null for a frame the cache lacks), the most
+// recently used last. Enough for the frames read ahead and a short scrub back.
+const kKeptFrames = 32;
+const kAheadFrames = 8;  // read ahead while playing: Draco decodes while earlier frames show
+const frames = new Map();
+const kept = new Set();  // the decoded scenes in `frames`
+const arriving = new Map();  // frame -> resolve, until its script has called blobflowFrame
+window.blobflowFrame = (frame, base64) => {
+  const resolve = arriving.get(frame);
+  arriving.delete(frame);
+  if (resolve) resolve(base64);
+};
+
+function dispose(object) {
+  object.traverse((o) => {
+    if (o.geometry) o.geometry.dispose();
+    if (o.material) o.material.dispose();
+  });
+}
+
+function loadFrame(frame) {
+  if (frames.has(frame)) {
+    const p = frames.get(frame);
+    frames.delete(frame);  // used again: to the end of the order
+    frames.set(frame, p);
+    return p;
+  }
+  const p = !inCache.has(frame) ? Promise.resolve(null) : new Promise((resolve, reject) => {
+    arriving.set(frame, resolve);
+    const script = document.createElement('script');
+    script.src = 'frames/' + frame + '.js';
+    script.onerror = () => reject(new Error('cannot load ' + script.src));
+    script.onload = () => script.remove();  // its text is garbage once it has run
+    document.head.appendChild(script);
+  }).then((base64) => new Promise((resolve, reject) => {
+    loader.parse(bytesOf(base64), '', (gltf) => {
+      kept.add(gltf.scene);
+      resolve(gltf.scene);
+    }, reject);
+  }));
+  frames.set(frame, p);
+  for (const [f, old] of frames) {  // the least recently used, never the shown one
+    if (frames.size <= kKeptFrames) break;
+    if (f === status.frame) continue;
+    frames.delete(f);
+    old.then((object) => {
+      if (!object) return;
+      kept.delete(object);
+      if (object !== shown) dispose(object);  // the shown one when it is replaced
+    }, () => {});
+  }
+  return p;
+}
+
+let shown = null;  // the scene of the frame on the canvas
+function fail(error) {
+  status.error = String(error && error.message ? error.message : error);
+  label.textContent = 'cannot load frame ' + status.frame + ' of ' + data.name + '.glb: ' +
+                      status.error;
+}
+
+// Shows a frame once it is decoded (a later call wins); resolves when it is on the canvas.
+async function setFrame(frame) {
   frame = Math.min(data.frames.end, Math.max(data.frames.start, Math.round(frame)));
   status.frame = frame;
   slider.value = frame;
-  if (mixer) mixer.setTime((frame - 1 + 0.5) / data.fps);
   showState(frame);
+  let object;
+  try {
+    object = await loadFrame(frame);
+  } catch (error) {
+    fail(error);
+    return;
+  }
+  if (status.frame !== frame) return;  // another frame was asked for meanwhile
+  if (shown && shown !== object) {
+    scene.remove(shown);
+    if (!kept.has(shown)) dispose(shown);  // evicted while it was on the canvas
+  }
+  if (object && object !== shown) scene.add(object);
+  shown = object;
+  status.shown += 1;
   render();
 }
 status.setFrame = setFrame;
-
 function render() {
   // From above and behind the camera, as the preview's key light.
   const distance = camera.position.distanceTo(controls.target);
@@ -116,23 +195,26 @@ function render() {
   status.rendered += 1;
 }
 
-// Playing: the frame of the time elapsed, at the scene's frame rate, looping.
-let playTime = 0;
+// Playing: the next frame once a frame's time has passed and it is decoded (a frame that is late
+// delays the next rather than being skipped), looping; a few frames ahead are read meanwhile.
+let waiting = false;
 function tick(now) {
-  const delta = (now - last) / 1000;
-  last = now;
-  if (playing) {
-    playTime += delta;
-    const span = data.frames.end - data.frames.start + 1;
-    const next = data.frames.start + (Math.floor(playTime * data.fps) % span);
-    if (next !== status.frame) setFrame(next);
+  if (playing && !waiting && now - last >= 1000 / data.fps) {
+    last = now;
+    const next = status.frame >= data.frames.end ? data.frames.start : status.frame + 1;
+    waiting = true;
+    setFrame(next).finally(() => { waiting = false; });
+    for (let k = 1; k <= kAheadFrames; ++k) {
+      const ahead = next + k;
+      if (ahead <= data.frames.end) loadFrame(ahead).catch(() => {});
+    }
   }
   requestAnimationFrame(tick);
 }
 
 play.addEventListener('click', () => {
   playing = !playing;
-  playTime = (status.frame - data.frames.start + 0.5) / data.fps;
+  last = performance.now();
   play.textContent = playing ? 'pause' : 'play';
 });
 slider.addEventListener('input', () => setFrame(+slider.value));
@@ -141,18 +223,13 @@ window.addEventListener('resize', () => { resize(); render(); });
 
 const loader = new GLTFLoader();
 const dracoLoader = new EmbeddedDracoLoader();
-dracoLoader.setWorkerLimit(1);
+dracoLoader.setWorkerLimit(2);  // two frames decode at once while playing
 loader.setDRACOLoader(dracoLoader);
 resize();
 frameSubject();
-loader.parse(bytesOf(data.glb), '', (gltf) => {
-  scene.add(gltf.scene);
-  mixer = new THREE.AnimationMixer(gltf.scene);
-  for (const clip of gltf.animations) mixer.clipAction(clip).play();
+setFrame(data.frames.start).then(() => {
+  if (status.error) return;
   status.ready = true;
-  setFrame(data.frames.start);
+  status.readyMs = performance.now();  // since the page's navigation began
   requestAnimationFrame(tick);
-}, (error) => {
-  status.error = String(error && error.message ? error.message : error);
-  label.textContent = 'cannot load ' + data.name + '.glb: ' + status.error;
 });

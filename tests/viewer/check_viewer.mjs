@@ -1,17 +1,21 @@
 // Opens a `blobflow view` folder in headless Chromium through the DevTools protocol (Node's own
 // WebSocket, no packages), waits for the model, steps to frames, saves screenshots and the
 // canvas of each, and reports every request the page and its workers made.
-//   node --experimental-websocket check_viewer.mjs CHROMIUM INDEX_HTML OUT_DIR FRAME...
+//   node --experimental-websocket check_viewer.mjs CHROMIUM INDEX_HTML OUT_DIR [--play=S] FRAME...
 // Writes OUT_DIR/viewer.FRAME.png (the page), OUT_DIR/canvas.FRAME.png (the WebGL picture) and
-// prints a JSON report: {"frames": [{"frame", "label", "state"}], "requests": [url...]}.
+// prints a JSON report: {"frames": [{"frame", "label", "stateRows"}], "requests": [url...],
+// "loaded": [file name...], "readyMs": page load to the first frame shown, "played": frames
+// shown in S seconds of play (with --play)}.
 import { spawn } from 'node:child_process';
 import { writeFileSync, mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const [chromiumPath, index, outDir, ...frameArgs] = process.argv.slice(2);
-const frames = frameArgs.map(Number);
+const [chromiumPath, index, outDir, ...rest] = process.argv.slice(2);
+const playArg = rest.find((a) => a.startsWith('--play='));
+const playSeconds = playArg ? Number(playArg.slice(7)) : 0;
+const frames = rest.filter((a) => a !== playArg).map(Number);
 const profile = mkdtempSync(join(tmpdir(), 'blobflow-chromium-'));
 // SwiftShader WebGL as root (shared/DESIGN.md); no background traffic of the browser's own.
 const browser = spawn(chromiumPath, [
@@ -28,7 +32,7 @@ const fail = (message) => {
 };
 let lastStep = 'start';
 const step = (what) => { lastStep = what; };
-setTimeout(() => fail('timed out at: ' + lastStep), 50000);  // also keeps node up while a reply is due
+setTimeout(() => fail('timed out at: ' + lastStep), 50000 + 1000 * playSeconds);  // also keeps node up while a reply is due
 
 step('chromium starting');
 const wsUrl = await new Promise((ok) => {
@@ -105,11 +109,21 @@ for (let i = 0; ; ++i) {
   await new Promise((ok) => setTimeout(ok, 100));
 }
 const report = { frames: [], requests: [] };
+report.readyMs = await evaluate('blobflowViewer.readyMs');
+if (playSeconds > 0) {
+  step('playing');
+  const before = await evaluate('blobflowViewer.shown');
+  await evaluate("document.getElementById('play').click()");
+  await new Promise((ok) => setTimeout(ok, 1000 * playSeconds));
+  report.played = (await evaluate("document.getElementById('play').click(), blobflowViewer.shown")) -
+                  before;
+  report.playedSeconds = playSeconds;
+}
 for (const frame of frames) {
-  // setFrame renders at once (the canvas keeps its drawing buffer): no animation frame to wait
-  // for, which a busy headless browser may hold back.
+  // setFrame resolves once the frame is on the canvas (which keeps its drawing buffer): no
+  // animation frame to wait for, which a busy headless browser may hold back.
   step('frame ' + frame);
-  const info = await evaluate(`(() => { blobflowViewer.setFrame(${frame});
+  const info = await evaluate(`(async () => { await blobflowViewer.setFrame(${frame});
     return JSON.stringify({ frame: blobflowViewer.frame,
       label: document.getElementById('label').textContent,
       rows: document.getElementById('state').rows.length,
