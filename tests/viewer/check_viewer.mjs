@@ -3,7 +3,8 @@
 // canvas of each, and reports every request the page and its workers made.
 //   node --experimental-websocket check_viewer.mjs CHROMIUM INDEX_HTML OUT_DIR [--play=S] FRAME...
 // Writes OUT_DIR/viewer.FRAME.png (the page), OUT_DIR/canvas.FRAME.png (the WebGL picture) and
-// prints a JSON report: {"frames": [{"frame", "label", "stateRows"}], "requests": [url...],
+// prints a JSON report: {"frames": [{"frame", "label", "stateRows", "ms": to show it}],
+// "requests": [url...],
 // "loaded": [file name...], "readyMs": page load to the first frame shown, "played": frames
 // shown in S seconds of play (with --play)}.
 import { spawn } from 'node:child_process';
@@ -123,8 +124,10 @@ for (const frame of frames) {
   // setFrame resolves once the frame is on the canvas (which keeps its drawing buffer): no
   // animation frame to wait for, which a busy headless browser may hold back.
   step('frame ' + frame);
-  const info = await evaluate(`(async () => { await blobflowViewer.setFrame(${frame});
-    return JSON.stringify({ frame: blobflowViewer.frame,
+  const info = await evaluate(`(async () => { const t0 = performance.now();
+    await blobflowViewer.setFrame(${frame});
+    const ms = performance.now() - t0;
+    return JSON.stringify({ frame: blobflowViewer.frame, ms,
       label: document.getElementById('label').textContent,
       rows: document.getElementById('state').rows.length,
       canvas: document.getElementById('view').toDataURL('image/png') }); })()`);
@@ -133,7 +136,7 @@ for (const frame of frames) {
   step('screenshot ' + frame);
   const shot = await send('Page.captureScreenshot', { format: 'png' }, page);
   writeFileSync(join(outDir, `viewer.${frame}.png`), Buffer.from(shot.data, 'base64'));
-  report.frames.push({ frame: r.frame, label: r.label, stateRows: r.rows });
+  report.frames.push({ frame: r.frame, label: r.label, stateRows: r.rows, ms: r.ms });
 }
 report.requests = requests.filter((u) => !/^(file|data|blob):/.test(u));
 report.loaded = requests.filter((u) => u.startsWith('file:')).map((u) => u.replace(/.*\//, ''));
