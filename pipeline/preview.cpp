@@ -406,25 +406,28 @@ SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
         std::lock_guard<std::mutex> lock(progressMutex);
         progress(++done, frames.size());
     };
-    forEachIndex(0, frames.size(), [&](size_t i) {
-        if (node) {
-            const double t = m.timeOfFrame(frames[i]);
-            glm::dmat4 worldFromNode(1.0);
-            for (const NodeTemplate* a : transforms)
-                worldFromNode = worldFromNode * matrixOfPosedTransform(*a->pose(t));
-            Box3 b = node->pose(t)->bounds();
-            if (!transforms.empty() && !b.empty()) b = transformBox(worldFromNode, b);
-            if (!b.empty())
-                boxes[i] =
-                    openvdb::BBoxd(Vec3R(b.lo.x, b.lo.y, b.lo.z), Vec3R(b.hi.x, b.hi.y, b.hi.z));
-            return;
-        }
-        const std::string path = cache.vdbPath(frames[i]);
-        if (!fileExists(path)) return;  // another shard's frame
-        const VdbFrame f = readCacheVdb(reader, frames[i]);  // verified, a level set
-        boxes[i] = subject.kind == Subject::kParts ? partBounds(f, subject.parts, path)
-                                                   : worldBounds(*f.surface);
-    }, advance);
+    forEachIndex(
+        0, frames.size(),
+        [&](size_t i) {
+            if (node) {
+                const double t = m.timeOfFrame(frames[i]);
+                glm::dmat4 worldFromNode(1.0);
+                for (const NodeTemplate* a : transforms)
+                    worldFromNode = worldFromNode * matrixOfPosedTransform(*a->pose(t));
+                Box3 b = node->pose(t)->bounds();
+                if (!transforms.empty() && !b.empty()) b = transformBox(worldFromNode, b);
+                if (!b.empty())
+                    boxes[i] = openvdb::BBoxd(Vec3R(b.lo.x, b.lo.y, b.lo.z),
+                                              Vec3R(b.hi.x, b.hi.y, b.hi.z));
+                return;
+            }
+            const std::string path = cache.vdbPath(frames[i]);
+            if (!fileExists(path)) return;                       // another shard's frame
+            const VdbFrame f = readCacheVdb(reader, frames[i]);  // verified, a level set
+            boxes[i] = subject.kind == Subject::kParts ? partBounds(f, subject.parts, path)
+                                                       : worldBounds(*f.surface);
+        },
+        advance);
     SubjectView view;
     for (const openvdb::BBoxd& b : boxes)
         if (!b.empty()) view.box.expand(b);

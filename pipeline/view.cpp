@@ -62,7 +62,7 @@ std::string scriptSetting(const std::string& name, const Json& value) {
 /// each frame's bytes by seeking, so that a shot of any length costs a frame's memory. Every
 /// index and range is checked against the file: a damaged .glb is a CacheFileError (exit 2).
 class GlbFrames {
-public:
+  public:
     explicit GlbFrames(std::string path) : mPath(std::move(path)), mIn(mPath, std::ios::binary) {
         if (!mIn) throw IoError(mPath + ": cannot open");
         mIn.seekg(0, std::ios::end);
@@ -113,7 +113,7 @@ public:
         }
     }
 
-private:
+  private:
     static uint32_t u32(const std::string& bytes, size_t at) {
         uint32_t v = 0;  // GLB is little-endian, as every machine blobflow builds for
         std::memcpy(&v, bytes.data() + at, 4);
@@ -125,7 +125,8 @@ private:
     std::string readAt(uint64_t offset, uint64_t length) {
         std::string bytes(length, '\0');
         mIn.seekg(std::streamoff(offset));
-        if (!mIn.read(bytes.data(), std::streamsize(length))) throw IoError(mPath + ": cannot read");
+        if (!mIn.read(bytes.data(), std::streamsize(length)))
+            throw IoError(mPath + ": cannot read");
         return bytes;
     }
 
@@ -134,14 +135,16 @@ private:
         node.erase("scale");  // hidden but at its own time in the animation; a still shows it
         Json root = mJson.at("nodes").at(mRoot);
         root["children"] = {0};
-        Json out = {{"asset", mJson.at("asset")},
-                    {"scene", 0},
-                    {"scenes", {{{"name", mJson.at("scenes").at(mJson.value("scene", 0))
-                                              .value("name", std::string())},
-                                 {"nodes", {1}}}}},
-                    {"accessors", Json::array()},
-                    {"bufferViews", Json::array()},
-                    {"materials", mJson.value("materials", Json::array())}};
+        Json out = {
+            {"asset", mJson.at("asset")},
+            {"scene", 0},
+            {"scenes",
+             {{{"name",
+                mJson.at("scenes").at(mJson.value("scene", 0)).value("name", std::string())},
+               {"nodes", {1}}}}},
+            {"accessors", Json::array()},
+            {"bufferViews", Json::array()},
+            {"materials", mJson.value("materials", Json::array())}};
         for (const char* k : {"extensionsUsed", "extensionsRequired"})
             if (mJson.contains(k)) out[k] = mJson[k];
         std::string bin;
@@ -181,10 +184,12 @@ private:
             for (Json& p : mesh.at("primitives")) {
                 for (auto& [name, index] : p.at("attributes").items()) index = accessor(index);
                 if (p.contains("indices")) p["indices"] = accessor(p["indices"]);
-                if (p.contains("material") && p["material"].get<size_t>() >= out["materials"].size())
+                if (p.contains("material") &&
+                    p["material"].get<size_t>() >= out["materials"].size())
                     fail("a primitive's material is not in the file");
                 if (p.contains("extensions") && p["extensions"].contains(kDraco))
-                    p["extensions"][kDraco]["bufferView"] = view(p["extensions"][kDraco].at("bufferView"));
+                    p["extensions"][kDraco]["bufferView"] =
+                        view(p["extensions"][kDraco].at("bufferView"));
             }
             out["meshes"] = {mesh};
             node["mesh"] = 0;
@@ -262,8 +267,8 @@ ViewResult writeViewer(const std::string& dir, const ViewRequest& request) {
     std::vector<int> sample;
     const int count = int(numbers.size());
     for (int i = 0; i < std::min(count, kSubjectSampleFrames); ++i)
-        sample.push_back(numbers[size_t(std::lround(double(i) * (count - 1) /
-                                                    std::max(1, kSubjectSampleFrames - 1)))]);
+        sample.push_back(numbers[size_t(
+            std::lround(double(i) * (count - 1) / std::max(1, kSubjectSampleFrames - 1)))]);
     sample.erase(std::unique(sample.begin(), sample.end()), sample.end());
     const SubjectView subject = subjectOverFrames(dir, request.lookAt, sample);
 
@@ -303,8 +308,8 @@ ViewResult writeViewer(const std::string& dir, const ViewRequest& request) {
     for (const auto& [frame, node] : glb.frames()) {
         progress.update("view frame", written.size(), size_t(count), std::to_string(frame));
         const std::string name = frameScript(frame);
-        const std::string bytes = "blobflowFrame(" + std::to_string(frame) + ", \"" +
-                                  base64(glb.still(node)) + "\");\n";
+        const std::string bytes =
+            "blobflowFrame(" + std::to_string(frame) + ", \"" + base64(glb.still(node)) + "\");\n";
         writeFileAtomically(out + "/frames/" + name, bytes);
         written.insert(name);
         result.bytes += bytes.size();

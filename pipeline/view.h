@@ -25,11 +25,11 @@ struct ViewRequest {
 
 /// What was written.
 struct ViewResult {
-    std::string indexPath;  ///< the folder's index.html
-    int frames = 0;         ///< frames in the .glb's range
-    int states = 0;         ///< frames with a creature state
-    size_t bytes = 0;       ///< of all the folder's files
-    size_t largestFile = 0; ///< bytes of its largest file (a frame's script, or the decoder's)
+    std::string indexPath;   ///< the folder's index.html
+    int frames = 0;          ///< frames in the .glb's range
+    int states = 0;          ///< frames with a creature state
+    size_t bytes = 0;        ///< of all the folder's files
+    size_t largestFile = 0;  ///< bytes of its largest file (a frame's script, or the decoder's)
 };
 
 /// The folder of the viewer's parts (bundled three.js, Draco decoder, page), made by the build;

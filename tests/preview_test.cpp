@@ -320,8 +320,8 @@ TEST(PreviewCamera, ANodeUnderATransformIsFramedWhereTheTransformPutsIt) {
     CacheManifest m = readManifest(c.dir);
     m.sceneFile = scene;
     writeManifest(c.dir, m);
-    const PreviewResult node =
-        runPreview(c.dir, sheetRequest(c.scratch / "n.png", "/tree/children/0/children/0/children/0"));
+    const PreviewResult node = runPreview(
+        c.dir, sheetRequest(c.scratch / "n.png", "/tree/children/0/children/0/children/0"));
     const PreviewResult transform =
         runPreview(c.dir, sheetRequest(c.scratch / "t.png", "/tree/children/0"));
     EXPECT_EQ(node.subjectBox, transform.subjectBox);

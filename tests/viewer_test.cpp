@@ -119,7 +119,8 @@ TEST_F(Viewer, TheFolderHoldsEachFrameAsAStillGlbBesideTheStatesAndTheDecoder) {
     EXPECT_EQ(scripts, (std::set<std::string>{"1.js", "2.js", "3.js"}));
     for (int f : kFrames) {
         SCOPED_TRACE("frame " + std::to_string(f));
-        const std::string glb = (sScratch->path() / ("still." + std::to_string(f) + ".glb")).string();
+        const std::string glb =
+            (sScratch->path() / ("still." + std::to_string(f) + ".glb")).string();
         decodeFrameScript(v + "frames/" + std::to_string(f) + ".js", f, glb);
         const test::GlbFile still = test::readGlb(glb);
         EXPECT_EQ(still.rootName, "pair");
@@ -138,7 +139,8 @@ TEST_F(Viewer, TheFolderHoldsEachFrameAsAStillGlbBesideTheStatesAndTheDecoder) {
         EXPECT_EQ(a.mesh.colors, b.mesh.colors);
         EXPECT_GT(a.mesh.positions.size(), 100u);
         // A frame's file holds one frame: a third of the shot's, give or take the JSON.
-        EXPECT_LT(fs::file_size(v + "frames/" + std::to_string(f) + ".js"), glbBytes * 4 / 3 * 2 / 3);
+        EXPECT_LT(fs::file_size(v + "frames/" + std::to_string(f) + ".js"),
+                  glbBytes * 4 / 3 * 2 / 3);
     }
     // The camera frames the anemone (the scene's subject): a box a few centimetres wide.
     const auto& box = data["view"]["box"];
@@ -150,10 +152,10 @@ TEST_F(Viewer, TheFolderHoldsEachFrameAsAStillGlbBesideTheStatesAndTheDecoder) {
 TEST_F(Viewer, ViewsTheFramesTheGlbHolds) {
     const fs::path d = sScratch->path();
     const std::string part = (d / "part").string();
-    ASSERT_EQ(blobflow("run " + (d / "pair.json").string() + " --frames 2-3 --out " + part +
-                       " --quiet")
-                  .code,
-              0);
+    ASSERT_EQ(
+        blobflow("run " + (d / "pair.json").string() + " --frames 2-3 --out " + part + " --quiet")
+            .code,
+        0);
     const Result r = blobflow("view " + part + " --quiet");
     ASSERT_EQ(r.code, 0) << r.err;
     const nlohmann::json data = scriptValue(part + "/view/data.js", "BLOBFLOW_DATA");
