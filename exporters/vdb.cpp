@@ -88,7 +88,7 @@ openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::str
     openvdb::FloatGrid::Ptr grid;
     try {
         openvdb::io::File in(path);
-        in.open();
+        in.open(/*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         if (!in.hasGrid(name)) return nullptr;
         grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid(name));
         in.close();
@@ -104,7 +104,7 @@ VdbFrame readVdbFrame(const std::string& path) {
     VdbFrame frame;
     try {
         openvdb::io::File in(path);
-        in.open();
+        in.open(/*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         openvdb::GridBase::Ptr base = in.readGrid("surface");
         // Optional attribute grids on the same topology; one of another type is refused.
         for (auto [name, grid] : {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv}}) {

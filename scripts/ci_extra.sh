@@ -7,7 +7,7 @@
 #      and tests/bad_scenes/*.json; a crash, a sanitizer report, an exception other than
 #      ConfigError or a hang fails the script, leaving the input in build-sanitize/fuzz/artifacts/;
 #   3. the cache readers' libFuzzer target (tests/fuzz/cache_fuzz: the .vdb structure check, the
-#      mesh caches, the state sidecars, the manifest, the frame records) for a bounded time over
+#      mesh caches, the state sidecars, the manifest, the frame records, the glTF parts) for a bounded time over
 #      seeds made from a real small cache; the same rules, artifacts in build-sanitize/fuzz-cache/.
 # Expects the packages of scripts/setup.sh (CI runs it first); installs clang and its runtime
 # libraries (libFuzzer, sanitizers) with apt-get when missing.
@@ -64,7 +64,7 @@ if [ "$what" = all ] || [ "$what" = --fuzz ]; then
 
   echo "ci_extra: fuzzing the cache readers for ${cache_fuzz_seconds} s" >&2
   c=build-sanitize/fuzz-cache
-  rm -rf "$c/seeds" "$c/cache"
+  rm -rf "$c/seeds" "$c/cache" "$c/farm"
   mkdir -p "$c/seeds" "$c/corpus" "$c/artifacts"
   # Seeds from a real small cache (one frame of the demo at preview quality), each file behind
   # the byte that picks its reader (tests/fuzz/cache_fuzz.cpp).
@@ -78,6 +78,10 @@ if [ "$what" = all ] || [ "$what" = --fuzz ]; then
   seed 3 "$c/cache/blobflow.json" state-like  # JSON to start from: there is no sidecar here
   seed 4 "$c/cache/blobflow.json" manifest
   for r in "$c"/cache/*.record.json; do seed 5 "$r" "record-$(basename "$r")"; done
+  # A farm task's glTF part: the same frame as a one-task job array writes it.
+  build-sanitize/blobflow run configs/merge_demo.json --out "$c/farm" --quality preview \
+    --frames 1 --shard 1/1 --quiet
+  for p in "$c"/farm/*.part; do seed 6 "$p" "part-$(basename "$p")"; done
   ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=1" \
   UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     build-sanitize/tests/fuzz/cache_fuzz -max_total_time="$cache_fuzz_seconds" -timeout=30 \

@@ -586,6 +586,43 @@ TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
     EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"2/2", "1/2"}) == first);
 }
 
+// A farm job: each task (`run --shard`) leaves its frames' glTF encodings as recorded parts,
+// and the gather (`export`) appends them into the very files one process makes. A part that no
+// longer matches its record is not trusted: its frame is encoded again from its mesh.
+TEST(Cli, FarmTasksLeaveGltfPartsThatTheGatherAppends) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string one = (dir.path() / "one").string(), farm = (dir.path() / "farm").string();
+    ASSERT_EQ(blobflow("run " + scene + " --out " + one + " --quiet").code, 0);
+    for (const char* shard : {"2/2", "1/2"})
+        ASSERT_EQ(blobflow("run " + scene + " --out " + farm + " --quiet --shard " + shard).code, 0);
+    EXPECT_FALSE(fs::exists(fs::path(farm) / "ball.glb"));  // the tasks write no shot file
+    std::vector<fs::path> parts;
+    for (const auto& e : fs::directory_iterator(farm))
+        if (e.path().extension() == ".part") parts.push_back(e.path());
+    std::sort(parts.begin(), parts.end());
+    ASSERT_EQ(parts.size(), 3u);
+    EXPECT_EQ(parts[0].filename(), "ball_glb.0001.part");
+    for (int frame = 1; frame <= 3; ++frame)
+        EXPECT_NE(readFile(fs::path(farm) / ("ball.000" + std::to_string(frame) + ".record.json"))
+                      .find("\"ball_glb.000" + std::to_string(frame) + ".part\""),
+                  std::string::npos) << frame;
+    const auto withoutParts = [&] {
+        auto files = outputsOf(farm);
+        for (const fs::path& p : parts) files.erase(p.filename().string());
+        return files;
+    };
+    ASSERT_EQ(blobflow("export " + farm + " --quiet").code, 0);
+    EXPECT_TRUE(withoutParts() == outputsOf(one));
+    // One byte of a part's Draco data changed: the gather remakes that frame, same file.
+    std::string bytes = readFile(parts[1].string());
+    bytes[bytes.size() - 10] = static_cast<char>(bytes[bytes.size() - 10] ^ 0x5a);
+    writeFileAtomically(parts[1].string(), bytes);
+    fs::remove(fs::path(farm) / "ball.glb");
+    ASSERT_EQ(blobflow("export " + farm + " --quiet").code, 0);
+    EXPECT_EQ(readFile(fs::path(farm) / "ball.glb"), readFile(fs::path(one) / "ball.glb"));
+}
+
 TEST(Cli, AFullDiskIsAnIoErrorAndLeavesNoCorruptFile) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);

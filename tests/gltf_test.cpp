@@ -1,6 +1,7 @@
 // glTF exporter: write small animated .glb files, re-read them with the Draco decoder (through
 // the test reader) and check structure, STEP visibility, Draco quantization and error paths.
 #include "exporters/gltf.h"
+#include "exporters/gltf_part.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <glm/geometric.hpp>
 #include <set>
 #include <stdexcept>
@@ -478,6 +480,102 @@ TEST(Gltf, StillsInTheSequenceBoxDecodeLikeTheAnimatedFrames) {
               animated.frames[0].mesh.positions);
     s.positionBox = MeshBounds{glm::vec3(0.f), glm::vec3(0.1f)};
     EXPECT_THROW(writeAnimatedGlb(scratch / "small.glb", {frames[1]}, s), std::invalid_argument);
+}
+
+/// The frames encoded in their union box (roughness on the second), as a farm task encodes.
+std::vector<GltfEncodedFrame> encodedThreeFrames(const GltfSettings& s) {
+    std::vector<GltfFrame> frames = threeFrames();
+    frames[1].mesh.roughness.assign(frames[1].mesh.positions.size(), 0.25f);
+    GltfQuantization q;
+    q.positions = {glm::vec3(-1.f), glm::vec3(2.f)};
+    GltfAttributes with;
+    with.colors = true;
+    const AnimatedGlbWriter encoder = AnimatedGlbWriter::encoderOnly(s, with, q);
+    std::vector<GltfEncodedFrame> out;
+    for (const GltfFrame& f : frames) out.push_back(encoder.encode(f));
+    GltfFrame empty;
+    empty.frame = 4;
+    empty.timeSeconds = 3 / kFps;
+    out.push_back(encoder.encode(empty));
+    return out;
+}
+
+/// The animated file of the frames, appended in order.
+std::string glbOf(const std::string& path, const GltfSettings& s,
+                  std::vector<GltfEncodedFrame> frames) {
+    GltfQuantization q;
+    q.positions = {glm::vec3(-1.f), glm::vec3(2.f)};
+    GltfAttributes with;
+    with.colors = true;
+    AnimatedGlbWriter writer(path, s, with, q);
+    for (GltfEncodedFrame& f : frames) writer.append(std::move(f));
+    writer.finish();
+    return readFile(path);
+}
+
+// A farm task's parts, read back by the gather, make the very file one process makes.
+TEST(GltfPart, PartsReadBackMakeTheSameFileByteForByte) {
+    const test::ScratchDir scratch;
+    for (bool draco : {true, false}) {
+        const GltfSettings s = settings(draco);
+        const std::vector<GltfEncodedFrame> encoded = encodedThreeFrames(s);
+        std::vector<GltfEncodedFrame> parsed;
+        for (size_t i = 0; i < encoded.size(); ++i) {
+            const std::string path = scratch / ("p." + std::to_string(i) + ".part");
+            const std::string hash = writeGltfPart(path, encoded[i]);
+            ContentHash h;
+            const std::string bytes = readFile(path);
+            h.add(bytes.data(), bytes.size());
+            EXPECT_EQ(hash, h.hex());
+            parsed.push_back(parseGltfPart(readFile(path), path));
+            EXPECT_EQ(parsed.back().roughnessSum, encoded[i].roughnessSum);
+            EXPECT_EQ(parsed.back().empty, encoded[i].empty);
+        }
+        const std::string direct = glbOf(scratch / "direct.glb", s, encoded);
+        const std::string gathered = glbOf(scratch / "gathered.glb", s, parsed);
+        EXPECT_EQ(direct, gathered) << "draco " << draco;
+        EXPECT_EQ(test::readGlb(scratch / "gathered.glb").frames.size(), 4u);
+    }
+}
+
+TEST(GltfPart, AnEncoderOnlyWriterWritesNothing) {
+    const AnimatedGlbWriter encoder =
+        AnimatedGlbWriter::encoderOnly(settings(true), GltfAttributes{}, GltfQuantization{});
+    EXPECT_THROW(const_cast<AnimatedGlbWriter&>(encoder).finish(), std::logic_error);
+}
+
+// Every cut and many garbled copies of a part: refused with the file's name, or read as a
+// frame whose indices point inside it; never a crash, never another exception.
+TEST(GltfPart, DamagedPartsAreRefusedNamingTheFile) {
+    const test::ScratchDir scratch;
+    const std::string path = scratch / "f.part";
+    writeGltfPart(path, encodedThreeFrames(settings(true))[1]);
+    const std::string whole = readFile(path);
+    for (size_t n = 0; n < whole.size(); ++n) {
+        try {
+            parseGltfPart(whole.substr(0, n), path);
+            ADD_FAILURE() << "a part cut to " << n << " bytes was read";
+        } catch (const CacheFileError& e) {
+            EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+        }
+    }
+    EXPECT_THROW(parseGltfPart(whole + "x", path), CacheFileError);
+    std::mt19937 rng(7);
+    for (int trial = 0; trial < 500; ++trial) {
+        std::string garbled = whole;
+        const size_t jsonEnd = std::min<size_t>(garbled.size(), 16 + 700);
+        for (int k = 0; k < 3; ++k)
+            garbled[std::uniform_int_distribution<size_t>(0, jsonEnd - 1)(rng)] =
+                static_cast<char>(rng());
+        try {
+            const GltfEncodedFrame f = parseGltfPart(garbled, path);
+            for (const GltfEncodedFrame::Accessor& a : f.accessors)
+                EXPECT_LT(a.view, static_cast<int>(f.views.size()));
+            EXPECT_LT(f.indices, static_cast<int>(f.accessors.size()));
+            EXPECT_LT(f.dracoView, static_cast<int>(f.views.size()));
+        } catch (const CacheFileError&) {
+        }
+    }
 }
 
 }  // namespace

@@ -3,12 +3,14 @@
 // other exception (it escapes: libFuzzer reports it as a crash), a crash, a sanitizer report,
 // a hang or a runaway allocation (-rss_limit_mb, -malloc_limit_mb) is a finding.
 //
-//   byte 0 % 6: 0 the .vdb structure check, 1 a binary PLY mesh cache, 2 an OBJ mesh cache,
-//               3 a creature state sidecar, 4 the manifest blobflow.json, 5 a frame record
+//   byte 0 % 7: 0 the .vdb structure check, 1 a binary PLY mesh cache, 2 an OBJ mesh cache,
+//               3 a creature state sidecar, 4 the manifest blobflow.json, 5 a frame record,
+//               6 a farm task's glTF part
 //
 //   cmake --preset sanitize && cmake --build --preset sanitize   (BLOBFLOW_FUZZ is on there)
 //   build-sanitize/tests/fuzz/cache_fuzz CORPUS_DIR SEED_DIR...
 // scripts/ci_extra.sh runs it for a bounded time over seeds made from a real small cache.
+#include "exporters/gltf_part.h"
 #include "exporters/io_error.h"
 #include "exporters/vdb_structure.h"
 #include "pipeline/cache.h"
@@ -24,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size == 0) return 0;
     const std::string bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
     try {
-        switch (data[0] % 6) {
+        switch (data[0] % 7) {
             case 0:
                 blobflow::checkVdbStructure(bytes, "fuzz.0001.vdb");
                 break;
@@ -42,6 +44,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 break;
             case 5:
                 blobflow::parseFrameRecord(bytes, "fuzz.0001.record.json");
+                break;
+            case 6:
+                blobflow::parseGltfPart(bytes, "fuzz_glb.0001.part");
                 break;
         }
     } catch (const blobflow::CacheFileError&) {

@@ -4,7 +4,8 @@
 # the default scene as a four-task job array with scripts/slurm/submit.sh (tasks: `run --shard`,
 # gather: `export`); the gathered .glb, top .usda and clip manifest must be byte-identical to a
 # single-process `blobflow run` of the same frames, each task's meshes, USD clips and the manifest
-# too (the clips the tasks' own, not written again by the gather), the .vdb grids voxel for voxel.
+# too (the clips the tasks' own, not written again by the gather), the .vdb grids voxel for voxel;
+# each task leaves its frames' glTF parts (NAME_glb.####.part), recorded, for the gather.
 #
 #   job_array_test.sh BLOBFLOW VDB_EQUAL SOURCE_DIR
 #
@@ -220,6 +221,10 @@ for ((f = first; f <= last; f++)); do
     fail "frame $f: the gather wrote the clip again"
   grep -qF "\"${name}_clip.$n.usda\"" "$array_dir/$name.$n.record.json" ||
     fail "frame $f: the task's record does not list its clip"
+  # The task's glTF part, recorded: what the gather appended instead of encoding the frame.
+  [ -f "$array_dir/${name}_glb.$n.part" ] || fail "frame $f: the task wrote no glTF part"
+  grep -qF "\"${name}_glb.$n.part\"" "$array_dir/$name.$n.record.json" ||
+    fail "frame $f: the task's record does not list its glTF part"
   checked=$((checked + 1))
 done
 for file in "$name.glb" "$name.usda" "${name}_clip_manifest.usda" blobflow.json; do
