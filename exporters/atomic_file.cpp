@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
@@ -48,7 +49,8 @@ void AtomicFile::commit() {
     mCommitted = true;
 }
 
-AtomicWriter::AtomicWriter(std::string targetPath) : mFile(std::move(targetPath)) {
+AtomicWriter::AtomicWriter(std::string targetPath, openvdb::util::NullInterrupter* interrupter)
+    : mFile(std::move(targetPath)), mInterrupter(interrupter) {
     mOut = std::fopen(mFile.tempPath().c_str(), "wb");
     if (!mOut)
         throw IoError(mFile.targetPath() + ": cannot open for writing: " + std::strerror(errno));
@@ -65,9 +67,18 @@ std::string ContentHash::hex() const {
 }
 
 void AtomicWriter::write(const void* data, size_t bytes) {
-    if (bytes > 0 && std::fwrite(data, 1, bytes, mOut) != bytes)
-        throw IoError(mFile.targetPath() + ": write failed (disk full?): " + std::strerror(errno));
-    mHash.add(data, bytes);
+    // In pieces of kPollBytes, polled before each: a stop lands within one piece's write.
+    const auto* p = static_cast<const char*>(data);
+    while (bytes > 0) {
+        throwIfInterrupted(mInterrupter);
+        const size_t n = mInterrupter ? std::min(bytes, kPollBytes) : bytes;
+        if (std::fwrite(p, 1, n, mOut) != n)
+            throw IoError(mFile.targetPath() + ": write failed (disk full?): " +
+                          std::strerror(errno));
+        mHash.add(p, n);
+        p += n;
+        bytes -= n;
+    }
 }
 
 void AtomicWriter::append(SpoolFile& spool) {
@@ -81,6 +92,7 @@ void AtomicWriter::append(SpoolFile& spool) {
 }
 
 std::string AtomicWriter::commit() {
+    throwIfInterrupted(mInterrupter);  // the sync of a large file takes a while: not begun on a stop
     const bool failed = std::fflush(mOut) != 0 || std::ferror(mOut) != 0;
     const bool closeFailed = std::fclose(mOut) != 0;
     mOut = nullptr;
@@ -107,8 +119,9 @@ void SpoolFile::write(const void* data, size_t bytes) {
     mSize += bytes;
 }
 
-std::string writeFileAtomically(const std::string& path, const std::string& bytes) {
-    AtomicWriter out(path);
+std::string writeFileAtomically(const std::string& path, const std::string& bytes,
+                                openvdb::util::NullInterrupter* interrupter) {
+    AtomicWriter out(path, interrupter);
     out.write(bytes);
     return out.commit();
 }

@@ -1,6 +1,8 @@
 // Atomic writes: every output is written to a temporary file beside it, then renamed.
 #pragma once
 
+#include "exporters/interrupt.h"
+
 #include <cstddef>
 #include <cstdio>
 #include <string>
@@ -50,27 +52,33 @@ class SpoolFile;
 /// A file written atomically a piece at a time (an AtomicFile through a FILE*): write() and
 /// append(), then commit(), which checks that every byte reached the file (a full disk is an
 /// IoError) before the rename. Without commit() the target is left as it was.
+/// With an interrupter, write() polls it every kPollBytes and commit() before its sync: a stop
+/// throws FrameInterrupted, and the writer's end removes the temporary file.
 class AtomicWriter {
 public:
+    /// @param interrupter may be null (never stops).
     /// @throw IoError if the temporary file cannot be made (a missing folder, say).
-    explicit AtomicWriter(std::string targetPath);
+    explicit AtomicWriter(std::string targetPath,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);
     ~AtomicWriter();
     AtomicWriter(const AtomicWriter&) = delete;
     AtomicWriter& operator=(const AtomicWriter&) = delete;
 
-    /// @throw IoError if the bytes cannot be written.
+    /// @throw IoError if the bytes cannot be written; FrameInterrupted.
     void write(const void* data, size_t bytes);
     void write(const std::string& text) { write(text.data(), text.size()); }
     /// Everything written to the spool so far. @throw IoError.
     void append(SpoolFile& spool);
     /// @return the content hash of every byte written (ContentHash::hex), so that records need
-    /// not read the file back. @throw IoError if a write failed or the rename fails.
+    /// not read the file back. @throw IoError if a write failed or the rename fails;
+    /// FrameInterrupted (before the sync and the rename).
     std::string commit();
 
 private:
     AtomicFile mFile;
     std::FILE* mOut = nullptr;
     ContentHash mHash;
+    openvdb::util::NullInterrupter* mInterrupter;
 };
 
 /// A temporary file beside an output, unlinked as soon as it is opened, so that nothing is left
@@ -96,9 +104,11 @@ private:
     size_t mSize = 0;
 };
 
-/// Writes bytes to path atomically; returns their content hash. @throw IoError on failure (the
-/// target is left as it was).
-std::string writeFileAtomically(const std::string& path, const std::string& bytes);
+/// Writes bytes to path atomically; returns their content hash. @throw IoError on failure, or
+/// FrameInterrupted when `interrupter` (may be null) asks to stop (the target is then left as it
+/// was).
+std::string writeFileAtomically(const std::string& path, const std::string& bytes,
+                                openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// Reads a whole file. @throw IoError if it cannot be read.
 std::string readFile(const std::string& path);

@@ -328,6 +328,7 @@ struct AnimatedGlbWriter::Impl {
     Quantization positions, colors, texCoords;
     Box positionBox, colorBox, texCoordBox;
     std::unique_ptr<SpoolFile> spool;  ///< the binary chunk so far
+    openvdb::util::NullInterrupter* interrupter = nullptr;
     std::vector<WrittenFrame> frames;
     std::set<int> numbers;
     std::vector<std::pair<size_t, size_t>> views;  ///< the file's bufferViews: offset, length
@@ -432,10 +433,12 @@ struct AnimatedGlbWriter::Impl {
 };
 
 AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
-                                     GltfQuantization quantization)
+                                     GltfQuantization quantization,
+                                     openvdb::util::NullInterrupter* interrupter)
     : mImpl(std::make_unique<Impl>()) {
     validateSettings(settings);
     Impl& m = *mImpl;
+    m.interrupter = interrupter;
     m.path = std::move(path);
     m.settings = std::move(settings);
     m.with = with;
@@ -506,12 +509,14 @@ GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
         throw std::invalid_argument("gltf: frame " + name +
                                     ": a texture coordinate is outside its box");
     if (m.settings.draco) {
+        throwIfInterrupted(m.interrupter);  // Draco takes no interrupter: polled around it
         DracoOptions options;
         options.positions = m.positions;
         options.colors = m.colors;
         options.texCoords = m.texCoords;
         options.settings = &m.settings;
         DracoPrimitive dp = encodeDraco(tri, m.with, options, name);
+        throwIfInterrupted(m.interrupter);
         GltfEncodedFrame::View view;
         view.bytes = std::move(dp.bytes);
         out.dracoView = addView(out, std::move(view));
@@ -639,7 +644,7 @@ void AnimatedGlbWriter::finish() {
     const size_t binBytes = (binLength + 3) / 4 * 4;
 
     // GLB: header, JSON chunk, BIN chunk (glTF 2.0, section "Binary glTF Layout").
-    AtomicWriter out(m.path);
+    AtomicWriter out(m.path, m.interrupter);
     const auto u32 = [&](uint32_t v) { out.write(&v, 4); };
     u32(0x46546C67);  // "glTF"
     u32(2);

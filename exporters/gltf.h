@@ -3,6 +3,7 @@
 // Draco-compressed under KHR_draco_mesh_compression.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 
 #include <memory>
@@ -87,11 +88,15 @@ struct GltfEncodedFrame {
 /// itself written atomically). If finish() is never called, nothing is left behind.
 /// The material is PBR metallic-roughness, metallic 0, with roughnessFactor the mean of
 /// Mesh::roughness over every vertex of every frame when every non-empty mesh has it, else 0.5.
+/// With an interrupter, encode() polls it before and after Draco's encoding (which takes none)
+/// and finish() as it writes: a stop throws FrameInterrupted and leaves the target as it was.
 class AnimatedGlbWriter {
 public:
+    /// @param interrupter may be null (never stops).
     /// @throw std::invalid_argument for bad settings; IoError if the temporary file cannot be made.
     AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
-                      GltfQuantization quantization);
+                      GltfQuantization quantization,
+                      openvdb::util::NullInterrupter* interrupter = nullptr);
     ~AnimatedGlbWriter();
     AnimatedGlbWriter(const AnimatedGlbWriter&) = delete;
     AnimatedGlbWriter& operator=(const AnimatedGlbWriter&) = delete;

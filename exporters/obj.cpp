@@ -10,13 +10,16 @@
 
 namespace blobflow {
 
-std::string writeObj(const std::string& path, const Mesh& mesh) {
+std::string writeObj(const std::string& path, const Mesh& mesh,
+                     openvdb::util::NullInterrupter* interrupter) {
+    WritePoll poll(interrupter);
     std::string out;
     out.reserve(mesh.positions.size() * 64 + mesh.faceVertexIndices.size() * 16);
     out += "# blobflow mesh cache\n";
     char buf[160];
     const bool colors = !mesh.colors.empty();
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        poll.step();
         const glm::vec3& p = mesh.positions[i];
         if (colors) {
             const glm::vec3& c = mesh.colors[i];
@@ -28,10 +31,12 @@ std::string writeObj(const std::string& path, const Mesh& mesh) {
         out += buf;
     }
     for (const glm::vec2& t : mesh.uvs) {
+        poll.step();
         std::snprintf(buf, sizeof buf, "vt %.9g %.9g\n", t.x, t.y);
         out += buf;
     }
     for (const glm::vec3& n : mesh.normals) {
+        poll.step();
         std::snprintf(buf, sizeof buf, "vn %.9g %.9g %.9g\n", n.x, n.y, n.z);
         out += buf;
     }
@@ -40,6 +45,7 @@ std::string writeObj(const std::string& path, const Mesh& mesh) {
     size_t offset = 0;
     int group = -1;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        poll.step();
         const int count = mesh.faceVertexCounts[f];
         if (!mesh.faceGroups.empty() && mesh.faceGroups[f] != group) {
             group = mesh.faceGroups[f];
@@ -57,7 +63,7 @@ std::string writeObj(const std::string& path, const Mesh& mesh) {
         out += '\n';
         offset += static_cast<size_t>(count);
     }
-    return writeFileAtomically(path, out);
+    return writeFileAtomically(path, out, interrupter);
 }
 
 Mesh readObj(const std::string& path) { return parseObj(readFile(path), path); }

@@ -2,6 +2,7 @@
 // every DCC tool. Vertex colours use the common "v x y z r g b" extension.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 
 #include <string>
@@ -13,8 +14,12 @@ namespace blobflow {
 /// Face groups become `g NAME` lines, one wherever the group changes from the face before (so a
 /// group without faces is not written). Numbers are written with 9 significant digits, so floats
 /// round-trip exactly.
-/// @throw IoError if the file cannot be written.
-std::string writeObj(const std::string& path, const Mesh& mesh);  ///< the file's content hash
+/// @param interrupter polled as the file is made and written (may be null: never stops).
+/// @throw IoError if the file cannot be written; FrameInterrupted on a stop (the target is then
+/// left as it was).
+/// @return the file's content hash.
+std::string writeObj(const std::string& path, const Mesh& mesh,
+                     openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// Reads what writeObj writes (and plain OBJ files with v, vt, vn, f lines; faces "a", "a/b",
 /// "a//c", "a/b/c", negative indices). Texture coordinates become per-vertex uvs (each vertex

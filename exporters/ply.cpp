@@ -35,7 +35,8 @@ T take(const std::string& in, size_t& at) {
 
 }  // namespace
 
-std::string writePly(const std::string& path, const Mesh& mesh) {
+std::string writePly(const std::string& path, const Mesh& mesh,
+                     openvdb::util::NullInterrupter* interrupter) {
     static_assert(sizeof(float) == 4 && sizeof(int32_t) == 4, "PLY float and int are 4 bytes");
     const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty();
     const bool uvs = !mesh.uvs.empty(), groups = !mesh.faceGroups.empty();
@@ -56,7 +57,9 @@ std::string writePly(const std::string& path, const Mesh& mesh) {
     const size_t stride = 12 + (normals ? 12 : 0) + (colors ? 12 : 0) + (uvs ? 8 : 0);
     out.reserve(out.size() + mesh.positions.size() * stride + mesh.faceVertexCounts.size() * 5 +
                 mesh.faceVertexIndices.size() * 4);
+    WritePoll poll(interrupter);
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        poll.step();
         put(out, mesh.positions[i]);
         if (normals) put(out, mesh.normals[i]);
         if (colors) put(out, mesh.colors[i]);
@@ -64,6 +67,7 @@ std::string writePly(const std::string& path, const Mesh& mesh) {
     }
     size_t offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        poll.step();
         const int n = mesh.faceVertexCounts[f];
         if (n < 3 || n > 255)
             throw std::invalid_argument("ply: face " + std::to_string(f) + " has " +
@@ -73,7 +77,7 @@ std::string writePly(const std::string& path, const Mesh& mesh) {
         offset += static_cast<size_t>(n);
         if (groups) put(out, static_cast<int32_t>(mesh.faceGroups[f]));
     }
-    return writeFileAtomically(path, out);
+    return writeFileAtomically(path, out, interrupter);
 }
 
 Mesh readPly(const std::string& path) { return parsePly(readFile(path), path); }

@@ -3,6 +3,7 @@
 // numbers.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 
 #include <string>
@@ -15,9 +16,12 @@ namespace blobflow {
 ///   element face: `list uchar int vertex_indices`, then `int group` (an index into the group
 ///   names, one `comment group NAME` line each, in order) when the mesh has face groups.
 /// Floats are written as they are: the mesh reads back bit for bit.
+/// @param interrupter polled as the file is made and written (may be null: never stops).
 /// @throw IoError if the file cannot be written; std::invalid_argument for a face of more than
-/// 255 vertices.
-std::string writePly(const std::string& path, const Mesh& mesh);  ///< the file's content hash
+/// 255 vertices; FrameInterrupted on a stop (the target is then left as it was).
+/// @return the file's content hash.
+std::string writePly(const std::string& path, const Mesh& mesh,
+                     openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// Reads what writePly writes. The header is checked against the file's size before anything is
 /// allocated, and every index against the vertex count.

@@ -77,18 +77,20 @@ void appendVec3(std::string& out, const glm::vec3& v) {
     out += ')';
 }
 
-void appendArray(std::string& out, const std::vector<glm::vec3>& values) {
+void appendArray(std::string& out, const std::vector<glm::vec3>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
         if (i > 0) out += ", ";
         appendVec3(out, values[i]);
     }
     out += ']';
 }
 
-void appendArray(std::string& out, const std::vector<glm::vec2>& values) {
+void appendArray(std::string& out, const std::vector<glm::vec2>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
         if (i > 0) out += ", ";
         out += '(';
         appendNumber(out, values[i].x);
@@ -99,9 +101,10 @@ void appendArray(std::string& out, const std::vector<glm::vec2>& values) {
     out += ']';
 }
 
-void appendArray(std::string& out, const std::vector<int>& values) {
+void appendArray(std::string& out, const std::vector<int>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
         if (i > 0) out += ", ";
         appendNumber(out, values[i]);
     }
@@ -197,7 +200,10 @@ class MeshSpool {
 public:
     enum Attribute { kExtent, kCounts, kIndices, kNormals, kPoints, kColors, kSt, kStIndices, kCount };
 
-    MeshSpool(const std::string& besidePath, const UsdStageSettings& settings) {
+    /// @param interrupter polled as the samples are made (may be null).
+    MeshSpool(const std::string& besidePath, const UsdStageSettings& settings,
+              openvdb::util::NullInterrupter* interrupter)
+        : mPoll(interrupter) {
         for (auto& file : mFiles) file = std::make_unique<SpoolFile>(besidePath);
         mHas[kNormals] = settings.normals;
         mHas[kColors] = settings.colors;
@@ -222,13 +228,13 @@ public:
             appendVec3(out, b.hi);
             out += ']';
         });
-        sample(kCounts, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexCounts); });
-        sample(kIndices, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexIndices); });
+        sample(kCounts, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexCounts, mPoll); });
+        sample(kIndices, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexIndices, mPoll); });
         // An empty mesh keeps its (unused) positions out of the file: every array is empty.
         const auto vec3 = [&](const std::vector<glm::vec3>& values) {
             return [&](std::string& out) {
                 if (empty) out += "[]";
-                else appendArray(out, values);
+                else appendArray(out, values, mPoll);
             };
         };
         sample(kNormals, frame, vec3(mesh.normals));
@@ -237,8 +243,8 @@ public:
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
         const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
-        sample(kSt, frame, [&](std::string& out) { appendArray(out, split.uvs); });
-        sample(kStIndices, frame, [&](std::string& out) { appendArray(out, split.cornerIndices); });
+        sample(kSt, frame, [&](std::string& out) { appendArray(out, split.uvs, mPoll); });
+        sample(kStIndices, frame, [&](std::string& out) { appendArray(out, split.cornerIndices, mPoll); });
     }
 
     /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
@@ -309,6 +315,7 @@ private:
     std::unique_ptr<SpoolFile> mFiles[kCount];
     bool mHas[kCount] = {};
     std::string mLine;
+    WritePoll mPoll;
 };
 
 /// A distinct USD identifier for each group's Mesh prim, none of them "volume".
@@ -409,6 +416,7 @@ std::vector<std::string> meshPrimNames(std::vector<std::string> parts) {
 struct UsdStageWriter::Impl {
     std::string path;
     UsdStageSettings settings;
+    openvdb::util::NullInterrupter* interrupter = nullptr;
     std::vector<int> frames;
     std::vector<std::string> assets;  ///< per frame, the .vdb's asset literal (@@ for none)
     bool anyVdb = false;
@@ -420,7 +428,7 @@ struct UsdStageWriter::Impl {
     std::map<std::string, std::unique_ptr<MeshSpool>> groups;  ///< sorted by name
 
     std::unique_ptr<MeshSpool> newSpool() {
-        auto spool = std::make_unique<MeshSpool>(path, settings);
+        auto spool = std::make_unique<MeshSpool>(path, settings, interrupter);
         for (int f : frames) spool->add(f, Mesh{});  // the frames before it had none of it
         return spool;
     }
@@ -431,9 +439,11 @@ struct UsdStageWriter::Impl {
     }
 };
 
-UsdStageWriter::UsdStageWriter(std::string path, UsdStageSettings settings)
+UsdStageWriter::UsdStageWriter(std::string path, UsdStageSettings settings,
+                               openvdb::util::NullInterrupter* interrupter)
     : mImpl(std::make_unique<Impl>()) {
     checkFramesPerSecond(settings);
+    mImpl->interrupter = interrupter;
     mImpl->path = std::move(path);
     mImpl->settings = std::move(settings);
     if (!mImpl->settings.partNames.empty()) {
@@ -512,7 +522,7 @@ std::string UsdStageWriter::finish() {
     UsdaText volume(1);  // one level deep, inside the root
     if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
 
-    AtomicWriter out(m.path);
+    AtomicWriter out(m.path, m.interrupter);
     out.write(head.take());
     if (m.whole) {
         m.whole->write(out, "surface_mesh");
@@ -531,10 +541,11 @@ std::string UsdStageWriter::finish() {
 }
 
 std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
-                          const UsdStageSettings& settings) {
+                          const UsdStageSettings& settings,
+                          openvdb::util::NullInterrupter* interrupter) {
     checkFramesPerSecond(settings);
     const std::vector<const UsdFrame*> sorted = sortedFrames(frames);
-    UsdStageWriter writer(path, settings);
+    UsdStageWriter writer(path, settings, interrupter);
     for (const UsdFrame* f : sorted) writer.add(*f);
     return writer.finish();
 }

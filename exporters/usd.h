@@ -2,6 +2,7 @@
 // creature) and a Volume prim whose OpenVDBAsset field points at the VDB sequence.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 
 #include <memory>
@@ -45,11 +46,14 @@ struct UsdStageSettings {
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples
 /// are spooled to temporary files beside `path` (unlinked at once) and copied into the stage by
 /// finish(), so the stage of a whole shot is written in bounded memory. The same bytes as
-/// writeUsdStage of the same frames.
+/// writeUsdStage of the same frames. With an interrupter, add() and finish() poll it as they
+/// write: a stop throws FrameInterrupted and leaves the target as it was.
 class UsdStageWriter {
 public:
+    /// @param interrupter may be null (never stops).
     /// @throw std::invalid_argument for framesPerSecond <= 0.
-    UsdStageWriter(std::string path, UsdStageSettings settings);
+    UsdStageWriter(std::string path, UsdStageSettings settings,
+                   openvdb::util::NullInterrupter* interrupter = nullptr);
     ~UsdStageWriter();
     UsdStageWriter(const UsdStageWriter&) = delete;
     UsdStageWriter& operator=(const UsdStageWriter&) = delete;
@@ -76,13 +80,16 @@ private:
 /// with `int[] primvars:st:indices` (one index per face corner), split on uv seams
 /// (splitUvSeams): USD's way to give a seam two uvs without splitting the points.
 /// The Volume prim is written when any frame has a vdbPath (a frame without one gets @@).
-/// The output is deterministic: the same input gives the same bytes.
-/// @throw IoError if it cannot be written (the target is then left as it was);
+/// The output is deterministic: the same input gives the same bytes. `interrupter` (may be null)
+/// is polled as the text is made and written.
+/// @throw IoError if it cannot be written, FrameInterrupted on a stop (the target is then left as
+///        it was);
 ///        std::invalid_argument for no frames, a repeated frame number, framesPerSecond <= 0,
 ///        a mesh that fails validateMesh or holds NaN/Inf, a mesh with faces but no groups
 ///        beside meshes with groups, or a vdbPath that contains "@@@".
 std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
-                          const UsdStageSettings& settings);  ///< returns the content hash
+                          const UsdStageSettings& settings,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);  ///< the hash
 
 /// One frame's value clip in the top stage of writeUsdClipStage.
 struct UsdClipRef {

@@ -7,7 +7,9 @@
 #include <openvdb/io/Stream.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <ostream>
 #include <sstream>
+#include <streambuf>
 #include <stdexcept>
 
 namespace blobflow {
@@ -43,9 +45,49 @@ public:
     }
 };
 
+/// A streambuf that passes every byte (and seek: the archive's grid offsets) to another and polls
+/// an interrupter every kPollBytes: OpenVDB's Archive writes through a std::ostream and takes no
+/// interrupter. It buffers nothing, so the bytes are exactly those written without it.
+class PollingStreamBuf : public std::streambuf {
+public:
+    PollingStreamBuf(std::streambuf& to, openvdb::util::NullInterrupter* interrupter)
+        : mTo(to), mInterrupter(interrupter) {}
+
+protected:
+    std::streamsize xsputn(const char* s, std::streamsize n) override {
+        count(n);
+        return mTo.sputn(s, n);
+    }
+    int_type overflow(int_type c) override {
+        if (traits_type::eq_int_type(c, traits_type::eof())) return traits_type::not_eof(c);
+        count(1);
+        return mTo.sputc(traits_type::to_char_type(c));
+    }
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override {
+        return mTo.pubseekoff(off, dir, which);
+    }
+    pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
+        return mTo.pubseekpos(pos, which);
+    }
+    int sync() override { return mTo.pubsync(); }
+
+private:
+    void count(std::streamsize n) {
+        mSincePoll += static_cast<size_t>(n);
+        if (mSincePoll < kPollBytes) return;
+        mSincePoll = 0;
+        throwIfInterrupted(mInterrupter);
+    }
+
+    std::streambuf& mTo;
+    openvdb::util::NullInterrupter* mInterrupter;
+    size_t mSincePoll = 0;
+};
+
 }  // namespace
 
-std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFrameInfo& info) {
+std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFrameInfo& info,
+                          openvdb::util::NullInterrupter* interrupter) {
     if (!in.surface) throw std::invalid_argument("writeVdbFrame: no surface grid for " + path);
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
@@ -63,8 +105,13 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in, cons
         addNamed(grids, in.creature, "creature");
         // Into memory (a seekable stream, so the grid offsets are written), then one checked write.
         std::ostringstream bytes(std::ios::binary);
-        SeekableArchive().writeTo(bytes, grids);
-        return writeFileAtomically(path, bytes.str());
+        PollingStreamBuf polled(*bytes.rdbuf(), interrupter);
+        std::ostream out(&polled);
+        // A poll's FrameInterrupted leaves the archive's write (an ostream rethrows what its
+        // streambuf throws only where badbit is in its exceptions mask).
+        out.exceptions(std::ios::badbit);
+        SeekableArchive().writeTo(out, grids);
+        return writeFileAtomically(path, bytes.str(), interrupter);
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());
     }

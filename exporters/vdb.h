@@ -2,6 +2,8 @@
 // optionally a fog volume "density" for volume renderers.
 #pragma once
 
+#include "exporters/interrupt.h"
+
 #include <openvdb/openvdb.h>
 
 #include <string>
@@ -27,10 +29,14 @@ struct VdbFrameGrids {
 };
 
 /// Writes the grids (the level set first) and the metadata on the level set, atomically.
-/// @throw IoError if the file cannot be written; std::invalid_argument without a surface.
+/// @param interrupter polled every kPollBytes as OpenVDB serializes the grids and as the file is
+///        written (may be null: never stops).
+/// @throw IoError if the file cannot be written; std::invalid_argument without a surface;
+///        FrameInterrupted on a stop (the target is then left as it was).
 /// @return the file's content hash (ContentHash).
 std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& grids,
-                          const VdbFrameInfo& info);
+                          const VdbFrameInfo& info,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
 /// @throw IoError if the file is unreadable or the grid is not a FloatGrid.

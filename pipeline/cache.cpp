@@ -57,8 +57,10 @@ std::string CacheDir::statePath(int frame) const {
     return mDir + "/" + mName + "_state." + paddedFrame(frame) + ".json";
 }
 
-std::string writeMeshCache(const std::string& path, const Mesh& mesh) {
-    return hasExtension(path, ".obj") ? writeObj(path, mesh) : writePly(path, mesh);
+std::string writeMeshCache(const std::string& path, const Mesh& mesh,
+                           openvdb::util::NullInterrupter* interrupter) {
+    return hasExtension(path, ".obj") ? writeObj(path, mesh, interrupter)
+                                      : writePly(path, mesh, interrupter);
 }
 
 Mesh readMeshCache(const std::string& path) { return parseMeshCache(readFile(path), path); }

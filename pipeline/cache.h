@@ -10,6 +10,7 @@
 //                                                                        (export)
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 #include "pipeline/scene.h"
 
@@ -75,9 +76,11 @@ private:
     std::string mMeshFormat;
 };
 
-/// A mesh cache by its extension: binary PLY (exporters/ply.h), or OBJ for ".obj".
-/// @throw IoError.
-std::string writeMeshCache(const std::string& path, const Mesh& mesh);  ///< its content hash
+/// A mesh cache by its extension: binary PLY (exporters/ply.h), or OBJ for ".obj"; polls
+/// `interrupter` (may be null) as it writes. @throw IoError; FrameInterrupted (nothing written).
+/// @return its content hash.
+std::string writeMeshCache(const std::string& path, const Mesh& mesh,
+                           openvdb::util::NullInterrupter* interrupter = nullptr);
 Mesh readMeshCache(const std::string& path);
 /// The same over the file's bytes read already (pipeline/verify.h reads them verified).
 Mesh parseMeshCache(const std::string& bytes, const std::string& path);

@@ -158,8 +158,10 @@ std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& 
     return out;
 }
 
-MeshTopology analyzeMesh(const Mesh& mesh) {
+MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* interrupter) {
+    WritePoll poll(interrupter);  // a fine frame's check takes seconds: `run` stops inside it
     validateMesh(mesh);
+    throwIfInterrupted(interrupter);
     MeshTopology t;
     t.vertices = mesh.positions.size();
     t.faces = mesh.faceVertexCounts.size();
@@ -171,6 +173,7 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
     UnionFind sets(mesh.positions.size());
     size_t offset = 0;
     for (int n : mesh.faceVertexCounts) {
+        poll.step();
         for (int i = 0; i < n; ++i) {
             const auto a = static_cast<uint32_t>(mesh.faceVertexIndices[offset + i]);
             const auto b = static_cast<uint32_t>(mesh.faceVertexIndices[offset + (i + 1) % n]);
@@ -181,7 +184,9 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
         }
         offset += static_cast<size_t>(n);
     }
+    throwIfInterrupted(interrupter);
     std::sort(edgeKeys.begin(), edgeKeys.end());
+    throwIfInterrupted(interrupter);
     for (size_t i = 0; i < edgeKeys.size();) {
         size_t j = i;
         while (j < edgeKeys.size() && edgeKeys[j] == edgeKeys[i]) ++j;
@@ -209,6 +214,7 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
         double sixVolume = 0.0;
         offset = 0;
         for (int n : mesh.faceVertexCounts) {
+            poll.step();
             const glm::dvec3 p0 =
                 glm::dvec3(mesh.positions[mesh.faceVertexIndices[offset]]) - origin;
             for (int i = 1; i + 1 < n; ++i) {

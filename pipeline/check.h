@@ -1,6 +1,7 @@
 // Check stage: topology and volume of each frame's mesh and level set, and CI expectation rules.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 #include "pipeline/creature_state.h"
 
@@ -27,8 +28,9 @@ struct MeshTopology {
     bool manifold() const { return nonManifoldEdges == 0; }
 };
 
-/// Counts the topology of a mesh and its enclosed volume.
-MeshTopology analyzeMesh(const Mesh& mesh);
+/// Counts the topology of a mesh and its enclosed volume. `interrupter` (may be null) is polled
+/// every so many faces and between the steps: @throw FrameInterrupted on a stop.
+MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// Total genus of a closed manifold mesh: the sum over its C components of each one's genus.
 /// A closed orientable component has Euler characteristic chi_i = 2 - 2 g_i, so summing over the

@@ -1,14 +1,16 @@
 // Stopping a long run cleanly: SIGINT (Ctrl-C) or SIGTERM (a farm's scancel) asks the stages to
-// stop. Between frames they stop at once; inside a frame the level set, meshing, subdivision and
-// export poll a StageInterrupter and give the frame up (FrameInterrupted) before writing it, so
-// that nothing is left half-written and a re-run redoes just that frame.
+// stop. Between frames they stop at once; inside a frame the level set, meshing, subdivision,
+// export and the writers of the frame's files (exporters/interrupt.h) poll a StageInterrupter and
+// give the frame up (FrameInterrupted) before its files are complete, so that nothing is left
+// half-written and a re-run redoes just that frame.
 #pragma once
+
+#include "exporters/interrupt.h"  // FrameInterrupted, throwIfInterrupted
 
 #include <openvdb/util/NullInterrupter.h>
 
 #include <atomic>
 #include <cstddef>
-#include <stdexcept>
 #include <string>
 
 namespace blobflow {
@@ -27,13 +29,6 @@ private:
     std::atomic<int> mSignal{0};  ///< 0: not requested; -1: requested without a signal
 };
 
-/// Thrown inside a frame's work when its StageInterrupter was asked to stop: the frame is given up,
-/// none of its files written; the stage returns the frames done before it.
-class FrameInterrupted : public std::runtime_error {
-public:
-    FrameInterrupted() : std::runtime_error("stopped inside a frame") {}
-};
-
 /// An Interrupter seen through OpenVDB's interface (util::NullInterrupter), as OpenVDB's tools
 /// and blobflow's stage settings take one. Null stands for "never stop". Thread-safe: polled from
 /// TBB workers; a poll is one atomic load.
@@ -48,11 +43,6 @@ public:
 private:
     const Interrupter* mStop;
 };
-
-/// @throw FrameInterrupted when `interrupter` (may be null) was asked to stop.
-inline void throwIfInterrupted(openvdb::util::NullInterrupter* interrupter) {
-    if (interrupter && interrupter->wasInterrupted()) throw FrameInterrupted();
-}
 
 /// Installs handlers for SIGINT and SIGTERM that request the returned process-wide interrupter.
 /// Each handler fires once: a second signal of the same kind ends the process at once, as if

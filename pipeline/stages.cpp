@@ -140,8 +140,11 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings = 
 /// A file written and its content hash, for the frame's record.
 using HashedFiles = std::vector<std::pair<std::string, std::string>>;
 
-/// Writes the frame's .vdb (and creature state); returns them with their hashes.
-HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const LevelsetFrame& f) {
+/// Writes the frame's .vdb (and creature state); returns them with their hashes. The .vdb's write
+/// polls `interrupter` (may be null): a stop throws FrameInterrupted before anything is written
+/// (the small state sidecar after it is not polled, so a frame is never left with half its files).
+HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const LevelsetFrame& f,
+                          openvdb::util::NullInterrupter* interrupter = nullptr) {
     const openvdb::FloatGrid::Ptr fog = scene.outputs.density ? fogVolumeOf(*f.surface) : nullptr;
     VdbFrameGrids grids;
     grids.surface = f.surface.get();
@@ -154,7 +157,8 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame, 
     written.emplace_back(cache.vdbPath(frame),
                          writeVdbFrame(cache.vdbPath(frame), grids,
                                        VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name,
-                                                    scene.sourceHash}));
+                                                    scene.sourceHash},
+                                       interrupter));
     if (scene.creatures) {
         // What the check stage reports of the creatures (pipeline/creature_state.h).
         CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));
@@ -199,11 +203,13 @@ std::string finalMeshPath(const CacheDir& cache, int frame) {
 }
 
 /// A frame's check with the creature state it has (scenes without creatures have none).
+/// @throw FrameInterrupted when `interrupter` (may be null) says stop.
 FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* grid,
-                      std::optional<CreatureState> creature) {
+                      std::optional<CreatureState> creature,
+                      openvdb::util::NullInterrupter* interrupter = nullptr) {
     FrameCheck c;
     c.frame = frame;
-    c.mesh = analyzeMesh(mesh);
+    c.mesh = analyzeMesh(mesh, interrupter);
     if (grid) c.levelSetVolume = levelSetInsideVolume(*grid);
     c.creature = std::move(creature);
     return c;
@@ -211,10 +217,12 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
 
 /// The same with the sidecar just written, when the frame has one.
 FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* grid,
-                      const std::string& statePath) {
+                      const std::string& statePath,
+                      openvdb::util::NullInterrupter* interrupter = nullptr) {
     return checkFrame(frame, mesh, grid,
                       fileExists(statePath) ? std::optional(readCreatureState(statePath))
-                                            : std::nullopt);
+                                            : std::nullopt,
+                      interrupter);
 }
 
 /// The union of the posed tree's bounds at every frame of the scene (its whole range, so that
@@ -257,9 +265,11 @@ public:
     /// @param volume the stage has a Volume prim: some frame has a .vdb.
     /// @param shotFiles false: only each frame's own files (clips, stills), for a shard of a farm
     ///        job, whose shot files are written by `export` once every shard is done.
+    /// @param interrupter polled by the writers (may be null): prepare(), add() and finish()
+    ///        throw FrameInterrupted on a stop, leaving the files they were writing as they were.
     ShotExporter(const CacheManifest& m, const CacheDir& cache, const MeshBounds& box, bool volume,
-                 bool shotFiles = true)
-        : mManifest(m), mCache(cache) {
+                 bool shotFiles = true, openvdb::util::NullInterrupter* interrupter = nullptr)
+        : mManifest(m), mCache(cache), mInterrupter(interrupter) {
         mGltf.sceneName = m.name;
         mGltf.frameDurationSeconds = 1.0 / m.fps;
         mGltf.draco = m.outputs.draco;
@@ -267,7 +277,8 @@ public:
         mWith.texCoords = m.outputs.uv;
         mQuantization.positions = box;
         if (m.outputs.gltf && shotFiles)
-            mGlb = std::make_unique<AnimatedGlbWriter>(cache.glbPath(), mGltf, mWith, mQuantization);
+            mGlb = std::make_unique<AnimatedGlbWriter>(cache.glbPath(), mGltf, mWith, mQuantization,
+                                                       interrupter);
         if (m.outputs.usd) {
             mUsdSettings.sceneName = m.name;
             mUsdSettings.framesPerSecond = m.fps;
@@ -281,7 +292,8 @@ public:
             mUsdSettings.volume = volume;
             mClips = m.outputs.usdLayout == "clips";
             mTopStage = mClips && shotFiles;
-            if (!mClips && shotFiles) mUsd = std::make_unique<UsdStageWriter>(cache.usdPath(), mUsdSettings);
+            if (!mClips && shotFiles)
+                mUsd = std::make_unique<UsdStageWriter>(cache.usdPath(), mUsdSettings, interrupter);
         }
     }
 
@@ -306,6 +318,7 @@ public:
             if (!roughness && hasVdb) read = readVdbFloatGrid(vdb, "roughness");
             if (const openvdb::FloatGrid* r = roughness ? roughness : read.get())
                 roughnessMesh(g.mesh, *r);
+            throwIfInterrupted(mInterrupter);
             // Both files quantize in the same box with the same settings: one encoding serves both.
             GltfEncodedFrame encoded;
             if (mGlb) encoded = mGlb->encode(g);
@@ -323,7 +336,8 @@ public:
             u.frame = frame;
             u.mesh = std::move(mesh);
             if (hasVdb) u.vdbPath = "./" + mCache.vdbFile(frame);  // beside the clip as well
-            if (mClips) out.clipHash = writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings);
+            if (mClips)
+                out.clipHash = writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter);
             else out.usd = std::move(u);
         }
         return out;
@@ -353,11 +367,13 @@ private:
     AnimatedGlbWriter stillWriter(int frame) const {
         GltfSettings still = mGltf;
         still.animate = false;
-        return AnimatedGlbWriter(mCache.frameGlbPath(frame), still, mWith, mQuantization);
+        return AnimatedGlbWriter(mCache.frameGlbPath(frame), still, mWith, mQuantization,
+                                 mInterrupter);
     }
 
     const CacheManifest& mManifest;
     const CacheDir& mCache;
+    openvdb::util::NullInterrupter* mInterrupter;
     GltfSettings mGltf;
     GltfAttributes mWith;
     GltfQuantization mQuantization;
@@ -378,9 +394,11 @@ size_t framesInFlight() {
 /// Streams frames through a few at a time (framesInFlight): make(frame) in parallel, then
 /// take(made) in frame order; stop() is asked before each frame starts. A failure of make stops
 /// the input and is rethrown once the frames in flight drain (an exception that cancels a
-/// tbb::parallel_pipeline leaks the items between its filters).
-template <class Made, class Stop, class Make, class Take>
-void streamFrames(const std::vector<int>& frames, Stop stop, Make make, Take take) {
+/// tbb::parallel_pipeline leaks the items between its filters). A frame given up (make or take
+/// threw FrameInterrupted) halts the stream: the frames made after it are handed to drop(made),
+/// not taken, so that what is taken is a prefix of the frames. Returns true when halted so.
+template <class Made, class Stop, class Make, class Take, class Drop>
+bool streamFrames(const std::vector<int>& frames, Stop stop, Make make, Take take, Drop drop) {
     using Item = std::pair<std::optional<Made>, std::exception_ptr>;  // neither: interrupted
     size_t next = 0;
     std::exception_ptr failure;
@@ -406,17 +424,26 @@ void streamFrames(const std::vector<int>& frames, Stop stop, Make make, Take tak
                                             }
                                         }) &
             tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](Item item) {
-                if (failure || item.second) {
-                    if (!failure) failure = item.second;
-                    return;
-                }
-                if (halted || !item.first) {
+                // No exception leaves this filter either: it is caught and rethrown after.
+                try {
+                    if (failure || item.second) {
+                        if (!failure) failure = item.second;
+                        return;
+                    }
+                    if (halted && item.first) drop(std::move(*item.first));
+                    if (halted || !item.first) {
+                        halted = true;
+                        return;
+                    }
+                    take(std::move(*item.first));
+                } catch (const FrameInterrupted&) {
                     halted = true;
-                    return;
+                } catch (...) {
+                    if (!failure) failure = std::current_exception();
                 }
-                take(std::move(*item.first));
             }));
     if (failure) std::rethrow_exception(failure);
+    return halted;
 }
 
 }  // namespace
@@ -497,12 +524,14 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
         const FrameKey key = frameKey(scene, manifest, "levelset", frames[i]);
         if (!options.resume || !records.isComplete(frames[i], key)) {
             LevelsetFrame f;
+            HashedFiles written;
             try {
                 f = levelsetFrame(scene, frames[i], nullptr, &interrupter);
+                written = writeLevelset(scene, cache, frames[i], f, &interrupter);
             } catch (const FrameInterrupted&) {
                 break;  // the frame is given up; nothing of it written
             }
-            records.markComplete(frames[i], key, writeLevelset(scene, cache, frames[i], f));
+            records.markComplete(frames[i], key, written);
             if (f.surface->tree().activeVoxelCount() == 0)
                 std::cerr << emptyFrameWarning("levelset", frames[i]) << "\n";  // also with --quiet
         }
@@ -531,13 +560,13 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
         report(options, "mesh", i, frames.size(), frames[i]);
         const VdbFrame vdb = readCacheVdb(reader, frames[i], /*verified=*/true);
         const LevelsetFrame levelset{vdb.surface, vdb.color, vdb.uv, nullptr, vdb.creature};
-        Mesh mesh;
+        std::string hash;
         try {
-            mesh = meshFrame(levelset, settings);
+            const Mesh mesh = meshFrame(levelset, settings);
+            hash = writeMeshCache(cache.meshPath(frames[i]), mesh, &interrupter);
         } catch (const FrameInterrupted&) {
-            break;
+            break;  // the frame is given up; its mesh cache is left as it was
         }
-        const std::string hash = writeMeshCache(cache.meshPath(frames[i]), mesh);
         reader.records().addLater(frames[i], {{cache.meshPath(frames[i]), hash}});
         done.push_back(frames[i]);
     }
@@ -579,7 +608,12 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
             } catch (const FrameInterrupted&) {
                 break;
             }
-            const std::string hash = writeMeshCache(cache.subdPath(frames[i]), subdivided);
+            std::string hash;
+            try {
+                hash = writeMeshCache(cache.subdPath(frames[i]), subdivided, &interrupter);
+            } catch (const FrameInterrupted&) {
+                break;  // the frame is given up; its subdivision cache is left as it was
+            }
             reader.records().addLater(frames[i], {{cache.subdPath(frames[i]), hash}});
         } else {  // as `run`: the mesh is the final one; a stale subdivision would shadow it
             std::remove(cache.subdPath(frames[i]).c_str());
@@ -623,13 +657,14 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
     const bool volume = std::any_of(frames.begin(), frames.end(), [&](int frame) {
         return fileExists(cache.vdbPath(frame));
     });
-    ShotExporter exporter(m, cache, box, volume);
+    StageInterrupter interrupter(options.interrupter);
+    ShotExporter exporter(m, cache, box, volume, /*shotFiles=*/true, &interrupter);
     const FrameRecords& records = reader.records();
     const bool readsVdb = m.outputs.gltf || m.outputs.gltfPerFrame;
     // Read and encoded a few frames at a time in parallel, added in frame order. A clip that a
     // farm task's `run` made from the frame's files as they still are is kept.
     size_t done = 0;
-    streamFrames<ShotExporter::Frame>(
+    const bool halted = streamFrames<ShotExporter::Frame>(
         frames, [&] { return stopRequested(options); },
         [&](int frame) {
             const auto clip = exporter.clipPath(frame);
@@ -640,13 +675,20 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
                                     clip && records.holdsIntact(frame, *clip));
         },
         [&](ShotExporter::Frame f) {
-            report(options, "export", done++, frames.size(), f.frame);
+            report(options, "export", done, frames.size(), f.frame);
             exporter.add(std::move(f));
-        });
+            ++done;
+        },
+        [](ShotExporter::Frame) {});
     // Stopped, a .glb or .usda of part of the frames would be half-done: none is written (the
     // writers' temporary files go with them); the re-run exports them all.
-    if (done < frames.size()) return std::vector<int>(frames.begin(), frames.begin() + done);
-    exporter.finish();
+    if (halted || done < frames.size())
+        return std::vector<int>(frames.begin(), frames.begin() + done);
+    try {
+        exporter.finish();
+    } catch (const FrameInterrupted&) {
+        return frames;  // each file is whole or as it was; the re-run writes them all
+    }
     if (options.progress) options.progress->finish();
     return frames;
 }
@@ -678,6 +720,7 @@ struct RunFrame {
     FrameCheck check;
     ShotExporter::Frame exported;
     bool resumed = false;
+    std::vector<std::string> files;  ///< the files written with its record (not when resumed)
 };
 
 RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const CacheDir& cache,
@@ -711,15 +754,17 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     // has its record, as after a stop between frames.
     struct GiveUp {
         const HashedFiles& files;
+        std::string still;  ///< the frame's own .glb, which its record does not list
         bool keep = false;
         ~GiveUp() {
-            if (!keep)
-                for (const auto& f : files) std::remove(f.first.c_str());
+            if (keep) return;
+            for (const auto& f : files) std::remove(f.first.c_str());
+            if (!still.empty()) std::remove(still.c_str());
         }
-    } giveUp{written};
+    } giveUp{written, manifest.outputs.gltfPerFrame ? cache.frameGlbPath(frame) : std::string()};
     {
         StepTimer timer(timings, StepTimes::kVdbWrite);
-        written = writeLevelset(scene, cache, frame, levelset);
+        written = writeLevelset(scene, cache, frame, levelset, &interrupter);
     }
     Mesh mesh;
     {
@@ -734,15 +779,16 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     throwIfInterrupted(&interrupter);  // before the mesh caches: each takes seconds on a fine frame
     {
         StepTimer timer(timings, StepTimes::kMeshCaches);
-        written.emplace_back(cache.meshPath(frame), writeMeshCache(cache.meshPath(frame), mesh));
+        const std::string meshPath = cache.meshPath(frame);
+        written.emplace_back(meshPath, writeMeshCache(meshPath, mesh, &interrupter));
         // No subdivision cache (finalMesh remakes it from the mesh); a stale one would shadow it.
         std::remove(cache.subdPath(frame).c_str());
         if (subdSettings.levels > 0) mesh = std::move(subdivided);
     }
-    giveUp.keep = true;  // no stop is polled from here on
     {
         StepTimer timer(timings, StepTimes::kCheck);
-        out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame));
+        out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame),
+                               &interrupter);
     }
     const openvdb::FloatGrid::Ptr roughness = std::move(levelset.roughness);
     levelset = LevelsetFrame{};  // the grids are written: free them before the export's copy
@@ -753,7 +799,11 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     // The record last, once every file of the frame is written (its clip too).
     StepTimer timer(timings, StepTimes::kMeshCaches);
     if (out.exported.clipHash) written.emplace_back(*exporter.clipPath(frame), *out.exported.clipHash);
+    throwIfInterrupted(&interrupter);
+    giveUp.keep = true;  // no stop is polled from here on
     records.markComplete(frame, key, written);
+    for (const auto& f : written) out.files.push_back(f.first);
+    if (!giveUp.still.empty()) out.files.push_back(giveUp.still);
     return out;
 }
 
@@ -776,11 +826,13 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
                                            : MeshBounds{glm::vec3(0.f), glm::vec3(1.f)};
     // A shard writes its frames' files; `export` writes the shot's once every shard is done.
     const bool shotFiles = !options.shard;
-    ShotExporter exporter(manifest, cache, box, /*volume=*/true, shotFiles);  // every frame has a .vdb
+    StageInterrupter interrupter(options.interrupter);
+    // Every frame has a .vdb: the USD stage has a volume.
+    ShotExporter exporter(manifest, cache, box, /*volume=*/true, shotFiles, &interrupter);
     // Frames in flight: the level set of one while earlier ones mesh, subdivide and encode; each
     // frame's work is its own, so the files do not depend on the overlap or the thread count.
-    // Asked to stop, the frames in flight finish and no more start.
-    streamFrames<RunFrame>(
+    // Asked to stop, the frames in flight are given up and no more start.
+    const bool halted = streamFrames<RunFrame>(
         frames, [&] { return stopRequested(options); },
         [&](int frame) {
             return runFrame(scene, manifest, cache, records, exporter, options, frame);
@@ -792,13 +844,24 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
             summary.checks.push_back(std::move(f.check));
             StepTimer timer(options.timings, StepTimes::kExport);
             exporter.add(std::move(f.exported));
+        },
+        [&](RunFrame f) {
+            // Complete after an earlier frame was given up: given up as well (the record first),
+            // so that the frames on disk are those the message counts, as the re-run finds them.
+            if (f.resumed) return;
+            std::remove(records.recordPath(f.check.frame).c_str());
+            for (const std::string& file : f.files) std::remove(file.c_str());
         });
-    summary.interrupted = summary.frames.size() < frames.size();
+    summary.interrupted = halted || summary.frames.size() < frames.size();
     // Interrupted, a .glb or .usda of part of the frames would be half-done: the re-run exports
     // them all (the writers' temporary files go with them).
     if (!summary.interrupted && !summary.frames.empty() && shotFiles) {
         if (options.progress) options.progress->update("export", 0, 1, cache.glbPath());
-        exporter.finish();
+        try {
+            exporter.finish();
+        } catch (const FrameInterrupted&) {
+            summary.interrupted = true;  // each file whole or as it was; the re-run writes them
+        }
     }
     if (options.progress) options.progress->finish();
     summary.seconds =

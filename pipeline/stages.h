@@ -48,8 +48,9 @@ struct StageOptions {
     std::optional<double> adaptivity;   ///< mesh stage
     std::optional<int> subdivideLevels; ///< subdivide stage
     Progress* progress = nullptr;       ///< may be null
-    /// `run` and `levelset`: asked to stop (SIGINT), they finish the frame they are on, write
-    /// nothing more (no partial .glb or .usda) and return the frames complete so far. May be null.
+    /// Asked to stop (SIGINT), the stages give up the frame they are on, also while its files
+    /// are written (each left as it was), write nothing more (no partial .glb or .usda) and
+    /// return the frames complete so far. May be null.
     const Interrupter* interrupter = nullptr;
     /// `run` and `levelset`: skip frames whose record (pipeline/resume.h) shows them complete.
     bool resume = true;
@@ -113,7 +114,9 @@ struct RunSummary {
     std::vector<int> frames;  ///< frames complete: all those selected unless interrupted
     size_t framesSelected = 0;  ///< frames the options selected
     size_t framesResumed = 0;   ///< of `frames`, those complete from an earlier run (skipped)
-    bool interrupted = false;   ///< stopped by options.interrupter: nothing exported
+    /// Stopped by options.interrupter: the shot's .glb and .usda are not written (stopped while
+    /// they were, each is whole or as it was); `frames` may then be all of them.
+    bool interrupted = false;
     std::vector<FrameCheck> checks;
     double seconds = 0.0;
 };

@@ -87,6 +87,7 @@ endif()
 # Robustness at scale (issue 8): memory estimate, interruption and resume.
 blobflow_test(memory_estimate_test levelset memory_estimate_test.cpp)
 blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
+blobflow_test(interrupted_write_test export interrupted_write_test.cpp)
 add_dependencies(interrupt_resume_test blobflow)
 
 # Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
