@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <random>
@@ -226,6 +227,37 @@ TEST(AnalyzeMesh, CountsDoNotDependOnLabelsOrFaceStart) {
         EXPECT_EQ(t.euler, expected.euler);
         EXPECT_EQ(t.euler, 2);  // torus 0 + sphere 2
         EXPECT_NEAR(t.volume, expected.volume, 1e-6 * std::abs(expected.volume));
+    }
+}
+
+/// Says stop from its n-th poll on (counting from 1) and counts the polls.
+class StopAtPoll : public openvdb::util::NullInterrupter {
+public:
+    explicit StopAtPoll(size_t n) : mStopAt(n) {}
+    bool wasInterrupted(int = -1) override { return ++mPolls >= mStopAt; }
+    size_t polls() const { return mPolls; }
+
+private:
+    size_t mStopAt;
+    size_t mPolls = 0;
+};
+
+// `run` checks each frame before its record (issue 18): a stop lands inside the check of a mesh
+// of millions of faces, and without one the counts are those of an unpolled check.
+TEST(AnalyzeMesh, PolledAsItGoesAndStopsAtEveryPoll) {
+    const Mesh mesh = torus(400, 400);  // 160000 quads: polled in each loop over the faces
+    const MeshTopology plain = analyzeMesh(mesh);
+    StopAtPoll never(std::numeric_limits<size_t>::max());
+    const MeshTopology t = analyzeMesh(mesh, &never);
+    EXPECT_EQ(t.edges, plain.edges);
+    EXPECT_EQ(t.euler, plain.euler);
+    EXPECT_EQ(t.components, plain.components);
+    EXPECT_EQ(t.volume, plain.volume);
+    EXPECT_GE(never.polls(), 7u);  // validation, 2 in the edge loop, around the sort, 2 in the volume
+    for (size_t at = 1; at <= never.polls(); ++at) {
+        StopAtPoll stop(at);
+        EXPECT_THROW(analyzeMesh(mesh, &stop), FrameInterrupted) << "poll " << at;
+        EXPECT_EQ(stop.polls(), at);
     }
 }
 
