@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -136,6 +137,22 @@ nlohmann::json numberOrNull(std::optional<double> v) {
     return v && std::isfinite(*v) ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
+/// std::sort of [lo, hi) with a poll between pieces: a fine frame's 30 million edge keys take
+/// seconds in one std::sort. Ranges above a million keys are split at their median
+/// (std::nth_element, linear), each half sorted in turn: as fast as one std::sort, the same order.
+void sortPolled(uint64_t* lo, uint64_t* hi, openvdb::util::NullInterrupter* interrupter) {
+    constexpr ptrdiff_t kPiece = ptrdiff_t(1) << 20;
+    while (hi - lo > kPiece) {
+        throwIfInterrupted(interrupter);
+        uint64_t* mid = lo + (hi - lo) / 2;
+        std::nth_element(lo, mid, hi);
+        sortPolled(lo, mid, interrupter);
+        lo = mid;
+    }
+    throwIfInterrupted(interrupter);
+    std::sort(lo, hi);
+}
+
 }  // namespace
 
 std::optional<long long> meshGenus(const MeshTopology& t) {
@@ -184,9 +201,7 @@ MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* inter
         }
         offset += static_cast<size_t>(n);
     }
-    throwIfInterrupted(interrupter);
-    std::sort(edgeKeys.begin(), edgeKeys.end());
-    throwIfInterrupted(interrupter);
+    sortPolled(edgeKeys.data(), edgeKeys.data() + edgeKeys.size(), interrupter);
     for (size_t i = 0; i < edgeKeys.size();) {
         size_t j = i;
         while (j < edgeKeys.size() && edgeKeys[j] == edgeKeys[i]) ++j;

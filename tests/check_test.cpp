@@ -243,17 +243,27 @@ private:
 };
 
 // `run` checks each frame before its record (issue 18): a stop lands inside the check of a mesh
-// of millions of faces, and without one the counts are those of an unpolled check.
+// of millions of faces, and without one the counts are the torus's own.
 TEST(AnalyzeMesh, PolledAsItGoesAndStopsAtEveryPoll) {
-    const Mesh mesh = torus(400, 400);  // 160000 quads: polled in each loop over the faces
+    // 360000 quads: polled in each loop over the faces, and the 1.44 million edge keys are sorted
+    // in pieces (split at their median) with a poll between.
+    const int n = 600;
+    const Mesh mesh = torus(n, n);
     const MeshTopology plain = analyzeMesh(mesh);
     StopAtPoll never(std::numeric_limits<size_t>::max());
     const MeshTopology t = analyzeMesh(mesh, &never);
-    EXPECT_EQ(t.edges, plain.edges);
-    EXPECT_EQ(t.euler, plain.euler);
-    EXPECT_EQ(t.components, plain.components);
-    EXPECT_EQ(t.volume, plain.volume);
-    EXPECT_GE(never.polls(), 7u);  // validation, 2 in the edge loop, around the sort, 2 in the volume
+    for (const MeshTopology& c : {plain, t}) {
+        EXPECT_EQ(c.vertices, size_t(n) * n);
+        EXPECT_EQ(c.edges, 2 * size_t(n) * n);
+        EXPECT_EQ(c.faces, size_t(n) * n);
+        EXPECT_EQ(c.euler, 0);
+        EXPECT_EQ(c.components, 1u);
+        EXPECT_TRUE(c.closed());
+        EXPECT_TRUE(c.manifold());
+        EXPECT_EQ(c.volume, plain.volume);
+    }
+    // Validation 1, the edge loop 5, the sort 3 (a split and two halves), the volume loop 5.
+    EXPECT_GE(never.polls(), 14u);
     for (size_t at = 1; at <= never.polls(); ++at) {
         StopAtPoll stop(at);
         EXPECT_THROW(analyzeMesh(mesh, &stop), FrameInterrupted) << "poll " << at;
