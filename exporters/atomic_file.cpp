@@ -92,7 +92,8 @@ void AtomicWriter::append(SpoolFile& spool) {
 }
 
 std::string AtomicWriter::commit() {
-    throwIfInterrupted(mInterrupter);  // the sync of a large file takes a while: not begun on a stop
+    // The sync of a large file takes a while: not begun on a stop.
+    throwIfInterrupted(mInterrupter);
     const bool failed = std::fflush(mOut) != 0 || std::ferror(mOut) != 0;
     const bool closeFailed = std::fclose(mOut) != 0;
     mOut = nullptr;

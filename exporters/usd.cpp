@@ -228,8 +228,10 @@ public:
             appendVec3(out, b.hi);
             out += ']';
         });
-        sample(kCounts, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexCounts, mPoll); });
-        sample(kIndices, frame, [&](std::string& out) { appendArray(out, mesh.faceVertexIndices, mPoll); });
+        sample(kCounts, frame,
+               [&](std::string& out) { appendArray(out, mesh.faceVertexCounts, mPoll); });
+        sample(kIndices, frame,
+               [&](std::string& out) { appendArray(out, mesh.faceVertexIndices, mPoll); });
         // An empty mesh keeps its (unused) positions out of the file: every array is empty.
         const auto vec3 = [&](const std::vector<glm::vec3>& values) {
             return [&](std::string& out) {
@@ -244,7 +246,8 @@ public:
         // across a uv seam, so that no face interpolates across the whole texture.
         const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
         sample(kSt, frame, [&](std::string& out) { appendArray(out, split.uvs, mPoll); });
-        sample(kStIndices, frame, [&](std::string& out) { appendArray(out, split.cornerIndices, mPoll); });
+        sample(kStIndices, frame,
+               [&](std::string& out) { appendArray(out, split.cornerIndices, mPoll); });
     }
 
     /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).

@@ -63,7 +63,8 @@ protected:
         count(1);
         return mTo.sputc(traits_type::to_char_type(c));
     }
-    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override {
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir,
+                     std::ios_base::openmode which) override {
         return mTo.pubseekoff(off, dir, which);
     }
     pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
@@ -86,8 +87,8 @@ private:
 
 }  // namespace
 
-std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in, const VdbFrameInfo& info,
-                          openvdb::util::NullInterrupter* interrupter) {
+std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
+                          const VdbFrameInfo& info, openvdb::util::NullInterrupter* interrupter) {
     if (!in.surface) throw std::invalid_argument("writeVdbFrame: no surface grid for " + path);
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.

@@ -143,7 +143,8 @@ using HashedFiles = std::vector<std::pair<std::string, std::string>>;
 /// Writes the frame's .vdb (and creature state); returns them with their hashes. The .vdb's write
 /// polls `interrupter` (may be null): a stop throws FrameInterrupted before anything is written
 /// (the small state sidecar after it is not polled, so a frame is never left with half its files).
-HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame, const LevelsetFrame& f,
+HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
+                          const LevelsetFrame& f,
                           openvdb::util::NullInterrupter* interrupter = nullptr) {
     const openvdb::FloatGrid::Ptr fog = scene.outputs.density ? fogVolumeOf(*f.surface) : nullptr;
     VdbFrameGrids grids;
@@ -337,7 +338,8 @@ public:
             u.mesh = std::move(mesh);
             if (hasVdb) u.vdbPath = "./" + mCache.vdbFile(frame);  // beside the clip as well
             if (mClips)
-                out.clipHash = writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter);
+                out.clipHash =
+                    writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter);
             else out.usd = std::move(u);
         }
         return out;

@@ -57,7 +57,8 @@ Mesh planeMesh(int n) {
     std::uniform_real_distribution<float> unit(0.f, 1.f);
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-            m.positions.emplace_back(float(i) / float(n), 0.01f * unit(random), float(j) / float(n));
+            m.positions.emplace_back(float(i) / float(n), 0.01f * unit(random),
+                                     float(j) / float(n));
             m.normals.emplace_back(0.f, 1.f, 0.f);
             m.colors.emplace_back(unit(random), unit(random), unit(random));
             m.uvs.emplace_back(float(i) / float(n), float(j) / float(n));
@@ -143,7 +144,9 @@ TEST(InterruptedWrite, ObjStopsAtEveryPollAndLeavesTheFileAsItWas) {
     const Mesh mesh = planeMesh(260);  // 67600 vertices: 10 MB of text
     expectStopsAtEveryPoll(
         "mesh.obj", [&](const std::string& p, auto* i) { return writeObj(p, mesh, i); }, 6, true,
-        [&](const std::string& p) { EXPECT_EQ(readObj(p).faceVertexIndices, mesh.faceVertexIndices); });
+        [&](const std::string& p) {
+            EXPECT_EQ(readObj(p).faceVertexIndices, mesh.faceVertexIndices);
+        });
 }
 
 TEST(InterruptedWrite, UsdStageStopsAtEveryPollAndLeavesTheFileAsItWas) {
