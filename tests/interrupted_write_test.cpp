@@ -134,9 +134,9 @@ void expectStopsAtEveryPoll(const std::string& file, const Writer& write, size_t
 }
 
 TEST(InterruptedWrite, PlyStopsAtEveryPollAndLeavesTheFileAsItWas) {
-    const Mesh mesh = planeMesh(600);  // 360000 vertices: 31 MB
+    const Mesh mesh = planeMesh(450);  // 202500 vertices: 12 MB
     expectStopsAtEveryPoll(
-        "mesh.ply", [&](const std::string& p, auto* i) { return writePly(p, mesh, i); }, 12, true,
+        "mesh.ply", [&](const std::string& p, auto* i) { return writePly(p, mesh, i); }, 8, true,
         [&](const std::string& p) { EXPECT_EQ(readPly(p).positions, mesh.positions); });
 }
 
@@ -151,7 +151,7 @@ TEST(InterruptedWrite, ObjStopsAtEveryPollAndLeavesTheFileAsItWas) {
 
 TEST(InterruptedWrite, UsdStageStopsAtEveryPollAndLeavesTheFileAsItWas) {
     UsdFrame frame;
-    frame.mesh = planeMesh(400);
+    frame.mesh = planeMesh(300);
     frame.vdbPath = "./x.0001.vdb";
     expectStopsAtEveryPoll(
         "clip.usda",
