@@ -3,6 +3,7 @@
 // Draco-compressed under KHR_draco_mesh_compression.
 #pragma once
 
+#include "exporters/interrupt.h"
 #include "exporters/mesh.h"
 
 #include <memory>
@@ -87,15 +88,20 @@ struct GltfEncodedFrame {
 /// itself written atomically). If finish() is never called, nothing is left behind.
 /// The material is PBR metallic-roughness, metallic 0, with roughnessFactor the mean of
 /// Mesh::roughness over every vertex of every frame when every non-empty mesh has it, else 0.5.
+/// With an interrupter, encode() polls it before and after Draco's encoding (which takes none)
+/// and finish() as it writes: a stop throws FrameInterrupted and leaves the target as it was.
 class AnimatedGlbWriter {
 public:
+    /// @param interrupter may be null (never stops).
     /// @throw std::invalid_argument for bad settings; IoError if the temporary file cannot be made.
     AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
-                      GltfQuantization quantization);
+                      GltfQuantization quantization,
+                      openvdb::util::NullInterrupter* interrupter = nullptr);
     /// A writer that only encodes, with no file: what a farm task needs for its frames' parts
     /// (exporters/gltf_part.h). append() and finish() then throw std::logic_error.
     static AnimatedGlbWriter encoderOnly(GltfSettings settings, GltfAttributes with,
-                                         GltfQuantization quantization);
+                                         GltfQuantization quantization,
+                                         openvdb::util::NullInterrupter* interrupter = nullptr);
     ~AnimatedGlbWriter();
     AnimatedGlbWriter(AnimatedGlbWriter&&) noexcept;
     AnimatedGlbWriter(const AnimatedGlbWriter&) = delete;
@@ -115,7 +121,8 @@ public:
 private:
     struct Impl;
     AnimatedGlbWriter(std::string path, GltfSettings settings, GltfAttributes with,
-                      GltfQuantization quantization, bool withFile);
+                      GltfQuantization quantization, openvdb::util::NullInterrupter* interrupter,
+                      bool withFile);
     std::unique_ptr<Impl> mImpl;
 };
 

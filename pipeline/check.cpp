@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -136,6 +137,22 @@ nlohmann::json numberOrNull(std::optional<double> v) {
     return v && std::isfinite(*v) ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
+/// std::sort of [lo, hi) with a poll between pieces: a fine frame's 30 million edge keys take
+/// seconds in one std::sort. Ranges above a million keys are split at their median
+/// (std::nth_element, linear), each half sorted in turn: as fast as one std::sort, the same order.
+void sortPolled(uint64_t* lo, uint64_t* hi, openvdb::util::NullInterrupter* interrupter) {
+    constexpr ptrdiff_t kPiece = ptrdiff_t(1) << 20;
+    while (hi - lo > kPiece) {
+        throwIfInterrupted(interrupter);
+        uint64_t* mid = lo + (hi - lo) / 2;
+        std::nth_element(lo, mid, hi);
+        sortPolled(lo, mid, interrupter);
+        lo = mid;
+    }
+    throwIfInterrupted(interrupter);
+    std::sort(lo, hi);
+}
+
 }  // namespace
 
 std::optional<long long> meshGenus(const MeshTopology& t) {
@@ -158,8 +175,10 @@ std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& 
     return out;
 }
 
-MeshTopology analyzeMesh(const Mesh& mesh) {
+MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* interrupter) {
+    WritePoll poll(interrupter);  // a fine frame's check takes seconds: `run` stops inside it
     validateMesh(mesh);
+    throwIfInterrupted(interrupter);
     MeshTopology t;
     t.vertices = mesh.positions.size();
     t.faces = mesh.faceVertexCounts.size();
@@ -171,6 +190,7 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
     UnionFind sets(mesh.positions.size());
     size_t offset = 0;
     for (int n : mesh.faceVertexCounts) {
+        poll.step();
         for (int i = 0; i < n; ++i) {
             const auto a = static_cast<uint32_t>(mesh.faceVertexIndices[offset + i]);
             const auto b = static_cast<uint32_t>(mesh.faceVertexIndices[offset + (i + 1) % n]);
@@ -181,7 +201,7 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
         }
         offset += static_cast<size_t>(n);
     }
-    std::sort(edgeKeys.begin(), edgeKeys.end());
+    sortPolled(edgeKeys.data(), edgeKeys.data() + edgeKeys.size(), interrupter);
     for (size_t i = 0; i < edgeKeys.size();) {
         size_t j = i;
         while (j < edgeKeys.size() && edgeKeys[j] == edgeKeys[i]) ++j;
@@ -209,6 +229,7 @@ MeshTopology analyzeMesh(const Mesh& mesh) {
         double sixVolume = 0.0;
         offset = 0;
         for (int n : mesh.faceVertexCounts) {
+            poll.step();
             const glm::dvec3 p0 =
                 glm::dvec3(mesh.positions[mesh.faceVertexIndices[offset]]) - origin;
             for (int i = 1; i + 1 < n; ++i) {

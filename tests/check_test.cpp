@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <random>
@@ -226,6 +227,47 @@ TEST(AnalyzeMesh, CountsDoNotDependOnLabelsOrFaceStart) {
         EXPECT_EQ(t.euler, expected.euler);
         EXPECT_EQ(t.euler, 2);  // torus 0 + sphere 2
         EXPECT_NEAR(t.volume, expected.volume, 1e-6 * std::abs(expected.volume));
+    }
+}
+
+/// Says stop from its n-th poll on (counting from 1) and counts the polls.
+class StopAtPoll : public openvdb::util::NullInterrupter {
+public:
+    explicit StopAtPoll(size_t n) : mStopAt(n) {}
+    bool wasInterrupted(int = -1) override { return ++mPolls >= mStopAt; }
+    size_t polls() const { return mPolls; }
+
+private:
+    size_t mStopAt;
+    size_t mPolls = 0;
+};
+
+// `run` checks each frame before its record (issue 18): a stop lands inside the check of a mesh
+// of millions of faces, and without one the counts are the torus's own.
+TEST(AnalyzeMesh, PolledAsItGoesAndStopsAtEveryPoll) {
+    // 360000 quads: polled in each loop over the faces, and the 1.44 million edge keys are sorted
+    // in pieces (split at their median) with a poll between.
+    const int n = 600;
+    const Mesh mesh = torus(n, n);
+    const MeshTopology plain = analyzeMesh(mesh);
+    StopAtPoll never(std::numeric_limits<size_t>::max());
+    const MeshTopology t = analyzeMesh(mesh, &never);
+    for (const MeshTopology& c : {plain, t}) {
+        EXPECT_EQ(c.vertices, size_t(n) * n);
+        EXPECT_EQ(c.edges, 2 * size_t(n) * n);
+        EXPECT_EQ(c.faces, size_t(n) * n);
+        EXPECT_EQ(c.euler, 0);
+        EXPECT_EQ(c.components, 1u);
+        EXPECT_TRUE(c.closed());
+        EXPECT_TRUE(c.manifold());
+        EXPECT_EQ(c.volume, plain.volume);
+    }
+    // Validation 1, the edge loop 5, the sort 3 (a split and two halves), the volume loop 5.
+    EXPECT_GE(never.polls(), 14u);
+    for (size_t at = 1; at <= never.polls(); ++at) {
+        StopAtPoll stop(at);
+        EXPECT_THROW(analyzeMesh(mesh, &stop), FrameInterrupted) << "poll " << at;
+        EXPECT_EQ(stop.polls(), at);
     }
 }
 

@@ -643,12 +643,16 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
     // none once the response has drawn the tentacles in.
     int during = 0;
     for (const CreatureState& st : escapeStates()) {
-        if (st.timeSeconds < e.contact) EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        if (st.timeSeconds < e.contact) {
+            EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        }
         if (st.timeSeconds >= c.adhesions.front().from && st.timeSeconds < initial) {
             EXPECT_GE(st.tentaclesAdhered, 1) << st.timeSeconds;
             ++during;
         }
-        if (st.timeSeconds >= initial + kReleaseSeconds) EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        if (st.timeSeconds >= initial + kReleaseSeconds) {
+            EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        }
     }
     EXPECT_GE(during, 30);  // 8 fps over the 5 s latency
     EXPECT_LT(c.adhesions.front().from - e.contact, 0.2);  // on contact

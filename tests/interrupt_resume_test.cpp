@@ -274,7 +274,9 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
         const fs::path out = scratch.path() / ("kill" + std::to_string(m.afterRecords));
         {
             Child child({"run", scene, "--out", out.string(), "--quiet"}, out.string() + ".log");
-            if (m.afterRecords > 0) ASSERT_TRUE(waitForRecords(out, m.afterRecords, child));
+            if (m.afterRecords > 0) {
+                ASSERT_TRUE(waitForRecords(out, m.afterRecords, child));
+            }
             std::this_thread::sleep_for(std::chrono::milliseconds(m.delayMs));
             child.signal(SIGKILL);
             EXPECT_EQ(child.wait(), 128 + SIGKILL);
