@@ -368,8 +368,12 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
     for (const CreatureState& st : escapeStates()) {
         EXPECT_GE(st.flexions, last);
         last = st.flexions;
-        if (st.timeSeconds < start + swim->whirlSeconds) EXPECT_EQ(st.flexions, 0) << st.timeSeconds;
-        if (st.phase == "swimming") EXPECT_EQ(st.activity, "swimming");
+        if (st.timeSeconds < start + swim->whirlSeconds) {
+            EXPECT_EQ(st.flexions, 0) << st.timeSeconds;
+        }
+        if (st.phase == "swimming") {
+            EXPECT_EQ(st.activity, "swimming");
+        }
     }
     EXPECT_GE(last, 6);
     EXPECT_EQ(last, swim->flexions);
@@ -395,7 +399,9 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         }
         EXPECT_GT(peak, 25.0) << "flexion " << k;
         EXPECT_LT(peakAt - t0, 0.5 * period) << "flexion " << k << ": the bend is not the fast part";
-        if (k > 0) EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
+        if (k > 0) {
+            EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
+        }
         previousSide = side;
     }
 }
