@@ -756,13 +756,21 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
         framesPresent(reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
                       "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing,
                       options.missing);
-    for (size_t i = 0; i < frames.size(); ++i) {
-        report(options, "check", i, frames.size(), frames[i]);
-        openvdb::FloatGrid::Ptr grid;
-        if (fileExists(cache.vdbPath(frames[i]))) grid = readCacheVdb(reader, frames[i]).surface;
-        checks.push_back(checkFrame(frames[i], finalMesh(reader, frames[i]), grid.get(),
-                                    reader.creatureState(frames[i])));
-    }
+    // A few frames at a time in parallel, reported in frame order (the first damaged frame's
+    // error, whatever the thread count).
+    streamFrames<FrameCheck>(
+        frames, [] { return false; },
+        [&](int frame) {
+            openvdb::FloatGrid::Ptr grid;
+            if (fileExists(cache.vdbPath(frame))) grid = readCacheVdb(reader, frame).surface;
+            return checkFrame(frame, finalMesh(reader, frame), grid.get(),
+                              reader.creatureState(frame));
+        },
+        [&](FrameCheck c) {
+            report(options, "check", checks.size(), frames.size(), c.frame);
+            checks.push_back(std::move(c));
+        },
+        [](FrameCheck) {});  // nothing polls a stop here: no frame is given up
     if (options.progress) options.progress->finish();
     return checks;
 }
