@@ -134,14 +134,16 @@ class GlbFrames {
         Json node = mJson.at("nodes").at(nodeIndex);
         node.erase("scale");  // hidden but at its own time in the animation; a still shows it
         Json root = mJson.at("nodes").at(mRoot);
-        root["children"] = {0};
+        // Json::array throughout: a one-element brace list is a copy, not an array, to clang.
+        root["children"] = Json::array({0});
         Json out = {
             {"asset", mJson.at("asset")},
             {"scene", 0},
             {"scenes",
-             {{{"name",
-                mJson.at("scenes").at(mJson.value("scene", 0)).value("name", std::string())},
-               {"nodes", {1}}}}},
+             Json::array({Json{
+                 {"name",
+                  mJson.at("scenes").at(mJson.value("scene", 0)).value("name", std::string())},
+                 {"nodes", Json::array({1})}}})},
             {"accessors", Json::array()},
             {"bufferViews", Json::array()},
             {"materials", mJson.value("materials", Json::array())}};
@@ -191,13 +193,13 @@ class GlbFrames {
                     p["extensions"][kDraco]["bufferView"] =
                         view(p["extensions"][kDraco].at("bufferView"));
             }
-            out["meshes"] = {mesh};
+            out["meshes"] = Json::array({mesh});
             node["mesh"] = 0;
         }
-        out["nodes"] = {node, root};
+        out["nodes"] = Json::array({node, root});
         if (!bin.empty()) {
             bin.resize((bin.size() + 3) / 4 * 4, '\0');
-            out["buffers"] = {{{"byteLength", bin.size()}}};
+            out["buffers"] = Json::array({Json{{"byteLength", bin.size()}}});
         }
         std::string text = out.dump();
         text.resize((text.size() + 3) / 4 * 4, ' ');  // the JSON chunk is padded with spaces
