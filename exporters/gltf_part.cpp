@@ -48,11 +48,13 @@ Json describe(const GltfEncodedFrame& f) {
 
 }  // namespace
 
-std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame) {
+std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame,
+                          openvdb::util::NullInterrupter* interrupter) {
     const std::string json = describe(frame).dump();
     unsigned char length[sizeof(uint64_t)];
     for (size_t i = 0; i < sizeof(length); ++i) length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
-    AtomicWriter out(path);
+    throwIfInterrupted(interrupter);  // before the file is made: nothing to remove on a stop
+    AtomicWriter out(path, interrupter);
     out.write(kMagic, sizeof(kMagic));
     out.write(length, sizeof(length));
     out.write(json);

@@ -13,9 +13,12 @@
 
 namespace blobflow {
 
-/// Writes the frame atomically; returns the content hash of the bytes written.
-/// @throw IoError if it cannot be written (the target is left as it was).
-std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame);
+/// Writes the frame atomically; returns the content hash of the bytes written. interrupter
+/// (may be null) is polled as the bytes are written.
+/// @throw IoError if it cannot be written; FrameInterrupted on a stop (either way the target is
+/// left as it was and no temporary file stays).
+std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);
 
 /// The frame back from a part's bytes. @throw CacheFileError naming `path` unless the bytes are
 /// a whole part: the magic, a description of the expected types whose indices point inside it,

@@ -474,7 +474,7 @@ int runCli(int argc, char** argv) {
     const Interrupter& stop = installSignalInterrupter();  // SIGINT: give up the frame, exit 130
     if (*mesh || *subd || *exp) o.interrupter = &stop;
     auto say = [&](const char* stage, const std::vector<int>& frames) {
-        if (stop.requested()) {
+        if (stop.heeded()) {  // a stop after the stage's last frame changes nothing
             std::cerr << "blobflow " << stage << ": stopped by "
                       << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
                       << frames.size() << " frames"

@@ -21,12 +21,21 @@ class Interrupter {
 public:
     /// Asks to stop; `signal` is the signal number that asked (0 when none did).
     void request(int signal = 0) { mSignal.store(signal == 0 ? -1 : signal); }
-    bool requested() const { return mSignal.load() != 0; }
+    /// Whether to stop. Whoever asks and gets true stops (between frames, or gives a frame up).
+    bool requested() const {
+        const bool stop = mSignal.load() != 0;
+        if (stop) mHeeded.store(true);
+        return stop;
+    }
+    /// Whether a stage asked requested() and got true, so gave work up: a stop that came after
+    /// the stage's last look (its work all done) was not heeded.
+    bool heeded() const { return mHeeded.load(); }
     /// The signal that asked, 0 when none did (or a request without one).
     int signal() const { return mSignal.load() > 0 ? mSignal.load() : 0; }
 
 private:
     std::atomic<int> mSignal{0};  ///< 0: not requested; -1: requested without a signal
+    mutable std::atomic<bool> mHeeded{false};
 };
 
 /// An Interrupter seen through OpenVDB's interface (util::NullInterrupter), as OpenVDB's tools

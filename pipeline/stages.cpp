@@ -333,7 +333,7 @@ public:
             if (mGlb) encoded = mGlb->encode(g);
             if (part) {
                 encoded = mPartEncoder->encode(g);
-                out.partHash = writeGltfPart(mCache.gltfPartPath(frame), encoded);
+                out.partHash = writeGltfPart(mCache.gltfPartPath(frame), encoded, mInterrupter);
             }
             if (mManifest.outputs.gltfPerFrame) {
                 // One still per frame, in the sequence's box: no jitter from file to file.
@@ -804,6 +804,9 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
         out.resumed = true;
         return out;
     }
+    // Made again: an earlier record would vouch for files about to be replaced or, on a stop,
+    // removed. Until the new record, the frame is one without a record (remade by a re-run).
+    std::remove(records.recordPath(frame).c_str());
     // Polled inside the frame's steps: a stop gives the frame up before its files are complete.
     StageInterrupter interrupter(options.interrupter);
     MeshSettings meshSettings;

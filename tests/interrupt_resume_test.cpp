@@ -6,6 +6,7 @@
 //  - a complete frame whose file changed, or a run with other settings, is not skipped.
 #include "exporters/atomic_file.h"
 #include "exporters/vdb.h"
+#include "pipeline/interrupt.h"
 #include "pipeline/scene.h"
 #include "tests/support/scratch_dir.h"
 
@@ -314,6 +315,44 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
               0);
     EXPECT_EQ(readFile((scratch.path() / "fresh.err").string()).find("from an earlier run"),
               std::string::npos);
+    expectSameOutputs(reference, out);
+}
+
+// `mesh`, `subdivide` and `export` exit 130 only when they gave work up: a stop that arrives
+// after their last look at the interrupter (every frame done) leaves them successful.
+TEST(Interrupter, IsHeededOnlyWhenAskedAfterTheStop) {
+    Interrupter stop;
+    EXPECT_FALSE(stop.requested());
+    stop.request(SIGINT);
+    EXPECT_FALSE(stop.heeded()) << "a stop nobody looked at";
+    EXPECT_EQ(stop.signal(), SIGINT);
+    StageInterrupter polled(&stop);
+    EXPECT_TRUE(polled.wasInterrupted());
+    EXPECT_TRUE(stop.heeded()) << "a frame given up at a poll";
+    Interrupter between;
+    between.request();
+    EXPECT_TRUE(between.requested());
+    EXPECT_TRUE(between.heeded()) << "a stage stopped between frames";
+}
+
+// A frame made again that is given up (here its mesh cannot be written; a stop is the same path)
+// takes its earlier record with it: no record vouches for files the attempt replaced or removed,
+// and the re-run makes the frame again, as for a frame never made.
+TEST_F(InterruptResume, AFrameGivenUpWhileMadeAgainLeavesNoEarlierRecord) {
+    const fs::path out = scratch.path() / "out";
+    fs::copy(reference, out, fs::copy_options::recursive);
+    fs::remove(out / "blobs_mesh.0004.ply");
+    fs::create_directory(out / "blobs_mesh.0004.ply");  // the mesh's rename into place fails
+    EXPECT_EQ(runToEnd({"run", scene, "--out", out.string(), "--fresh", "--frames", "4"},
+                       scratch.path() / "blocked"),
+              3)
+        << readFile((scratch.path() / "blocked.err").string());
+    EXPECT_FALSE(fs::exists(out / "blobs.0004.record.json")) << "a record of files now gone";
+    EXPECT_FALSE(fs::exists(out / "blobs.0004.vdb"));
+    EXPECT_TRUE(fs::exists(out / "blobs.0003.record.json")) << "another frame's record removed";
+    fs::remove(out / "blobs_mesh.0004.ply");
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0)
+        << readFile((scratch.path() / "again.err").string());
     expectSameOutputs(reference, out);
 }
 

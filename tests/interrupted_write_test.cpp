@@ -4,6 +4,7 @@
 // a stop the bytes are those written without an interrupter.
 #include "exporters/atomic_file.h"
 #include "exporters/gltf.h"
+#include "exporters/gltf_part.h"
 #include "exporters/interrupt.h"
 #include "exporters/obj.h"
 #include "exporters/ply.h"
@@ -174,6 +175,20 @@ TEST(InterruptedWrite, GlbStopsAroundDracoAndAsItIsWritten) {
             return contentHash(readFile(p));
         },
         4, true);
+}
+
+TEST(InterruptedWrite, GltfPartStopsAsItIsWrittenAndLeavesTheFileAsItWas) {
+    GltfFrame frame;
+    frame.mesh = planeMesh(450);  // without Draco: about 10 MB of views, several pieces
+    GltfSettings plain;
+    plain.draco = false;
+    const GltfEncodedFrame encoded =
+        AnimatedGlbWriter::encoderOnly(plain, GltfAttributes{}, GltfQuantization{}).encode(frame);
+    expectStopsAtEveryPoll(
+        "frame.part", [&](const std::string& p, auto* i) { return writeGltfPart(p, encoded, i); },
+        3, true, [&](const std::string& p) {
+            EXPECT_EQ(parseGltfPart(readFile(p), p).views.size(), encoded.views.size());
+        });
 }
 
 TEST(InterruptedWrite, VdbStopsAsOpenVdbWritesAndLeavesTheFileAsItWas) {
