@@ -579,6 +579,21 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
     return done;
 }
 
+/// Every input of a stage verified before anything is written, so that a damaged frame leaves
+/// the folder as it was; with progress (hashing a whole shot takes seconds) and polled for a
+/// stop between files. @return false when stopped first (nothing is done then).
+template <class PathOf>
+bool verifyInputs(const CacheReader& reader, const std::vector<int>& frames, PathOf pathOf,
+                  const char* stage, const StageOptions& options) {
+    const std::string label = std::string(stage) + ": verify";
+    for (size_t i = 0; i < frames.size(); ++i) {
+        if (stopRequested(options)) return false;
+        report(options, label.c_str(), i, frames.size(), frames[i]);
+        reader.verify(frames[i], pathOf(frames[i]));
+    }
+    return true;
+}
+
 std::vector<int> runMeshStage(const std::string& dir, const StageOptions& options) {
     const CacheManifest m = readManifest(dir);
     const CacheReader reader(dir, m);
@@ -592,8 +607,8 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
         framesPresent(reader, framesOf(m, options), [&](int f) { return cache.vdbPath(f); },
                       "level set " + filePattern(cache.vdbPath(m.frameStart)), options.allowMissing,
                       options.missing);
-    // Every input verified before anything is written: a damaged frame leaves the folder as it was.
-    for (int frame : frames) reader.verify(frame, cache.vdbPath(frame));
+    if (!verifyInputs(reader, frames, [&](int f) { return cache.vdbPath(f); }, "mesh", options))
+        return done;
     for (size_t i = 0; i < frames.size() && !stopRequested(options); ++i) {
         report(options, "mesh", i, frames.size(), frames[i]);
         const VdbFrame vdb = readCacheVdb(reader, frames[i], /*verified=*/true);
@@ -625,9 +640,9 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
         framesPresent(reader, framesOf(m, options), [&](int f) { return cache.meshPath(f); },
                       "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing,
                       options.missing);
-    // Every input verified before anything is written: a damaged frame leaves the folder as it was.
-    if (settings.levels > 0)
-        for (int frame : frames) reader.verify(frame, cache.meshPath(frame));
+    if (settings.levels > 0 &&
+        !verifyInputs(reader, frames, [&](int f) { return cache.meshPath(f); }, "subdivide", options))
+        return done;
     if (settings.levels != m.subdivideLevels) {
         // The shot's levels from now on: the later stages subdivide a frame without a cache so.
         CacheManifest changed = m;
