@@ -34,6 +34,7 @@ find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h REQUIRED)
 add_library(blobflow_warnings INTERFACE)
 target_compile_options(blobflow_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
+add_subdirectory(core)
 add_subdirectory(nodes)
 add_subdirectory(exporters)
 add_subdirectory(pipeline)

@@ -39,8 +39,8 @@
 #include <utility>
 #include <stdexcept>
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 
 namespace blobflow {
 namespace {

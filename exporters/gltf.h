@@ -3,8 +3,8 @@
 // Draco-compressed under KHR_draco_mesh_compression.
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
 
 #include <memory>
 #include <optional>

@@ -1,7 +1,7 @@
 #include "exporters/gltf_part.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 
 #include <nlohmann/json.hpp>
 

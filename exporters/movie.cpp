@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 
 namespace blobflow {
 

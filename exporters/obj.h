@@ -2,8 +2,8 @@
 // every DCC tool. Vertex colours use the common "v x y z r g b" extension.
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
 
 #include <string>
 

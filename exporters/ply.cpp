@@ -1,7 +1,7 @@
 #include "exporters/ply.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 
 #include <cstdint>
 #include <iterator>

@@ -3,8 +3,8 @@
 // numbers.
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
 
 #include <string>
 

@@ -1,6 +1,6 @@
 #include "exporters/svg_plot.h"
 
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <algorithm>
 #include <cmath>

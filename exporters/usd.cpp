@@ -4,7 +4,7 @@
 // reads back to the same float (std::to_chars), so the text is compact, exact and deterministic.
 #include "exporters/usd.h"
 
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 
 #include <glm/vec3.hpp>
 

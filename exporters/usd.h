@@ -2,8 +2,8 @@
 // creature) and a Volume prim whose OpenVDBAsset field points at the VDB sequence.
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
 
 #include <memory>
 #include <string>

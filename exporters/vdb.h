@@ -2,7 +2,7 @@
 // optionally a fog volume "density" for volume renderers.
 #pragma once
 
-#include "exporters/interrupt.h"
+#include "core/interrupt.h"
 
 #include <openvdb/openvdb.h>
 

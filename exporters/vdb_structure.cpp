@@ -1,6 +1,6 @@
 #include "exporters/vdb_structure.h"
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 
 #include <fcntl.h>
 #include <unistd.h>

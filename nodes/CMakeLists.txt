@@ -22,4 +22,4 @@ add_library(blobflow_nodes STATIC
   flat_tree.cpp
 )
 target_include_directories(blobflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(blobflow_nodes PUBLIC glm::glm PRIVATE TBB::tbb blobflow_warnings)
+target_link_libraries(blobflow_nodes PUBLIC glm::glm PRIVATE blobflow_core TBB::tbb blobflow_warnings)

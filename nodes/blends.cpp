@@ -10,7 +10,7 @@
 // which the parameter kinds (scalar, vec3, matrix, choice) cannot express.
 #include "nodes/blends.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 

@@ -1,6 +1,6 @@
 #include "nodes/bumps.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/field_function.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"

@@ -1,6 +1,6 @@
 #include "nodes/contact.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 

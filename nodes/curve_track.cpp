@@ -1,6 +1,6 @@
 #include "nodes/curve_track.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "nodes/escape_response.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <tbb/parallel_for.h>
 

@@ -1,6 +1,6 @@
 #include "nodes/field_function.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <algorithm>
 #include <cmath>

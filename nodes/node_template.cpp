@@ -1,6 +1,6 @@
 #include "nodes/node_template.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/material.h"
 
 #include <algorithm>

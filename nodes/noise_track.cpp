@@ -1,6 +1,6 @@
 #include "nodes/noise_track.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <cmath>
 #include <type_traits>

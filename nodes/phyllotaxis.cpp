@@ -1,6 +1,6 @@
 #include "nodes/phyllotaxis.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <glm/geometric.hpp>
 

@@ -1,6 +1,6 @@
 #include "nodes/primitives.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/node_registry.h"
 
 #include <glm/geometric.hpp>

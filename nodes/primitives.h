@@ -20,7 +20,7 @@
 //   disc         u = distance from the centre / disc radius (clamped), v = angle around the axis
 //
 // Angles wrap from 1 back to 0: that seam is where a mesh's faces need split texture coordinates
-// (exporters/mesh.h, splitUvSeams).
+// (core/mesh.h, splitUvSeams).
 #pragma once
 
 #include "nodes/field_function.h"

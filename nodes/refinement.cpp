@@ -2,7 +2,7 @@
 
 #include "nodes/blends.h"
 #include "nodes/contact.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 #include "nodes/operators.h"

@@ -1,6 +1,6 @@
 #include "nodes/track.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>

@@ -19,7 +19,7 @@
 // |       | start, end  | scalar | m     | 0, 1      | bending region along the axis (from center)|
 #include "nodes/warps.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 #include "nodes/transform.h"

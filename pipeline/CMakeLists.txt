@@ -1,13 +1,10 @@
 # Scene loading, posing, the stages, frame scheduling and the command line.
 add_library(blobflow_pipeline STATIC
-  config_error.cpp
-  json_reader.cpp
   track_reader.cpp
   track_table.cpp
   scene.cpp
   creature_scene.cpp
   load_limits.cpp
-  creature_state.cpp
   preview.cpp
   view.cpp
   roughness.cpp
@@ -32,7 +29,7 @@ add_library(blobflow_pipeline STATIC
 target_include_directories(blobflow_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(blobflow_pipeline SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
 target_link_libraries(blobflow_pipeline
-  PUBLIC blobflow_nodes blobflow_exporters OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json
+  PUBLIC blobflow_core blobflow_nodes blobflow_exporters OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE ${OSD_CPU_LIBRARY} blobflow_warnings)
 
 # The web viewer's parts (pipeline/view.h): three.js from build/node (scripts/setup.sh installs the

@@ -2,8 +2,8 @@
 
 #include "exporters/gltf.h"
 #include "exporters/usd.h"
-#include "nodes/errors.h"
-#include "pipeline/config_error.h"
+#include "core/value_error.h"
+#include "core/config_error.h"
 #include "pipeline/levelset.h"
 #include "pipeline/mesh.h"
 #include "pipeline/stages.h"

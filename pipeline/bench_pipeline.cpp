@@ -1,7 +1,7 @@
 #include "pipeline/bench_pipeline.h"
 
-#include "exporters/io_error.h"
-#include "pipeline/config_error.h"
+#include "core/io_error.h"
+#include "core/config_error.h"
 #include "pipeline/stages.h"
 
 #include <sys/resource.h>

@@ -1,12 +1,12 @@
 #include "pipeline/cache.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "exporters/obj.h"
 #include "exporters/ply.h"
 #include "pipeline/creature_labels.h"
 #include "pipeline/frames.h"
-#include "pipeline/json_reader.h"
+#include "core/json_reader.h"
 
 #include <cmath>
 #include <filesystem>

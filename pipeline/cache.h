@@ -10,8 +10,8 @@
 //                                                                        (export)
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
 #include "pipeline/scene.h"
 
 #include <optional>

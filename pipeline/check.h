@@ -1,9 +1,9 @@
 // Check stage: topology and volume of each frame's mesh and level set, and CI expectation rules.
 #pragma once
 
-#include "exporters/interrupt.h"
-#include "exporters/mesh.h"
-#include "pipeline/creature_state.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
+#include "core/creature_state.h"
 
 #include <nlohmann/json_fwd.hpp>
 

@@ -1,13 +1,13 @@
 // blobflow: the command line. The only code that prints results and chooses exit codes:
 //   0 success, 1 a `check` expectation failed, 2 bad input or usage, 3 internal or I/O failure.
-#include "exporters/io_error.h"
-#include "nodes/errors.h"
+#include "core/io_error.h"
+#include "core/value_error.h"
 #include "nodes/node_registry.h"
 #include "pipeline/bench.h"
 #include "pipeline/bench_load.h"
 #include "pipeline/bench_pipeline.h"
 #include "pipeline/check.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/frames.h"
 #include "pipeline/interrupt.h"
 #include "pipeline/preview.h"

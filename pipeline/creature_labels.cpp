@@ -1,6 +1,6 @@
 #include "pipeline/creature_labels.h"
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "pipeline/creature_scene.h"
 #include "pipeline/scene.h"
 

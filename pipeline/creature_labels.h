@@ -6,7 +6,7 @@
 // the stages one by one agree.
 #pragma once
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 #include "nodes/node.h"
 
 #include <openvdb/openvdb.h>

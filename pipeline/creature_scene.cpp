@@ -1,11 +1,11 @@
 #include "pipeline/creature_scene.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "nodes/blends.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/noise_track.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/load_limits.h"
 #include "pipeline/track_reader.h"
 

@@ -6,8 +6,8 @@
 #include "nodes/escape_response.h"
 #include "nodes/starfish.h"
 #include "nodes/track.h"
-#include "pipeline/creature_state.h"
-#include "pipeline/json_reader.h"
+#include "core/creature_state.h"
+#include "core/json_reader.h"
 
 #include <memory>
 #include <optional>

@@ -1,6 +1,6 @@
 #include "pipeline/frames.h"
 
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 
 #include <cstdio>
 #include <regex>

@@ -1,11 +1,11 @@
 // Stopping a long run cleanly: SIGINT (Ctrl-C) or SIGTERM (a farm's scancel) asks the stages to
 // stop. Between frames they stop at once; inside a frame the level set, meshing, subdivision,
-// export and the writers of the frame's files (exporters/interrupt.h) poll a StageInterrupter and
+// export and the writers of the frame's files (core/interrupt.h) poll a StageInterrupter and
 // give the frame up (FrameInterrupted) before its files are complete, so that nothing is left
 // half-written and a re-run redoes just that frame.
 #pragma once
 
-#include "exporters/interrupt.h"  // FrameInterrupted, throwIfInterrupted
+#include "core/interrupt.h"  // FrameInterrupted, throwIfInterrupted
 
 #include <openvdb/util/NullInterrupter.h>
 

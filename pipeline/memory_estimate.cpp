@@ -1,7 +1,7 @@
 #include "pipeline/memory_estimate.h"
 
-#include "nodes/errors.h"
-#include "pipeline/config_error.h"
+#include "core/value_error.h"
+#include "core/config_error.h"
 #include "pipeline/scene.h"
 
 #include <tbb/parallel_for.h>

@@ -1,7 +1,7 @@
 // Mesh stage: a level set to a polygon mesh with OpenVDB's adaptive dual contouring.
 #pragma once
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>

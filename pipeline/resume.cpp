@@ -1,7 +1,7 @@
 #include "pipeline/resume.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "pipeline/frames.h"
 
 #include <nlohmann/json.hpp>

@@ -3,7 +3,7 @@
 // into the glTF material's roughnessFactor.
 #pragma once
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 #include "nodes/node.h"
 
 #include <openvdb/openvdb.h>

@@ -1,12 +1,12 @@
 #include "pipeline/scene.h"
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "nodes/blends.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/operators.h"
 #include "pipeline/creature_scene.h"
-#include "pipeline/json_reader.h"
+#include "core/json_reader.h"
 #include "pipeline/track_reader.h"
 
 #include <algorithm>

@@ -3,7 +3,7 @@
 
 #include "nodes/node_registry.h"
 #include "nodes/node_template.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 
 #include <cstddef>
 #include <map>

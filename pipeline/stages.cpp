@@ -1,17 +1,17 @@
 #include "pipeline/stages.h"
 
 #include "exporters/gltf.h"
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/gltf_part.h"
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "exporters/usd.h"
 #include "exporters/vdb.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/creature_labels.h"
 #include "pipeline/creature_scene.h"
-#include "pipeline/creature_state.h"
+#include "core/creature_state.h"
 #include "pipeline/levelset.h"
 #include "pipeline/memory_estimate.h"
 #include "pipeline/mesh.h"
@@ -163,7 +163,7 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
                                                     scene.sourceHash},
                                        interrupter));
     if (scene.creatures) {
-        // What the check stage reports of the creatures (pipeline/creature_state.h).
+        // What the check stage reports of the creatures (core/creature_state.h).
         CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));
         state.frame = frame;
         written.emplace_back(cache.statePath(frame), writeCreatureState(cache.statePath(frame), state));

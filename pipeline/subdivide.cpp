@@ -10,7 +10,7 @@
 // so the winding (and hence the normals) stays outward.
 #include "pipeline/subdivide.h"
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "pipeline/interrupt.h"
 
 #include <opensubdiv/far/primvarRefiner.h>

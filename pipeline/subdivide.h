@@ -1,7 +1,7 @@
 // Subdivide stage: Catmull-Clark subdivision of a mesh with OpenSubdiv Far.
 #pragma once
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 
 #include <openvdb/util/NullInterrupter.h>
 

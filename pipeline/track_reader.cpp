@@ -1,7 +1,7 @@
 #include "pipeline/track_reader.h"
 
 #include "nodes/curve_track.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/noise_track.h"
 
 #include <algorithm>

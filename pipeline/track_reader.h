@@ -4,7 +4,7 @@
 #pragma once
 
 #include "nodes/track.h"
-#include "pipeline/json_reader.h"
+#include "core/json_reader.h"
 
 #include <map>
 #include <optional>

@@ -1,7 +1,7 @@
 #include "pipeline/track_table.h"
 
 #include "exporters/svg_plot.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 
 #include <cstdio>
 

@@ -7,9 +7,9 @@
 // on without it.
 #pragma once
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 #include "pipeline/cache.h"
-#include "pipeline/creature_state.h"
+#include "core/creature_state.h"
 #include "pipeline/resume.h"
 
 #include <functional>

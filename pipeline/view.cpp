@@ -11,11 +11,11 @@
 #include <regex>
 #include <set>
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
-#include "pipeline/creature_state.h"
+#include "core/config_error.h"
+#include "core/creature_state.h"
 #include "pipeline/preview.h"
 #include "pipeline/progress.h"
 

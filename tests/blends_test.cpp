@@ -2,7 +2,7 @@
 // blend graphs against their definition, the shared seeded property checks, refused inputs.
 #include "nodes/blends.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/field_function.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"

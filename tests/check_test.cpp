@@ -1,7 +1,7 @@
 // Check stage: exact topology counts of hand-built meshes, volumes, rules and the reports.
 #include "pipeline/check.h"
 
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "tests/support/json_schema.h"
 #include "tests/support/scratch_dir.h"
 

@@ -1,7 +1,7 @@
 // End to end through the `blobflow` executable, as a user runs it: a small scene through every
 // stage, its outputs re-read by the libraries that read them (openvdb::io::File, a GLB reader with
 // Draco's decoder, a USD text parser); exit codes and messages for bad input.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "pipeline/cache.h"
 #include "exporters/vdb.h"
 #include "pipeline/check.h"

@@ -1,6 +1,6 @@
 // Controlled blending in scene files: the blend graph by index or name, no bulge where unlinked
 // groups touch (measured on the level set), and refused graphs with their JSON path.
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/levelset.h"
 #include "pipeline/scene.h"
 

@@ -2,7 +2,7 @@
 // the mesh faces labelled from it, and the parts of real scenes.
 #include "pipeline/creature_labels.h"
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "exporters/vdb.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"

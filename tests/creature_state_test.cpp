@@ -1,9 +1,9 @@
 // Creature state sidecars: written atomically, read back exactly, every bad field refused with
 // the file and its JSON pointer.
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
-#include "pipeline/config_error.h"
-#include "pipeline/creature_state.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
+#include "core/config_error.h"
+#include "core/creature_state.h"
 #include "tests/support/scratch_dir.h"
 
 #include <glm/geometric.hpp>

@@ -3,8 +3,8 @@
 // mesh indices out of range, NaN coordinates, a manifest's voxel size changed), each run
 // through every stage that reads the damaged file: exit 2, the message, and no file of the
 // folder changed. And the structure check of a .vdb over every cut of a real file.
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "exporters/vdb_structure.h"
 #include "pipeline/resume.h"
 #include "tests/support/run_blobflow.h"

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "tests/support/glb_reader.h"
 #include "tests/support/scratch_dir.h"
 

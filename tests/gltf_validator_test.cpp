@@ -1,7 +1,7 @@
 // The animated .glb passes the Khronos glTF-Validator with no errors and no warnings, with Draco
 // and without (the validator cannot look inside Draco data, so the uncompressed form is checked
 // too). scripts/setup.sh installs the validator (npm) into build/node.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "tests/support/glb_reader.h"
 #include "tests/support/scratch_dir.h"
 

@@ -4,7 +4,7 @@
 //  - SIGKILL at several moments, then a re-run: outputs identical to an uninterrupted run (mesh,
 //    .glb and .usda byte for byte, level sets voxel for voxel), frames already complete skipped;
 //  - a complete frame whose file changed, or a run with other settings, is not skipped.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/vdb.h"
 #include "pipeline/scene.h"
 #include "tests/support/scratch_dir.h"

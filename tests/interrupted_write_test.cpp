@@ -2,9 +2,9 @@
 // writes, from its first poll to its last (the one before the sync), and a stop at any of them
 // throws FrameInterrupted, leaves the target file as it was and no temporary file behind. Without
 // a stop the bytes are those written without an interrupter.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/gltf.h"
-#include "exporters/interrupt.h"
+#include "core/interrupt.h"
 #include "exporters/obj.h"
 #include "exporters/ply.h"
 #include "exporters/usd.h"

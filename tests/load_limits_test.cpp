@@ -3,8 +3,8 @@
 // corpus in tests/bad_scenes/ covers each class through `blobflow run`; these are the unit
 // checks of the rules and the end-to-end cases the corpus cannot hold (files made at test time).
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
-#include "pipeline/json_reader.h"
+#include "core/config_error.h"
+#include "core/json_reader.h"
 #include "pipeline/load_limits.h"
 #include "pipeline/scene.h"
 #include "pipeline/track_reader.h"

@@ -5,7 +5,7 @@
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
 #include "nodes/transform.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/levelset.h"
 #include "pipeline/mesh.h"
 #include "pipeline/scene.h"

@@ -3,7 +3,7 @@
 // over the memory available is refused naming /voxel_size.
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/levelset.h"
 #include "pipeline/memory_estimate.h"
 #include "pipeline/scene.h"

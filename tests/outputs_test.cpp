@@ -2,11 +2,11 @@
 // read: the fog volume "density" in the VDB sequence and the .usda, per-frame .glb files, check
 // rules, plots and the documented check schema, creature state sidecars, and preview pictures.
 // Every output is re-read by the library that reads it.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/png.h"
 #include "exporters/vdb.h"
 #include "pipeline/check.h"
-#include "pipeline/creature_state.h"
+#include "core/creature_state.h"
 #include "pipeline/preview.h"
 #include "tests/support/json_schema.h"
 #include "tests/support/run_blobflow.h"

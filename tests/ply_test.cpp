@@ -1,7 +1,7 @@
 // The binary PLY mesh caches: every attribute and group read back bit for bit over many random
 // meshes, and a damaged file refused (IoError) before anything is allocated for it.
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "exporters/ply.h"
 #include "tests/support/scratch_dir.h"
 

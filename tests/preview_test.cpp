@@ -11,12 +11,12 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "exporters/movie.h"
 #include "exporters/png.h"
 #include "exporters/vdb.h"
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/creature_labels.h"
 #include "tests/support/scratch_dir.h"
 

@@ -1,7 +1,7 @@
 // Skeletal primitives and field functions: kernel values against hand-computed ones, exact
 // distances against brute force, analytic surfaces, the seeded node properties (gradient,
 // bounds, interval) for every primitive with every kernel, tight bounds, refused input.
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/field_function.h"
 #include "nodes/node_registry.h"
 #include "nodes/primitives.h"

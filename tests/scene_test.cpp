@@ -1,6 +1,6 @@
 // Scene files: the demo loads; every kind of bad input is refused with its file and JSON pointer.
-#include "nodes/errors.h"
-#include "pipeline/config_error.h"
+#include "core/value_error.h"
+#include "core/config_error.h"
 #include "pipeline/scene.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // Tracks in scene files: every kind bound to node parameters, named tracks shared by reference,
 // and bad definitions refused with the JSON path of the problem.
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/scene.h"
 #include "pipeline/track_table.h"
 

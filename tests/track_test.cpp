@@ -2,7 +2,7 @@
 // and de Boor, the NURBS circle, continuity, noise reproducibility, combination algebra, remaps
 // and path following.
 #include "nodes/curve_track.h"
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/noise_track.h"
 #include "nodes/track.h"
 

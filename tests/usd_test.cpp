@@ -2,8 +2,8 @@
 // every time sample of the mesh (or of each creature's mesh), the Volume's field relationship and
 // the VDB sequence; the default scene's stage through the executable; plus the parser's own error
 // reporting.
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "pipeline/cache.h"
 #include "exporters/usd.h"
 #include "pipeline/creature_labels.h"

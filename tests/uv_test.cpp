@@ -2,9 +2,9 @@
 // that take the uv of one child, the level set's "uv" grid (and its round trip through a .vdb),
 // sampling at mesh vertices across the 0 = 1 seam, seam splitting, the OBJ cache's vt lines,
 // subdivision, TEXCOORD_0 in the .glb (plain and Draco) and primvars:st in the .usda.
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/gltf.h"
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "exporters/obj.h"
 #include "exporters/usd.h"
 #include "exporters/vdb.h"
@@ -15,8 +15,8 @@
 #include "nodes/transform.h"
 #include "nodes/warps.h"
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
-#include "pipeline/json_reader.h"
+#include "core/config_error.h"
+#include "core/json_reader.h"
 #include "pipeline/levelset.h"
 #include "pipeline/mesh.h"
 #include "pipeline/scene.h"

@@ -1,6 +1,6 @@
 // VDB and OBJ caches: written atomically, re-read by openvdb::io::File, metadata and values kept.
-#include "exporters/atomic_file.h"
-#include "exporters/io_error.h"
+#include "core/atomic_file.h"
+#include "core/io_error.h"
 #include "exporters/obj.h"
 #include "exporters/vdb.h"
 #include "nodes/primitives.h"

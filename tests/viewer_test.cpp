@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "exporters/png.h"
 #include "pipeline/preview.h"
 #include "tests/support/glb_reader.h"

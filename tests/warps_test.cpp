@@ -2,7 +2,7 @@
 // property checks (gradient, zero outside bounds, interval containment), refused settings.
 #include "nodes/warps.h"
 
-#include "nodes/errors.h"
+#include "core/value_error.h"
 #include "nodes/field_function.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"

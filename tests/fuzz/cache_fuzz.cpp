@@ -11,11 +11,11 @@
 //   build-sanitize/tests/fuzz/cache_fuzz CORPUS_DIR SEED_DIR...
 // scripts/ci_extra.sh runs it for a bounded time over seeds made from a real small cache.
 #include "exporters/gltf_part.h"
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 #include "exporters/vdb_structure.h"
 #include "pipeline/cache.h"
-#include "pipeline/config_error.h"
-#include "pipeline/creature_state.h"
+#include "core/config_error.h"
+#include "core/creature_state.h"
 #include "pipeline/resume.h"
 
 #include <cstddef>

@@ -5,7 +5,7 @@
 //   cmake --preset fuzz && cmake --build --preset fuzz
 //   build-fuzz/tests/fuzz/scene_fuzz -dict=tests/fuzz/scene.dict CORPUS_DIR SEED_DIR...
 // scripts/ci_extra.sh runs it for a bounded time over configs/*.json and tests/bad_scenes/*.json.
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 #include "pipeline/scene.h"
 
 #include <cstddef>

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 
 namespace blobflow::test {
 

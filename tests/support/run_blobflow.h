@@ -1,7 +1,7 @@
 // Runs the blobflow executable as a user would, from a shell, for end-to-end tests.
 #pragma once
 
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 #include "tests/support/scratch_dir.h"
 
 #include <sys/wait.h>

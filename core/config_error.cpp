@@ -1,4 +1,4 @@
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 
 namespace blobflow {
 

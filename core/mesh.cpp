@@ -1,4 +1,4 @@
-#include "exporters/mesh.h"
+#include "core/mesh.h"
 
 #include <glm/geometric.hpp>
 

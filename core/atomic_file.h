@@ -1,7 +1,7 @@
 // Atomic writes: every output is written to a temporary file beside it, then renamed.
 #pragma once
 
-#include "exporters/interrupt.h"
+#include "core/interrupt.h"
 
 #include <cstddef>
 #include <cstdio>

@@ -1,7 +1,7 @@
 // Typed reading of JSON objects: get-with-default, required keys, ranges, unused keys reported.
 #pragma once
 
-#include "pipeline/config_error.h"
+#include "core/config_error.h"
 
 #include <nlohmann/json.hpp>
 

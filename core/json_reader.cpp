@@ -1,4 +1,4 @@
-#include "pipeline/json_reader.h"
+#include "core/json_reader.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -1,7 +1,7 @@
-#include "pipeline/creature_state.h"
+#include "core/creature_state.h"
 
-#include "exporters/atomic_file.h"
-#include "pipeline/json_reader.h"
+#include "core/atomic_file.h"
+#include "core/json_reader.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,6 +1,6 @@
-#include "exporters/atomic_file.h"
+#include "core/atomic_file.h"
 
-#include "exporters/io_error.h"
+#include "core/io_error.h"
 
 #include <fcntl.h>
 #include <unistd.h>

@@ -1,0 +1,16 @@
+# What every layer may use: the Mesh value, the error types, file I/O (atomic writes, ContentHash,
+# readFile, JSON input with diagnostics), the creature state sidecar and the interrupter. Needs
+# nothing else of blobflow.
+add_library(blobflow_core STATIC
+  atomic_file.cpp
+  config_error.cpp
+  creature_state.cpp
+  json_reader.cpp
+  mesh.cpp
+)
+target_include_directories(blobflow_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(blobflow_core
+  # mesh.h and creature_state.h hold glm vectors, json_reader.h and creature_state.h nlohmann::json,
+  # interrupt.h derives from OpenVDB's util::NullInterrupter.
+  PUBLIC glm::glm nlohmann_json::nlohmann_json OpenVDB::openvdb
+  PRIVATE blobflow_warnings)
