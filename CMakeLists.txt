@@ -34,6 +34,18 @@ find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h REQUIRED)
 add_library(blobflow_warnings INTERFACE)
 target_compile_options(blobflow_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
+# blobflow_layer(TARGET FOLDER): TARGET's headers, included as "FOLDER/name.h", are found only by
+# TARGET and the targets that link it (PUBLIC links pass them on, PRIVATE ones do not): each
+# target's include root holds a link to its own folder alone, so that an include the link line
+# does not allow (a stage including the config reader) fails to compile. docs/architecture.md.
+function(blobflow_layer target folder)
+  set(root ${PROJECT_BINARY_DIR}/layers/${target})
+  get_filename_component(parent ${root}/${folder} DIRECTORY)
+  file(MAKE_DIRECTORY ${parent})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  target_include_directories(${target} PUBLIC ${root})
+endfunction()
+
 add_subdirectory(core)
 add_subdirectory(nodes)
 add_subdirectory(exporters)

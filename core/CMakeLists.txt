@@ -8,7 +8,7 @@ add_library(blobflow_core STATIC
   json_reader.cpp
   mesh.cpp
 )
-target_include_directories(blobflow_core PUBLIC ${PROJECT_SOURCE_DIR})
+blobflow_layer(blobflow_core core)
 target_link_libraries(blobflow_core
   # mesh.h and creature_state.h hold glm vectors, json_reader.h and creature_state.h nlohmann::json,
   # interrupt.h derives from OpenVDB's util::NullInterrupter.

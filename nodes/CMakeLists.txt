@@ -21,5 +21,5 @@ add_library(blobflow_nodes STATIC
   node_template.cpp
   flat_tree.cpp
 )
-target_include_directories(blobflow_nodes PUBLIC ${PROJECT_SOURCE_DIR})
+blobflow_layer(blobflow_nodes nodes)
 target_link_libraries(blobflow_nodes PUBLIC glm::glm PRIVATE blobflow_core TBB::tbb blobflow_warnings)

@@ -1,7 +1,7 @@
 #include "nodes/anemone.h"
 
-#include "nodes/blends.h"
 #include "core/value_error.h"
+#include "nodes/blends.h"
 #include "nodes/noise_track.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"

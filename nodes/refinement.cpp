@@ -1,8 +1,8 @@
 #include "nodes/refinement.h"
 
+#include "core/value_error.h"
 #include "nodes/blends.h"
 #include "nodes/contact.h"
-#include "core/value_error.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 #include "nodes/operators.h"

@@ -1,7 +1,7 @@
 #include "nodes/starfish.h"
 
-#include "nodes/bumps.h"
 #include "core/value_error.h"
+#include "nodes/bumps.h"
 #include "nodes/noise_track.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"

@@ -10,9 +10,9 @@ packages=(cmake ninja-build g++ ccache pkg-config
           libdraco-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
           libpng-dev
           ffmpeg    # preview --movie encodes through it; the tests decode with ffprobe
-          chromium  # the web viewer's test opens it headless (tests/viewer)
-          python3-openvdb  # the Python binding reads every .vdb in the suite (tests/python)
-          slurmctld slurmd slurm-client munge)  # the one-node Slurm test (tests/slurm)
+          chromium  # the web viewer's test opens it headless (tests/end_to_end/viewer)
+          python3-openvdb  # the Python binding reads every .vdb in the suite (tests/end_to_end/python)
+          slurmctld slurmd slurm-client munge)  # the one-node Slurm test (tests/end_to_end/slurm)
 sudo_cmd=""
 [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
 missing=()

@@ -10,13 +10,13 @@
 //   cmake --preset sanitize && cmake --build --preset sanitize   (BLOBFLOW_FUZZ is on there)
 //   build-sanitize/tests/fuzz/cache_fuzz CORPUS_DIR SEED_DIR...
 // scripts/ci_extra.sh runs it for a bounded time over seeds made from a real small cache.
-#include "exporters/gltf_part.h"
-#include "core/io_error.h"
-#include "exporters/vdb_structure.h"
-#include "pipeline/cache.h"
 #include "core/config_error.h"
 #include "core/creature_state.h"
-#include "pipeline/resume.h"
+#include "core/io_error.h"
+#include "exporters/formats/gltf_part.h"
+#include "exporters/formats/vdb_structure.h"
+#include "pipeline/run/cache.h"
+#include "pipeline/run/resume.h"
 
 #include <cstddef>
 #include <cstdint>

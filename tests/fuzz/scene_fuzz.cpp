@@ -6,7 +6,7 @@
 //   build-fuzz/tests/fuzz/scene_fuzz -dict=tests/fuzz/scene.dict CORPUS_DIR SEED_DIR...
 // scripts/ci_extra.sh runs it for a bounded time over configs/*.json and tests/bad_scenes/*.json.
 #include "core/config_error.h"
-#include "pipeline/scene.h"
+#include "pipeline/config/scene.h"
 
 #include <cstddef>
 #include <cstdint>

@@ -1,0 +1,150 @@
+#include "exporters/formats/gltf_part.h"
+
+#include "core/atomic_file.h"
+#include "core/io_error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+namespace blobflow {
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr char kMagic[8] = {'B', 'F', 'G', 'L', 'B', 'P', 'T', '1'};
+constexpr size_t kHeader = sizeof(kMagic) + sizeof(uint64_t);
+
+Json namedIndices(const std::vector<std::pair<std::string, int>>& named) {
+    Json out = Json::array();
+    for (const auto& [name, index] : named) out.push_back({name, index});
+    return out;
+}
+
+Json describe(const GltfEncodedFrame& f) {
+    Json views = Json::array();
+    for (const GltfEncodedFrame::View& v : f.views) views.push_back({v.target, v.bytes.size()});
+    Json accessors = Json::array();
+    for (const GltfEncodedFrame::Accessor& a : f.accessors)
+        accessors.push_back({{"componentType", a.componentType}, {"type", a.type},
+                             {"count", a.count}, {"view", a.view}, {"min", a.min},
+                             {"max", a.max}});
+    return {{"frame", f.frame},
+            {"time", f.timeSeconds},
+            {"empty", f.empty},
+            {"views", views},
+            {"accessors", accessors},
+            {"attributes", namedIndices(f.attributes)},
+            {"indices", f.indices},
+            {"dracoView", f.dracoView},
+            {"dracoIds", namedIndices(f.dracoIds)},
+            {"roughness", {{"has", f.hasRoughness},
+                           {"sum", f.roughnessSum},
+                           {"count", f.roughnessCount}}}};
+}
+
+}  // namespace
+
+std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame) {
+    const std::string json = describe(frame).dump();
+    unsigned char length[sizeof(uint64_t)];
+    for (size_t i = 0; i < sizeof(length); ++i) length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
+    AtomicWriter out(path);
+    out.write(kMagic, sizeof(kMagic));
+    out.write(length, sizeof(length));
+    out.write(json);
+    for (const GltfEncodedFrame::View& v : frame.views) out.write(v.bytes.data(), v.bytes.size());
+    return out.commit();
+}
+
+GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path) {
+    const auto bad = [&](const std::string& what) {
+        return CacheFileError(path + ": not a whole glTF part: " + what);
+    };
+    if (bytes.size() < kHeader || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+        throw bad("no BFGLBPT1 header");
+    uint64_t length = 0;
+    for (size_t i = 0; i < sizeof(uint64_t); ++i)
+        length |= uint64_t(static_cast<unsigned char>(bytes[sizeof(kMagic) + i])) << (8 * i);
+    if (length > bytes.size() - kHeader) throw bad("its description runs past the end");
+    GltfEncodedFrame f;
+    try {
+        const Json j = Json::parse(bytes.begin() + kHeader, bytes.begin() + kHeader + length);
+        f.frame = j.at("frame").get<int>();
+        f.timeSeconds = j.at("time").get<double>();
+        f.empty = j.at("empty").get<bool>();
+        // The views' lengths first, against the bytes left, before any view is allocated.
+        size_t offset = kHeader + length;
+        const Json& views = j.at("views");
+        if (!views.is_array() || views.size() > bytes.size()) throw bad("views is not a short list");
+        for (const Json& v : views) {
+            const uint64_t n = v.at(1).get<uint64_t>();
+            if (!v.at(1).is_number_unsigned() || n > bytes.size() - offset)
+                throw bad("a view runs past the end of the file");
+            offset += n;
+        }
+        if (offset != bytes.size()) throw bad("bytes after its last view");
+        offset = kHeader + length;
+        for (const Json& v : views) {
+            GltfEncodedFrame::View view;
+            view.target = v.at(0).get<int>();
+            const size_t n = v.at(1).get<size_t>();
+            view.bytes.assign(bytes.begin() + offset, bytes.begin() + offset + n);
+            offset += n;
+            f.views.push_back(std::move(view));
+        }
+        const int viewCount = static_cast<int>(f.views.size());
+        const Json& accessors = j.at("accessors");
+        if (!accessors.is_array() || accessors.size() > bytes.size())
+            throw bad("accessors is not a short list");
+        for (const Json& a : accessors) {
+            GltfEncodedFrame::Accessor acc;
+            acc.componentType = a.at("componentType").get<int>();
+            acc.type = a.at("type").get<int>();
+            if (!a.at("count").is_number_unsigned()) throw bad("an accessor's count is not a count");
+            acc.count = a.at("count").get<size_t>();
+            acc.view = a.at("view").get<int>();
+            if (acc.view < -1 || acc.view >= viewCount) throw bad("an accessor's view is not one of its views");
+            for (const char* bound : {"min", "max"}) {
+                const Json& values = a.at(bound);
+                if (!values.is_array() || values.size() > 16) throw bad("an accessor's bound is not a short list");
+                for (const Json& x : values)
+                    (bound[1] == 'i' ? acc.min : acc.max).push_back(x.get<double>());
+            }
+            f.accessors.push_back(std::move(acc));
+        }
+        const int accessorCount = static_cast<int>(f.accessors.size());
+        const auto named = [&](const char* key, int limit, std::vector<std::pair<std::string, int>>& out) {
+            const Json& list = j.at(key);
+            if (!list.is_array() || list.size() > 16) throw bad(std::string(key) + " is not a short list");
+            for (const Json& e : list) {
+                const int index = e.at(1).get<int>();
+                if (index < 0 || index >= limit)
+                    throw bad(std::string(key) + ": " + std::to_string(index) + " is out of range");
+                out.emplace_back(e.at(0).get<std::string>(), index);
+            }
+        };
+        named("attributes", accessorCount, f.attributes);
+        named("dracoIds", std::numeric_limits<int>::max(), f.dracoIds);
+        f.indices = j.at("indices").get<int>();
+        f.dracoView = j.at("dracoView").get<int>();
+        if (f.indices < -1 || f.indices >= accessorCount) throw bad("indices is not one of its accessors");
+        if (f.dracoView < -1 || f.dracoView >= viewCount) throw bad("dracoView is not one of its views");
+        if (!f.empty && f.indices < 0) throw bad("a frame with faces has no indices");
+        const Json& r = j.at("roughness");
+        f.hasRoughness = r.at("has").get<bool>();
+        f.roughnessSum = r.at("sum").get<double>();
+        if (!r.at("count").is_number_unsigned()) throw bad("the roughness count is not a count");
+        f.roughnessCount = r.at("count").get<size_t>();
+        if (!std::isfinite(f.timeSeconds) || !std::isfinite(f.roughnessSum))
+            throw bad("a time or a sum that is not a finite number");
+    } catch (const nlohmann::json::exception& e) {
+        throw bad(std::string("its description: ") + e.what());
+    }
+    return f;
+}
+
+}  // namespace blobflow

@@ -1,0 +1,195 @@
+#include "exporters/formats/ply.h"
+
+#include "core/atomic_file.h"
+#include "core/io_error.h"
+
+#include <cstdint>
+#include <iterator>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace blobflow {
+namespace {
+
+// The vertex properties, in file order, by the Mesh member they come from.
+constexpr const char* kPositionNames[] = {"x", "y", "z"};
+constexpr const char* kNormalNames[] = {"nx", "ny", "nz"};
+constexpr const char* kColorNames[] = {"red", "green", "blue"};
+constexpr const char* kUvNames[] = {"s", "t"};
+
+/// Appends the raw bytes of values (little-endian on the machines blobflow runs on: x86-64).
+template <class T>
+void put(std::string& out, const T& value) {
+    out.append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+template <class T>
+T take(const std::string& in, size_t& at) {
+    T value;
+    std::memcpy(&value, in.data() + at, sizeof(T));
+    at += sizeof(T);
+    return value;
+}
+
+}  // namespace
+
+std::string writePly(const std::string& path, const Mesh& mesh,
+                     openvdb::util::NullInterrupter* interrupter) {
+    static_assert(sizeof(float) == 4 && sizeof(int32_t) == 4, "PLY float and int are 4 bytes");
+    const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty();
+    const bool uvs = !mesh.uvs.empty(), groups = !mesh.faceGroups.empty();
+    std::string out = "ply\nformat binary_little_endian 1.0\ncomment blobflow mesh cache\n";
+    for (const std::string& g : mesh.groupNames) out += "comment group " + g + "\n";
+    out += "element vertex " + std::to_string(mesh.positions.size()) + "\n";
+    const auto properties = [&](const auto& names) {
+        for (const char* n : names) out += std::string("property float ") + n + "\n";
+    };
+    properties(kPositionNames);
+    if (normals) properties(kNormalNames);
+    if (colors) properties(kColorNames);
+    if (uvs) properties(kUvNames);
+    out += "element face " + std::to_string(mesh.faceVertexCounts.size()) + "\n";
+    out += "property list uchar int vertex_indices\n";
+    if (groups) out += "property int group\n";
+    out += "end_header\n";
+    const size_t stride = 12 + (normals ? 12 : 0) + (colors ? 12 : 0) + (uvs ? 8 : 0);
+    out.reserve(out.size() + mesh.positions.size() * stride + mesh.faceVertexCounts.size() * 5 +
+                mesh.faceVertexIndices.size() * 4);
+    WritePoll poll(interrupter);
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        poll.step();
+        put(out, mesh.positions[i]);
+        if (normals) put(out, mesh.normals[i]);
+        if (colors) put(out, mesh.colors[i]);
+        if (uvs) put(out, mesh.uvs[i]);
+    }
+    size_t offset = 0;
+    for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
+        poll.step();
+        const int n = mesh.faceVertexCounts[f];
+        if (n < 3 || n > 255)
+            throw std::invalid_argument("ply: face " + std::to_string(f) + " has " +
+                                        std::to_string(n) + " vertices (3 to 255)");
+        put(out, static_cast<uint8_t>(n));
+        for (int k = 0; k < n; ++k) put(out, static_cast<int32_t>(mesh.faceVertexIndices[offset + k]));
+        offset += static_cast<size_t>(n);
+        if (groups) put(out, static_cast<int32_t>(mesh.faceGroups[f]));
+    }
+    return writeFileAtomically(path, out, interrupter);
+}
+
+Mesh readPly(const std::string& path) { return parsePly(readFile(path), path); }
+
+Mesh parsePly(const std::string& in, const std::string& path) {
+    const auto bad = [&](const std::string& what) { return CacheFileError(path + ": " + what); };
+    const size_t headerEnd = in.find("end_header\n");
+    if (in.compare(0, 4, "ply\n") != 0 || headerEnd == std::string::npos)
+        throw bad("not a PLY file (no ply ... end_header)");
+    std::istringstream header(in.substr(0, headerEnd));
+    Mesh mesh;
+    std::string line, element;
+    std::vector<std::string> vertexProps;
+    size_t vertices = 0, faces = 0;
+    bool faceList = false, faceGroup = false, binary = false;
+    while (std::getline(header, line)) {
+        std::istringstream words(line);
+        std::string word, type, name;
+        words >> word;
+        if (word == "format") {
+            words >> type;
+            binary = type == "binary_little_endian";
+        } else if (word == "comment") {
+            if (words >> type && type == "group" && words >> name) mesh.groupNames.push_back(name);
+        } else if (word == "element") {
+            size_t count = 0;
+            if (!(words >> element >> count)) throw bad("malformed element line: " + line);
+            if (element == "vertex") vertices = count;
+            else if (element == "face") faces = count;
+            else throw bad("unexpected element " + element);
+        } else if (word == "property") {
+            words >> type;
+            if (element == "vertex" && type == "float" && words >> name) {
+                vertexProps.push_back(name);
+            } else if (element == "face" && type == "list" && !faceList) {
+                std::string countType, indexType;
+                if (!(words >> countType >> indexType >> name) || countType != "uchar" ||
+                    indexType != "int" || name != "vertex_indices")
+                    throw bad("expected property list uchar int vertex_indices, got: " + line);
+                faceList = true;
+            } else if (element == "face" && type == "int" && words >> name && name == "group") {
+                faceGroup = true;
+            } else {
+                throw bad("unexpected property: " + line);
+            }
+        }
+    }
+    if (!binary) throw bad("expected format binary_little_endian 1.0");
+    if (!faceList) throw bad("no face vertex_indices");
+    // The layout blobflow writes: x y z, then the optional triples and pairs, in order.
+    const auto has = [&](const auto& names, size_t at) {
+        size_t i = 0;
+        for (const char* n : names)
+            if (at + i >= vertexProps.size() || vertexProps[at + i++] != n) return false;
+        return true;
+    };
+    size_t at = 0;
+    if (!has(kPositionNames, at)) throw bad("vertices must start with float x y z");
+    at += 3;
+    const auto next = [&](const auto& names) {  // the next group of properties, if it is there
+        if (!has(names, at)) return false;
+        at += std::size(names);
+        return true;
+    };
+    const bool normals = next(kNormalNames);
+    const bool colors = next(kColorNames);
+    const bool uvs = next(kUvNames);
+    if (at != vertexProps.size()) throw bad("unexpected vertex property " + vertexProps[at]);
+
+    // Sizes before allocation: the vertices exactly, every face at least 1 + 3 indices.
+    size_t pos = headerEnd + std::strlen("end_header\n");
+    const size_t body = in.size() - pos;
+    const size_t stride = 4 * at;
+    if (vertices > body / stride || faces > (body - vertices * stride) / (1 + 12))
+        throw bad("truncated: the header's " + std::to_string(vertices) + " vertices and " +
+                  std::to_string(faces) + " faces do not fit in its " + std::to_string(body) +
+                  " bytes");
+    mesh.positions.resize(vertices);
+    if (normals) mesh.normals.resize(vertices);
+    if (colors) mesh.colors.resize(vertices);
+    if (uvs) mesh.uvs.resize(vertices);
+    for (size_t i = 0; i < vertices; ++i) {
+        mesh.positions[i] = take<glm::vec3>(in, pos);
+        if (normals) mesh.normals[i] = take<glm::vec3>(in, pos);
+        if (colors) mesh.colors[i] = take<glm::vec3>(in, pos);
+        if (uvs) mesh.uvs[i] = take<glm::vec2>(in, pos);
+    }
+    mesh.faceVertexCounts.reserve(faces);
+    for (size_t f = 0; f < faces; ++f) {
+        if (pos + 1 > in.size()) throw bad("truncated at face " + std::to_string(f));
+        const int n = take<uint8_t>(in, pos);
+        if (n < 3 || pos + 4 * size_t(n) + (faceGroup ? 4 : 0) > in.size())
+            throw bad("face " + std::to_string(f) + ": truncated or fewer than 3 vertices");
+        mesh.faceVertexCounts.push_back(n);
+        for (int k = 0; k < n; ++k) {
+            const int32_t v = take<int32_t>(in, pos);
+            if (v < 0 || size_t(v) >= vertices)
+                throw bad("face " + std::to_string(f) + ": vertex index " + std::to_string(v) +
+                          " outside the " + std::to_string(vertices) + " vertices");
+            mesh.faceVertexIndices.push_back(v);
+        }
+        if (faceGroup) {
+            const int32_t g = take<int32_t>(in, pos);
+            if (g < 0 || size_t(g) >= mesh.groupNames.size())
+                throw bad("face " + std::to_string(f) + ": group " + std::to_string(g) +
+                          " outside the " + std::to_string(mesh.groupNames.size()) + " names");
+            mesh.faceGroups.push_back(g);
+        }
+    }
+    if (pos != in.size()) throw bad(std::to_string(in.size() - pos) + " bytes after the last face");
+    if (!faceGroup) mesh.groupNames.clear();
+    return mesh;
+}
+
+}  // namespace blobflow

@@ -1,0 +1,632 @@
+// The .usda writer. The layout follows what Sdf itself writes (usdcat): layer metadata with the doc
+// string first, properties before child prims, an attribute's metadata on a declaration of its own
+// followed by a separate `.timeSamples` statement. Floats are written in the shortest form that
+// reads back to the same float (std::to_chars), so the text is compact, exact and deterministic.
+#include "exporters/formats/usd.h"
+
+#include "core/atomic_file.h"
+
+#include <glm/vec3.hpp>
+
+#include <algorithm>
+#include <map>
+#include <memory>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+namespace blobflow {
+namespace {
+
+/// A valid USD identifier ([A-Za-z_][A-Za-z0-9_]*) made from any text; never empty.
+std::string sanitizeIdentifier(const std::string& name, const char* fallback) {
+    std::string out;
+    for (char c : name) {
+        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                        (c >= '0' && c <= '9') || c == '_';
+        out += ok ? c : '_';
+    }
+    if (out.empty()) out = fallback;
+    if (out[0] >= '0' && out[0] <= '9') out.insert(out.begin(), '_');
+    return out;
+}
+
+/// A double-quoted USD string literal.
+std::string quoted(const std::string& text) {
+    std::string out = "\"";
+    for (char c : text) {
+        switch (c) {
+            case '"': out += "\\\""; break;
+            case '\\': out += "\\\\"; break;
+            case '\n': out += "\\n"; break;
+            case '\t': out += "\\t"; break;
+            case '\r': out += "\\r"; break;
+            default: out += c;
+        }
+    }
+    return out + "\"";
+}
+
+/// An asset path literal: @path@, or @@@path@@@ when the path holds an @.
+std::string assetPath(const std::string& path) {
+    if (path.find("@@@") != std::string::npos)
+        throw std::invalid_argument("usd: asset path '" + path + "' contains @@@");
+    return path.find('@') == std::string::npos ? "@" + path + "@" : "@@@" + path + "@@@";
+}
+
+template <typename T>
+void appendNumber(std::string& out, T value) {
+    char buffer[64];
+    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+    out.append(buffer, result.ptr);
+}
+
+std::string numberText(double value) {
+    std::string out;
+    appendNumber(out, value);
+    return out;
+}
+
+void appendVec3(std::string& out, const glm::vec3& v) {
+    out += '(';
+    appendNumber(out, v.x);
+    out += ", ";
+    appendNumber(out, v.y);
+    out += ", ";
+    appendNumber(out, v.z);
+    out += ')';
+}
+
+void appendArray(std::string& out, const std::vector<glm::vec3>& values, WritePoll& poll) {
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        appendVec3(out, values[i]);
+    }
+    out += ']';
+}
+
+void appendArray(std::string& out, const std::vector<glm::vec2>& values, WritePoll& poll) {
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        out += '(';
+        appendNumber(out, values[i].x);
+        out += ", ";
+        appendNumber(out, values[i].y);
+        out += ')';
+    }
+    out += ']';
+}
+
+void appendArray(std::string& out, const std::vector<int>& values, WritePoll& poll) {
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        appendNumber(out, values[i]);
+    }
+    out += ']';
+}
+
+/// Builds the text with indentation, four spaces a level as Sdf writes it.
+class UsdaText {
+public:
+    explicit UsdaText(int depth = 0) : mDepth(depth) {}
+    void line(const std::string& text) {
+        if (!text.empty()) mOut.append(4 * static_cast<size_t>(mDepth), ' ');
+        mOut += text;
+        mOut += '\n';
+    }
+    void open(const std::string& text) {  // "text" then "{", one level deeper
+        line(text);
+        enter();
+    }
+    void enter() {
+        line("{");
+        ++mDepth;
+    }
+    void close() {
+        --mDepth;
+        line("}");
+    }
+    /// `TYPE NAME.timeSamples = { frame: value, ... }`, value written by appendValue(out, frame).
+    template <typename AppendValue>
+    void timeSamples(const std::string& declaration, const std::vector<int>& frameNumbers,
+                     AppendValue appendValue) {
+        line(declaration + ".timeSamples = {");
+        ++mDepth;
+        for (size_t i = 0; i < frameNumbers.size(); ++i) {
+            mOut.append(4 * static_cast<size_t>(mDepth), ' ');
+            appendNumber(mOut, frameNumbers[i]);
+            mOut += ": ";
+            appendValue(mOut, i);
+            mOut += ",\n";
+        }
+        close();
+    }
+    std::string take() { return std::move(mOut); }
+    void reserve(size_t bytes) { mOut.reserve(bytes); }
+
+private:
+    std::string mOut;
+    int mDepth = 0;
+};
+
+template <class V>
+void checkFinite(const std::vector<V>& values, int frame, const char* what) {
+    for (const V& v : values)
+        for (int k = 0; k < V::length(); ++k)
+            if (!std::isfinite(v[k]))
+                throw std::invalid_argument("usd: frame " + std::to_string(frame) + ": " + what +
+                                            " hold NaN or Inf");
+}
+
+/// A frame's mesh checked. @throw std::invalid_argument naming the frame.
+void checkFrame(const UsdFrame& f) {
+    try {
+        validateMesh(f.mesh);
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("usd: frame " + std::to_string(f.frame) + ": " + e.what());
+    }
+    checkFinite(f.mesh.positions, f.frame, "positions");
+    checkFinite(f.mesh.normals, f.frame, "normals");
+    checkFinite(f.mesh.colors, f.frame, "colors");
+    checkFinite(f.mesh.uvs, f.frame, "uvs");
+}
+
+/// The frames sorted by frame number, each checked (before anything is written).
+std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
+    if (frames.empty()) throw std::invalid_argument("usd: no frames to write");
+    std::vector<const UsdFrame*> sorted;
+    for (const UsdFrame& f : frames) sorted.push_back(&f);
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const UsdFrame* a, const UsdFrame* b) { return a->frame < b->frame; });
+    for (size_t i = 0; i < sorted.size(); ++i) {
+        if (i > 0 && sorted[i - 1]->frame == sorted[i]->frame)
+            throw std::invalid_argument("usd: frame " + std::to_string(sorted[i]->frame) +
+                                        " is given twice");
+        checkFrame(*sorted[i]);
+    }
+    return sorted;
+}
+
+/// One Mesh prim's time samples, spooled a frame at a time into temporary files (one per
+/// attribute, unlinked as soon as opened: nothing is left behind) and copied into the stage at the
+/// end, so that the stage's writer holds one frame, not the shot.
+class MeshSpool {
+public:
+    enum Attribute { kExtent, kCounts, kIndices, kNormals, kPoints, kColors, kSt, kStIndices, kCount };
+
+    /// @param interrupter polled as the samples are made (may be null).
+    MeshSpool(const std::string& besidePath, const UsdStageSettings& settings,
+              openvdb::util::NullInterrupter* interrupter)
+        : mPoll(interrupter) {
+        for (auto& file : mFiles) file = std::make_unique<SpoolFile>(besidePath);
+        mHas[kNormals] = settings.normals;
+        mHas[kColors] = settings.colors;
+        mHas[kSt] = settings.uvs;
+    }
+
+    /// The samples of one frame's mesh (an empty mesh writes empty arrays).
+    void add(int frame, const Mesh& mesh) {
+        mHas[kNormals] = mHas[kNormals] || !mesh.normals.empty();
+        mHas[kColors] = mHas[kColors] || !mesh.colors.empty();
+        mHas[kSt] = mHas[kSt] || !mesh.uvs.empty();
+        const bool empty = mesh.empty();
+        sample(kExtent, frame, [&](std::string& out) {
+            if (empty) {
+                out += "[]";
+                return;
+            }
+            const MeshBounds b = meshBounds(mesh);
+            out += '[';
+            appendVec3(out, b.lo);
+            out += ", ";
+            appendVec3(out, b.hi);
+            out += ']';
+        });
+        sample(kCounts, frame,
+               [&](std::string& out) { appendArray(out, mesh.faceVertexCounts, mPoll); });
+        sample(kIndices, frame,
+               [&](std::string& out) { appendArray(out, mesh.faceVertexIndices, mPoll); });
+        // An empty mesh keeps its (unused) positions out of the file: every array is empty.
+        const auto vec3 = [&](const std::vector<glm::vec3>& values) {
+            return [&](std::string& out) {
+                if (empty) out += "[]";
+                else appendArray(out, values, mPoll);
+            };
+        };
+        sample(kNormals, frame, vec3(mesh.normals));
+        sample(kPoints, frame, vec3(mesh.positions));
+        sample(kColors, frame, vec3(mesh.colors));
+        // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
+        // across a uv seam, so that no face interpolates across the whole texture.
+        const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
+        sample(kSt, frame, [&](std::string& out) { appendArray(out, split.uvs, mPoll); });
+        sample(kStIndices, frame,
+               [&](std::string& out) { appendArray(out, split.cornerIndices, mPoll); });
+    }
+
+    /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
+    void write(AtomicWriter& out, const std::string& primName) {
+        out.write(meshPrim(primName, MeshPrimText::kStage, mHas[kNormals], mHas[kColors], mHas[kSt],
+                           [&](std::string& text, int attribute, const std::string& declaration) {
+                               out.write(text);
+                               text.clear();
+                               copy(out, static_cast<Attribute>(attribute), declaration);
+                           }));
+    }
+
+    /// What meshPrim writes: the flattened stage's prim (declarations and samples), the top stage
+    /// of value clips (uniforms and declarations with their metadata, no samples), or the clip
+    /// manifest (`over` prims declaring the time-varying attributes, nothing else).
+    enum class MeshPrimText { kStage, kClipStage, kClipManifest };
+
+    /// The text of one Mesh prim one level deep. samples(text, attribute, declaration) is called
+    /// for each time-sampled attribute of kStage, with the text so far (to write it out first).
+    template <class Samples>
+    static std::string meshPrim(const std::string& primName, MeshPrimText kind, bool normals,
+                                bool colors, bool uvs, Samples samples) {
+        std::string text = kind == MeshPrimText::kClipManifest ? "    over " : "    def Mesh ";
+        text += quoted(primName) + "\n    {\n";
+        if (kind != MeshPrimText::kClipManifest)
+            text += "        uniform token orientation = \"rightHanded\"\n"
+                    "        uniform token subdivisionScheme = \"none\"\n";
+        // An attribute: its metadata on a declaration of its own, then samples or a declaration.
+        const auto attribute = [&](Attribute a, const std::string& declaration, const char* interpolation) {
+            if (interpolation && kind != MeshPrimText::kClipManifest)
+                text += declaration + " (\n            interpolation = \"" + interpolation +
+                        "\"\n        )\n";
+            if (kind == MeshPrimText::kStage) samples(text, a, declaration);
+            else if (!interpolation || kind == MeshPrimText::kClipManifest) text += declaration + "\n";
+        };
+        attribute(kExtent, "        float3[] extent", nullptr);
+        attribute(kCounts, "        int[] faceVertexCounts", nullptr);
+        attribute(kIndices, "        int[] faceVertexIndices", nullptr);
+        if (normals) attribute(kNormals, "        normal3f[] normals", "vertex");
+        attribute(kPoints, "        point3f[] points", nullptr);
+        if (colors) attribute(kColors, "        color3f[] primvars:displayColor", "vertex");
+        if (uvs) {
+            attribute(kSt, "        texCoord2f[] primvars:st", "faceVarying");
+            attribute(kStIndices, "        int[] primvars:st:indices", nullptr);
+        }
+        return text + "    }\n";
+    }
+
+private:
+    /// `        FRAME: VALUE,` (three levels deep, as Sdf writes a time sample).
+    template <class AppendValue>
+    void sample(Attribute a, int frame, AppendValue append) {
+        mLine.assign(12, ' ');
+        appendNumber(mLine, frame);
+        mLine += ": ";
+        append(mLine);
+        mLine += ",\n";
+        mFiles[a]->write(mLine);
+    }
+
+    /// `DECLARATION.timeSamples = { ...samples... }`.
+    void copy(AtomicWriter& out, Attribute a, const std::string& declaration) {
+        out.write(declaration + ".timeSamples = {\n");
+        out.append(*mFiles[a]);
+        out.write("        }\n");
+    }
+
+    std::unique_ptr<SpoolFile> mFiles[kCount];
+    bool mHas[kCount] = {};
+    std::string mLine;
+    WritePoll mPoll;
+};
+
+/// A distinct USD identifier for each group's Mesh prim, none of them "volume".
+std::vector<std::string> groupPrimNames(const std::vector<std::string>& groups) {
+    std::vector<std::string> taken = {"volume"}, out;
+    for (const std::string& g : groups) {
+        const std::string base = sanitizeIdentifier(g, "part");
+        std::string name = base;
+        for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k)
+            name = base + "_" + std::to_string(k);
+        taken.push_back(name);
+        out.push_back(name);
+    }
+    return out;
+}
+
+/// One OpenVDBAsset of the Volume: a grid name in every frame's file.
+struct VolumeField {
+    std::string prim;       ///< prim name and field:NAME relationship (a USD identifier)
+    std::string gridName;   ///< fieldName: the grid's name in the .vdb
+    std::string fieldClass; ///< empty: not written
+    std::string dataType;   ///< empty: not written
+};
+
+/// The Volume prim: with its samples (assets and frameNumbers), or as MeshSpool::meshPrim's
+/// kClipStage (declared, no samples) and kClipManifest (only the time-varying filePath).
+void writeVolume(UsdaText& text, const std::vector<std::string>& assets,
+                 const std::vector<int>& frameNumbers, const std::string& volumePath,
+                 const UsdStageSettings& settings,
+                 MeshSpool::MeshPrimText kind = MeshSpool::MeshPrimText::kStage) {
+    using Kind = MeshSpool::MeshPrimText;
+    std::vector<VolumeField> fields = {{sanitizeIdentifier(settings.vdbGridName, "surface"),
+                                        settings.vdbGridName, settings.vdbFieldClass,
+                                        settings.vdbFieldDataType}};
+    if (settings.vdbDensity) fields.push_back({"density", "density", "fogVolume", "float"});
+    const bool manifest = kind == Kind::kClipManifest;
+    text.line("");
+    text.open(manifest ? "over \"volume\"" : "def Volume \"volume\"");
+    if (!manifest)
+        for (const VolumeField& f : fields)
+            text.line("rel field:" + f.prim + " = <" + volumePath + "/" + f.prim + ">");
+    for (size_t i = 0; i < fields.size(); ++i) {
+        const VolumeField& f = fields[i];
+        if (!manifest || i > 0) text.line("");
+        text.open((manifest ? "over " : "def OpenVDBAsset ") + quoted(f.prim));
+        if (!manifest) {
+            if (!f.fieldClass.empty()) text.line("token fieldClass = " + quoted(f.fieldClass));
+            if (!f.dataType.empty()) text.line("token fieldDataType = " + quoted(f.dataType));
+            text.line("token fieldName = " + quoted(f.gridName));
+        }
+        if (kind == Kind::kStage)
+            text.timeSamples("asset filePath", frameNumbers,
+                             [&](std::string& out, size_t i) { out += assets[i]; });
+        else
+            text.line("asset filePath");
+        text.close();
+    }
+    text.close();
+}
+
+/// @throw std::invalid_argument unless framesPerSecond is finite and > 0.
+void checkFramesPerSecond(const UsdStageSettings& settings) {
+    if (!(settings.framesPerSecond > 0.0) || !std::isfinite(settings.framesPerSecond))
+        throw std::invalid_argument("usd: framesPerSecond must be > 0, got " +
+                                    numberText(settings.framesPerSecond));
+}
+
+/// The layer's metadata, as Sdf writes it, and the blank line after it.
+UsdaText layerHead(const UsdStageSettings& settings, const std::string& doc, int first, int last) {
+    const std::string fps = numberText(settings.framesPerSecond);
+    UsdaText head;
+    head.line("#usda 1.0");
+    head.line("(");
+    head.line("    doc = " + quoted(doc));
+    head.line("    defaultPrim = " + quoted(sanitizeIdentifier(settings.sceneName, "scene")));
+    head.line("    endTimeCode = " + std::to_string(last));
+    head.line("    framesPerSecond = " + fps);
+    head.line("    metersPerUnit = 1");
+    head.line("    startTimeCode = " + std::to_string(first));
+    head.line("    timeCodesPerSecond = " + fps);
+    head.line("    upAxis = \"Y\"");
+    head.line(")");
+    head.line("");
+    return head;
+}
+
+/// The Mesh prims' names: "surface_mesh" without parts, else one per part, sorted by name, made
+/// distinct identifiers (as UsdStageWriter names its group prims).
+std::vector<std::string> meshPrimNames(std::vector<std::string> parts) {
+    if (parts.empty()) return {"surface_mesh"};
+    std::sort(parts.begin(), parts.end());
+    parts.erase(std::unique(parts.begin(), parts.end()), parts.end());
+    return groupPrimNames(parts);
+}
+
+}  // namespace
+
+struct UsdStageWriter::Impl {
+    std::string path;
+    UsdStageSettings settings;
+    openvdb::util::NullInterrupter* interrupter = nullptr;
+    std::vector<int> frames;
+    std::vector<std::string> assets;  ///< per frame, the .vdb's asset literal (@@ for none)
+    bool anyVdb = false;
+    /// Meshes without groups make one prim "surface_mesh"; with groups, one per group. Which, is
+    /// known at the first frame with faces; frames before it (no faces) are backfilled.
+    enum class Mode { kUnknown, kWhole, kGroups } mode = Mode::kUnknown;
+    int groupedFrame = 0, ungroupedFrame = 0;  ///< the first frame of each kind, for the error
+    std::unique_ptr<MeshSpool> whole;
+    std::map<std::string, std::unique_ptr<MeshSpool>> groups;  ///< sorted by name
+
+    std::unique_ptr<MeshSpool> newSpool() {
+        auto spool = std::make_unique<MeshSpool>(path, settings, interrupter);
+        for (int f : frames) spool->add(f, Mesh{});  // the frames before it had none of it
+        return spool;
+    }
+    MeshSpool& group(const std::string& name) {
+        std::unique_ptr<MeshSpool>& spool = groups[name];
+        if (!spool) spool = newSpool();
+        return *spool;
+    }
+};
+
+UsdStageWriter::UsdStageWriter(std::string path, UsdStageSettings settings,
+                               openvdb::util::NullInterrupter* interrupter)
+    : mImpl(std::make_unique<Impl>()) {
+    checkFramesPerSecond(settings);
+    mImpl->interrupter = interrupter;
+    mImpl->path = std::move(path);
+    mImpl->settings = std::move(settings);
+    if (!mImpl->settings.partNames.empty()) {
+        // Fixed parts: a prim each from the start, whatever the frames hold.
+        mImpl->mode = Impl::Mode::kGroups;
+        for (const std::string& name : mImpl->settings.partNames) mImpl->group(name);
+    }
+    mImpl->anyVdb = mImpl->settings.volume;
+}
+
+UsdStageWriter::~UsdStageWriter() = default;
+
+void UsdStageWriter::add(const UsdFrame& f) {
+    Impl& m = *mImpl;
+    if (!m.frames.empty() && f.frame <= m.frames.back())
+        throw std::invalid_argument(f.frame == m.frames.back()
+                                        ? "usd: frame " + std::to_string(f.frame) + " is given twice"
+                                        : "usd: frame " + std::to_string(f.frame) +
+                                              " comes after frame " + std::to_string(m.frames.back()));
+    checkFrame(f);
+    const std::string asset = assetPath(f.vdbPath);
+    const Mesh& mesh = f.mesh;
+    const bool grouped = !mesh.groupNames.empty();
+    if (grouped && !m.groupedFrame) m.groupedFrame = f.frame;
+    if (!grouped && !mesh.empty() && !m.ungroupedFrame) m.ungroupedFrame = f.frame;
+    if (m.groupedFrame && m.ungroupedFrame)
+        throw std::invalid_argument("usd: frame " + std::to_string(m.ungroupedFrame) +
+                                    " has no face groups but frame " +
+                                    std::to_string(m.groupedFrame) +
+                                    " has: mesh every frame with the same version");
+    if (!m.settings.partNames.empty() && !grouped && !mesh.empty())
+        throw std::invalid_argument("usd: frame " + std::to_string(f.frame) +
+                                    " has faces but no groups, and the stage has parts");
+    if (m.mode == Impl::Mode::kUnknown && !mesh.empty())
+        m.mode = grouped ? Impl::Mode::kGroups : Impl::Mode::kWhole;
+    if (m.mode == Impl::Mode::kWhole) {
+        if (!m.whole) m.whole = m.newSpool();
+        m.whole->add(f.frame, mesh);
+    } else {
+        // Every group so far gets this frame's faces of it (none: empty arrays).
+        const std::vector<std::string>& parts = m.settings.partNames;
+        for (const std::string& name : mesh.groupNames) {
+            if (!parts.empty() && std::find(parts.begin(), parts.end(), name) == parts.end())
+                throw std::invalid_argument("usd: frame " + std::to_string(f.frame) +
+                                            " has faces of \"" + name +
+                                            "\", which is not one of the stage's parts");
+            m.group(name);
+        }
+        for (auto& [name, spool] : m.groups) {
+            const auto it = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), name);
+            if (it == mesh.groupNames.end()) spool->add(f.frame, Mesh{});
+            else spool->add(f.frame, groupSubmesh(mesh, static_cast<int>(it - mesh.groupNames.begin())));
+        }
+    }
+    m.frames.push_back(f.frame);
+    m.assets.push_back(asset);
+    m.anyVdb = m.anyVdb || !f.vdbPath.empty();
+}
+
+std::string UsdStageWriter::finish() {
+    Impl& m = *mImpl;
+    if (m.frames.empty()) throw std::invalid_argument("usd: no frames to write");
+    if (m.mode != Impl::Mode::kGroups && m.groups.empty() && !m.whole) m.whole = m.newSpool();
+    const UsdStageSettings& settings = m.settings;
+    const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
+    const std::string first = std::to_string(m.frames.front());
+    const std::string last = std::to_string(m.frames.back());
+
+    UsdaText head = layerHead(settings, "blobflow stage of scene '" + settings.sceneName +
+                                            "', frames " + first + "-" + last,
+                              m.frames.front(), m.frames.back());
+    head.line("def Xform " + quoted(root) + " (");
+    head.line("    kind = \"component\"");
+    head.line(")");
+    head.line("{");
+    UsdaText volume(1);  // one level deep, inside the root
+    if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
+
+    AtomicWriter out(m.path, m.interrupter);
+    out.write(head.take());
+    if (m.whole) {
+        m.whole->write(out, "surface_mesh");
+    } else {
+        std::vector<std::string> names;
+        for (const auto& [name, spool] : m.groups) names.push_back(name);
+        const std::vector<std::string> prims = groupPrimNames(names);
+        size_t g = 0;
+        for (auto& [name, spool] : m.groups) {
+            if (g > 0) out.write("\n");
+            spool->write(out, prims[g++]);
+        }
+    }
+    out.write(volume.take() + "}\n");
+    return out.commit();
+}
+
+std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
+                          const UsdStageSettings& settings,
+                          openvdb::util::NullInterrupter* interrupter) {
+    checkFramesPerSecond(settings);
+    const std::vector<const UsdFrame*> sorted = sortedFrames(frames);
+    UsdStageWriter writer(path, settings, interrupter);
+    for (const UsdFrame* f : sorted) writer.add(*f);
+    return writer.finish();
+}
+
+void writeUsdClipStage(const std::string& path, const std::string& manifestPath,
+                       const std::string& manifestAssetPath, const std::vector<UsdClipRef>& clips,
+                       const UsdStageSettings& settings) {
+    using Kind = MeshSpool::MeshPrimText;
+    checkFramesPerSecond(settings);
+    if (clips.empty()) throw std::invalid_argument("usd: no clips to write");
+    for (size_t i = 1; i < clips.size(); ++i)
+        if (clips[i].frame <= clips[i - 1].frame)
+            throw std::invalid_argument("usd: clip of frame " + std::to_string(clips[i].frame) +
+                                        " comes after frame " + std::to_string(clips[i - 1].frame));
+    const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
+    const std::vector<std::string> prims = meshPrimNames(settings.partNames);
+    const int first = clips.front().frame, last = clips.back().frame;
+    const auto pairs = [&](auto second) {
+        std::string out = "[";
+        for (size_t i = 0; i < clips.size(); ++i)
+            out += (i ? ", (" : "(") + std::to_string(clips[i].frame) + ", " + second(i) + ")";
+        return out + "]";
+    };
+    std::string assets = "[";
+    for (size_t i = 0; i < clips.size(); ++i)
+        assets += (i ? ", " : "") + assetPath(clips[i].assetPath);
+    assets += "]";
+
+    // The top stage: the prims, their uniforms and declarations, and the clip set on the root.
+    UsdaText stage = layerHead(settings,
+                               "blobflow stage of scene '" + settings.sceneName + "', frames " +
+                                   std::to_string(first) + "-" + std::to_string(last) +
+                                   ": each frame's samples in a value clip of its own",
+                               first, last);
+    stage.line("def Xform " + quoted(root) + " (");
+    stage.line("    clips = {");
+    stage.line("        dictionary default = {");
+    stage.line("            double2[] active = " +
+               pairs([](size_t i) { return std::to_string(i); }));
+    stage.line("            asset[] assetPaths = " + assets);
+    stage.line("            asset manifestAssetPath = " + assetPath(manifestAssetPath));
+    stage.line("            string primPath = " + quoted("/" + root));
+    stage.line("            double2[] times = " +
+               pairs([&](size_t i) { return std::to_string(clips[i].frame); }));
+    stage.line("        }");
+    stage.line("    }");
+    stage.line("    kind = \"component\"");
+    stage.line(")");
+    stage.line("{");
+    // The clip manifest: every attribute the clips hold samples of, declared, nothing more.
+    UsdaText manifest;
+    manifest.line("#usda 1.0");
+    manifest.line("(");
+    manifest.line("    doc = " + quoted("blobflow clip manifest of scene '" + settings.sceneName +
+                                        "': the time-varying attributes of its value clips"));
+    manifest.line(")");
+    manifest.line("");
+    manifest.line("over " + quoted(root));
+    manifest.line("{");
+    const auto noSamples = [](std::string&, int, const std::string&) {};
+    std::string stageText = stage.take(), manifestText = manifest.take();
+    for (size_t g = 0; g < prims.size(); ++g) {
+        if (g > 0) stageText += "\n", manifestText += "\n";
+        stageText += MeshSpool::meshPrim(prims[g], Kind::kClipStage, settings.normals,
+                                         settings.colors, settings.uvs, noSamples);
+        manifestText += MeshSpool::meshPrim(prims[g], Kind::kClipManifest, settings.normals,
+                                            settings.colors, settings.uvs, noSamples);
+    }
+    if (settings.volume) {
+        UsdaText stageVolume(1), manifestVolume(1);
+        writeVolume(stageVolume, {}, {}, "/" + root + "/volume", settings, Kind::kClipStage);
+        writeVolume(manifestVolume, {}, {}, "/" + root + "/volume", settings, Kind::kClipManifest);
+        stageText += stageVolume.take();
+        manifestText += manifestVolume.take();
+    }
+    // The manifest first: a stage is never left naming a manifest that is not there.
+    writeFileAtomically(manifestPath, manifestText + "}\n");
+    writeFileAtomically(path, stageText + "}\n");
+}
+
+}  // namespace blobflow

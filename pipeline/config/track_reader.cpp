@@ -1,0 +1,799 @@
+#include "pipeline/config/track_reader.h"
+
+#include "core/value_error.h"
+#include "nodes/curve_track.h"
+#include "nodes/noise_track.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <type_traits>
+
+namespace blobflow {
+
+namespace {
+
+template <typename T>
+constexpr TrackType typeOf() {
+    if constexpr (std::is_same_v<T, double>) return TrackType::Scalar;
+    else if constexpr (std::is_same_v<T, Vec3>) return TrackType::Vec3;
+    else return TrackType::Matrix;
+}
+
+const char* typeName(TrackType t) {
+    switch (t) {
+        case TrackType::Scalar: return "a scalar";
+        case TrackType::Vec3: return "a vector";
+        case TrackType::Matrix: return "a matrix";
+    }
+    return "?";
+}
+
+std::string num(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+std::optional<double> readNumber(const Json& v, const std::string& p, DiagnosticSink& sink) {
+    if (!v.is_number()) {
+        sink.error(p, "expected a number, got " + describeJsonType(v));
+        return std::nullopt;
+    }
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) {
+        sink.error(p, "expected a finite number");
+        return std::nullopt;
+    }
+    return d;
+}
+
+std::optional<Vec3> readVec3(const Json& v, const std::string& p, DiagnosticSink& sink) {
+    if (!v.is_array() || v.size() != 3) {
+        sink.error(p, "expected an array of 3 numbers [x, y, z], got " + describeJsonType(v));
+        return std::nullopt;
+    }
+    Vec3 r;
+    for (int i = 0; i < 3; ++i) {
+        const auto c = readNumber(v[i], p + "/" + std::to_string(i), sink);
+        if (!c) return std::nullopt;
+        r[i] = *c;
+    }
+    return r;
+}
+
+/// A matrix literal is written as 4 rows of 4 numbers; GLM stores columns.
+std::optional<Mat4> readMat4(const Json& v, const std::string& p, DiagnosticSink& sink) {
+    if (!v.is_array() || v.size() != 4) {
+        sink.error(p, "expected a matrix: 4 rows of 4 numbers, got " + describeJsonType(v));
+        return std::nullopt;
+    }
+    Mat4 m(1.0);
+    for (int r = 0; r < 4; ++r) {
+        const std::string rp = p + "/" + std::to_string(r);
+        if (!v[r].is_array() || v[r].size() != 4) {
+            sink.error(rp, "expected a row of 4 numbers, got " + describeJsonType(v[r]));
+            return std::nullopt;
+        }
+        for (int c = 0; c < 4; ++c) {
+            const auto x = readNumber(v[r][c], rp + "/" + std::to_string(c), sink);
+            if (!x) return std::nullopt;
+            m[c][r] = *x;
+        }
+    }
+    return m;
+}
+
+template <typename T>
+std::optional<T> readValue(const Json& v, const std::string& p, DiagnosticSink& sink) {
+    if constexpr (std::is_same_v<T, double>) return readNumber(v, p, sink);
+    else if constexpr (std::is_same_v<T, Vec3>) return readVec3(v, p, sink);
+    else return readMat4(v, p, sink);
+}
+
+bool aboveMinimum(double v, std::optional<double> min, const std::string& p, DiagnosticSink& sink) {
+    if (min && !(v > *min)) {
+        sink.error(p, "expected a number > " + num(*min) + ", got " + num(v));
+        return false;
+    }
+    return true;
+}
+template <typename T>
+bool aboveMinimum(const T&, std::optional<double>, const std::string&, DiagnosticSink&) {
+    return true;
+}
+
+/// Values of a JSON array, each read as T; nullopt after any error.
+template <typename T>
+std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, DiagnosticSink& sink,
+                                         std::optional<double> min = std::nullopt) {
+    if (!v) {
+        sink.error(p, "required field is missing");
+        return std::nullopt;
+    }
+    if (!v->is_array() || v->empty()) {
+        sink.error(p, "expected a non-empty array, got " + describeJsonType(*v));
+        return std::nullopt;
+    }
+    if (v->size() > size_t(TrackReader::kMaxTrackPoints)) {
+        sink.error(p, "expected at most " + std::to_string(TrackReader::kMaxTrackPoints) +
+                          " values, got " + std::to_string(v->size()));
+        return std::nullopt;
+    }
+    std::vector<T> out;
+    bool ok = true;
+    for (size_t i = 0; i < v->size(); ++i) {
+        const std::string ip = p + "/" + std::to_string(i);
+        const auto x = readValue<T>((*v)[i], ip, sink);
+        if (!x || !aboveMinimum(*x, min, ip, sink)) ok = false;
+        else out.push_back(*x);
+    }
+    if (!ok) return std::nullopt;
+    return out;
+}
+
+bool anyZero(double v) { return v == 0.0; }
+bool anyZero(const Vec3& v) { return v.x == 0.0 || v.y == 0.0 || v.z == 0.0; }
+bool signChange(double a, double b) { return (a < 0) != (b < 0); }
+bool signChange(const Vec3& a, const Vec3& b) {
+    return signChange(a.x, b.x) || signChange(a.y, b.y) || signChange(a.z, b.z);
+}
+
+const char* const kKinds =
+    "constant, linear, data, bezier, bspline, nurbs, noise, translate, rotate, scale, compose, "
+    "follow_path, add, subtract, multiply, divide, remap";
+
+}  // namespace
+
+TrackReader::TrackReader(const Json* named, DiagnosticSink& sink, std::vector<double> checkTimes)
+    : mNamed(named && named->is_object() ? named : nullptr), mSink(sink),
+      mCheckTimes(std::move(checkTimes)) {
+    if (named && !named->is_object())
+        sink.error("/tracks", "expected an object of named tracks, got " + describeJsonType(*named));
+}
+
+ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, std::optional<double> min) {
+    if (!charge(v, p)) return nullptr;
+    ScalarTrack t = read<double>(v, p, min);
+    if (t && min) {
+        // Every kind of track, checked where the scene samples it.
+        for (double time : checkTimes(t)) {
+            const double x = t->at(time);
+            if (!(x > *min)) {
+                mSink.error(p, "expected values > " + num(*min) + ", but the track reaches " +
+                                   num(x) + " at t = " + num(time) + " s");
+                return nullptr;
+            }
+        }
+    }
+    if (t) mByPointer[p].scalar = t;
+    return t;
+}
+
+bool TrackReader::checkInteger(const ScalarTrack& t, const std::string& p, double max) {
+    for (double time : checkTimes(t)) {
+        const double x = t->at(time);
+        if (x != std::floor(x) || x > max) {
+            char limit[32];
+            std::snprintf(limit, sizeof limit, "%.0f", max);
+            mSink.error(p, "expected an integer <= " + std::string(limit) + ", got " + num(x) +
+                               (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+            return false;
+        }
+    }
+    return true;
+}
+
+bool TrackReader::checkUnitRange(const ScalarTrack& t, const std::string& p) {
+    for (double time : checkTimes(t)) {
+        const double x = t->at(time);
+        if (!(x >= 0.0 && x <= 1.0)) {
+            mSink.error(p, "expected a number in [0, 1], got " + num(x) +
+                               (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+            return false;
+        }
+    }
+    return true;
+}
+
+bool TrackReader::checkUnitRange(const Vec3Track& t, const std::string& p) {
+    for (double time : checkTimes(t)) {
+        const Vec3 x = t->at(time);
+        for (int k = 0; k < 3; ++k)
+            if (!(x[k] >= 0.0 && x[k] <= 1.0)) {
+                mSink.error(p, "expected [r, g, b] with each in [0, 1] (linear RGB), got [" +
+                                   num(x.x) + ", " + num(x.y) + ", " + num(x.z) + "]" +
+                                   (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+                return false;
+            }
+    }
+    return true;
+}
+
+Vec3Track TrackReader::vec3(const Json& v, const std::string& p) {
+    if (!charge(v, p)) return nullptr;
+    Vec3Track t = read<Vec3>(v, p, std::nullopt);
+    if (t) mByPointer[p].vec3 = t;
+    return t;
+}
+
+MatrixTrack TrackReader::matrix(const Json& v, const std::string& p) {
+    if (!charge(v, p)) return nullptr;
+    MatrixTrack t = read<Mat4>(v, p, std::nullopt);
+    if (t) mByPointer[p].matrix = t;
+    return t;
+}
+
+template <typename T>
+const std::vector<double>& TrackReader::checkTimes(const TrackPtr<T>& t) const {
+    static const std::vector<double> once{0.0};
+    if (mCheckTimes.empty() || std::dynamic_pointer_cast<const ConstantTrack<T>>(t)) return once;
+    return mCheckTimes;
+}
+
+bool TrackReader::charge(const Json& v, const std::string& p) {
+    if (mDepth > 0) return true;  // a part of a parameter's track: charged with the whole
+    // A literal or constant is checked once (see checkTimes()), whatever the frames.
+    if (!v.is_object() || (v.contains("track") && v["track"] == "constant")) return true;
+    const double cost = sampleCost(v);
+    if (cost > kMaxSampleCost) {
+        mSink.error(p, "one sample of this track costs about " + num(cost) +
+                           " evaluations (shared tracks combined with themselves count each "
+                           "time), more than the limit of " + num(kMaxSampleCost));
+        return false;
+    }
+    mLoadWork += cost * double(std::max<size_t>(mCheckTimes.size(), 1));
+    if (mLoadWork <= kMaxLoadWork) return true;
+    if (!mOverBudget)
+        mSink.error(p, "checking the scene's tracks at its " + std::to_string(mCheckTimes.size()) +
+                           " sample times (4 a frame) would cost more than " + num(kMaxLoadWork) +
+                           " evaluations by this track: expected fewer frames, or cheaper tracks "
+                           "(fewer noise octaves, curve points or nested combinations)");
+    mOverBudget = true;
+    return false;
+}
+
+double TrackReader::sampleCost(const Json& v, int depth) {
+    if (depth > kMaxDepth) return 1.0;  // refused when read
+    if (!v.is_object()) return 1.0;     // a literal
+    // Sizes and settings clamped to their accepted ranges: beyond them the reader says which.
+    const auto size = [&](const char* key) {
+        const auto it = v.find(key);
+        return it != v.end() && it->is_array() ? std::min(double(it->size()), double(kMaxTrackPoints)) : 1.0;
+    };
+    const auto member = [&](const char* key) {
+        const auto it = v.find(key);
+        return it == v.end() ? 1.0 : sampleCost(*it, depth + 1);
+    };
+    if (const auto ref = v.find("ref"); ref != v.end()) {
+        if (!ref->is_string() || !mNamed || !mNamed->contains(ref->get<std::string>())) return 1.0;
+        const std::string name = ref->get<std::string>();
+        if (const auto known = mNamedCost.find(name); known != mNamedCost.end()) return known->second;
+        mNamedCost[name] = 1.0;  // a cycle costs nothing more: it is refused when read
+        const double c = sampleCost((*mNamed)[name], depth + 1);
+        mNamedCost[name] = c;
+        return c;
+    }
+    const auto kindIt = v.find("track");
+    const std::string kind = kindIt != v.end() && kindIt->is_string() ? kindIt->get<std::string>() : "";
+    const double lookup = 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
+    if (kind == "linear" || kind == "data") return lookup;
+    if (kind == "bezier") {
+        const double n = std::min(size("points"), double(kMaxBezierPoints));
+        return 1.0 + n * n;
+    }
+    if (kind == "bspline" || kind == "nurbs") {
+        const auto d = v.find("degree");
+        const double degree = d != v.end() && d->is_number()
+                                  ? std::clamp(d->get<double>(), 1.0, double(kMaxCurveDegree))
+                                  : 3.0;
+        return std::log2(1.0 + size("points")) + (degree + 1.0) * (degree + 1.0);
+    }
+    if (kind == "noise") {
+        const auto o = v.find("octaves");
+        return 1.0 + 3.0 * (o != v.end() && o->is_number() ? std::clamp(o->get<double>(), 1.0, 16.0) : 1.0);
+    }
+    if (kind == "translate" || kind == "scale") return 1.0 + member("by");
+    if (kind == "rotate") return 1.0 + member("axis") + member("degrees");
+    if (kind == "follow_path") return 1.0 + 3.0 * member("path");
+    if (kind == "remap") return 1.0 + member("of");
+    if (kind == "add" || kind == "subtract" || kind == "multiply" || kind == "divide")
+        return 1.0 + member("a") + member("b");
+    if (kind == "compose") {
+        double c = 1.0;
+        if (const auto of = v.find("of"); of != v.end() && of->is_array())
+            for (const Json& m : *of) c += 1.0 + sampleCost(m, depth + 1);
+        return c;
+    }
+    return 1.0;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::read(const Json& v, const std::string& p, std::optional<double> min) {
+    if (mDepth >= kMaxDepth) {
+        mSink.error(p, "tracks are nested deeper than " + std::to_string(kMaxDepth) +
+                           " levels (inline tracks and {\"ref\"} chains count together)");
+        return nullptr;
+    }
+    struct DepthGuard {
+        int& depth;
+        explicit DepthGuard(int& d) : depth(++d) {}
+        ~DepthGuard() { --depth; }
+    } guard(mDepth);
+    if (v.is_object() && v.contains("ref")) return readReference<T>(v, p);
+    if (v.is_object()) return readInline<T>(v, p, min);
+    const auto value = readValue<T>(v, p, mSink);
+    if (!value || !aboveMinimum(*value, min, p, mSink)) return nullptr;
+    return std::make_shared<ConstantTrack<T>>(*value);
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
+    JsonObjectReader r(v, p, mSink);
+    const auto name = r.string("ref", true);
+    r.finish();
+    if (!name) return nullptr;
+    const std::string np = "/tracks/" + jsonPointerEscape(*name);
+    if (!mNamed || !mNamed->contains(*name)) {
+        mSink.error(p + "/ref", "no track named \"" + *name + "\" in /tracks");
+        return nullptr;
+    }
+    if (const auto open = mResolvingIndex.find(*name); open != mResolvingIndex.end()) {
+        std::string cycle;
+        for (size_t j = open->second; j < mResolving.size(); ++j) cycle += mResolving[j] + " -> ";
+        mSink.error(p + "/ref", "cycle of track references: " + cycle + *name);
+        return nullptr;
+    }
+    if (mFailed.count({np, typeOf<T>()})) return nullptr;  // its errors are reported already
+    // A named track is read once per type and shared by every parameter that refers to it.
+    auto cached = mByPointer.find(np);
+    if (cached != mByPointer.end()) {
+        if constexpr (std::is_same_v<T, double>) { if (cached->second.scalar) return cached->second.scalar; }
+        else if constexpr (std::is_same_v<T, Vec3>) { if (cached->second.vec3) return cached->second.vec3; }
+        else { if (cached->second.matrix) return cached->second.matrix; }
+    }
+    mResolvingIndex.emplace(*name, mResolving.size());
+    mResolving.push_back(*name);
+    TrackPtr<T> t = read<T>((*mNamed)[*name], np, std::nullopt);
+    mResolving.pop_back();
+    mResolvingIndex.erase(*name);
+    if (!t) mFailed.insert({np, typeOf<T>()});
+    if (t) {
+        if constexpr (std::is_same_v<T, double>) mByPointer[np].scalar = t;
+        else if constexpr (std::is_same_v<T, Vec3>) mByPointer[np].vec3 = t;
+        else mByPointer[np].matrix = t;
+    }
+    return t;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
+                                    std::optional<double> min) {
+    JsonObjectReader r(v, p, mSink);
+    const auto kindValue = r.string("track", true);
+    if (!kindValue) {
+        r.finish();
+        return nullptr;
+    }
+    const std::string kind = *kindValue;
+    const bool matrixKind = kind == "translate" || kind == "rotate" || kind == "scale" ||
+                            kind == "compose" || kind == "follow_path";
+    const bool valueKind =
+        kind == "bezier" || kind == "bspline" || kind == "nurbs" || kind == "noise";
+    if (matrixKind && typeOf<T>() != TrackType::Matrix) {
+        mSink.error(r.pointerOf("track"), "a \"" + kind + "\" track gives a matrix, but " +
+                                              typeName(typeOf<T>()) + " is expected here");
+        return nullptr;
+    }
+    if (valueKind && typeOf<T>() == TrackType::Matrix) {
+        mSink.error(r.pointerOf("track"), "a \"" + kind + "\" track gives a scalar or a vector, "
+                                              "but a matrix is expected here");
+        return nullptr;
+    }
+    TrackPtr<T> result;
+    try {
+        if (kind == "constant") {
+            const Json* value = r.get("value");
+            if (!value) mSink.error(r.pointerOf("value"), "required field is missing");
+            else if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
+                     x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
+                result = std::make_shared<ConstantTrack<T>>(*x);
+        } else if (kind == "linear" && r.has("keys")) {
+            const Json* keys = r.get("keys");
+            const std::string kp = r.pointerOf("keys");
+            if (!keys->is_array() || keys->empty()) {
+                mSink.error(kp, "expected a non-empty array of [time, value] keys, got " +
+                                    describeJsonType(*keys));
+            } else if (keys->size() > size_t(kMaxTrackPoints)) {
+                mSink.error(kp, "expected at most " + std::to_string(kMaxTrackPoints) +
+                                    " keys, got " + std::to_string(keys->size()));
+            } else {
+                std::vector<std::pair<double, T>> parsed;
+                bool ok = true;
+                for (size_t i = 0; i < keys->size(); ++i) {
+                    const Json& key = (*keys)[i];
+                    const std::string ip = kp + "/" + std::to_string(i);
+                    if (!key.is_array() || key.size() != 2) {
+                        mSink.error(ip, "expected a key [time, value], got " + describeJsonType(key));
+                        ok = false;
+                        continue;
+                    }
+                    const auto time = readNumber(key[0], ip + "/0", mSink);
+                    const auto value = readValue<T>(key[1], ip + "/1", mSink);
+                    if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
+                        ok = false;
+                        continue;
+                    }
+                    if (!parsed.empty() && !(*time > parsed.back().first)) {
+                        mSink.error(ip + "/0", "key times must be strictly increasing: " +
+                                                   num(*time) + " follows " + num(parsed.back().first));
+                        ok = false;
+                    }
+                    parsed.emplace_back(*time, *value);
+                }
+                if (ok) result = std::make_shared<KeyTrack<T>>(std::move(parsed));
+            }
+        } else if (kind == "linear") {
+            const auto start = r.number("start", true);
+            const auto end = r.number("end", true);
+            const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+            if (start && end && !(*end > *start))
+                mSink.error(r.pointerOf("end"), "expected end > start " + num(*start) + ", got " + num(*end));
+            else if (start && end && values)
+                result = KeyTrack<T>::uniform(*start, *end, *values);
+        } else if (kind == "data") {
+            const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
+            const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+            const auto interp = r.string("interpolation", false).value_or("linear");
+            if (interp != "linear" && interp != "step")
+                mSink.error(r.pointerOf("interpolation"), "expected \"step\" or \"linear\", got \"" + interp + "\"");
+            else if (times && values && times->size() != values->size())
+                mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
+                                                       " values (one per time), got " +
+                                                       std::to_string(values->size()));
+            else if (times && values) {
+                std::vector<std::pair<double, T>> keys;
+                bool ok = true;
+                for (size_t i = 0; i < times->size(); ++i) {
+                    if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
+                        mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
+                                    "times must be strictly increasing: " + num((*times)[i]) +
+                                        " follows " + num((*times)[i - 1]));
+                        ok = false;
+                    }
+                    keys.emplace_back((*times)[i], (*values)[i]);
+                }
+                if (ok)
+                    result = std::make_shared<KeyTrack<T>>(
+                        std::move(keys), interp == "step" ? KeyInterpolation::Step : KeyInterpolation::Linear);
+            }
+        } else if (kind == "bezier" || kind == "bspline" || kind == "nurbs") {
+            if constexpr (!std::is_same_v<T, Mat4>) result = readCurve<T>(r, kind);
+        } else if (kind == "noise") {
+            if constexpr (!std::is_same_v<T, Mat4>) {
+                NoiseSettings s;
+                if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
+                if (auto a = r.number("amplitude", false)) s.amplitude = *a;
+                if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
+                if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
+                T offset = T(0.0);
+                if (const Json* o = r.get("offset"))
+                    if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
+                if (mSink.empty()) result = std::make_shared<NoiseTrack<T>>(s, offset);
+            }
+        } else if (kind == "translate" || kind == "scale") {
+            if constexpr (std::is_same_v<T, Mat4>) {
+                const Json* by = r.get("by");
+                if (!by) mSink.error(r.pointerOf("by"), "required field is missing");
+                else if (Vec3Track v3 = vec3(*by, r.pointerOf("by"))) {
+                    if (kind == "translate") result = std::make_shared<TranslateTrack>(v3);
+                    else result = std::make_shared<ScaleTrack>(v3);
+                }
+            }
+        } else if (kind == "rotate") {
+            if constexpr (std::is_same_v<T, Mat4>) {
+                const Json* axis = r.get("axis");
+                const Json* degrees = r.get("degrees");
+                if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
+                if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
+                if (axis && degrees) {
+                    Vec3Track a = vec3(*axis, r.pointerOf("axis"));
+                    ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
+                    if (a && d) result = std::make_shared<RotateTrack>(a, d);
+                }
+            }
+        } else if (kind == "compose") {
+            if constexpr (std::is_same_v<T, Mat4>) {
+                const Json* of = r.get("of");
+                if (!of || !of->is_array() || of->empty()) {
+                    mSink.error(r.pointerOf("of"), "expected a non-empty array of matrix tracks (applied right to left)");
+                } else {
+                    MatrixTrack m;
+                    for (size_t i = 0; i < of->size(); ++i) {
+                        MatrixTrack next = matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
+                        if (!next) return nullptr;
+                        m = m ? MatrixTrack(std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, m, next)) : next;
+                    }
+                    result = m;
+                }
+            }
+        } else if (kind == "follow_path") {
+            if constexpr (std::is_same_v<T, Mat4>) {
+                const Json* path = r.get("path");
+                Vec3 up(0, 1, 0);
+                if (const Json* u = r.get("up"))
+                    if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
+                const std::string forward = r.string("forward", false).value_or("x");
+                const int axis = forward == "x" ? 0 : forward == "y" ? 1 : forward == "z" ? 2 : -1;
+                if (axis < 0) mSink.error(r.pointerOf("forward"), "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
+                if (!path) mSink.error(r.pointerOf("path"), "required field is missing");
+                else if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
+                    result = std::make_shared<FollowPathTrack>(pt, up, axis);
+            }
+        } else if (kind == "add" || kind == "subtract" || kind == "multiply" || kind == "divide") {
+            result = readCombination<T>(r, kind);
+        } else if (kind == "remap") {
+            const Json* of = r.get("of");
+            const double offset = r.number("offset", false).value_or(0.0);
+            const auto scale = r.number("scale", false).value_or(1.0);
+            const std::string mode = r.string("mode", false).value_or("none");
+            const RemapMode m = mode == "clamp" ? RemapMode::Clamp : mode == "loop" ? RemapMode::Loop
+                              : mode == "pingpong" ? RemapMode::PingPong : RemapMode::None;
+            double a = 0.0, b = 0.0;
+            if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
+                mSink.error(r.pointerOf("mode"), "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
+            if (scale == 0.0) mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
+            if (const Json* range = r.get("range")) {
+                const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
+                if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0]) a = (*ab)[0], b = (*ab)[1];
+                else if (ab) mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
+            } else if (m != RemapMode::None) {
+                mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
+            }
+            if (!of) mSink.error(r.pointerOf("of"), "required field is missing");
+            else if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min);
+                     inner && mSink.empty())
+                result = std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
+        } else {
+            mSink.error(r.pointerOf("track"), "unknown track type \"" + kind + "\" (known: " + kKinds + ")");
+        }
+    } catch (const ValueError& e) {
+        mSink.error(p, e.what());
+        result = nullptr;
+    }
+    r.finish();
+    return result;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind) {
+    const auto start = r.number("start", true);
+    const auto end = r.number("end", true);
+    const auto points = readValues<T>(r.get("points"), r.pointerOf("points"), mSink);
+    if (start && end && !(*end > *start)) {
+        mSink.error(r.pointerOf("end"), "expected end > start " + num(*start) + ", got " + num(*end));
+        return nullptr;
+    }
+    if (!start || !end || !points) return nullptr;
+    const size_t n = points->size();
+    const size_t maxPoints = kind == "bezier" ? kMaxBezierPoints : kMaxTrackPoints;
+    if (n > maxPoints) {
+        mSink.error(r.pointerOf("points"), "expected at most " + std::to_string(maxPoints) +
+                                               " control points for a " + kind + " track, got " +
+                                               std::to_string(n) +
+                                               (kind == "bezier" ? " (use a bspline for long curves)" : ""));
+        return nullptr;
+    }
+    int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
+    if (kind != "bezier") {
+        const auto d = r.integer("degree", kind == "nurbs", 1, kMaxCurveDegree);
+        if (kind == "bspline" && !r.has("degree")) degree = 3;
+        else if (!d) {
+            if (kind == "nurbs") r.get("weights");  // not "unknown" on top of the degree's error
+            r.get("knots");
+            return nullptr;
+        } else {
+            degree = int(*d);
+        }
+    }
+    if (degree < 1 || n < size_t(degree) + 1) {
+        mSink.error(r.pointerOf("points"), "a curve of degree " + std::to_string(std::max(degree, 1)) +
+                                               " needs at least " + std::to_string(std::max(degree, 1) + 1) +
+                                               " control points, got " + std::to_string(n));
+        return nullptr;
+    }
+    std::vector<double> weights(n, 1.0);
+    if (kind == "nurbs") {
+        const Json* w = r.get("weights");
+        const auto ws = readValues<double>(w, r.pointerOf("weights"), mSink);
+        if (!ws) return nullptr;
+        if (ws->size() != n) {
+            mSink.error(r.pointerOf("weights"), "expected " + std::to_string(n) +
+                                                    " weights (one per control point), got " +
+                                                    std::to_string(ws->size()));
+            return nullptr;
+        }
+        for (size_t i = 0; i < n; ++i)
+            if (!((*ws)[i] > 0.0)) {
+                mSink.error(r.pointerOf("weights") + "/" + std::to_string(i),
+                            "expected a weight > 0, got " + num((*ws)[i]));
+                return nullptr;
+            }
+        weights = *ws;
+    }
+    std::vector<double> knots = NurbsCurve<T>::clampedUniformKnots(n, degree);
+    if (kind != "bezier" && r.has("knots")) {
+        const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), mSink);
+        if (!ks) return nullptr;
+        if (ks->size() != n + size_t(degree) + 1) {
+            mSink.error(r.pointerOf("knots"),
+                        "expected " + std::to_string(n + degree + 1) +
+                            " knots (control points + degree + 1), got " + std::to_string(ks->size()));
+            return nullptr;
+        }
+        for (size_t i = 1; i < ks->size(); ++i)
+            if ((*ks)[i] < (*ks)[i - 1]) {
+                mSink.error(r.pointerOf("knots") + "/" + std::to_string(i), "knots must be non-decreasing");
+                return nullptr;
+            }
+        if (!((*ks)[degree] < (*ks)[n])) {
+            mSink.error(r.pointerOf("knots"), "the knot domain [knots[degree], knots[points]] is empty");
+            return nullptr;
+        }
+        knots = *ks;
+    }
+    static const char* const names[] = {"bezier", "bspline", "nurbs"};
+    const char* name = kind == "bezier" ? names[0] : kind == "bspline" ? names[1] : names[2];
+    return std::make_shared<CurveTrack<T>>(NurbsCurve<T>(degree, *points, weights, knots), *start,
+                                           *end, name);
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, const std::string& kind) {
+    const CombineOp op = kind == "add" ? CombineOp::Add : kind == "subtract" ? CombineOp::Subtract
+                       : kind == "multiply" ? CombineOp::Multiply : CombineOp::Divide;
+    const Json* a = r.get("a");
+    const Json* b = r.get("b");
+    if (!a) mSink.error(r.pointerOf("a"), "required field is missing");
+    if (!b) mSink.error(r.pointerOf("b"), "required field is missing");
+    if (!a || !b) return nullptr;
+    const std::string pa = r.pointerOf("a"), pb = r.pointerOf("b");
+    constexpr TrackType self = typeOf<T>();
+    // Operand types: told by the definitions where possible, else the result's type.
+    const TrackType ta = inferType(*a).value_or(self);
+    TrackType tb = inferType(*b).value_or(op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
+
+    auto refuse = [&] {
+        mSink.error(r.pointerOf("track"), "cannot " + kind + " " + typeName(ta) + " and " +
+                                              typeName(tb) + " into " + typeName(self));
+        return TrackPtr<T>();
+    };
+    // Divisors must not reach zero anywhere the scene samples them.
+    auto checkDivisor = [&](const auto& divisor) {
+        if (!divisor || op != CombineOp::Divide) return bool(divisor);
+        for (size_t i = 0; i < mCheckTimes.size(); ++i) {
+            const auto v = divisor->at(mCheckTimes[i]);
+            if (anyZero(v) || (i > 0 && signChange(divisor->at(mCheckTimes[i - 1]), v))) {
+                mSink.error(pb, "the divisor reaches zero near t = " + num(mCheckTimes[i]) + " s");
+                return false;
+            }
+        }
+        return true;
+    };
+    if constexpr (std::is_same_v<T, double>) {
+        if (ta != TrackType::Scalar || tb != TrackType::Scalar) return refuse();
+        auto x = read<double>(*a, pa, std::nullopt);
+        auto y = read<double>(*b, pb, std::nullopt);
+        if (!x || !checkDivisor(y)) return nullptr;
+        return std::make_shared<CombineTrack<double, double, double>>(op, x, y);
+    } else if constexpr (std::is_same_v<T, Vec3>) {
+        if (ta == TrackType::Vec3 && tb == TrackType::Vec3) {
+            auto x = read<Vec3>(*a, pa, std::nullopt);
+            auto y = read<Vec3>(*b, pb, std::nullopt);
+            if (!x || !checkDivisor(y)) return nullptr;
+            return std::make_shared<CombineTrack<Vec3, Vec3, Vec3>>(op, x, y);
+        }
+        if (ta == TrackType::Vec3 && tb == TrackType::Scalar &&
+            (op == CombineOp::Multiply || op == CombineOp::Divide)) {
+            auto x = read<Vec3>(*a, pa, std::nullopt);
+            auto y = read<double>(*b, pb, std::nullopt);
+            if (!x || !checkDivisor(y)) return nullptr;
+            return std::make_shared<CombineTrack<Vec3, Vec3, double>>(op, x, y);
+        }
+        if (ta == TrackType::Scalar && tb == TrackType::Vec3 && op == CombineOp::Multiply) {
+            auto x = read<double>(*a, pa, std::nullopt);
+            auto y = read<Vec3>(*b, pb, std::nullopt);
+            if (!x || !y) return nullptr;
+            return std::make_shared<CombineTrack<Vec3, double, Vec3>>(op, x, y);
+        }
+        if (ta == TrackType::Matrix && tb == TrackType::Vec3 && op == CombineOp::Multiply) {
+            auto x = read<Mat4>(*a, pa, std::nullopt);
+            auto y = read<Vec3>(*b, pb, std::nullopt);
+            if (!x || !y) return nullptr;
+            return std::make_shared<CombineTrack<Vec3, Mat4, Vec3>>(op, x, y);
+        }
+        return refuse();
+    } else {
+        if (ta != TrackType::Matrix || tb != TrackType::Matrix || op == CombineOp::Divide)
+            return refuse();
+        auto x = read<Mat4>(*a, pa, std::nullopt);
+        auto y = read<Mat4>(*b, pb, std::nullopt);
+        if (!x || !y) return nullptr;
+        return std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(op, x, y);
+    }
+}
+
+std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const {
+    if (depth > kMaxDepth) return std::nullopt;  // a cycle or too deep: reported when read
+    if (v.is_number()) return TrackType::Scalar;
+    if (v.is_array()) {
+        if (v.size() == 4 && v[0].is_array()) return TrackType::Matrix;
+        if (v.size() == 3) return TrackType::Vec3;
+        return std::nullopt;
+    }
+    if (!v.is_object()) return std::nullopt;
+    if (v.contains("ref")) {
+        const Json& ref = v["ref"];
+        if (!ref.is_string() || !mNamed || !mNamed->contains(ref.get<std::string>())) return std::nullopt;
+        const std::pair<std::string, int> key{ref.get<std::string>(), depth + 1};
+        if (const auto known = mNamedType.find(key); known != mNamedType.end()) return known->second;
+        const auto type = inferType((*mNamed)[key.first], depth + 1);
+        mNamedType.emplace(key, type);
+        return type;
+    }
+    const auto kindIt = v.find("track");
+    if (kindIt == v.end() || !kindIt->is_string()) return std::nullopt;
+    const std::string kind = kindIt->get<std::string>();
+    auto member = [&](const char* key) -> std::optional<TrackType> {
+        auto it = v.find(key);
+        return it == v.end() ? std::nullopt : inferType(*it, depth + 1);
+    };
+    auto first = [&](const char* key) -> std::optional<TrackType> {
+        auto it = v.find(key);
+        if (it == v.end() || !it->is_array() || it->empty()) return std::nullopt;
+        return inferType((*it)[0], depth + 1);
+    };
+    if (kind == "constant") return member("value");
+    if (kind == "linear") {
+        if (auto keys = v.find("keys"); keys != v.end() && keys->is_array() && !keys->empty() &&
+                                        (*keys)[0].is_array() && (*keys)[0].size() == 2)
+            return inferType((*keys)[0][1], depth + 1);
+        return first("values");
+    }
+    if (kind == "data") return first("values");
+    if (kind == "bezier" || kind == "bspline" || kind == "nurbs") return first("points");
+    if (kind == "noise") return member("offset").value_or(TrackType::Scalar);
+    if (kind == "translate" || kind == "rotate" || kind == "scale" || kind == "compose" ||
+        kind == "follow_path")
+        return TrackType::Matrix;
+    if (kind == "add" || kind == "subtract") {
+        if (auto a = member("a")) return a;
+        return member("b");
+    }
+    if (kind == "multiply") {
+        const auto a = member("a"), b = member("b");
+        if (a == TrackType::Matrix && b == TrackType::Matrix) return TrackType::Matrix;
+        if (a == TrackType::Vec3 || b == TrackType::Vec3) return TrackType::Vec3;
+        if (a == TrackType::Scalar && b == TrackType::Scalar) return TrackType::Scalar;
+        return std::nullopt;
+    }
+    if (kind == "divide") return member("a");
+    if (kind == "remap") return member("of");
+    return std::nullopt;
+}
+
+void TrackReader::readUnreferenced() {
+    if (!mNamed) return;
+    for (auto it = mNamed->begin(); it != mNamed->end(); ++it) {
+        const std::string np = "/tracks/" + jsonPointerEscape(it.key());
+        if (mByPointer.count(np)) continue;
+        const Json ref = {{"ref", it.key()}};
+        switch (inferType(*it).value_or(TrackType::Scalar)) {
+            case TrackType::Scalar: readReference<double>(ref, np); break;
+            case TrackType::Vec3: readReference<Vec3>(ref, np); break;
+            case TrackType::Matrix: readReference<Mat4>(ref, np); break;
+        }
+    }
+}
+
+}  // namespace blobflow

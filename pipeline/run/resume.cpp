@@ -1,0 +1,265 @@
+#include "pipeline/run/resume.h"
+
+#include "core/atomic_file.h"
+#include "core/io_error.h"
+#include "pipeline/run/frames.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace blobflow {
+
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr const char* kSchema = "blobflow.frame";
+constexpr int kVersion = 1;
+
+/// Exact text of a double: 17 significant digits round-trip.
+std::string exact(double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+}
+
+std::string exact(const Vec3& v) { return exact(v.x) + " " + exact(v.y) + " " + exact(v.z); }
+
+Json keyJson(const FrameKey& k) {
+    return {{"stage", k.stage},
+            {"program", k.program},
+            {"scene_hash", k.sceneHash},
+            {"settings", k.settings},
+            {"posed_hash", k.posedHash}};
+}
+
+/// File name inside the cache folder of a path given as DIR/FILE.
+std::string fileNameOf(const std::string& path) {
+    return std::filesystem::path(path).filename().string();
+}
+
+bool isHash(const Json& j) {
+    if (!j.is_string() || j.get_ref<const std::string&>().size() != 16) return false;
+    for (char c : j.get_ref<const std::string&>())
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+    return true;
+}
+
+/// The size of each file written (a stat each: nothing is read back), for the record.
+Json sizesOf(const std::vector<std::pair<std::string, std::string>>& hashed) {
+    Json sizes = Json::object();
+    for (const auto& [file, hash] : hashed) {
+        std::error_code ec;
+        const auto size = std::filesystem::file_size(file, ec);
+        if (ec) throw IoError(file + ": cannot read its size: " + ec.message());
+        sizes[fileNameOf(file)] = static_cast<uint64_t>(size);
+    }
+    return sizes;
+}
+
+}  // namespace
+
+const RecordedFile* FrameRecordFiles::find(const std::string& name) const {
+    if (auto it = files.find(name); it != files.end()) return &it->second;
+    if (auto it = later.find(name); it != later.end()) return &it->second;
+    return nullptr;
+}
+
+FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& path) {
+    const auto bad = [&](const std::string& what) {
+        return CacheFileError(path + ": not a whole frame record: " + what);
+    };
+    Json j;
+    try {
+        j = Json::parse(text);
+    } catch (const Json::exception& e) {
+        throw bad(std::string("not JSON (") + e.what() + ")");
+    }
+    if (!j.is_object() || j.value("schema", Json()) != kSchema ||
+        j.value("version", Json()) != kVersion)
+        throw bad(std::string("expected schema \"") + kSchema + "\", version " +
+                  std::to_string(kVersion));
+    FrameRecordFiles out;
+    out.hasKey = j.contains("key");
+    const Json* sizes = j.contains("sizes") ? &j["sizes"] : nullptr;
+    if (sizes && !sizes->is_object()) throw bad("\"sizes\" is not an object");
+    for (const char* section : {"files", "later"}) {
+        if (!j.contains(section) && std::string(section) == "later") continue;
+        const Json& files = j.contains(section) ? j[section] : Json();
+        if (!files.is_object()) throw bad(std::string("\"") + section + "\" is not an object");
+        for (auto it = files.begin(); it != files.end(); ++it) {
+            if (!isHash(*it))
+                throw bad("the hash of " + it.key() + " is not 16 hexadecimal digits");
+            RecordedFile f{it->get<std::string>(), std::nullopt};
+            if (sizes && sizes->contains(it.key())) {
+                const Json& size = (*sizes)[it.key()];
+                if (!size.is_number_unsigned())
+                    throw bad("the size of " + it.key() + " is not a count");
+                f.size = size.get<uint64_t>();
+            }
+            (section[0] == 'f' ? out.files : out.later)[it.key()] = f;
+        }
+    }
+    return out;
+}
+
+bool FrameKey::operator==(const FrameKey& o) const {
+    return stage == o.stage && program == o.program && sceneHash == o.sceneHash &&
+           settings == o.settings && posedHash == o.posedHash;
+}
+
+const std::string& programHash() {
+    static const std::string hash = [] {
+        try {
+            return contentHash(readFile("/proc/self/exe"));
+        } catch (const IoError&) {
+            return std::string("unknown");
+        }
+    }();
+    return hash;
+}
+
+FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage,
+                  int frame) {
+    FrameKey k;
+    k.stage = stage;
+    k.program = programHash();
+    k.sceneHash = scene.sourceHash;
+    // Everything a command-line option can change after the scene file is read.
+    k.settings = "voxel_size=" + exact(scene.voxelSize) +
+                 " half_width=" + std::to_string(scene.halfWidthVoxels) +
+                 " fps=" + exact(scene.fps) + " adaptivity=" + exact(m.adaptivity) +
+                 " subdivide_levels=" + std::to_string(m.subdivideLevels) +
+                 " uv=" + std::to_string(m.outputs.uv) +
+                 " density=" + std::to_string(m.outputs.density);
+    const double t = scene.timeOfFrame(frame);
+    std::string posed = "t=" + exact(t) + "\n";
+    for (const auto& [pointer, track] : scene.tracks) {
+        posed += pointer + "=";
+        if (track.scalar) posed += exact(track.scalar->at(t));
+        if (track.vec3) posed += exact(track.vec3->at(t));
+        if (track.matrix)
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) posed += exact(track.matrix->at(t)[c][r]) + " ";
+        posed += "\n";
+    }
+    k.posedHash = contentHash(posed);
+    return k;
+}
+
+FrameRecords::FrameRecords(const CacheDir& cache, std::string name)
+    : mCache(cache), mName(std::move(name)) {}
+
+std::string FrameRecords::recordPath(int frame) const {
+    // Beside the frame's files, not in a subfolder: `cp shard/* gathered/` keeps them.
+    return mCache.dir() + "/" + mName + "." + paddedFrame(frame) + ".record.json";
+}
+
+bool FrameRecords::isComplete(int frame, const FrameKey& key) const {
+    return intact(frame, &key, {});
+}
+
+bool FrameRecords::holdsIntact(int frame, const std::string& file) const {
+    return intact(frame, nullptr, {fileNameOf(file)});
+}
+
+bool FrameRecords::holdsIntact(int frame, const std::vector<std::string>& files) const {
+    std::vector<std::string> names;
+    for (const std::string& f : files) names.push_back(fileNameOf(f));
+    return intact(frame, nullptr, names);
+}
+
+bool FrameRecords::intact(int frame, const FrameKey* key,
+                          const std::vector<std::string>& listed) const {
+    const std::string path = recordPath(frame);
+    if (!fileExists(path)) return false;
+    try {
+        const Json j = Json::parse(readFile(path));
+        if (j.value("schema", "") != kSchema || j.value("version", 0) != kVersion) return false;
+        // Without its key, a later stage rewrote one of the frame's files (addLater).
+        if (!j.contains("key") || (key && j.at("key") != keyJson(*key))) return false;
+        const Json& files = j.at("files");
+        for (const std::string& name : listed)
+            if (!files.contains(name)) return false;
+        if (!files.is_object() || files.empty()) return false;
+        for (auto it = files.begin(); it != files.end(); ++it) {
+            const std::string file = mCache.dir() + "/" + it.key();
+            if (!fileExists(file) || contentHash(readFile(file)) != it->get<std::string>())
+                return false;
+        }
+        return true;
+    } catch (const std::exception&) {
+        return false;  // torn, foreign or hand-edited: the frame is simply redone
+    }
+}
+
+void FrameRecords::markComplete(int frame, const FrameKey& key,
+                                const std::vector<std::string>& files) const {
+    std::vector<std::pair<std::string, std::string>> hashed;
+    for (const std::string& f : files) hashed.emplace_back(f, contentHash(readFile(f)));
+    markComplete(frame, key, hashed);
+}
+
+std::optional<FrameRecordFiles> FrameRecords::read(int frame) const {
+    const std::string path = recordPath(frame);
+    if (!fileExists(path)) return std::nullopt;
+    return parseFrameRecord(readFile(path), path);
+}
+
+void FrameRecords::addLater(int frame,
+                            const std::vector<std::pair<std::string, std::string>>& hashed) const {
+    const std::string path = recordPath(frame);
+    Json j = {{"schema", kSchema}, {"version", kVersion}, {"frame", frame},
+              {"files", Json::object()}};
+    if (fileExists(path)) {
+        read(frame);  // a damaged record is refused, not overwritten
+        j = Json::parse(readFile(path));
+    }
+    bool changed = false;
+    const Json sizes = sizesOf(hashed);
+    for (const auto& [file, hash] : hashed) {
+        const std::string name = fileNameOf(file);
+        if (j["files"].contains(name)) {
+            if (j["files"][name] == hash) continue;
+            j["files"].erase(name);
+            j.erase("key");
+        } else if (j.contains("later") && j["later"].value(name, "") == hash &&
+                   j.contains("sizes") && j["sizes"].value(name, Json()) == sizes[name]) {
+            continue;
+        }
+        j["later"][name] = hash;
+        j["sizes"][name] = sizes[name];
+        changed = true;
+    }
+    if (changed) writeFileAtomically(path, j.dump(2) + "\n");
+}
+
+void FrameRecords::forget(int frame, const std::string& file) const {
+    const std::string path = recordPath(frame);
+    if (!fileExists(path)) return;
+    read(frame);  // a damaged record is refused, not overwritten
+    Json j = Json::parse(readFile(path));
+    const std::string name = fileNameOf(file);
+    if (j.contains("files") && j["files"].contains(name)) j.erase("key");  // as in addLater
+    bool changed = false;
+    for (const char* section : {"files", "later", "sizes"})
+        if (j.contains(section) && j[section].erase(name) > 0) changed = true;
+    if (changed) writeFileAtomically(path, j.dump(2) + "\n");
+}
+
+void FrameRecords::markComplete(int frame, const FrameKey& key,
+                                const std::vector<std::pair<std::string, std::string>>& hashed) const {
+    Json hashes = Json::object();
+    for (const auto& [file, hash] : hashed) hashes[fileNameOf(file)] = hash;
+    const Json j = {{"schema", kSchema},
+                    {"version", kVersion},
+                    {"frame", frame},
+                    {"key", keyJson(key)},
+                    {"files", hashes},
+                    {"sizes", sizesOf(hashed)}};
+    writeFileAtomically(recordPath(frame), j.dump(2) + "\n");
+}
+
+}  // namespace blobflow

@@ -1,0 +1,112 @@
+// Resuming an interrupted run: each complete frame gets a record, written after its outputs,
+// that says what made them (the scene, the settings, the frame's posed input, the program) and
+// the content hash of every file. A re-run skips a frame only when its record matches and every
+// file still has its recorded hash; a file's mere existence proves nothing (a killed run may
+// leave older outputs of another scene behind).
+//
+//   DIR/NAME.0001.record.json    {"schema": "blobflow.frame", "version": 1, "stage": "run",
+//                                 "key": {...}, "files": {"NAME.0001.vdb": "<hash>", ...},
+//                                 "sizes": {"NAME.0001.vdb": 123456, ...},
+//                                 "later": {"NAME_mesh.0001.ply": "<hash>"}}
+//
+// "files" are the outputs of the key's stage; "later" those a later stage (mesh, subdivide)
+// wrote from them. Every stage that reads a frame's file checks it against the record first
+// (pipeline/run/verify.h). "sizes" and "later" are absent from the records of older versions.
+#pragma once
+
+#include "pipeline/config/scene.h"
+#include "pipeline/run/cache.h"
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace blobflow {
+
+/// One file as a frame's record lists it.
+struct RecordedFile {
+    std::string hash;             ///< ContentHash::hex of its bytes
+    std::optional<uint64_t> size; ///< its bytes; unset in the records of older versions
+};
+
+/// A frame's record read back: each file it vouches for, by its name inside the folder.
+struct FrameRecordFiles {
+    std::map<std::string, RecordedFile> files;  ///< the key's stage's outputs
+    std::map<std::string, RecordedFile> later;  ///< written by later stages
+    bool hasKey = false;
+
+    /// The entry of a file (a name inside the folder), null when the record does not list it.
+    const RecordedFile* find(const std::string& name) const;
+};
+
+/// Parses a record's text. @throw CacheFileError naming `path` and what is wrong unless it is
+/// a whole frame record (schema, version, an object of 16-digit hashes, sizes that are counts).
+FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& path);
+
+/// What one frame's outputs are a function of. Equal keys give identical outputs.
+struct FrameKey {
+    std::string stage;      ///< the command that wrote the frame: "run" or "levelset"
+    std::string program;    ///< content hash of the blobflow executable that wrote it
+    std::string sceneHash;  ///< the scene file's content hash
+    std::string settings;   ///< the effective stage settings (after --quality and overrides)
+    std::string posedHash;  ///< every track of the scene evaluated at the frame's time
+
+    bool operator==(const FrameKey& o) const;
+};
+
+/// The key of a frame of `scene` written by `stage` with the manifest's settings.
+FrameKey frameKey(const Scene& scene, const CacheManifest& manifest, const std::string& stage,
+                  int frame);
+
+/// Content hash of the running executable (/proc/self/exe), computed once; "unknown" if it
+/// cannot be read.
+const std::string& programHash();
+
+/// The per-frame records of one cache folder.
+class FrameRecords {
+public:
+    explicit FrameRecords(const CacheDir& cache, std::string name);
+
+    /// DIR/NAME.####.record.json
+    std::string recordPath(int frame) const;
+    /// True when the frame's record exists, its key equals `key` and every file it lists exists
+    /// with its recorded content hash. Any unreadable or malformed record counts as incomplete.
+    bool isComplete(int frame, const FrameKey& key) const;
+    /// True when the frame's record lists `file` and every file it lists still has its recorded
+    /// content hash (whatever made them): `file` was made from the frame's files as they are.
+    bool holdsIntact(int frame, const std::string& file) const;
+    /// The same for several files at once (one pass over the frame's files).
+    bool holdsIntact(int frame, const std::vector<std::string>& files) const;
+    /// Records the frame as complete: hashes each file (paths inside the cache folder) as it is
+    /// on disk and writes the record atomically. Call after every file of the frame is written.
+    /// @throw IoError.
+    void markComplete(int frame, const FrameKey& key, const std::vector<std::string>& files) const;
+    /// As markComplete, with each file's content hash as its writer computed it from the bytes it
+    /// wrote (path, hash): nothing is read back.
+    void markComplete(int frame, const FrameKey& key,
+                      const std::vector<std::pair<std::string, std::string>>& hashed) const;
+
+    /// The frame's record, nullopt when it has none. @throw CacheFileError if the record is
+    /// damaged (not a whole frame record); IoError if unreadable.
+    std::optional<FrameRecordFiles> read(int frame) const;
+    /// Adds files a later stage wrote from the frame's files (path, content hash) to its record
+    /// (one without a key, if the frame has none). A file the key's stage wrote, rewritten with
+    /// other bytes, moves to "later" and the key goes: the frame is no longer its stage's output
+    /// as it was, and a resumed run redoes it. Unchanged files leave the record as it is.
+    /// @throw IoError.
+    void addLater(int frame, const std::vector<std::pair<std::string, std::string>>& hashed) const;
+    /// Drops a removed file (a path in the folder) from the frame's record, where it is listed.
+    void forget(int frame, const std::string& file) const;
+
+private:
+    /// The record is whole, its key `key` (unless null), it lists each of `listed`, and
+    /// every file it lists has its hash.
+    bool intact(int frame, const FrameKey* key, const std::vector<std::string>& listed) const;
+
+    const CacheDir& mCache;
+    std::string mName;
+};
+
+}  // namespace blobflow

@@ -1,0 +1,17 @@
+# The stages, named by what they make: level set (and its creature labels, roughness), mesh,
+# subdivision, check. Functions of values (posed nodes, grids, meshes); they never see the config.
+add_library(blobflow_stages STATIC
+  levelset.cpp
+  levelset_distance.cpp
+  roughness.cpp
+  creature_labels.cpp
+  mesh.cpp
+  subdivide.cpp
+  check.cpp
+)
+blobflow_layer(blobflow_stages pipeline/stages)
+target_include_directories(blobflow_stages SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
+target_link_libraries(blobflow_stages
+  # The stages take posed nodes and give OpenVDB grids and core's Mesh.
+  PUBLIC blobflow_nodes blobflow_core OpenVDB::openvdb
+  PRIVATE blobflow_pictures ${OSD_CPU_LIBRARY} TBB::tbb blobflow_warnings)

@@ -1,0 +1,114 @@
+// Check stage: topology and volume of each frame's mesh and level set, and CI expectation rules.
+#pragma once
+
+#include "core/creature_state.h"
+#include "core/interrupt.h"
+#include "core/mesh.h"
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace blobflow {
+
+/// Topology and volume of one mesh.
+struct MeshTopology {
+    size_t vertices = 0;
+    size_t faces = 0;
+    size_t edges = 0;             ///< distinct undirected edges
+    size_t boundaryEdges = 0;     ///< edges used by exactly one face
+    size_t nonManifoldEdges = 0;  ///< edges used by three faces or more
+    size_t components = 0;        ///< connected components (through shared vertices)
+    long long euler = 0;          ///< V - E + F
+    double volume = 0.0;          ///< enclosed volume, m^3, by the divergence theorem
+
+    bool closed() const { return boundaryEdges == 0; }
+    bool manifold() const { return nonManifoldEdges == 0; }
+};
+
+/// Counts the topology of a mesh and its enclosed volume. `interrupter` (may be null) is polled
+/// every so many faces and between the steps: @throw FrameInterrupted on a stop.
+MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* interrupter = nullptr);
+
+/// Total genus of a closed manifold mesh: the sum over its C components of each one's genus.
+/// A closed orientable component has Euler characteristic chi_i = 2 - 2 g_i, so summing over the
+/// components, sum g_i = (2 C - chi) / 2 with chi = V - E + F of the whole mesh (a sphere and a
+/// torus: (2*2 - (2 + 0)) / 2 = 1). Null when the mesh is open or non-manifold, or when 2 C - chi
+/// is negative or odd (a non-orientable or otherwise broken surface has no genus to report).
+std::optional<long long> meshGenus(const MeshTopology& topology);
+
+/// The check of one frame.
+struct FrameCheck {
+    int frame = 0;
+    MeshTopology mesh;
+    std::optional<double> levelSetVolume;  ///< m^3, inside voxels times voxel volume
+    /// The creature scene's sidecar DIR/NAME_state.####.json, when the frame has one.
+    std::optional<CreatureState> creature;
+    /// No surface in the frame: its mesh has no faces.
+    bool empty() const { return mesh.faces == 0; }
+};
+
+/// Relative change of mesh volume from the previous frame of the list to each frame:
+/// |V_i - V_(i-1)| / |V_(i-1)|. The first entry is null; a change from a volume of 0 is 0 when
+/// the volume stays 0 and +infinity otherwise; NaN volumes give NaN. "Previous" is the previous
+/// checked frame (with --frames or --shard, frames skipped in between do not count).
+std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& frames);
+
+/// An inclusive integer range; either side may be unset.
+struct CountRange {
+    std::optional<long long> min;
+    std::optional<long long> max;
+    bool contains(long long v) const { return (!min || v >= *min) && (!max || v <= *max); }
+};
+
+/// Expectations a CI job gates on. Unset members are not checked.
+struct CheckRules {
+    std::optional<bool> nonempty;  ///< every frame has a surface
+    std::optional<bool> closed;
+    std::optional<bool> manifold;
+    std::optional<double> volumeMin;  ///< m^3, mesh volume of every frame
+    std::optional<double> volumeMax;  ///< m^3
+    std::optional<CountRange> components;  ///< connected components of every frame
+    std::optional<CountRange> genus;       ///< meshGenus of every frame (a null genus fails)
+    /// Largest allowed volumeChanges() entry, a fraction (0.1: 10 %) >= 0.
+    std::optional<double> maxVolumeChange;
+
+    bool any() const {
+        return nonempty || closed || manifold || volumeMin || volumeMax || components || genus ||
+               maxVolumeChange;
+    }
+};
+
+/// Parses rules written as a comma-separated list, e.g.
+/// "nonempty,closed,manifold,volume=0.1:0.5,components=1:3,genus=0,max_volume_change=0.05":
+/// volume=MIN:MAX (m^3), components=N or MIN:MAX and genus=N or MIN:MAX (integers >= 0; either
+/// side of MIN:MAX may be empty), max_volume_change=FRACTION (a number >= 0).
+/// @throw std::invalid_argument naming the rule it cannot read.
+CheckRules parseCheckRules(const std::string& text);
+
+/// Human-readable failures of the rules over the frames; empty when every rule holds.
+std::vector<std::string> evaluateRules(const CheckRules& rules,
+                                       const std::vector<FrameCheck>& frames);
+
+/// Version of the JSON report's schema (docs/check-schema.md); raised whenever a field changes.
+constexpr int kCheckSchemaVersion = 5;
+
+/// JSON report: {"schema": "blobflow.check", "version": kCheckSchemaVersion, "frames": [...],
+/// "failures": [...], "passed": bool, "missing_frames": [...]}; every field is documented in
+/// docs/check-schema.md. `missing`: the frames left out with --allow-missing.
+nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
+                               const std::vector<std::string>& failures,
+                               const std::vector<int>& missing = {});
+
+/// Fixed-width table, one line per frame, for terminals. Creature columns (phase, tentacles,
+/// pedal disc, body axis, tip speed, adhered, oral disc, column, flexions, activity) are added
+/// when some frame has a creature state.
+std::string checkReportTable(const std::vector<FrameCheck>& frames);
+
+/// Draws the report as an SVG (writeSvgPlots): mesh and level-set volume per frame, and
+/// components and genus per frame, two charts stacked. @throw IoError on failure.
+void writeCheckPlot(const std::string& path, const std::vector<FrameCheck>& frames);
+
+}  // namespace blobflow

@@ -1,0 +1,33 @@
+# The executable run as a user runs it (label end_to_end).
+blobflow_test(cli_test end_to_end cli_test.cpp)
+add_dependencies(cli_test blobflow)
+# Optional outputs, check reports, creature state and previews, through the executable.
+blobflow_test(outputs_test end_to_end outputs_test.cpp)
+add_dependencies(outputs_test blobflow)
+# The web viewer in headless Chromium (tests/end_to_end/viewer/check_viewer.mjs), through the executable.
+blobflow_test(viewer_test viewer viewer_test.cpp)
+add_dependencies(viewer_test blobflow)
+
+# The bad-scene corpus: one CTest entry per tests/bad_scenes/*.json file, run through the
+# executable. Adding or changing a file rebuilds the test, so that its cases are discovered again.
+blobflow_test(bad_input_test scene bad_input_test.cpp)
+add_dependencies(bad_input_test blobflow)
+file(GLOB bad_scene_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/bad_scenes/*.json)
+set_source_files_properties(bad_input_test.cpp PROPERTIES OBJECT_DEPENDS "${bad_scene_files}")
+blobflow_test(damaged_cache_test scene damaged_cache_test.cpp)
+add_dependencies(damaged_cache_test blobflow)
+
+# Robustness at scale (issue 8): interruption and resume.
+blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
+add_dependencies(interrupt_resume_test blobflow)
+
+# Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
+add_subdirectory(slurm)
+
+# Every .vdb blobflow writes opens in OpenVDB's Python binding (Debian's python3-openvdb:
+# readAllGridMetadata, then each grid read by name), as pipeline scripts would read them.
+add_test(NAME python.PyOpenVdbReadsEveryGridBlobflowWrites
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pyopenvdb_test.sh
+                 $<TARGET_FILE:blobflow> ${PROJECT_SOURCE_DIR}
+         WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+set_tests_properties(python.PyOpenVdbReadsEveryGridBlobflowWrites PROPERTIES LABELS "levelset;end_to_end" TIMEOUT 120)

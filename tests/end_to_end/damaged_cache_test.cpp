@@ -1,0 +1,300 @@
+// Issue 21: damaged and incomplete cache folders. A corpus of damaged copies of one small
+// cache (truncated, garbled, zero-length, swapped between frames, missing, records edited,
+// mesh indices out of range, NaN coordinates, a manifest's voxel size changed), each run
+// through every stage that reads the damaged file: exit 2, the message, and no file of the
+// folder changed. And the structure check of a .vdb over every cut of a real file.
+#include "core/atomic_file.h"
+#include "core/io_error.h"
+#include "exporters/formats/vdb_structure.h"
+#include "pipeline/run/resume.h"
+#include "tests/support/run_blobflow.h"
+#include "tests/support/scratch_dir.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace blobflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Three frames of a ball moving through a coarse grid: a real cache in about a second.
+constexpr const char* kScene = R"({"name": "ball", "fps": 24, "frames": {"start": 1, "end": 3},
+    "voxel_size": 0.25, "outputs": {"gltf": true, "usd": false},
+    "tree": {"type": "point", "radius": 1.5,
+             "center": {"track": "linear", "keys": [[0, [0, 0, 0]], [0.1, [0.5, 0, 0]]]}}})";
+
+/// Every file of a folder and its bytes.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+    std::map<std::string, std::string> files;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.is_regular_file()) files[e.path().filename().string()] = readFile(e.path().string());
+    return files;
+}
+
+void writeBytes(const fs::path& path, const std::string& bytes) {
+    std::ofstream(path, std::ios::binary) << bytes;
+}
+
+class DamagedCache : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        sDir = new test::ScratchDir("damaged_cache_reference");
+        writeBytes(sDir->path() / "ball.json", kScene);
+        const test::Result r = test::blobflow(
+            "run " + *sDir / "ball.json" + " --out " + *sDir / "ref" + " --quiet", 120);
+        ASSERT_EQ(r.code, 0) << r.err;
+    }
+    static void TearDownTestSuite() {
+        delete sDir;
+        sDir = nullptr;
+    }
+
+    /// A fresh copy of the reference cache to damage.
+    void SetUp() override {
+        ASSERT_TRUE(sDir);
+        fs::copy(sDir->path() / "ref", mDir.path() / "c", fs::copy_options::recursive);
+        mCache = mDir / "c";
+    }
+    std::string file(const std::string& name) const { return mCache + "/" + name; }
+
+    /// Runs each command over the damaged folder: exit 2, every message in the error, no
+    /// crash or internal error, and no file of the folder changed.
+    void expectRefused(const std::vector<std::string>& commands,
+                       const std::vector<std::string>& messages) {
+        const auto before = snapshot(mCache);
+        for (const std::string& command : commands) {
+            const test::Result r = test::blobflow(command + " " + mCache + " --quiet", 60);
+            EXPECT_EQ(r.code, 2) << command << "\n" << r.err;
+            for (const std::string& m : messages)
+                EXPECT_NE(r.err.find(m), std::string::npos)
+                    << command << ": no \"" << m << "\" in\n"
+                    << r.err;
+            EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
+            EXPECT_TRUE(snapshot(mCache) == before) << command << " changed a file of the folder";
+        }
+    }
+
+    static test::ScratchDir* sDir;
+    test::ScratchDir mDir{"damaged_cache"};
+    std::string mCache;
+};
+
+test::ScratchDir* DamagedCache::sDir = nullptr;
+
+const std::vector<std::string> kVdbReaders = {"mesh", "check", "export",
+                                              "preview --sheet --png /dev/null/x.png"};
+const std::vector<std::string> kMeshReaders = {"subdivide", "check", "export"};
+
+TEST_F(DamagedCache, ATruncatedVdbIsCutShort) {
+    fs::resize_file(file("ball.0002.vdb"), 300);
+    expectRefused(kVdbReaders,
+                  {file("ball.0002.vdb") + ": frame 2: 300 bytes where the frame's record",
+                   "(cut short)", "blobflow levelset ", "--frames 2`"});
+}
+
+TEST_F(DamagedCache, ATruncatedVdbWithoutARecordFailsItsStructureCheck) {
+    fs::resize_file(file("ball.0002.vdb"), 300);
+    fs::remove(file("ball.0002.record.json"));
+    expectRefused(kVdbReaders, {file("ball.0002.vdb") + ": not a whole VDB file", "frame 2",
+                                "no record vouches for it"});
+}
+
+TEST_F(DamagedCache, AZeroLengthVdbWithoutARecordIsRefused) {
+    fs::resize_file(file("ball.0001.vdb"), 0);
+    fs::remove(file("ball.0001.record.json"));
+    expectRefused(kVdbReaders, {file("ball.0001.vdb") + ": not a whole VDB file"});
+}
+
+TEST_F(DamagedCache, AGarbledVdbOfTheSameSizeDiffersFromItsHash) {
+    std::string bytes = readFile(file("ball.0001.vdb"));
+    ASSERT_GT(bytes.size(), 1000u);
+    std::mt19937 random(21);
+    for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 400 && i < bytes.size(); ++i)
+        bytes[i] = static_cast<char>(random());
+    writeBytes(file("ball.0001.vdb"), bytes);
+    expectRefused(kVdbReaders, {file("ball.0001.vdb") + ": frame 1: content hash ",
+                                "(changed after it was written)"});
+}
+
+TEST_F(DamagedCache, VdbsSwappedBetweenFramesAreRefused) {
+    fs::rename(file("ball.0001.vdb"), file("swap"));
+    fs::rename(file("ball.0003.vdb"), file("ball.0001.vdb"));
+    fs::rename(file("swap"), file("ball.0003.vdb"));
+    expectRefused({"mesh", "check"}, {file("ball.0001.vdb") + ": frame 1: "});
+}
+
+TEST_F(DamagedCache, ASwappedVdbWithoutRecordsHoldsAnotherFrame) {
+    fs::copy_file(file("ball.0003.vdb"), file("ball.0001.vdb"),
+                  fs::copy_options::overwrite_existing);
+    fs::remove(file("ball.0001.record.json"));
+    expectRefused({"mesh", "check"}, {file("ball.0001.vdb") + ": frame 1: it holds frame 3"});
+}
+
+TEST_F(DamagedCache, AMissingFrameIsAHole) {
+    fs::remove(file("ball.0002.vdb"));
+    fs::remove(file("ball_mesh.0002.ply"));
+    fs::remove(file("ball.0002.record.json"));
+    expectRefused({"mesh", "check", "export", "subdivide", "preview --sheet --png /dev/null/x.png"},
+                  {mCache + ": frame 2 of 1-3 has no ", "--frames 2`", "--allow-missing"});
+    // The mesh is made from the level set, which is gone too: both commands, in order.
+    const test::Result check = test::blobflow("check " + mCache, 60);
+    EXPECT_NE(check.err.find("--frames 2` then `blobflow mesh " + mCache + " --frames 2`"),
+              std::string::npos)
+        << check.err;
+    // Asked for what is there: the hole is named, and check passes on the frames it has.
+    const test::Result r = test::blobflow("check " + mCache + " --allow-missing", 60);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("blobflow check: warning: frame 2 is missing"), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.out.find("missing: frames 2"), std::string::npos) << r.out;
+}
+
+TEST_F(DamagedCache, AFileItsRecordListsButThatIsGoneIsNamed) {
+    fs::remove(file("ball_mesh.0001.ply"));
+    fs::remove(file("ball_mesh.0002.ply"));
+    expectRefused({"check", "export"}, {"frames 1-2 of 1-3 have no mesh ball_mesh.####.ply",
+                                        "blobflow mesh " + mCache + " --frames 1-2`"});
+}
+
+TEST_F(DamagedCache, AnEditedRecordIsRefused) {
+    std::string record = readFile(file("ball.0002.record.json"));
+    const size_t at = record.find("\"ball_mesh.0002.ply\": \"");
+    ASSERT_NE(at, std::string::npos) << record;
+    char& digit = record[at + std::string("\"ball_mesh.0002.ply\": \"").size()];
+    digit = digit == '0' ? '1' : '0';
+    writeBytes(file("ball.0002.record.json"), record);
+    expectRefused(kMeshReaders, {file("ball_mesh.0002.ply") + ": frame 2: content hash "});
+}
+
+TEST_F(DamagedCache, ARecordThatIsNotOneIsRefused) {
+    writeBytes(file("ball.0003.record.json"), "{\"schema\": \"blobflow.frame\", \"vers");
+    expectRefused({"mesh", "check", "export", "subdivide"},
+                  {file("ball.0003.record.json") + ": not a whole frame record",
+                   "delete the record to read its files unverified"});
+}
+
+/// The mesh cache of frame 1 with one byte of its body set, its record gone.
+void patchMesh(const std::string& path, size_t fromEnd, const std::string& bytes) {
+    std::string mesh = readFile(path);
+    ASSERT_GT(mesh.size(), fromEnd);
+    mesh.replace(mesh.size() - fromEnd, bytes.size(), bytes);
+    writeBytes(path, mesh);
+}
+
+TEST_F(DamagedCache, AMeshIndexOutOfRangeIsRefused) {
+    fs::remove(file("ball.0001.record.json"));
+    // The last face's last index (faces: a count byte, then int32 indices).
+    patchMesh(file("ball_mesh.0001.ply"), 4, std::string("\xff\xff\xff\x7f", 4));
+    expectRefused(kMeshReaders, {file("ball_mesh.0001.ply") + ": face ", "outside the "});
+}
+
+TEST_F(DamagedCache, NanCoordinatesAreRefused) {
+    fs::remove(file("ball.0001.record.json"));
+    std::string mesh = readFile(file("ball_mesh.0001.ply"));
+    const size_t body = mesh.find("end_header\n") + 11;
+    mesh.replace(body, 4, std::string("\x00\x00\xc0\x7f", 4));  // the first x: a quiet NaN
+    writeBytes(file("ball_mesh.0001.ply"), mesh);
+    expectRefused(kMeshReaders, {file("ball_mesh.0001.ply") + ": expected finite coordinates"});
+}
+
+TEST_F(DamagedCache, ATruncatedMeshIsCutShort) {
+    fs::resize_file(file("ball_mesh.0003.ply"), 100);
+    expectRefused(kMeshReaders, {file("ball_mesh.0003.ply") + ": frame 3: 100 bytes", "(cut short)",
+                                 "blobflow mesh " + mCache + " --frames 3`"});
+}
+
+TEST_F(DamagedCache, AManifestOfAnotherVoxelSizeIsRefused) {
+    std::string manifest = readFile(file("blobflow.json"));
+    const size_t at = manifest.find("\"voxel_size\": 0.25");
+    ASSERT_NE(at, std::string::npos) << manifest;
+    manifest.replace(at, 18, "\"voxel_size\": 0.5");
+    writeBytes(file("blobflow.json"), manifest);
+    expectRefused({"mesh", "check"}, {file("ball.0001.vdb") + ": frame 1: voxel size 0.25",
+                                      "where the manifest says 0.5"});
+}
+
+TEST_F(DamagedCache, ASurfaceOfAnotherGridClassIsRefused) {
+    // The class is the surface grid's metadata string "class": "staggered" has the length of
+    // "level set", so the file stays whole.
+    std::string bytes = readFile(file("ball.0001.vdb"));
+    const size_t at = bytes.find("level set");
+    ASSERT_NE(at, std::string::npos);
+    bytes.replace(at, 9, "staggered");
+    writeBytes(file("ball.0001.vdb"), bytes);
+    fs::remove(file("ball.0001.record.json"));
+    expectRefused({"mesh", "check", "preview --sheet --png /dev/null/x.png"},
+                  {file("ball.0001.vdb") + ": frame 1: the grid \"surface\" is of class staggered"});
+}
+
+// A creature scene's state sidecar, cut short: one frame of the default scene at preview quality.
+TEST(DamagedCreatureState, ATruncatedSidecarIsRefusedByCheck) {
+    const test::ScratchDir dir;
+    const std::string scene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
+    const std::string out = dir / "out";
+    ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --frames 27 --quiet", 120).code, 0);
+    const std::string state = out + "/stomphia_escape_state.0027.json";
+    ASSERT_TRUE(fs::exists(state));
+    fs::resize_file(state, fs::file_size(state) / 2);
+    const test::Result r = test::blobflow("check " + out + " --frames 27", 60);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find(state + ": frame 27: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(cut short)"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("blobflow levelset " + scene), std::string::npos) << r.err;
+    // Gone, though its record lists it.
+    fs::remove(state);
+    const test::Result gone = test::blobflow("check " + out + " --frames 27", 60);
+    EXPECT_EQ(gone.code, 2) << gone.err;
+    EXPECT_NE(gone.err.find(state + ": frame 27: missing, though the frame's record"),
+              std::string::npos)
+        << gone.err;
+}
+
+TEST_F(DamagedCache, TheStagesAddTheirFilesToTheRecords) {
+    ASSERT_EQ(test::blobflow("subdivide " + mCache + " --quiet", 60).code, 0);
+    const auto record = FrameRecords(CacheDir(mCache, "ball"), "ball").read(2);
+    ASSERT_TRUE(record);
+    const RecordedFile* subd = record->find("ball_subd.0002.ply");
+    ASSERT_TRUE(subd);
+    EXPECT_EQ(subd->hash, contentHash(readFile(file("ball_subd.0002.ply"))));
+    EXPECT_EQ(subd->size, fs::file_size(file("ball_subd.0002.ply")));
+    EXPECT_TRUE(record->hasKey);  // run's files as they were: a resumed run keeps the frame
+    // A subdivision cut short is now caught like the rest.
+    fs::resize_file(file("ball_subd.0002.ply"), 200);
+    expectRefused({"check", "export"}, {file("ball_subd.0002.ply") + ": frame 2: 200 bytes",
+                                        "blobflow subdivide " + mCache + " --frames 2`"});
+}
+
+TEST_F(DamagedCache, TheUndamagedFolderPassesEveryStage) {
+    for (const char* command : {"check", "export", "mesh", "subdivide", "check"}) {
+        const test::Result r = test::blobflow(std::string(command) + " " + mCache + " --quiet", 60);
+        EXPECT_EQ(r.code, 0) << command << "\n" << r.err;
+    }
+}
+
+TEST_F(DamagedCache, TheVdbStructureCheckRefusesEveryCutOfARealFile) {
+    const std::string bytes = readFile(file("ball.0001.vdb"));
+    EXPECT_NO_THROW(checkVdbStructure(bytes, "whole.vdb"));
+    for (size_t cut = 0; cut < bytes.size(); cut += 1 + cut / 64)
+        EXPECT_THROW(checkVdbStructure(bytes.substr(0, cut), "cut.vdb"), CacheFileError) << cut;
+    EXPECT_THROW(checkVdbStructure(bytes + "x", "longer.vdb"), CacheFileError);
+    // Garbled heads (the header, the metadata, the descriptors) are refused or pass; never more.
+    std::mt19937 random(7);
+    for (int i = 0; i < 2000; ++i) {
+        std::string garbled = bytes;
+        garbled[random() % std::min<size_t>(bytes.size(), 600)] = static_cast<char>(random());
+        try {
+            checkVdbStructure(garbled, "garbled.vdb");
+        } catch (const CacheFileError&) {
+        }
+    }
+}
+
+}  // namespace
+}  // namespace blobflow

@@ -1,0 +1,365 @@
+// Interruption and resume, end to end through the executable as a farm runs it:
+//  - SIGINT stops `run` and `levelset` after the frame they are on: exit 130, a line saying how
+//    far they got, nothing half-written (no partial .glb or .usda), and a re-run finishes the job;
+//  - SIGKILL at several moments, then a re-run: outputs identical to an uninterrupted run (mesh,
+//    .glb and .usda byte for byte, level sets voxel for voxel), frames already complete skipped;
+//  - a complete frame whose file changed, or a run with other settings, is not skipped.
+#include "core/atomic_file.h"
+#include "exporters/formats/vdb.h"
+#include "pipeline/config/scene.h"
+#include "tests/support/scratch_dir.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <openvdb/openvdb.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace blobflow {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+/// Ten frames of two blobs that meet, quick enough for a test, slow enough to interrupt.
+constexpr const char* kScene = R"({
+  "name": "blobs", "fps": 24, "frames": {"start": 1, "end": 10}, "voxel_size": 0.05,
+  "subdivide": {"levels": 1},
+  "tree": {"type": "blend", "children": [
+    {"type": "point", "radius": 0.9,
+     "center": {"track": "linear", "keys": [[0, [-0.8, 0, 0]], [0.4, [-0.2, 0.1, 0]]]}},
+    {"type": "segment", "radius": 0.6, "a": [0.3, -0.4, 0], "b": [0.7, 0.5, 0.2]}]}
+})";
+constexpr int kFrames = 10;
+
+/// A child process: blobflow with arguments, stdout and stderr into files.
+class Child {
+public:
+    Child(const std::vector<std::string>& args, const fs::path& log) {
+        std::vector<std::string> argv = {BLOBFLOW_EXE};
+        argv.insert(argv.end(), args.begin(), args.end());
+        std::vector<char*> cargv;
+        for (std::string& a : argv) cargv.push_back(a.data());
+        cargv.push_back(nullptr);
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addopen(&actions, 1, (log.string() + ".out").c_str(),
+                                         O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_addopen(&actions, 2, (log.string() + ".err").c_str(),
+                                         O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        mErrPath = log.string() + ".err";
+        const int rc = posix_spawn(&mPid, BLOBFLOW_EXE, &actions, nullptr, cargv.data(), environ);
+        posix_spawn_file_actions_destroy(&actions);
+        if (rc != 0) mPid = -1;
+    }
+    ~Child() {
+        if (mPid > 0 && !mReaped) {
+            kill(mPid, SIGKILL);
+            waitpid(mPid, nullptr, 0);
+        }
+    }
+    pid_t pid() const { return mPid; }
+    void signal(int sig) const { kill(mPid, sig); }
+    /// Exit code, or 128 + N when signal N ended it (as a shell reports it).
+    int wait() {
+        int status = 0;
+        waitpid(mPid, &status, 0);
+        mReaped = true;
+        mExited = WIFEXITED(status);
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    std::string err() const { return readFile(mErrPath); }
+    /// After wait(): it exited by itself (rather than being ended by a signal).
+    bool exited() const { return mExited; }
+
+private:
+    pid_t mPid = -1;
+    bool mReaped = false;
+    bool mExited = false;
+    std::string mErrPath;
+};
+
+/// Runs blobflow to its end; returns the exit code.
+int runToEnd(const std::vector<std::string>& args, const fs::path& log) {
+    Child c(args, log);
+    return c.wait();
+}
+
+bool isRecord(const std::string& name) {
+    return name.size() > 12 && name.compare(name.size() - 12, 12, ".record.json") == 0;
+}
+
+size_t recordsIn(const fs::path& out) {
+    std::error_code ec;
+    size_t n = 0;
+    for (const auto& e : fs::directory_iterator(out, ec))
+        if (isRecord(e.path().filename().string())) ++n;
+    return n;
+}
+
+/// Waits until the folder holds `n` frame records (or the child ends, or 60 s pass).
+bool waitForRecords(const fs::path& out, size_t n, const Child& child) {
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    while (Clock::now() < deadline) {
+        if (recordsIn(out) >= n) return true;
+        if (waitpid(child.pid(), nullptr, WNOHANG) != 0) return false;  // ended (or reaped)
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return false;
+}
+
+/// The outputs of a folder: file names, without the frame records (they hold the level sets'
+/// hashes, and OpenVDB gives every file a random UUID: voxel-identical grids, other bytes).
+std::set<std::string> outputFiles(const fs::path& dir) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.is_regular_file() && !isRecord(e.path().filename().string()) &&
+            // A SIGKILL mid-write leaves the writer's FILE.tmp.PID (never the target): ignored.
+            e.path().filename().string().find(".tmp.") == std::string::npos)
+            names.insert(e.path().filename().string());
+    return names;
+}
+
+/// Two level-set files hold the same grids, voxel for voxel, and the same metadata.
+void expectSameVdb(const fs::path& a, const fs::path& b) {
+    const VdbFrame x = readVdbFrame(a.string());
+    const VdbFrame y = readVdbFrame(b.string());
+    EXPECT_EQ(x.info.frame, y.info.frame) << a;
+    EXPECT_EQ(x.info.sceneHash, y.info.sceneHash) << a;
+    ASSERT_EQ(x.surface->activeVoxelCount(), y.surface->activeVoxelCount()) << a;
+    ASSERT_EQ(x.surface->tree().leafCount(), y.surface->tree().leafCount()) << a;
+    const auto acc = y.surface->getConstAccessor();
+    for (auto it = x.surface->cbeginValueAll(); it; ++it) {
+        ASSERT_EQ(*it, acc.getValue(it.getCoord())) << a << " at " << it.getCoord();
+        ASSERT_EQ(it.isValueOn(), acc.isValueOn(it.getCoord())) << a << " at " << it.getCoord();
+    }
+}
+
+/// `out` holds exactly the outputs of the uninterrupted run in `reference`.
+void expectSameOutputs(const fs::path& reference, const fs::path& out) {
+    const std::set<std::string> want = outputFiles(reference);
+    EXPECT_EQ(outputFiles(out), want) << "files differ (leftover temporary files?)";
+    for (const std::string& f : want) {
+        if (fs::path(f).extension() == ".vdb") {
+            expectSameVdb(reference / f, out / f);
+        } else {
+            EXPECT_EQ(readFile((out / f).string()), readFile((reference / f).string())) << f;
+        }
+    }
+}
+
+class InterruptResume : public ::testing::Test {
+protected:
+    void SetUp() override {
+        openvdb::initialize();
+        scene = (scratch.path() / "blobs.json").string();
+        std::ofstream(scene) << kScene;
+        reference = scratch.path() / "reference";
+        ASSERT_EQ(runToEnd({"run", scene, "--out", reference.string(), "--quiet"},
+                           scratch.path() / "reference"),
+                  0);
+        ASSERT_EQ(recordsIn(reference), size_t(kFrames));
+    }
+    test::ScratchDir scratch;
+    std::string scene;
+    fs::path reference;
+};
+
+// The records hold each file's hash as its writer computed it from the bytes it wrote: it must be
+// the hash of the file as it reads back, for every file of every frame (vdb, meshes, clip).
+TEST_F(InterruptResume, RecordsHoldTheHashOfEveryFileAsItReadsBack) {
+    size_t files = 0;
+    for (int f = 1; f <= kFrames; ++f) {
+        const std::string n = "000" + std::to_string(f);
+        const std::string frame = n.substr(n.size() - 4);
+        const nlohmann::json record =
+            nlohmann::json::parse(readFile((reference / ("blobs." + frame + ".record.json")).string()));
+        const nlohmann::json& hashes = record.at("files");
+        for (const char* kind : {"blobs.", "blobs_mesh.", "blobs_clip."}) {
+            const std::string ext = std::string(kind) == "blobs." ? ".vdb"
+                                    : std::string(kind) == "blobs_clip." ? ".usda" : ".ply";
+            EXPECT_TRUE(hashes.contains(kind + frame + ext)) << kind << frame;
+        }
+        for (auto it = hashes.begin(); it != hashes.end(); ++it, ++files)
+            EXPECT_EQ(it->get<std::string>(), contentHash(readFile((reference / it.key()).string())))
+                << it.key();
+    }
+    EXPECT_GE(files, 3u * kFrames);
+}
+
+TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
+    const fs::path out = scratch.path() / "out";
+    Child child({"run", scene, "--out", out.string()}, scratch.path() / "sigint");
+    ASSERT_GT(child.pid(), 0);
+    ASSERT_TRUE(waitForRecords(out, 2, child)) << "the run ended before frame 2 was complete";
+    child.signal(SIGINT);
+    ASSERT_EQ(child.wait(), 130) << child.err();
+    EXPECT_TRUE(child.exited()) << "ended by SIGINT instead of stopping cleanly";
+    const size_t done = recordsIn(out);
+    EXPECT_GE(done, 2u);
+    EXPECT_LT(done, size_t(kFrames)) << "SIGINT did not stop the run";
+    EXPECT_NE(child.err().find("stopped by SIGINT after " + std::to_string(done) + " of " +
+                               std::to_string(kFrames) + " frames"),
+              std::string::npos)
+        << child.err();
+    // Nothing half-done: no partial animation, every recorded frame with all of its files, and
+    // no frame beyond them.
+    EXPECT_FALSE(fs::exists(out / "blobs.glb"));
+    EXPECT_FALSE(fs::exists(out / "blobs.usda"));
+    for (int f = 1; f <= kFrames; ++f) {
+        const std::string n = "000" + std::to_string(f);
+        const std::string frame = n.substr(n.size() - 4);
+        const bool recorded = fs::exists(out / ("blobs." + frame + ".record.json"));
+        EXPECT_EQ(recorded, f <= int(done)) << "frame " << f;
+        EXPECT_EQ(fs::exists(out / ("blobs." + frame + ".vdb")), recorded) << "frame " << f;
+        EXPECT_EQ(fs::exists(out / ("blobs_clip." + frame + ".usda")), recorded) << "frame " << f;
+    }
+    const auto firstWritten = fs::last_write_time(out / "blobs.0001.vdb");
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0)
+        << readFile((scratch.path() / "again.err").string());
+    EXPECT_NE(readFile((scratch.path() / "again.err").string())
+                  .find(std::to_string(done) + " complete from an earlier run"),
+              std::string::npos)
+        << readFile((scratch.path() / "again.err").string());
+    EXPECT_EQ(fs::last_write_time(out / "blobs.0001.vdb"), firstWritten) << "frame 1 redone";
+    expectSameOutputs(reference, out);
+}
+
+TEST_F(InterruptResume, SigintStopsTheLevelsetStageToo) {
+    const fs::path out = scratch.path() / "out";
+    Child child({"levelset", scene, "--out", out.string()}, scratch.path() / "sigint");
+    ASSERT_TRUE(waitForRecords(out, 1, child)) << "the stage ended before frame 1 was complete";
+    child.signal(SIGINT);
+    ASSERT_EQ(child.wait(), 130) << child.err();
+    EXPECT_TRUE(child.exited()) << "ended by SIGINT instead of stopping cleanly";
+    const size_t done = recordsIn(out);
+    EXPECT_LT(done, size_t(kFrames));
+    EXPECT_NE(child.err().find("blobflow levelset: stopped by SIGINT after " +
+                               std::to_string(done) + " of "),
+              std::string::npos)
+        << child.err();
+    ASSERT_EQ(runToEnd({"levelset", scene, "--out", out.string(), "--quiet"},
+                       scratch.path() / "again"),
+              0);
+    EXPECT_EQ(recordsIn(out), size_t(kFrames));
+    for (int f = 1; f <= kFrames; ++f) {
+        const std::string name = std::string("blobs.00") + (f < 10 ? "0" : "") +
+                                 std::to_string(f) + ".vdb";
+        expectSameVdb(reference / name, out / name);
+    }
+}
+
+TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs) {
+    // Killed at the start, just after a frame completed, and between (a few ms into a frame).
+    struct Moment {
+        size_t afterRecords;
+        int delayMs;
+    };
+    for (const Moment m : {Moment{0, 0}, Moment{1, 0}, Moment{4, 20}, Moment{8, 5}}) {
+        SCOPED_TRACE("killed after " + std::to_string(m.afterRecords) + " records + " +
+                     std::to_string(m.delayMs) + " ms");
+        const fs::path out = scratch.path() / ("kill" + std::to_string(m.afterRecords));
+        {
+            Child child({"run", scene, "--out", out.string(), "--quiet"}, out.string() + ".log");
+            if (m.afterRecords > 0) {
+                ASSERT_TRUE(waitForRecords(out, m.afterRecords, child));
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(m.delayMs));
+            child.signal(SIGKILL);
+            EXPECT_EQ(child.wait(), 128 + SIGKILL);
+        }
+        const size_t before = recordsIn(out);
+        ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, out.string() + ".again"), 0);
+        if (before > 0) {
+            EXPECT_NE(readFile(out.string() + ".again.err")
+                          .find(std::to_string(before) + " complete from an earlier run"),
+                      std::string::npos)
+                << readFile(out.string() + ".again.err");
+        }
+        expectSameOutputs(reference, out);
+    }
+}
+
+TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
+    const fs::path out = scratch.path() / "out";
+    fs::copy(reference, out, fs::copy_options::recursive);
+    // A mesh that changed after its frame was recorded: that frame is redone, the others not.
+    { std::ofstream(out / "blobs_mesh.0004.ply", std::ios::app) << "# edited\n"; }
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "edited"), 0);
+    EXPECT_NE(readFile((scratch.path() / "edited.err").string())
+                  .find(std::to_string(kFrames - 1) + " complete from an earlier run"),
+              std::string::npos)
+        << readFile((scratch.path() / "edited.err").string());
+    expectSameOutputs(reference, out);
+    // Other settings: nothing matches; --fresh: nothing is skipped either.
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--quality", "preview"},
+                       scratch.path() / "preview"),
+              0);
+    EXPECT_EQ(readFile((scratch.path() / "preview.err").string()).find("from an earlier run"),
+              std::string::npos);
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--fresh"}, scratch.path() / "fresh"),
+              0);
+    EXPECT_EQ(readFile((scratch.path() / "fresh.err").string()).find("from an earlier run"),
+              std::string::npos);
+    expectSameOutputs(reference, out);
+}
+
+}  // namespace
+}  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+/// One frame fine enough to take seconds (7.6 million active voxels at 1.5 mm): a stop must land
+/// inside it, not after it.
+constexpr const char* kFineScene = R"({
+  "name": "fine", "frames": {"start": 1, "end": 1}, "voxel_size": 0.0015,
+  "outputs": {"gltf": false, "usd": false},
+  "tree": {"type": "blend", "children": [{"type": "point", "radius": 0.8},
+                                         {"type": "point", "radius": 0.6, "center": [0.5, 0, 0]}]}
+})";
+
+TEST(InterruptInsideAFrame, SigintLandsWithinASecondAndLeavesNoFileOfTheFrame) {
+    const test::ScratchDir scratch;
+    const std::string scene = (scratch.path() / "fine.json").string();
+    std::ofstream(scene) << kFineScene;
+    for (const std::string command : {"run", "levelset"}) {
+        SCOPED_TRACE(command);
+        const fs::path out = scratch.path() / command;
+        Child child({command, scene, "--out", out.string(), "--quiet"}, scratch.path() / command);
+        // The manifest is written once every frame is posed, just before the first frame starts.
+        const auto deadline = Clock::now() + std::chrono::seconds(60);
+        while (!fs::exists(out / "blobflow.json") && Clock::now() < deadline)
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        ASSERT_TRUE(fs::exists(out / "blobflow.json"));
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));  // inside the level set
+        const auto stop = Clock::now();
+        child.signal(SIGINT);
+        const int code = child.wait();
+        const double latency = std::chrono::duration<double>(Clock::now() - stop).count();
+        EXPECT_EQ(code, 130) << child.err();
+        // Issue 18: within a second (measured: README, "Interrupting and resuming"); twice that
+        // here, for a loaded CI machine and sanitizers.
+        EXPECT_LT(latency, 2.0);
+        EXPECT_NE(child.err().find("stopped by SIGINT after 0 of 1 frames"), std::string::npos)
+            << child.err();
+        for (const auto& e : fs::directory_iterator(out))
+            EXPECT_EQ(e.path().filename(), "blobflow.json") << "a file of the given-up frame";
+    }
+}
+
+}  // namespace
+}  // namespace blobflow

@@ -1,0 +1,729 @@
+// The creatures and their escape: the species presets, tentacle placement on the anemone, the
+// contact-triggered response of configs/stomphia_escape.json and what each phase must show.
+#include "nodes/escape_response.h"
+#include "pipeline/config/creature_scene.h"
+#include "pipeline/config/scene.h"
+#include "pipeline/stages/levelset.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+#include <openvdb/openvdb.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+namespace blobflow {
+namespace {
+
+const std::string kConfigs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
+
+/// A scene of one preset anemone (and optionally the default star) without a response.
+Scene presetScene(const std::string& anemonePreset) {
+    const std::string text = R"({"name": "p", "fps": 24, "frames": {"start": 1, "end": 2},
+        "voxel_size": 0.001, "anemone": {"preset": "presets/)" + anemonePreset + R"(.json"}})";
+    return parseScene(text, kConfigs + "preset_test.json");
+}
+
+const Scene& escapeScene() {
+    static const Scene scene = loadScene(kConfigs + "stomphia_escape.json");
+    return scene;
+}
+
+double inDegrees(double radians) { return radians * 180.0 / 3.14159265358979323846; }
+
+struct PresetPattern {
+    const char* preset;
+    std::vector<int> cycles;
+};
+
+class AnemonePresets : public ::testing::TestWithParam<PresetPattern> {};
+
+TEST_P(AnemonePresets, PlaceTheirCyclePatternAtTheDivergenceAngle) {
+    const Scene scene = presetScene(GetParam().preset);
+    ASSERT_TRUE(scene.creatures && scene.creatures->anemone);
+    const Anemone& a = *scene.creatures->anemone;
+    const auto& bases = a.bases();
+    std::vector<int> perCycle(GetParam().cycles.size(), 0);
+    for (const TentacleBase& b : bases) ++perCycle.at(size_t(b.cycle));
+    EXPECT_EQ(perCycle, GetParam().cycles);
+    // Bases are placed in order at 137.5 degrees from each other, measured from the centre.
+    for (size_t i = 1; i < bases.size(); ++i) {
+        const double d = inDegrees(std::atan2(bases[i].position.y, bases[i].position.x) -
+                                   std::atan2(bases[i - 1].position.y, bases[i - 1].position.x));
+        EXPECT_NEAR(std::remainder(d - 137.5, 360.0), 0.0, 1e-6) << "tentacle " << i;
+    }
+    // At rest every tentacle shows.
+    EXPECT_EQ(scene.creatures->state(0.0).tentaclesVisible, int(bases.size()));
+    // The paper gives these cycles for S. coccinea (72 and 64 after Stephenson, 32 for the
+    // animation): each preset names that species.
+    EXPECT_EQ(scene.creatures->anemoneSpecies.rfind("Stomphia coccinea", 0), 0u)
+        << scene.creatures->anemoneSpecies;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Species, AnemonePresets,
+    ::testing::Values(PresetPattern{"stomphia_coccinea", {4, 4, 8, 16}},
+                      PresetPattern{"stomphia_coccinea_64", {6, 10, 16, 32}},
+                      PresetPattern{"stomphia_coccinea_72", {6, 12, 18, 36}}),
+    [](const auto& info) { return std::string(info.param.preset); });
+
+TEST(Starfish, PresetHasFiveArmsAtItsAngles) {
+    const std::string text = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 2},
+        "voxel_size": 0.002, "starfish": {"preset": "presets/dermasterias_imbricata.json",
+        "path": [0, 0, 0], "heading_degrees": 0}})";
+    const Scene scene = parseScene(text, kConfigs + "preset_test.json");
+    const Starfish& star = *scene.creatures->starfish;
+    ASSERT_EQ(star.species().arms, 5);
+    const NodePtr posed = scene.pose(0.0);
+    // Each arm's tip region is inside the star, between arms is outside.
+    for (int i = 0; i < 5; ++i) {
+        const double a = star.armAngleDegrees(i) * 3.14159265358979323846 / 180.0;
+        const double r = 0.8 * star.species().armLength, h = star.species().thickness / 2.0;
+        // Rotations about +Y turn +X toward -Z.
+        EXPECT_GT(posed->value(Vec3(r * std::cos(a), h, -r * std::sin(a))), 0.5) << "arm " << i;
+        const double b = a + 36.0 * 3.14159265358979323846 / 180.0;
+        EXPECT_LT(posed->value(Vec3(r * std::cos(b), h, -r * std::sin(b))), 0.5) << "gap " << i;
+    }
+}
+
+TEST(EscapeScene, RespondsToContactAfterTheLatency) {
+    const CreatureScene& c = *escapeScene().creatures;
+    ASSERT_TRUE(c.response);
+    const auto& episodes = c.response->episodes();
+    ASSERT_EQ(episodes.size(), 1u);
+    const Episode& e = episodes[0];
+    // The contact is real: touching at the contact time, not a little before.
+    const AnemonePose rest = c.anemone->restPose(c.anemonePosition);
+    EXPECT_TRUE(c.touching(e.contact + 1e-3, rest));
+    for (double t = 0.0; t < e.contact - 2e-3; t += 0.01) ASSERT_FALSE(c.touching(t, rest)) << t;
+    EXPECT_GE(e.start - e.contact, 5.0 - 1e-9);
+    EXPECT_EQ(std::string(phaseName(c.response->phaseAt(e.contact - 0.01))), "rest");
+    EXPECT_EQ(std::string(phaseName(c.response->phaseAt(e.start - 0.01))), "latency");
+}
+
+TEST(EscapeScene, TentaclesBlendWithTheStarButNotWithEachOther) {
+    const Scene& s = escapeScene();
+    const CreatureScene& c = *s.creatures;
+    const double t = c.response->episodes().at(0).contact + 0.05;
+    const AnemoneModel a = c.anemone->model(c.anemonePose(t));
+    const StarfishModel star = c.starfish->model(c.starfishPose(t));
+    const NodePtr scene = s.pose(t);
+    // Where a tentacle and the star overlap (and the body is absent), the fields add up.
+    int blended = 0;
+    for (const NodePtr& tentacle : a.tentacles) {
+        const Box3 b = tentacle->bounds().intersection(star.node->bounds());
+        if (b.empty()) continue;
+        for (int i = 0; i < 4096 && blended < 50; ++i) {
+            const Vec3 u((i % 16) / 15.0, ((i / 16) % 16) / 15.0, (i / 256) / 15.0);
+            const Vec3 p = b.lo + u * b.size();
+            const double ft = tentacle->value(p), fs = star.node->value(p);
+            if (ft <= 0.05 || fs <= 0.05 || a.body->value(p) > 0.0) continue;
+            double others = 0.0;
+            for (const NodePtr& o : a.tentacles) others += o == tentacle ? 0.0 : o->value(p);
+            if (others > 0.0) continue;
+            EXPECT_NEAR(scene->value(p), ft + fs, 1e-9);
+            ++blended;
+        }
+    }
+    EXPECT_GT(blended, 0) << "no point where a tentacle meets the star";
+    // Where two tentacles overlap away from the body and the star, the field is the largest one.
+    int apart = 0;
+    for (size_t i = 0; i < a.tentacles.size() && apart < 50; ++i)
+        for (size_t j = i + 1; j < a.tentacles.size() && apart < 50; ++j) {
+            const Box3 b = a.tentacles[i]->bounds().intersection(a.tentacles[j]->bounds());
+            if (b.empty()) continue;
+            for (int k = 0; k < 512; ++k) {
+                const Vec3 u((k % 8) / 7.0, ((k / 8) % 8) / 7.0, (k / 64) / 7.0);
+                const Vec3 p = b.lo + u * b.size();
+                const double fi = a.tentacles[i]->value(p), fj = a.tentacles[j]->value(p);
+                if (fi <= 0.05 || fj <= 0.05 || a.body->value(p) > 0.0 || star.node->value(p) > 0.0)
+                    continue;
+                double strongest = 0.0;  // the largest tentacle field there, never a sum
+                for (const NodePtr& o : a.tentacles) strongest = std::max(strongest, o->value(p));
+                EXPECT_NEAR(a.node->value(p), strongest, 1e-9);
+                EXPECT_LT(a.node->value(p), fi + fj - 1e-3);
+                ++apart;
+            }
+        }
+    EXPECT_GT(apart, 0);
+}
+
+TEST(EscapeScene, RunsThePhasesInOrder) {
+    const Scene& s = escapeScene();
+    const CreatureScene& c = *s.creatures;
+    std::vector<std::string> seen;
+    for (int f = s.frameStart; f <= s.frameEnd; ++f) {
+        const std::string phase = c.state(s.timeOfFrame(f)).phase;
+        if (seen.empty() || seen.back() != phase) seen.push_back(phase);
+    }
+    const std::vector<std::string> expected{"rest",       "latency",    "initial_response",
+                                            "elongation", "detachment", "swimming",
+                                            "recovery",   "rest"};
+    EXPECT_EQ(seen, expected);
+}
+
+/// The start time of the first phase named `phase` in the scene's episode, and its duration.
+std::pair<double, double> phaseTime(const CreatureScene& c, Phase phase) {
+    const Episode& e = c.response->episodes().at(0);
+    for (size_t i = 0; i < c.response->settings().phases.size(); ++i)
+        if (c.response->settings().phases[i].phase == phase)
+            return {e.phaseStarts[i], c.response->settings().phases[i].duration};
+    ADD_FAILURE() << "no phase " << phaseName(phase);
+    return {0.0, 0.0};
+}
+
+double bodyVolume(const CreatureScene& c, double t) {
+    LevelSetSettings ls;
+    ls.voxelSize = 0.0005;
+    return levelSetInsideVolume(*buildLevelSet(*c.anemone->model(c.anemonePose(t)).body, ls));
+}
+
+TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [initial, initialDuration] = phaseTime(c, Phase::InitialResponse);
+    const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
+    EXPECT_EQ(c.state(initial).tentaclesVisible, 32);
+    EXPECT_EQ(c.state(initial + initialDuration - 1e-6).tentaclesVisible, 0);
+    // Measured on the level set of the body (column and discs: the water fills the cavity).
+    const double before = bodyVolume(c, 0.0);
+    const double after = bodyVolume(c, elongation + duration - 1e-6);
+    EXPECT_NEAR(after / before, 1.0 + 0.1667, 0.02 * (1.0 + 0.1667));
+    EXPECT_EQ(c.state(elongation + duration - 1e-6).tentaclesVisible, 32);
+    // The column grew well beyond its normal length.
+    const AnemonePose p = c.anemonePose(elongation + duration - 1e-6);
+    EXPECT_GE(p.stretch, 1.5);
+    EXPECT_GT(p.tentacleLength, 1.0);
+}
+
+TEST(EscapeScene, DetachmentShrinksThePedalDiscLiftsAndSpins) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [start, duration] = phaseTime(c, Phase::Detachment);
+    // The pedal disc shrinks to 0.6 of its size on the column (which elongation thinned).
+    const CreatureState rest = c.state(0.0), detached = c.state(start + duration - 1e-6);
+    EXPECT_NEAR((detached.pedalDiscDiameter / detached.columnRadius) /
+                    (rest.pedalDiscDiameter / rest.columnRadius),
+                0.6, 1e-6);
+    // On the geometry: 90 % of the rest pedal radius, at the disc's height, is inside at rest
+    // and outside once detached (in the body's own frame).
+    const AnemoneSpecies& sp = c.anemone->species();
+    const Vec3 probe(0.9 * sp.pedalDiscRadius, sp.discThickness / 2.0, 0.0);
+    EXPECT_GT(c.anemone->model(c.anemone->restPose(Vec3(0.0))).body->value(probe), 0.5);
+    AnemonePose shrunk = c.anemone->restPose(Vec3(0.0));
+    shrunk.pedalScale = c.anemonePose(start + duration - 1e-6).pedalScale;
+    EXPECT_LT(c.anemone->model(shrunk).body->value(probe), 0.5);
+    const AnemonePose p = c.anemonePose(start + duration - 1e-6);
+    EXPECT_GT(p.position.y, c.anemonePosition.y + 0.02);  // jerked upward
+    EXPECT_NEAR(p.spinDegrees - c.anemonePose(start).spinDegrees, 3 * 360.0, 1e-6);
+}
+
+TEST(EscapeScene, RecoveryFallsNinetyDegreesThenStandsAgain) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [start, duration] = phaseTime(c, Phase::Recovery);
+    const Vec3 up(0, 1, 0);
+    double maxTilt = 0.0;
+    for (double u = 0.0; u <= 1.0; u += 0.01)
+        maxTilt = std::max(maxTilt, inDegrees(std::acos(glm::dot(c.state(start + u * duration).bodyAxis, up))));
+    EXPECT_NEAR(maxTilt, 90.0, 1.0);
+    const double endTilt = inDegrees(std::acos(std::min(1.0, glm::dot(c.state(start + duration).bodyAxis, up))));
+    EXPECT_LT(endTilt, 1e-6);
+    EXPECT_EQ(c.state(start + duration).tentaclesVisible, 32);
+    const AnemonePose p = c.anemonePose(start + duration);
+    EXPECT_NEAR(p.stretch, 1.0, 1e-12);
+    EXPECT_NEAR(p.pedalScale, 1.0, 1e-12);
+    EXPECT_NEAR(p.tentacleLength, 1.0, 1e-12);
+    EXPECT_NEAR(p.position.y, c.anemonePosition.y, 1e-12);
+}
+
+TEST(EscapeResponse, IgnoresContactWhileRecoveringAndRespondsOnceReattached) {
+    const Scene scene = presetScene("stomphia_coccinea");
+    const Anemone& a = *scene.creatures->anemone;
+    ResponseSettings settings;
+    settings.latency = 5.0;
+    settings.phases = ResponseSettings::paperPhases();  // 4 + 4 + 2.5 + 8 + 8 = 26.5 s
+    EscapeResponse r(a, settings, Vec3(0.0));
+    // Touches at 1 s for a moment, again while recovering (24.5 to 32.5 s) and after it (40 s).
+    auto contact = [](double t, const AnemonePose&) {
+        return (t >= 1.0 && t < 1.5) || (t >= 25.0 && t < 26.0) || (t >= 40.0 && t < 40.5);
+    };
+    r.simulate(contact, 0.0, 45.0, 0.1);
+    ASSERT_EQ(r.episodes().size(), 2u);
+    EXPECT_NEAR(r.episodes()[0].contact, 1.0, 0.1 / 32);
+    EXPECT_NEAR(r.episodes()[0].end, 1.0 + 5.0 + 26.5, 0.1);
+    ASSERT_EQ(r.ignoredContacts().size(), 1u);
+    EXPECT_NEAR(r.ignoredContacts()[0], 25.0, 0.1);
+    EXPECT_EQ(std::string(phaseName(r.phaseAt(25.5))), "recovery");
+    EXPECT_NEAR(r.episodes()[1].contact, 40.0, 0.1 / 32);
+    EXPECT_EQ(std::string(phaseName(r.phaseAt(42.0))), "latency");
+}
+
+TEST(EscapeResponse, PhasesAreOptionalAndReordered) {
+    const Scene scene = presetScene("stomphia_coccinea");
+    ResponseSettings settings;
+    settings.latency = 0.5;
+    PhaseSettings swim;
+    swim.phase = Phase::Swimming;
+    swim.duration = 2.0;
+    PhaseSettings recover;
+    recover.phase = Phase::Recovery;
+    recover.duration = 3.0;
+    recover.fallDegrees = 45.0;  // intensity and amplitudes are per phase
+    recover.fallSeconds = 0.5;
+    recover.inertSeconds = 1.0;
+    settings.phases = {swim, recover};
+    EscapeResponse r(*scene.creatures->anemone, settings, Vec3(0.0));
+    r.simulate([](double t, const AnemonePose&) { return t >= 1.0 && t < 1.2; }, 0.0, 10.0, 0.05);
+    ASSERT_EQ(r.episodes().size(), 1u);
+    EXPECT_EQ(std::string(phaseName(r.phaseAt(2.0))), "swimming");
+    EXPECT_EQ(std::string(phaseName(r.phaseAt(4.0))), "recovery");
+    EXPECT_EQ(std::string(phaseName(r.phaseAt(7.0))), "rest");
+    const AnemonePose fallen = r.poseAt(r.episodes()[0].phaseStarts[1] + 0.9);  // lying inert
+    EXPECT_NEAR(fallen.fallDegrees, 45.0, 1e-9);
+    EXPECT_EQ(std::string(activityName(r.activityAt(r.episodes()[0].phaseStarts[1] + 0.9))), "inert");
+}
+
+// ---- issue 17: the escape as the paper and Robson describe it, through the per-frame state ----
+
+/// The state the level-set stage writes for every frame of the default scene at its default
+/// (preview) quality: the same CreatureScene::state as the sidecars, without the level sets.
+const std::vector<CreatureState>& escapeStates() {
+    static const std::vector<CreatureState> states = [] {
+        const Scene& s = escapeScene();
+        const double fps = 8.0;  // the scene's preview fps
+        std::vector<CreatureState> out;
+        for (int f = 1; (f - 1) / fps <= s.timeOfFrame(s.frameEnd); ++f) {
+            out.push_back(s.creatures->state((f - 1) / fps));
+            out.back().frame = f;
+        }
+        return out;
+    }();
+    return states;
+}
+
+double tiltDegrees(const CreatureState& c) {
+    return inDegrees(std::acos(std::clamp(c.bodyAxis.y, -1.0, 1.0)));
+}
+
+TEST(EscapeScene, TentacleTipsMoveAtRestWithSeededSmoothNoise) {
+    const CreatureScene& c = *escapeScene().creatures;
+    int rest = 0;
+    for (const CreatureState& st : escapeStates()) {
+        if (st.phase != "rest" || st.timeSeconds > c.response->episodes().at(0).contact) continue;
+        EXPECT_GT(st.tentacleTipSpeed, 2e-4) << "t = " << st.timeSeconds;  // m/s (0 when still)
+        EXPECT_LT(st.tentacleTipSpeed, 0.05) << "t = " << st.timeSeconds;   // living, not thrashing
+        ++rest;
+    }
+    EXPECT_GE(rest, 20);
+    const Anemone& a = *c.anemone;
+    // Every tentacle's bend changes over time, smoothly (no step between close times), by at most
+    // its layer's amplitudes; and tentacles of one layer do not move in step.
+    const AnemoneSpecies& sp = a.species();
+    for (size_t i = 0; i < a.bases().size(); ++i) {
+        const int cycle = a.bases()[i].cycle;
+        const TentacleLayer& layer = sp.layers[size_t(cycle)];
+        const Vec2 rest0 = a.bendAt(i, cycle, 0.0, 0.0);
+        double moved = 0.0;
+        for (double t = 0.0; t < 10.0; t += 0.05) {
+            const Vec2 b = a.bendAt(i, cycle, t, 1.0), next = a.bendAt(i, cycle, t + 1e-3, 1.0);
+            EXPECT_LT(glm::length(next - b), 0.5) << "tentacle " << i << " jumps at " << t;
+            EXPECT_LE(std::abs(glm::length(b) - glm::length(rest0)), layer.noiseBendDegrees + 1e-9);
+            moved = std::max(moved, glm::length(b - rest0));
+        }
+        EXPECT_GT(moved, 2.0) << "tentacle " << i << " hardly moves";
+        EXPECT_EQ(glm::length(a.bendAt(i, cycle, 3.0, 0.0) - rest0), 0.0);  // noise 0: its rest bend
+    }
+    const Vec2 b0 = a.bendAt(0, a.bases()[0].cycle, 2.0, 1.0) - a.bendAt(0, a.bases()[0].cycle, 0.0, 0.0);
+    const Vec2 b1 = a.bendAt(1, a.bases()[1].cycle, 2.0, 1.0) - a.bendAt(1, a.bases()[1].cycle, 0.0, 0.0);
+    EXPECT_GT(glm::length(b0 - b1), 1e-3);
+}
+
+TEST(EscapeScene, LayerTwoBendsWithRandomOrientations) {
+    const Anemone& a = *escapeScene().creatures->anemone;
+    ASSERT_EQ(a.species().layers[1].direction, TentacleLayer::Direction::Random);
+    // The rest bends of the second cycle point every way round, not only in or out: their
+    // directions fall in at least three of the four quadrants about the radial direction.
+    std::vector<bool> quadrant(4, false);
+    int counted = 0;
+    for (size_t i = 0; i < a.bases().size(); ++i) {
+        if (a.bases()[i].cycle != 1) continue;
+        const Vec2 b = a.bendAt(i, 1, 0.0, 0.0);
+        if (glm::length(b) < 1.0) continue;
+        quadrant[size_t((std::atan2(b.y, b.x) + 3.14159265358979323846) / (3.14159265358979323846 / 2.0)) % 4] = true;
+        ++counted;
+    }
+    EXPECT_GE(counted, 3);
+    EXPECT_GE(std::count(quadrant.begin(), quadrant.end(), true), 3);
+}
+
+TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [start, duration] = phaseTime(c, Phase::Swimming);
+    const PhaseSettings* swim = nullptr;
+    for (const PhaseSettings& p : c.response->settings().phases)
+        if (p.phase == Phase::Swimming) swim = &p;
+    ASSERT_TRUE(swim);
+    // The cumulative count in the state: 0 before, at least six at the end, never decreasing.
+    int last = 0;
+    for (const CreatureState& st : escapeStates()) {
+        EXPECT_GE(st.flexions, last);
+        last = st.flexions;
+        if (st.timeSeconds < start + swim->whirlSeconds) {
+            EXPECT_EQ(st.flexions, 0) << st.timeSeconds;
+        }
+        if (st.phase == "swimming") {
+            EXPECT_EQ(st.activity, "swimming");
+        }
+    }
+    EXPECT_GE(last, 6);
+    EXPECT_EQ(last, swim->flexions);
+    // The whirl: a full turn about the axis before the first bend, the column upright meanwhile.
+    EXPECT_NEAR(c.anemonePose(start + swim->whirlSeconds).spinDegrees - c.anemonePose(start).spinDegrees,
+                360.0 * swim->whirlTurns, 1e-6);
+    for (double t = start; t < start + swim->whirlSeconds; t += 0.05) EXPECT_LT(tiltDegrees(c.state(t)), 1.0);
+    // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
+    // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
+    // 25 degrees (full vigour after elongation).
+    const double period = (duration - swim->whirlSeconds) / swim->flexions;
+    Vec3 previousSide(0.0);
+    for (int k = 0; k < swim->flexions; ++k) {
+        const double t0 = start + swim->whirlSeconds + k * period;
+        double peak = 0.0, peakAt = t0;
+        Vec3 side(0.0);
+        for (double t = t0; t < t0 + period; t += period / 60.0) {
+            const CreatureState st = c.state(t);
+            if (tiltDegrees(st) > peak) {
+                peak = tiltDegrees(st), peakAt = t;
+                side = Vec3(st.bodyAxis.x, 0.0, st.bodyAxis.z);
+            }
+        }
+        EXPECT_GT(peak, 25.0) << "flexion " << k;
+        EXPECT_LT(peakAt - t0, 0.5 * period) << "flexion " << k << ": the bend is not the fast part";
+        if (k > 0) {
+            EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
+        }
+        previousSide = side;
+    }
+}
+
+TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
+    const Scene scene = presetScene("stomphia_coccinea");
+    const Anemone& a = *scene.creatures->anemone;
+    auto peakBend = [&](double stretch) {
+        PhaseSettings elongate;
+        elongate.phase = Phase::Elongation;
+        elongate.duration = 1.0;
+        elongate.stretch = stretch;
+        PhaseSettings swim;
+        swim.phase = Phase::Swimming;
+        swim.duration = 3.0;
+        swim.whirlSeconds = 0.5;
+        swim.flexions = 2;
+        ResponseSettings settings;
+        settings.latency = 0.0;
+        settings.phases = {elongate, swim};
+        EscapeResponse r(a, settings, Vec3(0.0));
+        r.simulate([](double t, const AnemonePose&) { return t >= 0.5 && t < 0.6; }, 0.0, 5.0, 0.05);
+        double peak = 0.0;
+        for (double t = 1.5; t < 4.5; t += 0.01) peak = std::max(peak, std::abs(r.poseAt(t).bendDegrees));
+        return peak;
+    };
+    const double little = peakBend(1.2), more = peakBend(1.4), full = peakBend(1.6);
+    EXPECT_NEAR(little, 60.0 * (0.2 / 0.6), 0.5);
+    EXPECT_NEAR(more, 60.0 * (0.4 / 0.6), 0.5);
+    EXPECT_NEAR(full, 60.0, 0.5);
+}
+
+TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const CreatureState rest = escapeStates().front();
+    const double restRatio = rest.oralDiscDiameter / rest.columnRadius;
+    EXPECT_NEAR(rest.oralDiscDiameter, 2.0 * c.anemone->species().oralDiscRadius, 1e-9);
+    EXPECT_NEAR(rest.columnRadius, c.anemone->species().bodyRadius, 1e-12);
+    // Once the sphincter has let the oral disc reappear, the disc keeps its size on the column
+    // as the column stretches and thins (no dumbbell), to the end of the response.
+    int checked = 0;
+    double thinnest = rest.columnRadius;
+    for (const CreatureState& st : escapeStates()) {
+        if (c.anemonePose(st.timeSeconds).closure > 1e-9) continue;
+        if (st.phase != "elongation" && st.phase != "detachment" && st.phase != "swimming") continue;
+        EXPECT_NEAR(st.oralDiscDiameter / st.columnRadius, restRatio, 0.1 * restRatio) << st.timeSeconds;
+        thinnest = std::min(thinnest, st.columnRadius);
+        ++checked;
+    }
+    EXPECT_GE(checked, 30);
+    EXPECT_LT(thinnest, 0.95 * rest.columnRadius);  // the column did thin
+    // The tentacles ride the new rim: each base sits at its rest distance from the axis times
+    // the column's radial scale (the oral disc's scale), at the end of elongation.
+    const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
+    const AnemonePose p = c.anemonePose(elongation + duration - 1e-6);
+    ASSERT_LT(p.radialScale, 0.95);
+    const AnemoneModel m = c.anemone->model(p);
+    ASSERT_EQ(m.tentacleBases.size(), c.anemone->bases().size());
+    for (size_t i = 0; i < m.tentacleBases.size(); ++i) {
+        const Vec3 d = m.tentacleBases[i] - m.top;
+        const double across = glm::length(d - glm::dot(d, m.axis) * m.axis);
+        const double restAcross = glm::length(c.anemone->bases()[size_t(m.tentacleIndex[i])].position);
+        EXPECT_NEAR(across, restAcross * p.radialScale, 1e-9) << "tentacle " << i;
+    }
+}
+
+TEST(Anemone, SuperEllipticBlendGivesTheColumnAndDiscsATighterFillet) {
+    const Scene scene = presetScene("stomphia_coccinea");
+    AnemoneSpecies sum = scene.creatures->anemone->species();
+    ASSERT_EQ(sum.bodyBlendExponent, 2.0);
+    sum.bodyBlendExponent = 1.0;
+    const Anemone superElliptic(scene.creatures->anemone->species()), plain(sum);
+    const AnemonePose rest = plain.restPose(Vec3(0.0));
+    const NodePtr a = superElliptic.model(rest).body, b = plain.model(rest).body;
+    // Where the column meets the oral disc both fields are positive: the super-elliptic blend is
+    // below the sum there; inside the column alone and far outside they agree.
+    const double y = sum.bodyLength - sum.discThickness, r = sum.bodyRadius;
+    int below = 0;
+    for (double x = 0.6 * r; x < 1.2 * r; x += 0.05 * r) {
+        const Vec3 q(x, y, 0.0);
+        EXPECT_LE(a->value(q), b->value(q) + 1e-12);
+        below += a->value(q) < b->value(q) - 1e-3 ? 1 : 0;
+    }
+    EXPECT_GT(below, 3);
+    const Vec3 mid(0.9 * r, 0.5 * sum.bodyLength, 0.0);
+    EXPECT_NEAR(a->value(mid), b->value(mid), 1e-12);
+}
+
+/// The lowest point of the body on the vertical line through (x, 0) of its own frame, metres.
+double soleHeight(const NodePtr& body, double x) {
+    for (double y = -0.01; y < 0.02; y += 1e-5)
+        if (body->value(Vec3(x, y, 0.0)) >= 0.5) return y;
+    return 1.0;
+}
+
+TEST(EscapeScene, DetachmentDomesThePedalDiscAsItsMarginLifts) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [start, duration] = phaseTime(c, Phase::Detachment);
+    const AnemonePose detached = c.anemonePose(start + duration - 1e-6);
+    EXPECT_NEAR(detached.pedalDome, 0.004, 1e-12);
+    // In the body's own frame: flat at rest, convex once detached (the centre lowest).
+    const Anemone& a = *c.anemone;
+    AnemonePose flat = a.restPose(Vec3(0.0)), domed = flat;
+    domed.pedalScale = flat.pedalScale = detached.pedalScale;
+    domed.pedalDome = detached.pedalDome;
+    const double ring = a.species().pedalDiscRadius * detached.pedalScale;
+    const NodePtr f = a.model(flat).body, d = a.model(domed).body;
+    EXPECT_NEAR(soleHeight(f, 0.0), soleHeight(f, 0.5 * ring), 5e-4);
+    const double centre = soleHeight(d, 0.0), half = soleHeight(d, 0.5 * ring),
+                 margin = soleHeight(d, 0.85 * ring);
+    EXPECT_LT(centre, half);
+    EXPECT_LT(half, margin);
+    EXPECT_GT(margin - centre, 0.4 * detached.pedalDome);
+    EXPECT_EQ(c.state(start + 0.05 * duration).activity, "attached");  // before the jerk
+    EXPECT_EQ(c.state(start + 0.5 * duration).activity, "swimming");
+}
+
+TEST(EscapeScene, RecoveryLiesInertOnItsSideThenReattachesAndRightsItselfGradually) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const PhaseSettings* recovery = nullptr;
+    for (const PhaseSettings& p : c.response->settings().phases)
+        if (p.phase == Phase::Recovery) recovery = &p;
+    ASSERT_TRUE(recovery);
+    const auto& states = escapeStates();
+    int inert = 0;
+    size_t first = states.size(), last = 0;
+    for (size_t i = 0; i < states.size(); ++i) {
+        if (states[i].activity != "inert") continue;
+        ++inert;
+        first = std::min(first, i), last = i;
+        EXPECT_EQ(states[i].phase, "recovery");
+        EXPECT_LT(std::abs(states[i].bodyAxis.y), 0.1) << states[i].timeSeconds;  // on its side
+        EXPECT_LT(states[i].pedalDiscDiameter, states.front().pedalDiscDiameter);  // not re-attached
+    }
+    // One stretch, as long as the scene sets (8 fps: to a frame).
+    EXPECT_EQ(int(last - first + 1), inert);
+    EXPECT_NEAR(inert / 8.0, recovery->inertSeconds, 1.0 / 8.0 + 1e-9);
+    // Then re-attached, it rights itself gradually: the tilt falls frame by frame, by less than
+    // 15 degrees a frame, to upright, with the pedal disc back to its rest size.
+    double tilt = tiltDegrees(states[last]);
+    for (size_t i = last + 1; i < states.size(); ++i) {
+        EXPECT_EQ(states[i].activity, "attached") << states[i].timeSeconds;
+        EXPECT_LE(tiltDegrees(states[i]), tilt + 1e-9);
+        EXPECT_LT(tilt - tiltDegrees(states[i]), 15.0) << states[i].timeSeconds;
+        tilt = tiltDegrees(states[i]);
+    }
+    EXPECT_LT(tilt, 1e-6);
+    EXPECT_NEAR(states.back().pedalDiscDiameter, states.front().pedalDiscDiameter, 1e-12);
+}
+
+/// The leather star alone, from its preset, at the origin (arm 0 along +X), with extra keys.
+Scene starScene(const std::string& extra = "") {
+    const std::string text = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 2},
+        "voxel_size": 0.002, "starfish": {"preset": "presets/dermasterias_imbricata.json",
+        "path": [0, 0, 0], "heading_degrees": 0)" + extra + "}}";
+    return parseScene(text, kConfigs + "preset_test.json");
+}
+
+/// The colour grid's values on the star's upper surface (voxels within a voxel of the surface,
+/// above the mid-plane), as the level-set stage writes them (COLOR_0 and displayColor come from it).
+std::vector<openvdb::Vec3s> upperSurfaceColours(const Scene& scene) {
+    const NodePtr posed = scene.pose(0.0);
+    LevelSetSettings ls;
+    ls.voxelSize = 0.002;
+    const openvdb::FloatGrid::Ptr surface = buildLevelSet(*posed, ls);
+    const MaterialGrids grids = buildMaterialGrids(*posed, *surface);
+    const double mid = scene.creatures->starfish->species().thickness / 2.0;
+    std::vector<openvdb::Vec3s> out;
+    const auto colours = grids.color->getConstAccessor();
+    for (auto v = surface->cbeginValueOn(); v; ++v) {
+        const openvdb::Vec3d p = surface->indexToWorld(v.getCoord());
+        if (std::abs(*v) < 0.002 && p.y() > mid + 0.004) out.push_back(colours.getValue(v.getCoord()));
+    }
+    return out;
+}
+
+TEST(Starfish, SkinIsASeededMottlingInTheColourGrid) {
+    const Scene scene = starScene();
+    const StarfishSpecies& sp = scene.creatures->starfish->species();
+    ASSERT_TRUE(sp.mottled);
+    EXPECT_EQ(sp.bumpsPerArm, 0);  // the texture replaces the bumps
+    const std::vector<openvdb::Vec3s> colours = upperSurfaceColours(scene);
+    ASSERT_GT(colours.size(), 500u);
+    // Both the skin's colour and the blotches' show, each over a good share of the upper surface.
+    auto near = [](const openvdb::Vec3s& c, const Vec3& target) {
+        return glm::length(Vec3(c.x(), c.y(), c.z()) - target) < 0.05;
+    };
+    size_t base = 0, blotch = 0;
+    for (const openvdb::Vec3s& c : colours) {
+        base += near(c, sp.skin.baseColor) ? 1 : 0;
+        blotch += near(c, sp.mottleColor) ? 1 : 0;
+    }
+    EXPECT_GT(base, colours.size() / 4) << base << " of " << colours.size();
+    EXPECT_GT(blotch, colours.size() / 8) << blotch << " of " << colours.size();
+    EXPECT_LT(double(blotch) / colours.size(), 0.6);
+    // Seeded: the same seed gives the same colours, another seed another pattern.
+    EXPECT_EQ(upperSurfaceColours(starScene()), colours);
+    const std::vector<openvdb::Vec3s> other = upperSurfaceColours(starScene(R"(, "texture": {"seed": 6})"));
+    ASSERT_EQ(other.size(), colours.size());  // the same surface
+    size_t differ = 0;
+    for (size_t i = 0; i < colours.size(); ++i) differ += (other[i] - colours[i]).length() > 0.05 ? 1 : 0;
+    EXPECT_GT(differ, colours.size() / 5);
+    // "texture": false leaves the skin one colour.
+    for (const openvdb::Vec3s& c : upperSurfaceColours(starScene(R"(, "texture": false)")))
+        ASSERT_TRUE(near(c, sp.skin.baseColor));
+}
+
+TEST(Starfish, BumpsAreAnOptionAndTheSceneChoosesWhichLegsBend) {
+    const Scene smooth = starScene();
+    const Scene bumpy = starScene(R"(, "bumps": {"per_arm": 24, "radius": 0.0025, "seed": 3})");
+    EXPECT_EQ(bumpy.creatures->starfish->species().bumpsPerArm, 24);
+    // The bumps change the surface near the arms (seen on a line along arm 1's top).
+    const NodePtr a = smooth.pose(0.0), b = bumpy.pose(0.0);
+    int changed = 0;
+    for (double x = 0.04; x < 0.09; x += 0.0005)
+        for (double z = -0.02; z < 0.02; z += 0.002)
+            changed += std::abs(a->value(Vec3(x, 0.02, z)) - b->value(Vec3(x, 0.02, z))) > 1e-3 ? 1 : 0;
+    EXPECT_GT(changed, 10);
+    // The preset bends legs 2 and 3 by noise; the others stay straight (arm 0 only reaches when
+    // a scene gives it a track); the angles are the preset's data track, read at each arm's index.
+    const CreatureScene& c = *smooth.creatures;
+    ASSERT_EQ(c.armBends.size(), 5u);
+    double moved2 = 0.0, moved3 = 0.0;
+    for (double t = 0.0; t < 20.0; t += 0.1) {
+        EXPECT_EQ(c.armBends[0]->at(t), 0.0);
+        EXPECT_EQ(c.armBends[1]->at(t), 0.0);
+        EXPECT_EQ(c.armBends[4]->at(t), 0.0);
+        moved2 = std::max(moved2, std::abs(c.armBends[2]->at(t)));
+        moved3 = std::max(moved3, std::abs(c.armBends[3]->at(t)));
+        EXPECT_LE(std::abs(c.armBends[2]->at(t)), 6.0 + 1e-9);
+    }
+    EXPECT_GT(moved2, 1.0);
+    EXPECT_GT(moved3, 1.0);
+    for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(c.starfish->armAngleDegrees(i), 72.0 * i);
+    const Scene other = starScene(R"(, "arm_bend_noise": {"arms": [1]})");
+    for (double t = 0.5; t < 5.0; t += 0.5) EXPECT_EQ(other.creatures->armBends[2]->at(t), 0.0);
+}
+
+TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const Episode& e = c.response->episodes().at(0);
+    const auto [initial, initialDuration] = phaseTime(c, Phase::InitialResponse);
+    ASSERT_FALSE(c.adhesions.empty());
+    // In the state: none before the contact, at least one from it to the initial response,
+    // none once the response has drawn the tentacles in.
+    int during = 0;
+    for (const CreatureState& st : escapeStates()) {
+        if (st.timeSeconds < e.contact) {
+            EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        }
+        if (st.timeSeconds >= c.adhesions.front().from && st.timeSeconds < initial) {
+            EXPECT_GE(st.tentaclesAdhered, 1) << st.timeSeconds;
+            ++during;
+        }
+        if (st.timeSeconds >= initial + kReleaseSeconds) {
+            EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
+        }
+    }
+    EXPECT_GE(during, 30);  // 8 fps over the 5 s latency
+    EXPECT_LT(c.adhesions.front().from - e.contact, 0.2);  // on contact
+    // A held tip stays on its point of the star while the star's arm moves it, so the tentacle
+    // stretches and bends to follow.
+    const Adhesion& a = c.adhesions.front();
+    const Vec3 start = c.starfish->pointOf(c.starfishPose(a.from), a.anchor);
+    double travelled = 0.0, lengthChange = 0.0;
+    const AnemoneModel at0 = c.anemone->model(c.anemonePose(a.from));
+    for (double t = a.from; t < a.until; t += 0.25) {
+        const AnemoneModel m = c.anemone->model(c.anemonePose(t));
+        const Vec3 target = c.starfish->pointOf(c.starfishPose(t), a.anchor);
+        size_t k = 0;
+        while (k < m.tentacleIndex.size() && m.tentacleIndex[k] != a.tentacle) ++k;
+        ASSERT_LT(k, m.tentacleIndex.size());
+        EXPECT_LT(glm::length(m.tentacleTips[k] - target), 1e-6) << "t = " << t;
+        travelled = std::max(travelled, glm::length(target - start));
+        lengthChange = std::max(lengthChange, std::abs(glm::length(m.tentacleTips[k] - m.tentacleBases[k]) -
+                                                       glm::length(at0.tentacleTips[k] - at0.tentacleBases[k])));
+    }
+    EXPECT_GT(travelled, 0.003);     // the arm lifted it, metres
+    EXPECT_GT(lengthChange, 0.001);  // the chord base to tip changed: stretched or bent
+}
+
+TEST(Starfish, AnchorsRideTheStarAndItsArmsBend) {
+    const CreatureScene& c = *escapeScene().creatures;
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 200; ++i) {
+        const double t = 2.0 + 3.0 * (u(rng) + 1.0);
+        const StarfishPose pose = c.starfishPose(t);
+        const Vec3 centre = c.starfishPath->at(t);
+        const Vec3 p = centre + Vec3(0.1 * u(rng), 0.02 + 0.01 * u(rng), 0.1 * u(rng));
+        const StarAnchor a = c.starfish->anchorOf(pose, p);
+        EXPECT_LT(glm::length(c.starfish->pointOf(pose, a) - p), 1e-9) << i;
+    }
+}
+
+TEST(Anemone, PlacedByPathAndMatrixTracksComposedWithTheResponse) {
+    const std::string text = R"({"name": "p", "fps": 24, "frames": {"start": 1, "end": 49},
+        "voxel_size": 0.001, "anemone": {"preset": "presets/stomphia_coccinea.json",
+        "position": [0.01, 0, 0],
+        "path": {"track": "linear", "start": 0, "end": 2, "values": [[0, 0, 0], [0.1, 0, 0.05]]},
+        "matrix": {"track": "rotate", "axis": [0, 0, 1],
+                   "degrees": {"track": "linear", "start": 0, "end": 2, "values": [0, 40]}}}})";
+    const Scene scene = parseScene(text, kConfigs + "placement_test.json");
+    const CreatureScene& c = *scene.creatures;
+    ASSERT_TRUE(c.anemonePath && c.anemoneMatrix);
+    for (double t = 0.0; t <= 2.0; t += 0.25) {
+        const AnemonePose placed = c.anemonePose(t);
+        AnemonePose own = placed;
+        own.placement = Mat4(1.0);
+        const AnemoneModel a = c.anemone->model(placed), b = c.anemone->model(own);
+        const double degrees = 20.0 * t;
+        const Mat4 expected = glm::translate(Mat4(1.0), Vec3(0.05 * t, 0.0, 0.025 * t)) *
+                              glm::rotate(Mat4(1.0), degrees * 3.14159265358979323846 / 180.0, Vec3(0, 0, 1));
+        EXPECT_LT(glm::length(a.top - Vec3(expected * glm::dvec4(b.top, 1.0))), 1e-9) << t;
+        EXPECT_NEAR(inDegrees(std::acos(glm::dot(a.axis, b.axis))), degrees, 1e-6) << t;
+        for (size_t i = 0; i < a.tentacleTips.size(); ++i)
+            ASSERT_LT(glm::length(a.tentacleTips[i] - Vec3(expected * glm::dvec4(b.tentacleTips[i], 1.0))), 1e-9);
+        // The field moves with it: the placed body at a placed point is the unplaced one there.
+        const Vec3 q = b.top - 0.004 * b.axis;
+        EXPECT_NEAR(a.body->value(Vec3(expected * glm::dvec4(q, 1.0))), b.body->value(q), 1e-9);
+    }
+}
+
+}  // namespace
+}  // namespace blobflow

@@ -1,0 +1,146 @@
+// Materials: blended by each child's contribution, carried through the level set's colour grid
+// onto mesh vertices, and out through the scene file.
+#include "core/config_error.h"
+#include "nodes/blends.h"
+#include "nodes/material.h"
+#include "nodes/operators.h"
+#include "nodes/primitives.h"
+#include "nodes/transform.h"
+#include "pipeline/config/scene.h"
+#include "pipeline/stages/levelset.h"
+#include "pipeline/stages/mesh.h"
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace blobflow {
+namespace {
+
+const Vec3 kRed(1, 0, 0), kBlue(0, 0, 1);
+
+NodePtr coloured(const Vec3& centre, const Vec3& colour) {
+    return std::make_shared<MaterialNode>(
+        std::make_shared<PointPrimitive>(centre, WyvillSoft{1.0, 1.0}), Material{colour, 0.3});
+}
+
+TEST(Material, BlendWeighsChildrenByTheirFields) {
+    const SumBlend blend({coloured(Vec3(-0.3, 0, 0), kRed), coloured(Vec3(0.3, 0, 0), kBlue)});
+    const Material mid = blend.material(Vec3(0.0));
+    EXPECT_NEAR(glm::length(mid.baseColor - Vec3(0.5, 0, 0.5)), 0.0, 1e-12);
+    EXPECT_NEAR(mid.roughness, 0.3, 1e-12);
+    // Only the red blob reaches x = -1.2: pure red there.
+    EXPECT_EQ(blend.material(Vec3(-1.2, 0, 0)).baseColor, kRed);
+    // Closer to blue, bluer.
+    EXPECT_GT(blend.material(Vec3(0.2, 0, 0)).baseColor.z, 0.5);
+    // A node without a material of its own gives the default.
+    const PointPrimitive plain(Vec3(0.0), WyvillSoft{1.0, 1.0});
+    EXPECT_EQ(plain.material(Vec3(0.1)).baseColor, kDefaultMaterial.baseColor);
+}
+
+// Blends weigh only the children whose bounds hold the point (the others' fields are 0 there):
+// over random blobs and points, the material is still every child's weighted by its field.
+TEST(Material, BlendsWeighEveryReachingChildByItsField) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> coord(-2.0, 2.0), radius(0.3, 1.2), unit(0.0, 1.0);
+    for (int scene = 0; scene < 40; ++scene) {
+        std::vector<NodePtr> children;
+        std::vector<Vec3> colours;
+        std::vector<BlendLink> links;  // a star: child 0 blends with each other child
+        for (int i = 0; i < 6; ++i) {
+            colours.emplace_back(unit(rng), unit(rng), unit(rng));
+            children.push_back(std::make_shared<MaterialNode>(
+                std::make_shared<PointPrimitive>(Vec3(coord(rng), coord(rng), coord(rng)),
+                                                 WyvillSoft{radius(rng), 1.0}),
+                Material{colours.back(), 0.1 * i}));
+            if (i > 0) links.emplace_back(0, i);
+        }
+        const SumBlend sum(children);
+        const ControlledBlend controlled(children, links);
+        for (int k = 0; k < 200; ++k) {
+            const Vec3 p(coord(rng), coord(rng), coord(rng));
+            std::vector<double> f;
+            for (const NodePtr& c : children) f.push_back(std::max(0.0, c->value(p)));
+            // The weighted material of the children `members`; false where none reaches p.
+            auto expect = [&](const Node& blend, const std::vector<size_t>& members) {
+                Vec3 colour(0.0);
+                double roughness = 0.0, total = 0.0;
+                for (size_t i : members) {
+                    colour += f[i] * colours[i];
+                    roughness += f[i] * 0.1 * double(i);
+                    total += f[i];
+                }
+                if (!(total > 0.0)) return;  // outside every blob: the first child's, by rule
+                const Material m = blend.material(p);
+                EXPECT_NEAR(glm::length(m.baseColor - colour / total), 0.0, 1e-12) << "scene " << scene;
+                EXPECT_NEAR(m.roughness, roughness / total, 1e-12) << "scene " << scene;
+            };
+            expect(sum, {0, 1, 2, 3, 4, 5});
+            // The controlled blend's material is its strongest clique's, {0, i}.
+            size_t best = 1;
+            for (size_t i = 2; i < f.size(); ++i)
+                if (f[0] + f[i] > f[0] + f[best]) best = i;
+            expect(controlled, {0, best});
+        }
+    }
+}
+
+TEST(Material, CsgAndTransformsPickTheRightChild) {
+    const NodePtr red = coloured(Vec3(-0.3, 0, 0), kRed), blue = coloured(Vec3(0.3, 0, 0), kBlue);
+    EXPECT_EQ(Union({red, blue}).material(Vec3(-0.1, 0, 0)).baseColor, kRed);
+    EXPECT_EQ(Union({red, blue}).material(Vec3(0.1, 0, 0)).baseColor, kBlue);
+    EXPECT_EQ(Difference(red, blue).material(Vec3(0.2, 0, 0)).baseColor, kRed);
+    EXPECT_EQ(Intersection({red, blue}).material(Vec3(-0.1, 0, 0)).baseColor, kBlue);
+    // A transform asks its child at the mapped point: moved 5 m along x, the red blob is red
+    // at x = 4.7, where its untransformed self has no field.
+    const AffineTransform moved(std::make_shared<SumBlend>(std::vector<NodePtr>{red, blue}),
+                                AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1)));
+    EXPECT_EQ(moved.material(Vec3(5 - 1.2, 0, 0)).baseColor, kRed);
+}
+
+TEST(Material, MeshVerticesTakeTheColourOfTheNearestSurface) {
+    const SumBlend blend({coloured(Vec3(-0.5, 0, 0), kRed), coloured(Vec3(0.5, 0, 0), kBlue)});
+    LevelSetSettings s;
+    s.voxelSize = 0.03;
+    const auto surface = buildLevelSet(blend, s);
+    const auto color = buildColorGrid(blend, *surface);
+    EXPECT_EQ(color->getName(), "Cd");
+    EXPECT_EQ(color->activeVoxelCount(), surface->activeVoxelCount());
+    Mesh mesh = meshLevelSet(*surface, MeshSettings{});
+    colorMesh(mesh, *color);
+    ASSERT_EQ(mesh.colors.size(), mesh.positions.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        const glm::vec3 p = mesh.positions[i], c = mesh.colors[i];
+        const Vec3 exact = blend.material(Vec3(p)).baseColor;
+        EXPECT_NEAR(glm::length(glm::dvec3(c) - exact), 0.0, 0.05) << p.x;
+        if (p.x < -0.6f) {
+            EXPECT_GT(c.x, 0.95f);
+        }
+        if (p.x > 0.6f) {
+            EXPECT_GT(c.z, 0.95f);
+        }
+    }
+}
+
+TEST(Material, SceneFileMaterials) {
+    const Scene s = parseScene(R"({"name": "m", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+        "tree": {"type": "point", "material": {"color": {"track": "linear", "keys": [[0, [1, 0, 0]], [1, [0, 0, 1]]]},
+                                                "roughness": 0.2}}})", "m.json");
+    EXPECT_TRUE(s.hasMaterials);
+    EXPECT_NEAR(s.root.pose(0.5)->material(Vec3(0.1)).baseColor.x, 0.5, 1e-12);
+    EXPECT_NEAR(s.root.pose(0.5)->material(Vec3(0.1)).roughness, 0.2, 1e-12);
+    const Scene plain = parseScene(R"({"name": "p", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+        "tree": {"type": "point"}})", "p.json");
+    EXPECT_FALSE(plain.hasMaterials);
+    try {
+        parseScene(R"({"name": "m", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+            "tree": {"type": "point", "material": {"colour": [1, 0, 0]}}})", "m.json");
+        FAIL();
+    } catch (const ConfigError& e) {
+        EXPECT_EQ(e.diagnostics().at(0).pointer, "/tree/material/colour");
+    }
+}
+
+}  // namespace
+}  // namespace blobflow

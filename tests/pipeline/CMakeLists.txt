@@ -1,0 +1,13 @@
+# Scene loading, the stages, running them and the tools, called as functions (label pipeline).
+blobflow_test(scene_test scene scene_test.cpp)
+blobflow_test(track_reader_test scene track_reader_test.cpp)
+blobflow_test(load_limits_test scene load_limits_test.cpp)
+add_dependencies(load_limits_test blobflow)
+blobflow_test(levelset_test levelset levelset_test.cpp)
+blobflow_test(mesh_test mesh mesh_test.cpp)
+blobflow_test(subdivide_test subdivide subdivide_test.cpp)
+blobflow_test(creature_labels_test mesh creature_labels_test.cpp)
+blobflow_test(check_test check check_test.cpp)
+blobflow_test(creature_state_test check creature_state_test.cpp)
+blobflow_test(preview_test preview preview_test.cpp)
+blobflow_test(memory_estimate_test levelset memory_estimate_test.cpp)

@@ -1,0 +1,130 @@
+// Scene files: the demo loads; every kind of bad input is refused with its file and JSON pointer.
+#include "core/config_error.h"
+#include "core/value_error.h"
+#include "pipeline/config/scene.h"
+
+#include <gtest/gtest.h>
+
+namespace blobflow {
+namespace {
+
+const char* kMinimal = R"({
+  // a comment
+  "name": "one", "fps": 10, "frames": {"start": 1, "end": 3}, "voxel_size": 0.05,
+  "tree": {"type": "point", "radius": 1.0,
+           "center": {"track": "linear", "keys": [[0, [0, 0, 0]], [0.2, [1, 0, 0]]]}}
+})";
+
+/// The diagnostics of a scene that must be refused.
+std::vector<Diagnostic> refuse(const std::string& text) {
+    try {
+        parseScene(text, "bad.json");
+    } catch (const ConfigError& e) {
+        return e.diagnostics();
+    }
+    ADD_FAILURE() << "scene was accepted:\n" << text;
+    return {};
+}
+
+bool hasDiagnostic(const std::vector<Diagnostic>& ds, const std::string& pointer,
+                   const std::string& fragment) {
+    for (const Diagnostic& d : ds)
+        if (d.file == "bad.json" && d.pointer == pointer &&
+            d.message.find(fragment) != std::string::npos)
+            return true;
+    return false;
+}
+
+std::string withTree(const std::string& tree) {
+    return R"({"name": "x", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1, "tree": )" +
+           tree + "}";
+}
+
+TEST(Scene, LoadsAndPosesAtFrameTimes) {
+    const Scene s = parseScene(kMinimal, "one.json");
+    EXPECT_EQ(s.name, "one");
+    EXPECT_EQ(s.frameEnd, 3);
+    EXPECT_DOUBLE_EQ(s.timeOfFrame(1), 0.0);
+    EXPECT_DOUBLE_EQ(s.timeOfFrame(3), 0.2);
+    // At frame 3 the point has moved to x = 1: its surface crosses x = 1.5.
+    EXPECT_NEAR(s.root.pose(s.timeOfFrame(3))->value(Vec3(1.5, 0, 0)), 0.5, 1e-12);
+    EXPECT_NEAR(s.root.pose(s.timeOfFrame(2))->value(Vec3(1.0, 0, 0)), 0.5, 1e-12);
+}
+
+TEST(Scene, TheDemoSceneLoads) {
+    const Scene s = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/merge_demo.json");
+    EXPECT_EQ(s.name, "merge_demo");
+    EXPECT_GT(s.frameEnd, s.frameStart);
+    EXPECT_FALSE(s.root.pose(0.0)->bounds().empty());
+}
+
+TEST(Scene, MalformedJsonGivesLineAndColumn) {
+    const auto ds = refuse("{\n  \"name\": \"x\",\n  \"fps\": ,\n}");
+    ASSERT_EQ(ds.size(), 1u);
+    EXPECT_EQ(ds[0].line, 3);
+    EXPECT_GT(ds[0].column, 0);
+    EXPECT_NE(ds[0].format().find("bad.json:3:"), std::string::npos) << ds[0].format();
+}
+
+TEST(Scene, UnknownNodeType) {
+    const auto ds = refuse(withTree(R"({"type": "blend", "children": [{"type": "sphere"}]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/children/0/type", "unknown node type \"sphere\""));
+}
+
+TEST(Scene, MissingAndWronglyTypedParameters) {
+    auto ds = refuse(withTree(R"({"type": "segment", "a": [0, 0, 0]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/b", "required parameter"));
+    ds = refuse(withTree(R"({"type": "point", "radius": "big"})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius", "expected a number"));
+    ds = refuse(withTree(R"({"type": "point", "center": [1, 2]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/center", "expected an array of 3 numbers"));
+    ds = refuse(withTree(R"({"type": "point", "radius": -1})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius", "expected a number > 0"));
+    ds = refuse(R"({"name": "x", "frames": {"start": 1, "end": 2}, "tree": {"type": "point"}})");
+    EXPECT_TRUE(hasDiagnostic(ds, "/voxel_size", "required field is missing"));
+    ds = refuse(R"({"name": "x", "frames": {"start": 1, "end": "2"}, "voxel_size": 0.1, "tree": {"type": "point"}})");
+    EXPECT_TRUE(hasDiagnostic(ds, "/frames/end", "expected an integer"));
+}
+
+TEST(Scene, UnknownFieldsAreErrors) {
+    const auto ds = refuse(withTree(R"({"type": "point", "raduis": 1})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/raduis", "unknown field"));
+}
+
+TEST(Scene, TrackErrors) {
+    auto ds = refuse(withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[1, 1], [0, 2]]}})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/keys/1/0", "strictly increasing"));
+    ds = refuse(withTree(R"({"type": "point", "radius": {"track": "spiral", "keys": [[0, 1]]}})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/track", "unknown track type"));
+    ds = refuse(withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[0, 1], [1, -2]]}})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/keys/1/1", "expected a number > 0"));
+}
+
+TEST(Scene, ChildCounts) {
+    auto ds = refuse(withTree(R"({"type": "difference", "children": [{"type": "point"}]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/children", "exactly 2 children, got 1"));
+    ds = refuse(withTree(R"({"type": "point", "children": [{"type": "point"}]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/children", "takes exactly 0 children"));
+}
+
+TEST(Scene, ReportsEveryErrorOfAPass) {
+    const auto ds = refuse(withTree(
+        R"({"type": "blend", "children": [{"type": "point", "radius": 0}, {"type": "cube"}]})"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/children/0/radius", "> 0"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/tree/children/1/type", "unknown node type"));
+}
+
+TEST(Scene, SingularTransformIsRefusedWhenPosed) {
+    const Scene s = parseScene(
+        withTree(R"({"type": "transform", "scale": [1, 0, 1], "children": [{"type": "point"}]})"),
+        "t.json");
+    try {
+        s.root.pose(0.0);
+        FAIL() << "posed a singular transform";
+    } catch (const ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("/tree"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace blobflow
