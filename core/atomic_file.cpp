@@ -1,0 +1,144 @@
+#include "core/atomic_file.h"
+
+#include "core/io_error.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <vector>
+#include <sstream>
+
+namespace blobflow {
+
+namespace {
+
+/// host.pid: farm tasks on several machines may share a folder, and pids repeat across hosts.
+std::string uniqueSuffix() {
+    char host[256] = {0};
+    if (::gethostname(host, sizeof host - 1) != 0 || host[0] == 0) std::snprintf(host, sizeof host, "host");
+    for (char* c = host; *c; ++c)
+        if (*c == '/' || *c == ' ') *c = '_';
+    return std::string(host) + "." + std::to_string(::getpid());
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string targetPath)
+    : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + uniqueSuffix()) {}
+
+AtomicFile::~AtomicFile() {
+    if (!mCommitted) std::remove(mTemp.c_str());
+}
+
+void AtomicFile::commit() {
+    // fsync so that a crash after the rename cannot leave a renamed but empty file.
+    const int fd = ::open(mTemp.c_str(), O_RDONLY);
+    if (fd < 0) throw IoError(mTemp + ": cannot open for sync: " + std::strerror(errno));
+    const int syncResult = ::fsync(fd);
+    ::close(fd);
+    if (syncResult != 0) throw IoError(mTemp + ": cannot sync: " + std::strerror(errno));
+    if (std::rename(mTemp.c_str(), mTarget.c_str()) != 0)
+        throw IoError(mTarget + ": cannot rename temporary file into place: " +
+                      std::strerror(errno));
+    mCommitted = true;
+}
+
+AtomicWriter::AtomicWriter(std::string targetPath, openvdb::util::NullInterrupter* interrupter)
+    : mFile(std::move(targetPath)), mInterrupter(interrupter) {
+    mOut = std::fopen(mFile.tempPath().c_str(), "wb");
+    if (!mOut)
+        throw IoError(mFile.targetPath() + ": cannot open for writing: " + std::strerror(errno));
+}
+
+AtomicWriter::~AtomicWriter() {
+    if (mOut) std::fclose(mOut);
+}
+
+std::string ContentHash::hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", mHash);
+    return buf;
+}
+
+void AtomicWriter::write(const void* data, size_t bytes) {
+    // In pieces of kPollBytes, polled before each: a stop lands within one piece's write.
+    const auto* p = static_cast<const char*>(data);
+    while (bytes > 0) {
+        throwIfInterrupted(mInterrupter);
+        const size_t n = mInterrupter ? std::min(bytes, kPollBytes) : bytes;
+        if (std::fwrite(p, 1, n, mOut) != n)
+            throw IoError(mFile.targetPath() + ": write failed (disk full?): " +
+                          std::strerror(errno));
+        mHash.add(p, n);
+        p += n;
+        bytes -= n;
+    }
+}
+
+void AtomicWriter::append(SpoolFile& spool) {
+    if (std::fflush(spool.mFile) != 0 || std::fseek(spool.mFile, 0, SEEK_SET) != 0)
+        throw IoError(spool.mPath + ": cannot read back: " + std::strerror(errno));
+    std::vector<char> buffer(1 << 20);
+    size_t n = 0;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), spool.mFile)) > 0) write(buffer.data(), n);
+    if (std::ferror(spool.mFile)) throw IoError(spool.mPath + ": read failed");
+    std::fseek(spool.mFile, 0, SEEK_END);  // further writes append
+}
+
+std::string AtomicWriter::commit() {
+    // The sync of a large file takes a while: not begun on a stop.
+    throwIfInterrupted(mInterrupter);
+    const bool failed = std::fflush(mOut) != 0 || std::ferror(mOut) != 0;
+    const bool closeFailed = std::fclose(mOut) != 0;
+    mOut = nullptr;
+    if (failed || closeFailed) throw IoError(mFile.targetPath() + ": write failed (disk full?)");
+    mFile.commit();
+    return mHash.hex();
+}
+
+SpoolFile::SpoolFile(const std::string& besidePath) {
+    static std::atomic<unsigned> count{0};  // distinct names for spools made at once
+    mPath = besidePath + ".spool." + uniqueSuffix() + "." + std::to_string(count++);
+    mFile = std::fopen(mPath.c_str(), "w+b");
+    if (!mFile) throw IoError(mPath + ": cannot open for writing: " + std::strerror(errno));
+    std::remove(mPath.c_str());  // open, it lives on until closed; nothing to clean up after
+}
+
+SpoolFile::~SpoolFile() {
+    if (mFile) std::fclose(mFile);
+}
+
+void SpoolFile::write(const void* data, size_t bytes) {
+    if (bytes > 0 && std::fwrite(data, 1, bytes, mFile) != bytes)
+        throw IoError(mPath + ": write failed (disk full?): " + std::strerror(errno));
+    mSize += bytes;
+}
+
+std::string writeFileAtomically(const std::string& path, const std::string& bytes,
+                                openvdb::util::NullInterrupter* interrupter) {
+    AtomicWriter out(path, interrupter);
+    out.write(bytes);
+    return out.commit();
+}
+
+std::string readFile(const std::string& path) {
+    std::FILE* in = std::fopen(path.c_str(), "rb");
+    if (!in) throw IoError(path + ": cannot open for reading: " + std::strerror(errno));
+    // Read in large pieces straight into the string (a stringstream copies every byte twice).
+    std::string out;
+    std::vector<char> buffer(1 << 20);
+    size_t n = 0;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), in)) > 0) out.append(buffer.data(), n);
+    const bool failed = std::ferror(in) != 0;
+    std::fclose(in);
+    if (failed) throw IoError(path + ": read failed: " + std::strerror(errno));
+    return out;
+}
+
+}  // namespace blobflow

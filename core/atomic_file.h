@@ -1,0 +1,116 @@
+// Atomic writes: every output is written to a temporary file beside it, then renamed.
+#pragma once
+
+#include "core/interrupt.h"
+
+#include <cstddef>
+#include <cstdio>
+#include <string>
+
+namespace blobflow {
+
+/// FNV-1a 64 of bytes given piece by piece; hex() is the 16 lower-case hex digits of the records
+/// (the same as contentHash of the whole).
+class ContentHash {
+public:
+    void add(const void* data, size_t bytes) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (size_t i = 0; i < bytes; ++i) {
+            mHash ^= p[i];
+            mHash *= 1099511628211ULL;
+        }
+    }
+    std::string hex() const;
+
+private:
+    unsigned long long mHash = 1469598103934665603ULL;
+};
+
+/// A file being written atomically. Write to tempPath(), then commit(); if commit() is never
+/// called (an exception), the destructor removes the temporary file and the target is untouched.
+class AtomicFile {
+public:
+    explicit AtomicFile(std::string targetPath);
+    ~AtomicFile();
+    AtomicFile(const AtomicFile&) = delete;
+    AtomicFile& operator=(const AtomicFile&) = delete;
+
+    const std::string& tempPath() const { return mTemp; }
+    const std::string& targetPath() const { return mTarget; }
+    /// Flushes the temporary file to disk and renames it over the target.
+    /// @throw IoError if the rename fails.
+    void commit();
+
+private:
+    std::string mTarget;
+    std::string mTemp;
+    bool mCommitted = false;
+};
+
+class SpoolFile;
+
+/// A file written atomically a piece at a time (an AtomicFile through a FILE*): write() and
+/// append(), then commit(), which checks that every byte reached the file (a full disk is an
+/// IoError) before the rename. Without commit() the target is left as it was.
+/// With an interrupter, write() polls it every kPollBytes and commit() before its sync: a stop
+/// throws FrameInterrupted, and the writer's end removes the temporary file.
+class AtomicWriter {
+public:
+    /// @param interrupter may be null (never stops).
+    /// @throw IoError if the temporary file cannot be made (a missing folder, say).
+    explicit AtomicWriter(std::string targetPath,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);
+    ~AtomicWriter();
+    AtomicWriter(const AtomicWriter&) = delete;
+    AtomicWriter& operator=(const AtomicWriter&) = delete;
+
+    /// @throw IoError if the bytes cannot be written; FrameInterrupted.
+    void write(const void* data, size_t bytes);
+    void write(const std::string& text) { write(text.data(), text.size()); }
+    /// Everything written to the spool so far. @throw IoError.
+    void append(SpoolFile& spool);
+    /// @return the content hash of every byte written (ContentHash::hex), so that records need
+    /// not read the file back. @throw IoError if a write failed or the rename fails;
+    /// FrameInterrupted (before the sync and the rename).
+    std::string commit();
+
+private:
+    AtomicFile mFile;
+    std::FILE* mOut = nullptr;
+    ContentHash mHash;
+    openvdb::util::NullInterrupter* mInterrupter;
+};
+
+/// A temporary file beside an output, unlinked as soon as it is opened, so that nothing is left
+/// behind even after a SIGKILL: the bulk of a file that is assembled at the end (the .glb's
+/// binary chunk, the .usda's time samples) is spooled here as the frames come.
+class SpoolFile {
+public:
+    /// @throw IoError if it cannot be made beside `besidePath`.
+    explicit SpoolFile(const std::string& besidePath);
+    ~SpoolFile();
+    SpoolFile(const SpoolFile&) = delete;
+    SpoolFile& operator=(const SpoolFile&) = delete;
+
+    /// @throw IoError if the bytes cannot be written (disk full?).
+    void write(const void* data, size_t bytes);
+    void write(const std::string& text) { write(text.data(), text.size()); }
+    size_t size() const { return mSize; }
+
+private:
+    friend class AtomicWriter;
+    std::FILE* mFile = nullptr;
+    std::string mPath;  ///< for messages: the file is unlinked
+    size_t mSize = 0;
+};
+
+/// Writes bytes to path atomically; returns their content hash. @throw IoError on failure, or
+/// FrameInterrupted when `interrupter` (may be null) asks to stop (the target is then left as it
+/// was).
+std::string writeFileAtomically(const std::string& path, const std::string& bytes,
+                                openvdb::util::NullInterrupter* interrupter = nullptr);
+
+/// Reads a whole file. @throw IoError if it cannot be read.
+std::string readFile(const std::string& path);
+
+}  // namespace blobflow

@@ -1,0 +1,68 @@
+// OpenVDB files: one NAME.####.vdb per frame with the level set "surface" and its metadata, and
+// optionally a fog volume "density" for volume renderers.
+#pragma once
+
+#include "core/interrupt.h"
+
+#include <openvdb/openvdb.h>
+
+#include <string>
+
+namespace blobflow {
+
+/// Metadata stored on the grid of every frame file.
+struct VdbFrameInfo {
+    int frame = 1;
+    double timeSeconds = 0.0;
+    std::string sceneName;
+    std::string sceneHash;  ///< hash of the scene file that produced the frame
+};
+
+/// The grids of one frame file: the level set and the optional others (null when absent).
+struct VdbFrameGrids {
+    const openvdb::FloatGrid* surface = nullptr;    ///< the level set, named "surface"
+    const openvdb::Vec3SGrid* color = nullptr;      ///< written as "Cd"
+    const openvdb::Vec3SGrid* uv = nullptr;         ///< texture coordinates, written as "uv"
+    const openvdb::FloatGrid* density = nullptr;    ///< a fog volume (fogVolumeOf), as "density"
+    const openvdb::FloatGrid* roughness = nullptr;  ///< material roughness, as "roughness"
+    const openvdb::FloatGrid* creature = nullptr;   ///< creature labels with their metadata
+};
+
+/// Writes the grids (the level set first) and the metadata on the level set, atomically.
+/// @param interrupter polled every kPollBytes as OpenVDB serializes the grids and as the file is
+///        written (may be null: never stops).
+/// @throw IoError if the file cannot be written; std::invalid_argument without a surface;
+///        FrameInterrupted on a stop (the target is then left as it was).
+/// @return the file's content hash (ContentHash).
+std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& grids,
+                          const VdbFrameInfo& info,
+                          openvdb::util::NullInterrupter* interrupter = nullptr);
+
+/// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
+/// @throw IoError if the file is unreadable or the grid is not a FloatGrid.
+openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::string& name);
+
+/// A fog volume of a level set, for renderers that draw volumes (Blender, Houdini's Karma):
+/// openvdb::tools::sdfToFogVolume on a deep copy: 0 (inactive) outside and on the surface, rising
+/// linearly across the inner half of the narrow band to 1, and 1 (active, sparse tiles) deeper
+/// inside. Named "density", class fog volume, the level set's transform; the level set is untouched.
+/// @throw std::invalid_argument unless levelSet is of class level set.
+openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet);
+
+/// One frame read back.
+struct VdbFrame {
+    openvdb::FloatGrid::Ptr surface;
+    openvdb::Vec3SGrid::Ptr color;  ///< null when the file has no "Cd" grid
+    openvdb::Vec3SGrid::Ptr uv;     ///< null when the file has no "uv" grid
+    openvdb::FloatGrid::Ptr density;  ///< null when the file has no "density" grid
+    openvdb::FloatGrid::Ptr creature;  ///< null when the file has no "creature" grid
+    VdbFrameInfo info;
+};
+
+/// Reads the "surface" grid, its metadata, and the "Cd", "uv", "density" and "creature" grids
+/// where present.
+/// @throw IoError if unreadable, without "surface", with a "Cd" or "uv" grid that is not a
+/// Vec3SGrid, or a "density" or "creature" grid that is not a FloatGrid.
+VdbFrame readVdbFrame(const std::string& path);
+
+}  // namespace blobflow
