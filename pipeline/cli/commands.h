@@ -1,0 +1,95 @@
+// The command line's parts, shared by its files: the exit codes, the options every stage command
+// shares, and one function per group of subcommands that adds them to the app and says what each
+// does once chosen.
+#pragma once
+
+#include "pipeline/run/frames.h"
+#include "pipeline/run/progress.h"
+#include "pipeline/run/stages.h"
+#include "pipeline/run/verify.h"
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace blobflow::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitCheckFailed = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitInternal = 3;
+
+/// An output file option must name a file with this extension ("x.svg", not ".svg" or "x.sv").
+void requireFileExtension(const std::string& option, const std::string& file,
+                          const std::string& extension);
+
+/// Frames without a surface are said on stderr, never silently (also with --quiet).
+void warnEmptyFrames(const char* command, const std::vector<FrameCheck>& checks);
+
+/// Options every stage command shares.
+struct CommonOptions {
+    std::string frames;
+    std::string shard;
+    bool progress = false;
+    bool quiet = false;
+    int threads = 0;
+    bool allowMissing = false;
+    std::vector<int> missing;  ///< the frames left out with --allow-missing
+
+    /// The stages that read a cache folder refuse a hole in the shot unless told to go on.
+    void addAllowMissing(CLI::App* cmd) {
+        cmd->add_flag("--allow-missing", allowMissing,
+                      "go on without the frames that lack their files (named on stderr)");
+    }
+
+    /// Names the frames left out with --allow-missing (also with --quiet).
+    void warnMissing(const char* command) const {
+        if (!missing.empty())
+            std::cerr << "blobflow " << command << ": warning: frame"
+                      << (missing.size() > 1 ? "s " : " ") << frameList(missing)
+                      << (missing.size() > 1 ? " are" : " is")
+                      << " missing; left out (--allow-missing)\n";
+    }
+
+    void addTo(CLI::App* cmd, bool withShard) {
+        cmd->add_option("--frames", frames, "frame range A-B (or one frame A) of the scene's range");
+        if (withShard)
+            cmd->add_option("--shard", shard,
+                            "shard I/N: every N-th frame from the I-th (1 <= I <= N), for farms");
+        cmd->add_option("--threads", threads, "worker threads (default: all cores)")
+            ->check(CLI::NonNegativeNumber);
+        cmd->add_flag("--progress", progress, "show progress even when stderr is not a terminal");
+        cmd->add_flag("--quiet", quiet, "no progress and no summary");
+    }
+
+    StageOptions stageOptions(Progress& p) {
+        StageOptions o;
+        if (!frames.empty()) o.frames = parseFrameRange(frames);
+        if (!shard.empty()) o.shard = parseShard(shard);
+        o.progress = &p;
+        o.allowMissing = allowMissing;
+        o.missing = &missing;  // filled by the stage, named by warnMissing
+        return o;
+    }
+
+    bool showProgress() const { return !quiet && (progress || stderrIsTerminal()); }
+};
+
+/// A subcommand added to the app, and what it does when it is the one chosen: its exit code.
+/// The progress shown is made after parsing, from the common options.
+struct Command {
+    CLI::App* app;
+    std::function<int(Progress& progress)> run;
+};
+
+/// run, levelset, mesh, subdivide, export and check (stage_commands.cpp).
+std::vector<Command> addStageCommands(CLI::App& app, CommonOptions& common);
+/// tracks, bench, preview and view (tool_commands.cpp).
+std::vector<Command> addToolCommands(CLI::App& app, CommonOptions& common);
+/// nodes (nodes_command.cpp).
+Command addNodesCommand(CLI::App& app);
+
+}  // namespace blobflow::cli
