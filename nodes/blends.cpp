@@ -13,6 +13,7 @@
 #include "nodes/errors.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
+#include "nodes/operator_math.h"
 
 #include <algorithm>
 #include <cmath>
@@ -214,7 +215,7 @@ std::size_t ControlledBlend::bestClique(const double* f) const {
     double bestSum = -std::numeric_limits<double>::infinity();
     for (std::size_t c = 0; c < mCliques.size(); ++c) {
         double sum = 0.0;
-        for (std::size_t i : mCliques[c]) sum += f[i];
+        for (std::size_t i : mCliques[c]) sum = opmath::sum(sum, f[i]);
         if (sum > bestSum) {
             bestSum = sum;
             best = c;
@@ -235,7 +236,7 @@ double ControlledBlend::boundedValue(const Vec3& p) const {
 
 double ControlledBlend::bestCliqueSum(const double* f) const {
     double sum = 0.0;
-    for (std::size_t i : mCliques[bestClique(f)]) sum += f[i];
+    for (std::size_t i : mCliques[bestClique(f)]) sum = opmath::sum(sum, f[i]);
     return sum;
 }
 
@@ -283,11 +284,8 @@ Interval ControlledBlend::interval(const Box3& b) const {
     Interval r{-inf, -inf};
     for (const std::vector<std::size_t>& clique : mCliques) {
         Interval s{0.0, 0.0};
-        for (std::size_t i : clique) {
-            s.lo += c[i].lo;
-            s.hi += c[i].hi;
-        }
-        r = {std::max(r.lo, s.lo), std::max(r.hi, s.hi)};
+        for (std::size_t i : clique) s = opmath::sum(s, c[i]);
+        r = opmath::unite(r, s);
     }
     return r;
 }
@@ -296,33 +294,35 @@ Interval ControlledBlend::interval(const Box3& b) const {
 
 void registerBlendNodes(NodeRegistry& registry) {
     NodeType t;
-    t.name = "super_blend";
+    t.kind = NodeKind::SuperBlend;
     t.summary =
         "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
         "the sum, large n tends to the union";
-    t.params = {ParamSpec::scalar("n", 2.0, std::nullopt, "",
-                                  "blend exponent, >= 1: 1 is the summation blend, larger values "
-                                  "blend less, tending to the union (maximum)")};
+    const auto n = t.add<double>(
+        ParamSpec::scalar("n", 2.0, std::nullopt, "",
+                          "blend exponent, >= 1: 1 is the summation blend, larger values "
+                          "blend less, tending to the union (maximum)"));
     t.minChildren = 1;
     t.maxChildren = -1;
-    t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        return std::make_shared<SuperBlend>(std::move(c), v.scalar("n"));
+    t.build = [n](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        return std::make_shared<SuperBlend>(std::move(c), v[n]);
     };
     registry.add(std::move(t));
 
     NodeType cb;
-    cb.name = "controlled_blend";
+    cb.kind = NodeKind::ControlledBlend;
     cb.summary =
         "controlled blending (after Guy & Wyvill): the children are groups; linked groups blend "
         "(sum), unlinked ones meet without blending and without a bulge where they touch";
-    cb.params = {ParamSpec::links("links", "the blend graph: pairs of children that blend, by "
-                                           "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
-                                           "none: the union; no cycle (groups that all blend "
-                                           "with one another are one `blend` child)")};
+    const auto links = cb.add<Links>(
+        ParamSpec::links("links", "the blend graph: pairs of children that blend, by "
+                                  "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
+                                  "none: the union; no cycle (groups that all blend "
+                                  "with one another are one `blend` child)"));
     cb.minChildren = 1;
     cb.maxChildren = -1;
-    cb.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        return std::make_shared<ControlledBlend>(std::move(c), v.linkList("links"));
+    cb.build = [links](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        return std::make_shared<ControlledBlend>(std::move(c), v[links]);
     };
     registry.add(std::move(cb));
 }

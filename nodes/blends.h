@@ -31,7 +31,7 @@ public:
     Interval interval(const Box3& b) const override;
     /// The children's materials weighted by their shares fi^n of the blend.
     Material material(const Vec3& p) const override;
-    const char* typeName() const override { return "super_blend"; }
+    NodeKind kind() const override { return NodeKind::SuperBlend; }
 
     double exponent() const { return mExponent; }
 
@@ -80,7 +80,7 @@ public:
     Material material(const Vec3& p) const override;
     /// The uv of the strongest mapped child of the largest clique (else of any child).
     std::optional<Vec2> uv(const Vec3& p) const override;
-    const char* typeName() const override { return "controlled_blend"; }
+    NodeKind kind() const override { return NodeKind::ControlledBlend; }
 
     const std::vector<BlendLink>& links() const { return mLinks; }
     /// The maximal cliques of the blend graph (its links, and its unlinked groups alone), each

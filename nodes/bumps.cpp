@@ -140,26 +140,27 @@ Material BumpSpheres::material(const Vec3& p) const { return mChild->material(p)
 
 void registerBumpNodes(NodeRegistry& registry) {
     NodeType t;
-    t.name = "bumps";
+    t.kind = NodeKind::Bumps;
     t.summary = "bump detail of real geometry: a seeded distribution of small spheres tangent to "
                 "the child's surface (the starfish's skin)";
     // Seeds up to 2^53: every such integer is exact in a double.
-    t.params = {ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0,
-                                   "random seed (an integer >= 0)"),
-                ParamSpec::integer("count", 100, 0.0, 1000000.0,
-                                   "number of spheres (an integer, 1 to 1000000)"),
-                ParamSpec::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"),
-                ParamSpec::choice("op", {"union", "blend"},
-                                  "how the spheres join the surface: union keeps them round, "
-                                  "blend melts them in")};
+    const auto seed = t.add<double>(ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0,
+                                                       "random seed (an integer >= 0)"));
+    const auto count = t.add<double>(ParamSpec::integer(
+        "count", 100, 0.0, 1000000.0, "number of spheres (an integer, 1 to 1000000)"));
+    const auto radius = t.add<double>(
+        ParamSpec::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
+    const auto op = t.add<std::string>(ParamSpec::choice(
+        "op", {"union", "blend"},
+        "how the spheres join the surface: union keeps them round, blend melts them in"));
     t.minChildren = 1;
     t.maxChildren = 1;
-    t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+    t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         BumpSettings s;
-        s.seed = uint64_t(std::llround(v.scalar("seed")));
-        s.count = int(std::llround(v.scalar("count")));
-        s.radius = v.scalar("bump_radius");
-        s.blend = v.choice("op") == "blend";
+        s.seed = uint64_t(std::llround(v[seed]));
+        s.count = int(std::llround(v[count]));
+        s.radius = v[radius];
+        s.blend = v[op] == "blend";
         return std::make_shared<BumpSpheres>(c[0], s);
     };
     registry.add(std::move(t));

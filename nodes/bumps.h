@@ -35,7 +35,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the child's
-    const char* typeName() const override { return "bumps"; }
+    NodeKind kind() const override { return NodeKind::Bumps; }
     std::vector<NodePtr> children() const override { return {mChild}; }
 
     /// Centres of the spheres, in placement order.

@@ -106,19 +106,18 @@ std::optional<Vec2> PreciseContact::uv(const Vec3& p) const {
 
 void registerContactNodes(NodeRegistry& registry) {
     NodeType t;
-    t.name = "contact";
+    t.kind = NodeKind::Contact;
     t.summary = "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
                 "shared contact surface without overlap, with a bulge around the contact";
-    t.params = {ParamSpec::scalar("bulge", 0.1, std::nullopt, "",
-                                  "peak field added just outside the other child, >= 0; 0 "
-                                  "gives no bulge"),
-                ParamSpec::scalar("bulge_width", 0.3, 0.0, "",
-                                  "width of the swelling band, in field units, in (0, 0.5]")};
+    const auto bulge = t.add<double>(ParamSpec::scalar(
+        "bulge", 0.1, std::nullopt, "", "peak field added just outside the other child, >= 0; 0 "
+                                        "gives no bulge"));
+    const auto width = t.add<double>(ParamSpec::scalar(
+        "bulge_width", 0.3, 0.0, "", "width of the swelling band, in field units, in (0, 0.5]"));
     t.minChildren = 2;
     t.maxChildren = 2;
-    t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        return std::make_shared<PreciseContact>(
-            c[0], c[1], ContactSettings{v.scalar("bulge"), v.scalar("bulge_width")});
+    t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        return std::make_shared<PreciseContact>(c[0], c[1], ContactSettings{v[bulge], v[width]});
     };
     registry.add(std::move(t));
 }

@@ -31,7 +31,7 @@ public:
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the material of the side p is on
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the uv of the side p is on
-    const char* typeName() const override { return "contact"; }
+    NodeKind kind() const override { return NodeKind::Contact; }
     std::vector<NodePtr> children() const override { return {mA, mB}; }
 
     /// The deformed field of one side: `self` deformed by `other`.

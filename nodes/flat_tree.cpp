@@ -2,6 +2,7 @@
 
 #include "nodes/blends.h"
 #include "nodes/material.h"
+#include "nodes/operator_math.h"
 #include "nodes/operators.h"
 #include "nodes/refinement.h"
 #include "nodes/transform.h"
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace blobflow {
 
@@ -36,41 +38,37 @@ uint32_t countPrimitives(const Node& n) {
 FlatTree::FlatTree(const Node& root) { mMaxStack = size_t(compile(root, glm::dmat4(1.0), true)); }
 
 int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool identity) {
-    // Nodes whose field is their only child's field, unchanged.
-    if (dynamic_cast<const MaterialNode*>(&node) || dynamic_cast<const AnchorNode*>(&node))
-        return compile(*node.children().front(), localFromWorld, identity);
-    if (auto* t = dynamic_cast<const AffineTransform*>(&node))
-        return compile(*t->children().front(),
-                       glm::inverse(t->worldFromLocal()) * localFromWorld, false);
-
+    // By the node's row of the kind table: every form has its case (no default), so a kind is
+    // never flattened by accident as a slow opaque leaf.
     FlatOp op;
-    const auto* cb = dynamic_cast<const ControlledBlend*>(&node);
-    if (cb) {
-        op.kind = FlatOp::ControlledBlend;
-        op.index = uint32_t(cb->cliques().size());
-    } else if (dynamic_cast<const SumBlend*>(&node)) op.kind = FlatOp::Sum;
-    else if (dynamic_cast<const Union*>(&node)) op.kind = FlatOp::Union;
-    else if (dynamic_cast<const Intersection*>(&node)) op.kind = FlatOp::Intersection;
-    else if (dynamic_cast<const Difference*>(&node)) op.kind = FlatOp::Difference;
-    else if (auto* s = dynamic_cast<const SuperBlend*>(&node)) {
-        op.kind = FlatOp::SuperBlend;
-        op.index = uint32_t(mExponents.size());
-        mExponents.push_back(s->exponent());
-    } else {
-        // A primitive, or a node this form does not look into: one leaf.
-        FlatLeaf leaf;
-        leaf.node = &node;
-        leaf.localFromWorld = localFromWorld;
-        leaf.identity = identity;
-        const Box3 local = node.bounds();
-        leaf.worldBounds = identity ? local : transformBox(glm::inverse(localFromWorld), local);
-        leaf.nonNegative = local.empty() || node.interval(local).lo >= 0.0;
-        leaf.primitives = countPrimitives(node);
-        op.kind = FlatOp::Leaf;
-        op.index = uint32_t(mLeaves.size());
-        mLeaves.push_back(leaf);
-        mProgram.push_back(op);
-        return 1;
+    const ControlledBlend* cb = nullptr;
+    switch (flatFormOf(node.kind())) {
+        case FlatForm::PassThrough:
+            return compile(*node.children().front(), localFromWorld, identity);
+        case FlatForm::Transform: {
+            const auto& t = static_cast<const AffineTransform&>(node);
+            return compile(*t.children().front(), glm::inverse(t.worldFromLocal()) * localFromWorld,
+                           false);
+        }
+        case FlatForm::Primitive:
+        case FlatForm::Opaque: return compileLeaf(node, localFromWorld, identity);
+        case FlatForm::Builder:  // it builds nodes of other kinds: no node is of its kind
+            throw std::logic_error(std::string("flat tree: a node of builder kind ") +
+                                   node.typeName());
+        case FlatForm::Sum: op.kind = FlatOp::Sum; break;
+        case FlatForm::Union: op.kind = FlatOp::Union; break;
+        case FlatForm::Intersection: op.kind = FlatOp::Intersection; break;
+        case FlatForm::Difference: op.kind = FlatOp::Difference; break;
+        case FlatForm::SuperBlend:
+            op.kind = FlatOp::SuperBlend;
+            op.index = uint32_t(mExponents.size());
+            mExponents.push_back(static_cast<const SuperBlend&>(node).exponent());
+            break;
+        case FlatForm::ControlledBlend:
+            cb = &static_cast<const ControlledBlend&>(node);
+            op.kind = FlatOp::ControlledBlend;
+            op.index = uint32_t(cb->cliques().size());
+            break;
     }
     const auto kids = node.children();
     if (kids.size() > 0xffff) throw std::length_error("flat tree: an operator with over 65535 children");
@@ -87,6 +85,23 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
         depth = std::max(depth, int(kids.size()) + 2);  // two scratch rows above the children
     }
     return depth;
+}
+
+int FlatTree::compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity) {
+    FlatLeaf leaf;
+    leaf.node = &node;
+    leaf.localFromWorld = localFromWorld;
+    leaf.identity = identity;
+    const Box3 local = node.bounds();
+    leaf.worldBounds = identity ? local : transformBox(glm::inverse(localFromWorld), local);
+    leaf.nonNegative = local.empty() || node.interval(local).lo >= 0.0;
+    leaf.primitives = countPrimitives(node);
+    FlatOp op;
+    op.kind = FlatOp::Leaf;
+    op.index = uint32_t(mLeaves.size());
+    mLeaves.push_back(leaf);
+    mProgram.push_back(op);
+    return 1;
 }
 
 FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool byInterval) const {
@@ -297,7 +312,7 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
         Interval r = c[0];
         switch (op.kind) {
             case FlatOp::Sum:
-                for (size_t i = 1; i < k; ++i) r = {r.lo + c[i].lo, r.hi + c[i].hi};
+                for (size_t i = 1; i < k; ++i) r = opmath::sum(r, c[i]);
                 break;
             case FlatOp::SuperBlend:
                 lo.resize(k);
@@ -307,35 +322,26 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
                      SuperBlend::combine(hi.data(), k, mExponents[op.index])};
                 break;
             case FlatOp::Union:
-                for (size_t i = 1; i < k; ++i) r = {std::max(r.lo, c[i].lo), std::max(r.hi, c[i].hi)};
-                if (op.clampAtZero) r = {std::max(0.0, r.lo), std::max(0.0, r.hi)};
+                for (size_t i = 1; i < k; ++i) r = opmath::unite(r, c[i]);
+                if (op.clampAtZero) r = opmath::clampAtZero(r);
                 break;
             case FlatOp::Intersection:
-                for (size_t i = 1; i < k; ++i) r = {std::min(r.lo, c[i].lo), std::min(r.hi, c[i].hi)};
-                r = {std::max(0.0, r.lo), std::max(0.0, r.hi)};
+                for (size_t i = 1; i < k; ++i) r = opmath::intersect(r, c[i]);
+                r = opmath::clampAtZero(r);
                 break;
-            case FlatOp::Difference: {
-                const Interval nb{2.0 * kThreshold - c[1].hi, 2.0 * kThreshold - c[1].lo};
-                r = {std::max(0.0, std::min(c[0].lo, nb.lo)), std::max(0.0, std::min(c[0].hi, nb.hi))};
-                break;
-            }
-            case FlatOp::DifferenceNoB:
-                r = {std::max(0.0, std::min(c[0].lo, 2.0 * kThreshold)),
-                     std::max(0.0, std::min(c[0].hi, 2.0 * kThreshold))};
-                break;
+            case FlatOp::Difference: r = opmath::difference(c[0], c[1]); break;
+            case FlatOp::DifferenceNoB: r = opmath::difference(c[0], Interval{0.0, 0.0}); break;
             case FlatOp::ControlledBlend: {
                 const double inf = std::numeric_limits<double>::infinity();
                 r = {-inf, -inf};
                 for (uint32_t q = 0; q < op.index; ++q) {
                     const uint16_t size = program[++pc].arity;
                     Interval sum{0.0, 0.0};
-                    for (uint16_t m = 0; m < size; ++m) {
-                        const Interval& ci = c[program[++pc].index];
-                        sum = {sum.lo + ci.lo, sum.hi + ci.hi};
-                    }
-                    r = {std::max(r.lo, sum.lo), std::max(r.hi, sum.hi)};
+                    for (uint16_t m = 0; m < size; ++m)
+                        sum = opmath::sum(sum, c[program[++pc].index]);
+                    r = opmath::unite(r, sum);
                 }
-                if (op.clampAtZero) r = {std::max(0.0, r.lo), std::max(0.0, r.hi)};
+                if (op.clampAtZero) r = opmath::clampAtZero(r);
                 break;
             }
             default: break;
@@ -379,7 +385,7 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
         switch (op.kind) {
             case FlatOp::Sum:
                 for (size_t j = 1; j < k; ++j)
-                    for (size_t i = 0; i < n; ++i) c[i] += c[j * n + i];
+                    for (size_t i = 0; i < n; ++i) c[i] = opmath::sum(c[i], c[j * n + i]);
                 break;
             case FlatOp::SuperBlend:
                 f.resize(k);
@@ -390,23 +396,20 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                 break;
             case FlatOp::Union:
                 for (size_t j = 1; j < k; ++j)
-                    for (size_t i = 0; i < n; ++i) c[i] = std::max(c[i], c[j * n + i]);
+                    for (size_t i = 0; i < n; ++i) c[i] = opmath::unite(c[i], c[j * n + i]);
                 if (op.clampAtZero)
-                    for (size_t i = 0; i < n; ++i) c[i] = std::max(0.0, c[i]);
+                    for (size_t i = 0; i < n; ++i) c[i] = opmath::clampAtZero(c[i]);
                 break;
             case FlatOp::Intersection:
                 for (size_t j = 1; j < k; ++j)
-                    for (size_t i = 0; i < n; ++i) c[i] = std::min(c[i], c[j * n + i]);
-                for (size_t i = 0; i < n; ++i) c[i] = std::max(0.0, c[i]);
+                    for (size_t i = 0; i < n; ++i) c[i] = opmath::intersect(c[i], c[j * n + i]);
+                for (size_t i = 0; i < n; ++i) c[i] = opmath::clampAtZero(c[i]);
                 break;
             case FlatOp::Difference:
-                for (size_t i = 0; i < n; ++i)
-                    c[i] = c[i] <= 0.0 ? 0.0
-                                       : std::max(0.0, std::min(c[i], 2.0 * kThreshold - c[n + i]));
+                for (size_t i = 0; i < n; ++i) c[i] = opmath::difference(c[i], c[n + i]);
                 break;
             case FlatOp::DifferenceNoB:
-                for (size_t i = 0; i < n; ++i)
-                    c[i] = c[i] <= 0.0 ? 0.0 : std::max(0.0, std::min(c[i], 2.0 * kThreshold));
+                for (size_t i = 0; i < n; ++i) c[i] = opmath::difference(c[i], 0.0);
                 break;
             case FlatOp::ControlledBlend: {
                 double* best = stack + top * n;  // the two scratch rows above the children
@@ -418,13 +421,13 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                     std::copy(firstMember, firstMember + n, acc);
                     for (uint16_t m = 1; m < size; ++m) {
                         const double* child = c + program[++pc].index * n;
-                        for (size_t i = 0; i < n; ++i) acc[i] += child[i];
+                        for (size_t i = 0; i < n; ++i) acc[i] = opmath::sum(acc[i], child[i]);
                     }
                     if (q > 0)
-                        for (size_t i = 0; i < n; ++i) best[i] = std::max(best[i], sum[i]);
+                        for (size_t i = 0; i < n; ++i) best[i] = opmath::unite(best[i], sum[i]);
                 }
                 if (op.clampAtZero)
-                    for (size_t i = 0; i < n; ++i) best[i] = std::max(0.0, best[i]);
+                    for (size_t i = 0; i < n; ++i) best[i] = opmath::clampAtZero(best[i]);
                 std::copy(best, best + n, c);
                 break;
             }

@@ -2,12 +2,12 @@
 // tree's leaves (primitives, or nodes it cannot look into), pruned per region so that a region
 // evaluates only the leaves whose support reaches it (as libfive shortens its tape).
 //
-// Flattened: blend (sum), super_blend, union, intersection, difference, controlled_blend (max
-// over its maximal cliques of the clique sums), transform (folded into each leaf's matrix),
-// material and anchor (the child's field, unchanged). Every other node with children (warps,
-// contact, bumps, ...) is an opaque leaf evaluated through
-// Node::value at the point its ancestors' transforms map to. A leaf's value is exactly what the
-// tree computes, up to the rounding of composed transform matrices.
+// Each node is compiled by its kind's FlatForm in the kind table (nodes/kinds.h): blend (sum),
+// super_blend, union, intersection, difference, controlled_blend (max over its maximal cliques
+// of the clique sums), transform (folded into each leaf's matrix), material and anchor (the
+// child's field, unchanged). The kinds the table marks Opaque (warps, contact, bumps) are leaves
+// evaluated through Node::value at the point its ancestors' transforms map to. A leaf's value is
+// exactly what the tree computes, up to the rounding of composed transform matrices.
 #pragma once
 
 #include "nodes/node.h"
@@ -56,7 +56,7 @@ struct FlatLeaf {
 /// A posed tree in flat form. Holds raw pointers into the tree: keep the tree alive.
 class FlatTree {
 public:
-    /// Compiles the tree (recursion over children(); unknown node types become opaque leaves).
+    /// Compiles the tree (recursion over children(), each node by its kind's flat form).
     /// The leaves point into the tree: it must outlive this flat form.
     explicit FlatTree(const Node& root);
 
@@ -104,7 +104,10 @@ private:
         bool nonNegative;
     };
 
+    /// Appends the node's code by its kind's FlatForm (nodes/kinds.h); returns the stack depth.
     int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+    /// Appends one Leaf op evaluating the node as a whole.
+    int compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity);
     /// prune's pass; `reaches(op, n)` decides whether leaf op, the n-th leaf of the program,
     /// stays.
     template <class Reaches>

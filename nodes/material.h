@@ -52,7 +52,7 @@ public:
         return mTexture ? std::nullopt : std::optional<Material>(mMaterial);  // a texture varies
     }
     std::optional<Vec2> uv(const Vec3& p) const override { return mChild->uv(p); }
-    const char* typeName() const override { return "material"; }
+    NodeKind kind() const override { return NodeKind::Material; }
     std::vector<NodePtr> children() const override { return {mChild}; }
 
 private:

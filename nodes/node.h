@@ -2,6 +2,7 @@
 #pragma once
 
 #include "nodes/geometry.h"
+#include "nodes/kinds.h"
 
 #include <memory>
 #include <optional>
@@ -51,8 +52,10 @@ public:
     /// different children do not mix. Nodes that move their children's space ask the children
     /// at the mapped point, so a texture rides with its primitive.
     virtual std::optional<Vec2> uv(const Vec3& p) const;
-    /// Registry name of the node type ("point", "blend", ...).
-    virtual const char* typeName() const = 0;
+    /// The node's row of the kind table (nodes/kinds.h): its name and how it is flattened.
+    virtual NodeKind kind() const = 0;
+    /// Registry name of the node type ("point", "blend", ...), from the kind table.
+    const char* typeName() const { return nodeKindName(kind()); }
     /// Direct children, in order; empty for primitives.
     virtual std::vector<std::shared_ptr<const Node>> children() const { return {}; }
 };

@@ -9,6 +9,9 @@ const ParamSpec* NodeType::findParam(const std::string& n) const {
 }
 
 void NodeRegistry::add(NodeType type) {
+    type.name = nodeKindName(type.kind);
+    if (!nodeKindInfo(type.kind).sceneType || mTypes.count(type.name))
+        throw std::logic_error("node type " + type.name + " is not a scene type or added twice");
     const std::string name = type.name;
     mTypes[name] = std::move(type);
 }
@@ -82,10 +85,10 @@ ParamSpec ParamSpec::choice(std::string name, std::vector<std::string> choices, 
     return p;
 }
 
-NodeType operatorNodeType(std::string name, std::string summary, int minChildren, int maxChildren,
+NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
                           std::function<NodePtr(std::vector<NodePtr>)> make) {
     NodeType t;
-    t.name = std::move(name);
+    t.kind = kind;
     t.summary = std::move(summary);
     t.minChildren = minChildren;
     t.maxChildren = maxChildren;

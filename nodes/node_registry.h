@@ -6,7 +6,10 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace blobflow {
@@ -49,26 +52,54 @@ struct ParamSpec {
     static ParamSpec choice(std::string name, std::vector<std::string> choices, std::string doc);
 };
 
+/// A parameter of a node type, typed by its kind: what NodeType::add returns for a ParamSpec, so
+/// the name is written once, in the spec, and the factory reads the value through the handle
+/// (a misspelt handle does not compile; there is no reading by a name string).
+template <class T>
+struct Param {
+    std::string name;
+};
+using Links = std::vector<std::pair<size_t, size_t>>;
+using ScalarParam = Param<double>;
+using Vec3Param = Param<Vec3>;
+using MatrixParam = Param<Mat4>;
+using ChoiceParam = Param<std::string>;
+using LinksParam = Param<Links>;
+
+/// The ParamKind a handle type reads.
+template <class T>
+constexpr ParamKind paramKindOf() {
+    if constexpr (std::is_same_v<T, double>) return ParamKind::Scalar;
+    else if constexpr (std::is_same_v<T, Vec3>) return ParamKind::Vec3;
+    else if constexpr (std::is_same_v<T, Mat4>) return ParamKind::Matrix;
+    else if constexpr (std::is_same_v<T, std::string>) return ParamKind::Choice;
+    else {
+        static_assert(std::is_same_v<T, Links>,
+                      "a parameter is a scalar, vec3, matrix, choice or links");
+        return ParamKind::Links;
+    }
+}
+
 /// Parameter values of one node at one time, after every track was evaluated.
 struct ParamValues {
     std::map<std::string, double> scalars;
     std::map<std::string, Vec3> vectors;
     std::map<std::string, Mat4> matrices;
     std::map<std::string, std::string> choices;
-    std::map<std::string, std::vector<std::pair<size_t, size_t>>> links;
+    std::map<std::string, Links> links;
 
-    double scalar(const std::string& name) const { return scalars.at(name); }
-    Vec3 vec3(const std::string& name) const { return vectors.at(name); }
-    const Mat4& matrix(const std::string& name) const { return matrices.at(name); }
-    const std::string& choice(const std::string& name) const { return choices.at(name); }
-    const std::vector<std::pair<size_t, size_t>>& linkList(const std::string& name) const {
-        return links.at(name);
-    }
+    double operator[](const ScalarParam& p) const { return scalars.at(p.name); }
+    Vec3 operator[](const Vec3Param& p) const { return vectors.at(p.name); }
+    const Mat4& operator[](const MatrixParam& p) const { return matrices.at(p.name); }
+    const std::string& operator[](const ChoiceParam& p) const { return choices.at(p.name); }
+    const Links& operator[](const LinksParam& p) const { return links.at(p.name); }
 };
 
-/// A node type: name, documentation, parameters, child count and factory.
+/// A node type: its kind (name and flat form, from nodes/kinds.h), documentation, parameters,
+/// child count and factory.
 struct NodeType {
-    std::string name;
+    NodeKind kind = NodeKind::Point;
+    std::string name;  ///< nodeKindName(kind), set by NodeRegistry::add
     std::string summary;
     std::vector<ParamSpec> params;
     int minChildren = 0;
@@ -76,11 +107,27 @@ struct NodeType {
     std::function<NodePtr(const ParamValues&, std::vector<NodePtr>)> build;
 
     const ParamSpec* findParam(const std::string& name) const;
+
+    /// Declares a parameter (appended to params, in listing order) and returns its handle.
+    /// @throw std::logic_error when the spec's kind is not T's or the name is taken (a bug).
+    template <class T>
+    Param<T> add(ParamSpec spec) {
+        if (spec.kind != paramKindOf<T>() || findParam(spec.name))
+            throw std::logic_error("node type " + std::string(nodeKindName(kind)) +
+                                   ": parameter " + spec.name + " declared twice or with the "
+                                   "wrong kind");
+        Param<T> handle{spec.name};
+        params.push_back(std::move(spec));
+        return handle;
+    }
 };
 
 /// Node types by name. Filled explicitly (registerBuiltinNodes), never by static initialisers.
 class NodeRegistry {
 public:
+    /// Adds a type under its kind's name.
+    /// @throw std::logic_error for a kind that is not a scene type of the kind table, or one
+    /// added twice.
     void add(NodeType type);
     const NodeType* find(const std::string& name) const;
     /// All types in name order.
@@ -91,7 +138,7 @@ private:
 };
 
 /// An operator type without parameters: `make` builds it from its posed children.
-NodeType operatorNodeType(std::string name, std::string summary, int minChildren, int maxChildren,
+NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
                           std::function<NodePtr(std::vector<NodePtr>)> make);
 
 /// Adds every built-in family below.

@@ -3,6 +3,7 @@
 #include "nodes/errors.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
+#include "nodes/operator_math.h"
 
 #include <algorithm>
 
@@ -23,29 +24,29 @@ namespace {
 template <class ChildValue>
 double sumOf(size_t n, ChildValue childValue) {
     double f = 0.0;
-    for (size_t i = 0; i < n; ++i) f += childValue(i);
+    for (size_t i = 0; i < n; ++i) f = opmath::sum(f, childValue(i));
     return f;
 }
 
 template <class ChildValue>
 double maxOf(size_t n, ChildValue childValue) {
     double f = childValue(0);
-    for (size_t i = 1; i < n; ++i) f = std::max(f, childValue(i));
+    for (size_t i = 1; i < n; ++i) f = opmath::unite(f, childValue(i));
     return f;
 }
 
 template <class ChildValue>
 double minOf(size_t n, ChildValue childValue) {
     double f = childValue(0);
-    for (size_t i = 1; i < n; ++i) f = std::min(f, childValue(i));
+    for (size_t i = 1; i < n; ++i) f = opmath::intersect(f, childValue(i));
     return f;
 }
 
 template <class ChildValue>
 double differenceOf(ChildValue childValue) {
     const double fa = childValue(0);
-    if (fa <= 0.0) return 0.0;
-    return std::max(0.0, std::min(fa, 2.0 * kThreshold - childValue(1)));
+    if (fa <= 0.0) return 0.0;  // B is not evaluated
+    return opmath::difference(fa, childValue(1));
 }
 
 }  // namespace
@@ -79,11 +80,7 @@ Box3 SumBlend::bounds() const {
 
 Interval SumBlend::interval(const Box3& b) const {
     Interval r{0.0, 0.0};
-    for (const NodePtr& c : mChildren) {
-        const Interval i = c->interval(b);
-        r.lo += i.lo;
-        r.hi += i.hi;
-    }
+    for (const NodePtr& c : mChildren) r = opmath::sum(r, c->interval(b));
     return r;
 }
 
@@ -139,21 +136,20 @@ Box3 Union::bounds() const {
 
 Interval Union::interval(const Box3& b) const {
     Interval r = mChildren[0]->interval(b);
-    for (size_t i = 1; i < mChildren.size(); ++i) {
-        const Interval c = mChildren[i]->interval(b);
-        r = {std::max(r.lo, c.lo), std::max(r.hi, c.hi)};
-    }
+    for (size_t i = 1; i < mChildren.size(); ++i) r = opmath::unite(r, mChildren[i]->interval(b));
     return r;
 }
 
 // ---- intersection ----------------------------------------------------------------------------
 
 double Intersection::value(const Vec3& p) const {
-    return std::max(0.0, minOf(mChildren.size(), [&](size_t i) { return mChildren[i]->value(p); }));
+    return opmath::clampAtZero(
+        minOf(mChildren.size(), [&](size_t i) { return mChildren[i]->value(p); }));
 }
 
 double Intersection::boundedValue(const Vec3& p) const {
-    return std::max(0.0, minOf(mChildren.size(), [&](size_t i) { return reachingValue(i, p); }));
+    return opmath::clampAtZero(
+        minOf(mChildren.size(), [&](size_t i) { return reachingValue(i, p); }));
 }
 
 Vec3 Intersection::gradient(const Vec3& p) const {
@@ -180,11 +176,9 @@ Box3 Intersection::bounds() const {
 
 Interval Intersection::interval(const Box3& b) const {
     Interval r = mChildren[0]->interval(b);
-    for (size_t i = 1; i < mChildren.size(); ++i) {
-        const Interval c = mChildren[i]->interval(b);
-        r = {std::min(r.lo, c.lo), std::min(r.hi, c.hi)};
-    }
-    return {std::max(0.0, r.lo), std::max(0.0, r.hi)};
+    for (size_t i = 1; i < mChildren.size(); ++i)
+        r = opmath::intersect(r, mChildren[i]->interval(b));
+    return opmath::clampAtZero(r);
 }
 
 // ---- difference ------------------------------------------------------------------------------
@@ -216,27 +210,24 @@ std::optional<Vec2> Difference::uv(const Vec3& p) const { return mChildren[0]->u
 Box3 Difference::bounds() const { return mChildren[0]->bounds(); }
 
 Interval Difference::interval(const Box3& b) const {
-    const Interval a = mChildren[0]->interval(b);
-    const Interval c = mChildren[1]->interval(b);
-    const Interval nb{2.0 * kThreshold - c.hi, 2.0 * kThreshold - c.lo};
-    return {std::max(0.0, std::min(a.lo, nb.lo)), std::max(0.0, std::min(a.hi, nb.hi))};
+    return opmath::difference(mChildren[0]->interval(b), mChildren[1]->interval(b));
 }
 
 void registerOperatorNodes(NodeRegistry& registry) {
-    registry.add(operatorNodeType("blend", "summation blend: the sum of the children's fields", 1,
-                                  -1, [](std::vector<NodePtr> c) -> NodePtr {
+    registry.add(operatorNodeType(NodeKind::Blend,
+                                  "summation blend: the sum of the children's fields", 1, -1,
+                                  [](std::vector<NodePtr> c) -> NodePtr {
                                       return std::make_shared<SumBlend>(std::move(c));
                                   }));
-    registry.add(operatorNodeType("union", "CSG union: the maximum of the children's fields", 1,
-                                  -1, [](std::vector<NodePtr> c) -> NodePtr {
-                                      return std::make_shared<Union>(std::move(c));
-                                  }));
-    registry.add(operatorNodeType("intersection",
+    registry.add(operatorNodeType(
+        NodeKind::Union, "CSG union: the maximum of the children's fields", 1, -1,
+        [](std::vector<NodePtr> c) -> NodePtr { return std::make_shared<Union>(std::move(c)); }));
+    registry.add(operatorNodeType(NodeKind::Intersection,
                                   "CSG intersection: the minimum of the children's fields", 1, -1,
                                   [](std::vector<NodePtr> c) -> NodePtr {
                                       return std::make_shared<Intersection>(std::move(c));
                                   }));
-    registry.add(operatorNodeType("difference",
+    registry.add(operatorNodeType(NodeKind::Difference,
                                   "CSG difference: the first child minus the second", 2, 2,
                                   [](std::vector<NodePtr> c) -> NodePtr {
                                       return std::make_shared<Difference>(c[0], c[1]);

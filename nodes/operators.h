@@ -38,7 +38,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the children's, weighted by field
-    const char* typeName() const override { return "blend"; }
+    NodeKind kind() const override { return NodeKind::Blend; }
 };
 
 /// CSG union: f = max of the children's fields (no blending where they meet). Its uv is the
@@ -52,7 +52,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the strongest child's
-    const char* typeName() const override { return "union"; }
+    NodeKind kind() const override { return NodeKind::Union; }
 };
 
 /// CSG intersection: f = max(0, min of the children's fields); zero outside any child's bounds.
@@ -66,7 +66,7 @@ public:
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the weakest child's
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the weakest mapped child's
-    const char* typeName() const override { return "intersection"; }
+    NodeKind kind() const override { return NodeKind::Intersection; }
 };
 
 /// CSG difference of two children, A minus B: f = max(0, min(fA, 2T - fB)), T = kThreshold.
@@ -81,7 +81,7 @@ public:
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< A's (the cut shows A's inside)
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< A's
-    const char* typeName() const override { return "difference"; }
+    NodeKind kind() const override { return NodeKind::Difference; }
 };
 
 }  // namespace blobflow

@@ -600,116 +600,149 @@ ParamSpec kernelParam() {
 }
 
 /// radius, strength and kernel: the parameters every Euclidean skeletal primitive ends with.
-void addKernelParams(NodeType& t) {
-    t.params.push_back(ParamSpec::scalar(
-        "radius", 1.0, 0.0, "m", "radius of influence R: the field is zero beyond it (> 0)"));
-    t.params.push_back(strengthParam());
-    t.params.push_back(kernelParam());
-}
+struct KernelParams {
+    ScalarParam radius, strength;
+    ChoiceParam kernel;
 
-FieldKernel kernelFrom(const ParamValues& v) {
-    return FieldKernel{v.scalar("radius"), v.scalar("strength"),
-                       kernelKindFromName(v.choice("kernel"))};
-}
+    explicit KernelParams(NodeType& t)
+        : radius(t.add<double>(
+              ParamSpec::scalar("radius", 1.0, 0.0, "m",
+                                "radius of influence R: the field is zero beyond it (> 0)"))),
+          strength(t.add<double>(strengthParam())),
+          kernel(t.add<std::string>(kernelParam())) {}
+
+    FieldKernel of(const ParamValues& v) const {
+        return FieldKernel{v[radius], v[strength], kernelKindFromName(v[kernel])};
+    }
+};
 
 ParamSpec axisParam(const char* doc) {
     return ParamSpec::vec3("axis", false, Vec3(0.0, 1.0, 0.0), "", doc);
 }
 
-NodeType primitiveType(const char* name, const char* summary, std::vector<ParamSpec> params,
-                       std::function<NodePtr(const ParamValues&)> make) {
+NodeType primitiveType(NodeKind kind, const char* summary) {
     NodeType t;
-    t.name = name;
+    t.kind = kind;
     t.summary = summary;
-    t.params = std::move(params);
-    t.build = [make](const ParamValues& v, std::vector<NodePtr>) { return make(v); };
     return t;
+}
+
+/// The factory of a primitive: `make` builds it from its parameter values (no children).
+template <class Make>
+void setBuild(NodeType& t, Make make) {
+    t.build = [make](const ParamValues& v, std::vector<NodePtr>) -> NodePtr { return make(v); };
 }
 
 }  // namespace
 
 void registerPrimitiveNodes(NodeRegistry& registry) {
-    NodeType point = primitiveType(
-        "point", "point skeleton: a sphere-like blob",
-        {ParamSpec::vec3("center", false, Vec3(0.0), "m", "skeleton point")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<PointPrimitive>(v.vec3("center"), kernelFrom(v));
+    NodeType point = primitiveType(NodeKind::Point, "point skeleton: a sphere-like blob");
+    {
+        const auto center =
+            point.add<Vec3>(ParamSpec::vec3("center", false, Vec3(0.0), "m", "skeleton point"));
+        const KernelParams kernel(point);
+        setBuild(point, [=](const ParamValues& v) {
+            return std::make_shared<PointPrimitive>(v[center], kernel.of(v));
         });
-    addKernelParams(point);
+    }
     registry.add(std::move(point));
 
-    NodeType segment = primitiveType(
-        "segment", "line-segment skeleton: a capsule",
-        {ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end of the segment"),
-         ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end of the segment")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<SegmentPrimitive>(v.vec3("a"), v.vec3("b"), kernelFrom(v));
+    NodeType segment = primitiveType(NodeKind::Segment, "line-segment skeleton: a capsule");
+    {
+        const auto a = segment.add<Vec3>(
+            ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end of the segment"));
+        const auto b = segment.add<Vec3>(
+            ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end of the segment"));
+        const KernelParams kernel(segment);
+        setBuild(segment, [=](const ParamValues& v) {
+            return std::make_shared<SegmentPrimitive>(v[a], v[b], kernel.of(v));
         });
-    addKernelParams(segment);
+    }
     registry.add(std::move(segment));
 
     NodeType tapered = primitiveType(
-        "tapered_segment",
+        NodeKind::TaperedSegment,
         "tapered line (tentacle, arm): the radius of influence varies linearly from a to b; every "
-        "iso-surface is the smooth hull of two spheres",
-        {ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end (the base)"),
-         ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end (the tip)"),
-         ParamSpec::scalar("radius_a", 1.0, 0.0, "m", "radius of influence at a (> 0)"),
-         ParamSpec::scalar("radius_b", 0.5, 0.0, "m", "radius of influence at b (> 0)"),
-         strengthParam(), kernelParam()},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<TaperedSegmentPrimitive>(
-                v.vec3("a"), v.vec3("b"), v.scalar("radius_a"), v.scalar("radius_b"),
-                v.scalar("strength"), kernelKindFromName(v.choice("kernel")));
+        "iso-surface is the smooth hull of two spheres");
+    {
+        const auto a =
+            tapered.add<Vec3>(ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end (the base)"));
+        const auto b =
+            tapered.add<Vec3>(ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end (the tip)"));
+        const auto radiusA = tapered.add<double>(
+            ParamSpec::scalar("radius_a", 1.0, 0.0, "m", "radius of influence at a (> 0)"));
+        const auto radiusB = tapered.add<double>(
+            ParamSpec::scalar("radius_b", 0.5, 0.0, "m", "radius of influence at b (> 0)"));
+        const auto strength = tapered.add<double>(strengthParam());
+        const auto kernel = tapered.add<std::string>(kernelParam());
+        setBuild(tapered, [=](const ParamValues& v) {
+            return std::make_shared<TaperedSegmentPrimitive>(v[a], v[b], v[radiusA], v[radiusB],
+                                                             v[strength],
+                                                             kernelKindFromName(v[kernel]));
         });
+    }
     registry.add(std::move(tapered));
 
-    NodeType circle = primitiveType(
-        "circle", "circle skeleton: a torus (oral and pedal disc rims)",
-        {ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the circle"),
-         axisParam("normal of the circle's plane, any non-zero length"),
-         ParamSpec::scalar("circle_radius", 1.0, 0.0, "m", "radius of the circle (> 0)")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<CirclePrimitive>(v.vec3("center"), v.vec3("axis"),
-                                                     v.scalar("circle_radius"), kernelFrom(v));
+    NodeType circle =
+        primitiveType(NodeKind::Circle, "circle skeleton: a torus (oral and pedal disc rims)");
+    {
+        const auto center = circle.add<Vec3>(
+            ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the circle"));
+        const auto axis =
+            circle.add<Vec3>(axisParam("normal of the circle's plane, any non-zero length"));
+        const auto radius = circle.add<double>(
+            ParamSpec::scalar("circle_radius", 1.0, 0.0, "m", "radius of the circle (> 0)"));
+        const KernelParams kernel(circle);
+        setBuild(circle, [=](const ParamValues& v) {
+            return std::make_shared<CirclePrimitive>(v[center], v[axis], v[radius], kernel.of(v));
         });
-    addKernelParams(circle);
+    }
     registry.add(std::move(circle));
 
-    NodeType disc = primitiveType(
-        "disc", "filled-disc skeleton: a flat rounded pad",
-        {ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the disc"),
-         axisParam("normal of the disc, any non-zero length"),
-         ParamSpec::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<DiscPrimitive>(v.vec3("center"), v.vec3("axis"),
-                                                   v.scalar("disc_radius"), kernelFrom(v));
+    NodeType disc = primitiveType(NodeKind::Disc, "filled-disc skeleton: a flat rounded pad");
+    {
+        const auto center =
+            disc.add<Vec3>(ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
+        const auto axis = disc.add<Vec3>(axisParam("normal of the disc, any non-zero length"));
+        const auto radius = disc.add<double>(
+            ParamSpec::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
+        const KernelParams kernel(disc);
+        setBuild(disc, [=](const ParamValues& v) {
+            return std::make_shared<DiscPrimitive>(v[center], v[axis], v[radius], kernel.of(v));
         });
-    addKernelParams(disc);
+    }
     registry.add(std::move(disc));
 
     NodeType cylinder = primitiveType(
-        "cylinder", "solid-cylinder skeleton: a cylinder with rounded edges (the column)",
-        {ParamSpec::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"),
-         ParamSpec::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"),
-         ParamSpec::scalar("cylinder_radius", 1.0, 0.0, "m", "radius of the cylinder (> 0)")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<CylinderPrimitive>(v.vec3("a"), v.vec3("b"),
-                                                       v.scalar("cylinder_radius"), kernelFrom(v));
+        NodeKind::Cylinder, "solid-cylinder skeleton: a cylinder with rounded edges (the column)");
+    {
+        const auto a = cylinder.add<Vec3>(
+            ParamSpec::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"));
+        const auto b = cylinder.add<Vec3>(
+            ParamSpec::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"));
+        const auto radius = cylinder.add<double>(
+            ParamSpec::scalar("cylinder_radius", 1.0, 0.0, "m", "radius of the cylinder (> 0)"));
+        const KernelParams kernel(cylinder);
+        setBuild(cylinder, [=](const ParamValues& v) {
+            return std::make_shared<CylinderPrimitive>(v[a], v[b], v[radius], kernel.of(v));
         });
-    addKernelParams(cylinder);
+    }
     registry.add(std::move(cylinder));
 
-    NodeType cone = primitiveType(
-        "cone", "solid-cone skeleton: a cone with rounded tip and rim",
-        {ParamSpec::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"),
-         ParamSpec::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"),
-         ParamSpec::scalar("base_radius", 1.0, 0.0, "m", "radius of the base disc (> 0)")},
-        [](const ParamValues& v) -> NodePtr {
-            return std::make_shared<ConePrimitive>(v.vec3("apex"), v.vec3("base"),
-                                                   v.scalar("base_radius"), kernelFrom(v));
+    NodeType cone =
+        primitiveType(NodeKind::Cone, "solid-cone skeleton: a cone with rounded tip and rim");
+    {
+        const auto apex =
+            cone.add<Vec3>(ParamSpec::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
+        const auto base = cone.add<Vec3>(
+            ParamSpec::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
+        const auto radius = cone.add<double>(
+            ParamSpec::scalar("base_radius", 1.0, 0.0, "m", "radius of the base disc (> 0)"));
+        const KernelParams kernel(cone);
+        setBuild(cone, [=](const ParamValues& v) {
+            return std::make_shared<ConePrimitive>(v[apex], v[base], v[radius], kernel.of(v));
         });
-    addKernelParams(cone);
+    }
     registry.add(std::move(cone));
 }
 

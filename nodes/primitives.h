@@ -64,7 +64,7 @@ class PointPrimitive final : public SkeletalPrimitive {
 public:
     /// @param center skeleton point, metres.
     PointPrimitive(const Vec3& center, FieldKernel kernel);
-    const char* typeName() const override { return "point"; }
+    NodeKind kind() const override { return NodeKind::Point; }
     Vec3 closestPoint(const Vec3&) const override { return mCenter; }
     std::optional<Vec2> uv(const Vec3& p) const override;
 
@@ -80,7 +80,7 @@ private:
 class SegmentPrimitive final : public SkeletalPrimitive {
 public:
     SegmentPrimitive(const Vec3& a, const Vec3& b, FieldKernel kernel);
-    const char* typeName() const override { return "segment"; }
+    NodeKind kind() const override { return NodeKind::Segment; }
     Vec3 closestPoint(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
 
@@ -115,7 +115,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
-    const char* typeName() const override { return "tapered_segment"; }
+    NodeKind kind() const override { return NodeKind::TaperedSegment; }
 
     /// Normalised distance rho(p) (unitless; the field is zero where rho >= 1).
     double normalizedDistance(const Vec3& p) const;
@@ -144,7 +144,7 @@ public:
     /// @param axis plane normal, any non-zero length. @param circleRadius metres, > 0.
     /// @throw ValueError for a zero axis or circleRadius <= 0.
     CirclePrimitive(const Vec3& center, const Vec3& axis, double circleRadius, FieldKernel kernel);
-    const char* typeName() const override { return "circle"; }
+    NodeKind kind() const override { return NodeKind::Circle; }
     Vec3 closestPoint(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
 
@@ -163,7 +163,7 @@ class DiscPrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for a zero axis or discRadius <= 0.
     DiscPrimitive(const Vec3& center, const Vec3& axis, double discRadius, FieldKernel kernel);
-    const char* typeName() const override { return "disc"; }
+    NodeKind kind() const override { return NodeKind::Disc; }
     Vec3 closestPoint(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
 
@@ -182,7 +182,7 @@ class CylinderPrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for a == b or cylinderRadius <= 0.
     CylinderPrimitive(const Vec3& a, const Vec3& b, double cylinderRadius, FieldKernel kernel);
-    const char* typeName() const override { return "cylinder"; }
+    NodeKind kind() const override { return NodeKind::Cylinder; }
     Vec3 closestPoint(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
 
@@ -200,7 +200,7 @@ class ConePrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for apex == base or baseRadius <= 0.
     ConePrimitive(const Vec3& apex, const Vec3& base, double baseRadius, FieldKernel kernel);
-    const char* typeName() const override { return "cone"; }
+    NodeKind kind() const override { return NodeKind::Cone; }
     Vec3 closestPoint(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;
 

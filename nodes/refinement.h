@@ -22,7 +22,7 @@ public:
     Interval interval(const Box3& b) const override { return mChild->interval(b); }
     Material material(const Vec3& p) const override;
     std::optional<Vec2> uv(const Vec3& p) const override { return mChild->uv(p); }
-    const char* typeName() const override { return "anchor"; }
+    NodeKind kind() const override { return NodeKind::Anchor; }
     std::vector<NodePtr> children() const override { return {mChild}; }
     const Vec3& point() const { return mPoint; }
 

@@ -86,24 +86,26 @@ Interval AffineTransform::interval(const Box3& b) const {
 
 void registerTransformNodes(NodeRegistry& registry) {
     NodeType t;
-    t.name = "transform";
+    t.kind = NodeKind::Transform;
     t.summary = "affine transform of its child: matrix * translate * rotate * scale";
-    t.params = {ParamSpec::vec3("translate", false, Vec3(0.0), "m", "translation"),
-                ParamSpec::vec3("rotate_axis", false, Vec3(0.0, 1.0, 0.0), "",
-                                "rotation axis (any length > 0)"),
-                ParamSpec::scalar("rotate_degrees", 0.0, std::nullopt, "deg",
-                                  "rotation angle about rotate_axis, right-handed"),
-                ParamSpec::vec3("scale", false, Vec3(1.0), "",
-                                "scale factors along x, y, z (non-zero)"),
-                ParamSpec::matrix("matrix", "any invertible affine matrix, applied after the "
-                                            "others (a matrix track: follow_path, compose, ...)")};
+    const auto translate =
+        t.add<Vec3>(ParamSpec::vec3("translate", false, Vec3(0.0), "m", "translation"));
+    const auto axis = t.add<Vec3>(ParamSpec::vec3("rotate_axis", false, Vec3(0.0, 1.0, 0.0), "",
+                                                  "rotation axis (any length > 0)"));
+    const auto degrees =
+        t.add<double>(ParamSpec::scalar("rotate_degrees", 0.0, std::nullopt, "deg",
+                                        "rotation angle about rotate_axis, right-handed"));
+    const auto scale = t.add<Vec3>(
+        ParamSpec::vec3("scale", false, Vec3(1.0), "", "scale factors along x, y, z (non-zero)"));
+    const auto matrix = t.add<Mat4>(
+        ParamSpec::matrix("matrix", "any invertible affine matrix, applied after the "
+                                    "others (a matrix track: follow_path, compose, ...)"));
     t.minChildren = 1;
     t.maxChildren = 1;
-    t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+    t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         return std::make_shared<AffineTransform>(
-            c[0], v.matrix("matrix") *
-                      AffineTransform::compose(v.vec3("translate"), v.vec3("rotate_axis"),
-                                               v.scalar("rotate_degrees"), v.vec3("scale")));
+            c[0],
+            v[matrix] * AffineTransform::compose(v[translate], v[axis], v[degrees], v[scale]));
     };
     registry.add(std::move(t));
 }

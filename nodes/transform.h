@@ -27,7 +27,7 @@ public:
     Material material(const Vec3& p) const override;
     std::optional<Material> uniformMaterial() const override { return mUniform; }
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the child's at M^-1 p
-    const char* typeName() const override { return "transform"; }
+    NodeKind kind() const override { return NodeKind::Transform; }
     /// Where the child's point q lands in the parent's space.
     Vec3 forward(const Vec3& q) const;
     const glm::dmat4& worldFromLocal() const { return mWorldFromLocal; }

@@ -668,83 +668,92 @@ ParamSpec centerParam(const char* doc) {
 void registerWarpNodes(NodeRegistry& registry) {
     {
         NodeType t;
-        t.name = "twist";
+        t.kind = NodeKind::Twist;
         t.summary =
             "Barr's twist of its child about an axis: each cross-section rotated by "
             "rate * (distance along the axis from center)";
-        t.params = {axisParam("axis twisted about (default y)"),
-                    centerParam("a point of the twist axis; the angle is 0 at its level"),
-                    ParamSpec::scalar("rate", 0.0, std::nullopt, "deg/m",
-                                      "twist rate along the axis, right-handed about +axis; any "
-                                      "sign, 0 is the identity")};
+        const auto axis = t.add<std::string>(axisParam("axis twisted about (default y)"));
+        const auto center =
+            t.add<Vec3>(centerParam("a point of the twist axis; the angle is 0 at its level"));
+        const auto rate = t.add<double>(
+            ParamSpec::scalar("rate", 0.0, std::nullopt, "deg/m",
+                              "twist rate along the axis, right-handed about +axis; any "
+                              "sign, 0 is the identity"));
         t.minChildren = 1;
         t.maxChildren = 1;
-        t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-            return std::make_shared<Twist>(c[0], TwistSettings{axisFromName(v.choice("axis")),
-                                                               v.vec3("center"), v.scalar("rate")});
+        t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+            return std::make_shared<Twist>(
+                c[0], TwistSettings{axisFromName(v[axis]), v[center], v[rate]});
         };
         registry.add(std::move(t));
     }
     {
         NodeType t;
-        t.name = "taper";
+        t.kind = NodeKind::Taper;
         t.summary =
             "Barr's taper of its child along an axis: the cross-section scaled by a factor "
             "going linearly from scale_start at start to scale_end at end, constant beyond";
-        t.params = {axisParam("axis tapered along (default y)"),
-                    centerParam("a point of the taper axis; cross-sections scale about it"),
-                    ParamSpec::scalar("start", 0.0, std::nullopt, "m",
-                                      "axis coordinate, from center, where scale_start applies"),
-                    ParamSpec::scalar("end", 1.0, std::nullopt, "m",
-                                      "axis coordinate, from center, where scale_end applies; "
-                                      "> start"),
-                    ParamSpec::scalar("scale_start", 1.0, 0.0, "",
-                                      "cross-section scale factor at start and before it, > 0"),
-                    ParamSpec::scalar("scale_end", 1.0, 0.0, "",
-                                      "cross-section scale factor at end and beyond it, > 0")};
+        const auto axis = t.add<std::string>(axisParam("axis tapered along (default y)"));
+        const auto center =
+            t.add<Vec3>(centerParam("a point of the taper axis; cross-sections scale about it"));
+        const auto start = t.add<double>(
+            ParamSpec::scalar("start", 0.0, std::nullopt, "m",
+                              "axis coordinate, from center, where scale_start applies"));
+        const auto end = t.add<double>(
+            ParamSpec::scalar("end", 1.0, std::nullopt, "m",
+                              "axis coordinate, from center, where scale_end applies; > start"));
+        const auto scaleStart = t.add<double>(ParamSpec::scalar(
+            "scale_start", 1.0, 0.0, "", "cross-section scale factor at start and before it, > 0"));
+        const auto scaleEnd = t.add<double>(ParamSpec::scalar(
+            "scale_end", 1.0, 0.0, "", "cross-section scale factor at end and beyond it, > 0"));
         t.minChildren = 1;
         t.maxChildren = 1;
-        t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
             TaperSettings s;
-            s.axis = axisFromName(v.choice("axis"));
-            s.center = v.vec3("center");
-            s.start = v.scalar("start");
-            s.end = v.scalar("end");
-            s.scaleStart = v.scalar("scale_start");
-            s.scaleEnd = v.scalar("scale_end");
+            s.axis = axisFromName(v[axis]);
+            s.center = v[center];
+            s.start = v[start];
+            s.end = v[end];
+            s.scaleStart = v[scaleStart];
+            s.scaleEnd = v[scaleEnd];
             return std::make_shared<Taper>(c[0], s);
         };
         registry.add(std::move(t));
     }
     {
         NodeType t;
-        t.name = "bend";
+        t.kind = NodeKind::Bend;
         t.summary =
             "Barr's bend of its child: the axis becomes an arc of the given curvature over "
             "[start, end], arc length kept, and continues straight beyond";
-        t.params = {axisParam("axis bent (default y)"),
-                    centerParam("a point of the bent axis; the bend angle is 0 at its level"),
-                    ParamSpec::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
-                                    "side the axis bends toward; only its part across the axis "
-                                    "counts, which must not be 0"),
-                    ParamSpec::scalar("curvature", 0.0, std::nullopt, "1/m",
-                                      "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
-                                      "away from direction; 0 is the identity"),
-                    ParamSpec::scalar("start", 0.0, std::nullopt, "m",
-                                      "bending region start along the axis, from center"),
-                    ParamSpec::scalar("end", 1.0, std::nullopt, "m",
-                                      "bending region end along the axis, from center; >= start; "
-                                      "|curvature| (end - start) at most 2 pi")};
+        const auto axis = t.add<std::string>(axisParam("axis bent (default y)"));
+        const auto center =
+            t.add<Vec3>(centerParam("a point of the bent axis; the bend angle is 0 at its level"));
+        const auto direction = t.add<Vec3>(
+            ParamSpec::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
+                            "side the axis bends toward; only its part across the axis "
+                            "counts, which must not be 0"));
+        const auto curvature = t.add<double>(
+            ParamSpec::scalar("curvature", 0.0, std::nullopt, "1/m",
+                              "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
+                              "away from direction; 0 is the identity"));
+        const auto start = t.add<double>(
+            ParamSpec::scalar("start", 0.0, std::nullopt, "m",
+                              "bending region start along the axis, from center"));
+        const auto end = t.add<double>(
+            ParamSpec::scalar("end", 1.0, std::nullopt, "m",
+                              "bending region end along the axis, from center; >= start; "
+                              "|curvature| (end - start) at most 2 pi"));
         t.minChildren = 1;
         t.maxChildren = 1;
-        t.build = [](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
             BendSettings s;
-            s.axis = axisFromName(v.choice("axis"));
-            s.center = v.vec3("center");
-            s.direction = v.vec3("direction");
-            s.curvature = v.scalar("curvature");
-            s.start = v.scalar("start");
-            s.end = v.scalar("end");
+            s.axis = axisFromName(v[axis]);
+            s.center = v[center];
+            s.direction = v[direction];
+            s.curvature = v[curvature];
+            s.start = v[start];
+            s.end = v[end];
             return std::make_shared<Bend>(c[0], s);
         };
         registry.add(std::move(t));

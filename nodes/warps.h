@@ -67,7 +67,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    const char* typeName() const override { return "twist"; }
+    NodeKind kind() const override { return NodeKind::Twist; }
     Vec3 forward(const Vec3& q) const override;
     Vec3 inverse(const Vec3& p) const override;
 
@@ -101,7 +101,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    const char* typeName() const override { return "taper"; }
+    NodeKind kind() const override { return NodeKind::Taper; }
     Vec3 forward(const Vec3& q) const override;
     Vec3 inverse(const Vec3& p) const override;
 
@@ -148,7 +148,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    const char* typeName() const override { return "bend"; }
+    NodeKind kind() const override { return NodeKind::Bend; }
     Vec3 forward(const Vec3& q) const override;
     Vec3 inverse(const Vec3& p) const override;
 

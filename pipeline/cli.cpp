@@ -3,11 +3,13 @@
 #include "exporters/io_error.h"
 #include "nodes/errors.h"
 #include "nodes/node_registry.h"
+#include "nodes/track_kinds.h"
 #include "pipeline/bench.h"
 #include "pipeline/bench_load.h"
 #include "pipeline/bench_pipeline.h"
 #include "pipeline/check.h"
 #include "pipeline/config_error.h"
+#include "pipeline/creature_scene.h"
 #include "pipeline/frames.h"
 #include "pipeline/interrupt.h"
 #include "pipeline/preview.h"
@@ -175,6 +177,24 @@ void printNodes(bool json) {
             std::printf("  %-15s %-6s %-4s %-20s %s\n", p.name.c_str(), kindName(p.kind),
                         p.unit.c_str(), def, doc.c_str());
         }
+    }
+    std::cout << "\nTrack kinds (a parameter's track: {\"track\": KIND, FIELD: VALUE, ...}, or "
+                 "{\"ref\": NAME} for a track of the scene's \"tracks\").\n";
+    for (const TrackKindInfo& k : kTrackKinds) {
+        const char* gives = k.values == TrackValues::Matrix ? "a matrix"
+                            : k.values == TrackValues::ScalarOrVector
+                                ? "a scalar or a vector"
+                                : "a scalar, vector or matrix";
+        std::cout << "\n" << k.name << "  (" << gives << ")\n  " << k.doc << "\n  fields: "
+                  << k.fields << "\n";
+    }
+    std::cout
+        << "\nCreature sections (the scene's \"anemone\", \"starfish\" and \"response\"; N: an "
+           "array's index).\n";
+    for (const CreatureSectionDoc& section : creatureSections()) {
+        std::cout << "\n" << section.pointer << "\n  " << section.doc << "\n";
+        for (const CreatureFieldDoc& f : section.fields)
+            std::printf("  %-24s %-40s %s\n", f.name.c_str(), f.takes.c_str(), f.doc.c_str());
     }
 }
 

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace blobflow {
 
@@ -77,6 +78,24 @@ public:
     /// tentacle that touches the star's upper surface meanwhile adheres (adhesions).
     void findAdhesions(double step);
 };
+
+/// A field of a creature section, as `blobflow nodes` lists it.
+struct CreatureFieldDoc {
+    std::string name;
+    std::string takes;  ///< its type and range, and whether it is required
+    std::string doc;
+};
+
+/// A creature section ("/anemone", "/anemone/body", ...) and its fields, from the declarations
+/// the readers read through (creature_scene.cpp).
+struct CreatureSectionDoc {
+    std::string pointer;
+    std::string doc;
+    std::vector<CreatureFieldDoc> fields;
+};
+
+/// Every creature section, in reading order.
+std::vector<CreatureSectionDoc> creatureSections();
 
 /// Reads "anemone", "starfish" and "response" from the scene's root object (relative preset
 /// paths resolve against the scene file's folder) and simulates the response over [t0, t1].

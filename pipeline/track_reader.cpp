@@ -3,6 +3,7 @@
 #include "nodes/curve_track.h"
 #include "nodes/errors.h"
 #include "nodes/noise_track.h"
+#include "nodes/track_kinds.h"
 
 #include <algorithm>
 #include <cmath>
@@ -139,9 +140,6 @@ bool signChange(const Vec3& a, const Vec3& b) {
     return signChange(a.x, b.x) || signChange(a.y, b.y) || signChange(a.z, b.z);
 }
 
-const char* const kKinds =
-    "constant, linear, data, bezier, bspline, nurbs, noise, translate, rotate, scale, compose, "
-    "follow_path, add, subtract, multiply, divide, remap";
 
 }  // namespace
 
@@ -275,35 +273,47 @@ double TrackReader::sampleCost(const Json& v, int depth) {
         return c;
     }
     const auto kindIt = v.find("track");
-    const std::string kind = kindIt != v.end() && kindIt->is_string() ? kindIt->get<std::string>() : "";
-    const double lookup = 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
-    if (kind == "linear" || kind == "data") return lookup;
-    if (kind == "bezier") {
-        const double n = std::min(size("points"), double(kMaxBezierPoints));
-        return 1.0 + n * n;
-    }
-    if (kind == "bspline" || kind == "nurbs") {
-        const auto d = v.find("degree");
-        const double degree = d != v.end() && d->is_number()
-                                  ? std::clamp(d->get<double>(), 1.0, double(kMaxCurveDegree))
-                                  : 3.0;
-        return std::log2(1.0 + size("points")) + (degree + 1.0) * (degree + 1.0);
-    }
-    if (kind == "noise") {
-        const auto o = v.find("octaves");
-        return 1.0 + 3.0 * (o != v.end() && o->is_number() ? std::clamp(o->get<double>(), 1.0, 16.0) : 1.0);
-    }
-    if (kind == "translate" || kind == "scale") return 1.0 + member("by");
-    if (kind == "rotate") return 1.0 + member("axis") + member("degrees");
-    if (kind == "follow_path") return 1.0 + 3.0 * member("path");
-    if (kind == "remap") return 1.0 + member("of");
-    if (kind == "add" || kind == "subtract" || kind == "multiply" || kind == "divide")
-        return 1.0 + member("a") + member("b");
-    if (kind == "compose") {
-        double c = 1.0;
-        if (const auto of = v.find("of"); of != v.end() && of->is_array())
-            for (const Json& m : *of) c += 1.0 + sampleCost(m, depth + 1);
-        return c;
+    const std::optional<TrackKind> kind =
+        kindIt != v.end() && kindIt->is_string() ? findTrackKind(kindIt->get<std::string>())
+                                                 : std::nullopt;
+    if (!kind) return 1.0;  // refused when read
+    switch (*kind) {
+        case TrackKind::Constant: return 1.0;
+        case TrackKind::Linear:
+        case TrackKind::Data: return 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
+        case TrackKind::Bezier: {
+            const double n = std::min(size("points"), double(kMaxBezierPoints));
+            return 1.0 + n * n;
+        }
+        case TrackKind::Bspline:
+        case TrackKind::Nurbs: {
+            const auto d = v.find("degree");
+            const double degree = d != v.end() && d->is_number()
+                                      ? std::clamp(d->get<double>(), 1.0, double(kMaxCurveDegree))
+                                      : 3.0;
+            return std::log2(1.0 + size("points")) + (degree + 1.0) * (degree + 1.0);
+        }
+        case TrackKind::Noise: {
+            const auto o = v.find("octaves");
+            return 1.0 + 3.0 * (o != v.end() && o->is_number()
+                                    ? std::clamp(o->get<double>(), 1.0, 16.0)
+                                    : 1.0);
+        }
+        case TrackKind::Translate:
+        case TrackKind::Scale: return 1.0 + member("by");
+        case TrackKind::Rotate: return 1.0 + member("axis") + member("degrees");
+        case TrackKind::FollowPath: return 1.0 + 3.0 * member("path");
+        case TrackKind::Remap: return 1.0 + member("of");
+        case TrackKind::Add:
+        case TrackKind::Subtract:
+        case TrackKind::Multiply:
+        case TrackKind::Divide: return 1.0 + member("a") + member("b");
+        case TrackKind::Compose: {
+            double c = 1.0;
+            if (const auto of = v.find("of"); of != v.end() && of->is_array())
+                for (const Json& m : *of) c += 1.0 + sampleCost(m, depth + 1);
+            return c;
+        }
     }
     return 1.0;
 }
@@ -376,10 +386,16 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
         return nullptr;
     }
     const std::string kind = *kindValue;
-    const bool matrixKind = kind == "translate" || kind == "rotate" || kind == "scale" ||
-                            kind == "compose" || kind == "follow_path";
-    const bool valueKind =
-        kind == "bezier" || kind == "bspline" || kind == "nurbs" || kind == "noise";
+    const std::optional<TrackKind> known = findTrackKind(kind);
+    if (!known) {
+        mSink.error(r.pointerOf("track"),
+                    "unknown track type \"" + kind + "\" (known: " + trackKindList() + ")");
+        r.finish();
+        return nullptr;
+    }
+    const TrackValues gives = trackKindInfo(*known).values;
+    const bool matrixKind = gives == TrackValues::Matrix;
+    const bool valueKind = gives == TrackValues::ScalarOrVector;
     if (matrixKind && typeOf<T>() != TrackType::Matrix) {
         mSink.error(r.pointerOf("track"), "a \"" + kind + "\" track gives a matrix, but " +
                                               typeName(typeOf<T>()) + " is expected here");
@@ -392,170 +408,221 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
     }
     TrackPtr<T> result;
     try {
-        if (kind == "constant") {
-            const Json* value = r.get("value");
-            if (!value) mSink.error(r.pointerOf("value"), "required field is missing");
-            else if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
-                     x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
-                result = std::make_shared<ConstantTrack<T>>(*x);
-        } else if (kind == "linear" && r.has("keys")) {
-            const Json* keys = r.get("keys");
-            const std::string kp = r.pointerOf("keys");
-            if (!keys->is_array() || keys->empty()) {
-                mSink.error(kp, "expected a non-empty array of [time, value] keys, got " +
-                                    describeJsonType(*keys));
-            } else if (keys->size() > size_t(kMaxTrackPoints)) {
-                mSink.error(kp, "expected at most " + std::to_string(kMaxTrackPoints) +
-                                    " keys, got " + std::to_string(keys->size()));
-            } else {
-                std::vector<std::pair<double, T>> parsed;
-                bool ok = true;
-                for (size_t i = 0; i < keys->size(); ++i) {
-                    const Json& key = (*keys)[i];
-                    const std::string ip = kp + "/" + std::to_string(i);
-                    if (!key.is_array() || key.size() != 2) {
-                        mSink.error(ip, "expected a key [time, value], got " + describeJsonType(key));
-                        ok = false;
-                        continue;
+        switch (*known) {
+            case TrackKind::Constant: {
+                const Json* value = r.get("value");
+                if (!value) mSink.error(r.pointerOf("value"), "required field is missing");
+                else if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
+                         x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
+                    result = std::make_shared<ConstantTrack<T>>(*x);
+                break;
+            }
+            case TrackKind::Linear:
+                if (r.has("keys")) {
+                    const Json* keys = r.get("keys");
+                    const std::string kp = r.pointerOf("keys");
+                    if (!keys->is_array() || keys->empty()) {
+                        mSink.error(kp, "expected a non-empty array of [time, value] keys, got " +
+                                            describeJsonType(*keys));
+                    } else if (keys->size() > size_t(kMaxTrackPoints)) {
+                        mSink.error(kp, "expected at most " + std::to_string(kMaxTrackPoints) +
+                                            " keys, got " + std::to_string(keys->size()));
+                    } else {
+                        std::vector<std::pair<double, T>> parsed;
+                        bool ok = true;
+                        for (size_t i = 0; i < keys->size(); ++i) {
+                            const Json& key = (*keys)[i];
+                            const std::string ip = kp + "/" + std::to_string(i);
+                            if (!key.is_array() || key.size() != 2) {
+                                mSink.error(ip, "expected a key [time, value], got " +
+                                                    describeJsonType(key));
+                                ok = false;
+                                continue;
+                            }
+                            const auto time = readNumber(key[0], ip + "/0", mSink);
+                            const auto value = readValue<T>(key[1], ip + "/1", mSink);
+                            if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
+                                ok = false;
+                                continue;
+                            }
+                            if (!parsed.empty() && !(*time > parsed.back().first)) {
+                                mSink.error(ip + "/0",
+                                            "key times must be strictly increasing: " + num(*time) +
+                                                " follows " + num(parsed.back().first));
+                                ok = false;
+                            }
+                            parsed.emplace_back(*time, *value);
+                        }
+                        if (ok) result = std::make_shared<KeyTrack<T>>(std::move(parsed));
                     }
-                    const auto time = readNumber(key[0], ip + "/0", mSink);
-                    const auto value = readValue<T>(key[1], ip + "/1", mSink);
-                    if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
-                        ok = false;
-                        continue;
-                    }
-                    if (!parsed.empty() && !(*time > parsed.back().first)) {
-                        mSink.error(ip + "/0", "key times must be strictly increasing: " +
-                                                   num(*time) + " follows " + num(parsed.back().first));
-                        ok = false;
-                    }
-                    parsed.emplace_back(*time, *value);
-                }
-                if (ok) result = std::make_shared<KeyTrack<T>>(std::move(parsed));
-            }
-        } else if (kind == "linear") {
-            const auto start = r.number("start", true);
-            const auto end = r.number("end", true);
-            const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
-            if (start && end && !(*end > *start))
-                mSink.error(r.pointerOf("end"), "expected end > start " + num(*start) + ", got " + num(*end));
-            else if (start && end && values)
-                result = KeyTrack<T>::uniform(*start, *end, *values);
-        } else if (kind == "data") {
-            const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
-            const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
-            const auto interp = r.string("interpolation", false).value_or("linear");
-            if (interp != "linear" && interp != "step")
-                mSink.error(r.pointerOf("interpolation"), "expected \"step\" or \"linear\", got \"" + interp + "\"");
-            else if (times && values && times->size() != values->size())
-                mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
-                                                       " values (one per time), got " +
-                                                       std::to_string(values->size()));
-            else if (times && values) {
-                std::vector<std::pair<double, T>> keys;
-                bool ok = true;
-                for (size_t i = 0; i < times->size(); ++i) {
-                    if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
-                        mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
-                                    "times must be strictly increasing: " + num((*times)[i]) +
-                                        " follows " + num((*times)[i - 1]));
-                        ok = false;
-                    }
-                    keys.emplace_back((*times)[i], (*values)[i]);
-                }
-                if (ok)
-                    result = std::make_shared<KeyTrack<T>>(
-                        std::move(keys), interp == "step" ? KeyInterpolation::Step : KeyInterpolation::Linear);
-            }
-        } else if (kind == "bezier" || kind == "bspline" || kind == "nurbs") {
-            if constexpr (!std::is_same_v<T, Mat4>) result = readCurve<T>(r, kind);
-        } else if (kind == "noise") {
-            if constexpr (!std::is_same_v<T, Mat4>) {
-                NoiseSettings s;
-                if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
-                if (auto a = r.number("amplitude", false)) s.amplitude = *a;
-                if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
-                if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
-                T offset = T(0.0);
-                if (const Json* o = r.get("offset"))
-                    if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
-                if (mSink.empty()) result = std::make_shared<NoiseTrack<T>>(s, offset);
-            }
-        } else if (kind == "translate" || kind == "scale") {
-            if constexpr (std::is_same_v<T, Mat4>) {
-                const Json* by = r.get("by");
-                if (!by) mSink.error(r.pointerOf("by"), "required field is missing");
-                else if (Vec3Track v3 = vec3(*by, r.pointerOf("by"))) {
-                    if (kind == "translate") result = std::make_shared<TranslateTrack>(v3);
-                    else result = std::make_shared<ScaleTrack>(v3);
-                }
-            }
-        } else if (kind == "rotate") {
-            if constexpr (std::is_same_v<T, Mat4>) {
-                const Json* axis = r.get("axis");
-                const Json* degrees = r.get("degrees");
-                if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
-                if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
-                if (axis && degrees) {
-                    Vec3Track a = vec3(*axis, r.pointerOf("axis"));
-                    ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
-                    if (a && d) result = std::make_shared<RotateTrack>(a, d);
-                }
-            }
-        } else if (kind == "compose") {
-            if constexpr (std::is_same_v<T, Mat4>) {
-                const Json* of = r.get("of");
-                if (!of || !of->is_array() || of->empty()) {
-                    mSink.error(r.pointerOf("of"), "expected a non-empty array of matrix tracks (applied right to left)");
                 } else {
-                    MatrixTrack m;
-                    for (size_t i = 0; i < of->size(); ++i) {
-                        MatrixTrack next = matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
-                        if (!next) return nullptr;
-                        m = m ? MatrixTrack(std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, m, next)) : next;
-                    }
-                    result = m;
+                    const auto start = r.number("start", true);
+                    const auto end = r.number("end", true);
+                    const auto values =
+                        readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+                    if (start && end && !(*end > *start))
+                        mSink.error(r.pointerOf("end"),
+                                    "expected end > start " + num(*start) + ", got " + num(*end));
+                    else if (start && end && values)
+                        result = KeyTrack<T>::uniform(*start, *end, *values);
                 }
+                break;
+            case TrackKind::Data: {
+                const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
+                const auto values =
+                    readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+                const auto interp = r.string("interpolation", false).value_or("linear");
+                if (interp != "linear" && interp != "step")
+                    mSink.error(r.pointerOf("interpolation"),
+                                "expected \"step\" or \"linear\", got \"" + interp + "\"");
+                else if (times && values && times->size() != values->size())
+                    mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
+                                                           " values (one per time), got " +
+                                                           std::to_string(values->size()));
+                else if (times && values) {
+                    std::vector<std::pair<double, T>> keys;
+                    bool ok = true;
+                    for (size_t i = 0; i < times->size(); ++i) {
+                        if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
+                            mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
+                                        "times must be strictly increasing: " + num((*times)[i]) +
+                                            " follows " + num((*times)[i - 1]));
+                            ok = false;
+                        }
+                        keys.emplace_back((*times)[i], (*values)[i]);
+                    }
+                    if (ok)
+                        result = std::make_shared<KeyTrack<T>>(
+                            std::move(keys),
+                            interp == "step" ? KeyInterpolation::Step : KeyInterpolation::Linear);
+                }
+                break;
             }
-        } else if (kind == "follow_path") {
-            if constexpr (std::is_same_v<T, Mat4>) {
-                const Json* path = r.get("path");
-                Vec3 up(0, 1, 0);
-                if (const Json* u = r.get("up"))
-                    if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
-                const std::string forward = r.string("forward", false).value_or("x");
-                const int axis = forward == "x" ? 0 : forward == "y" ? 1 : forward == "z" ? 2 : -1;
-                if (axis < 0) mSink.error(r.pointerOf("forward"), "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
-                if (!path) mSink.error(r.pointerOf("path"), "required field is missing");
-                else if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
-                    result = std::make_shared<FollowPathTrack>(pt, up, axis);
+            case TrackKind::Bezier:
+            case TrackKind::Bspline:
+            case TrackKind::Nurbs: {
+                if constexpr (!std::is_same_v<T, Mat4>) result = readCurve<T>(r, *known);
+                break;
             }
-        } else if (kind == "add" || kind == "subtract" || kind == "multiply" || kind == "divide") {
-            result = readCombination<T>(r, kind);
-        } else if (kind == "remap") {
-            const Json* of = r.get("of");
-            const double offset = r.number("offset", false).value_or(0.0);
-            const auto scale = r.number("scale", false).value_or(1.0);
-            const std::string mode = r.string("mode", false).value_or("none");
-            const RemapMode m = mode == "clamp" ? RemapMode::Clamp : mode == "loop" ? RemapMode::Loop
-                              : mode == "pingpong" ? RemapMode::PingPong : RemapMode::None;
-            double a = 0.0, b = 0.0;
-            if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
-                mSink.error(r.pointerOf("mode"), "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
-            if (scale == 0.0) mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
-            if (const Json* range = r.get("range")) {
-                const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
-                if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0]) a = (*ab)[0], b = (*ab)[1];
-                else if (ab) mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
-            } else if (m != RemapMode::None) {
-                mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
+            case TrackKind::Noise: {
+                if constexpr (!std::is_same_v<T, Mat4>) {
+                    NoiseSettings s;
+                    if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
+                    if (auto a = r.number("amplitude", false)) s.amplitude = *a;
+                    if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
+                    if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
+                    T offset = T(0.0);
+                    if (const Json* o = r.get("offset"))
+                        if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
+                    if (mSink.empty()) result = std::make_shared<NoiseTrack<T>>(s, offset);
+                }
+                break;
             }
-            if (!of) mSink.error(r.pointerOf("of"), "required field is missing");
-            else if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min);
-                     inner && mSink.empty())
-                result = std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
-        } else {
-            mSink.error(r.pointerOf("track"), "unknown track type \"" + kind + "\" (known: " + kKinds + ")");
+            case TrackKind::Translate:
+            case TrackKind::Scale: {
+                if constexpr (std::is_same_v<T, Mat4>) {
+                    const Json* by = r.get("by");
+                    if (!by) mSink.error(r.pointerOf("by"), "required field is missing");
+                    else if (Vec3Track v3 = vec3(*by, r.pointerOf("by"))) {
+                        if (*known == TrackKind::Translate)
+                            result = std::make_shared<TranslateTrack>(v3);
+                        else result = std::make_shared<ScaleTrack>(v3);
+                    }
+                }
+                break;
+            }
+            case TrackKind::Rotate: {
+                if constexpr (std::is_same_v<T, Mat4>) {
+                    const Json* axis = r.get("axis");
+                    const Json* degrees = r.get("degrees");
+                    if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
+                    if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
+                    if (axis && degrees) {
+                        Vec3Track a = vec3(*axis, r.pointerOf("axis"));
+                        ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
+                        if (a && d) result = std::make_shared<RotateTrack>(a, d);
+                    }
+                }
+                break;
+            }
+            case TrackKind::Compose: {
+                if constexpr (std::is_same_v<T, Mat4>) {
+                    const Json* of = r.get("of");
+                    if (!of || !of->is_array() || of->empty()) {
+                        mSink.error(
+                            r.pointerOf("of"),
+                            "expected a non-empty array of matrix tracks (applied right to left)");
+                    } else {
+                        MatrixTrack m;
+                        for (size_t i = 0; i < of->size(); ++i) {
+                            MatrixTrack next =
+                                matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
+                            if (!next) return nullptr;
+                            m = m ? MatrixTrack(std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(
+                                        CombineOp::Multiply, m, next))
+                                  : next;
+                        }
+                        result = m;
+                    }
+                }
+                break;
+            }
+            case TrackKind::FollowPath: {
+                if constexpr (std::is_same_v<T, Mat4>) {
+                    const Json* path = r.get("path");
+                    Vec3 up(0, 1, 0);
+                    if (const Json* u = r.get("up"))
+                        if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
+                    const std::string forward = r.string("forward", false).value_or("x");
+                    const int axis = forward == "x"   ? 0
+                                     : forward == "y" ? 1
+                                     : forward == "z" ? 2
+                                                      : -1;
+                    if (axis < 0)
+                        mSink.error(r.pointerOf("forward"),
+                                    "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
+                    if (!path) mSink.error(r.pointerOf("path"), "required field is missing");
+                    else if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
+                        result = std::make_shared<FollowPathTrack>(pt, up, axis);
+                }
+                break;
+            }
+            case TrackKind::Add:
+            case TrackKind::Subtract:
+            case TrackKind::Multiply:
+            case TrackKind::Divide: {
+                result = readCombination<T>(r, *known);
+                break;
+            }
+            case TrackKind::Remap: {
+                const Json* of = r.get("of");
+                const double offset = r.number("offset", false).value_or(0.0);
+                const auto scale = r.number("scale", false).value_or(1.0);
+                const std::string mode = r.string("mode", false).value_or("none");
+                const RemapMode m = mode == "clamp"      ? RemapMode::Clamp
+                                    : mode == "loop"     ? RemapMode::Loop
+                                    : mode == "pingpong" ? RemapMode::PingPong
+                                                         : RemapMode::None;
+                double a = 0.0, b = 0.0;
+                if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
+                    mSink.error(r.pointerOf("mode"),
+                                "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
+                if (scale == 0.0)
+                    mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
+                if (const Json* range = r.get("range")) {
+                    const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
+                    if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0]) a = (*ab)[0], b = (*ab)[1];
+                    else if (ab)
+                        mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
+                } else if (m != RemapMode::None) {
+                    mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
+                }
+                if (!of) mSink.error(r.pointerOf("of"), "required field is missing");
+                else if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min);
+                         inner && mSink.empty())
+                    result = std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
+                break;
+            }
         }
     } catch (const ValueError& e) {
         mSink.error(p, e.what());
@@ -566,7 +633,7 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind) {
+TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     const auto start = r.number("start", true);
     const auto end = r.number("end", true);
     const auto points = readValues<T>(r.get("points"), r.pointerOf("points"), mSink);
@@ -576,20 +643,21 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind)
     }
     if (!start || !end || !points) return nullptr;
     const size_t n = points->size();
-    const size_t maxPoints = kind == "bezier" ? kMaxBezierPoints : kMaxTrackPoints;
+    const size_t maxPoints = kind == TrackKind::Bezier ? kMaxBezierPoints : kMaxTrackPoints;
     if (n > maxPoints) {
-        mSink.error(r.pointerOf("points"), "expected at most " + std::to_string(maxPoints) +
-                                               " control points for a " + kind + " track, got " +
-                                               std::to_string(n) +
-                                               (kind == "bezier" ? " (use a bspline for long curves)" : ""));
+        mSink.error(r.pointerOf("points"),
+                    "expected at most " + std::to_string(maxPoints) + " control points for a " +
+                        trackKindName(kind) + " track, got " + std::to_string(n) +
+                        (kind == TrackKind::Bezier ? " (use a bspline for long curves)" : ""));
         return nullptr;
     }
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
-    if (kind != "bezier") {
-        const auto d = r.integer("degree", kind == "nurbs", 1, kMaxCurveDegree);
-        if (kind == "bspline" && !r.has("degree")) degree = 3;
+    if (kind != TrackKind::Bezier) {
+        const auto d = r.integer("degree", kind == TrackKind::Nurbs, 1, kMaxCurveDegree);
+        if (kind == TrackKind::Bspline && !r.has("degree")) degree = 3;
         else if (!d) {
-            if (kind == "nurbs") r.get("weights");  // not "unknown" on top of the degree's error
+            if (kind == TrackKind::Nurbs)
+                r.get("weights");  // not "unknown" on top of the degree's error
             r.get("knots");
             return nullptr;
         } else {
@@ -603,7 +671,7 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind)
         return nullptr;
     }
     std::vector<double> weights(n, 1.0);
-    if (kind == "nurbs") {
+    if (kind == TrackKind::Nurbs) {
         const Json* w = r.get("weights");
         const auto ws = readValues<double>(w, r.pointerOf("weights"), mSink);
         if (!ws) return nullptr;
@@ -622,7 +690,7 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind)
         weights = *ws;
     }
     std::vector<double> knots = NurbsCurve<T>::clampedUniformKnots(n, degree);
-    if (kind != "bezier" && r.has("knots")) {
+    if (kind != TrackKind::Bezier && r.has("knots")) {
         const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), mSink);
         if (!ks) return nullptr;
         if (ks->size() != n + size_t(degree) + 1) {
@@ -642,16 +710,16 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, const std::string& kind)
         }
         knots = *ks;
     }
-    static const char* const names[] = {"bezier", "bspline", "nurbs"};
-    const char* name = kind == "bezier" ? names[0] : kind == "bspline" ? names[1] : names[2];
     return std::make_shared<CurveTrack<T>>(NurbsCurve<T>(degree, *points, weights, knots), *start,
-                                           *end, name);
+                                           *end, trackKindName(kind));
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, const std::string& kind) {
-    const CombineOp op = kind == "add" ? CombineOp::Add : kind == "subtract" ? CombineOp::Subtract
-                       : kind == "multiply" ? CombineOp::Multiply : CombineOp::Divide;
+TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, TrackKind kind) {
+    const CombineOp op = kind == TrackKind::Add        ? CombineOp::Add
+                         : kind == TrackKind::Subtract ? CombineOp::Subtract
+                         : kind == TrackKind::Multiply ? CombineOp::Multiply
+                                                       : CombineOp::Divide;
     const Json* a = r.get("a");
     const Json* b = r.get("b");
     if (!a) mSink.error(r.pointerOf("a"), "required field is missing");
@@ -664,8 +732,9 @@ TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, const std::string&
     TrackType tb = inferType(*b).value_or(op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
 
     auto refuse = [&] {
-        mSink.error(r.pointerOf("track"), "cannot " + kind + " " + typeName(ta) + " and " +
-                                              typeName(tb) + " into " + typeName(self));
+        mSink.error(r.pointerOf("track"), "cannot " + std::string(trackKindName(kind)) + " " +
+                                              typeName(ta) + " and " + typeName(tb) + " into " +
+                                              typeName(self));
         return TrackPtr<T>();
     };
     // Divisors must not reach zero anywhere the scene samples them.
@@ -743,7 +812,8 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
     }
     const auto kindIt = v.find("track");
     if (kindIt == v.end() || !kindIt->is_string()) return std::nullopt;
-    const std::string kind = kindIt->get<std::string>();
+    const std::optional<TrackKind> kind = findTrackKind(kindIt->get<std::string>());
+    if (!kind) return std::nullopt;
     auto member = [&](const char* key) -> std::optional<TrackType> {
         auto it = v.find(key);
         return it == v.end() ? std::nullopt : inferType(*it, depth + 1);
@@ -753,32 +823,37 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
         if (it == v.end() || !it->is_array() || it->empty()) return std::nullopt;
         return inferType((*it)[0], depth + 1);
     };
-    if (kind == "constant") return member("value");
-    if (kind == "linear") {
-        if (auto keys = v.find("keys"); keys != v.end() && keys->is_array() && !keys->empty() &&
-                                        (*keys)[0].is_array() && (*keys)[0].size() == 2)
-            return inferType((*keys)[0][1], depth + 1);
-        return first("values");
+    switch (*kind) {
+        case TrackKind::Constant: return member("value");
+        case TrackKind::Linear:
+            if (auto keys = v.find("keys"); keys != v.end() && keys->is_array() && !keys->empty() &&
+                                            (*keys)[0].is_array() && (*keys)[0].size() == 2)
+                return inferType((*keys)[0][1], depth + 1);
+            return first("values");
+        case TrackKind::Data: return first("values");
+        case TrackKind::Bezier:
+        case TrackKind::Bspline:
+        case TrackKind::Nurbs: return first("points");
+        case TrackKind::Noise: return member("offset").value_or(TrackType::Scalar);
+        case TrackKind::Translate:
+        case TrackKind::Rotate:
+        case TrackKind::Scale:
+        case TrackKind::Compose:
+        case TrackKind::FollowPath: return TrackType::Matrix;
+        case TrackKind::Add:
+        case TrackKind::Subtract:
+            if (auto a = member("a")) return a;
+            return member("b");
+        case TrackKind::Multiply: {
+            const auto a = member("a"), b = member("b");
+            if (a == TrackType::Matrix && b == TrackType::Matrix) return TrackType::Matrix;
+            if (a == TrackType::Vec3 || b == TrackType::Vec3) return TrackType::Vec3;
+            if (a == TrackType::Scalar && b == TrackType::Scalar) return TrackType::Scalar;
+            return std::nullopt;
+        }
+        case TrackKind::Divide: return member("a");
+        case TrackKind::Remap: return member("of");
     }
-    if (kind == "data") return first("values");
-    if (kind == "bezier" || kind == "bspline" || kind == "nurbs") return first("points");
-    if (kind == "noise") return member("offset").value_or(TrackType::Scalar);
-    if (kind == "translate" || kind == "rotate" || kind == "scale" || kind == "compose" ||
-        kind == "follow_path")
-        return TrackType::Matrix;
-    if (kind == "add" || kind == "subtract") {
-        if (auto a = member("a")) return a;
-        return member("b");
-    }
-    if (kind == "multiply") {
-        const auto a = member("a"), b = member("b");
-        if (a == TrackType::Matrix && b == TrackType::Matrix) return TrackType::Matrix;
-        if (a == TrackType::Vec3 || b == TrackType::Vec3) return TrackType::Vec3;
-        if (a == TrackType::Scalar && b == TrackType::Scalar) return TrackType::Scalar;
-        return std::nullopt;
-    }
-    if (kind == "divide") return member("a");
-    if (kind == "remap") return member("of");
     return std::nullopt;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "nodes/track.h"
+#include "nodes/track_kinds.h"
 #include "pipeline/json_reader.h"
 
 #include <map>
@@ -21,9 +22,7 @@ enum class TrackType { Scalar, Vec3, Matrix };
 /// Reads the track grammar (see README, "Tracks"):
 ///   literal       3.5 | [x, y, z] | [[row0], [row1], [row2], [row3]]
 ///   reference     {"ref": "name"}            a track of /tracks, defined once, shared
-///   inline        {"track": KIND, ...}       constant, linear, data, bezier, bspline, nurbs,
-///                                            noise, translate, rotate, scale, compose,
-///                                            follow_path, add, subtract, multiply, divide, remap
+///   inline        {"track": KIND, ...}       a kind of the table in nodes/track_kinds.h
 class TrackReader {
 public:
     /// Deepest nesting of tracks accepted: inline tracks inside tracks and links of {"ref"} chains
@@ -90,9 +89,9 @@ private:
     TrackPtr<T> readInline(const Json& v, const std::string& pointer,
                            std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readCombination(JsonObjectReader& r, const std::string& kind);
+    TrackPtr<T> readCombination(JsonObjectReader& r, TrackKind kind);
     template <typename T>
-    TrackPtr<T> readCurve(JsonObjectReader& r, const std::string& kind);
+    TrackPtr<T> readCurve(JsonObjectReader& r, TrackKind kind);
 
     const Json* mNamed;
     DiagnosticSink& mSink;

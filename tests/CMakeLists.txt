@@ -29,6 +29,7 @@ function(blobflow_test name label)
 endfunction()
 
 blobflow_test(nodes_test nodes nodes_test.cpp)
+blobflow_test(kinds_test nodes kinds_test.cpp)
 blobflow_test(primitives_test nodes primitives_test.cpp)
 blobflow_test(warps_test nodes warps_test.cpp)
 blobflow_test(blends_test nodes blends_test.cpp)

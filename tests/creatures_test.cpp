@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 #include <string>
 
 namespace blobflow {
@@ -723,6 +724,36 @@ TEST(Anemone, PlacedByPathAndMatrixTracksComposedWithTheResponse) {
         const Vec3 q = b.top - 0.004 * b.axis;
         EXPECT_NEAR(a.body->value(Vec3(expected * glm::dvec4(q, 1.0))), b.body->value(q), 1e-9);
     }
+}
+
+}  // namespace
+}  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+// The readers read each creature field through its declaration in its section's table, the one
+// `blobflow nodes` lists; a read of a field its section does not declare throws
+// std::logic_error. The escape scene and its presets set fields of every section but the star's
+// bumps, which the second scene sets.
+TEST(CreatureSections, EveryFieldReadIsDeclaredInItsListedSection) {
+    EXPECT_NO_THROW(escapeScene());
+    const std::string bumps = R"({"name": "b", "fps": 24, "frames": {"start": 1, "end": 2},
+        "voxel_size": 0.01, "starfish": {"arms": 5, "path": [0, 0, 0],
+        "bumps": {"per_arm": 2, "radius": 0.002, "seed": 3}}})";
+    EXPECT_NO_THROW(parseScene(bumps, kConfigs + "bumps_test.json"));
+    std::set<std::string> pointers;
+    for (const CreatureSectionDoc& s : creatureSections()) {
+        EXPECT_TRUE(pointers.insert(s.pointer).second) << s.pointer;
+        EXPECT_FALSE(s.fields.empty()) << s.pointer;
+        std::set<std::string> names;
+        for (const CreatureFieldDoc& f : s.fields) {
+            EXPECT_TRUE(names.insert(f.name).second) << s.pointer << " " << f.name;
+            EXPECT_FALSE(f.takes.empty() || f.doc.empty()) << s.pointer << " " << f.name;
+        }
+    }
+    EXPECT_TRUE(pointers.count("/anemone/tentacles/layers/N"));
+    EXPECT_TRUE(pointers.count("/response/phases/N (swimming)"));
 }
 
 }  // namespace

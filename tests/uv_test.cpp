@@ -60,7 +60,7 @@ public:
     Vec3 gradient(const Vec3& p) const override { return mPoint.gradient(p); }
     Box3 bounds() const override { return mPoint.bounds(); }
     Interval interval(const Box3& b) const override { return mPoint.interval(b); }
-    const char* typeName() const override { return "unmapped"; }
+    NodeKind kind() const override { return NodeKind::Point; }  // a point's field, flattened so
 
 private:
     PointPrimitive mPoint;
