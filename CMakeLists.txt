@@ -25,6 +25,9 @@ find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(draco REQUIRED)
 find_package(PNG REQUIRED)  # libpng-dev: preview pictures
+# libxxhash-dev: the content hashes of the frame records (core/atomic_file.h). No CMake config.
+find_library(XXHASH_LIBRARY NAMES xxhash REQUIRED)
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 # OpenSubdiv's CMake config names a static library the Debian package does not ship: find the
 # shared CPU library and the headers directly.
 find_library(OSD_CPU_LIBRARY NAMES osdCPU REQUIRED)

@@ -13,4 +13,5 @@ target_link_libraries(blobflow_core
   # mesh.h and creature_state.h hold glm vectors, json_reader.h and creature_state.h nlohmann::json,
   # interrupt.h derives from OpenVDB's util::NullInterrupter.
   PUBLIC glm::glm nlohmann_json::nlohmann_json OpenVDB::openvdb
-  PRIVATE blobflow_warnings)
+  PRIVATE ${XXHASH_LIBRARY} blobflow_warnings)
+target_include_directories(blobflow_core SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})

@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <unistd.h>
+#include <xxhash.h>
 
 #include <algorithm>
 #include <atomic>
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <vector>
 #include <sstream>
 
@@ -60,9 +62,25 @@ AtomicWriter::~AtomicWriter() {
     if (mOut) std::fclose(mOut);
 }
 
+ContentHash::ContentHash() : mState(XXH3_createState()) {
+    if (!mState) throw std::bad_alloc();
+    XXH3_64bits_reset(mState.get());
+}
+
+ContentHash::~ContentHash() = default;
+ContentHash::ContentHash(ContentHash&&) noexcept = default;
+ContentHash& ContentHash::operator=(ContentHash&&) noexcept = default;
+
+void ContentHash::FreeState::operator()(XXH3_state_s* state) const { XXH3_freeState(state); }
+
+void ContentHash::add(const void* data, size_t bytes) {
+    if (bytes > 0) XXH3_64bits_update(mState.get(), data, bytes);
+}
+
 std::string ContentHash::hex() const {
     char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", mHash);
+    std::snprintf(buf, sizeof buf, "%016llx",
+                  static_cast<unsigned long long>(XXH3_64bits_digest(mState.get())));
     return buf;
 }
 

@@ -4,26 +4,31 @@
 #include "core/interrupt.h"
 
 #include <cstddef>
+#include <memory>
 #include <cstdio>
 #include <string>
 
+struct XXH3_state_s;  // xxhash.h
+
 namespace blobflow {
 
-/// FNV-1a 64 of bytes given piece by piece; hex() is the 16 lower-case hex digits of the records
-/// (the same as contentHash of the whole).
+/// XXH3 (64 bits, Debian's libxxhash) of bytes given piece by piece; hex() is its 16 lower-case
+/// hex digits, as the records hold them (the same as contentHash of the whole). Several GB/s: a
+/// cache is verified at about the speed it is read.
 class ContentHash {
 public:
-    void add(const void* data, size_t bytes) {
-        const auto* p = static_cast<const unsigned char*>(data);
-        for (size_t i = 0; i < bytes; ++i) {
-            mHash ^= p[i];
-            mHash *= 1099511628211ULL;
-        }
-    }
+    ContentHash();
+    ~ContentHash();
+    ContentHash(ContentHash&&) noexcept;
+    ContentHash& operator=(ContentHash&&) noexcept;
+    void add(const void* data, size_t bytes);
     std::string hex() const;
 
 private:
-    unsigned long long mHash = 1469598103934665603ULL;
+    struct FreeState {
+        void operator()(XXH3_state_s* state) const;
+    };
+    std::unique_ptr<XXH3_state_s, FreeState> mState;
 };
 
 /// A file being written atomically. Write to tempPath(), then commit(); if commit() is never

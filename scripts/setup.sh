@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 packages=(cmake ninja-build g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libosd-dev libtinygltf-dev
           libdraco-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
-          libpng-dev
+          libpng-dev libxxhash-dev
           ffmpeg    # preview --movie encodes through it; the tests decode with ffprobe
           chromium  # the web viewer's test opens it headless (tests/end_to_end/viewer)
           python3-openvdb  # the Python binding reads every .vdb in the suite (tests/end_to_end/python)

@@ -48,7 +48,7 @@ struct PreviewSettings {
 struct Scene {
     std::string name;        ///< file prefix of every output: NAME.0001.vdb, NAME.glb, ...
     std::string sourcePath;  ///< the scene file, as given
-    std::string sourceHash;  ///< FNV-1a 64 of the scene file's bytes, hex
+    std::string sourceHash;  ///< contentHash of the scene file's bytes
     double fps = 24.0;
     int frameStart = 1;
     int frameEnd = 1;
@@ -130,7 +130,8 @@ static_assert(kMaxOutputNameLength + kLongestDerivedSuffix <= kFileNameLimit);
 /// with ., not a Windows device name (CON, NUL, COM1, ...).
 std::optional<std::string> outputNameProblem(const std::string& name);
 
-/// FNV-1a 64-bit hash of bytes as 16 hex digits: stable across platforms and runs.
+/// The content hash of bytes (ContentHash: XXH3, 64 bits) as 16 hex digits: stable across
+/// platforms and runs.
 std::string contentHash(const std::string& bytes);
 
 }  // namespace blobflow

@@ -16,7 +16,7 @@ namespace {
 using Json = nlohmann::json;
 
 constexpr const char* kSchema = "blobflow.frame";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;  // 2: XXH3 hashes (1: FNV-1a, blobflow before 2026-12-20)
 
 /// Exact text of a double: 17 significant digits round-trip.
 std::string exact(double v) {
@@ -77,6 +77,9 @@ FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& pa
     } catch (const Json::exception& e) {
         throw bad(std::string("not JSON (") + e.what() + ")");
     }
+    if (j.is_object() && j.value("schema", Json()) == kSchema && j.value("version", Json()) == 1)
+        throw bad("made by an older blobflow (record version 1, whose hashes this one does not "
+                  "compute), expected version " + std::to_string(kVersion));
     if (!j.is_object() || j.value("schema", Json()) != kSchema ||
         j.value("version", Json()) != kVersion)
         throw bad(std::string("expected schema \"") + kSchema + "\", version " +
