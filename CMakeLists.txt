@@ -36,6 +36,10 @@ find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h REQUIRED)
 # Warnings for the project's own code only.
 add_library(blobflow_warnings INTERFACE)
 target_compile_options(blobflow_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+option(BLOBFLOW_WERROR "the project's warnings are errors (CI: .ci/run)" OFF)
+if(BLOBFLOW_WERROR)
+  target_compile_options(blobflow_warnings INTERFACE -Werror)
+endif()
 
 # blobflow_layer(TARGET FOLDER): TARGET's headers, included as "FOLDER/name.h", are found only by
 # TARGET and the targets that link it (PUBLIC links pass them on, PRIVATE ones do not): each

@@ -13,8 +13,8 @@
 #include <cstring>
 #include <fstream>
 #include <new>
-#include <vector>
 #include <sstream>
+#include <vector>
 
 namespace blobflow {
 
@@ -23,7 +23,8 @@ namespace {
 /// host.pid: farm tasks on several machines may share a folder, and pids repeat across hosts.
 std::string uniqueSuffix() {
     char host[256] = {0};
-    if (::gethostname(host, sizeof host - 1) != 0 || host[0] == 0) std::snprintf(host, sizeof host, "host");
+    if (::gethostname(host, sizeof host - 1) != 0 || host[0] == 0)
+        std::snprintf(host, sizeof host, "host");
     for (char* c = host; *c; ++c)
         if (*c == '/' || *c == ' ') *c = '_';
     return std::string(host) + "." + std::to_string(::getpid());
@@ -46,8 +47,8 @@ void AtomicFile::commit() {
     ::close(fd);
     if (syncResult != 0) throw IoError(mTemp + ": cannot sync: " + std::strerror(errno));
     if (std::rename(mTemp.c_str(), mTarget.c_str()) != 0)
-        throw IoError(mTarget + ": cannot rename temporary file into place: " +
-                      std::strerror(errno));
+        throw IoError(mTarget +
+                      ": cannot rename temporary file into place: " + std::strerror(errno));
     mCommitted = true;
 }
 
@@ -91,8 +92,8 @@ void AtomicWriter::write(const void* data, size_t bytes) {
         throwIfInterrupted(mInterrupter);
         const size_t n = mInterrupter ? std::min(bytes, kPollBytes) : bytes;
         if (std::fwrite(p, 1, n, mOut) != n)
-            throw IoError(mFile.targetPath() + ": write failed (disk full?): " +
-                          std::strerror(errno));
+            throw IoError(mFile.targetPath() +
+                          ": write failed (disk full?): " + std::strerror(errno));
         mHash.add(p, n);
         p += n;
         bytes -= n;
@@ -104,7 +105,8 @@ void AtomicWriter::append(SpoolFile& spool) {
         throw IoError(spool.mPath + ": cannot read back: " + std::strerror(errno));
     std::vector<char> buffer(1 << 20);
     size_t n = 0;
-    while ((n = std::fread(buffer.data(), 1, buffer.size(), spool.mFile)) > 0) write(buffer.data(), n);
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), spool.mFile)) > 0)
+        write(buffer.data(), n);
     if (std::ferror(spool.mFile)) throw IoError(spool.mPath + ": read failed");
     std::fseek(spool.mFile, 0, SEEK_END);  // further writes append
 }

@@ -4,8 +4,8 @@
 #include "core/interrupt.h"
 
 #include <cstddef>
-#include <memory>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 struct XXH3_state_s;  // xxhash.h

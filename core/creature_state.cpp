@@ -86,20 +86,20 @@ CreatureState parseCreatureState(const std::string& text, const std::string& fil
         s.pedalDiscDiameter = *v;
     }
     if (const Json* axis = r.get("body_axis")) {
-        const bool numbers = axis->is_array() && axis->size() == 3 &&
-                             (*axis)[0].is_number() && (*axis)[1].is_number() &&
-                             (*axis)[2].is_number();
+        const bool numbers = axis->is_array() && axis->size() == 3 && (*axis)[0].is_number() &&
+                             (*axis)[1].is_number() && (*axis)[2].is_number();
         if (!numbers) {
-            sink.error("/body_axis", "expected [x, y, z] (3 numbers), got " + describeJsonType(*axis));
+            sink.error("/body_axis",
+                       "expected [x, y, z] (3 numbers), got " + describeJsonType(*axis));
         } else {
             s.bodyAxis = {(*axis)[0].get<double>(), (*axis)[1].get<double>(),
                           (*axis)[2].get<double>()};
-            const double length = std::sqrt(s.bodyAxis.x * s.bodyAxis.x +
-                                            s.bodyAxis.y * s.bodyAxis.y +
-                                            s.bodyAxis.z * s.bodyAxis.z);
+            const double length =
+                std::sqrt(s.bodyAxis.x * s.bodyAxis.x + s.bodyAxis.y * s.bodyAxis.y +
+                          s.bodyAxis.z * s.bodyAxis.z);
             if (!(std::abs(length - 1.0) <= kBodyAxisUnitTolerance))
-                sink.error("/body_axis", "expected a unit vector, its length is " +
-                                             std::to_string(length));
+                sink.error("/body_axis",
+                           "expected a unit vector, its length is " + std::to_string(length));
         }
     } else if (j.is_object()) {
         sink.error("/body_axis", "required field is missing");
@@ -120,7 +120,8 @@ CreatureState parseCreatureState(const std::string& text, const std::string& fil
     if (auto v = r.integer("flexions", true, 0)) s.flexions = static_cast<int>(*v);
     if (auto v = r.string("activity", true)) {
         if (!knownActivity(*v))
-            sink.error("/activity", "expected \"attached\", \"swimming\" or \"inert\", got \"" + *v + "\"");
+            sink.error("/activity",
+                       "expected \"attached\", \"swimming\" or \"inert\", got \"" + *v + "\"");
         s.activity = *v;
     }
     r.finish();

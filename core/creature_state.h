@@ -18,31 +18,30 @@ namespace blobflow {
 
 /// One frame of a creature's state. Field names in the file are given in brackets.
 struct CreatureState {
-    int frame = 1;               ///< [frame] frame number, 1-based
-    double timeSeconds = 0.0;    ///< [time] seconds, (frame - 1) / fps
+    int frame = 1;             ///< [frame] frame number, 1-based
+    double timeSeconds = 0.0;  ///< [time] seconds, (frame - 1) / fps
     /// [phase] behaviour phase, a non-empty word such as "rest", "latency", "initial_response",
     /// "elongation", "detachment", "swimming", "recovery" (the set is the scene's, not fixed here)
     std::string phase = "rest";
-    int tentaclesVisible = 0;        ///< [tentacles_visible] >= 0
-    double pedalDiscDiameter = 0.0;  ///< [pedal_disc_diameter] metres, >= 0 (0: detached)
+    int tentaclesVisible = 0;            ///< [tentacles_visible] >= 0
+    double pedalDiscDiameter = 0.0;      ///< [pedal_disc_diameter] metres, >= 0 (0: detached)
     glm::dvec3 bodyAxis{0.0, 1.0, 0.0};  ///< [body_axis] unit vector, pedal disc to oral disc
     /// [tentacle_tip_speed] m/s, >= 0: the mean speed of the visible tentacles' tips
     double tentacleTipSpeed = 0.0;
-    int tentaclesAdhered = 0;        ///< [tentacles_adhered] >= 0: tentacles held by the star
-    double oralDiscDiameter = 0.0;   ///< [oral_disc_diameter] metres, >= 0 (outer)
-    double columnRadius = 0.0;       ///< [column_radius] metres, > 0 (surface, mid-column)
-    int flexions = 0;                ///< [flexions] >= 0: swimming flexions begun so far
+    int tentaclesAdhered = 0;       ///< [tentacles_adhered] >= 0: tentacles held by the star
+    double oralDiscDiameter = 0.0;  ///< [oral_disc_diameter] metres, >= 0 (outer)
+    double columnRadius = 0.0;      ///< [column_radius] metres, > 0 (surface, mid-column)
+    int flexions = 0;               ///< [flexions] >= 0: swimming flexions begun so far
     /// [activity] "attached" (pedal disc on the ground), "swimming" (detached, moving) or
     /// "inert" (lying on its side after swimming)
     std::string activity = "attached";
 
     bool operator==(const CreatureState& o) const {
         return frame == o.frame && timeSeconds == o.timeSeconds && phase == o.phase &&
-               tentaclesVisible == o.tentaclesVisible &&
-               pedalDiscDiameter == o.pedalDiscDiameter && bodyAxis == o.bodyAxis &&
-               tentacleTipSpeed == o.tentacleTipSpeed && tentaclesAdhered == o.tentaclesAdhered &&
-               oralDiscDiameter == o.oralDiscDiameter && columnRadius == o.columnRadius &&
-               flexions == o.flexions && activity == o.activity;
+               tentaclesVisible == o.tentaclesVisible && pedalDiscDiameter == o.pedalDiscDiameter &&
+               bodyAxis == o.bodyAxis && tentacleTipSpeed == o.tentacleTipSpeed &&
+               tentaclesAdhered == o.tentaclesAdhered && oralDiscDiameter == o.oralDiscDiameter &&
+               columnRadius == o.columnRadius && flexions == o.flexions && activity == o.activity;
     }
 };
 

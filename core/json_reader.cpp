@@ -16,24 +16,34 @@ namespace blobflow {
 
 std::string describeJsonType(const Json& v) {
     switch (v.type()) {
-        case Json::value_t::null: return "null";
-        case Json::value_t::boolean: return v.get<bool>() ? "true" : "false";
-        case Json::value_t::string: return "the string " + v.dump();
-        case Json::value_t::array: return "an array";
-        case Json::value_t::object: return "an object";
+        case Json::value_t::null:
+            return "null";
+        case Json::value_t::boolean:
+            return v.get<bool>() ? "true" : "false";
+        case Json::value_t::string:
+            return "the string " + v.dump();
+        case Json::value_t::array:
+            return "an array";
+        case Json::value_t::object:
+            return "an object";
         case Json::value_t::number_integer:
         case Json::value_t::number_unsigned:
-        case Json::value_t::number_float: return v.dump();
-        default: return "a binary value";
+        case Json::value_t::number_float:
+            return v.dump();
+        default:
+            return "a binary value";
     }
 }
 
 std::string jsonPointerEscape(const std::string& key) {
     std::string r;
     for (char c : key) {
-        if (c == '~') r += "~0";
-        else if (c == '/') r += "~1";
-        else r += c;
+        if (c == '~')
+            r += "~0";
+        else if (c == '/')
+            r += "~1";
+        else
+            r += c;
     }
     return r;
 }
@@ -234,8 +244,10 @@ public:
     std::string pointer() const {
         std::string p;
         for (const Frame& f : mFrames) {
-            if (f.isArray) p += "/" + std::to_string(f.completed);
-            else if (!f.key.empty()) p += "/" + jsonPointerEscape(f.key);
+            if (f.isArray)
+                p += "/" + std::to_string(f.completed);
+            else if (!f.key.empty())
+                p += "/" + jsonPointerEscape(f.key);
         }
         return p;
     }
@@ -321,7 +333,8 @@ InputFile readInputFile(const std::string& path) {
                                                   : "a special file";
         return fail(std::string("is not a regular file (") + kind + ")");
     }
-    const std::string tooLarge = "is larger than " + std::to_string(kMaxInputFileBytes >> 20) + " MiB";
+    const std::string tooLarge =
+        "is larger than " + std::to_string(kMaxInputFileBytes >> 20) + " MiB";
     if (std::size_t(st.st_size) > kMaxInputFileBytes)
         return fail(tooLarge + " (" + std::to_string(st.st_size) + " bytes)");
     // Read one byte past the bound, so that a file growing meanwhile is still refused.
@@ -365,10 +378,12 @@ Json parseJsonWithComments(const std::string& text, const std::string& fileName)
         std::string what = e.what();
         // nlohmann prefixes "[json.exception.parse_error.101] parse error at line 1, column 2: ".
         const size_t colon = what.find(": ");
-        d.message = "malformed JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2));
+        d.message =
+            "malformed JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2));
     } catch (const Json::out_of_range& e) {
         // A number too large for a double (1e999): JSON has no infinities.
-        d.message = "expected a finite number (" + std::string(e.what()).substr(std::string(e.what()).find(']') + 2) + ")";
+        d.message = "expected a finite number (" +
+                    std::string(e.what()).substr(std::string(e.what()).find(']') + 2) + ")";
     }
     d.pointer = tracker->pointer();
     std::vector<Diagnostic> all = tracker->duplicates();  // found before the syntax error

@@ -15,9 +15,9 @@ namespace blobflow {
 /// USD stores it: per-face vertex counts and the concatenated vertex indices. Faces wind
 /// counter-clockwise seen from outside, so normals point out of the volume.
 struct Mesh {
-    std::vector<glm::vec3> positions;    ///< metres, scene space (Y up)
-    std::vector<glm::vec3> normals;      ///< per vertex, unit length; empty or one per position
-    std::vector<glm::vec3> colors;       ///< per vertex linear RGB in [0, 1]; empty or one per position
+    std::vector<glm::vec3> positions;  ///< metres, scene space (Y up)
+    std::vector<glm::vec3> normals;    ///< per vertex, unit length; empty or one per position
+    std::vector<glm::vec3> colors;  ///< per vertex linear RGB in [0, 1]; empty or one per position
     /// Per vertex texture coordinates (u, v) in [0, 1], v up (USD's convention); empty or one per
     /// position. Angles wrap from 1 to 0, so a face across such a seam has corners near 0 and
     /// near 1: splitUvSeams() gives the per-corner values a renderer needs there.

@@ -39,8 +39,10 @@ void require(bool ok, const std::string& what) {
 
 std::vector<TentacleLayer> AnemoneSpecies::paperLayers() {
     using D = TentacleLayer::Direction;
-    return {{D::Inward, 0.0, 120.0, 12.0, 15.0}, {D::Random, 0.0, 90.0, 10.0, 40.0},
-            {D::Outward, 60.0, 150.0, 8.0, 15.0}, {D::Outward, 60.0, 270.0, 8.0, 15.0}};
+    return {{D::Inward, 0.0, 120.0, 12.0, 15.0},
+            {D::Random, 0.0, 90.0, 10.0, 40.0},
+            {D::Outward, 60.0, 150.0, 8.0, 15.0},
+            {D::Outward, 60.0, 270.0, 8.0, 15.0}};
 }
 
 Anemone::Anemone(AnemoneSpecies s) : mSpecies(std::move(s)) {
@@ -59,9 +61,10 @@ Anemone::Anemone(AnemoneSpecies s) : mSpecies(std::move(s)) {
     for (const TentacleLayer& l : mSpecies.layers) {
         require(l.minDegrees <= l.maxDegrees && l.minDegrees >= 0.0 && l.maxDegrees <= 300.0,
                 "layer bend ranges must satisfy 0 <= min <= max <= 300 degrees");
-        require(l.noiseBendDegrees >= 0.0 && l.noiseBendDegrees <= 90.0 &&
-                    l.noiseDirectionDegrees >= 0.0 && l.noiseDirectionDegrees <= 180.0,
-                "layer noise amplitudes must be in [0, 90] (bend) and [0, 180] (direction) degrees");
+        require(
+            l.noiseBendDegrees >= 0.0 && l.noiseBendDegrees <= 90.0 &&
+                l.noiseDirectionDegrees >= 0.0 && l.noiseDirectionDegrees <= 180.0,
+            "layer noise amplitudes must be in [0, 90] (bend) and [0, 180] (direction) degrees");
     }
     require(mSpecies.noiseFrequency > 0.0, "the tentacles' noise frequency must be > 0");
     require(mSpecies.bodyBlendExponent >= 1.0 && mSpecies.bodyBlendExponent <= 16.0,
@@ -81,13 +84,18 @@ Anemone::Anemone(AnemoneSpecies s) : mSpecies(std::move(s)) {
 
 double Anemone::bendInLayer(size_t i, int layer) const {
     const auto& layers = mSpecies.layers;
-    const TentacleLayer& l = layers[std::clamp<size_t>(size_t(std::max(layer, 0)), 0, layers.size() - 1)];
+    const TentacleLayer& l =
+        layers[std::clamp<size_t>(size_t(std::max(layer, 0)), 0, layers.size() - 1)];
     const double magnitude = l.minDegrees + mDraw[i] * (l.maxDegrees - l.minDegrees);
     switch (l.direction) {
-        case TentacleLayer::Direction::Inward: return -magnitude;
-        case TentacleLayer::Direction::Outward: return magnitude;
-        case TentacleLayer::Direction::Either: return mSide[i] * magnitude;
-        case TentacleLayer::Direction::Random: return magnitude;
+        case TentacleLayer::Direction::Inward:
+            return -magnitude;
+        case TentacleLayer::Direction::Outward:
+            return magnitude;
+        case TentacleLayer::Direction::Either:
+            return mSide[i] * magnitude;
+        case TentacleLayer::Direction::Random:
+            return magnitude;
     }
     return magnitude;
 }
@@ -100,7 +108,8 @@ Vec2 Anemone::bendAt(size_t i, double layer, double timeSeconds, double noise) c
     // The rest bend of one layer as a vector: its angle toward the layer's side.
     auto restIn = [&](int l) {
         const double b = bendInLayer(i, l);
-        const double side = layerAt(l).direction == TentacleLayer::Direction::Random ? mAzimuth[i] : 0.0;
+        const double side =
+            layerAt(l).direction == TentacleLayer::Direction::Random ? mAzimuth[i] : 0.0;
         return b * Vec2(std::cos(side), std::sin(side));
     };
     const int lo = int(std::floor(layer));
@@ -117,7 +126,8 @@ Vec2 Anemone::bendAt(size_t i, double layer, double timeSeconds, double noise) c
         return (gradientNoise1D(seed, x) + 0.5 * gradientNoise1D(seed + 2, 2.0 * x + 0.37)) / 1.5;
     };
     const double angle = glm::length(rest);
-    const Vec2 dir = angle > 1e-9 ? rest / angle : Vec2(std::cos(mAzimuth[i]), std::sin(mAzimuth[i]));
+    const Vec2 dir =
+        angle > 1e-9 ? rest / angle : Vec2(std::cos(mAzimuth[i]), std::sin(mAzimuth[i]));
     const double bent = std::max(0.0, angle + ampBend * channel(0));
     const double turn = ampTurn * kDeg * channel(1);
     const double c = std::cos(turn), sn = std::sin(turn);
@@ -161,11 +171,10 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
         column = std::make_shared<Bend>(column, bend);
     }
     // Placement: spin about the body's own axis, fall about Z through the foot, then position.
-    const Mat4 placement = pose.placement *
-                           AffineTransform::compose(pose.position, Vec3(0, 0, 1), pose.fallDegrees,
-                                                    Vec3(1.0)) *
-                           AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), pose.spinDegrees,
-                                                    Vec3(1.0));
+    const Mat4 placement =
+        pose.placement *
+        AffineTransform::compose(pose.position, Vec3(0, 0, 1), pose.fallDegrees, Vec3(1.0)) *
+        AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), pose.spinDegrees, Vec3(1.0));
     column = std::make_shared<AffineTransform>(column, placement);
     const auto deformation = levelDeformation(column);
 
@@ -176,23 +185,24 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
     require(pedalRing > 0.0, "the pedal disc shrank below its thickness");
     // Detaching, the margin lifts over a convex centre: the ring rises, an ellipsoid holds the
     // sole's centre down.
-    NodePtr pedal = withMaterial(std::make_shared<CirclePrimitive>(Vec3(0, t + dome, 0), Vec3(0, 1, 0),
-                                                                   pedalRing, surfaceAt(t)),
+    NodePtr pedal = withMaterial(std::make_shared<CirclePrimitive>(
+                                     Vec3(0, t + dome, 0), Vec3(0, 1, 0), pedalRing, surfaceAt(t)),
                                  s.discs);
     if (dome > 1e-9) {
         const double a = pedalRing + t, b = t + dome;  // the sole: as wide as the disc
         NodePtr sole = std::make_shared<AffineTransform>(
             std::make_shared<PointPrimitive>(Vec3(0.0), surfaceAt(1.0)),
             AffineTransform::compose(Vec3(0, b, 0), Vec3(0, 1, 0), 0.0, Vec3(a, b, a)));
-        pedal = std::make_shared<SumBlend>(std::vector<NodePtr>{pedal, withMaterial(sole, s.discs)});
+        pedal =
+            std::make_shared<SumBlend>(std::vector<NodePtr>{pedal, withMaterial(sole, s.discs)});
     }
     pedal = std::make_shared<AnchorNode>(pedal, foot);
     const double closure = std::clamp(pose.closure, 0.0, 1.0);
     const double oralRing = (s.oralDiscRadius - t) * (1.0 - 0.5 * closure);
     NodePtr oral = std::make_shared<AnchorNode>(
-        withMaterial(std::make_shared<CirclePrimitive>(oralCentre, Vec3(0, 1, 0), oralRing,
-                                                       surfaceAt(t)),
-                     s.discs),
+        withMaterial(
+            std::make_shared<CirclePrimitive>(oralCentre, Vec3(0, 1, 0), oralRing, surfaceAt(t)),
+            s.discs),
         oralCentre);
     RefinementOptions joined;
     joined.blendExponent = s.bodyBlendExponent;  // the paper's super-elliptic blend
@@ -204,9 +214,10 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
     if (closure < 0.999) {
         // The mouth: a ball sunk into the oral disc's centre, closing with the sphincter.
         const double r = s.mouthRadius * (1.0 - closure);
-        NodePtr mouth = std::make_shared<PointPrimitive>(Vec3(0, s.bodyLength + 0.3 * r, 0),
-                                                         surfaceAt(r));
-        body = std::make_shared<Difference>(body, std::make_shared<AffineTransform>(mouth, oralMotion));
+        NodePtr mouth =
+            std::make_shared<PointPrimitive>(Vec3(0, s.bodyLength + 0.3 * r, 0), surfaceAt(r));
+        body = std::make_shared<Difference>(body,
+                                            std::make_shared<AffineTransform>(mouth, oralMotion));
     }
 
     AnemoneModel out;
@@ -230,7 +241,8 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
         // Withdrawing, a tentacle shortens and sinks into the disc along its base.
         const double y = s.bodyLength - 0.5 * rb - withdrawal * (2.0 * rb + t);
         const glm::dvec2 at = base.position * (1.0 - 0.5 * closure);
-        const double phi = glm::length(at) > 1e-12 ? std::atan2(at.y, at.x) : base.angleDegrees * kDeg;
+        const double phi =
+            glm::length(at) > 1e-12 ? std::atan2(at.y, at.x) : base.angleDegrees * kDeg;
         const double layer = i < pose.layerOf.size() ? pose.layerOf[i] : double(base.cycle);
         Vec2 bend = bendAt(i, layer, pose.timeSeconds, pose.tentacleNoise);
         const Vec3 outward(std::cos(phi), 0.0, std::sin(phi));
@@ -240,7 +252,8 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
         local[2] = glm::dvec4(glm::cross(outward, Vec3(0, 1, 0)), 0.0);
         local[3] = glm::dvec4(at.x, y, at.y, 1.0);
         const Mat4 toScene = oralMotion * local;
-        const double hold = i < pose.holdWeight.size() ? std::clamp(pose.holdWeight[i], 0.0, 1.0) : 0.0;
+        const double hold =
+            i < pose.holdWeight.size() ? std::clamp(pose.holdWeight[i], 0.0, 1.0) : 0.0;
         if (hold > 0.0 && i < pose.holdTarget.size()) {
             // Held: the circular arc from the base, tangent to its axis, through the target.
             const Vec3 q(glm::inverse(toScene) * glm::dvec4(pose.holdTarget[i], 1.0));
@@ -257,8 +270,8 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
             bend = (1.0 - hold) * bend + hold * reachBend * side;
             length = (1.0 - hold) * length + hold * reachLength;
         }
-        NodePtr tentacle = std::make_shared<TaperedSegmentPrimitive>(
-            Vec3(0.0), Vec3(0, length, 0), 2.0 * rb, 2.0 * rt);
+        NodePtr tentacle = std::make_shared<TaperedSegmentPrimitive>(Vec3(0.0), Vec3(0, length, 0),
+                                                                     2.0 * rb, 2.0 * rt);
         Vec3 tip(0, length, 0);
         const double angle = glm::length(bend);
         if (angle > 1e-6 && length > 1e-9) {
@@ -272,7 +285,8 @@ AnemoneModel Anemone::model(const AnemonePose& pose) const {
             tip = bent->forward(tip);
             tentacle = bent;
         }
-        tentacle = std::make_shared<AffineTransform>(withMaterial(tentacle, s.tentacleMaterial), toScene);
+        tentacle =
+            std::make_shared<AffineTransform>(withMaterial(tentacle, s.tentacleMaterial), toScene);
         out.tentacles.push_back(tentacle);
         out.tentacleIndex.push_back(int(i));
         out.tentacleTips.push_back(Vec3(toScene * glm::dvec4(tip, 1.0)));

@@ -70,20 +70,20 @@ struct AnemonePose {
     /// The scene's placement of the anemone (its path and matrix tracks), applied after the
     /// response's own motion (position, spin, fall): identity keeps it where the response puts it.
     Mat4 placement{1.0};
-    Vec3 position{0.0};             ///< where the pedal disc's centre sits, scene metres
-    double spinDegrees = 0.0;       ///< about the body's own axis (detachment's whirl)
-    double fallDegrees = 0.0;       ///< about the scene's Z axis through the foot (recovery)
-    double stretch = 1.0;           ///< column length factor (elongation)
-    double radialScale = 1.0;       ///< column radius factor (elongation, solved for volume)
-    double pedalScale = 1.0;        ///< pedal disc diameter factor (detachment)
-    double pedalDome = 0.0;         ///< metres the pedal disc's margin lifts over its convex centre
-    double bendDegrees = 0.0;       ///< total bend of the column (swimming)
+    Vec3 position{0.0};        ///< where the pedal disc's centre sits, scene metres
+    double spinDegrees = 0.0;  ///< about the body's own axis (detachment's whirl)
+    double fallDegrees = 0.0;  ///< about the scene's Z axis through the foot (recovery)
+    double stretch = 1.0;      ///< column length factor (elongation)
+    double radialScale = 1.0;  ///< column radius factor (elongation, solved for volume)
+    double pedalScale = 1.0;   ///< pedal disc diameter factor (detachment)
+    double pedalDome = 0.0;    ///< metres the pedal disc's margin lifts over its convex centre
+    double bendDegrees = 0.0;  ///< total bend of the column (swimming)
     double bendDirectionDegrees = 0.0;  ///< the side it bends toward, about +Y from +X
-    double closure = 0.0;           ///< 0 open .. 1 oral disc closed (sphincter)
-    double withdrawal = 0.0;        ///< 0 out .. 1 tentacles inside the oral disc (then removed)
-    double tentacleLength = 1.0;    ///< factor on the species' tentacle length
-    double timeSeconds = 0.0;       ///< scene time: drives each tentacle's noise
-    double tentacleNoise = 1.0;     ///< factor on the tentacles' noise amplitudes (0: still)
+    double closure = 0.0;               ///< 0 open .. 1 oral disc closed (sphincter)
+    double withdrawal = 0.0;      ///< 0 out .. 1 tentacles inside the oral disc (then removed)
+    double tentacleLength = 1.0;  ///< factor on the species' tentacle length
+    double timeSeconds = 0.0;     ///< scene time: drives each tentacle's noise
+    double tentacleNoise = 1.0;   ///< factor on the tentacles' noise amplitudes (0: still)
     /// Tentacles held at their tips (adhesion): per tentacle, a weight in [0, 1] (0 free, 1 the tip
     /// on its target; empty: none held) and the target, scene metres. A held tentacle bends and
     /// stretches along the circular arc from its base that reaches the target.
@@ -96,17 +96,17 @@ struct AnemonePose {
 
 /// The posed anemone, with the parts the behaviour and the checks look at.
 struct AnemoneModel {
-    NodePtr node;                   ///< body and tentacles, controlled blend
-    NodePtr body;                   ///< column, discs and mouth, without tentacles
-    std::vector<NodePtr> tentacles; ///< the visible tentacles, in scene space
-    std::vector<int> tentacleIndex; ///< which base each of them grows from
-    std::vector<Vec3> tentacleTips; ///< the tip of each one's skeleton, scene space
+    NodePtr node;                     ///< body and tentacles, controlled blend
+    NodePtr body;                     ///< column, discs and mouth, without tentacles
+    std::vector<NodePtr> tentacles;   ///< the visible tentacles, in scene space
+    std::vector<int> tentacleIndex;   ///< which base each of them grows from
+    std::vector<Vec3> tentacleTips;   ///< the tip of each one's skeleton, scene space
     std::vector<Vec3> tentacleBases;  ///< the base of each one's skeleton, scene space
-    Vec3 axis{0, 1, 0};             ///< the body's axis: foot to top of the deformed column
-    Vec3 top{0.0};                  ///< centre of the oral disc, scene space
-    double pedalDiscDiameter = 0.0; ///< outer diameter of the pedal disc, metres
-    double oralDiscDiameter = 0.0;  ///< outer diameter of the oral disc, metres
-    double columnRadius = 0.0;      ///< the column's surface radius, metres
+    Vec3 axis{0, 1, 0};               ///< the body's axis: foot to top of the deformed column
+    Vec3 top{0.0};                    ///< centre of the oral disc, scene space
+    double pedalDiscDiameter = 0.0;   ///< outer diameter of the pedal disc, metres
+    double oralDiscDiameter = 0.0;    ///< outer diameter of the oral disc, metres
+    double columnRadius = 0.0;        ///< the column's surface radius, metres
 };
 
 /// The generator: the species' tentacle bases (phyllotaxis) and every tentacle's draw from the
@@ -133,8 +133,8 @@ public:
 private:
     AnemoneSpecies mSpecies;
     std::vector<TentacleBase> mBases;
-    std::vector<double> mDraw;   ///< per tentacle, in [0, 1): its place in a layer's range
-    std::vector<double> mSide;   ///< per tentacle, +1 or -1: the side for Either layers
+    std::vector<double> mDraw;     ///< per tentacle, in [0, 1): its place in a layer's range
+    std::vector<double> mSide;     ///< per tentacle, +1 or -1: the side for Either layers
     std::vector<double> mAzimuth;  ///< per tentacle, radians: the side for Random layers
 };
 

@@ -43,7 +43,8 @@ auto withChildValues(const std::vector<NodePtr>& children, ValueOf valueOf, F f)
 
 template <class F>
 auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
-    return withChildValues(children, [&](std::size_t i) { return children[i]->value(p); }, f);
+    return withChildValues(
+        children, [&](std::size_t i) { return children[i]->value(p); }, f);
 }
 
 Box3 unionOfBounds(const std::vector<NodePtr>& children) {
@@ -187,7 +188,8 @@ std::optional<BlendGraphError> blendGraphError(std::size_t groups,
         if (!path.empty()) {
             s << " closes a cycle (";
             for (std::size_t g : path) s << g << " - ";
-            s << b << "); a blend graph must have no cycle: make groups that all blend with one "
+            s << b
+              << "); a blend graph must have no cycle: make groups that all blend with one "
                  "another one `blend` child, and groups that never blend one `union` child";
             return BlendGraphError{l, s.str()};
         }
@@ -250,18 +252,20 @@ Vec3 ControlledBlend::gradient(const Vec3& p) const {
 
 Material ControlledBlend::material(const Vec3& p) const {
     if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
-    return withChildValues(mChildren, [&](size_t i) { return reachingValue(i, p); }, [&](const double* f) {
-        const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
-        std::vector<Material> materials;
-        std::vector<double> weights;
-        for (std::size_t i : clique) {
-            if (!(f[i] > 0.0)) continue;
-            materials.push_back(mChildren[i]->material(p));
-            weights.push_back(f[i]);
-        }
-        if (materials.empty()) return mChildren[clique.front()]->material(p);
-        return weightedMaterial(materials, weights);
-    });
+    return withChildValues(
+        mChildren, [&](size_t i) { return reachingValue(i, p); },
+        [&](const double* f) {
+            const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
+            std::vector<Material> materials;
+            std::vector<double> weights;
+            for (std::size_t i : clique) {
+                if (!(f[i] > 0.0)) continue;
+                materials.push_back(mChildren[i]->material(p));
+                weights.push_back(f[i]);
+            }
+            if (materials.empty()) return mChildren[clique.front()]->material(p);
+            return weightedMaterial(materials, weights);
+        });
 }
 
 std::optional<Vec2> ControlledBlend::uv(const Vec3& p) const {
@@ -314,11 +318,12 @@ void registerBlendNodes(NodeRegistry& registry) {
     cb.summary =
         "controlled blending (after Guy & Wyvill): the children are groups; linked groups blend "
         "(sum), unlinked ones meet without blending and without a bulge where they touch";
-    const auto links = cb.add<Links>(
-        ParamSpec::links("links", "the blend graph: pairs of children that blend, by "
-                                  "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
-                                  "none: the union; no cycle (groups that all blend "
-                                  "with one another are one `blend` child)"));
+    const auto links =
+        cb.add<Links>(ParamSpec::links("links",
+                                       "the blend graph: pairs of children that blend, by "
+                                       "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
+                                       "none: the union; no cycle (groups that all blend "
+                                       "with one another are one `blend` child)"));
     cb.minChildren = 1;
     cb.maxChildren = -1;
     cb.build = [links](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

@@ -37,7 +37,8 @@ BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
     const Box3 b = mChild->bounds();
     if (b.empty()) throw ValueError("bumps: the child has no surface");
     std::mt19937_64 rng(s.seed);
-    std::uniform_real_distribution<double> ux(b.lo.x, b.hi.x), uy(b.lo.y, b.hi.y), uz(b.lo.z, b.hi.z);
+    std::uniform_real_distribution<double> ux(b.lo.x, b.hi.x), uy(b.lo.y, b.hi.y),
+        uz(b.lo.z, b.hi.z);
     const size_t maxTries = 200 * size_t(s.count);
     for (size_t tries = 0; mCentres.size() < size_t(s.count) && tries < maxTries; ++tries) {
         Vec3 q(ux(rng), uy(rng), uz(rng));
@@ -57,9 +58,12 @@ BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
     for (uint32_t i = 0; i < mCentres.size(); ++i) {
         const Box3 support = Box3::around(mCentres[i], mCell);
         mBumpBounds.extend(support);
-        for (int64_t x = int64_t(std::floor(support.lo.x / mCell)); x <= int64_t(std::floor(support.hi.x / mCell)); ++x)
-            for (int64_t y = int64_t(std::floor(support.lo.y / mCell)); y <= int64_t(std::floor(support.hi.y / mCell)); ++y)
-                for (int64_t z = int64_t(std::floor(support.lo.z / mCell)); z <= int64_t(std::floor(support.hi.z / mCell)); ++z)
+        for (int64_t x = int64_t(std::floor(support.lo.x / mCell));
+             x <= int64_t(std::floor(support.hi.x / mCell)); ++x)
+            for (int64_t y = int64_t(std::floor(support.lo.y / mCell));
+                 y <= int64_t(std::floor(support.hi.y / mCell)); ++y)
+                for (int64_t z = int64_t(std::floor(support.lo.z / mCell));
+                     z <= int64_t(std::floor(support.hi.z / mCell)); ++z)
                     mGrid[key(x, y, z)].push_back(i);
     }
 }
@@ -71,8 +75,9 @@ int64_t BumpSpheres::key(int64_t x, int64_t y, int64_t z) const {
 }
 
 const std::vector<uint32_t>* BumpSpheres::cellOf(const Vec3& p) const {
-    const auto it = mGrid.find(key(int64_t(std::floor(p.x / mCell)), int64_t(std::floor(p.y / mCell)),
-                                   int64_t(std::floor(p.z / mCell))));
+    const auto it =
+        mGrid.find(key(int64_t(std::floor(p.x / mCell)), int64_t(std::floor(p.y / mCell)),
+                       int64_t(std::floor(p.z / mCell))));
     return it == mGrid.end() ? nullptr : &it->second;
 }
 
@@ -130,8 +135,10 @@ Interval BumpSpheres::interval(const Box3& box) const {
         if (dMin2 >= mCell * mCell) continue;  // most spheres: no square root for them
         const Vec3 far = glm::max(glm::abs(c - box.lo), glm::abs(c - box.hi));
         const Interval s = k.interval(std::sqrt(dMin2), glm::length(far));
-        if (mSettings.blend) r = {r.lo + s.lo, r.hi + s.hi};
-        else r = {std::max(r.lo, s.lo), std::max(r.hi, s.hi)};
+        if (mSettings.blend)
+            r = {r.lo + s.lo, r.hi + s.hi};
+        else
+            r = {std::max(r.lo, s.lo), std::max(r.hi, s.hi)};
     }
     return r;
 }
@@ -141,11 +148,12 @@ Material BumpSpheres::material(const Vec3& p) const { return mChild->material(p)
 void registerBumpNodes(NodeRegistry& registry) {
     NodeType t;
     t.kind = NodeKind::Bumps;
-    t.summary = "bump detail of real geometry: a seeded distribution of small spheres tangent to "
-                "the child's surface (the starfish's skin)";
+    t.summary =
+        "bump detail of real geometry: a seeded distribution of small spheres tangent to "
+        "the child's surface (the starfish's skin)";
     // Seeds up to 2^53: every such integer is exact in a double.
-    const auto seed = t.add<double>(ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0,
-                                                       "random seed (an integer >= 0)"));
+    const auto seed = t.add<double>(
+        ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0, "random seed (an integer >= 0)"));
     const auto count = t.add<double>(ParamSpec::integer(
         "count", 100, 0.0, 1000000.0, "number of spheres (an integer, 1 to 1000000)"));
     const auto radius = t.add<double>(

@@ -13,10 +13,10 @@ namespace blobflow {
 
 /// Settings of the bump distribution.
 struct BumpSettings {
-    uint64_t seed = 1;        ///< the same seed gives the same bumps
-    int count = 100;          ///< number of spheres, >= 1
-    double radius = 0.02;     ///< sphere radius, metres, > 0
-    bool blend = false;       ///< blend the spheres into the surface (else CSG union)
+    uint64_t seed = 1;     ///< the same seed gives the same bumps
+    int count = 100;       ///< number of spheres, >= 1
+    double radius = 0.02;  ///< sphere radius, metres, > 0
+    bool blend = false;    ///< blend the spheres into the surface (else CSG union)
 };
 
 /// A surface with bumps: `count` spheres of `radius`, each touching the child's surface from

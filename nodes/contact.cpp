@@ -107,10 +107,12 @@ std::optional<Vec2> PreciseContact::uv(const Vec3& p) const {
 void registerContactNodes(NodeRegistry& registry) {
     NodeType t;
     t.kind = NodeKind::Contact;
-    t.summary = "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
-                "shared contact surface without overlap, with a bulge around the contact";
-    const auto bulge = t.add<double>(ParamSpec::scalar(
-        "bulge", 0.1, std::nullopt, "", "peak field added just outside the other child, >= 0; 0 "
+    t.summary =
+        "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
+        "shared contact surface without overlap, with a bulge around the contact";
+    const auto bulge =
+        t.add<double>(ParamSpec::scalar("bulge", 0.1, std::nullopt, "",
+                                        "peak field added just outside the other child, >= 0; 0 "
                                         "gives no bulge"));
     const auto width = t.add<double>(ParamSpec::scalar(
         "bulge_width", 0.3, 0.0, "", "width of the swelling band, in field units, in (0, 0.5]"));

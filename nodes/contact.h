@@ -29,7 +29,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< the material of the side p is on
+    Material material(const Vec3& p) const override;       ///< the material of the side p is on
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the uv of the side p is on
     NodeKind kind() const override { return NodeKind::Contact; }
     std::vector<NodePtr> children() const override { return {mA, mB}; }

@@ -11,7 +11,9 @@ namespace blobflow {
 template <typename T>
 NurbsCurve<T>::NurbsCurve(int degree, std::vector<T> points, std::vector<double> weights,
                           std::vector<double> knots)
-    : mDegree(degree), mPoints(std::move(points)), mWeights(std::move(weights)),
+    : mDegree(degree),
+      mPoints(std::move(points)),
+      mWeights(std::move(weights)),
       mKnots(std::move(knots)) {
     const size_t n = mPoints.size();
     if (degree < 1) throw ValueError("degree must be >= 1");
@@ -19,7 +21,8 @@ NurbsCurve<T>::NurbsCurve(int degree, std::vector<T> points, std::vector<double>
         throw ValueError("a curve of degree " + std::to_string(degree) + " needs at least " +
                          std::to_string(degree + 1) + " control points, got " + std::to_string(n));
     if (mWeights.size() != n)
-        throw ValueError("expected " + std::to_string(n) + " weights (one per control point), got " +
+        throw ValueError("expected " + std::to_string(n) +
+                         " weights (one per control point), got " +
                          std::to_string(mWeights.size()));
     for (double w : mWeights)
         if (!(w > 0.0) || !std::isfinite(w)) throw ValueError("weights must be > 0");
@@ -79,7 +82,8 @@ void NurbsCurve<T>::basis(size_t i, double u, std::vector<double>& N,
     dN.assign(p + 1, 0.0);
     for (int j = 0; j <= p; ++j) N[j] = ndu[j][p];
     for (int r = 0; r <= p; ++r) {
-        // N'_{i-p+r,p} = p (N_{i-p+r,p-1} / (k_{i+r} - k_{i-p+r}) - N_{i-p+r+1,p-1} / (k_{i+r+1} - k_{i-p+r+1}))
+        // N'_{i-p+r,p} = p (N_{i-p+r,p-1} / (k_{i+r} - k_{i-p+r}) - N_{i-p+r+1,p-1} / (k_{i+r+1} -
+        // k_{i-p+r+1}))
         double d = 0.0;
         if (r >= 1) d += ndu[r - 1][p - 1] / ndu[p][r - 1];
         if (r <= p - 1) d -= ndu[r][p - 1] / ndu[p][r];

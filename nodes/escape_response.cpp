@@ -23,22 +23,32 @@ double lerp(double a, double b, double w) { return a + (b - a) * w; }
 
 const char* phaseName(Phase phase) {
     switch (phase) {
-        case Phase::Rest: return "rest";
-        case Phase::Latency: return "latency";
-        case Phase::InitialResponse: return "initial_response";
-        case Phase::Elongation: return "elongation";
-        case Phase::Detachment: return "detachment";
-        case Phase::Swimming: return "swimming";
-        case Phase::Recovery: return "recovery";
+        case Phase::Rest:
+            return "rest";
+        case Phase::Latency:
+            return "latency";
+        case Phase::InitialResponse:
+            return "initial_response";
+        case Phase::Elongation:
+            return "elongation";
+        case Phase::Detachment:
+            return "detachment";
+        case Phase::Swimming:
+            return "swimming";
+        case Phase::Recovery:
+            return "recovery";
     }
     return "?";
 }
 
 const char* activityName(Activity activity) {
     switch (activity) {
-        case Activity::Attached: return "attached";
-        case Activity::Swimming: return "swimming";
-        case Activity::Inert: return "inert";
+        case Activity::Attached:
+            return "attached";
+        case Activity::Swimming:
+            return "swimming";
+        case Activity::Inert:
+            return "inert";
     }
     return "?";
 }
@@ -67,12 +77,15 @@ double anemoneBodyVolume(const Anemone& anemone, const AnemonePose& pose, int ce
     for (int i = 0; i < nx; ++i)
         for (int k = 0; k < nz; ++k) {
             const double x = box.lo.x + (i + 0.5) * h, z = box.lo.z + (k + 0.5) * h;
-            for (int j = 0; j < ny; ++j) f[size_t(j)] = body->value(Vec3(x, box.lo.y + j * h, z)) - 0.5;
+            for (int j = 0; j < ny; ++j)
+                f[size_t(j)] = body->value(Vec3(x, box.lo.y + j * h, z)) - 0.5;
             double inside = 0.0;  // length of the column where f > 0, crossings interpolated
             for (int j = 0; j + 1 < ny; ++j) {
                 const double a = f[size_t(j)], b = f[size_t(j) + 1];
-                if (a > 0 && b > 0) inside += h;
-                else if (a > 0 || b > 0) inside += h * std::max(a, b) / std::abs(a - b);
+                if (a > 0 && b > 0)
+                    inside += h;
+                else if (a > 0 || b > 0)
+                    inside += h * std::max(a, b) / std::abs(a - b);
             }
             volume += inside * h * h;
         }
@@ -88,16 +101,16 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
     for (const PhaseSettings& p : mSettings.phases) {
         if (!(p.duration > 0.0) || !(p.intensity > 0.0))
             throw ValueError("response: phase durations and intensities must be > 0");
-        if (p.phase == Phase::Swimming &&
-            !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration && p.fastFraction > 0.0 &&
-              p.fastFraction < 1.0))
-            throw ValueError("response: a swimming phase needs 0 <= whirl_seconds < duration and "
-                             "0 < fast_fraction < 1");
-        if (p.phase == Phase::Recovery &&
-            !(p.fallSeconds > 0.0 && p.inertSeconds >= 0.0 &&
-              p.fallSeconds + p.inertSeconds < p.duration))
-            throw ValueError("response: a recovery phase needs fall_seconds > 0, inert_seconds >= 0 "
-                             "and fall_seconds + inert_seconds < duration");
+        if (p.phase == Phase::Swimming && !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration &&
+                                            p.fastFraction > 0.0 && p.fastFraction < 1.0))
+            throw ValueError(
+                "response: a swimming phase needs 0 <= whirl_seconds < duration and "
+                "0 < fast_fraction < 1");
+        if (p.phase == Phase::Recovery && !(p.fallSeconds > 0.0 && p.inertSeconds >= 0.0 &&
+                                            p.fallSeconds + p.inertSeconds < p.duration))
+            throw ValueError(
+                "response: a recovery phase needs fall_seconds > 0, inert_seconds >= 0 "
+                "and fall_seconds + inert_seconds < duration");
         double radial = 1.0;
         if (p.phase == Phase::Elongation) {
             // The column's radius for which the body holds (1 + gain) times its rest volume at the
@@ -148,11 +161,12 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
             out.radialScale = lerp(s.radialScale, mRadial[i], e);
             out.closure = s.closure * (1.0 - ramp(u, 0.0, 0.2));  // the disc reappears first
             out.withdrawal = s.withdrawal * (1.0 - ramp(u, 0.45, 0.8));
-            out.tentacleLength = lerp(s.tentacleLength, 1.0 + (p.tentacleGrowth - 1.0) * I,
-                                      ramp(u, 0.6, 1.0));
+            out.tentacleLength =
+                lerp(s.tentacleLength, 1.0 + (p.tentacleGrowth - 1.0) * I, ramp(u, 0.6, 1.0));
             // Reappearing, the tentacles open to the second layer's spread.
             for (size_t k = 0; k < out.layerOf.size(); ++k)
-                out.layerOf[k] = lerp(s.layerOf[k], std::min(rest.layerOf[k], 1.0), ramp(u, 0.5, 1.0));
+                out.layerOf[k] =
+                    lerp(s.layerOf[k], std::min(rest.layerOf[k], 1.0), ramp(u, 0.5, 1.0));
             break;
         }
         case Phase::Detachment:
@@ -167,9 +181,12 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
             // Robson: a whirl about the column's axis, then abrupt flexions, a fast bend and a
             // slower return, alternating sides, more vigorous the more the column is elongated.
             const double time = u * p.duration;
-            out.spinDegrees = s.spinDegrees + 360.0 * p.whirlTurns * I * ramp(time, 0.0, p.whirlSeconds);
+            out.spinDegrees =
+                s.spinDegrees + 360.0 * p.whirlTurns * I * ramp(time, 0.0, p.whirlSeconds);
             const double vigour =
-                p.vigourStretch > 1.0 ? std::clamp((s.stretch - 1.0) / (p.vigourStretch - 1.0), 0.0, 1.5) : 1.0;
+                p.vigourStretch > 1.0
+                    ? std::clamp((s.stretch - 1.0) / (p.vigourStretch - 1.0), 0.0, 1.5)
+                    : 1.0;
             const double tau = time - p.whirlSeconds;
             out.bendDegrees = s.bendDegrees * (1.0 - ramp(time, 0.0, p.whirlSeconds));
             if (p.flexions > 0 && tau > 0.0) {
@@ -213,7 +230,8 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
             break;
         }
         case Phase::Rest:
-        case Phase::Latency: break;
+        case Phase::Latency:
+            break;
     }
     return out;
 }
@@ -262,14 +280,17 @@ Activity EscapeResponse::activityAt(double t) const {
     if (!phaseRunning(t, e, i, u)) return Activity::Attached;
     const PhaseSettings& p = mSettings.phases[i];
     switch (p.phase) {
-        case Phase::Detachment: return u >= 0.1 ? Activity::Swimming : Activity::Attached;  // the jerk
-        case Phase::Swimming: return Activity::Swimming;
+        case Phase::Detachment:
+            return u >= 0.1 ? Activity::Swimming : Activity::Attached;  // the jerk
+        case Phase::Swimming:
+            return Activity::Swimming;
         case Phase::Recovery: {
             const double time = u * p.duration;
             if (time < p.fallSeconds) return Activity::Swimming;
             return time < p.fallSeconds + p.inertSeconds ? Activity::Inert : Activity::Attached;
         }
-        default: return Activity::Attached;
+        default:
+            return Activity::Attached;
     }
 }
 

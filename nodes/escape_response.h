@@ -52,7 +52,7 @@ struct PhaseSettings {
     /// (stretch - 1) / (vigourStretch - 1) of the column's stretch when swimming starts (at most
     /// 1.5 times); 1 when vigourStretch <= 1.
     double vigourStretch = 1.6;
-    Vec3 drift{0.05, 0.0, 0.0}; ///< metres travelled while swimming
+    Vec3 drift{0.05, 0.0, 0.0};  ///< metres travelled while swimming
     // recovery
     double fallDegrees = 90.0;  ///< about a horizontal axis, onto its side
     double fallSeconds = 1.0;   ///< the fall's length

@@ -51,14 +51,23 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
                            false);
         }
         case FlatForm::Primitive:
-        case FlatForm::Opaque: return compileLeaf(node, localFromWorld, identity);
+        case FlatForm::Opaque:
+            return compileLeaf(node, localFromWorld, identity);
         case FlatForm::Builder:  // it builds nodes of other kinds: no node is of its kind
             throw std::logic_error(std::string("flat tree: a node of builder kind ") +
                                    node.typeName());
-        case FlatForm::Sum: op.kind = FlatOp::Sum; break;
-        case FlatForm::Union: op.kind = FlatOp::Union; break;
-        case FlatForm::Intersection: op.kind = FlatOp::Intersection; break;
-        case FlatForm::Difference: op.kind = FlatOp::Difference; break;
+        case FlatForm::Sum:
+            op.kind = FlatOp::Sum;
+            break;
+        case FlatForm::Union:
+            op.kind = FlatOp::Union;
+            break;
+        case FlatForm::Intersection:
+            op.kind = FlatOp::Intersection;
+            break;
+        case FlatForm::Difference:
+            op.kind = FlatOp::Difference;
+            break;
         case FlatForm::SuperBlend:
             op.kind = FlatOp::SuperBlend;
             op.index = uint32_t(mExponents.size());
@@ -71,7 +80,8 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
             break;
     }
     const auto kids = node.children();
-    if (kids.size() > 0xffff) throw std::length_error("flat tree: an operator with over 65535 children");
+    if (kids.size() > 0xffff)
+        throw std::length_error("flat tree: an operator with over 65535 children");
     int depth = 1;
     for (size_t i = 0; i < kids.size(); ++i)
         depth = std::max(depth, int(i) + compile(*kids[i], localFromWorld, identity));
@@ -109,7 +119,8 @@ FlatProgram FlatTree::prune(const FlatProgram& program, const Box3& box, bool by
         const FlatLeaf& leaf = mLeaves[op.index];
         if (!overlaps(leaf.worldBounds, box)) return false;
         if (!byInterval) return true;
-        const Interval iv = leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+        const Interval iv =
+            leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
         return !(iv.lo == 0.0 && iv.hi == 0.0);
     });
 }
@@ -167,18 +178,26 @@ FlatProgram FlatTree::pruneWith(const FlatProgram& program, Reaches reachesLeaf)
         FlatOp o = op;
         switch (op.kind) {
             case FlatOp::Sum:
-                if (live == 0) zero();
-                else if (live == 1) passOn(allNonNegative);
-                else keep((o.arity = uint16_t(live), o), allNonNegative);
+                if (live == 0)
+                    zero();
+                else if (live == 1)
+                    passOn(allNonNegative);
+                else
+                    keep((o.arity = uint16_t(live), o), allNonNegative);
                 break;
             case FlatOp::SuperBlend:
-                if (live == 0) zero();
-                else keep((o.arity = uint16_t(live), o), true);
+                if (live == 0)
+                    zero();
+                else
+                    keep((o.arity = uint16_t(live), o), true);
                 break;
             case FlatOp::Union:
-                if (live == 0) zero();
-                else if (live == k) keep(o, allNonNegative || o.clampAtZero);
-                else if (allNonNegative && live == 1) passOn(true);
+                if (live == 0)
+                    zero();
+                else if (live == k)
+                    keep(o, allNonNegative || o.clampAtZero);
+                else if (allNonNegative && live == 1)
+                    passOn(true);
                 else {
                     // max with the dropped children's 0s
                     o.arity = uint16_t(live);
@@ -187,19 +206,27 @@ FlatProgram FlatTree::pruneWith(const FlatProgram& program, Reaches reachesLeaf)
                 }
                 break;
             case FlatOp::Intersection:
-                if (live < k) zero();  // max(0, min(..., 0, ...)) = 0
-                else keep(o, true);
+                if (live < k)
+                    zero();  // max(0, min(..., 0, ...)) = 0
+                else
+                    keep(o, true);
                 break;
             case FlatOp::Difference:
-                if (firstZero) zero();
-                else if (live == 1) keep((o.kind = FlatOp::DifferenceNoB, o.arity = 1, o), true);
-                else keep(o, true);
+                if (firstZero)
+                    zero();
+                else if (live == 1)
+                    keep((o.kind = FlatOp::DifferenceNoB, o.arity = 1, o), true);
+                else
+                    keep(o, true);
                 break;
             case FlatOp::DifferenceNoB:
-                if (firstZero) zero();
-                else keep(o, true);
+                if (firstZero)
+                    zero();
+                else
+                    keep(o, true);
                 break;
-            default: break;
+            default:
+                break;
         }
     }
     if (!stack.empty() && stack.back().zero) out.clear();
@@ -235,8 +262,10 @@ size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, Fla
             const int at = position[program[q++].index];
             if (at >= 0) members.push_back(uint32_t(at));
         }
-        if (members.empty()) lostClique = true;
-        else cliques.push_back(std::move(members));
+        if (members.empty())
+            lostClique = true;
+        else
+            cliques.push_back(std::move(members));
     }
     const size_t last = q - 1;
     stack.resize(first);
@@ -293,7 +322,8 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
     if (program.empty()) return {0.0, 0.0};
     auto leafInterval = [&](const FlatOp& op) {
         const FlatLeaf& leaf = mLeaves[op.index];
-        const Interval iv = leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
+        const Interval iv =
+            leaf.node->interval(leaf.identity ? box : transformBox(leaf.localFromWorld, box));
         if (leafIntervals) leafIntervals->push_back(iv);
         return iv;
     };
@@ -329,8 +359,12 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
                 for (size_t i = 1; i < k; ++i) r = opmath::intersect(r, c[i]);
                 r = opmath::clampAtZero(r);
                 break;
-            case FlatOp::Difference: r = opmath::difference(c[0], c[1]); break;
-            case FlatOp::DifferenceNoB: r = opmath::difference(c[0], Interval{0.0, 0.0}); break;
+            case FlatOp::Difference:
+                r = opmath::difference(c[0], c[1]);
+                break;
+            case FlatOp::DifferenceNoB:
+                r = opmath::difference(c[0], Interval{0.0, 0.0});
+                break;
             case FlatOp::ControlledBlend: {
                 const double inf = std::numeric_limits<double>::infinity();
                 r = {-inf, -inf};
@@ -344,7 +378,8 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
                 if (op.clampAtZero) r = opmath::clampAtZero(r);
                 break;
             }
-            default: break;
+            default:
+                break;
         }
         stack.resize(stack.size() - k);
         stack.push_back(r);
@@ -431,7 +466,8 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                 std::copy(best, best + n, c);
                 break;
             }
-            default: break;
+            default:
+                break;
         }
         top -= k - 1;
     }
@@ -445,8 +481,7 @@ uint64_t FlatTree::leavesReaching(const FlatProgram& program, const Vec3& p) con
         if (op.kind != FlatOp::Leaf) continue;
         const FlatLeaf& leaf = mLeaves[op.index];
         if (!leaf.worldBounds.contains(p)) continue;
-        const double v =
-            leaf.node->value(leaf.identity ? p : applyPoint(leaf.localFromWorld, p));
+        const double v = leaf.node->value(leaf.identity ? p : applyPoint(leaf.localFromWorld, p));
         if (v != 0.0) count += leaf.primitives;
     }
     return count;

@@ -26,7 +26,7 @@ struct FlatOp {
         Union,         ///< pop `arity`, push their max; max with 0 too when `clampAtZero`
         Intersection,  ///< pop `arity`, push max(0, min)
         Difference,    ///< pop 2 (A, B), push max(0, min(A, 2T - B)), 0 where A <= 0
-        DifferenceNoB, ///< pop 1 (A; B is 0 in the region), push max(0, min(A, 2T))
+        DifferenceNoB,  ///< pop 1 (A; B is 0 in the region), push max(0, min(A, 2T))
         /// pop `arity`, push the max over `index` cliques of the sum of their members (max with 0
         /// too when `clampAtZero`). The cliques follow it inline: each a Clique op, then its
         /// members as Member ops; they are data, skipped by the stack machine.
@@ -71,9 +71,10 @@ public:
     /// is clamped at 0 unless its other children are non-negative; a controlled blend keeps the
     /// cliques with a member left, each without its dropped members, drops repeated ones and
     /// those inside another whose extra members are non-negative, and becomes a sum when one
-    /// clique is left, clamped at 0 where a dropped clique's 0 could win). The result equals `program`
-    /// at every point of the box. With `byInterval` a leaf is also dropped where its interval
-    /// over the box is exactly [0, 0] (tighter than its bounds, at the cost of an interval).
+    /// clique is left, clamped at 0 where a dropped clique's 0 could win). The result equals
+    /// `program` at every point of the box. With `byInterval` a leaf is also dropped where its
+    /// interval over the box is exactly [0, 0] (tighter than its bounds, at the cost of an
+    /// interval).
     FlatProgram prune(const FlatProgram& program, const Box3& box, bool byInterval = false) const;
     /// prune(program, box, true) with the leaves' intervals over `box` already known: those that
     /// interval(program, box, &leafIntervals) gave, one per leaf of `program` in order.

@@ -17,17 +17,17 @@ namespace blobflow {
 
 /// How the flat evaluator (flat_tree.h) compiles a node of a kind.
 enum class FlatForm : uint8_t {
-    Primitive,    ///< a leaf without children: its own Node::value
-    Opaque,       ///< a leaf with children it evaluates itself (warps, contact, bumps): one leaf
-    PassThrough,  ///< its only child's field, unchanged (material, anchor): compiled as the child
-    Transform,    ///< an affine transform of its only child: folded into the leaves' matrices
-    Sum,          ///< FlatOp::Sum
-    SuperBlend,   ///< FlatOp::SuperBlend with the node's exponent
-    Union,        ///< FlatOp::Union
-    Intersection, ///< FlatOp::Intersection
-    Difference,   ///< FlatOp::Difference
+    Primitive,     ///< a leaf without children: its own Node::value
+    Opaque,        ///< a leaf with children it evaluates itself (warps, contact, bumps): one leaf
+    PassThrough,   ///< its only child's field, unchanged (material, anchor): compiled as the child
+    Transform,     ///< an affine transform of its only child: folded into the leaves' matrices
+    Sum,           ///< FlatOp::Sum
+    SuperBlend,    ///< FlatOp::SuperBlend with the node's exponent
+    Union,         ///< FlatOp::Union
+    Intersection,  ///< FlatOp::Intersection
+    Difference,    ///< FlatOp::Difference
     ControlledBlend,  ///< FlatOp::ControlledBlend with the node's cliques
-    Builder,      ///< a scene type without nodes of its own: it builds nodes of other kinds
+    Builder,          ///< a scene type without nodes of its own: it builds nodes of other kinds
 };
 
 /// The table: X(Id, "scene name", flat form, a node type of the scene file).

@@ -19,8 +19,8 @@ Material weightedMaterial(const std::vector<Material>& materials,
     return m;
 }
 
-Material weightedChildMaterial(const std::vector<NodePtr>& children, const std::vector<double>& values,
-                               const Vec3& p) {
+Material weightedChildMaterial(const std::vector<NodePtr>& children,
+                               const std::vector<double>& values, const Vec3& p) {
     std::vector<Material> materials;
     std::vector<double> weights;
     for (size_t i = 0; i < children.size(); ++i) {

@@ -18,11 +18,12 @@ struct Material {
 inline const Material kDefaultMaterial{};
 
 /// Weighted mean of materials; weights >= 0, and at least one > 0.
-Material weightedMaterial(const std::vector<Material>& materials, const std::vector<double>& weights);
+Material weightedMaterial(const std::vector<Material>& materials,
+                          const std::vector<double>& weights);
 /// The children's materials at p weighted by their fields there (`values`, one per child); the
 /// first child's where none is above 0.
-Material weightedChildMaterial(const std::vector<NodePtr>& children, const std::vector<double>& values,
-                               const Vec3& p);
+Material weightedChildMaterial(const std::vector<NodePtr>& children,
+                               const std::vector<double>& values, const Vec3& p);
 
 /// The uniformMaterial() that all nodes share, nullopt unless every one has the same one.
 std::optional<Material> sharedUniformMaterial(const std::vector<NodePtr>& nodes);

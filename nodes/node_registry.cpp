@@ -39,8 +39,8 @@ ParamSpec ParamSpec::scalar(std::string name, double def, std::optional<double> 
     return p;
 }
 
-ParamSpec ParamSpec::integer(std::string name, double def, double exclusiveMin,
-                             double inclusiveMax, std::string doc) {
+ParamSpec ParamSpec::integer(std::string name, double def, double exclusiveMin, double inclusiveMax,
+                             std::string doc) {
     ParamSpec p = scalar(std::move(name), def, exclusiveMin, "", std::move(doc));
     p.integral = true;
     p.maximum = inclusiveMax;

@@ -24,23 +24,23 @@ struct ParamSpec {
     std::string name;
     ParamKind kind = ParamKind::Scalar;
     bool required = false;
-    double defaultScalar = 0.0;     ///< used when kind == Scalar and not required
-    Vec3 defaultVec3{0.0};          ///< used when kind == Vec3 and not required
-    Mat4 defaultMatrix{1.0};        ///< used when kind == Matrix and not required
-    std::optional<double> minimum;  ///< scalars only: value must be > minimum (exclusive)
-    bool integral = false;          ///< scalars only: every value must be a whole number ...
-    double maximum = 0.0;           ///< ... <= maximum (inclusive); used when integral
+    double defaultScalar = 0.0;        ///< used when kind == Scalar and not required
+    Vec3 defaultVec3{0.0};             ///< used when kind == Vec3 and not required
+    Mat4 defaultMatrix{1.0};           ///< used when kind == Matrix and not required
+    std::optional<double> minimum;     ///< scalars only: value must be > minimum (exclusive)
+    bool integral = false;             ///< scalars only: every value must be a whole number ...
+    double maximum = 0.0;              ///< ... <= maximum (inclusive); used when integral
     std::vector<std::string> choices;  ///< kind == Choice: the accepted names
     std::string defaultChoice;         ///< kind == Choice and not required
-    std::string unit;               ///< "m", "deg", "" for unitless
+    std::string unit;                  ///< "m", "deg", "" for unitless
     std::string doc;
 
     /// A scalar with a default; `minimum` is exclusive.
     static ParamSpec scalar(std::string name, double def, std::optional<double> minimum,
                             std::string unit, std::string doc);
     /// A scalar that must stay a whole number in (exclusiveMin, inclusiveMax] (a count, a seed).
-    static ParamSpec integer(std::string name, double def, double exclusiveMin,
-                             double inclusiveMax, std::string doc);
+    static ParamSpec integer(std::string name, double def, double exclusiveMin, double inclusiveMax,
+                             std::string doc);
     /// A vector; `def` is ignored when required.
     static ParamSpec vec3(std::string name, bool required, Vec3 def, std::string unit,
                           std::string doc);
@@ -69,10 +69,14 @@ using LinksParam = Param<Links>;
 /// The ParamKind a handle type reads.
 template <class T>
 constexpr ParamKind paramKindOf() {
-    if constexpr (std::is_same_v<T, double>) return ParamKind::Scalar;
-    else if constexpr (std::is_same_v<T, Vec3>) return ParamKind::Vec3;
-    else if constexpr (std::is_same_v<T, Mat4>) return ParamKind::Matrix;
-    else if constexpr (std::is_same_v<T, std::string>) return ParamKind::Choice;
+    if constexpr (std::is_same_v<T, double>)
+        return ParamKind::Scalar;
+    else if constexpr (std::is_same_v<T, Vec3>)
+        return ParamKind::Vec3;
+    else if constexpr (std::is_same_v<T, Mat4>)
+        return ParamKind::Matrix;
+    else if constexpr (std::is_same_v<T, std::string>)
+        return ParamKind::Choice;
     else {
         static_assert(std::is_same_v<T, Links>,
                       "a parameter is a scalar, vec3, matrix, choice or links");
@@ -113,8 +117,9 @@ struct NodeType {
     template <class T>
     Param<T> add(ParamSpec spec) {
         if (spec.kind != paramKindOf<T>() || findParam(spec.name))
-            throw std::logic_error("node type " + std::string(nodeKindName(kind)) +
-                                   ": parameter " + spec.name + " declared twice or with the "
+            throw std::logic_error("node type " + std::string(nodeKindName(kind)) + ": parameter " +
+                                   spec.name +
+                                   " declared twice or with the "
                                    "wrong kind");
         Param<T> handle{spec.name};
         params.push_back(std::move(spec));
@@ -145,14 +150,14 @@ NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, i
 void registerBuiltinNodes(NodeRegistry& registry);
 
 // One registration function per family, defined beside the family's nodes.
-void registerPrimitiveNodes(NodeRegistry& registry);  // primitives.cpp
-void registerOperatorNodes(NodeRegistry& registry);   // operators.cpp
-void registerTransformNodes(NodeRegistry& registry);  // transform.cpp
-void registerWarpNodes(NodeRegistry& registry);       // warps.cpp
-void registerBlendNodes(NodeRegistry& registry);      // blends.cpp
-void registerRefinementNodes(NodeRegistry& registry); // refinement.cpp
-void registerContactNodes(NodeRegistry& registry);    // contact.cpp
-void registerBumpNodes(NodeRegistry& registry);       // bumps.cpp
+void registerPrimitiveNodes(NodeRegistry& registry);   // primitives.cpp
+void registerOperatorNodes(NodeRegistry& registry);    // operators.cpp
+void registerTransformNodes(NodeRegistry& registry);   // transform.cpp
+void registerWarpNodes(NodeRegistry& registry);        // warps.cpp
+void registerBlendNodes(NodeRegistry& registry);       // blends.cpp
+void registerRefinementNodes(NodeRegistry& registry);  // refinement.cpp
+void registerContactNodes(NodeRegistry& registry);     // contact.cpp
+void registerBumpNodes(NodeRegistry& registry);        // bumps.cpp
 
 /// A registry holding the built-in node types.
 const NodeRegistry& builtinNodeRegistry();

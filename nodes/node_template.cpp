@@ -57,7 +57,8 @@ NodePtr NodeTemplate::pose(double t) const {
             for (int c = 0; c < 4; ++c)
                 for (int r = 0; r < 4; ++r)
                     if (!std::isfinite(m[c][r]))
-                        throw ValueError(path + "/" + spec.name + ": value is not finite" + atTime(t));
+                        throw ValueError(path + "/" + spec.name + ": value is not finite" +
+                                         atTime(t));
             values.matrices[spec.name] = m;
         } else {
             const Vec3 v = b.vec3->at(t);

@@ -41,9 +41,9 @@ double valueNoise3D(uint64_t seed, const Vec3& p) {
     const int64_t ix = int64_t(fx), iy = int64_t(fy), iz = int64_t(fz);
     const double u = fade(p.x - fx), v = fade(p.y - fy), w = fade(p.z - fz);
     auto at = [&](int64_t dx, int64_t dy, int64_t dz) {
-        const uint64_t h = mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^
-                                          mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^
-                                              uint64_t(iz + dz))));
+        const uint64_t h =
+            mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^
+                           mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(iz + dz))));
         return (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;
     };
     auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
@@ -55,7 +55,8 @@ double valueNoise3D(uint64_t seed, const Vec3& p) {
 template <typename T>
 NoiseTrack<T>::NoiseTrack(NoiseSettings settings, T offset) : mSettings(settings), mOffset(offset) {
     if (!(settings.frequency > 0.0)) throw ValueError("noise frequency must be > 0");
-    if (settings.octaves < 1 || settings.octaves > 16) throw ValueError("noise octaves must be 1 to 16");
+    if (settings.octaves < 1 || settings.octaves > 16)
+        throw ValueError("noise octaves must be 1 to 16");
     if (!std::isfinite(settings.amplitude)) throw ValueError("noise amplitude must be finite");
 }
 

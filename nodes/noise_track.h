@@ -9,10 +9,10 @@ namespace blobflow {
 
 /// Settings of a noise track.
 struct NoiseSettings {
-    uint64_t seed = 1;          ///< the same seed gives the same values on every machine
-    double amplitude = 1.0;     ///< peak deviation from `offset` is at most amplitude
-    double frequency = 1.0;     ///< features per second of the first octave, > 0
-    int octaves = 1;            ///< >= 1; each octave doubles the frequency, halves the amplitude
+    uint64_t seed = 1;       ///< the same seed gives the same values on every machine
+    double amplitude = 1.0;  ///< peak deviation from `offset` is at most amplitude
+    double frequency = 1.0;  ///< features per second of the first octave, > 0
+    int octaves = 1;         ///< >= 1; each octave doubles the frequency, halves the amplitude
 };
 
 /// 1D gradient (Perlin) noise in [-1, 1], C2 smooth (quintic fade), zero at integers.

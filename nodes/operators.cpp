@@ -105,7 +105,8 @@ size_t extremeChild(size_t n, ChildValue childValue, bool largest) {
 
 // Index of the child with the largest (or smallest) value at p.
 size_t extremeChild(const std::vector<NodePtr>& children, const Vec3& p, bool largest) {
-    return extremeChild(children.size(), [&](size_t i) { return children[i]->value(p); }, largest);
+    return extremeChild(
+        children.size(), [&](size_t i) { return children[i]->value(p); }, largest);
 }
 
 }  // namespace

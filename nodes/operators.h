@@ -64,7 +64,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< the weakest child's
+    Material material(const Vec3& p) const override;       ///< the weakest child's
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the weakest mapped child's
     NodeKind kind() const override { return NodeKind::Intersection; }
 };
@@ -79,7 +79,7 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< A's (the cut shows A's inside)
+    Material material(const Vec3& p) const override;       ///< A's (the cut shows A's inside)
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< A's
     NodeKind kind() const override { return NodeKind::Difference; }
 };

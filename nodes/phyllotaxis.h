@@ -12,8 +12,8 @@ namespace blobflow {
 
 /// Settings of the placement, in the oral disc's plane (metres).
 struct PhyllotaxisSettings {
-    double discRadius = 1.0;        ///< bases stay inside this circle, > 0
-    double mouthRadius = 0.0;       ///< and outside this one (the mouth), >= 0
+    double discRadius = 1.0;   ///< bases stay inside this circle, > 0
+    double mouthRadius = 0.0;  ///< and outside this one (the mouth), >= 0
     /// Tentacles per cycle, innermost cycle first: {4, 4, 8, 16} (32, the animation's),
     /// {6, 12, 18, 36} (72) or {6, 10, 16, 32} (64, Stephenson's).
     std::vector<int> pattern{4, 4, 8, 16};
@@ -24,10 +24,10 @@ struct PhyllotaxisSettings {
 
 /// One tentacle base.
 struct TentacleBase {
-    glm::dvec2 position;  ///< in the disc's plane, from its centre
-    double radius = 0.0;  ///< base radius, metres
-    int cycle = 0;        ///< 0 = innermost
-    int order = 0;        ///< 0 = the first base placed (outermost cycle first)
+    glm::dvec2 position;        ///< in the disc's plane, from its centre
+    double radius = 0.0;        ///< base radius, metres
+    int cycle = 0;              ///< 0 = innermost
+    int order = 0;              ///< 0 = the first base placed (outermost cycle first)
     double angleDegrees = 0.0;  ///< order * divergence, not reduced modulo 360
 };
 

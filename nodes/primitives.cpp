@@ -189,7 +189,8 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
     if (nonZeroComponents(dir) == 1) {
         const int i = dir.x != 0.0 ? 0 : dir.y != 0.0 ? 1 : 2;
         Vec3 gap = glm::max(glm::max(box.lo - a, a - box.hi), Vec3(0.0));
-        gap[i] = std::max({0.0, box.lo[i] - std::max(a[i], b[i]), std::min(a[i], b[i]) - box.hi[i]});
+        gap[i] =
+            std::max({0.0, box.lo[i] - std::max(a[i], b[i]), std::min(a[i], b[i]) - box.hi[i]});
         return glm::length(gap);
     }
     std::array<double, 8> ts{0.0, 1.0};
@@ -216,9 +217,12 @@ double segmentBoxDistance(const Vec3& a, const Vec3& b, const Box3& box) {
         double qa = 0.0, qb = 0.0;  // d^2(t) = qa t^2 + qb t + const on this piece
         for (int i = 0; i < 3; ++i) {
             double plane;
-            if (mid[i] < box.lo[i]) plane = box.lo[i];
-            else if (mid[i] > box.hi[i]) plane = box.hi[i];
-            else continue;
+            if (mid[i] < box.lo[i])
+                plane = box.lo[i];
+            else if (mid[i] > box.hi[i])
+                plane = box.hi[i];
+            else
+                continue;
             qa += dir[i] * dir[i];
             qb += 2.0 * dir[i] * (a[i] - plane);
         }
@@ -277,7 +281,9 @@ double TaperedSegmentPrimitive::normalizedDistance2(const Vec3& p) const {
     return glm::dot(d, d) / (R * R);
 }
 
-double TaperedSegmentPrimitive::value(const Vec3& p) const { return mProfile.value(normalizedDistance2(p)); }
+double TaperedSegmentPrimitive::value(const Vec3& p) const {
+    return mProfile.value(normalizedDistance2(p));
+}
 
 Vec3 TaperedSegmentPrimitive::gradient(const Vec3& p) const {
     // grad f = s k'(rho) grad rho, grad rho = d / (|d| R): with derivativeOverR(rho^2) =
@@ -303,7 +309,8 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
     if (lipschitz >= 1.0) return mProfile.interval(lipschitz, lipschitz);
     // rho has convex sublevel sets (round cones), so its maximum over a box is at a corner
     // (taken of rho^2: one square root, not eight).
-    const double rhoMax = std::sqrt(maxOverCorners(b, [&](const Vec3& c) { return normalizedDistance2(c); }));
+    const double rhoMax =
+        std::sqrt(maxOverCorners(b, [&](const Vec3& c) { return normalizedDistance2(c); }));
     // Lower bounds: per quarter of the segment, distance to the box over the largest radius on
     // it; and rho is Lipschitz with constant 1 / min(R) around the box centre.
     // A quarter whose box is already rhoMax radii from the box is skipped: the clamp below
@@ -314,7 +321,8 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
         const double t0 = double(i) / kPieces, t1 = double(i + 1) / kPieces;
         const Vec3 p0 = mA + t0 * mAB, p1 = mA + t1 * mAB;
         const double R = std::max(radiusAt(t0), radiusAt(t1));
-        const Vec3 gap = glm::max(glm::max(glm::min(p0, p1) - b.hi, b.lo - glm::max(p0, p1)), Vec3(0.0));
+        const Vec3 gap =
+            glm::max(glm::max(glm::min(p0, p1) - b.hi, b.lo - glm::max(p0, p1)), Vec3(0.0));
         if (glm::dot(gap, gap) >= rhoMax * rhoMax * R * R) continue;
         rhoMin = std::min(rhoMin, segmentBoxDistance(p0, p1, b) / R);
     }
@@ -676,9 +684,8 @@ void registerPrimitiveNodes(NodeRegistry& registry) {
         const auto strength = tapered.add<double>(strengthParam());
         const auto kernel = tapered.add<std::string>(kernelParam());
         setBuild(tapered, [=](const ParamValues& v) {
-            return std::make_shared<TaperedSegmentPrimitive>(v[a], v[b], v[radiusA], v[radiusB],
-                                                             v[strength],
-                                                             kernelKindFromName(v[kernel]));
+            return std::make_shared<TaperedSegmentPrimitive>(
+                v[a], v[b], v[radiusA], v[radiusB], v[strength], kernelKindFromName(v[kernel]));
         });
     }
     registry.add(std::move(tapered));

@@ -132,9 +132,9 @@ private:
     double mRadiusA, mRadiusB;
     FieldKernel mProfile;  ///< radius 1: evaluated at rho
     // From the constructor, for closestParameter (called 9 times per interval).
-    Vec3 mAB;           ///< b - a
-    double mL, mInvL;   ///< |b - a|, 1 / |b - a| (0 for a == b)
-    double mDR;         ///< radius_b - radius_a
+    Vec3 mAB;          ///< b - a
+    double mL, mInvL;  ///< |b - a|, 1 / |b - a| (0 for a == b)
+    double mDR;        ///< radius_b - radius_a
 };
 
 /// Circle skeleton (the torus): circle of radius `circleRadius` around `center` in the plane

@@ -32,8 +32,10 @@ std::function<Vec3(const Vec3&)> levelDeformation(const NodePtr& global) {
     return [chain](const Vec3& q) {
         Vec3 p = q;
         for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-            if (const auto* w = dynamic_cast<const Warp*>(it->get())) p = w->forward(p);
-            else p = static_cast<const AffineTransform*>(it->get())->forward(p);
+            if (const auto* w = dynamic_cast<const Warp*>(it->get()))
+                p = w->forward(p);
+            else
+                p = static_cast<const AffineTransform*>(it->get())->forward(p);
         }
         return p;
     };
@@ -58,7 +60,8 @@ glm::dmat3 jacobianAt(const std::function<Vec3(const Vec3&)>& deformation, const
 Mat4 similarMotionAt(const std::function<Vec3(const Vec3&)>& deformation, const Vec3& a,
                      const Vec3& normal, double* scale) {
     const Vec3 n = glm::normalize(normal);
-    const Vec3 t1 = glm::normalize(glm::cross(n, std::abs(n.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)));
+    const Vec3 t1 =
+        glm::normalize(glm::cross(n, std::abs(n.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)));
     const Vec3 t2 = glm::cross(n, t1);
     const glm::dmat3 j = jacobianAt(deformation, a);
     const double k = std::sqrt(glm::length(glm::cross(j * t1, j * t2)));
@@ -109,12 +112,16 @@ NodePtr buildRefinementLevel(NodePtr global, std::vector<NodePtr> details, Refin
             if (options.blendExponent != 1.0)
                 return std::make_shared<SuperBlend>(std::move(parts), options.blendExponent);
             return std::make_shared<SumBlend>(std::move(parts));
-        case RefinementOp::Union: return std::make_shared<Union>(std::move(parts));
-        case RefinementOp::Intersection: return std::make_shared<Intersection>(std::move(parts));
+        case RefinementOp::Union:
+            return std::make_shared<Union>(std::move(parts));
+        case RefinementOp::Intersection:
+            return std::make_shared<Intersection>(std::move(parts));
         case RefinementOp::Contact: {
             if (parts.size() == 1) return parts[0];
-            NodePtr details = parts.size() == 2 ? parts[1]
-                                                : std::make_shared<Union>(std::vector<NodePtr>(parts.begin() + 1, parts.end()));
+            NodePtr details =
+                parts.size() == 2
+                    ? parts[1]
+                    : std::make_shared<Union>(std::vector<NodePtr>(parts.begin() + 1, parts.end()));
             return std::make_shared<PreciseContact>(parts[0], details, ContactSettings{});
         }
         case RefinementOp::Difference: {
@@ -131,9 +138,10 @@ void registerRefinementNodes(NodeRegistry& registry) {
     {
         NodeType t;
         t.kind = NodeKind::Refine;
-        t.summary = "a refinement level: the first child is the global surface, the others are "
-                    "details placed in its undeformed space; warps and transforms at the top of "
-                    "the global surface carry the details rigidly (anchors follow the surface)";
+        t.summary =
+            "a refinement level: the first child is the global surface, the others are "
+            "details placed in its undeformed space; warps and transforms at the top of "
+            "the global surface carry the details rigidly (anchors follow the surface)";
         const auto opParam = t.add<std::string>(
             ParamSpec::choice("op", {"blend", "union", "intersection", "difference", "contact"},
                               "refinement operation joining the details to the global surface"));
@@ -155,8 +163,9 @@ void registerRefinementNodes(NodeRegistry& registry) {
     {
         NodeType t;
         t.kind = NodeKind::Anchor;
-        t.summary = "marks where a detail is attached to its level's global surface (inside a "
-                    "refine node); without one, a detail is anchored at its bounds' centre";
+        t.summary =
+            "marks where a detail is attached to its level's global surface (inside a "
+            "refine node); without one, a detail is anchored at its bounds' centre";
         const auto point = t.add<Vec3>(
             ParamSpec::vec3("point", true, Vec3(0.0), "m",
                             "attachment point, in the global surface's undeformed space"));

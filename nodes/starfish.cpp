@@ -26,7 +26,8 @@ void require(bool ok, const std::string& what) {
 
 /// Arm i's bend in a pose, as the model makes it (over the arm beyond the disc), or none.
 std::optional<BendSettings> armBendOf(const StarfishSpecies& s, const StarfishPose& pose, int i) {
-    const double bend = size_t(i) < pose.armBendDegrees.size() ? pose.armBendDegrees[size_t(i)] : 0.0;
+    const double bend =
+        size_t(i) < pose.armBendDegrees.size() ? pose.armBendDegrees[size_t(i)] : 0.0;
     if (!(std::abs(bend) > 1e-6)) return std::nullopt;
     BendSettings b;
     b.axis = Axis::X;
@@ -45,7 +46,8 @@ Material starfishSkinAt(const StarfishSpecies& s, const Vec3& local) {
     // Two octaves of value noise; the threshold that leaves `coverage` of the skin above it is
     // about where a normal-ish sum with spread 0.3 puts it (erf-free: a linear map, clamped).
     const Vec3 q = local / s.mottleSize;
-    const double n = (valueNoise3D(s.mottleSeed, q) + 0.5 * valueNoise3D(s.mottleSeed + 1, 2.0 * q + 0.5)) / 1.5;
+    const double n =
+        (valueNoise3D(s.mottleSeed, q) + 0.5 * valueNoise3D(s.mottleSeed + 1, 2.0 * q + 0.5)) / 1.5;
     const double threshold = 0.6 * (0.5 - s.mottleCoverage);
     const double w = std::clamp((n - threshold) / 0.08 + 0.5, 0.0, 1.0);  // a soft edge
     Material m = s.skin;
@@ -55,17 +57,17 @@ Material starfishSkinAt(const StarfishSpecies& s, const Vec3& local) {
 
 Starfish::Starfish(StarfishSpecies s) : mSpecies(std::move(s)) {
     require(mSpecies.arms >= 1 && mSpecies.arms <= 50, "the arm count must be in [1, 50]");
-    require(mSpecies.armAnglesDegrees.empty() ||
-                int(mSpecies.armAnglesDegrees.size()) == mSpecies.arms,
-            "give one arm angle per arm, or none");
+    require(
+        mSpecies.armAnglesDegrees.empty() || int(mSpecies.armAnglesDegrees.size()) == mSpecies.arms,
+        "give one arm angle per arm, or none");
     require(mSpecies.thickness > 0.0 && mSpecies.discRadius > mSpecies.thickness / 2.0,
             "the disc radius must exceed half the thickness, and the thickness be > 0");
     require(mSpecies.armLength > mSpecies.discRadius, "the arms must reach beyond the disc");
-    require(mSpecies.armBaseRadius > 0.0 && mSpecies.armTipRadius > 0.0,
-            "arm radii must be > 0");
+    require(mSpecies.armBaseRadius > 0.0 && mSpecies.armTipRadius > 0.0, "arm radii must be > 0");
     require(mSpecies.bumpsPerArm >= 0 && (mSpecies.bumpsPerArm == 0 || mSpecies.bumpRadius > 0.0),
             "bumps need a count >= 0 and a radius > 0");
-    require(mSpecies.mottleSize > 0.0 && mSpecies.mottleCoverage >= 0.0 && mSpecies.mottleCoverage <= 1.0,
+    require(mSpecies.mottleSize > 0.0 && mSpecies.mottleCoverage >= 0.0 &&
+                mSpecies.mottleCoverage <= 1.0,
             "the mottling needs a size > 0 and a coverage in [0, 1]");
 }
 
@@ -92,10 +94,12 @@ StarAnchor Starfish::anchorOf(const StarfishPose& pose, const Vec3& p) const {
         const double d = std::abs(std::remainder(azimuth - armAngleDegrees(i), 360.0));
         if (d < best) best = d, a.arm = i;
     }
-    const Mat4 frame = AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(a.arm), Vec3(1.0));
+    const Mat4 frame =
+        AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(a.arm), Vec3(1.0));
     a.local = Vec3(glm::inverse(frame) * glm::dvec4(q, 1.0));
     if (const std::optional<BendSettings> b = armBendOf(mSpecies, pose, a.arm))
-        a.local = Bend(std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0}), *b).inverse(a.local);
+        a.local = Bend(std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0}), *b)
+                      .inverse(a.local);
     return a;
 }
 
@@ -103,8 +107,10 @@ Vec3 Starfish::pointOf(const StarfishPose& pose, const StarAnchor& a) const {
     Vec3 q = a.local;
     if (a.arm >= 0) {
         if (const std::optional<BendSettings> b = armBendOf(mSpecies, pose, a.arm))
-            q = Bend(std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0}), *b).forward(q);
-        const Mat4 frame = AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(a.arm), Vec3(1.0));
+            q = Bend(std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0}), *b)
+                    .forward(q);
+        const Mat4 frame =
+            AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(a.arm), Vec3(1.0));
         q = Vec3(frame * glm::dvec4(q, 1.0));
     }
     return Vec3(pose.placement * glm::dvec4(q, 1.0));
@@ -113,8 +119,8 @@ Vec3 Starfish::pointOf(const StarfishPose& pose, const StarAnchor& a) const {
 StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
     const StarfishSpecies& s = mSpecies;
     const double h = s.thickness / 2.0;
-    const NodePtr disc = std::make_shared<DiscPrimitive>(Vec3(0, h, 0), Vec3(0, 1, 0),
-                                                         s.discRadius - h, WyvillSoft{2.0 * h, 1.0});
+    const NodePtr disc = std::make_shared<DiscPrimitive>(
+        Vec3(0, h, 0), Vec3(0, 1, 0), s.discRadius - h, WyvillSoft{2.0 * h, 1.0});
     std::vector<NodePtr> parts{disc};
     std::vector<NodePtr> armsLocal;                  // each arm in its own frame (+X), bent
     std::vector<std::shared_ptr<const Bend>> bends;  // null where the arm is straight
@@ -138,7 +144,8 @@ StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
             bendNode = warped;
             arm = warped;
         }
-        const Mat4 frame = AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(i), Vec3(1.0));
+        const Mat4 frame =
+            AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(i), Vec3(1.0));
         armsLocal.push_back(arm);
         bends.push_back(bendNode);
         armFrames.push_back(frame);
@@ -146,7 +153,8 @@ StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
     }
     MaterialTexture skin;
     if (s.mottled) skin = [s](const Vec3& p) { return starfishSkinAt(s, p); };  // the star's frame
-    const NodePtr local = std::make_shared<MaterialNode>(std::make_shared<SumBlend>(parts), s.skin, skin);
+    const NodePtr local =
+        std::make_shared<MaterialNode>(std::make_shared<SumBlend>(parts), s.skin, skin);
     StarfishModel out;
     out.node = std::make_shared<AffineTransform>(local, pose.placement);
     const Mat4 toLocal = glm::inverse(pose.placement);

@@ -22,13 +22,13 @@ class Bend;
 /// The parameters of a species. Lengths in metres.
 struct StarfishSpecies {
     int arms = 5;
-    double armLength = 0.1;        ///< centre to arm tip skeleton
-    double armBaseRadius = 0.02;   ///< surface radius where the arm leaves the disc
-    double armTipRadius = 0.007;   ///< surface radius at the tip
-    double discRadius = 0.03;      ///< central disc surface radius
-    double thickness = 0.03;       ///< central disc height
+    double armLength = 0.1;                ///< centre to arm tip skeleton
+    double armBaseRadius = 0.02;           ///< surface radius where the arm leaves the disc
+    double armTipRadius = 0.007;           ///< surface radius at the tip
+    double discRadius = 0.03;              ///< central disc surface radius
+    double thickness = 0.03;               ///< central disc height
     std::vector<double> armAnglesDegrees;  ///< one per arm about +Y; empty: evenly spread
-    int bumpsPerArm = 0;           ///< bump spheres (optional); 0: smooth skin
+    int bumpsPerArm = 0;                   ///< bump spheres (optional); 0: smooth skin
     double bumpRadius = 0.002;
     uint64_t seed = 3;
     Material skin{{0.55, 0.22, 0.3}, 0.6};
@@ -48,7 +48,7 @@ Material starfishSkinAt(const StarfishSpecies& species, const Vec3& local);
 
 /// The star's pose at one time.
 struct StarfishPose {
-    Mat4 placement{1.0};            ///< local frame to scene
+    Mat4 placement{1.0};                 ///< local frame to scene
     std::vector<double> armBendDegrees;  ///< per arm, + bends the arm upward; missing are 0
 };
 

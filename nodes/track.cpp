@@ -77,7 +77,11 @@ T KeyTrack<T>::derivative(double t) const {
 template <typename T>
 RemapTrack<T>::RemapTrack(TrackPtr<T> inner, double offset, double scale, RemapMode mode,
                           double rangeStart, double rangeEnd)
-    : mInner(std::move(inner)), mOffset(offset), mScale(scale), mMode(mode), mStart(rangeStart),
+    : mInner(std::move(inner)),
+      mOffset(offset),
+      mScale(scale),
+      mMode(mode),
+      mStart(rangeStart),
       mEnd(rangeEnd) {
     if (!(scale != 0.0) || !std::isfinite(scale)) throw ValueError("remap scale must be non-zero");
     if (mode != RemapMode::None && !(rangeEnd > rangeStart))
@@ -89,8 +93,10 @@ double RemapTrack<T>::localTime(double t) const {
     const double u = (t - mOffset) * mScale;
     const double length = mEnd - mStart;
     switch (mMode) {
-        case RemapMode::None: return u;
-        case RemapMode::Clamp: return std::clamp(u, mStart, mEnd);
+        case RemapMode::None:
+            return u;
+        case RemapMode::Clamp:
+            return std::clamp(u, mStart, mEnd);
         case RemapMode::Loop: {
             const double r = std::fmod(u - mStart, length);
             return mStart + (r < 0 ? r + length : r);
@@ -110,10 +116,14 @@ namespace {
 
 const char* opName(CombineOp op) {
     switch (op) {
-        case CombineOp::Add: return "add";
-        case CombineOp::Subtract: return "subtract";
-        case CombineOp::Multiply: return "multiply";
-        case CombineOp::Divide: return "divide";
+        case CombineOp::Add:
+            return "add";
+        case CombineOp::Subtract:
+            return "subtract";
+        case CombineOp::Multiply:
+            return "multiply";
+        case CombineOp::Divide:
+            return "divide";
     }
     return "?";
 }
@@ -121,10 +131,14 @@ const char* opName(CombineOp op) {
 // One overload per operand pair; `defined` says which operations make sense for it.
 double apply(CombineOp op, double a, double b) {
     switch (op) {
-        case CombineOp::Add: return a + b;
-        case CombineOp::Subtract: return a - b;
-        case CombineOp::Multiply: return a * b;
-        case CombineOp::Divide: return a / b;
+        case CombineOp::Add:
+            return a + b;
+        case CombineOp::Subtract:
+            return a - b;
+        case CombineOp::Multiply:
+            return a * b;
+        case CombineOp::Divide:
+            return a / b;
     }
     return 0.0;
 }
@@ -132,16 +146,22 @@ bool defined(CombineOp, double, double) { return true; }
 
 Vec3 apply(CombineOp op, const Vec3& a, const Vec3& b) {
     switch (op) {
-        case CombineOp::Add: return a + b;
-        case CombineOp::Subtract: return a - b;
-        case CombineOp::Multiply: return a * b;
-        case CombineOp::Divide: return a / b;
+        case CombineOp::Add:
+            return a + b;
+        case CombineOp::Subtract:
+            return a - b;
+        case CombineOp::Multiply:
+            return a * b;
+        case CombineOp::Divide:
+            return a / b;
     }
     return Vec3(0.0);
 }
 bool defined(CombineOp, const Vec3&, const Vec3&) { return true; }
 
-Vec3 apply(CombineOp op, const Vec3& a, double b) { return op == CombineOp::Divide ? a / b : a * b; }
+Vec3 apply(CombineOp op, const Vec3& a, double b) {
+    return op == CombineOp::Divide ? a / b : a * b;
+}
 bool defined(CombineOp op, const Vec3&, double) {
     return op == CombineOp::Multiply || op == CombineOp::Divide;
 }
@@ -151,9 +171,12 @@ bool defined(CombineOp op, double, const Vec3&) { return op == CombineOp::Multip
 
 Mat4 apply(CombineOp op, const Mat4& a, const Mat4& b) {
     switch (op) {
-        case CombineOp::Add: return a + b;
-        case CombineOp::Subtract: return a - b;
-        default: return a * b;
+        case CombineOp::Add:
+            return a + b;
+        case CombineOp::Subtract:
+            return a - b;
+        default:
+            return a * b;
     }
 }
 bool defined(CombineOp op, const Mat4&, const Mat4&) { return op != CombineOp::Divide; }
@@ -211,15 +234,16 @@ bool orientAlong(const Vec3& forward, const Vec3& up, int axis, Mat4& rotation) 
     } else {  // forward = y: up is taken for z
         y = f, z = u, x = glm::cross(y, z);
     }
-    rotation = Mat4(glm::dvec4(x, 0.0), glm::dvec4(y, 0.0), glm::dvec4(z, 0.0),
-                    glm::dvec4(0, 0, 0, 1));
+    rotation =
+        Mat4(glm::dvec4(x, 0.0), glm::dvec4(y, 0.0), glm::dvec4(z, 0.0), glm::dvec4(0, 0, 0, 1));
     return true;
 }
 
 FollowPathTrack::FollowPathTrack(Vec3Track path, Vec3 up, int forwardAxis)
     : mPath(std::move(path)), mUp(up), mForward(forwardAxis) {
     if (!(glm::length(up) > 0.0)) throw ValueError("follow_path: up must not be the zero vector");
-    if (forwardAxis < 0 || forwardAxis > 2) throw ValueError("follow_path: forward axis is x, y or z");
+    if (forwardAxis < 0 || forwardAxis > 2)
+        throw ValueError("follow_path: forward axis is x, y or z");
 }
 
 Mat4 FollowPathTrack::at(double t) const {
@@ -227,7 +251,9 @@ Mat4 FollowPathTrack::at(double t) const {
     // Where the path stops (zero tangent), keep the orientation it had just before it stopped:
     // look back over 1 ms, 2 ms, 4 ms, ... (each span sampled at 64 points, latest first: a stop
     // up to 64 times as long as the last movement is found), then bisect for the stop.
-    auto moving = [&](double x, Mat4& r) { return orientAlong(mPath->derivative(x), mUp, mForward, r); };
+    auto moving = [&](double x, Mat4& r) {
+        return orientAlong(mPath->derivative(x), mUp, mForward, r);
+    };
     if (!moving(t, rotation)) {
         double hi = t, lo = t;
         bool found = false;
@@ -242,8 +268,10 @@ Mat4 FollowPathTrack::at(double t) const {
         for (int i = 0; found && i < 60; ++i) {
             Mat4 r(1.0);
             const double mid = 0.5 * (lo + hi);
-            if (moving(mid, r)) lo = mid, rotation = r;
-            else hi = mid;
+            if (moving(mid, r))
+                lo = mid, rotation = r;
+            else
+                hi = mid;
         }
     }
     Mat4 m = rotation;

@@ -69,7 +69,8 @@ public:
     explicit KeyTrack(std::vector<Key> keys,
                       KeyInterpolation interpolation = KeyInterpolation::Linear);
     /// The uniform linear track: values evenly spaced over [start, end] (start < end).
-    static std::shared_ptr<KeyTrack> uniform(double start, double end, const std::vector<T>& values);
+    static std::shared_ptr<KeyTrack> uniform(double start, double end,
+                                             const std::vector<T>& values);
 
     T at(double t) const override;
     T derivative(double t) const override;

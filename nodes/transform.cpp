@@ -97,9 +97,10 @@ void registerTransformNodes(NodeRegistry& registry) {
                                         "rotation angle about rotate_axis, right-handed"));
     const auto scale = t.add<Vec3>(
         ParamSpec::vec3("scale", false, Vec3(1.0), "", "scale factors along x, y, z (non-zero)"));
-    const auto matrix = t.add<Mat4>(
-        ParamSpec::matrix("matrix", "any invertible affine matrix, applied after the "
-                                    "others (a matrix track: follow_path, compose, ...)"));
+    const auto matrix =
+        t.add<Mat4>(ParamSpec::matrix("matrix",
+                                      "any invertible affine matrix, applied after the "
+                                      "others (a matrix track: follow_path, compose, ...)"));
     t.minChildren = 1;
     t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

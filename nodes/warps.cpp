@@ -336,7 +336,8 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
         mSinM = std::sin(mThetaM);
         for (int end = 0; end < 2; ++end) {
             const double theta = mK * (end == 0 ? mU0 : mU1);
-            mEnds[end] = {std::sin(theta), std::cos(theta), sinOverK(theta, mK), versineOverK(theta, mK)};
+            mEnds[end] = {std::sin(theta), std::cos(theta), sinOverK(theta, mK),
+                          versineOverK(theta, mK)};
         }
     }
 }
@@ -371,18 +372,14 @@ void Bend::forwardInFrame(double u, double w, double& U, double& W) const {
         const double ub = lower ? mU0 : mU1;
         const End& e = mEnds[lower ? 0 : 1];
         const double s = e.sin, c = e.cos;
-        return {ub + c * U + s * W - e.sinOverK,
-                -s * U + c * W + e.versineOverK,
-                c,
-                s,
-                -s,
-                c};
+        return {ub + c * U + s * W - e.sinOverK, -s * U + c * W + e.versineOverK, c, s, -s, c};
     }
     // w = 1/k - rho, written without cancellation: (1/k^2 - rho^2) / (1/k + rho), times k/k.
     const double r = std::sqrt(x * x + y * y);  // k rho, O(1) here: no overflow for hypot to guard
     const double w = (2.0 * W - mK * (U * U + W * W)) / (1.0 + r);
     const double stretch = 1.0 - mK * w;  // k rho: the arc-length factor at depth w
-    if (stretch < 1e-12 || !(r > 0.0)) return {mUm + psi / mK, w, 0.0, 0.0, 0.0, 0.0};  // the centre itself
+    if (stretch < 1e-12 || !(r > 0.0))
+        return {mUm + psi / mK, w, 0.0, 0.0, 0.0, 0.0};  // the centre itself
     // (sin, cos) of phi = thetaM + psi straight from (x, y) = r (sin phi, cos phi).
     const double s = x / r, c = y / r;
     return {mUm + psi / mK, w, c / stretch, s / stretch, -s, c};
@@ -547,7 +544,7 @@ Interval Bend::interval(const Box3& b) const {
     Box3 direct;
     const int ka = static_cast<int>(mSettings.axis);
     const int perp[2] = {firstPerp(mSettings.axis), secondPerp(mSettings.axis)};
-    auto depth = [&](double U, double W) {  // w = 1/k - rho, without cancellation
+    auto depth = [&](double U, double W) {        // w = 1/k - rho, without cancellation
         const double x = k * U, y = 1.0 - k * W;  // O(1): no overflow for hypot to guard
         return (2.0 * W - k * (U * U + W * W)) / (1.0 + std::sqrt(x * x + y * y));
     };
@@ -582,13 +579,14 @@ Interval Bend::interval(const Box3& b) const {
             for (int m : perp) {
                 double cLo = inf, cHi = -inf;
                 for (int c = 0; c < 8; ++c) {
-                    const double x = mSettings.center[m] + corners[c].v * mSide[m] + cornerDepth[c] * mDir[m];
+                    const double x =
+                        mSettings.center[m] + corners[c].v * mSide[m] + cornerDepth[c] * mDir[m];
                     cLo = std::min(cLo, x);
                     cHi = std::max(cHi, x);
                 }
                 const Vec3 grad = mSide[m] * mSide + mDir[m] * gradW;
-                const double reach =
-                    std::abs(grad.x) * half.x + std::abs(grad.y) * half.y + std::abs(grad.z) * half.z;
+                const double reach = std::abs(grad.x) * half.x + std::abs(grad.y) * half.y +
+                                     std::abs(grad.z) * half.z;
                 const double atMid = mSettings.center[m] + fm.v * mSide[m] + wMid * mDir[m];
                 piece.lo[m] = cLo;
                 piece.hi[m] = cHi;
@@ -626,8 +624,11 @@ Interval Bend::interval(const Box3& b) const {
                 w0 = std::min(w0, w);
                 w1 = std::max(w1, w);
             }
-        if (lower) rb = std::min(rb, uEnd);  // the lower end only yields u <= start, the upper one u >= end
-        else ra = std::max(ra, uEnd);
+        if (lower)
+            rb =
+                std::min(rb, uEnd);  // the lower end only yields u <= start, the upper one u >= end
+        else
+            ra = std::max(ra, uEnd);
         u0 = std::min(u0, std::min(ra, rb));
         u1 = std::max(u1, std::max(ra, rb));
         if (!withDirect) continue;
@@ -637,8 +638,10 @@ Interval Bend::interval(const Box3& b) const {
             rigid(f.u, f.w, u, w);
             piece.extend(fromFrame({u, f.v, w}));
         }
-        if (lower) piece.hi[ka] = std::min(piece.hi[ka], mSettings.center[ka] + uEnd);
-        else piece.lo[ka] = std::max(piece.lo[ka], mSettings.center[ka] + uEnd);
+        if (lower)
+            piece.hi[ka] = std::min(piece.hi[ka], mSettings.center[ka] + uEnd);
+        else
+            piece.lo[ka] = std::max(piece.lo[ka], mSettings.center[ka] + uEnd);
         piece.lo[ka] = std::min(piece.lo[ka], piece.hi[ka]);
         direct.extend(piece);
     }
@@ -729,17 +732,16 @@ void registerWarpNodes(NodeRegistry& registry) {
         const auto axis = t.add<std::string>(axisParam("axis bent (default y)"));
         const auto center =
             t.add<Vec3>(centerParam("a point of the bent axis; the bend angle is 0 at its level"));
-        const auto direction = t.add<Vec3>(
-            ParamSpec::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
-                            "side the axis bends toward; only its part across the axis "
-                            "counts, which must not be 0"));
+        const auto direction =
+            t.add<Vec3>(ParamSpec::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
+                                        "side the axis bends toward; only its part across the axis "
+                                        "counts, which must not be 0"));
         const auto curvature = t.add<double>(
             ParamSpec::scalar("curvature", 0.0, std::nullopt, "1/m",
                               "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
                               "away from direction; 0 is the identity"));
-        const auto start = t.add<double>(
-            ParamSpec::scalar("start", 0.0, std::nullopt, "m",
-                              "bending region start along the axis, from center"));
+        const auto start = t.add<double>(ParamSpec::scalar(
+            "start", 0.0, std::nullopt, "m", "bending region start along the axis, from center"));
         const auto end = t.add<double>(
             ParamSpec::scalar("end", 1.0, std::nullopt, "m",
                               "bending region end along the axis, from center; >= start; "

@@ -46,7 +46,8 @@ fi
 
 jobs=$(nproc)
 if [ ! -f build/build.ninja ]; then
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  # BLOBFLOW_WERROR=ON (CI): the project's warnings are errors.
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBLOBFLOW_WERROR="${BLOBFLOW_WERROR:-OFF}" >/dev/null
 fi
 cmake --build build -j "$jobs"
 

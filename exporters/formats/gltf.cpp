@@ -13,8 +13,9 @@
 // does not move between frames decodes to the same point in every frame; colours and texture
 // coordinates share one box each too. The buffers go to a temporary file as frames come; the
 // JSON (tinygltf's, without buffers, then the one buffer added) is written at the end, followed
-// by the binary chunk copied from the temporary file. TEXCOORD_0 comes from Mesh::uvs with the vertices split on uv seams (a glTF vertex has
-// one uv) and v flipped, since glTF's v axis points down.
+// by the binary chunk copied from the temporary file. TEXCOORD_0 comes from Mesh::uvs with the
+// vertices split on uv seams (a glTF vertex has one uv) and v flipped, since glTF's v axis points
+// down.
 #include "exporters/formats/gltf.h"
 
 #include <draco/compression/decode.h>
@@ -23,8 +24,8 @@
 #include <draco/core/encoder_buffer.h>
 #include <draco/mesh/mesh.h>
 #include <tbb/parallel_for.h>
-#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -36,8 +37,8 @@
 #include <limits>
 #include <set>
 #include <sstream>
-#include <utility>
 #include <stdexcept>
+#include <utility>
 
 #include "core/atomic_file.h"
 #include "core/io_error.h"
@@ -293,9 +294,9 @@ void describePrimitive(GltfEncodedFrame& f, const Primitive& p, const GltfAttrib
         return views ? addView(f, viewOf(values, target)) : -1;
     };
     const Box bounds = boxOfValues(p.positions);
-    f.attributes.emplace_back("POSITION", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
-                                                      p.positions.size(),
-                                                      view(p.positions, kArray), &bounds));
+    f.attributes.emplace_back("POSITION",
+                              addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.positions.size(),
+                                          view(p.positions, kArray), &bounds));
     if (with.normals)
         f.attributes.emplace_back("NORMAL", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
                                                         p.normals.size(), view(p.normals, kArray)));
@@ -305,9 +306,9 @@ void describePrimitive(GltfEncodedFrame& f, const Primitive& p, const GltfAttrib
     if (with.texCoords)
         f.attributes.emplace_back("TEXCOORD_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC2,
                                                             p.uvs.size(), view(p.uvs, kArray)));
-    f.indices = addAccessor(f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
-                            p.indices.size(),
-                            view(p.indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER));
+    f.indices =
+        addAccessor(f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, p.indices.size(),
+                    view(p.indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER));
 }
 
 /// Where an appended frame's views and accessors went in the file.
@@ -315,7 +316,7 @@ struct WrittenFrame {
     int frame = 1;
     float time = 0.f;
     bool empty = true;
-    std::vector<int> viewIndex;  ///< per GltfEncodedFrame::views, the file's bufferView
+    std::vector<int> viewIndex;    ///< per GltfEncodedFrame::views, the file's bufferView
     GltfEncodedFrame description;  ///< without its bytes
 };
 
@@ -591,10 +592,11 @@ void AnimatedGlbWriter::finish() {
     const GltfSettings& s = m.settings;
     if (m.frames.empty()) throw std::invalid_argument("gltf: no frames to write");
     if (!s.animate && m.frames.size() != 1)
-        throw std::invalid_argument("gltf: a still (animate = false) holds exactly one frame, got " +
-                                    std::to_string(m.frames.size()));
-    const float end = static_cast<float>(m.frames.back().description.timeSeconds +
-                                         s.frameDurationSeconds);
+        throw std::invalid_argument(
+            "gltf: a still (animate = false) holds exactly one frame, got " +
+            std::to_string(m.frames.size()));
+    const float end =
+        static_cast<float>(m.frames.back().description.timeSeconds + s.frameDurationSeconds);
     if (!(end > m.frames.back().time))
         throw std::invalid_argument(
             "gltf: frameDurationSeconds is too small to be represented after the last frame's "

@@ -22,14 +22,14 @@ struct GltfFrame {
 
 /// How the .glb is written.
 struct GltfSettings {
-    std::string sceneName = "scene";  ///< name of the glTF scene and root node
+    std::string sceneName = "scene";           ///< name of the glTF scene and root node
     double frameDurationSeconds = 1.0 / 24.0;  ///< how long the last frame stays visible
-    bool draco = true;        ///< compress meshes with KHR_draco_mesh_compression
-    int positionBits = 14;    ///< Draco quantization bits for POSITION, in [1, 30]
-    int normalBits = 10;      ///< Draco quantization bits for NORMAL, in [2, 30] (octahedral coding)
-    int colorBits = 8;        ///< Draco quantization bits for COLOR_0, in [1, 30]
-    int texCoordBits = 12;    ///< Draco quantization bits for TEXCOORD_0, in [1, 30]
-    int dracoSpeed = 5;       ///< Draco encoder speed 0 (best compression) .. 10 (fastest)
+    bool draco = true;                         ///< compress meshes with KHR_draco_mesh_compression
+    int positionBits = 14;                     ///< Draco quantization bits for POSITION, in [1, 30]
+    int normalBits = 10;    ///< Draco quantization bits for NORMAL, in [2, 30] (octahedral coding)
+    int colorBits = 8;      ///< Draco quantization bits for COLOR_0, in [1, 30]
+    int texCoordBits = 12;  ///< Draco quantization bits for TEXCOORD_0, in [1, 30]
+    int dracoSpeed = 5;     ///< Draco encoder speed 0 (best compression) .. 10 (fastest)
     /// false: a still of exactly one frame (NAME.####.glb), without animation, its node shown.
     bool animate = true;
     /// Draco POSITION quantization box (metres); unset: the union of the frames' bounds. Give
@@ -74,10 +74,10 @@ struct GltfEncodedFrame {
     std::vector<View> views;
     std::vector<Accessor> accessors;
     std::vector<std::pair<std::string, int>> attributes;  ///< glTF name -> index in accessors
-    int indices = -1;                                      ///< index in accessors
-    int dracoView = -1;                                    ///< index in views, with Draco
-    std::vector<std::pair<std::string, int>> dracoIds;     ///< glTF name -> Draco unique id
-    bool hasRoughness = false;  ///< one Mesh::roughness per vertex
+    int indices = -1;                                     ///< index in accessors
+    int dracoView = -1;                                   ///< index in views, with Draco
+    std::vector<std::pair<std::string, int>> dracoIds;    ///< glTF name -> Draco unique id
+    bool hasRoughness = false;                            ///< one Mesh::roughness per vertex
     double roughnessSum = 0.0;
     size_t roughnessCount = 0;
 };

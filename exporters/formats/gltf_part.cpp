@@ -29,8 +29,11 @@ Json describe(const GltfEncodedFrame& f) {
     for (const GltfEncodedFrame::View& v : f.views) views.push_back({v.target, v.bytes.size()});
     Json accessors = Json::array();
     for (const GltfEncodedFrame::Accessor& a : f.accessors)
-        accessors.push_back({{"componentType", a.componentType}, {"type", a.type},
-                             {"count", a.count}, {"view", a.view}, {"min", a.min},
+        accessors.push_back({{"componentType", a.componentType},
+                             {"type", a.type},
+                             {"count", a.count},
+                             {"view", a.view},
+                             {"min", a.min},
                              {"max", a.max}});
     return {{"frame", f.frame},
             {"time", f.timeSeconds},
@@ -41,9 +44,8 @@ Json describe(const GltfEncodedFrame& f) {
             {"indices", f.indices},
             {"dracoView", f.dracoView},
             {"dracoIds", namedIndices(f.dracoIds)},
-            {"roughness", {{"has", f.hasRoughness},
-                           {"sum", f.roughnessSum},
-                           {"count", f.roughnessCount}}}};
+            {"roughness",
+             {{"has", f.hasRoughness}, {"sum", f.roughnessSum}, {"count", f.roughnessCount}}}};
 }
 
 }  // namespace
@@ -52,7 +54,8 @@ std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame
                           openvdb::util::NullInterrupter* interrupter) {
     const std::string json = describe(frame).dump();
     unsigned char length[sizeof(uint64_t)];
-    for (size_t i = 0; i < sizeof(length); ++i) length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
+    for (size_t i = 0; i < sizeof(length); ++i)
+        length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
     throwIfInterrupted(interrupter);  // before the file is made: nothing to remove on a stop
     AtomicWriter out(path, interrupter);
     out.write(kMagic, sizeof(kMagic));
@@ -81,7 +84,8 @@ GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path
         // The views' lengths first, against the bytes left, before any view is allocated.
         size_t offset = kHeader + length;
         const Json& views = j.at("views");
-        if (!views.is_array() || views.size() > bytes.size()) throw bad("views is not a short list");
+        if (!views.is_array() || views.size() > bytes.size())
+            throw bad("views is not a short list");
         for (const Json& v : views) {
             const uint64_t n = v.at(1).get<uint64_t>();
             if (!v.at(1).is_number_unsigned() || n > bytes.size() - offset)
@@ -106,22 +110,27 @@ GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path
             GltfEncodedFrame::Accessor acc;
             acc.componentType = a.at("componentType").get<int>();
             acc.type = a.at("type").get<int>();
-            if (!a.at("count").is_number_unsigned()) throw bad("an accessor's count is not a count");
+            if (!a.at("count").is_number_unsigned())
+                throw bad("an accessor's count is not a count");
             acc.count = a.at("count").get<size_t>();
             acc.view = a.at("view").get<int>();
-            if (acc.view < -1 || acc.view >= viewCount) throw bad("an accessor's view is not one of its views");
+            if (acc.view < -1 || acc.view >= viewCount)
+                throw bad("an accessor's view is not one of its views");
             for (const char* bound : {"min", "max"}) {
                 const Json& values = a.at(bound);
-                if (!values.is_array() || values.size() > 16) throw bad("an accessor's bound is not a short list");
+                if (!values.is_array() || values.size() > 16)
+                    throw bad("an accessor's bound is not a short list");
                 for (const Json& x : values)
                     (bound[1] == 'i' ? acc.min : acc.max).push_back(x.get<double>());
             }
             f.accessors.push_back(std::move(acc));
         }
         const int accessorCount = static_cast<int>(f.accessors.size());
-        const auto named = [&](const char* key, int limit, std::vector<std::pair<std::string, int>>& out) {
+        const auto named = [&](const char* key, int limit,
+                               std::vector<std::pair<std::string, int>>& out) {
             const Json& list = j.at(key);
-            if (!list.is_array() || list.size() > 16) throw bad(std::string(key) + " is not a short list");
+            if (!list.is_array() || list.size() > 16)
+                throw bad(std::string(key) + " is not a short list");
             for (const Json& e : list) {
                 const int index = e.at(1).get<int>();
                 if (index < 0 || index >= limit)
@@ -133,8 +142,10 @@ GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path
         named("dracoIds", std::numeric_limits<int>::max(), f.dracoIds);
         f.indices = j.at("indices").get<int>();
         f.dracoView = j.at("dracoView").get<int>();
-        if (f.indices < -1 || f.indices >= accessorCount) throw bad("indices is not one of its accessors");
-        if (f.dracoView < -1 || f.dracoView >= viewCount) throw bad("dracoView is not one of its views");
+        if (f.indices < -1 || f.indices >= accessorCount)
+            throw bad("indices is not one of its accessors");
+        if (f.dracoView < -1 || f.dracoView >= viewCount)
+            throw bad("dracoView is not one of its views");
         if (!f.empty && f.indices < 0) throw bad("a frame with faces has no indices");
         const Json& r = j.at("roughness");
         f.hasRoughness = r.at("has").get<bool>();

@@ -23,8 +23,8 @@ std::string writeObj(const std::string& path, const Mesh& mesh,
         const glm::vec3& p = mesh.positions[i];
         if (colors) {
             const glm::vec3& c = mesh.colors[i];
-            std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g %.9g %.9g %.9g\n", p.x, p.y, p.z,
-                          c.x, c.y, c.z);
+            std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g %.9g %.9g %.9g\n", p.x, p.y, p.z, c.x,
+                          c.y, c.z);
         } else {
             std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p.x, p.y, p.z);
         }
@@ -54,10 +54,14 @@ std::string writeObj(const std::string& path, const Mesh& mesh,
         out += 'f';
         for (int i = 0; i < count; ++i) {
             const int v = mesh.faceVertexIndices[offset + i] + 1;
-            if (normals && uvs) std::snprintf(buf, sizeof buf, " %d/%d/%d", v, v, v);
-            else if (normals) std::snprintf(buf, sizeof buf, " %d//%d", v, v);
-            else if (uvs) std::snprintf(buf, sizeof buf, " %d/%d", v, v);
-            else std::snprintf(buf, sizeof buf, " %d", v);
+            if (normals && uvs)
+                std::snprintf(buf, sizeof buf, " %d/%d/%d", v, v, v);
+            else if (normals)
+                std::snprintf(buf, sizeof buf, " %d//%d", v, v);
+            else if (uvs)
+                std::snprintf(buf, sizeof buf, " %d/%d", v, v);
+            else
+                std::snprintf(buf, sizeof buf, " %d", v);
             out += buf;
         }
         out += '\n';
@@ -75,7 +79,7 @@ Mesh parseObj(const std::string& text, const std::string& path) {
     std::vector<glm::vec2> texCoords;
     std::vector<int> faceNormals;    // normal index per face corner, -1 when absent
     std::vector<int> faceTexCoords;  // texture coordinate index per face corner, -1 when absent
-    int group = -1;  // the current `g` group; -1 before any
+    int group = -1;                  // the current `g` group; -1 before any
     std::string line;
     int lineNo = 0;
     auto fail = [&](const std::string& what) {
@@ -164,7 +168,8 @@ Mesh parseObj(const std::string& text, const std::string& path) {
     if (!normals.empty()) {
         mesh.normals.assign(mesh.positions.size(), glm::vec3(0.0f));
         for (size_t i = 0; i < faceNormals.size(); ++i)
-            if (faceNormals[i] >= 0) mesh.normals[mesh.faceVertexIndices[i]] = normals[faceNormals[i]];
+            if (faceNormals[i] >= 0)
+                mesh.normals[mesh.faceVertexIndices[i]] = normals[faceNormals[i]];
     }
     return mesh;
 }

@@ -4,8 +4,8 @@
 #include "core/io_error.h"
 
 #include <cstdint>
-#include <iterator>
 #include <cstring>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -73,7 +73,8 @@ std::string writePly(const std::string& path, const Mesh& mesh,
             throw std::invalid_argument("ply: face " + std::to_string(f) + " has " +
                                         std::to_string(n) + " vertices (3 to 255)");
         put(out, static_cast<uint8_t>(n));
-        for (int k = 0; k < n; ++k) put(out, static_cast<int32_t>(mesh.faceVertexIndices[offset + k]));
+        for (int k = 0; k < n; ++k)
+            put(out, static_cast<int32_t>(mesh.faceVertexIndices[offset + k]));
         offset += static_cast<size_t>(n);
         if (groups) put(out, static_cast<int32_t>(mesh.faceGroups[f]));
     }
@@ -105,9 +106,12 @@ Mesh parsePly(const std::string& in, const std::string& path) {
         } else if (word == "element") {
             size_t count = 0;
             if (!(words >> element >> count)) throw bad("malformed element line: " + line);
-            if (element == "vertex") vertices = count;
-            else if (element == "face") faces = count;
-            else throw bad("unexpected element " + element);
+            if (element == "vertex")
+                vertices = count;
+            else if (element == "face")
+                faces = count;
+            else
+                throw bad("unexpected element " + element);
         } else if (word == "property") {
             words >> type;
             if (element == "vertex" && type == "float" && words >> name) {

@@ -9,10 +9,10 @@
 #include <glm/vec3.hpp>
 
 #include <algorithm>
-#include <map>
-#include <memory>
 #include <charconv>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <stdexcept>
 
 namespace blobflow {
@@ -22,8 +22,8 @@ namespace {
 std::string sanitizeIdentifier(const std::string& name, const char* fallback) {
     std::string out;
     for (char c : name) {
-        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                        (c >= '0' && c <= '9') || c == '_';
+        const bool ok =
+            (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
         out += ok ? c : '_';
     }
     if (out.empty()) out = fallback;
@@ -36,12 +36,23 @@ std::string quoted(const std::string& text) {
     std::string out = "\"";
     for (char c : text) {
         switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            case '\r': out += "\\r"; break;
-            default: out += c;
+            case '"':
+                out += "\\\"";
+                break;
+            case '\\':
+                out += "\\\\";
+                break;
+            case '\n':
+                out += "\\n";
+                break;
+            case '\t':
+                out += "\\t";
+                break;
+            case '\r':
+                out += "\\r";
+                break;
+            default:
+                out += c;
         }
     }
     return out + "\"";
@@ -198,7 +209,17 @@ std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
 /// end, so that the stage's writer holds one frame, not the shot.
 class MeshSpool {
 public:
-    enum Attribute { kExtent, kCounts, kIndices, kNormals, kPoints, kColors, kSt, kStIndices, kCount };
+    enum Attribute {
+        kExtent,
+        kCounts,
+        kIndices,
+        kNormals,
+        kPoints,
+        kColors,
+        kSt,
+        kStIndices,
+        kCount
+    };
 
     /// @param interrupter polled as the samples are made (may be null).
     MeshSpool(const std::string& besidePath, const UsdStageSettings& settings,
@@ -235,8 +256,10 @@ public:
         // An empty mesh keeps its (unused) positions out of the file: every array is empty.
         const auto vec3 = [&](const std::vector<glm::vec3>& values) {
             return [&](std::string& out) {
-                if (empty) out += "[]";
-                else appendArray(out, values, mPoll);
+                if (empty)
+                    out += "[]";
+                else
+                    appendArray(out, values, mPoll);
             };
         };
         sample(kNormals, frame, vec3(mesh.normals));
@@ -273,15 +296,19 @@ public:
         std::string text = kind == MeshPrimText::kClipManifest ? "    over " : "    def Mesh ";
         text += quoted(primName) + "\n    {\n";
         if (kind != MeshPrimText::kClipManifest)
-            text += "        uniform token orientation = \"rightHanded\"\n"
-                    "        uniform token subdivisionScheme = \"none\"\n";
+            text +=
+                "        uniform token orientation = \"rightHanded\"\n"
+                "        uniform token subdivisionScheme = \"none\"\n";
         // An attribute: its metadata on a declaration of its own, then samples or a declaration.
-        const auto attribute = [&](Attribute a, const std::string& declaration, const char* interpolation) {
+        const auto attribute = [&](Attribute a, const std::string& declaration,
+                                   const char* interpolation) {
             if (interpolation && kind != MeshPrimText::kClipManifest)
                 text += declaration + " (\n            interpolation = \"" + interpolation +
                         "\"\n        )\n";
-            if (kind == MeshPrimText::kStage) samples(text, a, declaration);
-            else if (!interpolation || kind == MeshPrimText::kClipManifest) text += declaration + "\n";
+            if (kind == MeshPrimText::kStage)
+                samples(text, a, declaration);
+            else if (!interpolation || kind == MeshPrimText::kClipManifest)
+                text += declaration + "\n";
         };
         attribute(kExtent, "        float3[] extent", nullptr);
         attribute(kCounts, "        int[] faceVertexCounts", nullptr);
@@ -337,10 +364,10 @@ std::vector<std::string> groupPrimNames(const std::vector<std::string>& groups) 
 
 /// One OpenVDBAsset of the Volume: a grid name in every frame's file.
 struct VolumeField {
-    std::string prim;       ///< prim name and field:NAME relationship (a USD identifier)
-    std::string gridName;   ///< fieldName: the grid's name in the .vdb
-    std::string fieldClass; ///< empty: not written
-    std::string dataType;   ///< empty: not written
+    std::string prim;        ///< prim name and field:NAME relationship (a USD identifier)
+    std::string gridName;    ///< fieldName: the grid's name in the .vdb
+    std::string fieldClass;  ///< empty: not written
+    std::string dataType;    ///< empty: not written
 };
 
 /// The Volume prim: with its samples (assets and frameNumbers), or as MeshSpool::meshPrim's
@@ -462,10 +489,11 @@ UsdStageWriter::~UsdStageWriter() = default;
 void UsdStageWriter::add(const UsdFrame& f) {
     Impl& m = *mImpl;
     if (!m.frames.empty() && f.frame <= m.frames.back())
-        throw std::invalid_argument(f.frame == m.frames.back()
-                                        ? "usd: frame " + std::to_string(f.frame) + " is given twice"
-                                        : "usd: frame " + std::to_string(f.frame) +
-                                              " comes after frame " + std::to_string(m.frames.back()));
+        throw std::invalid_argument(
+            f.frame == m.frames.back()
+                ? "usd: frame " + std::to_string(f.frame) + " is given twice"
+                : "usd: frame " + std::to_string(f.frame) + " comes after frame " +
+                      std::to_string(m.frames.back()));
     checkFrame(f);
     const std::string asset = assetPath(f.vdbPath);
     const Mesh& mesh = f.mesh;
@@ -473,10 +501,9 @@ void UsdStageWriter::add(const UsdFrame& f) {
     if (grouped && !m.groupedFrame) m.groupedFrame = f.frame;
     if (!grouped && !mesh.empty() && !m.ungroupedFrame) m.ungroupedFrame = f.frame;
     if (m.groupedFrame && m.ungroupedFrame)
-        throw std::invalid_argument("usd: frame " + std::to_string(m.ungroupedFrame) +
-                                    " has no face groups but frame " +
-                                    std::to_string(m.groupedFrame) +
-                                    " has: mesh every frame with the same version");
+        throw std::invalid_argument(
+            "usd: frame " + std::to_string(m.ungroupedFrame) + " has no face groups but frame " +
+            std::to_string(m.groupedFrame) + " has: mesh every frame with the same version");
     if (!m.settings.partNames.empty() && !grouped && !mesh.empty())
         throw std::invalid_argument("usd: frame " + std::to_string(f.frame) +
                                     " has faces but no groups, and the stage has parts");
@@ -497,8 +524,11 @@ void UsdStageWriter::add(const UsdFrame& f) {
         }
         for (auto& [name, spool] : m.groups) {
             const auto it = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), name);
-            if (it == mesh.groupNames.end()) spool->add(f.frame, Mesh{});
-            else spool->add(f.frame, groupSubmesh(mesh, static_cast<int>(it - mesh.groupNames.begin())));
+            if (it == mesh.groupNames.end())
+                spool->add(f.frame, Mesh{});
+            else
+                spool->add(f.frame,
+                           groupSubmesh(mesh, static_cast<int>(it - mesh.groupNames.begin())));
         }
     }
     m.frames.push_back(f.frame);
@@ -515,9 +545,10 @@ std::string UsdStageWriter::finish() {
     const std::string first = std::to_string(m.frames.front());
     const std::string last = std::to_string(m.frames.back());
 
-    UsdaText head = layerHead(settings, "blobflow stage of scene '" + settings.sceneName +
-                                            "', frames " + first + "-" + last,
-                              m.frames.front(), m.frames.back());
+    UsdaText head = layerHead(
+        settings,
+        "blobflow stage of scene '" + settings.sceneName + "', frames " + first + "-" + last,
+        m.frames.front(), m.frames.back());
     head.line("def Xform " + quoted(root) + " (");
     head.line("    kind = \"component\"");
     head.line(")");

@@ -14,14 +14,14 @@ namespace blobflow {
 /// One frame of the stage. Time codes are frame numbers.
 struct UsdFrame {
     int frame = 1;
-    Mesh mesh;              ///< faces of any size; written as they are (USD takes n-gons)
-    std::string vdbPath;    ///< path of this frame's .vdb relative to the .usda; empty: no volume
+    Mesh mesh;            ///< faces of any size; written as they are (USD takes n-gons)
+    std::string vdbPath;  ///< path of this frame's .vdb relative to the .usda; empty: no volume
 };
 
 /// Stage-level settings.
 struct UsdStageSettings {
-    std::string sceneName = "scene";  ///< name of the root prim (made a valid USD identifier)
-    double framesPerSecond = 24.0;    ///< timeCodesPerSecond and framesPerSecond
+    std::string sceneName = "scene";      ///< name of the root prim (made a valid USD identifier)
+    double framesPerSecond = 24.0;        ///< timeCodesPerSecond and framesPerSecond
     std::string vdbGridName = "surface";  ///< fieldName of the OpenVDBAsset; its prim name and
                                           ///< the Volume's field:NAME relationship (sanitised)
     std::string vdbFieldClass = "levelSet";  ///< OpenVDBAsset fieldClass (levelSet, fogVolume,
@@ -94,7 +94,8 @@ std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& 
 /// One frame's value clip in the top stage of writeUsdClipStage.
 struct UsdClipRef {
     int frame = 1;
-    std::string assetPath;  ///< the clip layer, relative to the top stage (e.g. ./NAME_clip.0001.usda)
+    std::string
+        assetPath;  ///< the clip layer, relative to the top stage (e.g. ./NAME_clip.0001.usda)
 };
 
 /// The value-clips layout of a shot (USD's "Sequencable, Re-timable Animated Value Clips"):

@@ -9,8 +9,8 @@
 
 #include <ostream>
 #include <sstream>
-#include <streambuf>
 #include <stdexcept>
+#include <streambuf>
 
 namespace blobflow {
 
@@ -136,7 +136,8 @@ openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::str
     openvdb::FloatGrid::Ptr grid;
     try {
         openvdb::io::File in(path);
-        in.open(/*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
+        in.open(
+            /*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         if (!in.hasGrid(name)) return nullptr;
         grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid(name));
         in.close();
@@ -152,7 +153,8 @@ VdbFrame readVdbFrame(const std::string& path) {
     VdbFrame frame;
     try {
         openvdb::io::File in(path);
-        in.open(/*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
+        in.open(
+            /*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         openvdb::GridBase::Ptr base = in.readGrid("surface");
         // Optional attribute grids on the same topology; one of another type is refused.
         for (auto [name, grid] : {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv}}) {
@@ -162,11 +164,13 @@ VdbFrame readVdbFrame(const std::string& path) {
         }
         if (in.hasGrid("density")) {
             frame.density = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("density"));
-            if (!frame.density) throw CacheFileError(path + ": grid \"density\" is not a FloatGrid");
+            if (!frame.density)
+                throw CacheFileError(path + ": grid \"density\" is not a FloatGrid");
         }
         if (in.hasGrid("creature")) {
             frame.creature = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("creature"));
-            if (!frame.creature) throw CacheFileError(path + ": grid \"creature\" is not a FloatGrid");
+            if (!frame.creature)
+                throw CacheFileError(path + ": grid \"creature\" is not a FloatGrid");
         }
         in.close();
         frame.surface = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
@@ -176,9 +180,12 @@ VdbFrame readVdbFrame(const std::string& path) {
     if (!frame.surface) throw CacheFileError(path + ": grid \"surface\" is not a float grid");
     const openvdb::MetaMap& meta = *frame.surface;
     if (auto m = meta.getMetadata<openvdb::Int32Metadata>(kFrame)) frame.info.frame = m->value();
-    if (auto m = meta.getMetadata<openvdb::DoubleMetadata>(kTime)) frame.info.timeSeconds = m->value();
-    if (auto m = meta.getMetadata<openvdb::StringMetadata>(kScene)) frame.info.sceneName = m->value();
-    if (auto m = meta.getMetadata<openvdb::StringMetadata>(kHash)) frame.info.sceneHash = m->value();
+    if (auto m = meta.getMetadata<openvdb::DoubleMetadata>(kTime))
+        frame.info.timeSeconds = m->value();
+    if (auto m = meta.getMetadata<openvdb::StringMetadata>(kScene))
+        frame.info.sceneName = m->value();
+    if (auto m = meta.getMetadata<openvdb::StringMetadata>(kHash))
+        frame.info.sceneHash = m->value();
     return frame;
 }
 

@@ -45,16 +45,17 @@ openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::str
 /// A fog volume of a level set, for renderers that draw volumes (Blender, Houdini's Karma):
 /// openvdb::tools::sdfToFogVolume on a deep copy: 0 (inactive) outside and on the surface, rising
 /// linearly across the inner half of the narrow band to 1, and 1 (active, sparse tiles) deeper
-/// inside. Named "density", class fog volume, the level set's transform; the level set is untouched.
+/// inside. Named "density", class fog volume, the level set's transform; the level set is
+/// untouched.
 /// @throw std::invalid_argument unless levelSet is of class level set.
 openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet);
 
 /// One frame read back.
 struct VdbFrame {
     openvdb::FloatGrid::Ptr surface;
-    openvdb::Vec3SGrid::Ptr color;  ///< null when the file has no "Cd" grid
-    openvdb::Vec3SGrid::Ptr uv;     ///< null when the file has no "uv" grid
-    openvdb::FloatGrid::Ptr density;  ///< null when the file has no "density" grid
+    openvdb::Vec3SGrid::Ptr color;     ///< null when the file has no "Cd" grid
+    openvdb::Vec3SGrid::Ptr uv;        ///< null when the file has no "uv" grid
+    openvdb::FloatGrid::Ptr density;   ///< null when the file has no "density" grid
     openvdb::FloatGrid::Ptr creature;  ///< null when the file has no "creature" grid
     VdbFrameInfo info;
 };

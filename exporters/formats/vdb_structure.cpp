@@ -21,7 +21,7 @@ constexpr size_t kUuidBytes = 36;
 
 /// A cursor over the file that refuses to leave [0, limit).
 class Walk {
-  public:
+public:
     Walk(const ByteSource& read, uint64_t size, const std::string& name)
         : mRead(read), mSize(size), mLimit(size), mName(name) {}
 
@@ -67,7 +67,7 @@ class Walk {
         }
     }
 
-  private:
+private:
     const ByteSource& mRead;
     uint64_t mSize;
     uint64_t mLimit;

@@ -15,7 +15,7 @@ std::string movieEncoderCommand();
 
 /// A movie being written, one frame at a time, all of one size.
 class MovieWriter {
-  public:
+public:
     /// Starts the encoder for `path` (.mp4 or .gif), `width` x `height` pixels (an MP4's odd
     /// width or height gets one black column or row more: H.264's 4:2:0 needs even sizes), at
     /// `fps` frames a second (> 0). Ignores SIGPIPE from then on, so that an encoder that dies
@@ -35,7 +35,7 @@ class MovieWriter {
     void finish();
     int framesAdded() const { return mFrames; }
 
-  private:
+private:
     void stop();
 
     std::string mPath, mTemp, mLog;

@@ -34,8 +34,7 @@ void writePng(const std::string& path, const RgbImage& image) {
     png.height = static_cast<png_uint_32>(image.height);
     png.format = PNG_FORMAT_RGB;
     AtomicFile file(path);
-    if (!png_image_write_to_file(&png, file.tempPath().c_str(), 0, image.pixels.data(), 0,
-                                 nullptr))
+    if (!png_image_write_to_file(&png, file.tempPath().c_str(), 0, image.pixels.data(), 0, nullptr))
         throw IoError(path + ": cannot write PNG: " + png.message);
     png_image_free(&png);
     file.commit();

@@ -16,11 +16,20 @@ std::string escapeXml(const std::string& s) {
     std::string r;
     for (char c : s) {
         switch (c) {
-            case '<': r += "&lt;"; break;
-            case '>': r += "&gt;"; break;
-            case '&': r += "&amp;"; break;
-            case '"': r += "&quot;"; break;
-            default: r += c;
+            case '<':
+                r += "&lt;";
+                break;
+            case '>':
+                r += "&gt;";
+                break;
+            case '&':
+                r += "&amp;";
+                break;
+            case '"':
+                r += "&quot;";
+                break;
+            default:
+                r += c;
         }
     }
     return r;
@@ -49,7 +58,8 @@ std::vector<double> niceTicks(double lo, double hi, int count) {
             break;
         }
     std::vector<double> ticks;
-    for (double t = std::ceil(lo / step) * step; t <= hi + 1e-9 * step; t += step) ticks.push_back(t);
+    for (double t = std::ceil(lo / step) * step; t <= hi + 1e-9 * step; t += step)
+        ticks.push_back(t);
     return ticks;
 }
 

@@ -6,8 +6,8 @@
 #include "core/value_error.h"
 #include "pipeline/cli/commands.h"
 
-#include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <cstdio>
@@ -37,9 +37,10 @@ void warnEmptyFrames(const char* command, const std::vector<FrameCheck>& checks)
 namespace {
 
 int runCli(int argc, char** argv) {
-    CLI::App app{"blobflow: animated BlobTree scenes to OpenVDB level sets, meshes, glTF and USD.\n"
-                 "Exit codes: 0 success, 1 a check expectation failed, 2 bad input or usage, "
-                 "3 internal or I/O failure."};
+    CLI::App app{
+        "blobflow: animated BlobTree scenes to OpenVDB level sets, meshes, glTF and USD.\n"
+        "Exit codes: 0 success, 1 a check expectation failed, 2 bad input or usage, "
+        "3 internal or I/O failure."};
     app.require_subcommand(1);
     app.set_version_flag("--version", "blobflow 0.1.0");
 

@@ -55,7 +55,8 @@ struct CommonOptions {
     }
 
     void addTo(CLI::App* cmd, bool withShard) {
-        cmd->add_option("--frames", frames, "frame range A-B (or one frame A) of the scene's range");
+        cmd->add_option("--frames", frames,
+                        "frame range A-B (or one frame A) of the scene's range");
         if (withShard)
             cmd->add_option("--shard", shard,
                             "shard I/N: every N-th frame from the I-th (1 <= I <= N), for farms");

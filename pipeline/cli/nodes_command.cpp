@@ -1,8 +1,8 @@
 // blobflow nodes: the node types and their parameters, from the registry.
 #include "nodes/node_registry.h"
 #include "nodes/track_kinds.h"
-#include "pipeline/config/creature_scene.h"
 #include "pipeline/cli/commands.h"
+#include "pipeline/config/creature_scene.h"
 
 #include <nlohmann/json.hpp>
 
@@ -15,11 +15,16 @@ namespace {
 
 const char* kindName(ParamKind k) {
     switch (k) {
-        case ParamKind::Scalar: return "scalar";
-        case ParamKind::Vec3: return "vec3";
-        case ParamKind::Matrix: return "matrix";
-        case ParamKind::Choice: return "choice";
-        case ParamKind::Links: return "links";
+        case ParamKind::Scalar:
+            return "scalar";
+        case ParamKind::Vec3:
+            return "vec3";
+        case ParamKind::Matrix:
+            return "matrix";
+        case ParamKind::Choice:
+            return "choice";
+        case ParamKind::Links:
+            return "links";
     }
     return "?";
 }
@@ -37,11 +42,16 @@ void printNodes(bool json) {
                                      {"unit", p.unit},
                                      {"doc", p.doc}};
                 if (!p.required) {
-                    if (p.kind == ParamKind::Scalar) pj["default"] = p.defaultScalar;
-                    else if (p.kind == ParamKind::Choice) pj["default"] = p.defaultChoice;
-                    else if (p.kind == ParamKind::Matrix) pj["default"] = "identity";
-                    else if (p.kind == ParamKind::Links) pj["default"] = nlohmann::json::array();
-                    else pj["default"] = {p.defaultVec3.x, p.defaultVec3.y, p.defaultVec3.z};
+                    if (p.kind == ParamKind::Scalar)
+                        pj["default"] = p.defaultScalar;
+                    else if (p.kind == ParamKind::Choice)
+                        pj["default"] = p.defaultChoice;
+                    else if (p.kind == ParamKind::Matrix)
+                        pj["default"] = "identity";
+                    else if (p.kind == ParamKind::Links)
+                        pj["default"] = nlohmann::json::array();
+                    else
+                        pj["default"] = {p.defaultVec3.x, p.defaultVec3.y, p.defaultVec3.z};
                 }
                 if (p.kind == ParamKind::Choice) pj["choices"] = p.choices;
                 if (p.minimum) pj["exclusive_minimum"] = *p.minimum;
@@ -56,34 +66,39 @@ void printNodes(bool json) {
         std::cout << out.dump(2) << "\n";
         return;
     }
-    std::cout << "Node types (scene file: {\"type\": NAME, PARAM: VALUE, ..., \"children\": [...]}).\n"
-                 "Every parameter is a literal (number, or [x, y, z]) or a track:\n"
-                 "  {\"track\": \"linear\", \"keys\": [[time_s, value], ...]}\n";
+    std::cout
+        << "Node types (scene file: {\"type\": NAME, PARAM: VALUE, ..., \"children\": [...]}).\n"
+           "Every parameter is a literal (number, or [x, y, z]) or a track:\n"
+           "  {\"track\": \"linear\", \"keys\": [[time_s, value], ...]}\n";
     for (const NodeType* t : registry.types()) {
-        std::string children = t->maxChildren == 0 ? "no children"
-                               : t->maxChildren < 0
-                                   ? std::to_string(t->minChildren) + "+ children"
-                                   : std::to_string(t->minChildren) +
-                                         (t->minChildren == t->maxChildren
-                                              ? ""
-                                              : "-" + std::to_string(t->maxChildren)) +
-                                         (t->maxChildren == 1 ? " child" : " children");
+        std::string children =
+            t->maxChildren == 0 ? "no children"
+            : t->maxChildren < 0
+                ? std::to_string(t->minChildren) + "+ children"
+                : std::to_string(t->minChildren) +
+                      (t->minChildren == t->maxChildren ? ""
+                                                        : "-" + std::to_string(t->maxChildren)) +
+                      (t->maxChildren == 1 ? " child" : " children");
         std::cout << "\n" << t->name << "  (" << children << ")\n  " << t->summary << "\n";
         for (const ParamSpec& p : t->params) {
             char def[96];
             std::string doc = p.doc;
-            if (p.required) std::snprintf(def, sizeof def, "required");
-            else if (p.kind == ParamKind::Scalar) std::snprintf(def, sizeof def, "default %g", p.defaultScalar);
-            else if (p.kind == ParamKind::Matrix) std::snprintf(def, sizeof def, "default identity");
-            else if (p.kind == ParamKind::Links) std::snprintf(def, sizeof def, "default none");
+            if (p.required)
+                std::snprintf(def, sizeof def, "required");
+            else if (p.kind == ParamKind::Scalar)
+                std::snprintf(def, sizeof def, "default %g", p.defaultScalar);
+            else if (p.kind == ParamKind::Matrix)
+                std::snprintf(def, sizeof def, "default identity");
+            else if (p.kind == ParamKind::Links)
+                std::snprintf(def, sizeof def, "default none");
             else if (p.kind == ParamKind::Choice) {
                 std::snprintf(def, sizeof def, "default %s", p.defaultChoice.c_str());
                 doc += " (";
                 for (size_t i = 0; i < p.choices.size(); ++i) doc += (i ? ", " : "") + p.choices[i];
                 doc += ")";
-            }
-            else std::snprintf(def, sizeof def, "default [%g, %g, %g]", p.defaultVec3.x,
-                               p.defaultVec3.y, p.defaultVec3.z);
+            } else
+                std::snprintf(def, sizeof def, "default [%g, %g, %g]", p.defaultVec3.x,
+                              p.defaultVec3.y, p.defaultVec3.z);
             std::printf("  %-15s %-6s %-4s %-20s %s\n", p.name.c_str(), kindName(p.kind),
                         p.unit.c_str(), def, doc.c_str());
         }
@@ -95,8 +110,9 @@ void printNodes(bool json) {
                             : k.values == TrackValues::ScalarOrVector
                                 ? "a scalar or a vector"
                                 : "a scalar, vector or matrix";
-        std::cout << "\n" << k.name << "  (" << gives << ")\n  " << k.doc << "\n  fields: "
-                  << k.fields << "\n";
+        std::cout << "\n"
+                  << k.name << "  (" << gives << ")\n  " << k.doc << "\n  fields: " << k.fields
+                  << "\n";
     }
     std::cout
         << "\nCreature sections (the scene's \"anemone\", \"starfish\" and \"response\"; N: an "

@@ -37,11 +37,13 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     if (levelsetOnly) {
         const auto frames = runLevelsetStage(scene, outDir, o);
         const FrameRange range{scene.frameStart, scene.frameEnd};
-        const size_t total = selectFrames(range, o.frames ? &*o.frames : nullptr,
-                                          o.shard ? &*o.shard : nullptr).size();
+        const size_t total =
+            selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr)
+                .size();
         if (frames.size() < total) {  // stopped by a signal
             std::cerr << interruptionMessage("levelset", stop.signal(), frames.size(), total,
-                                             frames.empty() ? 0 : frames.back()) << "\n";
+                                             frames.empty() ? 0 : frames.back())
+                      << "\n";
             return interruptedExitCode(stop.signal());
         }
         if (!common.quiet)
@@ -51,21 +53,23 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     const RunSummary s = runAll(scene, outDir, o);
     if (s.interrupted) {
         std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
-                                         s.frames.empty() ? 0 : s.frames.back()) << "\n";
+                                         s.frames.empty() ? 0 : s.frames.back())
+                  << "\n";
         return interruptedExitCode(stop.signal());
     }
     warnEmptyFrames("run", s.checks);
     if (!common.quiet) {
         std::cerr << "run: " << s.frames.size() << " frames in " << s.seconds << " s ("
-                  << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size())
-                  << " s per frame) into " << outDir
-                  << (s.framesResumed ? ", " + std::to_string(s.framesResumed) +
-                                            " complete from an earlier run"
-                                      : std::string())
+                  << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size()) << " s per frame) into "
+                  << outDir
+                  << (s.framesResumed
+                          ? ", " + std::to_string(s.framesResumed) + " complete from an earlier run"
+                          : std::string())
                   << "\n";
         if (o.shard)
-            std::cerr << "run: shard " << common.shard << " wrote its frames' files; `blobflow export "
-                      << outDir << "` writes the shot's .glb and .usda once every shard is done\n";
+            std::cerr << "run: shard " << common.shard
+                      << " wrote its frames' files; `blobflow export " << outDir
+                      << "` writes the shot's .glb and .usda once every shard is done\n";
         std::cout << checkReportTable(s.checks);
     }
     return kExitOk;
@@ -73,14 +77,19 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
 
 Command addRun(CLI::App& app, CommonOptions& common) {
     auto a = std::make_shared<SceneStageOptions>();
-    CLI::App* run = app.add_subcommand("run", "all stages in one process: DIR/NAME.####.vdb, meshes, NAME.glb, NAME.usda");
+    CLI::App* run = app.add_subcommand(
+        "run", "all stages in one process: DIR/NAME.####.vdb, meshes, NAME.glb, NAME.usda");
     run->add_option("scene", a->scenePath, "scene file (JSON)")->required();
     run->add_option("--out", a->outDir, "output folder (default: out)");
-    run->add_option("--quality", a->quality, "preview (the scene's preview settings, else 2x voxel size, no subdivision) or final; default: the scene's default_quality, else final")
+    run->add_option("--quality", a->quality,
+                    "preview (the scene's preview settings, else 2x voxel size, no subdivision) or "
+                    "final; default: the scene's default_quality, else final")
         ->check(CLI::IsMember({"preview", "final"}));
     common.addTo(run, true);
-    run->add_flag("--force", a->force, "run even when the level-set memory estimate exceeds the memory available");
-    run->add_flag("--fresh", a->fresh, "recompute every frame, also those complete from an earlier run");
+    run->add_flag("--force", a->force,
+                  "run even when the level-set memory estimate exceeds the memory available");
+    run->add_flag("--fresh", a->fresh,
+                  "recompute every frame, also those complete from an earlier run");
     return {run, [a, &common](Progress& p) { return runSceneStage(false, *a, common, p); }};
 }
 
@@ -89,11 +98,15 @@ Command addLevelset(CLI::App& app, CommonOptions& common) {
     CLI::App* levelset = app.add_subcommand("levelset", "level sets only: DIR/NAME.####.vdb");
     levelset->add_option("scene", a->scenePath, "scene file (JSON)")->required();
     levelset->add_option("--out", a->outDir, "output folder")->required();
-    levelset->add_option("--quality", a->quality, "preview or final (default: the scene's default_quality)")
+    levelset
+        ->add_option("--quality", a->quality,
+                     "preview or final (default: the scene's default_quality)")
         ->check(CLI::IsMember({"preview", "final"}));
     common.addTo(levelset, true);
-    levelset->add_flag("--force", a->force, "run even when the level-set memory estimate exceeds the memory available");
-    levelset->add_flag("--fresh", a->fresh, "recompute every frame, also those complete from an earlier run");
+    levelset->add_flag("--force", a->force,
+                       "run even when the level-set memory estimate exceeds the memory available");
+    levelset->add_flag("--fresh", a->fresh,
+                       "recompute every frame, also those complete from an earlier run");
     return {levelset, [a, &common](Progress& p) { return runSceneStage(true, *a, common, p); }};
 }
 
@@ -105,7 +118,8 @@ int sayDone(const char* stage, const std::vector<int>& frames, const Interrupter
         std::cerr << "blobflow " << stage << ": stopped by "
                   << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
                   << frames.size() << " frames"
-                  << (frames.empty() ? "" : " (the last complete: " + paddedFrame(frames.back()) + ")")
+                  << (frames.empty() ? ""
+                                     : " (the last complete: " + paddedFrame(frames.back()) + ")")
                   << "; nothing is half-written: run the same command again to go on\n";
         return interruptedExitCode(stop.signal());
     }
@@ -140,7 +154,8 @@ Command addCacheStage(CLI::App& app, CommonOptions& common, const char* name, co
                 StageOptions o = common.stageOptions(progress);
                 if (a->adaptivity >= 0.0) o.adaptivity = a->adaptivity;
                 if (a->levels >= 0) o.subdivideLevels = a->levels;
-                const Interrupter& stop = installSignalInterrupter();  // SIGINT: give up the frame, exit 130
+                const Interrupter& stop =
+                    installSignalInterrupter();  // SIGINT: give up the frame, exit 130
                 o.interrupter = &stop;
                 return sayDone(name, stage(a->dir, o), stop, common, a->dir);
             }};
@@ -151,7 +166,8 @@ Command addMesh(CLI::App& app, CommonOptions& common) {
         app, common, "mesh", "mesh each frame's level set: DIR/NAME_mesh.####.obj",
         "cache folder written by `levelset`", true,
         [](CLI::App* mesh, CacheStageOptions& a) {
-            mesh->add_option("--adaptivity", a.adaptivity, "0 (every cell) to 1 (merge flat regions); default: the scene's")
+            mesh->add_option("--adaptivity", a.adaptivity,
+                             "0 (every cell) to 1 (merge flat regions); default: the scene's")
                 ->check(CLI::Range(0.0, 1.0));
         },
         runMeshStage);
@@ -162,17 +178,17 @@ Command addSubdivide(CLI::App& app, CommonOptions& common) {
         app, common, "subdivide", "Catmull-Clark subdivision: DIR/NAME_subd.####.obj",
         "cache folder with meshes", true,
         [](CLI::App* subd, CacheStageOptions& a) {
-            subd->add_option("--levels", a.levels, "subdivision levels (default: the scene's, usually 1)")
+            subd->add_option("--levels", a.levels,
+                             "subdivision levels (default: the scene's, usually 1)")
                 ->check(CLI::Range(0, 6));
         },
         runSubdivideStage);
 }
 
 Command addExport(CLI::App& app, CommonOptions& common) {
-    return addCacheStage(app, common, "export",
-                         "gather frames into DIR/NAME.glb (Draco) and DIR/NAME.usda",
-                         "cache folder with meshes", false, [](CLI::App*, CacheStageOptions&) {},
-                         runExportStage);
+    return addCacheStage(
+        app, common, "export", "gather frames into DIR/NAME.glb (Draco) and DIR/NAME.usda",
+        "cache folder with meshes", false, [](CLI::App*, CacheStageOptions&) {}, runExportStage);
 }
 
 /// check: the report of every meshed frame, and whether the --expect rules hold.
@@ -202,12 +218,12 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     warnEmptyFrames("check", checks);
     const std::vector<std::string> failures = evaluateRules(rules, checks);
     if (!a.plot.empty()) writeCheckPlot(a.plot, checks);
-    if (a.json) std::cout << checkReportJson(checks, failures, common.missing).dump(2) << "\n";
+    if (a.json)
+        std::cout << checkReportJson(checks, failures, common.missing).dump(2) << "\n";
     else {
         std::cout << checkReportTable(checks);
         if (!common.missing.empty())
-            std::cout << "missing: frames " << frameList(common.missing)
-                      << " (--allow-missing)\n";
+            std::cout << "missing: frames " << frameList(common.missing) << " (--allow-missing)\n";
         for (const std::string& f : failures) std::cout << "FAILED: " << f << "\n";
     }
     return failures.empty() ? kExitOk : kExitCheckFailed;
@@ -215,14 +231,17 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
 
 Command addCheck(CLI::App& app, CommonOptions& common) {
     auto a = std::make_shared<CacheStageOptions>();
-    CLI::App* check = app.add_subcommand("check", "topology and volume of every frame; exit 1 if an --expect rule fails");
+    CLI::App* check = app.add_subcommand(
+        "check", "topology and volume of every frame; exit 1 if an --expect rule fails");
     check->add_option("dir", a->dir, "cache folder with meshes")->required();
-    check->add_flag("--json", a->json, "print the report as JSON (schema blobflow.check, version " +
-                                           std::to_string(kCheckSchemaVersion) + ", docs/check-schema.md)");
+    check->add_flag("--json", a->json,
+                    "print the report as JSON (schema blobflow.check, version " +
+                        std::to_string(kCheckSchemaVersion) + ", docs/check-schema.md)");
     check->add_option("--expect", a->expect,
                       "rules, comma-separated: nonempty, closed, manifold, volume=MIN:MAX (m^3), "
                       "components=N|MIN:MAX, genus=N|MIN:MAX, max_volume_change=FRACTION");
-    check->add_option("--plot", a->plot, "also draw volume, components and genus per frame into FILE (.svg)");
+    check->add_option("--plot", a->plot,
+                      "also draw volume, components and genus per frame into FILE (.svg)");
     common.addTo(check, false);
     common.addAllowMissing(check);
     return {check, [a, &common](Progress& p) { return runCheck(*a, common, p); }};

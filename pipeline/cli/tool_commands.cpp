@@ -45,9 +45,12 @@ int runTracks(const TracksOptions& a, const CommonOptions& common) {
 
 Command addTracks(CLI::App& app, CommonOptions& common) {
     auto a = std::make_shared<TracksOptions>();
-    CLI::App* tracks = app.add_subcommand("tracks", "a parameter's values over the frame range, as a table, CSV or SVG plot");
+    CLI::App* tracks = app.add_subcommand(
+        "tracks", "a parameter's values over the frame range, as a table, CSV or SVG plot");
     tracks->add_option("scene", a->scenePath, "scene file (JSON)")->required();
-    tracks->add_option("--param", a->param, "JSON pointer of a parameter (/tree/children/0/center) or a named track (/tracks/NAME)");
+    tracks->add_option(
+        "--param", a->param,
+        "JSON pointer of a parameter (/tree/children/0/center) or a named track (/tracks/NAME)");
     tracks->add_flag("--list", a->list, "list every parameter and named track of the scene");
     tracks->add_flag("--csv", a->csv, "print CSV: frame,time_s,value columns");
     tracks->add_option("--plot", a->plotFile, "also draw the curves into FILE (.svg)");
@@ -85,28 +88,41 @@ int runBenchCommand(BenchOptions& a, CLI::App* cmd, const CommonOptions& common)
 
 Command addBench(CLI::App& app, CommonOptions& common) {
     auto a = std::make_shared<BenchOptions>();
-    CLI::App* benchCmd = app.add_subcommand("bench", "level-set benchmark: hardest frame, whole animation, voxel-size halvings, later stages");
+    CLI::App* benchCmd = app.add_subcommand(
+        "bench",
+        "level-set benchmark: hardest frame, whole animation, voxel-size halvings, later stages");
     benchCmd->add_option("scene", a->scenePath, "scene file (JSON)")->required();
     benchCmd->add_option("--frame", a->frame, "the frame to measure (default: the hardest)");
-    benchCmd->add_option("--animation-frames", a->animationFrames,
-                         "preview frames of the whole-animation pass, evenly spaced (default: all; 0 skips it, then give --frame)")
+    benchCmd
+        ->add_option("--animation-frames", a->animationFrames,
+                     "preview frames of the whole-animation pass, evenly spaced (default: all; 0 "
+                     "skips it, then give --frame)")
         ->check(CLI::NonNegativeNumber);
-    benchCmd->add_option("--halvings", a->bench.halvings, "voxel-size halvings in the series (default 3)")
+    benchCmd
+        ->add_option("--halvings", a->bench.halvings,
+                     "voxel-size halvings in the series (default 3)")
         ->check(CLI::Range(0, 6));
-    benchCmd->add_option("--runs", a->bench.runs,
-                         "time the frame's and the series' level sets and dense samplings this many times each, keep the fastest (default 3)")
+    benchCmd
+        ->add_option("--runs", a->bench.runs,
+                     "time the frame's and the series' level sets and dense samplings this many "
+                     "times each, keep the fastest (default 3)")
         ->check(CLI::Range(1, 100));
-    benchCmd->add_option("--quality", a->bench.quality, "voxel size of the frame: preview or final (default)")
+    benchCmd
+        ->add_option("--quality", a->bench.quality,
+                     "voxel size of the frame: preview or final (default)")
         ->check(CLI::IsMember({"preview", "final"}));
     benchCmd->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
     benchCmd->add_flag("--pipeline", a->pipeline,
-                       "the whole pipeline instead: each step's time a frame, then `run` on a quarter, half and all of --frames (wall, CPU, peak RSS, bytes by kind)");
+                       "the whole pipeline instead: each step's time a frame, then `run` on a "
+                       "quarter, half and all of --frames (wall, CPU, peak RSS, bytes by kind)");
     benchCmd->add_flag("--load", a->load,
-                       "loading only: the scene loaded --runs times, its wall time beside the loader's work and caps (README, \"Limits\")");
+                       "loading only: the scene loaded --runs times, its wall time beside the "
+                       "loader's work and caps (README, \"Limits\")");
     benchCmd->add_option("--frames", common.frames,
                          "with --pipeline: the longest span, A-B (default: the scene's frames)");
-    return {benchCmd, [a, benchCmd, &common](Progress&) { return runBenchCommand(*a, benchCmd, common); }};
+    return {benchCmd,
+            [a, benchCmd, &common](Progress&) { return runBenchCommand(*a, benchCmd, common); }};
 }
 
 /// The options of preview.
@@ -120,7 +136,8 @@ struct PreviewOptions {
 int runPreviewCommand(PreviewOptions& a, CommonOptions& common, Progress& progress) {
     PreviewRequest& previewRequest = a.request;
     const std::string& png = previewRequest.pngPath;
-    if (!png.empty() || previewRequest.moviePath.empty()) requireFileExtension("--png", png, ".png");
+    if (!png.empty() || previewRequest.moviePath.empty())
+        requireFileExtension("--png", png, ".png");
     if (!previewRequest.moviePath.empty() &&
         std::filesystem::path(previewRequest.moviePath).extension() != ".mp4")
         requireFileExtension("--movie", previewRequest.moviePath, ".gif");
@@ -148,9 +165,9 @@ int runPreviewCommand(PreviewOptions& a, CommonOptions& common, Progress& progre
     const size_t frames = result.frames.size();
     if (!common.quiet)
         std::cerr << "preview: " << frames << (frames == 1 ? " frame" : " frames") << " into "
-                  << (png.empty() ? previewRequest.moviePath
-                                  : previewRequest.moviePath.empty() ? png
-                                  : png + " and " + previewRequest.moviePath)
+                  << (png.empty()                        ? previewRequest.moviePath
+                      : previewRequest.moviePath.empty() ? png
+                                                         : png + " and " + previewRequest.moviePath)
                   << "\n";
     return kExitOk;
 }
@@ -161,34 +178,53 @@ Command addPreview(CLI::App& app, CommonOptions& common) {
     CLI::App* preview = app.add_subcommand(
         "preview", "ray-trace a frame's level set (or a contact sheet of frames) into a PNG");
     preview->add_option("dir", a->dir, "cache folder with level sets")->required();
-    preview->add_option("--png", previewRequest.pngPath, "output picture (.png); a sheet with --sheet");
-    preview->add_option("--movie", previewRequest.moviePath,
-                        "a movie of --frames (or a --turntable), .mp4 or .gif, at the cache's frame rate");
-    preview->add_option("--turntable", previewRequest.turntable,
-                        "orbit --frame in N steps, a whole turn (with --movie)")->check(CLI::Range(1, 100000));
+    preview->add_option("--png", previewRequest.pngPath,
+                        "output picture (.png); a sheet with --sheet");
+    preview->add_option(
+        "--movie", previewRequest.moviePath,
+        "a movie of --frames (or a --turntable), .mp4 or .gif, at the cache's frame rate");
+    preview
+        ->add_option("--turntable", previewRequest.turntable,
+                     "orbit --frame in N steps, a whole turn (with --movie)")
+        ->check(CLI::Range(1, 100000));
     a->frameOpt = preview->add_option("--frame", a->frame, "the frame to render");
-    preview->add_option("--frames", common.frames, "frames of the contact sheet or movie, A-B (default: all)");
-    preview->add_option("--look-at", previewRequest.lookAt,
-                        "subject framed over all frames: a part (anemone), a JSON pointer (/tree/children/0) "
-                        "or a point x,y,z (default: the scene's subject, else its creatures)");
-    preview->add_option("--azimuth", previewRequest.settings.azimuthDegrees, "degrees around +Y from +Z, default 35");
-    preview->add_option("--elevation", previewRequest.settings.elevationDegrees, "degrees above the horizon, default 25")
+    preview->add_option("--frames", common.frames,
+                        "frames of the contact sheet or movie, A-B (default: all)");
+    preview->add_option(
+        "--look-at", previewRequest.lookAt,
+        "subject framed over all frames: a part (anemone), a JSON pointer (/tree/children/0) "
+        "or a point x,y,z (default: the scene's subject, else its creatures)");
+    preview->add_option("--azimuth", previewRequest.settings.azimuthDegrees,
+                        "degrees around +Y from +Z, default 35");
+    preview
+        ->add_option("--elevation", previewRequest.settings.elevationDegrees,
+                     "degrees above the horizon, default 25")
         ->check(CLI::Range(-89.0, 89.0));
-    preview->add_option("--distance", previewRequest.settings.distance, "metres from the subject (default: framed)")
+    preview
+        ->add_option("--distance", previewRequest.settings.distance,
+                     "metres from the subject (default: framed)")
         ->check(CLI::PositiveNumber);
-    preview->add_option("--fov", previewRequest.settings.fovDegrees, "horizontal field of view, degrees (default 44.7, a 50 mm lens)")
+    preview
+        ->add_option("--fov", previewRequest.settings.fovDegrees,
+                     "horizontal field of view, degrees (default 44.7, a 50 mm lens)")
         ->check(CLI::Range(1.0, 170.0));
-    CLI::Option* sheetOpt = preview->add_flag("--sheet", previewRequest.sheet, "a contact sheet of --frames");
+    CLI::Option* sheetOpt =
+        preview->add_flag("--sheet", previewRequest.sheet, "a contact sheet of --frames");
     sheetOpt->excludes(a->frameOpt);
-    preview->add_option("--width", previewRequest.settings.width, "pixels (of each tile of a sheet), default 640")
+    preview
+        ->add_option("--width", previewRequest.settings.width,
+                     "pixels (of each tile of a sheet), default 640")
         ->check(CLI::Range(16, 8192));
-    preview->add_option("--height", previewRequest.settings.height, "pixels (of each tile), default 480")
+    preview
+        ->add_option("--height", previewRequest.settings.height,
+                     "pixels (of each tile), default 480")
         ->check(CLI::Range(16, 8192));
     preview->add_option("--samples", previewRequest.settings.samples, "rays per pixel, default 4")
         ->check(CLI::Range(1, 64));
     preview->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
-    preview->add_flag("--progress", common.progress, "show progress even when stderr is not a terminal");
+    preview->add_flag("--progress", common.progress,
+                      "show progress even when stderr is not a terminal");
     preview->add_flag("--quiet", common.quiet, "no progress and no summary");
     common.addAllowMissing(preview);
     return {preview, [a, &common](Progress& p) { return runPreviewCommand(*a, common, p); }};
@@ -211,15 +247,17 @@ Command addView(CLI::App& app, CommonOptions& common) {
     view->add_option("--azimuth", viewRequest.azimuthDegrees, "degrees, default 35");
     view->add_option("--elevation", viewRequest.elevationDegrees, "degrees, default 25")
         ->check(CLI::Range(-89.0, 89.0));
-    view->add_flag("--progress", common.progress, "show progress even when stderr is not a terminal");
+    view->add_flag("--progress", common.progress,
+                   "show progress even when stderr is not a terminal");
     view->add_flag("--quiet", common.quiet, "no progress and no summary");
     return {view, [a, &common](Progress&) {
                 a->request.progress = common.showProgress();
                 const ViewResult r = writeViewer(a->dir, a->request);
                 if (!common.quiet)
                     std::cerr << "view: " << r.frames << " frames (" << r.states
-                              << " with creature state), " << r.bytes / 1024 << " KiB (largest file "
-                              << r.largestFile / 1024 << " KiB), into " << r.indexPath << "\n";
+                              << " with creature state), " << r.bytes / 1024
+                              << " KiB (largest file " << r.largestFile / 1024 << " KiB), into "
+                              << r.indexPath << "\n";
                 return kExitOk;
             }};
 }

@@ -40,7 +40,8 @@ Json withPreset(const Json& section, const std::string& pointer, const std::stri
     Json own = section;
     own.erase("preset");
     if (!name.is_string()) {
-        sink.error(pointer + "/preset", "expected the path of a preset file, got " + describeJsonType(name));
+        sink.error(pointer + "/preset",
+                   "expected the path of a preset file, got " + describeJsonType(name));
         return own;
     }
     const std::filesystem::path path =
@@ -165,8 +166,8 @@ std::optional<std::vector<double>> FieldReader::numbers(const Field& f,
     std::snprintf(range, sizeof range, " in [%g, %g]", lo, hi);
     const std::string what = std::string(integers ? "integers" : "numbers") + range;
     if (!v->is_array() || v->empty()) {
-        sink().error(pointerOf(f), "expected a non-empty array of " + what + ", got " +
-                                       describeJsonType(*v));
+        sink().error(pointerOf(f),
+                     "expected a non-empty array of " + what + ", got " + describeJsonType(*v));
         return std::nullopt;
     }
     std::vector<double> out;
@@ -189,20 +190,24 @@ constexpr double kMaxSeed = double(1LL << 53);
 // /.../material (the anemone's materials/*, the star's material)
 const Field kMatColor{"color", FieldKind::Numbers, "linear RGB [r, g, b]", 0.0, 1.0};
 const Field kMatRoughness{"roughness", FieldKind::Number, "in [0, 1]", std::nullopt, 1.0};
-const Section kMaterialSection{"material", "a material: {\"color\", \"roughness\"}",
-                               {&kMatColor, &kMatRoughness}};
+const Section kMaterialSection{
+    "material", "a material: {\"color\", \"roughness\"}", {&kMatColor, &kMatRoughness}};
 
 void readMaterial(FieldReader& parent, const Field& key, Material& m) {
     const Json* v = parent.object(key);
     if (!v) return;
     FieldReader r(*v, parent.pointerOf(key), parent.sink(), kMaterialSection);
     if (auto c = r.numbers(kMatColor)) {
-        if (c->size() == 3) m.baseColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
-        else r.sink().error(r.pointerOf(kMatColor), "expected [r, g, b] in [0, 1]");
+        if (c->size() == 3)
+            m.baseColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
+        else
+            r.sink().error(r.pointerOf(kMatColor), "expected [r, g, b] in [0, 1]");
     }
     if (auto x = r.number(kMatRoughness)) {
-        if (*x >= 0.0) m.roughness = *x;
-        else r.sink().error(r.pointerOf(kMatRoughness), "expected a number in [0, 1]");
+        if (*x >= 0.0)
+            m.roughness = *x;
+        else
+            r.sink().error(r.pointerOf(kMatRoughness), "expected a number in [0, 1]");
     }
     r.finish();
 }
@@ -210,24 +215,28 @@ void readMaterial(FieldReader& parent, const Field& key, Material& m) {
 // /anemone
 const Field kAnSpecies{"species", FieldKind::Text, "the species' name, for people"};
 const Field kAnPosition{"position", FieldKind::Vector, "the anemone's position (m)"};
-const Field kAnPath{"path", FieldKind::Other,
+const Field kAnPath{"path",
+                    FieldKind::Other,
                     "placement: translate(path(t)) * matrix(t), after the response's own motion",
-                    {}, {}, false, "vector track (m)"};
+                    {},
+                    {},
+                    false,
+                    "vector track (m)"};
 const Field kAnMatrix{"matrix", FieldKind::Other, "placement: see path", {}, {},
-                      false, "matrix track"};
+                      false,    "matrix track"};
 const Field kAnBody{"body", FieldKind::Object, "the column", {}, {}, false, "/anemone/body"};
-const Field kAnPedal{"pedal_disc", FieldKind::Object, "the foot", {}, {}, false,
-                     "/anemone/pedal_disc"};
-const Field kAnOral{"oral_disc", FieldKind::Object, "the top disc", {}, {}, false,
-                    "/anemone/oral_disc"};
+const Field kAnPedal{"pedal_disc", FieldKind::Object,    "the foot", {}, {},
+                     false,        "/anemone/pedal_disc"};
+const Field kAnOral{"oral_disc", FieldKind::Object,   "the top disc", {}, {},
+                    false,       "/anemone/oral_disc"};
 const Field kAnDiscThickness{"disc_thickness", FieldKind::Length, "thickness of both discs"};
 const Field kAnBlend{"body_blend_exponent", FieldKind::Number,
                      "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)",
                      1.0, 16.0};
-const Field kAnTentacles{"tentacles", FieldKind::Object, "the tentacles", {}, {}, false,
-                         "/anemone/tentacles"};
-const Field kAnMaterials{"materials", FieldKind::Object, "the parts' materials", {}, {}, false,
-                         "/anemone/materials"};
+const Field kAnTentacles{"tentacles", FieldKind::Object,   "the tentacles", {}, {},
+                         false,       "/anemone/tentacles"};
+const Field kAnMaterials{"materials", FieldKind::Object,   "the parts' materials", {}, {},
+                         false,       "/anemone/materials"};
 const Section kAnemoneSection{
     "/anemone",
     "the sea anemone (\"preset\": a species file, overridden key by key)",
@@ -268,12 +277,18 @@ const Field kTeLayers{"layers",
                       {},
                       false,
                       "non-empty array of /anemone/tentacles/layers/N"};
-const Section kTentaclesSection{"/anemone/tentacles", "the tentacles",
+const Section kTentaclesSection{"/anemone/tentacles",
+                                "the tentacles",
                                 {&kTePattern, &kTeDivergence, &kTeBaseRadius, &kTeLength,
                                  &kTeTipRadius, &kTeSeed, &kTeNoise, &kTeLayers}};
 
-const Field kLaDirection{"direction", FieldKind::Other, "which way the layer's tentacles bend",
-                         {}, {}, true, "inward, outward, either or random"};
+const Field kLaDirection{"direction",
+                         FieldKind::Other,
+                         "which way the layer's tentacles bend",
+                         {},
+                         {},
+                         true,
+                         "inward, outward, either or random"};
 const Field kLaMin{"min_degrees",
                    FieldKind::Number,
                    "least rest bend; 0 <= min_degrees <= max_degrees <= 300",
@@ -285,15 +300,16 @@ const Field kLaNoiseBend{"noise_bend_degrees", FieldKind::Number, "noise on the 
                          0.0, 90.0};
 const Field kLaNoiseDirection{"noise_direction_degrees", FieldKind::Number,
                               "noise on the bend direction (deg)", 0.0, 180.0};
-const Section kLayerSection{"/anemone/tentacles/layers/N", "one layer of tentacles",
+const Section kLayerSection{"/anemone/tentacles/layers/N",
+                            "one layer of tentacles",
                             {&kLaDirection, &kLaMin, &kLaMax, &kLaNoiseBend, &kLaNoiseDirection}};
 
 const Field kMaColumn{"column", FieldKind::Object, "the column's", {}, {}, false, "material"};
 const Field kMaDiscs{"discs", FieldKind::Object, "the discs'", {}, {}, false, "material"};
 const Field kMaTentacles{"tentacles", FieldKind::Object, "the tentacles'", {}, {},
                          false,       "material"};
-const Section kMaterialsSection{"/anemone/materials", "the parts' materials",
-                                {&kMaColumn, &kMaDiscs, &kMaTentacles}};
+const Section kMaterialsSection{
+    "/anemone/materials", "the parts' materials", {&kMaColumn, &kMaDiscs, &kMaTentacles}};
 
 // /starfish
 const Field kStSpecies{"species", FieldKind::Text, "the species' name, for people"};
@@ -303,14 +319,23 @@ const Field kStArmBase{"arm_base_radius", FieldKind::Length, "arm radius at the 
 const Field kStArmTip{"arm_tip_radius", FieldKind::Length, "arm radius at the tip"};
 const Field kStDisc{"disc_radius", FieldKind::Length, "central disc radius"};
 const Field kStThickness{"thickness", FieldKind::Length, "body thickness"};
-const Field kStAngles{"arm_angles_degrees", FieldKind::Other, "each arm's angle about the disc",
-                      -360.0, 720.0, false,
+const Field kStAngles{"arm_angles_degrees",
+                      FieldKind::Other,
+                      "each arm's angle about the disc",
+                      -360.0,
+                      720.0,
+                      false,
                       "numbers in [-360, 720], or a scalar track read at each arm's index"};
 const Field kStBumps{"bumps", FieldKind::Object, "the skin's bumps", {}, {},
                      false,   "/starfish/bumps"};
-const Field kStMaterial{"material", FieldKind::Object, "the skin's material", {}, {}, false,
-                        "material"};
-const Field kStTexture{"texture", FieldKind::Object, "the skin's mottling", {}, {}, false,
+const Field kStMaterial{"material", FieldKind::Object, "the skin's material", {}, {},
+                        false,      "material"};
+const Field kStTexture{"texture",
+                       FieldKind::Object,
+                       "the skin's mottling",
+                       {},
+                       {},
+                       false,
                        "/starfish/texture, or false for a plain skin"};
 const Field kStPath{"path",
                     FieldKind::Other,
@@ -319,13 +344,18 @@ const Field kStPath{"path",
                     {},
                     true,
                     "vector track (m)"};
-const Field kStHeading{"heading_degrees", FieldKind::Other,
-                       "the star's heading instead of following the path", {}, {}, false,
+const Field kStHeading{"heading_degrees",
+                       FieldKind::Other,
+                       "the star's heading instead of following the path",
+                       {},
+                       {},
+                       false,
                        "scalar track (deg)"};
-const Field kStNoise{"arm_bend_noise", FieldKind::Object, "each arm's noisy bending", {}, {}, false,
-                     "/starfish/arm_bend_noise"};
-const Field kStReach{"reach", FieldKind::Object, "an arm reaching out", {}, {}, false,
-                     "/starfish/reach"};
+const Field kStNoise{
+    "arm_bend_noise",          FieldKind::Object, "each arm's noisy bending", {}, {}, false,
+    "/starfish/arm_bend_noise"};
+const Field kStReach{"reach", FieldKind::Object, "an arm reaching out", {}, {},
+                     false,   "/starfish/reach"};
 const Section kStarfishSection{"/starfish",
                                "the sea star (\"preset\": a species file, overridden key by key)",
                                {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip,
@@ -343,8 +373,8 @@ const Field kTxSize{"size", FieldKind::Length, "mottle size"};
 const Field kTxCoverage{"coverage", FieldKind::Number, "share of the skin mottled, in [0, 1]",
                         std::nullopt, 1.0};
 const Field kTxSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
-const Section kTextureSection{"/starfish/texture", "the skin's mottling",
-                              {&kTxColor, &kTxSize, &kTxCoverage, &kTxSeed}};
+const Section kTextureSection{
+    "/starfish/texture", "the skin's mottling", {&kTxColor, &kTxSize, &kTxCoverage, &kTxSeed}};
 
 const Field kNoAmplitude{"amplitude_degrees", FieldKind::Number,
                          "bend amplitude (deg; below 0 is 0)", std::nullopt, 90.0};
@@ -352,14 +382,15 @@ const Field kNoFrequency{"frequency", FieldKind::Number, "bend frequency (1/s)",
 const Field kNoSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
 const Field kNoArms{"arms", FieldKind::Integers,
                     "which arms bend with noise (default all), each < arms", 0.0, 49.0};
-const Section kArmNoiseSection{"/starfish/arm_bend_noise", "each arm's noisy bending",
+const Section kArmNoiseSection{"/starfish/arm_bend_noise",
+                               "each arm's noisy bending",
                                {&kNoAmplitude, &kNoFrequency, &kNoSeed, &kNoArms}};
 
 const Field kReArm{
     "arm", FieldKind::Integer, "the arm that lifts to touch the tentacles, < arms", 0.0, 49.0,
     true};
-const Field kReDegrees{"degrees", FieldKind::Other, "the reaching arm's bend", {}, {}, true,
-                       "scalar track (deg)"};
+const Field kReDegrees{"degrees", FieldKind::Other,    "the reaching arm's bend", {}, {},
+                       true,      "scalar track (deg)"};
 const Section kReachSection{"/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
 
 void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
@@ -414,19 +445,27 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
         if (const Json* layers = tr.get(kTeLayers)) {
             const std::string lp = tr.pointerOf(kTeLayers);
             if (!layers->is_array() || layers->empty()) {
-                sink.error(lp, "expected a non-empty array of layers, got " + describeJsonType(*layers));
+                sink.error(
+                    lp, "expected a non-empty array of layers, got " + describeJsonType(*layers));
             } else {
                 s.layers.clear();
                 for (size_t i = 0; i < layers->size(); ++i) {
                     FieldReader lr((*layers)[i], lp + "/" + std::to_string(i), sink, kLayerSection);
                     TentacleLayer layer;
                     if (auto dir = lr.string(kLaDirection)) {
-                        if (*dir == "inward") layer.direction = TentacleLayer::Direction::Inward;
-                        else if (*dir == "outward") layer.direction = TentacleLayer::Direction::Outward;
-                        else if (*dir == "either") layer.direction = TentacleLayer::Direction::Either;
-                        else if (*dir == "random") layer.direction = TentacleLayer::Direction::Random;
-                        else sink.error(lr.pointerOf(kLaDirection),
-                                        "expected \"inward\", \"outward\", \"either\" or \"random\", got \"" + *dir + "\"");
+                        if (*dir == "inward")
+                            layer.direction = TentacleLayer::Direction::Inward;
+                        else if (*dir == "outward")
+                            layer.direction = TentacleLayer::Direction::Outward;
+                        else if (*dir == "either")
+                            layer.direction = TentacleLayer::Direction::Either;
+                        else if (*dir == "random")
+                            layer.direction = TentacleLayer::Direction::Random;
+                        else
+                            sink.error(lr.pointerOf(kLaDirection),
+                                       "expected \"inward\", \"outward\", \"either\" or "
+                                       "\"random\", got \"" +
+                                           *dir + "\"");
                     }
                     if (auto lo = lr.number(kLaMin)) layer.minDegrees = *lo;
                     if (auto hi = lr.number(kLaMax)) layer.maxDegrees = *hi;
@@ -494,13 +533,17 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
         } else if (const Json* t = r.object(kStTexture)) {
             FieldReader tr(*t, r.pointerOf(kStTexture), sink, kTextureSection);
             if (auto c = tr.numbers(kTxColor)) {
-                if (c->size() == 3) s.mottleColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
-                else sink.error(tr.pointerOf(kTxColor), "expected [r, g, b] in [0, 1]");
+                if (c->size() == 3)
+                    s.mottleColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
+                else
+                    sink.error(tr.pointerOf(kTxColor), "expected [r, g, b] in [0, 1]");
             }
             tr.length(kTxSize, s.mottleSize);
             if (auto x = tr.number(kTxCoverage)) {
-                if (*x >= 0.0) s.mottleCoverage = *x;
-                else sink.error(tr.pointerOf(kTxCoverage), "expected a number in [0, 1]");
+                if (*x >= 0.0)
+                    s.mottleCoverage = *x;
+                else
+                    sink.error(tr.pointerOf(kTxCoverage), "expected a number in [0, 1]");
             }
             if (auto seed = tr.integer(kTxSeed)) s.mottleSeed = uint64_t(*seed);
             tr.finish();
@@ -508,7 +551,8 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     }
     if (const Json* path = r.get(kStPath))
         c.starfishPath = tracks.vec3(*path, r.pointerOf(kStPath));
-    else sink.error(r.pointerOf(kStPath), "required: the star's path (a vector track)");
+    else
+        sink.error(r.pointerOf(kStPath), "required: the star's path (a vector track)");
     if (const Json* h = r.get(kStHeading)) {
         if (ScalarTrack heading = tracks.scalar(*h, r.pointerOf(kStHeading)))
             c.starfishOrientation = std::make_shared<RotateTrack>(
@@ -539,7 +583,8 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     if (const Json* re = r.object(kStReach)) {
         FieldReader rr(*re, r.pointerOf(kStReach), sink, kReachSection);
         if (auto arm = rr.integer(kReArm, s.arms - 1)) reachArm = int(*arm);
-        if (const Json* d = rr.get(kReDegrees)) reach = tracks.scalar(*d, rr.pointerOf(kReDegrees));
+        if (const Json* d = rr.get(kReDegrees))
+            reach = tracks.scalar(*d, rr.pointerOf(kReDegrees));
         else
             sink.error(rr.pointerOf(kReDegrees),
                        "required: the reaching arm's bend (a scalar track)");
@@ -552,9 +597,12 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     for (int i = 0; i < s.arms; ++i) {
         NoiseSettings armNoise = noise;
         armNoise.seed = noise.seed * 31 + uint64_t(i);
-        if (std::find(bentArms.begin(), bentArms.end(), i) == bentArms.end()) armNoise.amplitude = 0.0;
+        if (std::find(bentArms.begin(), bentArms.end(), i) == bentArms.end())
+            armNoise.amplitude = 0.0;
         ScalarTrack bend = std::make_shared<NoiseTrack<double>>(armNoise, 0.0);
-        if (i == reachArm && reach) bend = std::make_shared<CombineTrack<double, double, double>>(CombineOp::Add, bend, reach);
+        if (i == reachArm && reach)
+            bend =
+                std::make_shared<CombineTrack<double, double, double>>(CombineOp::Add, bend, reach);
         c.armBends.push_back(bend);
     }
     try {
@@ -564,44 +612,61 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     }
 }
 
-const std::pair<const char*, Phase> kPhaseNames[] = {
-    {"initial_response", Phase::InitialResponse}, {"elongation", Phase::Elongation},
-    {"detachment", Phase::Detachment},             {"swimming", Phase::Swimming},
-    {"recovery", Phase::Recovery}};
+const std::pair<const char*, Phase> kPhaseNames[] = {{"initial_response", Phase::InitialResponse},
+                                                     {"elongation", Phase::Elongation},
+                                                     {"detachment", Phase::Detachment},
+                                                     {"swimming", Phase::Swimming},
+                                                     {"recovery", Phase::Recovery}};
 
 // /response
 const Field kReLatency{"latency", FieldKind::Number,
                        "seconds from a contact to the response, >= 0 (5)", std::nullopt, 3600.0};
 const Field kReThreshold{"contact_threshold", FieldKind::Number,
                          "both fields reach it at a common point: the surfaces touch", 0.0, 1.0};
-const Field kReStep{"contact_step", FieldKind::Number, "seconds between contact tests (default: "
-                    "one frame, at most 0.1)", 0.0, 10.0};
-const Field kRePhases{"phases", FieldKind::Object, "the phases, in order (default: the paper's)",
-                      {}, {}, false, "array of at most 64 /response/phases/N"};
-const Section kResponseSection{"/response", "the anemone's escape response to the star",
+const Field kReStep{"contact_step", FieldKind::Number,
+                    "seconds between contact tests (default: "
+                    "one frame, at most 0.1)",
+                    0.0, 10.0};
+const Field kRePhases{"phases",
+                      FieldKind::Object,
+                      "the phases, in order (default: the paper's)",
+                      {},
+                      {},
+                      false,
+                      "array of at most 64 /response/phases/N"};
+const Section kResponseSection{"/response",
+                               "the anemone's escape response to the star",
                                {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
 
-const Field kPhPhase{"phase", FieldKind::Other, "which phase", {}, {}, true,
+const Field kPhPhase{"phase",
+                     FieldKind::Other,
+                     "which phase",
+                     {},
+                     {},
+                     true,
                      "initial_response, elongation, detachment, swimming or recovery"};
 const Field kPhDuration{"duration", FieldKind::Number, "seconds", 0.0, 3600.0, true};
 const Field kPhIntensity{"intensity", FieldKind::Number, "how strongly", 0.0, 10.0};
-const Section kPhaseSection{"/response/phases/N", "one phase (with the fields of its kind below)",
+const Section kPhaseSection{"/response/phases/N",
+                            "one phase (with the fields of its kind below)",
                             {&kPhPhase, &kPhDuration, &kPhIntensity}};
 
 const Field kElVolume{"volume_gain", FieldKind::Number, "relative volume gained", -0.9, 2.0};
 const Field kElStretch{"stretch", FieldKind::Number, "column stretch factor", 0.2, 5.0};
 const Field kElGrowth{"tentacle_growth", FieldKind::Number, "tentacle length factor", 0.1, 5.0};
-const Section kElongationSection{"/response/phases/N (elongation)", "the column stretches",
+const Section kElongationSection{"/response/phases/N (elongation)",
+                                 "the column stretches",
                                  {&kElVolume, &kElStretch, &kElGrowth}};
 
 const Field kDePedal{"pedal_shrink", FieldKind::Number, "pedal disc scale", 0.2, 1.0};
 const Field kDeDome{"dome_height", FieldKind::Number, "height of the pedal disc's dome (m)", 0.0,
                     1.0};
-const Field kDeJerk{"jerk_height", FieldKind::Number, "height of the upward jerk (m)",
-                    std::nullopt, 10.0};
+const Field kDeJerk{"jerk_height", FieldKind::Number, "height of the upward jerk (m)", std::nullopt,
+                    10.0};
 const Field kDeSpins{"spins", FieldKind::Number, "turns about the axis while detaching",
                      std::nullopt, 100.0};
-const Section kDetachmentSection{"/response/phases/N (detachment)", "the foot lets go",
+const Section kDetachmentSection{"/response/phases/N (detachment)",
+                                 "the foot lets go",
                                  {&kDePedal, &kDeDome, &kDeJerk, &kDeSpins}};
 
 const Field kSwFlexions{"flexions", FieldKind::Integer, "swimming flexions", 0, 1000};
@@ -613,24 +678,29 @@ const Field kSwFast{"fast_fraction", FieldKind::Number, "share of a flexion that
                     0.99};
 const Field kSwVigour{"vigour_stretch", FieldKind::Number, "stretch with vigour", 0.0, 5.0};
 const Field kSwDrift{"drift", FieldKind::Vector, "drift over the phase (m)"};
-const Section kSwimmingSection{"/response/phases/N (swimming)", "the body flexes and swims",
-                               {&kSwFlexions, &kSwBend, &kSwWhirlTurns, &kSwWhirlSeconds, &kSwFast,
-                                &kSwVigour, &kSwDrift}};
+const Section kSwimmingSection{
+    "/response/phases/N (swimming)",
+    "the body flexes and swims",
+    {&kSwFlexions, &kSwBend, &kSwWhirlTurns, &kSwWhirlSeconds, &kSwFast, &kSwVigour, &kSwDrift}};
 
 const Field kRcFall{"fall_degrees", FieldKind::Number, "tilt of the fall", std::nullopt, 180.0};
 const Field kRcFallSeconds{"fall_seconds", FieldKind::Number, "seconds of the fall", 0.0, 3600.0};
 const Field kRcInert{"inert_seconds", FieldKind::Number, "seconds lying inert", 0.0, 3600.0};
-const Section kRecoverySection{"/response/phases/N (recovery)", "the anemone falls and rests",
+const Section kRecoverySection{"/response/phases/N (recovery)",
+                               "the anemone falls and rests",
                                {&kRcFall, &kRcFallSeconds, &kRcInert}};
 
-ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold, double& step) {
+ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold,
+                              double& step) {
     ResponseSettings out;
     out.phases = ResponseSettings::paperPhases();
     if (!v) return out;
     FieldReader r(*v, "/response", sink, kResponseSection);
     if (auto l = r.number(kReLatency)) {
-        if (*l >= 0.0) out.latency = *l;
-        else sink.error(r.pointerOf(kReLatency), "expected seconds >= 0");
+        if (*l >= 0.0)
+            out.latency = *l;
+        else
+            sink.error(r.pointerOf(kReLatency), "expected seconds >= 0");
     }
     if (auto t = r.number(kReThreshold)) threshold = *t;
     if (auto s = r.number(kReStep)) step = *s;
@@ -687,7 +757,8 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
                         if (auto x = fr.number(kRcFallSeconds)) ph.fallSeconds = *x;
                         if (auto x = fr.number(kRcInert)) ph.inertSeconds = *x;
                         break;
-                    default: break;
+                    default:
+                        break;
                 }
                 fr.finish();
                 out.phases.push_back(ph);
@@ -700,11 +771,11 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
 
 /// Every section, in reading order, for the listing.
 const Section* const kCreatureSections[] = {
-    &kAnemoneSection,   &kBodySection,       &kPedalSection,      &kOralSection,
-    &kTentaclesSection, &kLayerSection,      &kMaterialsSection,  &kMaterialSection,
-    &kStarfishSection,  &kBumpsSection,      &kTextureSection,    &kArmNoiseSection,
-    &kReachSection,     &kResponseSection,   &kPhaseSection,      &kElongationSection,
-    &kDetachmentSection, &kSwimmingSection,  &kRecoverySection};
+    &kAnemoneSection,    &kBodySection,     &kPedalSection,     &kOralSection,
+    &kTentaclesSection,  &kLayerSection,    &kMaterialsSection, &kMaterialSection,
+    &kStarfishSection,   &kBumpsSection,    &kTextureSection,   &kArmNoiseSection,
+    &kReachSection,      &kResponseSection, &kPhaseSection,     &kElongationSection,
+    &kDetachmentSection, &kSwimmingSection, &kRecoverySection};
 
 std::string describeField(const Field& f) {
     char buf[160];
@@ -720,7 +791,9 @@ std::string describeField(const Field& f) {
     };
     std::string t;
     switch (f.kind) {
-        case FieldKind::Length: t = "length > 0 (m)"; break;
+        case FieldKind::Length:
+            t = "length > 0 (m)";
+            break;
         case FieldKind::Number:
             t = "number";
             if (f.lo) t += " > " + g(*f.lo);
@@ -729,14 +802,22 @@ std::string describeField(const Field& f) {
         case FieldKind::Integer:
             t = "integer in [" + whole(*f.lo) + ", " + whole(*f.hi) + "]";
             break;
-        case FieldKind::Text: t = "string"; break;
-        case FieldKind::Vector: t = "[x, y, z]"; break;
-        case FieldKind::Numbers: t = "numbers in [" + g(*f.lo) + ", " + g(*f.hi) + "]"; break;
+        case FieldKind::Text:
+            t = "string";
+            break;
+        case FieldKind::Vector:
+            t = "[x, y, z]";
+            break;
+        case FieldKind::Numbers:
+            t = "numbers in [" + g(*f.lo) + ", " + g(*f.hi) + "]";
+            break;
         case FieldKind::Integers:
             t = "integers in [" + whole(*f.lo) + ", " + whole(*f.hi) + "]";
             break;
         case FieldKind::Object:
-        case FieldKind::Other: t = f.takes; break;
+        case FieldKind::Other:
+            t = f.takes;
+            break;
     }
     std::snprintf(buf, sizeof buf, "%s", f.required ? "required" : "optional");
     return t + "; " + buf;
@@ -803,7 +884,8 @@ NodePtr CreatureScene::pose(double t) const {
     return std::make_shared<ControlledBlend>(parts, std::vector<BlendLink>{{0, 1}, {1, 2}});
 }
 
-std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a, size_t samples) const {
+std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a,
+                                                    size_t samples) const {
     std::vector<size_t> out;
     if (!starfish) return out;
     const StarfishModel s = starfish->model(starfishPose(t), false);
@@ -874,7 +956,8 @@ bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
             for (double y = b.lo.y; y <= b.hi.y; y += h)
                 for (double z = b.lo.z; z <= b.hi.z; z += h) {
                     const Vec3 q(x, y, z);
-                    if (tentacle->value(q) >= contactThreshold && s.upperField(q) >= contactThreshold)
+                    if (tentacle->value(q) >= contactThreshold &&
+                        s.upperField(q) >= contactThreshold)
                         return true;
                 }
     }
@@ -903,7 +986,8 @@ CreatureState CreatureScene::state(double t) const {
     int count = 0;
     for (size_t i = 0, j = 0; i < a.tentacleTips.size(); ++i) {
         while (j < before.tentacleIndex.size() && before.tentacleIndex[j] < a.tentacleIndex[i]) ++j;
-        if (j == before.tentacleIndex.size() || before.tentacleIndex[j] != a.tentacleIndex[i]) continue;
+        if (j == before.tentacleIndex.size() || before.tentacleIndex[j] != a.tentacleIndex[i])
+            continue;
         sum += glm::length(a.tentacleTips[i] - before.tentacleTips[j]) / kTipSpeedStep;
         ++count;
     }
@@ -912,12 +996,14 @@ CreatureState CreatureScene::state(double t) const {
 }
 
 std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string& sceneFile,
-                                             TrackReader& tracks, DiagnosticSink& sink,
-                                             double t0, double t1, double fps) {
+                                             TrackReader& tracks, DiagnosticSink& sink, double t0,
+                                             double t1, double fps) {
     auto c = std::make_shared<CreatureScene>();
     const bool hadErrors = !sink.empty();
-    if (root.contains("anemone")) readAnemone(withPreset(root["anemone"], "/anemone", sceneFile, sink), tracks, sink, *c);
-    if (root.contains("starfish")) readStarfish(withPreset(root["starfish"], "/starfish", sceneFile, sink), tracks, sink, *c);
+    if (root.contains("anemone"))
+        readAnemone(withPreset(root["anemone"], "/anemone", sceneFile, sink), tracks, sink, *c);
+    if (root.contains("starfish"))
+        readStarfish(withPreset(root["starfish"], "/starfish", sceneFile, sink), tracks, sink, *c);
     double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64
     const Json* response = root.contains("response") ? &root["response"] : nullptr;
     ResponseSettings settings = readResponse(response, sink, c->contactThreshold, step);
@@ -938,10 +1024,12 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
     }
     if (c->anemone) {
         try {
-            c->response = std::make_unique<EscapeResponse>(*c->anemone, settings, c->anemonePosition);
+            c->response =
+                std::make_unique<EscapeResponse>(*c->anemone, settings, c->anemonePosition);
             const CreatureScene& scene = *c;
-            c->response->simulate([&scene](double t, const AnemonePose& p) { return scene.touching(t, p); },
-                                  t0, t1, step);
+            c->response->simulate(
+                [&scene](double t, const AnemonePose& p) { return scene.touching(t, p); }, t0, t1,
+                step);
             c->findAdhesions(std::max(step, 0.1));
         } catch (const ValueError& e) {
             sink.error(response ? "/response" : "/anemone", e.what());

@@ -26,10 +26,10 @@ constexpr double kTipSpeedStep = 0.01;
 /// starfish on contact"): from the time it touched, its tip stays on the point of the star it
 /// touched, until the initial response draws the tentacles in (released over kReleaseSeconds).
 struct Adhesion {
-    int tentacle = 0;      ///< index of the tentacle's base
-    double from = 0.0;     ///< seconds: when it touched
-    double until = 0.0;    ///< seconds: the initial response's start, when it lets go
-    StarAnchor anchor;     ///< where on the star its tip is held
+    int tentacle = 0;    ///< index of the tentacle's base
+    double from = 0.0;   ///< seconds: when it touched
+    double until = 0.0;  ///< seconds: the initial response's start, when it lets go
+    StarAnchor anchor;   ///< where on the star its tip is held
 };
 
 /// Seconds over which a held tentacle lets go once the initial response begins.
@@ -38,7 +38,7 @@ constexpr double kReleaseSeconds = 0.5;
 class CreatureScene {
 public:
     std::optional<Anemone> anemone;
-    std::string anemoneSpecies;     ///< the preset's "species", for people
+    std::string anemoneSpecies;  ///< the preset's "species", for people
     Vec3 anemonePosition{0.0};
     /// The anemone's placement (the paper's section 4.3: moved by path, rotation, scale and
     /// translation tracks): translate(path(t)) * matrix(t), either optional, composed with the
@@ -48,14 +48,15 @@ public:
     Mat4 anemonePlacement(double t) const;
     std::optional<Starfish> starfish;
     std::string starfishSpecies;
-    Vec3Track starfishPath;         ///< where the star's centre is
-    MatrixTrack starfishOrientation;  ///< follows the path (arm 0 leading)
+    Vec3Track starfishPath;             ///< where the star's centre is
+    MatrixTrack starfishOrientation;    ///< follows the path (arm 0 leading)
     std::vector<ScalarTrack> armBends;  ///< per arm, degrees (noise, plus the reaching arm's track)
     std::unique_ptr<EscapeResponse> response;
     /// Both fields reach this value at a common point: the surfaces touch (0.5: they overlap).
     double contactThreshold = 0.5;
-    double contactSteps = 0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
-    double contactWork = 0.0;   ///< its work, as ContactWork::work
+    double contactSteps =
+        0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
+    double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
 
     StarfishPose starfishPose(double t) const;
@@ -73,7 +74,8 @@ public:
     bool touching(double t, const AnemonePose& pose) const;
     /// Which of the posed tentacles (indices into AnemoneModel::tentacles) the star's upper
     /// surface touches at t.
-    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone, size_t samples = 16) const;
+    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone,
+                                         size_t samples = 16) const;
     /// Steps each episode from its contact to its initial response by `step` seconds; every
     /// tentacle that touches the star's upper surface meanwhile adheres (adhesions).
     void findAdhesions(double step);
@@ -101,7 +103,7 @@ std::vector<CreatureSectionDoc> creatureSections();
 /// paths resolve against the scene file's folder) and simulates the response over [t0, t1].
 /// Problems go to the sink with their pointers; returns null if there were any.
 std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string& sceneFile,
-                                             TrackReader& tracks, DiagnosticSink& sink,
-                                             double t0, double t1, double fps);
+                                             TrackReader& tracks, DiagnosticSink& sink, double t0,
+                                             double t1, double fps);
 
 }  // namespace blobflow

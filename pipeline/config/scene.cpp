@@ -11,10 +11,10 @@
 
 #include <algorithm>
 #include <cctype>
-#include <iterator>
-#include <functional>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <iterator>
 
 namespace blobflow {
 
@@ -36,7 +36,8 @@ bool readLinks(const Json& v, const std::string& pointer, const Json* children,
         if (c.is_object() && c.contains("name") && c["name"].is_string()) names[i] = c["name"];
     }
     if (!v.is_array()) {
-        sink.error(pointer, "expected an array of [child, child] links, got " + describeJsonType(v));
+        sink.error(pointer,
+                   "expected an array of [child, child] links, got " + describeJsonType(v));
         return false;
     }
     bool ok = true;
@@ -96,8 +97,8 @@ constexpr int kMaxNodeDepth = 256;
 bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& registry,
               TrackReader& tracks, DiagnosticSink& sink, NodeTemplate& out, int depth = 0) {
     if (depth > kMaxNodeDepth) {
-        sink.error(pointer, "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) +
-                                " levels");
+        sink.error(pointer,
+                   "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) + " levels");
         return false;
     }
     JsonObjectReader reader(v, pointer, sink);
@@ -125,7 +126,8 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
         out.materialRoughness = roughness ? tracks.scalar(*roughness, mr.pointerOf("roughness"))
                                           : std::make_shared<ConstantTrack<double>>(0.5);
         // Linear RGB and roughness are fractions, wherever the scene samples them.
-        if (color && out.materialColor && !tracks.checkUnitRange(out.materialColor, mr.pointerOf("color")))
+        if (color && out.materialColor &&
+            !tracks.checkUnitRange(out.materialColor, mr.pointerOf("color")))
             out.materialColor = nullptr;
         if (roughness && out.materialRoughness &&
             !tracks.checkUnitRange(out.materialRoughness, mr.pointerOf("roughness")))
@@ -159,13 +161,15 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
                 tracks.record(pp, AnyTrack{binding.scalar, binding.vec3, binding.matrix});
         } else if (spec.kind == ParamKind::Links) {
             ok = readLinks(*pv, pp, reader.has("children") ? &v["children"] : nullptr, sink,
-                           binding.links) && ok;
+                           binding.links) &&
+                 ok;
         } else if (spec.kind == ParamKind::Choice) {
             const auto known = std::find(spec.choices.begin(), spec.choices.end(),
                                          pv->is_string() ? pv->get<std::string>() : "");
             if (known == spec.choices.end()) {
                 std::string list;
-                for (const std::string& c : spec.choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
+                for (const std::string& c : spec.choices)
+                    list += (list.empty() ? "\"" : ", \"") + c + "\"";
                 sink.error(pp, "expected one of " + list + ", got " + describeJsonType(*pv));
                 ok = false;
             } else {
@@ -173,7 +177,8 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
             }
         } else if (spec.kind == ParamKind::Scalar) {
             binding.scalar = tracks.scalar(*pv, pp, spec.minimum);
-            if (binding.scalar && spec.integral && !tracks.checkInteger(binding.scalar, pp, spec.maximum))
+            if (binding.scalar && spec.integral &&
+                !tracks.checkInteger(binding.scalar, pp, spec.maximum))
                 binding.scalar = nullptr;
             ok = ok && binding.scalar;
         } else if (spec.kind == ParamKind::Vec3) {
@@ -226,23 +231,25 @@ std::optional<std::string> outputNameProblem(const std::string& name) {
     const std::string expected =
         "expected an output name of 1 to " + std::to_string(kMaxOutputNameLength) +
         " characters A-Z a-z 0-9 _ - ., starting with a letter, digit or _ (it prefixes every "
-        "output file, on Linux, macOS and Windows alike), got " + shown;
+        "output file, on Linux, macOS and Windows alike), got " +
+        shown;
     if (name.empty() || name.size() > kMaxOutputNameLength) return expected;
     for (char c : name)
         if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.')
             return expected;
     // "-x" reads as an option, "." and ".." are folders, ".x" is hidden; Windows drops a final dot.
-    if (name.front() == '-' || name.front() == '.' || name.back() == '.')
-        return expected;
+    if (name.front() == '-' || name.front() == '.' || name.back() == '.') return expected;
     // Windows reserves these device names, with any extension (CON.0001.vdb too).
     std::string stem = name.substr(0, name.find('.'));
     for (char& c : stem) c = char(std::toupper(static_cast<unsigned char>(c)));
     static const char* const reserved[] = {"CON", "PRN", "AUX", "NUL"};
-    const bool numbered = stem.size() == 4 && (stem.rfind("COM", 0) == 0 || stem.rfind("LPT", 0) == 0) &&
+    const bool numbered = stem.size() == 4 &&
+                          (stem.rfind("COM", 0) == 0 || stem.rfind("LPT", 0) == 0) &&
                           stem[3] >= '0' && stem[3] <= '9';
     if (numbered || std::find(std::begin(reserved), std::end(reserved), stem) != std::end(reserved))
         return "expected an output name that is not a device name on Windows (CON, PRN, AUX, NUL, "
-               "COM0-9, LPT0-9), got " + shown;
+               "COM0-9, LPT0-9), got " +
+               shown;
     return std::nullopt;
 }
 
@@ -261,8 +268,10 @@ Scene parseScene(const std::string& text, const std::string& fileName,
     scene.sourcePath = fileName;
     scene.sourceHash = contentHash(text);
     if (auto name = root.string("name", true)) {
-        if (auto problem = outputNameProblem(*name)) sink.error("/name", *problem);
-        else scene.name = *name;
+        if (auto problem = outputNameProblem(*name))
+            sink.error("/name", *problem);
+        else
+            scene.name = *name;
     }
     if (auto fps = root.number("fps", false, 0.0, kMaxFps)) scene.fps = *fps;
     if (const Json* frames = root.object("frames", true)) {
@@ -275,25 +284,27 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         if (end) scene.frameEnd = static_cast<int>(*end);
         if (start && end && *end < *start)
             sink.error("/frames/end", "expected an end frame >= the start frame " +
-                                          std::to_string(*start) + ", got " +
-                                          std::to_string(*end));
+                                          std::to_string(*start) + ", got " + std::to_string(*end));
         else if (start && end && *end - *start >= kMaxFrames)
-            sink.error("/frames/end", "expected at most " + std::to_string(kMaxFrames) +
-                                          " frames (an end frame <= " +
-                                          std::to_string(*start + kMaxFrames - 1) + "), got " +
-                                          std::to_string(*end - *start + 1));
+            sink.error("/frames/end",
+                       "expected at most " + std::to_string(kMaxFrames) +
+                           " frames (an end frame <= " + std::to_string(*start + kMaxFrames - 1) +
+                           "), got " + std::to_string(*end - *start + 1));
     }
     if (auto v = root.number("voxel_size", true, 0.0)) scene.voxelSize = *v;
     if (const Json* ls = root.object("levelset", false)) {
         JsonObjectReader r(*ls, "/levelset", sink);
-        if (auto w = r.integer("half_width", false, 3, 64)) scene.halfWidthVoxels = static_cast<int>(*w);
+        if (auto w = r.integer("half_width", false, 3, 64))
+            scene.halfWidthVoxels = static_cast<int>(*w);
         r.finish();
     }
     if (const Json* m = root.object("mesh", false)) {
         JsonObjectReader r(*m, "/mesh", sink);
         if (auto a = r.number("adaptivity", false)) {
-            if (*a >= 0.0 && *a <= 1.0) scene.adaptivity = *a;
-            else sink.error("/mesh/adaptivity", "expected a number in [0, 1], got " + describe(*a));
+            if (*a >= 0.0 && *a <= 1.0)
+                scene.adaptivity = *a;
+            else
+                sink.error("/mesh/adaptivity", "expected a number in [0, 1], got " + describe(*a));
         }
         r.finish();
     }
@@ -303,23 +314,26 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         r.finish();
     }
     if (auto q = root.string("default_quality", false)) {
-        if (*q == "preview" || *q == "final") scene.defaultQuality = *q;
-        else sink.error("/default_quality", "expected \"preview\" or \"final\", got \"" + *q + "\"");
+        if (*q == "preview" || *q == "final")
+            scene.defaultQuality = *q;
+        else
+            sink.error("/default_quality", "expected \"preview\" or \"final\", got \"" + *q + "\"");
     }
     if (const Json* pv = root.object("preview", false)) {
         JsonObjectReader r(*pv, "/preview", sink);
         if (auto v = r.number("voxel_size", false, 0.0)) scene.preview.voxelSize = *v;
         if (auto f = r.number("fps", false, 0.0, kMaxFps)) scene.preview.fps = *f;
-        if (auto l = r.integer("subdivide_levels", false, 0, 6)) scene.preview.subdivideLevels = int(*l);
+        if (auto l = r.integer("subdivide_levels", false, 0, 6))
+            scene.preview.subdivideLevels = int(*l);
         r.finish();
-        // The preview's frame rate renumbers the same seconds (applyQuality): as many frames at most.
+        // The preview's frame rate renumbers the same seconds (applyQuality): as many frames at
+        // most.
         const double seconds = (scene.frameEnd - scene.frameStart) / scene.fps;
         if (scene.preview.fps && std::floor(seconds * *scene.preview.fps + 1e-9) + 1 > kMaxFrames)
-            sink.error("/preview/fps", "expected at most " + std::to_string(kMaxFrames) +
-                                           " preview frames, got " +
-                                           describe(std::floor(seconds * *scene.preview.fps + 1e-9) + 1) +
-                                           " (" + describe(seconds) + " s at " +
-                                           describe(*scene.preview.fps) + " fps)");
+            sink.error("/preview/fps",
+                       "expected at most " + std::to_string(kMaxFrames) + " preview frames, got " +
+                           describe(std::floor(seconds * *scene.preview.fps + 1e-9) + 1) + " (" +
+                           describe(seconds) + " s at " + describe(*scene.preview.fps) + " fps)");
     }
     if (const Json* o = root.object("outputs", false)) {
         JsonObjectReader r(*o, "/outputs", sink);
@@ -330,12 +344,18 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         if (auto b = r.boolean("density", false)) scene.outputs.density = *b;
         if (auto b = r.boolean("gltf_per_frame", false)) scene.outputs.gltfPerFrame = *b;
         if (auto f = r.string("mesh_format", false)) {
-            if (*f == "ply" || *f == "obj") scene.outputs.meshFormat = *f;
-            else sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
+            if (*f == "ply" || *f == "obj")
+                scene.outputs.meshFormat = *f;
+            else
+                sink.error("/outputs/mesh_format",
+                           "expected \"ply\" or \"obj\", got \"" + *f + "\"");
         }
         if (auto l = r.string("usd_layout", false)) {
-            if (*l == "clips" || *l == "flattened") scene.outputs.usdLayout = *l;
-            else sink.error("/outputs/usd_layout", "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
+            if (*l == "clips" || *l == "flattened")
+                scene.outputs.usdLayout = *l;
+            else
+                sink.error("/outputs/usd_layout",
+                           "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
         }
         r.finish();
     }
@@ -352,8 +372,9 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         sink.error("/tree", "required field is missing (or give an \"anemone\" or a \"starfish\")");
     if (hasCreatures) {
         for (const char* key : {"anemone", "starfish", "response"}) root.get(key);
-        scene.creatures = readCreatures(doc, fileName, tracks, sink, scene.timeOfFrame(scene.frameStart),
-                                        scene.timeOfFrame(scene.frameEnd), scene.fps);
+        scene.creatures =
+            readCreatures(doc, fileName, tracks, sink, scene.timeOfFrame(scene.frameStart),
+                          scene.timeOfFrame(scene.frameEnd), scene.fps);
     }
     tracks.readUnreferenced();
     std::function<bool(const NodeTemplate&)> anyMaterial = [&](const NodeTemplate& n) {
@@ -385,7 +406,8 @@ Scene parseScene(const std::string& text, const std::string& fileName,
     }
     double frames = scene.frameEnd - scene.frameStart + 1.0;
     if (scene.preview.fps)  // the preview's frames at its rate (applyQuality)
-        frames = std::max(frames, std::floor((frames - 1) / scene.fps * *scene.preview.fps + 1e-9) + 1);
+        frames =
+            std::max(frames, std::floor((frames - 1) / scene.fps * *scene.preview.fps + 1e-9) + 1);
     scene.loadWork.poseWork = nodeCount * frames;
     if (auto subject = root.string("subject", false)) {
         // A part by name or pointer, or a node of the tree by pointer (pipeline/tools/preview.h).
@@ -405,23 +427,27 @@ Scene parseScene(const std::string& text, const std::string& fileName,
             (scene.root.type && hasNode(scene.root)))
             scene.subject = *subject;
         else
-            sink.error("/subject", "expected a part of the scene (anemone, starfish, tree, as they "
-                                   "are in it) or the JSON pointer of a node under /tree, got \"" +
-                                       *subject + "\"");
+            sink.error("/subject",
+                       "expected a part of the scene (anemone, starfish, tree, as they "
+                       "are in it) or the JSON pointer of a node under /tree, got \"" +
+                           *subject + "\"");
     }
     if (scene.loadWork.poseWork > kMaxPoseWork)
-        sink.error("/frames/end", "posing the scene's " + describe(nodeCount) + " nodes at each of its " +
-                                      describe(frames) + " frames (" + describe(scene.loadWork.poseWork) +
+        sink.error("/frames/end", "posing the scene's " + describe(nodeCount) +
+                                      " nodes at each of its " + describe(frames) + " frames (" +
+                                      describe(scene.loadWork.poseWork) +
                                       ") is more than the limit of " + describe(kMaxPoseWork) +
                                       ": expected fewer frames or fewer nodes");
     root.finish();
     sink.throwIfAny();
     // Out of OpenVDB's range at the first or last frame, at the finer of the two qualities'
     // voxel sizes (the stages check every frame before they write).
-    const double finest = std::min(scene.voxelSize, scene.preview.voxelSize.value_or(scene.voxelSize));
+    const double finest =
+        std::min(scene.voxelSize, scene.preview.voxelSize.value_or(scene.voxelSize));
     for (int frame : {scene.frameStart, scene.frameEnd}) {
         try {
-            if (auto d = scene.indexRangeProblem(scene.timeOfFrame(frame), finest)) throw ConfigError({*d});
+            if (auto d = scene.indexRangeProblem(scene.timeOfFrame(frame), finest))
+                throw ConfigError({*d});
         } catch (const ValueError& e) {
             break;  // a parameter out of range there: the stages report it with its frame
         }
@@ -435,7 +461,8 @@ namespace {
 double reach(const Box3& b) {
     double r = 0.0;
     for (int k = 0; k < 3; ++k)
-        for (double v : {b.lo[k], b.hi[k]}) r = std::isnan(v) ? v : std::isnan(r) ? r : std::max(r, std::abs(v));
+        for (double v : {b.lo[k], b.hi[k]})
+            r = std::isnan(v) ? v : std::isnan(r) ? r : std::max(r, std::abs(v));
     return r;
 }
 
@@ -474,12 +501,13 @@ std::optional<Diagnostic> Scene::indexRangeProblem(double t, double voxel) const
     if (root.type)
         if (auto p = deepestBeyond(root, t, limit)) d.pointer = *p;
     if (d.pointer.empty() && creatures) {
-        const bool starAway = creatures->starfishPath && reach(Box3::around(creatures->starfishPath->at(t), 0.0)) > limit;
+        const bool starAway = creatures->starfishPath &&
+                              reach(Box3::around(creatures->starfishPath->at(t), 0.0)) > limit;
         d.pointer = starAway ? "/starfish/path" : "/anemone/position";
     }
-    d.message = "the surface reaches " + describe(reach(b)) + " m from the origin at t = " +
-                describe(t) + " s: at the voxel size " + describe(voxel) +
-                " m that is beyond the " + describe(kMaxVoxelIndex) +
+    d.message = "the surface reaches " + describe(reach(b)) +
+                " m from the origin at t = " + describe(t) + " s: at the voxel size " +
+                describe(voxel) + " m that is beyond the " + describe(kMaxVoxelIndex) +
                 " voxels OpenVDB's coordinates hold; expected a scene within " + describe(limit) +
                 " m of the origin (or a larger voxel size)";
     return d;

@@ -52,10 +52,10 @@ struct Scene {
     double fps = 24.0;
     int frameStart = 1;
     int frameEnd = 1;
-    double voxelSize = 0.05;   ///< metres
-    int halfWidthVoxels = 3;   ///< narrow band half width, voxels (>= 3)
-    double adaptivity = 0.0;   ///< mesh adaptivity in [0, 1]
-    int subdivideLevels = 1;   ///< Catmull-Clark levels, >= 0
+    double voxelSize = 0.05;  ///< metres
+    int halfWidthVoxels = 3;  ///< narrow band half width, voxels (>= 3)
+    double adaptivity = 0.0;  ///< mesh adaptivity in [0, 1]
+    int subdivideLevels = 1;  ///< Catmull-Clark levels, >= 0
     OutputSettings outputs;
     /// [subject] What `blobflow preview` and `blobflow view` frame by default: a part
     /// ("anemone", "starfish", "tree") or a JSON pointer of one ("/anemone") or of a node under
@@ -76,7 +76,7 @@ struct Scene {
         size_t sampleTimes = 0;  ///< times every track was checked at: 4 a frame
         double trackWork = 0.0;  ///< TrackReader::loadWork, of TrackReader::kMaxLoadWork
         double contactSteps = 0.0, contactWork = 0.0;  ///< of ContactWork's caps
-        double poseWork = 0.0;  ///< nodes x frames, of kMaxPoseWork
+        double poseWork = 0.0;                         ///< nodes x frames, of kMaxPoseWork
     } loadWork;
 
     double timeOfFrame(int frame) const { return (frame - 1) / fps; }

@@ -16,16 +16,22 @@ namespace {
 
 template <typename T>
 constexpr TrackType typeOf() {
-    if constexpr (std::is_same_v<T, double>) return TrackType::Scalar;
-    else if constexpr (std::is_same_v<T, Vec3>) return TrackType::Vec3;
-    else return TrackType::Matrix;
+    if constexpr (std::is_same_v<T, double>)
+        return TrackType::Scalar;
+    else if constexpr (std::is_same_v<T, Vec3>)
+        return TrackType::Vec3;
+    else
+        return TrackType::Matrix;
 }
 
 const char* typeName(TrackType t) {
     switch (t) {
-        case TrackType::Scalar: return "a scalar";
-        case TrackType::Vec3: return "a vector";
-        case TrackType::Matrix: return "a matrix";
+        case TrackType::Scalar:
+            return "a scalar";
+        case TrackType::Vec3:
+            return "a vector";
+        case TrackType::Matrix:
+            return "a matrix";
     }
     return "?";
 }
@@ -87,9 +93,12 @@ std::optional<Mat4> readMat4(const Json& v, const std::string& p, DiagnosticSink
 
 template <typename T>
 std::optional<T> readValue(const Json& v, const std::string& p, DiagnosticSink& sink) {
-    if constexpr (std::is_same_v<T, double>) return readNumber(v, p, sink);
-    else if constexpr (std::is_same_v<T, Vec3>) return readVec3(v, p, sink);
-    else return readMat4(v, p, sink);
+    if constexpr (std::is_same_v<T, double>)
+        return readNumber(v, p, sink);
+    else if constexpr (std::is_same_v<T, Vec3>)
+        return readVec3(v, p, sink);
+    else
+        return readMat4(v, p, sink);
 }
 
 bool aboveMinimum(double v, std::optional<double> min, const std::string& p, DiagnosticSink& sink) {
@@ -126,8 +135,10 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
     for (size_t i = 0; i < v->size(); ++i) {
         const std::string ip = p + "/" + std::to_string(i);
         const auto x = readValue<T>((*v)[i], ip, sink);
-        if (!x || !aboveMinimum(*x, min, ip, sink)) ok = false;
-        else out.push_back(*x);
+        if (!x || !aboveMinimum(*x, min, ip, sink))
+            ok = false;
+        else
+            out.push_back(*x);
     }
     if (!ok) return std::nullopt;
     return out;
@@ -140,14 +151,15 @@ bool signChange(const Vec3& a, const Vec3& b) {
     return signChange(a.x, b.x) || signChange(a.y, b.y) || signChange(a.z, b.z);
 }
 
-
 }  // namespace
 
 TrackReader::TrackReader(const Json* named, DiagnosticSink& sink, std::vector<double> checkTimes)
-    : mNamed(named && named->is_object() ? named : nullptr), mSink(sink),
+    : mNamed(named && named->is_object() ? named : nullptr),
+      mSink(sink),
       mCheckTimes(std::move(checkTimes)) {
     if (named && !named->is_object())
-        sink.error("/tracks", "expected an object of named tracks, got " + describeJsonType(*named));
+        sink.error("/tracks",
+                   "expected an object of named tracks, got " + describeJsonType(*named));
 }
 
 ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, std::optional<double> min) {
@@ -237,7 +249,8 @@ bool TrackReader::charge(const Json& v, const std::string& p) {
     if (cost > kMaxSampleCost) {
         mSink.error(p, "one sample of this track costs about " + num(cost) +
                            " evaluations (shared tracks combined with themselves count each "
-                           "time), more than the limit of " + num(kMaxSampleCost));
+                           "time), more than the limit of " +
+                           num(kMaxSampleCost));
         return false;
     }
     mLoadWork += cost * double(std::max<size_t>(mCheckTimes.size(), 1));
@@ -257,7 +270,9 @@ double TrackReader::sampleCost(const Json& v, int depth) {
     // Sizes and settings clamped to their accepted ranges: beyond them the reader says which.
     const auto size = [&](const char* key) {
         const auto it = v.find(key);
-        return it != v.end() && it->is_array() ? std::min(double(it->size()), double(kMaxTrackPoints)) : 1.0;
+        return it != v.end() && it->is_array()
+                   ? std::min(double(it->size()), double(kMaxTrackPoints))
+                   : 1.0;
     };
     const auto member = [&](const char* key) {
         const auto it = v.find(key);
@@ -266,21 +281,24 @@ double TrackReader::sampleCost(const Json& v, int depth) {
     if (const auto ref = v.find("ref"); ref != v.end()) {
         if (!ref->is_string() || !mNamed || !mNamed->contains(ref->get<std::string>())) return 1.0;
         const std::string name = ref->get<std::string>();
-        if (const auto known = mNamedCost.find(name); known != mNamedCost.end()) return known->second;
+        if (const auto known = mNamedCost.find(name); known != mNamedCost.end())
+            return known->second;
         mNamedCost[name] = 1.0;  // a cycle costs nothing more: it is refused when read
         const double c = sampleCost((*mNamed)[name], depth + 1);
         mNamedCost[name] = c;
         return c;
     }
     const auto kindIt = v.find("track");
-    const std::optional<TrackKind> kind =
-        kindIt != v.end() && kindIt->is_string() ? findTrackKind(kindIt->get<std::string>())
-                                                 : std::nullopt;
+    const std::optional<TrackKind> kind = kindIt != v.end() && kindIt->is_string()
+                                              ? findTrackKind(kindIt->get<std::string>())
+                                              : std::nullopt;
     if (!kind) return 1.0;  // refused when read
     switch (*kind) {
-        case TrackKind::Constant: return 1.0;
+        case TrackKind::Constant:
+            return 1.0;
         case TrackKind::Linear:
-        case TrackKind::Data: return 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
+        case TrackKind::Data:
+            return 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
         case TrackKind::Bezier: {
             const double n = std::min(size("points"), double(kMaxBezierPoints));
             return 1.0 + n * n;
@@ -300,14 +318,19 @@ double TrackReader::sampleCost(const Json& v, int depth) {
                                     : 1.0);
         }
         case TrackKind::Translate:
-        case TrackKind::Scale: return 1.0 + member("by");
-        case TrackKind::Rotate: return 1.0 + member("axis") + member("degrees");
-        case TrackKind::FollowPath: return 1.0 + 3.0 * member("path");
-        case TrackKind::Remap: return 1.0 + member("of");
+        case TrackKind::Scale:
+            return 1.0 + member("by");
+        case TrackKind::Rotate:
+            return 1.0 + member("axis") + member("degrees");
+        case TrackKind::FollowPath:
+            return 1.0 + 3.0 * member("path");
+        case TrackKind::Remap:
+            return 1.0 + member("of");
         case TrackKind::Add:
         case TrackKind::Subtract:
         case TrackKind::Multiply:
-        case TrackKind::Divide: return 1.0 + member("a") + member("b");
+        case TrackKind::Divide:
+            return 1.0 + member("a") + member("b");
         case TrackKind::Compose: {
             double c = 1.0;
             if (const auto of = v.find("of"); of != v.end() && of->is_array())
@@ -358,9 +381,13 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
     // A named track is read once per type and shared by every parameter that refers to it.
     auto cached = mByPointer.find(np);
     if (cached != mByPointer.end()) {
-        if constexpr (std::is_same_v<T, double>) { if (cached->second.scalar) return cached->second.scalar; }
-        else if constexpr (std::is_same_v<T, Vec3>) { if (cached->second.vec3) return cached->second.vec3; }
-        else { if (cached->second.matrix) return cached->second.matrix; }
+        if constexpr (std::is_same_v<T, double>) {
+            if (cached->second.scalar) return cached->second.scalar;
+        } else if constexpr (std::is_same_v<T, Vec3>) {
+            if (cached->second.vec3) return cached->second.vec3;
+        } else {
+            if (cached->second.matrix) return cached->second.matrix;
+        }
     }
     mResolvingIndex.emplace(*name, mResolving.size());
     mResolving.push_back(*name);
@@ -369,9 +396,12 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
     mResolvingIndex.erase(*name);
     if (!t) mFailed.insert({np, typeOf<T>()});
     if (t) {
-        if constexpr (std::is_same_v<T, double>) mByPointer[np].scalar = t;
-        else if constexpr (std::is_same_v<T, Vec3>) mByPointer[np].vec3 = t;
-        else mByPointer[np].matrix = t;
+        if constexpr (std::is_same_v<T, double>)
+            mByPointer[np].scalar = t;
+        else if constexpr (std::is_same_v<T, Vec3>)
+            mByPointer[np].vec3 = t;
+        else
+            mByPointer[np].matrix = t;
     }
     return t;
 }
@@ -402,7 +432,8 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
         return nullptr;
     }
     if (valueKind && typeOf<T>() == TrackType::Matrix) {
-        mSink.error(r.pointerOf("track"), "a \"" + kind + "\" track gives a scalar or a vector, "
+        mSink.error(r.pointerOf("track"), "a \"" + kind +
+                                              "\" track gives a scalar or a vector, "
                                               "but a matrix is expected here");
         return nullptr;
     }
@@ -411,7 +442,8 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
         switch (*known) {
             case TrackKind::Constant: {
                 const Json* value = r.get("value");
-                if (!value) mSink.error(r.pointerOf("value"), "required field is missing");
+                if (!value)
+                    mSink.error(r.pointerOf("value"), "required field is missing");
                 else if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
                          x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
                     result = std::make_shared<ConstantTrack<T>>(*x);
@@ -522,11 +554,13 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
             case TrackKind::Scale: {
                 if constexpr (std::is_same_v<T, Mat4>) {
                     const Json* by = r.get("by");
-                    if (!by) mSink.error(r.pointerOf("by"), "required field is missing");
+                    if (!by)
+                        mSink.error(r.pointerOf("by"), "required field is missing");
                     else if (Vec3Track v3 = vec3(*by, r.pointerOf("by"))) {
                         if (*known == TrackKind::Translate)
                             result = std::make_shared<TranslateTrack>(v3);
-                        else result = std::make_shared<ScaleTrack>(v3);
+                        else
+                            result = std::make_shared<ScaleTrack>(v3);
                     }
                 }
                 break;
@@ -581,7 +615,8 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
                     if (axis < 0)
                         mSink.error(r.pointerOf("forward"),
                                     "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
-                    if (!path) mSink.error(r.pointerOf("path"), "required field is missing");
+                    if (!path)
+                        mSink.error(r.pointerOf("path"), "required field is missing");
                     else if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
                         result = std::make_shared<FollowPathTrack>(pt, up, axis);
                 }
@@ -611,13 +646,15 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
                     mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
                 if (const Json* range = r.get("range")) {
                     const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
-                    if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0]) a = (*ab)[0], b = (*ab)[1];
+                    if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0])
+                        a = (*ab)[0], b = (*ab)[1];
                     else if (ab)
                         mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
                 } else if (m != RemapMode::None) {
                     mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
                 }
-                if (!of) mSink.error(r.pointerOf("of"), "required field is missing");
+                if (!of)
+                    mSink.error(r.pointerOf("of"), "required field is missing");
                 else if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min);
                          inner && mSink.empty())
                     result = std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
@@ -638,7 +675,8 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     const auto end = r.number("end", true);
     const auto points = readValues<T>(r.get("points"), r.pointerOf("points"), mSink);
     if (start && end && !(*end > *start)) {
-        mSink.error(r.pointerOf("end"), "expected end > start " + num(*start) + ", got " + num(*end));
+        mSink.error(r.pointerOf("end"),
+                    "expected end > start " + num(*start) + ", got " + num(*end));
         return nullptr;
     }
     if (!start || !end || !points) return nullptr;
@@ -654,7 +692,8 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
     if (kind != TrackKind::Bezier) {
         const auto d = r.integer("degree", kind == TrackKind::Nurbs, 1, kMaxCurveDegree);
-        if (kind == TrackKind::Bspline && !r.has("degree")) degree = 3;
+        if (kind == TrackKind::Bspline && !r.has("degree"))
+            degree = 3;
         else if (!d) {
             if (kind == TrackKind::Nurbs)
                 r.get("weights");  // not "unknown" on top of the degree's error
@@ -665,9 +704,10 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
         }
     }
     if (degree < 1 || n < size_t(degree) + 1) {
-        mSink.error(r.pointerOf("points"), "a curve of degree " + std::to_string(std::max(degree, 1)) +
-                                               " needs at least " + std::to_string(std::max(degree, 1) + 1) +
-                                               " control points, got " + std::to_string(n));
+        mSink.error(r.pointerOf("points"),
+                    "a curve of degree " + std::to_string(std::max(degree, 1)) +
+                        " needs at least " + std::to_string(std::max(degree, 1) + 1) +
+                        " control points, got " + std::to_string(n));
         return nullptr;
     }
     std::vector<double> weights(n, 1.0);
@@ -694,18 +734,20 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
         const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), mSink);
         if (!ks) return nullptr;
         if (ks->size() != n + size_t(degree) + 1) {
-            mSink.error(r.pointerOf("knots"),
-                        "expected " + std::to_string(n + degree + 1) +
-                            " knots (control points + degree + 1), got " + std::to_string(ks->size()));
+            mSink.error(r.pointerOf("knots"), "expected " + std::to_string(n + degree + 1) +
+                                                  " knots (control points + degree + 1), got " +
+                                                  std::to_string(ks->size()));
             return nullptr;
         }
         for (size_t i = 1; i < ks->size(); ++i)
             if ((*ks)[i] < (*ks)[i - 1]) {
-                mSink.error(r.pointerOf("knots") + "/" + std::to_string(i), "knots must be non-decreasing");
+                mSink.error(r.pointerOf("knots") + "/" + std::to_string(i),
+                            "knots must be non-decreasing");
                 return nullptr;
             }
         if (!((*ks)[degree] < (*ks)[n])) {
-            mSink.error(r.pointerOf("knots"), "the knot domain [knots[degree], knots[points]] is empty");
+            mSink.error(r.pointerOf("knots"),
+                        "the knot domain [knots[degree], knots[points]] is empty");
             return nullptr;
         }
         knots = *ks;
@@ -729,7 +771,8 @@ TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, TrackKind kind) {
     constexpr TrackType self = typeOf<T>();
     // Operand types: told by the definitions where possible, else the result's type.
     const TrackType ta = inferType(*a).value_or(self);
-    TrackType tb = inferType(*b).value_or(op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
+    TrackType tb = inferType(*b).value_or(
+        op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
 
     auto refuse = [&] {
         mSink.error(r.pointerOf("track"), "cannot " + std::string(trackKindName(kind)) + " " +
@@ -803,9 +846,11 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
     if (!v.is_object()) return std::nullopt;
     if (v.contains("ref")) {
         const Json& ref = v["ref"];
-        if (!ref.is_string() || !mNamed || !mNamed->contains(ref.get<std::string>())) return std::nullopt;
+        if (!ref.is_string() || !mNamed || !mNamed->contains(ref.get<std::string>()))
+            return std::nullopt;
         const std::pair<std::string, int> key{ref.get<std::string>(), depth + 1};
-        if (const auto known = mNamedType.find(key); known != mNamedType.end()) return known->second;
+        if (const auto known = mNamedType.find(key); known != mNamedType.end())
+            return known->second;
         const auto type = inferType((*mNamed)[key.first], depth + 1);
         mNamedType.emplace(key, type);
         return type;
@@ -824,22 +869,27 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
         return inferType((*it)[0], depth + 1);
     };
     switch (*kind) {
-        case TrackKind::Constant: return member("value");
+        case TrackKind::Constant:
+            return member("value");
         case TrackKind::Linear:
             if (auto keys = v.find("keys"); keys != v.end() && keys->is_array() && !keys->empty() &&
                                             (*keys)[0].is_array() && (*keys)[0].size() == 2)
                 return inferType((*keys)[0][1], depth + 1);
             return first("values");
-        case TrackKind::Data: return first("values");
+        case TrackKind::Data:
+            return first("values");
         case TrackKind::Bezier:
         case TrackKind::Bspline:
-        case TrackKind::Nurbs: return first("points");
-        case TrackKind::Noise: return member("offset").value_or(TrackType::Scalar);
+        case TrackKind::Nurbs:
+            return first("points");
+        case TrackKind::Noise:
+            return member("offset").value_or(TrackType::Scalar);
         case TrackKind::Translate:
         case TrackKind::Rotate:
         case TrackKind::Scale:
         case TrackKind::Compose:
-        case TrackKind::FollowPath: return TrackType::Matrix;
+        case TrackKind::FollowPath:
+            return TrackType::Matrix;
         case TrackKind::Add:
         case TrackKind::Subtract:
             if (auto a = member("a")) return a;
@@ -851,8 +901,10 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
             if (a == TrackType::Scalar && b == TrackType::Scalar) return TrackType::Scalar;
             return std::nullopt;
         }
-        case TrackKind::Divide: return member("a");
-        case TrackKind::Remap: return member("of");
+        case TrackKind::Divide:
+            return member("a");
+        case TrackKind::Remap:
+            return member("of");
     }
     return std::nullopt;
 }
@@ -864,9 +916,15 @@ void TrackReader::readUnreferenced() {
         if (mByPointer.count(np)) continue;
         const Json ref = {{"ref", it.key()}};
         switch (inferType(*it).value_or(TrackType::Scalar)) {
-            case TrackType::Scalar: readReference<double>(ref, np); break;
-            case TrackType::Vec3: readReference<Vec3>(ref, np); break;
-            case TrackType::Matrix: readReference<Mat4>(ref, np); break;
+            case TrackType::Scalar:
+                readReference<double>(ref, np);
+                break;
+            case TrackType::Vec3:
+                readReference<Vec3>(ref, np);
+                break;
+            case TrackType::Matrix:
+                readReference<Mat4>(ref, np);
+                break;
         }
     }
 }

@@ -130,8 +130,10 @@ CacheManifest readManifest(const std::string& dir) {
     if (!fileExists(path)) {
         Diagnostic d;
         d.file = dir;
-        d.message = "not a blobflow cache folder (no blobflow.json): run `blobflow levelset "
-                    "SCENE.json --out " + dir + "` first";
+        d.message =
+            "not a blobflow cache folder (no blobflow.json): run `blobflow levelset "
+            "SCENE.json --out " +
+            dir + "` first";
         throw ConfigError({d});
     }
     return parseManifest(readFile(path), path);
@@ -146,8 +148,10 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
         sink.error("/schema", "expected \"blobflow.cache\", got \"" + *s + "\"");
     r.integer("version", true, 1);
     if (auto v = r.string("name", true)) {  // it names files: the scene's rule
-        if (auto problem = outputNameProblem(*v)) sink.error("/name", *problem);
-        else m.name = *v;
+        if (auto problem = outputNameProblem(*v))
+            sink.error("/name", *problem);
+        else
+            m.name = *v;
     }
     // The scene's ranges (a manifest edited by hand is bad input, not an internal error later).
     if (auto v = r.number("fps", true, 0.0, kMaxFps)) m.fps = *v;
@@ -164,10 +168,13 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
     }
     if (auto v = r.number("voxel_size", true, 0.0)) m.voxelSize = *v;
     if (auto v = r.number("adaptivity", true, -1.0, 1.0)) {
-        if (*v >= 0.0) m.adaptivity = *v;
-        else sink.error("/adaptivity", "expected a number in [0, 1]");
+        if (*v >= 0.0)
+            m.adaptivity = *v;
+        else
+            sink.error("/adaptivity", "expected a number in [0, 1]");
     }
-    if (auto v = r.integer("subdivide_levels", true, 0, 6)) m.subdivideLevels = static_cast<int>(*v);
+    if (auto v = r.integer("subdivide_levels", true, 0, 6))
+        m.subdivideLevels = static_cast<int>(*v);
     if (const Json* o = r.object("outputs", true)) {
         JsonObjectReader orr(*o, "/outputs", sink);
         if (auto b = orr.boolean("gltf", true)) m.outputs.gltf = *b;
@@ -181,14 +188,20 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
         // Caches of versions before PLY have OBJ meshes.
         m.outputs.meshFormat = "obj";
         if (auto f = orr.string("mesh_format", false)) {
-            if (*f == "ply" || *f == "obj") m.outputs.meshFormat = *f;
-            else sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
+            if (*f == "ply" || *f == "obj")
+                m.outputs.meshFormat = *f;
+            else
+                sink.error("/outputs/mesh_format",
+                           "expected \"ply\" or \"obj\", got \"" + *f + "\"");
         }
         // Caches of versions before value clips have a flattened stage.
         m.outputs.usdLayout = "flattened";
         if (auto l = orr.string("usd_layout", false)) {
-            if (*l == "clips" || *l == "flattened") m.outputs.usdLayout = *l;
-            else sink.error("/outputs/usd_layout", "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
+            if (*l == "clips" || *l == "flattened")
+                m.outputs.usdLayout = *l;
+            else
+                sink.error("/outputs/usd_layout",
+                           "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
         }
         orr.finish();
     }
@@ -204,8 +217,10 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
         if (!ok) sink.error("/parts", "expected an array of part names");
     }
     if (auto v = r.string("subject", false)) {  // optional: only scenes that name one
-        if (v->empty()) sink.error("/subject", "expected a part name or a JSON pointer of a node");
-        else m.subject = *v;
+        if (v->empty())
+            sink.error("/subject", "expected a part name or a JSON pointer of a node");
+        else
+            m.subject = *v;
     }
     if (const Json* b = r.get("bounds")) {  // optional: caches of older versions have none
         const auto corner = [&](const char* key) -> std::optional<glm::vec3> {
@@ -220,8 +235,10 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
         };
         const auto lo = b->is_object() ? corner("lo") : std::nullopt;
         const auto hi = b->is_object() ? corner("hi") : std::nullopt;
-        if (lo && hi && glm::all(glm::lessThanEqual(*lo, *hi))) m.bounds = MeshBounds{*lo, *hi};
-        else sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
+        if (lo && hi && glm::all(glm::lessThanEqual(*lo, *hi)))
+            m.bounds = MeshBounds{*lo, *hi};
+        else
+            sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
     }
     r.finish();
     sink.throwIfAny();

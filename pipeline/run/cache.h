@@ -2,7 +2,7 @@
 //
 //   DIR/blobflow.json          manifest: scene name, fps, frame range and stage settings
 //   DIR/NAME.0001.vdb          level set "surface" per frame             (levelset)
-//   DIR/NAME_mesh.0001.ply     mesh per frame (.obj with outputs.mesh_format)                            (mesh)
+//   DIR/NAME_mesh.0001.ply     mesh per frame (.obj with outputs.mesh_format) (mesh)
 //   DIR/NAME_subd.0001.ply     subdivided mesh per frame                 (subdivide)
 //   DIR/NAME_clip.0001.usda    the frame's USD samples, a value clip     (export; run)
 //   DIR/NAME.glb, NAME.usda    every frame, animated (the .usda: the top stage over the clips,
@@ -57,11 +57,11 @@ public:
 
     const std::string& dir() const { return mDir; }
     std::string manifestPath() const { return mDir + "/blobflow.json"; }
-    std::string vdbFile(int frame) const;   ///< "NAME.0001.vdb", relative to dir()
+    std::string vdbFile(int frame) const;  ///< "NAME.0001.vdb", relative to dir()
     std::string vdbPath(int frame) const { return mDir + "/" + vdbFile(frame); }
-    std::string meshPath(int frame) const;  ///< DIR/NAME_mesh.0001.ply (or .obj)
-    std::string subdPath(int frame) const;  ///< DIR/NAME_subd.0001.ply (or .obj)
-    std::string statePath(int frame) const; ///< DIR/NAME_state.0001.json (creature scenes)
+    std::string meshPath(int frame) const;   ///< DIR/NAME_mesh.0001.ply (or .obj)
+    std::string subdPath(int frame) const;   ///< DIR/NAME_subd.0001.ply (or .obj)
+    std::string statePath(int frame) const;  ///< DIR/NAME_state.0001.json (creature scenes)
     std::string glbPath() const { return mDir + "/" + mName + ".glb"; }
     std::string frameGlbPath(int frame) const;  ///< DIR/NAME.0001.glb (outputs.gltf_per_frame)
     /// DIR/NAME_glb.0001.part: a farm task's glTF encoding of the frame, for the gather

@@ -6,15 +6,15 @@
 
 #include <tbb/parallel_for.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 namespace blobflow {
 
@@ -31,8 +31,8 @@ struct Cell {
     double x, y, z;
 };
 
-/// The stage's test for a cell (pipeline/stages/levelset.cpp, BlockFinder::visit): its voxel centres
-/// widened by the sampled band hold the iso value somewhere, by the root's interval bound.
+/// The stage's test for a cell (pipeline/stages/levelset.cpp, BlockFinder::visit): its voxel
+/// centres widened by the sampled band hold the iso value somewhere, by the root's interval bound.
 bool mayHoldSurface(const Node& root, const Cell& c, double size, double dx, double margin) {
     const Vec3 lo = Vec3(c.x, c.y, c.z) * kLeafDim * dx;
     const Vec3 hi = lo + Vec3(size * kLeafDim - 1.0) * dx;
@@ -41,8 +41,7 @@ bool mayHoldSurface(const Node& root, const Cell& c, double size, double dx, dou
 }
 
 double peakBytes(double blocks, const LevelSetMemorySettings& s) {
-    const double perVoxel =
-        std::max(kLevelSetPeakBytesPerVoxel, levelSetAttributeBytesPerVoxel(s));
+    const double perVoxel = std::max(kLevelSetPeakBytesPerVoxel, levelSetAttributeBytesPerVoxel(s));
     return kBaselineBytes + blocks * kLeafVoxels * perVoxel;
 }
 
@@ -210,12 +209,13 @@ void checkLevelSetMemory(const Scene& scene, const std::vector<int>& frames) {
         Diagnostic d;
         d.file = scene.sourcePath;
         d.pointer = "/voxel_size";
-        d.message = "the level-set stage would need up to " + formatBytes(e.bytes) +
-                    " of memory for frame " + std::to_string(frames[i]) + " (about " +
-                    formatCount(e.voxels) + " narrow-band voxels at a voxel size of " +
-                    formatNumber(scene.voxelSize) + " m), more than the " +
-                    formatBytes(available.bytes) + " available (" + available.source +
-                    "): expected a larger voxel_size (or --quality preview); --force runs it anyway";
+        d.message =
+            "the level-set stage would need up to " + formatBytes(e.bytes) +
+            " of memory for frame " + std::to_string(frames[i]) + " (about " +
+            formatCount(e.voxels) + " narrow-band voxels at a voxel size of " +
+            formatNumber(scene.voxelSize) + " m), more than the " + formatBytes(available.bytes) +
+            " available (" + available.source +
+            "): expected a larger voxel_size (or --quality preview); --force runs it anyway";
         throw ConfigError({d});
     }
 }

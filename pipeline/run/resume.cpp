@@ -78,8 +78,10 @@ FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& pa
         throw bad(std::string("not JSON (") + e.what() + ")");
     }
     if (j.is_object() && j.value("schema", Json()) == kSchema && j.value("version", Json()) == 1)
-        throw bad("made by an older blobflow (record version 1, whose hashes this one does not "
-                  "compute), expected version " + std::to_string(kVersion));
+        throw bad(
+            "made by an older blobflow (record version 1, whose hashes this one does not "
+            "compute), expected version " +
+            std::to_string(kVersion));
     if (!j.is_object() || j.value("schema", Json()) != kSchema ||
         j.value("version", Json()) != kVersion)
         throw bad(std::string("expected schema \"") + kSchema + "\", version " +
@@ -124,8 +126,7 @@ const std::string& programHash() {
     return hash;
 }
 
-FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage,
-                  int frame) {
+FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage, int frame) {
     FrameKey k;
     k.stage = stage;
     k.program = programHash();
@@ -214,8 +215,8 @@ std::optional<FrameRecordFiles> FrameRecords::read(int frame) const {
 void FrameRecords::addLater(int frame,
                             const std::vector<std::pair<std::string, std::string>>& hashed) const {
     const std::string path = recordPath(frame);
-    Json j = {{"schema", kSchema}, {"version", kVersion}, {"frame", frame},
-              {"files", Json::object()}};
+    Json j = {
+        {"schema", kSchema}, {"version", kVersion}, {"frame", frame}, {"files", Json::object()}};
     if (fileExists(path)) {
         read(frame);  // a damaged record is refused, not overwritten
         j = Json::parse(readFile(path));
@@ -252,16 +253,13 @@ void FrameRecords::forget(int frame, const std::string& file) const {
     if (changed) writeFileAtomically(path, j.dump(2) + "\n");
 }
 
-void FrameRecords::markComplete(int frame, const FrameKey& key,
-                                const std::vector<std::pair<std::string, std::string>>& hashed) const {
+void FrameRecords::markComplete(
+    int frame, const FrameKey& key,
+    const std::vector<std::pair<std::string, std::string>>& hashed) const {
     Json hashes = Json::object();
     for (const auto& [file, hash] : hashed) hashes[fileNameOf(file)] = hash;
-    const Json j = {{"schema", kSchema},
-                    {"version", kVersion},
-                    {"frame", frame},
-                    {"key", keyJson(key)},
-                    {"files", hashes},
-                    {"sizes", sizesOf(hashed)}};
+    const Json j = {{"schema", kSchema},   {"version", kVersion}, {"frame", frame},
+                    {"key", keyJson(key)}, {"files", hashes},     {"sizes", sizesOf(hashed)}};
     writeFileAtomically(recordPath(frame), j.dump(2) + "\n");
 }
 

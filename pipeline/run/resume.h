@@ -27,8 +27,8 @@ namespace blobflow {
 
 /// One file as a frame's record lists it.
 struct RecordedFile {
-    std::string hash;             ///< ContentHash::hex of its bytes
-    std::optional<uint64_t> size; ///< its bytes; unset in the records of older versions
+    std::string hash;              ///< ContentHash::hex of its bytes
+    std::optional<uint64_t> size;  ///< its bytes; unset in the records of older versions
 };
 
 /// A frame's record read back: each file it vouches for, by its name inside the folder.

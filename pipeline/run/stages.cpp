@@ -38,9 +38,9 @@
 namespace blobflow {
 
 const char* StepTimes::name(Step step) {
-    static const char* const names[kCount] = {"pose", "level set", "attribute grids",
-                                              "vdb write", "mesh", "subdivide", "mesh caches",
-                                              "check", "export"};
+    static const char* const names[kCount] = {"pose",        "level set", "attribute grids",
+                                              "vdb write",   "mesh",      "subdivide",
+                                              "mesh caches", "check",     "export"};
     return names[step];
 }
 
@@ -74,9 +74,9 @@ std::vector<int> framesOf(const CacheManifest& m, const StageOptions& o) {
         // A range that misses the scene is a mistake, not an empty job (an empty shard is not).
         Diagnostic d;
         d.file = "--frames";
-        d.message = "frames " + std::to_string(o.frames->first) + "-" + std::to_string(o.frames->last) +
-                    " are outside the scene's frames " + std::to_string(range.first) + "-" +
-                    std::to_string(range.last);
+        d.message = "frames " + std::to_string(o.frames->first) + "-" +
+                    std::to_string(o.frames->last) + " are outside the scene's frames " +
+                    std::to_string(range.first) + "-" + std::to_string(range.last);
         throw ConfigError({d});
     }
     return selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr);
@@ -96,7 +96,6 @@ bool stopRequested(const StageOptions& o) { return o.interrupter && o.interrupte
 void report(const StageOptions& o, const char* stage, size_t done, size_t total, int frame) {
     if (o.progress) o.progress->update(stage, done, total, "frame " + paddedFrame(frame));
 }
-
 
 /// One frame through the level-set stage: the level set, its colours when the scene has
 /// materials, and its texture coordinates when the scene asks for them (outputs.uv).
@@ -158,16 +157,17 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
     grids.roughness = f.roughness.get();
     grids.creature = f.creature.get();
     HashedFiles written;
-    written.emplace_back(cache.vdbPath(frame),
-                         writeVdbFrame(cache.vdbPath(frame), grids,
-                                       VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name,
-                                                    scene.sourceHash},
-                                       interrupter));
+    written.emplace_back(
+        cache.vdbPath(frame),
+        writeVdbFrame(cache.vdbPath(frame), grids,
+                      VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
+                      interrupter));
     if (scene.creatures) {
         // What the check stage reports of the creatures (core/creature_state.h).
         CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));
         state.frame = frame;
-        written.emplace_back(cache.statePath(frame), writeCreatureState(cache.statePath(frame), state));
+        written.emplace_back(cache.statePath(frame),
+                             writeCreatureState(cache.statePath(frame), state));
     }
     return written;
 }
@@ -223,10 +223,10 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
 FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* grid,
                       const std::string& statePath,
                       openvdb::util::NullInterrupter* interrupter = nullptr) {
-    return checkFrame(frame, mesh, grid,
-                      fileExists(statePath) ? std::optional(readCreatureState(statePath))
-                                            : std::nullopt,
-                      interrupter);
+    return checkFrame(
+        frame, mesh, grid,
+        fileExists(statePath) ? std::optional(readCreatureState(statePath)) : std::nullopt,
+        interrupter);
 }
 
 /// The union of the posed tree's bounds at every frame of the scene (its whole range, so that
@@ -239,7 +239,8 @@ std::optional<MeshBounds> shotBounds(const Scene& scene) {
     for (int frame = scene.frameStart; frame <= scene.frameEnd; ++frame) {
         const Box3 b = poseFrame(scene, frame)->bounds();
         if (!withinIndexRange(b, scene.voxelSize))  // out of OpenVDB's range: refused, by node
-            if (auto d = scene.indexRangeProblem(scene.timeOfFrame(frame), scene.voxelSize)) throw ConfigError({*d});
+            if (auto d = scene.indexRangeProblem(scene.timeOfFrame(frame), scene.voxelSize))
+                throw ConfigError({*d});
         if (b.empty()) continue;
         all.extend(b.lo);
         all.extend(b.hi);
@@ -353,7 +354,8 @@ public:
             if (mClips)
                 out.clipHash =
                     writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter);
-            else out.usd = std::move(u);
+            else
+                out.usd = std::move(u);
         }
         return out;
     }
@@ -418,7 +420,7 @@ private:
     std::unique_ptr<AnimatedGlbWriter> mGlb;
     std::optional<AnimatedGlbWriter> mPartEncoder;  ///< a farm task's: encodes its frames' parts
     UsdStageSettings mUsdSettings;
-    bool mClips = false;  ///< outputs.usd_layout "clips": a clip a frame, not mUsd
+    bool mClips = false;     ///< outputs.usd_layout "clips": a clip a frame, not mUsd
     bool mTopStage = false;  ///< with clips, the top stage and the clip manifest at finish()
     std::unique_ptr<UsdStageWriter> mUsd;
     std::vector<UsdClipRef> mClipRefs;
@@ -426,9 +428,7 @@ private:
 
 /// Frames a stage holds at once while streaming (each in a step of its own): enough to keep both
 /// cores busy, few enough that memory does not depend on the shot's length.
-size_t framesInFlight() {
-    return std::max<size_t>(2, tbb::this_task_arena::max_concurrency() + 1);
-}
+size_t framesInFlight() { return std::max<size_t>(2, tbb::this_task_arena::max_concurrency() + 1); }
 
 /// Streams frames through a few at a time (framesInFlight): make(frame) in parallel, then
 /// take(made) in frame order; stop() is asked before each frame starts. A failure of make stops
@@ -444,43 +444,39 @@ bool streamFrames(const std::vector<int>& frames, Stop stop, Make make, Take tak
     bool halted = false;  // a frame was interrupted: it and the frames after it are not taken
     tbb::parallel_pipeline(
         framesInFlight(),
-        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order,
-                                    [&](tbb::flow_control& fc) {
-                                        if (next == frames.size() || failure || halted || stop()) {
-                                            fc.stop();
-                                            return 0;
-                                        }
-                                        return frames[next++];
-                                    }) &
-            tbb::make_filter<int, Item>(tbb::filter_mode::parallel,
-                                        [&](int frame) -> Item {
-                                            try {
-                                                return {make(frame), nullptr};
-                                            } catch (const FrameInterrupted&) {
-                                                return {std::nullopt, nullptr};
-                                            } catch (...) {
-                                                return {std::nullopt, std::current_exception()};
-                                            }
-                                        }) &
-            tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](Item item) {
-                // No exception leaves this filter either: it is caught and rethrown after.
-                try {
-                    if (failure || item.second) {
-                        if (!failure) failure = item.second;
-                        return;
-                    }
-                    if (halted && item.first) drop(std::move(*item.first));
-                    if (halted || !item.first) {
-                        halted = true;
-                        return;
-                    }
-                    take(std::move(*item.first));
-                } catch (const FrameInterrupted&) {
-                    halted = true;
-                } catch (...) {
-                    if (!failure) failure = std::current_exception();
+        tbb::make_filter<void, int>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) {
+            if (next == frames.size() || failure || halted || stop()) {
+                fc.stop();
+                return 0;
+            }
+            return frames[next++];
+        }) & tbb::make_filter<int, Item>(tbb::filter_mode::parallel, [&](int frame) -> Item {
+            try {
+                return {make(frame), nullptr};
+            } catch (const FrameInterrupted&) {
+                return {std::nullopt, nullptr};
+            } catch (...) {
+                return {std::nullopt, std::current_exception()};
+            }
+        }) & tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, [&](Item item) {
+            // No exception leaves this filter either: it is caught and rethrown after.
+            try {
+                if (failure || item.second) {
+                    if (!failure) failure = item.second;
+                    return;
                 }
-            }));
+                if (halted && item.first) drop(std::move(*item.first));
+                if (halted || !item.first) {
+                    halted = true;
+                    return;
+                }
+                take(std::move(*item.first));
+            } catch (const FrameInterrupted&) {
+                halted = true;
+            } catch (...) {
+                if (!failure) failure = std::current_exception();
+            }
+        }));
     if (failure) std::rethrow_exception(failure);
     return halted;
 }
@@ -604,11 +600,12 @@ std::vector<int> runMeshStage(const std::string& dir, const StageOptions& option
     StageInterrupter interrupter(options.interrupter);
     settings.interrupter = &interrupter;
     std::vector<int> done;
-    const std::vector<int> frames =
-        framesPresent(reader, framesOf(m, options), [&](int f) { return cache.vdbPath(f); },
-                      "level set " + filePattern(cache.vdbPath(m.frameStart)), options.allowMissing,
-                      options.missing);
-    if (!verifyInputs(reader, frames, [&](int f) { return cache.vdbPath(f); }, "mesh", options))
+    const std::vector<int> frames = framesPresent(
+        reader, framesOf(m, options), [&](int f) { return cache.vdbPath(f); },
+        "level set " + filePattern(cache.vdbPath(m.frameStart)), options.allowMissing,
+        options.missing);
+    if (!verifyInputs(
+            reader, frames, [&](int f) { return cache.vdbPath(f); }, "mesh", options))
         return done;
     for (size_t i = 0; i < frames.size() && !stopRequested(options); ++i) {
         report(options, "mesh", i, frames.size(), frames[i]);
@@ -637,12 +634,12 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
     StageInterrupter interrupter(options.interrupter);
     settings.interrupter = &interrupter;
     std::vector<int> done;
-    const std::vector<int> frames =
-        framesPresent(reader, framesOf(m, options), [&](int f) { return cache.meshPath(f); },
-                      "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing,
-                      options.missing);
+    const std::vector<int> frames = framesPresent(
+        reader, framesOf(m, options), [&](int f) { return cache.meshPath(f); },
+        "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing, options.missing);
     if (settings.levels > 0 &&
-        !verifyInputs(reader, frames, [&](int f) { return cache.meshPath(f); }, "subdivide", options))
+        !verifyInputs(
+            reader, frames, [&](int f) { return cache.meshPath(f); }, "subdivide", options))
         return done;
     if (settings.levels != m.subdivideLevels) {
         // The shot's levels from now on: the later stages subdivide a frame without a cache so.
@@ -675,7 +672,8 @@ std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& o
         }
         if (settings.levels != m.subdivideLevels) {
             // The final mesh changed: a farm task's glTF part and clip of the old one are stale.
-            for (const std::string& stale : {cache.gltfPartPath(frames[i]), cache.clipPath(frames[i])}) {
+            for (const std::string& stale :
+                 {cache.gltfPartPath(frames[i]), cache.clipPath(frames[i])}) {
                 std::remove(stale.c_str());
                 reader.records().forget(frames[i], stale);
             }
@@ -690,10 +688,9 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
     const CacheManifest m = readManifest(dir);
     const CacheReader reader(dir, m);
     const CacheDir& cache = reader.cache();
-    const std::vector<int> frames =
-        framesPresent(reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
-                      "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing,
-                      options.missing);
+    const std::vector<int> frames = framesPresent(
+        reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
+        "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing, options.missing);
     if (frames.empty()) {
         Diagnostic d;
         d.file = dir;
@@ -715,9 +712,8 @@ std::vector<int> runExportStage(const std::string& dir, const StageOptions& opti
         }
         if (box.lo.x > box.hi.x) box = {glm::vec3(0.f), glm::vec3(1.f)};
     }
-    const bool volume = std::any_of(frames.begin(), frames.end(), [&](int frame) {
-        return fileExists(cache.vdbPath(frame));
-    });
+    const bool volume = std::any_of(frames.begin(), frames.end(),
+                                    [&](int frame) { return fileExists(cache.vdbPath(frame)); });
     StageInterrupter interrupter(options.interrupter);
     ShotExporter exporter(m, cache, box, volume, /*shotFiles=*/true, &interrupter);
     const FrameRecords& records = reader.records();
@@ -768,10 +764,9 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
     const CacheReader reader(dir, m);
     const CacheDir& cache = reader.cache();
     std::vector<FrameCheck> checks;
-    const std::vector<int> frames =
-        framesPresent(reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
-                      "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing,
-                      options.missing);
+    const std::vector<int> frames = framesPresent(
+        reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
+        "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing, options.missing);
     // A few frames at a time in parallel, reported in frame order (the first damaged frame's
     // error, whatever the thread count).
     streamFrames<FrameCheck>(
@@ -870,8 +865,8 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     }
     {
         StepTimer timer(timings, StepTimes::kCheck);
-        out.check = checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame),
-                               &interrupter);
+        out.check =
+            checkFrame(frame, mesh, levelset.surface.get(), cache.statePath(frame), &interrupter);
     }
     const openvdb::FloatGrid::Ptr roughness = std::move(levelset.roughness);
     levelset = LevelsetFrame{};  // the grids are written: free them before the export's copy
@@ -881,8 +876,10 @@ RunFrame runFrame(const Scene& scene, const CacheManifest& manifest, const Cache
     }
     // The record last, once every file of the frame is written (its clip too).
     StepTimer timer(timings, StepTimes::kMeshCaches);
-    if (out.exported.clipHash) written.emplace_back(*exporter.clipPath(frame), *out.exported.clipHash);
-    if (out.exported.partHash) written.emplace_back(*exporter.partPath(frame), *out.exported.partHash);
+    if (out.exported.clipHash)
+        written.emplace_back(*exporter.clipPath(frame), *out.exported.clipHash);
+    if (out.exported.partHash)
+        written.emplace_back(*exporter.partPath(frame), *out.exported.partHash);
     throwIfInterrupted(&interrupter);
     giveUp.keep = true;  // no stop is polled from here on
     records.markComplete(frame, key, written);
@@ -906,8 +903,8 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions
     if (!options.force) checkLevelSetMemory(scene, frames);
     writeManifest(dir, manifest);
     const FrameRecords records(cache, scene.name);
-    const MeshBounds box = manifest.bounds ? *manifest.bounds
-                                           : MeshBounds{glm::vec3(0.f), glm::vec3(1.f)};
+    const MeshBounds box =
+        manifest.bounds ? *manifest.bounds : MeshBounds{glm::vec3(0.f), glm::vec3(1.f)};
     // A shard writes its frames' files; `export` writes the shot's once every shard is done.
     const bool shotFiles = !options.shard;
     StageInterrupter interrupter(options.interrupter);

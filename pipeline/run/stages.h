@@ -43,11 +43,11 @@ private:
 
 /// Options shared by the stage runners. Unset overrides take the manifest's (scene's) value.
 struct StageOptions {
-    std::optional<FrameRange> frames;   ///< restrict to these frames
-    std::optional<Shard> shard;         ///< and to this shard of them
-    std::optional<double> adaptivity;   ///< mesh stage
-    std::optional<int> subdivideLevels; ///< subdivide stage
-    Progress* progress = nullptr;       ///< may be null
+    std::optional<FrameRange> frames;    ///< restrict to these frames
+    std::optional<Shard> shard;          ///< and to this shard of them
+    std::optional<double> adaptivity;    ///< mesh stage
+    std::optional<int> subdivideLevels;  ///< subdivide stage
+    Progress* progress = nullptr;        ///< may be null
     /// Asked to stop (SIGINT), the stages give up the frame they are on, also while its files
     /// are written (each left as it was), write nothing more (no partial .glb or .usda) and
     /// return the frames complete so far. May be null.
@@ -111,7 +111,7 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
 
 /// What `blobflow run` did.
 struct RunSummary {
-    std::vector<int> frames;  ///< frames complete: all those selected unless interrupted
+    std::vector<int> frames;    ///< frames complete: all those selected unless interrupted
     size_t framesSelected = 0;  ///< frames the options selected
     size_t framesResumed = 0;   ///< of `frames`, those complete from an earlier run (skipped)
     /// Stopped by options.interrupter: the shot's .glb and .usda are not written (stopped while

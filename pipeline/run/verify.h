@@ -1,10 +1,10 @@
 // Reading a cache folder that another process wrote (a farm task, a copy, a CI artifact): every
 // per-frame file is checked against its frame's record (pipeline/run/resume.h) before a library
 // parses it, and a file without a record gets a structure check first (a .vdb's layout,
-// exporters/formats/vdb_structure.h; a PLY's header against its size, in its reader). A damaged file is
-// bad input: CacheFileError, exit 2, with the file, the frame, what differs and the command that
-// remakes it. A frame missing from the manifest's range stops a stage unless it is allowed to go
-// on without it.
+// exporters/formats/vdb_structure.h; a PLY's header against its size, in its reader). A damaged
+// file is bad input: CacheFileError, exit 2, with the file, the frame, what differs and the command
+// that remakes it. A frame missing from the manifest's range stops a stage unless it is allowed to
+// go on without it.
 #pragma once
 
 #include "core/creature_state.h"
@@ -21,7 +21,7 @@ namespace blobflow {
 
 /// The files of one cache folder, read verified.
 class CacheReader {
-  public:
+public:
     CacheReader(const std::string& dir, const CacheManifest& manifest);
     CacheReader(const CacheReader&) = delete;  // mRecords refers to mCache
     CacheReader& operator=(const CacheReader&) = delete;
@@ -50,7 +50,7 @@ class CacheReader {
     /// `blobflow levelset SCENE --out DIR --frames 3` for a .vdb, ...
     std::string remakeCommand(const std::string& path, const std::string& frames) const;
 
-  private:
+private:
     /// Compares a file's size and content hash, as read, with the record's entry.
     void check(int frame, const std::string& path, uint64_t size, const std::string& hash) const;
     /// The record's entry for the file, null when unrecorded; checks a listed file exists.

@@ -24,8 +24,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <limits>
 #include <glm/geometric.hpp>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <sstream>
@@ -37,7 +37,7 @@ namespace {
 
 /// Disjoint sets over vertex indices, union by size with path halving.
 class UnionFind {
-  public:
+public:
     explicit UnionFind(size_t n) : mParent(n), mSize(n, 1) {
         std::iota(mParent.begin(), mParent.end(), size_t(0));
     }
@@ -59,7 +59,7 @@ class UnionFind {
         mSize[a] += mSize[b];
     }
 
-  private:
+private:
     std::vector<size_t> mParent;
     std::vector<size_t> mSize;
 };
@@ -169,8 +169,10 @@ std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& 
     for (size_t i = 1; i < frames.size(); ++i) {
         const double before = frames[i - 1].mesh.volume, after = frames[i].mesh.volume;
         const double delta = std::abs(after - before);
-        if (before == 0.0) out[i] = delta == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
-        else out[i] = delta / std::abs(before);  // NaN stays NaN
+        if (before == 0.0)
+            out[i] = delta == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+        else
+            out[i] = delta / std::abs(before);  // NaN stays NaN
     }
     return out;
 }
@@ -334,11 +336,13 @@ std::vector<std::string> evaluateRules(const CheckRules& rules,
         if (rules.genus) {
             const std::optional<long long> g = meshGenus(m);
             if (!g)
-                failures.push_back(where + "mesh has no genus (not a closed orientable manifold; "
-                                   "expected genus " + rangeText(*rules.genus) + ")");
+                failures.push_back(where +
+                                   "mesh has no genus (not a closed orientable manifold; "
+                                   "expected genus " +
+                                   rangeText(*rules.genus) + ")");
             else if (!rules.genus->contains(*g))
-                failures.push_back(where + "mesh has genus " + std::to_string(*g) +
-                                   " (expected " + rangeText(*rules.genus) + ")");
+                failures.push_back(where + "mesh has genus " + std::to_string(*g) + " (expected " +
+                                   rangeText(*rules.genus) + ")");
         }
         // As above, !(c <= max) so that NaN fails.
         if (rules.maxVolumeChange && changes[i] && !(*changes[i] <= *rules.maxVolumeChange))
@@ -428,11 +432,12 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
         char axis[96];
         std::snprintf(axis, sizeof axis, "%.3f,%.3f,%.3f", c.bodyAxis.x, c.bodyAxis.y,
                       c.bodyAxis.z);
-        rows.back().insert(rows.back().end(),
-                           {c.phase, std::to_string(c.tentaclesVisible), formatNumber(c.pedalDiscDiameter),
-                            axis, formatNumber(c.tentacleTipSpeed), std::to_string(c.tentaclesAdhered),
-                            formatNumber(c.oralDiscDiameter), formatNumber(c.columnRadius),
-                            std::to_string(c.flexions), c.activity});
+        rows.back().insert(
+            rows.back().end(),
+            {c.phase, std::to_string(c.tentaclesVisible), formatNumber(c.pedalDiscDiameter), axis,
+             formatNumber(c.tentacleTipSpeed), std::to_string(c.tentaclesAdhered),
+             formatNumber(c.oralDiscDiameter), formatNumber(c.columnRadius),
+             std::to_string(c.flexions), c.activity});
     }
     std::vector<size_t> width(header.size(), 0);
     for (const auto& row : rows)

@@ -68,8 +68,8 @@ struct CheckRules {
     std::optional<bool> nonempty;  ///< every frame has a surface
     std::optional<bool> closed;
     std::optional<bool> manifold;
-    std::optional<double> volumeMin;  ///< m^3, mesh volume of every frame
-    std::optional<double> volumeMax;  ///< m^3
+    std::optional<double> volumeMin;       ///< m^3, mesh volume of every frame
+    std::optional<double> volumeMax;       ///< m^3
     std::optional<CountRange> components;  ///< connected components of every frame
     std::optional<CountRange> genus;       ///< meshGenus of every frame (a null genus fails)
     /// Largest allowed volumeChanges() entry, a fraction (0.1: 10 %) >= 0.

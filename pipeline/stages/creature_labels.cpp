@@ -27,7 +27,7 @@ openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
     };
     // Leaf by leaf in parallel, each voxel on its own: the same labels at any thread count.
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
-    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+    leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
         const openvdb::CoordBBox index = leaf.getNodeBoundingBox();
         Box3 box;
         box.extend(world(index.min()));

@@ -15,9 +15,9 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <memory>
-#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -29,7 +29,7 @@ using openvdb::Coord;
 using openvdb::Index;
 using LeafT = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafDim = static_cast<int>(LeafT::DIM);  // 8
-constexpr int kSubDim = 4;                               // sub-block edge, voxels
+constexpr int kSubDim = 4;                              // sub-block edge, voxels
 using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t) {
@@ -72,7 +72,8 @@ public:
 private:
     void visit(const Coord& b, int size) {
         const Coord o(b.x() * kLeafDim, b.y() * kLeafDim, b.z() * kLeafDim);
-        if (!mRoot.interval(voxelBox(o, size * kLeafDim, mDx).expanded(mMargin)).contains(kThreshold))
+        if (!mRoot.interval(voxelBox(o, size * kLeafDim, mDx).expanded(mMargin))
+                 .contains(kThreshold))
             return;
         if (size == 1) {
             mBlocks.push_back(o);
@@ -124,7 +125,9 @@ private:
             return;
         }
         const int h = size / 2;
-        auto child = [&](int i) { return b.offsetBy((i & 1) ? h : 0, (i & 2) ? h : 0, (i & 4) ? h : 0); };
+        auto child = [&](int i) {
+            return b.offsetBy((i & 1) ? h : 0, (i & 2) ? h : 0, (i & 4) ? h : 0);
+        };
         if (size < 8) {
             for (int i = 0; i < 8; ++i) visit(child(i), h, program, out);
             return;
@@ -155,7 +158,8 @@ struct SampledBlocks {
 /// neighbours (signedFloodFill).
 openvdb::FloatGrid::Ptr toLevelSet(SampledBlocks& s, float background, int halfWidthVoxels,
                                    const openvdb::math::Transform::Ptr& transform,
-                                   size_t* peakBytes, openvdb::util::NullInterrupter* interrupter = nullptr) {
+                                   size_t* peakBytes,
+                                   openvdb::util::NullInterrupter* interrupter = nullptr) {
     auto approx = openvdb::FloatGrid::create(background);  // outside, far from every primitive
     approx->setTransform(transform);
     for (auto& leaf : s.leaves) approx->tree().addLeaf(leaf.release());
@@ -249,11 +253,11 @@ private:
 /// next to a crossing), else the same per 2^3 cell, and T - f at the voxels of the cells left,
 /// from the sub-block's pruned program. A test is skipped where voxels evaluated before show
 /// that it would pass. `out`: the block's leaf buffer (LeafT::SIZE values).
-void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& scratch,
-                 float* out, float& fmin, float& fmax, SampleCounts& counts) {
+void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& scratch, float* out,
+                 float& fmin, float& fmax, SampleCounts& counts) {
     const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
-    const FlatProgram program =
-        tree.prune(block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen), /*byInterval=*/true);
+    const FlatProgram program = tree.prune(
+        block.program, voxelBox(block.origin, kLeafDim, dx).expanded(widen), /*byInterval=*/true);
     constexpr int kCell = 8;
     scratch.stack.resize(std::max<size_t>(1, tree.maxStack()) * kCell);
     scratch.values.resize(kCell);
@@ -266,14 +270,16 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         const float f = float(value);
         for (int x = 0; x < size; ++x)
             for (int y = 0; y < size; ++y)
-                for (int z = 0; z < size; ++z) out[LeafT::coordToOffset(lo.offsetBy(x, y, z))] = T - f;
+                for (int z = 0; z < size; ++z)
+                    out[LeafT::coordToOffset(lo.offsetBy(x, y, z))] = T - f;
         fmin = std::min(fmin, f);
         fmax = std::max(fmax, f);
     };
     // A bound of the interval on the side it lies on: it gives the voxels their sign.
     auto side = [](const Interval& iv) { return iv.lo > kThreshold ? iv.lo : iv.hi; };
     for (int s = 0; s < 8; ++s) {
-        const Coord local = Coord((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0, (s & 4) ? kSubDim : 0);
+        const Coord local =
+            Coord((s & 1) ? kSubDim : 0, (s & 2) ? kSubDim : 0, (s & 4) ? kSubDim : 0);
         const Coord so = block.origin + local;
         const Box3 box = voxelBox(so, kSubDim, dx), widened = box.expanded(widen);
         const FlatProgram wide = tree.prune(program, widened);
@@ -301,14 +307,15 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
         // intervals of the test just done where there was one. A lone leaf is not 0 there: the
         // field reaches the threshold in the widened box.
         const FlatProgram tests = wide.size() == 1 ? wide
-                                  : tested         ? tree.prune(wide, widened, scratch.leafIntervals)
-                                                   : tree.prune(wide, widened, /*byInterval=*/true);
+                                  : tested ? tree.prune(wide, widened, scratch.leafIntervals)
+                                           : tree.prune(wide, widened, /*byInterval=*/true);
         const FlatProgram program4 = tree.prune(tests, box);
         for (int q = 0; q < 8; ++q) {
             const Coord cl = local.offsetBy((q & 1) ? 2 : 0, (q & 2) ? 2 : 0, (q & 4) ? 2 : 0);
             const Coord co = block.origin + cl;
             if (!sides.straddle(cl - around, cl.offsetBy(2))) {
-                const Interval iv = tree.interval(tests, voxelBox(co, 2, dx).expanded(widen));  // may reach outside box
+                const Interval iv = tree.interval(
+                    tests, voxelBox(co, 2, dx).expanded(widen));  // may reach outside box
                 if (!iv.contains(kThreshold)) {
                     fill(cl, 2, side(iv));
                     continue;
@@ -318,8 +325,8 @@ void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& s
                 const Coord c = co.offsetBy(m & 1, (m >> 1) & 1, m >> 2);
                 scratch.points[m] = Vec3(c.x(), c.y(), c.z()) * dx;
             }
-            primitives += tree.evaluate(program4, scratch.points.data(), kCell, scratch.values.data(),
-                                        scratch.stack.data());
+            primitives += tree.evaluate(program4, scratch.points.data(), kCell,
+                                        scratch.values.data(), scratch.stack.data());
             voxels += kCell;
             for (int m = 0; m < kCell; ++m) {
                 const Coord c = cl.offsetBy(m & 1, (m >> 1) & 1, m >> 2);
@@ -351,10 +358,12 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
 
     auto t = Clock::now();
     const FlatTree tree(root);
-    std::vector<Block> blocks = FlatBlockFinder(tree, setup.dx, setup.margin, settings.interrupter).find(setup.lo, setup.hi);
+    std::vector<Block> blocks = FlatBlockFinder(tree, setup.dx, setup.margin, settings.interrupter)
+                                    .find(setup.lo, setup.hi);
     st.findSeconds = secondsSince(t);
     size_t programBytes = 0;
-    for (const Block& b : blocks) programBytes += sizeof(Block) + b.program.capacity() * sizeof(FlatOp);
+    for (const Block& b : blocks)
+        programBytes += sizeof(Block) + b.program.capacity() * sizeof(FlatOp);
 
     t = Clock::now();
     SampledBlocks sampled;
@@ -362,18 +371,18 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
     std::vector<std::pair<float, float>> ranges(blocks.size());
     SampleCounts counts;
     tbb::enumerable_thread_specific<Scratch> scratch;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          Scratch& s = scratch.local();
-                          for (size_t b = r.begin(); b != r.end(); ++b) {
-                              throwIfInterrupted(settings.interrupter);
-                              sampled.leaves[b] = std::make_unique<LeafT>(blocks[b].origin, 0.0f, true);
-                              float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
-                              sampleBlock(tree, blocks[b], setup.dx, s,
-                                          sampled.leaves[b]->buffer().data(), fmin, fmax, counts);
-                              ranges[b] = {fmin, fmax};
-                          }
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
+            Scratch& s = scratch.local();
+            for (size_t b = r.begin(); b != r.end(); ++b) {
+                throwIfInterrupted(settings.interrupter);
+                sampled.leaves[b] = std::make_unique<LeafT>(blocks[b].origin, 0.0f, true);
+                float fmin = std::numeric_limits<float>::max(), fmax = -fmin;
+                sampleBlock(tree, blocks[b], setup.dx, s, sampled.leaves[b]->buffer().data(), fmin,
+                            fmax, counts);
+                ranges[b] = {fmin, fmax};
+            }
+        });
     for (const auto& [fmin, fmax] : ranges)
         sampled.crossesThreshold =
             sampled.crossesThreshold || (fmin <= kThreshold && fmax >= kThreshold);
@@ -390,7 +399,8 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
 
     t = Clock::now();
     throwIfInterrupted(settings.interrupter);
-    openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, &st.peakBytes, settings.interrupter);
+    openvdb::FloatGrid::Ptr sdf = toLevelSet(sampled, setup.background, settings.halfWidthVoxels,
+                                             setup.transform, &st.peakBytes, settings.interrupter);
     throwIfInterrupted(settings.interrupter);
     st.distanceSeconds = secondsSince(t);
     if (!sdf) return finish(nullptr, setup);
@@ -400,7 +410,7 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
         t = Clock::now();
         std::atomic<uint64_t> least{0};
         openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(sdf->tree());
-        leaves.foreach([&](const LeafT& leaf, size_t) {
+        leaves.foreach ([&](const LeafT& leaf, size_t) {
             const FlatProgram program =
                 tree.prune(tree.program(), voxelBox(leaf.origin(), kLeafDim, setup.dx));
             uint64_t n = 0;
@@ -420,7 +430,8 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
     const Box3 bounds = root.bounds();
     const Setup setup = setUp(bounds, settings);
     if (bounds.empty()) return finish(nullptr, setup);
-    const std::vector<Coord> origins = ReferenceBlockFinder(root, setup.dx, setup.margin).find(setup.lo, setup.hi);
+    const std::vector<Coord> origins =
+        ReferenceBlockFinder(root, setup.dx, setup.margin).find(setup.lo, setup.hi);
     SampledBlocks sampled;
     sampled.leaves.resize(origins.size());
     std::vector<std::pair<float, float>> ranges(origins.size());
@@ -440,7 +451,9 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
         sampled.crossesThreshold =
             sampled.crossesThreshold || (fmin <= kThreshold && fmax >= kThreshold);
     if (!sampled.crossesThreshold) return finish(nullptr, setup);
-    return finish(toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, nullptr), setup);
+    return finish(
+        toLevelSet(sampled, setup.background, settings.halfWidthVoxels, setup.transform, nullptr),
+        setup);
 }
 
 namespace {
@@ -455,7 +468,7 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const c
                                                      openvdb::TopologyCopy());
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(*tree);
     const openvdb::math::Transform& xf = surface.transform();
-    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
         for (auto v = leaf.beginValueOn(); v; ++v) {
             const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
             v.setValue(value(v.getCoord(), Vec3(p.x(), p.y(), p.z())));

@@ -40,8 +40,9 @@ struct LevelSetStats {
     size_t subBlocksZero = 0;       ///< 4^3 sub-blocks no primitive reaches (field 0)
     double findSeconds = 0.0;       ///< coarse-to-fine search for the blocks
     double sampleSeconds = 0.0;     ///< field sampling of the blocks
-    double distanceSeconds = 0.0;   ///< distances (crossing voxels, then the band's layers), trimming
-    double countSeconds = 0.0;      ///< the least-evaluations pass (0 unless asked)
+    double distanceSeconds =
+        0.0;                    ///< distances (crossing voxels, then the band's layers), trimming
+    double countSeconds = 0.0;  ///< the least-evaluations pass (0 unless asked)
     /// Bytes held at the stage's widest point: the block programs and sampled leaves, or the
     /// sampled grid (turned into distances in place) with its masks and the crossing voxels'
     /// points. Its own peak, apart from the process.

@@ -61,7 +61,8 @@ int stepsOf(uint32_t w) {
 }
 
 Offset unpack(uint32_t w) {
-    return {float(stepsOf<0>(w)) / kSteps, float(stepsOf<10>(w)) / kSteps, float(stepsOf<20>(w)) / kSteps};
+    return {float(stepsOf<0>(w)) / kSteps, float(stepsOf<10>(w)) / kSteps,
+            float(stepsOf<20>(w)) / kSteps};
 }
 
 uint32_t wordAt(const float* buffer, Index n) {
@@ -192,10 +193,12 @@ Mask crossingMask(MaskOf insideOf) {
     for (int x = 0; x < kDim; ++x) {
         const uint64_t w = word(13, x);
         const uint64_t neighbours[6] = {
-            zShift(w, word(14, x), 1), zShift(w, word(12, x), -1),  // +z, -z
-            yShift(w, word(16, x), 1), yShift(w, word(10, x), -1),  // +y, -y
-            x < kDim - 1 ? word(13, x + 1) : word(22, 0),           // +x
-            x > 0 ? word(13, x - 1) : word(4, kDim - 1),            // -x
+            zShift(w, word(14, x), 1),
+            zShift(w, word(12, x), -1),  // +z, -z
+            yShift(w, word(16, x), 1),
+            yShift(w, word(10, x), -1),                    // +y, -y
+            x < kDim - 1 ? word(13, x + 1) : word(22, 0),  // +x
+            x > 0 ? word(13, x - 1) : word(4, kDim - 1),   // -x
         };
         uint64_t c = 0;
         for (uint64_t n : neighbours) c |= w ^ n;
@@ -223,12 +226,16 @@ std::vector<Mask> dilated(const LeafTable& t, const std::vector<Mask>& masks) {
                 const uint64_t w = here.getWord<uint64_t>(Index(x));
                 uint64_t r = w;
                 if (axis == 2)
-                    r |= zShift(w, up.getWord<uint64_t>(Index(x)), 1) | zShift(w, down.getWord<uint64_t>(Index(x)), -1);
+                    r |= zShift(w, up.getWord<uint64_t>(Index(x)), 1) |
+                         zShift(w, down.getWord<uint64_t>(Index(x)), -1);
                 else if (axis == 1)
-                    r |= yShift(w, up.getWord<uint64_t>(Index(x)), 1) | yShift(w, down.getWord<uint64_t>(Index(x)), -1);
+                    r |= yShift(w, up.getWord<uint64_t>(Index(x)), 1) |
+                         yShift(w, down.getWord<uint64_t>(Index(x)), -1);
                 else
-                    r |= (x < kDim - 1 ? here.getWord<uint64_t>(Index(x + 1)) : up.getWord<uint64_t>(0)) |
-                         (x > 0 ? here.getWord<uint64_t>(Index(x - 1)) : down.getWord<uint64_t>(Index(kDim - 1)));
+                    r |= (x < kDim - 1 ? here.getWord<uint64_t>(Index(x + 1))
+                                       : up.getWord<uint64_t>(0)) |
+                         (x > 0 ? here.getWord<uint64_t>(Index(x - 1))
+                                : down.getWord<uint64_t>(Index(kDim - 1)));
                 out[i].getWord<uint64_t>(Index(x)) = r;
             }
         });
@@ -262,17 +269,17 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree,
         const Mask* tileInside[27];
         for (int k = 0; k < 27; ++k) {
             const int32_t j = t.neighbours[i][k];
-            tileInside[k] = j >= 0 ? &c.inside[j]
-                                   : acc.getValue(neighbourOrigin(origin, k)) < 0.0f
-                                         ? &allInside
-                                         : &allOutside;
+            tileInside[k] = j >= 0                                            ? &c.inside[j]
+                            : acc.getValue(neighbourOrigin(origin, k)) < 0.0f ? &allInside
+                                                                              : &allOutside;
         }
         c.crossing[i] = crossingMask([&](int k) -> const Mask& { return *tileInside[k]; });
         c.words[i].reserve(c.crossing[i].countOn());
         // The value at local (x, y, z) in [-1, 8]^3; an absent leaf's from its tile (sign only).
         const float* v = t.buffers[i];
         auto valueAt = [&](int x, int y, int z) {
-            if (unsigned(x | y | z) < unsigned(kDim)) return v[x << 6 | y << 3 | z];  // this leaf: most
+            if (unsigned(x | y | z) < unsigned(kDim))
+                return v[x << 6 | y << 3 | z];  // this leaf: most
             int32_t leaf;
             Index off;
             if (t.locate(i, x, y, z, leaf, off)) return t.buffers[leaf][off];
@@ -290,7 +297,8 @@ Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree,
             int dir[3] = {0, 0, 0};
             for (int a = 0; a < 3; ++a)
                 for (int d = -1; d <= 1; d += 2) {
-                    const float other = valueAt(x + (a == 0 ? d : 0), y + (a == 1 ? d : 0), z + (a == 2 ? d : 0));
+                    const float other =
+                        valueAt(x + (a == 0 ? d : 0), y + (a == 1 ? d : 0), z + (a == 2 ? d : 0));
                     if ((other < 0.0f) == in) continue;
                     const float f = phi / (phi - other);  // in [0, 1]: the signs differ
                     if (dir[a] == 0 || f < frac[a]) {
@@ -393,7 +401,8 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
             }
         for (int b = 0; b < kDim; ++b) {
             if ((any >> (8 * b)) & 0xFF) lo[1] = std::min(lo[1], b), hi[1] = b;  // byte b: y = b
-            if (any & (kLowZ << b)) lo[2] = std::min(lo[2], b), hi[2] = b;       // bit b of each byte: z = b
+            if (any & (kLowZ << b))
+                lo[2] = std::min(lo[2], b), hi[2] = b;  // bit b of each byte: z = b
         }
         // The block in three arrays (x, y and z of the points), so that a row's 8 voxels are
         // searched together below.
@@ -404,7 +413,8 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
         // One row of the block at a time: (x, y) fixed, z from -1 to 8. Its middle (z 0 to 7) is
         // one byte of a band mask, in one leaf; its ends are in the leaves beyond in z.
         auto point = [&](int32_t leaf, Index off) {
-            return band[size_t(leaf)].isOn(off) ? unpack(wordAt(t.buffers[size_t(leaf)], off)) : far;
+            return band[size_t(leaf)].isOn(off) ? unpack(wordAt(t.buffers[size_t(leaf)], off))
+                                                : far;
         };
         for (int px = lo[0]; px <= hi[0] + 2; ++px)
             for (int py = lo[1]; py <= hi[1] + 2; ++py) {
@@ -412,28 +422,36 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                 int32_t leaf;
                 Index off;
                 if (t.locate(i, px - 1, py - 1, 0, leaf, off)) {
-                    const unsigned bits = unsigned(band[size_t(leaf)].getWord<uint64_t>(off >> 6) >> (off & 63)) & 0xFFu;
+                    const unsigned bits =
+                        unsigned(band[size_t(leaf)].getWord<uint64_t>(off >> 6) >> (off & 63)) &
+                        0xFFu;
                     const float* words = t.buffers[size_t(leaf)] + off;
                     for (int h = 0; h < kDim; h += kLanes)
-                        unpackLanes(words + h, bits >> h, kFar, bxs + row + 1 + h, bys + row + 1 + h, bzs + row + 1 + h);
+                        unpackLanes(words + h, bits >> h, kFar, bxs + row + 1 + h,
+                                    bys + row + 1 + h, bzs + row + 1 + h);
                 } else {
                     for (int z = 0; z < kDim; ++z) put(row + z + 1, far);
                 }
-                put(row, lo[2] == 0 && t.locate(i, px - 1, py - 1, -1, leaf, off) ? point(leaf, off) : far);
+                put(row, lo[2] == 0 && t.locate(i, px - 1, py - 1, -1, leaf, off) ? point(leaf, off)
+                                                                                  : far);
                 put(row + kPad - 1,
-                    hi[2] == kDim - 1 && t.locate(i, px - 1, py - 1, kDim, leaf, off) ? point(leaf, off) : far);
+                    hi[2] == kDim - 1 && t.locate(i, px - 1, py - 1, kDim, leaf, off)
+                        ? point(leaf, off)
+                        : far);
             }
         // Each row of candidates, half a row at a time, a lane per z: every voxel takes the
         // nearest and second nearest of its 26 neighbours' points, in the neighbours' order, the
         // first of equals (as a scalar loop with strict comparisons would).
         for (int x = lo[0]; x <= hi[0]; ++x)
             for (int y = lo[1]; y <= hi[1]; ++y) {
-                const unsigned lanes = unsigned(candidates.getWord<uint64_t>(Index(x)) >> (8 * y)) & 0xFFu;
+                const unsigned lanes =
+                    unsigned(candidates.getWord<uint64_t>(Index(x)) >> (8 * y)) & 0xFFu;
                 if (!lanes) continue;
                 Nearest rows[kDim / kLanes];
                 for (int h = 0; h < kDim / kLanes; ++h)
                     if ((lanes >> (h * kLanes)) & ((1u << kLanes) - 1))
-                        rows[h] = nearestTwo(bxs, bys, bzs, ((x + 1) * kPad + (y + 1)) * kPad + 1 + h * kLanes);
+                        rows[h] = nearestTwo(bxs, bys, bzs,
+                                             ((x + 1) * kPad + (y + 1)) * kPad + 1 + h * kLanes);
                 for (int z = 0; z < kDim; ++z) {
                     if (!((lanes >> z) & 1)) continue;
                     const Nearest& r = rows[z / kLanes];
@@ -442,7 +460,8 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                     auto seen = [&](int k, float& px, float& py, float& pz) {
                         const int n = centre + neighbourStep(k);
                         const Coord d = neighbourDelta(k);
-                        px = bxs[n] + float(d.x()), py = bys[n] + float(d.y()), pz = bzs[n] + float(d.z());
+                        px = bxs[n] + float(d.x()), py = bys[n] + float(d.y()),
+                        pz = bzs[n] + float(d.z());
                     };
                     // The points are about a voxel apart on the surface, so the nearest can be half
                     // a voxel off to the side: the chord to the second nearest, when it is a
@@ -452,9 +471,11 @@ void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vec
                     if (r.second[l] < kNear2) {
                         float sx, sy, sz;
                         seen(neighbourOf(r.second[l]), sx, sy, sz);
-                        const float ex = sx - px, ey = sy - py, ez = sz - pz, e2 = ex * ex + ey * ey + ez * ez;
+                        const float ex = sx - px, ey = sy - py, ez = sz - pz,
+                                    e2 = ex * ex + ey * ey + ez * ez;
                         if (e2 > 0.0f && e2 < 2.25f) {
-                            const float u = std::clamp(-(px * ex + py * ey + pz * ez) / e2, 0.0f, 1.0f);
+                            const float u =
+                                std::clamp(-(px * ex + py * ey + pz * ez) / e2, 0.0f, 1.0f);
                             px += u * ex, py += u * ey, pz += u * ez;
                         }
                     }
@@ -487,7 +508,8 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
     if (crossings == 0) return nullptr;
     auto raisePeak = [&](size_t extra) {
         if (peakBytes)
-            *peakBytes = std::max(*peakBytes, size_t(grid->memUsage()) + maskBytes(3 * count) + extra);
+            *peakBytes =
+                std::max(*peakBytes, size_t(grid->memUsage()) + maskBytes(3 * count) + extra);
     };
     raisePeak(crossings * sizeof(std::pair<Index, uint32_t>));
 
@@ -529,7 +551,8 @@ openvdb::FloatGrid::Ptr distancesFromSamples(openvdb::FloatGrid::Ptr grid, float
             for (int b = 0; b < 64; ++b) {
                 on |= uint64_t(d[b] < background) << b;
                 // An inside voxel on the surface itself stays below 0: -0 would read as outside.
-                v[b] = (inside >> b & 1) ? -std::max(d[b], std::numeric_limits<float>::min()) : d[b];
+                v[b] =
+                    (inside >> b & 1) ? -std::max(d[b], std::numeric_limits<float>::min()) : d[b];
             }
             active.getWord<uint64_t>(x) = on;
         }

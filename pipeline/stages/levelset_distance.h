@@ -19,7 +19,8 @@ namespace blobflow {
 ///
 /// 1. Each crossing voxel gets the point nearest it on the plane through the crossings on its
 ///    axes, linearly interpolated (the estimate of OpenVDB's FastSweeping::initSdf).
-/// 2. A layer at a time (`halfWidthVoxels` layers, 26-neighbourhood), each voxel next to the band takes, of its band neighbours' surface points, the
+/// 2. A layer at a time (`halfWidthVoxels` layers, 26-neighbourhood), each voxel next to the band
+/// takes, of its band neighbours' surface points, the
 ///    one nearest it, moved along the chord to the second nearest when that is a neighbouring
 ///    point (the points are a voxel apart): its distance is the distance to that point.
 ///    OpenVDB's initSdf and LevelSetTracker layers did the same in about 3 times the time.

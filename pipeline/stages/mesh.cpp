@@ -46,7 +46,8 @@ void colorMesh(Mesh& mesh, const openvdb::Vec3SGrid& color) {
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
         const glm::vec3& p = mesh.positions[i];
         const openvdb::Vec3s c = sampler.wsSample(openvdb::Vec3d(p.x, p.y, p.z));
-        mesh.colors[i] = glm::clamp(glm::vec3(c.x(), c.y(), c.z()), glm::vec3(0.0f), glm::vec3(1.0f));
+        mesh.colors[i] =
+            glm::clamp(glm::vec3(c.x(), c.y(), c.z()), glm::vec3(0.0f), glm::vec3(1.0f));
     }
 }
 

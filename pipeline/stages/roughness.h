@@ -1,6 +1,6 @@
 // Material roughness through the caches: a "roughness" grid beside the level set (from the
-// posed tree's materials: buildMaterialGrids in levelset.h), sampled at the final mesh's vertices by the export stage, averaged
-// into the glTF material's roughnessFactor.
+// posed tree's materials: buildMaterialGrids in levelset.h), sampled at the final mesh's vertices
+// by the export stage, averaged into the glTF material's roughnessFactor.
 #pragma once
 
 #include "core/mesh.h"

@@ -148,8 +148,8 @@ Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
         Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Create(desc, factoryOptions));
     if (!refiner)
         throw DataError("subdivide: OpenSubdiv rejected the mesh topology (" +
-                                    std::to_string(mesh.faceCount()) + " faces, " +
-                                    std::to_string(mesh.vertexCount()) + " vertices)");
+                        std::to_string(mesh.faceCount()) + " faces, " +
+                        std::to_string(mesh.vertexCount()) + " vertices)");
 
     // Only what interpolation needs: the last level's face-vertices are kept either way.
     Far::TopologyRefiner::UniformOptions uniform(settings.levels);

@@ -67,7 +67,8 @@ LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth) {
     LevelSetRun r;
     const auto t = Clock::now();
     r.grid = buildLevelSet(root, s, &r.stats);
-    r.seconds = secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
+    r.seconds =
+        secondsSince(t) - r.stats.countSeconds;  // the counting pass is not the stage's work
     return r;
 }
 
@@ -75,16 +76,17 @@ LevelSetRun timedLevelSet(const Node& root, double voxelSize, int halfWidth) {
 /// size: seconds for every voxel, measured on at most `limit` voxels (whole z-slices from the
 /// middle) and scaled by volume.
 struct DenseRun {
-    double voxels = 0.0;     ///< of the whole box
-    double sampled = 0.0;    ///< of them, timed
-    double seconds = 0.0;    ///< for the whole box (estimated when sampled < voxels)
+    double voxels = 0.0;   ///< of the whole box
+    double sampled = 0.0;  ///< of them, timed
+    double seconds = 0.0;  ///< for the whole box (estimated when sampled < voxels)
 };
 
 DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
     DenseRun d;
     const Box3 box = root.bounds().expanded((halfWidth + 1) * dx);
     if (box.empty()) return d;
-    const int nx = int(std::ceil(box.size().x / dx)) + 1, ny = int(std::ceil(box.size().y / dx)) + 1,
+    const int nx = int(std::ceil(box.size().x / dx)) + 1,
+              ny = int(std::ceil(box.size().y / dx)) + 1,
               nz = int(std::ceil(box.size().z / dx)) + 1;
     d.voxels = double(nx) * ny * nz;
     const double slice = double(nx) * ny;
@@ -97,8 +99,7 @@ DenseRun timeDense(const Node& root, double dx, int halfWidth, size_t limit) {
         [&](const tbb::blocked_range<int>& r, double acc) {
             for (int row = r.begin(); row != r.end(); ++row) {
                 const int z = z0 + row / ny, y = row % ny;
-                for (int x = 0; x < nx; ++x)
-                    acc += root.value(box.lo + Vec3(x, y, z) * dx);
+                for (int x = 0; x < nx; ++x) acc += root.value(box.lo + Vec3(x, y, z) * dx);
             }
             return acc;
         },
@@ -121,8 +122,8 @@ struct SizeTiming {
 /// rather than on one, and the level sets of a round, back to back, see the same machine.
 /// Only the figures are kept: a grid held from one run would make the next one take fresh
 /// pages, which the others do not (the grids are the same every run).
-std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& voxelSizes, int halfWidth,
-                                  int runs, size_t denseLimit) {
+std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& voxelSizes,
+                                  int halfWidth, int runs, size_t denseLimit) {
     std::vector<SizeTiming> best(voxelSizes.size());
     // Once untimed first: the first run of a process also pays for fresh pages, which a run of
     // many frames pays once.
@@ -131,7 +132,8 @@ std::vector<SizeTiming> timeSizes(const Node& root, const std::vector<double>& v
         for (size_t k = 0; k < voxelSizes.size(); ++k) {
             LevelSetRun ls = timedLevelSet(root, voxelSizes[k], halfWidth);
             ls.grid.reset();
-            if (round == 0 || ls.seconds < best[k].levelSet.seconds) best[k].levelSet = std::move(ls);
+            if (round == 0 || ls.seconds < best[k].levelSet.seconds)
+                best[k].levelSet = std::move(ls);
         }
         for (size_t k = 0; k < voxelSizes.size(); ++k) {
             const DenseRun d = timeDense(root, voxelSizes[k], halfWidth, denseLimit);
@@ -154,20 +156,22 @@ std::string ratio(uint64_t done, uint64_t least) {
 }  // namespace
 
 void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream& out) {
-    if (settings.frame && (*settings.frame < sceneIn.frameStart || *settings.frame > sceneIn.frameEnd)) {
+    if (settings.frame &&
+        (*settings.frame < sceneIn.frameStart || *settings.frame > sceneIn.frameEnd)) {
         Diagnostic d;
         d.file = "--frame";
         d.message = "frame " + std::to_string(*settings.frame) + " is outside the scene's range " +
                     std::to_string(sceneIn.frameStart) + "-" + std::to_string(sceneIn.frameEnd);
         throw ConfigError({d});
     }
-    if (settings.animationFrames && (*settings.animationFrames < 0 ||
-                                     (*settings.animationFrames == 0 && !settings.frame))) {
+    if (settings.animationFrames &&
+        (*settings.animationFrames < 0 || (*settings.animationFrames == 0 && !settings.frame))) {
         Diagnostic d;
         d.file = "--animation-frames";
-        d.message = *settings.animationFrames < 0
-                        ? "expected a number of frames >= 0"
-                        : "0 skips the whole animation, which picks the hardest frame: give --frame";
+        d.message =
+            *settings.animationFrames < 0
+                ? "expected a number of frames >= 0"
+                : "0 skips the whole animation, which picks the hardest frame: give --frame";
         throw ConfigError({d});
     }
     if (settings.runs < 1) {
@@ -185,10 +189,12 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     char line[512];
 
     out << "blobflow bench " << scene.sourcePath << " (" << scene.name << ", frames "
-        << scene.frameStart << "-" << scene.frameEnd << ", " << tbb::this_task_arena::max_concurrency()
-        << " threads)\n";
-    out << "primitive evaluations: calls of a primitive's field (nodes the flat form cannot look into count\n"
-           "  their primitives); least = over the output's active voxels, the primitives not 0 there.\n\n";
+        << scene.frameStart << "-" << scene.frameEnd << ", "
+        << tbb::this_task_arena::max_concurrency() << " threads)\n";
+    out << "primitive evaluations: calls of a primitive's field (nodes the flat form cannot look "
+           "into count\n"
+           "  their primitives); least = over the output's active voxels, the primitives not 0 "
+           "there.\n\n";
 
     // 1. The whole animation at preview quality (or evenly spaced frames of it); the hardest
     // frame is the one with the most active voxels.
@@ -196,37 +202,44 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     std::vector<int> animation;
     const int wanted = std::min(settings.animationFrames.value_or(previewFrames), previewFrames);
     for (int i = 0; i < wanted; ++i)
-        animation.push_back(wanted == 1 ? preview.frameStart
-                                        : preview.frameStart + int(std::lround(double(i) * (previewFrames - 1) / (wanted - 1))));
+        animation.push_back(
+            wanted == 1 ? preview.frameStart
+                        : preview.frameStart +
+                              int(std::lround(double(i) * (previewFrames - 1) / (wanted - 1))));
     int hardest = preview.frameStart;  // a preview frame (the preview may have its own fps)
     if (!animation.empty()) {
-    out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
-        << preview.fps << " fps" << (wanted < previewFrames ? ", " + std::to_string(wanted) + " of " + std::to_string(previewFrames) + " frames evenly spaced" : std::string()) << ") ==\n";
-    uint64_t evals = 0, least = 0, active = 0;
-    double seconds = 0.0, poseSeconds = 0.0;
-    size_t hardestActive = 0;
-    for (int f : animation) {
-        const auto t = Clock::now();
-        const NodePtr posed = poseFrame(preview, f);
-        poseSeconds += secondsSince(t);
-        const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
-        seconds += r.seconds;
-        evals += r.stats.primitiveEvaluations;
-        least += r.stats.leastPrimitiveEvaluations;
-        active += r.stats.activeVoxels;
-        if (r.stats.activeVoxels > hardestActive) {
-            hardestActive = r.stats.activeVoxels;
-            hardest = f;
+        out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
+            << preview.fps << " fps"
+            << (wanted < previewFrames ? ", " + std::to_string(wanted) + " of " +
+                                             std::to_string(previewFrames) + " frames evenly spaced"
+                                       : std::string())
+            << ") ==\n";
+        uint64_t evals = 0, least = 0, active = 0;
+        double seconds = 0.0, poseSeconds = 0.0;
+        size_t hardestActive = 0;
+        for (int f : animation) {
+            const auto t = Clock::now();
+            const NodePtr posed = poseFrame(preview, f);
+            poseSeconds += secondsSince(t);
+            const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
+            seconds += r.seconds;
+            evals += r.stats.primitiveEvaluations;
+            least += r.stats.leastPrimitiveEvaluations;
+            active += r.stats.activeVoxels;
+            if (r.stats.activeVoxels > hardestActive) {
+                hardestActive = r.stats.activeVoxels;
+                hardest = f;
+            }
         }
-    }
-    const int frames = int(animation.size());
-    std::snprintf(line, sizeof line,
-                  "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
-                  "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
-                  frames, (unsigned long long)active, seconds, seconds / frames,
-                  seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
-                  (unsigned long long)least, ratio(evals, least).c_str());
-    out << line << std::flush;
+        const int frames = int(animation.size());
+        std::snprintf(
+            line, sizeof line,
+            "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
+            "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
+            frames, (unsigned long long)active, seconds, seconds / frames,
+            seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
+            (unsigned long long)least, ratio(evals, least).c_str());
+        out << line << std::flush;
     }
 
     // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
@@ -237,15 +250,18 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
         << "(level set and dense sampling: the series' first line below, each the fastest of "
         << settings.runs << (settings.runs > 1 ? " runs, taken in turns" : " run")
-        << " with the other voxel sizes')\n" << std::flush;
+        << " with the other voxel sizes')\n"
+        << std::flush;
     // The series is timed first: its first voxel size is the frame's.
     std::vector<double> sizes;
-    for (int k = 0; k <= settings.halvings; ++k) sizes.push_back(scene.voxelSize / std::pow(2.0, k));
+    for (int k = 0; k <= settings.halvings; ++k)
+        sizes.push_back(scene.voxelSize / std::pow(2.0, k));
     const std::vector<SizeTiming> series =
         timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
     LevelSetRun r = series.front().levelSet;
     const DenseRun dense = series.front().dense;
-    r.grid = timedLevelSet(*posed, scene.voxelSize, hw).grid;  // once more, untimed, for the later stages
+    r.grid = timedLevelSet(*posed, scene.voxelSize, hw)
+                 .grid;  // once more, untimed, for the later stages
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
@@ -271,7 +287,8 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
             GltfSettings gs;
             gs.sceneName = scene.name;
             gs.draco = scene.outputs.draco;
-            writeAnimatedGlb((tmp / "bench.glb").string(), {GltfFrame{frame, scene.timeOfFrame(frame), finalMesh}}, gs);
+            writeAnimatedGlb((tmp / "bench.glb").string(),
+                             {GltfFrame{frame, scene.timeOfFrame(frame), finalMesh}}, gs);
         },
         [&] {
             UsdFrame uf;
@@ -287,32 +304,37 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     const size_t gridMemory = size_t(r.grid->memUsage());
     const LevelSetStats& st = r.stats;
     std::snprintf(line, sizeof line,
-                  "level set: %zu active voxels in %.4f s (find %.4f, sample %.4f, distance %.4f), %.3g voxels/s\n"
-                  "  %zu blocks, %zu voxels evaluated; 4^3 sub-blocks: %zu evaluated, %zu sign only, %zu zero\n"
+                  "level set: %zu active voxels in %.4f s (find %.4f, sample %.4f, distance %.4f), "
+                  "%.3g voxels/s\n"
+                  "  %zu blocks, %zu voxels evaluated; 4^3 sub-blocks: %zu evaluated, %zu sign "
+                  "only, %zu zero\n"
                   "  primitive evaluations %llu, least %llu, ratio %s\n",
                   st.activeVoxels, r.seconds, st.findSeconds, st.sampleSeconds, st.distanceSeconds,
                   r.seconds > 0 ? st.activeVoxels / r.seconds : 0.0, st.leavesSampled,
                   st.fieldEvaluations, st.subBlocksEvaluated, st.subBlocksSigned, st.subBlocksZero,
-                  (unsigned long long)st.primitiveEvaluations, (unsigned long long)st.leastPrimitiveEvaluations,
+                  (unsigned long long)st.primitiveEvaluations,
+                  (unsigned long long)st.leastPrimitiveEvaluations,
                   ratio(st.primitiveEvaluations, st.leastPrimitiveEvaluations).c_str());
     out << line;
-    std::snprintf(line, sizeof line,
-                  "dense sampling of the box: %.3g voxels, %.3f s%s; speedup %.1fx\n",
-                  dense.voxels, dense.seconds,
-                  dense.sampled < dense.voxels
-                      ? fmt(" (estimated: %.3g voxels timed, scaled by volume)", dense.sampled).c_str()
-                      : " (measured)",
-                  r.seconds > 0 ? dense.seconds / r.seconds : 0.0);
+    std::snprintf(
+        line, sizeof line, "dense sampling of the box: %.3g voxels, %.3f s%s; speedup %.1fx\n",
+        dense.voxels, dense.seconds,
+        dense.sampled < dense.voxels
+            ? fmt(" (estimated: %.3g voxels timed, scaled by volume)", dense.sampled).c_str()
+            : " (measured)",
+        r.seconds > 0 ? dense.seconds / r.seconds : 0.0);
     out << line;
     std::snprintf(line, sizeof line,
-                  "mesh %.4f s (%zu vertices, %zu faces), subdivide %.4f s (%zu faces), export glb+usda %.4f s\n",
-                  meshSeconds, mesh.vertexCount(), mesh.faceCount(), subdSeconds, finalMesh.faceCount(),
-                  exportSeconds);
+                  "mesh %.4f s (%zu vertices, %zu faces), subdivide %.4f s (%zu faces), export "
+                  "glb+usda %.4f s\n",
+                  meshSeconds, mesh.vertexCount(), mesh.faceCount(), subdSeconds,
+                  finalMesh.faceCount(), exportSeconds);
     out << line;
     std::snprintf(line, sizeof line,
                   "memory: level-set stage peak %.2f MiB (tracked), grid %.2f MiB, mesh %.2f MiB; "
                   "process peak RSS %.1f MiB (%.1f MiB at start)\n\n",
-                  mib(st.peakBytes), mib(gridMemory), mib(meshMemory), mib(peakRss()), mib(rssStart));
+                  mib(st.peakBytes), mib(gridMemory), mib(meshMemory), mib(peakRss()),
+                  mib(rssStart));
     out << line;
     out << std::flush;
     const double frameSpeedup = r.seconds > 0 ? dense.seconds / r.seconds : 0.0;
@@ -326,21 +348,23 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     double prev = 0.0, worstStep = 0.0;
     out << "(timed in " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
         << sizes.size() << " voxel sizes)\n";
-    out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s     speedup  x_prev  peak_MiB\n";
+    out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s "
+           "    speedup  x_prev  peak_MiB\n";
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = sizes[size_t(k)];
         const LevelSetRun& h = series[size_t(k)].levelSet;
         const DenseRun& dd = series[size_t(k)].dense;
         const double step = prev > 0 ? h.seconds / prev : 0.0;
         worstStep = std::max(worstStep, step);
-        std::snprintf(line, sizeof line,
-                      "%-10.6g %-11zu %-9.4f %-10.3g %-13llu %-13llu %-6s %-11.4g %-8.1f %-7s %.2f\n", dx,
-                      h.stats.activeVoxels, h.seconds, h.seconds > 0 ? h.stats.activeVoxels / h.seconds : 0.0,
-                      (unsigned long long)h.stats.primitiveEvaluations,
-                      (unsigned long long)h.stats.leastPrimitiveEvaluations,
-                      ratio(h.stats.primitiveEvaluations, h.stats.leastPrimitiveEvaluations).c_str(),
-                      dd.seconds, h.seconds > 0 ? dd.seconds / h.seconds : 0.0,
-                      k ? fmt("%.2f", step).c_str() : "-", mib(h.stats.peakBytes));
+        std::snprintf(
+            line, sizeof line,
+            "%-10.6g %-11zu %-9.4f %-10.3g %-13llu %-13llu %-6s %-11.4g %-8.1f %-7s %.2f\n", dx,
+            h.stats.activeVoxels, h.seconds, h.seconds > 0 ? h.stats.activeVoxels / h.seconds : 0.0,
+            (unsigned long long)h.stats.primitiveEvaluations,
+            (unsigned long long)h.stats.leastPrimitiveEvaluations,
+            ratio(h.stats.primitiveEvaluations, h.stats.leastPrimitiveEvaluations).c_str(),
+            dd.seconds, h.seconds > 0 ? dd.seconds / h.seconds : 0.0,
+            k ? fmt("%.2f", step).c_str() : "-", mib(h.stats.peakBytes));
         out << line << std::flush;
         prev = h.seconds;
     }
@@ -348,10 +372,16 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         << settings.denseSampleVoxels << " voxels and scaled by volume)\n\n";
 
     out << "== targets ==\n";
-    auto target = [&](bool ok, const std::string& what) { out << (ok ? "met    " : "MISSED ") << what << "\n"; };
-    target(frameRatio <= 1.5, "evaluations <= 1.5 x least at frame " + std::to_string(frame) + ": " + fmt("%.3f", frameRatio));
-    target(frameSpeedup >= 100.0, "speedup over dense >= 100x at voxel " + fmt("%g m", scene.voxelSize) + ": " + fmt("%.1fx", frameSpeedup));
-    target(worstStep <= 4.5, "halving the voxel size costs <= 4.5x: worst step " + fmt("%.2fx", worstStep));
+    auto target = [&](bool ok, const std::string& what) {
+        out << (ok ? "met    " : "MISSED ") << what << "\n";
+    };
+    target(frameRatio <= 1.5, "evaluations <= 1.5 x least at frame " + std::to_string(frame) +
+                                  ": " + fmt("%.3f", frameRatio));
+    target(frameSpeedup >= 100.0, "speedup over dense >= 100x at voxel " +
+                                      fmt("%g m", scene.voxelSize) + ": " +
+                                      fmt("%.1fx", frameSpeedup));
+    target(worstStep <= 4.5,
+           "halving the voxel size costs <= 4.5x: worst step " + fmt("%.2fx", worstStep));
     target(memoryRatio <= 2.0, "level-set peak <= 2 x (grid + mesh): " + fmt("%.2f", memoryRatio));
 }
 

@@ -18,8 +18,8 @@ struct BenchSettings {
     /// Preview frames in the whole-animation pass: all when unset; else this many, evenly spaced
     /// (first and last included); 0 skips the pass (then `frame` is required).
     std::optional<int> animationFrames;
-    int halvings = 3;                ///< voxel-size halvings in the series, >= 0
-    std::string quality = "final";   ///< "final" or "preview": the voxel size of the frame
+    int halvings = 3;               ///< voxel-size halvings in the series, >= 0
+    std::string quality = "final";  ///< "final" or "preview": the voxel size of the frame
     /// Dense sampling is timed on at most this many voxels of the bounding box and scaled by
     /// volume (the report says so when it is).
     size_t denseSampleVoxels = 2'000'000;

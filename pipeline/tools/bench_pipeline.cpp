@@ -52,9 +52,9 @@ std::string kindOf(const fs::path& file) {
 ChildRun runChild(const std::string& scenePath, const std::string& quality, FrameRange frames,
                   const fs::path& dir) {
     const std::string range = std::to_string(frames.first) + "-" + std::to_string(frames.last);
-    std::vector<std::string> args = {"/proc/self/exe", "run",   scenePath, "--quality", quality,
-                                     "--frames",       range,   "--out",   dir.string(),
-                                     "--quiet",        "--fresh"};
+    std::vector<std::string> args = {"/proc/self/exe", "run",      scenePath, "--quality",
+                                     quality,          "--frames", range,     "--out",
+                                     dir.string(),     "--quiet",  "--fresh"};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -72,7 +72,9 @@ ChildRun runChild(const std::string& scenePath, const std::string& quality, Fram
     ChildRun r;
     r.frames = frames.last - frames.first + 1;
     r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const auto seconds = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+    const auto seconds = [](const timeval& t) {
+        return double(t.tv_sec) + 1e-6 * double(t.tv_usec);
+    };
     r.cpuSeconds = seconds(usage.ru_utime) + seconds(usage.ru_stime);
     r.peakRssMiB = double(usage.ru_maxrss) / 1024.0;  // KiB on Linux
     for (const auto& e : fs::directory_iterator(dir))
@@ -129,12 +131,14 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
 
     // `run` as a user runs it, a quarter, half and all of the span.
     out << "\nblobflow run, each in a child process:\n"
-        << "  frames    wall s   s/frame   CPU s  CPU use  peak RSS MiB  MB written/frame by kind\n";
+        << "  frames    wall s   s/frame   CPU s  CPU use  peak RSS MiB  MB written/frame by "
+           "kind\n";
     std::vector<ChildRun> runs;
     for (int k : {quarter, half, n}) {
         if (!runs.empty() && runs.back().frames == k) continue;
         const fs::path dir = tmp / ("run" + std::to_string(k));
-        runs.push_back(runChild(scenePath, settings.quality, {span.first, span.first + k - 1}, dir));
+        runs.push_back(
+            runChild(scenePath, settings.quality, {span.first, span.first + k - 1}, dir));
         fs::remove_all(dir);
         const ChildRun& r = runs.back();
         std::string kinds;
@@ -157,10 +161,11 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
         out << (met ? "met    " : "MISSED ") << what << "\n";  // as `blobflow bench` says it
     };
     out << "\n== targets (issue 16) ==\n";
-    verdict(std::abs(growth) <= 0.10,
-            fmt("peak RSS flat in the frames: %+.1f %% from %.0f to ", 100.0 * growth, first.frames) +
-                std::to_string(last.frames) + " frames (within 10 %)");
-    verdict(ratio <= 2.5, fmt("the pipeline a frame %.2f x the level set's own time (at most 2.5)", ratio));
+    verdict(std::abs(growth) <= 0.10, fmt("peak RSS flat in the frames: %+.1f %% from %.0f to ",
+                                          100.0 * growth, first.frames) +
+                                          std::to_string(last.frames) + " frames (within 10 %)");
+    verdict(ratio <= 2.5,
+            fmt("the pipeline a frame %.2f x the level set's own time (at most 2.5)", ratio));
     verdict(last.peakRssMiB <= 2048.0, fmt("peak RSS %.0f MiB (at most 2 GiB)", last.peakRssMiB));
 }
 

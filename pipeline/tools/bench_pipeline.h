@@ -11,8 +11,8 @@
 namespace blobflow {
 
 struct PipelineBenchSettings {
-    std::string quality = "final";    ///< "preview" or "final"
-    std::optional<FrameRange> frames; ///< the longest span; default: the scene's frames
+    std::string quality = "final";     ///< "preview" or "final"
+    std::optional<FrameRange> frames;  ///< the longest span; default: the scene's frames
 };
 
 /// Prints, for the span's first quarter, each step's seconds per frame as `run` spends them

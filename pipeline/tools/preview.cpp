@@ -36,7 +36,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// Lambertian shading under one directional light plus ambient; colour from a Cd grid if any.
 class HeadLightShader : public openvdb::tools::BaseShader {
-  public:
+public:
     HeadLightShader(const Vec3R& towardLight, const openvdb::Vec3SGrid* color)
         : mLight(towardLight), mColor(color) {
         if (color) mAcc.emplace(color->getConstAccessor());
@@ -55,7 +55,7 @@ class HeadLightShader : public openvdb::tools::BaseShader {
     }
     BaseShader* copy() const override { return new HeadLightShader(*this); }
 
-  private:
+private:
     Vec3R mLight;
     const openvdb::Vec3SGrid* mColor;
     mutable std::optional<openvdb::Vec3SGrid::ConstAccessor> mAcc;

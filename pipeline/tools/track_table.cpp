@@ -7,7 +7,8 @@
 
 namespace blobflow {
 
-TrackTable sampleTrack(const Scene& scene, const std::string& pointer, const std::vector<int>& frames) {
+TrackTable sampleTrack(const Scene& scene, const std::string& pointer,
+                       const std::vector<int>& frames) {
     const auto it = scene.tracks.find(pointer);
     if (it == scene.tracks.end()) {
         // Suggest the pointers that share the longest prefix with what was asked.
@@ -15,7 +16,8 @@ TrackTable sampleTrack(const Scene& scene, const std::string& pointer, const std
         size_t best = 0;
         for (const auto& [p, t] : scene.tracks) {
             size_t common = 0;
-            while (common < p.size() && common < pointer.size() && p[common] == pointer[common]) ++common;
+            while (common < p.size() && common < pointer.size() && p[common] == pointer[common])
+                ++common;
             if (common > best) best = common, hint.clear();
             if (common == best && hint.size() < 300) hint += (hint.empty() ? "" : ", ") + p;
         }
@@ -29,11 +31,14 @@ TrackTable sampleTrack(const Scene& scene, const std::string& pointer, const std
     const AnyTrack& track = it->second;
     TrackTable table;
     table.pointer = pointer;
-    if (track.scalar) table.columns = {"value"};
-    else if (track.vec3) table.columns = {"x", "y", "z"};
+    if (track.scalar)
+        table.columns = {"value"};
+    else if (track.vec3)
+        table.columns = {"x", "y", "z"};
     else
         for (int r = 0; r < 4; ++r)
-            for (int c = 0; c < 4; ++c) table.columns.push_back("m" + std::to_string(r) + std::to_string(c));
+            for (int c = 0; c < 4; ++c)
+                table.columns.push_back("m" + std::to_string(r) + std::to_string(c));
     for (int f : frames) {
         const double t = scene.timeOfFrame(f);
         table.frames.push_back(f);

@@ -15,14 +15,15 @@ struct TrackTable {
     std::string pointer;
     std::vector<std::string> columns;
     std::vector<int> frames;
-    std::vector<double> times;               ///< seconds
+    std::vector<double> times;                ///< seconds
     std::vector<std::vector<double>> values;  ///< values[row][column]
 };
 
 /// Samples the track at `pointer` (a parameter, /tree/..., or a named track, /tracks/NAME) at
 /// each of the frames. @throw ConfigError naming the pointer (and the closest known ones) if
 /// the scene has no track there.
-TrackTable sampleTrack(const Scene& scene, const std::string& pointer, const std::vector<int>& frames);
+TrackTable sampleTrack(const Scene& scene, const std::string& pointer,
+                       const std::vector<int>& frames);
 
 /// Aligned text table with a header row.
 std::string formatTrackTable(const TrackTable& table);

@@ -57,12 +57,12 @@ std::string scriptSetting(const std::string& name, const Json& value) {
     return "window." + name + " = " + value.dump() + ";\n";
 }
 
-/// The animated .glb that `blobflow export` writes (exporters/formats/gltf.h: a root node whose children
-/// are the frames, each with its one Draco mesh), read a frame at a time: the JSON chunk whole,
-/// each frame's bytes by seeking, so that a shot of any length costs a frame's memory. Every
+/// The animated .glb that `blobflow export` writes (exporters/formats/gltf.h: a root node whose
+/// children are the frames, each with its one Draco mesh), read a frame at a time: the JSON chunk
+/// whole, each frame's bytes by seeking, so that a shot of any length costs a frame's memory. Every
 /// index and range is checked against the file: a damaged .glb is a CacheFileError (exit 2).
 class GlbFrames {
-  public:
+public:
     explicit GlbFrames(std::string path) : mPath(std::move(path)), mIn(mPath, std::ios::binary) {
         if (!mIn) throw IoError(mPath + ": cannot open");
         mIn.seekg(0, std::ios::end);
@@ -113,7 +113,7 @@ class GlbFrames {
         }
     }
 
-  private:
+private:
     static uint32_t u32(const std::string& bytes, size_t at) {
         uint32_t v = 0;  // GLB is little-endian, as every machine blobflow builds for
         std::memcpy(&v, bytes.data() + at, 4);

@@ -4,8 +4,9 @@
 // number and phase, orbit controls and each frame's creature state from the sidecars. It opens
 // by double-click (file://) and makes no network request: the states and the Draco decoder are
 // embedded in classic scripts beside index.html, and each frame of the .glb, as a still .glb of
-// its own, in frames/FRAME.js, which the page loads as it needs them (pipeline/tools/viewer/main.js):
-// no file is much larger than a frame, whatever the length of the shot.
+// its own, in frames/FRAME.js, which the page loads as it needs them
+// (pipeline/tools/viewer/main.js): no file is much larger than a frame, whatever the length of the
+// shot.
 #pragma once
 
 #include <cstddef>

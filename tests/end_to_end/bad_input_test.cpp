@@ -4,7 +4,8 @@
 //
 // Every file starts with comment lines that say what it must give (scene files allow comments):
 //   // expect: <a substring of the diagnostic's message>
-//   // pointer: <the JSON pointer it names; empty when the problem has no pointer, e.g. a syntax error>
+//   // pointer: <the JSON pointer it names; empty when the problem has no pointer, e.g. a syntax
+//   error>
 //   // line: <the line it names, optional: for syntax errors>
 // One test case (one CTest entry) per file: BadScenes/BadScene.Refused/<file stem>.
 #include "tests/support/run_blobflow.h"
@@ -60,9 +61,12 @@ Expectation readExpectation(const fs::path& file) {
         if (colon == std::string::npos) continue;
         const std::string key = trimmed(body.substr(0, colon));
         const std::string value = trimmed(body.substr(colon + 1));
-        if (key == "expect" && !e.message) e.message = value;
-        else if (key == "pointer" && !e.pointer) e.pointer = value;
-        else if (key == "line" && !e.line) e.line = std::atoi(value.c_str());
+        if (key == "expect" && !e.message)
+            e.message = value;
+        else if (key == "pointer" && !e.pointer)
+            e.pointer = value;
+        else if (key == "line" && !e.line)
+            e.line = std::atoi(value.c_str());
     }
     return e;
 }
@@ -117,13 +121,14 @@ TEST_P(BadScene, Refused) {
 
     // One diagnostic line names the file (with the line where known), the pointer and the message:
     //   FILE[:LINE:COL]: error: POINTER: MESSAGE
-    std::vector<std::string> fragments = {file.string() + (e.line ? ":" + std::to_string(*e.line) + ":" : ""),
-                                          *e.message};
+    std::vector<std::string> fragments = {
+        file.string() + (e.line ? ":" + std::to_string(*e.line) + ":" : ""), *e.message};
     if (!e.pointer->empty()) fragments.push_back(" " + *e.pointer + ": ");
     const auto line = lineWithAll(r.err, fragments);
     EXPECT_TRUE(line) << "no diagnostic line naming all of\n  file:    " << fragments[0]
-                      << "\n  message: " << *e.message << "\n  pointer: "
-                      << (e.pointer->empty() ? "(none)" : *e.pointer) << "\nstderr:\n"
+                      << "\n  message: " << *e.message
+                      << "\n  pointer: " << (e.pointer->empty() ? "(none)" : *e.pointer)
+                      << "\nstderr:\n"
                       << r.err;
 }
 

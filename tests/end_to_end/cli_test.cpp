@@ -14,9 +14,9 @@
 #include "tests/support/usda_parser.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -80,8 +80,9 @@ Result EndToEnd::sRun;
 TEST_F(EndToEnd, RunWritesEveryOutput) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const fs::path d = sRoot / "run";
-    for (const char* f : {"blobflow.json", "ball.0001.vdb", "ball.0003.vdb", "ball_mesh.0001.ply",
-                          "ball_clip.0003.usda", "ball_clip_manifest.usda", "ball.glb", "ball.usda"})
+    for (const char* f :
+         {"blobflow.json", "ball.0001.vdb", "ball.0003.vdb", "ball_mesh.0001.ply",
+          "ball_clip.0003.usda", "ball_clip_manifest.usda", "ball.glb", "ball.usda"})
         EXPECT_TRUE(fs::is_regular_file(d / f)) << f;
     // No subdivision cache: the later stages remake it from the mesh (the `subdivide` stage
     // writes one on request).
@@ -93,7 +94,8 @@ TEST_F(EndToEnd, RunWritesEveryOutput) {
 TEST_F(EndToEnd, LevelSetsReadBackWithOpenVdbAreTheSphere) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     for (int frame = 1; frame <= 3; ++frame) {
-        openvdb::io::File file((sRoot / "run" / ("ball.000" + std::to_string(frame) + ".vdb")).string());
+        openvdb::io::File file(
+            (sRoot / "run" / ("ball.000" + std::to_string(frame) + ".vdb")).string());
         file.open();
         auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("surface"));
         ASSERT_TRUE(grid);
@@ -109,11 +111,11 @@ TEST_F(EndToEnd, MeshesAreClosedManifoldSpheres) {
     for (const char* f : {"ball_mesh.0001.ply", "ball_mesh.0003.ply"}) {
         for (const Mesh& mesh : {readMeshCache((sRoot / "run" / f).string()),
                                  subdividedCache((sRoot / "run" / f).string())}) {
-        const MeshTopology t = analyzeMesh(mesh);
-        EXPECT_TRUE(t.closed()) << f;
-        EXPECT_TRUE(t.manifold()) << f;
-        EXPECT_EQ(t.euler, 2) << f;
-        EXPECT_NEAR(t.volume, kSphereVolume, 0.02 * kSphereVolume) << f;
+            const MeshTopology t = analyzeMesh(mesh);
+            EXPECT_TRUE(t.closed()) << f;
+            EXPECT_TRUE(t.manifold()) << f;
+            EXPECT_EQ(t.euler, 2) << f;
+            EXPECT_NEAR(t.volume, kSphereVolume, 0.02 * kSphereVolume) << f;
         }
     }
 }
@@ -149,9 +151,11 @@ TEST_F(EndToEnd, UsdaReadBackHasFrameRangePrimsAndSamples) {
     const auto& points = mesh.attribute("points");
     ASSERT_EQ(points.timeSamples.size(), 3u);
     for (int frame = 1; frame <= 3; ++frame) {
-        const Mesh subd = subdividedCache((sRoot / "run" / ("ball_mesh.000" + std::to_string(frame) + ".ply")).string());
+        const Mesh subd = subdividedCache(
+            (sRoot / "run" / ("ball_mesh.000" + std::to_string(frame) + ".ply")).string());
         EXPECT_EQ(points.sample(frame).asArray().size(), subd.vertexCount());
-        EXPECT_EQ(mesh.attribute("faceVertexCounts").sample(frame).asArray().size(), subd.faceCount());
+        EXPECT_EQ(mesh.attribute("faceVertexCounts").sample(frame).asArray().size(),
+                  subd.faceCount());
     }
     const test::UsdaPrim& volume = layer.prim("/ball/volume");
     EXPECT_EQ(volume.typeName, "Volume");
@@ -209,8 +213,8 @@ TEST_F(EndToEnd, StagesOneByOneGiveTheSameOutputsAsRun) {
     ASSERT_EQ(blobflow("mesh " + d).code, 0);
     ASSERT_EQ(blobflow("subdivide " + d).code, 0);
     ASSERT_EQ(blobflow("export " + d).code, 0);
-    for (const char* f : {"ball_mesh.0002.ply", "ball_clip.0003.usda", "ball.glb", "ball.usda",
-                          "blobflow.json"})
+    for (const char* f :
+         {"ball_mesh.0002.ply", "ball_clip.0003.usda", "ball.glb", "ball.usda", "blobflow.json"})
         EXPECT_EQ(readFile(d + "/" + f), readFile((sRoot / "run" / f).string())) << f;
     // The subdivide stage's cache is what `run` remakes from the mesh, exactly.
     const Mesh staged = readMeshCache(d + "/ball_subd.0003.ply");
@@ -239,7 +243,8 @@ TEST_F(EndToEnd, CheckReportsAndGates) {
     ASSERT_EQ(j["frames"].size(), 3u);
     EXPECT_EQ(j["frames"][0]["euler"], 2);
     EXPECT_EQ(j["frames"][0]["closed"], true);
-    EXPECT_NEAR(j["frames"][0]["levelset_volume"].get<double>(), kSphereVolume, 0.02 * kSphereVolume);
+    EXPECT_NEAR(j["frames"][0]["levelset_volume"].get<double>(), kSphereVolume,
+                0.02 * kSphereVolume);
     r = blobflow("check " + d + " --expect volume=1:2");
     EXPECT_EQ(r.code, 1) << r.out;
     EXPECT_NE(r.out.find("FAILED"), std::string::npos);
@@ -286,7 +291,8 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
     const VdbFrame vdb = readVdbFrame(run + "/col.0002.vdb");
     ASSERT_TRUE(vdb.uv);
     EXPECT_EQ(vdb.uv->activeVoxelCount(), vdb.surface->activeVoxelCount());
-    for (const Mesh& m : {readMeshCache(run + "/col_mesh.0001.ply"), subdividedCache(run + "/col_mesh.0002.ply")})
+    for (const Mesh& m :
+         {readMeshCache(run + "/col_mesh.0001.ply"), subdividedCache(run + "/col_mesh.0002.ply")})
         EXPECT_EQ(m.uvs.size(), m.positions.size());
 
     // Every frame of the .glb has TEXCOORD_0 (the reader checks its type and count), split on
@@ -335,8 +341,8 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
     ASSERT_EQ(blobflow("mesh " + stages).code, 0);
     ASSERT_EQ(blobflow("subdivide " + stages).code, 0);
     ASSERT_EQ(blobflow("export " + stages).code, 0);
-    for (const char* f : {"col_mesh.0002.ply", "col_clip.0001.usda", "col.glb", "col.usda",
-                          "blobflow.json"})
+    for (const char* f :
+         {"col_mesh.0002.ply", "col_clip.0001.usda", "col.glb", "col.usda", "blobflow.json"})
         EXPECT_EQ(readFile(stages + "/" + f), readFile(run + "/" + f)) << f;
     const VdbFrame other = readVdbFrame(stages + "/col.0002.vdb");
     ASSERT_TRUE(other.uv);
@@ -391,11 +397,13 @@ TEST_F(BadInput, ParameterDrivenOutOfRangeByATrackIsCaughtBeforeWriting) {
 TEST(Cli, TracksPrintsCsvAndPlots) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
-    Result r = blobflow("tracks " + scene + " --param /tree/center --csv --plot " + (dir / "c.svg"));
+    Result r =
+        blobflow("tracks " + scene + " --param /tree/center --csv --plot " + (dir / "c.svg"));
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_EQ(r.out, "frame,time_s,x,y,z\n1,0,0,0,0\n2,0.10000000000000001,0.14999999999999999,"
-                     "0.050000000000000003,0\n3,0.20000000000000001,0.29999999999999999,"
-                     "0.10000000000000001,0\n");
+    EXPECT_EQ(r.out,
+              "frame,time_s,x,y,z\n1,0,0,0,0\n2,0.10000000000000001,0.14999999999999999,"
+              "0.050000000000000003,0\n3,0.20000000000000001,0.29999999999999999,"
+              "0.10000000000000001,0\n");
     const std::string svg = readFile(dir / "c.svg");
     EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
     EXPECT_NE(svg.find("<polyline"), std::string::npos);
@@ -423,8 +431,9 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
     const Result r = blobflow("bench " + scene + " --pipeline --frames 1-3");
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* s : {"pose", "level set", "attribute grids", "vdb write", "mesh", "subdivide",
-                          "mesh caches", "check", "export", "all steps", "== targets (issue 16) =="})
+    for (const char* s :
+         {"pose", "level set", "attribute grids", "vdb write", "mesh", "subdivide", "mesh caches",
+          "check", "export", "all steps", "== targets (issue 16) =="})
         EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
     std::istringstream lines(r.out);
     std::string line;
@@ -436,7 +445,8 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
         double frames, wall, perFrame, cpu, use, rss, written;
         std::string percent;
         char colon;
-        if (!(fields >> frames >> wall >> perFrame >> cpu >> use >> percent >> rss >> written >> colon))
+        if (!(fields >> frames >> wall >> perFrame >> cpu >> use >> percent >> rss >> written >>
+              colon))
             continue;
         runs.push_back(int(frames));
         EXPECT_GT(wall, 0.0) << line;
@@ -444,7 +454,8 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
         EXPECT_GT(written, 0.0) << line;
         for (const char* kind : {" vdb ", " mesh ", " glb ", " usda ", " record "})
             EXPECT_NE(line.find(kind), std::string::npos) << kind << " in " << line;
-        EXPECT_EQ(line.find(" subd "), std::string::npos) << "run keeps no subdivision cache: " << line;
+        EXPECT_EQ(line.find(" subd "), std::string::npos)
+            << "run keeps no subdivision cache: " << line;
     }
     EXPECT_EQ(runs, (std::vector<int>{1, 3})) << r.out;
     EXPECT_EQ(verdicts, 3u) << r.out;
@@ -456,8 +467,9 @@ TEST(Cli, BenchReportsEveryFigureAndTarget) {
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
     const Result r = blobflow("bench " + scene + " --animation-frames 2 --halvings 1 --runs 2");
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* s : {"== whole animation", "fastest of 2 runs, taken in turns", "dense sampling of the box",
-                          "mesh ", "export glb+usda", "(timed in 2 rounds of 2 voxel sizes)", "== targets =="})
+    for (const char* s :
+         {"== whole animation", "fastest of 2 runs, taken in turns", "dense sampling of the box",
+          "mesh ", "export glb+usda", "(timed in 2 rounds of 2 voxel sizes)", "== targets =="})
         EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
     std::istringstream lines(r.out);
     std::string line;
@@ -479,7 +491,8 @@ TEST(Cli, BenchReportsEveryFigureAndTarget) {
     EXPECT_DOUBLE_EQ(series[0].first, 0.02);
     EXPECT_DOUBLE_EQ(series[1].first, 0.01);
     EXPECT_EQ(series[0].second, frameActive);  // the same level set, timed apart
-    EXPECT_GT(series[1].second, 3 * series[0].second);  // a band: about 4x the voxels at half the size
+    EXPECT_GT(series[1].second,
+              3 * series[0].second);  // a band: about 4x the voxels at half the size
 }
 
 TEST(Cli, UsageAndHelp) {
@@ -492,7 +505,8 @@ TEST(Cli, UsageAndHelp) {
     EXPECT_NE(noRuns.err.find("--runs"), std::string::npos) << noRuns.err;
     const Result r = blobflow("nodes");
     EXPECT_EQ(r.code, 0);
-    for (const char* t : {"point", "segment", "blend", "union", "intersection", "difference", "transform"})
+    for (const char* t :
+         {"point", "segment", "blend", "union", "intersection", "difference", "transform"})
         EXPECT_NE(r.out.find(t), std::string::npos) << t;
     const Result missing = blobflow("run /nonexistent/scene.json --out /tmp/never");
     EXPECT_EQ(missing.code, 2);
@@ -524,8 +538,11 @@ std::map<std::string, std::string> outputsThroughShards(const std::string& scene
                                                         const fs::path& out,
                                                         std::initializer_list<const char*> shards) {
     for (const char* shard : shards)
-        EXPECT_EQ(blobflow("levelset " + scene + " --out " + out.string() + " --quiet --shard " +
-                           shard).code, 0) << shard;
+        EXPECT_EQ(
+            blobflow("levelset " + scene + " --out " + out.string() + " --quiet --shard " + shard)
+                .code,
+            0)
+            << shard;
     for (const char* stage : {"mesh", "export"})
         EXPECT_EQ(blobflow(std::string(stage) + " " + out.string() + " --quiet").code, 0) << stage;
     return outputsOf(out);
@@ -542,11 +559,14 @@ TEST(Cli, OutputsAreTheSameAtAnyThreadCountAndFrameOrder) {
         ASSERT_EQ(r.code, 0) << r.err;
         const auto files = outputsOf(out);
         ASSERT_GE(files.size(), 9u);  // meshes, clips, .glb, .usda and its clip manifest
-        if (first.empty()) first = files;
-        else EXPECT_TRUE(files == first) << threads << " threads";
+        if (first.empty())
+            first = files;
+        else
+            EXPECT_TRUE(files == first) << threads << " threads";
     }
     // Frames in another order: the last shard first, then the stages on the gathered folder.
-    EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"3/3", "1/3", "2/3"}) == first);
+    EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"3/3", "1/3", "2/3"}) ==
+                first);
 }
 
 // The two creatures at a coarse voxel size, subdivided: one Mesh per creature in the .usda, the
@@ -569,8 +589,10 @@ TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
                                   std::to_string(threads));
         ASSERT_EQ(r.code, 0) << r.err;
         const auto files = outputsOf(out);
-        if (first.empty()) first = files;
-        else EXPECT_TRUE(files == first) << threads << " threads";
+        if (first.empty())
+            first = files;
+        else
+            EXPECT_TRUE(files == first) << threads << " threads";
     }
     const std::string subd = first.at("pair_mesh.0002.ply");
     EXPECT_NE(subd.find("\ncomment group anemone\n"), std::string::npos);
@@ -580,7 +602,8 @@ TEST(Cli, CreatureOutputsAreTheSameAtAnyThreadCountFrameOrderAndStage) {
     EXPECT_EQ(layer.prim("/pair/starfish").typeName, "Mesh");
     EXPECT_EQ(layer.findPrim("/pair/surface_mesh"), nullptr);
     // The check still sees the whole surface, closed and manifold where the creatures touch.
-    const Result check = blobflow("check " + (dir.path() / "t1").string() + " --expect closed,manifold");
+    const Result check =
+        blobflow("check " + (dir.path() / "t1").string() + " --expect closed,manifold");
     EXPECT_EQ(check.code, 0) << check.err << check.out;
     // The last frame first, then the stages on the gathered folder.
     EXPECT_TRUE(outputsThroughShards(scene, dir.path() / "shuffled", {"2/2", "1/2"}) == first);
@@ -595,7 +618,8 @@ TEST(Cli, FarmTasksLeaveGltfPartsThatTheGatherAppends) {
     const std::string one = (dir.path() / "one").string(), farm = (dir.path() / "farm").string();
     ASSERT_EQ(blobflow("run " + scene + " --out " + one + " --quiet").code, 0);
     for (const char* shard : {"2/2", "1/2"})
-        ASSERT_EQ(blobflow("run " + scene + " --out " + farm + " --quiet --shard " + shard).code, 0);
+        ASSERT_EQ(blobflow("run " + scene + " --out " + farm + " --quiet --shard " + shard).code,
+                  0);
     EXPECT_FALSE(fs::exists(fs::path(farm) / "ball.glb"));  // the tasks write no shot file
     std::vector<fs::path> parts;
     for (const auto& e : fs::directory_iterator(farm))
@@ -606,7 +630,8 @@ TEST(Cli, FarmTasksLeaveGltfPartsThatTheGatherAppends) {
     for (int frame = 1; frame <= 3; ++frame)
         EXPECT_NE(readFile(fs::path(farm) / ("ball.000" + std::to_string(frame) + ".record.json"))
                       .find("\"ball_glb.000" + std::to_string(frame) + ".part\""),
-                  std::string::npos) << frame;
+                  std::string::npos)
+            << frame;
     const auto withoutParts = [&] {
         auto files = outputsOf(farm);
         for (const fs::path& p : parts) files.erase(p.filename().string());

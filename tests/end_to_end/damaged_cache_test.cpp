@@ -43,7 +43,7 @@ void writeBytes(const fs::path& path, const std::string& bytes) {
 }
 
 class DamagedCache : public ::testing::Test {
-  protected:
+protected:
     static void SetUpTestSuite() {
         sDir = new test::ScratchDir("damaged_cache_reference");
         writeBytes(sDir->path() / "ball.json", kScene);
@@ -229,8 +229,9 @@ TEST_F(DamagedCache, ASurfaceOfAnotherGridClassIsRefused) {
     bytes.replace(at, 9, "staggered");
     writeBytes(file("ball.0001.vdb"), bytes);
     fs::remove(file("ball.0001.record.json"));
-    expectRefused({"mesh", "check", "preview --sheet --png /dev/null/x.png"},
-                  {file("ball.0001.vdb") + ": frame 1: the grid \"surface\" is of class staggered"});
+    expectRefused(
+        {"mesh", "check", "preview --sheet --png /dev/null/x.png"},
+        {file("ball.0001.vdb") + ": frame 1: the grid \"surface\" is of class staggered"});
 }
 
 // A creature scene's state sidecar, cut short: one frame of the default scene at preview quality.
@@ -238,7 +239,8 @@ TEST(DamagedCreatureState, ATruncatedSidecarIsRefusedByCheck) {
     const test::ScratchDir dir;
     const std::string scene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
     const std::string out = dir / "out";
-    ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --frames 27 --quiet", 120).code, 0);
+    ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --frames 27 --quiet", 120).code,
+              0);
     const std::string state = out + "/stomphia_escape_state.0027.json";
     ASSERT_TRUE(fs::exists(state));
     fs::resize_file(state, fs::file_size(state) / 2);

@@ -10,14 +10,14 @@
 #include "pipeline/run/interrupt.h"
 #include "tests/support/scratch_dir.h"
 
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <openvdb/openvdb.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <filesystem>
@@ -186,16 +186,18 @@ TEST_F(InterruptResume, RecordsHoldTheHashOfEveryFileAsItReadsBack) {
     for (int f = 1; f <= kFrames; ++f) {
         const std::string n = "000" + std::to_string(f);
         const std::string frame = n.substr(n.size() - 4);
-        const nlohmann::json record =
-            nlohmann::json::parse(readFile((reference / ("blobs." + frame + ".record.json")).string()));
+        const nlohmann::json record = nlohmann::json::parse(
+            readFile((reference / ("blobs." + frame + ".record.json")).string()));
         const nlohmann::json& hashes = record.at("files");
         for (const char* kind : {"blobs.", "blobs_mesh.", "blobs_clip."}) {
-            const std::string ext = std::string(kind) == "blobs." ? ".vdb"
-                                    : std::string(kind) == "blobs_clip." ? ".usda" : ".ply";
+            const std::string ext = std::string(kind) == "blobs."        ? ".vdb"
+                                    : std::string(kind) == "blobs_clip." ? ".usda"
+                                                                         : ".ply";
             EXPECT_TRUE(hashes.contains(kind + frame + ext)) << kind << frame;
         }
         for (auto it = hashes.begin(); it != hashes.end(); ++it, ++files)
-            EXPECT_EQ(it->get<std::string>(), contentHash(readFile((reference / it.key()).string())))
+            EXPECT_EQ(it->get<std::string>(),
+                      contentHash(readFile((reference / it.key()).string())))
                 << it.key();
     }
     EXPECT_GE(files, 3u * kFrames);
@@ -252,13 +254,13 @@ TEST_F(InterruptResume, SigintStopsTheLevelsetStageToo) {
                                std::to_string(done) + " of "),
               std::string::npos)
         << child.err();
-    ASSERT_EQ(runToEnd({"levelset", scene, "--out", out.string(), "--quiet"},
-                       scratch.path() / "again"),
-              0);
+    ASSERT_EQ(
+        runToEnd({"levelset", scene, "--out", out.string(), "--quiet"}, scratch.path() / "again"),
+        0);
     EXPECT_EQ(recordsIn(out), size_t(kFrames));
     for (int f = 1; f <= kFrames; ++f) {
-        const std::string name = std::string("blobs.00") + (f < 10 ? "0" : "") +
-                                 std::to_string(f) + ".vdb";
+        const std::string name =
+            std::string("blobs.00") + (f < 10 ? "0" : "") + std::to_string(f) + ".vdb";
         expectSameVdb(reference / name, out / name);
     }
 }

@@ -15,9 +15,9 @@
 #include "tests/support/usda_parser.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -60,7 +60,9 @@ protected:
         sRun = blobflow("run " + sScene + " --out " + sDir + " --quiet");
     }
     static void TearDownTestSuite() { sScratch.reset(); }
-    static std::string vdb(int frame) { return sDir + "/pair.000" + std::to_string(frame) + ".vdb"; }
+    static std::string vdb(int frame) {
+        return sDir + "/pair.000" + std::to_string(frame) + ".vdb";
+    }
 
     static std::unique_ptr<test::ScratchDir> sScratch;
     static std::string sDir, sScene;
@@ -166,7 +168,8 @@ TEST_F(Outputs, CheckRulesOnComponentsGenusAndVolumeChangeGateTheExitCode) {
     EXPECT_NEAR(change, std::abs(v1 - v0) / v0, 1e-12);
     EXPECT_GT(change, 0.01);
 
-    EXPECT_EQ(blobflow("check " + sDir + " --expect closed,manifold,components=1:2,genus=0").code, 0);
+    EXPECT_EQ(blobflow("check " + sDir + " --expect closed,manifold,components=1:2,genus=0").code,
+              0);
     r = blobflow("check " + sDir + " --expect components=1");
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.out.find("FAILED: frame 1: mesh has 2 components (expected 1)"), std::string::npos)
@@ -174,8 +177,10 @@ TEST_F(Outputs, CheckRulesOnComponentsGenusAndVolumeChangeGateTheExitCode) {
     r = blobflow("check " + sDir + " --expect genus=1: --json");
     EXPECT_EQ(r.code, 1);
     EXPECT_EQ(nlohmann::json::parse(r.out).at("failures").size(), 3u);
-    EXPECT_EQ(blobflow("check " + sDir + " --expect max_volume_change=" +
-                       std::to_string(change * 0.5)).code, 1);
+    EXPECT_EQ(
+        blobflow("check " + sDir + " --expect max_volume_change=" + std::to_string(change * 0.5))
+            .code,
+        1);
     EXPECT_EQ(blobflow("check " + sDir + " --expect max_volume_change=10").code, 0);
     r = blobflow("check " + sDir + " --expect components=one");
     EXPECT_EQ(r.code, 2);
@@ -204,7 +209,8 @@ TEST_F(Outputs, CheckPlotDrawsVolumeAndTopology) {
     EXPECT_NE(text.find("Volume per frame"), std::string::npos);
     EXPECT_NE(text.find(">components<"), std::string::npos);
     EXPECT_NE(text.find(">genus<"), std::string::npos);
-    const Result bad = blobflow("check " + sDir + " --plot " + sScratch->path().string() + "/c.png");
+    const Result bad =
+        blobflow("check " + sDir + " --plot " + sScratch->path().string() + "/c.png");
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.err.find(".svg"), std::string::npos) << bad.err;
 }
@@ -322,7 +328,10 @@ TEST_F(Outputs, PreviewMovieAndCameraOptionsThroughTheCommandLine) {
     std::string probe;
     {
         FILE* p = popen(("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-                         "stream=width,height,nb_read_frames -of csv=p=0 " + movie).c_str(), "r");
+                         "stream=width,height,nb_read_frames -of csv=p=0 " +
+                         movie)
+                            .c_str(),
+                        "r");
         ASSERT_NE(p, nullptr);
         char buf[256];
         while (fgets(buf, sizeof buf, p)) probe += buf;
@@ -337,7 +346,8 @@ TEST_F(Outputs, PreviewMovieAndCameraOptionsThroughTheCommandLine) {
     r = blobflow("preview " + sDir + " --frame 1 --look-at 1,2 --png " + png);
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("x,y,z"), std::string::npos) << r.err;
-    r = blobflow("preview " + sDir + " --frames 1-3 --movie " + sScratch->path().string() + "/m.avi");
+    r = blobflow("preview " + sDir + " --frames 1-3 --movie " + sScratch->path().string() +
+                 "/m.avi");
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find(".gif"), std::string::npos) << r.err;
     r = blobflow("preview " + sDir + " --frame 1 --turntable 8 --png " + png);

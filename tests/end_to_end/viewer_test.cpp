@@ -1,8 +1,8 @@
 // The web viewer (`blobflow view`) in a real browser: a small creature scene is run, its viewer
 // written and opened in headless Chromium (Debian's chromium, SwiftShader WebGL) by
-// tests/end_to_end/viewer/check_viewer.mjs through the DevTools protocol. The page must load the model,
-// make no network request, show each frame's number, phase and state, and frame the subject as
-// `blobflow preview` does: the pictures are decoded with libpng and compared.
+// tests/end_to_end/viewer/check_viewer.mjs through the DevTools protocol. The page must load the
+// model, make no network request, show each frame's number, phase and state, and frame the subject
+// as `blobflow preview` does: the pictures are decoded with libpng and compared.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -42,7 +42,7 @@ double surfaceShare(const RgbImage& image) {
 }
 
 class Viewer : public ::testing::Test {
-  protected:
+protected:
     static void SetUpTestSuite() {
         sScratch = std::make_unique<test::ScratchDir>("viewer");
         const fs::path d = sScratch->path();
@@ -214,9 +214,10 @@ TEST_F(Viewer, InHeadlessChromium) {
     for (int f : kFrames) frames += " " + std::to_string(f);
     const std::string report = (d / "report.json").string(), err = (d / "browser.txt").string();
     const std::string cmd = "timeout -k 5 55 node --experimental-websocket --no-warnings " +
-                            std::string(BLOBFLOW_SOURCE_DIR) + "/tests/end_to_end/viewer/check_viewer.mjs " +
-                            "/usr/bin/chromium " + sDir + "/view/index.html " + shots + frames +
-                            " >" + report + " 2>" + err;
+                            std::string(BLOBFLOW_SOURCE_DIR) +
+                            "/tests/end_to_end/viewer/check_viewer.mjs " + "/usr/bin/chromium " +
+                            sDir + "/view/index.html " + shots + frames + " >" + report + " 2>" +
+                            err;
     ASSERT_EQ(std::system(cmd.c_str()), 0)
         << "the browser check failed (chromium and node: scripts/setup.sh): " << readFile(err);
     const nlohmann::json r = nlohmann::json::parse(readFile(report));

@@ -11,8 +11,8 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <random>
 #include <glm/geometric.hpp>
+#include <random>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -470,7 +470,8 @@ TEST(Gltf, StillsInTheSequenceBoxDecodeLikeTheAnimatedFrames) {
         writeAnimatedGlb(path, {frames[i]}, s);
         // The same quantization grid: bit-identical decoded positions, no jitter between files.
         EXPECT_EQ(test::readGlb(path).frames.at(0).mesh.positions,
-                  animated.frames[i].mesh.positions) << i;
+                  animated.frames[i].mesh.positions)
+            << i;
     }
     // Without the shared box, the first frame's own (smaller) box quantizes differently.
     GltfSettings own = settings(true);

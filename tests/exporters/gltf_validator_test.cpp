@@ -6,8 +6,8 @@
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <cstring>
 #include <filesystem>
@@ -35,14 +35,18 @@ nlohmann::json validate(const std::string& glb, const test::ScratchDir& dir) {
 
 void runScene(const test::ScratchDir& dir, bool draco, bool perFrame = false) {
     const std::string scene = dir / "s.json";
-    std::ofstream(scene) << R"({"name": "s", "fps": 12, "frames": {"start": 1, "end": 4}, "voxel_size": 0.04,
-      "outputs": {"draco": )" << (draco ? "true" : "false")
-                         << R"(, "gltf_per_frame": )" << (perFrame ? "true" : "false") << R"(},
+    std::ofstream(scene)
+        << R"({"name": "s", "fps": 12, "frames": {"start": 1, "end": 4}, "voxel_size": 0.04,
+      "outputs": {"draco": )"
+        << (draco ? "true" : "false") << R"(, "gltf_per_frame": )" << (perFrame ? "true" : "false")
+        << R"(},
       "tree": {"type": "blend", "children": [
         {"type": "point", "material": {"color": [1, 0.2, 0.1], "roughness": 0.3},
          "center": {"track": "linear", "keys": [[0, [-0.8, 0, 0]], [0.25, [-0.2, 0, 0]]]}},
         {"type": "point", "center": [0.5, 0, 0]}]}})";
-    ASSERT_EQ(shell(std::string(BLOBFLOW_EXE) + " run " + scene + " --out " + (dir / "out") + " --quiet > /dev/null"), 0);
+    ASSERT_EQ(shell(std::string(BLOBFLOW_EXE) + " run " + scene + " --out " + (dir / "out") +
+                    " --quiet > /dev/null"),
+              0);
 }
 
 TEST(GltfValidator, DracoGlbHasNoErrorsOrWarnings) {

@@ -92,9 +92,9 @@ std::set<std::string> filesIn(const fs::path& dir) {
 /// The properties above for one writer; `minPolls`: polls a whole write makes at least.
 /// `sameBytes`: without a stop, the file is byte for byte the one written without interrupter
 /// (false for the .vdb, which OpenVDB gives a random UUID; `check` then compares it).
-void expectStopsAtEveryPoll(const std::string& file, const Writer& write, size_t minPolls,
-                            bool sameBytes, const std::function<void(const std::string&)>& check =
-                                                [](const std::string&) {}) {
+void expectStopsAtEveryPoll(
+    const std::string& file, const Writer& write, size_t minPolls, bool sameBytes,
+    const std::function<void(const std::string&)>& check = [](const std::string&) {}) {
     const test::ScratchDir scratch(file);
     const std::string plain = scratch / ("plain." + file);
     const std::string plainHash = write(plain, nullptr);
@@ -186,7 +186,8 @@ TEST(InterruptedWrite, GltfPartStopsAsItIsWrittenAndLeavesTheFileAsItWas) {
         AnimatedGlbWriter::encoderOnly(plain, GltfAttributes{}, GltfQuantization{}).encode(frame);
     expectStopsAtEveryPoll(
         "frame.part", [&](const std::string& p, auto* i) { return writeGltfPart(p, encoded, i); },
-        3, true, [&](const std::string& p) {
+        3, true,
+        [&](const std::string& p) {
             EXPECT_EQ(parseGltfPart(readFile(p), p).views.size(), encoded.views.size());
         });
 }

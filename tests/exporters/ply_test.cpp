@@ -1,8 +1,8 @@
 // The binary PLY mesh caches: every attribute and group read back bit for bit over many random
 // meshes, and a damaged file refused (IoError) before anything is allocated for it.
+#include "exporters/formats/ply.h"
 #include "core/atomic_file.h"
 #include "core/io_error.h"
-#include "exporters/formats/ply.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -58,7 +58,8 @@ TEST(Ply, RandomMeshesReadBackBitForBit) {
         ASSERT_EQ(back.faceVertexCounts, m.faceVertexCounts);
         ASSERT_EQ(back.faceVertexIndices, m.faceVertexIndices);
         ASSERT_EQ(back.faceGroups, m.faceGroups);
-        ASSERT_EQ(back.groupNames, m.faceGroups.empty() ? std::vector<std::string>{} : m.groupNames);
+        ASSERT_EQ(back.groupNames,
+                  m.faceGroups.empty() ? std::vector<std::string>{} : m.groupNames);
     }
 }
 
@@ -72,9 +73,9 @@ TEST(Ply, TheHeaderIsWhatDccToolsRead) {
     writePly(path, m);
     const std::string text = readFile(path);
     const std::string header = text.substr(0, text.find("end_header\n"));
-    for (const char* line : {"ply\nformat binary_little_endian 1.0\n", "property float x\n",
-                             "property float nx\n", "property float red\n",
-                             "property list uchar int vertex_indices\n"})
+    for (const char* line :
+         {"ply\nformat binary_little_endian 1.0\n", "property float x\n", "property float nx\n",
+          "property float red\n", "property list uchar int vertex_indices\n"})
         EXPECT_NE(header.find(line), std::string::npos) << line;
     EXPECT_NE(header.find("element vertex " + std::to_string(m.positions.size()) + "\n"),
               std::string::npos);

@@ -2,9 +2,9 @@
 // every time sample of the mesh (or of each creature's mesh), the Volume's field relationship and
 // the VDB sequence; the default scene's stage through the executable; plus the parser's own error
 // reporting.
+#include "exporters/formats/usd.h"
 #include "core/atomic_file.h"
 #include "core/io_error.h"
-#include "exporters/formats/usd.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/cache.h"
 #include "pipeline/run/scene_parts.h"
@@ -23,10 +23,10 @@
 #include <glm/vector_relational.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <cmath>
 #include <map>
 #include <memory>
 #include <string>
@@ -62,11 +62,10 @@ Mesh tetrahedron() {
 Mesh cube(glm::vec3 c) {
     Mesh m;
     for (int i = 0; i < 8; ++i)
-        m.positions.push_back(c + glm::vec3(i & 1 ? 1.0f : -1.0f, i & 2 ? 1.0f : -1.0f,
-                                            i & 4 ? 1.0f : -1.0f));
+        m.positions.push_back(
+            c + glm::vec3(i & 1 ? 1.0f : -1.0f, i & 2 ? 1.0f : -1.0f, i & 4 ? 1.0f : -1.0f));
     m.faceVertexCounts = {4, 4, 4, 4, 4, 4};
-    m.faceVertexIndices = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4,
-                           2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
+    m.faceVertexIndices = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
     computeVertexNormals(m);
     m.colors.assign(8, glm::vec3(0.1f, 0.2f, 0.3f));
     return m;
@@ -177,8 +176,8 @@ TEST_F(UsdStage, MeshUniformsAndTypes) {
     EXPECT_EQ(mesh.attribute("primvars:displayColor").typeName, "color3f[]");
     EXPECT_EQ(mesh.attribute("primvars:displayColor").metadata.at("interpolation").asString(),
               "vertex");
-    for (const char* name : {"points", "faceVertexCounts", "faceVertexIndices", "extent",
-                             "normals", "primvars:displayColor"}) {
+    for (const char* name : {"points", "faceVertexCounts", "faceVertexIndices", "extent", "normals",
+                             "primvars:displayColor"}) {
         EXPECT_FALSE(mesh.attribute(name).defaultValue) << name;
         EXPECT_EQ(sampleTimes(mesh.attribute(name)), (std::vector<double>{1, 2, 3})) << name;
     }
@@ -252,8 +251,10 @@ TEST(UsdExport, DensityIsASecondOpenVdbAssetOnTheSameFiles) {
     ASSERT_EQ(sampleTimes(filePath), (std::vector<double>{1, 2, 3}));
     for (int f = 1; f <= 3; ++f)
         EXPECT_EQ(filePath.sample(f).asAssetPath(), "./escape.000" + std::to_string(f) + ".vdb");
-    EXPECT_EQ(layer.prim("/escape_response/volume/surface").attribute("fieldClass")
-                  .defaultValue->asString(), "levelSet");
+    EXPECT_EQ(layer.prim("/escape_response/volume/surface")
+                  .attribute("fieldClass")
+                  .defaultValue->asString(),
+              "levelSet");
 }
 
 TEST_F(UsdStage, NoDensityFieldUnlessAsked) {
@@ -486,21 +487,24 @@ void expectSameStage(const UsdaLayer& flat, const UsdaLayer& composed) {
     a.erase("doc");
     b.erase("doc");
     EXPECT_EQ(a.size(), b.size());
-    for (const auto& [key, value] : a) EXPECT_TRUE(b.count(key) && sameValue(b.at(key), value)) << key;
+    for (const auto& [key, value] : a)
+        EXPECT_TRUE(b.count(key) && sameValue(b.at(key), value)) << key;
     ASSERT_EQ(composed.rootPrims.size(), flat.rootPrims.size());
-    for (size_t i = 0; i < flat.rootPrims.size(); ++i) expectSamePrim(flat.rootPrims[i], composed.rootPrims[i]);
+    for (size_t i = 0; i < flat.rootPrims.size(); ++i)
+        expectSamePrim(flat.rootPrims[i], composed.rootPrims[i]);
 }
 
 /// Writes frames as value clips clip.N.usda, the top stage top.usda and manifest.usda.
-void writeClips(const fs::path& dir, const std::vector<UsdFrame>& frames, const UsdStageSettings& s) {
+void writeClips(const fs::path& dir, const std::vector<UsdFrame>& frames,
+                const UsdStageSettings& s) {
     std::vector<UsdClipRef> refs;
     for (const UsdFrame& f : frames) {
         const std::string name = "clip." + std::to_string(f.frame) + ".usda";
         writeUsdStage((dir / name).string(), {f}, s);
         refs.push_back({f.frame, "./" + name});
     }
-    writeUsdClipStage((dir / "top.usda").string(), (dir / "manifest.usda").string(), "./manifest.usda",
-                      refs, s);
+    writeUsdClipStage((dir / "top.usda").string(), (dir / "manifest.usda").string(),
+                      "./manifest.usda", refs, s);
 }
 
 UsdStageSettings fixedParts() {
@@ -538,7 +542,8 @@ TEST(UsdClips, TopStageHoldsTheClipSetAndNoSamplesTheManifestDeclaresThemAll) {
     ASSERT_NE(set, nullptr);
     std::vector<std::string> assets;
     for (const UsdaValue& a : set->find("assetPaths")->asArray()) assets.push_back(a.asAssetPath());
-    EXPECT_EQ(assets, (std::vector<std::string>{"./clip.1.usda", "./clip.2.usda", "./clip.3.usda"}));
+    EXPECT_EQ(assets,
+              (std::vector<std::string>{"./clip.1.usda", "./clip.2.usda", "./clip.3.usda"}));
     EXPECT_EQ(set->find("primPath")->asString(), "/escape_response");
     EXPECT_EQ(set->find("manifestAssetPath")->asAssetPath(), "./manifest.usda");
     EXPECT_EQ(set->find("active")->asTupleArray(2),
@@ -581,8 +586,10 @@ TEST(UsdClips, FixedPartsGiveEveryClipEveryPrimAndRefuseOthers) {
     writeUsdStage((scratch.path() / "one.usda").string(), {frames[0]}, s);
     const UsdaLayer clip = test::parseUsdaFile((scratch.path() / "one.usda").string());
     EXPECT_TRUE(clip.prim("/escape_response/tree").attribute("points").sample(1).asArray().empty());
-    EXPECT_TRUE(clip.prim("/escape_response/tree").attribute("normals").sample(1).asArray().empty());
-    EXPECT_FALSE(clip.prim("/escape_response/anemone").attribute("points").sample(1).asArray().empty());
+    EXPECT_TRUE(
+        clip.prim("/escape_response/tree").attribute("normals").sample(1).asArray().empty());
+    EXPECT_FALSE(
+        clip.prim("/escape_response/anemone").attribute("points").sample(1).asArray().empty());
     s.partNames = {"anemone"};  // the frame's starfish faces have no prim
     EXPECT_THROW(writeUsdStage((scratch.path() / "bad.usda").string(), {frames[0]}, s),
                  std::invalid_argument);
@@ -591,11 +598,12 @@ TEST(UsdClips, FixedPartsGiveEveryClipEveryPrimAndRefuseOthers) {
     EXPECT_THROW(writeUsdStage((scratch.path() / "bad.usda").string(), {frames[0]}, s),
                  std::invalid_argument);
     EXPECT_FALSE(fs::exists(scratch.path() / "bad.usda"));
-    EXPECT_THROW(writeUsdClipStage((scratch.path() / "t.usda").string(), (scratch.path() / "m.usda").string(),
-                                   "./m.usda", {}, s),
+    EXPECT_THROW(writeUsdClipStage((scratch.path() / "t.usda").string(),
+                                   (scratch.path() / "m.usda").string(), "./m.usda", {}, s),
                  std::invalid_argument);
-    EXPECT_THROW(writeUsdClipStage((scratch.path() / "t.usda").string(), (scratch.path() / "m.usda").string(),
-                                   "./m.usda", {{2, "./a.usda"}, {1, "./b.usda"}}, s),
+    EXPECT_THROW(writeUsdClipStage((scratch.path() / "t.usda").string(),
+                                   (scratch.path() / "m.usda").string(), "./m.usda",
+                                   {{2, "./a.usda"}, {1, "./b.usda"}}, s),
                  std::invalid_argument);
     EXPECT_FALSE(fs::exists(scratch.path() / "t.usda"));
 }
@@ -610,9 +618,11 @@ TEST(UsdClips, RunWritesClipsThatComposeToTheFlattenedStage) {
         writeFileAtomically(path.string(), R"({
           "name": "pair", "fps": 8, "frames": {"start": 1, "end": 3}, "voxel_size": 0.004,
           "subdivide": {"levels": 0},
-          "outputs": {"uv": true, "density": true, "usd_layout": ")" + layout + R"("},
+          "outputs": {"uv": true, "density": true, "usd_layout": ")" +
+                                               layout + R"("},
           "anemone": {"preset": ")" + presets + R"(stomphia_coccinea.json"},
-          "starfish": {"preset": ")" + presets + R"(dermasterias_imbricata.json",
+          "starfish": {"preset": ")" + presets +
+                                               R"(dermasterias_imbricata.json",
                        "path": {"track": "linear", "keys": [[0, [0.14, 0, 0]], [0.25, [0.128, 0, 0]]]}}
         })");
         return path.string();
@@ -624,7 +634,8 @@ TEST(UsdClips, RunWritesClipsThatComposeToTheFlattenedStage) {
     }
     EXPECT_FALSE(fs::exists(dir.path() / "flattened" / "pair_clip.0001.usda"));
     for (int frame = 1; frame <= 3; ++frame)
-        EXPECT_TRUE(fs::exists(dir.path() / "clips" / ("pair_clip.000" + std::to_string(frame) + ".usda")));
+        EXPECT_TRUE(
+            fs::exists(dir.path() / "clips" / ("pair_clip.000" + std::to_string(frame) + ".usda")));
     const UsdaLayer flat = test::parseUsdaFile((dir.path() / "flattened" / "pair.usda").string());
     const UsdaLayer composed = test::readUsdStage((dir.path() / "clips" / "pair.usda").string());
     EXPECT_FALSE(flat.prim("/pair/anemone").attribute("primvars:st").timeSamples.empty());
@@ -648,12 +659,17 @@ TEST(UsdClips, RunWritesClipsThatComposeToTheFlattenedStage) {
     ASSERT_EQ(test::blobflow("mesh " + clips + " --frames 2 --adaptivity 0.5 --quiet").code, 0);
     ASSERT_EQ(test::blobflow("export " + clips + " --quiet").code, 0);
     EXPECT_NE(inode(clip), kept);
-    EXPECT_NE(readFile(clip), before.substr(0, before.size() - readFile(clips + "/pair.usda").size()));
+    EXPECT_NE(readFile(clip),
+              before.substr(0, before.size() - readFile(clips + "/pair.usda").size()));
     const Mesh remeshed = readMeshCache(clips + "/pair_mesh.0002.ply");
     const UsdaLayer again = test::readUsdStage(clips + "/pair.usda");
     size_t faces = 0;  // the creatures' faces partition the mesh's
     for (const char* part : {"anemone", "starfish"})
-        faces += again.prim(std::string("/pair/") + part).attribute("faceVertexCounts").sample(2).asArray().size();
+        faces += again.prim(std::string("/pair/") + part)
+                     .attribute("faceVertexCounts")
+                     .sample(2)
+                     .asArray()
+                     .size();
     EXPECT_EQ(faces, remeshed.faceCount());
 }
 
@@ -689,10 +705,9 @@ std::vector<std::vector<glm::vec3>> facesOf(const std::vector<glm::vec3>& points
 
 bool lessFace(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b) {
     const auto key = [](const glm::vec3& v) { return std::tuple(v.x, v.y, v.z); };
-    return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(),
-                                        [&](const glm::vec3& p, const glm::vec3& q) {
-                                            return key(p) < key(q);
-                                        });
+    return std::lexicographical_compare(
+        a.begin(), a.end(), b.begin(), b.end(),
+        [&](const glm::vec3& p, const glm::vec3& q) { return key(p) < key(q); });
 }
 
 // The README's command on the default scene, two frames around the first contact (preview, as
@@ -869,19 +884,19 @@ std::pair<int, int> errorAt(const std::string& text) {
 
 TEST(UsdaParser, RejectsMalformedInputWithItsLocation) {
     using P = std::pair<int, int>;
-    EXPECT_EQ(errorAt("def Xform \"A\" {}\n"), P(1, 1));                      // no header
-    EXPECT_EQ(errorAt("#usda 2.0\n"), P(1, 1));                                 // other version
+    EXPECT_EQ(errorAt("def Xform \"A\" {}\n"), P(1, 1));                           // no header
+    EXPECT_EQ(errorAt("#usda 2.0\n"), P(1, 1));                                    // other version
     EXPECT_EQ(errorAt("#usda 1.0\ndef Xform \"A\" {\n  int x = \n}\n"), P(4, 1));  // no value
     EXPECT_EQ(errorAt("#usda 1.0\ndef Xform \"A\" {\n  int[ x = 1\n}\n"), P(3, 8));  // no ]
-    EXPECT_EQ(errorAt("#usda 1.0\ndef Xform \"A\"\n"), P(3, 1));  // body missing at the end
-    EXPECT_EQ(errorAt("#usda 1.0\n(\n  upAxis = \"Y\n)\n"), P(3, 12));       // open string
+    EXPECT_EQ(errorAt("#usda 1.0\ndef Xform \"A\"\n"), P(3, 1));        // body missing at the end
+    EXPECT_EQ(errorAt("#usda 1.0\n(\n  upAxis = \"Y\n)\n"), P(3, 12));  // open string
     EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" {\n  float f.timeSamples = { 1: 2 3: 4 }\n}\n"),
               P(3, 32));  // missing comma between samples
     EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" {\n  def \"B\" {}\n  over \"B\" {}\n}\n"),
               P(4, 8));  // specified twice
     EXPECT_EQ(errorAt("#usda 1.0\n(\n  x = " + std::string(1000, '[')), P(3, 263));  // too deep
-    EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" {\n  rel r = 3\n}\n"), P(3, 11));  // bad target
-    EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" { float f = 1.5.2 }\n"), P(2, 24));  // stray '.'
+    EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" {\n  rel r = 3\n}\n"), P(3, 11));        // bad target
+    EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" { float f = 1.5.2 }\n"), P(2, 24));      // stray '.'
     EXPECT_EQ(errorAt("#usda 1.0\ndef \"A\" { float f = 1 } $\n"), P(2, 25));  // bad character
     EXPECT_THROW(parseUsda("#usda 1.0\ndef \"A\" {\n"), std::runtime_error);
 }

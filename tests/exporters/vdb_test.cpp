@@ -1,8 +1,8 @@
 // VDB and OBJ caches: written atomically, re-read by openvdb::io::File, metadata and values kept.
+#include "exporters/formats/vdb.h"
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "exporters/formats/obj.h"
-#include "exporters/formats/vdb.h"
 #include "nodes/primitives.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
@@ -18,7 +18,6 @@ namespace blobflow {
 namespace {
 
 namespace fs = std::filesystem;
-
 
 openvdb::FloatGrid::Ptr sphere() {
     const PointPrimitive p(Vec3(0.0), WyvillSoft{1.0, 1.0});
@@ -134,8 +133,10 @@ TEST(Vdb, DensityIsAFogVolumeOfTheLevelSetReadBackByOpenVdb) {
     const float band = 3.0f * 0.05f;
     for (auto it = grid->cbeginValueOn(); it; ++it) {
         const float phi = *it;
-        if (phi >= 0.0f) ASSERT_EQ(acc.getValue(it.getCoord()), 0.0f);
-        else ASSERT_NEAR(acc.getValue(it.getCoord()), std::min(1.0f, -phi / band), 1e-5f);
+        if (phi >= 0.0f)
+            ASSERT_EQ(acc.getValue(it.getCoord()), 0.0f);
+        else
+            ASSERT_NEAR(acc.getValue(it.getCoord()), std::min(1.0f, -phi / band), 1e-5f);
     }
     EXPECT_TRUE(readVdbFrame(path).density);
     EXPECT_FALSE(readVdbFrame(path).color);

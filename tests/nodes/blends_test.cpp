@@ -10,8 +10,8 @@
 #include "nodes/primitives.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -341,14 +341,23 @@ TEST(ControlledBlend, RefusesCycles) {
     std::vector<NodePtr> c;
     for (int i = 0; i < 5; ++i) c.push_back(blob(Vec3(i, 0, 0)));
     // A triangle: "blend with each other" is a `blend` child, not a cycle.
-    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}}); },
-                     "blend graph link 2 (2, 0) closes a cycle (0 - 1 - 2 - 0)");
+    expectValueError(
+        [&] {
+            ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}});
+        },
+        "blend graph link 2 (2, 0) closes a cycle (0 - 1 - 2 - 0)");
     // A longer cycle, closed by the last link, after a pendant.
-    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 4}, {4, 3}, {2, 3}, {3, 0}}); },
-                     "blend graph link 4 (3, 0) closes a cycle (0 - 1 - 4 - 3 - 0)");
+    expectValueError(
+        [&] {
+            ControlledBlend(c, {{0, 1}, {1, 4}, {4, 3}, {2, 3}, {3, 0}});
+        },
+        "blend graph link 4 (3, 0) closes a cycle (0 - 1 - 4 - 3 - 0)");
     // The creature scene's old graph: body and star each linked to two tentacles.
-    expectValueError([&] { ControlledBlend(c, {{0, 1}, {1, 4}, {0, 2}, {2, 4}}); },
-                     "closes a cycle (4 - 1 - 0 - 2 - 4)");
+    expectValueError(
+        [&] {
+            ControlledBlend(c, {{0, 1}, {1, 4}, {0, 2}, {2, 4}});
+        },
+        "closes a cycle (4 - 1 - 0 - 2 - 4)");
     // Every random forest is accepted, and its cliques are its links and lone groups.
     std::mt19937 rng(17);
     for (int trial = 0; trial < 200; ++trial) {

@@ -4,14 +4,15 @@
 #include "pipeline/stages/levelset.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 namespace blobflow {
 namespace {
 
 NodePtr arm() {
-    return std::make_shared<SegmentPrimitive>(Vec3(-0.5, 0, 0), Vec3(0.5, 0.2, 0), WyvillSoft{0.4, 1.0});
+    return std::make_shared<SegmentPrimitive>(Vec3(-0.5, 0, 0), Vec3(0.5, 0.2, 0),
+                                              WyvillSoft{0.4, 1.0});
 }
 
 TEST(Bumps, SpheresAreTangentToTheSurface) {
@@ -20,11 +21,11 @@ TEST(Bumps, SpheresAreTangentToTheSurface) {
     ASSERT_EQ(bumps.centres().size(), 60u);
     for (size_t i = 0; i < 60; ++i) {
         const Vec3 q = bumps.contacts()[i], c = bumps.centres()[i];
-        EXPECT_NEAR(surface->value(q), kThreshold, 1e-6);            // on the surface
-        EXPECT_NEAR(glm::length(c - q), 0.03, 1e-12);                 // one radius out
+        EXPECT_NEAR(surface->value(q), kThreshold, 1e-6);  // on the surface
+        EXPECT_NEAR(glm::length(c - q), 0.03, 1e-12);      // one radius out
         const Vec3 n = -glm::normalize(surface->gradient(q));
-        EXPECT_NEAR(glm::dot(glm::normalize(c - q), n), 1.0, 1e-9);   // along the normal
-        EXPECT_LT(surface->value(c), kThreshold);                     // outside the surface
+        EXPECT_NEAR(glm::dot(glm::normalize(c - q), n), 1.0, 1e-9);  // along the normal
+        EXPECT_LT(surface->value(c), kThreshold);                    // outside the surface
         // The sphere's own surface passes through the contact point: a lone point primitive of
         // radius of influence 2r has its surface at r.
         EXPECT_NEAR(PointPrimitive(c, WyvillSoft{0.06, 1.0}).value(q), kThreshold, 1e-9);
@@ -45,7 +46,8 @@ TEST(Bumps, AddVolume) {
     LevelSetSettings s;
     s.voxelSize = 0.01;
     const double plain = levelSetInsideVolume(*buildLevelSet(*arm(), s));
-    const double bumpy = levelSetInsideVolume(*buildLevelSet(BumpSpheres(arm(), {5, 80, 0.03, false}), s));
+    const double bumpy =
+        levelSetInsideVolume(*buildLevelSet(BumpSpheres(arm(), {5, 80, 0.03, false}), s));
     EXPECT_GT(bumpy, plain * 1.02);
 }
 
@@ -53,12 +55,14 @@ TEST(Bumps, NodeProperties) {
     for (bool blend : {false, true}) {
         const test::NodeMaker make = [blend](std::mt19937& rng) -> NodePtr {
             return std::make_shared<BumpSpheres>(
-                std::make_shared<SegmentPrimitive>(test::randomVec(rng, -0.5, 0.0), test::randomVec(rng, 0.0, 0.5),
+                std::make_shared<SegmentPrimitive>(test::randomVec(rng, -0.5, 0.0),
+                                                   test::randomVec(rng, 0.0, 0.5),
                                                    WyvillSoft{0.5, 1.0}),
                 BumpSettings{uint64_t(rng() % 100), 30, 0.05, blend});
         };
         const Box3 region{Vec3(-1.0), Vec3(1.0)};
-        test::expectGradientMatchesDifferences(blend ? "bumps blend" : "bumps", make, 51, region, 10, 300, 1000);
+        test::expectGradientMatchesDifferences(blend ? "bumps blend" : "bumps", make, 51, region,
+                                               10, 300, 1000);
         test::expectZeroOutsideBounds("bumps", make, 52, Box3{Vec3(-2.0), Vec3(2.0)}, 10);
         test::expectIntervalContainsSamples("bumps", make, 53, region, 0.5, 10, 30);
     }

@@ -18,7 +18,8 @@ NodePtr ball(const Vec3& c, double R = 1.0) {
 TEST(PreciseContact, TheObjectsMeetWithoutOverlapOnTheContactSurface) {
     std::mt19937 rng(17);
     for (int c = 0; c < 20; ++c) {
-        const NodePtr a = ball(test::randomVec(rng, -0.3, 0.0)), b = ball(test::randomVec(rng, 0.0, 0.3));
+        const NodePtr a = ball(test::randomVec(rng, -0.3, 0.0)),
+                      b = ball(test::randomVec(rng, 0.0, 0.3));
         const PreciseContact contact(a, b, ContactSettings{0.15, 0.3});
         for (int i = 0; i < 500; ++i) {
             const Vec3 p = test::randomVec(rng, -1.0, 1.0);
@@ -31,7 +32,8 @@ TEST(PreciseContact, TheObjectsMeetWithoutOverlapOnTheContactSurface) {
         }
     }
     // Two equal balls: the contact surface is the plane between them.
-    const PreciseContact twins(ball(Vec3(-0.3, 0, 0)), ball(Vec3(0.3, 0, 0)), ContactSettings{0.0, 0.3});
+    const PreciseContact twins(ball(Vec3(-0.3, 0, 0)), ball(Vec3(0.3, 0, 0)),
+                               ContactSettings{0.0, 0.3});
     const double f = ball(Vec3(-0.3, 0, 0))->value(Vec3(0, 0.1, 0));
     EXPECT_DOUBLE_EQ(twins.deformed(f, f), kThreshold);
 }

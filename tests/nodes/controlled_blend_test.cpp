@@ -11,7 +11,8 @@ namespace {
 
 std::string graph(const std::string& type, const std::string& links) {
     return R"({"name": "g", "frames": {"start": 1, "end": 2}, "voxel_size": 0.02,
-      "tree": {"type": ")" + type + R"(", )" + links + R"( "children": [
+      "tree": {"type": ")" +
+           type + R"(", )" + links + R"( "children": [
         {"type": "point", "name": "left", "center": [-0.5, 0, 0]},
         {"type": "point", "name": "right", "center": [0.5, 0, 0]},
         {"type": "point", "name": "top", "center": [0, 0.9, 0]}]}})";
@@ -43,7 +44,8 @@ TEST(ControlledBlend, UnlinkedGroupsTouchWithoutABulge) {
     EXPECT_DOUBLE_EQ(controlled, byIndex);
     // The summation bulges where left and right touch; the controlled blend adds nothing there
     // beyond the left-top blend, which the union of (left+top) and right measures.
-    const double leftTopBlendedWithRightUnion = volume(R"({"name": "g", "frames": {"start": 1, "end": 2}, "voxel_size": 0.02,
+    const double leftTopBlendedWithRightUnion =
+        volume(R"({"name": "g", "frames": {"start": 1, "end": 2}, "voxel_size": 0.02,
       "tree": {"type": "union", "children": [
         {"type": "blend", "children": [{"type": "point", "center": [-0.5, 0, 0]}, {"type": "point", "center": [0, 0.9, 0]}]},
         {"type": "point", "center": [0.5, 0, 0]}]}})");

@@ -5,10 +5,10 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <openvdb/openvdb.h>
-#include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
@@ -23,7 +23,8 @@ const std::string kConfigs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
 /// A scene of one preset anemone (and optionally the default star) without a response.
 Scene presetScene(const std::string& anemonePreset) {
     const std::string text = R"({"name": "p", "fps": 24, "frames": {"start": 1, "end": 2},
-        "voxel_size": 0.001, "anemone": {"preset": "presets/)" + anemonePreset + R"(.json"}})";
+        "voxel_size": 0.001, "anemone": {"preset": "presets/)" +
+                             anemonePreset + R"(.json"}})";
     return parseScene(text, kConfigs + "preset_test.json");
 }
 
@@ -63,12 +64,11 @@ TEST_P(AnemonePresets, PlaceTheirCyclePatternAtTheDivergenceAngle) {
         << scene.creatures->anemoneSpecies;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Species, AnemonePresets,
-    ::testing::Values(PresetPattern{"stomphia_coccinea", {4, 4, 8, 16}},
-                      PresetPattern{"stomphia_coccinea_64", {6, 10, 16, 32}},
-                      PresetPattern{"stomphia_coccinea_72", {6, 12, 18, 36}}),
-    [](const auto& info) { return std::string(info.param.preset); });
+INSTANTIATE_TEST_SUITE_P(Species, AnemonePresets,
+                         ::testing::Values(PresetPattern{"stomphia_coccinea", {4, 4, 8, 16}},
+                                           PresetPattern{"stomphia_coccinea_64", {6, 10, 16, 32}},
+                                           PresetPattern{"stomphia_coccinea_72", {6, 12, 18, 36}}),
+                         [](const auto& info) { return std::string(info.param.preset); });
 
 TEST(Starfish, PresetHasFiveArmsAtItsAngles) {
     const std::string text = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 2},
@@ -225,9 +225,11 @@ TEST(EscapeScene, RecoveryFallsNinetyDegreesThenStandsAgain) {
     const Vec3 up(0, 1, 0);
     double maxTilt = 0.0;
     for (double u = 0.0; u <= 1.0; u += 0.01)
-        maxTilt = std::max(maxTilt, inDegrees(std::acos(glm::dot(c.state(start + u * duration).bodyAxis, up))));
+        maxTilt = std::max(
+            maxTilt, inDegrees(std::acos(glm::dot(c.state(start + u * duration).bodyAxis, up))));
     EXPECT_NEAR(maxTilt, 90.0, 1.0);
-    const double endTilt = inDegrees(std::acos(std::min(1.0, glm::dot(c.state(start + duration).bodyAxis, up))));
+    const double endTilt =
+        inDegrees(std::acos(std::min(1.0, glm::dot(c.state(start + duration).bodyAxis, up))));
     EXPECT_LT(endTilt, 1e-6);
     EXPECT_EQ(c.state(start + duration).tentaclesVisible, 32);
     const AnemonePose p = c.anemonePose(start + duration);
@@ -281,7 +283,8 @@ TEST(EscapeResponse, PhasesAreOptionalAndReordered) {
     EXPECT_EQ(std::string(phaseName(r.phaseAt(7.0))), "rest");
     const AnemonePose fallen = r.poseAt(r.episodes()[0].phaseStarts[1] + 0.9);  // lying inert
     EXPECT_NEAR(fallen.fallDegrees, 45.0, 1e-9);
-    EXPECT_EQ(std::string(activityName(r.activityAt(r.episodes()[0].phaseStarts[1] + 0.9))), "inert");
+    EXPECT_EQ(std::string(activityName(r.activityAt(r.episodes()[0].phaseStarts[1] + 0.9))),
+              "inert");
 }
 
 // ---- issue 17: the escape as the paper and Robson describe it, through the per-frame state ----
@@ -312,7 +315,7 @@ TEST(EscapeScene, TentacleTipsMoveAtRestWithSeededSmoothNoise) {
     for (const CreatureState& st : escapeStates()) {
         if (st.phase != "rest" || st.timeSeconds > c.response->episodes().at(0).contact) continue;
         EXPECT_GT(st.tentacleTipSpeed, 2e-4) << "t = " << st.timeSeconds;  // m/s (0 when still)
-        EXPECT_LT(st.tentacleTipSpeed, 0.05) << "t = " << st.timeSeconds;   // living, not thrashing
+        EXPECT_LT(st.tentacleTipSpeed, 0.05) << "t = " << st.timeSeconds;  // living, not thrashing
         ++rest;
     }
     EXPECT_GE(rest, 20);
@@ -332,10 +335,13 @@ TEST(EscapeScene, TentacleTipsMoveAtRestWithSeededSmoothNoise) {
             moved = std::max(moved, glm::length(b - rest0));
         }
         EXPECT_GT(moved, 2.0) << "tentacle " << i << " hardly moves";
-        EXPECT_EQ(glm::length(a.bendAt(i, cycle, 3.0, 0.0) - rest0), 0.0);  // noise 0: its rest bend
+        EXPECT_EQ(glm::length(a.bendAt(i, cycle, 3.0, 0.0) - rest0),
+                  0.0);  // noise 0: its rest bend
     }
-    const Vec2 b0 = a.bendAt(0, a.bases()[0].cycle, 2.0, 1.0) - a.bendAt(0, a.bases()[0].cycle, 0.0, 0.0);
-    const Vec2 b1 = a.bendAt(1, a.bases()[1].cycle, 2.0, 1.0) - a.bendAt(1, a.bases()[1].cycle, 0.0, 0.0);
+    const Vec2 b0 =
+        a.bendAt(0, a.bases()[0].cycle, 2.0, 1.0) - a.bendAt(0, a.bases()[0].cycle, 0.0, 0.0);
+    const Vec2 b1 =
+        a.bendAt(1, a.bases()[1].cycle, 2.0, 1.0) - a.bendAt(1, a.bases()[1].cycle, 0.0, 0.0);
     EXPECT_GT(glm::length(b0 - b1), 1e-3);
 }
 
@@ -350,7 +356,9 @@ TEST(EscapeScene, LayerTwoBendsWithRandomOrientations) {
         if (a.bases()[i].cycle != 1) continue;
         const Vec2 b = a.bendAt(i, 1, 0.0, 0.0);
         if (glm::length(b) < 1.0) continue;
-        quadrant[size_t((std::atan2(b.y, b.x) + 3.14159265358979323846) / (3.14159265358979323846 / 2.0)) % 4] = true;
+        quadrant[size_t((std::atan2(b.y, b.x) + 3.14159265358979323846) /
+                        (3.14159265358979323846 / 2.0)) %
+                 4] = true;
         ++counted;
     }
     EXPECT_GE(counted, 3);
@@ -379,9 +387,11 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
     EXPECT_GE(last, 6);
     EXPECT_EQ(last, swim->flexions);
     // The whirl: a full turn about the axis before the first bend, the column upright meanwhile.
-    EXPECT_NEAR(c.anemonePose(start + swim->whirlSeconds).spinDegrees - c.anemonePose(start).spinDegrees,
-                360.0 * swim->whirlTurns, 1e-6);
-    for (double t = start; t < start + swim->whirlSeconds; t += 0.05) EXPECT_LT(tiltDegrees(c.state(t)), 1.0);
+    EXPECT_NEAR(
+        c.anemonePose(start + swim->whirlSeconds).spinDegrees - c.anemonePose(start).spinDegrees,
+        360.0 * swim->whirlTurns, 1e-6);
+    for (double t = start; t < start + swim->whirlSeconds; t += 0.05)
+        EXPECT_LT(tiltDegrees(c.state(t)), 1.0);
     // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
     // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
     // 25 degrees (full vigour after elongation).
@@ -399,7 +409,8 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
             }
         }
         EXPECT_GT(peak, 25.0) << "flexion " << k;
-        EXPECT_LT(peakAt - t0, 0.5 * period) << "flexion " << k << ": the bend is not the fast part";
+        EXPECT_LT(peakAt - t0, 0.5 * period)
+            << "flexion " << k << ": the bend is not the fast part";
         if (k > 0) {
             EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
         }
@@ -424,9 +435,11 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
         settings.latency = 0.0;
         settings.phases = {elongate, swim};
         EscapeResponse r(a, settings, Vec3(0.0));
-        r.simulate([](double t, const AnemonePose&) { return t >= 0.5 && t < 0.6; }, 0.0, 5.0, 0.05);
+        r.simulate([](double t, const AnemonePose&) { return t >= 0.5 && t < 0.6; }, 0.0, 5.0,
+                   0.05);
         double peak = 0.0;
-        for (double t = 1.5; t < 4.5; t += 0.01) peak = std::max(peak, std::abs(r.poseAt(t).bendDegrees));
+        for (double t = 1.5; t < 4.5; t += 0.01)
+            peak = std::max(peak, std::abs(r.poseAt(t).bendDegrees));
         return peak;
     };
     const double little = peakBend(1.2), more = peakBend(1.4), full = peakBend(1.6);
@@ -447,8 +460,10 @@ TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
     double thinnest = rest.columnRadius;
     for (const CreatureState& st : escapeStates()) {
         if (c.anemonePose(st.timeSeconds).closure > 1e-9) continue;
-        if (st.phase != "elongation" && st.phase != "detachment" && st.phase != "swimming") continue;
-        EXPECT_NEAR(st.oralDiscDiameter / st.columnRadius, restRatio, 0.1 * restRatio) << st.timeSeconds;
+        if (st.phase != "elongation" && st.phase != "detachment" && st.phase != "swimming")
+            continue;
+        EXPECT_NEAR(st.oralDiscDiameter / st.columnRadius, restRatio, 0.1 * restRatio)
+            << st.timeSeconds;
         thinnest = std::min(thinnest, st.columnRadius);
         ++checked;
     }
@@ -464,7 +479,8 @@ TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
     for (size_t i = 0; i < m.tentacleBases.size(); ++i) {
         const Vec3 d = m.tentacleBases[i] - m.top;
         const double across = glm::length(d - glm::dot(d, m.axis) * m.axis);
-        const double restAcross = glm::length(c.anemone->bases()[size_t(m.tentacleIndex[i])].position);
+        const double restAcross =
+            glm::length(c.anemone->bases()[size_t(m.tentacleIndex[i])].position);
         EXPECT_NEAR(across, restAcross * p.radialScale, 1e-9) << "tentacle " << i;
     }
 }
@@ -535,7 +551,8 @@ TEST(EscapeScene, RecoveryLiesInertOnItsSideThenReattachesAndRightsItselfGradual
         first = std::min(first, i), last = i;
         EXPECT_EQ(states[i].phase, "recovery");
         EXPECT_LT(std::abs(states[i].bodyAxis.y), 0.1) << states[i].timeSeconds;  // on its side
-        EXPECT_LT(states[i].pedalDiscDiameter, states.front().pedalDiscDiameter);  // not re-attached
+        EXPECT_LT(states[i].pedalDiscDiameter,
+                  states.front().pedalDiscDiameter);  // not re-attached
     }
     // One stretch, as long as the scene sets (8 fps: to a frame).
     EXPECT_EQ(int(last - first + 1), inert);
@@ -557,12 +574,14 @@ TEST(EscapeScene, RecoveryLiesInertOnItsSideThenReattachesAndRightsItselfGradual
 Scene starScene(const std::string& extra = "") {
     const std::string text = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 2},
         "voxel_size": 0.002, "starfish": {"preset": "presets/dermasterias_imbricata.json",
-        "path": [0, 0, 0], "heading_degrees": 0)" + extra + "}}";
+        "path": [0, 0, 0], "heading_degrees": 0)" +
+                             extra + "}}";
     return parseScene(text, kConfigs + "preset_test.json");
 }
 
 /// The colour grid's values on the star's upper surface (voxels within a voxel of the surface,
-/// above the mid-plane), as the level-set stage writes them (COLOR_0 and displayColor come from it).
+/// above the mid-plane), as the level-set stage writes them (COLOR_0 and displayColor come from
+/// it).
 std::vector<openvdb::Vec3s> upperSurfaceColours(const Scene& scene) {
     const NodePtr posed = scene.pose(0.0);
     LevelSetSettings ls;
@@ -574,7 +593,8 @@ std::vector<openvdb::Vec3s> upperSurfaceColours(const Scene& scene) {
     const auto colours = grids.color->getConstAccessor();
     for (auto v = surface->cbeginValueOn(); v; ++v) {
         const openvdb::Vec3d p = surface->indexToWorld(v.getCoord());
-        if (std::abs(*v) < 0.002 && p.y() > mid + 0.004) out.push_back(colours.getValue(v.getCoord()));
+        if (std::abs(*v) < 0.002 && p.y() > mid + 0.004)
+            out.push_back(colours.getValue(v.getCoord()));
     }
     return out;
 }
@@ -600,10 +620,12 @@ TEST(Starfish, SkinIsASeededMottlingInTheColourGrid) {
     EXPECT_LT(double(blotch) / colours.size(), 0.6);
     // Seeded: the same seed gives the same colours, another seed another pattern.
     EXPECT_EQ(upperSurfaceColours(starScene()), colours);
-    const std::vector<openvdb::Vec3s> other = upperSurfaceColours(starScene(R"(, "texture": {"seed": 6})"));
+    const std::vector<openvdb::Vec3s> other =
+        upperSurfaceColours(starScene(R"(, "texture": {"seed": 6})"));
     ASSERT_EQ(other.size(), colours.size());  // the same surface
     size_t differ = 0;
-    for (size_t i = 0; i < colours.size(); ++i) differ += (other[i] - colours[i]).length() > 0.05 ? 1 : 0;
+    for (size_t i = 0; i < colours.size(); ++i)
+        differ += (other[i] - colours[i]).length() > 0.05 ? 1 : 0;
     EXPECT_GT(differ, colours.size() / 5);
     // "texture": false leaves the skin one colour.
     for (const openvdb::Vec3s& c : upperSurfaceColours(starScene(R"(, "texture": false)")))
@@ -619,7 +641,8 @@ TEST(Starfish, BumpsAreAnOptionAndTheSceneChoosesWhichLegsBend) {
     int changed = 0;
     for (double x = 0.04; x < 0.09; x += 0.0005)
         for (double z = -0.02; z < 0.02; z += 0.002)
-            changed += std::abs(a->value(Vec3(x, 0.02, z)) - b->value(Vec3(x, 0.02, z))) > 1e-3 ? 1 : 0;
+            changed +=
+                std::abs(a->value(Vec3(x, 0.02, z)) - b->value(Vec3(x, 0.02, z))) > 1e-3 ? 1 : 0;
     EXPECT_GT(changed, 10);
     // The preset bends legs 2 and 3 by noise; the others stay straight (arm 0 only reaches when
     // a scene gives it a track); the angles are the preset's data track, read at each arm's index.
@@ -661,7 +684,7 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
             EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
         }
     }
-    EXPECT_GE(during, 30);  // 8 fps over the 5 s latency
+    EXPECT_GE(during, 30);                                 // 8 fps over the 5 s latency
     EXPECT_LT(c.adhesions.front().from - e.contact, 0.2);  // on contact
     // A held tip stays on its point of the star while the star's arm moves it, so the tentacle
     // stretches and bends to follow.
@@ -677,8 +700,9 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
         ASSERT_LT(k, m.tentacleIndex.size());
         EXPECT_LT(glm::length(m.tentacleTips[k] - target), 1e-6) << "t = " << t;
         travelled = std::max(travelled, glm::length(target - start));
-        lengthChange = std::max(lengthChange, std::abs(glm::length(m.tentacleTips[k] - m.tentacleBases[k]) -
-                                                       glm::length(at0.tentacleTips[k] - at0.tentacleBases[k])));
+        lengthChange = std::max(lengthChange,
+                                std::abs(glm::length(m.tentacleTips[k] - m.tentacleBases[k]) -
+                                         glm::length(at0.tentacleTips[k] - at0.tentacleBases[k])));
     }
     EXPECT_GT(travelled, 0.003);     // the arm lifted it, metres
     EXPECT_GT(lengthChange, 0.001);  // the chord base to tip changed: stretched or bent
@@ -714,12 +738,15 @@ TEST(Anemone, PlacedByPathAndMatrixTracksComposedWithTheResponse) {
         own.placement = Mat4(1.0);
         const AnemoneModel a = c.anemone->model(placed), b = c.anemone->model(own);
         const double degrees = 20.0 * t;
-        const Mat4 expected = glm::translate(Mat4(1.0), Vec3(0.05 * t, 0.0, 0.025 * t)) *
-                              glm::rotate(Mat4(1.0), degrees * 3.14159265358979323846 / 180.0, Vec3(0, 0, 1));
+        const Mat4 expected =
+            glm::translate(Mat4(1.0), Vec3(0.05 * t, 0.0, 0.025 * t)) *
+            glm::rotate(Mat4(1.0), degrees * 3.14159265358979323846 / 180.0, Vec3(0, 0, 1));
         EXPECT_LT(glm::length(a.top - Vec3(expected * glm::dvec4(b.top, 1.0))), 1e-9) << t;
         EXPECT_NEAR(inDegrees(std::acos(glm::dot(a.axis, b.axis))), degrees, 1e-6) << t;
         for (size_t i = 0; i < a.tentacleTips.size(); ++i)
-            ASSERT_LT(glm::length(a.tentacleTips[i] - Vec3(expected * glm::dvec4(b.tentacleTips[i], 1.0))), 1e-9);
+            ASSERT_LT(glm::length(a.tentacleTips[i] -
+                                  Vec3(expected * glm::dvec4(b.tentacleTips[i], 1.0))),
+                      1e-9);
         // The field moves with it: the placed body at a placed point is the unplaced one there.
         const Vec3 q = b.top - 0.004 * b.axis;
         EXPECT_NEAR(a.body->value(Vec3(expected * glm::dvec4(q, 1.0))), b.body->value(q), 1e-9);

@@ -1,7 +1,7 @@
 // The flat form of a posed tree: the same field as the tree, pruned programs equal to the tree
 // in their region, operator simplification rules, intervals that contain the samples.
-#include "nodes/blends.h"
 #include "nodes/flat_tree.h"
+#include "nodes/blends.h"
 #include "nodes/material.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
@@ -19,28 +19,46 @@ namespace {
 
 using Rng = std::mt19937;
 
-double uniform(Rng& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
-Vec3 randomPoint(Rng& rng, double r) { return {uniform(rng, -r, r), uniform(rng, -r, r), uniform(rng, -r, r)}; }
+double uniform(Rng& rng, double a, double b) {
+    return std::uniform_real_distribution<double>(a, b)(rng);
+}
+Vec3 randomPoint(Rng& rng, double r) {
+    return {uniform(rng, -r, r), uniform(rng, -r, r), uniform(rng, -r, r)};
+}
 
 /// A random posed tree of depth <= depth over every flattened node kind, with an opaque warp.
 NodePtr randomTree(Rng& rng, int depth) {
     const int pick = depth <= 0 ? int(rng() % 3) : int(rng() % 12);
     const double strength = (rng() % 7 == 0) ? -0.4 : uniform(rng, 0.6, 1.4);  // some negative
     switch (pick) {
-        case 0: return std::make_shared<PointPrimitive>(randomPoint(rng, 1.0), WyvillSoft{uniform(rng, 0.3, 0.9), strength});
-        case 1: return std::make_shared<SegmentPrimitive>(randomPoint(rng, 1.0), randomPoint(rng, 1.0), WyvillSoft{uniform(rng, 0.2, 0.6), strength});
-        case 2: return std::make_shared<TaperedSegmentPrimitive>(randomPoint(rng, 1.0), randomPoint(rng, 1.0), uniform(rng, 0.2, 0.6), uniform(rng, 0.1, 0.4));
-        default: break;
+        case 0:
+            return std::make_shared<PointPrimitive>(randomPoint(rng, 1.0),
+                                                    WyvillSoft{uniform(rng, 0.3, 0.9), strength});
+        case 1:
+            return std::make_shared<SegmentPrimitive>(randomPoint(rng, 1.0), randomPoint(rng, 1.0),
+                                                      WyvillSoft{uniform(rng, 0.2, 0.6), strength});
+        case 2:
+            return std::make_shared<TaperedSegmentPrimitive>(
+                randomPoint(rng, 1.0), randomPoint(rng, 1.0), uniform(rng, 0.2, 0.6),
+                uniform(rng, 0.1, 0.4));
+        default:
+            break;
     }
     std::vector<NodePtr> kids;
     const int n = 1 + int(rng() % 4);
     for (int i = 0; i < n; ++i) kids.push_back(randomTree(rng, depth - 1));
     switch (pick) {
-        case 3: case 4: return std::make_shared<SumBlend>(kids);
-        case 5: return std::make_shared<Union>(kids);
-        case 6: return std::make_shared<Intersection>(kids);
-        case 7: return std::make_shared<Difference>(kids[0], randomTree(rng, depth - 1));
-        case 8: return std::make_shared<SuperBlend>(kids, uniform(rng, 1.0, 6.0));
+        case 3:
+        case 4:
+            return std::make_shared<SumBlend>(kids);
+        case 5:
+            return std::make_shared<Union>(kids);
+        case 6:
+            return std::make_shared<Intersection>(kids);
+        case 7:
+            return std::make_shared<Difference>(kids[0], randomTree(rng, depth - 1));
+        case 8:
+            return std::make_shared<SuperBlend>(kids, uniform(rng, 1.0, 6.0));
         case 11: {
             // A random blend forest over 2 to 6 groups (some unlinked, chains, stars).
             while (kids.size() < 2 + rng() % 5) kids.push_back(randomTree(rng, depth - 1));
@@ -51,11 +69,14 @@ NodePtr randomTree(Rng& rng, int depth) {
         }
         case 9:
             return std::make_shared<AffineTransform>(
-                kids[0], AffineTransform::compose(randomPoint(rng, 0.5), randomPoint(rng, 1.0) + Vec3(0.01),
-                                                  uniform(rng, -90, 90), Vec3(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5), 1.0)));
+                kids[0], AffineTransform::compose(
+                             randomPoint(rng, 0.5), randomPoint(rng, 1.0) + Vec3(0.01),
+                             uniform(rng, -90, 90),
+                             Vec3(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5), 1.0)));
         default:
             if (rng() % 2) return std::make_shared<MaterialNode>(kids[0], Material{});
-            return std::make_shared<Twist>(kids[0], TwistSettings{Axis::Y, Vec3(0.0), uniform(rng, -90, 90)});
+            return std::make_shared<Twist>(
+                kids[0], TwistSettings{Axis::Y, Vec3(0.0), uniform(rng, -90, 90)});
     }
 }
 
@@ -73,7 +94,8 @@ TEST(FlatTree, EqualsTheTreeOnRandomScenes) {
         const FlatTree flat(*root);
         for (int i = 0; i < 200; ++i) {
             const Vec3 p = randomPoint(rng, 1.6);
-            ASSERT_NEAR(evalAt(flat, flat.program(), p), root->value(p), 1e-12) << "scene " << scene;
+            ASSERT_NEAR(evalAt(flat, flat.program(), p), root->value(p), 1e-12)
+                << "scene " << scene;
         }
     }
 }
@@ -108,7 +130,8 @@ TEST(FlatTree, PrunedProgramsEqualTheTreeInTheirRegion) {
             shorter += pruned.size() < flat.program().size();
             std::vector<Interval> leafIntervals;
             const Interval iv = flat.interval(pruned, box, &leafIntervals);
-            EXPECT_EQ(leafIntervals.size(), size_t(std::count_if(pruned.begin(), pruned.end(), [](const FlatOp& op) {
+            EXPECT_EQ(leafIntervals.size(),
+                      size_t(std::count_if(pruned.begin(), pruned.end(), [](const FlatOp& op) {
                           return op.kind == FlatOp::Leaf;
                       })));
             // Pruning by interval from the leaf intervals already known is pruning by interval.
@@ -122,7 +145,9 @@ TEST(FlatTree, PrunedProgramsEqualTheTreeInTheirRegion) {
                 EXPECT_EQ(known[k].clampAtZero, byInterval[k].clampAtZero);
             }
             for (int i = 0; i < 30; ++i) {
-                const Vec3 p = box.lo + (box.hi - box.lo) * Vec3(uniform(rng, 0, 1), uniform(rng, 0, 1), uniform(rng, 0, 1));
+                const Vec3 p =
+                    box.lo + (box.hi - box.lo) *
+                                 Vec3(uniform(rng, 0, 1), uniform(rng, 0, 1), uniform(rng, 0, 1));
                 const double f = root->value(p);
                 ASSERT_NEAR(evalAt(flat, pruned, p), f, 1e-12) << "scene " << scene;
                 ASSERT_NEAR(evalAt(flat, known, p), f, 1e-12) << "scene " << scene;
@@ -135,7 +160,9 @@ TEST(FlatTree, PrunedProgramsEqualTheTreeInTheirRegion) {
 }
 
 TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
-    auto point = [](double x) { return std::make_shared<PointPrimitive>(Vec3(x, 0, 0), WyvillSoft{1.0, 1.0}); };
+    auto point = [](double x) {
+        return std::make_shared<PointPrimitive>(Vec3(x, 0, 0), WyvillSoft{1.0, 1.0});
+    };
     const Box3 nearA = Box3::around(Vec3(0, 0, 0), 0.1);  // reaches point(0) only, not point(5)
     {
         const SumBlend root({point(0), point(5)});  // the tree must outlive its flat form
@@ -164,7 +191,8 @@ TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
         const Union root({point(0), point(5)});
         const FlatTree t(root);
         EXPECT_EQ(t.prune(t.program(), nearA).size(), 1u);  // non-negative: max with 0 is a no-op
-        const Union negative({std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, -1.0}), point(5)});
+        const Union negative(
+            {std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, -1.0}), point(5)});
         const FlatTree u(negative);
         const FlatProgram p = u.prune(u.program(), nearA);
         ASSERT_EQ(p.size(), 2u);
@@ -173,7 +201,8 @@ TEST(FlatTree, SimplifiesOperatorsWhoseChildrenDropOut) {
     }
     {
         // Transforms fold into the leaves; the leaf's bounds are in scene space.
-        const AffineTransform root(point(0), AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1)));
+        const AffineTransform root(
+            point(0), AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 1, 0), 0, Vec3(1)));
         const FlatTree t(root);
         ASSERT_EQ(t.leaves().size(), 1u);
         EXPECT_NEAR(t.leaves()[0].worldBounds.center().x, 5.0, 1e-12);
@@ -207,7 +236,8 @@ TEST(FlatTree, FlattensControlledBlendsAndPrunesTheirCliques) {
     }
     {
         // Between the body and arm 1: {0, 1} dominates {0, 2} and {0, 3} reduced to {0}: a sum.
-        const FlatProgram p = t.prune(t.program(), Box3{Vec3(0.5, -0.1, -0.1), Vec3(9.5, 0.1, 0.1)});
+        const FlatProgram p =
+            t.prune(t.program(), Box3{Vec3(0.5, -0.1, -0.1), Vec3(9.5, 0.1, 0.1)});
         ASSERT_EQ(p.size(), 3u);
         EXPECT_EQ(p[2].kind, FlatOp::Sum);
         EXPECT_EQ(p[2].arity, 2);
@@ -230,9 +260,8 @@ TEST(FlatTree, FlattensControlledBlendsAndPrunesTheirCliques) {
         const FlatProgram p = u.prune(u.program(), Box3::around(Vec3(0, 0, 0), 0.1));
         ASSERT_FALSE(p.empty());
         EXPECT_EQ(p.back().kind, FlatOp::Member);
-        const FlatOp& head = *std::find_if(p.begin(), p.end(), [](const FlatOp& o) {
-            return o.kind == FlatOp::ControlledBlend;
-        });
+        const FlatOp& head = *std::find_if(
+            p.begin(), p.end(), [](const FlatOp& o) { return o.kind == FlatOp::ControlledBlend; });
         EXPECT_TRUE(head.clampAtZero);  // clique {2} lost its member: 0 takes part
         for (double x : {-0.9, -0.2, 0.0, 0.05})
             EXPECT_EQ(evalAt(u, p, Vec3(x, 0, 0)), neg.value(Vec3(x, 0, 0))) << x;

@@ -3,9 +3,9 @@
 // parameter its type does not declare throws here, not at pose time); every node is of its own
 // row; and the flat evaluator compiles each kind in the form its row declares, with the tree's
 // values.
+#include "nodes/kinds.h"
 #include "nodes/blends.h"
 #include "nodes/flat_tree.h"
-#include "nodes/kinds.h"
 #include "nodes/material.h"
 #include "nodes/node_registry.h"
 #include "nodes/primitives.h"
@@ -28,14 +28,22 @@ ParamValues declaredValues(const NodeType& t) {
     for (size_t i = 0; i < t.params.size(); ++i) {
         const ParamSpec& p = t.params[i];
         switch (p.kind) {
-            case ParamKind::Scalar: v.scalars[p.name] = p.defaultScalar; break;
-            case ParamKind::Vec3:
-                v.vectors[p.name] = p.required ? Vec3(0.1 * double(i), 0.05, -0.02 * double(i))
-                                               : p.defaultVec3;
+            case ParamKind::Scalar:
+                v.scalars[p.name] = p.defaultScalar;
                 break;
-            case ParamKind::Matrix: v.matrices[p.name] = p.defaultMatrix; break;
-            case ParamKind::Choice: v.choices[p.name] = p.defaultChoice; break;
-            case ParamKind::Links: v.links[p.name] = {}; break;
+            case ParamKind::Vec3:
+                v.vectors[p.name] =
+                    p.required ? Vec3(0.1 * double(i), 0.05, -0.02 * double(i)) : p.defaultVec3;
+                break;
+            case ParamKind::Matrix:
+                v.matrices[p.name] = p.defaultMatrix;
+                break;
+            case ParamKind::Choice:
+                v.choices[p.name] = p.defaultChoice;
+                break;
+            case ParamKind::Links:
+                v.links[p.name] = {};
+                break;
         }
     }
     return v;
@@ -60,8 +68,10 @@ NodePtr build(const NodeKindInfo& k) {
                         blobs(t->maxChildren > 0 ? std::min(children, t->maxChildren) : children));
     }
     switch (k.kind) {
-        case NodeKind::Material: return std::make_shared<MaterialNode>(blobs(1)[0], Material{});
-        default: ADD_FAILURE() << k.name << ": a kind that is no scene type needs a maker here";
+        case NodeKind::Material:
+            return std::make_shared<MaterialNode>(blobs(1)[0], Material{});
+        default:
+            ADD_FAILURE() << k.name << ": a kind that is no scene type needs a maker here";
     }
     return nullptr;
 }
@@ -69,17 +79,24 @@ NodePtr build(const NodeKindInfo& k) {
 /// The op a form compiles to, for the forms that are operators.
 FlatOp::Kind opOf(FlatForm f) {
     switch (f) {
-        case FlatForm::Sum: return FlatOp::Sum;
-        case FlatForm::SuperBlend: return FlatOp::SuperBlend;
-        case FlatForm::Union: return FlatOp::Union;
-        case FlatForm::Intersection: return FlatOp::Intersection;
-        case FlatForm::Difference: return FlatOp::Difference;
-        case FlatForm::ControlledBlend: return FlatOp::ControlledBlend;
+        case FlatForm::Sum:
+            return FlatOp::Sum;
+        case FlatForm::SuperBlend:
+            return FlatOp::SuperBlend;
+        case FlatForm::Union:
+            return FlatOp::Union;
+        case FlatForm::Intersection:
+            return FlatOp::Intersection;
+        case FlatForm::Difference:
+            return FlatOp::Difference;
+        case FlatForm::ControlledBlend:
+            return FlatOp::ControlledBlend;
         case FlatForm::Primitive:
         case FlatForm::Opaque:
         case FlatForm::PassThrough:
         case FlatForm::Transform:
-        case FlatForm::Builder: break;
+        case FlatForm::Builder:
+            break;
     }
     return FlatOp::Leaf;
 }
@@ -164,7 +181,8 @@ TEST(Kinds, TheFlatEvaluatorCompilesEachKindAsDeclaredWithTheTreesValues) {
                 }
                 break;
             }
-            case FlatForm::Builder: break;
+            case FlatForm::Builder:
+                break;
         }
         std::vector<Vec3> points(256);
         for (Vec3& p : points) p = Vec3(coord(rng), coord(rng), coord(rng));

@@ -1,8 +1,8 @@
 // Materials: blended by each child's contribution, carried through the level set's colour grid
 // onto mesh vertices, and out through the scene file.
+#include "nodes/material.h"
 #include "core/config_error.h"
 #include "nodes/blends.h"
-#include "nodes/material.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
 #include "nodes/transform.h"
@@ -10,8 +10,8 @@
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <random>
 
@@ -73,7 +73,8 @@ TEST(Material, BlendsWeighEveryReachingChildByItsField) {
                 }
                 if (!(total > 0.0)) return;  // outside every blob: the first child's, by rule
                 const Material m = blend.material(p);
-                EXPECT_NEAR(glm::length(m.baseColor - colour / total), 0.0, 1e-12) << "scene " << scene;
+                EXPECT_NEAR(glm::length(m.baseColor - colour / total), 0.0, 1e-12)
+                    << "scene " << scene;
                 EXPECT_NEAR(m.roughness, roughness / total, 1e-12) << "scene " << scene;
             };
             expect(sum, {0, 1, 2, 3, 4, 5});
@@ -126,16 +127,20 @@ TEST(Material, MeshVerticesTakeTheColourOfTheNearestSurface) {
 TEST(Material, SceneFileMaterials) {
     const Scene s = parseScene(R"({"name": "m", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
         "tree": {"type": "point", "material": {"color": {"track": "linear", "keys": [[0, [1, 0, 0]], [1, [0, 0, 1]]]},
-                                                "roughness": 0.2}}})", "m.json");
+                                                "roughness": 0.2}}})",
+                               "m.json");
     EXPECT_TRUE(s.hasMaterials);
     EXPECT_NEAR(s.root.pose(0.5)->material(Vec3(0.1)).baseColor.x, 0.5, 1e-12);
     EXPECT_NEAR(s.root.pose(0.5)->material(Vec3(0.1)).roughness, 0.2, 1e-12);
-    const Scene plain = parseScene(R"({"name": "p", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
-        "tree": {"type": "point"}})", "p.json");
+    const Scene plain =
+        parseScene(R"({"name": "p", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
+        "tree": {"type": "point"}})",
+                   "p.json");
     EXPECT_FALSE(plain.hasMaterials);
     try {
         parseScene(R"({"name": "m", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
-            "tree": {"type": "point", "material": {"colour": [1, 0, 0]}}})", "m.json");
+            "tree": {"type": "point", "material": {"colour": [1, 0, 0]}}})",
+                   "m.json");
         FAIL();
     } catch (const ConfigError& e) {
         EXPECT_EQ(e.diagnostics().at(0).pointer, "/tree/material/colour");

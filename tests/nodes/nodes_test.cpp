@@ -6,8 +6,8 @@
 #include "nodes/transform.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <functional>
 #include <random>
@@ -47,26 +47,49 @@ NodePtr randomPrimitive(std::mt19937& rng) {
     std::uniform_real_distribution<double> radius(0.5, 1.5), strength(0.5, 2.0);
     const WyvillSoft k{radius(rng), strength(rng)};
     if (rng() % 2) return std::make_shared<PointPrimitive>(randomVec(rng, -0.5, 0.5), k);
-    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8), k);
+    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8),
+                                              k);
 }
 
 NodePtr randomTransform(std::mt19937& rng, NodePtr child) {
     std::uniform_real_distribution<double> angle(-180, 180), scale(0.5, 2.0);
     const Vec3 s(scale(rng), scale(rng), scale(rng));
     return std::make_shared<AffineTransform>(
-        child, AffineTransform::compose(randomVec(rng, -0.5, 0.5), randomVec(rng, -1, 1) + Vec3(0.01),
-                                        angle(rng), s));
+        child, AffineTransform::compose(randomVec(rng, -0.5, 0.5),
+                                        randomVec(rng, -1, 1) + Vec3(0.01), angle(rng), s));
 }
 
 /// Every node type, built from random primitives.
 std::vector<std::pair<std::string, std::function<NodePtr(std::mt19937&)>>> nodeMakers() {
     return {
-        {"point", [](std::mt19937& r) { return std::make_shared<PointPrimitive>(randomVec(r, -1, 1), WyvillSoft{1.2, 1.0}); }},
-        {"segment", [](std::mt19937& r) { return std::make_shared<SegmentPrimitive>(randomVec(r, -1, 1), randomVec(r, -1, 1), WyvillSoft{0.9, 1.3}); }},
-        {"blend", [](std::mt19937& r) -> NodePtr { return std::make_shared<SumBlend>(std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r), randomPrimitive(r)}); }},
-        {"union", [](std::mt19937& r) -> NodePtr { return std::make_shared<Union>(std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)}); }},
-        {"intersection", [](std::mt19937& r) -> NodePtr { return std::make_shared<Intersection>(std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)}); }},
-        {"difference", [](std::mt19937& r) -> NodePtr { return std::make_shared<Difference>(randomPrimitive(r), randomPrimitive(r)); }},
+        {"point",
+         [](std::mt19937& r) {
+             return std::make_shared<PointPrimitive>(randomVec(r, -1, 1), WyvillSoft{1.2, 1.0});
+         }},
+        {"segment",
+         [](std::mt19937& r) {
+             return std::make_shared<SegmentPrimitive>(randomVec(r, -1, 1), randomVec(r, -1, 1),
+                                                       WyvillSoft{0.9, 1.3});
+         }},
+        {"blend",
+         [](std::mt19937& r) -> NodePtr {
+             return std::make_shared<SumBlend>(
+                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r), randomPrimitive(r)});
+         }},
+        {"union",
+         [](std::mt19937& r) -> NodePtr {
+             return std::make_shared<Union>(
+                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)});
+         }},
+        {"intersection",
+         [](std::mt19937& r) -> NodePtr {
+             return std::make_shared<Intersection>(
+                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)});
+         }},
+        {"difference",
+         [](std::mt19937& r) -> NodePtr {
+             return std::make_shared<Difference>(randomPrimitive(r), randomPrimitive(r));
+         }},
         {"transform", [](std::mt19937& r) { return randomTransform(r, randomPrimitive(r)); }},
     };
 }
@@ -140,7 +163,7 @@ TEST(SegmentBoxDistance, MatchesBruteForceOnRandomCases) {
             const Vec3 q = glm::clamp(p, box.lo, box.hi);
             brute = std::min(brute, glm::length(p - q));
         }
-        EXPECT_LE(d, brute + 1e-12);                        // a lower bound ...
+        EXPECT_LE(d, brute + 1e-12);                         // a lower bound ...
         EXPECT_NEAR(d, brute, glm::length(b - a) / 2000.0);  // ... and a tight one
     }
 }
@@ -161,7 +184,8 @@ TEST(TransformBox, IsTheBoxOfTheCornersImages) {
         auto image = [&](const Vec3& p) { return Vec3(m * glm::dvec4(p, 1.0)); };
         Box3 corners;
         for (int i = 0; i < 8; ++i) corners.extend(image(b.corner(i)));
-        const double tol = 1e-12 * (1.0 + glm::length(corners.hi - corners.lo) + glm::length(corners.lo));
+        const double tol =
+            1e-12 * (1.0 + glm::length(corners.hi - corners.lo) + glm::length(corners.lo));
         for (int a = 0; a < 3; ++a) {
             EXPECT_LE(r.lo[a], corners.lo[a]);
             EXPECT_GE(r.hi[a], corners.hi[a]);
@@ -177,14 +201,17 @@ TEST(TransformBox, IsTheBoxOfTheCornersImages) {
 
 TEST(Transform, TranslatedPointMovesItsSurface) {
     const auto point = std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0});
-    const AffineTransform t(point, AffineTransform::compose(Vec3(1, 2, 3), Vec3(0, 1, 0), 0, Vec3(1)));
+    const AffineTransform t(point,
+                            AffineTransform::compose(Vec3(1, 2, 3), Vec3(0, 1, 0), 0, Vec3(1)));
     EXPECT_DOUBLE_EQ(t.value(Vec3(1.5, 2, 3)), 0.5);
-    const AffineTransform s(point, AffineTransform::compose(Vec3(0), Vec3(0, 1, 0), 90, Vec3(2, 1, 1)));
+    const AffineTransform s(point,
+                            AffineTransform::compose(Vec3(0), Vec3(0, 1, 0), 90, Vec3(2, 1, 1)));
     // Scaled by 2 along local x, then turned 90 degrees about y: local x becomes world -z.
     EXPECT_NEAR(s.value(Vec3(0, 0, -1.0)), 0.5, 1e-12);
     EXPECT_NEAR(s.value(Vec3(0.5, 0, 0)), 0.5, 1e-12);
-    EXPECT_THROW(AffineTransform(point, AffineTransform::compose(Vec3(0), Vec3(0, 1, 0), 0, Vec3(0, 1, 1))),
-                 std::runtime_error);
+    EXPECT_THROW(
+        AffineTransform(point, AffineTransform::compose(Vec3(0), Vec3(0, 1, 0), 0, Vec3(0, 1, 1))),
+        std::runtime_error);
 }
 
 }  // namespace

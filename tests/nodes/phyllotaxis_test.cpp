@@ -1,10 +1,10 @@
 // Collision-based spiral phyllotaxis: counts per cycle, the divergence angle, no overlaps,
 // tangency after a collision, nested rings.
-#include "core/value_error.h"
 #include "nodes/phyllotaxis.h"
+#include "core/value_error.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <cmath>
 
@@ -40,14 +40,16 @@ TEST_P(Phyllotaxis, PlacesThePatternWithoutOverlap) {
         // Consecutive bases are 137.5 degrees apart.
         if (i > 0) {
             const glm::dvec2 a = bases[i - 1].position, c = b.position;
-            double turn = std::atan2(a.x * c.y - a.y * c.x, glm::dot(a, c)) * 180.0 / 3.14159265358979323846;
+            double turn =
+                std::atan2(a.x * c.y - a.y * c.x, glm::dot(a, c)) * 180.0 / 3.14159265358979323846;
             if (turn < 0) turn += 360.0;
             EXPECT_NEAR(turn, 137.5, 1e-9);
         }
         // No overlap; a base moved in from the rim touches the one it hit.
         double nearest = 1e9;
         for (size_t j = 0; j < i; ++j) {
-            const double gap = glm::length(b.position - bases[j].position) - b.radius - bases[j].radius;
+            const double gap =
+                glm::length(b.position - bases[j].position) - b.radius - bases[j].radius;
             EXPECT_GE(gap, -1e-9);
             nearest = std::min(nearest, gap);
         }

@@ -1,14 +1,14 @@
 // Skeletal primitives and field functions: kernel values against hand-computed ones, exact
 // distances against brute force, analytic surfaces, the seeded node properties (gradient,
 // bounds, interval) for every primitive with every kernel, tight bounds, refused input.
+#include "nodes/primitives.h"
 #include "core/value_error.h"
 #include "nodes/field_function.h"
 #include "nodes/node_registry.h"
-#include "nodes/primitives.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <cmath>
 #include <functional>
@@ -246,8 +246,8 @@ void expectBoundsTight(const std::string& name, const NodeMaker& make, unsigned 
 
 /// On tiny boxes the interval is nearly a point: its width is within a small multiple of the
 /// field's Lipschitz bound times the box diagonal.
-void expectIntervalTightOnSmallBoxes(const std::string& name, const NodeMaker& make,
-                                     unsigned seed, double side, double maxWidth) {
+void expectIntervalTightOnSmallBoxes(const std::string& name, const NodeMaker& make, unsigned seed,
+                                     double side, double maxWidth) {
     std::mt19937 rng(seed);
     for (int tree = 0; tree < 20; ++tree) {
         const NodePtr node = make(rng);
@@ -256,15 +256,14 @@ void expectIntervalTightOnSmallBoxes(const std::string& name, const NodeMaker& m
             const Interval range = node->interval(Box3{p, p + Vec3(side)});
             EXPECT_GE(node->value(p), range.lo - 1e-12) << name;
             EXPECT_LE(node->value(p), range.hi + 1e-12) << name;
-            EXPECT_LE(range.hi - range.lo, maxWidth) << name << " at " << p.x << ", " << p.y
-                                                     << ", " << p.z;
+            EXPECT_LE(range.hi - range.lo, maxWidth)
+                << name << " at " << p.x << ", " << p.y << ", " << p.z;
         }
     }
 }
 
 /// (primitive type, kernel kind)
-class PrimitiveProperties
-    : public ::testing::TestWithParam<std::tuple<size_t, KernelKind>> {
+class PrimitiveProperties : public ::testing::TestWithParam<std::tuple<size_t, KernelKind>> {
 protected:
     std::string name() const { return primitiveMakers()[std::get<0>(GetParam())].first; }
     NodeMaker maker() const {
@@ -307,13 +306,13 @@ TEST_P(PrimitiveProperties, IntervalIsZeroFarAway) {
     EXPECT_EQ(range.hi, 0.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    EveryPrimitiveAndKernel, PrimitiveProperties,
-    ::testing::Combine(::testing::Range<size_t>(0, kPrimitiveTypes), ::testing::ValuesIn(kKinds)),
-    [](const ::testing::TestParamInfo<std::tuple<size_t, KernelKind>>& info) {
-        return primitiveMakers()[std::get<0>(info.param)].first + "_" +
-               kernelName(std::get<1>(info.param));
-    });
+INSTANTIATE_TEST_SUITE_P(EveryPrimitiveAndKernel, PrimitiveProperties,
+                         ::testing::Combine(::testing::Range<size_t>(0, kPrimitiveTypes),
+                                            ::testing::ValuesIn(kKinds)),
+                         [](const ::testing::TestParamInfo<std::tuple<size_t, KernelKind>>& info) {
+                             return primitiveMakers()[std::get<0>(info.param)].first + "_" +
+                                    kernelName(std::get<1>(info.param));
+                         });
 
 // ---- exact distances against brute force ------------------------------------------------------
 
@@ -440,11 +439,10 @@ std::pair<Vec3, Vec3> planeBasis(const Vec3& n) {
 
 /// value(p) == 0.5 and the gradient points along -normal (the field falls outwards).
 void expectOnSurface(const Node& node, const Vec3& p, const Vec3& normal) {
-    EXPECT_NEAR(node.value(p), 0.5, 1e-12) << node.typeName() << " at " << p.x << ", " << p.y
-                                           << ", " << p.z;
+    EXPECT_NEAR(node.value(p), 0.5, 1e-12)
+        << node.typeName() << " at " << p.x << ", " << p.y << ", " << p.z;
     const Vec3 g = node.gradient(p);
-    EXPECT_NEAR(glm::dot(glm::normalize(g), glm::normalize(normal)), -1.0, 1e-9)
-        << node.typeName();
+    EXPECT_NEAR(glm::dot(glm::normalize(g), glm::normalize(normal)), -1.0, 1e-9) << node.typeName();
 }
 
 TEST(Circle, TorusSurfaceIsAtHalfTheRadiusOfInfluence) {
@@ -470,7 +468,7 @@ TEST(Disc, PadSurfaceIsAtHalfTheRadiusOfInfluence) {
     const DiscPrimitive pad(c, n, rd, WyvillSoft{R, 1.0});
     for (double x : {-0.9, -0.3, 0.0, 0.6})
         for (double z : {-0.4, 0.0, 0.3}) {
-            expectOnSurface(pad, c + Vec3(x, R / 2, z), n);   // top face
+            expectOnSurface(pad, c + Vec3(x, R / 2, z), n);    // top face
             expectOnSurface(pad, c + Vec3(x, -R / 2, z), -n);  // bottom face
         }
     for (int i = 0; i < 16; ++i) {  // the rounded rim
@@ -542,8 +540,10 @@ TEST(TaperedSegment, NormalizedDistanceIsTheMinimumOverTheSegment) {
             double lo = std::max(0.0, (best - 1) / 1000.0), hi = std::min(1.0, (best + 1) / 1000.0);
             for (int k = 0; k < 200; ++k) {
                 const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
-                if (ratio(m1) < ratio(m2)) hi = m2;
-                else lo = m1;
+                if (ratio(m1) < ratio(m2))
+                    hi = m2;
+                else
+                    lo = m1;
             }
             const double brute = std::min(ratio(best / 1000.0), ratio(0.5 * (lo + hi)));
             const double rho = arm.normalizedDistance(p);

@@ -1,15 +1,15 @@
 // Refinement hierarchies: a global deformation carries details rigidly, their anchors on the
 // deformed surface, their shapes unsheared.
-#include "nodes/primitives.h"
 #include "nodes/refinement.h"
+#include "nodes/primitives.h"
 #include "nodes/warps.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 #include <openvdb/tools/Interpolation.h>
+#include <glm/geometric.hpp>
 
 namespace blobflow {
 namespace {
@@ -18,8 +18,10 @@ namespace {
 // at height 1.5 m, facing outwards along +x.
 std::string bentColumn(double curvature, const std::string& op = "union") {
     return R"({"name": "c", "frames": {"start": 1, "end": 2}, "voxel_size": 0.02,
-      "tree": {"type": "refine", "op": ")" + op + R"(", "children": [
-        {"type": "bend", "curvature": )" + std::to_string(curvature) + R"(, "start": 1.0, "end": 2.0,
+      "tree": {"type": "refine", "op": ")" +
+           op + R"(", "children": [
+        {"type": "bend", "curvature": )" +
+           std::to_string(curvature) + R"(, "start": 1.0, "end": 2.0,
          "children": [{"type": "cylinder", "a": [0, 0, 0], "b": [0, 2, 0], "cylinder_radius": 0.2, "radius": 0.4}]},
         {"type": "anchor", "point": [0.4, 1.5, 0], "children": [
           {"type": "disc", "center": [0.4, 1.5, 0], "axis": [1, 0, 0], "disc_radius": 0.08, "radius": 0.06}]}
@@ -39,7 +41,8 @@ TEST(Refinement, ABentColumnCarriesItsDiscOnItsSurface) {
         ls.voxelSize = 0.02;
         const auto grid = buildLevelSet(*global, ls);
         openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sdf(*grid);
-        EXPECT_LT(std::abs(sdf.wsSample(openvdb::Vec3d(moved.x, moved.y, moved.z))), ls.voxelSize) << k;
+        EXPECT_LT(std::abs(sdf.wsSample(openvdb::Vec3d(moved.x, moved.y, moved.z))), ls.voxelSize)
+            << k;
         // The disc turned with the surface: its axis is the column's outward normal there.
         const Mat4 m = rigidMotionAt(deform, anchor);
         const Vec3 axis = glm::normalize(Vec3(m * glm::dvec4(1, 0, 0, 0)));
@@ -50,7 +53,8 @@ TEST(Refinement, ABentColumnCarriesItsDiscOnItsSurface) {
         const NodePtr disc = level->children().at(1);
         const NodePtr original = s.root.children.at(1).pose(0.0);
         const glm::dmat3 r(m);
-        for (const Vec3& o : {Vec3(0, 0.05, 0), Vec3(0, 0, 0.07), Vec3(0.03, 0.02, -0.04), Vec3(-0.02, 0, 0)})
+        for (const Vec3& o :
+             {Vec3(0, 0.05, 0), Vec3(0, 0, 0.07), Vec3(0.03, 0.02, -0.04), Vec3(-0.02, 0, 0)})
             EXPECT_NEAR(disc->value(moved + r * o), original->value(anchor + o), 1e-9);
     }
 }
@@ -70,7 +74,8 @@ TEST(Refinement, OperationsJoinTheDetails) {
     EXPECT_STREQ(u->typeName(), "union");
     EXPECT_STREQ(b->typeName(), "blend");
     EXPECT_STREQ(d->typeName(), "difference");
-    EXPECT_STREQ(parseScene(bentColumn(0.5, "contact"), "c.json").root.pose(0.0)->typeName(), "contact");
+    EXPECT_STREQ(parseScene(bentColumn(0.5, "contact"), "c.json").root.pose(0.0)->typeName(),
+                 "contact");
     try {
         parseScene(bentColumn(0.5, "graft"), "c.json");
         FAIL();
@@ -90,7 +95,8 @@ TEST(Refinement, RandomLevelsPassTheNodeProperties) {
         bend.scalars["curvature"] = k(rng);
         bend.scalars["start"] = 0.0;
         bend.scalars["end"] = 1.0;
-        NodePtr column = std::make_shared<SegmentPrimitive>(Vec3(0, -0.5, 0), Vec3(0, 1.5, 0), WyvillSoft{0.6, 1.0});
+        NodePtr column = std::make_shared<SegmentPrimitive>(Vec3(0, -0.5, 0), Vec3(0, 1.5, 0),
+                                                            WyvillSoft{0.6, 1.0});
         NodePtr global = reg.find("bend")->build(bend, {column});
         std::vector<NodePtr> details;
         for (int i = 0; i < 3; ++i) {
@@ -98,7 +104,8 @@ TEST(Refinement, RandomLevelsPassTheNodeProperties) {
             details.push_back(std::make_shared<AnchorNode>(
                 std::make_shared<PointPrimitive>(a, WyvillSoft{0.3, 1.0}), a));
         }
-        return buildRefinementLevel(global, details, rng() % 2 ? RefinementOp::Blend : RefinementOp::Union);
+        return buildRefinementLevel(global, details,
+                                    rng() % 2 ? RefinementOp::Blend : RefinementOp::Union);
     };
     const Box3 region{Vec3(-2.0), Vec3(2.5)};
     test::expectGradientMatchesDifferences("refine", make, 31, region, 10, 200, 300);

@@ -1,14 +1,14 @@
 // Tracks: keys hit exactly, piecewise linear and step interpolation, curves against de Casteljau
 // and de Boor, the NURBS circle, continuity, noise reproducibility, combination algebra, remaps
 // and path following.
+#include "nodes/track.h"
 #include "core/value_error.h"
 #include "nodes/curve_track.h"
 #include "nodes/noise_track.h"
-#include "nodes/track.h"
 
+#include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
@@ -35,7 +35,8 @@ TEST(LinearTrack, HitsKeysExactlyAndInterpolatesLinearly) {
             EXPECT_NEAR(track.at(tt), expected, 1e-9);
             // Linear between keys: the derivative is the slope of the segment.
             EXPECT_NEAR(track.derivative(tt),
-                        (keys[k + 1].second - keys[k].second) / (keys[k + 1].first - keys[k].first), 1e-9);
+                        (keys[k + 1].second - keys[k].second) / (keys[k + 1].first - keys[k].first),
+                        1e-9);
         }
         EXPECT_EQ(track.at(keys.front().first - 5), keys.front().second);
         EXPECT_EQ(track.at(keys.back().first + 5), keys.back().second);
@@ -129,7 +130,8 @@ TEST(Curves, BSplineAndNurbsAgreeWithDeBoor) {
         std::vector<Vec3> pts(n);
         for (Vec3& q : pts) q = Vec3(coord(rng), coord(rng), coord(rng));
         std::vector<double> w(n, 1.0);
-        if (c % 2) for (double& x : w) x = weight(rng);
+        if (c % 2)
+            for (double& x : w) x = weight(rng);
         // Random non-decreasing inner knots, clamped ends.
         std::vector<double> inner;
         for (size_t i = 0; i < n - p - 1; ++i) inner.push_back(u01(rng));
@@ -227,7 +229,8 @@ TEST(Combine, AddThenSubtractGivesBackTheTrack) {
     for (int c = 0; c < 50; ++c) {
         auto a = std::make_shared<KeyTrack<Vec3>>(std::vector<std::pair<double, Vec3>>{
             {0.0, Vec3(v(rng), v(rng), v(rng))}, {1.0, Vec3(v(rng), v(rng), v(rng))}});
-        auto b = std::make_shared<NoiseTrack<Vec3>>(NoiseSettings{uint64_t(c), 3.0, 2.0, 2}, Vec3(1));
+        auto b =
+            std::make_shared<NoiseTrack<Vec3>>(NoiseSettings{uint64_t(c), 3.0, 2.0, 2}, Vec3(1));
         auto sum = std::make_shared<CombineTrack<Vec3, Vec3, Vec3>>(CombineOp::Add, a, b);
         const CombineTrack<Vec3, Vec3, Vec3> back(CombineOp::Subtract, sum, b);
         for (double t = -0.5; t < 1.5; t += 0.1)
@@ -236,16 +239,19 @@ TEST(Combine, AddThenSubtractGivesBackTheTrack) {
 }
 
 TEST(Combine, MatrixCompositionMatchesGlm) {
-    auto translate = std::make_shared<TranslateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(1, 2, 3)));
-    auto rotate = std::make_shared<RotateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 0, 2)),
-                                                std::make_shared<KeyTrack<double>>(
-                                                    std::vector<std::pair<double, double>>{{0, 0}, {1, 90}}));
+    auto translate =
+        std::make_shared<TranslateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(1, 2, 3)));
+    auto rotate =
+        std::make_shared<RotateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 0, 2)),
+                                      std::make_shared<KeyTrack<double>>(
+                                          std::vector<std::pair<double, double>>{{0, 0}, {1, 90}}));
     auto scale = std::make_shared<ScaleTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(2, 1, 1)));
-    auto tr = std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, translate, rotate);
+    auto tr =
+        std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, translate, rotate);
     const CombineTrack<Mat4, Mat4, Mat4> trs(CombineOp::Multiply, tr, scale);
-    const Mat4 expected = glm::scale(glm::rotate(glm::translate(Mat4(1.0), Vec3(1, 2, 3)),
-                                                 glm::radians(45.0), Vec3(0, 0, 1)),
-                                     Vec3(2, 1, 1));
+    const Mat4 expected = glm::scale(
+        glm::rotate(glm::translate(Mat4(1.0), Vec3(1, 2, 3)), glm::radians(45.0), Vec3(0, 0, 1)),
+        Vec3(2, 1, 1));
     const Mat4 got = trs.at(0.5);
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) EXPECT_NEAR(got[c][r], expected[c][r], 1e-12);
@@ -257,7 +263,8 @@ TEST(Combine, MatrixCompositionMatchesGlm) {
 }
 
 TEST(Remap, OffsetScaleClampLoopAndPingPong) {
-    auto ramp = std::make_shared<KeyTrack<double>>(std::vector<std::pair<double, double>>{{0, 0}, {10, 10}});
+    auto ramp = std::make_shared<KeyTrack<double>>(
+        std::vector<std::pair<double, double>>{{0, 0}, {10, 10}});
     EXPECT_DOUBLE_EQ(RemapTrack<double>(ramp, 1.0, 2.0, RemapMode::None, 0, 0).at(3.0), 4.0);
     EXPECT_DOUBLE_EQ(RemapTrack<double>(ramp, 0.0, 1.0, RemapMode::Clamp, 2, 4).at(9.0), 4.0);
     const RemapTrack<double> loop(ramp, 0.0, 1.0, RemapMode::Loop, 0, 2);
@@ -273,7 +280,8 @@ TEST(FollowPath, OrientsAlongTheTangentWithUp) {
     // A helix: tangent and position known in closed form.
     const double s = std::sqrt(2.0) / 2.0;
     auto circle = std::make_shared<CurveTrack<Vec3>>(
-        NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0}, {0, 0, 0, 1, 1, 1}),
+        NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
+                         {0, 0, 0, 1, 1, 1}),
         0.0, 1.0, "nurbs");
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     for (double t = 0.0; t <= 1.0; t += 0.05) {
@@ -281,7 +289,7 @@ TEST(FollowPath, OrientsAlongTheTangentWithUp) {
         const Vec3 x(m[0]), y(m[1]), z(m[2]), origin(m[3]);
         EXPECT_NEAR(glm::length(origin - circle->at(t)), 0.0, 1e-12);
         EXPECT_NEAR(glm::dot(x, glm::normalize(circle->derivative(t))), 1.0, 1e-9);
-        EXPECT_NEAR(glm::dot(y, Vec3(0, 1, 0)), 1.0, 1e-9);  // the path is level: y stays up
+        EXPECT_NEAR(glm::dot(y, Vec3(0, 1, 0)), 1.0, 1e-9);         // the path is level: y stays up
         EXPECT_NEAR(glm::length(glm::cross(x, y) - z), 0.0, 1e-9);  // right-handed
     }
 }
@@ -291,7 +299,8 @@ TEST(FollowPath, KeepsItsHeadingLongAfterThePathStops) {
     // (the star of the escape scene turned about when its path ended before this).
     const double s = std::sqrt(2.0) / 2.0;
     auto circle = std::make_shared<CurveTrack<Vec3>>(
-        NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0}, {0, 0, 0, 1, 1, 1}),
+        NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
+                         {0, 0, 0, 1, 1, 1}),
         0.0, 1.0, "nurbs");
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     const Vec3 end = glm::normalize(circle->derivative(1.0 - 1e-9));

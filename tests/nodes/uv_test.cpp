@@ -25,8 +25,8 @@
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -119,10 +119,10 @@ TEST(Uv, AxialPrimitivesArePositionAlongAndAngleAround) {
 
 TEST(Uv, CircleIsAngleAroundTheAxisAndAroundTheTube) {
     const CirclePrimitive torus(Vec3(0, 0, 0), Vec3(0, 1, 0), 1.0, kKernel);
-    expectUv(torus, Vec3(1.2, 0, 0), 0.0, 0.0);      // outer equator
-    expectUv(torus, Vec3(0, 0.2, -1), 0.25, 0.25);   // top of the tube (+axis side)
-    expectUv(torus, Vec3(-0.8, 0, 0), 0.5, 0.5);     // inner equator
-    expectUv(torus, Vec3(0, -0.2, 1), 0.75, 0.75);   // bottom
+    expectUv(torus, Vec3(1.2, 0, 0), 0.0, 0.0);     // outer equator
+    expectUv(torus, Vec3(0, 0.2, -1), 0.25, 0.25);  // top of the tube (+axis side)
+    expectUv(torus, Vec3(-0.8, 0, 0), 0.5, 0.5);    // inner equator
+    expectUv(torus, Vec3(0, -0.2, 1), 0.75, 0.75);  // bottom
     const DiscPrimitive disc(Vec3(0, 0, 0), Vec3(0, 1, 0), 2.0, kKernel);
     expectUv(disc, Vec3(1, 0.1, 0), 0.5, 0.0);
     expectUv(disc, Vec3(0, -0.1, -3), 1.0, 0.25);  // beyond the rim: clamped
@@ -185,8 +185,8 @@ TEST(Uv, OperatorsTakeOneChildsUvNeverAMix) {
 
 TEST(Uv, TransformsAndWarpsAskTheChildAtTheMappedPoint) {
     const NodePtr seg = std::make_shared<SegmentPrimitive>(Vec3(0, 0, 0), Vec3(0, 1, 0), kKernel);
-    const AffineTransform moved(seg, AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 0, 1), 90,
-                                                              Vec3(1)));
+    const AffineTransform moved(
+        seg, AffineTransform::compose(Vec3(5, 0, 0), Vec3(0, 0, 1), 90, Vec3(1)));
     // Rotated +90 degrees about z the segment lies along -x from (5, 0, 0): the texture rides.
     const Vec3 p(4.5, 0.0, 0.2);
     const Vec3 local = Vec3(glm::inverse(moved.worldFromLocal()) * glm::dvec4(p, 1.0));
@@ -399,8 +399,9 @@ TEST(Uv, ObjCacheRoundTripsUvsExactly) {
     EXPECT_NE(readFile(dir / "n.obj").find("f 1/1 2/2 6/6 5/5\n"), std::string::npos);
     EXPECT_EQ(readObj(dir / "n.obj").uvs, m.uvs);
     // Plain OBJ with its own vt numbering: each vertex takes its first corner's.
-    writeFileAtomically(dir / "p.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvt 0.25 0.75\n"
-                                       "f 1/2 2/1 3/1\n");
+    writeFileAtomically(dir / "p.obj",
+                        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvt 0.25 0.75\n"
+                        "f 1/2 2/1 3/1\n");
     const Mesh plain = readObj(dir / "p.obj");
     EXPECT_EQ(plain.uvs, (std::vector<glm::vec2>{{0.25f, 0.75f}, {0.5f, 0.5f}, {0.5f, 0.5f}}));
     writeFileAtomically(dir / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nf 1 2 3\n");

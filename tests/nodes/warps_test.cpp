@@ -10,8 +10,8 @@
 #include "nodes/primitives.h"
 #include "tests/support/node_properties.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <cmath>
 #include <random>
@@ -134,7 +134,8 @@ TEST(BendProperties, IntervalContainsSamples) {
     test::expectIntervalContainsSamples("bend", randomBend, 303, kIntervalRegion);
 }
 TEST(BendProperties, AxisAlignedIntervalContainsSamples) {
-    test::expectIntervalContainsSamples("axis-aligned bend", randomAxisAlignedBend, 304, kIntervalRegion);
+    test::expectIntervalContainsSamples("axis-aligned bend", randomAxisAlignedBend, 304,
+                                        kIntervalRegion);
 }
 
 // Every warp: forward(inverse(p)) == p everywhere (what bounds() relies on).

@@ -480,8 +480,8 @@ TEST(CheckRules, CountAndChangeErrorsNameTheRule) {
 }
 
 TEST(EvaluateRules, ComponentsOnEveryFrame) {
-    const std::vector<FrameCheck> frames = {
-        frameOf(1, unitCube()), frameOf(2, merged(unitCube(), unitCube({5, 0, 0})))};
+    const std::vector<FrameCheck> frames = {frameOf(1, unitCube()),
+                                            frameOf(2, merged(unitCube(), unitCube({5, 0, 0})))};
     EXPECT_TRUE(evaluateRules(parseCheckRules("components=1:2"), frames).empty());
     const auto one = evaluateRules(parseCheckRules("components=1"), frames);
     ASSERT_EQ(one.size(), 1u);
@@ -524,9 +524,8 @@ TEST(VolumeChanges, RelativeToThePreviousFrame) {
 }
 
 TEST(EvaluateRules, MaxVolumeChangeNamesBothFrames) {
-    const std::vector<FrameCheck> frames = {frameOf(1, scaledCube(1.0f)),
-                                            frameOf(2, scaledCube(1.01f)),
-                                            frameOf(4, scaledCube(1.5f))};
+    const std::vector<FrameCheck> frames = {
+        frameOf(1, scaledCube(1.0f)), frameOf(2, scaledCube(1.01f)), frameOf(4, scaledCube(1.5f))};
     EXPECT_TRUE(evaluateRules(parseCheckRules("max_volume_change=3"), frames).empty());
     const auto failures = evaluateRules(parseCheckRules("max_volume_change=0.05"), frames);
     ASSERT_EQ(failures.size(), 1u);
@@ -596,8 +595,8 @@ TEST(CheckSchema, ReportsValidateAgainstTheDocumentedSchema) {
     const std::vector<FrameCheck> frames = reportFrames();
     const nlohmann::json passing = checkReportJson(frames, {});
     EXPECT_EQ(test::validateJsonSchema(schema, passing), std::vector<std::string>{});
-    const nlohmann::json failing = checkReportJson(
-        frames, evaluateRules(parseCheckRules("components=2,genus=0"), frames));
+    const nlohmann::json failing =
+        checkReportJson(frames, evaluateRules(parseCheckRules("components=2,genus=0"), frames));
     EXPECT_EQ(failing.at("passed"), false);
     EXPECT_EQ(test::validateJsonSchema(schema, failing), std::vector<std::string>{});
 }

@@ -1,7 +1,7 @@
 // Creature labels: the "creature" grid of the level-set stage, its round trip through the .vdb,
 // the mesh faces labelled from it, and the parts of real scenes.
-#include "pipeline/run/scene_parts.h"
 #include "pipeline/stages/creature_labels.h"
+#include "pipeline/run/scene_parts.h"
 
 #include "core/io_error.h"
 #include "exporters/formats/vdb.h"
@@ -148,10 +148,12 @@ TEST(PosedParts, TheCreaturesOfAScene) {
     // Creatures and a tree: the tree is a part of its own, last.
     const Scene both = parseScene(R"({
       "name": "both", "frames": {"start": 1, "end": 1}, "voxel_size": 0.004,
-      "starfish": {"preset": ")" + configs + R"(presets/dermasterias_imbricata.json",
+      "starfish": {"preset": ")" + configs +
+                                      R"(presets/dermasterias_imbricata.json",
                    "path": [0, 0, 0]},
       "tree": {"type": "point", "radius": 0.02, "center": [0, 0.3, 0]}
-    })", "both.json");
+    })",
+                                  "both.json");
     const std::vector<ScenePart> mixed = posedParts(both, 0.0);
     ASSERT_EQ(mixed.size(), 2u);
     EXPECT_EQ(mixed[0].name, "starfish");

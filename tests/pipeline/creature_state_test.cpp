@@ -1,13 +1,13 @@
 // Creature state sidecars: written atomically, read back exactly, every bad field refused with
 // the file and its JSON pointer.
+#include "core/creature_state.h"
 #include "core/atomic_file.h"
 #include "core/config_error.h"
-#include "core/creature_state.h"
 #include "core/io_error.h"
 #include "tests/support/scratch_dir.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -66,8 +66,8 @@ TEST(CreatureState, SeededRandomStatesRoundTripBitForBit) {
     const test::ScratchDir scratch;
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    const char* phases[] = {"rest", "latency", "initial_response", "elongation", "detachment",
-                            "swimming", "recovery"};
+    const char* phases[] = {"rest",       "latency",  "initial_response", "elongation",
+                            "detachment", "swimming", "recovery"};
     for (int i = 0; i < 200; ++i) {
         CreatureState s;
         s.frame = 1 + i;
@@ -150,9 +150,9 @@ TEST(CreatureState, BadFilesNameTheFileAndThePointer) {
             "tentacles_adhered": -1, "oral_disc_diameter": -1, "column_radius": -1,
             "flexions": 1.5, "activity": "floating"})");
     // Every problem at once.
-    for (const char* field : {"/phase", "/tentacles_visible", "/pedal_disc_diameter",
-                              "/tentacle_tip_speed", "/tentacles_adhered", "/oral_disc_diameter",
-                              "/column_radius", "/flexions", "/activity"})
+    for (const char* field :
+         {"/phase", "/tentacles_visible", "/pedal_disc_diameter", "/tentacle_tip_speed",
+          "/tentacles_adhered", "/oral_disc_diameter", "/column_radius", "/flexions", "/activity"})
         EXPECT_NE(negative.find(field), std::string::npos) << field << ": " << negative;
     // A sidecar written before these fields existed is refused, naming what is missing.
     const std::string old = parseError(R"({"frame": 3, "time": 0.1, "phase": "rest",

@@ -1,15 +1,15 @@
 // Level-set stage: a point primitive's level set against the analytic sphere; sparse sampling;
 // sign agreement with the field; the same grid at any thread count.
+#include "pipeline/stages/levelset.h"
 #include "nodes/blends.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
 #include "nodes/transform.h"
 #include "pipeline/config/scene.h"
-#include "pipeline/stages/levelset.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <glm/geometric.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -64,8 +64,8 @@ TEST(LevelSet, SegmentPrimitiveBandIsCompleteAndCloseToTheExactDistance) {
         worst = std::max(worst, err);
         sum += err;
     }
-    EXPECT_LT(worst, 0.4);                                    // anywhere in the band
-    EXPECT_LT(sum / double(grid->activeVoxelCount()), 0.1);   // on average
+    EXPECT_LT(worst, 0.4);                                   // anywhere in the band
+    EXPECT_LT(sum / double(grid->activeVoxelCount()), 0.1);  // on average
     // Every voxel well inside the band is active, with the sign of the exact distance.
     auto acc = grid->getConstAccessor();
     const openvdb::CoordBBox box(openvdb::Coord(-70, -60, -45), openvdb::Coord(75, 45, 50));
@@ -100,9 +100,8 @@ SumBlend randomSegments(std::mt19937& rng, int count, double R) {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     std::vector<NodePtr> kids;
     for (int i = 0; i < count; ++i)
-        kids.push_back(std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)),
-                                                          Vec3(u(rng), u(rng), u(rng)),
-                                                          WyvillSoft{R, 1.0}));
+        kids.push_back(std::make_shared<SegmentPrimitive>(
+            Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)), WyvillSoft{R, 1.0}));
     return SumBlend(kids);
 }
 
@@ -141,7 +140,7 @@ TEST(LevelSet, EveryActiveVoxelHasTheSignOfItsField) {
             const openvdb::Coord c = it.getCoord();
             const double f = blend.value(Vec3(c.x(), c.y(), c.z()) * s.voxelSize);
             if (float(kThreshold) - float(f) == 0.0f) continue;  // on the surface in float: either
-            ASSERT_EQ(*it < 0.0f, f > kThreshold) << c << " value " << *it << " field " << f;
+            ASSERT_EQ(*it<0.0f, f> kThreshold) << c << " value " << *it << " field " << f;
             if (std::abs(*it) < 1e-6f * float(s.voxelSize)) ++atTheSurface;
             ++checked;
         }
@@ -151,8 +150,9 @@ TEST(LevelSet, EveryActiveVoxelHasTheSignOfItsField) {
 }
 
 TEST(LevelSet, SameGridAtAnyThreadCount) {
-    const SumBlend blend({std::make_shared<PointPrimitive>(Vec3(-0.3, 0, 0), WyvillSoft{0.8, 1.0}),
-                          std::make_shared<PointPrimitive>(Vec3(0.3, 0.1, 0), WyvillSoft{0.8, 1.0})});
+    const SumBlend blend(
+        {std::make_shared<PointPrimitive>(Vec3(-0.3, 0, 0), WyvillSoft{0.8, 1.0}),
+         std::make_shared<PointPrimitive>(Vec3(0.3, 0.1, 0), WyvillSoft{0.8, 1.0})});
     LevelSetSettings s;
     s.voxelSize = 0.02;
     openvdb::FloatGrid::Ptr one, all;
@@ -201,9 +201,10 @@ NodePtr randomScene(std::mt19937& rng) {
     std::uniform_real_distribution<double> u(-1.0, 1.0), r(0.25, 0.7);
     auto prim = [&]() -> NodePtr {
         if (rng() % 2)
-            return std::make_shared<PointPrimitive>(Vec3(u(rng), u(rng), u(rng)), WyvillSoft{r(rng), 1.0});
-        return std::make_shared<SegmentPrimitive>(Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
-                                                  WyvillSoft{r(rng), 1.0});
+            return std::make_shared<PointPrimitive>(Vec3(u(rng), u(rng), u(rng)),
+                                                    WyvillSoft{r(rng), 1.0});
+        return std::make_shared<SegmentPrimitive>(
+            Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)), WyvillSoft{r(rng), 1.0});
     };
     std::vector<NodePtr> blend, parts;
     for (int i = 0; i < 6; ++i) blend.push_back(prim());
@@ -211,7 +212,8 @@ NodePtr randomScene(std::mt19937& rng) {
     parts.push_back(std::make_shared<Difference>(prim(), prim()));
     parts.push_back(std::make_shared<AffineTransform>(
         std::make_shared<SuperBlend>(std::vector<NodePtr>{prim(), prim(), prim()}, 3.0),
-        AffineTransform::compose(Vec3(u(rng), 0, 0), Vec3(0, 0, 1), 40 * u(rng), Vec3(1.2, 0.8, 1))));
+        AffineTransform::compose(Vec3(u(rng), 0, 0), Vec3(0, 0, 1), 40 * u(rng),
+                                 Vec3(1.2, 0.8, 1))));
     parts.push_back(std::make_shared<Intersection>(std::vector<NodePtr>{prim(), prim()}));
     return std::make_shared<Union>(parts);
 }
@@ -238,7 +240,8 @@ TEST(LevelSet, EqualsTheReferenceOnTheDemoScene) {
 
 TEST(LevelSet, EqualsTheReferenceOnTheCreatureScene) {
     // The default scene: the anemone and the star under one controlled blend, flattened.
-    const Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    const Scene scene =
+        loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
     LevelSetSettings s;
     s.voxelSize = 0.003;  // coarse, so that the reference stays quick
     s.halfWidthVoxels = scene.halfWidthVoxels;
@@ -258,8 +261,8 @@ TEST(LevelSet, StillSubtreesArePosedOncePerRun) {
     const NodePtr b = scene.root.pose(scene.timeOfFrame(22));
     ASSERT_NE(a, b);
     const auto ka = a->children(), kb = b->children();
-    EXPECT_EQ(ka[1], kb[1]);  // the split bar never moves
-    EXPECT_NE(ka[0], kb[0]);  // the turntable turns...
+    EXPECT_EQ(ka[1], kb[1]);                                // the split bar never moves
+    EXPECT_NE(ka[0], kb[0]);                                // the turntable turns...
     EXPECT_EQ(ka[0]->children()[0], kb[0]->children()[0]);  // ...the blobs under it hold still
     // A moving subtree is rebuilt, and posing the same time again gives the same tree.
     const NodePtr c = scene.root.pose(scene.timeOfFrame(5));

@@ -2,9 +2,9 @@
 // worlds beyond OpenVDB's index range, colours, empty frames and damaged cache files. The
 // corpus in tests/bad_scenes/ covers each class through `blobflow run`; these are the unit
 // checks of the rules and the end-to-end cases the corpus cannot hold (files made at test time).
+#include "pipeline/config/load_limits.h"
 #include "core/config_error.h"
 #include "core/json_reader.h"
-#include "pipeline/config/load_limits.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/config/track_reader.h"
 #include "pipeline/run/cache.h"
@@ -12,9 +12,9 @@
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <climits>
 #include <cstdio>
@@ -56,22 +56,45 @@ std::string printable(const std::string& s) {
 // ---- names ---------------------------------------------------------------------------------
 
 TEST(OutputNames, PortableNamesAreAccepted) {
-    const std::vector<std::string> names = {"stomphia_escape", "a", "shot-01.v2", "_x", "COM",
-                                            "CONSOLE", "lpt10", std::string(kMaxOutputNameLength, 'n')};
-    for (const std::string& name : names)
-        EXPECT_FALSE(outputNameProblem(name)) << name;
+    const std::vector<std::string> names = {"stomphia_escape",
+                                            "a",
+                                            "shot-01.v2",
+                                            "_x",
+                                            "COM",
+                                            "CONSOLE",
+                                            "lpt10",
+                                            std::string(kMaxOutputNameLength, 'n')};
+    for (const std::string& name : names) EXPECT_FALSE(outputNameProblem(name)) << name;
 }
 
 TEST(OutputNames, EveryUnsafeClassIsRefused) {
-    const std::vector<std::string> names = {std::string(""), std::string("."), std::string(".."), std::string(".hidden"),
-          std::string("end."), std::string("-rf"), std::string("a/b"), std::string("a\\b"),
-          std::string("a b"), std::string("a:b"), std::string("a*b"), std::string("a?b"),
-          std::string("a\"b"), std::string("a<b>"), std::string("a|b"), std::string("a\nb"),
-          std::string("a\x7f"), std::string("a\0b", 3), std::string("an\xc3\xa9mone"),
-          std::string("\xff\xfe"), std::string(kMaxOutputNameLength + 1, 'n'), std::string("CON"),
-          std::string("nul"), std::string("Aux.shot"), std::string("com1"), std::string("LPT9.x")};
-    for (const std::string& name : names)
-        EXPECT_TRUE(outputNameProblem(name)) << printable(name);
+    const std::vector<std::string> names = {std::string(""),
+                                            std::string("."),
+                                            std::string(".."),
+                                            std::string(".hidden"),
+                                            std::string("end."),
+                                            std::string("-rf"),
+                                            std::string("a/b"),
+                                            std::string("a\\b"),
+                                            std::string("a b"),
+                                            std::string("a:b"),
+                                            std::string("a*b"),
+                                            std::string("a?b"),
+                                            std::string("a\"b"),
+                                            std::string("a<b>"),
+                                            std::string("a|b"),
+                                            std::string("a\nb"),
+                                            std::string("a\x7f"),
+                                            std::string("a\0b", 3),
+                                            std::string("an\xc3\xa9mone"),
+                                            std::string("\xff\xfe"),
+                                            std::string(kMaxOutputNameLength + 1, 'n'),
+                                            std::string("CON"),
+                                            std::string("nul"),
+                                            std::string("Aux.shot"),
+                                            std::string("com1"),
+                                            std::string("LPT9.x")};
+    for (const std::string& name : names) EXPECT_TRUE(outputNameProblem(name)) << printable(name);
 }
 
 TEST(OutputNames, ARefusedNameIsShownEscaped) {
@@ -88,10 +111,10 @@ TEST(OutputNames, TheLongestDerivedFileFitsTheNameLimit) {
     size_t longest = 0;
     // Frame records: DIR/NAME.####.record.json (pipeline/run/resume.h).
     const std::string record = "dir/" + name + ".9999999.record.json";
-    for (const std::string& path : {cache.vdbPath(9999999), cache.meshPath(9999999),
-                                    cache.subdPath(9999999), cache.statePath(9999999),
-                                    cache.frameGlbPath(9999999), cache.glbPath(), cache.usdPath(),
-                                    cache.clipPath(9999999), cache.clipManifestPath(), record})
+    for (const std::string& path :
+         {cache.vdbPath(9999999), cache.meshPath(9999999), cache.subdPath(9999999),
+          cache.statePath(9999999), cache.frameGlbPath(9999999), cache.glbPath(), cache.usdPath(),
+          cache.clipPath(9999999), cache.clipManifestPath(), record})
         longest = std::max(longest, fs::path(path).filename().string().size());
     const size_t temporary = std::string(".tmp.").size() + 64 /* HOST_NAME_MAX */ + 1 +
                              std::to_string(4194304).size() /* pid_max on 64-bit Linux */;
@@ -137,8 +160,9 @@ TEST(InputFiles, EveryOtherKindIsRefusedWithoutReading) {
     ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
     // Without a writer a blocking open would wait for ever.
     EXPECT_EQ(readInputFile(fifo).problem, "is not a regular file (a FIFO)");
-    EXPECT_NE(readInputFile((dir.path() / "missing.json").string()).problem.find("cannot be opened"),
-              std::string::npos);
+    EXPECT_NE(
+        readInputFile((dir.path() / "missing.json").string()).problem.find("cannot be opened"),
+        std::string::npos);
 }
 
 TEST(InputFiles, TheSizeBoundIsExact) {
@@ -203,7 +227,8 @@ TEST(LoadWork, ADeepSharedTrackIsTypedOncePerLevel) {
         tracks += ", \"t" + std::to_string(i) + R"(": {"track": "multiply", "a": {"ref": "t)" +
                   std::to_string(i - 1) + R"("}, "b": {"ref": "t)" + std::to_string(i - 1) + "\"}}";
     const std::string scene = R"({"name": "s", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
-        "tracks": {)" + tracks + R"(}, "tree": {"type": "point", "radius": 1}})";
+        "tracks": {)" + tracks +
+                              R"(}, "tree": {"type": "point", "radius": 1}})";
     // Accepted or refused (t60 is deeper than a check allows), the load returns; before the fix it
     // walked 2^60 paths.
     const std::string why = refusal(scene);
@@ -235,8 +260,10 @@ TEST(LoadWork, TheContactSearchFitsBothCaps) {
 TEST(LoadWork, ALongSceneWithoutAContactStepGetsACoarserOne) {
     // 30000 frames at 24 fps: a step of 1/24 s would be 30000 steps.
     const std::string scene = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 30000},
-        "voxel_size": 0.002, "anemone": {"preset": ")" BLOBFLOW_SOURCE_DIR R"(/configs/presets/stomphia_coccinea.json"},
-        "starfish": {"preset": ")" BLOBFLOW_SOURCE_DIR R"(/configs/presets/dermasterias_imbricata.json",
+        "voxel_size": 0.002, "anemone": {"preset": ")" BLOBFLOW_SOURCE_DIR
+                              R"(/configs/presets/stomphia_coccinea.json"},
+        "starfish": {"preset": ")" BLOBFLOW_SOURCE_DIR
+                              R"(/configs/presets/dermasterias_imbricata.json",
                      "path": [0.4, 0, 0]}})";
     const Scene s = parseScene(scene, "s.json");
     EXPECT_LE(s.loadWork.contactSteps, ContactWork::kMaxSteps + 1);
@@ -267,10 +294,11 @@ TEST(Worlds, ThePreviewVoxelSizeCountsToo) {
 }
 
 TEST(Materials, ColoursAndRoughnessInTheUnitRangeAreAccepted) {
-    EXPECT_EQ(refusal(R"({"name": "s", "fps": 10, "frames": {"start": 1, "end": 20}, "voxel_size": 0.1,
+    EXPECT_EQ(
+        refusal(R"({"name": "s", "fps": 10, "frames": {"start": 1, "end": 20}, "voxel_size": 0.1,
         "tree": {"type": "point", "material": {"color": {"track": "linear",
                  "keys": [[0, [0, 0, 0]], [1.9, [1, 1, 1]]]}, "roughness": 1}}})"),
-              "");
+        "");
     EXPECT_NE(refusal(R"({"name": "s", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
         "tree": {"type": "point", "material": {"color": [1.0001, 0, 0]}}})")
                   .find("/tree/material/color: expected [r, g, b] with each in [0, 1]"),

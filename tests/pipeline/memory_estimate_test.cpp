@@ -1,11 +1,11 @@
 // Memory estimate of the level-set stage: its block count bounds the stage's from above (and is
 // the stage's exactly when refined to single blocks), it only shrinks as it refines, and a job
 // over the memory available is refused naming /voxel_size.
+#include "pipeline/run/memory_estimate.h"
 #include "core/config_error.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
 #include "pipeline/config/scene.h"
-#include "pipeline/run/memory_estimate.h"
 #include "pipeline/stages/levelset.h"
 
 #include <gtest/gtest.h>
@@ -134,7 +134,8 @@ TEST(AvailableMemory, EnvironmentCapsIt) {
 
 TEST(CheckLevelSetMemory, RefusesNamingVoxelSizeTheEstimateAndTheMemory) {
     const Scene scene = parseScene(R"({"name": "m", "frames": {"start": 1, "end": 2},
-        "voxel_size": 0.01, "tree": {"type": "point", "radius": 1}})", "m.json");
+        "voxel_size": 0.01, "tree": {"type": "point", "radius": 1}})",
+                                   "m.json");
     EXPECT_NO_THROW(checkLevelSetMemory(scene, {1, 2}));
     const ScopedEnv env("BLOBFLOW_MEMORY_LIMIT", "2M");
     try {

@@ -1,7 +1,7 @@
 // Scene files: the demo loads; every kind of bad input is refused with its file and JSON pointer.
+#include "pipeline/config/scene.h"
 #include "core/config_error.h"
 #include "core/value_error.h"
-#include "pipeline/config/scene.h"
 
 #include <gtest/gtest.h>
 
@@ -36,8 +36,8 @@ bool hasDiagnostic(const std::vector<Diagnostic>& ds, const std::string& pointer
 }
 
 std::string withTree(const std::string& tree) {
-    return R"({"name": "x", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1, "tree": )" +
-           tree + "}";
+    return R"({"name": "x", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1, "tree": )" + tree +
+           "}";
 }
 
 TEST(Scene, LoadsAndPosesAtFrameTimes) {
@@ -82,7 +82,8 @@ TEST(Scene, MissingAndWronglyTypedParameters) {
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius", "expected a number > 0"));
     ds = refuse(R"({"name": "x", "frames": {"start": 1, "end": 2}, "tree": {"type": "point"}})");
     EXPECT_TRUE(hasDiagnostic(ds, "/voxel_size", "required field is missing"));
-    ds = refuse(R"({"name": "x", "frames": {"start": 1, "end": "2"}, "voxel_size": 0.1, "tree": {"type": "point"}})");
+    ds = refuse(
+        R"({"name": "x", "frames": {"start": 1, "end": "2"}, "voxel_size": 0.1, "tree": {"type": "point"}})");
     EXPECT_TRUE(hasDiagnostic(ds, "/frames/end", "expected an integer"));
 }
 
@@ -92,11 +93,13 @@ TEST(Scene, UnknownFieldsAreErrors) {
 }
 
 TEST(Scene, TrackErrors) {
-    auto ds = refuse(withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[1, 1], [0, 2]]}})"));
+    auto ds = refuse(
+        withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[1, 1], [0, 2]]}})"));
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/keys/1/0", "strictly increasing"));
     ds = refuse(withTree(R"({"type": "point", "radius": {"track": "spiral", "keys": [[0, 1]]}})"));
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/track", "unknown track type"));
-    ds = refuse(withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[0, 1], [1, -2]]}})"));
+    ds = refuse(
+        withTree(R"({"type": "point", "radius": {"track": "linear", "keys": [[0, 1], [1, -2]]}})"));
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/keys/1/1", "expected a number > 0"));
 }
 

@@ -199,7 +199,8 @@ TEST(Subdivide, FaceGroupsGoToEachFacesChildren) {
             EXPECT_EQ(axis, 2 - g) << "face " << f;
         }
         const int perFace = levels == 1 ? 4 : 16;
-        EXPECT_EQ(count, (std::map<int, int>{{0, 2 * perFace}, {1, 2 * perFace}, {2, 2 * perFace}}));
+        EXPECT_EQ(count,
+                  (std::map<int, int>{{0, 2 * perFace}, {1, 2 * perFace}, {2, 2 * perFace}}));
     }
 }
 

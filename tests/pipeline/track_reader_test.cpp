@@ -4,8 +4,8 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/tools/track_table.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 namespace blobflow {
 namespace {
@@ -13,9 +13,11 @@ namespace {
 std::string sceneWith(const std::string& tracks, const std::string& center,
                       const std::string& radius = "0.5") {
     return R"({"name": "t", "fps": 10, "frames": {"start": 1, "end": 21}, "voxel_size": 0.1,
-               "tracks": )" + tracks + R"(,
+               "tracks": )" +
+           tracks + R"(,
                "tree": {"type": "transform", "children": [
-                 {"type": "point", "center": )" + center + R"(, "radius": )" + radius + R"(}]}})";
+                 {"type": "point", "center": )" +
+           center + R"(, "radius": )" + radius + R"(}]}})";
 }
 
 std::vector<Diagnostic> refuse(const std::string& text) {
@@ -43,16 +45,24 @@ TEST(TrackReader, EveryKindDrivesAParameter) {
     const std::vector<std::pair<std::string, Vec3>> cases = {
         {R"({"track": "constant", "value": [1, 2, 3]})", Vec3(1, 2, 3)},
         {R"({"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 0, 0]]]})", Vec3(1, 0, 0)},
-        {R"({"track": "linear", "start": 0, "end": 2, "values": [[0, 0, 0], [4, 0, 0]]})", Vec3(2, 0, 0)},
-        {R"({"track": "data", "times": [0, 0.5, 1.5], "values": [[1, 1, 1], [2, 2, 2], [3, 3, 3]], "interpolation": "step"})", Vec3(2)},
-        {R"({"track": "bezier", "start": 0, "end": 2, "points": [[0, 0, 0], [1, 2, 0], [2, 0, 0]]})", Vec3(1, 1, 0)},
-        {R"({"track": "bspline", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]]})", Vec3(1, 0, 0)},
-        {R"({"track": "nurbs", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]], "weights": [1, 1]})", Vec3(1, 0, 0)},
-        {R"({"track": "add", "a": [1, 1, 1], "b": {"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 2, 2]]]}})", Vec3(2)},
+        {R"({"track": "linear", "start": 0, "end": 2, "values": [[0, 0, 0], [4, 0, 0]]})",
+         Vec3(2, 0, 0)},
+        {R"({"track": "data", "times": [0, 0.5, 1.5], "values": [[1, 1, 1], [2, 2, 2], [3, 3, 3]], "interpolation": "step"})",
+         Vec3(2)},
+        {R"({"track": "bezier", "start": 0, "end": 2, "points": [[0, 0, 0], [1, 2, 0], [2, 0, 0]]})",
+         Vec3(1, 1, 0)},
+        {R"({"track": "bspline", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]]})",
+         Vec3(1, 0, 0)},
+        {R"({"track": "nurbs", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]], "weights": [1, 1]})",
+         Vec3(1, 0, 0)},
+        {R"({"track": "add", "a": [1, 1, 1], "b": {"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 2, 2]]]}})",
+         Vec3(2)},
         {R"({"track": "multiply", "a": [1, 2, 3], "b": 2})", Vec3(2, 4, 6)},
-        {R"({"track": "multiply", "a": {"track": "translate", "by": [1, 0, 0]}, "b": [1, 1, 1]})", Vec3(2, 1, 1)},
+        {R"({"track": "multiply", "a": {"track": "translate", "by": [1, 0, 0]}, "b": [1, 1, 1]})",
+         Vec3(2, 1, 1)},
         {R"({"track": "divide", "a": [2, 4, 6], "b": 2})", Vec3(1, 2, 3)},
-        {R"({"track": "remap", "of": {"track": "linear", "keys": [[0, [0, 0, 0]], [1, [1, 0, 0]]]}, "mode": "pingpong", "range": [0, 0.5]})", Vec3(0, 0, 0)},
+        {R"({"track": "remap", "of": {"track": "linear", "keys": [[0, [0, 0, 0]], [1, [1, 0, 0]]]}, "mode": "pingpong", "range": [0, 0.5]})",
+         Vec3(0, 0, 0)},
     };
     for (const auto& [json, expected] : cases) {
         const Scene s = parseScene(sceneWith("{}", json), "s.json");
@@ -63,7 +73,11 @@ TEST(TrackReader, EveryKindDrivesAParameter) {
 }
 
 TEST(TrackReader, NoiseAndMatrixTracks) {
-    const Scene s = parseScene(sceneWith("{}", R"({"track": "noise", "seed": 4, "amplitude": 0.2, "frequency": 2, "octaves": 3, "offset": [1, 0, 0]})"), "s.json");
+    const Scene s = parseScene(
+        sceneWith(
+            "{}",
+            R"({"track": "noise", "seed": 4, "amplitude": 0.2, "frequency": 2, "octaves": 3, "offset": [1, 0, 0]})"),
+        "s.json");
     const Vec3 c = s.tracks.at(kCenter).vec3->at(0.3);
     EXPECT_LE(glm::length(c - Vec3(1, 0, 0)), 0.2 * std::sqrt(3.0) + 1e-12);
     const std::string text = R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
@@ -75,7 +89,8 @@ TEST(TrackReader, NoiseAndMatrixTracks) {
     const Scene m = parseScene(text, "m.json");
     // (0.5, 0, 0) scaled to (1, 0, 0), turned to (0, 1, 0), moved to (0, 2, 0).
     EXPECT_NEAR(m.root.pose(0.0)->value(Vec3(0, 2, 0)), 1.0, 1e-9);
-    const std::string literal = R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
+    const std::string literal =
+        R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
         "tree": {"type": "transform", "matrix": [[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
                  "children": [{"type": "point"}]}})";
     EXPECT_NEAR(parseScene(literal, "l.json").root.pose(0.0)->value(Vec3(3, 0, 0)), 1.0, 1e-12);
@@ -95,31 +110,48 @@ TEST(TrackReader, NamedTracksAreSharedByReference) {
 TEST(TrackReader, RefusesWithTheJsonPath) {
     EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"ref": "nowhere"})")), "/tree/children/0/center/ref",
                     "no track named \"nowhere\""));
-    EXPECT_TRUE(has(refuse(sceneWith(R"({"a": {"ref": "b"}, "b": {"track": "add", "a": {"ref": "a"}, "b": [0, 0, 0]}})",
-                                     R"({"ref": "a"})")),
-                    "/tracks/b/a/ref", "cycle of track references: a -> b -> a"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "bspline", "start": 0, "end": 1, "degree": 2, "points": [[0,0,0],[1,0,0],[2,0,0]], "knots": [0, 0, 1, 1]})")),
-                    "/tree/children/0/center/knots", "expected 6 knots"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "nurbs", "start": 0, "end": 1, "degree": 1, "points": [[0,0,0],[1,0,0]], "weights": [1, 0]})")),
-                    "/tree/children/0/center/weights/1", "expected a weight > 0"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "linear", "keys": [[1, [0,0,0]], [0.5, [1,0,0]]]})")),
-                    "/tree/children/0/center/keys/1/0", "strictly increasing"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "divide", "a": [1, 1, 1], "b": {"track": "linear", "keys": [[0, 1], [2, -1]]}})")),
-                    "/tree/children/0/center/b", "the divisor reaches zero"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", "[0, 0, 0]", R"({"track": "linear", "keys": [[0, 1], [2, -1]]})")),
-                    "/tree/children/0/radius/keys/1/1", "expected a number > 0"));
-    EXPECT_TRUE(has(refuse(sceneWith("{}", "[0, 0, 0]", R"({"track": "noise", "amplitude": 2, "offset": 0.5})")),
+    EXPECT_TRUE(
+        has(refuse(sceneWith(
+                R"({"a": {"ref": "b"}, "b": {"track": "add", "a": {"ref": "a"}, "b": [0, 0, 0]}})",
+                R"({"ref": "a"})")),
+            "/tracks/b/a/ref", "cycle of track references: a -> b -> a"));
+    EXPECT_TRUE(has(
+        refuse(sceneWith(
+            "{}",
+            R"({"track": "bspline", "start": 0, "end": 1, "degree": 2, "points": [[0,0,0],[1,0,0],[2,0,0]], "knots": [0, 0, 1, 1]})")),
+        "/tree/children/0/center/knots", "expected 6 knots"));
+    EXPECT_TRUE(has(
+        refuse(sceneWith(
+            "{}",
+            R"({"track": "nurbs", "start": 0, "end": 1, "degree": 1, "points": [[0,0,0],[1,0,0]], "weights": [1, 0]})")),
+        "/tree/children/0/center/weights/1", "expected a weight > 0"));
+    EXPECT_TRUE(has(
+        refuse(sceneWith("{}", R"({"track": "linear", "keys": [[1, [0,0,0]], [0.5, [1,0,0]]]})")),
+        "/tree/children/0/center/keys/1/0", "strictly increasing"));
+    EXPECT_TRUE(has(
+        refuse(sceneWith(
+            "{}",
+            R"({"track": "divide", "a": [1, 1, 1], "b": {"track": "linear", "keys": [[0, 1], [2, -1]]}})")),
+        "/tree/children/0/center/b", "the divisor reaches zero"));
+    EXPECT_TRUE(has(
+        refuse(sceneWith("{}", "[0, 0, 0]", R"({"track": "linear", "keys": [[0, 1], [2, -1]]})")),
+        "/tree/children/0/radius/keys/1/1", "expected a number > 0"));
+    EXPECT_TRUE(has(refuse(sceneWith("{}", "[0, 0, 0]",
+                                     R"({"track": "noise", "amplitude": 2, "offset": 0.5})")),
                     "/tree/children/0/radius", "the track reaches"));
     EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "translate", "by": [1, 0, 0]})")),
                     "/tree/children/0/center/track", "gives a matrix"));
     EXPECT_TRUE(has(refuse(sceneWith("{}", R"({"track": "spiral"})")),
                     "/tree/children/0/center/track", "unknown track type \"spiral\""));
-    EXPECT_TRUE(has(refuse(sceneWith(R"({"unused": {"track": "linear", "keys": [[0, 1], [0, 2]]}})", "[0, 0, 0]")),
+    EXPECT_TRUE(has(refuse(sceneWith(R"({"unused": {"track": "linear", "keys": [[0, 1], [0, 2]]}})",
+                                     "[0, 0, 0]")),
                     "/tracks/unused/keys/1/0", "strictly increasing"));
 }
 
 TEST(TrackTable, SamplesEveryFrame) {
-    const Scene s = parseScene(sceneWith("{}", R"({"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 4, 6]]]})"), "s.json");
+    const Scene s = parseScene(
+        sceneWith("{}", R"({"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 4, 6]]]})"),
+        "s.json");
     const TrackTable t = sampleTrack(s, kCenter, {1, 11, 21});
     ASSERT_EQ(t.columns, (std::vector<std::string>{"x", "y", "z"}));
     EXPECT_EQ(t.values[1], (std::vector<double>{1, 2, 3}));
@@ -140,7 +172,8 @@ std::string refChain(int n) {
 }
 
 TEST(TrackDepth, ChainsWithinTheLimitAreRead) {
-    // The parameter's own {"ref"} is a level too: 63 named tracks make 64 levels, one more is refused.
+    // The parameter's own {"ref"} is a level too: 63 named tracks make 64 levels, one more is
+    // refused.
     const Scene s = parseScene(sceneWith(refChain(63), "[0, 0, 0]", R"({"ref": "t0"})"), "ok.json");
     EXPECT_EQ(s.tracks.at("/tree/children/0/radius").scalar->at(0.3), 0.5);
     EXPECT_EQ(s.tracks.at("/tracks/t62").scalar->at(0.0), 0.5);
@@ -171,8 +204,9 @@ TEST(TrackDepth, CyclesAreStillNamedInFull) {
 }
 
 TEST(DuplicateKeys, RefusedWithLineColumnAndPointerOfTheSecond) {
-    const auto ds = refuse("{\"name\": \"t\", \"frames\": {\"start\": 1, \"end\": 2, \"end\": 3},\n"
-                           " \"voxel_size\": 0.1, \"tree\": {\"type\": \"point\"}}");
+    const auto ds = refuse(
+        "{\"name\": \"t\", \"frames\": {\"start\": 1, \"end\": 2, \"end\": 3},\n"
+        " \"voxel_size\": 0.1, \"tree\": {\"type\": \"point\"}}");
     ASSERT_EQ(ds.size(), 1u);
     EXPECT_EQ(ds[0].pointer, "/frames/end");
     EXPECT_EQ(ds[0].line, 1);
@@ -201,12 +235,15 @@ TEST(DuplicateKeys, EscapedQuotesInKeysAndTheSameKeyInOtherObjectsAreFine) {
 TEST(IntegerParameters, BumpCountsAndSeedsMustBeWholeNumbersInRange) {
     auto bumps = [](const std::string& count) {
         return R"({"name": "t", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1,
-                   "tree": {"type": "bumps", "count": )" + count + R"(, "bump_radius": 0.05,
+                   "tree": {"type": "bumps", "count": )" +
+               count + R"(, "bump_radius": 0.05,
                             "children": [{"type": "point", "radius": 1}]}})";
     };
     EXPECT_NO_THROW(parseScene(bumps("40"), "ok.json"));
-    EXPECT_TRUE(has(refuse(bumps("40.5")), "/tree/count", "expected an integer <= 1000000, got 40.5"));
-    EXPECT_TRUE(has(refuse(bumps("3e9")), "/tree/count", "expected an integer <= 1000000, got 3e+09"));
+    EXPECT_TRUE(
+        has(refuse(bumps("40.5")), "/tree/count", "expected an integer <= 1000000, got 40.5"));
+    EXPECT_TRUE(
+        has(refuse(bumps("3e9")), "/tree/count", "expected an integer <= 1000000, got 3e+09"));
     EXPECT_TRUE(has(refuse(bumps("0")), "/tree/count", "expected a number > 0"));
 }
 

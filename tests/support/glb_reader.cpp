@@ -25,7 +25,7 @@ constexpr const char* kDraco = "KHR_draco_mesh_compression";
 constexpr int kFloat = 5126, kUnsignedByte = 5121, kUnsignedShort = 5123, kUnsignedInt = 5125;
 
 class Reader {
-  public:
+public:
     explicit Reader(std::string path) : mPath(std::move(path)) {}
 
     GlbFile read() {
@@ -62,7 +62,7 @@ class Reader {
         return file;
     }
 
-  private:
+private:
     [[noreturn]] void fail(const std::string& what) const { throw GlbError(mPath + ": " + what); }
 
     static bool contains(const std::vector<std::string>& v, const std::string& s) {
@@ -358,9 +358,9 @@ class Reader {
         // Append to mesh (a mesh with several primitives becomes one Mesh).
         const int base = static_cast<int>(mesh.positions.size());
         const bool first = mesh.positions.empty();
-        if (!first && (values.count("NORMAL") != !mesh.normals.empty() ||
-                       values.count("COLOR_0") != !mesh.colors.empty() ||
-                       haveTexCoords != !mesh.uvs.empty()))
+        if (!first &&
+            (values.count("NORMAL") != !mesh.normals.empty() ||
+             values.count("COLOR_0") != !mesh.colors.empty() || haveTexCoords != !mesh.uvs.empty()))
             fail(name + ": primitives disagree on which attributes they have");
         mesh.positions.insert(mesh.positions.end(), positions.begin(), positions.end());
         if (values.count("NORMAL"))

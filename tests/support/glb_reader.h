@@ -21,7 +21,7 @@ namespace blobflow::test {
 /// A .glb that cannot be read or breaks a rule checked by readGlb(); the message names the file
 /// and the broken rule.
 class GlbError : public std::runtime_error {
-  public:
+public:
     using std::runtime_error::runtime_error;
 };
 

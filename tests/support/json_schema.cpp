@@ -32,9 +32,10 @@ struct Validator {
 
     void check(const json& schema, const json& v, const std::string& where) {
         static const std::set<std::string> kKnown = {
-            "$schema", "$id", "title", "description", "type", "const", "enum", "required",
-            "properties", "additionalProperties", "items", "minItems", "maxItems", "minimum",
-            "minLength", "oneOf", "$ref", "$defs"};
+            "$schema", "$id",      "title",    "description", "type",
+            "const",   "enum",     "required", "properties",  "additionalProperties",
+            "items",   "minItems", "maxItems", "minimum",     "minLength",
+            "oneOf",   "$ref",     "$defs"};
         for (const auto& [key, value] : schema.items())
             if (!kKnown.count(key)) fail(where, "schema keyword \"" + key + "\" is not supported");
         if (auto it = schema.find("$ref"); it != schema.end()) {
@@ -46,7 +47,8 @@ struct Validator {
         }
         if (auto it = schema.find("type"); it != schema.end()) {
             bool ok = false;
-            if (it->is_string()) ok = hasType(v, *it);
+            if (it->is_string())
+                ok = hasType(v, *it);
             else
                 for (const json& t : *it) ok = ok || hasType(v, t);
             if (!ok) return fail(where, "expected type " + it->dump() + ", got " + v.dump());
@@ -58,11 +60,11 @@ struct Validator {
             for (const json& e : *it) found = found || e == v;
             if (!found) fail(where, "expected one of " + it->dump() + ", got " + v.dump());
         }
-        if (auto it = schema.find("minimum"); it != schema.end() && v.is_number() &&
-                                              v.get<double>() < it->get<double>())
+        if (auto it = schema.find("minimum");
+            it != schema.end() && v.is_number() && v.get<double>() < it->get<double>())
             fail(where, "expected >= " + it->dump() + ", got " + v.dump());
-        if (auto it = schema.find("minLength"); it != schema.end() && v.is_string() &&
-                                                v.get<std::string>().size() < it->get<size_t>())
+        if (auto it = schema.find("minLength");
+            it != schema.end() && v.is_string() && v.get<std::string>().size() < it->get<size_t>())
             fail(where, "string shorter than " + it->dump());
         if (v.is_object()) {
             if (auto it = schema.find("required"); it != schema.end())
@@ -72,15 +74,18 @@ struct Validator {
             const json* props = schema.contains("properties") ? &schema["properties"] : nullptr;
             for (const auto& [key, value] : v.items()) {
                 const std::string at = where + "/" + key;
-                if (props && props->contains(key)) check((*props)[key], value, at);
+                if (props && props->contains(key))
+                    check((*props)[key], value, at);
                 else if (schema.value("additionalProperties", true) == false)
                     fail(at, "field is not in the schema");
             }
         }
         if (v.is_array()) {
-            if (auto it = schema.find("minItems"); it != schema.end() && v.size() < it->get<size_t>())
+            if (auto it = schema.find("minItems");
+                it != schema.end() && v.size() < it->get<size_t>())
                 fail(where, "fewer than " + it->dump() + " items");
-            if (auto it = schema.find("maxItems"); it != schema.end() && v.size() > it->get<size_t>())
+            if (auto it = schema.find("maxItems");
+                it != schema.end() && v.size() > it->get<size_t>())
                 fail(where, "more than " + it->dump() + " items");
             if (auto it = schema.find("items"); it != schema.end())
                 for (size_t i = 0; i < v.size(); ++i)

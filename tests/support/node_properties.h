@@ -5,8 +5,8 @@
 
 #include "nodes/node.h"
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include <functional>
 #include <random>

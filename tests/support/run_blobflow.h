@@ -25,10 +25,13 @@ inline Result blobflow(const std::string& args, int timeLimitSeconds = 0) {
     const std::string err = tmp / "stderr.txt";
     const std::string limit =
         timeLimitSeconds > 0 ? "timeout -k 5 " + std::to_string(timeLimitSeconds) + " " : "";
-    const std::string cmd = limit + std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
+    const std::string cmd =
+        limit + std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
     const int status = std::system(cmd.c_str());
     Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+    r.code = WIFEXITED(status)     ? WEXITSTATUS(status)
+             : WIFSIGNALED(status) ? 128 + WTERMSIG(status)
+                                   : -1;
     r.out = readFile(out);
     r.err = readFile(err);
     return r;

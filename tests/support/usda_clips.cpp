@@ -13,9 +13,9 @@ namespace fs = std::filesystem;
 struct ClipSet {
     std::vector<std::string> clips;  ///< files, by index
     std::string primPath;
-    std::vector<std::pair<double, int>> active;      ///< (stage time, clip index)
-    std::vector<std::pair<double, double>> times;    ///< (stage time, clip time)
-    std::string manifest;  ///< file; empty when not authored
+    std::vector<std::pair<double, int>> active;    ///< (stage time, clip index)
+    std::vector<std::pair<double, double>> times;  ///< (stage time, clip time)
+    std::string manifest;                          ///< file; empty when not authored
 };
 
 std::string resolve(const fs::path& folder, const std::string& asset) {
@@ -41,12 +41,13 @@ ClipSet readClipSet(const UsdaValue& set, const fs::path& folder) {
     c.primPath = need("primPath").asString();
     for (const auto& [t, index] : pairs(need("active"), "active")) {
         if (index < 0 || index >= double(c.clips.size()) || index != int(index))
-            throw std::runtime_error("clips: active names clip " + std::to_string(index) +
-                                     " of " + std::to_string(c.clips.size()));
+            throw std::runtime_error("clips: active names clip " + std::to_string(index) + " of " +
+                                     std::to_string(c.clips.size()));
         c.active.emplace_back(t, int(index));
     }
     c.times = pairs(need("times"), "times");
-    if (const UsdaValue* m = set.find("manifestAssetPath")) c.manifest = resolve(folder, m->asAssetPath());
+    if (const UsdaValue* m = set.find("manifestAssetPath"))
+        c.manifest = resolve(folder, m->asAssetPath());
     return c;
 }
 
@@ -89,17 +90,20 @@ public:
     /// Fills the attributes of prim (path `path` in the stage) and its descendants from the set.
     void fill(UsdaPrim& prim, const std::string& anchor, const ClipSet& set) {
         const std::string clipPrim = set.primPath + prim.path.substr(anchor.size());
-        const UsdaPrim* declared = set.manifest.empty() ? nullptr : layer(set.manifest).findPrim(clipPrim);
+        const UsdaPrim* declared =
+            set.manifest.empty() ? nullptr : layer(set.manifest).findPrim(clipPrim);
         for (UsdaAttribute& a : prim.attributes) {
             if (a.isUniform() || a.defaultValue || !a.timeSamples.empty()) continue;  // stronger
             if (!set.manifest.empty() && !(declared && declared->findAttribute(a.name))) continue;
             for (const auto& [stageTime, unused] : set.times) {
-                const UsdaPrim* source = layer(set.clips[size_t(activeClip(set, stageTime))]).findPrim(clipPrim);
+                const UsdaPrim* source =
+                    layer(set.clips[size_t(activeClip(set, stageTime))]).findPrim(clipPrim);
                 const UsdaAttribute* sampled = source ? source->findAttribute(a.name) : nullptr;
                 UsdaValue none;
                 none.text = "None";
-                a.timeSamples[stageTime] =
-                    sampled && !sampled->timeSamples.empty() ? sampleAt(*sampled, clipTime(set, stageTime)) : none;
+                a.timeSamples[stageTime] = sampled && !sampled->timeSamples.empty()
+                                               ? sampleAt(*sampled, clipTime(set, stageTime))
+                                               : none;
             }
         }
         for (UsdaPrim& child : prim.children) fill(child, anchor, set);

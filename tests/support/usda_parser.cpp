@@ -78,14 +78,22 @@ const UsdaValue* UsdaValue::find(const std::string& key) const {
 }
 std::string UsdaValue::describe() const {
     switch (kind) {
-        case Kind::Number: return "number " + std::to_string(number);
-        case Kind::String: return "string \"" + text + "\"";
-        case Kind::Identifier: return "identifier " + text;
-        case Kind::AssetPath: return "asset @" + text + "@";
-        case Kind::Path: return "path <" + text + ">";
-        case Kind::Tuple: return "tuple of " + std::to_string(elements.size());
-        case Kind::Array: return "array of " + std::to_string(elements.size());
-        case Kind::Dictionary: return "dictionary of " + std::to_string(elements.size());
+        case Kind::Number:
+            return "number " + std::to_string(number);
+        case Kind::String:
+            return "string \"" + text + "\"";
+        case Kind::Identifier:
+            return "identifier " + text;
+        case Kind::AssetPath:
+            return "asset @" + text + "@";
+        case Kind::Path:
+            return "path <" + text + ">";
+        case Kind::Tuple:
+            return "tuple of " + std::to_string(elements.size());
+        case Kind::Array:
+            return "array of " + std::to_string(elements.size());
+        case Kind::Dictionary:
+            return "dictionary of " + std::to_string(elements.size());
     }
     return "value";
 }
@@ -154,15 +162,22 @@ struct Token {
     double number = 0.0;
     int line = 1, column = 1;
 
-    bool is(char punct) const { return kind == Kind::Punct && text.size() == 1 && text[0] == punct; }
+    bool is(char punct) const {
+        return kind == Kind::Punct && text.size() == 1 && text[0] == punct;
+    }
     bool isWord(const char* word) const { return kind == Kind::Identifier && text == word; }
     std::string describe() const {
         switch (kind) {
-            case Kind::End: return "end of file";
-            case Kind::String: return "string \"" + text + "\"";
-            case Kind::AssetPath: return "asset path @" + text + "@";
-            case Kind::Path: return "path <" + text + ">";
-            default: return "'" + text + "'";
+            case Kind::End:
+                return "end of file";
+            case Kind::String:
+                return "string \"" + text + "\"";
+            case Kind::AssetPath:
+                return "asset path @" + text + "@";
+            case Kind::Path:
+                return "path <" + text + ">";
+            default:
+                return "'" + text + "'";
         }
     }
 };
@@ -266,8 +281,10 @@ private:
         const size_t start = mPos;
         for (;;) {
             while (isIdentChar(at(mPos))) advance();
-            if (at(mPos) == ':' && isIdentStart(at(mPos + 1))) advance();
-            else break;
+            if (at(mPos) == ':' && isIdentStart(at(mPos + 1)))
+                advance();
+            else
+                break;
         }
         t.text = mText.substr(start, mPos - start);
     }
@@ -397,11 +414,26 @@ private:
         if (mDepth > 256) fail(t, "values nested too deep");
         UsdaValue v;
         switch (t.kind) {
-            case Token::Kind::Number: v.kind = UsdaValue::Kind::Number; v.number = t.number; break;
-            case Token::Kind::String: v.kind = UsdaValue::Kind::String; v.text = t.text; break;
-            case Token::Kind::Identifier: v.kind = UsdaValue::Kind::Identifier; v.text = t.text; break;
-            case Token::Kind::AssetPath: v.kind = UsdaValue::Kind::AssetPath; v.text = t.text; break;
-            case Token::Kind::Path: v.kind = UsdaValue::Kind::Path; v.text = t.text; break;
+            case Token::Kind::Number:
+                v.kind = UsdaValue::Kind::Number;
+                v.number = t.number;
+                break;
+            case Token::Kind::String:
+                v.kind = UsdaValue::Kind::String;
+                v.text = t.text;
+                break;
+            case Token::Kind::Identifier:
+                v.kind = UsdaValue::Kind::Identifier;
+                v.text = t.text;
+                break;
+            case Token::Kind::AssetPath:
+                v.kind = UsdaValue::Kind::AssetPath;
+                v.text = t.text;
+                break;
+            case Token::Kind::Path:
+                v.kind = UsdaValue::Kind::Path;
+                v.text = t.text;
+                break;
             case Token::Kind::Punct:
                 if (t.is('(') || t.is('[')) {
                     const char close = t.is('(') ? ')' : ']';
@@ -428,7 +460,8 @@ private:
                     break;
                 }
                 fail(t, "expected a value");
-            case Token::Kind::End: fail(t, "expected a value");
+            case Token::Kind::End:
+                fail(t, "expected a value");
         }
         return v;
     }
@@ -453,9 +486,12 @@ private:
         while (!accept('}')) {
             if (accept(';')) continue;
             const Token t = mLex.peek();
-            if (isSpecifier(t)) prim(p.path, p.children);
-            else if (t.isWord("variantSet")) fail(t, "variant sets are not supported");
-            else property(p);
+            if (isSpecifier(t))
+                prim(p.path, p.children);
+            else if (t.isWord("variantSet"))
+                fail(t, "variant sets are not supported");
+            else
+                property(p);
         }
         siblings.push_back(std::move(p));
     }
@@ -463,7 +499,8 @@ private:
     void property(UsdaPrim& p) {
         if (isListOp(mLex.peek())) {
             const Token op = mLex.next();
-            if (op.isWord("reorder") && !mLex.peek().isWord("rel")) {  // reorder nameChildren = [..]
+            if (op.isWord("reorder") &&
+                !mLex.peek().isWord("rel")) {  // reorder nameChildren = [..]
                 expectKind(Token::Kind::Identifier, "nameChildren or properties");
                 expect('=');
                 value();
@@ -562,8 +599,8 @@ private:
         if (v.kind == UsdaValue::Kind::Path) return {v.text};
         if (allowNone && v.isNone()) return {};
         std::vector<std::string> out;
-        for (const UsdaValue& e : v.kind == UsdaValue::Kind::Array ? v.elements
-                                                                    : std::vector<UsdaValue>{v}) {
+        for (const UsdaValue& e :
+             v.kind == UsdaValue::Kind::Array ? v.elements : std::vector<UsdaValue>{v}) {
             if (e.kind != UsdaValue::Kind::Path) fail(at, "expected a target path or [paths]");
             out.push_back(e.text);
         }

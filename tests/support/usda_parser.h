@@ -52,8 +52,8 @@ struct UsdaValue {
 
     bool isNone() const { return kind == Kind::Identifier && text == "None"; }
     double asNumber() const;
-    int asInt() const;                  ///< a Number that is an integer
-    const std::string& asString() const;     ///< String or Identifier (tokens may be either)
+    int asInt() const;                    ///< a Number that is an integer
+    const std::string& asString() const;  ///< String or Identifier (tokens may be either)
     const std::string& asAssetPath() const;
     const std::string& asPath() const;
     const std::vector<UsdaValue>& asArray() const;
@@ -81,7 +81,7 @@ struct UsdaAttribute {
     std::optional<UsdaValue> defaultValue;
     std::map<double, UsdaValue> timeSamples;  ///< time code -> value
     std::vector<std::string> connections;     ///< `.connect` targets
-    int line = 0;  ///< where it was first declared
+    int line = 0;                             ///< where it was first declared
 
     bool isUniform() const { return variability == "uniform"; }
     bool isArray() const;
@@ -103,7 +103,7 @@ struct UsdaPrim {
     std::string specifier;  ///< def, over or class
     std::string typeName;   ///< e.g. Mesh; empty for a typeless prim
     std::string name;
-    std::string path;       ///< absolute, e.g. /Scene/surface_mesh
+    std::string path;  ///< absolute, e.g. /Scene/surface_mesh
     UsdaMetadata metadata;
     std::vector<UsdaAttribute> attributes;
     std::vector<UsdaRelationship> relationships;
