@@ -47,6 +47,26 @@ auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
         children, [&](std::size_t i) { return children[i]->value(p); }, f);
 }
 
+// Child values at p, and each child's material where its value is above 0 (valueOf(i, m)), in
+// small stack buffers like withChildValues; calls f(values, materials).
+template <class ValueOf, class F>
+auto withChildValuesAndMaterials(std::size_t n, ValueOf valueOf, F f) {
+    double stackValues[kStack];
+    Material stackMaterials[kStack];
+    std::vector<double> heapValues;
+    std::vector<Material> heapMaterials;
+    double* v = stackValues;
+    Material* m = stackMaterials;
+    if (n > kStack) {
+        heapValues.resize(n);
+        heapMaterials.resize(n);
+        v = heapValues.data();
+        m = heapMaterials.data();
+    }
+    for (std::size_t i = 0; i < n; ++i) v[i] = valueOf(i, m[i]);
+    return f(v, static_cast<const Material*>(m));
+}
+
 Box3 unionOfBounds(const std::vector<NodePtr>& children) {
     Box3 b;
     for (const NodePtr& c : children) b.extend(c->bounds());
@@ -106,23 +126,39 @@ Vec3 SuperBlend::gradient(const Vec3& p) const {
     });
 }
 
+template <class MaterialOf>
+Material SuperBlend::mixMaterials(const double* f, MaterialOf materialOf, const Vec3& p) const {
+    double m = 0.0;
+    for (std::size_t i = 0; i < mChildren.size(); ++i) m = std::max(m, f[i]);
+    MaterialMix mix;
+    for (std::size_t i = 0; i < mChildren.size(); ++i)
+        if (f[i] > 0.0)
+            mix.add(materialOf(i), mExponent == 1.0 ? f[i] : std::pow(f[i] / m, mExponent));
+    // Outside every child's support: the nearest thing is still the first child.
+    return mix.empty() ? mChildren[0]->material(p) : mix.mean();
+}
+
 Material SuperBlend::material(const Vec3& p) const {
     if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
     const auto reaching = [&](size_t i) { return reachingValue(i, p); };
     return withChildValues(mChildren, reaching, [&](const double* f) {
-        double m = 0.0;
-        for (std::size_t i = 0; i < mChildren.size(); ++i) m = std::max(m, f[i]);
-        std::vector<Material> materials;
-        std::vector<double> weights;
-        for (std::size_t i = 0; i < mChildren.size(); ++i) {
-            if (!(f[i] > 0.0)) continue;
-            materials.push_back(mChildren[i]->material(p));
-            weights.push_back(mExponent == 1.0 ? f[i] : std::pow(f[i] / m, mExponent));
-        }
-        // Outside every child's support: the nearest thing is still the first child.
-        if (materials.empty()) return mChildren[0]->material(p);
-        return weightedMaterial(materials, weights);
+        return mixMaterials(
+            f, [&](std::size_t i) { return mChildren[i]->material(p); }, p);
     });
+}
+
+double SuperBlend::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    return withChildValuesAndMaterials(
+        mChildren.size(),
+        [&](size_t i, Material& mi) { return reachingValueAndMaterial(i, p, mi); },
+        [&](const double* f, const Material* fm) {
+            const double v = combine(f, mChildren.size(), mExponent);
+            if (v > 0.0)
+                m = mixMaterials(
+                    f, [&](std::size_t i) { return fm[i]; }, p);
+            return v;
+        });
 }
 
 Box3 SuperBlend::bounds() const { return unionOfBounds(mChildren); }
@@ -250,21 +286,37 @@ Vec3 ControlledBlend::gradient(const Vec3& p) const {
     });
 }
 
+template <class MaterialOf>
+Material ControlledBlend::mixMaterials(const double* f, MaterialOf materialOf,
+                                       const Vec3& p) const {
+    const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
+    MaterialMix mix;
+    for (std::size_t i : clique)
+        if (f[i] > 0.0) mix.add(materialOf(i), f[i]);
+    return mix.empty() ? mChildren[clique.front()]->material(p) : mix.mean();
+}
+
 Material ControlledBlend::material(const Vec3& p) const {
     if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
     return withChildValues(
         mChildren, [&](size_t i) { return reachingValue(i, p); },
         [&](const double* f) {
-            const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
-            std::vector<Material> materials;
-            std::vector<double> weights;
-            for (std::size_t i : clique) {
-                if (!(f[i] > 0.0)) continue;
-                materials.push_back(mChildren[i]->material(p));
-                weights.push_back(f[i]);
-            }
-            if (materials.empty()) return mChildren[clique.front()]->material(p);
-            return weightedMaterial(materials, weights);
+            return mixMaterials(
+                f, [&](std::size_t i) { return mChildren[i]->material(p); }, p);
+        });
+}
+
+double ControlledBlend::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    return withChildValuesAndMaterials(
+        mChildren.size(),
+        [&](size_t i, Material& mi) { return reachingValueAndMaterial(i, p, mi); },
+        [&](const double* f, const Material* fm) {
+            const double v = bestCliqueSum(f);
+            if (v > 0.0)
+                m = mixMaterials(
+                    f, [&](std::size_t i) { return fm[i]; }, p);
+            return v;
         });
 }
 

@@ -31,6 +31,7 @@ public:
     Interval interval(const Box3& b) const override;
     /// The children's materials weighted by their shares fi^n of the blend.
     Material material(const Vec3& p) const override;
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     NodeKind kind() const override { return NodeKind::SuperBlend; }
 
     double exponent() const { return mExponent; }
@@ -39,6 +40,10 @@ public:
     static double combine(const double* f, std::size_t count, double exponent);
 
 private:
+    /// material()'s blend from the children's fields f: materialOf(i) of each child above 0.
+    template <class MaterialOf>
+    Material mixMaterials(const double* f, MaterialOf materialOf, const Vec3& p) const;
+
     double mExponent;
 };
 
@@ -78,6 +83,7 @@ public:
     Interval interval(const Box3& b) const override;
     /// The materials of the largest clique's children, weighted by their fields.
     Material material(const Vec3& p) const override;
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     /// The uv of the strongest mapped child of the largest clique (else of any child).
     std::optional<Vec2> uv(const Vec3& p) const override;
     NodeKind kind() const override { return NodeKind::ControlledBlend; }
@@ -90,6 +96,10 @@ public:
 private:
     /// Index of the clique with the largest sum of `f` (children's values).
     std::size_t bestClique(const double* f) const;
+    /// material()'s blend from the children's fields f: materialOf(i) of the best clique's
+    /// members above 0.
+    template <class MaterialOf>
+    Material mixMaterials(const double* f, MaterialOf materialOf, const Vec3& p) const;
     /// The sum of `f` over the largest clique: the field.
     double bestCliqueSum(const double* f) const;
 

@@ -7,15 +7,21 @@ namespace blobflow {
 
 Material weightedMaterial(const std::vector<Material>& materials,
                           const std::vector<double>& weights) {
-    Material m{Vec3(0.0), 0.0};
-    double total = 0.0;
-    for (size_t i = 0; i < materials.size(); ++i) {
-        m.baseColor += weights[i] * materials[i].baseColor;
-        m.roughness += weights[i] * materials[i].roughness;
-        total += weights[i];
-    }
-    m.baseColor /= total;
-    m.roughness /= total;
+    MaterialMix mix;
+    for (size_t i = 0; i < materials.size(); ++i) mix.add(materials[i], weights[i]);
+    return mix.mean();
+}
+
+double Node::valueAndMaterial(const Vec3& p, Material& m) const {
+    const double v = boundedValue(p);
+    if (v > 0.0) m = material(p);
+    return v;
+}
+
+Material materialAt(const Node& root, const Vec3& p) {
+    Material m;
+    // Where the root's field is not above 0 its material is its nearest child's: asked apart.
+    if (!(root.valueAndMaterial(p, m) > 0.0)) m = root.material(p);
     return m;
 }
 

@@ -17,6 +17,33 @@ struct Material {
 /// Material of nodes that set none.
 inline const Material kDefaultMaterial{};
 
+/// A weighted mean of materials taken one at a time: weightedMaterial's sums, in its order.
+class MaterialMix {
+public:
+    void add(const Material& m, double weight) {
+        mSum.baseColor += weight * m.baseColor;
+        mSum.roughness += weight * m.roughness;
+        mTotal += weight;
+        ++mCount;
+    }
+    bool empty() const { return mCount == 0; }
+    /// The mean; at least one weight > 0.
+    Material mean() const {
+        Material m = mSum;
+        m.baseColor /= mTotal;
+        m.roughness /= mTotal;
+        return m;
+    }
+
+private:
+    Material mSum{Vec3(0.0), 0.0};
+    double mTotal = 0.0;
+    size_t mCount = 0;
+};
+
+/// root.material(p), through root.valueAndMaterial (one walk of the tree).
+Material materialAt(const Node& root, const Vec3& p);
+
 /// Weighted mean of materials; weights >= 0, and at least one > 0.
 Material weightedMaterial(const std::vector<Material>& materials,
                           const std::vector<double>& weights);

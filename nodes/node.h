@@ -40,6 +40,11 @@ public:
     /// of its own has kDefaultMaterial. Nodes that move their children's space (transforms,
     /// warps) override it to ask the children at the mapped point.
     virtual Material material(const Vec3& p) const;
+    /// boundedValue(p), and material(p) into m where that value is above 0 (m is left as it was
+    /// elsewhere): exactly the two calls, in one walk of the tree. material() alone walks it
+    /// once a level, since each operator asks its children's fields and then their materials.
+    /// The default makes the two calls; nodes with children forward it. See materialAt().
+    virtual double valueAndMaterial(const Vec3& p, Material& m) const;
     /// The material when material() is the same at every point: a subtree without variation (a
     /// leaf without a material of its own, a material node, or children that all share one);
     /// nullopt where it may vary. Ancestors answer material() with it without evaluating the

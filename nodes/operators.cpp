@@ -72,6 +72,19 @@ Material SumBlend::material(const Vec3& p) const {
     return weightedChildMaterial(mChildren, values, p);
 }
 
+double SumBlend::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    MaterialMix mix;  // material()'s: each child above 0, weighted by its field
+    const double f = sumOf(mChildren.size(), [&](size_t i) {
+        Material mi;
+        const double v = reachingValueAndMaterial(i, p, mi);
+        if (v > 0.0) mix.add(mi, v);
+        return v;
+    });
+    if (f > 0.0) m = mix.empty() ? mChildren[0]->material(p) : mix.mean();
+    return f;
+}
+
 Box3 SumBlend::bounds() const {
     Box3 b;
     for (const NodePtr& c : mChildren) b.extend(c->bounds());
@@ -103,6 +116,29 @@ size_t extremeChild(size_t n, ChildValue childValue, bool largest) {
     return best;
 }
 
+// valueAndMaterial of an operator whose field is fieldOf(childValue) and whose material is that
+// of the extreme child (as extremeChild picks it): the children's values and the material with
+// them, in one walk. The extreme child's material is asked apart where its field is not above 0.
+template <class FieldOf, class ChildValue>
+double extremeValueAndMaterial(const std::vector<NodePtr>& children, bool largest, FieldOf fieldOf,
+                               ChildValue childValue, const Vec3& p, Material& m) {
+    size_t best = 0;
+    double bestValue = 0.0;
+    Material bestMaterial;
+    const double f = fieldOf([&](size_t i) {
+        Material mi;
+        const double v = childValue(i, mi);
+        if (i == 0 || (largest ? v > bestValue : v < bestValue)) {
+            best = i;
+            bestValue = v;
+            if (v > 0.0) bestMaterial = mi;
+        }
+        return v;
+    });
+    if (f > 0.0) m = bestValue > 0.0 ? bestMaterial : children[best]->material(p);
+    return f;
+}
+
 // Index of the child with the largest (or smallest) value at p.
 size_t extremeChild(const std::vector<NodePtr>& children, const Vec3& p, bool largest) {
     return extremeChild(
@@ -127,6 +163,13 @@ Material Union::material(const Vec3& p) const {
     if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
     const auto reaching = [&](size_t i) { return reachingValue(i, p); };
     return mChildren[extremeChild(mChildren.size(), reaching, true)]->material(p);
+}
+
+double Union::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    return extremeValueAndMaterial(
+        mChildren, true, [&](auto childValue) { return maxOf(mChildren.size(), childValue); },
+        [&](size_t i, Material& mi) { return reachingValueAndMaterial(i, p, mi); }, p, m);
 }
 
 Box3 Union::bounds() const {
@@ -163,6 +206,14 @@ Material Intersection::material(const Vec3& p) const {
     if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
     const auto reaching = [&](size_t i) { return reachingValue(i, p); };
     return mChildren[extremeChild(mChildren.size(), reaching, false)]->material(p);
+}
+
+double Intersection::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    return extremeValueAndMaterial(
+        mChildren, false,
+        [&](auto childValue) { return opmath::clampAtZero(minOf(mChildren.size(), childValue)); },
+        [&](size_t i, Material& mi) { return reachingValueAndMaterial(i, p, mi); }, p, m);
 }
 
 std::optional<Vec2> Intersection::uv(const Vec3& p) const {
@@ -204,6 +255,15 @@ Vec3 Difference::gradient(const Vec3& p) const {
 
 Material Difference::material(const Vec3& p) const {
     return mUniform ? *mUniform : mChildren[0]->material(p);
+}
+
+double Difference::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // no child varies
+    Material a;
+    const double f = differenceOf(
+        [&](size_t i) { return i == 0 ? reachingValueAndMaterial(0, p, a) : reachingValue(1, p); });
+    if (f > 0.0) m = a;  // above 0 only where A's field is, which gave a
+    return f;
 }
 
 std::optional<Vec2> Difference::uv(const Vec3& p) const { return mChildren[0]->uv(p); }

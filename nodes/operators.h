@@ -21,6 +21,10 @@ protected:
     double reachingValue(size_t i, const Vec3& p) const {
         return mChildBounds[i].contains(p) ? mChildren[i]->boundedValue(p) : 0.0;
     }
+    /// reachingValue(i, p), with child i's material into m where that value is above 0.
+    double reachingValueAndMaterial(size_t i, const Vec3& p, Material& m) const {
+        return mChildBounds[i].contains(p) ? mChildren[i]->valueAndMaterial(p, m) : 0.0;
+    }
 
     std::vector<NodePtr> mChildren;
     std::vector<Box3> mChildBounds;  ///< each child's bounds(), from the constructor
@@ -38,6 +42,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the children's, weighted by field
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     NodeKind kind() const override { return NodeKind::Blend; }
 };
 
@@ -52,6 +57,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the strongest child's
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     NodeKind kind() const override { return NodeKind::Union; }
 };
 
@@ -64,7 +70,8 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;       ///< the weakest child's
+    Material material(const Vec3& p) const override;  ///< the weakest child's
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the weakest mapped child's
     NodeKind kind() const override { return NodeKind::Intersection; }
 };
@@ -79,7 +86,8 @@ public:
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;       ///< A's (the cut shows A's inside)
+    Material material(const Vec3& p) const override;  ///< A's (the cut shows A's inside)
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< A's
     NodeKind kind() const override { return NodeKind::Difference; }
 };

@@ -21,6 +21,9 @@ public:
     Box3 bounds() const override { return mChild->bounds(); }
     Interval interval(const Box3& b) const override { return mChild->interval(b); }
     Material material(const Vec3& p) const override;
+    double valueAndMaterial(const Vec3& p, Material& m) const override {
+        return mChild->valueAndMaterial(p, m);
+    }
     std::optional<Vec2> uv(const Vec3& p) const override { return mChild->uv(p); }
     NodeKind kind() const override { return NodeKind::Anchor; }
     std::vector<NodePtr> children() const override { return {mChild}; }

@@ -71,6 +71,11 @@ Material AffineTransform::material(const Vec3& p) const {
     return mChild->material(applyPoint(mLocalFromWorld, p));
 }
 
+double AffineTransform::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // nothing below varies
+    return mChild->valueAndMaterial(applyPoint(mLocalFromWorld, p), m);
+}
+
 std::optional<Vec2> AffineTransform::uv(const Vec3& p) const {
     return mChild->uv(applyPoint(mLocalFromWorld, p));
 }

@@ -25,6 +25,7 @@ public:
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     std::optional<Material> uniformMaterial() const override { return mUniform; }
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the child's at M^-1 p
     NodeKind kind() const override { return NodeKind::Transform; }

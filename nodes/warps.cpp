@@ -107,6 +107,11 @@ Material Warp::material(const Vec3& p) const {
     return mUniform ? *mUniform : mChild->material(inverse(p));  // uniform: no inverse to map
 }
 
+double Warp::valueAndMaterial(const Vec3& p, Material& m) const {
+    if (mUniform) return Node::valueAndMaterial(p, m);  // uniform: no inverse to map
+    return mChild->valueAndMaterial(inverse(p), m);
+}
+
 std::optional<Vec2> Warp::uv(const Vec3& p) const { return mChild->uv(inverse(p)); }
 
 // ---- twist -----------------------------------------------------------------------------------

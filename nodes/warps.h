@@ -36,6 +36,7 @@ public:
     double boundedValue(const Vec3& p) const override { return mChild->boundedValue(inverse(p)); }
     /// The child's material at the point it shows at p: child.material(W^-1 p).
     Material material(const Vec3& p) const override;
+    double valueAndMaterial(const Vec3& p, Material& m) const override;
     /// The child's uv at the point it shows at p: child.uv(W^-1 p).
     std::optional<Vec2> uv(const Vec3& p) const override;
     std::optional<Material> uniformMaterial() const override { return mUniform; }

@@ -494,7 +494,7 @@ MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& sur
     openvdb::FloatTree& roughness = out.roughness->tree();
     // One material() a voxel for both grids: it evaluates the whole blended tree at the point.
     out.color = attributeGrid(surface, "Cd", [&](const openvdb::Coord& c, const Vec3& p) {
-        const Material m = root.material(p);
+        const Material m = materialAt(root, p);
         roughness.setValueOnly(c, static_cast<float>(m.roughness));
         return openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y), float(m.baseColor.z));
     });

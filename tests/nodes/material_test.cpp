@@ -3,9 +3,13 @@
 #include "nodes/material.h"
 #include "core/config_error.h"
 #include "nodes/blends.h"
+#include "nodes/bumps.h"
+#include "nodes/contact.h"
 #include "nodes/operators.h"
 #include "nodes/primitives.h"
+#include "nodes/refinement.h"
 #include "nodes/transform.h"
+#include "nodes/warps.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
@@ -13,6 +17,7 @@
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
+#include <cmath>
 #include <random>
 
 namespace blobflow {
@@ -145,6 +150,122 @@ TEST(Material, SceneFileMaterials) {
     } catch (const ConfigError& e) {
         EXPECT_EQ(e.diagnostics().at(0).pointer, "/tree/material/colour");
     }
+}
+
+// One walk of the tree for value and material (valueAndMaterial, materialAt: what the level
+// set's colour and roughness grids are made with) gives exactly the two separate walks: the same
+// bits, over random trees of every node kind with uniform, textured and default materials, at
+// random points and at points near their surfaces.
+double uniformIn(std::mt19937& rng, double a, double b) {
+    return std::uniform_real_distribution<double>(a, b)(rng);
+}
+Vec3 pointIn(std::mt19937& rng, double r) {
+    return {uniformIn(rng, -r, r), uniformIn(rng, -r, r), uniformIn(rng, -r, r)};
+}
+
+NodePtr materialTree(std::mt19937& rng, int depth) {
+    const int pick = depth <= 0 ? int(rng() % 4) : int(rng() % 16);
+    const auto material = [&] {
+        return Material{Vec3(uniformIn(rng, 0, 1), uniformIn(rng, 0, 1), uniformIn(rng, 0, 1)),
+                        uniformIn(rng, 0, 1)};
+    };
+    if (pick < 4) {
+        NodePtr leaf = pick % 2 ? NodePtr(std::make_shared<PointPrimitive>(
+                                      pointIn(rng, 1.0), WyvillSoft{uniformIn(rng, 0.3, 0.9), 1.0}))
+                                : NodePtr(std::make_shared<TaperedSegmentPrimitive>(
+                                      pointIn(rng, 1.0), pointIn(rng, 1.0),
+                                      uniformIn(rng, 0.2, 0.6), uniformIn(rng, 0.1, 0.4)));
+        if (pick == 0) return leaf;  // the default material
+        if (pick == 1) return std::make_shared<MaterialNode>(leaf, material());
+        const Material base = material();  // a texture: varies over space
+        return std::make_shared<MaterialNode>(leaf, base, [base](const Vec3& q) {
+            Material m = base;
+            m.baseColor.x = 0.5 + 0.5 * std::sin(7.0 * q.x + q.y);
+            m.roughness = 0.5 + 0.5 * std::cos(5.0 * q.z);
+            return m;
+        });
+    }
+    std::vector<NodePtr> kids;
+    const int n = 1 + int(rng() % 4);
+    for (int i = 0; i < n; ++i) kids.push_back(materialTree(rng, depth - 1));
+    switch (pick) {
+        case 4:
+        case 5:
+            return std::make_shared<SumBlend>(kids);
+        case 6:
+            return std::make_shared<Union>(kids);
+        case 7:
+            return std::make_shared<Intersection>(kids);
+        case 8:
+            return std::make_shared<Difference>(kids[0], materialTree(rng, depth - 1));
+        case 9:
+            return std::make_shared<SuperBlend>(kids, uniformIn(rng, 1.0, 6.0));
+        case 10: {
+            while (kids.size() < 2 + rng() % 5) kids.push_back(materialTree(rng, depth - 1));
+            std::vector<BlendLink> links;
+            for (size_t b = 1; b < kids.size(); ++b)
+                if (rng() % 3) links.emplace_back(rng() % b, b);
+            return std::make_shared<ControlledBlend>(kids, links);
+        }
+        case 11:
+            return std::make_shared<AffineTransform>(
+                kids[0], AffineTransform::compose(pointIn(rng, 0.5), pointIn(rng, 1.0) + Vec3(0.01),
+                                                  uniformIn(rng, -90, 90), Vec3(1.2, 0.8, 1.0)));
+        case 12:
+            return std::make_shared<Twist>(
+                kids[0], TwistSettings{Axis::Y, Vec3(0.0), uniformIn(rng, -90, 90)});
+        case 13: {
+            BendSettings b;
+            b.curvature = uniformIn(rng, -1.0, 1.0);
+            b.start = -0.5;
+            b.end = 0.5;
+            return std::make_shared<Bend>(kids[0], b);
+        }
+        case 14:
+            return std::make_shared<AnchorNode>(kids[0], Vec3(0.0));
+        default:
+            return std::make_shared<PreciseContact>(kids[0], materialTree(rng, depth - 1),
+                                                    ContactSettings{});
+    }
+}
+
+bool sameMaterial(const Material& a, const Material& b) {
+    return a.baseColor == b.baseColor && a.roughness == b.roughness;
+}
+
+TEST(Material, OneWalkGivesTheFieldAndTheMaterialOfTwoWalks) {
+    std::mt19937 rng(23);
+    int compared = 0, materials = 0;
+    for (int scene = 0; scene < 150; ++scene) {
+        const NodePtr root = materialTree(rng, 4);
+        std::vector<Vec3> points;
+        for (int k = 0; k < 150; ++k) points.push_back(pointIn(rng, 1.6));
+        // Near the surface, where the grids are sampled: steps toward the iso value.
+        for (int k = 0; k < 150; ++k) {
+            Vec3 p = pointIn(rng, 1.2);
+            for (int step = 0; step < 4; ++step) {
+                const Vec3 g = root->gradient(p);
+                const double g2 = glm::dot(g, g);
+                if (!(g2 > 1e-12)) break;
+                p += (kThreshold - root->value(p)) / g2 * g;
+            }
+            if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.push_back(p);
+        }
+        for (const Vec3& p : points) {
+            Material m{Vec3(-1.0), -1.0};  // must stay as it is where the field is not above 0
+            const double v = root->valueAndMaterial(p, m);
+            ASSERT_EQ(v, root->boundedValue(p)) << "scene " << scene;
+            if (v > 0.0) {
+                ASSERT_TRUE(sameMaterial(m, root->material(p))) << "scene " << scene;
+                ++materials;
+            } else {
+                ASSERT_EQ(m.roughness, -1.0) << "scene " << scene;
+            }
+            ASSERT_TRUE(sameMaterial(materialAt(*root, p), root->material(p))) << "scene " << scene;
+            ++compared;
+        }
+    }
+    EXPECT_GT(materials, compared / 10);  // the points reach inside, not only empty space
 }
 
 }  // namespace
