@@ -320,6 +320,53 @@ struct WrittenFrame {
     GltfEncodedFrame description;  ///< without its bytes
 };
 
+/// A frame's mesh as encode() takes it: valid, finite, with every attribute the file has.
+/// @throw std::invalid_argument naming the frame.
+void checkFrameMesh(const Mesh& mesh, const GltfAttributes& with, const std::string& name) {
+    try {
+        validateMesh(mesh);
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("gltf: frame " + name + ": " + e.what());
+    }
+    checkFinite(mesh.positions, "positions", name);
+    checkFinite(mesh.normals, "normals", name);
+    checkFinite(mesh.colors, "colors", name);
+    checkFinite(mesh.uvs, "uvs", name);
+    if (mesh.empty()) return;
+    const auto require = [&](bool wanted, bool has, const char* what) {
+        if (wanted && !has)
+            throw std::invalid_argument("gltf: frame " + name + ": the file has " + what +
+                                        " but this mesh has none");
+    };
+    require(with.normals, !mesh.normals.empty(), "normals");
+    require(with.colors, !mesh.colors.empty(), "colours");
+    require(with.texCoords, !mesh.uvs.empty(), "texture coordinates");
+}
+
+/// The mesh's roughness, when it has one a vertex, summed into the frame (the material's factor
+/// is the shot's mean). @throw std::invalid_argument for a value outside [0, 1].
+void addRoughness(GltfEncodedFrame& out, const Mesh& mesh, const std::string& name) {
+    if (mesh.roughness.size() != mesh.positions.size()) return;
+    for (float r : mesh.roughness) {
+        if (!std::isfinite(r) || r < 0.f || r > 1.f)
+            throw std::invalid_argument("gltf: frame " + name + ": roughness must be in [0, 1]");
+        out.roughnessSum += r;
+    }
+    out.hasRoughness = true;
+    out.roughnessCount = mesh.roughness.size();
+}
+
+/// The triangles' attributes and indices as written without Draco.
+Primitive primitiveOf(Mesh tri) {
+    Primitive p;
+    p.positions = std::move(tri.positions);
+    p.normals = std::move(tri.normals);
+    p.colors = std::move(tri.colors);
+    p.uvs = std::move(tri.uvs);
+    p.indices.assign(tri.faceVertexIndices.begin(), tri.faceVertexIndices.end());
+    return p;
+}
+
 }  // namespace
 
 struct AnimatedGlbWriter::Impl {
@@ -337,6 +384,137 @@ struct AnimatedGlbWriter::Impl {
     bool withRoughness = true;  ///< every non-empty mesh so far has roughness
     double roughnessSum = 0.0;
     size_t roughnessCount = 0;
+
+    /// The triangles of a frame's mesh as written: split on uv seams, v flipped (glTF's v
+    /// points down), only the attributes the file has, each inside its quantization box.
+    Mesh trianglesAsWritten(const Mesh& mesh, const std::string& name) const {
+        Mesh tri = triangulated(mesh);
+        if (!with.normals) tri.normals.clear();
+        if (!with.colors) tri.colors.clear();
+        if (with.texCoords) {
+            tri = withSplitUvSeams(tri);
+            for (glm::vec2& t : tri.uvs) t.y = 1.f - t.y;
+        } else {
+            tri.uvs.clear();
+        }
+        if (!inside(boxOfValues(tri.positions), positionBox))
+            throw std::invalid_argument("gltf: frame " + name +
+                                        ": positionBox does not contain every position");
+        if (!inside(boxOfValues(tri.colors), colorBox))
+            throw std::invalid_argument("gltf: frame " + name + ": a colour is outside its box");
+        if (!inside(boxOfValues(tri.uvs), texCoordBox))
+            throw std::invalid_argument("gltf: frame " + name +
+                                        ": a texture coordinate is outside its box");
+        return tri;
+    }
+
+    /// The triangles Draco-encoded into the frame: the compressed view, the decoded primitive's
+    /// accessors and the attribute ids.
+    void describeDraco(GltfEncodedFrame& out, const Mesh& tri, const std::string& name) const {
+        throwIfInterrupted(interrupter);  // Draco takes no interrupter: polled around it
+        DracoOptions options;
+        options.positions = positions;
+        options.colors = colors;
+        options.texCoords = texCoords;
+        options.settings = &settings;
+        DracoPrimitive dp = encodeDraco(tri, with, options, name);
+        throwIfInterrupted(interrupter);
+        GltfEncodedFrame::View view;
+        view.bytes = std::move(dp.bytes);
+        out.dracoView = addView(out, std::move(view));
+        describePrimitive(out, dp.decoded, with, false);
+        out.dracoIds.emplace_back("POSITION", static_cast<int>(dp.positionId));
+        if (with.normals) out.dracoIds.emplace_back("NORMAL", static_cast<int>(dp.normalId));
+        if (with.colors) out.dracoIds.emplace_back("COLOR_0", static_cast<int>(dp.colorId));
+        if (with.texCoords)
+            out.dracoIds.emplace_back("TEXCOORD_0", static_cast<int>(dp.texCoordId));
+    }
+
+    /// The shot's one material: white under vertex colours, its roughness the meshes' mean.
+    tinygltf::Material material() const {
+        tinygltf::Material material;
+        material.name = "blobflow_default";
+        // Vertex colours multiply the base colour: keep it white when they are present.
+        const double base = with.colors ? 1.0 : 0.8;
+        material.pbrMetallicRoughness.baseColorFactor = {base, base, base, 1.0};
+        material.pbrMetallicRoughness.metallicFactor = 0.0;
+        material.pbrMetallicRoughness.roughnessFactor =
+            withRoughness && roughnessCount > 0 ? roughnessSum / double(roughnessCount) : 0.5;
+        return material;
+    }
+
+    /// The whole model but its buffer: the material, a node and mesh a frame under one root, the
+    /// visibility animation (its keys appended to the binary chunk after the meshes' data), the
+    /// bufferViews and the scene. `end`: when the last frame hides.
+    tinygltf::Model model(float end) {
+        tinygltf::Model model;
+        model.asset.version = "2.0";
+        model.asset.generator = "blobflow";
+        model.materials.push_back(material());
+        tinygltf::Node root;
+        root.name = settings.sceneName;
+        tinygltf::Animation animation;
+        animation.name = settings.sceneName;
+        for (size_t i = 0; i < frames.size(); ++i) {
+            model.nodes.push_back(frameNode(model, i));
+            root.children.push_back(static_cast<int>(model.nodes.size() - 1));
+        }
+        for (size_t i = 0; i < frames.size(); ++i) addVisibility(model, animation, i, end);
+        for (size_t v = 0; v < views.size(); ++v) {
+            tinygltf::BufferView view;
+            view.buffer = 0;
+            view.byteOffset = views[v].first;
+            view.byteLength = views[v].second;
+            view.target = viewTargets[v];
+            model.bufferViews.push_back(view);
+        }
+        model.nodes.push_back(std::move(root));
+        // A still shows its one node (never scaled to 0) and has nothing to animate.
+        if (settings.animate) model.animations.push_back(std::move(animation));
+        tinygltf::Scene scene;
+        scene.name = settings.sceneName;
+        scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
+        model.scenes.push_back(std::move(scene));
+        model.defaultScene = 0;
+        const bool anyDraco = std::any_of(frames.begin(), frames.end(), [](const WrittenFrame& w) {
+            return w.description.dracoView >= 0;
+        });
+        if (anyDraco) {
+            model.extensionsUsed.push_back(kDracoExtension);
+            model.extensionsRequired.push_back(kDracoExtension);
+        }
+        return model;
+    }
+
+    /// The .glb written atomically: header, JSON chunk (tinygltf's JSON of everything but the
+    /// buffer, whose bytes are in the spool file), BIN chunk (glTF 2.0, "Binary glTF Layout").
+    void writeGlb(const tinygltf::Model& model) const {
+        std::ostringstream text;
+        tinygltf::TinyGLTF writer;
+        if (!writer.WriteGltfSceneToStream(&model, text, /*prettyPrint=*/false,
+                                           /*writeBinary=*/false))
+            throw IoError(path + ": tinygltf could not serialize the glTF model");
+        nlohmann::json json = nlohmann::json::parse(text.str());
+        const size_t binLength = spool->size();
+        json["buffers"] = nlohmann::json::array({{{"byteLength", binLength}}});
+        std::string chunk = json.dump();
+        while (chunk.size() % 4 != 0) chunk += ' ';  // the JSON chunk is padded with spaces
+        const size_t binBytes = (binLength + 3) / 4 * 4;
+        AtomicWriter out(path, interrupter);
+        const auto u32 = [&](uint32_t v) { out.write(&v, 4); };
+        u32(0x46546C67);  // "glTF"
+        u32(2);
+        u32(static_cast<uint32_t>(12 + 8 + chunk.size() + 8 + binBytes));
+        u32(static_cast<uint32_t>(chunk.size()));
+        u32(0x4E4F534A);  // "JSON"
+        out.write(chunk);
+        u32(static_cast<uint32_t>(binBytes));
+        u32(0x004E4942);  // "BIN\0"
+        out.append(*spool);
+        static const unsigned char zeros[4] = {0, 0, 0, 0};
+        out.write(zeros, binBytes - binLength);
+        out.commit();
+    }
 
     /// Frame i's node, with its mesh (accessors and Draco extension) added to the model.
     tinygltf::Node frameNode(tinygltf::Model& model, size_t i) const {
@@ -475,81 +653,15 @@ GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
     out.frame = frame.frame;
     out.timeSeconds = frame.timeSeconds;
     const Mesh& mesh = frame.mesh;
-    try {
-        validateMesh(mesh);
-    } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument("gltf: frame " + name + ": " + e.what());
-    }
-    checkFinite(mesh.positions, "positions", name);
-    checkFinite(mesh.normals, "normals", name);
-    checkFinite(mesh.colors, "colors", name);
-    checkFinite(mesh.uvs, "uvs", name);
+    checkFrameMesh(mesh, m.with, name);
     if (mesh.empty()) return out;
     out.empty = false;
-    const auto require = [&](bool wanted, bool has, const char* what) {
-        if (wanted && !has)
-            throw std::invalid_argument("gltf: frame " + name + ": the file has " + what +
-                                        " but this mesh has none");
-    };
-    require(m.with.normals, !mesh.normals.empty(), "normals");
-    require(m.with.colors, !mesh.colors.empty(), "colours");
-    require(m.with.texCoords, !mesh.uvs.empty(), "texture coordinates");
-    if (mesh.roughness.size() == mesh.positions.size()) {
-        for (float r : mesh.roughness) {
-            if (!std::isfinite(r) || r < 0.f || r > 1.f)
-                throw std::invalid_argument("gltf: frame " + name +
-                                            ": roughness must be in [0, 1]");
-            out.roughnessSum += r;
-        }
-        out.hasRoughness = true;
-        out.roughnessCount = mesh.roughness.size();
-    }
-
-    // The triangles as written: split on uv seams, v flipped (glTF's v points down).
-    Mesh tri = triangulated(mesh);
-    if (!m.with.normals) tri.normals.clear();
-    if (!m.with.colors) tri.colors.clear();
-    if (m.with.texCoords) {
-        tri = withSplitUvSeams(tri);
-        for (glm::vec2& t : tri.uvs) t.y = 1.f - t.y;
-    } else {
-        tri.uvs.clear();
-    }
-    if (!inside(boxOfValues(tri.positions), m.positionBox))
-        throw std::invalid_argument("gltf: frame " + name +
-                                    ": positionBox does not contain every position");
-    if (!inside(boxOfValues(tri.colors), m.colorBox))
-        throw std::invalid_argument("gltf: frame " + name + ": a colour is outside its box");
-    if (!inside(boxOfValues(tri.uvs), m.texCoordBox))
-        throw std::invalid_argument("gltf: frame " + name +
-                                    ": a texture coordinate is outside its box");
-    if (m.settings.draco) {
-        throwIfInterrupted(m.interrupter);  // Draco takes no interrupter: polled around it
-        DracoOptions options;
-        options.positions = m.positions;
-        options.colors = m.colors;
-        options.texCoords = m.texCoords;
-        options.settings = &m.settings;
-        DracoPrimitive dp = encodeDraco(tri, m.with, options, name);
-        throwIfInterrupted(m.interrupter);
-        GltfEncodedFrame::View view;
-        view.bytes = std::move(dp.bytes);
-        out.dracoView = addView(out, std::move(view));
-        describePrimitive(out, dp.decoded, m.with, false);
-        out.dracoIds.emplace_back("POSITION", static_cast<int>(dp.positionId));
-        if (m.with.normals) out.dracoIds.emplace_back("NORMAL", static_cast<int>(dp.normalId));
-        if (m.with.colors) out.dracoIds.emplace_back("COLOR_0", static_cast<int>(dp.colorId));
-        if (m.with.texCoords)
-            out.dracoIds.emplace_back("TEXCOORD_0", static_cast<int>(dp.texCoordId));
-    } else {
-        Primitive p;
-        p.positions = std::move(tri.positions);
-        p.normals = std::move(tri.normals);
-        p.colors = std::move(tri.colors);
-        p.uvs = std::move(tri.uvs);
-        p.indices.assign(tri.faceVertexIndices.begin(), tri.faceVertexIndices.end());
-        describePrimitive(out, p, m.with, true);
-    }
+    addRoughness(out, mesh, name);
+    Mesh tri = m.trianglesAsWritten(mesh, name);
+    if (m.settings.draco)
+        m.describeDraco(out, tri, name);
+    else
+        describePrimitive(out, primitiveOf(std::move(tri)), m.with, true);
     return out;
 }
 
@@ -601,81 +713,7 @@ void AnimatedGlbWriter::finish() {
         throw std::invalid_argument(
             "gltf: frameDurationSeconds is too small to be represented after the last frame's "
             "time");
-
-    tinygltf::Model model;
-    model.asset.version = "2.0";
-    model.asset.generator = "blobflow";
-    tinygltf::Material material;
-    material.name = "blobflow_default";
-    // Vertex colours multiply the base colour: keep it white when they are present.
-    const double base = m.with.colors ? 1.0 : 0.8;
-    material.pbrMetallicRoughness.baseColorFactor = {base, base, base, 1.0};
-    material.pbrMetallicRoughness.metallicFactor = 0.0;
-    material.pbrMetallicRoughness.roughnessFactor =
-        m.withRoughness && m.roughnessCount > 0 ? m.roughnessSum / double(m.roughnessCount) : 0.5;
-    model.materials.push_back(material);
-
-    tinygltf::Node root;
-    root.name = s.sceneName;
-    tinygltf::Animation animation;
-    animation.name = s.sceneName;
-    for (size_t i = 0; i < m.frames.size(); ++i) {
-        model.nodes.push_back(m.frameNode(model, i));
-        root.children.push_back(static_cast<int>(model.nodes.size() - 1));
-    }
-    // The animation's keys after the meshes' data in the binary chunk.
-    for (size_t i = 0; i < m.frames.size(); ++i) m.addVisibility(model, animation, i, end);
-    for (size_t v = 0; v < m.views.size(); ++v) {
-        tinygltf::BufferView view;
-        view.buffer = 0;
-        view.byteOffset = m.views[v].first;
-        view.byteLength = m.views[v].second;
-        view.target = m.viewTargets[v];
-        model.bufferViews.push_back(view);
-    }
-    model.nodes.push_back(std::move(root));
-    // A still shows its one node (never scaled to 0) and has nothing to animate.
-    if (s.animate) model.animations.push_back(std::move(animation));
-    tinygltf::Scene scene;
-    scene.name = s.sceneName;
-    scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
-    model.scenes.push_back(std::move(scene));
-    model.defaultScene = 0;
-    const bool anyDraco = std::any_of(m.frames.begin(), m.frames.end(), [](const WrittenFrame& w) {
-        return w.description.dracoView >= 0;
-    });
-    if (anyDraco) {
-        model.extensionsUsed.push_back(kDracoExtension);
-        model.extensionsRequired.push_back(kDracoExtension);
-    }
-
-    // tinygltf writes the JSON of everything but the buffer, whose bytes are in the spool file.
-    std::ostringstream text;
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToStream(&model, text, /*prettyPrint=*/false, /*writeBinary=*/false))
-        throw IoError(m.path + ": tinygltf could not serialize the glTF model");
-    nlohmann::json json = nlohmann::json::parse(text.str());
-    const size_t binLength = m.spool->size();
-    json["buffers"] = nlohmann::json::array({{{"byteLength", binLength}}});
-    std::string chunk = json.dump();
-    while (chunk.size() % 4 != 0) chunk += ' ';  // the JSON chunk is padded with spaces
-    const size_t binBytes = (binLength + 3) / 4 * 4;
-
-    // GLB: header, JSON chunk, BIN chunk (glTF 2.0, section "Binary glTF Layout").
-    AtomicWriter out(m.path, m.interrupter);
-    const auto u32 = [&](uint32_t v) { out.write(&v, 4); };
-    u32(0x46546C67);  // "glTF"
-    u32(2);
-    u32(static_cast<uint32_t>(12 + 8 + chunk.size() + 8 + binBytes));
-    u32(static_cast<uint32_t>(chunk.size()));
-    u32(0x4E4F534A);  // "JSON"
-    out.write(chunk);
-    u32(static_cast<uint32_t>(binBytes));
-    u32(0x004E4942);  // "BIN\0"
-    out.append(*m.spool);
-    static const unsigned char zeros[4] = {0, 0, 0, 0};
-    out.write(zeros, binBytes - binLength);
-    out.commit();
+    m.writeGlb(m.model(end));
 }
 
 void writeAnimatedGlb(const std::string& path, const std::vector<GltfFrame>& frames,

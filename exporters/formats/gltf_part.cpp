@@ -65,10 +65,73 @@ std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame
     return out.commit();
 }
 
+namespace {
+
+CacheFileError badPart(const std::string& path, const std::string& what) {
+    return CacheFileError(path + ": not a whole glTF part: " + what);
+}
+
+/// The part's views, from `start` (after its description): their lengths checked against the
+/// bytes left first, before any view is allocated.
+std::vector<GltfEncodedFrame::View> readPartViews(const Json& j, const std::string& bytes,
+                                                  size_t start, const std::string& path) {
+    size_t offset = start;
+    const Json& views = j.at("views");
+    if (!views.is_array() || views.size() > bytes.size())
+        throw badPart(path, "views is not a short list");
+    for (const Json& v : views) {
+        const uint64_t n = v.at(1).get<uint64_t>();
+        if (!v.at(1).is_number_unsigned() || n > bytes.size() - offset)
+            throw badPart(path, "a view runs past the end of the file");
+        offset += n;
+    }
+    if (offset != bytes.size()) throw badPart(path, "bytes after its last view");
+    offset = start;
+    std::vector<GltfEncodedFrame::View> out;
+    for (const Json& v : views) {
+        GltfEncodedFrame::View view;
+        view.target = v.at(0).get<int>();
+        const size_t n = v.at(1).get<size_t>();
+        view.bytes.assign(bytes.begin() + offset, bytes.begin() + offset + n);
+        offset += n;
+        out.push_back(std::move(view));
+    }
+    return out;
+}
+
+/// The part's accessors, each on one of its `viewCount` views (or none), with short bounds.
+std::vector<GltfEncodedFrame::Accessor> readPartAccessors(const Json& j, size_t fileSize,
+                                                          int viewCount, const std::string& path) {
+    const Json& accessors = j.at("accessors");
+    if (!accessors.is_array() || accessors.size() > fileSize)
+        throw badPart(path, "accessors is not a short list");
+    std::vector<GltfEncodedFrame::Accessor> out;
+    for (const Json& a : accessors) {
+        GltfEncodedFrame::Accessor acc;
+        acc.componentType = a.at("componentType").get<int>();
+        acc.type = a.at("type").get<int>();
+        if (!a.at("count").is_number_unsigned())
+            throw badPart(path, "an accessor's count is not a count");
+        acc.count = a.at("count").get<size_t>();
+        acc.view = a.at("view").get<int>();
+        if (acc.view < -1 || acc.view >= viewCount)
+            throw badPart(path, "an accessor's view is not one of its views");
+        for (const char* bound : {"min", "max"}) {
+            const Json& values = a.at(bound);
+            if (!values.is_array() || values.size() > 16)
+                throw badPart(path, "an accessor's bound is not a short list");
+            for (const Json& x : values)
+                (bound[1] == 'i' ? acc.min : acc.max).push_back(x.get<double>());
+        }
+        out.push_back(std::move(acc));
+    }
+    return out;
+}
+
+}  // namespace
+
 GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path) {
-    const auto bad = [&](const std::string& what) {
-        return CacheFileError(path + ": not a whole glTF part: " + what);
-    };
+    const auto bad = [&](const std::string& what) { return badPart(path, what); };
     if (bytes.size() < kHeader || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
         throw bad("no BFGLBPT1 header");
     uint64_t length = 0;
@@ -81,50 +144,9 @@ GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path
         f.frame = j.at("frame").get<int>();
         f.timeSeconds = j.at("time").get<double>();
         f.empty = j.at("empty").get<bool>();
-        // The views' lengths first, against the bytes left, before any view is allocated.
-        size_t offset = kHeader + length;
-        const Json& views = j.at("views");
-        if (!views.is_array() || views.size() > bytes.size())
-            throw bad("views is not a short list");
-        for (const Json& v : views) {
-            const uint64_t n = v.at(1).get<uint64_t>();
-            if (!v.at(1).is_number_unsigned() || n > bytes.size() - offset)
-                throw bad("a view runs past the end of the file");
-            offset += n;
-        }
-        if (offset != bytes.size()) throw bad("bytes after its last view");
-        offset = kHeader + length;
-        for (const Json& v : views) {
-            GltfEncodedFrame::View view;
-            view.target = v.at(0).get<int>();
-            const size_t n = v.at(1).get<size_t>();
-            view.bytes.assign(bytes.begin() + offset, bytes.begin() + offset + n);
-            offset += n;
-            f.views.push_back(std::move(view));
-        }
+        f.views = readPartViews(j, bytes, kHeader + length, path);
         const int viewCount = static_cast<int>(f.views.size());
-        const Json& accessors = j.at("accessors");
-        if (!accessors.is_array() || accessors.size() > bytes.size())
-            throw bad("accessors is not a short list");
-        for (const Json& a : accessors) {
-            GltfEncodedFrame::Accessor acc;
-            acc.componentType = a.at("componentType").get<int>();
-            acc.type = a.at("type").get<int>();
-            if (!a.at("count").is_number_unsigned())
-                throw bad("an accessor's count is not a count");
-            acc.count = a.at("count").get<size_t>();
-            acc.view = a.at("view").get<int>();
-            if (acc.view < -1 || acc.view >= viewCount)
-                throw bad("an accessor's view is not one of its views");
-            for (const char* bound : {"min", "max"}) {
-                const Json& values = a.at(bound);
-                if (!values.is_array() || values.size() > 16)
-                    throw bad("an accessor's bound is not a short list");
-                for (const Json& x : values)
-                    (bound[1] == 'i' ? acc.min : acc.max).push_back(x.get<double>());
-            }
-            f.accessors.push_back(std::move(acc));
-        }
+        f.accessors = readPartAccessors(j, bytes.size(), viewCount, path);
         const int accessorCount = static_cast<int>(f.accessors.size());
         const auto named = [&](const char* key, int limit,
                                std::vector<std::pair<std::string, int>>& out) {

@@ -83,55 +83,69 @@ std::string writePly(const std::string& path, const Mesh& mesh,
 
 Mesh readPly(const std::string& path) { return parsePly(readFile(path), path); }
 
-Mesh parsePly(const std::string& in, const std::string& path) {
-    const auto bad = [&](const std::string& what) { return CacheFileError(path + ": " + what); };
-    const size_t headerEnd = in.find("end_header\n");
-    if (in.compare(0, 4, "ply\n") != 0 || headerEnd == std::string::npos)
-        throw bad("not a PLY file (no ply ... end_header)");
-    std::istringstream header(in.substr(0, headerEnd));
-    Mesh mesh;
-    std::string line, element;
+namespace {
+
+/// What a PLY header says: the elements' counts and properties, and the group names.
+struct PlyHeader {
     std::vector<std::string> vertexProps;
+    std::vector<std::string> groupNames;
     size_t vertices = 0, faces = 0;
     bool faceList = false, faceGroup = false, binary = false;
+};
+
+/// The header's lines (before "end_header"), read. @throw CacheFileError via `bad`.
+template <class Bad>
+PlyHeader readPlyHeader(const std::string& text, const Bad& bad) {
+    std::istringstream header(text);
+    PlyHeader h;
+    std::string line, element;
     while (std::getline(header, line)) {
         std::istringstream words(line);
         std::string word, type, name;
         words >> word;
         if (word == "format") {
             words >> type;
-            binary = type == "binary_little_endian";
+            h.binary = type == "binary_little_endian";
         } else if (word == "comment") {
-            if (words >> type && type == "group" && words >> name) mesh.groupNames.push_back(name);
+            if (words >> type && type == "group" && words >> name) h.groupNames.push_back(name);
         } else if (word == "element") {
             size_t count = 0;
             if (!(words >> element >> count)) throw bad("malformed element line: " + line);
             if (element == "vertex")
-                vertices = count;
+                h.vertices = count;
             else if (element == "face")
-                faces = count;
+                h.faces = count;
             else
                 throw bad("unexpected element " + element);
         } else if (word == "property") {
             words >> type;
             if (element == "vertex" && type == "float" && words >> name) {
-                vertexProps.push_back(name);
-            } else if (element == "face" && type == "list" && !faceList) {
+                h.vertexProps.push_back(name);
+            } else if (element == "face" && type == "list" && !h.faceList) {
                 std::string countType, indexType;
                 if (!(words >> countType >> indexType >> name) || countType != "uchar" ||
                     indexType != "int" || name != "vertex_indices")
                     throw bad("expected property list uchar int vertex_indices, got: " + line);
-                faceList = true;
+                h.faceList = true;
             } else if (element == "face" && type == "int" && words >> name && name == "group") {
-                faceGroup = true;
+                h.faceGroup = true;
             } else {
                 throw bad("unexpected property: " + line);
             }
         }
     }
-    if (!binary) throw bad("expected format binary_little_endian 1.0");
-    if (!faceList) throw bad("no face vertex_indices");
-    // The layout blobflow writes: x y z, then the optional triples and pairs, in order.
+    return h;
+}
+
+/// The optional vertex attributes, by the layout blobflow writes: x y z, then the optional
+/// triples and pairs, in order.
+struct PlyLayout {
+    bool normals = false, colors = false, uvs = false;
+    size_t floats = 0;  ///< a vertex's
+};
+
+template <class Bad>
+PlyLayout plyLayout(const std::vector<std::string>& vertexProps, const Bad& bad) {
     const auto has = [&](const auto& names, size_t at) {
         size_t i = 0;
         for (const char* n : names)
@@ -146,44 +160,34 @@ Mesh parsePly(const std::string& in, const std::string& path) {
         at += std::size(names);
         return true;
     };
-    const bool normals = next(kNormalNames);
-    const bool colors = next(kColorNames);
-    const bool uvs = next(kUvNames);
+    PlyLayout l;
+    l.normals = next(kNormalNames);
+    l.colors = next(kColorNames);
+    l.uvs = next(kUvNames);
     if (at != vertexProps.size()) throw bad("unexpected vertex property " + vertexProps[at]);
+    l.floats = at;
+    return l;
+}
 
-    // Sizes before allocation: the vertices exactly, every face at least 1 + 3 indices.
-    size_t pos = headerEnd + std::strlen("end_header\n");
-    const size_t body = in.size() - pos;
-    const size_t stride = 4 * at;
-    if (vertices > body / stride || faces > (body - vertices * stride) / (1 + 12))
-        throw bad("truncated: the header's " + std::to_string(vertices) + " vertices and " +
-                  std::to_string(faces) + " faces do not fit in its " + std::to_string(body) +
-                  " bytes");
-    mesh.positions.resize(vertices);
-    if (normals) mesh.normals.resize(vertices);
-    if (colors) mesh.colors.resize(vertices);
-    if (uvs) mesh.uvs.resize(vertices);
-    for (size_t i = 0; i < vertices; ++i) {
-        mesh.positions[i] = take<glm::vec3>(in, pos);
-        if (normals) mesh.normals[i] = take<glm::vec3>(in, pos);
-        if (colors) mesh.colors[i] = take<glm::vec3>(in, pos);
-        if (uvs) mesh.uvs[i] = take<glm::vec2>(in, pos);
-    }
-    mesh.faceVertexCounts.reserve(faces);
-    for (size_t f = 0; f < faces; ++f) {
+/// The faces from `pos`, each checked against the vertices and the group names as it is read.
+template <class Bad>
+void readPlyFaces(const std::string& in, size_t& pos, const PlyHeader& h, Mesh& mesh,
+                  const Bad& bad) {
+    mesh.faceVertexCounts.reserve(h.faces);
+    for (size_t f = 0; f < h.faces; ++f) {
         if (pos + 1 > in.size()) throw bad("truncated at face " + std::to_string(f));
         const int n = take<uint8_t>(in, pos);
-        if (n < 3 || pos + 4 * size_t(n) + (faceGroup ? 4 : 0) > in.size())
+        if (n < 3 || pos + 4 * size_t(n) + (h.faceGroup ? 4 : 0) > in.size())
             throw bad("face " + std::to_string(f) + ": truncated or fewer than 3 vertices");
         mesh.faceVertexCounts.push_back(n);
         for (int k = 0; k < n; ++k) {
             const int32_t v = take<int32_t>(in, pos);
-            if (v < 0 || size_t(v) >= vertices)
+            if (v < 0 || size_t(v) >= h.vertices)
                 throw bad("face " + std::to_string(f) + ": vertex index " + std::to_string(v) +
-                          " outside the " + std::to_string(vertices) + " vertices");
+                          " outside the " + std::to_string(h.vertices) + " vertices");
             mesh.faceVertexIndices.push_back(v);
         }
-        if (faceGroup) {
+        if (h.faceGroup) {
             const int32_t g = take<int32_t>(in, pos);
             if (g < 0 || size_t(g) >= mesh.groupNames.size())
                 throw bad("face " + std::to_string(f) + ": group " + std::to_string(g) +
@@ -191,8 +195,44 @@ Mesh parsePly(const std::string& in, const std::string& path) {
             mesh.faceGroups.push_back(g);
         }
     }
+}
+
+}  // namespace
+
+Mesh parsePly(const std::string& in, const std::string& path) {
+    const auto bad = [&](const std::string& what) { return CacheFileError(path + ": " + what); };
+    const size_t headerEnd = in.find("end_header\n");
+    if (in.compare(0, 4, "ply\n") != 0 || headerEnd == std::string::npos)
+        throw bad("not a PLY file (no ply ... end_header)");
+    PlyHeader h = readPlyHeader(in.substr(0, headerEnd), bad);
+    if (!h.binary) throw bad("expected format binary_little_endian 1.0");
+    if (!h.faceList) throw bad("no face vertex_indices");
+    const PlyLayout layout = plyLayout(h.vertexProps, bad);
+    Mesh mesh;
+    mesh.groupNames = std::move(h.groupNames);
+
+    // Sizes before allocation: the vertices exactly, every face at least 1 + 3 indices.
+    size_t pos = headerEnd + std::strlen("end_header\n");
+    const size_t body = in.size() - pos;
+    const size_t stride = 4 * layout.floats;
+    const size_t vertices = h.vertices, faces = h.faces;
+    if (vertices > body / stride || faces > (body - vertices * stride) / (1 + 12))
+        throw bad("truncated: the header's " + std::to_string(vertices) + " vertices and " +
+                  std::to_string(faces) + " faces do not fit in its " + std::to_string(body) +
+                  " bytes");
+    mesh.positions.resize(vertices);
+    if (layout.normals) mesh.normals.resize(vertices);
+    if (layout.colors) mesh.colors.resize(vertices);
+    if (layout.uvs) mesh.uvs.resize(vertices);
+    for (size_t i = 0; i < vertices; ++i) {
+        mesh.positions[i] = take<glm::vec3>(in, pos);
+        if (layout.normals) mesh.normals[i] = take<glm::vec3>(in, pos);
+        if (layout.colors) mesh.colors[i] = take<glm::vec3>(in, pos);
+        if (layout.uvs) mesh.uvs[i] = take<glm::vec2>(in, pos);
+    }
+    readPlyFaces(in, pos, h, mesh, bad);
     if (pos != in.size()) throw bad(std::to_string(in.size() - pos) + " bytes after the last face");
-    if (!faceGroup) mesh.groupNames.clear();
+    if (!h.faceGroup) mesh.groupNames.clear();
     return mesh;
 }
 

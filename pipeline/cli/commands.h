@@ -5,6 +5,7 @@
 
 #include "pipeline/run/frames.h"
 #include "pipeline/run/progress.h"
+#include "pipeline/run/run.h"
 #include "pipeline/run/stages.h"
 #include "pipeline/run/verify.h"
 
@@ -66,14 +67,18 @@ struct CommonOptions {
         cmd->add_flag("--quiet", quiet, "no progress and no summary");
     }
 
-    StageOptions stageOptions(Progress& p) {
-        StageOptions o;
+    /// The options every stage runner takes, from these; the stage's own are added by its
+    /// command.
+    void fill(StageCommon& o, Progress& p) const {
         if (!frames.empty()) o.frames = parseFrameRange(frames);
         if (!shard.empty()) o.shard = parseShard(shard);
         o.progress = &p;
+    }
+    /// The same for a stage over a cache folder, with --allow-missing.
+    void fill(CacheStageCommon& o, Progress& p) {
+        fill(static_cast<StageCommon&>(o), p);
         o.allowMissing = allowMissing;
         o.missing = &missing;  // filled by the stage, named by warnMissing
-        return o;
     }
 
     bool showProgress() const { return !quiet && (progress || stderrIsTerminal()); }

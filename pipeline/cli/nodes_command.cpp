@@ -29,80 +29,84 @@ const char* kindName(ParamKind k) {
     return "?";
 }
 
-void printNodes(bool json) {
-    const NodeRegistry& registry = builtinNodeRegistry();
-    if (json) {
-        nlohmann::json out = nlohmann::json::array();
-        for (const NodeType* t : registry.types()) {
-            nlohmann::json params = nlohmann::json::array();
-            for (const ParamSpec& p : t->params) {
-                nlohmann::json pj = {{"name", p.name},
-                                     {"kind", kindName(p.kind)},
-                                     {"required", p.required},
-                                     {"unit", p.unit},
-                                     {"doc", p.doc}};
-                if (!p.required) {
-                    if (p.kind == ParamKind::Scalar)
-                        pj["default"] = p.defaultScalar;
-                    else if (p.kind == ParamKind::Choice)
-                        pj["default"] = p.defaultChoice;
-                    else if (p.kind == ParamKind::Matrix)
-                        pj["default"] = "identity";
-                    else if (p.kind == ParamKind::Links)
-                        pj["default"] = nlohmann::json::array();
-                    else
-                        pj["default"] = {p.defaultVec3.x, p.defaultVec3.y, p.defaultVec3.z};
-                }
-                if (p.kind == ParamKind::Choice) pj["choices"] = p.choices;
-                if (p.minimum) pj["exclusive_minimum"] = *p.minimum;
-                params.push_back(pj);
-            }
-            out.push_back({{"type", t->name},
-                           {"summary", t->summary},
-                           {"min_children", t->minChildren},
-                           {"max_children", t->maxChildren},
-                           {"params", params}});
-        }
-        std::cout << out.dump(2) << "\n";
-        return;
+/// A parameter as `blobflow nodes --json` lists it.
+nlohmann::json paramJson(const ParamSpec& p) {
+    nlohmann::json pj = {{"name", p.name},
+                         {"kind", kindName(p.kind)},
+                         {"required", p.required},
+                         {"unit", p.unit},
+                         {"doc", p.doc}};
+    if (!p.required) {
+        if (p.kind == ParamKind::Scalar)
+            pj["default"] = p.defaultScalar;
+        else if (p.kind == ParamKind::Choice)
+            pj["default"] = p.defaultChoice;
+        else if (p.kind == ParamKind::Matrix)
+            pj["default"] = "identity";
+        else if (p.kind == ParamKind::Links)
+            pj["default"] = nlohmann::json::array();
+        else
+            pj["default"] = {p.defaultVec3.x, p.defaultVec3.y, p.defaultVec3.z};
     }
-    std::cout
-        << "Node types (scene file: {\"type\": NAME, PARAM: VALUE, ..., \"children\": [...]}).\n"
-           "Every parameter is a literal (number, or [x, y, z]) or a track:\n"
-           "  {\"track\": \"linear\", \"keys\": [[time_s, value], ...]}\n";
+    if (p.kind == ParamKind::Choice) pj["choices"] = p.choices;
+    if (p.minimum) pj["exclusive_minimum"] = *p.minimum;
+    return pj;
+}
+
+/// `blobflow nodes --json`: the node types with their parameters.
+nlohmann::json nodesJson(const NodeRegistry& registry) {
+    nlohmann::json out = nlohmann::json::array();
     for (const NodeType* t : registry.types()) {
-        std::string children =
-            t->maxChildren == 0 ? "no children"
-            : t->maxChildren < 0
-                ? std::to_string(t->minChildren) + "+ children"
-                : std::to_string(t->minChildren) +
-                      (t->minChildren == t->maxChildren ? ""
-                                                        : "-" + std::to_string(t->maxChildren)) +
-                      (t->maxChildren == 1 ? " child" : " children");
-        std::cout << "\n" << t->name << "  (" << children << ")\n  " << t->summary << "\n";
-        for (const ParamSpec& p : t->params) {
-            char def[96];
-            std::string doc = p.doc;
-            if (p.required)
-                std::snprintf(def, sizeof def, "required");
-            else if (p.kind == ParamKind::Scalar)
-                std::snprintf(def, sizeof def, "default %g", p.defaultScalar);
-            else if (p.kind == ParamKind::Matrix)
-                std::snprintf(def, sizeof def, "default identity");
-            else if (p.kind == ParamKind::Links)
-                std::snprintf(def, sizeof def, "default none");
-            else if (p.kind == ParamKind::Choice) {
-                std::snprintf(def, sizeof def, "default %s", p.defaultChoice.c_str());
-                doc += " (";
-                for (size_t i = 0; i < p.choices.size(); ++i) doc += (i ? ", " : "") + p.choices[i];
-                doc += ")";
-            } else
-                std::snprintf(def, sizeof def, "default [%g, %g, %g]", p.defaultVec3.x,
-                              p.defaultVec3.y, p.defaultVec3.z);
-            std::printf("  %-15s %-6s %-4s %-20s %s\n", p.name.c_str(), kindName(p.kind),
-                        p.unit.c_str(), def, doc.c_str());
-        }
+        nlohmann::json params = nlohmann::json::array();
+        for (const ParamSpec& p : t->params) params.push_back(paramJson(p));
+        out.push_back({{"type", t->name},
+                       {"summary", t->summary},
+                       {"min_children", t->minChildren},
+                       {"max_children", t->maxChildren},
+                       {"params", params}});
     }
+    return out;
+}
+
+/// A parameter's line of the text listing: name, kind, unit, default, doc (with its choices).
+void printParam(const ParamSpec& p) {
+    char def[96];
+    std::string doc = p.doc;
+    if (p.required)
+        std::snprintf(def, sizeof def, "required");
+    else if (p.kind == ParamKind::Scalar)
+        std::snprintf(def, sizeof def, "default %g", p.defaultScalar);
+    else if (p.kind == ParamKind::Matrix)
+        std::snprintf(def, sizeof def, "default identity");
+    else if (p.kind == ParamKind::Links)
+        std::snprintf(def, sizeof def, "default none");
+    else if (p.kind == ParamKind::Choice) {
+        std::snprintf(def, sizeof def, "default %s", p.defaultChoice.c_str());
+        doc += " (";
+        for (size_t i = 0; i < p.choices.size(); ++i) doc += (i ? ", " : "") + p.choices[i];
+        doc += ")";
+    } else
+        std::snprintf(def, sizeof def, "default [%g, %g, %g]", p.defaultVec3.x, p.defaultVec3.y,
+                      p.defaultVec3.z);
+    std::printf("  %-15s %-6s %-4s %-20s %s\n", p.name.c_str(), kindName(p.kind), p.unit.c_str(),
+                def, doc.c_str());
+}
+
+/// A node type of the text listing: its name, children, summary and parameters.
+void printNodeType(const NodeType& t) {
+    std::string children =
+        t.maxChildren == 0 ? "no children"
+        : t.maxChildren < 0
+            ? std::to_string(t.minChildren) + "+ children"
+            : std::to_string(t.minChildren) +
+                  (t.minChildren == t.maxChildren ? "" : "-" + std::to_string(t.maxChildren)) +
+                  (t.maxChildren == 1 ? " child" : " children");
+    std::cout << "\n" << t.name << "  (" << children << ")\n  " << t.summary << "\n";
+    for (const ParamSpec& p : t.params) printParam(p);
+}
+
+/// The track kinds and the creature sections of the text listing, after the node types.
+void printTracksAndCreatures() {
     std::cout << "\nTrack kinds (a parameter's track: {\"track\": KIND, FIELD: VALUE, ...}, or "
                  "{\"ref\": NAME} for a track of the scene's \"tracks\").\n";
     for (const TrackKindInfo& k : kTrackKinds) {
@@ -122,6 +126,20 @@ void printNodes(bool json) {
         for (const CreatureFieldDoc& f : section.fields)
             std::printf("  %-24s %-40s %s\n", f.name.c_str(), f.takes.c_str(), f.doc.c_str());
     }
+}
+
+void printNodes(bool json) {
+    const NodeRegistry& registry = builtinNodeRegistry();
+    if (json) {
+        std::cout << nodesJson(registry).dump(2) << "\n";
+        return;
+    }
+    std::cout
+        << "Node types (scene file: {\"type\": NAME, PARAM: VALUE, ..., \"children\": [...]}).\n"
+           "Every parameter is a literal (number, or [x, y, z]) or a track:\n"
+           "  {\"track\": \"linear\", \"keys\": [[time_s, value], ...]}\n";
+    for (const NodeType* t : registry.types()) printNodeType(*t);
+    printTracksAndCreatures();
 }
 
 }  // namespace

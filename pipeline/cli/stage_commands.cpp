@@ -28,7 +28,8 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
                   Progress& progress) {
     Scene scene = loadScene(a.scenePath);
     applyQuality(scene, a.quality.empty() ? scene.defaultQuality : a.quality);
-    StageOptions o = common.stageOptions(progress);
+    RunOptions o;  // its LevelsetOptions part is `levelset`'s
+    common.fill(o, progress);
     o.force = a.force;
     o.resume = !a.fresh;
     const Interrupter& stop = installSignalInterrupter();  // SIGINT: finish the frame, exit 130
@@ -138,12 +139,17 @@ struct CacheStageOptions {
     bool json = false;         ///< check
 };
 
+/// A stage over a cache folder run with its options: the common ones (`common`, the interrupter
+/// set) and its own from the command line.
+using CacheStage =
+    std::function<std::vector<int>(const CacheStageOptions&, const CacheStageCommon& common)>;
+
 /// mesh, subdivide and export: a cache folder, the stage's own option, the common options; the
 /// stage run over the folder, given up at a signal.
 Command addCacheStage(CLI::App& app, CommonOptions& common, const char* name, const char* summary,
                       const char* dirHelp, bool withShard,
                       const std::function<void(CLI::App*, CacheStageOptions&)>& addOwnOption,
-                      std::vector<int> (*stage)(const std::string&, const StageOptions&)) {
+                      CacheStage stage) {
     auto a = std::make_shared<CacheStageOptions>();
     CLI::App* cmd = app.add_subcommand(name, summary);
     cmd->add_option("dir", a->dir, dirHelp)->required();
@@ -151,13 +157,12 @@ Command addCacheStage(CLI::App& app, CommonOptions& common, const char* name, co
     common.addTo(cmd, withShard);
     common.addAllowMissing(cmd);
     return {cmd, [a, &common, name, stage](Progress& progress) {
-                StageOptions o = common.stageOptions(progress);
-                if (a->adaptivity >= 0.0) o.adaptivity = a->adaptivity;
-                if (a->levels >= 0) o.subdivideLevels = a->levels;
+                CacheStageCommon o;
+                common.fill(o, progress);
                 const Interrupter& stop =
                     installSignalInterrupter();  // SIGINT: give up the frame, exit 130
                 o.interrupter = &stop;
-                return sayDone(name, stage(a->dir, o), stop, common, a->dir);
+                return sayDone(name, stage(*a, o), stop, common, a->dir);
             }};
 }
 
@@ -170,7 +175,11 @@ Command addMesh(CLI::App& app, CommonOptions& common) {
                              "0 (every cell) to 1 (merge flat regions); default: the scene's")
                 ->check(CLI::Range(0.0, 1.0));
         },
-        runMeshStage);
+        [](const CacheStageOptions& a, const CacheStageCommon& common) {
+            MeshOptions o{common, std::nullopt};
+            if (a.adaptivity >= 0.0) o.adaptivity = a.adaptivity;
+            return runMeshStage(a.dir, o);
+        });
 }
 
 Command addSubdivide(CLI::App& app, CommonOptions& common) {
@@ -182,18 +191,26 @@ Command addSubdivide(CLI::App& app, CommonOptions& common) {
                              "subdivision levels (default: the scene's, usually 1)")
                 ->check(CLI::Range(0, 6));
         },
-        runSubdivideStage);
+        [](const CacheStageOptions& a, const CacheStageCommon& common) {
+            SubdivideOptions o{common, std::nullopt};
+            if (a.levels >= 0) o.levels = a.levels;
+            return runSubdivideStage(a.dir, o);
+        });
 }
 
 Command addExport(CLI::App& app, CommonOptions& common) {
     return addCacheStage(
         app, common, "export", "gather frames into DIR/NAME.glb (Draco) and DIR/NAME.usda",
-        "cache folder with meshes", false, [](CLI::App*, CacheStageOptions&) {}, runExportStage);
+        "cache folder with meshes", false, [](CLI::App*, CacheStageOptions&) {},
+        [](const CacheStageOptions& a, const CacheStageCommon& common) {
+            return runExportStage(a.dir, ExportOptions{common});
+        });
 }
 
 /// check: the report of every meshed frame, and whether the --expect rules hold.
 int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progress) {
-    const StageOptions o = common.stageOptions(progress);
+    CheckOptions o;
+    common.fill(o, progress);
     // The handler is installed as for the other cache stages, but check takes no interrupter.
     installSignalInterrupter();
     const CheckRules rules = [&] {

@@ -9,7 +9,10 @@ add_library(blobflow_run STATIC
   interrupt.cpp
   progress.cpp
   memory_estimate.cpp
+  frame_steps.cpp
+  shot_exporter.cpp
   stages.cpp
+  run.cpp
 )
 blobflow_layer(blobflow_run pipeline/run)
 target_link_libraries(blobflow_run

@@ -139,6 +139,74 @@ CacheManifest readManifest(const std::string& dir) {
     return parseManifest(readFile(path), path);
 }
 
+namespace {
+
+/// The manifest's "frames": {"start", "end"}, a range of at most kMaxFrames.
+void readManifestFrames(const Json& f, CacheManifest& m, DiagnosticSink& sink) {
+    JsonObjectReader fr(f, "/frames", sink);
+    const auto start = fr.integer("start", true, 0, 9999999);
+    const auto end = fr.integer("end", true, 0, 9999999);
+    if (start) m.frameStart = static_cast<int>(*start);
+    if (end) m.frameEnd = static_cast<int>(*end);
+    if (start && end && !(*end >= *start && *end - *start < kMaxFrames))
+        sink.error("/frames/end", "expected an end frame >= the start frame and at most " +
+                                      std::to_string(kMaxFrames) + " frames");
+    fr.finish();
+}
+
+/// The manifest's "outputs", the later ones optional (caches of older versions lack them).
+void readManifestOutputs(const Json& o, CacheManifest& m, DiagnosticSink& sink) {
+    JsonObjectReader orr(o, "/outputs", sink);
+    if (auto b = orr.boolean("gltf", true)) m.outputs.gltf = *b;
+    if (auto b = orr.boolean("draco", true)) m.outputs.draco = *b;
+    if (auto b = orr.boolean("usd", true)) m.outputs.usd = *b;
+    // Optional: caches written before texture coordinates existed have none.
+    if (auto b = orr.boolean("uv", false)) m.outputs.uv = *b;
+    // Optional likewise: caches from before these outputs existed.
+    if (auto b = orr.boolean("density", false)) m.outputs.density = *b;
+    if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
+    // Caches of versions before PLY have OBJ meshes.
+    m.outputs.meshFormat = "obj";
+    if (auto f = orr.string("mesh_format", false)) {
+        if (*f == "ply" || *f == "obj")
+            m.outputs.meshFormat = *f;
+        else
+            sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
+    }
+    // Caches of versions before value clips have a flattened stage.
+    m.outputs.usdLayout = "flattened";
+    if (auto l = orr.string("usd_layout", false)) {
+        if (*l == "clips" || *l == "flattened")
+            m.outputs.usdLayout = *l;
+        else
+            sink.error("/outputs/usd_layout",
+                       "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
+    }
+    orr.finish();
+}
+
+/// The manifest's "bounds": {"lo": [x, y, z], "hi": [x, y, z]}, lo <= hi.
+void readManifestBounds(const Json& b, CacheManifest& m, DiagnosticSink& sink) {
+    const auto corner = [&](const char* key) -> std::optional<glm::vec3> {
+        const auto it = b.find(key);
+        if (it == b.end() || !it->is_array() || it->size() != 3) return std::nullopt;
+        glm::vec3 v;
+        for (int k = 0; k < 3; ++k) {
+            if (!(*it)[k].is_number()) return std::nullopt;
+            v[k] = (*it)[k].get<float>();
+        }
+        return v;
+    };
+    const auto lo = b.is_object() ? corner("lo") : std::nullopt;
+    const auto hi = b.is_object() ? corner("hi") : std::nullopt;
+    if (lo && hi && glm::all(glm::lessThanEqual(*lo, *hi)))
+        m.bounds = MeshBounds{*lo, *hi};
+    else
+        sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
+}
+
+}  // namespace
+
 CacheManifest parseManifest(const std::string& text, const std::string& path) {
     const Json j = parseJsonWithComments(text, path);
     DiagnosticSink sink(path);
@@ -155,17 +223,7 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
     }
     // The scene's ranges (a manifest edited by hand is bad input, not an internal error later).
     if (auto v = r.number("fps", true, 0.0, kMaxFps)) m.fps = *v;
-    if (const Json* f = r.object("frames", true)) {
-        JsonObjectReader fr(*f, "/frames", sink);
-        const auto start = fr.integer("start", true, 0, 9999999);
-        const auto end = fr.integer("end", true, 0, 9999999);
-        if (start) m.frameStart = static_cast<int>(*start);
-        if (end) m.frameEnd = static_cast<int>(*end);
-        if (start && end && !(*end >= *start && *end - *start < kMaxFrames))
-            sink.error("/frames/end", "expected an end frame >= the start frame and at most " +
-                                          std::to_string(kMaxFrames) + " frames");
-        fr.finish();
-    }
+    if (const Json* f = r.object("frames", true)) readManifestFrames(*f, m, sink);
     if (auto v = r.number("voxel_size", true, 0.0)) m.voxelSize = *v;
     if (auto v = r.number("adaptivity", true, -1.0, 1.0)) {
         if (*v >= 0.0)
@@ -175,36 +233,7 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
     }
     if (auto v = r.integer("subdivide_levels", true, 0, 6))
         m.subdivideLevels = static_cast<int>(*v);
-    if (const Json* o = r.object("outputs", true)) {
-        JsonObjectReader orr(*o, "/outputs", sink);
-        if (auto b = orr.boolean("gltf", true)) m.outputs.gltf = *b;
-        if (auto b = orr.boolean("draco", true)) m.outputs.draco = *b;
-        if (auto b = orr.boolean("usd", true)) m.outputs.usd = *b;
-        // Optional: caches written before texture coordinates existed have none.
-        if (auto b = orr.boolean("uv", false)) m.outputs.uv = *b;
-        // Optional likewise: caches from before these outputs existed.
-        if (auto b = orr.boolean("density", false)) m.outputs.density = *b;
-        if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
-        // Caches of versions before PLY have OBJ meshes.
-        m.outputs.meshFormat = "obj";
-        if (auto f = orr.string("mesh_format", false)) {
-            if (*f == "ply" || *f == "obj")
-                m.outputs.meshFormat = *f;
-            else
-                sink.error("/outputs/mesh_format",
-                           "expected \"ply\" or \"obj\", got \"" + *f + "\"");
-        }
-        // Caches of versions before value clips have a flattened stage.
-        m.outputs.usdLayout = "flattened";
-        if (auto l = orr.string("usd_layout", false)) {
-            if (*l == "clips" || *l == "flattened")
-                m.outputs.usdLayout = *l;
-            else
-                sink.error("/outputs/usd_layout",
-                           "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
-        }
-        orr.finish();
-    }
+    if (const Json* o = r.object("outputs", true)) readManifestOutputs(*o, m, sink);
     if (auto v = r.string("scene_file", true)) m.sceneFile = *v;
     if (auto v = r.string("scene_hash", true)) m.sceneHash = *v;
     if (auto v = r.boolean("colors", false)) m.colors = *v;  // optional: older caches
@@ -222,24 +251,7 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
         else
             m.subject = *v;
     }
-    if (const Json* b = r.get("bounds")) {  // optional: caches of older versions have none
-        const auto corner = [&](const char* key) -> std::optional<glm::vec3> {
-            const auto it = b->find(key);
-            if (it == b->end() || !it->is_array() || it->size() != 3) return std::nullopt;
-            glm::vec3 v;
-            for (int k = 0; k < 3; ++k) {
-                if (!(*it)[k].is_number()) return std::nullopt;
-                v[k] = (*it)[k].get<float>();
-            }
-            return v;
-        };
-        const auto lo = b->is_object() ? corner("lo") : std::nullopt;
-        const auto hi = b->is_object() ? corner("hi") : std::nullopt;
-        if (lo && hi && glm::all(glm::lessThanEqual(*lo, *hi)))
-            m.bounds = MeshBounds{*lo, *hi};
-        else
-            sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
-    }
+    if (const Json* b = r.get("bounds")) readManifestBounds(*b, m, sink);  // optional: older caches
     r.finish();
     sink.throwIfAny();
     return m;

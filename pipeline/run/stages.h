@@ -1,5 +1,7 @@
 // The stages over a cache folder, as the command line runs them: each reads the previous
-// stage's per-frame files and writes its own (see cache.h for the names).
+// stage's per-frame files and writes its own (see cache.h for the names). Each is a loop over
+// the per-frame steps of pipeline/run/frame_steps.h, the same steps `run` (pipeline/run/run.h)
+// streams every frame through.
 #pragma once
 
 #include "pipeline/config/scene.h"
@@ -8,63 +10,57 @@
 #include "pipeline/run/progress.h"
 #include "pipeline/stages/check.h"
 
-#include <atomic>
-#include <chrono>
-#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace blobflow {
 
-/// Seconds spent in each step of `run`, summed over its frames (and over the threads that run
-/// frames at once, so they add up to about the CPU time, not the wall time): `blobflow bench
-/// --pipeline` prints them per frame. Safe to add to from several threads.
-struct StepTimes {
-    enum Step {
-        kPose,        ///< the posed tree at the frame's time
-        kLevelSet,    ///< buildLevelSet
-        kAttributes,  ///< the colour, roughness, uv and creature grids
-        kVdbWrite,    ///< the .vdb (and the creature state sidecar)
-        kMesh,        ///< volumeToMesh, with colours, uvs and creature groups
-        kSubdivide,   ///< OpenSubdiv
-        kMeshCaches,  ///< the mesh files and the frame's record
-        kCheck,       ///< topology and volume
-        kExport,      ///< the frame's glTF encoding (roughness, Draco) and USD samples
-        kCount
-    };
-    static const char* name(Step step);
-    void add(Step step, std::chrono::steady_clock::time_point since);
-    double seconds(Step step) const { return 1e-9 * double(nanoseconds[step].load()); }
-
-private:
-    std::atomic<uint64_t> nanoseconds[kCount] = {};
-};
-
-/// Options shared by the stage runners. Unset overrides take the manifest's (scene's) value.
-struct StageOptions {
-    std::optional<FrameRange> frames;    ///< restrict to these frames
-    std::optional<Shard> shard;          ///< and to this shard of them
-    std::optional<double> adaptivity;    ///< mesh stage
-    std::optional<int> subdivideLevels;  ///< subdivide stage
-    Progress* progress = nullptr;        ///< may be null
+/// What every stage runner is given: the frames it runs, where it says how far it is, and what
+/// stops it. Each stage's options below add that stage's own.
+struct StageCommon {
+    std::optional<FrameRange> frames;  ///< restrict to these frames
+    std::optional<Shard> shard;        ///< and to this shard of them
+    Progress* progress = nullptr;      ///< may be null
     /// Asked to stop (SIGINT), the stages give up the frame they are on, also while its files
     /// are written (each left as it was), write nothing more (no partial .glb or .usda) and
     /// return the frames complete so far. May be null.
     const Interrupter* interrupter = nullptr;
-    /// `run` and `levelset`: skip frames whose record (pipeline/run/resume.h) shows them complete.
-    bool resume = true;
-    /// `run` and `levelset`: run even when the level-set stage's memory estimate exceeds the
-    /// memory available (pipeline/run/memory_estimate.h); otherwise that is refused as bad input.
-    bool force = false;
-    /// `run`: where to add each step's time; may be null (nothing is timed).
-    StepTimes* timings = nullptr;
-    /// The stages over a cache folder: go on without the selected frames that lack the files
-    /// the stage reads (else such a hole is refused, CacheFileError), adding them to `missing`
-    /// (may be null).
+};
+
+/// The stages over a cache folder read each file verified against its frame's record
+/// (pipeline/run/verify.h) and refuse a selected frame without the files they read (a hole in
+/// the shot, CacheFileError), unless allowMissing: then they go on without it, adding it to
+/// `missing` (may be null).
+struct CacheStageCommon : StageCommon {
     bool allowMissing = false;
     std::vector<int>* missing = nullptr;
 };
+
+/// `levelset` (and `run`, whose options add to these).
+struct LevelsetOptions : StageCommon {
+    /// Skip frames whose record (pipeline/run/resume.h) shows them complete.
+    bool resume = true;
+    /// Run even when the level-set stage's memory estimate exceeds the memory available
+    /// (pipeline/run/memory_estimate.h); otherwise that is refused as bad input.
+    bool force = false;
+};
+
+/// `mesh`.
+struct MeshOptions : CacheStageCommon {
+    std::optional<double> adaptivity;  ///< unset: the manifest's
+};
+
+/// `subdivide`.
+struct SubdivideOptions : CacheStageCommon {
+    std::optional<int> levels;  ///< unset: the manifest's
+};
+
+/// `export`.
+struct ExportOptions : CacheStageCommon {};
+
+/// `check`: gives no frame up, so `interrupter` is not polled.
+struct CheckOptions : CacheStageCommon {};
 
 struct VdbFrame;
 class CacheReader;
@@ -90,38 +86,19 @@ std::string emptyFrameWarning(const char* command, int frame);
 /// writes the manifest DIR/blobflow.json. Returns the frames complete (written, or skipped as
 /// complete already): fewer than selected when interrupted.
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
-                                  const StageOptions& options);
-
-/// The stages over a cache folder read each file verified against its frame's record
-/// (pipeline/run/verify.h) and refuse a selected frame without the files they read, unless
-/// options.allowMissing.
+                                  const LevelsetOptions& options);
 
 /// Meshes every selected frame: DIR/NAME_mesh.####.ply, added to the frame's record.
-std::vector<int> runMeshStage(const std::string& dir, const StageOptions& options);
+std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options);
 
 /// Subdivides every selected frame: DIR/NAME_subd.####.ply, added to the frame's record.
-std::vector<int> runSubdivideStage(const std::string& dir, const StageOptions& options);
+std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOptions& options);
 
 /// Gathers every frame's final mesh (subdivided if present, else the mesh) into DIR/NAME.glb and
 /// DIR/NAME.usda, as the manifest's outputs ask. Returns the frames exported.
-std::vector<int> runExportStage(const std::string& dir, const StageOptions& options);
+std::vector<int> runExportStage(const std::string& dir, const ExportOptions& options);
 
 /// Checks every selected frame that has a mesh.
-std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions& options);
-
-/// What `blobflow run` did.
-struct RunSummary {
-    std::vector<int> frames;    ///< frames complete: all those selected unless interrupted
-    size_t framesSelected = 0;  ///< frames the options selected
-    size_t framesResumed = 0;   ///< of `frames`, those complete from an earlier run (skipped)
-    /// Stopped by options.interrupter: the shot's .glb and .usda are not written (stopped while
-    /// they were, each is whole or as it was); `frames` may then be all of them.
-    bool interrupted = false;
-    std::vector<FrameCheck> checks;
-    double seconds = 0.0;
-};
-
-/// All stages in one process, frame after frame, with the same outputs as the stages one by one.
-RunSummary runAll(const Scene& scene, const std::string& dir, const StageOptions& options);
+std::vector<FrameCheck> runCheckStage(const std::string& dir, const CheckOptions& options);
 
 }  // namespace blobflow

@@ -153,15 +153,14 @@ std::string ratio(uint64_t done, uint64_t least) {
     return least ? fmt("%.3f", double(done) / double(least)) : std::string("-");
 }
 
-}  // namespace
-
-void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream& out) {
+/// Refuses settings the benchmark cannot run. @throw ConfigError naming the option.
+void checkBenchSettings(const Scene& scene, const BenchSettings& settings) {
     if (settings.frame &&
-        (*settings.frame < sceneIn.frameStart || *settings.frame > sceneIn.frameEnd)) {
+        (*settings.frame < scene.frameStart || *settings.frame > scene.frameEnd)) {
         Diagnostic d;
         d.file = "--frame";
         d.message = "frame " + std::to_string(*settings.frame) + " is outside the scene's range " +
-                    std::to_string(sceneIn.frameStart) + "-" + std::to_string(sceneIn.frameEnd);
+                    std::to_string(scene.frameStart) + "-" + std::to_string(scene.frameEnd);
         throw ConfigError({d});
     }
     if (settings.animationFrames &&
@@ -180,24 +179,12 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
         d.message = "expected a number of runs >= 1, got " + std::to_string(settings.runs);
         throw ConfigError({d});
     }
-    Scene preview = sceneIn;
-    applyQuality(preview, "preview");
-    Scene scene = sceneIn;
-    applyQuality(scene, settings.quality);
-    const int hw = scene.halfWidthVoxels;
-    const size_t rssStart = peakRss();
-    char line[512];
+}
 
-    out << "blobflow bench " << scene.sourcePath << " (" << scene.name << ", frames "
-        << scene.frameStart << "-" << scene.frameEnd << ", "
-        << tbb::this_task_arena::max_concurrency() << " threads)\n";
-    out << "primitive evaluations: calls of a primitive's field (nodes the flat form cannot look "
-           "into count\n"
-           "  their primitives); least = over the output's active voxels, the primitives not 0 "
-           "there.\n\n";
-
-    // 1. The whole animation at preview quality (or evenly spaced frames of it); the hardest
-    // frame is the one with the most active voxels.
+/// 1. The whole animation at preview quality (or evenly spaced frames of it), printed.
+/// @return the hardest frame: the preview frame with the most active voxels (the preview may
+/// have its own fps).
+int benchAnimation(const Scene& preview, const BenchSettings& settings, int hw, std::ostream& out) {
     const int previewFrames = preview.frameEnd - preview.frameStart + 1;
     std::vector<int> animation;
     const int wanted = std::min(settings.animationFrames.value_or(previewFrames), previewFrames);
@@ -206,103 +193,107 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
             wanted == 1 ? preview.frameStart
                         : preview.frameStart +
                               int(std::lround(double(i) * (previewFrames - 1) / (wanted - 1))));
-    int hardest = preview.frameStart;  // a preview frame (the preview may have its own fps)
-    if (!animation.empty()) {
-        out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
-            << preview.fps << " fps"
-            << (wanted < previewFrames ? ", " + std::to_string(wanted) + " of " +
-                                             std::to_string(previewFrames) + " frames evenly spaced"
-                                       : std::string())
-            << ") ==\n";
-        uint64_t evals = 0, least = 0, active = 0;
-        double seconds = 0.0, poseSeconds = 0.0;
-        size_t hardestActive = 0;
-        for (int f : animation) {
-            const auto t = Clock::now();
-            const NodePtr posed = poseFrame(preview, f);
-            poseSeconds += secondsSince(t);
-            const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
-            seconds += r.seconds;
-            evals += r.stats.primitiveEvaluations;
-            least += r.stats.leastPrimitiveEvaluations;
-            active += r.stats.activeVoxels;
-            if (r.stats.activeVoxels > hardestActive) {
-                hardestActive = r.stats.activeVoxels;
-                hardest = f;
-            }
+    int hardest = preview.frameStart;
+    if (animation.empty()) return hardest;
+    out << "== whole animation, preview quality (voxel " << preview.voxelSize << " m, "
+        << preview.fps << " fps"
+        << (wanted < previewFrames ? ", " + std::to_string(wanted) + " of " +
+                                         std::to_string(previewFrames) + " frames evenly spaced"
+                                   : std::string())
+        << ") ==\n";
+    uint64_t evals = 0, least = 0, active = 0;
+    double seconds = 0.0, poseSeconds = 0.0;
+    size_t hardestActive = 0;
+    for (int f : animation) {
+        const auto t = Clock::now();
+        const NodePtr posed = poseFrame(preview, f);
+        poseSeconds += secondsSince(t);
+        const LevelSetRun r = timedLevelSet(*posed, preview.voxelSize, hw);
+        seconds += r.seconds;
+        evals += r.stats.primitiveEvaluations;
+        least += r.stats.leastPrimitiveEvaluations;
+        active += r.stats.activeVoxels;
+        if (r.stats.activeVoxels > hardestActive) {
+            hardestActive = r.stats.activeVoxels;
+            hardest = f;
         }
-        const int frames = int(animation.size());
-        std::snprintf(
-            line, sizeof line,
-            "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
-            "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
-            frames, (unsigned long long)active, seconds, seconds / frames,
-            seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
-            (unsigned long long)least, ratio(evals, least).c_str());
-        out << line << std::flush;
     }
+    const int frames = int(animation.size());
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "%d frames: %llu active voxels, level sets %.3f s (%.4f s/frame), %.3g voxels/s, "
+                  "posing %.4f s\nprimitive evaluations %llu, least %llu, ratio %s\n\n",
+                  frames, (unsigned long long)active, seconds, seconds / frames,
+                  seconds > 0 ? active / seconds : 0.0, poseSeconds, (unsigned long long)evals,
+                  (unsigned long long)least, ratio(evals, least).c_str());
+    out << line << std::flush;
+    return hardest;
+}
 
-    // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
-    const int frame = settings.frame.value_or(
-        int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
-    const NodePtr posed = poseFrame(scene, frame);
-    out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
-        << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
-        << "(level set and dense sampling: the series' first line below, each the fastest of "
-        << settings.runs << (settings.runs > 1 ? " runs, taken in turns" : " run")
-        << " with the other voxel sizes')\n"
-        << std::flush;
-    // The series is timed first: its first voxel size is the frame's.
-    std::vector<double> sizes;
-    for (int k = 0; k <= settings.halvings; ++k)
-        sizes.push_back(scene.voxelSize / std::pow(2.0, k));
-    const std::vector<SizeTiming> series =
-        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
-    LevelSetRun r = series.front().levelSet;
-    const DenseRun dense = series.front().dense;
-    r.grid = timedLevelSet(*posed, scene.voxelSize, hw)
-                 .grid;  // once more, untimed, for the later stages
+/// The later stages of the benchmark's frame, timed: mesh, subdivide, and the export of both
+/// files at once, as the export stage writes them.
+struct LaterStages {
+    Mesh mesh;
+    Mesh finalMesh;
+    double meshSeconds = 0.0, subdSeconds = 0.0, exportSeconds = 0.0;
+    size_t meshMemory = 0;
+};
+
+LaterStages timeLaterStages(const Scene& scene, int frame, const openvdb::FloatGrid& grid) {
+    LaterStages l;
     MeshSettings ms;
     ms.adaptivity = scene.adaptivity;
     auto t = Clock::now();
-    Mesh mesh = meshLevelSet(*r.grid, ms);
-    const double meshSeconds = secondsSince(t);
-    const size_t meshMemory = meshBytes(mesh);
-    Mesh finalMesh = mesh;
-    double subdSeconds = 0.0;
+    l.mesh = meshLevelSet(grid, ms);
+    l.meshSeconds = secondsSince(t);
+    l.meshMemory = meshBytes(l.mesh);
+    l.finalMesh = l.mesh;
     if (scene.subdivideLevels > 0) {
         SubdivideSettings ss;
         ss.levels = scene.subdivideLevels;
         t = Clock::now();
-        finalMesh = subdivide(mesh, ss);
-        subdSeconds = secondsSince(t);
+        l.finalMesh = subdivide(l.mesh, ss);
+        l.subdSeconds = secondsSince(t);
     }
     const std::filesystem::path tmp =
         std::filesystem::temp_directory_path() / ("blobflow_bench_" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
     t = Clock::now();
-    // Both files at once, as the export stage writes them.
     tbb::parallel_invoke(
         [&] {
             GltfSettings gs;
             gs.sceneName = scene.name;
             gs.draco = scene.outputs.draco;
             writeAnimatedGlb((tmp / "bench.glb").string(),
-                             {GltfFrame{frame, scene.timeOfFrame(frame), finalMesh}}, gs);
+                             {GltfFrame{frame, scene.timeOfFrame(frame), l.finalMesh}}, gs);
         },
         [&] {
             UsdFrame uf;
             uf.frame = frame;
-            uf.mesh = finalMesh;
+            uf.mesh = l.finalMesh;
             UsdStageSettings us;
             us.sceneName = scene.name;
             us.framesPerSecond = scene.fps;
             writeUsdStage((tmp / "bench.usda").string(), {uf}, us);
         });
-    const double exportSeconds = secondsSince(t);
+    l.exportSeconds = secondsSince(t);
     std::filesystem::remove_all(tmp);
+    return l;
+}
+
+/// The figures of the frame that the targets judge.
+struct FrameFigures {
+    double speedup = 0.0;      ///< dense sampling's seconds over the level set's
+    double ratio = 0.0;        ///< primitive evaluations over the least
+    double memoryRatio = 0.0;  ///< the level-set stage's peak over grid + mesh
+};
+
+/// The frame's level set, dense sampling, later stages and memory, printed.
+FrameFigures printFrame(const LevelSetRun& r, const DenseRun& dense, const LaterStages& l,
+                        size_t rssStart, std::ostream& out) {
     const size_t gridMemory = size_t(r.grid->memUsage());
     const LevelSetStats& st = r.stats;
+    char line[512];
     std::snprintf(line, sizeof line,
                   "level set: %zu active voxels in %.4f s (find %.4f, sample %.4f, distance %.4f), "
                   "%.3g voxels/s\n"
@@ -327,29 +318,37 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     std::snprintf(line, sizeof line,
                   "mesh %.4f s (%zu vertices, %zu faces), subdivide %.4f s (%zu faces), export "
                   "glb+usda %.4f s\n",
-                  meshSeconds, mesh.vertexCount(), mesh.faceCount(), subdSeconds,
-                  finalMesh.faceCount(), exportSeconds);
+                  l.meshSeconds, l.mesh.vertexCount(), l.mesh.faceCount(), l.subdSeconds,
+                  l.finalMesh.faceCount(), l.exportSeconds);
     out << line;
     std::snprintf(line, sizeof line,
                   "memory: level-set stage peak %.2f MiB (tracked), grid %.2f MiB, mesh %.2f MiB; "
                   "process peak RSS %.1f MiB (%.1f MiB at start)\n\n",
-                  mib(st.peakBytes), mib(gridMemory), mib(meshMemory), mib(peakRss()),
+                  mib(st.peakBytes), mib(gridMemory), mib(l.meshMemory), mib(peakRss()),
                   mib(rssStart));
     out << line;
     out << std::flush;
-    const double frameSpeedup = r.seconds > 0 ? dense.seconds / r.seconds : 0.0;
-    const double frameRatio = st.leastPrimitiveEvaluations
-                                  ? double(st.primitiveEvaluations) / st.leastPrimitiveEvaluations
-                                  : 0.0;
-    const double memoryRatio = double(st.peakBytes) / double(gridMemory + meshMemory);
+    FrameFigures f;
+    f.speedup = r.seconds > 0 ? dense.seconds / r.seconds : 0.0;
+    f.ratio = st.leastPrimitiveEvaluations
+                  ? double(st.primitiveEvaluations) / st.leastPrimitiveEvaluations
+                  : 0.0;
+    f.memoryRatio = double(st.peakBytes) / double(gridMemory + l.meshMemory);
+    return f;
+}
 
-    // 3. Halving the voxel size.
+/// 3. The series halving the voxel size, printed. @return its worst step (seconds over the
+/// previous size's).
+double printHalvings(int frame, const std::vector<double>& sizes,
+                     const std::vector<SizeTiming>& series, const BenchSettings& settings,
+                     std::ostream& out) {
     out << "== frame " << frame << ", voxel size halved " << settings.halvings << " times ==\n";
     double prev = 0.0, worstStep = 0.0;
     out << "(timed in " << settings.runs << (settings.runs > 1 ? " rounds" : " round") << " of "
         << sizes.size() << " voxel sizes)\n";
     out << "voxel_m    active      seconds   voxels/s   prim_evals    least         ratio  dense_s "
            "    speedup  x_prev  peak_MiB\n";
+    char line[512];
     for (int k = 0; k <= settings.halvings; ++k) {
         const double dx = sizes[size_t(k)];
         const LevelSetRun& h = series[size_t(k)].levelSet;
@@ -370,19 +369,69 @@ void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream&
     }
     out << "(dense_s: root.value over the bounding box widened by the band, timed on at most "
         << settings.denseSampleVoxels << " voxels and scaled by volume)\n\n";
+    return worstStep;
+}
 
+/// Each of the targets, met or missed.
+void printTargets(int frame, double voxelSize, const FrameFigures& f, double worstStep,
+                  std::ostream& out) {
     out << "== targets ==\n";
     auto target = [&](bool ok, const std::string& what) {
         out << (ok ? "met    " : "MISSED ") << what << "\n";
     };
-    target(frameRatio <= 1.5, "evaluations <= 1.5 x least at frame " + std::to_string(frame) +
-                                  ": " + fmt("%.3f", frameRatio));
-    target(frameSpeedup >= 100.0, "speedup over dense >= 100x at voxel " +
-                                      fmt("%g m", scene.voxelSize) + ": " +
-                                      fmt("%.1fx", frameSpeedup));
+    target(f.ratio <= 1.5, "evaluations <= 1.5 x least at frame " + std::to_string(frame) + ": " +
+                               fmt("%.3f", f.ratio));
+    target(f.speedup >= 100.0, "speedup over dense >= 100x at voxel " + fmt("%g m", voxelSize) +
+                                   ": " + fmt("%.1fx", f.speedup));
     target(worstStep <= 4.5,
            "halving the voxel size costs <= 4.5x: worst step " + fmt("%.2fx", worstStep));
-    target(memoryRatio <= 2.0, "level-set peak <= 2 x (grid + mesh): " + fmt("%.2f", memoryRatio));
+    target(f.memoryRatio <= 2.0,
+           "level-set peak <= 2 x (grid + mesh): " + fmt("%.2f", f.memoryRatio));
+}
+
+}  // namespace
+
+void runBench(const Scene& sceneIn, const BenchSettings& settings, std::ostream& out) {
+    checkBenchSettings(sceneIn, settings);
+    Scene preview = sceneIn;
+    applyQuality(preview, "preview");
+    Scene scene = sceneIn;
+    applyQuality(scene, settings.quality);
+    const int hw = scene.halfWidthVoxels;
+    const size_t rssStart = peakRss();
+
+    out << "blobflow bench " << scene.sourcePath << " (" << scene.name << ", frames "
+        << scene.frameStart << "-" << scene.frameEnd << ", "
+        << tbb::this_task_arena::max_concurrency() << " threads)\n";
+    out << "primitive evaluations: calls of a primitive's field (nodes the flat form cannot look "
+           "into count\n"
+           "  their primitives); least = over the output's active voxels, the primitives not 0 "
+           "there.\n\n";
+    const int hardest = benchAnimation(preview, settings, hw, out);
+
+    // 2. The frame at the chosen quality: the level set, dense sampling, the later stages.
+    const int frame = settings.frame.value_or(
+        int(std::lround(preview.timeOfFrame(hardest) * scene.fps)) + 1);  // the same time
+    const NodePtr posed = poseFrame(scene, frame);
+    out << "== frame " << frame << (settings.frame ? "" : " (the hardest: most active voxels)")
+        << ", " << settings.quality << " quality (voxel " << scene.voxelSize << " m) ==\n"
+        << "(level set and dense sampling: the series' first line below, each the fastest of "
+        << settings.runs << (settings.runs > 1 ? " runs, taken in turns" : " run")
+        << " with the other voxel sizes')\n"
+        << std::flush;
+    // The series is timed first: its first voxel size is the frame's.
+    std::vector<double> sizes;
+    for (int k = 0; k <= settings.halvings; ++k)
+        sizes.push_back(scene.voxelSize / std::pow(2.0, k));
+    const std::vector<SizeTiming> series =
+        timeSizes(*posed, sizes, hw, settings.runs, settings.denseSampleVoxels);
+    LevelSetRun r = series.front().levelSet;
+    r.grid = timedLevelSet(*posed, scene.voxelSize, hw).grid;  // once more, untimed, for the rest
+    const LaterStages later = timeLaterStages(scene, frame, *r.grid);
+    const FrameFigures figures = printFrame(r, series.front().dense, later, rssStart, out);
+
+    const double worstStep = printHalvings(frame, sizes, series, settings, out);
+    printTargets(frame, scene.voxelSize, figures, worstStep, out);
 }
 
 }  // namespace blobflow

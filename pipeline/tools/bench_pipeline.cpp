@@ -2,7 +2,7 @@
 
 #include "core/config_error.h"
 #include "core/io_error.h"
-#include "pipeline/run/stages.h"
+#include "pipeline/run/run.h"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -82,6 +82,64 @@ ChildRun runChild(const std::string& scenePath, const std::string& quality, Fram
     return r;
 }
 
+/// Step by step: `run` in this process on `frames`, every step timed, printed.
+/// @return the level set's seconds a frame.
+double benchSteps(const Scene& scene, FrameRange frames, const fs::path& dir, std::ostream& out) {
+    StepTimes times;
+    RunOptions options;
+    options.frames = frames;
+    options.resume = false;
+    options.timings = &times;
+    const RunSummary summary = runAll(scene, dir.string(), options);
+    fs::remove_all(dir);
+    const double count = double(summary.frames.size());
+    out << "\nsteps, seconds per frame (summed over the threads that run frames at once), "
+        << summary.frames.size() << " frames:\n";
+    double total = 0.0;
+    for (int s = 0; s < StepTimes::kCount; ++s) {
+        const auto step = static_cast<StepTimes::Step>(s);
+        char line[96];
+        std::snprintf(line, sizeof line, "  %-16s %8.4f s\n", StepTimes::name(step),
+                      times.seconds(step) / count);
+        out << line;
+        total += times.seconds(step);
+    }
+    const double levelSet = times.seconds(StepTimes::kLevelSet) / count;
+    const double wallPerFrame = summary.seconds / count;
+    out << fmt("  all steps         %8.4f s; the run %.4f s wall a frame (%.1f x the level set)\n",
+               total / count, wallPerFrame, wallPerFrame / levelSet);
+    return levelSet;
+}
+
+/// `run` as a user runs it, in a child process, on the first `counts` frames of the span each
+/// (a count equal to the one before is skipped), printed.
+std::vector<ChildRun> benchChildRuns(const std::string& scenePath, const std::string& quality,
+                                     int first, const std::vector<int>& counts, const fs::path& tmp,
+                                     std::ostream& out) {
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    out << "\nblobflow run, each in a child process:\n"
+        << "  frames    wall s   s/frame   CPU s  CPU use  peak RSS MiB  MB written/frame by "
+           "kind\n";
+    std::vector<ChildRun> runs;
+    for (int k : counts) {
+        if (!runs.empty() && runs.back().frames == k) continue;
+        const fs::path dir = tmp / ("run" + std::to_string(k));
+        runs.push_back(runChild(scenePath, quality, {first, first + k - 1}, dir));
+        fs::remove_all(dir);
+        const ChildRun& r = runs.back();
+        std::string kinds;
+        double bytes = 0.0;
+        for (const auto& [kind, b] : r.bytesByKind) {
+            kinds += " " + kind + fmt(" %.2f", b / 1e6 / r.frames);
+            bytes += b;
+        }
+        out << fmt("  %6.0f  %8.2f  %8.3f", r.frames, r.wallSeconds, r.wallSeconds / r.frames)
+            << fmt("  %6.1f  %6.0f %%", r.cpuSeconds, 100.0 * r.cpuSeconds / r.wallSeconds / cores)
+            << fmt("  %12.1f  %.2f:", r.peakRssMiB, bytes / 1e6 / r.frames) << kinds << "\n";
+    }
+    return runs;
+}
+
 }  // namespace
 
 void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings& settings,
@@ -100,57 +158,12 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
     const int quarter = std::max(1, n / 4), half = std::max(1, n / 2);
     const fs::path tmp = fs::temp_directory_path() / ("blobflow-bench-" + std::to_string(getpid()));
     fs::remove_all(tmp);
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
     out << "pipeline benchmark: " << scenePath << " at " << settings.quality << " quality, "
         << scene.voxelSize << " m voxels, frames " << span.first << "-" << span.last << "\n";
-
-    // Step by step: `run` in this process on the first quarter, every step timed.
-    StepTimes times;
-    StageOptions options;
-    options.frames = FrameRange{span.first, span.first + quarter - 1};
-    options.resume = false;
-    options.timings = &times;
-    const RunSummary summary = runAll(scene, (tmp / "steps").string(), options);
-    fs::remove_all(tmp / "steps");
-    const double frames = double(summary.frames.size());
-    out << "\nsteps, seconds per frame (summed over the threads that run frames at once), "
-        << summary.frames.size() << " frames:\n";
-    double total = 0.0;
-    for (int s = 0; s < StepTimes::kCount; ++s) {
-        const auto step = static_cast<StepTimes::Step>(s);
-        char line[96];
-        std::snprintf(line, sizeof line, "  %-16s %8.4f s\n", StepTimes::name(step),
-                      times.seconds(step) / frames);
-        out << line;
-        total += times.seconds(step);
-    }
-    const double levelSet = times.seconds(StepTimes::kLevelSet) / frames;
-    const double wallPerFrame = summary.seconds / frames;
-    out << fmt("  all steps         %8.4f s; the run %.4f s wall a frame (%.1f x the level set)\n",
-               total / frames, wallPerFrame, wallPerFrame / levelSet);
-
-    // `run` as a user runs it, a quarter, half and all of the span.
-    out << "\nblobflow run, each in a child process:\n"
-        << "  frames    wall s   s/frame   CPU s  CPU use  peak RSS MiB  MB written/frame by "
-           "kind\n";
-    std::vector<ChildRun> runs;
-    for (int k : {quarter, half, n}) {
-        if (!runs.empty() && runs.back().frames == k) continue;
-        const fs::path dir = tmp / ("run" + std::to_string(k));
-        runs.push_back(
-            runChild(scenePath, settings.quality, {span.first, span.first + k - 1}, dir));
-        fs::remove_all(dir);
-        const ChildRun& r = runs.back();
-        std::string kinds;
-        double bytes = 0.0;
-        for (const auto& [kind, b] : r.bytesByKind) {
-            kinds += " " + kind + fmt(" %.2f", b / 1e6 / r.frames);
-            bytes += b;
-        }
-        out << fmt("  %6.0f  %8.2f  %8.3f", r.frames, r.wallSeconds, r.wallSeconds / r.frames)
-            << fmt("  %6.1f  %6.0f %%", r.cpuSeconds, 100.0 * r.cpuSeconds / r.wallSeconds / cores)
-            << fmt("  %12.1f  %.2f:", r.peakRssMiB, bytes / 1e6 / r.frames) << kinds << "\n";
-    }
+    const double levelSet =
+        benchSteps(scene, {span.first, span.first + quarter - 1}, tmp / "steps", out);
+    const std::vector<ChildRun> runs =
+        benchChildRuns(scenePath, settings.quality, span.first, {quarter, half, n}, tmp, out);
     fs::remove_all(tmp);
 
     const ChildRun& first = runs.front();

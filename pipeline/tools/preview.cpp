@@ -438,7 +438,10 @@ SubjectView subjectOverFrames(const std::string& dir, const std::string& lookAt,
     return view;
 }
 
-PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) {
+namespace {
+
+/// Refuses a request that cannot be met, before anything is read. @throw ConfigError.
+void checkRequest(const PreviewRequest& request) {
     try {
         checkSettings(request.settings);
     } catch (const std::invalid_argument& e) {
@@ -452,11 +455,15 @@ PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) 
         throw badInput("--turntable", "a turntable orbits one --frame, not a --sheet");
     if (request.pngPath.empty() && request.moviePath.empty())
         throw badInput("preview", "expected --png FILE.png or --movie FILE.mp4");
-    const CacheManifest m = readManifest(dir);
-    const CacheReader reader(dir, m);
+}
+
+/// The frames a request pictures: its one --frame, or (a sheet, a movie) those it selects that
+/// have a level set. @throw ConfigError.
+std::vector<int> requestFrames(const CacheReader& reader, const std::string& dir,
+                               const PreviewRequest& request) {
+    const CacheManifest& m = reader.manifest();
     const CacheDir& cache = reader.cache();
     const bool several = request.sheet || (!request.moviePath.empty() && request.turntable == 0);
-    PreviewResult result;
     if (!several) {
         if (!request.frames || request.frames->first != request.frames->last)
             throw badInput("--frame", "expected one frame N (or --sheet or --movie for several)");
@@ -468,16 +475,25 @@ PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) 
         if (!fileExists(cache.vdbPath(f)))
             throw badInput(cache.vdbPath(f), "no level set for frame " + std::to_string(f) +
                                                  ": run `blobflow levelset` for it first");
-        result.frames.push_back(f);
-    } else {
-        const FrameRange range{m.frameStart, m.frameEnd};
-        result.frames = framesPresent(
-            reader, selectFrames(range, request.frames ? &*request.frames : nullptr, nullptr),
-            [&](int f) { return cache.vdbPath(f); }, "level set " + m.name + ".####.vdb",
-            request.allowMissing, request.missing);
-        if (result.frames.empty())
-            throw badInput(dir, "no level sets to preview in the frames asked for");
+        return {f};
     }
+    const FrameRange range{m.frameStart, m.frameEnd};
+    std::vector<int> frames = framesPresent(
+        reader, selectFrames(range, request.frames ? &*request.frames : nullptr, nullptr),
+        [&](int f) { return cache.vdbPath(f); }, "level set " + m.name + ".####.vdb",
+        request.allowMissing, request.missing);
+    if (frames.empty()) throw badInput(dir, "no level sets to preview in the frames asked for");
+    return frames;
+}
+
+}  // namespace
+
+PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) {
+    checkRequest(request);
+    const CacheManifest m = readManifest(dir);
+    const CacheReader reader(dir, m);
+    PreviewResult result;
+    result.frames = requestFrames(reader, dir, request);
     const std::vector<int>& frames = result.frames;
 
     // The subject's box over every frame: one camera for all of them, so the motion shows.

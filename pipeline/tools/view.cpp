@@ -61,6 +61,28 @@ std::string scriptSetting(const std::string& name, const Json& value) {
 /// children are the frames, each with its one Draco mesh), read a frame at a time: the JSON chunk
 /// whole, each frame's bytes by seeking, so that a shot of any length costs a frame's memory. Every
 /// index and range is checked against the file: a damaged .glb is a CacheFileError (exit 2).
+/// A .glb of a glTF's JSON and its BIN chunk (none when empty): header, JSON chunk (padded with
+/// spaces), BIN chunk (glTF 2.0, "Binary glTF Layout").
+std::string glbOf(const Json& json, const std::string& bin) {
+    std::string text = json.dump();
+    text.resize((text.size() + 3) / 4 * 4, ' ');  // the JSON chunk is padded with spaces
+    std::string glb;
+    const auto put = [&](uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
+    const bool withBin = !bin.empty();
+    put(0x46546C67);
+    put(2);
+    put(uint32_t(12 + 8 + text.size() + (withBin ? 8 + bin.size() : 0)));
+    put(uint32_t(text.size()));
+    put(0x4E4F534A);
+    glb += text;
+    if (withBin) {
+        put(uint32_t(bin.size()));
+        put(0x004E4942);
+        glb += bin;
+    }
+    return glb;
+}
+
 class GlbFrames {
 public:
     explicit GlbFrames(std::string path) : mPath(std::move(path)), mIn(mPath, std::ios::binary) {
@@ -201,23 +223,7 @@ private:
             bin.resize((bin.size() + 3) / 4 * 4, '\0');
             out["buffers"] = Json::array({Json{{"byteLength", bin.size()}}});
         }
-        std::string text = out.dump();
-        text.resize((text.size() + 3) / 4 * 4, ' ');  // the JSON chunk is padded with spaces
-        std::string glb;
-        const auto put = [&](uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
-        const bool withBin = !bin.empty();
-        put(0x46546C67);
-        put(2);
-        put(uint32_t(12 + 8 + text.size() + (withBin ? 8 + bin.size() : 0)));
-        put(uint32_t(text.size()));
-        put(0x4E4F534A);
-        glb += text;
-        if (withBin) {
-            put(uint32_t(bin.size()));
-            put(0x004E4942);
-            glb += bin;
-        }
-        return glb;
+        return glbOf(out, bin);
     }
 
     static constexpr const char* kDraco = "KHR_draco_mesh_compression";
@@ -228,6 +234,33 @@ private:
     size_t mRoot = 0;
     std::vector<std::pair<int, size_t>> mFrames;
 };
+
+/// The viewer's data.js: the shot, its frames, the first camera (framing `subject`) and each
+/// frame's creature state (counted into `states`).
+Json viewerData(const CacheManifest& m, const CacheDir& cache, const std::vector<int>& numbers,
+                const SubjectView& subject, const ViewRequest& request, int& states) {
+    Json stateOf = Json::object();
+    for (int f : numbers) {
+        if (!fileExists(cache.statePath(f))) continue;
+        stateOf[std::to_string(f)] = creatureReportFields(readCreatureState(cache.statePath(f)));
+        ++states;
+    }
+    const double defaultFov =
+        2.0 * std::atan(0.5 * 41.2136 / 50.0) * 180.0 / 3.14159265358979323846;
+    return {{"name", m.name},
+            {"fps", m.fps},
+            {"frames", {{"start", numbers.front()}, {"end", numbers.back()}, {"list", numbers}}},
+            {"background", {kPreviewBackground[0], kPreviewBackground[1], kPreviewBackground[2]}},
+            {"view",
+             {{"target", {subject.target.x(), subject.target.y(), subject.target.z()}},
+              {"box",
+               {{subject.box.min().x(), subject.box.min().y(), subject.box.min().z()},
+                {subject.box.max().x(), subject.box.max().y(), subject.box.max().z()}}},
+              {"azimuth", request.azimuthDegrees},
+              {"elevation", request.elevationDegrees},
+              {"fov", defaultFov}}},
+            {"states", stateOf}};
+}
 
 }  // namespace
 
@@ -275,29 +308,8 @@ ViewResult writeViewer(const std::string& dir, const ViewRequest& request) {
     const SubjectView subject = subjectOverFrames(dir, request.lookAt, sample);
 
     ViewResult result;
-    Json states = Json::object();
-    for (int f : numbers) {
-        if (!fileExists(cache.statePath(f))) continue;
-        states[std::to_string(f)] = creatureReportFields(readCreatureState(cache.statePath(f)));
-        ++result.states;
-    }
     result.frames = count;
-    const double defaultFov =
-        2.0 * std::atan(0.5 * 41.2136 / 50.0) * 180.0 / 3.14159265358979323846;
-    const Json data = {
-        {"name", m.name},
-        {"fps", m.fps},
-        {"frames", {{"start", numbers.front()}, {"end", numbers.back()}, {"list", numbers}}},
-        {"background", {kPreviewBackground[0], kPreviewBackground[1], kPreviewBackground[2]}},
-        {"view",
-         {{"target", {subject.target.x(), subject.target.y(), subject.target.z()}},
-          {"box",
-           {{subject.box.min().x(), subject.box.min().y(), subject.box.min().z()},
-            {subject.box.max().x(), subject.box.max().y(), subject.box.max().z()}}},
-          {"azimuth", request.azimuthDegrees},
-          {"elevation", request.elevationDegrees},
-          {"fov", defaultFov}}},
-        {"states", states}};
+    const Json data = viewerData(m, cache, numbers, subject, request, result.states);
     const Json draco = {{"js", readFile(assets + "/draco_wasm_wrapper.js")},
                         {"wasm", base64(readFile(assets + "/draco_decoder.wasm"))}};
 
