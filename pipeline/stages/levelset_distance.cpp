@@ -245,6 +245,8 @@ std::vector<Mask> dilated(const LeafTable& t, const std::vector<Mask>& masks) {
 }
 
 /// The inside and crossing masks of every leaf, and each crossing voxel's surface point.
+/// (Over 80 lines: two passes whose bodies are the per-leaf kernels of the level-set stage's
+/// distance step, kept whole with the accessor and the value lookup they share.)
 Crossings findCrossings(const LeafTable& t, const openvdb::FloatTree& tree,
                         openvdb::util::NullInterrupter* interrupter) {
     const size_t count = t.leaves.size();
@@ -378,6 +380,9 @@ Nearest nearestTwo(const float* xs, const float* ys, const float* zs, int at) {
 /// chord to the second nearest), and joins `added`; voxels whose point is 4 voxels or more away
 /// along an axis are left out. Only voxels of `band` are read, and this pass does not write
 /// them, so the result is the same at any thread count.
+/// (Over 80 lines: one TBB body, the distance step's hot loop, whose three phases (the
+/// candidates' range, the 10^3 block of points, the nearest-two search) share the block's three
+/// aligned stack arrays; kept whole so that nothing of the vectorised search crosses a call.)
 void growLayer(const LeafTable& t, const std::vector<Mask>& band, const std::vector<Mask>& frontier,
                std::vector<Mask>& added, openvdb::util::NullInterrupter* interrupter) {
     const std::vector<Mask> next = dilated(t, frontier);
