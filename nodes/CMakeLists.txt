@@ -1,25 +1,11 @@
-# The BlobTree: primitives, field functions, operators, warps; tracks; node registry and templates.
-add_library(blobflow_nodes STATIC
-  field_function.cpp
-  material.cpp
-  primitives.cpp
-  operators.cpp
-  transform.cpp
-  warps.cpp
-  blends.cpp
-  refinement.cpp
-  contact.cpp
-  bumps.cpp
-  phyllotaxis.cpp
-  anemone.cpp
-  starfish.cpp
-  escape_response.cpp
-  track.cpp
-  curve_track.cpp
-  noise_track.cpp
-  node_registry.cpp
-  node_template.cpp
-  flat_tree.cpp
-)
-blobflow_layer(blobflow_nodes nodes)
-target_link_libraries(blobflow_nodes PUBLIC glm::glm PRIVATE blobflow_core TBB::tbb blobflow_warnings)
+# The BlobTree and what animates it, one target per layer (docs/architecture.md): core (the Node
+# interface, the kind table, materials, the registry's types) < fields (field functions and
+# primitives) < operators (nodes with children, and the registry of every built-in type) <
+# eval (the flat evaluator) and creatures (anemone, starfish, the escape response), which also
+# see tracks (tracks and the node templates they animate, over core).
+add_subdirectory(core)
+add_subdirectory(fields)
+add_subdirectory(operators)
+add_subdirectory(tracks)
+add_subdirectory(creatures)
+add_subdirectory(eval)

@@ -11,4 +11,5 @@ add_subdirectory(cli)
 add_library(blobflow_pipeline INTERFACE)
 target_link_libraries(blobflow_pipeline INTERFACE
   blobflow_tools blobflow_run blobflow_stages blobflow_config blobflow_formats blobflow_pictures
-  blobflow_nodes blobflow_core OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json)
+  blobflow_creatures blobflow_eval blobflow_tracks blobflow_operators blobflow_fields
+  blobflow_nodes_core blobflow_core OpenVDB::openvdb TBB::tbb nlohmann_json::nlohmann_json)

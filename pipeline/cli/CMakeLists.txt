@@ -6,7 +6,8 @@ add_executable(blobflow
   tool_commands.cpp
   nodes_command.cpp
 )
-target_link_libraries(blobflow PRIVATE blobflow_tools blobflow_run blobflow_config blobflow_nodes
-                      blobflow_core CLI11::CLI11 blobflow_warnings)
+target_link_libraries(blobflow PRIVATE blobflow_tools blobflow_run blobflow_config
+                      blobflow_operators blobflow_tracks blobflow_core CLI11::CLI11
+                      blobflow_warnings)
 set_target_properties(blobflow PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 blobflow_layer(blobflow pipeline/cli)

@@ -1,6 +1,6 @@
 // blobflow nodes: the node types and their parameters, from the registry.
-#include "nodes/node_registry.h"
-#include "nodes/track_kinds.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/tracks/track_kinds.h"
 #include "pipeline/cli/commands.h"
 #include "pipeline/config/creature_scene.h"
 

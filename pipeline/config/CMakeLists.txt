@@ -7,6 +7,8 @@ add_library(blobflow_config STATIC
 )
 blobflow_layer(blobflow_config pipeline/config)
 target_link_libraries(blobflow_config
-  # A Scene holds node templates and tracks; its readers take core's JsonObjectReader and sinks.
-  PUBLIC blobflow_nodes blobflow_core
+  # A Scene holds node templates and tracks, its creature sections the creatures' settings, and
+  # it is loaded against a registry (the built-in one by default); its readers take core's
+  # JsonObjectReader and sinks.
+  PUBLIC blobflow_operators blobflow_tracks blobflow_creatures blobflow_nodes_core blobflow_core
   PRIVATE blobflow_warnings)

@@ -4,8 +4,8 @@
 #include "core/config_error.h"
 #include "core/io_error.h"
 #include "core/value_error.h"
-#include "nodes/blends.h"
-#include "nodes/noise_track.h"
+#include "nodes/operators/blends.h"
+#include "nodes/tracks/noise_track.h"
 #include "pipeline/config/load_limits.h"
 #include "pipeline/config/track_reader.h"
 
@@ -498,6 +498,117 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
     }
 }
 
+/// The starfish's "bumps" section.
+void readStarfishBumps(FieldReader& r, DiagnosticSink& sink, StarfishSpecies& s) {
+    const Json* b = r.object(kStBumps);
+    if (!b) return;
+    FieldReader br(*b, r.pointerOf(kStBumps), sink, kBumpsSection);
+    if (auto n = br.integer(kBuPerArm)) s.bumpsPerArm = int(*n);
+    br.length(kBuRadius, s.bumpRadius);
+    if (auto seed = br.integer(kBuSeed)) s.seed = uint64_t(*seed);
+    br.finish();
+}
+
+/// The skin's mottling: a "texture" object, or false for a plain skin.
+void readStarfishTexture(FieldReader& r, DiagnosticSink& sink, StarfishSpecies& s) {
+    const Json* tx = r.get(kStTexture);
+    if (!tx) return;
+    if (tx->is_boolean() && !tx->get<bool>()) {
+        s.mottled = false;
+        return;
+    }
+    const Json* t = r.object(kStTexture);
+    if (!t) return;
+    FieldReader tr(*t, r.pointerOf(kStTexture), sink, kTextureSection);
+    if (auto c = tr.numbers(kTxColor)) {
+        if (c->size() == 3)
+            s.mottleColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
+        else
+            sink.error(tr.pointerOf(kTxColor), "expected [r, g, b] in [0, 1]");
+    }
+    tr.length(kTxSize, s.mottleSize);
+    if (auto x = tr.number(kTxCoverage)) {
+        if (*x >= 0.0)
+            s.mottleCoverage = *x;
+        else
+            sink.error(tr.pointerOf(kTxCoverage), "expected a number in [0, 1]");
+    }
+    if (auto seed = tr.integer(kTxSeed)) s.mottleSeed = uint64_t(*seed);
+    tr.finish();
+}
+
+/// The star's path, and its heading: a scalar track, or along the path by default.
+void readStarfishMotion(FieldReader& r, TrackReader& tracks, DiagnosticSink& sink,
+                        CreatureScene& c) {
+    if (const Json* path = r.get(kStPath))
+        c.starfishPath = tracks.vec3(*path, r.pointerOf(kStPath));
+    else
+        sink.error(r.pointerOf(kStPath), "required: the star's path (a vector track)");
+    if (const Json* h = r.get(kStHeading)) {
+        if (ScalarTrack heading = tracks.scalar(*h, r.pointerOf(kStHeading)))
+            c.starfishOrientation = std::make_shared<RotateTrack>(
+                std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 1, 0)), heading);
+    } else if (c.starfishPath) {
+        c.starfishOrientation = std::make_shared<FollowPathTrack>(c.starfishPath, Vec3(0, 1, 0), 0);
+    }
+}
+
+/// What bends the arms: each arm's own noise ("noise", on the arms it lists, all by default),
+/// and the reaching arm's track ("reach").
+struct ArmBendSettings {
+    NoiseSettings noise;
+    std::vector<int> bentArms;
+    int reachArm = -1;
+    ScalarTrack reach;
+};
+
+ArmBendSettings readArmBends(FieldReader& r, TrackReader& tracks, DiagnosticSink& sink, int arms) {
+    ArmBendSettings a;
+    for (int i = 0; i < arms; ++i) a.bentArms.push_back(i);
+    a.noise.amplitude = 4.0;
+    a.noise.frequency = 0.3;
+    a.noise.seed = 11;
+    if (const Json* b = r.object(kStNoise)) {
+        FieldReader nr(*b, r.pointerOf(kStNoise), sink, kArmNoiseSection);
+        if (auto amplitude = nr.number(kNoAmplitude)) a.noise.amplitude = std::max(0.0, *amplitude);
+        if (auto f = nr.number(kNoFrequency)) a.noise.frequency = *f;
+        if (auto seed = nr.integer(kNoSeed)) a.noise.seed = uint64_t(*seed);
+        if (auto listed = nr.numbers(kNoArms, arms - 1)) {
+            a.bentArms.clear();
+            for (double arm : *listed) a.bentArms.push_back(int(arm));
+        }
+        nr.finish();
+    }
+    if (const Json* re = r.object(kStReach)) {
+        FieldReader rr(*re, r.pointerOf(kStReach), sink, kReachSection);
+        if (auto arm = rr.integer(kReArm, arms - 1)) a.reachArm = int(*arm);
+        if (const Json* d = rr.get(kReDegrees))
+            a.reach = tracks.scalar(*d, rr.pointerOf(kReDegrees));
+        else
+            sink.error(rr.pointerOf(kReDegrees),
+                       "required: the reaching arm's bend (a scalar track)");
+        rr.finish();
+    }
+    return a;
+}
+
+/// Each arm's bend track: its own noise (seeded by its index), plus the reach on its arm.
+std::vector<ScalarTrack> armBendTracks(const ArmBendSettings& a, int arms) {
+    std::vector<ScalarTrack> bends;
+    for (int i = 0; i < arms; ++i) {
+        NoiseSettings armNoise = a.noise;
+        armNoise.seed = a.noise.seed * 31 + uint64_t(i);
+        if (std::find(a.bentArms.begin(), a.bentArms.end(), i) == a.bentArms.end())
+            armNoise.amplitude = 0.0;
+        ScalarTrack bend = std::make_shared<NoiseTrack<double>>(armNoise, 0.0);
+        if (i == a.reachArm && a.reach)
+            bend = std::make_shared<CombineTrack<double, double, double>>(CombineOp::Add, bend,
+                                                                          a.reach);
+        bends.push_back(bend);
+    }
+    return bends;
+}
+
 void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
     const std::string p = "/starfish";
     FieldReader r(v, p, sink, kStarfishSection);
@@ -518,93 +629,16 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     } else if (auto angles = r.numbers(kStAngles)) {
         s.armAnglesDegrees = *angles;
     }
-    if (const Json* b = r.object(kStBumps)) {
-        FieldReader br(*b, r.pointerOf(kStBumps), sink, kBumpsSection);
-        if (auto n = br.integer(kBuPerArm)) s.bumpsPerArm = int(*n);
-        br.length(kBuRadius, s.bumpRadius);
-        if (auto seed = br.integer(kBuSeed)) s.seed = uint64_t(*seed);
-        br.finish();
-    }
+    readStarfishBumps(r, sink, s);
     readMaterial(r, kStMaterial, s.skin);
-    if (const Json* tx = r.get(kStTexture)) {
-        // The skin's mottling: an object, or false for a plain skin.
-        if (tx->is_boolean() && !tx->get<bool>()) {
-            s.mottled = false;
-        } else if (const Json* t = r.object(kStTexture)) {
-            FieldReader tr(*t, r.pointerOf(kStTexture), sink, kTextureSection);
-            if (auto c = tr.numbers(kTxColor)) {
-                if (c->size() == 3)
-                    s.mottleColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
-                else
-                    sink.error(tr.pointerOf(kTxColor), "expected [r, g, b] in [0, 1]");
-            }
-            tr.length(kTxSize, s.mottleSize);
-            if (auto x = tr.number(kTxCoverage)) {
-                if (*x >= 0.0)
-                    s.mottleCoverage = *x;
-                else
-                    sink.error(tr.pointerOf(kTxCoverage), "expected a number in [0, 1]");
-            }
-            if (auto seed = tr.integer(kTxSeed)) s.mottleSeed = uint64_t(*seed);
-            tr.finish();
-        }
-    }
-    if (const Json* path = r.get(kStPath))
-        c.starfishPath = tracks.vec3(*path, r.pointerOf(kStPath));
-    else
-        sink.error(r.pointerOf(kStPath), "required: the star's path (a vector track)");
-    if (const Json* h = r.get(kStHeading)) {
-        if (ScalarTrack heading = tracks.scalar(*h, r.pointerOf(kStHeading)))
-            c.starfishOrientation = std::make_shared<RotateTrack>(
-                std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 1, 0)), heading);
-    } else if (c.starfishPath) {
-        c.starfishOrientation = std::make_shared<FollowPathTrack>(c.starfishPath, Vec3(0, 1, 0), 0);
-    }
-    // Each arm bends a little with its own noise; the reaching arm adds its track.
-    std::vector<int> bentArms;  // the arms the noise bends; all by default
-    for (int i = 0; i < s.arms; ++i) bentArms.push_back(i);
-    NoiseSettings noise;
-    noise.amplitude = 4.0;
-    noise.frequency = 0.3;
-    noise.seed = 11;
-    if (const Json* b = r.object(kStNoise)) {
-        FieldReader nr(*b, r.pointerOf(kStNoise), sink, kArmNoiseSection);
-        if (auto a = nr.number(kNoAmplitude)) noise.amplitude = std::max(0.0, *a);
-        if (auto f = nr.number(kNoFrequency)) noise.frequency = *f;
-        if (auto seed = nr.integer(kNoSeed)) noise.seed = uint64_t(*seed);
-        if (auto arms = nr.numbers(kNoArms, s.arms - 1)) {
-            bentArms.clear();
-            for (double a : *arms) bentArms.push_back(int(a));
-        }
-        nr.finish();
-    }
-    int reachArm = -1;
-    ScalarTrack reach;
-    if (const Json* re = r.object(kStReach)) {
-        FieldReader rr(*re, r.pointerOf(kStReach), sink, kReachSection);
-        if (auto arm = rr.integer(kReArm, s.arms - 1)) reachArm = int(*arm);
-        if (const Json* d = rr.get(kReDegrees))
-            reach = tracks.scalar(*d, rr.pointerOf(kReDegrees));
-        else
-            sink.error(rr.pointerOf(kReDegrees),
-                       "required: the reaching arm's bend (a scalar track)");
-        rr.finish();
-    }
+    readStarfishTexture(r, sink, s);
+    readStarfishMotion(r, tracks, sink, c);
+    const ArmBendSettings bends = readArmBends(r, tracks, sink, s.arms);
     r.finish();
     if (!sink.empty()) return;
     if (armAngles)
         for (int i = 0; i < s.arms; ++i) s.armAnglesDegrees.push_back(armAngles->at(double(i)));
-    for (int i = 0; i < s.arms; ++i) {
-        NoiseSettings armNoise = noise;
-        armNoise.seed = noise.seed * 31 + uint64_t(i);
-        if (std::find(bentArms.begin(), bentArms.end(), i) == bentArms.end())
-            armNoise.amplitude = 0.0;
-        ScalarTrack bend = std::make_shared<NoiseTrack<double>>(armNoise, 0.0);
-        if (i == reachArm && reach)
-            bend =
-                std::make_shared<CombineTrack<double, double, double>>(CombineOp::Add, bend, reach);
-        c.armBends.push_back(bend);
-    }
+    for (const ScalarTrack& bend : armBendTracks(bends, s.arms)) c.armBends.push_back(bend);
     try {
         c.starfish.emplace(s);
     } catch (const ValueError& e) {

@@ -5,9 +5,9 @@
 
 #include "core/creature_state.h"
 #include "core/json_reader.h"
-#include "nodes/escape_response.h"
-#include "nodes/starfish.h"
-#include "nodes/track.h"
+#include "nodes/creatures/escape_response.h"
+#include "nodes/creatures/starfish.h"
+#include "nodes/tracks/track.h"
 
 #include <memory>
 #include <optional>

@@ -4,8 +4,8 @@
 #include "core/io_error.h"
 #include "core/json_reader.h"
 #include "core/value_error.h"
-#include "nodes/blends.h"
-#include "nodes/operators.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/operators.h"
 #include "pipeline/config/creature_scene.h"
 #include "pipeline/config/track_reader.h"
 

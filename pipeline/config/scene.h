@@ -2,8 +2,8 @@
 #pragma once
 
 #include "core/config_error.h"
-#include "nodes/node_registry.h"
-#include "nodes/node_template.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/tracks/node_template.h"
 
 #include <cstddef>
 #include <map>

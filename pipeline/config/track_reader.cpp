@@ -1,9 +1,9 @@
 #include "pipeline/config/track_reader.h"
 
 #include "core/value_error.h"
-#include "nodes/curve_track.h"
-#include "nodes/noise_track.h"
-#include "nodes/track_kinds.h"
+#include "nodes/tracks/curve_track.h"
+#include "nodes/tracks/noise_track.h"
+#include "nodes/tracks/track_kinds.h"
 
 #include <algorithm>
 #include <cmath>
@@ -142,6 +142,52 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
     }
     if (!ok) return std::nullopt;
     return out;
+}
+
+/// A NURBS track's "weights": one > 0 per control point (n). Null after reporting.
+std::optional<std::vector<double>> readWeights(JsonObjectReader& r, size_t n,
+                                               DiagnosticSink& sink) {
+    const Json* w = r.get("weights");
+    const auto ws = readValues<double>(w, r.pointerOf("weights"), sink);
+    if (!ws) return std::nullopt;
+    if (ws->size() != n) {
+        sink.error(r.pointerOf("weights"), "expected " + std::to_string(n) +
+                                               " weights (one per control point), got " +
+                                               std::to_string(ws->size()));
+        return std::nullopt;
+    }
+    for (size_t i = 0; i < n; ++i)
+        if (!((*ws)[i] > 0.0)) {
+            sink.error(r.pointerOf("weights") + "/" + std::to_string(i),
+                       "expected a weight > 0, got " + num((*ws)[i]));
+            return std::nullopt;
+        }
+    return ws;
+}
+
+/// A B-spline or NURBS track's "knots" for n control points: n + degree + 1, non-decreasing,
+/// with a domain that is not empty. Null after reporting.
+std::optional<std::vector<double>> readKnots(JsonObjectReader& r, size_t n, int degree,
+                                             DiagnosticSink& sink) {
+    const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), sink);
+    if (!ks) return std::nullopt;
+    if (ks->size() != n + size_t(degree) + 1) {
+        sink.error(r.pointerOf("knots"), "expected " + std::to_string(n + degree + 1) +
+                                             " knots (control points + degree + 1), got " +
+                                             std::to_string(ks->size()));
+        return std::nullopt;
+    }
+    for (size_t i = 1; i < ks->size(); ++i)
+        if ((*ks)[i] < (*ks)[i - 1]) {
+            sink.error(r.pointerOf("knots") + "/" + std::to_string(i),
+                       "knots must be non-decreasing");
+            return std::nullopt;
+        }
+    if (!((*ks)[degree] < (*ks)[n])) {
+        sink.error(r.pointerOf("knots"), "the knot domain [knots[degree], knots[points]] is empty");
+        return std::nullopt;
+    }
+    return ks;
 }
 
 bool anyZero(double v) { return v == 0.0; }
@@ -439,227 +485,52 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
     }
     TrackPtr<T> result;
     try {
+        // Each kind's fields, read by its own step; the checks above keep the matrix kinds to
+        // matrices and the curves and noise to scalars and vectors.
         switch (*known) {
-            case TrackKind::Constant: {
-                const Json* value = r.get("value");
-                if (!value)
-                    mSink.error(r.pointerOf("value"), "required field is missing");
-                else if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
-                         x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
-                    result = std::make_shared<ConstantTrack<T>>(*x);
+            case TrackKind::Constant:
+                result = readConstant<T>(r, min);
                 break;
-            }
             case TrackKind::Linear:
-                if (r.has("keys")) {
-                    const Json* keys = r.get("keys");
-                    const std::string kp = r.pointerOf("keys");
-                    if (!keys->is_array() || keys->empty()) {
-                        mSink.error(kp, "expected a non-empty array of [time, value] keys, got " +
-                                            describeJsonType(*keys));
-                    } else if (keys->size() > size_t(kMaxTrackPoints)) {
-                        mSink.error(kp, "expected at most " + std::to_string(kMaxTrackPoints) +
-                                            " keys, got " + std::to_string(keys->size()));
-                    } else {
-                        std::vector<std::pair<double, T>> parsed;
-                        bool ok = true;
-                        for (size_t i = 0; i < keys->size(); ++i) {
-                            const Json& key = (*keys)[i];
-                            const std::string ip = kp + "/" + std::to_string(i);
-                            if (!key.is_array() || key.size() != 2) {
-                                mSink.error(ip, "expected a key [time, value], got " +
-                                                    describeJsonType(key));
-                                ok = false;
-                                continue;
-                            }
-                            const auto time = readNumber(key[0], ip + "/0", mSink);
-                            const auto value = readValue<T>(key[1], ip + "/1", mSink);
-                            if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
-                                ok = false;
-                                continue;
-                            }
-                            if (!parsed.empty() && !(*time > parsed.back().first)) {
-                                mSink.error(ip + "/0",
-                                            "key times must be strictly increasing: " + num(*time) +
-                                                " follows " + num(parsed.back().first));
-                                ok = false;
-                            }
-                            parsed.emplace_back(*time, *value);
-                        }
-                        if (ok) result = std::make_shared<KeyTrack<T>>(std::move(parsed));
-                    }
-                } else {
-                    const auto start = r.number("start", true);
-                    const auto end = r.number("end", true);
-                    const auto values =
-                        readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
-                    if (start && end && !(*end > *start))
-                        mSink.error(r.pointerOf("end"),
-                                    "expected end > start " + num(*start) + ", got " + num(*end));
-                    else if (start && end && values)
-                        result = KeyTrack<T>::uniform(*start, *end, *values);
-                }
+                result = r.has("keys") ? readKeys<T>(r, min) : readUniform<T>(r, min);
                 break;
-            case TrackKind::Data: {
-                const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
-                const auto values =
-                    readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
-                const auto interp = r.string("interpolation", false).value_or("linear");
-                if (interp != "linear" && interp != "step")
-                    mSink.error(r.pointerOf("interpolation"),
-                                "expected \"step\" or \"linear\", got \"" + interp + "\"");
-                else if (times && values && times->size() != values->size())
-                    mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
-                                                           " values (one per time), got " +
-                                                           std::to_string(values->size()));
-                else if (times && values) {
-                    std::vector<std::pair<double, T>> keys;
-                    bool ok = true;
-                    for (size_t i = 0; i < times->size(); ++i) {
-                        if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
-                            mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
-                                        "times must be strictly increasing: " + num((*times)[i]) +
-                                            " follows " + num((*times)[i - 1]));
-                            ok = false;
-                        }
-                        keys.emplace_back((*times)[i], (*values)[i]);
-                    }
-                    if (ok)
-                        result = std::make_shared<KeyTrack<T>>(
-                            std::move(keys),
-                            interp == "step" ? KeyInterpolation::Step : KeyInterpolation::Linear);
-                }
+            case TrackKind::Data:
+                result = readData<T>(r, min);
                 break;
-            }
             case TrackKind::Bezier:
             case TrackKind::Bspline:
-            case TrackKind::Nurbs: {
+            case TrackKind::Nurbs:
                 if constexpr (!std::is_same_v<T, Mat4>) result = readCurve<T>(r, *known);
                 break;
-            }
-            case TrackKind::Noise: {
-                if constexpr (!std::is_same_v<T, Mat4>) {
-                    NoiseSettings s;
-                    if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
-                    if (auto a = r.number("amplitude", false)) s.amplitude = *a;
-                    if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
-                    if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
-                    T offset = T(0.0);
-                    if (const Json* o = r.get("offset"))
-                        if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
-                    if (mSink.empty()) result = std::make_shared<NoiseTrack<T>>(s, offset);
-                }
+            case TrackKind::Noise:
+                if constexpr (!std::is_same_v<T, Mat4>) result = readNoise<T>(r);
                 break;
-            }
             case TrackKind::Translate:
-            case TrackKind::Scale: {
+            case TrackKind::Scale:
+                if constexpr (std::is_same_v<T, Mat4>) result = readTranslateOrScale(r, *known);
+                break;
+            case TrackKind::Rotate:
+                if constexpr (std::is_same_v<T, Mat4>) result = readRotate(r);
+                break;
+            case TrackKind::Compose:
                 if constexpr (std::is_same_v<T, Mat4>) {
-                    const Json* by = r.get("by");
-                    if (!by)
-                        mSink.error(r.pointerOf("by"), "required field is missing");
-                    else if (Vec3Track v3 = vec3(*by, r.pointerOf("by"))) {
-                        if (*known == TrackKind::Translate)
-                            result = std::make_shared<TranslateTrack>(v3);
-                        else
-                            result = std::make_shared<ScaleTrack>(v3);
-                    }
+                    bool refusedPart = false;
+                    result = readCompose(r, refusedPart);
+                    if (refusedPart) return nullptr;  // its other fields are not looked at
                 }
                 break;
-            }
-            case TrackKind::Rotate: {
-                if constexpr (std::is_same_v<T, Mat4>) {
-                    const Json* axis = r.get("axis");
-                    const Json* degrees = r.get("degrees");
-                    if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
-                    if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
-                    if (axis && degrees) {
-                        Vec3Track a = vec3(*axis, r.pointerOf("axis"));
-                        ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
-                        if (a && d) result = std::make_shared<RotateTrack>(a, d);
-                    }
-                }
+            case TrackKind::FollowPath:
+                if constexpr (std::is_same_v<T, Mat4>) result = readFollowPath(r);
                 break;
-            }
-            case TrackKind::Compose: {
-                if constexpr (std::is_same_v<T, Mat4>) {
-                    const Json* of = r.get("of");
-                    if (!of || !of->is_array() || of->empty()) {
-                        mSink.error(
-                            r.pointerOf("of"),
-                            "expected a non-empty array of matrix tracks (applied right to left)");
-                    } else {
-                        MatrixTrack m;
-                        for (size_t i = 0; i < of->size(); ++i) {
-                            MatrixTrack next =
-                                matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
-                            if (!next) return nullptr;
-                            m = m ? MatrixTrack(std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(
-                                        CombineOp::Multiply, m, next))
-                                  : next;
-                        }
-                        result = m;
-                    }
-                }
-                break;
-            }
-            case TrackKind::FollowPath: {
-                if constexpr (std::is_same_v<T, Mat4>) {
-                    const Json* path = r.get("path");
-                    Vec3 up(0, 1, 0);
-                    if (const Json* u = r.get("up"))
-                        if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
-                    const std::string forward = r.string("forward", false).value_or("x");
-                    const int axis = forward == "x"   ? 0
-                                     : forward == "y" ? 1
-                                     : forward == "z" ? 2
-                                                      : -1;
-                    if (axis < 0)
-                        mSink.error(r.pointerOf("forward"),
-                                    "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
-                    if (!path)
-                        mSink.error(r.pointerOf("path"), "required field is missing");
-                    else if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
-                        result = std::make_shared<FollowPathTrack>(pt, up, axis);
-                }
-                break;
-            }
             case TrackKind::Add:
             case TrackKind::Subtract:
             case TrackKind::Multiply:
-            case TrackKind::Divide: {
+            case TrackKind::Divide:
                 result = readCombination<T>(r, *known);
                 break;
-            }
-            case TrackKind::Remap: {
-                const Json* of = r.get("of");
-                const double offset = r.number("offset", false).value_or(0.0);
-                const auto scale = r.number("scale", false).value_or(1.0);
-                const std::string mode = r.string("mode", false).value_or("none");
-                const RemapMode m = mode == "clamp"      ? RemapMode::Clamp
-                                    : mode == "loop"     ? RemapMode::Loop
-                                    : mode == "pingpong" ? RemapMode::PingPong
-                                                         : RemapMode::None;
-                double a = 0.0, b = 0.0;
-                if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
-                    mSink.error(r.pointerOf("mode"),
-                                "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
-                if (scale == 0.0)
-                    mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
-                if (const Json* range = r.get("range")) {
-                    const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
-                    if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0])
-                        a = (*ab)[0], b = (*ab)[1];
-                    else if (ab)
-                        mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
-                } else if (m != RemapMode::None) {
-                    mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
-                }
-                if (!of)
-                    mSink.error(r.pointerOf("of"), "required field is missing");
-                else if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min);
-                         inner && mSink.empty())
-                    result = std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
+            case TrackKind::Remap:
+                result = readRemap<T>(r, min);
                 break;
-            }
         }
     } catch (const ValueError& e) {
         mSink.error(p, e.what());
@@ -667,6 +538,218 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
     }
     r.finish();
     return result;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readConstant(JsonObjectReader& r, std::optional<double> min) {
+    const Json* value = r.get("value");
+    if (!value) {
+        mSink.error(r.pointerOf("value"), "required field is missing");
+        return nullptr;
+    }
+    if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
+        x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
+        return std::make_shared<ConstantTrack<T>>(*x);
+    return nullptr;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readKeys(JsonObjectReader& r, std::optional<double> min) {
+    const Json* keys = r.get("keys");
+    const std::string kp = r.pointerOf("keys");
+    if (!keys->is_array() || keys->empty()) {
+        mSink.error(
+            kp, "expected a non-empty array of [time, value] keys, got " + describeJsonType(*keys));
+        return nullptr;
+    }
+    if (keys->size() > size_t(kMaxTrackPoints)) {
+        mSink.error(kp, "expected at most " + std::to_string(kMaxTrackPoints) + " keys, got " +
+                            std::to_string(keys->size()));
+        return nullptr;
+    }
+    std::vector<std::pair<double, T>> parsed;
+    bool ok = true;
+    for (size_t i = 0; i < keys->size(); ++i) {
+        const Json& key = (*keys)[i];
+        const std::string ip = kp + "/" + std::to_string(i);
+        if (!key.is_array() || key.size() != 2) {
+            mSink.error(ip, "expected a key [time, value], got " + describeJsonType(key));
+            ok = false;
+            continue;
+        }
+        const auto time = readNumber(key[0], ip + "/0", mSink);
+        const auto value = readValue<T>(key[1], ip + "/1", mSink);
+        if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
+            ok = false;
+            continue;
+        }
+        if (!parsed.empty() && !(*time > parsed.back().first)) {
+            mSink.error(ip + "/0", "key times must be strictly increasing: " + num(*time) +
+                                       " follows " + num(parsed.back().first));
+            ok = false;
+        }
+        parsed.emplace_back(*time, *value);
+    }
+    if (!ok) return nullptr;
+    return std::make_shared<KeyTrack<T>>(std::move(parsed));
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readUniform(JsonObjectReader& r, std::optional<double> min) {
+    const auto start = r.number("start", true);
+    const auto end = r.number("end", true);
+    const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+    if (start && end && !(*end > *start)) {
+        mSink.error(r.pointerOf("end"),
+                    "expected end > start " + num(*start) + ", got " + num(*end));
+        return nullptr;
+    }
+    if (!start || !end || !values) return nullptr;
+    return KeyTrack<T>::uniform(*start, *end, *values);
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readData(JsonObjectReader& r, std::optional<double> min) {
+    const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
+    const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+    const auto interp = r.string("interpolation", false).value_or("linear");
+    if (interp != "linear" && interp != "step") {
+        mSink.error(r.pointerOf("interpolation"),
+                    "expected \"step\" or \"linear\", got \"" + interp + "\"");
+        return nullptr;
+    }
+    if (times && values && times->size() != values->size()) {
+        mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
+                                               " values (one per time), got " +
+                                               std::to_string(values->size()));
+        return nullptr;
+    }
+    if (!times || !values) return nullptr;
+    std::vector<std::pair<double, T>> keys;
+    bool ok = true;
+    for (size_t i = 0; i < times->size(); ++i) {
+        if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
+            mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
+                        "times must be strictly increasing: " + num((*times)[i]) + " follows " +
+                            num((*times)[i - 1]));
+            ok = false;
+        }
+        keys.emplace_back((*times)[i], (*values)[i]);
+    }
+    if (!ok) return nullptr;
+    return std::make_shared<KeyTrack<T>>(
+        std::move(keys), interp == "step" ? KeyInterpolation::Step : KeyInterpolation::Linear);
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readNoise(JsonObjectReader& r) {
+    NoiseSettings s;
+    if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
+    if (auto a = r.number("amplitude", false)) s.amplitude = *a;
+    if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
+    if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
+    T offset = T(0.0);
+    if (const Json* o = r.get("offset"))
+        if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
+    if (!mSink.empty()) return nullptr;
+    return std::make_shared<NoiseTrack<T>>(s, offset);
+}
+
+MatrixTrack TrackReader::readTranslateOrScale(JsonObjectReader& r, TrackKind kind) {
+    const Json* by = r.get("by");
+    if (!by) {
+        mSink.error(r.pointerOf("by"), "required field is missing");
+        return nullptr;
+    }
+    const Vec3Track v3 = vec3(*by, r.pointerOf("by"));
+    if (!v3) return nullptr;
+    if (kind == TrackKind::Translate) return std::make_shared<TranslateTrack>(v3);
+    return std::make_shared<ScaleTrack>(v3);
+}
+
+MatrixTrack TrackReader::readRotate(JsonObjectReader& r) {
+    const Json* axis = r.get("axis");
+    const Json* degrees = r.get("degrees");
+    if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
+    if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
+    if (!axis || !degrees) return nullptr;
+    Vec3Track a = vec3(*axis, r.pointerOf("axis"));
+    ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
+    if (!a || !d) return nullptr;
+    return std::make_shared<RotateTrack>(a, d);
+}
+
+MatrixTrack TrackReader::readCompose(JsonObjectReader& r, bool& refusedPart) {
+    const Json* of = r.get("of");
+    if (!of || !of->is_array() || of->empty()) {
+        mSink.error(r.pointerOf("of"),
+                    "expected a non-empty array of matrix tracks (applied right to left)");
+        return nullptr;
+    }
+    MatrixTrack m;
+    for (size_t i = 0; i < of->size(); ++i) {
+        MatrixTrack next = matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
+        if (!next) {
+            refusedPart = true;
+            return nullptr;
+        }
+        m = m ? MatrixTrack(
+                    std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, m, next))
+              : next;
+    }
+    return m;
+}
+
+MatrixTrack TrackReader::readFollowPath(JsonObjectReader& r) {
+    const Json* path = r.get("path");
+    Vec3 up(0, 1, 0);
+    if (const Json* u = r.get("up"))
+        if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
+    const std::string forward = r.string("forward", false).value_or("x");
+    const int axis = forward == "x" ? 0 : forward == "y" ? 1 : forward == "z" ? 2 : -1;
+    if (axis < 0)
+        mSink.error(r.pointerOf("forward"),
+                    "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
+    if (!path) {
+        mSink.error(r.pointerOf("path"), "required field is missing");
+        return nullptr;
+    }
+    if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
+        return std::make_shared<FollowPathTrack>(pt, up, axis);
+    return nullptr;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readRemap(JsonObjectReader& r, std::optional<double> min) {
+    const Json* of = r.get("of");
+    const double offset = r.number("offset", false).value_or(0.0);
+    const auto scale = r.number("scale", false).value_or(1.0);
+    const std::string mode = r.string("mode", false).value_or("none");
+    const RemapMode m = mode == "clamp"      ? RemapMode::Clamp
+                        : mode == "loop"     ? RemapMode::Loop
+                        : mode == "pingpong" ? RemapMode::PingPong
+                                             : RemapMode::None;
+    double a = 0.0, b = 0.0;
+    if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
+        mSink.error(r.pointerOf("mode"),
+                    "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
+    if (scale == 0.0) mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
+    if (const Json* range = r.get("range")) {
+        const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
+        if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0])
+            a = (*ab)[0], b = (*ab)[1];
+        else if (ab)
+            mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
+    } else if (m != RemapMode::None) {
+        mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
+    }
+    if (!of) {
+        mSink.error(r.pointerOf("of"), "required field is missing");
+        return nullptr;
+    }
+    if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min); inner && mSink.empty())
+        return std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
+    return nullptr;
 }
 
 template <typename T>
@@ -712,48 +795,18 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     }
     std::vector<double> weights(n, 1.0);
     if (kind == TrackKind::Nurbs) {
-        const Json* w = r.get("weights");
-        const auto ws = readValues<double>(w, r.pointerOf("weights"), mSink);
+        const auto ws = readWeights(r, n, mSink);
         if (!ws) return nullptr;
-        if (ws->size() != n) {
-            mSink.error(r.pointerOf("weights"), "expected " + std::to_string(n) +
-                                                    " weights (one per control point), got " +
-                                                    std::to_string(ws->size()));
-            return nullptr;
-        }
-        for (size_t i = 0; i < n; ++i)
-            if (!((*ws)[i] > 0.0)) {
-                mSink.error(r.pointerOf("weights") + "/" + std::to_string(i),
-                            "expected a weight > 0, got " + num((*ws)[i]));
-                return nullptr;
-            }
         weights = *ws;
     }
     std::vector<double> knots = NurbsCurve<T>::clampedUniformKnots(n, degree);
     if (kind != TrackKind::Bezier && r.has("knots")) {
-        const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), mSink);
+        const auto ks = readKnots(r, n, degree, mSink);
         if (!ks) return nullptr;
-        if (ks->size() != n + size_t(degree) + 1) {
-            mSink.error(r.pointerOf("knots"), "expected " + std::to_string(n + degree + 1) +
-                                                  " knots (control points + degree + 1), got " +
-                                                  std::to_string(ks->size()));
-            return nullptr;
-        }
-        for (size_t i = 1; i < ks->size(); ++i)
-            if ((*ks)[i] < (*ks)[i - 1]) {
-                mSink.error(r.pointerOf("knots") + "/" + std::to_string(i),
-                            "knots must be non-decreasing");
-                return nullptr;
-            }
-        if (!((*ks)[degree] < (*ks)[n])) {
-            mSink.error(r.pointerOf("knots"),
-                        "the knot domain [knots[degree], knots[points]] is empty");
-            return nullptr;
-        }
         knots = *ks;
     }
     return std::make_shared<CurveTrack<T>>(NurbsCurve<T>(degree, *points, weights, knots), *start,
-                                           *end, trackKindName(kind));
+                                           *end, kind);
 }
 
 template <typename T>

@@ -4,8 +4,8 @@
 #pragma once
 
 #include "core/json_reader.h"
-#include "nodes/track.h"
-#include "nodes/track_kinds.h"
+#include "nodes/tracks/track.h"
+#include "nodes/tracks/track_kinds.h"
 
 #include <map>
 #include <optional>
@@ -22,7 +22,7 @@ enum class TrackType { Scalar, Vec3, Matrix };
 /// Reads the track grammar (see README, "Tracks"):
 ///   literal       3.5 | [x, y, z] | [[row0], [row1], [row2], [row3]]
 ///   reference     {"ref": "name"}            a track of /tracks, defined once, shared
-///   inline        {"track": KIND, ...}       a kind of the table in nodes/track_kinds.h
+///   inline        {"track": KIND, ...}       a kind of the table in nodes/tracks/track_kinds.h
 class TrackReader {
 public:
     /// Deepest nesting of tracks accepted: inline tracks inside tracks and links of {"ref"} chains
@@ -88,6 +88,27 @@ private:
     template <typename T>
     TrackPtr<T> readInline(const Json& v, const std::string& pointer,
                            std::optional<double> exclusiveMin);
+    // readInline's steps, one per kind (or family of kinds): each reads the kind's fields and
+    // gives the track, or null after reporting what is wrong.
+    template <typename T>
+    TrackPtr<T> readConstant(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    /// A linear track of "keys".
+    template <typename T>
+    TrackPtr<T> readKeys(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    /// A linear track of "values" evenly spaced over [start, end].
+    template <typename T>
+    TrackPtr<T> readUniform(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    template <typename T>
+    TrackPtr<T> readData(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    template <typename T>
+    TrackPtr<T> readNoise(JsonObjectReader& r);
+    MatrixTrack readTranslateOrScale(JsonObjectReader& r, TrackKind kind);
+    MatrixTrack readRotate(JsonObjectReader& r);
+    /// `refusedPart` is set when one of the matrices is refused (reading stops there).
+    MatrixTrack readCompose(JsonObjectReader& r, bool& refusedPart);
+    MatrixTrack readFollowPath(JsonObjectReader& r);
+    template <typename T>
+    TrackPtr<T> readRemap(JsonObjectReader& r, std::optional<double> exclusiveMin);
     template <typename T>
     TrackPtr<T> readCombination(JsonObjectReader& r, TrackKind kind);
     template <typename T>

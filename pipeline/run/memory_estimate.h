@@ -2,7 +2,7 @@
 // before it starts (and before anything is written) rather than dying of bad_alloc mid-run.
 #pragma once
 
-#include "nodes/node.h"
+#include "nodes/core/node.h"
 
 #include <string>
 #include <vector>

@@ -7,7 +7,7 @@
 #pragma once
 
 #include "core/mesh.h"
-#include "nodes/node.h"
+#include "nodes/core/node.h"
 
 #include <openvdb/openvdb.h>
 

@@ -1,8 +1,8 @@
 #include "pipeline/stages/levelset.h"
 
 #include "core/interrupt.h"
-#include "nodes/flat_tree.h"
-#include "nodes/material.h"
+#include "nodes/core/material.h"
+#include "nodes/eval/flat_tree.h"
 #include "pipeline/stages/levelset_distance.h"
 
 #include <openvdb/tools/SignedFloodFill.h>

@@ -1,7 +1,7 @@
 // Level-set stage: a posed BlobTree to a sparse narrow-band openvdb::FloatGrid "surface".
 #pragma once
 
-#include "nodes/node.h"
+#include "nodes/core/node.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
@@ -29,8 +29,8 @@ struct LevelSetStats {
     size_t leavesSampled = 0;     ///< 8^3 blocks in the sampled topology
     size_t fieldEvaluations = 0;  ///< voxels whose field was computed (others: sign only, or 0)
     size_t activeVoxels = 0;      ///< of the output grid
-    /// Primitive evaluations done: calls of a leaf's value() (nodes/flat_tree.h; a node the flat
-    /// form cannot look into counts as the number of primitives under it).
+    /// Primitive evaluations done: calls of a leaf's value() (nodes/eval/flat_tree.h; a node the
+    /// flat form cannot look into counts as the number of primitives under it).
     uint64_t primitiveEvaluations = 0;
     /// The least number needed: over the output's active voxels, the primitives whose field is
     /// not 0 there. Counted only with LevelSetSettings::countLeastEvaluations.
@@ -51,7 +51,7 @@ struct LevelSetStats {
 
 /// Builds the level set of {p : root.value(p) = kThreshold}: negative inside, class
 /// GRID_LEVEL_SET, named "surface", background halfWidth * voxelSize. The tree is flattened
-/// (nodes/flat_tree.h); 8^3 blocks whose field interval (over the block widened by the band)
+/// (nodes/eval/flat_tree.h); 8^3 blocks whose field interval (over the block widened by the band)
 /// contains the threshold are found coarse to fine, each region with a program pruned to the
 /// primitives that reach it: never a dense grid of the bounding box. In each block, 4^3
 /// sub-blocks whose interval (widened by a voxel) excludes the threshold get only their sign,

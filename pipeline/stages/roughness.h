@@ -4,7 +4,7 @@
 #pragma once
 
 #include "core/mesh.h"
-#include "nodes/node.h"
+#include "nodes/core/node.h"
 
 #include <openvdb/openvdb.h>
 

@@ -15,7 +15,7 @@
 #include "core/io_error.h"
 #include "exporters/formats/vdb.h"
 #include "exporters/pictures/movie.h"
-#include "nodes/transform.h"
+#include "nodes/operators/transform.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/cache.h"
 #include "pipeline/run/stages.h"
@@ -299,7 +299,8 @@ const NodeTemplate* findNode(const NodeTemplate& n, const std::string& pointer,
 /// spine (a transform template always builds one).
 const glm::dmat4& matrixOfPosedTransform(const Node& posed) {
     for (const Node* n = &posed; n;) {
-        if (const auto* t = dynamic_cast<const AffineTransform*>(n)) return t->worldFromLocal();
+        if (n->kind() == NodeKind::Transform)
+            return static_cast<const AffineTransform*>(n)->worldFromLocal();
         const auto children = n->children();
         n = children.size() == 1 ? children[0].get() : nullptr;
     }

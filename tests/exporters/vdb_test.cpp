@@ -3,7 +3,7 @@
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "exporters/formats/obj.h"
-#include "nodes/primitives.h"
+#include "nodes/fields/primitives.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
 #include "tests/support/scratch_dir.h"

@@ -1,13 +1,13 @@
 // Super-elliptic blend and controlled blending: their limits (sum, union), monotonicity in n,
 // blend graphs against their definition, the shared seeded property checks, refused inputs.
-#include "nodes/blends.h"
+#include "nodes/operators/blends.h"
 
 #include "core/value_error.h"
-#include "nodes/field_function.h"
-#include "nodes/material.h"
-#include "nodes/node_registry.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
+#include "nodes/core/material.h"
+#include "nodes/fields/field_function.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/operators/operators.h"
 #include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // Bump detail: seeded spheres tangent to the surface, reproducible, and the node properties.
-#include "nodes/bumps.h"
-#include "nodes/primitives.h"
+#include "nodes/operators/bumps.h"
+#include "nodes/fields/primitives.h"
 #include "pipeline/stages/levelset.h"
 #include "tests/support/node_properties.h"
 

@@ -1,8 +1,8 @@
 // Precise contact: no overlap, a shared contact surface, a bulge around it, and the node
 // properties every BlobTree node must have.
-#include "nodes/contact.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
+#include "nodes/operators/contact.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/operators.h"
 #include "pipeline/stages/levelset.h"
 #include "tests/support/node_properties.h"
 

@@ -1,6 +1,6 @@
 // The creatures and their escape: the species presets, tentacle placement on the anemone, the
 // contact-triggered response of configs/stomphia_escape.json and what each phase must show.
-#include "nodes/escape_response.h"
+#include "nodes/creatures/escape_response.h"
 #include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"

@@ -1,12 +1,12 @@
 // The flat form of a posed tree: the same field as the tree, pruned programs equal to the tree
 // in their region, operator simplification rules, intervals that contain the samples.
-#include "nodes/flat_tree.h"
-#include "nodes/blends.h"
-#include "nodes/material.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
-#include "nodes/transform.h"
-#include "nodes/warps.h"
+#include "nodes/eval/flat_tree.h"
+#include "nodes/core/material.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/operators.h"
+#include "nodes/operators/transform.h"
+#include "nodes/operators/warps.h"
 
 #include <gtest/gtest.h>
 

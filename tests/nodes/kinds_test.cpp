@@ -1,15 +1,17 @@
-// The kind table (nodes/kinds.h) is what it says: every scene row is registered and nothing else
-// is; every type's factory builds from its declared parameters alone (a factory that reads a
+// The kind table (nodes/core/kinds.h) is what it says: every scene row is registered and nothing
+// else is; every type's factory builds from its declared parameters alone (a factory that reads a
 // parameter its type does not declare throws here, not at pose time); every node is of its own
-// row; and the flat evaluator compiles each kind in the form its row declares, with the tree's
-// values.
-#include "nodes/kinds.h"
-#include "nodes/blends.h"
-#include "nodes/flat_tree.h"
-#include "nodes/material.h"
-#include "nodes/node_registry.h"
-#include "nodes/primitives.h"
-#include "nodes/transform.h"
+// row, of the class its row's space map promises (code casts by the row, never by trying); and
+// the flat evaluator compiles each kind in the form its row declares, with the tree's values.
+#include "nodes/core/kinds.h"
+#include "nodes/core/material.h"
+#include "nodes/eval/flat_tree.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/operators/refinement.h"
+#include "nodes/operators/transform.h"
+#include "nodes/operators/warps.h"
 
 #include <gtest/gtest.h>
 
@@ -126,6 +128,24 @@ TEST(Kinds, FactoriesReadOnlyTheirDeclaredParameters) {
         // declaredValues holds no other name: a read under an undeclared one throws.
         EXPECT_NO_THROW(t->build(declaredValues(*t), blobs(std::max(t->minChildren, 1))))
             << t->name;
+    }
+}
+
+TEST(Kinds, EachNodeIsOfTheClassItsRowPromises) {
+    for (const NodeKindInfo& k : kNodeKinds) {
+        SCOPED_TRACE(k.name);
+        const NodePtr node = build(k);
+        ASSERT_TRUE(node);
+        if (k.flat == FlatForm::Builder) continue;  // builds other kinds, each with its own row
+        ASSERT_EQ(node->kind(), k.kind);
+        // refinement.cpp and preview.cpp cast by these: a row that lies would be undefined.
+        EXPECT_EQ(dynamic_cast<const Warp*>(node.get()) != nullptr, k.space == SpaceMap::Warp);
+        EXPECT_EQ(dynamic_cast<const AffineTransform*>(node.get()) != nullptr,
+                  k.space == SpaceMap::Affine);
+        EXPECT_EQ(k.space == SpaceMap::Affine, k.kind == NodeKind::Transform);
+        EXPECT_EQ(dynamic_cast<const AnchorNode*>(node.get()) != nullptr,
+                  k.kind == NodeKind::Anchor);
+        if (k.space != SpaceMap::None) EXPECT_EQ(node->children().size(), 1u);
     }
 }
 

@@ -1,11 +1,11 @@
 // Materials: blended by each child's contribution, carried through the level set's colour grid
 // onto mesh vertices, and out through the scene file.
-#include "nodes/material.h"
+#include "nodes/core/material.h"
 #include "core/config_error.h"
-#include "nodes/blends.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
-#include "nodes/transform.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/operators.h"
+#include "nodes/operators/transform.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"

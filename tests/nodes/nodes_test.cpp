@@ -1,9 +1,9 @@
 // BlobTree nodes: field values against hand-computed ones, gradients against central
 // differences, bounds and interval bounds against samples, CSG against its definitions.
-#include "nodes/field_function.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
-#include "nodes/transform.h"
+#include "nodes/fields/field_function.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/operators.h"
+#include "nodes/operators/transform.h"
 #include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>

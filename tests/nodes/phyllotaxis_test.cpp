@@ -1,6 +1,6 @@
 // Collision-based spiral phyllotaxis: counts per cycle, the divergence angle, no overlaps,
 // tangency after a collision, nested rings.
-#include "nodes/phyllotaxis.h"
+#include "nodes/creatures/phyllotaxis.h"
 #include "core/value_error.h"
 
 #include <gtest/gtest.h>

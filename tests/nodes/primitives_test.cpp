@@ -1,10 +1,10 @@
 // Skeletal primitives and field functions: kernel values against hand-computed ones, exact
 // distances against brute force, analytic surfaces, the seeded node properties (gradient,
 // bounds, interval) for every primitive with every kernel, tight bounds, refused input.
-#include "nodes/primitives.h"
+#include "nodes/fields/primitives.h"
 #include "core/value_error.h"
-#include "nodes/field_function.h"
-#include "nodes/node_registry.h"
+#include "nodes/fields/field_function.h"
+#include "nodes/operators/builtin_nodes.h"
 #include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>

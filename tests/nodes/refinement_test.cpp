@@ -1,8 +1,10 @@
 // Refinement hierarchies: a global deformation carries details rigidly, their anchors on the
 // deformed surface, their shapes unsheared.
-#include "nodes/refinement.h"
-#include "nodes/primitives.h"
-#include "nodes/warps.h"
+#include "nodes/operators/refinement.h"
+
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/operators/warps.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "tests/support/node_properties.h"

@@ -1,10 +1,10 @@
 // Tracks: keys hit exactly, piecewise linear and step interpolation, curves against de Casteljau
 // and de Boor, the NURBS circle, continuity, noise reproducibility, combination algebra, remaps
 // and path following.
-#include "nodes/track.h"
+#include "nodes/tracks/track.h"
 #include "core/value_error.h"
-#include "nodes/curve_track.h"
-#include "nodes/noise_track.h"
+#include "nodes/tracks/curve_track.h"
+#include "nodes/tracks/noise_track.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -185,7 +185,7 @@ TEST(Curves, CubicBSplineIsC1AcrossItsKnots) {
 
 TEST(Curves, CurveTrackMapsTimeAndScalesItsTangent) {
     const NurbsCurve<Vec3> line(1, {Vec3(0), Vec3(2, 0, 0)}, {1, 1}, {0, 0, 1, 1});
-    const CurveTrack<Vec3> track(line, 1.0, 3.0, "bspline");
+    const CurveTrack<Vec3> track(line, 1.0, 3.0, TrackKind::Bspline);
     EXPECT_EQ(track.at(0.0), Vec3(0));
     EXPECT_EQ(track.at(2.0), Vec3(1, 0, 0));
     EXPECT_EQ(track.at(5.0), Vec3(2, 0, 0));
@@ -282,7 +282,7 @@ TEST(FollowPath, OrientsAlongTheTangentWithUp) {
     auto circle = std::make_shared<CurveTrack<Vec3>>(
         NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
                          {0, 0, 0, 1, 1, 1}),
-        0.0, 1.0, "nurbs");
+        0.0, 1.0, TrackKind::Nurbs);
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     for (double t = 0.0; t <= 1.0; t += 0.05) {
         const Mat4 m = follow.at(t);
@@ -301,7 +301,7 @@ TEST(FollowPath, KeepsItsHeadingLongAfterThePathStops) {
     auto circle = std::make_shared<CurveTrack<Vec3>>(
         NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
                          {0, 0, 0, 1, 1, 1}),
-        0.0, 1.0, "nurbs");
+        0.0, 1.0, TrackKind::Nurbs);
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     const Vec3 end = glm::normalize(circle->derivative(1.0 - 1e-9));
     for (double t : {1.0, 1.001, 1.1, 2.0, 10.0, 50.0}) {

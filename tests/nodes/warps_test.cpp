@@ -1,13 +1,13 @@
 // Warps (twist, taper, bend): analytic cases against hand-computed positions, the shared seeded
 // property checks (gradient, zero outside bounds, interval containment), refused settings.
-#include "nodes/warps.h"
+#include "nodes/operators/warps.h"
 
 #include "core/value_error.h"
-#include "nodes/field_function.h"
-#include "nodes/material.h"
-#include "nodes/node_registry.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
+#include "nodes/core/material.h"
+#include "nodes/fields/field_function.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/builtin_nodes.h"
+#include "nodes/operators/operators.h"
 #include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>

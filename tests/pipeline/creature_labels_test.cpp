@@ -5,8 +5,8 @@
 
 #include "core/io_error.h"
 #include "exporters/formats/vdb.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/operators.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"

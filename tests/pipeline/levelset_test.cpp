@@ -1,10 +1,10 @@
 // Level-set stage: a point primitive's level set against the analytic sphere; sparse sampling;
 // sign agreement with the field; the same grid at any thread count.
 #include "pipeline/stages/levelset.h"
-#include "nodes/blends.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
-#include "nodes/transform.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/operators.h"
+#include "nodes/operators/transform.h"
 #include "pipeline/config/scene.h"
 
 #include <gtest/gtest.h>

@@ -3,8 +3,8 @@
 // over the memory available is refused naming /voxel_size.
 #include "pipeline/run/memory_estimate.h"
 #include "core/config_error.h"
-#include "nodes/operators.h"
-#include "nodes/primitives.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/operators.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 

@@ -1,7 +1,7 @@
 // Mesh stage: the mesh of a sphere's level set is closed, manifold, genus 0, outward, and has the
 // sphere's volume; adaptivity merges faces without opening the mesh.
 #include "pipeline/stages/mesh.h"
-#include "nodes/primitives.h"
+#include "nodes/fields/primitives.h"
 #include "pipeline/stages/check.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/subdivide.h"

@@ -7,6 +7,10 @@
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
+#include <iterator>
+#include <set>
+#include <tuple>
+
 namespace blobflow {
 namespace {
 
@@ -70,6 +74,54 @@ TEST(TrackReader, EveryKindDrivesAParameter) {
         // The point's centre is where its field is largest (strength 1 there).
         EXPECT_NEAR(posed->value(expected), 1.0, 1e-9) << json;
     }
+}
+
+TEST(TrackReader, EachTrackIsOfTheKindItIsReadAs) {
+    // Vector tracks at the point's centre, matrix tracks at the transform's matrix.
+    const std::vector<std::tuple<std::string, TrackKind, bool>> cases = {
+        {R"({"track": "constant", "value": [1, 2, 3]})", TrackKind::Constant, false},
+        {R"({"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 0, 0]]]})", TrackKind::Linear,
+         false},
+        {R"({"track": "data", "times": [0, 1], "values": [[1, 1, 1], [2, 2, 2]], "interpolation": "step"})",
+         TrackKind::Data, false},
+        {R"({"track": "bezier", "start": 0, "end": 2, "points": [[0, 0, 0], [1, 2, 0]]})",
+         TrackKind::Bezier, false},
+        {R"({"track": "bspline", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]]})",
+         TrackKind::Bspline, false},
+        {R"({"track": "nurbs", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]], "weights": [1, 1]})",
+         TrackKind::Nurbs, false},
+        {R"({"track": "noise", "offset": [1, 0, 0]})", TrackKind::Noise, false},
+        {R"({"track": "add", "a": [1, 1, 1], "b": [0, 1, 0]})", TrackKind::Add, false},
+        {R"({"track": "subtract", "a": [1, 1, 1], "b": [0, 1, 0]})", TrackKind::Subtract, false},
+        {R"({"track": "multiply", "a": [1, 2, 3], "b": 2})", TrackKind::Multiply, false},
+        {R"({"track": "divide", "a": [2, 4, 6], "b": 2})", TrackKind::Divide, false},
+        {R"({"track": "remap", "of": [1, 0, 0], "scale": 2})", TrackKind::Remap, false},
+        {R"({"track": "translate", "by": [1, 0, 0]})", TrackKind::Translate, true},
+        {R"({"track": "rotate", "axis": [0, 0, 1], "degrees": 90})", TrackKind::Rotate, true},
+        {R"({"track": "scale", "by": [2, 2, 2]})", TrackKind::Scale, true},
+        {R"({"track": "follow_path", "path": {"track": "linear", "keys": [[0, [0, 0, 0]], [1, [1, 0, 0]]]}})",
+         TrackKind::FollowPath, true},
+        // A composition is the product of its matrices.
+        {R"({"track": "compose", "of": [{"track": "scale", "by": [2, 2, 2]}, [[1, 0, 0, 3], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]]})",
+         TrackKind::Multiply, true},
+    };
+    std::set<TrackKind> seen;
+    for (const auto& [json, kind, matrix] : cases) {
+        SCOPED_TRACE(json);
+        const std::string text =
+            matrix ? R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
+                        "tree": {"type": "transform", "matrix": )" +
+                         json + R"(, "children": [{"type": "point"}]}})"
+                   : sceneWith("{}", json);
+        const Scene s = parseScene(text, "s.json");
+        const AnyTrack& t = s.tracks.at(matrix ? "/tree/matrix" : kCenter);
+        ASSERT_TRUE(matrix ? bool(t.matrix) : bool(t.vec3));
+        const TrackKind read = matrix ? t.matrix->kind() : t.vec3->kind();
+        EXPECT_EQ(read, kind);
+        EXPECT_STREQ(matrix ? t.matrix->kindName() : t.vec3->kindName(), trackKindName(kind));
+        seen.insert(read);
+    }
+    EXPECT_EQ(seen.size(), size_t(std::size(kTrackKinds) - 1));  // every row but compose
 }
 
 TEST(TrackReader, NoiseAndMatrixTracks) {

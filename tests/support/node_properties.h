@@ -3,7 +3,7 @@
 // Used by the tests of each node family.
 #pragma once
 
-#include "nodes/node.h"
+#include "nodes/core/node.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>

@@ -1,0 +1,150 @@
+// The explicit registry of node types: each type's parameter table and its factory.
+#pragma once
+
+#include "nodes/core/node.h"
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace blobflow {
+
+/// Scalar, Vec3 and Matrix parameters may be animated by tracks; a Choice (a name out of a fixed
+/// list, such as a field function) is fixed for the whole scene.
+/// Links (pairs of child indices, a blend graph) are fixed too.
+enum class ParamKind { Scalar, Vec3, Matrix, Choice, Links };
+
+/// One parameter of a node type, as listed by `blobflow nodes`.
+struct ParamSpec {
+    std::string name;
+    ParamKind kind = ParamKind::Scalar;
+    bool required = false;
+    double defaultScalar = 0.0;        ///< used when kind == Scalar and not required
+    Vec3 defaultVec3{0.0};             ///< used when kind == Vec3 and not required
+    Mat4 defaultMatrix{1.0};           ///< used when kind == Matrix and not required
+    std::optional<double> minimum;     ///< scalars only: value must be > minimum (exclusive)
+    bool integral = false;             ///< scalars only: every value must be a whole number ...
+    double maximum = 0.0;              ///< ... <= maximum (inclusive); used when integral
+    std::vector<std::string> choices;  ///< kind == Choice: the accepted names
+    std::string defaultChoice;         ///< kind == Choice and not required
+    std::string unit;                  ///< "m", "deg", "" for unitless
+    std::string doc;
+
+    /// A scalar with a default; `minimum` is exclusive.
+    static ParamSpec scalar(std::string name, double def, std::optional<double> minimum,
+                            std::string unit, std::string doc);
+    /// A scalar that must stay a whole number in (exclusiveMin, inclusiveMax] (a count, a seed).
+    static ParamSpec integer(std::string name, double def, double exclusiveMin, double inclusiveMax,
+                             std::string doc);
+    /// A vector; `def` is ignored when required.
+    static ParamSpec vec3(std::string name, bool required, Vec3 def, std::string unit,
+                          std::string doc);
+    /// A 4x4 matrix, identity by default.
+    static ParamSpec matrix(std::string name, std::string doc);
+    /// Pairs of children, by index or by the children's "name"; empty by default.
+    static ParamSpec links(std::string name, std::string doc);
+    /// A name out of `choices`, the first being the default.
+    static ParamSpec choice(std::string name, std::vector<std::string> choices, std::string doc);
+};
+
+/// A parameter of a node type, typed by its kind: what NodeType::add returns for a ParamSpec, so
+/// the name is written once, in the spec, and the factory reads the value through the handle
+/// (a misspelt handle does not compile; there is no reading by a name string).
+template <class T>
+struct Param {
+    std::string name;
+};
+using Links = std::vector<std::pair<size_t, size_t>>;
+using ScalarParam = Param<double>;
+using Vec3Param = Param<Vec3>;
+using MatrixParam = Param<Mat4>;
+using ChoiceParam = Param<std::string>;
+using LinksParam = Param<Links>;
+
+/// The ParamKind a handle type reads.
+template <class T>
+constexpr ParamKind paramKindOf() {
+    if constexpr (std::is_same_v<T, double>)
+        return ParamKind::Scalar;
+    else if constexpr (std::is_same_v<T, Vec3>)
+        return ParamKind::Vec3;
+    else if constexpr (std::is_same_v<T, Mat4>)
+        return ParamKind::Matrix;
+    else if constexpr (std::is_same_v<T, std::string>)
+        return ParamKind::Choice;
+    else {
+        static_assert(std::is_same_v<T, Links>,
+                      "a parameter is a scalar, vec3, matrix, choice or links");
+        return ParamKind::Links;
+    }
+}
+
+/// Parameter values of one node at one time, after every track was evaluated.
+struct ParamValues {
+    std::map<std::string, double> scalars;
+    std::map<std::string, Vec3> vectors;
+    std::map<std::string, Mat4> matrices;
+    std::map<std::string, std::string> choices;
+    std::map<std::string, Links> links;
+
+    double operator[](const ScalarParam& p) const { return scalars.at(p.name); }
+    Vec3 operator[](const Vec3Param& p) const { return vectors.at(p.name); }
+    const Mat4& operator[](const MatrixParam& p) const { return matrices.at(p.name); }
+    const std::string& operator[](const ChoiceParam& p) const { return choices.at(p.name); }
+    const Links& operator[](const LinksParam& p) const { return links.at(p.name); }
+};
+
+/// A node type: its kind (name and flat form, from nodes/core/kinds.h), documentation, parameters,
+/// child count and factory.
+struct NodeType {
+    NodeKind kind = NodeKind::Point;
+    std::string name;  ///< nodeKindName(kind), set by NodeRegistry::add
+    std::string summary;
+    std::vector<ParamSpec> params;
+    int minChildren = 0;
+    int maxChildren = 0;  ///< -1: any number
+    std::function<NodePtr(const ParamValues&, std::vector<NodePtr>)> build;
+
+    const ParamSpec* findParam(const std::string& name) const;
+
+    /// Declares a parameter (appended to params, in listing order) and returns its handle.
+    /// @throw std::logic_error when the spec's kind is not T's or the name is taken (a bug).
+    template <class T>
+    Param<T> add(ParamSpec spec) {
+        if (spec.kind != paramKindOf<T>() || findParam(spec.name))
+            throw std::logic_error("node type " + std::string(nodeKindName(kind)) + ": parameter " +
+                                   spec.name +
+                                   " declared twice or with the "
+                                   "wrong kind");
+        Param<T> handle{spec.name};
+        params.push_back(std::move(spec));
+        return handle;
+    }
+};
+
+/// Node types by name. Filled explicitly (registerBuiltinNodes,
+/// nodes/operators/builtin_nodes.h), never by static initialisers.
+class NodeRegistry {
+public:
+    /// Adds a type under its kind's name.
+    /// @throw std::logic_error for a kind that is not a scene type of the kind table, or one
+    /// added twice.
+    void add(NodeType type);
+    const NodeType* find(const std::string& name) const;
+    /// All types in name order.
+    std::vector<const NodeType*> types() const;
+
+private:
+    std::map<std::string, NodeType> mTypes;
+};
+
+/// An operator type without parameters: `make` builds it from its posed children.
+NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
+                          std::function<NodePtr(std::vector<NodePtr>)> make);
+
+}  // namespace blobflow

@@ -1,0 +1,401 @@
+#include "nodes/creatures/escape_response.h"
+
+#include "core/value_error.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace blobflow {
+
+namespace {
+
+/// Smoothstep of u over [a, b]: 0 before a, 1 after b, eased between.
+double ramp(double u, double a, double b) {
+    const double x = std::clamp((u - a) / (b - a), 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+}
+
+double lerp(double a, double b, double w) { return a + (b - a) * w; }
+
+// The phases, each a step from its start pose `s` at u in [0, 1] of its duration; `rest` is the
+// rest pose where the phase starts.
+
+AnemonePose initialResponse(const PhaseSettings& p, const AnemonePose& rest, const AnemonePose& s,
+                            double u) {
+    AnemonePose out = s;
+    const double I = p.intensity;
+    // Layer after layer moves one layer inward until all are in the innermost, then the
+    // sphincter closes the oral disc over the withdrawing tentacles.
+    double layers = 0.0;
+    for (double l : rest.layerOf) layers = std::max(layers, l);
+    const double shift = layers * ramp(u, 0.0, 0.65);
+    for (size_t k = 0; k < out.layerOf.size(); ++k)
+        out.layerOf[k] = std::max(0.0, s.layerOf[k] - shift);
+    out.closure = lerp(s.closure, std::min(1.0, I), ramp(u, 0.6, 0.9));
+    out.withdrawal = lerp(s.withdrawal, std::min(1.0, I), ramp(u, 0.7, 1.0));
+    return out;
+}
+
+/// `radial`: the radial scale that keeps the body's volume at the phase's stretch.
+AnemonePose elongation(const PhaseSettings& p, double radial, const AnemonePose& rest,
+                       const AnemonePose& s, double u) {
+    AnemonePose out = s;
+    const double I = p.intensity;
+    const double e = ramp(u, 0.0, 0.7);
+    out.stretch = lerp(s.stretch, 1.0 + (p.stretch - 1.0) * I, e);
+    out.radialScale = lerp(s.radialScale, radial, e);
+    out.closure = s.closure * (1.0 - ramp(u, 0.0, 0.2));  // the disc reappears first
+    out.withdrawal = s.withdrawal * (1.0 - ramp(u, 0.45, 0.8));
+    out.tentacleLength =
+        lerp(s.tentacleLength, 1.0 + (p.tentacleGrowth - 1.0) * I, ramp(u, 0.6, 1.0));
+    // Reappearing, the tentacles open to the second layer's spread.
+    for (size_t k = 0; k < out.layerOf.size(); ++k)
+        out.layerOf[k] = lerp(s.layerOf[k], std::min(rest.layerOf[k], 1.0), ramp(u, 0.5, 1.0));
+    return out;
+}
+
+AnemonePose detachment(const PhaseSettings& p, const AnemonePose& s, double u) {
+    AnemonePose out = s;
+    const double I = p.intensity;
+    // The pedal disc shrinks and domes as its margin lifts, then the jerk and the spins.
+    out.pedalScale =
+        lerp(s.pedalScale, 1.0 - (1.0 - p.pedalShrink) * std::min(I, 1.0), ramp(u, 0.0, 0.4));
+    out.pedalDome = lerp(s.pedalDome, p.domeHeight * I, ramp(u, 0.0, 0.3));
+    out.position.y = s.position.y + p.jerkHeight * I * ramp(u, 0.1, 0.3);
+    out.spinDegrees = s.spinDegrees + 360.0 * p.spins * I * ramp(u, 0.2, 1.0);
+    return out;
+}
+
+AnemonePose swimming(const PhaseSettings& p, const AnemonePose& s, double u) {
+    AnemonePose out = s;
+    const double I = p.intensity;
+    // Robson: a whirl about the column's axis, then abrupt flexions, a fast bend and a
+    // slower return, alternating sides, more vigorous the more the column is elongated.
+    const double time = u * p.duration;
+    out.spinDegrees = s.spinDegrees + 360.0 * p.whirlTurns * I * ramp(time, 0.0, p.whirlSeconds);
+    const double vigour = p.vigourStretch > 1.0
+                              ? std::clamp((s.stretch - 1.0) / (p.vigourStretch - 1.0), 0.0, 1.5)
+                              : 1.0;
+    const double tau = time - p.whirlSeconds;
+    out.bendDegrees = s.bendDegrees * (1.0 - ramp(time, 0.0, p.whirlSeconds));
+    if (p.flexions > 0 && tau > 0.0) {
+        const double period = (p.duration - p.whirlSeconds) / p.flexions;
+        const int k = std::min(p.flexions - 1, int(tau / period));
+        const double phase = std::min(1.0, tau / period - k);
+        const double shape = phase < p.fastFraction ? ramp(phase, 0.0, p.fastFraction)
+                                                    : 1.0 - ramp(phase, p.fastFraction, 1.0);
+        out.bendDegrees = (k % 2 == 0 ? 1.0 : -1.0) * p.bendDegrees * I * vigour * shape;
+    }
+    out.position = s.position + p.drift * I * ramp(u, 0.0, 1.0);
+    return out;
+}
+
+/// `restPosition`: where the anemone stands again.
+AnemonePose recovery(const PhaseSettings& p, const AnemoneSpecies& sp, const Vec3& restPosition,
+                     const AnemonePose& rest, const AnemonePose& s, double u) {
+    AnemonePose out = s;
+    const double I = p.intensity;
+    // Falls onto its side, lies there inert, then re-attaches and rights itself, every
+    // transform undone gradually.
+    const double lying = std::max(
+        {sp.pedalDiscRadius * s.pedalScale, sp.oralDiscRadius, sp.bodyRadius * s.radialScale});
+    const double time = u * p.duration, up = p.fallSeconds + p.inertSeconds;
+    const double fall = ramp(time, 0.0, p.fallSeconds);
+    auto righting = [&](double a, double b) {  // a, b: fractions of the righting time
+        return ramp(time, up + a * (p.duration - up), up + b * (p.duration - up));
+    };
+    const double reattach = righting(0.0, 0.25), stand = righting(0.1, 0.8),
+                 undo = righting(0.1, 0.9), layering = righting(0.5, 1.0);
+    out.bendDegrees = s.bendDegrees * (1.0 - fall);
+    out.fallDegrees = lerp(lerp(s.fallDegrees, p.fallDegrees * I, fall), 0.0, stand);
+    out.position.y = lerp(lerp(s.position.y, restPosition.y + lying, fall), restPosition.y, stand);
+    out.tentacleNoise = lerp(lerp(s.tentacleNoise, 0.35, fall), 1.0, undo);
+    out.pedalScale = lerp(s.pedalScale, 1.0, reattach);
+    out.pedalDome = lerp(s.pedalDome, 0.0, reattach);
+    out.stretch = lerp(s.stretch, 1.0, undo);
+    out.radialScale = lerp(s.radialScale, 1.0, undo);
+    out.tentacleLength = lerp(s.tentacleLength, 1.0, undo);
+    out.closure = lerp(s.closure, 0.0, undo);
+    out.withdrawal = lerp(s.withdrawal, 0.0, undo);
+    for (size_t k = 0; k < out.layerOf.size(); ++k)
+        out.layerOf[k] = lerp(s.layerOf[k], rest.layerOf[k], layering);
+    return out;
+}
+
+}  // namespace
+
+const char* phaseName(Phase phase) {
+    switch (phase) {
+        case Phase::Rest:
+            return "rest";
+        case Phase::Latency:
+            return "latency";
+        case Phase::InitialResponse:
+            return "initial_response";
+        case Phase::Elongation:
+            return "elongation";
+        case Phase::Detachment:
+            return "detachment";
+        case Phase::Swimming:
+            return "swimming";
+        case Phase::Recovery:
+            return "recovery";
+    }
+    return "?";
+}
+
+const char* activityName(Activity activity) {
+    switch (activity) {
+        case Activity::Attached:
+            return "attached";
+        case Activity::Swimming:
+            return "swimming";
+        case Activity::Inert:
+            return "inert";
+    }
+    return "?";
+}
+
+std::vector<PhaseSettings> ResponseSettings::paperPhases() {
+    std::vector<PhaseSettings> phases(5);
+    const Phase order[] = {Phase::InitialResponse, Phase::Elongation, Phase::Detachment,
+                           Phase::Swimming, Phase::Recovery};
+    const double durations[] = {4.0, 4.0, 2.5, 8.0, 8.0};
+    for (int i = 0; i < 5; ++i) {
+        phases[size_t(i)].phase = order[i];
+        phases[size_t(i)].duration = durations[i];
+    }
+    return phases;
+}
+
+double anemoneBodyVolume(const Anemone& anemone, const AnemonePose& pose, int cells) {
+    const NodePtr body = anemone.model(pose).body;
+    const Box3 box = body->bounds();
+    const Vec3 size = box.hi - box.lo;
+    const double h = std::max({size.x, size.y, size.z}) / cells;
+    const int nx = int(std::ceil(size.x / h)), ny = int(std::ceil(size.y / h)) + 1,
+              nz = int(std::ceil(size.z / h));
+    double volume = 0.0;
+    std::vector<double> f(static_cast<size_t>(ny));
+    for (int i = 0; i < nx; ++i)
+        for (int k = 0; k < nz; ++k) {
+            const double x = box.lo.x + (i + 0.5) * h, z = box.lo.z + (k + 0.5) * h;
+            for (int j = 0; j < ny; ++j)
+                f[size_t(j)] = body->value(Vec3(x, box.lo.y + j * h, z)) - 0.5;
+            double inside = 0.0;  // length of the column where f > 0, crossings interpolated
+            for (int j = 0; j + 1 < ny; ++j) {
+                const double a = f[size_t(j)], b = f[size_t(j) + 1];
+                if (a > 0 && b > 0)
+                    inside += h;
+                else if (a > 0 || b > 0)
+                    inside += h * std::max(a, b) / std::abs(a - b);
+            }
+            volume += inside * h * h;
+        }
+    return volume;
+}
+
+EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings,
+                               const Vec3& restPosition)
+    : mAnemone(anemone), mSettings(std::move(settings)), mRest(restPosition) {
+    if (!(mSettings.latency >= 0.0)) throw ValueError("response: latency must be >= 0");
+    const AnemonePose rest = mAnemone.restPose(Vec3(0.0));
+    double restVolume = -1.0;
+    for (const PhaseSettings& p : mSettings.phases) {
+        if (!(p.duration > 0.0) || !(p.intensity > 0.0))
+            throw ValueError("response: phase durations and intensities must be > 0");
+        if (p.phase == Phase::Swimming && !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration &&
+                                            p.fastFraction > 0.0 && p.fastFraction < 1.0))
+            throw ValueError(
+                "response: a swimming phase needs 0 <= whirl_seconds < duration and "
+                "0 < fast_fraction < 1");
+        if (p.phase == Phase::Recovery && !(p.fallSeconds > 0.0 && p.inertSeconds >= 0.0 &&
+                                            p.fallSeconds + p.inertSeconds < p.duration))
+            throw ValueError(
+                "response: a recovery phase needs fall_seconds > 0, inert_seconds >= 0 "
+                "and fall_seconds + inert_seconds < duration");
+        double radial = 1.0;
+        if (p.phase == Phase::Elongation) {
+            // The column's radius for which the body holds (1 + gain) times its rest volume at the
+            // phase's stretch: V(r) is nearly a + b r^2, so secant steps on r^2 converge fast.
+            if (restVolume < 0.0) restVolume = anemoneBodyVolume(mAnemone, rest, 64);
+            const double target = restVolume * (1.0 + p.volumeGain * p.intensity);
+            AnemonePose q = rest;
+            q.stretch = 1.0 + (p.stretch - 1.0) * p.intensity;
+            auto volumeAt = [&](double r) {
+                q.radialScale = r;
+                return anemoneBodyVolume(mAnemone, q, 64);
+            };
+            double r0 = 1.0, v0 = volumeAt(r0);
+            double r1 = 0.8, v1 = volumeAt(r1);
+            for (int it = 0; it < 6 && std::abs(v1 - target) > 1e-4 * target; ++it) {
+                const double s0 = r0 * r0, s1 = r1 * r1;
+                const double s2 = std::clamp(s1 + (target - v1) * (s1 - s0) / (v1 - v0), 0.04, 4.0);
+                r0 = r1, v0 = v1;
+                r1 = std::sqrt(s2), v1 = volumeAt(r1);
+            }
+            radial = r1;
+        }
+        mRadial.push_back(radial);
+    }
+}
+
+AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u) const {
+    const PhaseSettings& p = mSettings.phases[i];
+    const AnemonePose rest = mAnemone.restPose(s.position);
+    switch (p.phase) {
+        case Phase::InitialResponse:
+            return initialResponse(p, rest, s, u);
+        case Phase::Elongation:
+            return elongation(p, mRadial[i], rest, s, u);
+        case Phase::Detachment:
+            return detachment(p, s, u);
+        case Phase::Swimming:
+            return swimming(p, s, u);
+        case Phase::Recovery:
+            return recovery(p, mAnemone.species(), mRest, rest, s, u);
+        case Phase::Rest:
+        case Phase::Latency:
+            break;
+    }
+    return s;
+}
+
+AnemonePose EscapeResponse::episodePose(const Episode& e, double t) const {
+    AnemonePose cur = e.from;
+    for (size_t i = 0; i < mSettings.phases.size(); ++i) {
+        const double start = e.phaseStarts[i], d = mSettings.phases[i].duration;
+        if (t < start) break;
+        if (t < start + d) return applyPhase(i, cur, (t - start) / d);
+        cur = applyPhase(i, cur, 1.0);
+    }
+    return cur;
+}
+
+AnemonePose EscapeResponse::poseAt(double t) const {
+    AnemonePose pose = mAnemone.restPose(mRest);
+    for (auto it = mEpisodes.rbegin(); it != mEpisodes.rend(); ++it)
+        if (it->contact <= t) {
+            pose = episodePose(*it, t);
+            break;
+        }
+    pose.timeSeconds = t;
+    return pose;
+}
+
+bool EscapeResponse::phaseRunning(double t, const Episode*& e, size_t& phase, double& u) const {
+    for (auto it = mEpisodes.rbegin(); it != mEpisodes.rend(); ++it) {
+        if (it->contact > t) continue;
+        for (size_t i = mSettings.phases.size(); i-- > 0;) {
+            const double start = it->phaseStarts[i], d = mSettings.phases[i].duration;
+            if (t >= start && t < start + d) {
+                e = &*it, phase = i, u = (t - start) / d;
+                return true;
+            }
+        }
+        return false;
+    }
+    return false;
+}
+
+Activity EscapeResponse::activityAt(double t) const {
+    const Episode* e = nullptr;
+    size_t i = 0;
+    double u = 0.0;
+    if (!phaseRunning(t, e, i, u)) return Activity::Attached;
+    const PhaseSettings& p = mSettings.phases[i];
+    switch (p.phase) {
+        case Phase::Detachment:
+            return u >= 0.1 ? Activity::Swimming : Activity::Attached;  // the jerk
+        case Phase::Swimming:
+            return Activity::Swimming;
+        case Phase::Recovery: {
+            const double time = u * p.duration;
+            if (time < p.fallSeconds) return Activity::Swimming;
+            return time < p.fallSeconds + p.inertSeconds ? Activity::Inert : Activity::Attached;
+        }
+        default:
+            return Activity::Attached;
+    }
+}
+
+int EscapeResponse::flexionsBy(double t) const {
+    int count = 0;
+    for (const Episode& e : mEpisodes)
+        for (size_t i = 0; i < mSettings.phases.size(); ++i) {
+            const PhaseSettings& p = mSettings.phases[i];
+            if (p.phase != Phase::Swimming || p.flexions <= 0) continue;
+            const double tau = t - e.phaseStarts[i] - p.whirlSeconds;
+            if (tau <= 0.0) continue;
+            const double period = (p.duration - p.whirlSeconds) / p.flexions;
+            count += std::min(p.flexions, int(tau / period) + 1);
+        }
+    return count;
+}
+
+Phase EscapeResponse::phaseAt(double t) const {
+    for (auto it = mEpisodes.rbegin(); it != mEpisodes.rend(); ++it) {
+        if (it->contact > t) continue;
+        if (t >= it->end) return Phase::Rest;
+        if (t < it->start) return Phase::Latency;
+        for (size_t i = mSettings.phases.size(); i-- > 0;)
+            if (t >= it->phaseStarts[i]) return mSettings.phases[i].phase;
+    }
+    return Phase::Rest;
+}
+
+void EscapeResponse::simulate(const ContactTest& contact, double t0, double t1, double step) {
+    if (!(step > 0.0)) throw ValueError("response: the contact step must be > 0");
+    mEpisodes.clear();
+    mIgnored.clear();
+    bool wasTouching = false;
+    long steps = 0;
+    while (t0 + steps * step <= t1 + 1e-9) ++steps;
+    // The steps are tested in parallel batches. A new episode changes the poses after it, so the
+    // rest of its batch is tested again: the result is the sequential search's.
+    constexpr long kBatch = 64;
+    std::vector<char> touchingAt;
+    long batchStart = 0, batchEnd = 0;
+    for (long n = 0; n < steps; ++n) {
+        const double t = t0 + n * step;
+        if (n >= batchEnd) {
+            batchStart = n;
+            batchEnd = std::min(steps, n + kBatch);
+            touchingAt.assign(size_t(batchEnd - batchStart), 0);
+            tbb::parallel_for(batchStart, batchEnd, [&](long k) {
+                const double tk = t0 + k * step;
+                touchingAt[size_t(k - batchStart)] = contact(tk, poseAt(tk));
+            });
+        }
+        const bool responsive = mEpisodes.empty() || t >= mEpisodes.back().end;
+        const bool touching = touchingAt[size_t(n - batchStart)];
+        if (touching && responsive) {
+            // The first touching time, to a 64th of the step, by bisection.
+            double lo = std::max(t0, t - step), hi = t;
+            if (n > 0 && !wasTouching)
+                for (int k = 0; k < 6; ++k) {
+                    const double mid = 0.5 * (lo + hi);
+                    (contact(mid, poseAt(mid)) ? hi : lo) = mid;
+                }
+            Episode e;
+            e.contact = n > 0 && !wasTouching ? hi : t;
+            e.from = poseAt(e.contact);
+            e.start = e.contact + mSettings.latency;
+            double at = e.start;
+            for (const PhaseSettings& p : mSettings.phases) {
+                e.phaseStarts.push_back(at);
+                at += p.duration;
+            }
+            e.end = at;
+            mEpisodes.push_back(e);
+            batchEnd = n + 1;  // the steps after it were tested with the poses before it
+        } else if (touching && !wasTouching) {
+            mIgnored.push_back(t);
+        }
+        wasTouching = touching;
+    }
+}
+
+}  // namespace blobflow

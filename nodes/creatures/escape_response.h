@@ -1,0 +1,129 @@
+// The escape response of the anemone to the sea star (the paper's sections 3 and 4.2): contact
+// with the star's upper surface, a latency, then the phases in a configurable sequence, each with
+// a duration and an intensity. A state machine over time turns contacts into episodes; each
+// episode's phases turn the anemone's pose, step by step, from where the last episode left it.
+#pragma once
+
+#include "nodes/creatures/anemone.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace blobflow {
+
+enum class Phase { Rest, Latency, InitialResponse, Elongation, Detachment, Swimming, Recovery };
+
+/// "rest", "latency", "initial_response", "elongation", "detachment", "swimming", "recovery".
+const char* phaseName(Phase phase);
+
+/// Whether the anemone holds the ground: attached (pedal disc on the substratum), swimming
+/// (detached: from the jerk, through the whirl and the flexions, to the fall) or inert (lying on
+/// its side after swimming, before it re-attaches).
+enum class Activity { Attached, Swimming, Inert };
+
+/// "attached", "swimming", "inert".
+const char* activityName(Activity activity);
+
+/// One phase of the sequence. Amplitudes are multiplied by the intensity.
+struct PhaseSettings {
+    Phase phase = Phase::InitialResponse;
+    double duration = 1.0;   ///< seconds, > 0
+    double intensity = 1.0;  ///< > 0
+    // initial response: layer after layer moves inward, then the disc closes over the tentacles
+    // elongation
+    double volumeGain = 1.0 / 6.0;  ///< body volume gained (water taken in), fraction of rest
+    double stretch = 1.6;           ///< column length factor at the end
+    double tentacleGrowth = 1.3;    ///< tentacle length factor at the end (longer than before)
+    // detachment
+    double pedalShrink = 0.6;   ///< pedal disc diameter factor
+    double domeHeight = 0.004;  ///< metres the pedal disc's margin lifts over its convex centre
+    double jerkHeight = 0.03;   ///< metres the anemone jerks upward
+    double spins = 3.0;         ///< turns about its axis
+    // swimming (Robson 1961): a whirl about the column's axis, then the flexions
+    double whirlTurns = 1.0;    ///< turns of the whirl about the column's axis
+    double whirlSeconds = 1.0;  ///< the whirl's length, from the phase's start; < duration
+    /// Flexions of the column after the whirl: each a fast bend to one side and a slower return
+    /// upright, the next to the other side; they share the rest of the phase equally.
+    int flexions = 8;
+    double fastFraction = 0.3;  ///< share of a flexion spent bending (the rest returns), (0, 1)
+    double bendDegrees = 60.0;  ///< total bend of each flexion at full vigour
+    /// Vigour grows with elongation: a flexion bends bendDegrees times
+    /// (stretch - 1) / (vigourStretch - 1) of the column's stretch when swimming starts (at most
+    /// 1.5 times); 1 when vigourStretch <= 1.
+    double vigourStretch = 1.6;
+    Vec3 drift{0.05, 0.0, 0.0};  ///< metres travelled while swimming
+    // recovery
+    double fallDegrees = 90.0;  ///< about a horizontal axis, onto its side
+    double fallSeconds = 1.0;   ///< the fall's length
+    /// How long it lies inert on its side after the fall (Robson: relatively unresponsive);
+    /// then it re-attaches and rights itself over the rest of the phase, every transform undone
+    /// gradually. fallSeconds + inertSeconds < duration.
+    double inertSeconds = 3.0;
+};
+
+struct ResponseSettings {
+    double latency = 5.0;  ///< seconds from first contact to the response (observed: >= 5 s)
+    std::vector<PhaseSettings> phases;
+    /// The defaults: the paper's five phases in order.
+    static std::vector<PhaseSettings> paperPhases();
+};
+
+/// One response: the contact that started it and when each phase begins.
+struct Episode {
+    double contact = 0.0;
+    double start = 0.0;               ///< contact + latency
+    std::vector<double> phaseStarts;  ///< one per phase of the sequence
+    double end = 0.0;                 ///< recovered: responsive again
+    AnemonePose from;                 ///< the pose the episode starts from
+};
+
+/// Is the star's upper surface touching the tentacles, for the anemone in this pose at time t?
+using ContactTest = std::function<bool(double t, const AnemonePose& pose)>;
+
+class EscapeResponse {
+public:
+    /// Solves each elongation's column radius for its volume gain (on the anemone's body).
+    /// @throw ValueError for a duration or intensity <= 0, a swimming phase whose whirl does
+    /// not end before it does, or a recovery whose fall and inert time fill its duration.
+    EscapeResponse(const Anemone& anemone, ResponseSettings settings, const Vec3& restPosition);
+
+    /// Steps from t0 to t1 (seconds) by `step`, testing for contact whenever the anemone is
+    /// responsive (at rest, not in latency nor in a response nor recovering).
+    void simulate(const ContactTest& contact, double t0, double t1, double step);
+
+    const std::vector<Episode>& episodes() const { return mEpisodes; }
+    /// Contacts found while the anemone could not respond (first time of each run of them).
+    const std::vector<double>& ignoredContacts() const { return mIgnored; }
+    const ResponseSettings& settings() const { return mSettings; }
+
+    Phase phaseAt(double t) const;
+    /// The pose at t; its timeSeconds is t (the tentacles' noise).
+    AnemonePose poseAt(double t) const;
+    Activity activityAt(double t) const;
+    /// Swimming flexions begun by time t, over every episode so far.
+    int flexionsBy(double t) const;
+    /// The radial scale solved for phase i (elongation phases only; 1 for others).
+    double solvedRadialScale(size_t phase) const { return mRadial[phase]; }
+
+private:
+    /// The pose after phase i has run for the fraction u of its duration, from `start`.
+    AnemonePose applyPhase(size_t i, const AnemonePose& start, double u) const;
+    /// The episode and phase index running at t (false if none), and the fraction u of it.
+    bool phaseRunning(double t, const Episode*& e, size_t& phase, double& u) const;
+    AnemonePose episodePose(const Episode& e, double t) const;
+
+    const Anemone& mAnemone;
+    ResponseSettings mSettings;
+    Vec3 mRest;
+    std::vector<double> mRadial;
+    std::vector<Episode> mEpisodes;
+    std::vector<double> mIgnored;
+};
+
+/// Volume (m^3) inside the anemone's body (no tentacles) in a pose, by sampling its field on a
+/// grid of `cells` along the longest side and integrating the inside length of each column with
+/// linear interpolation of the crossings.
+double anemoneBodyVolume(const Anemone& anemone, const AnemonePose& pose, int cells = 48);
+
+}  // namespace blobflow

@@ -1,0 +1,335 @@
+// Super-elliptic blend (Ricci 1973) and controlled blending over a blend graph.
+//
+// Node types of the scene file:
+//
+// | type        | param | kind   | unit | default | meaning                                     |
+// |-------------|-------|--------|------|---------|---------------------------------------------|
+// | super_blend | n     | scalar |      | 2       | exponent >= 1: 1 is the sum, large n the max |
+//
+// ControlledBlend is not a node type of the scene file yet: its blend graph is a list of links,
+// which the parameter kinds (scalar, vec3, matrix, choice) cannot express.
+#include "nodes/operators/blends.h"
+
+#include "core/value_error.h"
+#include "nodes/core/material.h"
+#include "nodes/core/node_registry.h"
+#include "nodes/operators/operator_math.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+namespace blobflow {
+
+namespace {
+
+// Child values at p in a small stack buffer (heap beyond kStack children); calls f(values).
+constexpr std::size_t kStack = 32;
+
+template <class ValueOf, class F>
+auto withChildValues(const std::vector<NodePtr>& children, ValueOf valueOf, F f) {
+    double stack[kStack];
+    std::vector<double> heap;
+    double* v = stack;
+    if (children.size() > kStack) {
+        heap.resize(children.size());
+        v = heap.data();
+    }
+    for (std::size_t i = 0; i < children.size(); ++i) v[i] = valueOf(i);
+    return f(v);
+}
+
+template <class F>
+auto withChildValues(const std::vector<NodePtr>& children, const Vec3& p, F f) {
+    return withChildValues(
+        children, [&](std::size_t i) { return children[i]->value(p); }, f);
+}
+
+Box3 unionOfBounds(const std::vector<NodePtr>& children) {
+    Box3 b;
+    for (const NodePtr& c : children) b.extend(c->bounds());
+    return b;
+}
+
+}  // namespace
+
+// ---- super-elliptic blend --------------------------------------------------------------------
+
+SuperBlend::SuperBlend(std::vector<NodePtr> children, double exponent)
+    : Operator(std::move(children)), mExponent(exponent) {
+    if (!std::isfinite(exponent) || !(exponent >= 1.0)) {
+        std::ostringstream s;
+        s << "super_blend exponent n must be a finite number >= 1, got " << exponent;
+        throw ValueError(s.str());
+    }
+}
+
+double SuperBlend::combine(const double* f, std::size_t count, double n) {
+    double m = 0.0;
+    for (std::size_t i = 0; i < count; ++i) m = std::max(m, f[i]);
+    if (m <= 0.0) return 0.0;
+    double sum = 0.0;
+    if (n == 1.0) {
+        for (std::size_t i = 0; i < count; ++i) sum += std::max(f[i], 0.0);
+        return sum;
+    }
+    for (std::size_t i = 0; i < count; ++i)
+        if (f[i] > 0.0) sum += std::pow(f[i] / m, n);  // each term in [0, 1]; the max gives 1
+    return m * std::pow(sum, 1.0 / n);
+}
+
+double SuperBlend::value(const Vec3& p) const {
+    return withChildValues(
+        mChildren, p, [&](const double* f) { return combine(f, mChildren.size(), mExponent); });
+}
+
+double SuperBlend::boundedValue(const Vec3& p) const {
+    return withChildValues(
+        mChildren, [&](size_t i) { return reachingValue(i, p); },
+        [&](const double* f) { return combine(f, mChildren.size(), mExponent); });
+}
+
+Vec3 SuperBlend::gradient(const Vec3& p) const {
+    return withChildValues(mChildren, p, [&](const double* f) {
+        const double total = combine(f, mChildren.size(), mExponent);
+        Vec3 g(0.0);
+        if (total <= 0.0) return g;
+        for (std::size_t i = 0; i < mChildren.size(); ++i) {
+            if (!(f[i] > 0.0)) continue;  // clamped: no contribution
+            // df / dfi = (fi / f)^(n-1), in [0, 1] since fi <= f.
+            const double w = mExponent == 1.0 ? 1.0 : std::pow(f[i] / total, mExponent - 1.0);
+            g += w * mChildren[i]->gradient(p);
+        }
+        return g;
+    });
+}
+
+Material SuperBlend::material(const Vec3& p) const {
+    if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
+    const auto reaching = [&](size_t i) { return reachingValue(i, p); };
+    return withChildValues(mChildren, reaching, [&](const double* f) {
+        double m = 0.0;
+        for (std::size_t i = 0; i < mChildren.size(); ++i) m = std::max(m, f[i]);
+        std::vector<Material> materials;
+        std::vector<double> weights;
+        for (std::size_t i = 0; i < mChildren.size(); ++i) {
+            if (!(f[i] > 0.0)) continue;
+            materials.push_back(mChildren[i]->material(p));
+            weights.push_back(mExponent == 1.0 ? f[i] : std::pow(f[i] / m, mExponent));
+        }
+        // Outside every child's support: the nearest thing is still the first child.
+        if (materials.empty()) return mChildren[0]->material(p);
+        return weightedMaterial(materials, weights);
+    });
+}
+
+Box3 SuperBlend::bounds() const { return unionOfBounds(mChildren); }
+
+Interval SuperBlend::interval(const Box3& b) const {
+    std::vector<double> lo(mChildren.size()), hi(mChildren.size());
+    for (std::size_t i = 0; i < mChildren.size(); ++i) {
+        const Interval c = mChildren[i]->interval(b);
+        lo[i] = c.lo;
+        hi[i] = c.hi;
+    }
+    return {combine(lo.data(), lo.size(), mExponent), combine(hi.data(), hi.size(), mExponent)};
+}
+
+// ---- controlled blending ---------------------------------------------------------------------
+
+namespace {
+
+/// The groups on the forest's path from `from` to `to` (both included), or empty if unconnected.
+std::vector<std::size_t> pathInForest(const std::vector<std::vector<std::size_t>>& adjacent,
+                                      std::size_t from, std::size_t to) {
+    std::vector<std::size_t> parent(adjacent.size(), adjacent.size());
+    std::vector<std::size_t> queue{from};
+    parent[from] = from;
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::size_t v : adjacent[queue[q]])
+            if (parent[v] == adjacent.size()) {
+                parent[v] = queue[q];
+                queue.push_back(v);
+            }
+    if (parent[to] == adjacent.size()) return {};
+    std::vector<std::size_t> path{to};
+    while (path.back() != from) path.push_back(parent[path.back()]);
+    std::reverse(path.begin(), path.end());
+    return path;
+}
+
+}  // namespace
+
+std::optional<BlendGraphError> blendGraphError(std::size_t groups,
+                                               const std::vector<BlendLink>& links) {
+    std::vector<std::vector<std::size_t>> adjacent(groups);
+    for (std::size_t l = 0; l < links.size(); ++l) {
+        const auto [a, b] = links[l];
+        std::ostringstream s;
+        s << "blend graph link " << l << " (" << a << ", " << b << ")";
+        if (a >= groups || b >= groups) {
+            s << " names group " << std::max(a, b) << ", but there are " << groups
+              << " groups (0 to " << groups - 1 << ")";
+            return BlendGraphError{l, s.str()};
+        }
+        if (a == b) {
+            s << " links group " << a << " to itself";
+            return BlendGraphError{l, s.str()};
+        }
+        if (std::find(adjacent[a].begin(), adjacent[a].end(), b) != adjacent[a].end()) {
+            s << " repeats an earlier link";
+            return BlendGraphError{l, s.str()};
+        }
+        // A cycle would make "linked groups blend" ambiguous (in A-B-C-A, does A blend with B
+        // and C at once?): the graph must be a forest, and mutual blending is a `blend` child.
+        const std::vector<std::size_t> path = pathInForest(adjacent, b, a);
+        if (!path.empty()) {
+            s << " closes a cycle (";
+            for (std::size_t g : path) s << g << " - ";
+            s << b
+              << "); a blend graph must have no cycle: make groups that all blend with one "
+                 "another one `blend` child, and groups that never blend one `union` child";
+            return BlendGraphError{l, s.str()};
+        }
+        adjacent[a].push_back(b);
+        adjacent[b].push_back(a);
+    }
+    return std::nullopt;
+}
+
+ControlledBlend::ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links)
+    : Operator(std::move(children)), mLinks(std::move(links)) {
+    const std::size_t n = mChildren.size();
+    if (auto e = blendGraphError(n, mLinks)) throw ValueError(e->message);
+    std::vector<char> linked(n, 0);
+    for (const auto& [a, b] : mLinks) linked[a] = linked[b] = 1;
+    // The maximal cliques of a forest: its links, and its groups without a link.
+    for (const auto& [a, b] : mLinks) mCliques.push_back({std::min(a, b), std::max(a, b)});
+    for (std::size_t i = 0; i < n; ++i)
+        if (!linked[i]) mCliques.push_back({i});
+    std::sort(mCliques.begin(), mCliques.end());
+}
+
+std::size_t ControlledBlend::bestClique(const double* f) const {
+    std::size_t best = 0;
+    double bestSum = -std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < mCliques.size(); ++c) {
+        double sum = 0.0;
+        for (std::size_t i : mCliques[c]) sum = opmath::sum(sum, f[i]);
+        if (sum > bestSum) {
+            bestSum = sum;
+            best = c;
+        }
+    }
+    return best;
+}
+
+double ControlledBlend::value(const Vec3& p) const {
+    return withChildValues(mChildren, p, [&](const double* f) { return bestCliqueSum(f); });
+}
+
+double ControlledBlend::boundedValue(const Vec3& p) const {
+    return withChildValues(
+        mChildren, [&](size_t i) { return reachingValue(i, p); },
+        [&](const double* f) { return bestCliqueSum(f); });
+}
+
+double ControlledBlend::bestCliqueSum(const double* f) const {
+    double sum = 0.0;
+    for (std::size_t i : mCliques[bestClique(f)]) sum = opmath::sum(sum, f[i]);
+    return sum;
+}
+
+Vec3 ControlledBlend::gradient(const Vec3& p) const {
+    return withChildValues(mChildren, p, [&](const double* f) {
+        Vec3 g(0.0);
+        for (std::size_t i : mCliques[bestClique(f)]) g += mChildren[i]->gradient(p);
+        return g;
+    });
+}
+
+Material ControlledBlend::material(const Vec3& p) const {
+    if (mUniform) return *mUniform;  // no child varies: nothing to evaluate
+    return withChildValues(
+        mChildren, [&](size_t i) { return reachingValue(i, p); },
+        [&](const double* f) {
+            const std::vector<std::size_t>& clique = mCliques[bestClique(f)];
+            std::vector<Material> materials;
+            std::vector<double> weights;
+            for (std::size_t i : clique) {
+                if (!(f[i] > 0.0)) continue;
+                materials.push_back(mChildren[i]->material(p));
+                weights.push_back(f[i]);
+            }
+            if (materials.empty()) return mChildren[clique.front()]->material(p);
+            return weightedMaterial(materials, weights);
+        });
+}
+
+std::optional<Vec2> ControlledBlend::uv(const Vec3& p) const {
+    return withChildValues(mChildren, p, [&](const double* f) -> std::optional<Vec2> {
+        std::vector<std::size_t> order = mCliques[bestClique(f)];
+        std::stable_sort(order.begin(), order.end(),
+                         [&](std::size_t a, std::size_t b) { return f[a] > f[b]; });
+        for (std::size_t i : order)
+            if (std::optional<Vec2> uv = mChildren[i]->uv(p)) return uv;
+        return extremeChildUv(mChildren, p, true);
+    });
+}
+
+Box3 ControlledBlend::bounds() const { return unionOfBounds(mChildren); }
+
+Interval ControlledBlend::interval(const Box3& b) const {
+    std::vector<Interval> c(mChildren.size());
+    for (std::size_t i = 0; i < mChildren.size(); ++i) c[i] = mChildren[i]->interval(b);
+    const double inf = std::numeric_limits<double>::infinity();
+    Interval r{-inf, -inf};
+    for (const std::vector<std::size_t>& clique : mCliques) {
+        Interval s{0.0, 0.0};
+        for (std::size_t i : clique) s = opmath::sum(s, c[i]);
+        r = opmath::unite(r, s);
+    }
+    return r;
+}
+
+// ---- registration ----------------------------------------------------------------------------
+
+void registerBlendNodes(NodeRegistry& registry) {
+    NodeType t;
+    t.kind = NodeKind::SuperBlend;
+    t.summary =
+        "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
+        "the sum, large n tends to the union";
+    const auto n = t.add<double>(
+        ParamSpec::scalar("n", 2.0, std::nullopt, "",
+                          "blend exponent, >= 1: 1 is the summation blend, larger values "
+                          "blend less, tending to the union (maximum)"));
+    t.minChildren = 1;
+    t.maxChildren = -1;
+    t.build = [n](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        return std::make_shared<SuperBlend>(std::move(c), v[n]);
+    };
+    registry.add(std::move(t));
+
+    NodeType cb;
+    cb.kind = NodeKind::ControlledBlend;
+    cb.summary =
+        "controlled blending (after Guy & Wyvill): the children are groups; linked groups blend "
+        "(sum), unlinked ones meet without blending and without a bulge where they touch";
+    const auto links =
+        cb.add<Links>(ParamSpec::links("links",
+                                       "the blend graph: pairs of children that blend, by "
+                                       "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
+                                       "none: the union; no cycle (groups that all blend "
+                                       "with one another are one `blend` child)"));
+    cb.minChildren = 1;
+    cb.maxChildren = -1;
+    cb.build = [links](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
+        return std::make_shared<ControlledBlend>(std::move(c), v[links]);
+    };
+    registry.add(std::move(cb));
+}
+
+}  // namespace blobflow

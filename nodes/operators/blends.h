@@ -1,0 +1,105 @@
+// Blends beyond the plain sum: Ricci's super-elliptic blend and controlled blending over a
+// blend graph (after Guy & Wyvill 1995).
+#pragma once
+
+#include "nodes/operators/operators.h"
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace blobflow {
+
+/// Ricci's super-elliptic blend: f = (sum of fi^n)^(1/n) over the children's fields fi, each
+/// clamped at 0 (the blend is defined for non-negative fields). n = 1 is the sum; as n grows it
+/// tends to the union (the maximum): max fi <= f <= max fi * count^(1/n), decreasing in n.
+/// Evaluated as m (sum (fi/m)^n)^(1/n) with m = max fi, so no power overflows.
+class SuperBlend final : public Operator {
+public:
+    /// @param exponent n, >= 1 (finite). @throw ValueError otherwise.
+    SuperBlend(std::vector<NodePtr> children, double exponent);
+
+    double value(const Vec3& p) const override;
+    double boundedValue(const Vec3& p) const override;
+    /// Sum of (fi / f)^(n-1) grad fi over the children with fi > 0.
+    Vec3 gradient(const Vec3& p) const override;
+    /// The union of the children's bounds: f = 0 exactly where every fi <= 0.
+    Box3 bounds() const override;
+    /// f is non-decreasing in every fi: [f(lo_i), f(hi_i)] from the children's intervals.
+    Interval interval(const Box3& b) const override;
+    /// The children's materials weighted by their shares fi^n of the blend.
+    Material material(const Vec3& p) const override;
+    NodeKind kind() const override { return NodeKind::SuperBlend; }
+
+    double exponent() const { return mExponent; }
+
+    /// (sum of max(fi, 0)^n)^(1/n) of `count` values, without overflow.
+    static double combine(const double* f, std::size_t count, double exponent);
+
+private:
+    double mExponent;
+};
+
+/// A link of a blend graph: the indices of two children (groups) that blend with each other.
+using BlendLink = std::pair<std::size_t, std::size_t>;
+
+/// What is wrong with a blend graph over `groups` groups: the first link that names a missing
+/// group, links a group to itself, repeats a link or closes a cycle, and why.
+struct BlendGraphError {
+    std::size_t link;
+    std::string message;
+};
+std::optional<BlendGraphError> blendGraphError(std::size_t groups,
+                                               const std::vector<BlendLink>& links);
+
+/// Controlled blending over a blend graph (after Guy & Wyvill 1995): the children are groups,
+/// the links say which groups blend. Linked groups are summed; unlinked ones meet as a union
+/// (maximum), with no bulge where they touch. The graph has no cycle (a forest), so its maximal
+/// cliques are its links and its unlinked groups:
+///   f = max(max over links (a, b) of fa + fb, max over unlinked groups g of fg).
+/// So two unlinked groups are never added together, even through a group linked to both (a chain
+/// A-B-C blends A with B and B with C but not A with C). Groups that all blend with one another
+/// are one `blend` child; groups that never blend (the anemone's tentacles) one `union` child.
+class ControlledBlend final : public Operator {
+public:
+    /// @throw ValueError for a link naming a missing group, a group linked to itself, a repeated
+    /// link or a link that closes a cycle.
+    ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links);
+
+    double value(const Vec3& p) const override;
+    double boundedValue(const Vec3& p) const override;
+    /// The gradient of the largest clique sum.
+    Vec3 gradient(const Vec3& p) const override;
+    /// The union of the children's bounds.
+    Box3 bounds() const override;
+    /// [max over C of sum lo_i, max over C of sum hi_i]: exact for each clique sum's bound.
+    Interval interval(const Box3& b) const override;
+    /// The materials of the largest clique's children, weighted by their fields.
+    Material material(const Vec3& p) const override;
+    /// The uv of the strongest mapped child of the largest clique (else of any child).
+    std::optional<Vec2> uv(const Vec3& p) const override;
+    NodeKind kind() const override { return NodeKind::ControlledBlend; }
+
+    const std::vector<BlendLink>& links() const { return mLinks; }
+    /// The maximal cliques of the blend graph (its links, and its unlinked groups alone), each
+    /// as sorted child indices, sorted.
+    const std::vector<std::vector<std::size_t>>& cliques() const { return mCliques; }
+
+private:
+    /// Index of the clique with the largest sum of `f` (children's values).
+    std::size_t bestClique(const double* f) const;
+    /// The sum of `f` over the largest clique: the field.
+    double bestCliqueSum(const double* f) const;
+
+    std::vector<BlendLink> mLinks;
+    std::vector<std::vector<std::size_t>> mCliques;
+};
+
+class NodeRegistry;
+/// Adds this family's node types (blend, super_blend, controlled_blend) to the registry
+/// (nodes/operators/builtin_nodes.h).
+void registerBlendNodes(NodeRegistry& registry);
+
+}  // namespace blobflow

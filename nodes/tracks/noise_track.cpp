@@ -1,0 +1,89 @@
+#include "nodes/tracks/noise_track.h"
+
+#include "core/value_error.h"
+
+#include <cmath>
+#include <type_traits>
+
+namespace blobflow {
+
+namespace {
+
+// SplitMix64: a well-mixed hash of the lattice point, so gradients are reproducible anywhere.
+uint64_t mix(uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+}
+
+double latticeGradient(uint64_t seed, int64_t i) {
+    const uint64_t h = mix(seed * 0x632be59bd9b4e019ULL ^ mix(static_cast<uint64_t>(i)));
+    return (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;  // uniform in [-1, 1)
+}
+
+double fade(double t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+
+}  // namespace
+
+double gradientNoise1D(uint64_t seed, double x) {
+    const double fl = std::floor(x);
+    const int64_t i = static_cast<int64_t>(fl);
+    const double f = x - fl;
+    const double a = latticeGradient(seed, i) * f;
+    const double b = latticeGradient(seed, i + 1) * (f - 1.0);
+    // Each ramp is at most 1/2 in magnitude where the fade weights it: scale the result to [-1, 1].
+    return 2.0 * (a + (b - a) * fade(f));
+}
+
+double valueNoise3D(uint64_t seed, const Vec3& p) {
+    const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
+    const int64_t ix = int64_t(fx), iy = int64_t(fy), iz = int64_t(fz);
+    const double u = fade(p.x - fx), v = fade(p.y - fy), w = fade(p.z - fz);
+    auto at = [&](int64_t dx, int64_t dy, int64_t dz) {
+        const uint64_t h =
+            mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^
+                           mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(iz + dz))));
+        return (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;
+    };
+    auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
+    const double x00 = lerp(at(0, 0, 0), at(1, 0, 0), u), x10 = lerp(at(0, 1, 0), at(1, 1, 0), u);
+    const double x01 = lerp(at(0, 0, 1), at(1, 0, 1), u), x11 = lerp(at(0, 1, 1), at(1, 1, 1), u);
+    return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w);
+}
+
+template <typename T>
+NoiseTrack<T>::NoiseTrack(NoiseSettings settings, T offset) : mSettings(settings), mOffset(offset) {
+    if (!(settings.frequency > 0.0)) throw ValueError("noise frequency must be > 0");
+    if (settings.octaves < 1 || settings.octaves > 16)
+        throw ValueError("noise octaves must be 1 to 16");
+    if (!std::isfinite(settings.amplitude)) throw ValueError("noise amplitude must be finite");
+}
+
+template <typename T>
+double NoiseTrack<T>::channel(uint64_t seed, double t) const {
+    double sum = 0.0, weight = 1.0, norm = 0.0, freq = mSettings.frequency;
+    for (int o = 0; o < mSettings.octaves; ++o) {
+        // Each octave has its own seed so that octaves do not line up at t = 0.
+        sum += weight * gradientNoise1D(mix(seed + 0x1000u * uint64_t(o)), t * freq);
+        norm += weight;
+        weight *= 0.5;
+        freq *= 2.0;
+    }
+    return mSettings.amplitude * sum / norm;
+}
+
+template <typename T>
+T NoiseTrack<T>::at(double t) const {
+    if constexpr (std::is_same_v<T, double>) {
+        return mOffset + channel(mSettings.seed, t);
+    } else {
+        return mOffset + Vec3(channel(mSettings.seed, t), channel(mSettings.seed + 1, t),
+                              channel(mSettings.seed + 2, t));
+    }
+}
+
+template class NoiseTrack<double>;
+template class NoiseTrack<Vec3>;
+
+}  // namespace blobflow
