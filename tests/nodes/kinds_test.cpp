@@ -145,7 +145,9 @@ TEST(Kinds, EachNodeIsOfTheClassItsRowPromises) {
         EXPECT_EQ(k.space == SpaceMap::Affine, k.kind == NodeKind::Transform);
         EXPECT_EQ(dynamic_cast<const AnchorNode*>(node.get()) != nullptr,
                   k.kind == NodeKind::Anchor);
-        if (k.space != SpaceMap::None) EXPECT_EQ(node->children().size(), 1u);
+        if (k.space != SpaceMap::None) {
+            EXPECT_EQ(node->children().size(), 1u);
+        }
     }
 }
 
