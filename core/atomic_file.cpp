@@ -52,8 +52,26 @@ void AtomicFile::commit() {
     mCommitted = true;
 }
 
+std::pair<uint64_t, std::string> hashFile(const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) throw IoError(path + ": cannot open: " + std::strerror(errno));
+    ContentHash hash;
+    uint64_t size = 0;
+    std::string buffer(size_t(1) << 20, '\0');
+    size_t got = 0;
+    while ((got = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) {
+        hash.add(buffer.data(), got);
+        size += got;
+    }
+    const bool failed = std::ferror(f);
+    std::fclose(f);
+    if (failed) throw IoError(path + ": cannot read");
+    return {size, hash.hex()};
+}
+
 AtomicWriter::AtomicWriter(std::string targetPath, openvdb::util::NullInterrupter* interrupter)
     : mFile(std::move(targetPath)), mInterrupter(interrupter) {
+    throwIfInterrupted(mInterrupter);  // a stop makes no temporary file
     mOut = std::fopen(mFile.tempPath().c_str(), "wb");
     if (!mOut)
         throw IoError(mFile.targetPath() + ": cannot open for writing: " + std::strerror(errno));

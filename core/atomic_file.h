@@ -4,9 +4,11 @@
 #include "core/interrupt.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 
 struct XXH3_state_s;  // xxhash.h
 
@@ -30,6 +32,10 @@ private:
     };
     std::unique_ptr<XXH3_state_s, FreeState> mState;
 };
+
+/// A file's size and content hash (ContentHash::hex), in one pass of 1 MiB reads (a whole
+/// file is never held in memory). @throw IoError if it cannot be read.
+std::pair<uint64_t, std::string> hashFile(const std::string& path);
 
 /// A file being written atomically. Write to tempPath(), then commit(); if commit() is never
 /// called (an exception), the destructor removes the temporary file and the target is untouched.

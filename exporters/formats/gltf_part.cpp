@@ -56,7 +56,6 @@ std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame
     unsigned char length[sizeof(uint64_t)];
     for (size_t i = 0; i < sizeof(length); ++i)
         length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
-    throwIfInterrupted(interrupter);  // before the file is made: nothing to remove on a stop
     AtomicWriter out(path, interrupter);
     out.write(kMagic, sizeof(kMagic));
     out.write(length, sizeof(length));

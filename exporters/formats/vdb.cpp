@@ -7,6 +7,7 @@
 #include <openvdb/io/Stream.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <new>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -143,6 +144,11 @@ openvdb::FloatGrid::Ptr readVdbFloatGrid(const std::string& path, const std::str
         in.close();
     } catch (const openvdb::Exception& e) {
         throw CacheFileError(path + ": cannot read VDB grid \"" + name + "\": " + e.what());
+    } catch (const std::bad_alloc&) {
+        throw;  // out of memory: the machine's failure (the structure check bounds what a file
+                // asks)
+    } catch (const std::exception& e) {  // a stream's or the standard library's, from bad data
+        throw CacheFileError(path + ": cannot read VDB grid \"" + name + "\": " + e.what());
     }
     if (!grid) throw CacheFileError(path + ": grid \"" + name + "\" is not a FloatGrid");
     return grid;
@@ -174,8 +180,15 @@ VdbFrame readVdbFrame(const std::string& path) {
         }
         in.close();
         frame.surface = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    } catch (const CacheFileError&) {
+        throw;
     } catch (const openvdb::Exception& e) {
         throw CacheFileError(path + ": cannot read VDB grid \"surface\": " + e.what());
+    } catch (const std::bad_alloc&) {
+        throw;  // out of memory: the machine's failure (the structure check bounds what a file
+                // asks)
+    } catch (const std::exception& e) {  // a stream's or the standard library's, from bad data
+        throw CacheFileError(path + ": cannot read VDB: " + e.what());
     }
     if (!frame.surface) throw CacheFileError(path + ": grid \"surface\" is not a float grid");
     const openvdb::MetaMap& meta = *frame.surface;

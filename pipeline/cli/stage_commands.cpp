@@ -193,9 +193,10 @@ Command addExport(CLI::App& app, CommonOptions& common) {
 
 /// check: the report of every meshed frame, and whether the --expect rules hold.
 int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progress) {
-    const StageOptions o = common.stageOptions(progress);
-    // The handler is installed as for the other cache stages, but check takes no interrupter.
-    installSignalInterrupter();
+    // SIGINT or SIGTERM: check stops (between frames or inside one) and reports nothing.
+    StageOptions o = common.stageOptions(progress);
+    const Interrupter& stop = installSignalInterrupter();
+    o.interrupter = &stop;
     const CheckRules rules = [&] {
         try {
             return parseCheckRules(a.expect);
@@ -208,6 +209,12 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     }();
     if (!a.plot.empty()) requireFileExtension("--plot", a.plot, ".svg");
     const std::vector<FrameCheck> checks = runCheckStage(a.dir, o);
+    if (stop.heeded()) {
+        std::cerr << "blobflow check: stopped by "
+                  << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
+                  << checks.size() << " frames; no report\n";
+        return interruptedExitCode(stop.signal());
+    }
     if (checks.empty()) {
         Diagnostic d;
         d.file = a.dir;

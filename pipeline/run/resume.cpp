@@ -190,8 +190,7 @@ bool FrameRecords::intact(int frame, const FrameKey* key,
         if (!files.is_object() || files.empty()) return false;
         for (auto it = files.begin(); it != files.end(); ++it) {
             const std::string file = mCache.dir() + "/" + it.key();
-            if (!fileExists(file) || contentHash(readFile(file)) != it->get<std::string>())
-                return false;
+            if (!fileExists(file) || hashFile(file).second != it->get<std::string>()) return false;
         }
         return true;
     } catch (const std::exception&) {
@@ -202,7 +201,7 @@ bool FrameRecords::intact(int frame, const FrameKey* key,
 void FrameRecords::markComplete(int frame, const FrameKey& key,
                                 const std::vector<std::string>& files) const {
     std::vector<std::pair<std::string, std::string>> hashed;
-    for (const std::string& f : files) hashed.emplace_back(f, contentHash(readFile(f)));
+    for (const std::string& f : files) hashed.emplace_back(f, hashFile(f).second);
     markComplete(frame, key, hashed);
 }
 

@@ -768,20 +768,22 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const StageOptions
         reader, framesOf(m, options), [&](int f) { return finalMeshPath(cache, f); },
         "mesh " + filePattern(cache.meshPath(m.frameStart)), options.allowMissing, options.missing);
     // A few frames at a time in parallel, reported in frame order (the first damaged frame's
-    // error, whatever the thread count).
+    // error, whatever the thread count). A stop ends it between frames or inside a frame's
+    // analysis: the caller sees it in its interrupter (heeded) and reports no checks.
+    StageInterrupter interrupter(options.interrupter);
     streamFrames<FrameCheck>(
-        frames, [] { return false; },
+        frames, [&] { return stopRequested(options); },
         [&](int frame) {
             openvdb::FloatGrid::Ptr grid;
             if (fileExists(cache.vdbPath(frame))) grid = readCacheVdb(reader, frame).surface;
             return checkFrame(frame, finalMesh(reader, frame), grid.get(),
-                              reader.creatureState(frame));
+                              reader.creatureState(frame), &interrupter);
         },
         [&](FrameCheck c) {
             report(options, "check", checks.size(), frames.size(), c.frame);
             checks.push_back(std::move(c));
         },
-        [](FrameCheck) {});  // nothing polls a stop here: no frame is given up
+        [](FrameCheck) {});
     if (options.progress) options.progress->finish();
     return checks;
 }

@@ -4,10 +4,7 @@
 #include "core/io_error.h"
 #include "exporters/formats/vdb_structure.h"
 
-#include <cerrno>
-#include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 
 namespace blobflow {
@@ -19,24 +16,6 @@ bool endsWith(const std::string& s, const std::string& end) {
 
 std::string fileName(const std::string& path) {
     return std::filesystem::path(path).filename().string();
-}
-
-/// Size and content hash of a file, in one pass of 1 MiB reads.
-std::pair<uint64_t, std::string> hashFile(const std::string& path) {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) throw IoError(path + ": cannot open: " + std::strerror(errno));
-    ContentHash hash;
-    uint64_t size = 0;
-    std::string buffer(size_t(1) << 20, '\0');
-    size_t got = 0;
-    while ((got = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) {
-        hash.add(buffer.data(), got);
-        size += got;
-    }
-    const bool failed = std::ferror(f);
-    std::fclose(f);
-    if (failed) throw IoError(path + ": cannot read");
-    return {size, hash.hex()};
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -67,10 +68,10 @@ protected:
     /// Runs each command over the damaged folder: exit 2, every message in the error, no
     /// crash or internal error, and no file of the folder changed.
     void expectRefused(const std::vector<std::string>& commands,
-                       const std::vector<std::string>& messages) {
+                       const std::vector<std::string>& messages, const std::string& shell = "") {
         const auto before = snapshot(mCache);
         for (const std::string& command : commands) {
-            const test::Result r = test::blobflow(command + " " + mCache + " --quiet", 60);
+            const test::Result r = test::blobflow(command + " " + mCache + " --quiet", 60, shell);
             EXPECT_EQ(r.code, 2) << command << "\n" << r.err;
             for (const std::string& m : messages)
                 EXPECT_NE(r.err.find(m), std::string::npos)
@@ -90,6 +91,10 @@ test::ScratchDir* DamagedCache::sDir = nullptr;
 
 const std::vector<std::string> kVdbReaders = {"mesh", "check", "export",
                                               "preview --sheet --png /dev/null/x.png"};
+// The same on two threads, as they run under memoryBound() (each thread reserves memory).
+const std::vector<std::string> kBoundedVdbReaders = {
+    "mesh --threads 2", "check --threads 2", "export --threads 2",
+    "preview --threads 2 --sheet --png /dev/null/x.png"};
 const std::vector<std::string> kMeshReaders = {"subdivide", "check", "export"};
 
 TEST_F(DamagedCache, ATruncatedVdbIsCutShort) {
@@ -296,6 +301,149 @@ TEST_F(DamagedCache, TheVdbStructureCheckRefusesEveryCutOfARealFile) {
         } catch (const CacheFileError&) {
         }
     }
+}
+
+/// Where the first grid of a .vdb this suite wrote lies (io::File's layout, one uniform-scale
+/// level set): offsets of its descriptor's end position, its root's child count, its first
+/// leaf buffer's compressed size, and its byte range.
+struct FirstGrid {
+    size_t endPosAt = 0, childCountAt = 0,
+           leafSizeAt = 0;  // the tile count is before the child count
+    uint64_t blockPos = 0, endPos = 0;
+};
+
+FirstGrid firstGrid(const std::string& b) {
+    const auto u32 = [&](size_t at) {
+        uint32_t v = 0;
+        std::memcpy(&v, b.data() + at, 4);
+        return v;
+    };
+    const auto u64 = [&](size_t at) {
+        uint64_t v = 0;
+        std::memcpy(&v, b.data() + at, 8);
+        return v;
+    };
+    size_t p = 8 + 4 + 8 + 1 + 36;  // magic, version, library version, offsets flag, UUID
+    const auto skipString = [&] { p += 4 + u32(p); };
+    const auto skipMeta = [&] {
+        const uint32_t n = u32(p);
+        p += 4;
+        for (uint32_t i = 0; i < n; ++i) {
+            skipString();
+            skipString();
+            skipString();  // a value is sized as a string is
+        }
+    };
+    skipMeta();
+    p += 4;  // the grid count
+    skipString();
+    skipString();
+    skipString();
+    FirstGrid g;
+    const uint64_t gridPos = u64(p);
+    g.blockPos = u64(p + 8);
+    g.endPos = u64(p + 16);
+    g.endPosAt = p + 16;
+    p = gridPos + 4;  // past the compression flags
+    skipMeta();
+    const std::string map = b.substr(p + 4, u32(p));
+    skipString();
+    EXPECT_EQ(map, "UniformScaleMap");
+    p += 120;                        // its five Vec3d
+    g.childCountAt = p + 4 + 4 + 4;  // buffer count, background, tile count
+    // The first leaf's buffer: its mask, the compression byte, what that byte adds, the size.
+    const int meta = b[g.blockPos + 64];
+    g.leafSizeAt = g.blockPos + 65 + (meta == 2 || meta == 4 || meta == 5 ? 4 : 0) +
+                   (meta == 5 ? 4 : 0) + (meta >= 3 && meta <= 5 ? 64 : 0);
+    return g;
+}
+
+void putU32(std::string& b, size_t at, uint32_t v) { std::memcpy(&b[at], &v, 4); }
+void putU64(std::string& b, size_t at, uint64_t v) { std::memcpy(&b[at], &v, 8); }
+
+/// The shell prefix that bounds the stages' address space to 2 GB (a garbled length would ask
+/// for more). Not under ASan, whose shadow memory takes terabytes of it.
+std::string memoryBound() {
+#if defined(__SANITIZE_ADDRESS__)
+    return "";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    return "";
+#else
+    return "ulimit -v 2000000; MALLOC_ARENA_MAX=2 ";
+#endif
+#else
+    return "ulimit -v 2000000; MALLOC_ARENA_MAX=2 ";
+#endif
+}
+
+// Unrecorded files whose structure is garbled below the grid descriptors: the structure check
+// walks the tree as OpenVDB reads it, so every stage refuses them within bounded memory.
+TEST_F(DamagedCache, AnUnrecordedVdbDeclaringAHugeCompressedBufferIsRefused) {
+    std::string bytes = readFile(file("ball.0002.vdb"));
+    const FirstGrid g = firstGrid(bytes);
+    const uint64_t declared = [&] {
+        uint64_t v = 0;
+        std::memcpy(&v, bytes.data() + g.leafSizeAt, 8);
+        return v;
+    }();
+    ASSERT_GT(declared, 16u) << "the first leaf holds no compressed values";
+    ASSERT_LT(declared, bytes.size());
+    putU64(bytes, g.leafSizeAt, 4000000000u);  // 4 GB, allocated before it is read
+    writeBytes(file("ball.0002.vdb"), bytes);
+    fs::remove(file("ball.0002.record.json"));
+    expectRefused(kBoundedVdbReaders,
+                  {file("ball.0002.vdb") + ": not a whole VDB file", "declares 4000000000",
+                   "frame 2", "no record vouches for it", "blobflow levelset "},
+                  memoryBound());
+}
+
+TEST_F(DamagedCache, AnUnrecordedVdbWithGarbledTopologyIsRefused) {
+    const std::string whole = readFile(file("ball.0002.vdb"));
+    fs::remove(file("ball.0002.record.json"));
+    const FirstGrid g = firstGrid(whole);
+    // OpenVDB reads 2^31 tiles on (about 100 s past the file's end), or allocates a 32^3 node
+    // per child it is told of (400 kB each, until one's values fail to decompress).
+    for (const auto& [at, message] : {std::pair{g.childCountAt - 4, "claims 2147483647 tiles"},
+                                      std::pair{g.childCountAt, "claims 2147483647 top nodes"}}) {
+        std::string bytes = whole;
+        putU32(bytes, at, 0x7fffffff);
+        writeBytes(file("ball.0002.vdb"), bytes);
+        expectRefused(kBoundedVdbReaders,
+                      {file("ball.0002.vdb") + ": not a whole VDB file", message}, memoryBound());
+    }
+}
+
+TEST_F(DamagedCache, AnUnrecordedVdbCutInALeafBufferIsRefused) {
+    std::string bytes = readFile(file("ball.0002.vdb"));
+    const FirstGrid g = firstGrid(bytes);
+    ASSERT_EQ(g.endPos, bytes.size());
+    const uint64_t cut = g.blockPos + (g.endPos - g.blockPos) / 2;
+    bytes.resize(cut);
+    putU64(bytes, g.endPosAt, cut);  // the grid's range says it ends there
+    writeBytes(file("ball.0002.vdb"), bytes);
+    fs::remove(file("ball.0002.record.json"));
+    expectRefused(kBoundedVdbReaders, {file("ball.0002.vdb") + ": not a whole VDB file", "frame 2"},
+                  memoryBound());
+}
+
+// Garbled bytes anywhere (not only the head) are refused by the walk or pass it to a read that
+// refuses them, never more: no crash, no runaway allocation, no other exception.
+TEST_F(DamagedCache, TheVdbStructureCheckWalksGarbledTreesSafely) {
+    const std::string bytes = readFile(file("ball.0001.vdb"));
+    std::mt19937 random(11);
+    int refused = 0;
+    for (int i = 0; i < 3000; ++i) {
+        std::string garbled = bytes;
+        for (int k = 0; k < 1 + i % 4; ++k)
+            garbled[random() % bytes.size()] = static_cast<char>(random());
+        try {
+            checkVdbStructure(garbled, "garbled.vdb");
+        } catch (const CacheFileError&) {
+            ++refused;
+        }
+    }
+    EXPECT_GT(refused, 0);
 }
 
 }  // namespace

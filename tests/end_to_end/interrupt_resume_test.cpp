@@ -322,6 +322,25 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
 
 // `mesh`, `subdivide` and `export` exit 130 only when they gave work up: a stop that arrives
 // after their last look at the interrupter (every frame done) leaves them successful.
+// check stops on the first SIGINT (it used to install the handler and pass no interrupter, so the
+// signal was swallowed and the check ran to its end): exit 130, a line saying so, no report.
+TEST_F(InterruptResume, SigintStopsCheck) {
+    Child child({"check", reference.string(), "--progress", "--threads", "1"},
+                scratch.path() / "check");
+    ASSERT_GT(child.pid(), 0);
+    // Its first progress line comes after the handler is installed and frame 1 is checked.
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    while (child.err().find("check") == std::string::npos && Clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ASSERT_NE(child.err().find("check"), std::string::npos) << "no progress from check";
+    child.signal(SIGINT);
+    ASSERT_EQ(child.wait(), 130) << child.err();
+    EXPECT_TRUE(child.exited()) << "ended by SIGINT instead of stopping cleanly";
+    EXPECT_NE(child.err().find("blobflow check: stopped by SIGINT after "), std::string::npos)
+        << child.err();
+    EXPECT_EQ(readFile((scratch.path() / "check.out").string()), "") << "a report after a stop";
+}
+
 TEST(Interrupter, IsHeededOnlyWhenAskedAfterTheStop) {
     Interrupter stop;
     EXPECT_FALSE(stop.requested());

@@ -134,6 +134,16 @@ void expectStopsAtEveryPoll(
     }
 }
 
+// Every writer polls once before it makes its temporary file: a stop then leaves nothing at all.
+TEST(InterruptedWrite, AWriterStoppedBeforeItStartsMakesNoFile) {
+    const test::ScratchDir scratch("stopped_writer");
+    StopAtPoll stop(1, scratch.path());
+    EXPECT_THROW(AtomicWriter(scratch / "out.ply", &stop), FrameInterrupted);
+    EXPECT_EQ(stop.polls(), 1u);
+    EXPECT_FALSE(stop.tempSeen());
+    EXPECT_TRUE(filesIn(scratch.path()).empty());
+}
+
 TEST(InterruptedWrite, PlyStopsAtEveryPollAndLeavesTheFileAsItWas) {
     const Mesh mesh = planeMesh(450);  // 202500 vertices: 12 MB
     expectStopsAtEveryPoll(

@@ -3,16 +3,21 @@
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "exporters/formats/obj.h"
+#include "exporters/formats/vdb_structure.h"
 #include "nodes/primitives.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/math/Maps.h>
+#include <openvdb/tools/LevelSetSphere.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 namespace blobflow {
 namespace {
@@ -207,6 +212,155 @@ TEST(Obj, MalformedFileNamesTheLine) {
     } catch (const IoError& e) {
         EXPECT_NE(std::string(e.what()).find("bad.obj:4"), std::string::npos) << e.what();
     }
+}
+
+// The structure check walks a tree as OpenVDB reads it: every layout io::File writes passes it
+// (and reads back), over each map type, compression, half floats, tiles, and vec3s grids.
+TEST(VdbStructure, PassesEveryLayoutOpenVdbWrites) {
+    openvdb::initialize();
+    const test::ScratchDir scratch;
+    using namespace openvdb::math;
+    const std::vector<std::pair<const char*, openvdb::math::Transform::Ptr>> transforms = {
+        {"uniform scale", openvdb::math::Transform::createLinearTransform(0.1)},
+        {"uniform scale translate",
+         openvdb::math::Transform::Ptr(new openvdb::math::Transform(
+             MapBase::Ptr(new UniformScaleTranslateMap(0.1, openvdb::Vec3d(1, 2, 3)))))},
+        {"scale", openvdb::math::Transform::Ptr(new openvdb::math::Transform(
+                      MapBase::Ptr(new ScaleMap(openvdb::Vec3d(0.1, 0.2, 0.3)))))},
+        {"scale translate",
+         openvdb::math::Transform::Ptr(new openvdb::math::Transform(MapBase::Ptr(
+             new ScaleTranslateMap(openvdb::Vec3d(0.1, 0.2, 0.3), openvdb::Vec3d(1, 2, 3)))))},
+        {"translation", openvdb::math::Transform::Ptr(new openvdb::math::Transform(
+                            MapBase::Ptr(new TranslationMap(openvdb::Vec3d(1, 2, 3)))))},
+        {"affine", openvdb::math::Transform::createLinearTransform(
+                       openvdb::math::rotation<openvdb::Mat4d>(openvdb::math::X_AXIS, 0.3))},
+        {"frustum", openvdb::math::Transform::createFrustumTransform(
+                        openvdb::BBoxd(openvdb::Vec3d(0), openvdb::Vec3d(40)), 0.5, 2.0, 0.1)}};
+    const std::vector<uint32_t> compressions = {
+        openvdb::io::COMPRESS_NONE, openvdb::io::COMPRESS_ACTIVE_MASK, openvdb::io::COMPRESS_ZIP,
+        openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK,
+        openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK};
+    struct Layout {
+        const char* what;
+        openvdb::math::Transform::Ptr xform;
+        uint32_t compression;
+        bool half;
+    };
+    std::vector<Layout> layouts;  // every compression, whole and half, then every other map
+    for (uint32_t compression : compressions)
+        for (bool half : {false, true})
+            layouts.push_back({transforms[0].first, transforms[0].second, compression, half});
+    for (size_t i = 1; i < transforms.size(); ++i)
+        layouts.push_back(
+            {transforms[i].first, transforms[i].second, compressions.back(), i % 2 == 1});
+    int files = 0;
+    for (const auto& [what, xform, compression, half] : layouts) {
+        SCOPED_TRACE(std::string(what) + ", compression " + std::to_string(compression) +
+                     (half ? ", half" : ""));
+        openvdb::FloatGrid::Ptr surface =
+            openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(1.0f, {0, 0, 0}, 0.1f);
+        surface->setName("surface");
+        surface->setTransform(xform->copy());
+        surface->setSaveFloatAsHalf(half);
+        // Tiles at every level, active and not, and a grid of another class.
+        openvdb::FloatGrid::Ptr density = openvdb::FloatGrid::create(0.0f);
+        density->setName("density");
+        density->setGridClass(openvdb::GRID_FOG_VOLUME);
+        density->fill(openvdb::CoordBBox({-20, -20, -20}, {20, 40, 8}), 1.0f);
+        density->tree().setValueOff(openvdb::Coord(5, 5, 5), 0.5f);
+        density->fill(openvdb::CoordBBox({128, 0, 0}, {255, 127, 127}), 3.0f);
+        density->fill(openvdb::CoordBBox({8192, 0, 0}, {12287, 4095, 4095}), 2.0f);
+        density->setSaveFloatAsHalf(half);
+        openvdb::Vec3SGrid::Ptr color = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.5f));
+        color->setName("Cd");
+        for (auto it = surface->cbeginValueOn(); it; ++it)
+            color->tree().setValue(it.getCoord(),
+                                   openvdb::Vec3s(float(it.getCoord().x()), 0.25f, 1.0f));
+        color->setSaveFloatAsHalf(half);
+        openvdb::Int32Grid::Ptr other = openvdb::Int32Grid::create(3);  // not walked
+        other->setName("labels");
+        other->tree().setValue(openvdb::Coord(1, 2, 3), 7);
+        const std::string path = scratch / ("l" + std::to_string(files++) + ".vdb");
+        openvdb::io::File out(path);
+        out.setCompression(compression);
+        out.write({surface, density, color, other});
+        out.close();
+        EXPECT_NO_THROW(checkVdbFileStructure(path));
+        const VdbFrame back = readVdbFrame(path);
+        EXPECT_EQ(back.surface->activeVoxelCount(), surface->activeVoxelCount());
+        EXPECT_EQ(back.density->activeVoxelCount(), density->activeVoxelCount());
+        EXPECT_EQ(back.color->activeVoxelCount(), color->activeVoxelCount());
+    }
+}
+
+// A grid blobflow reads must be a tree the walk knows: another type would reach OpenVDB unwalked.
+TEST(VdbStructure, RefusesAGridItReadsOfAnotherType) {
+    openvdb::initialize();
+    const test::ScratchDir scratch;
+    openvdb::Int32Grid::Ptr surface = openvdb::Int32Grid::create(0);
+    surface->setName("surface");
+    surface->tree().setValue(openvdb::Coord(0), 1);
+    const std::string path = scratch / "int.vdb";
+    openvdb::io::File out(path);
+    out.write({surface});
+    out.close();
+    try {
+        checkVdbFileStructure(path);
+        FAIL() << "an int32 surface passed";
+    } catch (const CacheFileError& e) {
+        EXPECT_NE(std::string(e.what()).find("of type Tree_int32_5_4_3"), std::string::npos)
+            << e.what();
+    }
+}
+
+// OpenVDB reads a registered metadata type's value by its type, whatever the entry's size says:
+// the walk's table of them must be the library's, type for type and size for size.
+TEST(VdbStructure, KnowsEveryMetadataTypeOpenVdbRegisters) {
+    openvdb::initialize();
+    const std::vector<std::string> names = {"bool",
+                                            "mask",
+                                            "half",
+                                            "float",
+                                            "double",
+                                            "int8",
+                                            "uint8",
+                                            "int16",
+                                            "uint16",
+                                            "int32",
+                                            "uint32",
+                                            "int64",
+                                            "vec2i",
+                                            "vec2s",
+                                            "vec2d",
+                                            "vec3u8",
+                                            "vec3u16",
+                                            "vec3i",
+                                            "vec3s",
+                                            "vec3d",
+                                            "vec4i",
+                                            "vec4s",
+                                            "vec4d",
+                                            "string",
+                                            "mat3s",
+                                            "mat3d",
+                                            "mat4s",
+                                            "mat4d",
+                                            "quats",
+                                            "quatd",
+                                            "ptidx32",
+                                            "ptidx64",
+                                            "ptdataidx32",
+                                            "ptdataidx64",
+                                            openvdb::io::DelayedLoadMetadata::staticTypeName()};
+    for (const std::string& name : names) {
+        const int bytes = vdbMetadataBytes(name);
+        EXPECT_EQ(openvdb::Metadata::isRegisteredType(name), bytes >= 0) << name;
+        if (bytes < 0) continue;
+        if (bytes <= 0) continue;
+        EXPECT_EQ(openvdb::Metadata::createMetadata(name)->size(), openvdb::Index32(bytes)) << name;
+    }
+    EXPECT_EQ(vdbMetadataBytes("string"), 0);
+    EXPECT_EQ(vdbMetadataBytes("__delayedload"), 0);
 }
 
 }  // namespace

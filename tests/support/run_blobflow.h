@@ -18,15 +18,17 @@ struct Result {
 };
 
 /// Runs `blobflow ARGS` in a shell, capturing stdout, stderr and the exit code. With a time
-/// limit (seconds), a hang fails as exit code 124.
-inline Result blobflow(const std::string& args, int timeLimitSeconds = 0) {
+/// limit (seconds), a hang fails as exit code 124. `shell` runs first in the same shell (e.g.
+/// `ulimit -v N;`).
+inline Result blobflow(const std::string& args, int timeLimitSeconds = 0,
+                       const std::string& shell = "") {
     const ScratchDir tmp("capture");
     const std::string out = tmp / "stdout.txt";
     const std::string err = tmp / "stderr.txt";
     const std::string limit =
         timeLimitSeconds > 0 ? "timeout -k 5 " + std::to_string(timeLimitSeconds) + " " : "";
     const std::string cmd =
-        limit + std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
+        shell + limit + std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
     const int status = std::system(cmd.c_str());
     Result r;
     r.code = WIFEXITED(status)     ? WEXITSTATUS(status)
