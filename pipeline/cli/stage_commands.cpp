@@ -230,7 +230,8 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     else {
         std::cout << checkReportTable(checks);
         if (!common.missing.empty())
-            std::cout << "missing: frames " << frameList(common.missing) << " (--allow-missing)\n";
+            std::cout << "missing: frame" << (common.missing.size() > 1 ? "s " : " ")
+                      << frameList(common.missing) << " (--allow-missing)\n";
         for (const std::string& f : failures) std::cout << "FAILED: " << f << "\n";
     }
     return failures.empty() ? kExitOk : kExitCheckFailed;

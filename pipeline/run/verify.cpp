@@ -101,14 +101,30 @@ void CacheReader::verify(int frame, const std::string& path) const {
     }
 }
 
+/// A file that was read (verified, or without a record) but does not parse: the frame and the
+/// command that remakes it, as for a mismatch.
+template <class Parse>
+auto parsed(const CacheReader& reader, int frame, const std::string& path, Parse parse) {
+    const std::string bytes = reader.read(frame, path);
+    try {
+        return parse(bytes);
+    } catch (const CacheFileError& e) {
+        throw CacheFileError(std::string(e.what()) + ": frame " + std::to_string(frame) +
+                             ": remake it with `" +
+                             reader.remakeCommand(path, std::to_string(frame)) + "`");
+    }
+}
+
 Mesh CacheReader::mesh(int frame, const std::string& path) const {
-    return parseMeshCache(read(frame, path), path);
+    return parsed(*this, frame, path,
+                  [&](const std::string& b) { return parseMeshCache(b, path); });
 }
 
 std::optional<CreatureState> CacheReader::creatureState(int frame) const {
     const std::string path = mCache.statePath(frame);
     if (!fileExists(path) && !entry(frame, path)) return std::nullopt;
-    return parseCreatureState(read(frame, path), path);
+    return parsed(*this, frame, path,
+                  [&](const std::string& b) { return parseCreatureState(b, path); });
 }
 
 std::string frameList(const std::vector<int>& frames) {

@@ -158,7 +158,7 @@ TEST_F(DamagedCache, AMissingFrameIsAHole) {
     EXPECT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("blobflow check: warning: frame 2 is missing"), std::string::npos)
         << r.err;
-    EXPECT_NE(r.out.find("missing: frames 2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("missing: frame 2 (--allow-missing)"), std::string::npos) << r.out;
 }
 
 TEST_F(DamagedCache, AFileItsRecordListsButThatIsGoneIsNamed) {
@@ -197,7 +197,9 @@ TEST_F(DamagedCache, AMeshIndexOutOfRangeIsRefused) {
     fs::remove(file("ball.0001.record.json"));
     // The last face's last index (faces: a count byte, then int32 indices).
     patchMesh(file("ball_mesh.0001.ply"), 4, std::string("\xff\xff\xff\x7f", 4));
-    expectRefused(kMeshReaders, {file("ball_mesh.0001.ply") + ": face ", "outside the "});
+    expectRefused(kMeshReaders,
+                  {file("ball_mesh.0001.ply") + ": face ", "outside the ",
+                   ": frame 1: remake it with `blobflow mesh " + mCache + " --frames 1`"});
 }
 
 TEST_F(DamagedCache, NanCoordinatesAreRefused) {
