@@ -63,6 +63,7 @@ struct Scene {
     /// it reaches the manifest, no frame's output.
     std::string subject;
     std::string defaultQuality = "final";  ///< what `run` and `levelset` use without --quality
+    std::string quality;  ///< the quality applyQuality gave it ("preview", "final"); empty: none
     PreviewSettings preview;
     NodeTemplate root;  ///< the "tree"; type is null when the scene has only creatures
     /// The anemone, the star and the escape response, when the scene has them.

@@ -38,6 +38,7 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.colors = scene.hasMaterials;
     m.parts = scenePartNames(scene);
     m.subject = scene.subject;
+    m.quality = scene.quality;
     return m;
 }
 
@@ -119,6 +120,7 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
               {"colors", m.colors},
               {"parts", m.parts}};
     if (!m.subject.empty()) j["subject"] = m.subject;  // absent: caches stay as they were
+    if (!m.quality.empty()) j["quality"] = m.quality;
     if (m.bounds)
         j["bounds"] = {{"lo", {m.bounds->lo.x, m.bounds->lo.y, m.bounds->lo.z}},
                        {"hi", {m.bounds->hi.x, m.bounds->hi.y, m.bounds->hi.z}}};
@@ -221,6 +223,12 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
             sink.error("/subject", "expected a part name or a JSON pointer of a node");
         else
             m.subject = *v;
+    }
+    if (auto v = r.string("quality", false)) {  // optional: caches of older versions have none
+        if (*v == "preview" || *v == "final")
+            m.quality = *v;
+        else
+            sink.error("/quality", "expected \"preview\" or \"final\", got \"" + *v + "\"");
     }
     if (const Json* b = r.get("bounds")) {  // optional: caches of older versions have none
         const auto corner = [&](const char* key) -> std::optional<glm::vec3> {

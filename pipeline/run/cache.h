@@ -43,6 +43,9 @@ struct CacheManifest {
     /// What previews and the viewer frame by default (Scene::subject): a part name or a JSON
     /// pointer of a node; empty: the creatures. Written only when the scene names one.
     std::string subject;
+    /// The quality the frames were made at ("preview", "final"): the remake commands name it.
+    /// Empty in caches before 2026-12-20 and where none was applied.
+    std::string quality;
 
     static CacheManifest fromScene(const Scene& scene);
     double timeOfFrame(int frame) const { return (frame - 1) / fps; }

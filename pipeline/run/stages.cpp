@@ -495,6 +495,7 @@ NodePtr poseFrame(const Scene& scene, int frame) {
 }
 
 void applyQuality(Scene& scene, const std::string& quality) {
+    if (quality == "final" || quality == "preview") scene.quality = quality;  // to the manifest
     if (quality == "final") return;
     if (quality == "preview") {
         const PreviewSettings& p = scene.preview;

@@ -29,8 +29,11 @@ std::string CacheReader::remakeCommand(const std::string& path, const std::strin
     const std::string name = fileName(path);
     const std::string& dir = mCache.dir();
     const std::string scene = mManifest.sceneFile.empty() ? "SCENE.json" : mManifest.sceneFile;
+    // At the folder's quality: the scene's default might be another (a final folder of a scene
+    // that previews by default), which would make frames of another voxel size.
+    const std::string quality = mManifest.quality.empty() ? "" : " --quality " + mManifest.quality;
     const std::string levelset =
-        "blobflow levelset " + scene + " --out " + dir + " --frames " + frames;
+        "blobflow levelset " + scene + quality + " --out " + dir + " --frames " + frames;
     const bool mesh = name.find("_mesh.") != std::string::npos;
     if (!mesh && name.find("_subd.") == std::string::npos) return levelset;
     const std::string stage = mesh ? "blobflow mesh " : "blobflow subdivide ";

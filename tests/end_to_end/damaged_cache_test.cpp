@@ -448,5 +448,33 @@ TEST_F(DamagedCache, TheVdbStructureCheckWalksGarbledTreesSafely) {
     EXPECT_GT(refused, 0);
 }
 
+// The command a message gives remakes the frame as the folder has it: at the folder's quality,
+// not the scene's default (a final folder of a scene that previews by default), so that
+// following it repairs the folder.
+TEST(DamagedCacheRepair, TheRemakeCommandKeepsTheFoldersQuality) {
+    const test::ScratchDir dir("repair");
+    std::string scene = kScene;
+    scene.insert(1, "\"default_quality\": \"preview\", ");
+    writeBytes(dir.path() / "ball.json", scene);
+    const std::string out = dir / "out";
+    ASSERT_EQ(test::blobflow(
+                  "run " + dir / "ball.json" + " --quality final --out " + out + " --quiet", 120)
+                  .code,
+              0);
+    const std::string vdb = out + "/ball.0002.vdb";
+    const uintmax_t size = fs::file_size(vdb);
+    fs::resize_file(vdb, 300);
+    const test::Result r = test::blobflow("mesh " + out, 60);
+    EXPECT_EQ(r.code, 2) << r.err;
+    const size_t from = r.err.find("`blobflow levelset ");
+    ASSERT_NE(from, std::string::npos) << r.err;
+    const std::string command = r.err.substr(from + 10, r.err.find('`', from + 1) - from - 10);
+    EXPECT_NE(command.find(" --quality final "), std::string::npos) << command;
+    ASSERT_EQ(test::blobflow(command + " --quiet", 120).code, 0) << command;
+    EXPECT_EQ(fs::file_size(vdb), size) << "remade at another voxel size";
+    const test::Result mesh = test::blobflow("mesh " + out + " --quiet", 60);
+    EXPECT_EQ(mesh.code, 0) << mesh.err;
+}
+
 }  // namespace
 }  // namespace blobflow
