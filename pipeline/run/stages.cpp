@@ -523,7 +523,12 @@ std::string emptyFrameWarning(const char* command, int frame) {
 VdbFrame readCacheVdb(const CacheReader& reader, int frame, bool verified) {
     const std::string path = reader.cache().vdbPath(frame);
     if (!verified) reader.verify(frame, path);
-    VdbFrame vdb = readVdbFrame(path);
+    VdbFrame vdb;
+    try {
+        vdb = readVdbFrame(path);
+    } catch (const CacheFileError& e) {  // OpenVDB refused what the checks let through
+        throw reader.damaged(frame, path, e.what());
+    }
     const auto refuse = [&](const std::string& what) {
         return CacheFileError(path + ": frame " + std::to_string(frame) + ": " + what +
                               ": remake it with `" +

@@ -104,17 +104,21 @@ void CacheReader::verify(int frame, const std::string& path) const {
     }
 }
 
-/// A file that was read (verified, or without a record) but does not parse: the frame and the
-/// command that remakes it, as for a mismatch.
+CacheFileError CacheReader::damaged(int frame, const std::string& path,
+                                    const std::string& message) const {
+    return CacheFileError(message + ": frame " + std::to_string(frame) + ": remake it with `" +
+                          remakeCommand(path, std::to_string(frame)) + "`");
+}
+
+/// A file that was read (verified, or without a record) but does not parse: named with its
+/// frame and the command that remakes it, as a mismatch is.
 template <class Parse>
 auto parsed(const CacheReader& reader, int frame, const std::string& path, Parse parse) {
     const std::string bytes = reader.read(frame, path);
     try {
         return parse(bytes);
     } catch (const CacheFileError& e) {
-        throw CacheFileError(std::string(e.what()) + ": frame " + std::to_string(frame) +
-                             ": remake it with `" +
-                             reader.remakeCommand(path, std::to_string(frame)) + "`");
+        throw reader.damaged(frame, path, e.what());
     }
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "core/creature_state.h"
+#include "core/io_error.h"
 #include "core/mesh.h"
 #include "pipeline/run/cache.h"
 #include "pipeline/run/resume.h"
@@ -45,6 +46,10 @@ public:
     /// The frame's creature state sidecar, verified; nullopt when it has none (and its record
     /// lists none).
     std::optional<CreatureState> creatureState(int frame) const;
+
+    /// A file of the frame that a reader refused after its checks (`message` names it), with
+    /// the frame and the command that remakes it.
+    CacheFileError damaged(int frame, const std::string& path, const std::string& message) const;
 
     /// The command that remakes a frame's file, for messages:
     /// `blobflow levelset SCENE --out DIR --frames 3` for a .vdb, ...

@@ -429,6 +429,21 @@ TEST_F(DamagedCache, AnUnrecordedVdbCutInALeafBufferIsRefused) {
                   memoryBound());
 }
 
+// Bytes garbled inside a compressed buffer keep the structure: the walk passes it, OpenVDB's
+// Blosc refuses it, and the stages name the frame and the command as for any damage.
+TEST_F(DamagedCache, AnUnrecordedVdbWithGarbledCompressedValuesIsRefused) {
+    std::string bytes = readFile(file("ball.0002.vdb"));
+    const FirstGrid g = firstGrid(bytes);
+    EXPECT_NO_THROW(checkVdbStructure(bytes, "whole.vdb"));
+    bytes.replace(g.leafSizeAt + 8 + 16, 32, 32, '\xff');  // past the size and Blosc's header
+    EXPECT_NO_THROW(checkVdbStructure(bytes, "garbled.vdb"));
+    writeBytes(file("ball.0002.vdb"), bytes);
+    fs::remove(file("ball.0002.record.json"));
+    expectRefused({"mesh", "check", "preview --sheet --png /dev/null/x.png"},
+                  {file("ball.0002.vdb") + ": cannot read VDB", ": frame 2: remake it with `",
+                   "blobflow levelset "});
+}
+
 // Garbled bytes anywhere (not only the head) are refused by the walk or pass it to a read that
 // refuses them, never more: no crash, no runaway allocation, no other exception.
 TEST_F(DamagedCache, TheVdbStructureCheckWalksGarbledTreesSafely) {
