@@ -211,8 +211,9 @@ Command addExport(CLI::App& app, CommonOptions& common) {
 int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progress) {
     CheckOptions o;
     common.fill(o, progress);
-    // The handler is installed as for the other cache stages, but check takes no interrupter.
-    installSignalInterrupter();
+    // SIGINT or SIGTERM: check stops (between frames or inside one) and reports nothing.
+    const Interrupter& stop = installSignalInterrupter();
+    o.interrupter = &stop;
     const CheckRules rules = [&] {
         try {
             return parseCheckRules(a.expect);
@@ -225,6 +226,12 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     }();
     if (!a.plot.empty()) requireFileExtension("--plot", a.plot, ".svg");
     const std::vector<FrameCheck> checks = runCheckStage(a.dir, o);
+    if (stop.heeded()) {
+        std::cerr << "blobflow check: stopped by "
+                  << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
+                  << checks.size() << " frames; no report\n";
+        return interruptedExitCode(stop.signal());
+    }
     if (checks.empty()) {
         Diagnostic d;
         d.file = a.dir;
@@ -240,7 +247,8 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     else {
         std::cout << checkReportTable(checks);
         if (!common.missing.empty())
-            std::cout << "missing: frames " << frameList(common.missing) << " (--allow-missing)\n";
+            std::cout << "missing: frame" << (common.missing.size() > 1 ? "s " : " ")
+                      << frameList(common.missing) << " (--allow-missing)\n";
         for (const std::string& f : failures) std::cout << "FAILED: " << f << "\n";
     }
     return failures.empty() ? kExitOk : kExitCheckFailed;

@@ -34,6 +34,7 @@ NodePtr poseFrame(const Scene& scene, int frame) {
 }
 
 void applyQuality(Scene& scene, const std::string& quality) {
+    if (quality == "final" || quality == "preview") scene.quality = quality;  // to the manifest
     if (quality == "final") return;
     if (quality == "preview") {
         const PreviewSettings& p = scene.preview;
@@ -61,7 +62,12 @@ std::string emptyFrameWarning(const char* command, int frame) {
 VdbFrame readCacheVdb(const CacheReader& reader, int frame, bool verified) {
     const std::string path = reader.cache().vdbPath(frame);
     if (!verified) reader.verify(frame, path);
-    VdbFrame vdb = readVdbFrame(path);
+    VdbFrame vdb;
+    try {
+        vdb = readVdbFrame(path);
+    } catch (const CacheFileError& e) {  // OpenVDB refused what the checks let through
+        throw reader.damaged(frame, path, e.what());
+    }
     const auto refuse = [&](const std::string& what) {
         return CacheFileError(path + ": frame " + std::to_string(frame) + ": " + what +
                               ": remake it with `" +
@@ -320,20 +326,22 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const CheckOptions
         reader, options, [&](int f) { return finalMeshPath(cache, f); },
         "mesh " + filePattern(cache.meshPath(m.frameStart)));
     // A few frames at a time in parallel, reported in frame order (the first damaged frame's
-    // error, whatever the thread count).
+    // error, whatever the thread count). A stop ends it between frames or inside a frame's
+    // analysis: the caller sees it in its interrupter (heeded) and reports no checks.
+    StageInterrupter interrupter(options.interrupter);
     streamFrames<FrameCheck>(
-        frames, [] { return false; },
+        frames, [&] { return stopRequested(options); },
         [&](int frame) {
             openvdb::FloatGrid::Ptr grid;
             if (fileExists(cache.vdbPath(frame))) grid = readCacheVdb(reader, frame).surface;
             return checkFrame(frame, finalMesh(reader, frame), grid.get(),
-                              reader.creatureState(frame));
+                              reader.creatureState(frame), &interrupter);
         },
         [&](FrameCheck c) {
             report(options, "check", checks.size(), frames.size(), c.frame);
             checks.push_back(std::move(c));
         },
-        [](FrameCheck) {});  // nothing polls a stop here: no frame is given up
+        [](FrameCheck) {});
     if (options.progress) options.progress->finish();
     return checks;
 }

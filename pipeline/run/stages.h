@@ -59,7 +59,7 @@ struct SubdivideOptions : CacheStageCommon {
 /// `export`.
 struct ExportOptions : CacheStageCommon {};
 
-/// `check`: gives no frame up, so `interrupter` is not polled.
+/// `check`: a stop (the interrupter) ends it with no report.
 struct CheckOptions : CacheStageCommon {};
 
 struct VdbFrame;

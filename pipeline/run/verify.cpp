@@ -4,10 +4,7 @@
 #include "core/io_error.h"
 #include "exporters/formats/vdb_structure.h"
 
-#include <cerrno>
-#include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 
 namespace blobflow {
@@ -21,24 +18,6 @@ std::string fileName(const std::string& path) {
     return std::filesystem::path(path).filename().string();
 }
 
-/// Size and content hash of a file, in one pass of 1 MiB reads.
-std::pair<uint64_t, std::string> hashFile(const std::string& path) {
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) throw IoError(path + ": cannot open: " + std::strerror(errno));
-    ContentHash hash;
-    uint64_t size = 0;
-    std::string buffer(size_t(1) << 20, '\0');
-    size_t got = 0;
-    while ((got = std::fread(buffer.data(), 1, buffer.size(), f)) > 0) {
-        hash.add(buffer.data(), got);
-        size += got;
-    }
-    const bool failed = std::ferror(f);
-    std::fclose(f);
-    if (failed) throw IoError(path + ": cannot read");
-    return {size, hash.hex()};
-}
-
 }  // namespace
 
 CacheReader::CacheReader(const std::string& dir, const CacheManifest& manifest)
@@ -50,8 +29,11 @@ std::string CacheReader::remakeCommand(const std::string& path, const std::strin
     const std::string name = fileName(path);
     const std::string& dir = mCache.dir();
     const std::string scene = mManifest.sceneFile.empty() ? "SCENE.json" : mManifest.sceneFile;
+    // At the folder's quality: the scene's default might be another (a final folder of a scene
+    // that previews by default), which would make frames of another voxel size.
+    const std::string quality = mManifest.quality.empty() ? "" : " --quality " + mManifest.quality;
     const std::string levelset =
-        "blobflow levelset " + scene + " --out " + dir + " --frames " + frames;
+        "blobflow levelset " + scene + quality + " --out " + dir + " --frames " + frames;
     const bool mesh = name.find("_mesh.") != std::string::npos;
     if (!mesh && name.find("_subd.") == std::string::npos) return levelset;
     const std::string stage = mesh ? "blobflow mesh " : "blobflow subdivide ";
@@ -122,14 +104,34 @@ void CacheReader::verify(int frame, const std::string& path) const {
     }
 }
 
+CacheFileError CacheReader::damaged(int frame, const std::string& path,
+                                    const std::string& message) const {
+    return CacheFileError(message + ": frame " + std::to_string(frame) + ": remake it with `" +
+                          remakeCommand(path, std::to_string(frame)) + "`");
+}
+
+/// A file that was read (verified, or without a record) but does not parse: named with its
+/// frame and the command that remakes it, as a mismatch is.
+template <class Parse>
+auto parsed(const CacheReader& reader, int frame, const std::string& path, Parse parse) {
+    const std::string bytes = reader.read(frame, path);
+    try {
+        return parse(bytes);
+    } catch (const CacheFileError& e) {
+        throw reader.damaged(frame, path, e.what());
+    }
+}
+
 Mesh CacheReader::mesh(int frame, const std::string& path) const {
-    return parseMeshCache(read(frame, path), path);
+    return parsed(*this, frame, path,
+                  [&](const std::string& b) { return parseMeshCache(b, path); });
 }
 
 std::optional<CreatureState> CacheReader::creatureState(int frame) const {
     const std::string path = mCache.statePath(frame);
     if (!fileExists(path) && !entry(frame, path)) return std::nullopt;
-    return parseCreatureState(read(frame, path), path);
+    return parsed(*this, frame, path,
+                  [&](const std::string& b) { return parseCreatureState(b, path); });
 }
 
 std::string frameList(const std::vector<int>& frames) {
