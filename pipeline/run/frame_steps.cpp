@@ -98,15 +98,17 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     }
     throwIfInterrupted(interrupter);
     StepTimer timer(timings, StepTimes::kAttributes);
+    const float shell = attributeShellVoxels(scene.adaptivity, scene.subdivideLevels);
     if (scene.hasMaterials) {
-        MaterialGrids materials = buildMaterialGrids(*posed, *out.surface);
+        MaterialGrids materials = buildMaterialGrids(*posed, *out.surface, shell);
         out.color = std::move(materials.color);
         out.roughness = std::move(materials.roughness);
     }
-    if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface);
+    if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface, shell);
     throwIfInterrupted(interrupter);
     if (scene.creatures)
-        out.creature = buildCreatureGrid(posedParts(scene, scene.timeOfFrame(frame)), *out.surface);
+        out.creature =
+            buildCreatureGrid(posedParts(scene, scene.timeOfFrame(frame)), *out.surface, shell);
     throwIfInterrupted(interrupter);
     return out;
 }

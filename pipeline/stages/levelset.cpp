@@ -5,6 +5,7 @@
 #include "nodes/eval/flat_tree.h"
 #include "pipeline/stages/levelset_distance.h"
 
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -456,16 +457,40 @@ openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetS
         setup);
 }
 
+float attributeShellVoxels(double adaptivity, int levels) {
+    return levels == 0 && adaptivity <= 0.2 ? 2.0f : kWholeBand;
+}
+
+openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellVoxels) {
+    openvdb::MaskTree shell(surface.tree(), false, openvdb::TopologyCopy());
+    shell.voxelizeActiveTiles();
+    if (shellVoxels == kWholeBand) return shell;
+    const float limit = shellVoxels * static_cast<float>(surface.voxelSize()[0]);
+    openvdb::tree::LeafManager<openvdb::MaskTree> leaves(shell);
+    leaves.foreach ([&](openvdb::MaskTree::LeafNodeType& leaf, size_t) {
+        const LeafT* values = surface.tree().probeConstLeaf(leaf.origin());
+        for (Index n = 0; n < openvdb::MaskTree::LeafNodeType::SIZE; ++n) {
+            if (!leaf.isValueOn(n)) continue;
+            // A voxel of an active tile of `surface` has no leaf there: the tile's value.
+            const float phi =
+                values ? values->getValue(n) : surface.tree().getValue(leaf.offsetToGlobalCoord(n));
+            if (!(std::abs(phi) < limit)) leaf.setValueOff(n);
+        }
+    });
+    openvdb::tools::pruneInactive(shell);
+    return shell;
+}
+
 namespace {
 
-/// A Vec3SGrid on the active topology of `surface`, named `name`, with value(p) at the world
-/// position p of every active voxel, value(coord, p) (in parallel over leaves; each voxel
-/// independent).
+/// A Vec3SGrid on the attributeShell `shell` of `surface`, named `name`, with value(p) at the
+/// world position p of every voxel of the shell, value(coord, p) (in parallel over leaves; each
+/// voxel independent).
 template <class F>
-openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const char* name,
-                                      F value) {
-    auto tree = std::make_shared<openvdb::Vec3STree>(surface.tree(), openvdb::Vec3s(0.0f),
-                                                     openvdb::TopologyCopy());
+openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
+                                      const openvdb::MaskTree& shell, const char* name, F value) {
+    auto tree =
+        std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy());
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(*tree);
     const openvdb::math::Transform& xf = surface.transform();
     leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
@@ -484,16 +509,18 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface, const c
 
 }  // namespace
 
-MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface) {
+MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
+                                 float shellVoxels) {
     MaterialGrids out;
     out.roughness = openvdb::FloatGrid::create(static_cast<float>(kDefaultMaterial.roughness));
     out.roughness->setName("roughness");
     out.roughness->setTransform(surface.transform().copy());
-    out.roughness->tree().topologyUnion(surface.tree());
-    out.roughness->tree().voxelizeActiveTiles();  // every active value its own voxel
+    const openvdb::MaskTree shell = attributeShell(surface, shellVoxels);
+    out.roughness->tree().topologyUnion(shell);
+    out.roughness->tree().voxelizeActiveTiles();  // every value its own voxel: set in parallel
     openvdb::FloatTree& roughness = out.roughness->tree();
     // One material() a voxel for both grids: it evaluates the whole blended tree at the point.
-    out.color = attributeGrid(surface, "Cd", [&](const openvdb::Coord& c, const Vec3& p) {
+    out.color = attributeGrid(surface, shell, "Cd", [&](const openvdb::Coord& c, const Vec3& p) {
         const Material m = materialAt(root, p);
         roughness.setValueOnly(c, static_cast<float>(m.roughness));
         return openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y), float(m.baseColor.z));
@@ -501,15 +528,19 @@ MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& sur
     return out;
 }
 
-openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface) {
-    return buildMaterialGrids(root, surface).color;
+openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface,
+                                       float shellVoxels) {
+    return buildMaterialGrids(root, surface, shellVoxels).color;
 }
 
-openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface) {
-    return attributeGrid(surface, "uv", [&](const openvdb::Coord&, const Vec3& p) {
-        const std::optional<Vec2> uv = root.uv(p);
-        return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f) : openvdb::Vec3s(0.0f);
-    });
+openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface,
+                                    float shellVoxels) {
+    return attributeGrid(surface, attributeShell(surface, shellVoxels), "uv",
+                         [&](const openvdb::Coord&, const Vec3& p) {
+                             const std::optional<Vec2> uv = root.uv(p);
+                             return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f)
+                                       : openvdb::Vec3s(0.0f);
+                         });
 }
 
 double levelSetInsideVolume(const openvdb::FloatGrid& grid) {

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 namespace blobflow {
 
@@ -70,23 +71,41 @@ openvdb::FloatGrid::Ptr buildLevelSet(const Node& root, const LevelSetSettings& 
 /// conversion to distances.
 openvdb::FloatGrid::Ptr buildLevelSetReference(const Node& root, const LevelSetSettings& settings);
 
-/// The material grids of a level set, on its active topology: "Cd", the colour (linear RGB), and
+/// The attribute grids' shell half width (in voxels) that covers the whole narrow band.
+inline constexpr float kWholeBand = std::numeric_limits<float>::infinity();
+
+/// Half width (voxels) of the shell of the narrow band that carries the attribute grids ("Cd",
+/// "roughness", "uv", "creature") for meshes made at `adaptivity` and subdivided `levels` times:
+/// 2 for unsubdivided meshes of adaptivity <= 0.2 (preview), else kWholeBand. Over random
+/// blends, a trilinear sample at such a mesh's vertices reads voxels within 1.83 voxels of the
+/// surface, the voxel nearest a face's centroid lies within 1.71 (tests/nodes/material_test.cpp
+/// checks that they take the whole band's values); subdivided or more adaptive meshes reach the
+/// band's edge. The voxels left out were never read, and cost a third of the attribute grids.
+float attributeShellVoxels(double adaptivity, int levels);
+
+/// The voxels of the attribute grids: the level set's active voxels whose |value| is below
+/// shellVoxels voxel sizes (a mask, tiles voxelized).
+openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellVoxels);
+
+/// The material grids of a level set, on its attributeShell: "Cd", the colour (linear RGB), and
 /// "roughness" (in [0, 1], background 0.5, kDefaultMaterial's), from one Node::material a voxel.
 struct MaterialGrids {
     openvdb::Vec3SGrid::Ptr color;
     openvdb::FloatGrid::Ptr roughness;
 };
-MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface);
+MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
+                                 float shellVoxels = kWholeBand);
 
-/// The material colour (linear RGB) of root at every active voxel of the level set, on the same
-/// topology: the grid "Cd" (Houdini's name for colour), sampled at vertices by the mesh stage.
-openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface);
+/// The material colour (linear RGB) of root at every voxel of the level set's attributeShell: the
+/// grid "Cd" (Houdini's name for colour), sampled at vertices by the mesh stage.
+openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface,
+                                       float shellVoxels = kWholeBand);
 
-/// The texture coordinates of root at every active voxel of the level set, on the same topology:
-/// the grid "uv" (Houdini's name), each value (u, v, 1) where root has a mapping there and
-/// (0, 0, 0) where it has none (the third component says which). Sampled at vertices by the
-/// mesh stage (uvMesh).
-openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface);
+/// The texture coordinates of root at every voxel of the level set's attributeShell: the grid "uv"
+/// (Houdini's name), each value (u, v, 1) where root has a mapping there and (0, 0, 0) where it has
+/// none (the third component says which). Sampled at vertices by the mesh stage (uvMesh).
+openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface,
+                                    float shellVoxels = kWholeBand);
 
 /// Volume inside a level set (m^3): inside voxels (value < 0, active or not, tiles counted by
 /// their voxel count) times the voxel volume.

@@ -13,6 +13,8 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
+#include "pipeline/stages/roughness.h"
+#include "pipeline/stages/subdivide.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -126,6 +128,94 @@ TEST(Material, MeshVerticesTakeTheColourOfTheNearestSurface) {
         if (p.x > 0.6f) {
             EXPECT_GT(c.z, 0.95f);
         }
+    }
+}
+
+/// The attribute shell's voxels: every active voxel of the band within the shell's half width of
+/// the surface, and no other; the whole band when asked for it.
+TEST(AttributeShell, HoldsTheBandsVoxelsNearTheSurfaceAndNoOthers) {
+    const SumBlend blend({coloured(Vec3(-0.5, 0, 0), kRed), coloured(Vec3(0.5, 0.2, 0), kBlue)});
+    LevelSetSettings s;
+    s.voxelSize = 0.03;
+    const auto surface = buildLevelSet(blend, s);
+    EXPECT_EQ(attributeShell(*surface, kWholeBand).activeVoxelCount(), surface->activeVoxelCount());
+    const openvdb::MaskTree shell = attributeShell(*surface, 2.0f);
+    size_t near = 0;
+    for (auto it = surface->cbeginValueOn(); it; ++it) {
+        const bool inShell = shell.isValueOn(it.getCoord());
+        EXPECT_EQ(inShell, std::abs(*it) < 2.0f * float(s.voxelSize)) << *it;
+        near += inShell;
+    }
+    EXPECT_EQ(shell.activeVoxelCount(), near);
+    EXPECT_GT(near, surface->activeVoxelCount() / 2);  // two of the band's three voxels a side
+    EXPECT_LT(near, surface->activeVoxelCount());
+    // A preview's meshes (no subdivision, little adaptivity) get the shell, others the band.
+    EXPECT_EQ(attributeShellVoxels(0.1, 0), 2.0f);
+    EXPECT_EQ(attributeShellVoxels(0.1, 1), kWholeBand);
+    EXPECT_EQ(attributeShellVoxels(0.5, 0), kWholeBand);
+}
+
+/// A colour or roughness grid on the whole band, voxel by voxel, with the stage's background.
+openvdb::Vec3SGrid::Ptr wholeBandGrid(const Node& root, const openvdb::FloatGrid& surface,
+                                      bool roughness) {
+    auto grid = openvdb::Vec3SGrid::create(
+        openvdb::Vec3s(roughness ? float(kDefaultMaterial.roughness) : 0.0f));
+    grid->setTransform(surface.transform().copy());
+    grid->tree().topologyUnion(surface.tree());
+    for (auto it = grid->beginValueOn(); it; ++it) {
+        const openvdb::Vec3d w = grid->indexToWorld(it.getCoord());
+        const Material m = materialAt(root, Vec3(w.x(), w.y(), w.z()));
+        it.setValue(roughness ? openvdb::Vec3s(float(m.roughness))
+                              : openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y),
+                                               float(m.baseColor.z)));
+    }
+    return grid;
+}
+
+/// What the shell leaves out is never read: over random blends of coloured blobs, meshes at each
+/// adaptivity and subdivision level take the colours (at the base mesh's vertices) and the
+/// roughness (at the final mesh's) that grids over the whole band give them.
+TEST(AttributeShell, MeshesSampleTheSameValuesAsFromTheWholeBand) {
+    std::mt19937 rng(20261222);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (int scene = 0; scene < 12; ++scene) {
+        std::vector<NodePtr> blobs;
+        const int n = 2 + scene % 3;
+        for (int i = 0; i < n; ++i) {
+            const Vec3 centre(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
+            const Vec3 colour(unit(rng), unit(rng), unit(rng));
+            blobs.push_back(std::make_shared<MaterialNode>(
+                std::make_shared<PointPrimitive>(centre, WyvillSoft{0.5 + 0.6 * unit(rng), 1.0}),
+                Material{colour, unit(rng)}));
+        }
+        const SumBlend blend(blobs);
+        LevelSetSettings s;
+        s.voxelSize = 0.025 + 0.02 * unit(rng);
+        const auto surface = buildLevelSet(blend, s);
+        const auto wholeColor = wholeBandGrid(blend, *surface, false);
+        const auto wholeRough = wholeBandGrid(blend, *surface, true);
+        for (double adaptivity : {0.0, 0.1, 0.2, 0.5})
+            for (int levels : {0, 1}) {
+                const MaterialGrids grids =
+                    buildMaterialGrids(blend, *surface, attributeShellVoxels(adaptivity, levels));
+                Mesh mesh = meshLevelSet(*surface, MeshSettings{0.0, adaptivity});
+                ASSERT_GT(mesh.positions.size(), 0u);
+                Mesh whole = mesh;
+                colorMesh(mesh, *grids.color);
+                colorMesh(whole, *wholeColor);
+                ASSERT_EQ(mesh.colors, whole.colors)
+                    << "scene " << scene << ", adaptivity " << adaptivity;
+                Mesh fine = subdivide(mesh, SubdivideSettings{levels});
+                Mesh wholeFine = subdivide(whole, SubdivideSettings{levels});
+                roughnessMesh(fine, *grids.roughness);
+                colorMesh(wholeFine, *wholeRough);  // the roughness, in the colour's channels
+                ASSERT_EQ(fine.roughness.size(), wholeFine.colors.size());
+                for (size_t i = 0; i < fine.roughness.size(); ++i)
+                    ASSERT_FLOAT_EQ(fine.roughness[i],
+                                    std::clamp(wholeFine.colors[i].x, 0.0f, 1.0f))
+                        << "scene " << scene << ", vertex " << i << ", adaptivity " << adaptivity
+                        << ", levels " << levels;
+            }
     }
 }
 

@@ -105,6 +105,34 @@ TEST(LabelMesh, FacesTakeTheLabelAtTheirCentroid) {
     EXPECT_GT(labelled[1], 100u);
 }
 
+/// A preview's shell leaves out no voxel a face reads: over blobs touching and apart and meshes
+/// at the adaptivities it is made for, the labels equal those of a grid over the whole band.
+TEST(LabelMesh, FacesTakeTheLabelsOfAGridOverTheWholeBand) {
+    for (double d : {0.25, 0.3, 0.45, 0.8}) {
+        const TwoBlobs blobs(d);
+        const openvdb::FloatGrid::Ptr grid =
+            buildCreatureGrid(blobs.parts, *blobs.surface, attributeShellVoxels(0.2, 0));
+        ASSERT_LT(grid->activeVoxelCount(), blobs.surface->activeVoxelCount());
+        openvdb::FloatGrid::Ptr whole = grid->deepCopy();
+        whole->tree().topologyUnion(blobs.surface->tree());
+        for (auto it = whole->beginValueOn(); it; ++it) {
+            const openvdb::Vec3d w = whole->indexToWorld(it.getCoord());
+            const Vec3 p(w.x(), w.y(), w.z());
+            it.setValue(blobs.parts[1].node->boundedValue(p) > blobs.parts[0].node->boundedValue(p)
+                            ? 1.0f
+                            : 0.0f);
+        }
+        for (double adaptivity : {0.0, 0.1, 0.2}) {
+            Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{0.0, adaptivity});
+            Mesh other = mesh;
+            labelMeshByCreature(mesh, *grid);
+            labelMeshByCreature(other, *whole);
+            ASSERT_EQ(mesh.groupNames, other.groupNames) << "d = " << d;
+            ASSERT_EQ(mesh.faceGroups, other.faceGroups) << "d = " << d << ", " << adaptivity;
+        }
+    }
+}
+
 TEST(LabelMesh, KeepsOnlyTheGroupsWithFacesInOrderOfFirstUse) {
     const TwoBlobs blobs(0.8);
     std::vector<ScenePart> parts = blobs.parts;
