@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <iterator>
 #include <memory>
 
 namespace blobflow::cli {
@@ -105,18 +106,79 @@ void printNodeType(const NodeType& t) {
     for (const ParamSpec& p : t.params) printParam(p);
 }
 
+const char* fieldTypeName(TrackFieldType t) {
+    switch (t) {
+        case TrackFieldType::Track:
+        case TrackFieldType::SameTrack:
+            return "track";
+        case TrackFieldType::ScalarTrack:
+            return "scalar track";
+        case TrackFieldType::Vec3Track:
+            return "vector track";
+        case TrackFieldType::MatrixTracks:
+            return "matrix tracks";
+        case TrackFieldType::Value:
+            return "value";
+        case TrackFieldType::Values:
+            return "values";
+        case TrackFieldType::Keys:
+            return "keys";
+        case TrackFieldType::Number:
+            return "number";
+        case TrackFieldType::Integer:
+            return "integer";
+        case TrackFieldType::Numbers:
+            return "numbers";
+        case TrackFieldType::Vec3:
+            return "[x, y, z]";
+        case TrackFieldType::Choice:
+            return "choice";
+    }
+    return "?";
+}
+
+/// "required", "default 3, in [1, 16]", "unless keys": whether a track's field must be given,
+/// and its range.
+std::string fieldTakes(const TrackField& f) {
+    std::string s = f.need == TrackFieldNeed::Required   ? std::string("required")
+                    : f.need == TrackFieldNeed::Optional ? "default " + std::string(f.def)
+                                                         : "unless " + std::string(f.def);
+    char range[64] = "";
+    if (f.type == TrackFieldType::Integer && f.lo && f.hi)
+        std::snprintf(range, sizeof range, ", in [%g, %g]", *f.lo, *f.hi);
+    else if (f.type == TrackFieldType::Integer && f.lo)
+        std::snprintf(range, sizeof range, ", >= %g", *f.lo);
+    else if (f.lo)
+        std::snprintf(range, sizeof range, ", %s> %g",
+                      f.type == TrackFieldType::Numbers ? "each " : "", *f.lo);
+    return s + range;
+}
+
+/// A track field's line of the text listing: name, type, need and range, doc (with its choices).
+void printTrackField(const TrackField& f) {
+    std::string doc = f.doc;
+    if (f.type == TrackFieldType::Choice) {
+        doc += " (";
+        for (size_t i = 0; i < std::size(f.choices) && f.choices[i]; ++i)
+            doc += std::string(i ? " | " : "") + f.choices[i];
+        doc += ")";
+    }
+    std::printf("  %-15s %-14s %-32s %s\n", f.name, fieldTypeName(f.type), fieldTakes(f).c_str(),
+                doc.c_str());
+}
+
 /// The track kinds and the creature sections of the text listing, after the node types.
 void printTracksAndCreatures() {
     std::cout << "\nTrack kinds (a parameter's track: {\"track\": KIND, FIELD: VALUE, ...}, or "
-                 "{\"ref\": NAME} for a track of the scene's \"tracks\").\n";
+                 "{\"ref\": NAME} for a track of the scene's \"tracks\"; a value or track is of "
+                 "the parameter's type unless said).\n";
     for (const TrackKindInfo& k : kTrackKinds) {
         const char* gives = k.values == TrackValues::Matrix ? "a matrix"
                             : k.values == TrackValues::ScalarOrVector
                                 ? "a scalar or a vector"
                                 : "a scalar, vector or matrix";
-        std::cout << "\n"
-                  << k.name << "  (" << gives << ")\n  " << k.doc << "\n  fields: " << k.fields
-                  << "\n";
+        std::cout << "\n" << k.name << "  (" << gives << ")\n  " << k.doc << "\n";
+        for (const TrackField* f : k.fields) printTrackField(*f);
     }
     std::cout
         << "\nCreature sections (the scene's \"anemone\", \"starfish\" and \"response\"; N: an "

@@ -393,17 +393,74 @@ const Field kReDegrees{"degrees", FieldKind::Other,    "the reaching arm's bend"
                        true,      "scalar track (deg)"};
 const Section kReachSection{"/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
 
-void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
-    const std::string p = "/anemone";
-    FieldReader r(v, p, sink, kAnemoneSection);
-    if (!v.is_object()) return;
-    AnemoneSpecies s;
-    s.layers = AnemoneSpecies::paperLayers();
-    if (auto name = r.string(kAnSpecies)) c.anemoneSpecies = *name;
-    if (auto pos = r.vec3(kAnPosition)) c.anemonePosition = *pos;
-    if (const Json* path = r.get(kAnPath)) c.anemonePath = tracks.vec3(*path, r.pointerOf(kAnPath));
-    if (const Json* m = r.get(kAnMatrix))
-        c.anemoneMatrix = tracks.matrix(*m, r.pointerOf(kAnMatrix));
+/// A layer of /anemone/tentacles/layers: its direction and its range of angles.
+TentacleLayer readTentacleLayer(const Json& v, const std::string& pointer, DiagnosticSink& sink) {
+    FieldReader lr(v, pointer, sink, kLayerSection);
+    TentacleLayer layer;
+    if (auto dir = lr.string(kLaDirection)) {
+        if (*dir == "inward")
+            layer.direction = TentacleLayer::Direction::Inward;
+        else if (*dir == "outward")
+            layer.direction = TentacleLayer::Direction::Outward;
+        else if (*dir == "either")
+            layer.direction = TentacleLayer::Direction::Either;
+        else if (*dir == "random")
+            layer.direction = TentacleLayer::Direction::Random;
+        else
+            sink.error(lr.pointerOf(kLaDirection),
+                       "expected \"inward\", \"outward\", \"either\" or "
+                       "\"random\", got \"" +
+                           *dir + "\"");
+    }
+    if (auto lo = lr.number(kLaMin)) layer.minDegrees = *lo;
+    if (auto hi = lr.number(kLaMax)) layer.maxDegrees = *hi;
+    if (auto x = lr.number(kLaNoiseBend)) layer.noiseBendDegrees = *x;
+    if (auto x = lr.number(kLaNoiseDirection)) layer.noiseDirectionDegrees = *x;
+    if (!(layer.minDegrees >= 0.0 && layer.minDegrees <= layer.maxDegrees &&
+          layer.maxDegrees <= 300.0))
+        sink.error(lr.pointer(), "expected 0 <= min_degrees <= max_degrees <= 300");
+    lr.finish();
+    return layer;
+}
+
+/// /anemone/tentacles: their pattern, sizes, noise and layers.
+void readTentacles(const Json& t, const std::string& pointer, DiagnosticSink& sink,
+                   AnemoneSpecies& s) {
+    FieldReader tr(t, pointer, sink, kTentaclesSection);
+    if (auto pattern = tr.numbers(kTePattern)) {
+        s.tentacles.pattern.clear();
+        for (double n : *pattern) s.tentacles.pattern.push_back(int(n));
+    }
+    if (auto d = tr.number(kTeDivergence)) s.tentacles.divergenceDegrees = *d;
+    if (tr.has(kTeBaseRadius)) {
+        if (tr.get(kTeBaseRadius)->is_number()) {
+            if (auto x = tr.json().number(kTeBaseRadius.name, false, 0.0))
+                s.tentacles.baseRadius = {*x};
+        } else if (auto radii = tr.numbers(kTeBaseRadius)) {
+            s.tentacles.baseRadius = *radii;
+        }
+    }
+    tr.length(kTeLength, s.tentacleLength);
+    tr.length(kTeTipRadius, s.tentacleTipRadius);
+    if (auto seed = tr.integer(kTeSeed)) s.seed = uint64_t(*seed);
+    if (auto f = tr.number(kTeNoise)) s.noiseFrequency = *f;
+    if (const Json* layers = tr.get(kTeLayers)) {
+        const std::string lp = tr.pointerOf(kTeLayers);
+        if (!layers->is_array() || layers->empty()) {
+            sink.error(lp,
+                       "expected a non-empty array of layers, got " + describeJsonType(*layers));
+        } else {
+            s.layers.clear();
+            for (size_t i = 0; i < layers->size(); ++i)
+                s.layers.push_back(
+                    readTentacleLayer((*layers)[i], lp + "/" + std::to_string(i), sink));
+        }
+    }
+    tr.finish();
+}
+
+/// The anemone's column: /anemone/body, /anemone/pedal_disc and /anemone/oral_disc.
+void readColumn(FieldReader& r, DiagnosticSink& sink, AnemoneSpecies& s) {
     if (const Json* b = r.object(kAnBody)) {
         FieldReader br(*b, r.pointerOf(kAnBody), sink, kBodySection);
         br.length(kBodyLength, s.bodyLength);
@@ -421,66 +478,24 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
         dr.length(kOralMouth, s.mouthRadius);
         dr.finish();
     }
+}
+
+void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
+    const std::string p = "/anemone";
+    FieldReader r(v, p, sink, kAnemoneSection);
+    if (!v.is_object()) return;
+    AnemoneSpecies s;
+    s.layers = AnemoneSpecies::paperLayers();
+    if (auto name = r.string(kAnSpecies)) c.anemoneSpecies = *name;
+    if (auto pos = r.vec3(kAnPosition)) c.anemonePosition = *pos;
+    if (const Json* path = r.get(kAnPath)) c.anemonePath = tracks.vec3(*path, r.pointerOf(kAnPath));
+    if (const Json* m = r.get(kAnMatrix))
+        c.anemoneMatrix = tracks.matrix(*m, r.pointerOf(kAnMatrix));
+    readColumn(r, sink, s);
     r.length(kAnDiscThickness, s.discThickness);
     if (auto n = r.number(kAnBlend)) s.bodyBlendExponent = *n;
-    if (const Json* t = r.object(kAnTentacles)) {
-        FieldReader tr(*t, r.pointerOf(kAnTentacles), sink, kTentaclesSection);
-        if (auto pattern = tr.numbers(kTePattern)) {
-            s.tentacles.pattern.clear();
-            for (double n : *pattern) s.tentacles.pattern.push_back(int(n));
-        }
-        if (auto d = tr.number(kTeDivergence)) s.tentacles.divergenceDegrees = *d;
-        if (tr.has(kTeBaseRadius)) {
-            if (tr.get(kTeBaseRadius)->is_number()) {
-                if (auto x = tr.json().number(kTeBaseRadius.name, false, 0.0))
-                    s.tentacles.baseRadius = {*x};
-            } else if (auto radii = tr.numbers(kTeBaseRadius)) {
-                s.tentacles.baseRadius = *radii;
-            }
-        }
-        tr.length(kTeLength, s.tentacleLength);
-        tr.length(kTeTipRadius, s.tentacleTipRadius);
-        if (auto seed = tr.integer(kTeSeed)) s.seed = uint64_t(*seed);
-        if (auto f = tr.number(kTeNoise)) s.noiseFrequency = *f;
-        if (const Json* layers = tr.get(kTeLayers)) {
-            const std::string lp = tr.pointerOf(kTeLayers);
-            if (!layers->is_array() || layers->empty()) {
-                sink.error(
-                    lp, "expected a non-empty array of layers, got " + describeJsonType(*layers));
-            } else {
-                s.layers.clear();
-                for (size_t i = 0; i < layers->size(); ++i) {
-                    FieldReader lr((*layers)[i], lp + "/" + std::to_string(i), sink, kLayerSection);
-                    TentacleLayer layer;
-                    if (auto dir = lr.string(kLaDirection)) {
-                        if (*dir == "inward")
-                            layer.direction = TentacleLayer::Direction::Inward;
-                        else if (*dir == "outward")
-                            layer.direction = TentacleLayer::Direction::Outward;
-                        else if (*dir == "either")
-                            layer.direction = TentacleLayer::Direction::Either;
-                        else if (*dir == "random")
-                            layer.direction = TentacleLayer::Direction::Random;
-                        else
-                            sink.error(lr.pointerOf(kLaDirection),
-                                       "expected \"inward\", \"outward\", \"either\" or "
-                                       "\"random\", got \"" +
-                                           *dir + "\"");
-                    }
-                    if (auto lo = lr.number(kLaMin)) layer.minDegrees = *lo;
-                    if (auto hi = lr.number(kLaMax)) layer.maxDegrees = *hi;
-                    if (auto x = lr.number(kLaNoiseBend)) layer.noiseBendDegrees = *x;
-                    if (auto x = lr.number(kLaNoiseDirection)) layer.noiseDirectionDegrees = *x;
-                    if (!(layer.minDegrees >= 0.0 && layer.minDegrees <= layer.maxDegrees &&
-                          layer.maxDegrees <= 300.0))
-                        sink.error(lr.pointer(), "expected 0 <= min_degrees <= max_degrees <= 300");
-                    lr.finish();
-                    s.layers.push_back(layer);
-                }
-            }
-        }
-        tr.finish();
-    }
+    if (const Json* t = r.object(kAnTentacles))
+        readTentacles(*t, r.pointerOf(kAnTentacles), sink, s);
     if (const Json* m = r.object(kAnMaterials)) {
         FieldReader mr(*m, r.pointerOf(kAnMaterials), sink, kMaterialsSection);
         readMaterial(mr, kMaColumn, s.column);

@@ -94,116 +94,147 @@ bool readLinks(const Json& v, const std::string& pointer, const Json* children,
 /// Deeper trees are refused: posing and evaluation recurse once per level.
 constexpr int kMaxNodeDepth = 256;
 
-bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& registry,
-              TrackReader& tracks, DiagnosticSink& sink, NodeTemplate& out, int depth = 0) {
-    if (depth > kMaxNodeDepth) {
-        sink.error(pointer,
-                   "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) + " levels");
-        return false;
-    }
-    JsonObjectReader reader(v, pointer, sink);
-    if (!v.is_object()) return false;
+/// readNode's first step: the node's "type", checked against the registry; null after
+/// reporting.
+const NodeType* readNodeType(JsonObjectReader& reader, const Json& v, const NodeRegistry& registry,
+                             DiagnosticSink& sink) {
+    if (!v.is_object()) return nullptr;
     const auto typeName = reader.string("type", true);
-    if (!typeName) return false;
+    if (!typeName) return nullptr;
     const NodeType* type = registry.find(*typeName);
     if (!type) {
         std::string known;
         for (const NodeType* t : registry.types()) known += (known.empty() ? "" : ", ") + t->name;
         sink.error(reader.pointerOf("type"),
                    "unknown node type \"" + *typeName + "\" (known: " + known + ")");
-        return false;
+        return nullptr;
     }
-    out.type = type;
-    out.path = pointer;
-    reader.string("name", false);  // an optional label, for people reading the file
-    if (const Json* material = reader.object("material", false)) {
-        JsonObjectReader mr(*material, reader.pointerOf("material"), sink);
-        const Json* color = mr.get("color");
-        const Json* roughness = mr.get("roughness");
-        mr.finish();
-        out.materialColor = color ? tracks.vec3(*color, mr.pointerOf("color"))
-                                  : std::make_shared<ConstantTrack<Vec3>>(Vec3(0.8));
-        out.materialRoughness = roughness ? tracks.scalar(*roughness, mr.pointerOf("roughness"))
-                                          : std::make_shared<ConstantTrack<double>>(0.5);
-        // Linear RGB and roughness are fractions, wherever the scene samples them.
-        if (color && out.materialColor &&
-            !tracks.checkUnitRange(out.materialColor, mr.pointerOf("color")))
-            out.materialColor = nullptr;
-        if (roughness && out.materialRoughness &&
-            !tracks.checkUnitRange(out.materialRoughness, mr.pointerOf("roughness")))
-            out.materialRoughness = nullptr;
-    }
-    bool ok = true;
-    for (const ParamSpec& spec : type->params) {
-        const Json* pv = reader.get(spec.name);
-        const std::string pp = reader.pointerOf(spec.name);
-        ParamBinding binding;
-        if (!pv) {
-            if (spec.required) {
-                sink.error(pp, "required parameter of a " + type->name + " node is missing");
-                ok = false;
-                continue;
-            }
-            // Defaults are constant tracks, listed under their pointer for `blobflow tracks`.
-            if (spec.kind == ParamKind::Links) {
-                out.params[spec.name] = std::move(binding);
-                continue;
-            }
-            if (spec.kind == ParamKind::Scalar)
-                binding.scalar = std::make_shared<ConstantTrack<double>>(spec.defaultScalar);
-            else if (spec.kind == ParamKind::Vec3)
-                binding.vec3 = std::make_shared<ConstantTrack<Vec3>>(spec.defaultVec3);
-            else if (spec.kind == ParamKind::Matrix)
-                binding.matrix = std::make_shared<ConstantTrack<Mat4>>(spec.defaultMatrix);
-            else
-                binding.choice = spec.defaultChoice;
-            if (spec.kind != ParamKind::Choice)
-                tracks.record(pp, AnyTrack{binding.scalar, binding.vec3, binding.matrix});
-        } else if (spec.kind == ParamKind::Links) {
-            ok = readLinks(*pv, pp, reader.has("children") ? &v["children"] : nullptr, sink,
-                           binding.links) &&
-                 ok;
-        } else if (spec.kind == ParamKind::Choice) {
+    return type;
+}
+
+/// A node's "material": its colour and roughness tracks, each a fraction wherever the scene
+/// samples it (null after reporting).
+void readNodeMaterial(JsonObjectReader& reader, TrackReader& tracks, DiagnosticSink& sink,
+                      NodeTemplate& out) {
+    const Json* material = reader.object("material", false);
+    if (!material) return;
+    JsonObjectReader mr(*material, reader.pointerOf("material"), sink);
+    const Json* color = mr.get("color");
+    const Json* roughness = mr.get("roughness");
+    mr.finish();
+    out.materialColor = color ? tracks.vec3(*color, mr.pointerOf("color"))
+                              : std::make_shared<ConstantTrack<Vec3>>(Vec3(0.8));
+    out.materialRoughness = roughness ? tracks.scalar(*roughness, mr.pointerOf("roughness"))
+                                      : std::make_shared<ConstantTrack<double>>(0.5);
+    // Linear RGB and roughness are fractions, wherever the scene samples them.
+    if (color && out.materialColor &&
+        !tracks.checkUnitRange(out.materialColor, mr.pointerOf("color")))
+        out.materialColor = nullptr;
+    if (roughness && out.materialRoughness &&
+        !tracks.checkUnitRange(out.materialRoughness, mr.pointerOf("roughness")))
+        out.materialRoughness = nullptr;
+}
+
+/// A parameter left out: its default, as a constant track listed under its pointer for
+/// `blobflow tracks` (none for links).
+ParamBinding defaultBinding(const ParamSpec& spec, const std::string& pp, TrackReader& tracks) {
+    ParamBinding binding;
+    if (spec.kind == ParamKind::Links) return binding;
+    if (spec.kind == ParamKind::Scalar)
+        binding.scalar = std::make_shared<ConstantTrack<double>>(spec.defaultScalar);
+    else if (spec.kind == ParamKind::Vec3)
+        binding.vec3 = std::make_shared<ConstantTrack<Vec3>>(spec.defaultVec3);
+    else if (spec.kind == ParamKind::Matrix)
+        binding.matrix = std::make_shared<ConstantTrack<Mat4>>(spec.defaultMatrix);
+    else
+        binding.choice = spec.defaultChoice;
+    if (spec.kind != ParamKind::Choice)
+        tracks.record(pp, AnyTrack{binding.scalar, binding.vec3, binding.matrix});
+    return binding;
+}
+
+/// A parameter given in the file (`pv` at `pp`), read by its kind into `binding`; false after
+/// reporting.
+bool readParam(const ParamSpec& spec, const Json& pv, const std::string& pp, const Json* children,
+               TrackReader& tracks, DiagnosticSink& sink, ParamBinding& binding) {
+    switch (spec.kind) {
+        case ParamKind::Links:
+            return readLinks(pv, pp, children, sink, binding.links);
+        case ParamKind::Choice: {
             const auto known = std::find(spec.choices.begin(), spec.choices.end(),
-                                         pv->is_string() ? pv->get<std::string>() : "");
-            if (known == spec.choices.end()) {
-                std::string list;
-                for (const std::string& c : spec.choices)
-                    list += (list.empty() ? "\"" : ", \"") + c + "\"";
-                sink.error(pp, "expected one of " + list + ", got " + describeJsonType(*pv));
-                ok = false;
-            } else {
+                                         pv.is_string() ? pv.get<std::string>() : "");
+            if (known != spec.choices.end()) {
                 binding.choice = *known;
+                return true;
             }
-        } else if (spec.kind == ParamKind::Scalar) {
-            binding.scalar = tracks.scalar(*pv, pp, spec.minimum);
+            std::string list;
+            for (const std::string& c : spec.choices)
+                list += (list.empty() ? "\"" : ", \"") + c + "\"";
+            sink.error(pp, "expected one of " + list + ", got " + describeJsonType(pv));
+            return false;
+        }
+        case ParamKind::Scalar:
+            binding.scalar = tracks.scalar(pv, pp, spec.minimum);
             if (binding.scalar && spec.integral &&
                 !tracks.checkInteger(binding.scalar, pp, spec.maximum))
                 binding.scalar = nullptr;
-            ok = ok && binding.scalar;
-        } else if (spec.kind == ParamKind::Vec3) {
-            binding.vec3 = tracks.vec3(*pv, pp);
-            ok = ok && binding.vec3;
-        } else {
-            binding.matrix = tracks.matrix(*pv, pp);
-            ok = ok && binding.matrix;
+            return bool(binding.scalar);
+        case ParamKind::Vec3:
+            binding.vec3 = tracks.vec3(pv, pp);
+            return bool(binding.vec3);
+        case ParamKind::Matrix:
+            binding.matrix = tracks.matrix(pv, pp);
+            return bool(binding.matrix);
+    }
+    return false;
+}
+
+/// Every parameter of the node's type, given or at its default; false after reporting.
+bool readParams(JsonObjectReader& reader, const Json& v, const NodeType& type, TrackReader& tracks,
+                DiagnosticSink& sink, NodeTemplate& out) {
+    bool ok = true;
+    for (const ParamSpec& spec : type.params) {
+        const Json* pv = reader.get(spec.name);
+        const std::string pp = reader.pointerOf(spec.name);
+        if (!pv && spec.required) {
+            sink.error(pp, "required parameter of a " + type.name + " node is missing");
+            ok = false;
+            continue;
         }
+        ParamBinding binding;
+        if (!pv)
+            binding = defaultBinding(spec, pp, tracks);
+        else if (!readParam(spec, *pv, pp, reader.has("children") ? &v["children"] : nullptr,
+                            tracks, sink, binding))
+            ok = false;
         out.params[spec.name] = std::move(binding);
     }
+    return ok;
+}
+
+bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& registry,
+              TrackReader& tracks, DiagnosticSink& sink, NodeTemplate& out, int depth = 0);
+
+/// The node's "children", as many as its type takes, each read as a node; false after
+/// reporting.
+bool readChildren(JsonObjectReader& reader, const std::string& pointer, const NodeType& type,
+                  const NodeRegistry& registry, TrackReader& tracks, DiagnosticSink& sink,
+                  NodeTemplate& out, int depth) {
+    bool ok = true;
     const Json* children = reader.get("children");
     const std::string cp = reader.pointerOf("children");
     const size_t count = children && children->is_array() ? children->size() : 0;
     if (children && !children->is_array()) {
         sink.error(cp, "expected an array of nodes, got " + describeJsonType(*children));
         ok = false;
-    } else if (static_cast<int>(count) < type->minChildren ||
-               (type->maxChildren >= 0 && static_cast<int>(count) > type->maxChildren)) {
+    } else if (static_cast<int>(count) < type.minChildren ||
+               (type.maxChildren >= 0 && static_cast<int>(count) > type.maxChildren)) {
         std::string expected =
-            type->maxChildren < 0 ? "at least " + std::to_string(type->minChildren)
-            : type->minChildren == type->maxChildren
-                ? "exactly " + std::to_string(type->minChildren)
-                : std::to_string(type->minChildren) + " to " + std::to_string(type->maxChildren);
-        sink.error(children ? cp : pointer, "a " + type->name + " node takes " + expected +
+            type.maxChildren < 0 ? "at least " + std::to_string(type.minChildren)
+            : type.minChildren == type.maxChildren
+                ? "exactly " + std::to_string(type.minChildren)
+                : std::to_string(type.minChildren) + " to " + std::to_string(type.maxChildren);
+        sink.error(children ? cp : pointer, "a " + type.name + " node takes " + expected +
                                                 " children, got " + std::to_string(count));
         ok = false;
     }
@@ -215,6 +246,26 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
         else
             ok = false;
     }
+    return ok;
+}
+
+/// A node of the tree and, recursively, its children. False after reporting.
+bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& registry,
+              TrackReader& tracks, DiagnosticSink& sink, NodeTemplate& out, int depth) {
+    if (depth > kMaxNodeDepth) {
+        sink.error(pointer,
+                   "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) + " levels");
+        return false;
+    }
+    JsonObjectReader reader(v, pointer, sink);
+    const NodeType* type = readNodeType(reader, v, registry, sink);
+    if (!type) return false;
+    out.type = type;
+    out.path = pointer;
+    reader.string("name", false);  // an optional label, for people reading the file
+    readNodeMaterial(reader, tracks, sink, out);
+    bool ok = readParams(reader, v, *type, tracks, sink, out);
+    ok = readChildren(reader, pointer, *type, registry, tracks, sink, out, depth) && ok;
     reader.finish();
     return ok;
 }
@@ -259,14 +310,12 @@ std::string contentHash(const std::string& bytes) {
     return h.hex();
 }
 
-Scene parseScene(const std::string& text, const std::string& fileName,
-                 const NodeRegistry& registry) {
-    const Json doc = parseJsonWithComments(text, fileName);
-    DiagnosticSink sink(fileName);
-    JsonObjectReader root(doc, "", sink);
-    Scene scene;
-    scene.sourcePath = fileName;
-    scene.sourceHash = contentHash(text);
+namespace {
+
+/// parseScene's steps, in the order the file's problems are reported.
+
+/// "name", "fps" and "frames".
+void readNameAndFrames(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
     if (auto name = root.string("name", true)) {
         if (auto problem = outputNameProblem(*name))
             sink.error("/name", *problem);
@@ -291,6 +340,11 @@ Scene parseScene(const std::string& text, const std::string& fileName,
                            " frames (an end frame <= " + std::to_string(*start + kMaxFrames - 1) +
                            "), got " + std::to_string(*end - *start + 1));
     }
+}
+
+/// What the stages take from the scene: "voxel_size", "levelset", "mesh", "subdivide",
+/// "default_quality" and "preview".
+void readStageSettings(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
     if (auto v = root.number("voxel_size", true, 0.0)) scene.voxelSize = *v;
     if (const Json* ls = root.object("levelset", false)) {
         JsonObjectReader r(*ls, "/levelset", sink);
@@ -335,6 +389,10 @@ Scene parseScene(const std::string& text, const std::string& fileName,
                            describe(std::floor(seconds * *scene.preview.fps + 1e-9) + 1) + " (" +
                            describe(seconds) + " s at " + describe(*scene.preview.fps) + " fps)");
     }
+}
+
+/// "outputs".
+void readOutputs(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
     if (const Json* o = root.object("outputs", false)) {
         JsonObjectReader r(*o, "/outputs", sink);
         if (auto b = r.boolean("gltf", false)) scene.outputs.gltf = *b;
@@ -359,12 +417,22 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         }
         r.finish();
     }
-    // Tracks are checked where the scene samples them: every frame and three points between.
+}
+
+/// The times tracks are checked at: where the scene samples them, every frame and three points
+/// between.
+std::vector<double> trackCheckTimes(const Scene& scene) {
     std::vector<double> checkTimes;
     for (int f = scene.frameStart; f <= scene.frameEnd && f - scene.frameStart < kMaxFrames; ++f)
         for (int sub = 0; sub < 4 && (sub == 0 || f < scene.frameEnd); ++sub)
             checkTimes.push_back(scene.timeOfFrame(f) + sub / (4.0 * scene.fps));
-    TrackReader tracks(root.get("tracks"), sink, std::move(checkTimes));
+    return checkTimes;
+}
+
+/// The scene's content: its "tree", its creatures ("anemone", "starfish", "response"), or both.
+void readContent(const Json& doc, JsonObjectReader& root, const std::string& fileName,
+                 const NodeRegistry& registry, TrackReader& tracks, DiagnosticSink& sink,
+                 Scene& scene) {
     const bool hasCreatures = root.has("anemone") || root.has("starfish");
     if (const Json* tree = root.get("tree"))
         readNode(*tree, "/tree", registry, tracks, sink, scene.root);
@@ -376,7 +444,11 @@ Scene parseScene(const std::string& text, const std::string& fileName,
             readCreatures(doc, fileName, tracks, sink, scene.timeOfFrame(scene.frameStart),
                           scene.timeOfFrame(scene.frameEnd), scene.fps);
     }
-    tracks.readUnreferenced();
+}
+
+/// The load's work (scene.loadWork) and whether any node has a material; the nodes posed a
+/// frame and the frames posed go to `nodeCount` and `frames`, for the pose limit's message.
+void countLoadWork(const TrackReader& tracks, Scene& scene, double& nodeCount, double& frames) {
     std::function<bool(const NodeTemplate&)> anyMaterial = [&](const NodeTemplate& n) {
         if (n.materialColor) return true;
         for (const NodeTemplate& c : n.children)
@@ -397,18 +469,22 @@ Scene parseScene(const std::string& text, const std::string& fileName,
         for (const NodeTemplate& k : n.children) c += nodes(k);
         return c;
     };
-    double nodeCount = scene.root.type ? nodes(scene.root) : 0.0;
+    nodeCount = scene.root.type ? nodes(scene.root) : 0.0;
     if (scene.creatures && scene.creatures->anemone)
         for (int n : scene.creatures->anemone->species().tentacles.pattern) nodeCount += n;
     if (scene.creatures && scene.creatures->starfish) {
         const StarfishSpecies& s = scene.creatures->starfish->species();
         nodeCount += s.arms * (1.0 + s.bumpsPerArm);
     }
-    double frames = scene.frameEnd - scene.frameStart + 1.0;
+    frames = scene.frameEnd - scene.frameStart + 1.0;
     if (scene.preview.fps)  // the preview's frames at its rate (applyQuality)
         frames =
             std::max(frames, std::floor((frames - 1) / scene.fps * *scene.preview.fps + 1e-9) + 1);
     scene.loadWork.poseWork = nodeCount * frames;
+}
+
+/// "subject": a part by name or pointer, or a node of the tree by pointer.
+void readSubject(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
     if (auto subject = root.string("subject", false)) {
         // A part by name or pointer, or a node of the tree by pointer (pipeline/tools/preview.h).
         std::vector<std::string> parts;
@@ -432,16 +508,11 @@ Scene parseScene(const std::string& text, const std::string& fileName,
                        "are in it) or the JSON pointer of a node under /tree, got \"" +
                            *subject + "\"");
     }
-    if (scene.loadWork.poseWork > kMaxPoseWork)
-        sink.error("/frames/end", "posing the scene's " + describe(nodeCount) +
-                                      " nodes at each of its " + describe(frames) + " frames (" +
-                                      describe(scene.loadWork.poseWork) +
-                                      ") is more than the limit of " + describe(kMaxPoseWork) +
-                                      ": expected fewer frames or fewer nodes");
-    root.finish();
-    sink.throwIfAny();
-    // Out of OpenVDB's range at the first or last frame, at the finer of the two qualities'
-    // voxel sizes (the stages check every frame before they write).
+}
+
+/// Out of OpenVDB's range at the first or last frame, at the finer of the two qualities' voxel
+/// sizes (the stages check every frame before they write). @throw ConfigError.
+void checkIndexRange(const Scene& scene) {
     const double finest =
         std::min(scene.voxelSize, scene.preview.voxelSize.value_or(scene.voxelSize));
     for (int frame : {scene.frameStart, scene.frameEnd}) {
@@ -452,6 +523,36 @@ Scene parseScene(const std::string& text, const std::string& fileName,
             break;  // a parameter out of range there: the stages report it with its frame
         }
     }
+}
+
+}  // namespace
+
+Scene parseScene(const std::string& text, const std::string& fileName,
+                 const NodeRegistry& registry) {
+    const Json doc = parseJsonWithComments(text, fileName);
+    DiagnosticSink sink(fileName);
+    JsonObjectReader root(doc, "", sink);
+    Scene scene;
+    scene.sourcePath = fileName;
+    scene.sourceHash = contentHash(text);
+    readNameAndFrames(root, sink, scene);
+    readStageSettings(root, sink, scene);
+    readOutputs(root, sink, scene);
+    TrackReader tracks(root.get("tracks"), sink, trackCheckTimes(scene));
+    readContent(doc, root, fileName, registry, tracks, sink, scene);
+    tracks.readUnreferenced();
+    double nodeCount = 0.0, frames = 0.0;
+    countLoadWork(tracks, scene, nodeCount, frames);
+    readSubject(root, sink, scene);
+    if (scene.loadWork.poseWork > kMaxPoseWork)
+        sink.error("/frames/end", "posing the scene's " + describe(nodeCount) +
+                                      " nodes at each of its " + describe(frames) + " frames (" +
+                                      describe(scene.loadWork.poseWork) +
+                                      ") is more than the limit of " + describe(kMaxPoseWork) +
+                                      ": expected fewer frames or fewer nodes");
+    root.finish();
+    sink.throwIfAny();
+    checkIndexRange(scene);
     return scene;
 }
 

@@ -8,11 +8,78 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <type_traits>
 
 namespace blobflow {
 
+namespace tf = track_field;
+
+/// Reads the fields of one inline track: each read names a TrackField of the kind's list
+/// (nodes/tracks/track_kinds.h), with the type it is read as.
+class TrackFieldReader {
+public:
+    TrackFieldReader(JsonObjectReader& r, TrackKind kind) : mReader(r), mKind(kind) {}
+
+    DiagnosticSink& sink() { return mReader.sink(); }
+    TrackKind kind() const { return mKind; }
+    /// The pointer of the track's "track".
+    std::string kindPointer() const { return mReader.pointerOf(kTrackKindKey); }
+    bool has(const TrackField& f) const { return mReader.has(declared(f).name); }
+    const Json* get(const TrackField& f) { return mReader.get(declared(f).name); }
+    std::string pointerOf(const TrackField& f) const { return mReader.pointerOf(declared(f).name); }
+    std::optional<double> number(const TrackField& f) {
+        return mReader.number(declared(f, TrackFieldType::Number).name, f.required(), f.lo);
+    }
+    std::optional<long long> integer(const TrackField& f) {
+        const auto whole = [](std::optional<double> x) {
+            return x ? std::optional<long long>(static_cast<long long>(*x)) : std::nullopt;
+        };
+        return mReader.integer(declared(f, TrackFieldType::Integer).name, f.required(), whole(f.lo),
+                               whole(f.hi));
+    }
+    /// A Choice field: the index of its name in the field's choices, the default's when absent,
+    /// -1 (with the name in `given`) for another name.
+    int choice(const TrackField& f, std::string& given) {
+        given =
+            mReader.string(declared(f, TrackFieldType::Choice).name, f.required()).value_or(f.def);
+        for (int i = 0; i < int(std::size(f.choices)) && f.choices[i]; ++i)
+            if (given == f.choices[i]) return i;
+        return -1;
+    }
+
+private:
+    /// @throw std::logic_error for a field of another kind, or read as another type (a bug: the
+    ///        listing would not say what is read).
+    const TrackField& declared(const TrackField& f,
+                               std::optional<TrackFieldType> as = std::nullopt) const {
+        const TrackFieldList fields = trackKindInfo(mKind).fields;
+        if (std::find(fields.begin(), fields.end(), &f) == fields.end())
+            throw std::logic_error(std::string("track field ") + f.name + " is not declared for " +
+                                   trackKindName(mKind) + " tracks");
+        if (as && *as != f.type)
+            throw std::logic_error(std::string("track field ") + f.name + " of " +
+                                   trackKindName(mKind) + " tracks is read as another type");
+        return f;
+    }
+
+    JsonObjectReader& mReader;
+    TrackKind mKind;
+};
+
 namespace {
+
+/// "\"x\", \"y\" or \"z\"" (quoted) or "none, clamp or loop": a Choice field's names.
+std::string choiceList(const TrackField& f, bool quoted) {
+    size_t n = 0;
+    while (n < std::size(f.choices) && f.choices[n]) ++n;
+    std::string s;
+    for (size_t i = 0; i < n; ++i) {
+        s += i == 0 ? "" : i + 1 == n ? " or " : ", ";
+        s += quoted ? "\"" + std::string(f.choices[i]) + "\"" : std::string(f.choices[i]);
+    }
+    return s;
+}
 
 template <typename T>
 constexpr TrackType typeOf() {
@@ -145,20 +212,20 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
 }
 
 /// A NURBS track's "weights": one > 0 per control point (n). Null after reporting.
-std::optional<std::vector<double>> readWeights(JsonObjectReader& r, size_t n,
+std::optional<std::vector<double>> readWeights(TrackFieldReader& r, size_t n,
                                                DiagnosticSink& sink) {
-    const Json* w = r.get("weights");
-    const auto ws = readValues<double>(w, r.pointerOf("weights"), sink);
+    const Json* w = r.get(tf::kWeights);
+    const auto ws = readValues<double>(w, r.pointerOf(tf::kWeights), sink);
     if (!ws) return std::nullopt;
     if (ws->size() != n) {
-        sink.error(r.pointerOf("weights"), "expected " + std::to_string(n) +
-                                               " weights (one per control point), got " +
-                                               std::to_string(ws->size()));
+        sink.error(r.pointerOf(tf::kWeights), "expected " + std::to_string(n) +
+                                                  " weights (one per control point), got " +
+                                                  std::to_string(ws->size()));
         return std::nullopt;
     }
     for (size_t i = 0; i < n; ++i)
         if (!((*ws)[i] > 0.0)) {
-            sink.error(r.pointerOf("weights") + "/" + std::to_string(i),
+            sink.error(r.pointerOf(tf::kWeights) + "/" + std::to_string(i),
                        "expected a weight > 0, got " + num((*ws)[i]));
             return std::nullopt;
         }
@@ -167,24 +234,25 @@ std::optional<std::vector<double>> readWeights(JsonObjectReader& r, size_t n,
 
 /// A B-spline or NURBS track's "knots" for n control points: n + degree + 1, non-decreasing,
 /// with a domain that is not empty. Null after reporting.
-std::optional<std::vector<double>> readKnots(JsonObjectReader& r, size_t n, int degree,
+std::optional<std::vector<double>> readKnots(TrackFieldReader& r, size_t n, int degree,
                                              DiagnosticSink& sink) {
-    const auto ks = readValues<double>(r.get("knots"), r.pointerOf("knots"), sink);
+    const auto ks = readValues<double>(r.get(tf::kKnots), r.pointerOf(tf::kKnots), sink);
     if (!ks) return std::nullopt;
     if (ks->size() != n + size_t(degree) + 1) {
-        sink.error(r.pointerOf("knots"), "expected " + std::to_string(n + degree + 1) +
-                                             " knots (control points + degree + 1), got " +
-                                             std::to_string(ks->size()));
+        sink.error(r.pointerOf(tf::kKnots), "expected " + std::to_string(n + degree + 1) +
+                                                " knots (control points + degree + 1), got " +
+                                                std::to_string(ks->size()));
         return std::nullopt;
     }
     for (size_t i = 1; i < ks->size(); ++i)
         if ((*ks)[i] < (*ks)[i - 1]) {
-            sink.error(r.pointerOf("knots") + "/" + std::to_string(i),
+            sink.error(r.pointerOf(tf::kKnots) + "/" + std::to_string(i),
                        "knots must be non-decreasing");
             return std::nullopt;
         }
     if (!((*ks)[degree] < (*ks)[n])) {
-        sink.error(r.pointerOf("knots"), "the knot domain [knots[degree], knots[points]] is empty");
+        sink.error(r.pointerOf(tf::kKnots),
+                   "the knot domain [knots[degree], knots[points]] is empty");
         return std::nullopt;
     }
     return ks;
@@ -290,7 +358,9 @@ const std::vector<double>& TrackReader::checkTimes(const TrackPtr<T>& t) const {
 bool TrackReader::charge(const Json& v, const std::string& p) {
     if (mDepth > 0) return true;  // a part of a parameter's track: charged with the whole
     // A literal or constant is checked once (see checkTimes()), whatever the frames.
-    if (!v.is_object() || (v.contains("track") && v["track"] == "constant")) return true;
+    if (!v.is_object() ||
+        (v.contains(kTrackKindKey) && v[kTrackKindKey] == trackKindName(TrackKind::Constant)))
+        return true;
     const double cost = sampleCost(v);
     if (cost > kMaxSampleCost) {
         mSink.error(p, "one sample of this track costs about " + num(cost) +
@@ -334,7 +404,7 @@ double TrackReader::sampleCost(const Json& v, int depth) {
         mNamedCost[name] = c;
         return c;
     }
-    const auto kindIt = v.find("track");
+    const auto kindIt = v.find(kTrackKindKey);
     const std::optional<TrackKind> kind = kindIt != v.end() && kindIt->is_string()
                                               ? findTrackKind(kindIt->get<std::string>())
                                               : std::nullopt;
@@ -344,42 +414,42 @@ double TrackReader::sampleCost(const Json& v, int depth) {
             return 1.0;
         case TrackKind::Linear:
         case TrackKind::Data:
-            return 1.0 + std::log2(1.0 + std::max(size("keys"), size("times")));
+            return 1.0 + std::log2(1.0 + std::max(size(tf::kKeys.name), size(tf::kDataTimes.name)));
         case TrackKind::Bezier: {
-            const double n = std::min(size("points"), double(kMaxBezierPoints));
+            const double n = std::min(size(tf::kPoints.name), double(kMaxBezierPoints));
             return 1.0 + n * n;
         }
         case TrackKind::Bspline:
         case TrackKind::Nurbs: {
-            const auto d = v.find("degree");
+            const auto d = v.find(tf::kNurbsDegree.name);
             const double degree = d != v.end() && d->is_number()
                                       ? std::clamp(d->get<double>(), 1.0, double(kMaxCurveDegree))
                                       : 3.0;
-            return std::log2(1.0 + size("points")) + (degree + 1.0) * (degree + 1.0);
+            return std::log2(1.0 + size(tf::kPoints.name)) + (degree + 1.0) * (degree + 1.0);
         }
         case TrackKind::Noise: {
-            const auto o = v.find("octaves");
+            const auto o = v.find(tf::kOctaves.name);
             return 1.0 + 3.0 * (o != v.end() && o->is_number()
                                     ? std::clamp(o->get<double>(), 1.0, 16.0)
                                     : 1.0);
         }
         case TrackKind::Translate:
         case TrackKind::Scale:
-            return 1.0 + member("by");
+            return 1.0 + member(tf::kBy.name);
         case TrackKind::Rotate:
-            return 1.0 + member("axis") + member("degrees");
+            return 1.0 + member(tf::kAxis.name) + member(tf::kDegrees.name);
         case TrackKind::FollowPath:
-            return 1.0 + 3.0 * member("path");
+            return 1.0 + 3.0 * member(tf::kPath.name);
         case TrackKind::Remap:
-            return 1.0 + member("of");
+            return 1.0 + member(tf::kRemapOf.name);
         case TrackKind::Add:
         case TrackKind::Subtract:
         case TrackKind::Multiply:
         case TrackKind::Divide:
-            return 1.0 + member("a") + member("b");
+            return 1.0 + member(tf::kOperandA.name) + member(tf::kOperandB.name);
         case TrackKind::Compose: {
             double c = 1.0;
-            if (const auto of = v.find("of"); of != v.end() && of->is_array())
+            if (const auto of = v.find(tf::kComposeOf.name); of != v.end() && of->is_array())
                 for (const Json& m : *of) c += 1.0 + sampleCost(m, depth + 1);
             return c;
         }
@@ -456,82 +526,14 @@ template <typename T>
 TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
                                     std::optional<double> min) {
     JsonObjectReader r(v, p, mSink);
-    const auto kindValue = r.string("track", true);
-    if (!kindValue) {
-        r.finish();
-        return nullptr;
-    }
-    const std::string kind = *kindValue;
-    const std::optional<TrackKind> known = findTrackKind(kind);
-    if (!known) {
-        mSink.error(r.pointerOf("track"),
-                    "unknown track type \"" + kind + "\" (known: " + trackKindList() + ")");
-        r.finish();
-        return nullptr;
-    }
-    const TrackValues gives = trackKindInfo(*known).values;
-    const bool matrixKind = gives == TrackValues::Matrix;
-    const bool valueKind = gives == TrackValues::ScalarOrVector;
-    if (matrixKind && typeOf<T>() != TrackType::Matrix) {
-        mSink.error(r.pointerOf("track"), "a \"" + kind + "\" track gives a matrix, but " +
-                                              typeName(typeOf<T>()) + " is expected here");
-        return nullptr;
-    }
-    if (valueKind && typeOf<T>() == TrackType::Matrix) {
-        mSink.error(r.pointerOf("track"), "a \"" + kind +
-                                              "\" track gives a scalar or a vector, "
-                                              "but a matrix is expected here");
-        return nullptr;
-    }
+    const std::optional<TrackKind> kind = readKind<T>(r);
+    if (!kind) return nullptr;
+    TrackFieldReader fields(r, *kind);
     TrackPtr<T> result;
     try {
-        // Each kind's fields, read by its own step; the checks above keep the matrix kinds to
-        // matrices and the curves and noise to scalars and vectors.
-        switch (*known) {
-            case TrackKind::Constant:
-                result = readConstant<T>(r, min);
-                break;
-            case TrackKind::Linear:
-                result = r.has("keys") ? readKeys<T>(r, min) : readUniform<T>(r, min);
-                break;
-            case TrackKind::Data:
-                result = readData<T>(r, min);
-                break;
-            case TrackKind::Bezier:
-            case TrackKind::Bspline:
-            case TrackKind::Nurbs:
-                if constexpr (!std::is_same_v<T, Mat4>) result = readCurve<T>(r, *known);
-                break;
-            case TrackKind::Noise:
-                if constexpr (!std::is_same_v<T, Mat4>) result = readNoise<T>(r);
-                break;
-            case TrackKind::Translate:
-            case TrackKind::Scale:
-                if constexpr (std::is_same_v<T, Mat4>) result = readTranslateOrScale(r, *known);
-                break;
-            case TrackKind::Rotate:
-                if constexpr (std::is_same_v<T, Mat4>) result = readRotate(r);
-                break;
-            case TrackKind::Compose:
-                if constexpr (std::is_same_v<T, Mat4>) {
-                    bool refusedPart = false;
-                    result = readCompose(r, refusedPart);
-                    if (refusedPart) return nullptr;  // its other fields are not looked at
-                }
-                break;
-            case TrackKind::FollowPath:
-                if constexpr (std::is_same_v<T, Mat4>) result = readFollowPath(r);
-                break;
-            case TrackKind::Add:
-            case TrackKind::Subtract:
-            case TrackKind::Multiply:
-            case TrackKind::Divide:
-                result = readCombination<T>(r, *known);
-                break;
-            case TrackKind::Remap:
-                result = readRemap<T>(r, min);
-                break;
-        }
+        bool refusedPart = false;
+        result = readFields<T>(fields, min, refusedPart);
+        if (refusedPart) return nullptr;  // its other fields are not looked at
     } catch (const ValueError& e) {
         mSink.error(p, e.what());
         result = nullptr;
@@ -541,22 +543,96 @@ TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readConstant(JsonObjectReader& r, std::optional<double> min) {
-    const Json* value = r.get("value");
+std::optional<TrackKind> TrackReader::readKind(JsonObjectReader& r) {
+    const auto kindValue = r.string(kTrackKindKey, true);
+    if (!kindValue) {
+        r.finish();
+        return std::nullopt;
+    }
+    const std::string kind = *kindValue;
+    const std::optional<TrackKind> known = findTrackKind(kind);
+    if (!known) {
+        mSink.error(r.pointerOf(kTrackKindKey),
+                    "unknown track type \"" + kind + "\" (known: " + trackKindList() + ")");
+        r.finish();
+        return std::nullopt;
+    }
+    const TrackValues gives = trackKindInfo(*known).values;
+    if (gives == TrackValues::Matrix && typeOf<T>() != TrackType::Matrix) {
+        mSink.error(r.pointerOf(kTrackKindKey), "a \"" + kind + "\" track gives a matrix, but " +
+                                                    typeName(typeOf<T>()) + " is expected here");
+        return std::nullopt;
+    }
+    if (gives == TrackValues::ScalarOrVector && typeOf<T>() == TrackType::Matrix) {
+        mSink.error(r.pointerOf(kTrackKindKey), "a \"" + kind +
+                                                    "\" track gives a scalar or a vector, "
+                                                    "but a matrix is expected here");
+        return std::nullopt;
+    }
+    return known;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readFields(TrackFieldReader& r, std::optional<double> min,
+                                    bool& refusedPart) {
+    // Each kind's fields, read by its own step; readKind keeps the matrix kinds to matrices and
+    // the curves and noise to scalars and vectors.
+    switch (r.kind()) {
+        case TrackKind::Constant:
+            return readConstant<T>(r, min);
+        case TrackKind::Linear:
+            return r.has(tf::kKeys) ? readKeys<T>(r, min) : readUniform<T>(r, min);
+        case TrackKind::Data:
+            return readData<T>(r, min);
+        case TrackKind::Bezier:
+        case TrackKind::Bspline:
+        case TrackKind::Nurbs:
+            if constexpr (!std::is_same_v<T, Mat4>) return readCurve<T>(r, r.kind());
+            break;
+        case TrackKind::Noise:
+            if constexpr (!std::is_same_v<T, Mat4>) return readNoise<T>(r);
+            break;
+        case TrackKind::Translate:
+        case TrackKind::Scale:
+            if constexpr (std::is_same_v<T, Mat4>) return readTranslateOrScale(r, r.kind());
+            break;
+        case TrackKind::Rotate:
+            if constexpr (std::is_same_v<T, Mat4>) return readRotate(r);
+            break;
+        case TrackKind::Compose:
+            if constexpr (std::is_same_v<T, Mat4>) return readCompose(r, refusedPart);
+            break;
+        case TrackKind::FollowPath:
+            if constexpr (std::is_same_v<T, Mat4>) return readFollowPath(r);
+            break;
+        case TrackKind::Add:
+        case TrackKind::Subtract:
+        case TrackKind::Multiply:
+        case TrackKind::Divide:
+            return readCombination<T>(r, r.kind());
+        case TrackKind::Remap:
+            return readRemap<T>(r, min);
+    }
+    return nullptr;
+}
+
+template <typename T>
+TrackPtr<T> TrackReader::readConstant(TrackFieldReader& r, std::optional<double> min) {
+    const Json* value = r.get(tf::kValue);
     if (!value) {
-        mSink.error(r.pointerOf("value"), "required field is missing");
+        mSink.error(r.pointerOf(tf::kValue), "required field is missing");
         return nullptr;
     }
-    if (auto x = readValue<T>(*value, r.pointerOf("value"), mSink);
-        x && aboveMinimum(*x, min, r.pointerOf("value"), mSink))
+    if (auto x = readValue<T>(*value, r.pointerOf(tf::kValue), mSink);
+        x && aboveMinimum(*x, min, r.pointerOf(tf::kValue), mSink))
         return std::make_shared<ConstantTrack<T>>(*x);
     return nullptr;
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readKeys(JsonObjectReader& r, std::optional<double> min) {
-    const Json* keys = r.get("keys");
-    const std::string kp = r.pointerOf("keys");
+TrackPtr<T> TrackReader::readKeys(TrackFieldReader& r, std::optional<double> min) {
+    const Json* keys = r.get(tf::kKeys);
+    const std::string kp = r.pointerOf(tf::kKeys);
     if (!keys->is_array() || keys->empty()) {
         mSink.error(
             kp, "expected a non-empty array of [time, value] keys, got " + describeJsonType(*keys));
@@ -595,12 +671,13 @@ TrackPtr<T> TrackReader::readKeys(JsonObjectReader& r, std::optional<double> min
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readUniform(JsonObjectReader& r, std::optional<double> min) {
-    const auto start = r.number("start", true);
-    const auto end = r.number("end", true);
-    const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
+TrackPtr<T> TrackReader::readUniform(TrackFieldReader& r, std::optional<double> min) {
+    const auto start = r.number(tf::kUniformStart);
+    const auto end = r.number(tf::kUniformEnd);
+    const auto values =
+        readValues<T>(r.get(tf::kUniformValues), r.pointerOf(tf::kUniformValues), mSink, min);
     if (start && end && !(*end > *start)) {
-        mSink.error(r.pointerOf("end"),
+        mSink.error(r.pointerOf(tf::kUniformEnd),
                     "expected end > start " + num(*start) + ", got " + num(*end));
         return nullptr;
     }
@@ -609,19 +686,23 @@ TrackPtr<T> TrackReader::readUniform(JsonObjectReader& r, std::optional<double> 
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readData(JsonObjectReader& r, std::optional<double> min) {
-    const auto times = readValues<double>(r.get("times"), r.pointerOf("times"), mSink);
-    const auto values = readValues<T>(r.get("values"), r.pointerOf("values"), mSink, min);
-    const auto interp = r.string("interpolation", false).value_or("linear");
-    if (interp != "linear" && interp != "step") {
-        mSink.error(r.pointerOf("interpolation"),
-                    "expected \"step\" or \"linear\", got \"" + interp + "\"");
+TrackPtr<T> TrackReader::readData(TrackFieldReader& r, std::optional<double> min) {
+    const auto times =
+        readValues<double>(r.get(tf::kDataTimes), r.pointerOf(tf::kDataTimes), mSink);
+    const auto values =
+        readValues<T>(r.get(tf::kDataValues), r.pointerOf(tf::kDataValues), mSink, min);
+    std::string interp;
+    const int interpolation = r.choice(tf::kInterpolation, interp);
+    if (interpolation < 0) {
+        mSink.error(
+            r.pointerOf(tf::kInterpolation),
+            "expected " + choiceList(tf::kInterpolation, true) + ", got \"" + interp + "\"");
         return nullptr;
     }
     if (times && values && times->size() != values->size()) {
-        mSink.error(r.pointerOf("values"), "expected " + std::to_string(times->size()) +
-                                               " values (one per time), got " +
-                                               std::to_string(values->size()));
+        mSink.error(r.pointerOf(tf::kDataValues), "expected " + std::to_string(times->size()) +
+                                                      " values (one per time), got " +
+                                                      std::to_string(values->size()));
         return nullptr;
     }
     if (!times || !values) return nullptr;
@@ -629,7 +710,7 @@ TrackPtr<T> TrackReader::readData(JsonObjectReader& r, std::optional<double> min
     bool ok = true;
     for (size_t i = 0; i < times->size(); ++i) {
         if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
-            mSink.error(r.pointerOf("times") + "/" + std::to_string(i),
+            mSink.error(r.pointerOf(tf::kDataTimes) + "/" + std::to_string(i),
                         "times must be strictly increasing: " + num((*times)[i]) + " follows " +
                             num((*times)[i - 1]));
             ok = false;
@@ -642,53 +723,53 @@ TrackPtr<T> TrackReader::readData(JsonObjectReader& r, std::optional<double> min
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readNoise(JsonObjectReader& r) {
+TrackPtr<T> TrackReader::readNoise(TrackFieldReader& r) {
     NoiseSettings s;
-    if (auto seed = r.integer("seed", false, 0)) s.seed = uint64_t(*seed);
-    if (auto a = r.number("amplitude", false)) s.amplitude = *a;
-    if (auto f = r.number("frequency", false, 0.0)) s.frequency = *f;
-    if (auto o = r.integer("octaves", false, 1, 16)) s.octaves = int(*o);
+    if (auto seed = r.integer(tf::kSeed)) s.seed = uint64_t(*seed);
+    if (auto a = r.number(tf::kAmplitude)) s.amplitude = *a;
+    if (auto f = r.number(tf::kFrequency)) s.frequency = *f;
+    if (auto o = r.integer(tf::kOctaves)) s.octaves = int(*o);
     T offset = T(0.0);
-    if (const Json* o = r.get("offset"))
-        if (auto x = readValue<T>(*o, r.pointerOf("offset"), mSink)) offset = *x;
+    if (const Json* o = r.get(tf::kNoiseOffset))
+        if (auto x = readValue<T>(*o, r.pointerOf(tf::kNoiseOffset), mSink)) offset = *x;
     if (!mSink.empty()) return nullptr;
     return std::make_shared<NoiseTrack<T>>(s, offset);
 }
 
-MatrixTrack TrackReader::readTranslateOrScale(JsonObjectReader& r, TrackKind kind) {
-    const Json* by = r.get("by");
+MatrixTrack TrackReader::readTranslateOrScale(TrackFieldReader& r, TrackKind kind) {
+    const Json* by = r.get(tf::kBy);
     if (!by) {
-        mSink.error(r.pointerOf("by"), "required field is missing");
+        mSink.error(r.pointerOf(tf::kBy), "required field is missing");
         return nullptr;
     }
-    const Vec3Track v3 = vec3(*by, r.pointerOf("by"));
+    const Vec3Track v3 = vec3(*by, r.pointerOf(tf::kBy));
     if (!v3) return nullptr;
     if (kind == TrackKind::Translate) return std::make_shared<TranslateTrack>(v3);
     return std::make_shared<ScaleTrack>(v3);
 }
 
-MatrixTrack TrackReader::readRotate(JsonObjectReader& r) {
-    const Json* axis = r.get("axis");
-    const Json* degrees = r.get("degrees");
-    if (!axis) mSink.error(r.pointerOf("axis"), "required field is missing");
-    if (!degrees) mSink.error(r.pointerOf("degrees"), "required field is missing");
+MatrixTrack TrackReader::readRotate(TrackFieldReader& r) {
+    const Json* axis = r.get(tf::kAxis);
+    const Json* degrees = r.get(tf::kDegrees);
+    if (!axis) mSink.error(r.pointerOf(tf::kAxis), "required field is missing");
+    if (!degrees) mSink.error(r.pointerOf(tf::kDegrees), "required field is missing");
     if (!axis || !degrees) return nullptr;
-    Vec3Track a = vec3(*axis, r.pointerOf("axis"));
-    ScalarTrack d = scalar(*degrees, r.pointerOf("degrees"));
+    Vec3Track a = vec3(*axis, r.pointerOf(tf::kAxis));
+    ScalarTrack d = scalar(*degrees, r.pointerOf(tf::kDegrees));
     if (!a || !d) return nullptr;
     return std::make_shared<RotateTrack>(a, d);
 }
 
-MatrixTrack TrackReader::readCompose(JsonObjectReader& r, bool& refusedPart) {
-    const Json* of = r.get("of");
+MatrixTrack TrackReader::readCompose(TrackFieldReader& r, bool& refusedPart) {
+    const Json* of = r.get(tf::kComposeOf);
     if (!of || !of->is_array() || of->empty()) {
-        mSink.error(r.pointerOf("of"),
+        mSink.error(r.pointerOf(tf::kComposeOf),
                     "expected a non-empty array of matrix tracks (applied right to left)");
         return nullptr;
     }
     MatrixTrack m;
     for (size_t i = 0; i < of->size(); ++i) {
-        MatrixTrack next = matrix((*of)[i], r.pointerOf("of") + "/" + std::to_string(i));
+        MatrixTrack next = matrix((*of)[i], r.pointerOf(tf::kComposeOf) + "/" + std::to_string(i));
         if (!next) {
             refusedPart = true;
             return nullptr;
@@ -700,65 +781,66 @@ MatrixTrack TrackReader::readCompose(JsonObjectReader& r, bool& refusedPart) {
     return m;
 }
 
-MatrixTrack TrackReader::readFollowPath(JsonObjectReader& r) {
-    const Json* path = r.get("path");
+MatrixTrack TrackReader::readFollowPath(TrackFieldReader& r) {
+    const Json* path = r.get(tf::kPath);
     Vec3 up(0, 1, 0);
-    if (const Json* u = r.get("up"))
-        if (auto x = readVec3(*u, r.pointerOf("up"), mSink)) up = *x;
-    const std::string forward = r.string("forward", false).value_or("x");
-    const int axis = forward == "x" ? 0 : forward == "y" ? 1 : forward == "z" ? 2 : -1;
+    if (const Json* u = r.get(tf::kUp))
+        if (auto x = readVec3(*u, r.pointerOf(tf::kUp), mSink)) up = *x;
+    std::string forward;
+    const int axis = r.choice(tf::kForward, forward);  // x, y, z: 0, 1, 2
     if (axis < 0)
-        mSink.error(r.pointerOf("forward"),
-                    "expected \"x\", \"y\" or \"z\", got \"" + forward + "\"");
+        mSink.error(r.pointerOf(tf::kForward),
+                    "expected " + choiceList(tf::kForward, true) + ", got \"" + forward + "\"");
     if (!path) {
-        mSink.error(r.pointerOf("path"), "required field is missing");
+        mSink.error(r.pointerOf(tf::kPath), "required field is missing");
         return nullptr;
     }
-    if (Vec3Track pt = vec3(*path, r.pointerOf("path")); pt && axis >= 0)
+    if (Vec3Track pt = vec3(*path, r.pointerOf(tf::kPath)); pt && axis >= 0)
         return std::make_shared<FollowPathTrack>(pt, up, axis);
     return nullptr;
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readRemap(JsonObjectReader& r, std::optional<double> min) {
-    const Json* of = r.get("of");
-    const double offset = r.number("offset", false).value_or(0.0);
-    const auto scale = r.number("scale", false).value_or(1.0);
-    const std::string mode = r.string("mode", false).value_or("none");
-    const RemapMode m = mode == "clamp"      ? RemapMode::Clamp
-                        : mode == "loop"     ? RemapMode::Loop
-                        : mode == "pingpong" ? RemapMode::PingPong
-                                             : RemapMode::None;
+TrackPtr<T> TrackReader::readRemap(TrackFieldReader& r, std::optional<double> min) {
+    const Json* of = r.get(tf::kRemapOf);
+    const double offset = r.number(tf::kRemapOffset).value_or(0.0);
+    const auto scale = r.number(tf::kRemapScale).value_or(1.0);
+    std::string mode;
+    const int modeIndex = r.choice(tf::kMode, mode);
+    // The choices in their order in tf::kMode.
+    constexpr RemapMode kModes[] = {RemapMode::None, RemapMode::Clamp, RemapMode::Loop,
+                                    RemapMode::PingPong};
+    const RemapMode m = modeIndex < 0 ? RemapMode::None : kModes[modeIndex];
     double a = 0.0, b = 0.0;
-    if (mode != "none" && mode != "clamp" && mode != "loop" && mode != "pingpong")
-        mSink.error(r.pointerOf("mode"),
-                    "expected none, clamp, loop or pingpong, got \"" + mode + "\"");
-    if (scale == 0.0) mSink.error(r.pointerOf("scale"), "expected a non-zero time scale");
-    if (const Json* range = r.get("range")) {
-        const auto ab = readValues<double>(range, r.pointerOf("range"), mSink);
+    if (modeIndex < 0)
+        mSink.error(r.pointerOf(tf::kMode),
+                    "expected " + choiceList(tf::kMode, false) + ", got \"" + mode + "\"");
+    if (scale == 0.0) mSink.error(r.pointerOf(tf::kRemapScale), "expected a non-zero time scale");
+    if (const Json* range = r.get(tf::kRange)) {
+        const auto ab = readValues<double>(range, r.pointerOf(tf::kRange), mSink);
         if (ab && ab->size() == 2 && (*ab)[1] > (*ab)[0])
             a = (*ab)[0], b = (*ab)[1];
         else if (ab)
-            mSink.error(r.pointerOf("range"), "expected [start, end] with end > start");
+            mSink.error(r.pointerOf(tf::kRange), "expected [start, end] with end > start");
     } else if (m != RemapMode::None) {
-        mSink.error(r.pointerOf("range"), "required with mode \"" + mode + "\"");
+        mSink.error(r.pointerOf(tf::kRange), "required with mode \"" + mode + "\"");
     }
     if (!of) {
-        mSink.error(r.pointerOf("of"), "required field is missing");
+        mSink.error(r.pointerOf(tf::kRemapOf), "required field is missing");
         return nullptr;
     }
-    if (TrackPtr<T> inner = read<T>(*of, r.pointerOf("of"), min); inner && mSink.empty())
+    if (TrackPtr<T> inner = read<T>(*of, r.pointerOf(tf::kRemapOf), min); inner && mSink.empty())
         return std::make_shared<RemapTrack<T>>(inner, offset, scale, m, a, b);
     return nullptr;
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
-    const auto start = r.number("start", true);
-    const auto end = r.number("end", true);
-    const auto points = readValues<T>(r.get("points"), r.pointerOf("points"), mSink);
+TrackPtr<T> TrackReader::readCurve(TrackFieldReader& r, TrackKind kind) {
+    const auto start = r.number(tf::kCurveStart);
+    const auto end = r.number(tf::kCurveEnd);
+    const auto points = readValues<T>(r.get(tf::kPoints), r.pointerOf(tf::kPoints), mSink);
     if (start && end && !(*end > *start)) {
-        mSink.error(r.pointerOf("end"),
+        mSink.error(r.pointerOf(tf::kCurveEnd),
                     "expected end > start " + num(*start) + ", got " + num(*end));
         return nullptr;
     }
@@ -766,7 +848,7 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     const size_t n = points->size();
     const size_t maxPoints = kind == TrackKind::Bezier ? kMaxBezierPoints : kMaxTrackPoints;
     if (n > maxPoints) {
-        mSink.error(r.pointerOf("points"),
+        mSink.error(r.pointerOf(tf::kPoints),
                     "expected at most " + std::to_string(maxPoints) + " control points for a " +
                         trackKindName(kind) + " track, got " + std::to_string(n) +
                         (kind == TrackKind::Bezier ? " (use a bspline for long curves)" : ""));
@@ -774,20 +856,22 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
     }
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
     if (kind != TrackKind::Bezier) {
-        const auto d = r.integer("degree", kind == TrackKind::Nurbs, 1, kMaxCurveDegree);
-        if (kind == TrackKind::Bspline && !r.has("degree"))
+        const TrackField& degreeField =
+            kind == TrackKind::Nurbs ? tf::kNurbsDegree : tf::kBsplineDegree;
+        const auto d = r.integer(degreeField);
+        if (kind == TrackKind::Bspline && !r.has(degreeField))
             degree = 3;
         else if (!d) {
             if (kind == TrackKind::Nurbs)
-                r.get("weights");  // not "unknown" on top of the degree's error
-            r.get("knots");
+                r.get(tf::kWeights);  // not "unknown" on top of the degree's error
+            r.get(tf::kKnots);
             return nullptr;
         } else {
             degree = int(*d);
         }
     }
     if (degree < 1 || n < size_t(degree) + 1) {
-        mSink.error(r.pointerOf("points"),
+        mSink.error(r.pointerOf(tf::kPoints),
                     "a curve of degree " + std::to_string(std::max(degree, 1)) +
                         " needs at least " + std::to_string(std::max(degree, 1) + 1) +
                         " control points, got " + std::to_string(n));
@@ -800,7 +884,7 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
         weights = *ws;
     }
     std::vector<double> knots = NurbsCurve<T>::clampedUniformKnots(n, degree);
-    if (kind != TrackKind::Bezier && r.has("knots")) {
+    if (kind != TrackKind::Bezier && r.has(tf::kKnots)) {
         const auto ks = readKnots(r, n, degree, mSink);
         if (!ks) return nullptr;
         knots = *ks;
@@ -810,17 +894,17 @@ TrackPtr<T> TrackReader::readCurve(JsonObjectReader& r, TrackKind kind) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, TrackKind kind) {
+TrackPtr<T> TrackReader::readCombination(TrackFieldReader& r, TrackKind kind) {
     const CombineOp op = kind == TrackKind::Add        ? CombineOp::Add
                          : kind == TrackKind::Subtract ? CombineOp::Subtract
                          : kind == TrackKind::Multiply ? CombineOp::Multiply
                                                        : CombineOp::Divide;
-    const Json* a = r.get("a");
-    const Json* b = r.get("b");
-    if (!a) mSink.error(r.pointerOf("a"), "required field is missing");
-    if (!b) mSink.error(r.pointerOf("b"), "required field is missing");
+    const Json* a = r.get(tf::kOperandA);
+    const Json* b = r.get(tf::kOperandB);
+    if (!a) mSink.error(r.pointerOf(tf::kOperandA), "required field is missing");
+    if (!b) mSink.error(r.pointerOf(tf::kOperandB), "required field is missing");
     if (!a || !b) return nullptr;
-    const std::string pa = r.pointerOf("a"), pb = r.pointerOf("b");
+    const std::string pa = r.pointerOf(tf::kOperandA), pb = r.pointerOf(tf::kOperandB);
     constexpr TrackType self = typeOf<T>();
     // Operand types: told by the definitions where possible, else the result's type.
     const TrackType ta = inferType(*a).value_or(self);
@@ -828,9 +912,9 @@ TrackPtr<T> TrackReader::readCombination(JsonObjectReader& r, TrackKind kind) {
         op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
 
     auto refuse = [&] {
-        mSink.error(r.pointerOf("track"), "cannot " + std::string(trackKindName(kind)) + " " +
-                                              typeName(ta) + " and " + typeName(tb) + " into " +
-                                              typeName(self));
+        mSink.error(r.kindPointer(), "cannot " + std::string(trackKindName(kind)) + " " +
+                                         typeName(ta) + " and " + typeName(tb) + " into " +
+                                         typeName(self));
         return TrackPtr<T>();
     };
     // Divisors must not reach zero anywhere the scene samples them.
@@ -908,7 +992,7 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
         mNamedType.emplace(key, type);
         return type;
     }
-    const auto kindIt = v.find("track");
+    const auto kindIt = v.find(kTrackKindKey);
     if (kindIt == v.end() || !kindIt->is_string()) return std::nullopt;
     const std::optional<TrackKind> kind = findTrackKind(kindIt->get<std::string>());
     if (!kind) return std::nullopt;
@@ -923,20 +1007,21 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
     };
     switch (*kind) {
         case TrackKind::Constant:
-            return member("value");
+            return member(tf::kValue.name);
         case TrackKind::Linear:
-            if (auto keys = v.find("keys"); keys != v.end() && keys->is_array() && !keys->empty() &&
-                                            (*keys)[0].is_array() && (*keys)[0].size() == 2)
+            if (auto keys = v.find(tf::kKeys.name); keys != v.end() && keys->is_array() &&
+                                                    !keys->empty() && (*keys)[0].is_array() &&
+                                                    (*keys)[0].size() == 2)
                 return inferType((*keys)[0][1], depth + 1);
-            return first("values");
+            return first(tf::kUniformValues.name);
         case TrackKind::Data:
-            return first("values");
+            return first(tf::kDataValues.name);
         case TrackKind::Bezier:
         case TrackKind::Bspline:
         case TrackKind::Nurbs:
-            return first("points");
+            return first(tf::kPoints.name);
         case TrackKind::Noise:
-            return member("offset").value_or(TrackType::Scalar);
+            return member(tf::kNoiseOffset.name).value_or(TrackType::Scalar);
         case TrackKind::Translate:
         case TrackKind::Rotate:
         case TrackKind::Scale:
@@ -945,19 +1030,19 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
             return TrackType::Matrix;
         case TrackKind::Add:
         case TrackKind::Subtract:
-            if (auto a = member("a")) return a;
-            return member("b");
+            if (auto a = member(tf::kOperandA.name)) return a;
+            return member(tf::kOperandB.name);
         case TrackKind::Multiply: {
-            const auto a = member("a"), b = member("b");
+            const auto a = member(tf::kOperandA.name), b = member(tf::kOperandB.name);
             if (a == TrackType::Matrix && b == TrackType::Matrix) return TrackType::Matrix;
             if (a == TrackType::Vec3 || b == TrackType::Vec3) return TrackType::Vec3;
             if (a == TrackType::Scalar && b == TrackType::Scalar) return TrackType::Scalar;
             return std::nullopt;
         }
         case TrackKind::Divide:
-            return member("a");
+            return member(tf::kOperandA.name);
         case TrackKind::Remap:
-            return member("of");
+            return member(tf::kRemapOf.name);
     }
     return std::nullopt;
 }

@@ -16,6 +16,8 @@
 
 namespace blobflow {
 
+class TrackFieldReader;
+
 /// The value type a track definition produces.
 enum class TrackType { Scalar, Vec3, Matrix };
 
@@ -30,7 +32,7 @@ public:
     /// generated file gone wrong) are refused rather than overflowing the stack.
     static constexpr int kMaxDepth = 64;
     /// Highest B-spline / NURBS degree accepted (the basis table is (degree + 1)^2 per sample).
-    static constexpr int kMaxCurveDegree = 16;
+    static constexpr int kMaxCurveDegree = kMaxTrackCurveDegree;
 
     /// Most control points of a Bezier track: its degree is points - 1, and one sample costs
     /// degree^2.
@@ -88,31 +90,39 @@ private:
     template <typename T>
     TrackPtr<T> readInline(const Json& v, const std::string& pointer,
                            std::optional<double> exclusiveMin);
-    // readInline's steps, one per kind (or family of kinds): each reads the kind's fields and
+    /// readInline's first step: the kind its "track" names, if it is known and gives a T.
+    template <typename T>
+    std::optional<TrackKind> readKind(JsonObjectReader& r);
+    /// readInline's second: the kind's fields, read by the kind's own step. `refusedPart` is set
+    /// when a part was refused and the other fields are not to be looked at.
+    template <typename T>
+    TrackPtr<T> readFields(TrackFieldReader& r, std::optional<double> exclusiveMin,
+                           bool& refusedPart);
+    // readFields's steps, one per kind (or family of kinds): each reads the kind's fields and
     // gives the track, or null after reporting what is wrong.
     template <typename T>
-    TrackPtr<T> readConstant(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readConstant(TrackFieldReader& r, std::optional<double> exclusiveMin);
     /// A linear track of "keys".
     template <typename T>
-    TrackPtr<T> readKeys(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readKeys(TrackFieldReader& r, std::optional<double> exclusiveMin);
     /// A linear track of "values" evenly spaced over [start, end].
     template <typename T>
-    TrackPtr<T> readUniform(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readUniform(TrackFieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readData(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readData(TrackFieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readNoise(JsonObjectReader& r);
-    MatrixTrack readTranslateOrScale(JsonObjectReader& r, TrackKind kind);
-    MatrixTrack readRotate(JsonObjectReader& r);
+    TrackPtr<T> readNoise(TrackFieldReader& r);
+    MatrixTrack readTranslateOrScale(TrackFieldReader& r, TrackKind kind);
+    MatrixTrack readRotate(TrackFieldReader& r);
     /// `refusedPart` is set when one of the matrices is refused (reading stops there).
-    MatrixTrack readCompose(JsonObjectReader& r, bool& refusedPart);
-    MatrixTrack readFollowPath(JsonObjectReader& r);
+    MatrixTrack readCompose(TrackFieldReader& r, bool& refusedPart);
+    MatrixTrack readFollowPath(TrackFieldReader& r);
     template <typename T>
-    TrackPtr<T> readRemap(JsonObjectReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readRemap(TrackFieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readCombination(JsonObjectReader& r, TrackKind kind);
+    TrackPtr<T> readCombination(TrackFieldReader& r, TrackKind kind);
     template <typename T>
-    TrackPtr<T> readCurve(JsonObjectReader& r, TrackKind kind);
+    TrackPtr<T> readCurve(TrackFieldReader& r, TrackKind kind);
 
     const Json* mNamed;
     DiagnosticSink& mSink;

@@ -175,8 +175,18 @@ bool FrameRecords::holdsIntact(int frame, const std::vector<std::string>& files)
     return intact(frame, nullptr, names);
 }
 
-bool FrameRecords::intact(int frame, const FrameKey* key,
-                          const std::vector<std::string>& listed) const {
+IntactFile FrameRecords::readIntact(int frame, const std::vector<std::string>& files,
+                                    const std::string& keep) const {
+    std::vector<std::string> names;
+    for (const std::string& f : files) names.push_back(fileNameOf(f));
+    IntactFile found;
+    found.holds = intact(frame, nullptr, names, fileNameOf(keep), &found.bytes);
+    if (!found.holds) found.bytes.reset();
+    return found;
+}
+
+bool FrameRecords::intact(int frame, const FrameKey* key, const std::vector<std::string>& listed,
+                          const std::string& keep, std::optional<std::string>* kept) const {
     const std::string path = recordPath(frame);
     if (!fileExists(path)) return false;
     try {
@@ -190,7 +200,14 @@ bool FrameRecords::intact(int frame, const FrameKey* key,
         if (!files.is_object() || files.empty()) return false;
         for (auto it = files.begin(); it != files.end(); ++it) {
             const std::string file = mCache.dir() + "/" + it.key();
-            if (!fileExists(file) || hashFile(file).second != it->get<std::string>()) return false;
+            if (!fileExists(file)) return false;
+            if (kept && it.key() == keep) {
+                std::string bytes = readFile(file);  // used as it is: read once, hashed as read
+                if (contentHash(bytes) != it->get<std::string>()) return false;
+                *kept = std::move(bytes);
+            } else if (hashFile(file).second != it->get<std::string>()) {
+                return false;
+            }
         }
         return true;
     } catch (const std::exception&) {

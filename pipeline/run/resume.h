@@ -64,6 +64,12 @@ FrameKey frameKey(const Scene& scene, const CacheManifest& manifest, const std::
 /// cannot be read.
 const std::string& programHash();
 
+/// What FrameRecords::readIntact finds.
+struct IntactFile {
+    bool holds = false;                ///< the record holds the files intact (holdsIntact)
+    std::optional<std::string> bytes;  ///< the kept file's bytes, when it holds and lists it
+};
+
 /// The per-frame records of one cache folder.
 class FrameRecords {
 public:
@@ -79,6 +85,11 @@ public:
     bool holdsIntact(int frame, const std::string& file) const;
     /// The same for several files at once (one pass over the frame's files).
     bool holdsIntact(int frame, const std::vector<std::string>& files) const;
+    /// holdsIntact(frame, files), and the bytes of `keep` (a path in the folder) when it holds
+    /// and the record lists `keep` too: one pass over the frame's files in which `keep` is read
+    /// once, its bytes hashed as they are read (a farm task's glTF part, used as it is).
+    IntactFile readIntact(int frame, const std::vector<std::string>& files,
+                          const std::string& keep) const;
     /// Records the frame as complete: hashes each file (paths inside the cache folder) as it is
     /// on disk and writes the record atomically. Call after every file of the frame is written.
     /// @throw IoError.
@@ -103,7 +114,9 @@ public:
 private:
     /// The record is whole, its key `key` (unless null), it lists each of `listed`, and
     /// every file it lists has its hash.
-    bool intact(int frame, const FrameKey* key, const std::vector<std::string>& listed) const;
+    /// The bytes of the file named `keep`, if the record lists it, go to `kept`.
+    bool intact(int frame, const FrameKey* key, const std::vector<std::string>& listed,
+                const std::string& keep = {}, std::optional<std::string>* kept = nullptr) const;
 
     const CacheDir& mCache;
     std::string mName;

@@ -134,35 +134,6 @@ std::vector<int> cacheFrames(const CacheReader& reader, const CacheStageCommon& 
                          options.allowMissing, options.missing);
 }
 
-/// A farm task's glTF part of the frame, read once, when the frame's record lists it (and the
-/// frame's clip, if any) and every file the record lists still has its recorded hash: the part
-/// was made from the frame's files as they are (FrameRecords::holdsIntact's rule, with the
-/// part's bytes hashed as they are read for parsing). nullopt otherwise.
-std::optional<std::string> intactPart(const FrameRecords& records, const CacheDir& cache, int frame,
-                                      const std::string& part,
-                                      const std::optional<std::string>& clip) {
-    const auto nameOf = [](const std::string& p) {
-        return std::filesystem::path(p).filename().string();
-    };
-    try {
-        const std::optional<FrameRecordFiles> record = records.read(frame);
-        if (!record || !record->hasKey || !record->files.count(nameOf(part)) ||
-            (clip && !record->files.count(nameOf(*clip))))
-            return std::nullopt;
-        std::string partBytes;
-        for (const auto& [name, entry] : record->files) {
-            const std::string file = cache.dir() + "/" + name;
-            if (!fileExists(file)) return std::nullopt;
-            std::string bytes = readFile(file);
-            if (contentHash(bytes) != entry.hash) return std::nullopt;
-            if (name == nameOf(part)) partBytes = std::move(bytes);
-        }
-        return partBytes;
-    } catch (const std::exception&) {
-        return std::nullopt;  // torn, foreign or hand-edited: the frame is exported from its mesh
-    }
-}
-
 /// The glTF quantization box of an export: the manifest's, else (a cache of an older version)
 /// the meshes' own box, from a first pass over them.
 MeshBounds exportBox(const CacheReader& reader, const std::vector<int>& frames) {
@@ -287,16 +258,20 @@ std::vector<int> runExportStage(const std::string& dir, const ExportOptions& opt
         [&](int frame) {
             const auto clip = exporter.clipPath(frame);
             // A farm task's encoding of the frame (and its clip), intact by its record: appended
-            // as it is, without reading, subdividing or encoding the mesh again.
+            // as it is, without reading, subdividing or encoding the mesh again. One pass over
+            // the frame's files tells both that and whether the clip is intact.
             const std::string part = cache.gltfPartPath(frame);
-            if (exporter.takesParts() && fileExists(part))
-                if (const auto bytes = intactPart(records, cache, frame, part, clip))
-                    return exporter.fromPart(frame, parseGltfPart(*bytes, part));
+            const bool partMade = exporter.takesParts() && fileExists(part);
+            IntactFile intact;
+            if (partMade || clip)
+                intact = records.readIntact(
+                    frame, clip ? std::vector<std::string>{*clip} : std::vector<std::string>{},
+                    partMade ? part : std::string());
+            if (intact.bytes) return exporter.fromPart(frame, parseGltfPart(*intact.bytes, part));
             // The .vdb too where the glTF side reads its roughness (prepare).
             if (readsVdb && fileExists(cache.vdbPath(frame)))
                 reader.verify(frame, cache.vdbPath(frame));
-            return exporter.prepare(frame, finalMesh(reader, frame), nullptr,
-                                    clip && records.holdsIntact(frame, *clip));
+            return exporter.prepare(frame, finalMesh(reader, frame), nullptr, clip && intact.holds);
         },
         [&](ShotExporter::Frame f) {
             report(options, "export", done, frames.size(), f.frame);

@@ -108,28 +108,16 @@ std::vector<int> refineFaceUniform(const Far::TopologyRefiner& refiner,
     return src;
 }
 
-}  // namespace
-
-Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
-    if (settings.levels < 0)
-        throw std::invalid_argument("subdivide: levels must be >= 0, got " +
-                                    std::to_string(settings.levels));
-    if (settings.levels > kMaxLevels)
-        throw std::invalid_argument("subdivide: levels must be <= " + std::to_string(kMaxLevels) +
-                                    " (OpenSubdiv's limit), got " +
-                                    std::to_string(settings.levels));
-    validateMesh(mesh);
-    if (settings.levels == 0 || mesh.empty()) return mesh;
-
+/// The Catmull-Clark refiner of a mesh's topology, with its uvs (seams split) as a face-varying
+/// channel when it has them. @throw DataError if OpenSubdiv rejects the topology.
+std::unique_ptr<Far::TopologyRefiner> createRefiner(const Mesh& mesh, const UvSeamSplit& uvSplit) {
     Far::TopologyDescriptor desc;
     desc.numVertices = static_cast<int>(mesh.positions.size());
     desc.numFaces = static_cast<int>(mesh.faceVertexCounts.size());
     desc.numVertsPerFace = mesh.faceVertexCounts.data();
     desc.vertIndicesPerFace = mesh.faceVertexIndices.data();
-    UvSeamSplit uvSplit;
     Far::TopologyDescriptor::FVarChannel uvChannel;
     if (!mesh.uvs.empty()) {
-        uvSplit = splitUvSeams(mesh);
         uvChannel.numValues = static_cast<int>(uvSplit.uvs.size());
         uvChannel.valueIndices = uvSplit.cornerIndices.data();
         desc.numFVarChannels = 1;
@@ -150,6 +138,63 @@ Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
         throw DataError("subdivide: OpenSubdiv rejected the mesh topology (" +
                         std::to_string(mesh.faceCount()) + " faces, " +
                         std::to_string(mesh.vertexCount()) + " vertices)");
+    return refiner;
+}
+
+/// The refined mesh's uvs, one per vertex of the last level (`vertices` of them): each vertex's
+/// from its first corner (in face order), folded back into [0, 1]: values past 1 come from seam
+/// copies, and equal the folded ones under REPEAT wrapping.
+std::vector<glm::vec2> refinedUvs(const Far::TopologyRefiner& refiner, const UvSeamSplit& uvSplit,
+                                  size_t vertices) {
+    const Far::TopologyLevel& last = refiner.GetLevel(refiner.GetMaxLevel());
+    const std::vector<Primvar2> fvar = refineFaceVarying(refiner, uvSplit.uvs);
+    std::vector<glm::vec2> uvs(vertices, glm::vec2(0.0f));
+    std::vector<bool> set(vertices, false);
+    for (Far::Index f = 0; f < last.GetNumFaces(); ++f) {
+        const Far::ConstIndexArray verts = last.GetFaceVertices(f);
+        const Far::ConstIndexArray values = last.GetFaceFVarValues(f, 0);
+        for (int i = 0; i < verts.size(); ++i) {
+            if (set[verts[i]]) continue;
+            glm::vec2 t(fvar[values[i]].x, fvar[values[i]].y);
+            for (int k = 0; k < 2; ++k)
+                if (t[k] > 1.0f) t[k] -= 1.0f;
+            uvs[verts[i]] = glm::clamp(t, glm::vec2(0.0f), glm::vec2(1.0f));
+            set[verts[i]] = true;
+        }
+    }
+    return uvs;
+}
+
+/// The last level's faces into `out` (counts and vertex indices).
+void copyFaces(const Far::TopologyLevel& last, openvdb::util::NullInterrupter* interrupter,
+               Mesh& out) {
+    const int faceCount = last.GetNumFaces();
+    out.faceVertexCounts.reserve(static_cast<size_t>(faceCount));
+    out.faceVertexIndices.reserve(static_cast<size_t>(faceCount) * 4);
+    for (Far::Index f = 0; f < faceCount; ++f) {
+        if (f % 65536 == 0) throwIfInterrupted(interrupter);
+        const Far::ConstIndexArray verts = last.GetFaceVertices(f);
+        out.faceVertexCounts.push_back(verts.size());
+        for (int i = 0; i < verts.size(); ++i) out.faceVertexIndices.push_back(verts[i]);
+    }
+}
+
+}  // namespace
+
+Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
+    if (settings.levels < 0)
+        throw std::invalid_argument("subdivide: levels must be >= 0, got " +
+                                    std::to_string(settings.levels));
+    if (settings.levels > kMaxLevels)
+        throw std::invalid_argument("subdivide: levels must be <= " + std::to_string(kMaxLevels) +
+                                    " (OpenSubdiv's limit), got " +
+                                    std::to_string(settings.levels));
+    validateMesh(mesh);
+    if (settings.levels == 0 || mesh.empty()) return mesh;
+
+    UvSeamSplit uvSplit;
+    if (!mesh.uvs.empty()) uvSplit = splitUvSeams(mesh);
+    const std::unique_ptr<Far::TopologyRefiner> refiner = createRefiner(mesh, uvSplit);
 
     // Only what interpolation needs: the last level's face-vertices are kept either way.
     Far::TopologyRefiner::UniformOptions uniform(settings.levels);
@@ -164,35 +209,8 @@ Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
     if (!mesh.colors.empty()) out.colors = refinePrimvar(*refiner, mesh.colors);
     throwIfInterrupted(settings.interrupter);
 
-    const Far::TopologyLevel& last = refiner->GetLevel(settings.levels);
-    if (!mesh.uvs.empty()) {
-        // Each vertex from its first corner (in face order), folded back into [0, 1]: values
-        // past 1 come from seam copies, and equal the folded ones under REPEAT wrapping.
-        const std::vector<Primvar2> fvar = refineFaceVarying(*refiner, uvSplit.uvs);
-        out.uvs.assign(out.positions.size(), glm::vec2(0.0f));
-        std::vector<bool> set(out.positions.size(), false);
-        for (Far::Index f = 0; f < last.GetNumFaces(); ++f) {
-            const Far::ConstIndexArray verts = last.GetFaceVertices(f);
-            const Far::ConstIndexArray values = last.GetFaceFVarValues(f, 0);
-            for (int i = 0; i < verts.size(); ++i) {
-                if (set[verts[i]]) continue;
-                glm::vec2 t(fvar[values[i]].x, fvar[values[i]].y);
-                for (int k = 0; k < 2; ++k)
-                    if (t[k] > 1.0f) t[k] -= 1.0f;
-                out.uvs[verts[i]] = glm::clamp(t, glm::vec2(0.0f), glm::vec2(1.0f));
-                set[verts[i]] = true;
-            }
-        }
-    }
-    const int faceCount = last.GetNumFaces();
-    out.faceVertexCounts.reserve(static_cast<size_t>(faceCount));
-    out.faceVertexIndices.reserve(static_cast<size_t>(faceCount) * 4);
-    for (Far::Index f = 0; f < faceCount; ++f) {
-        if (f % 65536 == 0) throwIfInterrupted(settings.interrupter);
-        const Far::ConstIndexArray verts = last.GetFaceVertices(f);
-        out.faceVertexCounts.push_back(verts.size());
-        for (int i = 0; i < verts.size(); ++i) out.faceVertexIndices.push_back(verts[i]);
-    }
+    if (!mesh.uvs.empty()) out.uvs = refinedUvs(*refiner, uvSplit, out.positions.size());
+    copyFaces(refiner->GetLevel(settings.levels), settings.interrupter, out);
     if (!mesh.faceGroups.empty()) {
         out.faceGroups = refineFaceUniform(*refiner, mesh.faceGroups);
         out.groupNames = mesh.groupNames;

@@ -3,6 +3,7 @@
 // Draco's decoder, a USD text parser); exit codes and messages for bad input.
 #include "core/atomic_file.h"
 #include "exporters/formats/vdb.h"
+#include "nodes/tracks/track_kinds.h"
 #include "pipeline/run/cache.h"
 #include "pipeline/stages/check.h"
 #include "pipeline/stages/levelset.h"
@@ -508,6 +509,18 @@ TEST(Cli, UsageAndHelp) {
     for (const char* t :
          {"point", "segment", "blend", "union", "intersection", "difference", "transform"})
         EXPECT_NE(r.out.find(t), std::string::npos) << t;
+    // Every track kind, and under it a line for each of its declared fields.
+    for (const TrackKindInfo& k : kTrackKinds) {
+        const size_t at = r.out.find("\n" + std::string(k.name) + "  (");
+        ASSERT_NE(at, std::string::npos) << k.name;
+        const std::string listing = r.out.substr(at + 1, r.out.find("\n\n", at + 1) - at - 1);
+        for (const TrackField* f : k.fields)  // the name, padded to its column
+            EXPECT_NE(
+                listing.find("\n  " + (std::string(f->name) + std::string(15, ' ')).substr(0, 16)),
+                std::string::npos)
+                << k.name << " " << f->name << ":\n"
+                << listing;
+    }
     const Result missing = blobflow("run /nonexistent/scene.json --out /tmp/never");
     EXPECT_EQ(missing.code, 2);
     EXPECT_NE(missing.err.find("/nonexistent/scene.json"), std::string::npos) << missing.err;

@@ -1,6 +1,8 @@
 // Tracks in scene files: every kind bound to node parameters, named tracks shared by reference,
 // and bad definitions refused with the JSON path of the problem.
 #include "core/config_error.h"
+#include "core/json_reader.h"
+#include "nodes/tracks/track_kinds.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/tools/track_table.h"
 
@@ -8,6 +10,7 @@
 #include <glm/geometric.hpp>
 
 #include <iterator>
+#include <map>
 #include <set>
 #include <tuple>
 
@@ -44,6 +47,15 @@ bool has(const std::vector<Diagnostic>& ds, const std::string& pointer, const st
 }
 
 const char* kCenter = "/tree/children/0/center";
+
+/// A scene whose transform's matrix (a matrix track) or whose point's centre (a vector track) is
+/// `track`.
+std::string trackScene(const std::string& track, bool matrix) {
+    if (!matrix) return sceneWith("{}", track);
+    return R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
+               "tree": {"type": "transform", "matrix": )" +
+           track + R"(, "children": [{"type": "point"}]}})";
+}
 
 TEST(TrackReader, EveryKindDrivesAParameter) {
     const std::vector<std::pair<std::string, Vec3>> cases = {
@@ -108,11 +120,7 @@ TEST(TrackReader, EachTrackIsOfTheKindItIsReadAs) {
     std::set<TrackKind> seen;
     for (const auto& [json, kind, matrix] : cases) {
         SCOPED_TRACE(json);
-        const std::string text =
-            matrix ? R"({"name": "m", "frames": {"start": 1, "end": 3}, "voxel_size": 0.1,
-                        "tree": {"type": "transform", "matrix": )" +
-                         json + R"(, "children": [{"type": "point"}]}})"
-                   : sceneWith("{}", json);
+        const std::string text = trackScene(json, matrix);
         const Scene s = parseScene(text, "s.json");
         const AnyTrack& t = s.tracks.at(matrix ? "/tree/matrix" : kCenter);
         ASSERT_TRUE(matrix ? bool(t.matrix) : bool(t.vec3));
@@ -297,6 +305,70 @@ TEST(IntegerParameters, BumpCountsAndSeedsMustBeWholeNumbersInRange) {
     EXPECT_TRUE(
         has(refuse(bumps("3e9")), "/tree/count", "expected an integer <= 1000000, got 3e+09"));
     EXPECT_TRUE(has(refuse(bumps("0")), "/tree/count", "expected a number > 0"));
+}
+
+}  // namespace
+}  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+// Each kind's fields are declared once (nodes/tracks/track_kinds.h) and the reader reads a field
+// only through its declaration in its own kind's list (else std::logic_error): a track with
+// every field of its kind (both forms of a linear track) is read whole, and the fields these
+// tracks give are exactly the declared ones, so `blobflow nodes` lists what is read.
+TEST(TrackFields, EveryDeclaredFieldIsReadAndNoOther) {
+    const char* linearKeys = R"({"track": "linear", "keys": [[0, [0, 0, 0]], [2, [2, 0, 0]]]})";
+    const std::vector<std::pair<std::string, bool>> tracks = {
+        // (track, gives a matrix)
+        {R"({"track": "constant", "value": [1, 2, 3]})", false},
+        {linearKeys, false},
+        {R"({"track": "linear", "start": 0, "end": 2, "values": [[0, 0, 0], [4, 0, 0]]})", false},
+        {R"({"track": "data", "times": [0, 1], "values": [[1, 1, 1], [2, 2, 2]],
+             "interpolation": "step"})",
+         false},
+        {R"({"track": "bezier", "start": 0, "end": 2, "points": [[0, 0, 0], [1, 2, 0]]})", false},
+        {R"({"track": "bspline", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]],
+             "knots": [0, 0, 1, 1]})",
+         false},
+        {R"({"track": "nurbs", "start": 0, "end": 2, "degree": 1, "points": [[0, 0, 0], [2, 0, 0]],
+             "weights": [1, 2], "knots": [0, 0, 1, 1]})",
+         false},
+        {R"({"track": "noise", "seed": 3, "amplitude": 0.1, "frequency": 2, "octaves": 2,
+             "offset": [1, 0, 0]})",
+         false},
+        {R"({"track": "add", "a": [1, 1, 1], "b": [0, 1, 0]})", false},
+        {R"({"track": "subtract", "a": [1, 1, 1], "b": [0, 1, 0]})", false},
+        {R"({"track": "multiply", "a": [1, 2, 3], "b": 2})", false},
+        {R"({"track": "divide", "a": [2, 4, 6], "b": 2})", false},
+        {R"({"track": "remap", "of": [1, 0, 0], "offset": 0.5, "scale": 2, "mode": "loop",
+             "range": [0, 1]})",
+         false},
+        {R"({"track": "translate", "by": [1, 0, 0]})", true},
+        {R"({"track": "rotate", "axis": [0, 0, 1], "degrees": 90})", true},
+        {R"({"track": "scale", "by": [2, 2, 2]})", true},
+        {R"({"track": "compose", "of": [{"track": "scale", "by": [2, 2, 2]}]})", true},
+        {std::string(R"({"track": "follow_path", "up": [0, 0, 1], "forward": "y", "path": )") +
+             linearKeys + "}",
+         true},
+    };
+    std::map<std::string, std::set<std::string>> given;  // kind: the fields of its tracks
+    for (const auto& [json, matrix] : tracks) {
+        SCOPED_TRACE(json);
+        EXPECT_NO_THROW(parseScene(trackScene(json, matrix), "s.json"));
+        const Json j = Json::parse(json);
+        for (auto it = j.begin(); it != j.end(); ++it)
+            if (it.key() != kTrackKindKey) given[j[kTrackKindKey]].insert(it.key());
+    }
+    for (const TrackKindInfo& k : kTrackKinds) {
+        std::set<std::string> declared;
+        for (const TrackField* f : k.fields) {
+            EXPECT_TRUE(declared.insert(f->name).second) << k.name << " " << f->name;
+            EXPECT_TRUE(f->doc && *f->doc) << k.name << " " << f->name;
+            EXPECT_EQ(f->need == TrackFieldNeed::Required, f->def == nullptr) << f->name;
+        }
+        EXPECT_EQ(given[k.name], declared) << k.name;
+    }
 }
 
 }  // namespace
