@@ -21,7 +21,6 @@ class TrackFieldReader {
 public:
     TrackFieldReader(JsonObjectReader& r, TrackKind kind) : mReader(r), mKind(kind) {}
 
-    DiagnosticSink& sink() { return mReader.sink(); }
     TrackKind kind() const { return mKind; }
     /// The pointer of the track's "track".
     std::string kindPointer() const { return mReader.pointerOf(kTrackKindKey); }
@@ -41,8 +40,8 @@ public:
     /// A Choice field: the index of its name in the field's choices, the default's when absent,
     /// -1 (with the name in `given`) for another name.
     int choice(const TrackField& f, std::string& given) {
-        given =
-            mReader.string(declared(f, TrackFieldType::Choice).name, f.required()).value_or(f.def);
+        given = mReader.string(declared(f, TrackFieldType::Choice).name, f.required())
+                    .value_or(f.def ? f.def : "");
         for (int i = 0; i < int(std::size(f.choices)) && f.choices[i]; ++i)
             if (given == f.choices[i]) return i;
         return -1;
