@@ -493,3 +493,55 @@ TEST(DamagedCacheRepair, TheRemakeCommandKeepsTheFoldersQuality) {
 
 }  // namespace
 }  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+// FrameRecords::readIntact, what export uses for a farm task's glTF part: the part's bytes only
+// when the record has its key, lists the part and each file asked for, and every file it lists
+// still has its hash; and whether it holds, from the same pass.
+TEST(ReadIntact, GivesThePartsBytesOnlyFromAnIntactRecordThatListsIt) {
+    const test::ScratchDir dir;
+    const CacheDir cache(dir.path().string(), "ball");
+    const FrameRecords records(cache, "ball");
+    const std::string mesh = dir / "ball_mesh.0001.ply", part = dir / "ball_glb.0001.part",
+                      clip = dir / "ball_clip.0001.usda", other = dir / "ball_glb.0002.part";
+    const std::string partBytes(100000, 'p');
+    for (const auto& [path, bytes] : {std::pair<std::string, std::string>{mesh, "mesh bytes"},
+                                      {part, partBytes},
+                                      {clip, "clip bytes"},
+                                      {other, "not listed"}})
+        writeFileAtomically(path, bytes);
+    EXPECT_FALSE(records.readIntact(1, {}, part).holds);  // no record yet
+    const FrameKey key{"run", "program", "scene", "settings", "posed"};
+    records.markComplete(1, key, {mesh, part, clip});
+
+    const IntactFile whole = records.readIntact(1, {clip}, part);
+    EXPECT_TRUE(whole.holds);
+    ASSERT_TRUE(whole.bytes);
+    EXPECT_EQ(*whole.bytes, partBytes);
+    EXPECT_EQ(whole.holds, records.holdsIntact(1, clip));
+    // A file the record does not list: it holds, but gives no bytes; nor when asked to list it.
+    const IntactFile unlisted = records.readIntact(1, {}, other);
+    EXPECT_TRUE(unlisted.holds);
+    EXPECT_FALSE(unlisted.bytes);
+    EXPECT_FALSE(records.readIntact(1, {other}, part).holds);
+    EXPECT_FALSE(records.readIntact(1, {other}, part).bytes);
+    // Another of the frame's files changed: nothing holds, and the part is not given.
+    writeFileAtomically(mesh, "mesh bytex");
+    const IntactFile damaged = records.readIntact(1, {clip}, part);
+    EXPECT_FALSE(damaged.holds);
+    EXPECT_FALSE(damaged.bytes);
+    EXPECT_EQ(damaged.holds, records.holdsIntact(1, clip));
+    writeFileAtomically(mesh, "mesh bytes");
+    EXPECT_TRUE(records.readIntact(1, {}, part).bytes);
+    // The part itself changed, or the record lost its key.
+    writeFileAtomically(part, partBytes.substr(1) + "q");
+    EXPECT_FALSE(records.readIntact(1, {}, part).bytes);
+    writeFileAtomically(part, partBytes);
+    records.addLater(1, {{mesh, contentHash(std::string("other mesh"))}});
+    EXPECT_FALSE(records.readIntact(1, {}, part).holds);
+}
+
+}  // namespace
+}  // namespace blobflow
