@@ -240,6 +240,36 @@ void FlatTree::pruneOperator(const FlatOp& op, FlatProgram& out,
     }
 }
 
+namespace {
+
+/// Which cliques of a controlled blend to keep: a clique inside another whose extra members are
+/// non-negative never has the larger sum; of equal ones the first is kept. (The relation is a
+/// strict order, so every dropped clique is dominated by a kept one.)
+std::vector<char> undominatedCliques(const std::vector<std::vector<uint32_t>>& cliques,
+                                     const std::vector<char>& liveNonNegative) {
+    std::vector<char> keep(cliques.size(), 1);
+    for (size_t a = 0; a < cliques.size(); ++a) {
+        for (size_t b = 0; b < cliques.size() && keep[a]; ++b) {
+            if (a == b || cliques[b].size() < cliques[a].size()) continue;
+            if (cliques[b].size() == cliques[a].size()) {
+                if (b < a && cliques[b] == cliques[a]) keep[a] = 0;
+                continue;
+            }
+            if (!std::includes(cliques[b].begin(), cliques[b].end(), cliques[a].begin(),
+                               cliques[a].end()))
+                continue;
+            bool extrasNonNegative = true;
+            for (uint32_t m : cliques[b])
+                if (!std::binary_search(cliques[a].begin(), cliques[a].end(), m))
+                    extrasNonNegative = extrasNonNegative && liveNonNegative[m];
+            if (extrasNonNegative) keep[a] = 0;
+        }
+    }
+    return keep;
+}
+
+}  // namespace
+
 size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, FlatProgram& out,
                                       std::vector<PruneEntry>& stack) const {
     const FlatOp& op = program[pc];
@@ -281,27 +311,7 @@ size_t FlatTree::pruneControlledBlend(const FlatProgram& program, size_t pc, Fla
         stack.push_back({start, true, true});
         return last;
     }
-    // A clique inside another whose extra members are non-negative never has the larger sum;
-    // of equal ones the first is kept. (The relation is a strict order, so every dropped clique
-    // is dominated by a kept one.)
-    std::vector<char> keep(cliques.size(), 1);
-    for (size_t a = 0; a < cliques.size(); ++a) {
-        for (size_t b = 0; b < cliques.size() && keep[a]; ++b) {
-            if (a == b || cliques[b].size() < cliques[a].size()) continue;
-            if (cliques[b].size() == cliques[a].size()) {
-                if (b < a && cliques[b] == cliques[a]) keep[a] = 0;
-                continue;
-            }
-            if (!std::includes(cliques[b].begin(), cliques[b].end(), cliques[a].begin(),
-                               cliques[a].end()))
-                continue;
-            bool extrasNonNegative = true;
-            for (uint32_t m : cliques[b])
-                if (!std::binary_search(cliques[a].begin(), cliques[a].end(), m))
-                    extrasNonNegative = extrasNonNegative && liveNonNegative[m];
-            if (extrasNonNegative) keep[a] = 0;
-        }
-    }
+    const std::vector<char> keep = undominatedCliques(cliques, liveNonNegative);
     size_t kept = 0;
     for (char c : keep) kept += c;
     const bool clamp = op.clampAtZero || (lostClique && !allNonNegative);
@@ -394,6 +404,8 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
     return stack.back();
 }
 
+// (Over 80 lines: the flat evaluator's one loop over the program, a short case per op kind;
+// split into functions, the hot loop would pay a call and its arguments for every op.)
 uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* out,
                             double* stack) const {
     if (program.empty()) {

@@ -254,6 +254,8 @@ private:
 /// next to a crossing), else the same per 2^3 cell, and T - f at the voxels of the cells left,
 /// from the sub-block's pruned program. A test is skipped where voxels evaluated before show
 /// that it would pass. `out`: the block's leaf buffer (LeafT::SIZE values).
+/// (Over 80 lines: the stage's hot loop, its tiers (sub-block, cell, voxel) sharing the counts,
+/// the pruned programs and the sides seen so far, which named steps would each have to be given.)
 void sampleBlock(const FlatTree& tree, const Block& block, double dx, Scratch& scratch, float* out,
                  float& fmin, float& fmax, SampleCounts& counts) {
     const double widen = 1.001 * dx;  // a neighbour's centre, against rounding
