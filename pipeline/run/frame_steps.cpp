@@ -98,7 +98,9 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     }
     throwIfInterrupted(interrupter);
     StepTimer timer(timings, StepTimes::kAttributes);
-    const float shell = attributeShellVoxels(scene.adaptivity, scene.subdivideLevels);
+    // The voxels the attribute grids hold, found once for all of them.
+    const openvdb::MaskTree shell =
+        attributeShell(*out.surface, attributeShellVoxels(scene.adaptivity, scene.subdivideLevels));
     if (scene.hasMaterials) {
         MaterialGrids materials = buildMaterialGrids(*posed, *out.surface, shell);
         out.color = std::move(materials.color);

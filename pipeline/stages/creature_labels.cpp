@@ -10,7 +10,8 @@
 namespace blobflow {
 
 openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
-                                          const openvdb::FloatGrid& surface, float shellVoxels) {
+                                          const openvdb::FloatGrid& surface,
+                                          const openvdb::MaskTree& shell) {
     if (parts.empty()) throw std::invalid_argument("buildCreatureGrid: no parts");
     openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(0.0f);
     grid->setName("creature");
@@ -18,7 +19,7 @@ openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
     std::string names;
     for (const ScenePart& p : parts) names += (names.empty() ? "" : " ") + p.name;
     grid->insertMeta(kCreatureNamesKey, openvdb::StringMetadata(names));
-    grid->tree().topologyUnion(attributeShell(surface, shellVoxels));
+    grid->tree().topologyUnion(shell);
     grid->tree().voxelizeActiveTiles();  // every active value its own voxel, as the leaves below
     const openvdb::math::Transform& xf = grid->transform();
     const auto world = [&](const openvdb::Coord& c) {

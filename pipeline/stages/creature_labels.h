@@ -8,7 +8,6 @@
 
 #include "core/mesh.h"
 #include "nodes/core/node.h"
-#include "pipeline/stages/levelset.h"
 
 #include <openvdb/openvdb.h>
 
@@ -26,8 +25,8 @@ struct ScenePart {
 /// Metadata key of the creature grid: the parts' names, in label order, separated by spaces.
 inline constexpr const char* kCreatureNamesKey = "blobflow:creatures";
 
-/// The grid "creature" on the level set's attributeShell of shellVoxels
-/// (pipeline/stages/levelset.h), with its transform: at each voxel,
+/// The grid "creature" on the voxels of `shell` (the level set's attributeShell,
+/// pipeline/stages/levelset.h), with the level set's transform: at each voxel,
 /// the index into parts of the part whose field is strongest there (the first of equals; where
 /// only one part's field can reach the voxel's 8^3 leaf, by its interval, that part without
 /// evaluating; 0 where none reaches). The names go in the metadata kCreatureNamesKey.
@@ -36,7 +35,7 @@ inline constexpr const char* kCreatureNamesKey = "blobflow:creatures";
 /// Deterministic at any thread count. @throw std::invalid_argument for no parts.
 openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
                                           const openvdb::FloatGrid& surface,
-                                          float shellVoxels = kWholeBand);
+                                          const openvdb::MaskTree& shell);
 
 /// Sets mesh.faceGroups and mesh.groupNames from a creature grid: each face takes the label of
 /// the voxel nearest its centroid (the background, 0, where that voxel is inactive). Only the

@@ -512,12 +512,11 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
 }  // namespace
 
 MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
-                                 float shellVoxels) {
+                                 const openvdb::MaskTree& shell) {
     MaterialGrids out;
     out.roughness = openvdb::FloatGrid::create(static_cast<float>(kDefaultMaterial.roughness));
     out.roughness->setName("roughness");
     out.roughness->setTransform(surface.transform().copy());
-    const openvdb::MaskTree shell = attributeShell(surface, shellVoxels);
     out.roughness->tree().topologyUnion(shell);
     out.roughness->tree().voxelizeActiveTiles();  // every value its own voxel: set in parallel
     openvdb::FloatTree& roughness = out.roughness->tree();
@@ -531,18 +530,16 @@ MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& sur
 }
 
 openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface,
-                                       float shellVoxels) {
-    return buildMaterialGrids(root, surface, shellVoxels).color;
+                                       const openvdb::MaskTree& shell) {
+    return buildMaterialGrids(root, surface, shell).color;
 }
 
 openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface,
-                                    float shellVoxels) {
-    return attributeGrid(surface, attributeShell(surface, shellVoxels), "uv",
-                         [&](const openvdb::Coord&, const Vec3& p) {
-                             const std::optional<Vec2> uv = root.uv(p);
-                             return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f)
-                                       : openvdb::Vec3s(0.0f);
-                         });
+                                    const openvdb::MaskTree& shell) {
+    return attributeGrid(surface, shell, "uv", [&](const openvdb::Coord&, const Vec3& p) {
+        const std::optional<Vec2> uv = root.uv(p);
+        return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f) : openvdb::Vec3s(0.0f);
+    });
 }
 
 double levelSetInsideVolume(const openvdb::FloatGrid& grid) {

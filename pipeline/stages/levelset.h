@@ -87,25 +87,28 @@ float attributeShellVoxels(double adaptivity, int levels);
 /// shellVoxels voxel sizes (a mask, tiles voxelized).
 openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellVoxels);
 
-/// The material grids of a level set, on its attributeShell: "Cd", the colour (linear RGB), and
-/// "roughness" (in [0, 1], background 0.5, kDefaultMaterial's), from one Node::material a voxel.
+/// The material grids of a level set, on the voxels of `shell` (its attributeShell): "Cd", the
+/// colour (linear RGB), and "roughness" (in [0, 1], background 0.5, kDefaultMaterial's), from one
+/// Node::material a voxel.
 struct MaterialGrids {
     openvdb::Vec3SGrid::Ptr color;
     openvdb::FloatGrid::Ptr roughness;
 };
 MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
-                                 float shellVoxels = kWholeBand);
+                                 const openvdb::MaskTree& shell);
 
-/// The material colour (linear RGB) of root at every voxel of the level set's attributeShell: the
+/// The material colour (linear RGB) of root at every voxel of `shell` (the level set's
+/// attributeShell): the
 /// grid "Cd" (Houdini's name for colour), sampled at vertices by the mesh stage.
 openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface,
-                                       float shellVoxels = kWholeBand);
+                                       const openvdb::MaskTree& shell);
 
-/// The texture coordinates of root at every voxel of the level set's attributeShell: the grid "uv"
+/// The texture coordinates of root at every voxel of `shell` (the level set's attributeShell): the
+/// grid "uv"
 /// (Houdini's name), each value (u, v, 1) where root has a mapping there and (0, 0, 0) where it has
 /// none (the third component says which). Sampled at vertices by the mesh stage (uvMesh).
 openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface,
-                                    float shellVoxels = kWholeBand);
+                                    const openvdb::MaskTree& shell);
 
 /// Volume inside a level set (m^3): inside voxels (value < 0, active or not, tiles counted by
 /// their voxel count) times the voxel volume.

@@ -587,7 +587,8 @@ std::vector<openvdb::Vec3s> upperSurfaceColours(const Scene& scene) {
     LevelSetSettings ls;
     ls.voxelSize = 0.002;
     const openvdb::FloatGrid::Ptr surface = buildLevelSet(*posed, ls);
-    const MaterialGrids grids = buildMaterialGrids(*posed, *surface);
+    const MaterialGrids grids =
+        buildMaterialGrids(*posed, *surface, attributeShell(*surface, kWholeBand));
     const double mid = scene.creatures->starfish->species().thickness / 2.0;
     std::vector<openvdb::Vec3s> out;
     const auto colours = grids.color->getConstAccessor();

@@ -112,7 +112,7 @@ TEST(Material, MeshVerticesTakeTheColourOfTheNearestSurface) {
     LevelSetSettings s;
     s.voxelSize = 0.03;
     const auto surface = buildLevelSet(blend, s);
-    const auto color = buildColorGrid(blend, *surface);
+    const auto color = buildColorGrid(blend, *surface, attributeShell(*surface, kWholeBand));
     EXPECT_EQ(color->getName(), "Cd");
     EXPECT_EQ(color->activeVoxelCount(), surface->activeVoxelCount());
     Mesh mesh = meshLevelSet(*surface, MeshSettings{});
@@ -196,8 +196,9 @@ TEST(AttributeShell, MeshesSampleTheSameValuesAsFromTheWholeBand) {
         const auto wholeRough = wholeBandGrid(blend, *surface, true);
         for (double adaptivity : {0.0, 0.1, 0.2, 0.5})
             for (int levels : {0, 1}) {
-                const MaterialGrids grids =
-                    buildMaterialGrids(blend, *surface, attributeShellVoxels(adaptivity, levels));
+                const MaterialGrids grids = buildMaterialGrids(
+                    blend, *surface,
+                    attributeShell(*surface, attributeShellVoxels(adaptivity, levels)));
                 Mesh mesh = meshLevelSet(*surface, MeshSettings{0.0, adaptivity});
                 ASSERT_GT(mesh.positions.size(), 0u);
                 Mesh whole = mesh;

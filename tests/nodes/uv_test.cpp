@@ -221,7 +221,7 @@ Meshed meshWithUvs(const NodePtr& root, double voxel) {
     LevelSetSettings s;
     s.voxelSize = voxel;
     m.surface = buildLevelSet(*root, s);
-    m.uv = buildUvGrid(*root, *m.surface);
+    m.uv = buildUvGrid(*root, *m.surface, attributeShell(*m.surface, kWholeBand));
     m.mesh = meshLevelSet(*m.surface, MeshSettings{});
     uvMesh(m.mesh, *m.uv);
     return m;
@@ -232,7 +232,7 @@ TEST(Uv, GridHoldsTheTreesUvOnTheLevelSetsTopology) {
     LevelSetSettings s;
     s.voxelSize = 0.04;
     const auto surface = buildLevelSet(*root, s);
-    const auto grid = buildUvGrid(*root, *surface);
+    const auto grid = buildUvGrid(*root, *surface, attributeShell(*surface, kWholeBand));
     EXPECT_EQ(grid->getName(), "uv");
     EXPECT_EQ(grid->activeVoxelCount(), surface->activeVoxelCount());
     for (auto it = grid->cbeginValueOn(); it; ++it) {
@@ -245,7 +245,7 @@ TEST(Uv, GridHoldsTheTreesUvOnTheLevelSetsTopology) {
     // Without a mapping the voxels say so: (0, 0, 0).
     const Unmapped plain(Vec3(0.0));
     const auto plainSurface = buildLevelSet(plain, s);
-    const auto none = buildUvGrid(plain, *plainSurface);
+    const auto none = buildUvGrid(plain, *plainSurface, attributeShell(*plainSurface, kWholeBand));
     ASSERT_GT(none->activeVoxelCount(), 0u);
     for (auto it = none->cbeginValueOn(); it; ++it) ASSERT_EQ(*it, openvdb::Vec3s(0.0f));
 }
@@ -256,8 +256,8 @@ TEST(Uv, GridRoundTripsThroughTheVdbFile) {
     LevelSetSettings s;
     s.voxelSize = 0.05;
     const auto surface = buildLevelSet(*root, s);
-    const auto color = buildColorGrid(*root, *surface);
-    const auto uv = buildUvGrid(*root, *surface);
+    const auto color = buildColorGrid(*root, *surface, attributeShell(*surface, kWholeBand));
+    const auto uv = buildUvGrid(*root, *surface, attributeShell(*surface, kWholeBand));
     writeVdbFrame(dir / "t.0001.vdb", {surface.get(), color.get(), uv.get()},
                   VdbFrameInfo{1, 0.0, "t", "h"});
     const VdbFrame back = readVdbFrame(dir / "t.0001.vdb");

@@ -41,7 +41,8 @@ struct TwoBlobs {
 TEST(CreatureGrid, EachVoxelTakesTheStrongerPartAndTheNamesGoInTheMetadata) {
     for (double d : {0.3, 0.8}) {  // touching and blended, then apart (one part per leaf)
         const TwoBlobs blobs(d);
-        const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+        const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(
+            blobs.parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
         EXPECT_EQ(grid->getName(), "creature");
         EXPECT_EQ(grid->activeVoxelCount(), blobs.surface->activeVoxelCount());
         EXPECT_EQ(grid->metaValue<std::string>(kCreatureNamesKey), "left right");
@@ -59,13 +60,15 @@ TEST(CreatureGrid, EachVoxelTakesTheStrongerPartAndTheNamesGoInTheMetadata) {
 
 TEST(CreatureGrid, RefusesNoParts) {
     const TwoBlobs blobs(0.3);
-    EXPECT_THROW(buildCreatureGrid({}, *blobs.surface), std::invalid_argument);
+    EXPECT_THROW(buildCreatureGrid({}, *blobs.surface, attributeShell(*blobs.surface, kWholeBand)),
+                 std::invalid_argument);
 }
 
 TEST(CreatureGrid, RoundTripsThroughTheVdbFileWithItsNames) {
     const test::ScratchDir scratch;
     const TwoBlobs blobs(0.3);
-    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid =
+        buildCreatureGrid(blobs.parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
     const std::string path = (scratch.path() / "c.0001.vdb").string();
     VdbFrameGrids grids;
     grids.surface = blobs.surface.get();
@@ -82,7 +85,8 @@ TEST(CreatureGrid, RoundTripsThroughTheVdbFileWithItsNames) {
 
 TEST(LabelMesh, FacesTakeTheLabelAtTheirCentroid) {
     const TwoBlobs blobs(0.3);
-    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid =
+        buildCreatureGrid(blobs.parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
     labelMeshByCreature(mesh, *grid);
     EXPECT_NO_THROW(validateMesh(mesh));
@@ -111,7 +115,8 @@ TEST(LabelMesh, FacesTakeTheLabelsOfAGridOverTheWholeBand) {
     for (double d : {0.25, 0.3, 0.45, 0.8}) {
         const TwoBlobs blobs(d);
         const openvdb::FloatGrid::Ptr grid =
-            buildCreatureGrid(blobs.parts, *blobs.surface, attributeShellVoxels(0.2, 0));
+            buildCreatureGrid(blobs.parts, *blobs.surface,
+                              attributeShell(*blobs.surface, attributeShellVoxels(0.2, 0)));
         ASSERT_LT(grid->activeVoxelCount(), blobs.surface->activeVoxelCount());
         openvdb::FloatGrid::Ptr whole = grid->deepCopy();
         whole->tree().topologyUnion(blobs.surface->tree());
@@ -138,7 +143,8 @@ TEST(LabelMesh, KeepsOnlyTheGroupsWithFacesInOrderOfFirstUse) {
     std::vector<ScenePart> parts = blobs.parts;
     parts.insert(parts.begin(), ScenePart{"nowhere", std::make_shared<PointPrimitive>(
                                                          Vec3(9, 9, 9), WyvillSoft{1.0, 1.0})});
-    const openvdb::FloatGrid::Ptr grid = buildCreatureGrid(parts, *blobs.surface);
+    const openvdb::FloatGrid::Ptr grid =
+        buildCreatureGrid(parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
     labelMeshByCreature(mesh, *grid);
     const std::string first = mesh.groupNames.at(0);
@@ -150,10 +156,12 @@ TEST(LabelMesh, KeepsOnlyTheGroupsWithFacesInOrderOfFirstUse) {
 TEST(LabelMesh, ACorruptGridIsAnIoError) {
     const TwoBlobs blobs(0.3);
     Mesh mesh = meshLevelSet(*blobs.surface, MeshSettings{});
-    openvdb::FloatGrid::Ptr grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    openvdb::FloatGrid::Ptr grid =
+        buildCreatureGrid(blobs.parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
     grid->removeMeta(kCreatureNamesKey);
     EXPECT_THROW(labelMeshByCreature(mesh, *grid), IoError);
-    grid = buildCreatureGrid(blobs.parts, *blobs.surface);
+    grid =
+        buildCreatureGrid(blobs.parts, *blobs.surface, attributeShell(*blobs.surface, kWholeBand));
     for (auto it = grid->beginValueOn(); it; ++it) it.setValue(5);  // only two names
     EXPECT_THROW(labelMeshByCreature(mesh, *grid), IoError);
     for (auto it = grid->beginValueOn(); it; ++it) it.setValue(0.5f);  // not an index
