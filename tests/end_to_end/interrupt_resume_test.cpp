@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -111,11 +112,23 @@ size_t recordsIn(const fs::path& out) {
     return n;
 }
 
-/// Waits until the folder holds `n` frame records (or the child ends, or 60 s pass).
+/// Whether the folder holds the records of the scene's first n frames (1 to n).
+bool holdsFirstRecords(const fs::path& out, size_t n) {
+    for (size_t f = 1; f <= n; ++f) {
+        char name[64];
+        std::snprintf(name, sizeof name, "blobs.%04zu.record.json", f);
+        if (!fs::exists(out / name)) return false;
+    }
+    return true;
+}
+
+/// Waits until the folder holds the records of frames 1 to n (or the child ends, or 60 s pass).
+/// The first n, not any n: frames in flight complete out of order, and on a stop a frame complete
+/// after one given up is given up too, so only the frames before the first unfinished one stay.
 bool waitForRecords(const fs::path& out, size_t n, const Child& child) {
     const auto deadline = Clock::now() + std::chrono::seconds(60);
     while (Clock::now() < deadline) {
-        if (recordsIn(out) >= n) return true;
+        if (holdsFirstRecords(out, n)) return true;
         if (waitpid(child.pid(), nullptr, WNOHANG) != 0) return false;  // ended (or reaped)
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
