@@ -40,15 +40,18 @@ double valueNoise3D(uint64_t seed, const Vec3& p) {
     const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
     const int64_t ix = int64_t(fx), iy = int64_t(fy), iz = int64_t(fz);
     const double u = fade(p.x - fx), v = fade(p.y - fy), w = fade(p.z - fz);
-    auto at = [&](int64_t dx, int64_t dy, int64_t dz) {
-        const uint64_t h =
-            mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^
-                           mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(iz + dz))));
+    // The hash of a lattice point: yz(dy, dz), hashed once for both x neighbours, then x.
+    auto yz = [&](int64_t dy, int64_t dz) {
+        return mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(iz + dz));
+    };
+    auto at = [&](int64_t dx, uint64_t hashYz) {
+        const uint64_t h = mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^ hashYz));
         return (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;
     };
     auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
-    const double x00 = lerp(at(0, 0, 0), at(1, 0, 0), u), x10 = lerp(at(0, 1, 0), at(1, 1, 0), u);
-    const double x01 = lerp(at(0, 0, 1), at(1, 0, 1), u), x11 = lerp(at(0, 1, 1), at(1, 1, 1), u);
+    const uint64_t h00 = yz(0, 0), h10 = yz(1, 0), h01 = yz(0, 1), h11 = yz(1, 1);
+    const double x00 = lerp(at(0, h00), at(1, h00), u), x10 = lerp(at(0, h10), at(1, h10), u);
+    const double x01 = lerp(at(0, h01), at(1, h01), u), x11 = lerp(at(0, h11), at(1, h11), u);
     return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w);
 }
 

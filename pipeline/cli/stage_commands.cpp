@@ -168,7 +168,8 @@ Command addCacheStage(CLI::App& app, CommonOptions& common, const char* name, co
 
 Command addMesh(CLI::App& app, CommonOptions& common) {
     return addCacheStage(
-        app, common, "mesh", "mesh each frame's level set: DIR/NAME_mesh.####.obj",
+        app, common, "mesh",
+        "mesh each frame's level set: DIR/NAME_mesh.####.ply (.obj with mesh_format)",
         "cache folder written by `levelset`", true,
         [](CLI::App* mesh, CacheStageOptions& a) {
             mesh->add_option("--adaptivity", a.adaptivity,
@@ -184,7 +185,8 @@ Command addMesh(CLI::App& app, CommonOptions& common) {
 
 Command addSubdivide(CLI::App& app, CommonOptions& common) {
     return addCacheStage(
-        app, common, "subdivide", "Catmull-Clark subdivision: DIR/NAME_subd.####.obj",
+        app, common, "subdivide",
+        "Catmull-Clark subdivision: DIR/NAME_subd.####.ply (.obj with mesh_format)",
         "cache folder with meshes", true,
         [](CLI::App* subd, CacheStageOptions& a) {
             subd->add_option("--levels", a.levels,

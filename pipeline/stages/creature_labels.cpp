@@ -26,6 +26,8 @@ openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
         const openvdb::Vec3d p = xf.indexToWorld(c);
         return Vec3(p.x(), p.y(), p.z());
     };
+    std::vector<Box3> bounds;
+    for (const ScenePart& p : parts) bounds.push_back(p.node->bounds());
     // Leaf by leaf in parallel, each voxel on its own: the same labels at any thread count.
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
     leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
@@ -33,10 +35,12 @@ openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
         Box3 box;
         box.extend(world(index.min()));
         box.extend(world(index.max()));
-        // The parts whose field may be non-zero somewhere in the leaf.
+        // The parts whose field may be non-zero somewhere in the leaf (the bounds first: a part's
+        // interval is the costly test, and beyond its bounds its field is 0).
         std::vector<int> reach;
         for (size_t i = 0; i < parts.size(); ++i)
-            if (parts[i].node->interval(box).hi > 0.0) reach.push_back(static_cast<int>(i));
+            if (!bounds[i].intersection(box).empty() && parts[i].node->interval(box).hi > 0.0)
+                reach.push_back(static_cast<int>(i));
         for (auto it = leaf.beginValueOn(); it; ++it) {
             int best = reach.size() == 1 ? reach[0] : 0;
             if (reach.size() > 1) {

@@ -485,9 +485,9 @@ openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellV
 
 namespace {
 
-/// A Vec3SGrid on the attributeShell `shell` of `surface`, named `name`, with value(p) at the
-/// world position p of every voxel of the shell, value(coord, p) (in parallel over leaves; each
-/// voxel independent).
+/// A Vec3SGrid on the attributeShell `shell` of `surface`, named `name`, with value(leaf, n, p)
+/// at the world position p of every voxel of the shell: the n-th voxel of the leaf-th leaf in
+/// LeafManager order (in parallel over leaves; each voxel independent).
 template <class F>
 openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
                                       const openvdb::MaskTree& shell, const char* name, F value) {
@@ -495,10 +495,10 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
         std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy());
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(*tree);
     const openvdb::math::Transform& xf = surface.transform();
-    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t i) {
         for (auto v = leaf.beginValueOn(); v; ++v) {
             const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
-            v.setValue(value(v.getCoord(), Vec3(p.x(), p.y(), p.z())));
+            v.setValue(value(i, v.pos(), Vec3(p.x(), p.y(), p.z())));
         }
     });
     auto grid = openvdb::Vec3SGrid::create(tree);
@@ -519,11 +519,12 @@ MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& sur
     out.roughness->setTransform(surface.transform().copy());
     out.roughness->tree().topologyUnion(shell);
     out.roughness->tree().voxelizeActiveTiles();  // every value its own voxel: set in parallel
-    openvdb::FloatTree& roughness = out.roughness->tree();
+    // The same topology as the colour grid's (the shell's), so its leaves come in the same order.
+    openvdb::tree::LeafManager<openvdb::FloatTree> roughness(out.roughness->tree());
     // One material() a voxel for both grids: it evaluates the whole blended tree at the point.
-    out.color = attributeGrid(surface, shell, "Cd", [&](const openvdb::Coord& c, const Vec3& p) {
+    out.color = attributeGrid(surface, shell, "Cd", [&](size_t leaf, Index n, const Vec3& p) {
         const Material m = materialAt(root, p);
-        roughness.setValueOnly(c, static_cast<float>(m.roughness));
+        roughness.leaf(leaf).setValueOnly(n, static_cast<float>(m.roughness));
         return openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y), float(m.baseColor.z));
     });
     return out;
@@ -536,7 +537,7 @@ openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGri
 
 openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& surface,
                                     const openvdb::MaskTree& shell) {
-    return attributeGrid(surface, shell, "uv", [&](const openvdb::Coord&, const Vec3& p) {
+    return attributeGrid(surface, shell, "uv", [&](size_t, Index, const Vec3& p) {
         const std::optional<Vec2> uv = root.uv(p);
         return uv ? openvdb::Vec3s(float(uv->x), float(uv->y), 1.0f) : openvdb::Vec3s(0.0f);
     });
