@@ -8,6 +8,7 @@
 #include "pipeline/run/frames.h"
 #include "pipeline/run/scene_parts.h"
 #include "pipeline/stages/creature_labels.h"
+#include "pipeline/stages/levelset.h"
 
 #include <cmath>
 #include <filesystem>
@@ -39,6 +40,8 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.parts = scenePartNames(scene);
     m.subject = scene.subject;
     m.quality = scene.quality;
+    const float shell = blobflow::attributeShellVoxels(scene.adaptivity, scene.subdivideLevels);
+    if (shell != kWholeBand) m.attributeShellVoxels = shell;
     return m;
 }
 
@@ -121,6 +124,7 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
               {"parts", m.parts}};
     if (!m.subject.empty()) j["subject"] = m.subject;  // absent: caches stay as they were
     if (!m.quality.empty()) j["quality"] = m.quality;
+    if (m.attributeShellVoxels) j["attribute_shell_voxels"] = *m.attributeShellVoxels;
     if (m.bounds)
         j["bounds"] = {{"lo", {m.bounds->lo.x, m.bounds->lo.y, m.bounds->lo.z}},
                        {"hi", {m.bounds->hi.x, m.bounds->hi.y, m.bounds->hi.z}}};
@@ -260,6 +264,8 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
             sink.error("/quality", "expected \"preview\" or \"final\", got \"" + *v + "\"");
     }
     if (const Json* b = r.get("bounds")) readManifestBounds(*b, m, sink);  // optional: older caches
+    // Optional: written only where the attribute grids hold less than the whole band.
+    if (auto v = r.number("attribute_shell_voxels", false, 0.0)) m.attributeShellVoxels = *v;
     r.finish();
     sink.throwIfAny();
     return m;

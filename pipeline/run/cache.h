@@ -46,6 +46,10 @@ struct CacheManifest {
     /// The quality the frames were made at ("preview", "final"): the remake commands name it.
     /// Empty in caches before 2026-12-20 and where none was applied.
     std::string quality;
+    /// The attribute grids hold only the voxels within this many voxels of the surface
+    /// (attributeShellVoxels of the level-set stage's adaptivity and levels); unset: the whole
+    /// band. Meshes more adaptive or subdivided than that read beyond it (attributeShellWarning).
+    std::optional<double> attributeShellVoxels;
 
     static CacheManifest fromScene(const Scene& scene);
     double timeOfFrame(int frame) const { return (frame - 1) / fps; }

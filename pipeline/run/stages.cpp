@@ -12,6 +12,7 @@
 #include "pipeline/run/resume.h"
 #include "pipeline/run/shot_exporter.h"
 #include "pipeline/run/verify.h"
+#include "pipeline/stages/levelset.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include <iostream>
 #include <limits>
 #include <optional>
+#include <sstream>
 
 namespace blobflow {
 
@@ -57,6 +59,24 @@ void applyQuality(Scene& scene, const std::string& quality) {
 std::string emptyFrameWarning(const char* command, int frame) {
     return std::string("blobflow ") + command + ": warning: frame " + paddedFrame(frame) +
            ": the surface is empty (no part of the scene reaches the threshold inside the frame)";
+}
+
+std::string attributeShellWarning(const char* command, const std::string& dir,
+                                  const CacheManifest& m, double adaptivity, int levels) {
+    const bool attributes = m.colors || m.outputs.uv || !m.parts.empty();
+    if (!attributes || !m.attributeShellVoxels ||
+        *m.attributeShellVoxels >= attributeShellVoxels(adaptivity, levels))
+        return "";
+    std::ostringstream s;
+    s << "blobflow " << command << ": warning: the cache's attribute grids hold only the voxels "
+      << "within " << *m.attributeShellVoxels << " voxels of the surface (enough for meshes of "
+      << "adaptivity <= 0.2 without subdivision); meshes at adaptivity " << adaptivity << " and "
+      << levels << " subdivision levels may read beyond them, where colours fade "
+      << "toward black, roughness toward 0.5 and faces fall to the first creature group: remake "
+      << "the level sets for these settings (`blobflow levelset "
+      << (m.sceneFile.empty() ? "SCENE.json" : m.sceneFile) << " --quality final --out " << dir
+      << "`)";
+    return s.str();
 }
 
 VdbFrame readCacheVdb(const CacheReader& reader, int frame, bool verified) {
@@ -181,6 +201,9 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     const std::vector<int> frames =
         cacheFrames(reader, options, vdbOf, "level set " + filePattern(vdbOf(m.frameStart)));
     if (!verifyInputs(reader, frames, vdbOf, "mesh", options)) return {};
+    const std::string thin =
+        attributeShellWarning("mesh", dir, m, settings.adaptivity, m.subdivideLevels);
+    if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
     return eachFrame(frames, "mesh", options, [&](int frame) {
         const VdbFrame vdb = readCacheVdb(reader, frame, /*verified=*/true);
         const LevelsetFrame levelset{vdb.surface, vdb.color, vdb.uv, nullptr, vdb.creature};
@@ -203,6 +226,9 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
         cacheFrames(reader, options, meshOf, "mesh " + filePattern(meshOf(m.frameStart)));
     if (settings.levels > 0 && !verifyInputs(reader, frames, meshOf, "subdivide", options))
         return {};
+    const std::string thin =
+        attributeShellWarning("subdivide", dir, m, m.adaptivity, settings.levels);
+    if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
     if (settings.levels != m.subdivideLevels) {
         // The shot's levels from now on: the later stages subdivide a frame without a cache so.
         CacheManifest changed = m;

@@ -16,6 +16,8 @@
 
 namespace blobflow {
 
+struct CacheManifest;
+
 /// What every stage runner is given: the frames it runs, where it says how far it is, and what
 /// stops it. Each stage's options below add that stage's own.
 struct StageCommon {
@@ -80,6 +82,13 @@ NodePtr poseFrame(const Scene& scene, int frame);
 
 /// The warning for a frame without a surface: "blobflow COMMAND: warning: frame 0001: ...".
 std::string emptyFrameWarning(const char* command, int frame);
+
+/// The warning for meshes made at `adaptivity` and subdivided `levels` times from a cache whose
+/// attribute grids hold too thin a shell of the band for them (CacheManifest::
+/// attributeShellVoxels: a preview cache meshed more adaptively or subdivided); empty if none.
+/// It names the command that remakes the cache in `dir` with the whole band.
+std::string attributeShellWarning(const char* command, const std::string& dir,
+                                  const CacheManifest& m, double adaptivity, int levels);
 
 /// Poses the tree at each selected frame, builds its level set and writes DIR/NAME.####.vdb;
 /// says on stderr (emptyFrameWarning) each frame it makes whose surface is empty;

@@ -257,6 +257,43 @@ bool isBackground(const uint8_t* p) {
            p[2] == kPreviewBackground[2];
 }
 
+// A cache whose attribute grids hold only a shell of the band (meshes unsubdivided, adaptivity
+// <= 0.2) says so in its manifest; meshing it more adaptively or subdividing it warns that the
+// colours may fade there, and still works. A cache with the whole band never warns.
+TEST_F(Outputs, MeshingBeyondTheAttributeShellWarns) {
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const std::string thin = (sScratch->path() / "thin").string();
+    ASSERT_EQ(blobflow("levelset " + sScene + " --out " + thin + " --frames 1").code, 0);
+    const nlohmann::json manifest =
+        nlohmann::json::parse(std::ifstream(thin + "/blobflow.json"), nullptr, true, true);
+    EXPECT_EQ(manifest.at("attribute_shell_voxels"), 2.0);
+    const std::string warning = "warning: the cache's attribute grids hold only the voxels";
+    Result r = blobflow("mesh " + thin + " --frames 1 --adaptivity 0.2");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find(warning), std::string::npos) << r.err;
+    r = blobflow("mesh " + thin + " --frames 1 --adaptivity 0.5 --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("blobflow mesh: " + warning), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("at adaptivity 0.5 and 0 subdivision levels"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("blobflow levelset " + sScene + " --quality final --out " + thin),
+              std::string::npos)
+        << r.err;
+    r = blobflow("subdivide " + thin + " --frames 1 --levels 1");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("blobflow subdivide: " + warning), std::string::npos) << r.err;
+
+    std::string text = kScene;
+    text.replace(text.find("\"levels\": 0"), 11, "\"levels\": 1");
+    const std::string whole = (sScratch->path() / "whole").string();
+    const std::string scene = writeText(sScratch->path() / "pair_subdivided.json", text);
+    ASSERT_EQ(blobflow("levelset " + scene + " --out " + whole + " --frames 1").code, 0);
+    EXPECT_FALSE(nlohmann::json::parse(std::ifstream(whole + "/blobflow.json"), nullptr, true, true)
+                     .contains("attribute_shell_voxels"));
+    r = blobflow("mesh " + whole + " --frames 1 --adaptivity 0.5");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find(warning), std::string::npos) << r.err;
+}
+
 TEST_F(Outputs, PreviewRendersAFrameToAPngOfTheAskedSize) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const std::string png = sScratch->path().string() + "/frame2.png";
