@@ -1,10 +1,12 @@
 # What every layer may use: the Mesh value, the error types, file I/O (atomic writes, ContentHash,
-# readFile, JSON input with diagnostics), the creature state sidecar and the interrupter. Needs
+# readFile, JSON input with diagnostics, the fields of its objects declared once and read through
+# their declarations), the creature state sidecar and the interrupter. Needs
 # nothing else of blobflow.
 add_library(blobflow_core STATIC
   atomic_file.cpp
   config_error.cpp
   creature_state.cpp
+  field.cpp
   json_reader.cpp
   mesh.cpp
 )

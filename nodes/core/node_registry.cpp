@@ -1,9 +1,11 @@
 #include "nodes/core/node_registry.h"
 
+#include <cstdio>
+
 namespace blobflow {
 
-const ParamSpec* NodeType::findParam(const std::string& n) const {
-    for (const ParamSpec& p : params)
+const Field* NodeType::findParam(const std::string& n) const {
+    for (const Field& p : params)
         if (p.name == n) return &p;
     return nullptr;
 }
@@ -27,63 +29,68 @@ std::vector<const NodeType*> NodeRegistry::types() const {
     return r;
 }
 
-ParamSpec ParamSpec::scalar(std::string name, double def, std::optional<double> minimum,
-                            std::string unit, std::string doc) {
-    ParamSpec p;
+namespace param {
+namespace {
+
+std::string number(double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", x);
+    return b;
+}
+
+Field make(std::string name, FieldType type, bool required, std::string def, std::string unit,
+           std::string doc) {
+    Field p;
     p.name = std::move(name);
-    p.kind = ParamKind::Scalar;
-    p.defaultScalar = def;
-    p.minimum = minimum;
+    p.type = type;
+    p.need = required ? FieldNeed::Required : FieldNeed::Optional;
+    p.def = required ? "" : std::move(def);
     p.unit = std::move(unit);
     p.doc = std::move(doc);
     return p;
 }
 
-ParamSpec ParamSpec::integer(std::string name, double def, double exclusiveMin, double inclusiveMax,
-                             std::string doc) {
-    ParamSpec p = scalar(std::move(name), def, exclusiveMin, "", std::move(doc));
+}  // namespace
+
+Field scalar(std::string name, double def, std::optional<double> above, std::string unit,
+             std::string doc) {
+    Field p = make(std::move(name), FieldType::Scalar, false, number(def), std::move(unit),
+                   std::move(doc));
+    p.defaultNumber = def;
+    p.above = above;
+    return p;
+}
+
+Field integer(std::string name, double def, double above, double max, std::string doc) {
+    Field p = scalar(std::move(name), def, above, "", std::move(doc));
     p.integral = true;
-    p.maximum = inclusiveMax;
+    p.max = max;
     return p;
 }
 
-ParamSpec ParamSpec::vec3(std::string name, bool required, Vec3 def, std::string unit,
-                          std::string doc) {
-    ParamSpec p;
-    p.name = std::move(name);
-    p.kind = ParamKind::Vec3;
-    p.required = required;
-    p.defaultVec3 = def;
-    p.unit = std::move(unit);
-    p.doc = std::move(doc);
+Field vec3(std::string name, bool required, Vec3 def, std::string unit, std::string doc) {
+    Field p = make(std::move(name), FieldType::Vec3, required,
+                   "[" + number(def.x) + ", " + number(def.y) + ", " + number(def.z) + "]",
+                   std::move(unit), std::move(doc));
+    p.defaultVector = def;
     return p;
 }
 
-ParamSpec ParamSpec::matrix(std::string name, std::string doc) {
-    ParamSpec p;
-    p.name = std::move(name);
-    p.kind = ParamKind::Matrix;
-    p.doc = std::move(doc);
-    return p;
+Field matrix(std::string name, std::string doc) {
+    return make(std::move(name), FieldType::Matrix, false, "identity", "", std::move(doc));
 }
 
-ParamSpec ParamSpec::links(std::string name, std::string doc) {
-    ParamSpec p;
-    p.name = std::move(name);
-    p.kind = ParamKind::Links;
-    p.doc = std::move(doc);
-    return p;
+Field links(std::string name, std::string doc) {
+    return make(std::move(name), FieldType::Links, false, "none", "", std::move(doc));
 }
 
-ParamSpec ParamSpec::choice(std::string name, std::vector<std::string> choices, std::string doc) {
-    ParamSpec p;
-    p.name = std::move(name);
-    p.kind = ParamKind::Choice;
-    p.defaultChoice = choices.at(0);
+Field choice(std::string name, std::vector<std::string> choices, std::string doc) {
+    Field p = make(std::move(name), FieldType::Choice, false, choices.at(0), "", std::move(doc));
     p.choices = std::move(choices);
-    p.doc = std::move(doc);
     return p;
 }
+
+}  // namespace param
 
 NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
                           std::function<NodePtr(std::vector<NodePtr>)> make) {

@@ -1,6 +1,7 @@
 // The explicit registry of node types: each type's parameter table and its factory.
 #pragma once
 
+#include "core/field.h"
 #include "nodes/core/node.h"
 
 #include <functional>
@@ -14,46 +15,28 @@
 
 namespace blobflow {
 
-/// Scalar, Vec3 and Matrix parameters may be animated by tracks; a Choice (a name out of a fixed
-/// list, such as a field function) is fixed for the whole scene.
-/// Links (pairs of child indices, a blend graph) are fixed too.
-enum class ParamKind { Scalar, Vec3, Matrix, Choice, Links };
+/// A node type's parameters are Fields (core/field.h) of five types: Scalar, Vec3 and Matrix
+/// parameters may be animated by tracks; a Choice (a name out of a fixed list, such as a field
+/// function) is fixed for the whole scene, and so are Links (pairs of child indices, a blend
+/// graph). These make them, with the default listed as `blobflow nodes` shows it.
+namespace param {
+/// A scalar with a default; `above` is its exclusive minimum.
+Field scalar(std::string name, double def, std::optional<double> above, std::string unit,
+             std::string doc);
+/// A scalar that must stay a whole number in (above, max] (a count, a seed).
+Field integer(std::string name, double def, double above, double max, std::string doc);
+/// A vector; `def` is ignored when required.
+Field vec3(std::string name, bool required, Vec3 def, std::string unit, std::string doc);
+/// A 4x4 matrix, identity by default.
+Field matrix(std::string name, std::string doc);
+/// Pairs of children, by index or by the children's "name"; empty by default.
+Field links(std::string name, std::string doc);
+/// A name out of `choices`, the first being the default.
+Field choice(std::string name, std::vector<std::string> choices, std::string doc);
+}  // namespace param
 
-/// One parameter of a node type, as listed by `blobflow nodes`.
-struct ParamSpec {
-    std::string name;
-    ParamKind kind = ParamKind::Scalar;
-    bool required = false;
-    double defaultScalar = 0.0;        ///< used when kind == Scalar and not required
-    Vec3 defaultVec3{0.0};             ///< used when kind == Vec3 and not required
-    Mat4 defaultMatrix{1.0};           ///< used when kind == Matrix and not required
-    std::optional<double> minimum;     ///< scalars only: value must be > minimum (exclusive)
-    bool integral = false;             ///< scalars only: every value must be a whole number ...
-    double maximum = 0.0;              ///< ... <= maximum (inclusive); used when integral
-    std::vector<std::string> choices;  ///< kind == Choice: the accepted names
-    std::string defaultChoice;         ///< kind == Choice and not required
-    std::string unit;                  ///< "m", "deg", "" for unitless
-    std::string doc;
-
-    /// A scalar with a default; `minimum` is exclusive.
-    static ParamSpec scalar(std::string name, double def, std::optional<double> minimum,
-                            std::string unit, std::string doc);
-    /// A scalar that must stay a whole number in (exclusiveMin, inclusiveMax] (a count, a seed).
-    static ParamSpec integer(std::string name, double def, double exclusiveMin, double inclusiveMax,
-                             std::string doc);
-    /// A vector; `def` is ignored when required.
-    static ParamSpec vec3(std::string name, bool required, Vec3 def, std::string unit,
-                          std::string doc);
-    /// A 4x4 matrix, identity by default.
-    static ParamSpec matrix(std::string name, std::string doc);
-    /// Pairs of children, by index or by the children's "name"; empty by default.
-    static ParamSpec links(std::string name, std::string doc);
-    /// A name out of `choices`, the first being the default.
-    static ParamSpec choice(std::string name, std::vector<std::string> choices, std::string doc);
-};
-
-/// A parameter of a node type, typed by its kind: what NodeType::add returns for a ParamSpec, so
-/// the name is written once, in the spec, and the factory reads the value through the handle
+/// A parameter of a node type, typed: what NodeType::add returns for a parameter's Field, so the
+/// name is written once, in the Field, and the factory reads the value through the handle
 /// (a misspelt handle does not compile; there is no reading by a name string).
 template <class T>
 struct Param {
@@ -66,21 +49,21 @@ using MatrixParam = Param<Mat4>;
 using ChoiceParam = Param<std::string>;
 using LinksParam = Param<Links>;
 
-/// The ParamKind a handle type reads.
+/// The FieldType a handle type reads.
 template <class T>
-constexpr ParamKind paramKindOf() {
+constexpr FieldType paramTypeOf() {
     if constexpr (std::is_same_v<T, double>)
-        return ParamKind::Scalar;
+        return FieldType::Scalar;
     else if constexpr (std::is_same_v<T, Vec3>)
-        return ParamKind::Vec3;
+        return FieldType::Vec3;
     else if constexpr (std::is_same_v<T, Mat4>)
-        return ParamKind::Matrix;
+        return FieldType::Matrix;
     else if constexpr (std::is_same_v<T, std::string>)
-        return ParamKind::Choice;
+        return FieldType::Choice;
     else {
         static_assert(std::is_same_v<T, Links>,
                       "a parameter is a scalar, vec3, matrix, choice or links");
-        return ParamKind::Links;
+        return FieldType::Links;
     }
 }
 
@@ -105,18 +88,18 @@ struct NodeType {
     NodeKind kind = NodeKind::Point;
     std::string name;  ///< nodeKindName(kind), set by NodeRegistry::add
     std::string summary;
-    std::vector<ParamSpec> params;
+    std::vector<Field> params;
     int minChildren = 0;
     int maxChildren = 0;  ///< -1: any number
     std::function<NodePtr(const ParamValues&, std::vector<NodePtr>)> build;
 
-    const ParamSpec* findParam(const std::string& name) const;
+    const Field* findParam(const std::string& name) const;
 
     /// Declares a parameter (appended to params, in listing order) and returns its handle.
-    /// @throw std::logic_error when the spec's kind is not T's or the name is taken (a bug).
+    /// @throw std::logic_error when the field's type is not T's or the name is taken (a bug).
     template <class T>
-    Param<T> add(ParamSpec spec) {
-        if (spec.kind != paramKindOf<T>() || findParam(spec.name))
+    Param<T> add(Field spec) {
+        if (spec.type != paramTypeOf<T>() || findParam(spec.name))
             throw std::logic_error("node type " + std::string(nodeKindName(kind)) + ": parameter " +
                                    spec.name +
                                    " declared twice or with the "

@@ -593,15 +593,15 @@ std::optional<Vec2> ConePrimitive::uv(const Vec3& p) const {
 
 namespace {
 
-ParamSpec strengthParam() {
-    return ParamSpec::scalar("strength", 1.0, std::nullopt, "",
+Field strengthParam() {
+    return param::scalar("strength", 1.0, std::nullopt, "",
                              "field value on the skeleton (negative subtracts in a blend); with "
                              "strength 1 and the wyvill kernel a lone primitive's surface is at "
                              "half its radius of influence");
 }
 
-ParamSpec kernelParam() {
-    return ParamSpec::choice("kernel", kernelNames(),
+Field kernelParam() {
+    return param::choice("kernel", kernelNames(),
                              "field function of the distance d: wyvill = Wyvill's soft-object "
                              "polynomial, cubic = (1 - d^2/R^2)^3, metaball = Nishimura's "
                              "piecewise quadratic");
@@ -614,7 +614,7 @@ struct KernelParams {
 
     explicit KernelParams(NodeType& t)
         : radius(t.add<double>(
-              ParamSpec::scalar("radius", 1.0, 0.0, "m",
+              param::scalar("radius", 1.0, 0.0, "m",
                                 "radius of influence R: the field is zero beyond it (> 0)"))),
           strength(t.add<double>(strengthParam())),
           kernel(t.add<std::string>(kernelParam())) {}
@@ -624,8 +624,8 @@ struct KernelParams {
     }
 };
 
-ParamSpec axisParam(const char* doc) {
-    return ParamSpec::vec3("axis", false, Vec3(0.0, 1.0, 0.0), "", doc);
+Field axisParam(const char* doc) {
+    return param::vec3("axis", false, Vec3(0.0, 1.0, 0.0), "", doc);
 }
 
 NodeType primitiveType(NodeKind kind, const char* summary) {
@@ -646,7 +646,7 @@ void setBuild(NodeType& t, Make make) {
 NodeType pointType() {
     NodeType point = primitiveType(NodeKind::Point, "point skeleton: a sphere-like blob");
     const auto center =
-        point.add<Vec3>(ParamSpec::vec3("center", false, Vec3(0.0), "m", "skeleton point"));
+        point.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "skeleton point"));
     const KernelParams kernel(point);
     setBuild(point, [=](const ParamValues& v) {
         return std::make_shared<PointPrimitive>(v[center], kernel.of(v));
@@ -657,9 +657,9 @@ NodeType pointType() {
 NodeType segmentType() {
     NodeType segment = primitiveType(NodeKind::Segment, "line-segment skeleton: a capsule");
     const auto a =
-        segment.add<Vec3>(ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end of the segment"));
+        segment.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "first end of the segment"));
     const auto b =
-        segment.add<Vec3>(ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end of the segment"));
+        segment.add<Vec3>(param::vec3("b", true, Vec3(0.0), "m", "second end of the segment"));
     const KernelParams kernel(segment);
     setBuild(segment, [=](const ParamValues& v) {
         return std::make_shared<SegmentPrimitive>(v[a], v[b], kernel.of(v));
@@ -673,13 +673,13 @@ NodeType taperedSegmentType() {
         "tapered line (tentacle, arm): the radius of influence varies linearly from a to b; every "
         "iso-surface is the smooth hull of two spheres");
     const auto a =
-        tapered.add<Vec3>(ParamSpec::vec3("a", true, Vec3(0.0), "m", "first end (the base)"));
+        tapered.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "first end (the base)"));
     const auto b =
-        tapered.add<Vec3>(ParamSpec::vec3("b", true, Vec3(0.0), "m", "second end (the tip)"));
+        tapered.add<Vec3>(param::vec3("b", true, Vec3(0.0), "m", "second end (the tip)"));
     const auto radiusA = tapered.add<double>(
-        ParamSpec::scalar("radius_a", 1.0, 0.0, "m", "radius of influence at a (> 0)"));
+        param::scalar("radius_a", 1.0, 0.0, "m", "radius of influence at a (> 0)"));
     const auto radiusB = tapered.add<double>(
-        ParamSpec::scalar("radius_b", 0.5, 0.0, "m", "radius of influence at b (> 0)"));
+        param::scalar("radius_b", 0.5, 0.0, "m", "radius of influence at b (> 0)"));
     const auto strength = tapered.add<double>(strengthParam());
     const auto kernel = tapered.add<std::string>(kernelParam());
     setBuild(tapered, [=](const ParamValues& v) {
@@ -693,11 +693,11 @@ NodeType circleType() {
     NodeType circle =
         primitiveType(NodeKind::Circle, "circle skeleton: a torus (oral and pedal disc rims)");
     const auto center =
-        circle.add<Vec3>(ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the circle"));
+        circle.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the circle"));
     const auto axis =
         circle.add<Vec3>(axisParam("normal of the circle's plane, any non-zero length"));
     const auto radius = circle.add<double>(
-        ParamSpec::scalar("circle_radius", 1.0, 0.0, "m", "radius of the circle (> 0)"));
+        param::scalar("circle_radius", 1.0, 0.0, "m", "radius of the circle (> 0)"));
     const KernelParams kernel(circle);
     setBuild(circle, [=](const ParamValues& v) {
         return std::make_shared<CirclePrimitive>(v[center], v[axis], v[radius], kernel.of(v));
@@ -708,10 +708,10 @@ NodeType circleType() {
 NodeType discType() {
     NodeType disc = primitiveType(NodeKind::Disc, "filled-disc skeleton: a flat rounded pad");
     const auto center =
-        disc.add<Vec3>(ParamSpec::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
+        disc.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
     const auto axis = disc.add<Vec3>(axisParam("normal of the disc, any non-zero length"));
     const auto radius = disc.add<double>(
-        ParamSpec::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
+        param::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
     const KernelParams kernel(disc);
     setBuild(disc, [=](const ParamValues& v) {
         return std::make_shared<DiscPrimitive>(v[center], v[axis], v[radius], kernel.of(v));
@@ -723,11 +723,11 @@ NodeType cylinderType() {
     NodeType cylinder = primitiveType(
         NodeKind::Cylinder, "solid-cylinder skeleton: a cylinder with rounded edges (the column)");
     const auto a =
-        cylinder.add<Vec3>(ParamSpec::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"));
+        cylinder.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"));
     const auto b = cylinder.add<Vec3>(
-        ParamSpec::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"));
+        param::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"));
     const auto radius = cylinder.add<double>(
-        ParamSpec::scalar("cylinder_radius", 1.0, 0.0, "m", "radius of the cylinder (> 0)"));
+        param::scalar("cylinder_radius", 1.0, 0.0, "m", "radius of the cylinder (> 0)"));
     const KernelParams kernel(cylinder);
     setBuild(cylinder, [=](const ParamValues& v) {
         return std::make_shared<CylinderPrimitive>(v[a], v[b], v[radius], kernel.of(v));
@@ -739,11 +739,11 @@ NodeType coneType() {
     NodeType cone =
         primitiveType(NodeKind::Cone, "solid-cone skeleton: a cone with rounded tip and rim");
     const auto apex =
-        cone.add<Vec3>(ParamSpec::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
+        cone.add<Vec3>(param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
     const auto base = cone.add<Vec3>(
-        ParamSpec::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
+        param::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
     const auto radius = cone.add<double>(
-        ParamSpec::scalar("base_radius", 1.0, 0.0, "m", "radius of the base disc (> 0)"));
+        param::scalar("base_radius", 1.0, 0.0, "m", "radius of the base disc (> 0)"));
     const KernelParams kernel(cone);
     setBuild(cone, [=](const ParamValues& v) {
         return std::make_shared<ConePrimitive>(v[apex], v[base], v[radius], kernel.of(v));

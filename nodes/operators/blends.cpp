@@ -355,7 +355,7 @@ void registerBlendNodes(NodeRegistry& registry) {
         "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
         "the sum, large n tends to the union";
     const auto n = t.add<double>(
-        ParamSpec::scalar("n", 2.0, std::nullopt, "",
+        param::scalar("n", 2.0, std::nullopt, "",
                           "blend exponent, >= 1: 1 is the summation blend, larger values "
                           "blend less, tending to the union (maximum)"));
     t.minChildren = 1;
@@ -371,7 +371,7 @@ void registerBlendNodes(NodeRegistry& registry) {
         "controlled blending (after Guy & Wyvill): the children are groups; linked groups blend "
         "(sum), unlinked ones meet without blending and without a bulge where they touch";
     const auto links =
-        cb.add<Links>(ParamSpec::links("links",
+        cb.add<Links>(param::links("links",
                                        "the blend graph: pairs of children that blend, by "
                                        "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
                                        "none: the union; no cycle (groups that all blend "

@@ -153,12 +153,12 @@ void registerBumpNodes(NodeRegistry& registry) {
         "the child's surface (the starfish's skin)";
     // Seeds up to 2^53: every such integer is exact in a double.
     const auto seed = t.add<double>(
-        ParamSpec::integer("seed", 1, -1.0, 9007199254740992.0, "random seed (an integer >= 0)"));
-    const auto count = t.add<double>(ParamSpec::integer(
+        param::integer("seed", 1, -1.0, 9007199254740992.0, "random seed (an integer >= 0)"));
+    const auto count = t.add<double>(param::integer(
         "count", 100, 0.0, 1000000.0, "number of spheres (an integer, 1 to 1000000)"));
     const auto radius = t.add<double>(
-        ParamSpec::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
-    const auto op = t.add<std::string>(ParamSpec::choice(
+        param::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
+    const auto op = t.add<std::string>(param::choice(
         "op", {"union", "blend"},
         "how the spheres join the surface: union keeps them round, blend melts them in"));
     t.minChildren = 1;

@@ -140,7 +140,7 @@ void registerRefinementNodes(NodeRegistry& registry) {
             "details placed in its undeformed space; warps and transforms at the top of "
             "the global surface carry the details rigidly (anchors follow the surface)";
         const auto opParam = t.add<std::string>(
-            ParamSpec::choice("op", {"blend", "union", "intersection", "difference", "contact"},
+            param::choice("op", {"blend", "union", "intersection", "difference", "contact"},
                               "refinement operation joining the details to the global surface"));
         t.minChildren = 1;
         t.maxChildren = -1;
@@ -164,7 +164,7 @@ void registerRefinementNodes(NodeRegistry& registry) {
             "marks where a detail is attached to its level's global surface (inside a "
             "refine node); without one, a detail is anchored at its bounds' centre";
         const auto point = t.add<Vec3>(
-            ParamSpec::vec3("point", true, Vec3(0.0), "m",
+            param::vec3("point", true, Vec3(0.0), "m",
                             "attachment point, in the global surface's undeformed space"));
         t.minChildren = 1;
         t.maxChildren = 1;

@@ -716,10 +716,10 @@ Interval Bend::interval(const Box3& b) const {
 
 namespace {
 
-ParamSpec axisParam(const char* doc) { return ParamSpec::choice("axis", {"y", "x", "z"}, doc); }
+Field axisParam(const char* doc) { return param::choice("axis", {"y", "x", "z"}, doc); }
 
-ParamSpec centerParam(const char* doc) {
-    return ParamSpec::vec3("center", false, Vec3(0.0), "m", doc);
+Field centerParam(const char* doc) {
+    return param::vec3("center", false, Vec3(0.0), "m", doc);
 }
 
 NodeType twistType() {
@@ -732,7 +732,7 @@ NodeType twistType() {
     const auto center =
         t.add<Vec3>(centerParam("a point of the twist axis; the angle is 0 at its level"));
     const auto rate =
-        t.add<double>(ParamSpec::scalar("rate", 0.0, std::nullopt, "deg/m",
+        t.add<double>(param::scalar("rate", 0.0, std::nullopt, "deg/m",
                                         "twist rate along the axis, right-handed about +axis; any "
                                         "sign, 0 is the identity"));
     t.minChildren = 1;
@@ -754,14 +754,14 @@ NodeType taperType() {
     const auto center =
         t.add<Vec3>(centerParam("a point of the taper axis; cross-sections scale about it"));
     const auto start =
-        t.add<double>(ParamSpec::scalar("start", 0.0, std::nullopt, "m",
+        t.add<double>(param::scalar("start", 0.0, std::nullopt, "m",
                                         "axis coordinate, from center, where scale_start applies"));
     const auto end = t.add<double>(
-        ParamSpec::scalar("end", 1.0, std::nullopt, "m",
+        param::scalar("end", 1.0, std::nullopt, "m",
                           "axis coordinate, from center, where scale_end applies; > start"));
-    const auto scaleStart = t.add<double>(ParamSpec::scalar(
+    const auto scaleStart = t.add<double>(param::scalar(
         "scale_start", 1.0, 0.0, "", "cross-section scale factor at start and before it, > 0"));
-    const auto scaleEnd = t.add<double>(ParamSpec::scalar(
+    const auto scaleEnd = t.add<double>(param::scalar(
         "scale_end", 1.0, 0.0, "", "cross-section scale factor at end and beyond it, > 0"));
     t.minChildren = 1;
     t.maxChildren = 1;
@@ -788,17 +788,17 @@ NodeType bendType() {
     const auto center =
         t.add<Vec3>(centerParam("a point of the bent axis; the bend angle is 0 at its level"));
     const auto direction =
-        t.add<Vec3>(ParamSpec::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
+        t.add<Vec3>(param::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
                                     "side the axis bends toward; only its part across the axis "
                                     "counts, which must not be 0"));
     const auto curvature =
-        t.add<double>(ParamSpec::scalar("curvature", 0.0, std::nullopt, "1/m",
+        t.add<double>(param::scalar("curvature", 0.0, std::nullopt, "1/m",
                                         "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
                                         "away from direction; 0 is the identity"));
-    const auto start = t.add<double>(ParamSpec::scalar(
+    const auto start = t.add<double>(param::scalar(
         "start", 0.0, std::nullopt, "m", "bending region start along the axis, from center"));
     const auto end =
-        t.add<double>(ParamSpec::scalar("end", 1.0, std::nullopt, "m",
+        t.add<double>(param::scalar("end", 1.0, std::nullopt, "m",
                                         "bending region end along the axis, from center; >= start; "
                                         "|curvature| (end - start) at most 2 pi"));
     t.minChildren = 1;

@@ -35,24 +35,24 @@ struct NodeTemplate::PoseCache {
 
 NodePtr NodeTemplate::pose(double t) const {
     ParamValues values;
-    for (const ParamSpec& spec : type->params) {
+    for (const Field& spec : type->params) {
         const ParamBinding& b = params.at(spec.name);
-        if (spec.kind == ParamKind::Scalar) {
+        if (spec.type == FieldType::Scalar) {
             const double v = b.scalar->at(t);
             if (!std::isfinite(v))
                 throw ValueError(path + "/" + spec.name + ": value is not finite" + atTime(t));
-            if (spec.minimum && !(v > *spec.minimum)) {
+            if (spec.above && !(v > *spec.above)) {
                 std::ostringstream s;
-                s << path << "/" << spec.name << ": expected a value > " << *spec.minimum
+                s << path << "/" << spec.name << ": expected a value > " << *spec.above
                   << ", got " << v << atTime(t);
                 throw ValueError(s.str());
             }
             values.scalars[spec.name] = v;
-        } else if (spec.kind == ParamKind::Choice) {
+        } else if (spec.type == FieldType::Choice) {
             values.choices[spec.name] = b.choice;
-        } else if (spec.kind == ParamKind::Links) {
+        } else if (spec.type == FieldType::Links) {
             values.links[spec.name] = b.links;
-        } else if (spec.kind == ParamKind::Matrix) {
+        } else if (spec.type == FieldType::Matrix) {
             const Mat4 m = b.matrix->at(t);
             for (int c = 0; c < 4; ++c)
                 for (int r = 0; r < 4; ++r)

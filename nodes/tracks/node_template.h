@@ -12,7 +12,7 @@
 namespace blobflow {
 
 /// A parameter bound to a track (a literal is a ConstantTrack), or a fixed choice. Exactly one
-/// member is set, matching the ParamSpec's kind.
+/// member is set, matching the parameter's type.
 struct ParamBinding {
     ScalarTrack scalar;
     Vec3Track vec3;

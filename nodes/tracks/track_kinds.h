@@ -5,9 +5,9 @@
 // over TrackKind without a default, in reading, type inference and costing, so a row without its
 // reader is a -Wswitch warning), the list of known kinds in its "unknown track type" message,
 // which kinds give matrices and which scalars or vectors, the curve tracks' names, and the
-// listing of `blobflow nodes`. Each field (TrackField, in namespace track_field) is declared
-// once with its name, type, need, default, range and doc; the reader reads a field only through
-// its declaration and only from its own kind's list (TrackFieldReader checks both and throws
+// listing of `blobflow nodes`. Each field (a Field of core/field.h, in namespace track_field) is
+// declared once with its name, type, need, default, range and doc; the reader reads a field only
+// through its declaration and only from its own kind's list (FieldReader checks both and throws
 // std::logic_error otherwise), so a field's name is written once and `blobflow nodes` lists
 // exactly what is read.
 //
@@ -15,6 +15,8 @@
 // BLOBFLOW_TRACK_KINDS (in the order the message lists them), then its case in each switch of
 // track_reader.cpp.
 #pragma once
+
+#include "core/field.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -38,134 +40,86 @@ inline constexpr const char* kTrackKindKey = "track";
 /// Highest B-spline / NURBS degree accepted (the basis table is (degree + 1)^2 per sample).
 inline constexpr int kMaxTrackCurveDegree = 16;
 
-/// What a field of a track takes.
-enum class TrackFieldType : uint8_t {
-    Track,         ///< a track (or literal) of a type told by the definitions (the operands)
-    SameTrack,     ///< a track of the type the parameter expects
-    ScalarTrack,   ///< a scalar track
-    Vec3Track,     ///< a vector track
-    MatrixTracks,  ///< a non-empty array of matrix tracks
-    Value,         ///< a literal of the type the parameter expects
-    Values,        ///< a non-empty array of such literals
-    Keys,          ///< a non-empty array of [time, value] keys
-    Number,        ///< a finite number (lo: exclusive minimum)
-    Integer,       ///< a whole number in [lo, hi]
-    Numbers,       ///< a non-empty array of numbers (lo: exclusive minimum of each)
-    Vec3,          ///< a literal [x, y, z]
-    Choice,        ///< one name out of `choices`
-};
-
-/// Whether a field must be given.
-enum class TrackFieldNeed : uint8_t {
-    Required,
-    Optional,     ///< `def` says what it is when absent
-    Alternative,  ///< required in one of a kind's two forms: `def` names the other form's fields
-};
-
-/// One field of a kind of track, as the reader reads it and `blobflow nodes` lists it.
-struct TrackField {
-    const char* name;
-    TrackFieldType type;
-    TrackFieldNeed need;
-    const char* def;  ///< Optional: the value when absent; Alternative: the other form
-    const char* doc;
-    std::optional<double> lo = std::nullopt;  ///< Number, Numbers: exclusive; Integer: inclusive
-    std::optional<double> hi = std::nullopt;  ///< Integer: inclusive maximum
-    const char* choices[5] = {};              ///< Choice: the accepted names, then nulls
-
-    constexpr bool required() const { return need != TrackFieldNeed::Optional; }
-};
-
 /// Every field of every kind of track.
 namespace track_field {
-using T = TrackFieldType;
-using N = TrackFieldNeed;
+using T = FieldType;
+using N = FieldNeed;
 // clang-format off
-inline constexpr TrackField kValue{"value", T::Value, N::Required, nullptr, "the value"};
-inline constexpr TrackField kKeys{"keys", T::Keys, N::Alternative, "start, end, values",
-                                  "[[t, v], ...], times strictly increasing"};
-inline constexpr TrackField kUniformStart{"start", T::Number, N::Alternative, "keys",
-                                          "time (s) of the first value"};
-inline constexpr TrackField kUniformEnd{"end", T::Number, N::Alternative, "keys",
-                                        "time (s) of the last value, > start"};
-inline constexpr TrackField kUniformValues{"values", T::Values, N::Alternative, "keys",
-                                           "values evenly spaced over [start, end]"};
-inline constexpr TrackField kDataTimes{"times", T::Numbers, N::Required, nullptr,
-                                       "times (s), strictly increasing"};
-inline constexpr TrackField kDataValues{"values", T::Values, N::Required, nullptr,
-                                        "one value per time"};
-inline constexpr TrackField kInterpolation{"interpolation", T::Choice, N::Optional, "linear",
-                                           "between the values", std::nullopt, std::nullopt,
-                                           {"step", "linear"}};
-inline constexpr TrackField kCurveStart{"start", T::Number, N::Required, nullptr,
-                                        "time (s) of the curve's start"};
-inline constexpr TrackField kCurveEnd{"end", T::Number, N::Required, nullptr,
-                                      "time (s) of the curve's end, > start"};
-inline constexpr TrackField kPoints{"points", T::Values, N::Required, nullptr,
-                                    "control points"};
-inline constexpr TrackField kBsplineDegree{"degree", T::Integer, N::Optional, "3",
-                                           "the curve's degree", 1, kMaxTrackCurveDegree};
-inline constexpr TrackField kNurbsDegree{"degree", T::Integer, N::Required, nullptr,
-                                         "the curve's degree", 1, kMaxTrackCurveDegree};
-inline constexpr TrackField kKnots{"knots", T::Numbers, N::Optional, "clamped uniform",
-                                   "points + degree + 1, non-decreasing"};
-inline constexpr TrackField kWeights{"weights", T::Numbers, N::Required, nullptr,
-                                     "one per control point", 0.0};
-inline constexpr TrackField kSeed{"seed", T::Integer, N::Optional, "1",
-                                  "the same seed gives the same values", 0};
-inline constexpr TrackField kAmplitude{"amplitude", T::Number, N::Optional, "1",
-                                       "the values stay within +-amplitude of offset"};
-inline constexpr TrackField kFrequency{"frequency", T::Number, N::Optional, "1",
-                                       "features per second (1/s) of the first octave", 0.0};
-inline constexpr TrackField kOctaves{"octaves", T::Integer, N::Optional, "1",
-                                     "each doubles the frequency, halves the amplitude", 1, 16};
-inline constexpr TrackField kNoiseOffset{"offset", T::Value, N::Optional, "0",
-                                         "the value the noise varies around"};
-inline constexpr TrackField kBy{"by", T::Vec3Track, N::Required, nullptr, "the vector"};
-inline constexpr TrackField kAxis{"axis", T::Vec3Track, N::Required, nullptr,
-                                  "the axis of rotation"};
-inline constexpr TrackField kDegrees{"degrees", T::ScalarTrack, N::Required, nullptr,
-                                     "the angle (degrees)"};
-inline constexpr TrackField kComposeOf{"of", T::MatrixTracks, N::Required, nullptr,
-                                       "[M1, M2, ...], applied right to left"};
-inline constexpr TrackField kPath{"path", T::Vec3Track, N::Required, nullptr,
-                                  "the position at t"};
-inline constexpr TrackField kUp{"up", T::Vec3, N::Optional, "[0, 1, 0]",
-                                "the direction kept up"};
-inline constexpr TrackField kForward{"forward", T::Choice, N::Optional, "x",
-                                     "the local axis along the tangent", std::nullopt,
-                                     std::nullopt, {"x", "y", "z"}};
-inline constexpr TrackField kOperandA{"a", T::Track, N::Required, nullptr, "the first operand"};
-inline constexpr TrackField kOperandB{"b", T::Track, N::Required, nullptr, "the second operand"};
-inline constexpr TrackField kRemapOf{"of", T::SameTrack, N::Required, nullptr,
-                                     "the track remapped"};
-inline constexpr TrackField kRemapOffset{"offset", T::Number, N::Optional, "0",
-                                         "time (s) subtracted first"};
-inline constexpr TrackField kRemapScale{"scale", T::Number, N::Optional, "1",
-                                        "time scale, non-zero"};
-inline constexpr TrackField kMode{"mode", T::Choice, N::Optional, "none",
-                                  "how times outside the range fold into it", std::nullopt,
-                                  std::nullopt, {"none", "clamp", "loop", "pingpong"}};
-inline constexpr TrackField kRange{"range", T::Numbers, N::Optional, "none",
-                                   "[start, end], end > start; required with a mode"};
+inline const Field kValue{"value", T::Value, N::Required, "the value"};
+inline const Field kKeys{"keys", T::Keys, N::Alternative,
+                         "[[t, v], ...], times strictly increasing", "start, end, values"};
+inline const Field kUniformStart{"start", T::Number, N::Alternative,
+                                 "time (s) of the first value", "keys"};
+inline const Field kUniformEnd{"end", T::Number, N::Alternative,
+                               "time (s) of the last value, > start", "keys"};
+inline const Field kUniformValues{"values", T::Values, N::Alternative,
+                                  "values evenly spaced over [start, end]", "keys"};
+inline const Field kDataTimes{"times", T::Numbers, N::Required,
+                              "times (s), strictly increasing"};
+inline const Field kDataValues{"values", T::Values, N::Required, "one value per time"};
+inline const Field kInterpolation{"interpolation", T::Choice, N::Optional, "between the values",
+                                  "linear", {}, {}, {}, {"step", "linear"}};
+inline const Field kCurveStart{"start", T::Number, N::Required, "time (s) of the curve's start"};
+inline const Field kCurveEnd{"end", T::Number, N::Required,
+                             "time (s) of the curve's end, > start"};
+inline const Field kPoints{"points", T::Values, N::Required, "control points"};
+inline const Field kBsplineDegree{"degree", T::Integer, N::Optional, "the curve's degree", "3",
+                                  {}, 1, kMaxTrackCurveDegree};
+inline const Field kNurbsDegree{"degree", T::Integer, N::Required, "the curve's degree", "", {},
+                                1, kMaxTrackCurveDegree};
+inline const Field kKnots{"knots", T::Numbers, N::Optional,
+                          "points + degree + 1, non-decreasing", "clamped uniform"};
+inline const Field kWeights{"weights", T::Numbers, N::Required, "one per control point", "",
+                            0.0};
+inline const Field kSeed{"seed", T::Integer, N::Optional, "the same seed gives the same values",
+                         "1", {}, 0};
+inline const Field kAmplitude{"amplitude", T::Number, N::Optional,
+                              "the values stay within +-amplitude of offset", "1"};
+inline const Field kFrequency{"frequency", T::Number, N::Optional,
+                              "features per second (1/s) of the first octave", "1", 0.0};
+inline const Field kOctaves{"octaves", T::Integer, N::Optional,
+                            "each doubles the frequency, halves the amplitude", "1", {}, 1, 16};
+inline const Field kNoiseOffset{"offset", T::Value, N::Optional,
+                                "the value the noise varies around", "0"};
+inline const Field kBy{"by", T::Vec3, N::Required, "the vector"};
+inline const Field kAxis{"axis", T::Vec3, N::Required, "the axis of rotation"};
+inline const Field kDegrees{"degrees", T::Scalar, N::Required, "the angle (degrees)"};
+inline const Field kComposeOf{"of", T::MatrixTracks, N::Required,
+                              "[M1, M2, ...], applied right to left"};
+inline const Field kPath{"path", T::Vec3, N::Required, "the position at t"};
+inline const Field kUp{"up", T::Point, N::Optional, "the direction kept up", "[0, 1, 0]"};
+inline const Field kForward{"forward", T::Choice, N::Optional,
+                            "the local axis along the tangent", "x", {}, {}, {},
+                            {"x", "y", "z"}};
+inline const Field kOperandA{"a", T::Track, N::Required, "the first operand"};
+inline const Field kOperandB{"b", T::Track, N::Required, "the second operand"};
+inline const Field kRemapOf{"of", T::Track, N::Required, "the track remapped"};
+inline const Field kRemapOffset{"offset", T::Number, N::Optional, "time (s) subtracted first",
+                                "0"};
+inline const Field kRemapScale{"scale", T::Number, N::Optional, "time scale, non-zero", "1"};
+inline const Field kMode{"mode", T::Choice, N::Optional,
+                         "how times outside the range fold into it", "none", {}, {}, {},
+                         {"none", "clamp", "loop", "pingpong"}};
+inline const Field kRange{"range", T::Numbers, N::Optional,
+                          "[start, end], end > start; required with a mode", "none"};
 
-inline constexpr const TrackField* kConstantFields[] = {&kValue};
-inline constexpr const TrackField* kLinearFields[] = {&kKeys, &kUniformStart, &kUniformEnd,
+inline constexpr const Field* kConstantFields[] = {&kValue};
+inline constexpr const Field* kLinearFields[] = {&kKeys, &kUniformStart, &kUniformEnd,
                                                       &kUniformValues};
-inline constexpr const TrackField* kDataFields[] = {&kDataTimes, &kDataValues, &kInterpolation};
-inline constexpr const TrackField* kBezierFields[] = {&kCurveStart, &kCurveEnd, &kPoints};
-inline constexpr const TrackField* kBsplineFields[] = {&kCurveStart, &kCurveEnd, &kPoints,
+inline constexpr const Field* kDataFields[] = {&kDataTimes, &kDataValues, &kInterpolation};
+inline constexpr const Field* kBezierFields[] = {&kCurveStart, &kCurveEnd, &kPoints};
+inline constexpr const Field* kBsplineFields[] = {&kCurveStart, &kCurveEnd, &kPoints,
                                                        &kBsplineDegree, &kKnots};
-inline constexpr const TrackField* kNurbsFields[] = {&kCurveStart, &kCurveEnd, &kPoints,
+inline constexpr const Field* kNurbsFields[] = {&kCurveStart, &kCurveEnd, &kPoints,
                                                      &kWeights, &kNurbsDegree, &kKnots};
-inline constexpr const TrackField* kNoiseFields[] = {&kSeed, &kAmplitude, &kFrequency, &kOctaves,
+inline constexpr const Field* kNoiseFields[] = {&kSeed, &kAmplitude, &kFrequency, &kOctaves,
                                                      &kNoiseOffset};
-inline constexpr const TrackField* kByFields[] = {&kBy};
-inline constexpr const TrackField* kRotateFields[] = {&kAxis, &kDegrees};
-inline constexpr const TrackField* kComposeFields[] = {&kComposeOf};
-inline constexpr const TrackField* kFollowPathFields[] = {&kPath, &kUp, &kForward};
-inline constexpr const TrackField* kOperandFields[] = {&kOperandA, &kOperandB};
-inline constexpr const TrackField* kRemapFields[] = {&kRemapOf, &kRemapOffset, &kRemapScale,
+inline constexpr const Field* kByFields[] = {&kBy};
+inline constexpr const Field* kRotateFields[] = {&kAxis, &kDegrees};
+inline constexpr const Field* kComposeFields[] = {&kComposeOf};
+inline constexpr const Field* kFollowPathFields[] = {&kPath, &kUp, &kForward};
+inline constexpr const Field* kOperandFields[] = {&kOperandA, &kOperandB};
+inline constexpr const Field* kRemapFields[] = {&kRemapOf, &kRemapOffset, &kRemapScale,
                                                      &kMode, &kRange};
 // clang-format on
 }  // namespace track_field
@@ -207,10 +161,10 @@ enum class TrackKind : uint8_t {
 
 /// A kind's fields, in listing order.
 struct TrackFieldList {
-    const TrackField* const* first;
+    const Field* const* first;
     std::size_t count;
-    constexpr const TrackField* const* begin() const { return first; }
-    constexpr const TrackField* const* end() const { return first + count; }
+    constexpr const Field* const* begin() const { return first; }
+    constexpr const Field* const* end() const { return first + count; }
 };
 
 /// One row of the table.

@@ -1,4 +1,5 @@
-// blobflow nodes: the node types and their parameters, from the registry.
+// blobflow nodes: the node types, track kinds and creature sections with their fields, from the
+// declarations the readers read through (core/field.h), each field listed by one formatter.
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/tracks/track_kinds.h"
 #include "pipeline/cli/commands.h"
@@ -14,43 +15,27 @@
 namespace blobflow::cli {
 namespace {
 
-const char* kindName(ParamKind k) {
-    switch (k) {
-        case ParamKind::Scalar:
-            return "scalar";
-        case ParamKind::Vec3:
-            return "vec3";
-        case ParamKind::Matrix:
-            return "matrix";
-        case ParamKind::Choice:
-            return "choice";
-        case ParamKind::Links:
-            return "links";
-    }
-    return "?";
-}
-
 /// A parameter as `blobflow nodes --json` lists it.
-nlohmann::json paramJson(const ParamSpec& p) {
+nlohmann::json paramJson(const Field& p) {
     nlohmann::json pj = {{"name", p.name},
-                         {"kind", kindName(p.kind)},
-                         {"required", p.required},
+                         {"kind", fieldTypeName(p.type)},
+                         {"required", p.required()},
                          {"unit", p.unit},
                          {"doc", p.doc}};
-    if (!p.required) {
-        if (p.kind == ParamKind::Scalar)
-            pj["default"] = p.defaultScalar;
-        else if (p.kind == ParamKind::Choice)
-            pj["default"] = p.defaultChoice;
-        else if (p.kind == ParamKind::Matrix)
+    if (!p.required()) {
+        if (p.type == FieldType::Scalar)
+            pj["default"] = p.defaultNumber;
+        else if (p.type == FieldType::Choice)
+            pj["default"] = p.def;
+        else if (p.type == FieldType::Matrix)
             pj["default"] = "identity";
-        else if (p.kind == ParamKind::Links)
+        else if (p.type == FieldType::Links)
             pj["default"] = nlohmann::json::array();
         else
-            pj["default"] = {p.defaultVec3.x, p.defaultVec3.y, p.defaultVec3.z};
+            pj["default"] = {p.defaultVector.x, p.defaultVector.y, p.defaultVector.z};
     }
-    if (p.kind == ParamKind::Choice) pj["choices"] = p.choices;
-    if (p.minimum) pj["exclusive_minimum"] = *p.minimum;
+    if (p.type == FieldType::Choice) pj["choices"] = p.choices;
+    if (p.above) pj["exclusive_minimum"] = *p.above;
     return pj;
 }
 
@@ -59,7 +44,7 @@ nlohmann::json nodesJson(const NodeRegistry& registry) {
     nlohmann::json out = nlohmann::json::array();
     for (const NodeType* t : registry.types()) {
         nlohmann::json params = nlohmann::json::array();
-        for (const ParamSpec& p : t->params) params.push_back(paramJson(p));
+        for (const Field& p : t->params) params.push_back(paramJson(p));
         out.push_back({{"type", t->name},
                        {"summary", t->summary},
                        {"min_children", t->minChildren},
@@ -69,28 +54,18 @@ nlohmann::json nodesJson(const NodeRegistry& registry) {
     return out;
 }
 
-/// A parameter's line of the text listing: name, kind, unit, default, doc (with its choices).
-void printParam(const ParamSpec& p) {
-    char def[96];
-    std::string doc = p.doc;
-    if (p.required)
-        std::snprintf(def, sizeof def, "required");
-    else if (p.kind == ParamKind::Scalar)
-        std::snprintf(def, sizeof def, "default %g", p.defaultScalar);
-    else if (p.kind == ParamKind::Matrix)
-        std::snprintf(def, sizeof def, "default identity");
-    else if (p.kind == ParamKind::Links)
-        std::snprintf(def, sizeof def, "default none");
-    else if (p.kind == ParamKind::Choice) {
-        std::snprintf(def, sizeof def, "default %s", p.defaultChoice.c_str());
+/// A field's line of the text listing, for node parameters, track fields and creature fields
+/// alike: name, type, unit, need and range, doc (with its choices, or what an object holds).
+void printField(const Field& f) {
+    std::string doc = f.doc;
+    if (!f.choices.empty()) {
         doc += " (";
-        for (size_t i = 0; i < p.choices.size(); ++i) doc += (i ? ", " : "") + p.choices[i];
+        for (size_t i = 0; i < f.choices.size(); ++i) doc += (i ? " | " : "") + f.choices[i];
         doc += ")";
-    } else
-        std::snprintf(def, sizeof def, "default [%g, %g, %g]", p.defaultVec3.x, p.defaultVec3.y,
-                      p.defaultVec3.z);
-    std::printf("  %-15s %-6s %-4s %-20s %s\n", p.name.c_str(), kindName(p.kind), p.unit.c_str(),
-                def, doc.c_str());
+    }
+    if (!f.takes.empty()) doc += " (" + f.takes + ")";
+    std::printf("  %-24s %-13s %-5s %-32s %s\n", f.name.c_str(), fieldTypeName(f.type),
+                f.unit.c_str(), fieldNeedAndRange(f).c_str(), doc.c_str());
 }
 
 /// A node type of the text listing: its name, children, summary and parameters.
@@ -103,68 +78,7 @@ void printNodeType(const NodeType& t) {
                   (t.minChildren == t.maxChildren ? "" : "-" + std::to_string(t.maxChildren)) +
                   (t.maxChildren == 1 ? " child" : " children");
     std::cout << "\n" << t.name << "  (" << children << ")\n  " << t.summary << "\n";
-    for (const ParamSpec& p : t.params) printParam(p);
-}
-
-const char* fieldTypeName(TrackFieldType t) {
-    switch (t) {
-        case TrackFieldType::Track:
-        case TrackFieldType::SameTrack:
-            return "track";
-        case TrackFieldType::ScalarTrack:
-            return "scalar track";
-        case TrackFieldType::Vec3Track:
-            return "vector track";
-        case TrackFieldType::MatrixTracks:
-            return "matrix tracks";
-        case TrackFieldType::Value:
-            return "value";
-        case TrackFieldType::Values:
-            return "values";
-        case TrackFieldType::Keys:
-            return "keys";
-        case TrackFieldType::Number:
-            return "number";
-        case TrackFieldType::Integer:
-            return "integer";
-        case TrackFieldType::Numbers:
-            return "numbers";
-        case TrackFieldType::Vec3:
-            return "[x, y, z]";
-        case TrackFieldType::Choice:
-            return "choice";
-    }
-    return "?";
-}
-
-/// "required", "default 3, in [1, 16]", "unless keys": whether a track's field must be given,
-/// and its range.
-std::string fieldTakes(const TrackField& f) {
-    std::string s = f.need == TrackFieldNeed::Required   ? std::string("required")
-                    : f.need == TrackFieldNeed::Optional ? "default " + std::string(f.def)
-                                                         : "unless " + std::string(f.def);
-    char range[64] = "";
-    if (f.type == TrackFieldType::Integer && f.lo && f.hi)
-        std::snprintf(range, sizeof range, ", in [%g, %g]", *f.lo, *f.hi);
-    else if (f.type == TrackFieldType::Integer && f.lo)
-        std::snprintf(range, sizeof range, ", >= %g", *f.lo);
-    else if (f.lo)
-        std::snprintf(range, sizeof range, ", %s> %g",
-                      f.type == TrackFieldType::Numbers ? "each " : "", *f.lo);
-    return s + range;
-}
-
-/// A track field's line of the text listing: name, type, need and range, doc (with its choices).
-void printTrackField(const TrackField& f) {
-    std::string doc = f.doc;
-    if (f.type == TrackFieldType::Choice) {
-        doc += " (";
-        for (size_t i = 0; i < std::size(f.choices) && f.choices[i]; ++i)
-            doc += std::string(i ? " | " : "") + f.choices[i];
-        doc += ")";
-    }
-    std::printf("  %-15s %-14s %-32s %s\n", f.name, fieldTypeName(f.type), fieldTakes(f).c_str(),
-                doc.c_str());
+    for (const Field& p : t.params) printField(p);
 }
 
 /// The track kinds and the creature sections of the text listing, after the node types.
@@ -178,15 +92,14 @@ void printTracksAndCreatures() {
                                 ? "a scalar or a vector"
                                 : "a scalar, vector or matrix";
         std::cout << "\n" << k.name << "  (" << gives << ")\n  " << k.doc << "\n";
-        for (const TrackField* f : k.fields) printTrackField(*f);
+        for (const Field* f : k.fields) printField(*f);
     }
     std::cout
         << "\nCreature sections (the scene's \"anemone\", \"starfish\" and \"response\"; N: an "
            "array's index).\n";
-    for (const CreatureSectionDoc& section : creatureSections()) {
-        std::cout << "\n" << section.pointer << "\n  " << section.doc << "\n";
-        for (const CreatureFieldDoc& f : section.fields)
-            std::printf("  %-24s %-40s %s\n", f.name.c_str(), f.takes.c_str(), f.doc.c_str());
+    for (const CreatureSection* section : creatureSections()) {
+        std::cout << "\n" << section->pointer << "\n  " << section->doc << "\n";
+        for (const Field* f : section->fields) printField(*f);
     }
 }
 

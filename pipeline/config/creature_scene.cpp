@@ -68,135 +68,79 @@ Json withPreset(const Json& section, const std::string& pointer, const std::stri
 
 // ---- the creature sections' fields, each declared once ----------------------------------------
 //
-// Each field of a section is a Field: its name, what it takes (with its range) and its doc. The
-// readers below read a field only through its declaration, and only from its own section's
-// table (FieldReader checks it), so a name is written once and `blobflow nodes` lists exactly
-// what is read.
+// Each field of a section is a Field (core/field.h); the readers below read a field only through
+// its declaration, and only from its own section's table (FieldReader checks it), so a name is
+// written once and `blobflow nodes` lists exactly what is read.
 
-enum class FieldKind { Length, Number, Integer, Text, Vector, Numbers, Integers, Object, Other };
+using T = FieldType;
+using N = FieldNeed;
 
-struct Field {
-    const char* name;
-    FieldKind kind;
-    const char* doc;
-    std::optional<double> lo = std::nullopt;  ///< Number: exclusive minimum; others: inclusive
-    std::optional<double> hi = std::nullopt;  ///< inclusive maximum
-    bool required = false;
-    const char* takes = nullptr;  ///< what an Object or Other field takes, for the listing
-};
+/// The shapes of the creature sections' fields.
+namespace decl {
 
-struct Section {
-    const char* pointer;
-    const char* doc;
-    std::vector<const Field*> fields;
-};
+/// A length > 0 (m).
+Field length(const char* name, const char* doc) {
+    return {name, T::Number, N::Optional, doc, "", 0.0, {}, {}, {}, "m"};
+}
+/// A number in (above, max].
+Field number(const char* name, const char* doc, std::optional<double> above,
+             std::optional<double> max, N need = N::Optional) {
+    return {name, T::Number, need, doc, "", above, {}, max};
+}
+/// A whole number in [min, max].
+Field integer(const char* name, const char* doc, double min, double max, N need = N::Optional) {
+    return {name, T::Integer, need, doc, "", {}, min, max};
+}
+/// Numbers or Integers, each in [min, max].
+Field list(T type, const char* name, const char* doc, double min, double max,
+           const char* unit = "") {
+    return {name, type, N::Optional, doc, "", {}, min, max, {}, unit};
+}
+/// An object, or an array of objects (Objects), of the section `takes` names.
+Field object(const char* name, const char* doc, const char* takes, T type = T::Object) {
+    return {name, type, N::Optional, doc, "", {}, {}, {}, {}, "", takes};
+}
+/// A name out of `choices`, required.
+Field choice(const char* name, const char* doc, std::vector<std::string> choices) {
+    return {name, T::Choice, N::Required, doc, "", {}, {}, {}, std::move(choices)};
+}
+/// A string, a point or a track.
+Field other(T type, const char* name, const char* doc, const char* unit = "",
+            N need = N::Optional) {
+    return {name, type, need, doc, "", {}, {}, {}, {}, unit};
+}
 
-/// Reads one JSON object of a section: each read names a Field of that section.
-class FieldReader {
-public:
-    FieldReader(const Json& object, std::string pointer, DiagnosticSink& sink,
-                const Section& section)
-        : mReader(object, std::move(pointer), sink), mSections{&section} {}
+}  // namespace decl
 
-    /// Reads the fields of another section from the same object too (a phase's own fields).
-    void also(const Section& section) { mSections.push_back(&section); }
+/// A length field into `out`, if given.
+void readLength(FieldReader& r, const Field& f, double& out) {
+    if (auto x = r.number(f)) out = *x;
+}
 
-    JsonObjectReader& json() { return mReader; }
-    DiagnosticSink& sink() { return mReader.sink(); }
-    const std::string& pointer() const { return mReader.pointer(); }
-    std::string pointerOf(const Field& f) const { return mReader.pointerOf(declared(f).name); }
-    bool has(const Field& f) const { return mReader.has(declared(f).name); }
-    const Json* get(const Field& f) { return mReader.get(declared(f).name); }
-    const Json* object(const Field& f) { return mReader.object(declared(f).name, f.required); }
-    std::optional<std::string> string(const Field& f) {
-        return mReader.string(declared(f).name, f.required);
-    }
-    std::optional<double> number(const Field& f) {
-        return mReader.number(declared(f).name, f.required, f.lo, f.hi);
-    }
-    /// An integer field; `hi` replaces the declared maximum where it depends on the scene.
-    std::optional<long long> integer(const Field& f, std::optional<double> hi = std::nullopt) {
-        const auto whole = [](std::optional<double> x) {
-            return x ? std::optional<long long>(static_cast<long long>(*x)) : std::nullopt;
-        };
-        return mReader.integer(declared(f).name, f.required, whole(f.lo), whole(hi ? hi : f.hi));
-    }
-    /// A positive length (metres) into `out` if present.
-    void length(const Field& f, double& out) {
-        if (auto x = mReader.number(declared(f).name, false, 0.0)) out = *x;
-    }
-    std::optional<Vec3> vec3(const Field& f);
-    /// An array of numbers in the field's [lo, hi] (`hi` replacing it where given).
-    std::optional<std::vector<double>> numbers(const Field& f,
-                                               std::optional<double> hi = std::nullopt);
-    void finish() { mReader.finish(); }
-
-private:
-    /// @throw std::logic_error for a field of another section (a bug: it would not be listed).
-    const Field& declared(const Field& f) const {
-        for (const Section* s : mSections)
-            if (std::find(s->fields.begin(), s->fields.end(), &f) != s->fields.end()) return f;
-        throw std::logic_error(std::string("creature field ") + f.name + " is not declared in " +
-                               mSections.front()->pointer);
-    }
-
-    JsonObjectReader mReader;
-    std::vector<const Section*> mSections;
-};
-
-std::optional<Vec3> FieldReader::vec3(const Field& f) {
-    const Json* v = get(f);
+/// A Point field: [x, y, z].
+std::optional<Vec3> readPoint(FieldReader& r, const Field& f) {
+    const Json* v = r.get(f);
     if (!v) return std::nullopt;
     if (!v->is_array() || v->size() != 3 || !(*v)[0].is_number() || !(*v)[1].is_number() ||
         !(*v)[2].is_number()) {
-        sink().error(pointerOf(f), "expected [x, y, z], got " + describeJsonType(*v));
+        r.sink().error(r.pointerOf(f), "expected [x, y, z], got " + describeJsonType(*v));
         return std::nullopt;
     }
     return Vec3((*v)[0].get<double>(), (*v)[1].get<double>(), (*v)[2].get<double>());
 }
 
-/// An array of numbers each within [lo, hi]; integers only when `integers`.
-std::optional<std::vector<double>> FieldReader::numbers(const Field& f,
-                                                        std::optional<double> hiOverride) {
-    const Json* v = get(f);
-    if (!v) return std::nullopt;
-    const bool integers = f.kind == FieldKind::Integers;
-    const double lo = *f.lo, hi = hiOverride ? *hiOverride : *f.hi;
-    char range[96];
-    std::snprintf(range, sizeof range, " in [%g, %g]", lo, hi);
-    const std::string what = std::string(integers ? "integers" : "numbers") + range;
-    if (!v->is_array() || v->empty()) {
-        sink().error(pointerOf(f),
-                     "expected a non-empty array of " + what + ", got " + describeJsonType(*v));
-        return std::nullopt;
-    }
-    std::vector<double> out;
-    for (size_t i = 0; i < v->size(); ++i) {
-        const Json& x = (*v)[i];
-        const bool ok = (integers ? x.is_number_integer() : x.is_number()) &&
-                        x.get<double>() >= lo && x.get<double>() <= hi;
-        if (!ok) {
-            sink().error(pointerOf(f) + "/" + std::to_string(i),
-                         "expected one of " + what + ", got " + describeJsonType(x));
-            return std::nullopt;
-        }
-        out.push_back(x.get<double>());
-    }
-    return out;
-}
-
 constexpr double kMaxSeed = double(1LL << 53);
 
 // /.../material (the anemone's materials/*, the star's material)
-const Field kMatColor{"color", FieldKind::Numbers, "linear RGB [r, g, b]", 0.0, 1.0};
-const Field kMatRoughness{"roughness", FieldKind::Number, "in [0, 1]", std::nullopt, 1.0};
-const Section kMaterialSection{
+const Field kMatColor = decl::list(T::Numbers, "color", "linear RGB [r, g, b]", 0.0, 1.0);
+const Field kMatRoughness = decl::number("roughness", "in [0, 1]", {}, 1.0);
+const CreatureSection kMaterialSection{
     "material", "a material: {\"color\", \"roughness\"}", {&kMatColor, &kMatRoughness}};
 
 void readMaterial(FieldReader& parent, const Field& key, Material& m) {
     const Json* v = parent.object(key);
     if (!v) return;
-    FieldReader r(*v, parent.pointerOf(key), parent.sink(), kMaterialSection);
+    FieldReader r(*v, parent.pointerOf(key), parent.sink(), kMaterialSection.fields);
     if (auto c = r.numbers(kMatColor)) {
         if (c->size() == 3)
             m.baseColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
@@ -213,189 +157,112 @@ void readMaterial(FieldReader& parent, const Field& key, Material& m) {
 }
 
 // /anemone
-const Field kAnSpecies{"species", FieldKind::Text, "the species' name, for people"};
-const Field kAnPosition{"position", FieldKind::Vector, "the anemone's position (m)"};
-const Field kAnPath{"path",
-                    FieldKind::Other,
-                    "placement: translate(path(t)) * matrix(t), after the response's own motion",
-                    {},
-                    {},
-                    false,
-                    "vector track (m)"};
-const Field kAnMatrix{"matrix", FieldKind::Other, "placement: see path", {}, {},
-                      false,    "matrix track"};
-const Field kAnBody{"body", FieldKind::Object, "the column", {}, {}, false, "/anemone/body"};
-const Field kAnPedal{"pedal_disc", FieldKind::Object,    "the foot", {}, {},
-                     false,        "/anemone/pedal_disc"};
-const Field kAnOral{"oral_disc", FieldKind::Object,   "the top disc", {}, {},
-                    false,       "/anemone/oral_disc"};
-const Field kAnDiscThickness{"disc_thickness", FieldKind::Length, "thickness of both discs"};
-const Field kAnBlend{"body_blend_exponent", FieldKind::Number,
-                     "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)",
-                     1.0, 16.0};
-const Field kAnTentacles{"tentacles", FieldKind::Object,   "the tentacles", {}, {},
-                         false,       "/anemone/tentacles"};
-const Field kAnMaterials{"materials", FieldKind::Object,   "the parts' materials", {}, {},
-                         false,       "/anemone/materials"};
-const Section kAnemoneSection{
+const Field kAnSpecies = decl::other(T::Text, "species", "the species' name, for people");
+const Field kAnPosition = decl::other(T::Point, "position", "the anemone's position", "m");
+const Field kAnPath = decl::other(T::Vec3, "path", "placement: translate(path(t)) * matrix(t), after the response's own motion", "m");
+const Field kAnMatrix = decl::other(T::Matrix, "matrix", "placement: see path");
+const Field kAnBody = decl::object("body", "the column", "/anemone/body");
+const Field kAnPedal = decl::object("pedal_disc", "the foot", "/anemone/pedal_disc");
+const Field kAnOral = decl::object("oral_disc", "the top disc", "/anemone/oral_disc");
+const Field kAnDiscThickness = decl::length("disc_thickness", "thickness of both discs");
+const Field kAnBlend = decl::number("body_blend_exponent", "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)", 1.0, 16.0);
+const Field kAnTentacles = decl::object("tentacles", "the tentacles", "/anemone/tentacles");
+const Field kAnMaterials = decl::object("materials", "the parts' materials", "/anemone/materials");
+const CreatureSection kAnemoneSection{
     "/anemone",
     "the sea anemone (\"preset\": a species file, overridden key by key)",
     {&kAnSpecies, &kAnPosition, &kAnPath, &kAnMatrix, &kAnBody, &kAnPedal, &kAnOral,
      &kAnDiscThickness, &kAnBlend, &kAnTentacles, &kAnMaterials}};
 
-const Field kBodyLength{"length", FieldKind::Length, "column length"};
-const Field kBodyRadius{"radius", FieldKind::Length, "column radius"};
-const Section kBodySection{"/anemone/body", "the column", {&kBodyLength, &kBodyRadius}};
+const Field kBodyLength = decl::length("length", "column length");
+const Field kBodyRadius = decl::length("radius", "column radius");
+const CreatureSection kBodySection{"/anemone/body", "the column", {&kBodyLength, &kBodyRadius}};
 
-const Field kPedalRadius{"radius", FieldKind::Length, "pedal disc radius"};
-const Section kPedalSection{"/anemone/pedal_disc", "the foot", {&kPedalRadius}};
+const Field kPedalRadius = decl::length("radius", "pedal disc radius");
+const CreatureSection kPedalSection{"/anemone/pedal_disc", "the foot", {&kPedalRadius}};
 
-const Field kOralRadius{"radius", FieldKind::Length, "oral disc radius"};
-const Field kOralMouth{"mouth_radius", FieldKind::Length, "mouth radius"};
-const Section kOralSection{"/anemone/oral_disc", "the top disc", {&kOralRadius, &kOralMouth}};
+const Field kOralRadius = decl::length("radius", "oral disc radius");
+const Field kOralMouth = decl::length("mouth_radius", "mouth radius");
+const CreatureSection kOralSection{"/anemone/oral_disc", "the top disc", {&kOralRadius, &kOralMouth}};
 
-const Field kTePattern{"pattern", FieldKind::Integers, "tentacles per cycle, innermost first", 1,
-                       1000};
-const Field kTeDivergence{"divergence_degrees", FieldKind::Number,
-                          "angle from one tentacle base to the next (137.5)", 0.0, 360.0};
-const Field kTeBaseRadius{"base_radius",
-                          FieldKind::Other,
-                          "tentacle base radius: one, or one per cycle",
-                          1e-9,
-                          1.0,
-                          false,
-                          "length > 0 (m), or numbers in [1e-09, 1]"};
-const Field kTeLength{"length", FieldKind::Length, "tentacle length"};
-const Field kTeTipRadius{"tip_radius", FieldKind::Length, "tentacle tip radius"};
-const Field kTeSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
-const Field kTeNoise{"noise_frequency", FieldKind::Number,
-                     "frequency of the tentacles' noise (Hz, 0.3)", 1e-6, 100.0};
-const Field kTeLayers{"layers",
-                      FieldKind::Object,
-                      "the cycles' rest bends, innermost first (default: the paper's four)",
-                      {},
-                      {},
-                      false,
-                      "non-empty array of /anemone/tentacles/layers/N"};
-const Section kTentaclesSection{"/anemone/tentacles",
+const Field kTePattern = decl::list(T::Integers, "pattern", "tentacles per cycle, innermost first", 1, 1000);
+const Field kTeDivergence = decl::number("divergence_degrees", "angle from one tentacle base to the next (137.5)", 0.0, 360.0);
+const Field kTeBaseRadius = decl::list(T::Numbers, "base_radius", "tentacle base radius: one (> 0), or one per cycle", 1e-9, 1.0, "m");
+const Field kTeLength = decl::length("length", "tentacle length");
+const Field kTeTipRadius = decl::length("tip_radius", "tentacle tip radius");
+const Field kTeSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
+const Field kTeNoise = decl::number("noise_frequency", "frequency of the tentacles' noise (Hz, 0.3)", 1e-6, 100.0);
+const Field kTeLayers = decl::object("layers", "the cycles' rest bends, innermost first (default: the paper's four)", "non-empty array of /anemone/tentacles/layers/N", T::Objects);
+const CreatureSection kTentaclesSection{"/anemone/tentacles",
                                 "the tentacles",
                                 {&kTePattern, &kTeDivergence, &kTeBaseRadius, &kTeLength,
                                  &kTeTipRadius, &kTeSeed, &kTeNoise, &kTeLayers}};
 
-const Field kLaDirection{"direction",
-                         FieldKind::Other,
-                         "which way the layer's tentacles bend",
-                         {},
-                         {},
-                         true,
-                         "inward, outward, either or random"};
-const Field kLaMin{"min_degrees",
-                   FieldKind::Number,
-                   "least rest bend; 0 <= min_degrees <= max_degrees <= 300",
-                   {},
-                   {},
-                   true};
-const Field kLaMax{"max_degrees", FieldKind::Number, "largest rest bend", {}, {}, true};
-const Field kLaNoiseBend{"noise_bend_degrees", FieldKind::Number, "noise on the bend angle (deg)",
-                         0.0, 90.0};
-const Field kLaNoiseDirection{"noise_direction_degrees", FieldKind::Number,
-                              "noise on the bend direction (deg)", 0.0, 180.0};
-const Section kLayerSection{"/anemone/tentacles/layers/N",
+const Field kLaDirection = decl::choice("direction", "which way the layer's tentacles bend", {"inward", "outward", "either", "random"});
+const Field kLaMin = decl::number("min_degrees", "least rest bend; 0 <= min_degrees <= max_degrees <= 300", {}, {}, N::Required);
+const Field kLaMax = decl::number("max_degrees", "largest rest bend", {}, {}, N::Required);
+const Field kLaNoiseBend = decl::number("noise_bend_degrees", "noise on the bend angle (deg)", 0.0, 90.0);
+const Field kLaNoiseDirection = decl::number("noise_direction_degrees", "noise on the bend direction (deg)", 0.0, 180.0);
+const CreatureSection kLayerSection{"/anemone/tentacles/layers/N",
                             "one layer of tentacles",
                             {&kLaDirection, &kLaMin, &kLaMax, &kLaNoiseBend, &kLaNoiseDirection}};
 
-const Field kMaColumn{"column", FieldKind::Object, "the column's", {}, {}, false, "material"};
-const Field kMaDiscs{"discs", FieldKind::Object, "the discs'", {}, {}, false, "material"};
-const Field kMaTentacles{"tentacles", FieldKind::Object, "the tentacles'", {}, {},
-                         false,       "material"};
-const Section kMaterialsSection{
+const Field kMaColumn = decl::object("column", "the column's", "material");
+const Field kMaDiscs = decl::object("discs", "the discs'", "material");
+const Field kMaTentacles = decl::object("tentacles", "the tentacles'", "material");
+const CreatureSection kMaterialsSection{
     "/anemone/materials", "the parts' materials", {&kMaColumn, &kMaDiscs, &kMaTentacles}};
 
 // /starfish
-const Field kStSpecies{"species", FieldKind::Text, "the species' name, for people"};
-const Field kStArms{"arms", FieldKind::Integer, "number of arms", 1, 50};
-const Field kStArmLength{"arm_length", FieldKind::Length, "arm length"};
-const Field kStArmBase{"arm_base_radius", FieldKind::Length, "arm radius at the disc"};
-const Field kStArmTip{"arm_tip_radius", FieldKind::Length, "arm radius at the tip"};
-const Field kStDisc{"disc_radius", FieldKind::Length, "central disc radius"};
-const Field kStThickness{"thickness", FieldKind::Length, "body thickness"};
-const Field kStAngles{"arm_angles_degrees",
-                      FieldKind::Other,
-                      "each arm's angle about the disc",
-                      -360.0,
-                      720.0,
-                      false,
-                      "numbers in [-360, 720], or a scalar track read at each arm's index"};
-const Field kStBumps{"bumps", FieldKind::Object, "the skin's bumps", {}, {},
-                     false,   "/starfish/bumps"};
-const Field kStMaterial{"material", FieldKind::Object, "the skin's material", {}, {},
-                        false,      "material"};
-const Field kStTexture{"texture",
-                       FieldKind::Object,
-                       "the skin's mottling",
-                       {},
-                       {},
-                       false,
-                       "/starfish/texture, or false for a plain skin"};
-const Field kStPath{"path",
-                    FieldKind::Other,
-                    "the star's centre; the star turns to follow it, arm 0 leading",
-                    {},
-                    {},
-                    true,
-                    "vector track (m)"};
-const Field kStHeading{"heading_degrees",
-                       FieldKind::Other,
-                       "the star's heading instead of following the path",
-                       {},
-                       {},
-                       false,
-                       "scalar track (deg)"};
-const Field kStNoise{
-    "arm_bend_noise",          FieldKind::Object, "each arm's noisy bending", {}, {}, false,
-    "/starfish/arm_bend_noise"};
-const Field kStReach{"reach", FieldKind::Object, "an arm reaching out", {}, {},
-                     false,   "/starfish/reach"};
-const Section kStarfishSection{"/starfish",
+const Field kStSpecies = decl::other(T::Text, "species", "the species' name, for people");
+const Field kStArms = decl::integer("arms", "number of arms", 1, 50);
+const Field kStArmLength = decl::length("arm_length", "arm length");
+const Field kStArmBase = decl::length("arm_base_radius", "arm radius at the disc");
+const Field kStArmTip = decl::length("arm_tip_radius", "arm radius at the tip");
+const Field kStDisc = decl::length("disc_radius", "central disc radius");
+const Field kStThickness = decl::length("thickness", "body thickness");
+const Field kStAngles = decl::list(T::Numbers, "arm_angles_degrees", "each arm's angle about the disc, or a scalar track read at each arm's index", -360.0, 720.0, "deg");
+const Field kStBumps = decl::object("bumps", "the skin's bumps", "/starfish/bumps");
+const Field kStMaterial = decl::object("material", "the skin's material", "material");
+const Field kStTexture = decl::object("texture", "the skin's mottling", "/starfish/texture, or false for a plain skin");
+const Field kStPath = decl::other(T::Vec3, "path", "the star's centre; the star turns to follow it, arm 0 leading", "m", N::Required);
+const Field kStHeading = decl::other(T::Scalar, "heading_degrees", "the star's heading instead of following the path", "deg");
+const Field kStNoise = decl::object("arm_bend_noise", "each arm's noisy bending", "/starfish/arm_bend_noise");
+const Field kStReach = decl::object("reach", "an arm reaching out", "/starfish/reach");
+const CreatureSection kStarfishSection{"/starfish",
                                "the sea star (\"preset\": a species file, overridden key by key)",
                                {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip,
                                 &kStDisc, &kStThickness, &kStAngles, &kStBumps, &kStMaterial,
                                 &kStTexture, &kStPath, &kStHeading, &kStNoise, &kStReach}};
 
-const Field kBuPerArm{"per_arm", FieldKind::Integer, "bumps per arm", 0, 10000};
-const Field kBuRadius{"radius", FieldKind::Length, "bump radius"};
-const Field kBuSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
-const Section kBumpsSection{
+const Field kBuPerArm = decl::integer("per_arm", "bumps per arm", 0, 10000);
+const Field kBuRadius = decl::length("radius", "bump radius");
+const Field kBuSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
+const CreatureSection kBumpsSection{
     "/starfish/bumps", "the skin's bumps", {&kBuPerArm, &kBuRadius, &kBuSeed}};
 
-const Field kTxColor{"color", FieldKind::Numbers, "the mottles' linear RGB [r, g, b]", 0.0, 1.0};
-const Field kTxSize{"size", FieldKind::Length, "mottle size"};
-const Field kTxCoverage{"coverage", FieldKind::Number, "share of the skin mottled, in [0, 1]",
-                        std::nullopt, 1.0};
-const Field kTxSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
-const Section kTextureSection{
+const Field kTxColor = decl::list(T::Numbers, "color", "the mottles' linear RGB [r, g, b]", 0.0, 1.0);
+const Field kTxSize = decl::length("size", "mottle size");
+const Field kTxCoverage = decl::number("coverage", "share of the skin mottled, in [0, 1]", {}, 1.0);
+const Field kTxSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
+const CreatureSection kTextureSection{
     "/starfish/texture", "the skin's mottling", {&kTxColor, &kTxSize, &kTxCoverage, &kTxSeed}};
 
-const Field kNoAmplitude{"amplitude_degrees", FieldKind::Number,
-                         "bend amplitude (deg; below 0 is 0)", std::nullopt, 90.0};
-const Field kNoFrequency{"frequency", FieldKind::Number, "bend frequency (1/s)", 0.0};
-const Field kNoSeed{"seed", FieldKind::Integer, "random seed", 0.0, kMaxSeed};
-const Field kNoArms{"arms", FieldKind::Integers,
-                    "which arms bend with noise (default all), each < arms", 0.0, 49.0};
-const Section kArmNoiseSection{"/starfish/arm_bend_noise",
+const Field kNoAmplitude = decl::number("amplitude_degrees", "bend amplitude (deg; below 0 is 0)", {}, 90.0);
+const Field kNoFrequency = decl::number("frequency", "bend frequency (1/s)", 0.0, {});
+const Field kNoSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
+const Field kNoArms = decl::list(T::Integers, "arms", "which arms bend with noise (default all), each < arms", 0.0, 49.0);
+const CreatureSection kArmNoiseSection{"/starfish/arm_bend_noise",
                                "each arm's noisy bending",
                                {&kNoAmplitude, &kNoFrequency, &kNoSeed, &kNoArms}};
 
-const Field kReArm{
-    "arm", FieldKind::Integer, "the arm that lifts to touch the tentacles, < arms", 0.0, 49.0,
-    true};
-const Field kReDegrees{"degrees", FieldKind::Other,    "the reaching arm's bend", {}, {},
-                       true,      "scalar track (deg)"};
-const Section kReachSection{"/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
+const Field kReArm = decl::integer("arm", "the arm that lifts to touch the tentacles, < arms", 0.0, 49.0, N::Required);
+const Field kReDegrees = decl::other(T::Scalar, "degrees", "the reaching arm's bend", "deg", N::Required);
+const CreatureSection kReachSection{"/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
 
 /// A layer of /anemone/tentacles/layers: its direction and its range of angles.
 TentacleLayer readTentacleLayer(const Json& v, const std::string& pointer, DiagnosticSink& sink) {
-    FieldReader lr(v, pointer, sink, kLayerSection);
+    FieldReader lr(v, pointer, sink, kLayerSection.fields);
     TentacleLayer layer;
     if (auto dir = lr.string(kLaDirection)) {
         if (*dir == "inward")
@@ -426,7 +293,7 @@ TentacleLayer readTentacleLayer(const Json& v, const std::string& pointer, Diagn
 /// /anemone/tentacles: their pattern, sizes, noise and layers.
 void readTentacles(const Json& t, const std::string& pointer, DiagnosticSink& sink,
                    AnemoneSpecies& s) {
-    FieldReader tr(t, pointer, sink, kTentaclesSection);
+    FieldReader tr(t, pointer, sink, kTentaclesSection.fields);
     if (auto pattern = tr.numbers(kTePattern)) {
         s.tentacles.pattern.clear();
         for (double n : *pattern) s.tentacles.pattern.push_back(int(n));
@@ -440,8 +307,8 @@ void readTentacles(const Json& t, const std::string& pointer, DiagnosticSink& si
             s.tentacles.baseRadius = *radii;
         }
     }
-    tr.length(kTeLength, s.tentacleLength);
-    tr.length(kTeTipRadius, s.tentacleTipRadius);
+    readLength(tr, kTeLength, s.tentacleLength);
+    readLength(tr, kTeTipRadius, s.tentacleTipRadius);
     if (auto seed = tr.integer(kTeSeed)) s.seed = uint64_t(*seed);
     if (auto f = tr.number(kTeNoise)) s.noiseFrequency = *f;
     if (const Json* layers = tr.get(kTeLayers)) {
@@ -462,42 +329,42 @@ void readTentacles(const Json& t, const std::string& pointer, DiagnosticSink& si
 /// The anemone's column: /anemone/body, /anemone/pedal_disc and /anemone/oral_disc.
 void readColumn(FieldReader& r, DiagnosticSink& sink, AnemoneSpecies& s) {
     if (const Json* b = r.object(kAnBody)) {
-        FieldReader br(*b, r.pointerOf(kAnBody), sink, kBodySection);
-        br.length(kBodyLength, s.bodyLength);
-        br.length(kBodyRadius, s.bodyRadius);
+        FieldReader br(*b, r.pointerOf(kAnBody), sink, kBodySection.fields);
+        readLength(br, kBodyLength, s.bodyLength);
+        readLength(br, kBodyRadius, s.bodyRadius);
         br.finish();
     }
     if (const Json* d = r.object(kAnPedal)) {
-        FieldReader dr(*d, r.pointerOf(kAnPedal), sink, kPedalSection);
-        dr.length(kPedalRadius, s.pedalDiscRadius);
+        FieldReader dr(*d, r.pointerOf(kAnPedal), sink, kPedalSection.fields);
+        readLength(dr, kPedalRadius, s.pedalDiscRadius);
         dr.finish();
     }
     if (const Json* d = r.object(kAnOral)) {
-        FieldReader dr(*d, r.pointerOf(kAnOral), sink, kOralSection);
-        dr.length(kOralRadius, s.oralDiscRadius);
-        dr.length(kOralMouth, s.mouthRadius);
+        FieldReader dr(*d, r.pointerOf(kAnOral), sink, kOralSection.fields);
+        readLength(dr, kOralRadius, s.oralDiscRadius);
+        readLength(dr, kOralMouth, s.mouthRadius);
         dr.finish();
     }
 }
 
 void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
     const std::string p = "/anemone";
-    FieldReader r(v, p, sink, kAnemoneSection);
+    FieldReader r(v, p, sink, kAnemoneSection.fields);
     if (!v.is_object()) return;
     AnemoneSpecies s;
     s.layers = AnemoneSpecies::paperLayers();
     if (auto name = r.string(kAnSpecies)) c.anemoneSpecies = *name;
-    if (auto pos = r.vec3(kAnPosition)) c.anemonePosition = *pos;
+    if (auto pos = readPoint(r, kAnPosition)) c.anemonePosition = *pos;
     if (const Json* path = r.get(kAnPath)) c.anemonePath = tracks.vec3(*path, r.pointerOf(kAnPath));
     if (const Json* m = r.get(kAnMatrix))
         c.anemoneMatrix = tracks.matrix(*m, r.pointerOf(kAnMatrix));
     readColumn(r, sink, s);
-    r.length(kAnDiscThickness, s.discThickness);
+    readLength(r, kAnDiscThickness, s.discThickness);
     if (auto n = r.number(kAnBlend)) s.bodyBlendExponent = *n;
     if (const Json* t = r.object(kAnTentacles))
         readTentacles(*t, r.pointerOf(kAnTentacles), sink, s);
     if (const Json* m = r.object(kAnMaterials)) {
-        FieldReader mr(*m, r.pointerOf(kAnMaterials), sink, kMaterialsSection);
+        FieldReader mr(*m, r.pointerOf(kAnMaterials), sink, kMaterialsSection.fields);
         readMaterial(mr, kMaColumn, s.column);
         readMaterial(mr, kMaDiscs, s.discs);
         readMaterial(mr, kMaTentacles, s.tentacleMaterial);
@@ -517,9 +384,9 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
 void readStarfishBumps(FieldReader& r, DiagnosticSink& sink, StarfishSpecies& s) {
     const Json* b = r.object(kStBumps);
     if (!b) return;
-    FieldReader br(*b, r.pointerOf(kStBumps), sink, kBumpsSection);
+    FieldReader br(*b, r.pointerOf(kStBumps), sink, kBumpsSection.fields);
     if (auto n = br.integer(kBuPerArm)) s.bumpsPerArm = int(*n);
-    br.length(kBuRadius, s.bumpRadius);
+    readLength(br, kBuRadius, s.bumpRadius);
     if (auto seed = br.integer(kBuSeed)) s.seed = uint64_t(*seed);
     br.finish();
 }
@@ -534,14 +401,14 @@ void readStarfishTexture(FieldReader& r, DiagnosticSink& sink, StarfishSpecies& 
     }
     const Json* t = r.object(kStTexture);
     if (!t) return;
-    FieldReader tr(*t, r.pointerOf(kStTexture), sink, kTextureSection);
+    FieldReader tr(*t, r.pointerOf(kStTexture), sink, kTextureSection.fields);
     if (auto c = tr.numbers(kTxColor)) {
         if (c->size() == 3)
             s.mottleColor = Vec3((*c)[0], (*c)[1], (*c)[2]);
         else
             sink.error(tr.pointerOf(kTxColor), "expected [r, g, b] in [0, 1]");
     }
-    tr.length(kTxSize, s.mottleSize);
+    readLength(tr, kTxSize, s.mottleSize);
     if (auto x = tr.number(kTxCoverage)) {
         if (*x >= 0.0)
             s.mottleCoverage = *x;
@@ -584,7 +451,7 @@ ArmBendSettings readArmBends(FieldReader& r, TrackReader& tracks, DiagnosticSink
     a.noise.frequency = 0.3;
     a.noise.seed = 11;
     if (const Json* b = r.object(kStNoise)) {
-        FieldReader nr(*b, r.pointerOf(kStNoise), sink, kArmNoiseSection);
+        FieldReader nr(*b, r.pointerOf(kStNoise), sink, kArmNoiseSection.fields);
         if (auto amplitude = nr.number(kNoAmplitude)) a.noise.amplitude = std::max(0.0, *amplitude);
         if (auto f = nr.number(kNoFrequency)) a.noise.frequency = *f;
         if (auto seed = nr.integer(kNoSeed)) a.noise.seed = uint64_t(*seed);
@@ -595,7 +462,7 @@ ArmBendSettings readArmBends(FieldReader& r, TrackReader& tracks, DiagnosticSink
         nr.finish();
     }
     if (const Json* re = r.object(kStReach)) {
-        FieldReader rr(*re, r.pointerOf(kStReach), sink, kReachSection);
+        FieldReader rr(*re, r.pointerOf(kStReach), sink, kReachSection.fields);
         if (auto arm = rr.integer(kReArm, arms - 1)) a.reachArm = int(*arm);
         if (const Json* d = rr.get(kReDegrees))
             a.reach = tracks.scalar(*d, rr.pointerOf(kReDegrees));
@@ -626,16 +493,16 @@ std::vector<ScalarTrack> armBendTracks(const ArmBendSettings& a, int arms) {
 
 void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, CreatureScene& c) {
     const std::string p = "/starfish";
-    FieldReader r(v, p, sink, kStarfishSection);
+    FieldReader r(v, p, sink, kStarfishSection.fields);
     if (!v.is_object()) return;
     StarfishSpecies s;
     if (auto name = r.string(kStSpecies)) c.starfishSpecies = *name;
     if (auto n = r.integer(kStArms)) s.arms = int(*n);
-    r.length(kStArmLength, s.armLength);
-    r.length(kStArmBase, s.armBaseRadius);
-    r.length(kStArmTip, s.armTipRadius);
-    r.length(kStDisc, s.discRadius);
-    r.length(kStThickness, s.thickness);
+    readLength(r, kStArmLength, s.armLength);
+    readLength(r, kStArmBase, s.armBaseRadius);
+    readLength(r, kStArmTip, s.armTipRadius);
+    readLength(r, kStDisc, s.discRadius);
+    readLength(r, kStThickness, s.thickness);
     // The arms' angles: an array, or a scalar track (the paper's data track) read at each arm's
     // index, 0 to arms - 1.
     ScalarTrack armAngles;
@@ -668,74 +535,52 @@ const std::pair<const char*, Phase> kPhaseNames[] = {{"initial_response", Phase:
                                                      {"recovery", Phase::Recovery}};
 
 // /response
-const Field kReLatency{"latency", FieldKind::Number,
-                       "seconds from a contact to the response, >= 0 (5)", std::nullopt, 3600.0};
-const Field kReThreshold{"contact_threshold", FieldKind::Number,
-                         "both fields reach it at a common point: the surfaces touch", 0.0, 1.0};
-const Field kReStep{"contact_step", FieldKind::Number,
-                    "seconds between contact tests (default: "
-                    "one frame, at most 0.1)",
-                    0.0, 10.0};
-const Field kRePhases{"phases",
-                      FieldKind::Object,
-                      "the phases, in order (default: the paper's)",
-                      {},
-                      {},
-                      false,
-                      "array of at most 64 /response/phases/N"};
-const Section kResponseSection{"/response",
+const Field kReLatency = decl::number("latency", "seconds from a contact to the response, >= 0 (5)", {}, 3600.0);
+const Field kReThreshold = decl::number("contact_threshold", "both fields reach it at a common point: the surfaces touch", 0.0, 1.0);
+const Field kReStep = decl::number("contact_step", "seconds between contact tests (default: one frame, at most 0.1)", 0.0, 10.0);
+const Field kRePhases = decl::object("phases", "the phases, in order (default: the paper's)", "array of at most 64 /response/phases/N", T::Objects);
+const CreatureSection kResponseSection{"/response",
                                "the anemone's escape response to the star",
                                {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
 
-const Field kPhPhase{"phase",
-                     FieldKind::Other,
-                     "which phase",
-                     {},
-                     {},
-                     true,
-                     "initial_response, elongation, detachment, swimming or recovery"};
-const Field kPhDuration{"duration", FieldKind::Number, "seconds", 0.0, 3600.0, true};
-const Field kPhIntensity{"intensity", FieldKind::Number, "how strongly", 0.0, 10.0};
-const Section kPhaseSection{"/response/phases/N",
+const Field kPhPhase = decl::choice("phase", "which phase", {"initial_response", "elongation", "detachment", "swimming", "recovery"});
+const Field kPhDuration = decl::number("duration", "seconds", 0.0, 3600.0, N::Required);
+const Field kPhIntensity = decl::number("intensity", "how strongly", 0.0, 10.0);
+const CreatureSection kPhaseSection{"/response/phases/N",
                             "one phase (with the fields of its kind below)",
                             {&kPhPhase, &kPhDuration, &kPhIntensity}};
 
-const Field kElVolume{"volume_gain", FieldKind::Number, "relative volume gained", -0.9, 2.0};
-const Field kElStretch{"stretch", FieldKind::Number, "column stretch factor", 0.2, 5.0};
-const Field kElGrowth{"tentacle_growth", FieldKind::Number, "tentacle length factor", 0.1, 5.0};
-const Section kElongationSection{"/response/phases/N (elongation)",
+const Field kElVolume = decl::number("volume_gain", "relative volume gained", -0.9, 2.0);
+const Field kElStretch = decl::number("stretch", "column stretch factor", 0.2, 5.0);
+const Field kElGrowth = decl::number("tentacle_growth", "tentacle length factor", 0.1, 5.0);
+const CreatureSection kElongationSection{"/response/phases/N (elongation)",
                                  "the column stretches",
                                  {&kElVolume, &kElStretch, &kElGrowth}};
 
-const Field kDePedal{"pedal_shrink", FieldKind::Number, "pedal disc scale", 0.2, 1.0};
-const Field kDeDome{"dome_height", FieldKind::Number, "height of the pedal disc's dome (m)", 0.0,
-                    1.0};
-const Field kDeJerk{"jerk_height", FieldKind::Number, "height of the upward jerk (m)", std::nullopt,
-                    10.0};
-const Field kDeSpins{"spins", FieldKind::Number, "turns about the axis while detaching",
-                     std::nullopt, 100.0};
-const Section kDetachmentSection{"/response/phases/N (detachment)",
+const Field kDePedal = decl::number("pedal_shrink", "pedal disc scale", 0.2, 1.0);
+const Field kDeDome = decl::number("dome_height", "height of the pedal disc's dome (m)", 0.0, 1.0);
+const Field kDeJerk = decl::number("jerk_height", "height of the upward jerk (m)", {}, 10.0);
+const Field kDeSpins = decl::number("spins", "turns about the axis while detaching", {}, 100.0);
+const CreatureSection kDetachmentSection{"/response/phases/N (detachment)",
                                  "the foot lets go",
                                  {&kDePedal, &kDeDome, &kDeJerk, &kDeSpins}};
 
-const Field kSwFlexions{"flexions", FieldKind::Integer, "swimming flexions", 0, 1000};
-const Field kSwBend{"bend_degrees", FieldKind::Number, "bend of each flexion", std::nullopt, 180.0};
-const Field kSwWhirlTurns{"whirl_turns", FieldKind::Number, "turns of the whirl", 0.0, 100.0};
-const Field kSwWhirlSeconds{"whirl_seconds", FieldKind::Number, "seconds of the whirl", 0.0,
-                            3600.0};
-const Field kSwFast{"fast_fraction", FieldKind::Number, "share of a flexion that is fast", 0.01,
-                    0.99};
-const Field kSwVigour{"vigour_stretch", FieldKind::Number, "stretch with vigour", 0.0, 5.0};
-const Field kSwDrift{"drift", FieldKind::Vector, "drift over the phase (m)"};
-const Section kSwimmingSection{
+const Field kSwFlexions = decl::integer("flexions", "swimming flexions", 0, 1000);
+const Field kSwBend = decl::number("bend_degrees", "bend of each flexion", {}, 180.0);
+const Field kSwWhirlTurns = decl::number("whirl_turns", "turns of the whirl", 0.0, 100.0);
+const Field kSwWhirlSeconds = decl::number("whirl_seconds", "seconds of the whirl", 0.0, 3600.0);
+const Field kSwFast = decl::number("fast_fraction", "share of a flexion that is fast", 0.01, 0.99);
+const Field kSwVigour = decl::number("vigour_stretch", "stretch with vigour", 0.0, 5.0);
+const Field kSwDrift = decl::other(T::Point, "drift", "drift over the phase", "m");
+const CreatureSection kSwimmingSection{
     "/response/phases/N (swimming)",
     "the body flexes and swims",
     {&kSwFlexions, &kSwBend, &kSwWhirlTurns, &kSwWhirlSeconds, &kSwFast, &kSwVigour, &kSwDrift}};
 
-const Field kRcFall{"fall_degrees", FieldKind::Number, "tilt of the fall", std::nullopt, 180.0};
-const Field kRcFallSeconds{"fall_seconds", FieldKind::Number, "seconds of the fall", 0.0, 3600.0};
-const Field kRcInert{"inert_seconds", FieldKind::Number, "seconds lying inert", 0.0, 3600.0};
-const Section kRecoverySection{"/response/phases/N (recovery)",
+const Field kRcFall = decl::number("fall_degrees", "tilt of the fall", {}, 180.0);
+const Field kRcFallSeconds = decl::number("fall_seconds", "seconds of the fall", 0.0, 3600.0);
+const Field kRcInert = decl::number("inert_seconds", "seconds lying inert", 0.0, 3600.0);
+const CreatureSection kRecoverySection{"/response/phases/N (recovery)",
                                "the anemone falls and rests",
                                {&kRcFall, &kRcFallSeconds, &kRcInert}};
 
@@ -744,7 +589,7 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
     ResponseSettings out;
     out.phases = ResponseSettings::paperPhases();
     if (!v) return out;
-    FieldReader r(*v, "/response", sink, kResponseSection);
+    FieldReader r(*v, "/response", sink, kResponseSection.fields);
     if (auto l = r.number(kReLatency)) {
         if (*l >= 0.0)
             out.latency = *l;
@@ -762,7 +607,7 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
             if (phases->size() > 64)  // each frame's pose walks them
                 sink.error(pp, "expected at most 64 phases, got " + std::to_string(phases->size()));
             for (size_t i = 0; i < phases->size() && i < 64; ++i) {
-                FieldReader fr((*phases)[i], pp + "/" + std::to_string(i), sink, kPhaseSection);
+                FieldReader fr((*phases)[i], pp + "/" + std::to_string(i), sink, kPhaseSection.fields);
                 PhaseSettings ph;
                 if (auto name = fr.string(kPhPhase)) {
                     bool known = false;
@@ -778,30 +623,30 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
                 if (auto x = fr.number(kPhIntensity)) ph.intensity = *x;
                 switch (ph.phase) {
                     case Phase::Elongation:
-                        fr.also(kElongationSection);
+                        fr.allowAll(kElongationSection.fields);
                         if (auto x = fr.number(kElVolume)) ph.volumeGain = *x;
                         if (auto x = fr.number(kElStretch)) ph.stretch = *x;
                         if (auto x = fr.number(kElGrowth)) ph.tentacleGrowth = *x;
                         break;
                     case Phase::Detachment:
-                        fr.also(kDetachmentSection);
+                        fr.allowAll(kDetachmentSection.fields);
                         if (auto x = fr.number(kDePedal)) ph.pedalShrink = *x;
                         if (auto x = fr.number(kDeDome)) ph.domeHeight = *x;
                         if (auto x = fr.number(kDeJerk)) ph.jerkHeight = *x;
                         if (auto x = fr.number(kDeSpins)) ph.spins = *x;
                         break;
                     case Phase::Swimming:
-                        fr.also(kSwimmingSection);
+                        fr.allowAll(kSwimmingSection.fields);
                         if (auto x = fr.integer(kSwFlexions)) ph.flexions = int(*x);
                         if (auto x = fr.number(kSwBend)) ph.bendDegrees = *x;
                         if (auto x = fr.number(kSwWhirlTurns)) ph.whirlTurns = *x;
                         if (auto x = fr.number(kSwWhirlSeconds)) ph.whirlSeconds = *x;
                         if (auto x = fr.number(kSwFast)) ph.fastFraction = *x;
                         if (auto x = fr.number(kSwVigour)) ph.vigourStretch = *x;
-                        if (auto x = fr.vec3(kSwDrift)) ph.drift = *x;
+                        if (auto x = readPoint(fr, kSwDrift)) ph.drift = *x;
                         break;
                     case Phase::Recovery:
-                        fr.also(kRecoverySection);
+                        fr.allowAll(kRecoverySection.fields);
                         if (auto x = fr.number(kRcFall)) ph.fallDegrees = *x;
                         if (auto x = fr.number(kRcFallSeconds)) ph.fallSeconds = *x;
                         if (auto x = fr.number(kRcInert)) ph.inertSeconds = *x;
@@ -819,69 +664,17 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
 }
 
 /// Every section, in reading order, for the listing.
-const Section* const kCreatureSections[] = {
+const CreatureSection* const kCreatureSections[] = {
     &kAnemoneSection,    &kBodySection,     &kPedalSection,     &kOralSection,
     &kTentaclesSection,  &kLayerSection,    &kMaterialsSection, &kMaterialSection,
     &kStarfishSection,   &kBumpsSection,    &kTextureSection,   &kArmNoiseSection,
     &kReachSection,      &kResponseSection, &kPhaseSection,     &kElongationSection,
     &kDetachmentSection, &kSwimmingSection, &kRecoverySection};
 
-std::string describeField(const Field& f) {
-    char buf[160];
-    const auto g = [](double x) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%g", x);
-        return std::string(b);
-    };
-    const auto whole = [](double x) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%.0f", x);
-        return std::string(b);
-    };
-    std::string t;
-    switch (f.kind) {
-        case FieldKind::Length:
-            t = "length > 0 (m)";
-            break;
-        case FieldKind::Number:
-            t = "number";
-            if (f.lo) t += " > " + g(*f.lo);
-            if (f.hi) t += std::string(f.lo ? "," : "") + " <= " + g(*f.hi);
-            break;
-        case FieldKind::Integer:
-            t = "integer in [" + whole(*f.lo) + ", " + whole(*f.hi) + "]";
-            break;
-        case FieldKind::Text:
-            t = "string";
-            break;
-        case FieldKind::Vector:
-            t = "[x, y, z]";
-            break;
-        case FieldKind::Numbers:
-            t = "numbers in [" + g(*f.lo) + ", " + g(*f.hi) + "]";
-            break;
-        case FieldKind::Integers:
-            t = "integers in [" + whole(*f.lo) + ", " + whole(*f.hi) + "]";
-            break;
-        case FieldKind::Object:
-        case FieldKind::Other:
-            t = f.takes;
-            break;
-    }
-    std::snprintf(buf, sizeof buf, "%s", f.required ? "required" : "optional");
-    return t + "; " + buf;
-}
-
 }  // namespace
 
-std::vector<CreatureSectionDoc> creatureSections() {
-    std::vector<CreatureSectionDoc> out;
-    for (const Section* s : kCreatureSections) {
-        CreatureSectionDoc d{s->pointer, s->doc, {}};
-        for (const Field* f : s->fields) d.fields.push_back({f->name, describeField(*f), f->doc});
-        out.push_back(std::move(d));
-    }
-    return out;
+std::vector<const CreatureSection*> creatureSections() {
+    return {std::begin(kCreatureSections), std::end(kCreatureSections)};
 }
 
 StarfishPose CreatureScene::starfishPose(double t) const {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/creature_state.h"
+#include "core/field.h"
 #include "core/json_reader.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/creatures/starfish.h"
@@ -81,23 +82,16 @@ public:
     void findAdhesions(double step);
 };
 
-/// A field of a creature section, as `blobflow nodes` lists it.
-struct CreatureFieldDoc {
-    std::string name;
-    std::string takes;  ///< its type and range, and whether it is required
-    std::string doc;
-};
-
-/// A creature section ("/anemone", "/anemone/body", ...) and its fields, from the declarations
-/// the readers read through (creature_scene.cpp).
-struct CreatureSectionDoc {
+/// A creature section ("/anemone", "/anemone/body", ...) and its fields, as the readers read
+/// them (creature_scene.cpp) and `blobflow nodes` lists them.
+struct CreatureSection {
     std::string pointer;
     std::string doc;
-    std::vector<CreatureFieldDoc> fields;
+    std::vector<const Field*> fields;
 };
 
 /// Every creature section, in reading order.
-std::vector<CreatureSectionDoc> creatureSections();
+std::vector<const CreatureSection*> creatureSections();
 
 /// Reads "anemone", "starfish" and "response" from the scene's root object (relative preset
 /// paths resolve against the scene file's folder) and simulates the response over [t0, t1].

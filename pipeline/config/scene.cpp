@@ -1,6 +1,7 @@
 #include "pipeline/config/scene.h"
 
 #include "core/atomic_file.h"
+#include "core/field.h"
 #include "core/io_error.h"
 #include "core/json_reader.h"
 #include "core/value_error.h"
@@ -137,30 +138,30 @@ void readNodeMaterial(JsonObjectReader& reader, TrackReader& tracks, DiagnosticS
 
 /// A parameter left out: its default, as a constant track listed under its pointer for
 /// `blobflow tracks` (none for links).
-ParamBinding defaultBinding(const ParamSpec& spec, const std::string& pp, TrackReader& tracks) {
+ParamBinding defaultBinding(const Field& spec, const std::string& pp, TrackReader& tracks) {
     ParamBinding binding;
-    if (spec.kind == ParamKind::Links) return binding;
-    if (spec.kind == ParamKind::Scalar)
-        binding.scalar = std::make_shared<ConstantTrack<double>>(spec.defaultScalar);
-    else if (spec.kind == ParamKind::Vec3)
-        binding.vec3 = std::make_shared<ConstantTrack<Vec3>>(spec.defaultVec3);
-    else if (spec.kind == ParamKind::Matrix)
-        binding.matrix = std::make_shared<ConstantTrack<Mat4>>(spec.defaultMatrix);
+    if (spec.type == FieldType::Links) return binding;
+    if (spec.type == FieldType::Scalar)
+        binding.scalar = std::make_shared<ConstantTrack<double>>(spec.defaultNumber);
+    else if (spec.type == FieldType::Vec3)
+        binding.vec3 = std::make_shared<ConstantTrack<Vec3>>(spec.defaultVector);
+    else if (spec.type == FieldType::Matrix)
+        binding.matrix = std::make_shared<ConstantTrack<Mat4>>(Mat4(1.0));
     else
-        binding.choice = spec.defaultChoice;
-    if (spec.kind != ParamKind::Choice)
+        binding.choice = spec.def;
+    if (spec.type != FieldType::Choice)
         tracks.record(pp, AnyTrack{binding.scalar, binding.vec3, binding.matrix});
     return binding;
 }
 
 /// A parameter given in the file (`pv` at `pp`), read by its kind into `binding`; false after
 /// reporting.
-bool readParam(const ParamSpec& spec, const Json& pv, const std::string& pp, const Json* children,
+bool readParam(const Field& spec, const Json& pv, const std::string& pp, const Json* children,
                TrackReader& tracks, DiagnosticSink& sink, ParamBinding& binding) {
-    switch (spec.kind) {
-        case ParamKind::Links:
+    switch (spec.type) {
+        case FieldType::Links:
             return readLinks(pv, pp, children, sink, binding.links);
-        case ParamKind::Choice: {
+        case FieldType::Choice: {
             const auto known = std::find(spec.choices.begin(), spec.choices.end(),
                                          pv.is_string() ? pv.get<std::string>() : "");
             if (known != spec.choices.end()) {
@@ -173,30 +174,32 @@ bool readParam(const ParamSpec& spec, const Json& pv, const std::string& pp, con
             sink.error(pp, "expected one of " + list + ", got " + describeJsonType(pv));
             return false;
         }
-        case ParamKind::Scalar:
-            binding.scalar = tracks.scalar(pv, pp, spec.minimum);
+        case FieldType::Scalar:
+            binding.scalar = tracks.scalar(pv, pp, spec.above);
             if (binding.scalar && spec.integral &&
-                !tracks.checkInteger(binding.scalar, pp, spec.maximum))
+                !tracks.checkInteger(binding.scalar, pp, *spec.max))
                 binding.scalar = nullptr;
             return bool(binding.scalar);
-        case ParamKind::Vec3:
+        case FieldType::Vec3:
             binding.vec3 = tracks.vec3(pv, pp);
             return bool(binding.vec3);
-        case ParamKind::Matrix:
+        case FieldType::Matrix:
             binding.matrix = tracks.matrix(pv, pp);
             return bool(binding.matrix);
+        default:  // a node type's parameters are of the five types above (param::)
+            break;
     }
     return false;
 }
 
 /// Every parameter of the node's type, given or at its default; false after reporting.
-bool readParams(JsonObjectReader& reader, const Json& v, const NodeType& type, TrackReader& tracks,
+bool readParams(FieldReader& reader, const Json& v, const NodeType& type, TrackReader& tracks,
                 DiagnosticSink& sink, NodeTemplate& out) {
     bool ok = true;
-    for (const ParamSpec& spec : type.params) {
-        const Json* pv = reader.get(spec.name);
-        const std::string pp = reader.pointerOf(spec.name);
-        if (!pv && spec.required) {
+    for (const Field& spec : type.params) {
+        const Json* pv = reader.get(spec);
+        const std::string pp = reader.pointerOf(spec);
+        if (!pv && spec.required()) {
             sink.error(pp, "required parameter of a " + type.name + " node is missing");
             ok = false;
             continue;
@@ -204,8 +207,9 @@ bool readParams(JsonObjectReader& reader, const Json& v, const NodeType& type, T
         ParamBinding binding;
         if (!pv)
             binding = defaultBinding(spec, pp, tracks);
-        else if (!readParam(spec, *pv, pp, reader.has("children") ? &v["children"] : nullptr,
-                            tracks, sink, binding))
+        else if (!readParam(spec, *pv, pp,
+                            reader.json().has("children") ? &v["children"] : nullptr, tracks,
+                            sink, binding))
             ok = false;
         out.params[spec.name] = std::move(binding);
     }
@@ -257,15 +261,16 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
                    "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) + " levels");
         return false;
     }
-    JsonObjectReader reader(v, pointer, sink);
-    const NodeType* type = readNodeType(reader, v, registry, sink);
+    FieldReader reader(v, pointer, sink);
+    const NodeType* type = readNodeType(reader.json(), v, registry, sink);
     if (!type) return false;
+    for (const Field& param : type->params) reader.allow(param);
     out.type = type;
     out.path = pointer;
-    reader.string("name", false);  // an optional label, for people reading the file
-    readNodeMaterial(reader, tracks, sink, out);
+    reader.json().string("name", false);  // an optional label, for people reading the file
+    readNodeMaterial(reader.json(), tracks, sink, out);
     bool ok = readParams(reader, v, *type, tracks, sink, out);
-    ok = readChildren(reader, pointer, *type, registry, tracks, sink, out, depth) && ok;
+    ok = readChildren(reader.json(), pointer, *type, registry, tracks, sink, out, depth) && ok;
     reader.finish();
     return ok;
 }

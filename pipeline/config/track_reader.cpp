@@ -15,67 +15,15 @@ namespace blobflow {
 
 namespace tf = track_field;
 
-/// Reads the fields of one inline track: each read names a TrackField of the kind's list
-/// (nodes/tracks/track_kinds.h), with the type it is read as.
-class TrackFieldReader {
-public:
-    TrackFieldReader(JsonObjectReader& r, TrackKind kind) : mReader(r), mKind(kind) {}
-
-    TrackKind kind() const { return mKind; }
-    /// The pointer of the track's "track".
-    std::string kindPointer() const { return mReader.pointerOf(kTrackKindKey); }
-    bool has(const TrackField& f) const { return mReader.has(declared(f).name); }
-    const Json* get(const TrackField& f) { return mReader.get(declared(f).name); }
-    std::string pointerOf(const TrackField& f) const { return mReader.pointerOf(declared(f).name); }
-    std::optional<double> number(const TrackField& f) {
-        return mReader.number(declared(f, TrackFieldType::Number).name, f.required(), f.lo);
-    }
-    std::optional<long long> integer(const TrackField& f) {
-        const auto whole = [](std::optional<double> x) {
-            return x ? std::optional<long long>(static_cast<long long>(*x)) : std::nullopt;
-        };
-        return mReader.integer(declared(f, TrackFieldType::Integer).name, f.required(), whole(f.lo),
-                               whole(f.hi));
-    }
-    /// A Choice field: the index of its name in the field's choices, the default's when absent,
-    /// -1 (with the name in `given`) for another name.
-    int choice(const TrackField& f, std::string& given) {
-        given = mReader.string(declared(f, TrackFieldType::Choice).name, f.required())
-                    .value_or(f.def ? f.def : "");
-        for (int i = 0; i < int(std::size(f.choices)) && f.choices[i]; ++i)
-            if (given == f.choices[i]) return i;
-        return -1;
-    }
-
-private:
-    /// @throw std::logic_error for a field of another kind, or read as another type (a bug: the
-    ///        listing would not say what is read).
-    const TrackField& declared(const TrackField& f,
-                               std::optional<TrackFieldType> as = std::nullopt) const {
-        const TrackFieldList fields = trackKindInfo(mKind).fields;
-        if (std::find(fields.begin(), fields.end(), &f) == fields.end())
-            throw std::logic_error(std::string("track field ") + f.name + " is not declared for " +
-                                   trackKindName(mKind) + " tracks");
-        if (as && *as != f.type)
-            throw std::logic_error(std::string("track field ") + f.name + " of " +
-                                   trackKindName(mKind) + " tracks is read as another type");
-        return f;
-    }
-
-    JsonObjectReader& mReader;
-    TrackKind mKind;
-};
-
 namespace {
 
 /// "\"x\", \"y\" or \"z\"" (quoted) or "none, clamp or loop": a Choice field's names.
-std::string choiceList(const TrackField& f, bool quoted) {
-    size_t n = 0;
-    while (n < std::size(f.choices) && f.choices[n]) ++n;
+std::string choiceList(const Field& f, bool quoted) {
+    const size_t n = f.choices.size();
     std::string s;
     for (size_t i = 0; i < n; ++i) {
         s += i == 0 ? "" : i + 1 == n ? " or " : ", ";
-        s += quoted ? "\"" + std::string(f.choices[i]) + "\"" : std::string(f.choices[i]);
+        s += quoted ? "\"" + f.choices[i] + "\"" : f.choices[i];
     }
     return s;
 }
@@ -211,7 +159,7 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
 }
 
 /// A NURBS track's "weights": one > 0 per control point (n). Null after reporting.
-std::optional<std::vector<double>> readWeights(TrackFieldReader& r, size_t n,
+std::optional<std::vector<double>> readWeights(FieldReader& r, size_t n,
                                                DiagnosticSink& sink) {
     const Json* w = r.get(tf::kWeights);
     const auto ws = readValues<double>(w, r.pointerOf(tf::kWeights), sink);
@@ -233,7 +181,7 @@ std::optional<std::vector<double>> readWeights(TrackFieldReader& r, size_t n,
 
 /// A B-spline or NURBS track's "knots" for n control points: n + degree + 1, non-decreasing,
 /// with a domain that is not empty. Null after reporting.
-std::optional<std::vector<double>> readKnots(TrackFieldReader& r, size_t n, int degree,
+std::optional<std::vector<double>> readKnots(FieldReader& r, size_t n, int degree,
                                              DiagnosticSink& sink) {
     const auto ks = readValues<double>(r.get(tf::kKnots), r.pointerOf(tf::kKnots), sink);
     if (!ks) return std::nullopt;
@@ -383,13 +331,13 @@ double TrackReader::sampleCost(const Json& v, int depth) {
     if (depth > kMaxDepth) return 1.0;  // refused when read
     if (!v.is_object()) return 1.0;     // a literal
     // Sizes and settings clamped to their accepted ranges: beyond them the reader says which.
-    const auto size = [&](const char* key) {
+    const auto size = [&](const std::string& key) {
         const auto it = v.find(key);
         return it != v.end() && it->is_array()
                    ? std::min(double(it->size()), double(kMaxTrackPoints))
                    : 1.0;
     };
-    const auto member = [&](const char* key) {
+    const auto member = [&](const std::string& key) {
         const auto it = v.find(key);
         return it == v.end() ? 1.0 : sampleCost(*it, depth + 1);
     };
@@ -524,14 +472,14 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
 template <typename T>
 TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
                                     std::optional<double> min) {
-    JsonObjectReader r(v, p, mSink);
-    const std::optional<TrackKind> kind = readKind<T>(r);
+    FieldReader r(v, p, mSink);
+    const std::optional<TrackKind> kind = readKind<T>(r.json());
     if (!kind) return nullptr;
-    TrackFieldReader fields(r, *kind);
+    r.allowAll(trackKindInfo(*kind).fields);
     TrackPtr<T> result;
     try {
         bool refusedPart = false;
-        result = readFields<T>(fields, min, refusedPart);
+        result = readFields<T>(r, *kind, min, refusedPart);
         if (refusedPart) return nullptr;  // its other fields are not looked at
     } catch (const ValueError& e) {
         mSink.error(p, e.what());
@@ -572,11 +520,11 @@ std::optional<TrackKind> TrackReader::readKind(JsonObjectReader& r) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readFields(TrackFieldReader& r, std::optional<double> min,
+TrackPtr<T> TrackReader::readFields(FieldReader& r, TrackKind kind, std::optional<double> min,
                                     bool& refusedPart) {
     // Each kind's fields, read by its own step; readKind keeps the matrix kinds to matrices and
     // the curves and noise to scalars and vectors.
-    switch (r.kind()) {
+    switch (kind) {
         case TrackKind::Constant:
             return readConstant<T>(r, min);
         case TrackKind::Linear:
@@ -586,14 +534,14 @@ TrackPtr<T> TrackReader::readFields(TrackFieldReader& r, std::optional<double> m
         case TrackKind::Bezier:
         case TrackKind::Bspline:
         case TrackKind::Nurbs:
-            if constexpr (!std::is_same_v<T, Mat4>) return readCurve<T>(r, r.kind());
+            if constexpr (!std::is_same_v<T, Mat4>) return readCurve<T>(r, kind);
             break;
         case TrackKind::Noise:
             if constexpr (!std::is_same_v<T, Mat4>) return readNoise<T>(r);
             break;
         case TrackKind::Translate:
         case TrackKind::Scale:
-            if constexpr (std::is_same_v<T, Mat4>) return readTranslateOrScale(r, r.kind());
+            if constexpr (std::is_same_v<T, Mat4>) return readTranslateOrScale(r, kind);
             break;
         case TrackKind::Rotate:
             if constexpr (std::is_same_v<T, Mat4>) return readRotate(r);
@@ -608,7 +556,7 @@ TrackPtr<T> TrackReader::readFields(TrackFieldReader& r, std::optional<double> m
         case TrackKind::Subtract:
         case TrackKind::Multiply:
         case TrackKind::Divide:
-            return readCombination<T>(r, r.kind());
+            return readCombination<T>(r, kind);
         case TrackKind::Remap:
             return readRemap<T>(r, min);
     }
@@ -616,7 +564,7 @@ TrackPtr<T> TrackReader::readFields(TrackFieldReader& r, std::optional<double> m
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readConstant(TrackFieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readConstant(FieldReader& r, std::optional<double> min) {
     const Json* value = r.get(tf::kValue);
     if (!value) {
         mSink.error(r.pointerOf(tf::kValue), "required field is missing");
@@ -629,7 +577,7 @@ TrackPtr<T> TrackReader::readConstant(TrackFieldReader& r, std::optional<double>
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readKeys(TrackFieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readKeys(FieldReader& r, std::optional<double> min) {
     const Json* keys = r.get(tf::kKeys);
     const std::string kp = r.pointerOf(tf::kKeys);
     if (!keys->is_array() || keys->empty()) {
@@ -670,7 +618,7 @@ TrackPtr<T> TrackReader::readKeys(TrackFieldReader& r, std::optional<double> min
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readUniform(TrackFieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readUniform(FieldReader& r, std::optional<double> min) {
     const auto start = r.number(tf::kUniformStart);
     const auto end = r.number(tf::kUniformEnd);
     const auto values =
@@ -685,7 +633,7 @@ TrackPtr<T> TrackReader::readUniform(TrackFieldReader& r, std::optional<double> 
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readData(TrackFieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readData(FieldReader& r, std::optional<double> min) {
     const auto times =
         readValues<double>(r.get(tf::kDataTimes), r.pointerOf(tf::kDataTimes), mSink);
     const auto values =
@@ -722,7 +670,7 @@ TrackPtr<T> TrackReader::readData(TrackFieldReader& r, std::optional<double> min
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readNoise(TrackFieldReader& r) {
+TrackPtr<T> TrackReader::readNoise(FieldReader& r) {
     NoiseSettings s;
     if (auto seed = r.integer(tf::kSeed)) s.seed = uint64_t(*seed);
     if (auto a = r.number(tf::kAmplitude)) s.amplitude = *a;
@@ -735,7 +683,7 @@ TrackPtr<T> TrackReader::readNoise(TrackFieldReader& r) {
     return std::make_shared<NoiseTrack<T>>(s, offset);
 }
 
-MatrixTrack TrackReader::readTranslateOrScale(TrackFieldReader& r, TrackKind kind) {
+MatrixTrack TrackReader::readTranslateOrScale(FieldReader& r, TrackKind kind) {
     const Json* by = r.get(tf::kBy);
     if (!by) {
         mSink.error(r.pointerOf(tf::kBy), "required field is missing");
@@ -747,7 +695,7 @@ MatrixTrack TrackReader::readTranslateOrScale(TrackFieldReader& r, TrackKind kin
     return std::make_shared<ScaleTrack>(v3);
 }
 
-MatrixTrack TrackReader::readRotate(TrackFieldReader& r) {
+MatrixTrack TrackReader::readRotate(FieldReader& r) {
     const Json* axis = r.get(tf::kAxis);
     const Json* degrees = r.get(tf::kDegrees);
     if (!axis) mSink.error(r.pointerOf(tf::kAxis), "required field is missing");
@@ -759,7 +707,7 @@ MatrixTrack TrackReader::readRotate(TrackFieldReader& r) {
     return std::make_shared<RotateTrack>(a, d);
 }
 
-MatrixTrack TrackReader::readCompose(TrackFieldReader& r, bool& refusedPart) {
+MatrixTrack TrackReader::readCompose(FieldReader& r, bool& refusedPart) {
     const Json* of = r.get(tf::kComposeOf);
     if (!of || !of->is_array() || of->empty()) {
         mSink.error(r.pointerOf(tf::kComposeOf),
@@ -780,7 +728,7 @@ MatrixTrack TrackReader::readCompose(TrackFieldReader& r, bool& refusedPart) {
     return m;
 }
 
-MatrixTrack TrackReader::readFollowPath(TrackFieldReader& r) {
+MatrixTrack TrackReader::readFollowPath(FieldReader& r) {
     const Json* path = r.get(tf::kPath);
     Vec3 up(0, 1, 0);
     if (const Json* u = r.get(tf::kUp))
@@ -800,7 +748,7 @@ MatrixTrack TrackReader::readFollowPath(TrackFieldReader& r) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readRemap(TrackFieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readRemap(FieldReader& r, std::optional<double> min) {
     const Json* of = r.get(tf::kRemapOf);
     const double offset = r.number(tf::kRemapOffset).value_or(0.0);
     const auto scale = r.number(tf::kRemapScale).value_or(1.0);
@@ -834,7 +782,7 @@ TrackPtr<T> TrackReader::readRemap(TrackFieldReader& r, std::optional<double> mi
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCurve(TrackFieldReader& r, TrackKind kind) {
+TrackPtr<T> TrackReader::readCurve(FieldReader& r, TrackKind kind) {
     const auto start = r.number(tf::kCurveStart);
     const auto end = r.number(tf::kCurveEnd);
     const auto points = readValues<T>(r.get(tf::kPoints), r.pointerOf(tf::kPoints), mSink);
@@ -855,7 +803,7 @@ TrackPtr<T> TrackReader::readCurve(TrackFieldReader& r, TrackKind kind) {
     }
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
     if (kind != TrackKind::Bezier) {
-        const TrackField& degreeField =
+        const Field& degreeField =
             kind == TrackKind::Nurbs ? tf::kNurbsDegree : tf::kBsplineDegree;
         const auto d = r.integer(degreeField);
         if (kind == TrackKind::Bspline && !r.has(degreeField))
@@ -893,7 +841,7 @@ TrackPtr<T> TrackReader::readCurve(TrackFieldReader& r, TrackKind kind) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readCombination(TrackFieldReader& r, TrackKind kind) {
+TrackPtr<T> TrackReader::readCombination(FieldReader& r, TrackKind kind) {
     const CombineOp op = kind == TrackKind::Add        ? CombineOp::Add
                          : kind == TrackKind::Subtract ? CombineOp::Subtract
                          : kind == TrackKind::Multiply ? CombineOp::Multiply
@@ -911,7 +859,7 @@ TrackPtr<T> TrackReader::readCombination(TrackFieldReader& r, TrackKind kind) {
         op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
 
     auto refuse = [&] {
-        mSink.error(r.kindPointer(), "cannot " + std::string(trackKindName(kind)) + " " +
+        mSink.error(r.json().pointerOf(kTrackKindKey), "cannot " + std::string(trackKindName(kind)) + " " +
                                          typeName(ta) + " and " + typeName(tb) + " into " +
                                          typeName(self));
         return TrackPtr<T>();
@@ -995,11 +943,11 @@ std::optional<TrackType> TrackReader::inferType(const Json& v, int depth) const 
     if (kindIt == v.end() || !kindIt->is_string()) return std::nullopt;
     const std::optional<TrackKind> kind = findTrackKind(kindIt->get<std::string>());
     if (!kind) return std::nullopt;
-    auto member = [&](const char* key) -> std::optional<TrackType> {
+    auto member = [&](const std::string& key) -> std::optional<TrackType> {
         auto it = v.find(key);
         return it == v.end() ? std::nullopt : inferType(*it, depth + 1);
     };
-    auto first = [&](const char* key) -> std::optional<TrackType> {
+    auto first = [&](const std::string& key) -> std::optional<TrackType> {
         auto it = v.find(key);
         if (it == v.end() || !it->is_array() || it->empty()) return std::nullopt;
         return inferType((*it)[0], depth + 1);

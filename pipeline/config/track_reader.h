@@ -16,7 +16,7 @@
 
 namespace blobflow {
 
-class TrackFieldReader;
+class FieldReader;
 
 /// The value type a track definition produces.
 enum class TrackType { Scalar, Vec3, Matrix };
@@ -96,33 +96,33 @@ private:
     /// readInline's second: the kind's fields, read by the kind's own step. `refusedPart` is set
     /// when a part was refused and the other fields are not to be looked at.
     template <typename T>
-    TrackPtr<T> readFields(TrackFieldReader& r, std::optional<double> exclusiveMin,
+    TrackPtr<T> readFields(FieldReader& r, TrackKind kind, std::optional<double> exclusiveMin,
                            bool& refusedPart);
     // readFields's steps, one per kind (or family of kinds): each reads the kind's fields and
     // gives the track, or null after reporting what is wrong.
     template <typename T>
-    TrackPtr<T> readConstant(TrackFieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readConstant(FieldReader& r, std::optional<double> exclusiveMin);
     /// A linear track of "keys".
     template <typename T>
-    TrackPtr<T> readKeys(TrackFieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readKeys(FieldReader& r, std::optional<double> exclusiveMin);
     /// A linear track of "values" evenly spaced over [start, end].
     template <typename T>
-    TrackPtr<T> readUniform(TrackFieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readUniform(FieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readData(TrackFieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readData(FieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readNoise(TrackFieldReader& r);
-    MatrixTrack readTranslateOrScale(TrackFieldReader& r, TrackKind kind);
-    MatrixTrack readRotate(TrackFieldReader& r);
+    TrackPtr<T> readNoise(FieldReader& r);
+    MatrixTrack readTranslateOrScale(FieldReader& r, TrackKind kind);
+    MatrixTrack readRotate(FieldReader& r);
     /// `refusedPart` is set when one of the matrices is refused (reading stops there).
-    MatrixTrack readCompose(TrackFieldReader& r, bool& refusedPart);
-    MatrixTrack readFollowPath(TrackFieldReader& r);
+    MatrixTrack readCompose(FieldReader& r, bool& refusedPart);
+    MatrixTrack readFollowPath(FieldReader& r);
     template <typename T>
-    TrackPtr<T> readRemap(TrackFieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readRemap(FieldReader& r, std::optional<double> exclusiveMin);
     template <typename T>
-    TrackPtr<T> readCombination(TrackFieldReader& r, TrackKind kind);
+    TrackPtr<T> readCombination(FieldReader& r, TrackKind kind);
     template <typename T>
-    TrackPtr<T> readCurve(TrackFieldReader& r, TrackKind kind);
+    TrackPtr<T> readCurve(FieldReader& r, TrackKind kind);
 
     const Json* mNamed;
     DiagnosticSink& mSink;

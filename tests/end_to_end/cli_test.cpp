@@ -514,7 +514,7 @@ TEST(Cli, UsageAndHelp) {
         const size_t at = r.out.find("\n" + std::string(k.name) + "  (");
         ASSERT_NE(at, std::string::npos) << k.name;
         const std::string listing = r.out.substr(at + 1, r.out.find("\n\n", at + 1) - at - 1);
-        for (const TrackField* f : k.fields)  // the name, padded to its column
+        for (const Field* f : k.fields)  // the name, padded to its column
             EXPECT_NE(
                 listing.find("\n  " + (std::string(f->name) + std::string(15, ' ')).substr(0, 16)),
                 std::string::npos)

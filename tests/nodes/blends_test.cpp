@@ -187,7 +187,7 @@ TEST(SuperBlend, IsRegistered) {
     ASSERT_NE(t, nullptr);
     ASSERT_EQ(t->params.size(), 1u);
     EXPECT_EQ(t->params[0].name, "n");
-    EXPECT_EQ(t->params[0].kind, ParamKind::Scalar);
+    EXPECT_EQ(t->params[0].type, FieldType::Scalar);
     EXPECT_EQ(t->minChildren, 1);
     EXPECT_EQ(t->maxChildren, -1);
     ParamValues v;

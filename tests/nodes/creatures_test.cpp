@@ -771,13 +771,17 @@ TEST(CreatureSections, EveryFieldReadIsDeclaredInItsListedSection) {
         "bumps": {"per_arm": 2, "radius": 0.002, "seed": 3}}})";
     EXPECT_NO_THROW(parseScene(bumps, kConfigs + "bumps_test.json"));
     std::set<std::string> pointers;
-    for (const CreatureSectionDoc& s : creatureSections()) {
-        EXPECT_TRUE(pointers.insert(s.pointer).second) << s.pointer;
-        EXPECT_FALSE(s.fields.empty()) << s.pointer;
+    for (const CreatureSection* s : creatureSections()) {
+        EXPECT_TRUE(pointers.insert(s->pointer).second) << s->pointer;
+        EXPECT_FALSE(s->fields.empty()) << s->pointer;
         std::set<std::string> names;
-        for (const CreatureFieldDoc& f : s.fields) {
-            EXPECT_TRUE(names.insert(f.name).second) << s.pointer << " " << f.name;
-            EXPECT_FALSE(f.takes.empty() || f.doc.empty()) << s.pointer << " " << f.name;
+        for (const Field* f : s->fields) {
+            EXPECT_TRUE(names.insert(f->name).second) << s->pointer << " " << f->name;
+            EXPECT_FALSE(f->doc.empty()) << s->pointer << " " << f->name;
+            // An object names the section it holds.
+            EXPECT_EQ(f->type == FieldType::Object || f->type == FieldType::Objects,
+                      !f->takes.empty())
+                << s->pointer << " " << f->name;
         }
     }
     EXPECT_TRUE(pointers.count("/anemone/tentacles/layers/N"));

@@ -28,24 +28,26 @@ namespace {
 ParamValues declaredValues(const NodeType& t) {
     ParamValues v;
     for (size_t i = 0; i < t.params.size(); ++i) {
-        const ParamSpec& p = t.params[i];
-        switch (p.kind) {
-            case ParamKind::Scalar:
-                v.scalars[p.name] = p.defaultScalar;
+        const Field& p = t.params[i];
+        switch (p.type) {
+            case FieldType::Scalar:
+                v.scalars[p.name] = p.defaultNumber;
                 break;
-            case ParamKind::Vec3:
+            case FieldType::Vec3:
                 v.vectors[p.name] =
-                    p.required ? Vec3(0.1 * double(i), 0.05, -0.02 * double(i)) : p.defaultVec3;
+                    p.required() ? Vec3(0.1 * double(i), 0.05, -0.02 * double(i)) : p.defaultVector;
                 break;
-            case ParamKind::Matrix:
-                v.matrices[p.name] = p.defaultMatrix;
+            case FieldType::Matrix:
+                v.matrices[p.name] = Mat4(1.0);
                 break;
-            case ParamKind::Choice:
-                v.choices[p.name] = p.defaultChoice;
+            case FieldType::Choice:
+                v.choices[p.name] = p.def;
                 break;
-            case ParamKind::Links:
+            case FieldType::Links:
                 v.links[p.name] = {};
                 break;
+            default:  // a node parameter is of the five types above
+                ADD_FAILURE() << p.name;
         }
     }
     return v;

@@ -701,10 +701,10 @@ TEST(SkeletalPrimitives, RefuseBadParameters) {
 /// Parameter values from a type's defaults, with `vectors` for the required ones.
 ParamValues defaults(const NodeType& t, const std::map<std::string, Vec3>& vectors = {}) {
     ParamValues v;
-    for (const ParamSpec& p : t.params) {
-        if (p.kind == ParamKind::Scalar) v.scalars[p.name] = p.defaultScalar;
-        if (p.kind == ParamKind::Vec3) v.vectors[p.name] = p.defaultVec3;
-        if (p.kind == ParamKind::Choice) v.choices[p.name] = p.defaultChoice;
+    for (const Field& p : t.params) {
+        if (p.type == FieldType::Scalar) v.scalars[p.name] = p.defaultNumber;
+        if (p.type == FieldType::Vec3) v.vectors[p.name] = p.defaultVector;
+        if (p.type == FieldType::Choice) v.choices[p.name] = p.def;
     }
     for (const auto& [name, value] : vectors) v.vectors[name] = value;
     return v;
@@ -725,17 +725,17 @@ TEST(PrimitiveRegistry, ListsEveryPrimitiveWithKernelChoiceAndPositiveRadii) {
         SCOPED_TRACE(name);
         const NodeType* t = registry.find(name);
         ASSERT_NE(t, nullptr);
-        const ParamSpec* kernel = t->findParam("kernel");
+        const Field* kernel = t->findParam("kernel");
         ASSERT_NE(kernel, nullptr);
-        EXPECT_EQ(kernel->kind, ParamKind::Choice);
+        EXPECT_EQ(kernel->type, FieldType::Choice);
         EXPECT_EQ(kernel->choices, kernelNames());
-        EXPECT_EQ(kernel->defaultChoice, "wyvill");
+        EXPECT_EQ(kernel->def, "wyvill");
         ASSERT_NE(t->findParam("strength"), nullptr);
-        for (const ParamSpec& p : t->params) {
+        for (const Field& p : t->params) {
             EXPECT_FALSE(p.doc.empty()) << p.name;
             if (p.name.find("radius") != std::string::npos) {
-                ASSERT_TRUE(p.minimum.has_value()) << p.name;
-                EXPECT_EQ(*p.minimum, 0.0) << p.name;
+                ASSERT_TRUE(p.above.has_value()) << p.name;
+                EXPECT_EQ(*p.above, 0.0) << p.name;
                 EXPECT_EQ(p.unit, "m") << p.name;
             }
         }

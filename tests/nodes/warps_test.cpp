@@ -471,19 +471,19 @@ TEST(WarpRegistry, TypesAreRegisteredWithTheirParameters) {
             EXPECT_EQ(t->params[i].name, params[i]) << name;
             EXPECT_FALSE(t->params[i].doc.empty()) << name << "/" << params[i];
         }
-        EXPECT_EQ(t->findParam("axis")->defaultChoice, "y");
+        EXPECT_EQ(t->findParam("axis")->def, "y");
     }
 }
 
 ParamValues defaults(const NodeType& t) {
     ParamValues v;
-    for (const ParamSpec& p : t.params) {
-        if (p.kind == ParamKind::Scalar)
-            v.scalars[p.name] = p.defaultScalar;
-        else if (p.kind == ParamKind::Vec3)
-            v.vectors[p.name] = p.defaultVec3;
-        else if (p.kind == ParamKind::Choice)
-            v.choices[p.name] = p.defaultChoice;
+    for (const Field& p : t.params) {
+        if (p.type == FieldType::Scalar)
+            v.scalars[p.name] = p.defaultNumber;
+        else if (p.type == FieldType::Vec3)
+            v.vectors[p.name] = p.defaultVector;
+        else if (p.type == FieldType::Choice)
+            v.choices[p.name] = p.def;
     }
     return v;
 }

@@ -362,10 +362,10 @@ TEST(TrackFields, EveryDeclaredFieldIsReadAndNoOther) {
     }
     for (const TrackKindInfo& k : kTrackKinds) {
         std::set<std::string> declared;
-        for (const TrackField* f : k.fields) {
+        for (const Field* f : k.fields) {
             EXPECT_TRUE(declared.insert(f->name).second) << k.name << " " << f->name;
-            EXPECT_TRUE(f->doc && *f->doc) << k.name << " " << f->name;
-            EXPECT_EQ(f->need == TrackFieldNeed::Required, f->def == nullptr) << f->name;
+            EXPECT_FALSE(f->doc.empty()) << k.name << " " << f->name;
+            EXPECT_EQ(f->need == FieldNeed::Required, f->def.empty()) << f->name;
         }
         EXPECT_EQ(given[k.name], declared) << k.name;
     }

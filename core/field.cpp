@@ -1,0 +1,141 @@
+#include "core/field.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+namespace blobflow {
+
+const char* fieldTypeName(FieldType t) {
+    switch (t) {
+        case FieldType::Scalar:
+            return "scalar";
+        case FieldType::Vec3:
+            return "vec3";
+        case FieldType::Matrix:
+            return "matrix";
+        case FieldType::Track:
+            return "track";
+        case FieldType::MatrixTracks:
+            return "matrix tracks";
+        case FieldType::Value:
+            return "value";
+        case FieldType::Values:
+            return "values";
+        case FieldType::Keys:
+            return "keys";
+        case FieldType::Number:
+            return "number";
+        case FieldType::Integer:
+            return "integer";
+        case FieldType::Numbers:
+            return "numbers";
+        case FieldType::Integers:
+            return "integers";
+        case FieldType::Point:
+            return "[x, y, z]";
+        case FieldType::Choice:
+            return "choice";
+        case FieldType::Text:
+            return "string";
+        case FieldType::Links:
+            return "links";
+        case FieldType::Object:
+            return "object";
+        case FieldType::Objects:
+            return "objects";
+    }
+    return "?";
+}
+
+std::string fieldNeedAndRange(const Field& f) {
+    std::string s = f.need == FieldNeed::Required    ? std::string("required")
+                    : f.need == FieldNeed::Alternative ? "unless " + f.def
+                    : f.def.empty()                    ? std::string("optional")
+                                                       : "default " + f.def;
+    // Whole numbers in full (seeds up to 2^53), others as %g.
+    const bool whole = f.integral || f.type == FieldType::Integer || f.type == FieldType::Integers;
+    const auto num = [whole](double x) {
+        char b[32];
+        std::snprintf(b, sizeof b, whole ? "%.0f" : "%g", x);
+        return std::string(b);
+    };
+    const bool array = f.type == FieldType::Numbers || f.type == FieldType::Integers;
+    std::string range;
+    if (f.min && f.max) {
+        range = "in [" + num(*f.min) + ", " + num(*f.max) + "]";
+    } else {
+        if (f.above) range = "> " + num(*f.above);
+        if (f.min) range = ">= " + num(*f.min);
+        if (f.max) range += (range.empty() ? "" : ", ") + std::string("<= ") + num(*f.max);
+    }
+    if (range.empty()) return s;
+    return s + ", " + (array ? "each " : "") + range;
+}
+
+const Field& FieldReader::declared(const Field& f, std::initializer_list<FieldType> as) const {
+    if (std::find(mAllowed.begin(), mAllowed.end(), &f) == mAllowed.end())
+        throw std::logic_error("field " + f.name + " is not declared for the object at " +
+                               pointer());
+    if (as.size() && std::find(as.begin(), as.end(), f.type) == as.end())
+        throw std::logic_error("field " + f.name + " of the object at " + pointer() +
+                               " is read as another type");
+    return f;
+}
+
+const Json* FieldReader::object(const Field& f) {
+    return mReader.object(declared(f, {FieldType::Object}).name, f.required());
+}
+
+std::optional<std::string> FieldReader::string(const Field& f) {
+    return mReader.string(declared(f, {FieldType::Text, FieldType::Choice}).name, f.required());
+}
+
+std::optional<double> FieldReader::number(const Field& f) {
+    return mReader.number(declared(f, {FieldType::Number}).name, f.required(), f.above, f.max);
+}
+
+std::optional<long long> FieldReader::integer(const Field& f, std::optional<double> max) {
+    const auto whole = [](std::optional<double> x) {
+        return x ? std::optional<long long>(static_cast<long long>(*x)) : std::nullopt;
+    };
+    return mReader.integer(declared(f, {FieldType::Integer}).name, f.required(), whole(f.min),
+                           whole(max ? max : f.max));
+}
+
+int FieldReader::choice(const Field& f, std::string& given) {
+    given = mReader.string(declared(f, {FieldType::Choice}).name, f.required()).value_or(f.def);
+    const auto it = std::find(f.choices.begin(), f.choices.end(), given);
+    return it == f.choices.end() ? -1 : int(it - f.choices.begin());
+}
+
+std::optional<std::vector<double>> FieldReader::numbers(const Field& f,
+                                                        std::optional<double> maxOverride) {
+    const Json* v = mReader.get(declared(f, {FieldType::Numbers, FieldType::Integers}).name);
+    if (!v) return std::nullopt;
+    const bool integers = f.type == FieldType::Integers;
+    const double lo = *f.min, hi = maxOverride ? *maxOverride : *f.max;
+    char range[96];
+    std::snprintf(range, sizeof range, " in [%g, %g]", lo, hi);
+    const std::string what = std::string(integers ? "integers" : "numbers") + range;
+    if (!v->is_array() || v->empty()) {
+        sink().error(pointerOf(f),
+                     "expected a non-empty array of " + what + ", got " + describeJsonType(*v));
+        return std::nullopt;
+    }
+    std::vector<double> out;
+    for (size_t i = 0; i < v->size(); ++i) {
+        const Json& x = (*v)[i];
+        const bool ok = (integers ? x.is_number_integer() : x.is_number()) &&
+                        x.get<double>() >= lo && x.get<double>() <= hi;
+        if (!ok) {
+            sink().error(pointerOf(f) + "/" + std::to_string(i),
+                         "expected one of " + what + ", got " + describeJsonType(x));
+            return std::nullopt;
+        }
+        out.push_back(x.get<double>());
+    }
+    return out;
+}
+
+}  // namespace blobflow
