@@ -49,7 +49,7 @@ const char* fieldTypeName(FieldType t) {
 }
 
 std::string fieldNeedAndRange(const Field& f) {
-    std::string s = f.need == FieldNeed::Required    ? std::string("required")
+    std::string s = f.need == FieldNeed::Required      ? std::string("required")
                     : f.need == FieldNeed::Alternative ? "unless " + f.def
                     : f.def.empty()                    ? std::string("optional")
                                                        : "default " + f.def;

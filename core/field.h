@@ -19,10 +19,10 @@ namespace blobflow {
 
 /// What a field takes.
 enum class FieldType : uint8_t {
-    Scalar,        ///< a number or a scalar track
-    Vec3,          ///< [x, y, z] or a vector track
-    Matrix,        ///< 4 rows of 4 numbers or a matrix track
-    Track,         ///< a track (or literal) of the type the parameter expects or the definitions tell
+    Scalar,  ///< a number or a scalar track
+    Vec3,    ///< [x, y, z] or a vector track
+    Matrix,  ///< 4 rows of 4 numbers or a matrix track
+    Track,   ///< a track (or literal) of the type the parameter expects or the definitions tell
     MatrixTracks,  ///< a non-empty array of matrix tracks
     Value,         ///< a literal of the type the parameter expects
     Values,        ///< a non-empty array of such literals
@@ -52,7 +52,8 @@ struct Field {
     FieldType type = FieldType::Number;
     FieldNeed need = FieldNeed::Optional;
     std::string doc = {};
-    std::string def = {};  ///< Optional: the value when absent, as listed; Alternative: the other form
+    std::string def =
+        {};  ///< Optional: the value when absent, as listed; Alternative: the other form
     std::optional<double> above = std::nullopt;  ///< exclusive minimum (of each, for arrays)
     std::optional<double> min = std::nullopt;    ///< inclusive minimum
     std::optional<double> max = std::nullopt;    ///< inclusive maximum
@@ -60,9 +61,9 @@ struct Field {
     std::string unit = {};                       ///< "m", "deg", "" for unitless
     std::string takes = {};  ///< Object(s): what it holds ("/anemone/body"), listed after the doc
     // A node parameter's default, given to the node when the file leaves it out.
-    double defaultNumber = 0.0;      ///< Scalar
-    glm::dvec3 defaultVector{0.0};   ///< Vec3 (a Matrix is the identity, a Choice `def`)
-    bool integral = false;           ///< Scalar: every value must be a whole number <= max
+    double defaultNumber = 0.0;     ///< Scalar
+    glm::dvec3 defaultVector{0.0};  ///< Vec3 (a Matrix is the identity, a Choice `def`)
+    bool integral = false;          ///< Scalar: every value must be a whole number <= max
 
     bool required() const { return need != FieldNeed::Optional; }
 };
@@ -83,8 +84,7 @@ public:
         : mReader(object, std::move(pointer), sink) {}
     /// ... with `fields` allowed.
     template <class Fields>
-    FieldReader(const Json& object, std::string pointer, DiagnosticSink& sink,
-                const Fields& fields)
+    FieldReader(const Json& object, std::string pointer, DiagnosticSink& sink, const Fields& fields)
         : FieldReader(object, std::move(pointer), sink) {
         allowAll(fields);
     }

@@ -595,16 +595,16 @@ namespace {
 
 Field strengthParam() {
     return param::scalar("strength", 1.0, std::nullopt, "",
-                             "field value on the skeleton (negative subtracts in a blend); with "
-                             "strength 1 and the wyvill kernel a lone primitive's surface is at "
-                             "half its radius of influence");
+                         "field value on the skeleton (negative subtracts in a blend); with "
+                         "strength 1 and the wyvill kernel a lone primitive's surface is at "
+                         "half its radius of influence");
 }
 
 Field kernelParam() {
     return param::choice("kernel", kernelNames(),
-                             "field function of the distance d: wyvill = Wyvill's soft-object "
-                             "polynomial, cubic = (1 - d^2/R^2)^3, metaball = Nishimura's "
-                             "piecewise quadratic");
+                         "field function of the distance d: wyvill = Wyvill's soft-object "
+                         "polynomial, cubic = (1 - d^2/R^2)^3, metaball = Nishimura's "
+                         "piecewise quadratic");
 }
 
 /// radius, strength and kernel: the parameters every Euclidean skeletal primitive ends with.
@@ -615,7 +615,7 @@ struct KernelParams {
     explicit KernelParams(NodeType& t)
         : radius(t.add<double>(
               param::scalar("radius", 1.0, 0.0, "m",
-                                "radius of influence R: the field is zero beyond it (> 0)"))),
+                            "radius of influence R: the field is zero beyond it (> 0)"))),
           strength(t.add<double>(strengthParam())),
           kernel(t.add<std::string>(kernelParam())) {}
 
@@ -710,8 +710,8 @@ NodeType discType() {
     const auto center =
         disc.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
     const auto axis = disc.add<Vec3>(axisParam("normal of the disc, any non-zero length"));
-    const auto radius = disc.add<double>(
-        param::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
+    const auto radius =
+        disc.add<double>(param::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
     const KernelParams kernel(disc);
     setBuild(disc, [=](const ParamValues& v) {
         return std::make_shared<DiscPrimitive>(v[center], v[axis], v[radius], kernel.of(v));
@@ -738,8 +738,7 @@ NodeType cylinderType() {
 NodeType coneType() {
     NodeType cone =
         primitiveType(NodeKind::Cone, "solid-cone skeleton: a cone with rounded tip and rim");
-    const auto apex =
-        cone.add<Vec3>(param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
+    const auto apex = cone.add<Vec3>(param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
     const auto base = cone.add<Vec3>(
         param::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
     const auto radius = cone.add<double>(

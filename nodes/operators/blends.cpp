@@ -354,10 +354,10 @@ void registerBlendNodes(NodeRegistry& registry) {
     t.summary =
         "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
         "the sum, large n tends to the union";
-    const auto n = t.add<double>(
-        param::scalar("n", 2.0, std::nullopt, "",
-                          "blend exponent, >= 1: 1 is the summation blend, larger values "
-                          "blend less, tending to the union (maximum)"));
+    const auto n =
+        t.add<double>(param::scalar("n", 2.0, std::nullopt, "",
+                                    "blend exponent, >= 1: 1 is the summation blend, larger values "
+                                    "blend less, tending to the union (maximum)"));
     t.minChildren = 1;
     t.maxChildren = -1;
     t.build = [n](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
@@ -372,10 +372,10 @@ void registerBlendNodes(NodeRegistry& registry) {
         "(sum), unlinked ones meet without blending and without a bulge where they touch";
     const auto links =
         cb.add<Links>(param::links("links",
-                                       "the blend graph: pairs of children that blend, by "
-                                       "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
-                                       "none: the union; no cycle (groups that all blend "
-                                       "with one another are one `blend` child)"));
+                                   "the blend graph: pairs of children that blend, by "
+                                   "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
+                                   "none: the union; no cycle (groups that all blend "
+                                   "with one another are one `blend` child)"));
     cb.minChildren = 1;
     cb.maxChildren = -1;
     cb.build = [links](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

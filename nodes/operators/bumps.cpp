@@ -156,8 +156,8 @@ void registerBumpNodes(NodeRegistry& registry) {
         param::integer("seed", 1, -1.0, 9007199254740992.0, "random seed (an integer >= 0)"));
     const auto count = t.add<double>(param::integer(
         "count", 100, 0.0, 1000000.0, "number of spheres (an integer, 1 to 1000000)"));
-    const auto radius = t.add<double>(
-        param::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
+    const auto radius =
+        t.add<double>(param::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
     const auto op = t.add<std::string>(param::choice(
         "op", {"union", "blend"},
         "how the spheres join the surface: union keeps them round, blend melts them in"));

@@ -112,8 +112,8 @@ void registerContactNodes(NodeRegistry& registry) {
         "shared contact surface without overlap, with a bulge around the contact";
     const auto bulge =
         t.add<double>(param::scalar("bulge", 0.1, std::nullopt, "",
-                                        "peak field added just outside the other child, >= 0; 0 "
-                                        "gives no bulge"));
+                                    "peak field added just outside the other child, >= 0; 0 "
+                                    "gives no bulge"));
     const auto width = t.add<double>(param::scalar(
         "bulge_width", 0.3, 0.0, "", "width of the swelling band, in field units, in (0, 0.5]"));
     t.minChildren = 2;

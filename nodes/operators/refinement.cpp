@@ -141,7 +141,7 @@ void registerRefinementNodes(NodeRegistry& registry) {
             "the global surface carry the details rigidly (anchors follow the surface)";
         const auto opParam = t.add<std::string>(
             param::choice("op", {"blend", "union", "intersection", "difference", "contact"},
-                              "refinement operation joining the details to the global surface"));
+                          "refinement operation joining the details to the global surface"));
         t.minChildren = 1;
         t.maxChildren = -1;
         t.build = [opParam](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
@@ -163,9 +163,9 @@ void registerRefinementNodes(NodeRegistry& registry) {
         t.summary =
             "marks where a detail is attached to its level's global surface (inside a "
             "refine node); without one, a detail is anchored at its bounds' centre";
-        const auto point = t.add<Vec3>(
-            param::vec3("point", true, Vec3(0.0), "m",
-                            "attachment point, in the global surface's undeformed space"));
+        const auto point =
+            t.add<Vec3>(param::vec3("point", true, Vec3(0.0), "m",
+                                    "attachment point, in the global surface's undeformed space"));
         t.minChildren = 1;
         t.maxChildren = 1;
         t.build = [point](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

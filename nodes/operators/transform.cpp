@@ -96,16 +96,16 @@ void registerTransformNodes(NodeRegistry& registry) {
     const auto translate =
         t.add<Vec3>(param::vec3("translate", false, Vec3(0.0), "m", "translation"));
     const auto axis = t.add<Vec3>(param::vec3("rotate_axis", false, Vec3(0.0, 1.0, 0.0), "",
-                                                  "rotation axis (any length > 0)"));
+                                              "rotation axis (any length > 0)"));
     const auto degrees =
         t.add<double>(param::scalar("rotate_degrees", 0.0, std::nullopt, "deg",
-                                        "rotation angle about rotate_axis, right-handed"));
+                                    "rotation angle about rotate_axis, right-handed"));
     const auto scale = t.add<Vec3>(
         param::vec3("scale", false, Vec3(1.0), "", "scale factors along x, y, z (non-zero)"));
     const auto matrix =
         t.add<Mat4>(param::matrix("matrix",
-                                      "any invertible affine matrix, applied after the "
-                                      "others (a matrix track: follow_path, compose, ...)"));
+                                  "any invertible affine matrix, applied after the "
+                                  "others (a matrix track: follow_path, compose, ...)"));
     t.minChildren = 1;
     t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

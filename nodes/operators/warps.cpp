@@ -718,9 +718,7 @@ namespace {
 
 Field axisParam(const char* doc) { return param::choice("axis", {"y", "x", "z"}, doc); }
 
-Field centerParam(const char* doc) {
-    return param::vec3("center", false, Vec3(0.0), "m", doc);
-}
+Field centerParam(const char* doc) { return param::vec3("center", false, Vec3(0.0), "m", doc); }
 
 NodeType twistType() {
     NodeType t;
@@ -733,8 +731,8 @@ NodeType twistType() {
         t.add<Vec3>(centerParam("a point of the twist axis; the angle is 0 at its level"));
     const auto rate =
         t.add<double>(param::scalar("rate", 0.0, std::nullopt, "deg/m",
-                                        "twist rate along the axis, right-handed about +axis; any "
-                                        "sign, 0 is the identity"));
+                                    "twist rate along the axis, right-handed about +axis; any "
+                                    "sign, 0 is the identity"));
     t.minChildren = 1;
     t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
@@ -755,10 +753,10 @@ NodeType taperType() {
         t.add<Vec3>(centerParam("a point of the taper axis; cross-sections scale about it"));
     const auto start =
         t.add<double>(param::scalar("start", 0.0, std::nullopt, "m",
-                                        "axis coordinate, from center, where scale_start applies"));
+                                    "axis coordinate, from center, where scale_start applies"));
     const auto end = t.add<double>(
         param::scalar("end", 1.0, std::nullopt, "m",
-                          "axis coordinate, from center, where scale_end applies; > start"));
+                      "axis coordinate, from center, where scale_end applies; > start"));
     const auto scaleStart = t.add<double>(param::scalar(
         "scale_start", 1.0, 0.0, "", "cross-section scale factor at start and before it, > 0"));
     const auto scaleEnd = t.add<double>(param::scalar(
@@ -789,18 +787,18 @@ NodeType bendType() {
         t.add<Vec3>(centerParam("a point of the bent axis; the bend angle is 0 at its level"));
     const auto direction =
         t.add<Vec3>(param::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
-                                    "side the axis bends toward; only its part across the axis "
-                                    "counts, which must not be 0"));
+                                "side the axis bends toward; only its part across the axis "
+                                "counts, which must not be 0"));
     const auto curvature =
         t.add<double>(param::scalar("curvature", 0.0, std::nullopt, "1/m",
-                                        "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
-                                        "away from direction; 0 is the identity"));
+                                    "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
+                                    "away from direction; 0 is the identity"));
     const auto start = t.add<double>(param::scalar(
         "start", 0.0, std::nullopt, "m", "bending region start along the axis, from center"));
     const auto end =
         t.add<double>(param::scalar("end", 1.0, std::nullopt, "m",
-                                        "bending region end along the axis, from center; >= start; "
-                                        "|curvature| (end - start) at most 2 pi"));
+                                    "bending region end along the axis, from center; >= start; "
+                                    "|curvature| (end - start) at most 2 pi"));
     t.minChildren = 1;
     t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

@@ -43,8 +43,8 @@ NodePtr NodeTemplate::pose(double t) const {
                 throw ValueError(path + "/" + spec.name + ": value is not finite" + atTime(t));
             if (spec.above && !(v > *spec.above)) {
                 std::ostringstream s;
-                s << path << "/" << spec.name << ": expected a value > " << *spec.above
-                  << ", got " << v << atTime(t);
+                s << path << "/" << spec.name << ": expected a value > " << *spec.above << ", got "
+                  << v << atTime(t);
                 throw ValueError(s.str());
             }
             values.scalars[spec.name] = v;

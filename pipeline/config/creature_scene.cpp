@@ -159,13 +159,17 @@ void readMaterial(FieldReader& parent, const Field& key, Material& m) {
 // /anemone
 const Field kAnSpecies = decl::other(T::Text, "species", "the species' name, for people");
 const Field kAnPosition = decl::other(T::Point, "position", "the anemone's position", "m");
-const Field kAnPath = decl::other(T::Vec3, "path", "placement: translate(path(t)) * matrix(t), after the response's own motion", "m");
+const Field kAnPath =
+    decl::other(T::Vec3, "path",
+                "placement: translate(path(t)) * matrix(t), after the response's own motion", "m");
 const Field kAnMatrix = decl::other(T::Matrix, "matrix", "placement: see path");
 const Field kAnBody = decl::object("body", "the column", "/anemone/body");
 const Field kAnPedal = decl::object("pedal_disc", "the foot", "/anemone/pedal_disc");
 const Field kAnOral = decl::object("oral_disc", "the top disc", "/anemone/oral_disc");
 const Field kAnDiscThickness = decl::length("disc_thickness", "thickness of both discs");
-const Field kAnBlend = decl::number("body_blend_exponent", "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)", 1.0, 16.0);
+const Field kAnBlend = decl::number(
+    "body_blend_exponent",
+    "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)", 1.0, 16.0);
 const Field kAnTentacles = decl::object("tentacles", "the tentacles", "/anemone/tentacles");
 const Field kAnMaterials = decl::object("materials", "the parts' materials", "/anemone/materials");
 const CreatureSection kAnemoneSection{
@@ -183,29 +187,41 @@ const CreatureSection kPedalSection{"/anemone/pedal_disc", "the foot", {&kPedalR
 
 const Field kOralRadius = decl::length("radius", "oral disc radius");
 const Field kOralMouth = decl::length("mouth_radius", "mouth radius");
-const CreatureSection kOralSection{"/anemone/oral_disc", "the top disc", {&kOralRadius, &kOralMouth}};
+const CreatureSection kOralSection{
+    "/anemone/oral_disc", "the top disc", {&kOralRadius, &kOralMouth}};
 
-const Field kTePattern = decl::list(T::Integers, "pattern", "tentacles per cycle, innermost first", 1, 1000);
-const Field kTeDivergence = decl::number("divergence_degrees", "angle from one tentacle base to the next (137.5)", 0.0, 360.0);
-const Field kTeBaseRadius = decl::list(T::Numbers, "base_radius", "tentacle base radius: one (> 0), or one per cycle", 1e-9, 1.0, "m");
+const Field kTePattern =
+    decl::list(T::Integers, "pattern", "tentacles per cycle, innermost first", 1, 1000);
+const Field kTeDivergence = decl::number(
+    "divergence_degrees", "angle from one tentacle base to the next (137.5)", 0.0, 360.0);
+const Field kTeBaseRadius = decl::list(
+    T::Numbers, "base_radius", "tentacle base radius: one (> 0), or one per cycle", 1e-9, 1.0, "m");
 const Field kTeLength = decl::length("length", "tentacle length");
 const Field kTeTipRadius = decl::length("tip_radius", "tentacle tip radius");
 const Field kTeSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
-const Field kTeNoise = decl::number("noise_frequency", "frequency of the tentacles' noise (Hz, 0.3)", 1e-6, 100.0);
-const Field kTeLayers = decl::object("layers", "the cycles' rest bends, innermost first (default: the paper's four)", "non-empty array of /anemone/tentacles/layers/N", T::Objects);
+const Field kTeNoise =
+    decl::number("noise_frequency", "frequency of the tentacles' noise (Hz, 0.3)", 1e-6, 100.0);
+const Field kTeLayers =
+    decl::object("layers", "the cycles' rest bends, innermost first (default: the paper's four)",
+                 "non-empty array of /anemone/tentacles/layers/N", T::Objects);
 const CreatureSection kTentaclesSection{"/anemone/tentacles",
-                                "the tentacles",
-                                {&kTePattern, &kTeDivergence, &kTeBaseRadius, &kTeLength,
-                                 &kTeTipRadius, &kTeSeed, &kTeNoise, &kTeLayers}};
+                                        "the tentacles",
+                                        {&kTePattern, &kTeDivergence, &kTeBaseRadius, &kTeLength,
+                                         &kTeTipRadius, &kTeSeed, &kTeNoise, &kTeLayers}};
 
-const Field kLaDirection = decl::choice("direction", "which way the layer's tentacles bend", {"inward", "outward", "either", "random"});
-const Field kLaMin = decl::number("min_degrees", "least rest bend; 0 <= min_degrees <= max_degrees <= 300", {}, {}, N::Required);
+const Field kLaDirection = decl::choice("direction", "which way the layer's tentacles bend",
+                                        {"inward", "outward", "either", "random"});
+const Field kLaMin = decl::number(
+    "min_degrees", "least rest bend; 0 <= min_degrees <= max_degrees <= 300", {}, {}, N::Required);
 const Field kLaMax = decl::number("max_degrees", "largest rest bend", {}, {}, N::Required);
-const Field kLaNoiseBend = decl::number("noise_bend_degrees", "noise on the bend angle (deg)", 0.0, 90.0);
-const Field kLaNoiseDirection = decl::number("noise_direction_degrees", "noise on the bend direction (deg)", 0.0, 180.0);
-const CreatureSection kLayerSection{"/anemone/tentacles/layers/N",
-                            "one layer of tentacles",
-                            {&kLaDirection, &kLaMin, &kLaMax, &kLaNoiseBend, &kLaNoiseDirection}};
+const Field kLaNoiseBend =
+    decl::number("noise_bend_degrees", "noise on the bend angle (deg)", 0.0, 90.0);
+const Field kLaNoiseDirection =
+    decl::number("noise_direction_degrees", "noise on the bend direction (deg)", 0.0, 180.0);
+const CreatureSection kLayerSection{
+    "/anemone/tentacles/layers/N",
+    "one layer of tentacles",
+    {&kLaDirection, &kLaMin, &kLaMax, &kLaNoiseBend, &kLaNoiseDirection}};
 
 const Field kMaColumn = decl::object("column", "the column's", "material");
 const Field kMaDiscs = decl::object("discs", "the discs'", "material");
@@ -221,19 +237,28 @@ const Field kStArmBase = decl::length("arm_base_radius", "arm radius at the disc
 const Field kStArmTip = decl::length("arm_tip_radius", "arm radius at the tip");
 const Field kStDisc = decl::length("disc_radius", "central disc radius");
 const Field kStThickness = decl::length("thickness", "body thickness");
-const Field kStAngles = decl::list(T::Numbers, "arm_angles_degrees", "each arm's angle about the disc, or a scalar track read at each arm's index", -360.0, 720.0, "deg");
+const Field kStAngles =
+    decl::list(T::Numbers, "arm_angles_degrees",
+               "each arm's angle about the disc, or a scalar track read at each arm's index",
+               -360.0, 720.0, "deg");
 const Field kStBumps = decl::object("bumps", "the skin's bumps", "/starfish/bumps");
 const Field kStMaterial = decl::object("material", "the skin's material", "material");
-const Field kStTexture = decl::object("texture", "the skin's mottling", "/starfish/texture, or false for a plain skin");
-const Field kStPath = decl::other(T::Vec3, "path", "the star's centre; the star turns to follow it, arm 0 leading", "m", N::Required);
-const Field kStHeading = decl::other(T::Scalar, "heading_degrees", "the star's heading instead of following the path", "deg");
-const Field kStNoise = decl::object("arm_bend_noise", "each arm's noisy bending", "/starfish/arm_bend_noise");
+const Field kStTexture =
+    decl::object("texture", "the skin's mottling", "/starfish/texture, or false for a plain skin");
+const Field kStPath =
+    decl::other(T::Vec3, "path", "the star's centre; the star turns to follow it, arm 0 leading",
+                "m", N::Required);
+const Field kStHeading = decl::other(T::Scalar, "heading_degrees",
+                                     "the star's heading instead of following the path", "deg");
+const Field kStNoise =
+    decl::object("arm_bend_noise", "each arm's noisy bending", "/starfish/arm_bend_noise");
 const Field kStReach = decl::object("reach", "an arm reaching out", "/starfish/reach");
-const CreatureSection kStarfishSection{"/starfish",
-                               "the sea star (\"preset\": a species file, overridden key by key)",
-                               {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip,
-                                &kStDisc, &kStThickness, &kStAngles, &kStBumps, &kStMaterial,
-                                &kStTexture, &kStPath, &kStHeading, &kStNoise, &kStReach}};
+const CreatureSection kStarfishSection{
+    "/starfish",
+    "the sea star (\"preset\": a species file, overridden key by key)",
+    {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip, &kStDisc, &kStThickness,
+     &kStAngles, &kStBumps, &kStMaterial, &kStTexture, &kStPath, &kStHeading, &kStNoise,
+     &kStReach}};
 
 const Field kBuPerArm = decl::integer("per_arm", "bumps per arm", 0, 10000);
 const Field kBuRadius = decl::length("radius", "bump radius");
@@ -241,24 +266,30 @@ const Field kBuSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
 const CreatureSection kBumpsSection{
     "/starfish/bumps", "the skin's bumps", {&kBuPerArm, &kBuRadius, &kBuSeed}};
 
-const Field kTxColor = decl::list(T::Numbers, "color", "the mottles' linear RGB [r, g, b]", 0.0, 1.0);
+const Field kTxColor =
+    decl::list(T::Numbers, "color", "the mottles' linear RGB [r, g, b]", 0.0, 1.0);
 const Field kTxSize = decl::length("size", "mottle size");
 const Field kTxCoverage = decl::number("coverage", "share of the skin mottled, in [0, 1]", {}, 1.0);
 const Field kTxSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
 const CreatureSection kTextureSection{
     "/starfish/texture", "the skin's mottling", {&kTxColor, &kTxSize, &kTxCoverage, &kTxSeed}};
 
-const Field kNoAmplitude = decl::number("amplitude_degrees", "bend amplitude (deg; below 0 is 0)", {}, 90.0);
+const Field kNoAmplitude =
+    decl::number("amplitude_degrees", "bend amplitude (deg; below 0 is 0)", {}, 90.0);
 const Field kNoFrequency = decl::number("frequency", "bend frequency (1/s)", 0.0, {});
 const Field kNoSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
-const Field kNoArms = decl::list(T::Integers, "arms", "which arms bend with noise (default all), each < arms", 0.0, 49.0);
+const Field kNoArms = decl::list(
+    T::Integers, "arms", "which arms bend with noise (default all), each < arms", 0.0, 49.0);
 const CreatureSection kArmNoiseSection{"/starfish/arm_bend_noise",
-                               "each arm's noisy bending",
-                               {&kNoAmplitude, &kNoFrequency, &kNoSeed, &kNoArms}};
+                                       "each arm's noisy bending",
+                                       {&kNoAmplitude, &kNoFrequency, &kNoSeed, &kNoArms}};
 
-const Field kReArm = decl::integer("arm", "the arm that lifts to touch the tentacles, < arms", 0.0, 49.0, N::Required);
-const Field kReDegrees = decl::other(T::Scalar, "degrees", "the reaching arm's bend", "deg", N::Required);
-const CreatureSection kReachSection{"/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
+const Field kReArm = decl::integer("arm", "the arm that lifts to touch the tentacles, < arms", 0.0,
+                                   49.0, N::Required);
+const Field kReDegrees =
+    decl::other(T::Scalar, "degrees", "the reaching arm's bend", "deg", N::Required);
+const CreatureSection kReachSection{
+    "/starfish/reach", "an arm reaching out", {&kReArm, &kReDegrees}};
 
 /// A layer of /anemone/tentacles/layers: its direction and its range of angles.
 TentacleLayer readTentacleLayer(const Json& v, const std::string& pointer, DiagnosticSink& sink) {
@@ -535,35 +566,41 @@ const std::pair<const char*, Phase> kPhaseNames[] = {{"initial_response", Phase:
                                                      {"recovery", Phase::Recovery}};
 
 // /response
-const Field kReLatency = decl::number("latency", "seconds from a contact to the response, >= 0 (5)", {}, 3600.0);
-const Field kReThreshold = decl::number("contact_threshold", "both fields reach it at a common point: the surfaces touch", 0.0, 1.0);
-const Field kReStep = decl::number("contact_step", "seconds between contact tests (default: one frame, at most 0.1)", 0.0, 10.0);
-const Field kRePhases = decl::object("phases", "the phases, in order (default: the paper's)", "array of at most 64 /response/phases/N", T::Objects);
+const Field kReLatency =
+    decl::number("latency", "seconds from a contact to the response, >= 0 (5)", {}, 3600.0);
+const Field kReThreshold = decl::number(
+    "contact_threshold", "both fields reach it at a common point: the surfaces touch", 0.0, 1.0);
+const Field kReStep = decl::number(
+    "contact_step", "seconds between contact tests (default: one frame, at most 0.1)", 0.0, 10.0);
+const Field kRePhases = decl::object("phases", "the phases, in order (default: the paper's)",
+                                     "array of at most 64 /response/phases/N", T::Objects);
 const CreatureSection kResponseSection{"/response",
-                               "the anemone's escape response to the star",
-                               {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
+                                       "the anemone's escape response to the star",
+                                       {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
 
-const Field kPhPhase = decl::choice("phase", "which phase", {"initial_response", "elongation", "detachment", "swimming", "recovery"});
+const Field kPhPhase =
+    decl::choice("phase", "which phase",
+                 {"initial_response", "elongation", "detachment", "swimming", "recovery"});
 const Field kPhDuration = decl::number("duration", "seconds", 0.0, 3600.0, N::Required);
 const Field kPhIntensity = decl::number("intensity", "how strongly", 0.0, 10.0);
 const CreatureSection kPhaseSection{"/response/phases/N",
-                            "one phase (with the fields of its kind below)",
-                            {&kPhPhase, &kPhDuration, &kPhIntensity}};
+                                    "one phase (with the fields of its kind below)",
+                                    {&kPhPhase, &kPhDuration, &kPhIntensity}};
 
 const Field kElVolume = decl::number("volume_gain", "relative volume gained", -0.9, 2.0);
 const Field kElStretch = decl::number("stretch", "column stretch factor", 0.2, 5.0);
 const Field kElGrowth = decl::number("tentacle_growth", "tentacle length factor", 0.1, 5.0);
 const CreatureSection kElongationSection{"/response/phases/N (elongation)",
-                                 "the column stretches",
-                                 {&kElVolume, &kElStretch, &kElGrowth}};
+                                         "the column stretches",
+                                         {&kElVolume, &kElStretch, &kElGrowth}};
 
 const Field kDePedal = decl::number("pedal_shrink", "pedal disc scale", 0.2, 1.0);
 const Field kDeDome = decl::number("dome_height", "height of the pedal disc's dome (m)", 0.0, 1.0);
 const Field kDeJerk = decl::number("jerk_height", "height of the upward jerk (m)", {}, 10.0);
 const Field kDeSpins = decl::number("spins", "turns about the axis while detaching", {}, 100.0);
 const CreatureSection kDetachmentSection{"/response/phases/N (detachment)",
-                                 "the foot lets go",
-                                 {&kDePedal, &kDeDome, &kDeJerk, &kDeSpins}};
+                                         "the foot lets go",
+                                         {&kDePedal, &kDeDome, &kDeJerk, &kDeSpins}};
 
 const Field kSwFlexions = decl::integer("flexions", "swimming flexions", 0, 1000);
 const Field kSwBend = decl::number("bend_degrees", "bend of each flexion", {}, 180.0);
@@ -581,8 +618,8 @@ const Field kRcFall = decl::number("fall_degrees", "tilt of the fall", {}, 180.0
 const Field kRcFallSeconds = decl::number("fall_seconds", "seconds of the fall", 0.0, 3600.0);
 const Field kRcInert = decl::number("inert_seconds", "seconds lying inert", 0.0, 3600.0);
 const CreatureSection kRecoverySection{"/response/phases/N (recovery)",
-                               "the anemone falls and rests",
-                               {&kRcFall, &kRcFallSeconds, &kRcInert}};
+                                       "the anemone falls and rests",
+                                       {&kRcFall, &kRcFallSeconds, &kRcInert}};
 
 ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold,
                               double& step) {
@@ -607,7 +644,8 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
             if (phases->size() > 64)  // each frame's pose walks them
                 sink.error(pp, "expected at most 64 phases, got " + std::to_string(phases->size()));
             for (size_t i = 0; i < phases->size() && i < 64; ++i) {
-                FieldReader fr((*phases)[i], pp + "/" + std::to_string(i), sink, kPhaseSection.fields);
+                FieldReader fr((*phases)[i], pp + "/" + std::to_string(i), sink,
+                               kPhaseSection.fields);
                 PhaseSettings ph;
                 if (auto name = fr.string(kPhPhase)) {
                     bool known = false;

@@ -207,9 +207,8 @@ bool readParams(FieldReader& reader, const Json& v, const NodeType& type, TrackR
         ParamBinding binding;
         if (!pv)
             binding = defaultBinding(spec, pp, tracks);
-        else if (!readParam(spec, *pv, pp,
-                            reader.json().has("children") ? &v["children"] : nullptr, tracks,
-                            sink, binding))
+        else if (!readParam(spec, *pv, pp, reader.json().has("children") ? &v["children"] : nullptr,
+                            tracks, sink, binding))
             ok = false;
         out.params[spec.name] = std::move(binding);
     }

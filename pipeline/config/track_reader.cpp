@@ -159,8 +159,7 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
 }
 
 /// A NURBS track's "weights": one > 0 per control point (n). Null after reporting.
-std::optional<std::vector<double>> readWeights(FieldReader& r, size_t n,
-                                               DiagnosticSink& sink) {
+std::optional<std::vector<double>> readWeights(FieldReader& r, size_t n, DiagnosticSink& sink) {
     const Json* w = r.get(tf::kWeights);
     const auto ws = readValues<double>(w, r.pointerOf(tf::kWeights), sink);
     if (!ws) return std::nullopt;
@@ -803,8 +802,7 @@ TrackPtr<T> TrackReader::readCurve(FieldReader& r, TrackKind kind) {
     }
     int degree = int(n) - 1;  // a Bezier curve's degree is fixed by its points
     if (kind != TrackKind::Bezier) {
-        const Field& degreeField =
-            kind == TrackKind::Nurbs ? tf::kNurbsDegree : tf::kBsplineDegree;
+        const Field& degreeField = kind == TrackKind::Nurbs ? tf::kNurbsDegree : tf::kBsplineDegree;
         const auto d = r.integer(degreeField);
         if (kind == TrackKind::Bspline && !r.has(degreeField))
             degree = 3;
@@ -859,9 +857,9 @@ TrackPtr<T> TrackReader::readCombination(FieldReader& r, TrackKind kind) {
         op == CombineOp::Divide && self == TrackType::Vec3 ? TrackType::Scalar : self);
 
     auto refuse = [&] {
-        mSink.error(r.json().pointerOf(kTrackKindKey), "cannot " + std::string(trackKindName(kind)) + " " +
-                                         typeName(ta) + " and " + typeName(tb) + " into " +
-                                         typeName(self));
+        mSink.error(r.json().pointerOf(kTrackKindKey),
+                    "cannot " + std::string(trackKindName(kind)) + " " + typeName(ta) + " and " +
+                        typeName(tb) + " into " + typeName(self));
         return TrackPtr<T>();
     };
     // Divisors must not reach zero anywhere the scene samples them.

@@ -1,6 +1,7 @@
 # Scene loading, the stages, running them and the tools, called as functions (label pipeline).
 blobflow_test(scene_test scene scene_test.cpp)
 blobflow_test(track_reader_test scene track_reader_test.cpp)
+blobflow_test(fields_test scene fields_test.cpp)
 blobflow_test(load_limits_test scene load_limits_test.cpp)
 add_dependencies(load_limits_test blobflow)
 blobflow_test(levelset_test levelset levelset_test.cpp)
