@@ -56,8 +56,9 @@ std::string fieldNeedAndRange(const Field& f) {
     // Whole numbers in full (seeds up to 2^53), others as %g.
     const bool whole = f.integral || f.type == FieldType::Integer || f.type == FieldType::Integers;
     const auto num = [whole](double x) {
+        if (!whole) return describeNumber(x);
         char b[32];
-        std::snprintf(b, sizeof b, whole ? "%.0f" : "%g", x);
+        std::snprintf(b, sizeof b, "%.0f", x);
         return std::string(b);
     };
     const bool array = f.type == FieldType::Numbers || f.type == FieldType::Integers;

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <iterator>
 #include <memory>
@@ -33,6 +34,12 @@ std::string describeJsonType(const Json& v) {
         default:
             return "a binary value";
     }
+}
+
+std::string describeNumber(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
 }
 
 std::string jsonPointerEscape(const std::string& key) {

@@ -17,6 +17,9 @@ using Json = nlohmann::json;
 /// Short description of a JSON value's type for messages: "a string", "an array", ...
 std::string describeJsonType(const Json& v);
 
+/// A number as messages and listings write it: "%g" (0.5, 1e+06).
+std::string describeNumber(double v);
+
 /// Reads the members of one JSON object, reporting every problem to a DiagnosticSink with the
 /// member's JSON pointer. Each read marks the key as used; finish() reports the keys never read
 /// (typos never pass silently).

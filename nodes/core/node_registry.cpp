@@ -1,7 +1,5 @@
 #include "nodes/core/node_registry.h"
 
-#include <cstdio>
-
 namespace blobflow {
 
 const Field* NodeType::findParam(const std::string& n) const {
@@ -32,12 +30,6 @@ std::vector<const NodeType*> NodeRegistry::types() const {
 namespace param {
 namespace {
 
-std::string number(double x) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", x);
-    return b;
-}
-
 Field make(std::string name, FieldType type, bool required, std::string def, std::string unit,
            std::string doc) {
     Field p;
@@ -54,7 +46,7 @@ Field make(std::string name, FieldType type, bool required, std::string def, std
 
 Field scalar(std::string name, double def, std::optional<double> above, std::string unit,
              std::string doc) {
-    Field p = make(std::move(name), FieldType::Scalar, false, number(def), std::move(unit),
+    Field p = make(std::move(name), FieldType::Scalar, false, describeNumber(def), std::move(unit),
                    std::move(doc));
     p.defaultNumber = def;
     p.above = above;
@@ -70,7 +62,8 @@ Field integer(std::string name, double def, double above, double max, std::strin
 
 Field vec3(std::string name, bool required, Vec3 def, std::string unit, std::string doc) {
     Field p = make(std::move(name), FieldType::Vec3, required,
-                   "[" + number(def.x) + ", " + number(def.y) + ", " + number(def.z) + "]",
+                   "[" + describeNumber(def.x) + ", " + describeNumber(def.y) + ", " +
+                       describeNumber(def.z) + "]",
                    std::move(unit), std::move(doc));
     p.defaultVector = def;
     return p;

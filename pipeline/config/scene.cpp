@@ -13,19 +13,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <functional>
 #include <iterator>
 
 namespace blobflow {
 
 namespace {
-
-std::string describe(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
 
 /// A blend graph: [[a, b], ...], each end a child's index or the "name" of one of the children.
 bool readLinks(const Json& v, const std::string& pointer, const Json* children,
@@ -362,7 +355,8 @@ void readStageSettings(JsonObjectReader& root, DiagnosticSink& sink, Scene& scen
             if (*a >= 0.0 && *a <= 1.0)
                 scene.adaptivity = *a;
             else
-                sink.error("/mesh/adaptivity", "expected a number in [0, 1], got " + describe(*a));
+                sink.error("/mesh/adaptivity",
+                           "expected a number in [0, 1], got " + describeNumber(*a));
         }
         r.finish();
     }
@@ -390,8 +384,9 @@ void readStageSettings(JsonObjectReader& root, DiagnosticSink& sink, Scene& scen
         if (scene.preview.fps && std::floor(seconds * *scene.preview.fps + 1e-9) + 1 > kMaxFrames)
             sink.error("/preview/fps",
                        "expected at most " + std::to_string(kMaxFrames) + " preview frames, got " +
-                           describe(std::floor(seconds * *scene.preview.fps + 1e-9) + 1) + " (" +
-                           describe(seconds) + " s at " + describe(*scene.preview.fps) + " fps)");
+                           describeNumber(std::floor(seconds * *scene.preview.fps + 1e-9) + 1) +
+                           " (" + describeNumber(seconds) + " s at " +
+                           describeNumber(*scene.preview.fps) + " fps)");
     }
 }
 
@@ -549,11 +544,11 @@ Scene parseScene(const std::string& text, const std::string& fileName,
     countLoadWork(tracks, scene, nodeCount, frames);
     readSubject(root, sink, scene);
     if (scene.loadWork.poseWork > kMaxPoseWork)
-        sink.error("/frames/end", "posing the scene's " + describe(nodeCount) +
-                                      " nodes at each of its " + describe(frames) + " frames (" +
-                                      describe(scene.loadWork.poseWork) +
-                                      ") is more than the limit of " + describe(kMaxPoseWork) +
-                                      ": expected fewer frames or fewer nodes");
+        sink.error("/frames/end",
+                   "posing the scene's " + describeNumber(nodeCount) + " nodes at each of its " +
+                       describeNumber(frames) + " frames (" +
+                       describeNumber(scene.loadWork.poseWork) + ") is more than the limit of " +
+                       describeNumber(kMaxPoseWork) + ": expected fewer frames or fewer nodes");
     root.finish();
     sink.throwIfAny();
     checkIndexRange(scene);
@@ -610,11 +605,11 @@ std::optional<Diagnostic> Scene::indexRangeProblem(double t, double voxel) const
                               reach(Box3::around(creatures->starfishPath->at(t), 0.0)) > limit;
         d.pointer = starAway ? "/starfish/path" : "/anemone/position";
     }
-    d.message = "the surface reaches " + describe(reach(b)) +
-                " m from the origin at t = " + describe(t) + " s: at the voxel size " +
-                describe(voxel) + " m that is beyond the " + describe(kMaxVoxelIndex) +
-                " voxels OpenVDB's coordinates hold; expected a scene within " + describe(limit) +
-                " m of the origin (or a larger voxel size)";
+    d.message = "the surface reaches " + describeNumber(reach(b)) +
+                " m from the origin at t = " + describeNumber(t) + " s: at the voxel size " +
+                describeNumber(voxel) + " m that is beyond the " + describeNumber(kMaxVoxelIndex) +
+                " voxels OpenVDB's coordinates hold; expected a scene within " +
+                describeNumber(limit) + " m of the origin (or a larger voxel size)";
     return d;
 }
 

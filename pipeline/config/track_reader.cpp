@@ -50,12 +50,6 @@ const char* typeName(TrackType t) {
     return "?";
 }
 
-std::string num(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
-
 std::optional<double> readNumber(const Json& v, const std::string& p, DiagnosticSink& sink) {
     if (!v.is_number()) {
         sink.error(p, "expected a number, got " + describeJsonType(v));
@@ -117,7 +111,7 @@ std::optional<T> readValue(const Json& v, const std::string& p, DiagnosticSink& 
 
 bool aboveMinimum(double v, std::optional<double> min, const std::string& p, DiagnosticSink& sink) {
     if (min && !(v > *min)) {
-        sink.error(p, "expected a number > " + num(*min) + ", got " + num(v));
+        sink.error(p, "expected a number > " + describeNumber(*min) + ", got " + describeNumber(v));
         return false;
     }
     return true;
@@ -172,7 +166,7 @@ std::optional<std::vector<double>> readWeights(FieldReader& r, size_t n, Diagnos
     for (size_t i = 0; i < n; ++i)
         if (!((*ws)[i] > 0.0)) {
             sink.error(r.pointerOf(tf::kWeights) + "/" + std::to_string(i),
-                       "expected a weight > 0, got " + num((*ws)[i]));
+                       "expected a weight > 0, got " + describeNumber((*ws)[i]));
             return std::nullopt;
         }
     return ws;
@@ -230,8 +224,9 @@ ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, std::option
         for (double time : checkTimes(t)) {
             const double x = t->at(time);
             if (!(x > *min)) {
-                mSink.error(p, "expected values > " + num(*min) + ", but the track reaches " +
-                                   num(x) + " at t = " + num(time) + " s");
+                mSink.error(p, "expected values > " + describeNumber(*min) +
+                                   ", but the track reaches " + describeNumber(x) +
+                                   " at t = " + describeNumber(time) + " s");
                 return nullptr;
             }
         }
@@ -246,8 +241,9 @@ bool TrackReader::checkInteger(const ScalarTrack& t, const std::string& p, doubl
         if (x != std::floor(x) || x > max) {
             char limit[32];
             std::snprintf(limit, sizeof limit, "%.0f", max);
-            mSink.error(p, "expected an integer <= " + std::string(limit) + ", got " + num(x) +
-                               (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+            mSink.error(
+                p, "expected an integer <= " + std::string(limit) + ", got " + describeNumber(x) +
+                       (mCheckTimes.size() > 1 ? " at t = " + describeNumber(time) + " s" : ""));
             return false;
         }
     }
@@ -258,8 +254,9 @@ bool TrackReader::checkUnitRange(const ScalarTrack& t, const std::string& p) {
     for (double time : checkTimes(t)) {
         const double x = t->at(time);
         if (!(x >= 0.0 && x <= 1.0)) {
-            mSink.error(p, "expected a number in [0, 1], got " + num(x) +
-                               (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+            mSink.error(
+                p, "expected a number in [0, 1], got " + describeNumber(x) +
+                       (mCheckTimes.size() > 1 ? " at t = " + describeNumber(time) + " s" : ""));
             return false;
         }
     }
@@ -271,9 +268,12 @@ bool TrackReader::checkUnitRange(const Vec3Track& t, const std::string& p) {
         const Vec3 x = t->at(time);
         for (int k = 0; k < 3; ++k)
             if (!(x[k] >= 0.0 && x[k] <= 1.0)) {
-                mSink.error(p, "expected [r, g, b] with each in [0, 1] (linear RGB), got [" +
-                                   num(x.x) + ", " + num(x.y) + ", " + num(x.z) + "]" +
-                                   (mCheckTimes.size() > 1 ? " at t = " + num(time) + " s" : ""));
+                mSink.error(
+                    p,
+                    "expected [r, g, b] with each in [0, 1] (linear RGB), got [" +
+                        describeNumber(x.x) + ", " + describeNumber(x.y) + ", " +
+                        describeNumber(x.z) + "]" +
+                        (mCheckTimes.size() > 1 ? " at t = " + describeNumber(time) + " s" : ""));
                 return false;
             }
     }
@@ -309,17 +309,18 @@ bool TrackReader::charge(const Json& v, const std::string& p) {
         return true;
     const double cost = sampleCost(v);
     if (cost > kMaxSampleCost) {
-        mSink.error(p, "one sample of this track costs about " + num(cost) +
+        mSink.error(p, "one sample of this track costs about " + describeNumber(cost) +
                            " evaluations (shared tracks combined with themselves count each "
                            "time), more than the limit of " +
-                           num(kMaxSampleCost));
+                           describeNumber(kMaxSampleCost));
         return false;
     }
     mLoadWork += cost * double(std::max<size_t>(mCheckTimes.size(), 1));
     if (mLoadWork <= kMaxLoadWork) return true;
     if (!mOverBudget)
         mSink.error(p, "checking the scene's tracks at its " + std::to_string(mCheckTimes.size()) +
-                           " sample times (4 a frame) would cost more than " + num(kMaxLoadWork) +
+                           " sample times (4 a frame) would cost more than " +
+                           describeNumber(kMaxLoadWork) +
                            " evaluations by this track: expected fewer frames, or cheaper tracks "
                            "(fewer noise octaves, curve points or nested combinations)");
     mOverBudget = true;
@@ -606,8 +607,9 @@ TrackPtr<T> TrackReader::readKeys(FieldReader& r, std::optional<double> min) {
             continue;
         }
         if (!parsed.empty() && !(*time > parsed.back().first)) {
-            mSink.error(ip + "/0", "key times must be strictly increasing: " + num(*time) +
-                                       " follows " + num(parsed.back().first));
+            mSink.error(ip + "/0",
+                        "key times must be strictly increasing: " + describeNumber(*time) +
+                            " follows " + describeNumber(parsed.back().first));
             ok = false;
         }
         parsed.emplace_back(*time, *value);
@@ -623,8 +625,8 @@ TrackPtr<T> TrackReader::readUniform(FieldReader& r, std::optional<double> min) 
     const auto values =
         readValues<T>(r.get(tf::kUniformValues), r.pointerOf(tf::kUniformValues), mSink, min);
     if (start && end && !(*end > *start)) {
-        mSink.error(r.pointerOf(tf::kUniformEnd),
-                    "expected end > start " + num(*start) + ", got " + num(*end));
+        mSink.error(r.pointerOf(tf::kUniformEnd), "expected end > start " + describeNumber(*start) +
+                                                      ", got " + describeNumber(*end));
         return nullptr;
     }
     if (!start || !end || !values) return nullptr;
@@ -657,8 +659,8 @@ TrackPtr<T> TrackReader::readData(FieldReader& r, std::optional<double> min) {
     for (size_t i = 0; i < times->size(); ++i) {
         if (i > 0 && !((*times)[i] > (*times)[i - 1])) {
             mSink.error(r.pointerOf(tf::kDataTimes) + "/" + std::to_string(i),
-                        "times must be strictly increasing: " + num((*times)[i]) + " follows " +
-                            num((*times)[i - 1]));
+                        "times must be strictly increasing: " + describeNumber((*times)[i]) +
+                            " follows " + describeNumber((*times)[i - 1]));
             ok = false;
         }
         keys.emplace_back((*times)[i], (*values)[i]);
@@ -786,8 +788,8 @@ TrackPtr<T> TrackReader::readCurve(FieldReader& r, TrackKind kind) {
     const auto end = r.number(tf::kCurveEnd);
     const auto points = readValues<T>(r.get(tf::kPoints), r.pointerOf(tf::kPoints), mSink);
     if (start && end && !(*end > *start)) {
-        mSink.error(r.pointerOf(tf::kCurveEnd),
-                    "expected end > start " + num(*start) + ", got " + num(*end));
+        mSink.error(r.pointerOf(tf::kCurveEnd), "expected end > start " + describeNumber(*start) +
+                                                    ", got " + describeNumber(*end));
         return nullptr;
     }
     if (!start || !end || !points) return nullptr;
@@ -868,7 +870,8 @@ TrackPtr<T> TrackReader::readCombination(FieldReader& r, TrackKind kind) {
         for (size_t i = 0; i < mCheckTimes.size(); ++i) {
             const auto v = divisor->at(mCheckTimes[i]);
             if (anyZero(v) || (i > 0 && signChange(divisor->at(mCheckTimes[i - 1]), v))) {
-                mSink.error(pb, "the divisor reaches zero near t = " + num(mCheckTimes[i]) + " s");
+                mSink.error(pb, "the divisor reaches zero near t = " +
+                                    describeNumber(mCheckTimes[i]) + " s");
                 return false;
             }
         }
