@@ -88,18 +88,31 @@ bool readLinks(const Json& v, const std::string& pointer, const Json* children,
 /// Deeper trees are refused: posing and evaluation recurse once per level.
 constexpr int kMaxNodeDepth = 256;
 
+// A node's own keys and its material's, declared as its parameters are (core/field.h).
+using T = FieldType;
+using N = FieldNeed;
+const Field kNodeType{"type", T::Text, N::Required, "the node's type"};
+const Field kNodeName{"name", T::Text, N::Optional, "a label, for people reading the file"};
+const Field kNodeMaterial{"material", T::Object, N::Optional, "the node's material", "", {}, {}, {},
+                          {},         {},        "material"};
+const Field kNodeChildren{"children", T::Objects, N::Optional, "the child nodes"};
+const Field* const kNodeKeys[] = {&kNodeType, &kNodeName, &kNodeMaterial, &kNodeChildren};
+const Field kMaterialColor{"color", T::Vec3, N::Optional, "linear RGB, each in [0, 1]"};
+const Field kMaterialRoughness{"roughness", T::Scalar, N::Optional, "in [0, 1]"};
+const Field* const kMaterialKeys[] = {&kMaterialColor, &kMaterialRoughness};
+
 /// readNode's first step: the node's "type", checked against the registry; null after
 /// reporting.
-const NodeType* readNodeType(JsonObjectReader& reader, const Json& v, const NodeRegistry& registry,
+const NodeType* readNodeType(FieldReader& reader, const Json& v, const NodeRegistry& registry,
                              DiagnosticSink& sink) {
     if (!v.is_object()) return nullptr;
-    const auto typeName = reader.string("type", true);
+    const auto typeName = reader.string(kNodeType);
     if (!typeName) return nullptr;
     const NodeType* type = registry.find(*typeName);
     if (!type) {
         std::string known;
         for (const NodeType* t : registry.types()) known += (known.empty() ? "" : ", ") + t->name;
-        sink.error(reader.pointerOf("type"),
+        sink.error(reader.pointerOf(kNodeType),
                    "unknown node type \"" + *typeName + "\" (known: " + known + ")");
         return nullptr;
     }
@@ -108,24 +121,24 @@ const NodeType* readNodeType(JsonObjectReader& reader, const Json& v, const Node
 
 /// A node's "material": its colour and roughness tracks, each a fraction wherever the scene
 /// samples it (null after reporting).
-void readNodeMaterial(JsonObjectReader& reader, TrackReader& tracks, DiagnosticSink& sink,
+void readNodeMaterial(FieldReader& reader, TrackReader& tracks, DiagnosticSink& sink,
                       NodeTemplate& out) {
-    const Json* material = reader.object("material", false);
+    const Json* material = reader.object(kNodeMaterial);
     if (!material) return;
-    JsonObjectReader mr(*material, reader.pointerOf("material"), sink);
-    const Json* color = mr.get("color");
-    const Json* roughness = mr.get("roughness");
+    FieldReader mr(*material, reader.pointerOf(kNodeMaterial), sink, kMaterialKeys);
+    const Json* color = mr.get(kMaterialColor);
+    const Json* roughness = mr.get(kMaterialRoughness);
     mr.finish();
-    out.materialColor = color ? tracks.vec3(*color, mr.pointerOf("color"))
+    out.materialColor = color ? tracks.vec3(*color, mr.pointerOf(kMaterialColor))
                               : std::make_shared<ConstantTrack<Vec3>>(Vec3(0.8));
-    out.materialRoughness = roughness ? tracks.scalar(*roughness, mr.pointerOf("roughness"))
+    out.materialRoughness = roughness ? tracks.scalar(*roughness, mr.pointerOf(kMaterialRoughness))
                                       : std::make_shared<ConstantTrack<double>>(0.5);
     // Linear RGB and roughness are fractions, wherever the scene samples them.
     if (color && out.materialColor &&
-        !tracks.checkUnitRange(out.materialColor, mr.pointerOf("color")))
+        !tracks.checkUnitRange(out.materialColor, mr.pointerOf(kMaterialColor)))
         out.materialColor = nullptr;
     if (roughness && out.materialRoughness &&
-        !tracks.checkUnitRange(out.materialRoughness, mr.pointerOf("roughness")))
+        !tracks.checkUnitRange(out.materialRoughness, mr.pointerOf(kMaterialRoughness)))
         out.materialRoughness = nullptr;
 }
 
@@ -186,7 +199,7 @@ bool readParam(const Field& spec, const Json& pv, const std::string& pp, const J
 }
 
 /// Every parameter of the node's type, given or at its default; false after reporting.
-bool readParams(FieldReader& reader, const Json& v, const NodeType& type, TrackReader& tracks,
+bool readParams(FieldReader& reader, const NodeType& type, TrackReader& tracks,
                 DiagnosticSink& sink, NodeTemplate& out) {
     bool ok = true;
     for (const Field& spec : type.params) {
@@ -200,8 +213,7 @@ bool readParams(FieldReader& reader, const Json& v, const NodeType& type, TrackR
         ParamBinding binding;
         if (!pv)
             binding = defaultBinding(spec, pp, tracks);
-        else if (!readParam(spec, *pv, pp, reader.json().has("children") ? &v["children"] : nullptr,
-                            tracks, sink, binding))
+        else if (!readParam(spec, *pv, pp, reader.get(kNodeChildren), tracks, sink, binding))
             ok = false;
         out.params[spec.name] = std::move(binding);
     }
@@ -213,12 +225,12 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
 
 /// The node's "children", as many as its type takes, each read as a node; false after
 /// reporting.
-bool readChildren(JsonObjectReader& reader, const std::string& pointer, const NodeType& type,
+bool readChildren(FieldReader& reader, const std::string& pointer, const NodeType& type,
                   const NodeRegistry& registry, TrackReader& tracks, DiagnosticSink& sink,
                   NodeTemplate& out, int depth) {
     bool ok = true;
-    const Json* children = reader.get("children");
-    const std::string cp = reader.pointerOf("children");
+    const Json* children = reader.get(kNodeChildren);
+    const std::string cp = reader.pointerOf(kNodeChildren);
     const size_t count = children && children->is_array() ? children->size() : 0;
     if (children && !children->is_array()) {
         sink.error(cp, "expected an array of nodes, got " + describeJsonType(*children));
@@ -253,16 +265,16 @@ bool readNode(const Json& v, const std::string& pointer, const NodeRegistry& reg
                    "nodes are nested deeper than " + std::to_string(kMaxNodeDepth) + " levels");
         return false;
     }
-    FieldReader reader(v, pointer, sink);
-    const NodeType* type = readNodeType(reader.json(), v, registry, sink);
+    FieldReader reader(v, pointer, sink, kNodeKeys);
+    const NodeType* type = readNodeType(reader, v, registry, sink);
     if (!type) return false;
     for (const Field& param : type->params) reader.allow(param);
     out.type = type;
     out.path = pointer;
-    reader.json().string("name", false);  // an optional label, for people reading the file
-    readNodeMaterial(reader.json(), tracks, sink, out);
-    bool ok = readParams(reader, v, *type, tracks, sink, out);
-    ok = readChildren(reader.json(), pointer, *type, registry, tracks, sink, out, depth) && ok;
+    reader.string(kNodeName);
+    readNodeMaterial(reader, tracks, sink, out);
+    bool ok = readParams(reader, *type, tracks, sink, out);
+    ok = readChildren(reader, pointer, *type, registry, tracks, sink, out, depth) && ok;
     reader.finish();
     return ok;
 }
