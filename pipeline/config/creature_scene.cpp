@@ -332,6 +332,7 @@ void readTentacles(const Json& t, const std::string& pointer, DiagnosticSink& si
     if (auto d = tr.number(kTeDivergence)) s.tentacles.divergenceDegrees = *d;
     if (tr.has(kTeBaseRadius)) {
         if (tr.get(kTeBaseRadius)->is_number()) {
+            // One radius for every cycle: a length > 0, not the declared list's range.
             if (auto x = tr.json().number(kTeBaseRadius.name, false, 0.0))
                 s.tentacles.baseRadius = {*x};
         } else if (auto radii = tr.numbers(kTeBaseRadius)) {
