@@ -9,7 +9,6 @@
 
 #include <cstdio>
 #include <iostream>
-#include <iterator>
 #include <memory>
 
 namespace blobflow::cli {

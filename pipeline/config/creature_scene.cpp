@@ -11,9 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <stdexcept>
+#include <iterator>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
