@@ -74,6 +74,16 @@ std::string fieldNeedAndRange(const Field& f) {
     return s + ", " + (array ? "each " : "") + range;
 }
 
+std::string choiceList(const Field& f, bool quoted) {
+    const size_t n = f.choices.size();
+    std::string s;
+    for (size_t i = 0; i < n; ++i) {
+        s += i == 0 ? "" : i + 1 == n ? " or " : ", ";
+        s += quoted ? "\"" + f.choices[i] + "\"" : f.choices[i];
+    }
+    return s;
+}
+
 const Field& FieldReader::declared(const Field& f, std::initializer_list<FieldType> as) const {
     if (std::find(mAllowed.begin(), mAllowed.end(), &f) == mAllowed.end())
         throw std::logic_error("field " + f.name + " is not declared for the object at " +

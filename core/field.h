@@ -75,6 +75,10 @@ const char* fieldTypeName(FieldType t);
 /// its range, as `blobflow nodes` lists it.
 std::string fieldNeedAndRange(const Field& f);
 
+/// "\"x\", \"y\" or \"z\"" (quoted) or "none, clamp or loop": a Choice field's names, for
+/// messages.
+std::string choiceList(const Field& f, bool quoted);
+
 /// Reads the members of one JSON object through their declarations: each read names a Field
 /// allowed for this object (allow()), with the type it is read as; finish() reports the members
 /// never read (JsonObjectReader).

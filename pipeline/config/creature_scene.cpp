@@ -295,19 +295,17 @@ TentacleLayer readTentacleLayer(const Json& v, const std::string& pointer, Diagn
     FieldReader lr(v, pointer, sink, kLayerSection.fields);
     TentacleLayer layer;
     if (auto dir = lr.string(kLaDirection)) {
-        if (*dir == "inward")
-            layer.direction = TentacleLayer::Direction::Inward;
-        else if (*dir == "outward")
-            layer.direction = TentacleLayer::Direction::Outward;
-        else if (*dir == "either")
-            layer.direction = TentacleLayer::Direction::Either;
-        else if (*dir == "random")
-            layer.direction = TentacleLayer::Direction::Random;
+        // The directions in the order of kLaDirection's choices.
+        constexpr TentacleLayer::Direction kDirections[] = {
+            TentacleLayer::Direction::Inward, TentacleLayer::Direction::Outward,
+            TentacleLayer::Direction::Either, TentacleLayer::Direction::Random};
+        const auto& names = kLaDirection.choices;
+        const size_t i = size_t(std::find(names.begin(), names.end(), *dir) - names.begin());
+        if (i < names.size())
+            layer.direction = kDirections[i];
         else
             sink.error(lr.pointerOf(kLaDirection),
-                       "expected \"inward\", \"outward\", \"either\" or "
-                       "\"random\", got \"" +
-                           *dir + "\"");
+                       "expected " + choiceList(kLaDirection, true) + ", got \"" + *dir + "\"");
     }
     if (auto lo = lr.number(kLaMin)) layer.minDegrees = *lo;
     if (auto hi = lr.number(kLaMax)) layer.maxDegrees = *hi;
@@ -559,11 +557,9 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     }
 }
 
-const std::pair<const char*, Phase> kPhaseNames[] = {{"initial_response", Phase::InitialResponse},
-                                                     {"elongation", Phase::Elongation},
-                                                     {"detachment", Phase::Detachment},
-                                                     {"swimming", Phase::Swimming},
-                                                     {"recovery", Phase::Recovery}};
+/// The phases in the order of kPhPhase's choices.
+constexpr Phase kPhases[] = {Phase::InitialResponse, Phase::Elongation, Phase::Detachment,
+                             Phase::Swimming, Phase::Recovery};
 
 // /response
 const Field kReLatency =
@@ -648,14 +644,17 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
                                kPhaseSection.fields);
                 PhaseSettings ph;
                 if (auto name = fr.string(kPhPhase)) {
-                    bool known = false;
-                    for (const auto& [n, phase] : kPhaseNames)
-                        if (*name == n) ph.phase = phase, known = true;
-                    if (!known)
+                    const auto& names = kPhPhase.choices;
+                    const size_t k =
+                        size_t(std::find(names.begin(), names.end(), *name) - names.begin());
+                    if (k < names.size()) {
+                        ph.phase = kPhases[k];
+                    } else {
+                        std::string known;
+                        for (const std::string& n : names) known += n + ", ";
                         sink.error(fr.pointerOf(kPhPhase),
-                                   "expected one of initial_response, elongation, "
-                                   "detachment, swimming, recovery, got \"" +
-                                       *name + "\"");
+                                   "expected one of " + known + "got \"" + *name + "\"");
+                    }
                 }
                 if (auto d = fr.number(kPhDuration)) ph.duration = *d;
                 if (auto x = fr.number(kPhIntensity)) ph.intensity = *x;

@@ -16,17 +16,6 @@ namespace tf = track_field;
 
 namespace {
 
-/// "\"x\", \"y\" or \"z\"" (quoted) or "none, clamp or loop": a Choice field's names.
-std::string choiceList(const Field& f, bool quoted) {
-    const size_t n = f.choices.size();
-    std::string s;
-    for (size_t i = 0; i < n; ++i) {
-        s += i == 0 ? "" : i + 1 == n ? " or " : ", ";
-        s += quoted ? "\"" + f.choices[i] + "\"" : f.choices[i];
-    }
-    return s;
-}
-
 template <typename T>
 constexpr TrackType typeOf() {
     if constexpr (std::is_same_v<T, double>)
