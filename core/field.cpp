@@ -1,6 +1,7 @@
 #include "core/field.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
@@ -53,21 +54,26 @@ std::string fieldNeedAndRange(const Field& f) {
                     : f.need == FieldNeed::Alternative ? "unless " + f.def
                     : f.def.empty()                    ? std::string("optional")
                                                        : "default " + f.def;
-    // Whole numbers in full (seeds up to 2^53), others as %g.
+    // Whole numbers in full, the largest a double holds exactly (a seed's limit) as 2^53, others
+    // as %g.
     const bool whole = f.integral || f.type == FieldType::Integer || f.type == FieldType::Integers;
     const auto num = [whole](double x) {
         if (!whole) return describeNumber(x);
+        if (x == 9007199254740992.0) return std::string("2^53");
         char b[32];
         std::snprintf(b, sizeof b, "%.0f", x);
         return std::string(b);
     };
     const bool array = f.type == FieldType::Numbers || f.type == FieldType::Integers;
+    // A whole number above m is one of at least floor(m) + 1: listed so ("> -1" reads badly).
+    std::optional<double> min = f.min;
+    if (whole && f.above && !min) min = std::floor(*f.above) + 1.0;
     std::string range;
-    if (f.min && f.max) {
-        range = "in [" + num(*f.min) + ", " + num(*f.max) + "]";
+    if (min && f.max) {
+        range = "in [" + num(*min) + ", " + num(*f.max) + "]";
     } else {
         if (f.above) range = "> " + num(*f.above);
-        if (f.min) range = ">= " + num(*f.min);
+        if (min) range = ">= " + num(*min);
         if (f.max) range += (range.empty() ? "" : ", ") + std::string("<= ") + num(*f.max);
     }
     if (range.empty()) return s;

@@ -86,7 +86,10 @@ TEST(FieldListing, NeedAndRangeAsListed) {
     const NodeType* bumps = builtinNodeRegistry().find("bumps");
     ASSERT_NE(bumps, nullptr);
     ASSERT_NE(bumps->findParam("count"), nullptr);
-    EXPECT_EQ(fieldNeedAndRange(*bumps->findParam("count")), "default 100, > 0, <= 1000000");
+    // A whole number > 0 is one >= 1; the seed's limit, the largest whole double, reads 2^53.
+    EXPECT_EQ(fieldNeedAndRange(*bumps->findParam("count")), "default 100, in [1, 1000000]");
+    ASSERT_NE(bumps->findParam("seed"), nullptr);
+    EXPECT_EQ(fieldNeedAndRange(*bumps->findParam("seed")), "default 1, in [0, 2^53]");
 }
 
 /// The scene's JSON with `value` at the field `name` of the object at `pointer`, a section's
