@@ -130,11 +130,13 @@ std::optional<std::vector<double>> FieldReader::numbers(const Field& f,
                                                         std::optional<double> maxOverride) {
     const Json* v = mReader.get(declared(f, {FieldType::Numbers, FieldType::Integers}).name);
     if (!v) return std::nullopt;
+    if (!f.min || !(maxOverride || f.max))
+        throw std::logic_error("field " + f.name + " of the object at " + pointer() +
+                               " is read as an array without a declared range");
     const bool integers = f.type == FieldType::Integers;
     const double lo = *f.min, hi = maxOverride ? *maxOverride : *f.max;
-    char range[96];
-    std::snprintf(range, sizeof range, " in [%g, %g]", lo, hi);
-    const std::string what = std::string(integers ? "integers" : "numbers") + range;
+    const std::string what = std::string(integers ? "integers" : "numbers") + " in [" +
+                             describeNumber(lo) + ", " + describeNumber(hi) + "]";
     if (!v->is_array() || v->empty()) {
         sink().error(pointerOf(f),
                      "expected a non-empty array of " + what + ", got " + describeJsonType(*v));

@@ -57,11 +57,7 @@ nlohmann::json nodesJson(const NodeRegistry& registry) {
 /// alike: name, type, unit, need and range, doc (with its choices, or what an object holds).
 void printField(const Field& f) {
     std::string doc = f.doc;
-    if (!f.choices.empty()) {
-        doc += " (";
-        for (size_t i = 0; i < f.choices.size(); ++i) doc += (i ? " | " : "") + f.choices[i];
-        doc += ")";
-    }
+    if (!f.choices.empty()) doc += " (" + choiceList(f, /*quoted=*/false) + ")";
     if (!f.takes.empty()) doc += " (" + f.takes + ")";
     std::printf("  %-24s %-13s %-5s %-32s %s\n", f.name.c_str(), fieldTypeName(f.type),
                 f.unit.c_str(), fieldNeedAndRange(f).c_str(), doc.c_str());
