@@ -10,6 +10,7 @@
 #include "pipeline/config/track_reader.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iterator>
@@ -710,6 +711,68 @@ const CreatureSection* const kCreatureSections[] = {
 
 }  // namespace
 
+namespace {
+
+/// The lattice lo, lo + h, lo + 2h, ... up to hi along one axis, summed step by step (the
+/// contact search's own points, as its loops always made them).
+std::vector<double> latticeAxis(double lo, double hi, double h) {
+    std::vector<double> out;
+    for (double x = lo; x <= hi; x += h) out.push_back(x);
+    return out;
+}
+
+/// Whether a point of the lattice cell [lo, hi) (indices into the axes) has both the tentacle's
+/// field and the star's upper field at `threshold` or above. A cell whose tentacle or star
+/// interval stays below the threshold is skipped whole (the upper field is the star's field or
+/// 0), so the answer is the one every point's test would give.
+bool touchesInCell(const Node& tentacle, const StarfishModel& star, double threshold,
+                   const std::array<std::vector<double>, 3>& axes, std::array<size_t, 3> lo,
+                   std::array<size_t, 3> hi) {
+    const Box3 box{Vec3(axes[0][lo[0]], axes[1][lo[1]], axes[2][lo[2]]),
+                   Vec3(axes[0][hi[0] - 1], axes[1][hi[1] - 1], axes[2][hi[2] - 1])};
+    if (tentacle.interval(box).hi < threshold || star.node->interval(box).hi < threshold)
+        return false;
+    int wide = 0;  // the axis with the most points: split there
+    for (int a = 1; a < 3; ++a)
+        if (hi[a] - lo[a] > hi[wide] - lo[wide]) wide = a;
+    if (hi[wide] - lo[wide] <= 2) {
+        for (size_t i = lo[0]; i < hi[0]; ++i)
+            for (size_t j = lo[1]; j < hi[1]; ++j)
+                for (size_t k = lo[2]; k < hi[2]; ++k) {
+                    const Vec3 q(axes[0][i], axes[1][j], axes[2][k]);
+                    if (tentacle.value(q) >= threshold && star.upperField(q) >= threshold)
+                        return true;
+                }
+        return false;
+    }
+    std::array<size_t, 3> mid = hi;
+    mid[wide] = (lo[wide] + hi[wide]) / 2;
+    std::array<size_t, 3> upper = lo;
+    upper[wide] = mid[wide];
+    return touchesInCell(tentacle, star, threshold, axes, lo, mid) ||
+           touchesInCell(tentacle, star, threshold, axes, upper, hi);
+}
+
+/// Whether the tentacle touches the star's upper surface: a point of the lattice over the
+/// overlap of their bounds, `samples` steps along its longest side (but none finer than the
+/// tentacle's tip radius), where both fields reach the threshold.
+bool tentacleTouches(const Node& tentacle, const StarfishModel& star, const Box3& starBox,
+                     double tipRadius, double samples, double threshold) {
+    const Box3 b = tentacle.bounds().intersection(starBox);
+    if (b.empty()) return false;
+    const Vec3 size = b.size();
+    const double h = std::max(tipRadius, std::max({size.x, size.y, size.z}) / samples);
+    const std::array<std::vector<double>, 3> axes{latticeAxis(b.lo.x, b.hi.x, h),
+                                                  latticeAxis(b.lo.y, b.hi.y, h),
+                                                  latticeAxis(b.lo.z, b.hi.z, h)};
+    for (const auto& axis : axes)
+        if (axis.empty()) return false;
+    return touchesInCell(tentacle, star, threshold, axes, {0, 0, 0},
+                         {axes[0].size(), axes[1].size(), axes[2].size()});
+}
+
+}  // namespace
+
 std::vector<const CreatureSection*> creatureSections() {
     return {std::begin(kCreatureSections), std::end(kCreatureSections)};
 }
@@ -769,22 +832,10 @@ std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel
     if (!starfish) return out;
     const StarfishModel s = starfish->model(starfishPose(t), false);
     const Box3 starBox = s.node->bounds();
-    for (size_t i = 0; i < a.tentacles.size(); ++i) {
-        const Box3 b = a.tentacles[i]->bounds().intersection(starBox);
-        if (b.empty()) continue;
-        const Vec3 size = b.size();
-        const double h = std::max(anemone->species().tentacleTipRadius,
-                                  std::max({size.x, size.y, size.z}) / double(samples));
-        bool touched = false;
-        for (double x = b.lo.x; x <= b.hi.x && !touched; x += h)
-            for (double y = b.lo.y; y <= b.hi.y && !touched; y += h)
-                for (double z = b.lo.z; z <= b.hi.z && !touched; z += h) {
-                    const Vec3 q(x, y, z);
-                    touched = a.tentacles[i]->value(q) >= contactThreshold &&
-                              s.upperField(q) >= contactThreshold;
-                }
-        if (touched) out.push_back(i);
-    }
+    for (size_t i = 0; i < a.tentacles.size(); ++i)
+        if (tentacleTouches(*a.tentacles[i], s, starBox, anemone->species().tentacleTipRadius,
+                            double(samples), contactThreshold))
+            out.push_back(i);
     return out;
 }
 
@@ -824,22 +875,11 @@ bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
     const AnemoneModel a = anemone->model(pose);
     const StarfishModel s = starfish->model(starfishPose(t), false);
     const Box3 starBox = s.node->bounds();
-    for (const NodePtr& tentacle : a.tentacles) {
-        const Box3 b = tentacle->bounds().intersection(starBox);
-        if (b.empty()) continue;
-        // Sample the overlap of the supports finely enough to see a tip touch.
-        const Vec3 size = b.size();
-        const double h = std::max(anemone->species().tentacleTipRadius,
-                                  std::max({size.x, size.y, size.z}) / 16.0);
-        for (double x = b.lo.x; x <= b.hi.x; x += h)
-            for (double y = b.lo.y; y <= b.hi.y; y += h)
-                for (double z = b.lo.z; z <= b.hi.z; z += h) {
-                    const Vec3 q(x, y, z);
-                    if (tentacle->value(q) >= contactThreshold &&
-                        s.upperField(q) >= contactThreshold)
-                        return true;
-                }
-    }
+    // The overlap of the supports sampled finely enough to see a tip touch.
+    for (const NodePtr& tentacle : a.tentacles)
+        if (tentacleTouches(*tentacle, s, starBox, anemone->species().tentacleTipRadius, 16.0,
+                            contactThreshold))
+            return true;
     return false;
 }
 

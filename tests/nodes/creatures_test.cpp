@@ -709,6 +709,59 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
     EXPECT_GT(lengthChange, 0.001);  // the chord base to tip changed: stretched or bent
 }
 
+/// touchedTentacles by its definition, point by point: the lattice over the overlap of the
+/// tentacle's and the star's bounds, `samples` steps along its longest side and none finer than
+/// the tip radius, where the tentacle's field and the star's upper field both reach the
+/// contact threshold.
+std::vector<size_t> touchedByEveryPoint(const CreatureScene& c, double t, const AnemoneModel& a,
+                                        double samples) {
+    const StarfishModel s = c.starfish->model(c.starfishPose(t), false);
+    const Box3 starBox = s.node->bounds();
+    std::vector<size_t> out;
+    for (size_t i = 0; i < a.tentacles.size(); ++i) {
+        const Box3 b = a.tentacles[i]->bounds().intersection(starBox);
+        if (b.empty()) continue;
+        const Vec3 size = b.size();
+        const double h = std::max(c.anemone->species().tentacleTipRadius,
+                                  std::max({size.x, size.y, size.z}) / samples);
+        bool touched = false;
+        for (double x = b.lo.x; x <= b.hi.x && !touched; x += h)
+            for (double y = b.lo.y; y <= b.hi.y && !touched; y += h)
+                for (double z = b.lo.z; z <= b.hi.z && !touched; z += h) {
+                    const Vec3 q(x, y, z);
+                    touched = a.tentacles[i]->value(q) >= c.contactThreshold &&
+                              s.upperField(q) >= c.contactThreshold;
+                }
+        if (touched) out.push_back(i);
+    }
+    return out;
+}
+
+TEST(EscapeScene, ContactSearchSkipsOnlyWhatIntervalsRuleOut) {
+    // The search skips lattice cells by the fields' intervals; it must find exactly the
+    // tentacles that testing every lattice point finds, at random times around the contact and
+    // through the adhesion (random poses of the arm and the tentacles).
+    const CreatureScene& c = *escapeScene().creatures;
+    const Episode& e = c.response->episodes().at(0);
+    const auto [initial, initialDuration] = phaseTime(c, Phase::InitialResponse);
+    std::mt19937 rng(20261222);
+    std::uniform_real_distribution<double> when(e.contact - 1.0, initial + 0.5);
+    int touchedTimes = 0, untouchedTimes = 0;
+    for (int n = 0; n < 60; ++n) {
+        const double t = when(rng);
+        const AnemoneModel a = c.anemone->model(c.anemonePose(t));
+        for (size_t samples : {8, 16}) {
+            const std::vector<size_t> found = c.touchedTentacles(t, a, samples);
+            ASSERT_EQ(found, touchedByEveryPoint(c, t, a, double(samples)))
+                << "t = " << t << ", " << samples << " samples";
+            (found.empty() ? untouchedTimes : touchedTimes) += 1;
+        }
+    }
+    // Both answers occur, so the comparison tested both.
+    EXPECT_GT(touchedTimes, 10);
+    EXPECT_GT(untouchedTimes, 10);
+}
+
 TEST(Starfish, AnchorsRideTheStarAndItsArmsBend) {
     const CreatureScene& c = *escapeScene().creatures;
     std::mt19937 rng(17);
