@@ -29,7 +29,10 @@ struct GltfSettings {
     int normalBits = 10;    ///< Draco quantization bits for NORMAL, in [2, 30] (octahedral coding)
     int colorBits = 8;      ///< Draco quantization bits for COLOR_0, in [1, 30]
     int texCoordBits = 12;  ///< Draco quantization bits for TEXCOORD_0, in [1, 30]
-    int dracoSpeed = 5;     ///< Draco encoder speed 0 (best compression) .. 10 (fastest)
+    /// Draco encoder speed 0 (best compression) .. 10 (fastest). 7: from 6 on Draco codes every
+    /// attribute with the positions' connectivity (ours are per vertex) and up to 7 it keeps 5's
+    /// parallelogram prediction; on the default shot the same triangles and size as 5 (README).
+    int dracoSpeed = 7;
     /// false: a still of exactly one frame (NAME.####.glb), without animation, its node shown.
     bool animate = true;
     /// Draco POSITION quantization box (metres); unset: the union of the frames' bounds. Give
