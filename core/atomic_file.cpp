@@ -32,20 +32,22 @@ std::string uniqueSuffix() {
 
 }  // namespace
 
-AtomicFile::AtomicFile(std::string targetPath)
-    : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + uniqueSuffix()) {}
+AtomicFile::AtomicFile(std::string targetPath, FileSync sync)
+    : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + uniqueSuffix()), mSync(sync) {}
 
 AtomicFile::~AtomicFile() {
     if (!mCommitted) std::remove(mTemp.c_str());
 }
 
 void AtomicFile::commit() {
-    // fsync so that a crash after the rename cannot leave a renamed but empty file.
-    const int fd = ::open(mTemp.c_str(), O_RDONLY);
-    if (fd < 0) throw IoError(mTemp + ": cannot open for sync: " + std::strerror(errno));
-    const int syncResult = ::fsync(fd);
-    ::close(fd);
-    if (syncResult != 0) throw IoError(mTemp + ": cannot sync: " + std::strerror(errno));
+    if (mSync == FileSync::BeforeRename) {
+        // fsync so that a crash after the rename cannot leave a renamed but empty file.
+        const int fd = ::open(mTemp.c_str(), O_RDONLY);
+        if (fd < 0) throw IoError(mTemp + ": cannot open for sync: " + std::strerror(errno));
+        const int syncResult = ::fsync(fd);
+        ::close(fd);
+        if (syncResult != 0) throw IoError(mTemp + ": cannot sync: " + std::strerror(errno));
+    }
     if (std::rename(mTemp.c_str(), mTarget.c_str()) != 0)
         throw IoError(mTarget +
                       ": cannot rename temporary file into place: " + std::strerror(errno));
@@ -69,8 +71,9 @@ std::pair<uint64_t, std::string> hashFile(const std::string& path) {
     return {size, hash.hex()};
 }
 
-AtomicWriter::AtomicWriter(std::string targetPath, openvdb::util::NullInterrupter* interrupter)
-    : mFile(std::move(targetPath)), mInterrupter(interrupter) {
+AtomicWriter::AtomicWriter(std::string targetPath, openvdb::util::NullInterrupter* interrupter,
+                           FileSync sync)
+    : mFile(std::move(targetPath), sync), mInterrupter(interrupter) {
     throwIfInterrupted(mInterrupter);  // a stop makes no temporary file
     mOut = std::fopen(mFile.tempPath().c_str(), "wb");
     if (!mOut)
@@ -159,8 +162,8 @@ void SpoolFile::write(const void* data, size_t bytes) {
 }
 
 std::string writeFileAtomically(const std::string& path, const std::string& bytes,
-                                openvdb::util::NullInterrupter* interrupter) {
-    AtomicWriter out(path, interrupter);
+                                openvdb::util::NullInterrupter* interrupter, FileSync sync) {
+    AtomicWriter out(path, interrupter, sync);
     out.write(bytes);
     return out.commit();
 }

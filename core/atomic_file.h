@@ -37,24 +37,37 @@ private:
 /// file is never held in memory). @throw IoError if it cannot be read.
 std::pair<uint64_t, std::string> hashFile(const std::string& path);
 
+/// What a commit does before its rename. Either way the target is the whole new file or as it
+/// was, whatever kills the process; the two differ after a power cut or a crash of the system.
+enum class FileSync {
+    BeforeRename,  ///< fsync, then rename: the file is on the disk once it is in place
+    /// rename only: a frame's file, whose frame record (written after it, and synced) holds its
+    /// hash. A file whose bytes did not reach the disk then fails that hash: a resumed run makes
+    /// the frame again, and a later stage that reads the file refuses it, naming the command
+    /// that remakes it. (An fsync cost ~1.5 ms of wall time, and a frame has 5 files: ~1 s of
+    /// the default preview run; README, "Performance".)
+    ByRecord,
+};
+
 /// A file being written atomically. Write to tempPath(), then commit(); if commit() is never
 /// called (an exception), the destructor removes the temporary file and the target is untouched.
 class AtomicFile {
 public:
-    explicit AtomicFile(std::string targetPath);
+    explicit AtomicFile(std::string targetPath, FileSync sync = FileSync::BeforeRename);
     ~AtomicFile();
     AtomicFile(const AtomicFile&) = delete;
     AtomicFile& operator=(const AtomicFile&) = delete;
 
     const std::string& tempPath() const { return mTemp; }
     const std::string& targetPath() const { return mTarget; }
-    /// Flushes the temporary file to disk and renames it over the target.
-    /// @throw IoError if the rename fails.
+    /// Flushes the temporary file to disk (FileSync::BeforeRename) and renames it over the
+    /// target. @throw IoError if the sync or the rename fails.
     void commit();
 
 private:
     std::string mTarget;
     std::string mTemp;
+    FileSync mSync;
     bool mCommitted = false;
 };
 
@@ -70,7 +83,8 @@ public:
     /// @param interrupter may be null (never stops).
     /// @throw IoError if the temporary file cannot be made (a missing folder, say).
     explicit AtomicWriter(std::string targetPath,
-                          openvdb::util::NullInterrupter* interrupter = nullptr);
+                          openvdb::util::NullInterrupter* interrupter = nullptr,
+                          FileSync sync = FileSync::BeforeRename);
     ~AtomicWriter();
     AtomicWriter(const AtomicWriter&) = delete;
     AtomicWriter& operator=(const AtomicWriter&) = delete;
@@ -119,7 +133,8 @@ private:
 /// FrameInterrupted when `interrupter` (may be null) asks to stop (the target is then left as it
 /// was).
 std::string writeFileAtomically(const std::string& path, const std::string& bytes,
-                                openvdb::util::NullInterrupter* interrupter = nullptr);
+                                openvdb::util::NullInterrupter* interrupter = nullptr,
+                                FileSync sync = FileSync::BeforeRename);
 
 /// Reads a whole file. @throw IoError if it cannot be read.
 std::string readFile(const std::string& path);

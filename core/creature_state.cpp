@@ -60,13 +60,13 @@ nlohmann::json creatureReportFields(const CreatureState& s) {
             {"activity", s.activity}};
 }
 
-std::string writeCreatureState(const std::string& path, const CreatureState& state) {
+std::string writeCreatureState(const std::string& path, const CreatureState& state, FileSync sync) {
     if (const std::string p = problemOf(state); !p.empty())
         throw std::invalid_argument("writeCreatureState: " + path + ": " + p);
     Json j = creatureReportFields(state);
     j["frame"] = state.frame;
     // nlohmann writes the shortest text that reads back to the same double.
-    return writeFileAtomically(path, j.dump(2) + "\n");
+    return writeFileAtomically(path, j.dump(2) + "\n", nullptr, sync);
 }
 
 CreatureState parseCreatureState(const std::string& text, const std::string& fileName) {

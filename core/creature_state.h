@@ -9,6 +9,8 @@
 //    "flexions": 0, "activity": "attached"}
 #pragma once
 
+#include "core/atomic_file.h"
+
 #include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
@@ -59,7 +61,8 @@ nlohmann::json creatureReportFields(const CreatureState& state);
 /// @throw std::invalid_argument for a state that readCreatureState would refuse (empty phase,
 ///        negative counts or diameter, NaN/Inf, a body axis that is not a unit vector);
 ///        IoError if the file cannot be written (the target is then left as it was).
-std::string writeCreatureState(const std::string& path, const CreatureState& state);  ///< its hash
+std::string writeCreatureState(const std::string& path, const CreatureState& state,
+                               FileSync sync = FileSync::BeforeRename);  ///< its hash
 
 /// Reads a state file. Every field is required and checked; unknown fields are refused.
 /// @throw ConfigError naming the file and the JSON pointer of each problem (bad input);

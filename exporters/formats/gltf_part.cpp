@@ -51,12 +51,12 @@ Json describe(const GltfEncodedFrame& f) {
 }  // namespace
 
 std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame,
-                          openvdb::util::NullInterrupter* interrupter) {
+                          openvdb::util::NullInterrupter* interrupter, FileSync sync) {
     const std::string json = describe(frame).dump();
     unsigned char length[sizeof(uint64_t)];
     for (size_t i = 0; i < sizeof(length); ++i)
         length[i] = (uint64_t(json.size()) >> (8 * i)) & 0xff;
-    AtomicWriter out(path, interrupter);
+    AtomicWriter out(path, interrupter, sync);
     out.write(kMagic, sizeof(kMagic));
     out.write(length, sizeof(length));
     out.write(json);

@@ -7,6 +7,7 @@
 // each bufferView's target and length), then the bufferViews' bytes one after another.
 #pragma once
 
+#include "core/atomic_file.h"
 #include "exporters/formats/gltf.h"
 
 #include <string>
@@ -18,7 +19,8 @@ namespace blobflow {
 /// @throw IoError if it cannot be written; FrameInterrupted on a stop (either way the target is
 /// left as it was and no temporary file stays).
 std::string writeGltfPart(const std::string& path, const GltfEncodedFrame& frame,
-                          openvdb::util::NullInterrupter* interrupter = nullptr);
+                          openvdb::util::NullInterrupter* interrupter = nullptr,
+                          FileSync sync = FileSync::BeforeRename);
 
 /// The frame back from a part's bytes. @throw CacheFileError naming `path` unless the bytes are
 /// a whole part: the magic, a description of the expected types whose indices point inside it,

@@ -11,7 +11,7 @@
 namespace blobflow {
 
 std::string writeObj(const std::string& path, const Mesh& mesh,
-                     openvdb::util::NullInterrupter* interrupter) {
+                     openvdb::util::NullInterrupter* interrupter, FileSync sync) {
     WritePoll poll(interrupter);
     std::string out;
     out.reserve(mesh.positions.size() * 64 + mesh.faceVertexIndices.size() * 16);
@@ -67,7 +67,7 @@ std::string writeObj(const std::string& path, const Mesh& mesh,
         out += '\n';
         offset += static_cast<size_t>(count);
     }
-    return writeFileAtomically(path, out, interrupter);
+    return writeFileAtomically(path, out, interrupter, sync);
 }
 
 Mesh readObj(const std::string& path) { return parseObj(readFile(path), path); }

@@ -2,6 +2,7 @@
 // every DCC tool. Vertex colours use the common "v x y z r g b" extension.
 #pragma once
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 
@@ -19,7 +20,8 @@ namespace blobflow {
 /// left as it was).
 /// @return the file's content hash.
 std::string writeObj(const std::string& path, const Mesh& mesh,
-                     openvdb::util::NullInterrupter* interrupter = nullptr);
+                     openvdb::util::NullInterrupter* interrupter = nullptr,
+                     FileSync sync = FileSync::BeforeRename);  ///< sync: as writePly's
 
 /// Reads what writeObj writes (and plain OBJ files with v, vt, vn, f lines; faces "a", "a/b",
 /// "a//c", "a/b/c", negative indices). Texture coordinates become per-vertex uvs (each vertex

@@ -36,7 +36,7 @@ T take(const std::string& in, size_t& at) {
 }  // namespace
 
 std::string writePly(const std::string& path, const Mesh& mesh,
-                     openvdb::util::NullInterrupter* interrupter) {
+                     openvdb::util::NullInterrupter* interrupter, FileSync sync) {
     static_assert(sizeof(float) == 4 && sizeof(int32_t) == 4, "PLY float and int are 4 bytes");
     const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty();
     const bool uvs = !mesh.uvs.empty(), groups = !mesh.faceGroups.empty();
@@ -78,7 +78,7 @@ std::string writePly(const std::string& path, const Mesh& mesh,
         offset += static_cast<size_t>(n);
         if (groups) put(out, static_cast<int32_t>(mesh.faceGroups[f]));
     }
-    return writeFileAtomically(path, out, interrupter);
+    return writeFileAtomically(path, out, interrupter, sync);
 }
 
 Mesh readPly(const std::string& path) { return parsePly(readFile(path), path); }

@@ -3,6 +3,7 @@
 // numbers.
 #pragma once
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 
@@ -17,11 +18,13 @@ namespace blobflow {
 ///   names, one `comment group NAME` line each, in order) when the mesh has face groups.
 /// Floats are written as they are: the mesh reads back bit for bit.
 /// @param interrupter polled as the file is made and written (may be null: never stops).
+/// @param sync FileSync::ByRecord for a frame's cache that its record vouches for.
 /// @throw IoError if the file cannot be written; std::invalid_argument for a face of more than
 /// 255 vertices; FrameInterrupted on a stop (the target is then left as it was).
 /// @return the file's content hash.
 std::string writePly(const std::string& path, const Mesh& mesh,
-                     openvdb::util::NullInterrupter* interrupter = nullptr);
+                     openvdb::util::NullInterrupter* interrupter = nullptr,
+                     FileSync sync = FileSync::BeforeRename);
 
 /// Reads what writePly writes. The header is checked against the file's size before anything is
 /// allocated, and every index against the vertex count.

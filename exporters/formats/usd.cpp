@@ -447,6 +447,7 @@ struct UsdStageWriter::Impl {
     std::string path;
     UsdStageSettings settings;
     openvdb::util::NullInterrupter* interrupter = nullptr;
+    FileSync sync = FileSync::BeforeRename;
     std::vector<int> frames;
     std::vector<std::string> assets;  ///< per frame, the .vdb's asset literal (@@ for none)
     bool anyVdb = false;
@@ -470,10 +471,11 @@ struct UsdStageWriter::Impl {
 };
 
 UsdStageWriter::UsdStageWriter(std::string path, UsdStageSettings settings,
-                               openvdb::util::NullInterrupter* interrupter)
+                               openvdb::util::NullInterrupter* interrupter, FileSync sync)
     : mImpl(std::make_unique<Impl>()) {
     checkFramesPerSecond(settings);
     mImpl->interrupter = interrupter;
+    mImpl->sync = sync;
     mImpl->path = std::move(path);
     mImpl->settings = std::move(settings);
     if (!mImpl->settings.partNames.empty()) {
@@ -556,7 +558,7 @@ std::string UsdStageWriter::finish() {
     UsdaText volume(1);  // one level deep, inside the root
     if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
 
-    AtomicWriter out(m.path, m.interrupter);
+    AtomicWriter out(m.path, m.interrupter, m.sync);
     out.write(head.take());
     if (m.whole) {
         m.whole->write(out, "surface_mesh");
@@ -576,10 +578,10 @@ std::string UsdStageWriter::finish() {
 
 std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
                           const UsdStageSettings& settings,
-                          openvdb::util::NullInterrupter* interrupter) {
+                          openvdb::util::NullInterrupter* interrupter, FileSync sync) {
     checkFramesPerSecond(settings);
     const std::vector<const UsdFrame*> sorted = sortedFrames(frames);
-    UsdStageWriter writer(path, settings, interrupter);
+    UsdStageWriter writer(path, settings, interrupter, sync);
     for (const UsdFrame* f : sorted) writer.add(*f);
     return writer.finish();
 }

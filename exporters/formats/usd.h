@@ -2,6 +2,7 @@
 // creature) and a Volume prim whose OpenVDBAsset field points at the VDB sequence.
 #pragma once
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 
@@ -53,7 +54,8 @@ public:
     /// @param interrupter may be null (never stops).
     /// @throw std::invalid_argument for framesPerSecond <= 0.
     UsdStageWriter(std::string path, UsdStageSettings settings,
-                   openvdb::util::NullInterrupter* interrupter = nullptr);
+                   openvdb::util::NullInterrupter* interrupter = nullptr,
+                   FileSync sync = FileSync::BeforeRename);
     ~UsdStageWriter();
     UsdStageWriter(const UsdStageWriter&) = delete;
     UsdStageWriter& operator=(const UsdStageWriter&) = delete;
@@ -89,7 +91,8 @@ private:
 ///        beside meshes with groups, or a vdbPath that contains "@@@".
 std::string writeUsdStage(const std::string& path, const std::vector<UsdFrame>& frames,
                           const UsdStageSettings& settings,
-                          openvdb::util::NullInterrupter* interrupter = nullptr);  ///< the hash
+                          openvdb::util::NullInterrupter* interrupter = nullptr,
+                          FileSync sync = FileSync::BeforeRename);  ///< the hash
 
 /// One frame's value clip in the top stage of writeUsdClipStage.
 struct UsdClipRef {

@@ -89,7 +89,8 @@ private:
 }  // namespace
 
 std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
-                          const VdbFrameInfo& info, openvdb::util::NullInterrupter* interrupter) {
+                          const VdbFrameInfo& info, openvdb::util::NullInterrupter* interrupter,
+                          FileSync sync) {
     if (!in.surface) throw std::invalid_argument("writeVdbFrame: no surface grid for " + path);
     openvdb::initialize();
     // A shallow copy shares the tree: metadata can be added without touching the caller's grid.
@@ -113,7 +114,7 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
         // streambuf throws only where badbit is in its exceptions mask).
         out.exceptions(std::ios::badbit);
         SeekableArchive().writeTo(out, grids);
-        return writeFileAtomically(path, bytes.str(), interrupter);
+        return writeFileAtomically(path, bytes.str(), interrupter, sync);
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());
     }

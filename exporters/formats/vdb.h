@@ -2,6 +2,7 @@
 // optionally a fog volume "density" for volume renderers.
 #pragma once
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 
 #include <openvdb/openvdb.h>
@@ -36,7 +37,8 @@ struct VdbFrameGrids {
 /// @return the file's content hash (ContentHash).
 std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& grids,
                           const VdbFrameInfo& info,
-                          openvdb::util::NullInterrupter* interrupter = nullptr);
+                          openvdb::util::NullInterrupter* interrupter = nullptr,
+                          FileSync sync = FileSync::BeforeRename);
 
 /// One float grid of a frame file by name (e.g. "roughness"), or null when the file has none.
 /// @throw IoError if the file is unreadable or the grid is not a FloatGrid.

@@ -66,9 +66,9 @@ std::string CacheDir::statePath(int frame) const {
 }
 
 std::string writeMeshCache(const std::string& path, const Mesh& mesh,
-                           openvdb::util::NullInterrupter* interrupter) {
-    return hasExtension(path, ".obj") ? writeObj(path, mesh, interrupter)
-                                      : writePly(path, mesh, interrupter);
+                           openvdb::util::NullInterrupter* interrupter, FileSync sync) {
+    return hasExtension(path, ".obj") ? writeObj(path, mesh, interrupter, sync)
+                                      : writePly(path, mesh, interrupter, sync);
 }
 
 Mesh readMeshCache(const std::string& path) { return parseMeshCache(readFile(path), path); }

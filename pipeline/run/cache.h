@@ -10,6 +10,7 @@
 //                                                                        (export)
 #pragma once
 
+#include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 #include "pipeline/config/scene.h"
@@ -89,7 +90,8 @@ private:
 /// `interrupter` (may be null) as it writes. @throw IoError; FrameInterrupted (nothing written).
 /// @return its content hash.
 std::string writeMeshCache(const std::string& path, const Mesh& mesh,
-                           openvdb::util::NullInterrupter* interrupter = nullptr);
+                           openvdb::util::NullInterrupter* interrupter = nullptr,
+                           FileSync sync = FileSync::BeforeRename);
 Mesh readMeshCache(const std::string& path);
 /// The same over the file's bytes read already (pipeline/run/verify.h reads them verified).
 Mesh parseMeshCache(const std::string& bytes, const std::string& path);

@@ -132,13 +132,13 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
         cache.vdbPath(frame),
         writeVdbFrame(cache.vdbPath(frame), grids,
                       VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
-                      interrupter));
+                      interrupter, FileSync::ByRecord));
     if (scene.creatures) {
         // What the check stage reports of the creatures (core/creature_state.h).
         CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));
         state.frame = frame;
         written.emplace_back(cache.statePath(frame),
-                             writeCreatureState(cache.statePath(frame), state));
+                             writeCreatureState(cache.statePath(frame), state, FileSync::ByRecord));
     }
     return written;
 }
@@ -179,7 +179,7 @@ Mesh subdivideFrame(const Mesh& mesh, const SubdivideSettings& settings,
 
 HashedFile writeMeshFile(const std::string& path, const Mesh& mesh,
                          openvdb::util::NullInterrupter* interrupter) {
-    return {path, writeMeshCache(path, mesh, interrupter)};
+    return {path, writeMeshCache(path, mesh, interrupter, FileSync::ByRecord)};
 }
 
 Mesh finalMesh(const CacheReader& reader, int frame, bool verified) {

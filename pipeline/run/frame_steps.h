@@ -81,7 +81,9 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings = 
 using HashedFile = std::pair<std::string, std::string>;
 using HashedFiles = std::vector<HashedFile>;
 
-/// Writes the frame's .vdb (and creature state); returns them with their hashes. The .vdb's write
+/// Writes the frame's .vdb (and creature state) for its record, without syncs of their own
+/// (FileSync::ByRecord: the record written after them is); returns them with their hashes. The
+/// .vdb's write
 /// polls `interrupter` (may be null): a stop throws FrameInterrupted before anything is written
 /// (the small state sidecar after it is not polled, so a frame is never left with half its files).
 HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
@@ -101,7 +103,8 @@ Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings);
 Mesh subdivideFrame(const Mesh& mesh, const SubdivideSettings& settings,
                     const std::string& source = std::string());
 
-/// Writes a mesh cache (writeMeshCache); returns it with its hash.
+/// Writes a mesh cache (writeMeshCache) for the frame's record, without a sync of its own
+/// (FileSync::ByRecord: the record written after it is); returns it with its hash.
 HashedFile writeMeshFile(const std::string& path, const Mesh& mesh,
                          openvdb::util::NullInterrupter* interrupter);
 

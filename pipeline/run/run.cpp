@@ -131,7 +131,9 @@ RunFrame madeFrame(const RunContext& run, int frame, const FrameKey& key) {
     levelset = LevelsetFrame{};  // the grids are written: free them before the export's copy
     {
         StepTimer timer(timings, StepTimes::kExport);
-        out.exported = run.exporter.prepare(frame, std::move(mesh), roughness.get());
+        // Its clip and part are listed in the record below: synced by it (FileSync::ByRecord).
+        out.exported = run.exporter.prepare(frame, std::move(mesh), roughness.get(), false, false,
+                                            FileSync::ByRecord);
     }
     StepTimer timer(timings, StepTimes::kMeshCaches);
     if (out.exported.clipHash)

@@ -42,7 +42,7 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
 }
 
 ShotExporter::Frame ShotExporter::prepare(int frame, Mesh mesh, const openvdb::FloatGrid* roughness,
-                                          bool keepClip, bool keepPart) const {
+                                          bool keepClip, bool keepPart, FileSync frameFiles) const {
     Frame out;
     out.frame = frame;
     const std::string vdb = mCache.vdbPath(frame);
@@ -65,7 +65,8 @@ ShotExporter::Frame ShotExporter::prepare(int frame, Mesh mesh, const openvdb::F
         if (mGlb) encoded = mGlb->encode(g);
         if (part) {
             encoded = mPartEncoder->encode(g);
-            out.partHash = writeGltfPart(mCache.gltfPartPath(frame), encoded, mInterrupter);
+            out.partHash =
+                writeGltfPart(mCache.gltfPartPath(frame), encoded, mInterrupter, frameFiles);
         }
         if (mManifest.outputs.gltfPerFrame) {
             // One still per frame, in the sequence's box: no jitter from file to file.
@@ -82,7 +83,8 @@ ShotExporter::Frame ShotExporter::prepare(int frame, Mesh mesh, const openvdb::F
         u.mesh = std::move(mesh);
         if (hasVdb) u.vdbPath = "./" + mCache.vdbFile(frame);  // beside the clip as well
         if (mClips)
-            out.clipHash = writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter);
+            out.clipHash =
+                writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter, frameFiles);
         else
             out.usd = std::move(u);
     }

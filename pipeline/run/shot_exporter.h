@@ -45,8 +45,11 @@ public:
     /// the USD clip); safe from several threads at once. roughness: the frame's grid, else read
     /// from its .vdb. keepClip, keepPart: the frame's clip, its glTF part, is made from its files
     /// as they are (its record says so): not written again.
+    /// frameFiles: how the clip and the part are synced (FileSync::ByRecord where the frame's
+    /// record, written after them, lists them: `run`).
     Frame prepare(int frame, Mesh mesh, const openvdb::FloatGrid* roughness = nullptr,
-                  bool keepClip = false, bool keepPart = false) const;
+                  bool keepClip = false, bool keepPart = false,
+                  FileSync frameFiles = FileSync::BeforeRename) const;
 
     /// Whether a frame can come from a farm task's glTF part (fromPart): the .glb is written and
     /// the USD side needs no mesh (clips, each kept from the task, or no USD).

@@ -333,6 +333,24 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
     expectSameOutputs(reference, out);
 }
 
+TEST_F(InterruptResume, FrameFilesThatAPowerCutEmptiedAreMadeAgain) {
+    // A frame's files are renamed into place without an fsync of their own (FileSync::ByRecord):
+    // after a power cut one can be there, empty or cut short, under a record that vouches for
+    // other bytes. The re-run makes exactly those frames again, and the outputs are as if
+    // nothing had happened.
+    const fs::path out = scratch.path() / "out";
+    fs::copy(reference, out, fs::copy_options::recursive);
+    fs::resize_file(out / "blobs.0002.vdb", 0);
+    fs::resize_file(out / "blobs_mesh.0005.ply", 0);
+    fs::resize_file(out / "blobs_clip.0007.usda", fs::file_size(out / "blobs_clip.0007.usda") / 2);
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0);
+    const std::string err = readFile((scratch.path() / "again.err").string());
+    EXPECT_NE(err.find(std::to_string(kFrames - 3) + " complete from an earlier run"),
+              std::string::npos)
+        << err;
+    expectSameOutputs(reference, out);
+}
+
 // `mesh`, `subdivide` and `export` exit 130 only when they gave work up: a stop that arrives
 // after their last look at the interrupter (every frame done) leaves them successful.
 // check stops on the first SIGINT (it used to install the handler and pass no interrupter, so the
