@@ -544,9 +544,20 @@ openvdb::Vec3SGrid::Ptr buildUvGrid(const Node& root, const openvdb::FloatGrid& 
 }
 
 double levelSetInsideVolume(const openvdb::FloatGrid& grid) {
-    openvdb::Index64 inside = 0;
-    for (auto it = grid.tree().cbeginValueAll(); it; ++it)
-        if (*it < 0.0f) inside += it.getVoxelCount();
+    // The leaves' values straight from their buffers (a value iterator over every voxel took a
+    // tenth of the check step), then the tiles above the leaves, each worth its voxel count.
+    openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(grid.tree());
+    std::atomic<openvdb::Index64> inside{0};
+    leaves.foreach ([&](const LeafT& leaf, size_t) {
+        const float* v = leaf.buffer().data();
+        openvdb::Index64 n = 0;
+        for (Index i = 0; i < LeafT::SIZE; ++i) n += v[i] < 0.0f;
+        inside += n;
+    });
+    auto tiles = grid.tree().cbeginValueAll();
+    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; tiles; ++tiles)
+        if (*tiles < 0.0f) inside += tiles.getVoxelCount();
     const openvdb::Vec3d vs = grid.voxelSize();
     return double(inside) * vs.x() * vs.y() * vs.z();
 }
