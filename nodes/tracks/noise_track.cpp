@@ -36,22 +36,50 @@ double gradientNoise1D(uint64_t seed, double x) {
     return 2.0 * (a + (b - a) * fade(f));
 }
 
+namespace {
+
+/// The seeded values at the 8 corners of one lattice cell, x fastest: corner (dx, dy, dz) at
+/// dx + 2 dy + 4 dz.
+struct LatticeCell {
+    uint64_t seed = 0;
+    int64_t ix = 0, iy = 0, iz = 0;
+    bool known = false;
+    double corner[8] = {};
+};
+
+void hashCorners(LatticeCell& c) {
+    // The hash of a lattice point: yz(dy, dz), hashed once for both x neighbours, then x.
+    for (int64_t dz = 0; dz < 2; ++dz)
+        for (int64_t dy = 0; dy < 2; ++dy) {
+            const uint64_t hashYz =
+                mix(uint64_t(c.iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(c.iz + dz));
+            for (int64_t dx = 0; dx < 2; ++dx) {
+                const uint64_t h =
+                    mix(c.seed ^ mix(uint64_t(c.ix + dx) * 0x9e3779b97f4a7c15ULL ^ hashYz));
+                c.corner[dx + 2 * dy + 4 * dz] = (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;
+            }
+        }
+}
+
+}  // namespace
+
 double valueNoise3D(uint64_t seed, const Vec3& p) {
     const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
     const int64_t ix = int64_t(fx), iy = int64_t(fy), iz = int64_t(fz);
     const double u = fade(p.x - fx), v = fade(p.y - fy), w = fade(p.z - fz);
-    // The hash of a lattice point: yz(dy, dz), hashed once for both x neighbours, then x.
-    auto yz = [&](int64_t dy, int64_t dz) {
-        return mix(uint64_t(iy + dy) * 0xc2b2ae3d27d4eb4fULL ^ uint64_t(iz + dz));
-    };
-    auto at = [&](int64_t dx, uint64_t hashYz) {
-        const uint64_t h = mix(seed ^ mix(uint64_t(ix + dx) * 0x9e3779b97f4a7c15ULL ^ hashYz));
-        return (double(h >> 11) / double(1ULL << 53)) * 2.0 - 1.0;
-    };
+    // The last cell of each of two seeds, per thread: neighbouring voxels of a grid mostly fall
+    // in the same cell (a texture's octaves have seeds s and s + 1), and hashing its corners
+    // was most of the cost. The values are the same whether hashed now or remembered.
+    thread_local LatticeCell last[2];
+    LatticeCell& c = last[seed & 1];
+    if (!c.known || c.seed != seed || c.ix != ix || c.iy != iy || c.iz != iz) {
+        c.seed = seed, c.ix = ix, c.iy = iy, c.iz = iz, c.known = true;
+        hashCorners(c);
+    }
+    const double* k = c.corner;
     auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
-    const uint64_t h00 = yz(0, 0), h10 = yz(1, 0), h01 = yz(0, 1), h11 = yz(1, 1);
-    const double x00 = lerp(at(0, h00), at(1, h00), u), x10 = lerp(at(0, h10), at(1, h10), u);
-    const double x01 = lerp(at(0, h01), at(1, h01), u), x11 = lerp(at(0, h11), at(1, h11), u);
+    const double x00 = lerp(k[0], k[1], u), x10 = lerp(k[2], k[3], u);
+    const double x01 = lerp(k[4], k[5], u), x11 = lerp(k[6], k[7], u);
     return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w);
 }
 

@@ -10,8 +10,12 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <array>
 #include <cmath>
+#include <numeric>
 #include <random>
+#include <thread>
+#include <vector>
 
 namespace blobflow {
 namespace {
@@ -219,6 +223,54 @@ TEST(Noise, ReproducibleSmoothAndBounded) {
     const Vec3 x = v.at(0.37);
     EXPECT_NE(x.x, x.y);  // components vary independently
     EXPECT_THROW(NoiseTrack<double>(NoiseSettings{1, 1.0, 0.0, 1}, 0.0), ValueError);
+}
+
+TEST(Noise, ValueNoise3DIsAPureFunctionWhateverWasAskedBefore) {
+    // valueNoise3D remembers each thread's last lattice cell per seed slot: the values must not
+    // depend on what was asked before, in which order or on which thread. Points in a few cells
+    // (many repeats of a cell, as a grid's neighbouring voxels) and far apart, for seeds that
+    // share a slot (5 and 7) and that do not (5 and 6).
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> near(-1.5, 1.5), far(-1e6, 1e6);
+    struct Ask {
+        uint64_t seed;
+        Vec3 p;
+    };
+    std::vector<Ask> asks;
+    for (int i = 0; i < 4000; ++i) {
+        const uint64_t seed = std::array<uint64_t, 3>{5, 6, 7}[size_t(i % 3)];
+        const bool close = i % 4 != 0;
+        asks.push_back({seed, close ? Vec3(near(rng), near(rng), near(rng))
+                                    : Vec3(far(rng), far(rng), far(rng))});
+    }
+    std::vector<double> first(asks.size());
+    for (size_t i = 0; i < asks.size(); ++i) first[i] = valueNoise3D(asks[i].seed, asks[i].p);
+    // Each value alone, right after a value of another seed of its slot at a point far away.
+    for (size_t i = 0; i < asks.size(); ++i) {
+        valueNoise3D(asks[i].seed + 2, Vec3(1e5, -3e5, 7e4));
+        ASSERT_EQ(valueNoise3D(asks[i].seed, asks[i].p), first[i]) << i;
+    }
+    // Shuffled, on four threads at once.
+    std::vector<size_t> order(asks.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<double> again(asks.size());
+    std::vector<std::thread> threads;
+    for (size_t t = 0; t < 4; ++t)
+        threads.emplace_back([&, t] {
+            for (size_t k = t; k < order.size(); k += 4)
+                again[order[k]] = valueNoise3D(asks[order[k]].seed, asks[order[k]].p);
+        });
+    for (std::thread& t : threads) t.join();
+    EXPECT_EQ(again, first);
+    // At a lattice point the fade is 0: the value is that corner's, shared by its 8 cells.
+    for (int i = 0; i < 50; ++i) {
+        const Vec3 corner(double(int(near(rng) * 10)), double(int(near(rng) * 10)), 3.0);
+        const double v = valueNoise3D(5, corner);
+        EXPECT_GE(v, -1.0);
+        EXPECT_LT(v, 1.0);
+        EXPECT_NEAR(valueNoise3D(5, corner - Vec3(1e-9)), v, 1e-6);
+    }
 }
 
 // ---- combinations, matrices, remaps, paths ---------------------------------------------------
