@@ -328,6 +328,23 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
     }
     mSide = glm::cross(mAxis, mDir);
     mIdentity = mK == 0.0;
+    if (const Box3 cb = mChild->bounds(); !cb.empty()) {
+        // v = (q - centre) . side over the box: each component at the end its sign picks.
+        double lo = 0.0, hi = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            const double a = mSide[k] * (cb.lo[k] - settings.center[k]),
+                         b = mSide[k] * (cb.hi[k] - settings.center[k]);
+            lo += std::min(a, b);
+            hi += std::max(a, b);
+        }
+        // The frame's axes are orthonormal to rounding: v before and after differ by ~1e-16 of
+        // the coordinates, far below this slack.
+        const double slack = 1e-9 * (1.0 + std::max(std::abs(lo), std::abs(hi)));
+        if (std::isfinite(lo) && std::isfinite(hi)) {
+            mVLo = lo - slack;
+            mVHi = hi + slack;
+        }
+    }
     mFrameAlongAxes = nonZeroComponents(mDir) == 1 && nonZeroComponents(mSide) == 1;
     mWorldFromFrame = Mat4(glm::dvec4(mAxis, 0.0), glm::dvec4(mSide, 0.0), glm::dvec4(mDir, 0.0),
                            glm::dvec4(mSettings.center, 1.0));
@@ -405,7 +422,16 @@ Vec3 Bend::inverse(const Vec3& p) const {
     return fromFrame({inv.u, f.v, inv.w});
 }
 
-double Bend::value(const Vec3& p) const { return mChild->value(inverse(p)); }
+inline bool Bend::acrossChild(const Vec3& p) const {
+    const double v = glm::dot(p - mSettings.center, mSide);
+    return v < mVLo || v > mVHi;
+}
+
+double Bend::value(const Vec3& p) const { return acrossChild(p) ? 0.0 : mChild->value(inverse(p)); }
+
+double Bend::boundedValue(const Vec3& p) const {
+    return acrossChild(p) ? 0.0 : mChild->boundedValue(inverse(p));
+}
 
 Vec3 Bend::gradient(const Vec3& p) const {
     if (mIdentity) return mChild->gradient(p);
@@ -690,6 +716,16 @@ void Bend::addRigidEnd(int end, const FrameBox& f, const AngleSpans& angles, Pre
 
 Interval Bend::interval(const Box3& b) const {
     if (mIdentity) return mChild->interval(b);
+    // A box wholly across the child's v range maps outside the child's bounds: the field is 0
+    // over it, known without the preimage.
+    double vlo = 0.0, vhi = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double a = mSide[k] * (b.lo[k] - mSettings.center[k]),
+                     c = mSide[k] * (b.hi[k] - mSettings.center[k]);
+        vlo += std::min(a, c);
+        vhi += std::max(a, c);
+    }
+    if (vhi < mVLo || vlo > mVHi) return {0.0, 0.0};
     const FrameBox f = frameBox(b);
     const AngleSpans angles = angleSpans(f);
     // Two boxes around the preimage, each conservative, then intersected: the frame box (u, v, w)

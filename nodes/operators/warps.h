@@ -13,6 +13,7 @@
 #include "nodes/core/material.h"
 #include "nodes/core/node.h"
 
+#include <limits>
 #include <string>
 
 namespace blobflow {
@@ -146,6 +147,7 @@ public:
     Bend(NodePtr child, const BendSettings& settings);
 
     double value(const Vec3& p) const override;
+    double boundedValue(const Vec3& p) const override;
     Vec3 gradient(const Vec3& p) const override;
     Box3 bounds() const override;
     Interval interval(const Box3& b) const override;
@@ -191,6 +193,12 @@ private:
     };
     double mCosM = 1.0, mSinM = 0.0;
     End mEnds[2] = {};
+    /// Set at construction: the range of the frame's v (across the bend plane, which the bend
+    /// leaves as it is) over the child's bounds, widened against rounding. A point whose v is
+    /// outside it maps outside those bounds, where the child's field is 0: no inverse needed.
+    double mVLo = -std::numeric_limits<double>::infinity();
+    double mVHi = std::numeric_limits<double>::infinity();
+    bool acrossChild(const Vec3& p) const;
 };
 
 class NodeRegistry;

@@ -153,6 +153,29 @@ TEST(WarpProperties, ForwardUndoesInverse) {
     }
 }
 
+// A bend answers 0 without its inverse where a point lies across the child's bounds (the bend
+// keeps that coordinate): it must be exactly the child's field at the inverse point everywhere,
+// boundedValue too. Points near the bent child and far from it, bends of any direction and
+// along the axes.
+TEST(BendProperties, ValueIsTheChildsAtTheInversePoint) {
+    std::mt19937 rng(305);
+    int zero = 0, inside = 0;
+    for (int tree = 0; tree < 80; ++tree) {
+        const NodePtr n = tree % 2 ? randomBend(rng) : randomAxisAlignedBend(rng);
+        const auto& bend = dynamic_cast<const Bend&>(*n);
+        const NodePtr child = n->children().front();
+        for (int i = 0; i < 400; ++i) {
+            const Vec3 p = randomVec(rng, i % 2 ? -1.5 : -4.0, i % 2 ? 1.5 : 4.0);
+            const double v = child->value(bend.inverse(p));
+            ASSERT_EQ(n->value(p), v) << "tree " << tree << " point " << i;
+            ASSERT_EQ(n->boundedValue(p), child->boundedValue(bend.inverse(p)));
+            (v > 0.0 ? inside : zero) += 1;
+        }
+    }
+    EXPECT_GT(inside, 2000);  // both kinds of point were tried
+    EXPECT_GT(zero, 2000);
+}
+
 // The interval of a box far from the warped child is exactly zero: the bounds are not loose
 // enough to lose culling.
 TEST(WarpProperties, IntervalIsZeroFarFromTheChild) {
