@@ -180,6 +180,12 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
     verdict(ratio <= 2.5,
             fmt("the pipeline a frame %.2f x the level set's own time (at most 2.5)", ratio));
     verdict(last.peakRssMiB <= 2048.0, fmt("peak RSS %.0f MiB (at most 2 GiB)", last.peakRssMiB));
+    // The whole scene at preview quality is the default `run` (README's first command).
+    if (settings.quality == "preview" && span.first == scene.frameStart &&
+        span.last == scene.frameEnd)
+        verdict(last.wallSeconds <= 15.0,
+                fmt("the default preview run, %.0f frames, in %.2f s wall (at most 15 s)",
+                    last.frames, last.wallSeconds));
 }
 
 }  // namespace blobflow

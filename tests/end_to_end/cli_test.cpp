@@ -460,6 +460,13 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
     }
     EXPECT_EQ(runs, (std::vector<int>{1, 3})) << r.out;
     EXPECT_EQ(verdicts, 3u) << r.out;
+    // The whole scene at preview quality is the default run: its 15 s target is judged too.
+    const Result preview = blobflow("bench " + scene + " --pipeline --quality preview");
+    ASSERT_EQ(preview.code, 0) << preview.err;
+    EXPECT_NE(preview.out.find("the default preview run, 3 frames, in "), std::string::npos)
+        << preview.out;
+    EXPECT_NE(preview.out.find("s wall (at most 15 s)"), std::string::npos) << preview.out;
+    EXPECT_EQ(r.out.find("the default preview run"), std::string::npos) << "not a default run";
     EXPECT_EQ(blobflow("bench " + scene + " --pipeline --frames 2-9").code, 2);
 }
 
