@@ -329,14 +329,7 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
     mSide = glm::cross(mAxis, mDir);
     mIdentity = mK == 0.0;
     if (const Box3 cb = mChild->bounds(); !cb.empty()) {
-        // v = (q - centre) . side over the box: each component at the end its sign picks.
-        double lo = 0.0, hi = 0.0;
-        for (int k = 0; k < 3; ++k) {
-            const double a = mSide[k] * (cb.lo[k] - settings.center[k]),
-                         b = mSide[k] * (cb.hi[k] - settings.center[k]);
-            lo += std::min(a, b);
-            hi += std::max(a, b);
-        }
+        const auto [lo, hi] = vRange(cb);
         // The frame's axes are orthonormal to rounding: v before and after differ by ~1e-16 of
         // the coordinates, far below this slack.
         const double slack = 1e-9 * (1.0 + std::max(std::abs(lo), std::abs(hi)));
@@ -362,6 +355,18 @@ Bend::Bend(NodePtr child, const BendSettings& settings)
                           versineOverK(theta, mK)};
         }
     }
+}
+
+std::pair<double, double> Bend::vRange(const Box3& b) const {
+    // v = (q - centre) . side over the box: each component at the end its sign picks.
+    double lo = 0.0, hi = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double a = mSide[k] * (b.lo[k] - mSettings.center[k]),
+                     c = mSide[k] * (b.hi[k] - mSettings.center[k]);
+        lo += std::min(a, c);
+        hi += std::max(a, c);
+    }
+    return {lo, hi};
 }
 
 Bend::Frame3 Bend::toFrame(const Vec3& p) const {
@@ -718,14 +723,7 @@ Interval Bend::interval(const Box3& b) const {
     if (mIdentity) return mChild->interval(b);
     // A box wholly across the child's v range maps outside the child's bounds: the field is 0
     // over it, known without the preimage.
-    double vlo = 0.0, vhi = 0.0;
-    for (int k = 0; k < 3; ++k) {
-        const double a = mSide[k] * (b.lo[k] - mSettings.center[k]),
-                     c = mSide[k] * (b.hi[k] - mSettings.center[k]);
-        vlo += std::min(a, c);
-        vhi += std::max(a, c);
-    }
-    if (vhi < mVLo || vlo > mVHi) return {0.0, 0.0};
+    if (const auto [vlo, vhi] = vRange(b); vhi < mVLo || vlo > mVHi) return {0.0, 0.0};
     const FrameBox f = frameBox(b);
     const AngleSpans angles = angleSpans(f);
     // Two boxes around the preimage, each conservative, then intersected: the frame box (u, v, w)

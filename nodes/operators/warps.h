@@ -15,6 +15,7 @@
 
 #include <limits>
 #include <string>
+#include <utility>
 
 namespace blobflow {
 
@@ -199,6 +200,8 @@ private:
     double mVLo = -std::numeric_limits<double>::infinity();
     double mVHi = std::numeric_limits<double>::infinity();
     bool acrossChild(const Vec3& p) const;
+    /// The range of the frame's v over a box (scene coordinates).
+    std::pair<double, double> vRange(const Box3& b) const;
 };
 
 class NodeRegistry;
