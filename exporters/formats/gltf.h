@@ -31,7 +31,8 @@ struct GltfSettings {
     int texCoordBits = 12;  ///< Draco quantization bits for TEXCOORD_0, in [1, 30]
     /// Draco encoder speed 0 (best compression) .. 10 (fastest). 7: from 6 on Draco codes every
     /// attribute with the positions' connectivity (ours are per vertex) and up to 7 it keeps 5's
-    /// parallelogram prediction; on the default shot the same triangles and size as 5 (README).
+    /// parallelogram prediction: on the default shot the same triangles as 5, the file 0.006 %
+    /// (preview) to 0.3 % (final) larger, ~1 s less CPU on the preview run (README).
     int dracoSpeed = 7;
     /// false: a still of exactly one frame (NAME.####.glb), without animation, its node shown.
     bool animate = true;

@@ -709,10 +709,6 @@ const CreatureSection* const kCreatureSections[] = {
     &kReachSection,      &kResponseSection, &kPhaseSection,     &kElongationSection,
     &kDetachmentSection, &kSwimmingSection, &kRecoverySection};
 
-}  // namespace
-
-namespace {
-
 /// The lattice lo, lo + h, lo + 2h, ... up to hi along one axis, summed step by step (the
 /// contact search's own points, as its loops always made them).
 std::vector<double> latticeAxis(double lo, double hi, double h) {
