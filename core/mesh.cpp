@@ -26,6 +26,8 @@ Mesh triangulated(const Mesh& mesh) {
     out.colors = mesh.colors;
     out.uvs = mesh.uvs;
     out.roughness = mesh.roughness;
+    out.velocities = mesh.velocities;
+    out.rest = mesh.rest;
     out.groupNames = mesh.groupNames;
     size_t offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
@@ -65,6 +67,8 @@ Mesh groupSubmesh(const Mesh& mesh, int group) {
         if (!mesh.colors.empty()) out.colors.push_back(mesh.colors[v]);
         if (!mesh.uvs.empty()) out.uvs.push_back(mesh.uvs[v]);
         if (!mesh.roughness.empty()) out.roughness.push_back(mesh.roughness[v]);
+        if (!mesh.velocities.empty()) out.velocities.push_back(mesh.velocities[v]);
+        if (!mesh.rest.empty()) out.rest.push_back(mesh.rest[v]);
     }
     offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
@@ -136,6 +140,10 @@ Mesh withSplitUvSeams(const Mesh& mesh) {
         for (int v : split.sourceVertex) out.colors.push_back(mesh.colors[v]);
     if (!mesh.roughness.empty())
         for (int v : split.sourceVertex) out.roughness.push_back(mesh.roughness[v]);
+    if (!mesh.velocities.empty())
+        for (int v : split.sourceVertex) out.velocities.push_back(mesh.velocities[v]);
+    if (!mesh.rest.empty())
+        for (int v : split.sourceVertex) out.rest.push_back(mesh.rest[v]);
     return out;
 }
 
@@ -170,6 +178,10 @@ void validateMesh(const Mesh& mesh) {
         throw std::invalid_argument("mesh: roughness must be empty or one per position");
     if (!mesh.uvs.empty() && mesh.uvs.size() != nv)
         throw std::invalid_argument("mesh: uvs must be empty or one per position");
+    if (!mesh.velocities.empty() && mesh.velocities.size() != nv)
+        throw std::invalid_argument("mesh: velocities must be empty or one per position");
+    if (!mesh.rest.empty() && mesh.rest.size() != nv)
+        throw std::invalid_argument("mesh: rest positions must be empty or one per position");
     size_t total = 0;
     for (int n : mesh.faceVertexCounts) {
         if (n < 3) throw std::invalid_argument("mesh: a face has fewer than 3 vertices");

@@ -25,6 +25,12 @@ struct Mesh {
     /// Per vertex material roughness in [0, 1]; empty or one per position. Not kept in the OBJ
     /// caches: the export stage samples it from the level set's "roughness" grid.
     std::vector<float> roughness;
+    /// Per vertex velocity, metres per second, scene space: where the surface point moves at the
+    /// frame's time (USD's `velocities`); empty or one per position.
+    std::vector<glm::vec3> velocities;
+    /// Per vertex rest position, metres: the point on the unposed body (Houdini's `rest`, USD's
+    /// primvars:rest), for solid textures that stay on the skin; empty or one per position.
+    std::vector<glm::vec3> rest;
     std::vector<int> faceVertexCounts;   ///< vertices of each face, >= 3
     std::vector<int> faceVertexIndices;  ///< sum(faceVertexCounts) indices into positions
     /// Per face, an index into groupNames: the scene part (creature) the face belongs to; empty

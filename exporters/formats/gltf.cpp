@@ -1,6 +1,6 @@
 // Animated .glb writer. Layout of the file it writes:
 //
-//   scene "NAME" ─ node "NAME" (root) ─┬─ node "NAME.0001" ─ mesh "NAME.0001" (one primitive)
+//   scene "NAME" ─ node "NAME" (root) ─┬─ node "NAME.0001" ─ mesh "NAME.0001" (a primitive a part)
 //                                      ├─ node "NAME.0002" ─ mesh "NAME.0002"
 //                                      └─ ...
 //   animation "NAME": one STEP sampler + scale channel per frame node; frame i has scale 1 on
@@ -47,6 +47,10 @@ namespace blobflow {
 namespace {
 
 constexpr const char* kDracoExtension = "KHR_draco_mesh_compression";
+// A translucent part's material: transmission, the volume behind it, its index of refraction.
+constexpr const char* kTransmissionExtension = "KHR_materials_transmission";
+constexpr const char* kVolumeExtension = "KHR_materials_volume";
+constexpr const char* kIorExtension = "KHR_materials_ior";
 
 // ---------------------------------------------------------------------------------------------
 // Validation
@@ -284,29 +288,30 @@ int addView(GltfEncodedFrame& f, GltfEncodedFrame::View view) {
     return static_cast<int>(f.views.size() - 1);
 }
 
-/// The file's primitive attributes of a triangle set (input or decoded), as accessors of f; with
-/// `views`, each with its data in a view of its own (uncompressed), else none (Draco).
-void describePrimitive(GltfEncodedFrame& f, const Primitive& p, const GltfAttributes& with,
-                       bool views) {
+/// The file's primitive attributes of a triangle set (input or decoded), as accessors of f named
+/// in `out`; with `views`, each with its data in a view of its own (uncompressed), else none
+/// (Draco).
+void describePrimitive(GltfEncodedFrame& f, GltfEncodedFrame::Primitive& out, const Primitive& p,
+                       const GltfAttributes& with, bool views) {
     constexpr int kFloat = TINYGLTF_COMPONENT_TYPE_FLOAT;
     constexpr int kArray = TINYGLTF_TARGET_ARRAY_BUFFER;
     const auto view = [&](const auto& values, int target) {
         return views ? addView(f, viewOf(values, target)) : -1;
     };
     const Box bounds = boxOfValues(p.positions);
-    f.attributes.emplace_back("POSITION",
+    out.attributes.emplace_back("POSITION",
                               addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.positions.size(),
                                           view(p.positions, kArray), &bounds));
     if (with.normals)
-        f.attributes.emplace_back("NORMAL", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
+        out.attributes.emplace_back("NORMAL", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
                                                         p.normals.size(), view(p.normals, kArray)));
     if (with.colors)
-        f.attributes.emplace_back("COLOR_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
+        out.attributes.emplace_back("COLOR_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
                                                          p.colors.size(), view(p.colors, kArray)));
     if (with.texCoords)
-        f.attributes.emplace_back("TEXCOORD_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC2,
+        out.attributes.emplace_back("TEXCOORD_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC2,
                                                             p.uvs.size(), view(p.uvs, kArray)));
-    f.indices =
+    out.indices =
         addAccessor(f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, p.indices.size(),
                     view(p.indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER));
 }
@@ -343,9 +348,9 @@ void checkFrameMesh(const Mesh& mesh, const GltfAttributes& with, const std::str
     require(with.texCoords, !mesh.uvs.empty(), "texture coordinates");
 }
 
-/// The mesh's roughness, when it has one a vertex, summed into the frame (the material's factor
-/// is the shot's mean). @throw std::invalid_argument for a value outside [0, 1].
-void addRoughness(GltfEncodedFrame& out, const Mesh& mesh, const std::string& name) {
+/// The mesh's roughness, when it has one a vertex, summed into the primitive (its material's
+/// factor is the shot's mean). @throw std::invalid_argument for a value outside [0, 1].
+void addRoughness(GltfEncodedFrame::Primitive& out, const Mesh& mesh, const std::string& name) {
     if (mesh.roughness.size() != mesh.positions.size()) return;
     for (float r : mesh.roughness) {
         if (!std::isfinite(r) || r < 0.f || r > 1.f)
@@ -381,9 +386,12 @@ struct AnimatedGlbWriter::Impl {
     std::set<int> numbers;
     std::vector<std::pair<size_t, size_t>> views;  ///< the file's bufferViews: offset, length
     std::vector<int> viewTargets;
-    bool withRoughness = true;  ///< every non-empty mesh so far has roughness
-    double roughnessSum = 0.0;
-    size_t roughnessCount = 0;
+    struct MaterialRoughness {
+        bool with = true;  ///< every primitive of the material so far has roughness
+        double sum = 0.0;
+        size_t count = 0;
+    };
+    std::vector<MaterialRoughness> roughness;  ///< per material
 
     /// The triangles of a frame's mesh as written: split on uv seams, v flipped (glTF's v
     /// points down), only the attributes the file has, each inside its quantization box.
@@ -410,7 +418,8 @@ struct AnimatedGlbWriter::Impl {
 
     /// The triangles Draco-encoded into the frame: the compressed view, the decoded primitive's
     /// accessors and the attribute ids.
-    void describeDraco(GltfEncodedFrame& out, const Mesh& tri, const std::string& name) const {
+    void describeDraco(GltfEncodedFrame& out, GltfEncodedFrame::Primitive& prim, const Mesh& tri,
+                       const std::string& name) const {
         throwIfInterrupted(interrupter);  // Draco takes no interrupter: polled around it
         DracoOptions options;
         options.positions = positions;
@@ -421,25 +430,42 @@ struct AnimatedGlbWriter::Impl {
         throwIfInterrupted(interrupter);
         GltfEncodedFrame::View view;
         view.bytes = std::move(dp.bytes);
-        out.dracoView = addView(out, std::move(view));
-        describePrimitive(out, dp.decoded, with, false);
-        out.dracoIds.emplace_back("POSITION", static_cast<int>(dp.positionId));
-        if (with.normals) out.dracoIds.emplace_back("NORMAL", static_cast<int>(dp.normalId));
-        if (with.colors) out.dracoIds.emplace_back("COLOR_0", static_cast<int>(dp.colorId));
+        prim.dracoView = addView(out, std::move(view));
+        describePrimitive(out, prim, dp.decoded, with, false);
+        prim.dracoIds.emplace_back("POSITION", static_cast<int>(dp.positionId));
+        if (with.normals) prim.dracoIds.emplace_back("NORMAL", static_cast<int>(dp.normalId));
+        if (with.colors) prim.dracoIds.emplace_back("COLOR_0", static_cast<int>(dp.colorId));
         if (with.texCoords)
-            out.dracoIds.emplace_back("TEXCOORD_0", static_cast<int>(dp.texCoordId));
+            prim.dracoIds.emplace_back("TEXCOORD_0", static_cast<int>(dp.texCoordId));
     }
 
-    /// The shot's one material: white under vertex colours, its roughness the meshes' mean.
-    tinygltf::Material material() const {
+    /// Material i: white under vertex colours, its roughness its faces' mean; a translucent
+    /// part's with its transmission, volume and index of refraction.
+    tinygltf::Material material(size_t i) const {
         tinygltf::Material material;
-        material.name = "blobflow_default";
+        material.name = settings.parts.empty() ? "blobflow_default" : settings.parts[i].part;
         // Vertex colours multiply the base colour: keep it white when they are present.
         const double base = with.colors ? 1.0 : 0.8;
         material.pbrMetallicRoughness.baseColorFactor = {base, base, base, 1.0};
         material.pbrMetallicRoughness.metallicFactor = 0.0;
+        const MaterialRoughness& r = roughness[i];
         material.pbrMetallicRoughness.roughnessFactor =
-            withRoughness && roughnessCount > 0 ? roughnessSum / double(roughnessCount) : 0.5;
+            r.with && r.count > 0 ? r.sum / double(r.count) : 0.5;
+        if (settings.parts.empty() || !settings.parts[i].translucency.translucent())
+            return material;
+        const Translucency& t = settings.parts[i].translucency;
+        using Value = tinygltf::Value;
+        material.extensions[kTransmissionExtension] =
+            Value(Value::Object{{"transmissionFactor", Value(t.transmission)}});
+        Value::Object volume{{"thicknessFactor", Value(t.thickness)}};
+        if (t.attenuationDistance > 0.0) {
+            volume["attenuationDistance"] = Value(t.attenuationDistance);
+            volume["attenuationColor"] = Value(Value::Array{Value(double(t.attenuationColor.x)),
+                                                            Value(double(t.attenuationColor.y)),
+                                                            Value(double(t.attenuationColor.z))});
+        }
+        material.extensions[kVolumeExtension] = Value(std::move(volume));
+        material.extensions[kIorExtension] = Value(Value::Object{{"ior", Value(t.ior)}});
         return material;
     }
 
@@ -450,7 +476,14 @@ struct AnimatedGlbWriter::Impl {
         tinygltf::Model model;
         model.asset.version = "2.0";
         model.asset.generator = "blobflow";
-        model.materials.push_back(material());
+        for (size_t i = 0; i < roughness.size(); ++i) model.materials.push_back(material(i));
+        const bool translucent = std::any_of(settings.parts.begin(), settings.parts.end(),
+                                             [](const PartLook& p) {
+                                                 return p.translucency.translucent();
+                                             });
+        if (translucent)
+            for (const char* e : {kTransmissionExtension, kVolumeExtension, kIorExtension})
+                model.extensionsUsed.push_back(e);
         tinygltf::Node root;
         root.name = settings.sceneName;
         tinygltf::Animation animation;
@@ -477,7 +510,8 @@ struct AnimatedGlbWriter::Impl {
         model.scenes.push_back(std::move(scene));
         model.defaultScene = 0;
         const bool anyDraco = std::any_of(frames.begin(), frames.end(), [](const WrittenFrame& w) {
-            return w.description.dracoView >= 0;
+            return std::any_of(w.description.primitives.begin(), w.description.primitives.end(),
+                               [](const GltfEncodedFrame::Primitive& p) { return p.dracoView >= 0; });
         });
         if (anyDraco) {
             model.extensionsUsed.push_back(kDracoExtension);
@@ -536,23 +570,27 @@ struct AnimatedGlbWriter::Impl {
                 acc.maxValues = a.max;
                 model.accessors.push_back(std::move(acc));
             }
-            tinygltf::Primitive prim;
-            prim.mode = TINYGLTF_MODE_TRIANGLES;
-            prim.material = 0;
-            for (const auto& [attribute, index] : d.attributes)
-                prim.attributes[attribute] = firstAccessor + index;
-            prim.indices = firstAccessor + d.indices;
-            if (d.dracoView >= 0) {
-                tinygltf::Value::Object ids;
-                for (const auto& [attribute, id] : d.dracoIds) ids[attribute] = tinygltf::Value(id);
-                tinygltf::Value::Object ext;
-                ext["bufferView"] = tinygltf::Value(w.viewIndex[static_cast<size_t>(d.dracoView)]);
-                ext["attributes"] = tinygltf::Value(std::move(ids));
-                prim.extensions[kDracoExtension] = tinygltf::Value(std::move(ext));
-            }
             tinygltf::Mesh mesh;
             mesh.name = name;
-            mesh.primitives.push_back(std::move(prim));
+            for (const GltfEncodedFrame::Primitive& p : d.primitives) {
+                tinygltf::Primitive prim;
+                prim.mode = TINYGLTF_MODE_TRIANGLES;
+                prim.material = p.material;
+                for (const auto& [attribute, index] : p.attributes)
+                    prim.attributes[attribute] = firstAccessor + index;
+                prim.indices = firstAccessor + p.indices;
+                if (p.dracoView >= 0) {
+                    tinygltf::Value::Object ids;
+                    for (const auto& [attribute, id] : p.dracoIds)
+                        ids[attribute] = tinygltf::Value(id);
+                    tinygltf::Value::Object ext;
+                    ext["bufferView"] =
+                        tinygltf::Value(w.viewIndex[static_cast<size_t>(p.dracoView)]);
+                    ext["attributes"] = tinygltf::Value(std::move(ids));
+                    prim.extensions[kDracoExtension] = tinygltf::Value(std::move(ext));
+                }
+                mesh.primitives.push_back(std::move(prim));
+            }
             model.meshes.push_back(std::move(mesh));
             node.mesh = static_cast<int>(model.meshes.size() - 1);
         }
@@ -641,6 +679,7 @@ AnimatedGlbWriter::AnimatedGlbWriter(std::string path, GltfSettings settings, Gl
     m.positions = quantizationFor(m.positionBox);
     m.colors = quantizationFor(m.colorBox);
     m.texCoords = quantizationFor(m.texCoordBox);
+    m.roughness.resize(std::max<size_t>(1, m.settings.parts.size()));
     if (withFile) m.spool = std::make_unique<SpoolFile>(m.path);
 }
 
@@ -656,12 +695,38 @@ GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
     checkFrameMesh(mesh, m.with, name);
     if (mesh.empty()) return out;
     out.empty = false;
-    addRoughness(out, mesh, name);
-    Mesh tri = m.trianglesAsWritten(mesh, name);
-    if (m.settings.draco)
-        m.describeDraco(out, tri, name);
-    else
-        describePrimitive(out, primitiveOf(std::move(tri)), m.with, true);
+    // A primitive a part with faces (in the parts' order), or one for the whole mesh.
+    std::vector<std::pair<int, Mesh>> pieces;
+    if (m.settings.parts.empty()) {
+        pieces.emplace_back(0, mesh);
+    } else {
+        if (mesh.faceGroups.empty())
+            throw std::invalid_argument("gltf: frame " + name +
+                                        ": the file has parts but this mesh has no face groups");
+        for (size_t g = 0; g < mesh.groupNames.size(); ++g)
+            if (std::none_of(m.settings.parts.begin(), m.settings.parts.end(),
+                             [&](const PartLook& p) { return p.part == mesh.groupNames[g]; }))
+                throw std::invalid_argument("gltf: frame " + name + ": group \"" +
+                                            mesh.groupNames[g] + "\" is not one of the parts");
+        for (size_t i = 0; i < m.settings.parts.size(); ++i) {
+            const auto g = std::find(mesh.groupNames.begin(), mesh.groupNames.end(),
+                                     m.settings.parts[i].part);
+            if (g == mesh.groupNames.end()) continue;
+            Mesh piece = groupSubmesh(mesh, int(g - mesh.groupNames.begin()));
+            if (!piece.empty()) pieces.emplace_back(int(i), std::move(piece));
+        }
+    }
+    for (auto& [material, piece] : pieces) {
+        GltfEncodedFrame::Primitive prim;
+        prim.material = material;
+        addRoughness(prim, piece, name);
+        Mesh tri = m.trianglesAsWritten(piece, name);
+        if (m.settings.draco)
+            m.describeDraco(out, prim, tri, name);
+        else
+            describePrimitive(out, prim, primitiveOf(std::move(tri)), m.with, true);
+        out.primitives.push_back(std::move(prim));
+    }
     return out;
 }
 
@@ -689,10 +754,14 @@ void AnimatedGlbWriter::append(GltfEncodedFrame frame) {
         w.viewIndex.push_back(m.spoolView(v.bytes.data(), v.bytes.size(), v.target));
         std::vector<unsigned char>().swap(v.bytes);  // only the description is kept
     }
-    if (!frame.empty) {
-        m.withRoughness = m.withRoughness && frame.hasRoughness;
-        m.roughnessSum += frame.roughnessSum;
-        m.roughnessCount += frame.roughnessCount;
+    for (const GltfEncodedFrame::Primitive& p : frame.primitives) {
+        if (p.material < 0 || size_t(p.material) >= m.roughness.size())
+            throw std::invalid_argument("gltf: frame " + name + ": a primitive's material is not "
+                                        "one of the file's");
+        Impl::MaterialRoughness& r = m.roughness[size_t(p.material)];
+        r.with = r.with && p.hasRoughness;
+        r.sum += p.roughnessSum;
+        r.count += p.roughnessCount;
     }
     w.description = std::move(frame);
     m.frames.push_back(std::move(w));

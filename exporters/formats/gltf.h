@@ -5,6 +5,7 @@
 
 #include "core/interrupt.h"
 #include "core/mesh.h"
+#include "core/translucency.h"
 
 #include <memory>
 #include <optional>
@@ -40,6 +41,12 @@ struct GltfSettings {
     /// the whole sequence's box to the per-frame files so that their vertices do not jitter from
     /// file to file. Must contain every position.
     std::optional<MeshBounds> positionBox;
+    /// One material a part, in this order: a frame's faces of the group (Mesh::faceGroups) named
+    /// after a part go into a primitive of their own with that part's material, its
+    /// roughnessFactor the mean Mesh::roughness of the part's vertices over the shot, and, where
+    /// the part is translucent, KHR_materials_transmission, KHR_materials_volume and
+    /// KHR_materials_ior. Empty: one material for every face (groups ignored).
+    std::vector<PartLook> parts;
 };
 
 /// Which vertex attributes every primitive of a file carries (known before its first frame).
@@ -72,26 +79,31 @@ struct GltfEncodedFrame {
         int view = -1;
         std::vector<double> min, max;
     };
+    struct Primitive {  ///< one part's triangles (or the whole mesh's)
+        std::vector<std::pair<std::string, int>> attributes;  ///< glTF name -> index in accessors
+        int indices = -1;                                     ///< index in accessors
+        int dracoView = -1;                                   ///< index in views, with Draco
+        std::vector<std::pair<std::string, int>> dracoIds;    ///< glTF name -> Draco unique id
+        int material = 0;           ///< index of its material (its part in GltfSettings::parts)
+        bool hasRoughness = false;  ///< one Mesh::roughness per vertex
+        double roughnessSum = 0.0;
+        size_t roughnessCount = 0;
+    };
     int frame = 1;
     double timeSeconds = 0.0;
     bool empty = true;  ///< no faces: a node without a mesh
     std::vector<View> views;
     std::vector<Accessor> accessors;
-    std::vector<std::pair<std::string, int>> attributes;  ///< glTF name -> index in accessors
-    int indices = -1;                                     ///< index in accessors
-    int dracoView = -1;                                   ///< index in views, with Draco
-    std::vector<std::pair<std::string, int>> dracoIds;    ///< glTF name -> Draco unique id
-    bool hasRoughness = false;                            ///< one Mesh::roughness per vertex
-    double roughnessSum = 0.0;
-    size_t roughnessCount = 0;
+    std::vector<Primitive> primitives;  ///< by material; none when empty
 };
 
 /// Writes an animated .glb a frame at a time, holding only the small description of the frames
 /// written so far: each frame's buffers are appended to a temporary file beside `path` as it
 /// comes, and finish() writes the JSON chunk, then copies them in as the binary chunk (the file
 /// itself written atomically). If finish() is never called, nothing is left behind.
-/// The material is PBR metallic-roughness, metallic 0, with roughnessFactor the mean of
-/// Mesh::roughness over every vertex of every frame when every non-empty mesh has it, else 0.5.
+/// The materials are PBR metallic-roughness, metallic 0, one a part (GltfSettings::parts) or one
+/// for everything, with roughnessFactor the mean of Mesh::roughness over every vertex of the
+/// material's faces in every frame when every non-empty mesh has it, else 0.5.
 /// With an interrupter, encode() polls it before and after Draco's encoding (which takes none)
 /// and finish() as it writes: a stop throws FrameInterrupted and leaves the target as it was.
 class AnimatedGlbWriter {

@@ -15,7 +15,8 @@ namespace {
 
 using Json = nlohmann::json;
 
-constexpr char kMagic[8] = {'B', 'F', 'G', 'L', 'B', 'P', 'T', '1'};
+// Version 2: a frame's primitives, one a part (version 1 had one primitive).
+constexpr char kMagic[8] = {'B', 'F', 'G', 'L', 'B', 'P', 'T', '2'};
 constexpr size_t kHeader = sizeof(kMagic) + sizeof(uint64_t);
 
 Json namedIndices(const std::vector<std::pair<std::string, int>>& named) {
@@ -35,17 +36,19 @@ Json describe(const GltfEncodedFrame& f) {
                              {"view", a.view},
                              {"min", a.min},
                              {"max", a.max}});
-    return {{"frame", f.frame},
-            {"time", f.timeSeconds},
-            {"empty", f.empty},
-            {"views", views},
-            {"accessors", accessors},
-            {"attributes", namedIndices(f.attributes)},
-            {"indices", f.indices},
-            {"dracoView", f.dracoView},
-            {"dracoIds", namedIndices(f.dracoIds)},
-            {"roughness",
-             {{"has", f.hasRoughness}, {"sum", f.roughnessSum}, {"count", f.roughnessCount}}}};
+    Json primitives = Json::array();
+    for (const GltfEncodedFrame::Primitive& p : f.primitives)
+        primitives.push_back(
+            {{"attributes", namedIndices(p.attributes)},
+             {"indices", p.indices},
+             {"dracoView", p.dracoView},
+             {"dracoIds", namedIndices(p.dracoIds)},
+             {"material", p.material},
+             {"roughness",
+              {{"has", p.hasRoughness}, {"sum", p.roughnessSum}, {"count", p.roughnessCount}}}});
+    return {{"frame", f.frame},          {"time", f.timeSeconds},
+            {"empty", f.empty},          {"views", views},
+            {"accessors", accessors},    {"primitives", primitives}};
 }
 
 }  // namespace
@@ -147,34 +150,45 @@ GltfEncodedFrame parseGltfPart(const std::string& bytes, const std::string& path
         const int viewCount = static_cast<int>(f.views.size());
         f.accessors = readPartAccessors(j, bytes.size(), viewCount, path);
         const int accessorCount = static_cast<int>(f.accessors.size());
-        const auto named = [&](const char* key, int limit,
-                               std::vector<std::pair<std::string, int>>& out) {
-            const Json& list = j.at(key);
-            if (!list.is_array() || list.size() > 16)
-                throw bad(std::string(key) + " is not a short list");
-            for (const Json& e : list) {
-                const int index = e.at(1).get<int>();
-                if (index < 0 || index >= limit)
-                    throw bad(std::string(key) + ": " + std::to_string(index) + " is out of range");
-                out.emplace_back(e.at(0).get<std::string>(), index);
-            }
-        };
-        named("attributes", accessorCount, f.attributes);
-        named("dracoIds", std::numeric_limits<int>::max(), f.dracoIds);
-        f.indices = j.at("indices").get<int>();
-        f.dracoView = j.at("dracoView").get<int>();
-        if (f.indices < -1 || f.indices >= accessorCount)
-            throw bad("indices is not one of its accessors");
-        if (f.dracoView < -1 || f.dracoView >= viewCount)
-            throw bad("dracoView is not one of its views");
-        if (!f.empty && f.indices < 0) throw bad("a frame with faces has no indices");
-        const Json& r = j.at("roughness");
-        f.hasRoughness = r.at("has").get<bool>();
-        f.roughnessSum = r.at("sum").get<double>();
-        if (!r.at("count").is_number_unsigned()) throw bad("the roughness count is not a count");
-        f.roughnessCount = r.at("count").get<size_t>();
-        if (!std::isfinite(f.timeSeconds) || !std::isfinite(f.roughnessSum))
-            throw bad("a time or a sum that is not a finite number");
+        if (!std::isfinite(f.timeSeconds)) throw bad("a time that is not a finite number");
+        const Json& primitives = j.at("primitives");
+        if (!primitives.is_array() || primitives.size() > 1024)
+            throw bad("primitives is not a short list");
+        if (!f.empty && primitives.empty()) throw bad("a frame with faces has no primitives");
+        for (const Json& pj : primitives) {
+            GltfEncodedFrame::Primitive p;
+            const auto named = [&](const char* key, int limit,
+                                   std::vector<std::pair<std::string, int>>& out) {
+                const Json& list = pj.at(key);
+                if (!list.is_array() || list.size() > 16)
+                    throw bad(std::string(key) + " is not a short list");
+                for (const Json& e : list) {
+                    const int index = e.at(1).get<int>();
+                    if (index < 0 || index >= limit)
+                        throw bad(std::string(key) + ": " + std::to_string(index) +
+                                  " is out of range");
+                    out.emplace_back(e.at(0).get<std::string>(), index);
+                }
+            };
+            named("attributes", accessorCount, p.attributes);
+            named("dracoIds", std::numeric_limits<int>::max(), p.dracoIds);
+            p.indices = pj.at("indices").get<int>();
+            p.dracoView = pj.at("dracoView").get<int>();
+            p.material = pj.at("material").get<int>();
+            if (p.indices < 0 || p.indices >= accessorCount)
+                throw bad("indices is not one of its accessors");
+            if (p.dracoView < -1 || p.dracoView >= viewCount)
+                throw bad("dracoView is not one of its views");
+            if (p.material < 0) throw bad("a material that is not an index");
+            const Json& r = pj.at("roughness");
+            p.hasRoughness = r.at("has").get<bool>();
+            p.roughnessSum = r.at("sum").get<double>();
+            if (!r.at("count").is_number_unsigned())
+                throw bad("the roughness count is not a count");
+            p.roughnessCount = r.at("count").get<size_t>();
+            if (!std::isfinite(p.roughnessSum)) throw bad("a sum that is not a finite number");
+            f.primitives.push_back(std::move(p));
+        }
     } catch (const nlohmann::json::exception& e) {
         throw bad(std::string("its description: ") + e.what());
     }

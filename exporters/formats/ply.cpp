@@ -18,6 +18,8 @@ constexpr const char* kPositionNames[] = {"x", "y", "z"};
 constexpr const char* kNormalNames[] = {"nx", "ny", "nz"};
 constexpr const char* kColorNames[] = {"red", "green", "blue"};
 constexpr const char* kUvNames[] = {"s", "t"};
+constexpr const char* kVelocityNames[] = {"vx", "vy", "vz"};  // metres per second
+constexpr const char* kRestNames[] = {"rx", "ry", "rz"};      // rest position, metres
 
 /// Appends the raw bytes of values (little-endian on the machines blobflow runs on: x86-64).
 template <class T>
@@ -40,6 +42,7 @@ std::string writePly(const std::string& path, const Mesh& mesh,
     static_assert(sizeof(float) == 4 && sizeof(int32_t) == 4, "PLY float and int are 4 bytes");
     const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty();
     const bool uvs = !mesh.uvs.empty(), groups = !mesh.faceGroups.empty();
+    const bool velocities = !mesh.velocities.empty(), rest = !mesh.rest.empty();
     std::string out = "ply\nformat binary_little_endian 1.0\ncomment blobflow mesh cache\n";
     for (const std::string& g : mesh.groupNames) out += "comment group " + g + "\n";
     out += "element vertex " + std::to_string(mesh.positions.size()) + "\n";
@@ -50,11 +53,14 @@ std::string writePly(const std::string& path, const Mesh& mesh,
     if (normals) properties(kNormalNames);
     if (colors) properties(kColorNames);
     if (uvs) properties(kUvNames);
+    if (velocities) properties(kVelocityNames);
+    if (rest) properties(kRestNames);
     out += "element face " + std::to_string(mesh.faceVertexCounts.size()) + "\n";
     out += "property list uchar int vertex_indices\n";
     if (groups) out += "property int group\n";
     out += "end_header\n";
-    const size_t stride = 12 + (normals ? 12 : 0) + (colors ? 12 : 0) + (uvs ? 8 : 0);
+    const size_t stride = 12 + (normals ? 12 : 0) + (colors ? 12 : 0) + (uvs ? 8 : 0) +
+                          (velocities ? 12 : 0) + (rest ? 12 : 0);
     out.reserve(out.size() + mesh.positions.size() * stride + mesh.faceVertexCounts.size() * 5 +
                 mesh.faceVertexIndices.size() * 4);
     WritePoll poll(interrupter);
@@ -64,6 +70,8 @@ std::string writePly(const std::string& path, const Mesh& mesh,
         if (normals) put(out, mesh.normals[i]);
         if (colors) put(out, mesh.colors[i]);
         if (uvs) put(out, mesh.uvs[i]);
+        if (velocities) put(out, mesh.velocities[i]);
+        if (rest) put(out, mesh.rest[i]);
     }
     size_t offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
@@ -140,7 +148,7 @@ PlyHeader readPlyHeader(const std::string& text, const Bad& bad) {
 /// The optional vertex attributes, by the layout blobflow writes: x y z, then the optional
 /// triples and pairs, in order.
 struct PlyLayout {
-    bool normals = false, colors = false, uvs = false;
+    bool normals = false, colors = false, uvs = false, velocities = false, rest = false;
     size_t floats = 0;  ///< a vertex's
 };
 
@@ -164,6 +172,8 @@ PlyLayout plyLayout(const std::vector<std::string>& vertexProps, const Bad& bad)
     l.normals = next(kNormalNames);
     l.colors = next(kColorNames);
     l.uvs = next(kUvNames);
+    l.velocities = next(kVelocityNames);
+    l.rest = next(kRestNames);
     if (at != vertexProps.size()) throw bad("unexpected vertex property " + vertexProps[at]);
     l.floats = at;
     return l;
@@ -224,11 +234,15 @@ Mesh parsePly(const std::string& in, const std::string& path) {
     if (layout.normals) mesh.normals.resize(vertices);
     if (layout.colors) mesh.colors.resize(vertices);
     if (layout.uvs) mesh.uvs.resize(vertices);
+    if (layout.velocities) mesh.velocities.resize(vertices);
+    if (layout.rest) mesh.rest.resize(vertices);
     for (size_t i = 0; i < vertices; ++i) {
         mesh.positions[i] = take<glm::vec3>(in, pos);
         if (layout.normals) mesh.normals[i] = take<glm::vec3>(in, pos);
         if (layout.colors) mesh.colors[i] = take<glm::vec3>(in, pos);
         if (layout.uvs) mesh.uvs[i] = take<glm::vec2>(in, pos);
+        if (layout.velocities) mesh.velocities[i] = take<glm::vec3>(in, pos);
+        if (layout.rest) mesh.rest[i] = take<glm::vec3>(in, pos);
     }
     readPlyFaces(in, pos, h, mesh, bad);
     if (pos != in.size()) throw bad(std::to_string(in.size() - pos) + " bytes after the last face");

@@ -186,7 +186,17 @@ void checkFrame(const UsdFrame& f) {
     checkFinite(f.mesh.normals, f.frame, "normals");
     checkFinite(f.mesh.colors, f.frame, "colors");
     checkFinite(f.mesh.uvs, f.frame, "uvs");
+    checkFinite(f.mesh.velocities, f.frame, "velocities");
+    checkFinite(f.mesh.rest, f.frame, "rest positions");
 }
+
+/// The optional vertex attributes a Mesh prim declares.
+struct MeshAttributes {
+    bool normals = false, colors = false, uvs = false, velocities = false, rest = false;
+    static MeshAttributes declared(const UsdStageSettings& s) {
+        return {s.normals, s.colors, s.uvs, s.velocities, s.rest};
+    }
+};
 
 /// The frames sorted by frame number, each checked (before anything is written).
 std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
@@ -218,6 +228,8 @@ public:
         kColors,
         kSt,
         kStIndices,
+        kVelocities,
+        kRest,
         kCount
     };
 
@@ -229,6 +241,8 @@ public:
         mHas[kNormals] = settings.normals;
         mHas[kColors] = settings.colors;
         mHas[kSt] = settings.uvs;
+        mHas[kVelocities] = settings.velocities;
+        mHas[kRest] = settings.rest;
     }
 
     /// The samples of one frame's mesh (an empty mesh writes empty arrays).
@@ -236,6 +250,8 @@ public:
         mHas[kNormals] = mHas[kNormals] || !mesh.normals.empty();
         mHas[kColors] = mHas[kColors] || !mesh.colors.empty();
         mHas[kSt] = mHas[kSt] || !mesh.uvs.empty();
+        mHas[kVelocities] = mHas[kVelocities] || !mesh.velocities.empty();
+        mHas[kRest] = mHas[kRest] || !mesh.rest.empty();
         const bool empty = mesh.empty();
         sample(kExtent, frame, [&](std::string& out) {
             if (empty) {
@@ -265,6 +281,8 @@ public:
         sample(kNormals, frame, vec3(mesh.normals));
         sample(kPoints, frame, vec3(mesh.positions));
         sample(kColors, frame, vec3(mesh.colors));
+        sample(kVelocities, frame, vec3(mesh.velocities));
+        sample(kRest, frame, vec3(mesh.rest));
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
         const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
@@ -275,7 +293,9 @@ public:
 
     /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
     void write(AtomicWriter& out, const std::string& primName) {
-        out.write(meshPrim(primName, MeshPrimText::kStage, mHas[kNormals], mHas[kColors], mHas[kSt],
+        const MeshAttributes has{mHas[kNormals], mHas[kColors], mHas[kSt], mHas[kVelocities],
+                                 mHas[kRest]};
+        out.write(meshPrim(primName, MeshPrimText::kStage, has,
                            [&](std::string& text, int attribute, const std::string& declaration) {
                                out.write(text);
                                text.clear();
@@ -291,8 +311,8 @@ public:
     /// The text of one Mesh prim one level deep. samples(text, attribute, declaration) is called
     /// for each time-sampled attribute of kStage, with the text so far (to write it out first).
     template <class Samples>
-    static std::string meshPrim(const std::string& primName, MeshPrimText kind, bool normals,
-                                bool colors, bool uvs, Samples samples) {
+    static std::string meshPrim(const std::string& primName, MeshPrimText kind,
+                                const MeshAttributes& has, Samples samples) {
         std::string text = kind == MeshPrimText::kClipManifest ? "    over " : "    def Mesh ";
         text += quoted(primName) + "\n    {\n";
         if (kind != MeshPrimText::kClipManifest)
@@ -313,10 +333,14 @@ public:
         attribute(kExtent, "        float3[] extent", nullptr);
         attribute(kCounts, "        int[] faceVertexCounts", nullptr);
         attribute(kIndices, "        int[] faceVertexIndices", nullptr);
-        if (normals) attribute(kNormals, "        normal3f[] normals", "vertex");
+        if (has.normals) attribute(kNormals, "        normal3f[] normals", "vertex");
         attribute(kPoints, "        point3f[] points", nullptr);
-        if (colors) attribute(kColors, "        color3f[] primvars:displayColor", "vertex");
-        if (uvs) {
+        if (has.colors) attribute(kColors, "        color3f[] primvars:displayColor", "vertex");
+        // PointBased's velocities: scene units a second, one per point, at the points' times
+        // (renderers motion blur a mesh whose topology changes from them).
+        if (has.velocities) attribute(kVelocities, "        vector3f[] velocities", nullptr);
+        if (has.rest) attribute(kRest, "        point3f[] primvars:rest", "vertex");
+        if (has.uvs) {
             attribute(kSt, "        texCoord2f[] primvars:st", "faceVarying");
             attribute(kStIndices, "        int[] primvars:st:indices", nullptr);
         }
@@ -368,6 +392,7 @@ struct VolumeField {
     std::string gridName;    ///< fieldName: the grid's name in the .vdb
     std::string fieldClass;  ///< empty: not written
     std::string dataType;    ///< empty: not written
+    std::string roleHint;    ///< vectorDataRoleHint; empty: not written
 };
 
 /// The Volume prim: with its samples (assets and frameNumbers), or as MeshSpool::meshPrim's
@@ -379,8 +404,9 @@ void writeVolume(UsdaText& text, const std::vector<std::string>& assets,
     using Kind = MeshSpool::MeshPrimText;
     std::vector<VolumeField> fields = {{sanitizeIdentifier(settings.vdbGridName, "surface"),
                                         settings.vdbGridName, settings.vdbFieldClass,
-                                        settings.vdbFieldDataType}};
-    if (settings.vdbDensity) fields.push_back({"density", "density", "fogVolume", "float"});
+                                        settings.vdbFieldDataType, ""}};
+    if (settings.vdbDensity) fields.push_back({"density", "density", "fogVolume", "float", ""});
+    if (settings.vdbVelocity) fields.push_back({"vel", "vel", "", "float3", "Vector"});
     const bool manifest = kind == Kind::kClipManifest;
     text.line("");
     text.open(manifest ? "over \"volume\"" : "def Volume \"volume\"");
@@ -395,6 +421,7 @@ void writeVolume(UsdaText& text, const std::vector<std::string>& assets,
             if (!f.fieldClass.empty()) text.line("token fieldClass = " + quoted(f.fieldClass));
             if (!f.dataType.empty()) text.line("token fieldDataType = " + quoted(f.dataType));
             text.line("token fieldName = " + quoted(f.gridName));
+            if (!f.roleHint.empty()) text.line("token vectorDataRoleHint = " + quoted(f.roleHint));
         }
         if (kind == Kind::kStage)
             text.timeSamples("asset filePath", frameNumbers,
@@ -645,10 +672,10 @@ void writeUsdClipStage(const std::string& path, const std::string& manifestPath,
     std::string stageText = stage.take(), manifestText = manifest.take();
     for (size_t g = 0; g < prims.size(); ++g) {
         if (g > 0) stageText += "\n", manifestText += "\n";
-        stageText += MeshSpool::meshPrim(prims[g], Kind::kClipStage, settings.normals,
-                                         settings.colors, settings.uvs, noSamples);
-        manifestText += MeshSpool::meshPrim(prims[g], Kind::kClipManifest, settings.normals,
-                                            settings.colors, settings.uvs, noSamples);
+        stageText += MeshSpool::meshPrim(prims[g], Kind::kClipStage,
+                                         MeshAttributes::declared(settings), noSamples);
+        manifestText += MeshSpool::meshPrim(prims[g], Kind::kClipManifest,
+                                            MeshAttributes::declared(settings), noSamples);
     }
     if (settings.volume) {
         UsdaText stageVolume(1), manifestVolume(1);

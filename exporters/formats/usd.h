@@ -32,6 +32,10 @@ struct UsdStageSettings {
     /// (fieldName "density", fieldClass fogVolume, float) on the same files, related from the
     /// Volume as field:density.
     bool vdbDensity = false;
+    /// The VDB files also hold a velocity grid "vel" (m/s): an OpenVDBAsset "vel" (fieldName
+    /// "vel", fieldDataType float3, vectorDataRoleHint Vector), related as field:vel, from which
+    /// volume renderers motion blur.
+    bool vdbVelocity = false;
 
     /// Prims and attributes fixed up front, for a stage whose frames are written apart (value
     /// clips: every clip and the top stage must declare the same ones). partNames: one Mesh prim
@@ -41,6 +45,8 @@ struct UsdStageSettings {
     bool normals = false;  ///< normals declared even when no frame has them (empty arrays)
     bool colors = false;   ///< primvars:displayColor likewise
     bool uvs = false;      ///< primvars:st likewise
+    bool velocities = false;  ///< velocities (vector3f[], m/s) likewise
+    bool rest = false;        ///< primvars:rest (point3f[], vertex) likewise
     bool volume = false;   ///< the Volume prim likewise (a frame without a .vdb gets @@)
 };
 

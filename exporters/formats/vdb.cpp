@@ -106,6 +106,12 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
         addNamed(grids, in.density, "density");
         addNamed(grids, in.roughness, "roughness");
         addNamed(grids, in.creature, "creature");
+        if (in.velocity) {
+            addNamed(grids, in.velocity, "vel");
+            grids.back()->insertMeta("units", openvdb::StringMetadata("m/s"));
+            grids.back()->insertMeta("frame_rate", openvdb::DoubleMetadata(in.frameRate));
+        }
+        addNamed(grids, in.rest, "rest");
         // Into memory (a seekable stream, so the grid offsets are written), then one checked write.
         std::ostringstream bytes(std::ios::binary);
         PollingStreamBuf polled(*bytes.rdbuf(), interrupter);
@@ -164,7 +170,8 @@ VdbFrame readVdbFrame(const std::string& path) {
             /*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         openvdb::GridBase::Ptr base = in.readGrid("surface");
         // Optional attribute grids on the same topology; one of another type is refused.
-        for (auto [name, grid] : {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv}}) {
+        for (auto [name, grid] : {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv},
+                                  std::pair{"vel", &frame.velocity}, std::pair{"rest", &frame.rest}}) {
             if (!in.hasGrid(name)) continue;
             *grid = openvdb::gridPtrCast<openvdb::Vec3SGrid>(in.readGrid(name));
             if (!*grid) throw CacheFileError(path + ": grid \"" + name + "\" is not a Vec3SGrid");

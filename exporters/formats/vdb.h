@@ -27,6 +27,11 @@ struct VdbFrameGrids {
     const openvdb::FloatGrid* density = nullptr;    ///< a fog volume (fogVolumeOf), as "density"
     const openvdb::FloatGrid* roughness = nullptr;  ///< material roughness, as "roughness"
     const openvdb::FloatGrid* creature = nullptr;   ///< creature labels with their metadata
+    /// The surface's velocity (m/s), written as "vel" (the name Houdini, Blender and Karma look
+    /// for), with the metadata "units" = "m/s" and "frame_rate" (frames a second).
+    const openvdb::Vec3SGrid* velocity = nullptr;
+    const openvdb::Vec3SGrid* rest = nullptr;  ///< rest positions (metres), written as "rest"
+    double frameRate = 0.0;                    ///< of the velocity's metadata; > 0 with velocity
 };
 
 /// Writes the grids (the level set first) and the metadata on the level set, atomically.
@@ -59,13 +64,15 @@ struct VdbFrame {
     openvdb::Vec3SGrid::Ptr uv;        ///< null when the file has no "uv" grid
     openvdb::FloatGrid::Ptr density;   ///< null when the file has no "density" grid
     openvdb::FloatGrid::Ptr creature;  ///< null when the file has no "creature" grid
+    openvdb::Vec3SGrid::Ptr velocity;  ///< null when the file has no "vel" grid
+    openvdb::Vec3SGrid::Ptr rest;      ///< null when the file has no "rest" grid
     VdbFrameInfo info;
 };
 
-/// Reads the "surface" grid, its metadata, and the "Cd", "uv", "density" and "creature" grids
-/// where present.
-/// @throw IoError if unreadable, without "surface", with a "Cd" or "uv" grid that is not a
-/// Vec3SGrid, or a "density" or "creature" grid that is not a FloatGrid.
+/// Reads the "surface" grid, its metadata, and the "Cd", "uv", "vel", "rest", "density" and
+/// "creature" grids where present.
+/// @throw IoError if unreadable, without "surface", with a "Cd", "uv", "vel" or "rest" grid that
+/// is not a Vec3SGrid, or a "density" or "creature" grid that is not a FloatGrid.
 VdbFrame readVdbFrame(const std::string& path);
 
 }  // namespace blobflow

@@ -13,6 +13,7 @@
 // Local frame: the centre of the pedal disc's underside at the origin, the column along +Y.
 #pragma once
 
+#include "core/translucency.h"
 #include "nodes/core/material.h"
 #include "nodes/core/node.h"
 #include "nodes/creatures/phyllotaxis.h"
@@ -58,6 +59,7 @@ struct AnemoneSpecies {
     Material column{{0.78, 0.12, 0.08}, 0.45};
     Material discs{{0.85, 0.35, 0.25}, 0.45};
     Material tentacleMaterial{{0.95, 0.85, 0.8}, 0.35};
+    Translucency translucency;  ///< the tissue's, for renderers; opaque by default
 
     /// The paper's four layers: inward 0-120, random orientations 0-90, outward 60-150, outward
     /// 60-270; noise of 12, 10, 8, 8 degrees on the bend and 15, 40, 15, 15 on its direction.

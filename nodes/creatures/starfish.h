@@ -7,6 +7,7 @@
 // arms at their angles about +Y.
 #pragma once
 
+#include "core/translucency.h"
 #include "nodes/core/material.h"
 #include "nodes/core/node.h"
 
@@ -32,6 +33,7 @@ struct StarfishSpecies {
     double bumpRadius = 0.002;
     uint64_t seed = 3;
     Material skin{{0.55, 0.22, 0.3}, 0.6};
+    Translucency translucency;  ///< the skin's, for renderers; opaque by default
     /// The skin's texture (the paper's animation replaced the bumps by one): seeded procedural
     /// mottling of `mottleColor` over `skin`, in the star's own frame, so that it rides the star.
     bool mottled = true;

@@ -32,6 +32,7 @@ public:
     /// Where the child's point q lands in the parent's space.
     Vec3 forward(const Vec3& q) const;
     const glm::dmat4& worldFromLocal() const { return mWorldFromLocal; }
+    const glm::dmat4& localFromWorld() const { return mLocalFromWorld; }
     std::vector<NodePtr> children() const override { return {mChild}; }
 
 private:

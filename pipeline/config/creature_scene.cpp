@@ -156,6 +156,48 @@ void readMaterial(FieldReader& parent, const Field& key, Material& m) {
     r.finish();
 }
 
+// /.../translucency (the anemone's, the star's): the tissue's, for renderers
+const Field kTrTransmission =
+    decl::number("transmission", "share of light that passes through, in [0, 1] (0 opaque)", {},
+                 1.0);
+const Field kTrThickness = {"thickness", T::Number, N::Optional,
+                            "how thick the tissue is where light crosses it", "", {}, 0.0, {},
+                            {}, "m"};
+const Field kTrColor = decl::list(T::Numbers, "attenuation_color",
+                                  "linear RGB [r, g, b] white light takes after "
+                                  "attenuation_distance inside",
+                                  0.0, 1.0);
+const Field kTrDistance = decl::length("attenuation_distance", "see attenuation_color");
+const Field kTrIor = {"ior", T::Number, N::Optional, "index of refraction, in [1, 3]", "", {},
+                      1.0, 3.0};
+const CreatureSection kTranslucencySection{
+    "translucency",
+    "how light passes through the tissue (glTF KHR_materials_transmission/volume/ior, USD "
+    "opacity/ior)",
+    {&kTrTransmission, &kTrThickness, &kTrColor, &kTrDistance, &kTrIor}};
+
+void readTranslucency(FieldReader& parent, const Field& key, Translucency& t) {
+    const Json* v = parent.object(key);
+    if (!v) return;
+    FieldReader r(*v, parent.pointerOf(key), parent.sink(), kTranslucencySection.fields);
+    if (auto x = r.number(kTrTransmission)) {
+        if (*x >= 0.0)
+            t.transmission = *x;
+        else
+            r.sink().error(r.pointerOf(kTrTransmission), "expected a number in [0, 1]");
+    }
+    if (auto x = r.number(kTrThickness)) t.thickness = *x;
+    if (auto c = r.numbers(kTrColor)) {
+        if (c->size() == 3)
+            t.attenuationColor = glm::vec3(float((*c)[0]), float((*c)[1]), float((*c)[2]));
+        else
+            r.sink().error(r.pointerOf(kTrColor), "expected [r, g, b] in [0, 1]");
+    }
+    readLength(r, kTrDistance, t.attenuationDistance);
+    if (auto x = r.number(kTrIor)) t.ior = *x;
+    r.finish();
+}
+
 // /anemone
 const Field kAnSpecies = decl::other(T::Text, "species", "the species' name, for people");
 const Field kAnPosition = decl::other(T::Point, "position", "the anemone's position", "m");
@@ -172,11 +214,13 @@ const Field kAnBlend = decl::number(
     "Ricci's exponent joining the discs to the column (2; 1 is the plain sum)", 1.0, 16.0);
 const Field kAnTentacles = decl::object("tentacles", "the tentacles", "/anemone/tentacles");
 const Field kAnMaterials = decl::object("materials", "the parts' materials", "/anemone/materials");
+const Field kAnTranslucency =
+    decl::object("translucency", "how light passes through its tissue", "translucency");
 const CreatureSection kAnemoneSection{
     "/anemone",
     "the sea anemone (\"preset\": a species file, overridden key by key)",
     {&kAnSpecies, &kAnPosition, &kAnPath, &kAnMatrix, &kAnBody, &kAnPedal, &kAnOral,
-     &kAnDiscThickness, &kAnBlend, &kAnTentacles, &kAnMaterials}};
+     &kAnDiscThickness, &kAnBlend, &kAnTentacles, &kAnMaterials, &kAnTranslucency}};
 
 const Field kBodyLength = decl::length("length", "column length");
 const Field kBodyRadius = decl::length("radius", "column radius");
@@ -253,12 +297,15 @@ const Field kStHeading = decl::other(T::Scalar, "heading_degrees",
 const Field kStNoise =
     decl::object("arm_bend_noise", "each arm's noisy bending", "/starfish/arm_bend_noise");
 const Field kStReach = decl::object("reach", "an arm reaching out", "/starfish/reach");
+const Field kStTranslucency =
+    decl::object("translucency", "how light passes through its skin (default opaque)",
+                 "translucency");
 const CreatureSection kStarfishSection{
     "/starfish",
     "the sea star (\"preset\": a species file, overridden key by key)",
     {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip, &kStDisc, &kStThickness,
      &kStAngles, &kStBumps, &kStMaterial, &kStTexture, &kStPath, &kStHeading, &kStNoise,
-     &kStReach}};
+     &kStReach, &kStTranslucency}};
 
 const Field kBuPerArm = decl::integer("per_arm", "bumps per arm", 0, 10000);
 const Field kBuRadius = decl::length("radius", "bump radius");
@@ -400,6 +447,7 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
         readMaterial(mr, kMaTentacles, s.tentacleMaterial);
         mr.finish();
     }
+    readTranslucency(r, kAnTranslucency, s.translucency);
     r.finish();
     if (!sink.empty()) return;
     try {
@@ -544,6 +592,7 @@ void readStarfish(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Crea
     readStarfishBumps(r, sink, s);
     readMaterial(r, kStMaterial, s.skin);
     readStarfishTexture(r, sink, s);
+    readTranslucency(r, kStTranslucency, s.translucency);
     readStarfishMotion(r, tracks, sink, c);
     const ArmBendSettings bends = readArmBends(r, tracks, sink, s.arms);
     r.finish();
@@ -705,7 +754,7 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
 const CreatureSection* const kCreatureSections[] = {
     &kAnemoneSection,    &kBodySection,     &kPedalSection,     &kOralSection,
     &kTentaclesSection,  &kLayerSection,    &kMaterialsSection, &kMaterialSection,
-    &kStarfishSection,   &kBumpsSection,    &kTextureSection,   &kArmNoiseSection,
+    &kTranslucencySection, &kStarfishSection,   &kBumpsSection,    &kTextureSection,   &kArmNoiseSection,
     &kReachSection,      &kResponseSection, &kPhaseSection,     &kElongationSection,
     &kDetachmentSection, &kSwimmingSection, &kRecoverySection};
 
@@ -808,18 +857,38 @@ AnemonePose CreatureScene::anemonePose(double t) const {
     return pose;
 }
 
-NodePtr CreatureScene::pose(double t) const {
-    if (!anemone) return starfish->model(starfishPose(t)).node;
-    const AnemoneModel a = anemone->model(anemonePose(t));
-    if (!starfish) return a.node;
+namespace {
+
+/// The creatures as one tree: body, tentacles (their union) and star under one controlled blend
+/// (CreatureScene::pose); the anemone alone where there is no star.
+NodePtr composeCreatures(const AnemoneModel& a, const NodePtr& star) {
+    if (!star) return a.node;
     // body - tentacles - star, a path: each tentacle blends with the body and with the star and
     // never with another tentacle (their union), and the body never with the star.
-    const NodePtr star = starfish->model(starfishPose(t)).node;
     if (a.tentacles.empty())  // all retracted: the body and the star meet without blending
         return std::make_shared<ControlledBlend>(std::vector<NodePtr>{a.body, star},
                                                  std::vector<BlendLink>{});
     const std::vector<NodePtr> parts{a.body, std::make_shared<Union>(a.tentacles), star};
     return std::make_shared<ControlledBlend>(parts, std::vector<BlendLink>{{0, 1}, {1, 2}});
+}
+
+}  // namespace
+
+NodePtr CreatureScene::pose(double t) const {
+    if (!anemone) return starfish->model(starfishPose(t)).node;
+    return composeCreatures(anemone->model(anemonePose(t)),
+                            starfish ? starfish->model(starfishPose(t)).node : nullptr);
+}
+
+NodePtr CreatureScene::restPose(double t) const {
+    const StarfishPose straight;  // arms unbent, the star's own frame
+    if (!anemone) return starfish->model(straight).node;
+    AnemonePose rest = anemone->restPose(Vec3(0.0));
+    rest.tentacleNoise = 0.0;
+    // The tentacles out, or gone where the pose at t has withdrawn them: the same tree's shape.
+    rest.withdrawal = anemonePose(t).withdrawal >= 0.999 ? 1.0 : 0.0;
+    return composeCreatures(anemone->model(rest),
+                            starfish ? starfish->model(straight).node : nullptr);
 }
 
 std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a,

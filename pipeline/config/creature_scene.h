@@ -66,6 +66,11 @@ public:
     /// blend over the path body - tentacles - star: each tentacle blends with the body and with
     /// the star, and nothing else blends.
     NodePtr pose(double t) const;
+    /// The creatures unposed, as pose(t) composes them: the anemone in its rest pose (every
+    /// tentacle in its own layer, without noise, the pedal disc's centre at the origin, its
+    /// tentacles withdrawn where they are at t) and the star with straight arms in its own
+    /// frame. What rest positions are measured in (pipeline/stages/motion.h).
+    NodePtr restPose(double t) const;
     /// What the checks report of the creatures at time t (frame left at its default): the
     /// phase, the tentacles (visible: a tip outside the body; adhered: held by the star; the
     /// mean speed of the visible tips), the discs and the column, the body's axis, the swimming

@@ -411,6 +411,8 @@ void readOutputs(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
         if (auto b = r.boolean("usd", false)) scene.outputs.usd = *b;
         if (auto b = r.boolean("uv", false)) scene.outputs.uv = *b;
         if (auto b = r.boolean("density", false)) scene.outputs.density = *b;
+        if (auto b = r.boolean("velocity", false)) scene.outputs.velocity = *b;
+        if (auto b = r.boolean("rest", false)) scene.outputs.rest = *b;
         if (auto b = r.boolean("gltf_per_frame", false)) scene.outputs.gltfPerFrame = *b;
         if (auto f = r.string("mesh_format", false)) {
             if (*f == "ply" || *f == "obj")
@@ -630,6 +632,14 @@ NodePtr Scene::pose(double timeSeconds) const {
     NodePtr c = creatures->pose(timeSeconds);
     if (!root.type) return c;
     return std::make_shared<Union>(std::vector<NodePtr>{c, root.pose(timeSeconds)});
+}
+
+NodePtr Scene::restPose(double timeSeconds) const {
+    const double start = timeOfFrame(frameStart);
+    if (!creatures) return root.pose(start);
+    NodePtr c = creatures->restPose(timeSeconds);
+    if (!root.type) return c;
+    return std::make_shared<Union>(std::vector<NodePtr>{c, root.pose(start)});
 }
 
 Scene loadScene(const std::string& path, const NodeRegistry& registry) {

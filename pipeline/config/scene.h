@@ -26,6 +26,13 @@ struct OutputSettings {
     /// A fog volume grid "density" (sdfToFogVolume of the level set) in every .vdb, and a
     /// field:density OpenVDBAsset in the .usda, for volume renderers. Off by default.
     bool density = false;
+    /// Velocities (m/s) from the scene's own motion: a "vel" grid in every .vdb (and a field:vel
+    /// OpenVDBAsset in the .usda), vx vy vz in the mesh caches, `velocities` on the USD meshes,
+    /// so that renderers motion blur a surface re-meshed every frame. On by default.
+    bool velocity = true;
+    /// Rest positions (the point on the unposed body, Scene::restPose): a "rest" grid in every
+    /// .vdb, rx ry rz in the mesh caches, primvars:rest on the USD meshes. On by default.
+    bool rest = true;
     /// Also one static NAME.####.glb per frame, for tools that load sequences. Off by default.
     bool gltfPerFrame = false;
     /// The mesh caches' format: "ply" (binary, default) or "obj" (text, for tools without PLY).
@@ -88,6 +95,10 @@ struct Scene {
     /// Everything in the scene at time t: the tree's pose united with the creatures'.
     /// @throw ValueError when a track drives a parameter out of range.
     NodePtr pose(double timeSeconds) const;
+    /// The tree pose(t) poses, unposed: the creatures in their rest poses
+    /// (CreatureScene::restPose) and the "tree" as posed at the first frame. Rest positions are
+    /// points of it. @throw ValueError as pose().
+    NodePtr restPose(double timeSeconds) const;
 };
 
 /// Reads and validates a scene file (JSON, comments allowed).

@@ -38,6 +38,7 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.sceneHash = scene.sourceHash;
     m.colors = scene.hasMaterials;
     m.parts = scenePartNames(scene);
+    m.translucency = scenePartTranslucency(scene);
     m.subject = scene.subject;
     m.quality = scene.quality;
     const float shell = blobflow::attributeShellVoxels(scene.adaptivity, scene.subdivideLevels);
@@ -115,6 +116,8 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
                 {"usd", m.outputs.usd},
                 {"uv", m.outputs.uv},
                 {"density", m.outputs.density},
+                {"velocity", m.outputs.velocity},
+                {"rest", m.outputs.rest},
                 {"gltf_per_frame", m.outputs.gltfPerFrame},
                 {"mesh_format", m.outputs.meshFormat},
                 {"usd_layout", m.outputs.usdLayout}}},
@@ -123,6 +126,14 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
               {"colors", m.colors},
               {"parts", m.parts}};
     if (!m.subject.empty()) j["subject"] = m.subject;  // absent: caches stay as they were
+    for (const auto& [part, t] : m.translucency)       // absent where every part is opaque
+        j["translucency"][part] = {{"transmission", t.transmission},
+                                   {"thickness", t.thickness},
+                                   {"attenuation_color",
+                                    {t.attenuationColor.x, t.attenuationColor.y,
+                                     t.attenuationColor.z}},
+                                   {"attenuation_distance", t.attenuationDistance},
+                                   {"ior", t.ior}};
     if (!m.quality.empty()) j["quality"] = m.quality;
     if (m.attributeShellVoxels) j["attribute_shell_voxels"] = *m.attributeShellVoxels;
     if (m.bounds)
@@ -170,6 +181,9 @@ void readManifestOutputs(const Json& o, CacheManifest& m, DiagnosticSink& sink) 
     if (auto b = orr.boolean("uv", false)) m.outputs.uv = *b;
     // Optional likewise: caches from before these outputs existed.
     if (auto b = orr.boolean("density", false)) m.outputs.density = *b;
+    // Caches from before velocities and rest positions have neither.
+    m.outputs.velocity = orr.boolean("velocity", false).value_or(false);
+    m.outputs.rest = orr.boolean("rest", false).value_or(false);
     if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
     // Caches of versions before PLY have OBJ meshes.
     m.outputs.meshFormat = "obj";
@@ -209,6 +223,40 @@ void readManifestBounds(const Json& b, CacheManifest& m, DiagnosticSink& sink) {
         m.bounds = MeshBounds{*lo, *hi};
     else
         sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
+}
+
+/// The manifest's "translucency": per translucent part, its Translucency.
+void readManifestTranslucency(const Json& t, CacheManifest& m, DiagnosticSink& sink) {
+    if (!t.is_object()) {
+        sink.error("/translucency", "expected an object of parts");
+        return;
+    }
+    for (const auto& [part, value] : t.items()) {
+        JsonObjectReader r(value, "/translucency/" + part, sink);
+        if (!value.is_object()) {
+            sink.error(r.pointer(), "expected an object");
+            continue;
+        }
+        Translucency x;
+        if (auto v = r.number("transmission", true, std::nullopt, 1.0)) x.transmission = *v;
+        if (auto v = r.number("thickness", true, std::nullopt)) x.thickness = *v;
+        if (auto v = r.number("attenuation_distance", true, std::nullopt))
+            x.attenuationDistance = *v;
+        if (auto v = r.number("ior", true, std::nullopt, 3.0)) x.ior = *v;
+        const Json* c = r.get("attenuation_color");
+        if (c && c->is_array() && c->size() == 3 && (*c)[0].is_number() &&
+            (*c)[1].is_number() && (*c)[2].is_number())
+            x.attenuationColor =
+                glm::vec3((*c)[0].get<float>(), (*c)[1].get<float>(), (*c)[2].get<float>());
+        else
+            sink.error(r.pointerOf("attenuation_color"), "expected [r, g, b]");
+        if (!(x.transmission >= 0.0 && x.thickness >= 0.0 && x.attenuationDistance >= 0.0 &&
+              x.ior >= 1.0))
+            sink.error(r.pointer(), "expected transmission, thickness and attenuation_distance "
+                                    ">= 0 and an ior >= 1");
+        r.finish();
+        m.translucency[part] = x;
+    }
 }
 
 }  // namespace
@@ -264,6 +312,7 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
             sink.error("/quality", "expected \"preview\" or \"final\", got \"" + *v + "\"");
     }
     if (const Json* b = r.get("bounds")) readManifestBounds(*b, m, sink);  // optional: older caches
+    if (const Json* t = r.get("translucency")) readManifestTranslucency(*t, m, sink);  // optional
     // Optional: written only where the attribute grids hold less than the whole band.
     if (auto v = r.number("attribute_shell_voxels", false, 0.0)) m.attributeShellVoxels = *v;
     r.finish();

@@ -13,8 +13,10 @@
 #include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
+#include "core/translucency.h"
 #include "pipeline/config/scene.h"
 
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -41,6 +43,9 @@ struct CacheManifest {
     bool colors = false;  ///< the meshes carry vertex colours (the scene has materials)
     /// The face groups the meshes may have (scenePartNames): one USD Mesh each. Empty: none.
     std::vector<std::string> parts;
+    /// The translucent parts and their translucency (scenePartTranslucency); the others are
+    /// opaque. Written as "translucency" only when a part is translucent.
+    std::map<std::string, Translucency> translucency;
     /// What previews and the viewer frame by default (Scene::subject): a part name or a JSON
     /// pointer of a node; empty: the creatures. Written only when the scene names one.
     std::string subject;

@@ -9,6 +9,7 @@
 #include "pipeline/run/verify.h"
 #include "pipeline/stages/creature_labels.h"
 #include "pipeline/stages/levelset.h"
+#include "pipeline/stages/motion.h"
 #include "pipeline/stages/roughness.h"
 
 #include <cmath>
@@ -108,6 +109,14 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     }
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface, shell);
     throwIfInterrupted(interrupter);
+    const double t = scene.timeOfFrame(frame);
+    if (scene.outputs.velocity) {  // over the frame interval, to the next frame's pose
+        const double dt = 1.0 / scene.fps;
+        const NodePtr next = scene.pose(t + dt);
+        out.velocity = buildVelocityGrid({posed.get(), next.get(), dt}, *out.surface, shell);
+    }
+    if (scene.outputs.rest) out.rest = buildRestGrid(*posed, *scene.restPose(t), *out.surface, shell);
+    throwIfInterrupted(interrupter);
     if (scene.creatures)
         out.creature =
             buildCreatureGrid(posedParts(scene, scene.timeOfFrame(frame)), *out.surface, shell);
@@ -127,6 +136,9 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
     grids.density = fog.get();
     grids.roughness = f.roughness.get();
     grids.creature = f.creature.get();
+    grids.velocity = f.velocity.get();
+    grids.rest = f.rest.get();
+    grids.frameRate = scene.fps;
     HashedFiles written;
     written.emplace_back(
         cache.vdbPath(frame),
@@ -163,6 +175,8 @@ Mesh meshFrame(const LevelsetFrame& f, const MeshSettings& settings) {
     // From the grid in `run` too, not from the posed tree: `run` and the stages stay identical.
     if (f.uv) uvMesh(mesh, *f.uv);
     if (f.creature) labelMeshByCreature(mesh, *f.creature);
+    if (f.velocity) mesh.velocities = sampleVec3(mesh, *f.velocity);
+    if (f.rest) mesh.rest = sampleVec3(mesh, *f.rest);
     throwIfInterrupted(settings.interrupter);
     return mesh;
 }

@@ -69,7 +69,10 @@ struct LevelsetFrame {
     openvdb::Vec3SGrid::Ptr uv;
     openvdb::FloatGrid::Ptr roughness;  ///< with materials: sampled by the export stage
     openvdb::FloatGrid::Ptr creature;   ///< with creatures: labels the mesh's faces
+    openvdb::Vec3SGrid::Ptr velocity;   ///< "vel", m/s, when the scene asks (outputs.velocity)
+    openvdb::Vec3SGrid::Ptr rest;       ///< "rest", when the scene asks (outputs.rest)
 };
+
 
 /// The level-set step: the scene posed at the frame, sampled, its attribute grids built; each
 /// part timed into `timings` (may be null).

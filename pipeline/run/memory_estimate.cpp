@@ -85,7 +85,8 @@ double readNumberFile(const char* path) {
 
 double levelSetAttributeBytesPerVoxel(const LevelSetMemorySettings& s) {
     return 4.0 + (s.colorGrid ? 12.0 : 0.0) + (s.uvGrid ? 12.0 : 0.0) +
-           (s.densityGrid ? 4.0 : 0.0) + 8.0;
+           (s.velocityGrid ? 12.0 : 0.0) + (s.restGrid ? 12.0 : 0.0) + (s.densityGrid ? 4.0 : 0.0) +
+           8.0;
 }
 
 LevelSetMemoryEstimate estimateLevelSetMemory(const Node& root,
@@ -197,6 +198,8 @@ void checkLevelSetMemory(const Scene& scene, const std::vector<int>& frames) {
     settings.colorGrid = scene.hasMaterials;
     settings.uvGrid = scene.outputs.uv;
     settings.densityGrid = scene.outputs.density;
+    settings.velocityGrid = scene.outputs.velocity;
+    settings.restGrid = scene.outputs.rest;
     // Frames in parallel; each refines only until its estimate fits.
     std::vector<LevelSetMemoryEstimate> estimates(frames.size());
     tbb::parallel_for(size_t(0), frames.size(), [&](size_t i) {

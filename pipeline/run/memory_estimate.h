@@ -18,6 +18,8 @@ struct LevelSetMemorySettings {
     bool colorGrid = false;    ///< the frame also gets a colour grid "Cd" (Vec3s)
     bool uvGrid = false;       ///< the frame also gets a texture-coordinate grid "uv" (Vec3s)
     bool densityGrid = false;  ///< the frame also gets a fog volume "density" (float)
+    bool velocityGrid = false;  ///< the frame also gets a velocity grid "vel" (Vec3s)
+    bool restGrid = false;      ///< the frame also gets a rest-position grid "rest" (Vec3s)
     /// Most cells per refinement level: bounds the cost (about as many interval evaluations as
     /// the stage itself makes to find the blocks of a scene that fits 20 GiB).
     size_t cellBudget = size_t(1) << 20;
@@ -37,7 +39,7 @@ struct LevelSetMemoryEstimate {
 /// sweeping the stage used before (its per-leaf sweep slices too), which is above all of these.
 inline constexpr double kLevelSetPeakBytesPerVoxel = 40.0;
 /// Bytes per voxel once the attribute grids are built: surface (4) + Cd (12) + uv (12) +
-/// density (4) + overhead (8), for those the frame has.
+/// vel (12) + rest (12) + density (4) + overhead (8), for those the frame has.
 double levelSetAttributeBytesPerVoxel(const LevelSetMemorySettings& settings);
 
 /// A conservative (never smaller than the stage's) count of the blocks the level-set stage

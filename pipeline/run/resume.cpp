@@ -137,7 +137,9 @@ FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string&
                  " fps=" + exact(scene.fps) + " adaptivity=" + exact(m.adaptivity) +
                  " subdivide_levels=" + std::to_string(m.subdivideLevels) +
                  " uv=" + std::to_string(m.outputs.uv) +
-                 " density=" + std::to_string(m.outputs.density);
+                 " density=" + std::to_string(m.outputs.density) +
+                 " velocity=" + std::to_string(m.outputs.velocity) +
+                 " rest=" + std::to_string(m.outputs.rest);
     const double t = scene.timeOfFrame(frame);
     std::string posed = "t=" + exact(t) + "\n";
     for (const auto& [pointer, track] : scene.tracks) {

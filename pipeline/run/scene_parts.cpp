@@ -16,6 +16,17 @@ std::vector<ScenePart> posedParts(const Scene& scene, double timeSeconds) {
     return parts;
 }
 
+std::map<std::string, Translucency> scenePartTranslucency(const Scene& scene) {
+    std::map<std::string, Translucency> out;
+    if (!scene.creatures) return out;
+    const CreatureScene& c = *scene.creatures;
+    if (c.anemone && c.anemone->species().translucency.translucent())
+        out["anemone"] = c.anemone->species().translucency;
+    if (c.starfish && c.starfish->species().translucency.translucent())
+        out["starfish"] = c.starfish->species().translucency;
+    return out;
+}
+
 std::vector<std::string> scenePartNames(const Scene& scene) {
     std::vector<std::string> names;
     if (!scene.creatures) return names;

@@ -3,8 +3,10 @@
 // need not see a Scene.
 #pragma once
 
+#include "core/translucency.h"
 #include "pipeline/stages/creature_labels.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -20,5 +22,9 @@ std::vector<ScenePart> posedParts(const Scene& scene, double timeSeconds);
 
 /// The names of posedParts, in the same order, without posing anything.
 std::vector<std::string> scenePartNames(const Scene& scene);
+
+/// The translucent parts of a scene (by scenePartNames' names) and their translucency: the
+/// creatures' tissue as their species set it. Parts not listed are opaque.
+std::map<std::string, Translucency> scenePartTranslucency(const Scene& scene);
 
 }  // namespace blobflow

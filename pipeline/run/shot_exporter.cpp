@@ -13,6 +13,10 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
     mGltf.sceneName = m.name;
     mGltf.frameDurationSeconds = 1.0 / m.fps;
     mGltf.draco = m.outputs.draco;
+    for (const std::string& part : m.parts) {  // a material a part, translucent where it is
+        const auto t = m.translucency.find(part);
+        mGltf.parts.push_back({part, t == m.translucency.end() ? Translucency{} : t->second});
+    }
     mWith.colors = m.colors;
     mWith.texCoords = m.outputs.uv;
     mQuantization.positions = box;
@@ -27,12 +31,15 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
         mUsdSettings.sceneName = m.name;
         mUsdSettings.framesPerSecond = m.fps;
         mUsdSettings.vdbDensity = m.outputs.density;
+        mUsdSettings.vdbVelocity = m.outputs.velocity;
         // The prims and attributes fixed by the manifest, so that every clip (made by
         // whichever process makes its frame) and the top stage declare the same ones.
         mUsdSettings.partNames = m.parts;
         mUsdSettings.normals = true;  // every mesh blobflow makes has them
         mUsdSettings.colors = m.colors;
         mUsdSettings.uvs = m.outputs.uv;
+        mUsdSettings.velocities = m.outputs.velocity;
+        mUsdSettings.rest = m.outputs.rest;
         mUsdSettings.volume = volume;
         mClips = m.outputs.usdLayout == "clips";
         mTopStage = mClips && shotFiles;

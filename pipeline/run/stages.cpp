@@ -206,7 +206,8 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
     return eachFrame(frames, "mesh", options, [&](int frame) {
         const VdbFrame vdb = readCacheVdb(reader, frame, /*verified=*/true);
-        const LevelsetFrame levelset{vdb.surface, vdb.color, vdb.uv, nullptr, vdb.creature};
+        const LevelsetFrame levelset{vdb.surface, vdb.color,    vdb.uv,  nullptr,
+                                     vdb.creature, vdb.velocity, vdb.rest};
         const Mesh mesh = meshFrame(levelset, settings);
         // Given up while written, the mesh cache is left as it was.
         reader.records().addLater(frame,

@@ -3,6 +3,7 @@
 add_library(blobflow_stages STATIC
   levelset.cpp
   levelset_distance.cpp
+  motion.cpp
   roughness.cpp
   creature_labels.cpp
   mesh.cpp

@@ -3,6 +3,7 @@
 #include "core/interrupt.h"
 #include "nodes/core/material.h"
 #include "nodes/eval/flat_tree.h"
+#include "pipeline/stages/attribute_grid.h"
 #include "pipeline/stages/levelset_distance.h"
 
 #include <openvdb/tools/Prune.h>
@@ -483,33 +484,6 @@ openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellV
     return shell;
 }
 
-namespace {
-
-/// A Vec3SGrid on the attributeShell `shell` of `surface`, named `name`, with value(leaf, n, p)
-/// at the world position p of every voxel of the shell: the n-th voxel of the leaf-th leaf in
-/// LeafManager order (in parallel over leaves; each voxel independent).
-template <class F>
-openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
-                                      const openvdb::MaskTree& shell, const char* name, F value) {
-    auto tree =
-        std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy());
-    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(*tree);
-    const openvdb::math::Transform& xf = surface.transform();
-    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t i) {
-        for (auto v = leaf.beginValueOn(); v; ++v) {
-            const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
-            v.setValue(value(i, v.pos(), Vec3(p.x(), p.y(), p.z())));
-        }
-    });
-    auto grid = openvdb::Vec3SGrid::create(tree);
-    grid->setTransform(surface.transform().copy());
-    grid->setName(name);
-    grid->setGridClass(openvdb::GRID_UNKNOWN);
-    grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
-    return grid;
-}
-
-}  // namespace
 
 MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
                                  const openvdb::MaskTree& shell) {

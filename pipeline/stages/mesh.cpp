@@ -51,6 +51,17 @@ void colorMesh(Mesh& mesh, const openvdb::Vec3SGrid& color) {
     }
 }
 
+std::vector<glm::vec3> sampleVec3(const Mesh& mesh, const openvdb::Vec3SGrid& grid) {
+    openvdb::tools::GridSampler<openvdb::Vec3SGrid, openvdb::tools::BoxSampler> sampler(grid);
+    std::vector<glm::vec3> out(mesh.positions.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        const glm::vec3& p = mesh.positions[i];
+        const openvdb::Vec3s v = sampler.wsSample(openvdb::Vec3d(p.x, p.y, p.z));
+        out[i] = glm::vec3(v.x(), v.y(), v.z());
+    }
+    return out;
+}
+
 void uvMesh(Mesh& mesh, const openvdb::Vec3SGrid& uv) {
     const auto accessor = uv.getConstAccessor();
     const openvdb::math::Transform& xf = uv.transform();

@@ -26,6 +26,9 @@ Mesh meshLevelSet(const openvdb::FloatGrid& grid, const MeshSettings& settings);
 /// Sets mesh.colors by trilinear sampling of a colour grid at each vertex.
 void colorMesh(Mesh& mesh, const openvdb::Vec3SGrid& color);
 
+/// A vector grid (velocities, rest positions) trilinearly sampled at each vertex, in vertex order.
+std::vector<glm::vec3> sampleVec3(const Mesh& mesh, const openvdb::Vec3SGrid& grid);
+
 /// Sets mesh.uvs from a uv grid (buildUvGrid: (u, v, 1) where mapped, 0 elsewhere) at each
 /// vertex: trilinear over the 8 voxels around it that have a mapping, each coordinate taken the
 /// short way round relative to the nearest of them (so that values on both sides of a seam at

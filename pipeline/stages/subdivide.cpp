@@ -207,6 +207,8 @@ Mesh subdivide(const Mesh& mesh, const SubdivideSettings& settings) {
     out.positions = refinePrimvar(*refiner, mesh.positions);
     throwIfInterrupted(settings.interrupter);
     if (!mesh.colors.empty()) out.colors = refinePrimvar(*refiner, mesh.colors);
+    if (!mesh.velocities.empty()) out.velocities = refinePrimvar(*refiner, mesh.velocities);
+    if (!mesh.rest.empty()) out.rest = refinePrimvar(*refiner, mesh.rest);
     throwIfInterrupted(settings.interrupter);
 
     if (!mesh.uvs.empty()) out.uvs = refinedUvs(*refiner, uvSplit, out.positions.size());

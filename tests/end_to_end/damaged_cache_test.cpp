@@ -25,9 +25,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Three frames of a ball moving through a coarse grid: a real cache in about a second.
+/// Three frames of a ball moving through a coarse grid: a real cache in about a second. One grid
+/// a .vdb (no velocities or rest positions), so that a cut in its bytes is a cut in the level set.
 constexpr const char* kScene = R"({"name": "ball", "fps": 24, "frames": {"start": 1, "end": 3},
-    "voxel_size": 0.25, "outputs": {"gltf": true, "usd": false},
+    "voxel_size": 0.25, "outputs": {"gltf": true, "usd": false, "velocity": false, "rest": false},
     "tree": {"type": "point", "radius": 1.5,
              "center": {"track": "linear", "keys": [[0, [0, 0, 0]], [0.1, [0.5, 0, 0]]]}}})";
 

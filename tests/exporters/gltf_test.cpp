@@ -529,7 +529,10 @@ TEST(GltfPart, PartsReadBackMakeTheSameFileByteForByte) {
             h.add(bytes.data(), bytes.size());
             EXPECT_EQ(hash, h.hex());
             parsed.push_back(parseGltfPart(readFile(path), path));
-            EXPECT_EQ(parsed.back().roughnessSum, encoded[i].roughnessSum);
+            ASSERT_EQ(parsed.back().primitives.size(), encoded[i].primitives.size());
+            for (size_t k = 0; k < encoded[i].primitives.size(); ++k)
+                EXPECT_EQ(parsed.back().primitives[k].roughnessSum,
+                          encoded[i].primitives[k].roughnessSum);
             EXPECT_EQ(parsed.back().empty, encoded[i].empty);
         }
         const std::string direct = glbOf(scratch / "direct.glb", s, encoded);
@@ -572,8 +575,10 @@ TEST(GltfPart, DamagedPartsAreRefusedNamingTheFile) {
             const GltfEncodedFrame f = parseGltfPart(garbled, path);
             for (const GltfEncodedFrame::Accessor& a : f.accessors)
                 EXPECT_LT(a.view, static_cast<int>(f.views.size()));
-            EXPECT_LT(f.indices, static_cast<int>(f.accessors.size()));
-            EXPECT_LT(f.dracoView, static_cast<int>(f.views.size()));
+            for (const GltfEncodedFrame::Primitive& p : f.primitives) {
+                EXPECT_LT(p.indices, static_cast<int>(f.accessors.size()));
+                EXPECT_LT(p.dracoView, static_cast<int>(f.views.size()));
+            }
         } catch (const CacheFileError&) {
         }
     }

@@ -19,4 +19,5 @@ cat > "$work/pair.json" <<JSON
 }
 JSON
 "$blobflow" levelset "$work/pair.json" --out "$work/out" --quiet
-/usr/bin/python3 "$src/tests/end_to_end/python/read_vdbs.py" "$work/out" surface density Cd uv roughness creature
+/usr/bin/python3 "$src/tests/end_to_end/python/read_vdbs.py" "$work/out" surface density Cd uv roughness creature \
+  vel rest

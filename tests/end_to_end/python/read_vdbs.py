@@ -15,6 +15,8 @@ EXPECTED = {
     "uv": ("Vec3SGrid", None),
     "roughness": ("FloatGrid", None),
     "creature": ("FloatGrid", None),
+    "vel": ("Vec3SGrid", None),
+    "rest": ("Vec3SGrid", None),
 }
 
 
@@ -39,6 +41,12 @@ def main(folder, required):
                 sys.exit(f"{path}: grid {meta.name!r} has class {grid.gridClass!r}")
             if grid.activeVoxelCount() == 0:
                 sys.exit(f"{path}: grid {meta.name!r} has no active voxels")
+            if meta.name == "vel":  # what renderers need to blur from it
+                if grid.vectorType != "contravariant relative" or grid["units"] != "m/s":
+                    sys.exit(f"{path}: grid 'vel' is {grid.vectorType!r} in {grid['units']!r}, "
+                             "not contravariant relative in m/s")
+                if not grid["frame_rate"] > 0:
+                    sys.exit(f"{path}: grid 'vel' has no frame_rate")
             seen.add(meta.name)
         if "blobflow:frame" not in metas[names.index("surface")]:
             sys.exit(f"{path}: the level set has no blobflow:frame metadata")

@@ -1,0 +1,238 @@
+// Motion grids: velocities against the analytic motion of rigid tracks and of a growing radius,
+// rest positions against the inverse of the motion, and velocities that carry the meshes of the
+// default scene and of random track scenes onto the next frame's surface.
+#include "pipeline/stages/motion.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/operators.h"
+#include "nodes/operators/transform.h"
+#include "pipeline/config/scene.h"
+#include "pipeline/run/frame_steps.h"
+#include "pipeline/stages/levelset.h"
+
+#include <gtest/gtest.h>
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <string>
+
+namespace blobflow {
+namespace {
+
+constexpr double kVoxel = 0.02;
+constexpr double kStep = 0.02;  // seconds, a frame at 50 fps
+
+openvdb::FloatGrid::Ptr surfaceOf(const Node& tree) {
+    LevelSetSettings s;
+    s.voxelSize = kVoxel;
+    return buildLevelSet(tree, s);
+}
+
+/// The velocity grid of a tree posed by `at(t)`, at t = 0 (over [0, kStep]).
+openvdb::Vec3SGrid::Ptr velocityOf(const std::function<NodePtr(double)>& at,
+                                   openvdb::FloatGrid::Ptr* surfaceOut = nullptr) {
+    const NodePtr now = at(0.0), next = at(kStep);
+    const openvdb::FloatGrid::Ptr surface = surfaceOf(*now);
+    if (surfaceOut) *surfaceOut = surface;
+    return buildVelocityGrid({now.get(), next.get(), kStep}, *surface,
+                             attributeShell(*surface, kWholeBand));
+}
+
+Vec3 worldOf(const openvdb::Vec3SGrid& grid, const openvdb::Coord& c) {
+    const openvdb::Vec3d p = grid.transform().indexToWorld(c);
+    return Vec3(p.x(), p.y(), p.z());
+}
+
+Vec3 vec(const openvdb::Vec3s& v) { return Vec3(v.x(), v.y(), v.z()); }
+
+/// A capsule (not symmetric about its centre's axes) placed by a matrix.
+NodePtr placedSegment(const glm::dmat4& m) {
+    auto segment = std::make_shared<SegmentPrimitive>(Vec3(-0.3, 0.0, 0.0), Vec3(0.25, 0.1, 0.0),
+                                                      WyvillSoft{0.3, 1.0});
+    return std::make_shared<AffineTransform>(segment, m);
+}
+
+TEST(Velocity, RigidTranslationTrackIsTheTrackVelocity) {
+    const Vec3 u(0.7, -0.4, 1.3);  // m/s
+    const auto at = [&](double t) {
+        return placedSegment(AffineTransform::compose(Vec3(0.1, 0.0, 0.0) + u * t, Vec3(0, 1, 0),
+                                                      20.0, Vec3(1.0)));
+    };
+    const openvdb::Vec3SGrid::Ptr vel = velocityOf(at);
+    EXPECT_EQ(vel->getName(), "vel");
+    EXPECT_EQ(vel->getVectorType(), openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    size_t n = 0;
+    for (auto it = vel->cbeginValueOn(); it; ++it, ++n)
+        ASSERT_LT(glm::length(vec(*it) - u), 1e-4 * glm::length(u)) << "at " << it.getCoord();
+    EXPECT_GT(n, 1000u);
+}
+
+TEST(Velocity, RigidRotationTrackIsTheRotationsChord) {
+    // About the axis (0, 0, 1) through c at w rad/s: over dt, v = (R(w dt) (p - c) - (p - c)) / dt,
+    // tangential and normal (w z x (p - c) as dt goes to 0).
+    const Vec3 c(0.05, -0.1, 0.0);
+    const double w = 2.0;  // rad/s
+    const auto at = [&](double t) {
+        const double degrees = 30.0 + glm::degrees(w * t);
+        return placedSegment(glm::translate(glm::dmat4(1.0), c) *
+                             glm::rotate(glm::dmat4(1.0), glm::radians(degrees), Vec3(0, 0, 1)));
+    };
+    openvdb::FloatGrid::Ptr surface;
+    const openvdb::Vec3SGrid::Ptr vel = velocityOf(at, &surface);
+    double worst = 0.0;
+    for (auto it = vel->cbeginValueOn(); it; ++it) {
+        const Vec3 p = worldOf(*vel, it.getCoord());
+        const Vec3 turned =
+            Vec3(glm::rotate(glm::dmat4(1.0), w * kStep, Vec3(0, 0, 1)) * glm::dvec4(p - c, 1.0));
+        const Vec3 exact = (turned - (p - c)) / kStep;
+        worst = std::max(worst, glm::length(vec(*it) - exact));
+    }
+    EXPECT_LT(worst, 1e-4);  // of |v| up to 0.8 m/s
+}
+
+TEST(Velocity, GrowingRadiusMovesTheSurfaceAlongItsNormal) {
+    // No frame moves; the surface (radius R/2) grows at k/2 m/s along its normal.
+    const Vec3 c(0.02, 0.03, -0.01);
+    const double R = 0.5, k = 0.4;  // m, m/s
+    const auto at = [&](double t) {
+        return std::make_shared<PointPrimitive>(c, WyvillSoft{R + k * t, 1.0});
+    };
+    openvdb::FloatGrid::Ptr surface;
+    const openvdb::Vec3SGrid::Ptr vel = velocityOf(at, &surface);
+    size_t n = 0;
+    for (auto it = vel->cbeginValueOn(); it; ++it) {
+        const Vec3 p = worldOf(*vel, it.getCoord());
+        const double r = glm::length(p - c);
+        if (std::abs(r - R / 2) > kVoxel) continue;  // the iso-surface through p grows at r/R k
+        ++n;
+        const Vec3 exact = (r / R) * k * (p - c) / r;
+        (void)surface;
+        ASSERT_LT(glm::length(vec(*it) - exact), 0.01 * k) << "at r = " << r;
+    }
+    EXPECT_GT(n, 500u);
+}
+
+TEST(Velocity, APartThatDoesNotMoveHasZeroVelocity) {
+    // A static capsule beside a translated one: the static one's voxels (away from the moving
+    // one's support) have exactly zero velocity.
+    const NodePtr still = placedSegment(AffineTransform::compose(Vec3(-1.0, 0, 0), Vec3(0, 1, 0),
+                                                                 0.0, Vec3(1.0)));
+    const auto at = [&](double t) {
+        const NodePtr moving = placedSegment(
+            AffineTransform::compose(Vec3(1.0 + 0.5 * t, 0, 0), Vec3(0, 1, 0), 0.0, Vec3(1.0)));
+        return std::make_shared<SumBlend>(std::vector<NodePtr>{still, moving});
+    };
+    const openvdb::Vec3SGrid::Ptr vel = velocityOf(at);
+    size_t stillVoxels = 0, movingVoxels = 0;
+    for (auto it = vel->cbeginValueOn(); it; ++it) {
+        const Vec3 p = worldOf(*vel, it.getCoord());
+        if (p.x < 0.0) {
+            ++stillVoxels;
+            ASSERT_LT(glm::length(vec(*it)), 1e-9) << "at " << it.getCoord();
+        } else {
+            ++movingVoxels;
+            ASSERT_NEAR(it->x(), 0.5, 1e-4);
+        }
+    }
+    EXPECT_GT(stillVoxels, 500u);
+    EXPECT_GT(movingVoxels, 500u);
+}
+
+TEST(Rest, RestPositionIsThePointInTheUnposedFrame) {
+    // The posed capsule moved and turned; its rest pose at the origin: rest = M^-1 p.
+    const glm::dmat4 m = AffineTransform::compose(Vec3(0.4, -0.2, 0.3), Vec3(1, 2, 0.5), 50.0,
+                                                  Vec3(1.0));
+    const NodePtr posed = placedSegment(m), rest = placedSegment(glm::dmat4(1.0));
+    const openvdb::FloatGrid::Ptr surface = surfaceOf(*posed);
+    const openvdb::Vec3SGrid::Ptr grid =
+        buildRestGrid(*posed, *rest, *surface, attributeShell(*surface, kWholeBand));
+    EXPECT_EQ(grid->getName(), "rest");
+    const glm::dmat4 inverse = glm::inverse(m);
+    size_t n = 0;
+    for (auto it = grid->cbeginValueOn(); it; ++it, ++n) {
+        const Vec3 exact = Vec3(inverse * glm::dvec4(worldOf(*grid, it.getCoord()), 1.0));
+        ASSERT_LT(glm::length(vec(*it) - exact), 1e-6);
+    }
+    EXPECT_GT(n, 1000u);
+    // The rest pose of a tree that is its own rest pose is the point itself.
+    const openvdb::Vec3SGrid::Ptr same =
+        buildRestGrid(*rest, *rest, *surfaceOf(*rest), attributeShell(*surfaceOf(*rest), 2.0f));
+    for (auto it = same->cbeginValueOn(); it; ++it)
+        ASSERT_LT(glm::length(vec(*it) - worldOf(*same, it.getCoord())), 1e-6);
+}
+
+/// advectionResidual of frame f of a scene: its mesh and velocities against frame f + 1.
+AdvectionResidual residualOf(const Scene& scene, int frame) {
+    const LevelsetFrame now = levelsetFrame(scene, frame);
+    const Mesh mesh = meshFrame(now, meshSettings(scene.adaptivity, nullptr));
+    const LevelsetFrame next = levelsetFrame(scene, frame + 1);
+    return advectionResidual(mesh, *next.surface, 1.0 / scene.fps);
+}
+
+TEST(Velocity, CarriesTheDefaultScenesMeshesOntoTheNextFrame) {
+    Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    applyQuality(scene, "preview");
+    ASSERT_TRUE(scene.outputs.velocity);
+    // Every 10th frame of the shot at the preview rate: the star crawling, the response, the
+    // detachment's spins, the swimming and the fall; the frames where little moves are left out.
+    int moving = 0;
+    for (int frame = 5; frame < scene.frameEnd; frame += 10) {
+        const AdvectionResidual r = residualOf(scene, frame);
+        if (r.moving < 100) continue;
+        ++moving;
+        EXPECT_GE(r.gain(), 3.0) << "frame " << frame << ": " << r.moving << " moving vertices, "
+                                 << r.stillVoxels << " voxels still, " << r.advectedVoxels
+                                 << " advected";
+    }
+    EXPECT_GE(moving, 10);
+}
+
+/// A random scene: blobs under transforms with random translation and rotation tracks, some
+/// with a radius track, blended.
+std::string randomTrackScene(std::mt19937& rng) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const auto num = [](double x) { return std::to_string(x); };
+    const auto vec3 = [&](double s) {
+        return "[" + num(s * u(rng)) + ", " + num(s * u(rng)) + ", " + num(s * u(rng)) + "]";
+    };
+    std::string children;
+    const int blobs = 2 + int(rng() % 3);
+    for (int i = 0; i < blobs; ++i) {
+        std::string radius = num(0.5 + 0.2 * u(rng));
+        if (rng() % 2)
+            radius = "{ \"track\": \"linear\", \"keys\": [[0, " + num(0.45 + 0.1 * u(rng)) +
+                     "], [1, " + num(0.55 + 0.1 * u(rng)) + "]] }";
+        const std::string child = "{ \"type\": \"segment\", \"a\": " + vec3(0.3) +
+                                  ", \"b\": " + vec3(0.3) + ", \"radius\": " + radius + " }";
+        children += std::string(i ? ",\n" : "") +
+                    "{ \"type\": \"transform\", \"translate\": { \"track\": \"linear\", "
+                    "\"keys\": [[0, " + vec3(0.6) + "], [1, " + vec3(0.6) +
+                    "]] }, \"rotate_axis\": " + vec3(1.0) +
+                    ", \"rotate_degrees\": { \"track\": \"linear\", \"keys\": [[0, 0], [1, " +
+                    num(90.0 * u(rng)) + "]] }, \"children\": [" + child + "] }";
+    }
+    return "{ \"name\": \"random\", \"fps\": 24, \"frames\": { \"start\": 1, \"end\": 25 },\n"
+           "  \"voxel_size\": 0.03, \"subdivide\": { \"levels\": 0 },\n"
+           "  \"tree\": { \"type\": \"blend\", \"children\": [" +
+           children + "] } }";
+}
+
+TEST(Velocity, CarriesRandomTrackScenesOntoTheNextFrame) {
+    std::mt19937 rng(20261223);
+    for (int k = 0; k < 6; ++k) {
+        const std::string text = randomTrackScene(rng);
+        const Scene scene = parseScene(text, "random.json");
+        const int frame = 1 + int(rng() % 23);
+        const AdvectionResidual r = residualOf(scene, frame);
+        if (r.moving < 50) continue;  // a scene whose blobs barely move at that frame
+        EXPECT_GE(r.gain(), 3.0) << "scene " << k << ", frame " << frame << ": " << r.moving
+                                 << " moving, " << r.stillVoxels << " voxels still, "
+                                 << r.advectedVoxels << " advected\n"
+                                 << text;
+    }
+}
+
+}  // namespace
+}  // namespace blobflow
