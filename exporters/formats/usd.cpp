@@ -112,6 +112,16 @@ void appendArray(std::string& out, const std::vector<glm::vec2>& values, WritePo
     out += ']';
 }
 
+void appendArray(std::string& out, const std::vector<float>& values, WritePoll& poll) {
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        appendNumber(out, values[i]);
+    }
+    out += ']';
+}
+
 void appendArray(std::string& out, const std::vector<int>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
@@ -188,15 +198,83 @@ void checkFrame(const UsdFrame& f) {
     checkFinite(f.mesh.uvs, f.frame, "uvs");
     checkFinite(f.mesh.velocities, f.frame, "velocities");
     checkFinite(f.mesh.rest, f.frame, "rest positions");
+    for (float r : f.mesh.roughness)
+        if (!std::isfinite(r))
+            throw std::invalid_argument("usd: frame " + std::to_string(f.frame) +
+                                        ": roughness holds NaN or Inf");
 }
 
 /// The optional vertex attributes a Mesh prim declares.
 struct MeshAttributes {
-    bool normals = false, colors = false, uvs = false, velocities = false, rest = false;
+    bool normals = false, colors = false, uvs = false, velocities = false, rest = false,
+         roughness = false;
     static MeshAttributes declared(const UsdStageSettings& s) {
-        return {s.normals, s.colors, s.uvs, s.velocities, s.rest};
+        return {s.normals, s.colors, s.uvs, s.velocities, s.rest, s.roughness};
     }
 };
+
+/// The Material of a Mesh prim, at `path` (/ROOT/materials/PRIM), one level deep inside the
+/// materials scope: a UsdPreviewSurface fed by primvar readers (UsdPreviewSurface specification:
+/// UsdPrimvarReader_float3 / _float with a string varname).
+std::string materialPrim(const std::string& primName, const std::string& path,
+                         const MeshAttributes& has, const Translucency& t) {
+    std::string s;
+    const auto line = [&](int depth, const std::string& text) {
+        s.append(4 * static_cast<size_t>(depth), ' ');
+        s += text;
+        s += '\n';
+    };
+    line(2, "def Material " + quoted(primName));
+    line(2, "{");
+    line(3, "token outputs:surface.connect = <" + path + "/surface.outputs:surface>");
+    line(0, "");
+    line(3, "def Shader \"surface\"");
+    line(3, "{");
+    line(4, "uniform token info:id = \"UsdPreviewSurface\"");
+    if (has.colors)
+        line(4, "color3f inputs:diffuseColor.connect = <" + path + "/displayColor.outputs:result>");
+    else
+        line(4, "color3f inputs:diffuseColor = (0.8, 0.8, 0.8)");
+    if (t.translucent()) line(4, "float inputs:ior = " + numberText(t.ior));
+    line(4, "float inputs:metallic = 0");
+    if (t.translucent()) line(4, "float inputs:opacity = " + numberText(1.0 - t.transmission));
+    if (has.roughness)
+        line(4, "float inputs:roughness.connect = <" + path + "/roughness.outputs:result>");
+    else
+        line(4, "float inputs:roughness = 0.5");
+    line(4, "token outputs:surface");
+    line(3, "}");
+    const auto reader = [&](const char* name, const char* id, const char* type,
+                            const char* fallback) {
+        line(0, "");
+        line(3, std::string("def Shader ") + quoted(name));
+        line(3, "{");
+        line(4, std::string("uniform token info:id = ") + quoted(id));
+        line(4, std::string(type) + " inputs:fallback = " + fallback);
+        line(4, "string inputs:varname = " + quoted(name));
+        line(4, std::string(type) + " outputs:result");
+        line(3, "}");
+    };
+    if (has.colors) reader("displayColor", "UsdPrimvarReader_float3", "float3", "(0.8, 0.8, 0.8)");
+    if (has.roughness) reader("roughness", "UsdPrimvarReader_float", "float", "0.5");
+    line(2, "}");
+    return s;
+}
+
+/// The materials scope of the root `root`: a Material a Mesh prim (prims[i], of group
+/// groups[i]; an empty group: the whole surface), one level deep.
+std::string materialsScope(const std::string& root, const std::vector<std::string>& prims,
+                           const std::vector<std::string>& groups, const MeshAttributes& has,
+                           const UsdStageSettings& settings) {
+    std::string s = "\n    def Scope \"materials\"\n    {\n";
+    for (size_t i = 0; i < prims.size(); ++i) {
+        if (i > 0) s += "\n";
+        const auto t = settings.translucency.find(groups[i]);
+        s += materialPrim(prims[i], "/" + root + "/materials/" + prims[i], has,
+                          t == settings.translucency.end() ? Translucency{} : t->second);
+    }
+    return s + "    }\n";
+}
 
 /// The frames sorted by frame number, each checked (before anything is written).
 std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
@@ -230,6 +308,7 @@ public:
         kStIndices,
         kVelocities,
         kRest,
+        kRoughness,
         kCount
     };
 
@@ -243,6 +322,7 @@ public:
         mHas[kSt] = settings.uvs;
         mHas[kVelocities] = settings.velocities;
         mHas[kRest] = settings.rest;
+        mHas[kRoughness] = settings.roughness;
     }
 
     /// The samples of one frame's mesh (an empty mesh writes empty arrays).
@@ -252,6 +332,7 @@ public:
         mHas[kSt] = mHas[kSt] || !mesh.uvs.empty();
         mHas[kVelocities] = mHas[kVelocities] || !mesh.velocities.empty();
         mHas[kRest] = mHas[kRest] || !mesh.rest.empty();
+        mHas[kRoughness] = mHas[kRoughness] || !mesh.roughness.empty();
         const bool empty = mesh.empty();
         sample(kExtent, frame, [&](std::string& out) {
             if (empty) {
@@ -283,6 +364,12 @@ public:
         sample(kColors, frame, vec3(mesh.colors));
         sample(kVelocities, frame, vec3(mesh.velocities));
         sample(kRest, frame, vec3(mesh.rest));
+        sample(kRoughness, frame, [&](std::string& out) {
+            if (empty)
+                out += "[]";
+            else
+                appendArray(out, mesh.roughness, mPoll);
+        });
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
         const UvSeamSplit split = !empty && !mesh.uvs.empty() ? splitUvSeams(mesh) : UvSeamSplit{};
@@ -292,10 +379,15 @@ public:
     }
 
     /// The prim, as `def Mesh "NAME" { ... }` one level deep (inside the root Xform).
-    void write(AtomicWriter& out, const std::string& primName) {
-        const MeshAttributes has{mHas[kNormals], mHas[kColors], mHas[kSt], mHas[kVelocities],
-                                 mHas[kRest]};
-        out.write(meshPrim(primName, MeshPrimText::kStage, has,
+    /// The attributes the prim has.
+    MeshAttributes has() const {
+        return {mHas[kNormals],    mHas[kColors], mHas[kSt],
+                mHas[kVelocities], mHas[kRest],   mHas[kRoughness]};
+    }
+
+    /// With `material` (its path; empty: none), bound to it.
+    void write(AtomicWriter& out, const std::string& primName, const std::string& material) {
+        out.write(meshPrim(primName, MeshPrimText::kStage, has(), material,
                            [&](std::string& text, int attribute, const std::string& declaration) {
                                out.write(text);
                                text.clear();
@@ -312,9 +404,15 @@ public:
     /// for each time-sampled attribute of kStage, with the text so far (to write it out first).
     template <class Samples>
     static std::string meshPrim(const std::string& primName, MeshPrimText kind,
-                                const MeshAttributes& has, Samples samples) {
+                                const MeshAttributes& has, const std::string& material,
+                                Samples samples) {
         std::string text = kind == MeshPrimText::kClipManifest ? "    over " : "    def Mesh ";
-        text += quoted(primName) + "\n    {\n";
+        text += quoted(primName);
+        if (!material.empty() && kind != MeshPrimText::kClipManifest)
+            text += " (\n        prepend apiSchemas = [\"MaterialBindingAPI\"]\n    )";
+        text += "\n    {\n";
+        if (!material.empty() && kind != MeshPrimText::kClipManifest)
+            text += "        rel material:binding = <" + material + ">\n";
         if (kind != MeshPrimText::kClipManifest)
             text +=
                 "        uniform token orientation = \"rightHanded\"\n"
@@ -340,6 +438,7 @@ public:
         // (renderers motion blur a mesh whose topology changes from them).
         if (has.velocities) attribute(kVelocities, "        vector3f[] velocities", nullptr);
         if (has.rest) attribute(kRest, "        point3f[] primvars:rest", "vertex");
+        if (has.roughness) attribute(kRoughness, "        float[] primvars:roughness", "vertex");
         if (has.uvs) {
             attribute(kSt, "        texCoord2f[] primvars:st", "faceVarying");
             attribute(kStIndices, "        int[] primvars:st:indices", nullptr);
@@ -587,18 +686,30 @@ std::string UsdStageWriter::finish() {
 
     AtomicWriter out(m.path, m.interrupter, m.sync);
     out.write(head.take());
+    const auto material = [&](const std::string& prim) {
+        return settings.materials ? "/" + root + "/materials/" + prim : std::string();
+    };
+    std::vector<std::string> names, prims;
+    MeshAttributes has;
     if (m.whole) {
-        m.whole->write(out, "surface_mesh");
+        names = {""};
+        prims = {"surface_mesh"};
+        has = m.whole->has();
+        m.whole->write(out, prims[0], material(prims[0]));
     } else {
-        std::vector<std::string> names;
         for (const auto& [name, spool] : m.groups) names.push_back(name);
-        const std::vector<std::string> prims = groupPrimNames(names);
+        prims = groupPrimNames(names);
         size_t g = 0;
         for (auto& [name, spool] : m.groups) {
             if (g > 0) out.write("\n");
-            spool->write(out, prims[g++]);
+            const MeshAttributes h = spool->has();
+            has.colors = has.colors || h.colors;
+            has.roughness = has.roughness || h.roughness;
+            spool->write(out, prims[g], material(prims[g]));
+            ++g;
         }
     }
+    if (settings.materials) out.write(materialsScope(root, prims, names, has, settings));
     out.write(volume.take() + "}\n");
     return out.commit();
 }
@@ -625,6 +736,10 @@ void writeUsdClipStage(const std::string& path, const std::string& manifestPath,
                                         " comes after frame " + std::to_string(clips[i - 1].frame));
     const std::string root = sanitizeIdentifier(settings.sceneName, "scene");
     const std::vector<std::string> prims = meshPrimNames(settings.partNames);
+    std::vector<std::string> groups = settings.partNames;  // prims[i]'s group (as meshPrimNames)
+    std::sort(groups.begin(), groups.end());
+    groups.erase(std::unique(groups.begin(), groups.end()), groups.end());
+    if (groups.empty()) groups = {""};
     const int first = clips.front().frame, last = clips.back().frame;
     const auto pairs = [&](auto second) {
         std::string out = "[";
@@ -672,11 +787,16 @@ void writeUsdClipStage(const std::string& path, const std::string& manifestPath,
     std::string stageText = stage.take(), manifestText = manifest.take();
     for (size_t g = 0; g < prims.size(); ++g) {
         if (g > 0) stageText += "\n", manifestText += "\n";
+        const std::string material =
+            settings.materials ? "/" + root + "/materials/" + prims[g] : std::string();
         stageText += MeshSpool::meshPrim(prims[g], Kind::kClipStage,
-                                         MeshAttributes::declared(settings), noSamples);
+                                         MeshAttributes::declared(settings), material, noSamples);
         manifestText += MeshSpool::meshPrim(prims[g], Kind::kClipManifest,
-                                            MeshAttributes::declared(settings), noSamples);
+                                            MeshAttributes::declared(settings), "", noSamples);
     }
+    if (settings.materials)
+        stageText +=
+            materialsScope(root, prims, groups, MeshAttributes::declared(settings), settings);
     if (settings.volume) {
         UsdaText stageVolume(1), manifestVolume(1);
         writeVolume(stageVolume, {}, {}, "/" + root + "/volume", settings, Kind::kClipStage);

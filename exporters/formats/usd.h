@@ -5,6 +5,9 @@
 #include "core/atomic_file.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
+#include "core/translucency.h"
+
+#include <map>
 
 #include <memory>
 #include <string>
@@ -47,6 +50,16 @@ struct UsdStageSettings {
     bool uvs = false;      ///< primvars:st likewise
     bool velocities = false;  ///< velocities (vector3f[], m/s) likewise
     bool rest = false;        ///< primvars:rest (point3f[], vertex) likewise
+    bool roughness = false;   ///< primvars:roughness (float[], vertex) likewise
+
+    /// A Material a Mesh prim (/ROOT/materials/PRIM), bound to it (MaterialBindingAPI,
+    /// material:binding): a UsdPreviewSurface, metallic 0, its diffuseColor from
+    /// primvars:displayColor and its roughness from primvars:roughness through primvar readers
+    /// (where the meshes have them; else 0.8 grey and 0.5), and a translucent part's opacity
+    /// (1 - transmission) and ior. For the top stage and a flattened stage; a clip layer needs none.
+    bool materials = false;
+    /// The translucent parts by group name (Mesh::groupNames); the others are opaque.
+    std::map<std::string, Translucency> translucency;
     bool volume = false;   ///< the Volume prim likewise (a frame without a .vdb gets @@)
 };
 

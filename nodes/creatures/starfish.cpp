@@ -119,8 +119,17 @@ Vec3 Starfish::pointOf(const StarfishPose& pose, const StarAnchor& a) const {
 StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
     const StarfishSpecies& s = mSpecies;
     const double h = s.thickness / 2.0;
-    const NodePtr disc = std::make_shared<DiscPrimitive>(
+    NodePtr disc = std::make_shared<DiscPrimitive>(
         Vec3(0, h, 0), Vec3(0, 1, 0), s.discRadius - h, WyvillSoft{2.0 * h, 1.0});
+    // The mottling is a function of the skin's rest position (the star's frame, arms straight):
+    // each part carries it below its bend, so a blotch stays on its arm as the arm lifts.
+    const auto mottled = [&](NodePtr part, const Mat4& restFromPart) -> NodePtr {
+        if (!s.mottled) return part;
+        return std::make_shared<MaterialNode>(part, s.skin, [s, restFromPart](const Vec3& q) {
+            return starfishSkinAt(s, Vec3(restFromPart * glm::dvec4(q, 1.0)));
+        });
+    };
+    disc = mottled(disc, Mat4(1.0));
     std::vector<NodePtr> parts{disc};
     std::vector<NodePtr> armsLocal;                  // each arm in its own frame (+X), bent
     std::vector<std::shared_ptr<const Bend>> bends;  // null where the arm is straight
@@ -137,6 +146,9 @@ StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
             b.blend = true;
             arm = std::make_shared<BumpSpheres>(arm, b);
         }
+        const Mat4 frame =
+            AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(i), Vec3(1.0));
+        arm = mottled(arm, frame);
         std::shared_ptr<const Bend> bendNode;
         if (const std::optional<BendSettings> b = armBendOf(s, pose, i)) {
             // The arm bends beyond the disc, over the rest of its length.
@@ -144,17 +156,14 @@ StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
             bendNode = warped;
             arm = warped;
         }
-        const Mat4 frame =
-            AffineTransform::compose(Vec3(0.0), Vec3(0, 1, 0), armAngleDegrees(i), Vec3(1.0));
         armsLocal.push_back(arm);
         bends.push_back(bendNode);
         armFrames.push_back(frame);
         parts.push_back(std::make_shared<AffineTransform>(arm, frame));
     }
-    MaterialTexture skin;
-    if (s.mottled) skin = [s](const Vec3& p) { return starfishSkinAt(s, p); };  // the star's frame
-    const NodePtr local =
-        std::make_shared<MaterialNode>(std::make_shared<SumBlend>(parts), s.skin, skin);
+    // A plain skin is one material over the whole star; a mottled one is its parts'.
+    const NodePtr blended = std::make_shared<SumBlend>(parts);
+    const NodePtr local = s.mottled ? blended : std::make_shared<MaterialNode>(blended, s.skin);
     StarfishModel out;
     out.node = std::make_shared<AffineTransform>(local, pose.placement);
     const Mat4 toLocal = glm::inverse(pose.placement);

@@ -40,6 +40,10 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
         mUsdSettings.uvs = m.outputs.uv;
         mUsdSettings.velocities = m.outputs.velocity;
         mUsdSettings.rest = m.outputs.rest;
+        mUsdSettings.roughness = m.colors;  // with materials, the level set has a roughness grid
+        mClipSettings = mUsdSettings;       // a clip holds samples only: no materials
+        mUsdSettings.materials = true;
+        mUsdSettings.translucency = m.translucency;
         mUsdSettings.volume = volume;
         mClips = m.outputs.usdLayout == "clips";
         mTopStage = mClips && shotFiles;
@@ -58,15 +62,16 @@ ShotExporter::Frame ShotExporter::prepare(int frame, Mesh mesh, const openvdb::F
     // not kept from an earlier run.
     const bool usd = mUsd || (mClips && !keepClip);
     const bool part = mPartEncoder && !keepPart;
-    if (mGlb || mManifest.outputs.gltfPerFrame || part) {
-        // The USD stage takes the mesh as it is; the glTF side adds roughness to its own.
-        GltfFrame g{frame, mManifest.timeOfFrame(frame), usd ? mesh : std::move(mesh)};
-        // Roughness from the level set, in `run` too, so that `run` and the stages agree.
+    // Roughness from the level set, in `run` too, so that `run` and the stages agree.
+    if (mGlb || mManifest.outputs.gltfPerFrame || part || usd) {
         openvdb::FloatGrid::Ptr read;
         if (!roughness && hasVdb) read = readVdbFloatGrid(vdb, "roughness");
         if (const openvdb::FloatGrid* r = roughness ? roughness : read.get())
-            roughnessMesh(g.mesh, *r);
+            roughnessMesh(mesh, *r);
         throwIfInterrupted(mInterrupter);
+    }
+    if (mGlb || mManifest.outputs.gltfPerFrame || part) {
+        GltfFrame g{frame, mManifest.timeOfFrame(frame), usd ? mesh : std::move(mesh)};
         // Both files quantize in the same box with the same settings: one encoding serves both.
         GltfEncodedFrame encoded;
         if (mGlb) encoded = mGlb->encode(g);
@@ -91,7 +96,7 @@ ShotExporter::Frame ShotExporter::prepare(int frame, Mesh mesh, const openvdb::F
         if (hasVdb) u.vdbPath = "./" + mCache.vdbFile(frame);  // beside the clip as well
         if (mClips)
             out.clipHash =
-                writeUsdStage(mCache.clipPath(frame), {u}, mUsdSettings, mInterrupter, frameFiles);
+                writeUsdStage(mCache.clipPath(frame), {u}, mClipSettings, mInterrupter, frameFiles);
         else
             out.usd = std::move(u);
     }

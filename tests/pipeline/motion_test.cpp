@@ -2,6 +2,8 @@
 // rest positions against the inverse of the motion, and velocities that carry the meshes of the
 // default scene and of random track scenes onto the next frame's surface.
 #include "pipeline/stages/motion.h"
+#include "nodes/core/material.h"
+#include "nodes/eval/correspondence.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
 #include "nodes/operators/transform.h"
@@ -13,6 +15,7 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -232,6 +235,52 @@ TEST(Velocity, CarriesRandomTrackScenesOntoTheNextFrame) {
                                  << r.advectedVoxels << " advected\n"
                                  << text;
     }
+}
+
+TEST(Rest, TheStarsMottlingStaysOnItsSkinAsTheArmsMove) {
+    // Points of the star's skin at frame 40 followed to frames 50-120 of the final shot (24 fps:
+    // the star crawls in and its arm lifts to the tentacles) through their rest positions
+    // (correspondingPoint into the rest pose, then out into each frame's pose): each keeps its
+    // colour, though its arm bends.
+    Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    applyQuality(scene, "final");
+    const double t0 = scene.timeOfFrame(40);
+    const Mesh mesh = meshFrame(levelsetFrame(scene, 40), meshSettings(scene.adaptivity, nullptr));
+    const auto star = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), "starfish");
+    ASSERT_NE(star, mesh.groupNames.end());
+    const Mesh skin = groupSubmesh(mesh, int(star - mesh.groupNames.begin()));
+    const NodePtr posed0 = scene.pose(t0), rest = scene.restPose(t0);
+    std::vector<Vec3> restPoints;
+    std::vector<Vec3> colors;
+    std::vector<double> levels;  // the field at each point (the mesh lies near the threshold)
+    for (size_t i = 0; i < skin.positions.size(); i += 7) {
+        const Vec3 p(skin.positions[i]);
+        restPoints.push_back(correspondingPoint(*posed0, *rest, p));
+        colors.push_back(materialAt(*posed0, p).baseColor);
+        levels.push_back(posed0->value(p));
+    }
+    ASSERT_GT(restPoints.size(), 300u);
+    double moved = 0.0;
+    for (int frame = 50; frame <= 120; frame += 10) {
+        const double t = scene.timeOfFrame(frame);
+        const NodePtr posed = scene.pose(t), restNow = scene.restPose(t);
+        size_t off = 0, followed = 0;
+        for (size_t i = 0; i < restPoints.size(); ++i) {
+            const Vec3 p = correspondingPoint(*restNow, *posed, restPoints[i]);
+            // Where two parts blend and move apart, a mean of their frames leaves the skin: such
+            // a point is not followed (the test counts them below).
+            if (std::abs(posed->value(p) - levels[i]) > 0.02) continue;
+            ++followed;
+            moved = std::max(moved, glm::length(p - Vec3(skin.positions[7 * i])));
+            const Vec3 c = materialAt(*posed, p).baseColor;
+            const Vec3 d = glm::abs(c - colors[i]);
+            if (std::max(d.x, std::max(d.y, d.z)) > 0.02) ++off;
+        }
+        EXPECT_GE(followed, size_t(0.98 * double(restPoints.size()))) << "frame " << frame;
+        EXPECT_EQ(off, 0u) << "frame " << frame << ": " << off << " of " << followed
+                           << " skin points changed colour by more than 2 %";
+    }
+    EXPECT_GT(moved, 0.05);  // the skin did move (metres): the arms bend and the star crawls
 }
 
 }  // namespace
