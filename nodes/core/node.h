@@ -63,6 +63,10 @@ public:
     const char* typeName() const { return nodeKindName(kind()); }
     /// Direct children, in order; empty for primitives.
     virtual std::vector<std::shared_ptr<const Node>> children() const { return {}; }
+    /// How many children() there are, and the i-th (i < childCount()), without copying the list:
+    /// for walks that visit the tree at many points. Nodes with children override both.
+    virtual size_t childCount() const { return children().size(); }
+    virtual const Node& child(size_t i) const { return *children().at(i); }
 };
 
 using NodePtr = std::shared_ptr<const Node>;

@@ -4,6 +4,8 @@
 
 #include "nodes/core/node.h"
 
+#include <utility>
+
 namespace blobflow {
 
 /// The point of `other` (the same tree in another pose: another time, or the rest pose) that the
@@ -19,5 +21,10 @@ namespace blobflow {
 /// point is its own correspondent. So a tree corresponds to itself at every point exactly, and
 /// rigid motions of a subtree are followed exactly.
 Vec3 correspondingPoint(const Node& tree, const Node& other, const Vec3& p);
+
+/// correspondingPoint into two trees at once (the next frame's pose and the rest pose): the
+/// same answers, the tree's side walked once.
+std::pair<Vec3, Vec3> correspondingPoints(const Node& tree, const Node& first, const Node& second,
+                                          const Vec3& p);
 
 }  // namespace blobflow

@@ -37,6 +37,8 @@ public:
     Material material(const Vec3& p) const override;  ///< the child's
     NodeKind kind() const override { return NodeKind::Bumps; }
     std::vector<NodePtr> children() const override { return {mChild}; }
+    size_t childCount() const override { return 1; }
+    const Node& child(size_t) const override { return *mChild; }
 
     /// Centres of the spheres, in placement order.
     const std::vector<Vec3>& centres() const { return mCentres; }

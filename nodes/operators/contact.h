@@ -33,6 +33,8 @@ public:
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the uv of the side p is on
     NodeKind kind() const override { return NodeKind::Contact; }
     std::vector<NodePtr> children() const override { return {mA, mB}; }
+    size_t childCount() const override { return 2; }
+    const Node& child(size_t i) const override { return i == 0 ? *mA : *mB; }
 
     /// The deformed field of one side: `self` deformed by `other`.
     double deformed(double self, double other) const;

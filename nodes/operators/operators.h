@@ -13,6 +13,8 @@ class Operator : public Node {
 public:
     explicit Operator(std::vector<NodePtr> children);
     std::vector<NodePtr> children() const override { return mChildren; }
+    size_t childCount() const override { return mChildren.size(); }
+    const Node& child(size_t i) const override { return *mChildren[i]; }
     std::optional<Material> uniformMaterial() const override { return mUniform; }
 
 protected:

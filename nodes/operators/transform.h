@@ -34,6 +34,8 @@ public:
     const glm::dmat4& worldFromLocal() const { return mWorldFromLocal; }
     const glm::dmat4& localFromWorld() const { return mLocalFromWorld; }
     std::vector<NodePtr> children() const override { return {mChild}; }
+    size_t childCount() const override { return 1; }
+    const Node& child(size_t) const override { return *mChild; }
 
 private:
     NodePtr mChild;

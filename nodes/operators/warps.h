@@ -34,6 +34,8 @@ public:
     /// @throw ValueError if child is null.
     explicit Warp(NodePtr child);
     std::vector<NodePtr> children() const override { return {mChild}; }
+    size_t childCount() const override { return 1; }
+    const Node& child(size_t) const override { return *mChild; }
     /// child.boundedValue(W^-1 p): every warp's value() is child.value(W^-1 p).
     double boundedValue(const Vec3& p) const override { return mChild->boundedValue(inverse(p)); }
     /// The child's material at the point it shows at p: child.material(W^-1 p).

@@ -110,12 +110,21 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface, shell);
     throwIfInterrupted(interrupter);
     const double t = scene.timeOfFrame(frame);
-    if (scene.outputs.velocity) {  // over the frame interval, to the next frame's pose
-        const double dt = 1.0 / scene.fps;
-        const NodePtr next = scene.pose(t + dt);
-        out.velocity = buildVelocityGrid({posed.get(), next.get(), dt}, *out.surface, shell);
-    }
-    if (scene.outputs.rest) out.rest = buildRestGrid(*posed, *scene.restPose(t), *out.surface, shell);
+    // Only the mesh's vertices sample the motion grids (subdivision interpolates their values):
+    // the shell an unsubdivided mesh reads is enough, whatever the levels.
+    const float motionShellVoxels = attributeShellVoxels(scene.adaptivity, 0);
+    const openvdb::MaskTree motionShell =
+        motionShellVoxels == attributeShellVoxels(scene.adaptivity, scene.subdivideLevels)
+            ? shell
+            : attributeShell(*out.surface, motionShellVoxels);
+    // Velocities over the frame interval, to the next frame's pose.
+    const double dt = 1.0 / scene.fps;
+    const NodePtr next = scene.outputs.velocity ? scene.pose(t + dt) : nullptr;
+    const NodePtr rest = scene.outputs.rest ? scene.restPose(t) : nullptr;
+    MotionGrids motion =
+        buildMotionGrids({posed.get(), next.get(), dt, rest.get()}, *out.surface, motionShell);
+    out.velocity = std::move(motion.velocity);
+    out.rest = std::move(motion.rest);
     throwIfInterrupted(interrupter);
     if (scene.creatures)
         out.creature =

@@ -13,6 +13,7 @@
 #include "pipeline/run/shot_exporter.h"
 #include "pipeline/run/verify.h"
 #include "pipeline/stages/levelset.h"
+#include "pipeline/stages/motion.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -336,8 +337,16 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const CheckOptions
         [&](int frame) {
             openvdb::FloatGrid::Ptr grid;
             if (fileExists(cache.vdbPath(frame))) grid = readCacheVdb(reader, frame).surface;
-            return checkFrame(frame, finalMesh(reader, frame), grid.get(),
-                              reader.creatureState(frame), &interrupter);
+            const Mesh mesh = finalMesh(reader, frame);
+            FrameCheck c = checkFrame(frame, mesh, grid.get(), reader.creatureState(frame),
+                                      &interrupter);
+            // Where the next frame's level set is in the folder: how well the velocities carry
+            // this frame's mesh onto it.
+            if (!mesh.velocities.empty() && frame < m.frameEnd &&
+                fileExists(cache.vdbPath(frame + 1)))
+                c.velocity = advectionResidual(mesh, *readCacheVdb(reader, frame + 1).surface,
+                                               1.0 / m.fps);
+            return c;
         },
         [&](FrameCheck c) {
             report(options, "check", checks.size(), frames.size(), c.frame);

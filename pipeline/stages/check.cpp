@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <glm/geometric.hpp>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -277,6 +278,16 @@ CheckRules parseCheckRules(const std::string& text) {
             rules.components = parseCountRange(rule.substr(11), rule);
         } else if (rule.rfind("genus=", 0) == 0) {
             rules.genus = parseCountRange(rule.substr(6), rule);
+        } else if (rule == "velocities") {
+            rules.maxVelocityResidual = kVelocityResidualVoxels;
+        } else if (rule.rfind("velocities=", 0) == 0) {
+            const std::string v = rule.substr(std::strlen("velocities="));
+            char* end = nullptr;
+            const double bound = std::strtod(v.c_str(), &end);
+            if (v.empty() || *end != '\0' || !(bound >= 0.0) || !std::isfinite(bound))
+                throw std::invalid_argument("check rule '" + rule +
+                                            "': expected velocities=VOXELS, a number >= 0");
+            rules.maxVelocityResidual = bound;
         } else if (rule.rfind("max_volume_change=", 0) == 0) {
             const std::optional<double> v = parseBound(rule.substr(18), rule);
             if (!v || *v < 0.0)
@@ -288,7 +299,7 @@ CheckRules parseCheckRules(const std::string& text) {
             throw std::invalid_argument(
                 "check rules: unknown rule '" + rule +
                 "' (expected nonempty, closed, manifold, volume=MIN:MAX, components=N|MIN:MAX, "
-                "genus=N|MIN:MAX or max_volume_change=FRACTION)");
+                "genus=N|MIN:MAX, max_volume_change=FRACTION or velocities[=VOXELS])");
         }
     }
     return rules;
@@ -349,6 +360,19 @@ std::vector<std::string> evaluateRules(const CheckRules& rules,
             failures.push_back(where + "mesh volume changed by " + formatNumber(*changes[i]) +
                                " (fraction) since frame " + std::to_string(frames[i - 1].frame) +
                                ", more than the maximum " + formatNumber(*rules.maxVolumeChange));
+        if (rules.maxVelocityResidual && !f.empty()) {
+            if (!f.velocity && i + 1 < frames.size())
+                failures.push_back(where + "no velocities to check (expected velocities)");
+            else if (f.velocity && !(f.velocity->advectedVoxels <= *rules.maxVelocityResidual))
+                failures.push_back(where + "advected by their velocities, " +
+                                   std::to_string(f.velocity->moving) +
+                                   " moving vertices land " +
+                                   formatNumber(f.velocity->advectedVoxels) +
+                                   " voxels from the next frame's surface on average (" +
+                                   formatNumber(f.velocity->stillVoxels) +
+                                   " left where they are), more than the maximum " +
+                                   formatNumber(*rules.maxVelocityResidual));
+        }
     }
     return failures;
 }
@@ -383,6 +407,12 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
                                    : nlohmann::json(nullptr);
         j["volume_change"] = numberOrNull(changes[i]);
         j["empty"] = f.empty();
+        if (f.velocity)
+            j["velocity"] = {{"moving_vertices", f.velocity->moving},
+                             {"still_voxels", f.velocity->stillVoxels},
+                             {"advected_voxels", f.velocity->advectedVoxels}};
+        else
+            j["velocity"] = nullptr;
         if (f.creature) {
             const CreatureState& c = *f.creature;
             j["creature"] = creatureReportFields(c);
@@ -404,6 +434,9 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
         "euler", "genus",    "closed", "manifold", "volume_m3", "levelset_m3", "dvolume"};
     const bool creatures = std::any_of(frames.begin(), frames.end(),
                                        [](const FrameCheck& f) { return bool(f.creature); });
+    const bool velocities = std::any_of(frames.begin(), frames.end(),
+                                        [](const FrameCheck& f) { return bool(f.velocity); });
+    if (velocities) header.push_back("vel_res_vox");  // advected_voxels
     if (creatures)
         for (const char* h : {"phase", "tentacles", "pedal_m", "body_axis", "tip_m/s", "adhered",
                               "oral_m", "column_m", "flexions", "activity"})
@@ -423,6 +456,8 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
                         m.manifold() ? "yes" : "no", formatNumber(m.volume),
                         f.levelSetVolume ? formatNumber(*f.levelSetVolume) : "-",
                         changes[i] ? formatNumber(*changes[i]) : "-"});
+        if (velocities)
+            rows.back().push_back(f.velocity ? formatNumber(f.velocity->advectedVoxels) : "-");
         if (!creatures) continue;
         if (!f.creature) {
             rows.back().insert(rows.back().end(), header.size() - rows.back().size(), "-");

@@ -40,12 +40,31 @@ MeshTopology analyzeMesh(const Mesh& mesh, openvdb::util::NullInterrupter* inter
 std::optional<long long> meshGenus(const MeshTopology& topology);
 
 /// The check of one frame.
+/// How well a frame's velocities carry its mesh to the next frame's surface, in voxels of that
+/// surface: each vertex moved by v dt, against left where it is, measured by |distance| to the
+/// next level set (trilinear, clamped to its band's half width). Over the moving vertices: those
+/// whose v dt crosses the surface (along the vertex normal) by at least `movingVoxels` voxels,
+/// since motion along the surface leaves the distance as it is.
+struct AdvectionResidual {
+    size_t vertices = 0;         ///< of the mesh
+    size_t moving = 0;           ///< vertices whose v dt . n is at least `movingVoxels` voxels
+    double stillVoxels = 0.0;    ///< mean |distance| of the moving vertices left where they are
+    double advectedVoxels = 0.0;  ///< mean |distance| of the moving vertices moved by v dt
+    /// stillVoxels / advectedVoxels: how many times closer the velocities bring the mesh (0 with
+    /// no moving vertex).
+    double gain() const { return advectedVoxels > 0.0 ? stillVoxels / advectedVoxels : 0.0; }
+};
+
 struct FrameCheck {
     int frame = 0;
     MeshTopology mesh;
     std::optional<double> levelSetVolume;  ///< m^3, inside voxels times voxel volume
     /// The creature scene's sidecar DIR/NAME_state.####.json, when the frame has one.
     std::optional<CreatureState> creature;
+    /// How far the mesh's velocities carry it from the next frame's surface (advectionResidual,
+    /// pipeline/stages/motion.h); unset where the mesh has no velocities or the folder has no
+    /// next frame's level set.
+    std::optional<AdvectionResidual> velocity;
     /// No surface in the frame: its mesh has no faces.
     bool empty() const { return mesh.faces == 0; }
 };
@@ -74,17 +93,21 @@ struct CheckRules {
     std::optional<CountRange> genus;       ///< meshGenus of every frame (a null genus fails)
     /// Largest allowed volumeChanges() entry, a fraction (0.1: 10 %) >= 0.
     std::optional<double> maxVolumeChange;
+    /// Largest allowed AdvectionResidual::advectedVoxels of a frame with a next frame (voxels);
+    /// a frame without velocities fails.
+    std::optional<double> maxVelocityResidual;
 
     bool any() const {
         return nonempty || closed || manifold || volumeMin || volumeMax || components || genus ||
-               maxVolumeChange;
+               maxVolumeChange || maxVelocityResidual;
     }
 };
 
 /// Parses rules written as a comma-separated list, e.g.
 /// "nonempty,closed,manifold,volume=0.1:0.5,components=1:3,genus=0,max_volume_change=0.05":
 /// volume=MIN:MAX (m^3), components=N or MIN:MAX and genus=N or MIN:MAX (integers >= 0; either
-/// side of MIN:MAX may be empty), max_volume_change=FRACTION (a number >= 0).
+/// side of MIN:MAX may be empty), max_volume_change=FRACTION (a number >= 0), velocities (the
+/// velocity residual at most kVelocityResidualVoxels) or velocities=VOXELS.
 /// @throw std::invalid_argument naming the rule it cannot read.
 CheckRules parseCheckRules(const std::string& text);
 
@@ -92,8 +115,12 @@ CheckRules parseCheckRules(const std::string& text);
 std::vector<std::string> evaluateRules(const CheckRules& rules,
                                        const std::vector<FrameCheck>& frames);
 
+/// The bound of the rule `velocities`: advected vertices within half a voxel of the next frame's
+/// surface, on average (a mesh left where it is reads its whole motion there).
+constexpr double kVelocityResidualVoxels = 0.5;
+
 /// Version of the JSON report's schema (docs/check-schema.md); raised whenever a field changes.
-constexpr int kCheckSchemaVersion = 5;
+constexpr int kCheckSchemaVersion = 6;
 
 /// JSON report: {"schema": "blobflow.check", "version": kCheckSchemaVersion, "frames": [...],
 /// "failures": [...], "passed": bool, "missing_frames": [...]}; every field is documented in

@@ -8,6 +8,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -38,54 +39,76 @@ struct FieldAt {
 
 }  // namespace
 
-openvdb::Vec3SGrid::Ptr buildVelocityGrid(const MotionPoses& poses,
-                                          const openvdb::FloatGrid& surface,
-                                          const openvdb::MaskTree& shell) {
-    if (!poses.now || !poses.next)
-        throw std::invalid_argument("velocity grid: both poses are needed");
-    if (!(poses.dtSeconds > 0.0))
-        throw std::invalid_argument("velocity grid: the time step must be > 0 seconds");
-    const FlatTree now(*poses.now), next(*poses.next);
+MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid& surface,
+                             const openvdb::MaskTree& shell) {
+    if (!poses.now) throw std::invalid_argument("motion grids: the frame's pose is needed");
+    if (poses.next && !(poses.dtSeconds > 0.0))
+        throw std::invalid_argument("motion grids: the time step must be > 0 seconds");
+    MotionGrids out;
+    const auto zero = [](size_t, openvdb::Index, const Vec3&) { return openvdb::Vec3s(0.0f); };
+    if (poses.next) out.velocity = attributeGrid(surface, shell, "vel", zero);
+    if (poses.rest) out.rest = attributeGrid(surface, shell, "rest", zero);
+    if (!out.velocity && !out.rest) return out;
+    const FlatTree now(*poses.now);
+    const std::optional<FlatTree> next =
+        poses.next ? std::optional<FlatTree>(std::in_place, *poses.next) : std::nullopt;
     const double voxel = surface.voxelSize()[0];
     const double e = 0.1 * voxel;                         // the gradient's step
     const double weakGradient = 1e-3 * kThreshold / voxel;  // below it, no Newton step
-    const double maxStep = 2.0 * voxel;  // a Newton step's longest
-    auto grid = attributeGrid(surface, shell, "vel", [](size_t, openvdb::Index, const Vec3&) {
-        return openvdb::Vec3s(0.0f);
-    });
-    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(grid->tree());
+    const double maxStep = 2.0 * voxel;                     // a Newton step's longest
+    // The grids share the shell's topology: their leaves come in one order.
+    using LeafManager = openvdb::tree::LeafManager<openvdb::Vec3STree>;
+    std::optional<LeafManager> velLeaves, restLeaves;
+    if (out.velocity) velLeaves.emplace(out.velocity->tree());
+    if (out.rest) restLeaves.emplace(out.rest->tree());
+    LeafManager& leaves = velLeaves ? *velLeaves : *restLeaves;
     const openvdb::math::Transform& xf = surface.transform();
-    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+    leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t index) {
         std::vector<Vec3> points, carried, offset;
         std::vector<openvdb::Index> at;
         for (auto v = leaf.beginValueOn(); v; ++v) {
             const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
             points.emplace_back(p.x(), p.y(), p.z());
-            carried.push_back(correspondingPoint(*poses.now, *poses.next, points.back()));
             at.push_back(v.pos());
         }
         const size_t n = points.size();
-        FieldAt fieldNow{now, {}}, fieldNext{next, {}};
+        for (size_t i = 0; i < n; ++i) {
+            Vec3 r;
+            if (next && poses.rest) {
+                const auto [q, rq] = correspondingPoints(*poses.now, *poses.next, *poses.rest,
+                                                         points[i]);
+                carried.push_back(q);
+                r = rq;
+            } else if (next) {
+                carried.push_back(correspondingPoint(*poses.now, *poses.next, points[i]));
+            } else {
+                r = correspondingPoint(*poses.now, *poses.rest, points[i]);
+            }
+            if (restLeaves)
+                restLeaves->leaf(index).setValueOnly(
+                    at[i], openvdb::Vec3s(float(r.x), float(r.y), float(r.z)));
+        }
+        if (!next) return;
+        FieldAt fieldNow{now, {}}, fieldNext{*next, {}};
         std::vector<double> level, f;
         fieldNow(leafBox(xf, leaf.getNodeBoundingBox(), 0.0), points, level);
-        // Newton steps onto next's iso-surface of each point's level: q, then q -+ e x_k.
+        // Newton steps onto next's iso-surface of each point's level: q, then q + e x_k (a
+        // forward difference: a step's gradient need not be exact).
         for (int iteration = 0; iteration < kNewtonSteps; ++iteration) {
             Box3 around;  // the points' box, for next's pruned program
             offset = carried;
             for (int k = 0; k < 3; ++k)
-                for (double s : {-e, e})
-                    for (const Vec3& q : carried) {
-                        Vec3 o = q;
-                        o[k] += s;
-                        offset.push_back(o);
-                        around.lo = glm::min(around.lo, o);
-                        around.hi = glm::max(around.hi, o);
-                    }
+                for (const Vec3& q : carried) {
+                    Vec3 o = q;
+                    o[k] += e;
+                    offset.push_back(o);
+                    around.lo = glm::min(around.lo, glm::min(q, o));
+                    around.hi = glm::max(around.hi, glm::max(q, o));
+                }
             fieldNext(around, offset, f);
             for (size_t i = 0; i < n; ++i) {
                 Vec3 g;
-                for (int k = 0; k < 3; ++k)
-                    g[k] = (f[(2 * k + 2) * n + i] - f[(2 * k + 1) * n + i]) / (2.0 * e);
+                for (int k = 0; k < 3; ++k) g[k] = (f[(k + 1) * n + i] - f[i]) / e;
                 const double gg = glm::dot(g, g);
                 if (!(gg > weakGradient * weakGradient)) continue;
                 Vec3 step = -(f[i] - level[i]) / gg * g;
@@ -96,22 +119,13 @@ openvdb::Vec3SGrid::Ptr buildVelocityGrid(const MotionPoses& poses,
         }
         for (size_t i = 0; i < n; ++i) {
             const Vec3 v = (carried[i] - points[i]) / poses.dtSeconds;
-            leaf.setValueOnly(at[i], openvdb::Vec3s(float(v.x), float(v.y), float(v.z)));
+            velLeaves->leaf(index).setValueOnly(
+                at[i], openvdb::Vec3s(float(v.x), float(v.y), float(v.z)));
         }
     });
-    grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);  // a displacement per second
-    return grid;
-}
-
-openvdb::Vec3SGrid::Ptr buildRestGrid(const Node& now, const Node& rest,
-                                      const openvdb::FloatGrid& surface,
-                                      const openvdb::MaskTree& shell) {
-    auto grid = attributeGrid(surface, shell, "rest", [&](size_t, openvdb::Index, const Vec3& p) {
-        const Vec3 r = correspondingPoint(now, rest, p);
-        return openvdb::Vec3s(float(r.x), float(r.y), float(r.z));
-    });
-    grid->setVectorType(openvdb::VEC_CONTRAVARIANT_ABSOLUTE);  // positions
-    return grid;
+    if (out.velocity) out.velocity->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    if (out.rest) out.rest->setVectorType(openvdb::VEC_CONTRAVARIANT_ABSOLUTE);  // positions
+    return out;
 }
 
 AdvectionResidual advectionResidual(const Mesh& mesh, const openvdb::FloatGrid& next,

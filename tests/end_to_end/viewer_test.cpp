@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -238,6 +239,18 @@ TEST_F(Viewer, InHeadlessChromium) {
         EXPECT_EQ(f["label"],
                   "frame " + n + " \u00b7 " + data["states"][n]["phase"].get<std::string>());
         EXPECT_GE(f["stateRows"].get<int>(), 10);  // every field of the sidecar
+        // three.js's GLTFLoader made a material a part: the anemone's translucent (a
+        // MeshPhysicalMaterial from KHR_materials_transmission and _volume), the star's not.
+        std::map<std::string, nlohmann::json> materials;
+        for (const nlohmann::json& m : f["materials"]) materials[m["name"]] = m;
+        ASSERT_TRUE(materials.count("anemone") && materials.count("starfish")) << f.dump();
+        const nlohmann::json& anemone = materials["anemone"];
+        EXPECT_EQ(anemone["type"], "MeshPhysicalMaterial");
+        EXPECT_GT(anemone["transmission"].get<double>(), 0.0);
+        EXPECT_GT(anemone["thickness"].get<double>(), 0.0);
+        EXPECT_NEAR(anemone["ior"].get<double>(), 1.36, 1e-6);
+        EXPECT_EQ(materials["starfish"]["transmission"].get<double>(), 0.0);
+        EXPECT_NE(anemone["roughness"], materials["starfish"]["roughness"]);  // each its own
     }
 
     // The pictures: the subject covers a fair share, framed as `blobflow preview` frames it (the

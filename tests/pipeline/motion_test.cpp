@@ -39,8 +39,9 @@ openvdb::Vec3SGrid::Ptr velocityOf(const std::function<NodePtr(double)>& at,
     const NodePtr now = at(0.0), next = at(kStep);
     const openvdb::FloatGrid::Ptr surface = surfaceOf(*now);
     if (surfaceOut) *surfaceOut = surface;
-    return buildVelocityGrid({now.get(), next.get(), kStep}, *surface,
-                             attributeShell(*surface, kWholeBand));
+    return buildMotionGrids({now.get(), next.get(), kStep, nullptr}, *surface,
+                            attributeShell(*surface, kWholeBand))
+        .velocity;
 }
 
 Vec3 worldOf(const openvdb::Vec3SGrid& grid, const openvdb::Coord& c) {
@@ -150,7 +151,9 @@ TEST(Rest, RestPositionIsThePointInTheUnposedFrame) {
     const NodePtr posed = placedSegment(m), rest = placedSegment(glm::dmat4(1.0));
     const openvdb::FloatGrid::Ptr surface = surfaceOf(*posed);
     const openvdb::Vec3SGrid::Ptr grid =
-        buildRestGrid(*posed, *rest, *surface, attributeShell(*surface, kWholeBand));
+        buildMotionGrids({posed.get(), nullptr, 0.0, rest.get()}, *surface,
+                         attributeShell(*surface, kWholeBand))
+            .rest;
     EXPECT_EQ(grid->getName(), "rest");
     const glm::dmat4 inverse = glm::inverse(m);
     size_t n = 0;
@@ -161,7 +164,9 @@ TEST(Rest, RestPositionIsThePointInTheUnposedFrame) {
     EXPECT_GT(n, 1000u);
     // The rest pose of a tree that is its own rest pose is the point itself.
     const openvdb::Vec3SGrid::Ptr same =
-        buildRestGrid(*rest, *rest, *surfaceOf(*rest), attributeShell(*surfaceOf(*rest), 2.0f));
+        buildMotionGrids({rest.get(), nullptr, 0.0, rest.get()}, *surfaceOf(*rest),
+                         attributeShell(*surfaceOf(*rest), 2.0f))
+            .rest;
     for (auto it = same->cbeginValueOn(); it; ++it)
         ASSERT_LT(glm::length(vec(*it) - worldOf(*same, it.getCoord())), 1e-6);
 }

@@ -184,6 +184,17 @@ async function setFrame(frame) {
   if (object && object !== shown) scene.add(object);
   shown = object;
   status.shown += 1;
+  // The shown frame's materials as three.js made them (for tests): a translucent part's
+  // KHR_materials_transmission and _volume make a MeshPhysicalMaterial.
+  status.materials = [];
+  if (object)
+    object.traverse((o) => {
+      if (!o.isMesh) return;
+      const m = o.material;
+      status.materials.push({ name: m.name, type: m.type, roughness: m.roughness,
+                              transmission: m.transmission || 0, thickness: m.thickness || 0,
+                              ior: m.ior || 0 });
+    });
   render();
 }
 status.setFrame = setFrame;

@@ -3,7 +3,8 @@
 // canvas of each, and reports every request the page and its workers made.
 //   node --experimental-websocket check_viewer.mjs CHROMIUM INDEX_HTML OUT_DIR [--play=S] FRAME...
 // Writes OUT_DIR/viewer.FRAME.png (the page), OUT_DIR/canvas.FRAME.png (the WebGL picture) and
-// prints a JSON report: {"frames": [{"frame", "label", "stateRows", "ms": to show it}],
+// prints a JSON report: {"frames": [{"frame", "label", "stateRows", "ms": to show it,
+// "materials": [{"name", "type", "roughness", "transmission", "thickness", "ior"} a mesh]}],
 // "requests": [url...],
 // "loaded": [file name...], "readyMs": page load to the first frame shown, "played": frames
 // shown in S seconds of play (with --play)}.
@@ -130,13 +131,15 @@ for (const frame of frames) {
     return JSON.stringify({ frame: blobflowViewer.frame, ms,
       label: document.getElementById('label').textContent,
       rows: document.getElementById('state').rows.length,
+      materials: blobflowViewer.materials,
       canvas: document.getElementById('view').toDataURL('image/png') }); })()`);
   const r = JSON.parse(info);
   writeFileSync(join(outDir, `canvas.${frame}.png`), Buffer.from(r.canvas.split(',')[1], 'base64'));
   step('screenshot ' + frame);
   const shot = await send('Page.captureScreenshot', { format: 'png' }, page);
   writeFileSync(join(outDir, `viewer.${frame}.png`), Buffer.from(shot.data, 'base64'));
-  report.frames.push({ frame: r.frame, label: r.label, stateRows: r.rows, ms: r.ms });
+  report.frames.push({ frame: r.frame, label: r.label, stateRows: r.rows, ms: r.ms,
+                       materials: r.materials });
 }
 report.requests = requests.filter((u) => !/^(file|data|blob):/.test(u));
 report.loaded = requests.filter((u) => u.startsWith('file:')).map((u) => u.replace(/.*\//, ''));
