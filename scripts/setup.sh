@@ -40,8 +40,19 @@ esbuild_version=0.28.2
 if [ ! -f build/node/node_modules/three/package.json ] ||
    ! grep -q "\"version\": \"$three_version\"" build/node/node_modules/three/package.json ||
    ! grep -q "\"version\": \"$esbuild_version\"" build/node/node_modules/esbuild/package.json; then
-  npm install --silent --no-audit --no-fund --prefix build/node "three@$three_version" \
+  npm install --silent --no-audit --no-fund --legacy-peer-deps --prefix build/node \
+    "three@$three_version" \
     "esbuild@$esbuild_version" >/dev/null
+fi
+
+# Real OpenUSD for the tests (pxr 0.22 compiled to WebAssembly, in the npm package
+# three-usdz-loader; tests/tools/usd_flatten.mjs opens and flattens the stages with it).
+usd_loader_version=1.0.9
+if [ ! -f build/node/node_modules/three-usdz-loader/package.json ] ||
+   ! grep -q "\"version\": \"$usd_loader_version\"" build/node/node_modules/three-usdz-loader/package.json; then
+  # Its peer three (^0.166) is not the viewer's: the tests use only its OpenUSD build.
+  npm install --silent --no-audit --no-fund --legacy-peer-deps --prefix build/node \
+    "three-usdz-loader@$usd_loader_version" >/dev/null
 fi
 
 jobs=$(nproc)

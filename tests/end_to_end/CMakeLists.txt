@@ -8,6 +8,13 @@ add_dependencies(outputs_test blobflow)
 blobflow_test(viewer_test viewer viewer_test.cpp)
 add_dependencies(viewer_test blobflow)
 
+# The USD stage opened and flattened by real OpenUSD (tests/tools/usd_flatten.mjs, npm's
+# three-usdz-loader), value clips composed, then read back.
+blobflow_test(openusd_test export openusd_test.cpp)
+add_dependencies(openusd_test blobflow)
+target_compile_definitions(openusd_test PRIVATE
+  BLOBFLOW_NODE_MODULES="${PROJECT_BINARY_DIR}/node/node_modules")
+
 # The bad-scene corpus: one CTest entry per tests/bad_scenes/*.json file, run through the
 # executable. Adding or changing a file rebuilds the test, so that its cases are discovered again.
 blobflow_test(bad_input_test scene bad_input_test.cpp)
