@@ -300,17 +300,19 @@ void describePrimitive(GltfEncodedFrame& f, GltfEncodedFrame::Primitive& out, co
     };
     const Box bounds = boxOfValues(p.positions);
     out.attributes.emplace_back("POSITION",
-                              addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.positions.size(),
-                                          view(p.positions, kArray), &bounds));
+                                addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.positions.size(),
+                                            view(p.positions, kArray), &bounds));
     if (with.normals)
-        out.attributes.emplace_back("NORMAL", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
-                                                        p.normals.size(), view(p.normals, kArray)));
+        out.attributes.emplace_back(
+            "NORMAL",
+            addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.normals.size(), view(p.normals, kArray)));
     if (with.colors)
-        out.attributes.emplace_back("COLOR_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3,
-                                                         p.colors.size(), view(p.colors, kArray)));
+        out.attributes.emplace_back(
+            "COLOR_0",
+            addAccessor(f, kFloat, TINYGLTF_TYPE_VEC3, p.colors.size(), view(p.colors, kArray)));
     if (with.texCoords)
         out.attributes.emplace_back("TEXCOORD_0", addAccessor(f, kFloat, TINYGLTF_TYPE_VEC2,
-                                                            p.uvs.size(), view(p.uvs, kArray)));
+                                                              p.uvs.size(), view(p.uvs, kArray)));
     out.indices =
         addAccessor(f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, p.indices.size(),
                     view(p.indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER));
@@ -477,10 +479,9 @@ struct AnimatedGlbWriter::Impl {
         model.asset.version = "2.0";
         model.asset.generator = "blobflow";
         for (size_t i = 0; i < roughness.size(); ++i) model.materials.push_back(material(i));
-        const bool translucent = std::any_of(settings.parts.begin(), settings.parts.end(),
-                                             [](const PartLook& p) {
-                                                 return p.translucency.translucent();
-                                             });
+        const bool translucent =
+            std::any_of(settings.parts.begin(), settings.parts.end(),
+                        [](const PartLook& p) { return p.translucency.translucent(); });
         if (translucent)
             for (const char* e : {kTransmissionExtension, kVolumeExtension, kIorExtension})
                 model.extensionsUsed.push_back(e);
@@ -510,8 +511,9 @@ struct AnimatedGlbWriter::Impl {
         model.scenes.push_back(std::move(scene));
         model.defaultScene = 0;
         const bool anyDraco = std::any_of(frames.begin(), frames.end(), [](const WrittenFrame& w) {
-            return std::any_of(w.description.primitives.begin(), w.description.primitives.end(),
-                               [](const GltfEncodedFrame::Primitive& p) { return p.dracoView >= 0; });
+            return std::any_of(
+                w.description.primitives.begin(), w.description.primitives.end(),
+                [](const GltfEncodedFrame::Primitive& p) { return p.dracoView >= 0; });
         });
         if (anyDraco) {
             model.extensionsUsed.push_back(kDracoExtension);
@@ -709,8 +711,8 @@ GltfEncodedFrame AnimatedGlbWriter::encode(const GltfFrame& frame) const {
                 throw std::invalid_argument("gltf: frame " + name + ": group \"" +
                                             mesh.groupNames[g] + "\" is not one of the parts");
         for (size_t i = 0; i < m.settings.parts.size(); ++i) {
-            const auto g = std::find(mesh.groupNames.begin(), mesh.groupNames.end(),
-                                     m.settings.parts[i].part);
+            const auto g =
+                std::find(mesh.groupNames.begin(), mesh.groupNames.end(), m.settings.parts[i].part);
             if (g == mesh.groupNames.end()) continue;
             Mesh piece = groupSubmesh(mesh, int(g - mesh.groupNames.begin()));
             if (!piece.empty()) pieces.emplace_back(int(i), std::move(piece));
@@ -756,7 +758,8 @@ void AnimatedGlbWriter::append(GltfEncodedFrame frame) {
     }
     for (const GltfEncodedFrame::Primitive& p : frame.primitives) {
         if (p.material < 0 || size_t(p.material) >= m.roughness.size())
-            throw std::invalid_argument("gltf: frame " + name + ": a primitive's material is not "
+            throw std::invalid_argument("gltf: frame " + name +
+                                        ": a primitive's material is not "
                                         "one of the file's");
         Impl::MaterialRoughness& r = m.roughness[size_t(p.material)];
         r.with = r.with && p.hasRoughness;

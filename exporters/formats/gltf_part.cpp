@@ -46,9 +46,8 @@ Json describe(const GltfEncodedFrame& f) {
              {"material", p.material},
              {"roughness",
               {{"has", p.hasRoughness}, {"sum", p.roughnessSum}, {"count", p.roughnessCount}}}});
-    return {{"frame", f.frame},          {"time", f.timeSeconds},
-            {"empty", f.empty},          {"views", views},
-            {"accessors", accessors},    {"primitives", primitives}};
+    return {{"frame", f.frame}, {"time", f.timeSeconds},  {"empty", f.empty},
+            {"views", views},   {"accessors", accessors}, {"primitives", primitives}};
 }
 
 }  // namespace

@@ -45,9 +45,9 @@ struct UsdStageSettings {
     /// per name, whichever groups a frame has (a frame without a part's faces gives it empty
     /// arrays; a group not named is refused); empty: the prims come from the frames.
     std::vector<std::string> partNames;
-    bool normals = false;  ///< normals declared even when no frame has them (empty arrays)
-    bool colors = false;   ///< primvars:displayColor likewise
-    bool uvs = false;      ///< primvars:st likewise
+    bool normals = false;     ///< normals declared even when no frame has them (empty arrays)
+    bool colors = false;      ///< primvars:displayColor likewise
+    bool uvs = false;         ///< primvars:st likewise
     bool velocities = false;  ///< velocities (vector3f[], m/s) likewise
     bool rest = false;        ///< primvars:rest (point3f[], vertex) likewise
     bool roughness = false;   ///< primvars:roughness (float[], vertex) likewise
@@ -56,11 +56,12 @@ struct UsdStageSettings {
     /// material:binding): a UsdPreviewSurface, metallic 0, its diffuseColor from
     /// primvars:displayColor and its roughness from primvars:roughness through primvar readers
     /// (where the meshes have them; else 0.8 grey and 0.5), and a translucent part's opacity
-    /// (1 - transmission) and ior. For the top stage and a flattened stage; a clip layer needs none.
+    /// (1 - transmission) and ior. For the top stage and a flattened stage; a clip layer needs
+    /// none.
     bool materials = false;
     /// The translucent parts by group name (Mesh::groupNames); the others are opaque.
     std::map<std::string, Translucency> translucency;
-    bool volume = false;   ///< the Volume prim likewise (a frame without a .vdb gets @@)
+    bool volume = false;  ///< the Volume prim likewise (a frame without a .vdb gets @@)
 };
 
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples

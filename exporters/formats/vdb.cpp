@@ -170,8 +170,9 @@ VdbFrame readVdbFrame(const std::string& path) {
             /*delayLoad=*/false);  // read whole now: delayed loading copies the file to /tmp first
         openvdb::GridBase::Ptr base = in.readGrid("surface");
         // Optional attribute grids on the same topology; one of another type is refused.
-        for (auto [name, grid] : {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv},
-                                  std::pair{"vel", &frame.velocity}, std::pair{"rest", &frame.rest}}) {
+        for (auto [name, grid] :
+             {std::pair{"Cd", &frame.color}, std::pair{"uv", &frame.uv},
+              std::pair{"vel", &frame.velocity}, std::pair{"rest", &frame.rest}}) {
             if (!in.hasGrid(name)) continue;
             *grid = openvdb::gridPtrCast<openvdb::Vec3SGrid>(in.readGrid(name));
             if (!*grid) throw CacheFileError(path + ": grid \"" + name + "\" is not a Vec3SGrid");

@@ -40,8 +40,8 @@ constexpr const char* kHalfSuffix = "_HalfFloat";  // GridDescriptor's mark of s
 
 /// The grids blobflow reads from a frame's .vdb (exporters/formats/vdb.cpp, the export's
 /// roughness): each must be of a walked type, so that no unwalked bytes reach OpenVDB.
-constexpr const char* kReadGrids[] = {"surface", "Cd",       "uv",       "vel",
-                                     "rest",    "density", "roughness", "creature"};
+constexpr const char* kReadGrids[] = {"surface", "Cd",      "uv",        "vel",
+                                      "rest",    "density", "roughness", "creature"};
 
 /// The metadata types OpenVDB 10 registers and the bytes each takes: it reads a registered
 /// type's value by its type and only then moves on, whatever size the file gave it.

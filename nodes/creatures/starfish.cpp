@@ -119,8 +119,8 @@ Vec3 Starfish::pointOf(const StarfishPose& pose, const StarAnchor& a) const {
 StarfishModel Starfish::model(const StarfishPose& pose, bool bumps) const {
     const StarfishSpecies& s = mSpecies;
     const double h = s.thickness / 2.0;
-    NodePtr disc = std::make_shared<DiscPrimitive>(
-        Vec3(0, h, 0), Vec3(0, 1, 0), s.discRadius - h, WyvillSoft{2.0 * h, 1.0});
+    NodePtr disc = std::make_shared<DiscPrimitive>(Vec3(0, h, 0), Vec3(0, 1, 0), s.discRadius - h,
+                                                   WyvillSoft{2.0 * h, 1.0});
     // The mottling is a function of the skin's rest position (the star's frame, arms straight):
     // each part carries it below its bend, so a blotch stays on its arm as the arm lifts.
     const auto mottled = [&](NodePtr part, const Mat4& restFromPart) -> NodePtr {

@@ -4,6 +4,7 @@
 #include "nodes/operators/warps.h"
 
 #include <array>
+#include <optional>
 
 namespace blobflow {
 
@@ -16,9 +17,14 @@ struct SpaceMapOf {
     const Warp* warp = nullptr;
     explicit SpaceMapOf(const Node& n) {
         switch (spaceMapOf(n.kind())) {
-            case SpaceMap::Affine: affine = static_cast<const AffineTransform*>(&n); break;
-            case SpaceMap::Warp: warp = static_cast<const Warp*>(&n); break;
-            case SpaceMap::None: break;
+            case SpaceMap::Affine:
+                affine = static_cast<const AffineTransform*>(&n);
+                break;
+            case SpaceMap::Warp:
+                warp = static_cast<const Warp*>(&n);
+                break;
+            case SpaceMap::None:
+                break;
         }
     }
     bool maps() const { return affine || warp; }
@@ -107,10 +113,25 @@ void carry(const Node& tree, const Targets<N>& others, const Vec3& p, Points<N>&
         Targets<N> kids{};
         for (size_t k = 0; k < N; ++k)
             if (same[k]) kids[k] = &SpaceMapOf(*same[k]).child();
+        const Vec3 q = a.toChild(p);
         Points<N> r;
-        carry<N>(a.child(), kids, a.toChild(p), r);
-        for (size_t k = 0; k < N; ++k)
-            if (same[k]) out[k] = SpaceMapOf(*same[k]).fromChild(r[k]);
+        carry<N>(a.child(), kids, q, r);
+        // A child's point that stayed, under the same map, is p itself: exactly, not through
+        // the rounding of the map and its inverse (a pose rebuilt with the same values is
+        // another object, and its parts must not seem to move).
+        std::optional<Vec3> here;
+        for (size_t k = 0; k < N; ++k) {
+            if (!same[k]) continue;
+            const Vec3 there = SpaceMapOf(*same[k]).fromChild(r[k]);
+            if (r[k] == q) {
+                if (!here) here = a.fromChild(q);
+                if (there == *here) {
+                    out[k] = p;
+                    continue;
+                }
+            }
+            out[k] = there;
+        }
         return;
     }
     const size_t count = tree.childCount();
@@ -163,18 +184,19 @@ void carry(const Node& tree, const Targets<N>& others, const Vec3& p, Points<N>&
             if (same[k]) out[k] = r[k];
         return;
     }
+    // The mean of the children's displacements (so that children that all stay give p exactly).
     Points<N> sum;
     sum.fill(Vec3(0.0));
     double total = 0.0;
     for (size_t i = 0; i < count; ++i) {
         if (!(f[i] > 0.0)) continue;
         of(i, r);
-        for (size_t k = 0; k < N; ++k) sum[k] += f[i] * r[k];
+        for (size_t k = 0; k < N; ++k) sum[k] += f[i] * (r[k] - p);
         total += f[i];
     }
     if (!(total > 0.0)) of(0, r);  // outside every child: the first's
     for (size_t k = 0; k < N; ++k)
-        if (same[k]) out[k] = total > 0.0 ? sum[k] / total : r[k];
+        if (same[k]) out[k] = total > 0.0 ? p + sum[k] / total : r[k];
 }
 
 }  // namespace

@@ -157,19 +157,19 @@ void readMaterial(FieldReader& parent, const Field& key, Material& m) {
 }
 
 // /.../translucency (the anemone's, the star's): the tissue's, for renderers
-const Field kTrTransmission =
-    decl::number("transmission", "share of light that passes through, in [0, 1] (0 opaque)", {},
-                 1.0);
-const Field kTrThickness = {"thickness", T::Number, N::Optional,
-                            "how thick the tissue is where light crosses it", "", {}, 0.0, {},
-                            {}, "m"};
+const Field kTrTransmission = decl::number(
+    "transmission", "share of light that passes through, in [0, 1] (0 opaque)", {}, 1.0);
+const Field kTrThickness = {
+    "thickness", T::Number, N::Optional, "how thick the tissue is where light crosses it",
+    "",          {},        0.0,         {},
+    {},          "m"};
 const Field kTrColor = decl::list(T::Numbers, "attenuation_color",
                                   "linear RGB [r, g, b] white light takes after "
                                   "attenuation_distance inside",
                                   0.0, 1.0);
 const Field kTrDistance = decl::length("attenuation_distance", "see attenuation_color");
-const Field kTrIor = {"ior", T::Number, N::Optional, "index of refraction, in [1, 3]", "", {},
-                      1.0, 3.0};
+const Field kTrIor = {"ior", T::Number, N::Optional, "index of refraction, in [1, 3]",
+                      "",    {},        1.0,         3.0};
 const CreatureSection kTranslucencySection{
     "translucency",
     "how light passes through the tissue (glTF KHR_materials_transmission/volume/ior, USD "
@@ -297,15 +297,14 @@ const Field kStHeading = decl::other(T::Scalar, "heading_degrees",
 const Field kStNoise =
     decl::object("arm_bend_noise", "each arm's noisy bending", "/starfish/arm_bend_noise");
 const Field kStReach = decl::object("reach", "an arm reaching out", "/starfish/reach");
-const Field kStTranslucency =
-    decl::object("translucency", "how light passes through its skin (default opaque)",
-                 "translucency");
+const Field kStTranslucency = decl::object(
+    "translucency", "how light passes through its skin (default opaque)", "translucency");
 const CreatureSection kStarfishSection{
     "/starfish",
     "the sea star (\"preset\": a species file, overridden key by key)",
     {&kStSpecies, &kStArms, &kStArmLength, &kStArmBase, &kStArmTip, &kStDisc, &kStThickness,
-     &kStAngles, &kStBumps, &kStMaterial, &kStTexture, &kStPath, &kStHeading, &kStNoise,
-     &kStReach, &kStTranslucency}};
+     &kStAngles, &kStBumps, &kStMaterial, &kStTexture, &kStPath, &kStHeading, &kStNoise, &kStReach,
+     &kStTranslucency}};
 
 const Field kBuPerArm = decl::integer("per_arm", "bumps per arm", 0, 10000);
 const Field kBuRadius = decl::length("radius", "bump radius");
@@ -752,11 +751,11 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
 
 /// Every section, in reading order, for the listing.
 const CreatureSection* const kCreatureSections[] = {
-    &kAnemoneSection,    &kBodySection,     &kPedalSection,     &kOralSection,
-    &kTentaclesSection,  &kLayerSection,    &kMaterialsSection, &kMaterialSection,
-    &kTranslucencySection, &kStarfishSection,   &kBumpsSection,    &kTextureSection,   &kArmNoiseSection,
-    &kReachSection,      &kResponseSection, &kPhaseSection,     &kElongationSection,
-    &kDetachmentSection, &kSwimmingSection, &kRecoverySection};
+    &kAnemoneSection,      &kBodySection,       &kPedalSection,     &kOralSection,
+    &kTentaclesSection,    &kLayerSection,      &kMaterialsSection, &kMaterialSection,
+    &kTranslucencySection, &kStarfishSection,   &kBumpsSection,     &kTextureSection,
+    &kArmNoiseSection,     &kReachSection,      &kResponseSection,  &kPhaseSection,
+    &kElongationSection,   &kDetachmentSection, &kSwimmingSection,  &kRecoverySection};
 
 /// The lattice lo, lo + h, lo + 2h, ... up to hi along one axis, summed step by step (the
 /// contact search's own points, as its loops always made them).

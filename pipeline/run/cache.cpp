@@ -127,13 +127,13 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
               {"parts", m.parts}};
     if (!m.subject.empty()) j["subject"] = m.subject;  // absent: caches stay as they were
     for (const auto& [part, t] : m.translucency)       // absent where every part is opaque
-        j["translucency"][part] = {{"transmission", t.transmission},
-                                   {"thickness", t.thickness},
-                                   {"attenuation_color",
-                                    {t.attenuationColor.x, t.attenuationColor.y,
-                                     t.attenuationColor.z}},
-                                   {"attenuation_distance", t.attenuationDistance},
-                                   {"ior", t.ior}};
+        j["translucency"][part] = {
+            {"transmission", t.transmission},
+            {"thickness", t.thickness},
+            {"attenuation_color",
+             {t.attenuationColor.x, t.attenuationColor.y, t.attenuationColor.z}},
+            {"attenuation_distance", t.attenuationDistance},
+            {"ior", t.ior}};
     if (!m.quality.empty()) j["quality"] = m.quality;
     if (m.attributeShellVoxels) j["attribute_shell_voxels"] = *m.attributeShellVoxels;
     if (m.bounds)
@@ -244,16 +244,17 @@ void readManifestTranslucency(const Json& t, CacheManifest& m, DiagnosticSink& s
             x.attenuationDistance = *v;
         if (auto v = r.number("ior", true, std::nullopt, 3.0)) x.ior = *v;
         const Json* c = r.get("attenuation_color");
-        if (c && c->is_array() && c->size() == 3 && (*c)[0].is_number() &&
-            (*c)[1].is_number() && (*c)[2].is_number())
+        if (c && c->is_array() && c->size() == 3 && (*c)[0].is_number() && (*c)[1].is_number() &&
+            (*c)[2].is_number())
             x.attenuationColor =
                 glm::vec3((*c)[0].get<float>(), (*c)[1].get<float>(), (*c)[2].get<float>());
         else
             sink.error(r.pointerOf("attenuation_color"), "expected [r, g, b]");
         if (!(x.transmission >= 0.0 && x.thickness >= 0.0 && x.attenuationDistance >= 0.0 &&
               x.ior >= 1.0))
-            sink.error(r.pointer(), "expected transmission, thickness and attenuation_distance "
-                                    ">= 0 and an ior >= 1");
+            sink.error(r.pointer(),
+                       "expected transmission, thickness and attenuation_distance "
+                       ">= 0 and an ior >= 1");
         r.finish();
         m.translucency[part] = x;
     }

@@ -73,7 +73,6 @@ struct LevelsetFrame {
     openvdb::Vec3SGrid::Ptr rest;       ///< "rest", when the scene asks (outputs.rest)
 };
 
-
 /// The level-set step: the scene posed at the frame, sampled, its attribute grids built; each
 /// part timed into `timings` (may be null).
 /// @throw FrameInterrupted when `interrupter` (may be null) says stop.

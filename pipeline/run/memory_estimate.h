@@ -13,11 +13,11 @@ struct Scene;
 
 /// What the estimate needs to know about the stage (see LevelSetSettings).
 struct LevelSetMemorySettings {
-    double voxelSize = 0.05;   ///< metres, > 0
-    int halfWidthVoxels = 3;   ///< narrow band half width in voxels, >= 3
-    bool colorGrid = false;    ///< the frame also gets a colour grid "Cd" (Vec3s)
-    bool uvGrid = false;       ///< the frame also gets a texture-coordinate grid "uv" (Vec3s)
-    bool densityGrid = false;  ///< the frame also gets a fog volume "density" (float)
+    double voxelSize = 0.05;    ///< metres, > 0
+    int halfWidthVoxels = 3;    ///< narrow band half width in voxels, >= 3
+    bool colorGrid = false;     ///< the frame also gets a colour grid "Cd" (Vec3s)
+    bool uvGrid = false;        ///< the frame also gets a texture-coordinate grid "uv" (Vec3s)
+    bool densityGrid = false;   ///< the frame also gets a fog volume "density" (float)
     bool velocityGrid = false;  ///< the frame also gets a velocity grid "vel" (Vec3s)
     bool restGrid = false;      ///< the frame also gets a rest-position grid "rest" (Vec3s)
     /// Most cells per refinement level: bounds the cost (about as many interval evaluations as

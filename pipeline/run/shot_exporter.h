@@ -81,9 +81,9 @@ private:
     GltfQuantization mQuantization;
     std::unique_ptr<AnimatedGlbWriter> mGlb;
     std::optional<AnimatedGlbWriter> mPartEncoder;  ///< a farm task's: encodes its frames' parts
-    UsdStageSettings mUsdSettings;   ///< the top stage's (or the flattened stage's)
+    UsdStageSettings mUsdSettings;                  ///< the top stage's (or the flattened stage's)
     UsdStageSettings mClipSettings;  ///< a clip layer's: mUsdSettings without the materials
-    bool mClips = false;     ///< outputs.usd_layout "clips": a clip a frame, not mUsd
+    bool mClips = false;             ///< outputs.usd_layout "clips": a clip a frame, not mUsd
     bool mTopStage = false;  ///< with clips, the top stage and the clip manifest at finish()
     std::unique_ptr<UsdStageWriter> mUsd;
     std::vector<UsdClipRef> mClipRefs;

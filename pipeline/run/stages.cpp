@@ -207,7 +207,7 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
     return eachFrame(frames, "mesh", options, [&](int frame) {
         const VdbFrame vdb = readCacheVdb(reader, frame, /*verified=*/true);
-        const LevelsetFrame levelset{vdb.surface, vdb.color,    vdb.uv,  nullptr,
+        const LevelsetFrame levelset{vdb.surface,  vdb.color,    vdb.uv,  nullptr,
                                      vdb.creature, vdb.velocity, vdb.rest};
         const Mesh mesh = meshFrame(levelset, settings);
         // Given up while written, the mesh cache is left as it was.
@@ -338,14 +338,14 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const CheckOptions
             openvdb::FloatGrid::Ptr grid;
             if (fileExists(cache.vdbPath(frame))) grid = readCacheVdb(reader, frame).surface;
             const Mesh mesh = finalMesh(reader, frame);
-            FrameCheck c = checkFrame(frame, mesh, grid.get(), reader.creatureState(frame),
-                                      &interrupter);
+            FrameCheck c =
+                checkFrame(frame, mesh, grid.get(), reader.creatureState(frame), &interrupter);
             // Where the next frame's level set is in the folder: how well the velocities carry
             // this frame's mesh onto it.
             if (!mesh.velocities.empty() && frame < m.frameEnd &&
                 fileExists(cache.vdbPath(frame + 1)))
-                c.velocity = advectionResidual(mesh, *readCacheVdb(reader, frame + 1).surface,
-                                               1.0 / m.fps);
+                c.velocity =
+                    advectionResidual(mesh, *readCacheVdb(reader, frame + 1).surface, 1.0 / m.fps);
             return c;
         },
         [&](FrameCheck c) {

@@ -365,8 +365,7 @@ std::vector<std::string> evaluateRules(const CheckRules& rules,
                 failures.push_back(where + "no velocities to check (expected velocities)");
             else if (f.velocity && !(f.velocity->advectedVoxels <= *rules.maxVelocityResidual))
                 failures.push_back(where + "advected by their velocities, " +
-                                   std::to_string(f.velocity->moving) +
-                                   " moving vertices land " +
+                                   std::to_string(f.velocity->moving) + " moving vertices land " +
                                    formatNumber(f.velocity->advectedVoxels) +
                                    " voxels from the next frame's surface on average (" +
                                    formatNumber(f.velocity->stillVoxels) +

@@ -46,9 +46,9 @@ std::optional<long long> meshGenus(const MeshTopology& topology);
 /// whose v dt crosses the surface (along the vertex normal) by at least `movingVoxels` voxels,
 /// since motion along the surface leaves the distance as it is.
 struct AdvectionResidual {
-    size_t vertices = 0;         ///< of the mesh
-    size_t moving = 0;           ///< vertices whose v dt . n is at least `movingVoxels` voxels
-    double stillVoxels = 0.0;    ///< mean |distance| of the moving vertices left where they are
+    size_t vertices = 0;          ///< of the mesh
+    size_t moving = 0;            ///< vertices whose v dt . n is at least `movingVoxels` voxels
+    double stillVoxels = 0.0;     ///< mean |distance| of the moving vertices left where they are
     double advectedVoxels = 0.0;  ///< mean |distance| of the moving vertices moved by v dt
     /// stillVoxels / advectedVoxels: how many times closer the velocities bring the mesh (0 with
     /// no moving vertex).

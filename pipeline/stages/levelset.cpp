@@ -484,7 +484,6 @@ openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellV
     return shell;
 }
 
-
 MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
                                  const openvdb::MaskTree& shell) {
     MaterialGrids out;

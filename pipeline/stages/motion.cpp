@@ -33,7 +33,8 @@ struct FieldAt {
         const FlatProgram program = flat.prune(flat.program(), box);
         out.resize(points.size());
         stack.resize(std::max<size_t>(1, flat.maxStack()) * points.size());
-        if (!points.empty()) flat.evaluate(program, points.data(), points.size(), out.data(), stack.data());
+        if (!points.empty())
+            flat.evaluate(program, points.data(), points.size(), out.data(), stack.data());
     }
 };
 
@@ -53,7 +54,7 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
     const std::optional<FlatTree> next =
         poses.next ? std::optional<FlatTree>(std::in_place, *poses.next) : std::nullopt;
     const double voxel = surface.voxelSize()[0];
-    const double e = 0.1 * voxel;                         // the gradient's step
+    const double e = 0.1 * voxel;                           // the gradient's step
     const double weakGradient = 1e-3 * kThreshold / voxel;  // below it, no Newton step
     const double maxStep = 2.0 * voxel;                     // a Newton step's longest
     // The grids share the shell's topology: their leaves come in one order.
@@ -75,8 +76,8 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
         for (size_t i = 0; i < n; ++i) {
             Vec3 r;
             if (next && poses.rest) {
-                const auto [q, rq] = correspondingPoints(*poses.now, *poses.next, *poses.rest,
-                                                         points[i]);
+                const auto [q, rq] =
+                    correspondingPoints(*poses.now, *poses.next, *poses.rest, points[i]);
                 carried.push_back(q);
                 r = rq;
             } else if (next) {
@@ -119,8 +120,8 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
         }
         for (size_t i = 0; i < n; ++i) {
             const Vec3 v = (carried[i] - points[i]) / poses.dtSeconds;
-            velLeaves->leaf(index).setValueOnly(
-                at[i], openvdb::Vec3s(float(v.x), float(v.y), float(v.z)));
+            velLeaves->leaf(index).setValueOnly(at[i],
+                                                openvdb::Vec3s(float(v.x), float(v.y), float(v.z)));
         }
     });
     if (out.velocity) out.velocity->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);

@@ -35,8 +35,10 @@ protected:
         std::ofstream(d / "pair.json") << R"({
           "name": "pair", "fps": 4, "frames": {"start": 1, "end": 3}, "voxel_size": 0.004,
           "subdivide": {"levels": 0}, "outputs": {"gltf": false},
-          "anemone": {"preset": ")" + presets + R"(stomphia_coccinea.json"},
-          "starfish": {"preset": ")" + presets + R"(dermasterias_imbricata.json",
+          "anemone": {"preset": ")" + presets +
+                                              R"(stomphia_coccinea.json"},
+          "starfish": {"preset": ")" + presets +
+                                              R"(dermasterias_imbricata.json",
                        "path": {"track": "linear", "keys": [[0, [0.2, 0, 0.06]], [0.5, [0.128, 0, 0]]]}}
         })";
         sRun = test::blobflow("run " + (d / "pair.json").string() + " --out " +

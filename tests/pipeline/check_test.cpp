@@ -371,7 +371,7 @@ TEST(CheckReport, JsonHasTheSchemaAndEveryField) {
     const std::vector<FrameCheck> frames = {frameOf(1, unitCube(), 1.02), frameOf(2, torus(8, 8))};
     const nlohmann::json j = checkReportJson(frames, {});
     EXPECT_EQ(j.at("schema"), "blobflow.check");
-    EXPECT_EQ(j.at("version"), 5);
+    EXPECT_EQ(j.at("version"), kCheckSchemaVersion);
     EXPECT_EQ(j.at("missing_frames"), nlohmann::json::array());
     EXPECT_EQ(j.at("passed"), true);
     EXPECT_TRUE(j.at("failures").is_array());
@@ -616,7 +616,7 @@ TEST(CheckSchema, TheValidatorCatchesUndocumentedAndMissingFields) {
     EXPECT_TRUE(has("/frames/0/surprise: field is not in the schema"));
     EXPECT_TRUE(has("/frames/1: required field \"genus\" is missing"));
     EXPECT_TRUE(has("/frames/1/creature: matches 0 of oneOf"));
-    EXPECT_TRUE(has("/version: expected 5"));
+    EXPECT_TRUE(has("/version: expected " + std::to_string(kCheckSchemaVersion)));
 }
 
 TEST(CheckSchema, MarkdownDocumentsEveryFieldOfTheSchema) {

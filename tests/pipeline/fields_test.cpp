@@ -154,6 +154,7 @@ TEST(FieldsRead, EveryCreatureFieldIsRead) {
             const Json scene = withField(kBase, s->pointer, f->name, nullptr);
             std::string pointer = s->pointer.substr(0, s->pointer.find(" ("));
             if (pointer == "material") pointer = "/starfish/material";
+            if (pointer == "translucency") pointer = "/starfish/translucency";
             for (size_t n; (n = pointer.find("/N")) != std::string::npos;)
                 pointer.replace(n, 2, "/0");
             expectRead(scene, pointer + "/" + f->name);

@@ -61,8 +61,8 @@ NodePtr placedSegment(const glm::dmat4& m) {
 TEST(Velocity, RigidTranslationTrackIsTheTrackVelocity) {
     const Vec3 u(0.7, -0.4, 1.3);  // m/s
     const auto at = [&](double t) {
-        return placedSegment(AffineTransform::compose(Vec3(0.1, 0.0, 0.0) + u * t, Vec3(0, 1, 0),
-                                                      20.0, Vec3(1.0)));
+        return placedSegment(
+            AffineTransform::compose(Vec3(0.1, 0.0, 0.0) + u * t, Vec3(0, 1, 0), 20.0, Vec3(1.0)));
     };
     const openvdb::Vec3SGrid::Ptr vel = velocityOf(at);
     EXPECT_EQ(vel->getName(), "vel");
@@ -121,8 +121,8 @@ TEST(Velocity, GrowingRadiusMovesTheSurfaceAlongItsNormal) {
 TEST(Velocity, APartThatDoesNotMoveHasZeroVelocity) {
     // A static capsule beside a translated one: the static one's voxels (away from the moving
     // one's support) have exactly zero velocity.
-    const NodePtr still = placedSegment(AffineTransform::compose(Vec3(-1.0, 0, 0), Vec3(0, 1, 0),
-                                                                 0.0, Vec3(1.0)));
+    const NodePtr still =
+        placedSegment(AffineTransform::compose(Vec3(-1.0, 0, 0), Vec3(0, 1, 0), 0.0, Vec3(1.0)));
     const auto at = [&](double t) {
         const NodePtr moving = placedSegment(
             AffineTransform::compose(Vec3(1.0 + 0.5 * t, 0, 0), Vec3(0, 1, 0), 0.0, Vec3(1.0)));
@@ -146,8 +146,8 @@ TEST(Velocity, APartThatDoesNotMoveHasZeroVelocity) {
 
 TEST(Rest, RestPositionIsThePointInTheUnposedFrame) {
     // The posed capsule moved and turned; its rest pose at the origin: rest = M^-1 p.
-    const glm::dmat4 m = AffineTransform::compose(Vec3(0.4, -0.2, 0.3), Vec3(1, 2, 0.5), 50.0,
-                                                  Vec3(1.0));
+    const glm::dmat4 m =
+        AffineTransform::compose(Vec3(0.4, -0.2, 0.3), Vec3(1, 2, 0.5), 50.0, Vec3(1.0));
     const NodePtr posed = placedSegment(m), rest = placedSegment(glm::dmat4(1.0));
     const openvdb::FloatGrid::Ptr surface = surfaceOf(*posed);
     const openvdb::Vec3SGrid::Ptr grid =
@@ -216,8 +216,8 @@ std::string randomTrackScene(std::mt19937& rng) {
                                   ", \"b\": " + vec3(0.3) + ", \"radius\": " + radius + " }";
         children += std::string(i ? ",\n" : "") +
                     "{ \"type\": \"transform\", \"translate\": { \"track\": \"linear\", "
-                    "\"keys\": [[0, " + vec3(0.6) + "], [1, " + vec3(0.6) +
-                    "]] }, \"rotate_axis\": " + vec3(1.0) +
+                    "\"keys\": [[0, " +
+                    vec3(0.6) + "], [1, " + vec3(0.6) + "]] }, \"rotate_axis\": " + vec3(1.0) +
                     ", \"rotate_degrees\": { \"track\": \"linear\", \"keys\": [[0, 0], [1, " +
                     num(90.0 * u(rng)) + "]] }, \"children\": [" + child + "] }";
     }
