@@ -102,6 +102,7 @@ Json withField(Json scene, std::string pointer, const std::string& name, const J
         pointer = pointer.substr(0, open);
     }
     if (pointer == "material") pointer = "/starfish/material";
+    if (pointer == "translucency") pointer = "/starfish/translucency";
     Json* at = &scene;
     size_t start = 1;
     while (start < pointer.size()) {
