@@ -221,6 +221,11 @@ Command addPreview(CLI::App& app, CommonOptions& common) {
         ->check(CLI::Range(16, 8192));
     preview->add_option("--samples", previewRequest.settings.samples, "rays per pixel, default 4")
         ->check(CLI::Range(1, 64));
+    preview
+        ->add_option("--motion-blur", previewRequest.motionBlurFrames,
+                     "motion blur over a shutter of SHUTTER frames centred on each frame, from "
+                     "the level sets' velocities (0.5: half a frame; default 0, none)")
+        ->check(CLI::Range(0.0, 4.0));
     preview->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
     preview->add_flag("--progress", common.progress,

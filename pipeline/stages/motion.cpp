@@ -74,7 +74,7 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
         }
         const size_t n = points.size();
         for (size_t i = 0; i < n; ++i) {
-            Vec3 r;
+            Vec3 r(0.0);
             if (next && poses.rest) {
                 const auto [q, rq] =
                     correspondingPoints(*poses.now, *poses.next, *poses.rest, points[i]);

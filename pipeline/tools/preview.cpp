@@ -1,6 +1,8 @@
 #include "pipeline/tools/preview.h"
 
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/RayTracer.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -34,31 +36,93 @@ constexpr double kApertureMm = 41.2136;  // Houdini's default camera, as OpenVDB
 constexpr double kAmbient = 0.25;
 constexpr double kPi = 3.14159265358979323846;
 
-/// Lambertian shading under one directional light plus ambient; colour from a Cd grid if any.
+/// Lambertian shading under one directional light plus ambient; colour from a Cd grid if any;
+/// a translucent part's share of light from the background behind it, attenuated by the
+/// thickness its ray crosses (traced on through the level set to its far side).
 class HeadLightShader : public openvdb::tools::BaseShader {
 public:
-    HeadLightShader(const Vec3R& towardLight, const openvdb::Vec3SGrid* color)
-        : mLight(towardLight), mColor(color) {
-        if (color) mAcc.emplace(color->getConstAccessor());
+    HeadLightShader(const Vec3R& towardLight, const openvdb::Vec3SGrid* color,
+                    const openvdb::FloatGrid& levelSet, const TranslucentParts* translucent,
+                    const Film::RGBA& background)
+        : mLight(towardLight),
+          mColor(color),
+          mLevelSet(levelSet),
+          mTranslucent(translucent),
+          mBackground(background) {
+        accessors();
     }
-    HeadLightShader(const HeadLightShader& o) : mLight(o.mLight), mColor(o.mColor) {
-        if (mColor) mAcc.emplace(mColor->getConstAccessor());  // one accessor per thread
+    HeadLightShader(const HeadLightShader& o)
+        : mLight(o.mLight),
+          mColor(o.mColor),
+          mLevelSet(o.mLevelSet),
+          mTranslucent(o.mTranslucent),
+          mBackground(o.mBackground) {
+        accessors();  // one set a thread
     }
-    Film::RGBA operator()(const Vec3R& xyz, const Vec3R& normal, const Vec3R&) const override {
+    Film::RGBA operator()(const Vec3R& xyz, const Vec3R& normal,
+                          const Vec3R& rayDir) const override {
         openvdb::Vec3s albedo(0.72f, 0.72f, 0.70f);
         if (mColor) {
             const openvdb::Vec3R ijk = mColor->transform().worldToIndex(xyz);
             albedo = mAcc->getValue(openvdb::Coord::round(ijk));
         }
         const double lit = kAmbient + (1.0 - kAmbient) * std::max(0.0, normal.dot(mLight));
-        return Film::RGBA(float(albedo[0] * lit), float(albedo[1] * lit), float(albedo[2] * lit));
+        Film::RGBA out(float(albedo[0] * lit), float(albedo[1] * lit), float(albedo[2] * lit));
+        const Translucency* t = translucencyAt(xyz);
+        if (!t) return out;
+        // Through the part to its far side: the thickness crossed, then Beer-Lambert.
+        const double thickness = thicknessAlong(xyz, rayDir.unit());
+        const float share = float(t->transmission);
+        for (int c = 0; c < 3; ++c) {
+            const double tint = t->attenuationDistance > 0.0
+                                    ? std::pow(double(t->attenuationColor[c]),
+                                               thickness / t->attenuationDistance)
+                                    : 1.0;
+            float& channel = c == 0 ? out.r : c == 1 ? out.g : out.b;
+            const float behind = c == 0 ? mBackground.r : c == 1 ? mBackground.g : mBackground.b;
+            channel = (1.0f - share) * channel + share * float(tint) * behind;
+        }
+        return out;
     }
     BaseShader* copy() const override { return new HeadLightShader(*this); }
 
 private:
+    void accessors() {
+        if (mColor) mAcc.emplace(mColor->getConstAccessor());
+        if (mTranslucent && mTranslucent->labels)
+            mLabels.emplace(mTranslucent->labels->getConstAccessor());
+        mPhi.emplace(mLevelSet);
+    }
+    /// The translucency of the part at p, or null where it is opaque.
+    const Translucency* translucencyAt(const Vec3R& p) const {
+        if (!mLabels) return nullptr;
+        const openvdb::Vec3R ijk = mTranslucent->labels->transform().worldToIndex(p);
+        const long label = std::lround(mLabels->getValue(openvdb::Coord::round(ijk)));
+        if (label < 0 || size_t(label) >= mTranslucent->byLabel.size()) return nullptr;
+        const Translucency& t = mTranslucent->byLabel[size_t(label)];
+        return t.translucent() ? &t : nullptr;
+    }
+    /// Metres from p, on the surface, along `dir` to where the level set turns positive again
+    /// (half-voxel steps, at most the band's background of steps beyond the grid's box).
+    double thicknessAlong(const Vec3R& p, const Vec3R& dir) const {
+        const double step = 0.5 * mLevelSet.voxelSize()[0];
+        for (int i = 1; i < 4096; ++i) {
+            const Vec3R q = p + dir * (step * i);
+            if (mPhi->wsSample(q) > 0.0f) return step * i;
+        }
+        return step * 4096;
+    }
+
     Vec3R mLight;
     const openvdb::Vec3SGrid* mColor;
+    const openvdb::FloatGrid& mLevelSet;
+    const TranslucentParts* mTranslucent;
+    Film::RGBA mBackground;
     mutable std::optional<openvdb::Vec3SGrid::ConstAccessor> mAcc;
+    mutable std::optional<openvdb::FloatGrid::ConstAccessor> mLabels;
+    mutable std::optional<
+        openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler>>
+        mPhi;
 };
 
 uint8_t toSrgbByte(float linear) {
@@ -139,7 +203,7 @@ openvdb::BBoxd worldBounds(const openvdb::GridBase& grid) {
 }
 
 RgbImage renderLevelSet(const openvdb::FloatGrid& levelSet, const PreviewRenderSettings& settings,
-                        const openvdb::Vec3SGrid* color) {
+                        const openvdb::Vec3SGrid* color, const TranslucentParts* translucent) {
     checkSettings(settings);
     if (levelSet.getGridClass() != openvdb::GRID_LEVEL_SET)
         throw std::invalid_argument("preview: grid \"" + levelSet.getName() +
@@ -168,7 +232,8 @@ RgbImage renderLevelSet(const openvdb::FloatGrid& levelSet, const PreviewRenderS
         camera.lookAt(centre, Vec3R(0.0, 1.0, 0.0));
         // Key light from above and to the left of the camera.
         const Vec3R light = (view + Vec3R(0.0, 0.6, 0.0) - 0.4 * right).unit();
-        const HeadLightShader shader(light, color);
+        const HeadLightShader shader(light, color, levelSet, translucent,
+                                     Film::RGBA(bg[0], bg[1], bg[2]));
         openvdb::tools::LevelSetRayTracer<openvdb::FloatGrid> tracer(levelSet, shader, camera,
                                                                      size_t(settings.samples));
         tracer.render(true);
@@ -183,6 +248,22 @@ RgbImage renderLevelSet(const openvdb::FloatGrid& levelSet, const PreviewRenderS
             out[2] = toSrgbByte(p.b);
         }
     return image;
+}
+
+openvdb::FloatGrid::Ptr advectedLevelSet(const openvdb::FloatGrid& levelSet,
+                                         const openvdb::Vec3SGrid& velocity, double seconds) {
+    openvdb::FloatGrid::Ptr out = levelSet.deepCopy();
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(out->tree());
+    const openvdb::math::Transform& xf = levelSet.transform();
+    leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> phi(levelSet);
+        openvdb::tools::GridSampler<openvdb::Vec3SGrid, openvdb::tools::BoxSampler> vel(velocity);
+        for (auto v = leaf.beginValueOn(); v; ++v) {
+            const openvdb::Vec3d x = xf.indexToWorld(v.getCoord());
+            v.setValue(phi.wsSample(x - openvdb::Vec3d(vel.wsSample(x)) * seconds));
+        }
+    });
+    return out;
 }
 
 RgbImage contactSheet(const std::vector<RgbImage>& tiles, int columns) {
@@ -456,6 +537,46 @@ void checkRequest(const PreviewRequest& request) {
         throw badInput("--turntable", "a turntable orbits one --frame, not a --sheet");
     if (request.pngPath.empty() && request.moviePath.empty())
         throw badInput("preview", "expected --png FILE.png or --movie FILE.mp4");
+    if (!(request.motionBlurFrames >= 0.0 && request.motionBlurFrames <= 4.0))
+        throw badInput("--motion-blur", "expected a shutter of 0 to 4 frames");
+}
+
+/// The translucent parts of a frame, by its creature grid's labels and the manifest's
+/// translucency; null labels where the scene has no translucent part.
+TranslucentParts translucentParts(const CacheManifest& m, const VdbFrame& f) {
+    TranslucentParts out;
+    if (!f.creature || m.translucency.empty()) return out;
+    const auto names = f.creature->getMetadata<openvdb::StringMetadata>(kCreatureNamesKey);
+    if (!names) return out;
+    std::istringstream words(names->value());
+    for (std::string name; words >> name;) {
+        const auto t = m.translucency.find(name);
+        out.byLabel.push_back(t == m.translucency.end() ? Translucency{} : t->second);
+    }
+    out.labels = f.creature.get();
+    return out;
+}
+
+/// A frame's picture: with a shutter, the mean (in linear light) of kMotionBlurSamples pictures
+/// of its level set advected along its velocities at evenly spaced times through the shutter,
+/// centred on the frame.
+RgbImage framePicture(const CacheManifest& m, const VdbFrame& f,
+                      const PreviewRenderSettings& s, double shutterFrames) {
+    const TranslucentParts parts = translucentParts(m, f);
+    const TranslucentParts* translucent = parts.labels ? &parts : nullptr;
+    if (!(shutterFrames > 0.0) || !f.velocity)
+        return renderLevelSet(*f.surface, s, f.color.get(), translucent);
+    std::vector<float> sum(size_t(s.width) * size_t(s.height) * 3, 0.0f);
+    RgbImage out(s.width, s.height);
+    for (int k = 0; k < kMotionBlurSamples; ++k) {
+        const double frames = shutterFrames * (double(k) / (kMotionBlurSamples - 1) - 0.5);
+        const openvdb::FloatGrid::Ptr moved = advectedLevelSet(*f.surface, *f.velocity, frames / m.fps);
+        const RgbImage image = renderLevelSet(*moved, s, f.color.get(), translucent);
+        for (size_t i = 0; i < sum.size(); ++i) sum[i] += fromSrgbByte(image.pixels[i]);
+    }
+    for (size_t i = 0; i < sum.size(); ++i)
+        out.pixels[i] = toSrgbByte(sum[i] / float(kMotionBlurSamples));
+    return out;
 }
 
 /// The frames a request pictures: its one --frame, or (a sheet, a movie) those it selects that
@@ -537,11 +658,10 @@ PreviewResult runPreview(const std::string& dir, const PreviewRequest& request) 
             PreviewRenderSettings s = settings;
             s.azimuthDegrees = azimuthOf(int(i));
             if (turntableFrame) {
-                images[i] =
-                    renderLevelSet(*turntableFrame->surface, s, turntableFrame->color.get());
+                images[i] = framePicture(m, *turntableFrame, s, request.motionBlurFrames);
             } else {
                 const VdbFrame f = readCacheVdb(reader, frames[i]);  // verified, a level set
-                images[i] = renderLevelSet(*f.surface, s, f.color.get());
+                images[i] = framePicture(m, f, s, request.motionBlurFrames);
             }
         },
         [&](size_t i) {

@@ -4,6 +4,8 @@
 // renders: one picture, a contact sheet, or a movie (exporters/pictures/movie.h).
 #pragma once
 
+#include "core/translucency.h"
+
 #include <openvdb/openvdb.h>
 
 #include <functional>
@@ -50,15 +52,34 @@ constexpr uint8_t kPreviewBackground[3] = {46, 51, 59};
 /// World-space bounding box of a grid's active voxels (metres); empty for an empty grid.
 openvdb::BBoxd worldBounds(const openvdb::GridBase& grid);
 
+/// Which voxels are translucent, for renderLevelSet: the "creature" grid's labels (an index
+/// into the parts) and the translucency of each part by label; an opaque part's transmission 0.
+struct TranslucentParts {
+    const openvdb::FloatGrid* labels = nullptr;
+    std::vector<Translucency> byLabel;
+};
+
 /// Renders a level set: a perspective camera as the settings say (by default a 50 mm lens,
 /// Houdini's default aperture, looking at the box's centre from a 3/4 view, 35 degrees around +Y
 /// from +Z, 25 degrees above the horizon, Y up, at the distance where the box's corners just fit
 /// the picture, 10 % margin); a diffuse shader with a key light near the camera plus ambient,
 /// coloured by `color` (a "Cd" grid) when given, light grey otherwise; linear colours written with
 /// the sRGB curve. Where no ray hits the surface the pixel is kPreviewBackground.
+/// With `translucent` (the creature labels and each label's translucency), a translucent part
+/// lets the background through: each ray that hits it is traced on to the level set's far side,
+/// and the share `transmission` of the pixel is the background attenuated by the thickness
+/// crossed (glTF's volume: attenuationColor ^ (thickness / attenuationDistance)).
 /// @throw std::invalid_argument for settings out of range or a grid that is not a level set.
 RgbImage renderLevelSet(const openvdb::FloatGrid& levelSet, const PreviewRenderSettings& settings,
-                        const openvdb::Vec3SGrid* color = nullptr);
+                        const openvdb::Vec3SGrid* color = nullptr,
+                        const TranslucentParts* translucent = nullptr);
+
+/// The level set advected by a velocity grid over `seconds` (any sign), for motion blur: each
+/// active voxel x takes the value at x - v(x) seconds (trilinear, the background beyond the
+/// band), v from `velocity` ("vel", m/s; 0 where it has no voxel). A semi-Lagrangian step: good
+/// for motions of a few voxels, as a shutter's.
+openvdb::FloatGrid::Ptr advectedLevelSet(const openvdb::FloatGrid& levelSet,
+                                         const openvdb::Vec3SGrid& velocity, double seconds);
 
 /// Tiles images of one size into a sheet, `columns` across (0: about square), row by row, with a
 /// 4-pixel background-coloured margin around each tile.
@@ -90,6 +111,11 @@ struct PreviewRequest {
     std::string moviePath;  ///< a movie (.mp4 or .gif) of the frames, at the cache's frame rate
     /// > 0: a movie orbiting the one frame in `turntable` steps, a whole turn from the azimuth.
     int turntable = 0;
+    /// > 0: motion blur over a shutter of this many frames, centred on the frame (0.5: half a
+    /// frame): the average of kMotionBlurSamples pictures of the level set advected along its
+    /// "vel" grid (advectedLevelSet) at times through the shutter. A frame without velocities
+    /// is rendered still. In [0, 4].
+    double motionBlurFrames = 0.0;
     /// Called after each frame rendered (done, total), from the calling thread; may be empty.
     std::function<void(size_t, size_t)> progress;
     /// Called after each frame read to frame the subject (done, total), before any is rendered
@@ -97,6 +123,9 @@ struct PreviewRequest {
     /// call at a time; may be empty.
     std::function<void(size_t, size_t)> framingProgress;
 };
+
+/// Pictures averaged for motion blur.
+inline constexpr int kMotionBlurSamples = 5;
 
 /// What a preview rendered.
 struct PreviewResult {

@@ -97,7 +97,9 @@ TEST_F(OpenUsd, EveryMeshHasVelocitiesAndRestPositionsAtItsPointsTimes) {
             for (const auto& x : v)
                 fastest = std::max(fastest, std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]));
         }
-        if (std::string(part) == "starfish") EXPECT_GT(fastest, 0.01);  // it crawls (m/s)
+        if (std::string(part) == "starfish") {
+            EXPECT_GT(fastest, 0.01);  // it crawls (m/s)
+        }
     }
 }
 

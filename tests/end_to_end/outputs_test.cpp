@@ -316,6 +316,32 @@ TEST_F(Outputs, PreviewRendersAFrameToAPngOfTheAskedSize) {
     EXPECT_TRUE(red && blue);
 }
 
+TEST_F(Outputs, PreviewMotionBlurFollowsTheVelocities) {
+    // Frame 1: the blobs approach at 1.5 m/s (their tracks' keys), a blur; frame 3: they hold
+    // still (the keys end), the blurred picture is the sharp one.
+    ASSERT_EQ(sRun.code, 0) << sRun.err;
+    const auto render = [&](int frame, const std::string& blur) {
+        const std::string png = sScratch->path().string() + "/mb" + std::to_string(frame) +
+                                (blur.empty() ? "" : "b") + ".png";
+        const Result r = blobflow("preview " + sDir + " --frame " + std::to_string(frame) +
+                                  " --png " + png + " --width 160 --height 100 --quiet" + blur);
+        EXPECT_EQ(r.code, 0) << r.err;
+        return readPng(png);
+    };
+    const auto differing = [](const RgbImage& a, const RgbImage& b) {
+        size_t n = 0;
+        for (size_t i = 0; i < a.pixels.size(); i += 3)
+            n += std::abs(int(a.pixels[i]) - int(b.pixels[i])) > 8 ||
+                 std::abs(int(a.pixels[i + 2]) - int(b.pixels[i + 2])) > 8;
+        return n;
+    };
+    const size_t pixels = 160 * 100;
+    EXPECT_GT(differing(render(1, ""), render(1, " --motion-blur 1")), pixels / 50);
+    EXPECT_LT(differing(render(3, ""), render(3, " --motion-blur 1")), pixels / 500);
+    const Result bad = blobflow("preview " + sDir + " --frame 1 --png x.png --motion-blur 9");
+    EXPECT_EQ(bad.code, 2) << bad.err;
+}
+
 TEST_F(Outputs, PreviewContactSheetTilesTheFrames) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const std::string png = sScratch->path().string() + "/sheet.png";

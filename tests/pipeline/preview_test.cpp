@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <cstdio>
@@ -74,6 +75,67 @@ TEST(Preview, ColourGridTintsTheSurface) {
     const uint8_t* p = red.at(32, 32);
     EXPECT_GT(int(p[0]), 2 * int(p[1]));
     EXPECT_GT(int(p[0]), 2 * int(p[2]));
+}
+
+/// A label grid of one part (0) over a grid's active voxels.
+openvdb::FloatGrid::Ptr oneLabel(const openvdb::FloatGrid& grid) {
+    openvdb::FloatGrid::Ptr labels = openvdb::FloatGrid::create(0.0f);
+    labels->setTransform(grid.transform().copy());
+    labels->topologyUnion(grid);
+    return labels;
+}
+
+/// The mean brightness (0-255, green) of the picture's surface pixels.
+double surfaceBrightness(const RgbImage& image) {
+    double sum = 0.0;
+    size_t n = 0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x)
+            if (!isBackground(image.at(x, y))) sum += image.at(x, y)[1], ++n;
+    return n ? sum / double(n) : 0.0;
+}
+
+TEST(Preview, ATranslucentPartShowsTheBackgroundAttenuatedByItsThickness) {
+    // Light grey tissue over the dark background: what passes through darkens the disc, the
+    // more so the more the tissue attenuates over the thickness crossed.
+    PreviewRenderSettings s;
+    s.width = s.height = 96;
+    const auto grid = sphere(0.5f, {0, 0, 0});
+    const auto labels = oneLabel(*grid);
+    Translucency clear, dense;
+    clear.transmission = dense.transmission = 0.6;
+    clear.attenuationColor = dense.attenuationColor = glm::vec3(0.2f);
+    clear.attenuationDistance = 100.0;  // metres: nearly nothing lost over 1 m of tissue
+    dense.attenuationDistance = 0.1;    // most lost
+    const TranslucentParts opaque{labels.get(), {Translucency{}}};
+    const TranslucentParts clearParts{labels.get(), {clear}}, denseParts{labels.get(), {dense}};
+    const RgbImage solid = renderLevelSet(*grid, s, nullptr, &opaque);
+    const RgbImage a = renderLevelSet(*grid, s, nullptr, &clearParts);
+    const RgbImage b = renderLevelSet(*grid, s, nullptr, &denseParts);
+    EXPECT_EQ(solid.pixels, renderLevelSet(*grid, s).pixels);  // opaque: as without parts
+    EXPECT_EQ(surfacePixels(a), surfacePixels(solid));           // the same silhouette
+    EXPECT_LT(surfaceBrightness(a), surfaceBrightness(solid) - 10.0);
+    EXPECT_LT(surfaceBrightness(b), surfaceBrightness(a) - 5.0);
+}
+
+TEST(Preview, AdvectingAlongTheVelocitiesMovesTheSurface) {
+    const auto grid = sphere(0.5f, {0, 0, 0});
+    openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    vel->setTransform(grid->transform().copy());
+    vel->topologyUnion(*grid);
+    for (auto it = vel->beginValueOn(); it; ++it) it.setValue(openvdb::Vec3s(2.0f, 0.0f, 0.0f));
+    // 0.015 s at 2 m/s: the sphere moves 0.03 m (1.5 voxels, inside the band) along +x.
+    const auto moved = advectedLevelSet(*grid, *vel, 0.015);
+    openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> phi(*moved);
+    EXPECT_NEAR(phi.wsSample(openvdb::Vec3d(0.53, 0, 0)), 0.0, 0.004);   // the new +x pole
+    EXPECT_NEAR(phi.wsSample(openvdb::Vec3d(-0.47, 0, 0)), 0.0, 0.004);  // the new -x pole
+    EXPECT_NEAR(phi.wsSample(openvdb::Vec3d(0.5, 0, 0)), -0.03, 0.004);  // the old pole: inside
+    // At rest (zero velocity) the grid is unchanged.
+    openvdb::Vec3SGrid::Ptr still = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    still->setTransform(grid->transform().copy());
+    const auto same = advectedLevelSet(*grid, *still, 0.05);
+    for (auto it = grid->cbeginValueOn(); it; ++it)
+        ASSERT_NEAR(same->tree().getValue(it.getCoord()), *it, 1e-6);
 }
 
 TEST(Preview, PngRoundTripThroughLibpngKeepsEveryPixel) {
