@@ -74,10 +74,10 @@ public:
         const double thickness = thicknessAlong(xyz, rayDir.unit());
         const float share = float(t->transmission);
         for (int c = 0; c < 3; ++c) {
-            const double tint = t->attenuationDistance > 0.0
-                                    ? std::pow(double(t->attenuationColor[c]),
-                                               thickness / t->attenuationDistance)
-                                    : 1.0;
+            const double tint =
+                t->attenuationDistance > 0.0
+                    ? std::pow(double(t->attenuationColor[c]), thickness / t->attenuationDistance)
+                    : 1.0;
             float& channel = c == 0 ? out.r : c == 1 ? out.g : out.b;
             const float behind = c == 0 ? mBackground.r : c == 1 ? mBackground.g : mBackground.b;
             channel = (1.0f - share) * channel + share * float(tint) * behind;
@@ -560,8 +560,8 @@ TranslucentParts translucentParts(const CacheManifest& m, const VdbFrame& f) {
 /// A frame's picture: with a shutter, the mean (in linear light) of kMotionBlurSamples pictures
 /// of its level set advected along its velocities at evenly spaced times through the shutter,
 /// centred on the frame.
-RgbImage framePicture(const CacheManifest& m, const VdbFrame& f,
-                      const PreviewRenderSettings& s, double shutterFrames) {
+RgbImage framePicture(const CacheManifest& m, const VdbFrame& f, const PreviewRenderSettings& s,
+                      double shutterFrames) {
     const TranslucentParts parts = translucentParts(m, f);
     const TranslucentParts* translucent = parts.labels ? &parts : nullptr;
     if (!(shutterFrames > 0.0) || !f.velocity)
@@ -570,7 +570,8 @@ RgbImage framePicture(const CacheManifest& m, const VdbFrame& f,
     RgbImage out(s.width, s.height);
     for (int k = 0; k < kMotionBlurSamples; ++k) {
         const double frames = shutterFrames * (double(k) / (kMotionBlurSamples - 1) - 0.5);
-        const openvdb::FloatGrid::Ptr moved = advectedLevelSet(*f.surface, *f.velocity, frames / m.fps);
+        const openvdb::FloatGrid::Ptr moved =
+            advectedLevelSet(*f.surface, *f.velocity, frames / m.fps);
         const RgbImage image = renderLevelSet(*moved, s, f.color.get(), translucent);
         for (size_t i = 0; i < sum.size(); ++i) sum[i] += fromSrgbByte(image.pixels[i]);
     }

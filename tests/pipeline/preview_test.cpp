@@ -113,7 +113,7 @@ TEST(Preview, ATranslucentPartShowsTheBackgroundAttenuatedByItsThickness) {
     const RgbImage a = renderLevelSet(*grid, s, nullptr, &clearParts);
     const RgbImage b = renderLevelSet(*grid, s, nullptr, &denseParts);
     EXPECT_EQ(solid.pixels, renderLevelSet(*grid, s).pixels);  // opaque: as without parts
-    EXPECT_EQ(surfacePixels(a), surfacePixels(solid));           // the same silhouette
+    EXPECT_EQ(surfacePixels(a), surfacePixels(solid));         // the same silhouette
     EXPECT_LT(surfaceBrightness(a), surfaceBrightness(solid) - 10.0);
     EXPECT_LT(surfaceBrightness(b), surfaceBrightness(a) - 5.0);
 }
