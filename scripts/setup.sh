@@ -19,6 +19,12 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# What only the tests need: Blender, whose glTF importer reads the .glb's materials back.
+if [ "${1:-}" = "--test" ]; then
+  for p in blender; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+fi
 command -v npm >/dev/null || missing+=(npm)  # for the glTF-Validator below
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}" >&2

@@ -38,3 +38,12 @@ add_test(NAME python.PyOpenVdbReadsEveryGridBlobflowWrites
                  $<TARGET_FILE:blobflow> ${PROJECT_SOURCE_DIR}
          WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 set_tests_properties(python.PyOpenVdbReadsEveryGridBlobflowWrites PROPERTIES LABELS "levelset;end_to_end" TIMEOUT 120)
+
+# The .glb's materials as Blender's glTF importer reads them (Debian's blender, installed by
+# `scripts/setup.sh --test`): one a part, the anemone's translucent.
+add_test(NAME blender.ImportsAMaterialAPartTheAnemonesTranslucent
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_test.sh
+                 $<TARGET_FILE:blobflow> ${PROJECT_SOURCE_DIR}
+         WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+set_tests_properties(blender.ImportsAMaterialAPartTheAnemonesTranslucent PROPERTIES
+                     LABELS "export;end_to_end" TIMEOUT 180)

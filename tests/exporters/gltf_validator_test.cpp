@@ -6,6 +6,8 @@
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <sys/wait.h>
 #include <nlohmann/json.hpp>
 
@@ -64,6 +66,32 @@ TEST(GltfValidator, UncompressedGlbHasNoErrorsOrWarnings) {
     EXPECT_EQ(report["errors"], 0) << report.dump(2);
     EXPECT_EQ(report["warnings"], 0) << report.dump(2);
     EXPECT_EQ(report["infos"], 0) << report.dump(2);  // nothing unused, nothing unsupported
+}
+
+TEST(GltfValidator, APartsTranslucentMaterialHasNoErrorsOrWarnings) {
+    // The anemone's tissue (KHR_materials_transmission, _volume, _ior) beside the opaque star,
+    // uncompressed so that the validator reads every accessor too.
+    const test::ScratchDir dir;
+    const std::string presets = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/presets/";
+    std::ofstream(dir / "pair.json")
+        << R"({"name": "pair", "fps": 4, "frames": {"start": 1, "end": 2}, "voxel_size": 0.004,
+      "subdivide": {"levels": 0}, "outputs": {"draco": false, "usd": false},
+      "anemone": {"preset": ")"
+        << presets << R"(stomphia_coccinea.json"},
+      "starfish": {"preset": ")"
+        << presets << R"(dermasterias_imbricata.json",
+                   "path": {"track": "linear", "keys": [[0, [0.2, 0, 0.06]], [0.5, [0.128, 0, 0]]]}}})";
+    ASSERT_EQ(shell(std::string(BLOBFLOW_EXE) + " run " + (dir / "pair.json") + " --out " +
+                    (dir / "out") + " --quiet > /dev/null"),
+              0);
+    const auto report = validate(dir / "out/pair.glb", dir);
+    EXPECT_EQ(report["errors"], 0) << report.dump(2);
+    EXPECT_EQ(report["warnings"], 0) << report.dump(2);
+    const nlohmann::json& used = report["extensionsUsed"];
+    for (const char* e :
+         {"KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_ior"})
+        EXPECT_NE(std::find(used.begin(), used.end(), e), used.end()) << e << ": " << used.dump();
+    EXPECT_EQ(report["materialCount"], 2);  // one a part
 }
 
 TEST(GltfValidator, PerFrameGlbsHaveNoErrorsOrWarningsAndMatchTheAnimatedFrames) {
