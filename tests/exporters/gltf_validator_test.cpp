@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <sys/wait.h>
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include <cstring>
