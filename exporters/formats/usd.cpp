@@ -14,7 +14,6 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
-#include <type_traits>
 
 namespace blobflow {
 namespace {
@@ -113,9 +112,17 @@ void appendArray(std::string& out, const std::vector<glm::vec2>& values, WritePo
     out += ']';
 }
 
-/// An array of numbers (int[] indices and counts, float[] roughness).
-template <typename T, typename = std::enable_if_t<std::is_arithmetic_v<T>>>
-void appendArray(std::string& out, const std::vector<T>& values, WritePoll& poll) {
+void appendArray(std::string& out, const std::vector<float>& values, WritePoll& poll) {
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        appendNumber(out, values[i]);
+    }
+    out += ']';
+}
+
+void appendArray(std::string& out, const std::vector<int>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
         poll.step();
