@@ -1,10 +1,14 @@
 #include "nodes/eval/correspondence.h"
 
 #include "nodes/operators/transform.h"
+
+#include <glm/matrix.hpp>
 #include "nodes/operators/warps.h"
 
+#include <algorithm>
 #include <array>
 #include <optional>
+#include <stdexcept>
 
 namespace blobflow {
 
@@ -65,6 +69,50 @@ private:
     const Node* mOther = nullptr;
     std::vector<const Node*> mPairs;  ///< empty when aligned
 };
+
+/// How a node's correspondent comes from its children's: the mean of their displacements
+/// weighted by their fields (blends), or the answer of the child whose field it takes.
+enum class CarryRule { Mean, Largest, Smallest, Difference };
+
+CarryRule carryRuleOf(FlatForm form) {
+    switch (form) {
+        case FlatForm::Union:
+            return CarryRule::Largest;
+        case FlatForm::Intersection:
+            return CarryRule::Smallest;
+        case FlatForm::Difference:
+            return CarryRule::Difference;
+        default:
+            return CarryRule::Mean;
+    }
+}
+
+CarryRule carryRuleOf(FlatOp::Kind kind) {
+    switch (kind) {
+        case FlatOp::Union:
+            return CarryRule::Largest;
+        case FlatOp::Intersection:
+            return CarryRule::Smallest;
+        case FlatOp::Difference:
+        case FlatOp::DifferenceNoB:
+            return CarryRule::Difference;
+        default:
+            return CarryRule::Mean;
+    }
+}
+
+/// The child a picking rule takes (FlatOp's formulas: a difference's A or B, whichever its
+/// field takes; ties to the first), from the children's fields f[j * stride], j < count.
+size_t pickedChild(CarryRule rule, const double* f, size_t count, size_t stride) {
+    if (rule == CarryRule::Difference)
+        return count == 2 && 2.0 * kThreshold - f[stride] < f[0] ? 1 : 0;
+    size_t pick = 0;
+    for (size_t i = 1; i < count; ++i)
+        if (rule == CarryRule::Largest ? f[i * stride] > f[pick * stride]
+                                       : f[i * stride] < f[pick * stride])
+            pick = i;
+    return pick;
+}
 
 template <size_t N>
 using Targets = std::array<const Node*, N>;
@@ -165,21 +213,15 @@ void carry(const Node& tree, const Targets<N>& others, const Vec3& p, Points<N>&
         carry<N>(tree.child(i), t, p, r);
     };
     // A union's surface is its largest child's, an intersection's its smallest's, a difference's
-    // A's or B's, whichever its field takes (FlatOp's formulas): that child's correspondent.
-    const FlatForm form = flatFormOf(tree.kind());
+    // A's or B's, whichever its field takes: that child's correspondent.
+    const CarryRule rule = carryRuleOf(flatFormOf(tree.kind()));
     double small[16];  // the children's fields; most nodes have few children
     std::vector<double> many(count > 16 ? count : 0);
     double* f = count > 16 ? many.data() : small;
     for (size_t i = 0; i < count; ++i) f[i] = tree.child(i).boundedValue(p);
     Points<N> r;
-    if (form == FlatForm::Union || form == FlatForm::Intersection || form == FlatForm::Difference) {
-        size_t pick = 0;
-        if (form == FlatForm::Difference)
-            pick = count == 2 && 2.0 * kThreshold - f[1] < f[0] ? 1 : 0;
-        else
-            for (size_t i = 1; i < count; ++i)
-                if (form == FlatForm::Union ? f[i] > f[pick] : f[i] < f[pick]) pick = i;
-        of(pick, r);
+    if (rule != CarryRule::Mean) {
+        of(pickedChild(rule, f, count, 1), r);
         for (size_t k = 0; k < N; ++k)
             if (same[k]) out[k] = r[k];
         return;
@@ -199,7 +241,191 @@ void carry(const Node& tree, const Targets<N>& others, const Vec3& p, Points<N>&
         if (same[k]) out[k] = total > 0.0 ? p + sum[k] / total : r[k];
 }
 
+/// Vec3(m * (p, 1)), as the flat tree maps a point into a leaf's space.
+Vec3 applyMatrix(const glm::dmat4& m, const Vec3& p) { return Vec3(m * glm::dvec4(p, 1.0)); }
+
 }  // namespace
+
+struct FlatCorrespondence::LeafPair {
+    /// The level the answer comes from: the leaf itself (correspondingPoint of the leaf's node
+    /// into `other`), or an ancestor whose point is its own correspondent (no pair below it).
+    bool atLeaf = false;
+    const Node* other = nullptr;    ///< with atLeaf: the target's node the leaf pairs with
+    glm::dmat4 fromWorld{1.0};      ///< without atLeaf: scene space to that ancestor's space
+    bool identity = true;           ///< fromWorld is the identity
+    std::vector<SpaceMapOf> chain;  ///< the target's maps above that level, outermost first
+    /// Every map above is the same on both sides: an answer that stays is the point itself,
+    /// exactly (as correspondingPoint keeps it).
+    bool sameMaps = true;
+};
+
+namespace {
+
+using LeafPair = FlatCorrespondence::LeafPair;
+
+/// The pairing of a tree's flat leaves with a target, in the flat tree's order of leaves: the
+/// walk of FlatTree's compile, taking each node with its target as correspondingPoint does.
+class LeafPairing {
+public:
+    LeafPairing(const FlatTree& flat, std::vector<LeafPair>& out) : mFlat(flat), mOut(out) {}
+
+    /// `other`: tree's node in the target (null: none); `own`: an ancestor's point is its own
+    /// correspondent already, at `level`.
+    void walk(const Node& tree, const Node* other, LeafPair level, bool own) {
+        const FlatForm form = flatFormOf(tree.kind());
+        if (!own && (!other || other == &tree)) own = true;
+        if (!own && other->kind() != tree.kind() &&
+            !(form == FlatForm::Primitive || form == FlatForm::Opaque)) {
+            // A map on one side only is the identity on the other.
+            const SpaceMapOf a(tree), b(*other);
+            if (!a.maps() && b.maps()) {
+                level.chain.push_back(b);
+                level.sameMaps = false;
+                walk(tree, &b.child(), std::move(level), false);
+                return;
+            }
+            if (!a.maps()) own = true;
+        }
+        switch (form) {
+            case FlatForm::Primitive:
+            case FlatForm::Opaque: {
+                const FlatLeaf& leaf = mFlat.leaves().at(mOut.size());
+                if (leaf.node != &tree)
+                    throw std::logic_error("correspondence: leaves out of order");
+                if (!own) {
+                    level.atLeaf = true;
+                    level.other = other;
+                }
+                mOut.push_back(std::move(level));
+                return;
+            }
+            case FlatForm::PassThrough:
+                walk(tree.child(0), own ? nullptr : ChildPairs(tree, *other)[0], std::move(level),
+                     own);
+                return;
+            case FlatForm::Transform: {
+                const auto& t = static_cast<const AffineTransform&>(tree);
+                const Node* next = nullptr;
+                if (!own) {
+                    level.fromWorld = glm::inverse(t.worldFromLocal()) * level.fromWorld;
+                    level.identity = false;
+                    if (other->kind() == tree.kind()) {
+                        const auto& o = static_cast<const AffineTransform&>(*other);
+                        level.chain.push_back(SpaceMapOf(o));
+                        level.sameMaps = level.sameMaps && o.worldFromLocal() == t.worldFromLocal();
+                        next = &o.child(0);
+                    } else {
+                        level.sameMaps = false;
+                        next = other;
+                    }
+                }
+                walk(t.child(0), next, std::move(level), own);
+                return;
+            }
+            default: {  // an operator: its children paired by kind
+                const ChildPairs pairs = own ? ChildPairs() : ChildPairs(tree, *other);
+                for (size_t i = 0; i < tree.childCount(); ++i)
+                    walk(tree.child(i), pairs[i], level, own);
+            }
+        }
+    }
+
+private:
+    const FlatTree& mFlat;
+    std::vector<LeafPair>& mOut;
+};
+
+/// The displacements (correspondent - point) of every target, row for row beside the fields of
+/// a flat evaluation, carried by the operators' rules.
+class CarryHooks final : public FlatHooks {
+public:
+    CarryHooks(const FlatTree& flat, const std::vector<std::vector<LeafPair>>& pairs,
+               const Vec3* points, size_t n)
+        : mFlat(flat),
+          mPairs(pairs),
+          mPoints(points),
+          mN(n),
+          mRows(pairs.size(), std::vector<Vec3>(std::max<size_t>(1, flat.maxStack()) * n)) {}
+
+    void leaf(size_t row, uint32_t index, const double* values) override {
+        const FlatLeaf& leaf = mFlat.leaves()[index];
+        for (size_t t = 0; t < mPairs.size(); ++t) {
+            const LeafPair& pair = mPairs[t][index];
+            Vec3* d = mRows[t].data() + row * mN;
+            for (size_t i = 0; i < mN; ++i) {
+                d[i] = Vec3(0.0);
+                if (!(values[i] > 0.0)) continue;  // no weight in any blend above
+                const Vec3& p = mPoints[i];
+                const Vec3 q = pair.atLeaf
+                                   ? (leaf.identity ? p : applyMatrix(leaf.localFromWorld, p))
+                                   : (pair.identity ? p : applyMatrix(pair.fromWorld, p));
+                Vec3 a = pair.atLeaf ? correspondingPoint(*leaf.node, *pair.other, q) : q;
+                if (pair.sameMaps && a == q) continue;  // it stayed: exactly p
+                for (auto m = pair.chain.rbegin(); m != pair.chain.rend(); ++m) a = m->fromChild(a);
+                d[i] = a - p;
+            }
+        }
+    }
+
+    void combine(const FlatOp& op, size_t row, size_t k, const double* f) override {
+        const CarryRule rule = carryRuleOf(op.kind);
+        for (std::vector<Vec3>& rows : mRows) {
+            Vec3* d = rows.data() + row * mN;  // child j's displacement at i: d[j * mN + i]
+            for (size_t i = 0; i < mN; ++i) {
+                if (rule != CarryRule::Mean) {
+                    d[i] = d[pickedChild(rule, f + i, k, mN) * mN + i];
+                    continue;
+                }
+                Vec3 sum(0.0);
+                double total = 0.0;
+                for (size_t j = 0; j < k; ++j) {
+                    const double w = f[j * mN + i];
+                    if (!(w > 0.0)) continue;
+                    sum += w * d[j * mN + i];
+                    total += w;
+                }
+                if (total > 0.0) d[i] = sum / total;  // else the first child's
+            }
+        }
+    }
+
+    /// Target t's correspondent of point i, once the program has run.
+    Vec3 answer(size_t t, size_t i) const { return mPoints[i] + mRows[t][i]; }
+
+private:
+    const FlatTree& mFlat;
+    const std::vector<std::vector<LeafPair>>& mPairs;
+    const Vec3* mPoints;
+    size_t mN;
+    std::vector<std::vector<Vec3>> mRows;
+};
+
+}  // namespace
+
+FlatCorrespondence::FlatCorrespondence(const FlatTree& flat, const Node& tree,
+                                       std::vector<const Node*> targets)
+    : mFlat(flat), mPairs(targets.size()) {
+    for (size_t t = 0; t < targets.size(); ++t) {
+        LeafPairing(flat, mPairs[t]).walk(tree, targets[t], LeafPair{}, false);
+        if (mPairs[t].size() != flat.leaves().size())
+            throw std::logic_error("correspondence: the tree is not the flat tree's");
+    }
+}
+
+FlatCorrespondence::~FlatCorrespondence() = default;
+
+void FlatCorrespondence::evaluate(const FlatProgram& program, const Vec3* points, size_t n,
+                                  double* field, std::vector<std::vector<Vec3>>& answers) const {
+    answers.resize(mPairs.size());
+    for (auto& a : answers) a.resize(n);
+    if (n == 0) return;
+    std::vector<double> stack(std::max<size_t>(1, mFlat.maxStack()) * n);
+    CarryHooks hooks(mFlat, mPairs, points, n);
+    mFlat.evaluate(program, points, n, field, stack.data(), &hooks);
+    for (size_t t = 0; t < mPairs.size(); ++t)
+        for (size_t i = 0; i < n; ++i)
+            answers[t][i] = program.empty() ? points[i] : hooks.answer(t, i);
+}
 
 Vec3 correspondingPoint(const Node& tree, const Node& other, const Vec3& p) {
     Points<1> out;

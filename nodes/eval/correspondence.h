@@ -3,8 +3,10 @@
 #pragma once
 
 #include "nodes/core/node.h"
+#include "nodes/eval/flat_tree.h"
 
 #include <utility>
+#include <vector>
 
 namespace blobflow {
 
@@ -26,5 +28,32 @@ Vec3 correspondingPoint(const Node& tree, const Node& other, const Vec3& p);
 /// same answers, the tree's side walked once.
 std::pair<Vec3, Vec3> correspondingPoints(const Node& tree, const Node& first, const Node& second,
                                           const Vec3& p);
+
+/// correspondingPoint into several targets at many points, through the tree's flat form: each
+/// flat leaf is paired once with its place in every target (the same pairing by kind, the same
+/// maps on either side), so that a point needs one evaluation of a pruned program, not a walk of
+/// the tree for each node's children's fields. Blends and operators carry as correspondingPoint
+/// says; the answers are those of correspondingPoint up to the rounding of composed transform
+/// matrices, except where a blend's children are all 0 at the point (the point is then its own
+/// correspondent there). Keeps pointers into the trees and the flat form: keep them alive.
+class FlatCorrespondence {
+public:
+    /// `flat` is `tree`'s flat form; targets: the same tree in other poses.
+    FlatCorrespondence(const FlatTree& flat, const Node& tree, std::vector<const Node*> targets);
+    ~FlatCorrespondence();
+
+    /// At the n points (scene space): the field of `program` (flat.program() or a pruning of
+    /// it to a box holding the points) into field[0..n), and target t's correspondent of point
+    /// i into answers[t][i] (resized to n).
+    void evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* field,
+                  std::vector<std::vector<Vec3>>& answers) const;
+
+    /// A flat leaf's place in one target (built once per tree and target).
+    struct LeafPair;
+
+private:
+    const FlatTree& mFlat;
+    std::vector<std::vector<LeafPair>> mPairs;  ///< per target, per flat leaf
+};
 
 }  // namespace blobflow

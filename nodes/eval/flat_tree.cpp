@@ -407,7 +407,7 @@ Interval FlatTree::interval(const FlatProgram& program, const Box3& box,
 // (Over 80 lines: the flat evaluator's one loop over the program, a short case per op kind;
 // split into functions, the hot loop would pay a call and its arguments for every op.)
 uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* out,
-                            double* stack) const {
+                            double* stack, FlatHooks* hooks) const {
     if (program.empty()) {
         std::fill(out, out + n, 0.0);
         return 0;
@@ -431,11 +431,13 @@ uint64_t FlatTree::evaluate(const FlatProgram& program, const Vec3* points, size
                 ++done;
             }
             evaluations += done * leaf.primitives;
+            if (hooks) hooks->leaf(top, op.index, r);
             ++top;
             continue;
         }
         const size_t k = op.kind == FlatOp::DifferenceNoB ? 1 : op.arity;
         double* c = stack + (top - k) * n;  // child j's value at point i: c[j * n + i]
+        if (hooks) hooks->combine(op, top - k, k, c);
         switch (op.kind) {
             case FlatOp::Sum:
                 for (size_t j = 1; j < k; ++j)

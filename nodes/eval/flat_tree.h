@@ -53,6 +53,18 @@ struct FlatLeaf {
     uint32_t primitives = 1;  ///< childless nodes under it (1 for a primitive): its cost weight
 };
 
+/// What an evaluation carries beside the field (FlatTree::evaluate with hooks): a stack of its
+/// own, row for row beside the fields' (row r holds stack entry r at the n points).
+class FlatHooks {
+public:
+    virtual ~FlatHooks() = default;
+    /// Leaf `leaf` was pushed as row `row`; `values`: its field at the n points.
+    virtual void leaf(size_t row, uint32_t leaf, const double* values) = 0;
+    /// Operator `op` is about to combine rows [row, row + k) into row `row`; `children`: their
+    /// fields, child j's at point i at children[j * n + i].
+    virtual void combine(const FlatOp& op, size_t row, size_t k, const double* children) = 0;
+};
+
 /// A posed tree in flat form. Holds raw pointers into the tree: keep the tree alive.
 class FlatTree {
 public:
@@ -88,9 +100,10 @@ public:
 
     /// Field of the program at n points (scene space), into out[0..n). `stack` is scratch of at
     /// least maxStack() * n doubles. Returns the number of leaf evaluations, each weighted by
-    /// its `primitives` (a leaf is skipped, as 0, at points outside its worldBounds).
+    /// its `primitives` (a leaf is skipped, as 0, at points outside its worldBounds). With
+    /// `hooks`, each leaf and operator is reported to them as it is evaluated.
     uint64_t evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* out,
-                      double* stack) const;
+                      double* stack, FlatHooks* hooks = nullptr) const;
 
     /// Weighted number of leaves of `program` whose field is not 0 at p: the least number of
     /// primitive evaluations p needs.

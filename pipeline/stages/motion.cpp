@@ -8,6 +8,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -24,6 +25,25 @@ Box3 leafBox(const openvdb::math::Transform& xf, const openvdb::CoordBBox& b, do
 
 /// Newton steps that move a carried point onto the next pose's surface.
 constexpr int kNewtonSteps = 2;
+
+/// A field difference from a point's level below which the point is on the iso-surface: with a
+/// gradient of at least weakGradient (1e-3 T a voxel), its Newton step would be under 1e-3 voxel.
+constexpr double kOnSurface = 1e-6 * kThreshold;
+
+/// The box of points[i] for i in `which`.
+Box3 pointsBox(const std::vector<Vec3>& points, const std::vector<size_t>& which) {
+    Box3 b;
+    for (size_t i : which) b.extend(points[i]);
+    return b;
+}
+
+/// points[i] for i in `which`, in that order.
+std::vector<Vec3> gather(const std::vector<Vec3>& points, const std::vector<size_t>& which) {
+    std::vector<Vec3> out;
+    out.reserve(which.size());
+    for (size_t i : which) out.push_back(points[i]);
+    return out;
+}
 
 /// A flat tree's field at points, with the program pruned to a box around them.
 struct FieldAt {
@@ -53,6 +73,10 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
     const FlatTree now(*poses.now);
     const std::optional<FlatTree> next =
         poses.next ? std::optional<FlatTree>(std::in_place, *poses.next) : std::nullopt;
+    std::vector<const Node*> targets;  // next first, then rest
+    if (poses.next) targets.push_back(poses.next);
+    if (poses.rest) targets.push_back(poses.rest);
+    const FlatCorrespondence carry(now, *poses.now, targets);
     const double voxel = surface.voxelSize()[0];
     const double e = 0.1 * voxel;                           // the gradient's step
     const double weakGradient = 1e-3 * kThreshold / voxel;  // below it, no Newton step
@@ -73,46 +97,56 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
             at.push_back(v.pos());
         }
         const size_t n = points.size();
-        for (size_t i = 0; i < n; ++i) {
-            Vec3 r(0.0);
-            if (next && poses.rest) {
-                const auto [q, rq] =
-                    correspondingPoints(*poses.now, *poses.next, *poses.rest, points[i]);
-                carried.push_back(q);
-                r = rq;
-            } else if (next) {
-                carried.push_back(correspondingPoint(*poses.now, *poses.next, points[i]));
-            } else {
-                r = correspondingPoint(*poses.now, *poses.rest, points[i]);
-            }
-            if (restLeaves)
+        // The frame's field at the points (their levels) and their correspondents, in one
+        // evaluation of the program pruned to the leaf.
+        std::vector<double> level(n);
+        std::vector<std::vector<Vec3>> answers;
+        carry.evaluate(now.prune(now.program(), leafBox(xf, leaf.getNodeBoundingBox(), 0.0)),
+                       points.data(), n, level.data(), answers);
+        if (restLeaves)
+            for (size_t i = 0; i < n; ++i) {
+                const Vec3& r = answers.back()[i];
                 restLeaves->leaf(index).setValueOnly(
                     at[i], openvdb::Vec3s(float(r.x), float(r.y), float(r.z)));
-        }
+            }
         if (!next) return;
-        FieldAt fieldNow{now, {}}, fieldNext{*next, {}};
-        std::vector<double> level, f;
-        fieldNow(leafBox(xf, leaf.getNodeBoundingBox(), 0.0), points, level);
-        // Newton steps onto next's iso-surface of each point's level: q, then q + e x_k (a
-        // forward difference: a step's gradient need not be exact).
-        for (int iteration = 0; iteration < kNewtonSteps; ++iteration) {
-            Box3 around;  // the points' box, for next's pruned program
-            offset = carried;
+        carried = std::move(answers.front());
+        FieldAt fieldNext{*next, {}};
+        std::vector<double> f;
+        // Newton steps onto next's iso-surface of each point's level: f at q first; where q is
+        // not on it yet, f at q + e x_k too (a forward difference: a step's gradient need not be
+        // exact). A point carried rigidly is already there and takes no step.
+        std::vector<size_t> moving(n);
+        for (size_t i = 0; i < n; ++i) moving[i] = i;
+        for (int iteration = 0; iteration < kNewtonSteps && !moving.empty(); ++iteration) {
+            fieldNext(pointsBox(carried, moving), gather(carried, moving), f);
+            size_t kept = 0;
+            for (size_t j = 0; j < moving.size(); ++j)
+                if (!(std::abs(f[j] - level[moving[j]]) <= kOnSurface)) {
+                    moving[kept] = moving[j];
+                    f[kept++] = f[j];
+                }
+            moving.resize(kept);
+            const size_t m = moving.size();
+            if (m == 0) break;
+            Box3 around;  // the offset points' box, for next's pruned program
+            offset.clear();
             for (int k = 0; k < 3; ++k)
-                for (const Vec3& q : carried) {
-                    Vec3 o = q;
+                for (size_t i : moving) {
+                    Vec3 o = carried[i];
                     o[k] += e;
                     offset.push_back(o);
-                    around.lo = glm::min(around.lo, glm::min(q, o));
-                    around.hi = glm::max(around.hi, glm::max(q, o));
+                    around.extend(o);
                 }
-            fieldNext(around, offset, f);
-            for (size_t i = 0; i < n; ++i) {
+            std::vector<double> g3;
+            fieldNext(around, offset, g3);
+            for (size_t j = 0; j < m; ++j) {
+                const size_t i = moving[j];
                 Vec3 g;
-                for (int k = 0; k < 3; ++k) g[k] = (f[(k + 1) * n + i] - f[i]) / e;
+                for (int k = 0; k < 3; ++k) g[k] = (g3[k * m + j] - f[j]) / e;
                 const double gg = glm::dot(g, g);
                 if (!(gg > weakGradient * weakGradient)) continue;
-                Vec3 step = -(f[i] - level[i]) / gg * g;
+                Vec3 step = -(f[j] - level[i]) / gg * g;
                 const double length = glm::length(step);
                 if (length > maxStep) step *= maxStep / length;
                 carried[i] += step;

@@ -27,7 +27,8 @@ struct MotionGrids {
     /// t + dt: the point of `next` it corresponds to (correspondingPoint: carried by the
     /// primitives' frames, rigidly or through warps), then moved along the gradient of `next`'s
     /// field onto its iso-surface of the level p has in `now` (two Newton steps, each at most two
-    /// voxels), so that the surface's own motion across itself (a track on a radius, blends that
+    /// voxels; none for a point already on it to 1e-6 T, whose step would be under 1e-3 voxel),
+    /// so that the surface's own motion across itself (a track on a radius, blends that
     /// merge) is in it too. Differences of the scene's own functions, never of re-meshed frames:
     /// a part that does not move has 0, a rigid motion its chord (p's rotation or translation
     /// over dt, divided by dt).
@@ -38,8 +39,9 @@ struct MotionGrids {
     openvdb::Vec3SGrid::Ptr rest;
 };
 
-/// Both grids in one pass over the shell (one walk of `now` for both correspondences), in
-/// parallel over leaves; the same values at any thread count.
+/// Both grids in one pass over the shell (one evaluation of `now`'s flat form, pruned to each
+/// leaf, for the levels and both correspondences: FlatCorrespondence), in parallel over leaves;
+/// the same values at any thread count.
 /// @throw std::invalid_argument without `now`, or with `next` and dt <= 0.
 MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid& surface,
                              const openvdb::MaskTree& shell);

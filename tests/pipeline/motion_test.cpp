@@ -4,6 +4,7 @@
 #include "pipeline/stages/motion.h"
 #include "nodes/core/material.h"
 #include "nodes/eval/correspondence.h"
+#include "nodes/eval/flat_tree.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
 #include "nodes/operators/transform.h"
@@ -239,6 +240,69 @@ TEST(Velocity, CarriesRandomTrackScenesOntoTheNextFrame) {
                                  << " moving, " << r.stillVoxels << " voxels still, "
                                  << r.advectedVoxels << " advected\n"
                                  << text;
+    }
+}
+
+/// Up to `count` random points of the tree's bounds where its field is near the threshold.
+std::vector<Vec3> pointsNearSurface(const Node& tree, std::mt19937& rng, size_t count) {
+    const Box3 b = tree.bounds();
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Vec3> points;
+    for (int tries = 0; tries < 400000 && points.size() < count; ++tries) {
+        const Vec3 p = b.lo + Vec3(u(rng), u(rng), u(rng)) * (b.hi - b.lo);
+        if (std::abs(tree.value(p) - kThreshold) < 0.3) points.push_back(p);
+    }
+    return points;
+}
+
+/// The largest distance between FlatCorrespondence's answers and correspondingPoints', and
+/// between its field and the tree's, at points near the surface of `now`.
+void expectFlatCorrespondenceIsTheTreeWalks(const Node& now, const Node& next, const Node& rest,
+                                            std::mt19937& rng, const std::string& what) {
+    const std::vector<Vec3> points = pointsNearSurface(now, rng, 1500);
+    ASSERT_GT(points.size(), 100u) << what;
+    const FlatTree flat(now);
+    const FlatCorrespondence carry(flat, now, {&next, &rest});
+    std::vector<double> field(points.size());
+    std::vector<std::vector<Vec3>> answers;
+    carry.evaluate(flat.program(), points.data(), points.size(), field.data(), answers);
+    double worst = 0.0, worstField = 0.0;
+    size_t exact = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+        const auto [q, r] = correspondingPoints(now, next, rest, points[i]);
+        worst = std::max({worst, glm::length(answers[0][i] - q), glm::length(answers[1][i] - r)});
+        worstField = std::max(worstField, std::abs(field[i] - now.value(points[i])));
+        exact += answers[0][i] == q && answers[1][i] == r;
+    }
+    // The same answers up to the rounding of composed matrices (metres; the scene is ~0.2 m).
+    EXPECT_LT(worst, 1e-12) << what;
+    EXPECT_LT(worstField, 1e-12) << what;
+    EXPECT_GT(exact, 0u) << what;
+}
+
+TEST(Correspondence, FlatFormGivesTheTreeWalksAnswersOnTheDefaultShot) {
+    // Frames of every phase, those where tentacles withdraw (the poses differ in structure) and
+    // the detachment's spin among them.
+    Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    std::mt19937 rng(7);
+    for (int frame : {1, 60, 100, 150, 250, 323, 420, 560, 680}) {
+        const double t = scene.timeOfFrame(frame);
+        const NodePtr now = scene.pose(t), next = scene.pose(t + 1.0 / scene.fps),
+                      rest = scene.restPose(t);
+        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest, rng,
+                                               "frame " + std::to_string(frame));
+    }
+}
+
+TEST(Correspondence, FlatFormGivesTheTreeWalksAnswersOnRandomTrackScenes) {
+    std::mt19937 rng(20261224);
+    for (int k = 0; k < 8; ++k) {
+        const std::string text = randomTrackScene(rng);
+        const Scene scene = parseScene(text, "random.json");
+        const double t = scene.timeOfFrame(1 + int(rng() % 23));
+        const NodePtr now = scene.pose(t), next = scene.pose(t + 1.0 / scene.fps),
+                      rest = scene.pose(0.0);
+        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest, rng, text);
     }
 }
 
