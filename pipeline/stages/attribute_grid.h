@@ -8,6 +8,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <memory>
+#include <vector>
 
 namespace blobflow {
 
@@ -33,6 +34,29 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
     grid->setGridClass(openvdb::GRID_UNKNOWN);
     grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
     return grid;
+}
+
+/// The world box of a leaf's voxel centres.
+inline Box3 leafWorldBox(const openvdb::math::Transform& xf, const openvdb::CoordBBox& b) {
+    const openvdb::Vec3d lo = xf.indexToWorld(b.min()), hi = xf.indexToWorld(b.max());
+    return Box3{Vec3(lo.x(), lo.y(), lo.z()), Vec3(hi.x(), hi.y(), hi.z())};
+}
+
+/// The active voxels of a leaf: their world positions and their offsets in the leaf.
+struct LeafVoxels {
+    std::vector<Vec3> points;
+    std::vector<openvdb::Index> offsets;
+};
+
+template <class LeafT>
+LeafVoxels leafVoxels(const LeafT& leaf, const openvdb::math::Transform& xf) {
+    LeafVoxels out;
+    for (auto v = leaf.cbeginValueOn(); v; ++v) {
+        const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
+        out.points.emplace_back(p.x(), p.y(), p.z());
+        out.offsets.push_back(v.pos());
+    }
+    return out;
 }
 
 }  // namespace blobflow

@@ -17,12 +17,6 @@ namespace blobflow {
 
 namespace {
 
-/// Box3 of a leaf's voxel centres, widened by `pad` metres.
-Box3 leafBox(const openvdb::math::Transform& xf, const openvdb::CoordBBox& b, double pad) {
-    const openvdb::Vec3d lo = xf.indexToWorld(b.min()), hi = xf.indexToWorld(b.max());
-    return Box3{Vec3(lo.x(), lo.y(), lo.z()) - Vec3(pad), Vec3(hi.x(), hi.y(), hi.z()) + Vec3(pad)};
-}
-
 /// Newton steps that move a carried point onto the next pose's surface.
 constexpr int kNewtonSteps = 2;
 
@@ -89,19 +83,14 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
     LeafManager& leaves = velLeaves ? *velLeaves : *restLeaves;
     const openvdb::math::Transform& xf = surface.transform();
     leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t index) {
-        std::vector<Vec3> points, carried, offset;
-        std::vector<openvdb::Index> at;
-        for (auto v = leaf.beginValueOn(); v; ++v) {
-            const openvdb::Vec3d p = xf.indexToWorld(v.getCoord());
-            points.emplace_back(p.x(), p.y(), p.z());
-            at.push_back(v.pos());
-        }
+        const auto [points, at] = leafVoxels(leaf, xf);
+        std::vector<Vec3> carried, offset;
         const size_t n = points.size();
         // The frame's field at the points (their levels) and their correspondents, in one
         // evaluation of the program pruned to the leaf.
         std::vector<double> level(n);
         std::vector<std::vector<Vec3>> answers;
-        carry.evaluate(now.prune(now.program(), leafBox(xf, leaf.getNodeBoundingBox(), 0.0)),
+        carry.evaluate(now.prune(now.program(), leafWorldBox(xf, leaf.getNodeBoundingBox())),
                        points.data(), n, level.data(), answers);
         if (restLeaves)
             for (size_t i = 0; i < n; ++i) {
