@@ -102,10 +102,12 @@ CarryRule carryRuleOf(FlatOp::Kind kind) {
 }
 
 /// The child a picking rule takes (FlatOp's formulas: a difference's A or B, whichever its
-/// field takes; ties to the first), from the children's fields f[j * stride], j < count.
+/// field takes, B only where B's field is above 0, for deep inside A, beyond B's support, the
+/// clamp at 2T is not B's surface; ties to the first), from the children's fields
+/// f[j * stride], j < count.
 size_t pickedChild(CarryRule rule, const double* f, size_t count, size_t stride) {
     if (rule == CarryRule::Difference)
-        return count == 2 && 2.0 * kThreshold - f[stride] < f[0] ? 1 : 0;
+        return count == 2 && f[stride] > 0.0 && 2.0 * kThreshold - f[stride] < f[0] ? 1 : 0;
     size_t pick = 0;
     for (size_t i = 1; i < count; ++i)
         if (rule == CarryRule::Largest ? f[i * stride] > f[pick * stride]
@@ -404,7 +406,7 @@ private:
 
 FlatCorrespondence::FlatCorrespondence(const FlatTree& flat, const Node& tree,
                                        std::vector<const Node*> targets)
-    : mFlat(flat), mPairs(targets.size()) {
+    : mFlat(flat), mTree(tree), mTargets(targets), mPairs(targets.size()) {
     for (size_t t = 0; t < targets.size(); ++t) {
         LeafPairing(flat, mPairs[t]).walk(tree, targets[t], LeafPair{}, false);
         if (mPairs[t].size() != flat.leaves().size())
@@ -422,9 +424,15 @@ void FlatCorrespondence::evaluate(const FlatProgram& program, const Vec3* points
     std::vector<double> stack(std::max<size_t>(1, mFlat.maxStack()) * n);
     CarryHooks hooks(mFlat, mPairs, points, n);
     mFlat.evaluate(program, points, n, field, stack.data(), &hooks);
-    for (size_t t = 0; t < mPairs.size(); ++t)
-        for (size_t i = 0; i < n; ++i)
-            answers[t][i] = program.empty() ? points[i] : hooks.answer(t, i);
+    for (size_t i = 0; i < n; ++i) {
+        // Where no leaf reaches, the tree's rule (each blend's first child's answer) decides.
+        if (!(field[i] > 0.0)) {
+            for (size_t t = 0; t < mPairs.size(); ++t)
+                answers[t][i] = correspondingPoint(mTree, *mTargets[t], points[i]);
+            continue;
+        }
+        for (size_t t = 0; t < mPairs.size(); ++t) answers[t][i] = hooks.answer(t, i);
+    }
 }
 
 Vec3 correspondingPoint(const Node& tree, const Node& other, const Vec3& p) {

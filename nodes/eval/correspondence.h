@@ -34,8 +34,8 @@ std::pair<Vec3, Vec3> correspondingPoints(const Node& tree, const Node& first, c
 /// maps on either side), so that a point needs one evaluation of a pruned program, not a walk of
 /// the tree for each node's children's fields. Blends and operators carry as correspondingPoint
 /// says; the answers are those of correspondingPoint up to the rounding of composed transform
-/// matrices, except where a blend's children are all 0 at the point (the point is then its own
-/// correspondent there). Keeps pointers into the trees and the flat form: keep them alive.
+/// matrices (where the field is not above 0, correspondingPoint's own). Keeps pointers into the
+/// trees and the flat form: keep them alive.
 class FlatCorrespondence {
 public:
     /// `flat` is `tree`'s flat form; targets: the same tree in other poses.
@@ -53,6 +53,8 @@ public:
 
 private:
     const FlatTree& mFlat;
+    const Node& mTree;
+    std::vector<const Node*> mTargets;
     std::vector<std::vector<LeafPair>> mPairs;  ///< per target, per flat leaf
 };
 

@@ -45,7 +45,7 @@ openvdb::Vec3SGrid::Ptr velocityOf(const std::function<NodePtr(double)>& at,
         .velocity;
 }
 
-Vec3 worldOf(const openvdb::Vec3SGrid& grid, const openvdb::Coord& c) {
+Vec3 worldOf(const openvdb::GridBase& grid, const openvdb::Coord& c) {
     const openvdb::Vec3d p = grid.transform().indexToWorld(c);
     return Vec3(p.x(), p.y(), p.z());
 }
@@ -250,16 +250,19 @@ std::vector<Vec3> pointsNearSurface(const Node& tree, std::mt19937& rng, size_t 
     std::vector<Vec3> points;
     for (int tries = 0; tries < 400000 && points.size() < count; ++tries) {
         const Vec3 p = b.lo + Vec3(u(rng), u(rng), u(rng)) * (b.hi - b.lo);
-        if (std::abs(tree.value(p) - kThreshold) < 0.3) points.push_back(p);
+        // Beside the surface, and a fifth where no primitive reaches (a shell voxel can be).
+        const double f = tree.value(p);
+        if ((f > 0.0 && f < kThreshold + 0.3) || (f == 0.0 && points.size() % 5 == 0))
+            points.push_back(p);
     }
     return points;
 }
 
-/// The largest distance between FlatCorrespondence's answers and correspondingPoints', and
-/// between its field and the tree's, at points near the surface of `now`.
+/// FlatCorrespondence's answers and field against correspondingPoints' and the tree's, at the
+/// points, where `now` is posed, `next` and `rest` the same tree in other poses.
 void expectFlatCorrespondenceIsTheTreeWalks(const Node& now, const Node& next, const Node& rest,
-                                            std::mt19937& rng, const std::string& what) {
-    const std::vector<Vec3> points = pointsNearSurface(now, rng, 1500);
+                                            const std::vector<Vec3>& points,
+                                            const std::string& what) {
     ASSERT_GT(points.size(), 100u) << what;
     const FlatTree flat(now);
     const FlatCorrespondence carry(flat, now, {&next, &rest});
@@ -289,8 +292,30 @@ TEST(Correspondence, FlatFormGivesTheTreeWalksAnswersOnTheDefaultShot) {
         const double t = scene.timeOfFrame(frame);
         const NodePtr now = scene.pose(t), next = scene.pose(t + 1.0 / scene.fps),
                       rest = scene.restPose(t);
-        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest, rng,
+        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest,
+                                               pointsNearSurface(*now, rng, 1500),
                                                "frame " + std::to_string(frame));
+    }
+}
+
+TEST(Correspondence, FlatFormGivesTheTreeWalksAnswersAtTheShellVoxels) {
+    // Every voxel the motion grids hold, at preview frames of the swimming (3 final frames
+    // apart: the poses differ more), where the crown's cavity is deep inside the body.
+    Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    applyQuality(scene, "preview");
+    for (int frame : {143, 171}) {
+        const double t = scene.timeOfFrame(frame);
+        const NodePtr now = scene.pose(t), next = scene.pose(t + 1.0 / scene.fps),
+                      rest = scene.restPose(t);
+        LevelSetSettings settings;
+        settings.voxelSize = scene.voxelSize;
+        const openvdb::FloatGrid::Ptr surface = buildLevelSet(*now, settings);
+        const openvdb::MaskTree shell = attributeShell(*surface, 2.0f);
+        std::vector<Vec3> points;
+        for (auto v = shell.cbeginValueOn(); v; ++v)
+            points.push_back(worldOf(*surface, v.getCoord()));
+        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest, points,
+                                               "preview frame " + std::to_string(frame));
     }
 }
 
@@ -302,7 +327,8 @@ TEST(Correspondence, FlatFormGivesTheTreeWalksAnswersOnRandomTrackScenes) {
         const double t = scene.timeOfFrame(1 + int(rng() % 23));
         const NodePtr now = scene.pose(t), next = scene.pose(t + 1.0 / scene.fps),
                       rest = scene.pose(0.0);
-        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest, rng, text);
+        expectFlatCorrespondenceIsTheTreeWalks(*now, *next, *rest,
+                                               pointsNearSurface(*now, rng, 1500), text);
     }
 }
 
