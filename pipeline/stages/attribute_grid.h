@@ -12,15 +12,28 @@
 
 namespace blobflow {
 
-/// A Vec3SGrid on the attributeShell `shell` of `surface`, named `name`, with value(leaf, n, p)
-/// at the world position p of every voxel of the shell: the n-th voxel of the leaf-th leaf in
-/// LeafManager order (in parallel over leaves; each voxel independent).
+/// A Vec3SGrid of zeros on the attributeShell `shell` of `surface`, named `name`, in its
+/// transform: its voxels are filled leaf by leaf.
+inline openvdb::Vec3SGrid::Ptr emptyAttributeGrid(const openvdb::FloatGrid& surface,
+                                                  const openvdb::MaskTree& shell,
+                                                  const char* name) {
+    auto grid = openvdb::Vec3SGrid::create(
+        std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy()));
+    grid->setTransform(surface.transform().copy());
+    grid->setName(name);
+    grid->setGridClass(openvdb::GRID_UNKNOWN);
+    grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
+    return grid;
+}
+
+/// emptyAttributeGrid with value(leaf, n, p) at the world position p of every voxel of the
+/// shell: the n-th voxel of the leaf-th leaf in LeafManager order (in parallel over leaves;
+/// each voxel independent).
 template <class F>
 openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
                                       const openvdb::MaskTree& shell, const char* name, F value) {
-    auto tree =
-        std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy());
-    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(*tree);
+    openvdb::Vec3SGrid::Ptr grid = emptyAttributeGrid(surface, shell, name);
+    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(grid->tree());
     const openvdb::math::Transform& xf = surface.transform();
     leaves.foreach ([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t i) {
         for (auto v = leaf.beginValueOn(); v; ++v) {
@@ -28,11 +41,6 @@ openvdb::Vec3SGrid::Ptr attributeGrid(const openvdb::FloatGrid& surface,
             v.setValue(value(i, v.pos(), Vec3(p.x(), p.y(), p.z())));
         }
     });
-    auto grid = openvdb::Vec3SGrid::create(tree);
-    grid->setTransform(surface.transform().copy());
-    grid->setName(name);
-    grid->setGridClass(openvdb::GRID_UNKNOWN);
-    grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
     return grid;
 }
 

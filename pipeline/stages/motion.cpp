@@ -60,9 +60,8 @@ MotionGrids buildMotionGrids(const MotionPoses& poses, const openvdb::FloatGrid&
     if (poses.next && !(poses.dtSeconds > 0.0))
         throw std::invalid_argument("motion grids: the time step must be > 0 seconds");
     MotionGrids out;
-    const auto zero = [](size_t, openvdb::Index, const Vec3&) { return openvdb::Vec3s(0.0f); };
-    if (poses.next) out.velocity = attributeGrid(surface, shell, "vel", zero);
-    if (poses.rest) out.rest = attributeGrid(surface, shell, "rest", zero);
+    if (poses.next) out.velocity = emptyAttributeGrid(surface, shell, "vel");
+    if (poses.rest) out.rest = emptyAttributeGrid(surface, shell, "rest");
     if (!out.velocity && !out.rest) return out;
     const FlatTree now(*poses.now);
     const std::optional<FlatTree> next =
