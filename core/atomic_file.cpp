@@ -3,6 +3,8 @@
 #include "core/io_error.h"
 
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <xxhash.h>
 
@@ -11,6 +13,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <new>
 #include <sstream>
@@ -21,16 +24,84 @@ namespace blobflow {
 namespace {
 
 /// host.pid: farm tasks on several machines may share a folder, and pids repeat across hosts.
-std::string uniqueSuffix() {
+std::string uniqueSuffix() { return temporaryHostName() + "." + std::to_string(::getpid()); }
+
+void syncFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) throw IoError(path + ": cannot open for sync: " + std::strerror(errno));
+    const int syncResult = ::fsync(fd);
+    ::close(fd);
+    if (syncResult != 0) throw IoError(path + ": cannot sync: " + std::strerror(errno));
+}
+
+/// Whether `path` is a regular file of `size` bytes whose content hash is `hash`.
+bool holdsBytes(const std::string& path, uint64_t size, const std::string& hash) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode) || uint64_t(st.st_size) != size)
+        return false;
+    try {
+        return hashFile(path).second == hash;
+    } catch (const IoError&) {
+        return false;  // unreadable: replaced
+    }
+}
+
+/// The writer's pid in the name of a temporary file of `host` (NAME.tmp.HOST.PID,
+/// NAME.spool.HOST.PID.N); 0 for any other name.
+pid_t temporaryWriter(const std::string& name, const std::string& host) {
+    const auto digits = [](const std::string& s) {
+        return !s.empty() && s.size() <= 9 &&
+               s.find_first_not_of("0123456789") == std::string::npos;
+    };
+    for (const bool spool : {false, true}) {
+        const std::string mark = (spool ? ".spool." : ".tmp.") + host + ".";
+        const size_t at = name.rfind(mark);
+        if (at == std::string::npos || at == 0) continue;
+        std::string pid = name.substr(at + mark.size());
+        if (spool) {
+            const size_t dot = pid.find('.');
+            if (dot == std::string::npos || !digits(pid.substr(dot + 1))) continue;
+            pid.resize(dot);
+        }
+        if (digits(pid)) return static_cast<pid_t>(std::stol(pid));
+    }
+    return 0;
+}
+
+}  // namespace
+
+std::string temporaryHostName() {
     char host[256] = {0};
     if (::gethostname(host, sizeof host - 1) != 0 || host[0] == 0)
         std::snprintf(host, sizeof host, "host");
     for (char* c = host; *c; ++c)
         if (*c == '/' || *c == ' ') *c = '_';
-    return std::string(host) + "." + std::to_string(::getpid());
+    return host;
 }
 
-}  // namespace
+// A temporary file is its writer's for as long as the writer runs, and its name holds the
+// writer's host and pid. One of this host whose pid runs no process is stale: its writer was
+// killed (SIGKILL, a pre-empted farm task), and it goes. One whose pid runs is kept, even where
+// that pid has since been reused by another process: a leftover that a later stage removes,
+// never the file of a live writer (another shard writing the same folder) lost. One of another
+// host is kept as well: that host's processes cannot be seen from here, and a task there may be
+// writing it now; a stage run on that host removes it. Containers that share a host name but
+// not a pid namespace would see each other's writers as dead: each container needs its own host
+// name (Docker's and Slurm's default).
+std::vector<std::string> removeStaleTemporaries(const std::string& dir) {
+    const std::string host = temporaryHostName();
+    std::vector<std::string> removed;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        const pid_t pid = temporaryWriter(name, host);
+        if (pid <= 0 || !e.is_regular_file(ec)) continue;
+        if (::kill(pid, 0) == 0 || errno == EPERM) continue;  // the writer runs
+        if (std::filesystem::remove(e.path(), ec)) removed.push_back(name);
+    }
+    std::sort(removed.begin(), removed.end());
+    return removed;
+}
 
 AtomicFile::AtomicFile(std::string targetPath, FileSync sync)
     : mTarget(std::move(targetPath)), mTemp(mTarget + ".tmp." + uniqueSuffix()), mSync(sync) {}
@@ -40,18 +111,18 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::commit() {
-    if (mSync == FileSync::BeforeRename) {
-        // fsync so that a crash after the rename cannot leave a renamed but empty file.
-        const int fd = ::open(mTemp.c_str(), O_RDONLY);
-        if (fd < 0) throw IoError(mTemp + ": cannot open for sync: " + std::strerror(errno));
-        const int syncResult = ::fsync(fd);
-        ::close(fd);
-        if (syncResult != 0) throw IoError(mTemp + ": cannot sync: " + std::strerror(errno));
-    }
+    // fsync so that a crash after the rename cannot leave a renamed but empty file.
+    if (mSync == FileSync::BeforeRename) syncFile(mTemp);
     if (std::rename(mTemp.c_str(), mTarget.c_str()) != 0)
         throw IoError(mTarget +
                       ": cannot rename temporary file into place: " + std::strerror(errno));
     mCommitted = true;
+}
+
+void AtomicFile::discard() {
+    std::remove(mTemp.c_str());
+    mCommitted = true;
+    if (mSync == FileSync::BeforeRename) syncFile(mTarget);
 }
 
 std::pair<uint64_t, std::string> hashFile(const std::string& path) {
@@ -116,6 +187,7 @@ void AtomicWriter::write(const void* data, size_t bytes) {
             throw IoError(mFile.targetPath() +
                           ": write failed (disk full?): " + std::strerror(errno));
         mHash.add(p, n);
+        mSize += n;
         p += n;
         bytes -= n;
     }
@@ -139,8 +211,12 @@ std::string AtomicWriter::commit() {
     const bool closeFailed = std::fclose(mOut) != 0;
     mOut = nullptr;
     if (failed || closeFailed) throw IoError(mFile.targetPath() + ": write failed (disk full?)");
-    mFile.commit();
-    return mHash.hex();
+    std::string hash = mHash.hex();
+    if (holdsBytes(mFile.targetPath(), mSize, hash))
+        mFile.discard();
+    else
+        mFile.commit();
+    return hash;
 }
 
 SpoolFile::SpoolFile(const std::string& besidePath) {

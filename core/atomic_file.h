@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
 struct XXH3_state_s;  // xxhash.h
 
@@ -63,6 +64,9 @@ public:
     /// Flushes the temporary file to disk (FileSync::BeforeRename) and renames it over the
     /// target. @throw IoError if the sync or the rename fails.
     void commit();
+    /// Removes the temporary file and leaves the target as it is (it holds the bytes already),
+    /// synced as commit() would. @throw IoError if the sync fails.
+    void discard();
 
 private:
     std::string mTarget;
@@ -95,14 +99,17 @@ public:
     /// Everything written to the spool so far. @throw IoError.
     void append(SpoolFile& spool);
     /// @return the content hash of every byte written (ContentHash::hex), so that records need
-    /// not read the file back. @throw IoError if a write failed or the rename fails;
-    /// FrameInterrupted (before the sync and the rename).
+    /// not read the file back. A target that holds these very bytes already is left as it is,
+    /// its inode and modification time too (synced, where the sync is asked for): a stage run
+    /// again over an unchanged folder replaces no file. @throw IoError if a write failed or the
+    /// rename fails; FrameInterrupted (before the sync and the rename).
     std::string commit();
 
 private:
     AtomicFile mFile;
     std::FILE* mOut = nullptr;
     ContentHash mHash;
+    uint64_t mSize = 0;
     openvdb::util::NullInterrupter* mInterrupter;
 };
 
@@ -138,5 +145,14 @@ std::string writeFileAtomically(const std::string& path, const std::string& byte
 
 /// Reads a whole file. @throw IoError if it cannot be read.
 std::string readFile(const std::string& path);
+
+/// This host's name as the temporary files' names hold it (`TARGET.tmp.HOST.PID`).
+std::string temporaryHostName();
+
+/// Removes from `dir` the temporary files that a blobflow process killed while writing left there
+/// (an AtomicFile's `TARGET.tmp.HOST.PID`, a SpoolFile's `BESIDE.spool.HOST.PID.N`): those of
+/// this host whose process no longer runs; a live writer's (another shard's) are kept, and so
+/// are other hosts'. @return the names of the files removed; none where `dir` cannot be listed.
+std::vector<std::string> removeStaleTemporaries(const std::string& dir);
 
 }  // namespace blobflow

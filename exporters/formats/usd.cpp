@@ -575,7 +575,10 @@ struct UsdStageWriter::Impl {
     openvdb::util::NullInterrupter* interrupter = nullptr;
     FileSync sync = FileSync::BeforeRename;
     std::vector<int> frames;
-    std::vector<std::string> assets;  ///< per frame, the .vdb's asset literal (@@ for none)
+    /// The frames with a .vdb and its asset literal: a frame without one has no Volume sample
+    /// (an empty asset path @@ would show no volume there, and say nothing of why).
+    std::vector<int> volumeFrames;
+    std::vector<std::string> assets;
     bool anyVdb = false;
     /// Meshes without groups make one prim "surface_mesh"; with groups, one per group. Which, is
     /// known at the first frame with faces; frames before it (no faces) are backfilled.
@@ -623,7 +626,7 @@ void UsdStageWriter::add(const UsdFrame& f) {
                 : "usd: frame " + std::to_string(f.frame) + " comes after frame " +
                       std::to_string(m.frames.back()));
     checkFrame(f);
-    const std::string asset = assetPath(f.vdbPath);
+    const std::string asset = f.vdbPath.empty() ? std::string() : assetPath(f.vdbPath);
     const Mesh& mesh = f.mesh;
     const bool grouped = !mesh.groupNames.empty();
     if (grouped && !m.groupedFrame) m.groupedFrame = f.frame;
@@ -660,7 +663,10 @@ void UsdStageWriter::add(const UsdFrame& f) {
         }
     }
     m.frames.push_back(f.frame);
-    m.assets.push_back(asset);
+    if (!asset.empty()) {
+        m.volumeFrames.push_back(f.frame);
+        m.assets.push_back(asset);
+    }
     m.anyVdb = m.anyVdb || !f.vdbPath.empty();
 }
 
@@ -682,7 +688,7 @@ std::string UsdStageWriter::finish() {
     head.line(")");
     head.line("{");
     UsdaText volume(1);  // one level deep, inside the root
-    if (m.anyVdb) writeVolume(volume, m.assets, m.frames, "/" + root + "/volume", settings);
+    if (m.anyVdb) writeVolume(volume, m.assets, m.volumeFrames, "/" + root + "/volume", settings);
 
     AtomicWriter out(m.path, m.interrupter, m.sync);
     out.write(head.take());

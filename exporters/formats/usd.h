@@ -61,7 +61,8 @@ struct UsdStageSettings {
     bool materials = false;
     /// The translucent parts by group name (Mesh::groupNames); the others are opaque.
     std::map<std::string, Translucency> translucency;
-    bool volume = false;  ///< the Volume prim likewise (a frame without a .vdb gets @@)
+    /// The Volume prim likewise; a frame without a .vdb has no sample of its filePath.
+    bool volume = false;
 };
 
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples
@@ -101,7 +102,7 @@ private:
 /// Texture coordinates likewise, as the indexed face-varying primvar `texCoord2f[] primvars:st`
 /// with `int[] primvars:st:indices` (one index per face corner), split on uv seams
 /// (splitUvSeams): USD's way to give a seam two uvs without splitting the points.
-/// The Volume prim is written when any frame has a vdbPath (a frame without one gets @@).
+/// The Volume prim is written when any frame has a vdbPath (a frame without one has no sample).
 /// The output is deterministic: the same input gives the same bytes. `interrupter` (may be null)
 /// is polled as the text is made and written.
 /// @throw IoError if it cannot be written, FrameInterrupted on a stop (the target is then left as
