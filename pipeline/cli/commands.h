@@ -39,6 +39,10 @@ struct CommonOptions {
     int threads = 0;
     bool allowMissing = false;
     std::vector<int> missing;  ///< the frames left out with --allow-missing
+    /// Files their frames' records list that are gone, gone on without with --allow-missing.
+    std::vector<std::string> missingFiles;
+    /// Stale temporary files of killed runs that the stage removed from its folder.
+    std::vector<std::string> removedTemporaries;
 
     /// The stages that read a cache folder refuse a hole in the shot unless told to go on.
     void addAllowMissing(CLI::App* cmd) {
@@ -46,13 +50,28 @@ struct CommonOptions {
                       "go on without the frames that lack their files (named on stderr)");
     }
 
-    /// Names the frames left out with --allow-missing (also with --quiet).
+    /// Names the frames left out with --allow-missing, and the files the others went on without
+    /// (also with --quiet).
     void warnMissing(const char* command) const {
         if (!missing.empty())
             std::cerr << "blobflow " << command << ": warning: frame"
                       << (missing.size() > 1 ? "s " : " ") << frameList(missing)
                       << (missing.size() > 1 ? " are" : " is")
                       << " missing; left out (--allow-missing)\n";
+        for (const std::string& file : missingFiles)
+            std::cerr << "blobflow " << command << ": warning: " << file
+                      << " is missing, though its frame's record lists it; the frame goes on "
+                         "without it (--allow-missing)\n";
+    }
+
+    /// Says how many stale temporary files the stage removed (also with --quiet: a folder's
+    /// files changed).
+    void sayRemovedTemporaries(const char* command) const {
+        if (removedTemporaries.empty()) return;
+        const size_t n = removedTemporaries.size();
+        std::cerr << "blobflow " << command << ": removed " << n << " temporary file"
+                  << (n > 1 ? "s" : "") << " left by a blobflow process that no longer runs ("
+                  << removedTemporaries.front() << (n > 1 ? ", ..." : "") << ")\n";
     }
 
     void addTo(CLI::App* cmd, bool withShard) {
@@ -69,16 +88,18 @@ struct CommonOptions {
 
     /// The options every stage runner takes, from these; the stage's own are added by its
     /// command.
-    void fill(StageCommon& o, Progress& p) const {
+    void fill(StageCommon& o, Progress& p) {
         if (!frames.empty()) o.frames = parseFrameRange(frames);
         if (!shard.empty()) o.shard = parseShard(shard);
         o.progress = &p;
+        o.removedTemporaries = &removedTemporaries;
     }
     /// The same for a stage over a cache folder, with --allow-missing.
     void fill(CacheStageCommon& o, Progress& p) {
         fill(static_cast<StageCommon&>(o), p);
         o.allowMissing = allowMissing;
         o.missing = &missing;  // filled by the stage, named by warnMissing
+        o.missingFiles = &missingFiles;
     }
 
     bool showProgress() const { return !quiet && (progress || stderrIsTerminal()); }

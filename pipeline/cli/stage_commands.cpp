@@ -37,6 +37,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     const std::string& outDir = a.outDir;
     if (levelsetOnly) {
         const auto frames = runLevelsetStage(scene, outDir, o);
+        common.sayRemovedTemporaries("levelset");
         const FrameRange range{scene.frameStart, scene.frameEnd};
         const size_t total =
             selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr)
@@ -52,6 +53,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
         return kExitOk;
     }
     const RunSummary s = runAll(scene, outDir, o);
+    common.sayRemovedTemporaries("run");
     if (s.interrupted) {
         std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
                                          s.frames.empty() ? 0 : s.frames.back())
@@ -115,6 +117,7 @@ Command addLevelset(CLI::App& app, CommonOptions& common) {
 /// them.
 int sayDone(const char* stage, const std::vector<int>& frames, const Interrupter& stop,
             const CommonOptions& common, const std::string& dir) {
+    common.sayRemovedTemporaries(stage);
     if (stop.heeded()) {  // a stop after the stage's last frame changes nothing
         std::cerr << "blobflow " << stage << ": stopped by "
                   << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "

@@ -72,11 +72,18 @@ std::optional<MeshBounds> shotBounds(const Scene& scene) {
 
 }  // namespace
 
+void clearStaleTemporaries(const std::string& dir, const StageCommon& o) {
+    const std::vector<std::string> removed = removeStaleTemporaries(dir);
+    if (o.removedTemporaries)
+        o.removedTemporaries->insert(o.removedTemporaries->end(), removed.begin(), removed.end());
+}
+
 std::vector<int> startSceneCache(const Scene& scene, const std::string& dir,
                                  CacheManifest& manifest, const LevelsetOptions& options) {
     const std::vector<int> frames = framesOf(manifest, options);
     manifest.bounds = shotBounds(scene);  // poses every frame: a bad scene writes nothing
     if (!options.force) checkLevelSetMemory(scene, frames);
+    clearStaleTemporaries(dir, options);
     writeManifest(dir, manifest);
     return frames;
 }

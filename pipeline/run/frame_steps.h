@@ -54,9 +54,14 @@ bool stopRequested(const StageCommon& o);
 /// The progress line "STAGE done/total frame ####", when there is progress.
 void report(const StageCommon& o, const char* stage, size_t done, size_t total, int frame);
 
+/// Removes the stale temporary files of killed blobflow processes from `dir`, the folder a stage
+/// is about to write into (removeStaleTemporaries), adding their names to o.removedTemporaries.
+void clearStaleTemporaries(const std::string& dir, const StageCommon& o);
+
 /// A scene's cache folder made ready for `levelset` and `run`: `manifest` (the scene's, with any
 /// overrides made) given the shot's bounds (shotBounds, which poses every frame: a bad scene
-/// writes nothing), the memory estimate checked unless options.force, the manifest written.
+/// writes nothing), the memory estimate checked unless options.force, the stale temporary files
+/// of killed runs removed, the manifest written.
 /// @return the frames the options select.
 std::vector<int> startSceneCache(const Scene& scene, const std::string& dir,
                                  CacheManifest& manifest, const LevelsetOptions& options);

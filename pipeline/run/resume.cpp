@@ -182,7 +182,8 @@ IntactFile FrameRecords::readIntact(int frame, const std::vector<std::string>& f
     std::vector<std::string> names;
     for (const std::string& f : files) names.push_back(fileNameOf(f));
     IntactFile found;
-    found.holds = intact(frame, nullptr, names, fileNameOf(keep), &found.bytes);
+    found.holds =
+        intact(frame, nullptr, names, keep.empty() ? keep : fileNameOf(keep), &found.bytes);
     if (!found.holds) found.bytes.reset();
     return found;
 }
@@ -194,23 +195,27 @@ bool FrameRecords::intact(int frame, const FrameKey* key, const std::vector<std:
     try {
         const Json j = Json::parse(readFile(path));
         if (j.value("schema", "") != kSchema || j.value("version", 0) != kVersion) return false;
-        // Without its key, a later stage rewrote one of the frame's files (addLater).
-        if (!j.contains("key") || (key && j.at("key") != keyJson(*key))) return false;
+        // Without its key, a later stage rewrote one of the frame's files (addLater): the frame
+        // is no longer its stage's output, nor a farm task's glTF part of it.
+        if (key && (!j.contains("key") || j.at("key") != keyJson(*key))) return false;
+        if (!j.contains("key")) kept = nullptr;
         const Json& files = j.at("files");
+        const Json later = j.value("later", Json::object());
+        if (!files.is_object() || files.empty() || !later.is_object()) return false;
         for (const std::string& name : listed)
-            if (!files.contains(name)) return false;
-        if (!files.is_object() || files.empty()) return false;
-        for (auto it = files.begin(); it != files.end(); ++it) {
-            const std::string file = mCache.dir() + "/" + it.key();
-            if (!fileExists(file)) return false;
-            if (kept && it.key() == keep) {
-                std::string bytes = readFile(file);  // used as it is: read once, hashed as read
-                if (contentHash(bytes) != it->get<std::string>()) return false;
-                *kept = std::move(bytes);
-            } else if (hashFile(file).second != it->get<std::string>()) {
-                return false;
+            if (!files.contains(name) && !later.contains(name)) return false;
+        for (const Json* section : {&files, &later})
+            for (auto it = section->begin(); it != section->end(); ++it) {
+                const std::string file = mCache.dir() + "/" + it.key();
+                if (!fileExists(file)) return false;
+                if (kept && section == &files && it.key() == keep) {
+                    std::string bytes = readFile(file);  // used as it is: read once, hashed
+                    if (contentHash(bytes) != it->get<std::string>()) return false;
+                    *kept = std::move(bytes);
+                } else if (hashFile(file).second != it->get<std::string>()) {
+                    return false;
+                }
             }
-        }
         return true;
     } catch (const std::exception&) {
         return false;  // torn, foreign or hand-edited: the frame is simply redone
@@ -230,7 +235,7 @@ std::optional<FrameRecordFiles> FrameRecords::read(int frame) const {
     return parseFrameRecord(readFile(path), path);
 }
 
-void FrameRecords::addLater(int frame,
+bool FrameRecords::addLater(int frame,
                             const std::vector<std::pair<std::string, std::string>>& hashed) const {
     const std::string path = recordPath(frame);
     Json j = {
@@ -239,7 +244,7 @@ void FrameRecords::addLater(int frame,
         read(frame);  // a damaged record is refused, not overwritten
         j = Json::parse(readFile(path));
     }
-    bool changed = false;
+    bool changed = false, replaced = false;
     const Json sizes = sizesOf(hashed);
     for (const auto& [file, hash] : hashed) {
         const std::string name = fileNameOf(file);
@@ -247,15 +252,19 @@ void FrameRecords::addLater(int frame,
             if (j["files"][name] == hash) continue;
             j["files"].erase(name);
             j.erase("key");
-        } else if (j.contains("later") && j["later"].value(name, "") == hash &&
-                   j.contains("sizes") && j["sizes"].value(name, Json()) == sizes[name]) {
-            continue;
+            replaced = true;
+        } else if (j.contains("later") && j["later"].contains(name)) {
+            if (j["later"][name] == hash && j.contains("sizes") &&
+                j["sizes"].value(name, Json()) == sizes[name])
+                continue;
+            replaced = replaced || j["later"][name] != hash;
         }
         j["later"][name] = hash;
         j["sizes"][name] = sizes[name];
         changed = true;
     }
     if (changed) writeFileAtomically(path, j.dump(2) + "\n");
+    return replaced;
 }
 
 void FrameRecords::forget(int frame, const std::string& file) const {

@@ -80,14 +80,17 @@ public:
     /// True when the frame's record exists, its key equals `key` and every file it lists exists
     /// with its recorded content hash. Any unreadable or malformed record counts as incomplete.
     bool isComplete(int frame, const FrameKey& key) const;
-    /// True when the frame's record lists `file` and every file it lists still has its recorded
-    /// content hash (whatever made them): `file` was made from the frame's files as they are.
+    /// True when the frame's record lists `file` (as its stage's or a later stage's) and every
+    /// file it lists still has its recorded content hash (whatever made them): `file` was made
+    /// from the frame's files as they are. (A stage that changes a frame's mesh removes the
+    /// files made from the old one, and takes them off the record.)
     bool holdsIntact(int frame, const std::string& file) const;
     /// The same for several files at once (one pass over the frame's files).
     bool holdsIntact(int frame, const std::vector<std::string>& files) const;
     /// holdsIntact(frame, files), and the bytes of `keep` (a path in the folder) when it holds
-    /// and the record lists `keep` too: one pass over the frame's files in which `keep` is read
-    /// once, its bytes hashed as they are read (a farm task's glTF part, used as it is).
+    /// and the record, with its key, lists `keep` among its stage's files: one pass over the
+    /// frame's files in which `keep` is read once, its bytes hashed as they are read (a farm task's
+    /// glTF part, used as it is).
     IntactFile readIntact(int frame, const std::vector<std::string>& files,
                           const std::string& keep) const;
     /// Records the frame as complete: hashes each file (paths inside the cache folder) as it is
@@ -106,8 +109,9 @@ public:
     /// (one without a key, if the frame has none). A file the key's stage wrote, rewritten with
     /// other bytes, moves to "later" and the key goes: the frame is no longer its stage's output
     /// as it was, and a resumed run redoes it. Unchanged files leave the record as it is.
-    /// @throw IoError.
-    void addLater(int frame, const std::vector<std::pair<std::string, std::string>>& hashed) const;
+    /// @return whether the record listed one of the files with other bytes (the file was made
+    /// anew, unlike what was made from it). @throw IoError.
+    bool addLater(int frame, const std::vector<std::pair<std::string, std::string>>& hashed) const;
     /// Drops a removed file (a path in the folder) from the frame's record, where it is listed.
     void forget(int frame, const std::string& file) const;
 

@@ -171,6 +171,16 @@ MeshBounds exportBox(const CacheReader& reader, const std::vector<int>& frames) 
     return box;
 }
 
+/// A frame's mesh or subdivision made anew with other bytes: the files made from the old one
+/// (`stale`: its subdivision, a farm task's glTF part, the USD clip) are removed and taken off
+/// the frame's record, so that no record vouches for them.
+void dropStale(const CacheReader& reader, int frame, const std::vector<std::string>& stale) {
+    for (const std::string& path : stale) {
+        std::remove(path.c_str());
+        reader.records().forget(frame, path);
+    }
+}
+
 }  // namespace
 
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
@@ -205,14 +215,17 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     const std::string thin =
         attributeShellWarning("mesh", dir, m, settings.adaptivity, m.subdivideLevels);
     if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
+    clearStaleTemporaries(dir, options);
     return eachFrame(frames, "mesh", options, [&](int frame) {
         const VdbFrame vdb = readCacheVdb(reader, frame, /*verified=*/true);
         const LevelsetFrame levelset{vdb.surface,  vdb.color,    vdb.uv,  nullptr,
                                      vdb.creature, vdb.velocity, vdb.rest};
         const Mesh mesh = meshFrame(levelset, settings);
         // Given up while written, the mesh cache is left as it was.
-        reader.records().addLater(frame,
-                                  {writeMeshFile(cache.meshPath(frame), mesh, &interrupter)});
+        if (reader.records().addLater(frame,
+                                      {writeMeshFile(cache.meshPath(frame), mesh, &interrupter)}))
+            dropStale(reader, frame,
+                      {cache.subdPath(frame), cache.gltfPartPath(frame), cache.clipPath(frame)});
     });
 }
 
@@ -231,6 +244,7 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
     const std::string thin =
         attributeShellWarning("subdivide", dir, m, m.adaptivity, settings.levels);
     if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
+    clearStaleTemporaries(dir, options);
     if (settings.levels != m.subdivideLevels) {
         // The shot's levels from now on: the later stages subdivide a frame without a cache so.
         CacheManifest changed = m;
@@ -238,23 +252,18 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
         writeManifest(dir, changed);
     }
     return eachFrame(frames, "subdivide", options, [&](int frame) {
+        bool changed = settings.levels != m.subdivideLevels;
         if (settings.levels > 0) {
             const Mesh subdivided =
                 subdivideFrame(reader.mesh(frame, meshOf(frame)), settings, meshOf(frame));
             // Given up while written, the subdivision cache is left as it was.
-            reader.records().addLater(
+            changed |= reader.records().addLater(
                 frame, {writeMeshFile(cache.subdPath(frame), subdivided, &interrupter)});
         } else {  // as `run`: the mesh is the final one; a stale subdivision would shadow it
-            std::remove(cache.subdPath(frame).c_str());
-            reader.records().forget(frame, cache.subdPath(frame));
+            dropStale(reader, frame, {cache.subdPath(frame)});
         }
-        if (settings.levels != m.subdivideLevels) {
-            // The final mesh changed: a farm task's glTF part and clip of the old one are stale.
-            for (const std::string& stale : {cache.gltfPartPath(frame), cache.clipPath(frame)}) {
-                std::remove(stale.c_str());
-                reader.records().forget(frame, stale);
-            }
-        }
+        // The final mesh changed: a farm task's glTF part and clip of the old one are stale.
+        if (changed) dropStale(reader, frame, {cache.gltfPartPath(frame), cache.clipPath(frame)});
     });
 }
 
@@ -271,8 +280,12 @@ std::vector<int> runExportStage(const std::string& dir, const ExportOptions& opt
         d.message = "no meshed frames to export: run `blobflow mesh " + dir + "` first";
         throw ConfigError({d});
     }
+    // A frame whose record lists its .vdb needs it: else its Volume would have no level set.
+    const auto vdbOf = [&](int f) { return cache.vdbPath(f); };
+    framesLosingListedFile(reader, frames, vdbOf, options.allowMissing, options.missingFiles);
     const bool volume = std::any_of(frames.begin(), frames.end(),
                                     [&](int frame) { return fileExists(cache.vdbPath(frame)); });
+    clearStaleTemporaries(dir, options);
     StageInterrupter interrupter(options.interrupter);
     ShotExporter exporter(m, cache, exportBox(reader, frames), volume, /*shotFiles=*/true,
                           &interrupter);
@@ -299,7 +312,12 @@ std::vector<int> runExportStage(const std::string& dir, const ExportOptions& opt
             // The .vdb too where the glTF side reads its roughness (prepare).
             if (readsVdb && fileExists(cache.vdbPath(frame)))
                 reader.verify(frame, cache.vdbPath(frame));
-            return exporter.prepare(frame, finalMesh(reader, frame), nullptr, clip && intact.holds);
+            ShotExporter::Frame f =
+                exporter.prepare(frame, finalMesh(reader, frame), nullptr, clip && intact.holds);
+            // The clip written anew goes on the frame's record, which then vouches for it: the
+            // next export keeps it, and a resumed `run` finds the frame as it made it.
+            if (f.clipHash) records.addLater(frame, {{*clip, *f.clipHash}});
+            return f;
         },
         [&](ShotExporter::Frame f) {
             report(options, "export", done, frames.size(), f.frame);
@@ -328,6 +346,9 @@ std::vector<FrameCheck> runCheckStage(const std::string& dir, const CheckOptions
     const std::vector<int> frames = cacheFrames(
         reader, options, [&](int f) { return finalMeshPath(cache, f); },
         "mesh " + filePattern(cache.meshPath(m.frameStart)));
+    framesLosingListedFile(
+        reader, frames, [&](int f) { return cache.vdbPath(f); }, options.allowMissing,
+        options.missingFiles);
     // A few frames at a time in parallel, reported in frame order (the first damaged frame's
     // error, whatever the thread count). A stop ends it between frames or inside a frame's
     // analysis: the caller sees it in its interrupter (heeded) and reports no checks.

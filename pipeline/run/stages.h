@@ -28,15 +28,21 @@ struct StageCommon {
     /// are written (each left as it was), write nothing more (no partial .glb or .usda) and
     /// return the frames complete so far. May be null.
     const Interrupter* interrupter = nullptr;
+    /// The stale temporary files of killed blobflow processes (removeStaleTemporaries) that the
+    /// stage removed from the folder it writes into, before its first write. May be null.
+    std::vector<std::string>* removedTemporaries = nullptr;
 };
 
 /// The stages over a cache folder read each file verified against its frame's record
 /// (pipeline/run/verify.h) and refuse a selected frame without the files they read (a hole in
 /// the shot, CacheFileError), unless allowMissing: then they go on without it, adding it to
-/// `missing` (may be null).
+/// `missing` (may be null). A file that a frame's record lists is required too (a .vdb gone
+/// from a frame that has its mesh); with allowMissing, the frame goes on without it, and the
+/// file is added to `missingFiles` (may be null).
 struct CacheStageCommon : StageCommon {
     bool allowMissing = false;
     std::vector<int>* missing = nullptr;
+    std::vector<std::string>* missingFiles = nullptr;
 };
 
 /// `levelset` (and `run`, whose options add to these).

@@ -42,7 +42,7 @@ std::string CacheReader::remakeCommand(const std::string& path, const std::strin
     return (hasLevelSet ? "" : levelset + "` then `") + stage + dir + " --frames " + frames;
 }
 
-std::optional<RecordedFile> CacheReader::entry(int frame, const std::string& path) const {
+std::optional<RecordedFile> CacheReader::recorded(int frame, const std::string& path) const {
     std::optional<FrameRecordFiles> record;
     try {
         record = mRecords.read(frame);
@@ -54,13 +54,30 @@ std::optional<RecordedFile> CacheReader::entry(int frame, const std::string& pat
     }
     if (!record) return std::nullopt;
     const RecordedFile* f = record->find(fileName(path));
-    if (!f) return std::nullopt;
-    if (!fileExists(path))
-        throw CacheFileError(path + ": frame " + std::to_string(frame) +
-                             ": missing, though the frame's record " +
-                             fileName(mRecords.recordPath(frame)) + " lists it: remake it with `" +
-                             remakeCommand(path, std::to_string(frame)) + "`");
-    return *f;
+    return f ? std::optional(*f) : std::nullopt;
+}
+
+std::optional<RecordedFile> CacheReader::entry(int frame, const std::string& path) const {
+    std::optional<RecordedFile> f = recorded(frame, path);
+    if (f && !fileExists(path)) throw lost(frame, path);
+    return f;
+}
+
+bool CacheReader::lostListed(int frame, const std::string& path) const {
+    return !fileExists(path) && recorded(frame, path);
+}
+
+CacheFileError CacheReader::lost(int frame, const std::string& path) const {
+    std::error_code ec;
+    const auto status = std::filesystem::symlink_status(path, ec);
+    const std::string what = status.type() == std::filesystem::file_type::not_found ? "missing"
+                             : status.type() == std::filesystem::file_type::directory
+                                 ? "a directory, not a file"
+                                 : "not a regular file";
+    return CacheFileError(path + ": frame " + std::to_string(frame) + ": " + what +
+                          ", though the frame's record " + fileName(mRecords.recordPath(frame)) +
+                          " lists it: remake it with `" +
+                          remakeCommand(path, std::to_string(frame)) + "`");
 }
 
 void CacheReader::check(int frame, const std::string& path, uint64_t size,
@@ -170,6 +187,22 @@ std::vector<int> framesPresent(const CacheReader& reader, const std::vector<int>
     }
     if (missing) missing->insert(missing->end(), absent.begin(), absent.end());
     return present;
+}
+
+std::vector<int> framesLosingListedFile(const CacheReader& reader, const std::vector<int>& frames,
+                                        const std::function<std::string(int)>& pathOf,
+                                        bool allowMissing, std::vector<std::string>* missingFiles) {
+    std::vector<int> losing;
+    for (int frame : frames) {
+        const std::string path = pathOf(frame);
+        if (!reader.lostListed(frame, path)) continue;
+        if (!allowMissing)
+            throw CacheFileError(std::string(reader.lost(frame, path).what()) +
+                                 ", or pass --allow-missing to go on without it");
+        losing.push_back(frame);
+        if (missingFiles) missingFiles->push_back(path);
+    }
+    return losing;
 }
 
 }  // namespace blobflow

@@ -47,6 +47,13 @@ public:
     /// lists none).
     std::optional<CreatureState> creatureState(int frame) const;
 
+    /// Whether the frame's record lists `path` while no regular file is there (gone, or a
+    /// directory in its place). @throw CacheFileError for a damaged record.
+    bool lostListed(int frame, const std::string& path) const;
+    /// The error for such a file: the file, the frame, what is there and the command that
+    /// remakes it.
+    CacheFileError lost(int frame, const std::string& path) const;
+
     /// A file of the frame that a reader refused after its checks (`message` names it), with
     /// the frame and the command that remakes it.
     CacheFileError damaged(int frame, const std::string& path, const std::string& message) const;
@@ -60,6 +67,8 @@ private:
     void check(int frame, const std::string& path, uint64_t size, const std::string& hash) const;
     /// The record's entry for the file, null when unrecorded; checks a listed file exists.
     std::optional<RecordedFile> entry(int frame, const std::string& path) const;
+    /// The same without the check. @throw CacheFileError for a damaged record.
+    std::optional<RecordedFile> recorded(int frame, const std::string& path) const;
 
     CacheManifest mManifest;
     CacheDir mCache;
@@ -77,5 +86,13 @@ std::vector<int> framesPresent(const CacheReader& reader, const std::vector<int>
                                const std::function<std::string(int)>& pathOf,
                                const std::string& what, bool allowMissing,
                                std::vector<int>* missing);
+
+/// The frames of `frames` whose record lists the file `pathOf` names but that lack it (gone, or
+/// not a regular file): a frame's file is required by every stage that reads it. Unless
+/// `allowMissing`, @throw CacheFileError (CacheReader::lost) for the first; with it, each such
+/// file is added to `missingFiles` (may be null) and the frames are returned, to go on without it.
+std::vector<int> framesLosingListedFile(const CacheReader& reader, const std::vector<int>& frames,
+                                        const std::function<std::string(int)>& pathOf,
+                                        bool allowMissing, std::vector<std::string>* missingFiles);
 
 }  // namespace blobflow
