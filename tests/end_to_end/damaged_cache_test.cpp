@@ -1,8 +1,10 @@
-// Issue 21: damaged and incomplete cache folders. A corpus of damaged copies of one small
-// cache (truncated, garbled, zero-length, swapped between frames, missing, records edited,
-// mesh indices out of range, NaN coordinates, a manifest's voxel size changed), each run
-// through every stage that reads the damaged file: exit 2, the message, and no file of the
-// folder changed. And the structure check of a .vdb over every cut of a real file.
+// Damaged and incomplete cache folders. A corpus of damaged copies of one small cache
+// (truncated, garbled, zero-length, swapped between frames, missing, a directory in a frame
+// file's place, records edited or cut in half, a manifest missing or with another voxel size,
+// mesh indices out of range, NaN coordinates), each run through every stage that reads the
+// damaged file: exit 2, the message, and no file of the folder changed; and the temporary files
+// a killed run leaves, removed by the next stage that writes. And the structure check of a .vdb
+// over every cut of a real file.
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "exporters/formats/vdb_structure.h"
@@ -11,7 +13,11 @@
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -542,6 +548,229 @@ TEST(ReadIntact, GivesThePartsBytesOnlyFromAnIntactRecordThatListsIt) {
     writeFileAtomically(part, partBytes);
     records.addLater(1, {{mesh, contentHash(std::string("other mesh"))}});
     EXPECT_FALSE(records.readIntact(1, {}, part).holds);
+}
+
+}  // namespace
+}  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+// A frame's .vdb that its record lists is required by every stage that reads it: `mesh` and
+// `preview` find a hole, `check` and `export` (which used to go on without the level set, and
+// give the USD clip an empty asset path) the file its record lists. `subdivide` reads no .vdb.
+TEST_F(DamagedCache, AMissingVdbStopsEveryStageThatReadsIt) {
+    fs::remove(file("ball.0002.vdb"));
+    expectRefused(kVdbReaders, {"frame 2", "blobflow levelset ", "--frames 2`", "--allow-missing"});
+    expectRefused({"check", "export"},
+                  {file("ball.0002.vdb") +
+                       ": frame 2: missing, though the frame's record ball.0002.record.json lists "
+                       "it: remake it with `blobflow levelset ",
+                   "--frames 2`, or pass --allow-missing to go on without it"});
+    EXPECT_EQ(test::blobflow("subdivide " + mCache + " --quiet", 60).code, 0);
+    // `run` remakes that frame alone.
+    const test::Result run = test::blobflow("run " + *sDir / "ball.json" + " --out " + mCache, 120);
+    EXPECT_EQ(run.code, 0) << run.err;
+    EXPECT_NE(run.err.find("2 complete from an earlier run"), std::string::npos) << run.err;
+    EXPECT_TRUE(fs::is_regular_file(file("ball.0002.vdb")));
+}
+
+TEST_F(DamagedCache, ADirectoryInPlaceOfAFrameFileIsRefused) {
+    fs::remove(file("ball.0002.vdb"));
+    fs::create_directory(file("ball.0002.vdb"));
+    expectRefused({"mesh", "preview --sheet --png /dev/null/x.png"},
+                  {mCache + ": frame 2 of 1-3 has no level set ball.####.vdb", "--frames 2`"});
+    expectRefused({"check", "export"},
+                  {file("ball.0002.vdb") + ": frame 2: a directory, not a file, though the frame's "
+                                           "record ball.0002.record.json lists it",
+                   "--frames 2`"});
+    fs::remove(file("ball.0002.vdb"));
+    fs::copy(sDir->path() / "ref" / "ball.0002.vdb", file("ball.0002.vdb"));
+    fs::remove(file("ball_mesh.0003.ply"));
+    fs::create_directory(file("ball_mesh.0003.ply"));
+    expectRefused(kMeshReaders, {mCache + ": frame 3 of 1-3 has no mesh ball_mesh.####.ply",
+                                 "blobflow mesh " + mCache + " --frames 3`"});
+}
+
+TEST_F(DamagedCache, ARecordCutInHalfIsRefused) {
+    fs::resize_file(file("ball.0002.record.json"),
+                    fs::file_size(file("ball.0002.record.json")) / 2);
+    expectRefused({"mesh", "check", "export", "subdivide"},
+                  {file("ball.0002.record.json") + ": not a whole frame record: not JSON",
+                   "(frame 2): remake the frame with `blobflow levelset ",
+                   "delete the record to read its files unverified"});
+    // `run` takes it for a frame not made: it remakes frame 2 alone.
+    const test::Result run = test::blobflow("run " + *sDir / "ball.json" + " --out " + mCache, 120);
+    EXPECT_EQ(run.code, 0) << run.err;
+    EXPECT_NE(run.err.find("2 complete from an earlier run"), std::string::npos) << run.err;
+}
+
+TEST_F(DamagedCache, AMissingManifestIsRefused) {
+    fs::remove(file("blobflow.json"));
+    expectRefused({"mesh", "check", "export", "subdivide", "preview --sheet --png /dev/null/x.png"},
+                  {mCache +
+                   ": error: not a blobflow cache folder (no blobflow.json): run "
+                   "`blobflow levelset SCENE.json --out " +
+                   mCache + "` first"});
+}
+
+/// A pid that ran a process and runs none now.
+pid_t deadPid() {
+    const pid_t pid = fork();
+    if (pid == 0) _exit(0);
+    waitpid(pid, nullptr, 0);
+    return pid;
+}
+
+// The temporary files a killed blobflow left are removed by the next stage that writes into the
+// folder, which says so; those of a live process (another shard) and of another host stay.
+TEST_F(DamagedCache, AStaleTemporaryFileIsRemovedByTheNextStageThatWrites) {
+    const std::string host = temporaryHostName();
+    const std::string scene = *sDir / "ball.json";
+    for (const std::string& command :
+         {"mesh " + mCache, "subdivide " + mCache, "export " + mCache,
+          "levelset " + scene + " --out " + mCache, "run " + scene + " --out " + mCache}) {
+        SCOPED_TRACE(command);
+        const std::string dead =
+                              "ball.0002.record.json.tmp." + host + "." + std::to_string(deadPid()),
+                          spool = "ball.glb.spool." + host + "." + std::to_string(deadPid()) + ".0",
+                          live = "ball.0003.vdb.tmp." + host + "." + std::to_string(getpid()),
+                          foreign = "ball_mesh.0001.ply.tmp.another-host.7403";
+        for (const std::string& name : {dead, spool, live, foreign})
+            writeBytes(file(name), "half a file");
+        const test::Result r = test::blobflow(command + " --quiet", 120);
+        EXPECT_EQ(r.code, 0) << r.err;
+        EXPECT_NE(r.err.find(": removed 2 temporary files left by a blobflow process that no "
+                             "longer runs (" +
+                             std::min(dead, spool) + ", ...)"),
+                  std::string::npos)
+            << r.err;
+        EXPECT_FALSE(fs::exists(file(dead)));
+        EXPECT_FALSE(fs::exists(file(spool)));
+        EXPECT_TRUE(fs::exists(file(live))) << "a live process's temporary file removed";
+        EXPECT_TRUE(fs::exists(file(foreign))) << "another host's temporary file removed";
+        fs::remove(file(live));
+        fs::remove(file(foreign));
+    }
+    // A stage that writes nothing into the folder leaves it alone.
+    const std::string dead = "ball.0001.vdb.tmp." + host + "." + std::to_string(deadPid());
+    writeBytes(file(dead), "half a file");
+    EXPECT_EQ(test::blobflow("check " + mCache + " --quiet", 60).code, 0);
+    EXPECT_TRUE(fs::exists(file(dead)));
+}
+
+/// Each file of a folder: its inode and modification time, which a file replaced changes.
+std::map<std::string, std::pair<uintmax_t, int64_t>> fileStamps(const fs::path& dir) {
+    std::map<std::string, std::pair<uintmax_t, int64_t>> stamps;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        struct stat st {};
+        if (e.is_regular_file() && ::stat(e.path().c_str(), &st) == 0)
+            stamps[e.path().filename().string()] = {
+                st.st_ino, int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+    }
+    return stamps;
+}
+
+/// The files of `dir` made or replaced since `before`.
+std::vector<std::string> writtenSince(
+    const fs::path& dir, const std::map<std::string, std::pair<uintmax_t, int64_t>>& before) {
+    std::vector<std::string> written;
+    for (const auto& [name, stamp] : fileStamps(dir))
+        if (!before.count(name) || before.at(name) != stamp) written.push_back(name);
+    return written;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+    std::string out;
+    for (const std::string& n : names) out += n + " ";
+    return out;
+}
+
+/// The reference scene with its USD stage (value clips): a clip a frame.
+std::string usdScene(const test::ScratchDir& dir) {
+    std::string scene = kScene;
+    scene.replace(scene.find("\"usd\": false"), 12, "\"usd\": true");
+    const std::string path = dir / "ball.json";
+    writeBytes(path, scene);
+    return path;
+}
+
+// A frame whose level set is gone goes on, with --allow-missing, without a Volume sample: no
+// empty asset path, in the clips or in a flattened stage.
+TEST(DamagedCacheAllowMissing, AFrameWithoutItsLevelSetHasNoVolumeSample) {
+    const test::ScratchDir dir;
+    const std::string scene = usdScene(dir), out = dir / "out";
+    ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --quiet", 120).code, 0);
+    fs::remove(out + "/ball.0002.vdb");
+    const test::Result check = test::blobflow("check " + out + " --allow-missing", 60);
+    EXPECT_EQ(check.code, 0) << check.err;
+    const std::string warning = "warning: " + out +
+                                "/ball.0002.vdb is missing, though its frame's record lists it; "
+                                "the frame goes on without it (--allow-missing)";
+    EXPECT_NE(check.err.find("blobflow check: " + warning), std::string::npos) << check.err;
+    for (const bool flattened : {false, true}) {
+        SCOPED_TRACE(flattened ? "flattened" : "clips");
+        if (flattened) {
+            std::string manifest = readFile(out + "/blobflow.json");
+            const size_t at = manifest.find("\"usd_layout\": \"clips\"");
+            ASSERT_NE(at, std::string::npos) << manifest;
+            manifest.replace(at, 21, "\"usd_layout\": \"flattened\"");
+            writeBytes(out + "/blobflow.json", manifest);
+        }
+        const test::Result r = test::blobflow("export " + out + " --allow-missing", 60);
+        EXPECT_EQ(r.code, 0) << r.err;
+        EXPECT_NE(r.err.find("blobflow export: " + warning), std::string::npos) << r.err;
+        std::string usda = readFile(out + "/ball.usda");  // and the clips
+        for (int frame = 1; !flattened && frame <= 3; ++frame)
+            usda += readFile(out + "/ball_clip.000" + std::to_string(frame) + ".usda");
+        EXPECT_EQ(usda.find("@@"), std::string::npos) << "an empty asset path";
+        EXPECT_EQ(usda.find("ball.0002.vdb"), std::string::npos);
+        EXPECT_NE(usda.find("@./ball.0001.vdb@"), std::string::npos);
+        EXPECT_NE(usda.find("@./ball.0003.vdb@"), std::string::npos);
+    }
+}
+
+// Records stay true when a later stage rewrites a frame's file: `export` records the clips it
+// writes, so that a second `export`, or `run`, over the unchanged folder replaces no file and
+// remakes no frame.
+TEST(DamagedCacheRecords, ASecondExportOrRunOverAnUnchangedFolderWritesNothing) {
+    const test::ScratchDir dir;
+    const std::string scene = usdScene(dir), out = dir / "out", staged = dir / "staged";
+    ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --quiet", 120).code, 0);
+    fs::remove(out + "/ball_clip.0002.usda");  // export remakes it
+    ASSERT_EQ(test::blobflow("export " + out + " --quiet", 60).code, 0);
+    auto before = fileStamps(out);
+    ASSERT_EQ(test::blobflow("export " + out + " --quiet", 60).code, 0);
+    EXPECT_EQ(joined(writtenSince(out, before)), "");
+    const test::Result run = test::blobflow("run " + scene + " --out " + out, 120);
+    EXPECT_EQ(run.code, 0) << run.err;
+    EXPECT_NE(run.err.find("3 complete from an earlier run"), std::string::npos) << run.err;
+    EXPECT_EQ(joined(writtenSince(out, before)), "");
+    // The stages one by one: the records hold each clip export wrote, and the next export
+    // keeps them.
+    ASSERT_EQ(test::blobflow("levelset " + scene + " --out " + staged + " --quiet", 120).code, 0);
+    ASSERT_EQ(test::blobflow("mesh " + staged + " --quiet", 60).code, 0);
+    ASSERT_EQ(test::blobflow("export " + staged + " --quiet", 60).code, 0);
+    const CacheDir cache(staged, "ball");
+    const FrameRecords records(cache, "ball");
+    for (int frame = 1; frame <= 3; ++frame) {
+        const std::string clip = staged + "/ball_clip.000" + std::to_string(frame) + ".usda";
+        EXPECT_TRUE(records.holdsIntact(frame, clip)) << clip;
+        const auto record = records.read(frame);
+        ASSERT_TRUE(record);
+        const RecordedFile* listed = record->find(fs::path(clip).filename().string());
+        ASSERT_TRUE(listed) << clip << " not on its frame's record";
+        EXPECT_EQ(listed->hash, contentHash(readFile(clip)));
+    }
+    before = fileStamps(staged);
+    ASSERT_EQ(test::blobflow("export " + staged + " --quiet", 60).code, 0);
+    EXPECT_EQ(joined(writtenSince(staged, before)), "");
+    // A mesh made anew takes the clip made from the old one off its record, and away.
+    ASSERT_EQ(test::blobflow("mesh " + staged + " --adaptivity 0.5 --frames 2 --quiet", 60).code,
+              0);
+    EXPECT_FALSE(fs::exists(staged + "/ball_clip.0002.usda"));
+    EXPECT_FALSE(records.read(2)->find("ball_clip.0002.usda"));
+    EXPECT_TRUE(fs::exists(staged + "/ball_clip.0001.usda"));
 }
 
 }  // namespace
