@@ -83,6 +83,7 @@ std::vector<int> startSceneCache(const Scene& scene, const std::string& dir,
     const std::vector<int> frames = framesOf(manifest, options);
     manifest.bounds = shotBounds(scene);  // poses every frame: a bad scene writes nothing
     if (!options.force) checkLevelSetMemory(scene, frames);
+    claimFolderSettings(scene, dir, manifest, frames, /*fresh=*/!options.resume);
     clearStaleTemporaries(dir, options);
     writeManifest(dir, manifest);
     return frames;

@@ -60,7 +60,8 @@ void clearStaleTemporaries(const std::string& dir, const StageCommon& o);
 
 /// A scene's cache folder made ready for `levelset` and `run`: `manifest` (the scene's, with any
 /// overrides made) given the shot's bounds (shotBounds, which poses every frame: a bad scene
-/// writes nothing), the memory estimate checked unless options.force, the stale temporary files
+/// writes nothing), the memory estimate checked unless options.force, the folder's settings
+/// claimed (claimFolderSettings: one folder, one set of settings), the stale temporary files
 /// of killed runs removed, the manifest written.
 /// @return the frames the options select.
 std::vector<int> startSceneCache(const Scene& scene, const std::string& dir,

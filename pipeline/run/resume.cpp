@@ -1,11 +1,14 @@
 #include "pipeline/run/resume.h"
 
 #include "core/atomic_file.h"
+#include "core/config_error.h"
 #include "core/io_error.h"
 #include "pipeline/run/frames.h"
+#include "pipeline/run/verify.h"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -88,6 +91,7 @@ FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& pa
                   std::to_string(kVersion));
     FrameRecordFiles out;
     out.hasKey = j.contains("key");
+    if (out.hasKey && j["key"].is_object()) out.settings = j["key"].value("settings", "");
     const Json* sizes = j.contains("sizes") ? &j["sizes"] : nullptr;
     if (sizes && !sizes->is_object()) throw bad("\"sizes\" is not an object");
     for (const char* section : {"files", "later"}) {
@@ -113,6 +117,89 @@ FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& pa
 bool FrameKey::operator==(const FrameKey& o) const {
     return stage == o.stage && program == o.program && sceneHash == o.sceneHash &&
            settings == o.settings && posedHash == o.posedHash;
+}
+
+std::vector<std::pair<std::string, std::string>> folderSettings(const CacheManifest& m) {
+    const OutputSettings& o = m.outputs;
+    std::vector<std::pair<std::string, std::string>> s = {
+        {"name", m.name},
+        {"voxel_size", exact(m.voxelSize)},
+        {"fps", exact(m.fps)},
+        {"frames", std::to_string(m.frameStart) + "-" + std::to_string(m.frameEnd)},
+        {"adaptivity", exact(m.adaptivity)},
+        {"subdivide_levels", std::to_string(m.subdivideLevels)},
+        {"outputs", std::string(o.gltf ? " gltf" : "") + (o.draco ? " draco" : "") +
+                        (o.usd ? " usd" : "") + (o.uv ? " uv" : "") +
+                        (o.density ? " density" : "") + (o.velocity ? " velocity" : "") +
+                        (o.rest ? " rest" : "") + (o.gltfPerFrame ? " gltf_per_frame" : "") + " " +
+                        o.meshFormat + " " + o.usdLayout}};
+    if (!m.quality.empty()) s.insert(s.begin() + 1, {"quality", m.quality});
+    return s;
+}
+
+namespace {
+
+/// "voxel_size 0.02, quality final": the settings of `of` that differ from `other`'s.
+std::string differing(const std::vector<std::pair<std::string, std::string>>& of,
+                      const std::vector<std::pair<std::string, std::string>>& other) {
+    std::string out;
+    for (const auto& setting : of)
+        if (std::find(other.begin(), other.end(), setting) == other.end())
+            out += (out.empty() ? "" : ", ") + setting.first + " " + setting.second;
+    return out;
+}
+
+/// Removes a frame's files as its record lists them, and the record.
+void removeFrame(const CacheDir& cache, const FrameRecords& records, int frame,
+                 const FrameRecordFiles& record) {
+    for (const auto* section : {&record.files, &record.later})
+        for (const auto& [name, file] : *section) std::remove((cache.dir() + "/" + name).c_str());
+    std::remove(records.recordPath(frame).c_str());
+}
+
+}  // namespace
+
+void claimFolderSettings(const Scene& scene, const std::string& dir, const CacheManifest& manifest,
+                         const std::vector<int>& frames, bool fresh) {
+    if (!fileExists(dir + "/blobflow.json")) return;
+    CacheManifest folder;
+    try {
+        folder = readManifest(dir);
+    } catch (const std::exception&) {
+        return;  // not a manifest blobflow can read: replaced, as before
+    }
+    const auto was = folderSettings(folder), asked = folderSettings(manifest);
+    if (differing(was, asked).empty() && differing(asked, was).empty()) return;
+    const CacheDir cache(dir, folder.name, folder.outputs.meshFormat);
+    const FrameRecords records(cache, folder.name);
+    std::vector<int> kept;  // held and not remade
+    for (int f = folder.frameStart; f <= folder.frameEnd; ++f)
+        if ((fileExists(records.recordPath(f)) || fileExists(cache.vdbPath(f))) &&
+            !std::binary_search(frames.begin(), frames.end(), f))
+            kept.push_back(f);
+    if (kept.empty()) return;  // every frame of the folder is remade
+    if (!fresh) {
+        Diagnostic d;
+        d.file = dir;
+        d.message = "the folder holds frames made with other settings (" + differing(was, asked) +
+                    "; asked: " + differing(asked, was) + "), and frames " + frameList(kept) +
+                    " of them would stay beside the new ones: remake the whole folder with "
+                    "--fresh (which removes the frames not remade), or write to another --out";
+        throw ConfigError({d});
+    }
+    // Only frames whose records say they are of other settings: a frame that another process
+    // (a shard of the same job) has just made with these settings stays, and so does one being
+    // written, which has no record yet.
+    const std::string settings = frameKey(scene, manifest, "run", scene.frameStart).settings;
+    for (int f : kept) {
+        std::optional<FrameRecordFiles> record;
+        try {
+            record = records.read(f);
+        } catch (const CacheFileError&) {
+            std::remove(records.recordPath(f).c_str());  // a damaged record vouches for nothing
+        }
+        if (record && record->settings != settings) removeFrame(cache, records, f, *record);
+    }
 }
 
 const std::string& programHash() {

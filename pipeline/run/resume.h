@@ -36,6 +36,7 @@ struct FrameRecordFiles {
     std::map<std::string, RecordedFile> files;  ///< the key's stage's outputs
     std::map<std::string, RecordedFile> later;  ///< written by later stages
     bool hasKey = false;
+    std::string settings;  ///< the key's settings (FrameKey::settings); empty without a key
 
     /// The entry of a file (a name inside the folder), null when the record does not list it.
     const RecordedFile* find(const std::string& name) const;
@@ -59,6 +60,19 @@ struct FrameKey {
 /// The key of a frame of `scene` written by `stage` with the manifest's settings.
 FrameKey frameKey(const Scene& scene, const CacheManifest& manifest, const std::string& stage,
                   int frame);
+
+/// The settings that every frame of one cache folder shares, as (name, value) pairs: the
+/// manifest's name, quality, voxel size, frame rate and range, mesh and subdivision settings and
+/// outputs. A manifest of an older version without a quality has no "quality" pair.
+std::vector<std::pair<std::string, std::string>> folderSettings(const CacheManifest& m);
+
+/// One folder, one set of settings: before the frames `frames` of `scene` are written into `dir`
+/// with `manifest`, a folder whose manifest has other settings (folderSettings) must have every
+/// frame it holds among them, or a folder of mixed settings would be left: @throw ConfigError
+/// naming what differs and how to go on (--fresh, or another --out). With `fresh`, the frames it
+/// holds that are not remade, made with other settings by their records, are removed instead.
+void claimFolderSettings(const Scene& scene, const std::string& dir, const CacheManifest& manifest,
+                         const std::vector<int>& frames, bool fresh);
 
 /// Content hash of the running executable (/proc/self/exe), computed once; "unknown" if it
 /// cannot be read.

@@ -766,11 +766,43 @@ TEST(DamagedCacheRecords, ASecondExportOrRunOverAnUnchangedFolderWritesNothing) 
     ASSERT_EQ(test::blobflow("export " + staged + " --quiet", 60).code, 0);
     EXPECT_EQ(joined(writtenSince(staged, before)), "");
     // A mesh made anew takes the clip made from the old one off its record, and away.
-    ASSERT_EQ(test::blobflow("mesh " + staged + " --adaptivity 0.5 --frames 2 --quiet", 60).code,
-              0);
+    ASSERT_EQ(test::blobflow("mesh " + staged + " --adaptivity 0.5 --quiet", 60).code, 0);
     EXPECT_FALSE(fs::exists(staged + "/ball_clip.0002.usda"));
     EXPECT_FALSE(records.read(2)->find("ball_clip.0002.usda"));
-    EXPECT_TRUE(fs::exists(staged + "/ball_clip.0001.usda"));
+}
+
+// One folder, one set of settings: frames of other settings than the folder's are refused,
+// unless every frame of the folder is remade, or --fresh removes those not remade.
+TEST_F(DamagedCache, FramesOfOtherSettingsAreRefusedUnlessTheWholeFolderIsRemade) {
+    const std::string scene = *sDir / "ball.json";
+    const auto before = snapshot(mCache);
+    for (const std::string command : {"levelset", "run"}) {
+        const test::Result r = test::blobflow(
+            command + " " + scene + " --out " + mCache + " --frames 2 --quality preview --quiet",
+            120);
+        EXPECT_EQ(r.code, 2) << r.err;
+        EXPECT_NE(r.err.find(mCache + ": error: the folder holds frames made with other settings "
+                                      "(quality final, voxel_size 0.25, subdivide_levels 1; "
+                                      "asked: quality preview, voxel_size 0.5, subdivide_levels "
+                                      "0), and frames 1, 3 of them would stay beside the new "
+                                      "ones: remake the whole folder with --fresh"),
+                  std::string::npos)
+            << r.err;
+        EXPECT_NE(r.err.find("or write to another --out"), std::string::npos) << r.err;
+        EXPECT_TRUE(snapshot(mCache) == before) << command << " changed a file of the folder";
+    }
+    const test::Result fresh = test::blobflow(
+        "levelset " + scene + " --out " + mCache + " --frames 2 --quality preview --fresh --quiet",
+        120);
+    EXPECT_EQ(fresh.code, 0) << fresh.err;
+    for (const char* gone : {"ball.0001.vdb", "ball_mesh.0001.ply", "ball.0003.record.json"})
+        EXPECT_FALSE(fs::exists(file(gone))) << gone;
+    const test::Result mesh = test::blobflow("mesh " + mCache + " --frames 2 --quiet", 60);
+    EXPECT_EQ(mesh.code, 0) << mesh.err;
+    // Every frame of the folder remade: no question asked.
+    const test::Result all = test::blobflow("run " + scene + " --out " + mCache + " --quiet", 120);
+    EXPECT_EQ(all.code, 0) << all.err;
+    EXPECT_TRUE(fs::exists(file("ball.0001.vdb")));
 }
 
 }  // namespace
