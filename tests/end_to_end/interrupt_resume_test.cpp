@@ -21,8 +21,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -307,6 +309,95 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
         }
         expectSameOutputs(reference, out);
     }
+}
+
+// A fault run: ten SIGKILLs at seeded random moments of the same command, each followed by it
+// again (killed in its turn), then a run to its end: the outputs of an uninterrupted run, and no
+// temporary file left in the folder (the next run removes those a killed one left). The moments
+// lie within one uninterrupted run's time, so the whole test takes about six runs of 10 frames.
+TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
+    const auto start = Clock::now();
+    ASSERT_EQ(runToEnd({"run", scene, "--out", (scratch.path() / "timed").string(), "--quiet"},
+                       scratch.path() / "timed"),
+              0);
+    const auto runMs = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start);
+    std::mt19937 random(35);
+    const fs::path out = scratch.path() / "killed";
+    for (int i = 0; i < 10; ++i) {
+        Child child({"run", scene, "--out", out.string(), "--quiet"}, scratch.path() / "killed");
+        const auto moment = std::chrono::milliseconds(random() % (runMs.count() + 1));
+        SCOPED_TRACE("kill " + std::to_string(i) + " at " + std::to_string(moment.count()) + " ms");
+        std::this_thread::sleep_for(moment);
+        child.signal(SIGKILL);
+        child.wait();
+    }
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "last"), 0)
+        << readFile((scratch.path() / "last.err").string());
+    expectSameOutputs(reference, out);
+    for (const auto& e : fs::directory_iterator(out))
+        EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos)
+            << e.path() << ": a temporary file left behind";
+}
+
+/// A tmpfs of a given size mounted on a folder for one test, unmounted at its end; mounted() is
+/// false where mounting is not allowed (not root, or a container without the capability).
+class SmallDisk {
+public:
+    SmallDisk(const fs::path& at, uintmax_t bytes) : mAt(at) {
+        fs::create_directories(at);
+        mMounted = std::system(("mount -t tmpfs -o size=" + std::to_string(bytes) + " tmpfs " +
+                                at.string() + " 2>/dev/null")
+                                   .c_str()) == 0;
+    }
+    ~SmallDisk() {
+        if (mMounted) std::system(("umount " + mAt.string()).c_str());
+    }
+    bool mounted() const { return mMounted; }
+    bool resize(uintmax_t bytes) const {
+        return std::system(("mount -o remount,size=" + std::to_string(bytes) + " " + mAt.string())
+                               .c_str()) == 0;
+    }
+
+private:
+    fs::path mAt;
+    bool mMounted = false;
+};
+
+// A fault run: the disk fills in the middle of the run (a tmpfs of half the shot's size): exit 3
+// naming the file, nothing half-written (no temporary file, every frame file with its record, as
+// the record has it); once space is freed, the same command completes with the outputs of an
+// uninterrupted run.
+TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpaceIsFreed) {
+    uintmax_t total = 0;
+    for (const auto& e : fs::directory_iterator(reference)) total += e.file_size();
+    const fs::path disk = scratch.path() / "disk";
+    const SmallDisk small(disk, total / 2);
+    if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+    const fs::path out = disk / "out";
+    EXPECT_EQ(runToEnd({"run", scene, "--out", out.string(), "--quiet"}, scratch.path() / "full"),
+              3);
+    const std::string err = readFile((scratch.path() / "full.err").string());
+    EXPECT_NE(err.find("blobflow: I/O error: " + out.string() + "/blobs"), std::string::npos)
+        << err;
+    EXPECT_NE(err.find("(disk full?)"), std::string::npos) << err;
+    std::set<std::string> recorded;
+    for (const auto& e : fs::directory_iterator(out)) {
+        const std::string name = e.path().filename().string();
+        EXPECT_EQ(name.find(".tmp."), std::string::npos) << name << ": half-written";
+        if (!isRecord(name)) continue;
+        const nlohmann::json files = nlohmann::json::parse(readFile(e.path().string())).at("files");
+        for (auto it = files.begin(); it != files.end(); ++it) {
+            recorded.insert(it.key());
+            EXPECT_EQ(contentHash(readFile((out / it.key()).string())), it->get<std::string>())
+                << it.key();
+        }
+    }
+    for (const std::string& name : outputFiles(out))
+        EXPECT_TRUE(name == "blobflow.json" || recorded.count(name)) << name << ": no record";
+    ASSERT_TRUE(small.resize(total * 4));
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "freed"), 0)
+        << readFile((scratch.path() / "freed.err").string());
+    expectSameOutputs(reference, out);
 }
 
 TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
