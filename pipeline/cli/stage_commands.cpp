@@ -23,6 +23,16 @@ struct SceneStageOptions {
     bool fresh = false;
 };
 
+/// Names the frames made again because another build of blobflow made them (also with --quiet:
+/// a resume that redoes frames says why).
+void sayRemadeOfOtherBuild(const char* command, const std::vector<int>& frames) {
+    if (frames.empty()) return;
+    std::cerr << "blobflow " << command << ": frame" << (frames.size() > 1 ? "s " : " ")
+              << frameList(frames) << (frames.size() > 1 ? " were" : " was")
+              << " made by another build of blobflow (another executable hash in "
+              << (frames.size() > 1 ? "their records" : "its record") << "): made again\n";
+}
+
 /// run (all stages) or levelset (level sets only) over a scene file.
 int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& common,
                   Progress& progress) {
@@ -32,12 +42,15 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     common.fill(o, progress);
     o.force = a.force;
     o.resume = !a.fresh;
+    std::vector<int> otherBuild;
+    o.remadeOfOtherBuild = &otherBuild;
     const Interrupter& stop = installSignalInterrupter();  // SIGINT: finish the frame, exit 130
     o.interrupter = &stop;
     const std::string& outDir = a.outDir;
     if (levelsetOnly) {
         const auto frames = runLevelsetStage(scene, outDir, o);
         common.sayRemovedTemporaries("levelset");
+        sayRemadeOfOtherBuild("levelset", otherBuild);
         const FrameRange range{scene.frameStart, scene.frameEnd};
         const size_t total =
             selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr)
@@ -54,6 +67,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     }
     const RunSummary s = runAll(scene, outDir, o);
     common.sayRemovedTemporaries("run");
+    sayRemadeOfOtherBuild("run", otherBuild);
     if (s.interrupted) {
         std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
                                          s.frames.empty() ? 0 : s.frames.back())

@@ -254,6 +254,17 @@ bool FrameRecords::isComplete(int frame, const FrameKey& key) const {
     return intact(frame, &key, {});
 }
 
+bool FrameRecords::madeByOtherBuild(int frame, const FrameKey& key) const {
+    try {
+        const Json j = Json::parse(readFile(recordPath(frame)));
+        Json other = keyJson(key);
+        other["program"] = j.at("key").at("program");
+        return other["program"] != key.program && j.at("key") == other;
+    } catch (const std::exception&) {
+        return false;  // no record, or not one
+    }
+}
+
 bool FrameRecords::holdsIntact(int frame, const std::string& file) const {
     return intact(frame, nullptr, {fileNameOf(file)});
 }

@@ -94,6 +94,9 @@ public:
     /// True when the frame's record exists, its key equals `key` and every file it lists exists
     /// with its recorded content hash. Any unreadable or malformed record counts as incomplete.
     bool isComplete(int frame, const FrameKey& key) const;
+    /// True when the frame's record has `key` but for its program: the frame was made by another
+    /// build of blobflow (another executable), whose outputs this one does not vouch for.
+    bool madeByOtherBuild(int frame, const FrameKey& key) const;
     /// True when the frame's record lists `file` (as its stage's or a later stage's) and every
     /// file it lists still has its recorded content hash (whatever made them): `file` was made
     /// from the frame's files as they are. (A stage that changes a frame's mesh removes the

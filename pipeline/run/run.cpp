@@ -36,6 +36,7 @@ struct RunFrame {
     FrameCheck check;
     ShotExporter::Frame exported;
     bool resumed = false;
+    bool otherBuild = false;  ///< made again: its record was of another build (madeByOtherBuild)
     std::vector<std::string> files;  ///< the files written with its record (not when resumed)
 };
 
@@ -151,7 +152,10 @@ RunFrame madeFrame(const RunContext& run, int frame, const FrameKey& key) {
 RunFrame runFrame(const RunContext& run, int frame) {
     const FrameKey key = frameKey(run.scene, run.manifest, "run", frame);
     if (run.options.resume && run.records.isComplete(frame, key)) return resumedFrame(run, frame);
-    return madeFrame(run, frame, key);
+    const bool otherBuild = run.options.resume && run.records.madeByOtherBuild(frame, key);
+    RunFrame made = madeFrame(run, frame, key);
+    made.otherBuild = otherBuild;
+    return made;
 }
 
 }  // namespace
@@ -184,6 +188,8 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const RunOptions& 
             report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
             summary.frames.push_back(f.check.frame);
             if (f.resumed) ++summary.framesResumed;
+            if (f.otherBuild && options.remadeOfOtherBuild)
+                options.remadeOfOtherBuild->push_back(f.check.frame);
             summary.checks.push_back(std::move(f.check));
             StepTimer timer(options.timings, StepTimes::kExport);
             exporter.add(std::move(f.exported));

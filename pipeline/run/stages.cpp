@@ -193,6 +193,8 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
     return eachFrame(frames, "levelset", options, [&](int frame) {
         const FrameKey key = frameKey(scene, manifest, "levelset", frame);
         if (options.resume && records.isComplete(frame, key)) return;
+        if (options.resume && options.remadeOfOtherBuild && records.madeByOtherBuild(frame, key))
+            options.remadeOfOtherBuild->push_back(frame);
         const LevelsetFrame f = levelsetFrame(scene, frame, nullptr, &interrupter);
         records.markComplete(frame, key,
                              writeLevelset(scene, cache, frame, f, nullptr, &interrupter));

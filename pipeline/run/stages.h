@@ -52,6 +52,9 @@ struct LevelsetOptions : StageCommon {
     /// Run even when the level-set stage's memory estimate exceeds the memory available
     /// (pipeline/run/memory_estimate.h); otherwise that is refused as bad input.
     bool force = false;
+    /// The frames made again because their records are of another build of blobflow
+    /// (FrameRecords::madeByOtherBuild), in frame order. May be null.
+    std::vector<int>* remadeOfOtherBuild = nullptr;
 };
 
 /// `mesh`.

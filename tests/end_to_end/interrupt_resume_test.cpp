@@ -400,6 +400,35 @@ TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpa
     expectSameOutputs(reference, out);
 }
 
+// A fault run: frames of the folder made by another build of blobflow (an executable of another
+// hash): a resume remakes those, as their records say it must, and nothing else, and says so.
+TEST_F(InterruptResume, AResumeRemakesTheFramesOfAnotherBuildAndNothingElse) {
+    const fs::path out = scratch.path() / "out";
+    fs::copy(reference, out, fs::copy_options::recursive);
+    const fs::path other = scratch.path() / "blobflow_other";
+    fs::copy_file(BLOBFLOW_EXE, other);
+    { std::ofstream(other, std::ios::app | std::ios::binary) << "another build"; }
+    const std::string otherErr = (scratch.path() / "other.err").string();
+    ASSERT_EQ(std::system((other.string() + " run " + scene + " --out " + out.string() +
+                           " --frames 1-3 --quiet 2>" + otherErr)
+                              .c_str()),
+              0)
+        << readFile(otherErr);
+    EXPECT_NE(readFile(otherErr).find("blobflow run: frames 1-3 were made by another build of "
+                                      "blobflow (another executable hash in their records): made "
+                                      "again"),
+              std::string::npos)
+        << readFile(otherErr);
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "back"), 0);
+    const std::string err = readFile((scratch.path() / "back.err").string());
+    EXPECT_NE(err.find("blobflow run: frames 1-3 were made by another build"), std::string::npos)
+        << err;
+    EXPECT_NE(err.find(std::to_string(kFrames - 3) + " complete from an earlier run"),
+              std::string::npos)
+        << err;
+    expectSameOutputs(reference, out);
+}
+
 TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
     const fs::path out = scratch.path() / "out";
     fs::copy(reference, out, fs::copy_options::recursive);
