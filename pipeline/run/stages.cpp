@@ -181,6 +181,27 @@ void dropStale(const CacheReader& reader, int frame, const std::vector<std::stri
     }
 }
 
+/// One folder, one set of settings: other subdivision levels than the manifest's are the
+/// shot's from now on (written to the manifest), so every meshed frame must be subdivided so.
+/// @throw ConfigError naming the frames `frames` leaves out and how to go on.
+void requireEveryMeshedFrame(const CacheReader& reader, const std::vector<int>& frames,
+                             int levels) {
+    const CacheManifest& m = reader.manifest();
+    std::vector<int> left;
+    for (int f = m.frameStart; f <= m.frameEnd; ++f)
+        if (fileExists(reader.cache().meshPath(f)) &&
+            !std::binary_search(frames.begin(), frames.end(), f))
+            left.push_back(f);
+    if (left.empty()) return;
+    Diagnostic d;
+    d.file = reader.cache().dir();
+    d.message = "subdivide_levels " + std::to_string(levels) + " where the folder's is " +
+                std::to_string(m.subdivideLevels) + ", and frames " + frameList(left) +
+                " would keep the old: subdivide every frame (without --frames and --shard), or "
+                "write the frames to another --out";
+    throw ConfigError({d});
+}
+
 }  // namespace
 
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
@@ -241,6 +262,8 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
     const auto meshOf = [&](int f) { return cache.meshPath(f); };
     const std::vector<int> frames =
         cacheFrames(reader, options, meshOf, "mesh " + filePattern(meshOf(m.frameStart)));
+    if (settings.levels != m.subdivideLevels)
+        requireEveryMeshedFrame(reader, frames, settings.levels);
     if (settings.levels > 0 && !verifyInputs(reader, frames, meshOf, "subdivide", options))
         return {};
     const std::string thin =

@@ -791,6 +791,15 @@ TEST_F(DamagedCache, FramesOfOtherSettingsAreRefusedUnlessTheWholeFolderIsRemade
         EXPECT_NE(r.err.find("or write to another --out"), std::string::npos) << r.err;
         EXPECT_TRUE(snapshot(mCache) == before) << command << " changed a file of the folder";
     }
+    // Other subdivision levels, the shot's from then on, on part of the frames: refused too.
+    const test::Result subd =
+        test::blobflow("subdivide " + mCache + " --levels 2 --frames 2 --quiet", 60);
+    EXPECT_EQ(subd.code, 2) << subd.err;
+    EXPECT_NE(subd.err.find(mCache + ": error: subdivide_levels 2 where the folder's is 1, and "
+                                     "frames 1, 3 would keep the old"),
+              std::string::npos)
+        << subd.err;
+    EXPECT_TRUE(snapshot(mCache) == before) << "subdivide changed a file of the folder";
     const test::Result fresh = test::blobflow(
         "levelset " + scene + " --out " + mCache + " --frames 2 --quality preview --fresh --quiet",
         120);
