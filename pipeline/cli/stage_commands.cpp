@@ -14,6 +14,10 @@
 namespace blobflow::cli {
 namespace {
 
+constexpr const char* kFreshHelp =
+    "recompute every frame, also those complete from an earlier run; into a folder of other "
+    "settings, remove its frames of those that are not remade";
+
 /// The options of run and levelset.
 struct SceneStageOptions {
     std::string scenePath;
@@ -105,8 +109,7 @@ Command addRun(CLI::App& app, CommonOptions& common) {
     common.addTo(run, true);
     run->add_flag("--force", a->force,
                   "run even when the level-set memory estimate exceeds the memory available");
-    run->add_flag("--fresh", a->fresh,
-                  "recompute every frame, also those complete from an earlier run");
+    run->add_flag("--fresh", a->fresh, kFreshHelp);
     return {run, [a, &common](Progress& p) { return runSceneStage(false, *a, common, p); }};
 }
 
@@ -122,8 +125,7 @@ Command addLevelset(CLI::App& app, CommonOptions& common) {
     common.addTo(levelset, true);
     levelset->add_flag("--force", a->force,
                        "run even when the level-set memory estimate exceeds the memory available");
-    levelset->add_flag("--fresh", a->fresh,
-                       "recompute every frame, also those complete from an earlier run");
+    levelset->add_flag("--fresh", a->fresh, kFreshHelp);
     return {levelset, [a, &common](Progress& p) { return runSceneStage(true, *a, common, p); }};
 }
 

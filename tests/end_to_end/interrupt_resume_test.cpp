@@ -4,6 +4,9 @@
 //  - SIGKILL at several moments, then a re-run: outputs identical to an uninterrupted run (mesh,
 //    .glb and .usda byte for byte, level sets voxel for voxel), frames already complete skipped;
 //  - a complete frame whose file changed, or a run with other settings, is not skipped.
+//  - fault runs: ten SIGKILLs at seeded random moments (no temporary file left), a disk that
+//    fills in the middle of a run (exit 3, then completed once space is freed), and frames made
+//    by another build of blobflow (remade, and said so).
 #include "core/atomic_file.h"
 #include "exporters/formats/vdb.h"
 #include "pipeline/config/scene.h"
