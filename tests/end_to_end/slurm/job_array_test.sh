@@ -5,7 +5,9 @@
 # gather: `export`); the gathered .glb, top .usda and clip manifest must be byte-identical to a
 # single-process `blobflow run` of the same frames, each task's meshes, USD clips and the manifest
 # too (the clips the tasks' own, not written again by the gather), the .vdb grids voxel for voxel;
-# each task leaves its frames' glTF parts (NAME_glb.####.part), recorded, for the gather.
+# each task leaves its frames' glTF parts (NAME_glb.####.part), recorded, for the gather. Then a
+# task that fails for good: the gather is cancelled and no shot is written, `export` names the
+# missing frames (exit 2), and the resubmission completes with the same shot.
 #
 #   job_array_test.sh BLOBFLOW VDB_EQUAL SOURCE_DIR
 #
@@ -175,14 +177,17 @@ one_dir=$tmp/one
 "$blobflow" run "$scene" --out "$one_dir" --frames "$frames" --quiet 2>"$tmp/one.log" &
 one_pid=$!
 
-# Wait for both jobs to leave the queue (at most 240 s: the machine may be busy), then check how
-# each task ended.
-for _ in $(seq 480); do
-  [ -z "$(SLURM_CONF=$conf squeue -h -j "$array_job,$gather_job" 2>/dev/null)" ] && break
-  sleep 0.5
-done
-[ -z "$(SLURM_CONF=$conf squeue -h -j "$array_job,$gather_job")" ] ||
+# Waits for jobs (a comma-separated list) to leave the queue, at most 240 s: the machine may be
+# busy.
+wait_for_jobs() {
+  for _ in $(seq 480); do
+    [ -z "$(SLURM_CONF=$conf squeue -h -j "$1" 2>/dev/null)" ] && return 0
+    sleep 0.5
+  done
   fail "the jobs did not finish in 240 s: $(SLURM_CONF=$conf squeue)"
+}
+# Wait for both jobs, then check how each task ended.
+wait_for_jobs "$array_job,$gather_job"
 job_states() {  # JOBID: "JOBID[_TASK] STATE EXITCODE", a line per array task
   SLURM_CONF=$conf scontrol -o show job "$1" |
     sed -E -e 's/^JobId=([0-9]+) (.* )?ArrayTaskId=([0-9]+)/JobId=\1_\3 \2/' \
@@ -237,5 +242,43 @@ for file in "$array_dir/$name".[0-9][0-9][0-9][0-9].vdb; do
   f=$((10#$(basename "$file" .vdb | sed 's/.*\.//')))
   [ "$f" -ge "$first" ] && [ "$f" -le "$last" ] || fail "the array wrote frame $f, outside $frames"
 done
-say "passed: $tasks tasks, $checked frames ($frames): .glb, .usda, clips, manifests and meshes" \
+say "$tasks tasks, $checked frames ($frames): .glb, .usda, clips, manifests and meshes" \
     "byte-identical, grids equal voxel for voxel"
+
+# ---- a task that fails for good: never a shot with a hole ---------------------------------------
+# A directory where task 2's first mesh cache goes makes that task fail (exit 3). The gather,
+# which waits for every task to succeed, is cancelled and writes nothing; `export` by hand
+# refuses the folder (exit 2) naming the frames the failed task did not make. Once the cause is
+# gone, the same submission completes, with the single process's shot.
+failing_dir=$tmp/failing
+second=$(printf %04d $((first + 1)))
+mkdir -p "$failing_dir/${name}_mesh.$second.ply"
+submitted=$(SLURM_CONF=$conf BLOBFLOW=$blobflow \
+            "$src/scripts/slurm/submit.sh" "$scene" "$failing_dir" "$tasks" --frames "$frames")
+array_job=$(awk '$1 == "frames" {print $2}' <<<"$submitted")
+gather_job=$(awk '$1 == "gather" {print $2}' <<<"$submitted")
+wait_for_jobs "$array_job,$gather_job"
+states=$(job_states "$array_job")
+grep -qE "^[0-9]+_2 FAILED 3:0$" <<<"$states" || fail "task 2 did not fail with exit 3: $states"
+[[ $(job_states "$gather_job") == "$gather_job CANCELLED "* ]] ||
+  fail "the gather of a failed array was not cancelled: $(job_states "$gather_job")"
+for file in "$name.glb" "$name.usda"; do
+  [ ! -e "$failing_dir/$file" ] || fail "a shot with a hole: $file written"
+done
+export_rc=0
+"$blobflow" export "$failing_dir" --frames "$frames" 2>"$tmp/export.err" || export_rc=$?
+[ "$export_rc" -eq 2 ] || fail "export of the incomplete folder: exit $export_rc, not 2"
+grep -qE "^blobflow: error: $failing_dir: frames? $((first + 1))(, [0-9]+)* of [0-9]+-[0-9]+ ha(s|ve) no mesh" \
+  "$tmp/export.err" || fail "export did not name the missing frames: $(cat "$tmp/export.err")"
+rmdir "$failing_dir/${name}_mesh.$second.ply"
+submitted=$(SLURM_CONF=$conf BLOBFLOW=$blobflow \
+            "$src/scripts/slurm/submit.sh" "$scene" "$failing_dir" "$tasks" --frames "$frames")
+array_job=$(awk '$1 == "frames" {print $2}' <<<"$submitted")
+gather_job=$(awk '$1 == "gather" {print $2}' <<<"$submitted")
+wait_for_jobs "$array_job,$gather_job"
+[ "$(job_states "$gather_job")" = "$gather_job COMPLETED 0:0" ] ||
+  fail "the resubmitted gather did not complete: $(job_states "$gather_job")"
+for file in "$name.glb" "$name.usda" "${name}_clip_manifest.usda"; do
+  cmp "$failing_dir/$file" "$one_dir/$file" || fail "$file differs after the resubmission"
+done
+say "passed; and a failed task left no shot, export named its frames, the resubmission completed"
