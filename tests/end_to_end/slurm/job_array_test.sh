@@ -7,7 +7,8 @@
 # too (the clips the tasks' own, not written again by the gather), the .vdb grids voxel for voxel;
 # each task leaves its frames' glTF parts (NAME_glb.####.part), recorded, for the gather. Then a
 # task that fails for good: the gather is cancelled and no shot is written, `export` names the
-# missing frames (exit 2), and the resubmission completes with the same shot.
+# missing frames (exit 2), and the resubmission completes with the same shot; and a task requeued
+# while it runs (`scontrol requeue`): the gather waits for it, and the shot is the same.
 #
 #   job_array_test.sh BLOBFLOW VDB_EQUAL SOURCE_DIR
 #
@@ -281,4 +282,35 @@ wait_for_jobs "$array_job,$gather_job"
 for file in "$name.glb" "$name.usda" "${name}_clip_manifest.usda"; do
   cmp "$failing_dir/$file" "$one_dir/$file" || fail "$file differs after the resubmission"
 done
-say "passed; and a failed task left no shot, export named its frames, the resubmission completed"
+say "a failed task left no shot, export named its frames, the resubmission completed"
+
+# ---- a task requeued while it runs (a pre-empted farm task): the gather waits for it ----------
+requeue_dir=$tmp/requeued
+submitted=$(SLURM_CONF=$conf BLOBFLOW=$blobflow \
+            "$src/scripts/slurm/submit.sh" "$scene" "$requeue_dir" "$tasks" --frames "$frames")
+array_job=$(awk '$1 == "frames" {print $2}' <<<"$submitted")
+gather_job=$(awk '$1 == "gather" {print $2}' <<<"$submitted")
+for _ in $(seq 2400); do  # task 2's first frame complete: it is inside its second
+  [ -f "$requeue_dir/$name.$second.record.json" ] && break
+  sleep 0.05
+done
+SLURM_CONF=$conf scontrol requeue "${array_job}_2" || fail "scontrol requeue ${array_job}_2 failed"
+say "task 2 requeued"
+# Slurm holds a requeued job back (Reason=BeginTime, a minute or two): made eligible now.
+for _ in $(seq 100); do
+  SLURM_CONF=$conf scontrol -o show job "${array_job}_2" | grep -q 'JobState=PENDING' && break
+  sleep 0.1
+done
+SLURM_CONF=$conf scontrol update JobId="${array_job}_2" StartTime=now >&2 ||
+  say "task 2 not made eligible at once: the test waits for Slurm's delay"
+wait_for_jobs "$array_job,$gather_job"
+SLURM_CONF=$conf scontrol -o show job "${array_job}_2" | grep -q 'Restarts=1' ||
+  fail "task 2 was not restarted: $(SLURM_CONF=$conf scontrol -o show job "${array_job}_2")"
+[ "$(job_states "$gather_job")" = "$gather_job COMPLETED 0:0" ] ||
+  fail "the gather after a requeue did not complete: $(job_states "$gather_job")"
+for file in "$name.glb" "$name.usda" "${name}_clip_manifest.usda"; do
+  cmp "$requeue_dir/$file" "$one_dir/$file" || fail "$file differs after the requeue"
+done
+leftovers=$(cd "$requeue_dir" && ls | grep -F .tmp. || true)
+[ -z "$leftovers" ] || fail "temporary files left after the requeue: $leftovers"
+say "passed; and a requeued task was waited for, the shot the same"
