@@ -168,7 +168,9 @@ void claimFolderSettings(const Scene& scene, const std::string& dir, const Cache
     } catch (const std::exception&) {
         return;  // not a manifest blobflow can read: replaced, as before
     }
-    const auto was = folderSettings(folder), asked = folderSettings(manifest);
+    CacheManifest m = manifest;
+    if (folder.quality.empty()) m.quality.clear();  // a folder of an older version: not known
+    const auto was = folderSettings(folder), asked = folderSettings(m);
     if (differing(was, asked).empty() && differing(asked, was).empty()) return;
     const CacheDir cache(dir, folder.name, folder.outputs.meshFormat);
     const FrameRecords records(cache, folder.name);

@@ -614,6 +614,18 @@ TEST_F(DamagedCache, AMissingManifestIsRefused) {
                    mCache + "` first"});
 }
 
+// A folder of an older version, whose manifest has no quality, takes frames of its settings.
+TEST_F(DamagedCache, AFolderWithoutAQualityTakesFramesOfItsOtherSettings) {
+    std::string manifest = readFile(file("blobflow.json"));
+    const size_t at = manifest.find("  \"quality\": \"final\",\n");
+    ASSERT_NE(at, std::string::npos) << manifest;
+    manifest.erase(at, manifest.find('\n', at) + 1 - at);
+    writeBytes(file("blobflow.json"), manifest);
+    const test::Result r = test::blobflow(
+        "levelset " + *sDir / "ball.json" + " --out " + mCache + " --frames 2 --quiet", 120);
+    EXPECT_EQ(r.code, 0) << r.err;
+}
+
 /// A pid that ran a process and runs none now.
 pid_t deadPid() {
     const pid_t pid = fork();
