@@ -14,6 +14,10 @@
 namespace blobflow::cli {
 namespace {
 
+constexpr const char* kFreshHelp =
+    "recompute every frame, also those complete from an earlier run; into a folder of other "
+    "settings, remove its frames of those that are not remade";
+
 /// The options of run and levelset.
 struct SceneStageOptions {
     std::string scenePath;
@@ -22,6 +26,16 @@ struct SceneStageOptions {
     bool force = false;
     bool fresh = false;
 };
+
+/// Names the frames made again because another build of blobflow made them (also with --quiet:
+/// a resume that redoes frames says why).
+void sayRemadeOfOtherBuild(const char* command, const std::vector<int>& frames) {
+    if (frames.empty()) return;
+    std::cerr << "blobflow " << command << ": frame" << (frames.size() > 1 ? "s " : " ")
+              << frameList(frames) << (frames.size() > 1 ? " were" : " was")
+              << " made by another build of blobflow (another executable hash in "
+              << (frames.size() > 1 ? "their records" : "its record") << "): made again\n";
+}
 
 /// run (all stages) or levelset (level sets only) over a scene file.
 int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& common,
@@ -32,11 +46,15 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     common.fill(o, progress);
     o.force = a.force;
     o.resume = !a.fresh;
+    std::vector<int> otherBuild;
+    o.remadeOfOtherBuild = &otherBuild;
     const Interrupter& stop = installSignalInterrupter();  // SIGINT: finish the frame, exit 130
     o.interrupter = &stop;
     const std::string& outDir = a.outDir;
     if (levelsetOnly) {
         const auto frames = runLevelsetStage(scene, outDir, o);
+        common.sayRemovedTemporaries("levelset");
+        sayRemadeOfOtherBuild("levelset", otherBuild);
         const FrameRange range{scene.frameStart, scene.frameEnd};
         const size_t total =
             selectFrames(range, o.frames ? &*o.frames : nullptr, o.shard ? &*o.shard : nullptr)
@@ -52,6 +70,8 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
         return kExitOk;
     }
     const RunSummary s = runAll(scene, outDir, o);
+    common.sayRemovedTemporaries("run");
+    sayRemadeOfOtherBuild("run", otherBuild);
     if (s.interrupted) {
         std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
                                          s.frames.empty() ? 0 : s.frames.back())
@@ -89,8 +109,7 @@ Command addRun(CLI::App& app, CommonOptions& common) {
     common.addTo(run, true);
     run->add_flag("--force", a->force,
                   "run even when the level-set memory estimate exceeds the memory available");
-    run->add_flag("--fresh", a->fresh,
-                  "recompute every frame, also those complete from an earlier run");
+    run->add_flag("--fresh", a->fresh, kFreshHelp);
     return {run, [a, &common](Progress& p) { return runSceneStage(false, *a, common, p); }};
 }
 
@@ -106,8 +125,7 @@ Command addLevelset(CLI::App& app, CommonOptions& common) {
     common.addTo(levelset, true);
     levelset->add_flag("--force", a->force,
                        "run even when the level-set memory estimate exceeds the memory available");
-    levelset->add_flag("--fresh", a->fresh,
-                       "recompute every frame, also those complete from an earlier run");
+    levelset->add_flag("--fresh", a->fresh, kFreshHelp);
     return {levelset, [a, &common](Progress& p) { return runSceneStage(true, *a, common, p); }};
 }
 
@@ -115,6 +133,7 @@ Command addLevelset(CLI::App& app, CommonOptions& common) {
 /// them.
 int sayDone(const char* stage, const std::vector<int>& frames, const Interrupter& stop,
             const CommonOptions& common, const std::string& dir) {
+    common.sayRemovedTemporaries(stage);
     if (stop.heeded()) {  // a stop after the stage's last frame changes nothing
         std::cerr << "blobflow " << stage << ": stopped by "
                   << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "

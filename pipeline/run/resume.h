@@ -36,6 +36,7 @@ struct FrameRecordFiles {
     std::map<std::string, RecordedFile> files;  ///< the key's stage's outputs
     std::map<std::string, RecordedFile> later;  ///< written by later stages
     bool hasKey = false;
+    std::string settings;  ///< the key's settings (FrameKey::settings); empty without a key
 
     /// The entry of a file (a name inside the folder), null when the record does not list it.
     const RecordedFile* find(const std::string& name) const;
@@ -60,6 +61,19 @@ struct FrameKey {
 FrameKey frameKey(const Scene& scene, const CacheManifest& manifest, const std::string& stage,
                   int frame);
 
+/// The settings that every frame of one cache folder shares, as (name, value) pairs: the
+/// manifest's name, quality, voxel size, frame rate and range, mesh and subdivision settings and
+/// outputs. A manifest of an older version without a quality has no "quality" pair.
+std::vector<std::pair<std::string, std::string>> folderSettings(const CacheManifest& m);
+
+/// One folder, one set of settings: before the frames `frames` of `scene` are written into `dir`
+/// with `manifest`, a folder whose manifest has other settings (folderSettings) must have every
+/// frame it holds among them, or a folder of mixed settings would be left: @throw ConfigError
+/// naming what differs and how to go on (--fresh, or another --out). With `fresh`, the frames it
+/// holds that are not remade, made with other settings by their records, are removed instead.
+void claimFolderSettings(const Scene& scene, const std::string& dir, const CacheManifest& manifest,
+                         const std::vector<int>& frames, bool fresh);
+
 /// Content hash of the running executable (/proc/self/exe), computed once; "unknown" if it
 /// cannot be read.
 const std::string& programHash();
@@ -80,14 +94,20 @@ public:
     /// True when the frame's record exists, its key equals `key` and every file it lists exists
     /// with its recorded content hash. Any unreadable or malformed record counts as incomplete.
     bool isComplete(int frame, const FrameKey& key) const;
-    /// True when the frame's record lists `file` and every file it lists still has its recorded
-    /// content hash (whatever made them): `file` was made from the frame's files as they are.
+    /// True when the frame's record has `key` but for its program: the frame was made by another
+    /// build of blobflow (another executable), whose outputs this one does not vouch for.
+    bool madeByOtherBuild(int frame, const FrameKey& key) const;
+    /// True when the frame's record lists `file` (as its stage's or a later stage's) and every
+    /// file it lists still has its recorded content hash (whatever made them): `file` was made
+    /// from the frame's files as they are. (A stage that changes a frame's mesh removes the
+    /// files made from the old one, and takes them off the record.)
     bool holdsIntact(int frame, const std::string& file) const;
     /// The same for several files at once (one pass over the frame's files).
     bool holdsIntact(int frame, const std::vector<std::string>& files) const;
     /// holdsIntact(frame, files), and the bytes of `keep` (a path in the folder) when it holds
-    /// and the record lists `keep` too: one pass over the frame's files in which `keep` is read
-    /// once, its bytes hashed as they are read (a farm task's glTF part, used as it is).
+    /// and the record, with its key, lists `keep` among its stage's files: one pass over the
+    /// frame's files in which `keep` is read once, its bytes hashed as they are read (a farm task's
+    /// glTF part, used as it is).
     IntactFile readIntact(int frame, const std::vector<std::string>& files,
                           const std::string& keep) const;
     /// Records the frame as complete: hashes each file (paths inside the cache folder) as it is
@@ -106,8 +126,9 @@ public:
     /// (one without a key, if the frame has none). A file the key's stage wrote, rewritten with
     /// other bytes, moves to "later" and the key goes: the frame is no longer its stage's output
     /// as it was, and a resumed run redoes it. Unchanged files leave the record as it is.
-    /// @throw IoError.
-    void addLater(int frame, const std::vector<std::pair<std::string, std::string>>& hashed) const;
+    /// @return whether the record listed one of the files with other bytes (the file was made
+    /// anew, unlike what was made from it). @throw IoError.
+    bool addLater(int frame, const std::vector<std::pair<std::string, std::string>>& hashed) const;
     /// Drops a removed file (a path in the folder) from the frame's record, where it is listed.
     void forget(int frame, const std::string& file) const;
 
