@@ -314,32 +314,54 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
     }
 }
 
-// A fault run: ten SIGKILLs at seeded random moments of the same command, each followed by it
-// again (killed in its turn), then a run to its end: the outputs of an uninterrupted run, and no
-// temporary file left in the folder (the next run removes those a killed one left). The moments
-// lie within one uninterrupted run's time, so the whole test takes about six runs of 10 frames.
-TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
+/// A fault run: ten SIGKILLs at seeded random moments of `run SCENE --out OUT`, each followed by
+/// the same command (killed in its turn), then a run to its end: the outputs of the
+/// uninterrupted run in `reference` (made here first, timed: the moments lie within its time),
+/// and no temporary file left in the folder (the next run removes those a killed one left).
+void expectTenSigkillsLeaveTheUninterruptedOutputs(const std::string& scene, const fs::path& work,
+                                                   unsigned seed) {
+    const fs::path reference = work / "reference";
     const auto start = Clock::now();
-    ASSERT_EQ(runToEnd({"run", scene, "--out", (scratch.path() / "timed").string(), "--quiet"},
-                       scratch.path() / "timed"),
-              0);
+    ASSERT_EQ(runToEnd({"run", scene, "--out", reference.string(), "--quiet"}, work / "ref"), 0);
     const auto runMs = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start);
-    std::mt19937 random(35);
-    const fs::path out = scratch.path() / "killed";
+    std::mt19937 random(seed);
+    const fs::path out = work / "killed";
     for (int i = 0; i < 10; ++i) {
-        Child child({"run", scene, "--out", out.string(), "--quiet"}, scratch.path() / "killed");
+        Child child({"run", scene, "--out", out.string(), "--quiet"}, work / "killed");
         const auto moment = std::chrono::milliseconds(random() % (runMs.count() + 1));
         SCOPED_TRACE("kill " + std::to_string(i) + " at " + std::to_string(moment.count()) + " ms");
         std::this_thread::sleep_for(moment);
         child.signal(SIGKILL);
         child.wait();
     }
-    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "last"), 0)
-        << readFile((scratch.path() / "last.err").string());
+    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, work / "last"), 0)
+        << readFile((work / "last.err").string());
     expectSameOutputs(reference, out);
     for (const auto& e : fs::directory_iterator(out))
         EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos)
             << e.path() << ": a temporary file left behind";
+}
+
+// The fault run on a 10-frame scene: about six runs of it.
+TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
+    expectTenSigkillsLeaveTheUninterruptedOutputs(scene, scratch.path(), 35);
+}
+
+// The fault run on the real job: the default scene's whole shot at its default (preview)
+// quality, 228 frames, about seven of its runs (some 3 minutes on 2 cores). Under AddressSanitizer
+// it would take ten times that: the optimized build runs it.
+TEST(FaultRun, TenSigkillsOnTheDefaultShotLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "the whole default shot is run by the optimized build";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    GTEST_SKIP() << "the whole default shot is run by the optimized build";
+#endif
+#endif
+    openvdb::initialize();
+    test::ScratchDir scratch;
+    expectTenSigkillsLeaveTheUninterruptedOutputs(
+        std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json", scratch.path(), 36);
 }
 
 /// A tmpfs of a given size mounted on a folder for one test, unmounted at its end; mounted() is
