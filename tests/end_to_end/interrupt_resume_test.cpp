@@ -41,6 +41,20 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+/// Whether this build runs under AddressSanitizer (ten times slower: the real job's fault runs
+/// are left to the optimized build).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 /// Ten frames of two blobs that meet, quick enough for a test, slow enough to interrupt.
 constexpr const char* kScene = R"({
   "name": "blobs", "fps": 24, "frames": {"start": 1, "end": 10}, "voxel_size": 0.05,
@@ -351,13 +365,7 @@ TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAn
 // quality, 228 frames, about seven of its runs (some 3 minutes on 2 cores). Under AddressSanitizer
 // it would take ten times that: the optimized build runs it.
 TEST(FaultRun, TenSigkillsOnTheDefaultShotLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
-#if defined(__SANITIZE_ADDRESS__)
-    GTEST_SKIP() << "the whole default shot is run by the optimized build";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-    GTEST_SKIP() << "the whole default shot is run by the optimized build";
-#endif
-#endif
+    if (kAddressSanitizer) GTEST_SKIP() << "the whole default shot is run by the optimized build";
     openvdb::initialize();
     test::ScratchDir scratch;
     expectTenSigkillsLeaveTheUninterruptedOutputs(
@@ -388,28 +396,36 @@ private:
     bool mMounted = false;
 };
 
-// A fault run: the disk fills in the middle of the run (a tmpfs of half the shot's size): exit 3
-// naming the file, nothing half-written (no temporary file, every frame file with its record, as
-// the record has it); once space is freed, the same command completes with the outputs of an
-// uninterrupted run.
-TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpaceIsFreed) {
+/// A fault run: the disk fills in the middle of `ARGS --out OUT` (a tmpfs of half the size of
+/// the outputs of an uninterrupted run, made here first): exit 3 naming the file (of the scene
+/// called `name`), nothing half-written (no temporary file, every frame file with its record,
+/// as the record has it); once space is freed, the same command completes with the outputs of
+/// the uninterrupted run.
+void expectAFullDiskStopsAndTheSameCommandCompletes(const std::vector<std::string>& args,
+                                                    const std::string& name, const fs::path& work) {
+    const auto with = [&](const fs::path& out) {
+        std::vector<std::string> a = args;
+        a.insert(a.end(), {"--out", out.string(), "--quiet"});
+        return a;
+    };
+    const fs::path reference = work / "reference";
+    ASSERT_EQ(runToEnd(with(reference), work / "ref"), 0);
     uintmax_t total = 0;
     for (const auto& e : fs::directory_iterator(reference)) total += e.file_size();
-    const fs::path disk = scratch.path() / "disk";
+    const fs::path disk = work / "disk";
     const SmallDisk small(disk, total / 2);
     if (!small.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
     const fs::path out = disk / "out";
-    EXPECT_EQ(runToEnd({"run", scene, "--out", out.string(), "--quiet"}, scratch.path() / "full"),
-              3);
-    const std::string err = readFile((scratch.path() / "full.err").string());
-    EXPECT_NE(err.find("blobflow: I/O error: " + out.string() + "/blobs"), std::string::npos)
+    EXPECT_EQ(runToEnd(with(out), work / "full"), 3);
+    const std::string err = readFile((work / "full.err").string());
+    EXPECT_NE(err.find("blobflow: I/O error: " + out.string() + "/" + name), std::string::npos)
         << err;
     EXPECT_NE(err.find("(disk full?)"), std::string::npos) << err;
     std::set<std::string> recorded;
     for (const auto& e : fs::directory_iterator(out)) {
-        const std::string name = e.path().filename().string();
-        EXPECT_EQ(name.find(".tmp."), std::string::npos) << name << ": half-written";
-        if (!isRecord(name)) continue;
+        const std::string file = e.path().filename().string();
+        EXPECT_EQ(file.find(".tmp."), std::string::npos) << file << ": half-written";
+        if (!isRecord(file)) continue;
         const nlohmann::json files = nlohmann::json::parse(readFile(e.path().string())).at("files");
         for (auto it = files.begin(); it != files.end(); ++it) {
             recorded.insert(it.key());
@@ -417,12 +433,27 @@ TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpa
                 << it.key();
         }
     }
-    for (const std::string& name : outputFiles(out))
-        EXPECT_TRUE(name == "blobflow.json" || recorded.count(name)) << name << ": no record";
+    for (const std::string& file : outputFiles(out))
+        EXPECT_TRUE(file == "blobflow.json" || recorded.count(file)) << file << ": no record";
     ASSERT_TRUE(small.resize(total * 4));
-    ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "freed"), 0)
-        << readFile((scratch.path() / "freed.err").string());
+    ASSERT_EQ(runToEnd(with(out), work / "freed"), 0) << readFile((work / "freed.err").string());
     expectSameOutputs(reference, out);
+}
+
+TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpaceIsFreed) {
+    expectAFullDiskStopsAndTheSameCommandCompletes({"run", scene}, "blobs", scratch.path());
+}
+
+// The same in the middle of a final-quality span of the default shot (4 frames, some 140 MB;
+// the optimized build runs it, the 10-frame one runs under AddressSanitizer too).
+TEST(FaultRun, AFullDiskInAFinalSpanOfTheDefaultShotStopsWithExit3AndCompletesOnceSpaceIsFreed) {
+    if (kAddressSanitizer) GTEST_SKIP() << "the default shot's span is run by the optimized build";
+    openvdb::initialize();
+    test::ScratchDir scratch;
+    expectAFullDiskStopsAndTheSameCommandCompletes(
+        {"run", std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json", "--quality",
+         "final", "--frames", "80-83"},
+        "stomphia_escape", scratch.path());
 }
 
 // A fault run: frames of the folder made by another build of blobflow (an executable of another
