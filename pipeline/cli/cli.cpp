@@ -11,6 +11,9 @@
 
 #include <csignal>
 #include <cstdio>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -76,6 +79,14 @@ int main(int argc, char** argv) {
     // A file-size limit (a quota, `ulimit -f`) must fail the write as an I/O error with a message,
     // not kill the process with SIGXFSZ halfway through a frame.
     std::signal(SIGXFSZ, SIG_IGN);
+#if defined(__GLIBC__)
+    // Every frame allocates and frees the same large buffers (grids, meshes, file text): keep
+    // freed memory for the next frame instead of handing it back to the kernel, whose page
+    // faults on touching it again cost about a tenth of a final frame's CPU. A fixed mmap
+    // threshold keeps buffers below 32 MiB in the heap from the first frame on.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
     try {
         return runCli(argc, argv);
     } catch (const ConfigError& e) {
