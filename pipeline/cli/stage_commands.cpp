@@ -285,7 +285,9 @@ Command addCheck(CLI::App& app, CommonOptions& common) {
                         std::to_string(kCheckSchemaVersion) + ", docs/check-schema.md)");
     check->add_option("--expect", a->expect,
                       "rules, comma-separated: nonempty, closed, manifold, volume=MIN:MAX (m^3), "
-                      "components=N|MIN:MAX, genus=N|MIN:MAX, max_volume_change=FRACTION");
+                      "components=N|MIN:MAX, genus=N|MIN:MAX, max_volume_change=FRACTION, "
+                      "velocities[=VOXELS] (the moving vertices, carried by their velocities, lie "
+                      "within VOXELS, default 0.5, of the next frame's surface on average)");
     check->add_option("--plot", a->plot,
                       "also draw volume, components and genus per frame into FILE (.svg)");
     common.addTo(check, false);
