@@ -47,3 +47,11 @@ add_test(NAME blender.ImportsAMaterialAPartTheAnemonesTranslucent
          WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 set_tests_properties(blender.ImportsAMaterialAPartTheAnemonesTranslucent PROPERTIES
                      LABELS "export;end_to_end" TIMEOUT 180)
+
+# The node, track and creature-section tables of docs/scene-format.md are those the executable
+# lists (`blobflow nodes`): a new field or kind fails here until the tables are regenerated.
+add_test(NAME docs.SceneFormatTablesEqualTheExecutablesListing
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/node_tables.py $<TARGET_FILE:blobflow>
+                 --check ${PROJECT_SOURCE_DIR}/docs/scene-format.md)
+set_tests_properties(docs.SceneFormatTablesEqualTheExecutablesListing PROPERTIES
+                     LABELS "end_to_end" TIMEOUT 60)
