@@ -9,10 +9,16 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 namespace blobflow::cli {
 namespace {
+
+/// The last of the frames done, none when there are none.
+std::optional<int> lastOf(const std::vector<int>& frames) {
+    return frames.empty() ? std::nullopt : std::optional<int>(frames.back());
+}
 
 constexpr const char* kFreshHelp =
     "recompute every frame, also those complete from an earlier run; into a folder of other "
@@ -61,7 +67,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
                 .size();
         if (frames.size() < total) {  // stopped by a signal
             std::cerr << interruptionMessage("levelset", stop.signal(), frames.size(), total,
-                                             frames.empty() ? 0 : frames.back())
+                                             lastOf(frames))
                       << "\n";
             return interruptedExitCode(stop.signal());
         }
@@ -74,7 +80,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     sayRemadeOfOtherBuild("run", otherBuild);
     if (s.interrupted) {
         std::cerr << interruptionMessage("run", stop.signal(), s.frames.size(), s.framesSelected,
-                                         s.frames.empty() ? 0 : s.frames.back())
+                                         lastOf(s.frames))
                   << "\n";
         return interruptedExitCode(stop.signal());
     }
@@ -135,12 +141,9 @@ int sayDone(const char* stage, const std::vector<int>& frames, const Interrupter
             const CommonOptions& common, const std::string& dir) {
     common.sayRemovedTemporaries(stage);
     if (stop.heeded()) {  // a stop after the stage's last frame changes nothing
-        std::cerr << "blobflow " << stage << ": stopped by "
-                  << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
-                  << frames.size() << " frames"
-                  << (frames.empty() ? ""
-                                     : " (the last complete: " + paddedFrame(frames.back()) + ")")
-                  << "; nothing is half-written: run the same command again to go on\n";
+        std::cerr << interruptionMessage(stage, stop.signal(), frames.size(), std::nullopt,
+                                         lastOf(frames))
+                  << "\n";
         return interruptedExitCode(stop.signal());
     }
     common.warnMissing(stage);
@@ -248,9 +251,9 @@ int runCheck(const CacheStageOptions& a, CommonOptions& common, Progress& progre
     if (!a.plot.empty()) requireFileExtension("--plot", a.plot, ".svg");
     const std::vector<FrameCheck> checks = runCheckStage(a.dir, o);
     if (stop.heeded()) {
-        std::cerr << "blobflow check: stopped by "
-                  << (stop.signal() > 0 ? signalName(stop.signal()) : "request") << " after "
-                  << checks.size() << " frames; no report\n";
+        std::cerr << interruptionMessage("check", stop.signal(), checks.size(), std::nullopt,
+                                         std::nullopt, StopOutcome::kNoReport)
+                  << "\n";
         return interruptedExitCode(stop.signal());
     }
     if (checks.empty()) {

@@ -36,12 +36,15 @@ const char* signalName(int signal) {
     return buf;
 }
 
-std::string interruptionMessage(const std::string& command, int signal, size_t done, size_t total,
-                                int lastFrame) {
+std::string interruptionMessage(const std::string& command, int signal, size_t done,
+                                std::optional<size_t> total, std::optional<int> lastFrame,
+                                StopOutcome outcome) {
     std::string m = "blobflow " + command + ": stopped by " +
                     std::string(signal > 0 ? signalName(signal) : "request") + " after " +
-                    std::to_string(done) + " of " + std::to_string(total) + " frames";
-    if (done > 0) m += " (the last complete: " + paddedFrame(lastFrame) + ")";
+                    std::to_string(done) + (total ? " of " + std::to_string(*total) : "") +
+                    " frames";
+    if (lastFrame) m += " (the last complete: " + paddedFrame(*lastFrame) + ")";
+    if (outcome == StopOutcome::kNoReport) return m + "; no report";
     return m + "; nothing is half-written: run the same command again to go on";
 }
 

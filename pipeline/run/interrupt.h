@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <optional>
 #include <string>
 
 namespace blobflow {
@@ -61,11 +62,17 @@ Interrupter& installSignalInterrupter();
 /// "SIGINT", "SIGTERM", "signal N".
 const char* signalName(int signal);
 
-/// What a command stopped by a signal says: "blobflow run: stopped by SIGINT after 3 of 10
-/// frames (the last complete: 0003); nothing is half-written: run the same command again to go on".
-/// @param lastFrame the last frame complete; ignored when done == 0.
-std::string interruptionMessage(const std::string& command, int signal, size_t done, size_t total,
-                                int lastFrame);
+/// What is left after a stop: frames to go on from, or no report (check).
+enum class StopOutcome { kResumable, kNoReport };
+
+/// What a command stopped by a signal says, the one wording of every command: "blobflow run:
+/// stopped by SIGINT after 3 of 10 frames (the last complete: 0003); nothing is half-written: run
+/// the same command again to go on", or "blobflow check: stopped by SIGTERM after 4 frames; no
+/// report". @param total the frames asked for, if known; @param lastFrame the last frame
+/// complete, if any.
+std::string interruptionMessage(const std::string& command, int signal, size_t done,
+                                std::optional<size_t> total, std::optional<int> lastFrame,
+                                StopOutcome outcome = StopOutcome::kResumable);
 
 /// The exit code of a command stopped by `signal`: 128 + signal, as a shell reports a process
 /// the signal ended (130 for SIGINT, 143 for SIGTERM); 130 when no signal asked.
