@@ -181,11 +181,14 @@ void dropStale(const CacheReader& reader, int frame, const std::vector<std::stri
     }
 }
 
-/// One folder, one set of settings: other subdivision levels than the manifest's are the
-/// shot's from now on (written to the manifest), so every meshed frame must be subdivided so.
-/// @throw ConfigError naming the frames `frames` leaves out and how to go on.
+/// One folder, one set of settings: a mesh setting other than the manifest's (`setting`, e.g.
+/// "subdivide_levels", `asked` against the folder's `was`) is the shot's from now on (written to
+/// the manifest), so every meshed frame must be made with it: `command` ("mesh", "subdivide")
+/// names the stage that remakes them. @throw ConfigError naming the frames `frames` leaves out
+/// and how to go on.
 void requireEveryMeshedFrame(const CacheReader& reader, const std::vector<int>& frames,
-                             int levels) {
+                             const std::string& setting, const std::string& asked,
+                             const std::string& was, const std::string& command) {
     const CacheManifest& m = reader.manifest();
     std::vector<int> left;
     for (int f = m.frameStart; f <= m.frameEnd; ++f)
@@ -195,11 +198,18 @@ void requireEveryMeshedFrame(const CacheReader& reader, const std::vector<int>& 
     if (left.empty()) return;
     Diagnostic d;
     d.file = reader.cache().dir();
-    d.message = "subdivide_levels " + std::to_string(levels) + " where the folder's is " +
-                std::to_string(m.subdivideLevels) + ", and frames " + frameList(left) +
-                " would keep the old: subdivide every frame (without --frames and --shard), or "
-                "write the frames to another --out";
+    d.message = setting + " " + asked + " where the folder's is " + was + ", and frames " +
+                frameList(left) + " would keep the old: " + command +
+                " every frame (without --frames and --shard), or write the frames to another "
+                "--out";
     throw ConfigError({d});
+}
+
+/// The adaptivity as messages and the manifest write it: "0.5".
+std::string adaptivityText(double adaptivity) {
+    std::ostringstream s;
+    s << adaptivity;
+    return s.str();
 }
 
 }  // namespace
@@ -234,11 +244,21 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     const auto vdbOf = [&](int f) { return cache.vdbPath(f); };
     const std::vector<int> frames =
         cacheFrames(reader, options, vdbOf, "level set " + filePattern(vdbOf(m.frameStart)));
+    if (settings.adaptivity != m.adaptivity)
+        requireEveryMeshedFrame(reader, frames, "adaptivity", adaptivityText(settings.adaptivity),
+                                adaptivityText(m.adaptivity), "mesh");
     if (!verifyInputs(reader, frames, vdbOf, "mesh", options)) return {};
     const std::string thin =
         attributeShellWarning("mesh", dir, m, settings.adaptivity, m.subdivideLevels);
     if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
     clearStaleTemporaries(dir, options);
+    if (settings.adaptivity != m.adaptivity) {
+        // The shot's adaptivity from now on: the frames meshed later are meshed so, and a
+        // `levelset` or `run` of the scene's own adaptivity is one of other settings.
+        CacheManifest changed = m;
+        changed.adaptivity = settings.adaptivity;
+        writeManifest(dir, changed);
+    }
     return eachFrame(frames, "mesh", options, [&](int frame) {
         const VdbFrame vdb = readCacheVdb(reader, frame, /*verified=*/true);
         const LevelsetFrame levelset{vdb.surface,  vdb.color,    vdb.uv,  nullptr,
@@ -263,7 +283,8 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
     const std::vector<int> frames =
         cacheFrames(reader, options, meshOf, "mesh " + filePattern(meshOf(m.frameStart)));
     if (settings.levels != m.subdivideLevels)
-        requireEveryMeshedFrame(reader, frames, settings.levels);
+        requireEveryMeshedFrame(reader, frames, "subdivide_levels", std::to_string(settings.levels),
+                                std::to_string(m.subdivideLevels), "subdivide");
     if (settings.levels > 0 && !verifyInputs(reader, frames, meshOf, "subdivide", options))
         return {};
     const std::string thin =

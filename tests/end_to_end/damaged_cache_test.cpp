@@ -812,6 +812,26 @@ TEST_F(DamagedCache, FramesOfOtherSettingsAreRefusedUnlessTheWholeFolderIsRemade
               std::string::npos)
         << subd.err;
     EXPECT_TRUE(snapshot(mCache) == before) << "subdivide changed a file of the folder";
+    // Another adaptivity, likewise: refused on part of the meshed frames...
+    const test::Result part =
+        test::blobflow("mesh " + mCache + " --adaptivity 0.5 --frames 2 --quiet", 60);
+    EXPECT_EQ(part.code, 2) << part.err;
+    EXPECT_NE(part.err.find(mCache + ": error: adaptivity 0.5 where the folder's is 0, and frames "
+                                     "1, 3 would keep the old: mesh every frame"),
+              std::string::npos)
+        << part.err;
+    EXPECT_TRUE(snapshot(mCache) == before) << "mesh changed a file of the folder";
+    // ... taken on every meshed frame, and the folder's from then on: a frame meshed again alone
+    // is meshed so.
+    const test::Result every = test::blobflow("mesh " + mCache + " --adaptivity 0.5 --quiet", 60);
+    ASSERT_EQ(every.code, 0) << every.err;
+    EXPECT_EQ(readManifest(mCache).adaptivity, 0.5);
+    const std::string remeshed = readFile(file("ball_mesh.0002.ply"));
+    EXPECT_NE(remeshed, before.at("ball_mesh.0002.ply"));
+    fs::remove(file("ball_mesh.0002.ply"));
+    const test::Result alone = test::blobflow("mesh " + mCache + " --frames 2 --quiet", 60);
+    ASSERT_EQ(alone.code, 0) << alone.err;
+    EXPECT_EQ(readFile(file("ball_mesh.0002.ply")), remeshed);
     const test::Result fresh = test::blobflow(
         "levelset " + scene + " --out " + mCache + " --frames 2 --quality preview --fresh --quiet",
         120);
