@@ -16,7 +16,7 @@ struct VdbFrameInfo {
     int frame = 1;
     double timeSeconds = 0.0;
     std::string sceneName;
-    std::string sceneHash;  ///< hash of the scene file that produced the frame
+    std::string sceneHash;  ///< hash of what the frame was made of (the posed scene, by its maker)
 };
 
 /// The grids of one frame file: the level set and the optional others (null when absent).

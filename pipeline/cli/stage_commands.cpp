@@ -37,6 +37,14 @@ void sayRemadeOfOtherBuild(const char* command, const std::vector<int>& frames) 
               << (frames.size() > 1 ? "their records" : "its record") << "): made again\n";
 }
 
+/// ", 40 complete from an earlier run and kept, 8 made" of `total` frames done, `kept` of them
+/// kept as they were (whatever else of the scene changed); empty when none was kept.
+std::string keptAndMade(size_t kept, size_t total) {
+    if (kept == 0) return "";
+    return ", " + std::to_string(kept) + " complete from an earlier run and kept, " +
+           std::to_string(total - kept) + " made";
+}
+
 /// run (all stages) or levelset (level sets only) over a scene file.
 int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& common,
                   Progress& progress) {
@@ -46,8 +54,9 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     common.fill(o, progress);
     o.force = a.force;
     o.resume = !a.fresh;
-    std::vector<int> otherBuild;
+    std::vector<int> otherBuild, kept;
     o.remadeOfOtherBuild = &otherBuild;
+    o.kept = &kept;
     const Interrupter& stop = installSignalInterrupter();  // SIGINT: finish the frame, exit 130
     o.interrupter = &stop;
     const std::string& outDir = a.outDir;
@@ -66,7 +75,8 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
             return interruptedExitCode(stop.signal());
         }
         if (!common.quiet)
-            std::cerr << "levelset: " << frames.size() << " frames in " << outDir << "\n";
+            std::cerr << "levelset: " << frames.size() << " frames in " << outDir
+                      << keptAndMade(kept.size(), frames.size()) << "\n";
         return kExitOk;
     }
     const RunSummary s = runAll(scene, outDir, o);
@@ -82,11 +92,7 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
     if (!common.quiet) {
         std::cerr << "run: " << s.frames.size() << " frames in " << s.seconds << " s ("
                   << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size()) << " s per frame) into "
-                  << outDir
-                  << (s.framesResumed
-                          ? ", " + std::to_string(s.framesResumed) + " complete from an earlier run"
-                          : std::string())
-                  << "\n";
+                  << outDir << keptAndMade(s.framesResumed, s.frames.size()) << "\n";
         if (o.shard)
             std::cerr << "run: shard " << common.shard
                       << " wrote its frames' files; `blobflow export " << outDir

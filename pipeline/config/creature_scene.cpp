@@ -7,6 +7,7 @@
 #include "nodes/operators/blends.h"
 #include "nodes/tracks/noise_track.h"
 #include "pipeline/config/load_limits.h"
+#include "pipeline/config/scene.h"
 #include "pipeline/config/track_reader.h"
 
 #include <algorithm>
@@ -983,10 +984,16 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
                                              double t1, double fps) {
     auto c = std::make_shared<CreatureScene>();
     const bool hadErrors = !sink.empty();
-    if (root.contains("anemone"))
-        readAnemone(withPreset(root["anemone"], "/anemone", sceneFile, sink), tracks, sink, *c);
-    if (root.contains("starfish"))
-        readStarfish(withPreset(root["starfish"], "/starfish", sceneFile, sink), tracks, sink, *c);
+    Json sections = Json::object();
+    if (root.contains("anemone")) {
+        sections["anemone"] = withPreset(root["anemone"], "/anemone", sceneFile, sink);
+        readAnemone(sections["anemone"], tracks, sink, *c);
+    }
+    if (root.contains("starfish")) {
+        sections["starfish"] = withPreset(root["starfish"], "/starfish", sceneFile, sink);
+        readStarfish(sections["starfish"], tracks, sink, *c);
+    }
+    c->sectionsHash = contentHash(sections.dump());
     double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64
     const Json* response = root.contains("response") ? &root["response"] : nullptr;
     ResponseSettings settings = readResponse(response, sink, c->contactThreshold, step);

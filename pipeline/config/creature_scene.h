@@ -59,6 +59,9 @@ public:
         0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
     double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
+    /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
+    /// with the scene file, what the creatures are made of (Scene::structureHash).
+    std::string sectionsHash;
 
     StarfishPose starfishPose(double t) const;
     AnemonePose anemonePose(double t) const;

@@ -538,6 +538,27 @@ void checkIndexRange(const Scene& scene) {
     }
 }
 
+/// Scene::structureHash of the scene read from `doc`.
+std::string structureHash(const Json& doc, const Scene& scene) {
+    if (!doc.is_object()) return contentHash(doc.dump());
+    Json structure = doc;
+    structure.erase("subject");
+    if (!scene.creatures) structure.erase("tracks");
+    for (const auto& entry : scene.tracks) {
+        const std::string& pointer = entry.first;
+        if (pointer.rfind("/tree/", 0) != 0) continue;
+        try {
+            const Json::json_pointer at(pointer);
+            // A track inside another track's definition is gone with it (the map is sorted).
+            if (structure.contains(at)) structure[at] = nullptr;
+        } catch (const Json::exception&) {
+            // A pointer of a parameter left at its default: not in the file.
+        }
+    }
+    return contentHash(structure.dump() + "\n" +
+                       (scene.creatures ? scene.creatures->sectionsHash : std::string()));
+}
+
 }  // namespace
 
 Scene parseScene(const std::string& text, const std::string& fileName,
@@ -557,6 +578,7 @@ Scene parseScene(const std::string& text, const std::string& fileName,
     double nodeCount = 0.0, frames = 0.0;
     countLoadWork(tracks, scene, nodeCount, frames);
     readSubject(root, sink, scene);
+    scene.structureHash = structureHash(doc, scene);
     if (scene.loadWork.poseWork > kMaxPoseWork)
         sink.error("/frames/end",
                    "posing the scene's " + describeNumber(nodeCount) + " nodes at each of its " +

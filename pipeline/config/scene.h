@@ -56,6 +56,15 @@ struct Scene {
     std::string name;        ///< file prefix of every output: NAME.0001.vdb, NAME.glb, ...
     std::string sourcePath;  ///< the scene file, as given
     std::string sourceHash;  ///< contentHash of the scene file's bytes
+    /// contentHash of what every frame is made of but its tracks' values: the scene file as read
+    /// (its layout and comments aside) without its "subject" (a viewing setting) and with each
+    /// track of the tree (/tree/...) left out, and without the named tracks (/tracks) unless
+    /// the scene has creatures; with creatures, their sections as laid over their presets. A
+    /// creature's pose at one time depends on its tracks at others (its response is simulated
+    /// over the whole range), so the creatures' tracks, and the named tracks they may refer to,
+    /// stay in it whole. With the tracks' values at a frame's times, the frame's posed input
+    /// (posedInputHash, pipeline/run/resume.h).
+    std::string structureHash;
     double fps = 24.0;
     int frameStart = 1;
     int frameEnd = 1;

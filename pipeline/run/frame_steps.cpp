@@ -5,6 +5,7 @@
 #include "exporters/formats/vdb.h"
 #include "pipeline/config/creature_scene.h"
 #include "pipeline/run/memory_estimate.h"
+#include "pipeline/run/resume.h"
 #include "pipeline/run/scene_parts.h"
 #include "pipeline/run/verify.h"
 #include "pipeline/stages/creature_labels.h"
@@ -157,11 +158,11 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
     grids.rest = f.rest.get();
     grids.frameRate = scene.fps;
     HashedFiles written;
-    written.emplace_back(
-        cache.vdbPath(frame),
-        writeVdbFrame(cache.vdbPath(frame), grids,
-                      VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name, scene.sourceHash},
-                      interrupter, FileSync::ByRecord));
+    written.emplace_back(cache.vdbPath(frame),
+                         writeVdbFrame(cache.vdbPath(frame), grids,
+                                       VdbFrameInfo{frame, scene.timeOfFrame(frame), scene.name,
+                                                    posedInputHash(scene, frame)},
+                                       interrupter, FileSync::ByRecord));
     if (scene.creatures) {
         // What the check stage reports of the creatures (core/creature_state.h).
         CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));

@@ -31,11 +31,12 @@ std::string exact(double v) {
 std::string exact(const Vec3& v) { return exact(v.x) + " " + exact(v.y) + " " + exact(v.z); }
 
 Json keyJson(const FrameKey& k) {
-    return {{"stage", k.stage},
-            {"program", k.program},
-            {"scene_hash", k.sceneHash},
-            {"settings", k.settings},
-            {"posed_hash", k.posedHash}};
+    Json j = {{"stage", k.stage},
+              {"program", k.program},
+              {"settings", k.settings},
+              {"posed_hash", k.posedHash}};
+    if (!k.box.empty()) j["box"] = k.box;
+    return j;
 }
 
 /// File name inside the cache folder of a path given as DIR/FILE.
@@ -115,8 +116,8 @@ FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& pa
 }
 
 bool FrameKey::operator==(const FrameKey& o) const {
-    return stage == o.stage && program == o.program && sceneHash == o.sceneHash &&
-           settings == o.settings && posedHash == o.posedHash;
+    return stage == o.stage && program == o.program && settings == o.settings &&
+           posedHash == o.posedHash && box == o.box;
 }
 
 std::vector<std::pair<std::string, std::string>> folderSettings(const CacheManifest& m) {
@@ -215,11 +216,45 @@ const std::string& programHash() {
     return hash;
 }
 
-FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage, int frame) {
+namespace {
+
+/// "LABEL t=...": every track of the scene evaluated at t, one line each, but the named tracks:
+/// a parameter that refers to one is a track of its own here, and with creatures, whose poses
+/// may refer to them at other times, they are in Scene::structureHash whole.
+std::string trackValues(const Scene& scene, const char* label, double t) {
+    std::string out = std::string(label) + " t=" + exact(t) + "\n";
+    for (const auto& [pointer, track] : scene.tracks) {
+        if (pointer.rfind("/tracks/", 0) == 0) continue;
+        out += pointer + "=";
+        if (track.scalar) out += exact(track.scalar->at(t));
+        if (track.vec3) out += exact(track.vec3->at(t));
+        if (track.matrix) {
+            const Mat4 m = track.matrix->at(t);
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) out += exact(m[c][r]) + " ";
+        }
+        out += "\n";
+    }
+    return out;
+}
+
+}  // namespace
+
+std::string posedInputHash(const Scene& scene, int frame) {
+    const double t = scene.timeOfFrame(frame);
+    std::string posed = "structure=" + scene.structureHash + "\n" + trackValues(scene, "pose", t);
+    // The times levelsetFrame poses the scene at besides t, as it computes them.
+    if (scene.outputs.velocity) posed += trackValues(scene, "next", t + 1.0 / scene.fps);
+    if (scene.outputs.rest)
+        posed += trackValues(scene, "rest", scene.timeOfFrame(scene.frameStart));
+    return contentHash(posed);
+}
+
+FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string& stage, int frame,
+                  bool inBox) {
     FrameKey k;
     k.stage = stage;
     k.program = programHash();
-    k.sceneHash = scene.sourceHash;
     // Everything a command-line option can change after the scene file is read.
     k.settings = "voxel_size=" + exact(scene.voxelSize) +
                  " half_width=" + std::to_string(scene.halfWidthVoxels) +
@@ -229,18 +264,11 @@ FrameKey frameKey(const Scene& scene, const CacheManifest& m, const std::string&
                  " density=" + std::to_string(m.outputs.density) +
                  " velocity=" + std::to_string(m.outputs.velocity) +
                  " rest=" + std::to_string(m.outputs.rest);
-    const double t = scene.timeOfFrame(frame);
-    std::string posed = "t=" + exact(t) + "\n";
-    for (const auto& [pointer, track] : scene.tracks) {
-        posed += pointer + "=";
-        if (track.scalar) posed += exact(track.scalar->at(t));
-        if (track.vec3) posed += exact(track.vec3->at(t));
-        if (track.matrix)
-            for (int c = 0; c < 4; ++c)
-                for (int r = 0; r < 4; ++r) posed += exact(track.matrix->at(t)[c][r]) + " ";
-        posed += "\n";
+    k.posedHash = posedInputHash(scene, frame);
+    if (inBox && m.bounds) {
+        const MeshBounds& b = *m.bounds;
+        k.box = exact(Vec3(b.lo)) + " " + exact(Vec3(b.hi));
     }
-    k.posedHash = contentHash(posed);
     return k;
 }
 

@@ -46,20 +46,32 @@ struct FrameRecordFiles {
 /// a whole frame record (schema, version, an object of 16-digit hashes, sizes that are counts).
 FrameRecordFiles parseFrameRecord(const std::string& text, const std::string& path);
 
-/// What one frame's outputs are a function of. Equal keys give identical outputs.
+/// What one frame's outputs are a function of. Equal keys give identical outputs, whatever else
+/// of the scene file differs: a frame that an edit of the scene does not change is kept.
 struct FrameKey {
     std::string stage;      ///< the command that wrote the frame: "run" or "levelset"
     std::string program;    ///< content hash of the blobflow executable that wrote it
-    std::string sceneHash;  ///< the scene file's content hash
     std::string settings;   ///< the effective stage settings (after --quality and overrides)
-    std::string posedHash;  ///< every track of the scene evaluated at the frame's time
+    std::string posedHash;  ///< posedInputHash: the scene as posed at the frame's times
+    /// The glTF quantization box (CacheManifest::bounds) of a frame whose files are encoded in
+    /// it (a farm task's glTF part, kept as it is); empty for the others, which hold no such file.
+    std::string box;
 
     bool operator==(const FrameKey& o) const;
 };
 
-/// The key of a frame of `scene` written by `stage` with the manifest's settings.
+/// Everything the files of a frame of `scene` are made of but the settings, hashed: the scene's
+/// structure (Scene::structureHash: nodes, literals, materials, presets, outputs) and the value
+/// of each of its tracks at the frame's time, at the next frame's time (its velocities are
+/// toward that pose) and at the time of the rest pose (the first frame's, for its rest
+/// positions), the latter two where the scene asks for velocities and rest positions. Frames
+/// before an edited key of a track hash as before. It is also the .vdb's `blobflow:scene_hash`.
+std::string posedInputHash(const Scene& scene, int frame);
+
+/// The key of a frame of `scene` written by `stage` with the manifest's settings. With
+/// `inBox`, the frame's files include a glTF encoding in the manifest's box (FrameKey::box).
 FrameKey frameKey(const Scene& scene, const CacheManifest& manifest, const std::string& stage,
-                  int frame);
+                  int frame, bool inBox = false);
 
 /// The settings that every frame of one cache folder shares, as (name, value) pairs: the
 /// manifest's name, quality, voxel size, frame rate and range, mesh and subdivision settings and

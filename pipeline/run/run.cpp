@@ -150,7 +150,10 @@ RunFrame madeFrame(const RunContext& run, int frame, const FrameKey& key) {
 }
 
 RunFrame runFrame(const RunContext& run, int frame) {
-    const FrameKey key = frameKey(run.scene, run.manifest, "run", frame);
+    // A farm task's frame holds its glTF encoding in the shot's box, which its key then names:
+    // an edit elsewhere in the shot that moves the box remakes it.
+    const FrameKey key =
+        frameKey(run.scene, run.manifest, "run", frame, /*inBox=*/bool(run.options.shard));
     if (run.options.resume && run.records.isComplete(frame, key)) return resumedFrame(run, frame);
     const bool otherBuild = run.options.resume && run.records.madeByOtherBuild(frame, key);
     RunFrame made = madeFrame(run, frame, key);
@@ -188,6 +191,7 @@ RunSummary runAll(const Scene& scene, const std::string& dir, const RunOptions& 
             report(options, "run", summary.frames.size(), frames.size(), f.check.frame);
             summary.frames.push_back(f.check.frame);
             if (f.resumed) ++summary.framesResumed;
+            if (f.resumed && options.kept) options.kept->push_back(f.check.frame);
             if (f.otherBuild && options.remadeOfOtherBuild)
                 options.remadeOfOtherBuild->push_back(f.check.frame);
             summary.checks.push_back(std::move(f.check));

@@ -223,7 +223,10 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
     StageInterrupter interrupter(options.interrupter);
     return eachFrame(frames, "levelset", options, [&](int frame) {
         const FrameKey key = frameKey(scene, manifest, "levelset", frame);
-        if (options.resume && records.isComplete(frame, key)) return;
+        if (options.resume && records.isComplete(frame, key)) {
+            if (options.kept) options.kept->push_back(frame);
+            return;
+        }
         if (options.resume && options.remadeOfOtherBuild && records.madeByOtherBuild(frame, key))
             options.remadeOfOtherBuild->push_back(frame);
         const LevelsetFrame f = levelsetFrame(scene, frame, nullptr, &interrupter);

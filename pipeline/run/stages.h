@@ -55,6 +55,9 @@ struct LevelsetOptions : StageCommon {
     /// The frames made again because their records are of another build of blobflow
     /// (FrameRecords::madeByOtherBuild), in frame order. May be null.
     std::vector<int>* remadeOfOtherBuild = nullptr;
+    /// The frames kept as they are (resume: their records match, whatever else of the scene
+    /// changed), in frame order. May be null.
+    std::vector<int>* kept = nullptr;
 };
 
 /// `mesh`.

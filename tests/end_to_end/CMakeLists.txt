@@ -27,6 +27,10 @@ add_dependencies(damaged_cache_test blobflow)
 # Robustness at scale (issue 8): interruption and resume.
 blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
 add_dependencies(interrupt_resume_test blobflow)
+# An edited scene run again into its folder: what the edit leaves is kept, the rest made again,
+# and the folder equals a fresh run's.
+blobflow_test(edit_resume_test end_to_end edit_resume_test.cpp)
+add_dependencies(edit_resume_test blobflow)
 
 # Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
 add_subdirectory(slurm)

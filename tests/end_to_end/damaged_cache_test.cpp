@@ -520,7 +520,7 @@ TEST(ReadIntact, GivesThePartsBytesOnlyFromAnIntactRecordThatListsIt) {
                                       {other, "not listed"}})
         writeFileAtomically(path, bytes);
     EXPECT_FALSE(records.readIntact(1, {}, part).holds);  // no record yet
-    const FrameKey key{"run", "program", "scene", "settings", "posed"};
+    const FrameKey key{"run", "program", "settings", "posed", ""};
     records.markComplete(1, key, {mesh, part, clip});
 
     const IntactFile whole = records.readIntact(1, {clip}, part);
