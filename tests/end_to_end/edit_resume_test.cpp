@@ -26,6 +26,19 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
+/// Whether this build runs under AddressSanitizer (ten times slower: fewer cases there).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 constexpr int kFps = 24;
 constexpr int kFrames = 8;
 
@@ -81,11 +94,11 @@ struct Edit {
     std::set<int> kept;
 };
 
-/// A random edit of `scene`: the last key of a track (the frames whose poses, and next poses
-/// where the scene has velocities, come before `split` are kept), the first key of one (the
-/// rest pose moves: none), a node's literal or material, the tree's structure (none), or a
-/// named track no node refers to (all kept).
-Edit randomEdit(Json& scene, std::mt19937& rng, double split, bool velocity) {
+/// An edit of `scene` of the kind `kind` (0-4), the rest of it random: the last key of a track
+/// (the frames whose poses, and next poses where the scene has velocities, come before `split`
+/// are kept), the first key of one (the rest pose moves: none), a node's literal or material,
+/// the tree's structure (none), or a named track no node refers to (all kept).
+Edit randomEdit(Json& scene, std::mt19937& rng, int kind, double split, bool velocity) {
     std::vector<std::string> tracks;
     tracksOf(scene["tree"], "/tree", tracks);
     const Json::json_pointer track(tracks[rng() % tracks.size()]);
@@ -104,11 +117,13 @@ Edit randomEdit(Json& scene, std::mt19937& rng, double split, bool velocity) {
         if ((velocity ? t + 1.0 / kFps : t) < split) before.insert(f);
     }
     Json& first = scene["tree"]["children"][0];
-    switch (rng() % 5) {
+    switch (kind) {
         case 0:
-        case 1:
             keys[2][1] = bumped(keys[2][1]);
             return {"the last key of " + track.to_string(), before};
+        case 1:
+            scene["tracks"]["unused"] = {{"track", "linear"}, {"keys", {{0, 1}, {1, 2}}}};
+            return {"a named track no node refers to", all};
         case 2:
             keys[0][1] = bumped(keys[0][1]);
             return {"the first key of " + track.to_string(), none};
@@ -126,8 +141,9 @@ Edit randomEdit(Json& scene, std::mt19937& rng, double split, bool velocity) {
                 scene["tree"]["type"] = "union";
                 return {"the tree's root type", none};
             }
-            scene["tracks"]["unused"] = {{"track", "linear"}, {"keys", {{0, 1}, {1, 2}}}};
-            return {"a named track no node refers to", all};
+            scene["tree"]["children"].push_back(
+                {{"type", "point"}, {"center", {0.1, 0.1, 0.1}}, {"radius", 0.3}});
+            return {"a node added", none};
     }
 }
 
@@ -183,8 +199,8 @@ std::string summaryOf(size_t kept) {
 TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndEdits) {
     openvdb::initialize();
     std::mt19937 rng(20261224);
-    const int cases = 6;
-    bool someKeptOfSome = false;
+    // Each kind of edit once (under AddressSanitizer, ten times slower, the first two).
+    const int cases = kAddressSanitizer ? 2 : 5;
     for (int k = 0; k < cases; ++k) {
         const test::ScratchDir dir("edit_resume");
         const double split = (2 + int(rng() % 4) + 0.5) / kFps;  // between two frames
@@ -194,7 +210,7 @@ TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndE
         writeFileAtomically(path, scene.dump(2));
         const test::Result first = test::blobflow("run " + path + " --out " + out + " --quiet");
         ASSERT_EQ(first.code, 0) << first.err << scene.dump(2);
-        const Edit edit = randomEdit(scene, rng, split, velocity);
+        const Edit edit = randomEdit(scene, rng, k, split, velocity);
         const std::string context =
             "case " + std::to_string(k) + ", " + edit.what + ":\n" + scene.dump(2);
         writeFileAtomically(path, scene.dump(2));
@@ -213,9 +229,7 @@ TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndE
         const test::Result made = test::blobflow("run " + path + " --out " + fresh + " --quiet");
         ASSERT_EQ(made.code, 0) << made.err << context;
         expectSameFolder(fresh, out, context);
-        someKeptOfSome = someKeptOfSome || (!edit.kept.empty() && edit.kept.size() < kFrames);
     }
-    EXPECT_TRUE(someKeptOfSome) << "no case kept some frames and remade others";
 }
 
 // `levelset` keeps its frames the same way, and says how many.

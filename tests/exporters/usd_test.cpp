@@ -654,9 +654,10 @@ TEST(UsdClips, RunWritesClipsThatComposeToTheFlattenedStage) {
     ASSERT_EQ(test::blobflow("export " + clips + " --quiet").code, 0);
     EXPECT_EQ(readFile(clip) + readFile(clips + "/pair.usda"), before);
     EXPECT_EQ(inode(clip), kept);
-    // Meshed again with other settings, the frame's files are not those its clip was made from:
-    // export writes the clip anew, from the new mesh.
-    ASSERT_EQ(test::blobflow("mesh " + clips + " --frames 2 --adaptivity 0.5 --quiet").code, 0);
+    // Meshed again with other settings (every frame: the folder's adaptivity from then on), the
+    // frame's files are not those its clip was made from: export writes the clip anew, from the
+    // new mesh.
+    ASSERT_EQ(test::blobflow("mesh " + clips + " --adaptivity 0.5 --quiet").code, 0);
     ASSERT_EQ(test::blobflow("export " + clips + " --quiet").code, 0);
     EXPECT_NE(inode(clip), kept);
     EXPECT_NE(readFile(clip),
