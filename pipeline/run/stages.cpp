@@ -200,8 +200,9 @@ void requireEveryMeshedFrame(const CacheReader& reader, const std::vector<int>& 
     d.file = reader.cache().dir();
     d.message = setting + " " + asked + " where the folder's is " + was + ", and frames " +
                 frameList(left) + " would keep the old: " + command +
-                " every frame (without --frames and --shard), or write the frames to another "
-                "--out";
+                " every frame (without --frames and --shard), or make the frames in another "
+                "folder (levelset --out DIR, then " +
+                command + " DIR)";
     throw ConfigError({d});
 }
 

@@ -820,6 +820,7 @@ TEST_F(DamagedCache, FramesOfOtherSettingsAreRefusedUnlessTheWholeFolderIsRemade
                                      "1, 3 would keep the old: mesh every frame"),
               std::string::npos)
         << part.err;
+    EXPECT_NE(part.err.find("(levelset --out DIR, then mesh DIR)"), std::string::npos) << part.err;
     EXPECT_TRUE(snapshot(mCache) == before) << "mesh changed a file of the folder";
     // ... taken on every meshed frame, and the folder's from then on: a frame meshed again alone
     // is meshed so.
