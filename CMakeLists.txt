@@ -58,7 +58,21 @@ add_subdirectory(nodes)
 add_subdirectory(exporters)
 add_subdirectory(pipeline)
 
+# The tests need GoogleTest (Debian's libgtest-dev), which building and running blobflow does not.
+# BLOBFLOW_TESTS: ON builds them all and fails without GoogleTest (`scripts/setup.sh --test`,
+# CI); AUTO builds them where GoogleTest is installed; OFF builds none.
 include(CTest)
-if(BUILD_TESTING)
-  add_subdirectory(tests)
+set(BLOBFLOW_TESTS AUTO CACHE STRING "build the tests: ON (GoogleTest required), AUTO or OFF")
+set_property(CACHE BLOBFLOW_TESTS PROPERTY STRINGS ON AUTO OFF)
+if(BUILD_TESTING AND NOT BLOBFLOW_TESTS STREQUAL "OFF")
+  if(BLOBFLOW_TESTS STREQUAL "ON")
+    find_package(GTest REQUIRED)
+  else()
+    find_package(GTest QUIET)
+  endif()
+  if(GTest_FOUND)
+    add_subdirectory(tests)
+  else()
+    message(STATUS "GoogleTest not found: no tests (`scripts/setup.sh --test` installs it and runs them)")
+  endif()
 endif()

@@ -3,7 +3,8 @@
 # (framed on its subject, the anemone), a contact sheet, and the offline web viewer of its caches
 # (open viewer/index.html in a browser; it needs no network).
 #   scripts/ci_artifacts.sh DIR     writes DIR/stomphia_escape.mp4, DIR/sheet.png, DIR/viewer/
-# Expects a build of scripts/setup.sh in build/. .ci/run calls it when BLOBFLOW_ARTIFACTS is set.
+# Expects a build of `scripts/setup.sh --test` in build/ (ffmpeg, the web viewer). .ci/run calls
+# it when BLOBFLOW_ARTIFACTS is set.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/ci_artifacts.sh DIR}

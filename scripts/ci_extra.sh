@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# CI beyond the README's test command (issue 8, point 5):
+# CI beyond the README's test command:
 #   1. the whole test suite built with clang, AddressSanitizer + UndefinedBehaviorSanitizer
 #      (CMakePresets.json "sanitize", build-sanitize/), run with ctest;
 #   2. the scene loader's libFuzzer target (tests/fuzz/scene_fuzz, from the same build: the
@@ -9,8 +9,9 @@
 #   3. the cache readers' libFuzzer target (tests/fuzz/cache_fuzz: the .vdb structure check, the
 #      mesh caches, the state sidecars, the manifest, the frame records, the glTF parts) for a bounded time over
 #      seeds made from a real small cache; the same rules, artifacts in build-sanitize/fuzz-cache/.
-# Expects the packages of scripts/setup.sh (CI runs it first); installs clang and its runtime
-# libraries (libFuzzer, sanitizers) with apt-get when missing.
+# Expects the packages of `scripts/setup.sh --test` (CI runs it first); installs clang and its
+# runtime libraries (libFuzzer, sanitizers) with apt-get when missing. BLOBFLOW_WERROR=ON (CI):
+# the project's warnings are errors in this build too.
 #   scripts/ci_extra.sh                       both
 #   FUZZ_SECONDS=300 scripts/ci_extra.sh      fuzz the scene loader longer (default 60)
 #   CACHE_FUZZ_SECONDS=300 scripts/ci_extra.sh   and the cache readers (default 30)
@@ -38,7 +39,9 @@ fi
 
 # One build serves both parts.
 echo "ci_extra: sanitize build (build-sanitize/)" >&2
-cmake --preset sanitize >/dev/null
+werror=()
+[ -z "${BLOBFLOW_WERROR:-}" ] || werror=(-DBLOBFLOW_WERROR="$BLOBFLOW_WERROR")
+cmake --preset sanitize "${werror[@]}" >/dev/null
 cmake --build --preset sanitize -j "$jobs"
 
 if [ "$what" = all ] || [ "$what" = --sanitize ]; then

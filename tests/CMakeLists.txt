@@ -2,7 +2,6 @@
 # (config, stages, run, tools), exporters/, and end_to_end/ (through the executable). Each
 # GoogleTest case is its own CTest entry, labelled by its folder and by the stage it covers:
 # `ctest -L levelset` runs one stage's tests, `ctest -L exporters` one folder's.
-find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Readers that tests use to re-read outputs with the libraries that read them.

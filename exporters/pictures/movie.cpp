@@ -104,7 +104,7 @@ void MovieWriter::finish() {
         const bool missing = WIFEXITED(status) && WEXITSTATUS(status) == 127;
         throw IoError(mPath + ": " +
                       (missing ? movieEncoderCommand() +
-                                     " not found (install Debian's ffmpeg: scripts/setup.sh)"
+                                     " not found (install Debian's ffmpeg: apt-get install ffmpeg)"
                                : "the encoder failed: " + log));
     }
     if (mFrames == 0) throw IoError(mPath + ": a movie without frames");

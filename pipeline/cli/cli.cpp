@@ -42,7 +42,8 @@ int runCli(int argc, char** argv) {
         "Exit codes: 0 success, 1 a check expectation failed, 2 bad input or usage, "
         "3 internal or I/O failure."};
     app.require_subcommand(1);
-    app.set_version_flag("--version", "blobflow 0.1.0");
+    app.set_version_flag("--version", versionText(),
+                         "the version, the commit and the libraries' versions");
 
     CommonOptions common;
     std::vector<Command> commands = addStageCommands(app, common);

@@ -119,4 +119,9 @@ std::vector<Command> addToolCommands(CLI::App& app, CommonOptions& common);
 /// nodes (nodes_command.cpp).
 Command addNodesCommand(CLI::App& app);
 
+/// What `blobflow --version` prints (version.cpp): the version, the git commit of the build
+/// ("unknown" outside a git checkout) and, a line each, the libraries it was built against
+/// with their versions; no newline at the end.
+std::string versionText();
+
 }  // namespace blobflow::cli

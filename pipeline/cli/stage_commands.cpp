@@ -6,10 +6,17 @@
 #include "pipeline/run/interrupt.h"
 #include "pipeline/stages/check.h"
 
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstring>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace blobflow::cli {
 namespace {
@@ -25,7 +32,105 @@ struct SceneStageOptions {
     std::string quality;
     bool force = false;
     bool fresh = false;
+    bool report = false;  ///< run: the per-frame table before the summary
 };
+
+/// One line of run's summary: a label, and its text over one or more lines.
+struct SummaryLine {
+    std::string label;
+    std::vector<std::string> text;
+};
+
+/// The summary as printed: a head line, then each line's label in a column of its own.
+std::string summaryText(const std::string& head, const std::vector<SummaryLine>& lines) {
+    size_t width = 0;
+    for (const SummaryLine& l : lines) width = std::max(width, l.label.size());
+    std::string out = head + "\n";
+    for (const SummaryLine& l : lines)
+        for (size_t i = 0; i < l.text.size(); ++i) {
+            const std::string label = i == 0 ? l.label : std::string();
+            out += "  " + label + std::string(width - label.size() + 2, ' ') + l.text[i] + "\n";
+        }
+    return out;
+}
+
+/// A folder as a shell takes it: as it is when it holds only safe characters, else quoted.
+std::string shellWord(const std::string& word) {
+    const bool plain = !word.empty() && std::all_of(word.begin(), word.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || std::strchr("_./-+:=@%", c);
+    });
+    if (plain) return word;
+    std::string out = "'";
+    for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+}
+
+/// The check's verdict on the frames: each must have a surface, closed and manifold (what a
+/// renderer or a simulation takes as a solid); the frames that fail, by what they lack.
+/// Returns the line, and the first frame that failed (0 when none did).
+std::pair<SummaryLine, int> checkVerdict(const std::vector<FrameCheck>& checks) {
+    std::vector<int> empty, open, nonManifold, failed;
+    for (const FrameCheck& c : checks) {
+        if (c.empty())
+            empty.push_back(c.frame);
+        else {
+            if (!c.mesh.closed()) open.push_back(c.frame);
+            if (!c.mesh.manifold()) nonManifold.push_back(c.frame);
+        }
+        if (c.empty() || !c.mesh.closed() || !c.mesh.manifold()) failed.push_back(c.frame);
+    }
+    if (failed.empty())
+        return {{"check", {"passed: every frame's surface is closed and manifold"}}, 0};
+    std::string text = "FAILED: " + std::to_string(failed.size()) + " of " +
+                       std::to_string(checks.size()) + " frames:";
+    std::string sep = " ";
+    for (const auto& [frames, what] :
+         {std::pair{&empty, "no surface"}, std::pair{&open, "not closed"},
+          std::pair{&nonManifold, "not manifold"}}) {
+        if (frames->empty()) continue;
+        text += sep + frameList(*frames) + " " + what;
+        sep = "; ";
+    }
+    return {{"check", {text}}, failed.front()};
+}
+
+/// What `run` says when it has made every frame: the frames made and kept, the time, the
+/// folder, the check's verdict and the commands to look at the result.
+std::string runSummaryText(const Scene& scene, const std::string& dir, const RunSummary& s,
+                           bool shard) {
+    const size_t total = s.frames.size(), kept = s.framesResumed, made = total - kept;
+    std::vector<SummaryLine> lines;
+    lines.push_back(
+        {"frames",
+         {std::to_string(made) + " made, " + std::to_string(kept) + " kept from an earlier run"}});
+    char time[96];
+    if (made > 0)
+        std::snprintf(time, sizeof time, "%.1f s (%.2f s a frame made)", s.seconds,
+                      s.seconds / double(made));
+    else
+        std::snprintf(time, sizeof time, "%.1f s", s.seconds);
+    lines.push_back({"time", {time}});
+    const auto [verdict, firstFailed] = checkVerdict(s.checks);
+    lines.push_back(verdict);
+    const std::string folder = shellWord(dir);
+    if (shard) {
+        lines.push_back({"next",
+                         {"blobflow export " + folder +
+                          "   (once every shard is done: the shot's .glb and .usda)"}});
+    } else if (!s.frames.empty()) {
+        // A frame to look at: the first that failed, else the middle one.
+        const int frame = firstFailed ? firstFailed : s.frames[s.frames.size() / 2];
+        SummaryLine open{"open", {}};
+        if (scene.outputs.gltf) open.text.push_back("blobflow view " + folder);
+        open.text.push_back("blobflow preview " + folder + " --frame " + std::to_string(frame) +
+                            " --png frame" + std::to_string(frame) + ".png");
+        lines.push_back(open);
+    }
+    lines.push_back({"table", {"blobflow check " + folder + "   (or run --report)"}});
+    return summaryText("blobflow run: " + std::to_string(total) +
+                           (total == 1 ? " frame of " : " frames of ") + scene.name + " in " + dir,
+                       lines);
+}
 
 /// Names the frames made again because another build of blobflow made them (also with --quiet:
 /// a resume that redoes frames says why).
@@ -79,20 +184,8 @@ int runSceneStage(bool levelsetOnly, const SceneStageOptions& a, CommonOptions& 
         return interruptedExitCode(stop.signal());
     }
     warnEmptyFrames("run", s.checks);
-    if (!common.quiet) {
-        std::cerr << "run: " << s.frames.size() << " frames in " << s.seconds << " s ("
-                  << (s.frames.empty() ? 0.0 : s.seconds / s.frames.size()) << " s per frame) into "
-                  << outDir
-                  << (s.framesResumed
-                          ? ", " + std::to_string(s.framesResumed) + " complete from an earlier run"
-                          : std::string())
-                  << "\n";
-        if (o.shard)
-            std::cerr << "run: shard " << common.shard
-                      << " wrote its frames' files; `blobflow export " << outDir
-                      << "` writes the shot's .glb and .usda once every shard is done\n";
-        std::cout << checkReportTable(s.checks);
-    }
+    if (a.report) std::cout << checkReportTable(s.checks);
+    if (!common.quiet) std::cout << runSummaryText(scene, outDir, s, bool(o.shard));
     return kExitOk;
 }
 
@@ -110,6 +203,9 @@ Command addRun(CLI::App& app, CommonOptions& common) {
     run->add_flag("--force", a->force,
                   "run even when the level-set memory estimate exceeds the memory available");
     run->add_flag("--fresh", a->fresh, kFreshHelp);
+    run->add_flag("--report", a->report,
+                  "also print the table of every frame's topology and volume, as `blobflow "
+                  "check DIR` does");
     return {run, [a, &common](Progress& p) { return runSceneStage(false, *a, common, p); }};
 }
 

@@ -14,8 +14,10 @@ target_link_libraries(blobflow_tools
   PUBLIC blobflow_run blobflow_pictures
   PRIVATE blobflow_formats blobflow_warnings)
 
-# The web viewer's parts (pipeline/tools/view.h): three.js from build/node (scripts/setup.sh installs the
-# pinned npm package and esbuild), bundled into one classic script, with three's Draco decoder.
+# The web viewer's parts (pipeline/tools/view.h): three.js from build/node (`scripts/setup.sh
+# --viewer` or `--test` installs the pinned npm package and esbuild), bundled into one classic
+# script, with three's Draco decoder. Built with the executable where the npm packages are there;
+# without them `blobflow view` says how to get them.
 set(BLOBFLOW_VIEWER_DIR ${PROJECT_BINARY_DIR}/viewer)
 set(viewer_modules ${PROJECT_BINARY_DIR}/node/node_modules)
 if(NOT EXISTS ${viewer_modules}/three/package.json)  # another build folder (sanitize): setup.sh's
@@ -36,7 +38,7 @@ if(EXISTS ${viewer_modules}/.bin/esbuild AND EXISTS ${viewer_modules}/three/pack
     VERBATIM)
   add_custom_target(blobflow_viewer ALL DEPENDS ${BLOBFLOW_VIEWER_DIR}/viewer.js)
 else()
-  message(WARNING "no three.js and esbuild in ${viewer_modules}: `blobflow view` will not work (run scripts/setup.sh)")
+  message(STATUS "no three.js and esbuild in ${viewer_modules}: no web viewer (`scripts/setup.sh --viewer` installs them)")
 endif()
 target_compile_definitions(blobflow_tools PRIVATE BLOBFLOW_VIEWER_DIR="${BLOBFLOW_VIEWER_DIR}")
 

@@ -173,7 +173,7 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
     const auto verdict = [&](bool met, const std::string& what) {
         out << (met ? "met    " : "MISSED ") << what << "\n";  // as `blobflow bench` says it
     };
-    out << "\n== targets (issue 16) ==\n";
+    out << "\n== targets ==\n";
     verdict(std::abs(growth) <= 0.10, fmt("peak RSS flat in the frames: %+.1f %% from %.0f to ",
                                           100.0 * growth, first.frames) +
                                           std::to_string(last.frames) + " frames (within 10 %)");

@@ -18,9 +18,10 @@ struct PipelineBenchSettings {
 /// Prints, for the span's first quarter, each step's seconds per frame as `run` spends them
 /// (StepTimes, in process); then runs `blobflow run` (this executable, in a child process) on
 /// the first quarter, half and whole of the span and prints for each its wall time, CPU time
-/// and use, peak RSS and bytes written per frame by kind; and the targets of issue 16 met or
-/// missed. Writes into a temporary folder and removes it. @throw ConfigError for a bad quality
-/// or frames outside the scene; IoError if a child cannot run.
+/// and use, peak RSS and bytes written per frame by kind; and whether its targets are met
+/// (memory flat in the frames, the pipeline's cost over the level set's, the default run's time).
+/// Writes into a temporary folder and removes it. @throw ConfigError for a bad quality or frames
+/// outside the scene; IoError if a child cannot run.
 void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings& settings,
                       std::ostream& out);
 

@@ -287,8 +287,10 @@ ViewResult writeViewer(const std::string& dir, const ViewRequest& request) {
     for (const char* part :
          {"index.html", "viewer.js", "draco_wasm_wrapper.js", "draco_decoder.wasm"})
         if (assets.empty() || !fileExists(assets + "/" + part))
-            throw IoError("view: the viewer's part " + std::string(part) + " is missing from \"" +
-                          assets + "\": the build makes them from build/node (scripts/setup.sh)");
+            throw IoError("view: the web viewer's part " + std::string(part) +
+                          " is missing from \"" + assets +
+                          "\": `scripts/setup.sh --viewer` installs npm, three.js and esbuild "
+                          "and builds it");
 
     // The frames are the .glb's (a `run --frames A-B` folder holds only those of A-B).
     GlbFrames glb(cache.glbPath());

@@ -43,7 +43,7 @@ std::string viewerAssetsDir();
 /// @throw ConfigError if DIR is not a cache, has no NAME.glb (run `blobflow export`), the
 ///        subject is unknown or the angles out of range; CacheFileError if the .glb is not one
 ///        `blobflow export` writes (damaged); IoError if a file cannot be read or written, or
-///        the viewer's parts are missing (the build makes them: scripts/setup.sh).
+///        the viewer's parts are missing (`scripts/setup.sh --viewer` builds them).
 ViewResult writeViewer(const std::string& dir, const ViewRequest& request);
 
 }  // namespace blobflow

@@ -1,6 +1,11 @@
 # The executable run as a user runs it (label end_to_end).
 blobflow_test(cli_test end_to_end cli_test.cpp)
 add_dependencies(cli_test blobflow)
+# `--version` against the headers, the commit the build found and tinygltf's CMake package.
+target_include_directories(cli_test PRIVATE ${BLOBFLOW_COMMIT_DIR})
+target_include_directories(cli_test SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
+target_compile_definitions(cli_test PRIVATE BLOBFLOW_VERSION="${PROJECT_VERSION}"
+                           BLOBFLOW_TINYGLTF_VERSION="${TinyGLTF_VERSION}")
 # Optional outputs, check reports, creature state and previews, through the executable.
 blobflow_test(outputs_test end_to_end outputs_test.cpp)
 add_dependencies(outputs_test blobflow)
@@ -24,11 +29,11 @@ set_source_files_properties(bad_input_test.cpp PROPERTIES OBJECT_DEPENDS "${bad_
 blobflow_test(damaged_cache_test scene damaged_cache_test.cpp)
 add_dependencies(damaged_cache_test blobflow)
 
-# Robustness at scale (issue 8): interruption and resume.
+# Robustness at scale: interruption and resume.
 blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
 add_dependencies(interrupt_resume_test blobflow)
 
-# Scale-out on a one-node Slurm (issue 8): a job array equals one process (label slurm).
+# Scale-out on a one-node Slurm: a job array equals one process (label slurm).
 add_subdirectory(slurm)
 
 # Every .vdb blobflow writes opens in OpenVDB's Python binding (Debian's python3-openvdb:

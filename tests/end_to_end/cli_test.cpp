@@ -14,17 +14,28 @@
 #include "tests/support/usda_clips.h"
 #include "tests/support/usda_parser.h"
 
+#include <draco/core/draco_version.h>
 #include <gtest/gtest.h>
+#include <opensubdiv/version.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/version.h>
 #include <sys/wait.h>
+#include <tbb/version.h>
+#include <CLI/Version.hpp>
+#include <glm/detail/setup.hpp>
 #include <nlohmann/json.hpp>
+
+#include "blobflow_commit.h"  // the build's commit, as the executable has it
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
+#include <regex>
 #include <sstream>
+#include <string>
+#include <vector>
 
 namespace blobflow {
 namespace {
@@ -395,6 +406,135 @@ TEST_F(BadInput, ParameterDrivenOutOfRangeByATrackIsCaughtBeforeWriting) {
                   "/tree: transform matrix is not invertible");
 }
 
+// ---- what run says, --version ----------------------------------------------------------------
+
+/// The summary's lines of `run`'s stdout, by label ("frames", "time", ...): each label's text,
+/// the lines under it (with no label of their own) appended; "head" for the first line.
+std::map<std::string, std::vector<std::string>> summaryLines(const std::string& out) {
+    std::map<std::string, std::vector<std::string>> lines;
+    std::istringstream in(out);
+    std::string line, label;
+    static const std::regex kLine("  ([a-z]*) +(.*)");
+    while (std::getline(in, line)) {
+        std::smatch m;
+        if (line.rfind("blobflow run: ", 0) == 0) {
+            lines["head"].push_back(line);
+        } else if (std::regex_match(line, m, kLine)) {
+            if (!m[1].str().empty()) label = m[1];
+            lines[label].push_back(m[2]);
+        }
+    }
+    return lines;
+}
+
+TEST(Cli, RunEndsWithASummaryOfFramesTimeCheckAndWhatToOpen) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string out = (dir.path() / "out").string();
+    Result r = blobflow("run " + scene + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto lines = summaryLines(r.out);
+    EXPECT_EQ(lines["head"], std::vector<std::string>{"blobflow run: 3 frames of ball in " + out})
+        << r.out;
+    EXPECT_EQ(lines["frames"], std::vector<std::string>{"3 made, 0 kept from an earlier run"});
+    ASSERT_EQ(lines["time"].size(), 1u) << r.out;
+    EXPECT_TRUE(std::regex_match(
+        lines["time"][0], std::regex("[0-9]+\\.[0-9] s \\([0-9]+\\.[0-9]{2} s a frame made\\)")))
+        << lines["time"][0];
+    EXPECT_EQ(lines["check"],
+              std::vector<std::string>{"passed: every frame's surface is closed and manifold"});
+    EXPECT_EQ(lines["open"], (std::vector<std::string>{
+                                 "blobflow view " + out,
+                                 "blobflow preview " + out + " --frame 2 --png frame2.png"}));
+    EXPECT_EQ(lines["table"],
+              std::vector<std::string>{"blobflow check " + out + "   (or run --report)"});
+    EXPECT_EQ(r.out.find("vertices"), std::string::npos) << "no table without --report:\n" << r.out;
+    // A few lines, whatever the length of the shot.
+    EXPECT_LE(std::count(r.out.begin(), r.out.end(), '\n'), 8) << r.out;
+
+    // Again: every frame kept; --report puts the check's table before the summary.
+    r = blobflow("run " + scene + " --out " + out + " --report");
+    ASSERT_EQ(r.code, 0) << r.err;
+    lines = summaryLines(r.out);
+    EXPECT_EQ(lines["frames"], std::vector<std::string>{"0 made, 3 kept from an earlier run"});
+    const Result check = blobflow("check " + out);
+    ASSERT_EQ(check.code, 0) << check.err;
+    EXPECT_EQ(r.out.rfind(check.out, 0), 0u) << r.out;
+    // --quiet: nothing.
+    r = blobflow("run " + scene + " --out " + out + " --quiet");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out, "");
+}
+
+TEST(Cli, RunSummaryNamesTheFramesThatFailTheCheck) {
+    // A point too small to cross the threshold at the voxel size: no surface in either frame,
+    // and no .glb to view.
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "empty.json", R"({"name": "empty",
+        "frames": {"start": 1, "end": 2}, "voxel_size": 0.5, "outputs": {"gltf": false},
+        "tree": {"type": "point", "radius": 0.01, "center": [0.25, 0.25, 0.25]}})");
+    const std::string out = (dir.path() / "out").string();
+    const Result r = blobflow("run " + scene + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto lines = summaryLines(r.out);
+    EXPECT_EQ(lines["check"], std::vector<std::string>{"FAILED: 2 of 2 frames: 1-2 no surface"})
+        << r.out;
+    EXPECT_EQ(lines["open"],
+              std::vector<std::string>{"blobflow preview " + out + " --frame 1 --png frame1.png"})
+        << r.out;
+}
+
+TEST(Cli, RunSummaryOfAShardSaysToExportOnceEveryShardIsDone) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string out = (dir.path() / "my out").string();  // a folder a shell must quote
+    const Result r = blobflow("run " + scene + " --out '" + out + "' --shard 2/2");
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto lines = summaryLines(r.out);
+    EXPECT_EQ(lines["head"], std::vector<std::string>{"blobflow run: 1 frame of ball in " + out})
+        << r.out;
+    EXPECT_EQ(lines["next"], std::vector<std::string>{"blobflow export '" + out +
+                                                      "'   (once every shard is done: the "
+                                                      "shot's .glb and .usda)"})
+        << r.out;
+    EXPECT_EQ(lines.count("open"), 0u) << r.out;
+}
+
+TEST(Cli, VersionNamesTheCommitAndEachLibrarysVersionAsItsHeadersGiveIt) {
+    const Result r = blobflow("--version");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::map<std::string, std::string> field;  // each line's first word -> its second
+    std::istringstream in(r.out);
+    for (std::string line; std::getline(in, line);) {
+        std::istringstream words(line);
+        std::string name, value;
+        words >> name >> value;
+        field[name] = value;
+    }
+    EXPECT_EQ(field["blobflow"], BLOBFLOW_VERSION) << r.out;
+    EXPECT_EQ(field["commit"], BLOBFLOW_GIT_COMMIT) << r.out;
+    EXPECT_TRUE(std::regex_match(field["commit"], std::regex("[0-9a-f]{12}|unknown"))) << r.out;
+    const auto dotted = [](auto major, auto minor, auto patch) {
+        return std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(patch);
+    };
+    EXPECT_EQ(field["OpenVDB"], OPENVDB_LIBRARY_VERSION_STRING) << r.out;
+    EXPECT_EQ(field["OpenVDB"],
+              dotted(OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER, OPENVDB_LIBRARY_MINOR_VERSION_NUMBER,
+                     OPENVDB_LIBRARY_PATCH_VERSION_NUMBER));
+    EXPECT_EQ(field["OpenSubdiv"],
+              dotted(OPENSUBDIV_VERSION_MAJOR, OPENSUBDIV_VERSION_MINOR, OPENSUBDIV_VERSION_PATCH));
+    EXPECT_EQ(field["Draco"], draco::kDracoVersion);
+    EXPECT_EQ(field["tinygltf"], BLOBFLOW_TINYGLTF_VERSION);  // its CMake package's: no macro
+    EXPECT_EQ(field["oneTBB"], dotted(TBB_VERSION_MAJOR, TBB_VERSION_MINOR, TBB_VERSION_PATCH));
+    EXPECT_EQ(field["oneTBB"].rfind(TBB_VERSION_STRING, 0), 0u) << TBB_VERSION_STRING;
+    EXPECT_EQ(field["nlohmann_json"],
+              dotted(NLOHMANN_JSON_VERSION_MAJOR, NLOHMANN_JSON_VERSION_MINOR,
+                     NLOHMANN_JSON_VERSION_PATCH));
+    EXPECT_EQ(field["CLI11"], CLI11_VERSION);
+    EXPECT_EQ(std::string(GLM_VERSION_MESSAGE), "GLM: version " + field["GLM"]);
+    EXPECT_EQ(field.count("built"), 1u) << r.out;
+}
+
 TEST(Cli, TracksPrintsCsvAndPlots) {
     const test::ScratchDir dir;
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
@@ -432,9 +572,8 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
     const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
     const Result r = blobflow("bench " + scene + " --pipeline --frames 1-3");
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* s :
-         {"pose", "level set", "attribute grids", "vdb write", "mesh", "subdivide", "mesh caches",
-          "check", "export", "all steps", "== targets (issue 16) =="})
+    for (const char* s : {"pose", "level set", "attribute grids", "vdb write", "mesh", "subdivide",
+                          "mesh caches", "check", "export", "all steps", "== targets =="})
         EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
     std::istringstream lines(r.out);
     std::string line;
@@ -724,7 +863,7 @@ TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
         EXPECT_NEAR(frame["creature"]["body_axis"][1].get<double>(), 1.0, 1e-9);
         // The anemone and the star, each closed: at least two components.
         EXPECT_GE(frame["components"].get<int>(), 2);
-        // Living tentacles, the whole body at rest, attached (issue 17's figures).
+        // Living tentacles, the whole body at rest, attached (the escape's figures).
         EXPECT_GT(frame["creature"]["tentacle_tip_speed"].get<double>(), 2e-4);
         EXPECT_NEAR(frame["creature"]["oral_disc_diameter"].get<double>(), 0.044, 1e-9);
         EXPECT_NEAR(frame["creature"]["column_radius"].get<double>(), 0.016, 1e-12);

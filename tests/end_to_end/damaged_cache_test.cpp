@@ -571,7 +571,7 @@ TEST_F(DamagedCache, AMissingVdbStopsEveryStageThatReadsIt) {
     // `run` remakes that frame alone.
     const test::Result run = test::blobflow("run " + *sDir / "ball.json" + " --out " + mCache, 120);
     EXPECT_EQ(run.code, 0) << run.err;
-    EXPECT_NE(run.err.find("2 complete from an earlier run"), std::string::npos) << run.err;
+    EXPECT_NE(run.out.find(", 2 kept from an earlier run"), std::string::npos) << run.out;
     EXPECT_TRUE(fs::is_regular_file(file("ball.0002.vdb")));
 }
 
@@ -602,7 +602,7 @@ TEST_F(DamagedCache, ARecordCutInHalfIsRefused) {
     // `run` takes it for a frame not made: it remakes frame 2 alone.
     const test::Result run = test::blobflow("run " + *sDir / "ball.json" + " --out " + mCache, 120);
     EXPECT_EQ(run.code, 0) << run.err;
-    EXPECT_NE(run.err.find("2 complete from an earlier run"), std::string::npos) << run.err;
+    EXPECT_NE(run.out.find(", 2 kept from an earlier run"), std::string::npos) << run.out;
 }
 
 TEST_F(DamagedCache, AMissingManifestIsRefused) {
@@ -756,7 +756,7 @@ TEST(DamagedCacheRecords, ASecondExportOrRunOverAnUnchangedFolderWritesNothing) 
     EXPECT_EQ(joined(writtenSince(out, before)), "");
     const test::Result run = test::blobflow("run " + scene + " --out " + out, 120);
     EXPECT_EQ(run.code, 0) << run.err;
-    EXPECT_NE(run.err.find("3 complete from an earlier run"), std::string::npos) << run.err;
+    EXPECT_NE(run.out.find(", 3 kept from an earlier run"), std::string::npos) << run.out;
     EXPECT_EQ(joined(writtenSince(out, before)), "");
     // The stages one by one: the records hold each clip export wrote, and the next export
     // keeps them.

@@ -265,10 +265,10 @@ TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
     const auto firstWritten = fs::last_write_time(out / "blobs.0001.vdb");
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0)
         << readFile((scratch.path() / "again.err").string());
-    EXPECT_NE(readFile((scratch.path() / "again.err").string())
-                  .find(std::to_string(done) + " complete from an earlier run"),
+    EXPECT_NE(readFile((scratch.path() / "again.out").string())
+                  .find(", " + std::to_string(done) + " kept from an earlier run"),
               std::string::npos)
-        << readFile((scratch.path() / "again.err").string());
+        << readFile((scratch.path() / "again.out").string());
     EXPECT_EQ(fs::last_write_time(out / "blobs.0001.vdb"), firstWritten) << "frame 1 redone";
     expectSameOutputs(reference, out);
 }
@@ -319,10 +319,10 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
         const size_t before = recordsIn(out);
         ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, out.string() + ".again"), 0);
         if (before > 0) {
-            EXPECT_NE(readFile(out.string() + ".again.err")
-                          .find(std::to_string(before) + " complete from an earlier run"),
+            EXPECT_NE(readFile(out.string() + ".again.out")
+                          .find(", " + std::to_string(before) + " kept from an earlier run"),
                       std::string::npos)
-                << readFile(out.string() + ".again.err");
+                << readFile(out.string() + ".again.out");
         }
         expectSameOutputs(reference, out);
     }
@@ -479,9 +479,10 @@ TEST_F(InterruptResume, AResumeRemakesTheFramesOfAnotherBuildAndNothingElse) {
     const std::string err = readFile((scratch.path() / "back.err").string());
     EXPECT_NE(err.find("blobflow run: frames 1-3 were made by another build"), std::string::npos)
         << err;
-    EXPECT_NE(err.find(std::to_string(kFrames - 3) + " complete from an earlier run"),
+    const std::string summary = readFile((scratch.path() / "back.out").string());
+    EXPECT_NE(summary.find(", " + std::to_string(kFrames - 3) + " kept from an earlier run"),
               std::string::npos)
-        << err;
+        << summary;
     expectSameOutputs(reference, out);
 }
 
@@ -491,20 +492,22 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
     // A mesh that changed after its frame was recorded: that frame is redone, the others not.
     { std::ofstream(out / "blobs_mesh.0004.ply", std::ios::app) << "# edited\n"; }
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "edited"), 0);
-    EXPECT_NE(readFile((scratch.path() / "edited.err").string())
-                  .find(std::to_string(kFrames - 1) + " complete from an earlier run"),
+    EXPECT_NE(readFile((scratch.path() / "edited.out").string())
+                  .find(", " + std::to_string(kFrames - 1) + " kept from an earlier run"),
               std::string::npos)
-        << readFile((scratch.path() / "edited.err").string());
+        << readFile((scratch.path() / "edited.out").string());
     expectSameOutputs(reference, out);
     // Other settings: nothing matches; --fresh: nothing is skipped either.
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--quality", "preview"},
                        scratch.path() / "preview"),
               0);
-    EXPECT_EQ(readFile((scratch.path() / "preview.err").string()).find("from an earlier run"),
+    EXPECT_NE(readFile((scratch.path() / "preview.out").string())
+                  .find(std::to_string(kFrames) + " made, 0 kept from an earlier run"),
               std::string::npos);
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--fresh"}, scratch.path() / "fresh"),
               0);
-    EXPECT_EQ(readFile((scratch.path() / "fresh.err").string()).find("from an earlier run"),
+    EXPECT_NE(readFile((scratch.path() / "fresh.out").string())
+                  .find(std::to_string(kFrames) + " made, 0 kept from an earlier run"),
               std::string::npos);
     expectSameOutputs(reference, out);
 }
@@ -520,10 +523,10 @@ TEST_F(InterruptResume, FrameFilesThatAPowerCutEmptiedAreMadeAgain) {
     fs::resize_file(out / "blobs_mesh.0005.ply", 0);
     fs::resize_file(out / "blobs_clip.0007.usda", fs::file_size(out / "blobs_clip.0007.usda") / 2);
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0);
-    const std::string err = readFile((scratch.path() / "again.err").string());
-    EXPECT_NE(err.find(std::to_string(kFrames - 3) + " complete from an earlier run"),
+    const std::string summary = readFile((scratch.path() / "again.out").string());
+    EXPECT_NE(summary.find(", " + std::to_string(kFrames - 3) + " kept from an earlier run"),
               std::string::npos)
-        << err;
+        << summary;
     expectSameOutputs(reference, out);
 }
 
@@ -618,7 +621,7 @@ TEST(InterruptInsideAFrame, SigintLandsWithinASecondAndLeavesNoFileOfTheFrame) {
         const int code = child.wait();
         const double latency = std::chrono::duration<double>(Clock::now() - stop).count();
         EXPECT_EQ(code, 130) << child.err();
-        // Issue 18: within a second (measured: README, "Interrupting and resuming"); twice that
+        // Within a second (measured: README, "Interrupting and resuming"); twice that
         // here, for a loaded CI machine and sanitizers.
         EXPECT_LT(latency, 2.0);
         EXPECT_NE(child.err().find("stopped by SIGINT after 0 of 1 frames"), std::string::npos)

@@ -59,7 +59,7 @@ protected:
     void SetUp() override {
         ASSERT_EQ(sRun.code, 0) << sRun.err;
         ASSERT_TRUE(sFlattened) << "OpenUSD could not open or flatten the stage "
-                                   "(scripts/setup.sh installs three-usdz-loader): "
+                                   "(scripts/setup.sh --test installs three-usdz-loader): "
                                 << sMessages;
     }
 

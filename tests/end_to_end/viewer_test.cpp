@@ -220,7 +220,8 @@ TEST_F(Viewer, InHeadlessChromium) {
                             sDir + "/view/index.html " + shots + frames + " >" + report + " 2>" +
                             err;
     ASSERT_EQ(std::system(cmd.c_str()), 0)
-        << "the browser check failed (chromium and node: scripts/setup.sh): " << readFile(err);
+        << "the browser check failed (chromium and node: scripts/setup.sh --test): "
+        << readFile(err);
     const nlohmann::json r = nlohmann::json::parse(readFile(report));
 
     // No request but the folder's files (and the page's own data:/blob: URLs).

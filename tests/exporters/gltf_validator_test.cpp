@@ -1,6 +1,6 @@
 // The animated .glb passes the Khronos glTF-Validator with no errors and no warnings, with Draco
 // and without (the validator cannot look inside Draco data, so the uncompressed form is checked
-// too). scripts/setup.sh installs the validator (npm) into build/node.
+// too). scripts/setup.sh --test installs the validator (npm) into build/node.
 #include "core/atomic_file.h"
 #include "tests/support/glb_reader.h"
 #include "tests/support/scratch_dir.h"
@@ -27,7 +27,7 @@ int shell(const std::string& command) {
 nlohmann::json validate(const std::string& glb, const test::ScratchDir& dir) {
     const std::string modules = BLOBFLOW_NODE_MODULES;
     EXPECT_TRUE(std::filesystem::exists(modules + "/gltf-validator"))
-        << "the glTF-Validator is not installed in " << modules << ": run scripts/setup.sh";
+        << "the glTF-Validator is not installed in " << modules << ": run scripts/setup.sh --test";
     const std::string out = dir / "report.json";
     const int code = shell("NODE_PATH=" + modules + " node " + BLOBFLOW_SOURCE_DIR +
                            "/tests/tools/validate_gltf.js " + glb + " > " + out);

@@ -1,4 +1,4 @@
-// Stops inside a write (issue 18): every writer of a frame's files polls its interrupter as it
+// Stops inside a write: every writer of a frame's files polls its interrupter as it
 // writes, from its first poll to its last (the one before the sync), and a stop at any of them
 // throws FrameInterrupted, leaves the target file as it was and no temporary file behind. Without
 // a stop the bytes are those written without an interrupter.

@@ -9,7 +9,7 @@ target_link_libraries(scene_fuzz PRIVATE blobflow_pipeline blobflow_warnings)
 target_compile_options(scene_fuzz PRIVATE -fsanitize=fuzzer)
 target_link_options(scene_fuzz PRIVATE -fsanitize=fuzzer)
 
-# The cache readers (issue 21): the .vdb structure check, the mesh caches, the sidecars, the
+# The cache readers: the .vdb structure check, the mesh caches, the sidecars, the
 # manifest and the frame records, one target (the first byte of an input picks the reader).
 add_executable(cache_fuzz cache_fuzz.cpp)
 target_link_libraries(cache_fuzz PRIVATE blobflow_pipeline blobflow_warnings)

@@ -287,7 +287,7 @@ TEST(EscapeResponse, PhasesAreOptionalAndReordered) {
               "inert");
 }
 
-// ---- issue 17: the escape as the paper and Robson describe it, through the per-frame state ----
+// ---- the escape as the paper and Robson describe it, through the per-frame state --------------
 
 /// The state the level-set stage writes for every frame of the default scene at its default
 /// (preview) quality: the same CreatureScene::state as the sidecars, without the level sets.

@@ -242,7 +242,7 @@ private:
     size_t mPolls = 0;
 };
 
-// `run` checks each frame before its record (issue 18): a stop lands inside the check of a mesh
+// `run` checks each frame before its record: a stop lands inside the check of a mesh
 // of millions of faces, and without one the counts are the torus's own.
 TEST(AnalyzeMesh, PolledAsItGoesAndStopsAtEveryPoll) {
     // 360000 quads: polled in each loop over the faces, and the 1.44 million edge keys are sorted

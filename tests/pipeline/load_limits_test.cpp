@@ -1,4 +1,4 @@
-// Issue 18, bad input second round: output names, included files, the loader's work caps,
+// Bad input beyond the scene's syntax: output names, included files, the loader's work caps,
 // worlds beyond OpenVDB's index range, colours, empty frames and damaged cache files. The
 // corpus in tests/bad_scenes/ covers each class through `blobflow run`; these are the unit
 // checks of the rules and the end-to-end cases the corpus cannot hold (files made at test time).

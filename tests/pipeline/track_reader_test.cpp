@@ -221,7 +221,7 @@ TEST(TrackTable, SamplesEveryFrame) {
     EXPECT_THROW(sampleTrack(s, "/tree/children/0/centre", {1}), ConfigError);
 }
 
-// ---- depth limit, linear cycle detection, duplicate keys (issue 8) -----------------------------
+// ---- depth limit, linear cycle detection, duplicate keys ----------------------------------------
 
 /// A chain of n named scalar tracks, t0 -> t1 -> ... -> t(n-1) = 0.5.
 std::string refChain(int n) {

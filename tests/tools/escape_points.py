@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 17's figures of the escape, read from a cache folder of the default scene.
+"""The escape's figures, read from a cache folder of the default scene.
 
     tests/tools/escape_points.py BLOBFLOW DIR [--inert-seconds 2.5] [--star-frame N]
 

@@ -1,7 +1,7 @@
-# Scale-out on a real scheduler (issue 8): a one-node Slurm on the loopback runs the default scene
+# Scale-out on a real scheduler: a one-node Slurm on the loopback runs the default scene
 # as a four-task job array through scripts/slurm/submit.sh; the gathered result must equal a
 # single-process run. Skipped (not failed) where the Slurm daemons cannot run: no root, or the
-# packages missing (scripts/setup.sh installs them). `ctest -L slurm` runs it alone.
+# packages missing (`scripts/setup.sh --test` installs them). `ctest -L slurm` runs it alone.
 add_executable(vdb_equal vdb_equal.cpp)
 target_link_libraries(vdb_equal PRIVATE OpenVDB::openvdb blobflow_warnings)
 

@@ -33,7 +33,7 @@ say() { echo "[$(date +%T)] $*" >&2; }
   skip "the Slurm daemons run as root here (slurmd starts jobs, SlurmUser=root); run as root"
 for tool in munged munge slurmctld slurmd sbatch squeue sinfo scontrol scancel; do
   command -v "$tool" >/dev/null || PATH=$PATH:/usr/sbin:/sbin command -v "$tool" >/dev/null ||
-    skip "$tool not found: install slurmctld slurmd slurm-client munge (scripts/setup.sh does)"
+    skip "$tool not found: install slurmctld slurmd slurm-client munge (scripts/setup.sh --test does)"
 done
 export PATH=$PATH:/usr/sbin:/sbin
 command -v ss >/dev/null || skip "ss (iproute2) not found: needed to pick free ports"
