@@ -457,9 +457,21 @@ TEST(Cli, RunEndsWithASummaryOfFramesTimeCheckAndWhatToOpen) {
     ASSERT_EQ(r.code, 0) << r.err;
     lines = summaryLines(r.out);
     EXPECT_EQ(lines["frames"], std::vector<std::string>{"0 made, 3 kept from an earlier run"});
-    const Result check = blobflow("check " + out);
-    ASSERT_EQ(check.code, 0) << check.err;
-    EXPECT_EQ(r.out.rfind(check.out, 0), 0u) << r.out;
+    // The table's header and a row a frame, as `blobflow check` prints them (which adds the
+    // velocities' residual, from the next frame's level set).
+    std::istringstream table(r.out);
+    std::string line;
+    std::getline(table, line);
+    EXPECT_TRUE(std::regex_search(line, std::regex("^ *frame +vertices +faces +edges "))) << r.out;
+    for (const char* frame : {"1", "2", "3"}) {
+        std::getline(table, line);
+        std::istringstream words(line);
+        std::string first;
+        words >> first;
+        EXPECT_EQ(first, frame) << r.out;
+    }
+    std::getline(table, line);
+    EXPECT_EQ(line, "blobflow run: 3 frames of ball in " + out) << r.out;
     // --quiet: nothing.
     r = blobflow("run " + scene + " --out " + out + " --quiet");
     ASSERT_EQ(r.code, 0) << r.err;
