@@ -196,6 +196,12 @@ std::string summaryOf(size_t kept) {
                            std::to_string(kFrames - kept) + " made";
 }
 
+/// The frames line of run's summary with `kept` of kFrames kept.
+std::string runFramesLine(size_t kept) {
+    return "\n  frames  " + std::to_string(kFrames - kept) + " made, " + std::to_string(kept) +
+           " kept from an earlier run\n";
+}
+
 TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndEdits) {
     openvdb::initialize();
     std::mt19937 rng(20261224);
@@ -217,8 +223,8 @@ TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndE
         const Stamps before = stampsOf(out);
         const test::Result again = test::blobflow("run " + path + " --out " + out);
         ASSERT_EQ(again.code, 0) << again.err << context;
-        EXPECT_NE(again.err.find(out + summaryOf(edit.kept.size()) + "\n"), std::string::npos)
-            << again.err << context;
+        EXPECT_NE(again.out.find(runFramesLine(edit.kept.size())), std::string::npos)
+            << again.out << context;
         // A kept frame's files are not written again.
         const Stamps after = stampsOf(out);
         for (const auto& [file, stamp] : before)
