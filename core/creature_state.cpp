@@ -39,7 +39,6 @@ std::string problemOf(const CreatureState& s) {
         return "oral_disc_diameter must be a finite number >= 0 (metres)";
     if (!std::isfinite(s.columnRadius) || s.columnRadius < 0.0)
         return "column_radius must be a finite number >= 0 (metres)";
-    if (s.flexions < 0) return "flexions must be >= 0, got " + std::to_string(s.flexions);
     if (!knownActivity(s.activity)) return "activity must be attached, swimming or inert";
     return {};
 }
@@ -56,7 +55,6 @@ nlohmann::json creatureReportFields(const CreatureState& s) {
             {"tentacles_adhered", s.tentaclesAdhered},
             {"oral_disc_diameter", s.oralDiscDiameter},
             {"column_radius", s.columnRadius},
-            {"flexions", s.flexions},
             {"activity", s.activity}};
 }
 
@@ -117,7 +115,7 @@ CreatureState parseCreatureState(const std::string& text, const std::string& fil
         if (*v < 0.0) sink.error("/column_radius", "expected metres >= 0");
         s.columnRadius = *v;
     }
-    if (auto v = r.integer("flexions", true, 0)) s.flexions = static_cast<int>(*v);
+    static_cast<void>(r.get("flexions"));  // older caches: the schedule's count, ignored
     if (auto v = r.string("activity", true)) {
         if (!knownActivity(*v))
             sink.error("/activity",

@@ -1,12 +1,12 @@
-// Creature state sidecars: what a creature scene's level-set stage knows about each frame
-// beyond the surface (its behaviour phase, tentacles, discs, column, swimming flexions, whether
+// Creature state sidecars: what a creature scene's level-set stage measures of each frame on
+// the posed surfaces beyond the level set (its behaviour phase, tentacles, discs, column, whether
 // it is attached), written beside the level set as DIR/NAME_state.####.json and read back by the
 // check stage.
 //
 //   {"frame": 12, "time": 0.4583, "phase": "elongation", "tentacles_visible": 24,
 //    "pedal_disc_diameter": 0.031, "body_axis": [0, 1, 0], "tentacle_tip_speed": 0.004,
 //    "tentacles_adhered": 0, "oral_disc_diameter": 0.038, "column_radius": 0.014,
-//    "flexions": 0, "activity": "attached"}
+//    "activity": "attached"}
 #pragma once
 
 #include "core/atomic_file.h"
@@ -30,10 +30,10 @@ struct CreatureState {
     glm::dvec3 bodyAxis{0.0, 1.0, 0.0};  ///< [body_axis] unit vector, pedal disc to oral disc
     /// [tentacle_tip_speed] m/s, >= 0: the mean speed of the visible tentacles' tips
     double tentacleTipSpeed = 0.0;
-    int tentaclesAdhered = 0;       ///< [tentacles_adhered] >= 0: tentacles held by the star
-    double oralDiscDiameter = 0.0;  ///< [oral_disc_diameter] metres, >= 0 (outer)
+    /// [tentacles_adhered] >= 0: tentacles whose surface lies within a voxel of the star's
+    int tentaclesAdhered = 0;
+    double oralDiscDiameter = 0.0;  ///< [oral_disc_diameter] metres, >= 0 (outer surface)
     double columnRadius = 0.0;      ///< [column_radius] metres, > 0 (surface, mid-column)
-    int flexions = 0;               ///< [flexions] >= 0: swimming flexions begun so far
     /// [activity] "attached" (pedal disc on the ground), "swimming" (detached, moving) or
     /// "inert" (lying on its side after swimming)
     std::string activity = "attached";
@@ -43,7 +43,7 @@ struct CreatureState {
                tentaclesVisible == o.tentaclesVisible && pedalDiscDiameter == o.pedalDiscDiameter &&
                bodyAxis == o.bodyAxis && tentacleTipSpeed == o.tentacleTipSpeed &&
                tentaclesAdhered == o.tentaclesAdhered && oralDiscDiameter == o.oralDiscDiameter &&
-               columnRadius == o.columnRadius && flexions == o.flexions && activity == o.activity;
+               columnRadius == o.columnRadius && activity == o.activity;
     }
 };
 
@@ -64,7 +64,9 @@ nlohmann::json creatureReportFields(const CreatureState& state);
 std::string writeCreatureState(const std::string& path, const CreatureState& state,
                                FileSync sync = FileSync::BeforeRename);  ///< its hash
 
-/// Reads a state file. Every field is required and checked; unknown fields are refused.
+/// Reads a state file. Every field is required and checked; unknown fields are refused, but for
+/// "flexions", which older caches hold (the schedule's count) and which is ignored: the check
+/// counts flexions from the geometry.
 /// @throw ConfigError naming the file and the JSON pointer of each problem (bad input);
 ///        IoError if the file cannot be read.
 CreatureState readCreatureState(const std::string& path);

@@ -231,7 +231,7 @@ Anemone::OralDisc Anemone::bodyLevels(const AnemonePose& pose, const NodePtr& co
     NodePtr body = buildRefinementLevel(column, {pedal, oral}, RefinementOp::Blend, joined);
     double oralScale = 1.0, pedalDiscScale = 1.0;
     const Mat4 oralMotion = similarMotionAt(deformation, oralCentre, Vec3(0, 1, 0), &oralScale);
-    similarMotionAt(deformation, foot, Vec3(0, 1, 0), &pedalDiscScale);
+    const Mat4 pedalMotion = similarMotionAt(deformation, foot, Vec3(0, 1, 0), &pedalDiscScale);
     if (closure < 0.999) {
         // The mouth: a ball sunk into the oral disc's centre, closing with the sphincter.
         const double r = s.mouthRadius * (1.0 - closure);
@@ -245,9 +245,17 @@ Anemone::OralDisc Anemone::bodyLevels(const AnemonePose& pose, const NodePtr& co
     out.top = Vec3(oralMotion * glm::dvec4(oralCentre, 1.0));
     const Vec3 footScene = deformation(foot);
     out.axis = glm::normalize(out.top - footScene);
-    out.pedalDiscDiameter = 2.0 * s.pedalDiscRadius * pose.pedalScale * pedalDiscScale;
-    out.oralDiscDiameter = 2.0 * (oralRing + t) * oralScale;
-    out.columnRadius = s.bodyRadius * pose.radialScale;
+    // The planes the widths are measured in, carried by the column's deformation.
+    out.oralCentre = out.top;
+    out.oralNormal = glm::normalize(Vec3(oralMotion * glm::dvec4(0, 1, 0, 0)));
+    out.pedalCentre = Vec3(pedalMotion * glm::dvec4(0.0, t + dome, 0.0, 1.0));
+    out.pedalNormal = glm::normalize(Vec3(pedalMotion * glm::dvec4(0, 1, 0, 0)));
+    const Vec3 mid(0.0, 0.5 * s.bodyLength, 0.0);
+    const Mat4 middleMotion = similarMotionAt(deformation, mid, Vec3(0, 1, 0));
+    out.middle = Vec3(middleMotion * glm::dvec4(mid, 1.0));
+    out.middleNormal = glm::normalize(Vec3(middleMotion * glm::dvec4(0, 1, 0, 0)));
+    out.reach = 2.0 * std::max({s.pedalDiscRadius * pose.pedalScale * pedalDiscScale,
+                                s.oralDiscRadius * oralScale, s.bodyRadius * pose.radialScale});
     return {oralMotion, oralScale};
 }
 
@@ -316,6 +324,55 @@ NodePtr Anemone::tentacleLevel(size_t i, const AnemonePose& pose, const OralDisc
     out.tentacleTips.push_back(Vec3(toScene * glm::dvec4(tip, 1.0)));
     out.tentacleBases.push_back(Vec3(toScene * glm::dvec4(0.0, 0.0, 0.0, 1.0)));
     return tentacle;
+}
+
+double surfaceDiameterAcross(const Node& body, const Vec3& centre, const Vec3& normal, double reach,
+                             int rays) {
+    require(rays >= 4 && rays % 2 == 0, "the widths need an even number of rays, at least 4");
+    const Vec3 n = glm::normalize(normal);
+    // Two directions across the normal.
+    const Vec3 helper = std::abs(n.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    const Vec3 u = glm::normalize(glm::cross(n, helper)), v = glm::cross(n, u);
+    constexpr int kSteps = 96;  // from outside in: the first step inside the surface
+    std::vector<double> radius(size_t(rays), -1.0);
+    for (int k = 0; k < rays; ++k) {
+        const double a = 2.0 * kPi * k / rays;
+        const Vec3 dir = std::cos(a) * u + std::sin(a) * v;
+        const auto inside = [&](double r) { return body.value(centre + r * dir) >= 0.5; };
+        double outer = reach;
+        for (int i = 1; i <= kSteps; ++i) {
+            const double r = reach * (1.0 - double(i) / kSteps);
+            if (inside(r)) {
+                double lo = r, hi = outer;  // lo inside, hi outside
+                for (int b = 0; b < 24; ++b) {
+                    const double m = 0.5 * (lo + hi);
+                    (inside(m) ? lo : hi) = m;
+                }
+                radius[size_t(k)] = 0.5 * (lo + hi);
+                break;
+            }
+            outer = r;
+        }
+    }
+    double sum = 0.0;
+    int pairs = 0;
+    for (int k = 0; k < rays / 2; ++k) {
+        const double a = radius[size_t(k)], b = radius[size_t(k + rays / 2)];
+        if (a < 0.0 || b < 0.0) continue;
+        sum += a + b;
+        ++pairs;
+    }
+    return pairs > 0 ? sum / pairs : 0.0;
+}
+
+BodyWidths measureBody(const AnemoneModel& m, int rays) {
+    BodyWidths w;
+    if (!m.body) return w;
+    w.oralDiscDiameter = surfaceDiameterAcross(*m.body, m.oralCentre, m.oralNormal, m.reach, rays);
+    w.pedalDiscDiameter =
+        surfaceDiameterAcross(*m.body, m.pedalCentre, m.pedalNormal, m.reach, rays);
+    w.columnRadius = 0.5 * surfaceDiameterAcross(*m.body, m.middle, m.middleNormal, m.reach, rays);
+    return w;
 }
 
 }  // namespace blobflow

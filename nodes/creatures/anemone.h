@@ -106,10 +106,33 @@ struct AnemoneModel {
     std::vector<Vec3> tentacleBases;  ///< the base of each one's skeleton, scene space
     Vec3 axis{0, 1, 0};               ///< the body's axis: foot to top of the deformed column
     Vec3 top{0.0};                    ///< centre of the oral disc, scene space
-    double pedalDiscDiameter = 0.0;   ///< outer diameter of the pedal disc, metres
-    double oralDiscDiameter = 0.0;    ///< outer diameter of the oral disc, metres
-    double columnRadius = 0.0;        ///< the column's surface radius, metres
+    /// Where the body's widths are measured (measureBody): each a point on the column's axis and
+    /// the normal of the plane across it there, scene space. The oral disc's ring, the pedal
+    /// disc's ring, and the column halfway between its ends.
+    Vec3 oralCentre{0.0}, oralNormal{0, 1, 0};
+    Vec3 pedalCentre{0.0}, pedalNormal{0, 1, 0};
+    Vec3 middle{0.0}, middleNormal{0, 1, 0};
+    double reach = 0.0;  ///< metres: no part of the body lies farther than this from the axis
 };
+
+/// The widths of the posed body's surface (AnemoneModel::body, without the tentacles), measured
+/// across its axis: in each plane of the model, rays from the axis point outward; the outermost
+/// crossing of the body's surface (field 1/2) along each, refined by bisection.
+struct BodyWidths {
+    double oralDiscDiameter = 0.0;   ///< metres: mean outer diameter at the oral disc's ring
+    double pedalDiscDiameter = 0.0;  ///< metres: mean outer diameter at the pedal disc's ring
+    double columnRadius = 0.0;       ///< metres: mean surface radius halfway up the column
+};
+
+/// Measures the body of a posed model on `rays` rays per plane (an even number >= 4); a plane
+/// where no ray meets the surface reads 0.
+BodyWidths measureBody(const AnemoneModel& model, int rays = 16);
+
+/// The outer diameter of `body`'s surface (field 1/2) across `normal` through `centre`: the
+/// mean over opposite pairs of `rays` rays (even, >= 4) of the distance between their outermost
+/// crossings, searched within `reach` of the centre; 0 when no ray meets the surface.
+double surfaceDiameterAcross(const Node& body, const Vec3& centre, const Vec3& normal, double reach,
+                             int rays = 16);
 
 /// The generator: the species' tentacle bases (phyllotaxis) and every tentacle's draw from the
 /// seed are made once; model() builds the BlobTree of any pose.

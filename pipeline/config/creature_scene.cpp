@@ -947,7 +947,51 @@ bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
     return false;
 }
 
-CreatureState CreatureScene::state(double t) const {
+namespace {
+
+/// Whether some cell centre of `cell`, split down to cells of at most `leaf`, is inside `part`
+/// and within `distance` of `star`'s surface (adheredTentacles).
+bool solidsWithin(const Node& part, const Node& star, const Box3& cell, double distance,
+                  double leaf) {
+    if (part.interval(cell).hi < 0.5) return false;
+    if (star.interval(cell.expanded(distance + 0.5 * leaf * std::sqrt(3.0))).hi < 0.5) return false;
+    const Vec3 size = cell.size();
+    int wide = 0;
+    for (int a = 1; a < 3; ++a)
+        if (size[a] > size[wide]) wide = a;
+    if (size[wide] <= leaf) {
+        const Vec3 c = cell.center();
+        if (part.value(c) < 0.5) return false;
+        if (star.value(c) >= 0.5) return true;
+        // Outside the star: `distance` up its field's gradient, and the half diagonal of the
+        // cell (its centre lies that far inside the tentacle's surface at most), inside it
+        // again? Then the segment crosses the star's surface.
+        const Vec3 g = star.gradient(c);
+        const double length = glm::length(g);
+        const double reach = distance + 0.5 * glm::length(size);
+        return length > 0.0 && star.value(c + (reach / length) * g) >= 0.5;
+    }
+    Box3 lower = cell, upper = cell;
+    lower.hi[wide] = upper.lo[wide] = 0.5 * (cell.lo[wide] + cell.hi[wide]);
+    return solidsWithin(part, star, lower, distance, leaf) ||
+           solidsWithin(part, star, upper, distance, leaf);
+}
+
+}  // namespace
+
+std::vector<size_t> adheredTentacles(const AnemoneModel& a, const Node& star, double distance) {
+    if (!(distance > 0.0)) throw ValueError("adheredTentacles: the distance must be > 0");
+    std::vector<size_t> out;
+    const Box3 near = star.bounds().expanded(distance);
+    for (size_t i = 0; i < a.tentacles.size(); ++i) {
+        const Box3 b = a.tentacles[i]->bounds().intersection(near);
+        if (!b.empty() && solidsWithin(*a.tentacles[i], star, b, distance, 0.25 * distance))
+            out.push_back(i);
+    }
+    return out;
+}
+
+CreatureState CreatureScene::state(double t, double contactDistance) const {
     CreatureState out;
     out.timeSeconds = t;
     out.phase = phaseName(response ? response->phaseAt(t) : Phase::Rest);
@@ -956,12 +1000,14 @@ CreatureState CreatureScene::state(double t) const {
     const AnemoneModel a = anemone->model(pose);
     for (const Vec3& tip : a.tentacleTips)
         if (a.body->value(tip) < 0.5) ++out.tentaclesVisible;
-    out.pedalDiscDiameter = a.pedalDiscDiameter;
+    const BodyWidths widths = measureBody(a);
+    out.pedalDiscDiameter = widths.pedalDiscDiameter;
     out.bodyAxis = a.axis;
-    out.oralDiscDiameter = a.oralDiscDiameter;
-    out.columnRadius = a.columnRadius;
-    for (double w : pose.holdWeight) out.tentaclesAdhered += w >= 0.5 ? 1 : 0;
-    out.flexions = response ? response->flexionsBy(t) : 0;
+    out.oralDiscDiameter = widths.oralDiscDiameter;
+    out.columnRadius = widths.columnRadius;
+    if (starfish)
+        out.tentaclesAdhered = int(
+            adheredTentacles(a, *starfish->model(starfishPose(t)).node, contactDistance).size());
     out.activity = activityName(response ? response->activityAt(t) : Activity::Attached);
     // The tips' mean speed, by a backward difference over kTipSpeedStep, tentacle by tentacle.
     const AnemoneModel before = anemone->model(anemonePose(t - kTipSpeedStep));

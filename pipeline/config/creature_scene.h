@@ -71,11 +71,12 @@ public:
     /// tentacles withdrawn where they are at t) and the star with straight arms in its own
     /// frame. What rest positions are measured in (pipeline/stages/motion.h).
     NodePtr restPose(double t) const;
-    /// What the checks report of the creatures at time t (frame left at its default): the
-    /// phase, the tentacles (visible: a tip outside the body; adhered: held by the star; the
-    /// mean speed of the visible tips), the discs and the column, the body's axis, the swimming
-    /// flexions so far and the anemone's activity.
-    CreatureState state(double t) const;
+    /// What the checks report of the creatures at time t (frame left at its default), measured
+    /// on the posed surfaces: the phase, the tentacles (visible: a tip outside the body;
+    /// adhered: its surface within `contactDistance` metres of the star's, adheredTentacles;
+    /// the mean speed of the visible tips), the widths of the discs and the column
+    /// (measureBody), the body's axis and the anemone's activity.
+    CreatureState state(double t, double contactDistance) const;
     /// Does the star's upper surface touch a tentacle of the anemone in this pose at t?
     bool touching(double t, const AnemonePose& pose) const;
     /// Which of the posed tentacles (indices into AnemoneModel::tentacles) the star's upper
@@ -86,6 +87,16 @@ public:
     /// tentacle that touches the star's upper surface meanwhile adheres (adhesions).
     void findAdhesions(double step);
 };
+
+/// Which of the posed tentacles (indices into AnemoneModel::tentacles) have a surface within
+/// `distance` metres (> 0) of the star's surface (field 1/2 of both): a point inside the
+/// tentacle that is inside the star too, or from which `distance` up the star's field's
+/// gradient is inside the star (the surface lies between). The overlap of the tentacle's bounds
+/// with the star's, `distance` wider, is split while both fields' intervals allow a touch, down
+/// to cells of `distance` / 4, each tested at its centre, `distance` and the cell's half
+/// diagonal from the star (the centre may lie that far inside the tentacle's surface).
+std::vector<size_t> adheredTentacles(const AnemoneModel& anemone, const Node& star,
+                                     double distance);
 
 /// A creature section ("/anemone", "/anemone/body", ...) and its fields, as the readers read
 /// them (creature_scene.cpp) and `blobflow nodes` lists them.

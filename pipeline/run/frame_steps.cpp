@@ -164,7 +164,7 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
                       interrupter, FileSync::ByRecord));
     if (scene.creatures) {
         // What the check stage reports of the creatures (core/creature_state.h).
-        CreatureState state = scene.creatures->state(scene.timeOfFrame(frame));
+        CreatureState state = scene.creatures->state(scene.timeOfFrame(frame), scene.voxelSize);
         state.frame = frame;
         written.emplace_back(cache.statePath(frame),
                              writeCreatureState(cache.statePath(frame), state, FileSync::ByRecord));
@@ -238,6 +238,9 @@ FrameCheck checkFrame(int frame, const Mesh& mesh, const openvdb::FloatGrid* gri
     c.mesh = analyzeMesh(mesh, interrupter);
     if (grid) c.levelSetVolume = levelSetInsideVolume(*grid);
     c.creature = std::move(creature);
+    c.anemone = measureAnemone(
+        mesh, c.creature ? std::optional<glm::dvec3>(c.creature->bodyAxis) : std::nullopt,
+        interrupter);
     return c;
 }
 

@@ -9,6 +9,7 @@ add_library(blobflow_stages STATIC
   mesh.cpp
   subdivide.cpp
   check.cpp
+  anemone_figures.cpp
 )
 blobflow_layer(blobflow_stages pipeline/stages)
 target_include_directories(blobflow_stages SYSTEM PRIVATE ${OSD_INCLUDE_DIR})

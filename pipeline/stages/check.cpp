@@ -165,6 +165,18 @@ std::optional<long long> meshGenus(const MeshTopology& t) {
     return twiceGenus / 2;
 }
 
+std::vector<int> flexionCounts(const std::vector<FrameCheck>& frames) {
+    std::vector<TiltSample> samples;
+    samples.reserve(frames.size());
+    for (const FrameCheck& f : frames) {
+        TiltSample s;
+        if (f.anemone) s.axis = f.anemone->bodyAxis;
+        s.counted = f.creature && f.creature->phase == "swimming";
+        samples.push_back(s);
+    }
+    return countFlexions(samples);
+}
+
 std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& frames) {
     std::vector<std::optional<double>> out(frames.size());
     for (size_t i = 1; i < frames.size(); ++i) {
@@ -383,6 +395,9 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
     report["schema"] = "blobflow.check";
     report["version"] = kCheckSchemaVersion;
     const std::vector<std::optional<double>> changes = volumeChanges(frames);
+    const std::vector<int> flexions = flexionCounts(frames);
+    const bool anyAnemone = std::any_of(frames.begin(), frames.end(),
+                                        [](const FrameCheck& f) { return bool(f.anemone); });
     nlohmann::json list = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
         const FrameCheck& f = frames[i];
@@ -418,9 +433,23 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
         } else {
             j["creature"] = nullptr;
         }
+        if (f.anemone) {
+            const AnemoneFigures& a = *f.anemone;
+            j["anemone"] = {{"closed", a.closed},
+                            {"volume", a.closed ? numberOrNull(a.volume) : nlohmann::json(nullptr)},
+                            {"ground_gap", a.groundGap},
+                            {"body_axis", {a.bodyAxis.x, a.bodyAxis.y, a.bodyAxis.z}},
+                            {"tilt_degrees", a.tiltDegrees},
+                            {"crown_width", a.crownWidth},
+                            {"flexions", flexions[i]}};
+        } else {
+            j["anemone"] = nullptr;
+        }
         list.push_back(std::move(j));
     }
     report["frames"] = std::move(list);
+    report["flexions"] =
+        anyAnemone && !flexions.empty() ? nlohmann::json(flexions.back()) : nlohmann::json(nullptr);
     report["failures"] = failures;
     report["passed"] = failures.empty();
     report["missing_frames"] = missing;
@@ -438,9 +467,15 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
     if (velocities) header.push_back("vel_res_vox");  // advected_voxels
     if (creatures)
         for (const char* h : {"phase", "tentacles", "pedal_m", "body_axis", "tip_m/s", "adhered",
-                              "oral_m", "column_m", "flexions", "activity"})
+                              "oral_m", "column_m", "activity"})
+            header.push_back(h);
+    const bool anemones = std::any_of(frames.begin(), frames.end(),
+                                      [](const FrameCheck& f) { return bool(f.anemone); });
+    if (anemones)
+        for (const char* h : {"anemone_m3", "gap_m", "crown_m", "tilt_deg", "flexions"})
             header.push_back(h);
     const std::vector<std::optional<double>> changes = volumeChanges(frames);
+    const std::vector<int> flexions = flexionCounts(frames);
     std::vector<std::vector<std::string>> rows;
     rows.push_back(header);
     for (size_t i = 0; i < frames.size(); ++i) {
@@ -457,21 +492,28 @@ std::string checkReportTable(const std::vector<FrameCheck>& frames) {
                         changes[i] ? formatNumber(*changes[i]) : "-"});
         if (velocities)
             rows.back().push_back(f.velocity ? formatNumber(f.velocity->advectedVoxels) : "-");
-        if (!creatures) continue;
-        if (!f.creature) {
-            rows.back().insert(rows.back().end(), header.size() - rows.back().size(), "-");
-            continue;
+        std::vector<std::string>& row = rows.back();
+        if (creatures && !f.creature) row.insert(row.end(), 9, "-");
+        if (creatures && f.creature) {
+            const CreatureState& c = *f.creature;
+            char axis[96];
+            std::snprintf(axis, sizeof axis, "%.3f,%.3f,%.3f", c.bodyAxis.x, c.bodyAxis.y,
+                          c.bodyAxis.z);
+            row.insert(
+                row.end(),
+                {c.phase, std::to_string(c.tentaclesVisible), formatNumber(c.pedalDiscDiameter),
+                 axis, formatNumber(c.tentacleTipSpeed), std::to_string(c.tentaclesAdhered),
+                 formatNumber(c.oralDiscDiameter), formatNumber(c.columnRadius), c.activity});
         }
-        const CreatureState& c = *f.creature;
-        char axis[96];
-        std::snprintf(axis, sizeof axis, "%.3f,%.3f,%.3f", c.bodyAxis.x, c.bodyAxis.y,
-                      c.bodyAxis.z);
-        rows.back().insert(
-            rows.back().end(),
-            {c.phase, std::to_string(c.tentaclesVisible), formatNumber(c.pedalDiscDiameter), axis,
-             formatNumber(c.tentacleTipSpeed), std::to_string(c.tentaclesAdhered),
-             formatNumber(c.oralDiscDiameter), formatNumber(c.columnRadius),
-             std::to_string(c.flexions), c.activity});
+        if (anemones && !f.anemone) row.insert(row.end(), 5, "-");
+        if (anemones && f.anemone) {
+            const AnemoneFigures& a = *f.anemone;
+            char tilt[32];
+            std::snprintf(tilt, sizeof tilt, "%.1f", a.tiltDegrees);
+            row.insert(row.end(),
+                       {a.closed ? formatNumber(a.volume) : "-", formatNumber(a.groundGap),
+                        formatNumber(a.crownWidth), tilt, std::to_string(flexions[i])});
+        }
     }
     std::vector<size_t> width(header.size(), 0);
     for (const auto& row : rows)

@@ -4,6 +4,7 @@
 #include "core/creature_state.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
+#include "pipeline/stages/anemone_figures.h"
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -61,6 +62,8 @@ struct FrameCheck {
     std::optional<double> levelSetVolume;  ///< m^3, inside voxels times voxel volume
     /// The creature scene's sidecar DIR/NAME_state.####.json, when the frame has one.
     std::optional<CreatureState> creature;
+    /// The anemone measured on the mesh (measureAnemone), where the mesh has its group.
+    std::optional<AnemoneFigures> anemone;
     /// How far the mesh's velocities carry it from the next frame's surface (advectionResidual,
     /// pipeline/stages/motion.h); unset where the mesh has no velocities or the folder has no
     /// next frame's level set.
@@ -74,6 +77,10 @@ struct FrameCheck {
 /// the volume stays 0 and +infinity otherwise; NaN volumes give NaN. "Previous" is the previous
 /// checked frame (with --frames or --shard, frames skipped in between do not count).
 std::vector<std::optional<double>> volumeChanges(const std::vector<FrameCheck>& frames);
+
+/// The swimming flexions counted from the frames' measured body axes (countFlexions over the
+/// frames of the creature phase "swimming"), the running count at each frame.
+std::vector<int> flexionCounts(const std::vector<FrameCheck>& frames);
 
 /// An inclusive integer range; either side may be unset.
 struct CountRange {
@@ -120,7 +127,7 @@ std::vector<std::string> evaluateRules(const CheckRules& rules,
 constexpr double kVelocityResidualVoxels = 0.5;
 
 /// Version of the JSON report's schema (docs/check-schema.md); raised whenever a field changes.
-constexpr int kCheckSchemaVersion = 6;
+constexpr int kCheckSchemaVersion = 7;
 
 /// JSON report: {"schema": "blobflow.check", "version": kCheckSchemaVersion, "frames": [...],
 /// "failures": [...], "passed": bool, "missing_frames": [...]}; every field is documented in
@@ -130,8 +137,9 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
                                const std::vector<int>& missing = {});
 
 /// Fixed-width table, one line per frame, for terminals. Creature columns (phase, tentacles,
-/// pedal disc, body axis, tip speed, adhered, oral disc, column, flexions, activity) are added
-/// when some frame has a creature state.
+/// pedal disc, body axis, tip speed, adhered, oral disc, column, activity) are added when some
+/// frame has a creature state, and the anemone's measured ones (volume, ground gap, crown,
+/// tilt, flexions) when some frame's mesh has it.
 std::string checkReportTable(const std::vector<FrameCheck>& frames);
 
 /// Draws the report as an SVG (writeSvgPlots): mesh and level-set volume per frame, and

@@ -718,20 +718,33 @@ TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
     ASSERT_EQ(report["frames"].size(), 4u);
     EXPECT_EQ(report["frames"][0]["creature"]["phase"], "rest");
     EXPECT_EQ(report["frames"][3]["creature"]["phase"], "latency");
+    const double voxel = 0.0016;  // the preview's
     for (const auto& frame : report["frames"]) {
         EXPECT_EQ(frame["creature"]["tentacles_visible"], 32);
-        EXPECT_NEAR(frame["creature"]["pedal_disc_diameter"].get<double>(), 0.044, 1e-9);
         EXPECT_NEAR(frame["creature"]["body_axis"][1].get<double>(), 1.0, 1e-9);
         // The anemone and the star, each closed: at least two components.
         EXPECT_GE(frame["components"].get<int>(), 2);
-        // Living tentacles, the whole body at rest, attached (issue 17's figures).
+        // Living tentacles, the whole body at rest, attached; the discs and the column measured
+        // on the body's surface, as the species sizes them.
         EXPECT_GT(frame["creature"]["tentacle_tip_speed"].get<double>(), 2e-4);
-        EXPECT_NEAR(frame["creature"]["oral_disc_diameter"].get<double>(), 0.044, 1e-9);
-        EXPECT_NEAR(frame["creature"]["column_radius"].get<double>(), 0.016, 1e-12);
-        EXPECT_EQ(frame["creature"]["flexions"], 0);
+        EXPECT_NEAR(frame["creature"]["pedal_disc_diameter"].get<double>(), 0.044, 1e-3);
+        EXPECT_NEAR(frame["creature"]["oral_disc_diameter"].get<double>(), 0.044, 1e-3);
+        EXPECT_NEAR(frame["creature"]["column_radius"].get<double>(), 0.016, 5e-4);
         EXPECT_EQ(frame["creature"]["activity"], "attached");
+        // Measured on the mesh: standing on the floor, upright, no flexion.
+        const nlohmann::json& a = frame["anemone"];
+        ASSERT_TRUE(a.is_object()) << frame;
+        EXPECT_NEAR(a["ground_gap"].get<double>(), 0.0, voxel);
+        EXPECT_LT(a["tilt_degrees"].get<double>(), 5.0);
+        EXPECT_GT(a["crown_width"].get<double>(), 0.044);  // the tentacles reach past the disc
+        EXPECT_EQ(a["flexions"], 0);
     }
-    // The tentacle that touched the star holds on to it from frame 30.
+    EXPECT_EQ(report["flexions"], 0);
+    // At rest the anemone's part is closed, its volume the body's and the tentacles'.
+    ASSERT_TRUE(report["frames"][0]["anemone"]["volume"].is_number());
+    EXPECT_GT(report["frames"][0]["anemone"]["volume"].get<double>(), 3e-5);
+    EXPECT_LT(report["frames"][0]["anemone"]["volume"].get<double>(), 8e-5);
+    // The tentacle that touched the star lies on its surface from frame 30.
     EXPECT_EQ(report["frames"][0]["creature"]["tentacles_adhered"], 0);
     EXPECT_GE(report["frames"][3]["creature"]["tentacles_adhered"].get<int>(), 1);
 }

@@ -1,8 +1,11 @@
 // The creatures and their escape: the species presets, tentacle placement on the anemone, the
 // contact-triggered response of configs/stomphia_escape.json and what each phase must show.
 #include "nodes/creatures/escape_response.h"
+#include "nodes/fields/primitives.h"
+#include "nodes/operators/transform.h"
 #include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
+#include "pipeline/stages/anemone_figures.h"
 #include "pipeline/stages/levelset.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +13,7 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -19,6 +23,8 @@ namespace blobflow {
 namespace {
 
 const std::string kConfigs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
+/// The default scene's voxel at preview quality: how close a tentacle adheres.
+constexpr double kPreviewVoxel = 0.0016;
 
 /// A scene of one preset anemone (and optionally the default star) without a response.
 Scene presetScene(const std::string& anemonePreset) {
@@ -57,7 +63,7 @@ TEST_P(AnemonePresets, PlaceTheirCyclePatternAtTheDivergenceAngle) {
         EXPECT_NEAR(std::remainder(d - 137.5, 360.0), 0.0, 1e-6) << "tentacle " << i;
     }
     // At rest every tentacle shows.
-    EXPECT_EQ(scene.creatures->state(0.0).tentaclesVisible, int(bases.size()));
+    EXPECT_EQ(scene.creatures->state(0.0, kPreviewVoxel).tentaclesVisible, int(bases.size()));
     // The paper gives these cycles for S. coccinea (72 and 64 after Stephenson, 32 for the
     // animation): each preset names that species.
     EXPECT_EQ(scene.creatures->anemoneSpecies.rfind("Stomphia coccinea", 0), 0u)
@@ -156,7 +162,7 @@ TEST(EscapeScene, RunsThePhasesInOrder) {
     const CreatureScene& c = *s.creatures;
     std::vector<std::string> seen;
     for (int f = s.frameStart; f <= s.frameEnd; ++f) {
-        const std::string phase = c.state(s.timeOfFrame(f)).phase;
+        const std::string phase = c.state(s.timeOfFrame(f), kPreviewVoxel).phase;
         if (seen.empty() || seen.back() != phase) seen.push_back(phase);
     }
     const std::vector<std::string> expected{"rest",       "latency",    "initial_response",
@@ -185,13 +191,13 @@ TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth)
     const CreatureScene& c = *escapeScene().creatures;
     const auto [initial, initialDuration] = phaseTime(c, Phase::InitialResponse);
     const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
-    EXPECT_EQ(c.state(initial).tentaclesVisible, 32);
-    EXPECT_EQ(c.state(initial + initialDuration - 1e-6).tentaclesVisible, 0);
+    EXPECT_EQ(c.state(initial, kPreviewVoxel).tentaclesVisible, 32);
+    EXPECT_EQ(c.state(initial + initialDuration - 1e-6, kPreviewVoxel).tentaclesVisible, 0);
     // Measured on the level set of the body (column and discs: the water fills the cavity).
     const double before = bodyVolume(c, 0.0);
     const double after = bodyVolume(c, elongation + duration - 1e-6);
     EXPECT_NEAR(after / before, 1.0 + 0.1667, 0.02 * (1.0 + 0.1667));
-    EXPECT_EQ(c.state(elongation + duration - 1e-6).tentaclesVisible, 32);
+    EXPECT_EQ(c.state(elongation + duration - 1e-6, kPreviewVoxel).tentaclesVisible, 32);
     // The column grew well beyond its normal length.
     const AnemonePose p = c.anemonePose(elongation + duration - 1e-6);
     EXPECT_GE(p.stretch, 1.5);
@@ -201,11 +207,16 @@ TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth)
 TEST(EscapeScene, DetachmentShrinksThePedalDiscLiftsAndSpins) {
     const CreatureScene& c = *escapeScene().creatures;
     const auto [start, duration] = phaseTime(c, Phase::Detachment);
-    // The pedal disc shrinks to 0.6 of its size on the column (which elongation thinned).
-    const CreatureState rest = c.state(0.0), detached = c.state(start + duration - 1e-6);
-    EXPECT_NEAR((detached.pedalDiscDiameter / detached.columnRadius) /
-                    (rest.pedalDiscDiameter / rest.columnRadius),
-                0.6, 1e-6);
+    // The pedal disc shrinks to 0.6 of its size on the column (which elongation thinned), as
+    // measured on the body's surface (the margin's fillet to the column aside).
+    const CreatureState rest = c.state(0.0, kPreviewVoxel),
+                        detached = c.state(start + duration - 1e-6, kPreviewVoxel);
+    // Shrunk below the column's own width, the disc leaves the column's foot to show: the
+    // body's surface at the disc's ring is as wide as the column, not wider.
+    EXPECT_NEAR(rest.pedalDiscDiameter, 2.0 * c.anemone->species().pedalDiscRadius, 1e-3);
+    EXPECT_LT(detached.pedalDiscDiameter, 0.7 * rest.pedalDiscDiameter);
+    EXPECT_LT(detached.pedalDiscDiameter, 2.0 * detached.columnRadius);
+    EXPECT_GT(detached.pedalDiscDiameter, 1.8 * detached.columnRadius);
     // On the geometry: 90 % of the rest pedal radius, at the disc's height, is inside at rest
     // and outside once detached (in the body's own frame).
     const AnemoneSpecies& sp = c.anemone->species();
@@ -225,13 +236,14 @@ TEST(EscapeScene, RecoveryFallsNinetyDegreesThenStandsAgain) {
     const Vec3 up(0, 1, 0);
     double maxTilt = 0.0;
     for (double u = 0.0; u <= 1.0; u += 0.01)
-        maxTilt = std::max(
-            maxTilt, inDegrees(std::acos(glm::dot(c.state(start + u * duration).bodyAxis, up))));
+        maxTilt =
+            std::max(maxTilt, inDegrees(std::acos(glm::dot(
+                                  c.state(start + u * duration, kPreviewVoxel).bodyAxis, up))));
     EXPECT_NEAR(maxTilt, 90.0, 1.0);
-    const double endTilt =
-        inDegrees(std::acos(std::min(1.0, glm::dot(c.state(start + duration).bodyAxis, up))));
+    const double endTilt = inDegrees(
+        std::acos(std::min(1.0, glm::dot(c.state(start + duration, kPreviewVoxel).bodyAxis, up))));
     EXPECT_LT(endTilt, 1e-6);
-    EXPECT_EQ(c.state(start + duration).tentaclesVisible, 32);
+    EXPECT_EQ(c.state(start + duration, kPreviewVoxel).tentaclesVisible, 32);
     const AnemonePose p = c.anemonePose(start + duration);
     EXPECT_NEAR(p.stretch, 1.0, 1e-12);
     EXPECT_NEAR(p.pedalScale, 1.0, 1e-12);
@@ -297,7 +309,7 @@ const std::vector<CreatureState>& escapeStates() {
         const double fps = 8.0;  // the scene's preview fps
         std::vector<CreatureState> out;
         for (int f = 1; (f - 1) / fps <= s.timeOfFrame(s.frameEnd); ++f) {
-            out.push_back(s.creatures->state((f - 1) / fps));
+            out.push_back(s.creatures->state((f - 1) / fps, kPreviewVoxel));
             out.back().frame = f;
         }
         return out;
@@ -372,26 +384,27 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
     for (const PhaseSettings& p : c.response->settings().phases)
         if (p.phase == Phase::Swimming) swim = &p;
     ASSERT_TRUE(swim);
-    // The cumulative count in the state: 0 before, at least six at the end, never decreasing.
-    int last = 0;
+    // Counted from the posed body's axis over the swimming frames (as the check counts them
+    // from the meshes' axes): none before the whirl ends, every scheduled flexion by the end.
+    std::vector<TiltSample> samples;
     for (const CreatureState& st : escapeStates()) {
-        EXPECT_GE(st.flexions, last);
-        last = st.flexions;
-        if (st.timeSeconds < start + swim->whirlSeconds) {
-            EXPECT_EQ(st.flexions, 0) << st.timeSeconds;
-        }
+        samples.push_back({st.bodyAxis, st.phase == "swimming"});
         if (st.phase == "swimming") {
             EXPECT_EQ(st.activity, "swimming");
         }
     }
-    EXPECT_GE(last, 6);
-    EXPECT_EQ(last, swim->flexions);
+    const std::vector<int> counts = countFlexions(samples);
+    for (size_t i = 0; i < counts.size(); ++i)
+        if (escapeStates()[i].timeSeconds < start + swim->whirlSeconds) {
+            EXPECT_EQ(counts[i], 0) << escapeStates()[i].timeSeconds;
+        }
+    EXPECT_EQ(counts.back(), swim->flexions);
     // The whirl: a full turn about the axis before the first bend, the column upright meanwhile.
     EXPECT_NEAR(
         c.anemonePose(start + swim->whirlSeconds).spinDegrees - c.anemonePose(start).spinDegrees,
         360.0 * swim->whirlTurns, 1e-6);
     for (double t = start; t < start + swim->whirlSeconds; t += 0.05)
-        EXPECT_LT(tiltDegrees(c.state(t)), 1.0);
+        EXPECT_LT(tiltDegrees(c.state(t, kPreviewVoxel)), 1.0);
     // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
     // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
     // 25 degrees (full vigour after elongation).
@@ -402,7 +415,7 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         double peak = 0.0, peakAt = t0;
         Vec3 side(0.0);
         for (double t = t0; t < t0 + period; t += period / 60.0) {
-            const CreatureState st = c.state(t);
+            const CreatureState st = c.state(t, kPreviewVoxel);
             if (tiltDegrees(st) > peak) {
                 peak = tiltDegrees(st), peakAt = t;
                 side = Vec3(st.bodyAxis.x, 0.0, st.bodyAxis.z);
@@ -452,8 +465,9 @@ TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
     const CreatureScene& c = *escapeScene().creatures;
     const CreatureState rest = escapeStates().front();
     const double restRatio = rest.oralDiscDiameter / rest.columnRadius;
-    EXPECT_NEAR(rest.oralDiscDiameter, 2.0 * c.anemone->species().oralDiscRadius, 1e-9);
-    EXPECT_NEAR(rest.columnRadius, c.anemone->species().bodyRadius, 1e-12);
+    // Measured on the body's surface: the disc's ring and the column as the species sizes them.
+    EXPECT_NEAR(rest.oralDiscDiameter, 2.0 * c.anemone->species().oralDiscRadius, 1e-3);
+    EXPECT_NEAR(rest.columnRadius, c.anemone->species().bodyRadius, 5e-4);
     // Once the sphincter has let the oral disc reappear, the disc keeps its size on the column
     // as the column stretches and thins (no dumbbell), to the end of the response.
     int checked = 0;
@@ -532,8 +546,9 @@ TEST(EscapeScene, DetachmentDomesThePedalDiscAsItsMarginLifts) {
     EXPECT_LT(centre, half);
     EXPECT_LT(half, margin);
     EXPECT_GT(margin - centre, 0.4 * detached.pedalDome);
-    EXPECT_EQ(c.state(start + 0.05 * duration).activity, "attached");  // before the jerk
-    EXPECT_EQ(c.state(start + 0.5 * duration).activity, "swimming");
+    EXPECT_EQ(c.state(start + 0.05 * duration, kPreviewVoxel).activity,
+              "attached");  // before the jerk
+    EXPECT_EQ(c.state(start + 0.5 * duration, kPreviewVoxel).activity, "swimming");
 }
 
 TEST(EscapeScene, RecoveryLiesInertOnItsSideThenReattachesAndRightsItselfGradually) {
@@ -681,7 +696,8 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
             EXPECT_GE(st.tentaclesAdhered, 1) << st.timeSeconds;
             ++during;
         }
-        if (st.timeSeconds >= initial + kReleaseSeconds) {
+        // Let go, the tentacle bends away from the arm: withdrawn, none is near the star.
+        if (st.timeSeconds >= initial + initialDuration) {
             EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
         }
     }
@@ -707,6 +723,50 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
     }
     EXPECT_GT(travelled, 0.003);     // the arm lifted it, metres
     EXPECT_GT(lengthChange, 0.001);  // the chord base to tip changed: stretched or bent
+}
+
+TEST(EscapeScene, AdhesionIsMeasuredFromTheTentaclesSurfacesToTheStars) {
+    const CreatureScene& c = *escapeScene().creatures;
+    const Adhesion& held = c.adhesions.front();
+    const double t = 0.5 * (held.from + held.until);
+    const AnemonePose pose = c.anemonePose(t);
+    ASSERT_GE(pose.holdWeight.at(size_t(held.tentacle)), 0.99);
+    const AnemoneModel a = c.anemone->model(pose);
+    const NodePtr star = c.starfish->model(c.starfishPose(t)).node;
+    const std::vector<size_t> near = adheredTentacles(a, *star, kPreviewVoxel);
+    ASSERT_FALSE(near.empty());
+    EXPECT_NE(std::find_if(near.begin(), near.end(),
+                           [&](size_t k) { return a.tentacleIndex[k] == held.tentacle; }),
+              near.end());
+    // The same pose, the tentacle still held, the star taken 10 cm up: nothing adheres.
+    const auto away = std::make_shared<AffineTransform>(
+        star, AffineTransform::compose(Vec3(0, 0.1, 0), Vec3(0, 1, 0), 0.0, Vec3(1.0)));
+    EXPECT_TRUE(adheredTentacles(a, *away, kPreviewVoxel).empty());
+}
+
+TEST(Adhesion, ATentacleAdheresWithinTheDistanceOfTheStarsSurface) {
+    // Balls of 10 mm radius (a lone Wyvill ball's surface at half its radius of influence),
+    // their surfaces 1 mm apart: within 1.6 mm, not within 0.5 mm (to a lattice of an eighth
+    // of it); overlapping: within any.
+    const auto ball = [](double x) {
+        return std::make_shared<PointPrimitive>(Vec3(x, 0.0, 0.0), WyvillSoft{0.02, 1.0});
+    };
+    AnemoneModel a;
+    a.tentacles = {ball(0.0)};
+    EXPECT_EQ(adheredTentacles(a, *ball(0.021), 0.0016).size(), 1u);
+    EXPECT_TRUE(adheredTentacles(a, *ball(0.021), 0.0005).empty());
+    EXPECT_EQ(adheredTentacles(a, *ball(0.015), 0.0001).size(), 1u);
+    EXPECT_TRUE(adheredTentacles(a, *ball(0.1), 0.0016).empty());
+}
+
+TEST(BodyWidths, ABallsDiameterAcrossAPlaneIsItsChord) {
+    const double r = 0.01;
+    const PointPrimitive ball(Vec3(0.0, 0.03, 0.0), WyvillSoft{2.0 * r, 1.0});
+    EXPECT_NEAR(surfaceDiameterAcross(ball, Vec3(0, 0.03, 0), Vec3(0, 1, 0), 0.05), 2.0 * r, 1e-6);
+    // 6 mm off the centre, across the tilted normal through that point: the chord 2 * 8 mm.
+    const Vec3 n = glm::normalize(Vec3(1.0, 1.0, 0.0));
+    EXPECT_NEAR(surfaceDiameterAcross(ball, Vec3(0, 0.03, 0) + 0.006 * n, n, 0.05), 0.016, 1e-6);
+    EXPECT_EQ(surfaceDiameterAcross(ball, Vec3(0, 0.1, 0), Vec3(0, 1, 0), 0.05), 0.0);
 }
 
 /// touchedTentacles by its definition, point by point: the lattice over the overlap of the

@@ -550,15 +550,28 @@ CreatureState creatureAt(int frame) {
     c.tentaclesAdhered = 3;
     c.oralDiscDiameter = 0.037;
     c.columnRadius = 0.0137;
-    c.flexions = 5;
     c.activity = "swimming";
     return c;
+}
+
+/// The anemone as a frame's mesh shows it, leaning `tiltDegrees` toward +X.
+AnemoneFigures anemoneLeaning(double tiltDegrees, bool closed = true) {
+    AnemoneFigures a;
+    a.closed = closed;
+    a.volume = 4.2e-5;
+    a.groundGap = 0.031;
+    const double r = tiltDegrees * 3.14159265358979323846 / 180.0;
+    a.bodyAxis = {std::sin(r), std::cos(r), 0.0};
+    a.tiltDegrees = std::abs(tiltDegrees);
+    a.crownWidth = 0.061;
+    return a;
 }
 
 std::vector<FrameCheck> reportFrames() {
     std::vector<FrameCheck> frames = {frameOf(1, unitCube(), 1.02), frameOf(2, scaledCube(1.1f)),
                                       frameOf(3, torus(8, 8))};
     frames[1].creature = creatureAt(2);
+    frames[1].anemone = anemoneLeaning(25.0);
     return frames;
 }
 
@@ -579,9 +592,48 @@ TEST(CheckReport, JsonHasVolumeChangeAndCreature) {
     EXPECT_EQ(c.at("tentacles_adhered"), 3);
     EXPECT_DOUBLE_EQ(c.at("oral_disc_diameter").get<double>(), 0.037);
     EXPECT_DOUBLE_EQ(c.at("column_radius").get<double>(), 0.0137);
-    EXPECT_EQ(c.at("flexions"), 5);
     EXPECT_EQ(c.at("activity"), "swimming");
-    EXPECT_EQ(c.size(), 11u);  // every field of the sidecar but "frame"
+    EXPECT_EQ(c.size(), 10u);  // every field of the sidecar but "frame"
+    EXPECT_TRUE(f[0].at("anemone").is_null());
+    const nlohmann::json& a = f[1].at("anemone");
+    EXPECT_EQ(a.at("closed"), true);
+    EXPECT_DOUBLE_EQ(a.at("volume").get<double>(), 4.2e-5);
+    EXPECT_DOUBLE_EQ(a.at("ground_gap").get<double>(), 0.031);
+    EXPECT_DOUBLE_EQ(a.at("tilt_degrees").get<double>(), 25.0);
+    EXPECT_DOUBLE_EQ(a.at("crown_width").get<double>(), 0.061);
+    EXPECT_EQ(a.at("flexions"), 0);  // not swimming: "elongation" frames count none
+    EXPECT_EQ(j.at("flexions"), 0);
+    // An anemone joined to the star has an open part: its volume is unknown.
+    std::vector<FrameCheck> joined = reportFrames();
+    joined[1].anemone = anemoneLeaning(25.0, false);
+    EXPECT_TRUE(checkReportJson(joined, {})["frames"][1]["anemone"]["volume"].is_null());
+    // Without an anemone in any mesh, no count.
+    EXPECT_TRUE(checkReportJson({frameOf(1, unitCube())}, {}).at("flexions").is_null());
+}
+
+TEST(CheckReport, FlexionsAreCountedFromTheMeasuredAxesOfTheSwimmingFrames) {
+    // Tilts of 0, 25 (+X), 3, 22 (-X), 2, 24 (+X) degrees over six swimming frames: three.
+    std::vector<FrameCheck> frames;
+    const double tilts[] = {0.0, 25.0, 3.0, -22.0, 2.0, 24.0};
+    for (int i = 0; i < 6; ++i) {
+        frames.push_back(frameOf(i + 1, unitCube()));
+        frames.back().creature = creatureAt(i + 1);
+        frames.back().creature->phase = "swimming";
+        frames.back().anemone = anemoneLeaning(tilts[i]);
+    }
+    EXPECT_EQ(flexionCounts(frames), (std::vector<int>{0, 1, 1, 2, 2, 3}));
+    const nlohmann::json j = checkReportJson(frames, {});
+    EXPECT_EQ(j.at("flexions"), 3);
+    EXPECT_EQ(j.at("frames")[3].at("anemone").at("flexions"), 2);
+    // The schedule's phase alone counts nothing: an upright body gives 0.
+    for (FrameCheck& f : frames) f.anemone = anemoneLeaning(0.0);
+    EXPECT_EQ(flexionCounts(frames).back(), 0);
+    // Nor do tilts outside the swimming phase (the fall onto its side, lying inert).
+    for (size_t i = 0; i < frames.size(); ++i) {
+        frames[i].anemone = anemoneLeaning(tilts[i]);
+        frames[i].creature->phase = "recovery";
+    }
+    EXPECT_EQ(flexionCounts(frames).back(), 0);
 }
 
 nlohmann::json documentedSchema() {
@@ -627,7 +679,10 @@ TEST(CheckSchema, MarkdownDocumentsEveryFieldOfTheSchema) {
     const nlohmann::json& frame = schema.at("$defs").at("frame").at("properties");
     for (const auto& [key, value] : frame.items())
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key;
-    for (const auto& [key, value] : frame.at("creature").at("oneOf")[1].at("properties").items())
+    for (const char* object : {"creature", "anemone"})
+        for (const auto& [key, value] : frame.at(object).at("oneOf")[1].at("properties").items())
+            EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << object << " " << key;
+    for (const auto& [key, value] : schema.at("properties").items())
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key;
 }
 

@@ -32,7 +32,6 @@ CreatureState sample() {
     s.tentaclesAdhered = 2;
     s.oralDiscDiameter = 0.0391;
     s.columnRadius = 0.0143;
-    s.flexions = 4;
     s.activity = "swimming";
     return s;
 }
@@ -55,9 +54,8 @@ TEST(CreatureState, RoundTripIsExactAndTheFileIsPlainJson) {
     EXPECT_EQ(j.at("tentacles_adhered"), 2);
     EXPECT_EQ(j.at("oral_disc_diameter").get<double>(), 0.0391);
     EXPECT_EQ(j.at("column_radius").get<double>(), 0.0143);
-    EXPECT_EQ(j.at("flexions"), 4);
     EXPECT_EQ(j.at("activity"), "swimming");
-    EXPECT_EQ(j.size(), 12u);
+    EXPECT_EQ(j.size(), 11u);
     // Atomic: nothing but the file is left in the folder.
     EXPECT_EQ(std::distance(fs::directory_iterator(scratch.path()), fs::directory_iterator()), 1);
 }
@@ -80,7 +78,6 @@ TEST(CreatureState, SeededRandomStatesRoundTripBitForBit) {
         s.tentaclesAdhered = i % 5;
         s.oralDiscDiameter = std::abs(u(rng)) * 0.05;
         s.columnRadius = std::abs(u(rng)) * 0.02;
-        s.flexions = i % 11;
         s.activity = kCreatureActivities[i % 3];
         const std::string path = scratch / ("s." + std::to_string(i) + ".json");
         writeCreatureState(path, s);
@@ -113,7 +110,6 @@ TEST(CreatureState, WriterRefusesWhatTheReaderWouldRefuse) {
     EXPECT_TRUE(refused([](CreatureState& s) { s.tentaclesAdhered = -1; }));
     EXPECT_TRUE(refused([](CreatureState& s) { s.oralDiscDiameter = -0.01; }));
     EXPECT_TRUE(refused([](CreatureState& s) { s.columnRadius = NAN; }));
-    EXPECT_TRUE(refused([](CreatureState& s) { s.flexions = -2; }));
     EXPECT_TRUE(refused([](CreatureState& s) { s.activity = "floating"; }));
     EXPECT_THROW(writeCreatureState("/nonexistent-folder/s.json", sample()), IoError);
 }
@@ -132,7 +128,7 @@ TEST(CreatureState, BadFilesNameTheFileAndThePointer) {
     const std::string good = R"("frame": 3, "time": 0.1, "phase": "rest", "tentacles_visible": 4,
                                 "pedal_disc_diameter": 0.02, "tentacle_tip_speed": 0.003,
                                 "tentacles_adhered": 0, "oral_disc_diameter": 0.044,
-                                "column_radius": 0.016, "flexions": 0, "activity": "attached")";
+                                "column_radius": 0.016, "activity": "attached")";
     EXPECT_EQ(parseError("{" + good + R"(, "body_axis": [0, 1, 0]})"), "no error");
     const std::string axis = parseError("{" + good + R"(, "body_axis": [0, 2, 0]})");
     EXPECT_NE(axis.find("x_state.0003.json"), std::string::npos) << axis;
@@ -148,16 +144,18 @@ TEST(CreatureState, BadFilesNameTheFileAndThePointer) {
         R"({"frame": 3, "time": 0.1, "phase": "", "tentacles_visible": -2,
             "pedal_disc_diameter": -1, "body_axis": [0, 1, 0], "tentacle_tip_speed": -1,
             "tentacles_adhered": -1, "oral_disc_diameter": -1, "column_radius": -1,
-            "flexions": 1.5, "activity": "floating"})");
+            "activity": "floating"})");
     // Every problem at once.
     for (const char* field :
          {"/phase", "/tentacles_visible", "/pedal_disc_diameter", "/tentacle_tip_speed",
-          "/tentacles_adhered", "/oral_disc_diameter", "/column_radius", "/flexions", "/activity"})
+          "/tentacles_adhered", "/oral_disc_diameter", "/column_radius", "/activity"})
         EXPECT_NE(negative.find(field), std::string::npos) << field << ": " << negative;
     // A sidecar written before these fields existed is refused, naming what is missing.
     const std::string old = parseError(R"({"frame": 3, "time": 0.1, "phase": "rest",
         "tentacles_visible": 4, "pedal_disc_diameter": 0.02, "body_axis": [0, 1, 0]})");
-    EXPECT_NE(old.find("/flexions"), std::string::npos) << old;
+    EXPECT_NE(old.find("/activity"), std::string::npos) << old;
+    // The schedule's flexion count that older caches hold is read past: the check counts them.
+    EXPECT_EQ(parseError("{" + good + R"(, "body_axis": [0, 1, 0], "flexions": 3})"), "no error");
     EXPECT_NE(parseError("{\"frame\": ").find("malformed JSON"), std::string::npos);
     EXPECT_NE(parseError("[1, 2]").find("x_state.0003.json"), std::string::npos);
 }

@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""Issue 17's figures of the escape, read from a cache folder of the default scene.
+"""The figures of the escape, measured, read from a cache folder of the default scene.
 
     tests/tools/escape_points.py BLOBFLOW DIR [--inert-seconds 2.5] [--star-frame N]
 
-Runs `BLOBFLOW check DIR --json` (the per-frame state each frame's sidecar holds) and reads one
-frame's mesh cache (binary PLY) for the star's skin. Prints each point with its figure and
-PASS or FAIL; exit 0 when every point passes, 1 otherwise, 2 on bad arguments.
+Runs `BLOBFLOW check DIR --json`: per frame, what the level-set stage measured on the posed
+surfaces (`creature`: adhered tentacles, disc and column widths) and what the check measured on
+the mesh (`anemone`: volume, ground gap, body axis, crown, flexions counted from the axis), and
+reads one frame's mesh cache (binary PLY) for the star's skin. Prints each point with its
+figure and PASS or FAIL; exit 0 when every point passes, 1 otherwise, 2 on bad arguments.
 """
 import argparse
 import json
@@ -66,11 +68,13 @@ def main():
     if out.returncode != 0:
         print(out.stderr, file=sys.stderr)
         return 1
-    frames = [f for f in json.loads(out.stdout)["frames"] if f.get("creature")]
+    report = json.loads(out.stdout)
+    frames = [f for f in report["frames"] if f.get("creature") and f.get("anemone")]
     if not frames:
         print("no creature states in", a.dir, file=sys.stderr)
         return 2
     c = [f["creature"] for f in frames]
+    m = [f["anemone"] for f in frames]
     fps = 1.0 / (c[1]["time"] - c[0]["time"]) if len(c) > 1 else 24.0
     results = []
 
@@ -93,17 +97,32 @@ def main():
     results.append(("3 oral disc / column radius through elongation (worst relative change)",
                     worst, worst <= 0.10))
 
-    flexions = max(s["flexions"] for s in c)
-    results.append(("4 swimming flexions (cumulative at the end)", flexions, flexions >= 6))
+    flexions = report["flexions"] or 0
+    results.append(("4 swimming flexions (counted from the measured body axis)", flexions,
+                    flexions >= 6))
 
-    inert = [s for s in c if s["activity"] == "inert"]
+    inert = [(s, g) for s, g in zip(c, m) if s["activity"] == "inert"]
     seconds = len(inert) / fps
-    # The axis's angle above the horizontal, the largest over the inert frames.
-    lift = max((math.degrees(math.asin(min(1.0, abs(s["body_axis"][1])))) for s in inert),
-               default=90.0)
+    # The measured axis's angle above the horizontal, the largest over the inert frames.
+    lift = max((abs(90.0 - g["tilt_degrees"]) for _, g in inert), default=90.0)
     results.append(("5 inert stretch in seconds (set: %g s; the axis at most %.1f deg from "
                     "horizontal)" % (a.inert_seconds, lift), seconds,
                     bool(inert) and abs(seconds - a.inert_seconds) <= 1.5 / fps and lift <= 20))
+
+    # The whole anemone's volume (closed meshes only) at the end of elongation against rest.
+    rest_volume = next((g["volume"] for s, g in zip(c, m) if s["phase"] == "rest" and g["volume"]),
+                       None)
+    elongated = [g["volume"] for s, g in zip(c, m) if s["phase"] == "elongation" and g["volume"]]
+    ratio = elongated[-1] / rest_volume if rest_volume and elongated else 0.0
+    results.append(("7 anemone volume at full elongation / at rest (measured on the mesh)",
+                    ratio, 1.05 <= ratio <= 1.5))
+
+    # The jerk lifts it off the floor; re-attached at the end, it stands on it again.
+    lifted = max((g["ground_gap"] for s, g in zip(c, m) if s["activity"] == "swimming"),
+                 default=0.0)
+    last_gap = m[-1]["ground_gap"]
+    results.append(("8 ground gap swimming, most (m; %.4f m at the last frame)" % last_gap,
+                    lifted, lifted >= 0.02 and abs(last_gap) <= 0.004))
 
     frame = a.star_frame or frames[0]["frame"]
     mesh = "%s/%s" % (a.dir, next(n for n in sorted(__import__("os").listdir(a.dir))
