@@ -109,21 +109,6 @@ def main():
                     "horizontal)" % (a.inert_seconds, lift), seconds,
                     bool(inert) and abs(seconds - a.inert_seconds) <= 1.5 / fps and lift <= 20))
 
-    # The whole anemone's volume (closed meshes only) at the end of elongation against rest.
-    rest_volume = next((g["volume"] for s, g in zip(c, m) if s["phase"] == "rest" and g["volume"]),
-                       None)
-    elongated = [g["volume"] for s, g in zip(c, m) if s["phase"] == "elongation" and g["volume"]]
-    ratio = elongated[-1] / rest_volume if rest_volume and elongated else 0.0
-    results.append(("7 anemone volume at full elongation / at rest (measured on the mesh)",
-                    ratio, 1.05 <= ratio <= 1.5))
-
-    # The jerk lifts it off the floor; re-attached at the end, it stands on it again.
-    lifted = max((g["ground_gap"] for s, g in zip(c, m) if s["activity"] == "swimming"),
-                 default=0.0)
-    last_gap = m[-1]["ground_gap"]
-    results.append(("8 ground gap swimming, most (m; %.4f m at the last frame)" % last_gap,
-                    lifted, lifted >= 0.02 and abs(last_gap) <= 0.004))
-
     frame = a.star_frame or frames[0]["frame"]
     mesh = "%s/%s" % (a.dir, next(n for n in sorted(__import__("os").listdir(a.dir))
                                   if "_mesh.%04d." % frame in n))
@@ -142,6 +127,22 @@ def main():
         spread = math.sqrt(sum((x - mean) ** 2 for x in lum) / len(lum))
     results.append(("6 star's upper-surface colour, frame %d (std dev of luminance over %d "
                     "vertices)" % (frame, len(lum)), spread, spread > 0.01))
+
+    # The whole anemone's volume (closed meshes only) at the end of elongation against rest.
+    rest_volume = next((g["volume"] for s, g in zip(c, m) if s["phase"] == "rest" and g["volume"]),
+                       None)
+    elongated = [g["volume"] for s, g in zip(c, m) if s["phase"] == "elongation" and g["volume"]]
+    ratio = elongated[-1] / rest_volume if rest_volume and elongated else 0.0
+    results.append(("7 anemone volume at full elongation / at rest (measured on the mesh)",
+                    ratio, 1.05 <= ratio <= 1.5))
+
+    # The jerk lifts it off the floor; re-attached at the end, it stands on it again.
+    lifted = max((g["ground_gap"] for s, g in zip(c, m) if s["activity"] == "swimming"),
+                 default=0.0)
+    last_gap = m[-1]["ground_gap"]
+    results.append(("8 ground gap swimming, most (m; %.4f m at the last frame)" % last_gap,
+                    lifted, lifted >= 0.02 and abs(last_gap) <= 0.004))
+
 
     ok = True
     for name, value, passed in results:
