@@ -41,6 +41,9 @@ const Scene& escapeScene() {
 
 double inDegrees(double radians) { return radians * 180.0 / 3.14159265358979323846; }
 
+/// The posed body's axis at t (what the state reports, without measuring the rest of it).
+Vec3 posedAxis(const CreatureScene& c, double t) { return c.anemone->model(c.anemonePose(t)).axis; }
+
 struct PresetPattern {
     const char* preset;
     std::vector<int> cycles;
@@ -162,7 +165,7 @@ TEST(EscapeScene, RunsThePhasesInOrder) {
     const CreatureScene& c = *s.creatures;
     std::vector<std::string> seen;
     for (int f = s.frameStart; f <= s.frameEnd; ++f) {
-        const std::string phase = c.state(s.timeOfFrame(f), kPreviewVoxel).phase;
+        const std::string phase = phaseName(c.response->phaseAt(s.timeOfFrame(f)));
         if (seen.empty() || seen.back() != phase) seen.push_back(phase);
     }
     const std::vector<std::string> expected{"rest",       "latency",    "initial_response",
@@ -236,12 +239,11 @@ TEST(EscapeScene, RecoveryFallsNinetyDegreesThenStandsAgain) {
     const Vec3 up(0, 1, 0);
     double maxTilt = 0.0;
     for (double u = 0.0; u <= 1.0; u += 0.01)
-        maxTilt =
-            std::max(maxTilt, inDegrees(std::acos(glm::dot(
-                                  c.state(start + u * duration, kPreviewVoxel).bodyAxis, up))));
+        maxTilt = std::max(maxTilt,
+                           inDegrees(std::acos(glm::dot(posedAxis(c, start + u * duration), up))));
     EXPECT_NEAR(maxTilt, 90.0, 1.0);
-    const double endTilt = inDegrees(
-        std::acos(std::min(1.0, glm::dot(c.state(start + duration, kPreviewVoxel).bodyAxis, up))));
+    const double endTilt =
+        inDegrees(std::acos(std::min(1.0, glm::dot(posedAxis(c, start + duration), up))));
     EXPECT_LT(endTilt, 1e-6);
     EXPECT_EQ(c.state(start + duration, kPreviewVoxel).tentaclesVisible, 32);
     const AnemonePose p = c.anemonePose(start + duration);
@@ -317,9 +319,9 @@ const std::vector<CreatureState>& escapeStates() {
     return states;
 }
 
-double tiltDegrees(const CreatureState& c) {
-    return inDegrees(std::acos(std::clamp(c.bodyAxis.y, -1.0, 1.0)));
-}
+double tiltDegrees(const Vec3& axis) { return inDegrees(std::acos(std::clamp(axis.y, -1.0, 1.0))); }
+
+double tiltDegrees(const CreatureState& c) { return tiltDegrees(c.bodyAxis); }
 
 TEST(EscapeScene, TentacleTipsMoveAtRestWithSeededSmoothNoise) {
     const CreatureScene& c = *escapeScene().creatures;
@@ -404,7 +406,7 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         c.anemonePose(start + swim->whirlSeconds).spinDegrees - c.anemonePose(start).spinDegrees,
         360.0 * swim->whirlTurns, 1e-6);
     for (double t = start; t < start + swim->whirlSeconds; t += 0.05)
-        EXPECT_LT(tiltDegrees(c.state(t, kPreviewVoxel)), 1.0);
+        EXPECT_LT(tiltDegrees(posedAxis(c, t)), 1.0);
     // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
     // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
     // 25 degrees (full vigour after elongation).
@@ -415,7 +417,8 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         double peak = 0.0, peakAt = t0;
         Vec3 side(0.0);
         for (double t = t0; t < t0 + period; t += period / 60.0) {
-            const CreatureState st = c.state(t, kPreviewVoxel);
+            CreatureState st;
+            st.bodyAxis = posedAxis(c, t);
             if (tiltDegrees(st) > peak) {
                 peak = tiltDegrees(st), peakAt = t;
                 side = Vec3(st.bodyAxis.x, 0.0, st.bodyAxis.z);
