@@ -20,6 +20,17 @@ namespace blobflow::cli {
 
 namespace {
 
+// In a section of its own, which the frames' records leave out of the executable's hash
+// (programContentHash): a build of another commit with the same code keeps the frames.
+[[gnu::used, gnu::section(".blobflow_commit")]] const char kCommit[] = BLOBFLOW_GIT_COMMIT;
+
+/// kCommit read from memory, so that the compiler copies none of its bytes into the code.
+const char* commit() {
+    const char* text = kCommit;
+    asm("" : "+r"(text));
+    return text;
+}
+
 std::string dotted(long long major, long long minor, long long patch) {
     return std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(patch);
 }
@@ -40,8 +51,8 @@ std::string versionText() {
         {"GLM", dotted(GLM_VERSION_MAJOR, GLM_VERSION_MINOR, GLM_VERSION_PATCH) + "." +
                     std::to_string(GLM_VERSION_REVISION)},
     };
-    std::string out = std::string("blobflow ") + BLOBFLOW_VERSION + "\ncommit " +
-                      BLOBFLOW_GIT_COMMIT + "\nbuilt against:";
+    std::string out =
+        std::string("blobflow ") + BLOBFLOW_VERSION + "\ncommit " + commit() + "\nbuilt against:";
     for (const auto& [name, version] : libraries)
         out += "\n  " + name + std::string(15 - name.size(), ' ') + version;
     return out;

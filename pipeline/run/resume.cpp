@@ -6,11 +6,14 @@
 #include "pipeline/run/frames.h"
 #include "pipeline/run/verify.h"
 
+#include <elf.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <string_view>
 
 namespace blobflow {
 
@@ -205,10 +208,50 @@ void claimFolderSettings(const Scene& scene, const std::string& dir, const Cache
     }
 }
 
+std::vector<std::pair<size_t, size_t>> elfSections(const std::string& image,
+                                                   const std::string& name) {
+    std::vector<std::pair<size_t, size_t>> found;
+    Elf64_Ehdr header;
+    if (image.size() < sizeof header) return found;
+    std::memcpy(&header, image.data(), sizeof header);
+    if (std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0 ||
+        header.e_ident[EI_CLASS] != ELFCLASS64 || header.e_shentsize != sizeof(Elf64_Shdr) ||
+        header.e_shstrndx >= header.e_shnum || header.e_shoff > image.size() ||
+        (image.size() - header.e_shoff) / sizeof(Elf64_Shdr) < header.e_shnum)
+        return found;
+    const auto section = [&](size_t i) {
+        Elf64_Shdr s;
+        std::memcpy(&s, image.data() + header.e_shoff + i * sizeof s, sizeof s);
+        return s;
+    };
+    const Elf64_Shdr names = section(header.e_shstrndx);
+    const auto inImage = [&](const Elf64_Shdr& s) {
+        return s.sh_type != SHT_NOBITS && s.sh_offset <= image.size() &&
+               s.sh_size <= image.size() - s.sh_offset;
+    };
+    if (!inImage(names)) return found;
+    const std::string_view table(image.data() + names.sh_offset, names.sh_size);
+    for (size_t i = 0; i < header.e_shnum; ++i) {
+        const Elf64_Shdr s = section(i);
+        if (s.sh_name >= table.size() || !inImage(s)) continue;
+        const std::string_view sectionName = table.substr(s.sh_name);
+        if (sectionName.substr(0, sectionName.find('\0')) == name)
+            found.emplace_back(s.sh_offset, s.sh_size);
+    }
+    return found;
+}
+
+std::string programContentHash(std::string image) {
+    for (const char* name : {kCommitSection, ".note.gnu.build-id"})
+        for (const auto& [offset, size] : elfSections(image, name))
+            std::fill_n(image.begin() + std::ptrdiff_t(offset), size, '\0');
+    return contentHash(image);
+}
+
 const std::string& programHash() {
     static const std::string hash = [] {
         try {
-            return contentHash(readFile("/proc/self/exe"));
+            return programContentHash(readFile("/proc/self/exe"));
         } catch (const IoError&) {
             return std::string("unknown");
         }

@@ -21,6 +21,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace blobflow {
@@ -86,9 +87,22 @@ std::vector<std::pair<std::string, std::string>> folderSettings(const CacheManif
 void claimFolderSettings(const Scene& scene, const std::string& dir, const CacheManifest& manifest,
                          const std::vector<int>& frames, bool fresh);
 
-/// Content hash of the running executable (/proc/self/exe), computed once; "unknown" if it
-/// cannot be read.
+/// Content hash of the running executable (/proc/self/exe), computed once, by
+/// programContentHash; "unknown" if it cannot be read.
 const std::string& programHash();
+
+/// The section of the executable that holds the commit it was built from (pipeline/cli).
+inline constexpr const char* kCommitSection = ".blobflow_commit";
+
+/// Content hash of an executable's bytes, leaving out (as zeros) the commit's section and the
+/// build-id note, which hashes the commit too: a build of another commit with the same code keeps
+/// the frames made before it, while any other byte that differs remakes them.
+std::string programContentHash(std::string image);
+
+/// The file ranges {offset, size} of an ELF64 image's sections named `name`; none where the
+/// bytes are no ELF64 image (or a damaged one).
+std::vector<std::pair<size_t, size_t>> elfSections(const std::string& image,
+                                                   const std::string& name);
 
 /// What FrameRecords::readIntact finds.
 struct IntactFile {

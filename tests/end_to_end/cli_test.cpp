@@ -5,6 +5,7 @@
 #include "exporters/formats/vdb.h"
 #include "nodes/tracks/track_kinds.h"
 #include "pipeline/run/cache.h"
+#include "pipeline/run/resume.h"
 #include "pipeline/stages/check.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/subdivide.h"
@@ -545,6 +546,72 @@ TEST(Cli, VersionNamesTheCommitAndEachLibrarysVersionAsItsHeadersGiveIt) {
     EXPECT_EQ(field["CLI11"], CLI11_VERSION);
     EXPECT_EQ(std::string(GLM_VERSION_MESSAGE), "GLM: version " + field["GLM"]);
     EXPECT_EQ(field.count("built"), 1u) << r.out;
+}
+
+/// The executable's bytes with the commit's section rewritten to `commit` (as long as the one
+/// there) and the build-id note's bytes flipped, as a build of another commit with the same code.
+std::string asBuiltAtAnotherCommit(std::string image, const std::string& commit) {
+    const auto section = elfSections(image, kCommitSection);
+    EXPECT_EQ(section.size(), 1u);
+    EXPECT_EQ(section.empty() ? 0 : section[0].second, commit.size() + 1);
+    if (section.size() == 1 && section[0].second == commit.size() + 1)
+        image.replace(section[0].first, commit.size(), commit);
+    const auto note = elfSections(image, ".note.gnu.build-id");
+    for (const auto& [offset, size] : note)
+        for (size_t i = offset; i < offset + size; ++i) image[i] = char(~image[i]);
+    return image;
+}
+
+std::string writeExecutable(const fs::path& path, const std::string& image) {
+    writeFileAtomically(path.string(), image);
+    fs::permissions(path, fs::perms::owner_all);
+    return path.string();
+}
+
+TEST(Cli, ABuildOfAnotherCommitKeepsTheFramesAndAnyOtherChangeOfTheExecutableRemakesThem) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "ball.json", kSphereScene);
+    const std::string out = (dir.path() / "out").string();
+    ASSERT_EQ(blobflow("run " + scene + " --out " + out + " --quiet").code, 0);
+
+    const std::string image = readFile(BLOBFLOW_EXE);
+    std::string commit = BLOBFLOW_GIT_COMMIT;  // another one, as long
+    for (char& c : commit) c = c == '7' ? '8' : '7';
+    const std::string other =
+        writeExecutable(dir.path() / "blobflow-other", asBuiltAtAnotherCommit(image, commit));
+    Result r = test::runExecutable(other, "--version");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("\ncommit " + commit + "\n"), std::string::npos) << r.out;
+    r = test::runExecutable(other, "run " + scene + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(summaryLines(r.out)["frames"],
+              std::vector<std::string>{"0 made, 3 kept from an earlier run"})
+        << r.out;
+
+    // One byte of the compiler's note (.comment: read by no code) differs: not the same build.
+    std::string changed = image;
+    const auto comment = elfSections(changed, ".comment");
+    ASSERT_EQ(comment.size(), 1u);
+    changed[comment[0].first] = char(changed[comment[0].first] ^ 1);
+    r = test::runExecutable(writeExecutable(dir.path() / "blobflow-changed", changed),
+                            "run " + scene + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(summaryLines(r.out)["frames"],
+              std::vector<std::string>{"3 made, 0 kept from an earlier run"})
+        << r.out;
+}
+
+TEST(Cli, ElfSectionsAreNoneInBytesThatAreNoElfImage) {
+    EXPECT_TRUE(elfSections("", ".comment").empty());
+    EXPECT_TRUE(elfSections("\x7f"
+                            "ELF and nothing after",
+                            ".comment")
+                    .empty());
+    std::string image = readFile(BLOBFLOW_EXE);
+    EXPECT_EQ(elfSections(image.substr(0, 4096), ".comment").size(), 0u);  // headers cut off
+    const std::string commit(std::string(BLOBFLOW_GIT_COMMIT).size(), 'x');
+    EXPECT_EQ(programContentHash(image), programContentHash(asBuiltAtAnotherCommit(image, commit)));
+    EXPECT_NE(programContentHash(image), contentHash(image));
 }
 
 TEST(Cli, TracksPrintsCsvAndPlots) {

@@ -17,18 +17,17 @@ struct Result {
     std::string out, err;
 };
 
-/// Runs `blobflow ARGS` in a shell, capturing stdout, stderr and the exit code. With a time
-/// limit (seconds), a hang fails as exit code 124. `shell` runs first in the same shell (e.g.
+/// Runs `EXE ARGS` in a shell, capturing stdout, stderr and the exit code. With a time limit
+/// (seconds), a hang fails as exit code 124. `shell` runs first in the same shell (e.g.
 /// `ulimit -v N;`).
-inline Result blobflow(const std::string& args, int timeLimitSeconds = 0,
-                       const std::string& shell = "") {
+inline Result runExecutable(const std::string& exe, const std::string& args,
+                            int timeLimitSeconds = 0, const std::string& shell = "") {
     const ScratchDir tmp("capture");
     const std::string out = tmp / "stdout.txt";
     const std::string err = tmp / "stderr.txt";
     const std::string limit =
         timeLimitSeconds > 0 ? "timeout -k 5 " + std::to_string(timeLimitSeconds) + " " : "";
-    const std::string cmd =
-        shell + limit + std::string(BLOBFLOW_EXE) + " " + args + " >" + out + " 2>" + err;
+    const std::string cmd = shell + limit + exe + " " + args + " >" + out + " 2>" + err;
     const int status = std::system(cmd.c_str());
     Result r;
     r.code = WIFEXITED(status)     ? WEXITSTATUS(status)
@@ -37,6 +36,12 @@ inline Result blobflow(const std::string& args, int timeLimitSeconds = 0,
     r.out = readFile(out);
     r.err = readFile(err);
     return r;
+}
+
+/// Runs `blobflow ARGS`: the executable of this build, as runExecutable does.
+inline Result blobflow(const std::string& args, int timeLimitSeconds = 0,
+                       const std::string& shell = "") {
+    return runExecutable(BLOBFLOW_EXE, args, timeLimitSeconds, shell);
 }
 
 }  // namespace blobflow::test
