@@ -1,5 +1,7 @@
 #include "core/field.h"
 
+#include "core/value_error.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +51,39 @@ const char* fieldTypeName(FieldType t) {
     return "?";
 }
 
+namespace {
+
+/// A bound as messages and the listing write it: whole numbers in full, others as %g.
+std::string boundText(double x, bool whole) {
+    if (!whole) return describeNumber(x);
+    char b[32];
+    std::snprintf(b, sizeof b, "%.0f", x);
+    return b;
+}
+
+}  // namespace
+
+std::optional<RangeViolation> rangeViolation(const NumberRange& r, double v) {
+    if (r.above && !(v > *r.above))
+        return RangeViolation{false, "> " + boundText(*r.above, r.whole)};
+    if (r.min && !(v >= *r.min)) return RangeViolation{false, ">= " + boundText(*r.min, r.whole)};
+    const bool fraction = r.whole && v != std::floor(v);
+    if ((r.max && !(v <= *r.max)) || fraction) {
+        // A whole number's maximum is always declared (param::integer, the Integer fields).
+        const std::string bound = r.max ? "<= " + boundText(*r.max, r.whole) : "";
+        return RangeViolation{r.whole, bound};
+    }
+    return std::nullopt;
+}
+
+void requireInRange(const Field& f, double v, const std::string& type) {
+    const std::optional<RangeViolation> bad = rangeViolation(f.range(), v);
+    if (!bad && std::isfinite(v)) return;
+    const std::string expected =
+        bad && bad->integer ? bad->expected() : "a finite number" + (bad ? " " + bad->bound : "");
+    throw ValueError(type + ": " + f.name + " must be " + expected + ", got " + describeNumber(v));
+}
+
 std::string fieldNeedAndRange(const Field& f) {
     std::string s = f.need == FieldNeed::Required      ? std::string("required")
                     : f.need == FieldNeed::Alternative ? "unless " + f.def
@@ -58,11 +93,7 @@ std::string fieldNeedAndRange(const Field& f) {
     // as %g.
     const bool whole = f.integral || f.type == FieldType::Integer || f.type == FieldType::Integers;
     const auto num = [whole](double x) {
-        if (!whole) return describeNumber(x);
-        if (x == 9007199254740992.0) return std::string("2^53");
-        char b[32];
-        std::snprintf(b, sizeof b, "%.0f", x);
-        return std::string(b);
+        return whole && x == 9007199254740992.0 ? std::string("2^53") : boundText(x, whole);
     };
     const bool array = f.type == FieldType::Numbers || f.type == FieldType::Integers;
     // A whole number above m is one of at least floor(m) + 1: listed so ("> -1" reads badly).
@@ -71,6 +102,8 @@ std::string fieldNeedAndRange(const Field& f) {
     std::string range;
     if (min && f.max) {
         range = "in [" + num(*min) + ", " + num(*f.max) + "]";
+    } else if (f.above && f.max) {
+        range = "in (" + num(*f.above) + ", " + num(*f.max) + "]";
     } else {
         if (f.above) range = "> " + num(*f.above);
         if (min) range = ">= " + num(*min);

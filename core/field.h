@@ -39,6 +39,38 @@ enum class FieldType : uint8_t {
     Objects,       ///< an array of objects (`takes` says which)
 };
 
+/// The numbers a field or parameter takes: each bound optional, the minimum exclusive (`above`) or
+/// inclusive (`min`), the maximum inclusive; `whole` asks for whole numbers.
+struct NumberRange {
+    std::optional<double> above = std::nullopt;
+    std::optional<double> min = std::nullopt;
+    std::optional<double> max = std::nullopt;
+    bool whole = false;
+
+    /// (above, inf).
+    static NumberRange greaterThan(double x) { return {x, std::nullopt, std::nullopt, false}; }
+    /// [min, inf).
+    static NumberRange atLeast(double x) { return {std::nullopt, x, std::nullopt, false}; }
+    /// This range with an inclusive maximum.
+    NumberRange atMost(double x) const {
+        NumberRange r = *this;
+        r.max = x;
+        return r;
+    }
+};
+
+/// What a value outside a range breaks, for messages: `integer` for a fraction or a whole number
+/// above the maximum, `bound` the bound it breaks ("> 0", ">= 1", "<= 0.5").
+struct RangeViolation {
+    bool integer = false;
+    std::string bound;
+    /// "a number > 0", "an integer <= 16".
+    std::string expected() const { return (integer ? "an integer " : "a number ") + bound; }
+};
+
+/// The bound `v` breaks, or nullopt when `v` is in `range` (NaN breaks every bound).
+std::optional<RangeViolation> rangeViolation(const NumberRange& range, double v);
+
 /// Whether a field must be given.
 enum class FieldNeed : uint8_t {
     Required,
@@ -66,7 +98,17 @@ struct Field {
     bool integral = false;          ///< Scalar: every value must be a whole number <= max
 
     bool required() const { return need != FieldNeed::Optional; }
+    /// The numbers it takes (a Scalar's, a Number's, an Integer's, each of an array's).
+    NumberRange range() const {
+        return {above, min, max,
+                integral || type == FieldType::Integer || type == FieldType::Integers};
+    }
 };
+
+/// Checks a node parameter's (or a track setting's) value given from C++ against its declaration,
+/// as the scene reader checks the file's: `type` names the node or track in the message.
+/// @throw ValueError "TYPE: NAME must be a finite number > 0, got V" for a value outside it.
+void requireInRange(const Field& f, double v, const std::string& type);
 
 /// "scalar", "[x, y, z]", "choice": a type as `blobflow nodes` lists it.
 const char* fieldTypeName(FieldType t);

@@ -6,9 +6,9 @@
     scripts/node_tables.py BLOBFLOW --check FILE.md      exit 1 if FILE.md's tables differ
 
 The node types come from `BLOBFLOW nodes --json` (type, summary, children, each parameter's
-type, unit, choices and meaning). That JSON holds neither the upper end of a parameter's range
-nor the track kinds and creature sections, so the "need, default, range" column of every table
-and the track and creature tables come from the text listing, `BLOBFLOW nodes`, whose field lines
+type, unit, choices and meaning). The "need, default, range" column of every table comes from
+the text listing, which words each range as the tables show it ("in (0, 0.5]"), and so do the
+track and creature tables (the JSON lists node types only), `BLOBFLOW nodes`, whose field lines
 are printed in fixed columns (pipeline/cli/nodes_command.cpp, printField). The tables go between
 the lines BEGIN and END below; the rest of the file is left as it is.
 """

@@ -44,19 +44,20 @@ Field make(std::string name, FieldType type, bool required, std::string def, std
 
 }  // namespace
 
-Field scalar(std::string name, double def, std::optional<double> above, std::string unit,
-             std::string doc) {
+Field scalar(std::string name, double def, NumberRange range, std::string unit, std::string doc) {
     Field p = make(std::move(name), FieldType::Scalar, false, describeNumber(def), std::move(unit),
                    std::move(doc));
     p.defaultNumber = def;
-    p.above = above;
+    p.above = range.above;
+    p.min = range.min;
+    p.max = range.max;
     return p;
 }
 
-Field integer(std::string name, double def, double above, double max, std::string doc) {
-    Field p = scalar(std::move(name), def, above, "", std::move(doc));
+Field integer(std::string name, double def, double min, double max, std::string doc) {
+    Field p =
+        scalar(std::move(name), def, NumberRange::atLeast(min).atMost(max), "", std::move(doc));
     p.integral = true;
-    p.max = max;
     return p;
 }
 

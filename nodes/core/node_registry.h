@@ -20,11 +20,12 @@ namespace blobflow {
 /// function) is fixed for the whole scene, and so are Links (pairs of child indices, a blend
 /// graph). These make them, with the default listed as `blobflow nodes` shows it.
 namespace param {
-/// A scalar with a default; `above` is its exclusive minimum.
-Field scalar(std::string name, double def, std::optional<double> above, std::string unit,
-             std::string doc);
-/// A scalar that must stay a whole number in (above, max] (a count, a seed).
-Field integer(std::string name, double def, double above, double max, std::string doc);
+/// A scalar with a default, taking the numbers of `range` ({} for any): the scene reader checks
+/// a file's values and tracks against it, posing checks each value before the node is built, and
+/// `blobflow nodes` lists it.
+Field scalar(std::string name, double def, NumberRange range, std::string unit, std::string doc);
+/// A scalar that must stay a whole number in [min, max] (a count, a seed).
+Field integer(std::string name, double def, double min, double max, std::string doc);
 /// A vector; `def` is ignored when required.
 Field vec3(std::string name, bool required, Vec3 def, std::string unit, std::string doc);
 /// A 4x4 matrix, identity by default.

@@ -18,19 +18,23 @@ namespace blobflow {
 
 namespace {
 
+// ---- the radii, declared once --------------------------------------------------------------
+// The registry lists them, and the constructors check against them, since the creatures build
+// primitives from C++.
+
+Field radiusParam(const char* name, double def, const char* doc) {
+    return param::scalar(name, def, NumberRange::greaterThan(0.0), "m", doc);
+}
+const Field kRadius =
+    radiusParam("radius", 1.0, "radius of influence R: the field is zero beyond it");
+const Field kRadiusA = radiusParam("radius_a", 1.0, "radius of influence at a");
+const Field kRadiusB = radiusParam("radius_b", 0.5, "radius of influence at b");
+const Field kCircleRadius = radiusParam("circle_radius", 1.0, "radius of the circle");
+const Field kDiscRadius = radiusParam("disc_radius", 1.0, "radius of the disc");
+const Field kCylinderRadius = radiusParam("cylinder_radius", 1.0, "radius of the cylinder");
+const Field kBaseRadius = radiusParam("base_radius", 1.0, "radius of the base disc");
+
 // ---- helpers: validation ----------------------------------------------------------------------
-
-std::string describe(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-}
-
-void requirePositive(double v, const char* type, const char* param) {
-    if (!(v > 0.0) || !std::isfinite(v))
-        throw ValueError(std::string(type) + ": " + param + " must be a finite number > 0, got " +
-                         describe(v));
-}
 
 void requireFinite(const Vec3& v, const char* type, const char* param) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
@@ -116,7 +120,7 @@ Interval withCentreBound(Interval d, double centreDistance, const Box3& b) {
 // ---- SkeletalPrimitive ------------------------------------------------------------------------
 
 SkeletalPrimitive::SkeletalPrimitive(FieldKernel kernel, const char* type) : mKernel(kernel) {
-    requirePositive(kernel.radius, type, "radius");
+    requireInRange(kRadius, kernel.radius, type);
     if (!std::isfinite(kernel.strength))
         throw ValueError(std::string(type) + ": strength must be finite");
 }
@@ -242,8 +246,8 @@ TaperedSegmentPrimitive::TaperedSegmentPrimitive(const Vec3& a, const Vec3& b, d
     const char* type = "tapered_segment";
     requireFinite(a, type, "a");
     requireFinite(b, type, "b");
-    requirePositive(radiusA, type, "radius_a");
-    requirePositive(radiusB, type, "radius_b");
+    requireInRange(kRadiusA, radiusA, type);
+    requireInRange(kRadiusB, radiusB, type);
     if (!std::isfinite(strength)) throw ValueError("tapered_segment: strength must be finite");
     mAB = mB - mA;
     mL = glm::length(mAB);
@@ -339,7 +343,7 @@ CirclePrimitive::CirclePrimitive(const Vec3& center, const Vec3& axis, double ci
       mAxis(unitAxis(axis, "circle", "axis")),
       mCircleRadius(circleRadius) {
     requireFinite(center, "circle", "center");
-    requirePositive(circleRadius, "circle", "circle_radius");
+    requireInRange(kCircleRadius, circleRadius, "circle");
     // Any unit vector normal to the axis: cross with the coordinate axis least aligned to it.
     const Vec3 n = glm::abs(mAxis);
     const Vec3 other = (n.x <= n.y && n.x <= n.z) ? Vec3(1, 0, 0)
@@ -383,7 +387,7 @@ DiscPrimitive::DiscPrimitive(const Vec3& center, const Vec3& axis, double discRa
       mAxis(unitAxis(axis, "disc", "axis")),
       mDiscRadius(discRadius) {
     requireFinite(center, "disc", "center");
-    requirePositive(discRadius, "disc", "disc_radius");
+    requireInRange(kDiscRadius, discRadius, "disc");
 }
 
 Vec3 DiscPrimitive::closestPoint(const Vec3& p) const {
@@ -431,7 +435,7 @@ CylinderPrimitive::CylinderPrimitive(const Vec3& a, const Vec3& b, double cylind
       mAxis(unitAxis(b - a, "cylinder", "b - a (the axis)")),
       mLength(glm::length(b - a)),
       mCylinderRadius(cylinderRadius) {
-    requirePositive(cylinderRadius, "cylinder", "cylinder_radius");
+    requireInRange(kCylinderRadius, cylinderRadius, "cylinder");
 }
 
 Vec3 CylinderPrimitive::closestPoint(const Vec3& p) const {
@@ -466,7 +470,7 @@ ConePrimitive::ConePrimitive(const Vec3& apex, const Vec3& base, double baseRadi
       mAxis(unitAxis(base - apex, "cone", "base - apex (the axis)")),
       mLength(glm::length(base - apex)),
       mBaseRadius(baseRadius) {
-    requirePositive(baseRadius, "cone", "base_radius");
+    requireInRange(kBaseRadius, baseRadius, "cone");
 }
 
 Vec3 ConePrimitive::closestPoint(const Vec3& p) const {
@@ -594,7 +598,7 @@ std::optional<Vec2> ConePrimitive::uv(const Vec3& p) const {
 namespace {
 
 Field strengthParam() {
-    return param::scalar("strength", 1.0, std::nullopt, "",
+    return param::scalar("strength", 1.0, {}, "",
                          "field value on the skeleton (negative subtracts in a blend); with "
                          "strength 1 and the wyvill kernel a lone primitive's surface is at "
                          "half its radius of influence");
@@ -613,9 +617,7 @@ struct KernelParams {
     ChoiceParam kernel;
 
     explicit KernelParams(NodeType& t)
-        : radius(t.add<double>(
-              param::scalar("radius", 1.0, 0.0, "m",
-                            "radius of influence R: the field is zero beyond it (> 0)"))),
+        : radius(t.add<double>(kRadius)),
           strength(t.add<double>(strengthParam())),
           kernel(t.add<std::string>(kernelParam())) {}
 
@@ -676,10 +678,8 @@ NodeType taperedSegmentType() {
         tapered.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "first end (the base)"));
     const auto b =
         tapered.add<Vec3>(param::vec3("b", true, Vec3(0.0), "m", "second end (the tip)"));
-    const auto radiusA = tapered.add<double>(
-        param::scalar("radius_a", 1.0, 0.0, "m", "radius of influence at a (> 0)"));
-    const auto radiusB = tapered.add<double>(
-        param::scalar("radius_b", 0.5, 0.0, "m", "radius of influence at b (> 0)"));
+    const auto radiusA = tapered.add<double>(kRadiusA);
+    const auto radiusB = tapered.add<double>(kRadiusB);
     const auto strength = tapered.add<double>(strengthParam());
     const auto kernel = tapered.add<std::string>(kernelParam());
     setBuild(tapered, [=](const ParamValues& v) {
@@ -696,8 +696,7 @@ NodeType circleType() {
         circle.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the circle"));
     const auto axis =
         circle.add<Vec3>(axisParam("normal of the circle's plane, any non-zero length"));
-    const auto radius = circle.add<double>(
-        param::scalar("circle_radius", 1.0, 0.0, "m", "radius of the circle (> 0)"));
+    const auto radius = circle.add<double>(kCircleRadius);
     const KernelParams kernel(circle);
     setBuild(circle, [=](const ParamValues& v) {
         return std::make_shared<CirclePrimitive>(v[center], v[axis], v[radius], kernel.of(v));
@@ -710,8 +709,7 @@ NodeType discType() {
     const auto center =
         disc.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
     const auto axis = disc.add<Vec3>(axisParam("normal of the disc, any non-zero length"));
-    const auto radius =
-        disc.add<double>(param::scalar("disc_radius", 1.0, 0.0, "m", "radius of the disc (> 0)"));
+    const auto radius = disc.add<double>(kDiscRadius);
     const KernelParams kernel(disc);
     setBuild(disc, [=](const ParamValues& v) {
         return std::make_shared<DiscPrimitive>(v[center], v[axis], v[radius], kernel.of(v));
@@ -726,8 +724,7 @@ NodeType cylinderType() {
         cylinder.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"));
     const auto b = cylinder.add<Vec3>(
         param::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"));
-    const auto radius = cylinder.add<double>(
-        param::scalar("cylinder_radius", 1.0, 0.0, "m", "radius of the cylinder (> 0)"));
+    const auto radius = cylinder.add<double>(kCylinderRadius);
     const KernelParams kernel(cylinder);
     setBuild(cylinder, [=](const ParamValues& v) {
         return std::make_shared<CylinderPrimitive>(v[a], v[b], v[radius], kernel.of(v));
@@ -741,8 +738,7 @@ NodeType coneType() {
     const auto apex = cone.add<Vec3>(param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
     const auto base = cone.add<Vec3>(
         param::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
-    const auto radius = cone.add<double>(
-        param::scalar("base_radius", 1.0, 0.0, "m", "radius of the base disc (> 0)"));
+    const auto radius = cone.add<double>(kBaseRadius);
     const KernelParams kernel(cone);
     setBuild(cone, [=](const ParamValues& v) {
         return std::make_shared<ConePrimitive>(v[apex], v[base], v[radius], kernel.of(v));

@@ -1,13 +1,5 @@
-// Super-elliptic blend (Ricci 1973) and controlled blending over a blend graph.
-//
-// Node types of the scene file:
-//
-// | type        | param | kind   | unit | default | meaning                                     |
-// |-------------|-------|--------|------|---------|---------------------------------------------|
-// | super_blend | n     | scalar |      | 2       | exponent >= 1: 1 is the sum, large n the max |
-//
-// ControlledBlend is not a node type of the scene file yet: its blend graph is a list of links,
-// which the parameter kinds (scalar, vec3, matrix, choice) cannot express.
+// Super-elliptic blend (Ricci 1973) and controlled blending over a blend graph; their parameters
+// are listed by `blobflow nodes`.
 #include "nodes/operators/blends.h"
 
 #include "core/value_error.h"
@@ -24,6 +16,12 @@
 namespace blobflow {
 
 namespace {
+
+// The super-elliptic blend's exponent, declared once: listed by the registry, and checked by the
+// constructor, since refinement hierarchies build blends from C++.
+const Field kExponent = param::scalar("n", 2.0, NumberRange::atLeast(1.0), "",
+                                      "blend exponent: 1 is the summation blend, larger values "
+                                      "blend less, tending to the union (maximum)");
 
 // Child values at p in a small stack buffer (heap beyond kStack children); calls f(values).
 constexpr std::size_t kStack = 32;
@@ -79,11 +77,7 @@ Box3 unionOfBounds(const std::vector<NodePtr>& children) {
 
 SuperBlend::SuperBlend(std::vector<NodePtr> children, double exponent)
     : Operator(std::move(children)), mExponent(exponent) {
-    if (!std::isfinite(exponent) || !(exponent >= 1.0)) {
-        std::ostringstream s;
-        s << "super_blend exponent n must be a finite number >= 1, got " << exponent;
-        throw ValueError(s.str());
-    }
+    requireInRange(kExponent, exponent, "super_blend");
 }
 
 double SuperBlend::combine(const double* f, std::size_t count, double n) {
@@ -354,10 +348,7 @@ void registerBlendNodes(NodeRegistry& registry) {
     t.summary =
         "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
         "the sum, large n tends to the union";
-    const auto n =
-        t.add<double>(param::scalar("n", 2.0, std::nullopt, "",
-                                    "blend exponent, >= 1: 1 is the summation blend, larger values "
-                                    "blend less, tending to the union (maximum)"));
+    const auto n = t.add<double>(kExponent);
     t.minChildren = 1;
     t.maxChildren = -1;
     t.build = [n](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

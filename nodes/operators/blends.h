@@ -18,7 +18,7 @@ namespace blobflow {
 /// Evaluated as m (sum (fi/m)^n)^(1/n) with m = max fi, so no power overflows.
 class SuperBlend final : public Operator {
 public:
-    /// @param exponent n, >= 1 (finite). @throw ValueError otherwise.
+    /// @param exponent n, in the range of the parameter `n` (>= 1). @throw ValueError otherwise.
     SuperBlend(std::vector<NodePtr> children, double exponent);
 
     double value(const Vec3& p) const override;

@@ -15,6 +15,14 @@ namespace blobflow {
 
 namespace {
 
+// The parameters, declared once: listed by the registry, and checked by the constructor, since
+// the starfish builds its skin from C++. Seeds go up to 2^53: every such integer is exact in a
+// double.
+const Field kSeed = param::integer("seed", 1, 0.0, 9007199254740992.0, "random seed");
+const Field kCount = param::integer("count", 100, 1.0, 1000000.0, "number of spheres");
+const Field kBumpRadius =
+    param::scalar("bump_radius", 0.02, NumberRange::greaterThan(0.0), "m", "radius of each sphere");
+
 /// Newton's method along the gradient towards value = T; false if it does not converge.
 bool projectOntoSurface(const Node& n, Vec3& p) {
     for (int i = 0; i < 40; ++i) {
@@ -32,8 +40,8 @@ bool projectOntoSurface(const Node& n, Vec3& p) {
 
 BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
     : mChild(std::move(child)), mSettings(s), mCell(2.0 * s.radius) {
-    if (s.count < 1) throw ValueError("bumps: count must be >= 1");
-    if (!(s.radius > 0.0)) throw ValueError("bumps: radius must be > 0");
+    requireInRange(kCount, s.count, "bumps");
+    requireInRange(kBumpRadius, s.radius, "bumps");
     const Box3 b = mChild->bounds();
     if (b.empty()) throw ValueError("bumps: the child has no surface");
     std::mt19937_64 rng(s.seed);
@@ -151,13 +159,9 @@ void registerBumpNodes(NodeRegistry& registry) {
     t.summary =
         "bump detail of real geometry: a seeded distribution of small spheres tangent to "
         "the child's surface (the starfish's skin)";
-    // Seeds up to 2^53: every such integer is exact in a double.
-    const auto seed = t.add<double>(
-        param::integer("seed", 1, -1.0, 9007199254740992.0, "random seed (an integer >= 0)"));
-    const auto count = t.add<double>(param::integer(
-        "count", 100, 0.0, 1000000.0, "number of spheres (an integer, 1 to 1000000)"));
-    const auto radius =
-        t.add<double>(param::scalar("bump_radius", 0.02, 0.0, "m", "radius of each sphere (> 0)"));
+    const auto seed = t.add<double>(kSeed);
+    const auto count = t.add<double>(kCount);
+    const auto radius = t.add<double>(kBumpRadius);
     const auto op = t.add<std::string>(param::choice(
         "op", {"union", "blend"},
         "how the spheres join the surface: union keeps them round, blend melts them in"));

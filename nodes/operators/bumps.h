@@ -27,7 +27,8 @@ struct BumpSettings {
 /// surface from frame to frame.
 class BumpSpheres final : public Node {
 public:
-    /// @throw ValueError for count < 1, radius <= 0, or a child with no surface to put bumps on.
+    /// @throw ValueError for a count or radius outside its parameter's range, or a child with no
+    ///        surface to put bumps on.
     BumpSpheres(NodePtr child, BumpSettings settings);
 
     double value(const Vec3& p) const override;

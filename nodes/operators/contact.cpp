@@ -1,6 +1,5 @@
 #include "nodes/operators/contact.h"
 
-#include "core/value_error.h"
 #include "nodes/core/material.h"
 #include "nodes/core/node_registry.h"
 
@@ -17,13 +16,21 @@ double bumpDerivative(double u) {
     return (u <= 0.0 || u >= 1.0) ? 0.0 : 32.0 * u * (1 - u) * (1 - 2 * u);
 }
 
+// The parameters, declared once: listed by the registry, and checked by the constructor, since
+// refinement hierarchies build contacts from C++.
+const Field kBulge = param::scalar("bulge", 0.1, NumberRange::atLeast(0.0), "",
+                                   "peak field added just outside the other child; 0 gives no "
+                                   "bulge");
+const Field kBulgeWidth =
+    param::scalar("bulge_width", 0.3, NumberRange::greaterThan(0.0).atMost(kThreshold), "",
+                  "width of the swelling band, in field units");
+
 }  // namespace
 
 PreciseContact::PreciseContact(NodePtr a, NodePtr b, ContactSettings s)
     : mA(std::move(a)), mB(std::move(b)), mSettings(s) {
-    if (!(s.bulge >= 0.0) || !std::isfinite(s.bulge)) throw ValueError("bulge must be >= 0");
-    if (!(s.bulgeWidth > 0.0 && s.bulgeWidth <= kThreshold))
-        throw ValueError("bulge_width must be in (0, 0.5]");
+    requireInRange(kBulge, s.bulge, "contact");
+    requireInRange(kBulgeWidth, s.bulgeWidth, "contact");
 }
 
 double PreciseContact::deformed(double self, double other) const {
@@ -110,12 +117,8 @@ void registerContactNodes(NodeRegistry& registry) {
     t.summary =
         "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
         "shared contact surface without overlap, with a bulge around the contact";
-    const auto bulge =
-        t.add<double>(param::scalar("bulge", 0.1, std::nullopt, "",
-                                    "peak field added just outside the other child, >= 0; 0 "
-                                    "gives no bulge"));
-    const auto width = t.add<double>(param::scalar(
-        "bulge_width", 0.3, 0.0, "", "width of the swelling band, in field units, in (0, 0.5]"));
+    const auto bulge = t.add<double>(kBulge);
+    const auto width = t.add<double>(kBulgeWidth);
     t.minChildren = 2;
     t.maxChildren = 2;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {

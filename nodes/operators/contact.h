@@ -22,7 +22,7 @@ struct ContactSettings {
 /// contact wall (where max(gA, gB) = T) into the level set.
 class PreciseContact final : public Node {
 public:
-    /// @throw ValueError for a negative bulge or a width outside (0, T].
+    /// @throw ValueError for a bulge or a width outside its parameter's range.
     PreciseContact(NodePtr a, NodePtr b, ContactSettings settings);
 
     double value(const Vec3& p) const override;

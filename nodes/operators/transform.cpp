@@ -97,9 +97,8 @@ void registerTransformNodes(NodeRegistry& registry) {
         t.add<Vec3>(param::vec3("translate", false, Vec3(0.0), "m", "translation"));
     const auto axis = t.add<Vec3>(param::vec3("rotate_axis", false, Vec3(0.0, 1.0, 0.0), "",
                                               "rotation axis (any length > 0)"));
-    const auto degrees =
-        t.add<double>(param::scalar("rotate_degrees", 0.0, std::nullopt, "deg",
-                                    "rotation angle about rotate_axis, right-handed"));
+    const auto degrees = t.add<double>(param::scalar(
+        "rotate_degrees", 0.0, {}, "deg", "rotation angle about rotate_axis, right-handed"));
     const auto scale = t.add<Vec3>(
         param::vec3("scale", false, Vec3(1.0), "", "scale factors along x, y, z (non-zero)"));
     const auto matrix =

@@ -37,6 +37,13 @@ namespace blobflow {
 
 namespace {
 
+// The taper's scales, declared once: listed by the registry, and checked by the constructor,
+// since the creatures build tapers from C++.
+const Field kScaleStart = param::scalar("scale_start", 1.0, NumberRange::greaterThan(0.0), "",
+                                        "cross-section scale factor at start and before it");
+const Field kScaleEnd = param::scalar("scale_end", 1.0, NumberRange::greaterThan(0.0), "",
+                                      "cross-section scale factor at end and beyond it");
+
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegrees = kPi / 180.0;
 
@@ -194,12 +201,8 @@ Taper::Taper(NodePtr child, const TaperSettings& settings)
           << " m)";
         throw ValueError(s.str());
     }
-    if (!(settings.scaleStart > 0.0) || !(settings.scaleEnd > 0.0)) {
-        std::ostringstream s;
-        s << "taper scales must be > 0, got scale_start = " << settings.scaleStart
-          << " and scale_end = " << settings.scaleEnd;
-        throw ValueError(s.str());
-    }
+    requireInRange(kScaleStart, settings.scaleStart, "taper");
+    requireInRange(kScaleEnd, settings.scaleEnd, "taper");
 }
 
 double Taper::scaleAt(double u) const {
@@ -764,7 +767,7 @@ NodeType twistType() {
     const auto center =
         t.add<Vec3>(centerParam("a point of the twist axis; the angle is 0 at its level"));
     const auto rate =
-        t.add<double>(param::scalar("rate", 0.0, std::nullopt, "deg/m",
+        t.add<double>(param::scalar("rate", 0.0, {}, "deg/m",
                                     "twist rate along the axis, right-handed about +axis; any "
                                     "sign, 0 is the identity"));
     t.minChildren = 1;
@@ -785,16 +788,12 @@ NodeType taperType() {
     const auto axis = t.add<std::string>(axisParam("axis tapered along (default y)"));
     const auto center =
         t.add<Vec3>(centerParam("a point of the taper axis; cross-sections scale about it"));
-    const auto start =
-        t.add<double>(param::scalar("start", 0.0, std::nullopt, "m",
-                                    "axis coordinate, from center, where scale_start applies"));
-    const auto end = t.add<double>(
-        param::scalar("end", 1.0, std::nullopt, "m",
-                      "axis coordinate, from center, where scale_end applies; > start"));
-    const auto scaleStart = t.add<double>(param::scalar(
-        "scale_start", 1.0, 0.0, "", "cross-section scale factor at start and before it, > 0"));
-    const auto scaleEnd = t.add<double>(param::scalar(
-        "scale_end", 1.0, 0.0, "", "cross-section scale factor at end and beyond it, > 0"));
+    const auto start = t.add<double>(param::scalar(
+        "start", 0.0, {}, "m", "axis coordinate, from center, where scale_start applies"));
+    const auto end = t.add<double>(param::scalar(
+        "end", 1.0, {}, "m", "axis coordinate, from center, where scale_end applies; > start"));
+    const auto scaleStart = t.add<double>(kScaleStart);
+    const auto scaleEnd = t.add<double>(kScaleEnd);
     t.minChildren = 1;
     t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
@@ -824,13 +823,13 @@ NodeType bendType() {
                                 "side the axis bends toward; only its part across the axis "
                                 "counts, which must not be 0"));
     const auto curvature =
-        t.add<double>(param::scalar("curvature", 0.0, std::nullopt, "1/m",
+        t.add<double>(param::scalar("curvature", 0.0, {}, "1/m",
                                     "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
                                     "away from direction; 0 is the identity"));
-    const auto start = t.add<double>(param::scalar(
-        "start", 0.0, std::nullopt, "m", "bending region start along the axis, from center"));
+    const auto start = t.add<double>(
+        param::scalar("start", 0.0, {}, "m", "bending region start along the axis, from center"));
     const auto end =
-        t.add<double>(param::scalar("end", 1.0, std::nullopt, "m",
+        t.add<double>(param::scalar("end", 1.0, {}, "m",
                                     "bending region end along the axis, from center; >= start; "
                                     "|curvature| (end - start) at most 2 pi"));
     t.minChildren = 1;

@@ -41,9 +41,12 @@ NodePtr NodeTemplate::pose(double t) const {
             const double v = b.scalar->at(t);
             if (!std::isfinite(v))
                 throw ValueError(path + "/" + spec.name + ": value is not finite" + atTime(t));
-            if (spec.above && !(v > *spec.above)) {
+            // Counts and seeds are rounded when built: only their bounds are checked here.
+            NumberRange range = spec.range();
+            range.whole = false;
+            if (const auto bad = rangeViolation(range, v)) {
                 std::ostringstream s;
-                s << path << "/" << spec.name << ": expected a value > " << *spec.above << ", got "
+                s << path << "/" << spec.name << ": expected a value " << bad->bound << ", got "
                   << v << atTime(t);
                 throw ValueError(s.str());
             }

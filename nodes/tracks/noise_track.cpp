@@ -1,6 +1,7 @@
 #include "nodes/tracks/noise_track.h"
 
 #include "core/value_error.h"
+#include "nodes/tracks/track_kinds.h"
 
 #include <cmath>
 #include <type_traits>
@@ -85,9 +86,10 @@ double valueNoise3D(uint64_t seed, const Vec3& p) {
 
 template <typename T>
 NoiseTrack<T>::NoiseTrack(NoiseSettings settings, T offset) : mSettings(settings), mOffset(offset) {
-    if (!(settings.frequency > 0.0)) throw ValueError("noise frequency must be > 0");
-    if (settings.octaves < 1 || settings.octaves > 16)
-        throw ValueError("noise octaves must be 1 to 16");
+    // Checked against the fields the scene reader reads them by: the creatures build noise from
+    // C++.
+    requireInRange(track_field::kFrequency, settings.frequency, "noise");
+    requireInRange(track_field::kOctaves, settings.octaves, "noise");
     if (!std::isfinite(settings.amplitude)) throw ValueError("noise amplitude must be finite");
 }
 

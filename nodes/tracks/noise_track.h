@@ -28,7 +28,7 @@ double valueNoise3D(uint64_t seed, const Vec3& p);
 template <typename T>
 class NoiseTrack final : public Track<T> {
 public:
-    /// @throw ValueError for frequency <= 0 or octaves < 1 (or > 16).
+    /// @throw ValueError for a frequency or octaves outside their fields' ranges (track_kinds.h).
     NoiseTrack(NoiseSettings settings, T offset);
     T at(double t) const override;
     TrackKind kind() const override { return TrackKind::Noise; }

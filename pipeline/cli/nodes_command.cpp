@@ -35,6 +35,9 @@ nlohmann::json paramJson(const Field& p) {
     }
     if (p.type == FieldType::Choice) pj["choices"] = p.choices;
     if (p.above) pj["exclusive_minimum"] = *p.above;
+    if (p.min) pj["minimum"] = *p.min;
+    if (p.max) pj["maximum"] = *p.max;
+    if (p.integral) pj["integer"] = true;
     return pj;
 }
 

@@ -181,10 +181,7 @@ bool readParam(const Field& spec, const Json& pv, const std::string& pp, const J
             return false;
         }
         case FieldType::Scalar:
-            binding.scalar = tracks.scalar(pv, pp, spec.above);
-            if (binding.scalar && spec.integral &&
-                !tracks.checkInteger(binding.scalar, pp, *spec.max))
-                binding.scalar = nullptr;
+            binding.scalar = tracks.scalar(pv, pp, spec.range());
             return bool(binding.scalar);
         case FieldType::Vec3:
             binding.vec3 = tracks.vec3(pv, pp);

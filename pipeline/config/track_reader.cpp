@@ -97,22 +97,22 @@ std::optional<T> readValue(const Json& v, const std::string& p, DiagnosticSink& 
         return readMat4(v, p, sink);
 }
 
-bool aboveMinimum(double v, std::optional<double> min, const std::string& p, DiagnosticSink& sink) {
-    if (min && !(v > *min)) {
-        sink.error(p, "expected a number > " + describeNumber(*min) + ", got " + describeNumber(v));
+bool inRange(double v, const NumberRange& range, const std::string& p, DiagnosticSink& sink) {
+    if (const auto bad = rangeViolation(range, v)) {
+        sink.error(p, "expected " + bad->expected() + ", got " + describeNumber(v));
         return false;
     }
     return true;
 }
 template <typename T>
-bool aboveMinimum(const T&, std::optional<double>, const std::string&, DiagnosticSink&) {
+bool inRange(const T&, const NumberRange&, const std::string&, DiagnosticSink&) {
     return true;
 }
 
 /// Values of a JSON array, each read as T; nullopt after any error.
 template <typename T>
 std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, DiagnosticSink& sink,
-                                         std::optional<double> min = std::nullopt) {
+                                         const NumberRange& min = {}) {
     if (!v) {
         sink.error(p, "required field is missing");
         return std::nullopt;
@@ -131,7 +131,7 @@ std::optional<std::vector<T>> readValues(const Json* v, const std::string& p, Di
     for (size_t i = 0; i < v->size(); ++i) {
         const std::string ip = p + "/" + std::to_string(i);
         const auto x = readValue<T>((*v)[i], ip, sink);
-        if (!x || !aboveMinimum(*x, min, ip, sink))
+        if (!x || !inRange(*x, min, ip, sink))
             ok = false;
         else
             out.push_back(*x);
@@ -204,38 +204,28 @@ TrackReader::TrackReader(const Json* named, DiagnosticSink& sink, std::vector<do
                    "expected an object of named tracks, got " + describeJsonType(*named));
 }
 
-ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, std::optional<double> min) {
+ScalarTrack TrackReader::scalar(const Json& v, const std::string& p, const NumberRange& range) {
     if (!charge(v, p)) return nullptr;
-    ScalarTrack t = read<double>(v, p, min);
-    if (t && min) {
+    ScalarTrack t = read<double>(v, p, range);
+    const bool bounded = range.above || range.min || range.max || range.whole;
+    if (t && bounded) {
         // Every kind of track, checked where the scene samples it.
         for (double time : checkTimes(t)) {
             const double x = t->at(time);
-            if (!(x > *min)) {
-                mSink.error(p, "expected values > " + describeNumber(*min) +
-                                   ", but the track reaches " + describeNumber(x) +
-                                   " at t = " + describeNumber(time) + " s");
-                return nullptr;
-            }
+            const auto bad = rangeViolation(range, x);
+            if (!bad) continue;
+            const std::string at = " at t = " + describeNumber(time) + " s";
+            if (bad->integer)
+                mSink.error(p, "expected " + bad->expected() + ", got " + describeNumber(x) +
+                                   (mCheckTimes.size() > 1 ? at : ""));
+            else
+                mSink.error(p, "expected values " + bad->bound + ", but the track reaches " +
+                                   describeNumber(x) + at);
+            return nullptr;
         }
     }
     if (t) mByPointer[p].scalar = t;
     return t;
-}
-
-bool TrackReader::checkInteger(const ScalarTrack& t, const std::string& p, double max) {
-    for (double time : checkTimes(t)) {
-        const double x = t->at(time);
-        if (x != std::floor(x) || x > max) {
-            char limit[32];
-            std::snprintf(limit, sizeof limit, "%.0f", max);
-            mSink.error(
-                p, "expected an integer <= " + std::string(limit) + ", got " + describeNumber(x) +
-                       (mCheckTimes.size() > 1 ? " at t = " + describeNumber(time) + " s" : ""));
-            return false;
-        }
-    }
-    return true;
 }
 
 bool TrackReader::checkUnitRange(const ScalarTrack& t, const std::string& p) {
@@ -270,14 +260,14 @@ bool TrackReader::checkUnitRange(const Vec3Track& t, const std::string& p) {
 
 Vec3Track TrackReader::vec3(const Json& v, const std::string& p) {
     if (!charge(v, p)) return nullptr;
-    Vec3Track t = read<Vec3>(v, p, std::nullopt);
+    Vec3Track t = read<Vec3>(v, p, {});
     if (t) mByPointer[p].vec3 = t;
     return t;
 }
 
 MatrixTrack TrackReader::matrix(const Json& v, const std::string& p) {
     if (!charge(v, p)) return nullptr;
-    MatrixTrack t = read<Mat4>(v, p, std::nullopt);
+    MatrixTrack t = read<Mat4>(v, p, {});
     if (t) mByPointer[p].matrix = t;
     return t;
 }
@@ -364,9 +354,10 @@ double TrackReader::sampleCost(const Json& v, int depth) {
         }
         case TrackKind::Noise: {
             const auto o = v.find(tf::kOctaves.name);
-            return 1.0 + 3.0 * (o != v.end() && o->is_number()
-                                    ? std::clamp(o->get<double>(), 1.0, 16.0)
-                                    : 1.0);
+            return 1.0 +
+                   3.0 * (o != v.end() && o->is_number()
+                              ? std::clamp(o->get<double>(), *tf::kOctaves.min, *tf::kOctaves.max)
+                              : 1.0);
         }
         case TrackKind::Translate:
         case TrackKind::Scale:
@@ -393,7 +384,7 @@ double TrackReader::sampleCost(const Json& v, int depth) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::read(const Json& v, const std::string& p, std::optional<double> min) {
+TrackPtr<T> TrackReader::read(const Json& v, const std::string& p, const NumberRange& min) {
     if (mDepth >= kMaxDepth) {
         mSink.error(p, "tracks are nested deeper than " + std::to_string(kMaxDepth) +
                            " levels (inline tracks and {\"ref\"} chains count together)");
@@ -407,7 +398,7 @@ TrackPtr<T> TrackReader::read(const Json& v, const std::string& p, std::optional
     if (v.is_object() && v.contains("ref")) return readReference<T>(v, p);
     if (v.is_object()) return readInline<T>(v, p, min);
     const auto value = readValue<T>(v, p, mSink);
-    if (!value || !aboveMinimum(*value, min, p, mSink)) return nullptr;
+    if (!value || !inRange(*value, min, p, mSink)) return nullptr;
     return std::make_shared<ConstantTrack<T>>(*value);
 }
 
@@ -442,7 +433,7 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
     }
     mResolvingIndex.emplace(*name, mResolving.size());
     mResolving.push_back(*name);
-    TrackPtr<T> t = read<T>((*mNamed)[*name], np, std::nullopt);
+    TrackPtr<T> t = read<T>((*mNamed)[*name], np, {});
     mResolving.pop_back();
     mResolvingIndex.erase(*name);
     if (!t) mFailed.insert({np, typeOf<T>()});
@@ -458,8 +449,7 @@ TrackPtr<T> TrackReader::readReference(const Json& v, const std::string& p) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p,
-                                    std::optional<double> min) {
+TrackPtr<T> TrackReader::readInline(const Json& v, const std::string& p, const NumberRange& min) {
     FieldReader r(v, p, mSink);
     const std::optional<TrackKind> kind = readKind<T>(r.json());
     if (!kind) return nullptr;
@@ -508,7 +498,7 @@ std::optional<TrackKind> TrackReader::readKind(JsonObjectReader& r) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readFields(FieldReader& r, TrackKind kind, std::optional<double> min,
+TrackPtr<T> TrackReader::readFields(FieldReader& r, TrackKind kind, const NumberRange& min,
                                     bool& refusedPart) {
     // Each kind's fields, read by its own step; readKind keeps the matrix kinds to matrices and
     // the curves and noise to scalars and vectors.
@@ -552,20 +542,20 @@ TrackPtr<T> TrackReader::readFields(FieldReader& r, TrackKind kind, std::optiona
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readConstant(FieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readConstant(FieldReader& r, const NumberRange& min) {
     const Json* value = r.get(tf::kValue);
     if (!value) {
         mSink.error(r.pointerOf(tf::kValue), "required field is missing");
         return nullptr;
     }
     if (auto x = readValue<T>(*value, r.pointerOf(tf::kValue), mSink);
-        x && aboveMinimum(*x, min, r.pointerOf(tf::kValue), mSink))
+        x && inRange(*x, min, r.pointerOf(tf::kValue), mSink))
         return std::make_shared<ConstantTrack<T>>(*x);
     return nullptr;
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readKeys(FieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readKeys(FieldReader& r, const NumberRange& min) {
     const Json* keys = r.get(tf::kKeys);
     const std::string kp = r.pointerOf(tf::kKeys);
     if (!keys->is_array() || keys->empty()) {
@@ -590,7 +580,7 @@ TrackPtr<T> TrackReader::readKeys(FieldReader& r, std::optional<double> min) {
         }
         const auto time = readNumber(key[0], ip + "/0", mSink);
         const auto value = readValue<T>(key[1], ip + "/1", mSink);
-        if (!time || !value || !aboveMinimum(*value, min, ip + "/1", mSink)) {
+        if (!time || !value || !inRange(*value, min, ip + "/1", mSink)) {
             ok = false;
             continue;
         }
@@ -607,7 +597,7 @@ TrackPtr<T> TrackReader::readKeys(FieldReader& r, std::optional<double> min) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readUniform(FieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readUniform(FieldReader& r, const NumberRange& min) {
     const auto start = r.number(tf::kUniformStart);
     const auto end = r.number(tf::kUniformEnd);
     const auto values =
@@ -622,7 +612,7 @@ TrackPtr<T> TrackReader::readUniform(FieldReader& r, std::optional<double> min) 
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readData(FieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readData(FieldReader& r, const NumberRange& min) {
     const auto times =
         readValues<double>(r.get(tf::kDataTimes), r.pointerOf(tf::kDataTimes), mSink);
     const auto values =
@@ -737,7 +727,7 @@ MatrixTrack TrackReader::readFollowPath(FieldReader& r) {
 }
 
 template <typename T>
-TrackPtr<T> TrackReader::readRemap(FieldReader& r, std::optional<double> min) {
+TrackPtr<T> TrackReader::readRemap(FieldReader& r, const NumberRange& min) {
     const Json* of = r.get(tf::kRemapOf);
     const double offset = r.number(tf::kRemapOffset).value_or(0.0);
     const auto scale = r.number(tf::kRemapScale).value_or(1.0);
@@ -867,33 +857,33 @@ TrackPtr<T> TrackReader::readCombination(FieldReader& r, TrackKind kind) {
     };
     if constexpr (std::is_same_v<T, double>) {
         if (ta != TrackType::Scalar || tb != TrackType::Scalar) return refuse();
-        auto x = read<double>(*a, pa, std::nullopt);
-        auto y = read<double>(*b, pb, std::nullopt);
+        auto x = read<double>(*a, pa, {});
+        auto y = read<double>(*b, pb, {});
         if (!x || !checkDivisor(y)) return nullptr;
         return std::make_shared<CombineTrack<double, double, double>>(op, x, y);
     } else if constexpr (std::is_same_v<T, Vec3>) {
         if (ta == TrackType::Vec3 && tb == TrackType::Vec3) {
-            auto x = read<Vec3>(*a, pa, std::nullopt);
-            auto y = read<Vec3>(*b, pb, std::nullopt);
+            auto x = read<Vec3>(*a, pa, {});
+            auto y = read<Vec3>(*b, pb, {});
             if (!x || !checkDivisor(y)) return nullptr;
             return std::make_shared<CombineTrack<Vec3, Vec3, Vec3>>(op, x, y);
         }
         if (ta == TrackType::Vec3 && tb == TrackType::Scalar &&
             (op == CombineOp::Multiply || op == CombineOp::Divide)) {
-            auto x = read<Vec3>(*a, pa, std::nullopt);
-            auto y = read<double>(*b, pb, std::nullopt);
+            auto x = read<Vec3>(*a, pa, {});
+            auto y = read<double>(*b, pb, {});
             if (!x || !checkDivisor(y)) return nullptr;
             return std::make_shared<CombineTrack<Vec3, Vec3, double>>(op, x, y);
         }
         if (ta == TrackType::Scalar && tb == TrackType::Vec3 && op == CombineOp::Multiply) {
-            auto x = read<double>(*a, pa, std::nullopt);
-            auto y = read<Vec3>(*b, pb, std::nullopt);
+            auto x = read<double>(*a, pa, {});
+            auto y = read<Vec3>(*b, pb, {});
             if (!x || !y) return nullptr;
             return std::make_shared<CombineTrack<Vec3, double, Vec3>>(op, x, y);
         }
         if (ta == TrackType::Matrix && tb == TrackType::Vec3 && op == CombineOp::Multiply) {
-            auto x = read<Mat4>(*a, pa, std::nullopt);
-            auto y = read<Vec3>(*b, pb, std::nullopt);
+            auto x = read<Mat4>(*a, pa, {});
+            auto y = read<Vec3>(*b, pb, {});
             if (!x || !y) return nullptr;
             return std::make_shared<CombineTrack<Vec3, Mat4, Vec3>>(op, x, y);
         }
@@ -901,8 +891,8 @@ TrackPtr<T> TrackReader::readCombination(FieldReader& r, TrackKind kind) {
     } else {
         if (ta != TrackType::Matrix || tb != TrackType::Matrix || op == CombineOp::Divide)
             return refuse();
-        auto x = read<Mat4>(*a, pa, std::nullopt);
-        auto y = read<Mat4>(*b, pb, std::nullopt);
+        auto x = read<Mat4>(*a, pa, {});
+        auto y = read<Mat4>(*b, pb, {});
         if (!x || !y) return nullptr;
         return std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(op, x, y);
     }

@@ -51,12 +51,10 @@ public:
     ///        parameters against their minimum: every frame of the scene and points between.
     TrackReader(const Json* named, DiagnosticSink& sink, std::vector<double> checkTimes);
 
-    /// A scalar parameter; values must stay > exclusiveMin when given. Null after an error.
-    ScalarTrack scalar(const Json& v, const std::string& pointer,
-                       std::optional<double> exclusiveMin = std::nullopt);
-    /// Checks that a scalar parameter's track is a whole number <= inclusiveMax wherever the scene
-    /// samples it (counts and seeds are rounded when posed). Reports and returns false otherwise.
-    bool checkInteger(const ScalarTrack& track, const std::string& pointer, double inclusiveMax);
+    /// A scalar parameter; its literals, and its values wherever the scene samples it, must stay
+    /// in `range` (counts and seeds are whole numbers there, and rounded when posed). Null after
+    /// an error.
+    ScalarTrack scalar(const Json& v, const std::string& pointer, const NumberRange& range = {});
     /// Checks that a track stays in [0, 1] (each component of a vector) wherever the scene
     /// samples it: colours and roughness. Reports and returns false otherwise.
     bool checkUnitRange(const ScalarTrack& track, const std::string& pointer);
@@ -84,32 +82,31 @@ public:
 
 private:
     template <typename T>
-    TrackPtr<T> read(const Json& v, const std::string& pointer, std::optional<double> exclusiveMin);
+    TrackPtr<T> read(const Json& v, const std::string& pointer, const NumberRange& range);
     template <typename T>
     TrackPtr<T> readReference(const Json& v, const std::string& pointer);
     template <typename T>
-    TrackPtr<T> readInline(const Json& v, const std::string& pointer,
-                           std::optional<double> exclusiveMin);
+    TrackPtr<T> readInline(const Json& v, const std::string& pointer, const NumberRange& range);
     /// readInline's first step: the kind its "track" names, if it is known and gives a T.
     template <typename T>
     std::optional<TrackKind> readKind(JsonObjectReader& r);
     /// readInline's second: the kind's fields, read by the kind's own step. `refusedPart` is set
     /// when a part was refused and the other fields are not to be looked at.
     template <typename T>
-    TrackPtr<T> readFields(FieldReader& r, TrackKind kind, std::optional<double> exclusiveMin,
+    TrackPtr<T> readFields(FieldReader& r, TrackKind kind, const NumberRange& range,
                            bool& refusedPart);
     // readFields's steps, one per kind (or family of kinds): each reads the kind's fields and
     // gives the track, or null after reporting what is wrong.
     template <typename T>
-    TrackPtr<T> readConstant(FieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readConstant(FieldReader& r, const NumberRange& range);
     /// A linear track of "keys".
     template <typename T>
-    TrackPtr<T> readKeys(FieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readKeys(FieldReader& r, const NumberRange& range);
     /// A linear track of "values" evenly spaced over [start, end].
     template <typename T>
-    TrackPtr<T> readUniform(FieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readUniform(FieldReader& r, const NumberRange& range);
     template <typename T>
-    TrackPtr<T> readData(FieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readData(FieldReader& r, const NumberRange& range);
     template <typename T>
     TrackPtr<T> readNoise(FieldReader& r);
     MatrixTrack readTranslateOrScale(FieldReader& r, TrackKind kind);
@@ -118,7 +115,7 @@ private:
     MatrixTrack readCompose(FieldReader& r, bool& refusedPart);
     MatrixTrack readFollowPath(FieldReader& r);
     template <typename T>
-    TrackPtr<T> readRemap(FieldReader& r, std::optional<double> exclusiveMin);
+    TrackPtr<T> readRemap(FieldReader& r, const NumberRange& range);
     template <typename T>
     TrackPtr<T> readCombination(FieldReader& r, TrackKind kind);
     template <typename T>

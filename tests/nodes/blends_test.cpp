@@ -177,8 +177,8 @@ TEST(SuperBlend, NoOverflowForHugeExponentsAndStrengths) {
 TEST(SuperBlend, RefusesExponentsBelowOne) {
     const std::vector<NodePtr> c{blob(Vec3(0.0))};
     expectValueError([&] { SuperBlend(c, 0.5); },
-                     "super_blend exponent n must be a finite number >= 1, got 0.5");
-    expectValueError([&] { SuperBlend(c, std::nan("")); }, "exponent n must be");
+                     "super_blend: n must be a finite number >= 1, got 0.5");
+    expectValueError([&] { SuperBlend(c, std::nan("")); }, "n must be a finite number >= 1");
     expectValueError([&] { SuperBlend({}, 2.0); }, "at least one child");
 }
 

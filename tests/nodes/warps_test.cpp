@@ -303,10 +303,12 @@ TEST(Taper, RefusesBadSettings) {
     expectValueError([&] { Taper(blob, s); }, "taper end (0 m) must be greater than start (0 m)");
     s = TaperSettings{};
     s.scaleEnd = 0.0;
-    expectValueError([&] { Taper(blob, s); }, "taper scales must be > 0");
+    expectValueError([&] { Taper(blob, s); },
+                     "taper: scale_end must be a finite number > 0, got 0");
     s = TaperSettings{};
     s.scaleStart = -1.0;
-    expectValueError([&] { Taper(blob, s); }, "scale_start = -1");
+    expectValueError([&] { Taper(blob, s); },
+                     "taper: scale_start must be a finite number > 0, got -1");
 }
 
 // ---- bend ------------------------------------------------------------------------------------

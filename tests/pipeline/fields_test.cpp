@@ -79,7 +79,7 @@ TEST(FieldReader, AReadThroughAnUndeclaredFieldOrAsAnotherTypeThrows) {
 
 TEST(FieldListing, NeedAndRangeAsListed) {
     EXPECT_EQ(fieldNeedAndRange(kCount), "required, in [1, 9]");
-    EXPECT_EQ(fieldNeedAndRange(kSize), "optional, > 0, <= 2");
+    EXPECT_EQ(fieldNeedAndRange(kSize), "optional, in (0, 2]");
     EXPECT_EQ(fieldNeedAndRange(track_field::kOctaves), "default 1, in [1, 16]");
     EXPECT_EQ(fieldNeedAndRange(track_field::kWeights), "required, each > 0");
     EXPECT_EQ(fieldNeedAndRange(track_field::kKeys), "unless start, end, values");

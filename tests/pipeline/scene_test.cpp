@@ -2,6 +2,7 @@
 #include "pipeline/config/scene.h"
 #include "core/config_error.h"
 #include "core/value_error.h"
+#include "nodes/operators/builtin_nodes.h"
 
 #include <gtest/gtest.h>
 
@@ -85,6 +86,54 @@ TEST(Scene, MissingAndWronglyTypedParameters) {
     ds = refuse(
         R"({"name": "x", "frames": {"start": 1, "end": "2"}, "voxel_size": 0.1, "tree": {"type": "point"}})");
     EXPECT_TRUE(hasDiagnostic(ds, "/frames/end", "expected an integer"));
+}
+
+/// A scene whose tree is a node of type `t` with `param` at `value`: its required vectors are
+/// distinct points, its children as few points as it takes.
+std::string withParam(const NodeType& t, const std::string& param, double value) {
+    Json node = {{"type", t.name}, {param, value}};
+    double x = 0.0;
+    for (const Field& p : t.params)
+        if (p.required() && p.type == FieldType::Vec3) {
+            node[p.name] = {x, 0.1 * x, 0.0};
+            x += 0.3;
+        }
+    if (t.maxChildren != 0) {
+        node["children"] = Json::array();
+        for (int i = 0; i < std::max(t.minChildren, 1); ++i)
+            node["children"].push_back({{"type", "point"}, {"center", {0.3 * i, 0.0, 0.0}}});
+    }
+    return withTree(node.dump());
+}
+
+// Every bound of every node parameter's declaration is enforced by the loader: a value past it
+// is refused at the parameter's pointer with the bound, a value on an inclusive bound loads.
+TEST(Scene, EveryDeclaredParameterBoundIsEnforced) {
+    int bounds = 0;
+    for (const NodeType* t : builtinNodeRegistry().types())
+        for (const Field& p : t->params) {
+            if (p.type != FieldType::Scalar) continue;
+            const std::string pointer = "/tree/" + p.name;
+            SCOPED_TRACE(t->name + pointer);
+            const NumberRange r = p.range();
+            const auto refusedWith = [&](double v, const std::string& fragment) {
+                EXPECT_TRUE(hasDiagnostic(refuse(withParam(*t, p.name, v)), pointer, fragment))
+                    << v;
+                ++bounds;
+            };
+            if (r.above) refusedWith(*r.above, "expected a number > ");
+            if (r.min) refusedWith(*r.min - 0.5, "expected a number >= ");
+            if (r.max) refusedWith(*r.max + std::max(1.0, 0.01 * *r.max), "<= ");
+            if (r.whole) refusedWith(*r.min + 0.5, "expected an integer");
+            // On the bound itself (a count of a million spheres is left to the bumps' own test).
+            if (r.min && !r.whole) {
+                EXPECT_NO_THROW(parseScene(withParam(*t, p.name, *r.min), "ok.json"));
+            }
+            if (r.max && !r.whole) {
+                EXPECT_NO_THROW(parseScene(withParam(*t, p.name, *r.max), "ok.json"));
+            }
+        }
+    EXPECT_GE(bounds, 25);  // the radii, the bumps', the contact's, the taper's and the blend's
 }
 
 TEST(Scene, UnknownFieldsAreErrors) {

@@ -304,7 +304,7 @@ TEST(IntegerParameters, BumpCountsAndSeedsMustBeWholeNumbersInRange) {
         has(refuse(bumps("40.5")), "/tree/count", "expected an integer <= 1000000, got 40.5"));
     EXPECT_TRUE(
         has(refuse(bumps("3e9")), "/tree/count", "expected an integer <= 1000000, got 3e+09"));
-    EXPECT_TRUE(has(refuse(bumps("0")), "/tree/count", "expected a number > 0"));
+    EXPECT_TRUE(has(refuse(bumps("0")), "/tree/count", "expected a number >= 1, got 0"));
 }
 
 }  // namespace
