@@ -93,6 +93,7 @@ struct CommonOptions {
         if (!shard.empty()) o.shard = parseShard(shard);
         o.progress = &p;
         o.removedTemporaries = &removedTemporaries;
+        o.warn = [](const std::string& line) { std::cerr << line << "\n"; };  // also with --quiet
     }
     /// The same for a stage over a cache folder, with --allow-missing.
     void fill(CacheStageCommon& o, Progress& p) {

@@ -18,7 +18,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -56,6 +55,15 @@ void applyQuality(Scene& scene, const std::string& quality) {
     d.message = "expected preview or final, got \"" + quality + "\"";
     throw ConfigError({d});
 }
+
+namespace {
+
+/// Hands a warning, if any, to whoever the options name (the CLI, which prints it).
+void warn(const StageCommon& options, const std::string& text) {
+    if (options.warn && !text.empty()) options.warn(text);
+}
+
+}  // namespace
 
 std::string emptyFrameWarning(const char* command, int frame) {
     return std::string("blobflow ") + command + ": warning: frame " + paddedFrame(frame) +
@@ -234,7 +242,7 @@ std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
         records.markComplete(frame, key,
                              writeLevelset(scene, cache, frame, f, nullptr, &interrupter));
         if (f.surface->tree().activeVoxelCount() == 0)
-            std::cerr << emptyFrameWarning("levelset", frame) << "\n";  // also with --quiet
+            warn(options, emptyFrameWarning("levelset", frame));
     });
 }
 
@@ -254,7 +262,7 @@ std::vector<int> runMeshStage(const std::string& dir, const MeshOptions& options
     if (!verifyInputs(reader, frames, vdbOf, "mesh", options)) return {};
     const std::string thin =
         attributeShellWarning("mesh", dir, m, settings.adaptivity, m.subdivideLevels);
-    if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
+    warn(options, thin);
     clearStaleTemporaries(dir, options);
     if (settings.adaptivity != m.adaptivity) {
         // The shot's adaptivity from now on: the frames meshed later are meshed so, and a
@@ -293,7 +301,7 @@ std::vector<int> runSubdivideStage(const std::string& dir, const SubdivideOption
         return {};
     const std::string thin =
         attributeShellWarning("subdivide", dir, m, m.adaptivity, settings.levels);
-    if (!thin.empty()) std::cerr << thin << "\n";  // also with --quiet, as emptyFrameWarning
+    warn(options, thin);
     clearStaleTemporaries(dir, options);
     if (settings.levels != m.subdivideLevels) {
         // The shot's levels from now on: the later stages subdivide a frame without a cache so.

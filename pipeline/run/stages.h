@@ -10,6 +10,7 @@
 #include "pipeline/run/progress.h"
 #include "pipeline/stages/check.h"
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,9 @@ struct StageCommon {
     /// The stale temporary files of killed blobflow processes (removeStaleTemporaries) that the
     /// stage removed from the folder it writes into, before its first write. May be null.
     std::vector<std::string>* removedTemporaries = nullptr;
+    /// Given each warning's line (without its newline) as it arises: the CLI prints it on stderr,
+    /// also with --quiet. May be empty (the warnings are then not said).
+    std::function<void(const std::string&)> warn;
 };
 
 /// The stages over a cache folder read each file verified against its frame's record
@@ -103,7 +107,7 @@ std::string attributeShellWarning(const char* command, const std::string& dir,
                                   const CacheManifest& m, double adaptivity, int levels);
 
 /// Poses the tree at each selected frame, builds its level set and writes DIR/NAME.####.vdb;
-/// says on stderr (emptyFrameWarning) each frame it makes whose surface is empty;
+/// warns (emptyFrameWarning, through options.warn) of each frame it makes whose surface is empty;
 /// writes the manifest DIR/blobflow.json. Returns the frames complete (written, or skipped as
 /// complete already): fewer than selected when interrupted.
 std::vector<int> runLevelsetStage(const Scene& scene, const std::string& dir,
