@@ -10,6 +10,7 @@ add_library(blobflow_test_support STATIC
   support/usda_parser.cpp
   support/usda_clips.cpp
   support/json_schema.cpp
+  support/node_makers.cpp
 )
 blobflow_layer(blobflow_test_support tests/support)
 target_link_libraries(blobflow_test_support

@@ -1,5 +1,6 @@
 // Super-elliptic blend and controlled blending: their limits (sum, union), monotonicity in n,
-// blend graphs against their definition, the shared seeded property checks, refused inputs.
+// blend graphs against their definition, refused inputs (nodes_test.cpp runs the shared
+// property checks over every kind).
 #include "nodes/operators/blends.h"
 
 #include "core/value_error.h"
@@ -8,7 +9,7 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/operators/operators.h"
-#include "tests/support/node_properties.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -39,53 +40,12 @@ NodePtr blob(const Vec3& c, double radius = 1.0, double strength = 1.0) {
     return std::make_shared<PointPrimitive>(c, WyvillSoft{radius, strength});
 }
 
-NodePtr randomPrimitive(std::mt19937& rng) {
-    std::uniform_real_distribution<double> radius(0.5, 1.5), strength(0.5, 2.0);
-    const WyvillSoft k{radius(rng), strength(rng)};
-    if (rng() % 2) return std::make_shared<PointPrimitive>(randomVec(rng, -0.8, 0.8), k);
-    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8),
-                                              k);
-}
-
-std::vector<NodePtr> randomChildren(std::mt19937& rng, int count) {
-    std::vector<NodePtr> c;
-    for (int i = 0; i < count; ++i) c.push_back(randomPrimitive(rng));
-    return c;
-}
-
-NodePtr randomSuperBlend(std::mt19937& rng) {
-    std::uniform_real_distribution<double> n(1.0, 8.0);
-    return std::make_shared<SuperBlend>(randomChildren(rng, 1 + rng() % 4), n(rng));
-}
-
-NodePtr randomControlledBlend(std::mt19937& rng) {
-    const int count = 1 + rng() % 5;
-    std::vector<BlendLink> links;  // a random forest: each group linked to at most one before it
-    for (int b = 1; b < count; ++b)
-        if (rng() % 3) links.emplace_back(rng() % b, b);
-    return std::make_shared<ControlledBlend>(randomChildren(rng, count), links);
-}
-
-const Box3 kGradientRegion{Vec3(-2.0), Vec3(2.0)};
-const Box3 kBoundsRegion{Vec3(-4.0), Vec3(4.0)};
-const Box3 kIntervalRegion{Vec3(-2.5), Vec3(2.5)};
-
 // ---- super-elliptic blend --------------------------------------------------------------------
-
-TEST(SuperBlendProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("super_blend", randomSuperBlend, 501, kGradientRegion);
-}
-TEST(SuperBlendProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("super_blend", randomSuperBlend, 502, kBoundsRegion);
-}
-TEST(SuperBlendProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("super_blend", randomSuperBlend, 503, kIntervalRegion);
-}
 
 TEST(SuperBlend, ExponentOneIsTheSum) {
     std::mt19937 rng(21);
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 1 + rng() % 4);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 1 + rng() % 4);
         const SuperBlend blend(c, 1.0);
         const SumBlend sum(c);
         for (int i = 0; i < 200; ++i) {
@@ -99,7 +59,7 @@ TEST(SuperBlend, ExponentOneIsTheSum) {
 TEST(SuperBlend, LargeExponentApproachesTheUnion) {
     std::mt19937 rng(22);
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 2 + rng() % 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 2 + rng() % 3);
         const SuperBlend blend(c, 1000.0);
         const Union u(c);
         for (int i = 0; i < 200; ++i) {
@@ -117,7 +77,7 @@ TEST(SuperBlend, DecreasesAsTheExponentGrows) {
     std::mt19937 rng(23);
     const double exponents[] = {1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 8.0, 16.0, 64.0, 1e3};
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 2 + rng() % 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 2 + rng() % 3);
         std::vector<SuperBlend> blends;
         for (double n : exponents) blends.emplace_back(c, n);
         for (int i = 0; i < 200; ++i) {
@@ -201,22 +161,10 @@ TEST(SuperBlend, IsRegistered) {
 
 // ---- controlled blending ---------------------------------------------------------------------
 
-TEST(ControlledBlendProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("controlled_blend", randomControlledBlend, 601,
-                                           kGradientRegion);
-}
-TEST(ControlledBlendProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("controlled_blend", randomControlledBlend, 602, kBoundsRegion);
-}
-TEST(ControlledBlendProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("controlled_blend", randomControlledBlend, 603,
-                                        kIntervalRegion);
-}
-
 TEST(ControlledBlend, NoLinksIsTheUnionAndOneLinkTheSum) {
     std::mt19937 rng(31);
     for (int tree = 0; tree < 10; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 3);
         const std::vector<NodePtr> pair{c[0], c[1]};
         const ControlledBlend none(c, {});
         const ControlledBlend linked(pair, {{1, 0}});
@@ -232,7 +180,7 @@ TEST(ControlledBlend, NoLinksIsTheUnionAndOneLinkTheSum) {
 
 TEST(ControlledBlend, LinkedGroupsBlendAndUnlinkedOnesMeetAsAUnion) {
     std::mt19937 rng(32);
-    const std::vector<NodePtr> c = randomChildren(rng, 3);
+    const std::vector<NodePtr> c = test::randomBlobs(rng, 3);
     const ControlledBlend blend(c, {{0, 1}});
     for (int i = 0; i < 1000; ++i) {
         const Vec3 p = randomVec(rng, -2.0, 2.0);

@@ -1,8 +1,8 @@
-// Bump detail: seeded spheres tangent to the surface, reproducible, and the node properties.
+// Bump detail: seeded spheres tangent to the surface, reproducible (nodes_test.cpp runs the node
+// properties).
 #include "nodes/operators/bumps.h"
 #include "nodes/fields/primitives.h"
 #include "pipeline/stages/levelset.h"
-#include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -49,23 +49,6 @@ TEST(Bumps, AddVolume) {
     const double bumpy =
         levelSetInsideVolume(*buildLevelSet(BumpSpheres(arm(), {5, 80, 0.03, false}), s));
     EXPECT_GT(bumpy, plain * 1.02);
-}
-
-TEST(Bumps, NodeProperties) {
-    for (bool blend : {false, true}) {
-        const test::NodeMaker make = [blend](std::mt19937& rng) -> NodePtr {
-            return std::make_shared<BumpSpheres>(
-                std::make_shared<SegmentPrimitive>(test::randomVec(rng, -0.5, 0.0),
-                                                   test::randomVec(rng, 0.0, 0.5),
-                                                   WyvillSoft{0.5, 1.0}),
-                BumpSettings{uint64_t(rng() % 100), 30, 0.05, blend});
-        };
-        const Box3 region{Vec3(-1.0), Vec3(1.0)};
-        test::expectGradientMatchesDifferences(blend ? "bumps blend" : "bumps", make, 51, region,
-                                               10, 300, 1000);
-        test::expectZeroOutsideBounds("bumps", make, 52, Box3{Vec3(-2.0), Vec3(2.0)}, 10);
-        test::expectIntervalContainsSamples("bumps", make, 53, region, 0.5, 10, 30);
-    }
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
-// Precise contact: no overlap, a shared contact surface, a bulge around it, and the node
-// properties every BlobTree node must have.
+// Precise contact: no overlap, a shared contact surface, a bulge around it (nodes_test.cpp runs
+// the properties every BlobTree node must have).
 #include "nodes/operators/contact.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
@@ -64,19 +64,6 @@ TEST(PreciseContact, TheBulgeAddsVolumeAroundTheContact) {
     EXPECT_NEAR(contact.value(Vec3(-0.85, 0, 0)), a->value(Vec3(-0.85, 0, 0)), 1e-12);
     EXPECT_THROW(PreciseContact(a, b, {-0.1, 0.3}), std::runtime_error);
     EXPECT_THROW(PreciseContact(a, b, {0.1, 0.0}), std::runtime_error);
-}
-
-TEST(PreciseContact, NodeProperties) {
-    const test::NodeMaker make = [](std::mt19937& rng) -> NodePtr {
-        std::uniform_real_distribution<double> bulge(0.0, 0.3), width(0.05, 0.5), r(0.6, 1.4);
-        return std::make_shared<PreciseContact>(ball(test::randomVec(rng, -0.5, 0.5), r(rng)),
-                                                ball(test::randomVec(rng, -0.5, 0.5), r(rng)),
-                                                ContactSettings{bulge(rng), width(rng)});
-    };
-    const Box3 region{Vec3(-2.0), Vec3(2.0)};
-    test::expectGradientMatchesDifferences("contact", make, 41, region, 20, 200, 2000);
-    test::expectZeroOutsideBounds("contact", make, 42, Box3{Vec3(-4.0), Vec3(4.0)});
-    test::expectIntervalContainsSamples("contact", make, 43, Box3{Vec3(-2.0), Vec3(1.5)});
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
-// BlobTree nodes: field values against hand-computed ones, gradients against central
-// differences, bounds and interval bounds against samples, CSG against its definitions.
+// BlobTree nodes: field values against hand-computed ones; for every kind of the kind table,
+// gradients against central differences, bounds and interval bounds against samples (the
+// primitives with every kernel in primitives_test.cpp); CSG against its definitions.
 #include "nodes/fields/field_function.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
 #include "nodes/operators/transform.h"
-#include "tests/support/node_properties.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -39,89 +40,52 @@ TEST(WyvillSoft, MonotoneAndSmoothAtTheSupportEdge) {
     EXPECT_NEAR(k.derivativeOverR(1.5 * 1.5 * (1 - 1e-12)), 0.0, 1e-9);
 }
 
-// ---- random scenes for the property tests ----------------------------------------------------
+// ---- the shared properties, over every kind of the table --------------------------------------
 
+using test::randomBlob;
 using test::randomVec;
 
-NodePtr randomPrimitive(std::mt19937& rng) {
-    std::uniform_real_distribution<double> radius(0.5, 1.5), strength(0.5, 2.0);
-    const WyvillSoft k{radius(rng), strength(rng)};
-    if (rng() % 2) return std::make_shared<PointPrimitive>(randomVec(rng, -0.5, 0.5), k);
-    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8),
-                                              k);
-}
-
-NodePtr randomTransform(std::mt19937& rng, NodePtr child) {
-    std::uniform_real_distribution<double> angle(-180, 180), scale(0.5, 2.0);
-    const Vec3 s(scale(rng), scale(rng), scale(rng));
-    return std::make_shared<AffineTransform>(
-        child, AffineTransform::compose(randomVec(rng, -0.5, 0.5),
-                                        randomVec(rng, -1, 1) + Vec3(0.01), angle(rng), s));
-}
-
-/// Every node type, built from random primitives.
-std::vector<std::pair<std::string, std::function<NodePtr(std::mt19937&)>>> nodeMakers() {
-    return {
-        {"point",
-         [](std::mt19937& r) {
-             return std::make_shared<PointPrimitive>(randomVec(r, -1, 1), WyvillSoft{1.2, 1.0});
-         }},
-        {"segment",
-         [](std::mt19937& r) {
-             return std::make_shared<SegmentPrimitive>(randomVec(r, -1, 1), randomVec(r, -1, 1),
-                                                       WyvillSoft{0.9, 1.3});
-         }},
-        {"blend",
-         [](std::mt19937& r) -> NodePtr {
-             return std::make_shared<SumBlend>(
-                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r), randomPrimitive(r)});
-         }},
-        {"union",
-         [](std::mt19937& r) -> NodePtr {
-             return std::make_shared<Union>(
-                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)});
-         }},
-        {"intersection",
-         [](std::mt19937& r) -> NodePtr {
-             return std::make_shared<Intersection>(
-                 std::vector<NodePtr>{randomPrimitive(r), randomPrimitive(r)});
-         }},
-        {"difference",
-         [](std::mt19937& r) -> NodePtr {
-             return std::make_shared<Difference>(randomPrimitive(r), randomPrimitive(r));
-         }},
-        {"transform", [](std::mt19937& r) { return randomTransform(r, randomPrimitive(r)); }},
-    };
-}
-
-class NodeProperties : public ::testing::TestWithParam<size_t> {};
-
-const Box3 kRegion{Vec3(-2.0), Vec3(2.0)};
+class NodeProperties : public ::testing::TestWithParam<NodeKind> {
+protected:
+    /// The kind's sampling; fails the test when the kind has no maker.
+    test::KindSampling sampling() const {
+        test::KindSampling s = test::kindSampling(GetParam());
+        if (!s.make) ADD_FAILURE() << nodeKindName(GetParam()) << " has no random maker";
+        return s;
+    }
+    std::string name() const { return nodeKindName(GetParam()); }
+    unsigned seed() const { return 1000 * unsigned(GetParam()); }
+};
 
 TEST_P(NodeProperties, GradientMatchesCentralDifferences) {
-    const auto [name, make] = nodeMakers()[GetParam()];
-    test::expectGradientMatchesDifferences(name, make, 1234 + GetParam(), kRegion, 20, 200, 2000);
+    const test::KindSampling s = sampling();
+    if (!s.make) return;
+    test::expectGradientMatchesDifferences(name(), s.make, seed() + 1, s.gradientRegion, s.trees,
+                                           s.gradientPoints, s.minChecked);
 }
 
 TEST_P(NodeProperties, FieldIsZeroOutsideBounds) {
-    const auto [name, make] = nodeMakers()[GetParam()];
-    test::expectZeroOutsideBounds(name, make, 99 + GetParam(), Box3{Vec3(-4.0), Vec3(4.0)});
+    const test::KindSampling s = sampling();
+    if (!s.make) return;
+    test::expectZeroOutsideBounds(name(), s.make, seed() + 2, s.boundsRegion, s.trees);
 }
 
 TEST_P(NodeProperties, IntervalContainsEverySample) {
-    const auto [name, make] = nodeMakers()[GetParam()];
-    test::expectIntervalContainsSamples(name, make, 7 + GetParam(), Box3{Vec3(-2.0), Vec3(1.5)});
+    const test::KindSampling s = sampling();
+    if (!s.make) return;
+    test::expectIntervalContainsSamples(name(), s.make, seed() + 3, s.intervalRegion, s.maxBoxSide,
+                                        s.trees, s.intervalBoxes);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllNodeTypes, NodeProperties, ::testing::Range<size_t>(0, 7),
-                         [](const ::testing::TestParamInfo<size_t>& info) {
-                             return nodeMakers()[info.param].first;
+INSTANTIATE_TEST_SUITE_P(EveryKind, NodeProperties, ::testing::ValuesIn(test::everyKind()),
+                         [](const ::testing::TestParamInfo<NodeKind>& info) {
+                             return std::string(nodeKindName(info.param));
                          });
 
 TEST(Csg, OperatorsObeyTheirDefinitions) {
     std::mt19937 rng(5);
     for (int tree = 0; tree < 50; ++tree) {
-        const NodePtr a = randomPrimitive(rng), b = randomPrimitive(rng);
+        const NodePtr a = randomBlob(rng), b = randomBlob(rng);
         const SumBlend sum({a, b});
         const Union uni({a, b});
         const Intersection inter({a, b});

@@ -5,7 +5,7 @@
 #include "core/value_error.h"
 #include "nodes/fields/field_function.h"
 #include "nodes/operators/builtin_nodes.h"
-#include "tests/support/node_properties.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -140,83 +140,6 @@ TEST(FieldKernel, WyvillSoftIsTheWyvillKernel) {
     EXPECT_EQ((WyvillSoft{1.5, 2.0}.value(0.7)), k.value(0.7));
 }
 
-// ---- random primitives of every type ----------------------------------------------------------
-
-Vec3 randomAxis(std::mt19937& rng) {
-    for (;;) {
-        const Vec3 v = randomVec(rng, -1, 1);
-        if (glm::length(v) > 0.1) return v;
-    }
-}
-
-double randomStrength(std::mt19937& rng) {
-    std::uniform_real_distribution<double> u(0.5, 2.0);
-    const double s = u(rng);
-    return rng() % 4 == 0 ? -s : s;  // negative primitives subtract in blends
-}
-
-/// Makes a random primitive of one type with the given kernel kind.
-using PrimitiveMaker = std::function<NodePtr(std::mt19937&, KernelKind)>;
-
-std::vector<std::pair<std::string, PrimitiveMaker>> primitiveMakers() {
-    static const auto radius = [](std::mt19937& r) {
-        return std::uniform_real_distribution<double>(0.4, 1.2)(r);
-    };
-    static const auto skeletonRadius = [](std::mt19937& r) {
-        return std::uniform_real_distribution<double>(0.2, 0.8)(r);
-    };
-    static const auto kernel = [](std::mt19937& r, KernelKind kind) {
-        const double R = radius(r);
-        return FieldKernel{R, randomStrength(r), kind};
-    };
-    return {
-        {"point",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             return std::make_shared<PointPrimitive>(randomVec(r, -0.8, 0.8), k);
-         }},
-        {"segment",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             const Vec3 a = randomVec(r, -0.8, 0.8), b = randomVec(r, -0.8, 0.8);
-             return std::make_shared<SegmentPrimitive>(a, b, k);
-         }},
-        {"tapered_segment",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const Vec3 a = randomVec(r, -0.8, 0.8), b = randomVec(r, -0.8, 0.8);
-             const double ra = radius(r), rb = radius(r);
-             return std::make_shared<TaperedSegmentPrimitive>(a, b, ra, rb, randomStrength(r),
-                                                              kind);
-         }},
-        {"circle",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             const Vec3 c = randomVec(r, -0.5, 0.5), n = randomAxis(r);
-             return std::make_shared<CirclePrimitive>(c, n, skeletonRadius(r), k);
-         }},
-        {"disc",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             const Vec3 c = randomVec(r, -0.5, 0.5), n = randomAxis(r);
-             return std::make_shared<DiscPrimitive>(c, n, skeletonRadius(r), k);
-         }},
-        {"cylinder",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             const Vec3 a = randomVec(r, -0.6, 0.6), b = a + 0.8 * randomAxis(r);
-             return std::make_shared<CylinderPrimitive>(a, b, skeletonRadius(r), k);
-         }},
-        {"cone",
-         [](std::mt19937& r, KernelKind kind) -> NodePtr {
-             const FieldKernel k = kernel(r, kind);
-             const Vec3 apex = randomVec(r, -0.6, 0.6), base = apex + 0.8 * randomAxis(r);
-             return std::make_shared<ConePrimitive>(apex, base, skeletonRadius(r), k);
-         }},
-    };
-}
-
-constexpr size_t kPrimitiveTypes = 7;
-
 /// Every face of bounds(), moved inwards by `inset`, meets the support: some point of a fine
 /// grid on it has a non-zero field. Needs inset and grid fine enough for the smallest radius.
 void expectBoundsTight(const std::string& name, const NodeMaker& make, unsigned seed,
@@ -262,17 +185,22 @@ void expectIntervalTightOnSmallBoxes(const std::string& name, const NodeMaker& m
     }
 }
 
-/// (primitive type, kernel kind)
-class PrimitiveProperties : public ::testing::TestWithParam<std::tuple<size_t, KernelKind>> {
+/// (primitive kind of the kind table, kernel kind)
+class PrimitiveProperties : public ::testing::TestWithParam<std::tuple<NodeKind, KernelKind>> {
 protected:
-    std::string name() const { return primitiveMakers()[std::get<0>(GetParam())].first; }
+    std::string name() const { return nodeKindName(std::get<0>(GetParam())); }
     NodeMaker maker() const {
-        const PrimitiveMaker make = primitiveMakers()[std::get<0>(GetParam())].second;
-        const KernelKind kind = std::get<1>(GetParam());
-        return [make, kind](std::mt19937& rng) { return make(rng, kind); };
+        const NodeKind kind = std::get<0>(GetParam());
+        const KernelKind kernel = std::get<1>(GetParam());
+        std::mt19937 probe(0);
+        if (!test::randomPrimitiveOf(kind, probe, kernel))
+            ADD_FAILURE() << name() << " has no random maker";
+        return [kind, kernel](std::mt19937& rng) {
+            return test::randomPrimitiveOf(kind, rng, kernel);
+        };
     }
     unsigned seed() const {
-        return unsigned(std::get<0>(GetParam()) * 10 + size_t(std::get<1>(GetParam())));
+        return unsigned(size_t(std::get<0>(GetParam())) * 10 + size_t(std::get<1>(GetParam())));
     }
 };
 
@@ -306,13 +234,14 @@ TEST_P(PrimitiveProperties, IntervalIsZeroFarAway) {
     EXPECT_EQ(range.hi, 0.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryPrimitiveAndKernel, PrimitiveProperties,
-                         ::testing::Combine(::testing::Range<size_t>(0, kPrimitiveTypes),
-                                            ::testing::ValuesIn(kKinds)),
-                         [](const ::testing::TestParamInfo<std::tuple<size_t, KernelKind>>& info) {
-                             return primitiveMakers()[std::get<0>(info.param)].first + "_" +
-                                    kernelName(std::get<1>(info.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    EveryPrimitiveAndKernel, PrimitiveProperties,
+    ::testing::Combine(::testing::ValuesIn(test::kindsOfForm(FlatForm::Primitive)),
+                       ::testing::ValuesIn(kKinds)),
+    [](const ::testing::TestParamInfo<std::tuple<NodeKind, KernelKind>>& info) {
+        return std::string(nodeKindName(std::get<0>(info.param))) + "_" +
+               kernelName(std::get<1>(info.param));
+    });
 
 // ---- exact distances against brute force ------------------------------------------------------
 

@@ -7,7 +7,6 @@
 #include "nodes/operators/warps.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
-#include "tests/support/node_properties.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Interpolation.h>
@@ -84,35 +83,6 @@ TEST(Refinement, OperationsJoinTheDetails) {
     } catch (const std::exception& e) {
         EXPECT_NE(std::string(e.what()).find("/tree/op"), std::string::npos) << e.what();
     }
-}
-
-TEST(Refinement, RandomLevelsPassTheNodeProperties) {
-    const auto make = [](std::mt19937& rng) -> NodePtr {
-        std::uniform_real_distribution<double> k(-1.0, 1.0);
-        const NodeRegistry& reg = builtinNodeRegistry();
-        ParamValues bend;
-        bend.choices["axis"] = "y";
-        bend.vectors["center"] = Vec3(0.0);
-        bend.vectors["direction"] = Vec3(1, 0, 0);
-        bend.scalars["curvature"] = k(rng);
-        bend.scalars["start"] = 0.0;
-        bend.scalars["end"] = 1.0;
-        NodePtr column = std::make_shared<SegmentPrimitive>(Vec3(0, -0.5, 0), Vec3(0, 1.5, 0),
-                                                            WyvillSoft{0.6, 1.0});
-        NodePtr global = reg.find("bend")->build(bend, {column});
-        std::vector<NodePtr> details;
-        for (int i = 0; i < 3; ++i) {
-            const Vec3 a = test::randomVec(rng, -0.3, 1.2) * Vec3(0.3, 1, 0.3);
-            details.push_back(std::make_shared<AnchorNode>(
-                std::make_shared<PointPrimitive>(a, WyvillSoft{0.3, 1.0}), a));
-        }
-        return buildRefinementLevel(global, details,
-                                    rng() % 2 ? RefinementOp::Blend : RefinementOp::Union);
-    };
-    const Box3 region{Vec3(-2.0), Vec3(2.5)};
-    test::expectGradientMatchesDifferences("refine", make, 31, region, 10, 200, 300);
-    test::expectZeroOutsideBounds("refine", make, 32, Box3{Vec3(-4.0), Vec3(4.0)}, 10);
-    test::expectIntervalContainsSamples("refine", make, 33, region, 1.0, 10, 30);
 }
 
 }  // namespace

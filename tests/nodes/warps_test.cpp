@@ -1,5 +1,5 @@
-// Warps (twist, taper, bend): analytic cases against hand-computed positions, the shared seeded
-// property checks (gradient, zero outside bounds, interval containment), refused settings.
+// Warps (twist, taper, bend): analytic cases against hand-computed positions, the axis-aligned
+// bend's interval, refused settings (nodes_test.cpp runs the shared property checks).
 #include "nodes/operators/warps.h"
 
 #include "core/value_error.h"
@@ -8,7 +8,7 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/operators/operators.h"
-#include "tests/support/node_properties.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -37,55 +37,11 @@ void expectValueError(F f, const std::string& fragment) {
 
 // ---- random scenes for the property tests ----------------------------------------------------
 
-NodePtr randomPrimitive(std::mt19937& rng) {
-    std::uniform_real_distribution<double> radius(0.5, 1.3), strength(0.5, 2.0);
-    const WyvillSoft k{radius(rng), strength(rng)};
-    if (rng() % 2) return std::make_shared<PointPrimitive>(randomVec(rng, -0.8, 0.8), k);
-    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8),
-                                              k);
-}
-
-NodePtr randomChild(std::mt19937& rng) {
-    if (rng() % 3) return randomPrimitive(rng);
-    return std::make_shared<SumBlend>(
-        std::vector<NodePtr>{randomPrimitive(rng), randomPrimitive(rng)});
-}
-
 Axis randomAxis(std::mt19937& rng) { return static_cast<Axis>(rng() % 3); }
 
-NodePtr randomTwist(std::mt19937& rng) {
-    std::uniform_real_distribution<double> rate(-180.0, 180.0);
-    TwistSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
-    s.rateDegreesPerMetre = rate(rng);
-    return std::make_shared<Twist>(randomChild(rng), s);
-}
-
-NodePtr randomTaper(std::mt19937& rng) {
-    std::uniform_real_distribution<double> start(-1.0, 0.0), length(0.3, 2.0), scale(0.3, 2.0);
-    TaperSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
-    s.start = start(rng);
-    s.end = s.start + length(rng);
-    s.scaleStart = scale(rng);
-    s.scaleEnd = scale(rng);
-    return std::make_shared<Taper>(randomChild(rng), s);
-}
-
-NodePtr randomBend(std::mt19937& rng) {
-    std::uniform_real_distribution<double> curvature(-1.5, 1.5), start(-1.0, 0.5), length(0.0, 2.0);
-    BendSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
-    s.direction = randomVec(rng, -1.0, 1.0);
-    s.direction[(static_cast<int>(s.axis) + 1) % 3] += 0.5;  // never along the axis
-    s.curvature = curvature(rng);
-    s.start = start(rng);
-    s.end = s.start + length(rng);
-    return std::make_shared<Bend>(randomChild(rng), s);
-}
+NodePtr randomTwist(std::mt19937& rng) { return test::kindSampling(NodeKind::Twist).make(rng); }
+NodePtr randomTaper(std::mt19937& rng) { return test::kindSampling(NodeKind::Taper).make(rng); }
+NodePtr randomBend(std::mt19937& rng) { return test::kindSampling(NodeKind::Bend).make(rng); }
 
 // A bend toward a coordinate axis, as every tentacle's: its interval takes the frame box alone.
 NodePtr randomAxisAlignedBend(std::mt19937& rng) {
@@ -99,43 +55,12 @@ NodePtr randomAxisAlignedBend(std::mt19937& rng) {
     s.curvature = curvature(rng);
     s.start = start(rng);
     s.end = s.start + length(rng);
-    return std::make_shared<Bend>(randomChild(rng), s);
+    return std::make_shared<Bend>(test::randomWarpChild(rng), s);
 }
 
-const Box3 kGradientRegion{Vec3(-2.5), Vec3(2.5)};
-const Box3 kBoundsRegion{Vec3(-6.0), Vec3(6.0)};
-const Box3 kIntervalRegion{Vec3(-3.0), Vec3(3.0)};
-
-TEST(TwistProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("twist", randomTwist, 101, kGradientRegion);
-}
-TEST(TwistProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("twist", randomTwist, 102, kBoundsRegion);
-}
-TEST(TwistProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("twist", randomTwist, 103, kIntervalRegion);
-}
-TEST(TaperProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("taper", randomTaper, 201, kGradientRegion);
-}
-TEST(TaperProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("taper", randomTaper, 202, kBoundsRegion);
-}
-TEST(TaperProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("taper", randomTaper, 203, kIntervalRegion);
-}
-TEST(BendProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("bend", randomBend, 301, kGradientRegion);
-}
-TEST(BendProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("bend", randomBend, 302, kBoundsRegion);
-}
-TEST(BendProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("bend", randomBend, 303, kIntervalRegion);
-}
 TEST(BendProperties, AxisAlignedIntervalContainsSamples) {
     test::expectIntervalContainsSamples("axis-aligned bend", randomAxisAlignedBend, 304,
-                                        kIntervalRegion);
+                                        test::kindSampling(NodeKind::Bend).intervalRegion);
 }
 
 // Every warp: forward(inverse(p)) == p everywhere (what bounds() relies on).
