@@ -9,11 +9,12 @@
 #include "core/io_error.h"
 #include "exporters/formats/vdb_structure.h"
 #include "pipeline/run/resume.h"
+#include "tests/support/file_stamps.h"
 #include "tests/support/run_blobflow.h"
+#include "tests/support/sanitizer.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -373,17 +374,7 @@ void putU64(std::string& b, size_t at, uint64_t v) { std::memcpy(&b[at], &v, 8);
 /// The shell prefix that bounds the stages' address space to 2 GB (a garbled length would ask
 /// for more). Not under ASan, whose shadow memory takes terabytes of it.
 std::string memoryBound() {
-#if defined(__SANITIZE_ADDRESS__)
-    return "";
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-    return "";
-#else
-    return "ulimit -v 2000000; MALLOC_ARENA_MAX=2 ";
-#endif
-#else
-    return "ulimit -v 2000000; MALLOC_ARENA_MAX=2 ";
-#endif
+    return test::kAddressSanitizer ? "" : "ulimit -v 2000000; MALLOC_ARENA_MAX=2 ";
 }
 
 // Unrecorded files whose structure is garbled below the grid descriptors: the structure check
@@ -671,27 +662,6 @@ TEST_F(DamagedCache, AStaleTemporaryFileIsRemovedByTheNextStageThatWrites) {
     EXPECT_TRUE(fs::exists(file(dead)));
 }
 
-/// Each file of a folder: its inode and modification time, which a file replaced changes.
-std::map<std::string, std::pair<uintmax_t, int64_t>> fileStamps(const fs::path& dir) {
-    std::map<std::string, std::pair<uintmax_t, int64_t>> stamps;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        struct stat st {};
-        if (e.is_regular_file() && ::stat(e.path().c_str(), &st) == 0)
-            stamps[e.path().filename().string()] = {
-                st.st_ino, int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
-    }
-    return stamps;
-}
-
-/// The files of `dir` made or replaced since `before`.
-std::vector<std::string> writtenSince(
-    const fs::path& dir, const std::map<std::string, std::pair<uintmax_t, int64_t>>& before) {
-    std::vector<std::string> written;
-    for (const auto& [name, stamp] : fileStamps(dir))
-        if (!before.count(name) || before.at(name) != stamp) written.push_back(name);
-    return written;
-}
-
 std::string joined(const std::vector<std::string>& names) {
     std::string out;
     for (const std::string& n : names) out += n + " ";
@@ -751,13 +721,13 @@ TEST(DamagedCacheRecords, ASecondExportOrRunOverAnUnchangedFolderWritesNothing) 
     ASSERT_EQ(test::blobflow("run " + scene + " --out " + out + " --quiet", 120).code, 0);
     fs::remove(out + "/ball_clip.0002.usda");  // export remakes it
     ASSERT_EQ(test::blobflow("export " + out + " --quiet", 60).code, 0);
-    auto before = fileStamps(out);
+    auto before = test::fileStamps(out);
     ASSERT_EQ(test::blobflow("export " + out + " --quiet", 60).code, 0);
-    EXPECT_EQ(joined(writtenSince(out, before)), "");
+    EXPECT_EQ(joined(test::writtenSince(out, before)), "");
     const test::Result run = test::blobflow("run " + scene + " --out " + out, 120);
     EXPECT_EQ(run.code, 0) << run.err;
     EXPECT_NE(run.out.find(", 3 kept from an earlier run"), std::string::npos) << run.out;
-    EXPECT_EQ(joined(writtenSince(out, before)), "");
+    EXPECT_EQ(joined(test::writtenSince(out, before)), "");
     // The stages one by one: the records hold each clip export wrote, and the next export
     // keeps them.
     ASSERT_EQ(test::blobflow("levelset " + scene + " --out " + staged + " --quiet", 120).code, 0);
@@ -774,9 +744,9 @@ TEST(DamagedCacheRecords, ASecondExportOrRunOverAnUnchangedFolderWritesNothing) 
         ASSERT_TRUE(listed) << clip << " not on its frame's record";
         EXPECT_EQ(listed->hash, contentHash(readFile(clip)));
     }
-    before = fileStamps(staged);
+    before = test::fileStamps(staged);
     ASSERT_EQ(test::blobflow("export " + staged + " --quiet", 60).code, 0);
-    EXPECT_EQ(joined(writtenSince(staged, before)), "");
+    EXPECT_EQ(joined(test::writtenSince(staged, before)), "");
     // A mesh made anew takes the clip made from the old one off its record, and away.
     ASSERT_EQ(test::blobflow("mesh " + staged + " --adaptivity 0.5 --quiet", 60).code, 0);
     EXPECT_FALSE(fs::exists(staged + "/ball_clip.0002.usda"));
@@ -803,25 +773,24 @@ TEST_F(DamagedCache, FramesOfOtherSettingsAreRefusedUnlessTheWholeFolderIsRemade
         EXPECT_NE(r.err.find("or write to another --out"), std::string::npos) << r.err;
         EXPECT_TRUE(snapshot(mCache) == before) << command << " changed a file of the folder";
     }
-    // Other subdivision levels, the shot's from then on, on part of the frames: refused too.
-    const test::Result subd =
-        test::blobflow("subdivide " + mCache + " --levels 2 --frames 2 --quiet", 60);
-    EXPECT_EQ(subd.code, 2) << subd.err;
-    EXPECT_NE(subd.err.find(mCache + ": error: subdivide_levels 2 where the folder's is 1, and "
-                                     "frames 1, 3 would keep the old"),
-              std::string::npos)
-        << subd.err;
-    EXPECT_TRUE(snapshot(mCache) == before) << "subdivide changed a file of the folder";
-    // Another adaptivity, likewise: refused on part of the meshed frames...
-    const test::Result part =
-        test::blobflow("mesh " + mCache + " --adaptivity 0.5 --frames 2 --quiet", 60);
-    EXPECT_EQ(part.code, 2) << part.err;
-    EXPECT_NE(part.err.find(mCache + ": error: adaptivity 0.5 where the folder's is 0, and frames "
-                                     "1, 3 would keep the old: mesh every frame"),
-              std::string::npos)
-        << part.err;
-    EXPECT_NE(part.err.find("(levelset --out DIR, then mesh DIR)"), std::string::npos) << part.err;
-    EXPECT_TRUE(snapshot(mCache) == before) << "mesh changed a file of the folder";
+    // Other subdivision levels, or another adaptivity, each the shot's from then on, on part of
+    // the frames: refused too, the folder left as it was.
+    const auto refusedOnPart = [&](const std::string& stage, const std::string& option,
+                                   const std::string& message) {
+        const test::Result r =
+            test::blobflow(stage + " " + mCache + " " + option + " --frames 2 --quiet", 60);
+        EXPECT_EQ(r.code, 2) << r.err;
+        EXPECT_NE(r.err.find(mCache + ": error: " + message), std::string::npos) << r.err;
+        EXPECT_TRUE(snapshot(mCache) == before) << stage << " changed a file of the folder";
+        return r.err;
+    };
+    refusedOnPart("subdivide", "--levels 2",
+                  "subdivide_levels 2 where the folder's is 1, and frames 1, 3 would keep the old");
+    const std::string part = refusedOnPart(
+        "mesh", "--adaptivity 0.5",
+        "adaptivity 0.5 where the folder's is 0, and frames 1, 3 would keep the old: mesh every "
+        "frame");
+    EXPECT_NE(part.find("(levelset --out DIR, then mesh DIR)"), std::string::npos) << part;
     // ... taken on every meshed frame, and the folder's from then on: a frame meshed again alone
     // is meshed so.
     const test::Result every = test::blobflow("mesh " + mCache + " --adaptivity 0.5 --quiet", 60);

@@ -4,12 +4,13 @@
 // a random UUID). Random scenes of the tree's nodes and tracks, random edits of their tracks and
 // nodes, each with the frames it must leave kept.
 #include "core/atomic_file.h"
+#include "tests/support/file_stamps.h"
 #include "tests/support/run_blobflow.h"
+#include "tests/support/sanitizer.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/vdb_compare.h"
 
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -25,19 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
-
-/// Whether this build runs under AddressSanitizer (ten times slower: fewer cases there).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAddressSanitizer = true;
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
 
 constexpr int kFps = 24;
 constexpr int kFrames = 8;
@@ -147,20 +135,6 @@ Edit randomEdit(Json& scene, std::mt19937& rng, int kind, double split, bool vel
     }
 }
 
-using Stamps = std::map<std::string, std::pair<uintmax_t, int64_t>>;
-
-/// Each file of a folder with its inode and modification time.
-Stamps stampsOf(const fs::path& dir) {
-    Stamps stamps;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        struct stat st {};
-        if (e.is_regular_file() && ::stat(e.path().c_str(), &st) == 0)
-            stamps[e.path().filename().string()] = {
-                st.st_ino, int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
-    }
-    return stamps;
-}
-
 /// Frame f's own files: NAME.####.vdb, NAME_mesh.####.ply, its clip and its record.
 bool ofFrame(const std::string& file, int f) {
     char tag[16];
@@ -206,7 +180,7 @@ TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndE
     openvdb::initialize();
     std::mt19937 rng(20261224);
     // Each kind of edit once (under AddressSanitizer, ten times slower, the first two).
-    const int cases = kAddressSanitizer ? 2 : 5;
+    const int cases = test::kAddressSanitizer ? 2 : 5;
     for (int k = 0; k < cases; ++k) {
         const test::ScratchDir dir("edit_resume");
         const double split = (2 + int(rng() % 4) + 0.5) / kFps;  // between two frames
@@ -220,13 +194,13 @@ TEST(EditedScene, KeepsTheFramesAnEditLeavesAndEqualsAFreshRunOnRandomScenesAndE
         const std::string context =
             "case " + std::to_string(k) + ", " + edit.what + ":\n" + scene.dump(2);
         writeFileAtomically(path, scene.dump(2));
-        const Stamps before = stampsOf(out);
+        const test::FileStamps before = test::fileStamps(out);
         const test::Result again = test::blobflow("run " + path + " --out " + out);
         ASSERT_EQ(again.code, 0) << again.err << context;
         EXPECT_NE(again.out.find(runFramesLine(edit.kept.size())), std::string::npos)
             << again.out << context;
         // A kept frame's files are not written again.
-        const Stamps after = stampsOf(out);
+        const test::FileStamps after = test::fileStamps(out);
         for (const auto& [file, stamp] : before)
             for (int f : edit.kept)
                 if (ofFrame(file, f)) {

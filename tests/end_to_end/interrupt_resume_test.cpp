@@ -11,6 +11,7 @@
 #include "exporters/formats/vdb.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/interrupt.h"
+#include "tests/support/sanitizer.h"
 #include "tests/support/scratch_dir.h"
 
 #include <fcntl.h>
@@ -40,20 +41,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-/// Whether this build runs under AddressSanitizer (ten times slower: the real job's fault runs
-/// are left to the optimized build).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAddressSanitizer = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr bool kAddressSanitizer = true;
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
-#else
-constexpr bool kAddressSanitizer = false;
-#endif
 
 /// Ten frames of two blobs that meet, quick enough for a test, slow enough to interrupt.
 constexpr const char* kScene = R"({
@@ -365,7 +352,8 @@ TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAn
 // quality, 228 frames, about seven of its runs (some 3 minutes on 2 cores). Under AddressSanitizer
 // it would take ten times that: the optimized build runs it.
 TEST(FaultRun, TenSigkillsOnTheDefaultShotLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
-    if (kAddressSanitizer) GTEST_SKIP() << "the whole default shot is run by the optimized build";
+    if (test::kAddressSanitizer)
+        GTEST_SKIP() << "the whole default shot is run by the optimized build";
     openvdb::initialize();
     test::ScratchDir scratch;
     expectTenSigkillsLeaveTheUninterruptedOutputs(
@@ -447,7 +435,8 @@ TEST_F(InterruptResume, AFullDiskStopsWithExit3AndTheSameCommandCompletesOnceSpa
 // The same in the middle of a final-quality span of the default shot (4 frames, some 140 MB;
 // the optimized build runs it, the 10-frame one runs under AddressSanitizer too).
 TEST(FaultRun, AFullDiskInAFinalSpanOfTheDefaultShotStopsWithExit3AndCompletesOnceSpaceIsFreed) {
-    if (kAddressSanitizer) GTEST_SKIP() << "the default shot's span is run by the optimized build";
+    if (test::kAddressSanitizer)
+        GTEST_SKIP() << "the default shot's span is run by the optimized build";
     openvdb::initialize();
     test::ScratchDir scratch;
     expectAFullDiskStopsAndTheSameCommandCompletes(

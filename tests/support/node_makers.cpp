@@ -77,9 +77,9 @@ NodePtr randomBend(std::mt19937& rng) {
 NodePtr randomTransform(std::mt19937& rng) {
     const Vec3 s(uniform(rng, 0.5, 2.0), uniform(rng, 0.5, 2.0), uniform(rng, 0.5, 2.0));
     return std::make_shared<AffineTransform>(
-        randomBlob(rng), AffineTransform::compose(randomVec(rng, -0.5, 0.5),
-                                                   randomVec(rng, -1, 1) + Vec3(0.01),
-                                                   uniform(rng, -180, 180), s));
+        randomBlob(rng),
+        AffineTransform::compose(randomVec(rng, -0.5, 0.5), randomVec(rng, -1, 1) + Vec3(0.01),
+                                 uniform(rng, -180, 180), s));
 }
 
 NodePtr randomControlledBlend(std::mt19937& rng) {
@@ -117,8 +117,8 @@ NodePtr randomRefinement(std::mt19937& rng) {
     bend.scalars["curvature"] = uniform(rng, -1.0, 1.0);
     bend.scalars["start"] = 0.0;
     bend.scalars["end"] = 1.0;
-    const NodePtr column = std::make_shared<SegmentPrimitive>(Vec3(0, -0.5, 0), Vec3(0, 1.5, 0),
-                                                              WyvillSoft{0.6, 1.0});
+    const NodePtr column =
+        std::make_shared<SegmentPrimitive>(Vec3(0, -0.5, 0), Vec3(0, 1.5, 0), WyvillSoft{0.6, 1.0});
     const NodePtr global = builtinNodeRegistry().find("bend")->build(bend, {column});
     std::vector<NodePtr> details;
     for (int i = 0; i < 3; ++i) {
@@ -187,7 +187,8 @@ std::vector<NodePtr> randomBlobs(std::mt19937& rng, int count) {
 
 NodePtr randomWarpChild(std::mt19937& rng) {
     if (rng() % 3) return randomBlob(rng, 1.3);
-    return std::make_shared<SumBlend>(std::vector<NodePtr>{randomBlob(rng, 1.3), randomBlob(rng, 1.3)});
+    return std::make_shared<SumBlend>(
+        std::vector<NodePtr>{randomBlob(rng, 1.3), randomBlob(rng, 1.3)});
 }
 
 NodePtr randomPrimitiveOf(NodeKind kind, std::mt19937& r, KernelKind kernel) {
@@ -243,9 +244,8 @@ KindSampling kindSampling(NodeKind kind) {
         case NodeKind::Disc:
         case NodeKind::Cylinder:
         case NodeKind::Cone:
-            return withMaker([kind](std::mt19937& r) {
-                return randomPrimitiveOf(kind, r, KernelKind::Wyvill);
-            });
+            return withMaker(
+                [kind](std::mt19937& r) { return randomPrimitiveOf(kind, r, KernelKind::Wyvill); });
         case NodeKind::Blend:
             return withMaker([](std::mt19937& r) -> NodePtr {
                 return std::make_shared<SumBlend>(randomBlobs(r, 3));

@@ -53,6 +53,10 @@ inline std::string gridDifference(const openvdb::GridBase& a, const openvdb::Gri
         return detail::gridValueDifference<openvdb::FloatGrid>(a, b);
     if (a.isType<openvdb::Vec3SGrid>())
         return detail::gridValueDifference<openvdb::Vec3SGrid>(a, b);
+    if (a.isType<openvdb::DoubleGrid>())
+        return detail::gridValueDifference<openvdb::DoubleGrid>(a, b);
+    if (a.isType<openvdb::Int32Grid>())
+        return detail::gridValueDifference<openvdb::Int32Grid>(a, b);
     if (a.isType<openvdb::BoolGrid>()) return detail::gridValueDifference<openvdb::BoolGrid>(a, b);
     return "grid type " + a.type() + " is not compared";
 }

@@ -4,6 +4,8 @@
 # packages missing (`scripts/setup.sh --test` installs them). `ctest -L slurm` runs it alone.
 add_executable(vdb_equal vdb_equal.cpp)
 target_link_libraries(vdb_equal PRIVATE OpenVDB::openvdb blobflow_warnings)
+# The tests' VDB comparison is header-only and needs OpenVDB alone: its include root, not its library.
+target_include_directories(vdb_equal PRIVATE ${PROJECT_BINARY_DIR}/layers/blobflow_test_support)
 
 add_test(NAME slurm.JobArrayEqualsOneProcess
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/job_array_test.sh
