@@ -9,6 +9,7 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/operators/operators.h"
+#include "tests/support/expect_value_error.h"
 #include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
@@ -25,16 +26,6 @@ namespace {
 using test::randomVec;
 
 constexpr double kPi = 3.14159265358979323846;
-
-template <class F>
-void expectValueError(F f, const std::string& fragment) {
-    try {
-        f();
-        ADD_FAILURE() << "expected a ValueError containing \"" << fragment << "\"";
-    } catch (const ValueError& e) {
-        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-}
 
 NodePtr blob(const Vec3& c, double radius = 1.0, double strength = 1.0) {
     return std::make_shared<PointPrimitive>(c, WyvillSoft{radius, strength});
@@ -136,10 +127,10 @@ TEST(SuperBlend, NoOverflowForHugeExponentsAndStrengths) {
 
 TEST(SuperBlend, RefusesExponentsBelowOne) {
     const std::vector<NodePtr> c{blob(Vec3(0.0))};
-    expectValueError([&] { SuperBlend(c, 0.5); },
-                     "super_blend: n must be a finite number >= 1, got 0.5");
-    expectValueError([&] { SuperBlend(c, std::nan("")); }, "n must be a finite number >= 1");
-    expectValueError([&] { SuperBlend({}, 2.0); }, "at least one child");
+    test::expectValueError([&] { SuperBlend(c, 0.5); },
+                           "super_blend: n must be a finite number >= 1, got 0.5");
+    test::expectValueError([&] { SuperBlend(c, std::nan("")); }, "n must be a finite number >= 1");
+    test::expectValueError([&] { SuperBlend({}, 2.0); }, "at least one child");
 }
 
 TEST(SuperBlend, IsRegistered) {
@@ -267,41 +258,41 @@ TEST(BlendMaterial, UnlinkedGroupsKeepTheirOwnMaterial) {
 
 TEST(ControlledBlend, RefusesBadGraphs) {
     const std::vector<NodePtr> c{blob(Vec3(0.0)), blob(Vec3(1.0)), blob(Vec3(2.0))};
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 5}});
         },
         "blend graph link 1 (1, 5) names group 5, but there are 3 groups (0 to 2)");
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{2, 2}});
         },
         "blend graph link 0 (2, 2) links group 2 to itself");
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 0}});
         },
         "blend graph link 1 (1, 0) repeats an earlier link");
-    expectValueError([&] { ControlledBlend({}, {}); }, "at least one child");
+    test::expectValueError([&] { ControlledBlend({}, {}); }, "at least one child");
 }
 
 TEST(ControlledBlend, RefusesCycles) {
     std::vector<NodePtr> c;
     for (int i = 0; i < 5; ++i) c.push_back(blob(Vec3(i, 0, 0)));
     // A triangle: "blend with each other" is a `blend` child, not a cycle.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}});
         },
         "blend graph link 2 (2, 0) closes a cycle (0 - 1 - 2 - 0)");
     // A longer cycle, closed by the last link, after a pendant.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 4}, {4, 3}, {2, 3}, {3, 0}});
         },
         "blend graph link 4 (3, 0) closes a cycle (0 - 1 - 4 - 3 - 0)");
     // The creature scene's old graph: body and star each linked to two tentacles.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 4}, {0, 2}, {2, 4}});
         },

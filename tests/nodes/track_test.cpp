@@ -328,13 +328,18 @@ TEST(Remap, OffsetScaleClampLoopAndPingPong) {
     EXPECT_THROW(RemapTrack<double>(ramp, 0.0, 0.0, RemapMode::None, 0, 0), ValueError);
 }
 
-TEST(FollowPath, OrientsAlongTheTangentWithUp) {
-    // A helix: tangent and position known in closed form.
+/// A level quarter circle of radius 1 over [0, 1] s (an exact rational curve): its tangent and
+/// position are known in closed form.
+std::shared_ptr<CurveTrack<Vec3>> quarterCircle() {
     const double s = std::sqrt(2.0) / 2.0;
-    auto circle = std::make_shared<CurveTrack<Vec3>>(
+    return std::make_shared<CurveTrack<Vec3>>(
         NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
                          {0, 0, 0, 1, 1, 1}),
         0.0, 1.0, TrackKind::Nurbs);
+}
+
+TEST(FollowPath, OrientsAlongTheTangentWithUp) {
+    const auto circle = quarterCircle();
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     for (double t = 0.0; t <= 1.0; t += 0.05) {
         const Mat4 m = follow.at(t);
@@ -349,11 +354,7 @@ TEST(FollowPath, OrientsAlongTheTangentWithUp) {
 TEST(FollowPath, KeepsItsHeadingLongAfterThePathStops) {
     // A quarter circle over [0, 1] s, then standing still: the heading stays the end tangent's
     // (the star of the escape scene turned about when its path ended before this).
-    const double s = std::sqrt(2.0) / 2.0;
-    auto circle = std::make_shared<CurveTrack<Vec3>>(
-        NurbsCurve<Vec3>(2, {Vec3(1, 0, 0), Vec3(1, 0, -1), Vec3(0, 0, -1)}, {1.0, s, 1.0},
-                         {0, 0, 0, 1, 1, 1}),
-        0.0, 1.0, TrackKind::Nurbs);
+    const auto circle = quarterCircle();
     const FollowPathTrack follow(circle, Vec3(0, 1, 0), 0);
     const Vec3 end = glm::normalize(circle->derivative(1.0 - 1e-9));
     for (double t : {1.0, 1.001, 1.1, 2.0, 10.0, 50.0}) {

@@ -8,6 +8,7 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/operators/operators.h"
+#include "tests/support/expect_value_error.h"
 #include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
@@ -23,17 +24,6 @@ namespace {
 using test::randomVec;
 
 constexpr double kPi = 3.14159265358979323846;
-
-// Runs f and expects a ValueError whose message contains `fragment`.
-template <class F>
-void expectValueError(F f, const std::string& fragment) {
-    try {
-        f();
-        ADD_FAILURE() << "expected a ValueError containing \"" << fragment << "\"";
-    } catch (const ValueError& e) {
-        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-}
 
 // ---- random scenes for the property tests ----------------------------------------------------
 
@@ -225,15 +215,16 @@ TEST(Taper, RefusesBadSettings) {
     const NodePtr blob = std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0});
     TaperSettings s;
     s.end = s.start;
-    expectValueError([&] { Taper(blob, s); }, "taper end (0 m) must be greater than start (0 m)");
+    test::expectValueError([&] { Taper(blob, s); },
+                           "taper end (0 m) must be greater than start (0 m)");
     s = TaperSettings{};
     s.scaleEnd = 0.0;
-    expectValueError([&] { Taper(blob, s); },
-                     "taper: scale_end must be a finite number > 0, got 0");
+    test::expectValueError([&] { Taper(blob, s); },
+                           "taper: scale_end must be a finite number > 0, got 0");
     s = TaperSettings{};
     s.scaleStart = -1.0;
-    expectValueError([&] { Taper(blob, s); },
-                     "taper: scale_start must be a finite number > 0, got -1");
+    test::expectValueError([&] { Taper(blob, s); },
+                           "taper: scale_start must be a finite number > 0, got -1");
 }
 
 // ---- bend ------------------------------------------------------------------------------------
@@ -367,15 +358,16 @@ TEST(Bend, RefusesBadSettings) {
     const NodePtr blob = std::make_shared<PointPrimitive>(Vec3(0.0), WyvillSoft{1.0, 1.0});
     BendSettings s;
     s.direction = Vec3(0.0, 2.0, 0.0);
-    expectValueError([&] { Bend(blob, s); }, "has no part perpendicular to the bent axis");
+    test::expectValueError([&] { Bend(blob, s); }, "has no part perpendicular to the bent axis");
     s = BendSettings{};
     s.start = 1.0;
     s.end = 0.5;
-    expectValueError([&] { Bend(blob, s); }, "bend end (0.5 m) must not be less than start (1 m)");
+    test::expectValueError([&] { Bend(blob, s); },
+                           "bend end (0.5 m) must not be less than start (1 m)");
     s = BendSettings{};
     s.curvature = -4.0;
     s.end = 2.0;
-    expectValueError([&] { Bend(blob, s); }, "exceeds one turn (360 degrees)");
+    test::expectValueError([&] { Bend(blob, s); }, "exceeds one turn (360 degrees)");
 }
 
 // ---- materials -------------------------------------------------------------------------------
@@ -459,9 +451,9 @@ TEST(WarpRegistry, BuildsFromParameters) {
     v.scalars["curvature"] = 1.0;
     EXPECT_STREQ(r.find("bend")->build(v, {blob})->typeName(), "bend");
     v.choices["axis"] = "x";  // the default direction (1, 0, 0) lies along x
-    expectValueError([&] { r.find("bend")->build(v, {blob}); }, "no part perpendicular");
+    test::expectValueError([&] { r.find("bend")->build(v, {blob}); }, "no part perpendicular");
     v.choices["axis"] = "w";
-    expectValueError([&] { r.find("bend")->build(v, {blob}); }, "unknown axis \"w\"");
+    test::expectValueError([&] { r.find("bend")->build(v, {blob}); }, "unknown axis \"w\"");
 }
 
 }  // namespace

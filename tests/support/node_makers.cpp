@@ -41,20 +41,23 @@ FieldKernel randomKernel(std::mt19937& rng, KernelKind kind) {
 
 // ---- operators --------------------------------------------------------------------------------
 
-Axis randomAxis(std::mt19937& rng) { return static_cast<Axis>(rng() % 3); }
+/// A warp's settings with a random axis and centre, the rest at their defaults.
+template <class Settings>
+Settings randomWarpFrame(std::mt19937& rng) {
+    Settings s;
+    s.axis = static_cast<Axis>(rng() % 3);
+    s.center = randomVec(rng, -0.5, 0.5);
+    return s;
+}
 
 NodePtr randomTwist(std::mt19937& rng) {
-    TwistSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
+    auto s = randomWarpFrame<TwistSettings>(rng);
     s.rateDegreesPerMetre = uniform(rng, -180.0, 180.0);
     return std::make_shared<Twist>(randomWarpChild(rng), s);
 }
 
 NodePtr randomTaper(std::mt19937& rng) {
-    TaperSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
+    auto s = randomWarpFrame<TaperSettings>(rng);
     s.start = uniform(rng, -1.0, 0.0);
     s.end = s.start + uniform(rng, 0.3, 2.0);
     s.scaleStart = uniform(rng, 0.3, 2.0);
@@ -63,9 +66,7 @@ NodePtr randomTaper(std::mt19937& rng) {
 }
 
 NodePtr randomBend(std::mt19937& rng) {
-    BendSettings s;
-    s.axis = randomAxis(rng);
-    s.center = randomVec(rng, -0.5, 0.5);
+    auto s = randomWarpFrame<BendSettings>(rng);
     s.direction = randomVec(rng, -1.0, 1.0);
     s.direction[(static_cast<int>(s.axis) + 1) % 3] += 0.5;  // never along the axis
     s.curvature = uniform(rng, -1.5, 1.5);

@@ -22,6 +22,13 @@ inline Vec3 randomVec(std::mt19937& rng, double lo, double hi) {
     return {u(rng), u(rng), u(rng)};
 }
 
+/// A uniformly random point of a box.
+inline Vec3 randomPointIn(std::mt19937& rng, const Box3& box) {
+    std::uniform_real_distribution<double> ux(box.lo.x, box.hi.x), uy(box.lo.y, box.hi.y),
+        uz(box.lo.z, box.hi.z);
+    return {ux(rng), uy(rng), uz(rng)};
+}
+
 /// Compares gradient() with central differences at random points of `region` over `trees`
 /// random nodes. Points where the field has a kink (CSG, support edges) are skipped: there two
 /// difference steps disagree. Expects at least `minChecked` smooth points.
@@ -33,9 +40,7 @@ inline void expectGradientMatchesDifferences(const std::string& name, const Node
     for (int tree = 0; tree < trees; ++tree) {
         const NodePtr node = make(rng);
         for (int i = 0; i < points; ++i) {
-            std::uniform_real_distribution<double> ux(region.lo.x, region.hi.x),
-                uy(region.lo.y, region.hi.y), uz(region.lo.z, region.hi.z);
-            const Vec3 p(ux(rng), uy(rng), uz(rng));
+            const Vec3 p = randomPointIn(rng, region);
             auto difference = [&](double h) {
                 Vec3 d;
                 for (int a = 0; a < 3; ++a) {
@@ -65,9 +70,7 @@ inline void expectZeroOutsideBounds(const std::string& name, const NodeMaker& ma
         const NodePtr node = make(rng);
         const Box3 b = node->bounds();
         for (int i = 0; i < points; ++i) {
-            std::uniform_real_distribution<double> ux(region.lo.x, region.hi.x),
-                uy(region.lo.y, region.hi.y), uz(region.lo.z, region.hi.z);
-            const Vec3 p(ux(rng), uy(rng), uz(rng));
+            const Vec3 p = randomPointIn(rng, region);
             if (!b.empty() && b.contains(p)) continue;
             EXPECT_EQ(node->value(p), 0.0) << name << " outside its bounds";
             ++outside;
@@ -86,16 +89,12 @@ inline void expectIntervalContainsSamples(const std::string& name, const NodeMak
     for (int tree = 0; tree < trees; ++tree) {
         const NodePtr node = make(rng);
         for (int box = 0; box < boxes; ++box) {
-            std::uniform_real_distribution<double> ux(region.lo.x, region.hi.x),
-                uy(region.lo.y, region.hi.y), uz(region.lo.z, region.hi.z);
-            const Vec3 lo(ux(rng), uy(rng), uz(rng));
+            const Vec3 lo = randomPointIn(rng, region);
             const Box3 b{lo, lo + Vec3(side(rng), side(rng), side(rng))};
             const Interval range = node->interval(b);
             ASSERT_LE(range.lo, range.hi) << name;
             for (int i = 0; i < points; ++i) {
-                std::uniform_real_distribution<double> px(b.lo.x, b.hi.x), py(b.lo.y, b.hi.y),
-                    pz(b.lo.z, b.hi.z);
-                const Vec3 p = i < 8 ? b.corner(i) : Vec3(px(rng), py(rng), pz(rng));
+                const Vec3 p = i < 8 ? b.corner(i) : randomPointIn(rng, b);
                 const double v = node->value(p);
                 EXPECT_GE(v, range.lo - 1e-12) << name;
                 EXPECT_LE(v, range.hi + 1e-12) << name;
