@@ -3,11 +3,14 @@
 #include "core/config_error.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
+#include "tests/support/refused_scene.h"
 
 #include <gtest/gtest.h>
 
 namespace blobflow {
 namespace {
+
+const auto refuse = test::refusedScene;
 
 std::string graph(const std::string& type, const std::string& links) {
     return R"({"name": "g", "frames": {"start": 1, "end": 2}, "voxel_size": 0.02,
@@ -23,16 +26,6 @@ double volume(const std::string& text) {
     LevelSetSettings ls;
     ls.voxelSize = s.voxelSize;
     return levelSetInsideVolume(*buildLevelSet(*s.root.pose(0.0), ls));
-}
-
-std::vector<Diagnostic> refuse(const std::string& text) {
-    try {
-        parseScene(text, "bad.json");
-    } catch (const ConfigError& e) {
-        return e.diagnostics();
-    }
-    ADD_FAILURE() << "accepted";
-    return {};
 }
 
 TEST(ControlledBlend, UnlinkedGroupsTouchWithoutABulge) {

@@ -3,11 +3,15 @@
 #include "core/config_error.h"
 #include "core/value_error.h"
 #include "nodes/operators/builtin_nodes.h"
+#include "tests/support/refused_scene.h"
 
 #include <gtest/gtest.h>
 
 namespace blobflow {
 namespace {
+
+using test::hasDiagnostic;
+const auto refuse = test::refusedScene;
 
 const char* kMinimal = R"({
   // a comment
@@ -15,26 +19,6 @@ const char* kMinimal = R"({
   "tree": {"type": "point", "radius": 1.0,
            "center": {"track": "linear", "keys": [[0, [0, 0, 0]], [0.2, [1, 0, 0]]]}}
 })";
-
-/// The diagnostics of a scene that must be refused.
-std::vector<Diagnostic> refuse(const std::string& text) {
-    try {
-        parseScene(text, "bad.json");
-    } catch (const ConfigError& e) {
-        return e.diagnostics();
-    }
-    ADD_FAILURE() << "scene was accepted:\n" << text;
-    return {};
-}
-
-bool hasDiagnostic(const std::vector<Diagnostic>& ds, const std::string& pointer,
-                   const std::string& fragment) {
-    for (const Diagnostic& d : ds)
-        if (d.file == "bad.json" && d.pointer == pointer &&
-            d.message.find(fragment) != std::string::npos)
-            return true;
-    return false;
-}
 
 std::string withTree(const std::string& tree) {
     return R"({"name": "x", "frames": {"start": 1, "end": 2}, "voxel_size": 0.1, "tree": )" + tree +

@@ -5,6 +5,7 @@
 #include "nodes/tracks/track_kinds.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/tools/track_table.h"
+#include "tests/support/refused_scene.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -17,6 +18,9 @@
 namespace blobflow {
 namespace {
 
+const auto has = test::hasDiagnostic;
+const auto refuse = test::refusedScene;
+
 std::string sceneWith(const std::string& tracks, const std::string& center,
                       const std::string& radius = "0.5") {
     return R"({"name": "t", "fps": 10, "frames": {"start": 1, "end": 21}, "voxel_size": 0.1,
@@ -25,25 +29,6 @@ std::string sceneWith(const std::string& tracks, const std::string& center,
                "tree": {"type": "transform", "children": [
                  {"type": "point", "center": )" +
            center + R"(, "radius": )" + radius + R"(}]}})";
-}
-
-std::vector<Diagnostic> refuse(const std::string& text) {
-    try {
-        parseScene(text, "bad.json");
-    } catch (const ConfigError& e) {
-        return e.diagnostics();
-    }
-    ADD_FAILURE() << "accepted:\n" << text;
-    return {};
-}
-
-bool has(const std::vector<Diagnostic>& ds, const std::string& pointer, const std::string& text) {
-    for (const Diagnostic& d : ds)
-        if (d.pointer == pointer && d.message.find(text) != std::string::npos) return true;
-    std::string all;
-    for (const Diagnostic& d : ds) all += d.format() + "\n";
-    ADD_FAILURE() << "no diagnostic at " << pointer << " with \"" << text << "\"; got:\n" << all;
-    return false;
 }
 
 const char* kCenter = "/tree/children/0/center";
