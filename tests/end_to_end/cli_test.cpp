@@ -30,6 +30,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <regex>
@@ -45,6 +46,17 @@ constexpr double kPi = 3.14159265358979323846;
 
 using test::blobflow;
 using test::Result;
+
+/// Runs the stages one by one (levelset, mesh, subdivide, export) of `scene` into `dir`, and
+/// expects each of `files` there with the bytes `run` wrote into `runDir`.
+void expectStagesWriteWhatRunWrote(const std::string& scene, const std::string& dir,
+                                   const std::string& runDir,
+                                   std::initializer_list<const char*> files) {
+    ASSERT_EQ(blobflow("levelset " + scene + " --out " + dir).code, 0);
+    for (const char* stage : {"mesh ", "subdivide ", "export "})
+        ASSERT_EQ(blobflow(stage + dir).code, 0) << stage;
+    for (const char* f : files) EXPECT_EQ(readFile(dir + "/" + f), readFile(runDir + "/" + f)) << f;
+}
 
 std::string writeScene(const fs::path& dir, const std::string& file, const std::string& text) {
     const std::string path = (dir / file).string();
@@ -221,13 +233,9 @@ TEST_F(EndToEnd, ObjMeshCachesOnRequestHoldTheSameMeshes) {
 TEST_F(EndToEnd, StagesOneByOneGiveTheSameOutputsAsRun) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const std::string d = (sRoot / "stages").string();
-    ASSERT_EQ(blobflow("levelset " + sScene + " --out " + d).code, 0);
-    ASSERT_EQ(blobflow("mesh " + d).code, 0);
-    ASSERT_EQ(blobflow("subdivide " + d).code, 0);
-    ASSERT_EQ(blobflow("export " + d).code, 0);
-    for (const char* f :
-         {"ball_mesh.0002.ply", "ball_clip.0003.usda", "ball.glb", "ball.usda", "blobflow.json"})
-        EXPECT_EQ(readFile(d + "/" + f), readFile((sRoot / "run" / f).string())) << f;
+    expectStagesWriteWhatRunWrote(
+        sScene, d, (sRoot / "run").string(),
+        {"ball_mesh.0002.ply", "ball_clip.0003.usda", "ball.glb", "ball.usda", "blobflow.json"});
     // The subdivide stage's cache is what `run` remakes from the mesh, exactly.
     const Mesh staged = readMeshCache(d + "/ball_subd.0003.ply");
     const Mesh remade = subdividedCache((sRoot / "run" / "ball_mesh.0003.ply").string());
@@ -349,13 +357,9 @@ TEST(UvEndToEnd, RunCarriesUvsIntoEveryOutputAndTheStagesAgree) {
 
     // The stages one by one write the same files (uvs come from the grid in both; the caches
     // hold uvs and colours exactly).
-    ASSERT_EQ(blobflow("levelset " + scene + " --out " + stages).code, 0);
-    ASSERT_EQ(blobflow("mesh " + stages).code, 0);
-    ASSERT_EQ(blobflow("subdivide " + stages).code, 0);
-    ASSERT_EQ(blobflow("export " + stages).code, 0);
-    for (const char* f :
-         {"col_mesh.0002.ply", "col_clip.0001.usda", "col.glb", "col.usda", "blobflow.json"})
-        EXPECT_EQ(readFile(stages + "/" + f), readFile(run + "/" + f)) << f;
+    expectStagesWriteWhatRunWrote(
+        scene, stages, run,
+        {"col_mesh.0002.ply", "col_clip.0001.usda", "col.glb", "col.usda", "blobflow.json"});
     const VdbFrame other = readVdbFrame(stages + "/col.0002.vdb");
     ASSERT_TRUE(other.uv);
     ASSERT_EQ(other.uv->activeVoxelCount(), vdb.uv->activeVoxelCount());
