@@ -21,6 +21,7 @@
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "tests/support/glb_reader.h"
+#include "tests/support/mesh_equal.h"
 #include "tests/support/scratch_dir.h"
 
 namespace blobflow {
@@ -267,11 +268,7 @@ TEST(Gltf, UncompressedRoundTripsExactly) {
         const Mesh expected = triangulated(frames[f].mesh);
         const Mesh& out = file.frames[f].mesh;
         EXPECT_FALSE(file.frames[f].draco);
-        EXPECT_EQ(out.positions, expected.positions);
-        EXPECT_EQ(out.normals, expected.normals);
-        EXPECT_EQ(out.colors, expected.colors);
-        EXPECT_EQ(out.faceVertexCounts, expected.faceVertexCounts);
-        EXPECT_EQ(out.faceVertexIndices, expected.faceVertexIndices);
+        test::expectSameMesh(out, expected);
     }
     // The uncompressed form is what other loaders (and the Khronos validator) can check.
     EXPECT_EQ(test::tinygltfLoadError(path), "");

@@ -7,6 +7,7 @@
 #include "nodes/fields/primitives.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
+#include "tests/support/mesh_equal.h"
 #include "tests/support/scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -156,11 +157,7 @@ TEST(Obj, RoundTripKeepsEveryFloat) {
     const std::string path = (dir / "m.0001.obj").string();
     writeObj(path, mesh);
     const Mesh back = readObj(path);
-    EXPECT_EQ(back.positions, mesh.positions);
-    EXPECT_EQ(back.normals, mesh.normals);
-    EXPECT_EQ(back.colors, mesh.colors);
-    EXPECT_EQ(back.faceVertexCounts, mesh.faceVertexCounts);
-    EXPECT_EQ(back.faceVertexIndices, mesh.faceVertexIndices);
+    test::expectSameMesh(back, mesh);
 }
 
 TEST(Obj, FaceGroupsRoundTripAsGLines) {

@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "pipeline/stages/check.h"
+#include "tests/support/mesh_equal.h"
 
 namespace blobflow {
 namespace {
@@ -209,11 +210,7 @@ TEST(Subdivide, ZeroLevelsReturnsTheSameMesh) {
     m.colors.assign(m.positions.size(), glm::vec3(1.0f, 0.5f, 0.0f));
     computeVertexNormals(m);
     const Mesh out = subdivided(m, 0);
-    EXPECT_EQ(out.positions, m.positions);
-    EXPECT_EQ(out.normals, m.normals);
-    EXPECT_EQ(out.colors, m.colors);
-    EXPECT_EQ(out.faceVertexCounts, m.faceVertexCounts);
-    EXPECT_EQ(out.faceVertexIndices, m.faceVertexIndices);
+    test::expectSameMesh(out, m);
 }
 
 TEST(Subdivide, RejectsBadLevelsAndInvalidMeshes) {
