@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <glm/geometric.hpp>
 #include <random>
 #include <set>
@@ -330,27 +331,21 @@ TEST(Gltf, BadSettingsAndFramesThrowInvalidArgument) {
         EXPECT_THROW(writeAnimatedGlb(path, frames, s), std::invalid_argument);
     };
     const std::vector<GltfFrame> ok = threeFrames();
-    GltfSettings s = settings(true);
-    s.positionBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.positionBits = 31;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.normalBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.colorBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.dracoSpeed = 11;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.frameDurationSeconds = 0.0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.sceneName.clear();
-    expectInvalid(ok, s);
+    // Each a setting out of its range, the others valid.
+    const std::vector<std::function<void(GltfSettings&)>> outOfRange = {
+        [](GltfSettings& s) { s.positionBits = 0; },
+        [](GltfSettings& s) { s.positionBits = 31; },
+        [](GltfSettings& s) { s.normalBits = 0; },
+        [](GltfSettings& s) { s.colorBits = 0; },
+        [](GltfSettings& s) { s.dracoSpeed = 11; },
+        [](GltfSettings& s) { s.frameDurationSeconds = 0.0; },
+        [](GltfSettings& s) { s.sceneName.clear(); },
+    };
+    for (const auto& spoil : outOfRange) {
+        GltfSettings s = settings(true);
+        spoil(s);
+        expectInvalid(ok, s);
+    }
 
     expectInvalid({}, settings(true));
     std::vector<GltfFrame> frames = threeFrames();

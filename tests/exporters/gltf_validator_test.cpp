@@ -51,20 +51,20 @@ void runScene(const test::ScratchDir& dir, bool draco, bool perFrame = false) {
               0);
 }
 
-TEST(GltfValidator, DracoGlbHasNoErrorsOrWarnings) {
+/// The validator's report on the scene's .glb, with or without Draco: no error, no warning.
+nlohmann::json cleanReport(bool draco) {
     const test::ScratchDir dir;
-    runScene(dir, true);
+    runScene(dir, draco);
     const auto report = validate(dir / "out/s.glb", dir);
     EXPECT_EQ(report["errors"], 0) << report.dump(2);
     EXPECT_EQ(report["warnings"], 0) << report.dump(2);
+    return report;
 }
 
+TEST(GltfValidator, DracoGlbHasNoErrorsOrWarnings) { cleanReport(true); }
+
 TEST(GltfValidator, UncompressedGlbHasNoErrorsOrWarnings) {
-    const test::ScratchDir dir;
-    runScene(dir, false);
-    const auto report = validate(dir / "out/s.glb", dir);
-    EXPECT_EQ(report["errors"], 0) << report.dump(2);
-    EXPECT_EQ(report["warnings"], 0) << report.dump(2);
+    const auto report = cleanReport(false);
     EXPECT_EQ(report["infos"], 0) << report.dump(2);  // nothing unused, nothing unsupported
 }
 
