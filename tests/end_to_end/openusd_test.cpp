@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "core/atomic_file.h"
+#include "tests/support/pair_scene.h"
 #include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 #include "tests/support/usda_parser.h"
@@ -30,17 +31,7 @@ protected:
     static void SetUpTestSuite() {
         sScratch = std::make_unique<test::ScratchDir>("openusd");
         const fs::path d = sScratch->path();
-        const std::string presets = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/presets/";
-        // The anemone and the star coming closer, 3 frames, coarse voxels: quick.
-        std::ofstream(d / "pair.json") << R"({
-          "name": "pair", "fps": 4, "frames": {"start": 1, "end": 3}, "voxel_size": 0.004,
-          "subdivide": {"levels": 0}, "outputs": {"gltf": false},
-          "anemone": {"preset": ")" + presets +
-                                              R"(stomphia_coccinea.json"},
-          "starfish": {"preset": ")" + presets +
-                                              R"(dermasterias_imbricata.json",
-                       "path": {"track": "linear", "keys": [[0, [0.2, 0, 0.06]], [0.5, [0.128, 0, 0]]]}}
-        })";
+        std::ofstream(d / "pair.json") << test::pairScene(R"("outputs": {"gltf": false},)");
         sRun = test::blobflow("run " + (d / "pair.json").string() + " --out " +
                               (d / "run").string() + " --quiet");
         if (sRun.code != 0) return;

@@ -16,6 +16,7 @@
 #include "exporters/pictures/png.h"
 #include "pipeline/tools/preview.h"
 #include "tests/support/glb_reader.h"
+#include "tests/support/pair_scene.h"
 #include "tests/support/run_blobflow.h"
 #include "tests/support/scratch_dir.h"
 
@@ -47,17 +48,8 @@ protected:
     static void SetUpTestSuite() {
         sScratch = std::make_unique<test::ScratchDir>("viewer");
         const fs::path d = sScratch->path();
-        const std::string presets = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/presets/";
-        // The anemone with the star coming closer, 3 frames, coarse voxels: quick.
-        std::ofstream(d / "pair.json") << R"({
-          "name": "pair", "fps": 4, "frames": {"start": 1, "end": 3}, "voxel_size": 0.004,
-          "subdivide": {"levels": 0}, "outputs": {"usd": false}, "subject": "anemone",
-          "anemone": {"preset": ")" + presets +
-                                              R"(stomphia_coccinea.json"},
-          "starfish": {"preset": ")" + presets +
-                                              R"(dermasterias_imbricata.json",
-                       "path": {"track": "linear", "keys": [[0, [0.2, 0, 0.06]], [0.5, [0.128, 0, 0]]]}}
-        })";
+        std::ofstream(d / "pair.json")
+            << test::pairScene(R"("outputs": {"usd": false}, "subject": "anemone",)");
         sDir = (d / "run").string();
         sRun = blobflow("run " + (d / "pair.json").string() + " --out " + sDir + " --quiet");
         if (sRun.code == 0) sView = blobflow("view " + sDir + " --quiet");
