@@ -48,7 +48,7 @@ public:
 
     /// @param named the scene's "tracks" object, or null.
     /// @param checkTimes times (seconds) at which divisors are checked for zero and scalar
-    ///        parameters against their minimum: every frame of the scene and points between.
+    ///        parameters against their range: every frame of the scene and points between.
     TrackReader(const Json* named, DiagnosticSink& sink, std::vector<double> checkTimes);
 
     /// A scalar parameter; its literals, and its values wherever the scene samples it, must stay
