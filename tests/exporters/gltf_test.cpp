@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <glm/geometric.hpp>
 #include <random>
 #include <set>
@@ -21,6 +22,7 @@
 #include "core/atomic_file.h"
 #include "core/io_error.h"
 #include "tests/support/glb_reader.h"
+#include "tests/support/mesh_equal.h"
 #include "tests/support/scratch_dir.h"
 
 namespace blobflow {
@@ -267,11 +269,7 @@ TEST(Gltf, UncompressedRoundTripsExactly) {
         const Mesh expected = triangulated(frames[f].mesh);
         const Mesh& out = file.frames[f].mesh;
         EXPECT_FALSE(file.frames[f].draco);
-        EXPECT_EQ(out.positions, expected.positions);
-        EXPECT_EQ(out.normals, expected.normals);
-        EXPECT_EQ(out.colors, expected.colors);
-        EXPECT_EQ(out.faceVertexCounts, expected.faceVertexCounts);
-        EXPECT_EQ(out.faceVertexIndices, expected.faceVertexIndices);
+        test::expectSameMesh(out, expected);
     }
     // The uncompressed form is what other loaders (and the Khronos validator) can check.
     EXPECT_EQ(test::tinygltfLoadError(path), "");
@@ -333,27 +331,21 @@ TEST(Gltf, BadSettingsAndFramesThrowInvalidArgument) {
         EXPECT_THROW(writeAnimatedGlb(path, frames, s), std::invalid_argument);
     };
     const std::vector<GltfFrame> ok = threeFrames();
-    GltfSettings s = settings(true);
-    s.positionBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.positionBits = 31;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.normalBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.colorBits = 0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.dracoSpeed = 11;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.frameDurationSeconds = 0.0;
-    expectInvalid(ok, s);
-    s = settings(true);
-    s.sceneName.clear();
-    expectInvalid(ok, s);
+    // Each a setting out of its range, the others valid.
+    const std::vector<std::function<void(GltfSettings&)>> outOfRange = {
+        [](GltfSettings& s) { s.positionBits = 0; },
+        [](GltfSettings& s) { s.positionBits = 31; },
+        [](GltfSettings& s) { s.normalBits = 0; },
+        [](GltfSettings& s) { s.colorBits = 0; },
+        [](GltfSettings& s) { s.dracoSpeed = 11; },
+        [](GltfSettings& s) { s.frameDurationSeconds = 0.0; },
+        [](GltfSettings& s) { s.sceneName.clear(); },
+    };
+    for (const auto& spoil : outOfRange) {
+        GltfSettings s = settings(true);
+        spoil(s);
+        expectInvalid(ok, s);
+    }
 
     expectInvalid({}, settings(true));
     std::vector<GltfFrame> frames = threeFrames();

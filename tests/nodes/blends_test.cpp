@@ -1,5 +1,6 @@
 // Super-elliptic blend and controlled blending: their limits (sum, union), monotonicity in n,
-// blend graphs against their definition, the shared seeded property checks, refused inputs.
+// blend graphs against their definition, refused inputs (nodes_test.cpp runs the shared
+// property checks over every kind).
 #include "nodes/operators/blends.h"
 
 #include "core/value_error.h"
@@ -8,7 +9,8 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/operators/operators.h"
-#include "tests/support/node_properties.h"
+#include "tests/support/expect_value_error.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -25,67 +27,16 @@ using test::randomVec;
 
 constexpr double kPi = 3.14159265358979323846;
 
-template <class F>
-void expectValueError(F f, const std::string& fragment) {
-    try {
-        f();
-        ADD_FAILURE() << "expected a ValueError containing \"" << fragment << "\"";
-    } catch (const ValueError& e) {
-        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
-}
-
 NodePtr blob(const Vec3& c, double radius = 1.0, double strength = 1.0) {
     return std::make_shared<PointPrimitive>(c, WyvillSoft{radius, strength});
 }
 
-NodePtr randomPrimitive(std::mt19937& rng) {
-    std::uniform_real_distribution<double> radius(0.5, 1.5), strength(0.5, 2.0);
-    const WyvillSoft k{radius(rng), strength(rng)};
-    if (rng() % 2) return std::make_shared<PointPrimitive>(randomVec(rng, -0.8, 0.8), k);
-    return std::make_shared<SegmentPrimitive>(randomVec(rng, -0.8, 0.8), randomVec(rng, -0.8, 0.8),
-                                              k);
-}
-
-std::vector<NodePtr> randomChildren(std::mt19937& rng, int count) {
-    std::vector<NodePtr> c;
-    for (int i = 0; i < count; ++i) c.push_back(randomPrimitive(rng));
-    return c;
-}
-
-NodePtr randomSuperBlend(std::mt19937& rng) {
-    std::uniform_real_distribution<double> n(1.0, 8.0);
-    return std::make_shared<SuperBlend>(randomChildren(rng, 1 + rng() % 4), n(rng));
-}
-
-NodePtr randomControlledBlend(std::mt19937& rng) {
-    const int count = 1 + rng() % 5;
-    std::vector<BlendLink> links;  // a random forest: each group linked to at most one before it
-    for (int b = 1; b < count; ++b)
-        if (rng() % 3) links.emplace_back(rng() % b, b);
-    return std::make_shared<ControlledBlend>(randomChildren(rng, count), links);
-}
-
-const Box3 kGradientRegion{Vec3(-2.0), Vec3(2.0)};
-const Box3 kBoundsRegion{Vec3(-4.0), Vec3(4.0)};
-const Box3 kIntervalRegion{Vec3(-2.5), Vec3(2.5)};
-
 // ---- super-elliptic blend --------------------------------------------------------------------
-
-TEST(SuperBlendProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("super_blend", randomSuperBlend, 501, kGradientRegion);
-}
-TEST(SuperBlendProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("super_blend", randomSuperBlend, 502, kBoundsRegion);
-}
-TEST(SuperBlendProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("super_blend", randomSuperBlend, 503, kIntervalRegion);
-}
 
 TEST(SuperBlend, ExponentOneIsTheSum) {
     std::mt19937 rng(21);
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 1 + rng() % 4);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 1 + rng() % 4);
         const SuperBlend blend(c, 1.0);
         const SumBlend sum(c);
         for (int i = 0; i < 200; ++i) {
@@ -99,7 +50,7 @@ TEST(SuperBlend, ExponentOneIsTheSum) {
 TEST(SuperBlend, LargeExponentApproachesTheUnion) {
     std::mt19937 rng(22);
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 2 + rng() % 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 2 + rng() % 3);
         const SuperBlend blend(c, 1000.0);
         const Union u(c);
         for (int i = 0; i < 200; ++i) {
@@ -117,7 +68,7 @@ TEST(SuperBlend, DecreasesAsTheExponentGrows) {
     std::mt19937 rng(23);
     const double exponents[] = {1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 8.0, 16.0, 64.0, 1e3};
     for (int tree = 0; tree < 20; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 2 + rng() % 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 2 + rng() % 3);
         std::vector<SuperBlend> blends;
         for (double n : exponents) blends.emplace_back(c, n);
         for (int i = 0; i < 200; ++i) {
@@ -176,10 +127,10 @@ TEST(SuperBlend, NoOverflowForHugeExponentsAndStrengths) {
 
 TEST(SuperBlend, RefusesExponentsBelowOne) {
     const std::vector<NodePtr> c{blob(Vec3(0.0))};
-    expectValueError([&] { SuperBlend(c, 0.5); },
-                     "super_blend exponent n must be a finite number >= 1, got 0.5");
-    expectValueError([&] { SuperBlend(c, std::nan("")); }, "exponent n must be");
-    expectValueError([&] { SuperBlend({}, 2.0); }, "at least one child");
+    test::expectValueError([&] { SuperBlend(c, 0.5); },
+                           "super_blend: n must be a finite number >= 1, got 0.5");
+    test::expectValueError([&] { SuperBlend(c, std::nan("")); }, "n must be a finite number >= 1");
+    test::expectValueError([&] { SuperBlend({}, 2.0); }, "at least one child");
 }
 
 TEST(SuperBlend, IsRegistered) {
@@ -201,22 +152,10 @@ TEST(SuperBlend, IsRegistered) {
 
 // ---- controlled blending ---------------------------------------------------------------------
 
-TEST(ControlledBlendProperties, GradientMatchesDifferences) {
-    test::expectGradientMatchesDifferences("controlled_blend", randomControlledBlend, 601,
-                                           kGradientRegion);
-}
-TEST(ControlledBlendProperties, ZeroOutsideBounds) {
-    test::expectZeroOutsideBounds("controlled_blend", randomControlledBlend, 602, kBoundsRegion);
-}
-TEST(ControlledBlendProperties, IntervalContainsSamples) {
-    test::expectIntervalContainsSamples("controlled_blend", randomControlledBlend, 603,
-                                        kIntervalRegion);
-}
-
 TEST(ControlledBlend, NoLinksIsTheUnionAndOneLinkTheSum) {
     std::mt19937 rng(31);
     for (int tree = 0; tree < 10; ++tree) {
-        const std::vector<NodePtr> c = randomChildren(rng, 3);
+        const std::vector<NodePtr> c = test::randomBlobs(rng, 3);
         const std::vector<NodePtr> pair{c[0], c[1]};
         const ControlledBlend none(c, {});
         const ControlledBlend linked(pair, {{1, 0}});
@@ -232,7 +171,7 @@ TEST(ControlledBlend, NoLinksIsTheUnionAndOneLinkTheSum) {
 
 TEST(ControlledBlend, LinkedGroupsBlendAndUnlinkedOnesMeetAsAUnion) {
     std::mt19937 rng(32);
-    const std::vector<NodePtr> c = randomChildren(rng, 3);
+    const std::vector<NodePtr> c = test::randomBlobs(rng, 3);
     const ControlledBlend blend(c, {{0, 1}});
     for (int i = 0; i < 1000; ++i) {
         const Vec3 p = randomVec(rng, -2.0, 2.0);
@@ -319,41 +258,41 @@ TEST(BlendMaterial, UnlinkedGroupsKeepTheirOwnMaterial) {
 
 TEST(ControlledBlend, RefusesBadGraphs) {
     const std::vector<NodePtr> c{blob(Vec3(0.0)), blob(Vec3(1.0)), blob(Vec3(2.0))};
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 5}});
         },
         "blend graph link 1 (1, 5) names group 5, but there are 3 groups (0 to 2)");
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{2, 2}});
         },
         "blend graph link 0 (2, 2) links group 2 to itself");
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 0}});
         },
         "blend graph link 1 (1, 0) repeats an earlier link");
-    expectValueError([&] { ControlledBlend({}, {}); }, "at least one child");
+    test::expectValueError([&] { ControlledBlend({}, {}); }, "at least one child");
 }
 
 TEST(ControlledBlend, RefusesCycles) {
     std::vector<NodePtr> c;
     for (int i = 0; i < 5; ++i) c.push_back(blob(Vec3(i, 0, 0)));
     // A triangle: "blend with each other" is a `blend` child, not a cycle.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 2}, {2, 0}});
         },
         "blend graph link 2 (2, 0) closes a cycle (0 - 1 - 2 - 0)");
     // A longer cycle, closed by the last link, after a pendant.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 4}, {4, 3}, {2, 3}, {3, 0}});
         },
         "blend graph link 4 (3, 0) closes a cycle (0 - 1 - 4 - 3 - 0)");
     // The creature scene's old graph: body and star each linked to two tentacles.
-    expectValueError(
+    test::expectValueError(
         [&] {
             ControlledBlend(c, {{0, 1}, {1, 4}, {0, 2}, {2, 4}});
         },
