@@ -44,6 +44,12 @@ function(blobflow_test name label)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
 endfunction()
 
+# blobflow_cli_test(NAME LABEL SOURCES...): a test that runs the executable, built after it.
+function(blobflow_cli_test name label)
+  blobflow_test(${name} ${label} ${ARGN})
+  add_dependencies(${name} blobflow)
+endfunction()
+
 add_subdirectory(nodes)
 add_subdirectory(pipeline)
 add_subdirectory(exporters)

@@ -1,41 +1,33 @@
 # The executable run as a user runs it (label end_to_end).
-blobflow_test(cli_test end_to_end cli_test.cpp)
-add_dependencies(cli_test blobflow)
+blobflow_cli_test(cli_test end_to_end cli_test.cpp)
 # `--version` against the headers, the commit the build found and tinygltf's CMake package.
 target_include_directories(cli_test PRIVATE ${BLOBFLOW_COMMIT_DIR})
 target_include_directories(cli_test SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
 target_compile_definitions(cli_test PRIVATE BLOBFLOW_VERSION="${PROJECT_VERSION}"
                            BLOBFLOW_TINYGLTF_VERSION="${TinyGLTF_VERSION}")
 # Optional outputs, check reports, creature state and previews, through the executable.
-blobflow_test(outputs_test end_to_end outputs_test.cpp)
-add_dependencies(outputs_test blobflow)
+blobflow_cli_test(outputs_test end_to_end outputs_test.cpp)
 # The web viewer in headless Chromium (tests/end_to_end/viewer/check_viewer.mjs), through the executable.
-blobflow_test(viewer_test viewer viewer_test.cpp)
-add_dependencies(viewer_test blobflow)
+blobflow_cli_test(viewer_test viewer viewer_test.cpp)
 
 # The USD stage opened and flattened by real OpenUSD (tests/tools/usd_flatten.mjs, npm's
 # three-usdz-loader), value clips composed, then read back.
-blobflow_test(openusd_test export openusd_test.cpp)
-add_dependencies(openusd_test blobflow)
+blobflow_cli_test(openusd_test export openusd_test.cpp)
 target_compile_definitions(openusd_test PRIVATE
   BLOBFLOW_NODE_MODULES="${PROJECT_BINARY_DIR}/node/node_modules")
 
 # The bad-scene corpus: one CTest entry per tests/bad_scenes/*.json file, run through the
 # executable. Adding or changing a file rebuilds the test, so that its cases are discovered again.
-blobflow_test(bad_input_test scene bad_input_test.cpp)
-add_dependencies(bad_input_test blobflow)
+blobflow_cli_test(bad_input_test scene bad_input_test.cpp)
 file(GLOB bad_scene_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/bad_scenes/*.json)
 set_source_files_properties(bad_input_test.cpp PROPERTIES OBJECT_DEPENDS "${bad_scene_files}")
-blobflow_test(damaged_cache_test scene damaged_cache_test.cpp)
-add_dependencies(damaged_cache_test blobflow)
+blobflow_cli_test(damaged_cache_test scene damaged_cache_test.cpp)
 
 # Robustness at scale: interruption and resume.
-blobflow_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
-add_dependencies(interrupt_resume_test blobflow)
+blobflow_cli_test(interrupt_resume_test end_to_end interrupt_resume_test.cpp)
 # An edited scene run again into its folder: what the edit leaves is kept, the rest made again,
 # and the folder equals a fresh run's.
-blobflow_test(edit_resume_test end_to_end edit_resume_test.cpp)
-add_dependencies(edit_resume_test blobflow)
+blobflow_cli_test(edit_resume_test end_to_end edit_resume_test.cpp)
 
 # Scale-out on a one-node Slurm: a job array equals one process (label slurm).
 add_subdirectory(slurm)

@@ -288,6 +288,15 @@ PreviewRequest sheetRequest(const std::string& png, const std::string& lookAt = 
     return r;
 }
 
+/// A movie of `frames` alone, no sheet, looking at the small sphere.
+PreviewRequest movieRequest(const std::string& movie, FrameRange frames) {
+    PreviewRequest r = sheetRequest("", "small");
+    r.sheet = false;
+    r.moviePath = movie;
+    r.frames = frames;
+    return r;
+}
+
 TEST(PreviewCamera, LookAtAPartFramesItOverEveryFrameWithOneCamera) {
     openvdb::initialize();
     const TwoSphereCache c;
@@ -469,10 +478,7 @@ TEST(PreviewMovie, Mp4DecodesBackToTheRenderedFrames) {
 TEST(PreviewMovie, GifAndTurntableHaveTheirFrameCounts) {
     openvdb::initialize();
     const TwoSphereCache c;
-    PreviewRequest r = sheetRequest("", "small");
-    r.sheet = false;
-    r.moviePath = c.scratch / "m.gif";
-    r.frames = FrameRange{1, 2};
+    PreviewRequest r = movieRequest(c.scratch / "m.gif", FrameRange{1, 2});
     runPreview(c.dir, r);
     EXPECT_EQ(probe(r.moviePath), "96,72,2");
     // A turntable of 5 steps of frame 2; the big sphere turns round the small one.
@@ -489,10 +495,7 @@ TEST(PreviewMovie, GifAndTurntableHaveTheirFrameCounts) {
 TEST(PreviewMovie, AFailingEncoderIsAnIoErrorAndLeavesNoFile) {
     openvdb::initialize();
     const TwoSphereCache c;
-    PreviewRequest r = sheetRequest("", "small");
-    r.sheet = false;
-    r.moviePath = c.scratch / "m.mp4";
-    r.frames = FrameRange{1, 3};
+    PreviewRequest r = movieRequest(c.scratch / "m.mp4", FrameRange{1, 3});
     setenv("BLOBFLOW_FFMPEG", "false", 1);  // exits 1 at once
     EXPECT_THROW(runPreview(c.dir, r), IoError);
     setenv("BLOBFLOW_FFMPEG", "/nonexistent/ffmpeg", 1);
