@@ -37,7 +37,7 @@ void require(bool ok, const std::string& what) {
 
 }  // namespace
 
-std::vector<TentacleLayer> AnemoneSpecies::paperLayers() {
+std::vector<TentacleLayer> AnemoneSpecies::defaultLayers() {
     using D = TentacleLayer::Direction;
     return {{D::Inward, 0.0, 120.0, 12.0, 15.0},
             {D::Random, 0.0, 90.0, 10.0, 40.0},
@@ -142,7 +142,8 @@ AnemonePose Anemone::restPose(const Vec3& position) const {
 }
 
 AnemoneModel Anemone::model(const AnemonePose& pose) const {
-    require(pose.stretch > 0.0 && pose.radialScale > 0.0 && pose.pedalScale > 0.0,
+    require(pose.stretch > 0.0 && pose.radialScale > 0.0 && pose.pedalScale > 0.0 &&
+                pose.oralDiscScale > 0.0,
             "pose scales must be > 0");
     AnemoneModel out;
     const OralDisc oral = bodyLevels(pose, columnLevel(pose), out);
@@ -211,15 +212,23 @@ Anemone::OralDisc Anemone::bodyLevels(const AnemonePose& pose, const NodePtr& co
                                  s.discs);
     if (dome > 1e-9) {
         const double a = pedalRing + t, b = t + dome;  // the sole: as wide as the disc
+        // It swells as the margin lifts its first half-thickness, so the body does not jump.
+        const WyvillSoft swelling{2.0, std::min(1.0, dome / t)};
         NodePtr sole = std::make_shared<AffineTransform>(
-            std::make_shared<PointPrimitive>(Vec3(0.0), surfaceAt(1.0)),
+            std::make_shared<PointPrimitive>(Vec3(0.0), swelling),
             AffineTransform::compose(Vec3(0, b, 0), Vec3(0, 1, 0), 0.0, Vec3(a, b, a)));
         pedal =
             std::make_shared<SumBlend>(std::vector<NodePtr>{pedal, withMaterial(sole, s.discs)});
     }
     pedal = std::make_shared<AnchorNode>(pedal, foot);
+    // The oral disc's outer radius is the species' times pose.oralDiscScale once the column has
+    // scaled it: its ring grows in the disc's frame by what the column's scale does not give.
+    double oralScale = 1.0;
+    const Mat4 oralMotion = similarMotionAt(deformation, oralCentre, Vec3(0, 1, 0), &oralScale);
+    const double spread = pose.oralDiscScale / oralScale;
     const double closure = std::clamp(pose.closure, 0.0, 1.0);
-    const double oralRing = (s.oralDiscRadius - t) * (1.0 - 0.5 * closure);
+    const double oralRing = (s.oralDiscRadius * spread - t) * (1.0 - 0.5 * closure);
+    require(oralRing > 0.0, "the oral disc shrank below its thickness");
     NodePtr oral = std::make_shared<AnchorNode>(
         withMaterial(
             std::make_shared<CirclePrimitive>(oralCentre, Vec3(0, 1, 0), oralRing, surfaceAt(t)),
@@ -229,8 +238,7 @@ Anemone::OralDisc Anemone::bodyLevels(const AnemonePose& pose, const NodePtr& co
     joined.blendExponent = s.bodyBlendExponent;  // the paper's super-elliptic blend
     joined.scaleDetails = true;
     NodePtr body = buildRefinementLevel(column, {pedal, oral}, RefinementOp::Blend, joined);
-    double oralScale = 1.0, pedalDiscScale = 1.0;
-    const Mat4 oralMotion = similarMotionAt(deformation, oralCentre, Vec3(0, 1, 0), &oralScale);
+    double pedalDiscScale = 1.0;
     const Mat4 pedalMotion = similarMotionAt(deformation, foot, Vec3(0, 1, 0), &pedalDiscScale);
     if (closure < 0.999) {
         // The mouth: a ball sunk into the oral disc's centre, closing with the sphincter.
@@ -254,9 +262,10 @@ Anemone::OralDisc Anemone::bodyLevels(const AnemonePose& pose, const NodePtr& co
     const Mat4 middleMotion = similarMotionAt(deformation, mid, Vec3(0, 1, 0));
     out.middle = Vec3(middleMotion * glm::dvec4(mid, 1.0));
     out.middleNormal = glm::normalize(Vec3(middleMotion * glm::dvec4(0, 1, 0, 0)));
-    out.reach = 2.0 * std::max({s.pedalDiscRadius * pose.pedalScale * pedalDiscScale,
-                                s.oralDiscRadius * oralScale, s.bodyRadius * pose.radialScale});
-    return {oralMotion, oralScale};
+    out.reach =
+        2.0 * std::max({s.pedalDiscRadius * pose.pedalScale * pedalDiscScale,
+                        s.oralDiscRadius * pose.oralDiscScale, s.bodyRadius * pose.radialScale});
+    return {oralMotion, oralScale, spread};
 }
 
 NodePtr Anemone::tentacleLevel(size_t i, const AnemonePose& pose, const OralDisc& oral,
@@ -267,14 +276,16 @@ NodePtr Anemone::tentacleLevel(size_t i, const AnemonePose& pose, const OralDisc
     const double withdrawal = std::clamp(pose.withdrawal, 0.0, 1.0);
     const Mat4& oralMotion = oral.motion;
     const double oralScale = oral.scale;
-    // Level 3, the tentacles, ride the oral disc's rim (scaled with it); their length is their
-    // own: the species' length times pose.tentacleLength.
+    // Level 3, the tentacles, ride the oral disc's rim (their bases spread with it); their length
+    // is their own: the species' length times pose.tentacleLength.
     const TentacleBase& base = mBases[i];
     double length = s.tentacleLength * pose.tentacleLength * (1.0 - withdrawal) / oralScale;
-    const double rb = base.radius, rt = std::min(s.tentacleTipRadius, base.radius);
+    // Their thickness is their own too: the disc's frame scales by oralScale.
+    const double rb = base.radius / oralScale,
+                 rt = std::min(s.tentacleTipRadius, base.radius) / oralScale;
     // Withdrawing, a tentacle shortens and sinks into the disc along its base.
     const double y = s.bodyLength - 0.5 * rb - withdrawal * (2.0 * rb + t);
-    const glm::dvec2 at = base.position * (1.0 - 0.5 * closure);
+    const glm::dvec2 at = base.position * oral.spread * (1.0 - 0.5 * closure);
     const double phi = glm::length(at) > 1e-12 ? std::atan2(at.y, at.x) : base.angleDegrees * kDeg;
     const double layer = i < pose.layerOf.size() ? pose.layerOf[i] : double(base.cycle);
     Vec2 bend = bendAt(i, layer, pose.timeSeconds, pose.tentacleNoise);
@@ -323,6 +334,8 @@ NodePtr Anemone::tentacleLevel(size_t i, const AnemonePose& pose, const OralDisc
     out.tentacleIndex.push_back(int(i));
     out.tentacleTips.push_back(Vec3(toScene * glm::dvec4(tip, 1.0)));
     out.tentacleBases.push_back(Vec3(toScene * glm::dvec4(0.0, 0.0, 0.0, 1.0)));
+    out.tentacleVolumes.push_back(kPi * length * (rb * rb + rb * rt + rt * rt) / 3.0 *
+                                  std::pow(oralScale, 3));  // in scene units
     return tentacle;
 }
 

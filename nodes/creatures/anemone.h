@@ -61,9 +61,10 @@ struct AnemoneSpecies {
     Material tentacleMaterial{{0.95, 0.85, 0.8}, 0.35};
     Translucency translucency;  ///< the tissue's, for renderers; opaque by default
 
-    /// The paper's four layers: inward 0-120, random orientations 0-90, outward 60-150, outward
-    /// 60-270; noise of 12, 10, 8, 8 degrees on the bend and 15, 40, 15, 15 on its direction.
-    static std::vector<TentacleLayer> paperLayers();
+    /// The default layers: the paper's four bend ranges (inward 0-120, random orientations 0-90,
+    /// outward 60-150, outward 60-270) with noise of the scene's choosing (the paper gives no
+    /// amplitudes): 12, 10, 8, 8 degrees on the bend and 15, 40, 15, 15 on its direction.
+    static std::vector<TentacleLayer> defaultLayers();
 };
 
 /// Where the anemone is and what shape it is in, at one time. Every member is a plain number so
@@ -77,6 +78,9 @@ struct AnemonePose {
     double fallDegrees = 0.0;  ///< about the scene's Z axis through the foot (recovery)
     double stretch = 1.0;      ///< column length factor (elongation)
     double radialScale = 1.0;  ///< column radius factor (elongation, solved for volume)
+    /// Oral disc diameter factor against rest, whatever the column's radius (elongation: the
+    /// disc expands); the tentacles' bases ride its rim.
+    double oralDiscScale = 1.0;
     double pedalScale = 1.0;   ///< pedal disc diameter factor (detachment)
     double pedalDome = 0.0;    ///< metres the pedal disc's margin lifts over its convex centre
     double bendDegrees = 0.0;  ///< total bend of the column (swimming)
@@ -104,8 +108,10 @@ struct AnemoneModel {
     std::vector<int> tentacleIndex;   ///< which base each of them grows from
     std::vector<Vec3> tentacleTips;   ///< the tip of each one's skeleton, scene space
     std::vector<Vec3> tentacleBases;  ///< the base of each one's skeleton, scene space
-    Vec3 axis{0, 1, 0};               ///< the body's axis: foot to top of the deformed column
-    Vec3 top{0.0};                    ///< centre of the oral disc, scene space
+    /// m^3: each one's tapered tube (a frustum of its base and tip radii; bends keep it)
+    std::vector<double> tentacleVolumes;
+    Vec3 axis{0, 1, 0};  ///< the body's axis: foot to top of the deformed column
+    Vec3 top{0.0};       ///< centre of the oral disc, scene space
     /// Where the body's widths are measured (measureBody): each a point on the column's axis and
     /// the normal of the plane across it there, scene space. The oral disc's ring, the pedal
     /// disc's ring, and the column halfway between its ends.
@@ -160,8 +166,9 @@ private:
     /// oral discs (levels 0 and 2) and the mouth, into `out`; one tentacle (level 3), into
     /// `out`'s lists.
     struct OralDisc {
-        Mat4 motion;   ///< how the oral disc moves with the column
-        double scale;  ///< how its size does
+        Mat4 motion;    ///< how the oral disc moves with the column
+        double scale;   ///< how its size does
+        double spread;  ///< factor on distances across the disc, in its frame: its own growth
     };
     NodePtr columnLevel(const AnemonePose& pose) const;
     OralDisc bodyLevels(const AnemonePose& pose, const NodePtr& column, AnemoneModel& out) const;

@@ -19,6 +19,9 @@ double ramp(double u, double a, double b) {
 
 double lerp(double a, double b, double w) { return a + (b - a) * w; }
 
+/// Cells along the longest side of the grid the response's volumes are measured on.
+constexpr int kVolumeCells = 64;
+
 // The phases, each a step from its start pose `s` at u in [0, 1] of its duration; `rest` is the
 // rest pose where the phase starts.
 
@@ -50,19 +53,23 @@ AnemonePose elongation(const PhaseSettings& p, double radial, const AnemonePose&
     out.withdrawal = s.withdrawal * (1.0 - ramp(u, 0.45, 0.8));
     out.tentacleLength =
         lerp(s.tentacleLength, 1.0 + (p.tentacleGrowth - 1.0) * I, ramp(u, 0.6, 1.0));
-    // Reappearing, the tentacles open to the second layer's spread.
+    // Reappeared, the disc and the tentacles expand to their fullest extent: the disc wider
+    // than at rest, every tentacle back in its own layer.
+    out.oralDiscScale = lerp(s.oralDiscScale, 1.0 + (p.discGrowth - 1.0) * I, ramp(u, 0.2, 0.9));
     for (size_t k = 0; k < out.layerOf.size(); ++k)
-        out.layerOf[k] = lerp(s.layerOf[k], std::min(rest.layerOf[k], 1.0), ramp(u, 0.5, 1.0));
+        out.layerOf[k] = lerp(s.layerOf[k], rest.layerOf[k], ramp(u, 0.5, 1.0));
     return out;
 }
 
-AnemonePose detachment(const PhaseSettings& p, const AnemonePose& s, double u) {
+/// `radial`: the radial scale that keeps the volume with the foot shrunk and domed.
+AnemonePose detachment(const PhaseSettings& p, double radial, const AnemonePose& s, double u) {
     AnemonePose out = s;
     const double I = p.intensity;
     // The pedal disc shrinks and domes as its margin lifts, then the jerk and the spins.
-    out.pedalScale =
-        lerp(s.pedalScale, 1.0 - (1.0 - p.pedalShrink) * std::min(I, 1.0), ramp(u, 0.0, 0.4));
-    out.pedalDome = lerp(s.pedalDome, p.domeHeight * I, ramp(u, 0.0, 0.3));
+    const double shrink = ramp(u, 0.0, 0.4);
+    out.pedalScale = lerp(s.pedalScale, 1.0 - (1.0 - p.pedalShrink) * std::min(I, 1.0), shrink);
+    out.radialScale = lerp(s.radialScale, radial, shrink);
+    out.pedalDome = lerp(s.pedalDome, p.domeHeight * I, shrink);
     out.position.y = s.position.y + p.jerkHeight * I * ramp(u, 0.1, 0.3);
     out.spinDegrees = s.spinDegrees + 360.0 * p.spins * I * ramp(u, 0.2, 1.0);
     return out;
@@ -99,8 +106,9 @@ AnemonePose recovery(const PhaseSettings& p, const AnemoneSpecies& sp, const Vec
     const double I = p.intensity;
     // Falls onto its side, lies there inert, then re-attaches and rights itself, every
     // transform undone gradually.
-    const double lying = std::max(
-        {sp.pedalDiscRadius * s.pedalScale, sp.oralDiscRadius, sp.bodyRadius * s.radialScale});
+    const double lying =
+        std::max({sp.pedalDiscRadius * s.pedalScale, sp.oralDiscRadius * s.oralDiscScale,
+                  sp.bodyRadius * s.radialScale});
     const double time = u * p.duration, up = p.fallSeconds + p.inertSeconds;
     const double fall = ramp(time, 0.0, p.fallSeconds);
     auto righting = [&](double a, double b) {  // a, b: fractions of the righting time
@@ -116,6 +124,7 @@ AnemonePose recovery(const PhaseSettings& p, const AnemoneSpecies& sp, const Vec
     out.pedalDome = lerp(s.pedalDome, 0.0, reattach);
     out.stretch = lerp(s.stretch, 1.0, undo);
     out.radialScale = lerp(s.radialScale, 1.0, undo);
+    out.oralDiscScale = lerp(s.oralDiscScale, 1.0, undo);
     out.tentacleLength = lerp(s.tentacleLength, 1.0, undo);
     out.closure = lerp(s.closure, 0.0, undo);
     out.withdrawal = lerp(s.withdrawal, 0.0, undo);
@@ -158,7 +167,7 @@ const char* activityName(Activity activity) {
     return "?";
 }
 
-std::vector<PhaseSettings> ResponseSettings::paperPhases() {
+std::vector<PhaseSettings> ResponseSettings::defaultPhases() {
     std::vector<PhaseSettings> phases(5);
     const Phase order[] = {Phase::InitialResponse, Phase::Elongation, Phase::Detachment,
                            Phase::Swimming, Phase::Recovery};
@@ -170,30 +179,36 @@ std::vector<PhaseSettings> ResponseSettings::paperPhases() {
     return phases;
 }
 
-double anemoneBodyVolume(const Anemone& anemone, const AnemonePose& pose, int cells) {
-    const NodePtr body = anemone.model(pose).body;
-    const Box3 box = body->bounds();
+double anemoneVolume(const Anemone& anemone, const AnemonePose& pose, int cells) {
+    const AnemoneModel model = anemone.model(pose);
+    const Node& body = *model.body;
+    const Box3 box = body.bounds();
     const Vec3 size = box.hi - box.lo;
     const double h = std::max({size.x, size.y, size.z}) / cells;
     const int nx = int(std::ceil(size.x / h)), ny = int(std::ceil(size.y / h)) + 1,
               nz = int(std::ceil(size.z / h));
-    double volume = 0.0;
-    std::vector<double> f(static_cast<size_t>(ny));
-    for (int i = 0; i < nx; ++i)
+    // Each row of columns sums on its own, then the rows in order: the same at any thread count.
+    std::vector<double> rows(static_cast<size_t>(nx), 0.0);
+    tbb::parallel_for(0, nx, [&](int i) {
+        std::vector<double> f(static_cast<size_t>(ny));
+        double row = 0.0;
         for (int k = 0; k < nz; ++k) {
             const double x = box.lo.x + (i + 0.5) * h, z = box.lo.z + (k + 0.5) * h;
             for (int j = 0; j < ny; ++j)
-                f[size_t(j)] = body->value(Vec3(x, box.lo.y + j * h, z)) - 0.5;
-            double inside = 0.0;  // length of the column where f > 0, crossings interpolated
-            for (int j = 0; j + 1 < ny; ++j) {
+                f[size_t(j)] = body.value(Vec3(x, box.lo.y + j * h, z)) - 0.5;
+            for (int j = 0; j + 1 < ny; ++j) {  // the inside length, crossings interpolated
                 const double a = f[size_t(j)], b = f[size_t(j) + 1];
                 if (a > 0 && b > 0)
-                    inside += h;
+                    row += h;
                 else if (a > 0 || b > 0)
-                    inside += h * std::max(a, b) / std::abs(a - b);
+                    row += h * std::max(a, b) / std::abs(a - b);
             }
-            volume += inside * h * h;
         }
+        rows[size_t(i)] = row * h * h;
+    });
+    double volume = 0.0;
+    for (double r : rows) volume += r;
+    for (double v : model.tentacleVolumes) volume += v;
     return volume;
 }
 
@@ -201,11 +216,11 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
                                const Vec3& restPosition)
     : mAnemone(anemone), mSettings(std::move(settings)), mRest(restPosition) {
     if (!(mSettings.latency >= 0.0)) throw ValueError("response: latency must be >= 0");
-    const AnemonePose rest = mAnemone.restPose(Vec3(0.0));
-    double restVolume = -1.0;
     for (const PhaseSettings& p : mSettings.phases) {
         if (!(p.duration > 0.0) || !(p.intensity > 0.0))
             throw ValueError("response: phase durations and intensities must be > 0");
+        if (p.phase == Phase::Elongation && !(1.0 + (p.discGrowth - 1.0) * p.intensity > 0.2))
+            throw ValueError("response: an elongation's disc_growth must keep the disc above 0.2");
         if (p.phase == Phase::Swimming && !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration &&
                                             p.fastFraction > 0.0 && p.fastFraction < 1.0))
             throw ValueError(
@@ -216,29 +231,37 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
             throw ValueError(
                 "response: a recovery phase needs fall_seconds > 0, inert_seconds >= 0 "
                 "and fall_seconds + inert_seconds < duration");
-        double radial = 1.0;
-        if (p.phase == Phase::Elongation) {
-            // The column's radius for which the body holds (1 + gain) times its rest volume at the
-            // phase's stretch: V(r) is nearly a + b r^2, so secant steps on r^2 converge fast.
-            if (restVolume < 0.0) restVolume = anemoneBodyVolume(mAnemone, rest, 64);
-            const double target = restVolume * (1.0 + p.volumeGain * p.intensity);
-            AnemonePose q = rest;
-            q.stretch = 1.0 + (p.stretch - 1.0) * p.intensity;
+    }
+    // The anemone is a hydrostatic body: the phases that change its shape (a longer column, a
+    // wider disc, longer tentacles, a shrunk and domed foot) end at the column's radius for which
+    // its volume, tentacles included, is its rest volume plus the water taken in so far.
+    // V(r) is nearly a + b r^2, so secant steps on r^2 converge fast.
+    AnemonePose end = mAnemone.restPose(Vec3(0.0));
+    double restVolume = -1.0, water = 0.0;
+    for (size_t i = 0; i < mSettings.phases.size(); ++i) {
+        const PhaseSettings& p = mSettings.phases[i];
+        mRadial.push_back(end.radialScale);
+        if (p.phase == Phase::Elongation || p.phase == Phase::Detachment) {
+            if (restVolume < 0.0)
+                restVolume = anemoneVolume(mAnemone, mAnemone.restPose(Vec3(0.0)), kVolumeCells);
+            if (p.phase == Phase::Elongation) water += p.volumeGain * p.intensity;
+            const double target = restVolume * (1.0 + water);
             auto volumeAt = [&](double r) {
-                q.radialScale = r;
-                return anemoneBodyVolume(mAnemone, q, 64);
+                mRadial[i] = r;
+                return anemoneVolume(mAnemone, applyPhase(i, end, 1.0), kVolumeCells);
             };
-            double r0 = 1.0, v0 = volumeAt(r0);
-            double r1 = 0.8, v1 = volumeAt(r1);
-            for (int it = 0; it < 6 && std::abs(v1 - target) > 1e-4 * target; ++it) {
+            double r0 = end.radialScale, v0 = volumeAt(r0);
+            double r1 = 0.9 * r0, v1 = volumeAt(r1);
+            for (int it = 0; it < 6 && std::abs(v1 - target) > 1e-3 * target && v1 != v0; ++it) {
                 const double s0 = r0 * r0, s1 = r1 * r1;
                 const double s2 = std::clamp(s1 + (target - v1) * (s1 - s0) / (v1 - v0), 0.04, 4.0);
                 r0 = r1, v0 = v1;
                 r1 = std::sqrt(s2), v1 = volumeAt(r1);
             }
-            radial = r1;
+            mRadial[i] = r1;
         }
-        mRadial.push_back(radial);
+        end = applyPhase(i, end, 1.0);
+        if (p.phase == Phase::Recovery) water = 0.0;  // the water is let out as it recovers
     }
 }
 
@@ -251,7 +274,7 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
         case Phase::Elongation:
             return elongation(p, mRadial[i], rest, s, u);
         case Phase::Detachment:
-            return detachment(p, s, u);
+            return detachment(p, mRadial[i], s, u);
         case Phase::Swimming:
             return swimming(p, s, u);
         case Phase::Recovery:
@@ -319,20 +342,6 @@ Activity EscapeResponse::activityAt(double t) const {
         default:
             return Activity::Attached;
     }
-}
-
-int EscapeResponse::flexionsBy(double t) const {
-    int count = 0;
-    for (const Episode& e : mEpisodes)
-        for (size_t i = 0; i < mSettings.phases.size(); ++i) {
-            const PhaseSettings& p = mSettings.phases[i];
-            if (p.phase != Phase::Swimming || p.flexions <= 0) continue;
-            const double tau = t - e.phaseStarts[i] - p.whirlSeconds;
-            if (tau <= 0.0) continue;
-            const double period = (p.duration - p.whirlSeconds) / p.flexions;
-            count += std::min(p.flexions, int(tau / period) + 1);
-        }
-    return count;
 }
 
 Phase EscapeResponse::phaseAt(double t) const {

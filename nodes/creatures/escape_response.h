@@ -35,6 +35,7 @@ struct PhaseSettings {
     double volumeGain = 1.0 / 6.0;  ///< body volume gained (water taken in), fraction of rest
     double stretch = 1.6;           ///< column length factor at the end
     double tentacleGrowth = 1.3;    ///< tentacle length factor at the end (longer than before)
+    double discGrowth = 1.2;        ///< oral disc diameter factor at the end (it expands), > 0
     // detachment
     double pedalShrink = 0.6;   ///< pedal disc diameter factor
     double domeHeight = 0.004;  ///< metres the pedal disc's margin lifts over its convex centre
@@ -65,8 +66,9 @@ struct PhaseSettings {
 struct ResponseSettings {
     double latency = 5.0;  ///< seconds from first contact to the response (observed: >= 5 s)
     std::vector<PhaseSettings> phases;
-    /// The defaults: the paper's five phases in order.
-    static std::vector<PhaseSettings> paperPhases();
+    /// The default sequence: the paper's five phases in its order, with durations of the scene's
+    /// choosing (the paper gives none): 4, 4, 2.5, 8 and 8 s.
+    static std::vector<PhaseSettings> defaultPhases();
 };
 
 /// One response: the contact that started it and when each phase begins.
@@ -83,7 +85,8 @@ using ContactTest = std::function<bool(double t, const AnemonePose& pose)>;
 
 class EscapeResponse {
 public:
-    /// Solves each elongation's column radius for its volume gain (on the anemone's body).
+    /// Solves the column radius each elongation and detachment ends at for the anemone's volume:
+    /// its rest volume plus the water its elongations took in.
     /// @throw ValueError for a duration or intensity <= 0, a swimming phase whose whirl does
     /// not end before it does, or a recovery whose fall and inert time fill its duration.
     EscapeResponse(const Anemone& anemone, ResponseSettings settings, const Vec3& restPosition);
@@ -101,9 +104,8 @@ public:
     /// The pose at t; its timeSeconds is t (the tentacles' noise).
     AnemonePose poseAt(double t) const;
     Activity activityAt(double t) const;
-    /// Swimming flexions begun by time t, over every episode so far.
-    int flexionsBy(double t) const;
-    /// The radial scale solved for phase i (elongation phases only; 1 for others).
+    /// The radial scale phase i ends at (solved for elongations and detachments; else the one it
+    /// starts from).
     double solvedRadialScale(size_t phase) const { return mRadial[phase]; }
 
 private:
@@ -121,9 +123,10 @@ private:
     std::vector<double> mIgnored;
 };
 
-/// Volume (m^3) inside the anemone's body (no tentacles) in a pose, by sampling its field on a
-/// grid of `cells` along the longest side and integrating the inside length of each column with
-/// linear interpolation of the crossings.
-double anemoneBodyVolume(const Anemone& anemone, const AnemonePose& pose, int cells = 48);
+/// Volume (m^3) inside the posed anemone, tentacles included: its body's by sampling the body's
+/// field on a grid of `cells` along the longest side of its bounds and integrating the inside
+/// length of each column with linear interpolation of the crossings, plus each visible
+/// tentacle's tube (too thin for that grid; their joins to the disc aside).
+double anemoneVolume(const Anemone& anemone, const AnemonePose& pose, int cells = 48);
 
 }  // namespace blobflow

@@ -246,9 +246,9 @@ const Field kTeTipRadius = decl::length("tip_radius", "tentacle tip radius");
 const Field kTeSeed = decl::integer("seed", "random seed", 0.0, kMaxSeed);
 const Field kTeNoise =
     decl::number("noise_frequency", "frequency of the tentacles' noise (Hz, 0.3)", 1e-6, 100.0);
-const Field kTeLayers =
-    decl::object("layers", "the cycles' rest bends, innermost first (default: the paper's four)",
-                 "non-empty array of /anemone/tentacles/layers/N", T::Objects);
+const Field kTeLayers = decl::object(
+    "layers", "the cycles' rest bends, innermost first (default: the paper's four ranges)",
+    "non-empty array of /anemone/tentacles/layers/N", T::Objects);
 const CreatureSection kTentaclesSection{"/anemone/tentacles",
                                         "the tentacles",
                                         {&kTePattern, &kTeDivergence, &kTeBaseRadius, &kTeLength,
@@ -429,7 +429,7 @@ void readAnemone(const Json& v, TrackReader& tracks, DiagnosticSink& sink, Creat
     FieldReader r(v, p, sink, kAnemoneSection.fields);
     if (!v.is_object()) return;
     AnemoneSpecies s;
-    s.layers = AnemoneSpecies::paperLayers();
+    s.layers = AnemoneSpecies::defaultLayers();
     if (auto name = r.string(kAnSpecies)) c.anemoneSpecies = *name;
     if (auto pos = readPoint(r, kAnPosition)) c.anemonePosition = *pos;
     if (const Json* path = r.get(kAnPath)) c.anemonePath = tracks.vec3(*path, r.pointerOf(kAnPath));
@@ -618,8 +618,9 @@ const Field kReThreshold = decl::number(
     "contact_threshold", "both fields reach it at a common point: the surfaces touch", 0.0, 1.0);
 const Field kReStep = decl::number(
     "contact_step", "seconds between contact tests (default: one frame, at most 0.1)", 0.0, 10.0);
-const Field kRePhases = decl::object("phases", "the phases, in order (default: the paper's)",
-                                     "array of at most 64 /response/phases/N", T::Objects);
+const Field kRePhases = decl::object(
+    "phases", "the phases, in order (default: the paper's five, lasting 4, 4, 2.5, 8, 8 s)",
+    "array of at most 64 /response/phases/N", T::Objects);
 const CreatureSection kResponseSection{"/response",
                                        "the anemone's escape response to the star",
                                        {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
@@ -636,9 +637,10 @@ const CreatureSection kPhaseSection{"/response/phases/N",
 const Field kElVolume = decl::number("volume_gain", "relative volume gained", -0.9, 2.0);
 const Field kElStretch = decl::number("stretch", "column stretch factor", 0.2, 5.0);
 const Field kElGrowth = decl::number("tentacle_growth", "tentacle length factor", 0.1, 5.0);
+const Field kElDisc = decl::number("disc_growth", "oral disc diameter factor", 0.2, 5.0);
 const CreatureSection kElongationSection{"/response/phases/N (elongation)",
                                          "the column stretches",
-                                         {&kElVolume, &kElStretch, &kElGrowth}};
+                                         {&kElVolume, &kElStretch, &kElGrowth, &kElDisc}};
 
 const Field kDePedal = decl::number("pedal_shrink", "pedal disc scale", 0.2, 1.0);
 const Field kDeDome = decl::number("dome_height", "height of the pedal disc's dome (m)", 0.0, 1.0);
@@ -670,7 +672,7 @@ const CreatureSection kRecoverySection{"/response/phases/N (recovery)",
 ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold,
                               double& step) {
     ResponseSettings out;
-    out.phases = ResponseSettings::paperPhases();
+    out.phases = ResponseSettings::defaultPhases();
     if (!v) return out;
     FieldReader r(*v, "/response", sink, kResponseSection.fields);
     if (auto l = r.number(kReLatency)) {
@@ -714,6 +716,7 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
                         if (auto x = fr.number(kElVolume)) ph.volumeGain = *x;
                         if (auto x = fr.number(kElStretch)) ph.stretch = *x;
                         if (auto x = fr.number(kElGrowth)) ph.tentacleGrowth = *x;
+                        if (auto x = fr.number(kElDisc)) ph.discGrowth = *x;
                         break;
                     case Phase::Detachment:
                         fr.allowAll(kDetachmentSection.fields);

@@ -7,6 +7,7 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/anemone_figures.h"
 #include "pipeline/stages/levelset.h"
+#include "tests/support/escape_phases.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
@@ -21,6 +22,8 @@
 
 namespace blobflow {
 namespace {
+
+using test::phaseTime;
 
 const std::string kConfigs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
 /// The default scene's voxel at preview quality: how close a tentacle adheres.
@@ -174,20 +177,11 @@ TEST(EscapeScene, RunsThePhasesInOrder) {
     EXPECT_EQ(seen, expected);
 }
 
-/// The start time of the first phase named `phase` in the scene's episode, and its duration.
-std::pair<double, double> phaseTime(const CreatureScene& c, Phase phase) {
-    const Episode& e = c.response->episodes().at(0);
-    for (size_t i = 0; i < c.response->settings().phases.size(); ++i)
-        if (c.response->settings().phases[i].phase == phase)
-            return {e.phaseStarts[i], c.response->settings().phases[i].duration};
-    ADD_FAILURE() << "no phase " << phaseName(phase);
-    return {0.0, 0.0};
-}
-
-double bodyVolume(const CreatureScene& c, double t) {
+/// The whole anemone's volume, tentacles included, on its level set.
+double levelSetVolumeAt(const CreatureScene& c, double t) {
     LevelSetSettings ls;
-    ls.voxelSize = 0.0005;
-    return levelSetInsideVolume(*buildLevelSet(*c.anemone->model(c.anemonePose(t)).body, ls));
+    ls.voxelSize = 0.0008;
+    return levelSetInsideVolume(*buildLevelSet(*c.anemone->model(c.anemonePose(t)).node, ls));
 }
 
 TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth) {
@@ -196,9 +190,9 @@ TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth)
     const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
     EXPECT_EQ(c.state(initial, kPreviewVoxel).tentaclesVisible, 32);
     EXPECT_EQ(c.state(initial + initialDuration - 1e-6, kPreviewVoxel).tentaclesVisible, 0);
-    // Measured on the level set of the body (column and discs: the water fills the cavity).
-    const double before = bodyVolume(c, 0.0);
-    const double after = bodyVolume(c, elongation + duration - 1e-6);
+    // Measured on the level set of the whole anemone: the water it takes in.
+    const double before = levelSetVolumeAt(c, 0.0);
+    const double after = levelSetVolumeAt(c, elongation + duration - 1e-6);
     EXPECT_NEAR(after / before, 1.0 + 0.1667, 0.02 * (1.0 + 0.1667));
     EXPECT_EQ(c.state(elongation + duration - 1e-6, kPreviewVoxel).tentaclesVisible, 32);
     // The column grew well beyond its normal length.
@@ -258,7 +252,7 @@ TEST(EscapeResponse, IgnoresContactWhileRecoveringAndRespondsOnceReattached) {
     const Anemone& a = *scene.creatures->anemone;
     ResponseSettings settings;
     settings.latency = 5.0;
-    settings.phases = ResponseSettings::paperPhases();  // 4 + 4 + 2.5 + 8 + 8 = 26.5 s
+    settings.phases = ResponseSettings::defaultPhases();  // 4 + 4 + 2.5 + 8 + 8 = 26.5 s
     EscapeResponse r(a, settings, Vec3(0.0));
     // Touches at 1 s for a moment, again while recovering (24.5 to 32.5 s) and after it (40 s).
     auto contact = [](double t, const AnemonePose&) {
@@ -464,33 +458,27 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
     EXPECT_NEAR(full, 60.0, 0.5);
 }
 
-TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
+TEST(EscapeScene, TheCrownOpensBeyondItsRestSizeAsTheColumnThins) {
     const CreatureScene& c = *escapeScene().creatures;
-    const CreatureState rest = escapeStates().front();
-    const double restRatio = rest.oralDiscDiameter / rest.columnRadius;
+    const CreatureState rest = c.state(0.0, kPreviewVoxel);
     // Measured on the body's surface: the disc's ring and the column as the species sizes them.
     EXPECT_NEAR(rest.oralDiscDiameter, 2.0 * c.anemone->species().oralDiscRadius, 1e-3);
     EXPECT_NEAR(rest.columnRadius, c.anemone->species().bodyRadius, 5e-4);
-    // Once the sphincter has let the oral disc reappear, the disc keeps its size on the column
-    // as the column stretches and thins (no dumbbell), to the end of the response.
-    int checked = 0;
-    double thinnest = rest.columnRadius;
-    for (const CreatureState& st : escapeStates()) {
-        if (c.anemonePose(st.timeSeconds).closure > 1e-9) continue;
-        if (st.phase != "elongation" && st.phase != "detachment" && st.phase != "swimming")
-            continue;
-        EXPECT_NEAR(st.oralDiscDiameter / st.columnRadius, restRatio, 0.1 * restRatio)
-            << st.timeSeconds;
-        thinnest = std::min(thinnest, st.columnRadius);
-        ++checked;
-    }
-    EXPECT_GE(checked, 30);
-    EXPECT_LT(thinnest, 0.95 * rest.columnRadius);  // the column did thin
-    // The tentacles ride the new rim: each base sits at its rest distance from the axis times
-    // the column's radial scale (the oral disc's scale), at the end of elongation.
+    // At the end of elongation the oral disc is wider than at rest while the column is thinner.
     const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
-    const AnemonePose p = c.anemonePose(elongation + duration - 1e-6);
-    ASSERT_LT(p.radialScale, 0.95);
+    const double end = elongation + duration - 1e-6;
+    const CreatureState open = c.state(end, kPreviewVoxel);
+    EXPECT_GE(open.oralDiscDiameter, 1.1 * rest.oralDiscDiameter);
+    EXPECT_LT(open.columnRadius, 0.95 * rest.columnRadius);
+    EXPECT_EQ(open.tentaclesVisible, 32);
+    // The tentacles stand in their own rest layers, longer than at rest, their bases on the
+    // expanded rim: each at its rest distance from the axis times the disc's growth.
+    const AnemonePose p = c.anemonePose(end);
+    const AnemonePose restPose = c.anemone->restPose(Vec3(0.0));
+    ASSERT_EQ(p.layerOf.size(), restPose.layerOf.size());
+    for (size_t k = 0; k < p.layerOf.size(); ++k)
+        EXPECT_NEAR(p.layerOf[k], restPose.layerOf[k], 1e-9) << "tentacle " << k;
+    EXPECT_GT(p.tentacleLength, 1.2);
     const AnemoneModel m = c.anemone->model(p);
     ASSERT_EQ(m.tentacleBases.size(), c.anemone->bases().size());
     for (size_t i = 0; i < m.tentacleBases.size(); ++i) {
@@ -498,8 +486,12 @@ TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
         const double across = glm::length(d - glm::dot(d, m.axis) * m.axis);
         const double restAcross =
             glm::length(c.anemone->bases()[size_t(m.tentacleIndex[i])].position);
-        EXPECT_NEAR(across, restAcross * p.radialScale, 1e-9) << "tentacle " << i;
+        EXPECT_NEAR(across, restAcross * p.oralDiscScale, 1e-9) << "tentacle " << i;
     }
+    // Without its own growth the disc keeps its rest size on the thinner column: not open.
+    AnemonePose q = p;
+    q.oralDiscScale = 1.0;
+    EXPECT_LT(measureBody(c.anemone->model(q)).oralDiscDiameter, 1.02 * rest.oralDiscDiameter);
 }
 
 TEST(Anemone, SuperEllipticBlendGivesTheColumnAndDiscsATighterFillet) {

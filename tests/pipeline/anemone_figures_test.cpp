@@ -9,18 +9,23 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"
+#include "tests/support/escape_phases.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace blobflow {
 namespace {
+
+using test::phaseTime;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -154,6 +159,41 @@ TEST(AnemoneFigures, FlexionsAreCountedFromTheBodysMotion) {
     EXPECT_GE(swimmingFlexions(60.0), 3);
     // Without their bend the schedule still runs its flexions, the body does not bend: none.
     EXPECT_EQ(swimmingFlexions(0.0), 0);
+}
+
+/// The anemone's volume measured on its mesh at t (1.6 mm voxels, the preview's).
+double meshVolume(const CreatureScene& c, double t) {
+    const std::optional<AnemoneFigures> f =
+        measureAnemone(meshOf(*c.anemone->model(c.anemonePose(t)).node, 0.0016), std::nullopt);
+    EXPECT_TRUE(f && f->closed) << "t = " << t;
+    return f ? f->volume : 0.0;
+}
+
+TEST(AnemoneFigures, TheVolumeChangesOnlyByTheWaterTakenIn) {
+    const Scene scene =
+        loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
+    const CreatureScene& c = *scene.creatures;
+    const double rest = meshVolume(c, 0.0);
+    const auto [elongation, elongationSeconds] = phaseTime(c, Phase::Elongation);
+    const auto [detachment, detachmentSeconds] = phaseTime(c, Phase::Detachment);
+    const auto [swimming, swimmingSeconds] = phaseTime(c, Phase::Swimming);
+    const auto [recovery, recoverySeconds] = phaseTime(c, Phase::Recovery);
+    // About 7/6 at full elongation: the mesh of the longer body loses a little more to its
+    // voxels than the rest mesh does.
+    const double full = meshVolume(c, elongation + elongationSeconds - 1e-6);
+    EXPECT_NEAR(full / rest, 1.0 + 0.1667, 0.05 * (1.0 + 0.1667));
+    // The shrunk, domed foot, the flexions' bend at their deepest and the fall onto its side
+    // neither add nor remove any.
+    double deepest = swimming, bend = 0.0;
+    for (double t = swimming; t < swimming + swimmingSeconds; t += 0.02)
+        if (std::abs(c.anemonePose(t).bendDegrees) > bend)
+            bend = std::abs(c.anemonePose(t).bendDegrees), deepest = t;
+    ASSERT_GT(bend, 30.0);
+    const double fallen = recovery + c.response->settings().phases.back().fallSeconds + 0.1;
+    for (double t : {detachment + 0.2 * detachmentSeconds, detachment + detachmentSeconds - 1e-6,
+                     deepest, fallen})
+        EXPECT_NEAR(meshVolume(c, t) / full, 1.0, 0.03) << "t = " << t;
+    EXPECT_NEAR(meshVolume(c, recovery + recoverySeconds) / rest, 1.0, 0.03);
 }
 
 }  // namespace

@@ -88,14 +88,17 @@ def main():
     results.append(("2 tentacles adhered between contact and the initial response (max)",
                     adhered, adhered >= 1))
 
-    ratio0 = c[0]["oral_disc_diameter"] / c[0]["column_radius"]
-    elong = [s for s in c if s["phase"] == "elongation"]
-    start = elong[0]["time"] if elong else 0.0
-    opened = [s for s in elong if s["time"] >= start + 0.5]  # the disc reopens over 0.5 s
-    worst = max((abs(s["oral_disc_diameter"] / s["column_radius"] / ratio0 - 1.0)
-                 for s in opened), default=math.inf)
-    results.append(("3 oral disc / column radius through elongation (worst relative change)",
-                    worst, worst <= 0.10))
+    # The crown opens: at the end of elongation the oral disc is wider than at rest while the
+    # column is thinner, and the tentacles reach farther from the axis than at rest.
+    elong = [(s, g) for s, g in zip(c, m) if s["phase"] == "elongation"]
+    disc = col = crown = 0.0
+    if elong:
+        s, g = elong[-1]
+        disc = s["oral_disc_diameter"] / c[0]["oral_disc_diameter"]
+        col = s["column_radius"] / c[0]["column_radius"]
+        crown = g["crown_width"] / m[0]["crown_width"] if m[0]["crown_width"] else 0.0
+    results.append(("3 oral disc at the end of elongation / at rest (column radius x%.3f, crown "
+                    "width x%.3f)" % (col, crown), disc, disc >= 1.1 and col < 1.0 and crown > 1.0))
 
     flexions = report["flexions"] or 0
     results.append(("4 swimming flexions (counted from the measured body axis)", flexions,
@@ -128,13 +131,26 @@ def main():
     results.append(("6 star's upper-surface colour, frame %d (std dev of luminance over %d "
                     "vertices)" % (frame, len(lum)), spread, spread > 0.01))
 
-    # The whole anemone's volume (closed meshes only) at the end of elongation against rest.
-    rest_volume = next((g["volume"] for s, g in zip(c, m) if s["phase"] == "rest" and g["volume"]),
-                       None)
-    elongated = [g["volume"] for s, g in zip(c, m) if s["phase"] == "elongation" and g["volume"]]
-    ratio = elongated[-1] / rest_volume if rest_volume and elongated else 0.0
-    results.append(("7 anemone volume at full elongation / at rest (measured on the mesh)",
-                    ratio, 1.05 <= ratio <= 1.5))
+    # A hydrostatic body: the anemone's volume (closed meshes only) changes by the water it takes
+    # in alone. Within 3 % of rest before the response and after recovery; about 7/6 of it (5 %)
+    # at full elongation, and within 3 % of that through detachment, swimming, the fall and lying.
+    vol = [(s, g["volume"]) for s, g in zip(c, m) if g["volume"]]
+    rest_volume = next((v for s, v in vol if s["phase"] == "rest"), None)
+    elongated = [v for s, v in vol if s["phase"] == "elongation"]
+    full = elongated[-1] if elongated else None
+    gain = full / rest_volume if rest_volume and full else 0.0
+    calm = [v / rest_volume for s, v in vol if s["phase"] in ("rest", "latency")] if rest_volume \
+        else []
+    moving = [v / full for s, v in vol
+              if s["phase"] in ("detachment", "swimming")
+              or (s["phase"] == "recovery" and s["activity"] != "attached")] if full else []
+    calm_off = max((abs(x - 1.0) for x in calm), default=math.inf)
+    moving_off = max((abs(x - 1.0) for x in moving), default=math.inf)
+    results.append(("7 anemone volume at full elongation / at rest (measured on the mesh; at "
+                    "rest within %.1f %%, detached within %.1f %% of full elongation)"
+                    % (100 * calm_off, 100 * moving_off), gain,
+                    abs(gain - 7.0 / 6.0) <= 0.05 * 7.0 / 6.0 and calm_off <= 0.03
+                    and moving_off <= 0.03))
 
     # The jerk lifts it off the floor; re-attached at the end, it stands on it again.
     lifted = max((g["ground_gap"] for s, g in zip(c, m) if s["activity"] == "swimming"),
