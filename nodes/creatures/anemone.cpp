@@ -180,9 +180,11 @@ NodePtr Anemone::columnLevel(const AnemonePose& pose) const {
         bend.axis = Axis::Y;
         bend.direction = Vec3(std::cos(pose.bendDirectionDegrees * kDeg), 0.0,
                               std::sin(pose.bendDirectionDegrees * kDeg));
-        bend.curvature = pose.bendDegrees * kDeg / columnLength;
+        // About its middle: the middle three-fifths curve, the foot and the crown stay straight.
+        bend.curvature = pose.bendDegrees * kDeg / (0.6 * columnLength);
+        bend.center = Vec3(0.0, 0.2 * columnLength, 0.0);
         bend.start = 0.0;
-        bend.end = columnLength;
+        bend.end = 0.6 * columnLength;
         column = std::make_shared<Bend>(column, bend);
     }
     // Placement: spin about the body's own axis, fall about Z through the foot, then position.

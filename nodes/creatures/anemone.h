@@ -83,7 +83,7 @@ struct AnemonePose {
     double oralDiscScale = 1.0;
     double pedalScale = 1.0;   ///< pedal disc diameter factor (detachment)
     double pedalDome = 0.0;    ///< metres the pedal disc's margin lifts over its convex centre
-    double bendDegrees = 0.0;  ///< total bend of the column (swimming)
+    double bendDegrees = 0.0;  ///< total bend of the column over its middle (swimming)
     double bendDirectionDegrees = 0.0;  ///< the side it bends toward, about +Y from +X
     double closure = 0.0;               ///< 0 open .. 1 oral disc closed (sphincter)
     double withdrawal = 0.0;      ///< 0 out .. 1 tentacles inside the oral disc (then removed)

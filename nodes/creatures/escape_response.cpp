@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 namespace blobflow {
 
@@ -75,27 +76,60 @@ AnemonePose detachment(const PhaseSettings& p, double radial, const AnemonePose&
     return out;
 }
 
-AnemonePose swimming(const PhaseSettings& p, const AnemonePose& s, double u) {
+/// The flexions of a swimming phase, drawn from `seed`.
+std::vector<Flexion> scheduleFlexions(const PhaseSettings& p, uint64_t seed) {
+    std::vector<Flexion> out;
+    if (p.flexions <= 0) return out;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> draw(-1.0, 1.0);
+    std::vector<double> interval;
+    double sum = 0.0;
+    for (int k = 0; k < p.flexions; ++k)
+        sum += interval.emplace_back(1.0 + p.variation * draw(rng));
+    double at = p.whirlSeconds;
+    for (int k = 0; k < p.flexions; ++k) {
+        const double T = interval[size_t(k)] * (p.duration - p.whirlSeconds) / sum;
+        Flexion f;
+        f.start = at;
+        f.rise = p.fastFraction * T;
+        f.relax = 0.7 * (1.0 - p.fastFraction) * T;
+        f.pause = T - f.rise - f.relax;
+        f.bend = (k % 2 == 0 ? 1.0 : -1.0) * p.bendDegrees * (1.0 + p.variation * draw(rng));
+        f.azimuth = p.planeDegrees * draw(rng);
+        out.push_back(f);
+        at += T;
+    }
+    return out;
+}
+
+AnemonePose swimming(const PhaseSettings& p, const std::vector<Flexion>& flexions,
+                     const AnemonePose& s, double u) {
     AnemonePose out = s;
     const double I = p.intensity;
-    // Robson: a whirl about the column's axis, then abrupt flexions, a fast bend and a
-    // slower return, alternating sides, more vigorous the more the column is elongated.
+    // Robson: a whirl about the column's axis, then abrupt flexions, more vigorous the more the
+    // column is elongated.
     const double time = u * p.duration;
     out.spinDegrees = s.spinDegrees + 360.0 * p.whirlTurns * I * ramp(time, 0.0, p.whirlSeconds);
     const double vigour = p.vigourStretch > 1.0
                               ? std::clamp((s.stretch - 1.0) / (p.vigourStretch - 1.0), 0.0, 1.5)
                               : 1.0;
-    const double tau = time - p.whirlSeconds;
     out.bendDegrees = s.bendDegrees * (1.0 - ramp(time, 0.0, p.whirlSeconds));
-    if (p.flexions > 0 && tau > 0.0) {
-        const double period = (p.duration - p.whirlSeconds) / p.flexions;
-        const int k = std::min(p.flexions - 1, int(tau / period));
-        const double phase = std::min(1.0, tau / period - k);
-        const double shape = phase < p.fastFraction ? ramp(phase, 0.0, p.fastFraction)
-                                                    : 1.0 - ramp(phase, p.fastFraction, 1.0);
-        out.bendDegrees = (k % 2 == 0 ? 1.0 : -1.0) * p.bendDegrees * I * vigour * shape;
+    // Each contraction bends the column and pushes the body (a share of the drift, and up by
+    // sinkHeight); relaxing and pausing, it sinks back.
+    double pushes = 0.0, lift = 0.0;
+    for (const Flexion& f : flexions) {
+        const double t = time - f.start;
+        if (t < 0.0) break;
+        const double contract = ramp(t, 0.0, f.rise), period = f.rise + f.relax + f.pause;
+        pushes += contract;
+        if (t >= period) continue;
+        const double shape = t < f.rise ? contract : 1.0 - ramp(t, f.rise, f.rise + f.relax);
+        out.bendDegrees = f.bend * I * vigour * shape;
+        out.bendDirectionDegrees = s.bendDirectionDegrees + f.azimuth;
+        lift = t < f.rise ? contract : 1.0 - (t - f.rise) / (period - f.rise);
     }
-    out.position = s.position + p.drift * I * ramp(u, 0.0, 1.0);
+    const double travelled = flexions.empty() ? ramp(u, 0.0, 1.0) : pushes / flexions.size();
+    out.position = s.position + p.drift * I * travelled + Vec3(0.0, p.sinkHeight * I * lift, 0.0);
     return out;
 }
 
@@ -221,11 +255,14 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
             throw ValueError("response: phase durations and intensities must be > 0");
         if (p.phase == Phase::Elongation && !(1.0 + (p.discGrowth - 1.0) * p.intensity > 0.2))
             throw ValueError("response: an elongation's disc_growth must keep the disc above 0.2");
-        if (p.phase == Phase::Swimming && !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration &&
-                                            p.fastFraction > 0.0 && p.fastFraction < 1.0))
+        if (p.phase == Phase::Swimming &&
+            !(p.whirlSeconds >= 0.0 && p.whirlSeconds < p.duration && p.fastFraction > 0.0 &&
+              p.fastFraction < 1.0 && p.variation >= 0.0 && p.variation <= 0.9 &&
+              p.planeDegrees >= 0.0 && p.planeDegrees <= 80.0 && p.sinkHeight >= 0.0))
             throw ValueError(
-                "response: a swimming phase needs 0 <= whirl_seconds < duration and "
-                "0 < fast_fraction < 1");
+                "response: a swimming phase needs 0 <= whirl_seconds < duration, "
+                "0 < fast_fraction < 1, 0 <= variation <= 0.9, 0 <= plane_degrees <= 80 and "
+                "sink_height >= 0");
         if (p.phase == Phase::Recovery && !(p.fallSeconds > 0.0 && p.inertSeconds >= 0.0 &&
                                             p.fallSeconds + p.inertSeconds < p.duration))
             throw ValueError(
@@ -240,6 +277,10 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
     double restVolume = -1.0, water = 0.0;
     for (size_t i = 0; i < mSettings.phases.size(); ++i) {
         const PhaseSettings& p = mSettings.phases[i];
+        mFlexions.push_back(
+            p.phase == Phase::Swimming
+                ? scheduleFlexions(p, mAnemone.species().seed * 0x9e3779b97f4a7c15ULL + i)
+                : std::vector<Flexion>{});
         mRadial.push_back(end.radialScale);
         if (p.phase == Phase::Elongation || p.phase == Phase::Detachment) {
             if (restVolume < 0.0)
@@ -276,7 +317,7 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
         case Phase::Detachment:
             return detachment(p, mRadial[i], s, u);
         case Phase::Swimming:
-            return swimming(p, s, u);
+            return swimming(p, mFlexions[i], s, u);
         case Phase::Recovery:
             return recovery(p, mAnemone.species(), mRest, rest, s, u);
         case Phase::Rest:

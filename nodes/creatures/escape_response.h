@@ -44,16 +44,23 @@ struct PhaseSettings {
     // swimming (Robson 1961): a whirl about the column's axis, then the flexions
     double whirlTurns = 1.0;    ///< turns of the whirl about the column's axis
     double whirlSeconds = 1.0;  ///< the whirl's length, from the phase's start; < duration
-    /// Flexions of the column after the whirl: each a fast bend to one side and a slower return
-    /// upright, the next to the other side; they share the rest of the phase equally.
+    /// Flexions of the column after the whirl, abrupt bending movements: each a sharp
+    /// contraction that bends the column to one side and pushes the body, a slower relaxation
+    /// upright and a pause while the body sinks; the next bends to the other side. They fill the
+    /// rest of the phase, each interval, bend and bending plane drawn from the anemone's seed.
     int flexions = 8;
-    double fastFraction = 0.3;  ///< share of a flexion spent bending (the rest returns), (0, 1)
-    double bendDegrees = 60.0;  ///< total bend of each flexion at full vigour
+    /// Share of a flexion's interval spent contracting, (0, 1); the relaxation takes 0.7 of the
+    /// rest and the pause the remainder (below 0.41 the contraction is the shorter).
+    double fastFraction = 0.3;
+    double bendDegrees = 60.0;   ///< total bend of a flexion at full vigour, before its variation
+    double variation = 0.3;      ///< relative spread of each interval and bend, [0, 0.9]
+    double planeDegrees = 30.0;  ///< spread of each bending plane about the first side, [0, 80]
+    double sinkHeight = 0.005;   ///< metres a push lifts the body that it sinks back, >= 0
     /// Vigour grows with elongation: a flexion bends bendDegrees times
     /// (stretch - 1) / (vigourStretch - 1) of the column's stretch when swimming starts (at most
     /// 1.5 times); 1 when vigourStretch <= 1.
     double vigourStretch = 1.6;
-    Vec3 drift{0.05, 0.0, 0.0};  ///< metres travelled while swimming
+    Vec3 drift{0.05, 0.0, 0.0};  ///< metres travelled while swimming, a share at each push
     // recovery
     double fallDegrees = 90.0;  ///< about a horizontal axis, onto its side
     double fallSeconds = 1.0;   ///< the fall's length
@@ -78,6 +85,16 @@ struct Episode {
     std::vector<double> phaseStarts;  ///< one per phase of the sequence
     double end = 0.0;                 ///< recovered: responsive again
     AnemonePose from;                 ///< the pose the episode starts from
+};
+
+/// One flexion of a swimming phase: times in seconds from the phase's start.
+struct Flexion {
+    double start = 0.0;
+    double rise = 0.0;     ///< the contraction: the column bends, the body is pushed
+    double relax = 0.0;    ///< the return upright
+    double pause = 0.0;    ///< upright, sinking
+    double bend = 0.0;     ///< degrees at full vigour and intensity, signed by its side
+    double azimuth = 0.0;  ///< degrees: its bending plane, about the column's axis
 };
 
 /// Is the star's upper surface touching the tentacles, for the anemone in this pose at time t?
@@ -107,6 +124,8 @@ public:
     /// The radial scale phase i ends at (solved for elongations and detachments; else the one it
     /// starts from).
     double solvedRadialScale(size_t phase) const { return mRadial[phase]; }
+    /// The flexions of phase i (swimming phases only; empty for others).
+    const std::vector<Flexion>& flexions(size_t phase) const { return mFlexions[phase]; }
 
 private:
     /// The pose after phase i has run for the fraction u of its duration, from `start`.
@@ -119,6 +138,7 @@ private:
     ResponseSettings mSettings;
     Vec3 mRest;
     std::vector<double> mRadial;
+    std::vector<std::vector<Flexion>> mFlexions;
     std::vector<Episode> mEpisodes;
     std::vector<double> mIgnored;
 };

@@ -657,10 +657,15 @@ const Field kSwWhirlSeconds = decl::number("whirl_seconds", "seconds of the whir
 const Field kSwFast = decl::number("fast_fraction", "share of a flexion that is fast", 0.01, 0.99);
 const Field kSwVigour = decl::number("vigour_stretch", "stretch with vigour", 0.0, 5.0);
 const Field kSwDrift = decl::other(T::Point, "drift", "drift over the phase", "m");
+const Field kSwVariation =
+    decl::number("variation", "relative spread of intervals and bends", {}, 0.9);
+const Field kSwPlane = decl::number("plane_degrees", "spread of the bending planes", {}, 80.0);
+const Field kSwSink = decl::number("sink_height", "lift of a push, sunk back (m)", {}, 1.0);
 const CreatureSection kSwimmingSection{
     "/response/phases/N (swimming)",
     "the body flexes and swims",
-    {&kSwFlexions, &kSwBend, &kSwWhirlTurns, &kSwWhirlSeconds, &kSwFast, &kSwVigour, &kSwDrift}};
+    {&kSwFlexions, &kSwBend, &kSwWhirlTurns, &kSwWhirlSeconds, &kSwFast, &kSwVigour, &kSwDrift,
+     &kSwVariation, &kSwPlane, &kSwSink}};
 
 const Field kRcFall = decl::number("fall_degrees", "tilt of the fall", {}, 180.0);
 const Field kRcFallSeconds = decl::number("fall_seconds", "seconds of the fall", 0.0, 3600.0);
@@ -734,6 +739,9 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
                         if (auto x = fr.number(kSwFast)) ph.fastFraction = *x;
                         if (auto x = fr.number(kSwVigour)) ph.vigourStretch = *x;
                         if (auto x = readPoint(fr, kSwDrift)) ph.drift = *x;
+                        if (auto x = fr.number(kSwVariation)) ph.variation = *x;
+                        if (auto x = fr.number(kSwPlane)) ph.planeDegrees = *x;
+                        if (auto x = fr.number(kSwSink)) ph.sinkHeight = *x;
                         break;
                     case Phase::Recovery:
                         fr.allowAll(kRecoverySection.fields);

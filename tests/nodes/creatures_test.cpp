@@ -401,31 +401,63 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         360.0 * swim->whirlTurns, 1e-6);
     for (double t = start; t < start + swim->whirlSeconds; t += 0.05)
         EXPECT_LT(tiltDegrees(posedAxis(c, t)), 1.0);
-    // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
-    // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
-    // 25 degrees (full vigour after elongation).
-    const double period = (duration - swim->whirlSeconds) / swim->flexions;
+    // Each flexion an abrupt event: its tilt peaks at the end of a contraction shorter than the
+    // return, then a pause upright; the side alternates; intervals, bends and bending planes vary
+    // from one to the next; each push lifts the body, which sinks before the next.
+    size_t phase = 0;
+    while (c.response->settings().phases[phase].phase != Phase::Swimming) ++phase;
+    const std::vector<Flexion>& flexions = c.response->flexions(phase);
+    ASSERT_EQ(int(flexions.size()), swim->flexions);
     Vec3 previousSide(0.0);
-    for (int k = 0; k < swim->flexions; ++k) {
-        const double t0 = start + swim->whirlSeconds + k * period;
+    std::vector<double> intervals, azimuths;
+    for (size_t k = 0; k < flexions.size(); ++k) {
+        const Flexion& f = flexions[k];
+        EXPECT_LT(f.rise, f.relax) << "flexion " << k;
+        EXPECT_GT(f.pause, 0.0) << "flexion " << k;
+        const double t0 = start + f.start, period = f.rise + f.relax + f.pause;
+        intervals.push_back(period);
+        azimuths.push_back(f.azimuth);
         double peak = 0.0, peakAt = t0;
         Vec3 side(0.0);
         for (double t = t0; t < t0 + period; t += period / 60.0) {
-            CreatureState st;
-            st.bodyAxis = posedAxis(c, t);
-            if (tiltDegrees(st) > peak) {
-                peak = tiltDegrees(st), peakAt = t;
-                side = Vec3(st.bodyAxis.x, 0.0, st.bodyAxis.z);
+            const Vec3 axis = posedAxis(c, t);
+            if (tiltDegrees(axis) > peak) {
+                peak = tiltDegrees(axis), peakAt = t;
+                side = Vec3(axis.x, 0.0, axis.z);
             }
         }
-        EXPECT_GT(peak, 25.0) << "flexion " << k;
-        EXPECT_LT(peakAt - t0, 0.5 * period)
-            << "flexion " << k << ": the bend is not the fast part";
+        EXPECT_GT(peak, 15.0) << "flexion " << k;
+        EXPECT_NEAR(peakAt - t0, f.rise, 0.05 * period) << "flexion " << k;
+        EXPECT_LT(tiltDegrees(posedAxis(c, t0 + f.rise + f.relax + 0.5 * f.pause)), 1.0)
+            << "flexion " << k << ": upright in its pause";
         if (k > 0) {
             EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
         }
         previousSide = side;
+        const double pushed = c.anemonePose(t0 + f.rise).position.y;
+        EXPECT_GT(pushed, c.anemonePose(t0).position.y + 0.003) << "flexion " << k;
+        EXPECT_LT(c.anemonePose(t0 + period - 1e-6).position.y, pushed - 0.003) << "flexion " << k;
     }
+    // The column bends about its middle, not at a hinge at the foot: at a peak the foot is as
+    // it stands straight, the middle turned by half the bend, the crown by all of it.
+    const AnemonePose bent = c.anemonePose(start + flexions[0].start + flexions[0].rise);
+    AnemonePose straight = bent;
+    straight.bendDegrees = 0.0;
+    const AnemoneModel mb = c.anemone->model(bent), ms = c.anemone->model(straight);
+    auto between = [](const Vec3& a, const Vec3& b) {
+        return inDegrees(std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)));
+    };
+    ASSERT_GT(std::abs(bent.bendDegrees), 30.0);
+    EXPECT_LT(between(mb.pedalNormal, ms.pedalNormal), 1e-3);
+    EXPECT_NEAR(between(mb.middleNormal, ms.middleNormal), 0.5 * std::abs(bent.bendDegrees), 0.01);
+    EXPECT_NEAR(between(mb.oralNormal, ms.oralNormal), std::abs(bent.bendDegrees), 0.01);
+    double mean = 0.0, var = 0.0;
+    for (double x : intervals) mean += x / intervals.size();
+    for (double x : intervals) var += (x - mean) * (x - mean) / intervals.size();
+    EXPECT_GT(std::sqrt(var) / mean, 0.1);
+    EXPECT_GT(*std::max_element(azimuths.begin(), azimuths.end()) -
+                  *std::min_element(azimuths.begin(), azimuths.end()),
+              10.0);
 }
 
 TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
@@ -441,6 +473,7 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
         swim.duration = 3.0;
         swim.whirlSeconds = 0.5;
         swim.flexions = 2;
+        swim.variation = 0.0;  // every flexion at the phase's bend
         ResponseSettings settings;
         settings.latency = 0.0;
         settings.phases = {elongate, swim};

@@ -159,6 +159,36 @@ def main():
     results.append(("8 ground gap swimming, most (m; %.4f m at the last frame)" % last_gap,
                     lifted, lifted >= 0.02 and abs(last_gap) <= 0.004))
 
+    # Abrupt bends, from the measured axis over the swimming frames: at each tilt peak (10 deg or
+    # more), the rise from upright (below 5 deg) and the return to it, the interval to the next
+    # peak, and the bending plane's azimuth (folded to a half turn: the sides alternate).
+    swim = [g for s, g in zip(c, m) if s["phase"] == "swimming"]
+    tilt = [g["tilt_degrees"] for g in swim]
+    peaks = [i for i in range(1, len(tilt) - 1)
+             if tilt[i] >= 10.0 and tilt[i] >= tilt[i - 1] and tilt[i] > tilt[i + 1]]
+
+    def frames_to_upright(i, step):
+        n = 0
+        while 0 <= i + step < len(tilt) and tilt[i] >= 5.0:
+            i += step
+            n += 1
+        return n
+
+    def median(v):
+        v = sorted(v)
+        return 0.5 * (v[(len(v) - 1) // 2] + v[len(v) // 2]) if v else 0.0
+
+    rise = median([frames_to_upright(i, -1) / fps for i in peaks])
+    back = median([frames_to_upright(i, 1) / fps for i in peaks])
+    gaps = [(b - a) / fps for a, b in zip(peaks, peaks[1:])]
+    mean = sum(gaps) / len(gaps) if gaps else 0.0
+    cv = math.sqrt(sum((x - mean) ** 2 for x in gaps) / len(gaps)) / mean if mean else 0.0
+    az = [(math.degrees(math.atan2(swim[i]["body_axis"][2], swim[i]["body_axis"][0])) + 90.0)
+          % 180.0 - 90.0 for i in peaks]
+    spread = max(az) - min(az) if az else 0.0
+    results.append(("9 flexions' median rise / median return in s (%.3g / %.3g; interval CV "
+                    "%.2f, bending planes over %.0f deg)" % (rise, back, cv, spread), len(peaks),
+                    len(peaks) >= 6 and rise < back and cv > 0.1 and spread > 10.0))
 
     ok = True
     for name, value, passed in results:
