@@ -7,6 +7,7 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/anemone_figures.h"
 #include "pipeline/stages/levelset.h"
+#include "tests/support/escape_phases.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
@@ -21,6 +22,8 @@
 
 namespace blobflow {
 namespace {
+
+using test::phaseTime;
 
 const std::string kConfigs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
 /// The default scene's voxel at preview quality: how close a tentacle adheres.
@@ -174,20 +177,11 @@ TEST(EscapeScene, RunsThePhasesInOrder) {
     EXPECT_EQ(seen, expected);
 }
 
-/// The start time of the first phase named `phase` in the scene's episode, and its duration.
-std::pair<double, double> phaseTime(const CreatureScene& c, Phase phase) {
-    const Episode& e = c.response->episodes().at(0);
-    for (size_t i = 0; i < c.response->settings().phases.size(); ++i)
-        if (c.response->settings().phases[i].phase == phase)
-            return {e.phaseStarts[i], c.response->settings().phases[i].duration};
-    ADD_FAILURE() << "no phase " << phaseName(phase);
-    return {0.0, 0.0};
-}
-
-double bodyVolume(const CreatureScene& c, double t) {
+/// The whole anemone's volume, tentacles included, on its level set.
+double levelSetVolumeAt(const CreatureScene& c, double t) {
     LevelSetSettings ls;
-    ls.voxelSize = 0.0005;
-    return levelSetInsideVolume(*buildLevelSet(*c.anemone->model(c.anemonePose(t)).body, ls));
+    ls.voxelSize = 0.0008;
+    return levelSetInsideVolume(*buildLevelSet(*c.anemone->model(c.anemonePose(t)).node, ls));
 }
 
 TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth) {
@@ -196,9 +190,9 @@ TEST(EscapeScene, InitialResponseWithdrawsTheTentaclesThenElongationGainsASixth)
     const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
     EXPECT_EQ(c.state(initial, kPreviewVoxel).tentaclesVisible, 32);
     EXPECT_EQ(c.state(initial + initialDuration - 1e-6, kPreviewVoxel).tentaclesVisible, 0);
-    // Measured on the level set of the body (column and discs: the water fills the cavity).
-    const double before = bodyVolume(c, 0.0);
-    const double after = bodyVolume(c, elongation + duration - 1e-6);
+    // Measured on the level set of the whole anemone: the water it takes in.
+    const double before = levelSetVolumeAt(c, 0.0);
+    const double after = levelSetVolumeAt(c, elongation + duration - 1e-6);
     EXPECT_NEAR(after / before, 1.0 + 0.1667, 0.02 * (1.0 + 0.1667));
     EXPECT_EQ(c.state(elongation + duration - 1e-6, kPreviewVoxel).tentaclesVisible, 32);
     // The column grew well beyond its normal length.
@@ -258,7 +252,7 @@ TEST(EscapeResponse, IgnoresContactWhileRecoveringAndRespondsOnceReattached) {
     const Anemone& a = *scene.creatures->anemone;
     ResponseSettings settings;
     settings.latency = 5.0;
-    settings.phases = ResponseSettings::paperPhases();  // 4 + 4 + 2.5 + 8 + 8 = 26.5 s
+    settings.phases = ResponseSettings::defaultPhases();  // 4 + 4 + 2.5 + 8 + 8 = 26.5 s
     EscapeResponse r(a, settings, Vec3(0.0));
     // Touches at 1 s for a moment, again while recovering (24.5 to 32.5 s) and after it (40 s).
     auto contact = [](double t, const AnemonePose&) {
@@ -407,31 +401,63 @@ TEST(EscapeScene, SwimsWithAWhirlThenAtLeastSixAbruptAlternatingFlexions) {
         360.0 * swim->whirlTurns, 1e-6);
     for (double t = start; t < start + swim->whirlSeconds; t += 0.05)
         EXPECT_LT(tiltDegrees(posedAxis(c, t)), 1.0);
-    // Each flexion: its tilt peaks early (the fast bend) and returns slowly; the peak side
-    // alternates; every peak tilts the axis (foot to top: half the column's bend) by at least
-    // 25 degrees (full vigour after elongation).
-    const double period = (duration - swim->whirlSeconds) / swim->flexions;
+    // Each flexion an abrupt event: its tilt peaks at the end of a contraction shorter than the
+    // return, then a pause upright; the side alternates; intervals, bends and bending planes vary
+    // from one to the next; each push lifts the body, which sinks before the next.
+    size_t phase = 0;
+    while (c.response->settings().phases[phase].phase != Phase::Swimming) ++phase;
+    const std::vector<Flexion>& flexions = c.response->flexions(phase);
+    ASSERT_EQ(int(flexions.size()), swim->flexions);
     Vec3 previousSide(0.0);
-    for (int k = 0; k < swim->flexions; ++k) {
-        const double t0 = start + swim->whirlSeconds + k * period;
+    std::vector<double> intervals, azimuths;
+    for (size_t k = 0; k < flexions.size(); ++k) {
+        const Flexion& f = flexions[k];
+        EXPECT_LT(f.rise, f.relax) << "flexion " << k;
+        EXPECT_GT(f.pause, 0.0) << "flexion " << k;
+        const double t0 = start + f.start, period = f.rise + f.relax + f.pause;
+        intervals.push_back(period);
+        azimuths.push_back(f.azimuth);
         double peak = 0.0, peakAt = t0;
         Vec3 side(0.0);
         for (double t = t0; t < t0 + period; t += period / 60.0) {
-            CreatureState st;
-            st.bodyAxis = posedAxis(c, t);
-            if (tiltDegrees(st) > peak) {
-                peak = tiltDegrees(st), peakAt = t;
-                side = Vec3(st.bodyAxis.x, 0.0, st.bodyAxis.z);
+            const Vec3 axis = posedAxis(c, t);
+            if (tiltDegrees(axis) > peak) {
+                peak = tiltDegrees(axis), peakAt = t;
+                side = Vec3(axis.x, 0.0, axis.z);
             }
         }
-        EXPECT_GT(peak, 25.0) << "flexion " << k;
-        EXPECT_LT(peakAt - t0, 0.5 * period)
-            << "flexion " << k << ": the bend is not the fast part";
+        EXPECT_GT(peak, 15.0) << "flexion " << k;
+        EXPECT_NEAR(peakAt - t0, f.rise, 0.05 * period) << "flexion " << k;
+        EXPECT_LT(tiltDegrees(posedAxis(c, t0 + f.rise + f.relax + 0.5 * f.pause)), 1.0)
+            << "flexion " << k << ": upright in its pause";
         if (k > 0) {
             EXPECT_LT(glm::dot(side, previousSide), 0.0) << "flexion " << k << " on the same side";
         }
         previousSide = side;
+        const double pushed = c.anemonePose(t0 + f.rise).position.y;
+        EXPECT_GT(pushed, c.anemonePose(t0).position.y + 0.003) << "flexion " << k;
+        EXPECT_LT(c.anemonePose(t0 + period - 1e-6).position.y, pushed - 0.003) << "flexion " << k;
     }
+    // The column bends about its middle, not at a hinge at the foot: at a peak the foot is as
+    // it stands straight, the middle turned by half the bend, the crown by all of it.
+    const AnemonePose bent = c.anemonePose(start + flexions[0].start + flexions[0].rise);
+    AnemonePose straight = bent;
+    straight.bendDegrees = 0.0;
+    const AnemoneModel mb = c.anemone->model(bent), ms = c.anemone->model(straight);
+    auto between = [](const Vec3& a, const Vec3& b) {
+        return inDegrees(std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)));
+    };
+    ASSERT_GT(std::abs(bent.bendDegrees), 30.0);
+    EXPECT_LT(between(mb.pedalNormal, ms.pedalNormal), 1e-3);
+    EXPECT_NEAR(between(mb.middleNormal, ms.middleNormal), 0.5 * std::abs(bent.bendDegrees), 0.01);
+    EXPECT_NEAR(between(mb.oralNormal, ms.oralNormal), std::abs(bent.bendDegrees), 0.01);
+    double mean = 0.0, var = 0.0;
+    for (double x : intervals) mean += x / intervals.size();
+    for (double x : intervals) var += (x - mean) * (x - mean) / intervals.size();
+    EXPECT_GT(std::sqrt(var) / mean, 0.1);
+    EXPECT_GT(*std::max_element(azimuths.begin(), azimuths.end()) -
+                  *std::min_element(azimuths.begin(), azimuths.end()),
+              10.0);
 }
 
 TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
@@ -447,6 +473,7 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
         swim.duration = 3.0;
         swim.whirlSeconds = 0.5;
         swim.flexions = 2;
+        swim.variation = 0.0;  // every flexion at the phase's bend
         ResponseSettings settings;
         settings.latency = 0.0;
         settings.phases = {elongate, swim};
@@ -464,33 +491,27 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
     EXPECT_NEAR(full, 60.0, 0.5);
 }
 
-TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
+TEST(EscapeScene, TheCrownOpensBeyondItsRestSizeAsTheColumnThins) {
     const CreatureScene& c = *escapeScene().creatures;
-    const CreatureState rest = escapeStates().front();
-    const double restRatio = rest.oralDiscDiameter / rest.columnRadius;
+    const CreatureState rest = c.state(0.0, kPreviewVoxel);
     // Measured on the body's surface: the disc's ring and the column as the species sizes them.
     EXPECT_NEAR(rest.oralDiscDiameter, 2.0 * c.anemone->species().oralDiscRadius, 1e-3);
     EXPECT_NEAR(rest.columnRadius, c.anemone->species().bodyRadius, 5e-4);
-    // Once the sphincter has let the oral disc reappear, the disc keeps its size on the column
-    // as the column stretches and thins (no dumbbell), to the end of the response.
-    int checked = 0;
-    double thinnest = rest.columnRadius;
-    for (const CreatureState& st : escapeStates()) {
-        if (c.anemonePose(st.timeSeconds).closure > 1e-9) continue;
-        if (st.phase != "elongation" && st.phase != "detachment" && st.phase != "swimming")
-            continue;
-        EXPECT_NEAR(st.oralDiscDiameter / st.columnRadius, restRatio, 0.1 * restRatio)
-            << st.timeSeconds;
-        thinnest = std::min(thinnest, st.columnRadius);
-        ++checked;
-    }
-    EXPECT_GE(checked, 30);
-    EXPECT_LT(thinnest, 0.95 * rest.columnRadius);  // the column did thin
-    // The tentacles ride the new rim: each base sits at its rest distance from the axis times
-    // the column's radial scale (the oral disc's scale), at the end of elongation.
+    // At the end of elongation the oral disc is wider than at rest while the column is thinner.
     const auto [elongation, duration] = phaseTime(c, Phase::Elongation);
-    const AnemonePose p = c.anemonePose(elongation + duration - 1e-6);
-    ASSERT_LT(p.radialScale, 0.95);
+    const double end = elongation + duration - 1e-6;
+    const CreatureState open = c.state(end, kPreviewVoxel);
+    EXPECT_GE(open.oralDiscDiameter, 1.1 * rest.oralDiscDiameter);
+    EXPECT_LT(open.columnRadius, 0.95 * rest.columnRadius);
+    EXPECT_EQ(open.tentaclesVisible, 32);
+    // The tentacles stand in their own rest layers, longer than at rest, their bases on the
+    // expanded rim: each at its rest distance from the axis times the disc's growth.
+    const AnemonePose p = c.anemonePose(end);
+    const AnemonePose restPose = c.anemone->restPose(Vec3(0.0));
+    ASSERT_EQ(p.layerOf.size(), restPose.layerOf.size());
+    for (size_t k = 0; k < p.layerOf.size(); ++k)
+        EXPECT_NEAR(p.layerOf[k], restPose.layerOf[k], 1e-9) << "tentacle " << k;
+    EXPECT_GT(p.tentacleLength, 1.2);
     const AnemoneModel m = c.anemone->model(p);
     ASSERT_EQ(m.tentacleBases.size(), c.anemone->bases().size());
     for (size_t i = 0; i < m.tentacleBases.size(); ++i) {
@@ -498,8 +519,12 @@ TEST(EscapeScene, TheBodyDeformsAsOneThroughElongation) {
         const double across = glm::length(d - glm::dot(d, m.axis) * m.axis);
         const double restAcross =
             glm::length(c.anemone->bases()[size_t(m.tentacleIndex[i])].position);
-        EXPECT_NEAR(across, restAcross * p.radialScale, 1e-9) << "tentacle " << i;
+        EXPECT_NEAR(across, restAcross * p.oralDiscScale, 1e-9) << "tentacle " << i;
     }
+    // Without its own growth the disc keeps its rest size on the thinner column: not open.
+    AnemonePose q = p;
+    q.oralDiscScale = 1.0;
+    EXPECT_LT(measureBody(c.anemone->model(q)).oralDiscDiameter, 1.02 * rest.oralDiscDiameter);
 }
 
 TEST(Anemone, SuperEllipticBlendGivesTheColumnAndDiscsATighterFillet) {
