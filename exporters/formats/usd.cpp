@@ -292,9 +292,11 @@ std::vector<const UsdFrame*> sortedFrames(const std::vector<UsdFrame>& frames) {
     return sorted;
 }
 
-/// One Mesh prim's time samples, spooled a frame at a time into temporary files (one per
-/// attribute, unlinked as soon as opened: nothing is left behind) and copied into the stage at the
-/// end, so that the stage's writer holds one frame, not the shot.
+/// One Mesh prim's time samples, gathered a frame at a time and copied into the stage at the end.
+/// The samples stay in memory up to UsdStageSettings::samplesInMemoryBytes in all (a one-frame
+/// clip never leaves it), then go on in temporary files, one per attribute (unlinked as soon as
+/// opened: nothing is left behind), so that the stage's writer holds about one frame, not the
+/// shot.
 class MeshSpool {
 public:
     enum Attribute {
@@ -315,8 +317,9 @@ public:
     /// @param interrupter polled as the samples are made (may be null).
     MeshSpool(const std::string& besidePath, const UsdStageSettings& settings,
               openvdb::util::NullInterrupter* interrupter)
-        : mPoll(interrupter) {
-        for (auto& file : mFiles) file = std::make_unique<SpoolFile>(besidePath);
+        : mBesidePath(besidePath),
+          mInMemoryBytes(settings.samplesInMemoryBytes),
+          mPoll(interrupter) {
         mHas[kNormals] = settings.normals;
         mHas[kColors] = settings.colors;
         mHas[kSt] = settings.uvs;
@@ -450,22 +453,49 @@ private:
     /// `        FRAME: VALUE,` (three levels deep, as Sdf writes a time sample).
     template <class AppendValue>
     void sample(Attribute a, int frame, AppendValue append) {
-        mLine.assign(12, ' ');
-        appendNumber(mLine, frame);
-        mLine += ": ";
-        append(mLine);
-        mLine += ",\n";
-        mFiles[a]->write(mLine);
+        // Made in place at the end of the attribute's text, or in mLine to go to its file.
+        std::string& text = mSpooled ? mLine : mSamples[a].text;
+        if (mSpooled) text.clear();
+        const size_t start = text.size();
+        text.append(12, ' ');
+        appendNumber(text, frame);
+        text += ": ";
+        append(text);
+        text += ",\n";
+        if (mSpooled) {
+            mSamples[a].file->write(text);
+            return;
+        }
+        mTextBytes += text.size() - start;
+        if (mTextBytes <= mInMemoryBytes) return;
+        for (Samples& samples : mSamples) {
+            samples.file = std::make_unique<SpoolFile>(mBesidePath);
+            samples.file->write(samples.text);
+            std::string().swap(samples.text);  // give the memory back
+        }
+        mSpooled = true;
     }
 
     /// `DECLARATION.timeSamples = { ...samples... }`.
     void copy(AtomicWriter& out, Attribute a, const std::string& declaration) {
         out.write(declaration + ".timeSamples = {\n");
-        out.append(*mFiles[a]);
+        if (mSpooled)
+            out.append(*mSamples[a].file);
+        else
+            out.write(mSamples[a].text);
         out.write("        }\n");
     }
 
-    std::unique_ptr<SpoolFile> mFiles[kCount];
+    /// An attribute's samples so far: in text, or (once spooled) all in file.
+    struct Samples {
+        std::string text;
+        std::unique_ptr<SpoolFile> file;
+    };
+    std::string mBesidePath;
+    size_t mInMemoryBytes;
+    Samples mSamples[kCount];
+    size_t mTextBytes = 0;  ///< in the texts, before spooling
+    bool mSpooled = false;
     bool mHas[kCount] = {};
     std::string mLine;
     WritePoll mPoll;

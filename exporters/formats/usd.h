@@ -63,6 +63,11 @@ struct UsdStageSettings {
     std::map<std::string, Translucency> translucency;
     /// The Volume prim likewise; a frame without a .vdb has no sample of its filePath.
     bool volume = false;
+
+    /// Bytes of time-sample text a Mesh prim holds in memory (more than a final frame's clip);
+    /// past it, its samples go on in temporary files beside the stage. The stage's bytes are the
+    /// same either way.
+    size_t samplesInMemoryBytes = size_t(32) << 20;
 };
 
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples

@@ -270,6 +270,22 @@ TEST_F(UsdStage, OutputIsDeterministicAndOrderFree) {
     EXPECT_EQ(readFile(again), text);
 }
 
+TEST_F(UsdStage, SamplesSpooledToFilesGiveTheSameStageAndLeaveNoFile) {
+    // 0: every sample goes to the files; 300: the first samples in memory, the rest spooled.
+    for (const size_t inMemory : {size_t(0), size_t(300)}) {
+        UsdStageSettings s = settings();
+        s.samplesInMemoryBytes = inMemory;
+        const std::string spooled = (dir / "spooled.usda").string();
+        writeUsdStage(spooled, frames, s);
+        EXPECT_EQ(readFile(spooled), text) << inMemory << " bytes in memory";
+        std::vector<std::string> left;
+        for (const auto& entry : fs::directory_iterator(dir))
+            left.push_back(entry.path().filename().string());
+        std::sort(left.begin(), left.end());
+        EXPECT_EQ(left, (std::vector<std::string>{"escape.usda", "spooled.usda"}));
+    }
+}
+
 TEST(UsdExport, NoVolumeWithoutVdbPathsAndNoNormalsWithoutNormals) {
     const ScratchDir scratch;
     const fs::path dir = scratch.path();
