@@ -9,6 +9,7 @@
 #include <array>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
 
 namespace blobflow {
 
@@ -427,6 +428,11 @@ void FlatCorrespondence::evaluate(const FlatProgram& program, const Vec3* points
     for (size_t i = 0; i < n; ++i) {
         // Where no leaf reaches, the tree's rule (each blend's first child's answer) decides.
         if (!(field[i] > 0.0)) {
+            if (mTargets.size() == 2) {  // the tree's side walked once for both
+                std::tie(answers[0][i], answers[1][i]) =
+                    correspondingPoints(mTree, *mTargets[0], *mTargets[1], points[i]);
+                continue;
+            }
             for (size_t t = 0; t < mPairs.size(); ++t)
                 answers[t][i] = correspondingPoint(mTree, *mTargets[t], points[i]);
             continue;
