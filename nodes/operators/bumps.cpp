@@ -13,9 +13,6 @@
 
 namespace blobflow {
 
-namespace {
-
-/// Newton's method along the gradient towards value = T; false if it does not converge.
 bool projectOntoSurface(const Node& n, Vec3& p) {
     for (int i = 0; i < 40; ++i) {
         const double f = n.value(p) - kThreshold;
@@ -27,8 +24,6 @@ bool projectOntoSurface(const Node& n, Vec3& p) {
     }
     return false;
 }
-
-}  // namespace
 
 BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
     : mChild(std::move(child)), mSettings(s), mCell(2.0 * s.radius) {

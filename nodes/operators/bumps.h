@@ -19,6 +19,10 @@ struct BumpSettings {
     bool blend = false;    ///< blend the spheres into the surface (else CSG union)
 };
 
+/// Moves p onto n's surface (value T) by Newton's method along the gradient; false if it does
+/// not converge (p is then left where the steps took it).
+bool projectOntoSurface(const Node& n, Vec3& p);
+
 /// A surface with bumps: `count` spheres of `radius`, each touching the child's surface from
 /// outside at a point found by projecting seeded random points of the child's bounds onto the
 /// surface (Newton steps along the gradient). Spheres are point primitives with a radius of

@@ -5,6 +5,7 @@
 #include "core/io_error.h"
 #include "core/value_error.h"
 #include "nodes/operators/blends.h"
+#include "nodes/operators/bumps.h"
 #include "nodes/tracks/noise_track.h"
 #include "pipeline/config/load_limits.h"
 #include "pipeline/config/scene.h"
@@ -767,12 +768,12 @@ std::vector<double> latticeAxis(double lo, double hi, double h) {
 }
 
 /// Whether a point of the lattice cell [lo, hi) (indices into the axes) has both the tentacle's
-/// field and the star's upper field at `threshold` or above. A cell whose tentacle or star
-/// interval stays below the threshold is skipped whole (the upper field is the star's field or
-/// 0), so the answer is the one every point's test would give.
+/// field and the star's upper field at `threshold` or above (the first such point into `where`).
+/// A cell whose tentacle or star interval stays below the threshold is skipped whole (the upper
+/// field is the star's field or 0), so the answer is the one every point's test would give.
 bool touchesInCell(const Node& tentacle, const StarfishModel& star, double threshold,
                    const std::array<std::vector<double>, 3>& axes, std::array<size_t, 3> lo,
-                   std::array<size_t, 3> hi) {
+                   std::array<size_t, 3> hi, Vec3& where) {
     const Box3 box{Vec3(axes[0][lo[0]], axes[1][lo[1]], axes[2][lo[2]]),
                    Vec3(axes[0][hi[0] - 1], axes[1][hi[1] - 1], axes[2][hi[2] - 1])};
     if (tentacle.interval(box).hi < threshold || star.node->interval(box).hi < threshold)
@@ -785,8 +786,10 @@ bool touchesInCell(const Node& tentacle, const StarfishModel& star, double thres
             for (size_t j = lo[1]; j < hi[1]; ++j)
                 for (size_t k = lo[2]; k < hi[2]; ++k) {
                     const Vec3 q(axes[0][i], axes[1][j], axes[2][k]);
-                    if (tentacle.value(q) >= threshold && star.upperField(q) >= threshold)
+                    if (tentacle.value(q) >= threshold && star.upperField(q) >= threshold) {
+                        where = q;
                         return true;
+                    }
                 }
         return false;
     }
@@ -794,15 +797,16 @@ bool touchesInCell(const Node& tentacle, const StarfishModel& star, double thres
     mid[wide] = (lo[wide] + hi[wide]) / 2;
     std::array<size_t, 3> upper = lo;
     upper[wide] = mid[wide];
-    return touchesInCell(tentacle, star, threshold, axes, lo, mid) ||
-           touchesInCell(tentacle, star, threshold, axes, upper, hi);
+    return touchesInCell(tentacle, star, threshold, axes, lo, mid, where) ||
+           touchesInCell(tentacle, star, threshold, axes, upper, hi, where);
 }
 
 /// Whether the tentacle touches the star's upper surface: a point of the lattice over the
 /// overlap of their bounds, `samples` steps along its longest side (but none finer than the
-/// tentacle's tip radius), where both fields reach the threshold.
+/// tentacle's tip radius), where both fields reach the threshold (the first such point into
+/// `where`).
 bool tentacleTouches(const Node& tentacle, const StarfishModel& star, const Box3& starBox,
-                     double tipRadius, double samples, double threshold) {
+                     double tipRadius, double samples, double threshold, Vec3& where) {
     const Box3 b = tentacle.bounds().intersection(starBox);
     if (b.empty()) return false;
     const Vec3 size = b.size();
@@ -813,7 +817,7 @@ bool tentacleTouches(const Node& tentacle, const StarfishModel& star, const Box3
     for (const auto& axis : axes)
         if (axis.empty()) return false;
     return touchesInCell(tentacle, star, threshold, axes, {0, 0, 0},
-                         {axes[0].size(), axes[1].size(), axes[2].size()});
+                         {axes[0].size(), axes[1].size(), axes[2].size()}, where);
 }
 
 }  // namespace
@@ -842,12 +846,12 @@ AnemonePose CreatureScene::anemonePose(double t) const {
     pose.timeSeconds = t;
     pose.placement = anemonePlacement(t);
     if (adhesions.empty() || !starfish) return pose;
-    // Held tentacles: the tip on its point of the star, let go over kReleaseSeconds.
+    // Held tentacles: the tip on its point of the star, let go as the response pulls it in.
     std::optional<StarfishPose> star;
     for (const Adhesion& a : adhesions) {
-        if (t < a.from || t >= a.until + kReleaseSeconds) continue;
+        if (t < a.from || t >= a.released) continue;
         if (!star) star = starfishPose(t);
-        const double x = std::clamp((t - a.until) / kReleaseSeconds, 0.0, 1.0);
+        const double x = t < a.until ? 0.0 : pulledIn(*anemone, pose, size_t(a.tentacle));
         const size_t n = anemone->bases().size();
         pose.holdWeight.resize(n, 0.0);
         pose.holdTarget.resize(n, Vec3(0.0));
@@ -891,17 +895,27 @@ NodePtr CreatureScene::restPose(double t) const {
                             starfish ? starfish->model(straight).node : nullptr);
 }
 
-std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a,
-                                                    size_t samples) const {
+std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a, size_t samples,
+                                                    std::vector<Vec3>* points) const {
     std::vector<size_t> out;
     if (!starfish) return out;
     const StarfishModel s = starfish->model(starfishPose(t), false);
     const Box3 starBox = s.node->bounds();
-    for (size_t i = 0; i < a.tentacles.size(); ++i)
-        if (tentacleTouches(*a.tentacles[i], s, starBox, anemone->species().tentacleTipRadius,
-                            double(samples), contactThreshold))
-            out.push_back(i);
+    for (size_t i = 0; i < a.tentacles.size(); ++i) {
+        Vec3 where(0.0);
+        if (!tentacleTouches(*a.tentacles[i], s, starBox, anemone->species().tentacleTipRadius,
+                             double(samples), contactThreshold, where))
+            continue;
+        out.push_back(i);
+        if (points) points->push_back(where);
+    }
     return out;
+}
+
+double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i) {
+    const double inward =
+        i < pose.layerOf.size() ? double(anemone.bases()[i].cycle) - pose.layerOf[i] : 0.0;
+    return std::clamp(std::max(inward, pose.withdrawal), 0.0, 1.0);
 }
 
 void CreatureScene::findAdhesions(double step) {
@@ -914,15 +928,43 @@ void CreatureScene::findAdhesions(double step) {
                 until = e.phaseStarts[i];
                 break;
             }
+        const size_t first = adhesions.size();
         std::vector<bool> held(anemone->bases().size(), false);
         for (double t = e.contact; t < until; t += step) {
             const AnemoneModel a = anemone->model(anemonePose(t));
             const StarfishPose star = starfishPose(t);
-            for (size_t k : touchedTentacles(t, a, 8)) {
-                const int index = a.tentacleIndex[k];
-                if (held[size_t(index)]) continue;
+            const NodePtr starNode = starfish->model(star, false).node;
+            std::vector<Vec3> points;
+            const std::vector<size_t> touched = touchedTentacles(t, a, 16, &points);
+            for (size_t j = 0; j < touched.size(); ++j) {
+                const int index = a.tentacleIndex[touched[j]];
+                Vec3 p = points[j];  // inside both: held where the star's surface is nearest
+                if (held[size_t(index)] || !projectOntoSurface(*starNode, p)) continue;
                 held[size_t(index)] = true;
-                adhesions.push_back({index, t, until, starfish->anchorOf(star, a.tentacleTips[k])});
+                // The tip's skeleton a tip radius out along the star's normal: its surface rests
+                // on the star's.
+                const double tipRadius = std::min(anemone->species().tentacleTipRadius,
+                                                  anemone->bases()[size_t(index)].radius);
+                const Vec3 tip = p - tipRadius * glm::normalize(starNode->gradient(p));
+                adhesions.push_back({index, t, until, e.end, starfish->anchorOf(star, tip)});
+            }
+        }
+        // Each lets go once the response has pulled it in (or at the episode's end): the first
+        // step where it is, refined by bisection to a 1024th of the step.
+        const auto pulled = [&](const Adhesion& a, double t) {
+            return pulledIn(*anemone, response->poseAt(t), size_t(a.tentacle)) >= 1.0;
+        };
+        for (size_t k = first; k < adhesions.size(); ++k) {
+            Adhesion& a = adhesions[k];
+            for (double t = until; t < e.end; t += step) {
+                if (!pulled(a, t)) continue;
+                double lo = std::max(until, t - step), hi = t;
+                for (int b = 0; b < 10; ++b) {
+                    const double mid = 0.5 * (lo + hi);
+                    (pulled(a, mid) ? hi : lo) = mid;
+                }
+                a.released = hi;
+                break;
             }
         }
     }
@@ -941,9 +983,10 @@ bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
     const StarfishModel s = starfish->model(starfishPose(t), false);
     const Box3 starBox = s.node->bounds();
     // The overlap of the supports sampled finely enough to see a tip touch.
+    Vec3 where(0.0);
     for (const NodePtr& tentacle : a.tentacles)
         if (tentacleTouches(*tentacle, s, starBox, anemone->species().tentacleTipRadius, 16.0,
-                            contactThreshold))
+                            contactThreshold, where))
             return true;
     return false;
 }

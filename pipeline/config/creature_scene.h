@@ -24,17 +24,23 @@ class TrackReader;
 constexpr double kTipSpeedStep = 0.01;
 
 /// A tentacle held by the star (the paper's section 3: "the tentacles then adhere to the
-/// starfish on contact"): from the time it touched, its tip stays on the point of the star it
-/// touched, until the initial response draws the tentacles in (released over kReleaseSeconds).
+/// starfish on contact"): from the time it touched, its tip rests on the point of the star's
+/// surface where it touched, carried by the star and its arm's bend, until the initial response
+/// pulls it in (pulledIn): the hold weakens as the tentacle moves one layer inward or withdraws,
+/// and is gone when it has.
 struct Adhesion {
-    int tentacle = 0;    ///< index of the tentacle's base
-    double from = 0.0;   ///< seconds: when it touched
-    double until = 0.0;  ///< seconds: the initial response's start, when it lets go
-    StarAnchor anchor;   ///< where on the star its tip is held
+    int tentacle = 0;       ///< index of the tentacle's base
+    double from = 0.0;      ///< seconds: when it touched
+    double until = 0.0;     ///< seconds: the initial response's start, when the pull begins
+    double released = 0.0;  ///< seconds: the first time after `until` it is pulled in fully
+    /// Where its tip's skeleton is held: a tip radius out from the star's surface, along its
+    /// normal, so that the tip's surface rests on the star's.
+    StarAnchor anchor;
 };
 
-/// Seconds over which a held tentacle lets go once the initial response begins.
-constexpr double kReleaseSeconds = 0.5;
+/// How far the response has pulled tentacle i in, in [0, 1]: the layers it has moved inward
+/// from its own cycle, or its withdrawal, whichever is more (0 at rest).
+double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i);
 
 class CreatureScene {
 public:
@@ -84,10 +90,12 @@ public:
     bool touching(double t, const AnemonePose& pose) const;
     /// Which of the posed tentacles (indices into AnemoneModel::tentacles) the star's upper
     /// surface touches at t.
-    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone,
-                                         size_t samples = 16) const;
+    /// The first point found where each touches it goes into `points` (when given).
+    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone, size_t samples = 16,
+                                         std::vector<Vec3>* points = nullptr) const;
     /// Steps each episode from its contact to its initial response by `step` seconds; every
-    /// tentacle that touches the star's upper surface meanwhile adheres (adhesions).
+    /// tentacle that touches the star's upper surface meanwhile adheres there (adhesions), held
+    /// at the point of the star's surface nearest the touch.
     void findAdhesions(double step);
 };
 

@@ -855,15 +855,15 @@ TEST(Cli, FramesOutsideTheSceneAreBadInputAndWriteNothing) {
 TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
     const test::ScratchDir dir;
     const std::string scene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
-    // Preview (the scene's default quality): 8 fps, the contact at about 3.45 s is in frame 28.
+    // Preview (the scene's default quality): 8 fps, the contact at about 3.03 s is in frame 26.
     const std::string out = dir.path().string();
-    const Result run = blobflow("run " + scene + " --out " + out + " --frames 27-30 --quiet");
+    const Result run = blobflow("run " + scene + " --out " + out + " --frames 24-27 --quiet");
     ASSERT_EQ(run.code, 0) << run.err;
-    for (int f = 27; f <= 30; ++f)
+    for (int f = 24; f <= 27; ++f)
         EXPECT_TRUE(fs::exists(dir / ("stomphia_escape_state.00" + std::to_string(f) + ".json")));
     // The frames run (the others of the scene's range would be a hole in the folder).
     const Result check =
-        blobflow("check " + out + " --frames 27-30 --json --expect closed,manifold");
+        blobflow("check " + out + " --frames 24-27 --json --expect closed,manifold");
     ASSERT_EQ(check.code, 0) << check.err << check.out;
     const nlohmann::json report = nlohmann::json::parse(check.out);
     ASSERT_EQ(report["frames"].size(), 4u);
@@ -895,9 +895,9 @@ TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
     ASSERT_TRUE(report["frames"][0]["anemone"]["volume"].is_number());
     EXPECT_GT(report["frames"][0]["anemone"]["volume"].get<double>(), 3e-5);
     EXPECT_LT(report["frames"][0]["anemone"]["volume"].get<double>(), 8e-5);
-    // The tentacle that touched the star lies on its surface from frame 30.
+    // The tentacles that touched the star lie on its surface: 4 by frame 27.
     EXPECT_EQ(report["frames"][0]["creature"]["tentacles_adhered"], 0);
-    EXPECT_GE(report["frames"][3]["creature"]["tentacles_adhered"].get<int>(), 1);
+    EXPECT_GE(report["frames"][3]["creature"]["tentacles_adhered"].get<int>(), 4);
 }
 
 }  // namespace

@@ -711,15 +711,16 @@ bool lessFace(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b) 
         [&](const glm::vec3& p, const glm::vec3& q) { return key(p) < key(q); });
 }
 
-// The README's command on the default scene, two frames around the first contact (preview, as
-// EscapeSceneEndToEnd): one Mesh per creature, together exactly the whole surface's faces.
+// The README's command on the default scene, the two frames before the first contact, the arm
+// reaching the tentacles (preview, as EscapeSceneEndToEnd): one Mesh per creature, together exactly
+// the whole surface's faces.
 class EscapeSceneUsd : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
         sScratch = std::make_unique<ScratchDir>("usd_escape");
         sScene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
         sRun = test::blobflow("run " + sScene + " --out " + sScratch->path().string() +
-                              " --frames 28-29 --quiet");
+                              " --frames 24-25 --quiet");
         if (sRun.code == 0)
             sLayer = test::readUsdStage((sScratch->path() / "stomphia_escape.usda").string());
     }
@@ -746,9 +747,9 @@ TEST_F(EscapeSceneUsd, EachCreatureIsAMeshWithEveryTimeSample) {
         for (const char* a : {"points", "faceVertexCounts", "faceVertexIndices", "normals",
                               "primvars:displayColor", "extent"}) {
             const UsdaAttribute& attribute = mesh.attribute(a);
-            EXPECT_EQ(sampleTimes(attribute), (std::vector<double>{28, 29})) << name << " " << a;
+            EXPECT_EQ(sampleTimes(attribute), (std::vector<double>{24, 25})) << name << " " << a;
         }
-        for (double t : {28.0, 29.0}) {
+        for (double t : {24.0, 25.0}) {
             const std::vector<glm::vec3> points = vec3s(mesh.attribute("points").sample(t));
             EXPECT_GT(points.size(), 1000u) << name;
             EXPECT_EQ(vec3s(mesh.attribute("normals").sample(t)).size(), points.size());
@@ -766,7 +767,7 @@ TEST_F(EscapeSceneUsd, EachCreatureIsAMeshWithEveryTimeSample) {
 
 TEST_F(EscapeSceneUsd, CreatureMeshesTogetherAreExactlyTheWholeSurface) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
-    for (int frame : {28, 29}) {
+    for (int frame : {24, 25}) {
         // Preview quality does not subdivide: the mesh cache is the final mesh.
         const Mesh whole =
             readMeshCache(cacheFile("stomphia_escape_mesh.00" + std::to_string(frame) + ".ply"));
@@ -791,7 +792,7 @@ TEST_F(EscapeSceneUsd, EachCreatureMeshLiesWhereThatCreatureIs) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     Scene scene = loadScene(sScene);
     applyQuality(scene, scene.defaultQuality);
-    for (int frame : {28, 29}) {
+    for (int frame : {24, 25}) {
         const std::vector<ScenePart> parts = posedParts(scene, scene.timeOfFrame(frame));
         ASSERT_EQ(parts.size(), 2u);
         for (size_t own = 0; own < 2; ++own) {

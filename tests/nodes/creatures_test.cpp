@@ -1,7 +1,9 @@
 // The creatures and their escape: the species presets, tentacle placement on the anemone, the
 // contact-triggered response of configs/stomphia_escape.json and what each phase must show.
+#include "core/atomic_file.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/fields/primitives.h"
+#include "nodes/operators/bumps.h"
 #include "nodes/operators/transform.h"
 #include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
@@ -104,10 +106,12 @@ TEST(EscapeScene, RespondsToContactAfterTheLatency) {
     const auto& episodes = c.response->episodes();
     ASSERT_EQ(episodes.size(), 1u);
     const Episode& e = episodes[0];
-    // The contact is real: touching at the contact time, not a little before.
-    const AnemonePose rest = c.anemone->restPose(c.anemonePosition);
-    EXPECT_TRUE(c.touching(e.contact + 1e-3, rest));
-    for (double t = 0.0; t < e.contact - 2e-3; t += 0.01) ASSERT_FALSE(c.touching(t, rest)) << t;
+    // The contact is real: touching at the contact time, not a little before (the pose the
+    // search tests: at rest, its tentacles' noise at that time).
+    const auto pose = [&c](double t) { return c.response->poseAt(t); };
+    EXPECT_TRUE(c.touching(e.contact, pose(e.contact)));
+    EXPECT_TRUE(c.touching(e.contact + 0.01, pose(e.contact + 0.01)));
+    for (double t = 0.0; t < e.contact - 2e-3; t += 0.01) ASSERT_FALSE(c.touching(t, pose(t))) << t;
     EXPECT_GE(e.start - e.contact, 5.0 - 1e-9);
     EXPECT_EQ(std::string(phaseName(c.response->phaseAt(e.contact - 0.01))), "rest");
     EXPECT_EQ(std::string(phaseName(c.response->phaseAt(e.start - 0.01))), "latency");
@@ -683,49 +687,102 @@ TEST(Starfish, BumpsAreAnOptionAndTheSceneChoosesWhichLegsBend) {
     for (double t = 0.5; t < 5.0; t += 0.5) EXPECT_EQ(other.creatures->armBends[2]->at(t), 0.0);
 }
 
+/// The chord from the base to the tip of tentacle `index` in a model (its tip, its base).
+std::pair<Vec3, Vec3> tentacleOf(const AnemoneModel& m, int index) {
+    const auto k = std::find(m.tentacleIndex.begin(), m.tentacleIndex.end(), index);
+    if (k == m.tentacleIndex.end()) {
+        ADD_FAILURE() << "tentacle " << index << " is not posed";
+        return {Vec3(0.0), Vec3(0.0)};
+    }
+    const size_t i = size_t(k - m.tentacleIndex.begin());
+    return {m.tentacleTips[i], m.tentacleBases[i]};
+}
+
 TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
     const CreatureScene& c = *escapeScene().creatures;
     const Episode& e = c.response->episodes().at(0);
     const auto [initial, initialDuration] = phaseTime(c, Phase::InitialResponse);
-    ASSERT_FALSE(c.adhesions.empty());
-    // In the state: none before the contact, at least one from it to the initial response,
-    // none once the response has drawn the tentacles in.
+    ASSERT_GE(c.adhesions.size(), 4u);
+    double lastHeld = 0.0;  // when the last of them touched
+    for (const Adhesion& a : c.adhesions) lastHeld = std::max(lastHeld, a.from);
+    EXPECT_LT(lastHeld - e.contact, 1.0);  // seconds: they touch as the arm arrives
+    // In the state: none before the contact (a frame before it, the arm's surface may already
+    // be within a voxel), at least 4 from when they have touched to the initial response, none
+    // once the response has drawn the tentacles in.
     int during = 0;
     for (const CreatureState& st : escapeStates()) {
-        if (st.timeSeconds < e.contact) {
+        if (st.timeSeconds < e.contact - 0.125) {
             EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
         }
-        if (st.timeSeconds >= c.adhesions.front().from && st.timeSeconds < initial) {
-            EXPECT_GE(st.tentaclesAdhered, 1) << st.timeSeconds;
+        if (st.timeSeconds >= lastHeld && st.timeSeconds < initial) {
+            EXPECT_GE(st.tentaclesAdhered, 4) << st.timeSeconds;
             ++during;
         }
-        // Let go, the tentacle bends away from the arm: withdrawn, none is near the star.
+        // Let go, the tentacles bend away from the arm: withdrawn, none is near the star.
         if (st.timeSeconds >= initial + initialDuration) {
             EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
         }
     }
     EXPECT_GE(during, 30);                                 // 8 fps over the 5 s latency
     EXPECT_LT(c.adhesions.front().from - e.contact, 0.2);  // on contact
-    // A held tip stays on its point of the star while the star's arm moves it, so the tentacle
+    // Each held tip rests on the star's surface at every preview frame of the latency (measured:
+    // its skeleton's distance along the star's field to the surface is the tip's radius, to a
+    // quarter voxel), on the point of the star it touched while the arm lifts it, so the tentacle
     // stretches and bends to follow.
-    const Adhesion& a = c.adhesions.front();
-    const Vec3 start = c.starfish->pointOf(c.starfishPose(a.from), a.anchor);
-    double travelled = 0.0, lengthChange = 0.0;
-    const AnemoneModel at0 = c.anemone->model(c.anemonePose(a.from));
-    for (double t = a.from; t < a.until; t += 0.25) {
-        const AnemoneModel m = c.anemone->model(c.anemonePose(t));
-        const Vec3 target = c.starfish->pointOf(c.starfishPose(t), a.anchor);
-        size_t k = 0;
-        while (k < m.tentacleIndex.size() && m.tentacleIndex[k] != a.tentacle) ++k;
-        ASSERT_LT(k, m.tentacleIndex.size());
-        EXPECT_LT(glm::length(m.tentacleTips[k] - target), 1e-6) << "t = " << t;
-        travelled = std::max(travelled, glm::length(target - start));
-        lengthChange = std::max(lengthChange,
-                                std::abs(glm::length(m.tentacleTips[k] - m.tentacleBases[k]) -
-                                         glm::length(at0.tentacleTips[k] - at0.tentacleBases[k])));
+    const double tipRadius = c.anemone->species().tentacleTipRadius;
+    for (const Adhesion& a : c.adhesions) {
+        const Vec3 start = c.starfish->pointOf(c.starfishPose(a.from), a.anchor);
+        double travelled = 0.0, lengthChange = 0.0;
+        const AnemoneModel at0 = c.anemone->model(c.anemonePose(a.from));
+        const auto [tip0, base0] = tentacleOf(at0, a.tentacle);
+        const double chord0 = glm::length(tip0 - base0);
+        for (double t = std::ceil(a.from * 8.0) / 8.0; t < a.until; t += 0.125) {
+            const AnemoneModel m = c.anemone->model(c.anemonePose(t));
+            const auto [tip, base] = tentacleOf(m, a.tentacle);
+            Vec3 onStar = tip;
+            ASSERT_TRUE(projectOntoSurface(*c.starfish->model(c.starfishPose(t)).node, onStar));
+            EXPECT_NEAR(glm::length(onStar - tip), tipRadius, 0.25 * kPreviewVoxel)
+                << a.tentacle << " at " << t;
+            EXPECT_LT(glm::length(tip - c.starfish->pointOf(c.starfishPose(t), a.anchor)), 1e-6);
+            travelled = std::max(travelled, glm::length(tip - start));
+            lengthChange = std::max(lengthChange, std::abs(glm::length(tip - base) - chord0));
+        }
+        EXPECT_GT(travelled, 0.003) << a.tentacle;     // the arm lifted it, metres
+        EXPECT_GT(lengthChange, 0.001) << a.tentacle;  // stretched or bent
     }
-    EXPECT_GT(travelled, 0.003);     // the arm lifted it, metres
-    EXPECT_GT(lengthChange, 0.001);  // the chord base to tip changed: stretched or bent
+}
+
+TEST(EscapeScene, HeldTentaclesLetGoAsTheInitialResponsePullsThemIn) {
+    // Not on a timer: with an initial response twice as long, each lets go twice as late, and
+    // the hold weakens exactly as the response pulls the tentacle in.
+    const auto released = [](const CreatureScene& c) {
+        std::vector<double> out;
+        for (const Adhesion& a : c.adhesions) out.push_back(a.released - a.until);
+        return out;
+    };
+    const CreatureScene& c = *escapeScene().creatures;
+    std::string text = readFile(kConfigs + "stomphia_escape.json");
+    const std::string phase = R"("phase": "initial_response", "duration": 2.5)";
+    ASSERT_NE(text.find(phase), std::string::npos);
+    text.replace(text.find(phase), phase.size(), R"("phase": "initial_response", "duration": 5)");
+    const Scene slow = parseScene(text, kConfigs + "slow_response.json");
+    const std::vector<double> fast = released(c), late = released(*slow.creatures);
+    ASSERT_EQ(fast.size(), late.size());
+    for (size_t k = 0; k < fast.size(); ++k) {
+        EXPECT_GT(fast[k], 0.1) << k;  // seconds after the response begins
+        EXPECT_NEAR(late[k] / fast[k], 2.0, 0.15) << k;
+    }
+    for (const Adhesion& a : c.adhesions) {
+        for (double t = a.until; t < a.released - 1e-3; t += 0.05) {
+            const AnemonePose pose = c.anemonePose(t);
+            const double x = pulledIn(*c.anemone, c.response->poseAt(t), size_t(a.tentacle));
+            EXPECT_LT(x, 1.0) << t;
+            EXPECT_NEAR(pose.holdWeight.at(size_t(a.tentacle)), 1.0 - x * x * (3.0 - 2.0 * x),
+                        1e-12);
+        }
+        EXPECT_TRUE(c.anemonePose(a.released).holdWeight.empty() ||
+                    c.anemonePose(a.released).holdWeight[size_t(a.tentacle)] == 0.0);
+    }
 }
 
 TEST(EscapeScene, AdhesionIsMeasuredFromTheTentaclesSurfacesToTheStars) {

@@ -8,6 +8,7 @@
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
 #include "nodes/operators/transform.h"
+#include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/frame_steps.h"
 #include "pipeline/stages/levelset.h"
@@ -359,9 +360,16 @@ TEST(Rest, TheStarsMottlingStaysOnItsSkinAsTheArmsMove) {
     for (int frame = 50; frame <= 120; frame += 10) {
         const double t = scene.timeOfFrame(frame);
         const NodePtr posed = scene.pose(t), restNow = scene.restPose(t);
-        size_t off = 0, followed = 0;
+        const CreatureScene& c = *scene.creatures;
+        const NodePtr anemone = c.anemone->model(c.anemonePose(t)).node;
+        size_t off = 0, followed = 0, held = 0;
         for (size_t i = 0; i < restPoints.size(); ++i) {
             const Vec3 p = correspondingPoint(*restNow, *posed, restPoints[i]);
+            // Where a held tentacle blends in, the skin's colour is the blend's: not counted.
+            if (anemone->value(p) > 0.01) {
+                ++held;
+                continue;
+            }
             // Where two parts blend and move apart, a mean of their frames leaves the skin: such
             // a point is not followed (the test counts them below).
             if (std::abs(posed->value(p) - levels[i]) > 0.02) continue;
@@ -371,7 +379,8 @@ TEST(Rest, TheStarsMottlingStaysOnItsSkinAsTheArmsMove) {
             const Vec3 d = glm::abs(c - colors[i]);
             if (std::max(d.x, std::max(d.y, d.z)) > 0.02) ++off;
         }
-        EXPECT_GE(followed, size_t(0.98 * double(restPoints.size()))) << "frame " << frame;
+        EXPECT_LT(held, restPoints.size() / 10) << "frame " << frame;
+        EXPECT_GE(followed, size_t(0.98 * double(restPoints.size() - held))) << "frame " << frame;
         EXPECT_EQ(off, 0u) << "frame " << frame << ": " << off << " of " << followed
                            << " skin points changed colour by more than 2 %";
     }

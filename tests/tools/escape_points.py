@@ -86,7 +86,7 @@ def main():
     before_response = [s for s in c if s["phase"] in ("rest", "latency")]
     adhered = max((s["tentacles_adhered"] for s in before_response), default=0)
     results.append(("2 tentacles adhered between contact and the initial response (max)",
-                    adhered, adhered >= 1))
+                    adhered, adhered >= 4))
 
     ratio0 = c[0]["oral_disc_diameter"] / c[0]["column_radius"]
     elong = [s for s in c if s["phase"] == "elongation"]
