@@ -16,6 +16,8 @@
 #include <cmath>
 #include <filesystem>
 #include <iterator>
+#include <limits>
+#include <queue>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
@@ -845,11 +847,10 @@ AnemonePose CreatureScene::anemonePose(double t) const {
     AnemonePose pose = response ? response->poseAt(t) : anemone->restPose(anemonePosition);
     pose.timeSeconds = t;
     pose.placement = anemonePlacement(t);
-    if (adhesions.empty() || !starfish) return pose;
     // Held tentacles: the tip on its point of the star, let go as the response pulls it in.
     std::optional<StarfishPose> star;
     for (const Adhesion& a : adhesions) {
-        if (t < a.from || t >= a.released) continue;
+        if (!starfish || t < a.from || t >= a.released) continue;
         if (!star) star = starfishPose(t);
         const double x = t < a.until ? 0.0 : pulledIn(*anemone, pose, size_t(a.tentacle));
         const size_t n = anemone->bases().size();
@@ -858,7 +859,40 @@ AnemonePose CreatureScene::anemonePose(double t) const {
         pose.holdWeight[size_t(a.tentacle)] = 1.0 - x * x * (3.0 - 2.0 * x);
         pose.holdTarget[size_t(a.tentacle)] = starfish->pointOf(*star, a.anchor);
     }
+    const double lift = floorOffset(t, pose);
+    if (lift != 0.0)
+        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, lift, 0.0)) * pose.placement;
     return pose;
+}
+
+double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
+    if (!response) return 0.0;
+    const Phase phase = response->phaseAt(t);
+    if (phase != Phase::Detachment && phase != Phase::Swimming && phase != Phase::Recovery)
+        return 0.0;  // standing on its pedal disc
+    // How much it settles onto the floor: over the recovery's fall, then while inert, let go
+    // over the first quarter of the righting.
+    double settle = 0.0;
+    if (phase == Phase::Recovery) {
+        const std::vector<PhaseSettings>& phases = response->settings().phases;
+        for (const Episode& e : response->episodes())
+            for (size_t i = 0; i < phases.size(); ++i) {
+                const PhaseSettings& p = phases[i];
+                const double time = t - e.phaseStarts[i], up = p.fallSeconds + p.inertSeconds;
+                if (p.phase != Phase::Recovery || time < 0.0 || time >= p.duration) continue;
+                const auto ramp = [](double x) {
+                    x = std::clamp(x, 0.0, 1.0);
+                    return x * x * (3.0 - 2.0 * x);
+                };
+                settle = ramp(time / p.fallSeconds) *
+                         (1.0 - ramp((time - up) / (0.25 * (p.duration - up))));
+            }
+    }
+    const AnemoneModel model = anemone->model(pose);
+    if (settle == 0.0 && model.node->bounds().lo.y >= floorHeight) return 0.0;  // clear of it
+    const double gap = lowestAnemonePoint(model, kFloorTolerance) - floorHeight;
+    if (!std::isfinite(gap)) return 0.0;
+    return std::max(-settle * gap, -gap);  // never below the floor
 }
 
 namespace {
@@ -1022,6 +1056,40 @@ bool solidsWithin(const Node& part, const Node& star, const Box3& cell, double d
 }
 
 }  // namespace
+
+double lowestSolidPoint(const Node& node, double tolerance, double below) {
+    if (!(tolerance > 0.0)) throw ValueError("lowestSolidPoint: the tolerance must be > 0");
+    const auto higher = [](const Box3& a, const Box3& b) { return a.lo.y > b.lo.y; };
+    std::priority_queue<Box3, std::vector<Box3>, decltype(higher)> open(higher);
+    const Box3 bounds = node.bounds();
+    if (!bounds.empty()) open.push(bounds);
+    while (!open.empty()) {
+        const Box3 cell = open.top();
+        open.pop();
+        if (cell.lo.y >= below) break;  // the rest lie higher still
+        if (node.interval(cell).hi < 0.5) continue;
+        const Vec3 size = cell.size();
+        int wide = 0;
+        for (int a = 1; a < 3; ++a)
+            if (size[a] > size[wide]) wide = a;
+        if (size[wide] <= tolerance) {
+            if (node.value(cell.center()) >= 0.5) return cell.center().y;
+            continue;
+        }
+        Box3 lower = cell, upper = cell;
+        lower.hi[wide] = upper.lo[wide] = 0.5 * (cell.lo[wide] + cell.hi[wide]);
+        open.push(lower);
+        open.push(upper);
+    }
+    return below;
+}
+
+double lowestAnemonePoint(const AnemoneModel& a, double tolerance) {
+    double lowest = lowestSolidPoint(*a.body, tolerance);
+    for (const NodePtr& tentacle : a.tentacles)
+        lowest = std::min(lowest, lowestSolidPoint(*tentacle, tolerance, lowest));
+    return lowest;
+}
 
 std::vector<size_t> adheredTentacles(const AnemoneModel& a, const Node& star, double distance) {
     if (!(distance > 0.0)) throw ValueError("adheredTentacles: the distance must be > 0");

@@ -10,6 +10,7 @@
 #include "nodes/creatures/starfish.h"
 #include "nodes/tracks/track.h"
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -42,6 +43,10 @@ struct Adhesion {
 /// from its own cycle, or its withdrawal, whichever is more (0 at rest).
 double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i);
 
+/// Metres to which the anemone's lowest point is found when it is set on the floor: half a voxel
+/// of the default scene's final quality (0.8 mm).
+constexpr double kFloorTolerance = 4e-4;
+
 class CreatureScene {
 public:
     std::optional<Anemone> anemone;
@@ -65,12 +70,24 @@ public:
         0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
     double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
+    /// The height of the sea floor (the substratum), scene metres. Once the anemone has let go
+    /// of it, no part of the anemone goes below it, and after the fall it lies on it
+    /// (floorOffset).
+    double floorHeight = 0.0;
     /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
     /// with the scene file, what the creatures are made of (Scene::structureHash).
     std::string sectionsHash;
 
     StarfishPose starfishPose(double t) const;
+    /// The response's pose at t, placed by the scene's tracks, with its held tentacles, and on
+    /// the floor (floorOffset).
     AnemonePose anemonePose(double t) const;
+    /// Metres the posed anemone at t is raised (+) or lowered (-) onto the floor, by its posed
+    /// surface's lowest point (lowestSolidPoint): from the detachment on, raised wherever it
+    /// would go below the floor; over the recovery's fall, brought down until that point lies on
+    /// the floor, where it stays while inert, and handed back to the response's own righting
+    /// over its first quarter.
+    double floorOffset(double t, const AnemonePose& pose) const;
     /// The creatures at time t: body, tentacles (their union) and star under one controlled
     /// blend over the path body - tentacles - star: each tentacle blends with the body and with
     /// the star, and nothing else blends.
@@ -108,6 +125,17 @@ public:
 /// diagonal from the star (the centre may lie that far inside the tentacle's surface).
 std::vector<size_t> adheredTentacles(const AnemoneModel& anemone, const Node& star,
                                      double distance);
+
+/// The height of the lowest point of `node`'s solid (field 1/2 or more), to `tolerance` metres
+/// (> 0): cells of its bounds, lowest first, split while the field's interval allows a solid
+/// point, down to cells of `tolerance`; the first whose centre is solid gives its centre's
+/// height. +infinity when nothing is solid; `below` when nothing solid lies below it.
+double lowestSolidPoint(const Node& node, double tolerance,
+                        double below = std::numeric_limits<double>::infinity());
+
+/// The lowest solid point of the posed anemone (lowestSolidPoint), its body's and each
+/// tentacle's (their blend adds only where they meet, above the lowest of them).
+double lowestAnemonePoint(const AnemoneModel& anemone, double tolerance);
 
 /// A creature section ("/anemone", "/anemone/body", ...) and its fields, as the readers read
 /// them (creature_scene.cpp) and `blobflow nodes` lists them.

@@ -1,6 +1,7 @@
 // The creatures and their escape: the species presets, tentacle placement on the anemone, the
 // contact-triggered response of configs/stomphia_escape.json and what each phase must show.
 #include "core/atomic_file.h"
+#include "core/value_error.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/bumps.h"
@@ -959,6 +960,48 @@ TEST(CreatureSections, EveryFieldReadIsDeclaredInItsListedSection) {
     }
     EXPECT_TRUE(pointers.count("/anemone/tentacles/layers/N"));
     EXPECT_TRUE(pointers.count("/response/phases/N (swimming)"));
+}
+
+}  // namespace
+}  // namespace blobflow
+
+namespace blobflow {
+namespace {
+
+TEST(Floor, TheLowestSolidPointOfABallIsItsCentreLessItsRadius) {
+    // Wyvill balls of 10 mm surface radius at random places: the lowest point to the tolerance.
+    std::mt19937 rng(32);
+    std::uniform_real_distribution<double> at(-0.1, 0.1);
+    for (int n = 0; n < 20; ++n) {
+        const Vec3 c(at(rng), at(rng), at(rng));
+        const PointPrimitive ball(c, WyvillSoft{0.02, 1.0});
+        EXPECT_NEAR(lowestSolidPoint(ball, 1e-4), c.y - 0.01, 1e-4) << n;
+    }
+    EXPECT_THROW(lowestSolidPoint(PointPrimitive(Vec3(0.0), WyvillSoft{0.02, 1.0}), 0.0),
+                 ValueError);
+}
+
+TEST(EscapeScene, TheAnemoneLiesOnTheFloorAfterItsFallAndNeverGoesBelowIt) {
+    // Measured on the posed surface (to a quarter of a preview voxel), every fifth of a second
+    // from the detachment to the end of the recovery: never more than a voxel below the floor,
+    // and its lowest point on the floor (within 1.5 voxels) while it lies inert.
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [detachment, detachmentDuration] = phaseTime(c, Phase::Detachment);
+    const auto [recovery, recoveryDuration] = phaseTime(c, Phase::Recovery);
+    int inert = 0;
+    double lowest = 1.0;
+    for (double t = detachment; t < recovery + recoveryDuration; t += 0.2) {
+        const AnemoneModel a = c.anemone->model(c.anemonePose(t));
+        const double gap = lowestAnemonePoint(a, 0.25 * kPreviewVoxel) - c.floorHeight;
+        lowest = std::min(lowest, gap);
+        EXPECT_GT(gap, -kPreviewVoxel) << "t = " << t;
+        if (c.response->activityAt(t) == Activity::Inert) {
+            EXPECT_LT(gap, 1.5 * kPreviewVoxel) << "t = " << t;
+            ++inert;
+        }
+    }
+    EXPECT_GE(inert, 12);  // 2.5 s inert
+    EXPECT_LT(lowest, 0.5 * kPreviewVoxel);
 }
 
 }  // namespace
