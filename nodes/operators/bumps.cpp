@@ -23,7 +23,8 @@ const Field kCount = param::integer("count", 100, 1.0, 1000000.0, "number of sph
 const Field kBumpRadius =
     param::scalar("bump_radius", 0.02, NumberRange::greaterThan(0.0), "m", "radius of each sphere");
 
-/// Newton's method along the gradient towards value = T; false if it does not converge.
+}  // namespace
+
 bool projectOntoSurface(const Node& n, Vec3& p) {
     for (int i = 0; i < 40; ++i) {
         const double f = n.value(p) - kThreshold;
@@ -35,8 +36,6 @@ bool projectOntoSurface(const Node& n, Vec3& p) {
     }
     return false;
 }
-
-}  // namespace
 
 BumpSpheres::BumpSpheres(NodePtr child, BumpSettings s)
     : mChild(std::move(child)), mSettings(s), mCell(2.0 * s.radius) {

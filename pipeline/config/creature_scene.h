@@ -10,6 +10,7 @@
 #include "nodes/creatures/starfish.h"
 #include "nodes/tracks/track.h"
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,17 +25,27 @@ class TrackReader;
 constexpr double kTipSpeedStep = 0.01;
 
 /// A tentacle held by the star (the paper's section 3: "the tentacles then adhere to the
-/// starfish on contact"): from the time it touched, its tip stays on the point of the star it
-/// touched, until the initial response draws the tentacles in (released over kReleaseSeconds).
+/// starfish on contact"): from the time it touched, its tip rests on the point of the star's
+/// surface where it touched, carried by the star and its arm's bend, until the initial response
+/// pulls it in (pulledIn): the hold weakens as the tentacle moves one layer inward or withdraws,
+/// and is gone when it has.
 struct Adhesion {
-    int tentacle = 0;    ///< index of the tentacle's base
-    double from = 0.0;   ///< seconds: when it touched
-    double until = 0.0;  ///< seconds: the initial response's start, when it lets go
-    StarAnchor anchor;   ///< where on the star its tip is held
+    int tentacle = 0;       ///< index of the tentacle's base
+    double from = 0.0;      ///< seconds: when it touched
+    double until = 0.0;     ///< seconds: the initial response's start, when the pull begins
+    double released = 0.0;  ///< seconds: the first time after `until` it is pulled in fully
+    /// Where its tip's skeleton is held: a tip radius out from the star's surface, along its
+    /// normal, so that the tip's surface rests on the star's.
+    StarAnchor anchor;
 };
 
-/// Seconds over which a held tentacle lets go once the initial response begins.
-constexpr double kReleaseSeconds = 0.5;
+/// How far the response has pulled tentacle i in, in [0, 1]: the layers it has moved inward
+/// from its own cycle, or its withdrawal, whichever is more (0 at rest).
+double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i);
+
+/// Metres to which the anemone's lowest point is found when it is set on the floor: half a voxel
+/// of the default scene's final quality (0.8 mm).
+constexpr double kFloorTolerance = 4e-4;
 
 class CreatureScene {
 public:
@@ -59,12 +70,24 @@ public:
         0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
     double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
+    /// The height of the sea floor (the substratum), scene metres. Once the anemone has let go
+    /// of it, no part of the anemone goes below it, and after the fall it lies on it
+    /// (floorOffset).
+    double floorHeight = 0.0;
     /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
     /// with the scene file, what the creatures are made of (Scene::structureHash).
     std::string sectionsHash;
 
     StarfishPose starfishPose(double t) const;
+    /// The response's pose at t, placed by the scene's tracks, with its held tentacles, and on
+    /// the floor (floorOffset).
     AnemonePose anemonePose(double t) const;
+    /// Metres the posed anemone at t is raised (+) or lowered (-) onto the floor, by its posed
+    /// surface's lowest point (lowestSolidPoint): from the detachment on, raised wherever it
+    /// would go below the floor; over the recovery's fall, brought down until that point lies on
+    /// the floor, where it stays while inert, and handed back to the response's own righting
+    /// over its first quarter.
+    double floorOffset(double t, const AnemonePose& pose) const;
     /// The creatures at time t: body, tentacles (their union) and star under one controlled
     /// blend over the path body - tentacles - star: each tentacle blends with the body and with
     /// the star, and nothing else blends.
@@ -84,10 +107,12 @@ public:
     bool touching(double t, const AnemonePose& pose) const;
     /// Which of the posed tentacles (indices into AnemoneModel::tentacles) the star's upper
     /// surface touches at t.
-    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone,
-                                         size_t samples = 16) const;
+    /// The first point found where each touches it goes into `points` (when given).
+    std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone, size_t samples = 16,
+                                         std::vector<Vec3>* points = nullptr) const;
     /// Steps each episode from its contact to its initial response by `step` seconds; every
-    /// tentacle that touches the star's upper surface meanwhile adheres (adhesions).
+    /// tentacle that touches the star's upper surface meanwhile adheres there (adhesions), held
+    /// at the point of the star's surface nearest the touch.
     void findAdhesions(double step);
 };
 
@@ -100,6 +125,17 @@ public:
 /// diagonal from the star (the centre may lie that far inside the tentacle's surface).
 std::vector<size_t> adheredTentacles(const AnemoneModel& anemone, const Node& star,
                                      double distance);
+
+/// The height of the lowest point of `node`'s solid (field 1/2 or more), to `tolerance` metres
+/// (> 0): cells of its bounds, lowest first, split while the field's interval allows a solid
+/// point, down to cells of `tolerance`; the first whose centre is solid gives its centre's
+/// height. +infinity when nothing is solid; `below` when nothing solid lies below it.
+double lowestSolidPoint(const Node& node, double tolerance,
+                        double below = std::numeric_limits<double>::infinity());
+
+/// The lowest solid point of the posed anemone (lowestSolidPoint), its body's and each
+/// tentacle's (their blend adds only where they meet, above the lowest of them).
+double lowestAnemonePoint(const AnemoneModel& anemone, double tolerance);
 
 /// A creature section ("/anemone", "/anemone/body", ...) and its fields, as the readers read
 /// them (creature_scene.cpp) and `blobflow nodes` lists them.

@@ -86,7 +86,7 @@ def main():
     before_response = [s for s in c if s["phase"] in ("rest", "latency")]
     adhered = max((s["tentacles_adhered"] for s in before_response), default=0)
     results.append(("2 tentacles adhered between contact and the initial response (max)",
-                    adhered, adhered >= 1))
+                    adhered, adhered >= 4))
 
     # The crown opens: at the end of elongation the oral disc is wider than at rest while the
     # column is thinner, and the tentacles reach farther from the axis than at rest.
