@@ -557,9 +557,14 @@ TEST(Cli, VersionNamesTheCommitAndEachLibrarysVersionAsItsHeadersGiveIt) {
 std::string asBuiltAtAnotherCommit(std::string image, const std::string& commit) {
     const auto section = elfSections(image, kCommitSection);
     EXPECT_EQ(section.size(), 1u);
-    EXPECT_EQ(section.empty() ? 0 : section[0].second, commit.size() + 1);
-    if (section.size() == 1 && section[0].second == commit.size() + 1)
-        image.replace(section[0].first, commit.size(), commit);
+    // The section starts with the commit (AddressSanitizer pads it with a red zone).
+    const std::string built = BLOBFLOW_GIT_COMMIT;
+    const bool holds = section.size() == 1 && commit.size() == built.size() &&
+                       section[0].second > built.size() &&
+                       image.compare(section[0].first, built.size() + 1,
+                                     std::string(built.c_str(), built.size() + 1)) == 0;
+    EXPECT_TRUE(holds) << "the commit's section does not hold " << built;
+    if (holds) image.replace(section[0].first, commit.size(), commit);
     const auto note = elfSections(image, ".note.gnu.build-id");
     for (const auto& [offset, size] : note)
         for (size_t i = offset; i < offset + size; ++i) image[i] = char(~image[i]);
