@@ -1042,23 +1042,24 @@ namespace {
 /// and within `distance` of `star`'s surface (adheredTentacles).
 bool solidsWithin(const Node& part, const Node& star, const Box3& cell, double distance,
                   double leaf) {
-    if (part.interval(cell).hi < 0.5) return false;
-    if (star.interval(cell.expanded(distance + 0.5 * leaf * std::sqrt(3.0))).hi < 0.5) return false;
+    if (part.interval(cell).hi < kThreshold) return false;
+    if (star.interval(cell.expanded(distance + 0.5 * leaf * std::sqrt(3.0))).hi < kThreshold)
+        return false;
     const Vec3 size = cell.size();
     int wide = 0;
     for (int a = 1; a < 3; ++a)
         if (size[a] > size[wide]) wide = a;
     if (size[wide] <= leaf) {
         const Vec3 c = cell.center();
-        if (part.value(c) < 0.5) return false;
-        if (star.value(c) >= 0.5) return true;
+        if (part.value(c) < kThreshold) return false;
+        if (star.value(c) >= kThreshold) return true;
         // Outside the star: `distance` up its field's gradient, and the half diagonal of the
         // cell (its centre lies that far inside the tentacle's surface at most), inside it
         // again? Then the segment crosses the star's surface.
         const Vec3 g = star.gradient(c);
         const double length = glm::length(g);
         const double reach = distance + 0.5 * glm::length(size);
-        return length > 0.0 && star.value(c + (reach / length) * g) >= 0.5;
+        return length > 0.0 && star.value(c + (reach / length) * g) >= kThreshold;
     }
     Box3 lower = cell, upper = cell;
     lower.hi[wide] = upper.lo[wide] = 0.5 * (cell.lo[wide] + cell.hi[wide]);
@@ -1078,13 +1079,13 @@ double lowestSolidPoint(const Node& node, double tolerance, double below) {
         const Box3 cell = open.top();
         open.pop();
         if (cell.lo.y >= below) break;  // the rest lie higher still
-        if (node.interval(cell).hi < 0.5) continue;
+        if (node.interval(cell).hi < kThreshold) continue;
         const Vec3 size = cell.size();
         int wide = 0;
         for (int a = 1; a < 3; ++a)
             if (size[a] > size[wide]) wide = a;
         if (size[wide] <= tolerance) {
-            if (node.value(cell.center()) >= 0.5) return cell.center().y;
+            if (node.value(cell.center()) >= kThreshold) return cell.center().y;
             continue;
         }
         Box3 lower = cell, upper = cell;
@@ -1122,7 +1123,7 @@ CreatureState CreatureScene::state(double t, double contactDistance) const {
     const AnemonePose pose = anemonePose(t);
     const AnemoneModel a = anemone->model(pose);
     for (const Vec3& tip : a.tentacleTips)
-        if (a.body->value(tip) < 0.5) ++out.tentaclesVisible;
+        if (a.body->value(tip) < kThreshold) ++out.tentaclesVisible;
     const BodyWidths widths = measureBody(a);
     out.pedalDiscDiameter = widths.pedalDiscDiameter;
     out.bodyAxis = a.axis;
