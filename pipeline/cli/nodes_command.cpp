@@ -3,7 +3,7 @@
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/tracks/track_kinds.h"
 #include "pipeline/cli/commands.h"
-#include "pipeline/config/creature_scene.h"
+#include "pipeline/config/creature_reader.h"
 
 #include <nlohmann/json.hpp>
 

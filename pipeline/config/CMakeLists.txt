@@ -2,7 +2,7 @@
 add_library(blobflow_config STATIC
   scene.cpp
   track_reader.cpp
-  creature_scene.cpp
+  creature_reader.cpp
   load_limits.cpp
 )
 blobflow_layer(blobflow_config pipeline/config)

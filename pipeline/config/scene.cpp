@@ -7,7 +7,7 @@
 #include "core/value_error.h"
 #include "nodes/operators/blends.h"
 #include "nodes/operators/operators.h"
-#include "pipeline/config/creature_scene.h"
+#include "pipeline/config/creature_reader.h"
 #include "pipeline/config/track_reader.h"
 
 #include <algorithm>

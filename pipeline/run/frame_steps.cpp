@@ -3,7 +3,7 @@
 #include "core/config_error.h"
 #include "core/io_error.h"
 #include "exporters/formats/vdb.h"
-#include "pipeline/config/creature_scene.h"
+#include "nodes/creatures/creature_scene.h"
 #include "pipeline/run/memory_estimate.h"
 #include "pipeline/run/resume.h"
 #include "pipeline/run/scene_parts.h"

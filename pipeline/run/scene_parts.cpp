@@ -1,6 +1,6 @@
 #include "pipeline/run/scene_parts.h"
 
-#include "pipeline/config/creature_scene.h"
+#include "nodes/creatures/creature_scene.h"
 #include "pipeline/config/scene.h"
 
 namespace blobflow {

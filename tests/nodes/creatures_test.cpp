@@ -2,11 +2,12 @@
 // contact-triggered response of configs/stomphia_escape.json and what each phase must show.
 #include "core/atomic_file.h"
 #include "core/value_error.h"
+#include "nodes/creatures/creature_scene.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/bumps.h"
 #include "nodes/operators/transform.h"
-#include "pipeline/config/creature_scene.h"
+#include "pipeline/config/creature_reader.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/anemone_figures.h"
 #include "pipeline/stages/levelset.h"

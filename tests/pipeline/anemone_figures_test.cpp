@@ -3,9 +3,9 @@
 // scene's swimming, with the flexions' bend and without.
 #include "pipeline/stages/anemone_figures.h"
 
+#include "nodes/creatures/creature_scene.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/transform.h"
-#include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/mesh.h"

@@ -5,7 +5,7 @@
 #include "core/field.h"
 #include "nodes/operators/builtin_nodes.h"
 #include "nodes/tracks/track_kinds.h"
-#include "pipeline/config/creature_scene.h"
+#include "pipeline/config/creature_reader.h"
 #include "pipeline/config/scene.h"
 
 #include <gtest/gtest.h>

@@ -3,12 +3,12 @@
 // default scene and of random track scenes onto the next frame's surface.
 #include "pipeline/stages/motion.h"
 #include "nodes/core/material.h"
+#include "nodes/creatures/creature_scene.h"
 #include "nodes/eval/correspondence.h"
 #include "nodes/eval/flat_tree.h"
 #include "nodes/fields/primitives.h"
 #include "nodes/operators/operators.h"
 #include "nodes/operators/transform.h"
-#include "pipeline/config/creature_scene.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/frame_steps.h"
 #include "pipeline/stages/levelset.h"

@@ -1,8 +1,8 @@
 // When the phases of a creature scene's first escape episode run.
 #pragma once
 
+#include "nodes/creatures/creature_scene.h"
 #include "nodes/creatures/escape_response.h"
-#include "pipeline/config/creature_scene.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,9 @@
-// The creature part of a scene: the anemone and the sea star, made by their generators from the
-// scene's "anemone" and "starfish" sections (each may start from a species preset file), and the
-// anemone's escape response ("response"), simulated once over the scene's time range.
+// The creatures of a scene over time: the anemone and the sea star with their placement tracks,
+// the anemone's escape response, the tentacles the star holds, the sea floor, and what each
+// frame poses and measures of them (pipeline/config/creature_reader.h reads them from a scene).
 #pragma once
 
 #include "core/creature_state.h"
-#include "core/field.h"
-#include "core/json_reader.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/creatures/starfish.h"
 #include "nodes/tracks/track.h"
@@ -17,9 +15,6 @@
 #include <vector>
 
 namespace blobflow {
-
-class DiagnosticSink;
-class TrackReader;
 
 /// Seconds of the backward difference that measures the tentacle tips' speed.
 constexpr double kTipSpeedStep = 0.01;
@@ -66,8 +61,7 @@ public:
     std::unique_ptr<EscapeResponse> response;
     /// Both fields reach this value at a common point: the surfaces touch (0.5: they overlap).
     double contactThreshold = 0.5;
-    double contactSteps =
-        0.0;  ///< steps of the contact search at load (pipeline/config/load_limits.h)
+    double contactSteps = 0.0;        ///< steps of the contact search at load (the load limits)
     double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
     /// The height of the sea floor (the substratum), scene metres. Once the anemone has let go
@@ -110,6 +104,10 @@ public:
     /// The first point found where each touches it goes into `points` (when given).
     std::vector<size_t> touchedTentacles(double t, const AnemoneModel& anemone, size_t samples = 16,
                                          std::vector<Vec3>* points = nullptr) const;
+    /// Makes the anemone's response and simulates it over [t0, t1] seconds, testing for contact
+    /// every `step` (touching), then finds the tentacles the star holds (findAdhesions).
+    /// @throw ValueError for settings the response refuses.
+    void respond(const ResponseSettings& settings, double t0, double t1, double step);
     /// Steps each episode from its contact to its initial response by `step` seconds; every
     /// tentacle that touches the star's upper surface meanwhile adheres there (adhesions), held
     /// at the point of the star's surface nearest the touch.
@@ -136,23 +134,5 @@ double lowestSolidPoint(const Node& node, double tolerance,
 /// The lowest solid point of the posed anemone (lowestSolidPoint), its body's and each
 /// tentacle's (their blend adds only where they meet, above the lowest of them).
 double lowestAnemonePoint(const AnemoneModel& anemone, double tolerance);
-
-/// A creature section ("/anemone", "/anemone/body", ...) and its fields, as the readers read
-/// them (creature_scene.cpp) and `blobflow nodes` lists them.
-struct CreatureSection {
-    std::string pointer;
-    std::string doc;
-    std::vector<const Field*> fields;
-};
-
-/// Every creature section, in reading order.
-std::vector<const CreatureSection*> creatureSections();
-
-/// Reads "anemone", "starfish" and "response" from the scene's root object (relative preset
-/// paths resolve against the scene file's folder) and simulates the response over [t0, t1].
-/// Problems go to the sink with their pointers; returns null if there were any.
-std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string& sceneFile,
-                                             TrackReader& tracks, DiagnosticSink& sink, double t0,
-                                             double t1, double fps);
 
 }  // namespace blobflow

@@ -1,0 +1,398 @@
+#include "nodes/creatures/creature_scene.h"
+
+#include "core/value_error.h"
+#include "nodes/operators/blends.h"
+#include "nodes/operators/bumps.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <queue>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace blobflow {
+
+namespace {
+
+/// The lattice lo, lo + h, lo + 2h, ... up to hi along one axis, summed step by step (the
+/// contact search's own points, as its loops always made them).
+std::vector<double> latticeAxis(double lo, double hi, double h) {
+    std::vector<double> out;
+    for (double x = lo; x <= hi; x += h) out.push_back(x);
+    return out;
+}
+
+/// Whether a point of the lattice cell [lo, hi) (indices into the axes) has both the tentacle's
+/// field and the star's upper field at `threshold` or above (the first such point into `where`).
+/// A cell whose tentacle or star interval stays below the threshold is skipped whole (the upper
+/// field is the star's field or 0), so the answer is the one every point's test would give.
+bool touchesInCell(const Node& tentacle, const StarfishModel& star, double threshold,
+                   const std::array<std::vector<double>, 3>& axes, std::array<size_t, 3> lo,
+                   std::array<size_t, 3> hi, Vec3& where) {
+    const Box3 box{Vec3(axes[0][lo[0]], axes[1][lo[1]], axes[2][lo[2]]),
+                   Vec3(axes[0][hi[0] - 1], axes[1][hi[1] - 1], axes[2][hi[2] - 1])};
+    if (tentacle.interval(box).hi < threshold || star.node->interval(box).hi < threshold)
+        return false;
+    int wide = 0;  // the axis with the most points: split there
+    for (int a = 1; a < 3; ++a)
+        if (hi[a] - lo[a] > hi[wide] - lo[wide]) wide = a;
+    if (hi[wide] - lo[wide] <= 2) {
+        for (size_t i = lo[0]; i < hi[0]; ++i)
+            for (size_t j = lo[1]; j < hi[1]; ++j)
+                for (size_t k = lo[2]; k < hi[2]; ++k) {
+                    const Vec3 q(axes[0][i], axes[1][j], axes[2][k]);
+                    if (tentacle.value(q) >= threshold && star.upperField(q) >= threshold) {
+                        where = q;
+                        return true;
+                    }
+                }
+        return false;
+    }
+    std::array<size_t, 3> mid = hi;
+    mid[wide] = (lo[wide] + hi[wide]) / 2;
+    std::array<size_t, 3> upper = lo;
+    upper[wide] = mid[wide];
+    return touchesInCell(tentacle, star, threshold, axes, lo, mid, where) ||
+           touchesInCell(tentacle, star, threshold, axes, upper, hi, where);
+}
+
+/// Whether the tentacle touches the star's upper surface: a point of the lattice over the
+/// overlap of their bounds, `samples` steps along its longest side (but none finer than the
+/// tentacle's tip radius), where both fields reach the threshold (the first such point into
+/// `where`).
+bool tentacleTouches(const Node& tentacle, const StarfishModel& star, const Box3& starBox,
+                     double tipRadius, double samples, double threshold, Vec3& where) {
+    const Box3 b = tentacle.bounds().intersection(starBox);
+    if (b.empty()) return false;
+    const Vec3 size = b.size();
+    const double h = std::max(tipRadius, std::max({size.x, size.y, size.z}) / samples);
+    const std::array<std::vector<double>, 3> axes{latticeAxis(b.lo.x, b.hi.x, h),
+                                                  latticeAxis(b.lo.y, b.hi.y, h),
+                                                  latticeAxis(b.lo.z, b.hi.z, h)};
+    for (const auto& axis : axes)
+        if (axis.empty()) return false;
+    return touchesInCell(tentacle, star, threshold, axes, {0, 0, 0},
+                         {axes[0].size(), axes[1].size(), axes[2].size()}, where);
+}
+
+}  // namespace
+
+StarfishPose CreatureScene::starfishPose(double t) const {
+    StarfishPose pose;
+    Mat4 m = starfishOrientation ? starfishOrientation->at(t) : Mat4(1.0);
+    m[3] = glm::dvec4(starfishPath->at(t), 1.0);
+    pose.placement = m;
+    for (const ScalarTrack& b : armBends) pose.armBendDegrees.push_back(b->at(t));
+    return pose;
+}
+
+Mat4 CreatureScene::anemonePlacement(double t) const {
+    Mat4 m = anemoneMatrix ? anemoneMatrix->at(t) : Mat4(1.0);
+    if (anemonePath) m = glm::translate(Mat4(1.0), anemonePath->at(t)) * m;
+    return m;
+}
+
+AnemonePose CreatureScene::anemonePose(double t) const {
+    AnemonePose pose = response ? response->poseAt(t) : anemone->restPose(anemonePosition);
+    pose.timeSeconds = t;
+    pose.placement = anemonePlacement(t);
+    // Held tentacles: the tip on its point of the star, let go as the response pulls it in.
+    std::optional<StarfishPose> star;
+    for (const Adhesion& a : adhesions) {
+        if (!starfish || t < a.from || t >= a.released) continue;
+        if (!star) star = starfishPose(t);
+        const double x = t < a.until ? 0.0 : pulledIn(*anemone, pose, size_t(a.tentacle));
+        const size_t n = anemone->bases().size();
+        pose.holdWeight.resize(n, 0.0);
+        pose.holdTarget.resize(n, Vec3(0.0));
+        pose.holdWeight[size_t(a.tentacle)] = 1.0 - x * x * (3.0 - 2.0 * x);
+        pose.holdTarget[size_t(a.tentacle)] = starfish->pointOf(*star, a.anchor);
+    }
+    const double lift = floorOffset(t, pose);
+    if (lift != 0.0)
+        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, lift, 0.0)) * pose.placement;
+    return pose;
+}
+
+double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
+    if (!response) return 0.0;
+    const Phase phase = response->phaseAt(t);
+    if (phase != Phase::Detachment && phase != Phase::Swimming && phase != Phase::Recovery)
+        return 0.0;  // standing on its pedal disc
+    // How much it settles onto the floor: over the recovery's fall, then while inert, let go
+    // over the first quarter of the righting.
+    double settle = 0.0;
+    if (phase == Phase::Recovery) {
+        const std::vector<PhaseSettings>& phases = response->settings().phases;
+        for (const Episode& e : response->episodes())
+            for (size_t i = 0; i < phases.size(); ++i) {
+                const PhaseSettings& p = phases[i];
+                const double time = t - e.phaseStarts[i], up = p.fallSeconds + p.inertSeconds;
+                if (p.phase != Phase::Recovery || time < 0.0 || time >= p.duration) continue;
+                const auto ramp = [](double x) {
+                    x = std::clamp(x, 0.0, 1.0);
+                    return x * x * (3.0 - 2.0 * x);
+                };
+                settle = ramp(time / p.fallSeconds) *
+                         (1.0 - ramp((time - up) / (0.25 * (p.duration - up))));
+            }
+    }
+    const AnemoneModel model = anemone->model(pose);
+    if (settle == 0.0 && model.node->bounds().lo.y >= floorHeight) return 0.0;  // clear of it
+    const double gap = lowestAnemonePoint(model, kFloorTolerance) - floorHeight;
+    if (!std::isfinite(gap)) return 0.0;
+    return std::max(-settle * gap, -gap);  // never below the floor
+}
+
+namespace {
+
+/// The creatures as one tree: body, tentacles (their union) and star under one controlled blend
+/// (CreatureScene::pose); the anemone alone where there is no star.
+NodePtr composeCreatures(const AnemoneModel& a, const NodePtr& star) {
+    if (!star) return a.node;
+    // body - tentacles - star, a path: each tentacle blends with the body and with the star and
+    // never with another tentacle (their union), and the body never with the star.
+    if (a.tentacles.empty())  // all retracted: the body and the star meet without blending
+        return std::make_shared<ControlledBlend>(std::vector<NodePtr>{a.body, star},
+                                                 std::vector<BlendLink>{});
+    const std::vector<NodePtr> parts{a.body, std::make_shared<Union>(a.tentacles), star};
+    return std::make_shared<ControlledBlend>(parts, std::vector<BlendLink>{{0, 1}, {1, 2}});
+}
+
+}  // namespace
+
+NodePtr CreatureScene::pose(double t) const {
+    if (!anemone) return starfish->model(starfishPose(t)).node;
+    return composeCreatures(anemone->model(anemonePose(t)),
+                            starfish ? starfish->model(starfishPose(t)).node : nullptr);
+}
+
+NodePtr CreatureScene::restPose(double t) const {
+    const StarfishPose straight;  // arms unbent, the star's own frame
+    if (!anemone) return starfish->model(straight).node;
+    AnemonePose rest = anemone->restPose(Vec3(0.0));
+    rest.tentacleNoise = 0.0;
+    // The tentacles out, or gone where the pose at t has withdrawn them: the same tree's shape.
+    rest.withdrawal = anemonePose(t).withdrawal >= 0.999 ? 1.0 : 0.0;
+    return composeCreatures(anemone->model(rest),
+                            starfish ? starfish->model(straight).node : nullptr);
+}
+
+std::vector<size_t> CreatureScene::touchedTentacles(double t, const AnemoneModel& a, size_t samples,
+                                                    std::vector<Vec3>* points) const {
+    std::vector<size_t> out;
+    if (!starfish) return out;
+    const StarfishModel s = starfish->model(starfishPose(t), false);
+    const Box3 starBox = s.node->bounds();
+    for (size_t i = 0; i < a.tentacles.size(); ++i) {
+        Vec3 where(0.0);
+        if (!tentacleTouches(*a.tentacles[i], s, starBox, anemone->species().tentacleTipRadius,
+                             double(samples), contactThreshold, where))
+            continue;
+        out.push_back(i);
+        if (points) points->push_back(where);
+    }
+    return out;
+}
+
+double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i) {
+    const double inward =
+        i < pose.layerOf.size() ? double(anemone.bases()[i].cycle) - pose.layerOf[i] : 0.0;
+    return std::clamp(std::max(inward, pose.withdrawal), 0.0, 1.0);
+}
+
+void CreatureScene::findAdhesions(double step) {
+    adhesions.clear();
+    if (!anemone || !starfish || !response) return;
+    for (const Episode& e : response->episodes()) {
+        double until = e.start;  // the initial response draws the tentacles in
+        for (size_t i = 0; i < response->settings().phases.size(); ++i)
+            if (response->settings().phases[i].phase == Phase::InitialResponse) {
+                until = e.phaseStarts[i];
+                break;
+            }
+        const size_t first = adhesions.size();
+        std::vector<bool> held(anemone->bases().size(), false);
+        for (double t = e.contact; t < until; t += step) {
+            const AnemoneModel a = anemone->model(anemonePose(t));
+            const StarfishPose star = starfishPose(t);
+            const NodePtr starNode = starfish->model(star, false).node;
+            std::vector<Vec3> points;
+            const std::vector<size_t> touched = touchedTentacles(t, a, 16, &points);
+            for (size_t j = 0; j < touched.size(); ++j) {
+                const int index = a.tentacleIndex[touched[j]];
+                Vec3 p = points[j];  // inside both: held where the star's surface is nearest
+                if (held[size_t(index)] || !projectOntoSurface(*starNode, p)) continue;
+                held[size_t(index)] = true;
+                // The tip's skeleton a tip radius out along the star's normal: its surface rests
+                // on the star's.
+                const double tipRadius = std::min(anemone->species().tentacleTipRadius,
+                                                  anemone->bases()[size_t(index)].radius);
+                const Vec3 tip = p - tipRadius * glm::normalize(starNode->gradient(p));
+                adhesions.push_back({index, t, until, e.end, starfish->anchorOf(star, tip)});
+            }
+        }
+        // Each lets go once the response has pulled it in (or at the episode's end): the first
+        // step where it is, refined by bisection to a 1024th of the step.
+        const auto pulled = [&](const Adhesion& a, double t) {
+            return pulledIn(*anemone, response->poseAt(t), size_t(a.tentacle)) >= 1.0;
+        };
+        for (size_t k = first; k < adhesions.size(); ++k) {
+            Adhesion& a = adhesions[k];
+            for (double t = until; t < e.end; t += step) {
+                if (!pulled(a, t)) continue;
+                double lo = std::max(until, t - step), hi = t;
+                for (int b = 0; b < 10; ++b) {
+                    const double mid = 0.5 * (lo + hi);
+                    (pulled(a, mid) ? hi : lo) = mid;
+                }
+                a.released = hi;
+                break;
+            }
+        }
+    }
+}
+
+void CreatureScene::respond(const ResponseSettings& settings, double t0, double t1, double step) {
+    response = std::make_unique<EscapeResponse>(*anemone, settings, anemonePosition);
+    response->simulate([this](double t, const AnemonePose& p) { return touching(t, p); }, t0, t1,
+                       step);
+    findAdhesions(std::max(step, 0.1));
+}
+
+bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
+    AnemonePose pose = unplaced;  // the response's pose, placed by the scene's tracks
+    pose.placement = anemonePlacement(t);
+    if (!anemone || !starfish) return false;
+    // Far apart, nothing can touch: the star's reach against the anemone's largest extent.
+    const AnemoneSpecies& sp = anemone->species();
+    const double anemoneReach = sp.bodyLength * 3.0 + sp.tentacleLength * 3.0 + sp.oralDiscRadius;
+    const Vec3 placed(pose.placement * glm::dvec4(pose.position, 1.0));
+    if (glm::length(starfishPath->at(t) - placed) > starfish->reach() + anemoneReach) return false;
+    const AnemoneModel a = anemone->model(pose);
+    const StarfishModel s = starfish->model(starfishPose(t), false);
+    const Box3 starBox = s.node->bounds();
+    // The overlap of the supports sampled finely enough to see a tip touch.
+    Vec3 where(0.0);
+    for (const NodePtr& tentacle : a.tentacles)
+        if (tentacleTouches(*tentacle, s, starBox, anemone->species().tentacleTipRadius, 16.0,
+                            contactThreshold, where))
+            return true;
+    return false;
+}
+
+namespace {
+
+/// Whether some cell centre of `cell`, split down to cells of at most `leaf`, is inside `part`
+/// and within `distance` of `star`'s surface (adheredTentacles).
+bool solidsWithin(const Node& part, const Node& star, const Box3& cell, double distance,
+                  double leaf) {
+    if (part.interval(cell).hi < kThreshold) return false;
+    if (star.interval(cell.expanded(distance + 0.5 * leaf * std::sqrt(3.0))).hi < kThreshold)
+        return false;
+    const Vec3 size = cell.size();
+    int wide = 0;
+    for (int a = 1; a < 3; ++a)
+        if (size[a] > size[wide]) wide = a;
+    if (size[wide] <= leaf) {
+        const Vec3 c = cell.center();
+        if (part.value(c) < kThreshold) return false;
+        if (star.value(c) >= kThreshold) return true;
+        // Outside the star: `distance` up its field's gradient, and the half diagonal of the
+        // cell (its centre lies that far inside the tentacle's surface at most), inside it
+        // again? Then the segment crosses the star's surface.
+        const Vec3 g = star.gradient(c);
+        const double length = glm::length(g);
+        const double reach = distance + 0.5 * glm::length(size);
+        return length > 0.0 && star.value(c + (reach / length) * g) >= kThreshold;
+    }
+    Box3 lower = cell, upper = cell;
+    lower.hi[wide] = upper.lo[wide] = 0.5 * (cell.lo[wide] + cell.hi[wide]);
+    return solidsWithin(part, star, lower, distance, leaf) ||
+           solidsWithin(part, star, upper, distance, leaf);
+}
+
+}  // namespace
+
+double lowestSolidPoint(const Node& node, double tolerance, double below) {
+    if (!(tolerance > 0.0)) throw ValueError("lowestSolidPoint: the tolerance must be > 0");
+    const auto higher = [](const Box3& a, const Box3& b) { return a.lo.y > b.lo.y; };
+    std::priority_queue<Box3, std::vector<Box3>, decltype(higher)> open(higher);
+    const Box3 bounds = node.bounds();
+    if (!bounds.empty()) open.push(bounds);
+    while (!open.empty()) {
+        const Box3 cell = open.top();
+        open.pop();
+        if (cell.lo.y >= below) break;  // the rest lie higher still
+        if (node.interval(cell).hi < kThreshold) continue;
+        const Vec3 size = cell.size();
+        int wide = 0;
+        for (int a = 1; a < 3; ++a)
+            if (size[a] > size[wide]) wide = a;
+        if (size[wide] <= tolerance) {
+            if (node.value(cell.center()) >= kThreshold) return cell.center().y;
+            continue;
+        }
+        Box3 lower = cell, upper = cell;
+        lower.hi[wide] = upper.lo[wide] = 0.5 * (cell.lo[wide] + cell.hi[wide]);
+        open.push(lower);
+        open.push(upper);
+    }
+    return below;
+}
+
+double lowestAnemonePoint(const AnemoneModel& a, double tolerance) {
+    double lowest = lowestSolidPoint(*a.body, tolerance);
+    for (const NodePtr& tentacle : a.tentacles)
+        lowest = std::min(lowest, lowestSolidPoint(*tentacle, tolerance, lowest));
+    return lowest;
+}
+
+std::vector<size_t> adheredTentacles(const AnemoneModel& a, const Node& star, double distance) {
+    if (!(distance > 0.0)) throw ValueError("adheredTentacles: the distance must be > 0");
+    std::vector<size_t> out;
+    const Box3 near = star.bounds().expanded(distance);
+    for (size_t i = 0; i < a.tentacles.size(); ++i) {
+        const Box3 b = a.tentacles[i]->bounds().intersection(near);
+        if (!b.empty() && solidsWithin(*a.tentacles[i], star, b, distance, 0.25 * distance))
+            out.push_back(i);
+    }
+    return out;
+}
+
+CreatureState CreatureScene::state(double t, double contactDistance) const {
+    CreatureState out;
+    out.timeSeconds = t;
+    out.phase = phaseName(response ? response->phaseAt(t) : Phase::Rest);
+    if (!anemone) return out;
+    const AnemonePose pose = anemonePose(t);
+    const AnemoneModel a = anemone->model(pose);
+    for (const Vec3& tip : a.tentacleTips)
+        if (a.body->value(tip) < kThreshold) ++out.tentaclesVisible;
+    const BodyWidths widths = measureBody(a);
+    out.pedalDiscDiameter = widths.pedalDiscDiameter;
+    out.bodyAxis = a.axis;
+    out.oralDiscDiameter = widths.oralDiscDiameter;
+    out.columnRadius = widths.columnRadius;
+    if (starfish)
+        out.tentaclesAdhered = int(
+            adheredTentacles(a, *starfish->model(starfishPose(t)).node, contactDistance).size());
+    out.activity = activityName(response ? response->activityAt(t) : Activity::Attached);
+    // The tips' mean speed, by a backward difference over kTipSpeedStep, tentacle by tentacle.
+    const AnemoneModel before = anemone->model(anemonePose(t - kTipSpeedStep));
+    double sum = 0.0;
+    int count = 0;
+    for (size_t i = 0, j = 0; i < a.tentacleTips.size(); ++i) {
+        while (j < before.tentacleIndex.size() && before.tentacleIndex[j] < a.tentacleIndex[i]) ++j;
+        if (j == before.tentacleIndex.size() || before.tentacleIndex[j] != a.tentacleIndex[i])
+            continue;
+        sum += glm::length(a.tentacleTips[i] - before.tentacleTips[j]) / kTipSpeedStep;
+        ++count;
+    }
+    out.tentacleTipSpeed = count > 0 ? sum / count : 0.0;
+    return out;
+}
+
+}  // namespace blobflow
