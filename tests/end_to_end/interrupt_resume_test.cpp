@@ -317,8 +317,10 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
 
 /// A fault run: ten SIGKILLs at seeded random moments of `run SCENE --out OUT`, each followed by
 /// the same command (killed in its turn), then a run to its end: the outputs of the
-/// uninterrupted run in `reference` (made here first, timed: the moments lie within its time),
-/// and no temporary file left in the folder (the next run removes those a killed one left).
+/// uninterrupted run in `reference` (made here first, timed), and no temporary file left in the
+/// folder (the next run removes those a killed one left). Each run lives up to a fifth of the
+/// uninterrupted run's time, so that the ten kills fall across the whole shot, not on a folder
+/// an earlier run already completed.
 void expectTenSigkillsLeaveTheUninterruptedOutputs(const std::string& scene, const fs::path& work,
                                                    unsigned seed) {
     const fs::path reference = work / "reference";
@@ -329,7 +331,7 @@ void expectTenSigkillsLeaveTheUninterruptedOutputs(const std::string& scene, con
     const fs::path out = work / "killed";
     for (int i = 0; i < 10; ++i) {
         Child child({"run", scene, "--out", out.string(), "--quiet"}, work / "killed");
-        const auto moment = std::chrono::milliseconds(random() % (runMs.count() + 1));
+        const auto moment = std::chrono::milliseconds(random() % (runMs.count() / 5 + 1));
         SCOPED_TRACE("kill " + std::to_string(i) + " at " + std::to_string(moment.count()) + " ms");
         std::this_thread::sleep_for(moment);
         child.signal(SIGKILL);
@@ -343,13 +345,13 @@ void expectTenSigkillsLeaveTheUninterruptedOutputs(const std::string& scene, con
             << e.path() << ": a temporary file left behind";
 }
 
-// The fault run on a 10-frame scene: about six runs of it.
+// The fault run on a 10-frame scene: about three runs of it.
 TEST_F(InterruptResume, TenSigkillsAtRandomMomentsLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
     expectTenSigkillsLeaveTheUninterruptedOutputs(scene, scratch.path(), 35);
 }
 
 // The fault run on the real job: the default scene's whole shot at its default (preview)
-// quality, 228 frames, about seven of its runs (some 3 minutes on 2 cores). Under AddressSanitizer
+// quality, 228 frames, about three of its runs. Under AddressSanitizer
 // it would take ten times that: the optimized build runs it.
 TEST(FaultRun, TenSigkillsOnTheDefaultShotLeaveTheUninterruptedOutputsAndNoTemporaryFile) {
     if (test::kAddressSanitizer)
