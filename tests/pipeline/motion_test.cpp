@@ -12,6 +12,7 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/run/frame_steps.h"
 #include "pipeline/stages/levelset.h"
+#include "tests/support/sanitizer.h"
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -185,10 +186,12 @@ TEST(Velocity, CarriesTheDefaultScenesMeshesOntoTheNextFrame) {
     Scene scene = loadScene(std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json");
     applyQuality(scene, "preview");
     ASSERT_TRUE(scene.outputs.velocity);
-    // Every 10th frame of the shot at the preview rate: the star crawling, the response, the
-    // detachment's spins, the swimming and the fall; the frames where little moves are left out.
+    // Every 10th frame of the shot at the preview rate (every 40th under the sanitizer, ten
+    // times slower): the star crawling, the response, the detachment's spins, the swimming and
+    // the fall; the frames where little moves are left out.
+    const int every = test::kAddressSanitizer ? 40 : 10;
     int moving = 0;
-    for (int frame = 5; frame < scene.frameEnd; frame += 10) {
+    for (int frame = 5; frame < scene.frameEnd; frame += every) {
         const AdvectionResidual r = residualOf(scene, frame);
         if (r.moving < 100) continue;
         ++moving;
@@ -196,7 +199,7 @@ TEST(Velocity, CarriesTheDefaultScenesMeshesOntoTheNextFrame) {
                                  << r.stillVoxels << " voxels still, " << r.advectedVoxels
                                  << " advected";
     }
-    EXPECT_GE(moving, 10);
+    EXPECT_GE(moving, test::kAddressSanitizer ? 3 : 10);
 }
 
 /// A random scene: blobs under transforms with random translation and rotation tracks, some
