@@ -4,7 +4,7 @@
 #include "pipeline/cli/commands.h"
 #include "pipeline/config/scene.h"
 #include "pipeline/run/interrupt.h"
-#include "pipeline/stages/check.h"
+#include "pipeline/tools/check_report.h"
 
 #include <algorithm>
 #include <cctype>

@@ -16,6 +16,6 @@ add_library(blobflow_run STATIC
 )
 blobflow_layer(blobflow_run pipeline/run)
 target_link_libraries(blobflow_run
-  # stages.h and cache.h take a Scene; stages.h gives the check stage's reports.
+  # stages.h and cache.h take a Scene; stages.h gives the check stage's values (check.h).
   PUBLIC blobflow_config blobflow_stages
   PRIVATE blobflow_formats TBB::tbb blobflow_warnings)

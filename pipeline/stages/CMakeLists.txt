@@ -16,4 +16,4 @@ target_include_directories(blobflow_stages SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
 target_link_libraries(blobflow_stages
   # The stages take posed nodes and give OpenVDB grids and core's Mesh.
   PUBLIC blobflow_nodes_core blobflow_core OpenVDB::openvdb
-  PRIVATE blobflow_eval blobflow_pictures ${OSD_CPU_LIBRARY} TBB::tbb blobflow_warnings)
+  PRIVATE blobflow_eval ${OSD_CPU_LIBRARY} TBB::tbb blobflow_warnings)

@@ -1,5 +1,5 @@
 # Tools over the pipeline: bench, preview (pictures, sheets, movies), view (the web viewer; its
-# page in viewer/) and the track table.
+# page in viewer/), the track table and the check stage's rules and reports (JSON, table, plot).
 add_library(blobflow_tools STATIC
   bench.cpp
   bench_pipeline.cpp
@@ -7,10 +7,12 @@ add_library(blobflow_tools STATIC
   preview.cpp
   view.cpp
   track_table.cpp
+  check_report.cpp
 )
 blobflow_layer(blobflow_tools pipeline/tools)
 target_link_libraries(blobflow_tools
-  # bench.h and track_table.h take a Scene, preview.h run's frame ranges and pictures' images.
+  # bench.h and track_table.h take a Scene, preview.h run's frame ranges and pictures' images,
+  # check_report.h the check stage's values.
   PUBLIC blobflow_run blobflow_pictures
   PRIVATE blobflow_formats blobflow_warnings)
 

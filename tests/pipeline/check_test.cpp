@@ -1,5 +1,6 @@
 // Check stage: exact topology counts of hand-built meshes, volumes, rules and the reports.
 #include "pipeline/stages/check.h"
+#include "pipeline/tools/check_report.h"
 
 #include "core/atomic_file.h"
 #include "tests/support/json_schema.h"
