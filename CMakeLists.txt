@@ -41,16 +41,47 @@ if(BLOBFLOW_WERROR)
   target_compile_options(blobflow_warnings INTERFACE -Werror)
 endif()
 
-# blobflow_layer(TARGET FOLDER): TARGET's headers, included as "FOLDER/name.h", are found only by
-# TARGET and the targets that link it (PUBLIC links pass them on, PRIVATE ones do not): each
-# target's include root holds a link to its own folder alone, so that an include the link line
-# does not allow (a stage including the config reader) fails to compile. docs/architecture.md.
+# blobflow_layer(TARGET FOLDER [PRIVATE_HEADERS NAME.h...]): TARGET's headers, included as
+# "FOLDER/name.h", are found only by TARGET and the targets that link it (PUBLIC links pass them
+# on, PRIVATE ones do not): each target's include root holds a link to each header of its own
+# folder alone, so that an include the link line does not allow (a stage including the config
+# reader) fails to compile. The PRIVATE_HEADERS, those TARGET keeps to itself, are linked into a
+# second root that only TARGET sees. docs/architecture.md.
 function(blobflow_layer target folder)
-  set(root ${PROJECT_BINARY_DIR}/layers/${target})
-  get_filename_component(parent ${root}/${folder} DIRECTORY)
-  file(MAKE_DIRECTORY ${parent})
-  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
-  target_include_directories(${target} PUBLIC ${root})
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "PRIVATE_HEADERS")
+  set(public ${PROJECT_BINARY_DIR}/layers/${target}/${folder})
+  set(private ${PROJECT_BINARY_DIR}/layers/private/${target}/${folder})
+  # A build folder made before the headers were linked one by one holds a link to the folder.
+  if(IS_SYMLINK ${public})
+    file(REMOVE ${public})
+  endif()
+  foreach(dir ${public} ${private})
+    file(GLOB old_links ${dir}/*.h)
+    foreach(link ${old_links})  # links to headers since moved or made private
+      if(IS_SYMLINK ${link})
+        file(REMOVE ${link})
+      endif()
+    endforeach()
+    file(MAKE_DIRECTORY ${dir})
+  endforeach()
+  file(GLOB headers RELATIVE ${PROJECT_SOURCE_DIR}/${folder} CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/${folder}/*.h)
+  foreach(header ${headers})
+    set(root ${public})
+    if(header IN_LIST arg_PRIVATE_HEADERS)
+      set(root ${private})
+    endif()
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder}/${header} ${root}/${header} SYMBOLIC)
+  endforeach()
+  foreach(header ${arg_PRIVATE_HEADERS})
+    if(NOT header IN_LIST headers)
+      message(FATAL_ERROR "blobflow_layer(${target}): no private header ${folder}/${header}")
+    endif()
+  endforeach()
+  target_include_directories(${target} PUBLIC ${PROJECT_BINARY_DIR}/layers/${target})
+  if(arg_PRIVATE_HEADERS)
+    target_include_directories(${target} PRIVATE ${PROJECT_BINARY_DIR}/layers/private/${target})
+  endif()
 endfunction()
 
 add_subdirectory(core)

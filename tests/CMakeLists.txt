@@ -55,6 +55,41 @@ add_subdirectory(pipeline)
 add_subdirectory(exporters)
 add_subdirectory(end_to_end)
 
+# blobflow_include_test(NAME TARGET SEEN HEADER... HIDDEN HEADER...): compiled with TARGET's
+# include roots, the SEEN headers are found and the HIDDEN ones are not (an include of one fails
+# to compile with "No such file or directory"): a layer the link line does not allow, a PRIVATE
+# link's headers, a header another target keeps to itself (docs/architecture.md).
+function(blobflow_include_test name target)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "SEEN;HIDDEN")
+  set(source "")
+  foreach(header ${arg_SEEN})
+    string(APPEND source "#if !__has_include(\"${header}\")\n#error ${header} is not found\n#endif\n")
+  endforeach()
+  foreach(header ${arg_HIDDEN})
+    string(APPEND source "#if __has_include(\"${header}\")\n#error ${header} is found\n#endif\n")
+  endforeach()
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/include_tests/${name}.cpp "${source}")
+  add_test(NAME layers.${name}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only
+                   "-I$<JOIN:$<TARGET_PROPERTY:${target},INCLUDE_DIRECTORIES>,;-I>"
+                   ${CMAKE_CURRENT_BINARY_DIR}/include_tests/${name}.cpp
+           COMMAND_EXPAND_LISTS)
+  set_tests_properties(layers.${name} PROPERTIES LABELS layers TIMEOUT 30)
+endfunction()
+
+blobflow_include_test(StagesSeeNeitherTheConfigNorThePictures blobflow_stages
+  SEEN pipeline/stages/check.h nodes/core/node.h core/mesh.h
+  HIDDEN pipeline/config/scene.h exporters/pictures/svg_plot.h pipeline/tools/check_report.h)
+blobflow_include_test(RunSeesNotTheStagesOwnHeaders blobflow_run
+  SEEN pipeline/run/shot_exporter.h pipeline/stages/levelset.h exporters/formats/gltf.h
+  HIDDEN pipeline/stages/levelset_distance.h pipeline/stages/attribute_grid.h)
+blobflow_include_test(CommandLineSeesNotRunsOwnHeadersNorTheFormats blobflow
+  SEEN pipeline/run/stages.h pipeline/tools/check_report.h
+  HIDDEN pipeline/run/shot_exporter.h pipeline/run/frame_stream.h exporters/formats/gltf.h)
+blobflow_include_test(FormatsSeeNoNode blobflow_formats
+  SEEN exporters/formats/vdb.h core/mesh.h
+  HIDDEN nodes/core/node.h exporters/pictures/png.h)
+
 # libFuzzer target for the scene loader (clang only): `cmake --preset sanitize` builds it, scripts/ci_extra.sh runs it.
 option(BLOBFLOW_FUZZ "build tests/fuzz/scene_fuzz (libFuzzer; needs clang)" OFF)
 if(BLOBFLOW_FUZZ)

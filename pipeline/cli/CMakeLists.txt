@@ -11,7 +11,7 @@ target_link_libraries(blobflow PRIVATE blobflow_tools blobflow_run blobflow_conf
                       blobflow_operators blobflow_tracks blobflow_core CLI11::CLI11
                       blobflow_warnings)
 set_target_properties(blobflow PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-blobflow_layer(blobflow pipeline/cli)
+blobflow_layer(blobflow pipeline/cli PRIVATE_HEADERS commands.h)
 # The web viewer's parts, where they can be made (pipeline/tools/CMakeLists.txt), come with it.
 if(TARGET blobflow_viewer)
   add_dependencies(blobflow blobflow_viewer)

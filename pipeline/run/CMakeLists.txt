@@ -14,7 +14,9 @@ add_library(blobflow_run STATIC
   stages.cpp
   run.cpp
 )
-blobflow_layer(blobflow_run pipeline/run)
+# shot_exporter.h and frame_stream.h are this library's own, seen by no other target
+# (shot_exporter.h includes the formats' headers, which blobflow_run links privately).
+blobflow_layer(blobflow_run pipeline/run PRIVATE_HEADERS shot_exporter.h frame_stream.h)
 target_link_libraries(blobflow_run
   # stages.h and cache.h take a Scene; stages.h gives the check stage's values (check.h).
   PUBLIC blobflow_config blobflow_stages

@@ -11,7 +11,8 @@ add_library(blobflow_stages STATIC
   check.cpp
   anemone_figures.cpp
 )
-blobflow_layer(blobflow_stages pipeline/stages)
+# levelset_distance.h and attribute_grid.h are this library's own, seen by no other target.
+blobflow_layer(blobflow_stages pipeline/stages PRIVATE_HEADERS levelset_distance.h attribute_grid.h)
 target_include_directories(blobflow_stages SYSTEM PRIVATE ${OSD_INCLUDE_DIR})
 target_link_libraries(blobflow_stages
   # The stages take posed nodes and give OpenVDB grids and core's Mesh.
