@@ -1,5 +1,7 @@
 #include "core/json_reader.h"
 
+#include "core/field.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -10,7 +12,6 @@
 #include <cstring>
 #include <iterator>
 #include <memory>
-#include <sstream>
 #include <unordered_map>
 
 namespace blobflow {
@@ -103,19 +104,13 @@ std::optional<double> JsonObjectReader::number(const std::string& key, bool requ
         return std::nullopt;
     }
     const double d = v->get<double>();
-    std::ostringstream expected;
     if (!std::isfinite(d)) {
         mSink.error(pointerOf(key), "expected a finite number, got " + v->dump());
         return std::nullopt;
     }
-    if (exclusiveMin && !(d > *exclusiveMin)) {
-        expected << "expected a number > " << *exclusiveMin << ", got " << v->dump();
-        mSink.error(pointerOf(key), expected.str());
-        return std::nullopt;
-    }
-    if (inclusiveMax && d > *inclusiveMax) {
-        expected << "expected a number <= " << *inclusiveMax << ", got " << v->dump();
-        mSink.error(pointerOf(key), expected.str());
+    const NumberRange range{exclusiveMin, std::nullopt, inclusiveMax, false};
+    if (const std::optional<RangeViolation> bad = rangeViolation(range, d)) {
+        mSink.error(pointerOf(key), "expected " + bad->expected() + ", got " + v->dump());
         return std::nullopt;
     }
     return d;
