@@ -12,6 +12,7 @@
 #include "nodes/operators/refinement.h"
 #include "nodes/operators/transform.h"
 #include "nodes/operators/warps.h"
+#include "tests/support/node_makers.h"
 
 #include <gtest/gtest.h>
 
@@ -111,6 +112,11 @@ TEST(Kinds, TheTableHasOneRowPerKindInOrder) {
         EXPECT_EQ(size_t(kNodeKinds[i].kind), i) << kNodeKinds[i].name;
         EXPECT_TRUE(names.insert(kNodeKinds[i].name).second) << kNodeKinds[i].name;
     }
+}
+
+TEST(Kinds, AKindPrintsAsItsName) {
+    EXPECT_EQ(::testing::PrintToString(NodeKind::Twist), "twist");
+    EXPECT_EQ(::testing::PrintToString(NodeKind::Material), "material");
 }
 
 TEST(Kinds, TheRegistryHoldsExactlyTheSceneRows) {

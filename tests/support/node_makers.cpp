@@ -12,6 +12,13 @@
 #include "nodes/operators/warps.h"
 
 #include <glm/geometric.hpp>
+#include <ostream>
+
+namespace blobflow {
+
+void PrintTo(NodeKind kind, std::ostream* os) { *os << nodeKindName(kind); }
+
+}  // namespace blobflow
 
 namespace blobflow::test {
 namespace {

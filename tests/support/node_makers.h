@@ -8,8 +8,17 @@
 #include "nodes/fields/field_function.h"
 #include "tests/support/node_properties.h"
 
+#include <iosfwd>
 #include <random>
 #include <vector>
+
+namespace blobflow {
+
+/// GoogleTest prints a kind by its row's name ("twist"), not its byte: as a suite's parameter
+/// and in EXPECT_EQ alike (it finds PrintTo in the kind's namespace).
+void PrintTo(NodeKind kind, std::ostream* os);
+
+}  // namespace blobflow
 
 namespace blobflow::test {
 
