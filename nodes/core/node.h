@@ -71,4 +71,23 @@ public:
 
 using NodePtr = std::shared_ptr<const Node>;
 
+/// The overrides every node with children declares (its field, bounds, interval, materials) and
+/// its row of the kind table (kinds.h): one macro, so that the classes do not repeat them; each
+/// class writes the bodies.
+#define BLOBFLOW_NODE_WITH_CHILDREN(Id)                                 \
+    double value(const Vec3& p) const override;                         \
+    double boundedValue(const Vec3& p) const override;                  \
+    Vec3 gradient(const Vec3& p) const override;                        \
+    Box3 bounds() const override;                                       \
+    Interval interval(const Box3& b) const override;                    \
+    Material material(const Vec3& p) const override;                    \
+    double valueAndMaterial(const Vec3& p, Material& m) const override; \
+    NodeKind kind() const override { return NodeKind::Id; }
+
+/// The child accessors of a node with one child, the NodePtr member `child_`.
+#define BLOBFLOW_ONE_CHILD(child_)                                      \
+    std::vector<NodePtr> children() const override { return {child_}; } \
+    size_t childCount() const override { return 1; }                    \
+    const Node& child(size_t) const override { return *child_; }
+
 }  // namespace blobflow

@@ -58,6 +58,18 @@ protected:
     FieldKernel mKernel;
 };
 
+/// The overrides every skeleton but the point's declares, and its row of the kind table
+/// (kinds.h): the closest point and the uv, then, protected, the skeleton's bounds and its
+/// distance range. The declarations that follow it are protected, until an access specifier.
+#define BLOBFLOW_SKELETON(Id)                               \
+    NodeKind kind() const override { return NodeKind::Id; } \
+    Vec3 closestPoint(const Vec3& p) const override;        \
+    std::optional<Vec2> uv(const Vec3& p) const override;   \
+                                                            \
+protected:                                                  \
+    Box3 skeletonBounds() const override;                   \
+    Interval distanceRange(const Box3& b) const override;
+
 /// Point skeleton: a blob around `center`. The surface of a lone point primitive of strength 1
 /// with Wyvill's kernel is the sphere of radius R/2.
 class PointPrimitive final : public SkeletalPrimitive {
@@ -80,13 +92,7 @@ private:
 class SegmentPrimitive final : public SkeletalPrimitive {
 public:
     SegmentPrimitive(const Vec3& a, const Vec3& b, FieldKernel kernel);
-    NodeKind kind() const override { return NodeKind::Segment; }
-    Vec3 closestPoint(const Vec3& p) const override;
-    std::optional<Vec2> uv(const Vec3& p) const override;
-
-protected:
-    Box3 skeletonBounds() const override;
-    Interval distanceRange(const Box3& b) const override;
+    BLOBFLOW_SKELETON(Segment)
 
 private:
     Vec3 mA, mB;
@@ -144,13 +150,7 @@ public:
     /// @param axis plane normal, any non-zero length. @param circleRadius metres, > 0.
     /// @throw ValueError for a zero axis or circleRadius <= 0.
     CirclePrimitive(const Vec3& center, const Vec3& axis, double circleRadius, FieldKernel kernel);
-    NodeKind kind() const override { return NodeKind::Circle; }
-    Vec3 closestPoint(const Vec3& p) const override;
-    std::optional<Vec2> uv(const Vec3& p) const override;
-
-protected:
-    Box3 skeletonBounds() const override;
-    Interval distanceRange(const Box3& b) const override;
+    BLOBFLOW_SKELETON(Circle)
 
 private:
     Vec3 mCenter, mAxis, mPerp;  // mAxis unit; mPerp a unit vector normal to it
@@ -163,13 +163,7 @@ class DiscPrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for a zero axis or discRadius <= 0.
     DiscPrimitive(const Vec3& center, const Vec3& axis, double discRadius, FieldKernel kernel);
-    NodeKind kind() const override { return NodeKind::Disc; }
-    Vec3 closestPoint(const Vec3& p) const override;
-    std::optional<Vec2> uv(const Vec3& p) const override;
-
-protected:
-    Box3 skeletonBounds() const override;
-    Interval distanceRange(const Box3& b) const override;
+    BLOBFLOW_SKELETON(Disc)
 
 private:
     Vec3 mCenter, mAxis;  // mAxis unit
@@ -182,13 +176,7 @@ class CylinderPrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for a == b or cylinderRadius <= 0.
     CylinderPrimitive(const Vec3& a, const Vec3& b, double cylinderRadius, FieldKernel kernel);
-    NodeKind kind() const override { return NodeKind::Cylinder; }
-    Vec3 closestPoint(const Vec3& p) const override;
-    std::optional<Vec2> uv(const Vec3& p) const override;
-
-protected:
-    Box3 skeletonBounds() const override;
-    Interval distanceRange(const Box3& b) const override;
+    BLOBFLOW_SKELETON(Cylinder)
 
 private:
     Vec3 mA, mB, mAxis;  // mAxis = (b - a) / |b - a|
@@ -200,13 +188,7 @@ class ConePrimitive final : public SkeletalPrimitive {
 public:
     /// @throw ValueError for apex == base or baseRadius <= 0.
     ConePrimitive(const Vec3& apex, const Vec3& base, double baseRadius, FieldKernel kernel);
-    NodeKind kind() const override { return NodeKind::Cone; }
-    Vec3 closestPoint(const Vec3& p) const override;
-    std::optional<Vec2> uv(const Vec3& p) const override;
-
-protected:
-    Box3 skeletonBounds() const override;
-    Interval distanceRange(const Box3& b) const override;
+    BLOBFLOW_SKELETON(Cone)
 
 private:
     Vec3 mApex, mBase, mAxis;  // mAxis = (base - apex) / |base - apex|

@@ -16,23 +16,16 @@ namespace blobflow {
 /// clamped at 0 (the blend is defined for non-negative fields). n = 1 is the sum; as n grows it
 /// tends to the union (the maximum): max fi <= f <= max fi * count^(1/n), decreasing in n.
 /// Evaluated as m (sum (fi/m)^n)^(1/n) with m = max fi, so no power overflows.
+/// - gradient: sum of (fi / f)^(n-1) grad fi over the children with fi > 0;
+/// - bounds: the union of the children's bounds (f = 0 exactly where every fi <= 0);
+/// - interval: [f(lo_i), f(hi_i)] from the children's intervals (f is non-decreasing in every fi);
+/// - material: the children's materials weighted by their shares fi^n of the blend.
 class SuperBlend final : public Operator {
 public:
     /// @param exponent n, in the range of the parameter `n` (>= 1). @throw ValueError otherwise.
     SuperBlend(std::vector<NodePtr> children, double exponent);
 
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    /// Sum of (fi / f)^(n-1) grad fi over the children with fi > 0.
-    Vec3 gradient(const Vec3& p) const override;
-    /// The union of the children's bounds: f = 0 exactly where every fi <= 0.
-    Box3 bounds() const override;
-    /// f is non-decreasing in every fi: [f(lo_i), f(hi_i)] from the children's intervals.
-    Interval interval(const Box3& b) const override;
-    /// The children's materials weighted by their shares fi^n of the blend.
-    Material material(const Vec3& p) const override;
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
-    NodeKind kind() const override { return NodeKind::SuperBlend; }
+    BLOBFLOW_NODE_WITH_CHILDREN(SuperBlend)
 
     double exponent() const { return mExponent; }
 
@@ -67,26 +60,19 @@ std::optional<BlendGraphError> blendGraphError(std::size_t groups,
 /// So two unlinked groups are never added together, even through a group linked to both (a chain
 /// A-B-C blends A with B and B with C but not A with C). Groups that all blend with one another
 /// are one `blend` child; groups that never blend (the anemone's tentacles) one `union` child.
+/// - gradient: the gradient of the largest clique sum;
+/// - bounds: the union of the children's bounds;
+/// - interval: [max over C of sum lo_i, max over C of sum hi_i], exact for each clique sum's bound;
+/// - material: the materials of the largest clique's children, weighted by their fields.
 class ControlledBlend final : public Operator {
 public:
     /// @throw ValueError for a link naming a missing group, a group linked to itself, a repeated
     /// link or a link that closes a cycle.
     ControlledBlend(std::vector<NodePtr> children, std::vector<BlendLink> links);
 
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    /// The gradient of the largest clique sum.
-    Vec3 gradient(const Vec3& p) const override;
-    /// The union of the children's bounds.
-    Box3 bounds() const override;
-    /// [max over C of sum lo_i, max over C of sum hi_i]: exact for each clique sum's bound.
-    Interval interval(const Box3& b) const override;
-    /// The materials of the largest clique's children, weighted by their fields.
-    Material material(const Vec3& p) const override;
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
+    BLOBFLOW_NODE_WITH_CHILDREN(ControlledBlend)
     /// The uv of the strongest mapped child of the largest clique (else of any child).
     std::optional<Vec2> uv(const Vec3& p) const override;
-    NodeKind kind() const override { return NodeKind::ControlledBlend; }
 
     const std::vector<BlendLink>& links() const { return mLinks; }
     /// The maximal cliques of the blend graph (its links, and its unlinked groups alone), each

@@ -41,9 +41,7 @@ public:
     Interval interval(const Box3& b) const override;
     Material material(const Vec3& p) const override;  ///< the child's
     NodeKind kind() const override { return NodeKind::Bumps; }
-    std::vector<NodePtr> children() const override { return {mChild}; }
-    size_t childCount() const override { return 1; }
-    const Node& child(size_t) const override { return *mChild; }
+    BLOBFLOW_ONE_CHILD(mChild)
 
     /// Centres of the spheres, in placement order.
     const std::vector<Vec3>& centres() const { return mCentres; }

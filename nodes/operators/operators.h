@@ -34,64 +34,40 @@ protected:
     std::optional<Material> mUniform;
 };
 
-/// Summation blend: f = sum of the children's fields (smooth, bulging blend).
+/// Summation blend: f = sum of the children's fields (smooth, bulging blend). Its material is
+/// the children's, weighted by field.
 class SumBlend final : public Operator {
 public:
     using Operator::Operator;
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< the children's, weighted by field
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
-    NodeKind kind() const override { return NodeKind::Blend; }
+    BLOBFLOW_NODE_WITH_CHILDREN(Blend)
 };
 
-/// CSG union: f = max of the children's fields (no blending where they meet). Its uv is the
-/// strongest mapped child's (Node's default), as for every blend.
+/// CSG union: f = max of the children's fields (no blending where they meet). Its material is
+/// the strongest child's; its uv the strongest mapped child's (Node's default), as for every
+/// blend.
 class Union final : public Operator {
 public:
     using Operator::Operator;
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< the strongest child's
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
-    NodeKind kind() const override { return NodeKind::Union; }
+    BLOBFLOW_NODE_WITH_CHILDREN(Union)
 };
 
 /// CSG intersection: f = max(0, min of the children's fields); zero outside any child's bounds.
+/// Its material is the weakest child's.
 class Intersection final : public Operator {
 public:
     using Operator::Operator;
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< the weakest child's
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
+    BLOBFLOW_NODE_WITH_CHILDREN(Intersection)
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the weakest mapped child's
-    NodeKind kind() const override { return NodeKind::Intersection; }
 };
 
 /// CSG difference of two children, A minus B: f = max(0, min(fA, 2T - fB)), T = kThreshold.
-/// Inside exactly where A is inside and B is not; zero outside A's bounds.
+/// Inside exactly where A is inside and B is not; zero outside A's bounds. Its material is A's
+/// (the cut shows A's inside).
 class Difference final : public Operator {
 public:
     Difference(NodePtr a, NodePtr b);
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;  ///< A's (the cut shows A's inside)
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
+    BLOBFLOW_NODE_WITH_CHILDREN(Difference)
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< A's
-    NodeKind kind() const override { return NodeKind::Difference; }
 };
 
 class NodeRegistry;

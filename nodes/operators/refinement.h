@@ -26,9 +26,7 @@ public:
     }
     std::optional<Vec2> uv(const Vec3& p) const override { return mChild->uv(p); }
     NodeKind kind() const override { return NodeKind::Anchor; }
-    std::vector<NodePtr> children() const override { return {mChild}; }
-    size_t childCount() const override { return 1; }
-    const Node& child(size_t) const override { return *mChild; }
+    BLOBFLOW_ONE_CHILD(mChild)
     const Vec3& point() const { return mPoint; }
 
 private:

@@ -19,23 +19,14 @@ public:
     static glm::dmat4 compose(const Vec3& translate, const Vec3& rotateAxis, double angleDegrees,
                               const Vec3& scale);
 
-    double value(const Vec3& p) const override;
-    double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    Material material(const Vec3& p) const override;
-    double valueAndMaterial(const Vec3& p, Material& m) const override;
+    BLOBFLOW_NODE_WITH_CHILDREN(Transform)
     std::optional<Material> uniformMaterial() const override { return mUniform; }
     std::optional<Vec2> uv(const Vec3& p) const override;  ///< the child's at M^-1 p
-    NodeKind kind() const override { return NodeKind::Transform; }
     /// Where the child's point q lands in the parent's space.
     Vec3 forward(const Vec3& q) const;
     const glm::dmat4& worldFromLocal() const { return mWorldFromLocal; }
     const glm::dmat4& localFromWorld() const { return mLocalFromWorld; }
-    std::vector<NodePtr> children() const override { return {mChild}; }
-    size_t childCount() const override { return 1; }
-    const Node& child(size_t) const override { return *mChild; }
+    BLOBFLOW_ONE_CHILD(mChild)
 
 private:
     NodePtr mChild;
