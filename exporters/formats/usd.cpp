@@ -78,56 +78,30 @@ std::string numberText(double value) {
     return out;
 }
 
-void appendVec3(std::string& out, const glm::vec3& v) {
+/// One element of an array: a number, or a tuple "(x, y)", "(x, y, z)".
+template <typename T>
+void appendElement(std::string& out, T value) {
+    appendNumber(out, value);
+}
+
+template <glm::length_t L, glm::qualifier Q>
+void appendElement(std::string& out, const glm::vec<L, float, Q>& v) {
     out += '(';
-    appendNumber(out, v.x);
-    out += ", ";
-    appendNumber(out, v.y);
-    out += ", ";
-    appendNumber(out, v.z);
+    for (glm::length_t i = 0; i < L; ++i) {
+        if (i > 0) out += ", ";
+        appendNumber(out, v[i]);
+    }
     out += ')';
 }
 
-void appendArray(std::string& out, const std::vector<glm::vec3>& values, WritePoll& poll) {
+/// "[a, b, ...]", polling between the elements.
+template <typename T>
+void appendArray(std::string& out, const std::vector<T>& values, WritePoll& poll) {
     out += '[';
     for (size_t i = 0; i < values.size(); ++i) {
         poll.step();
         if (i > 0) out += ", ";
-        appendVec3(out, values[i]);
-    }
-    out += ']';
-}
-
-void appendArray(std::string& out, const std::vector<glm::vec2>& values, WritePoll& poll) {
-    out += '[';
-    for (size_t i = 0; i < values.size(); ++i) {
-        poll.step();
-        if (i > 0) out += ", ";
-        out += '(';
-        appendNumber(out, values[i].x);
-        out += ", ";
-        appendNumber(out, values[i].y);
-        out += ')';
-    }
-    out += ']';
-}
-
-void appendArray(std::string& out, const std::vector<float>& values, WritePoll& poll) {
-    out += '[';
-    for (size_t i = 0; i < values.size(); ++i) {
-        poll.step();
-        if (i > 0) out += ", ";
-        appendNumber(out, values[i]);
-    }
-    out += ']';
-}
-
-void appendArray(std::string& out, const std::vector<int>& values, WritePoll& poll) {
-    out += '[';
-    for (size_t i = 0; i < values.size(); ++i) {
-        poll.step();
-        if (i > 0) out += ", ";
-        appendNumber(out, values[i]);
+        appendElement(out, values[i]);
     }
     out += ']';
 }
@@ -344,9 +318,9 @@ public:
             }
             const MeshBounds b = meshBounds(mesh);
             out += '[';
-            appendVec3(out, b.lo);
+            appendElement(out, b.lo);
             out += ", ";
-            appendVec3(out, b.hi);
+            appendElement(out, b.hi);
             out += ']';
         });
         sample(kCounts, frame,

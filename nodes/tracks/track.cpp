@@ -132,7 +132,10 @@ TrackKind kindOf(CombineOp op) {
 const char* opName(CombineOp op) { return trackKindName(kindOf(op)); }
 
 // One overload per operand pair; `defined` says which operations make sense for it.
-double apply(CombineOp op, double a, double b) {
+/// a + b, a - b, a * b or a / b as the operands' type defines them (componentwise for vectors,
+/// the product for matrices).
+template <typename T>
+T applyArithmetic(CombineOp op, const T& a, const T& b) {
     switch (op) {
         case CombineOp::Add:
             return a + b;
@@ -143,23 +146,13 @@ double apply(CombineOp op, double a, double b) {
         case CombineOp::Divide:
             return a / b;
     }
-    return 0.0;
+    return T(0.0);
 }
+
+double apply(CombineOp op, double a, double b) { return applyArithmetic(op, a, b); }
 bool defined(CombineOp, double, double) { return true; }
 
-Vec3 apply(CombineOp op, const Vec3& a, const Vec3& b) {
-    switch (op) {
-        case CombineOp::Add:
-            return a + b;
-        case CombineOp::Subtract:
-            return a - b;
-        case CombineOp::Multiply:
-            return a * b;
-        case CombineOp::Divide:
-            return a / b;
-    }
-    return Vec3(0.0);
-}
+Vec3 apply(CombineOp op, const Vec3& a, const Vec3& b) { return applyArithmetic(op, a, b); }
 bool defined(CombineOp, const Vec3&, const Vec3&) { return true; }
 
 Vec3 apply(CombineOp op, const Vec3& a, double b) {
@@ -172,16 +165,7 @@ bool defined(CombineOp op, const Vec3&, double) {
 Vec3 apply(CombineOp, double a, const Vec3& b) { return a * b; }
 bool defined(CombineOp op, double, const Vec3&) { return op == CombineOp::Multiply; }
 
-Mat4 apply(CombineOp op, const Mat4& a, const Mat4& b) {
-    switch (op) {
-        case CombineOp::Add:
-            return a + b;
-        case CombineOp::Subtract:
-            return a - b;
-        default:
-            return a * b;
-    }
-}
+Mat4 apply(CombineOp op, const Mat4& a, const Mat4& b) { return applyArithmetic(op, a, b); }
 bool defined(CombineOp op, const Mat4&, const Mat4&) { return op != CombineOp::Divide; }
 
 Vec3 apply(CombineOp, const Mat4& m, const Vec3& p) { return Vec3(m * glm::dvec4(p, 1.0)); }
