@@ -1,11 +1,12 @@
 # The creatures, built of fields, operators and noise tracks: phyllotaxis, the anemone, the
-# starfish, the anemone's escape response, and the creatures of a scene over time (posing,
+# starfish, the anemone's escape response and its pose channels, and the creatures of a scene over time (posing,
 # contact, holds, the floor, the state the checks report).
 add_library(blobflow_creatures STATIC
   phyllotaxis.cpp
   anemone.cpp
   starfish.cpp
   escape_response.cpp
+  response_channels.cpp
   creature_scene.cpp
 )
 blobflow_layer(blobflow_creatures nodes/creatures)

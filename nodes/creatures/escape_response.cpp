@@ -339,6 +339,14 @@ AnemonePose EscapeResponse::episodePose(const Episode& e, double t) const {
 }
 
 AnemonePose EscapeResponse::poseAt(double t) const {
+    AnemonePose pose = phasePose(t);
+    for (size_t c = 0; c < kResponseChannels; ++c)
+        if (const ScalarTrack& keyed = mSettings.tracks[c])
+            setChannel(pose, ResponseChannel(c), keyed->at(t), mRest);
+    return pose;
+}
+
+AnemonePose EscapeResponse::phasePose(double t) const {
     AnemonePose pose = mAnemone.restPose(mRest);
     for (auto it = mEpisodes.rbegin(); it != mEpisodes.rend(); ++it)
         if (it->contact <= t) {
@@ -431,7 +439,7 @@ void EscapeResponse::simulate(const ContactTest& contact, double t0, double t1, 
                 }
             Episode e;
             e.contact = n > 0 && !wasTouching ? hi : t;
-            e.from = poseAt(e.contact);
+            e.from = phasePose(e.contact);
             e.start = e.contact + mSettings.latency;
             double at = e.start;
             for (const PhaseSettings& p : mSettings.phases) {

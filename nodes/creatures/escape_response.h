@@ -5,8 +5,12 @@
 #pragma once
 
 #include "nodes/creatures/anemone.h"
+#include "nodes/creatures/response_channels.h"
+#include "nodes/tracks/track.h"
 
+#include <array>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -73,6 +77,10 @@ struct PhaseSettings {
 struct ResponseSettings {
     double latency = 5.0;  ///< seconds from first contact to the response (observed: >= 5 s)
     std::vector<PhaseSettings> phases;
+    /// The channels the scene keys, by ResponseChannel (null: the phases' values). A keyed
+    /// channel's track replaces the phases' value of that channel at every time; the phases still
+    /// make every other channel from their own values.
+    std::array<ScalarTrack, kResponseChannels> tracks;
     /// The default sequence: the paper's five phases in its order, with durations of the scene's
     /// choosing (the paper gives none): 4, 4, 2.5, 8 and 8 s.
     static std::vector<PhaseSettings> defaultPhases();
@@ -118,8 +126,13 @@ public:
     const ResponseSettings& settings() const { return mSettings; }
 
     Phase phaseAt(double t) const;
-    /// The pose at t; its timeSeconds is t (the tentacles' noise).
+    /// The pose at t: the phases', with each keyed channel's value from its track (settings'
+    /// tracks); its timeSeconds is t (the tentacles' noise).
     AnemonePose poseAt(double t) const;
+    /// The pose the phases make at t, keyed channels aside (each episode starts from it).
+    AnemonePose phasePose(double t) const;
+    /// Where the anemone stands at rest: what the offset channels are measured from.
+    const Vec3& restPosition() const { return mRest; }
     Activity activityAt(double t) const;
     /// The radial scale phase i ends at (solved for elongations and detachments; else the one it
     /// starts from).
@@ -142,6 +155,10 @@ private:
     std::vector<Episode> mEpisodes;
     std::vector<double> mIgnored;
 };
+
+/// The channel's track over time: the scene's keyed track, or the phases' values of the response
+/// (which the track holds).
+ScalarTrack channelTrack(std::shared_ptr<const EscapeResponse> response, ResponseChannel channel);
 
 /// Volume (m^3) inside the posed anemone, tentacles included: its body's by sampling the body's
 /// field on a grid of `cells` along the longest side of its bounds and integrating the inside

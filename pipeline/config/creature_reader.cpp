@@ -10,6 +10,7 @@
 #include "pipeline/config/track_reader.h"
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <iterator>
 
@@ -615,9 +616,81 @@ const Field kReStep = decl::number(
 const Field kRePhases = decl::object(
     "phases", "the phases, in order (default: the paper's five, lasting 4, 4, 2.5, 8, 8 s)",
     "array of at most 64 /response/phases/N", T::Objects);
-const CreatureSection kResponseSection{"/response",
-                                       "the anemone's escape response to the star",
-                                       {&kReLatency, &kReThreshold, &kReStep, &kRePhases}};
+const Field kReTracks =
+    decl::object("tracks", "pose channels keyed by the scene, each replacing the phases' values",
+                 "/response/tracks");
+const CreatureSection kResponseSection{
+    "/response",
+    "the anemone's escape response to the star",
+    {&kReLatency, &kReThreshold, &kReStep, &kRePhases, &kReTracks}};
+
+/// A channel of the response's pose: a scalar track in (above, max] or [min, max] wherever the
+/// scene samples it.
+Field channel(const char* name, const char* doc, std::optional<double> above,
+              std::optional<double> min, std::optional<double> max, const char* unit = "") {
+    return {name, T::Scalar, N::Optional, doc, "", above, min, max, {}, unit};
+}
+
+const Field kRtClosure = channel("closure", "0 open .. 1 oral disc closed", {}, 0.0, 1.0);
+const Field kRtWithdrawal =
+    channel("withdrawal", "0 out .. 1 tentacles inside the oral disc", {}, 0.0, 1.0);
+const Field kRtStretch = channel("stretch", "column length factor", 0.0, {}, 10.0);
+const Field kRtRadial = channel("radial_scale", "column radius factor", 0.0, {}, 10.0);
+const Field kRtDisc = channel("oral_disc_scale", "oral disc diameter factor", 0.2, {}, 10.0);
+const Field kRtTentacles = channel("tentacle_length", "tentacle length factor", {}, 0.0, 10.0);
+const Field kRtPedal = channel("pedal_scale", "pedal disc diameter factor", 0.0, {}, 10.0);
+const Field kRtDome = channel("pedal_dome", "lift of the pedal disc's margin", {}, 0.0, 1.0, "m");
+const Field kRtOffsetX = channel("offset_x", "the pedal disc's centre from the anemone's position",
+                                 {}, -10.0, 10.0, "m");
+const Field kRtOffsetY =
+    channel("offset_y", "the same, upward (the jerk, a push's lift, lying on its side)", {}, -10.0,
+            10.0, "m");
+const Field kRtOffsetZ = channel("offset_z", "the same along z", {}, -10.0, 10.0, "m");
+const Field kRtSpin = channel("spin_degrees", "turn about the body's axis", {}, {}, {}, "deg");
+const Field kRtBend =
+    channel("bend_degrees", "bend of the column over its middle", {}, -180.0, 180.0, "deg");
+const Field kRtBendDirection =
+    channel("bend_direction_degrees", "side it bends toward, about +Y from +X", {}, {}, {}, "deg");
+const Field kRtFall = channel("fall_degrees", "tilt about the scene's Z axis through the foot", {},
+                              -180.0, 180.0, "deg");
+const Field kRtNoise =
+    channel("tentacle_noise", "factor on the tentacles' noise (0: still)", {}, 0.0, 10.0);
+
+/// Each channel's field, in ResponseChannel's order.
+const Field* const kChannelFields[kResponseChannels] = {
+    &kRtClosure, &kRtWithdrawal,    &kRtStretch, &kRtRadial,  &kRtDisc,    &kRtTentacles,
+    &kRtPedal,   &kRtDome,          &kRtOffsetX, &kRtOffsetY, &kRtOffsetZ, &kRtSpin,
+    &kRtBend,    &kRtBendDirection, &kRtFall,    &kRtNoise};
+const CreatureSection kResponseTracksSection{
+    "/response/tracks",
+    "the response's pose channels: a scalar track keying one replaces the phases' values of it "
+    "(`blobflow tracks` lists and plots every channel, keyed or not)",
+    {std::begin(kChannelFields), std::end(kChannelFields)}};
+
+/// The pointer under which channel k's track is listed (`blobflow tracks`).
+std::string channelPointer(size_t k) { return "/response/tracks/" + kChannelFields[k]->name; }
+
+/// /response/tracks: each keyed channel's track, into `out`; an unknown name is refused with the
+/// names expected.
+void readChannelTracks(FieldReader& parent, TrackReader& tracks,
+                       std::array<ScalarTrack, kResponseChannels>& out) {
+    const Json* v = parent.object(kReTracks);
+    if (!v) return;
+    FieldReader r(*v, parent.pointerOf(kReTracks), parent.sink(), kResponseTracksSection.fields);
+    for (size_t k = 0; k < kResponseChannels; ++k)
+        if (const Json* track = r.get(*kChannelFields[k]))
+            out[k] =
+                tracks.scalar(*track, r.pointerOf(*kChannelFields[k]), kChannelFields[k]->range());
+    std::string names;
+    for (const Field* f : kChannelFields) names += (names.empty() ? "" : ", ") + f->name;
+    for (auto it = v->begin(); it != v->end(); ++it) {
+        const bool known = std::any_of(std::begin(kChannelFields), std::end(kChannelFields),
+                                       [&](const Field* f) { return f->name == it.key(); });
+        if (!known)
+            r.sink().error(r.json().pointerOf(it.key()),
+                           "unknown channel; expected one of " + names);
+    }
+}
 
 const Field kPhPhase =
     decl::choice("phase", "which phase",
@@ -668,8 +741,8 @@ const CreatureSection kRecoverySection{"/response/phases/N (recovery)",
                                        "the anemone falls and rests",
                                        {&kRcFall, &kRcFallSeconds, &kRcInert}};
 
-ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& threshold,
-                              double& step) {
+ResponseSettings readResponse(const Json* v, TrackReader& tracks, DiagnosticSink& sink,
+                              double& threshold, double& step) {
     ResponseSettings out;
     out.phases = ResponseSettings::defaultPhases();
     if (!v) return out;
@@ -751,17 +824,19 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
             }
         }
     }
+    readChannelTracks(r, tracks, out.tracks);
     r.finish();
     return out;
 }
 
 /// Every section, in reading order, for the listing.
 const CreatureSection* const kCreatureSections[] = {
-    &kAnemoneSection,      &kBodySection,       &kPedalSection,     &kOralSection,
-    &kTentaclesSection,    &kLayerSection,      &kMaterialsSection, &kMaterialSection,
-    &kTranslucencySection, &kStarfishSection,   &kBumpsSection,     &kTextureSection,
-    &kArmNoiseSection,     &kReachSection,      &kResponseSection,  &kPhaseSection,
-    &kElongationSection,   &kDetachmentSection, &kSwimmingSection,  &kRecoverySection};
+    &kAnemoneSection,       &kBodySection,       &kPedalSection,     &kOralSection,
+    &kTentaclesSection,     &kLayerSection,      &kMaterialsSection, &kMaterialSection,
+    &kTranslucencySection,  &kStarfishSection,   &kBumpsSection,     &kTextureSection,
+    &kArmNoiseSection,      &kReachSection,      &kResponseSection,  &kPhaseSection,
+    &kElongationSection,    &kDetachmentSection, &kSwimmingSection,  &kRecoverySection,
+    &kResponseTracksSection};
 
 }  // namespace
 
@@ -786,7 +861,7 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
     c->sectionsHash = contentHash(sections.dump());
     double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64
     const Json* response = root.contains("response") ? &root["response"] : nullptr;
-    ResponseSettings settings = readResponse(response, sink, c->contactThreshold, step);
+    ResponseSettings settings = readResponse(response, tracks, sink, c->contactThreshold, step);
     if (!sink.empty() || hadErrors) return nullptr;
     if (c->anemone) {
         // The contact search's work, capped (README, "Limits"): each step tests every tentacle
@@ -809,6 +884,12 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
             sink.error(response ? "/response" : "/anemone", e.what());
             return nullptr;
         }
+        // Every channel of the response, keyed or not, for `blobflow tracks` (the tracks hold
+        // the creatures, whose response they read).
+        const std::shared_ptr<const EscapeResponse> simulated(c, c->response.get());
+        for (size_t k = 0; k < kResponseChannels; ++k)
+            tracks.record(channelPointer(k),
+                          AnyTrack{channelTrack(simulated, ResponseChannel(k)), nullptr, nullptr});
     }
     return c;
 }

@@ -268,6 +268,8 @@ std::string trackValues(const Scene& scene, const char* label, double t) {
     std::string out = std::string(label) + " t=" + exact(t) + "\n";
     for (const auto& [pointer, track] : scene.tracks) {
         if (pointer.rfind("/tracks/", 0) == 0) continue;
+        // The response's channels follow from the creatures' sections, in the structure whole.
+        if (pointer.rfind("/response/tracks/", 0) == 0) continue;
         out += pointer + "=";
         if (track.scalar) out += exact(track.scalar->at(t));
         if (track.vec3) out += exact(track.vec3->at(t));

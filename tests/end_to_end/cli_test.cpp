@@ -651,6 +651,32 @@ TEST(Cli, TracksPrintsCsvAndPlots) {
     EXPECT_NE(r.out.find("/tree/radius\n"), std::string::npos);
 }
 
+// Every channel of the anemone's response is a track `blobflow tracks` lists and prints, keyed
+// by the scene or not.
+TEST(Cli, TracksListsAndPrintsTheResponsesChannels) {
+    const test::ScratchDir dir;
+    const std::string scene = writeScene(dir.path(), "keyed.json",
+                                         R"({"name": "k", "fps": 2,
+        "frames": {"start": 1, "end": 3}, "voxel_size": 0.001,
+        "anemone": {"preset": ")" + std::string(BLOBFLOW_SOURCE_DIR) +
+                                             R"(/configs/presets/stomphia_coccinea.json"},
+        "response": {"tracks": {"closure": {"track": "linear", "keys": [[0, 0], [1, 1]]}}}})");
+    Result r = blobflow("tracks " + scene + " --list");
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* channel :
+         {"closure", "withdrawal", "stretch", "radial_scale", "oral_disc_scale", "tentacle_length",
+          "pedal_scale", "pedal_dome", "offset_x", "offset_y", "offset_z", "spin_degrees",
+          "bend_degrees", "bend_direction_degrees", "fall_degrees", "tentacle_noise"})
+        EXPECT_NE(r.out.find("/response/tracks/" + std::string(channel) + "\n"), std::string::npos)
+            << channel << "\n"
+            << r.out;
+    r = blobflow("tracks " + scene + " --param /response/tracks/closure --csv");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out, "frame,time_s,value\n1,0,0\n2,0.5,0.5\n3,1,1\n");
+    r = blobflow("tracks " + scene + " --param /response/tracks/stretch --csv");
+    EXPECT_EQ(r.out, "frame,time_s,value\n1,0,1\n2,0.5,1\n3,1,1\n");  // at rest
+}
+
 // The benchmark a user reads its figures from: every section, the series timed in turns, the
 // frame's level set the same as the series' first line, a verdict on each target.
 // The pipeline section: every step's time, then `run` in child processes on a quarter, half and

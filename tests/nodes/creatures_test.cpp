@@ -11,6 +11,7 @@
 #include "pipeline/config/scene.h"
 #include "pipeline/stages/anemone_figures.h"
 #include "pipeline/stages/levelset.h"
+#include "pipeline/tools/track_table.h"
 #include "tests/support/escape_phases.h"
 
 #include <gtest/gtest.h>
@@ -495,6 +496,86 @@ TEST(EscapeResponse, SwimmingVigourGrowsWithElongation) {
     EXPECT_NEAR(little, 60.0 * (0.2 / 0.6), 0.5);
     EXPECT_NEAR(more, 60.0 * (0.4 / 0.6), 0.5);
     EXPECT_NEAR(full, 60.0, 0.5);
+}
+
+/// The default sequence with its durations shortened, responding to a contact at 0.5 s.
+std::shared_ptr<EscapeResponse> shortResponse(const Anemone& a, const ResponseSettings& keyed) {
+    ResponseSettings settings = keyed;
+    settings.latency = 0.5;
+    settings.phases = ResponseSettings::defaultPhases();
+    for (PhaseSettings& p : settings.phases) p.duration = 2.0;
+    settings.phases[3].whirlSeconds = 0.5;  // swimming
+    settings.phases[3].flexions = 2;
+    settings.phases[4].inertSeconds = 0.5;  // recovery
+    auto r = std::make_shared<EscapeResponse>(a, settings, Vec3(0.01, 0.0, 0.0));
+    r->simulate([](double t, const AnemonePose&) { return t >= 0.5 && t < 0.6; }, 0.0, 12.0, 0.05);
+    return r;
+}
+
+// A keyed channel replaces the phases' values of that channel, every other channel stays the
+// phases' own, bit for bit, and each channel's track reads what the pose holds.
+TEST(ResponseTracks, AKeyedChannelReplacesItsPhasesValuesAndLeavesTheOthersAlone) {
+    const Scene scene = presetScene("stomphia_coccinea");
+    const Anemone& a = *scene.creatures->anemone;
+    const auto phases = shortResponse(a, ResponseSettings{});
+    ResponseSettings settings;
+    settings.tracks[size_t(ResponseChannel::Closure)] = std::make_shared<KeyTrack<double>>(
+        std::vector<KeyTrack<double>::Key>{{0.0, 0.0}, {12.0, 0.6}});
+    const auto keyed = shortResponse(a, settings);
+    ASSERT_EQ(keyed->episodes().size(), 1u);
+    EXPECT_EQ(keyed->episodes()[0].contact, phases->episodes()[0].contact);
+    double largest = 0.0;  // how far the phases' closure is from the keyed one
+    for (double t = 0.0; t <= 12.0; t += 0.05) {
+        const AnemonePose p = phases->poseAt(t), k = keyed->poseAt(t);
+        EXPECT_NEAR(k.closure, 0.05 * t, 1e-12) << t;
+        largest = std::max(largest, std::abs(p.closure - k.closure));
+        for (size_t c = 0; c < kResponseChannels; ++c) {
+            const auto channel = ResponseChannel(c);
+            const Vec3 origin = keyed->restPosition();
+            if (channel != ResponseChannel::Closure) {
+                ASSERT_EQ(channelValue(k, channel, origin), channelValue(p, channel, origin))
+                    << c << " at " << t;
+            }
+            EXPECT_EQ(channelTrack(keyed, channel)->at(t), channelValue(k, channel, origin))
+                << c << " at " << t;
+        }
+        EXPECT_EQ(k.layerOf, p.layerOf) << t;
+    }
+    EXPECT_GT(largest, 0.5);  // the phases close the disc fully: the key is what is posed
+    // The offsets are from the anemone's position: the jerk lifts it, the swim drifts it.
+    const Episode& e = phases->episodes()[0];
+    EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetY)->at(e.phaseStarts[3]), 0.03, 1e-12);
+    EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetX)->at(e.phaseStarts[3]), 0.0, 1e-12);
+    EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetX)->at(e.end), 0.05, 1e-12);
+}
+
+// A scene keys the closure: the oral disc the checks measure closes as the key says, while the
+// anemone rests; `blobflow tracks` samples the keyed channel and the phases' others.
+TEST(ResponseTracks, AKeyedClosureClosesTheOralDiscTheChecksMeasure) {
+    const auto sceneKeying = [](const std::string& tracks) {
+        return parseScene(R"({"name": "k", "fps": 2, "frames": {"start": 1, "end": 3},
+            "voxel_size": 0.001, "anemone": {"preset": "presets/stomphia_coccinea.json"},
+            "response": {"tracks": )" +
+                              tracks + "}}",
+                          kConfigs + "keyed_test.json");
+    };
+    const Scene keyed =
+        sceneKeying(R"({"closure": {"track": "linear", "keys": [[0, 0], [1, 1]]}})");
+    const Scene plain = sceneKeying("{}");
+    const CreatureScene& c = *keyed.creatures;
+    EXPECT_EQ(c.anemonePose(0.5).closure, 0.5);
+    const double open = c.state(0.0, kPreviewVoxel).oralDiscDiameter;
+    EXPECT_NEAR(open, plain.creatures->state(0.0, kPreviewVoxel).oralDiscDiameter, 1e-12);
+    EXPECT_LT(c.state(1.0, kPreviewVoxel).oralDiscDiameter, 0.75 * open);
+    EXPECT_NEAR(plain.creatures->state(1.0, kPreviewVoxel).oralDiscDiameter, open, 1e-12);
+    const TrackTable closure = sampleTrack(keyed, "/response/tracks/closure", {1, 2, 3});
+    const TrackTable stretch = sampleTrack(keyed, "/response/tracks/stretch", {1, 2, 3});
+    for (size_t i = 0; i < 3; ++i) {
+        const AnemonePose pose = c.anemonePose(closure.times[i]);
+        EXPECT_EQ(closure.values[i][0], pose.closure);
+        EXPECT_EQ(stretch.values[i][0], pose.stretch);
+    }
+    EXPECT_EQ(closure.values[2][0], 1.0);
 }
 
 TEST(EscapeScene, TheCrownOpensBeyondItsRestSizeAsTheColumnThins) {
