@@ -1,8 +1,9 @@
 // Animated .glb writer. Layout of the file it writes:
 //
 //   scene "NAME" ─ node "NAME" (root) ─┬─ node "NAME.0001" ─ mesh "NAME.0001" (a primitive a part)
-//                                      ├─ node "NAME.0002" ─ mesh "NAME.0002"
-//                                      └─ ...
+//                │                     ├─ node "NAME.0002" ─ mesh "NAME.0002"
+//                │                     └─ ...
+//                └ node "floor" ─ mesh "floor" (a scene with a floor: static)
 //   animation "NAME": one STEP sampler + scale channel per frame node; frame i has scale 1 on
 //   [t_i, t_{i+1}) and 0 otherwise (the last frame is shown for frameDurationSeconds).
 //
@@ -28,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -494,6 +496,7 @@ struct AnimatedGlbWriter::Impl {
             root.children.push_back(static_cast<int>(model.nodes.size() - 1));
         }
         for (size_t i = 0; i < frames.size(); ++i) addVisibility(model, animation, i, end);
+        const int floor = settings.floor ? addFloor(model, *settings.floor) : -1;
         for (size_t v = 0; v < views.size(); ++v) {
             tinygltf::BufferView view;
             view.buffer = 0;
@@ -508,6 +511,7 @@ struct AnimatedGlbWriter::Impl {
         tinygltf::Scene scene;
         scene.name = settings.sceneName;
         scene.nodes.push_back(static_cast<int>(model.nodes.size() - 1));
+        if (floor >= 0) scene.nodes.push_back(floor);
         model.scenes.push_back(std::move(scene));
         model.defaultScene = 0;
         const bool anyDraco = std::any_of(frames.begin(), frames.end(), [](const WrittenFrame& w) {
@@ -638,6 +642,54 @@ struct AnimatedGlbWriter::Impl {
         channel.target_node = static_cast<int>(i);
         channel.target_path = "scale";
         animation.channels.push_back(std::move(channel));
+    }
+
+    /// The floor's node, its quad's mesh and its material added to the model (the quad's data
+    /// appended to the binary chunk); returns the node's index.
+    int addFloor(tinygltf::Model& model, const FloorLook& f) {
+        std::array<glm::vec3, 4> corners, normals;
+        for (int i = 0; i < 4; ++i)
+            corners[size_t(i)] = f.corner(i), normals[size_t(i)] = {0, 1, 0};
+        const std::array<uint16_t, 6> indices{0, 1, 2, 0, 2, 3};
+        const auto accessor = [&](int view, int componentType, int type, size_t count) {
+            tinygltf::Accessor a;
+            a.bufferView = view;
+            a.componentType = componentType;
+            a.type = type;
+            a.count = count;
+            model.accessors.push_back(std::move(a));
+            return static_cast<int>(model.accessors.size() - 1);
+        };
+        tinygltf::Primitive prim;
+        prim.mode = TINYGLTF_MODE_TRIANGLES;
+        prim.attributes["POSITION"] =
+            accessor(spoolView(corners.data(), sizeof(corners), TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 4);
+        const glm::vec3 lo = f.corner(0), hi = f.corner(2);  // POSITION needs its bounds
+        model.accessors[size_t(prim.attributes["POSITION"])].minValues = {lo.x, lo.y, lo.z};
+        model.accessors[size_t(prim.attributes["POSITION"])].maxValues = {hi.x, hi.y, hi.z};
+        prim.attributes["NORMAL"] =
+            accessor(spoolView(normals.data(), sizeof(normals), TINYGLTF_TARGET_ARRAY_BUFFER),
+                     TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 4);
+        prim.indices = accessor(
+            spoolView(indices.data(), sizeof(indices), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+            TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, 6);
+        tinygltf::Material material;
+        material.name = f.part;
+        material.pbrMetallicRoughness.baseColorFactor = {f.color.x, f.color.y, f.color.z, 1.0};
+        material.pbrMetallicRoughness.metallicFactor = 0.0;
+        material.pbrMetallicRoughness.roughnessFactor = f.roughness;
+        model.materials.push_back(std::move(material));
+        prim.material = static_cast<int>(model.materials.size() - 1);
+        tinygltf::Mesh mesh;
+        mesh.name = f.part;
+        mesh.primitives.push_back(std::move(prim));
+        model.meshes.push_back(std::move(mesh));
+        tinygltf::Node node;
+        node.name = f.part;
+        node.mesh = static_cast<int>(model.meshes.size() - 1);
+        model.nodes.push_back(std::move(node));
+        return static_cast<int>(model.nodes.size() - 1);
     }
 
     /// Appends bytes to the binary chunk as a new bufferView (4-byte aligned); returns its index.

@@ -3,6 +3,7 @@
 // Draco-compressed under KHR_draco_mesh_compression.
 #pragma once
 
+#include "core/floor_look.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 #include "core/translucency.h"
@@ -47,6 +48,9 @@ struct GltfSettings {
     /// the part is translucent, KHR_materials_transmission, KHR_materials_volume and
     /// KHR_materials_ior. Empty: one material for every face (groups ignored).
     std::vector<PartLook> parts;
+    /// A static floor: a node of the scene beside the root (not animated), named after its part,
+    /// with a quad of plain (uncompressed) positions and normals and a material of its own.
+    std::optional<FloorLook> floor;
 };
 
 /// Which vertex attributes every primitive of a file carries (known before its first frame).

@@ -261,8 +261,61 @@ std::string materialPrim(const std::string& primName, const std::string& path,
     return s;
 }
 
+/// The floor's Material, at `path`: a UsdPreviewSurface of its colour and roughness.
+std::string floorMaterialPrim(const FloorLook& f, const std::string& path) {
+    std::string s;
+    const auto line = [&](int depth, const std::string& text) {
+        s.append(4 * static_cast<size_t>(depth), ' ');
+        s += text;
+        s += '\n';
+    };
+    const auto number = [](double v) {
+        std::string out;
+        appendNumber(out, float(v));
+        return out;
+    };
+    line(2, "def Material " + quoted(f.part));
+    line(2, "{");
+    line(3, "token outputs:surface.connect = <" + path + "/surface.outputs:surface>");
+    line(0, "");
+    line(3, "def Shader \"surface\"");
+    line(3, "{");
+    line(4, "uniform token info:id = \"UsdPreviewSurface\"");
+    line(4, "color3f inputs:diffuseColor = (" + number(f.color.x) + ", " + number(f.color.y) +
+                ", " + number(f.color.z) + ")");
+    line(4, "float inputs:metallic = 0");
+    line(4, "float inputs:roughness = " + number(f.roughness));
+    line(4, "token outputs:surface");
+    line(3, "}");
+    line(2, "}");
+    return s;
+}
+
+/// The floor's Mesh prim, one level deep: one quad facing +Y, without time samples.
+std::string floorMeshPrim(const FloorLook& f, const std::string& material) {
+    std::string s = "\n    def Mesh " + quoted(f.part);
+    if (!material.empty()) s += " (\n        prepend apiSchemas = [\"MaterialBindingAPI\"]\n    )";
+    s += "\n    {\n";
+    if (!material.empty()) s += "        rel material:binding = <" + material + ">\n";
+    s += "        uniform token orientation = \"rightHanded\"\n"
+         "        uniform token subdivisionScheme = \"none\"\n";
+    s += "        float3[] extent = [";
+    appendVec3(s, f.corner(0));
+    s += ", ";
+    appendVec3(s, f.corner(2));
+    s +=
+        "]\n        int[] faceVertexCounts = [4]\n        int[] faceVertexIndices = [0, 1, 2, 3]\n";
+    s += "        normal3f[] normals = [(0, 1, 0), (0, 1, 0), (0, 1, 0), (0, 1, 0)] (\n"
+         "            interpolation = \"vertex\"\n        )\n        point3f[] points = [";
+    for (int i = 0; i < 4; ++i) {
+        if (i > 0) s += ", ";
+        appendVec3(s, f.corner(i));
+    }
+    return s + "]\n    }\n";
+}
+
 /// The materials scope of the root `root`: a Material a Mesh prim (prims[i], of group
-/// groups[i]; an empty group: the whole surface), one level deep.
+/// groups[i]; an empty group: the whole surface), one level deep; the floor's after them.
 std::string materialsScope(const std::string& root, const std::vector<std::string>& prims,
                            const std::vector<std::string>& groups, const MeshAttributes& has,
                            const UsdStageSettings& settings) {
@@ -273,6 +326,9 @@ std::string materialsScope(const std::string& root, const std::vector<std::strin
         s += materialPrim(prims[i], "/" + root + "/materials/" + prims[i], has,
                           t == settings.translucency.end() ? Translucency{} : t->second);
     }
+    if (settings.floor)
+        s += "\n" +
+             floorMaterialPrim(*settings.floor, "/" + root + "/materials/" + settings.floor->part);
     return s + "    }\n";
 }
 
@@ -745,6 +801,7 @@ std::string UsdStageWriter::finish() {
             ++g;
         }
     }
+    if (settings.floor) out.write(floorMeshPrim(*settings.floor, material(settings.floor->part)));
     if (settings.materials) out.write(materialsScope(root, prims, names, has, settings));
     out.write(volume.take() + "}\n");
     return out.commit();
@@ -830,6 +887,10 @@ void writeUsdClipStage(const std::string& path, const std::string& manifestPath,
         manifestText += MeshSpool::meshPrim(prims[g], Kind::kClipManifest,
                                             MeshAttributes::declared(settings), "", noSamples);
     }
+    if (settings.floor)
+        stageText += floorMeshPrim(
+            *settings.floor,
+            settings.materials ? "/" + root + "/materials/" + settings.floor->part : std::string());
     if (settings.materials)
         stageText +=
             materialsScope(root, prims, groups, MeshAttributes::declared(settings), settings);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/atomic_file.h"
+#include "core/floor_look.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 #include "core/translucency.h"
@@ -10,6 +11,7 @@
 #include <map>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +65,10 @@ struct UsdStageSettings {
     std::map<std::string, Translucency> translucency;
     /// The Volume prim likewise; a frame without a .vdb has no sample of its filePath.
     bool volume = false;
+    /// A static floor: a Mesh of one quad (/ROOT/PART), without time samples, bound to a
+    /// Material of its own colour and roughness under /ROOT/materials when materials are on.
+    /// For the top stage and a flattened stage; a clip layer needs none.
+    std::optional<FloorLook> floor;
 
     /// Bytes of time-sample text a Mesh prim holds in memory (more than a final frame's clip);
     /// past it, its samples go on in temporary files beside the stage. The stage's bytes are the

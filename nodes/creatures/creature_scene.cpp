@@ -121,27 +121,23 @@ double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
     const Phase phase = response->phaseAt(t);
     if (phase != Phase::Detachment && phase != Phase::Swimming && phase != Phase::Recovery)
         return 0.0;  // standing on its pedal disc
-    // How much it settles onto the floor: over the recovery's fall, then while inert, let go
-    // over the first quarter of the righting.
+    // How much it settles onto the floor: over the recovery's fall, then on it while inert, re-
+    // attaching and standing up (pivoting about the foot's margin on it).
     double settle = 0.0;
     if (phase == Phase::Recovery) {
         const std::vector<PhaseSettings>& phases = response->settings().phases;
         for (const Episode& e : response->episodes())
             for (size_t i = 0; i < phases.size(); ++i) {
                 const PhaseSettings& p = phases[i];
-                const double time = t - e.phaseStarts[i], up = p.fallSeconds + p.inertSeconds;
+                const double time = t - e.phaseStarts[i];
                 if (p.phase != Phase::Recovery || time < 0.0 || time >= p.duration) continue;
-                const auto ramp = [](double x) {
-                    x = std::clamp(x, 0.0, 1.0);
-                    return x * x * (3.0 - 2.0 * x);
-                };
-                settle = ramp(time / p.fallSeconds) *
-                         (1.0 - ramp((time - up) / (0.25 * (p.duration - up))));
+                const double x = std::clamp(time / p.fallSeconds, 0.0, 1.0);
+                settle = x * x * (3.0 - 2.0 * x);
             }
     }
     const AnemoneModel model = anemone->model(pose);
-    if (settle == 0.0 && model.node->bounds().lo.y >= floorHeight) return 0.0;  // clear of it
-    const double gap = lowestAnemonePoint(model, kFloorTolerance) - floorHeight;
+    if (settle == 0.0 && model.node->bounds().lo.y >= floor.height) return 0.0;  // clear of it
+    const double gap = lowestAnemonePoint(model, kFloorTolerance) - floor.height;
     if (!std::isfinite(gap)) return 0.0;
     return std::max(-settle * gap, -gap);  // never below the floor
 }

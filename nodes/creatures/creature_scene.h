@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/creature_state.h"
+#include "nodes/core/material.h"
 #include "nodes/creatures/escape_response.h"
 #include "nodes/creatures/starfish.h"
 #include "nodes/tracks/track.h"
@@ -38,6 +39,13 @@ struct Adhesion {
 /// from its own cycle, or its withdrawal, whichever is more (0 at rest).
 double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i);
 
+/// The sea floor: a horizontal plane the creatures rest on, exported as a square of its own.
+struct SeaFloor {
+    double height = 0.0;  ///< scene metres (y)
+    double size = 1.0;    ///< the exported square's side, metres, centred below the anemone
+    Material material{{0.42, 0.38, 0.3}, 0.9};
+};
+
 /// Metres to which the anemone's lowest point is found when it is set on the floor: half a voxel
 /// of the default scene's final quality (0.8 mm).
 constexpr double kFloorTolerance = 4e-4;
@@ -64,10 +72,9 @@ public:
     double contactSteps = 0.0;        ///< steps of the contact search at load (the load limits)
     double contactWork = 0.0;         ///< its work, as ContactWork::work
     std::vector<Adhesion> adhesions;  ///< found once, after the response is simulated
-    /// The height of the sea floor (the substratum), scene metres. Once the anemone has let go
-    /// of it, no part of the anemone goes below it, and after the fall it lies on it
-    /// (floorOffset).
-    double floorHeight = 0.0;
+    /// The sea floor (the substratum), the scene's "floor": once the anemone has let go of it,
+    /// no part of the anemone goes below it, and after the fall it lies on it (floorOffset).
+    SeaFloor floor;
     /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
     /// with the scene file, what the creatures are made of (Scene::structureHash).
     std::string sectionsHash;
@@ -79,8 +86,7 @@ public:
     /// Metres the posed anemone at t is raised (+) or lowered (-) onto the floor, by its posed
     /// surface's lowest point (lowestSolidPoint): from the detachment on, raised wherever it
     /// would go below the floor; over the recovery's fall, brought down until that point lies on
-    /// the floor, where it stays while inert, and handed back to the response's own righting
-    /// over its first quarter.
+    /// the floor, where it stays while inert, re-attaching and righting itself.
     double floorOffset(double t, const AnemonePose& pose) const;
     /// The creatures at time t: body, tentacles (their union) and star under one controlled
     /// blend over the path body - tentacles - star: each tentacle blends with the body and with

@@ -133,37 +133,57 @@ AnemonePose swimming(const PhaseSettings& p, const std::vector<Flexion>& flexion
     return out;
 }
 
-/// `restPosition`: where the anemone stands again.
-AnemonePose recovery(const PhaseSettings& p, const AnemoneSpecies& sp, const Vec3& restPosition,
-                     const AnemonePose& rest, const AnemonePose& s, double u) {
+/// Seconds into a recovery when it has let the water out, lying inert: the end of its inert
+/// time, at least 0.2 s after the fall.
+double inertEnd(const PhaseSettings& p) {
+    return std::max(p.fallSeconds + p.inertSeconds, p.fallSeconds + 0.2);
+}
+
+/// `restPosition`: where the anemone stands again; `radial`: the radial scale that keeps its rest
+/// volume once the column has shortened, the foot still shrunk and domed.
+AnemonePose recovery(const PhaseSettings& p, double radial, const AnemoneSpecies& sp,
+                     const Vec3& restPosition, const AnemonePose& rest, const AnemonePose& s,
+                     double u) {
     AnemonePose out = s;
     const double I = p.intensity;
-    // Falls onto its side, lies there inert, then re-attaches and rights itself, every
-    // transform undone gradually.
+    // Falls onto its side; lying there inert, it lets the water out: the column shortens, the
+    // disc and the tentacles return to normal. Then it re-attaches (the foot regains its size and
+    // flattens) and rights itself, every remaining transform undone gradually.
     const double lying =
         std::max({sp.pedalDiscRadius * s.pedalScale, sp.oralDiscRadius * s.oralDiscScale,
                   sp.bodyRadius * s.radialScale});
     const double time = u * p.duration, up = p.fallSeconds + p.inertSeconds;
     const double fall = ramp(time, 0.0, p.fallSeconds);
+    const double relax = ramp(time, p.fallSeconds, inertEnd(p));
     auto righting = [&](double a, double b) {  // a, b: fractions of the righting time
         return ramp(time, up + a * (p.duration - up), up + b * (p.duration - up));
     };
-    const double reattach = righting(0.0, 0.25), stand = righting(0.1, 0.8),
-                 undo = righting(0.1, 0.9), layering = righting(0.5, 1.0);
+    // The foot first (on the floor, CreatureScene::floorOffset), then it stands up.
+    const double reattach = righting(0.0, 0.25), stand = righting(0.25, 0.85),
+                 undo = righting(0.25, 0.9);
     out.bendDegrees = s.bendDegrees * (1.0 - fall);
+    const double lyingDegrees = p.fallDegrees * I;
     out.fallDegrees = lerp(lerp(s.fallDegrees, p.fallDegrees * I, fall), 0.0, stand);
     out.position.y = lerp(lerp(s.position.y, restPosition.y + lying, fall), restPosition.y, stand);
+    // Standing up, it pivots about the pedal disc's margin where it touches the floor (the
+    // side it lies toward, in the plane of the fall about Z): the foot's centre moves across
+    // as the margin turns under it.
+    const double toRadians = 3.14159265358979323846 / 180.0;
+    const double side = lyingDegrees < 0.0 ? -1.0 : 1.0;
+    out.position.x = s.position.x + side * sp.pedalDiscRadius *
+                                        (std::cos(lerp(lyingDegrees, 0.0, stand) * toRadians) -
+                                         std::cos(lyingDegrees * toRadians));
     out.tentacleNoise = lerp(lerp(s.tentacleNoise, 0.35, fall), 1.0, undo);
+    out.stretch = lerp(s.stretch, 1.0, relax);
+    out.oralDiscScale = lerp(s.oralDiscScale, 1.0, relax);
+    out.tentacleLength = lerp(s.tentacleLength, 1.0, relax);
+    out.closure = lerp(s.closure, 0.0, relax);
+    out.withdrawal = lerp(s.withdrawal, 0.0, relax);
+    for (size_t k = 0; k < out.layerOf.size(); ++k)
+        out.layerOf[k] = lerp(s.layerOf[k], rest.layerOf[k], relax);
     out.pedalScale = lerp(s.pedalScale, 1.0, reattach);
     out.pedalDome = lerp(s.pedalDome, 0.0, reattach);
-    out.stretch = lerp(s.stretch, 1.0, undo);
-    out.radialScale = lerp(s.radialScale, 1.0, undo);
-    out.oralDiscScale = lerp(s.oralDiscScale, 1.0, undo);
-    out.tentacleLength = lerp(s.tentacleLength, 1.0, undo);
-    out.closure = lerp(s.closure, 0.0, undo);
-    out.withdrawal = lerp(s.withdrawal, 0.0, undo);
-    for (size_t k = 0; k < out.layerOf.size(); ++k)
-        out.layerOf[k] = lerp(s.layerOf[k], rest.layerOf[k], layering);
+    out.radialScale = lerp(lerp(s.radialScale, radial, relax), 1.0, reattach);
     return out;
 }
 
@@ -271,7 +291,8 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
     }
     // The anemone is a hydrostatic body: the phases that change its shape (a longer column, a
     // wider disc, longer tentacles, a shrunk and domed foot) end at the column's radius for which
-    // its volume, tentacles included, is its rest volume plus the water taken in so far.
+    // its volume, tentacles included, is its rest volume plus the water taken in so far; a
+    // recovery lies inert at the radius of its rest volume, the water let out.
     // V(r) is nearly a + b r^2, so secant steps on r^2 converge fast.
     AnemonePose end = mAnemone.restPose(Vec3(0.0));
     double restVolume = -1.0, water = 0.0;
@@ -282,14 +303,18 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
                 ? scheduleFlexions(p, mAnemone.species().seed * 0x9e3779b97f4a7c15ULL + i)
                 : std::vector<Flexion>{});
         mRadial.push_back(end.radialScale);
-        if (p.phase == Phase::Elongation || p.phase == Phase::Detachment) {
+        if (p.phase == Phase::Elongation || p.phase == Phase::Detachment ||
+            p.phase == Phase::Recovery) {
             if (restVolume < 0.0)
                 restVolume = anemoneVolume(mAnemone, mAnemone.restPose(Vec3(0.0)), kVolumeCells);
             if (p.phase == Phase::Elongation) water += p.volumeGain * p.intensity;
+            if (p.phase == Phase::Recovery) water = 0.0;  // let out while it lies inert
             const double target = restVolume * (1.0 + water);
+            // A recovery is solved where it has let the water out, before it re-attaches.
+            const double u = p.phase == Phase::Recovery ? inertEnd(p) / p.duration : 1.0;
             auto volumeAt = [&](double r) {
                 mRadial[i] = r;
-                return anemoneVolume(mAnemone, applyPhase(i, end, 1.0), kVolumeCells);
+                return anemoneVolume(mAnemone, applyPhase(i, end, u), kVolumeCells);
             };
             double r0 = end.radialScale, v0 = volumeAt(r0);
             double r1 = 0.9 * r0, v1 = volumeAt(r1);
@@ -302,7 +327,6 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
             mRadial[i] = r1;
         }
         end = applyPhase(i, end, 1.0);
-        if (p.phase == Phase::Recovery) water = 0.0;  // the water is let out as it recovers
     }
 }
 
@@ -319,7 +343,7 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
         case Phase::Swimming:
             return swimming(p, mFlexions[i], s, u);
         case Phase::Recovery:
-            return recovery(p, mAnemone.species(), mRest, rest, s, u);
+            return recovery(p, mRadial[i], mAnemone.species(), mRest, rest, s, u);
         case Phase::Rest:
         case Phase::Latency:
             break;

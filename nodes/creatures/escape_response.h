@@ -64,9 +64,10 @@ struct PhaseSettings {
     // recovery
     double fallDegrees = 90.0;  ///< about a horizontal axis, onto its side
     double fallSeconds = 1.0;   ///< the fall's length
-    /// How long it lies inert on its side after the fall (Robson: relatively unresponsive);
-    /// then it re-attaches and rights itself over the rest of the phase, every transform undone
-    /// gradually. fallSeconds + inertSeconds < duration.
+    /// How long it lies inert on its side after the fall (Robson: relatively unresponsive),
+    /// letting the water out: the column shortens, the disc and tentacles return to normal; then
+    /// it re-attaches and rights itself over the rest of the phase. fallSeconds + inertSeconds <
+    /// duration.
     double inertSeconds = 3.0;
 };
 
@@ -103,7 +104,8 @@ using ContactTest = std::function<bool(double t, const AnemonePose& pose)>;
 class EscapeResponse {
 public:
     /// Solves the column radius each elongation and detachment ends at for the anemone's volume:
-    /// its rest volume plus the water its elongations took in.
+    /// its rest volume plus the water its elongations took in; and the one each recovery lies
+    /// inert at for its rest volume.
     /// @throw ValueError for a duration or intensity <= 0, a swimming phase whose whirl does
     /// not end before it does, or a recovery whose fall and inert time fill its duration.
     EscapeResponse(const Anemone& anemone, ResponseSettings settings, const Vec3& restPosition);
@@ -121,8 +123,8 @@ public:
     /// The pose at t; its timeSeconds is t (the tentacles' noise).
     AnemonePose poseAt(double t) const;
     Activity activityAt(double t) const;
-    /// The radial scale phase i ends at (solved for elongations and detachments; else the one it
-    /// starts from).
+    /// The radial scale phase i ends at (solved for elongations and detachments), or a recovery
+    /// lies inert at (solved for the rest volume); else the one it starts from.
     double solvedRadialScale(size_t phase) const { return mRadial[phase]; }
     /// The flexions of phase i (swimming phases only; empty for others).
     const std::vector<Flexion>& flexions(size_t phase) const { return mFlexions[phase]; }

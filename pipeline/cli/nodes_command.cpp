@@ -92,9 +92,8 @@ void printTracksAndCreatures() {
         std::cout << "\n" << k.name << "  (" << gives << ")\n  " << k.doc << "\n";
         for (const Field* f : k.fields) printField(*f);
     }
-    std::cout
-        << "\nCreature sections (the scene's \"anemone\", \"starfish\" and \"response\"; N: an "
-           "array's index).\n";
+    std::cout << "\nCreature sections (the scene's \"anemone\", \"starfish\", \"response\" and "
+                 "\"floor\"; N: an array's index).\n";
     for (const CreatureSection* section : creatureSections()) {
         std::cout << "\n" << section->pointer << "\n  " << section->doc << "\n";
         for (const Field* f : section->fields) printField(*f);

@@ -755,13 +755,33 @@ ResponseSettings readResponse(const Json* v, DiagnosticSink& sink, double& thres
     return out;
 }
 
+// /floor
+const Field kFlHeight = {"height", T::Number, N::Optional, "the floor's height (y; 0)",
+                         "",       {},        -1000.0,     1000.0,
+                         {},       "m"};
+const Field kFlSize =
+    decl::length("size", "side of the square exported as the floor, centred below the anemone (1)");
+const Field kFlMaterial = decl::object("material", "the floor's material", "material");
+const CreatureSection kFloorSection{
+    "/floor", "the sea floor: a plane the creatures rest on", {&kFlHeight, &kFlSize, &kFlMaterial}};
+
+void readFloor(const Json& v, DiagnosticSink& sink, SeaFloor& floor) {
+    FieldReader r(v, "/floor", sink, kFloorSection.fields);
+    if (!v.is_object()) return;
+    if (auto x = r.number(kFlHeight)) floor.height = *x;
+    readLength(r, kFlSize, floor.size);
+    readMaterial(r, kFlMaterial, floor.material);
+    r.finish();
+}
+
 /// Every section, in reading order, for the listing.
 const CreatureSection* const kCreatureSections[] = {
     &kAnemoneSection,      &kBodySection,       &kPedalSection,     &kOralSection,
     &kTentaclesSection,    &kLayerSection,      &kMaterialsSection, &kMaterialSection,
     &kTranslucencySection, &kStarfishSection,   &kBumpsSection,     &kTextureSection,
     &kArmNoiseSection,     &kReachSection,      &kResponseSection,  &kPhaseSection,
-    &kElongationSection,   &kDetachmentSection, &kSwimmingSection,  &kRecoverySection};
+    &kElongationSection,   &kDetachmentSection, &kSwimmingSection,  &kRecoverySection,
+    &kFloorSection};
 
 }  // namespace
 
@@ -782,6 +802,10 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
     if (root.contains("starfish")) {
         sections["starfish"] = withPreset(root["starfish"], "/starfish", sceneFile, sink);
         readStarfish(sections["starfish"], tracks, sink, *c);
+    }
+    if (root.contains("floor")) {
+        sections["floor"] = root["floor"];
+        readFloor(root["floor"], sink, c->floor);
     }
     c->sectionsHash = contentHash(sections.dump());
     double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64

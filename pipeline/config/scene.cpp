@@ -439,7 +439,8 @@ std::vector<double> trackCheckTimes(const Scene& scene) {
     return checkTimes;
 }
 
-/// The scene's content: its "tree", its creatures ("anemone", "starfish", "response"), or both.
+/// The scene's content: its "tree", its creatures ("anemone", "starfish", "response", "floor"),
+/// or both.
 void readContent(const Json& doc, JsonObjectReader& root, const std::string& fileName,
                  const NodeRegistry& registry, TrackReader& tracks, DiagnosticSink& sink,
                  Scene& scene) {
@@ -449,7 +450,7 @@ void readContent(const Json& doc, JsonObjectReader& root, const std::string& fil
     else if (!hasCreatures)
         sink.error("/tree", "required field is missing (or give an \"anemone\" or a \"starfish\")");
     if (hasCreatures) {
-        for (const char* key : {"anemone", "starfish", "response"}) root.get(key);
+        for (const char* key : {"anemone", "starfish", "response", "floor"}) root.get(key);
         scene.creatures =
             readCreatures(doc, fileName, tracks, sink, scene.timeOfFrame(scene.frameStart),
                           scene.timeOfFrame(scene.frameEnd), scene.fps);

@@ -5,6 +5,7 @@
 #include "core/json_reader.h"
 #include "exporters/formats/obj.h"
 #include "exporters/formats/ply.h"
+#include "nodes/creatures/creature_scene.h"
 #include "pipeline/run/frames.h"
 #include "pipeline/run/scene_parts.h"
 #include "pipeline/stages/creature_labels.h"
@@ -41,6 +42,17 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.translucency = scenePartTranslucency(scene);
     m.subject = scene.subject;
     m.quality = scene.quality;
+    if (scene.creatures) {
+        const SeaFloor& f = scene.creatures->floor;
+        const Vec3 at = scene.creatures->anemonePosition;
+        FloorLook floor;  // a square of its size centred below the anemone
+        floor.height = f.height;
+        floor.x0 = at.x - 0.5 * f.size, floor.x1 = at.x + 0.5 * f.size;
+        floor.z0 = at.z - 0.5 * f.size, floor.z1 = at.z + 0.5 * f.size;
+        floor.color = glm::vec3(f.material.baseColor);
+        floor.roughness = f.material.roughness;
+        m.floor = floor;
+    }
     const float shell = blobflow::attributeShellVoxels(scene.adaptivity, scene.subdivideLevels);
     if (shell != kWholeBand) m.attributeShellVoxels = shell;
     return m;
@@ -135,6 +147,11 @@ void writeManifest(const std::string& dir, const CacheManifest& m) {
             {"attenuation_distance", t.attenuationDistance},
             {"ior", t.ior}};
     if (!m.quality.empty()) j["quality"] = m.quality;
+    if (m.floor)
+        j["floor"] = {{"height", m.floor->height},
+                      {"extent", {m.floor->x0, m.floor->z0, m.floor->x1, m.floor->z1}},
+                      {"color", {m.floor->color.x, m.floor->color.y, m.floor->color.z}},
+                      {"roughness", m.floor->roughness}};
     if (m.attributeShellVoxels) j["attribute_shell_voxels"] = *m.attributeShellVoxels;
     if (m.bounds)
         j["bounds"] = {{"lo", {m.bounds->lo.x, m.bounds->lo.y, m.bounds->lo.z}},
@@ -223,6 +240,35 @@ void readManifestBounds(const Json& b, CacheManifest& m, DiagnosticSink& sink) {
         m.bounds = MeshBounds{*lo, *hi};
     else
         sink.error("/bounds", "expected {\"lo\": [x, y, z], \"hi\": [x, y, z]} with lo <= hi");
+}
+
+/// The manifest's "floor": {"height", "extent": [x0, z0, x1, z1], "color", "roughness"}.
+void readManifestFloor(const Json& f, CacheManifest& m, DiagnosticSink& sink) {
+    const auto numbers = [&](const char* key, size_t n) {
+        std::vector<double> out;
+        const auto it = f.find(key);
+        if (it == f.end() || !it->is_array() || it->size() != n) return out;
+        for (const Json& x : *it)
+            if (x.is_number()) out.push_back(x.get<double>());
+        return out.size() == n ? out : std::vector<double>{};
+    };
+    const auto number = [&](const char* key) -> std::optional<double> {
+        const auto it = f.find(key);
+        if (it == f.end() || !it->is_number()) return std::nullopt;
+        return it->get<double>();
+    };
+    const auto height = f.is_object() ? number("height") : std::nullopt;
+    const auto roughness = f.is_object() ? number("roughness") : std::nullopt;
+    const std::vector<double> e = f.is_object() ? numbers("extent", 4) : std::vector<double>{};
+    const std::vector<double> c = f.is_object() ? numbers("color", 3) : std::vector<double>{};
+    if (!height || !roughness || e.empty() || c.empty() || !(e[0] < e[2] && e[1] < e[3])) {
+        sink.error("/floor",
+                   "expected {\"height\", \"extent\": [x0, z0, x1, z1] with x0 < x1 and z0 < z1, "
+                   "\"color\": [r, g, b], \"roughness\"}");
+        return;
+    }
+    m.floor = FloorLook{"floor",   *height, e[0], e[1], e[2], e[3], glm::vec3(c[0], c[1], c[2]),
+                        *roughness};
 }
 
 /// The manifest's "translucency": per translucent part, its Translucency.
@@ -314,6 +360,7 @@ CacheManifest parseManifest(const std::string& text, const std::string& path) {
     }
     if (const Json* b = r.get("bounds")) readManifestBounds(*b, m, sink);  // optional: older caches
     if (const Json* t = r.get("translucency")) readManifestTranslucency(*t, m, sink);  // optional
+    if (const Json* f = r.get("floor")) readManifestFloor(*f, m, sink);  // only with creatures
     // Optional: written only where the attribute grids hold less than the whole band.
     if (auto v = r.number("attribute_shell_voxels", false, 0.0)) m.attributeShellVoxels = *v;
     r.finish();

@@ -11,6 +11,7 @@
 #pragma once
 
 #include "core/atomic_file.h"
+#include "core/floor_look.h"
 #include "core/interrupt.h"
 #include "core/mesh.h"
 #include "core/translucency.h"
@@ -46,6 +47,9 @@ struct CacheManifest {
     /// The translucent parts and their translucency (scenePartTranslucency); the others are
     /// opaque. Written as "translucency" only when a part is translucent.
     std::map<std::string, Translucency> translucency;
+    /// The sea floor of a scene with creatures, exported as a static part of its own (the
+    /// .glb's node and the stage's Mesh "floor"): written as "floor"; unset in other caches.
+    std::optional<FloorLook> floor;
     /// What previews and the viewer frame by default (Scene::subject): a part name or a JSON
     /// pointer of a node; empty: the creatures. Written only when the scene names one.
     std::string subject;

@@ -17,6 +17,7 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
         const auto t = m.translucency.find(part);
         mGltf.parts.push_back({part, t == m.translucency.end() ? Translucency{} : t->second});
     }
+    mGltf.floor = m.floor;  // a static node beside the frames'
     mWith.colors = m.colors;
     mWith.texCoords = m.outputs.uv;
     mQuantization.positions = box;
@@ -43,6 +44,7 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
         mUsdSettings.roughness = m.colors;  // with materials, the level set has a roughness grid
         mClipSettings = mUsdSettings;       // a clip holds samples only: no materials
         mUsdSettings.materials = true;
+        mUsdSettings.floor = m.floor;
         mUsdSettings.translucency = m.translucency;
         mUsdSettings.volume = volume;
         mClips = m.outputs.usdLayout == "clips";

@@ -38,6 +38,12 @@ std::optional<AnemoneFigures> measureAnemone(const Mesh& mesh,
     f.volume = t.volume;
     f.groundGap = std::numeric_limits<double>::infinity();
     for (const glm::vec3& p : part.positions) f.groundGap = std::min(f.groundGap, double(p.y));
+    const auto star = std::find(mesh.groupNames.begin(), mesh.groupNames.end(), kStarfishGroup);
+    if (star != mesh.groupNames.end()) {
+        const Mesh s = groupSubmesh(mesh, int(star - mesh.groupNames.begin()));
+        for (const glm::vec3& p : s.positions)
+            f.starGroundGap = std::min(f.starGroundGap.value_or(double(p.y)), double(p.y));
+    }
 
     // The centre of its volume: each face's fan of tetrahedra from the bounds' centre.
     glm::dvec3 origin(0.0);

@@ -17,6 +17,8 @@ namespace blobflow {
 
 /// The group whose faces are the anemone's (ScenePart::name).
 inline constexpr const char* kAnemoneGroup = "anemone";
+/// The group whose faces are the star's.
+inline constexpr const char* kStarfishGroup = "starfish";
 
 /// What one frame's mesh shows of the anemone.
 struct AnemoneFigures {
@@ -25,6 +27,8 @@ struct AnemoneFigures {
     bool closed = false;
     double volume = 0.0;     ///< m^3 inside its faces (divergence theorem); meaningful if closed
     double groundGap = 0.0;  ///< m: the lowest y of its vertices (the floor is y = 0)
+    /// m: the lowest y of the star's vertices (group kStarfishGroup), where the mesh has them.
+    std::optional<double> starGroundGap;
     /// Unit vector from its pedal end (the centroid of the vertices within a fifth of its
     /// length of its lowest along a hint: the creature state's axis, else +Y) to its centre of
     /// volume.

@@ -438,6 +438,8 @@ nlohmann::json checkReportJson(const std::vector<FrameCheck>& frames,
             j["anemone"] = {{"closed", a.closed},
                             {"volume", a.closed ? numberOrNull(a.volume) : nlohmann::json(nullptr)},
                             {"ground_gap", a.groundGap},
+                            {"star_ground_gap", a.starGroundGap ? nlohmann::json(*a.starGroundGap)
+                                                                : nlohmann::json(nullptr)},
                             {"body_axis", {a.bodyAxis.x, a.bodyAxis.y, a.bodyAxis.z}},
                             {"tilt_degrees", a.tiltDegrees},
                             {"crown_width", a.crownWidth},

@@ -106,7 +106,8 @@ public:
         if (!mJson.is_object()) fail("its JSON chunk does not parse");
         try {
             const Json& scene = mJson.at("scenes").at(mJson.value("scene", 0));
-            if (scene.at("nodes").size() != 1) fail("expected one root node in its scene");
+            // The frames' root first; a static part's node (the floor) may follow it.
+            if (scene.at("nodes").empty()) fail("expected a root node in its scene");
             mRoot = scene.at("nodes").at(0).get<size_t>();
             static const std::regex kFrameName(".*\\.([0-9]+)");
             for (const Json& child : mJson.at("nodes").at(mRoot).at("children")) {

@@ -23,6 +23,7 @@ namespace blobflow {
 namespace {
 
 namespace fs = std::filesystem;
+using test::UsdaAttribute;
 using test::UsdaLayer;
 using test::UsdaPrim;
 
@@ -31,7 +32,9 @@ protected:
     static void SetUpTestSuite() {
         sScratch = std::make_unique<test::ScratchDir>("openusd");
         const fs::path d = sScratch->path();
-        std::ofstream(d / "pair.json") << test::pairScene(R"("outputs": {"gltf": false},)");
+        std::ofstream(d / "pair.json") << test::pairScene(
+            R"("outputs": {"gltf": false}, "floor": {"height": -0.002, "size": 0.5,
+               "material": {"color": [0.2, 0.3, 0.4], "roughness": 0.7}},)");
         sRun = test::blobflow("run " + (d / "pair.json").string() + " --out " +
                               (d / "run").string() + " --quiet");
         if (sRun.code != 0) return;
@@ -124,6 +127,35 @@ TEST_F(OpenUsd, EachPartIsBoundToItsOwnPreviewSurfaceTheAnemonesTranslucent) {
             EXPECT_FALSE(shader.findAttribute("inputs:opacity"));  // opaque
         }
     }
+}
+
+TEST_F(OpenUsd, TheFloorIsAStaticQuadBoundToItsOwnColour) {
+    // The scene's floor: 0.5 m square at y = -0.002 centred below the anemone (at the origin).
+    const UsdaPrim& floor = sLayer.prim("/pair/floor");
+    EXPECT_EQ(floor.typeName, "Mesh");
+    const UsdaAttribute& points = floor.attribute("points");
+    EXPECT_TRUE(points.timeSamples.empty());
+    ASSERT_TRUE(points.defaultValue);
+    const auto corners = points.defaultValue->asTupleArray(3);
+    ASSERT_EQ(corners.size(), 4u);
+    for (const std::vector<double>& c : corners) {
+        EXPECT_NEAR(std::abs(c[0]), 0.25, 1e-6);
+        EXPECT_NEAR(c[1], -0.002, 1e-6);
+        EXPECT_NEAR(std::abs(c[2]), 0.25, 1e-6);
+    }
+    EXPECT_EQ(floor.attribute("faceVertexCounts").sample(0).asNumbers(), std::vector<double>{4});
+    const auto& binding = floor.relationship("material:binding").targets;
+    ASSERT_EQ(binding.size(), 1u);
+    EXPECT_EQ(binding[0], "/pair/materials/floor");
+    const auto& out = sLayer.prim(binding[0]).attribute("outputs:surface").connections;
+    ASSERT_EQ(out.size(), 1u);
+    const UsdaPrim& shader = sLayer.prim(out[0].substr(0, out[0].find(".outputs")));
+    const std::vector<double> color = shader.attribute("inputs:diffuseColor").sample(0).asNumbers();
+    ASSERT_EQ(color.size(), 3u);
+    EXPECT_NEAR(color[0], 0.2, 1e-6);
+    EXPECT_NEAR(color[1], 0.3, 1e-6);
+    EXPECT_NEAR(color[2], 0.4, 1e-6);
+    EXPECT_NEAR(shader.attribute("inputs:roughness").sample(0).asNumber(), 0.7, 1e-6);
 }
 
 TEST_F(OpenUsd, TheVolumeRelatesTheVelocityGrid) {

@@ -147,6 +147,43 @@ TEST(Gltf, NodesNamesAndSceneStructure) {
     EXPECT_EQ(file.animationName, "anim");
 }
 
+TEST(Gltf, TheFloorIsAStaticNodeOfItsOwnBesideTheFrames) {
+    // Draco frames and a plain floor quad: the floor reads back exactly, facing up, with its own
+    // material, not animated; the frames are as without it.
+    const std::string path = (freshDir() / "floor.glb").string();
+    GltfSettings s = settings(true);
+    s.floor = FloorLook{"floor", -0.25, -2.0, -1.0, 3.0, 1.5, glm::vec3(0.2f, 0.3f, 0.4f), 0.7};
+    writeAnimatedGlb(path, threeFrames(), s);
+    const GlbFile file = readGlb(path);
+    ASSERT_EQ(file.frames.size(), 3u);
+    ASSERT_EQ(file.statics.size(), 1u);
+    const GlbFrame& floor = file.statics[0];
+    EXPECT_EQ(floor.nodeName, "floor");
+    EXPECT_FALSE(floor.draco);
+    EXPECT_EQ(
+        floor.mesh.positions,
+        (std::vector<glm::vec3>{
+            {-2.f, -0.25f, -1.f}, {-2.f, -0.25f, 1.5f}, {3.f, -0.25f, 1.5f}, {3.f, -0.25f, -1.f}}));
+    EXPECT_EQ(floor.mesh.faceCount(), 2u);
+    for (const glm::vec3& n : floor.mesh.normals) EXPECT_EQ(n, glm::vec3(0.f, 1.f, 0.f));
+    // Counter-clockwise seen from above: the first triangle's normal points up.
+    const std::vector<int>& i = floor.mesh.faceVertexIndices;
+    const std::vector<glm::vec3>& p = floor.mesh.positions;
+    EXPECT_GT(glm::cross(p[size_t(i[1])] - p[size_t(i[0])], p[size_t(i[2])] - p[size_t(i[0])]).y,
+              0.f);
+    EXPECT_EQ(floor.materialName, "floor");
+    EXPECT_NEAR(floor.baseColor[0], 0.2, 1e-6);
+    EXPECT_NEAR(floor.baseColor[1], 0.3, 1e-6);
+    EXPECT_NEAR(floor.baseColor[2], 0.4, 1e-6);
+    EXPECT_NEAR(floor.roughness, 0.7, 1e-6);
+    EXPECT_TRUE(floor.scaleTimes.empty());
+    const std::string plain = (fs::path(path).parent_path() / "nofloor.glb").string();
+    writeAnimatedGlb(plain, threeFrames(), settings(true));
+    const GlbFile without = readGlb(plain);
+    for (size_t f = 0; f < 3; ++f)
+        test::expectSameMesh(file.frames[f].mesh, without.frames[f].mesh);
+}
+
 TEST(Gltf, StepScaleAnimationShowsOneFrameAtATime) {
     const std::string path = (freshDir() / "anim.glb").string();
     writeAnimatedGlb(path, threeFrames(), settings(true));

@@ -1007,6 +1007,54 @@ TEST(Floor, TheLowestSolidPointOfABallIsItsCentreLessItsRadius) {
                  ValueError);
 }
 
+TEST(Floor, TheSceneSetsItsHeightSizeAndMaterial) {
+    const std::string text = R"({"name": "f", "fps": 24, "frames": {"start": 1, "end": 2},
+        "voxel_size": 0.002, "anemone": {"preset": "presets/stomphia_coccinea.json"},
+        "floor": {"height": -0.01, "size": 0.6, "material": {"color": [0.1, 0.2, 0.3]}}})";
+    const SeaFloor& f = parseScene(text, kConfigs + "preset_test.json").creatures->floor;
+    EXPECT_EQ(f.height, -0.01);
+    EXPECT_EQ(f.size, 0.6);
+    EXPECT_EQ(f.material.baseColor, Vec3(0.1, 0.2, 0.3));
+    EXPECT_EQ(f.material.roughness, SeaFloor{}.material.roughness);
+    EXPECT_EQ(escapeScene().creatures->floor.height, 0.0);  // the default scene's: y = 0
+}
+
+TEST(EscapeScene, ItRightsItselfPivotingAboutItsFootsMarginOnTheFloor) {
+    // Re-attached (the foot at its size), it stands up: the margin of the foot (the scene point
+    // of its rim on the side it fell toward) stays where it was, and is on the floor from when
+    // the crown has lifted off it (a tenth of the righting in); it ends upright, the foot flat
+    // on the floor.
+    const CreatureScene& c = *escapeScene().creatures;
+    const auto [recovery, duration] = phaseTime(c, Phase::Recovery);
+    const PhaseSettings& p = c.response->settings().phases.back();
+    const double up = recovery + p.fallSeconds + p.inertSeconds,
+                 righting = recovery + duration - up;
+    const double r = c.anemone->species().pedalDiscRadius;
+    const auto margin = [&](double t) {
+        const AnemonePose pose = c.anemonePose(t);
+        const double a = pose.fallDegrees * 3.14159265358979323846 / 180.0;
+        return Vec3(pose.placement *
+                    glm::dvec4(pose.position + Vec3(-r * std::cos(a), -r * std::sin(a), 0.0), 1.0));
+    };
+    const double down = up + 0.26 * righting;  // re-attached, not yet standing
+    EXPECT_NEAR(c.anemonePose(down).fallDegrees, 90.0, 1.0);
+    const Vec3 contact = margin(down);
+    for (double f = 0.3; f <= 1.0; f += 0.1) {
+        const Vec3 m = margin(up + f * righting);
+        EXPECT_NEAR(m.x, contact.x, 1e-9) << f;
+        EXPECT_NEAR(m.z, contact.z, 1e-9) << f;
+        if (f >= 0.35) {
+            EXPECT_NEAR(m.y, c.floor.height, kPreviewVoxel) << f;
+        }
+    }
+    const double end = recovery + duration - 1e-6;
+    EXPECT_LT(c.anemonePose(end).fallDegrees, 1e-6);
+    const double gap =
+        lowestAnemonePoint(c.anemone->model(c.anemonePose(end)), 0.25 * kPreviewVoxel) -
+        c.floor.height;
+    EXPECT_NEAR(gap, 0.0, kPreviewVoxel);
+}
+
 TEST(EscapeScene, TheAnemoneLiesOnTheFloorAfterItsFallAndNeverGoesBelowIt) {
     // Measured on the posed surface (to a quarter of a preview voxel), every fifth of a second
     // from the detachment to the end of the recovery: never more than a voxel below the floor,
@@ -1018,7 +1066,7 @@ TEST(EscapeScene, TheAnemoneLiesOnTheFloorAfterItsFallAndNeverGoesBelowIt) {
     double lowest = 1.0;
     for (double t = detachment; t < recovery + recoveryDuration; t += 0.2) {
         const AnemoneModel a = c.anemone->model(c.anemonePose(t));
-        const double gap = lowestAnemonePoint(a, 0.25 * kPreviewVoxel) - c.floorHeight;
+        const double gap = lowestAnemonePoint(a, 0.25 * kPreviewVoxel) - c.floor.height;
         lowest = std::min(lowest, gap);
         EXPECT_GT(gap, -kPreviewVoxel) << "t = " << t;
         if (c.response->activityAt(t) == Activity::Inert) {

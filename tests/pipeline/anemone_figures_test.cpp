@@ -193,6 +193,14 @@ TEST(AnemoneFigures, TheVolumeChangesOnlyByTheWaterTakenIn) {
     for (double t : {detachment + 0.2 * detachmentSeconds, detachment + detachmentSeconds - 1e-6,
                      deepest, fallen})
         EXPECT_NEAR(meshVolume(c, t) / full, 1.0, 0.03) << "t = " << t;
+    // Lying inert it lets the water out; re-attaching, its foot regains its size and flattens
+    // at its rest volume, and it rights itself keeping it.
+    const PhaseSettings& rc = c.response->settings().phases.back();
+    const double inertEnd = recovery + rc.fallSeconds + rc.inertSeconds;
+    for (double f : {0.0, 0.1, 0.2, 0.3, 0.5})
+        EXPECT_NEAR(meshVolume(c, inertEnd + f * (recovery + recoverySeconds - inertEnd)) / rest,
+                    1.0, 0.03)
+            << "righting " << f;
     EXPECT_NEAR(meshVolume(c, recovery + recoverySeconds) / rest, 1.0, 0.03);
 }
 

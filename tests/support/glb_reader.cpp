@@ -49,7 +49,7 @@ public:
         const json& scene = scenes[sceneIndex];
         file.sceneName = scene.value("name", std::string());
         const std::vector<int> roots = scene.value("nodes", std::vector<int>());
-        if (roots.size() != 1) fail("the scene must have exactly one root node");
+        if (roots.empty()) fail("the scene must have a root node");
         const json& root = node(roots[0]);
         file.rootName = root.value("name", std::string());
 
@@ -59,6 +59,7 @@ public:
             file.frames.push_back(readFrame(child));
         }
         readAnimations(file, frameOfNode);
+        for (size_t i = 1; i < roots.size(); ++i) file.statics.push_back(readFrame(roots[i]));
         return file;
     }
 
@@ -391,6 +392,13 @@ private:
             if (prims.empty()) fail(frame.nodeName + ": mesh has no primitives");
             for (const json& p : prims)
                 frame.draco = readPrimitive(p, frame.mesh, frame.nodeName) || frame.draco;
+            if (prims[0].contains("material")) {
+                const json& mat = item("materials", prims[0]["material"].get<int>());
+                frame.materialName = mat.value("name", std::string());
+                const json pbr = mat.value("pbrMetallicRoughness", json::object());
+                frame.baseColor = pbr.value("baseColorFactor", std::vector<double>{1, 1, 1, 1});
+                frame.roughness = pbr.value("roughnessFactor", 1.0);
+            }
         }
         return frame;
     }

@@ -39,6 +39,10 @@ struct GlbFrame {
     std::vector<float> scaleTimes;
     std::vector<glm::vec3> scaleValues;
     std::string interpolation;  ///< the channel's sampler interpolation ("STEP", "LINEAR", ...)
+    /// Its first primitive's material: name, baseColorFactor and roughnessFactor.
+    std::string materialName;
+    std::vector<double> baseColor;
+    double roughness = -1.0;
 };
 
 /// What readGlb() returns.
@@ -50,19 +54,20 @@ struct GlbFile {
     std::vector<std::string> extensionsUsed;
     std::vector<std::string> extensionsRequired;
     size_t animationCount = 0;
-    std::string animationName;     ///< name of the first animation, if any
-    std::vector<GlbFrame> frames;  ///< the root's children, in order
+    std::string animationName;      ///< name of the first animation, if any
+    std::vector<GlbFrame> frames;   ///< the root's children, in order
+    std::vector<GlbFrame> statics;  ///< the scene's other nodes (the floor): not animated
 };
 
 /// Reads a .glb written by writeAnimatedGlb().
-/// Checks (throwing GlbError on the first failure): GLB header and chunks; a default scene with a
-/// single root node; triangle primitives; Draco primitives listed in extensionsUsed and
-/// extensionsRequired, their accessors without bufferView, their extension `attributes` naming
-/// Draco unique ids present in the decoded mesh, accessor counts equal to the decoded counts and
-/// POSITION min/max equal to the decoded bounds; plain accessors in range with POSITION
-/// min/max equal to the data; TEXCOORD_0 a float VEC2 of the POSITION count; indices in range;
-/// animation inputs with min/max equal to their data and strictly increasing; at most one scale
-/// channel per node.
+/// Checks (throwing GlbError on the first failure): GLB header and chunks; a default scene whose
+/// first node is the frames' root (any others: static parts, without animation); triangle
+/// primitives; Draco primitives listed in extensionsUsed and extensionsRequired, their accessors
+/// without bufferView, their extension `attributes` naming Draco unique ids present in the decoded
+/// mesh, accessor counts equal to the decoded counts and POSITION min/max equal to the decoded
+/// bounds; plain accessors in range with POSITION min/max equal to the data; TEXCOORD_0 a float
+/// VEC2 of the POSITION count; indices in range; animation inputs with min/max equal to their data
+/// and strictly increasing; at most one scale channel per node.
 /// @throw GlbError as above, or if the file cannot be read.
 GlbFile readGlb(const std::string& path);
 

@@ -11,6 +11,7 @@ figure and PASS or FAIL; exit 0 when every point passes, 1 otherwise, 2 on bad a
 """
 import argparse
 import json
+import os
 import math
 import struct
 import subprocess
@@ -139,11 +140,13 @@ def main():
     elongated = [v for s, v in vol if s["phase"] == "elongation"]
     full = elongated[-1] if elongated else None
     gain = full / rest_volume if rest_volume and full else 0.0
-    calm = [v / rest_volume for s, v in vol if s["phase"] in ("rest", "latency")] if rest_volume \
-        else []
+    # At rest, and re-attaching with the water let out: the rest volume; detached until it lies
+    # inert (letting the water out): the full one.
+    calm = [v / rest_volume for s, v in vol if s["phase"] in ("rest", "latency")
+            or (s["phase"] == "recovery" and s["activity"] == "attached")] if rest_volume else []
     moving = [v / full for s, v in vol
               if s["phase"] in ("detachment", "swimming")
-              or (s["phase"] == "recovery" and s["activity"] != "attached")] if full else []
+              or (s["phase"] == "recovery" and s["activity"] == "swimming")] if full else []
     calm_off = max((abs(x - 1.0) for x in calm), default=math.inf)
     moving_off = max((abs(x - 1.0) for x in moving), default=math.inf)
     results.append(("7 anemone volume at full elongation / at rest (measured on the mesh; at "
@@ -158,6 +161,24 @@ def main():
     last_gap = m[-1]["ground_gap"]
     results.append(("8 ground gap swimming, most (m; %.4f m at the last frame)" % last_gap,
                     lifted, lifted >= 0.02 and abs(last_gap) <= 0.004))
+
+    # The floor (the manifest's, y = 0 by default): neither creature below it by more than a
+    # voxel in any frame; lying inert, the anemone on it (within 1.5 voxels); at the last frame,
+    # its pedal disc flat on it: within a voxel, the axis upright.
+    with open(os.path.join(a.dir, "blobflow.json")) as f:
+        manifest = json.load(f)
+    floor = (manifest.get("floor") or {}).get("height", 0.0)
+    voxel = manifest["voxel_size"]
+    deepest = min(g["ground_gap"] - floor for g in m)
+    star = [g["star_ground_gap"] - floor for g in m if g.get("star_ground_gap") is not None]
+    star_deepest = min(star, default=-math.inf)
+    inert_gap = max((g["ground_gap"] - floor for _, g in inert), default=math.inf)
+    end_gap, end_tilt = m[-1]["ground_gap"] - floor, m[-1]["tilt_degrees"]
+    results.append(("10 the floor: the anemone's deepest below it (m; the star's %.4f, lying "
+                    "inert at most %.4f above, at the end %.4f at %.1f deg)"
+                    % (star_deepest, inert_gap, end_gap, end_tilt), deepest,
+                    deepest >= -voxel and star_deepest >= -voxel and inert_gap <= 1.5 * voxel
+                    and abs(end_gap) <= voxel and end_tilt <= 5.0))
 
     # Abrupt bends, from the measured axis over the swimming frames: at each tilt peak (10 deg or
     # more), the rise from upright (below 5 deg) and the return to it, the interval to the next
