@@ -157,7 +157,7 @@ TEST(Gltf, TheFloorIsAStaticNodeOfItsOwnBesideTheFrames) {
     const GlbFile file = readGlb(path);
     ASSERT_EQ(file.frames.size(), 3u);
     ASSERT_EQ(file.statics.size(), 1u);
-    const GlbFrame& floor = file.statics[0];
+    const test::GlbFrame& floor = file.statics[0];
     EXPECT_EQ(floor.nodeName, "floor");
     EXPECT_FALSE(floor.draco);
     EXPECT_EQ(

@@ -91,7 +91,7 @@ TEST(GltfValidator, APartsTranslucentMaterialHasNoErrorsOrWarnings) {
     for (const char* e :
          {"KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_ior"})
         EXPECT_NE(std::find(used.begin(), used.end(), e), used.end()) << e << ": " << used.dump();
-    EXPECT_EQ(report["materialCount"], 2);  // one a part
+    EXPECT_EQ(report["materialCount"], 3);  // one a part, the floor's
 }
 
 TEST(GltfValidator, PerFrameGlbsHaveNoErrorsOrWarningsAndMatchTheAnimatedFrames) {
