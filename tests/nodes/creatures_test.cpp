@@ -542,11 +542,12 @@ TEST(ResponseTracks, AKeyedChannelReplacesItsPhasesValuesAndLeavesTheOthersAlone
         EXPECT_EQ(k.layerOf, p.layerOf) << t;
     }
     EXPECT_GT(largest, 0.5);  // the phases close the disc fully: the key is what is posed
-    // The offsets are from the anemone's position: the jerk lifts it, the swim drifts it.
+    // The offsets are from the anemone's position: the jerk lifts it, the swim drifts it (and
+    // righting itself about its foot's margin moves it on by the foot's swing).
     const Episode& e = phases->episodes()[0];
     EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetY)->at(e.phaseStarts[3]), 0.03, 1e-12);
     EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetX)->at(e.phaseStarts[3]), 0.0, 1e-12);
-    EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetX)->at(e.end), 0.05, 1e-12);
+    EXPECT_NEAR(channelTrack(phases, ResponseChannel::OffsetX)->at(e.phaseStarts[4]), 0.05, 1e-12);
 }
 
 // A scene keys the closure: the oral disc the checks measure closes as the key says, while the
