@@ -3,7 +3,8 @@
 // (the animation's texture), optionally roughened by seeded bump spheres that are placed on the
 // straight arm and ride its bend.
 //
-// Local frame: the centre of the star's underside at the origin, Y up, arm 0 along +X; the other
+// Local frame: the disc's and arms' skeletons half the thickness above the origin (their blended
+// surface reaches below it: 14.5 mm for the default species), Y up, arm 0 along +X; the other
 // arms at their angles about +Y.
 #pragma once
 
