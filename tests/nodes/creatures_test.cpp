@@ -1093,7 +1093,8 @@ TEST(Floor, TheSceneSetsItsHeightSizeAndMaterial) {
     const std::string text = R"({"name": "f", "fps": 24, "frames": {"start": 1, "end": 2},
         "voxel_size": 0.002, "anemone": {"preset": "presets/stomphia_coccinea.json"},
         "floor": {"height": -0.01, "size": 0.6, "material": {"color": [0.1, 0.2, 0.3]}}})";
-    const SeaFloor& f = parseScene(text, kConfigs + "preset_test.json").creatures->floor;
+    const Scene scene = parseScene(text, kConfigs + "preset_test.json");
+    const SeaFloor& f = scene.creatures->floor;
     EXPECT_EQ(f.height, -0.01);
     EXPECT_EQ(f.size, 0.6);
     EXPECT_EQ(f.material.baseColor, Vec3(0.1, 0.2, 0.3));
