@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CI beyond the README's test command:
 #   1. the whole test suite built with clang, AddressSanitizer + UndefinedBehaviorSanitizer
-#      (CMakePresets.json "sanitize", build-sanitize/), run with ctest;
+#      (CMakePresets.json "sanitize", build-sanitize/), run with ctest, less the Slurm job array;
 #   2. the scene loader's libFuzzer target (tests/fuzz/scene_fuzz, from the same build: the
 #      libraries are instrumented for libFuzzer too) run for a bounded time over configs/*.json
 #      and tests/bad_scenes/*.json; a crash, a sanitizer report, an exception other than
@@ -49,6 +49,9 @@ if [ "$what" = all ] || [ "$what" = --sanitize ]; then
   # scripts/setup.sh installs into build/node.
   if [ ! -e build-sanitize/node ] && [ -d build/node ]; then ln -s ../build/node build-sanitize/node; fi
   # ASAN_OPTIONS (leak detection on: the suite is leak-free) and UBSAN_OPTIONS: the test preset.
+  # The preset leaves out the Slurm job array (label slurm): it runs the default shot four
+  # times through the scheduler, the same code paths as the other end-to-end tests, in about
+  # 4 min under the sanitizer; the optimized suite runs it.
   ctest --preset sanitize -j "$jobs"
 fi
 
