@@ -142,7 +142,7 @@ std::optional<std::string> FieldReader::string(const Field& f) {
 }
 
 std::optional<double> FieldReader::number(const Field& f) {
-    return mReader.number(declared(f, {FieldType::Number}).name, f.required(), f.above, f.max);
+    return mReader.number(declared(f, {FieldType::Number}).name, f.required(), f.range());
 }
 
 std::optional<long long> FieldReader::integer(const Field& f, std::optional<double> max) {

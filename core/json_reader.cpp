@@ -97,6 +97,11 @@ std::optional<std::string> JsonObjectReader::string(const std::string& key, bool
 std::optional<double> JsonObjectReader::number(const std::string& key, bool required,
                                                std::optional<double> exclusiveMin,
                                                std::optional<double> inclusiveMax) {
+    return number(key, required, NumberRange{exclusiveMin, std::nullopt, inclusiveMax, false});
+}
+
+std::optional<double> JsonObjectReader::number(const std::string& key, bool required,
+                                               const NumberRange& range) {
     const Json* v = lookup(key, required);
     if (!v) return std::nullopt;
     if (!v->is_number()) {
@@ -108,7 +113,6 @@ std::optional<double> JsonObjectReader::number(const std::string& key, bool requ
         mSink.error(pointerOf(key), "expected a finite number, got " + v->dump());
         return std::nullopt;
     }
-    const NumberRange range{exclusiveMin, std::nullopt, inclusiveMax, false};
     if (const std::optional<RangeViolation> bad = rangeViolation(range, d)) {
         mSink.error(pointerOf(key), "expected " + bad->expected() + ", got " + v->dump());
         return std::nullopt;

@@ -12,6 +12,8 @@
 
 namespace blobflow {
 
+struct NumberRange;
+
 using Json = nlohmann::json;
 
 /// Short description of a JSON value's type for messages: "a string", "an array", ...
@@ -39,6 +41,8 @@ public:
     std::optional<double> number(const std::string& key, bool required,
                                  std::optional<double> exclusiveMin = std::nullopt,
                                  std::optional<double> inclusiveMax = std::nullopt);
+    /// A finite number in `range`.
+    std::optional<double> number(const std::string& key, bool required, const NumberRange& range);
     std::optional<long long> integer(const std::string& key, bool required,
                                      std::optional<long long> inclusiveMin = std::nullopt,
                                      std::optional<long long> inclusiveMax = std::nullopt);

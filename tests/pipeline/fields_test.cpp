@@ -61,6 +61,26 @@ TEST(FieldReader, MissingRequiredFieldAndExclusiveMinimum) {
     EXPECT_EQ(ds[1].message, "expected a number > 0, got 0");
 }
 
+TEST(FieldReader, ANumberWithAnInclusiveMinimumTakesItAndRefusesBelow) {
+    const Field tilt{"tilt", FieldType::Number, FieldNeed::Optional, "degrees", "", {}, -90.0,
+                     90.0};
+    const Json object = Json::parse(R"({"a": -90, "b": -90.5, "c": 90.5})");
+    DiagnosticSink sink("f.json");
+    for (const char* name : {"a", "b", "c"}) {
+        Field f = tilt;
+        f.name = name;
+        FieldReader r(object, "", sink);
+        r.allow(f);
+        const std::optional<double> v = r.number(f);
+        EXPECT_EQ(v.has_value(), f.name == "a") << name;
+    }
+    const std::vector<Diagnostic> ds = diagnostics(sink);
+    ASSERT_EQ(ds.size(), 2u);
+    EXPECT_EQ(ds[0].pointer, "/b");
+    EXPECT_EQ(ds[0].message, "expected a number >= -90, got -90.5");
+    EXPECT_EQ(ds[1].message, "expected a number <= 90, got 90.5");
+}
+
 TEST(FieldReader, AReadThroughAnUndeclaredFieldOrAsAnotherTypeThrows) {
     const Json object = Json::parse(R"({"count": 3, "other": 1})");
     DiagnosticSink sink("f.json");
