@@ -2,62 +2,47 @@
 
 #include "nodes/creatures/escape_response.h"
 
+#include <iterator>
+
 namespace blobflow {
 
 namespace {
 
+/// The pose's member of each channel, in the order of ResponseChannel; null for the offsets,
+/// which are the position's components.
+constexpr double AnemonePose::*kMembers[] = {&AnemonePose::closure,
+                                             &AnemonePose::withdrawal,
+                                             &AnemonePose::stretch,
+                                             &AnemonePose::radialScale,
+                                             &AnemonePose::oralDiscScale,
+                                             &AnemonePose::tentacleLength,
+                                             &AnemonePose::pedalScale,
+                                             &AnemonePose::pedalDome,
+                                             nullptr,
+                                             nullptr,
+                                             nullptr,
+                                             &AnemonePose::spinDegrees,
+                                             &AnemonePose::bendDegrees,
+                                             &AnemonePose::bendDirectionDegrees,
+                                             &AnemonePose::fallDegrees,
+                                             &AnemonePose::tentacleNoise};
+static_assert(std::size(kMembers) == kResponseChannels);
+
+/// The position's component of an offset channel: 0, 1, 2 for OffsetX, OffsetY, OffsetZ.
+int offsetComponent(ResponseChannel channel) {
+    return int(channel) - int(ResponseChannel::OffsetX);
+}
+
 /// The pose's member that holds the channel (the position's component for an offset).
 template <typename Pose>
 auto& member(Pose& pose, ResponseChannel channel) {
-    switch (channel) {
-        case ResponseChannel::Closure:
-            return pose.closure;
-        case ResponseChannel::Withdrawal:
-            return pose.withdrawal;
-        case ResponseChannel::Stretch:
-            return pose.stretch;
-        case ResponseChannel::RadialScale:
-            return pose.radialScale;
-        case ResponseChannel::OralDiscScale:
-            return pose.oralDiscScale;
-        case ResponseChannel::TentacleLength:
-            return pose.tentacleLength;
-        case ResponseChannel::PedalScale:
-            return pose.pedalScale;
-        case ResponseChannel::PedalDome:
-            return pose.pedalDome;
-        case ResponseChannel::OffsetX:
-            return pose.position.x;
-        case ResponseChannel::OffsetY:
-            return pose.position.y;
-        case ResponseChannel::OffsetZ:
-            return pose.position.z;
-        case ResponseChannel::SpinDegrees:
-            return pose.spinDegrees;
-        case ResponseChannel::BendDegrees:
-            return pose.bendDegrees;
-        case ResponseChannel::BendDirectionDegrees:
-            return pose.bendDirectionDegrees;
-        case ResponseChannel::FallDegrees:
-            return pose.fallDegrees;
-        case ResponseChannel::TentacleNoise:
-            break;
-    }
-    return pose.tentacleNoise;
+    if (const auto m = kMembers[size_t(channel)]) return pose.*m;
+    return pose.position[offsetComponent(channel)];
 }
 
 /// What the channel is measured from: the origin's component for an offset, else 0.
 double base(ResponseChannel channel, const Vec3& origin) {
-    switch (channel) {
-        case ResponseChannel::OffsetX:
-            return origin.x;
-        case ResponseChannel::OffsetY:
-            return origin.y;
-        case ResponseChannel::OffsetZ:
-            return origin.z;
-        default:
-            return 0.0;
-    }
+    return kMembers[size_t(channel)] ? 0.0 : origin[offsetComponent(channel)];
 }
 
 /// A channel of a simulated response as the phases make it, at any time.
