@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <filesystem>
 #include <iterator>
 
@@ -741,6 +742,63 @@ const CreatureSection kRecoverySection{"/response/phases/N (recovery)",
                                        "the anemone falls and rests",
                                        {&kRcFall, &kRcFallSeconds, &kRcInert}};
 
+/// The member of PhaseSettings a phase field sets: a number, an integer or a point. Made
+/// implicitly from the member pointer, so that a table lists bare members.
+struct PhaseMember {
+    PhaseMember(double PhaseSettings::*m) : number(m) {}
+    PhaseMember(int PhaseSettings::*m) : integer(m) {}
+    PhaseMember(Vec3 PhaseSettings::*m) : point(m) {}
+    double PhaseSettings::*number = nullptr;
+    int PhaseSettings::*integer = nullptr;
+    Vec3 PhaseSettings::*point = nullptr;
+};
+
+/// A kind of phase: its section (the fields it reads besides kPhaseSection's, in reading order)
+/// and the member each of those fields sets, in the same order.
+struct PhaseKind {
+    Phase phase;
+    const CreatureSection* section;
+    std::vector<PhaseMember> members;
+};
+
+using PS = PhaseSettings;
+const PhaseKind kPhaseKinds[] = {
+    {Phase::Elongation,
+     &kElongationSection,
+     {&PS::volumeGain, &PS::stretch, &PS::tentacleGrowth, &PS::discGrowth}},
+    {Phase::Detachment,
+     &kDetachmentSection,
+     {&PS::pedalShrink, &PS::domeHeight, &PS::jerkHeight, &PS::spins}},
+    {Phase::Swimming,
+     &kSwimmingSection,
+     {&PS::flexions, &PS::bendDegrees, &PS::whirlTurns, &PS::whirlSeconds, &PS::fastFraction,
+      &PS::vigourStretch, &PS::drift, &PS::variation, &PS::planeDegrees, &PS::sinkHeight}},
+    {Phase::Recovery, &kRecoverySection, {&PS::fallDegrees, &PS::fallSeconds, &PS::inertSeconds}},
+};
+
+/// Reads the field into its member of the phase, where the phase's JSON has it.
+void readPhaseField(FieldReader& fr, const Field& f, const PhaseMember& m, PhaseSettings& ph) {
+    if (m.integer) {
+        if (auto x = fr.integer(f)) ph.*m.integer = int(*x);
+    } else if (m.point) {
+        if (auto x = readPoint(fr, f)) ph.*m.point = *x;
+    } else if (auto x = fr.number(f)) {
+        ph.*m.number = *x;
+    }
+}
+
+/// Reads the fields of the phase's kind (none for the initial response).
+void readPhaseFields(FieldReader& fr, PhaseSettings& ph) {
+    for (const PhaseKind& kind : kPhaseKinds) {
+        if (kind.phase != ph.phase) continue;
+        const std::vector<const Field*>& fields = kind.section->fields;
+        assert(fields.size() == kind.members.size());
+        fr.allowAll(fields);
+        for (size_t i = 0; i < fields.size(); ++i)
+            readPhaseField(fr, *fields[i], kind.members[i], ph);
+    }
+}
+
 ResponseSettings readResponse(const Json* v, TrackReader& tracks, DiagnosticSink& sink,
                               double& threshold, double& step) {
     ResponseSettings out;
@@ -782,43 +840,7 @@ ResponseSettings readResponse(const Json* v, TrackReader& tracks, DiagnosticSink
                 }
                 if (auto d = fr.number(kPhDuration)) ph.duration = *d;
                 if (auto x = fr.number(kPhIntensity)) ph.intensity = *x;
-                switch (ph.phase) {
-                    case Phase::Elongation:
-                        fr.allowAll(kElongationSection.fields);
-                        if (auto x = fr.number(kElVolume)) ph.volumeGain = *x;
-                        if (auto x = fr.number(kElStretch)) ph.stretch = *x;
-                        if (auto x = fr.number(kElGrowth)) ph.tentacleGrowth = *x;
-                        if (auto x = fr.number(kElDisc)) ph.discGrowth = *x;
-                        break;
-                    case Phase::Detachment:
-                        fr.allowAll(kDetachmentSection.fields);
-                        if (auto x = fr.number(kDePedal)) ph.pedalShrink = *x;
-                        if (auto x = fr.number(kDeDome)) ph.domeHeight = *x;
-                        if (auto x = fr.number(kDeJerk)) ph.jerkHeight = *x;
-                        if (auto x = fr.number(kDeSpins)) ph.spins = *x;
-                        break;
-                    case Phase::Swimming:
-                        fr.allowAll(kSwimmingSection.fields);
-                        if (auto x = fr.integer(kSwFlexions)) ph.flexions = int(*x);
-                        if (auto x = fr.number(kSwBend)) ph.bendDegrees = *x;
-                        if (auto x = fr.number(kSwWhirlTurns)) ph.whirlTurns = *x;
-                        if (auto x = fr.number(kSwWhirlSeconds)) ph.whirlSeconds = *x;
-                        if (auto x = fr.number(kSwFast)) ph.fastFraction = *x;
-                        if (auto x = fr.number(kSwVigour)) ph.vigourStretch = *x;
-                        if (auto x = readPoint(fr, kSwDrift)) ph.drift = *x;
-                        if (auto x = fr.number(kSwVariation)) ph.variation = *x;
-                        if (auto x = fr.number(kSwPlane)) ph.planeDegrees = *x;
-                        if (auto x = fr.number(kSwSink)) ph.sinkHeight = *x;
-                        break;
-                    case Phase::Recovery:
-                        fr.allowAll(kRecoverySection.fields);
-                        if (auto x = fr.number(kRcFall)) ph.fallDegrees = *x;
-                        if (auto x = fr.number(kRcFallSeconds)) ph.fallSeconds = *x;
-                        if (auto x = fr.number(kRcInert)) ph.inertSeconds = *x;
-                        break;
-                    default:
-                        break;
-                }
+                readPhaseFields(fr, ph);
                 fr.finish();
                 out.phases.push_back(ph);
             }
