@@ -5,50 +5,19 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <stdexcept>
 
 namespace blobflow {
 
 const char* fieldTypeName(FieldType t) {
-    switch (t) {
-        case FieldType::Scalar:
-            return "scalar";
-        case FieldType::Vec3:
-            return "vec3";
-        case FieldType::Matrix:
-            return "matrix";
-        case FieldType::Track:
-            return "track";
-        case FieldType::MatrixTracks:
-            return "matrix tracks";
-        case FieldType::Value:
-            return "value";
-        case FieldType::Values:
-            return "values";
-        case FieldType::Keys:
-            return "keys";
-        case FieldType::Number:
-            return "number";
-        case FieldType::Integer:
-            return "integer";
-        case FieldType::Numbers:
-            return "numbers";
-        case FieldType::Integers:
-            return "integers";
-        case FieldType::Point:
-            return "[x, y, z]";
-        case FieldType::Choice:
-            return "choice";
-        case FieldType::Text:
-            return "string";
-        case FieldType::Links:
-            return "links";
-        case FieldType::Object:
-            return "object";
-        case FieldType::Objects:
-            return "objects";
-    }
-    return "?";
+    // Indexed by FieldType, in its order.
+    static constexpr const char* kNames[] = {
+        "scalar",    "vec3",   "matrix", "track",   "matrix tracks", "value",
+        "values",    "keys",   "number", "integer", "numbers",       "integers",
+        "[x, y, z]", "choice", "string", "links",   "object",        "objects"};
+    static_assert(std::size(kNames) == size_t(FieldType::Objects) + 1);
+    return size_t(t) < std::size(kNames) ? kNames[size_t(t)] : "?";
 }
 
 namespace {

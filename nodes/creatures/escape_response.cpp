@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <random>
 
 namespace blobflow {
@@ -190,35 +191,17 @@ AnemonePose recovery(const PhaseSettings& p, double radial, const AnemoneSpecies
 }  // namespace
 
 const char* phaseName(Phase phase) {
-    switch (phase) {
-        case Phase::Rest:
-            return "rest";
-        case Phase::Latency:
-            return "latency";
-        case Phase::InitialResponse:
-            return "initial_response";
-        case Phase::Elongation:
-            return "elongation";
-        case Phase::Detachment:
-            return "detachment";
-        case Phase::Swimming:
-            return "swimming";
-        case Phase::Recovery:
-            return "recovery";
-    }
-    return "?";
+    // Indexed by Phase, in its order.
+    static constexpr const char* kNames[] = {
+        "rest", "latency", "initial_response", "elongation", "detachment", "swimming", "recovery"};
+    static_assert(std::size(kNames) == size_t(Phase::Recovery) + 1);
+    return size_t(phase) < std::size(kNames) ? kNames[size_t(phase)] : "?";
 }
 
 const char* activityName(Activity activity) {
-    switch (activity) {
-        case Activity::Attached:
-            return "attached";
-        case Activity::Swimming:
-            return "swimming";
-        case Activity::Inert:
-            return "inert";
-    }
-    return "?";
+    static constexpr const char* kNames[] = {"attached", "swimming", "inert"};  // by Activity
+    static_assert(std::size(kNames) == size_t(Activity::Inert) + 1);
+    return size_t(activity) < std::size(kNames) ? kNames[size_t(activity)] : "?";
 }
 
 std::vector<PhaseSettings> ResponseSettings::defaultPhases() {
