@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 namespace blobflow {
 
@@ -116,17 +117,11 @@ namespace {
 
 /// The row of the track kind table an operation is read from.
 TrackKind kindOf(CombineOp op) {
-    switch (op) {
-        case CombineOp::Add:
-            return TrackKind::Add;
-        case CombineOp::Subtract:
-            return TrackKind::Subtract;
-        case CombineOp::Multiply:
-            return TrackKind::Multiply;
-        case CombineOp::Divide:
-            break;
-    }
-    return TrackKind::Divide;
+    // Indexed by CombineOp, in its order.
+    static constexpr TrackKind kKinds[] = {TrackKind::Add, TrackKind::Subtract, TrackKind::Multiply,
+                                           TrackKind::Divide};
+    static_assert(std::size(kKinds) == size_t(CombineOp::Divide) + 1);
+    return kKinds[size_t(op)];
 }
 
 const char* opName(CombineOp op) { return trackKindName(kindOf(op)); }
@@ -193,7 +188,17 @@ TrackKind CombineTrack<R, A, B>::kind() const {
 
 // ---- matrices --------------------------------------------------------------------------------
 
-Mat4 TranslateTrack::at(double t) const { return glm::translate(Mat4(1.0), mBy->at(t)); }
+VectorMatrixTrack::VectorMatrixTrack(TrackKind kind, Vec3Track by)
+    : mKind(kind), mBy(std::move(by)) {
+    if (kind != TrackKind::Translate && kind != TrackKind::Scale)
+        throw ValueError("a vector's matrix track is a translation or a scale");
+}
+
+Mat4 VectorMatrixTrack::at(double t) const {
+    const Vec3 by = mBy->at(t);
+    return mKind == TrackKind::Translate ? glm::translate(Mat4(1.0), by)
+                                         : glm::scale(Mat4(1.0), by);
+}
 
 Mat4 RotateTrack::at(double t) const {
     const Vec3 axis = mAxis->at(t);
@@ -201,8 +206,6 @@ Mat4 RotateTrack::at(double t) const {
     if (!(len > 0.0)) throw ValueError("rotation axis is the zero vector");
     return glm::rotate(Mat4(1.0), glm::radians(mDegrees->at(t)), axis / len);
 }
-
-Mat4 ScaleTrack::at(double t) const { return glm::scale(Mat4(1.0), mBy->at(t)); }
 
 bool orientAlong(const Vec3& forward, const Vec3& up, int axis, Mat4& rotation) {
     const double fl = glm::length(forward);

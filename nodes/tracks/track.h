@@ -140,14 +140,16 @@ private:
     TrackPtr<B> mB;
 };
 
-/// Matrix tracks: translation by a vector track.
-class TranslateTrack final : public Track<Mat4> {
+/// Matrix tracks of one vector track: translation by it (Translate) or scale by it (Scale).
+class VectorMatrixTrack final : public Track<Mat4> {
 public:
-    explicit TranslateTrack(Vec3Track by) : mBy(std::move(by)) {}
+    /// @throw ValueError unless kind is TrackKind::Translate or TrackKind::Scale.
+    VectorMatrixTrack(TrackKind kind, Vec3Track by);
     Mat4 at(double t) const override;
-    TrackKind kind() const override { return TrackKind::Translate; }
+    TrackKind kind() const override { return mKind; }
 
 private:
+    TrackKind mKind;
     Vec3Track mBy;
 };
 
@@ -163,17 +165,6 @@ public:
 private:
     Vec3Track mAxis;
     ScalarTrack mDegrees;
-};
-
-/// Scale by a vector track.
-class ScaleTrack final : public Track<Mat4> {
-public:
-    explicit ScaleTrack(Vec3Track by) : mBy(std::move(by)) {}
-    Mat4 at(double t) const override;
-    TrackKind kind() const override { return TrackKind::Scale; }
-
-private:
-    Vec3Track mBy;
 };
 
 /// An object following a path: translation to path(t), rotated so that its local `forward` axis

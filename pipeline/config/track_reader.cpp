@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <type_traits>
 
 namespace blobflow {
@@ -27,15 +28,10 @@ constexpr TrackType typeOf() {
 }
 
 const char* typeName(TrackType t) {
-    switch (t) {
-        case TrackType::Scalar:
-            return "a scalar";
-        case TrackType::Vec3:
-            return "a vector";
-        case TrackType::Matrix:
-            return "a matrix";
-    }
-    return "?";
+    // Indexed by TrackType, in its order.
+    static constexpr const char* kNames[] = {"a scalar", "a vector", "a matrix"};
+    static_assert(std::size(kNames) == size_t(TrackType::Matrix) + 1);
+    return size_t(t) < std::size(kNames) ? kNames[size_t(t)] : "?";
 }
 
 std::optional<double> readNumber(const Json& v, const std::string& p, DiagnosticSink& sink) {
@@ -670,8 +666,7 @@ MatrixTrack TrackReader::readTranslateOrScale(FieldReader& r, TrackKind kind) {
     }
     const Vec3Track v3 = vec3(*by, r.pointerOf(tf::kBy));
     if (!v3) return nullptr;
-    if (kind == TrackKind::Translate) return std::make_shared<TranslateTrack>(v3);
-    return std::make_shared<ScaleTrack>(v3);
+    return std::make_shared<VectorMatrixTrack>(kind, v3);
 }
 
 MatrixTrack TrackReader::readRotate(FieldReader& r) {

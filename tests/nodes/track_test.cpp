@@ -290,14 +290,22 @@ TEST(Combine, AddThenSubtractGivesBackTheTrack) {
     }
 }
 
+TEST(VectorMatrix, IsATranslationOrAScaleOnly) {
+    const Vec3Track by = std::make_shared<ConstantTrack<Vec3>>(Vec3(1, 2, 3));
+    EXPECT_EQ(VectorMatrixTrack(TrackKind::Translate, by).kind(), TrackKind::Translate);
+    EXPECT_EQ(VectorMatrixTrack(TrackKind::Scale, by).kind(), TrackKind::Scale);
+    EXPECT_THROW(VectorMatrixTrack(TrackKind::Rotate, by), ValueError);
+}
+
 TEST(Combine, MatrixCompositionMatchesGlm) {
-    auto translate =
-        std::make_shared<TranslateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(1, 2, 3)));
+    auto translate = std::make_shared<VectorMatrixTrack>(
+        TrackKind::Translate, std::make_shared<ConstantTrack<Vec3>>(Vec3(1, 2, 3)));
     auto rotate =
         std::make_shared<RotateTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(0, 0, 2)),
                                       std::make_shared<KeyTrack<double>>(
                                           std::vector<std::pair<double, double>>{{0, 0}, {1, 90}}));
-    auto scale = std::make_shared<ScaleTrack>(std::make_shared<ConstantTrack<Vec3>>(Vec3(2, 1, 1)));
+    auto scale = std::make_shared<VectorMatrixTrack>(
+        TrackKind::Scale, std::make_shared<ConstantTrack<Vec3>>(Vec3(2, 1, 1)));
     auto tr =
         std::make_shared<CombineTrack<Mat4, Mat4, Mat4>>(CombineOp::Multiply, translate, rotate);
     const CombineTrack<Mat4, Mat4, Mat4> trs(CombineOp::Multiply, tr, scale);
