@@ -92,39 +92,34 @@ void NurbsCurve<T>::basis(size_t i, double u, std::vector<double>& N,
 }
 
 template <typename T>
-T NurbsCurve<T>::evaluate(double u) const {
+typename NurbsCurve<T>::Sums NurbsCurve<T>::sums(double u) const {
     u = std::clamp(u, uMin(), uMax());
     const size_t s = span(u);
     std::vector<double> N, dN;
     basis(s, u, N, dN);
-    T a = T(0.0);
-    double w = 0.0;
+    Sums out{T(0.0), T(0.0), 0.0, 0.0};
     for (int j = 0; j <= mDegree; ++j) {
         const size_t k = s - mDegree + j;
-        a = a + mPoints[k] * (N[j] * mWeights[k]);
-        w += N[j] * mWeights[k];
+        out.a = out.a + mPoints[k] * (N[j] * mWeights[k]);
+        out.da = out.da + mPoints[k] * (dN[j] * mWeights[k]);
+        out.w += N[j] * mWeights[k];
+        out.dw += dN[j] * mWeights[k];
     }
-    return a * (1.0 / w);
+    return out;
+}
+
+template <typename T>
+T NurbsCurve<T>::evaluate(double u) const {
+    const Sums m = sums(u);
+    return m.a * (1.0 / m.w);
 }
 
 template <typename T>
 T NurbsCurve<T>::derivative(double u) const {
-    u = std::clamp(u, uMin(), uMax());
-    const size_t s = span(u);
-    std::vector<double> N, dN;
-    basis(s, u, N, dN);
     // C = A / w, so C' = (A' - w' C) / w.
-    T a = T(0.0), da = T(0.0);
-    double w = 0.0, dw = 0.0;
-    for (int j = 0; j <= mDegree; ++j) {
-        const size_t k = s - mDegree + j;
-        a = a + mPoints[k] * (N[j] * mWeights[k]);
-        da = da + mPoints[k] * (dN[j] * mWeights[k]);
-        w += N[j] * mWeights[k];
-        dw += dN[j] * mWeights[k];
-    }
-    const T c = a * (1.0 / w);
-    return (da - c * dw) * (1.0 / w);
+    const Sums m = sums(u);
+    const T c = m.a * (1.0 / m.w);
+    return (m.da - c * m.dw) * (1.0 / m.w);
 }
 
 template <typename T>

@@ -41,6 +41,12 @@ private:
     size_t span(double u) const;
     /// Basis functions N_{span-p..span, p}(u) and their first derivatives.
     void basis(size_t span, double u, std::vector<double>& n, std::vector<double>& dn) const;
+    /// The weighted sums at u (clamped) that C and C' come from: C = a / w, C' = (da - C dw) / w.
+    struct Sums {
+        T a, da;
+        double w, dw;
+    };
+    Sums sums(double u) const;
 
     int mDegree;
     std::vector<T> mPoints;
