@@ -9,6 +9,33 @@
 
 namespace blobflow {
 
+namespace {
+
+/// Calls fn(name, member) for each per-vertex attribute of a Mesh besides its positions.
+template <typename Fn>
+void forEachVertexAttribute(Fn&& fn) {
+    fn("normals", &Mesh::normals);
+    fn("colors", &Mesh::colors);
+    fn("roughness", &Mesh::roughness);
+    fn("uvs", &Mesh::uvs);
+    fn("velocities", &Mesh::velocities);
+    fn("rest positions", &Mesh::rest);
+}
+
+/// Appends the given vertices of `mesh`, in that order, to `out`: their positions and each
+/// per-vertex attribute that `mesh` has.
+void appendVertices(const Mesh& mesh, const std::vector<int>& vertices, Mesh& out) {
+    auto append = [&](auto& to, const auto& from) {
+        if (from.empty()) return;
+        to.reserve(to.size() + vertices.size());
+        for (int v : vertices) to.push_back(from[v]);
+    };
+    append(out.positions, mesh.positions);
+    forEachVertexAttribute([&](const char*, auto member) { append(out.*member, mesh.*member); });
+}
+
+}  // namespace
+
 MeshBounds meshBounds(const Mesh& mesh) {
     MeshBounds b{glm::vec3(std::numeric_limits<float>::infinity()),
                  glm::vec3(-std::numeric_limits<float>::infinity())};
@@ -20,15 +47,11 @@ MeshBounds meshBounds(const Mesh& mesh) {
 }
 
 Mesh triangulated(const Mesh& mesh) {
-    Mesh out;
-    out.positions = mesh.positions;
-    out.normals = mesh.normals;
-    out.colors = mesh.colors;
-    out.uvs = mesh.uvs;
-    out.roughness = mesh.roughness;
-    out.velocities = mesh.velocities;
-    out.rest = mesh.rest;
-    out.groupNames = mesh.groupNames;
+    // The vertices and groups as they are; the faces made again below.
+    Mesh out = mesh;
+    out.faceVertexCounts.clear();
+    out.faceVertexIndices.clear();
+    out.faceGroups.clear();
     size_t offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
         const int n = mesh.faceVertexCounts[f];
@@ -58,18 +81,14 @@ Mesh groupSubmesh(const Mesh& mesh, int group) {
             for (int i = 0; i < n; ++i) newIndex[mesh.faceVertexIndices[offset + i]] = 0;
         offset += static_cast<size_t>(n);
     }
-    Mesh out;
+    std::vector<int> kept;
     for (size_t v = 0; v < newIndex.size(); ++v) {
         if (newIndex[v] < 0) continue;
-        newIndex[v] = static_cast<int>(out.positions.size());
-        out.positions.push_back(mesh.positions[v]);
-        if (!mesh.normals.empty()) out.normals.push_back(mesh.normals[v]);
-        if (!mesh.colors.empty()) out.colors.push_back(mesh.colors[v]);
-        if (!mesh.uvs.empty()) out.uvs.push_back(mesh.uvs[v]);
-        if (!mesh.roughness.empty()) out.roughness.push_back(mesh.roughness[v]);
-        if (!mesh.velocities.empty()) out.velocities.push_back(mesh.velocities[v]);
-        if (!mesh.rest.empty()) out.rest.push_back(mesh.rest[v]);
+        newIndex[v] = static_cast<int>(kept.size());
+        kept.push_back(static_cast<int>(v));
     }
+    Mesh out;
+    appendVertices(mesh, kept, out);
     offset = 0;
     for (size_t f = 0; f < mesh.faceVertexCounts.size(); ++f) {
         const int n = mesh.faceVertexCounts[f];
@@ -130,20 +149,8 @@ Mesh withSplitUvSeams(const Mesh& mesh) {
     out.faceVertexIndices = split.cornerIndices;
     out.faceGroups = mesh.faceGroups;
     out.groupNames = mesh.groupNames;
+    appendVertices(mesh, split.sourceVertex, out);
     out.uvs = split.uvs;
-    const size_t n = split.sourceVertex.size();
-    out.positions.reserve(n);
-    for (int v : split.sourceVertex) out.positions.push_back(mesh.positions[v]);
-    if (!mesh.normals.empty())
-        for (int v : split.sourceVertex) out.normals.push_back(mesh.normals[v]);
-    if (!mesh.colors.empty())
-        for (int v : split.sourceVertex) out.colors.push_back(mesh.colors[v]);
-    if (!mesh.roughness.empty())
-        for (int v : split.sourceVertex) out.roughness.push_back(mesh.roughness[v]);
-    if (!mesh.velocities.empty())
-        for (int v : split.sourceVertex) out.velocities.push_back(mesh.velocities[v]);
-    if (!mesh.rest.empty())
-        for (int v : split.sourceVertex) out.rest.push_back(mesh.rest[v]);
     return out;
 }
 
@@ -170,18 +177,12 @@ void computeVertexNormals(Mesh& mesh) {
 
 void validateMesh(const Mesh& mesh) {
     const size_t nv = mesh.positions.size();
-    if (!mesh.normals.empty() && mesh.normals.size() != nv)
-        throw std::invalid_argument("mesh: normals must be empty or one per position");
-    if (!mesh.colors.empty() && mesh.colors.size() != nv)
-        throw std::invalid_argument("mesh: colors must be empty or one per position");
-    if (!mesh.roughness.empty() && mesh.roughness.size() != nv)
-        throw std::invalid_argument("mesh: roughness must be empty or one per position");
-    if (!mesh.uvs.empty() && mesh.uvs.size() != nv)
-        throw std::invalid_argument("mesh: uvs must be empty or one per position");
-    if (!mesh.velocities.empty() && mesh.velocities.size() != nv)
-        throw std::invalid_argument("mesh: velocities must be empty or one per position");
-    if (!mesh.rest.empty() && mesh.rest.size() != nv)
-        throw std::invalid_argument("mesh: rest positions must be empty or one per position");
+    forEachVertexAttribute([&](const char* name, auto member) {
+        const auto& values = mesh.*member;
+        if (!values.empty() && values.size() != nv)
+            throw std::invalid_argument(std::string("mesh: ") + name +
+                                        " must be empty or one per position");
+    });
     size_t total = 0;
     for (int n : mesh.faceVertexCounts) {
         if (n < 3) throw std::invalid_argument("mesh: a face has fewer than 3 vertices");
