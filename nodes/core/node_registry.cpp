@@ -86,13 +86,18 @@ Field choice(std::string name, std::vector<std::string> choices, std::string doc
 
 }  // namespace param
 
-NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
-                          std::function<NodePtr(std::vector<NodePtr>)> make) {
+NodeType nodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren) {
     NodeType t;
     t.kind = kind;
     t.summary = std::move(summary);
     t.minChildren = minChildren;
     t.maxChildren = maxChildren;
+    return t;
+}
+
+NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
+                          std::function<NodePtr(std::vector<NodePtr>)> make) {
+    NodeType t = nodeType(kind, std::move(summary), minChildren, maxChildren);
     t.build = [make](const ParamValues&, std::vector<NodePtr> children) {
         return make(std::move(children));
     };

@@ -127,6 +127,10 @@ private:
     std::map<std::string, NodeType> mTypes;
 };
 
+/// A node type of `kind` that takes minChildren to maxChildren children (-1: any number), without
+/// parameters and factory yet: the caller adds them.
+NodeType nodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren);
+
 /// An operator type without parameters: `make` builds it from its posed children.
 NodeType operatorNodeType(NodeKind kind, std::string summary, int minChildren, int maxChildren,
                           std::function<NodePtr(std::vector<NodePtr>)> make);

@@ -343,32 +343,28 @@ Interval ControlledBlend::interval(const Box3& b) const {
 // ---- registration ----------------------------------------------------------------------------
 
 void registerBlendNodes(NodeRegistry& registry) {
-    NodeType t;
-    t.kind = NodeKind::SuperBlend;
-    t.summary =
-        "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
-        "the sum, large n tends to the union";
+    NodeType t =
+        nodeType(NodeKind::SuperBlend,
+                 "Ricci's super-elliptic blend: (sum of the children's fields^n)^(1/n); n = 1 is "
+                 "the sum, large n tends to the union",
+                 1, -1);
     const auto n = t.add<double>(kExponent);
-    t.minChildren = 1;
-    t.maxChildren = -1;
     t.build = [n](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         return std::make_shared<SuperBlend>(std::move(c), v[n]);
     };
     registry.add(std::move(t));
 
-    NodeType cb;
-    cb.kind = NodeKind::ControlledBlend;
-    cb.summary =
+    NodeType cb = nodeType(
+        NodeKind::ControlledBlend,
         "controlled blending (after Guy & Wyvill): the children are groups; linked groups blend "
-        "(sum), unlinked ones meet without blending and without a bulge where they touch";
+        "(sum), unlinked ones meet without blending and without a bulge where they touch",
+        1, -1);
     const auto links =
         cb.add<Links>(param::links("links",
                                    "the blend graph: pairs of children that blend, by "
                                    "index or by name, e.g. [[\"body\", \"arm\"], [0, 2]]; "
                                    "none: the union; no cycle (groups that all blend "
                                    "with one another are one `blend` child)"));
-    cb.minChildren = 1;
-    cb.maxChildren = -1;
     cb.build = [links](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         return std::make_shared<ControlledBlend>(std::move(c), v[links]);
     };

@@ -153,19 +153,17 @@ Interval BumpSpheres::interval(const Box3& box) const {
 Material BumpSpheres::material(const Vec3& p) const { return mChild->material(p); }
 
 void registerBumpNodes(NodeRegistry& registry) {
-    NodeType t;
-    t.kind = NodeKind::Bumps;
-    t.summary =
-        "bump detail of real geometry: a seeded distribution of small spheres tangent to "
-        "the child's surface (the starfish's skin)";
+    NodeType t =
+        nodeType(NodeKind::Bumps,
+                 "bump detail of real geometry: a seeded distribution of small spheres tangent to "
+                 "the child's surface (the starfish's skin)",
+                 1, 1);
     const auto seed = t.add<double>(kSeed);
     const auto count = t.add<double>(kCount);
     const auto radius = t.add<double>(kBumpRadius);
     const auto op = t.add<std::string>(param::choice(
         "op", {"union", "blend"},
         "how the spheres join the surface: union keeps them round, blend melts them in"));
-    t.minChildren = 1;
-    t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         BumpSettings s;
         s.seed = uint64_t(std::llround(v[seed]));

@@ -112,15 +112,13 @@ std::optional<Vec2> PreciseContact::uv(const Vec3& p) const {
 }
 
 void registerContactNodes(NodeRegistry& registry) {
-    NodeType t;
-    t.kind = NodeKind::Contact;
-    t.summary =
-        "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
-        "shared contact surface without overlap, with a bulge around the contact";
+    NodeType t =
+        nodeType(NodeKind::Contact,
+                 "precise contact (Gascuel): two interpenetrating children deformed to meet on a "
+                 "shared contact surface without overlap, with a bulge around the contact",
+                 2, 2);
     const auto bulge = t.add<double>(kBulge);
     const auto width = t.add<double>(kBulgeWidth);
-    t.minChildren = 2;
-    t.maxChildren = 2;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         return std::make_shared<PreciseContact>(c[0], c[1], ContactSettings{v[bulge], v[width]});
     };

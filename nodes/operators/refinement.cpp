@@ -133,17 +133,15 @@ NodePtr buildRefinementLevel(NodePtr global, std::vector<NodePtr> details, Refin
 
 void registerRefinementNodes(NodeRegistry& registry) {
     {
-        NodeType t;
-        t.kind = NodeKind::Refine;
-        t.summary =
-            "a refinement level: the first child is the global surface, the others are "
-            "details placed in its undeformed space; warps and transforms at the top of "
-            "the global surface carry the details rigidly (anchors follow the surface)";
+        NodeType t =
+            nodeType(NodeKind::Refine,
+                     "a refinement level: the first child is the global surface, the others are "
+                     "details placed in its undeformed space; warps and transforms at the top of "
+                     "the global surface carry the details rigidly (anchors follow the surface)",
+                     1, -1);
         const auto opParam = t.add<std::string>(
             param::choice("op", {"blend", "union", "intersection", "difference", "contact"},
                           "refinement operation joining the details to the global surface"));
-        t.minChildren = 1;
-        t.maxChildren = -1;
         t.build = [opParam](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
             const std::string& name = v[opParam];
             const RefinementOp op = name == "union"          ? RefinementOp::Union
@@ -158,16 +156,14 @@ void registerRefinementNodes(NodeRegistry& registry) {
         registry.add(std::move(t));
     }
     {
-        NodeType t;
-        t.kind = NodeKind::Anchor;
-        t.summary =
-            "marks where a detail is attached to its level's global surface (inside a "
-            "refine node); without one, a detail is anchored at its bounds' centre";
+        NodeType t =
+            nodeType(NodeKind::Anchor,
+                     "marks where a detail is attached to its level's global surface (inside a "
+                     "refine node); without one, a detail is anchored at its bounds' centre",
+                     1, 1);
         const auto point =
             t.add<Vec3>(param::vec3("point", true, Vec3(0.0), "m",
                                     "attachment point, in the global surface's undeformed space"));
-        t.minChildren = 1;
-        t.maxChildren = 1;
         t.build = [point](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
             return std::make_shared<AnchorNode>(c[0], v[point]);
         };

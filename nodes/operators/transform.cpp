@@ -90,9 +90,9 @@ Interval AffineTransform::interval(const Box3& b) const {
 }
 
 void registerTransformNodes(NodeRegistry& registry) {
-    NodeType t;
-    t.kind = NodeKind::Transform;
-    t.summary = "affine transform of its child: matrix * translate * rotate * scale";
+    NodeType t =
+        nodeType(NodeKind::Transform,
+                 "affine transform of its child: matrix * translate * rotate * scale", 1, 1);
     const auto translate =
         t.add<Vec3>(param::vec3("translate", false, Vec3(0.0), "m", "translation"));
     const auto axis = t.add<Vec3>(param::vec3("rotate_axis", false, Vec3(0.0, 1.0, 0.0), "",
@@ -105,8 +105,6 @@ void registerTransformNodes(NodeRegistry& registry) {
         t.add<Mat4>(param::matrix("matrix",
                                   "any invertible affine matrix, applied after the "
                                   "others (a matrix track: follow_path, compose, ...)"));
-    t.minChildren = 1;
-    t.maxChildren = 1;
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         return std::make_shared<AffineTransform>(
             c[0],

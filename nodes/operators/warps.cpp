@@ -52,6 +52,32 @@ constexpr double kDegrees = kPi / 180.0;
 int firstPerp(Axis a) { return (static_cast<int>(a) + 1) % 3; }
 int secondPerp(Axis a) { return (static_cast<int>(a) + 2) % 3; }
 
+/// The coordinate indices of a warp's frame: i and j across the axis (cyclic order), k along it.
+struct AxisIndices {
+    int i, j, k;
+};
+AxisIndices axisIndices(Axis a) { return {firstPerp(a), secondPerp(a), static_cast<int>(a)}; }
+
+/// x turned about the axis through c by the angle rate * (its axis coordinate from c), right-handed
+/// about +axis; the other way when `invert`.
+Vec3 twisted(const Vec3& x, const Vec3& c, Axis axis, double rate, bool invert) {
+    const auto [i, j, k] = axisIndices(axis);
+    const Vec3 d = x - c;
+    const double t = rate * d[k], cs = std::cos(t), sn = invert ? -std::sin(t) : std::sin(t);
+    Vec3 y = x;
+    y[i] = c[i] + cs * d[i] - sn * d[j];
+    y[j] = c[j] + sn * d[i] + cs * d[j];
+    return y;
+}
+
+/// x with its cross-section scaled about the axis through c along coordinate k: by s, or by 1/s
+/// when `invert` (divided, not multiplied by 1/s, for the same rounding as the forward map's).
+Vec3 scaledAcross(const Vec3& x, const Vec3& c, int k, double s, bool invert) {
+    Vec3 y = invert ? c + (x - c) / s : c + s * (x - c);
+    y[k] = x[k];
+    return y;
+}
+
 // Calls f(angle) for the ends of [a0, a1] and every multiple of pi/2 inside: the angles where
 // cos or sin of an angle in [a0, a1] takes its extreme values.
 template <class F>
@@ -127,27 +153,11 @@ Twist::Twist(NodePtr child, const TwistSettings& settings)
     : Warp(std::move(child)), mSettings(settings), mRate(settings.rateDegreesPerMetre * kDegrees) {}
 
 Vec3 Twist::forward(const Vec3& q) const {
-    if (mRate == 0.0) return q;
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
-    const Vec3 d = q - mSettings.center;
-    const double t = mRate * d[k], c = std::cos(t), s = std::sin(t);
-    Vec3 p = q;
-    p[i] = mSettings.center[i] + c * d[i] - s * d[j];
-    p[j] = mSettings.center[j] + s * d[i] + c * d[j];
-    return p;
+    return mRate == 0.0 ? q : twisted(q, mSettings.center, mSettings.axis, mRate, false);
 }
 
 Vec3 Twist::inverse(const Vec3& p) const {
-    if (mRate == 0.0) return p;
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
-    const Vec3 d = p - mSettings.center;
-    const double t = mRate * d[k], c = std::cos(t), s = std::sin(t);
-    Vec3 q = p;
-    q[i] = mSettings.center[i] + c * d[i] + s * d[j];
-    q[j] = mSettings.center[j] - s * d[i] + c * d[j];
-    return q;
+    return mRate == 0.0 ? p : twisted(p, mSettings.center, mSettings.axis, mRate, true);
 }
 
 double Twist::value(const Vec3& p) const { return mChild->value(inverse(p)); }
@@ -155,8 +165,7 @@ double Twist::value(const Vec3& p) const { return mChild->value(inverse(p)); }
 Vec3 Twist::gradient(const Vec3& p) const {
     // q_i = c x + s y, q_j = -s x + c y with angle t = rate u: d q_i / du = rate q_j and
     // d q_j / du = -rate q_i (q relative to the centre). Chain rule: J^T g.
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
+    const auto [i, j, k] = axisIndices(mSettings.axis);
     const Vec3 q = inverse(p);
     const Vec3 g = mChild->gradient(q);
     const double t = mRate * (p[k] - mSettings.center[k]), c = std::cos(t), s = std::sin(t);
@@ -170,8 +179,7 @@ Vec3 Twist::gradient(const Vec3& p) const {
 
 Box3 Twist::twistBox(const Box3& b, double rate) const {
     if (b.empty()) return b;
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
+    const auto [i, j, k] = axisIndices(mSettings.axis);
     const Vec3& c = mSettings.center;
     const double t0 = rate * (b.lo[k] - c[k]), t1 = rate * (b.hi[k] - c[k]);
     const Rect swept = sweptRect({b.lo[i] - c[i], b.hi[i] - c[i], b.lo[j] - c[j], b.hi[j] - c[j]},
@@ -214,28 +222,19 @@ double Taper::scaleAt(double u) const {
 
 Vec3 Taper::forward(const Vec3& q) const {
     const int k = static_cast<int>(mSettings.axis);
-    const Vec3& c = mSettings.center;
-    const double s = scaleAt(q[k] - c[k]);
-    Vec3 p = c + s * (q - c);
-    p[k] = q[k];
-    return p;
+    return scaledAcross(q, mSettings.center, k, scaleAt(q[k] - mSettings.center[k]), false);
 }
 
 Vec3 Taper::inverse(const Vec3& p) const {
     const int k = static_cast<int>(mSettings.axis);
-    const Vec3& c = mSettings.center;
-    const double s = scaleAt(p[k] - c[k]);
-    Vec3 q = c + (p - c) / s;
-    q[k] = p[k];
-    return q;
+    return scaledAcross(p, mSettings.center, k, scaleAt(p[k] - mSettings.center[k]), true);
 }
 
 double Taper::value(const Vec3& p) const { return mChild->value(inverse(p)); }
 
 Vec3 Taper::gradient(const Vec3& p) const {
     // q_i = x_i / s(u): d q_i / d x_i = 1 / s, d q_i / du = -q_i s'(u) / s.
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
+    const auto [i, j, k] = axisIndices(mSettings.axis);
     const TaperSettings& t = mSettings;
     const double u = p[k] - t.center[k];
     const double s = scaleAt(u);
@@ -253,8 +252,7 @@ Vec3 Taper::gradient(const Vec3& p) const {
 
 Box3 Taper::scaledBox(const Box3& b, bool invert) const {
     if (b.empty()) return b;
-    const int i = firstPerp(mSettings.axis), j = secondPerp(mSettings.axis),
-              k = static_cast<int>(mSettings.axis);
+    const auto [i, j, k] = axisIndices(mSettings.axis);
     const Vec3& c = mSettings.center;
     // s(u) is monotone on the axis range of b, so its range there is spanned by the ends.
     const double sa = scaleAt(b.lo[k] - c[k]), sb = scaleAt(b.hi[k] - c[k]);
@@ -465,8 +463,7 @@ Box3 Bend::bounds() const {
     // box's perpendicular sides, which is a rotated rectangle in (v, w) unless the direction
     // lies along a coordinate axis. Every part of W is, for a fixed angle, affine in (v, w), so
     // the image's box is spanned by the cross-section's vertices at the critical angles: exact.
-    const int k = static_cast<int>(mSettings.axis), i = firstPerp(mSettings.axis),
-              j = secondPerp(mSettings.axis);
+    const auto [i, j, k] = axisIndices(mSettings.axis);
     const double uLo = cb.lo[k] - mSettings.center[k], uHi = cb.hi[k] - mSettings.center[k];
     std::vector<std::pair<double, double>> section;  // (v, w) vertices, in order around
     for (int c : {0, 1, 3, 2}) {
@@ -753,98 +750,94 @@ Interval Bend::interval(const Box3& b) const {
 
 namespace {
 
-Field axisParam(const char* doc) { return param::choice("axis", {"y", "x", "z"}, doc); }
+/// A parameter of a warp's node type and the member of the warp's settings S it sets.
+template <typename S>
+struct WarpParam {
+    WarpParam(Field f, double S::*m) : field(std::move(f)), scalar(m) {}
+    WarpParam(Field f, Vec3 S::*m) : field(std::move(f)), vector(m) {}
+    Field field;
+    double S::*scalar = nullptr;  ///< set for a scalar parameter
+    Vec3 S::*vector = nullptr;    ///< set for a vector parameter
+};
 
-Field centerParam(const char* doc) { return param::vec3("center", false, Vec3(0.0), "m", doc); }
-
-NodeType twistType() {
-    NodeType t;
-    t.kind = NodeKind::Twist;
-    t.summary =
-        "Barr's twist of its child about an axis: each cross-section rotated by "
-        "rate * (distance along the axis from center)";
-    const auto axis = t.add<std::string>(axisParam("axis twisted about (default y)"));
-    const auto center =
-        t.add<Vec3>(centerParam("a point of the twist axis; the angle is 0 at its level"));
-    const auto rate =
-        t.add<double>(param::scalar("rate", 0.0, {}, "deg/m",
-                                    "twist rate along the axis, right-handed about +axis; any "
-                                    "sign, 0 is the identity"));
-    t.minChildren = 1;
-    t.maxChildren = 1;
+/// The node type of the warp W with settings S and one child: the parameters "axis" and "center"
+/// (documented by axisDoc and centerDoc) first, then `params` in their order.
+template <typename W, typename S>
+NodeType warpType(NodeKind kind, std::string summary, const char* axisDoc, const char* centerDoc,
+                  const std::vector<WarpParam<S>>& params) {
+    NodeType t = nodeType(kind, std::move(summary), 1, 1);
+    const auto axis = t.add<std::string>(param::choice("axis", {"y", "x", "z"}, axisDoc));
+    const auto center = t.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", centerDoc));
+    for (const WarpParam<S>& p : params) {
+        if (p.scalar)
+            t.add<double>(p.field);
+        else
+            t.add<Vec3>(p.field);
+    }
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        return std::make_shared<Twist>(c[0],
-                                       TwistSettings{axisFromName(v[axis]), v[center], v[rate]});
+        S s;
+        s.axis = axisFromName(v[axis]);
+        s.center = v[center];
+        for (const WarpParam<S>& p : params) {
+            if (p.scalar)
+                s.*p.scalar = v[ScalarParam{p.field.name}];
+            else
+                s.*p.vector = v[Vec3Param{p.field.name}];
+        }
+        return std::make_shared<W>(c[0], s);
     };
     return t;
+}
+
+NodeType twistType() {
+    return warpType<Twist, TwistSettings>(
+        NodeKind::Twist,
+        "Barr's twist of its child about an axis: each cross-section rotated by "
+        "rate * (distance along the axis from center)",
+        "axis twisted about (default y)", "a point of the twist axis; the angle is 0 at its level",
+        {{param::scalar("rate", 0.0, {}, "deg/m",
+                        "twist rate along the axis, right-handed about +axis; any sign, 0 is the "
+                        "identity"),
+          &TwistSettings::rateDegreesPerMetre}});
 }
 
 NodeType taperType() {
-    NodeType t;
-    t.kind = NodeKind::Taper;
-    t.summary =
+    return warpType<Taper, TaperSettings>(
+        NodeKind::Taper,
         "Barr's taper of its child along an axis: the cross-section scaled by a factor "
-        "going linearly from scale_start at start to scale_end at end, constant beyond";
-    const auto axis = t.add<std::string>(axisParam("axis tapered along (default y)"));
-    const auto center =
-        t.add<Vec3>(centerParam("a point of the taper axis; cross-sections scale about it"));
-    const auto start = t.add<double>(param::scalar(
-        "start", 0.0, {}, "m", "axis coordinate, from center, where scale_start applies"));
-    const auto end = t.add<double>(param::scalar(
-        "end", 1.0, {}, "m", "axis coordinate, from center, where scale_end applies; > start"));
-    const auto scaleStart = t.add<double>(kScaleStart);
-    const auto scaleEnd = t.add<double>(kScaleEnd);
-    t.minChildren = 1;
-    t.maxChildren = 1;
-    t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        TaperSettings s;
-        s.axis = axisFromName(v[axis]);
-        s.center = v[center];
-        s.start = v[start];
-        s.end = v[end];
-        s.scaleStart = v[scaleStart];
-        s.scaleEnd = v[scaleEnd];
-        return std::make_shared<Taper>(c[0], s);
-    };
-    return t;
+        "going linearly from scale_start at start to scale_end at end, constant beyond",
+        "axis tapered along (default y)",
+        "a point of the taper axis; cross-sections scale about it",
+        {{param::scalar("start", 0.0, {}, "m",
+                        "axis coordinate, from center, where scale_start applies"),
+          &TaperSettings::start},
+         {param::scalar("end", 1.0, {}, "m",
+                        "axis coordinate, from center, where scale_end applies; > start"),
+          &TaperSettings::end},
+         {kScaleStart, &TaperSettings::scaleStart},
+         {kScaleEnd, &TaperSettings::scaleEnd}});
 }
 
 NodeType bendType() {
-    NodeType t;
-    t.kind = NodeKind::Bend;
-    t.summary =
+    return warpType<Bend, BendSettings>(
+        NodeKind::Bend,
         "Barr's bend of its child: the axis becomes an arc of the given curvature over "
-        "[start, end], arc length kept, and continues straight beyond";
-    const auto axis = t.add<std::string>(axisParam("axis bent (default y)"));
-    const auto center =
-        t.add<Vec3>(centerParam("a point of the bent axis; the bend angle is 0 at its level"));
-    const auto direction =
-        t.add<Vec3>(param::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
-                                "side the axis bends toward; only its part across the axis "
-                                "counts, which must not be 0"));
-    const auto curvature =
-        t.add<double>(param::scalar("curvature", 0.0, {}, "1/m",
-                                    "k: the bent axis is an arc of radius 1/|k|; k < 0 bends "
-                                    "away from direction; 0 is the identity"));
-    const auto start = t.add<double>(
-        param::scalar("start", 0.0, {}, "m", "bending region start along the axis, from center"));
-    const auto end =
-        t.add<double>(param::scalar("end", 1.0, {}, "m",
-                                    "bending region end along the axis, from center; >= start; "
-                                    "|curvature| (end - start) at most 2 pi"));
-    t.minChildren = 1;
-    t.maxChildren = 1;
-    t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
-        BendSettings s;
-        s.axis = axisFromName(v[axis]);
-        s.center = v[center];
-        s.direction = v[direction];
-        s.curvature = v[curvature];
-        s.start = v[start];
-        s.end = v[end];
-        return std::make_shared<Bend>(c[0], s);
-    };
-    return t;
+        "[start, end], arc length kept, and continues straight beyond",
+        "axis bent (default y)", "a point of the bent axis; the bend angle is 0 at its level",
+        {{param::vec3("direction", false, Vec3(1.0, 0.0, 0.0), "",
+                      "side the axis bends toward; only its part across the axis counts, which "
+                      "must not be 0"),
+          &BendSettings::direction},
+         {param::scalar("curvature", 0.0, {}, "1/m",
+                        "k: the bent axis is an arc of radius 1/|k|; k < 0 bends away from "
+                        "direction; 0 is the identity"),
+          &BendSettings::curvature},
+         {param::scalar("start", 0.0, {}, "m", "bending region start along the axis, from center"),
+          &BendSettings::start},
+         {param::scalar("end", 1.0, {}, "m",
+                        "bending region end along the axis, from center; >= start; "
+                        "|curvature| (end - start) at most 2 pi"),
+          &BendSettings::end}});
 }
 
 }  // namespace

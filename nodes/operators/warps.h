@@ -55,6 +55,18 @@ protected:
     std::optional<Material> mUniform;  ///< the child's uniformMaterial(), from the constructor
 };
 
+/// The overrides every warp declares (its field, bounds, interval and maps) and its row of the
+/// kind table (kinds.h): one macro, so that the classes do not repeat them; each class writes the
+/// bodies.
+#define BLOBFLOW_WARP(Id)                                   \
+    double value(const Vec3& p) const override;             \
+    Vec3 gradient(const Vec3& p) const override;            \
+    Box3 bounds() const override;                           \
+    Interval interval(const Box3& b) const override;        \
+    NodeKind kind() const override { return NodeKind::Id; } \
+    Vec3 forward(const Vec3& q) const override;             \
+    Vec3 inverse(const Vec3& p) const override;
+
 /// Settings of a twist.
 struct TwistSettings {
     Axis axis = Axis::Y;  ///< the axis twisted about
@@ -68,13 +80,7 @@ class Twist final : public Warp {
 public:
     Twist(NodePtr child, const TwistSettings& settings);
 
-    double value(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    NodeKind kind() const override { return NodeKind::Twist; }
-    Vec3 forward(const Vec3& q) const override;
-    Vec3 inverse(const Vec3& p) const override;
+    BLOBFLOW_WARP(Twist)
 
 private:
     /// Box around the image of b under a twist of the given rate (radians per metre).
@@ -102,13 +108,7 @@ public:
     /// @throw ValueError unless end > start and both scales are > 0.
     Taper(NodePtr child, const TaperSettings& settings);
 
-    double value(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    NodeKind kind() const override { return NodeKind::Taper; }
-    Vec3 forward(const Vec3& q) const override;
-    Vec3 inverse(const Vec3& p) const override;
+    BLOBFLOW_WARP(Taper)
 
     /// The scale factor s(u) at axis coordinate u (metres from center).
     double scaleAt(double u) const;
@@ -149,14 +149,8 @@ public:
     /// one turn.
     Bend(NodePtr child, const BendSettings& settings);
 
-    double value(const Vec3& p) const override;
+    BLOBFLOW_WARP(Bend)
     double boundedValue(const Vec3& p) const override;
-    Vec3 gradient(const Vec3& p) const override;
-    Box3 bounds() const override;
-    Interval interval(const Box3& b) const override;
-    NodeKind kind() const override { return NodeKind::Bend; }
-    Vec3 forward(const Vec3& q) const override;
-    Vec3 inverse(const Vec3& p) const override;
 
 private:
     struct Frame3 {
