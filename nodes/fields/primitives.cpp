@@ -18,6 +18,14 @@ namespace blobflow {
 
 namespace {
 
+/// The coordinate axis (unit) least aligned with `axis`: x, y or z, the first on a tie.
+Vec3 leastAlignedAxis(const Vec3& axis) {
+    const Vec3 n = glm::abs(axis);
+    return (n.x <= n.y && n.x <= n.z) ? Vec3(1, 0, 0)
+           : (n.y <= n.z)             ? Vec3(0, 1, 0)
+                                      : Vec3(0, 0, 1);
+}
+
 // ---- the radii, declared once --------------------------------------------------------------
 // The registry lists them, and the constructors check against them, since the creatures build
 // primitives from C++.
@@ -336,32 +344,37 @@ Interval TaperedSegmentPrimitive::interval(const Box3& b) const {
 
 // ---- circle -----------------------------------------------------------------------------------
 
+PlanarPrimitive::PlanarPrimitive(const Vec3& center, const Vec3& axis, double radius,
+                                 const Field& radiusField, FieldKernel kernel, const char* type)
+    : SkeletalPrimitive(kernel, type),
+      mCenter(center),
+      mAxis(unitAxis(axis, type, "axis")),
+      mRadius(radius) {
+    requireFinite(center, type, "center");
+    requireInRange(radiusField, radius, type);
+}
+
+Vec3 PlanarPrimitive::radialPart(const Vec3& p) const {
+    const Vec3 v = p - mCenter;
+    return v - glm::dot(v, mAxis) * mAxis;
+}
+
 CirclePrimitive::CirclePrimitive(const Vec3& center, const Vec3& axis, double circleRadius,
                                  FieldKernel kernel)
-    : SkeletalPrimitive(kernel, "circle"),
-      mCenter(center),
-      mAxis(unitAxis(axis, "circle", "axis")),
-      mCircleRadius(circleRadius) {
-    requireFinite(center, "circle", "center");
-    requireInRange(kCircleRadius, circleRadius, "circle");
+    : PlanarPrimitive(center, axis, circleRadius, kCircleRadius, kernel, "circle") {
     // Any unit vector normal to the axis: cross with the coordinate axis least aligned to it.
-    const Vec3 n = glm::abs(mAxis);
-    const Vec3 other = (n.x <= n.y && n.x <= n.z) ? Vec3(1, 0, 0)
-                       : (n.y <= n.z)             ? Vec3(0, 1, 0)
-                                                  : Vec3(0, 0, 1);
-    mPerp = glm::normalize(glm::cross(mAxis, other));
+    mPerp = glm::normalize(glm::cross(mAxis, leastAlignedAxis(mAxis)));
 }
 
 Vec3 CirclePrimitive::closestPoint(const Vec3& p) const {
-    const Vec3 v = p - mCenter;
-    const Vec3 w = v - glm::dot(v, mAxis) * mAxis;  // radial part
+    const Vec3 w = radialPart(p);
     const double wl = glm::length(w);
     // On the axis every point of the circle is equally close.
-    return mCenter + mCircleRadius * (wl > 0.0 ? w / wl : mPerp);
+    return mCenter + mRadius * (wl > 0.0 ? w / wl : mPerp);
 }
 
 Box3 CirclePrimitive::skeletonBounds() const {
-    const Vec3 e = discExtent(mAxis, mCircleRadius);
+    const Vec3 e = discExtent(mAxis, mRadius);
     return {mCenter - e, mCenter + e};
 }
 
@@ -372,8 +385,8 @@ Interval CirclePrimitive::distanceRange(const Box3& b) const {
     const double wMin = lineBoxDistance(mCenter, mAxis, b);
     const double wMax =
         maxOverCorners(b, [&](const Vec3& c) { return lineDistance(c, mCenter, mAxis); });
-    const double gapLo = std::max({0.0, wMin - mCircleRadius, mCircleRadius - wMax});
-    const double gapHi = std::max(std::abs(wMin - mCircleRadius), std::abs(wMax - mCircleRadius));
+    const double gapLo = std::max({0.0, wMin - mRadius, mRadius - wMax});
+    const double gapHi = std::max(std::abs(wMin - mRadius), std::abs(wMax - mRadius));
     const Interval d{std::hypot(h.lo, gapLo), std::hypot(h.hi, gapHi)};
     return withCentreBound(d, distance(b.center()), b);
 }
@@ -382,30 +395,23 @@ Interval CirclePrimitive::distanceRange(const Box3& b) const {
 
 DiscPrimitive::DiscPrimitive(const Vec3& center, const Vec3& axis, double discRadius,
                              FieldKernel kernel)
-    : SkeletalPrimitive(kernel, "disc"),
-      mCenter(center),
-      mAxis(unitAxis(axis, "disc", "axis")),
-      mDiscRadius(discRadius) {
-    requireFinite(center, "disc", "center");
-    requireInRange(kDiscRadius, discRadius, "disc");
-}
+    : PlanarPrimitive(center, axis, discRadius, kDiscRadius, kernel, "disc") {}
 
 Vec3 DiscPrimitive::closestPoint(const Vec3& p) const {
-    const Vec3 v = p - mCenter;
-    const Vec3 w = v - glm::dot(v, mAxis) * mAxis;
+    const Vec3 w = radialPart(p);
     const double wl = glm::length(w);
-    return mCenter + (wl <= mDiscRadius ? w : (mDiscRadius / wl) * w);
+    return mCenter + (wl <= mRadius ? w : (mRadius / wl) * w);
 }
 
 Box3 DiscPrimitive::skeletonBounds() const {
-    const Vec3 e = discExtent(mAxis, mDiscRadius);
+    const Vec3 e = discExtent(mAxis, mRadius);
     return {mCenter - e, mCenter + e};
 }
 
 Interval DiscPrimitive::distanceRange(const Box3& b) const {
     // d^2 = h^2 + max(0, w - rd)^2: bound both terms from below; convex, so the max is at a corner.
     const Interval h = absRange(projectBox(b, mCenter, mAxis));
-    const double wGap = std::max(0.0, lineBoxDistance(mCenter, mAxis, b) - mDiscRadius);
+    const double wGap = std::max(0.0, lineBoxDistance(mCenter, mAxis, b) - mRadius);
     const Interval d{std::hypot(h.lo, wGap),
                      maxOverCorners(b, [&](const Vec3& c) { return distance(c); })};
     return withCentreBound(d, distance(b.center()), b);
@@ -427,35 +433,44 @@ double cylinderBoxLowerBound(const Vec3& a, const Vec3& axis, double length, dou
 
 }  // namespace
 
-CylinderPrimitive::CylinderPrimitive(const Vec3& a, const Vec3& b, double cylinderRadius,
-                                     FieldKernel kernel)
-    : SkeletalPrimitive(kernel, "cylinder"),
-      mA(a),
-      mB(b),
-      mAxis(unitAxis(b - a, "cylinder", "b - a (the axis)")),
-      mLength(glm::length(b - a)),
-      mCylinderRadius(cylinderRadius) {
-    requireInRange(kCylinderRadius, cylinderRadius, "cylinder");
+AxialPrimitive::AxialPrimitive(const Vec3& start, const Vec3& end, double radius,
+                               const Field& radiusField, FieldKernel kernel, const char* type,
+                               const char* axisName)
+    : SkeletalPrimitive(kernel, type),
+      mStart(start),
+      mEnd(end),
+      mAxis(unitAxis(end - start, type, axisName)),
+      mLength(glm::length(end - start)),
+      mRadius(radius) {
+    requireInRange(radiusField, radius, type);
 }
 
-Vec3 CylinderPrimitive::closestPoint(const Vec3& p) const {
-    const Vec3 v = p - mA;
+AxialPrimitive::AxialParts AxialPrimitive::axialParts(const Vec3& p) const {
+    const Vec3 v = p - mStart;
     const double h = glm::dot(v, mAxis);
-    const Vec3 w = v - h * mAxis;
+    return {h, v - h * mAxis};
+}
+
+CylinderPrimitive::CylinderPrimitive(const Vec3& a, const Vec3& b, double cylinderRadius,
+                                     FieldKernel kernel)
+    : AxialPrimitive(a, b, cylinderRadius, kCylinderRadius, kernel, "cylinder",
+                     "b - a (the axis)") {}
+
+Vec3 CylinderPrimitive::closestPoint(const Vec3& p) const {
+    const auto [h, w] = axialParts(p);
     const double wl = glm::length(w);
-    return mA + std::clamp(h, 0.0, mLength) * mAxis +
-           (wl <= mCylinderRadius ? w : (mCylinderRadius / wl) * w);
+    return mStart + std::clamp(h, 0.0, mLength) * mAxis + (wl <= mRadius ? w : (mRadius / wl) * w);
 }
 
 Box3 CylinderPrimitive::skeletonBounds() const {
-    const Vec3 e = discExtent(mAxis, mCylinderRadius);
-    Box3 b{mA - e, mA + e};
-    b.extend(Box3{mB - e, mB + e});
+    const Vec3 e = discExtent(mAxis, mRadius);
+    Box3 b{mStart - e, mStart + e};
+    b.extend(Box3{mEnd - e, mEnd + e});
     return b;
 }
 
 Interval CylinderPrimitive::distanceRange(const Box3& b) const {
-    const Interval d{cylinderBoxLowerBound(mA, mAxis, mLength, mCylinderRadius, b),
+    const Interval d{cylinderBoxLowerBound(mStart, mAxis, mLength, mRadius, b),
                      maxOverCorners(b, [&](const Vec3& c) { return distance(c); })};
     return withCentreBound(d, distance(b.center()), b);
 }
@@ -464,23 +479,17 @@ Interval CylinderPrimitive::distanceRange(const Box3& b) const {
 
 ConePrimitive::ConePrimitive(const Vec3& apex, const Vec3& base, double baseRadius,
                              FieldKernel kernel)
-    : SkeletalPrimitive(kernel, "cone"),
-      mApex(apex),
-      mBase(base),
-      mAxis(unitAxis(base - apex, "cone", "base - apex (the axis)")),
-      mLength(glm::length(base - apex)),
-      mBaseRadius(baseRadius) {
-    requireInRange(kBaseRadius, baseRadius, "cone");
-}
+    : AxialPrimitive(apex, base, baseRadius, kBaseRadius, kernel, "cone",
+                     "base - apex (the axis)") {}
 
 Vec3 ConePrimitive::closestPoint(const Vec3& p) const {
     // In the half-plane through the axis, (h, r) with h from the apex along the axis and r >= 0
     // the distance to it, the cone is the triangle (0, 0), (L, 0), (L, rb).
-    const Vec3 v = p - mApex;
-    const double h = glm::dot(v, mAxis);
-    const Vec3 w = v - h * mAxis;
+    const AxialParts parts = axialParts(p);
+    const double h = parts.h;  // (a plain variable: the lambdas below capture it)
+    const Vec3& w = parts.w;
     const double r = glm::length(w);
-    if (h >= 0.0 && h <= mLength && r * mLength <= mBaseRadius * h) return p;  // inside
+    if (h >= 0.0 && h <= mLength && r * mLength <= mRadius * h) return p;  // inside
     // Outside (with r >= 0): the nearest point is on the slant edge or on the base edge.
     auto nearestOnEdge = [&](double h0, double r0, double h1, double r1) {
         const double dh = h1 - h0, dr = r1 - r0;
@@ -488,26 +497,26 @@ Vec3 ConePrimitive::closestPoint(const Vec3& p) const {
             std::clamp(((h - h0) * dh + (r - r0) * dr) / (dh * dh + dr * dr), 0.0, 1.0);
         return std::array<double, 2>{h0 + t * dh, r0 + t * dr};
     };
-    const auto slant = nearestOnEdge(0.0, 0.0, mLength, mBaseRadius);
-    const auto base = nearestOnEdge(mLength, 0.0, mLength, mBaseRadius);
+    const auto slant = nearestOnEdge(0.0, 0.0, mLength, mRadius);
+    const auto base = nearestOnEdge(mLength, 0.0, mLength, mRadius);
     auto dist2 = [&](const std::array<double, 2>& q) {
         return (q[0] - h) * (q[0] - h) + (q[1] - r) * (q[1] - r);
     };
     const auto q = dist2(slant) <= dist2(base) ? slant : base;
     // r == 0 only on the axis, where the nearest point is on the axis too (q[1] == 0).
-    return mApex + q[0] * mAxis + (r > 0.0 ? (q[1] / r) * w : Vec3(0.0));
+    return mStart + q[0] * mAxis + (r > 0.0 ? (q[1] / r) * w : Vec3(0.0));
 }
 
 Box3 ConePrimitive::skeletonBounds() const {
-    const Vec3 e = discExtent(mAxis, mBaseRadius);
-    Box3 b{mBase - e, mBase + e};
-    b.extend(mApex);
+    const Vec3 e = discExtent(mAxis, mRadius);
+    Box3 b{mEnd - e, mEnd + e};
+    b.extend(mStart);
     return b;
 }
 
 Interval ConePrimitive::distanceRange(const Box3& b) const {
     // The cone lies inside the cylinder of its base: that cylinder's distance is a lower bound.
-    const Interval d{cylinderBoxLowerBound(mApex, mAxis, mLength, mBaseRadius, b),
+    const Interval d{cylinderBoxLowerBound(mStart, mAxis, mLength, mRadius, b),
                      maxOverCorners(b, [&](const Vec3& c) { return distance(c); })};
     return withCentreBound(d, distance(b.center()), b);
 }
@@ -515,10 +524,7 @@ Interval ConePrimitive::distanceRange(const Box3& b) const {
 // ---- texture coordinates ----------------------------------------------------------------------
 
 Vec3 referenceDirection(const Vec3& axis) {
-    const Vec3 n = glm::abs(axis);
-    const Vec3 other = (n.x <= n.y && n.x <= n.z) ? Vec3(1, 0, 0)
-                       : (n.y <= n.z)             ? Vec3(0, 1, 0)
-                                                  : Vec3(0, 0, 1);
+    const Vec3 other = leastAlignedAxis(axis);
     return glm::normalize(other - glm::dot(other, axis) * axis);
 }
 
@@ -575,22 +581,21 @@ std::optional<Vec2> TaperedSegmentPrimitive::uv(const Vec3& p) const {
 std::optional<Vec2> CirclePrimitive::uv(const Vec3& p) const {
     const Vec3 v = p - mCenter;
     const double h = glm::dot(v, mAxis);
-    const double radial = glm::length(v - h * mAxis) - mCircleRadius;
+    const double radial = glm::length(v - h * mAxis) - mRadius;
     return Vec2(turnsAbout(v, mAxis), turns(std::atan2(h, radial)));
 }
 
 std::optional<Vec2> DiscPrimitive::uv(const Vec3& p) const {
-    const Vec3 v = p - mCenter;
-    const double radial = glm::length(v - glm::dot(v, mAxis) * mAxis);
-    return Vec2(std::clamp(radial / mDiscRadius, 0.0, 1.0), turnsAbout(v, mAxis));
+    const double radial = glm::length(radialPart(p));
+    return Vec2(std::clamp(radial / mRadius, 0.0, 1.0), turnsAbout(p - mCenter, mAxis));
 }
 
 std::optional<Vec2> CylinderPrimitive::uv(const Vec3& p) const {
-    return axialUv(p, mA, mAxis, mLength);
+    return axialUv(p, mStart, mAxis, mLength);
 }
 
 std::optional<Vec2> ConePrimitive::uv(const Vec3& p) const {
-    return axialUv(p, mApex, mAxis, mLength);
+    return axialUv(p, mStart, mAxis, mLength);
 }
 
 // ---- registry ---------------------------------------------------------------------------------
@@ -631,10 +636,7 @@ Field axisParam(const char* doc) {
 }
 
 NodeType primitiveType(NodeKind kind, const char* summary) {
-    NodeType t;
-    t.kind = kind;
-    t.summary = summary;
-    return t;
+    return nodeType(kind, summary, 0, 0);  // a primitive has no children
 }
 
 /// The factory of a primitive: `make` builds it from its parameter values (no children).
@@ -689,61 +691,49 @@ NodeType taperedSegmentType() {
     return tapered;
 }
 
-NodeType circleType() {
-    NodeType circle =
-        primitiveType(NodeKind::Circle, "circle skeleton: a torus (oral and pedal disc rims)");
-    const auto center =
-        circle.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the circle"));
-    const auto axis =
-        circle.add<Vec3>(axisParam("normal of the circle's plane, any non-zero length"));
-    const auto radius = circle.add<double>(kCircleRadius);
-    const KernelParams kernel(circle);
-    setBuild(circle, [=](const ParamValues& v) {
-        return std::make_shared<CirclePrimitive>(v[center], v[axis], v[radius], kernel.of(v));
+/// The node type of a primitive P made of two vectors and a length, P(first, second, length,
+/// kernel): those three parameters in that order, then the kernel's.
+template <class P>
+NodeType twoVectorsAndLengthType(NodeKind kind, const char* summary, Field first, Field second,
+                                 const Field& length) {
+    NodeType t = primitiveType(kind, summary);
+    const auto a = t.add<Vec3>(std::move(first));
+    const auto b = t.add<Vec3>(std::move(second));
+    const auto l = t.add<double>(length);
+    const KernelParams kernel(t);
+    setBuild(t, [=](const ParamValues& v) {
+        return std::make_shared<P>(v[a], v[b], v[l], kernel.of(v));
     });
-    return circle;
+    return t;
+}
+
+NodeType circleType() {
+    return twoVectorsAndLengthType<CirclePrimitive>(
+        NodeKind::Circle, "circle skeleton: a torus (oral and pedal disc rims)",
+        param::vec3("center", false, Vec3(0.0), "m", "centre of the circle"),
+        axisParam("normal of the circle's plane, any non-zero length"), kCircleRadius);
 }
 
 NodeType discType() {
-    NodeType disc = primitiveType(NodeKind::Disc, "filled-disc skeleton: a flat rounded pad");
-    const auto center =
-        disc.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", "centre of the disc"));
-    const auto axis = disc.add<Vec3>(axisParam("normal of the disc, any non-zero length"));
-    const auto radius = disc.add<double>(kDiscRadius);
-    const KernelParams kernel(disc);
-    setBuild(disc, [=](const ParamValues& v) {
-        return std::make_shared<DiscPrimitive>(v[center], v[axis], v[radius], kernel.of(v));
-    });
-    return disc;
+    return twoVectorsAndLengthType<DiscPrimitive>(
+        NodeKind::Disc, "filled-disc skeleton: a flat rounded pad",
+        param::vec3("center", false, Vec3(0.0), "m", "centre of the disc"),
+        axisParam("normal of the disc, any non-zero length"), kDiscRadius);
 }
 
 NodeType cylinderType() {
-    NodeType cylinder = primitiveType(
-        NodeKind::Cylinder, "solid-cylinder skeleton: a cylinder with rounded edges (the column)");
-    const auto a =
-        cylinder.add<Vec3>(param::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"));
-    const auto b = cylinder.add<Vec3>(
-        param::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"));
-    const auto radius = cylinder.add<double>(kCylinderRadius);
-    const KernelParams kernel(cylinder);
-    setBuild(cylinder, [=](const ParamValues& v) {
-        return std::make_shared<CylinderPrimitive>(v[a], v[b], v[radius], kernel.of(v));
-    });
-    return cylinder;
+    return twoVectorsAndLengthType<CylinderPrimitive>(
+        NodeKind::Cylinder, "solid-cylinder skeleton: a cylinder with rounded edges (the column)",
+        param::vec3("a", true, Vec3(0.0), "m", "centre of the first cap"),
+        param::vec3("b", true, Vec3(0.0), "m", "centre of the second cap (!= a)"), kCylinderRadius);
 }
 
 NodeType coneType() {
-    NodeType cone =
-        primitiveType(NodeKind::Cone, "solid-cone skeleton: a cone with rounded tip and rim");
-    const auto apex = cone.add<Vec3>(param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"));
-    const auto base = cone.add<Vec3>(
-        param::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"));
-    const auto radius = cone.add<double>(kBaseRadius);
-    const KernelParams kernel(cone);
-    setBuild(cone, [=](const ParamValues& v) {
-        return std::make_shared<ConePrimitive>(v[apex], v[base], v[radius], kernel.of(v));
-    });
-    return cone;
+    return twoVectorsAndLengthType<ConePrimitive>(
+        NodeKind::Cone, "solid-cone skeleton: a cone with rounded tip and rim",
+        param::vec3("apex", true, Vec3(0.0), "m", "tip of the cone"),
+        param::vec3("base", true, Vec3(0.0), "m", "centre of the base disc (!= apex)"),
+        kBaseRadius);
 }
 
 }  // namespace

@@ -28,6 +28,8 @@
 
 namespace blobflow {
 
+struct Field;
+
 /// A skeletal primitive: field = kernel(Euclidean distance to the skeleton). Solid skeletons
 /// (disc, cylinder, cone) have distance 0, hence field = strength, inside them.
 class SkeletalPrimitive : public Node {
@@ -143,9 +145,24 @@ private:
     double mDR;        ///< radius_b - radius_a
 };
 
+/// Base of the skeletons in the plane through `center` normal to `axis`, of a radius there: the
+/// circle and the filled disc.
+class PlanarPrimitive : public SkeletalPrimitive {
+protected:
+    /// @throw ValueError for a zero axis, a centre not finite or a radius outside radiusField's
+    /// range; `type` names the primitive in the message.
+    PlanarPrimitive(const Vec3& center, const Vec3& axis, double radius, const Field& radiusField,
+                    FieldKernel kernel, const char* type);
+    /// p - mCenter without its part along the axis: its part in the plane.
+    Vec3 radialPart(const Vec3& p) const;
+
+    Vec3 mCenter, mAxis;  // mAxis unit
+    double mRadius;       // the circle's or the disc's radius
+};
+
 /// Circle skeleton (the torus): circle of radius `circleRadius` around `center` in the plane
 /// normal to `axis`. A lone strength-1 Wyvill circle has the torus surface at R/2 from it.
-class CirclePrimitive final : public SkeletalPrimitive {
+class CirclePrimitive final : public PlanarPrimitive {
 public:
     /// @param axis plane normal, any non-zero length. @param circleRadius metres, > 0.
     /// @throw ValueError for a zero axis or circleRadius <= 0.
@@ -153,46 +170,53 @@ public:
     BLOBFLOW_SKELETON(Circle)
 
 private:
-    Vec3 mCenter, mAxis, mPerp;  // mAxis unit; mPerp a unit vector normal to it
-    double mCircleRadius;
+    Vec3 mPerp;  // a unit vector normal to mAxis
 };
 
 /// Filled-disc skeleton: the disc of radius `discRadius` around `center`, normal to `axis`.
 /// Its surface is a flat, rounded pad (the pedal and oral discs).
-class DiscPrimitive final : public SkeletalPrimitive {
+class DiscPrimitive final : public PlanarPrimitive {
 public:
     /// @throw ValueError for a zero axis or discRadius <= 0.
     DiscPrimitive(const Vec3& center, const Vec3& axis, double discRadius, FieldKernel kernel);
     BLOBFLOW_SKELETON(Disc)
+};
 
-private:
-    Vec3 mCenter, mAxis;  // mAxis unit
-    double mDiscRadius;
+/// Base of the skeletons along an axis segment with a radius: the solid cylinder (from its first
+/// cap's centre to its second's) and the solid cone (from its apex to its base's centre).
+class AxialPrimitive : public SkeletalPrimitive {
+protected:
+    /// @throw ValueError for start == end or a radius outside radiusField's range; `type` names
+    /// the primitive and `axisName` its axis in the message.
+    AxialPrimitive(const Vec3& start, const Vec3& end, double radius, const Field& radiusField,
+                   FieldKernel kernel, const char* type, const char* axisName);
+
+    /// A point relative to the axis: h along it (metres from mStart), w across it.
+    struct AxialParts {
+        double h;
+        Vec3 w;
+    };
+    AxialParts axialParts(const Vec3& p) const;
+
+    Vec3 mStart, mEnd, mAxis;  // mAxis = (end - start) / |end - start|
+    double mLength, mRadius;   // |end - start|; the cylinder's or the cone base's radius
 };
 
 /// Solid-cylinder skeleton between the cap centres `a` and `b`, radius `cylinderRadius`: the
 /// surface is a cylinder with rounded edges (the column).
-class CylinderPrimitive final : public SkeletalPrimitive {
+class CylinderPrimitive final : public AxialPrimitive {
 public:
     /// @throw ValueError for a == b or cylinderRadius <= 0.
     CylinderPrimitive(const Vec3& a, const Vec3& b, double cylinderRadius, FieldKernel kernel);
     BLOBFLOW_SKELETON(Cylinder)
-
-private:
-    Vec3 mA, mB, mAxis;  // mAxis = (b - a) / |b - a|
-    double mLength, mCylinderRadius;
 };
 
 /// Solid-cone skeleton from `apex` to the base disc of radius `baseRadius` centred at `base`.
-class ConePrimitive final : public SkeletalPrimitive {
+class ConePrimitive final : public AxialPrimitive {
 public:
     /// @throw ValueError for apex == base or baseRadius <= 0.
     ConePrimitive(const Vec3& apex, const Vec3& base, double baseRadius, FieldKernel kernel);
     BLOBFLOW_SKELETON(Cone)
-
-private:
-    Vec3 mApex, mBase, mAxis;  // mAxis = (base - apex) / |base - apex|
-    double mLength, mBaseRadius;
 };
 
 /// The direction angles around `axis` (unit) are measured from: the coordinate axis least aligned
