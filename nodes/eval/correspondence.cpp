@@ -75,31 +75,11 @@ private:
 /// weighted by their fields (blends), or the answer of the child whose field it takes.
 enum class CarryRule { Mean, Largest, Smallest, Difference };
 
-CarryRule carryRuleOf(FlatForm form) {
-    switch (form) {
-        case FlatForm::Union:
-            return CarryRule::Largest;
-        case FlatForm::Intersection:
-            return CarryRule::Smallest;
-        case FlatForm::Difference:
-            return CarryRule::Difference;
-        default:
-            return CarryRule::Mean;
-    }
-}
-
 CarryRule carryRuleOf(FlatOp::Kind kind) {
-    switch (kind) {
-        case FlatOp::Union:
-            return CarryRule::Largest;
-        case FlatOp::Intersection:
-            return CarryRule::Smallest;
-        case FlatOp::Difference:
-        case FlatOp::DifferenceNoB:
-            return CarryRule::Difference;
-        default:
-            return CarryRule::Mean;
-    }
+    if (kind == FlatOp::Union) return CarryRule::Largest;
+    if (kind == FlatOp::Intersection) return CarryRule::Smallest;
+    if (kind == FlatOp::Difference || kind == FlatOp::DifferenceNoB) return CarryRule::Difference;
+    return CarryRule::Mean;
 }
 
 /// The child a picking rule takes (FlatOp's formulas: a difference's A or B, whichever its
@@ -217,7 +197,7 @@ void carry(const Node& tree, const Targets<N>& others, const Vec3& p, Points<N>&
     };
     // A union's surface is its largest child's, an intersection's its smallest's, a difference's
     // A's or B's, whichever its field takes: that child's correspondent.
-    const CarryRule rule = carryRuleOf(flatFormOf(tree.kind()));
+    const CarryRule rule = carryRuleOf(flatOpOf(flatFormOf(tree.kind())));
     double small[16];  // the children's fields; most nodes have few children
     std::vector<double> many(count > 16 ? count : 0);
     double* f = count > 16 ? many.data() : small;

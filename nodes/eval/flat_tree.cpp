@@ -10,6 +10,7 @@
 #include <glm/matrix.hpp>
 
 #include <algorithm>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,18 @@ uint32_t countPrimitives(const Node& n) {
 
 FlatTree::FlatTree(const Node& root) { mMaxStack = size_t(compile(root, glm::dmat4(1.0), true)); }
 
+FlatOp::Kind flatOpOf(FlatForm form) {
+    // Indexed by FlatForm, in its order.
+    static constexpr FlatOp::Kind kOps[] = {FlatOp::Leaf,       FlatOp::Leaf,
+                                            FlatOp::Leaf,       FlatOp::Leaf,
+                                            FlatOp::Sum,        FlatOp::SuperBlend,
+                                            FlatOp::Union,      FlatOp::Intersection,
+                                            FlatOp::Difference, FlatOp::ControlledBlend,
+                                            FlatOp::Leaf};
+    static_assert(std::size(kOps) == size_t(FlatForm::Builder) + 1);
+    return size_t(form) < std::size(kOps) ? kOps[size_t(form)] : FlatOp::Leaf;
+}
+
 int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool identity) {
     // By the node's row of the kind table: every form has its case (no default), so a kind is
     // never flattened by accident as a slow opaque leaf.
@@ -57,28 +70,20 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
             throw std::logic_error(std::string("flat tree: a node of builder kind ") +
                                    node.typeName());
         case FlatForm::Sum:
-            op.kind = FlatOp::Sum;
-            break;
         case FlatForm::Union:
-            op.kind = FlatOp::Union;
-            break;
         case FlatForm::Intersection:
-            op.kind = FlatOp::Intersection;
-            break;
         case FlatForm::Difference:
-            op.kind = FlatOp::Difference;
             break;
         case FlatForm::SuperBlend:
-            op.kind = FlatOp::SuperBlend;
             op.index = uint32_t(mExponents.size());
             mExponents.push_back(static_cast<const SuperBlend&>(node).exponent());
             break;
         case FlatForm::ControlledBlend:
             cb = &static_cast<const ControlledBlend&>(node);
-            op.kind = FlatOp::ControlledBlend;
             op.index = uint32_t(cb->cliques().size());
             break;
     }
+    op.kind = flatOpOf(flatFormOf(node.kind()));
     const auto kids = node.children();
     if (kids.size() > 0xffff)
         throw std::length_error("flat tree: an operator with over 65535 children");

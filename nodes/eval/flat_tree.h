@@ -40,6 +40,10 @@ struct FlatOp {
     uint32_t index = 0;  ///< leaf index (Leaf) or exponent index (SuperBlend)
 };
 
+/// The op a node of an operator form compiles to (Sum, SuperBlend, Union, Intersection,
+/// Difference, ControlledBlend); Leaf for the other forms (leaves, and the forms compiled away).
+FlatOp::Kind flatOpOf(FlatForm form);
+
 /// A program: the instructions of a (pruned) tree. Empty means the field is 0 in its region.
 using FlatProgram = std::vector<FlatOp>;
 

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 #include <set>
 #include <string>
@@ -81,30 +82,14 @@ NodePtr build(const NodeKindInfo& k) {
     return nullptr;
 }
 
-/// The op a form compiles to, for the forms that are operators.
-FlatOp::Kind opOf(FlatForm f) {
-    switch (f) {
-        case FlatForm::Sum:
-            return FlatOp::Sum;
-        case FlatForm::SuperBlend:
-            return FlatOp::SuperBlend;
-        case FlatForm::Union:
-            return FlatOp::Union;
-        case FlatForm::Intersection:
-            return FlatOp::Intersection;
-        case FlatForm::Difference:
-            return FlatOp::Difference;
-        case FlatForm::ControlledBlend:
-            return FlatOp::ControlledBlend;
-        case FlatForm::Primitive:
-        case FlatForm::Opaque:
-        case FlatForm::PassThrough:
-        case FlatForm::Transform:
-        case FlatForm::Builder:
-            break;
-    }
-    return FlatOp::Leaf;
-}
+/// The op each operator form compiles to (the FlatForm comments of the kind table).
+const std::map<FlatForm, FlatOp::Kind> kOpOfForm = {
+    {FlatForm::Sum, FlatOp::Sum},
+    {FlatForm::SuperBlend, FlatOp::SuperBlend},
+    {FlatForm::Union, FlatOp::Union},
+    {FlatForm::Intersection, FlatOp::Intersection},
+    {FlatForm::Difference, FlatOp::Difference},
+    {FlatForm::ControlledBlend, FlatOp::ControlledBlend}};
 
 TEST(Kinds, TheTableHasOneRowPerKindInOrder) {
     std::set<std::string> names;
@@ -201,7 +186,7 @@ TEST(Kinds, TheFlatEvaluatorCompilesEachKindAsDeclaredWithTheTreesValues) {
             case FlatForm::ControlledBlend: {
                 // The children's leaves, then the operator (then a controlled blend's cliques).
                 ASSERT_GT(program.size(), children.size());
-                EXPECT_EQ(program[children.size()].kind, opOf(k.flat));
+                EXPECT_EQ(program[children.size()].kind, kOpOfForm.at(k.flat));
                 EXPECT_EQ(flat.leaves().size(), children.size());
                 if (k.flat == FlatForm::SuperBlend) {
                     EXPECT_TRUE(dynamic_cast<const SuperBlend*>(node.get()));
