@@ -94,6 +94,14 @@ std::optional<std::string> JsonObjectReader::string(const std::string& key, bool
     return v->get<std::string>();
 }
 
+std::optional<std::string> JsonObjectReader::oneOf(const std::string& key, bool required,
+                                                   const std::string& a, const std::string& b) {
+    std::optional<std::string> v = string(key, required);
+    if (!v || *v == a || *v == b) return v;
+    mSink.error(pointerOf(key), "expected \"" + a + "\" or \"" + b + "\", got \"" + *v + "\"");
+    return std::nullopt;
+}
+
 std::optional<double> JsonObjectReader::number(const std::string& key, bool required,
                                                std::optional<double> exclusiveMin,
                                                std::optional<double> inclusiveMax) {

@@ -36,6 +36,9 @@ public:
     const std::string& pointer() const { return mPointer; }
 
     std::optional<std::string> string(const std::string& key, bool required);
+    /// A string that must be `a` or `b`; another is reported: expected "a" or "b", got "x".
+    std::optional<std::string> oneOf(const std::string& key, bool required, const std::string& a,
+                                     const std::string& b);
     std::optional<double> number(const std::string& key, bool required,
                                  std::optional<double> exclusiveMin = std::nullopt,
                                  std::optional<double> inclusiveMax = std::nullopt);

@@ -411,20 +411,9 @@ void readOutputs(JsonObjectReader& root, DiagnosticSink& sink, Scene& scene) {
         if (auto b = r.boolean("velocity", false)) scene.outputs.velocity = *b;
         if (auto b = r.boolean("rest", false)) scene.outputs.rest = *b;
         if (auto b = r.boolean("gltf_per_frame", false)) scene.outputs.gltfPerFrame = *b;
-        if (auto f = r.string("mesh_format", false)) {
-            if (*f == "ply" || *f == "obj")
-                scene.outputs.meshFormat = *f;
-            else
-                sink.error("/outputs/mesh_format",
-                           "expected \"ply\" or \"obj\", got \"" + *f + "\"");
-        }
-        if (auto l = r.string("usd_layout", false)) {
-            if (*l == "clips" || *l == "flattened")
-                scene.outputs.usdLayout = *l;
-            else
-                sink.error("/outputs/usd_layout",
-                           "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
-        }
+        if (auto f = r.oneOf("mesh_format", false, "ply", "obj")) scene.outputs.meshFormat = *f;
+        if (auto l = r.oneOf("usd_layout", false, "clips", "flattened"))
+            scene.outputs.usdLayout = *l;
         r.finish();
     }
 }

@@ -204,21 +204,10 @@ void readManifestOutputs(const Json& o, CacheManifest& m, DiagnosticSink& sink) 
     if (auto b = orr.boolean("gltf_per_frame", false)) m.outputs.gltfPerFrame = *b;
     // Caches of versions before PLY have OBJ meshes.
     m.outputs.meshFormat = "obj";
-    if (auto f = orr.string("mesh_format", false)) {
-        if (*f == "ply" || *f == "obj")
-            m.outputs.meshFormat = *f;
-        else
-            sink.error("/outputs/mesh_format", "expected \"ply\" or \"obj\", got \"" + *f + "\"");
-    }
+    if (auto f = orr.oneOf("mesh_format", false, "ply", "obj")) m.outputs.meshFormat = *f;
     // Caches of versions before value clips have a flattened stage.
     m.outputs.usdLayout = "flattened";
-    if (auto l = orr.string("usd_layout", false)) {
-        if (*l == "clips" || *l == "flattened")
-            m.outputs.usdLayout = *l;
-        else
-            sink.error("/outputs/usd_layout",
-                       "expected \"clips\" or \"flattened\", got \"" + *l + "\"");
-    }
+    if (auto l = orr.oneOf("usd_layout", false, "clips", "flattened")) m.outputs.usdLayout = *l;
     orr.finish();
 }
 

@@ -136,6 +136,15 @@ TEST(Scene, TrackErrors) {
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/radius/keys/1/1", "expected a number > 0"));
 }
 
+TEST(Scene, OutputChoicesNameBothAllowedValues) {
+    std::string text = withTree(R"({"type": "point"})");
+    text.insert(1, R"("outputs": {"mesh_format": "stl", "usd_layout": "layers"}, )");
+    const auto ds = refuse(text);
+    EXPECT_TRUE(hasDiagnostic(ds, "/outputs/mesh_format", R"(expected "ply" or "obj", got "stl")"));
+    EXPECT_TRUE(hasDiagnostic(ds, "/outputs/usd_layout",
+                              R"(expected "clips" or "flattened", got "layers")"));
+}
+
 TEST(Scene, ChildCounts) {
     auto ds = refuse(withTree(R"({"type": "difference", "children": [{"type": "point"}]})"));
     EXPECT_TRUE(hasDiagnostic(ds, "/tree/children", "exactly 2 children, got 1"));
