@@ -59,6 +59,27 @@ TrackTable sampleTrack(const Scene& scene, const std::string& pointer,
     return table;
 }
 
+namespace {
+
+/// The table's rows, one a line: the frame and the time by `frameAndTime` (printf, an int and a
+/// double), then each value by `value` (printf, a double).
+std::string formatRows(const TrackTable& t, const char* frameAndTime, const char* value) {
+    std::string out;
+    char buf[64];
+    for (size_t i = 0; i < t.frames.size(); ++i) {
+        std::snprintf(buf, sizeof buf, frameAndTime, t.frames[i], t.times[i]);
+        out += buf;
+        for (double v : t.values[i]) {
+            std::snprintf(buf, sizeof buf, value, v);
+            out += buf;
+        }
+        out += "\n";
+    }
+    return out;
+}
+
+}  // namespace
+
 std::string formatTrackTable(const TrackTable& t) {
     std::string out;
     char buf[64];
@@ -69,33 +90,14 @@ std::string formatTrackTable(const TrackTable& t) {
         out += buf;
     }
     out += "\n";
-    for (size_t i = 0; i < t.frames.size(); ++i) {
-        std::snprintf(buf, sizeof buf, "%6d %10.5g", t.frames[i], t.times[i]);
-        out += buf;
-        for (double v : t.values[i]) {
-            std::snprintf(buf, sizeof buf, " %12.6g", v);
-            out += buf;
-        }
-        out += "\n";
-    }
-    return out;
+    return out + formatRows(t, "%6d %10.5g", " %12.6g");
 }
 
 std::string formatTrackCsv(const TrackTable& t) {
     std::string out = "frame,time_s";
     for (const std::string& c : t.columns) out += "," + c;
     out += "\n";
-    char buf[64];
-    for (size_t i = 0; i < t.frames.size(); ++i) {
-        std::snprintf(buf, sizeof buf, "%d,%.17g", t.frames[i], t.times[i]);
-        out += buf;
-        for (double v : t.values[i]) {
-            std::snprintf(buf, sizeof buf, ",%.17g", v);
-            out += buf;
-        }
-        out += "\n";
-    }
-    return out;
+    return out + formatRows(t, "%d,%.17g", ",%.17g");
 }
 
 void plotTrackTable(const TrackTable& t, const std::string& path) {
