@@ -82,6 +82,11 @@ struct CommonOptions {
                             "shard I/N: every N-th frame from the I-th (1 <= I <= N), for farms");
         cmd->add_option("--threads", threads, "worker threads (default: all cores)")
             ->check(CLI::NonNegativeNumber);
+        addProgressAndQuiet(cmd);
+    }
+
+    /// --progress and --quiet, of every command that shows progress and a summary.
+    void addProgressAndQuiet(CLI::App* cmd) {
         cmd->add_flag("--progress", progress, "show progress even when stderr is not a terminal");
         cmd->add_flag("--quiet", quiet, "no progress and no summary");
     }

@@ -408,12 +408,8 @@ Command addCheck(CLI::App& app, CommonOptions& common) {
 
 std::vector<Command> addStageCommands(CLI::App& app, CommonOptions& common) {
     std::vector<Command> commands;
-    commands.push_back(addRun(app, common));
-    commands.push_back(addLevelset(app, common));
-    commands.push_back(addMesh(app, common));
-    commands.push_back(addSubdivide(app, common));
-    commands.push_back(addExport(app, common));
-    commands.push_back(addCheck(app, common));
+    for (auto add : {addRun, addLevelset, addMesh, addSubdivide, addExport, addCheck})
+        commands.push_back(add(app, common));
     return commands;
 }
 

@@ -228,9 +228,7 @@ Command addPreview(CLI::App& app, CommonOptions& common) {
         ->check(CLI::Range(0.0, 4.0));
     preview->add_option("--threads", common.threads, "worker threads (default: all cores)")
         ->check(CLI::NonNegativeNumber);
-    preview->add_flag("--progress", common.progress,
-                      "show progress even when stderr is not a terminal");
-    preview->add_flag("--quiet", common.quiet, "no progress and no summary");
+    common.addProgressAndQuiet(preview);
     common.addAllowMissing(preview);
     return {preview, [a, &common](Progress& p) { return runPreviewCommand(*a, common, p); }};
 }
@@ -252,9 +250,7 @@ Command addView(CLI::App& app, CommonOptions& common) {
     view->add_option("--azimuth", viewRequest.azimuthDegrees, "degrees, default 35");
     view->add_option("--elevation", viewRequest.elevationDegrees, "degrees, default 25")
         ->check(CLI::Range(-89.0, 89.0));
-    view->add_flag("--progress", common.progress,
-                   "show progress even when stderr is not a terminal");
-    view->add_flag("--quiet", common.quiet, "no progress and no summary");
+    common.addProgressAndQuiet(view);
     return {view, [a, &common](Progress&) {
                 a->request.progress = common.showProgress();
                 const ViewResult r = writeViewer(a->dir, a->request);
@@ -271,10 +267,8 @@ Command addView(CLI::App& app, CommonOptions& common) {
 
 std::vector<Command> addToolCommands(CLI::App& app, CommonOptions& common) {
     std::vector<Command> commands;
-    commands.push_back(addTracks(app, common));
-    commands.push_back(addBench(app, common));
-    commands.push_back(addPreview(app, common));
-    commands.push_back(addView(app, common));
+    for (auto add : {addTracks, addBench, addPreview, addView})
+        commands.push_back(add(app, common));
     return commands;
 }
 
