@@ -187,82 +187,87 @@ struct MeshAttributes {
     }
 };
 
-/// The Material of a Mesh prim, at `path` (/ROOT/materials/PRIM), one level deep inside the
-/// materials scope: a UsdPreviewSurface fed by primvar readers (UsdPreviewSurface specification:
-/// UsdPrimvarReader_float3 / _float with a string varname).
+/// Lines of .usda text, each indented by its depth (4 spaces a level).
+struct UsdaLines {
+    std::string text;
+    void line(int depth, const std::string& s) {
+        text.append(4 * static_cast<size_t>(depth), ' ');
+        text += s;
+        text += '\n';
+    }
+};
+
+/// Opens a Material prim `primName` at `path` (/ROOT/materials/PRIM, one level deep inside the
+/// materials scope) and its UsdPreviewSurface shader, whose inputs follow.
+void openPreviewMaterial(UsdaLines& out, const std::string& primName, const std::string& path) {
+    out.line(2, "def Material " + quoted(primName));
+    out.line(2, "{");
+    out.line(3, "token outputs:surface.connect = <" + path + "/surface.outputs:surface>");
+    out.line(0, "");
+    out.line(3, "def Shader \"surface\"");
+    out.line(3, "{");
+    out.line(4, "uniform token info:id = \"UsdPreviewSurface\"");
+}
+
+/// Closes the UsdPreviewSurface shader that openPreviewMaterial opened, after its inputs.
+void closePreviewSurface(UsdaLines& out) {
+    out.line(4, "token outputs:surface");
+    out.line(3, "}");
+}
+
+/// The Material of a Mesh prim, at `path` (/ROOT/materials/PRIM): a UsdPreviewSurface fed by
+/// primvar readers (UsdPreviewSurface specification: UsdPrimvarReader_float3 / _float with a
+/// string varname).
 std::string materialPrim(const std::string& primName, const std::string& path,
                          const MeshAttributes& has, const Translucency& t) {
-    std::string s;
-    const auto line = [&](int depth, const std::string& text) {
-        s.append(4 * static_cast<size_t>(depth), ' ');
-        s += text;
-        s += '\n';
-    };
-    line(2, "def Material " + quoted(primName));
-    line(2, "{");
-    line(3, "token outputs:surface.connect = <" + path + "/surface.outputs:surface>");
-    line(0, "");
-    line(3, "def Shader \"surface\"");
-    line(3, "{");
-    line(4, "uniform token info:id = \"UsdPreviewSurface\"");
+    UsdaLines out;
+    openPreviewMaterial(out, primName, path);
     if (has.colors)
-        line(4, "color3f inputs:diffuseColor.connect = <" + path + "/displayColor.outputs:result>");
+        out.line(
+            4, "color3f inputs:diffuseColor.connect = <" + path + "/displayColor.outputs:result>");
     else
-        line(4, "color3f inputs:diffuseColor = (0.8, 0.8, 0.8)");
-    if (t.translucent()) line(4, "float inputs:ior = " + numberText(t.ior));
-    line(4, "float inputs:metallic = 0");
-    if (t.translucent()) line(4, "float inputs:opacity = " + numberText(1.0 - t.transmission));
+        out.line(4, "color3f inputs:diffuseColor = (0.8, 0.8, 0.8)");
+    if (t.translucent()) out.line(4, "float inputs:ior = " + numberText(t.ior));
+    out.line(4, "float inputs:metallic = 0");
+    if (t.translucent()) out.line(4, "float inputs:opacity = " + numberText(1.0 - t.transmission));
     if (has.roughness)
-        line(4, "float inputs:roughness.connect = <" + path + "/roughness.outputs:result>");
+        out.line(4, "float inputs:roughness.connect = <" + path + "/roughness.outputs:result>");
     else
-        line(4, "float inputs:roughness = 0.5");
-    line(4, "token outputs:surface");
-    line(3, "}");
+        out.line(4, "float inputs:roughness = 0.5");
+    closePreviewSurface(out);
     const auto reader = [&](const char* name, const char* id, const char* type,
                             const char* fallback) {
-        line(0, "");
-        line(3, std::string("def Shader ") + quoted(name));
-        line(3, "{");
-        line(4, std::string("uniform token info:id = ") + quoted(id));
-        line(4, std::string(type) + " inputs:fallback = " + fallback);
-        line(4, "string inputs:varname = " + quoted(name));
-        line(4, std::string(type) + " outputs:result");
-        line(3, "}");
+        out.line(0, "");
+        out.line(3, std::string("def Shader ") + quoted(name));
+        out.line(3, "{");
+        out.line(4, std::string("uniform token info:id = ") + quoted(id));
+        out.line(4, std::string(type) + " inputs:fallback = " + fallback);
+        out.line(4, "string inputs:varname = " + quoted(name));
+        out.line(4, std::string(type) + " outputs:result");
+        out.line(3, "}");
     };
     if (has.colors) reader("displayColor", "UsdPrimvarReader_float3", "float3", "(0.8, 0.8, 0.8)");
     if (has.roughness) reader("roughness", "UsdPrimvarReader_float", "float", "0.5");
-    line(2, "}");
-    return s;
+    out.line(2, "}");
+    return out.text;
 }
 
 /// The floor's Material, at `path`: a UsdPreviewSurface of its colour and roughness.
 std::string floorMaterialPrim(const FloorLook& f, const std::string& path) {
-    std::string s;
-    const auto line = [&](int depth, const std::string& text) {
-        s.append(4 * static_cast<size_t>(depth), ' ');
-        s += text;
-        s += '\n';
-    };
     const auto number = [](double v) {
         std::string out;
         appendNumber(out, float(v));
         return out;
     };
-    line(2, "def Material " + quoted(f.part));
-    line(2, "{");
-    line(3, "token outputs:surface.connect = <" + path + "/surface.outputs:surface>");
-    line(0, "");
-    line(3, "def Shader \"surface\"");
-    line(3, "{");
-    line(4, "uniform token info:id = \"UsdPreviewSurface\"");
-    line(4, "color3f inputs:diffuseColor = (" + number(f.color.x) + ", " + number(f.color.y) +
-                ", " + number(f.color.z) + ")");
-    line(4, "float inputs:metallic = 0");
-    line(4, "float inputs:roughness = " + number(f.roughness));
-    line(4, "token outputs:surface");
-    line(3, "}");
-    line(2, "}");
-    return s;
+    UsdaLines out;
+    openPreviewMaterial(out, f.part, path);
+    out.line(4, "color3f inputs:diffuseColor = (" + number(f.color.x) + ", " + number(f.color.y) +
+                    ", " + number(f.color.z) + ")");
+    out.line(4, "float inputs:metallic = 0");
+    out.line(4, "float inputs:roughness = " + number(f.roughness));
+    closePreviewSurface(out);
+    out.line(2, "}");
+    return out.text;
 }
 
 /// The floor's Mesh prim, one level deep: one quad facing +Y, without time samples.
