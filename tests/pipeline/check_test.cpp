@@ -82,6 +82,21 @@ FrameCheck frameOf(int frame, const Mesh& mesh, std::optional<double> levelSetVo
     return f;
 }
 
+/// The unit cube without its last face: 4 boundary edges, no genus.
+Mesh openCube() {
+    Mesh open = unitCube();
+    open.faceVertexCounts.pop_back();
+    open.faceVertexIndices.resize(open.faceVertexIndices.size() - 4);
+    return open;
+}
+
+/// The one failure `rules` give on `frames`; a test failure (and "") unless there is exactly one.
+std::string onlyFailure(const std::string& rules, const std::vector<FrameCheck>& frames) {
+    const std::vector<std::string> failures = evaluateRules(parseCheckRules(rules), frames);
+    EXPECT_EQ(failures.size(), 1u) << rules;
+    return failures.size() == 1 ? failures[0] : "";
+}
+
 TEST(AnalyzeMesh, UnitCubeIsAClosedManifoldSphere) {
     const MeshTopology t = analyzeMesh(unitCube());
     EXPECT_EQ(t.vertices, 8u);
@@ -306,25 +321,26 @@ std::string parseError(const std::string& text) {
     return "no error";
 }
 
+/// Checks that each rule text fails to parse with an error that contains its fragment.
+void expectParseErrors(const std::vector<std::pair<std::string, std::string>>& textAndFragment) {
+    for (const auto& [text, fragment] : textAndFragment)
+        EXPECT_NE(parseError(text).find(fragment), std::string::npos) << parseError(text);
+}
+
 TEST(CheckRules, ErrorsNameTheRule) {
-    EXPECT_NE(parseError("closed,watertight").find("unknown rule 'watertight'"), std::string::npos)
-        << parseError("closed,watertight");
-    EXPECT_NE(parseError("volume=abc:1").find("volume=abc:1"), std::string::npos);
-    EXPECT_NE(parseError("volume=abc:1").find("'abc'"), std::string::npos);
-    EXPECT_NE(parseError("volume=1").find("MIN:MAX"), std::string::npos);
-    EXPECT_NE(parseError("volume=2:1").find("MIN is greater than MAX"), std::string::npos);
-    EXPECT_NE(parseError("volume=nan:").find("not a finite number"), std::string::npos);
-    EXPECT_NE(parseError("volume=1:2x").find("'2x'"), std::string::npos);
+    expectParseErrors({{"closed,watertight", "unknown rule 'watertight'"},
+                       {"volume=abc:1", "volume=abc:1"},
+                       {"volume=abc:1", "'abc'"},
+                       {"volume=1", "MIN:MAX"},
+                       {"volume=2:1", "MIN is greater than MAX"},
+                       {"volume=nan:", "not a finite number"},
+                       {"volume=1:2x", "'2x'"}});
 }
 
 TEST(EvaluateRules, ReportsBoundaryEdgesWithTheFrame) {
-    Mesh open = unitCube();
-    open.faceVertexCounts.pop_back();
-    open.faceVertexIndices.resize(open.faceVertexIndices.size() - 4);
-    const auto failures =
-        evaluateRules(parseCheckRules("closed"), {frameOf(11, unitCube()), frameOf(12, open)});
-    ASSERT_EQ(failures.size(), 1u);
-    EXPECT_EQ(failures[0], "frame 12: mesh has 4 boundary edges (expected closed)");
+    const Mesh open = openCube();
+    EXPECT_EQ(onlyFailure("closed", {frameOf(11, unitCube()), frameOf(12, open)}),
+              "frame 12: mesh has 4 boundary edges (expected closed)");
 }
 
 TEST(EvaluateRules, ReportsNonManifoldEdges) {
@@ -332,21 +348,18 @@ TEST(EvaluateRules, ReportsNonManifoldEdges) {
     m.positions = {{0, 0, 0}, {1, 0, 0}, {0.5f, 1, 0}, {0.5f, -1, 0}, {0.5f, 0, 1}};
     m.faceVertexCounts = {3, 3, 3};
     m.faceVertexIndices = {0, 1, 2, 1, 0, 3, 0, 1, 4};
-    const auto failures = evaluateRules(parseCheckRules("manifold"), {frameOf(3, m)});
-    ASSERT_EQ(failures.size(), 1u);
-    EXPECT_EQ(failures[0], "frame 3: mesh has 1 non-manifold edge (expected manifold)");
+    EXPECT_EQ(onlyFailure("manifold", {frameOf(3, m)}),
+              "frame 3: mesh has 1 non-manifold edge (expected manifold)");
 }
 
 TEST(EvaluateRules, ChecksVolumeBoundsOnEveryFrame) {
     const std::vector<FrameCheck> frames = {frameOf(1, unitCube()),
                                             frameOf(2, merged(unitCube(), unitCube({5, 0, 0})))};
     EXPECT_TRUE(evaluateRules(parseCheckRules("volume=0.5:2.5"), frames).empty());
-    const auto low = evaluateRules(parseCheckRules("volume=1.5:"), frames);
-    ASSERT_EQ(low.size(), 1u);
-    EXPECT_EQ(low[0], "frame 1: mesh volume 1 m^3 is below the minimum 1.5 m^3");
-    const auto high = evaluateRules(parseCheckRules("volume=:1.5"), frames);
-    ASSERT_EQ(high.size(), 1u);
-    EXPECT_EQ(high[0], "frame 2: mesh volume 2 m^3 is above the maximum 1.5 m^3");
+    EXPECT_EQ(onlyFailure("volume=1.5:", frames),
+              "frame 1: mesh volume 1 m^3 is below the minimum 1.5 m^3");
+    EXPECT_EQ(onlyFailure("volume=:1.5", frames),
+              "frame 2: mesh volume 2 m^3 is above the maximum 1.5 m^3");
     // An inside-out mesh has a negative volume and fails a positive minimum.
     EXPECT_EQ(evaluateRules(parseCheckRules("volume=0:"), {frameOf(4, flipped(unitCube()))}).size(),
               1u);
@@ -363,9 +376,7 @@ TEST(EvaluateRules, PassingFramesGiveNoFailures) {
 }
 
 TEST(EvaluateRules, RulesOverNoFramesFail) {
-    const auto failures = evaluateRules(parseCheckRules("closed"), {});
-    ASSERT_EQ(failures.size(), 1u);
-    EXPECT_EQ(failures[0], "no frames to check");
+    EXPECT_EQ(onlyFailure("closed", {}), "no frames to check");
 }
 
 TEST(CheckReport, JsonHasTheSchemaAndEveryField) {
@@ -406,9 +417,7 @@ TEST(CheckReport, GenusOfSeveralComponentsIsTheirSum) {
 }
 
 TEST(CheckReport, GenusIsNullForAnOpenMesh) {
-    Mesh open = unitCube();
-    open.faceVertexCounts.pop_back();
-    open.faceVertexIndices.resize(open.faceVertexIndices.size() - 4);
+    const Mesh open = openCube();
     const std::vector<FrameCheck> frames = {frameOf(7, open)};
     const auto failures = evaluateRules(parseCheckRules("closed"), frames);
     const nlohmann::json j = checkReportJson(frames, failures);
@@ -467,35 +476,30 @@ TEST(CheckRules, ParsesCountsRangesAndVolumeChange) {
 }
 
 TEST(CheckRules, CountAndChangeErrorsNameTheRule) {
-    EXPECT_NE(parseError("components=two").find("components=two"), std::string::npos);
-    EXPECT_NE(parseError("components=two").find("not an integer >= 0"), std::string::npos);
-    EXPECT_NE(parseError("components=-1").find("not an integer >= 0"), std::string::npos);
-    EXPECT_NE(parseError("components=1.5").find("'1.5'"), std::string::npos);
-    EXPECT_NE(parseError("genus=3:1").find("MIN is greater than MAX"), std::string::npos);
-    EXPECT_NE(parseError("genus=:").find("expected N or MIN:MAX"), std::string::npos);
-    EXPECT_NE(parseError("genus=").find("expected N or MIN:MAX"), std::string::npos);
-    EXPECT_NE(parseError("max_volume_change=").find("FRACTION"), std::string::npos);
-    EXPECT_NE(parseError("max_volume_change=-0.1").find("FRACTION"), std::string::npos);
-    EXPECT_NE(parseError("max_volume_change=lots").find("'lots'"), std::string::npos);
-    EXPECT_NE(parseError("holes=1").find("components=N|MIN:MAX"), std::string::npos);
+    expectParseErrors({{"components=two", "components=two"},
+                       {"components=two", "not an integer >= 0"},
+                       {"components=-1", "not an integer >= 0"},
+                       {"components=1.5", "'1.5'"},
+                       {"genus=3:1", "MIN is greater than MAX"},
+                       {"genus=:", "expected N or MIN:MAX"},
+                       {"genus=", "expected N or MIN:MAX"},
+                       {"max_volume_change=", "FRACTION"},
+                       {"max_volume_change=-0.1", "FRACTION"},
+                       {"max_volume_change=lots", "'lots'"},
+                       {"holes=1", "components=N|MIN:MAX"}});
 }
 
 TEST(EvaluateRules, ComponentsOnEveryFrame) {
     const std::vector<FrameCheck> frames = {frameOf(1, unitCube()),
                                             frameOf(2, merged(unitCube(), unitCube({5, 0, 0})))};
     EXPECT_TRUE(evaluateRules(parseCheckRules("components=1:2"), frames).empty());
-    const auto one = evaluateRules(parseCheckRules("components=1"), frames);
-    ASSERT_EQ(one.size(), 1u);
-    EXPECT_EQ(one[0], "frame 2: mesh has 2 components (expected 1)");
-    const auto many = evaluateRules(parseCheckRules("components=2:"), frames);
-    ASSERT_EQ(many.size(), 1u);
-    EXPECT_EQ(many[0], "frame 1: mesh has 1 component (expected at least 2)");
+    EXPECT_EQ(onlyFailure("components=1", frames), "frame 2: mesh has 2 components (expected 1)");
+    EXPECT_EQ(onlyFailure("components=2:", frames),
+              "frame 1: mesh has 1 component (expected at least 2)");
 }
 
 TEST(EvaluateRules, GenusOnEveryFrameAndAnOpenMeshFails) {
-    Mesh open = unitCube();
-    open.faceVertexCounts.pop_back();
-    open.faceVertexIndices.resize(open.faceVertexIndices.size() - 4);
+    const Mesh open = openCube();
     const std::vector<FrameCheck> frames = {frameOf(1, unitCube()), frameOf(2, torus(8, 8)),
                                             frameOf(3, merged(torus(8, 8), torus(6, 6))),
                                             frameOf(4, open)};
