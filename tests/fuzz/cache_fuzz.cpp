@@ -20,35 +20,30 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <string>
+
+namespace {
+
+/// The readers the first byte of an input chooses among, each under a file name it reads.
+using Reader = void (*)(const std::string& bytes);
+const Reader kReaders[] = {
+    [](const std::string& b) { blobflow::checkVdbStructure(b, "fuzz.0001.vdb"); },
+    [](const std::string& b) { blobflow::parseMeshCache(b, "fuzz_mesh.0001.ply"); },
+    [](const std::string& b) { blobflow::parseMeshCache(b, "fuzz_mesh.0001.obj"); },
+    [](const std::string& b) { blobflow::parseCreatureState(b, "fuzz_state.0001.json"); },
+    [](const std::string& b) { blobflow::parseManifest(b, "fuzz/blobflow.json"); },
+    [](const std::string& b) { blobflow::parseFrameRecord(b, "fuzz.0001.record.json"); },
+    [](const std::string& b) { blobflow::parseGltfPart(b, "fuzz_glb.0001.part"); },
+};
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (size == 0) return 0;
     const std::string bytes(reinterpret_cast<const char*>(data) + 1, size - 1);
     try {
-        switch (data[0] % 7) {
-            case 0:
-                blobflow::checkVdbStructure(bytes, "fuzz.0001.vdb");
-                break;
-            case 1:
-                blobflow::parseMeshCache(bytes, "fuzz_mesh.0001.ply");
-                break;
-            case 2:
-                blobflow::parseMeshCache(bytes, "fuzz_mesh.0001.obj");
-                break;
-            case 3:
-                blobflow::parseCreatureState(bytes, "fuzz_state.0001.json");
-                break;
-            case 4:
-                blobflow::parseManifest(bytes, "fuzz/blobflow.json");
-                break;
-            case 5:
-                blobflow::parseFrameRecord(bytes, "fuzz.0001.record.json");
-                break;
-            case 6:
-                blobflow::parseGltfPart(bytes, "fuzz_glb.0001.part");
-                break;
-        }
+        kReaders[data[0] % std::size(kReaders)](bytes);
     } catch (const blobflow::CacheFileError&) {
         // refused, naming the file: the expected outcome for almost every input
     } catch (const blobflow::ConfigError&) {
