@@ -106,6 +106,15 @@ int runToEnd(const std::vector<std::string>& args, const fs::path& log) {
     return c.wait();
 }
 
+/// Checks that the summary a run printed on stdout (LOG.out, of runToEnd's `log`) contains `text`.
+void expectSummarySays(const fs::path& log, const std::string& text) {
+    const std::string summary = readFile(log.string() + ".out");
+    EXPECT_NE(summary.find(text), std::string::npos) << summary;
+}
+
+/// The summary's count of the frames a re-run kept: ", N kept from an earlier run".
+std::string keptText(size_t n) { return ", " + std::to_string(n) + " kept from an earlier run"; }
+
 bool isRecord(const std::string& name) {
     return name.size() > 12 && name.compare(name.size() - 12, 12, ".record.json") == 0;
 }
@@ -252,10 +261,7 @@ TEST_F(InterruptResume, SigintFinishesTheFrameThenExits130AndAReRunCompletes) {
     const auto firstWritten = fs::last_write_time(out / "blobs.0001.vdb");
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0)
         << readFile((scratch.path() / "again.err").string());
-    EXPECT_NE(readFile((scratch.path() / "again.out").string())
-                  .find(", " + std::to_string(done) + " kept from an earlier run"),
-              std::string::npos)
-        << readFile((scratch.path() / "again.out").string());
+    expectSummarySays(scratch.path() / "again", keptText(done));
     EXPECT_EQ(fs::last_write_time(out / "blobs.0001.vdb"), firstWritten) << "frame 1 redone";
     expectSameOutputs(reference, out);
 }
@@ -305,12 +311,7 @@ TEST_F(InterruptResume, SigkillAtAnyMomentThenReRunGivesTheUninterruptedOutputs)
         }
         const size_t before = recordsIn(out);
         ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, out.string() + ".again"), 0);
-        if (before > 0) {
-            EXPECT_NE(readFile(out.string() + ".again.out")
-                          .find(", " + std::to_string(before) + " kept from an earlier run"),
-                      std::string::npos)
-                << readFile(out.string() + ".again.out");
-        }
+        if (before > 0) expectSummarySays(out.string() + ".again", keptText(before));
         expectSameOutputs(reference, out);
     }
 }
@@ -470,10 +471,7 @@ TEST_F(InterruptResume, AResumeRemakesTheFramesOfAnotherBuildAndNothingElse) {
     const std::string err = readFile((scratch.path() / "back.err").string());
     EXPECT_NE(err.find("blobflow run: frames 1-3 were made by another build"), std::string::npos)
         << err;
-    const std::string summary = readFile((scratch.path() / "back.out").string());
-    EXPECT_NE(summary.find(", " + std::to_string(kFrames - 3) + " kept from an earlier run"),
-              std::string::npos)
-        << summary;
+    expectSummarySays(scratch.path() / "back", keptText(kFrames - 3));
     expectSameOutputs(reference, out);
 }
 
@@ -483,23 +481,16 @@ TEST_F(InterruptResume, ChangedFilesAndOtherSettingsAreNotSkipped) {
     // A mesh that changed after its frame was recorded: that frame is redone, the others not.
     { std::ofstream(out / "blobs_mesh.0004.ply", std::ios::app) << "# edited\n"; }
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "edited"), 0);
-    EXPECT_NE(readFile((scratch.path() / "edited.out").string())
-                  .find(", " + std::to_string(kFrames - 1) + " kept from an earlier run"),
-              std::string::npos)
-        << readFile((scratch.path() / "edited.out").string());
+    expectSummarySays(scratch.path() / "edited", keptText(kFrames - 1));
     expectSameOutputs(reference, out);
     // Other settings: nothing matches; --fresh: nothing is skipped either.
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--quality", "preview"},
                        scratch.path() / "preview"),
               0);
-    EXPECT_NE(readFile((scratch.path() / "preview.out").string())
-                  .find(std::to_string(kFrames) + " made, 0 kept from an earlier run"),
-              std::string::npos);
+    expectSummarySays(scratch.path() / "preview", std::to_string(kFrames) + " made" + keptText(0));
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string(), "--fresh"}, scratch.path() / "fresh"),
               0);
-    EXPECT_NE(readFile((scratch.path() / "fresh.out").string())
-                  .find(std::to_string(kFrames) + " made, 0 kept from an earlier run"),
-              std::string::npos);
+    expectSummarySays(scratch.path() / "fresh", std::to_string(kFrames) + " made" + keptText(0));
     expectSameOutputs(reference, out);
 }
 
@@ -514,10 +505,7 @@ TEST_F(InterruptResume, FrameFilesThatAPowerCutEmptiedAreMadeAgain) {
     fs::resize_file(out / "blobs_mesh.0005.ply", 0);
     fs::resize_file(out / "blobs_clip.0007.usda", fs::file_size(out / "blobs_clip.0007.usda") / 2);
     ASSERT_EQ(runToEnd({"run", scene, "--out", out.string()}, scratch.path() / "again"), 0);
-    const std::string summary = readFile((scratch.path() / "again.out").string());
-    EXPECT_NE(summary.find(", " + std::to_string(kFrames - 3) + " kept from an earlier run"),
-              std::string::npos)
-        << summary;
+    expectSummarySays(scratch.path() / "again", keptText(kFrames - 3));
     expectSameOutputs(reference, out);
 }
 

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <stdexcept>
 
 namespace blobflow {
 namespace {
@@ -62,6 +63,17 @@ protected:
     static void TearDownTestSuite() { sScratch.reset(); }
     static std::string vdb(int frame) {
         return sDir + "/pair.000" + std::to_string(frame) + ".vdb";
+    }
+
+    /// The picture `preview` renders of the run's cache with `options` into NAME.png of the
+    /// scratch folder. @throw std::runtime_error (the test fails there) when the command fails.
+    static RgbImage preview(const std::string& name, const std::string& options) {
+        const std::string png = sScratch->path().string() + "/" + name + ".png";
+        const Result r = blobflow("preview " + sDir + " " + options + " --png " + png + " --quiet");
+        if (r.code != 0)
+            throw std::runtime_error("preview " + options + ": exit " + std::to_string(r.code) +
+                                     ": " + r.err);
+        return readPng(png);
     }
 
     static std::unique_ptr<test::ScratchDir> sScratch;
@@ -296,11 +308,7 @@ TEST_F(Outputs, MeshingBeyondTheAttributeShellWarns) {
 
 TEST_F(Outputs, PreviewRendersAFrameToAPngOfTheAskedSize) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
-    const std::string png = sScratch->path().string() + "/frame2.png";
-    const Result r = blobflow("preview " + sDir + " --frame 2 --png " + png +
-                              " --width 200 --height 120 --quiet");
-    ASSERT_EQ(r.code, 0) << r.err;
-    const RgbImage image = readPng(png);
+    const RgbImage image = preview("frame2", "--frame 2 --width 200 --height 120");
     ASSERT_EQ(image.width, 200);
     ASSERT_EQ(image.height, 120);
     EXPECT_FALSE(isBackground(image.at(100, 60)));  // the merged blobs fill the middle
@@ -321,12 +329,8 @@ TEST_F(Outputs, PreviewMotionBlurFollowsTheVelocities) {
     // still (the keys end), the blurred picture is the sharp one.
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     const auto render = [&](int frame, const std::string& blur) {
-        const std::string png = sScratch->path().string() + "/mb" + std::to_string(frame) +
-                                (blur.empty() ? "" : "b") + ".png";
-        const Result r = blobflow("preview " + sDir + " --frame " + std::to_string(frame) +
-                                  " --png " + png + " --width 160 --height 100 --quiet" + blur);
-        EXPECT_EQ(r.code, 0) << r.err;
-        return readPng(png);
+        return preview("mb" + std::to_string(frame) + (blur.empty() ? "" : "b"),
+                       "--frame " + std::to_string(frame) + " --width 160 --height 100" + blur);
     };
     const auto differing = [](const RgbImage& a, const RgbImage& b) {
         size_t n = 0;
@@ -344,11 +348,8 @@ TEST_F(Outputs, PreviewMotionBlurFollowsTheVelocities) {
 
 TEST_F(Outputs, PreviewContactSheetTilesTheFrames) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
-    const std::string png = sScratch->path().string() + "/sheet.png";
-    const Result r = blobflow("preview " + sDir + " --sheet --frames 1-3 --png " + png +
-                              " --width 64 --height 48 --samples 1 --quiet");
-    ASSERT_EQ(r.code, 0) << r.err;
-    const RgbImage sheet = readPng(png);
+    const RgbImage sheet =
+        preview("sheet", "--sheet --frames 1-3 --width 64 --height 48 --samples 1");
     EXPECT_EQ(sheet.width, 2 * (64 + 4) + 4);  // 3 tiles: 2 columns, 2 rows
     EXPECT_EQ(sheet.height, 2 * (48 + 4) + 4);
     // Each of the three tiles shows surface; the fourth place is empty.

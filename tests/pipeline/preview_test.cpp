@@ -34,6 +34,16 @@ openvdb::FloatGrid::Ptr sphere(float radius, openvdb::Vec3f centre) {
     return openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(radius, centre, 0.02f, 3.0f);
 }
 
+/// A vector grid over the level set's active voxels (its transform), each of them `value`.
+openvdb::Vec3SGrid::Ptr uniformVectorsOn(const openvdb::FloatGrid& levelSet,
+                                         const openvdb::Vec3s& value) {
+    openvdb::Vec3SGrid::Ptr g = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    g->setTransform(levelSet.transform().copy());
+    g->topologyUnion(levelSet);
+    for (auto it = g->beginValueOn(); it; ++it) it.setValue(value);
+    return g;
+}
+
 size_t surfacePixels(const RgbImage& image) {
     size_t n = 0;
     for (int y = 0; y < image.height; ++y)
@@ -65,10 +75,7 @@ TEST(Preview, SphereIsFramedInTheMiddleOnTheBackground) {
 
 TEST(Preview, ColourGridTintsTheSurface) {
     const auto grid = sphere(0.5f, {0, 0, 0});
-    openvdb::Vec3SGrid::Ptr cd = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
-    cd->setTransform(grid->transform().copy());
-    cd->topologyUnion(*grid);
-    for (auto it = cd->beginValueOn(); it; ++it) it.setValue(openvdb::Vec3s(0.9f, 0.05f, 0.05f));
+    const openvdb::Vec3SGrid::Ptr cd = uniformVectorsOn(*grid, openvdb::Vec3s(0.9f, 0.05f, 0.05f));
     PreviewRenderSettings s;
     s.width = s.height = 64;
     const RgbImage red = renderLevelSet(*grid, s, cd.get());
@@ -120,10 +127,7 @@ TEST(Preview, ATranslucentPartShowsTheBackgroundAttenuatedByItsThickness) {
 
 TEST(Preview, AdvectingAlongTheVelocitiesMovesTheSurface) {
     const auto grid = sphere(0.5f, {0, 0, 0});
-    openvdb::Vec3SGrid::Ptr vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
-    vel->setTransform(grid->transform().copy());
-    vel->topologyUnion(*grid);
-    for (auto it = vel->beginValueOn(); it; ++it) it.setValue(openvdb::Vec3s(2.0f, 0.0f, 0.0f));
+    const openvdb::Vec3SGrid::Ptr vel = uniformVectorsOn(*grid, openvdb::Vec3s(2.0f, 0.0f, 0.0f));
     // 0.015 s at 2 m/s: the sphere moves 0.03 m (1.5 voxels, inside the band) along +x.
     const auto moved = advectedLevelSet(*grid, *vel, 0.015);
     openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> phi(*moved);

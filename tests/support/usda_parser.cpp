@@ -419,19 +419,13 @@ private:
                 v.number = t.number;
                 break;
             case Token::Kind::String:
-                v.kind = UsdaValue::Kind::String;
-                v.text = t.text;
-                break;
             case Token::Kind::Identifier:
-                v.kind = UsdaValue::Kind::Identifier;
-                v.text = t.text;
-                break;
             case Token::Kind::AssetPath:
-                v.kind = UsdaValue::Kind::AssetPath;
-                v.text = t.text;
-                break;
-            case Token::Kind::Path:
-                v.kind = UsdaValue::Kind::Path;
+            case Token::Kind::Path:  // the value of a text token: its kind's, with its text
+                v.kind = t.kind == Token::Kind::String       ? UsdaValue::Kind::String
+                         : t.kind == Token::Kind::Identifier ? UsdaValue::Kind::Identifier
+                         : t.kind == Token::Kind::AssetPath  ? UsdaValue::Kind::AssetPath
+                                                             : UsdaValue::Kind::Path;
                 v.text = t.text;
                 break;
             case Token::Kind::Punct:
