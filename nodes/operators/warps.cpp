@@ -768,22 +768,21 @@ NodeType warpType(NodeKind kind, std::string summary, const char* axisDoc, const
     NodeType t = nodeType(kind, std::move(summary), 1, 1);
     const auto axis = t.add<std::string>(param::choice("axis", {"y", "x", "z"}, axisDoc));
     const auto center = t.add<Vec3>(param::vec3("center", false, Vec3(0.0), "m", centerDoc));
+    // Each parameter's handle with the member it sets.
+    std::vector<std::pair<ScalarParam, double S::*>> scalars;
+    std::vector<std::pair<Vec3Param, Vec3 S::*>> vectors;
     for (const WarpParam<S>& p : params) {
         if (p.scalar)
-            t.add<double>(p.field);
+            scalars.emplace_back(t.add<double>(p.field), p.scalar);
         else
-            t.add<Vec3>(p.field);
+            vectors.emplace_back(t.add<Vec3>(p.field), p.vector);
     }
     t.build = [=](const ParamValues& v, std::vector<NodePtr> c) -> NodePtr {
         S s;
         s.axis = axisFromName(v[axis]);
         s.center = v[center];
-        for (const WarpParam<S>& p : params) {
-            if (p.scalar)
-                s.*p.scalar = v[ScalarParam{p.field.name}];
-            else
-                s.*p.vector = v[Vec3Param{p.field.name}];
-        }
+        for (const auto& [handle, member] : scalars) s.*member = v[handle];
+        for (const auto& [handle, member] : vectors) s.*member = v[handle];
         return std::make_shared<W>(c[0], s);
     };
     return t;
