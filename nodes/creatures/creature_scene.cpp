@@ -85,6 +85,12 @@ StarfishPose CreatureScene::starfishPose(double t) const {
     m[3] = glm::dvec4(starfishPath->at(t), 1.0);
     pose.placement = m;
     for (const ScalarTrack& b : armBends) pose.armBendDegrees.push_back(b->at(t));
+    // Seated on the floor: moved up or down until the lowest point of its posed surface lies at
+    // the path's height above the floor (0: on it).
+    const double lowest = lowestSolidPoint(*starfish->model(pose, false).node, kFloorTolerance);
+    if (std::isfinite(lowest))
+        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, m[3].y + floor.height - lowest, 0.0)) *
+                         pose.placement;
     return pose;
 }
 
@@ -92,6 +98,32 @@ Mat4 CreatureScene::anemonePlacement(double t) const {
     Mat4 m = anemoneMatrix ? anemoneMatrix->at(t) : Mat4(1.0);
     if (anemonePath) m = glm::translate(Mat4(1.0), anemonePath->at(t)) * m;
     return m;
+}
+
+Box3 CreatureScene::floorExtent(double t0, double t1) const {
+    Box3 out;
+    if (floor.size) {
+        const Vec3 half(0.5 * *floor.size, 0.0, 0.5 * *floor.size);
+        out = Box3{anemonePosition - half, anemonePosition + half};
+    } else {
+        const auto cover = [&](double t) {
+            if (anemone) {
+                // The response's pose, placed (the floor's offset moves it up or down only).
+                AnemonePose pose =
+                    response ? response->poseAt(t) : anemone->restPose(anemonePosition);
+                pose.timeSeconds = t;
+                pose.placement = anemonePlacement(t);
+                out.extend(anemone->model(pose).node->bounds());
+            }
+            if (starfish) out.extend(starfish->model(starfishPose(t), false).node->bounds());
+        };
+        for (double t = t0; t < t1; t += 0.1) cover(t);
+        cover(t1);
+        if (out.empty()) out = Box3::around(anemonePosition, 0.0);
+        out = out.expanded(kFloorMargin);
+    }
+    out.lo.y = out.hi.y = floor.height;
+    return out;
 }
 
 AnemonePose CreatureScene::anemonePose(double t) const {
@@ -312,7 +344,13 @@ bool solidsWithin(const Node& part, const Node& star, const Box3& cell, double d
 
 }  // namespace
 
-double lowestSolidPoint(const Node& node, double tolerance, double below) {
+namespace {
+
+/// lowestSolidPoint over the points `admits` accepts: a cell it refuses (given the cell) holds
+/// none of them and is skipped whole; a cell's centre counts only where it accepts the centre.
+template <typename Admits>
+double lowestAdmittedSolidPoint(const Node& node, double tolerance, double below,
+                                const Admits& admits) {
     if (!(tolerance > 0.0)) throw ValueError("lowestSolidPoint: the tolerance must be > 0");
     const auto higher = [](const Box3& a, const Box3& b) { return a.lo.y > b.lo.y; };
     std::priority_queue<Box3, std::vector<Box3>, decltype(higher)> open(higher);
@@ -322,13 +360,14 @@ double lowestSolidPoint(const Node& node, double tolerance, double below) {
         const Box3 cell = open.top();
         open.pop();
         if (cell.lo.y >= below) break;  // the rest lie higher still
-        if (node.interval(cell).hi < kThreshold) continue;
+        if (!admits(cell) || node.interval(cell).hi < kThreshold) continue;
         const Vec3 size = cell.size();
         int wide = 0;
         for (int a = 1; a < 3; ++a)
             if (size[a] > size[wide]) wide = a;
         if (size[wide] <= tolerance) {
-            if (node.value(cell.center()) >= kThreshold) return cell.center().y;
+            const Vec3 c = cell.center();
+            if (admits(Box3{c, c}) && node.value(c) >= kThreshold) return c.y;
             continue;
         }
         Box3 lower = cell, upper = cell;
@@ -337,6 +376,24 @@ double lowestSolidPoint(const Node& node, double tolerance, double below) {
         open.push(upper);
     }
     return below;
+}
+
+}  // namespace
+
+double lowestSolidPoint(const Node& node, double tolerance, double below) {
+    return lowestAdmittedSolidPoint(node, tolerance, below, [](const Box3&) { return true; });
+}
+
+double lowestFootPoint(const AnemoneModel& a, double depth, double tolerance) {
+    // A cell holds points of the foot where its corner farthest against the pedal normal lies
+    // within `depth` above the pedal disc's ring.
+    const Vec3 n = a.pedalNormal;
+    return lowestAdmittedSolidPoint(
+        *a.body, tolerance, std::numeric_limits<double>::infinity(), [&](const Box3& b) {
+            const Vec3 low(n.x > 0 ? b.lo.x : b.hi.x, n.y > 0 ? b.lo.y : b.hi.y,
+                           n.z > 0 ? b.lo.z : b.hi.z);
+            return glm::dot(low - a.pedalCentre, n) <= depth;
+        });
 }
 
 double lowestAnemonePoint(const AnemoneModel& a, double tolerance) {

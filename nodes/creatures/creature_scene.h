@@ -39,12 +39,17 @@ struct Adhesion {
 /// from its own cycle, or its withdrawal, whichever is more (0 at rest).
 double pulledIn(const Anemone& anemone, const AnemonePose& pose, size_t i);
 
-/// The sea floor: a horizontal plane the creatures rest on, exported as a square of its own.
+/// The sea floor: a horizontal plane the creatures rest on, exported as a rectangle of its own.
 struct SeaFloor {
     double height = 0.0;  ///< scene metres (y)
-    double size = 1.0;    ///< the exported square's side, metres, centred below the anemone
+    /// The exported square's side, metres, centred below the anemone; unset: the rectangle the
+    /// creatures cover over the shot (CreatureScene::floorExtent).
+    std::optional<double> size;
     Material material{{0.42, 0.38, 0.3}, 0.9};
 };
+
+/// Metres the floor reaches beyond the ground the creatures cover, where its size is not set.
+constexpr double kFloorMargin = 0.05;
 
 /// Metres to which the anemone's lowest point is found when it is set on the floor: half a voxel
 /// of the default scene's final quality (0.8 mm).
@@ -63,7 +68,9 @@ public:
     Mat4 anemonePlacement(double t) const;
     std::optional<Starfish> starfish;
     std::string starfishSpecies;
-    Vec3Track starfishPath;             ///< where the star's centre is
+    /// Where the star is: its centre across the floor (x, z) and the height of its lowest
+    /// posed point above the floor (y; 0: it crawls on the floor; starfishPose).
+    Vec3Track starfishPath;
     MatrixTrack starfishOrientation;    ///< follows the path (arm 0 leading)
     std::vector<ScalarTrack> armBends;  ///< per arm, degrees (noise, plus the reaching arm's track)
     std::unique_ptr<EscapeResponse> response;
@@ -79,7 +86,15 @@ public:
     /// with the scene file, what the creatures are made of (Scene::structureHash).
     std::string sectionsHash;
 
+    /// The star at t: placed on its path, turned to follow it, its arms bent by their tracks,
+    /// and seated by its posed surface's lowest point (lowestSolidPoint), which lies the path's
+    /// height above the floor.
     StarfishPose starfishPose(double t) const;
+    /// The floor's extent (lo.y = hi.y = its height): the square of `floor.size` centred below
+    /// the anemone's position where set; otherwise the ground under both creatures over [t0, t1]
+    /// seconds (the x-z bounds of each one's posed surface's support, every tenth of a second and
+    /// at t1), kFloorMargin wider on every side.
+    Box3 floorExtent(double t0, double t1) const;
     /// The response's pose at t, placed by the scene's tracks, with its held tentacles, and on
     /// the floor (floorOffset).
     AnemonePose anemonePose(double t) const;
@@ -136,6 +151,10 @@ std::vector<size_t> adheredTentacles(const AnemoneModel& anemone, const Node& st
 /// height. +infinity when nothing is solid; `below` when nothing solid lies below it.
 double lowestSolidPoint(const Node& node, double tolerance,
                         double below = std::numeric_limits<double>::infinity());
+
+/// The lowest solid point of the posed anemone's foot: of its body (lowestSolidPoint) where a
+/// point lies at most `depth` metres above the pedal disc's ring, along the pedal normal.
+double lowestFootPoint(const AnemoneModel& anemone, double depth, double tolerance);
 
 /// The lowest solid point of the posed anemone (lowestSolidPoint), its body's and each
 /// tentacle's (their blend adds only where they meet, above the lowest of them).

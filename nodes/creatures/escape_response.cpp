@@ -1,6 +1,7 @@
 #include "nodes/creatures/escape_response.h"
 
 #include "core/value_error.h"
+#include "nodes/creatures/creature_scene.h"
 
 #include <tbb/parallel_for.h>
 
@@ -139,11 +140,18 @@ double inertEnd(const PhaseSettings& p) {
     return std::max(p.fallSeconds + p.inertSeconds, p.fallSeconds + 0.2);
 }
 
+/// The fraction of a recovery's duration at which the anemone, re-attached, starts to stand up.
+double standStart(const PhaseSettings& p) {
+    const double up = p.fallSeconds + p.inertSeconds;
+    return (up + 0.25 * (p.duration - up)) / p.duration;
+}
+
 /// `restPosition`: where the anemone stands again; `radial`: the radial scale that keeps its rest
-/// volume once the column has shortened, the foot still shrunk and domed.
-AnemonePose recovery(const PhaseSettings& p, double radial, const AnemoneSpecies& sp,
-                     const Vec3& restPosition, const AnemonePose& rest, const AnemonePose& s,
-                     double u) {
+/// volume once the column has shortened, the foot still shrunk and domed; `footTilt`: degrees it
+/// turns toward upright while re-attaching, to bring the pedal disc down onto the floor.
+AnemonePose recovery(const PhaseSettings& p, double radial, double footTilt,
+                     const AnemoneSpecies& sp, const Vec3& restPosition, const AnemonePose& rest,
+                     const AnemonePose& s, double u) {
     AnemonePose out = s;
     const double I = p.intensity;
     // Falls onto its side; lying there inert, it lets the water out: the column shortens, the
@@ -158,21 +166,24 @@ AnemonePose recovery(const PhaseSettings& p, double radial, const AnemoneSpecies
     auto righting = [&](double a, double b) {  // a, b: fractions of the righting time
         return ramp(time, up + a * (p.duration - up), up + b * (p.duration - up));
     };
-    // The foot first (on the floor, CreatureScene::floorOffset), then it stands up.
+    // The foot first: it regains its size and turns down onto the floor (the anemone kept on
+    // it, CreatureScene::floorOffset); then it stands up.
     const double reattach = righting(0.0, 0.25), stand = righting(0.25, 0.85),
                  undo = righting(0.25, 0.9);
     out.bendDegrees = s.bendDegrees * (1.0 - fall);
     const double lyingDegrees = p.fallDegrees * I;
-    out.fallDegrees = lerp(lerp(s.fallDegrees, p.fallDegrees * I, fall), 0.0, stand);
-    out.position.y = lerp(lerp(s.position.y, restPosition.y + lying, fall), restPosition.y, stand);
-    // Standing up, it pivots about the pedal disc's margin where it touches the floor (the
-    // side it lies toward, in the plane of the fall about Z): the foot's centre moves across
-    // as the margin turns under it.
-    const double toRadians = 3.14159265358979323846 / 180.0;
     const double side = lyingDegrees < 0.0 ? -1.0 : 1.0;
-    out.position.x = s.position.x + side * sp.pedalDiscRadius *
-                                        (std::cos(lerp(lyingDegrees, 0.0, stand) * toRadians) -
-                                         std::cos(lyingDegrees * toRadians));
+    const double footDown = lyingDegrees - side * footTilt * reattach;
+    const double turned = lerp(footDown, 0.0, stand);
+    out.fallDegrees = lerp(s.fallDegrees, turned, fall);
+    out.position.y = lerp(lerp(s.position.y, restPosition.y + lying, fall), restPosition.y, stand);
+    // Turning its foot down and standing up, it pivots about the pedal disc's margin on the
+    // side it lies toward (in the plane of the fall about Z): the foot's centre moves across as
+    // the margin turns under it.
+    const double toRadians = 3.14159265358979323846 / 180.0;
+    out.position.x =
+        s.position.x + side * sp.pedalDiscRadius *
+                           (std::cos(turned * toRadians) - std::cos(lyingDegrees * toRadians));
     out.tentacleNoise = lerp(lerp(s.tentacleNoise, 0.35, fall), 1.0, undo);
     out.stretch = lerp(s.stretch, 1.0, relax);
     out.oralDiscScale = lerp(s.oralDiscScale, 1.0, relax);
@@ -303,6 +314,7 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
                 ? scheduleFlexions(p, mAnemone.species().seed * 0x9e3779b97f4a7c15ULL + i)
                 : std::vector<Flexion>{});
         mRadial.push_back(end.radialScale);
+        mFootTilt.push_back(0.0);
         if (p.phase == Phase::Elongation || p.phase == Phase::Detachment ||
             p.phase == Phase::Recovery) {
             if (restVolume < 0.0)
@@ -326,8 +338,30 @@ EscapeResponse::EscapeResponse(const Anemone& anemone, ResponseSettings settings
             }
             mRadial[i] = r1;
         }
+        if (p.phase == Phase::Recovery) mFootTilt[i] = solveFootTilt(i, end);
         end = applyPhase(i, end, 1.0);
     }
+}
+
+double EscapeResponse::solveFootTilt(size_t i, const AnemonePose& start) {
+    // How far the pedal disc's lowest point lies above the anemone's, re-attached with the turn.
+    const PhaseSettings& p = mSettings.phases[i];
+    const double depth = 0.5 * mAnemone.species().discThickness;
+    const auto footAbove = [&](double degrees) {
+        mFootTilt[i] = degrees;
+        const AnemoneModel m = mAnemone.model(applyPhase(i, start, standStart(p)));
+        return lowestFootPoint(m, depth, kFloorTolerance) - lowestAnemonePoint(m, kFloorTolerance);
+    };
+    // The smallest turn, to a tenth of a degree, at which the foot is the lowest (bisection: the
+    // turn lowers the foot against the crown); at most half the angle it lies at.
+    double lo = 0.0, hi = 0.5 * std::abs(p.fallDegrees * p.intensity);
+    if (footAbove(lo) <= kFloorTolerance) return 0.0;
+    if (footAbove(hi) > kFloorTolerance) return hi;
+    while (hi - lo > 0.1) {
+        const double mid = 0.5 * (lo + hi);
+        (footAbove(mid) <= kFloorTolerance ? hi : lo) = mid;
+    }
+    return hi;
 }
 
 AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u) const {
@@ -343,7 +377,7 @@ AnemonePose EscapeResponse::applyPhase(size_t i, const AnemonePose& s, double u)
         case Phase::Swimming:
             return swimming(p, mFlexions[i], s, u);
         case Phase::Recovery:
-            return recovery(p, mRadial[i], mAnemone.species(), mRest, rest, s, u);
+            return recovery(p, mRadial[i], mFootTilt[i], mAnemone.species(), mRest, rest, s, u);
         case Phase::Rest:
         case Phase::Latency:
             break;

@@ -113,7 +113,7 @@ class EscapeResponse {
 public:
     /// Solves the column radius each elongation and detachment ends at for the anemone's volume:
     /// its rest volume plus the water its elongations took in; and the one each recovery lies
-    /// inert at for its rest volume.
+    /// inert at for its rest volume; and the turn each recovery's foot takes onto the floor.
     /// @throw ValueError for a duration or intensity <= 0, a swimming phase whose whirl does
     /// not end before it does, or a recovery whose fall and inert time fill its duration.
     EscapeResponse(const Anemone& anemone, ResponseSettings settings, const Vec3& restPosition);
@@ -139,6 +139,10 @@ public:
     /// The radial scale phase i ends at (solved for elongations and detachments), or a recovery
     /// lies inert at (solved for the rest volume); else the one it starts from.
     double solvedRadialScale(size_t phase) const { return mRadial[phase]; }
+    /// Degrees recovery phase i turns the anemone toward upright while it re-attaches, lying on
+    /// its side: the smallest turn (solved) that makes its pedal disc's margin its lowest point,
+    /// so that the foot is on the floor before it stands up (0 for other phases).
+    double footTilt(size_t phase) const { return mFootTilt[phase]; }
     /// The flexions of phase i (swimming phases only; empty for others).
     const std::vector<Flexion>& flexions(size_t phase) const { return mFlexions[phase]; }
 
@@ -148,11 +152,14 @@ private:
     /// The episode and phase index running at t (false if none), and the fraction u of it.
     bool phaseRunning(double t, const Episode*& e, size_t& phase, double& u) const;
     AnemonePose episodePose(const Episode& e, double t) const;
+    /// Solves footTilt(i) for a recovery starting from `start`.
+    double solveFootTilt(size_t i, const AnemonePose& start);
 
     const Anemone& mAnemone;
     ResponseSettings mSettings;
     Vec3 mRest;
     std::vector<double> mRadial;
+    std::vector<double> mFootTilt;
     std::vector<std::vector<Flexion>> mFlexions;
     std::vector<Episode> mEpisodes;
     std::vector<double> mIgnored;

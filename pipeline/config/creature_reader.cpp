@@ -286,7 +286,9 @@ const Field kStMaterial = decl::object("material", "the skin's material", "mater
 const Field kStTexture =
     decl::object("texture", "the skin's mottling", "/starfish/texture, or false for a plain skin");
 const Field kStPath =
-    decl::other(T::Vec3, "path", "the star's centre; the star turns to follow it, arm 0 leading",
+    decl::other(T::Vec3, "path",
+                "the star's centre across the floor, and (y) its lowest point's height above the "
+                "floor; the star turns to follow it, arm 0 leading",
                 "m", N::Required);
 const Field kStHeading = decl::other(T::Scalar, "heading_degrees",
                                      "the star's heading instead of following the path", "deg");
@@ -834,7 +836,9 @@ const Field kFlHeight = {"height", T::Number, N::Optional, "the floor's height (
                          "",       {},        -1000.0,     1000.0,
                          {},       "m"};
 const Field kFlSize =
-    decl::length("size", "side of the square exported as the floor, centred below the anemone (1)");
+    decl::length("size",
+                 "side of the square exported as the floor, centred below the anemone "
+                 "(unset: the ground both creatures cover over the shot, 5 cm wider)");
 const Field kFlMaterial = decl::object("material", "the floor's material", "material");
 const CreatureSection kFloorSection{
     "/floor", "the sea floor: a plane the creatures rest on", {&kFlHeight, &kFlSize, &kFlMaterial}};
@@ -843,7 +847,7 @@ void readFloor(const Json& v, DiagnosticSink& sink, SeaFloor& floor) {
     FieldReader r(v, "/floor", sink, kFloorSection.fields);
     if (!v.is_object()) return;
     if (auto x = r.number(kFlHeight)) floor.height = *x;
-    readLength(r, kFlSize, floor.size);
+    if (auto x = r.number(kFlSize)) floor.size = *x;
     readMaterial(r, kFlMaterial, floor.material);
     r.finish();
 }

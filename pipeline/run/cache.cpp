@@ -44,11 +44,13 @@ CacheManifest CacheManifest::fromScene(const Scene& scene) {
     m.quality = scene.quality;
     if (scene.creatures) {
         const SeaFloor& f = scene.creatures->floor;
-        const Vec3 at = scene.creatures->anemonePosition;
-        FloorLook floor;  // a square of its size centred below the anemone
+        // Its size's square below the anemone, or the ground the creatures cover over the shot.
+        const Box3 extent = scene.creatures->floorExtent(scene.timeOfFrame(scene.frameStart),
+                                                         scene.timeOfFrame(scene.frameEnd));
+        FloorLook floor;
         floor.height = f.height;
-        floor.x0 = at.x - 0.5 * f.size, floor.x1 = at.x + 0.5 * f.size;
-        floor.z0 = at.z - 0.5 * f.size, floor.z1 = at.z + 0.5 * f.size;
+        floor.x0 = extent.lo.x, floor.x1 = extent.hi.x;
+        floor.z0 = extent.lo.z, floor.z1 = extent.hi.z;
         floor.color = glm::vec3(f.material.baseColor);
         floor.roughness = f.material.roughness;
         m.floor = floor;

@@ -95,14 +95,19 @@ TEST(Starfish, PresetHasFiveArmsAtItsAngles) {
     const Starfish& star = *scene.creatures->starfish;
     ASSERT_EQ(star.species().arms, 5);
     const NodePtr posed = scene.pose(0.0);
-    // Each arm's tip region is inside the star, between arms is outside.
+    // Each arm's tip region is inside the star, between arms is outside (points of its own
+    // frame, placed as the star is seated on the floor).
+    const Mat4 placement = scene.creatures->starfishPose(0.0).placement;
+    const auto at = [&](double x, double y, double z) {
+        return posed->value(Vec3(placement * glm::dvec4(x, y, z, 1.0)));
+    };
     for (int i = 0; i < 5; ++i) {
         const double a = star.armAngleDegrees(i) * 3.14159265358979323846 / 180.0;
         const double r = 0.8 * star.species().armLength, h = star.species().thickness / 2.0;
         // Rotations about +Y turn +X toward -Z.
-        EXPECT_GT(posed->value(Vec3(r * std::cos(a), h, -r * std::sin(a))), 0.5) << "arm " << i;
+        EXPECT_GT(at(r * std::cos(a), h, -r * std::sin(a)), 0.5) << "arm " << i;
         const double b = a + 36.0 * 3.14159265358979323846 / 180.0;
-        EXPECT_LT(posed->value(Vec3(r * std::cos(b), h, -r * std::sin(b))), 0.5) << "gap " << i;
+        EXPECT_LT(at(r * std::cos(b), h, -r * std::sin(b)), 0.5) << "gap " << i;
     }
 }
 
@@ -815,12 +820,12 @@ TEST(EscapeScene, TentaclesAdhereToTheStarFromContactUntilTheInitialResponse) {
     double lastHeld = 0.0;  // when the last of them touched
     for (const Adhesion& a : c.adhesions) lastHeld = std::max(lastHeld, a.from);
     EXPECT_LT(lastHeld - e.contact, 1.0);  // seconds: they touch as the arm arrives
-    // In the state: none before the contact (a frame before it, the arm's surface may already
-    // be within a voxel), at least 4 from when they have touched to the initial response, none
-    // once the response has drawn the tentacles in.
+    // In the state: none before the contact (two frames before it, the lifting arm's surface
+    // may already be within a voxel), at least 4 from when they have touched to the initial
+    // response, none once the response has drawn the tentacles in.
     int during = 0;
     for (const CreatureState& st : escapeStates()) {
-        if (st.timeSeconds < e.contact - 0.125) {
+        if (st.timeSeconds < e.contact - 0.25) {
             EXPECT_EQ(st.tentaclesAdhered, 0) << st.timeSeconds;
         }
         if (st.timeSeconds >= lastHeld && st.timeSeconds < initial) {
@@ -1102,11 +1107,90 @@ TEST(Floor, TheSceneSetsItsHeightSizeAndMaterial) {
     EXPECT_EQ(escapeScene().creatures->floor.height, 0.0);  // the default scene's: y = 0
 }
 
+TEST(Floor, TheStarsLowestPosedPointLiesAtItsPathsHeightAboveTheFloor) {
+    // A star crawling over a floor 1 cm below the origin, arm 0 lifting and two arms bending
+    // with noise: measured on its posed surface, its lowest point is on the floor; on a path
+    // 2 cm up, 2 cm above it.
+    for (const double height : {0.0, 0.02}) {
+        const std::string text = R"({"name": "s", "fps": 24, "frames": {"start": 1, "end": 2},
+            "voxel_size": 0.001, "floor": {"height": -0.01},
+            "starfish": {"preset": "presets/dermasterias_imbricata.json",
+              "path": {"track": "linear", "start": 0, "end": 2,
+                       "values": [[0.3, )" +
+                                 std::to_string(height) + R"(, 0.1], [0.05, )" +
+                                 std::to_string(height) +
+                                 R"(, -0.05]]},
+              "reach": {"arm": 0, "degrees": {"track": "linear", "keys": [[0, 0], [2, 80]]}}}})";
+        const Scene scene = parseScene(text, kConfigs + "star_floor_test.json");
+        const CreatureScene& c = *scene.creatures;
+        for (double t = 0.0; t <= 2.0; t += 0.25) {
+            const double lowest =
+                lowestSolidPoint(*c.starfish->model(c.starfishPose(t)).node, 1e-4);
+            EXPECT_NEAR(lowest - c.floor.height, height, kFloorTolerance + 1e-4) << t;
+        }
+    }
+}
+
+TEST(Floor, TheDefaultScenesStarIsOnTheFloorThroughTheShot) {
+    // Measured on the posed star (to a quarter of a preview voxel), every half second.
+    const Scene& s = escapeScene();
+    const CreatureScene& c = *s.creatures;
+    for (double t = 0.0; t <= s.timeOfFrame(s.frameEnd); t += 0.5) {
+        const double gap =
+            lowestSolidPoint(*c.starfish->model(c.starfishPose(t)).node, 0.25 * kPreviewVoxel) -
+            c.floor.height;
+        EXPECT_NEAR(gap, 0.0, 0.5 * kPreviewVoxel) << "t = " << t;
+    }
+}
+
+TEST(Floor, UnsizedItCoversTheGroundBothCreaturesCoverOverTheShot) {
+    // The star crawls 1.5 m, the anemone stands 0.4 m away from the star's start: the floor's
+    // rectangle holds every point the star's and the anemone's surfaces reach, sampled at times
+    // of their own, kFloorMargin inside its edges; a size given makes it that square, centred
+    // below the anemone.
+    const std::string text = R"({"name": "f", "fps": 24, "frames": {"start": 1, "end": 73},
+        "voxel_size": 0.002, "anemone": {"preset": "presets/stomphia_coccinea.json",
+        "position": [-0.4, 0, 0.2]},
+        "starfish": {"preset": "presets/dermasterias_imbricata.json",
+          "path": {"track": "linear", "start": 0, "end": 3,
+                   "values": [[0, 0, 0], [1.2, 0, 0.9]]}}})";
+    const Scene scene = parseScene(text, kConfigs + "floor_extent_test.json");
+    const CreatureScene& c = *scene.creatures;
+    const Box3 floor = c.floorExtent(0.0, 3.0);
+    EXPECT_EQ(floor.lo.y, c.floor.height);
+    EXPECT_EQ(floor.hi.y, c.floor.height);
+    const auto inside = [&](const Vec3& p, double margin) {
+        return p.x >= floor.lo.x + margin && p.x <= floor.hi.x - margin &&
+               p.z >= floor.lo.z + margin && p.z <= floor.hi.z - margin;
+    };
+    for (double t = 0.0; t <= 3.0; t += 0.07) {
+        const Vec3 centre = c.starfishPath->at(t);
+        const double r = c.starfish->species().armLength;  // an arm's tip skeleton from the centre
+        for (const Vec3& d : {Vec3(r, 0, 0), Vec3(-r, 0, 0), Vec3(0, 0, r), Vec3(0, 0, -r)})
+            EXPECT_TRUE(inside(centre + d, kFloorMargin)) << t;
+        for (const Vec3& tip : c.anemone->model(c.anemonePose(t)).tentacleTips)
+            EXPECT_TRUE(inside(tip, kFloorMargin)) << t;
+    }
+    // Its own: no wider than the creatures' supports (the star's turned to its heading) and the
+    // margin beyond where they go.
+    EXPECT_LT(floor.hi.x - 1.2, std::sqrt(2.0) * c.starfish->reach() + kFloorMargin);
+    EXPECT_LT(-0.4 - floor.lo.x, 0.25);
+
+    Scene sized = parseScene(text.substr(0, text.size() - 1) + R"(, "floor": {"size": 0.6}})",
+                             kConfigs + "floor_extent_test.json");
+    const Box3 square = sized.creatures->floorExtent(0.0, 3.0);
+    EXPECT_NEAR(square.lo.x, -0.7, 1e-12);
+    EXPECT_NEAR(square.hi.x, -0.1, 1e-12);
+    EXPECT_NEAR(square.lo.z, -0.1, 1e-12);
+    EXPECT_NEAR(square.hi.z, 0.5, 1e-12);
+}
+
 TEST(EscapeScene, ItRightsItselfPivotingAboutItsFootsMarginOnTheFloor) {
-    // Re-attached (the foot at its size), it stands up: the margin of the foot (the scene point
-    // of its rim on the side it fell toward) stays where it was, and is on the floor from when
-    // the crown has lifted off it (a tenth of the righting in); it ends upright, the foot flat
-    // on the floor.
+    // Re-attaching, the foot regains its size and turns down onto the floor while the anemone
+    // still lies on its side; then it stands up: the margin of the foot (the scene point of its
+    // rim on the side it fell toward) stays where it was, on the floor (the foot's lowest point,
+    // measured on the posed body, within a voxel of it) from before the righting starts to the
+    // end; it ends upright, the foot flat on the floor.
     const CreatureScene& c = *escapeScene().creatures;
     const auto [recovery, duration] = phaseTime(c, Phase::Recovery);
     const PhaseSettings& p = c.response->settings().phases.back();
@@ -1119,17 +1203,25 @@ TEST(EscapeScene, ItRightsItselfPivotingAboutItsFootsMarginOnTheFloor) {
         return Vec3(pose.placement *
                     glm::dvec4(pose.position + Vec3(-r * std::cos(a), -r * std::sin(a), 0.0), 1.0));
     };
-    const double down = up + 0.26 * righting;  // re-attached, not yet standing
-    EXPECT_NEAR(c.anemonePose(down).fallDegrees, 90.0, 1.0);
+    const double down = up + 0.25 * righting;          // re-attached, about to stand up
+    EXPECT_GT(c.anemonePose(down).fallDegrees, 75.0);  // still on its side
+    const double depth = 0.5 * c.anemone->species().discThickness;
     const Vec3 contact = margin(down);
-    for (double f = 0.3; f <= 1.0; f += 0.1) {
+    for (double f = 0.25; f <= 1.0; f += 0.05) {
+        const AnemonePose pose = c.anemonePose(up + f * righting);
         const Vec3 m = margin(up + f * righting);
         EXPECT_NEAR(m.x, contact.x, 1e-9) << f;
         EXPECT_NEAR(m.z, contact.z, 1e-9) << f;
-        if (f >= 0.35) {
-            EXPECT_NEAR(m.y, c.floor.height, kPreviewVoxel) << f;
-        }
+        const double foot =
+            lowestFootPoint(c.anemone->model(pose), depth, 0.25 * kPreviewVoxel) - c.floor.height;
+        EXPECT_NEAR(foot, 0.0, kPreviewVoxel) << f;
     }
+    // Lying inert, the foot shrunk, is off the floor: re-attaching brings it down.
+    const double inert = up - 0.5 * p.inertSeconds;
+    const double lifted =
+        lowestFootPoint(c.anemone->model(c.anemonePose(inert)), depth, 0.25 * kPreviewVoxel) -
+        c.floor.height;
+    EXPECT_GT(lifted, 2.0 * kPreviewVoxel);
     const double end = recovery + duration - 1e-6;
     EXPECT_LT(c.anemonePose(end).fallDegrees, 1e-6);
     const double gap =
