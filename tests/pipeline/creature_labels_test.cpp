@@ -175,10 +175,11 @@ TEST(PosedParts, TheCreaturesOfAScene) {
     ASSERT_EQ(parts.size(), 2u);
     EXPECT_EQ(parts[0].name, "anemone");
     EXPECT_EQ(parts[1].name, "starfish");
-    // The anemone stands at the origin, the star's centre is 0.128 m along x.
+    // The anemone stands at the origin, the star's disc (its centre 0.102 m along x, on the
+    // floor) reaches 0.128 m.
     EXPECT_GT(parts[0].node->value(Vec3(0, 0.02, 0)), 0.5);
     EXPECT_EQ(parts[1].node->value(Vec3(0, 0.02, 0)), 0.0);
-    EXPECT_GT(parts[1].node->value(Vec3(0.128, 0, 0)), 0.5);
+    EXPECT_GT(parts[1].node->value(Vec3(0.128, 0.02, 0)), 0.5);
     // A scene without creatures is one surface, unlabelled.
     EXPECT_TRUE(posedParts(loadScene(configs + "merge_demo.json"), 0.0).empty());
     // Creatures and a tree: the tree is a part of its own, last.
