@@ -957,15 +957,15 @@ TEST(Cli, FramesOutsideTheSceneAreBadInputAndWriteNothing) {
 TEST(EscapeSceneEndToEnd, RunWritesCreatureStateAndCheckReportsIt) {
     const test::ScratchDir dir;
     const std::string scene = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/stomphia_escape.json";
-    // Preview (the scene's default quality): 8 fps, the contact at about 3.03 s is in frame 26.
+    // Preview (the scene's default quality): 8 fps, the contact between frames 27 and 28.
     const std::string out = dir.path().string();
-    const Result run = blobflow("run " + scene + " --out " + out + " --frames 24-27 --quiet");
+    const Result run = blobflow("run " + scene + " --out " + out + " --frames 25-28 --quiet");
     ASSERT_EQ(run.code, 0) << run.err;
-    for (int f = 24; f <= 27; ++f)
+    for (int f = 25; f <= 28; ++f)
         EXPECT_TRUE(fs::exists(dir / ("stomphia_escape_state.00" + std::to_string(f) + ".json")));
     // The frames run (the others of the scene's range would be a hole in the folder).
     const Result check =
-        blobflow("check " + out + " --frames 24-27 --json --expect closed,manifold");
+        blobflow("check " + out + " --frames 25-28 --json --expect closed,manifold");
     ASSERT_EQ(check.code, 0) << check.err << check.out;
     const nlohmann::json report = nlohmann::json::parse(check.out);
     ASSERT_EQ(report["frames"].size(), 4u);
