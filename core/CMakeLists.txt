@@ -1,7 +1,7 @@
 # What every layer may use: the Mesh value, the error types, file I/O (atomic writes, ContentHash,
 # readFile, JSON input with diagnostics, the fields of its objects declared once and read through
-# their declarations), the creature state sidecar and the interrupter. Needs
-# nothing else of blobflow.
+# their declarations), the creature state sidecar, the interrupter and the one instantiation of
+# OpenVDB's grid classes (openvdb_grids.h). Needs nothing else of blobflow.
 add_library(blobflow_core STATIC
   atomic_file.cpp
   config_error.cpp
@@ -9,6 +9,7 @@ add_library(blobflow_core STATIC
   field.cpp
   json_reader.cpp
   mesh.cpp
+  openvdb_grids.cpp
 )
 blobflow_layer(blobflow_core core)
 target_link_libraries(blobflow_core

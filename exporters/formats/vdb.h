@@ -4,8 +4,7 @@
 
 #include "core/atomic_file.h"
 #include "core/interrupt.h"
-
-#include <openvdb/openvdb.h>
+#include "core/openvdb_grids.h"
 
 #include <string>
 

@@ -6,6 +6,7 @@
 
 #include "core/creature_state.h"
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 #include "pipeline/run/cache.h"
 #include "pipeline/run/run.h"
 #include "pipeline/run/stages.h"
@@ -13,7 +14,6 @@
 #include "pipeline/stages/mesh.h"
 #include "pipeline/stages/subdivide.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
 
 #include <chrono>

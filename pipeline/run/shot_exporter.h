@@ -3,11 +3,11 @@
 #pragma once
 
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 #include "exporters/formats/gltf.h"
 #include "exporters/formats/usd.h"
 #include "pipeline/run/cache.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
 
 #include <memory>

@@ -2,9 +2,9 @@
 // Internal to pipeline/stages.
 #pragma once
 
+#include "core/openvdb_grids.h"
 #include "nodes/core/geometry.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <memory>

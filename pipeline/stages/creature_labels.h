@@ -7,9 +7,8 @@
 #pragma once
 
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 #include "nodes/core/node.h"
-
-#include <openvdb/openvdb.h>
 
 #include <string>
 #include <vector>

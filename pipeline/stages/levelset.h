@@ -1,9 +1,9 @@
 // Level-set stage: a posed BlobTree to a sparse narrow-band openvdb::FloatGrid "surface".
 #pragma once
 
+#include "core/openvdb_grids.h"
 #include "nodes/core/node.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
 
 #include <cstddef>

@@ -1,7 +1,8 @@
 // Level-set stage, distance step: sampled field values T - f to a narrow band of distances.
 #pragma once
 
-#include <openvdb/openvdb.h>
+#include "core/openvdb_grids.h"
+
 #include <openvdb/util/NullInterrupter.h>
 
 #include <cstddef>

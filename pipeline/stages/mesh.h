@@ -2,8 +2,8 @@
 #pragma once
 
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
 
 namespace blobflow {

@@ -4,10 +4,9 @@
 #pragma once
 
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 #include "nodes/core/node.h"
 #include "pipeline/stages/check.h"
-
-#include <openvdb/openvdb.h>
 
 namespace blobflow {
 

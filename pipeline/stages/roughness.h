@@ -4,9 +4,8 @@
 #pragma once
 
 #include "core/mesh.h"
+#include "core/openvdb_grids.h"
 #include "nodes/core/node.h"
-
-#include <openvdb/openvdb.h>
 
 namespace blobflow {
 

@@ -4,9 +4,8 @@
 // renders: one picture, a contact sheet, or a movie (exporters/pictures/movie.h).
 #pragma once
 
+#include "core/openvdb_grids.h"
 #include "core/translucency.h"
-
-#include <openvdb/openvdb.h>
 
 #include <functional>
 #include <optional>
