@@ -41,6 +41,12 @@ if(BLOBFLOW_WERROR)
   target_compile_options(blobflow_warnings INTERFACE -Werror)
 endif()
 
+# The code whose speed does not matter (the command line, the scene readers, the tools but
+# preview's ray tracer) is compiled at -O1 in Release builds: it compiles in about two thirds of
+# the time, and the stages, the nodes and the writers keep -O3. Linked (or set on files) PRIVATE.
+add_library(blobflow_cold INTERFACE)
+target_compile_options(blobflow_cold INTERFACE $<$<CONFIG:Release>:-O1>)
+
 # blobflow_layer(TARGET FOLDER [PRIVATE_HEADERS NAME.h...]): TARGET's headers, included as
 # "FOLDER/name.h", are found only by TARGET and the targets that link it (PUBLIC links pass them
 # on, PRIVATE ones do not): each target's include root holds a link to each header of its own

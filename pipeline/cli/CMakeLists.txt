@@ -9,7 +9,7 @@ add_executable(blobflow
 )
 target_link_libraries(blobflow PRIVATE blobflow_tools blobflow_run blobflow_config
                       blobflow_operators blobflow_tracks blobflow_core CLI11::CLI11
-                      blobflow_warnings)
+                      blobflow_warnings blobflow_cold)
 set_target_properties(blobflow PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 blobflow_layer(blobflow pipeline/cli PRIVATE_HEADERS commands.h)
 # The web viewer's parts, where they can be made (pipeline/tools/CMakeLists.txt), come with it.

@@ -11,4 +11,4 @@ target_link_libraries(blobflow_config
   # it is loaded against a registry (the built-in one by default); its readers take core's
   # JsonObjectReader and sinks.
   PUBLIC blobflow_operators blobflow_tracks blobflow_creatures blobflow_nodes_core blobflow_core
-  PRIVATE blobflow_warnings)
+  PRIVATE blobflow_warnings blobflow_cold)

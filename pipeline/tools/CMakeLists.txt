@@ -15,6 +15,9 @@ target_link_libraries(blobflow_tools
   # check_report.h the check stage's values.
   PUBLIC blobflow_run blobflow_pictures
   PRIVATE blobflow_formats blobflow_warnings)
+# All but preview's ray tracer at -O1, as blobflow_cold (top-level CMakeLists.txt) says.
+set_source_files_properties(bench.cpp bench_pipeline.cpp bench_load.cpp view.cpp track_table.cpp
+                            check_report.cpp PROPERTIES COMPILE_OPTIONS $<$<CONFIG:Release>:-O1>)
 
 # The web viewer's parts (pipeline/tools/view.h): three.js from build/node (`scripts/setup.sh
 # --viewer` or `--test` installs the pinned npm package and esbuild), bundled into one classic
