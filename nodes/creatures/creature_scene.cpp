@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <mutex>
 #include <queue>
 
 #include <glm/geometric.hpp>
@@ -15,6 +16,9 @@
 namespace blobflow {
 
 namespace {
+
+/// Metres added to the heights the seat can give the star (touching): more than rounding.
+constexpr double kSeatMargin = 1e-3;
 
 /// The lattice lo, lo + h, lo + 2h, ... up to hi along one axis, summed step by step (the
 /// contact search's own points, as its loops always made them).
@@ -79,18 +83,44 @@ bool tentacleTouches(const Node& tentacle, const StarfishModel& star, const Box3
 
 }  // namespace
 
-StarfishPose CreatureScene::starfishPose(double t) const {
+double StarLowestPoints::at(const Starfish& starfish, const StarfishPose& pose) const {
+    std::vector<double> key(&pose.placement[0][0], &pose.placement[0][0] + 16);
+    key.insert(key.end(), pose.armBendDegrees.begin(), pose.armBendDegrees.end());
+    {
+        const std::lock_guard<std::mutex> lock(mMutex);
+        const auto found = mLowest.find(key);
+        if (found != mLowest.end()) return found->second;
+    }
+    const double lowest = lowestSolidPoint(*starfish.model(pose, false).node, kFloorTolerance);
+    const std::lock_guard<std::mutex> lock(mMutex);
+    if (mLowest.size() >= kMaxPoses) mLowest.clear();
+    mLowest.emplace(std::move(key), lowest);
+    return lowest;
+}
+
+void StarLowestPoints::clear() const {
+    const std::lock_guard<std::mutex> lock(mMutex);
+    mLowest.clear();
+}
+
+StarfishPose CreatureScene::unseatedStarfishPose(double t) const {
     StarfishPose pose;
     Mat4 m = starfishOrientation ? starfishOrientation->at(t) : Mat4(1.0);
     m[3] = glm::dvec4(starfishPath->at(t), 1.0);
     pose.placement = m;
     for (const ScalarTrack& b : armBends) pose.armBendDegrees.push_back(b->at(t));
+    return pose;
+}
+
+StarfishPose CreatureScene::starfishPose(double t) const {
+    StarfishPose pose = unseatedStarfishPose(t);
     // Seated on the floor: moved up or down until the lowest point of its posed surface lies at
     // the path's height above the floor (0: on it).
-    const double lowest = lowestSolidPoint(*starfish->model(pose, false).node, kFloorTolerance);
+    const double lowest = starLowestPoints.at(*starfish, pose);
     if (std::isfinite(lowest))
-        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, m[3].y + floor.height - lowest, 0.0)) *
-                         pose.placement;
+        pose.placement =
+            glm::translate(Mat4(1.0), Vec3(0.0, pose.placement[3].y + floor.height - lowest, 0.0)) *
+            pose.placement;
     return pose;
 }
 
@@ -115,7 +145,9 @@ Box3 CreatureScene::floorExtent(double t0, double t1) const {
                 pose.placement = anemonePlacement(t);
                 out.extend(anemone->model(pose).node->bounds());
             }
-            if (starfish) out.extend(starfish->model(starfishPose(t), false).node->bounds());
+            // Unseated: the seat moves the star up or down only, and the floor keeps x and z.
+            if (starfish)
+                out.extend(starfish->model(unseatedStarfishPose(t), false).node->bounds());
         };
         for (double t = t0; t < t1; t += 0.1) cover(t);
         cover(t1);
@@ -300,6 +332,18 @@ bool CreatureScene::touching(double t, const AnemonePose& unplaced) const {
     const Vec3 placed(pose.placement * glm::dvec4(pose.position, 1.0));
     if (glm::length(starfishPath->at(t) - placed) > starfish->reach() + anemoneReach) return false;
     const AnemoneModel a = anemone->model(pose);
+    // Before the seat's search: the seat moves the star by its path's height less its lowest
+    // point, which lies within its bounds, so no tentacle near none of those heights touches.
+    const StarfishPose unseated = unseatedStarfishPose(t);
+    const Box3 free = starfish->model(unseated, false).node->bounds();
+    const double seatedLowest = unseated.placement[3].y + floor.height;
+    Box3 seated = free;
+    seated.lo.y = free.lo.y + (seatedLowest - free.hi.y) - kSeatMargin;
+    seated.hi.y = free.hi.y + (seatedLowest - free.lo.y) + kSeatMargin;
+    if (std::none_of(a.tentacles.begin(), a.tentacles.end(), [&](const NodePtr& tentacle) {
+            return !tentacle->bounds().intersection(seated).empty();
+        }))
+        return false;
     const StarfishModel s = starfish->model(starfishPose(t), false);
     const Box3 starBox = s.node->bounds();
     // The overlap of the supports sampled finely enough to see a tip touch.

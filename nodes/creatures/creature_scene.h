@@ -10,7 +10,9 @@
 #include "nodes/tracks/track.h"
 
 #include <limits>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,6 +57,27 @@ constexpr double kFloorMargin = 0.05;
 /// of the default scene's final quality (0.8 mm).
 constexpr double kFloorTolerance = 4e-4;
 
+/// The lowest solid point of the star's posed surface (lowestSolidPoint to kFloorTolerance),
+/// remembered by pose: a frame asks for the star at one time several times (its pose, its
+/// state, the holds, the shot's bounds), and each search takes milliseconds. Safe to share
+/// between threads; a copy starts empty.
+class StarLowestPoints {
+public:
+    StarLowestPoints() = default;
+    StarLowestPoints(const StarLowestPoints&) {}
+    StarLowestPoints& operator=(const StarLowestPoints&) {
+        clear();
+        return *this;
+    }
+    double at(const Starfish& starfish, const StarfishPose& pose) const;
+    void clear() const;
+
+private:
+    static constexpr size_t kMaxPoses = 8192;  ///< forgets them all past this many
+    mutable std::mutex mMutex;
+    mutable std::map<std::vector<double>, double> mLowest;  ///< placement, then the arm bends
+};
+
 class CreatureScene {
 public:
     std::optional<Anemone> anemone;
@@ -85,11 +108,15 @@ public:
     /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
     /// with the scene file, what the creatures are made of (Scene::structureHash).
     std::string sectionsHash;
+    /// The seat's searches, by pose (starfishPose).
+    StarLowestPoints starLowestPoints;
 
     /// The star at t: placed on its path, turned to follow it, its arms bent by their tracks,
     /// and seated by its posed surface's lowest point (lowestSolidPoint), which lies the path's
     /// height above the floor.
     StarfishPose starfishPose(double t) const;
+    /// The star at t as starfishPose places it, before it is seated: only its height differs.
+    StarfishPose unseatedStarfishPose(double t) const;
     /// The floor's extent (lo.y = hi.y = its height): the square of `floor.size` centred below
     /// the anemone's position where set; otherwise the ground under both creatures over [t0, t1]
     /// seconds (the x-z bounds of each one's posed surface's support, every tenth of a second and
