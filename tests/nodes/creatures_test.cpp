@@ -1107,6 +1107,29 @@ TEST(Floor, TheSceneSetsItsHeightSizeAndMaterial) {
     EXPECT_EQ(escapeScene().creatures->floor.height, 0.0);  // the default scene's: y = 0
 }
 
+TEST(EscapeScene, TheContactTestFindsWhatTheSeatedStarTouches) {
+    // The response's contact test skips the star's seat where no tentacle comes near any height
+    // the seat can give it: at random times over the shot, and around the contact, it answers
+    // as the search over every tentacle and the seated star does.
+    const Scene& s = escapeScene();
+    const CreatureScene& c = *s.creatures;
+    const double contact = c.response->episodes().at(0).contact;
+    std::mt19937 rng(20261224);
+    std::uniform_real_distribution<double> shot(0.0, s.timeOfFrame(s.frameEnd));
+    std::uniform_real_distribution<double> near(contact - 0.5, contact + 1.0);
+    int touchedTimes = 0, untouchedTimes = 0;
+    for (int n = 0; n < 40; ++n) {
+        const double t = n % 2 ? shot(rng) : near(rng);
+        AnemonePose pose = c.response->poseAt(t);
+        const bool touching = c.touching(t, pose);
+        pose.placement = c.anemonePlacement(t);
+        EXPECT_EQ(touching, !c.touchedTentacles(t, c.anemone->model(pose)).empty()) << "t = " << t;
+        (touching ? touchedTimes : untouchedTimes) += 1;
+    }
+    EXPECT_GT(touchedTimes, 3);
+    EXPECT_GT(untouchedTimes, 3);
+}
+
 TEST(Floor, TheStarsLowestPosedPointLiesAtItsPathsHeightAboveTheFloor) {
     // A star crawling over a floor 1 cm below the origin, arm 0 lifting and two arms bending
     // with noise: measured on its posed surface, its lowest point is on the floor; on a path
