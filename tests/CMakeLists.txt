@@ -1,6 +1,7 @@
 # Unit, property and end-to-end tests, laid out beside the layers they test: nodes/, pipeline/
 # (config, stages, run, tools), exporters/, and end_to_end/ (through the executable). Each
-# GoogleTest case is its own CTest entry, labelled by its folder and by the stage it covers:
+# GoogleTest case is its own CTest entry (a program whose cases share a loaded scene runs in a
+# few shards instead: blobflow_sharded_test), labelled by its folder and by the stage it covers:
 # `ctest -L levelset` runs one stage's tests, `ctest -L exporters` one folder's.
 include(GoogleTest)
 
@@ -19,9 +20,9 @@ target_link_libraries(blobflow_test_support
 target_compile_definitions(blobflow_test_support PRIVATE
   TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
 
-# blobflow_test(NAME LABEL SOURCES...): one test executable, its cases discovered one by one,
-# labelled LABEL and by the folder it is in. They run in build/tests whatever their folder.
-function(blobflow_test name label)
+# blobflow_test_program(NAME SOURCES...): a test executable, linked with the pipeline, the
+# test support and GoogleTest, run in build/tests whatever its folder.
+function(blobflow_test_program name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE blobflow_pipeline blobflow_test_support
                         GTest::gtest GTest::gtest_main blobflow_warnings)
@@ -29,6 +30,12 @@ function(blobflow_test name label)
     BLOBFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BLOBFLOW_EXE="$<TARGET_FILE:blobflow>")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+endfunction()
+
+# blobflow_test(NAME LABEL SOURCES...): one test executable, its cases discovered one by one,
+# labelled LABEL and by the folder it is in.
+function(blobflow_test name label)
+  blobflow_test_program(${name} ${ARGN})
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   # gtest_discover_tests flattens a list of labels into separate arguments, and a directory's
@@ -42,6 +49,27 @@ function(blobflow_test name label)
                        "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\n"
                        "endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
+endfunction()
+
+# blobflow_sharded_test(NAME LABEL SHARDS SOURCES...): one test executable whose cases share a
+# costly fixture (the default scene, loaded and simulated once a process: seconds optimized,
+# about half a minute under the sanitizers), run as SHARDS CTest entries NAME.K-of-SHARDS, each
+# one process running every SHARDS-th case (GoogleTest's sharding). A failing entry's output
+# names the case; `NAME --gtest_filter=CASE` runs one alone.
+function(blobflow_sharded_test name label shards)
+  blobflow_test_program(${name} ${ARGN})
+  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  set(labels ${label} ${folder})
+  list(REMOVE_DUPLICATES labels)
+  math(EXPR last "${shards} - 1")
+  foreach(index RANGE ${last})
+    math(EXPR number "${index} + 1")
+    add_test(NAME ${name}.${number}-of-${shards} COMMAND ${name}
+             WORKING_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+    set_tests_properties(${name}.${number}-of-${shards} PROPERTIES
+      LABELS "${labels}"
+      ENVIRONMENT "GTEST_TOTAL_SHARDS=${shards};GTEST_SHARD_INDEX=${index}")
+  endforeach()
 endfunction()
 
 # blobflow_cli_test(NAME LABEL SOURCES...): a test that runs the executable, built after it.

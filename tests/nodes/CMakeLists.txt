@@ -12,5 +12,6 @@ blobflow_test(contact_test nodes contact_test.cpp)
 blobflow_test(controlled_blend_test nodes controlled_blend_test.cpp)
 blobflow_test(bumps_test nodes bumps_test.cpp)
 blobflow_test(phyllotaxis_test nodes phyllotaxis_test.cpp)
-blobflow_test(creatures_test creatures creatures_test.cpp)
+# Most of its cases pose the default scene, loaded once a process: four processes, not 40.
+blobflow_sharded_test(creatures_test creatures 4 creatures_test.cpp)
 blobflow_test(flat_tree_test nodes flat_tree_test.cpp)
