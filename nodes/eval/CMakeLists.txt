@@ -1,6 +1,7 @@
 # Evaluating a posed tree fast: the flat evaluator (a pruned post-order program over the leaves).
 add_library(blobflow_eval STATIC
   correspondence.cpp
+  flat_material.cpp
   flat_tree.cpp
 )
 blobflow_layer(blobflow_eval nodes/eval)

@@ -322,22 +322,29 @@ private:
 /// a flat evaluation, carried by the operators' rules.
 class CarryHooks final : public FlatHooks {
 public:
+    /// `rows`: buffers of the displacements' stacks, resized here (their values are written
+    /// before they are read).
     CarryHooks(const FlatTree& flat, const std::vector<std::vector<LeafPair>>& pairs,
-               const Vec3* points, size_t n)
-        : mFlat(flat),
-          mPairs(pairs),
-          mPoints(points),
-          mN(n),
-          mRows(pairs.size(), std::vector<Vec3>(std::max<size_t>(1, flat.maxStack()) * n)) {}
+               const Vec3* points, size_t n, const uint8_t* wanted,
+               std::vector<std::vector<Vec3>>& rows)
+        : mFlat(flat), mPairs(pairs), mPoints(points), mN(n), mWanted(wanted), mRows(rows) {
+        mRows.resize(pairs.size());
+        for (std::vector<Vec3>& r : mRows) r.resize(std::max<size_t>(1, flat.maxStack()) * n);
+    }
 
     void leaf(size_t row, uint32_t index, const double* values) override {
         const FlatLeaf& leaf = mFlat.leaves()[index];
+        if (mPairs.size() == 2 && mPairs[0][index].atLeaf && mPairs[1][index].atLeaf) {
+            bothAtLeaf(row, leaf, mPairs[0][index], mPairs[1][index], values);
+            return;
+        }
         for (size_t t = 0; t < mPairs.size(); ++t) {
             const LeafPair& pair = mPairs[t][index];
             Vec3* d = mRows[t].data() + row * mN;
             for (size_t i = 0; i < mN; ++i) {
                 d[i] = Vec3(0.0);
                 if (!(values[i] > 0.0)) continue;  // no weight in any blend above
+                if (mWanted && !mWanted[i]) continue;
                 const Vec3& p = mPoints[i];
                 const Vec3 q = pair.atLeaf
                                    ? (leaf.identity ? p : applyMatrix(leaf.localFromWorld, p))
@@ -355,6 +362,7 @@ public:
         for (std::vector<Vec3>& rows : mRows) {
             Vec3* d = rows.data() + row * mN;  // child j's displacement at i: d[j * mN + i]
             for (size_t i = 0; i < mN; ++i) {
+                if (mWanted && !mWanted[i]) continue;
                 if (rule != CarryRule::Mean) {
                     d[i] = d[pickedChild(rule, f + i, k, mN) * mN + i];
                     continue;
@@ -372,6 +380,29 @@ public:
         }
     }
 
+    /// leaf() for two targets that both pair with the leaf itself: the leaf's side walked once
+    /// a point for both (correspondingPoints), the same answers.
+    void bothAtLeaf(size_t row, const FlatLeaf& leaf, const LeafPair& first, const LeafPair& second,
+                    const double* values) {
+        Vec3* d0 = mRows[0].data() + row * mN;
+        Vec3* d1 = mRows[1].data() + row * mN;
+        const auto displacement = [](const LeafPair& pair, Vec3 a, const Vec3& q, const Vec3& p) {
+            if (pair.sameMaps && a == q) return Vec3(0.0);  // it stayed: exactly p
+            for (auto m = pair.chain.rbegin(); m != pair.chain.rend(); ++m) a = m->fromChild(a);
+            return a - p;
+        };
+        for (size_t i = 0; i < mN; ++i) {
+            d0[i] = d1[i] = Vec3(0.0);
+            if (!(values[i] > 0.0)) continue;  // no weight in any blend above
+            if (mWanted && !mWanted[i]) continue;
+            const Vec3& p = mPoints[i];
+            const Vec3 q = leaf.identity ? p : applyMatrix(leaf.localFromWorld, p);
+            const auto [a0, a1] = correspondingPoints(*leaf.node, *first.other, *second.other, q);
+            d0[i] = displacement(first, a0, q, p);
+            d1[i] = displacement(second, a1, q, p);
+        }
+    }
+
     /// Target t's correspondent of point i, once the program has run.
     Vec3 answer(size_t t, size_t i) const { return mPoints[i] + mRows[t][i]; }
 
@@ -380,7 +411,8 @@ private:
     const std::vector<std::vector<LeafPair>>& mPairs;
     const Vec3* mPoints;
     size_t mN;
-    std::vector<std::vector<Vec3>> mRows;
+    const uint8_t* mWanted;  ///< null: every point
+    std::vector<std::vector<Vec3>>& mRows;
 };
 
 }  // namespace
@@ -398,14 +430,23 @@ FlatCorrespondence::FlatCorrespondence(const FlatTree& flat, const Node& tree,
 FlatCorrespondence::~FlatCorrespondence() = default;
 
 void FlatCorrespondence::evaluate(const FlatProgram& program, const Vec3* points, size_t n,
-                                  double* field, std::vector<std::vector<Vec3>>& answers) const {
+                                  double* field, std::vector<std::vector<Vec3>>& answers,
+                                  const uint8_t* wanted, FlatHooks* also, Scratch* scratch) const {
     answers.resize(mPairs.size());
     for (auto& a : answers) a.resize(n);
     if (n == 0) return;
-    std::vector<double> stack(std::max<size_t>(1, mFlat.maxStack()) * n);
-    CarryHooks hooks(mFlat, mPairs, points, n);
-    mFlat.evaluate(program, points, n, field, stack.data(), &hooks);
+    Scratch local;
+    Scratch& s = scratch ? *scratch : local;
+    s.stack.resize(std::max<size_t>(1, mFlat.maxStack()) * n);
+    CarryHooks hooks(mFlat, mPairs, points, n, wanted, s.rows);
+    if (also) {
+        FlatHookPair both(hooks, *also);
+        mFlat.evaluate(program, points, n, field, s.stack.data(), &both);
+    } else {
+        mFlat.evaluate(program, points, n, field, s.stack.data(), &hooks);
+    }
     for (size_t i = 0; i < n; ++i) {
+        if (wanted && !wanted[i]) continue;
         // Where no leaf reaches, the tree's rule (each blend's first child's answer) decides.
         if (!(field[i] > 0.0)) {
             if (mTargets.size() == 2) {  // the tree's side walked once for both

@@ -44,9 +44,16 @@ public:
 
     /// At the n points (scene space): the field of `program` (flat.program() or a pruning of
     /// it to a box holding the points) into field[0..n), and target t's correspondent of point
-    /// i into answers[t][i] (resized to n).
+    /// i into answers[t][i] (resized to n). With `wanted`, only the points i where wanted[i] is
+    /// set get answers (the others are left as they are); `also` rides on the same evaluation.
+    /// `scratch`: buffers kept from one call to the next (one per thread), or null.
+    struct Scratch {
+        std::vector<double> stack;
+        std::vector<std::vector<Vec3>> rows;
+    };
     void evaluate(const FlatProgram& program, const Vec3* points, size_t n, double* field,
-                  std::vector<std::vector<Vec3>>& answers) const;
+                  std::vector<std::vector<Vec3>>& answers, const uint8_t* wanted = nullptr,
+                  FlatHooks* also = nullptr, Scratch* scratch = nullptr) const;
 
     /// A flat leaf's place in one target (built once per tree and target).
     struct LeafPair;

@@ -36,7 +36,9 @@ uint32_t countPrimitives(const Node& n) {
 
 }  // namespace
 
-FlatTree::FlatTree(const Node& root) { mMaxStack = size_t(compile(root, glm::dmat4(1.0), true)); }
+FlatTree::FlatTree(const Node& root) {
+    mMaxStack = size_t(compile(root, glm::dmat4(1.0), true, MaterialAbove{}));
+}
 
 FlatOp::Kind flatOpOf(FlatForm form) {
     // Indexed by FlatForm, in its order.
@@ -50,22 +52,27 @@ FlatOp::Kind flatOpOf(FlatForm form) {
     return size_t(form) < std::size(kOps) ? kOps[size_t(form)] : FlatOp::Leaf;
 }
 
-int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool identity) {
+int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool identity,
+                      const MaterialAbove& material) {
     // By the node's row of the kind table: every form has its case (no default), so a kind is
     // never flattened by accident as a slow opaque leaf.
     FlatOp op;
     const ControlledBlend* cb = nullptr;
     switch (flatFormOf(node.kind())) {
-        case FlatForm::PassThrough:
-            return compile(*node.children().front(), localFromWorld, identity);
+        case FlatForm::PassThrough: {
+            // A material node gives its material to the whole subtree: the outermost one wins.
+            const bool sets = node.kind() == NodeKind::Material && !material.node;
+            return compile(*node.children().front(), localFromWorld, identity,
+                           sets ? MaterialAbove{&node, localFromWorld, identity} : material);
+        }
         case FlatForm::Transform: {
             const auto& t = static_cast<const AffineTransform&>(node);
             return compile(*t.children().front(), glm::inverse(t.worldFromLocal()) * localFromWorld,
-                           false);
+                           false, material);
         }
         case FlatForm::Primitive:
         case FlatForm::Opaque:
-            return compileLeaf(node, localFromWorld, identity);
+            return compileLeaf(node, localFromWorld, identity, material);
         case FlatForm::Builder:  // it builds nodes of other kinds: no node is of its kind
             throw std::logic_error(std::string("flat tree: a node of builder kind ") +
                                    node.typeName());
@@ -89,7 +96,7 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
         throw std::length_error("flat tree: an operator with over 65535 children");
     int depth = 1;
     for (size_t i = 0; i < kids.size(); ++i)
-        depth = std::max(depth, int(i) + compile(*kids[i], localFromWorld, identity));
+        depth = std::max(depth, int(i) + compile(*kids[i], localFromWorld, identity, material));
     op.arity = uint16_t(kids.size());
     mProgram.push_back(op);
     if (cb) {
@@ -102,8 +109,12 @@ int FlatTree::compile(const Node& node, const glm::dmat4& localFromWorld, bool i
     return depth;
 }
 
-int FlatTree::compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity) {
+int FlatTree::compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity,
+                          const MaterialAbove& material) {
     FlatLeaf leaf;
+    leaf.materialNode = material.node;
+    leaf.materialFromWorld = material.fromWorld;
+    leaf.materialIdentity = material.identity;
     leaf.node = &node;
     leaf.localFromWorld = localFromWorld;
     leaf.identity = identity;

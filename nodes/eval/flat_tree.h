@@ -55,6 +55,12 @@ struct FlatLeaf {
     Box3 worldBounds;         ///< conservative box of the leaf's support, scene space
     bool nonNegative = true;  ///< its field is >= 0 everywhere (from its interval over its bounds)
     uint32_t primitives = 1;  ///< childless nodes under it (1 for a primitive): its cost weight
+    /// The outermost material node above the leaf (its material is the leaf's, whatever lies
+    /// below it), and the map from scene space into that node's space (where its texture is
+    /// read); null where no material node is above it.
+    const Node* materialNode = nullptr;
+    glm::dmat4 materialFromWorld{1.0};
+    bool materialIdentity = true;  ///< materialFromWorld is the identity
 };
 
 /// What an evaluation carries beside the field (FlatTree::evaluate with hooks): a stack of its
@@ -65,8 +71,27 @@ public:
     /// Leaf `leaf` was pushed as row `row`; `values`: its field at the n points.
     virtual void leaf(size_t row, uint32_t leaf, const double* values) = 0;
     /// Operator `op` is about to combine rows [row, row + k) into row `row`; `children`: their
-    /// fields, child j's at point i at children[j * n + i].
+    /// fields, child j's at point i at children[j * n + i]. `op` is an element of the program
+    /// evaluated: a ControlledBlend's Clique and Member ops follow it.
     virtual void combine(const FlatOp& op, size_t row, size_t k, const double* children) = 0;
+};
+
+/// Two hooks in one evaluation, each told of every leaf and operator in turn.
+class FlatHookPair final : public FlatHooks {
+public:
+    FlatHookPair(FlatHooks& first, FlatHooks& second) : mFirst(first), mSecond(second) {}
+    void leaf(size_t row, uint32_t leaf, const double* values) override {
+        mFirst.leaf(row, leaf, values);
+        mSecond.leaf(row, leaf, values);
+    }
+    void combine(const FlatOp& op, size_t row, size_t k, const double* children) override {
+        mFirst.combine(op, row, k, children);
+        mSecond.combine(op, row, k, children);
+    }
+
+private:
+    FlatHooks& mFirst;
+    FlatHooks& mSecond;
 };
 
 /// A posed tree in flat form. Holds raw pointers into the tree: keep the tree alive.
@@ -80,6 +105,8 @@ public:
     const std::vector<FlatLeaf>& leaves() const { return mLeaves; }
     /// Largest stack depth any program pruned from program() needs.
     size_t maxStack() const { return mMaxStack; }
+    /// The exponent of a SuperBlend op (its `index`).
+    double exponent(uint32_t index) const { return mExponents[index]; }
 
     /// `program` restricted to the box (metres): leaves whose support misses it are dropped and
     /// operators simplified (a sum of one is that child; an intersection with a dropped child
@@ -123,10 +150,17 @@ private:
     };
 
     /// Appends the node's code by its kind's FlatForm (nodes/core/kinds.h); returns the stack
-    /// depth.
-    int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+    /// depth. `material`: the outermost material node above it and its map (null: none).
+    struct MaterialAbove {
+        const Node* node = nullptr;
+        glm::dmat4 fromWorld{1.0};
+        bool identity = true;
+    };
+    int compile(const Node& node, const glm::dmat4& localFromWorld, bool identity,
+                const MaterialAbove& material);
     /// Appends one Leaf op evaluating the node as a whole.
-    int compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity);
+    int compileLeaf(const Node& node, const glm::dmat4& localFromWorld, bool identity,
+                    const MaterialAbove& material);
     /// prune's pass; `reaches(op, n)` decides whether leaf op, the n-th leaf of the program,
     /// stays.
     template <class Reaches>

@@ -12,6 +12,7 @@
 #include "pipeline/stages/levelset.h"
 #include "pipeline/stages/motion.h"
 #include "pipeline/stages/roughness.h"
+#include "pipeline/stages/shell_attributes.h"
 
 #include <cmath>
 #include <filesystem>
@@ -111,11 +112,6 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     // The voxels the attribute grids hold, found once for all of them.
     const openvdb::MaskTree shell =
         attributeShell(*out.surface, attributeShellVoxels(scene.adaptivity, scene.subdivideLevels));
-    if (scene.hasMaterials) {
-        MaterialGrids materials = buildMaterialGrids(*posed, *out.surface, shell);
-        out.color = std::move(materials.color);
-        out.roughness = std::move(materials.roughness);
-    }
     if (scene.outputs.uv) out.uv = buildUvGrid(*posed, *out.surface, shell);
     throwIfInterrupted(interrupter);
     const double t = scene.timeOfFrame(frame);
@@ -130,10 +126,14 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     const double dt = 1.0 / scene.fps;
     const NodePtr next = scene.outputs.velocity ? scene.pose(t + dt) : nullptr;
     const NodePtr rest = scene.outputs.rest ? scene.restPose(t) : nullptr;
-    MotionGrids motion =
-        buildMotionGrids({posed.get(), next.get(), dt, rest.get()}, *out.surface, motionShell);
-    out.velocity = std::move(motion.velocity);
-    out.rest = std::move(motion.rest);
+    // The materials and the motion from one evaluation of the posed tree a voxel.
+    ShellAttributes attributes =
+        buildShellAttributes({posed.get(), next.get(), dt, rest.get()}, scene.hasMaterials,
+                             *out.surface, shell, motionShell);
+    out.color = std::move(attributes.materials.color);
+    out.roughness = std::move(attributes.materials.roughness);
+    out.velocity = std::move(attributes.motion.velocity);
+    out.rest = std::move(attributes.motion.rest);
     throwIfInterrupted(interrupter);
     if (scene.creatures)
         out.creature =

@@ -4,6 +4,7 @@ add_library(blobflow_stages STATIC
   levelset.cpp
   levelset_distance.cpp
   motion.cpp
+  shell_attributes.cpp
   roughness.cpp
   creature_labels.cpp
   mesh.cpp

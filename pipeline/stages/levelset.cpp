@@ -5,6 +5,7 @@
 #include "nodes/eval/flat_tree.h"
 #include "pipeline/stages/attribute_grid.h"
 #include "pipeline/stages/levelset_distance.h"
+#include "pipeline/stages/shell_attributes.h"
 
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -486,21 +487,9 @@ openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellV
 
 MaterialGrids buildMaterialGrids(const Node& root, const openvdb::FloatGrid& surface,
                                  const openvdb::MaskTree& shell) {
-    MaterialGrids out;
-    out.roughness = openvdb::FloatGrid::create(static_cast<float>(kDefaultMaterial.roughness));
-    out.roughness->setName("roughness");
-    out.roughness->setTransform(surface.transform().copy());
-    out.roughness->tree().topologyUnion(shell);
-    out.roughness->tree().voxelizeActiveTiles();  // every value its own voxel: set in parallel
-    // The same topology as the colour grid's (the shell's), so its leaves come in the same order.
-    openvdb::tree::LeafManager<openvdb::FloatTree> roughness(out.roughness->tree());
-    // One material() a voxel for both grids: it evaluates the whole blended tree at the point.
-    out.color = attributeGrid(surface, shell, "Cd", [&](size_t leaf, Index n, const Vec3& p) {
-        const Material m = materialAt(root, p);
-        roughness.leaf(leaf).setValueOnly(n, static_cast<float>(m.roughness));
-        return openvdb::Vec3s(float(m.baseColor.x), float(m.baseColor.y), float(m.baseColor.z));
-    });
-    return out;
+    MotionPoses poses;
+    poses.now = &root;
+    return buildShellAttributes(poses, /*materials=*/true, surface, shell, shell).materials;
 }
 
 openvdb::Vec3SGrid::Ptr buildColorGrid(const Node& root, const openvdb::FloatGrid& surface,

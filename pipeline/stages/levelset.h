@@ -88,8 +88,9 @@ float attributeShellVoxels(double adaptivity, int levels);
 openvdb::MaskTree attributeShell(const openvdb::FloatGrid& surface, float shellVoxels);
 
 /// The material grids of a level set, on the voxels of `shell` (its attributeShell): "Cd", the
-/// colour (linear RGB), and "roughness" (in [0, 1], background 0.5, kDefaultMaterial's), from one
-/// Node::material a voxel.
+/// colour (linear RGB), and "roughness" (in [0, 1], background 0.5, kDefaultMaterial's): materialAt
+/// at each voxel, carried through the tree's flat form (nodes/eval/flat_material.h, one pruned
+/// program a leaf; buildShellAttributes makes them with the motion grids in the same pass).
 struct MaterialGrids {
     openvdb::Vec3SGrid::Ptr color;
     openvdb::FloatGrid::Ptr roughness;

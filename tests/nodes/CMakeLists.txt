@@ -15,3 +15,4 @@ blobflow_test(phyllotaxis_test nodes phyllotaxis_test.cpp)
 # Most of its cases pose the default scene, loaded once a process: four processes, not 40.
 blobflow_sharded_test(creatures_test creatures 4 creatures_test.cpp)
 blobflow_test(flat_tree_test nodes flat_tree_test.cpp)
+blobflow_test(flat_material_test nodes flat_material_test.cpp)
