@@ -4,8 +4,10 @@
 #include "core/io_error.h"
 
 #include <openvdb/io/Archive.h>
+#include <openvdb/io/Compression.h>
 #include <openvdb/io/Stream.h>
 #include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <new>
 #include <ostream>
@@ -101,15 +103,25 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
     grid->insertMeta(kHash, openvdb::StringMetadata(info.sceneHash));
     try {
         openvdb::GridPtrVec grids{grid};
-        addNamed(grids, in.color, "Cd");
+        const auto asHalf = [&] {
+            if (in.halfAttributes) grids.back()->setSaveFloatAsHalf(true);
+        };
+        if (in.color) {
+            addNamed(grids, in.color, "Cd");
+            asHalf();
+        }
         addNamed(grids, in.uv, "uv");
         addNamed(grids, in.density, "density");
-        addNamed(grids, in.roughness, "roughness");
+        if (in.roughness) {
+            addNamed(grids, in.roughness, "roughness");
+            asHalf();
+        }
         addNamed(grids, in.creature, "creature");
         if (in.velocity) {
             addNamed(grids, in.velocity, "vel");
             grids.back()->insertMeta("units", openvdb::StringMetadata("m/s"));
             grids.back()->insertMeta("frame_rate", openvdb::DoubleMetadata(in.frameRate));
+            asHalf();
         }
         addNamed(grids, in.rest, "rest");
         // Into memory (a seekable stream, so the grid offsets are written), then one checked write.
@@ -125,6 +137,31 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
         throw IoError(path + ": cannot write VDB: " + e.what());
     }
 }
+
+namespace {
+
+float toHalf(float v) { return float(openvdb::io::RealToHalf<float>::convert(v)); }
+openvdb::Vec3s toHalf(const openvdb::Vec3s& v) {
+    return openvdb::Vec3s(toHalf(v.x()), toHalf(v.y()), toHalf(v.z()));
+}
+
+template <typename GridT>
+void roundValuesToHalf(GridT& grid) {
+    openvdb::tree::LeafManager<typename GridT::TreeType> leaves(grid.tree());
+    leaves.foreach ([](typename GridT::TreeType::LeafNodeType& leaf, size_t) {
+        auto* v = leaf.buffer().data();
+        for (openvdb::Index i = 0; i < GridT::TreeType::LeafNodeType::SIZE; ++i)
+            v[i] = toHalf(v[i]);
+    });
+    auto tiles = grid.tree().beginValueAll();
+    tiles.setMaxDepth(GridT::TreeType::ValueAllIter::LEAF_DEPTH - 1);
+    for (; tiles; ++tiles) tiles.setValue(toHalf(*tiles));
+}
+
+}  // namespace
+
+void roundToHalf(openvdb::FloatGrid& grid) { roundValuesToHalf(grid); }
+void roundToHalf(openvdb::Vec3SGrid& grid) { roundValuesToHalf(grid); }
 
 openvdb::FloatGrid::Ptr fogVolumeOf(const openvdb::FloatGrid& levelSet) {
     if (levelSet.getGridClass() != openvdb::GRID_LEVEL_SET)

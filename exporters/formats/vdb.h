@@ -31,7 +31,17 @@ struct VdbFrameGrids {
     const openvdb::Vec3SGrid* velocity = nullptr;
     const openvdb::Vec3SGrid* rest = nullptr;  ///< rest positions (metres), written as "rest"
     double frameRate = 0.0;                    ///< of the velocity's metadata; > 0 with velocity
+    /// "Cd", "roughness" and "vel" hold only values a 16-bit half float holds (roundToHalf):
+    /// they are written at 16 bits a component (OpenVDB's saveFloatAsHalf, which every reader
+    /// reads back to the same floats).
+    bool halfAttributes = false;
 };
+
+/// Rounds every value of the grid (its voxels, active or not, and its tiles; the background is
+/// left) to the nearest value a 16-bit half float holds, so that it can be written at half
+/// precision (VdbFrameGrids::halfAttributes) and read back as it is in memory.
+void roundToHalf(openvdb::FloatGrid& grid);
+void roundToHalf(openvdb::Vec3SGrid& grid);
 
 /// Writes the grids (the level set first) and the metadata on the level set, atomically.
 /// @param interrupter polled every kPollBytes as OpenVDB serializes the grids and as the file is

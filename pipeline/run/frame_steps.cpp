@@ -134,6 +134,11 @@ LevelsetFrame levelsetFrame(const Scene& scene, int frame, StepTimes* timings,
     out.roughness = std::move(attributes.materials.roughness);
     out.velocity = std::move(attributes.motion.velocity);
     out.rest = std::move(attributes.motion.rest);
+    // Colours, roughness and velocities are kept at half precision, as the .vdb holds them, so
+    // that `run` meshes what the mesh stage reads (rest positions stay at full precision).
+    if (out.color) roundToHalf(*out.color);
+    if (out.roughness) roundToHalf(*out.roughness);
+    if (out.velocity) roundToHalf(*out.velocity);
     throwIfInterrupted(interrupter);
     if (scene.creatures)
         out.creature =
@@ -157,6 +162,7 @@ HashedFiles writeLevelset(const Scene& scene, const CacheDir& cache, int frame,
     grids.velocity = f.velocity.get();
     grids.rest = f.rest.get();
     grids.frameRate = scene.fps;
+    grids.halfAttributes = true;  // levelsetFrame rounded them
     HashedFiles written;
     written.emplace_back(cache.vdbPath(frame),
                          writeVdbFrame(cache.vdbPath(frame), grids,
