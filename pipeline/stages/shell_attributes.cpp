@@ -165,7 +165,8 @@ ShellAttributes buildShellAttributes(const MotionPoses& poses, bool materials,
             }
         // The field at the points (their levels), their materials and their correspondents, in
         // one evaluation of the program pruned to the leaf.
-        const FlatProgram program = now.prune(now.program(), leafWorldBox(xf, leaf.getNodeBoundingBox()));
+        const FlatProgram program =
+            now.prune(now.program(), leafWorldBox(xf, leaf.getNodeBoundingBox()));
         std::vector<double> level(n);
         std::vector<std::vector<Vec3>> answers;
         FlatMaterialHooks* hooks = nullptr;

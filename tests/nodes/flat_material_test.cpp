@@ -78,9 +78,9 @@ NodePtr randomTree(Rng& rng, int depth) {
         }
         case 9:
             return std::make_shared<AffineTransform>(
-                kids[0], AffineTransform::compose(randomPoint(rng, 0.5),
-                                                  randomPoint(rng, 1.0) + Vec3(0.01),
-                                                  uniform(rng, -90, 90), Vec3(1.0)));
+                kids[0],
+                AffineTransform::compose(randomPoint(rng, 0.5), randomPoint(rng, 1.0) + Vec3(0.01),
+                                         uniform(rng, -90, 90), Vec3(1.0)));
         case 10:  // a warp, perhaps over textured parts (its material varies below it)
             return std::make_shared<Twist>(
                 kids[0], TwistSettings{Axis::Y, Vec3(0.0), uniform(rng, -90, 90)});
