@@ -106,6 +106,37 @@ void appendArray(std::string& out, const std::vector<T>& values, WritePoll& poll
     out += ']';
 }
 
+/// v rounded to a whole number of steps (step > 0; else v as it is), with `round` (std::round,
+/// floor or ceil), as a float; never -0.
+template <typename Round>
+float roundedTo(float v, double step, Round round) {
+    if (!(step > 0.0)) return v;
+    return float(round(double(v) / step) * step) + 0.0f;
+}
+
+float roundedTo(float v, double step) {
+    return roundedTo(v, step, [](double x) { return std::round(x); });
+}
+
+template <glm::length_t L, glm::qualifier Q>
+glm::vec<L, float, Q> roundedTo(glm::vec<L, float, Q> v, double step) {
+    for (glm::length_t i = 0; i < L; ++i) v[i] = roundedTo(v[i], step);
+    return v;
+}
+
+/// appendArray of the values rounded to whole steps (UsdStageSettings::Precision).
+template <typename T>
+void appendArray(std::string& out, const std::vector<T>& values, WritePoll& poll, double step) {
+    if (!(step > 0.0)) return appendArray(out, values, poll);
+    out += '[';
+    for (size_t i = 0; i < values.size(); ++i) {
+        poll.step();
+        if (i > 0) out += ", ";
+        appendElement(out, roundedTo(values[i], step));
+    }
+    out += ']';
+}
+
 /// Builds the text with indentation, four spaces a level as Sdf writes it.
 class UsdaText {
 public:
@@ -354,6 +385,7 @@ public:
               openvdb::util::NullInterrupter* interrupter)
         : mBesidePath(besidePath),
           mInMemoryBytes(settings.samplesInMemoryBytes),
+          mPrecision(settings.precision),
           mPoll(interrupter) {
         mHas[kNormals] = settings.normals;
         mHas[kColors] = settings.colors;
@@ -377,7 +409,12 @@ public:
                 out += "[]";
                 return;
             }
-            const MeshBounds b = meshBounds(mesh);
+            MeshBounds b = meshBounds(mesh);
+            const double step = mPrecision.position;  // widened to whole steps: it holds them
+            for (int k = 0; k < 3; ++k) {
+                b.lo[k] = roundedTo(b.lo[k], step, [](double x) { return std::floor(x); });
+                b.hi[k] = roundedTo(b.hi[k], step, [](double x) { return std::ceil(x); });
+            }
             out += '[';
             appendElement(out, b.lo);
             out += ", ";
@@ -389,24 +426,25 @@ public:
         sample(kIndices, frame,
                [&](std::string& out) { appendArray(out, mesh.faceVertexIndices, mPoll); });
         // An empty mesh keeps its (unused) positions out of the file: every array is empty.
-        const auto vec3 = [&](const std::vector<glm::vec3>& values) {
-            return [&](std::string& out) {
+        const auto vec3 = [&](const std::vector<glm::vec3>& values, double step) {
+            return [&, step](std::string& out) {
                 if (empty)
                     out += "[]";
                 else
-                    appendArray(out, values, mPoll);
+                    appendArray(out, values, mPoll, step);
             };
         };
-        sample(kNormals, frame, vec3(mesh.normals));
-        sample(kPoints, frame, vec3(mesh.positions));
-        sample(kColors, frame, vec3(mesh.colors));
-        sample(kVelocities, frame, vec3(mesh.velocities));
-        sample(kRest, frame, vec3(mesh.rest));
+        const UsdStageSettings::Precision& at = mPrecision;
+        sample(kNormals, frame, vec3(mesh.normals, at.normal));
+        sample(kPoints, frame, vec3(mesh.positions, at.position));
+        sample(kColors, frame, vec3(mesh.colors, at.color));
+        sample(kVelocities, frame, vec3(mesh.velocities, at.velocity));
+        sample(kRest, frame, vec3(mesh.rest, at.position));
         sample(kRoughness, frame, [&](std::string& out) {
             if (empty)
                 out += "[]";
             else
-                appendArray(out, mesh.roughness, mPoll);
+                appendArray(out, mesh.roughness, mPoll, at.color);
         });
         // Face-varying and indexed: one value per vertex, plus copies for the corners of faces
         // across a uv seam, so that no face interpolates across the whole texture.
@@ -528,6 +566,7 @@ private:
     };
     std::string mBesidePath;
     size_t mInMemoryBytes;
+    UsdStageSettings::Precision mPrecision;
     Samples mSamples[kCount];
     size_t mTextBytes = 0;  ///< in the texts, before spooling
     bool mSpooled = false;
@@ -633,6 +672,19 @@ std::vector<std::string> meshPrimNames(std::vector<std::string> parts) {
 }
 
 }  // namespace
+
+UsdStageSettings::Precision usdPrecision(double voxelSize, double framesPerSecond) {
+    UsdStageSettings::Precision p;
+    if (!(voxelSize > 0.0 && framesPerSecond > 0.0)) return p;  // unknown: every float exactly
+    const auto powerOfTenAtMost = [](double x) {
+        return std::pow(10.0, std::floor(std::log10(x)));
+    };
+    p.position = powerOfTenAtMost(voxelSize / 64.0);
+    p.velocity = powerOfTenAtMost(voxelSize * framesPerSecond / 64.0);  // a 64th of a voxel a frame
+    p.normal = 1e-4;
+    p.color = 1e-4;
+    return p;
+}
 
 struct UsdStageWriter::Impl {
     std::string path;

@@ -70,11 +70,29 @@ struct UsdStageSettings {
     /// For the top stage and a flattened stage; a clip layer needs none.
     std::optional<FloorLook> floor;
 
+    /// Steps the meshes' numbers are rounded to, for a smaller text (0: each float as it is, to
+    /// its last bit): each value is written as the float nearest a whole number of steps, in its
+    /// shortest form, and extents are widened to whole steps, so that they hold the rounded
+    /// points.
+    struct Precision {
+        double position = 0.0;  ///< points, rest positions and extents, metres
+        double velocity = 0.0;  ///< velocities, m/s
+        double normal = 0.0;    ///< normals' components
+        double color = 0.0;     ///< displayColor's components and roughness
+    };
+    Precision precision;
+
     /// Bytes of time-sample text a Mesh prim holds in memory (more than a final frame's clip);
     /// past it, its samples go on in temporary files beside the stage. The stage's bytes are the
     /// same either way.
     size_t samplesInMemoryBytes = size_t(32) << 20;
 };
+
+/// The precision of the meshes' numbers for a level set of this voxel size (metres) at this
+/// frame rate: positions to the largest power of ten at most a 64th of a voxel (1e-5 m at 0.8 and
+/// 1.6 mm), velocities to the largest at most a 64th of a voxel a frame, normals, colours and
+/// roughness to 1e-4; each float exactly where either is not above 0.
+UsdStageSettings::Precision usdPrecision(double voxelSize, double framesPerSecond);
 
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples
 /// are spooled to temporary files beside `path` (unlinked at once) and copied into the stage by

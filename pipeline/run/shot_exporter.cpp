@@ -42,7 +42,8 @@ ShotExporter::ShotExporter(const CacheManifest& m, const CacheDir& cache, const 
         mUsdSettings.velocities = m.outputs.velocity;
         mUsdSettings.rest = m.outputs.rest;
         mUsdSettings.roughness = m.colors;  // with materials, the level set has a roughness grid
-        mClipSettings = mUsdSettings;       // a clip holds samples only: no materials
+        mUsdSettings.precision = usdPrecision(m.voxelSize, m.fps);
+        mClipSettings = mUsdSettings;  // a clip holds samples only: no materials
         mUsdSettings.materials = true;
         mUsdSettings.floor = m.floor;
         mUsdSettings.translucency = m.translucency;

@@ -29,6 +29,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <random>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -303,6 +304,87 @@ TEST(UsdExport, NoVolumeWithoutVdbPathsAndNoNormalsWithoutNormals) {
     EXPECT_EQ(mesh.findAttribute("normals"), nullptr);
     EXPECT_EQ(mesh.findAttribute("primvars:displayColor"), nullptr);
     EXPECT_EQ(vec3s(mesh.attribute("points").sample(3)).size(), 8u);
+}
+
+/// A mesh of random triangles with every per-vertex attribute the writer rounds.
+Mesh randomAttributedMesh(std::mt19937& rng, size_t vertices) {
+    std::uniform_real_distribution<float> coordinate(-0.3f, 0.3f), unit(0.0f, 1.0f);
+    Mesh m;
+    for (size_t i = 0; i < vertices; ++i) {
+        m.positions.emplace_back(coordinate(rng), coordinate(rng), coordinate(rng));
+        m.normals.push_back(glm::normalize(glm::vec3(coordinate(rng), coordinate(rng), 0.1f)));
+        m.colors.emplace_back(unit(rng), unit(rng), unit(rng));
+        m.velocities.emplace_back(coordinate(rng), coordinate(rng), 1e-7f * unit(rng));
+        m.rest.emplace_back(coordinate(rng), coordinate(rng), coordinate(rng));
+        m.roughness.push_back(unit(rng));
+    }
+    for (size_t i = 0; i + 2 < vertices; i += 3) {
+        m.faceVertexCounts.push_back(3);
+        for (size_t k = 0; k < 3; ++k) m.faceVertexIndices.push_back(int(i + k));
+    }
+    return m;
+}
+
+TEST(UsdExport, RoundsEveryNumberToItsStepAndTheExtentHoldsThePoints) {
+    std::mt19937 rng(5);
+    const ScratchDir scratch;
+    std::vector<UsdFrame> frames(2);
+    for (int f = 0; f < 2; ++f) {
+        frames[f].frame = f + 1;
+        frames[f].mesh = randomAttributedMesh(rng, 3000);
+    }
+    UsdStageSettings exact = settings(), rounded = settings();
+    rounded.precision = {1e-5, 1e-4, 1e-4, 1e-3};
+    const std::string exactPath = (scratch.path() / "exact.usda").string();
+    const std::string roundedPath = (scratch.path() / "rounded.usda").string();
+    writeUsdStage(exactPath, frames, exact);
+    writeUsdStage(roundedPath, frames, rounded);
+    EXPECT_LT(fs::file_size(roundedPath), 0.8 * double(fs::file_size(exactPath)));
+    const UsdaLayer layer = test::parseUsdaFile(roundedPath);
+    const UsdaPrim& mesh = layer.prim("/escape_response/surface_mesh");
+    // Each value within half a step (and a float's rounding) of the mesh's, on a whole step.
+    const auto expectRounded = [](const std::vector<double>& got, const std::vector<float>& want,
+                                  double step, const char* name) {
+        ASSERT_EQ(got.size(), want.size()) << name;
+        for (size_t i = 0; i < got.size(); ++i) {
+            ASSERT_LE(std::abs(got[i] - double(want[i])), 0.5 * step + 1e-7 * std::abs(got[i]))
+                << name << " " << i;
+            ASSERT_NEAR(got[i] / step, std::round(got[i] / step), 1e-3) << name << " " << i;
+            ASSERT_FALSE(std::signbit(got[i]) && got[i] == 0.0) << name << ": -0 written";
+        }
+    };
+    const auto flat = [](const std::vector<glm::vec3>& v) {
+        std::vector<float> out;
+        for (const glm::vec3& e : v) out.insert(out.end(), {e.x, e.y, e.z});
+        return out;
+    };
+    const auto numbers = [](const UsdaValue& v) {
+        std::vector<double> out;
+        for (const std::vector<double>& t : v.asTupleArray(3))
+            out.insert(out.end(), t.begin(), t.end());
+        return out;
+    };
+    for (const UsdFrame& f : frames) {
+        const double t = f.frame;
+        expectRounded(numbers(mesh.attribute("points").sample(t)), flat(f.mesh.positions), 1e-5,
+                      "points");
+        expectRounded(numbers(mesh.attribute("primvars:rest").sample(t)), flat(f.mesh.rest), 1e-5,
+                      "rest");
+        expectRounded(numbers(mesh.attribute("velocities").sample(t)), flat(f.mesh.velocities),
+                      1e-4, "velocities");
+        expectRounded(numbers(mesh.attribute("normals").sample(t)), flat(f.mesh.normals), 1e-4,
+                      "normals");
+        expectRounded(numbers(mesh.attribute("primvars:displayColor").sample(t)),
+                      flat(f.mesh.colors), 1e-3, "colours");
+        expectRounded(mesh.attribute("primvars:roughness").sample(t).asNumbers(), f.mesh.roughness,
+                      1e-3, "roughness");
+        const std::vector<glm::vec3> extent = vec3s(mesh.attribute("extent").sample(t));
+        ASSERT_EQ(extent.size(), 2u);
+        for (const glm::vec3& p : vec3s(mesh.attribute("points").sample(t))) {
+            EXPECT_TRUE(glm::all(glm::lessThanEqual(extent[0], p)));
+            EXPECT_TRUE(glm::all(glm::lessThanEqual(p, extent[1])));
+        }
+    }
 }
 
 TEST(UsdExport, RefusesBadInput) {
@@ -785,8 +867,13 @@ TEST_F(EscapeSceneUsd, CreatureMeshesTogetherAreExactlyTheWholeSurface) {
     ASSERT_EQ(sRun.code, 0) << sRun.err;
     for (int frame : {24, 25}) {
         // Preview quality does not subdivide: the mesh cache is the final mesh.
-        const Mesh whole =
+        Mesh whole =
             readMeshCache(cacheFile("stomphia_escape_mesh.00" + std::to_string(frame) + ".ply"));
+        // The stage's points are the mesh's rounded to its position step.
+        const CacheManifest manifest = readManifest(sScratch->path().string());
+        const double step = usdPrecision(manifest.voxelSize, manifest.fps).position;
+        for (glm::vec3& p : whole.positions)
+            for (int k = 0; k < 3; ++k) p[k] = float(std::round(double(p[k]) / step) * step) + 0.0f;
         auto wholeFaces = facesOf(whole.positions, whole.faceVertexCounts, whole.faceVertexIndices);
         std::vector<std::vector<glm::vec3>> parts;
         for (const char* name : {"anemone", "starfish"}) {
