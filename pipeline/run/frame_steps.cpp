@@ -14,8 +14,12 @@
 #include "pipeline/stages/roughness.h"
 #include "pipeline/stages/shell_attributes.h"
 
+#include <tbb/parallel_for.h>
+
 #include <cmath>
+#include <exception>
 #include <filesystem>
+#include <vector>
 
 namespace blobflow {
 
@@ -55,9 +59,22 @@ namespace {
 /// ConfigError) without a half-written cache. Mesh vertices lie within a voxel of the surface,
 /// and subdivision keeps them inside their cage. Unset when unbounded or empty.
 std::optional<MeshBounds> shotBounds(const Scene& scene) {
+    // The frames posed in parallel, then taken in order: the first bad frame is the one refused.
+    const size_t count = size_t(scene.frameEnd - scene.frameStart + 1);
+    std::vector<Box3> boxes(count);
+    std::vector<std::exception_ptr> failures(count);
+    tbb::parallel_for(size_t(0), count, [&](size_t i) {
+        try {
+            boxes[i] = poseFrame(scene, scene.frameStart + int(i))->bounds();
+        } catch (...) {
+            failures[i] = std::current_exception();
+        }
+    });
     Box3 all;
-    for (int frame = scene.frameStart; frame <= scene.frameEnd; ++frame) {
-        const Box3 b = poseFrame(scene, frame)->bounds();
+    for (size_t i = 0; i < count; ++i) {
+        if (failures[i]) std::rethrow_exception(failures[i]);
+        const int frame = scene.frameStart + int(i);
+        const Box3& b = boxes[i];
         if (!withinIndexRange(b, scene.voxelSize))  // out of OpenVDB's range: refused, by node
             if (auto d = scene.indexRangeProblem(scene.timeOfFrame(frame), scene.voxelSize))
                 throw ConfigError({*d});

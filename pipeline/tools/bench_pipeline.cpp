@@ -82,9 +82,15 @@ ChildRun runChild(const std::string& scenePath, const std::string& quality, Fram
     return r;
 }
 
+/// Seconds a frame of the two steps the targets compare.
+struct StepSeconds {
+    double levelSet = 0.0;
+    double attributes = 0.0;
+};
+
 /// Step by step: `run` in this process on `frames`, every step timed, printed.
-/// @return the level set's seconds a frame.
-double benchSteps(const Scene& scene, FrameRange frames, const fs::path& dir, std::ostream& out) {
+StepSeconds benchSteps(const Scene& scene, FrameRange frames, const fs::path& dir,
+                       std::ostream& out) {
     StepTimes times;
     RunOptions options;
     options.frames = frames;
@@ -108,7 +114,7 @@ double benchSteps(const Scene& scene, FrameRange frames, const fs::path& dir, st
     const double wallPerFrame = summary.seconds / count;
     out << fmt("  all steps         %8.4f s; the run %.4f s wall a frame (%.1f x the level set)\n",
                total / count, wallPerFrame, wallPerFrame / levelSet);
-    return levelSet;
+    return {levelSet, times.seconds(StepTimes::kAttributes) / count};
 }
 
 /// `run` as a user runs it, in a child process, on the first `counts` frames of the span each
@@ -160,8 +166,9 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
     fs::remove_all(tmp);
     out << "pipeline benchmark: " << scenePath << " at " << settings.quality << " quality, "
         << scene.voxelSize << " m voxels, frames " << span.first << "-" << span.last << "\n";
-    const double levelSet =
+    const StepSeconds steps =
         benchSteps(scene, {span.first, span.first + quarter - 1}, tmp / "steps", out);
+    const double levelSet = steps.levelSet;
     const std::vector<ChildRun> runs =
         benchChildRuns(scenePath, settings.quality, span.first, {quarter, half, n}, tmp, out);
     fs::remove_all(tmp);
@@ -180,12 +187,29 @@ void runPipelineBench(const std::string& scenePath, const PipelineBenchSettings&
     verdict(ratio <= 2.5,
             fmt("the pipeline a frame %.2f x the level set's own time (at most 2.5)", ratio));
     verdict(last.peakRssMiB <= 2048.0, fmt("peak RSS %.0f MiB (at most 2 GiB)", last.peakRssMiB));
+    verdict(steps.attributes <= 0.3 * levelSet,
+            fmt("the attribute grids a frame %.2f x the level set's step (at most 0.3)",
+                steps.attributes / levelSet));
+    const bool wholeScene = span.first == scene.frameStart && span.last == scene.frameEnd;
     // The whole scene at preview quality is the default `run` (README's first command).
-    if (settings.quality == "preview" && span.first == scene.frameStart &&
-        span.last == scene.frameEnd)
-        verdict(last.wallSeconds <= 15.0,
-                fmt("the default preview run, %.0f frames, in %.2f s wall (at most 15 s)",
+    if (settings.quality == "preview" && wholeScene)
+        verdict(last.wallSeconds <= 10.0,
+                fmt("the default preview run, %.0f frames, in %.2f s wall (at most 10 s)",
                     last.frames, last.wallSeconds));
+    if (settings.quality == "final") {
+        double bytes = 0.0;
+        for (const auto& [kind, b] : last.bytesByKind) bytes += b;
+        verdict(last.wallSeconds / last.frames <= 0.25,
+                fmt("a final frame in %.3f s wall (at most 0.25)", last.wallSeconds / last.frames));
+        verdict(bytes / last.frames <= 21.4e6,
+                fmt("%.2f MB written a final frame (at most 21.4)", bytes / last.frames / 1e6));
+        verdict(last.peakRssMiB <= 256.0,
+                fmt("peak RSS %.0f MiB at final quality (at most 256)", last.peakRssMiB));
+        if (wholeScene)
+            verdict(last.wallSeconds <= 175.0,
+                    fmt("the whole final shot, %.0f frames, in %.1f s wall (at most 175 s)",
+                        last.frames, last.wallSeconds));
+    }
 }
 
 }  // namespace blobflow

@@ -712,13 +712,21 @@ TEST(Cli, BenchPipelineReportsEveryStepRunAndTarget) {
             << "run keeps no subdivision cache: " << line;
     }
     EXPECT_EQ(runs, (std::vector<int>{1, 3})) << r.out;
-    EXPECT_EQ(verdicts, 3u) << r.out;
-    // The whole scene at preview quality is the default run: its 15 s target is judged too.
+    // Memory flat, the pipeline against the level set, 2 GiB, the attribute grids against the
+    // level set; at final quality a frame's wall time, bytes and peak RSS, and the whole shot.
+    EXPECT_EQ(verdicts, 8u) << r.out;
+    for (const char* target :
+         {"x the level set's step (at most 0.3)", "s wall (at most 0.25)",
+          "MB written a final frame (at most 21.4)", "at final quality (at most 256)",
+          "the whole final shot, 3 frames, in "})
+        EXPECT_NE(r.out.find(target), std::string::npos) << target << "\n" << r.out;
+    // The whole scene at preview quality is the default run: its 10 s target is judged too.
     const Result preview = blobflow("bench " + scene + " --pipeline --quality preview");
     ASSERT_EQ(preview.code, 0) << preview.err;
     EXPECT_NE(preview.out.find("the default preview run, 3 frames, in "), std::string::npos)
         << preview.out;
-    EXPECT_NE(preview.out.find("s wall (at most 15 s)"), std::string::npos) << preview.out;
+    EXPECT_NE(preview.out.find("s wall (at most 10 s)"), std::string::npos) << preview.out;
+    EXPECT_EQ(preview.out.find("final frame"), std::string::npos) << "no final targets";
     EXPECT_EQ(r.out.find("the default preview run"), std::string::npos) << "not a default run";
     EXPECT_EQ(blobflow("bench " + scene + " --pipeline --frames 2-9").code, 2);
 }
