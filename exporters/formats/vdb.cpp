@@ -9,9 +9,9 @@
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <algorithm>
 #include <new>
 #include <ostream>
-#include <sstream>
 #include <stdexcept>
 #include <streambuf>
 
@@ -46,6 +46,48 @@ public:
     void writeTo(std::ostream& os, const openvdb::GridPtrVec& grids) const {
         write(os, grids, /*seekable=*/true);
     }
+};
+
+/// A seekable output streambuf that writes into a string it owns: the file's bytes are made in
+/// place and handed on as they are (an ostringstream's str() would copy them).
+class StringSink : public std::streambuf {
+public:
+    const std::string& bytes() const { return mBytes; }
+
+protected:
+    std::streamsize xsputn(const char* s, std::streamsize n) override {
+        const size_t count = static_cast<size_t>(n);
+        const size_t over = std::min(count, mBytes.size() - mPos);  // rewriting an offset
+        mBytes.replace(mPos, over, s, over);
+        mBytes.append(s + over, count - over);
+        mPos += count;
+        return n;
+    }
+    int_type overflow(int_type c) override {
+        if (traits_type::eq_int_type(c, traits_type::eof())) return traits_type::not_eof(c);
+        const char ch = traits_type::to_char_type(c);
+        xsputn(&ch, 1);
+        return c;
+    }
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+        const off_type base = dir == std::ios_base::beg   ? 0
+                              : dir == std::ios_base::cur ? off_type(mPos)
+                                                          : off_type(mBytes.size());
+        return seekTo(base + off);
+    }
+    pos_type seekpos(pos_type pos, std::ios_base::openmode) override {
+        return seekTo(off_type(pos));
+    }
+
+private:
+    pos_type seekTo(off_type to) {
+        if (to < 0 || size_t(to) > mBytes.size()) return pos_type(off_type(-1));
+        mPos = size_t(to);
+        return pos_type(to);
+    }
+
+    std::string mBytes;
+    size_t mPos = 0;
 };
 
 /// A streambuf that passes every byte (and seek: the archive's grid offsets) to another and polls
@@ -125,14 +167,14 @@ std::string writeVdbFrame(const std::string& path, const VdbFrameGrids& in,
         }
         addNamed(grids, in.rest, "rest");
         // Into memory (a seekable stream, so the grid offsets are written), then one checked write.
-        std::ostringstream bytes(std::ios::binary);
-        PollingStreamBuf polled(*bytes.rdbuf(), interrupter);
+        StringSink bytes;
+        PollingStreamBuf polled(bytes, interrupter);
         std::ostream out(&polled);
         // A poll's FrameInterrupted leaves the archive's write (an ostream rethrows what its
         // streambuf throws only where badbit is in its exceptions mask).
         out.exceptions(std::ios::badbit);
         SeekableArchive().writeTo(out, grids);
-        return writeFileAtomically(path, bytes.str(), interrupter, sync);
+        return writeFileAtomically(path, bytes.bytes(), interrupter, sync);
     } catch (const openvdb::Exception& e) {
         throw IoError(path + ": cannot write VDB: " + e.what());
     }
