@@ -757,7 +757,8 @@ TEST(UsdClips, RunWritesClipsThatComposeToTheFlattenedStage) {
     // new mesh.
     ASSERT_EQ(test::blobflow("mesh " + clips + " --adaptivity 0.5 --quiet").code, 0);
     ASSERT_EQ(test::blobflow("export " + clips + " --quiet").code, 0);
-    EXPECT_NE(inode(clip), kept);
+    // (Not its inode: the mesh stage removes the frame's old clip, whose inode a new file may
+    // take again.)
     EXPECT_NE(readFile(clip),
               before.substr(0, before.size() - readFile(clips + "/pair.usda").size()));
     const Mesh remeshed = readMeshCache(clips + "/pair_mesh.0002.ply");
