@@ -114,13 +114,11 @@ float roundedTo(float v, double step, Round round) {
     return float(round(double(v) / step) * step) + 0.0f;
 }
 
-float roundedTo(float v, double step) {
-    return roundedTo(v, step, [](double x) { return std::round(x); });
-}
+float roundedTo(float v, double step) { return roundedToStep(v, step); }
 
 template <glm::length_t L, glm::qualifier Q>
 glm::vec<L, float, Q> roundedTo(glm::vec<L, float, Q> v, double step) {
-    for (glm::length_t i = 0; i < L; ++i) v[i] = roundedTo(v[i], step);
+    for (glm::length_t i = 0; i < L; ++i) v[i] = roundedToStep(v[i], step);
     return v;
 }
 
@@ -672,6 +670,10 @@ std::vector<std::string> meshPrimNames(std::vector<std::string> parts) {
 }
 
 }  // namespace
+
+float roundedToStep(float v, double step) {
+    return roundedTo(v, step, [](double x) { return std::round(x); });
+}
 
 UsdStageSettings::Precision usdPrecision(double voxelSize, double framesPerSecond) {
     UsdStageSettings::Precision p;

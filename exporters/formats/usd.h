@@ -94,6 +94,10 @@ struct UsdStageSettings {
 /// roughness to 1e-4; each float exactly where either is not above 0.
 UsdStageSettings::Precision usdPrecision(double voxelSize, double framesPerSecond);
 
+/// v as the float nearest a whole number of `step`s (v itself where step is not above 0); never
+/// -0. The writer's rounding of every value it writes with a Precision.
+float roundedToStep(float v, double step);
+
 /// Writes the stage of writeUsdStage a frame at a time, holding one frame: each frame's samples
 /// are spooled to temporary files beside `path` (unlinked at once) and copied into the stage by
 /// finish(), so the stage of a whole shot is written in bounded memory. The same bytes as

@@ -89,12 +89,7 @@ CarryRule carryRuleOf(FlatOp::Kind kind) {
 size_t pickedChild(CarryRule rule, const double* f, size_t count, size_t stride) {
     if (rule == CarryRule::Difference)
         return count == 2 && f[stride] > 0.0 && 2.0 * kThreshold - f[stride] < f[0] ? 1 : 0;
-    size_t pick = 0;
-    for (size_t i = 1; i < count; ++i)
-        if (rule == CarryRule::Largest ? f[i * stride] > f[pick * stride]
-                                       : f[i * stride] < f[pick * stride])
-            pick = i;
-    return pick;
+    return extremeChild(f, count, stride, rule == CarryRule::Largest);
 }
 
 template <size_t N>

@@ -1,5 +1,6 @@
 #include "nodes/eval/flat_material.h"
 
+#include "nodes/operators/blends.h"
 #include "nodes/operators/operator_math.h"
 
 #include <algorithm>
@@ -20,12 +21,7 @@ bool sameMaterial(const Material& a, const Material& b) {
 /// ties to the first; a difference: A), from the children's fields f[j * stride], j < count.
 size_t pickedMaterialChild(FlatOp::Kind kind, const double* f, size_t count, size_t stride) {
     if (kind != FlatOp::Union && kind != FlatOp::Intersection) return 0;
-    size_t pick = 0;
-    for (size_t j = 1; j < count; ++j)
-        if (kind == FlatOp::Union ? f[j * stride] > f[pick * stride]
-                                  : f[j * stride] < f[pick * stride])
-            pick = j;
-    return pick;
+    return extremeChild(f, count, stride, kind == FlatOp::Union);
 }
 
 }  // namespace
@@ -111,24 +107,24 @@ void FlatMaterialHooks::combine(const FlatOp& op, size_t row, size_t k, const do
             double bestSum = -std::numeric_limits<double>::infinity();
             const FlatOp* q = &op + 1;  // the cliques follow the op
             for (uint32_t c = 0; c < op.index; ++c) {
-                const uint16_t size = q->arity;
+                const size_t size = q->arity;
                 double sum = 0.0;
-                for (uint16_t a = 1; a <= size; ++a) sum = opmath::sum(sum, f[q[a].index * mN + i]);
+                for (size_t a = 1; a <= size; ++a) sum = opmath::sum(sum, f[q[a].index * mN + i]);
                 if (sum > bestSum) {
                     bestSum = sum;
                     mMembers.clear();
-                    for (uint16_t a = 1; a <= size; ++a) mMembers.push_back(uint16_t(q[a].index));
+                    for (size_t a = 1; a <= size; ++a) mMembers.push_back(uint16_t(q[a].index));
                 }
                 q += size + 1;
             }
             std::fill(mWeights.begin(), mWeights.end(), 0.0);
             for (uint16_t j : mMembers) mWeights[j] = std::max(0.0, f[j * mN + i]);
-        } else if (op.kind == FlatOp::SuperBlend && mFlat.exponent(op.index) != 1.0) {
+        } else if (op.kind == FlatOp::SuperBlend) {
             const double e = mFlat.exponent(op.index);
             double top = 0.0;
             for (size_t j = 0; j < k; ++j) top = std::max(top, f[j * mN + i]);
             for (size_t j = 0; j < k; ++j)
-                mWeights[j] = f[j * mN + i] > 0.0 ? std::pow(f[j * mN + i] / top, e) : 0.0;
+                mWeights[j] = SuperBlend::materialWeight(f[j * mN + i], top, e);
         } else {
             for (size_t j = 0; j < k; ++j) mWeights[j] = std::max(0.0, f[j * mN + i]);
         }

@@ -63,6 +63,15 @@ struct FlatLeaf {
     bool materialIdentity = true;  ///< materialFromWorld is the identity
 };
 
+/// The child with the largest field (or, not `largest`, the smallest) of f[j * stride], j <
+/// count, ties to the first: the child a union (an intersection) takes its attributes from.
+inline size_t extremeChild(const double* f, size_t count, size_t stride, bool largest) {
+    size_t pick = 0;
+    for (size_t j = 1; j < count; ++j)
+        if (largest ? f[j * stride] > f[pick * stride] : f[j * stride] < f[pick * stride]) pick = j;
+    return pick;
+}
+
 /// What an evaluation carries beside the field (FlatTree::evaluate with hooks): a stack of its
 /// own, row for row beside the fields' (row r holds stack entry r at the n points).
 class FlatHooks {

@@ -126,8 +126,7 @@ Material SuperBlend::mixMaterials(const double* f, MaterialOf materialOf, const 
     for (std::size_t i = 0; i < mChildren.size(); ++i) m = std::max(m, f[i]);
     MaterialMix mix;
     for (std::size_t i = 0; i < mChildren.size(); ++i)
-        if (f[i] > 0.0)
-            mix.add(materialOf(i), mExponent == 1.0 ? f[i] : std::pow(f[i] / m, mExponent));
+        if (f[i] > 0.0) mix.add(materialOf(i), materialWeight(f[i], m, mExponent));
     // Outside every child's support: the nearest thing is still the first child.
     return mix.empty() ? mChildren[0]->material(p) : mix.mean();
 }

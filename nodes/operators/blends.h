@@ -4,6 +4,7 @@
 
 #include "nodes/operators/operators.h"
 
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -31,6 +32,12 @@ public:
 
     /// (sum of max(fi, 0)^n)^(1/n) of `count` values, without overflow.
     static double combine(const double* f, std::size_t count, double exponent);
+    /// A child's weight in the blend of materials, from its field f and the largest child field
+    /// `top`: f where n is 1, (f / top)^n otherwise, 0 where f <= 0.
+    static double materialWeight(double f, double top, double exponent) {
+        if (!(f > 0.0)) return 0.0;
+        return exponent == 1.0 ? f : std::pow(f / top, exponent);
+    }
 
 private:
     /// material()'s blend from the children's fields f: materialOf(i) of each child above 0.

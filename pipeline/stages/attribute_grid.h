@@ -12,17 +12,20 @@
 
 namespace blobflow {
 
-/// A Vec3SGrid of zeros on the attributeShell `shell` of `surface`, named `name`, in its
-/// transform: its voxels are filled leaf by leaf.
-inline openvdb::Vec3SGrid::Ptr emptyAttributeGrid(const openvdb::FloatGrid& surface,
-                                                  const openvdb::MaskTree& shell,
-                                                  const char* name) {
-    auto grid = openvdb::Vec3SGrid::create(
-        std::make_shared<openvdb::Vec3STree>(shell, openvdb::Vec3s(0.0f), openvdb::TopologyCopy()));
+/// A grid of `background` (zeros by default) on the attributeShell `shell` of `surface`, named
+/// `name`, in its transform: its voxels are filled leaf by leaf.
+template <class GridT = openvdb::Vec3SGrid>
+typename GridT::Ptr emptyAttributeGrid(
+    const openvdb::FloatGrid& surface, const openvdb::MaskTree& shell, const char* name,
+    const typename GridT::ValueType& background = openvdb::zeroVal<typename GridT::ValueType>()) {
+    auto grid = GridT::create(
+        std::make_shared<typename GridT::TreeType>(shell, background, openvdb::TopologyCopy()));
     grid->setTransform(surface.transform().copy());
     grid->setName(name);
-    grid->setGridClass(openvdb::GRID_UNKNOWN);
-    grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
+    if constexpr (openvdb::VecTraits<typename GridT::ValueType>::IsVec) {
+        grid->setGridClass(openvdb::GRID_UNKNOWN);
+        grid->setVectorType(openvdb::VEC_INVARIANT);  // neither transforms with space
+    }
     return grid;
 }
 

@@ -1,6 +1,7 @@
 #include "pipeline/stages/creature_labels.h"
 
 #include "core/io_error.h"
+#include "pipeline/stages/attribute_grid.h"
 
 #include <openvdb/tree/LeafManager.h>
 
@@ -13,14 +14,11 @@ openvdb::FloatGrid::Ptr buildCreatureGrid(const std::vector<ScenePart>& parts,
                                           const openvdb::FloatGrid& surface,
                                           const openvdb::MaskTree& shell) {
     if (parts.empty()) throw std::invalid_argument("buildCreatureGrid: no parts");
-    openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(0.0f);
-    grid->setName("creature");
-    grid->setTransform(surface.transform().copy());
+    openvdb::FloatGrid::Ptr grid =
+        emptyAttributeGrid<openvdb::FloatGrid>(surface, shell, "creature");
     std::string names;
     for (const ScenePart& p : parts) names += (names.empty() ? "" : " ") + p.name;
     grid->insertMeta(kCreatureNamesKey, openvdb::StringMetadata(names));
-    grid->tree().topologyUnion(shell);
-    grid->tree().voxelizeActiveTiles();  // every active value its own voxel, as the leaves below
     const openvdb::math::Transform& xf = grid->transform();
     const auto world = [&](const openvdb::Coord& c) {
         const openvdb::Vec3d p = xf.indexToWorld(c);

@@ -118,11 +118,8 @@ ShellAttributes buildShellAttributes(const MotionPoses& poses, bool materials,
     MotionGrids& motion = out.motion;
     if (materials) {
         mat.color = emptyAttributeGrid(surface, shell, "Cd");
-        mat.roughness = openvdb::FloatGrid::create(static_cast<float>(kDefaultMaterial.roughness));
-        mat.roughness->setName("roughness");
-        mat.roughness->setTransform(surface.transform().copy());
-        mat.roughness->tree().topologyUnion(shell);
-        mat.roughness->tree().voxelizeActiveTiles();  // every value its own voxel
+        mat.roughness = emptyAttributeGrid<openvdb::FloatGrid>(
+            surface, shell, "roughness", static_cast<float>(kDefaultMaterial.roughness));
     }
     if (poses.next) motion.velocity = emptyAttributeGrid(surface, motionShell, "vel");
     if (poses.rest) motion.rest = emptyAttributeGrid(surface, motionShell, "rest");

@@ -874,7 +874,7 @@ TEST_F(EscapeSceneUsd, CreatureMeshesTogetherAreExactlyTheWholeSurface) {
         const CacheManifest manifest = readManifest(sScratch->path().string());
         const double step = usdPrecision(manifest.voxelSize, manifest.fps).position;
         for (glm::vec3& p : whole.positions)
-            for (int k = 0; k < 3; ++k) p[k] = float(std::round(double(p[k]) / step) * step) + 0.0f;
+            for (int k = 0; k < 3; ++k) p[k] = roundedToStep(p[k], step);
         auto wholeFaces = facesOf(whole.positions, whole.faceVertexCounts, whole.faceVertexIndices);
         std::vector<std::vector<glm::vec3>> parts;
         for (const char* name : {"anemone", "starfish"}) {
