@@ -32,6 +32,14 @@ function(blobflow_test_program name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 endfunction()
 
+# blobflow_test_labels(OUT LABEL): a test's labels, LABEL and the name of the folder it is in.
+function(blobflow_test_labels out label)
+  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  set(labels ${label} ${folder})
+  list(REMOVE_DUPLICATES labels)
+  set(${out} ${labels} PARENT_SCOPE)
+endfunction()
+
 # blobflow_test(NAME LABEL SOURCES...): one test executable, its cases discovered one by one,
 # labelled LABEL and by the folder it is in.
 function(blobflow_test name label)
@@ -41,9 +49,7 @@ function(blobflow_test name label)
   # gtest_discover_tests flattens a list of labels into separate arguments, and a directory's
   # LABELS reach no discovered case: a script that CTest reads after the discovered cases gives
   # them both labels.
-  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
-  set(labels ${label} ${folder})
-  list(REMOVE_DUPLICATES labels)
+  blobflow_test_labels(labels ${label})
   set(script ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
   file(WRITE ${script} "if(DEFINED ${name}_TESTS)\n"
                        "  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\n"
@@ -58,9 +64,7 @@ endfunction()
 # names the case; `NAME --gtest_filter=CASE` runs one alone.
 function(blobflow_sharded_test name label shards)
   blobflow_test_program(${name} ${ARGN})
-  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
-  set(labels ${label} ${folder})
-  list(REMOVE_DUPLICATES labels)
+  blobflow_test_labels(labels ${label})
   math(EXPR last "${shards} - 1")
   foreach(index RANGE ${last})
     math(EXPR number "${index} + 1")
