@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <mutex>
 #include <queue>
@@ -159,6 +160,14 @@ Box3 CreatureScene::floorExtent(double t0, double t1) const {
 }
 
 AnemonePose CreatureScene::anemonePose(double t) const {
+    AnemonePose pose = heldAnemonePose(t);
+    const double lift = floorOffset(t, pose);
+    if (lift != 0.0)
+        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, lift, 0.0)) * pose.placement;
+    return pose;
+}
+
+AnemonePose CreatureScene::heldAnemonePose(double t) const {
     AnemonePose pose = response ? response->poseAt(t) : anemone->restPose(anemonePosition);
     pose.timeSeconds = t;
     pose.placement = anemonePlacement(t);
@@ -174,17 +183,14 @@ AnemonePose CreatureScene::anemonePose(double t) const {
         pose.holdWeight[size_t(a.tentacle)] = 1.0 - x * x * (3.0 - 2.0 * x);
         pose.holdTarget[size_t(a.tentacle)] = starfish->pointOf(*star, a.anchor);
     }
-    const double lift = floorOffset(t, pose);
-    if (lift != 0.0)
-        pose.placement = glm::translate(Mat4(1.0), Vec3(0.0, lift, 0.0)) * pose.placement;
     return pose;
 }
 
-double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
-    if (!response) return 0.0;
+std::optional<double> CreatureScene::floorSettle(double t) const {
+    if (!response) return std::nullopt;
     const Phase phase = response->phaseAt(t);
     if (phase != Phase::Detachment && phase != Phase::Swimming && phase != Phase::Recovery)
-        return 0.0;  // standing on its pedal disc
+        return std::nullopt;  // standing on its pedal disc
     // How much it settles onto the floor: over the recovery's fall, then on it while inert, re-
     // attaching and standing up (pivoting about the foot's margin on it).
     double settle = 0.0;
@@ -199,6 +205,13 @@ double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
                 settle = x * x * (3.0 - 2.0 * x);
             }
     }
+    return settle;
+}
+
+double CreatureScene::floorOffset(double t, const AnemonePose& pose) const {
+    const std::optional<double> settles = floorSettle(t);
+    if (!settles) return 0.0;
+    const double settle = *settles;
     const AnemoneModel model = anemone->model(pose);
     if (settle == 0.0 && model.node->bounds().lo.y >= floor.height) return 0.0;  // clear of it
     const double gap = lowestAnemonePoint(model, kFloorTolerance) - floor.height;
@@ -457,6 +470,69 @@ std::vector<size_t> adheredTentacles(const AnemoneModel& a, const Node& star, do
             out.push_back(i);
     }
     return out;
+}
+
+namespace {
+
+/// Appends v's shortest exact text and a space.
+void appendNumber(std::string& out, double v) {
+    char buffer[32];
+    const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+    out.append(buffer, end);
+    out += ' ';
+}
+
+void appendVec3(std::string& out, const Vec3& v) {
+    for (int k = 0; k < 3; ++k) appendNumber(out, v[k]);
+}
+
+void appendMat4(std::string& out, const Mat4& m) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) appendNumber(out, m[c][r]);
+}
+
+/// Every field of an AnemonePose, in its declaration's order.
+static_assert(sizeof(AnemonePose) == sizeof(Mat4) + sizeof(Vec3) + 14 * sizeof(double) +
+                                         3 * sizeof(std::vector<double>),
+              "a field added to AnemonePose belongs in appendAnemonePose");
+void appendAnemonePose(std::string& out, const AnemonePose& p) {
+    appendMat4(out, p.placement);
+    appendVec3(out, p.position);
+    for (double v : {p.spinDegrees, p.fallDegrees, p.stretch, p.radialScale, p.oralDiscScale,
+                     p.pedalScale, p.pedalDome, p.bendDegrees, p.bendDirectionDegrees, p.closure,
+                     p.withdrawal, p.tentacleLength, p.timeSeconds, p.tentacleNoise})
+        appendNumber(out, v);
+    out += "| hold ";
+    for (double w : p.holdWeight) appendNumber(out, w);
+    out += "| at ";
+    for (const Vec3& v : p.holdTarget) appendVec3(out, v);
+    out += "| layers ";
+    for (double l : p.layerOf) appendNumber(out, l);
+}
+
+}  // namespace
+
+std::string CreatureScene::poseKey(double t) const {
+    std::string out = "creatures t=";
+    appendNumber(out, t);
+    out += std::string("\nphase ") + phaseName(response ? response->phaseAt(t) : Phase::Rest) +
+           " activity " + activityName(response ? response->activityAt(t) : Activity::Attached);
+    if (anemone)
+        for (double at : {t, t - kTipSpeedStep}) {
+            out += "\nanemone ";
+            appendAnemonePose(out, heldAnemonePose(at));
+            const std::optional<double> settle = floorSettle(at);
+            out += settle ? "| settle " : "| standing";
+            if (settle) appendNumber(out, *settle);
+        }
+    if (starfish) {
+        const StarfishPose star = unseatedStarfishPose(t);
+        out += "\nstar ";
+        appendMat4(out, star.placement);
+        out += "| bends ";
+        for (double b : star.armBendDegrees) appendNumber(out, b);
+    }
+    return out + "\n";
 }
 
 CreatureState CreatureScene::state(double t, double contactDistance) const {

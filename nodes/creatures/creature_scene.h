@@ -105,8 +105,10 @@ public:
     /// The sea floor (the substratum), the scene's "floor": once the anemone has let go of it,
     /// no part of the anemone goes below it, and after the fall it lies on it (floorOffset).
     SeaFloor floor;
-    /// contentHash of the "anemone" and "starfish" sections as read, each laid over its preset:
-    /// with the scene file, what the creatures are made of (Scene::structureHash).
+    /// contentHash of the "anemone", "starfish" and "floor" sections as read, each laid over
+    /// its preset, without the fields that animate the creatures (their paths, matrix, heading,
+    /// arm bends and reach: poseKey holds what they give a frame): what the creatures are made
+    /// of (Scene::structureHash).
     std::string sectionsHash;
     /// The seat's searches, by pose (starfishPose).
     StarLowestPoints starLowestPoints;
@@ -125,6 +127,12 @@ public:
     /// The response's pose at t, placed by the scene's tracks, with its held tentacles, and on
     /// the floor (floorOffset).
     AnemonePose anemonePose(double t) const;
+    /// anemonePose before floorOffset moves it: the response's pose, placed by the scene's
+    /// tracks, with its held tentacles.
+    AnemonePose heldAnemonePose(double t) const;
+    /// How far floorOffset brings the anemone down onto the floor at t, in [0, 1] (over the
+    /// recovery's fall), or nullopt where it stands on its pedal disc (no offset).
+    std::optional<double> floorSettle(double t) const;
     /// Metres the posed anemone at t is raised (+) or lowered (-) onto the floor, by its posed
     /// surface's lowest point (lowestSolidPoint): from the detachment on, raised wherever it
     /// would go below the floor; over the recovery's fall, brought down until that point lies on
@@ -139,6 +147,14 @@ public:
     /// tentacles withdrawn where they are at t) and the star with straight arms in its own
     /// frame. What rest positions are measured in (pipeline/stages/motion.h).
     NodePtr restPose(double t) const;
+    /// Every number the creatures at t are made of, as text, each exactly: the anemone's
+    /// heldAnemonePose and floorSettle (at t and at state's earlier time for the tips' speed),
+    /// the star's unseatedStarfishPose, the response's phase and activity. With the creatures'
+    /// shapes and materials (sectionsHash), they decide pose(t), restPose(t) and state(t), the
+    /// seat and the floor's offset following from them: what a frame's key holds of the
+    /// creatures (pipeline/run/resume.h), so that an edit of their animation keeps the frames
+    /// it leaves as they were.
+    std::string poseKey(double t) const;
     /// What the checks report of the creatures at time t (frame left at its default), measured
     /// on the posed surfaces: the phase, the tentacles (visible: a tip outside the body;
     /// adhered: its surface within `contactDistance` metres of the star's, adheredTentacles;

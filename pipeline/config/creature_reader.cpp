@@ -883,6 +883,18 @@ const CreatureSection* const kCreatureSections[] = {
     &kElongationSection,     &kDetachmentSection, &kSwimmingSection,  &kRecoverySection,
     &kResponseTracksSection, &kFloorSection};
 
+/// The creatures' sections without the fields that animate them (the placements' tracks, the
+/// star's heading and arm bends): those reach a frame only through the poses that its key holds
+/// (CreatureScene::poseKey), so that an edit of them keeps the frames it leaves as they were.
+Json withoutAnimation(Json sections) {
+    if (sections.contains("anemone"))
+        for (const Field* f : {&kAnPath, &kAnMatrix}) sections["anemone"].erase(f->name);
+    if (sections.contains("starfish"))
+        for (const Field* f : {&kStPath, &kStHeading, &kStNoise, &kStReach})
+            sections["starfish"].erase(f->name);
+    return sections;
+}
+
 }  // namespace
 
 std::vector<const CreatureSection*> creatureSections() {
@@ -907,7 +919,7 @@ std::shared_ptr<CreatureScene> readCreatures(const Json& root, const std::string
         sections["floor"] = root["floor"];
         readFloor(root["floor"], sink, c->floor);
     }
-    c->sectionsHash = contentHash(sections.dump());
+    c->sectionsHash = contentHash(withoutAnimation(sections).dump());
     double step = std::min(0.1, 1.0 / fps);  // bisection then finds the contact to step / 64
     const Json* response = root.contains("response") ? &root["response"] : nullptr;
     ResponseSettings settings = readResponse(response, tracks, sink, c->contactThreshold, step);

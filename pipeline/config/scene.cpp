@@ -531,6 +531,12 @@ std::string structureHash(const Json& doc, const Scene& scene) {
     Json structure = doc;
     structure.erase("subject");
     if (!scene.creatures) structure.erase("tracks");
+    // The creatures' shapes and materials are in their sectionsHash (presets' contents
+    // included); their animation and the response's, in each frame's poses
+    // (CreatureScene::poseKey).
+    if (scene.creatures)
+        for (const char* section : {"anemone", "starfish", "floor", "response"})
+            structure.erase(section);
     for (const auto& entry : scene.tracks) {
         const std::string& pointer = entry.first;
         if (pointer.rfind("/tree/", 0) != 0) continue;

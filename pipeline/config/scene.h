@@ -59,10 +59,12 @@ struct Scene {
     /// contentHash of what every frame is made of but its tracks' values: the scene file as read
     /// (its layout and comments aside) without its "subject" (a viewing setting) and with each
     /// track of the tree (/tree/...) left out, and without the named tracks (/tracks) unless
-    /// the scene has creatures; with creatures, their sections as laid over their presets. A
-    /// creature's pose at one time depends on its tracks at others (its response is simulated
-    /// over the whole range), so the creatures' tracks, and the named tracks they may refer to,
-    /// stay in it whole. With the tracks' values at a frame's times, the frame's posed input
+    /// the scene has creatures; with creatures, their shapes and materials (their sections as
+    /// laid over their presets, without the fields that animate them: sectionsHash) in place of
+    /// their sections and the response's. A creature's pose at one time depends on its tracks
+    /// at others (its response is simulated over the whole range): the frame's key holds the
+    /// poses themselves (CreatureScene::poseKey), and the named tracks stay in this whole. With
+    /// the tracks' values and the creatures' poses at a frame's times, the frame's posed input
     /// (posedInputHash, pipeline/run/resume.h).
     std::string structureHash;
     double fps = 24.0;

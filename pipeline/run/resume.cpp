@@ -3,6 +3,7 @@
 #include "core/atomic_file.h"
 #include "core/config_error.h"
 #include "core/io_error.h"
+#include "nodes/creatures/creature_scene.h"
 #include "pipeline/run/frames.h"
 #include "pipeline/run/verify.h"
 
@@ -268,7 +269,7 @@ std::string trackValues(const Scene& scene, const char* label, double t) {
     std::string out = std::string(label) + " t=" + exact(t) + "\n";
     for (const auto& [pointer, track] : scene.tracks) {
         if (pointer.rfind("/tracks/", 0) == 0) continue;
-        // The response's channels follow from the creatures' sections, in the structure whole.
+        // The response's channels: in the creatures' poses (CreatureScene::poseKey).
         if (pointer.rfind("/response/tracks/", 0) == 0) continue;
         out += pointer + "=";
         if (track.scalar) out += exact(track.scalar->at(t));
@@ -288,8 +289,12 @@ std::string trackValues(const Scene& scene, const char* label, double t) {
 std::string posedInputHash(const Scene& scene, int frame) {
     const double t = scene.timeOfFrame(frame);
     std::string posed = "structure=" + scene.structureHash + "\n" + trackValues(scene, "pose", t);
+    if (scene.creatures) posed += scene.creatures->poseKey(t);
     // The times levelsetFrame poses the scene at besides t, as it computes them.
-    if (scene.outputs.velocity) posed += trackValues(scene, "next", t + 1.0 / scene.fps);
+    if (scene.outputs.velocity) {
+        posed += trackValues(scene, "next", t + 1.0 / scene.fps);
+        if (scene.creatures) posed += scene.creatures->poseKey(t + 1.0 / scene.fps);
+    }
     if (scene.outputs.rest)
         posed += trackValues(scene, "rest", scene.timeOfFrame(scene.frameStart));
     return contentHash(posed);

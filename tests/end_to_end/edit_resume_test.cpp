@@ -4,6 +4,7 @@
 // a random UUID). Random scenes of the tree's nodes and tracks, random edits of their tracks and
 // nodes, each with the frames it must leave kept.
 #include "core/atomic_file.h"
+#include "core/json_reader.h"
 #include "tests/support/file_stamps.h"
 #include "tests/support/run_blobflow.h"
 #include "tests/support/sanitizer.h"
@@ -229,6 +230,59 @@ TEST(EditedScene, LevelsetKeepsTheFramesBeforeALateKeyAndSaysHowMany) {
     // Frames 1-4 pose (and move toward their next poses) before the edited key's segment.
     EXPECT_NE(r.err.find("levelset: 8 frames in " + out + summaryOf(4) + "\n"), std::string::npos)
         << r.err;
+}
+
+/// The default scene, its presets given by absolute paths so that it can be written anywhere.
+Json defaultScene() {
+    const std::string configs = std::string(BLOBFLOW_SOURCE_DIR) + "/configs/";
+    const std::string file = configs + "stomphia_escape.json";
+    Json scene = parseJsonWithComments(readFile(file), file);
+    for (const char* creature : {"anemone", "starfish"})
+        scene[creature]["preset"] = configs + scene[creature]["preset"].get<std::string>();
+    return scene;
+}
+
+// With creatures, whose response is simulated over the whole shot, a frame's key holds their
+// poses: a late key of the star's reach keeps the frames before it, a change of the anemone's
+// shape none. Preview frames 70-75 lie at 8.625-9.25 s; the reach's last segment starts at 9 s.
+TEST(EditedScene, ACreatureSceneKeepsTheFramesBeforeALateKeyOfTheStarsReach) {
+    openvdb::initialize();
+    const test::ScratchDir dir("edit_resume");
+    Json scene = defaultScene();
+    const std::string path = dir / "escape.json", out = dir / "out", fresh = dir / "fresh";
+    const std::string frames = " --frames 70-75";
+    writeFileAtomically(path, scene.dump(2));
+    const test::Result first =
+        test::blobflow("run " + path + " --out " + out + frames + " --quiet");
+    ASSERT_EQ(first.code, 0) << first.err;
+    Json& keys = scene["starfish"]["reach"]["degrees"]["keys"];
+    ASSERT_EQ(keys.back()[0].get<double>(), 10.5);
+    ASSERT_EQ(keys[keys.size() - 2][0].get<double>(), 9.0);
+    keys.back()[1] = keys.back()[1].get<double>() - 30.0;
+    writeFileAtomically(path, scene.dump(2));
+    const test::FileStamps before = test::fileStamps(out);
+    const test::Result again = test::blobflow("run " + path + " --out " + out + frames);
+    ASSERT_EQ(again.code, 0) << again.err;
+    // Frames 70-72 and their next poses (t + 1/8 s <= 9 s) come before the edited segment.
+    EXPECT_NE(again.out.find("\n  frames  3 made, 3 kept from an earlier run\n"), std::string::npos)
+        << again.out;
+    const test::FileStamps after = test::fileStamps(out);
+    for (const auto& [file, stamp] : before)
+        for (int f : {70, 71, 72})
+            if (ofFrame(file, f)) {
+                EXPECT_EQ(after.at(file), stamp) << file;
+            }
+    const test::Result made =
+        test::blobflow("run " + path + " --out " + fresh + frames + " --quiet");
+    ASSERT_EQ(made.code, 0) << made.err;
+    expectSameFolder(fresh, out, "the star's reach edited after 9 s");
+    if (test::kAddressSanitizer) return;  // a load of the default scene takes half a minute there
+    scene["anemone"]["position"][0] = scene["anemone"]["position"][0].get<double>() + 0.002;
+    writeFileAtomically(path, scene.dump(2));
+    const test::Result moved = test::blobflow("run " + path + " --out " + out + frames);
+    ASSERT_EQ(moved.code, 0) << moved.err;
+    EXPECT_NE(moved.out.find("\n  frames  6 made, 0 kept from an earlier run\n"), std::string::npos)
+        << moved.out;
 }
 
 }  // namespace
