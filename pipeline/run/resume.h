@@ -65,8 +65,10 @@ struct FrameKey {
 /// structure (Scene::structureHash: nodes, literals, materials, presets, outputs) and the value
 /// of each of its tracks at the frame's time, at the next frame's time (its velocities are
 /// toward that pose) and at the time of the rest pose (the first frame's, for its rest
-/// positions), the latter two where the scene asks for velocities and rest positions. Frames
-/// before an edited key of a track hash as before. It is also the .vdb's `blobflow:scene_hash`.
+/// positions), the latter two where the scene asks for velocities and rest positions; with
+/// creatures, their poses at the frame's and the next frame's times (CreatureScene::poseKey).
+/// Frames before an edited key of a track hash as before. It is also the .vdb's
+/// `blobflow:scene_hash`.
 std::string posedInputHash(const Scene& scene, int frame);
 
 /// The key of a frame of `scene` written by `stage` with the manifest's settings. With

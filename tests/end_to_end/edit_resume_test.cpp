@@ -246,6 +246,9 @@ Json defaultScene() {
 // poses: a late key of the star's reach keeps the frames before it, a change of the anemone's
 // shape none. Preview frames 70-75 lie at 8.625-9.25 s; the reach's last segment starts at 9 s.
 TEST(EditedScene, ACreatureSceneKeepsTheFramesBeforeALateKeyOfTheStarsReach) {
+    // Four loads of the default scene: two minutes under AddressSanitizer, for keys that the
+    // plain suite checks and no memory they touch that other runs of the scene do not.
+    if (test::kAddressSanitizer) GTEST_SKIP() << "the plain suite runs it";
     openvdb::initialize();
     const test::ScratchDir dir("edit_resume");
     Json scene = defaultScene();
@@ -276,7 +279,6 @@ TEST(EditedScene, ACreatureSceneKeepsTheFramesBeforeALateKeyOfTheStarsReach) {
         test::blobflow("run " + path + " --out " + fresh + frames + " --quiet");
     ASSERT_EQ(made.code, 0) << made.err;
     expectSameFolder(fresh, out, "the star's reach edited after 9 s");
-    if (test::kAddressSanitizer) return;  // a load of the default scene takes half a minute there
     scene["anemone"]["position"][0] = scene["anemone"]["position"][0].get<double>() + 0.002;
     writeFileAtomically(path, scene.dump(2));
     const test::Result moved = test::blobflow("run " + path + " --out " + out + frames);
